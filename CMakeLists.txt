@@ -1,0 +1,58 @@
+# orbitfind: periodic orbits of an elastic filament in periodically driven Stokes flow.
+cmake_minimum_required(VERSION 3.18)
+project(orbitfind LANGUAGES C)
+
+set(CMAKE_C_STANDARD 11)
+set(CMAKE_C_STANDARD_REQUIRED ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release)
+endif()
+set(CMAKE_C_FLAGS_RELEASE "-O3 -march=x86-64-v2")
+
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(PETSC REQUIRED IMPORTED_TARGET PETSc)
+pkg_check_modules(SLEPC REQUIRED IMPORTED_TARGET SLEPc)
+pkg_check_modules(HDF5 REQUIRED IMPORTED_TARGET hdf5-openmpi)
+find_package(MPI REQUIRED COMPONENTS C)
+
+# CUDA is optional: without nvcc the build succeeds and -mobility_type cuda fails at run time.
+option(ORBITFIND_ENABLE_CUDA "Build the CUDA right-hand-side backend when nvcc is found" ON)
+set(ORBITFIND_HAVE_CUDA OFF)
+if(ORBITFIND_ENABLE_CUDA)
+  include(CheckLanguage)
+  if(NOT CMAKE_CUDA_COMPILER AND EXISTS /usr/local/cuda/bin/nvcc)
+    set(CMAKE_CUDA_COMPILER /usr/local/cuda/bin/nvcc)
+  endif()
+  check_language(CUDA)
+  if(CMAKE_CUDA_COMPILER)
+    if(NOT DEFINED CMAKE_CUDA_ARCHITECTURES)
+      set(CMAKE_CUDA_ARCHITECTURES 90)
+    endif()
+    enable_language(CUDA)
+    find_package(CUDAToolkit REQUIRED)
+    set(ORBITFIND_HAVE_CUDA ON)
+  endif()
+endif()
+message(STATUS "orbitfind: CUDA backend ${ORBITFIND_HAVE_CUDA}")
+
+add_library(orbitfind
+  src/filament.c src/filament_cuda.c src/integrator.c src/io.c
+  src/strobe.c src/orbit.c src/stability.c)
+target_include_directories(orbitfind PUBLIC ${CMAKE_SOURCE_DIR}/include)
+target_link_libraries(orbitfind PUBLIC PkgConfig::SLEPC PkgConfig::PETSC PkgConfig::HDF5 MPI::MPI_C m)
+if(ORBITFIND_HAVE_CUDA)
+  add_library(orbitfind_cuda STATIC cuda/ofcuda.cu)
+  target_include_directories(orbitfind_cuda PUBLIC ${CMAKE_SOURCE_DIR}/cuda)
+  set_target_properties(orbitfind_cuda PROPERTIES POSITION_INDEPENDENT_CODE ON CUDA_RUNTIME_LIBRARY Static)
+  target_compile_definitions(orbitfind PUBLIC ORBITFIND_HAVE_CUDA=1)
+  target_link_libraries(orbitfind PUBLIC orbitfind_cuda CUDA::cudart_static)
+endif()
+
+foreach(prog orbitevolve orbitfind)
+  add_executable(${prog}_exe src/${prog}_main.c)
+  set_target_properties(${prog}_exe PROPERTIES OUTPUT_NAME ${prog})
+  target_link_libraries(${prog}_exe PRIVATE orbitfind)
+endforeach()
+
+enable_testing()
+add_subdirectory(tests)

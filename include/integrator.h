@@ -1,0 +1,33 @@
+/* Integrator: a PETSc TS over the filament ODE, made autonomous by carrying the time as the last state
+   entry (Rosenbrock methods then keep their order in the periodic flow). Integrates exactly to the end
+   time; records the accepted step sequence and replays it (a smooth map for derivatives). Prefix -integ_. */
+#pragma once
+#include <petscts.h>
+#include <filament.h>
+
+typedef struct _p_Integrator *Integrator;
+
+typedef struct {
+  PetscInt steps, rejects; /* accepted and rejected steps */
+  PetscInt rhs, jac;       /* right-hand side (filament) evaluations, Jacobian assemblies */
+  PetscInt solves;         /* linear solves (Krylov iterations; one per solve with the default LU) */
+  PetscInt runs;           /* integrations */
+} IntegratorStats;
+
+PETSC_EXTERN PetscErrorCode IntegratorCreate(Filament, Integrator *);
+PETSC_EXTERN PetscErrorCode IntegratorSetFromOptions(Integrator);
+PETSC_EXTERN PetscErrorCode IntegratorSetUp(Integrator);
+PETSC_EXTERN PetscErrorCode IntegratorView(Integrator, PetscViewer);
+PETSC_EXTERN PetscErrorCode IntegratorDestroy(Integrator *);
+PETSC_EXTERN PetscErrorCode IntegratorRegisterAll(void);
+
+PETSC_EXTERN PetscErrorCode IntegratorIntegrate(Integrator, PetscReal t0, PetscReal t1, const PetscReal R0[], PetscReal R1[]);
+PETSC_EXTERN PetscErrorCode IntegratorIntegrateFrozen(Integrator, const PetscReal R0[], PetscReal R1[]);
+PETSC_EXTERN PetscErrorCode IntegratorGetStats(Integrator, IntegratorStats *);
+PETSC_EXTERN PetscErrorCode IntegratorResetStats(Integrator);
+PETSC_EXTERN PetscErrorCode IntegratorGetTS(Integrator, TS *);
+PETSC_EXTERN PetscErrorCode IntegratorGetFilament(Integrator, Filament *);
+PETSC_EXTERN PetscErrorCode IntegratorGetDescription(Integrator, char *buf, size_t len);
+PETSC_EXTERN PetscErrorCode IntegratorGetTolerances(Integrator, PetscReal *rtol, PetscReal *atol);
+PETSC_EXTERN PetscErrorCode IntegratorSetTolerances(Integrator, PetscReal rtol, PetscReal atol);
+PETSC_EXTERN PetscErrorCode IntegratorGetRecordedSteps(Integrator, PetscInt *n);

@@ -1,0 +1,676 @@
+/* Filament: parameters, elastic energy and forces, Rotne-Prager-Yamakawa mobility, background flow,
+   the velocity (ODE right-hand side) and its exact Jacobian, curvature maps, initial states.
+   Units: L = 1, time 1/S, 8 pi eta = 1, so B = 1/mu, a = 1/(N-1), d = d_over_a a, H = K B/d^2. */
+#include <private/filamentimpl.h>
+
+const char *const FilamentFlows[]         = {"periodic", "steady", "extension", "none", "FilamentFlow", "FILAMENT_FLOW_", NULL};
+const char *const FilamentHydros[]        = {"rpy", "local", "FilamentHydro", "FILAMENT_HYDRO_", NULL};
+const char *const FilamentMobilityTypes[] = {"cpu", "cuda", "auto", "FilamentMobilityType", "FILAMENT_MOBILITY_", NULL};
+
+PetscErrorCode FilamentCreate(MPI_Comm comm, Filament *fil)
+{
+  Filament f;
+
+  PetscFunctionBeginUser;
+  PetscCall(PetscCalloc1(1, &f));
+  f->comm              = comm;
+  f->N                 = 256;
+  f->dim               = 2;
+  f->mu                = 0.84e6;
+  f->sigma             = 0.75;
+  f->K                 = 16.0;
+  f->d_over_a          = 1.0;
+  f->flow              = FILAMENT_FLOW_PERIODIC;
+  f->hydro             = FILAMENT_HYDRO_RPY;
+  f->mobtype           = FILAMENT_MOBILITY_CPU;
+  f->init_angle        = PETSC_PI / 2;
+  f->init_perturb      = 1e-3;
+  f->init_perturb_mode = 2;
+  *fil                 = f;
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode FilamentSetBeads(Filament f, PetscInt N, PetscInt dim)
+{
+  PetscFunctionBeginUser;
+  f->N     = N;
+  f->dim   = dim;
+  f->setup = PETSC_FALSE;
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode FilamentSetParameters(Filament f, PetscReal mu, PetscReal sigma, PetscReal K, PetscReal d_over_a)
+{
+  PetscFunctionBeginUser;
+  f->mu       = mu;
+  f->sigma    = sigma;
+  f->K        = K;
+  f->d_over_a = d_over_a;
+  f->setup    = PETSC_FALSE;
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode FilamentSetMu(Filament f, PetscReal mu)
+{
+  PetscFunctionBeginUser;
+  PetscCheck(mu > 0 && PetscIsNormalReal(mu), f->comm, PETSC_ERR_ARG_OUTOFRANGE, "-mu %g: the elastoviscous number must be a finite number > 0", (double)mu);
+  f->mu = mu;
+  f->B  = 1.0 / mu;
+  f->H  = f->K * f->B / (f->d * f->d);
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode FilamentSetFlow(Filament f, FilamentFlow flow)
+{
+  PetscFunctionBeginUser;
+  f->flow = flow;
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode FilamentSetHydro(Filament f, FilamentHydro hydro)
+{
+  PetscFunctionBeginUser;
+  f->hydro = hydro;
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode FilamentSetFromOptions(Filament f)
+{
+  PetscReal angle = f->init_angle * 180.0 / PETSC_PI;
+
+  PetscFunctionBeginUser;
+  PetscOptionsBegin(f->comm, NULL, "Filament model (units L = 1, 1/S = 1)", "Filament");
+  PetscCall(PetscOptionsInt("-N", "Number of beads (>= 3)", "FilamentSetBeads", f->N, &f->N, NULL));
+  PetscCall(PetscOptionsInt("-dim", "Space dimension: 2 (planar) or 3", "FilamentSetBeads", f->dim, &f->dim, NULL));
+  PetscCall(PetscOptionsReal("-mu", "Elastoviscous number 8 pi eta S L^4/B (> 0)", "FilamentSetParameters", f->mu, &f->mu, NULL));
+  PetscCall(PetscOptionsReal("-sigma", "Forcing frequency omega/S (> 0); period T = 2 pi/sigma", "FilamentSetParameters", f->sigma, &f->sigma, NULL));
+  PetscCall(PetscOptionsReal("-K", "Stretching stiffness H d^2/B (> 0)", "FilamentSetParameters", f->K, &f->K, NULL));
+  PetscCall(PetscOptionsReal("-d_over_a", "Bead diameter over bond length, in (0, 4]", "FilamentSetParameters", f->d_over_a, &f->d_over_a, NULL));
+  PetscCall(PetscOptionsEnum("-flow", "Background flow", "FilamentSetFlow", FilamentFlows, (PetscEnum)f->flow, (PetscEnum *)&f->flow, NULL));
+  PetscCall(PetscOptionsEnum("-hydro", "Hydrodynamic interactions: rpy (Rotne-Prager-Yamakawa) or local (self mobility only)", "FilamentSetHydro", FilamentHydros, (PetscEnum)f->hydro, (PetscEnum *)&f->hydro, NULL));
+  PetscCall(PetscOptionsEnum("-mobility_type", "Velocity backend: cpu, cuda (error if no GPU) or auto (GPU when present)", "", FilamentMobilityTypes, (PetscEnum)f->mobtype, (PetscEnum *)&f->mobtype, NULL));
+  PetscCall(PetscOptionsReal("-init_angle", "Direction of the initial straight filament, degrees from x", "", angle, &angle, NULL));
+  PetscCall(PetscOptionsReal("-init_perturb", "Amplitude A (units of L) of the perpendicular displacement A sin(k pi i/(N-1))", "", f->init_perturb, &f->init_perturb, NULL));
+  PetscCall(PetscOptionsInt("-init_perturb_mode", "Mode k (>= 1) of the initial perturbation", "", f->init_perturb_mode, &f->init_perturb_mode, NULL));
+  PetscCall(PetscOptionsBool("-paper_units", "Also print the parameters in the paper's units (L = 1.28, S = 2, eta = 10, d = 0.005)", "", f->paper_units, &f->paper_units, NULL));
+  PetscOptionsEnd();
+  f->init_angle = angle * PETSC_PI / 180.0;
+  f->setup      = PETSC_FALSE;
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode FilamentSetUp(Filament f)
+{
+  PetscInt  n;
+  PetscBool have;
+
+  PetscFunctionBeginUser;
+  if (f->setup) PetscFunctionReturn(0);
+  PetscCheck(f->N >= 3 && f->N <= 100000, f->comm, PETSC_ERR_ARG_OUTOFRANGE, "-N %" PetscInt_FMT ": the number of beads must be in [3, 100000]", f->N);
+  PetscCheck(f->dim == 2 || f->dim == 3, f->comm, PETSC_ERR_ARG_OUTOFRANGE, "-dim %" PetscInt_FMT ": must be 2 or 3", f->dim);
+  PetscCheck(f->mu > 0 && PetscIsNormalReal(f->mu), f->comm, PETSC_ERR_ARG_OUTOFRANGE, "-mu %g: the elastoviscous number must be a finite number > 0", (double)f->mu);
+  PetscCheck(f->sigma > 0 && PetscIsNormalReal(f->sigma), f->comm, PETSC_ERR_ARG_OUTOFRANGE, "-sigma %g: the frequency must be a finite number > 0", (double)f->sigma);
+  PetscCheck(f->K > 0 && PetscIsNormalReal(f->K), f->comm, PETSC_ERR_ARG_OUTOFRANGE, "-K %g: the stretching stiffness must be a finite number > 0", (double)f->K);
+  PetscCheck(f->d_over_a > 0 && f->d_over_a <= 4, f->comm, PETSC_ERR_ARG_OUTOFRANGE, "-d_over_a %g: must be in (0, 4]", (double)f->d_over_a);
+  PetscCheck(f->init_perturb_mode >= 1, f->comm, PETSC_ERR_ARG_OUTOFRANGE, "-init_perturb_mode %" PetscInt_FMT ": must be >= 1", f->init_perturb_mode);
+  PetscCheck(PetscIsNormalReal(f->init_perturb) || f->init_perturb == 0, f->comm, PETSC_ERR_ARG_OUTOFRANGE, "-init_perturb %g: must be finite", (double)f->init_perturb);
+  f->a   = 1.0 / (f->N - 1);
+  f->d   = f->d_over_a * f->a;
+  f->B   = 1.0 / f->mu;
+  f->H   = f->K * f->B / (f->d * f->d);
+  f->mu0 = 8.0 / (3.0 * f->d); /* 1/(3 pi eta d) with 8 pi eta = 1 */
+  n      = f->N * f->dim;
+  PetscCall(PetscFree(f->F));
+  PetscCall(PetscFree(f->dF));
+  PetscCall(PetscMalloc1(n, &f->F));
+  PetscCall(FilamentCUDAAvailable(&have));
+  f->use_cuda = PETSC_FALSE;
+  if (f->mobtype == FILAMENT_MOBILITY_CUDA) {
+    PetscCheck(have, f->comm, PETSC_ERR_SUP, "-mobility_type cuda: no usable CUDA device (or this build has no CUDA backend); use -mobility_type cpu or auto");
+    f->use_cuda = PETSC_TRUE;
+  } else if (f->mobtype == FILAMENT_MOBILITY_AUTO) f->use_cuda = have;
+  if (f->use_cuda) PetscCall(FilamentCUDASetUp(f));
+  f->setup = PETSC_TRUE;
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode FilamentView(Filament f, PetscViewer v)
+{
+  PetscFunctionBeginUser;
+  PetscCall(PetscViewerASCIIPrintf(v, "Filament: N = %" PetscInt_FMT ", dim = %" PetscInt_FMT ", mu = %g, sigma = %g (T = %g), K = %g, d/a = %g\n", f->N, f->dim, (double)f->mu, (double)f->sigma, (double)(2 * PETSC_PI / f->sigma), (double)f->K, (double)f->d_over_a));
+  PetscCall(PetscViewerASCIIPrintf(v, "  flow %s, hydrodynamics %s, velocity backend %s\n", FilamentFlows[f->flow], FilamentHydros[f->hydro], f->use_cuda ? "cuda (GPU)" : "cpu"));
+  if (f->paper_units) {
+    /* paper: L = 1.28, S = 2, eta = 10; B = 8 pi eta S L^4/mu, omega = sigma S, H = K B/d^2 with the paper's d */
+    const PetscReal L = 1.28, S = 2.0, eta = 10.0, dp = f->d_over_a * L / (f->N - 1);
+    const PetscReal B = 8 * PETSC_PI * eta * S * PetscPowReal(L, 4) / f->mu;
+    PetscCall(PetscViewerASCIIPrintf(v, "  paper units: L = %g, S = %g, eta = %g, d = %g, B = %g, H = %g, omega = %g, T = %g\n", (double)L, (double)S, (double)eta, (double)dp, (double)B, (double)(f->K * B / (dp * dp)), (double)(f->sigma * S), (double)(2 * PETSC_PI / (f->sigma * S))));
+  }
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode FilamentDestroy(Filament *fil)
+{
+  PetscFunctionBeginUser;
+  if (!*fil) PetscFunctionReturn(0);
+  if ((*fil)->cuda) PetscCall(FilamentCUDADestroy(*fil));
+  PetscCall(PetscFree((*fil)->F));
+  PetscCall(PetscFree((*fil)->dF));
+  PetscCall(PetscFree(*fil));
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode FilamentGetBeads(Filament f, PetscInt *N, PetscInt *dim)
+{
+  PetscFunctionBeginUser;
+  if (N) *N = f->N;
+  if (dim) *dim = f->dim;
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode FilamentGetStateSize(Filament f, PetscInt *n)
+{
+  PetscFunctionBeginUser;
+  *n = f->N * f->dim;
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode FilamentGetPeriod(Filament f, PetscReal *T)
+{
+  PetscFunctionBeginUser;
+  *T = 2 * PETSC_PI / f->sigma;
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode FilamentGetParameters(Filament f, PetscReal *mu, PetscReal *sigma, PetscReal *K, PetscReal *d_over_a)
+{
+  PetscFunctionBeginUser;
+  if (mu) *mu = f->mu;
+  if (sigma) *sigma = f->sigma;
+  if (K) *K = f->K;
+  if (d_over_a) *d_over_a = f->d_over_a;
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode FilamentGetGeometry(Filament f, PetscReal *a, PetscReal *d)
+{
+  PetscFunctionBeginUser;
+  if (a) *a = f->a;
+  if (d) *d = f->d;
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode FilamentGetFlow(Filament f, FilamentFlow *flow)
+{
+  PetscFunctionBeginUser;
+  *flow = f->flow;
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode FilamentGetHydro(Filament f, FilamentHydro *hydro)
+{
+  PetscFunctionBeginUser;
+  *hydro = f->hydro;
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode FilamentGetInitAngle(Filament f, PetscReal *angle)
+{
+  PetscFunctionBeginUser;
+  *angle = f->init_angle;
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode FilamentGetMobilityType(Filament f, FilamentMobilityType *t)
+{
+  PetscFunctionBeginUser;
+  *t = f->use_cuda ? FILAMENT_MOBILITY_CUDA : FILAMENT_MOBILITY_CPU;
+  PetscFunctionReturn(0);
+}
+
+/* ---------------------------------------------------------------- elasticity */
+
+static inline PetscReal Dot(PetscInt dim, const PetscReal *x, const PetscReal *y)
+{
+  PetscReal s = 0;
+  for (PetscInt c = 0; c < dim; c++) s += x[c] * y[c];
+  return s;
+}
+
+PetscErrorCode FilamentEnergy(Filament f, const PetscReal R[], PetscReal *Eb, PetscReal *Es)
+{
+  const PetscInt N = f->N, dim = f->dim;
+  PetscReal      eb = 0, es = 0, up[3] = {0, 0, 0}, u[3];
+
+  PetscFunctionBeginUser;
+  for (PetscInt i = 0; i < N - 1; i++) {
+    PetscReal b[3], l;
+    for (PetscInt c = 0; c < dim; c++) b[c] = R[(i + 1) * dim + c] - R[i * dim + c];
+    l = PetscSqrtReal(Dot(dim, b, b));
+    for (PetscInt c = 0; c < dim; c++) u[c] = b[c] / l;
+    es += (l - f->a) * (l - f->a);
+    if (i > 0) eb += 1 - Dot(dim, u, up);
+    for (PetscInt c = 0; c < dim; c++) up[c] = u[c];
+  }
+  if (Eb) *Eb = f->B / f->a * eb;
+  if (Es) *Es = f->H / (2 * f->a) * es;
+  PetscFunctionReturn(0);
+}
+
+/* Bond gradients g_i = dE/db_i; the forces are F_k = g_k - g_{k-1}. */
+PetscErrorCode FilamentForces(Filament f, const PetscReal R[], PetscReal F[])
+{
+  const PetscInt  N = f->N, dim = f->dim;
+  const PetscReal kb = f->B / f->a, ks = f->H / f->a;
+  PetscReal       up[3] = {0, 0, 0}, lp = 1, gp[3] = {0, 0, 0};
+
+  PetscFunctionBeginUser;
+  for (PetscInt k = 0; k < N * dim; k++) F[k] = 0;
+  for (PetscInt i = 0; i < N - 1; i++) {
+    PetscReal b[3], u[3], g[3], l, s;
+    for (PetscInt c = 0; c < dim; c++) b[c] = R[(i + 1) * dim + c] - R[i * dim + c];
+    l = PetscSqrtReal(Dot(dim, b, b));
+    for (PetscInt c = 0; c < dim; c++) {
+      u[c] = b[c] / l;
+      g[c] = ks * (l - f->a) * u[c];
+    }
+    if (i > 0) {
+      s = Dot(dim, u, up);
+      for (PetscInt c = 0; c < dim; c++) {
+        gp[c] += -kb * (u[c] - s * up[c]) / lp; /* bond i-1 */
+        g[c] += -kb * (up[c] - s * u[c]) / l;   /* bond i */
+      }
+    }
+    if (i > 0) /* bond i-1 complete: F_{i-1} += -g_{i-1}... via F_k = g_k - g_{k-1} */
+      for (PetscInt c = 0; c < dim; c++) {
+        F[i * dim + c] -= gp[c];
+        F[(i - 1) * dim + c] += gp[c];
+      }
+    for (PetscInt c = 0; c < dim; c++) {
+      gp[c] = g[c];
+      up[c] = u[c];
+    }
+    lp = l;
+  }
+  for (PetscInt c = 0; c < dim; c++) {
+    F[(N - 1) * dim + c] -= gp[c];
+    F[(N - 2) * dim + c] += gp[c];
+  }
+  PetscFunctionReturn(0);
+}
+
+/* Add the dim x dim block X (row-major) at block (bi, bj) of the n x n row-major matrix A, times s. */
+static inline void AddBlock(PetscInt n, PetscInt dim, PetscReal *A, PetscInt bi, PetscInt bj, PetscReal s, const PetscReal X[9])
+{
+  for (PetscInt r = 0; r < dim; r++)
+    for (PetscInt c = 0; c < dim; c++) A[(bi * dim + r) * n + bj * dim + c] += s * X[r * 3 + c];
+}
+
+/* Bond-space Hessian block Y placed in bead space: b_i = R_{i+1} - R_i, so d2E/dR2 = D^T Hb D. */
+static inline void AddBondBlock(PetscInt n, PetscInt dim, PetscReal *A, PetscInt i, PetscInt j, PetscReal s, const PetscReal Y[9])
+{
+  AddBlock(n, dim, A, i + 1, j + 1, s, Y);
+  AddBlock(n, dim, A, i + 1, j, -s, Y);
+  AddBlock(n, dim, A, i, j + 1, -s, Y);
+  AddBlock(n, dim, A, i, j, s, Y);
+}
+
+/* dF/dR = -Hess(H), analytic. For the pair (p = b_{i-1}, q = b_i), with P_u = I - u u^T, t = P_u w, s = u.w:
+   d2E/dp2 = kb/lp^2 (u t^T + t u^T + s P_u), d2E/dpdq = -kb/(lp lq) P_u P_w; stretching: ks (u u^T + (l-a)/l P_u). */
+PetscErrorCode FilamentForceJacobian(Filament f, const PetscReal R[], PetscReal dF[])
+{
+  const PetscInt  N = f->N, dim = f->dim, n = N * dim;
+  const PetscReal kb = f->B / f->a, ks = f->H / f->a;
+  PetscReal      *u, *l;
+
+  PetscFunctionBeginUser;
+  PetscCall(PetscMalloc2((N - 1) * 3, &u, N - 1, &l));
+  PetscCall(PetscArrayzero(dF, n * n));
+  for (PetscInt i = 0; i < N - 1; i++) {
+    PetscReal b[3] = {0, 0, 0};
+    for (PetscInt c = 0; c < dim; c++) b[c] = R[(i + 1) * dim + c] - R[i * dim + c];
+    l[i] = PetscSqrtReal(Dot(dim, b, b));
+    for (PetscInt c = 0; c < 3; c++) u[3 * i + c] = b[c] / l[i];
+  }
+  for (PetscInt i = 0; i < N - 1; i++) { /* stretching */
+    const PetscReal *ui = &u[3 * i], fac = (l[i] - f->a) / l[i];
+    PetscReal        Y[9];
+    for (PetscInt r = 0; r < 3; r++)
+      for (PetscInt c = 0; c < 3; c++) Y[r * 3 + c] = ks * (ui[r] * ui[c] + fac * ((r == c) - ui[r] * ui[c]));
+    AddBondBlock(n, dim, dF, i, i, -1.0, Y);
+  }
+  for (PetscInt i = 1; i < N - 1; i++) { /* bending pair (i-1, i) */
+    const PetscReal *up = &u[3 * (i - 1)], *uq = &u[3 * i];
+    const PetscReal  lp = l[i - 1], lq = l[i], s = Dot(3, up, uq);
+    PetscReal        Pp[9], Pq[9], tp[3], tq[3], Ypp[9], Yqq[9], Ypq[9], Yqp[9];
+    for (PetscInt r = 0; r < 3; r++) {
+      for (PetscInt c = 0; c < 3; c++) {
+        Pp[r * 3 + c] = (r == c) - up[r] * up[c];
+        Pq[r * 3 + c] = (r == c) - uq[r] * uq[c];
+      }
+    }
+    for (PetscInt r = 0; r < 3; r++) {
+      tp[r] = uq[r] - s * up[r];
+      tq[r] = up[r] - s * uq[r];
+    }
+    for (PetscInt r = 0; r < 3; r++)
+      for (PetscInt c = 0; c < 3; c++) {
+        PetscReal pq = 0;
+        for (PetscInt k = 0; k < 3; k++) pq += Pp[r * 3 + k] * Pq[k * 3 + c];
+        Ypp[r * 3 + c] = kb / (lp * lp) * (up[r] * tp[c] + tp[r] * up[c] + s * Pp[r * 3 + c]);
+        Yqq[r * 3 + c] = kb / (lq * lq) * (uq[r] * tq[c] + tq[r] * uq[c] + s * Pq[r * 3 + c]);
+        Ypq[r * 3 + c] = -kb / (lp * lq) * pq;
+      }
+    for (PetscInt r = 0; r < 3; r++)
+      for (PetscInt c = 0; c < 3; c++) Yqp[r * 3 + c] = Ypq[c * 3 + r];
+    AddBondBlock(n, dim, dF, i - 1, i - 1, -1.0, Ypp);
+    AddBondBlock(n, dim, dF, i, i, -1.0, Yqq);
+    AddBondBlock(n, dim, dF, i - 1, i, -1.0, Ypq);
+    AddBondBlock(n, dim, dF, i, i - 1, -1.0, Yqp);
+  }
+  PetscCall(PetscFree2(u, l));
+  PetscFunctionReturn(0);
+}
+
+/* ---------------------------------------------------------------- mobility */
+
+/* RPY pair tensor M = A I + C r r^T (8 pi eta = 1) and the radial derivatives A', C' used by the Jacobian.
+   Overlap branch (R < d) from Rotne-Prager-Yamakawa keeps M positive definite for compressed chains. */
+static inline void RPYCoefficients(PetscReal R, PetscReal d, PetscReal mu0, PetscReal *A, PetscReal *C, PetscReal *dA, PetscReal *dC)
+{
+  if (R >= d) {
+    const PetscReal iR = 1 / R, iR2 = iR * iR, d2 = d * d;
+    *A  = iR + d2 * iR2 * iR / 6;
+    *C  = iR2 * iR - 0.5 * d2 * iR2 * iR2 * iR;
+    *dA = -iR2 - 0.5 * d2 * iR2 * iR2;
+    *dC = -3 * iR2 * iR2 + 2.5 * d2 * iR2 * iR2 * iR2;
+  } else if (R > 0) {
+    *A  = mu0 * (1 - 9 * R / (16 * d));
+    *C  = mu0 * 3 / (16 * d * R);
+    *dA = -mu0 * 9 / (16 * d);
+    *dC = -mu0 * 3 / (16 * d * R * R);
+  } else {
+    *A  = mu0;
+    *C  = 0;
+    *dA = 0;
+    *dC = 0;
+  }
+}
+
+/* U = M F; each pair is visited once and applied both ways (M_ij = M_ji), halving the work. */
+PetscErrorCode FilamentMobilityApply(Filament f, const PetscReal R[], const PetscReal F[], PetscReal U[])
+{
+  const PetscInt N = f->N, dim = f->dim;
+
+  PetscFunctionBeginUser;
+  for (PetscInt k = 0; k < N * dim; k++) U[k] = f->mu0 * F[k];
+  if (f->hydro == FILAMENT_HYDRO_LOCAL) PetscFunctionReturn(0);
+  for (PetscInt i = 0; i < N; i++) {
+    const PetscReal *Ri = &R[i * dim], *Fi = &F[i * dim];
+    PetscReal        Ui[3] = {0, 0, 0};
+    for (PetscInt j = i + 1; j < N; j++) {
+      const PetscReal *Rj = &R[j * dim], *Fj = &F[j * dim];
+      PetscReal        r[3] = {0, 0, 0}, A, C, dA, dC, R2, rFj, rFi;
+      for (PetscInt c = 0; c < dim; c++) r[c] = Ri[c] - Rj[c];
+      R2 = Dot(dim, r, r);
+      RPYCoefficients(PetscSqrtReal(R2), f->d, f->mu0, &A, &C, &dA, &dC);
+      rFj = Dot(dim, r, Fj);
+      rFi = Dot(dim, r, Fi);
+      for (PetscInt c = 0; c < dim; c++) {
+        Ui[c] += A * Fj[c] + C * rFj * r[c];
+        U[j * dim + c] += A * Fi[c] + C * rFi * r[c];
+      }
+    }
+    for (PetscInt c = 0; c < dim; c++) U[i * dim + c] += Ui[c];
+  }
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode FilamentMobilityMatrix(Filament f, const PetscReal R[], PetscReal M[])
+{
+  const PetscInt N = f->N, dim = f->dim, n = N * dim;
+
+  PetscFunctionBeginUser;
+  PetscCall(PetscArrayzero(M, n * n));
+  for (PetscInt i = 0; i < N; i++) {
+    for (PetscInt c = 0; c < dim; c++) M[(i * dim + c) * n + i * dim + c] = f->mu0;
+    if (f->hydro == FILAMENT_HYDRO_LOCAL) continue;
+    for (PetscInt j = 0; j < N; j++) {
+      PetscReal r[3] = {0, 0, 0}, A, C, dA, dC;
+      if (j == i) continue;
+      for (PetscInt c = 0; c < dim; c++) r[c] = R[i * dim + c] - R[j * dim + c];
+      RPYCoefficients(PetscSqrtReal(Dot(dim, r, r)), f->d, f->mu0, &A, &C, &dA, &dC);
+      for (PetscInt a = 0; a < dim; a++)
+        for (PetscInt b = 0; b < dim; b++) M[(i * dim + a) * n + j * dim + b] = A * (a == b) + C * r[a] * r[b];
+    }
+  }
+  PetscFunctionReturn(0);
+}
+
+/* ---------------------------------------------------------------- flow */
+
+PetscErrorCode FilamentFlowGradient(Filament f, PetscReal t, PetscReal G[9])
+{
+  PetscFunctionBeginUser;
+  for (PetscInt k = 0; k < 9; k++) G[k] = 0;
+  switch (f->flow) {
+  case FILAMENT_FLOW_PERIODIC:
+    G[1] = PetscSinReal(f->sigma * t); /* u_x = sin(sigma t) y */
+    break;
+  case FILAMENT_FLOW_STEADY:
+    G[1] = 1;
+    break;
+  case FILAMENT_FLOW_EXTENSION: /* compression along x, extension along y: e(-x, y) */
+    G[0] = -1;
+    G[4] = 1;
+    break;
+  case FILAMENT_FLOW_NONE:
+    break;
+  }
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode FilamentFlowGradientRate(Filament f, PetscReal t, PetscReal dG[9])
+{
+  PetscFunctionBeginUser;
+  for (PetscInt k = 0; k < 9; k++) dG[k] = 0;
+  if (f->flow == FILAMENT_FLOW_PERIODIC) dG[1] = f->sigma * PetscCosReal(f->sigma * t);
+  PetscFunctionReturn(0);
+}
+
+/* ---------------------------------------------------------------- velocity */
+
+static PetscErrorCode FilamentVelocityCPU(Filament f, PetscReal t, const PetscReal R[], PetscReal V[])
+{
+  const PetscInt N = f->N, dim = f->dim;
+  PetscReal      G[9];
+
+  PetscFunctionBeginUser;
+  PetscCall(FilamentForces(f, R, f->F));
+  PetscCall(FilamentMobilityApply(f, R, f->F, V));
+  PetscCall(FilamentFlowGradient(f, t, G));
+  for (PetscInt i = 0; i < N; i++)
+    for (PetscInt a = 0; a < dim; a++)
+      for (PetscInt b = 0; b < dim; b++) V[i * dim + a] += G[a * 3 + b] * R[i * dim + b];
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode FilamentVelocityBatch(Filament f, PetscInt nb, PetscReal t, const PetscReal R[], PetscReal V[])
+{
+  const PetscInt n = f->N * f->dim;
+
+  PetscFunctionBeginUser;
+  if (f->use_cuda) PetscCall(FilamentCUDAVelocityBatch(f, nb, t, R, V));
+  else
+    for (PetscInt b = 0; b < nb; b++) PetscCall(FilamentVelocityCPU(f, t, &R[b * n], &V[b * n]));
+  f->nvel += nb;
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode FilamentVelocity(Filament f, PetscReal t, const PetscReal R[], PetscReal V[])
+{
+  PetscFunctionBeginUser;
+  PetscCall(FilamentVelocityBatch(f, 1, t, R, V));
+  PetscFunctionReturn(0);
+}
+
+/* J = dV/dR = M dF/dR + (dM/dR) F + G. The second term: for the pair (i, j), d(M(r) F_j)/dr with r = R_i - R_j is
+   Q = A' F rhat^T + C' (r.F) r rhat^T + C (r F^T + (r.F) I); it enters J_ii (+Q) and J_ij (-Q). */
+PetscErrorCode FilamentVelocityJacobian(Filament f, PetscReal t, const PetscReal R[], PetscReal J[])
+{
+  const PetscInt N = f->N, dim = f->dim, n = N * dim;
+  PetscReal      G[9], *M, *F = f->F;
+
+  PetscFunctionBeginUser;
+  if (!f->dF) PetscCall(PetscMalloc1(n * n, &f->dF));
+  PetscCall(FilamentForces(f, R, F));
+  PetscCall(FilamentForceJacobian(f, R, f->dF));
+  PetscCall(PetscMalloc1(dim * n, &M));
+  PetscCall(PetscArrayzero(J, n * n));
+  /* M dF/dR: dF/dR is banded (bead j couples to j-2..j+2), so row block i costs O(N) */
+  for (PetscInt i = 0; i < N; i++) {
+    /* row block i of M */
+    PetscCall(PetscArrayzero(M, dim * n));
+    for (PetscInt j = 0; j < N; j++) {
+      PetscReal r[3] = {0, 0, 0}, A, C, dA, dC;
+      if (j == i) {
+        for (PetscInt a = 0; a < dim; a++) M[a * n + j * dim + a] = f->mu0;
+        continue;
+      }
+      if (f->hydro == FILAMENT_HYDRO_LOCAL) continue;
+      for (PetscInt c = 0; c < dim; c++) r[c] = R[i * dim + c] - R[j * dim + c];
+      RPYCoefficients(PetscSqrtReal(Dot(dim, r, r)), f->d, f->mu0, &A, &C, &dA, &dC);
+      for (PetscInt a = 0; a < dim; a++)
+        for (PetscInt b = 0; b < dim; b++) M[a * n + j * dim + b] = A * (a == b) + C * r[a] * r[b];
+    }
+    for (PetscInt k = 0; k < N; k++) {
+      const PetscInt j0 = PetscMax(0, k - 2), j1 = PetscMin(N - 1, k + 2);
+      for (PetscInt a = 0; a < dim; a++)
+        for (PetscInt b = 0; b < dim; b++) {
+          PetscReal s = 0;
+          for (PetscInt j = j0; j <= j1; j++)
+            for (PetscInt c = 0; c < dim; c++) s += M[a * n + j * dim + c] * f->dF[(j * dim + c) * n + k * dim + b];
+          J[(i * dim + a) * n + k * dim + b] = s;
+        }
+    }
+  }
+  PetscCall(PetscFree(M));
+  if (f->hydro == FILAMENT_HYDRO_RPY) {
+    for (PetscInt i = 0; i < N; i++)
+      for (PetscInt j = 0; j < N; j++) {
+        PetscReal r[3] = {0, 0, 0}, Rn, A, C, dA, dC, rF, Q[9];
+        if (j == i) continue;
+        for (PetscInt c = 0; c < dim; c++) r[c] = R[i * dim + c] - R[j * dim + c];
+        Rn = PetscSqrtReal(Dot(dim, r, r));
+        if (Rn == 0) continue;
+        RPYCoefficients(Rn, f->d, f->mu0, &A, &C, &dA, &dC);
+        rF = Dot(dim, r, &F[j * dim]);
+        for (PetscInt a = 0; a < dim; a++)
+          for (PetscInt b = 0; b < dim; b++) {
+            Q[a * 3 + b] = dA * F[j * dim + a] * r[b] / Rn + dC * rF * r[a] * r[b] / Rn + C * (r[a] * F[j * dim + b] + rF * (a == b));
+            J[(i * dim + a) * n + i * dim + b] += Q[a * 3 + b];
+            J[(i * dim + a) * n + j * dim + b] -= Q[a * 3 + b];
+          }
+      }
+  }
+  PetscCall(FilamentFlowGradient(f, t, G));
+  for (PetscInt i = 0; i < N; i++)
+    for (PetscInt a = 0; a < dim; a++)
+      for (PetscInt b = 0; b < dim; b++) J[(i * dim + a) * n + i * dim + b] += G[a * 3 + b];
+  PetscFunctionReturn(0);
+}
+
+/* ---------------------------------------------------------------- observables */
+
+/* kappa_i = (2/a) tan(theta_i/2), theta_i the signed turning angle between bonds i-1 and i (sign of z of u_{i-1} x u_i). */
+PetscErrorCode FilamentCurvature(Filament f, const PetscReal R[], PetscReal kappa[])
+{
+  const PetscInt N = f->N, dim = f->dim;
+
+  PetscFunctionBeginUser;
+  for (PetscInt i = 1; i < N - 1; i++) {
+    PetscReal p[3] = {0, 0, 0}, q[3] = {0, 0, 0}, cz, cr[3], dot, th;
+    for (PetscInt c = 0; c < dim; c++) {
+      p[c] = R[i * dim + c] - R[(i - 1) * dim + c];
+      q[c] = R[(i + 1) * dim + c] - R[i * dim + c];
+    }
+    cr[0] = p[1] * q[2] - p[2] * q[1];
+    cr[1] = p[2] * q[0] - p[0] * q[2];
+    cr[2] = p[0] * q[1] - p[1] * q[0];
+    dot   = Dot(3, p, q);
+    cz    = dim == 2 ? cr[2] : PetscSqrtReal(Dot(3, cr, cr)) * (cr[2] < 0 ? -1 : 1);
+    th    = PetscAtan2Real(cz, dot);
+    kappa[i - 1] = 2 / f->a * PetscTanReal(th / 2);
+  }
+  PetscFunctionReturn(0);
+}
+
+/* Inverse map: bead 0 at the origin, bond 0 along -init_angle, bond lengths a, theta_i = 2 atan(a kappa_i/2). Planar. */
+PetscErrorCode FilamentFromCurvature(Filament f, const PetscReal kappa[], PetscReal R[])
+{
+  const PetscInt N = f->N, dim = f->dim;
+  PetscReal      phi = f->init_angle;
+
+  PetscFunctionBeginUser;
+  PetscCall(PetscArrayzero(R, N * dim));
+  for (PetscInt i = 0; i < N - 1; i++) {
+    if (i > 0) phi += 2 * PetscAtanReal(f->a * kappa[i - 1] / 2);
+    R[(i + 1) * dim + 0] = R[i * dim + 0] + f->a * PetscCosReal(phi);
+    R[(i + 1) * dim + 1] = R[i * dim + 1] + f->a * PetscSinReal(phi);
+  }
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode FilamentBondStrain(Filament f, const PetscReal R[], PetscReal *maxstrain)
+{
+  const PetscInt dim = f->dim;
+  PetscReal      m   = 0;
+
+  PetscFunctionBeginUser;
+  for (PetscInt i = 0; i < f->N - 1; i++) {
+    PetscReal b[3] = {0, 0, 0};
+    for (PetscInt c = 0; c < dim; c++) b[c] = R[(i + 1) * dim + c] - R[i * dim + c];
+    m = PetscMax(m, PetscAbsReal(PetscSqrtReal(Dot(dim, b, b)) / f->a - 1));
+  }
+  *maxstrain = m;
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode FilamentMinDistance(Filament f, const PetscReal R[], PetscReal *dmin)
+{
+  const PetscInt dim = f->dim;
+  PetscReal      m   = PETSC_MAX_REAL;
+
+  PetscFunctionBeginUser;
+  for (PetscInt i = 0; i < f->N; i++)
+    for (PetscInt j = i + 2; j < f->N; j++) {
+      PetscReal r[3] = {0, 0, 0};
+      for (PetscInt c = 0; c < dim; c++) r[c] = R[i * dim + c] - R[j * dim + c];
+      m = PetscMin(m, Dot(dim, r, r));
+    }
+  *dmin = f->N > 2 ? PetscSqrtReal(m) / f->d : 0;
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode FilamentOrientation(Filament f, const PetscReal R[], PetscReal *angle)
+{
+  const PetscInt dim = f->dim, e = (f->N - 1) * dim;
+
+  PetscFunctionBeginUser;
+  *angle = PetscAtan2Real(R[e + 1] - R[1], R[e] - R[0]);
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode FilamentInitialState(Filament f, PetscReal R[])
+{
+  const PetscInt  N = f->N, dim = f->dim;
+  const PetscReal ex = PetscCosReal(f->init_angle), ey = PetscSinReal(f->init_angle);
+
+  PetscFunctionBeginUser;
+  PetscCall(PetscArrayzero(R, N * dim));
+  for (PetscInt i = 0; i < N; i++) {
+    const PetscReal s = i * f->a, w = f->init_perturb * PetscSinReal(f->init_perturb_mode * PETSC_PI * i / (N - 1));
+    R[i * dim + 0] = s * ex - w * ey;
+    R[i * dim + 1] = s * ey + w * ex;
+  }
+  PetscFunctionReturn(0);
+}

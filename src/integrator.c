@@ -1,0 +1,493 @@
+/* Integrator: PETSc TS on the autonomous system (R, tau)' = (V(tau, R), 1) with the exact dense Jacobian.
+   Two TS share the -integ_ options: "ts" adapts its steps and records them, "frozen" replays the recorded
+   sequence with TSADAPTNONE, so that for a Rosenbrock method the map R0 -> R1 is a smooth function of R0.
+   Also registers the paper's Cash-Karp 5(4) tableau as TSRK type "ck5". */
+#include <integrator.h>
+#include <private/filamentimpl.h>
+
+struct _p_Integrator {
+  Filament        fil;
+  TS              ts, frozen;
+  Vec             X;
+  Mat             J, Jf;
+  PetscInt        n;                /* filament state size; the TS state has n + 1 entries */
+  PetscReal       dt0;              /* first step of every integration (relative to the interval) */
+  PetscReal      *tsteps;           /* recorded accepted times */
+  PetscInt        nsteps, maxsteps; /* recorded count, capacity */
+  PetscReal       t0, t1;           /* interval of the recording */
+  PetscBool       setup, monitor;
+  PetscReal      *Jwork;
+  IntegratorStats stats;
+  PetscLogEvent   ev_rhs, ev_jac;
+};
+
+static PetscBool IntegratorRegistered = PETSC_FALSE;
+
+/* Cash & Karp (1990) embedded 5(4) pair, the integrator of the paper and its public code. */
+PetscErrorCode IntegratorRegisterAll(void)
+{
+  const PetscReal A[36] = {0, 0, 0, 0, 0, 0, 1.0 / 5, 0, 0, 0, 0, 0, 3.0 / 40, 9.0 / 40, 0, 0, 0, 0, 3.0 / 10, -9.0 / 10, 6.0 / 5, 0, 0, 0, -11.0 / 54, 5.0 / 2, -70.0 / 27, 35.0 / 27, 0, 0, 1631.0 / 55296, 175.0 / 512, 575.0 / 13824, 44275.0 / 110592, 253.0 / 4096, 0};
+  const PetscReal b[6]  = {37.0 / 378, 0, 250.0 / 621, 125.0 / 594, 0, 512.0 / 1771};
+  const PetscReal c[6]  = {0, 1.0 / 5, 3.0 / 10, 3.0 / 5, 1, 7.0 / 8};
+  const PetscReal be[6] = {2825.0 / 27648, 0, 18575.0 / 48384, 13525.0 / 55296, 277.0 / 14336, 1.0 / 4};
+
+  PetscFunctionBeginUser;
+  if (IntegratorRegistered) PetscFunctionReturn(0);
+  PetscCall(TSRKRegister("ck5", 5, 6, A, b, c, be, 0, NULL));
+  IntegratorRegistered = PETSC_TRUE;
+  PetscFunctionReturn(0);
+}
+
+static PetscErrorCode RHSFunction(TS ts, PetscReal t, Vec X, Vec Y, void *ctx)
+{
+  Integrator         in = (Integrator)ctx;
+  const PetscScalar *x;
+  PetscScalar       *y;
+
+  PetscFunctionBeginUser;
+  PetscCall(PetscLogEventBegin(in->ev_rhs, 0, 0, 0, 0));
+  PetscCall(VecGetArrayRead(X, &x));
+  PetscCall(VecGetArrayWrite(Y, &y));
+  PetscCall(FilamentVelocity(in->fil, x[in->n], x, y));
+  y[in->n] = 1;
+  PetscCall(VecRestoreArrayWrite(Y, &y));
+  PetscCall(VecRestoreArrayRead(X, &x));
+  in->stats.rhs++;
+  PetscCall(PetscLogEventEnd(in->ev_rhs, 0, 0, 0, 0));
+  PetscFunctionReturn(0);
+}
+
+/* Dense J = dV/dR of the autonomous system into the column-major P: a P + b J. */
+static PetscErrorCode FillJacobian(Integrator in, Vec X, PetscReal a, PetscReal b, Mat P)
+{
+  const PetscInt     n = in->n, N = in->fil->N, dim = in->fil->dim, lda = n + 1;
+  const PetscScalar *x;
+  PetscScalar       *p;
+  PetscReal          dG[9];
+
+  PetscFunctionBeginUser;
+  PetscCall(PetscLogEventBegin(in->ev_jac, 0, 0, 0, 0));
+  PetscCall(VecGetArrayRead(X, &x));
+  PetscCall(FilamentVelocityJacobian(in->fil, x[n], x, in->Jwork));
+  PetscCall(FilamentFlowGradientRate(in->fil, x[n], dG));
+  PetscCall(MatDenseGetArrayWrite(P, &p)); /* column-major, leading dimension n + 1 */
+  for (PetscInt i = 0; i < n; i++)
+    for (PetscInt k = 0; k < n; k++) p[k * lda + i] = b * in->Jwork[i * n + k];
+  for (PetscInt i = 0; i < N; i++) /* dV/dtau = (dG/dt) R */
+    for (PetscInt r = 0; r < dim; r++) {
+      PetscReal s = 0;
+      for (PetscInt c = 0; c < dim; c++) s += dG[r * 3 + c] * x[i * dim + c];
+      p[n * lda + i * dim + r] = b * s;
+    }
+  for (PetscInt k = 0; k <= n; k++) p[k * lda + n] = 0;
+  for (PetscInt k = 0; k <= n; k++) p[k * lda + k] += a;
+  PetscCall(MatDenseRestoreArrayWrite(P, &p));
+  PetscCall(VecRestoreArrayRead(X, &x));
+  PetscCall(MatAssemblyBegin(P, MAT_FINAL_ASSEMBLY));
+  PetscCall(MatAssemblyEnd(P, MAT_FINAL_ASSEMBLY));
+  in->stats.jac++;
+  PetscCall(PetscLogEventEnd(in->ev_jac, 0, 0, 0, 0));
+  PetscFunctionReturn(0);
+}
+
+static PetscErrorCode RHSJacobian(TS ts, PetscReal t, Vec X, Mat A, Mat P, void *ctx)
+{
+  PetscFunctionBeginUser;
+  PetscCall(FillJacobian((Integrator)ctx, X, 0, 1, P));
+  PetscFunctionReturn(0);
+}
+
+/* Implicit form Xdot - V(X) = 0: TSROSW and TSARKIMEX treat an RHS function explicitly, so the stiff filament
+   must be given to them (and to every implicit type, for uniformity) as an IFunction. */
+static PetscErrorCode IFunction(TS ts, PetscReal t, Vec X, Vec Xdot, Vec F, void *ctx)
+{
+  PetscFunctionBeginUser;
+  PetscCall(RHSFunction(ts, t, X, F, ctx));
+  PetscCall(VecAYPX(F, -1.0, Xdot));
+  PetscFunctionReturn(0);
+}
+
+static PetscErrorCode IJacobian(TS ts, PetscReal t, Vec X, Vec Xdot, PetscReal shift, Mat A, Mat P, void *ctx)
+{
+  PetscFunctionBeginUser;
+  PetscCall(FillJacobian((Integrator)ctx, X, shift, -1, P));
+  PetscFunctionReturn(0);
+}
+
+/* Explicit types get the RHS form, all others the implicit form. */
+static PetscErrorCode AttachProblem(Integrator in, TS ts)
+{
+  TSType    type;
+  PetscBool expl;
+  Mat       J = ts == in->ts ? in->J : in->Jf;
+
+  PetscFunctionBeginUser;
+  PetscCall(TSGetType(ts, &type));
+  PetscCall(PetscStrInList(type, "rk,euler,ssp,mprk", ',', &expl));
+  if (expl) {
+    PetscCall(TSSetRHSFunction(ts, NULL, RHSFunction, in));
+    PetscCall(TSSetRHSJacobian(ts, J, J, RHSJacobian, in));
+  } else {
+    PetscCall(TSSetIFunction(ts, NULL, IFunction, in));
+    PetscCall(TSSetIJacobian(ts, J, J, IJacobian, in));
+  }
+  PetscFunctionReturn(0);
+}
+
+/* Records accepted step times; also checks that the state stays finite so that no NaN ever reaches a file. */
+static PetscErrorCode RecordStep(TS ts)
+{
+  Integrator         in;
+  PetscReal          t;
+  Vec                X;
+  PetscReal          nrm;
+
+  PetscFunctionBeginUser;
+  PetscCall(TSGetApplicationContext(ts, &in));
+  PetscCall(TSGetTime(ts, &t));
+  PetscCall(TSGetSolution(ts, &X));
+  PetscCall(VecNorm(X, NORM_INFINITY, &nrm));
+  if (PetscIsInfOrNanReal(nrm)) {
+    PetscCall(TSSetConvergedReason(ts, TS_DIVERGED_NONLINEAR_SOLVE));
+    PetscFunctionReturn(0);
+  }
+  if (ts != in->ts) PetscFunctionReturn(0);
+  if (in->nsteps == in->maxsteps) {
+    PetscReal *tmp;
+    in->maxsteps = PetscMax(2 * in->maxsteps, 1024);
+    PetscCall(PetscMalloc1(in->maxsteps, &tmp));
+    if (in->nsteps) PetscCall(PetscArraycpy(tmp, in->tsteps, in->nsteps));
+    PetscCall(PetscFree(in->tsteps));
+    in->tsteps = tmp;
+  }
+  in->tsteps[in->nsteps++] = t;
+  PetscFunctionReturn(0);
+}
+
+static PetscErrorCode MonitorStep(TS ts, PetscInt step, PetscReal t, Vec X, void *ctx)
+{
+  Integrator         in = (Integrator)ctx;
+  const PetscScalar *x;
+  PetscReal          strain, dmin, eb, es, dt;
+
+  PetscFunctionBeginUser;
+  PetscCall(TSGetTimeStep(ts, &dt));
+  PetscCall(VecGetArrayRead(X, &x));
+  PetscCall(FilamentBondStrain(in->fil, x, &strain));
+  PetscCall(FilamentMinDistance(in->fil, x, &dmin));
+  PetscCall(FilamentEnergy(in->fil, x, &eb, &es));
+  PetscCall(VecRestoreArrayRead(X, &x));
+  PetscCall(PetscPrintf(PETSC_COMM_SELF, "  integ step %5" PetscInt_FMT " t %.6e dt %.3e  max bond strain %.3e  min distance/d %.3f  E_bend %.6e E_stretch %.3e\n", step, (double)t, (double)dt, (double)strain, (double)dmin, (double)eb, (double)es));
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode IntegratorCreate(Filament fil, Integrator *integ)
+{
+  Integrator in;
+
+  PetscFunctionBeginUser;
+  PetscCall(IntegratorRegisterAll());
+  PetscCall(PetscCalloc1(1, &in));
+  in->fil = fil;
+  in->dt0 = 1e-6;
+  PetscCall(PetscLogEventRegister("FilRHS", TS_CLASSID, &in->ev_rhs));
+  PetscCall(PetscLogEventRegister("FilJacobian", TS_CLASSID, &in->ev_jac));
+  PetscCall(TSCreate(PETSC_COMM_SELF, &in->ts));
+  PetscCall(TSCreate(PETSC_COMM_SELF, &in->frozen));
+  *integ = in;
+  PetscFunctionReturn(0);
+}
+
+/* Defaults: 4th-order L-stable Rosenbrock (TSROSW 4l) with the exact Jacobian and a dense LU, chosen by the
+   work-precision measurement in bench/RESULTS.md. The command line overrides all of it. */
+static PetscErrorCode ConfigureTS(Integrator in, TS ts)
+{
+  SNES snes;
+  KSP  ksp;
+  PC   pc;
+
+  PetscFunctionBeginUser;
+  PetscCall(TSSetOptionsPrefix(ts, "integ_"));
+  PetscCall(TSSetApplicationContext(ts, in));
+  PetscCall(TSSetProblemType(ts, TS_NONLINEAR));
+  PetscCall(TSSetType(ts, TSROSW));
+  PetscCall(TSRosWSetType(ts, TSROSW4L));
+  PetscCall(TSSetTolerances(ts, 1e-10, NULL, 1e-8, NULL));
+  PetscCall(TSSetMaxSteps(ts, 2000000));
+  PetscCall(TSSetExactFinalTime(ts, TS_EXACTFINALTIME_MATCHSTEP));
+  PetscCall(TSGetSNES(ts, &snes));
+  PetscCall(SNESGetKSP(snes, &ksp));
+  PetscCall(KSPSetType(ksp, KSPPREONLY));
+  PetscCall(KSPGetPC(ksp, &pc));
+  PetscCall(PCSetType(pc, PCLU));
+  PetscCall(TSSetPostStep(ts, RecordStep));
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode IntegratorSetFromOptions(Integrator in)
+{
+  TSAdapt adapt;
+
+  PetscFunctionBeginUser;
+  PetscCall(FilamentSetUp(in->fil));
+  PetscCall(FilamentGetStateSize(in->fil, &in->n));
+  PetscCall(VecDestroy(&in->X));
+  PetscCall(MatDestroy(&in->J));
+  PetscCall(MatDestroy(&in->Jf));
+  PetscCall(PetscFree(in->Jwork));
+  PetscCall(VecCreateSeq(PETSC_COMM_SELF, in->n + 1, &in->X));
+  PetscCall(MatCreateSeqDense(PETSC_COMM_SELF, in->n + 1, in->n + 1, NULL, &in->J));
+  PetscCall(MatCreateSeqDense(PETSC_COMM_SELF, in->n + 1, in->n + 1, NULL, &in->Jf));
+  PetscCall(PetscMalloc1(in->n * in->n, &in->Jwork));
+  PetscOptionsBegin(PETSC_COMM_SELF, "integ_", "Time integration of the filament", "Integrator");
+  PetscCall(PetscOptionsReal("-dt0", "First step of every integration, in units of 1/S (> 0)", "", in->dt0, &in->dt0, NULL));
+  PetscCall(PetscOptionsBool("-monitor", "Print bond strain, minimum distance, energies and step size at every step", "", in->monitor, &in->monitor, NULL));
+  PetscOptionsEnd();
+  PetscCheck(in->dt0 > 0 && PetscIsNormalReal(in->dt0), PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-integ_dt0 %g: must be a finite number > 0", (double)in->dt0);
+  PetscCall(ConfigureTS(in, in->ts));
+  PetscCall(ConfigureTS(in, in->frozen));
+  PetscCall(TSSetFromOptions(in->ts));
+  PetscCall(TSSetFromOptions(in->frozen));
+  PetscCall(AttachProblem(in, in->ts));
+  PetscCall(AttachProblem(in, in->frozen));
+  PetscCall(TSGetAdapt(in->frozen, &adapt));
+  PetscCall(TSAdaptSetType(adapt, TSADAPTNONE));
+  if (in->monitor) PetscCall(TSMonitorSet(in->ts, MonitorStep, in, NULL));
+  {
+    PetscReal rtol, atol;
+    PetscCall(IntegratorGetTolerances(in, &rtol, &atol));
+    PetscCheck(rtol >= 0 && atol >= 0 && rtol + atol > 0, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-integ_ts_rtol %g -integ_ts_atol %g: tolerances must be >= 0 and not both zero", (double)rtol, (double)atol);
+  }
+  in->setup = PETSC_TRUE;
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode IntegratorSetUp(Integrator in)
+{
+  PetscFunctionBeginUser;
+  if (!in->setup) PetscCall(IntegratorSetFromOptions(in));
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode IntegratorGetTolerances(Integrator in, PetscReal *rtol, PetscReal *atol)
+{
+  PetscReal a, r;
+
+  PetscFunctionBeginUser;
+  PetscCall(TSGetTolerances(in->ts, &a, NULL, &r, NULL));
+  if (rtol) *rtol = r;
+  if (atol) *atol = a;
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode IntegratorSetTolerances(Integrator in, PetscReal rtol, PetscReal atol)
+{
+  PetscFunctionBeginUser;
+  PetscCall(TSSetTolerances(in->ts, atol, NULL, rtol, NULL));
+  PetscCall(TSSetTolerances(in->frozen, atol, NULL, rtol, NULL));
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode IntegratorGetDescription(Integrator in, char *buf, size_t len)
+{
+  TSType    type;
+  PetscReal rtol, atol;
+  char      sub[64] = "";
+
+  PetscFunctionBeginUser;
+  PetscCall(TSGetType(in->ts, &type));
+  if (!strcmp(type, TSROSW)) {
+    TSRosWType t;
+    PetscCall(TSRosWGetType(in->ts, &t));
+    PetscCall(PetscSNPrintf(sub, sizeof(sub), " %s", t));
+  } else if (!strcmp(type, TSRK)) {
+    TSRKType t;
+    PetscCall(TSRKGetType(in->ts, &t));
+    PetscCall(PetscSNPrintf(sub, sizeof(sub), " %s", t));
+  } else if (!strcmp(type, TSARKIMEX)) {
+    TSARKIMEXType t;
+    PetscCall(TSARKIMEXGetType(in->ts, &t));
+    PetscCall(PetscSNPrintf(sub, sizeof(sub), " %s", t));
+  }
+  PetscCall(IntegratorGetTolerances(in, &rtol, &atol));
+  PetscCall(PetscSNPrintf(buf, len, "%s%s rtol %g atol %g", type, sub, (double)rtol, (double)atol));
+  PetscFunctionReturn(0);
+}
+
+static PetscErrorCode LoadState(Integrator in, PetscReal t0, const PetscReal R0[])
+{
+  PetscScalar *x;
+
+  PetscFunctionBeginUser;
+  PetscCall(VecGetArrayWrite(in->X, &x));
+  PetscCall(PetscArraycpy(x, R0, in->n));
+  x[in->n] = t0;
+  PetscCall(VecRestoreArrayWrite(in->X, &x));
+  PetscFunctionReturn(0);
+}
+
+static PetscErrorCode StoreState(Integrator in, PetscReal R1[])
+{
+  const PetscScalar *x;
+
+  PetscFunctionBeginUser;
+  PetscCall(VecGetArrayRead(in->X, &x));
+  PetscCall(PetscArraycpy(R1, x, in->n));
+  PetscCall(VecRestoreArrayRead(in->X, &x));
+  PetscFunctionReturn(0);
+}
+
+static PetscErrorCode CollectStats(Integrator in, TS ts)
+{
+  PetscInt steps, rej, lits;
+
+  PetscFunctionBeginUser;
+  PetscCall(TSGetStepNumber(ts, &steps));
+  PetscCall(TSGetStepRejections(ts, &rej));
+  PetscCall(TSGetKSPIterations(ts, &lits));
+  in->stats.steps += steps;
+  in->stats.rejects += rej;
+  in->stats.solves += lits;
+  in->stats.runs++;
+  PetscFunctionReturn(0);
+}
+
+static PetscErrorCode Diagnose(Integrator in, TS ts, TSConvergedReason reason)
+{
+  PetscReal          t, dt, strain, dmin, nrm;
+  const PetscScalar *x;
+
+  PetscFunctionBeginUser;
+  PetscCall(TSGetTime(ts, &t));
+  PetscCall(TSGetTimeStep(ts, &dt));
+  PetscCall(VecNorm(in->X, NORM_INFINITY, &nrm));
+  PetscCall(VecGetArrayRead(in->X, &x));
+  PetscCall(FilamentBondStrain(in->fil, x, &strain));
+  PetscCall(FilamentMinDistance(in->fil, x, &dmin));
+  PetscCall(VecRestoreArrayRead(in->X, &x));
+  if (reason == TS_DIVERGED_STEP_REJECTED || reason == TS_DIVERGED_NONLINEAR_SOLVE || PetscIsInfOrNanReal(nrm))
+    SETERRQ(PETSC_COMM_SELF, PETSC_ERR_NOT_CONVERGED,
+            "time integration failed at t = %g (step %g): %s; state %s, max bond strain %g, min bead distance %g d. The step size collapsed or the state became non-finite: the problem is too stiff or too deformed for this method/tolerance; use the default implicit scene (-integ_ts_type rosw) or tighten -integ_ts_rtol/-integ_ts_atol",
+            (double)t, (double)dt, TSConvergedReasons[reason], PetscIsInfOrNanReal(nrm) ? "NON-FINITE" : "finite", (double)strain, (double)dmin);
+  SETERRQ(PETSC_COMM_SELF, PETSC_ERR_NOT_CONVERGED, "time integration stopped at t = %g before the end time: %s (step budget -integ_ts_max_steps exhausted?); an explicit method on this stiff case needs too many steps: use the default implicit scene (-integ_ts_type rosw)", (double)t, TSConvergedReasons[reason]);
+}
+
+PetscErrorCode IntegratorIntegrate(Integrator in, PetscReal t0, PetscReal t1, const PetscReal R0[], PetscReal R1[])
+{
+  TSConvergedReason reason;
+  PetscReal         tend;
+
+  PetscFunctionBeginUser;
+  PetscCall(IntegratorSetUp(in));
+  PetscCall(LoadState(in, t0, R0));
+  in->nsteps = 0;
+  in->t0     = t0;
+  in->t1     = t1;
+  PetscCall(TSSetTime(in->ts, t0));
+  PetscCall(TSSetStepNumber(in->ts, 0));
+  PetscCall(TSSetMaxTime(in->ts, t1));
+  PetscCall(TSSetTimeStep(in->ts, PetscMin(in->dt0, t1 - t0)));
+  PetscCall(TSSetSolution(in->ts, in->X));
+  PetscCall(TSSolve(in->ts, in->X));
+  PetscCall(TSGetConvergedReason(in->ts, &reason));
+  PetscCall(TSGetTime(in->ts, &tend));
+  PetscCall(CollectStats(in, in->ts));
+  if (reason < 0 || tend < t1 - 1e-12 * PetscMax(1, PetscAbsReal(t1))) PetscCall(Diagnose(in, in->ts, reason));
+  PetscCall(StoreState(in, R1));
+  PetscFunctionReturn(0);
+}
+
+/* Replays the step sequence of the last IntegratorIntegrate() from another start. */
+PetscErrorCode IntegratorIntegrateFrozen(Integrator in, const PetscReal R0[], PetscReal R1[])
+{
+  TSConvergedReason reason;
+  PetscReal         t = in->t0;
+
+  PetscFunctionBeginUser;
+  PetscCheck(in->nsteps > 0, PETSC_COMM_SELF, PETSC_ERR_ORDER, "IntegratorIntegrateFrozen() needs a recorded step sequence: call IntegratorIntegrate() first");
+  PetscCall(LoadState(in, in->t0, R0));
+  PetscCall(TSSetTime(in->frozen, in->t0));
+  PetscCall(TSSetStepNumber(in->frozen, 0));
+  PetscCall(TSSetMaxTime(in->frozen, in->t1));
+  PetscCall(TSSetSolution(in->frozen, in->X));
+  PetscCall(TSSetUp(in->frozen));
+  for (PetscInt k = 0; k < in->nsteps; k++) {
+    PetscCall(TSSetTimeStep(in->frozen, in->tsteps[k] - t));
+    PetscCall(TSStep(in->frozen));
+    PetscCall(TSGetConvergedReason(in->frozen, &reason));
+    if (reason < 0) PetscCall(Diagnose(in, in->frozen, reason));
+    t = in->tsteps[k];
+  }
+  in->stats.steps += in->nsteps;
+  in->stats.runs++;
+  {
+    PetscInt lits;
+    PetscCall(TSGetKSPIterations(in->frozen, &lits));
+    in->stats.solves += lits;
+  }
+  PetscCall(StoreState(in, R1));
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode IntegratorGetRecordedSteps(Integrator in, PetscInt *n)
+{
+  PetscFunctionBeginUser;
+  *n = in->nsteps;
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode IntegratorGetStats(Integrator in, IntegratorStats *s)
+{
+  PetscFunctionBeginUser;
+  *s = in->stats;
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode IntegratorResetStats(Integrator in)
+{
+  PetscFunctionBeginUser;
+  PetscCall(PetscMemzero(&in->stats, sizeof(in->stats)));
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode IntegratorGetTS(Integrator in, TS *ts)
+{
+  PetscFunctionBeginUser;
+  *ts = in->ts;
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode IntegratorGetFilament(Integrator in, Filament *f)
+{
+  PetscFunctionBeginUser;
+  *f = in->fil;
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode IntegratorView(Integrator in, PetscViewer v)
+{
+  char desc[256];
+
+  PetscFunctionBeginUser;
+  PetscCall(IntegratorGetDescription(in, desc, sizeof(desc)));
+  PetscCall(PetscViewerASCIIPrintf(v, "Integrator: %s, exact final time, first step %g\n", desc, (double)in->dt0));
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode IntegratorDestroy(Integrator *integ)
+{
+  Integrator in = *integ;
+
+  PetscFunctionBeginUser;
+  if (!in) PetscFunctionReturn(0);
+  PetscCall(TSDestroy(&in->ts));
+  PetscCall(TSDestroy(&in->frozen));
+  PetscCall(VecDestroy(&in->X));
+  PetscCall(MatDestroy(&in->J));
+  PetscCall(MatDestroy(&in->Jf));
+  PetscCall(PetscFree(in->Jwork));
+  PetscCall(PetscFree(in->tsteps));
+  PetscCall(PetscFree(in));
+  *integ = NULL;
+  PetscFunctionReturn(0);
+}

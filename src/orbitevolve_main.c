@@ -1,0 +1,135 @@
+/* orbitevolve: time evolution of the filament with stroboscopic snapshots every T/m, written to HDF5.
+   Each snapshot interval is an independent integration that starts with the step -integ_dt0, so a run
+   restarted from any snapshot (-init file:run.h5) reproduces the uninterrupted run bitwise. */
+#include <filament.h>
+#include <integrator.h>
+#include <io.h>
+
+static const char help[] = "orbitevolve: time evolution of an elastic filament in periodically driven Stokes flow.\n"
+                           "  orbitevolve [model options] -periods n [-strobe m] -o run.h5\n";
+
+typedef struct {
+  PetscInt   nsnap, n, N;
+  PetscReal *time, *pos, *kappa;
+} Trajectory;
+
+static PetscErrorCode WriteTrajectory(const char *path, PetscBool overwrite, Filament fil, Integrator in, const Trajectory *tr, PetscInt periods, PetscInt strobe, PetscLogDouble wall, const char *status)
+{
+  IOFile   f;
+  PetscInt N, dim;
+  char     desc[256];
+  IntegratorStats st;
+
+  PetscFunctionBeginUser;
+  PetscCall(FilamentGetBeads(fil, &N, &dim));
+  PetscCall(IntegratorGetDescription(in, desc, sizeof(desc)));
+  PetscCall(IntegratorGetStats(in, &st));
+  PetscCall(IOFileCreate(path, overwrite, &f));
+  PetscCall(IOWriteTable(f, "/trajectory", "time", tr->nsnap, 1, 1, tr->time));
+  PetscCall(IOWriteTable(f, "/trajectory", "positions", tr->nsnap, N, dim, tr->pos));
+  PetscCall(IOWriteTable(f, "/trajectory", "curvature", tr->nsnap, N - 2, 1, tr->kappa));
+  PetscCall(IOWriteFilament(f, "/trajectory", fil));
+  PetscCall(IOWriteAttributeInt(f, "/trajectory", "periods", periods));
+  PetscCall(IOWriteAttributeInt(f, "/trajectory", "strobe", strobe));
+  PetscCall(IOWriteAttributeString(f, "/trajectory", "integrator", desc));
+  PetscCall(IOWriteAttributeString(f, "/trajectory", "status", status));
+  PetscCall(IOWriteAttributeInt(f, "/trajectory", "steps", st.steps));
+  PetscCall(IOWriteAttributeInt(f, "/trajectory", "rhs_evaluations", st.rhs));
+  PetscCall(IOWriteAttributeReal(f, "/trajectory", "wall_time", (PetscReal)wall));
+  PetscCall(IOFileCommit(&f));
+  PetscFunctionReturn(0);
+}
+
+int main(int argc, char **argv)
+{
+  Filament       fil;
+  Integrator     in;
+  Trajectory     tr;
+  PetscInt       periods = 1, strobe = 1, n, N, dim, total;
+  char           out[PETSC_MAX_PATH_LEN] = "", init[PETSC_MAX_PATH_LEN] = "straight";
+  PetscBool      overwrite = PETSC_FALSE, progress = PETSC_TRUE, quiet = PETSC_FALSE;
+  PetscReal      T, t0 = 0, *R, ckpt = 60;
+  PetscLogDouble tstart, tnow, tlast;
+
+  PetscFunctionBeginUser;
+  PetscCall(PetscInitialize(&argc, &argv, NULL, help));
+  PetscCall(FilamentCreate(PETSC_COMM_SELF, &fil));
+  PetscCall(FilamentSetFromOptions(fil));
+  PetscOptionsBegin(PETSC_COMM_WORLD, NULL, "orbitevolve", "");
+  PetscCall(PetscOptionsInt("-periods", "Number of forcing periods to integrate (>= 1)", "", periods, &periods, NULL));
+  PetscCall(PetscOptionsInt("-strobe", "Snapshots per period (>= 1); snapshot 0 is the initial state", "", strobe, &strobe, NULL));
+  PetscCall(PetscOptionsString("-o", "Output HDF5 file", "", out, out, sizeof(out), NULL));
+  PetscCall(PetscOptionsBool("-o_overwrite", "Replace an existing output file", "", overwrite, &overwrite, NULL));
+  PetscCall(PetscOptionsString("-init", "Initial state: straight (with -init_perturb) or file:<path.h5>[:snapshot]", "", init, init, sizeof(init), NULL));
+  PetscCall(PetscOptionsBool("-progress", "Progress lines on stderr (period k of n, elapsed, remaining)", "", progress, &progress, NULL));
+  PetscCall(PetscOptionsReal("-checkpoint_interval", "Rewrite the output file at most every this many wall seconds (> 0)", "", ckpt, &ckpt, NULL));
+  PetscCall(PetscOptionsBool("-quiet", "No run header and summary on stdout", "", quiet, &quiet, NULL));
+  PetscOptionsEnd();
+  PetscCheck(periods >= 1, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-periods %" PetscInt_FMT ": must be >= 1", periods);
+  PetscCheck(strobe >= 1, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-strobe %" PetscInt_FMT ": must be >= 1", strobe);
+  PetscCheck(ckpt > 0, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-checkpoint_interval %g: must be > 0", (double)ckpt);
+  PetscCheck(out[0], PETSC_COMM_SELF, PETSC_ERR_ARG_WRONG, "-o: an output file name is required (e.g. -o run.h5)");
+  if (!overwrite) {
+    PetscBool exists;
+    PetscCall(PetscTestFile(out, '\0', &exists));
+    PetscCheck(!exists, PETSC_COMM_SELF, PETSC_ERR_FILE_OPEN, "-o %s: the file exists; pass -o_overwrite to replace it", out);
+  }
+  PetscCall(FilamentSetUp(fil));
+  PetscCall(IntegratorCreate(fil, &in));
+  PetscCall(IntegratorSetFromOptions(in));
+  PetscCall(FilamentGetStateSize(fil, &n));
+  PetscCall(FilamentGetBeads(fil, &N, &dim));
+  PetscCall(FilamentGetPeriod(fil, &T));
+  total    = periods * strobe;
+  tr.n     = n;
+  tr.N     = N;
+  tr.nsnap = 0;
+  PetscCall(PetscMalloc3(total + 1, &tr.time, (total + 1) * n, &tr.pos, (total + 1) * (N - 2), &tr.kappa));
+  R = tr.pos;
+  if (!strncmp(init, "file:", 5)) PetscCall(IOReadState(fil, init + 5, R, &t0, NULL, 0));
+  else {
+    PetscCheck(!strcmp(init, "straight"), PETSC_COMM_SELF, PETSC_ERR_ARG_WRONG, "-init %s: must be straight or file:<path.h5>[:snapshot]", init);
+    PetscCall(FilamentInitialState(fil, R));
+  }
+  tr.time[0] = t0;
+  PetscCall(FilamentCurvature(fil, R, tr.kappa));
+  tr.nsnap = 1;
+  if (!quiet) {
+    char desc[256];
+    PetscCall(FilamentView(fil, PETSC_VIEWER_STDOUT_SELF));
+    PetscCall(IntegratorGetDescription(in, desc, sizeof(desc)));
+    PetscCall(PetscPrintf(PETSC_COMM_SELF, "Integrator: %s\nEvolving %" PetscInt_FMT " periods (T = %g) from t = %g, %" PetscInt_FMT " snapshots per period -> %s\n", desc, periods, (double)T, (double)t0, strobe, out));
+  }
+  PetscCall(PetscTime(&tstart));
+  tlast = tstart;
+  for (PetscInt k = 1; k <= total; k++) {
+    const PetscReal ta = t0 + (k - 1) * T / strobe, tb = t0 + k * T / strobe;
+    PetscCall(IntegratorIntegrate(in, ta, tb, &tr.pos[(k - 1) * n], &tr.pos[k * n]));
+    tr.time[k] = tb;
+    PetscCall(FilamentCurvature(fil, &tr.pos[k * n], &tr.kappa[k * (N - 2)]));
+    tr.nsnap = k + 1;
+    PetscCall(PetscTime(&tnow));
+    if (progress && k % strobe == 0 && tnow - tstart > 2)
+      PetscCall(PetscFPrintf(PETSC_COMM_SELF, PETSC_STDERR, "orbitevolve: period %" PetscInt_FMT " of %" PetscInt_FMT ", elapsed %.1f s, remaining ~%.1f s\n", k / strobe, periods, tnow - tstart, (tnow - tstart) * (total - k) / k));
+    if (tnow - tlast > ckpt && k < total) {
+      PetscCall(WriteTrajectory(out, PETSC_TRUE, fil, in, &tr, periods, strobe, tnow - tstart, "partial (checkpoint)"));
+      tlast = tnow;
+    }
+  }
+  PetscCall(PetscTime(&tnow));
+  PetscCall(WriteTrajectory(out, PETSC_TRUE, fil, in, &tr, periods, strobe, tnow - tstart, "complete"));
+  if (!quiet) {
+    IntegratorStats st;
+    PetscReal       strain, eb, es;
+    PetscCall(IntegratorGetStats(in, &st));
+    PetscCall(FilamentBondStrain(fil, &tr.pos[total * n], &strain));
+    PetscCall(FilamentEnergy(fil, &tr.pos[total * n], &eb, &es));
+    PetscCall(PetscPrintf(PETSC_COMM_SELF, "Done: %.2f s wall, %" PetscInt_FMT " steps (%" PetscInt_FMT " rejected), %" PetscInt_FMT " RHS, %" PetscInt_FMT " Jacobians, %" PetscInt_FMT " linear solves\n", tnow - tstart, st.steps, st.rejects, st.rhs, st.jac, st.solves));
+    PetscCall(PetscPrintf(PETSC_COMM_SELF, "Final state: bending energy %.6e, max bond strain %.3e; wrote %" PetscInt_FMT " snapshots to %s\n", (double)eb, (double)strain, tr.nsnap, out));
+  }
+  PetscCall(PetscFree3(tr.time, tr.pos, tr.kappa));
+  PetscCall(IntegratorDestroy(&in));
+  PetscCall(FilamentDestroy(&fil));
+  PetscCall(PetscFinalize());
+  return 0;
+}
