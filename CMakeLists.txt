@@ -39,7 +39,7 @@ add_library(orbitfind
   src/filament.c src/filament_cuda.c src/integrator.c src/io.c
   src/strobe.c src/orbit.c src/stability.c)
 target_include_directories(orbitfind PUBLIC ${CMAKE_SOURCE_DIR}/include)
-target_link_libraries(orbitfind PUBLIC PkgConfig::SLEPC PkgConfig::PETSC PkgConfig::HDF5 MPI::MPI_C m)
+target_link_libraries(orbitfind PUBLIC PkgConfig::SLEPC PkgConfig::PETSC PkgConfig::HDF5 MPI::MPI_C lapack blas m)
 if(ORBITFIND_HAVE_CUDA)
   add_library(orbitfind_cuda STATIC cuda/ofcuda.cu)
   target_include_directories(orbitfind_cuda PUBLIC ${CMAKE_SOURCE_DIR}/cuda)

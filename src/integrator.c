@@ -18,6 +18,7 @@ struct _p_Integrator {
   PetscBool       setup, monitor;
   PetscReal      *Jwork;
   IntegratorStats stats;
+  PetscInt        rej_seen[2], lits_seen[2]; /* TS lifetime counters already added to stats */
   PetscLogEvent   ev_rhs, ev_jac;
 };
 
@@ -198,7 +199,7 @@ PetscErrorCode IntegratorCreate(Filament fil, Integrator *integ)
   PetscFunctionReturn(0);
 }
 
-/* Defaults: 4th-order L-stable Rosenbrock (TSROSW 4l) with the exact Jacobian and a dense LU, chosen by the
+/* Defaults: 3rd-order L-stable Rosenbrock-W (TSROSW ra34pw2) with the exact Jacobian and a dense LU, chosen by the
    work-precision measurement in bench/RESULTS.md. The command line overrides all of it. */
 static PetscErrorCode ConfigureTS(Integrator in, TS ts)
 {
@@ -211,7 +212,7 @@ static PetscErrorCode ConfigureTS(Integrator in, TS ts)
   PetscCall(TSSetApplicationContext(ts, in));
   PetscCall(TSSetProblemType(ts, TS_NONLINEAR));
   PetscCall(TSSetType(ts, TSROSW));
-  PetscCall(TSRosWSetType(ts, TSROSW4L));
+  PetscCall(TSRosWSetType(ts, TSROSWRA34PW2));
   PetscCall(TSSetTolerances(ts, 1e-10, NULL, 1e-8, NULL));
   PetscCall(TSSetMaxSteps(ts, 2000000));
   PetscCall(TSSetExactFinalTime(ts, TS_EXACTFINALTIME_MATCHSTEP));
@@ -337,17 +338,19 @@ static PetscErrorCode StoreState(Integrator in, PetscReal R1[])
   PetscFunctionReturn(0);
 }
 
-static PetscErrorCode CollectStats(Integrator in, TS ts)
+/* TS counters of rejections and linear iterations accumulate over the TS lifetime: add the increments. */
+static PetscErrorCode CollectStats(Integrator in, TS ts, PetscInt steps)
 {
-  PetscInt steps, rej, lits;
+  PetscInt   rej, lits, k = ts == in->ts ? 0 : 1;
 
   PetscFunctionBeginUser;
-  PetscCall(TSGetStepNumber(ts, &steps));
   PetscCall(TSGetStepRejections(ts, &rej));
   PetscCall(TSGetKSPIterations(ts, &lits));
   in->stats.steps += steps;
-  in->stats.rejects += rej;
-  in->stats.solves += lits;
+  in->stats.rejects += rej - in->rej_seen[k];
+  in->stats.solves += lits - in->lits_seen[k];
+  in->rej_seen[k]  = rej;
+  in->lits_seen[k] = lits;
   in->stats.runs++;
   PetscFunctionReturn(0);
 }
@@ -391,7 +394,11 @@ PetscErrorCode IntegratorIntegrate(Integrator in, PetscReal t0, PetscReal t1, co
   PetscCall(TSSolve(in->ts, in->X));
   PetscCall(TSGetConvergedReason(in->ts, &reason));
   PetscCall(TSGetTime(in->ts, &tend));
-  PetscCall(CollectStats(in, in->ts));
+  {
+    PetscInt steps;
+    PetscCall(TSGetStepNumber(in->ts, &steps));
+    PetscCall(CollectStats(in, in->ts, steps));
+  }
   if (reason < 0 || tend < t1 - 1e-12 * PetscMax(1, PetscAbsReal(t1))) PetscCall(Diagnose(in, in->ts, reason));
   PetscCall(StoreState(in, R1));
   PetscFunctionReturn(0);
@@ -418,13 +425,7 @@ PetscErrorCode IntegratorIntegrateFrozen(Integrator in, const PetscReal R0[], Pe
     if (reason < 0) PetscCall(Diagnose(in, in->frozen, reason));
     t = in->tsteps[k];
   }
-  in->stats.steps += in->nsteps;
-  in->stats.runs++;
-  {
-    PetscInt lits;
-    PetscCall(TSGetKSPIterations(in->frozen, &lits));
-    in->stats.solves += lits;
-  }
+  PetscCall(CollectStats(in, in->frozen, in->nsteps));
   PetscCall(StoreState(in, R1));
   PetscFunctionReturn(0);
 }

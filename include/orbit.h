@@ -1,0 +1,32 @@
+/* Orbit: a periodic orbit of the stroboscopic map, N_p(x) = F^p(x) - x = 0, solved by Jacobian-free
+   Newton-Krylov (PETSc SNES, unprefixed options, matrix-free shell Jacobian, KSP GMRES), with initial guesses
+   (evolve:n, file:, mode:k), deflation of known orbits and a per-orbit report. */
+#pragma once
+#include <petscsnes.h>
+#include <strobe.h>
+#include <io.h>
+
+typedef struct _p_Orbit *Orbit;
+
+typedef struct {
+  PetscBool           converged;
+  SNESConvergedReason reason;
+  PetscInt            newton, gmres, maps, minimal_period;
+  PetscReal           residual, xnorm, rotation, displacement[3], wall;
+  PetscReal           kappa_max, energy_bend, strain_max;
+} OrbitInfo;
+
+PETSC_EXTERN PetscErrorCode OrbitCreate(Strobe, Orbit *);
+PETSC_EXTERN PetscErrorCode OrbitSetFromOptions(Orbit);
+PETSC_EXTERN PetscErrorCode OrbitSetGuess(Orbit, const PetscReal x[]);
+PETSC_EXTERN PetscErrorCode OrbitSetGuessFromString(Orbit, const char *spec);
+PETSC_EXTERN PetscErrorCode OrbitAddDeflation(Orbit, const PetscReal x[]);
+PETSC_EXTERN PetscErrorCode OrbitSolve(Orbit);
+PETSC_EXTERN PetscErrorCode OrbitGetInfo(Orbit, OrbitInfo *);
+PETSC_EXTERN PetscErrorCode OrbitGetSolution(Orbit, Vec *);
+PETSC_EXTERN PetscErrorCode OrbitGetStates(Orbit, const PetscReal **Rk); /* (p + 1) x n positions, after OrbitSolve */
+PETSC_EXTERN PetscErrorCode OrbitGetSNES(Orbit, SNES *);
+PETSC_EXTERN PetscErrorCode OrbitGetStrobe(Orbit, Strobe *);
+PETSC_EXTERN PetscErrorCode OrbitView(Orbit, PetscViewer);
+PETSC_EXTERN PetscErrorCode OrbitWrite(Orbit, IOFile);
+PETSC_EXTERN PetscErrorCode OrbitDestroy(Orbit *);

@@ -1,0 +1,18 @@
+/* Stability: Floquet multipliers of an orbit, the eigenvalues of D F^p at the orbit in the orbit's unknowns,
+   with SLEPc EPS on a MatShell (largest magnitude first; options -stab_eps_*) or, for small problems, from the
+   dense monodromy matrix and LAPACK (-stab_dense). A report per orbit: stable or not, nearest +1 and -1. */
+#pragma once
+#include <slepceps.h>
+#include <strobe.h>
+#include <io.h>
+
+typedef struct _p_Stability *Stability;
+
+PETSC_EXTERN PetscErrorCode StabilityCreate(Strobe, Stability *);
+PETSC_EXTERN PetscErrorCode StabilitySetFromOptions(Stability);
+PETSC_EXTERN PetscErrorCode StabilitySolve(Stability, Vec x);
+PETSC_EXTERN PetscErrorCode StabilityGetMultipliers(Stability, PetscInt *k, const PetscReal **re, const PetscReal **im, const PetscReal **err);
+PETSC_EXTERN PetscErrorCode StabilityGetUnstableCount(Stability, PetscInt *);
+PETSC_EXTERN PetscErrorCode StabilityView(Stability, PetscViewer);
+PETSC_EXTERN PetscErrorCode StabilityWrite(Stability, IOFile);
+PETSC_EXTERN PetscErrorCode StabilityDestroy(Stability *);

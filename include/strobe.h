@@ -1,0 +1,32 @@
+/* Strobe: the stroboscopic map F^p over p forcing periods, in one of two sets of unknowns:
+   curvature (kappa, N-2 values; bead 0 at the origin, bond 0 along -init_angle, bond lengths a) or
+   shape (positions of beads 1..N-1 relative to bead 0). Its derivative is a central difference of the
+   map with the step sequence frozen at the base point, a smooth function of the input. */
+#pragma once
+#include <integrator.h>
+
+typedef enum { STROBE_SPACE_CURVATURE, STROBE_SPACE_SHAPE } StrobeSpace;
+PETSC_EXTERN const char *const StrobeSpaces[];
+
+typedef struct _p_Strobe *Strobe;
+
+PETSC_EXTERN PetscErrorCode StrobeCreate(Integrator, Strobe *);
+PETSC_EXTERN PetscErrorCode StrobeSetPeriods(Strobe, PetscInt p);
+PETSC_EXTERN PetscErrorCode StrobeSetSpace(Strobe, StrobeSpace);
+PETSC_EXTERN PetscErrorCode StrobeSetFromOptions(Strobe); /* -orbit_space, -orbit_fd_h */
+PETSC_EXTERN PetscErrorCode StrobeDestroy(Strobe *);
+PETSC_EXTERN PetscErrorCode StrobeGetSize(Strobe, PetscInt *m);
+PETSC_EXTERN PetscErrorCode StrobeGetPeriods(Strobe, PetscInt *p);
+PETSC_EXTERN PetscErrorCode StrobeGetSpace(Strobe, StrobeSpace *);
+PETSC_EXTERN PetscErrorCode StrobeGetIntegrator(Strobe, Integrator *);
+PETSC_EXTERN PetscErrorCode StrobeGetEvaluations(Strobe, PetscInt *nmap);
+PETSC_EXTERN PetscErrorCode StrobeGetDerivativeStep(Strobe, PetscReal *h);
+
+PETSC_EXTERN PetscErrorCode StrobeToPositions(Strobe, const PetscReal x[], PetscReal R[]);
+PETSC_EXTERN PetscErrorCode StrobeFromPositions(Strobe, const PetscReal R[], PetscReal x[]);
+PETSC_EXTERN PetscErrorCode StrobeApply(Strobe, const PetscReal x[], PetscReal y[]);       /* adaptive steps, recorded */
+PETSC_EXTERN PetscErrorCode StrobeApplyFrozen(Strobe, const PetscReal x[], PetscReal y[]); /* replays the last record */
+PETSC_EXTERN PetscErrorCode StrobeRecordAt(Strobe, const PetscReal x[]);                   /* record steps at x unless done */
+PETSC_EXTERN PetscErrorCode StrobeDerivative(Strobe, const PetscReal v[], PetscReal dy[]);  /* D F^p v at the recorded point */
+PETSC_EXTERN PetscErrorCode StrobeDerivativeStep(Strobe, const PetscReal v[], PetscReal h, PetscReal dy[]); /* with step h */
+PETSC_EXTERN PetscErrorCode StrobeOrbitStates(Strobe, const PetscReal x[], PetscReal Rk[], PetscReal *rotation, PetscReal disp[3]);

@@ -1,0 +1,472 @@
+/* Orbit: Jacobian-free Newton-Krylov for N_p(x) = F^p(x) - x. The Jacobian is a MatShell applying
+   D F^p v - v (frozen-step central difference, see strobe.c); deflation (Farrell et al.) multiplies the residual
+   by prod_i (1/|x - x_i|^2 + 1) so that Newton is repelled from known orbits. Convergence: |N_p| <= rtol |x|
+   or |N_p| <= atol (the straight orbit x = 0). */
+#include <orbit.h>
+#include <private/filamentimpl.h>
+
+struct _p_Orbit {
+  Strobe     strobe;
+  Filament   fil;
+  SNES       snes;
+  Mat        J;
+  Vec        x, r, xbest;
+  PetscInt   m, n, p;
+  PetscReal  rtol, atol, guess_amp;
+  PetscReal *xlast, *Nlast; /* last evaluated point and its undeflated residual */
+  PetscBool  have_last;
+  PetscReal  best;          /* lowest relative residual seen */
+  PetscReal *defl;          /* deflated solutions, ndefl x m */
+  PetscInt   ndefl;
+  PetscReal *states;        /* (p + 1) x n positions of the solution */
+  PetscReal  hist[256];
+  PetscInt   hist_its[256];
+  OrbitInfo  info;
+  char       guess[PETSC_MAX_PATH_LEN + 16];
+};
+
+PetscErrorCode OrbitCreate(Strobe strobe, Orbit *orbit)
+{
+  Orbit      o;
+  Integrator in;
+
+  PetscFunctionBeginUser;
+  PetscCall(PetscCalloc1(1, &o));
+  o->strobe = strobe;
+  PetscCall(StrobeGetIntegrator(strobe, &in));
+  PetscCall(IntegratorGetFilament(in, &o->fil));
+  o->rtol      = 1e-8;
+  o->atol      = -1; /* set from m below */
+  o->guess_amp = 10;
+  PetscCall(PetscStrncpy(o->guess, "evolve:20", sizeof(o->guess)));
+  *orbit = o;
+  PetscFunctionReturn(0);
+}
+
+/* Deflation factor M(x) = prod_i (1/|x - x_i|^2 + 1) and, if g != NULL, its gradient. */
+static PetscErrorCode Deflation(Orbit o, const PetscReal x[], PetscReal *M, PetscReal g[])
+{
+  PetscFunctionBeginUser;
+  *M = 1;
+  if (g) PetscCall(PetscArrayzero(g, o->m));
+  for (PetscInt i = 0; i < o->ndefl; i++) {
+    const PetscReal *xi = &o->defl[i * o->m];
+    PetscReal        d2 = 0, mi;
+    for (PetscInt k = 0; k < o->m; k++) d2 += (x[k] - xi[k]) * (x[k] - xi[k]);
+    mi = 1 / d2 + 1;
+    *M *= mi;
+    if (g)
+      for (PetscInt k = 0; k < o->m; k++) g[k] += -2 * (x[k] - xi[k]) / (d2 * d2 * mi); /* d log m_i / dx */
+  }
+  if (g)
+    for (PetscInt k = 0; k < o->m; k++) g[k] *= *M;
+  PetscFunctionReturn(0);
+}
+
+static PetscErrorCode FormFunction(SNES snes, Vec X, Vec F, void *ctx)
+{
+  Orbit              o = (Orbit)ctx;
+  const PetscScalar *x;
+  PetscScalar       *f;
+  PetscReal          M, nr = 0, nx = 0, rel;
+
+  PetscFunctionBeginUser;
+  PetscCall(VecGetArrayRead(X, &x));
+  PetscCall(VecGetArrayWrite(F, &f));
+  PetscCall(StrobeApply(o->strobe, x, f));
+  for (PetscInt k = 0; k < o->m; k++) {
+    f[k] -= x[k];
+    o->xlast[k] = x[k];
+    o->Nlast[k] = f[k];
+    nr += f[k] * f[k];
+    nx += x[k] * x[k];
+  }
+  o->have_last = PETSC_TRUE;
+  rel          = PetscSqrtReal(nr) / PetscMax(PetscSqrtReal(nx), o->atol / o->rtol);
+  if (rel < o->best) {
+    o->best = rel;
+    PetscCall(VecCopy(X, o->xbest));
+  }
+  PetscCall(Deflation(o, x, &M, NULL));
+  if (M != 1)
+    for (PetscInt k = 0; k < o->m; k++) f[k] *= M;
+  PetscCall(VecRestoreArrayWrite(F, &f));
+  PetscCall(VecRestoreArrayRead(X, &x));
+  PetscFunctionReturn(0);
+}
+
+/* Records the step sequence at the Newton iterate; the shell then differentiates the frozen map there. */
+static PetscErrorCode FormJacobian(SNES snes, Vec X, Mat A, Mat P, void *ctx)
+{
+  Orbit              o = (Orbit)ctx;
+  const PetscScalar *x;
+  PetscBool          same = o->have_last;
+
+  PetscFunctionBeginUser;
+  PetscCall(VecGetArrayRead(X, &x));
+  for (PetscInt k = 0; same && k < o->m; k++) same = (PetscBool)(x[k] == o->xlast[k]);
+  PetscCall(VecRestoreArrayRead(X, &x));
+  if (!same) PetscCall(FormFunction(snes, X, o->r, o));
+  else {
+    PetscCall(VecGetArrayRead(X, &x));
+    PetscCall(StrobeRecordAt(o->strobe, x));
+    PetscCall(VecRestoreArrayRead(X, &x));
+  }
+  PetscFunctionReturn(0);
+}
+
+/* J v = M (D F^p v - v) + N (grad M . v) */
+static PetscErrorCode JacobianMult(Mat A, Vec V, Vec Y)
+{
+  Orbit              o;
+  const PetscScalar *v;
+  PetscScalar       *y;
+
+  PetscFunctionBeginUser;
+  PetscCall(MatShellGetContext(A, &o));
+  PetscCall(VecGetArrayRead(V, &v));
+  PetscCall(VecGetArrayWrite(Y, &y));
+  PetscCall(StrobeDerivative(o->strobe, v, y));
+  for (PetscInt k = 0; k < o->m; k++) y[k] -= v[k];
+  if (o->ndefl) {
+    PetscReal M, gv = 0, *g;
+    PetscCall(PetscMalloc1(o->m, &g));
+    PetscCall(Deflation(o, o->xlast, &M, g));
+    for (PetscInt k = 0; k < o->m; k++) gv += g[k] * v[k];
+    for (PetscInt k = 0; k < o->m; k++) y[k] = M * y[k] + gv * o->Nlast[k];
+    PetscCall(PetscFree(g));
+  }
+  PetscCall(VecRestoreArrayWrite(Y, &y));
+  PetscCall(VecRestoreArrayRead(V, &v));
+  PetscFunctionReturn(0);
+}
+
+static PetscErrorCode Converged(SNES snes, PetscInt it, PetscReal xnorm, PetscReal snorm, PetscReal fnorm, SNESConvergedReason *reason, void *ctx)
+{
+  Orbit     o = (Orbit)ctx;
+  PetscReal M = 1, nr = 0;
+
+  PetscFunctionBeginUser;
+  PetscCall(SNESConvergedDefault(snes, it, xnorm, snorm, fnorm, reason, NULL));
+  /* judge the undeflated residual of the current iterate */
+  if (o->ndefl && o->have_last) {
+    PetscCall(Deflation(o, o->xlast, &M, NULL));
+    for (PetscInt k = 0; k < o->m; k++) nr += o->Nlast[k] * o->Nlast[k];
+    fnorm = PetscSqrtReal(nr);
+  }
+  if (*reason == SNES_CONVERGED_ITERATING) {
+    if (fnorm <= o->rtol * xnorm) *reason = SNES_CONVERGED_FNORM_RELATIVE;
+    else if (fnorm <= o->atol) *reason = SNES_CONVERGED_FNORM_ABS;
+  }
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode OrbitSetFromOptions(Orbit o)
+{
+  char      guess[sizeof(o->guess)] = "", *defl[16];
+  PetscInt  ndefl = 16;
+  PetscBool flg;
+  KSP       ksp;
+  PC        pc;
+
+  PetscFunctionBeginUser;
+  PetscCall(StrobeGetSize(o->strobe, &o->m));
+  PetscCall(StrobeGetPeriods(o->strobe, &o->p));
+  PetscCall(FilamentGetStateSize(o->fil, &o->n));
+  if (o->atol < 0) o->atol = 1e-10 * o->m;
+  PetscOptionsBegin(PETSC_COMM_SELF, "orbit_", "Periodic orbit (Newton-Krylov)", "Orbit");
+  PetscCall(PetscOptionsReal("-rtol", "Converged when |F^p(x) - x| <= rtol |x| (> 0)", "", o->rtol, &o->rtol, NULL));
+  PetscCall(PetscOptionsReal("-atol", "... or when |F^p(x) - x| <= atol, for the straight orbit x = 0 (> 0; default 1e-10 times the number of unknowns)", "", o->atol, &o->atol, NULL));
+  PetscCall(PetscOptionsString("-guess", "Initial guess: evolve:<n periods>, file:<path.h5>[:row] or mode:<k>", "", o->guess, guess, sizeof(guess), &flg));
+  if (flg) PetscCall(PetscStrncpy(o->guess, guess, sizeof(o->guess)));
+  PetscCall(PetscOptionsReal("-guess_amplitude", "Curvature amplitude (1/L) of a mode:<k> guess", "", o->guess_amp, &o->guess_amp, NULL));
+  PetscCall(PetscOptionsStringArray("-deflate", "Comma-separated orbit files whose orbits are deflated (a new solve avoids them)", "", defl, &ndefl, &flg));
+  PetscOptionsEnd();
+  PetscCheck(o->rtol > 0 && o->atol > 0, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-orbit_rtol %g -orbit_atol %g: must be > 0", (double)o->rtol, (double)o->atol);
+  PetscCall(PetscMalloc4(o->m, &o->xlast, o->m, &o->Nlast, 256 * o->m, &o->defl, (o->p + 1) * o->n, &o->states));
+  PetscCall(VecCreateSeq(PETSC_COMM_SELF, o->m, &o->x));
+  PetscCall(VecDuplicate(o->x, &o->r));
+  PetscCall(VecDuplicate(o->x, &o->xbest));
+  PetscCall(MatCreateShell(PETSC_COMM_SELF, o->m, o->m, o->m, o->m, o, &o->J));
+  PetscCall(MatShellSetOperation(o->J, MATOP_MULT, (void (*)(void))JacobianMult));
+  PetscCall(SNESCreate(PETSC_COMM_SELF, &o->snes));
+  PetscCall(SNESSetFunction(o->snes, o->r, FormFunction, o));
+  PetscCall(SNESSetJacobian(o->snes, o->J, o->J, FormJacobian, o));
+  PetscCall(SNESSetConvergenceTest(o->snes, Converged, o, NULL));
+  PetscCall(SNESSetTolerances(o->snes, 0, 0, 1e-14, 50, 100000));
+  PetscCall(SNESGetKSP(o->snes, &ksp));
+  PetscCall(KSPSetType(ksp, KSPGMRES));
+  PetscCall(KSPSetTolerances(ksp, 1e-10, 1e-50, PETSC_DEFAULT, 200));
+  PetscCall(KSPGetPC(ksp, &pc));
+  PetscCall(PCSetType(pc, PCNONE));
+  PetscCall(SNESSetFromOptions(o->snes));
+  PetscCall(SNESSetConvergenceHistory(o->snes, o->hist, o->hist_its, 256, PETSC_TRUE));
+  PetscCall(OrbitSetGuessFromString(o, o->guess));
+  if (flg) {
+    for (PetscInt i = 0; i < ndefl; i++) {
+      PetscReal *pos;
+      PetscCall(PetscMalloc1(o->n, &pos));
+      PetscCall(IOReadState(o->fil, defl[i], pos, NULL, NULL, 0));
+      PetscCall(StrobeFromPositions(o->strobe, pos, &o->defl[o->ndefl * o->m]));
+      o->ndefl++;
+      PetscCall(PetscFree(pos));
+      PetscCall(PetscFree(defl[i]));
+    }
+  }
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode OrbitAddDeflation(Orbit o, const PetscReal x[])
+{
+  PetscFunctionBeginUser;
+  PetscCheck(o->ndefl < 256, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "at most 256 deflated orbits");
+  PetscCall(PetscArraycpy(&o->defl[o->ndefl * o->m], x, o->m));
+  o->ndefl++;
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode OrbitSetGuess(Orbit o, const PetscReal x[])
+{
+  PetscScalar *a;
+
+  PetscFunctionBeginUser;
+  PetscCall(VecGetArrayWrite(o->x, &a));
+  PetscCall(PetscArraycpy(a, x, o->m));
+  PetscCall(VecRestoreArrayWrite(o->x, &a));
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode OrbitSetGuessFromString(Orbit o, const char *spec)
+{
+  PetscReal  *R, *x, T;
+  Integrator  in;
+
+  PetscFunctionBeginUser;
+  PetscCall(PetscMalloc2(o->n, &R, o->m, &x));
+  PetscCall(StrobeGetIntegrator(o->strobe, &in));
+  PetscCall(FilamentGetPeriod(o->fil, &T));
+  if (!strncmp(spec, "evolve:", 7)) {
+    char    *end;
+    PetscInt nper = (PetscInt)strtol(spec + 7, &end, 10);
+    PetscCheck(*end == '\0' && end != spec + 7 && nper >= 0, PETSC_COMM_SELF, PETSC_ERR_ARG_WRONG, "-orbit_guess %s: evolve:<n> needs an integer n >= 0", spec);
+    PetscCall(FilamentInitialState(o->fil, R));
+    for (PetscInt k = 0; k < nper; k++) PetscCall(IntegratorIntegrate(in, k * T, (k + 1) * T, R, R));
+    PetscCall(StrobeFromPositions(o->strobe, R, x));
+  } else if (!strncmp(spec, "file:", 5)) {
+    PetscReal t;
+    PetscCall(IOReadState(o->fil, spec + 5, R, &t, NULL, 0));
+    if (PetscAbsReal(t / T - PetscFloorReal(t / T + 0.5)) > 1e-9) PetscCall(PetscPrintf(PETSC_COMM_SELF, "Warning: -orbit_guess %s is at t = %g, not a multiple of the period; its forcing phase is ignored\n", spec, (double)t));
+    PetscCall(StrobeFromPositions(o->strobe, R, x));
+  } else if (!strncmp(spec, "mode:", 5)) {
+    char          *end;
+    PetscInt       k = (PetscInt)strtol(spec + 5, &end, 10);
+    const PetscInt N = o->fil->N;
+    PetscReal     *kappa;
+    PetscCheck(*end == '\0' && end != spec + 5 && k >= 1, PETSC_COMM_SELF, PETSC_ERR_ARG_WRONG, "-orbit_guess %s: mode:<k> needs an integer k >= 1", spec);
+    PetscCall(PetscMalloc1(N - 2, &kappa));
+    for (PetscInt i = 1; i < N - 1; i++) kappa[i - 1] = o->guess_amp * PetscSinReal(k * PETSC_PI * i / (N - 1));
+    PetscCall(FilamentFromCurvature(o->fil, kappa, R));
+    PetscCall(StrobeFromPositions(o->strobe, R, x));
+    PetscCall(PetscFree(kappa));
+  } else SETERRQ(PETSC_COMM_SELF, PETSC_ERR_ARG_WRONG, "-orbit_guess %s: must be evolve:<n>, file:<path.h5>[:row] or mode:<k>", spec);
+  PetscCall(OrbitSetGuess(o, x));
+  PetscCall(PetscStrncpy(o->guess, spec, sizeof(o->guess)));
+  PetscCall(PetscFree2(R, x));
+  PetscFunctionReturn(0);
+}
+
+static PetscReal Norm(PetscInt m, const PetscReal *a, const PetscReal *b)
+{
+  PetscReal s = 0;
+  for (PetscInt k = 0; k < m; k++) s += (a[k] - b[k]) * (a[k] - b[k]);
+  return PetscSqrtReal(s);
+}
+
+PetscErrorCode OrbitSolve(Orbit o)
+{
+  PetscLogDouble t0, t1;
+  PetscInt       maps0, its, lits;
+  PetscReal     *xk, *x0;
+  const PetscScalar *x;
+  const PetscInt N = o->fil->N, n = o->n;
+
+  PetscFunctionBeginUser;
+  PetscCall(PetscTime(&t0));
+  PetscCall(StrobeGetEvaluations(o->strobe, &maps0));
+  o->best      = PETSC_MAX_REAL;
+  o->have_last = PETSC_FALSE;
+  PetscCall(VecCopy(o->x, o->xbest));
+  PetscCall(SNESSolve(o->snes, NULL, o->x));
+  PetscCall(SNESGetConvergedReason(o->snes, &o->info.reason));
+  PetscCall(SNESGetIterationNumber(o->snes, &its));
+  PetscCall(SNESGetLinearSolveIterations(o->snes, &lits));
+  o->info.converged = (PetscBool)(o->info.reason > 0);
+  o->info.newton    = its;
+  o->info.gmres     = lits;
+  if (!o->info.converged) PetscCall(VecCopy(o->xbest, o->x)); /* keep the best iterate, never the last wanderer */
+  /* the residual of the solution, re-evaluated with adaptive steps outside the solver */
+  PetscCall(VecGetArrayRead(o->x, &x));
+  PetscCall(PetscMalloc2(o->m, &xk, o->m, &x0));
+  PetscCall(PetscArraycpy(x0, x, o->m));
+  PetscCall(VecRestoreArrayRead(o->x, &x));
+  PetscCall(StrobeApply(o->strobe, x0, xk));
+  o->info.residual = Norm(o->m, xk, x0);
+  {
+    PetscReal z = 0;
+    for (PetscInt k = 0; k < o->m; k++) z += x0[k] * x0[k];
+    o->info.xnorm = PetscSqrtReal(z);
+  }
+  /* stroboscopic states, rotation and displacement; the smallest q dividing p with F^q(x) = x */
+  PetscCall(StrobeOrbitStates(o->strobe, x0, o->states, &o->info.rotation, o->info.displacement));
+  o->info.minimal_period = o->p;
+  for (PetscInt q = 1; q < o->p; q++) {
+    if (o->p % q) continue;
+    PetscCall(StrobeFromPositions(o->strobe, &o->states[q * n], xk));
+    if (Norm(o->m, xk, x0) <= PetscMax(1e3 * o->info.residual, 1e-6 * PetscMax(o->info.xnorm, o->atol / o->rtol))) {
+      o->info.minimal_period = q;
+      break;
+    }
+  }
+  o->info.kappa_max   = 0;
+  o->info.energy_bend = 0;
+  o->info.strain_max  = 0;
+  for (PetscInt k = 0; k < o->p; k++) {
+    PetscReal eb, es, st, *kap;
+    PetscCall(PetscMalloc1(N - 2, &kap));
+    PetscCall(FilamentCurvature(o->fil, &o->states[k * n], kap));
+    for (PetscInt i = 0; i < N - 2; i++) o->info.kappa_max = PetscMax(o->info.kappa_max, PetscAbsReal(kap[i]));
+    PetscCall(FilamentEnergy(o->fil, &o->states[k * n], &eb, &es));
+    PetscCall(FilamentBondStrain(o->fil, &o->states[k * n], &st));
+    o->info.energy_bend = PetscMax(o->info.energy_bend, eb);
+    o->info.strain_max  = PetscMax(o->info.strain_max, st);
+    PetscCall(PetscFree(kap));
+  }
+  PetscCall(PetscFree2(xk, x0));
+  PetscCall(StrobeGetEvaluations(o->strobe, &o->info.maps));
+  o->info.maps -= maps0;
+  PetscCall(PetscTime(&t1));
+  o->info.wall = t1 - t0;
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode OrbitGetInfo(Orbit o, OrbitInfo *info)
+{
+  PetscFunctionBeginUser;
+  *info = o->info;
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode OrbitGetSolution(Orbit o, Vec *x)
+{
+  PetscFunctionBeginUser;
+  *x = o->x;
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode OrbitGetStates(Orbit o, const PetscReal **Rk)
+{
+  PetscFunctionBeginUser;
+  *Rk = o->states;
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode OrbitGetSNES(Orbit o, SNES *snes)
+{
+  PetscFunctionBeginUser;
+  *snes = o->snes;
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode OrbitGetStrobe(Orbit o, Strobe *s)
+{
+  PetscFunctionBeginUser;
+  *s = o->strobe;
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode OrbitView(Orbit o, PetscViewer v)
+{
+  OrbitInfo      *info = &o->info;
+  PetscInt        nh;
+  PetscReal      *h;
+  StrobeSpace     space;
+  IntegratorStats st;
+  Integrator      in;
+
+  PetscFunctionBeginUser;
+  PetscCall(StrobeGetSpace(o->strobe, &space));
+  PetscCall(StrobeGetIntegrator(o->strobe, &in));
+  PetscCall(IntegratorGetStats(in, &st));
+  PetscCall(PetscViewerASCIIPrintf(v, "Orbit (period %" PetscInt_FMT ", %s space, %" PetscInt_FMT " unknowns, guess %s%s):\n", o->p, StrobeSpaces[space], o->m, o->guess, o->ndefl ? ", deflated" : ""));
+  PetscCall(PetscViewerASCIIPrintf(v, "  %s: %s after %" PetscInt_FMT " Newton and %" PetscInt_FMT " GMRES iterations, %" PetscInt_FMT " map evaluations, %.2f s\n", info->converged ? "CONVERGED" : "NOT CONVERGED", SNESConvergedReasons[info->reason], info->newton, info->gmres, info->maps, (double)info->wall));
+  PetscCall(SNESGetConvergenceHistory(o->snes, &h, NULL, &nh));
+  PetscCall(PetscViewerASCIIPrintf(v, "  residual history |F^p(x) - x|:"));
+  for (PetscInt k = 0; k < nh; k++) PetscCall(PetscViewerASCIIPrintf(v, " %.3e", (double)h[k]));
+  PetscCall(PetscViewerASCIIPrintf(v, "\n  residual re-evaluated outside the solver: %.3e absolute, %.3e relative to |x| = %.4e\n", (double)info->residual, (double)(info->residual / PetscMax(info->xnorm, PETSC_SMALL)), (double)info->xnorm));
+  if (info->minimal_period < o->p) PetscCall(PetscViewerASCIIPrintf(v, "  NOTE: this orbit has period %" PetscInt_FMT ", a divisor of the requested %" PetscInt_FMT "\n", info->minimal_period, o->p));
+  PetscCall(PetscViewerASCIIPrintf(v, "  max |kappa| %.4e (1/L), max bending energy %.4e, max bond strain %.3e\n", (double)info->kappa_max, (double)info->energy_bend, (double)info->strain_max));
+  PetscCall(PetscViewerASCIIPrintf(v, "  net rotation over %" PetscInt_FMT " periods %.4e rad, net centroid displacement (%.4e, %.4e) L\n", o->p, (double)info->rotation, (double)info->displacement[0], (double)info->displacement[1]));
+  PetscCall(PetscViewerASCIIPrintf(v, "  integrator totals: %" PetscInt_FMT " steps, %" PetscInt_FMT " RHS, %" PetscInt_FMT " Jacobians, %" PetscInt_FMT " linear solves\n", st.steps, st.rhs, st.jac, st.solves));
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode OrbitWrite(Orbit o, IOFile f)
+{
+  const PetscInt  N = o->fil->N, dim = o->fil->dim, n = o->n;
+  PetscReal      *kap;
+  StrobeSpace     space;
+  Integrator      in;
+  char            desc[256];
+  PetscReal       rtol, atol;
+  PetscReal      *h;
+  PetscInt        nh;
+
+  PetscFunctionBeginUser;
+  PetscCall(StrobeGetSpace(o->strobe, &space));
+  PetscCall(StrobeGetIntegrator(o->strobe, &in));
+  PetscCall(IntegratorGetDescription(in, desc, sizeof(desc)));
+  PetscCall(IntegratorGetTolerances(in, &rtol, &atol));
+  PetscCall(PetscMalloc1(o->p * (N - 2), &kap));
+  for (PetscInt k = 0; k < o->p; k++) PetscCall(FilamentCurvature(o->fil, &o->states[k * n], &kap[k * (N - 2)]));
+  PetscCall(IOWriteTable(f, "/orbit", "curvature", o->p, N - 2, 1, kap));
+  PetscCall(IOWriteTable(f, "/orbit", "positions", o->p, N, dim, o->states));
+  PetscCall(PetscFree(kap));
+  PetscCall(IOWriteFilament(f, "/orbit", o->fil));
+  PetscCall(IOWriteAttributeInt(f, "/orbit", "periods", o->p));
+  PetscCall(IOWriteAttributeInt(f, "/orbit", "minimal_period", o->info.minimal_period));
+  PetscCall(IOWriteAttributeString(f, "/orbit", "space", StrobeSpaces[space]));
+  PetscCall(IOWriteAttributeString(f, "/orbit", "status", o->info.converged ? "converged" : "not converged (best iterate)"));
+  PetscCall(IOWriteAttributeString(f, "/orbit", "snes_reason", SNESConvergedReasons[o->info.reason]));
+  PetscCall(IOWriteAttributeReal(f, "/orbit", "residual", o->info.residual));
+  PetscCall(IOWriteAttributeReal(f, "/orbit", "residual_relative", o->info.residual / PetscMax(o->info.xnorm, PETSC_SMALL)));
+  PetscCall(IOWriteAttributeInt(f, "/orbit", "newton_iterations", o->info.newton));
+  PetscCall(IOWriteAttributeInt(f, "/orbit", "gmres_iterations", o->info.gmres));
+  PetscCall(IOWriteAttributeInt(f, "/orbit", "map_evaluations", o->info.maps));
+  PetscCall(IOWriteAttributeReal(f, "/orbit", "wall_time", o->info.wall));
+  PetscCall(IOWriteAttributeReal(f, "/orbit", "rotation", o->info.rotation));
+  PetscCall(IOWriteAttributeReal(f, "/orbit", "displacement_x", o->info.displacement[0]));
+  PetscCall(IOWriteAttributeReal(f, "/orbit", "displacement_y", o->info.displacement[1]));
+  PetscCall(IOWriteAttributeString(f, "/orbit", "integrator", desc));
+  PetscCall(IOWriteAttributeReal(f, "/orbit", "integrator_rtol", rtol));
+  PetscCall(IOWriteAttributeReal(f, "/orbit", "integrator_atol", atol));
+  PetscCall(SNESGetConvergenceHistory(o->snes, &h, NULL, &nh));
+  if (nh > 0) PetscCall(IOWriteTable(f, "/orbit", "residual_history", nh, 1, 1, h));
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode OrbitDestroy(Orbit *orbit)
+{
+  Orbit o = *orbit;
+
+  PetscFunctionBeginUser;
+  if (!o) PetscFunctionReturn(0);
+  PetscCall(SNESDestroy(&o->snes));
+  PetscCall(MatDestroy(&o->J));
+  PetscCall(VecDestroy(&o->x));
+  PetscCall(VecDestroy(&o->r));
+  PetscCall(VecDestroy(&o->xbest));
+  PetscCall(PetscFree4(o->xlast, o->Nlast, o->defl, o->states));
+  PetscCall(PetscFree(o));
+  *orbit = NULL;
+  PetscFunctionReturn(0);
+}

@@ -1,0 +1,90 @@
+/* orbitfind: periodic orbits of the stroboscopic map F^p by Jacobian-free Newton-Krylov, their Floquet
+   multipliers (SLEPc) and a report per orbit. SNES/KSP options are unprefixed (-snes_monitor, -ksp_monitor),
+   the integrator's are -integ_*, the orbit's -orbit_*, the stability solve's -stab_*. */
+#include <filament.h>
+#include <integrator.h>
+#include <strobe.h>
+#include <orbit.h>
+#include <stability.h>
+#include <io.h>
+
+static const char help[] = "orbitfind: periodic orbits of an elastic filament in periodically driven Stokes flow.\n"
+                           "  orbitfind -p 2 -mu 0.84e6 -snes_monitor [-o orbit.h5]\n";
+
+int main(int argc, char **argv)
+{
+  Filament   fil;
+  Integrator in;
+  Strobe     strobe;
+  Orbit      orbit;
+  Stability  stab = NULL;
+  OrbitInfo  info;
+  PetscInt   p = 1;
+  char       out[PETSC_MAX_PATH_LEN] = "";
+  PetscBool  overwrite = PETSC_FALSE, dostab = PETSC_TRUE, quiet = PETSC_FALSE;
+  PetscMPIInt size;
+
+  PetscFunctionBeginUser;
+  PetscCall(SlepcInitialize(&argc, &argv, NULL, help));
+  PetscCallMPI(MPI_Comm_size(PETSC_COMM_WORLD, &size));
+  PetscCheck(size == 1, PETSC_COMM_WORLD, PETSC_ERR_SUP, "orbitfind runs one orbit on one rank; for sweeps over parameters use one process per parameter (see README)");
+  PetscOptionsBegin(PETSC_COMM_WORLD, NULL, "orbitfind", "");
+  PetscCall(PetscOptionsInt("-p", "Period of the orbit in forcing periods (>= 1)", "StrobeSetPeriods", p, &p, NULL));
+  PetscCall(PetscOptionsString("-o", "Output HDF5 file for the orbit (none by default)", "", out, out, sizeof(out), NULL));
+  PetscCall(PetscOptionsBool("-o_overwrite", "Replace an existing output file", "", overwrite, &overwrite, NULL));
+  PetscCall(PetscOptionsBool("-stab", "Compute the Floquet multipliers of the orbit", "", dostab, &dostab, NULL));
+  PetscCall(PetscOptionsBool("-quiet", "Only the report, no run header", "", quiet, &quiet, NULL));
+  PetscOptionsEnd();
+  PetscCheck(p >= 1, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-p %" PetscInt_FMT ": the period must be an integer >= 1", p);
+  if (out[0] && !overwrite) {
+    PetscBool exists;
+    PetscCall(PetscTestFile(out, '\0', &exists));
+    PetscCheck(!exists, PETSC_COMM_SELF, PETSC_ERR_FILE_OPEN, "-o %s: the file exists; pass -o_overwrite to replace it", out);
+  }
+
+  PetscCall(FilamentCreate(PETSC_COMM_SELF, &fil));
+  PetscCall(FilamentSetFromOptions(fil));
+  PetscCall(FilamentSetUp(fil));
+  PetscCall(IntegratorCreate(fil, &in));
+  PetscCall(IntegratorSetFromOptions(in));
+  PetscCall(StrobeCreate(in, &strobe));
+  PetscCall(StrobeSetPeriods(strobe, p));
+  PetscCall(StrobeSetFromOptions(strobe));
+  if (!quiet) {
+    PetscCall(FilamentView(fil, PETSC_VIEWER_STDOUT_SELF));
+    PetscCall(IntegratorView(in, PETSC_VIEWER_STDOUT_SELF));
+  }
+  PetscCall(OrbitCreate(strobe, &orbit));
+  PetscCall(OrbitSetFromOptions(orbit));
+  if (dostab) {
+    PetscCall(StabilityCreate(strobe, &stab));
+    PetscCall(StabilitySetFromOptions(stab));
+  }
+  PetscCall(OrbitSolve(orbit));
+  PetscCall(OrbitGetInfo(orbit, &info));
+  PetscCall(OrbitView(orbit, PETSC_VIEWER_STDOUT_SELF));
+  if (stab && info.converged) {
+    Vec x;
+    PetscCall(OrbitGetSolution(orbit, &x));
+    PetscCall(StabilitySolve(stab, x));
+    PetscCall(StabilityView(stab, PETSC_VIEWER_STDOUT_SELF));
+  }
+  if (out[0]) {
+    IOFile f;
+    char   path[PETSC_MAX_PATH_LEN + 16];
+    if (info.converged) PetscCall(PetscStrncpy(path, out, sizeof(path)));
+    else PetscCall(PetscSNPrintf(path, sizeof(path), "%s.best.h5", out));
+    PetscCall(IOFileCreate(path, PETSC_TRUE, &f));
+    PetscCall(OrbitWrite(orbit, f));
+    if (stab && info.converged) PetscCall(StabilityWrite(stab, f));
+    PetscCall(IOFileCommit(&f));
+    PetscCall(PetscPrintf(PETSC_COMM_SELF, "%s %s\n", info.converged ? "Wrote orbit to" : "Newton failed; best iterate written to", path));
+  }
+  PetscCall(StabilityDestroy(&stab));
+  PetscCall(OrbitDestroy(&orbit));
+  PetscCall(StrobeDestroy(&strobe));
+  PetscCall(IntegratorDestroy(&in));
+  PetscCall(FilamentDestroy(&fil));
+  PetscCall(SlepcFinalize());
+  return info.converged ? 0 : 3;
+}

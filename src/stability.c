@@ -1,0 +1,253 @@
+/* Stability: Floquet multipliers. The monodromy operator D F^p is the same frozen-step derivative the Newton
+   solve uses (StrobeDerivative), wrapped as a MatShell for SLEPc EPS; -stab_dense assembles all its columns
+   and calls LAPACK geev instead (exact for the whole spectrum, m map-derivative evaluations). */
+#include <stability.h>
+#include <petscblaslapack.h>
+#include <private/filamentimpl.h>
+
+struct _p_Stability {
+  Strobe     strobe;
+  EPS        eps;
+  Mat        A;
+  PetscInt   m, nev, k, nunstable;
+  PetscBool  dense, solved;
+  PetscReal  circle_tol, fd_accuracy, wall;
+  PetscReal *re, *im, *err, *vec; /* k multipliers, residuals and real eigenvectors (k x m; complex pairs as re, im) */
+};
+
+static PetscErrorCode MonodromyMult(Mat A, Vec V, Vec Y)
+{
+  Stability          s;
+  const PetscScalar *v;
+  PetscScalar       *y;
+
+  PetscFunctionBeginUser;
+  PetscCall(MatShellGetContext(A, &s));
+  PetscCall(VecGetArrayRead(V, &v));
+  PetscCall(VecGetArrayWrite(Y, &y));
+  PetscCall(StrobeDerivative(s->strobe, v, y));
+  PetscCall(VecRestoreArrayWrite(Y, &y));
+  PetscCall(VecRestoreArrayRead(V, &v));
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode StabilityCreate(Strobe strobe, Stability *stab)
+{
+  Stability s;
+
+  PetscFunctionBeginUser;
+  PetscCall(PetscCalloc1(1, &s));
+  s->strobe     = strobe;
+  s->nev        = 8;
+  s->circle_tol = 1e-2;
+  *stab         = s;
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode StabilitySetFromOptions(Stability s)
+{
+  PetscFunctionBeginUser;
+  PetscCall(StrobeGetSize(s->strobe, &s->m));
+  PetscOptionsBegin(PETSC_COMM_SELF, "stab_", "Floquet stability", "Stability");
+  PetscCall(PetscOptionsBool("-dense", "Dense monodromy matrix + LAPACK (all multipliers; for small N)", "", s->dense, &s->dense, NULL));
+  PetscCall(PetscOptionsReal("-circle_tol", "Warn when a multiplier is this close to the unit circle or to +1/-1 (> 0)", "", s->circle_tol, &s->circle_tol, NULL));
+  PetscOptionsEnd();
+  PetscCheck(s->circle_tol > 0, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-stab_circle_tol %g: must be > 0", (double)s->circle_tol);
+  PetscCall(MatCreateShell(PETSC_COMM_SELF, s->m, s->m, s->m, s->m, s, &s->A));
+  PetscCall(MatShellSetOperation(s->A, MATOP_MULT, (void (*)(void))MonodromyMult));
+  PetscCall(EPSCreate(PETSC_COMM_SELF, &s->eps));
+  PetscCall(EPSSetOptionsPrefix(s->eps, "stab_"));
+  PetscCall(EPSSetOperators(s->eps, s->A, NULL));
+  PetscCall(EPSSetProblemType(s->eps, EPS_NHEP));
+  PetscCall(EPSSetWhichEigenpairs(s->eps, EPS_LARGEST_MAGNITUDE));
+  PetscCall(EPSSetDimensions(s->eps, PetscMin(s->nev, s->m), PETSC_DEFAULT, PETSC_DEFAULT));
+  PetscCall(EPSSetTolerances(s->eps, 1e-8, 500));
+  PetscCall(EPSSetFromOptions(s->eps));
+  PetscFunctionReturn(0);
+}
+
+/* Sort indices by decreasing modulus. */
+static void SortByModulus(PetscInt k, PetscReal *re, PetscReal *im, PetscReal *err, PetscReal *vec, PetscInt m)
+{
+  for (PetscInt i = 1; i < k; i++)
+    for (PetscInt j = i; j > 0 && PetscHypotReal(re[j], im[j]) > PetscHypotReal(re[j - 1], im[j - 1]) + 1e-15; j--) {
+      PetscReal t;
+      t = re[j], re[j] = re[j - 1], re[j - 1] = t;
+      t = im[j], im[j] = im[j - 1], im[j - 1] = t;
+      t = err[j], err[j] = err[j - 1], err[j - 1] = t;
+      for (PetscInt c = 0; c < m; c++) t = vec[j * m + c], vec[j * m + c] = vec[(j - 1) * m + c], vec[(j - 1) * m + c] = t;
+    }
+}
+
+static PetscErrorCode SolveDense(Stability s)
+{
+  const PetscInt m = s->m;
+  PetscReal     *A, *e, *VR, *work, *col;
+  PetscBLASInt   bm, lwork, info, one = 1;
+
+  PetscFunctionBeginUser;
+  PetscCall(PetscMalloc5(m * m, &A, m, &e, m * m, &VR, 8 * m, &work, m, &col));
+  for (PetscInt j = 0; j < m; j++) { /* column j of D F^p, stored column-major for LAPACK */
+    PetscCall(PetscArrayzero(e, m));
+    e[j] = 1;
+    PetscCall(StrobeDerivative(s->strobe, e, col));
+    PetscCall(PetscArraycpy(&A[j * m], col, m));
+  }
+  PetscCall(PetscBLASIntCast(m, &bm));
+  lwork = 8 * bm;
+  s->k  = m;
+  PetscCall(PetscFree4(s->re, s->im, s->err, s->vec));
+  PetscCall(PetscMalloc4(m, &s->re, m, &s->im, m, &s->err, m * m, &s->vec));
+  PetscCallBLAS("LAPACKgeev", LAPACKgeev_("N", "V", &bm, A, &bm, s->re, s->im, NULL, &one, VR, &bm, work, &lwork, &info));
+  PetscCheck(!info, PETSC_COMM_SELF, PETSC_ERR_LIB, "LAPACK geev failed with info %d", (int)info);
+  PetscCall(PetscArraycpy(s->vec, VR, m * m));
+  for (PetscInt i = 0; i < m; i++) s->err[i] = 0; /* direct solver: error is that of the columns (see fd_accuracy) */
+  PetscCall(PetscFree5(A, e, VR, work, col));
+  PetscFunctionReturn(0);
+}
+
+static PetscErrorCode SolveEPS(Stability s)
+{
+  Vec      xr, xi;
+  PetscInt nconv;
+
+  PetscFunctionBeginUser;
+  PetscCall(EPSSolve(s->eps));
+  PetscCall(EPSGetConverged(s->eps, &nconv));
+  s->k = nconv;
+  PetscCall(PetscFree4(s->re, s->im, s->err, s->vec));
+  PetscCall(PetscMalloc4(nconv, &s->re, nconv, &s->im, nconv, &s->err, nconv * s->m, &s->vec));
+  PetscCall(MatCreateVecs(s->A, &xr, &xi));
+  for (PetscInt i = 0; i < nconv; i++) {
+    PetscScalar        kr, ki;
+    const PetscScalar *a;
+    PetscCall(EPSGetEigenpair(s->eps, i, &kr, &ki, xr, xi));
+    PetscCall(EPSComputeError(s->eps, i, EPS_ERROR_RELATIVE, &s->err[i]));
+    s->re[i] = kr;
+    s->im[i] = ki;
+    PetscCall(VecGetArrayRead(xr, &a));
+    PetscCall(PetscArraycpy(&s->vec[i * s->m], a, s->m));
+    PetscCall(VecRestoreArrayRead(xr, &a));
+  }
+  PetscCall(VecDestroy(&xr));
+  PetscCall(VecDestroy(&xi));
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode StabilitySolve(Stability s, Vec X)
+{
+  const PetscScalar *x;
+  PetscLogDouble     t0, t1;
+
+  PetscFunctionBeginUser;
+  PetscCall(PetscTime(&t0));
+  PetscCall(VecGetArrayRead(X, &x));
+  PetscCall(StrobeRecordAt(s->strobe, x));
+  PetscCall(VecRestoreArrayRead(X, &x));
+  if (s->dense) PetscCall(SolveDense(s));
+  else PetscCall(SolveEPS(s));
+  SortByModulus(s->k, s->re, s->im, s->err, s->vec, s->m);
+  s->nunstable = 0;
+  for (PetscInt i = 0; i < s->k; i++)
+    if (PetscHypotReal(s->re[i], s->im[i]) > 1) s->nunstable++;
+  /* accuracy the map allows: the leading direction differentiated with steps h and 4h (O(h^2) truncation) */
+  if (s->k > 0) {
+    PetscReal *d1, *d2, diff = 0, nrm = 0, h;
+    PetscCall(PetscMalloc2(s->m, &d1, s->m, &d2));
+    PetscCall(StrobeGetDerivativeStep(s->strobe, &h));
+    PetscCall(StrobeDerivativeStep(s->strobe, s->vec, h, d1));
+    PetscCall(StrobeDerivativeStep(s->strobe, s->vec, 4 * h, d2));
+    for (PetscInt c = 0; c < s->m; c++) {
+      diff = PetscMax(diff, PetscAbsReal(d1[c] - d2[c]));
+      nrm  = PetscMax(nrm, PetscAbsReal(d1[c]));
+    }
+    s->fd_accuracy = diff / PetscMax(nrm, PETSC_SMALL) / 15; /* Richardson: error of the h result */
+    PetscCall(PetscFree2(d1, d2));
+  }
+  PetscCall(PetscTime(&t1));
+  s->wall   = t1 - t0;
+  s->solved = PETSC_TRUE;
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode StabilityGetMultipliers(Stability s, PetscInt *k, const PetscReal **re, const PetscReal **im, const PetscReal **err)
+{
+  PetscFunctionBeginUser;
+  if (k) *k = s->k;
+  if (re) *re = s->re;
+  if (im) *im = s->im;
+  if (err) *err = s->err;
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode StabilityGetUnstableCount(Stability s, PetscInt *n)
+{
+  PetscFunctionBeginUser;
+  *n = s->nunstable;
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode StabilityView(Stability s, PetscViewer v)
+{
+  PetscInt    ip = -1, im1 = -1, show;
+  PetscReal   dp = PETSC_MAX_REAL, dm = PETSC_MAX_REAL, lead;
+  StrobeSpace space;
+
+  PetscFunctionBeginUser;
+  if (!s || !s->solved) PetscFunctionReturn(0);
+  PetscCall(StrobeGetSpace(s->strobe, &space));
+  lead = s->k ? PetscHypotReal(s->re[0], s->im[0]) : 0;
+  PetscCall(PetscViewerASCIIPrintf(v, "Floquet multipliers (%s, %s space%s, %.2f s):\n", s->dense ? "dense monodromy + LAPACK" : "SLEPc EPS", StrobeSpaces[space], space == STROBE_SPACE_SHAPE ? "; translations removed by fixing bead 0" : "", (double)s->wall));
+  show = PetscMin(s->k, 10);
+  for (PetscInt i = 0; i < show; i++) {
+    const PetscReal mod = PetscHypotReal(s->re[i], s->im[i]), arg = PetscAtan2Real(s->im[i], s->re[i]);
+    PetscCall(PetscViewerASCIIPrintf(v, "  %2" PetscInt_FMT ": %+.6e %+.6ei  |m| %.6e  arg %+.4f  %s  EPS residual %.1e\n", i, (double)s->re[i], (double)s->im[i], (double)mod, (double)arg, s->im[i] != 0 ? "complex" : "real", (double)s->err[i]));
+  }
+  for (PetscInt i = 0; i < s->k; i++) {
+    const PetscReal d1 = PetscHypotReal(s->re[i] - 1, s->im[i]), d2 = PetscHypotReal(s->re[i] + 1, s->im[i]);
+    if (d1 < dp) dp = d1, ip = i;
+    if (d2 < dm) dm = d2, im1 = i;
+  }
+  PetscCall(PetscViewerASCIIPrintf(v, "  %" PetscInt_FMT " multiplier(s) outside the unit circle: %s (leading |m| = %.6e)\n", s->nunstable, s->nunstable ? "UNSTABLE" : "STABLE", (double)lead));
+  if (ip >= 0) PetscCall(PetscViewerASCIIPrintf(v, "  nearest +1: %+.6e%+.6ei (distance %.2e)%s\n", (double)s->re[ip], (double)s->im[ip], (double)dp, dp < s->circle_tol ? "  WARNING: a fold or branch point is near" : ""));
+  if (im1 >= 0) PetscCall(PetscViewerASCIIPrintf(v, "  nearest -1: %+.6e%+.6ei (distance %.2e)%s\n", (double)s->re[im1], (double)s->im[im1], (double)dm, dm < s->circle_tol ? "  WARNING: a period doubling is near" : ""));
+  if (PetscAbsReal(lead - 1) < s->circle_tol) PetscCall(PetscViewerASCIIPrintf(v, "  WARNING: the leading multiplier is within %g of the unit circle: stability is marginal\n", (double)s->circle_tol));
+  PetscCall(PetscViewerASCIIPrintf(v, "  accuracy of D F^p from the map (Richardson h vs 4h): %.1e relative\n", (double)s->fd_accuracy));
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode StabilityWrite(Stability s, IOFile f)
+{
+  PetscReal *mult;
+
+  PetscFunctionBeginUser;
+  if (!s->solved || !s->k) PetscFunctionReturn(0);
+  PetscCall(PetscMalloc1(2 * s->k, &mult));
+  for (PetscInt i = 0; i < s->k; i++) {
+    mult[2 * i]     = s->re[i];
+    mult[2 * i + 1] = s->im[i];
+  }
+  PetscCall(IOWriteTable(f, "/floquet", "multipliers", s->k, 1, 2, mult));
+  PetscCall(IOWriteTable(f, "/floquet", "residuals", s->k, 1, 1, s->err));
+  PetscCall(IOWriteTable(f, "/floquet", "vectors", s->k, s->m, 1, s->vec));
+  PetscCall(IOWriteAttributeInt(f, "/floquet", "unstable", s->nunstable));
+  PetscCall(IOWriteAttributeString(f, "/floquet", "method", s->dense ? "dense" : "slepc"));
+  PetscCall(IOWriteAttributeReal(f, "/floquet", "derivative_accuracy", s->fd_accuracy));
+  PetscCall(IOWriteAttributeReal(f, "/floquet", "wall_time", s->wall));
+  PetscCall(PetscFree(mult));
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode StabilityDestroy(Stability *stab)
+{
+  Stability s = *stab;
+
+  PetscFunctionBeginUser;
+  if (!s) PetscFunctionReturn(0);
+  PetscCall(EPSDestroy(&s->eps));
+  PetscCall(MatDestroy(&s->A));
+  PetscCall(PetscFree4(s->re, s->im, s->err, s->vec));
+  PetscCall(PetscFree(s));
+  *stab = NULL;
+  PetscFunctionReturn(0);
+}

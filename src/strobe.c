@@ -1,0 +1,251 @@
+/* Strobe: x -> F^p(x), the filament integrated over p forcing periods from forcing phase 0, in curvature or
+   shape unknowns. The derivative D F^p v is (F(x + h v) - F(x - h v))/(2 h) with the step sequence frozen at
+   x: with adaptive steps the map is not smooth (a perturbed start picks other steps) and finite differences
+   would carry O(tol/h) noise; with a frozen sequence and a Rosenbrock method they are accurate to O(h^2). */
+#include <strobe.h>
+#include <private/filamentimpl.h>
+
+const char *const StrobeSpaces[] = {"curvature", "shape", "StrobeSpace", "STROBE_SPACE_", NULL};
+
+struct _p_Strobe {
+  Integrator  integ;
+  Filament    fil;
+  StrobeSpace space;
+  PetscInt    p, m, n;
+  PetscReal   fd_h;
+  PetscReal  *R0, *R1, *xrec, *xp, *yp, *ym;
+  PetscBool   recorded;
+  PetscInt    nmap;
+};
+
+PetscErrorCode StrobeCreate(Integrator integ, Strobe *strobe)
+{
+  Strobe s;
+
+  PetscFunctionBeginUser;
+  PetscCall(PetscCalloc1(1, &s));
+  s->integ = integ;
+  PetscCall(IntegratorGetFilament(integ, &s->fil));
+  s->p     = 1;
+  s->space = STROBE_SPACE_CURVATURE;
+  s->fd_h  = 1e-5;
+  *strobe  = s;
+  PetscFunctionReturn(0);
+}
+
+static PetscErrorCode StrobeSetUp(Strobe s)
+{
+  PetscFunctionBeginUser;
+  PetscCall(FilamentSetUp(s->fil));
+  PetscCall(FilamentGetStateSize(s->fil, &s->n));
+  PetscCheck(s->space == STROBE_SPACE_SHAPE || s->fil->dim == 2, PETSC_COMM_SELF, PETSC_ERR_SUP, "-orbit_space curvature is planar: use -orbit_space shape with -dim 3");
+  s->m = s->space == STROBE_SPACE_CURVATURE ? s->fil->N - 2 : s->n - s->fil->dim;
+  PetscCall(PetscFree6(s->R0, s->R1, s->xrec, s->xp, s->yp, s->ym));
+  PetscCall(PetscMalloc6(s->n, &s->R0, s->n, &s->R1, s->m, &s->xrec, s->m, &s->xp, s->m, &s->yp, s->m, &s->ym));
+  s->recorded = PETSC_FALSE;
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode StrobeSetPeriods(Strobe s, PetscInt p)
+{
+  PetscFunctionBeginUser;
+  PetscCheck(p >= 1, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-p %" PetscInt_FMT ": the number of periods must be >= 1", p);
+  s->p        = p;
+  s->recorded = PETSC_FALSE;
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode StrobeSetSpace(Strobe s, StrobeSpace space)
+{
+  PetscFunctionBeginUser;
+  s->space = space;
+  PetscCall(StrobeSetUp(s));
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode StrobeSetFromOptions(Strobe s)
+{
+  PetscFunctionBeginUser;
+  PetscOptionsBegin(PETSC_COMM_SELF, "orbit_", "Stroboscopic map", "Strobe");
+  PetscCall(PetscOptionsEnum("-space", "Unknowns of the map: curvature (kappa, the paper's) or shape (positions relative to bead 0)", "StrobeSetSpace", StrobeSpaces, (PetscEnum)s->space, (PetscEnum *)&s->space, NULL));
+  PetscCall(PetscOptionsReal("-fd_h", "Relative step of the central difference D F^p v (frozen steps), in (0, 0.1]", "", s->fd_h, &s->fd_h, NULL));
+  PetscOptionsEnd();
+  PetscCheck(s->fd_h > 0 && s->fd_h <= 0.1, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-orbit_fd_h %g: must be in (0, 0.1]", (double)s->fd_h);
+  PetscCall(StrobeSetUp(s));
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode StrobeDestroy(Strobe *strobe)
+{
+  Strobe s = *strobe;
+
+  PetscFunctionBeginUser;
+  if (!s) PetscFunctionReturn(0);
+  PetscCall(PetscFree6(s->R0, s->R1, s->xrec, s->xp, s->yp, s->ym));
+  PetscCall(PetscFree(s));
+  *strobe = NULL;
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode StrobeGetSize(Strobe s, PetscInt *m)
+{
+  PetscFunctionBeginUser;
+  if (!s->R0) PetscCall(StrobeSetUp(s));
+  *m = s->m;
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode StrobeGetPeriods(Strobe s, PetscInt *p)
+{
+  PetscFunctionBeginUser;
+  *p = s->p;
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode StrobeGetSpace(Strobe s, StrobeSpace *space)
+{
+  PetscFunctionBeginUser;
+  *space = s->space;
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode StrobeGetIntegrator(Strobe s, Integrator *in)
+{
+  PetscFunctionBeginUser;
+  *in = s->integ;
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode StrobeGetDerivativeStep(Strobe s, PetscReal *h)
+{
+  PetscFunctionBeginUser;
+  *h = s->fd_h;
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode StrobeGetEvaluations(Strobe s, PetscInt *nmap)
+{
+  PetscFunctionBeginUser;
+  *nmap = s->nmap;
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode StrobeToPositions(Strobe s, const PetscReal x[], PetscReal R[])
+{
+  const PetscInt dim = s->fil->dim;
+
+  PetscFunctionBeginUser;
+  if (s->space == STROBE_SPACE_CURVATURE) PetscCall(FilamentFromCurvature(s->fil, x, R));
+  else {
+    for (PetscInt c = 0; c < dim; c++) R[c] = 0;
+    PetscCall(PetscArraycpy(&R[dim], x, s->m));
+  }
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode StrobeFromPositions(Strobe s, const PetscReal R[], PetscReal x[])
+{
+  const PetscInt dim = s->fil->dim;
+
+  PetscFunctionBeginUser;
+  if (s->space == STROBE_SPACE_CURVATURE) PetscCall(FilamentCurvature(s->fil, R, x));
+  else
+    for (PetscInt k = 0; k < s->m; k++) x[k] = R[dim + k] - R[k % dim];
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode StrobeApply(Strobe s, const PetscReal x[], PetscReal y[])
+{
+  PetscReal T;
+
+  PetscFunctionBeginUser;
+  PetscCall(FilamentGetPeriod(s->fil, &T));
+  PetscCall(StrobeToPositions(s, x, s->R0));
+  PetscCall(IntegratorIntegrate(s->integ, 0, s->p * T, s->R0, s->R1));
+  PetscCall(StrobeFromPositions(s, s->R1, y));
+  PetscCall(PetscArraycpy(s->xrec, x, s->m));
+  s->recorded = PETSC_TRUE;
+  s->nmap++;
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode StrobeApplyFrozen(Strobe s, const PetscReal x[], PetscReal y[])
+{
+  PetscFunctionBeginUser;
+  PetscCheck(s->recorded, PETSC_COMM_SELF, PETSC_ERR_ORDER, "StrobeApplyFrozen() needs a step record: call StrobeApply() first");
+  PetscCall(StrobeToPositions(s, x, s->R0));
+  PetscCall(IntegratorIntegrateFrozen(s->integ, s->R0, s->R1));
+  PetscCall(StrobeFromPositions(s, s->R1, y));
+  s->nmap++;
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode StrobeRecordAt(Strobe s, const PetscReal x[])
+{
+  PetscBool same = s->recorded;
+
+  PetscFunctionBeginUser;
+  for (PetscInt k = 0; same && k < s->m; k++) same = (PetscBool)(s->xrec[k] == x[k]);
+  if (!same) PetscCall(StrobeApply(s, x, s->yp));
+  PetscFunctionReturn(0);
+}
+
+/* The step is relative: h (1 + |x|_inf)/|v|_inf in absolute terms, so the perturbation is a fixed fraction of
+   the state whatever the scale of v. */
+PetscErrorCode StrobeDerivativeStep(Strobe s, const PetscReal v[], PetscReal h, PetscReal dy[])
+{
+  PetscReal vmax = 0, xmax = 0, eps;
+
+  PetscFunctionBeginUser;
+  for (PetscInt k = 0; k < s->m; k++) {
+    vmax = PetscMax(vmax, PetscAbsReal(v[k]));
+    xmax = PetscMax(xmax, PetscAbsReal(s->xrec[k]));
+  }
+  if (vmax == 0) {
+    PetscCall(PetscArrayzero(dy, s->m));
+    PetscFunctionReturn(0);
+  }
+  eps = h * (1 + xmax) / vmax;
+  for (PetscInt k = 0; k < s->m; k++) s->xp[k] = s->xrec[k] + eps * v[k];
+  PetscCall(StrobeApplyFrozen(s, s->xp, s->yp));
+  for (PetscInt k = 0; k < s->m; k++) s->xp[k] = s->xrec[k] - eps * v[k];
+  PetscCall(StrobeApplyFrozen(s, s->xp, s->ym));
+  for (PetscInt k = 0; k < s->m; k++) dy[k] = (s->yp[k] - s->ym[k]) / (2 * eps);
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode StrobeDerivative(Strobe s, const PetscReal v[], PetscReal dy[])
+{
+  PetscFunctionBeginUser;
+  PetscCall(StrobeDerivativeStep(s, v, s->fd_h, dy));
+  PetscFunctionReturn(0);
+}
+
+/* States after 0..p periods (lab frame), net rotation of the end-to-end vector (unwrapped) and net displacement
+   of the centroid over the p periods. */
+PetscErrorCode StrobeOrbitStates(Strobe s, const PetscReal x[], PetscReal Rk[], PetscReal *rotation, PetscReal disp[3])
+{
+  const PetscInt N = s->fil->N, dim = s->fil->dim, n = s->n;
+  PetscReal      T, a0, a1, rot = 0;
+
+  PetscFunctionBeginUser;
+  PetscCall(FilamentGetPeriod(s->fil, &T));
+  PetscCall(StrobeToPositions(s, x, Rk));
+  PetscCall(FilamentOrientation(s->fil, Rk, &a0));
+  for (PetscInt k = 1; k <= s->p; k++) {
+    PetscReal d;
+    PetscCall(IntegratorIntegrate(s->integ, (k - 1) * T, k * T, &Rk[(k - 1) * n], &Rk[k * n]));
+    PetscCall(FilamentOrientation(s->fil, &Rk[k * n], &a1));
+    d = a1 - a0;
+    while (d > PETSC_PI) d -= 2 * PETSC_PI;
+    while (d < -PETSC_PI) d += 2 * PETSC_PI;
+    rot += d;
+    a0 = a1;
+  }
+  s->recorded = PETSC_FALSE; /* the per-period integrations replaced the record */
+  *rotation   = rot;
+  for (PetscInt c = 0; c < 3; c++) disp[c] = 0;
+  for (PetscInt i = 0; i < N; i++)
+    for (PetscInt c = 0; c < dim; c++) disp[c] += (Rk[s->p * n + i * dim + c] - Rk[i * dim + c]) / N;
+  PetscFunctionReturn(0);
+}
