@@ -48,7 +48,7 @@ PETSC_EXTERN PetscErrorCode FilamentFlowGradient(Filament, PetscReal t, PetscRea
 PETSC_EXTERN PetscErrorCode FilamentFlowGradientRate(Filament, PetscReal t, PetscReal dGdt[9]);
 PETSC_EXTERN PetscErrorCode FilamentVelocity(Filament, PetscReal t, const PetscReal R[], PetscReal V[]);
 PETSC_EXTERN PetscErrorCode FilamentVelocityBatch(Filament, PetscInt nb, PetscReal t, const PetscReal R[], PetscReal V[]);
-PETSC_EXTERN PetscErrorCode FilamentVelocityJacobian(Filament, PetscReal t, const PetscReal R[], PetscReal J[]); /* dense n x n */
+PETSC_EXTERN PetscErrorCode FilamentVelocityJacobian(Filament, PetscReal t, const PetscReal R[], PetscInt ld, PetscReal J[]); /* dense, column-major, leading dim ld */
 
 /* Observables and maps */
 PETSC_EXTERN PetscErrorCode FilamentCurvature(Filament, const PetscReal R[], PetscReal kappa[]); /* N-2 values */

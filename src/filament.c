@@ -298,33 +298,37 @@ PetscErrorCode FilamentForces(Filament f, const PetscReal R[], PetscReal F[])
   PetscFunctionReturn(0);
 }
 
-/* Add the dim x dim block X (row-major) at block (bi, bj) of the n x n row-major matrix A, times s. */
-static inline void AddBlock(PetscInt n, PetscInt dim, PetscReal *A, PetscInt bi, PetscInt bj, PetscReal s, const PetscReal X[9])
+/* The force Jacobian is banded: bead j couples to beads j-2..j+2. Band storage: block (j, k = j + o - 2) of
+   dF/dR at band[(5 j + o) 9 + 3 r + c], r, c < 3. */
+static inline void AddBandBlock(PetscInt N, PetscReal *band, PetscInt bj, PetscInt bk, PetscReal s, const PetscReal X[9])
 {
-  for (PetscInt r = 0; r < dim; r++)
-    for (PetscInt c = 0; c < dim; c++) A[(bi * dim + r) * n + bj * dim + c] += s * X[r * 3 + c];
+  PetscReal *blk;
+  if (bj < 0 || bk < 0 || bj >= N || bk >= N) return;
+  blk = &band[(5 * bj + bk - bj + 2) * 9];
+  for (PetscInt q = 0; q < 9; q++) blk[q] += s * X[q];
 }
 
 /* Bond-space Hessian block Y placed in bead space: b_i = R_{i+1} - R_i, so d2E/dR2 = D^T Hb D. */
-static inline void AddBondBlock(PetscInt n, PetscInt dim, PetscReal *A, PetscInt i, PetscInt j, PetscReal s, const PetscReal Y[9])
+static inline void AddBondBlock(PetscInt N, PetscReal *band, PetscInt i, PetscInt j, PetscReal s, const PetscReal Y[9])
 {
-  AddBlock(n, dim, A, i + 1, j + 1, s, Y);
-  AddBlock(n, dim, A, i + 1, j, -s, Y);
-  AddBlock(n, dim, A, i, j + 1, -s, Y);
-  AddBlock(n, dim, A, i, j, s, Y);
+  AddBandBlock(N, band, i + 1, j + 1, s, Y);
+  AddBandBlock(N, band, i + 1, j, -s, Y);
+  AddBandBlock(N, band, i, j + 1, -s, Y);
+  AddBandBlock(N, band, i, j, s, Y);
 }
 
-/* dF/dR = -Hess(H), analytic. For the pair (p = b_{i-1}, q = b_i), with P_u = I - u u^T, t = P_u w, s = u.w:
-   d2E/dp2 = kb/lp^2 (u t^T + t u^T + s P_u), d2E/dpdq = -kb/(lp lq) P_u P_w; stretching: ks (u u^T + (l-a)/l P_u). */
-PetscErrorCode FilamentForceJacobian(Filament f, const PetscReal R[], PetscReal dF[])
+/* dF/dR = -Hess(H), analytic, in band storage (N x 5 blocks of 3 x 3). For the pair (p = b_{i-1}, q = b_i),
+   with P_u = I - u u^T, t = P_u w, s = u.w: d2E/dp2 = kb/lp^2 (u t^T + t u^T + s P_u),
+   d2E/dpdq = -kb/(lp lq) P_u P_w; stretching: ks (u u^T + (l-a)/l P_u). */
+static PetscErrorCode FilamentForceJacobianBand(Filament f, const PetscReal R[], PetscReal band[])
 {
-  const PetscInt  N = f->N, dim = f->dim, n = N * dim;
+  const PetscInt  N = f->N, dim = f->dim;
   const PetscReal kb = f->B / f->a, ks = f->H / f->a;
   PetscReal      *u, *l;
 
   PetscFunctionBeginUser;
   PetscCall(PetscMalloc2((N - 1) * 3, &u, N - 1, &l));
-  PetscCall(PetscArrayzero(dF, n * n));
+  PetscCall(PetscArrayzero(band, N * 5 * 9));
   for (PetscInt i = 0; i < N - 1; i++) {
     PetscReal b[3] = {0, 0, 0};
     for (PetscInt c = 0; c < dim; c++) b[c] = R[(i + 1) * dim + c] - R[i * dim + c];
@@ -336,7 +340,7 @@ PetscErrorCode FilamentForceJacobian(Filament f, const PetscReal R[], PetscReal 
     PetscReal        Y[9];
     for (PetscInt r = 0; r < 3; r++)
       for (PetscInt c = 0; c < 3; c++) Y[r * 3 + c] = ks * (ui[r] * ui[c] + fac * ((r == c) - ui[r] * ui[c]));
-    AddBondBlock(n, dim, dF, i, i, -1.0, Y);
+    AddBondBlock(N, band, i, i, -1.0, Y);
   }
   for (PetscInt i = 1; i < N - 1; i++) { /* bending pair (i-1, i) */
     const PetscReal *up = &u[3 * (i - 1)], *uq = &u[3 * i];
@@ -362,12 +366,29 @@ PetscErrorCode FilamentForceJacobian(Filament f, const PetscReal R[], PetscReal 
       }
     for (PetscInt r = 0; r < 3; r++)
       for (PetscInt c = 0; c < 3; c++) Yqp[r * 3 + c] = Ypq[c * 3 + r];
-    AddBondBlock(n, dim, dF, i - 1, i - 1, -1.0, Ypp);
-    AddBondBlock(n, dim, dF, i, i, -1.0, Yqq);
-    AddBondBlock(n, dim, dF, i - 1, i, -1.0, Ypq);
-    AddBondBlock(n, dim, dF, i, i - 1, -1.0, Yqp);
+    AddBondBlock(N, band, i - 1, i - 1, -1.0, Ypp);
+    AddBondBlock(N, band, i, i, -1.0, Yqq);
+    AddBondBlock(N, band, i - 1, i, -1.0, Ypq);
+    AddBondBlock(N, band, i, i - 1, -1.0, Yqp);
   }
   PetscCall(PetscFree2(u, l));
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode FilamentForceJacobian(Filament f, const PetscReal R[], PetscReal dF[])
+{
+  const PetscInt N = f->N, dim = f->dim, n = N * dim;
+  PetscReal     *band;
+
+  PetscFunctionBeginUser;
+  PetscCall(PetscMalloc1(N * 5 * 9, &band));
+  PetscCall(FilamentForceJacobianBand(f, R, band));
+  PetscCall(PetscArrayzero(dF, n * n));
+  for (PetscInt j = 0; j < N; j++)
+    for (PetscInt k = PetscMax(0, j - 2); k <= PetscMin(N - 1, j + 2); k++)
+      for (PetscInt r = 0; r < dim; r++)
+        for (PetscInt c = 0; c < dim; c++) dF[(j * dim + r) * n + k * dim + c] = band[(5 * j + k - j + 2) * 9 + r * 3 + c];
+  PetscCall(PetscFree(band));
   PetscFunctionReturn(0);
 }
 
@@ -513,69 +534,60 @@ PetscErrorCode FilamentVelocity(Filament f, PetscReal t, const PetscReal R[], Pe
   PetscFunctionReturn(0);
 }
 
-/* J = dV/dR = M dF/dR + (dM/dR) F + G. The second term: for the pair (i, j), d(M(r) F_j)/dr with r = R_i - R_j is
-   Q = A' F rhat^T + C' (r.F) r rhat^T + C (r F^T + (r.F) I); it enters J_ii (+Q) and J_ij (-Q). */
-PetscErrorCode FilamentVelocityJacobian(Filament f, PetscReal t, const PetscReal R[], PetscReal J[])
+/* J = dV/dR = M dF/dR + (dM/dR) F + G, dense, column-major with leading dimension ld (the layout of PETSc's
+   MATSEQDENSE and LAPACK). M is symmetric, so its columns are contiguous rows and a column of M dF is a
+   combination of the <= 10 columns of M that the banded dF/dR selects. The second term: for the pair (i, j),
+   Q = d(M(r) F_j)/dr with r = R_i - R_j is A' F rhat^T + C' (r.F) r rhat^T + C (r F^T + (r.F) I); it enters
+   J_ii (+Q) and J_ij (-Q). */
+PetscErrorCode FilamentVelocityJacobian(Filament f, PetscReal t, const PetscReal R[], PetscInt ld, PetscReal J[])
 {
   const PetscInt N = f->N, dim = f->dim, n = N * dim;
-  PetscReal      G[9], *M, *F = f->F;
+  PetscReal      G[9], *M, *F = f->F, *band, *D;
 
   PetscFunctionBeginUser;
   if (!f->dF) PetscCall(PetscMalloc1(n * n, &f->dF));
+  M = f->dF;
+  PetscCall(PetscMalloc2(N * 5 * 9, &band, N * 9, &D));
   PetscCall(FilamentForces(f, R, F));
-  PetscCall(FilamentForceJacobian(f, R, f->dF));
-  PetscCall(PetscMalloc1(dim * n, &M));
-  PetscCall(PetscArrayzero(J, n * n));
-  /* M dF/dR: dF/dR is banded (bead j couples to j-2..j+2), so row block i costs O(N) */
-  for (PetscInt i = 0; i < N; i++) {
-    /* row block i of M */
-    PetscCall(PetscArrayzero(M, dim * n));
-    for (PetscInt j = 0; j < N; j++) {
-      PetscReal r[3] = {0, 0, 0}, A, C, dA, dC;
-      if (j == i) {
-        for (PetscInt a = 0; a < dim; a++) M[a * n + j * dim + a] = f->mu0;
-        continue;
-      }
-      if (f->hydro == FILAMENT_HYDRO_LOCAL) continue;
-      for (PetscInt c = 0; c < dim; c++) r[c] = R[i * dim + c] - R[j * dim + c];
-      RPYCoefficients(PetscSqrtReal(Dot(dim, r, r)), f->d, f->mu0, &A, &C, &dA, &dC);
-      for (PetscInt a = 0; a < dim; a++)
-        for (PetscInt b = 0; b < dim; b++) M[a * n + j * dim + b] = A * (a == b) + C * r[a] * r[b];
-    }
-    for (PetscInt k = 0; k < N; k++) {
-      const PetscInt j0 = PetscMax(0, k - 2), j1 = PetscMin(N - 1, k + 2);
-      for (PetscInt a = 0; a < dim; a++)
-        for (PetscInt b = 0; b < dim; b++) {
-          PetscReal s = 0;
-          for (PetscInt j = j0; j <= j1; j++)
-            for (PetscInt c = 0; c < dim; c++) s += M[a * n + j * dim + c] * f->dF[(j * dim + c) * n + k * dim + b];
-          J[(i * dim + a) * n + k * dim + b] = s;
+  PetscCall(FilamentForceJacobianBand(f, R, band));
+  PetscCall(FilamentMobilityMatrix(f, R, M));
+  for (PetscInt k = 0; k < N; k++)
+    for (PetscInt b = 0; b < dim; b++) {
+      PetscReal *col = &J[(k * dim + b) * ld];
+      PetscCall(PetscArrayzero(col, n));
+      for (PetscInt j = PetscMax(0, k - 2); j <= PetscMin(N - 1, k + 2); j++)
+        for (PetscInt c = 0; c < dim; c++) {
+          const PetscReal  w  = band[(5 * j + k - j + 2) * 9 + c * 3 + b];
+          const PetscReal *Mc = &M[(j * dim + c) * n];
+          for (PetscInt q = 0; q < n; q++) col[q] += w * Mc[q];
         }
     }
-  }
-  PetscCall(PetscFree(M));
+  PetscCall(PetscArrayzero(D, N * 9));
   if (f->hydro == FILAMENT_HYDRO_RPY) {
-    for (PetscInt i = 0; i < N; i++)
-      for (PetscInt j = 0; j < N; j++) {
-        PetscReal r[3] = {0, 0, 0}, Rn, A, C, dA, dC, rF, Q[9];
+    for (PetscInt j = 0; j < N; j++) {
+      const PetscReal *Fj = &F[j * dim];
+      for (PetscInt i = 0; i < N; i++) {
+        PetscReal r[3] = {0, 0, 0}, Rn, A, C, dA, dC, rF;
         if (j == i) continue;
         for (PetscInt c = 0; c < dim; c++) r[c] = R[i * dim + c] - R[j * dim + c];
         Rn = PetscSqrtReal(Dot(dim, r, r));
         if (Rn == 0) continue;
         RPYCoefficients(Rn, f->d, f->mu0, &A, &C, &dA, &dC);
-        rF = Dot(dim, r, &F[j * dim]);
+        rF = Dot(dim, r, Fj);
         for (PetscInt a = 0; a < dim; a++)
           for (PetscInt b = 0; b < dim; b++) {
-            Q[a * 3 + b] = dA * F[j * dim + a] * r[b] / Rn + dC * rF * r[a] * r[b] / Rn + C * (r[a] * F[j * dim + b] + rF * (a == b));
-            J[(i * dim + a) * n + i * dim + b] += Q[a * 3 + b];
-            J[(i * dim + a) * n + j * dim + b] -= Q[a * 3 + b];
+            const PetscReal Q = (dA * Fj[a] + dC * rF * r[a]) * r[b] / Rn + C * (r[a] * Fj[b] + rF * (a == b));
+            J[(j * dim + b) * ld + i * dim + a] -= Q;
+            D[i * 9 + a * 3 + b] += Q;
           }
       }
+    }
   }
   PetscCall(FilamentFlowGradient(f, t, G));
   for (PetscInt i = 0; i < N; i++)
     for (PetscInt a = 0; a < dim; a++)
-      for (PetscInt b = 0; b < dim; b++) J[(i * dim + a) * n + i * dim + b] += G[a * 3 + b];
+      for (PetscInt b = 0; b < dim; b++) J[(i * dim + b) * ld + i * dim + a] += D[i * 9 + a * 3 + b] + G[a * 3 + b];
+  PetscCall(PetscFree2(band, D));
   PetscFunctionReturn(0);
 }
 

@@ -16,7 +16,6 @@ struct _p_Integrator {
   PetscInt        nsteps, maxsteps; /* recorded count, capacity */
   PetscReal       t0, t1;           /* interval of the recording */
   PetscBool       setup, monitor;
-  PetscReal      *Jwork;
   IntegratorStats stats;
   PetscInt        rej_seen[2], lits_seen[2]; /* TS lifetime counters already added to stats */
   PetscLogEvent   ev_rhs, ev_jac;
@@ -24,7 +23,48 @@ struct _p_Integrator {
 
 static PetscBool IntegratorRegistered = PETSC_FALSE;
 
-/* Cash & Karp (1990) embedded 5(4) pair, the integrator of the paper and its public code. */
+/* Cash & Karp (1990) embedded 5(4) pair, the integrator of the paper and its public code, as TSRK "ck5";
+   and RODASP (Steinebach 1995), a 6-stage stiffly accurate L-stable Rosenbrock method of order 4 (also for
+   parabolic problems: no order reduction on stiff modes) with an embedded order-3 solution, as TSROSW "rodasp".
+   PETSc 3.18 ships neither. RODASP in the untransformed (alpha, gamma) form TSRosWRegister() takes. */
+static PetscErrorCode RegisterRODASP(void)
+{
+  const PetscReal g = 0.25;
+  const PetscReal al[6][6] = {
+    {0,                    0,                     0,                   0,                   0,    0},
+    {0.75,                 0,                     0,                   0,                   0,    0},
+    {8.6120400814152190E-2, 0.1238795991858478,   0,                   0,                   0,    0},
+    {0.7749345355073236,   0.1492651549508680,    -0.2941996904581916, 0,                   0,    0},
+    {5.308746682646142,    1.330892140037269,     -5.374137811655562,  -0.2655010110278497, 0,    0},
+    {-1.764437648774483,   -0.4747565572063027,   2.369691846915802,   0.6195023590649829,  0.25, 0}
+  };
+  const PetscReal be[6][6] = { /* alpha + gamma (off-diagonal) */
+    {0,                     0,                      0,                  0,                  0,                   0},
+    {0.0,                   0,                      0,                  0,                  0,                   0},
+    {-0.049392,             -0.014112,              0,                  0,                  0,                   0},
+    {-0.4820494693877561,   -0.1008795555555556,    0.9267290249433117, 0,                  0,                   0},
+    {-1.764437648774483,    -0.4747565572063027,    2.369691846915802,  0.6195023590649829, 0,                   0},
+    {-8.0368370789113464E-2, -5.6490613592447572E-2, 0.4882856300427991, 0.5057162114816189, -0.1071428571428569, 0}
+  };
+  PetscReal A[36], G[36], b[6], bembed[6];
+
+  PetscFunctionBeginUser;
+  for (PetscInt i = 0; i < 6; i++)
+    for (PetscInt j = 0; j < 6; j++) {
+      A[i * 6 + j] = al[i][j];
+      G[i * 6 + j] = i == j ? g : (j < i ? be[i][j] - al[i][j] : 0);
+    }
+  for (PetscInt j = 0; j < 5; j++) {
+    b[j]      = be[5][j];
+    bembed[j] = be[4][j];
+  }
+  b[5]      = g;
+  bembed[4] = g;
+  bembed[5] = 0;
+  PetscCall(TSRosWRegister("rodasp", 4, 6, A, G, b, bembed, 0, NULL));
+  PetscFunctionReturn(0);
+}
+
 PetscErrorCode IntegratorRegisterAll(void)
 {
   const PetscReal A[36] = {0, 0, 0, 0, 0, 0, 1.0 / 5, 0, 0, 0, 0, 0, 3.0 / 40, 9.0 / 40, 0, 0, 0, 0, 3.0 / 10, -9.0 / 10, 6.0 / 5, 0, 0, 0, -11.0 / 54, 5.0 / 2, -70.0 / 27, 35.0 / 27, 0, 0, 1631.0 / 55296, 175.0 / 512, 575.0 / 13824, 44275.0 / 110592, 253.0 / 4096, 0};
@@ -35,6 +75,7 @@ PetscErrorCode IntegratorRegisterAll(void)
   PetscFunctionBeginUser;
   if (IntegratorRegistered) PetscFunctionReturn(0);
   PetscCall(TSRKRegister("ck5", 5, 6, A, b, c, be, 0, NULL));
+  PetscCall(RegisterRODASP());
   IntegratorRegistered = PETSC_TRUE;
   PetscFunctionReturn(0);
 }
@@ -69,11 +110,12 @@ static PetscErrorCode FillJacobian(Integrator in, Vec X, PetscReal a, PetscReal 
   PetscFunctionBeginUser;
   PetscCall(PetscLogEventBegin(in->ev_jac, 0, 0, 0, 0));
   PetscCall(VecGetArrayRead(X, &x));
-  PetscCall(FilamentVelocityJacobian(in->fil, x[n], x, in->Jwork));
   PetscCall(FilamentFlowGradientRate(in->fil, x[n], dG));
   PetscCall(MatDenseGetArrayWrite(P, &p)); /* column-major, leading dimension n + 1 */
-  for (PetscInt i = 0; i < n; i++)
-    for (PetscInt k = 0; k < n; k++) p[k * lda + i] = b * in->Jwork[i * n + k];
+  PetscCall(FilamentVelocityJacobian(in->fil, x[n], x, lda, p));
+  if (b != 1)
+    for (PetscInt k = 0; k < n; k++)
+      for (PetscInt i = 0; i < n; i++) p[k * lda + i] *= b;
   for (PetscInt i = 0; i < N; i++) /* dV/dtau = (dG/dt) R */
     for (PetscInt r = 0; r < dim; r++) {
       PetscReal s = 0;
@@ -199,7 +241,8 @@ PetscErrorCode IntegratorCreate(Filament fil, Integrator *integ)
   PetscFunctionReturn(0);
 }
 
-/* Defaults: 3rd-order L-stable Rosenbrock-W (TSROSW ra34pw2) with the exact Jacobian and a dense LU, chosen by the
+/* Defaults: RODASP, 4th-order stiffly accurate L-stable Rosenbrock (TSROSW rodasp, registered above), rtol 1e-10,
+   with the exact Jacobian and a dense LU, chosen by the
    work-precision measurement in bench/RESULTS.md. The command line overrides all of it. */
 static PetscErrorCode ConfigureTS(Integrator in, TS ts)
 {
@@ -212,8 +255,8 @@ static PetscErrorCode ConfigureTS(Integrator in, TS ts)
   PetscCall(TSSetApplicationContext(ts, in));
   PetscCall(TSSetProblemType(ts, TS_NONLINEAR));
   PetscCall(TSSetType(ts, TSROSW));
-  PetscCall(TSRosWSetType(ts, TSROSWRA34PW2));
-  PetscCall(TSSetTolerances(ts, 1e-10, NULL, 1e-8, NULL));
+  PetscCall(TSRosWSetType(ts, "rodasp"));
+  PetscCall(TSSetTolerances(ts, 1e-12, NULL, 1e-10, NULL));
   PetscCall(TSSetMaxSteps(ts, 2000000));
   PetscCall(TSSetExactFinalTime(ts, TS_EXACTFINALTIME_MATCHSTEP));
   PetscCall(TSGetSNES(ts, &snes));
@@ -235,11 +278,9 @@ PetscErrorCode IntegratorSetFromOptions(Integrator in)
   PetscCall(VecDestroy(&in->X));
   PetscCall(MatDestroy(&in->J));
   PetscCall(MatDestroy(&in->Jf));
-  PetscCall(PetscFree(in->Jwork));
   PetscCall(VecCreateSeq(PETSC_COMM_SELF, in->n + 1, &in->X));
   PetscCall(MatCreateSeqDense(PETSC_COMM_SELF, in->n + 1, in->n + 1, NULL, &in->J));
   PetscCall(MatCreateSeqDense(PETSC_COMM_SELF, in->n + 1, in->n + 1, NULL, &in->Jf));
-  PetscCall(PetscMalloc1(in->n * in->n, &in->Jwork));
   PetscOptionsBegin(PETSC_COMM_SELF, "integ_", "Time integration of the filament", "Integrator");
   PetscCall(PetscOptionsReal("-dt0", "First step of every integration, in units of 1/S (> 0)", "", in->dt0, &in->dt0, NULL));
   PetscCall(PetscOptionsBool("-monitor", "Print bond strain, minimum distance, energies and step size at every step", "", in->monitor, &in->monitor, NULL));
@@ -486,7 +527,6 @@ PetscErrorCode IntegratorDestroy(Integrator *integ)
   PetscCall(VecDestroy(&in->X));
   PetscCall(MatDestroy(&in->J));
   PetscCall(MatDestroy(&in->Jf));
-  PetscCall(PetscFree(in->Jwork));
   PetscCall(PetscFree(in->tsteps));
   PetscCall(PetscFree(in));
   *integ = NULL;

@@ -115,7 +115,7 @@ static PetscErrorCode TestJacobians(PetscRandom rnd, PetscInt dim, FilamentHydro
   PetscCall(PetscMalloc4(n, &R, n * n, &J, n * n, &dF, n, &Vp));
   PetscCall(PetscMalloc3(n, &Vm, n, &Fp, n, &Fm));
   PetscCall(RandomChain(f, rnd, 2.5, R)); /* strongly bent: some non-neighbours overlap (R < d) */
-  PetscCall(FilamentVelocityJacobian(f, 0.7, R, J));
+  PetscCall(FilamentVelocityJacobian(f, 0.7, R, n, J)); /* column-major */
   PetscCall(FilamentForceJacobian(f, R, dF));
   h = 1e-6 * f->a;
   for (PetscInt k = 0; k < n; k++) {
@@ -128,9 +128,9 @@ static PetscErrorCode TestJacobians(PetscRandom rnd, PetscInt dim, FilamentHydro
     PetscCall(FilamentForces(f, R, Fm));
     R[k] = r0;
     for (PetscInt i = 0; i < n; i++) {
-      errV   = PetscMax(errV, PetscAbsReal((Vp[i] - Vm[i]) / (2 * h) - J[i * n + k]));
+      errV   = PetscMax(errV, PetscAbsReal((Vp[i] - Vm[i]) / (2 * h) - J[k * n + i]));
       errF   = PetscMax(errF, PetscAbsReal((Fp[i] - Fm[i]) / (2 * h) - dF[i * n + k]));
-      scaleV = PetscMax(scaleV, PetscAbsReal(J[i * n + k]));
+      scaleV = PetscMax(scaleV, PetscAbsReal(J[k * n + i]));
       scaleF = PetscMax(scaleF, PetscAbsReal(dF[i * n + k]));
     }
   }
