@@ -13,6 +13,8 @@ struct _p_Orbit {
   Vec        x, r, xbest;
   PetscInt   m, n, p;
   PetscReal  rtol, atol, guess_amp;
+  PetscBool  adapt_tol;          /* solve in stages of increasing map accuracy */
+  PetscReal  stage_rtol;         /* the convergence tolerance of the current stage */
   PetscReal *xlast, *Nlast; /* last evaluated point and its undeflated residual */
   PetscBool  have_last;
   PetscReal  best;          /* lowest relative residual seen */
@@ -38,6 +40,7 @@ PetscErrorCode OrbitCreate(Strobe strobe, Orbit *orbit)
   o->rtol      = 1e-8;
   o->atol      = -1; /* set from m below */
   o->guess_amp = 10;
+  o->adapt_tol = PETSC_TRUE;
   PetscCall(PetscStrncpy(o->guess, "evolve:20", sizeof(o->guess)));
   *orbit = o;
   PetscFunctionReturn(0);
@@ -155,7 +158,7 @@ static PetscErrorCode Converged(SNES snes, PetscInt it, PetscReal xnorm, PetscRe
     fnorm = PetscSqrtReal(nr);
   }
   if (*reason == SNES_CONVERGED_ITERATING) {
-    if (fnorm <= o->rtol * xnorm) *reason = SNES_CONVERGED_FNORM_RELATIVE;
+    if (fnorm <= o->stage_rtol * xnorm) *reason = SNES_CONVERGED_FNORM_RELATIVE;
     else if (fnorm <= o->atol) *reason = SNES_CONVERGED_FNORM_ABS;
   }
   PetscFunctionReturn(0);
@@ -180,6 +183,7 @@ PetscErrorCode OrbitSetFromOptions(Orbit o)
   PetscCall(PetscOptionsString("-guess", "Initial guess: evolve:<n periods>, file:<path.h5>[:row] or mode:<k>", "", o->guess, guess, sizeof(guess), &flg));
   if (flg) PetscCall(PetscStrncpy(o->guess, guess, sizeof(o->guess)));
   PetscCall(PetscOptionsReal("-guess_amplitude", "Curvature amplitude (1/L) of a mode:<k> guess", "", o->guess_amp, &o->guess_amp, NULL));
+  PetscCall(PetscOptionsBool("-adapt_tol", "Newton in stages of map accuracy: integrator rtol 1e-6, 1e-8, then the requested one", "", o->adapt_tol, &o->adapt_tol, NULL));
   PetscCall(PetscOptionsStringArray("-deflate", "Comma-separated orbit files whose orbits are deflated (a new solve avoids them)", "", defl, &ndefl, &flg));
   PetscOptionsEnd();
   PetscCheck(o->rtol > 0 && o->atol > 0, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-orbit_rtol %g -orbit_atol %g: must be > 0", (double)o->rtol, (double)o->atol);
@@ -200,7 +204,7 @@ PetscErrorCode OrbitSetFromOptions(Orbit o)
   PetscCall(KSPGetPC(ksp, &pc));
   PetscCall(PCSetType(pc, PCNONE));
   PetscCall(SNESSetFromOptions(o->snes));
-  PetscCall(SNESSetConvergenceHistory(o->snes, o->hist, o->hist_its, 256, PETSC_TRUE));
+  PetscCall(SNESSetConvergenceHistory(o->snes, o->hist, o->hist_its, 256, PETSC_FALSE));
   PetscCall(OrbitSetGuessFromString(o, o->guess));
   if (flg) {
     for (PetscInt i = 0; i < ndefl; i++) {
@@ -249,8 +253,12 @@ PetscErrorCode OrbitSetGuessFromString(Orbit o, const char *spec)
     char    *end;
     PetscInt nper = (PetscInt)strtol(spec + 7, &end, 10);
     PetscCheck(*end == '\0' && end != spec + 7 && nper >= 0, PETSC_COMM_SELF, PETSC_ERR_ARG_WRONG, "-orbit_guess %s: evolve:<n> needs an integer n >= 0", spec);
+    PetscReal rtol, atol;
     PetscCall(FilamentInitialState(o->fil, R));
+    PetscCall(IntegratorGetTolerances(in, &rtol, &atol));
+    if (rtol < 1e-6) PetscCall(IntegratorSetTolerances(in, 1e-6, atol * 1e-6 / rtol)); /* a guess needs no more */
     for (PetscInt k = 0; k < nper; k++) PetscCall(IntegratorIntegrate(in, k * T, (k + 1) * T, R, R));
+    PetscCall(IntegratorSetTolerances(in, rtol, atol));
     PetscCall(StrobeFromPositions(o->strobe, R, x));
   } else if (!strncmp(spec, "file:", 5)) {
     PetscReal t;
@@ -284,6 +292,8 @@ static PetscReal Norm(PetscInt m, const PetscReal *a, const PetscReal *b)
 
 PetscErrorCode OrbitSolve(Orbit o)
 {
+  Integrator     in;
+  PetscReal      rtol, atol;
   PetscLogDouble t0, t1;
   PetscInt       maps0, its, lits;
   PetscReal     *xk, *x0;
@@ -293,13 +303,31 @@ PetscErrorCode OrbitSolve(Orbit o)
   PetscFunctionBeginUser;
   PetscCall(PetscTime(&t0));
   PetscCall(StrobeGetEvaluations(o->strobe, &maps0));
-  o->best      = PETSC_MAX_REAL;
-  o->have_last = PETSC_FALSE;
-  PetscCall(VecCopy(o->x, o->xbest));
-  PetscCall(SNESSolve(o->snes, NULL, o->x));
-  PetscCall(SNESGetConvergedReason(o->snes, &o->info.reason));
-  PetscCall(SNESGetIterationNumber(o->snes, &its));
-  PetscCall(SNESGetLinearSolveIterations(o->snes, &lits));
+  PetscCall(StrobeGetIntegrator(o->strobe, &in));
+  PetscCall(IntegratorGetTolerances(in, &rtol, &atol));
+  /* Stages of map accuracy (inexact Newton in the map too): far from the orbit the map need not be accurate to
+     1e-10. Stage i integrates at rtol_i and stops at |N|/|x| <= 1e3 rtol_i (the map error is ~1e2..1e3 rtol,
+     bench/RESULTS.md); the last stage runs at the requested tolerance to -orbit_rtol. Each stage is a fresh
+     SNESSolve from the previous iterate, so SNES never compares residuals of two different maps. */
+  its = lits = 0;
+  for (PetscInt stage = 0; stage < 3; stage++) {
+    const PetscReal srtol = stage == 0 ? 1e-6 : (stage == 1 ? 1e-8 : rtol);
+    PetscInt        i1, l1;
+    if (stage < 2 && (!o->adapt_tol || srtol <= 10 * rtol)) continue;
+    PetscCall(IntegratorSetTolerances(in, srtol, atol * srtol / rtol));
+    o->stage_rtol = stage < 2 ? PetscMax(o->rtol, 1e3 * srtol) : o->rtol;
+    o->have_last  = PETSC_FALSE;
+    o->best       = PETSC_MAX_REAL; /* the best iterate of the last stage run, judged with its own map */
+    PetscCall(VecCopy(o->x, o->xbest));
+    PetscCall(SNESSolve(o->snes, NULL, o->x));
+    PetscCall(SNESGetConvergedReason(o->snes, &o->info.reason));
+    PetscCall(SNESGetIterationNumber(o->snes, &i1));
+    PetscCall(SNESGetLinearSolveIterations(o->snes, &l1));
+    its += i1;
+    lits += l1;
+    if (o->info.reason < 0) break;
+  }
+  PetscCall(IntegratorSetTolerances(in, rtol, atol));
   o->info.converged = (PetscBool)(o->info.reason > 0);
   o->info.newton    = its;
   o->info.gmres     = lits;
