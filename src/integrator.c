@@ -12,7 +12,8 @@ struct _p_Integrator {
   Mat             J, Jf;
   PetscInt        n;                /* filament state size; the TS state has n + 1 entries */
   PetscReal       dt0;              /* first step of every integration (relative to the interval) */
-  PetscReal      *tsteps;           /* recorded accepted times */
+  PetscReal      *tsteps;           /* recorded accepted step sizes */
+  PetscReal       tpre, hpre;       /* time and step size at the start of the step being taken */
   PetscInt        nsteps, maxsteps; /* recorded count, capacity */
   PetscReal       t0, t1;           /* interval of the recording */
   PetscBool       setup, monitor;
@@ -177,13 +178,25 @@ static PetscErrorCode AttachProblem(Integrator in, TS ts)
   PetscFunctionReturn(0);
 }
 
-/* Records accepted step times; also checks that the state stays finite so that no NaN ever reaches a file. */
+static PetscErrorCode PreStep(TS ts)
+{
+  Integrator in;
+
+  PetscFunctionBeginUser;
+  PetscCall(TSGetApplicationContext(ts, &in));
+  PetscCall(TSGetTime(ts, &in->tpre));
+  PetscCall(TSGetTimeStep(ts, &in->hpre));
+  PetscFunctionReturn(0);
+}
+
+/* Records accepted step sizes (the size the step was taken with, so that the replay is bitwise: t + (t1 - t)
+   need not equal t1 - t0 in floating point; after a rejection inside TSStep the difference of times is used);
+   also checks that the state stays finite so that no NaN ever reaches a file. */
 static PetscErrorCode RecordStep(TS ts)
 {
-  Integrator         in;
-  PetscReal          t;
-  Vec                X;
-  PetscReal          nrm;
+  Integrator in;
+  PetscReal  t, nrm, h;
+  Vec        X;
 
   PetscFunctionBeginUser;
   PetscCall(TSGetApplicationContext(ts, &in));
@@ -195,6 +208,7 @@ static PetscErrorCode RecordStep(TS ts)
     PetscFunctionReturn(0);
   }
   if (ts != in->ts) PetscFunctionReturn(0);
+  h = in->tpre + in->hpre == t ? in->hpre : t - in->tpre;
   if (in->nsteps == in->maxsteps) {
     PetscReal *tmp;
     in->maxsteps = PetscMax(2 * in->maxsteps, 1024);
@@ -203,7 +217,7 @@ static PetscErrorCode RecordStep(TS ts)
     PetscCall(PetscFree(in->tsteps));
     in->tsteps = tmp;
   }
-  in->tsteps[in->nsteps++] = t;
+  in->tsteps[in->nsteps++] = h;
   PetscFunctionReturn(0);
 }
 
@@ -264,6 +278,7 @@ static PetscErrorCode ConfigureTS(Integrator in, TS ts)
   PetscCall(KSPSetType(ksp, KSPPREONLY));
   PetscCall(KSPGetPC(ksp, &pc));
   PetscCall(PCSetType(pc, PCLU));
+  PetscCall(TSSetPreStep(ts, PreStep));
   PetscCall(TSSetPostStep(ts, RecordStep));
   PetscFunctionReturn(0);
 }
@@ -449,7 +464,6 @@ PetscErrorCode IntegratorIntegrate(Integrator in, PetscReal t0, PetscReal t1, co
 PetscErrorCode IntegratorIntegrateFrozen(Integrator in, const PetscReal R0[], PetscReal R1[])
 {
   TSConvergedReason reason;
-  PetscReal         t = in->t0;
 
   PetscFunctionBeginUser;
   PetscCheck(in->nsteps > 0, PETSC_COMM_SELF, PETSC_ERR_ORDER, "IntegratorIntegrateFrozen() needs a recorded step sequence: call IntegratorIntegrate() first");
@@ -460,11 +474,10 @@ PetscErrorCode IntegratorIntegrateFrozen(Integrator in, const PetscReal R0[], Pe
   PetscCall(TSSetSolution(in->frozen, in->X));
   PetscCall(TSSetUp(in->frozen));
   for (PetscInt k = 0; k < in->nsteps; k++) {
-    PetscCall(TSSetTimeStep(in->frozen, in->tsteps[k] - t));
+    PetscCall(TSSetTimeStep(in->frozen, in->tsteps[k]));
     PetscCall(TSStep(in->frozen));
     PetscCall(TSGetConvergedReason(in->frozen, &reason));
     if (reason < 0) PetscCall(Diagnose(in, in->frozen, reason));
-    t = in->tsteps[k];
   }
   PetscCall(CollectStats(in, in->frozen, in->nsteps));
   PetscCall(StoreState(in, R1));

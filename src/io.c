@@ -227,8 +227,8 @@ PetscErrorCode IOReadState(Filament fil, const char *spec, PetscReal R[], PetscR
   PetscCall(IOReadTable(path, grp, "positions", &rows, &cols, &pos));
   PetscCheck(cols == fil->N * fil->dim, PETSC_COMM_SELF, PETSC_ERR_FILE_UNEXPECTED, "%s: %s/positions has %" PetscInt_FMT " values per row, expected %" PetscInt_FMT, path, grp, cols, fil->N * fil->dim);
   if (k == PETSC_MIN_INT) k = !strcmp(grp, "/orbit") ? 0 : rows - 1;
+  PetscCheck(k >= -rows && k < rows, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "file:%s: snapshot %" PetscInt_FMT " out of range [-%" PetscInt_FMT ", %" PetscInt_FMT ")", spec, k, rows, rows);
   if (k < 0) k += rows;
-  PetscCheck(k >= 0 && k < rows, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "file:%s: snapshot %" PetscInt_FMT " out of range [0, %" PetscInt_FMT ")", spec, k, rows);
   for (PetscInt i = 0; i < cols; i++) {
     PetscCheck(!PetscIsInfOrNanReal(pos[k * cols + i]), PETSC_COMM_SELF, PETSC_ERR_FILE_UNEXPECTED, "%s: row %" PetscInt_FMT " of %s/positions contains NaN or Inf", path, k, grp);
     R[i] = pos[k * cols + i];

@@ -45,7 +45,7 @@ int main(int argc, char **argv)
   Filament       fil;
   Integrator     in;
   Trajectory     tr;
-  PetscInt       periods = 1, strobe = 1, n, N, dim, total;
+  PetscInt       periods = 1, strobe = 1, n, N, dim, total, j0;
   char           out[PETSC_MAX_PATH_LEN] = "", init[PETSC_MAX_PATH_LEN] = "straight";
   PetscBool      overwrite = PETSC_FALSE, progress = PETSC_TRUE, quiet = PETSC_FALSE;
   PetscReal      T, t0 = 0, *R, ckpt = 60;
@@ -100,10 +100,19 @@ int main(int argc, char **argv)
     PetscCall(IntegratorGetDescription(in, desc, sizeof(desc)));
     PetscCall(PetscPrintf(PETSC_COMM_SELF, "Integrator: %s\nEvolving %" PetscInt_FMT " periods (T = %g) from t = %g, %" PetscInt_FMT " snapshots per period -> %s\n", desc, periods, (double)T, (double)t0, strobe, out));
   }
+  {
+    PetscBool help;
+    PetscCall(PetscOptionsHasHelp(NULL, &help));
+    if (help) total = 0; /* -help lists the options without integrating or writing */
+  }
   PetscCall(PetscTime(&tstart));
   tlast = tstart;
+  /* snapshot times j T/m from a global index j, so that a restart at snapshot j0 computes the same times */
+  j0 = (PetscInt)PetscFloorReal(t0 * strobe / T + 0.5);
+  if (j0 * T / strobe != t0) j0 = -1; /* a start off the snapshot grid: times t0 + k T/m */
   for (PetscInt k = 1; k <= total; k++) {
-    const PetscReal ta = t0 + (k - 1) * T / strobe, tb = t0 + k * T / strobe;
+    const PetscReal ta = j0 >= 0 ? (j0 + k - 1) * T / strobe : t0 + (k - 1) * T / strobe;
+    const PetscReal tb = j0 >= 0 ? (j0 + k) * T / strobe : t0 + k * T / strobe;
     PetscCall(IntegratorIntegrate(in, ta, tb, &tr.pos[(k - 1) * n], &tr.pos[k * n]));
     tr.time[k] = tb;
     PetscCall(FilamentCurvature(fil, &tr.pos[k * n], &tr.kappa[k * (N - 2)]));
@@ -117,7 +126,7 @@ int main(int argc, char **argv)
     }
   }
   PetscCall(PetscTime(&tnow));
-  PetscCall(WriteTrajectory(out, PETSC_TRUE, fil, in, &tr, periods, strobe, tnow - tstart, "complete"));
+  if (total) PetscCall(WriteTrajectory(out, PETSC_TRUE, fil, in, &tr, periods, strobe, tnow - tstart, "complete"));
   if (!quiet) {
     IntegratorStats st;
     PetscReal       strain, eb, es;

@@ -18,7 +18,7 @@ int main(int argc, char **argv)
   Strobe     strobe;
   Orbit      orbit;
   Stability  stab = NULL;
-  OrbitInfo  info;
+  OrbitInfo  info = {0};
   PetscInt   p = 1;
   char       out[PETSC_MAX_PATH_LEN] = "";
   PetscBool  overwrite = PETSC_FALSE, dostab = PETSC_TRUE, quiet = PETSC_FALSE;
@@ -60,6 +60,11 @@ int main(int argc, char **argv)
     PetscCall(StabilityCreate(strobe, &stab));
     PetscCall(StabilitySetFromOptions(stab));
   }
+  {
+    PetscBool help;
+    PetscCall(PetscOptionsHasHelp(NULL, &help));
+    if (help) goto finish; /* -help lists every option (they are all registered by now) without solving */
+  }
   PetscCall(OrbitSolve(orbit));
   PetscCall(OrbitGetInfo(orbit, &info));
   PetscCall(OrbitView(orbit, PETSC_VIEWER_STDOUT_SELF));
@@ -80,11 +85,12 @@ int main(int argc, char **argv)
     PetscCall(IOFileCommit(&f));
     PetscCall(PetscPrintf(PETSC_COMM_SELF, "%s %s\n", info.converged ? "Wrote orbit to" : "Newton failed; best iterate written to", path));
   }
+finish:
   PetscCall(StabilityDestroy(&stab));
   PetscCall(OrbitDestroy(&orbit));
   PetscCall(StrobeDestroy(&strobe));
   PetscCall(IntegratorDestroy(&in));
   PetscCall(FilamentDestroy(&fil));
   PetscCall(SlepcFinalize());
-  return info.converged ? 0 : 3;
+  return info.converged || info.reason == 0 ? 0 : 3;
 }
