@@ -46,7 +46,9 @@ PetscErrorCode OrbitCreate(Strobe strobe, Orbit *orbit)
   PetscFunctionReturn(0);
 }
 
-/* Deflation factor M(x) = prod_i (1/|x - x_i|^2 + 1) and, if g != NULL, its gradient. */
+/* Deflation factor M(x) = prod_i (s_i^2/|x - x_i|^2 + 1), s_i = max(|x_i|, 1): the distance is measured relative
+   to the size of the deflated orbit, so the repulsion acts on the scale of the orbit whatever its units; and,
+   if g != NULL, the gradient of M. */
 static PetscErrorCode Deflation(Orbit o, const PetscReal x[], PetscReal *M, PetscReal g[])
 {
   PetscFunctionBeginUser;
@@ -54,12 +56,16 @@ static PetscErrorCode Deflation(Orbit o, const PetscReal x[], PetscReal *M, Pets
   if (g) PetscCall(PetscArrayzero(g, o->m));
   for (PetscInt i = 0; i < o->ndefl; i++) {
     const PetscReal *xi = &o->defl[i * o->m];
-    PetscReal        d2 = 0, mi;
-    for (PetscInt k = 0; k < o->m; k++) d2 += (x[k] - xi[k]) * (x[k] - xi[k]);
-    mi = 1 / d2 + 1;
+    PetscReal        d2 = 0, s2 = 0, mi;
+    for (PetscInt k = 0; k < o->m; k++) {
+      d2 += (x[k] - xi[k]) * (x[k] - xi[k]);
+      s2 += xi[k] * xi[k];
+    }
+    s2 = PetscMax(s2, 1);
+    mi = s2 / d2 + 1;
     *M *= mi;
     if (g)
-      for (PetscInt k = 0; k < o->m; k++) g[k] += -2 * (x[k] - xi[k]) / (d2 * d2 * mi); /* d log m_i / dx */
+      for (PetscInt k = 0; k < o->m; k++) g[k] += -2 * s2 * (x[k] - xi[k]) / (d2 * d2 * mi); /* d log m_i / dx */
   }
   if (g)
     for (PetscInt k = 0; k < o->m; k++) g[k] *= *M;
@@ -85,12 +91,13 @@ static PetscErrorCode FormFunction(SNES snes, Vec X, Vec F, void *ctx)
     nx += x[k] * x[k];
   }
   o->have_last = PETSC_TRUE;
-  rel          = PetscSqrtReal(nr) / PetscMax(PetscSqrtReal(nx), o->atol / o->rtol);
+  PetscCall(Deflation(o, x, &M, NULL));
+  /* the best iterate is judged by the deflated residual, so a failed deflated solve never returns a deflated orbit */
+  rel = M * PetscSqrtReal(nr) / PetscMax(PetscSqrtReal(nx), o->atol / o->rtol);
   if (rel < o->best) {
     o->best = rel;
     PetscCall(VecCopy(X, o->xbest));
   }
-  PetscCall(Deflation(o, x, &M, NULL));
   if (M != 1)
     for (PetscInt k = 0; k < o->m; k++) f[k] *= M;
   PetscCall(VecRestoreArrayWrite(F, &f));
@@ -151,6 +158,11 @@ static PetscErrorCode Converged(SNES snes, PetscInt it, PetscReal xnorm, PetscRe
 
   PetscFunctionBeginUser;
   PetscCall(SNESConvergedDefault(snes, it, xnorm, snorm, fnorm, reason, NULL));
+  if (it == 0 && o->have_last) { /* SNES passes xnorm = 0 before the first step */
+    PetscReal nx = 0;
+    for (PetscInt k = 0; k < o->m; k++) nx += o->xlast[k] * o->xlast[k];
+    xnorm = PetscSqrtReal(nx);
+  }
   /* judge the undeflated residual of the current iterate */
   if (o->ndefl && o->have_last) {
     PetscCall(Deflation(o, o->xlast, &M, NULL));
@@ -305,6 +317,7 @@ PetscErrorCode OrbitSolve(Orbit o)
   PetscCall(StrobeGetEvaluations(o->strobe, &maps0));
   PetscCall(StrobeGetIntegrator(o->strobe, &in));
   PetscCall(IntegratorGetTolerances(in, &rtol, &atol));
+  PetscCall(SNESSetConvergenceHistory(o->snes, o->hist, o->hist_its, 256, PETSC_FALSE)); /* one history per solve, all stages */
   /* Stages of map accuracy (inexact Newton in the map too): far from the orbit the map need not be accurate to
      1e-10. Stage i integrates at rtol_i and stops at |N|/|x| <= 1e3 rtol_i (the map error is ~1e2..1e3 rtol,
      bench/RESULTS.md); the last stage runs at the requested tolerance to -orbit_rtol. Each stage is a fresh
@@ -358,7 +371,7 @@ PetscErrorCode OrbitSolve(Orbit o)
   o->info.kappa_max   = 0;
   o->info.energy_bend = 0;
   o->info.strain_max  = 0;
-  for (PetscInt k = 0; k < o->p; k++) {
+  for (PetscInt k = 0; k <= o->p; k++) { /* state p: integrated, with the bonds as the dynamics left them */
     PetscReal eb, es, st, *kap;
     PetscCall(PetscMalloc1(N - 2, &kap));
     PetscCall(FilamentCurvature(o->fil, &o->states[k * n], kap));

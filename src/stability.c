@@ -227,7 +227,7 @@ PetscErrorCode StabilityWrite(Stability s, IOFile f)
     mult[2 * i]     = s->re[i];
     mult[2 * i + 1] = s->im[i];
   }
-  PetscCall(IOWriteTable(f, "/floquet", "multipliers", s->k, 1, 2, mult));
+  PetscCall(IOWriteTable(f, "/floquet", "multipliers", s->k, 2, 1, mult));
   PetscCall(IOWriteTable(f, "/floquet", "residuals", s->k, 1, 1, s->err));
   PetscCall(IOWriteTable(f, "/floquet", "vectors", s->k, s->m, 1, s->vec));
   PetscCall(IOWriteAttributeInt(f, "/floquet", "unstable", s->nunstable));

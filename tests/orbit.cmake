@@ -1,0 +1,41 @@
+# Orbit solver tests (label orbit; the stability tests also stability): library API unit tests and orbitfind
+# driver runs (README quick start, -stab 0, the -o file schema, error paths with their exact messages).
+orbitfind_unit_test(test_orbit LABELS orbit TIMEOUT 600)
+orbitfind_unit_test(test_stability LABELS orbit;stability TIMEOUT 600)
+
+set(OF_ORBITFIND ${OF_BIN}/orbitfind)
+set(OF_ORUN ${CMAKE_CURRENT_SOURCE_DIR}/orbit_run.sh)
+set(OF_QS_FILE orbit_quickstart.h5)
+
+# README quick start (options/quickstart.opts: N = 32, mu = 0.84e6, buckled period-1 orbit, with multipliers);
+# its file is the fixture of the schema check and of the error paths that need an existing orbit file.
+add_test(NAME orbit_quickstart COMMAND ${OF_ORUN} -r "^  CONVERGED: " -x "NOT CONVERGED" -r "Floquet multipliers"
+  -r "Wrote orbit to ${OF_QS_FILE}" -- ${OF_ORBITFIND} -options_file ${OF_SRC}/options/quickstart.opts -o ${OF_QS_FILE} -o_overwrite)
+set_tests_properties(orbit_quickstart PROPERTIES FIXTURES_SETUP orbit_qs_file)
+
+# -o file schema (README "Output"), checked with /usr/bin/python3 + h5py (skipped when missing)
+add_test(NAME orbit_h5_schema COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/orbit_h5check.sh ${OF_QS_FILE} 32 1)
+set_tests_properties(orbit_h5_schema PROPERTIES FIXTURES_REQUIRED orbit_qs_file SKIP_RETURN_CODE 77)
+
+# -stab 0 computes nothing after the orbit; -stab 1 does (right-hand-side counts from -log_view)
+add_test(NAME orbit_stab0 COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/orbit_stab0.sh ${OF_ORBITFIND} -N 16 -mu 1e5
+  -orbit_guess mode:2 -orbit_guess_amplitude 2 -integ_ts_rtol 1e-8 -integ_ts_atol 1e-10 -orbit_fd_h 1e-5 -quiet)
+
+# error paths: non-zero exit and the exact message
+add_test(NAME orbit_err_p0 COMMAND ${OF_ERR} "-p 0: the period must be an integer >= 1" ${OF_ORBITFIND} -p 0)
+add_test(NAME orbit_err_guess_missing COMMAND ${OF_ERR} "cannot read file missing.h5 (missing or unreadable)"
+  ${OF_ORBITFIND} -N 16 -orbit_guess file:missing.h5)
+add_test(NAME orbit_err_guess_other_N COMMAND ${OF_ERR}
+  "${OF_QS_FILE} has N = 32, dim = 2 but this run has -N 16 -dim 2: pass the file's -N/-dim"
+  ${OF_ORBITFIND} -N 16 -orbit_guess file:${OF_QS_FILE})
+add_test(NAME orbit_err_guess_bogus COMMAND ${OF_ERR} "-orbit_guess bogus: must be evolve:<n>, file:<path.h5>[:row] or mode:<k>"
+  ${OF_ORBITFIND} -N 16 -orbit_guess bogus)
+add_test(NAME orbit_err_space_bogus COMMAND ${OF_ERR} "Unknown option bogus for -orbit_space. Available options: curvature shape"
+  ${OF_ORBITFIND} -N 16 -orbit_space bogus)
+add_test(NAME orbit_err_o_exists COMMAND ${OF_ERR} "-o ${OF_QS_FILE}: the file exists; pass -o_overwrite to replace it"
+  ${OF_ORBITFIND} -N 16 -mu 1e5 -o ${OF_QS_FILE})
+set_tests_properties(orbit_err_guess_other_N orbit_err_o_exists PROPERTIES FIXTURES_REQUIRED orbit_qs_file)
+
+set_tests_properties(orbit_quickstart orbit_h5_schema orbit_stab0 orbit_err_p0 orbit_err_guess_missing orbit_err_guess_other_N
+  orbit_err_guess_bogus orbit_err_space_bogus orbit_err_o_exists PROPERTIES LABELS orbit TIMEOUT 300
+  WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
