@@ -2,7 +2,7 @@
    (a) the straight orbit from a bent guess below buckling, (b) quadratic Newton convergence to a buckled fixed
    point, (c) a genuine period-2 orbit confirmed by re-integrating it outside the solver, (d) the frozen-step
    derivative D F^p v against central differences of the frozen map (error ~ e^2), (e) curvature and shape
-   unknowns agree on the straight orbit, (f) deflation finds a second, distinct orbit.
+   unknowns agree on the straight orbit, (f) deflation finds a second, distinct orbit (mu 2e5) from the same guess.
    Each case runs in its own options database (PetscOptionsPush), and fails if one of its options went unused.
    Integrator tolerances are loosened to rtol 1e-8 (the default is 1e-10) to keep the run short. */
 #include <filament.h>
@@ -398,35 +398,48 @@ static PetscErrorCode TestSpaces(void)
   PetscFunctionReturn(0);
 }
 
-/* (f) Deflation at mu = 0.84e6, N = 32 (straight and buckled orbits coexist): solve from evolve:10 (the buckled
-   orbit x1), deflate it, solve again from the same guess: converges (re-evaluated residual within the solver's
-   tolerances, max(1e-8 |x2|, atol)) to an orbit with |x2 - x1| > 1e-3 |x1|. -snes_max_it 15 bounds the cost of a
-   failing second solve. */
+/* (f) Deflation at mu = 2e5, N = 32, guess evolve:30 (the stroboscopic curvature after 30 periods from the
+   perturbed straight filament, |kappa| ~ 10/L). Two distinct buckled period-1 fixed points of the curvature map
+   coexist there: Newton from this guess lands on x1 (|x1| = 7.93/L, turning by -1.8e-3 rad per period); with x1
+   deflated, Newton from the SAME guess lands on x2 (|x2| = 3.46/L, the opposite buckle, turning by +2.9e-4 rad;
+   |x2 - x1|/|x1| = 1.43), measured with this file's COMMON options. The straight orbit (kappa = 0, weakly unstable
+   at this mu) is a third solution; the check |x2| > 1 keeps Newton from passing off the straight orbit as the
+   second one. (At mu = 0.84e6 no second orbit was reachable from evolve:10: the deflated solve stalls at a
+   relative residual ~0.3.) Checks: both solves converge, re-evaluated residuals within the solver's tolerance
+   max(1e-8 |x|, atol), |x2 - x1| > 1e-3 max(|x1|, 1), |x2| > 1 (not straight), and the undeflated residual of x1 is
+   small while x2 sits far from it. -snes_max_it 15 bounds the cost of a failing solve. */
 static PetscErrorCode TestDeflation(void)
 {
   Case       c;
   OrbitInfo  i1, i2;
-  PetscReal *x1, *x2, d, tol;
+  PetscReal *x1, *x2, d, tol1, tol2, atol;
 
   PetscFunctionBeginUser;
-  PetscCall(CaseCreate("(f) deflation", "-N 32 -mu 0.84e6 -orbit_guess evolve:10 -snes_max_it 15", &c));
+  PetscCall(CaseCreate("(f) deflation", "-N 32 -mu 2e5 -orbit_guess evolve:30 -snes_max_it 15", &c));
   PetscCall(PetscMalloc2(c.m, &x1, c.m, &x2));
+  atol = 1e-10 * c.m; /* the library's default -orbit_atol */
   PetscCall(OrbitSolve(c.o));
   PetscCall(OrbitGetInfo(c.o, &i1));
   PetscCall(PrintInfo(&i1));
   PetscCall(GetX(c.o, c.m, x1));
   PetscCall(OrbitAddDeflation(c.o, x1));
-  PetscCall(OrbitSetGuessFromString(c.o, "evolve:10"));
+  PetscCall(OrbitSetGuessFromString(c.o, "evolve:30"));
   PetscCall(OrbitSolve(c.o));
   PetscCall(OrbitGetInfo(c.o, &i2));
   PetscCall(PrintInfo(&i2));
   PetscCall(GetX(c.o, c.m, x2));
-  d   = Dist2(c.m, x1, x2);
-  tol = PetscMax(1e-8 * i2.xnorm, 1e-10 * c.m);
-  PetscCall(PetscPrintf(PETSC_COMM_SELF, "    |x1| = %.4e, |x2| = %.4e, |x2 - x1|/|x1| = %.3e (must be > 1e-3); second residual %.3e (tolerance %.2e)\n", (double)i1.xnorm, (double)i2.xnorm, (double)(d / i1.xnorm), (double)i2.residual, (double)tol));
-  CHECK(i1.converged && i2.converged, "(f) a solve did not converge: %s, %s\n", SNESConvergedReasons[i1.reason], SNESConvergedReasons[i2.reason]);
-  CHECK(d > 1e-3 * i1.xnorm, "(f) the deflated solve returned the same orbit (|x2 - x1| = %g)\n", (double)d);
-  CHECK(i2.residual <= tol, "(f) second orbit residual %g > %g\n", (double)i2.residual, (double)tol);
+  d    = Dist2(c.m, x1, x2);
+  tol1 = PetscMax(1e-8 * i1.xnorm, atol);
+  tol2 = PetscMax(1e-8 * i2.xnorm, atol);
+  PetscCall(PetscPrintf(PETSC_COMM_SELF, "    x1: |x1| = %.4e, residual %.3e (tolerance %.2e), minimal period %d, rotation %.3e rad\n", (double)i1.xnorm, (double)i1.residual, (double)tol1, (int)i1.minimal_period, (double)i1.rotation));
+  PetscCall(PetscPrintf(PETSC_COMM_SELF, "    x2: |x2| = %.4e, residual %.3e (tolerance %.2e), minimal period %d, rotation %.3e rad\n", (double)i2.xnorm, (double)i2.residual, (double)tol2, (int)i2.minimal_period, (double)i2.rotation));
+  PetscCall(PetscPrintf(PETSC_COMM_SELF, "    |x2 - x1| = %.4e, relative to max(|x1|, 1): %.3e (must be > 1e-3); |x2| must be > 1 (not the straight orbit)\n", (double)d, (double)(d / PetscMax(i1.xnorm, 1))));
+  CHECK(i1.converged, "(f) the first solve did not converge: %s\n", SNESConvergedReasons[i1.reason]);
+  CHECK(i2.converged, "(f) the deflated solve did not converge: %s\n", SNESConvergedReasons[i2.reason]);
+  CHECK(i1.residual <= tol1, "(f) first orbit residual %g > %g\n", (double)i1.residual, (double)tol1);
+  CHECK(i2.residual <= tol2, "(f) second orbit residual %g > %g\n", (double)i2.residual, (double)tol2);
+  CHECK(d > 1e-3 * PetscMax(i1.xnorm, 1), "(f) the deflated solve returned the same orbit (|x2 - x1| = %g)\n", (double)d);
+  CHECK(i2.xnorm > 1, "(f) the deflated solve returned the straight orbit (|x2| = %g), not a second buckled one\n", (double)i2.xnorm);
   PetscCall(PetscFree2(x1, x2));
   PetscCall(CaseDestroy(&c));
   PetscFunctionReturn(0);
