@@ -1,6 +1,6 @@
 /* Orbit: Jacobian-free Newton-Krylov for N_p(x) = F^p(x) - x. The Jacobian is a MatShell applying
    D F^p v - v (frozen-step central difference, see strobe.c); deflation (Farrell et al.) multiplies the residual
-   by prod_i (1/|x - x_i|^2 + 1) so that Newton is repelled from known orbits. Convergence: |N_p| <= rtol |x|
+   by prod_i (s_i^2/|x - x_i|^2 + 1), s_i = max(|x_i|, 1), so that Newton is repelled from known orbits. Convergence: |N_p| <= rtol |x|
    or |N_p| <= atol (the straight orbit x = 0). */
 #include <orbit.h>
 #include <private/filamentimpl.h>
