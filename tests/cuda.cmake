@@ -1,0 +1,6 @@
+# CUDA backend: CPU vs GPU right-hand sides to 1e-12 (exit 77 = skipped without a device), and the error of
+# -mobility_type cuda in a build or on a machine without CUDA.
+orbitfind_unit_test(test_cuda LABELS cuda)
+add_test(NAME test_cuda_error_path COMMAND ${OF_RUN} $<TARGET_FILE:test_cuda> -error_path)
+set_tests_properties(test_cuda_error_path PROPERTIES LABELS "unit;cuda" SKIP_RETURN_CODE 77 TIMEOUT 60)
+orbitfind_unit_test(test_cuda_map LABELS cuda)
