@@ -39,3 +39,9 @@ set_tests_properties(orbit_err_guess_other_N orbit_err_o_exists PROPERTIES FIXTU
 set_tests_properties(orbit_quickstart orbit_h5_schema orbit_stab0 orbit_err_p0 orbit_err_guess_missing orbit_err_guess_other_N
   orbit_err_guess_bogus orbit_err_space_bogus orbit_err_o_exists PROPERTIES LABELS orbit TIMEOUT 300
   WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+
+# options/headline.opts (N = 256, p = 2) made tiny: the scene's p = 2 and sigma are what ran, the overrides win
+add_test(NAME orbit_scene_headline COMMAND ${OF_ORUN} -r "^Orbit \\(period 2, " -r "N = 16, dim = 2, mu = 100000., sigma = 0.75"
+  -r "^  CONVERGED: " -- ${OF_ORBITFIND} -options_file ${OF_SRC}/options/headline.opts -N 16 -mu 1e5 -orbit_guess mode:2
+  -orbit_guess_amplitude 2 -stab 0)
+set_tests_properties(orbit_scene_headline PROPERTIES LABELS orbit TIMEOUT 300 WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
