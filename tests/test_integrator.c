@@ -6,15 +6,7 @@
 #include <integrator.h>
 #include <petscblaslapack.h>
 
-static PetscInt failures = 0;
-
-#define CHECK(cond, ...) \
-  do { \
-    if (!(cond)) { \
-      failures++; \
-      PetscCall(PetscPrintf(PETSC_COMM_SELF, "FAIL: " __VA_ARGS__)); \
-    } \
-  } while (0)
+#include "check.h"
 
 /* A planar filament; the initial state (angle in degrees, perturbation amplitude and mode) set directly. */
 static PetscErrorCode MakeFilament(PetscInt N, PetscReal mu, FilamentFlow flow, PetscReal angle, PetscReal perturb, PetscInt mode, Filament *f)

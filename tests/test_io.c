@@ -6,15 +6,7 @@
 #include <unistd.h>
 #include <dirent.h>
 
-static PetscInt failures = 0;
-
-#define CHECK(cond, ...) \
-  do { \
-    if (!(cond)) { \
-      failures++; \
-      PetscCall(PetscPrintf(PETSC_COMM_SELF, "FAIL: " __VA_ARGS__)); \
-    } \
-  } while (0)
+#include "check.h"
 
 /* Runs a call that must fail with an error whose message contains msg (the handler only returns, prints nothing). */
 #define EXPECT_ERROR(msg, call) \

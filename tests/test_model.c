@@ -4,15 +4,7 @@
 #include <private/filamentimpl.h>
 #include <petscblaslapack.h>
 
-static PetscInt failures = 0;
-
-#define CHECK(cond, ...) \
-  do { \
-    if (!(cond)) { \
-      failures++; \
-      PetscCall(PetscPrintf(PETSC_COMM_SELF, "FAIL: " __VA_ARGS__)); \
-    } \
-  } while (0)
+#include "check.h"
 
 /* Random bent chain with bond lengths a (1 +- 0.2): a reproducible generator so the test needs no rand(). */
 static PetscErrorCode RandomChain(Filament f, PetscRandom rnd, PetscReal spread, PetscReal R[])

@@ -8,15 +8,7 @@
 #include <orbit.h>
 #include <stability.h>
 
-static PetscInt failures = 0;
-
-#define CHECK(cond, ...) \
-  do { \
-    if (!(cond)) { \
-      failures++; \
-      PetscCall(PetscPrintf(PETSC_COMM_SELF, "FAIL: " __VA_ARGS__)); \
-    } \
-  } while (0)
+#include "check.h"
 
 #define COMMON "-sigma 0.75 -K 16 -integ_ts_rtol 1e-8 -integ_ts_atol 1e-10 -orbit_fd_h 1e-5 "
 
