@@ -280,7 +280,7 @@ PetscErrorCode FilamentForces(Filament f, const PetscReal R[], PetscReal F[])
         g[c] += -kb * (up[c] - s * u[c]) / l;   /* bond i */
       }
     }
-    if (i > 0) /* bond i-1 complete: F_{i-1} += -g_{i-1}... via F_k = g_k - g_{k-1} */
+    if (i > 0) /* bond i-1 is complete: it pulls bead i-1 by +g and bead i by -g */
       for (PetscInt c = 0; c < dim; c++) {
         F[i * dim + c] -= gp[c];
         F[(i - 1) * dim + c] += gp[c];
