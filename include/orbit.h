@@ -13,6 +13,7 @@ typedef struct {
   SNESConvergedReason reason;
   PetscInt            newton, gmres, maps, minimal_period;
   PetscReal           residual, xnorm, rotation, displacement[3], wall;
+  PetscReal           map_error; /* |F(x) at rtol/100 - F(x)|, an estimate of the map's error at the orbit (< 0: not computed) */
   PetscReal           kappa_max, energy_bend, strain_max;
 } OrbitInfo;
 

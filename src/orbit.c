@@ -14,6 +14,7 @@ struct _p_Orbit {
   PetscInt   m, n, p;
   PetscReal  rtol, atol, guess_amp;
   PetscBool  adapt_tol;          /* solve in stages of increasing map accuracy */
+  PetscBool  error_budget;       /* re-evaluate the map at rtol/100 at the solution */
   PetscReal  stage_rtol;         /* the convergence tolerance of the current stage */
   PetscReal *xlast, *Nlast; /* last evaluated point and its undeflated residual */
   PetscBool  have_last;
@@ -40,7 +41,8 @@ PetscErrorCode OrbitCreate(Strobe strobe, Orbit *orbit)
   o->rtol      = 1e-8;
   o->atol      = -1; /* set from m below */
   o->guess_amp = 10;
-  o->adapt_tol = PETSC_TRUE;
+  o->adapt_tol    = PETSC_TRUE;
+  o->error_budget = PETSC_TRUE;
   PetscCall(PetscStrncpy(o->guess, "evolve:20", sizeof(o->guess)));
   *orbit = o;
   PetscFunctionReturn(0);
@@ -196,6 +198,7 @@ PetscErrorCode OrbitSetFromOptions(Orbit o)
   if (flg) PetscCall(PetscStrncpy(o->guess, guess, sizeof(o->guess)));
   PetscCall(PetscOptionsReal("-guess_amplitude", "Curvature amplitude (1/L) of a mode:<k> guess", "", o->guess_amp, &o->guess_amp, NULL));
   PetscCall(PetscOptionsBool("-adapt_tol", "Newton in stages of map accuracy: integrator rtol 1e-6, 1e-8, then the requested one", "", o->adapt_tol, &o->adapt_tol, NULL));
+  PetscCall(PetscOptionsBool("-error_budget", "Estimate the map error at the orbit by one map at integrator rtol/100", "", o->error_budget, &o->error_budget, NULL));
   PetscCall(PetscOptionsStringArray("-deflate", "Comma-separated orbit files whose orbits are deflated (a new solve avoids them)", "", defl, &ndefl, &flg));
   PetscOptionsEnd();
   PetscCheck(o->rtol > 0 && o->atol > 0, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-orbit_rtol %g -orbit_atol %g: must be > 0", (double)o->rtol, (double)o->atol);
@@ -351,7 +354,17 @@ PetscErrorCode OrbitSolve(Orbit o)
   PetscCall(PetscArraycpy(x0, x, o->m));
   PetscCall(VecRestoreArrayRead(o->x, &x));
   PetscCall(StrobeApply(o->strobe, x0, xk));
-  o->info.residual = Norm(o->m, xk, x0);
+  o->info.residual  = Norm(o->m, xk, x0);
+  o->info.map_error = -1;
+  if (o->error_budget) { /* the map error at the orbit: the same map at a 100x tighter tolerance */
+    PetscReal *xt;
+    PetscCall(PetscMalloc1(o->m, &xt));
+    PetscCall(IntegratorSetTolerances(in, rtol / 100, atol / 100));
+    PetscCall(StrobeApply(o->strobe, x0, xt));
+    PetscCall(IntegratorSetTolerances(in, rtol, atol));
+    o->info.map_error = Norm(o->m, xt, xk);
+    PetscCall(PetscFree(xt));
+  }
   {
     PetscReal z = 0;
     for (PetscInt k = 0; k < o->m; k++) z += x0[k] * x0[k];
@@ -444,6 +457,9 @@ PetscErrorCode OrbitView(Orbit o, PetscViewer v)
   PetscCall(PetscViewerASCIIPrintf(v, "  residual history |F^p(x) - x|:"));
   for (PetscInt k = 0; k < nh; k++) PetscCall(PetscViewerASCIIPrintf(v, " %.3e", (double)h[k]));
   PetscCall(PetscViewerASCIIPrintf(v, "\n  residual re-evaluated outside the solver: %.3e absolute, %.3e relative to |x| = %.4e\n", (double)info->residual, (double)(info->residual / PetscMax(info->xnorm, PETSC_SMALL)), (double)info->xnorm));
+  if (info->map_error >= 0)
+    PetscCall(PetscViewerASCIIPrintf(v, "  error budget: map error at the orbit ~%.3e (%.3e relative; from a map at rtol/100), Newton residual %.3e: %s\n", (double)info->map_error, (double)(info->map_error / PetscMax(info->xnorm, PETSC_SMALL)), (double)info->residual,
+                                     info->residual <= info->map_error ? "the orbit's accuracy is limited by the map, not by Newton" : "the orbit's accuracy is limited by the Newton residual"));
   if (info->minimal_period < o->p) PetscCall(PetscViewerASCIIPrintf(v, "  NOTE: this orbit has period %" PetscInt_FMT ", a divisor of the requested %" PetscInt_FMT "\n", info->minimal_period, o->p));
   PetscCall(PetscViewerASCIIPrintf(v, "  max |kappa| %.4e (1/L), max bending energy %.4e, max bond strain %.3e\n", (double)info->kappa_max, (double)info->energy_bend, (double)info->strain_max));
   PetscCall(PetscViewerASCIIPrintf(v, "  net rotation over %" PetscInt_FMT " periods %.4e rad, net centroid displacement (%.4e, %.4e) L\n", o->p, (double)info->rotation, (double)info->displacement[0], (double)info->displacement[1]));
@@ -484,6 +500,7 @@ PetscErrorCode OrbitWrite(Orbit o, IOFile f)
   PetscCall(IOWriteAttributeInt(f, "/orbit", "gmres_iterations", o->info.gmres));
   PetscCall(IOWriteAttributeInt(f, "/orbit", "map_evaluations", o->info.maps));
   PetscCall(IOWriteAttributeReal(f, "/orbit", "wall_time", o->info.wall));
+  PetscCall(IOWriteAttributeReal(f, "/orbit", "map_error_estimate", o->info.map_error));
   PetscCall(IOWriteAttributeReal(f, "/orbit", "rotation", o->info.rotation));
   PetscCall(IOWriteAttributeReal(f, "/orbit", "displacement_x", o->info.displacement[0]));
   PetscCall(IOWriteAttributeReal(f, "/orbit", "displacement_y", o->info.displacement[1]));
