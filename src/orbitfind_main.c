@@ -68,22 +68,27 @@ int main(int argc, char **argv)
   PetscCall(OrbitSolve(orbit));
   PetscCall(OrbitGetInfo(orbit, &info));
   PetscCall(OrbitView(orbit, PETSC_VIEWER_STDOUT_SELF));
-  if (stab && info.converged) {
-    Vec x;
-    PetscCall(OrbitGetSolution(orbit, &x));
-    PetscCall(StabilitySolve(stab, x));
-    PetscCall(StabilityView(stab, PETSC_VIEWER_STDOUT_SELF));
-  }
-  if (out[0]) {
-    IOFile f;
-    char   path[PETSC_MAX_PATH_LEN + 16];
-    if (info.converged) PetscCall(PetscStrncpy(path, out, sizeof(path)));
-    else PetscCall(PetscSNPrintf(path, sizeof(path), "%s.best.h5", out));
-    PetscCall(IOFileCreate(path, PETSC_TRUE, &f));
-    PetscCall(OrbitWrite(orbit, f));
-    if (stab && info.converged) PetscCall(StabilityWrite(stab, f));
-    PetscCall(IOFileCommit(&f));
-    PetscCall(PetscPrintf(PETSC_COMM_SELF, "%s %s\n", info.converged ? "Wrote orbit to" : "Newton failed; best iterate written to", path));
+  /* the orbit is written as soon as it is found (a long stability solve cannot lose it), then again with
+     /floquet once the multipliers are known; each write is temp + rename */
+  for (PetscInt pass = 0; pass < 2; pass++) {
+    if (pass == 1) {
+      Vec x;
+      if (!stab || !info.converged) break;
+      PetscCall(OrbitGetSolution(orbit, &x));
+      PetscCall(StabilitySolve(stab, x));
+      PetscCall(StabilityView(stab, PETSC_VIEWER_STDOUT_SELF));
+    }
+    if (out[0]) {
+      IOFile f;
+      char   path[PETSC_MAX_PATH_LEN + 16];
+      if (info.converged) PetscCall(PetscStrncpy(path, out, sizeof(path)));
+      else PetscCall(PetscSNPrintf(path, sizeof(path), "%s.best.h5", out));
+      PetscCall(IOFileCreate(path, PETSC_TRUE, &f));
+      PetscCall(OrbitWrite(orbit, f));
+      if (pass == 1) PetscCall(StabilityWrite(stab, f));
+      PetscCall(IOFileCommit(&f));
+      PetscCall(PetscPrintf(PETSC_COMM_SELF, "%s %s%s\n", info.converged ? "Wrote orbit to" : "Newton failed; best iterate written to", path, pass == 1 ? " (with /floquet)" : ""));
+    }
   }
 finish:
   PetscCall(StabilityDestroy(&stab));
