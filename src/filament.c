@@ -523,7 +523,6 @@ PetscErrorCode FilamentVelocityBatch(Filament f, PetscInt nb, PetscReal t, const
   if (f->use_cuda) PetscCall(FilamentCUDAVelocityBatch(f, nb, t, R, V));
   else
     for (PetscInt b = 0; b < nb; b++) PetscCall(FilamentVelocityCPU(f, t, &R[b * n], &V[b * n]));
-  f->nvel += nb;
   PetscFunctionReturn(0);
 }
 

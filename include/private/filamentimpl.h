@@ -20,7 +20,6 @@ struct _p_Filament {
   PetscReal *dF; /* work: dense force Jacobian, n*n */
   PetscBool  use_cuda;
   void      *cuda; /* ofcuda context, opaque here */
-  PetscLogDouble nvel; /* velocity evaluations (filaments) */
 };
 
 /* CUDA backend, src/filament_cuda.c: every entry fails with a clear message in a build without CUDA */
