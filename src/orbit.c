@@ -156,7 +156,7 @@ static PetscErrorCode JacobianMult(Mat A, Vec V, Vec Y)
 static PetscErrorCode Converged(SNES snes, PetscInt it, PetscReal xnorm, PetscReal snorm, PetscReal fnorm, SNESConvergedReason *reason, void *ctx)
 {
   Orbit     o = (Orbit)ctx;
-  PetscReal M = 1, nr = 0;
+  PetscReal nr = 0;
 
   PetscFunctionBeginUser;
   PetscCall(SNESConvergedDefault(snes, it, xnorm, snorm, fnorm, reason, NULL));
@@ -167,7 +167,6 @@ static PetscErrorCode Converged(SNES snes, PetscInt it, PetscReal xnorm, PetscRe
   }
   /* judge the undeflated residual of the current iterate */
   if (o->ndefl && o->have_last) {
-    PetscCall(Deflation(o, o->xlast, &M, NULL));
     for (PetscInt k = 0; k < o->m; k++) nr += o->Nlast[k] * o->Nlast[k];
     fnorm = PetscSqrtReal(nr);
   }
