@@ -12,3 +12,18 @@ static PetscInt failures = 0;
       PetscCall(PetscPrintf(PETSC_COMM_SELF, "FAIL: " __VA_ARGS__)); \
     } \
   } while (0)
+
+/* Every option a test case set must have been used: a misspelt option would silently test something else. */
+static inline PetscErrorCode CheckOptionsUsed(PetscOptions opt)
+{
+  PetscInt nleft, cnt;
+  char   **names, **values;
+
+  PetscFunctionBeginUser;
+  PetscCall(PetscOptionsAllUsed(opt, &nleft));
+  if (!nleft) PetscFunctionReturn(0);
+  PetscCall(PetscOptionsLeftGet(opt, &cnt, &names, &values));
+  for (PetscInt i = 0; i < cnt; i++) CHECK(PETSC_FALSE, "option -%s %s was never used\n", names[i], values[i] ? values[i] : "");
+  PetscCall(PetscOptionsLeftRestore(opt, &cnt, &names, &values));
+  PetscFunctionReturn(0);
+}

@@ -62,17 +62,8 @@ static PetscErrorCode CaseSolve(const char *name, const char *opts, Case *c)
 
 static PetscErrorCode CaseDestroy(Case *c)
 {
-  PetscInt nleft;
-
   PetscFunctionBeginUser;
-  PetscCall(PetscOptionsAllUsed(c->opt, &nleft));
-  if (nleft) {
-    PetscInt cnt;
-    char   **names, **values;
-    PetscCall(PetscOptionsLeftGet(c->opt, &cnt, &names, &values));
-    for (PetscInt i = 0; i < cnt; i++) CHECK(PETSC_FALSE, "option -%s %s was never used\n", names[i], values[i] ? values[i] : "");
-    PetscCall(PetscOptionsLeftRestore(c->opt, &cnt, &names, &values));
-  }
+  PetscCall(CheckOptionsUsed(c->opt));
   PetscCall(StabilityDestroy(&c->stab));
   PetscCall(OrbitDestroy(&c->o));
   PetscCall(StrobeDestroy(&c->s));
