@@ -36,9 +36,10 @@ if(ORBITFIND_ENABLE_CUDA)
 endif()
 message(STATUS "orbitfind: CUDA backend ${ORBITFIND_HAVE_CUDA}")
 
-add_library(orbitfind
-  src/filament.c src/filament_cuda.c src/integrator.c src/io.c
-  src/strobe.c src/orbit.c src/stability.c)
+# the library is every src/*.c except the programs' mains (src/<program>_main.c)
+file(GLOB OF_LIB_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/*.c)
+list(FILTER OF_LIB_SOURCES EXCLUDE REGEX "_main\\.c$")
+add_library(orbitfind ${OF_LIB_SOURCES})
 target_include_directories(orbitfind PUBLIC ${CMAKE_SOURCE_DIR}/include)
 target_link_libraries(orbitfind PUBLIC PkgConfig::SLEPC PkgConfig::PETSC PkgConfig::HDF5 MPI::MPI_C lapack blas m)
 if(ORBITFIND_HAVE_CUDA)
@@ -51,7 +52,10 @@ if(ORBITFIND_HAVE_CUDA)
   target_link_libraries(gpu_kernel_bench PRIVATE orbitfind_cuda)
 endif()
 
-foreach(prog orbitevolve orbitfind)
+# one executable per src/<program>_main.c
+file(GLOB OF_PROGRAMS CONFIGURE_DEPENDS RELATIVE ${CMAKE_SOURCE_DIR}/src ${CMAKE_SOURCE_DIR}/src/*_main.c)
+list(TRANSFORM OF_PROGRAMS REPLACE "_main\\.c$" "")
+foreach(prog ${OF_PROGRAMS})
   add_executable(${prog}_exe src/${prog}_main.c)
   set_target_properties(${prog}_exe PROPERTIES OUTPUT_NAME ${prog})
   target_link_libraries(${prog}_exe PRIVATE orbitfind)

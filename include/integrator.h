@@ -14,6 +14,8 @@ typedef struct {
   PetscInt runs;           /* integrations */
 } IntegratorStats;
 
+typedef PetscErrorCode (*IntegratorStepMonitor)(void *ctx, PetscReal t0, const PetscReal R0[], PetscReal t1, const PetscReal R1[]);
+
 PETSC_EXTERN PetscErrorCode IntegratorCreate(Filament, Integrator *);
 PETSC_EXTERN PetscErrorCode IntegratorSetFromOptions(Integrator);
 PETSC_EXTERN PetscErrorCode IntegratorSetUp(Integrator);
@@ -30,4 +32,5 @@ PETSC_EXTERN PetscErrorCode IntegratorGetFilament(Integrator, Filament *);
 PETSC_EXTERN PetscErrorCode IntegratorGetDescription(Integrator, char *buf, size_t len);
 PETSC_EXTERN PetscErrorCode IntegratorGetTolerances(Integrator, PetscReal *rtol, PetscReal *atol);
 PETSC_EXTERN PetscErrorCode IntegratorSetTolerances(Integrator, PetscReal rtol, PetscReal atol);
+PETSC_EXTERN PetscErrorCode IntegratorSetStepMonitor(Integrator, IntegratorStepMonitor, void *ctx);
 PETSC_EXTERN PetscErrorCode IntegratorGetRecordedSteps(Integrator, PetscInt *n);

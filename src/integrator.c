@@ -17,6 +17,9 @@ struct _p_Integrator {
   PetscInt        nsteps, maxsteps; /* recorded count, capacity */
   PetscReal       t0, t1;           /* interval of the recording */
   PetscBool       setup, monitor;
+  IntegratorStepMonitor step_monitor; /* called after every accepted adaptive step (tracers, observers) */
+  void                 *step_ctx;
+  PetscReal            *Rpre;         /* state at the start of the step being taken (only with a step monitor) */
   IntegratorStats stats;
   PetscInt        rej_seen[2], lits_seen[2]; /* TS lifetime counters already added to stats */
   PetscLogEvent   ev_rhs, ev_jac;
@@ -186,6 +189,14 @@ static PetscErrorCode PreStep(TS ts)
   PetscCall(TSGetApplicationContext(ts, &in));
   PetscCall(TSGetTime(ts, &in->tpre));
   PetscCall(TSGetTimeStep(ts, &in->hpre));
+  if (in->step_monitor && ts == in->ts) {
+    Vec                X;
+    const PetscScalar *x;
+    PetscCall(TSGetSolution(ts, &X));
+    PetscCall(VecGetArrayRead(X, &x));
+    PetscCall(PetscArraycpy(in->Rpre, x, in->n));
+    PetscCall(VecRestoreArrayRead(X, &x));
+  }
   PetscFunctionReturn(0);
 }
 
@@ -218,6 +229,24 @@ static PetscErrorCode RecordStep(TS ts)
     in->tsteps = tmp;
   }
   in->tsteps[in->nsteps++] = h;
+  if (in->step_monitor) {
+    const PetscScalar *x;
+    PetscCall(VecGetArrayRead(X, &x));
+    PetscCall(in->step_monitor(in->step_ctx, in->tpre, in->Rpre, t, x));
+    PetscCall(VecRestoreArrayRead(X, &x));
+  }
+  PetscFunctionReturn(0);
+}
+
+/* f(ctx, t0, R0, t1, R1) after every accepted step of IntegratorIntegrate() (not of the frozen replay), with the
+   filament state at both ends of the step; NULL removes it. */
+PetscErrorCode IntegratorSetStepMonitor(Integrator in, IntegratorStepMonitor f, void *ctx)
+{
+  PetscFunctionBeginUser;
+  PetscCall(IntegratorSetUp(in));
+  in->step_monitor = f;
+  in->step_ctx     = ctx;
+  if (f && !in->Rpre) PetscCall(PetscMalloc1(in->n, &in->Rpre));
   PetscFunctionReturn(0);
 }
 
@@ -541,6 +570,7 @@ PetscErrorCode IntegratorDestroy(Integrator *integ)
   PetscCall(MatDestroy(&in->J));
   PetscCall(MatDestroy(&in->Jf));
   PetscCall(PetscFree(in->tsteps));
+  PetscCall(PetscFree(in->Rpre));
   PetscCall(PetscFree(in));
   *integ = NULL;
   PetscFunctionReturn(0);
