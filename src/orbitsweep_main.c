@@ -1,0 +1,640 @@
+/* orbitsweep: dynamical phases over a (mu, sigma) grid or a list of points (paper Fig. 3). Each point is evolved from
+   the straight start for -sweep_periods periods with -sweep_strobe snapshots per period and classified (Phase).
+   Point i runs on rank i mod size with its own PETSC_COMM_SELF Filament and Integrator; the only shared state is the
+   output directory: one HDF5 file per point, written atomically (checkpoints every -sweep_checkpoint_interval s),
+   so a rerun skips finished points and continues partial ones bitwise; rank 0 assembles the summary at the end. */
+#include <filament.h>
+#include <integrator.h>
+#include <io.h>
+#include <phase.h>
+#include <private/filamentimpl.h>
+#include <sys/stat.h>
+#include <errno.h>
+#include <stdlib.h>
+
+static const char help[] = "orbitsweep: dynamical phases of the filament over a (mu, sigma) grid (MPI: point i on rank i mod size).\n"
+                           "  orbitsweep [model options] -sweep_mu_range lo,hi,n -sweep_sigma 0.75,1.5 -sweep_periods n -sweep_dir DIR\n"
+                           "  orbitsweep [model options] -sweep_points mu1,sigma1,mu2,sigma2,... -sweep_periods n -sweep_dir DIR\n";
+
+#define SWEEP_MAX 4096
+
+typedef struct {
+  PetscInt       npts, nmu, nsigma; /* nmu = nsigma = 0 for a point list */
+  PetscReal     *mu, *sigma;
+  PetscInt       periods, strobe;
+  char           dir[PETSC_MAX_PATH_LEN], summary[PETSC_MAX_PATH_LEN];
+  PetscReal      ckpt;
+  PetscBool      assemble, retry_failed, progress, quiet;
+  char           integ[256]; /* integrator description of this run: part of a point's signature */
+  Phase          phase;
+  PetscMPIInt    rank, size;
+  PetscLogDouble t0;
+} Sweep;
+
+/* A point's stored run: snapshots nm + 1 with n the periods done. */
+typedef struct {
+  PetscInt   N, dim, nc, done, cap; /* cap: periods allocated */
+  PetscReal *time, *kappa, *cen, *ang, *pos; /* pos: positions at the period ends only, (done + 1) x N x dim */
+  PetscReal  wall;
+  PetscInt   steps, rhs;
+  char       status[16], message[1024];
+} PointData;
+
+static PetscErrorCode PointPath(const Sweep *sw, PetscInt i, char path[], size_t len)
+{
+  PetscFunctionBeginUser;
+  PetscCall(PetscSNPrintf(path, len, "%s/mu%.10g_sigma%.10g.h5", sw->dir, (double)sw->mu[i], (double)sw->sigma[i]));
+  PetscFunctionReturn(0);
+}
+
+static PetscErrorCode PointDataAlloc(PointData *d, PetscInt N, PetscInt dim, PetscInt periods, PetscInt m)
+{
+  const PetscInt ns = periods * m + 1;
+
+  PetscFunctionBeginUser;
+  d->N   = N;
+  d->dim = dim;
+  d->nc  = N - 2;
+  d->cap = periods;
+  PetscCall(PetscCalloc5(ns, &d->time, ns * (N - 2), &d->kappa, ns * 3, &d->cen, ns, &d->ang, (periods + 1) * N * dim, &d->pos));
+  PetscFunctionReturn(0);
+}
+
+static PetscErrorCode PointDataFree(PointData *d)
+{
+  PetscFunctionBeginUser;
+  PetscCall(PetscFree5(d->time, d->kappa, d->cen, d->ang, d->pos));
+  PetscFunctionReturn(0);
+}
+
+/* snapshot j: curvature, centroid, direction of bond 0 (unwrapped against snapshot j - 1) */
+static PetscErrorCode Observe(Filament fil, PointData *d, PetscInt j, PetscReal t, const PetscReal R[])
+{
+  const PetscInt N = d->N, dim = d->dim;
+  PetscReal      phi;
+
+  PetscFunctionBeginUser;
+  d->time[j] = t;
+  PetscCall(FilamentCurvature(fil, R, &d->kappa[j * d->nc]));
+  for (PetscInt c = 0; c < 3; c++) {
+    PetscReal s = 0;
+    if (c < dim)
+      for (PetscInt i = 0; i < N; i++) s += R[i * dim + c];
+    d->cen[j * 3 + c] = s / N;
+  }
+  phi = PetscAtan2Real(R[dim + 1] - R[1], R[dim] - R[0]);
+  if (j > 0) {
+    PetscReal dphi = phi - d->ang[j - 1];
+    dphi        = dphi - 2 * PETSC_PI * PetscFloorReal((dphi + PETSC_PI) / (2 * PETSC_PI));
+    phi         = d->ang[j - 1] + dphi;
+  }
+  d->ang[j] = phi;
+  PetscFunctionReturn(0);
+}
+
+static PetscErrorCode ReadAttrString(PetscViewer v, const char *path, const char *name, char buf[], size_t len)
+{
+  PetscBool has;
+  char     *s;
+
+  PetscFunctionBeginUser;
+  PetscCall(PetscViewerHDF5HasAttribute(v, "/point", name, &has));
+  PetscCheck(has, PETSC_COMM_SELF, PETSC_ERR_FILE_UNEXPECTED, "%s: no attribute %s on /point (not an orbitsweep point file?)", path, name);
+  PetscCall(PetscViewerHDF5ReadAttribute(v, "/point", name, PETSC_STRING, NULL, &s));
+  PetscCall(PetscStrncpy(buf, s, len));
+  PetscCall(PetscFree(s));
+  PetscFunctionReturn(0);
+}
+
+static PetscErrorCode ReadAttr(PetscViewer v, const char *path, const char *name, PetscDataType t, void *x)
+{
+  PetscBool has;
+
+  PetscFunctionBeginUser;
+  PetscCall(PetscViewerHDF5HasAttribute(v, "/point", name, &has));
+  PetscCheck(has, PETSC_COMM_SELF, PETSC_ERR_FILE_UNEXPECTED, "%s: no attribute %s on /point (not an orbitsweep point file?)", path, name);
+  PetscCall(PetscViewerHDF5ReadAttribute(v, "/point", name, t, NULL, x));
+  PetscFunctionReturn(0);
+}
+
+/* The attributes that decide the trajectory must equal this run's (the backend, -mobility_type, may differ). */
+static PetscErrorCode CheckSignature(PetscViewer v, const char *path, const Sweep *sw, Filament fil)
+{
+  const char *rn[] = {"mu", "sigma", "K", "d_over_a", "init_angle_degrees", "init_perturb"};
+  PetscReal   want[6], got;
+  PetscInt    N, dim, iv;
+  char        s[256];
+
+  PetscFunctionBeginUser;
+  want[0] = fil->mu;
+  want[1] = fil->sigma;
+  want[2] = fil->K;
+  want[3] = fil->d_over_a;
+  want[4] = fil->init_angle * 180 / PETSC_PI;
+  want[5] = fil->init_perturb;
+  PetscCall(ReadAttr(v, path, "N", PETSC_INT, &N));
+  PetscCall(ReadAttr(v, path, "dim", PETSC_INT, &dim));
+  PetscCheck(N == fil->N && dim == fil->dim, PETSC_COMM_SELF, PETSC_ERR_ARG_INCOMP, "%s was computed with N = %" PetscInt_FMT ", dim = %" PetscInt_FMT "; this run has -N %" PetscInt_FMT " -dim %" PetscInt_FMT ": use another -sweep_dir or the same model options", path, N, dim, fil->N, fil->dim);
+  for (PetscInt k = 0; k < 6; k++) {
+    PetscCall(ReadAttr(v, path, rn[k], PETSC_REAL, &got));
+    PetscCheck(got == want[k], PETSC_COMM_SELF, PETSC_ERR_ARG_INCOMP, "%s was computed with %s = %.17g; this run has %.17g: use another -sweep_dir or the same model options", path, rn[k], (double)got, (double)want[k]);
+  }
+  PetscCall(ReadAttr(v, path, "init_perturb_mode", PETSC_INT, &iv));
+  PetscCheck(iv == fil->init_perturb_mode, PETSC_COMM_SELF, PETSC_ERR_ARG_INCOMP, "%s was computed with init_perturb_mode = %" PetscInt_FMT "; this run has %" PetscInt_FMT ": use another -sweep_dir or the same model options", path, iv, fil->init_perturb_mode);
+  PetscCall(ReadAttr(v, path, "strobe", PETSC_INT, &iv));
+  PetscCheck(iv == sw->strobe, PETSC_COMM_SELF, PETSC_ERR_ARG_INCOMP, "%s was computed with -sweep_strobe %" PetscInt_FMT "; this run has %" PetscInt_FMT ": use another -sweep_dir or the same -sweep_strobe", path, iv, sw->strobe);
+  PetscCall(ReadAttrString(v, path, "flow", s, sizeof(s)));
+  PetscCheck(!strcmp(s, FilamentFlows[fil->flow]), PETSC_COMM_SELF, PETSC_ERR_ARG_INCOMP, "%s was computed with -flow %s; this run has -flow %s", path, s, FilamentFlows[fil->flow]);
+  PetscCall(ReadAttrString(v, path, "hydro", s, sizeof(s)));
+  PetscCheck(!strcmp(s, FilamentHydros[fil->hydro]), PETSC_COMM_SELF, PETSC_ERR_ARG_INCOMP, "%s was computed with -hydro %s; this run has -hydro %s", path, s, FilamentHydros[fil->hydro]);
+  PetscCall(ReadAttrString(v, path, "integrator", s, sizeof(s)));
+  PetscCheck(!strcmp(s, sw->integ), PETSC_COMM_SELF, PETSC_ERR_ARG_INCOMP, "%s was computed with integrator '%s'; this run has '%s': use another -sweep_dir or the same -integ_ options", path, s, sw->integ);
+  PetscFunctionReturn(0);
+}
+
+/* Reads a point file into d (allocated for max(periods stored, cap) periods). */
+static PetscErrorCode PointRead(const char *path, const Sweep *sw, Filament fil, PetscInt cap, PointData *d)
+{
+  PetscViewer v;
+  PetscInt    done, rows, cols, N = fil->N, dim = fil->dim, m = sw->strobe;
+  PetscReal  *buf;
+  const char *tab[] = {"time", "curvature", "centroid", "angle", "positions"};
+
+  PetscFunctionBeginUser;
+  PetscCall(PetscViewerHDF5Open(PETSC_COMM_SELF, path, FILE_MODE_READ, &v));
+  PetscCall(CheckSignature(v, path, sw, fil));
+  PetscCall(ReadAttr(v, path, "periods", PETSC_INT, &done));
+  PetscCall(ReadAttrString(v, path, "status", d->status, sizeof(d->status)));
+  PetscCall(ReadAttrString(v, path, "message", d->message, sizeof(d->message)));
+  PetscCall(ReadAttr(v, path, "wall_time", PETSC_REAL, &d->wall));
+  PetscCall(ReadAttr(v, path, "steps", PETSC_INT, &d->steps));
+  PetscCall(ReadAttr(v, path, "rhs_evaluations", PETSC_INT, &d->rhs));
+  PetscCall(PetscViewerDestroy(&v));
+  {
+    char st[16], msg[1024];
+    PetscReal w;
+    PetscInt  s, r;
+    PetscCall(PetscStrncpy(st, d->status, sizeof(st)));
+    PetscCall(PetscStrncpy(msg, d->message, sizeof(msg)));
+    w = d->wall;
+    s = d->steps;
+    r = d->rhs;
+    PetscCall(PointDataAlloc(d, N, dim, PetscMax(done, cap), m));
+    PetscCall(PetscStrncpy(d->status, st, sizeof(d->status)));
+    PetscCall(PetscStrncpy(d->message, msg, sizeof(d->message)));
+    d->wall  = w;
+    d->steps = s;
+    d->rhs   = r;
+  }
+  d->done = done;
+  for (PetscInt t = 0; t < 5; t++) {
+    const PetscInt wrows = t == 4 ? done + 1 : done * m + 1, wcols = t == 0 || t == 3 ? 1 : (t == 1 ? N - 2 : (t == 2 ? 3 : N * dim));
+    PetscReal     *dst   = t == 0 ? d->time : (t == 1 ? d->kappa : (t == 2 ? d->cen : (t == 3 ? d->ang : d->pos)));
+    PetscCall(IOReadTable(path, "/point", tab[t], &rows, &cols, &buf));
+    PetscCheck(rows == wrows && cols == wcols, PETSC_COMM_SELF, PETSC_ERR_FILE_UNEXPECTED, "%s: /point/%s is %" PetscInt_FMT " x %" PetscInt_FMT ", expected %" PetscInt_FMT " x %" PetscInt_FMT, path, tab[t], rows, cols, wrows, wcols);
+    PetscCall(PetscArraycpy(dst, buf, rows * cols));
+    PetscCall(PetscFree(buf));
+  }
+  PetscFunctionReturn(0);
+}
+
+static PetscErrorCode PointWrite(const char *path, const Sweep *sw, Filament fil, const PointData *d, const char *status, const char *message)
+{
+  IOFile         f;
+  const PetscInt m = sw->strobe, ns = d->done * m + 1;
+
+  PetscFunctionBeginUser;
+  PetscCall(IOFileCreate(path, PETSC_TRUE, &f));
+  PetscCall(IOWriteTable(f, "/point", "time", ns, 1, 1, d->time));
+  PetscCall(IOWriteTable(f, "/point", "curvature", ns, d->nc, 1, d->kappa));
+  PetscCall(IOWriteTable(f, "/point", "centroid", ns, 3, 1, d->cen));
+  PetscCall(IOWriteTable(f, "/point", "angle", ns, 1, 1, d->ang));
+  PetscCall(IOWriteTable(f, "/point", "positions", d->done + 1, d->N, d->dim, d->pos));
+  PetscCall(IOWriteFilament(f, "/point", fil));
+  PetscCall(IOWriteAttributeReal(f, "/point", "init_perturb", fil->init_perturb));
+  PetscCall(IOWriteAttributeInt(f, "/point", "init_perturb_mode", fil->init_perturb_mode));
+  PetscCall(IOWriteAttributeString(f, "/point", "mobility_type", FilamentMobilityTypes[fil->mobtype]));
+  PetscCall(IOWriteAttributeString(f, "/point", "integrator", sw->integ));
+  PetscCall(IOWriteAttributeInt(f, "/point", "strobe", m));
+  PetscCall(IOWriteAttributeInt(f, "/point", "periods", d->done));
+  PetscCall(IOWriteAttributeInt(f, "/point", "periods_requested", sw->periods));
+  PetscCall(IOWriteAttributeString(f, "/point", "status", status));
+  PetscCall(IOWriteAttributeString(f, "/point", "message", message));
+  PetscCall(IOWriteAttributeReal(f, "/point", "wall_time", d->wall));
+  PetscCall(IOWriteAttributeInt(f, "/point", "steps", d->steps));
+  PetscCall(IOWriteAttributeInt(f, "/point", "rhs_evaluations", d->rhs));
+  PetscCall(PhaseWriteAttributes(sw->phase, f, "/point"));
+  if (d->done >= 3) { /* classification of what is there (the summary reclassifies with its own options) */
+    PhaseResult r;
+    PetscErrorCode ierr;
+    PetscCall(PetscPushErrorHandler(PetscReturnErrorHandler, NULL));
+    ierr = PhaseClassify(sw->phase, d->done, m, d->nc, d->kappa, d->cen, d->ang, &r);
+    PetscCall(PetscPopErrorHandler());
+    if (!ierr) PetscCall(PhaseResultWrite(&r, f, "/point"));
+  }
+  PetscCall(IOFileCommit(&f));
+  PetscFunctionReturn(0);
+}
+
+/* The model of point i: every model option from the command line, then this point's mu and sigma. */
+static PetscErrorCode PointFilament(const Sweep *sw, PetscInt i, Filament *fil)
+{
+  PetscReal mu, sigma, K, da;
+
+  PetscFunctionBeginUser;
+  PetscCall(FilamentCreate(PETSC_COMM_SELF, fil));
+  PetscCall(FilamentSetFromOptions(*fil));
+  PetscCall(FilamentGetParameters(*fil, &mu, &sigma, &K, &da));
+  PetscCall(FilamentSetParameters(*fil, sw->mu[i], sw->sigma[i], K, da));
+  PetscCall(FilamentSetUp(*fil));
+  PetscFunctionReturn(0);
+}
+
+/* Integrates periods d->done + 1 .. sw->periods; snapshot j covers [(j-1) T/m, j T/m] from the step -integ_dt0, as in
+   orbitevolve, so a continued run equals an uninterrupted one bitwise. Checkpoints at period ends. */
+static PetscErrorCode PointIntegrate(const Sweep *sw, PetscInt i, const char *path, Filament fil, Integrator in, PointData *d)
+{
+  const PetscInt  m = sw->strobe, n = fil->N * fil->dim;
+  const PetscInt  kstart = d->done, steps0 = d->steps, rhs0 = d->rhs;
+  PetscReal       T, *R0, *R1;
+  PetscLogDouble  ts, tlast, tnow, wall0 = d->wall;
+  IntegratorStats st;
+
+  PetscFunctionBeginUser;
+  PetscCall(FilamentGetPeriod(fil, &T));
+  PetscCall(PetscMalloc2(n, &R0, n, &R1));
+  PetscCall(PetscArraycpy(R0, &d->pos[d->done * n], n));
+  PetscCall(PetscTime(&ts));
+  tlast = ts;
+  for (PetscInt k = d->done + 1; k <= sw->periods; k++) {
+    for (PetscInt s = 1; s <= m; s++) {
+      const PetscInt j = (k - 1) * m + s;
+      PetscCall(IntegratorIntegrate(in, (j - 1) * T / m, j * T / m, R0, R1));
+      PetscCall(Observe(fil, d, j, j * T / m, R1));
+      PetscCall(PetscArraycpy(R0, R1, n));
+    }
+    PetscCall(PetscArraycpy(&d->pos[k * n], R1, n));
+    d->done = k;
+    PetscCall(PetscTime(&tnow));
+    PetscCall(IntegratorGetStats(in, &st));
+    d->wall  = wall0 + (tnow - ts);
+    d->steps = steps0 + st.steps;
+    d->rhs   = rhs0 + st.rhs;
+    if (sw->progress)
+      PetscCall(PetscFPrintf(PETSC_COMM_SELF, PETSC_STDERR, "orbitsweep[%d]: point %" PetscInt_FMT " (mu %g, sigma %g) period %" PetscInt_FMT " of %" PetscInt_FMT ", %.1f s, remaining ~%.1f s\n", sw->rank, i, (double)sw->mu[i], (double)sw->sigma[i], k, sw->periods, tnow - ts, (tnow - ts) * (sw->periods - k) / (k - kstart)));
+    if (tnow - tlast > sw->ckpt && k < sw->periods) {
+      PetscCall(PointWrite(path, sw, fil, d, "partial", "checkpoint"));
+      tlast = tnow;
+    }
+  }
+  PetscCall(PetscFree2(R0, R1));
+  PetscFunctionReturn(0);
+}
+
+/* Runs (or continues, or skips) point i. Integration failures are recorded in the point file, not fatal. */
+static PetscErrorCode PointRun(const Sweep *sw, PetscInt i)
+{
+  char       path[PETSC_MAX_PATH_LEN];
+  Filament   fil;
+  Integrator in;
+  PointData  d;
+  PetscBool  exists;
+  PetscInt   m = sw->strobe;
+
+  PetscFunctionBeginUser;
+  PetscCall(PointPath(sw, i, path, sizeof(path)));
+  PetscCall(PointFilament(sw, i, &fil));
+  PetscCall(PetscMemzero(&d, sizeof(d)));
+  PetscCall(PetscTestFile(path, 'r', &exists));
+  if (exists) {
+    PetscCall(PointRead(path, sw, fil, sw->periods, &d));
+    if (d.done >= sw->periods || (!strcmp(d.status, "failed") && !sw->retry_failed)) {
+      if (!sw->quiet) PetscCall(PetscFPrintf(PETSC_COMM_SELF, PETSC_STDOUT, "orbitsweep[%d]: point %" PetscInt_FMT " (mu %g, sigma %g): %s with %" PetscInt_FMT " periods in %s, skipped\n", sw->rank, i, (double)sw->mu[i], (double)sw->sigma[i], d.status, d.done, path));
+      PetscCall(PointDataFree(&d));
+      PetscCall(FilamentDestroy(&fil));
+      PetscFunctionReturn(0);
+    }
+    if (!strcmp(d.status, "failed")) { /* retry from the start */
+      PetscCall(PointDataFree(&d));
+      PetscCall(PetscMemzero(&d, sizeof(d)));
+      exists = PETSC_FALSE;
+    } else if (!sw->quiet) PetscCall(PetscFPrintf(PETSC_COMM_SELF, PETSC_STDOUT, "orbitsweep[%d]: point %" PetscInt_FMT " (mu %g, sigma %g): continuing from period %" PetscInt_FMT " of %s\n", sw->rank, i, (double)sw->mu[i], (double)sw->sigma[i], d.done, path));
+  }
+  if (!exists) {
+    PetscCall(PointDataAlloc(&d, fil->N, fil->dim, sw->periods, m));
+    PetscCall(FilamentInitialState(fil, d.pos));
+    PetscCall(Observe(fil, &d, 0, 0.0, d.pos));
+    d.done = 0;
+  }
+  PetscCall(IntegratorCreate(fil, &in));
+  PetscCall(IntegratorSetFromOptions(in));
+  {
+    PetscErrorCode ierr;
+    char          *msg = NULL;
+    PetscCall(PetscPushErrorHandler(PetscReturnErrorHandler, NULL));
+    ierr = PointIntegrate(sw, i, path, fil, in, &d);
+    PetscCall(PetscPopErrorHandler());
+    if (ierr) {
+      PetscCall(PetscErrorMessage(ierr, NULL, &msg));
+      PetscCall(PetscFPrintf(PETSC_COMM_SELF, PETSC_STDERR, "orbitsweep[%d]: point %" PetscInt_FMT " (mu %g, sigma %g) FAILED after %" PetscInt_FMT " periods: %s\n", sw->rank, i, (double)sw->mu[i], (double)sw->sigma[i], d.done, msg ? msg : "(no message)"));
+      PetscCall(PointWrite(path, sw, fil, &d, "failed", msg ? msg : "integration failed"));
+    } else {
+      PetscCall(PointWrite(path, sw, fil, &d, "complete", ""));
+      if (!sw->quiet) PetscCall(PetscFPrintf(PETSC_COMM_SELF, PETSC_STDOUT, "orbitsweep[%d]: point %" PetscInt_FMT " (mu %g, sigma %g): %" PetscInt_FMT " periods, %.1f s, %" PetscInt_FMT " steps -> %s\n", sw->rank, i, (double)sw->mu[i], (double)sw->sigma[i], d.done, (double)d.wall, d.steps, path));
+    }
+  }
+  PetscCall(PointDataFree(&d));
+  PetscCall(IntegratorDestroy(&in));
+  PetscCall(FilamentDestroy(&fil));
+  PetscFunctionReturn(0);
+}
+
+/* Rank 0: reads every point file, classifies it with this run's -phase_ options, writes the summary and a table. */
+static PetscErrorCode Assemble(const Sweep *sw)
+{
+  enum { C_MU, C_SIGMA, C_PHASE, C_PERIOD, C_STATUS, C_PERIODS, C_AMP, C_AMPMAX, C_RET1, C_RET2, C_BETWEEN, C_MIRROR, C_CPLX, C_DISP, C_ROT, C_SWIM, C_WALL, C_NCOL };
+  const char *names[C_NCOL] = {"mu", "sigma", "phase", "period", "status", "periods", "amplitude", "amplitude_max", "return_error_1", "return_error_2", "between_error", "mirror_error", "complex_periods", "displacement_per_period", "rotation_per_period", "swimming", "wall_time"};
+  PetscReal  *col[C_NCOL];
+  IOFile      f;
+  Filament    fil;
+  const char *stname[] = {"complete", "partial", "failed", "missing"};
+  char        path[PETSC_MAX_PATH_LEN], pnames[256] = "";
+  PetscInt    count[PHASE_FAILED + 2];
+
+  PetscFunctionBeginUser;
+  PetscCall(PetscArrayzero(count, PHASE_FAILED + 2));
+  for (PetscInt c = 0; c < C_NCOL; c++) PetscCall(PetscCalloc1(sw->npts, &col[c]));
+  if (!sw->quiet) PetscCall(PetscPrintf(PETSC_COMM_SELF, "%-5s %-12s %-8s %-18s %-3s %-8s %-7s %-10s %-10s %-10s %-10s %-5s %-10s %-10s\n", "point", "mu", "sigma", "phase", "p", "status", "periods", "|kappa|", "ret p=1", "ret p=2", "between", "cplx", "disp/T", "rot/T"));
+  for (PetscInt i = 0; i < sw->npts; i++) {
+    PetscBool   exists;
+    PointData   d;
+    PhaseResult r;
+    PetscInt    st;
+
+    PetscCall(PetscMemzero(&r, sizeof(r)));
+    PetscCall(PetscMemzero(&d, sizeof(d)));
+    PetscCall(PointPath(sw, i, path, sizeof(path)));
+    PetscCall(PointFilament(sw, i, &fil));
+    PetscCall(PetscTestFile(path, 'r', &exists));
+    col[C_MU][i]    = sw->mu[i];
+    col[C_SIGMA][i] = sw->sigma[i];
+    if (!exists) {
+      st      = 3;
+      r.phase = PHASE_FAILED;
+    } else {
+      PetscCall(PointRead(path, sw, fil, 0, &d));
+      st = !strcmp(d.status, "complete") ? 0 : (!strcmp(d.status, "partial") ? 1 : 2);
+      if (d.done >= 3) {
+        PetscErrorCode ierr;
+        PetscCall(PetscPushErrorHandler(PetscReturnErrorHandler, NULL));
+        ierr = PhaseClassify(sw->phase, d.done, sw->strobe, d.nc, d.kappa, d.cen, d.ang, &r);
+        PetscCall(PetscPopErrorHandler());
+        if (ierr) r.phase = PHASE_FAILED;
+      } else r.phase = PHASE_FAILED;
+      if (st == 2) r.phase = PHASE_FAILED; /* the classification of a failed run's part is kept in its point file */
+      col[C_PERIODS][i] = d.done;
+      col[C_WALL][i]    = d.wall;
+      PetscCall(PointDataFree(&d));
+    }
+    PetscCall(FilamentDestroy(&fil));
+    col[C_PHASE][i]   = r.phase;
+    col[C_PERIOD][i]  = r.period;
+    col[C_STATUS][i]  = st;
+    col[C_AMP][i]     = r.amplitude;
+    col[C_AMPMAX][i]  = r.amplitude_max;
+    col[C_RET1][i]    = r.ret[0];
+    col[C_RET2][i]    = r.ret[1];
+    col[C_BETWEEN][i] = r.between;
+    col[C_MIRROR][i]  = r.mirror;
+    col[C_CPLX][i]    = r.complex_periods;
+    col[C_DISP][i]    = r.displacement;
+    col[C_ROT][i]     = r.rotation;
+    col[C_SWIM][i]    = r.swimming;
+    count[st == 3 ? PHASE_FAILED + 1 : r.phase]++;
+    if (!sw->quiet)
+      PetscCall(PetscPrintf(PETSC_COMM_SELF, "%-5" PetscInt_FMT " %-12.6g %-8.4g %-18s %-3" PetscInt_FMT " %-8s %-7" PetscInt_FMT " %-10.4g %-10.3e %-10.3e %-10.3e %-5" PetscInt_FMT " %-10.3e %-10.3e\n", i, (double)sw->mu[i], (double)sw->sigma[i], st == 3 ? "missing" : PhaseTypes[r.phase], r.period, stname[st], (PetscInt)col[C_PERIODS][i], (double)r.amplitude, (double)r.ret[0], (double)r.ret[1], (double)r.between, r.complex_periods, (double)r.displacement, (double)r.rotation));
+  }
+  for (PetscInt p = 0; p <= PHASE_FAILED; p++) {
+    PetscCall(PetscStrlcat(pnames, PhaseTypes[p], sizeof(pnames)));
+    if (p < PHASE_FAILED) PetscCall(PetscStrlcat(pnames, ",", sizeof(pnames)));
+  }
+  PetscCall(IOFileCreate(sw->summary, PETSC_TRUE, &f));
+  for (PetscInt c = 0; c < C_NCOL; c++) PetscCall(IOWriteTable(f, "/sweep", names[c], sw->npts, 1, 1, col[c]));
+  PetscCall(PointFilament(sw, 0, &fil));
+  PetscCall(IOWriteFilament(f, "/sweep", fil));
+  PetscCall(IOWriteAttributeReal(f, "/sweep", "init_perturb", fil->init_perturb));
+  PetscCall(IOWriteAttributeInt(f, "/sweep", "init_perturb_mode", fil->init_perturb_mode));
+  PetscCall(FilamentDestroy(&fil));
+  PetscCall(IOWriteAttributeString(f, "/sweep", "note", "mu and sigma attributes are those of point 0; per-point values are the mu and sigma tables"));
+  PetscCall(IOWriteAttributeString(f, "/sweep", "phase_names", pnames));
+  PetscCall(IOWriteAttributeString(f, "/sweep", "status_names", "complete,partial,failed,missing"));
+  PetscCall(IOWriteAttributeInt(f, "/sweep", "points", sw->npts));
+  PetscCall(IOWriteAttributeInt(f, "/sweep", "n_mu", sw->nmu));
+  PetscCall(IOWriteAttributeInt(f, "/sweep", "n_sigma", sw->nsigma));
+  PetscCall(IOWriteAttributeInt(f, "/sweep", "periods_requested", sw->periods));
+  PetscCall(IOWriteAttributeInt(f, "/sweep", "strobe", sw->strobe));
+  PetscCall(IOWriteAttributeString(f, "/sweep", "integrator", sw->integ));
+  PetscCall(IOWriteAttributeString(f, "/sweep", "point_dir", sw->dir));
+  PetscCall(IOWriteAttributeInt(f, "/sweep", "ranks", sw->size));
+  PetscCall(PhaseWriteAttributes(sw->phase, f, "/sweep"));
+  PetscCall(IOFileCommit(&f));
+  if (!sw->quiet) {
+    PetscCall(PetscPrintf(PETSC_COMM_SELF, "Phases:"));
+    for (PetscInt p = 0; p <= PHASE_FAILED + 1; p++)
+      if (count[p]) PetscCall(PetscPrintf(PETSC_COMM_SELF, " %s %" PetscInt_FMT, p <= PHASE_FAILED ? PhaseTypes[p] : "missing", count[p]));
+    PetscCall(PetscPrintf(PETSC_COMM_SELF, "\nWrote %s (%" PetscInt_FMT " points)\n", sw->summary, sw->npts));
+  }
+  for (PetscInt c = 0; c < C_NCOL; c++) PetscCall(PetscFree(col[c]));
+  PetscFunctionReturn(0);
+}
+
+static PetscErrorCode ParseRange(const char *opt, const PetscReal v[3], PetscInt nv, PetscBool logspace, PetscInt *n, PetscReal **x)
+{
+  PetscFunctionBeginUser;
+  PetscCheck(nv == 3, PETSC_COMM_SELF, PETSC_ERR_ARG_WRONG, "%s: expected three values lo,hi,n (got %" PetscInt_FMT ")", opt, nv);
+  PetscCheck(v[2] >= 2 && v[2] <= SWEEP_MAX && v[2] == PetscFloorReal(v[2]), PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "%s %g,%g,%g: the count n must be an integer in [2, %d]", opt, (double)v[0], (double)v[1], (double)v[2], SWEEP_MAX);
+  PetscCheck(v[0] > 0 && v[1] > v[0] && PetscIsNormalReal(v[1]), PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "%s %g,%g,%g: need 0 < lo < hi", opt, (double)v[0], (double)v[1], (double)v[2]);
+  *n = (PetscInt)v[2];
+  PetscCall(PetscMalloc1(*n, x));
+  for (PetscInt k = 0; k < *n; k++) {
+    const PetscReal s = (PetscReal)k / (*n - 1);
+    (*x)[k]           = logspace ? PetscExpReal((1 - s) * PetscLogReal(v[0]) + s * PetscLogReal(v[1])) : (1 - s) * v[0] + s * v[1];
+  }
+  (*x)[0]      = v[0];
+  (*x)[*n - 1] = v[1];
+  PetscFunctionReturn(0);
+}
+
+static PetscErrorCode ParseAxis(PetscOptionItems *PetscOptionsObject, const char *name, PetscBool logspace, PetscInt *n, PetscReal **x)
+{
+  char      opt[64], ropt[64], desc[128];
+  PetscReal vals[SWEEP_MAX], r[3];
+  PetscInt  nv = SWEEP_MAX, nr = 3;
+  PetscBool set, rset;
+
+  PetscFunctionBeginUser;
+  PetscCall(PetscSNPrintf(opt, sizeof(opt), "-sweep_%s", name));
+  PetscCall(PetscSNPrintf(ropt, sizeof(ropt), "-sweep_%s_range", name));
+  PetscCall(PetscSNPrintf(desc, sizeof(desc), "Values of %s (comma-separated, each > 0)", name));
+  PetscCall(PetscOptionsRealArray(opt, desc, "", vals, &nv, &set));
+  PetscCall(PetscSNPrintf(desc, sizeof(desc), "lo,hi,n: n values of %s from lo to hi, %s spaced", name, logspace ? "logarithmically" : "linearly"));
+  PetscCall(PetscOptionsRealArray(ropt, desc, "", r, &nr, &rset));
+  *n = 0;
+  *x = NULL;
+  PetscCheck(!(set && rset), PETSC_COMM_SELF, PETSC_ERR_ARG_INCOMP, "%s and %s: give one of them", opt, ropt);
+  if (rset) PetscCall(ParseRange(ropt, r, nr, logspace, n, x));
+  else if (set) {
+    PetscCheck(nv >= 1, PETSC_COMM_SELF, PETSC_ERR_ARG_WRONG, "%s: give at least one value", opt);
+    for (PetscInt k = 0; k < nv; k++) PetscCheck(vals[k] > 0 && PetscIsNormalReal(vals[k]), PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "%s: value %g must be a finite number > 0", opt, (double)vals[k]);
+    *n = nv;
+    PetscCall(PetscMalloc1(nv, x));
+    PetscCall(PetscArraycpy(*x, vals, nv));
+  }
+  PetscFunctionReturn(0);
+}
+
+static PetscErrorCode MakeDir(const char *dir)
+{
+  char p[PETSC_MAX_PATH_LEN];
+
+  PetscFunctionBeginUser;
+  PetscCall(PetscStrncpy(p, dir, sizeof(p)));
+  for (char *c = p + 1; *c; c++)
+    if (*c == '/') {
+      *c = '\0';
+      PetscCheck(mkdir(p, 0777) == 0 || errno == EEXIST, PETSC_COMM_SELF, PETSC_ERR_FILE_OPEN, "-sweep_dir %s: cannot create %s (%s)", dir, p, strerror(errno));
+      *c = '/';
+    }
+  PetscCheck(mkdir(p, 0777) == 0 || errno == EEXIST, PETSC_COMM_SELF, PETSC_ERR_FILE_OPEN, "-sweep_dir %s: cannot create it (%s)", dir, strerror(errno));
+  PetscFunctionReturn(0);
+}
+
+/* One GPU per rank: CUDA_VISIBLE_DEVICES becomes the (local rank mod count)-th entry of its list (or the local rank),
+   before the first CUDA call of this process. */
+static PetscErrorCode SelectDevice(void)
+{
+  MPI_Comm    node;
+  PetscMPIInt lrank;
+  const char *env = getenv("CUDA_VISIBLE_DEVICES");
+  char        list[256], pick[64];
+
+  PetscFunctionBeginUser;
+  PetscCallMPI(MPI_Comm_split_type(PETSC_COMM_WORLD, MPI_COMM_TYPE_SHARED, 0, MPI_INFO_NULL, &node));
+  PetscCallMPI(MPI_Comm_rank(node, &lrank));
+  PetscCallMPI(MPI_Comm_free(&node));
+  if (env && env[0]) {
+    PetscInt cnt = 1, k = 0;
+    char    *tok, *save = NULL;
+    PetscCall(PetscStrncpy(list, env, sizeof(list)));
+    for (const char *c = list; *c; c++) cnt += *c == ',';
+    for (tok = strtok_r(list, ",", &save); tok; tok = strtok_r(NULL, ",", &save), k++)
+      if (k == lrank % cnt) PetscCall(PetscStrncpy(pick, tok, sizeof(pick)));
+  } else PetscCall(PetscSNPrintf(pick, sizeof(pick), "%d", (int)lrank));
+  PetscCheck(setenv("CUDA_VISIBLE_DEVICES", pick, 1) == 0, PETSC_COMM_SELF, PETSC_ERR_SYS, "-sweep_device_per_rank: cannot set CUDA_VISIBLE_DEVICES");
+  PetscFunctionReturn(0);
+}
+
+int main(int argc, char **argv)
+{
+  Sweep      sw;
+  PetscReal *mus = NULL, *sigmas = NULL, pts[2 * SWEEP_MAX];
+  PetscInt   npt = 2 * SWEEP_MAX;
+  PetscBool  ptset, has, helpflag, devsel = PETSC_FALSE;
+
+  PetscFunctionBeginUser;
+  PetscCall(PetscInitialize(&argc, &argv, NULL, help));
+  PetscCall(PetscMemzero(&sw, sizeof(sw)));
+  PetscCallMPI(MPI_Comm_rank(PETSC_COMM_WORLD, &sw.rank));
+  PetscCallMPI(MPI_Comm_size(PETSC_COMM_WORLD, &sw.size));
+  sw.periods  = 20;
+  sw.strobe   = 4;
+  sw.ckpt     = 300;
+  sw.progress = PETSC_FALSE;
+  PetscCall(PetscOptionsHasHelp(NULL, &helpflag));
+  for (PetscInt k = 0; k < 2; k++) {
+    PetscCall(PetscOptionsHasName(NULL, NULL, k ? "-sigma" : "-mu", &has));
+    PetscCheck(!has, PETSC_COMM_WORLD, PETSC_ERR_ARG_WRONG, "%s: orbitsweep sets mu and sigma per point; give them with -sweep_mu/-sweep_mu_range and -sweep_sigma/-sweep_sigma_range, or -sweep_points mu1,sigma1,...", k ? "-sigma" : "-mu");
+  }
+  PetscOptionsBegin(PETSC_COMM_WORLD, NULL, "orbitsweep", "");
+  PetscCall(ParseAxis(PetscOptionsObject, "mu", PETSC_TRUE, &sw.nmu, &mus));
+  PetscCall(ParseAxis(PetscOptionsObject, "sigma", PETSC_FALSE, &sw.nsigma, &sigmas));
+  PetscCall(PetscOptionsRealArray("-sweep_points", "Points mu1,sigma1,mu2,sigma2,... (instead of a grid)", "", pts, &npt, &ptset));
+  PetscCall(PetscOptionsInt("-sweep_periods", "Forcing periods per point (>= 3)", "", sw.periods, &sw.periods, NULL));
+  PetscCall(PetscOptionsInt("-sweep_strobe", "Snapshots per period (>= 1; > 1 lets the classifier compare in-between shapes)", "", sw.strobe, &sw.strobe, NULL));
+  PetscCall(PetscOptionsString("-sweep_dir", "Directory of the point files (created if missing; reused points are skipped or continued)", "", sw.dir, sw.dir, sizeof(sw.dir), NULL));
+  PetscCall(PetscOptionsString("-sweep_o", "Summary file (default <sweep_dir>/summary.h5; replaced at every run)", "", sw.summary, sw.summary, sizeof(sw.summary), NULL));
+  PetscCall(PetscOptionsReal("-sweep_checkpoint_interval", "Rewrite a running point's file at most every this many wall seconds (> 0)", "", sw.ckpt, &sw.ckpt, NULL));
+  PetscCall(PetscOptionsBool("-sweep_assemble", "Integrate nothing: classify the existing point files and write the summary", "", sw.assemble, &sw.assemble, NULL));
+  PetscCall(PetscOptionsBool("-sweep_retry_failed", "Run points whose file records a failed integration again from the start", "", sw.retry_failed, &sw.retry_failed, NULL));
+  PetscCall(PetscOptionsBool("-sweep_device_per_rank", "Set CUDA_VISIBLE_DEVICES to one device per rank of a node (with -mobility_type cuda)", "", devsel, &devsel, NULL));
+  PetscCall(PetscOptionsBool("-progress", "Progress lines on stderr (point, period k of n, elapsed)", "", sw.progress, &sw.progress, NULL));
+  PetscCall(PetscOptionsBool("-quiet", "No per-point lines and no summary table on stdout", "", sw.quiet, &sw.quiet, NULL));
+  PetscOptionsEnd();
+  PetscCall(PhaseCreate(PETSC_COMM_SELF, &sw.phase));
+  PetscCall(PhaseSetFromOptions(sw.phase));
+  if (!helpflag) {
+    PetscCheck(sw.periods >= 3, PETSC_COMM_WORLD, PETSC_ERR_ARG_OUTOFRANGE, "-sweep_periods %" PetscInt_FMT ": must be >= 3", sw.periods);
+    PetscCheck(sw.strobe >= 1, PETSC_COMM_WORLD, PETSC_ERR_ARG_OUTOFRANGE, "-sweep_strobe %" PetscInt_FMT ": must be >= 1", sw.strobe);
+    PetscCheck(sw.ckpt > 0, PETSC_COMM_WORLD, PETSC_ERR_ARG_OUTOFRANGE, "-sweep_checkpoint_interval %g: must be > 0", (double)sw.ckpt);
+    PetscCheck(sw.dir[0], PETSC_COMM_WORLD, PETSC_ERR_ARG_WRONG, "-sweep_dir: a directory for the point files is required (e.g. -sweep_dir sweep.d)");
+    if (ptset) {
+      PetscCheck(!sw.nmu && !sw.nsigma, PETSC_COMM_WORLD, PETSC_ERR_ARG_INCOMP, "-sweep_points: give either a point list or a grid (-sweep_mu*/-sweep_sigma*), not both");
+      PetscCheck(npt >= 2 && npt % 2 == 0, PETSC_COMM_WORLD, PETSC_ERR_ARG_WRONG, "-sweep_points: expected pairs mu,sigma (got %" PetscInt_FMT " values)", npt);
+      sw.npts = npt / 2;
+      PetscCall(PetscMalloc2(sw.npts, &sw.mu, sw.npts, &sw.sigma));
+      for (PetscInt i = 0; i < sw.npts; i++) {
+        PetscCheck(pts[2 * i] > 0 && pts[2 * i + 1] > 0 && PetscIsNormalReal(pts[2 * i]) && PetscIsNormalReal(pts[2 * i + 1]), PETSC_COMM_WORLD, PETSC_ERR_ARG_OUTOFRANGE, "-sweep_points: point %" PetscInt_FMT " (mu %g, sigma %g): mu and sigma must be finite numbers > 0", i, (double)pts[2 * i], (double)pts[2 * i + 1]);
+        sw.mu[i]    = pts[2 * i];
+        sw.sigma[i] = pts[2 * i + 1];
+      }
+      sw.nmu = sw.nsigma = 0;
+    } else {
+      PetscCheck(sw.nmu && sw.nsigma, PETSC_COMM_WORLD, PETSC_ERR_ARG_WRONG, "orbitsweep needs points: -sweep_mu (or -sweep_mu_range) and -sweep_sigma (or -sweep_sigma_range), or -sweep_points");
+      PetscCheck(sw.nmu * sw.nsigma <= SWEEP_MAX, PETSC_COMM_WORLD, PETSC_ERR_ARG_OUTOFRANGE, "-sweep_mu x -sweep_sigma: %" PetscInt_FMT " points, at most %d", sw.nmu * sw.nsigma, SWEEP_MAX);
+      sw.npts = sw.nmu * sw.nsigma;
+      PetscCall(PetscMalloc2(sw.npts, &sw.mu, sw.npts, &sw.sigma));
+      for (PetscInt is = 0; is < sw.nsigma; is++)
+        for (PetscInt im = 0; im < sw.nmu; im++) { /* mu varies fastest */
+          sw.mu[is * sw.nmu + im]    = mus[im];
+          sw.sigma[is * sw.nmu + im] = sigmas[is];
+        }
+    }
+    if (!sw.summary[0]) PetscCall(PetscSNPrintf(sw.summary, sizeof(sw.summary), "%s/summary.h5", sw.dir));
+  }
+  if (devsel) PetscCall(SelectDevice());
+  {
+    /* validate the model and integrator options once, on every rank, before any work */
+    Filament   fil;
+    Integrator in;
+    if (helpflag) {
+      PetscCall(FilamentCreate(PETSC_COMM_SELF, &fil));
+      PetscCall(FilamentSetFromOptions(fil));
+    } else PetscCall(PointFilament(&sw, 0, &fil));
+    PetscCall(IntegratorCreate(fil, &in));
+    PetscCall(IntegratorSetFromOptions(in));
+    PetscCall(IntegratorGetDescription(in, sw.integ, sizeof(sw.integ)));
+    if (!helpflag && !sw.quiet && !sw.rank) {
+      PetscInt N, dim;
+      PetscCall(FilamentGetBeads(fil, &N, &dim));
+      PetscCall(PetscPrintf(PETSC_COMM_SELF, "orbitsweep: %" PetscInt_FMT " points (%s), N = %" PetscInt_FMT ", dim = %" PetscInt_FMT ", %" PetscInt_FMT " periods x %" PetscInt_FMT " snapshots, %d ranks, integrator %s, -> %s\n", sw.npts, sw.nmu ? "grid" : "list", N, dim, sw.periods, sw.strobe, sw.size, sw.integ, sw.dir));
+      PetscCall(PhaseView(sw.phase, PETSC_VIEWER_STDOUT_SELF));
+    }
+    PetscCall(IntegratorDestroy(&in));
+    PetscCall(FilamentDestroy(&fil));
+  }
+  if (!helpflag) {
+    if (!sw.rank) PetscCall(MakeDir(sw.dir));
+    PetscCallMPI(MPI_Barrier(PETSC_COMM_WORLD));
+    PetscCall(PetscTime(&sw.t0));
+    if (!sw.assemble)
+      for (PetscInt i = sw.rank; i < sw.npts; i += sw.size) PetscCall(PointRun(&sw, i));
+    PetscCallMPI(MPI_Barrier(PETSC_COMM_WORLD));
+    if (!sw.rank) PetscCall(Assemble(&sw));
+    PetscCall(PetscFree2(sw.mu, sw.sigma));
+  }
+  PetscCall(PetscFree(mus));
+  PetscCall(PetscFree(sigmas));
+  PetscCall(PhaseDestroy(&sw.phase));
+  PetscCall(PetscFinalize());
+  return 0;
+}
