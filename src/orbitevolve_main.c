@@ -1,9 +1,11 @@
 /* orbitevolve: time evolution of the filament with stroboscopic snapshots every T/m, written to HDF5.
    Each snapshot interval is an independent integration that starts with the step -integ_dt0, so a run
-   restarted from any snapshot (-init file:run.h5) reproduces the uninterrupted run bitwise. */
+   restarted from any snapshot (-init file:run.h5) reproduces the uninterrupted run bitwise. Passive tracers and a
+   velocity probe (-tracers_*) ride on the integrator's step monitor only when asked for; otherwise nothing extra runs. */
 #include <filament.h>
 #include <integrator.h>
 #include <io.h>
+#include <tracer.h>
 
 static const char help[] = "orbitevolve: time evolution of an elastic filament in periodically driven Stokes flow.\n"
                            "  orbitevolve [model options] -periods n [-strobe m] -o run.h5\n";
@@ -13,7 +15,7 @@ typedef struct {
   PetscReal *time, *pos, *kappa;
 } Trajectory;
 
-static PetscErrorCode WriteTrajectory(const char *path, PetscBool overwrite, Filament fil, Integrator in, const Trajectory *tr, PetscInt periods, PetscInt strobe, PetscLogDouble wall, const char *status)
+static PetscErrorCode WriteTrajectory(const char *path, PetscBool overwrite, Filament fil, Integrator in, Tracer trc, const Trajectory *tr, PetscInt periods, PetscInt strobe, PetscLogDouble wall, const char *status)
 {
   IOFile   f;
   PetscInt N, dim;
@@ -36,6 +38,7 @@ static PetscErrorCode WriteTrajectory(const char *path, PetscBool overwrite, Fil
   PetscCall(IOWriteAttributeInt(f, "/trajectory", "steps", st.steps));
   PetscCall(IOWriteAttributeInt(f, "/trajectory", "rhs_evaluations", st.rhs));
   PetscCall(IOWriteAttributeReal(f, "/trajectory", "wall_time", (PetscReal)wall));
+  if (trc) PetscCall(TracerWrite(trc, f));
   PetscCall(IOFileCommit(&f));
   PetscFunctionReturn(0);
 }
@@ -45,6 +48,9 @@ int main(int argc, char **argv)
   Filament       fil;
   Integrator     in;
   Trajectory     tr;
+  Tracer         trc;
+  PetscBool      tracers;
+  PetscInt       release = -1; /* snapshot index at which the tracers are released */
   PetscInt       periods = 1, strobe = 1, n, N, dim, total, j0;
   char           out[PETSC_MAX_PATH_LEN] = "", init[PETSC_MAX_PATH_LEN] = "straight";
   PetscBool      overwrite = PETSC_FALSE, progress = PETSC_TRUE, quiet = PETSC_FALSE;
@@ -77,6 +83,16 @@ int main(int argc, char **argv)
   PetscCall(FilamentSetUp(fil));
   PetscCall(IntegratorCreate(fil, &in));
   PetscCall(IntegratorSetFromOptions(in));
+  PetscCall(TracerCreate(fil, &trc));
+  PetscCall(TracerSetFromOptions(trc));
+  PetscCall(TracerIsActive(trc, &tracers));
+  if (tracers) {
+    PetscInt sp;
+    PetscCall(TracerGetStartPeriod(trc, &sp));
+    PetscCheck(sp < periods, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-tracers_start_period %" PetscInt_FMT ": must be < -periods %" PetscInt_FMT " (the tracers would never move)", sp, periods);
+    release = sp * strobe;
+    PetscCall(TracerAttach(trc, in));
+  }
   PetscCall(FilamentGetStateSize(fil, &n));
   PetscCall(FilamentGetBeads(fil, &N, &dim));
   PetscCall(FilamentGetPeriod(fil, &T));
@@ -94,10 +110,18 @@ int main(int argc, char **argv)
   tr.time[0] = t0;
   PetscCall(FilamentCurvature(fil, R, tr.kappa));
   tr.nsnap = 1;
+  if (tracers) {
+    PetscCall(TracerBegin(trc, t0, R));
+    if (release == 0) {
+      PetscCall(TracerRelease(trc, t0, R));
+      PetscCall(TracerRecord(trc, t0));
+    }
+  }
   if (!quiet) {
     char desc[256];
     PetscCall(FilamentView(fil, PETSC_VIEWER_STDOUT_SELF));
     PetscCall(IntegratorGetDescription(in, desc, sizeof(desc)));
+    if (tracers) PetscCall(TracerView(trc, PETSC_VIEWER_STDOUT_SELF));
     PetscCall(PetscPrintf(PETSC_COMM_SELF, "Integrator: %s\nEvolving %" PetscInt_FMT " periods (T = %g) from t = %g, %" PetscInt_FMT " snapshots per period -> %s\n", desc, periods, (double)T, (double)t0, strobe, out));
   }
   {
@@ -117,16 +141,18 @@ int main(int argc, char **argv)
     tr.time[k] = tb;
     PetscCall(FilamentCurvature(fil, &tr.pos[k * n], &tr.kappa[k * (N - 2)]));
     tr.nsnap = k + 1;
+    if (tracers && k == release) PetscCall(TracerRelease(trc, tb, &tr.pos[k * n]));
+    if (tracers && k >= release) PetscCall(TracerRecord(trc, tb));
     PetscCall(PetscTime(&tnow));
     if (progress && k % strobe == 0 && tnow - tstart > 2)
       PetscCall(PetscFPrintf(PETSC_COMM_SELF, PETSC_STDERR, "orbitevolve: period %" PetscInt_FMT " of %" PetscInt_FMT ", elapsed %.1f s, remaining ~%.1f s\n", k / strobe, periods, tnow - tstart, (tnow - tstart) * (total - k) / k));
     if (tnow - tlast > ckpt && k < total) {
-      PetscCall(WriteTrajectory(out, PETSC_TRUE, fil, in, &tr, periods, strobe, tnow - tstart, "partial (checkpoint)"));
+      PetscCall(WriteTrajectory(out, PETSC_TRUE, fil, in, tracers ? trc : NULL, &tr, periods, strobe, tnow - tstart, "partial (checkpoint)"));
       tlast = tnow;
     }
   }
   PetscCall(PetscTime(&tnow));
-  if (total) PetscCall(WriteTrajectory(out, PETSC_TRUE, fil, in, &tr, periods, strobe, tnow - tstart, "complete"));
+  if (total) PetscCall(WriteTrajectory(out, PETSC_TRUE, fil, in, tracers ? trc : NULL, &tr, periods, strobe, tnow - tstart, "complete"));
   if (!quiet) {
     IntegratorStats st;
     PetscReal       strain, eb, es;
@@ -134,9 +160,16 @@ int main(int argc, char **argv)
     PetscCall(FilamentBondStrain(fil, &tr.pos[total * n], &strain));
     PetscCall(FilamentEnergy(fil, &tr.pos[total * n], &eb, &es));
     PetscCall(PetscPrintf(PETSC_COMM_SELF, "Done: %.2f s wall, %" PetscInt_FMT " steps (%" PetscInt_FMT " rejected), %" PetscInt_FMT " RHS, %" PetscInt_FMT " Jacobians, %" PetscInt_FMT " linear solves\n", tnow - tstart, st.steps, st.rejects, st.rhs, st.jac, st.solves));
+    if (tracers) {
+      PetscInt       ts;
+      PetscLogDouble sec;
+      PetscCall(TracerGetCost(trc, &ts, &sec));
+      PetscCall(PetscPrintf(PETSC_COMM_SELF, "Tracers: %" PetscInt_FMT " RK4 steps, %.2f s wall in the tracer/probe code\n", ts, sec));
+    }
     PetscCall(PetscPrintf(PETSC_COMM_SELF, "Final state: bending energy %.6e, max bond strain %.3e; wrote %" PetscInt_FMT " snapshots to %s\n", (double)eb, (double)strain, tr.nsnap, out));
   }
   PetscCall(PetscFree3(tr.time, tr.pos, tr.kappa));
+  PetscCall(TracerDestroy(&trc));
   PetscCall(IntegratorDestroy(&in));
   PetscCall(FilamentDestroy(&fil));
   PetscCall(PetscFinalize());

@@ -1,0 +1,40 @@
+/* Tracer: passive tracers and an Eulerian velocity probe in the flow of the filament (paper Sec. III D).
+   Velocity U(r, t) = U0(r, t) + sum_i G(r - R_i) F_i with the point-to-sphere Green's function
+   G(R) = 1/(8 pi eta R) [I + RR/R^2 + d^2/(4R^2) (I/3 - RR/R^2)] (the exact flow outside a translating
+   sphere of diameter d; inside a bead, R < d/2, its surface value 1/(3 pi eta d) I). Tracers are always 3-D.
+   They are advanced per accepted filament step (IntegratorSetStepMonitor) by classical RK4, the filament
+   state at the stage times from the cubic Hermite interpolant of the step. Options prefix -tracers_. */
+#pragma once
+#include <integrator.h>
+#include <io.h>
+
+typedef struct _p_Tracer *Tracer;
+
+PETSC_EXTERN PetscErrorCode TracerCreate(Filament, Tracer *);
+PETSC_EXTERN PetscErrorCode TracerSetFromOptions(Tracer);
+PETSC_EXTERN PetscErrorCode TracerView(Tracer, PetscViewer);
+PETSC_EXTERN PetscErrorCode TracerDestroy(Tracer *);
+PETSC_EXTERN PetscErrorCode TracerIsActive(Tracer, PetscBool *); /* tracers or a probe were asked for */
+PETSC_EXTERN PetscErrorCode TracerGetStartPeriod(Tracer, PetscInt *);
+
+/* Physics on raw arrays: R[N*dim] filament, F[N*dim] bead forces, X[np*3] points, U[np*3] velocities */
+PETSC_EXTERN PetscErrorCode TracerDisturbance(Tracer, const PetscReal R[], const PetscReal F[], PetscInt np, const PetscReal X[], PetscReal U[]); /* sum_i G F_i */
+PETSC_EXTERN PetscErrorCode TracerVelocity(Tracer, PetscReal t, const PetscReal R[], PetscInt np, const PetscReal X[], PetscReal U[]);            /* U0 + sum_i G F_i(R) */
+
+/* Tracer positions */
+PETSC_EXTERN PetscErrorCode TracerSetPoints(Tracer, PetscInt np, const PetscReal X[]);
+PETSC_EXTERN PetscErrorCode TracerGetPoints(Tracer, PetscInt *np, const PetscReal **X);
+PETSC_EXTERN PetscErrorCode TracerPlaceCircles(Tracer, const PetscReal R[]); /* -tracers_circles etc., centred on -tracers_center or the centre of mass of R */
+
+/* One RK4 step of every tracer over [t0, t1] given the filament state and velocity at both ends */
+PETSC_EXTERN PetscErrorCode TracerAdvance(Tracer, PetscReal t0, const PetscReal R0[], const PetscReal V0[], PetscReal t1, const PetscReal R1[], const PetscReal V1[]);
+
+/* Driving from a time integration: TracerAttach sets the step monitor; TracerBegin samples the probe at the run's
+   start; TracerRelease places the circles and starts advecting; TracerRecord stores the positions as a row. */
+PETSC_EXTERN PetscErrorCode TracerAttach(Tracer, Integrator);
+PETSC_EXTERN PetscErrorCode TracerBegin(Tracer, PetscReal t, const PetscReal R[]);
+PETSC_EXTERN PetscErrorCode TracerRelease(Tracer, PetscReal t, const PetscReal R[]);
+PETSC_EXTERN PetscErrorCode TracerRecord(Tracer, PetscReal t);
+PETSC_EXTERN PetscErrorCode TracerStepMonitor(void *ctx, PetscReal t0, const PetscReal R0[], PetscReal t1, const PetscReal R1[]);
+PETSC_EXTERN PetscErrorCode TracerWrite(Tracer, IOFile); /* the /tracers group */
+PETSC_EXTERN PetscErrorCode TracerGetCost(Tracer, PetscInt *steps, PetscLogDouble *seconds);

@@ -1,0 +1,463 @@
+/* Tracer: passive tracers and an Eulerian velocity probe in the flow of the filament (paper Sec. III D, eq. Green).
+   Tracers are advanced once per accepted filament step by classical RK4; the filament at the stage times comes
+   from the cubic Hermite interpolant of the step (positions and FilamentVelocity at both ends), which is
+   O(h^4) accurate, so the tracer positions are 4th-order consistent with the filament's steps. */
+#include <tracer.h>
+
+struct _p_Tracer {
+  Filament  fil;
+  PetscInt  N, dim, n;    /* filament beads, dimension, state size */
+  PetscReal a, d, mu0, T; /* bond length, bead diameter, self mobility 1/(3 pi eta d), period */
+  /* options */
+  PetscInt  circles, per_circle, start_period, probe_rate;
+  PetscReal rmin, rmax, z, center[2], probe[3];
+  PetscBool center_set, probe_set, active;
+  /* tracers */
+  PetscInt   np;
+  PetscReal *X, *radius; /* np x 3 positions, np initial radii */
+  PetscBool  released;
+  PetscReal  t_release;
+  /* history: rows x np x 3 positions at the recorded times */
+  PetscInt   rows, maxrows;
+  PetscReal *hist, *htime;
+  /* probe samples on the grid j T/probe_rate */
+  PetscInt   prows, pmax, pnext;
+  PetscReal *ptime, *pvel;
+  /* work */
+  PetscReal *Rm, *F0, *Fm, *F1, *V0, *V1, *Rc, tc; /* Rc, V1, tc: cache of the last step end */
+  PetscBool  cache;
+  PetscReal *k1, *k2, *k3, *k4, *Xs;
+  PetscInt   wcap;
+  /* cost */
+  PetscInt       steps;
+  PetscLogDouble seconds;
+  PetscLogEvent  ev_step;
+};
+
+PetscErrorCode TracerCreate(Filament fil, Tracer *tracer)
+{
+  Tracer tr;
+
+  PetscFunctionBeginUser;
+  PetscCall(PetscCalloc1(1, &tr));
+  tr->fil          = fil;
+  tr->circles      = 0;
+  tr->per_circle   = 64;
+  tr->rmin         = 0.1;
+  tr->rmax         = 1.0;
+  tr->start_period = 0;
+  tr->probe_rate   = 64;
+  PetscCall(PetscLogEventRegister("TracerStep", TS_CLASSID, &tr->ev_step));
+  *tracer = tr;
+  PetscFunctionReturn(0);
+}
+
+static PetscErrorCode TracerSetUpFilament(Tracer tr)
+{
+  PetscFunctionBeginUser;
+  PetscCall(FilamentSetUp(tr->fil));
+  PetscCall(FilamentGetBeads(tr->fil, &tr->N, &tr->dim));
+  PetscCall(FilamentGetStateSize(tr->fil, &tr->n));
+  PetscCall(FilamentGetGeometry(tr->fil, &tr->a, &tr->d));
+  PetscCall(FilamentGetPeriod(tr->fil, &tr->T));
+  tr->mu0 = 8.0 / (3.0 * tr->d); /* 1/(3 pi eta d) with 8 pi eta = 1 */
+  if (!tr->Rm) PetscCall(PetscMalloc7(tr->n, &tr->Rm, tr->n, &tr->F0, tr->n, &tr->Fm, tr->n, &tr->F1, tr->n, &tr->V0, tr->n, &tr->V1, tr->n, &tr->Rc));
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode TracerSetFromOptions(Tracer tr)
+{
+  PetscReal center[2] = {0, 0}, probe[3];
+  PetscInt  nc = 2, npr = 3;
+
+  PetscFunctionBeginUser;
+  PetscCall(TracerSetUpFilament(tr));
+  probe[0] = 0;
+  probe[1] = 0.5;
+  probe[2] = 2 * tr->d;
+  PetscOptionsBegin(PETSC_COMM_SELF, "tracers_", "Passive tracers and velocity probe (paper Sec. III D)", "Tracer");
+  PetscCall(PetscOptionsInt("-circles", "Concentric circles of tracers in the x-y plane (0: no tracers; <= 10000)", "", tr->circles, &tr->circles, NULL));
+  PetscCall(PetscOptionsInt("-per_circle", "Tracers per circle (>= 1)", "", tr->per_circle, &tr->per_circle, NULL));
+  PetscCall(PetscOptionsReal("-radius_min", "Radius of the innermost circle, units of L (> 0)", "", tr->rmin, &tr->rmin, NULL));
+  PetscCall(PetscOptionsReal("-radius_max", "Radius of the outermost circle, units of L (>= -tracers_radius_min)", "", tr->rmax, &tr->rmax, NULL));
+  PetscCall(PetscOptionsInt("-start_period", "Release the tracers after this many periods of the run (>= 0, < -periods)", "", tr->start_period, &tr->start_period, NULL));
+  PetscCall(PetscOptionsRealArray("-center", "Centre x,y of the circles (default: the filament's centre of mass at the release)", "", center, &nc, &tr->center_set));
+  PetscCall(PetscOptionsReal("-z", "Height of the plane of the circles above the filament's centre of mass, units of L", "", tr->z, &tr->z, NULL));
+  PetscCall(PetscOptionsRealArray("-probe", "Eulerian probe point x,y,z for the velocity phase portrait (default 0,L/2,2d)", "", probe, &npr, &tr->probe_set));
+  PetscCall(PetscOptionsInt("-probe_rate", "Probe samples per period (>= 1)", "", tr->probe_rate, &tr->probe_rate, NULL));
+  PetscOptionsEnd();
+  PetscCheck(tr->circles >= 0 && tr->circles <= 10000, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-tracers_circles %" PetscInt_FMT ": must be in [0, 10000] (0: no tracers)", tr->circles);
+  PetscCheck(tr->per_circle >= 1 && tr->per_circle <= 1000000, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-tracers_per_circle %" PetscInt_FMT ": must be in [1, 1000000]", tr->per_circle);
+  PetscCheck(tr->circles * tr->per_circle <= 1000000, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-tracers_circles %" PetscInt_FMT " x -tracers_per_circle %" PetscInt_FMT ": at most 1000000 tracers", tr->circles, tr->per_circle);
+  PetscCheck(tr->rmin > 0 && PetscIsNormalReal(tr->rmin), PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-tracers_radius_min %g: must be a finite number > 0", (double)tr->rmin);
+  PetscCheck(tr->rmax >= tr->rmin && PetscIsNormalReal(tr->rmax), PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-tracers_radius_max %g: must be finite and >= -tracers_radius_min %g", (double)tr->rmax, (double)tr->rmin);
+  PetscCheck(tr->start_period >= 0, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-tracers_start_period %" PetscInt_FMT ": must be >= 0", tr->start_period);
+  PetscCheck(!tr->center_set || (nc == 2 && !PetscIsInfOrNanReal(center[0]) && !PetscIsInfOrNanReal(center[1])), PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-tracers_center: needs 2 finite values x,y (got %" PetscInt_FMT ")", nc);
+  PetscCheck(!PetscIsInfOrNanReal(tr->z), PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-tracers_z %g: must be finite", (double)tr->z);
+  PetscCheck(!tr->probe_set || (npr == 3 && !PetscIsInfOrNanReal(probe[0]) && !PetscIsInfOrNanReal(probe[1]) && !PetscIsInfOrNanReal(probe[2])), PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-tracers_probe: needs 3 finite values x,y,z (got %" PetscInt_FMT ")", npr);
+  PetscCheck(tr->probe_rate >= 1 && tr->probe_rate <= 100000, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-tracers_probe_rate %" PetscInt_FMT ": must be in [1, 100000]", tr->probe_rate);
+  tr->center[0] = center[0];
+  tr->center[1] = center[1];
+  for (PetscInt c = 0; c < 3; c++) tr->probe[c] = probe[c];
+  tr->active = tr->circles > 0 || tr->probe_set ? PETSC_TRUE : PETSC_FALSE;
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode TracerIsActive(Tracer tr, PetscBool *active)
+{
+  PetscFunctionBeginUser;
+  *active = tr->active;
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode TracerGetStartPeriod(Tracer tr, PetscInt *p)
+{
+  PetscFunctionBeginUser;
+  *p = tr->start_period;
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode TracerView(Tracer tr, PetscViewer v)
+{
+  PetscFunctionBeginUser;
+  if (!tr->active) PetscFunctionReturn(0);
+  if (tr->circles)
+    PetscCall(PetscViewerASCIIPrintf(v, "Tracers: %" PetscInt_FMT " circles x %" PetscInt_FMT " = %" PetscInt_FMT ", radii %g..%g, released after %" PetscInt_FMT " periods, plane z %+g; RK4 per filament step (cubic Hermite filament)\n", tr->circles, tr->per_circle,
+                                     tr->circles * tr->per_circle, (double)tr->rmin, (double)tr->rmax, tr->start_period, (double)tr->z));
+  PetscCall(PetscViewerASCIIPrintf(v, "Velocity probe at (%g, %g, %g), %" PetscInt_FMT " samples per period\n", (double)tr->probe[0], (double)tr->probe[1], (double)tr->probe[2], tr->probe_rate));
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode TracerDestroy(Tracer *tracer)
+{
+  Tracer tr = *tracer;
+
+  PetscFunctionBeginUser;
+  if (!tr) PetscFunctionReturn(0);
+  PetscCall(PetscFree7(tr->Rm, tr->F0, tr->Fm, tr->F1, tr->V0, tr->V1, tr->Rc));
+  PetscCall(PetscFree5(tr->k1, tr->k2, tr->k3, tr->k4, tr->Xs));
+  PetscCall(PetscFree2(tr->X, tr->radius));
+  PetscCall(PetscFree2(tr->hist, tr->htime));
+  PetscCall(PetscFree2(tr->ptime, tr->pvel));
+  PetscCall(PetscFree(tr));
+  *tracer = NULL;
+  PetscFunctionReturn(0);
+}
+
+/* ---------------------------------------------------------------- velocity */
+
+/* U[p] = sum_i G(X_p - R_i) F_i; G = (1/R)[(1 + q/3) I + (1 - q) RR/R^2], q = d^2/(4 R^2), and mu0 I inside a bead
+   (R < d/2, where the two agree: q = 1 gives 8/(3d) = mu0). Points are 3-D; a planar filament lies at z = 0. */
+PetscErrorCode TracerDisturbance(Tracer tr, const PetscReal R[], const PetscReal F[], PetscInt np, const PetscReal X[], PetscReal U[])
+{
+  PetscInt  N, dim;
+  PetscReal a2, mu0;
+
+  PetscFunctionBeginUser;
+  if (!tr->Rm) PetscCall(TracerSetUpFilament(tr));
+  N   = tr->N;
+  dim = tr->dim;
+  a2  = 0.25 * tr->d * tr->d;
+  mu0 = tr->mu0;
+  for (PetscInt p = 0; p < np; p++) {
+    const PetscReal x = X[3 * p], y = X[3 * p + 1], z = X[3 * p + 2];
+    PetscReal       ux = 0, uy = 0, uz = 0;
+    for (PetscInt i = 0; i < N; i++) {
+      const PetscReal rx = x - R[i * dim], ry = y - R[i * dim + 1], rz = dim == 3 ? z - R[i * dim + 2] : z;
+      const PetscReal fx = F[i * dim], fy = F[i * dim + 1], fz = dim == 3 ? F[i * dim + 2] : 0;
+      const PetscReal R2 = rx * rx + ry * ry + rz * rz;
+      PetscReal       iR2, iR, q, A, C, rf;
+      if (R2 < a2) {
+        ux += mu0 * fx;
+        uy += mu0 * fy;
+        uz += mu0 * fz;
+        continue;
+      }
+      iR2 = 1 / R2;
+      iR  = PetscSqrtReal(iR2);
+      q   = a2 * iR2;
+      A   = iR * (1 + q / 3);
+      C   = iR * iR2 * (1 - q);
+      rf  = C * (rx * fx + ry * fy + rz * fz);
+      ux += A * fx + rf * rx;
+      uy += A * fy + rf * ry;
+      uz += A * fz + rf * rz;
+    }
+    U[3 * p]     = ux;
+    U[3 * p + 1] = uy;
+    U[3 * p + 2] = uz;
+  }
+  PetscFunctionReturn(0);
+}
+
+/* U = G(t) X + sum_i G(X - R_i) F_i with the forces F of the filament state R */
+static PetscErrorCode VelocityWithForces(Tracer tr, PetscReal t, const PetscReal R[], const PetscReal F[], PetscInt np, const PetscReal X[], PetscReal U[])
+{
+  PetscReal G[9];
+
+  PetscFunctionBeginUser;
+  PetscCall(TracerDisturbance(tr, R, F, np, X, U));
+  PetscCall(FilamentFlowGradient(tr->fil, t, G));
+  for (PetscInt p = 0; p < np; p++)
+    for (PetscInt r = 0; r < 3; r++) U[3 * p + r] += G[3 * r] * X[3 * p] + G[3 * r + 1] * X[3 * p + 1] + G[3 * r + 2] * X[3 * p + 2];
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode TracerVelocity(Tracer tr, PetscReal t, const PetscReal R[], PetscInt np, const PetscReal X[], PetscReal U[])
+{
+  PetscFunctionBeginUser;
+  if (!tr->Rm) PetscCall(TracerSetUpFilament(tr));
+  PetscCall(FilamentForces(tr->fil, R, tr->Fm));
+  PetscCall(VelocityWithForces(tr, t, R, tr->Fm, np, X, U));
+  PetscFunctionReturn(0);
+}
+
+/* ---------------------------------------------------------------- positions */
+
+static PetscErrorCode EnsureWork(Tracer tr)
+{
+  PetscFunctionBeginUser;
+  if (tr->wcap >= tr->np) PetscFunctionReturn(0);
+  PetscCall(PetscFree5(tr->k1, tr->k2, tr->k3, tr->k4, tr->Xs));
+  tr->wcap = tr->np;
+  PetscCall(PetscMalloc5(3 * tr->wcap, &tr->k1, 3 * tr->wcap, &tr->k2, 3 * tr->wcap, &tr->k3, 3 * tr->wcap, &tr->k4, 3 * tr->wcap, &tr->Xs));
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode TracerSetPoints(Tracer tr, PetscInt np, const PetscReal X[])
+{
+  PetscFunctionBeginUser;
+  if (!tr->Rm) PetscCall(TracerSetUpFilament(tr));
+  PetscCall(PetscFree2(tr->X, tr->radius));
+  tr->np = np;
+  PetscCall(PetscMalloc2(3 * np, &tr->X, np, &tr->radius));
+  PetscCall(PetscArraycpy(tr->X, X, 3 * np));
+  for (PetscInt p = 0; p < np; p++) tr->radius[p] = 0;
+  PetscCall(EnsureWork(tr));
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode TracerGetPoints(Tracer tr, PetscInt *np, const PetscReal **X)
+{
+  PetscFunctionBeginUser;
+  if (np) *np = tr->np;
+  if (X) *X = tr->X;
+  PetscFunctionReturn(0);
+}
+
+/* circle c has radius rmin + (rmax - rmin) c/(circles - 1); odd circles are rotated by half a spacing */
+PetscErrorCode TracerPlaceCircles(Tracer tr, const PetscReal R[])
+{
+  const PetscInt nc = tr->circles, m = tr->per_circle;
+  PetscReal      c[3] = {0, 0, 0}, *X;
+
+  PetscFunctionBeginUser;
+  for (PetscInt i = 0; i < tr->N; i++)
+    for (PetscInt r = 0; r < tr->dim; r++) c[r] += R[i * tr->dim + r] / tr->N;
+  if (tr->center_set) {
+    c[0] = tr->center[0];
+    c[1] = tr->center[1];
+  }
+  c[2] += tr->z;
+  PetscCall(PetscMalloc1(3 * nc * m, &X));
+  for (PetscInt k = 0; k < nc; k++) {
+    const PetscReal rad = nc > 1 ? tr->rmin + (tr->rmax - tr->rmin) * k / (nc - 1) : tr->rmin;
+    for (PetscInt j = 0; j < m; j++) {
+      const PetscReal th = 2 * PETSC_PI * (j + 0.5 * (k % 2)) / m;
+      X[3 * (k * m + j)]     = c[0] + rad * PetscCosReal(th);
+      X[3 * (k * m + j) + 1] = c[1] + rad * PetscSinReal(th);
+      X[3 * (k * m + j) + 2] = c[2];
+    }
+  }
+  PetscCall(TracerSetPoints(tr, nc * m, X));
+  for (PetscInt k = 0; k < nc; k++)
+    for (PetscInt j = 0; j < m; j++) tr->radius[k * m + j] = nc > 1 ? tr->rmin + (tr->rmax - tr->rmin) * k / (nc - 1) : tr->rmin;
+  PetscCall(PetscFree(X));
+  PetscFunctionReturn(0);
+}
+
+/* ---------------------------------------------------------------- time stepping */
+
+/* Cubic Hermite interpolant of the filament over a step of length h at theta in [0, 1] */
+static void Hermite(PetscInt n, PetscReal th, PetscReal h, const PetscReal R0[], const PetscReal V0[], const PetscReal R1[], const PetscReal V1[], PetscReal Rs[])
+{
+  const PetscReal t2 = th * th, t3 = t2 * th;
+  const PetscReal h00 = 2 * t3 - 3 * t2 + 1, h10 = h * (t3 - 2 * t2 + th), h01 = -2 * t3 + 3 * t2, h11 = h * (t3 - t2);
+  for (PetscInt k = 0; k < n; k++) Rs[k] = h00 * R0[k] + h10 * V0[k] + h01 * R1[k] + h11 * V1[k];
+}
+
+/* Classical RK4 in the tracers; stages at t0, t0 + h/2 (twice) and t1 see the filament at R0, the Hermite midpoint, R1. */
+PetscErrorCode TracerAdvance(Tracer tr, PetscReal t0, const PetscReal R0[], const PetscReal V0[], PetscReal t1, const PetscReal R1[], const PetscReal V1[])
+{
+  const PetscInt  np = tr->np, m = 3 * np;
+  const PetscReal h = t1 - t0, tm = t0 + 0.5 * h;
+
+  PetscFunctionBeginUser;
+  if (!np) PetscFunctionReturn(0);
+  PetscCall(EnsureWork(tr));
+  Hermite(tr->n, 0.5, h, R0, V0, R1, V1, tr->Rm);
+  PetscCall(FilamentForces(tr->fil, R0, tr->F0));
+  PetscCall(FilamentForces(tr->fil, tr->Rm, tr->Fm));
+  PetscCall(FilamentForces(tr->fil, R1, tr->F1));
+  PetscCall(VelocityWithForces(tr, t0, R0, tr->F0, np, tr->X, tr->k1));
+  for (PetscInt k = 0; k < m; k++) tr->Xs[k] = tr->X[k] + 0.5 * h * tr->k1[k];
+  PetscCall(VelocityWithForces(tr, tm, tr->Rm, tr->Fm, np, tr->Xs, tr->k2));
+  for (PetscInt k = 0; k < m; k++) tr->Xs[k] = tr->X[k] + 0.5 * h * tr->k2[k];
+  PetscCall(VelocityWithForces(tr, tm, tr->Rm, tr->Fm, np, tr->Xs, tr->k3));
+  for (PetscInt k = 0; k < m; k++) tr->Xs[k] = tr->X[k] + h * tr->k3[k];
+  PetscCall(VelocityWithForces(tr, t1, R1, tr->F1, np, tr->Xs, tr->k4));
+  for (PetscInt k = 0; k < m; k++) tr->X[k] += h / 6 * (tr->k1[k] + 2 * tr->k2[k] + 2 * tr->k3[k] + tr->k4[k]);
+  tr->steps++;
+  PetscFunctionReturn(0);
+}
+
+static PetscErrorCode ProbeSample(Tracer tr, PetscReal t, const PetscReal R[])
+{
+  PetscFunctionBeginUser;
+  if (tr->prows == tr->pmax) {
+    PetscReal *tt, *vv;
+    tr->pmax = PetscMax(2 * tr->pmax, 256);
+    PetscCall(PetscMalloc2(tr->pmax, &tt, 3 * tr->pmax, &vv));
+    if (tr->prows) {
+      PetscCall(PetscArraycpy(tt, tr->ptime, tr->prows));
+      PetscCall(PetscArraycpy(vv, tr->pvel, 3 * tr->prows));
+    }
+    PetscCall(PetscFree2(tr->ptime, tr->pvel));
+    tr->ptime = tt;
+    tr->pvel  = vv;
+  }
+  PetscCall(TracerVelocity(tr, t, R, 1, tr->probe, &tr->pvel[3 * tr->prows]));
+  tr->ptime[tr->prows++] = t;
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode TracerAttach(Tracer tr, Integrator in)
+{
+  PetscFunctionBeginUser;
+  if (!tr->Rm) PetscCall(TracerSetUpFilament(tr));
+  PetscCall(IntegratorSetStepMonitor(in, TracerStepMonitor, tr));
+  PetscFunctionReturn(0);
+}
+
+/* The probe's first sample is the start itself; later ones lie on the global grid j T/probe_rate. */
+PetscErrorCode TracerBegin(Tracer tr, PetscReal t, const PetscReal R[])
+{
+  PetscFunctionBeginUser;
+  if (!tr->Rm) PetscCall(TracerSetUpFilament(tr));
+  tr->prows = 0;
+  PetscCall(ProbeSample(tr, t, R));
+  tr->pnext = (PetscInt)PetscFloorReal(t * tr->probe_rate / tr->T + 1e-9) + 1;
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode TracerRelease(Tracer tr, PetscReal t, const PetscReal R[])
+{
+  PetscFunctionBeginUser;
+  if (tr->circles) PetscCall(TracerPlaceCircles(tr, R));
+  tr->released  = PETSC_TRUE;
+  tr->t_release = t;
+  tr->rows      = 0;
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode TracerRecord(Tracer tr, PetscReal t)
+{
+  PetscFunctionBeginUser;
+  if (!tr->np) PetscFunctionReturn(0);
+  if (tr->rows == tr->maxrows) {
+    PetscReal *hh, *tt;
+    tr->maxrows = PetscMax(2 * tr->maxrows, 16);
+    PetscCall(PetscMalloc2(tr->maxrows * 3 * tr->np, &hh, tr->maxrows, &tt));
+    if (tr->rows) {
+      PetscCall(PetscArraycpy(hh, tr->hist, tr->rows * 3 * tr->np));
+      PetscCall(PetscArraycpy(tt, tr->htime, tr->rows));
+    }
+    PetscCall(PetscFree2(tr->hist, tr->htime));
+    tr->hist  = hh;
+    tr->htime = tt;
+  }
+  PetscCall(PetscArraycpy(&tr->hist[tr->rows * 3 * tr->np], tr->X, 3 * tr->np));
+  tr->htime[tr->rows++] = t;
+  PetscFunctionReturn(0);
+}
+
+/* After every accepted filament step [t0, t1]: the end velocities (the start one reused from the previous step when
+   the state is the same bits), one RK4 step of the released tracers, and the probe samples that fall in (t0, t1]. */
+PetscErrorCode TracerStepMonitor(void *ctx, PetscReal t0, const PetscReal R0[], PetscReal t1, const PetscReal R1[])
+{
+  Tracer          tr   = (Tracer)ctx;
+  const PetscReal dtp  = tr->T / tr->probe_rate, eps = 1e-9 * dtp, h = t1 - t0;
+  const PetscBool move = tr->released && tr->np > 0 ? PETSC_TRUE : PETSC_FALSE;
+  PetscBool       probe, same = PETSC_FALSE;
+  PetscLogDouble  ta, tb;
+
+  PetscFunctionBeginUser;
+  probe = tr->prows > 0 && tr->pnext * dtp <= t1 + eps ? PETSC_TRUE : PETSC_FALSE;
+  if (!move && !probe) PetscFunctionReturn(0);
+  PetscCall(PetscTime(&ta));
+  PetscCall(PetscLogEventBegin(tr->ev_step, 0, 0, 0, 0));
+  if (tr->cache && tr->tc == t0) PetscCall(PetscArraycmp(tr->Rc, R0, tr->n, &same));
+  if (same) PetscCall(PetscArraycpy(tr->V0, tr->V1, tr->n));
+  else PetscCall(FilamentVelocity(tr->fil, t0, R0, tr->V0));
+  PetscCall(FilamentVelocity(tr->fil, t1, R1, tr->V1));
+  PetscCall(PetscArraycpy(tr->Rc, R1, tr->n));
+  tr->tc    = t1;
+  tr->cache = PETSC_TRUE;
+  if (move) PetscCall(TracerAdvance(tr, t0, R0, tr->V0, t1, R1, tr->V1));
+  while (tr->prows > 0 && tr->pnext * dtp <= t1 + eps) {
+    const PetscReal tp = tr->pnext * dtp;
+    PetscReal       th = h > 0 ? (tp - t0) / h : 1;
+    th                 = PetscMin(1, PetscMax(0, th));
+    Hermite(tr->n, th, h, R0, tr->V0, R1, tr->V1, tr->Rm);
+    PetscCall(ProbeSample(tr, tp, tr->Rm));
+    tr->pnext++;
+  }
+  PetscCall(PetscLogEventEnd(tr->ev_step, 0, 0, 0, 0));
+  PetscCall(PetscTime(&tb));
+  tr->seconds += tb - ta;
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode TracerGetCost(Tracer tr, PetscInt *steps, PetscLogDouble *seconds)
+{
+  PetscFunctionBeginUser;
+  if (steps) *steps = tr->steps;
+  if (seconds) *seconds = tr->seconds;
+  PetscFunctionReturn(0);
+}
+
+/* /tracers: probe_time (m x 1), probe_velocity (m x 3); after the release also time (rows x 1),
+   positions (rows x np x 3) and initial_radius (np x 1); the options and the scheme as attributes. */
+PetscErrorCode TracerWrite(Tracer tr, IOFile f)
+{
+  const char *g = "/tracers";
+
+  PetscFunctionBeginUser;
+  if (!tr->active) PetscFunctionReturn(0);
+  PetscCheck(tr->prows > 0, PETSC_COMM_SELF, PETSC_ERR_ORDER, "TracerWrite() before TracerBegin()");
+  PetscCall(IOWriteTable(f, g, "probe_time", tr->prows, 1, 1, tr->ptime));
+  PetscCall(IOWriteTable(f, g, "probe_velocity", tr->prows, 3, 1, tr->pvel));
+  if (tr->np && tr->rows) {
+    PetscCall(IOWriteTable(f, g, "time", tr->rows, 1, 1, tr->htime));
+    PetscCall(IOWriteTable(f, g, "positions", tr->rows, tr->np, 3, tr->hist));
+    PetscCall(IOWriteTable(f, g, "initial_radius", tr->np, 1, 1, tr->radius));
+  }
+  PetscCall(IOWriteAttributeInt(f, g, "count", tr->np));
+  PetscCall(IOWriteAttributeInt(f, g, "circles", tr->circles));
+  PetscCall(IOWriteAttributeInt(f, g, "per_circle", tr->per_circle));
+  PetscCall(IOWriteAttributeReal(f, g, "radius_min", tr->rmin));
+  PetscCall(IOWriteAttributeReal(f, g, "radius_max", tr->rmax));
+  PetscCall(IOWriteAttributeReal(f, g, "z", tr->z));
+  PetscCall(IOWriteAttributeInt(f, g, "start_period", tr->start_period));
+  PetscCall(IOWriteAttributeInt(f, g, "released", tr->released && tr->rows ? 1 : 0));
+  PetscCall(IOWriteAttributeReal(f, g, "release_time", tr->released ? tr->t_release : -1));
+  PetscCall(IOWriteAttributeReal(f, g, "probe_x", tr->probe[0]));
+  PetscCall(IOWriteAttributeReal(f, g, "probe_y", tr->probe[1]));
+  PetscCall(IOWriteAttributeReal(f, g, "probe_z", tr->probe[2]));
+  PetscCall(IOWriteAttributeInt(f, g, "probe_rate", tr->probe_rate));
+  PetscCall(IOWriteAttributeInt(f, g, "steps", tr->steps));
+  PetscCall(IOWriteAttributeReal(f, g, "wall_time", (PetscReal)tr->seconds));
+  PetscCall(IOWriteAttributeString(f, g, "scheme", "RK4 per accepted filament step, filament at the stages from the cubic Hermite interpolant of the step"));
+  PetscCall(IOWriteAttributeString(f, g, "kernel", "U0 + sum_i G(r - R_i) F_i, G = (1/R)[I + RR/R^2 + d^2/(4R^2)(I/3 - RR/R^2)] (8 pi eta = 1); mu0 I inside a bead (R < d/2)"));
+  PetscFunctionReturn(0);
+}
