@@ -33,7 +33,7 @@ typedef struct {
   PetscInt  complex_window;  /* of those, in the window */
   PetscReal displacement;    /* centroid displacement per period, |c(n) - c(n - q)|/q, q a multiple of the period */
   PetscReal rotation;        /* rotation of bond 0 per period over the same q periods, radians, wrapped to (-pi, pi] */
-  PetscBool swimming;        /* displacement or |rotation| above swim_tol (never for straight) */
+  PetscBool swimming;        /* displacement or |rotation| above swim_tol (never for straight or unsettled) */
 } PhaseResult;
 
 typedef struct _p_Phase *Phase;

@@ -218,7 +218,7 @@ PetscErrorCode PhaseClassify(Phase ph, PetscInt n, PetscInt m, PetscInt nc, cons
     for (PetscInt c = 0; c < 3; c++) d2 += PetscSqr(cen[n * m * 3 + c] - cen[(n - q) * m * 3 + c]);
     r->displacement = PetscSqrtReal(d2) / q;
     r->rotation     = WrapAngle(ang[n * m] - ang[(n - q) * m]) / q;
-    r->swimming     = (PetscBool)(r->phase != PHASE_STRAIGHT && (r->displacement > ph->swim_tol || PetscAbsReal(r->rotation) > ph->swim_tol));
+    r->swimming     = (PetscBool)(r->phase != PHASE_STRAIGHT && r->phase != PHASE_UNSETTLED && (r->displacement > ph->swim_tol || PetscAbsReal(r->rotation) > ph->swim_tol));
   }
   PetscCall(PetscFree(nrm));
   PetscFunctionReturn(0);

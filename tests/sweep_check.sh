@@ -1,0 +1,96 @@
+#!/usr/bin/env bash
+# sweep_check.sh MODE RUN BIN: orbitsweep driver runs at N = 24 (4 points, 6 periods, 2 snapshots per period) whose
+# files are then compared with h5py. RUN is run_checked.sh (fails on unused options), BIN the orbitsweep program.
+#   mpi     the sweep on 2 ranks (mpiexec -n 2 --oversubscribe) equals the sweep on 1 rank bitwise (every point's
+#           curvature, positions, centroid, angle, time; the summary's classification), and point i ran on rank i mod 2
+#   resume  a second run skips every point (files unchanged); -sweep_periods 8 continues from period 6 and equals a
+#           fresh 8-period run bitwise; other model options on the same directory fail with a message; -sweep_assemble
+#           reclassifies with other thresholds without integrating
+# Every mode works in its own fresh folder sweep_<mode>.d. Exit 77 (skipped) without h5py or mpiexec.
+set -u
+PY=/usr/bin/python3
+mode=$1 RUN=$2 BIN=$3
+if ! "$PY" -c 'import h5py, numpy' > /dev/null 2>&1; then echo "sweep_check: SKIP: $PY cannot import h5py and numpy"; exit 77; fi
+work=sweep_$mode.d
+rm -rf "$work" && mkdir -p "$work" && cd "$work" || exit 1
+GRID=(-N 24 -sweep_points 2e5,0.75,4e5,0.75,8e5,0.75,4e5,1.5 -sweep_strobe 2)
+fail=0
+die() { echo "sweep_check: FAIL: $*"; fail=1; }
+
+compare() { # compare DIR_A DIR_B [periods]: point files and summaries equal bitwise (wall times excepted)
+  "$PY" - "$@" << 'EOF'
+import sys, glob, os
+import numpy as np, h5py
+a, b = sys.argv[1], sys.argv[2]
+fails = 0
+def ok(c, m):
+    global fails
+    print(("  ok   " if c else "  FAIL ") + m)
+    fails += 0 if c else 1
+pa = sorted(os.path.basename(p) for p in glob.glob(a + "/mu*.h5"))
+pb = sorted(os.path.basename(p) for p in glob.glob(b + "/mu*.h5"))
+ok(pa == pb and len(pa) == 4, f"same 4 point files: {pa} vs {pb}")
+for p in pa:
+    ga, gb = h5py.File(f"{a}/{p}")["point"], h5py.File(f"{b}/{p}")["point"]
+    for name in ("time", "curvature", "positions", "centroid", "angle"):
+        x, y = ga[name][()], gb[name][()]
+        ok(x.shape == y.shape and np.array_equal(x, y), f"{p} {name} {x.shape}: bitwise equal (max diff {np.abs(x - y).max() if x.shape == y.shape else 'shape'})")
+    for at in ("status", "periods", "phase", "phase_period", "steps", "rhs_evaluations"):
+        ok(ga.attrs[at] == gb.attrs[at], f"{p} attribute {at}: {ga.attrs[at]} == {gb.attrs[at]}")
+sa, sb = h5py.File(f"{a}/summary.h5")["sweep"], h5py.File(f"{b}/summary.h5")["sweep"]
+for name in sa:
+    if name == "wall_time":
+        continue
+    ok(np.array_equal(sa[name][()], sb[name][()]), f"summary {name}: equal {sa[name][()].ravel().tolist()}")
+names = sa.attrs["phase_names"]
+names = (names.decode() if isinstance(names, bytes) else str(names)).split(",")
+print("  phases:", [names[int(c)] for c in sa["phase"][()].ravel()])
+sys.exit(1 if fails else 0)
+EOF
+}
+
+case $mode in
+mpi)
+  MPIEXEC=$(command -v mpiexec) || { echo "sweep_check: SKIP: no mpiexec"; exit 77; }
+  ROOT=""; [ "$(id -u)" = 0 ] && ROOT=--allow-run-as-root
+  $RUN "$BIN" "${GRID[@]}" -sweep_periods 6 -sweep_dir one > one.log 2>&1 || { cat one.log; die "1-rank sweep failed"; }
+  cat one.log
+  $MPIEXEC $ROOT -n 2 --oversubscribe $RUN "$BIN" "${GRID[@]}" -sweep_periods 6 -sweep_dir two > two.log 2>&1 || { cat two.log; die "2-rank sweep failed"; }
+  cat two.log
+  for i in 0 1 2 3; do
+    grep -q "^orbitsweep\[$((i % 2))\]: point $i " two.log || die "point $i did not run on rank $((i % 2))"
+  done
+  grep -q "1 ranks" one.log && grep -q "2 ranks" two.log || die "rank counts not reported"
+  compare one two || fail=1
+  ;;
+resume)
+  $RUN "$BIN" "${GRID[@]}" -sweep_periods 6 -sweep_dir d > a.log 2>&1 || { cat a.log; die "first run failed"; }
+  cat a.log
+  sums=$(md5sum d/mu*.h5)
+  $RUN "$BIN" "${GRID[@]}" -sweep_periods 6 -sweep_dir d > b.log 2>&1 || { cat b.log; die "second run failed"; }
+  cat b.log
+  [ "$(grep -c 'complete with 6 periods in .*, skipped$' b.log)" = 4 ] || die "second run did not skip all 4 points"
+  [ "$sums" = "$(md5sum d/mu*.h5)" ] || die "second run changed point files"
+  $RUN "$BIN" "${GRID[@]}" -sweep_periods 8 -sweep_dir d > c.log 2>&1 || { cat c.log; die "extension to 8 periods failed"; }
+  cat c.log
+  [ "$(grep -c 'continuing from period 6 of' c.log)" = 4 ] || die "extension did not continue all 4 points from period 6"
+  $RUN "$BIN" "${GRID[@]}" -sweep_periods 8 -sweep_dir fresh > f.log 2>&1 || { cat f.log; die "fresh 8-period run failed"; }
+  compare d fresh || fail=1
+  # the same directory with another model: refused, files untouched
+  sums=$(md5sum d/mu*.h5)
+  "$BIN" "${GRID[@]}" -K 8 -sweep_periods 8 -sweep_dir d > k.log 2>&1 && die "-K 8 on a K = 16 directory did not fail"
+  cat k.log
+  grep -qF "was computed with K = 16; this run has 8: use another -sweep_dir or the same model options" k.log || die "mismatch message not found"
+  [ "$sums" = "$(md5sum d/mu*.h5)" ] || die "refused run changed point files"
+  # -sweep_assemble: no integration (no per-point lines), new thresholds: everything straight with straight_tol 1e3
+  $RUN "$BIN" "${GRID[@]}" -sweep_periods 8 -sweep_dir d -sweep_assemble -phase_straight_tol 1e3 -sweep_o relabel.h5 > r.log 2>&1 || { cat r.log; die "assemble failed"; }
+  cat r.log
+  grep -q "^orbitsweep\[" r.log && die "-sweep_assemble integrated something"
+  grep -q "Phases: straight 4$" r.log || die "-phase_straight_tol 1e3 did not make all 4 points straight"
+  [ "$sums" = "$(md5sum d/mu*.h5)" ] || die "assemble changed point files"
+  ls d/*.tmp.* > /dev/null 2>&1 && die "temporary files left in d/"
+  ;;
+*) echo "sweep_check: unknown mode $mode"; exit 2 ;;
+esac
+[ $fail = 0 ] && echo "sweep_check $mode: OK"
+exit $fail
