@@ -27,6 +27,7 @@ struct _p_Tracer {
   PetscReal *Rm, *F0, *Fm, *F1, *V0, *V1, *Rc, tc; /* Rc, V1, tc: cache of the last step end */
   PetscBool  cache;
   PetscReal *k1, *k2, *k3, *k4, *Xs;
+  PetscReal *soa; /* 6 N: x, y, z of the beads, then of the forces */
   PetscInt   wcap;
   /* cost */
   PetscInt       steps;
@@ -61,7 +62,10 @@ static PetscErrorCode TracerSetUpFilament(Tracer tr)
   PetscCall(FilamentGetGeometry(tr->fil, &tr->a, &tr->d));
   PetscCall(FilamentGetPeriod(tr->fil, &tr->T));
   tr->mu0 = 8.0 / (3.0 * tr->d); /* 1/(3 pi eta d) with 8 pi eta = 1 */
-  if (!tr->Rm) PetscCall(PetscMalloc7(tr->n, &tr->Rm, tr->n, &tr->F0, tr->n, &tr->Fm, tr->n, &tr->F1, tr->n, &tr->V0, tr->n, &tr->V1, tr->n, &tr->Rc));
+  if (!tr->Rm) {
+    PetscCall(PetscMalloc7(tr->n, &tr->Rm, tr->n, &tr->F0, tr->n, &tr->Fm, tr->n, &tr->F1, tr->n, &tr->V0, tr->n, &tr->V1, tr->n, &tr->Rc));
+    PetscCall(PetscMalloc1(6 * tr->N, &tr->soa));
+  }
   PetscFunctionReturn(0);
 }
 
@@ -135,6 +139,7 @@ PetscErrorCode TracerDestroy(Tracer *tracer)
   PetscFunctionBeginUser;
   if (!tr) PetscFunctionReturn(0);
   PetscCall(PetscFree7(tr->Rm, tr->F0, tr->Fm, tr->F1, tr->V0, tr->V1, tr->Rc));
+  PetscCall(PetscFree(tr->soa));
   PetscCall(PetscFree5(tr->k1, tr->k2, tr->k3, tr->k4, tr->Xs));
   PetscCall(PetscFree2(tr->X, tr->radius));
   PetscCall(PetscFree2(tr->hist, tr->htime));
@@ -147,41 +152,45 @@ PetscErrorCode TracerDestroy(Tracer *tracer)
 /* ---------------------------------------------------------------- velocity */
 
 /* U[p] = sum_i G(X_p - R_i) F_i; G = (1/R)[(1 + q/3) I + (1 - q) RR/R^2], q = d^2/(4 R^2), and mu0 I inside a bead
-   (R < d/2, where the two agree: q = 1 gives 8/(3d) = mu0). Points are 3-D; a planar filament lies at z = 0. */
+   (R < d/2). Evaluating G at max(R, d/2) gives exactly that: at R = d/2, q = 1 and G = 8/(3d) I = mu0 I, so the
+   inner loop has no branch and vectorises over the beads (structure-of-arrays copy of R and F). Points are 3-D;
+   a planar filament lies at z = 0. */
 PetscErrorCode TracerDisturbance(Tracer tr, const PetscReal R[], const PetscReal F[], PetscInt np, const PetscReal X[], PetscReal U[])
 {
-  PetscInt  N, dim;
-  PetscReal a2, mu0;
+  PetscInt         N, dim;
+  PetscReal        a2;
+  PetscReal       *rx, *ry, *rz, *fx, *fy, *fz;
 
   PetscFunctionBeginUser;
   if (!tr->Rm) PetscCall(TracerSetUpFilament(tr));
   N   = tr->N;
   dim = tr->dim;
   a2  = 0.25 * tr->d * tr->d;
-  mu0 = tr->mu0;
+  rx  = tr->soa;
+  ry  = rx + N;
+  rz  = ry + N;
+  fx  = rz + N;
+  fy  = fx + N;
+  fz  = fy + N;
+  for (PetscInt i = 0; i < N; i++) {
+    rx[i] = R[i * dim];
+    ry[i] = R[i * dim + 1];
+    rz[i] = dim == 3 ? R[i * dim + 2] : 0;
+    fx[i] = F[i * dim];
+    fy[i] = F[i * dim + 1];
+    fz[i] = dim == 3 ? F[i * dim + 2] : 0;
+  }
   for (PetscInt p = 0; p < np; p++) {
     const PetscReal x = X[3 * p], y = X[3 * p + 1], z = X[3 * p + 2];
     PetscReal       ux = 0, uy = 0, uz = 0;
     for (PetscInt i = 0; i < N; i++) {
-      const PetscReal rx = x - R[i * dim], ry = y - R[i * dim + 1], rz = dim == 3 ? z - R[i * dim + 2] : z;
-      const PetscReal fx = F[i * dim], fy = F[i * dim + 1], fz = dim == 3 ? F[i * dim + 2] : 0;
-      const PetscReal R2 = rx * rx + ry * ry + rz * rz;
-      PetscReal       iR2, iR, q, A, C, rf;
-      if (R2 < a2) {
-        ux += mu0 * fx;
-        uy += mu0 * fy;
-        uz += mu0 * fz;
-        continue;
-      }
-      iR2 = 1 / R2;
-      iR  = PetscSqrtReal(iR2);
-      q   = a2 * iR2;
-      A   = iR * (1 + q / 3);
-      C   = iR * iR2 * (1 - q);
-      rf  = C * (rx * fx + ry * fy + rz * fz);
-      ux += A * fx + rf * rx;
-      uy += A * fy + rf * ry;
-      uz += A * fz + rf * rz;
+      const PetscReal dx = x - rx[i], dy = y - ry[i], dz = z - rz[i];
+      const PetscReal R2 = PetscMax(dx * dx + dy * dy + dz * dz, a2);
+      const PetscReal iR2 = 1 / R2, iR = PetscSqrtReal(iR2), q = a2 * iR2;
+      const PetscReal A = iR * (1 + q / 3), C = iR * iR2 * (1 - q) * (dx * fx[i] + dy * fy[i] + dz * fz[i]);
+      ux += A * fx[i] + C * dx;
+      uy += A * fy[i] + C * dy;
+      uz += A * fz[i] + C * dz;
     }
     U[3 * p]     = ux;
     U[3 * p + 1] = uy;

@@ -36,3 +36,9 @@ foreach(e ${OF_TRERR})
   list(SUBLIST parts 2 -1 args)
   tracer_test(tracer_error_${tag} ${OF_ERR} "${msg}" ${OF_BIN}/orbitevolve -N 8 ${args} -o tracer_error_${tag}.h5)
 endforeach()
+
+# Steady shear (Liu et al. comparison): the scene on both sides of the buckling threshold and the figure command;
+# the scene file itself made tiny through evolve_check.sh (its values are what ran)
+tracer_test(tracer_steady_shear ${CMAKE_CURRENT_SOURCE_DIR}/tracer_steady_shear.sh ${OF_RUN} ${OF_BIN}/orbitevolve ${OF_SRC}/options/steady-shear-liu.opts ${OF_SRC}/examples/steady_shear.py)
+add_test(NAME evolve_scene_steady-shear-liu COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/evolve_check.sh scene ${OF_RUN} ${OF_BIN}/orbitevolve ${OF_SRC}/options/steady-shear-liu.opts -N 12 -periods 1 -strobe 2)
+set_tests_properties(evolve_scene_steady-shear-liu PROPERTIES LABELS "evolve;tracer" TIMEOUT 120 SKIP_RETURN_CODE 77 WORKING_DIRECTORY ${OF_TRDIR})
