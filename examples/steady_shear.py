@@ -125,7 +125,7 @@ def plot(a):
     mus = [r["mu"] for r in runs]
     ax.loglog(mus, [max(r["eps_max"], 1e-8) for r in runs], "o-")
     ax.axhline(1e-3, color="gray", ls=":")
-    ax.set_xlabel("mu = 8 pi eta S L^4 / B"); ax.set_ylabel("max shortening 1 - |R_end - R_0|/L")
+    ax.set_xlabel("mu = 8 pi eta S L^4 / B"); ax.set_ylabel("max shortening 1 - |R_end - R_0|/contour")
     ax2 = fig.add_subplot(gs[-1, nt // 2:])
     ax2.loglog(mus, [r["kmax"] for r in runs], "s-", color="C3")
     for r in runs:

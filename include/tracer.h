@@ -37,4 +37,6 @@ PETSC_EXTERN PetscErrorCode TracerRelease(Tracer, PetscReal t, const PetscReal R
 PETSC_EXTERN PetscErrorCode TracerRecord(Tracer, PetscReal t);
 PETSC_EXTERN PetscErrorCode TracerStepMonitor(void *ctx, PetscReal t0, const PetscReal R0[], PetscReal t1, const PetscReal R1[]);
 PETSC_EXTERN PetscErrorCode TracerWrite(Tracer, IOFile); /* the /tracers group */
+/* Restart: if path has /tracers/positions with a row at time t (bitwise), continue those tracers from it */
+PETSC_EXTERN PetscErrorCode TracerLoad(Tracer, const char *path, PetscReal t, PetscBool *restored);
 PETSC_EXTERN PetscErrorCode TracerGetCost(Tracer, PetscInt *steps, PetscLogDouble *seconds);

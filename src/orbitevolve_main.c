@@ -111,8 +111,19 @@ int main(int argc, char **argv)
   PetscCall(FilamentCurvature(fil, R, tr.kappa));
   tr.nsnap = 1;
   if (tracers) {
+    PetscBool restored = PETSC_FALSE;
     PetscCall(TracerBegin(trc, t0, R));
-    if (release == 0) {
+    if (!strncmp(init, "file:", 5)) { /* continue the file's tracers if it has them at this snapshot */
+      char  path[PETSC_MAX_PATH_LEN], *colon;
+      PetscCall(PetscStrncpy(path, init + 5, sizeof(path)));
+      colon = strrchr(path, ':');
+      if (colon) *colon = '\0';
+      PetscCall(TracerLoad(trc, path, t0, &restored));
+    }
+    if (restored) {
+      PetscCall(TracerRecord(trc, t0));
+      release = -1;
+    } else if (release == 0) {
       PetscCall(TracerRelease(trc, t0, R));
       PetscCall(TracerRecord(trc, t0));
     }
@@ -142,7 +153,7 @@ int main(int argc, char **argv)
     PetscCall(FilamentCurvature(fil, &tr.pos[k * n], &tr.kappa[k * (N - 2)]));
     tr.nsnap = k + 1;
     if (tracers && k == release) PetscCall(TracerRelease(trc, tb, &tr.pos[k * n]));
-    if (tracers && k >= release) PetscCall(TracerRecord(trc, tb));
+    if (tracers && (release < 0 || k >= release)) PetscCall(TracerRecord(trc, tb));
     PetscCall(PetscTime(&tnow));
     if (progress && k % strobe == 0 && tnow - tstart > 2)
       PetscCall(PetscFPrintf(PETSC_COMM_SELF, PETSC_STDERR, "orbitevolve: period %" PetscInt_FMT " of %" PetscInt_FMT ", elapsed %.1f s, remaining ~%.1f s\n", k / strobe, periods, tnow - tstart, (tnow - tstart) * (total - k) / k));

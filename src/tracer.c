@@ -470,3 +470,39 @@ PetscErrorCode TracerWrite(Tracer tr, IOFile f)
   PetscCall(IOWriteAttributeString(f, g, "kernel", "U0 + sum_i G(r - R_i) F_i, G = (1/R)[I + RR/R^2 + d^2/(4R^2)(I/3 - RR/R^2)] (8 pi eta = 1); mu0 I inside a bead (R < d/2)"));
   PetscFunctionReturn(0);
 }
+
+/* The tracers of a file written by TracerWrite(), at the row whose time equals t bitwise (a restart at one of the
+   file's snapshots after the release); *restored false if the file has no such row. The count must match. */
+PetscErrorCode TracerLoad(Tracer tr, const char *path, PetscReal t, PetscBool *restored)
+{
+  PetscViewer v;
+  PetscBool   has;
+  PetscInt    rows, cols, one, k = -1;
+  PetscReal  *pos, *tt, *rad;
+
+  PetscFunctionBeginUser;
+  *restored = PETSC_FALSE;
+  if (!tr->active || !tr->circles) PetscFunctionReturn(0);
+  PetscCall(PetscViewerHDF5Open(PETSC_COMM_SELF, path, FILE_MODE_READ, &v));
+  PetscCall(PetscViewerHDF5HasDataset(v, "/tracers/positions", &has));
+  PetscCall(PetscViewerDestroy(&v));
+  if (!has) PetscFunctionReturn(0);
+  PetscCall(IOReadTable(path, "/tracers", "time", &rows, &one, &tt));
+  for (PetscInt r = 0; r < rows; r++)
+    if (tt[r] == t) k = r;
+  PetscCall(PetscFree(tt));
+  if (k < 0) PetscFunctionReturn(0);
+  PetscCall(IOReadTable(path, "/tracers", "positions", &rows, &cols, &pos));
+  PetscCheck(cols == 3 * tr->circles * tr->per_circle, PETSC_COMM_SELF, PETSC_ERR_ARG_INCOMP, "%s has %" PetscInt_FMT " tracers but this run has -tracers_circles %" PetscInt_FMT " x -tracers_per_circle %" PetscInt_FMT ": pass the file's tracer options", path, cols / 3, tr->circles, tr->per_circle);
+  for (PetscInt i = 0; i < cols; i++) PetscCheck(!PetscIsInfOrNanReal(pos[k * cols + i]), PETSC_COMM_SELF, PETSC_ERR_FILE_UNEXPECTED, "%s: row %" PetscInt_FMT " of /tracers/positions contains NaN or Inf", path, k);
+  PetscCall(TracerSetPoints(tr, cols / 3, &pos[k * cols]));
+  PetscCall(PetscFree(pos));
+  PetscCall(IOReadTable(path, "/tracers", "initial_radius", &rows, &one, &rad));
+  PetscCall(PetscArraycpy(tr->radius, rad, tr->np));
+  PetscCall(PetscFree(rad));
+  PetscCall(IOReadAttributeReal(path, "/tracers", "release_time", &tr->t_release));
+  tr->released = PETSC_TRUE;
+  tr->rows     = 0;
+  *restored    = PETSC_TRUE;
+  PetscFunctionReturn(0);
+}

@@ -15,6 +15,7 @@ endfunction()
 tracer_test(tracer_schema ${OF_TRCHECK} schema ${OF_RUN} ${OF_BIN}/orbitevolve)
 tracer_test(tracer_passive ${OF_TRCHECK} passive ${OF_RUN} ${OF_BIN}/orbitevolve)
 tracer_test(tracer_probe_only ${OF_TRCHECK} probe ${OF_RUN} ${OF_BIN}/orbitevolve)
+tracer_test(tracer_restart ${OF_TRCHECK} restart ${OF_RUN} ${OF_BIN}/orbitevolve)
 tracer_test(tracer_scene ${OF_TRCHECK} scene ${OF_RUN} ${OF_BIN}/orbitevolve ${OF_SRC}/options/tracers.opts)
 
 # Error paths: exact message, non-zero exit, no output file ("tag|message|args...")

@@ -6,6 +6,8 @@
 #   passive the same run without tracer options has no /tracers group, and its /trajectory equals the run with
 #           tracers bitwise (tracers are passive and add nothing to the filament's integration)
 #   probe   -tracers_probe alone: probe datasets only, no tracer positions
+#   restart 2 periods in one go == 1 period + restart (-init file:b.h5) for 1 more: tracers bitwise, probe 1e-12;
+#           a restart with other tracer options than the file's fails with the message
 #   scene   FILE.opts made tiny: the schema and the scene's values
 # Every mode works in a fresh folder tracer_<mode>.d. Exit 77 (skipped) if /usr/bin/python3 has no h5py.
 set -u
@@ -121,6 +123,22 @@ elif mode == "probe":
     ok(int(g.attrs["count"]) == 0, f"count {int(g.attrs['count'])} = 0")
     ok(g["probe_velocity"].shape == (2 * 64 + 1, 3), f"probe_velocity {g['probe_velocity'].shape}")
     ok(np.isfinite(g["probe_velocity"][...]).all(), "probe velocity finite")
+elif mode == "restart":
+    a, b, c = (h5py.File(p, "r")["tracers"] for p in sys.argv[2:5])
+    m = int(sys.argv[5])
+    pa, pc, ta, tc = a["positions"][...], c["positions"][...], a["time"][:, 0], c["time"][:, 0]
+    ok(pa.shape[0] == 2 * m + 1 and pc.shape[0] == m + 1, f"tracer rows {pa.shape[0]} and {pc.shape[0]}, expected {2 * m + 1} and {m + 1}")
+    ok(np.array_equal(pc[0], b["positions"][-1]), "restart row 0 = last tracer row of the first part, bitwise")
+    ok(np.array_equal(tc, ta[m:]), "tracer times of the restart = the uninterrupted run's second period, bitwise")
+    d = [float(np.abs(pc[k] - pa[m + k]).max()) for k in range(m + 1)]
+    print("  per-row max |c - a|: " + " ".join(f"{x:.1e}" for x in d))
+    ok(max(d) == 0, "tracer positions of the restart equal the uninterrupted run bitwise")
+    ok(float(c.attrs["release_time"]) == float(a.attrs["release_time"]), f"release_time kept: {float(c.attrs['release_time'])!r}")
+    va, vc, qa, qc = a["probe_velocity"][...], c["probe_velocity"][...], a["probe_time"][:, 0], c["probe_time"][:, 0]
+    j = int(np.argmin(np.abs(qa - qc[0])))
+    n = min(len(qc), len(qa) - j)
+    dv = np.abs(vc[:n] - va[j:j + n]).max(); dt = np.abs(qc[:n] - qa[j:j + n]).max()
+    ok(n == len(qc) and dt <= 1e-13 * qa[-1] and dv <= 1e-12 * np.abs(va).max(), f"probe samples of the restart = the uninterrupted run's: {n} of {len(qc)} rows, max time diff {dt:.1e}, max velocity diff {dv:.1e} (rel 1e-12)")
 elif mode == "scene":
     opts, path, over = sys.argv[3], sys.argv[2], sys.argv[4:]
     toks = []
@@ -159,6 +177,20 @@ passive)
 probe)
   "$RUN" "$BIN" "${base[@]}" -tracers_probe 0,0.5,0.1 -periods 2 -strobe 2 -o run.h5 || exit 1
   check probe run.h5
+  ;;
+restart)
+  common=("${base[@]}" "${tr[@]}" -strobe 4)
+  "$RUN" "$BIN" "${common[@]}" -periods 2 -o a.h5 || exit 1
+  "$RUN" "$BIN" "${common[@]}" -periods 1 -o b.h5 || exit 1
+  "$RUN" "$BIN" "${common[@]}" -periods 1 -init file:b.h5 -o c.h5 || exit 1
+  check restart a.h5 b.h5 c.h5 4 || exit 1
+  # other tracer options than the file's: refused with the message, no output
+  msg="b.h5 has 24 tracers but this run has -tracers_circles 2 x -tracers_per_circle 8: pass the file's tracer options"
+  out=$("$BIN" "${base[@]}" -tracers_circles 2 -tracers_per_circle 8 -strobe 4 -periods 1 -init file:b.h5 -o d.h5 2>&1); rc=$?
+  if [ $rc -eq 0 ] || ! grep -qF -- "$msg" <<< "$out" || ls d.h5* > /dev/null 2>&1; then
+    echo "$out"; echo "tracer_check: FAIL: a restart with other tracer options must fail with: $msg"; exit 1
+  fi
+  echo "  ok   restart with other tracer options refused: $msg"
   ;;
 scene)
   OPTS=$1; shift
