@@ -47,7 +47,7 @@ PETSC_EXTERN PetscErrorCode PhaseSetTransient(Phase, PetscInt periods);
 PETSC_EXTERN PetscErrorCode PhaseSetMaxPeriod(Phase, PetscInt p);
 PETSC_EXTERN PetscErrorCode PhaseSetWindow(Phase, PetscInt periods); /* 0: automatic, max(4, periods/4) */
 
-/* periods n >= 1 and strobe m >= 1 snapshots per period: kappa is (n m + 1) x ncurv (snapshot 0 the start, phase 0
+/* periods n >= 2 (max_period is clipped to n - 1) and strobe m >= 1 snapshots per period: kappa is (n m + 1) x ncurv (snapshot 0 the start, phase 0
    at every m-th), centroid (n m + 1) x 3 and angle (n m + 1) may both be NULL (then no swimming report). */
 PETSC_EXTERN PetscErrorCode PhaseClassify(Phase, PetscInt n, PetscInt m, PetscInt ncurv, const PetscReal kappa[], const PetscReal centroid[], const PetscReal angle[], PhaseResult *);
 PETSC_EXTERN PetscErrorCode PhaseResultView(const PhaseResult *, PetscViewer);

@@ -224,7 +224,7 @@ static PetscErrorCode PointWrite(const char *path, const Sweep *sw, Filament fil
   PetscCall(IOWriteAttributeInt(f, "/point", "steps", d->steps));
   PetscCall(IOWriteAttributeInt(f, "/point", "rhs_evaluations", d->rhs));
   PetscCall(PhaseWriteAttributes(sw->phase, f, "/point"));
-  if (d->done >= 3) { /* classification of what is there (the summary reclassifies with its own options) */
+  if (d->done >= 2) { /* classification of what is there (the summary reclassifies with its own options) */
     PhaseResult r;
     PetscErrorCode ierr;
     PetscCall(PetscPushErrorHandler(PetscReturnErrorHandler, NULL));
@@ -384,13 +384,8 @@ static PetscErrorCode Assemble(const Sweep *sw)
     } else {
       PetscCall(PointRead(path, sw, fil, 0, &d));
       st = !strcmp(d.status, "complete") ? 0 : (!strcmp(d.status, "partial") ? 1 : 2);
-      if (d.done >= 3) {
-        PetscErrorCode ierr;
-        PetscCall(PetscPushErrorHandler(PetscReturnErrorHandler, NULL));
-        ierr = PhaseClassify(sw->phase, d.done, sw->strobe, d.nc, d.kappa, d.cen, d.ang, &r);
-        PetscCall(PetscPopErrorHandler());
-        if (ierr) r.phase = PHASE_FAILED;
-      } else r.phase = PHASE_FAILED;
+      if (d.done >= 2) PetscCall(PhaseClassify(sw->phase, d.done, sw->strobe, d.nc, d.kappa, d.cen, d.ang, &r));
+      else r.phase = PHASE_UNSETTLED; /* a checkpoint before period 2: too early to tell */
       if (st == 2) r.phase = PHASE_FAILED; /* the classification of a failed run's part is kept in its point file */
       col[C_PERIODS][i] = d.done;
       col[C_WALL][i]    = d.wall;

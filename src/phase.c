@@ -5,9 +5,10 @@
      straight           max |kappa| at phase 0 over the window < straight_tol [0.1 / L]
      period p           smallest p <= max_period [4] with phase-0 return error |k(t)-k(t-pT)|/|k(t)| <= repeat_tol [1e-2]
        complex          ... but the in-between phases do not repeat (error > between_tol [0.1]): Fig. 2 D
-       complex transient... and >= transient [10] periods of the run changed shape by > shape_tol [0.1]: Fig. 2 E
+       complex transient... p = 1 and >= transient [10] periods of the run changed shape by > shape_tol [0.1]: Fig. 2 E
        periodic buckling / two-period / multi-period otherwise (p = 1 / 2 / > 2): Fig. 2 A, B
-     no period          complex if the shape changed by > shape_tol in a period of the window (Fig. 2 C), else unsettled */
+     no period          complex if the shape changed by > shape_tol in a period of the window or in >= transient
+                        periods of the run (Fig. 2 C), else unsettled (a simple shape still growing or decaying) */
 #include <phase.h>
 
 const char *const PhaseTypes[] = {"straight", "periodic_buckling", "two_period", "complex", "complex_transient", "multi_period", "unsettled", "failed", "PhaseType", "PHASE_", NULL};
@@ -149,15 +150,16 @@ static PetscReal WrapAngle(PetscReal x)
 PetscErrorCode PhaseClassify(Phase ph, PetscInt n, PetscInt m, PetscInt nc, const PetscReal kappa[], const PetscReal cen[], const PetscReal ang[], PhaseResult *r)
 {
   const PetscReal floor = ph->straight_tol; /* relative errors are taken against max(|kappa|, straight_tol) */
+  const PetscInt  pmax  = PetscMin(ph->max_period, n - 1); /* a short run (a checkpoint) is judged on what it has */
   PetscInt        W, first, q;
   PetscReal      *nrm;
 
   PetscFunctionBeginUser;
-  PetscCheck(n >= ph->max_period + 1, ph->comm, PETSC_ERR_ARG_OUTOFRANGE, "phase classification of %" PetscInt_FMT " periods: needs at least -phase_max_period + 1 = %" PetscInt_FMT " periods", n, ph->max_period + 1);
+  PetscCheck(n >= 2, ph->comm, PETSC_ERR_ARG_OUTOFRANGE, "phase classification of %" PetscInt_FMT " periods: needs at least 2", n);
   PetscCheck(m >= 1 && nc >= 1, ph->comm, PETSC_ERR_ARG_OUTOFRANGE, "phase classification: strobe %" PetscInt_FMT " and curvature length %" PetscInt_FMT " must be >= 1", m, nc);
   PetscCall(PetscMemzero(r, sizeof(*r)));
   W = ph->window ? ph->window : PetscMax(4, n / 4);
-  W = PetscMin(W, n - ph->max_period); /* every lag up to max_period stays inside the run */
+  W = PetscMin(W, n - pmax); /* every lag up to max_period stays inside the run */
   first      = n - W + 1;                /* window: period ends first..n */
   r->periods = n;
   r->window  = W;
@@ -170,7 +172,7 @@ PetscErrorCode PhaseClassify(Phase ph, PetscInt n, PetscInt m, PetscInt nc, cons
     r->amplitude += nrm[k * m] / W;
     r->amplitude_max = PetscMax(r->amplitude_max, nrm[k * m]);
   }
-  for (PetscInt p = 1; p <= ph->max_period; p++) {
+  for (PetscInt p = 1; p <= pmax; p++) {
     PetscReal e = 0;
     for (PetscInt k = first; k <= n; k++) e = PetscMax(e, DiffNorm(nc, &kappa[k * m * nc], 1, &kappa[(k - p) * m * nc]) / PetscMax(nrm[k * m], floor));
     r->ret[p - 1] = e;
@@ -187,7 +189,7 @@ PetscErrorCode PhaseClassify(Phase ph, PetscInt n, PetscInt m, PetscInt nc, cons
     PetscReal c = PETSC_MAX_REAL;
     PetscBool judged = PETSC_FALSE;
     if (nrm[k * m] < floor) continue;
-    for (PetscInt l = 1; l <= PetscMin(ph->max_period, k); l++) {
+    for (PetscInt l = 1; l <= PetscMin(pmax, k); l++) {
       const PetscReal *x = &kappa[k * m * nc], *y = &kappa[(k - l) * m * nc];
       if (nrm[(k - l) * m] < floor) continue;
       judged = PETSC_TRUE;
@@ -205,12 +207,15 @@ PetscErrorCode PhaseClassify(Phase ph, PetscInt n, PetscInt m, PetscInt nc, cons
       if (k >= first) r->complex_window++;
     }
   }
+  /* complex transient is the paper's "settles to a fixed spatially complex shape": period 1 after a complex stage; a
+     2- or 4-cycle keeps its name whatever came before (complex_periods tells). A state that repeats nothing is complex
+     if it changes shape in the window or had a complex stage (still drifting), unsettled if it only grew or decayed. */
   if (r->amplitude_max < ph->straight_tol) r->phase = PHASE_STRAIGHT;
   else if (r->period) {
     if (r->between > ph->between_tol) r->phase = PHASE_COMPLEX;
-    else if (r->complex_periods >= ph->transient) r->phase = PHASE_COMPLEX_TRANSIENT;
-    else r->phase = r->period == 1 ? PHASE_PERIODIC_BUCKLING : (r->period == 2 ? PHASE_TWO_PERIOD : PHASE_MULTI_PERIOD);
-  } else r->phase = r->complex_window > 0 ? PHASE_COMPLEX : PHASE_UNSETTLED;
+    else if (r->period == 1) r->phase = r->complex_periods >= ph->transient ? PHASE_COMPLEX_TRANSIENT : PHASE_PERIODIC_BUCKLING;
+    else r->phase = r->period == 2 ? PHASE_TWO_PERIOD : PHASE_MULTI_PERIOD;
+  } else r->phase = r->complex_window > 0 || r->complex_periods >= ph->transient ? PHASE_COMPLEX : PHASE_UNSETTLED;
   /* swimming over q periods, the largest multiple of the period inside the window */
   q = r->period ? r->period * PetscMax(1, W / r->period) : W;
   if (cen && ang) {

@@ -17,6 +17,8 @@ endfunction()
 # 2 ranks == 1 rank bitwise (N = 24, 4 points, 6 periods); resume skips, continues bitwise, refuses another model
 phase_test(sweep_mpi COMMAND ${OF_SWCHECK} mpi ${OF_RUN} ${OF_SWEEP})
 phase_test(sweep_resume COMMAND ${OF_SWCHECK} resume ${OF_RUN} ${OF_SWEEP})
+# killed mid-run (checkpoint every period), rerun: continues from the checkpoint, equals an uninterrupted run bitwise
+phase_test(sweep_interrupt COMMAND ${OF_SWCHECK} interrupt ${OF_RUN} ${OF_SWEEP})
 
 # Error paths: exact message, non-zero exit ("tag|message|args..."; expect_error.sh)
 set(OF_SWERR

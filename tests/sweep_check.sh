@@ -6,6 +6,8 @@
 #   resume  a second run skips every point (files unchanged); -sweep_periods 8 continues from period 6 and equals a
 #           fresh 8-period run bitwise; other model options on the same directory fail with a message; -sweep_assemble
 #           reclassifies with other thresholds without integrating
+#   interrupt a run killed (SIGKILL) after 1.5 s, checkpointing every period, then rerun: it continues from its last
+#           checkpoint (status partial) and the result equals an uninterrupted run bitwise
 # Every mode works in its own fresh folder sweep_<mode>.d. Exit 77 (skipped) without h5py or mpiexec.
 set -u
 PY=/usr/bin/python3
@@ -89,6 +91,41 @@ resume)
   grep -q "Phases: straight 4$" r.log || die "-phase_straight_tol 1e3 did not make all 4 points straight"
   [ "$sums" = "$(md5sum d/mu*.h5)" ] || die "assemble changed point files"
   ls d/*.tmp.* > /dev/null 2>&1 && die "temporary files left in d/"
+  ;;
+interrupt)
+  ONE=(-N 24 -sweep_points 4e5,0.75 -sweep_strobe 2 -sweep_periods 16)
+  f=d/mu400000_sigma0.75.h5
+  "$BIN" "${ONE[@]}" -sweep_dir d -sweep_checkpoint_interval 1e-6 > a.log 2>&1 &
+  pid=$!
+  for i in $(seq 600); do [ -e "$f" ] && break; sleep 0.05; done # the first checkpoint (end of period 1)
+  sleep 0.3
+  kill -KILL $pid 2> /dev/null; wait $pid 2> /dev/null
+  echo "killed run: exit $?"
+  [ -e "$f" ] || die "no checkpoint after 30 s"
+  state=$("$PY" -c "import h5py; a = h5py.File('$f')['point'].attrs; print(a['status'].decode() if isinstance(a['status'], bytes) else a['status'], int(a['periods']))")
+  echo "  checkpoint left: $state periods"
+  rm -f d/*.tmp.*
+  $RUN "$BIN" "${ONE[@]}" -sweep_dir d > b.log 2>&1 || { cat b.log; die "continued run failed"; }
+  cat b.log
+  case $state in
+  partial*) grep -q "continuing from period ${state#partial } of" b.log || die "the rerun did not continue from the checkpoint ($state)" ;;
+  *) echo "  (the run finished before the kill: nothing to continue; the comparison still holds)" ;;
+  esac
+  $RUN "$BIN" "${ONE[@]}" -sweep_dir fresh > f.log 2>&1 || { cat f.log; die "fresh run failed"; }
+  "$PY" - << 'EOF2' || fail=1
+import h5py, numpy as np, sys
+a, b = h5py.File("d/mu400000_sigma0.75.h5")["point"], h5py.File("fresh/mu400000_sigma0.75.h5")["point"]
+bad = 0
+for n in ("time", "curvature", "positions", "centroid", "angle"):
+    eq = a[n].shape == b[n].shape and np.array_equal(a[n][()], b[n][()])
+    print(("  ok   " if eq else "  FAIL ") + f"{n} {a[n].shape}: interrupted + continued == uninterrupted, bitwise")
+    bad += not eq
+for at in ("status", "periods", "steps", "phase"):
+    eq = a.attrs[at] == b.attrs[at]
+    print(("  ok   " if eq else "  FAIL ") + f"attribute {at}: {a.attrs[at]} == {b.attrs[at]}")
+    bad += not eq
+sys.exit(1 if bad else 0)
+EOF2
   ;;
 *) echo "sweep_check: unknown mode $mode"; exit 2 ;;
 esac

@@ -214,6 +214,35 @@ int main(int argc, char **argv)
     CHECK(r.complex_periods == R, "R = %" PetscInt_FMT " random periods: %" PetscInt_FMT " complex periods, expected %" PetscInt_FMT "\n", R, r.complex_periods, R);
     EXPECT(r, R == 10 ? PHASE_COMPLEX_TRANSIENT : PHASE_PERIODIC_BUCKLING, R == 10 ? "10 complex periods then fixed (transient 10)" : "9 complex periods then fixed (transient 10)");
   }
+  /* a 2-cycle after 12 random periods stays two-period (complex transient is a settled period 1 only); complex periods:
+     2..12, then 13 and 14, whose previous shape of the same kind is still random */
+  for (PetscInt j = 0; j <= 80; j++) {
+    const PetscInt k = (j + 3) / 4;
+    if (j == 0) Mode(2, 0.01, &s.k[0]);
+    else if (k <= 12) RandomShape(&st, 5, &s.k[j * NC]);
+    else Mode(k % 2 ? 3 : 2, 5, &s.k[j * NC]);
+  }
+  PetscCall(Classify(ph, &s, &r));
+  EXPECT(r, PHASE_TWO_PERIOD, "2-cycle after 12 complex periods");
+  CHECK(r.complex_periods == 13, "2-cycle after 12 random periods: %" PetscInt_FMT " complex periods, expected 13\n", r.complex_periods);
+  /* R random periods, then a shape that drifts slowly (normalised change 0.05 per period < shape_tol, ret1 0.05 >
+     repeat_tol): complex after R = 12 (still drifting after a complex stage), unsettled after R = 5 */
+  for (PetscInt R = 5; R <= 12; R += 7) {
+    PetscReal a[NC], b[NC];
+    const PetscReal th = 2 * PetscAsinReal(0.025);
+    Mode(2, 1, a);
+    Mode(4, 1, b);
+    for (PetscInt j = 0; j <= 80; j++) {
+      const PetscInt k = (j + 3) / 4;
+      if (j == 0) Mode(2, 0.01, &s.k[0]);
+      else if (k <= R) RandomShape(&st, 5, &s.k[j * NC]);
+      else
+        for (PetscInt i = 0; i < NC; i++) s.k[j * NC + i] = 5 * (PetscCosReal(j * th / 4) * a[i] + PetscSinReal(j * th / 4) * b[i]);
+    }
+    PetscCall(Classify(ph, &s, &r));
+    CHECK(r.complex_periods == R && r.complex_window == 0 && r.period == 0, "R = %" PetscInt_FMT " then drift: complex %" PetscInt_FMT " (%" PetscInt_FMT "), in window %" PetscInt_FMT " (0), period %" PetscInt_FMT " (0)\n", R, r.complex_periods, R, r.complex_window, r.period);
+    EXPECT(r, R == 12 ? PHASE_COMPLEX : PHASE_UNSETTLED, R == 12 ? "drifting after 12 complex periods" : "drifting after 5 complex periods");
+  }
   PetscCall(SeqDestroy(&s));
 
   /* unsettled: a fixed shape growing 10 % per period (ret1 = 0.09, no shape change) */
@@ -282,13 +311,18 @@ int main(int argc, char **argv)
   for (PetscInt j = 0; j <= 6; j++) Mode(2, 3, &s.k[j * NC]);
   PetscCall(Classify(ph, &s, &r));
   CHECK(r.window == 2, "window of 6 periods with max_period 4: %" PetscInt_FMT ", expected 2\n", r.window);
+  /* a run shorter than max_period + 1 (a checkpoint): max_period is clipped to n - 1, here a 2-cycle seen in 3 periods */
+  for (PetscInt j = 0; j <= 3; j++) Mode(j % 2 ? 3 : 2, 3, &s.k[j * NC]);
+  PetscCall(PhaseClassify(ph, 3, 1, NC, s.k, NULL, NULL, &r));
+  EXPECT(r, PHASE_TWO_PERIOD, "2-cycle in 3 periods (max_period clipped to 2)");
+  CHECK(r.window == 1, "3 periods: window %" PetscInt_FMT ", expected 1\n", r.window);
 
   /* bad input: too few periods, a NaN, out-of-range settings; each must fail (error code, no crash) */
   {
     PetscErrorCode ierr;
     PetscCall(PetscPushErrorHandler(PetscReturnErrorHandler, NULL));
-    ierr = PhaseClassify(ph, 4, 1, NC, s.k, NULL, NULL, &r);
-    CHECK(ierr == PETSC_ERR_ARG_OUTOFRANGE, "4 periods with max_period 4: error %d, expected %d\n", (int)ierr, PETSC_ERR_ARG_OUTOFRANGE);
+    ierr = PhaseClassify(ph, 1, 1, NC, s.k, NULL, NULL, &r);
+    CHECK(ierr == PETSC_ERR_ARG_OUTOFRANGE, "1 period: error %d, expected %d\n", (int)ierr, PETSC_ERR_ARG_OUTOFRANGE);
     s.k[3 * NC + 5] = PETSC_INFINITY;
     ierr            = PhaseClassify(ph, 6, 1, NC, s.k, NULL, NULL, &r);
     CHECK(ierr == PETSC_ERR_FP, "non-finite curvature: error %d, expected %d\n", (int)ierr, PETSC_ERR_FP);
