@@ -17,6 +17,15 @@ struct _p_Integrator {
   PetscInt        nsteps, maxsteps; /* recorded count, capacity */
   PetscReal       t0, t1;           /* interval of the recording */
   PetscBool       setup, monitor;
+  PetscInt        monitor_stride;   /* -integ_monitor prints every this many accepted steps */
+  PetscBool       monitor_summary;  /* one line per integration: steps, step-size range, strain and distance extremes */
+  PetscReal       max_strain;       /* stop with a diagnosis when a bond strain exceeds this (0: never) */
+  PetscBool       is_explicit;      /* the adaptive TS is an explicit type (only for the diagnosis) */
+  PetscBool       strain_stop;      /* the last integration was stopped by -integ_max_strain */
+  PetscReal       stop_strain, stop_t;
+  struct {
+    PetscReal dtmin, dtmax, strain, dmin, eb0, es0;
+  } run; /* extremes over the accepted steps of the current integration (-integ_monitor_summary) */
   IntegratorStepMonitor step_monitor; /* called after every accepted adaptive step (tracers, observers) */
   void                 *step_ctx;
   PetscReal            *Rpre;         /* state at the start of the step being taken (only with a step monitor) */
@@ -171,6 +180,7 @@ static PetscErrorCode AttachProblem(Integrator in, TS ts)
   PetscFunctionBeginUser;
   PetscCall(TSGetType(ts, &type));
   PetscCall(PetscStrInList(type, "rk,euler,ssp,mprk", ',', &expl));
+  if (ts == in->ts) in->is_explicit = expl;
   if (expl) {
     PetscCall(TSSetRHSFunction(ts, NULL, RHSFunction, in));
     PetscCall(TSSetRHSJacobian(ts, J, J, RHSJacobian, in));
@@ -220,6 +230,28 @@ static PetscErrorCode RecordStep(TS ts)
   }
   if (ts != in->ts) PetscFunctionReturn(0);
   h = in->tpre + in->hpre == t ? in->hpre : t - in->tpre;
+  if (in->max_strain > 0 || in->monitor_summary) {
+    const PetscScalar *x;
+    PetscReal          strain;
+    PetscCall(VecGetArrayRead(X, &x));
+    PetscCall(FilamentBondStrain(in->fil, x, &strain));
+    if (in->monitor_summary) {
+      PetscReal dmin;
+      PetscCall(FilamentMinDistance(in->fil, x, &dmin));
+      in->run.dtmin  = PetscMin(in->run.dtmin, h);
+      in->run.dtmax  = PetscMax(in->run.dtmax, h);
+      in->run.strain = PetscMax(in->run.strain, strain);
+      in->run.dmin   = PetscMin(in->run.dmin, dmin);
+    }
+    PetscCall(VecRestoreArrayRead(X, &x));
+    if (in->max_strain > 0 && strain > in->max_strain) { /* stop here; IntegratorIntegrate() diagnoses it */
+      in->strain_stop = PETSC_TRUE;
+      in->stop_strain = strain;
+      in->stop_t      = t;
+      PetscCall(TSSetConvergedReason(ts, TS_DIVERGED_STEP_REJECTED));
+      PetscFunctionReturn(0);
+    }
+  }
   if (in->nsteps == in->maxsteps) {
     PetscReal *tmp;
     in->maxsteps = PetscMax(2 * in->maxsteps, 1024);
@@ -257,6 +289,7 @@ static PetscErrorCode MonitorStep(TS ts, PetscInt step, PetscReal t, Vec X, void
   PetscReal          strain, dmin, eb, es, dt;
 
   PetscFunctionBeginUser;
+  if (step % in->monitor_stride) PetscFunctionReturn(0);
   PetscCall(TSGetTimeStep(ts, &dt));
   PetscCall(VecGetArrayRead(X, &x));
   PetscCall(FilamentBondStrain(in->fil, x, &strain));
@@ -276,6 +309,8 @@ PetscErrorCode IntegratorCreate(Filament fil, Integrator *integ)
   PetscCall(PetscCalloc1(1, &in));
   in->fil = fil;
   in->dt0 = 1e-6;
+  in->monitor_stride = 1;
+  in->max_strain     = 10;
   PetscCall(PetscLogEventRegister("FilRHS", TS_CLASSID, &in->ev_rhs));
   PetscCall(PetscLogEventRegister("FilJacobian", TS_CLASSID, &in->ev_jac));
   PetscCall(TSCreate(PETSC_COMM_SELF, &in->ts));
@@ -328,8 +363,13 @@ PetscErrorCode IntegratorSetFromOptions(Integrator in)
   PetscOptionsBegin(PETSC_COMM_SELF, "integ_", "Time integration of the filament", "Integrator");
   PetscCall(PetscOptionsReal("-dt0", "First step of every integration, in units of 1/S (> 0)", "", in->dt0, &in->dt0, NULL));
   PetscCall(PetscOptionsBool("-monitor", "Print bond strain, minimum distance, energies and step size at every step", "", in->monitor, &in->monitor, NULL));
+  PetscCall(PetscOptionsInt("-monitor_stride", "With -integ_monitor, print only every k-th accepted step (>= 1)", "", in->monitor_stride, &in->monitor_stride, NULL));
+  PetscCall(PetscOptionsBool("-monitor_summary", "One line per integration: steps, rejections, step-size range, max bond strain, min bead distance, energies", "", in->monitor_summary, &in->monitor_summary, NULL));
+  PetscCall(PetscOptionsReal("-max_strain", "Stop with a diagnosis when a bond is strained more than this, |b|/a - 1 (>= 0; 0: no limit)", "", in->max_strain, &in->max_strain, NULL));
   PetscOptionsEnd();
   PetscCheck(in->dt0 > 0 && PetscIsNormalReal(in->dt0), PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-integ_dt0 %g: must be a finite number > 0", (double)in->dt0);
+  PetscCheck(in->monitor_stride >= 1, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-integ_monitor_stride %" PetscInt_FMT ": must be >= 1", in->monitor_stride);
+  PetscCheck(in->max_strain >= 0 && PetscIsNormalReal(in->max_strain + 1), PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-integ_max_strain %g: must be a finite number >= 0 (0: no limit)", (double)in->max_strain);
   PetscCall(ConfigureTS(in, in->ts));
   PetscCall(ConfigureTS(in, in->frozen));
   PetscCall(TSSetFromOptions(in->ts));
@@ -440,24 +480,67 @@ static PetscErrorCode CollectStats(Integrator in, TS ts, PetscInt steps)
   PetscFunctionReturn(0);
 }
 
+/* Why an integration stopped before its end time, and what to change: a PETSc error with one message (the
+   drivers then leave no output file under its final name). Four cases: the bond-strain guard, a non-finite state,
+   a collapsed step size, and the step budget. */
 static PetscErrorCode Diagnose(Integrator in, TS ts, TSConvergedReason reason)
 {
   PetscReal          t, dt, strain, dmin, nrm;
+  PetscInt           steps, maxsteps;
   const PetscScalar *x;
+  char               desc[256];
 
   PetscFunctionBeginUser;
   PetscCall(TSGetTime(ts, &t));
   PetscCall(TSGetTimeStep(ts, &dt));
+  PetscCall(TSGetStepNumber(ts, &steps));
+  PetscCall(TSGetMaxSteps(ts, &maxsteps));
+  PetscCall(IntegratorGetDescription(in, desc, sizeof(desc)));
   PetscCall(VecNorm(in->X, NORM_INFINITY, &nrm));
   PetscCall(VecGetArrayRead(in->X, &x));
   PetscCall(FilamentBondStrain(in->fil, x, &strain));
   PetscCall(FilamentMinDistance(in->fil, x, &dmin));
   PetscCall(VecRestoreArrayRead(in->X, &x));
-  if (reason == TS_DIVERGED_STEP_REJECTED || reason == TS_DIVERGED_NONLINEAR_SOLVE || PetscIsInfOrNanReal(nrm))
+  if (ts == in->ts && in->strain_stop)
     SETERRQ(PETSC_COMM_SELF, PETSC_ERR_NOT_CONVERGED,
-            "time integration failed at t = %g (step %g): %s; state %s, max bond strain %g, min bead distance %g d. The step size collapsed or the state became non-finite: the problem is too stiff or too deformed for this method/tolerance; use the default implicit scene (-integ_ts_type rosw) or tighten -integ_ts_rtol/-integ_ts_atol",
-            (double)t, (double)dt, TSConvergedReasons[reason], PetscIsInfOrNanReal(nrm) ? "NON-FINITE" : "finite", (double)strain, (double)dmin);
-  SETERRQ(PETSC_COMM_SELF, PETSC_ERR_NOT_CONVERGED, "time integration stopped at t = %g before the end time: %s (step budget -integ_ts_max_steps exhausted?); an explicit method on this stiff case needs too many steps: use the default implicit scene (-integ_ts_type rosw)", (double)t, TSConvergedReasons[reason]);
+            "time integration stopped at t = %g: max bond strain %.3g exceeds -integ_max_strain %g (min bead distance %.3g d). %s",
+            (double)in->stop_t, (double)in->stop_strain, (double)in->max_strain, (double)dmin,
+            in->stop_strain > 100 * in->max_strain ? "The strain jumped far past the limit in one step: the integration is unstable (a fixed or too large step, or an explicit method on a stiff case): use the default implicit scene (-integ_ts_type rosw) with adaptive steps"
+                                                    : "The springs are too soft for this flow and the chain no longer models an inextensible filament: raise the stretching stiffness -K, lower -mu, or raise -integ_max_strain (0: no limit)");
+  if (PetscIsInfOrNanReal(nrm))
+    SETERRQ(PETSC_COMM_SELF, PETSC_ERR_NOT_CONVERGED,
+            "time integration failed at t = %g (step %g) after %" PetscInt_FMT " steps: the state became non-finite (NaN or Inf); nothing non-finite is written. %s",
+            (double)t, (double)dt, steps,
+            in->is_explicit ? "The explicit method is unstable at this step size on this stiff problem: use the default implicit scene (-integ_ts_type rosw), or keep the step adaptive and tighten -integ_ts_rtol/-integ_ts_atol" : "Tighten -integ_ts_rtol/-integ_ts_atol or lower -integ_dt0; with -integ_ts_adapt_type none, take smaller steps");
+  if (reason == TS_DIVERGED_STEP_REJECTED || reason == TS_DIVERGED_NONLINEAR_SOLVE)
+    SETERRQ(PETSC_COMM_SELF, PETSC_ERR_NOT_CONVERGED,
+            "time integration failed at t = %g (step %g): %s; state finite, max bond strain %g, min bead distance %g d. The step size collapsed or the state became non-finite: the problem is too stiff or too deformed for this method/tolerance; use the default implicit scene (-integ_ts_type rosw) or tighten -integ_ts_rtol/-integ_ts_atol",
+            (double)t, (double)dt, TSConvergedReasons[reason], (double)strain, (double)dmin);
+  {
+    const PetscReal done = t - in->t0, mean = steps > 0 ? done / steps : 0, need = mean > 0 ? (in->t1 - in->t0) / mean : 0;
+    SETERRQ(PETSC_COMM_SELF, PETSC_ERR_NOT_CONVERGED,
+            "time integration stopped at t = %g before the end time: %s (step budget -integ_ts_max_steps exhausted?): %" PetscInt_FMT " steps (budget %" PetscInt_FMT ") of mean size %.3g covered [%g, %g] of [%g, %g], so the interval needs ~%.2g steps with %s. %s",
+            (double)t, TSConvergedReasons[reason], steps, maxsteps, (double)mean, (double)in->t0, (double)t, (double)in->t0, (double)in->t1, (double)need, desc,
+            in->is_explicit ? "An explicit method on this stiff case is held at its stability limit whatever the tolerance: use the default implicit scene (-integ_ts_type rosw), or raise -integ_ts_max_steps" : "Loosen -integ_ts_rtol/-integ_ts_atol or raise -integ_ts_max_steps");
+  }
+}
+
+/* -integ_monitor_summary: one line per integration, also when it is about to be diagnosed as failed. */
+static PetscErrorCode MonitorSummary(Integrator in, PetscInt steps)
+{
+  PetscReal          t, eb, es;
+  PetscInt           rej;
+  const PetscScalar *x;
+
+  PetscFunctionBeginUser;
+  PetscCall(TSGetTime(in->ts, &t));
+  PetscCall(TSGetStepRejections(in->ts, &rej));
+  PetscCall(VecGetArrayRead(in->X, &x));
+  PetscCall(FilamentEnergy(in->fil, x, &eb, &es));
+  PetscCall(VecRestoreArrayRead(in->X, &x));
+  PetscCall(PetscPrintf(PETSC_COMM_SELF, "  integ summary [%g, %g]: %" PetscInt_FMT " steps (%" PetscInt_FMT " rejected), dt %.3e .. %.3e, max bond strain %.3e, min bead distance %.3f d, E_bend %.6e -> %.6e, E_stretch %.3e -> %.3e\n", (double)in->t0, (double)t, steps,
+                        rej - in->rej_seen[0], steps ? (double)in->run.dtmin : 0.0, (double)in->run.dtmax, (double)in->run.strain, steps ? (double)in->run.dmin : 0.0, (double)in->run.eb0, (double)eb, (double)in->run.es0, (double)es));
+  PetscFunctionReturn(0);
 }
 
 PetscErrorCode IntegratorIntegrate(Integrator in, PetscReal t0, PetscReal t1, const PetscReal R0[], PetscReal R1[])
@@ -468,9 +551,12 @@ PetscErrorCode IntegratorIntegrate(Integrator in, PetscReal t0, PetscReal t1, co
   PetscFunctionBeginUser;
   PetscCall(IntegratorSetUp(in));
   PetscCall(LoadState(in, t0, R0));
-  in->nsteps = 0;
-  in->t0     = t0;
-  in->t1     = t1;
+  in->nsteps      = 0;
+  in->t0          = t0;
+  in->t1          = t1;
+  in->strain_stop = PETSC_FALSE;
+  in->run.dtmin = PETSC_MAX_REAL, in->run.dtmax = 0, in->run.strain = 0, in->run.dmin = PETSC_MAX_REAL;
+  if (in->monitor_summary) PetscCall(FilamentEnergy(in->fil, R0, &in->run.eb0, &in->run.es0));
   PetscCall(TSSetTime(in->ts, t0));
   PetscCall(TSSetStepNumber(in->ts, 0));
   PetscCall(TSSetMaxTime(in->ts, t1));
@@ -482,6 +568,7 @@ PetscErrorCode IntegratorIntegrate(Integrator in, PetscReal t0, PetscReal t1, co
   {
     PetscInt steps;
     PetscCall(TSGetStepNumber(in->ts, &steps));
+    if (in->monitor_summary) PetscCall(MonitorSummary(in, steps)); /* before CollectStats(): rejections of this run */
     PetscCall(CollectStats(in, in->ts, steps));
   }
   if (reason < 0 || tend < t1 - 1e-12 * PetscMax(1, PetscAbsReal(t1))) PetscCall(Diagnose(in, in->ts, reason));
