@@ -55,7 +55,7 @@ wait
 
 # classify each panel from its point file (complete, or the last checkpoint of a timed-out run)
 table=$OUT/fig2_phases.txt
-printf "%-5s %-10s %-6s %-18s %-18s %-8s %-8s %-9s %-10s %-10s %-10s %-5s %-10s %-10s %s\n" panel mu sigma paper ours status periods exit wall_s ret_p1 between cplx disp/T rot/T swimming > "$table"
+printf "%-5s %-10s %-6s %-18s %-18s %-8s %-8s %-9s %-10s %-10s %-10s %-5s %-10s %-10s %s\n" panel mu sigma paper ours status periods exit integ_s ret_p1 between cplx disp/T rot/T swimming > "$table"
 for p in $panels; do
   read -r rc wall < "$OUT/fig2-$p.rc" 2>/dev/null || { rc=none; wall=0; }
   if ! "$BIN" -options_file "$(opts $p)" -N "$N" -sweep_periods "${PER[$p]}" -sweep_dir "$OUT/fig2-$p" -sweep_assemble $EXTRA \
@@ -71,10 +71,11 @@ names, st = s(g.attrs["phase_names"]).split(","), s(g.attrs["status_names"]).spl
 v = lambda k: g[k][()].ravel()[0]
 ph = names[int(v("phase"))] + (f" (p={int(v('period'))})" if int(v("period")) > 2 else "")
 print(f"{sys.argv[2]:<5} {v('mu'):<10.4g} {v('sigma'):<6g} {sys.argv[3]:<18} {ph:<18} {st[int(v('status'))]:<8} {int(v('periods')):<8} "
-      f"{sys.argv[4]:<9} {float(sys.argv[5]):<10.0f} {v('return_error_1'):<10.3e} {v('between_error'):<10.3e} {int(v('complex_periods')):<5} "
+      f"{sys.argv[4]:<9} {v('wall_time'):<10.0f} {v('return_error_1'):<10.3e} {v('between_error'):<10.3e} {int(v('complex_periods')):<5} "
       f"{v('displacement_per_period'):<10.3e} {v('rotation_per_period'):<10.3e} {'yes' if v('swimming') else 'no'}")
 EOF
 done
-echo "exit 124 = stopped by the timeout (classified from its last checkpoint; rerun with the same OUT to continue)" >> "$table"
+echo "exit: of this run's process (124 = stopped by the timeout: classified from its last checkpoint; rerun with the same OUT to continue)" >> "$table"
+echo "integ_s: integration wall time of the point over all runs; cplx: periods whose shape changed by > -phase_shape_tol" >> "$table"
 cat "$table"
 "$PY" "$here/examples/phase_diagram.py" --panels $(for p in $panels; do echo "$OUT/fig2-$p"; done) -o "$OUT/fig2.png"
