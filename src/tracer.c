@@ -151,10 +151,87 @@ PetscErrorCode TracerDestroy(Tracer *tracer)
 
 /* ---------------------------------------------------------------- velocity */
 
+/* Four tracers at a time (AVX2 when the build targets it, plain C otherwise): every tracer sums over the beads in
+   order with the same operations in both paths (no FMA: the build has -ffp-contract=off), so they give the same
+   bits. Idle lanes of the last block repeat its last tracer. */
+#define TRACER_LANES 4
+static inline void LoadLanes(PetscInt np, PetscInt p0, const PetscReal *X, PetscReal x[], PetscReal y[], PetscReal z[])
+{
+  const PetscInt nl = np - p0 < TRACER_LANES ? np - p0 : TRACER_LANES;
+  for (PetscInt l = 0; l < TRACER_LANES; l++) {
+    const PetscInt p = p0 + (l < nl ? l : nl - 1);
+    x[l]             = X[3 * p];
+    y[l]             = X[3 * p + 1];
+    z[l]             = X[3 * p + 2];
+  }
+}
+
+static inline void StoreLanes(PetscInt np, PetscInt p0, const PetscReal ux[], const PetscReal uy[], const PetscReal uz[], PetscReal *U)
+{
+  const PetscInt nl = np - p0 < TRACER_LANES ? np - p0 : TRACER_LANES;
+  for (PetscInt l = 0; l < nl; l++) {
+    U[3 * (p0 + l)]     = ux[l];
+    U[3 * (p0 + l) + 1] = uy[l];
+    U[3 * (p0 + l) + 2] = uz[l];
+  }
+}
+
+#if defined(__AVX2__)
+  #include <immintrin.h>
+static void DisturbanceKernel(PetscInt N, PetscReal a2, const PetscReal *rx, const PetscReal *ry, const PetscReal *rz, const PetscReal *fx, const PetscReal *fy, const PetscReal *fz, PetscInt np, const PetscReal *X, PetscReal *U)
+{
+  const __m256d va2 = _mm256_set1_pd(a2), one = _mm256_set1_pd(1), three = _mm256_set1_pd(3);
+  for (PetscInt p0 = 0; p0 < np; p0 += TRACER_LANES) {
+    PetscReal x[4], y[4], z[4], ux[4], uy[4], uz[4];
+    __m256d   vx, vy, vz, sx = _mm256_setzero_pd(), sy = _mm256_setzero_pd(), sz = _mm256_setzero_pd();
+    LoadLanes(np, p0, X, x, y, z);
+    vx = _mm256_loadu_pd(x);
+    vy = _mm256_loadu_pd(y);
+    vz = _mm256_loadu_pd(z);
+    for (PetscInt i = 0; i < N; i++) {
+      const __m256d gx = _mm256_set1_pd(fx[i]), gy = _mm256_set1_pd(fy[i]), gz = _mm256_set1_pd(fz[i]);
+      const __m256d dx = _mm256_sub_pd(vx, _mm256_set1_pd(rx[i])), dy = _mm256_sub_pd(vy, _mm256_set1_pd(ry[i])), dz = _mm256_sub_pd(vz, _mm256_set1_pd(rz[i]));
+      const __m256d d2  = _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(dx, dx), _mm256_mul_pd(dy, dy)), _mm256_mul_pd(dz, dz));
+      const __m256d R2  = _mm256_max_pd(d2, va2);
+      const __m256d iR2 = _mm256_div_pd(one, R2), iR = _mm256_sqrt_pd(iR2), q = _mm256_mul_pd(va2, iR2);
+      const __m256d A   = _mm256_mul_pd(iR, _mm256_add_pd(one, _mm256_div_pd(q, three)));
+      const __m256d rf  = _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(dx, gx), _mm256_mul_pd(dy, gy)), _mm256_mul_pd(dz, gz));
+      const __m256d C   = _mm256_mul_pd(_mm256_mul_pd(_mm256_mul_pd(iR, iR2), _mm256_sub_pd(one, q)), rf);
+      sx                = _mm256_add_pd(sx, _mm256_add_pd(_mm256_mul_pd(A, gx), _mm256_mul_pd(C, dx)));
+      sy                = _mm256_add_pd(sy, _mm256_add_pd(_mm256_mul_pd(A, gy), _mm256_mul_pd(C, dy)));
+      sz                = _mm256_add_pd(sz, _mm256_add_pd(_mm256_mul_pd(A, gz), _mm256_mul_pd(C, dz)));
+    }
+    _mm256_storeu_pd(ux, sx);
+    _mm256_storeu_pd(uy, sy);
+    _mm256_storeu_pd(uz, sz);
+    StoreLanes(np, p0, ux, uy, uz, U);
+  }
+}
+#else
+static void DisturbanceKernel(PetscInt N, PetscReal a2, const PetscReal *rx, const PetscReal *ry, const PetscReal *rz, const PetscReal *fx, const PetscReal *fy, const PetscReal *fz, PetscInt np, const PetscReal *X, PetscReal *U)
+{
+  for (PetscInt p0 = 0; p0 < np; p0 += TRACER_LANES) {
+    PetscReal x[4], y[4], z[4], ux[4] = {0, 0, 0, 0}, uy[4] = {0, 0, 0, 0}, uz[4] = {0, 0, 0, 0};
+    LoadLanes(np, p0, X, x, y, z);
+    for (PetscInt i = 0; i < N; i++)
+      for (PetscInt l = 0; l < TRACER_LANES; l++) {
+        const PetscReal dx = x[l] - rx[i], dy = y[l] - ry[i], dz = z[l] - rz[i];
+        const PetscReal d2 = dx * dx + dy * dy + dz * dz, R2 = d2 > a2 ? d2 : a2;
+        const PetscReal iR2 = 1 / R2, iR = PetscSqrtReal(iR2), q = a2 * iR2;
+        const PetscReal A = iR * (1 + q / 3), C = iR * iR2 * (1 - q) * (dx * fx[i] + dy * fy[i] + dz * fz[i]);
+        ux[l] += A * fx[i] + C * dx;
+        uy[l] += A * fy[i] + C * dy;
+        uz[l] += A * fz[i] + C * dz;
+      }
+    StoreLanes(np, p0, ux, uy, uz, U);
+  }
+}
+#endif
+
 /* U[p] = sum_i G(X_p - R_i) F_i; G = (1/R)[(1 + q/3) I + (1 - q) RR/R^2], q = d^2/(4 R^2), and mu0 I inside a bead
    (R < d/2). Evaluating G at max(R, d/2) gives exactly that: at R = d/2, q = 1 and G = 8/(3d) I = mu0 I, so the
-   inner loop has no branch and vectorises over the beads (structure-of-arrays copy of R and F). Points are 3-D;
-   a planar filament lies at z = 0. */
+   inner loop has no branch (structure-of-arrays copy of R and F for the kernel). Points are 3-D; a planar filament
+   lies at z = 0. */
 PetscErrorCode TracerDisturbance(Tracer tr, const PetscReal R[], const PetscReal F[], PetscInt np, const PetscReal X[], PetscReal U[])
 {
   PetscInt         N, dim;
@@ -180,22 +257,7 @@ PetscErrorCode TracerDisturbance(Tracer tr, const PetscReal R[], const PetscReal
     fy[i] = F[i * dim + 1];
     fz[i] = dim == 3 ? F[i * dim + 2] : 0;
   }
-  for (PetscInt p = 0; p < np; p++) {
-    const PetscReal x = X[3 * p], y = X[3 * p + 1], z = X[3 * p + 2];
-    PetscReal       ux = 0, uy = 0, uz = 0;
-    for (PetscInt i = 0; i < N; i++) {
-      const PetscReal dx = x - rx[i], dy = y - ry[i], dz = z - rz[i];
-      const PetscReal R2 = PetscMax(dx * dx + dy * dy + dz * dz, a2);
-      const PetscReal iR2 = 1 / R2, iR = PetscSqrtReal(iR2), q = a2 * iR2;
-      const PetscReal A = iR * (1 + q / 3), C = iR * iR2 * (1 - q) * (dx * fx[i] + dy * fy[i] + dz * fz[i]);
-      ux += A * fx[i] + C * dx;
-      uy += A * fy[i] + C * dy;
-      uz += A * fz[i] + C * dz;
-    }
-    U[3 * p]     = ux;
-    U[3 * p + 1] = uy;
-    U[3 * p + 2] = uz;
-  }
+  DisturbanceKernel(N, a2, rx, ry, rz, fx, fy, fz, np, X, U);
   PetscFunctionReturn(0);
 }
 

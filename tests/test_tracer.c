@@ -61,12 +61,12 @@ static void DirectSum(PetscInt N, PetscInt dim, PetscReal d, const PetscReal R[]
    (0.3 d from a centre) and just outside (0.6 d, 1.5 d); (2) continuity at R = d/2: |U(+) - U(-)| <= 1e-6 |U|. */
 static PetscErrorCode TestVelocity(PetscInt dim)
 {
-  const PetscInt  N = 16, np = 40;
+  const PetscInt  N = 16, np = 43; /* not a multiple of the kernel's 4 lanes */
   const PetscReal t = 0.7, tol = 1e-13;
   Filament        f;
   Tracer          tr;
   PetscRandom     rnd;
-  PetscReal      *R, *F, X[3 * 40], U[3 * 40], a, d, err = 0, umax = 0, sigma;
+  PetscReal      *R, *F, X[3 * 43], U[3 * 43], a, d, err = 0, umax = 0, sigma;
 
   PetscFunctionBeginUser;
   PetscCall(MakeFilament(N, dim, 1e3, &f));
@@ -83,11 +83,11 @@ static PetscErrorCode TestVelocity(PetscInt dim)
   for (PetscInt p = 0; p < np; p++) {
     PetscReal v[3];
     for (PetscInt c = 0; c < 3; c++) PetscCall(PetscRandomGetValueReal(rnd, &v[c]));
-    if (p < 30) {
+    if (p < 33) {
       for (PetscInt c = 0; c < 3; c++) X[3 * p + c] = v[c] * (c == 2 ? 0.3 : 1);
-    } else { /* near bead p - 25 */
+    } else { /* near bead p - 28 */
       const PetscReal fr[] = {0.3, 0.6, 1.5}, nv = PetscSqrtReal(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
-      for (PetscInt c = 0; c < 3; c++) X[3 * p + c] = (c < dim ? R[(p - 25) * dim + c] : 0) + fr[p % 3] * d * v[c] / nv;
+      for (PetscInt c = 0; c < 3; c++) X[3 * p + c] = (c < dim ? R[(p - 28) * dim + c] : 0) + fr[p % 3] * d * v[c] / nv;
     }
   }
   PetscCall(TracerVelocity(tr, t, R, np, X, U));
