@@ -18,6 +18,33 @@ static const char help[] = "orbitsweep: dynamical phases of the filament over a 
 
 #define SWEEP_MAX 4096
 
+/* What decides a point's trajectory, from the Filament's getters; the start perturbation has no public getter yet, so
+   that one field is read through the private header (the only use of it here). */
+typedef struct {
+  PetscInt             N, dim, perturb_mode;
+  PetscReal            mu, sigma, K, d_over_a, angle_degrees, perturb;
+  FilamentFlow         flow;
+  FilamentHydro        hydro;
+  FilamentMobilityType mobtype;
+} Model;
+
+static PetscErrorCode ModelGet(Filament fil, Model *m)
+{
+  PetscReal angle;
+
+  PetscFunctionBeginUser;
+  PetscCall(FilamentGetBeads(fil, &m->N, &m->dim));
+  PetscCall(FilamentGetParameters(fil, &m->mu, &m->sigma, &m->K, &m->d_over_a));
+  PetscCall(FilamentGetInitAngle(fil, &angle));
+  PetscCall(FilamentGetFlow(fil, &m->flow));
+  PetscCall(FilamentGetHydro(fil, &m->hydro));
+  PetscCall(FilamentGetMobilityType(fil, &m->mobtype));
+  m->angle_degrees = angle * 180 / PETSC_PI;
+  m->perturb       = fil->init_perturb;
+  m->perturb_mode  = fil->init_perturb_mode;
+  PetscFunctionReturn(0);
+}
+
 typedef struct {
   PetscInt       npts, nmu, nsigma; /* nmu = nsigma = 0 for a point list */
   PetscReal     *mu, *sigma;
@@ -124,29 +151,31 @@ static PetscErrorCode CheckSignature(PetscViewer v, const char *path, const Swee
   PetscReal   want[6], got;
   PetscInt    N, dim, iv;
   char        s[256];
+  Model       md;
 
   PetscFunctionBeginUser;
-  want[0] = fil->mu;
-  want[1] = fil->sigma;
-  want[2] = fil->K;
-  want[3] = fil->d_over_a;
-  want[4] = fil->init_angle * 180 / PETSC_PI;
-  want[5] = fil->init_perturb;
+  PetscCall(ModelGet(fil, &md));
+  want[0] = md.mu;
+  want[1] = md.sigma;
+  want[2] = md.K;
+  want[3] = md.d_over_a;
+  want[4] = md.angle_degrees;
+  want[5] = md.perturb;
   PetscCall(ReadAttr(v, path, "N", PETSC_INT, &N));
   PetscCall(ReadAttr(v, path, "dim", PETSC_INT, &dim));
-  PetscCheck(N == fil->N && dim == fil->dim, PETSC_COMM_SELF, PETSC_ERR_ARG_INCOMP, "%s was computed with N = %" PetscInt_FMT ", dim = %" PetscInt_FMT "; this run has -N %" PetscInt_FMT " -dim %" PetscInt_FMT ": use another -sweep_dir or the same model options", path, N, dim, fil->N, fil->dim);
+  PetscCheck(N == md.N && dim == md.dim, PETSC_COMM_SELF, PETSC_ERR_ARG_INCOMP, "%s was computed with N = %" PetscInt_FMT ", dim = %" PetscInt_FMT "; this run has -N %" PetscInt_FMT " -dim %" PetscInt_FMT ": use another -sweep_dir or the same model options", path, N, dim, md.N, md.dim);
   for (PetscInt k = 0; k < 6; k++) {
     PetscCall(ReadAttr(v, path, rn[k], PETSC_REAL, &got));
     PetscCheck(got == want[k], PETSC_COMM_SELF, PETSC_ERR_ARG_INCOMP, "%s was computed with %s = %.17g; this run has %.17g: use another -sweep_dir or the same model options", path, rn[k], (double)got, (double)want[k]);
   }
   PetscCall(ReadAttr(v, path, "init_perturb_mode", PETSC_INT, &iv));
-  PetscCheck(iv == fil->init_perturb_mode, PETSC_COMM_SELF, PETSC_ERR_ARG_INCOMP, "%s was computed with init_perturb_mode = %" PetscInt_FMT "; this run has %" PetscInt_FMT ": use another -sweep_dir or the same model options", path, iv, fil->init_perturb_mode);
+  PetscCheck(iv == md.perturb_mode, PETSC_COMM_SELF, PETSC_ERR_ARG_INCOMP, "%s was computed with init_perturb_mode = %" PetscInt_FMT "; this run has %" PetscInt_FMT ": use another -sweep_dir or the same model options", path, iv, md.perturb_mode);
   PetscCall(ReadAttr(v, path, "strobe", PETSC_INT, &iv));
   PetscCheck(iv == sw->strobe, PETSC_COMM_SELF, PETSC_ERR_ARG_INCOMP, "%s was computed with -sweep_strobe %" PetscInt_FMT "; this run has %" PetscInt_FMT ": use another -sweep_dir or the same -sweep_strobe", path, iv, sw->strobe);
   PetscCall(ReadAttrString(v, path, "flow", s, sizeof(s)));
-  PetscCheck(!strcmp(s, FilamentFlows[fil->flow]), PETSC_COMM_SELF, PETSC_ERR_ARG_INCOMP, "%s was computed with -flow %s; this run has -flow %s", path, s, FilamentFlows[fil->flow]);
+  PetscCheck(!strcmp(s, FilamentFlows[md.flow]), PETSC_COMM_SELF, PETSC_ERR_ARG_INCOMP, "%s was computed with -flow %s; this run has -flow %s", path, s, FilamentFlows[md.flow]);
   PetscCall(ReadAttrString(v, path, "hydro", s, sizeof(s)));
-  PetscCheck(!strcmp(s, FilamentHydros[fil->hydro]), PETSC_COMM_SELF, PETSC_ERR_ARG_INCOMP, "%s was computed with -hydro %s; this run has -hydro %s", path, s, FilamentHydros[fil->hydro]);
+  PetscCheck(!strcmp(s, FilamentHydros[md.hydro]), PETSC_COMM_SELF, PETSC_ERR_ARG_INCOMP, "%s was computed with -hydro %s; this run has -hydro %s", path, s, FilamentHydros[md.hydro]);
   PetscCall(ReadAttrString(v, path, "integrator", s, sizeof(s)));
   PetscCheck(!strcmp(s, sw->integ), PETSC_COMM_SELF, PETSC_ERR_ARG_INCOMP, "%s was computed with integrator '%s'; this run has '%s': use another -sweep_dir or the same -integ_ options", path, s, sw->integ);
   PetscFunctionReturn(0);
@@ -156,11 +185,12 @@ static PetscErrorCode CheckSignature(PetscViewer v, const char *path, const Swee
 static PetscErrorCode PointRead(const char *path, const Sweep *sw, Filament fil, PetscInt cap, PointData *d)
 {
   PetscViewer v;
-  PetscInt    done, rows, cols, N = fil->N, dim = fil->dim, m = sw->strobe;
+  PetscInt    done, rows, cols, N, dim, m = sw->strobe;
   PetscReal  *buf;
   const char *tab[] = {"time", "curvature", "centroid", "angle", "positions"};
 
   PetscFunctionBeginUser;
+  PetscCall(FilamentGetBeads(fil, &N, &dim));
   PetscCall(PetscViewerHDF5Open(PETSC_COMM_SELF, path, FILE_MODE_READ, &v));
   PetscCall(CheckSignature(v, path, sw, fil));
   PetscCall(ReadAttr(v, path, "periods", PETSC_INT, &done));
@@ -202,8 +232,10 @@ static PetscErrorCode PointWrite(const char *path, const Sweep *sw, Filament fil
 {
   IOFile         f;
   const PetscInt m = sw->strobe, ns = d->done * m + 1;
+  Model          md;
 
   PetscFunctionBeginUser;
+  PetscCall(ModelGet(fil, &md));
   PetscCall(IOFileCreate(path, PETSC_TRUE, &f));
   PetscCall(IOWriteTable(f, "/point", "time", ns, 1, 1, d->time));
   PetscCall(IOWriteTable(f, "/point", "curvature", ns, d->nc, 1, d->kappa));
@@ -211,9 +243,9 @@ static PetscErrorCode PointWrite(const char *path, const Sweep *sw, Filament fil
   PetscCall(IOWriteTable(f, "/point", "angle", ns, 1, 1, d->ang));
   PetscCall(IOWriteTable(f, "/point", "positions", d->done + 1, d->N, d->dim, d->pos));
   PetscCall(IOWriteFilament(f, "/point", fil));
-  PetscCall(IOWriteAttributeReal(f, "/point", "init_perturb", fil->init_perturb));
-  PetscCall(IOWriteAttributeInt(f, "/point", "init_perturb_mode", fil->init_perturb_mode));
-  PetscCall(IOWriteAttributeString(f, "/point", "mobility_type", FilamentMobilityTypes[fil->mobtype]));
+  PetscCall(IOWriteAttributeReal(f, "/point", "init_perturb", md.perturb));
+  PetscCall(IOWriteAttributeInt(f, "/point", "init_perturb_mode", md.perturb_mode));
+  PetscCall(IOWriteAttributeString(f, "/point", "mobility_type", FilamentMobilityTypes[md.mobtype]));
   PetscCall(IOWriteAttributeString(f, "/point", "integrator", sw->integ));
   PetscCall(IOWriteAttributeInt(f, "/point", "strobe", m));
   PetscCall(IOWriteAttributeInt(f, "/point", "periods", d->done));
@@ -254,7 +286,7 @@ static PetscErrorCode PointFilament(const Sweep *sw, PetscInt i, Filament *fil)
    orbitevolve, so a continued run equals an uninterrupted one bitwise. Checkpoints at period ends. */
 static PetscErrorCode PointIntegrate(const Sweep *sw, PetscInt i, const char *path, Filament fil, Integrator in, PointData *d)
 {
-  const PetscInt  m = sw->strobe, n = fil->N * fil->dim;
+  const PetscInt  m = sw->strobe, n = d->N * d->dim;
   const PetscInt  kstart = d->done, steps0 = d->steps, rhs0 = d->rhs;
   PetscReal       T, *R0, *R1;
   PetscLogDouble  ts, tlast, tnow, wall0 = d->wall;
@@ -321,7 +353,9 @@ static PetscErrorCode PointRun(const Sweep *sw, PetscInt i)
     } else if (!sw->quiet) PetscCall(PetscFPrintf(PETSC_COMM_SELF, PETSC_STDOUT, "orbitsweep[%d]: point %" PetscInt_FMT " (mu %g, sigma %g): continuing from period %" PetscInt_FMT " of %s\n", sw->rank, i, (double)sw->mu[i], (double)sw->sigma[i], d.done, path));
   }
   if (!exists) {
-    PetscCall(PointDataAlloc(&d, fil->N, fil->dim, sw->periods, m));
+    PetscInt N, dim;
+    PetscCall(FilamentGetBeads(fil, &N, &dim));
+    PetscCall(PointDataAlloc(&d, N, dim, sw->periods, m));
     PetscCall(FilamentInitialState(fil, d.pos));
     PetscCall(Observe(fil, &d, 0, 0.0, d.pos));
     d.done = 0;
@@ -349,8 +383,9 @@ static PetscErrorCode PointRun(const Sweep *sw, PetscInt i)
   PetscFunctionReturn(0);
 }
 
-/* Rank 0: reads every point file, classifies it with this run's -phase_ options, writes the summary and a table. */
-static PetscErrorCode Assemble(const Sweep *sw)
+/* Rank 0: reads every point file, classifies it with this run's -phase_ options, writes the summary and a table;
+   *nbad counts the failed and missing points. */
+static PetscErrorCode Assemble(const Sweep *sw, PetscInt *nbad)
 {
   enum { C_MU, C_SIGMA, C_PHASE, C_PERIOD, C_STATUS, C_PERIODS, C_AMP, C_AMPMAX, C_RET1, C_RET2, C_BETWEEN, C_MIRROR, C_CPLX, C_DISP, C_ROT, C_SWIM, C_WALL, C_NCOL };
   const char *names[C_NCOL] = {"mu", "sigma", "phase", "period", "status", "periods", "amplitude", "amplitude_max", "return_error_1", "return_error_2", "between_error", "mirror_error", "complex_periods", "displacement_per_period", "rotation_per_period", "swimming", "wall_time"};
@@ -360,6 +395,7 @@ static PetscErrorCode Assemble(const Sweep *sw)
   const char *stname[] = {"complete", "partial", "failed", "missing"};
   char        path[PETSC_MAX_PATH_LEN], pnames[256] = "";
   PetscInt    count[PHASE_FAILED + 2];
+  Model       md;
 
   PetscFunctionBeginUser;
   PetscCall(PetscArrayzero(count, PHASE_FAILED + 2));
@@ -416,9 +452,10 @@ static PetscErrorCode Assemble(const Sweep *sw)
   PetscCall(IOFileCreate(sw->summary, PETSC_TRUE, &f));
   for (PetscInt c = 0; c < C_NCOL; c++) PetscCall(IOWriteTable(f, "/sweep", names[c], sw->npts, 1, 1, col[c]));
   PetscCall(PointFilament(sw, 0, &fil));
+  PetscCall(ModelGet(fil, &md));
   PetscCall(IOWriteFilament(f, "/sweep", fil));
-  PetscCall(IOWriteAttributeReal(f, "/sweep", "init_perturb", fil->init_perturb));
-  PetscCall(IOWriteAttributeInt(f, "/sweep", "init_perturb_mode", fil->init_perturb_mode));
+  PetscCall(IOWriteAttributeReal(f, "/sweep", "init_perturb", md.perturb));
+  PetscCall(IOWriteAttributeInt(f, "/sweep", "init_perturb_mode", md.perturb_mode));
   PetscCall(FilamentDestroy(&fil));
   PetscCall(IOWriteAttributeString(f, "/sweep", "note", "mu and sigma attributes are those of point 0; per-point values are the mu and sigma tables"));
   PetscCall(IOWriteAttributeString(f, "/sweep", "phase_names", pnames));
@@ -440,6 +477,8 @@ static PetscErrorCode Assemble(const Sweep *sw)
     PetscCall(PetscPrintf(PETSC_COMM_SELF, "\nWrote %s (%" PetscInt_FMT " points)\n", sw->summary, sw->npts));
   }
   for (PetscInt c = 0; c < C_NCOL; c++) PetscCall(PetscFree(col[c]));
+  *nbad = count[PHASE_FAILED] + count[PHASE_FAILED + 1];
+  if (*nbad && !sw->quiet) PetscCall(PetscPrintf(PETSC_COMM_SELF, "%" PetscInt_FMT " points failed or missing (exit code 3); rerun with -sweep_retry_failed to run failed ones again\n", *nbad));
   PetscFunctionReturn(0);
 }
 
@@ -535,6 +574,7 @@ int main(int argc, char **argv)
   PetscReal *mus = NULL, *sigmas = NULL, pts[2 * SWEEP_MAX];
   PetscInt   npt = 2 * SWEEP_MAX;
   PetscBool  ptset, has, helpflag, devsel = PETSC_FALSE;
+  PetscInt   nbad = 0;
 
   PetscFunctionBeginUser;
   PetscCall(PetscInitialize(&argc, &argv, NULL, help));
@@ -624,12 +664,12 @@ int main(int argc, char **argv)
     if (!sw.assemble)
       for (PetscInt i = sw.rank; i < sw.npts; i += sw.size) PetscCall(PointRun(&sw, i));
     PetscCallMPI(MPI_Barrier(PETSC_COMM_WORLD));
-    if (!sw.rank) PetscCall(Assemble(&sw));
+    if (!sw.rank) PetscCall(Assemble(&sw, &nbad));
     PetscCall(PetscFree2(sw.mu, sw.sigma));
   }
   PetscCall(PetscFree(mus));
   PetscCall(PetscFree(sigmas));
   PetscCall(PhaseDestroy(&sw.phase));
   PetscCall(PetscFinalize());
-  return 0;
+  return nbad ? 3 : 0;
 }

@@ -8,6 +8,8 @@
 #           reclassifies with other thresholds without integrating
 #   interrupt a run killed (SIGKILL) after 1.5 s, checkpointing every period, then rerun: it continues from its last
 #           checkpoint (status partial) and the result equals an uninterrupted run bitwise
+#   failed  a point whose integration fails (-integ_ts_max_steps 10) is recorded (status failed, the integrator's
+#           message), the run exits 3 and goes on with the other points; a rerun skips it; -sweep_retry_failed runs it
 # Every mode works in its own fresh folder sweep_<mode>.d. Exit 77 (skipped) without h5py or mpiexec.
 set -u
 PY=/usr/bin/python3
@@ -126,6 +128,30 @@ for at in ("status", "periods", "steps", "phase"):
     bad += not eq
 sys.exit(1 if bad else 0)
 EOF2
+  ;;
+failed)
+  TWO=(-N 12 -sweep_points 1e5,1,2e5,1 -sweep_periods 3 -sweep_strobe 1 -sweep_dir d)
+  $RUN "$BIN" "${TWO[@]}" -integ_ts_max_steps 10 > a.log 2>&1
+  rc=$?
+  cat a.log
+  [ $rc = 3 ] || die "exit code $rc with failed points, expected 3"
+  [ "$(grep -c 'FAILED after 0 periods: time integration stopped at t = ' a.log)" = 2 ] || die "the failure messages are missing"
+  grep -q "Phases: failed 2$" a.log || die "summary does not count 2 failed points"
+  "$PY" -c "
+import h5py, sys
+a = h5py.File('d/mu100000_sigma1.h5')['point'].attrs
+st, msg = a['status'], a['message']
+st = st.decode() if isinstance(st, bytes) else st
+msg = msg.decode() if isinstance(msg, bytes) else msg
+print('  point file: status', st, '| message:', msg[:80])
+sys.exit(0 if st == 'failed' and 'integ_ts_max_steps' in msg else 1)" || die "point file does not record the failure"
+  $RUN "$BIN" "${TWO[@]}" > b.log 2>&1
+  rc=$?
+  cat b.log
+  [ $rc = 3 ] && [ "$(grep -c 'failed with 0 periods in .*, skipped$' b.log)" = 2 ] || die "rerun did not skip the failed points (exit $rc)"
+  $RUN "$BIN" "${TWO[@]}" -sweep_retry_failed > c.log 2>&1 || { cat c.log; die "-sweep_retry_failed run failed"; }
+  cat c.log
+  grep -q "Phases: straight 2$" c.log || die "-sweep_retry_failed did not complete both points"
   ;;
 *) echo "sweep_check: unknown mode $mode"; exit 2 ;;
 esac
