@@ -32,7 +32,7 @@ typedef struct {
   PetscInt  complex_periods; /* periods whose normalised shape changed by more than shape_tol (whole run) */
   PetscInt  complex_window;  /* of those, in the window */
   PetscReal displacement;    /* centroid displacement per period, |c(n) - c(n - q)|/q, q a multiple of the period */
-  PetscReal rotation;        /* rotation of bond 0 per period over the same q periods, radians, wrapped to (-pi, pi] */
+  PetscReal rotation;        /* rotation of bond 0 per period over the same q periods, radians (angle[] unwrapped) */
   PetscBool swimming;        /* displacement or |rotation| above swim_tol (never for straight or unsettled) */
 } PhaseResult;
 
@@ -48,7 +48,8 @@ PETSC_EXTERN PetscErrorCode PhaseSetMaxPeriod(Phase, PetscInt p);
 PETSC_EXTERN PetscErrorCode PhaseSetWindow(Phase, PetscInt periods); /* 0: automatic, max(4, periods/4) */
 
 /* periods n >= 2 (max_period is clipped to n - 1) and strobe m >= 1 snapshots per period: kappa is (n m + 1) x ncurv (snapshot 0 the start, phase 0
-   at every m-th), centroid (n m + 1) x 3 and angle (n m + 1) may both be NULL (then no swimming report). */
+   at every m-th), centroid (n m + 1) x 3 and angle (n m + 1, the direction of bond 0, continuous: unwrapped) may both
+   be NULL (then no swimming report). */
 PETSC_EXTERN PetscErrorCode PhaseClassify(Phase, PetscInt n, PetscInt m, PetscInt ncurv, const PetscReal kappa[], const PetscReal centroid[], const PetscReal angle[], PhaseResult *);
 PETSC_EXTERN PetscErrorCode PhaseResultView(const PhaseResult *, PetscViewer);
 PETSC_EXTERN PetscErrorCode PhaseWriteAttributes(Phase, IOFile, const char *group);       /* the thresholds */

@@ -502,11 +502,12 @@ static PetscErrorCode ParseRange(const char *opt, const PetscReal v[3], PetscInt
 static PetscErrorCode ParseAxis(PetscOptionItems *PetscOptionsObject, const char *name, PetscBool logspace, PetscInt *n, PetscReal **x)
 {
   char      opt[64], ropt[64], desc[128];
-  PetscReal vals[SWEEP_MAX], r[3];
+  PetscReal vals[SWEEP_MAX], r[3] = {0, 0, 0};
   PetscInt  nv = SWEEP_MAX, nr = 3;
   PetscBool set, rset;
 
   PetscFunctionBeginUser;
+  PetscCall(PetscArrayzero(vals, SWEEP_MAX)); /* -help prints the first value as the default */
   PetscCall(PetscSNPrintf(opt, sizeof(opt), "-sweep_%s", name));
   PetscCall(PetscSNPrintf(ropt, sizeof(ropt), "-sweep_%s_range", name));
   PetscCall(PetscSNPrintf(desc, sizeof(desc), "Values of %s (comma-separated, each > 0)", name));
@@ -579,6 +580,7 @@ int main(int argc, char **argv)
   PetscFunctionBeginUser;
   PetscCall(PetscInitialize(&argc, &argv, NULL, help));
   PetscCall(PetscMemzero(&sw, sizeof(sw)));
+  PetscCall(PetscArrayzero(pts, 2 * SWEEP_MAX));
   PetscCallMPI(MPI_Comm_rank(PETSC_COMM_WORLD, &sw.rank));
   PetscCallMPI(MPI_Comm_size(PETSC_COMM_WORLD, &sw.size));
   sw.periods  = 20;

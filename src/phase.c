@@ -66,7 +66,7 @@ PetscErrorCode PhaseSetFromOptions(Phase ph)
   PetscCall(PetscOptionsReal("-shape_tol", "A period is complex if the normalised shape kappa/|kappa| moved by more than this from each of the last max_period ones (either sign), in (0, 2)", "PhaseSetTolerances", ph->shape_tol, &ph->shape_tol, NULL));
   PetscCall(PetscOptionsReal("-swim_tol", "Swimming if the centroid moves more than this (units of L) or bond 0 turns more than this (radians) per period", "PhaseSetTolerances", ph->swim_tol, &ph->swim_tol, NULL));
   /* 10 periods: a buckling transient (growth and saturation of one mode) changes the shape for a few periods only */
-  PetscCall(PetscOptionsInt("-transient", "Complex transient if at least this many periods were complex before the state repeats", "PhaseSetTransient", ph->transient, &ph->transient, NULL));
+  PetscCall(PetscOptionsInt("-transient", "Complex transient: a period-1 state after at least this many complex periods (also: complex if nothing repeats after as many)", "PhaseSetTransient", ph->transient, &ph->transient, NULL));
   /* 4: the paper finds period-2 and period-4 orbits (Sec. III C); a period-3 cycle appears at N = 32, mu = 4.2e5 */
   PetscCall(PetscOptionsInt("-max_period", "Largest period looked for (1..8); periods > 2 are reported as multi_period", "PhaseSetMaxPeriod", ph->max_period, &ph->max_period, NULL));
   PetscCall(PetscOptionsInt("-window", "Late window, periods (0: max(4, periods/4))", "PhaseSetWindow", ph->window, &ph->window, NULL));
@@ -138,13 +138,6 @@ static PetscReal DiffNorm(PetscInt nc, const PetscReal x[], PetscReal sgn, const
   PetscReal s = 0;
   for (PetscInt i = 0; i < nc; i++) s += (x[i] - sgn * y[i]) * (x[i] - sgn * y[i]);
   return PetscSqrtReal(s / (nc + 1));
-}
-
-static PetscReal WrapAngle(PetscReal x)
-{
-  while (x > PETSC_PI) x -= 2 * PETSC_PI;
-  while (x <= -PETSC_PI) x += 2 * PETSC_PI;
-  return x;
 }
 
 PetscErrorCode PhaseClassify(Phase ph, PetscInt n, PetscInt m, PetscInt nc, const PetscReal kappa[], const PetscReal cen[], const PetscReal ang[], PhaseResult *r)
@@ -222,7 +215,7 @@ PetscErrorCode PhaseClassify(Phase ph, PetscInt n, PetscInt m, PetscInt nc, cons
     PetscReal d2 = 0;
     for (PetscInt c = 0; c < 3; c++) d2 += PetscSqr(cen[n * m * 3 + c] - cen[(n - q) * m * 3 + c]);
     r->displacement = PetscSqrtReal(d2) / q;
-    r->rotation     = WrapAngle(ang[n * m] - ang[(n - q) * m]) / q;
+    r->rotation     = (ang[n * m] - ang[(n - q) * m]) / q; /* angle is continuous (unwrapped) along the run */
     r->swimming     = (PetscBool)(r->phase != PHASE_STRAIGHT && r->phase != PHASE_UNSETTLED && (r->displacement > ph->swim_tol || PetscAbsReal(r->rotation) > ph->swim_tol));
   }
   PetscCall(PetscFree(nrm));

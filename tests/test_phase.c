@@ -285,7 +285,8 @@ int main(int argc, char **argv)
   EXPECT(r, PHASE_COMPLEX, "3-cycle, max_period 2");
   PetscCall(PhaseSetMaxPeriod(ph, 4));
 
-  /* swimming: periodic shape, centroid moving 1e-3 L per period along x, bond 0 turning 0.01 rad per period */
+  /* swimming: periodic shape, centroid moving 1e-3 L per period along x, bond 0 turning 0.01 rad per period; then a
+     2-cycle turning by pi every two periods (the paper's rotated two-period state): pi/2 per period, not wrapped */
   PetscCall(FillPeriodic(&s, 5, 0, 0));
   for (PetscInt j = 0; j <= 48; j++) {
     s.cen[3 * j] = 1e-3 * j / 2.0;
@@ -293,6 +294,14 @@ int main(int argc, char **argv)
   }
   PetscCall(Classify(ph, &s, &r));
   CHECK(r.swimming && PetscAbsReal(r.displacement - 1e-3) < 1e-14 && PetscAbsReal(r.rotation - 0.01) < 1e-13, "swimming: flag %d, displacement %.15g (1e-3), rotation %.15g (0.01)\n", (int)r.swimming, (double)r.displacement, (double)r.rotation);
+  for (PetscInt j = 0; j <= 48; j++) {
+    s.cen[3 * j] = 0;
+    s.ang[j]     = PETSC_PI / 2 * j / 2.0;
+    for (PetscInt i = 0; i < NC; i++) s.k[j * NC + i] = ((j / 2) % 2 ? -1 : 1) * (PetscReal)(i % 7);
+  }
+  PetscCall(Classify(ph, &s, &r));
+  EXPECT(r, PHASE_TWO_PERIOD, "rotating mirror 2-cycle");
+  CHECK(r.swimming && PetscAbsReal(r.rotation - PETSC_PI / 2) < 1e-12, "rotating 2-cycle: flag %d, rotation %.15g per period (pi/2)\n", (int)r.swimming, (double)r.rotation);
   for (PetscInt j = 0; j <= 48; j++) {
     s.cen[3 * j] = 0.3 + 1e-9 * ((j * 7) % 5);
     s.ang[j]     = 1.0;
