@@ -636,6 +636,13 @@ int main(int argc, char **argv)
           sw.sigma[is * sw.nmu + im] = sigmas[is];
         }
     }
+    for (PetscInt i = 0; i < sw.npts; i++) /* one file per point: two points with one name would share it */
+      for (PetscInt k = 0; k < i; k++) {
+        char a[PETSC_MAX_PATH_LEN], b[PETSC_MAX_PATH_LEN];
+        PetscCall(PointPath(&sw, i, a, sizeof(a)));
+        PetscCall(PointPath(&sw, k, b, sizeof(b)));
+        PetscCheck(strcmp(a, b), PETSC_COMM_WORLD, PETSC_ERR_ARG_WRONG, "points %" PetscInt_FMT " and %" PetscInt_FMT " (mu %.10g, sigma %.10g) are the same point (to 10 digits): give each point once", k, i, (double)sw.mu[i], (double)sw.sigma[i]);
+      }
     if (!sw.summary[0]) PetscCall(PetscSNPrintf(sw.summary, sizeof(sw.summary), "%s/summary.h5", sw.dir));
   }
   if (devsel) PetscCall(SelectDevice());

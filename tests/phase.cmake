@@ -42,6 +42,8 @@ set(OF_SWERR
   "straight_tol|-phase_straight_tol 0.: must be a finite number > 0|-phase_straight_tol|0|-sweep_points|1e5,1|-sweep_dir|e.d"
   "max_period|-phase_max_period 9: must be in [1, 8]|-phase_max_period|9|-sweep_points|1e5,1|-sweep_dir|e.d"
   "transient|-phase_transient 0: must be >= 1|-phase_transient|0|-sweep_points|1e5,1|-sweep_dir|e.d"
+  "duplicate|points 0 and 2 (mu 100000, sigma 1) are the same point (to 10 digits): give each point once|-sweep_points|1e5,1,2e5,1,1e5,1|-sweep_dir|e.d"
+  "duplicate_grid|points 0 and 1 (mu 100000, sigma 1) are the same point (to 10 digits): give each point once|-sweep_mu|1e5,1e5|-sweep_sigma|1|-sweep_dir|e.d"
   "model_N|-N 2: the number of beads must be in [3, 100000]|-N|2|-sweep_points|1e5,1|-sweep_dir|e.d")
 foreach(e ${OF_SWERR})
   string(REPLACE "|" ";" parts "${e}")
