@@ -19,6 +19,8 @@ phase_test(sweep_mpi COMMAND ${OF_SWCHECK} mpi ${OF_RUN} ${OF_SWEEP})
 phase_test(sweep_resume COMMAND ${OF_SWCHECK} resume ${OF_RUN} ${OF_SWEEP})
 # killed mid-run (checkpoint every period), rerun: continues from the checkpoint, equals an uninterrupted run bitwise
 phase_test(sweep_interrupt COMMAND ${OF_SWCHECK} interrupt ${OF_RUN} ${OF_SWEEP})
+# a sweep point is the orbitevolve run with the same options, bitwise
+phase_test(sweep_evolve COMMAND env EVOLVE=${OF_BIN}/orbitevolve ${OF_SWCHECK} evolve ${OF_RUN} ${OF_SWEEP})
 # a failed integration is recorded per point (exit 3), skipped on rerun, run again with -sweep_retry_failed
 phase_test(sweep_failed COMMAND ${OF_SWCHECK} failed ${OF_RUN} ${OF_SWEEP})
 

@@ -10,6 +10,8 @@
 #           checkpoint (status partial) and the result equals an uninterrupted run bitwise
 #   failed  a point whose integration fails (-integ_ts_max_steps 10) is recorded (status failed, the integrator's
 #           message), the run exits 3 and goes on with the other points; a rerun skips it; -sweep_retry_failed runs it
+#   evolve  a sweep point equals orbitevolve with the same model options, -periods and -strobe, bitwise (curvature at
+#           every snapshot, positions at the period ends): the driver runs the same library calls (needs EVOLVE=path)
 # Every mode works in its own fresh folder sweep_<mode>.d. Exit 77 (skipped) without h5py or mpiexec.
 set -u
 PY=/usr/bin/python3
@@ -152,6 +154,22 @@ sys.exit(0 if st == 'failed' and 'integ_ts_max_steps' in msg else 1)" || die "po
   $RUN "$BIN" "${TWO[@]}" -sweep_retry_failed > c.log 2>&1 || { cat c.log; die "-sweep_retry_failed run failed"; }
   cat c.log
   grep -q "Phases: straight 2$" c.log || die "-sweep_retry_failed did not complete both points"
+  ;;
+evolve)
+  EVOLVE=${EVOLVE:?set EVOLVE to the orbitevolve program}
+  $RUN "$EVOLVE" -N 24 -mu 4e5 -sigma 0.75 -periods 6 -strobe 2 -quiet -o e.h5 > e.log 2>&1 || { cat e.log; die "orbitevolve failed"; }
+  $RUN "$BIN" -N 24 -sweep_points 4e5,0.75 -sweep_periods 6 -sweep_strobe 2 -sweep_dir d > s.log 2>&1 || { cat s.log; die "orbitsweep failed"; }
+  "$PY" - << 'EOF2' || fail=1
+import h5py, numpy as np, sys
+e, p = h5py.File("e.h5")["trajectory"], h5py.File("d/mu400000_sigma0.75.h5")["point"]
+bad = 0
+for name, x, y in (("time", e["time"][()], p["time"][()]), ("curvature", e["curvature"][()], p["curvature"][()]),
+                   ("positions at period ends", e["positions"][()][::2], p["positions"][()])):
+    eq = x.shape == y.shape and np.array_equal(x, y)
+    print(("  ok   " if eq else "  FAIL ") + f"{name} {x.shape}: orbitsweep == orbitevolve bitwise")
+    bad += not eq
+sys.exit(1 if bad else 0)
+EOF2
   ;;
 *) echo "sweep_check: unknown mode $mode"; exit 2 ;;
 esac
