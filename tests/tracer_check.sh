@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # tracer_check.sh MODE RUN BIN [OPTS]: orbitevolve runs with tracers whose files are then checked with h5py.
 #   schema  /tracers datasets, shapes and attributes; the release row lies on the requested circles about the
-#           filament's centre of mass; times match the trajectory; probe samples on j T/64; the probe velocity at the
+#           filament's centre of mass; times match the trajectory; probe samples on j T/rate; the probe velocity at the
 #           snapshot times equals an independent NumPy evaluation (complex-step forces + the paper's G), rel 1e-9
 #   passive the same run without tracer options has no /tracers group, and its /trajectory equals the run with
 #           tracers bitwise (tracers are passive and add nothing to the filament's integration)
@@ -64,7 +64,7 @@ def velocity(X, t, R, F, d, sigma, flow):   # paper eq. (Ueuler) with 8 pi eta =
 def s(x):
     return x.decode() if isinstance(x, bytes) else str(x)
 
-def check_tracers(path, circles, per, rmin, rmax, start, periods, strobe, probe=None):
+def check_tracers(path, circles, per, rmin, rmax, start, periods, strobe, probe=None, rate=64):
     f = h5py.File(path, "r")
     tj, g = f["trajectory"], f["tracers"]
     at, ta = tj.attrs, g.attrs
@@ -74,7 +74,7 @@ def check_tracers(path, circles, per, rmin, rmax, start, periods, strobe, probe=
     rows = (periods - start) * strobe + 1
     pos, tt, rad = g["positions"][...], g["time"][...], g["initial_radius"][...]
     ok(pos.shape == (rows, n, 3) and tt.shape == (rows, 1) and rad.shape == (n, 1), f"shapes positions {pos.shape} time {tt.shape} initial_radius {rad.shape}, expected ({rows}, {n}, 3) ({rows}, 1) ({n}, 1)")
-    for name, want in (("count", n), ("circles", circles), ("per_circle", per), ("start_period", start), ("released", 1), ("probe_rate", 64)):
+    for name, want in (("count", n), ("circles", circles), ("per_circle", per), ("start_period", start), ("released", 1), ("probe_rate", rate)):
         ok(int(ta[name]) == want, f"attribute {name} = {ta[name]}, expected {want}")
     ok(abs(float(ta["release_time"]) - start * T) <= 1e-12 * max(1, start * T), f"release_time {float(ta['release_time'])!r} = start_period T = {start * T!r}")
     ok(np.isfinite(pos).all(), "tracer positions finite")
@@ -89,9 +89,9 @@ def check_tracers(path, circles, per, rmin, rmax, start, periods, strobe, probe=
     disp = np.abs(pos[-1] - pos[0]).max()
     ok(disp > 0, f"tracers moved: max |X(end) - X(release)| = {disp:.3e}")
     pt, pv = g["probe_time"][...], g["probe_velocity"][...]
-    m = periods * 64 + 1
+    m = periods * rate + 1
     ok(pt.shape == (m, 1) and pv.shape == (m, 3), f"probe shapes {pt.shape} {pv.shape}, expected ({m}, 1) ({m}, 3)")
-    ok(np.abs(pt[:, 0] - np.arange(m) * T / 64).max() <= 1e-12 * periods * T, "probe times j T/64")
+    ok(np.abs(pt[:, 0] - np.arange(m) * T / rate).max() <= 1e-12 * periods * T, f"probe times j T/{rate}")
     P = np.array([float(ta["probe_x"]), float(ta["probe_y"]), float(ta["probe_z"])])
     if probe is None:
         probe = (0.0, 0.5, 2 * d)
@@ -99,7 +99,7 @@ def check_tracers(path, circles, per, rmin, rmax, start, periods, strobe, probe=
     P3 = P
     err, umax = 0.0, 0.0
     for k in range(0, ttraj.shape[0]):    # snapshot k = probe sample k*64/strobe
-        j = k * 64 // strobe
+        j = k * rate // strobe
         Rk = tj["positions"][k]
         Ud = velocity(P3, ttraj[k, 0], Rk, forces(Rk, mu, K, doa), d, sigma, flow)
         err = max(err, np.abs(pv[j] - Ud).max()); umax = max(umax, np.abs(Ud).max())
@@ -154,7 +154,7 @@ elif mode == "scene":
             v[toks[i]] = "true"; i += 1
     print(f"  options (file, then overrides): {v}")
     f = check_tracers(path, int(v["-tracers_circles"]), int(v["-tracers_per_circle"]), float(v["-tracers_radius_min"]), float(v["-tracers_radius_max"]),
-                      int(v["-tracers_start_period"]), int(v["-periods"]), int(v["-strobe"]))
+                      int(v["-tracers_start_period"]), int(v["-periods"]), int(v["-strobe"]), rate=int(v.get("-tracers_probe_rate", 64)))
     at = f["trajectory"].attrs
     ok(abs(float(at["mu"]) - float(v["-mu"])) <= 1e-9 * float(v["-mu"]) and abs(float(at["sigma"]) - float(v["-sigma"])) <= 1e-12, f"scene mu {float(at['mu'])} sigma {float(at['sigma'])}")
 print("tracer_check: " + ("OK" if not fails else f"{fails} FAILED"))
