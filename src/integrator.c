@@ -336,6 +336,9 @@ static PetscErrorCode ConfigureTS(Integrator in, TS ts)
   PetscCall(TSRosWSetType(ts, "rodasp"));
   PetscCall(TSSetTolerances(ts, 1e-12, NULL, 1e-10, NULL));
   PetscCall(TSSetMaxSteps(ts, 2000000));
+  /* an implicit type whose Newton solve fails on a step (BDF, ARKIMEX at loose tolerance in the buckling phase)
+     retries it with a smaller step instead of aborting TSSolve; a collapse is then diagnosed by Diagnose() */
+  if (ts == in->ts) PetscCall(TSSetMaxSNESFailures(ts, -1));
   PetscCall(TSSetExactFinalTime(ts, TS_EXACTFINALTIME_MATCHSTEP));
   PetscCall(TSGetSNES(ts, &snes));
   PetscCall(SNESGetKSP(snes, &ksp));

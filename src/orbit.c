@@ -18,7 +18,7 @@ struct _p_Orbit {
   PetscReal  stage_rtol;         /* the convergence tolerance of the current stage */
   PetscReal *xlast, *Nlast; /* last evaluated point and its undeflated residual */
   PetscBool  have_last;
-  PetscReal  best;          /* lowest relative residual seen */
+  PetscReal  best;          /* lowest (deflated) residual seen */
   PetscReal *defl;          /* deflated solutions, ndefl x m */
   PetscInt   ndefl;
   PetscReal *states;        /* (p + 1) x n positions of the solution */
@@ -26,6 +26,11 @@ struct _p_Orbit {
   PetscInt   hist_its[256];
   OrbitInfo  info;
   char       guess[PETSC_MAX_PATH_LEN + 16];
+  /* failure diagnosis: a map that could not be evaluated at a Newton trial point ends the solve with
+     SNES_DIVERGED_FUNCTION_DOMAIN (the best iterate is kept); its message is kept for the report */
+  PetscInt   trial_failures, map_failures; /* during the solve (trial points), after it (the best iterate) */
+  char       trial_failure[1024], map_failure[1024];
+  PetscBool  states_unevaluated; /* the best iterate's p periods could not be integrated: every state row is x */
 };
 
 PetscErrorCode OrbitCreate(Strobe strobe, Orbit *orbit)
@@ -79,23 +84,40 @@ static PetscErrorCode FormFunction(SNES snes, Vec X, Vec F, void *ctx)
   Orbit              o = (Orbit)ctx;
   const PetscScalar *x;
   PetscScalar       *f;
-  PetscReal          M, nr = 0, nx = 0, rel;
+  PetscReal          M, nr = 0, rel;
 
   PetscFunctionBeginUser;
   PetscCall(VecGetArrayRead(X, &x));
   PetscCall(VecGetArrayWrite(F, &f));
-  PetscCall(StrobeApply(o->strobe, x, f));
+  { /* a map failure at a trial point ends the solve with a reason and the best iterate, not an abort */
+    PetscErrorCode ierr;
+    PetscCall(PetscPushErrorHandler(PetscReturnErrorHandler, NULL));
+    ierr = StrobeApply(o->strobe, x, f);
+    PetscCall(PetscPopErrorHandler());
+    if (ierr) {
+      const char *text;
+      char       *specific;
+      PetscCall(PetscErrorMessage(ierr, &text, &specific));
+      PetscCall(PetscStrncpy(o->trial_failure, specific ? specific : text, sizeof(o->trial_failure)));
+      o->trial_failures++;
+      o->have_last = PETSC_FALSE;
+      PetscCall(VecRestoreArrayWrite(F, &f));
+      PetscCall(VecRestoreArrayRead(X, &x));
+      PetscCall(SNESSetFunctionDomainError(snes));
+      PetscFunctionReturn(0);
+    }
+  }
   for (PetscInt k = 0; k < o->m; k++) {
     f[k] -= x[k];
     o->xlast[k] = x[k];
     o->Nlast[k] = f[k];
     nr += f[k] * f[k];
-    nx += x[k] * x[k];
   }
   o->have_last = PETSC_TRUE;
   PetscCall(Deflation(o, x, &M, NULL));
-  /* the best iterate is judged by the deflated residual, so a failed deflated solve never returns a deflated orbit */
-  rel = M * PetscSqrtReal(nr) / PetscMax(PetscSqrtReal(nx), o->atol / o->rtol);
+  /* the best iterate is judged by the deflated residual, so a failed deflated solve never returns a deflated orbit;
+     absolute, as SNES's merit function: a residual relative to |x| would prefer a diverged iterate with huge |x| */
+  rel = M * PetscSqrtReal(nr);
   if (rel < o->best) {
     o->best = rel;
     PetscCall(VecCopy(X, o->xbest));
@@ -297,6 +319,34 @@ PetscErrorCode OrbitSetGuessFromString(Orbit o, const char *spec)
   PetscFunctionReturn(0);
 }
 
+/* After a failed solve the best iterate may lie where the map at the final tolerance cannot be evaluated (it was
+   accepted by a looser stage, or is the point a trial step failed from): such a failure is noted, not raised, so
+   that the best iterate is still reported and saved. After a converged solve a failure is an error. */
+static PetscErrorCode GuardedCall(Orbit o, PetscErrorCode ierr, PetscBool *ok)
+{
+  PetscFunctionBeginUser;
+  PetscCall(PetscPopErrorHandler());
+  *ok = (PetscBool)(ierr == 0);
+  if (ierr) {
+    const char *text;
+    char       *specific;
+    PetscCall(PetscErrorMessage(ierr, &text, &specific));
+    PetscCall(PetscStrncpy(o->map_failure, specific ? specific : text, sizeof(o->map_failure)));
+    o->map_failures++;
+  }
+  PetscFunctionReturn(0);
+}
+#define OrbitGuarded(o, call, ok) \
+  do { \
+    if ((o)->info.converged) { \
+      PetscCall(call); \
+      *(ok) = PETSC_TRUE; \
+    } else { \
+      PetscCall(PetscPushErrorHandler(PetscReturnErrorHandler, NULL)); \
+      PetscCall(GuardedCall((o), (call), (ok))); \
+    } \
+  } while (0)
+
 static PetscReal Norm(PetscInt m, const PetscReal *a, const PetscReal *b)
 {
   PetscReal s = 0;
@@ -333,6 +383,8 @@ PetscErrorCode OrbitSolve(Orbit o)
     o->stage_rtol = stage < 2 ? PetscMax(o->rtol, 1e3 * srtol) : o->rtol;
     o->have_last  = PETSC_FALSE;
     o->best       = PETSC_MAX_REAL; /* the best iterate of the last stage run, judged with its own map */
+    o->trial_failures = o->map_failures = 0;
+    o->states_unevaluated = PETSC_FALSE;
     PetscCall(VecCopy(o->x, o->xbest));
     PetscCall(SNESSolve(o->snes, NULL, o->x));
     PetscCall(SNESGetConvergedReason(o->snes, &o->info.reason));
@@ -352,25 +404,38 @@ PetscErrorCode OrbitSolve(Orbit o)
   PetscCall(PetscMalloc2(o->m, &xk, o->m, &x0));
   PetscCall(PetscArraycpy(x0, x, o->m));
   PetscCall(VecRestoreArrayRead(o->x, &x));
-  PetscCall(StrobeApply(o->strobe, x0, xk));
-  o->info.residual  = Norm(o->m, xk, x0);
-  o->info.map_error = -1;
-  if (o->error_budget) { /* the map error at the orbit: the same map at a 100x tighter tolerance */
-    PetscReal *xt;
-    PetscCall(PetscMalloc1(o->m, &xt));
-    PetscCall(IntegratorSetTolerances(in, rtol / 100, atol / 100));
-    PetscCall(StrobeApply(o->strobe, x0, xt));
-    PetscCall(IntegratorSetTolerances(in, rtol, atol));
-    o->info.map_error = Norm(o->m, xt, xk);
-    PetscCall(PetscFree(xt));
-  }
   {
     PetscReal z = 0;
     for (PetscInt k = 0; k < o->m; k++) z += x0[k] * x0[k];
     o->info.xnorm = PetscSqrtReal(z);
   }
+  {
+    PetscBool ok;
+    OrbitGuarded(o, StrobeApply(o->strobe, x0, xk), &ok);
+    /* unevaluable at the final tolerance: the best relative residual the solver saw (at its stage's tolerance) */
+    o->info.residual = ok ? Norm(o->m, xk, x0) : o->best;
+    o->info.map_error = -1;
+    if (o->error_budget && ok) { /* the map error at the orbit: the same map at a 100x tighter tolerance */
+      PetscReal *xt;
+      PetscCall(PetscMalloc1(o->m, &xt));
+      PetscCall(IntegratorSetTolerances(in, rtol / 100, atol / 100));
+      OrbitGuarded(o, StrobeApply(o->strobe, x0, xt), &ok);
+      PetscCall(IntegratorSetTolerances(in, rtol, atol));
+      if (ok) o->info.map_error = Norm(o->m, xt, xk);
+      PetscCall(PetscFree(xt));
+    }
+  }
   /* stroboscopic states, rotation and displacement; the smallest q dividing p with F^q(x) = x */
-  PetscCall(StrobeOrbitStates(o->strobe, x0, o->states, &o->info.rotation, o->info.displacement));
+  {
+    PetscBool ok;
+    OrbitGuarded(o, StrobeOrbitStates(o->strobe, x0, o->states, &o->info.rotation, o->info.displacement), &ok);
+    if (!ok) { /* every row is the best iterate itself (the file's row 0 is what a restart reads) */
+      PetscCall(StrobeToPositions(o->strobe, x0, o->states));
+      for (PetscInt k = 1; k <= o->p; k++) PetscCall(PetscArraycpy(&o->states[k * n], o->states, n));
+      o->info.rotation = o->info.displacement[0] = o->info.displacement[1] = o->info.displacement[2] = 0;
+      o->states_unevaluated = PETSC_TRUE;
+    }
+  }
   o->info.minimal_period = o->p;
   for (PetscInt q = 1; q < o->p; q++) {
     if (o->p % q) continue;
@@ -437,6 +502,61 @@ PetscErrorCode OrbitGetStrobe(Orbit o, Strobe *s)
   PetscFunctionReturn(0);
 }
 
+/* What a failed Newton solve means and what to change, from the SNES reason, the last KSP reason and the residual
+   history (stagnation: less than a factor 10 over the last 2 iterations). Empty when converged. */
+static PetscErrorCode OrbitDiagnosis(Orbit o, char *buf, size_t len)
+{
+  KSP                 ksp;
+  KSPConvergedReason  kr;
+  PetscInt            kits, nh, maxit;
+  PetscReal          *h;
+  PetscBool           stagnant;
+  SNESConvergedReason r = o->info.reason;
+
+  PetscFunctionBeginUser;
+  buf[0] = 0;
+  if (o->info.converged) PetscFunctionReturn(0);
+  PetscCall(SNESGetKSP(o->snes, &ksp));
+  PetscCall(KSPGetConvergedReason(ksp, &kr));
+  PetscCall(KSPGetIterationNumber(ksp, &kits));
+  PetscCall(SNESGetTolerances(o->snes, NULL, NULL, NULL, &maxit, NULL));
+  PetscCall(SNESGetConvergenceHistory(o->snes, &h, NULL, &nh));
+  stagnant = (PetscBool)(nh >= 3 && h[nh - 1] > 0.1 * h[nh - 3]);
+  if (o->trial_failures && r == SNES_DIVERGED_LINE_SEARCH) r = SNES_DIVERGED_FUNCTION_DOMAIN; /* the line search failed because of it */
+  switch (r) {
+  case SNES_DIVERGED_FUNCTION_DOMAIN:
+    PetscCall(PetscSNPrintf(buf, len, "the map could not be evaluated at a Newton trial point (%" PetscInt_FMT " failure(s); the last: %s). The Newton step left the region where the integration succeeds: damp it (-snes_linesearch_type bt -snes_linesearch_damping 0.5, or -snes_type newtontr), start closer (-orbit_guess evolve:<more periods>), or change the integrator setting the message names", o->trial_failures, o->trial_failure));
+    break;
+  case SNES_DIVERGED_LINEAR_SOLVE:
+    PetscCall(PetscSNPrintf(buf, len, "GMRES did not solve the Newton system (KSP %s after %" PetscInt_FMT " iterations%s). D F^p - I is near-singular or its frozen-step derivative is noisy: tighten -integ_ts_rtol, set -orbit_fd_h to about sqrt(map error), raise -ksp_max_it / -ksp_gmres_restart or loosen -ksp_rtol; near a straight orbit use -orbit_space curvature", KSPConvergedReasons[kr], kits,
+                            kr == KSP_DIVERGED_BREAKDOWN || kr == KSP_DIVERGED_BREAKDOWN_BICG ? ": GMRES broke down, the Krylov space stopped growing" : (kr == KSP_DIVERGED_ITS ? ": the iteration limit -ksp_max_it was reached" : "")));
+    break;
+  case SNES_DIVERGED_LINE_SEARCH:
+  case SNES_DIVERGED_LOCAL_MIN:
+  case SNES_DIVERGED_TR_DELTA:
+    PetscCall(PetscSNPrintf(buf, len, "stagnation: the Newton direction no longer reduces |F^p(x) - x| (last residual %.3e). The map is too inaccurate for -orbit_rtol %g, or the guess is outside the orbit's basin: tighten -integ_ts_rtol, loosen -orbit_rtol, try -snes_type newtontr, or another guess", nh ? (double)h[nh - 1] : -1.0, (double)o->rtol));
+    break;
+  case SNES_DIVERGED_MAX_IT:
+    PetscCall(PetscSNPrintf(buf, len, "no convergence in -snes_max_it %" PetscInt_FMT " Newton iterations (last residual %.3e)%s", maxit, nh ? (double)h[nh - 1] : -1.0,
+                            stagnant ? ": stagnation, the residual fell less than 10x over the last 2 iterations; the map is too inaccurate for -orbit_rtol or the guess is outside the basin: tighten -integ_ts_rtol, loosen -orbit_rtol, or try another guess" : ": Newton was still converging; raise -snes_max_it"));
+    break;
+  case SNES_DIVERGED_DTOL:
+    PetscCall(PetscSNPrintf(buf, len, "divergence: the residual grew beyond -snes_divergence_tolerance times the first (last %.3e). The guess is too far from an orbit: start closer (-orbit_guess evolve:<more periods> or file:), or damp the steps (-snes_type newtontr)", nh ? (double)h[nh - 1] : -1.0));
+    break;
+  case SNES_DIVERGED_FNORM_NAN:
+    PetscCall(PetscSNPrintf(buf, len, "the residual became NaN or Inf; the map at the trial point is not finite: damp the steps (-snes_type newtontr) or start closer"));
+    break;
+  default:
+    PetscCall(PetscSNPrintf(buf, len, "SNES stopped with %s (last residual %.3e)", SNESConvergedReasons[r], nh ? (double)h[nh - 1] : -1.0));
+  }
+  if (o->states_unevaluated) {
+    size_t l;
+    PetscCall(PetscStrlen(buf, &l));
+    PetscCall(PetscSNPrintf(buf + l, len - l, ". The map could not be evaluated at the best iterate at the final tolerance (%s): its residual is the solver's, every state row is the best iterate", o->map_failure));
+  }
+  PetscFunctionReturn(0);
+}
+
 PetscErrorCode OrbitView(Orbit o, PetscViewer v)
 {
   OrbitInfo      *info = &o->info;
@@ -452,6 +572,11 @@ PetscErrorCode OrbitView(Orbit o, PetscViewer v)
   PetscCall(IntegratorGetStats(in, &st));
   PetscCall(PetscViewerASCIIPrintf(v, "Orbit (period %" PetscInt_FMT ", %s space, %" PetscInt_FMT " unknowns, guess %s%s):\n", o->p, StrobeSpaces[space], o->m, o->guess, o->ndefl ? ", deflated" : ""));
   PetscCall(PetscViewerASCIIPrintf(v, "  %s: %s after %" PetscInt_FMT " Newton and %" PetscInt_FMT " GMRES iterations, %" PetscInt_FMT " map evaluations, %.2f s\n", info->converged ? "CONVERGED" : "NOT CONVERGED", SNESConvergedReasons[info->reason], info->newton, info->gmres, info->maps, (double)info->wall));
+  if (!info->converged) {
+    char diag[2048];
+    PetscCall(OrbitDiagnosis(o, diag, sizeof(diag)));
+    PetscCall(PetscViewerASCIIPrintf(v, "  diagnosis: %s; the best iterate (lowest residual) is kept\n", diag));
+  }
   PetscCall(SNESGetConvergenceHistory(o->snes, &h, NULL, &nh));
   PetscCall(PetscViewerASCIIPrintf(v, "  residual history |F^p(x) - x|:"));
   for (PetscInt k = 0; k < nh; k++) PetscCall(PetscViewerASCIIPrintf(v, " %.3e", (double)h[k]));
@@ -493,6 +618,11 @@ PetscErrorCode OrbitWrite(Orbit o, IOFile f)
   PetscCall(IOWriteAttributeString(f, "/orbit", "space", StrobeSpaces[space]));
   PetscCall(IOWriteAttributeString(f, "/orbit", "status", o->info.converged ? "converged" : "not converged (best iterate)"));
   PetscCall(IOWriteAttributeString(f, "/orbit", "snes_reason", SNESConvergedReasons[o->info.reason]));
+  if (!o->info.converged) {
+    char diag[2048];
+    PetscCall(OrbitDiagnosis(o, diag, sizeof(diag)));
+    PetscCall(IOWriteAttributeString(f, "/orbit", "diagnosis", diag));
+  }
   PetscCall(IOWriteAttributeReal(f, "/orbit", "residual", o->info.residual));
   PetscCall(IOWriteAttributeReal(f, "/orbit", "residual_relative", o->info.residual / PetscMax(o->info.xnorm, PETSC_SMALL)));
   PetscCall(IOWriteAttributeInt(f, "/orbit", "newton_iterations", o->info.newton));

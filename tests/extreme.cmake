@@ -61,3 +61,29 @@ add_test(NAME extreme_monitor_stride COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/orbit_r
 set_tests_properties(extreme_monitor_stride PROPERTIES LABELS "extreme" TIMEOUT 60 WORKING_DIRECTORY ${OF_XDIR})
 extreme_error(monitor_stride0 "-integ_monitor_stride 0: must be >= 1" -N 8 -integ_monitor_stride 0)
 extreme_error(max_strain_negative "-integ_max_strain -1.: must be a finite number >= 0 (0: no limit)" -N 8 -integ_max_strain -1)
+
+# Newton on hard cases (orbitfind, N = 16, mu = 1e5, mode-2 guess): every failure ends with exit 3, a diagnosis that
+# names the cause and what to change, and the best iterate (lowest residual seen) in <o>.best.h5 (extreme_newton.sh).
+set(OF_XNEWTON ${CMAKE_CURRENT_SOURCE_DIR}/extreme_newton.sh)
+set(OF_XORBIT ${OF_BIN}/orbitfind -N 16 -mu 1e5 -orbit_guess mode:2 -orbit_guess_amplitude 2 -integ_ts_rtol 1e-8
+  -integ_ts_atol 1e-10 -orbit_fd_h 1e-5 -stab 0 -quiet)
+function(extreme_newton name msg)
+  add_test(NAME extreme_newton_${name} COMMAND ${OF_XNEWTON} ${OF_RUN} "${msg}" -- ${OF_XORBIT} ${ARGN})
+  set_tests_properties(extreme_newton_${name} PROPERTIES LABELS "extreme;orbit" TIMEOUT 120 SKIP_RETURN_CODE 77 WORKING_DIRECTORY ${OF_XDIR})
+endfunction()
+# GMRES stopped at its iteration limit
+extreme_newton(gmres_limit "diagnosis: GMRES did not solve the Newton system (KSP DIVERGED_ITS after 1 iterations: the iteration limit -ksp_max_it was reached)"
+  -ksp_max_it 1)
+# Newton steps 30x too long: the residual grows 4.5 -> 1.3e5 (divergence); the best iterate is the guess
+extreme_newton(divergence "diagnosis: divergence: the residual grew beyond -snes_divergence_tolerance times the first"
+  -snes_linesearch_type basic -snes_linesearch_damping 30)
+# the same, with a step budget (700) that the guess's map fits (~680 steps) and the first long step's does not
+extreme_newton(trial_map_fails "diagnosis: the map could not be evaluated at a Newton trial point (1 failure(s); the last: time integration stopped at t = "
+  -snes_linesearch_type basic -snes_linesearch_damping 30 -orbit_adapt_tol 0 -integ_ts_max_steps 700)
+# an unreachable tolerance (1e-13 with a map at integrator rtol 1e-5): the residual stalls at the map's noise
+extreme_newton(stagnation "stagnation, the residual fell less than 10x over the last 2 iterations"
+  -integ_ts_rtol 1e-5 -integ_ts_atol 1e-7 -orbit_fd_h 1e-4 -orbit_rtol 1e-13 -orbit_atol 1e-15 -orbit_adapt_tol 0
+  -orbit_error_budget 0 -snes_max_it 12 -snes_linesearch_type basic)
+# the iteration limit while Newton still converges
+extreme_newton(max_it "diagnosis: no convergence in -snes_max_it 1 Newton iterations (last residual"
+  -snes_max_it 1)

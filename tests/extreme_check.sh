@@ -13,7 +13,7 @@ RUN=$1 BIN=$2 BUILD=$3 SRC=$4 TOL=$5 START=$6; shift 6
 [ "$1" = "--" ] && shift
 N=256; prev=""
 for a in "$@"; do [ "$prev" = "-N" ] && N=$a; prev=$a; done
-tag=$(echo "$START $*" | tr -c 'a-zA-Z0-9.\n' '_' | cut -c1-80)
+tag=$(echo "$START $*" | md5sum | cut -c1-12)
 dir="$PWD/extreme_$tag.d"
 rm -rf "$dir" && mkdir -p "$dir" && cd "$dir" || exit 1
 init=()

@@ -13,8 +13,10 @@ diagnosis and is recorded as status "exceeds budget", not waited for; one that r
 recorded as "timeout". Wall time is orbitevolve's own measurement, the file attribute /trajectory wall_time
 (integration only: setup, start-file read and output write excluded), the median of --repeats runs (runs slower than --repeat-below seconds are run once).
 Error: max_i |R_i(T) - R_i^ref(T)| / L (L = 1) and max_i |kappa_i - kappa_i^ref| (1/L).
-Reference: REF_A = rodasp at rtol 1e-13 (atol 1e-15); checked against REF_B = ck5 at rtol 1e-13 where that is
-affordable (explicit steps within the budget), else against ra34pw2 at rtol 1e-12; the agreement is a column."""
+Reference: REF_A = rodasp at rtol --ref-rtol (1e-13, atol rtol/100); checked against REF_B = ck5 at rtol 1e-13 where
+that is affordable (N <= 64), else against ra34pw2 at rtol --ref-b-rtol (1e-12); the agreement max |R_A - R_B| is the
+column ref_agreement (errors below it are not resolved). A run over the step budget records the steps the
+integrator's diagnosis says the period needs."""
 import argparse, csv, math, os, platform, re, subprocess, sys, tempfile, time
 import numpy as np
 import h5py
@@ -78,8 +80,9 @@ class Runner:
             if r.returncode:
                 txt = r.stdout + r.stderr
                 if "step budget" in txt:
-                    return dict(status=f"exceeds budget ({self.a.budget} steps)", cmd=cmd)
-                msg = re.search(r"PETSC ERROR: (time integration.*)", txt)
+                    need = re.search(r"the interval needs ~([0-9.e+]+) steps", txt)
+                    return dict(status=f"exceeds budget ({self.a.budget} steps" + (f"; needs ~{float(need.group(1)):.2g} per period)" if need else ")"), cmd=cmd)
+                msg = re.search(r"PETSC ERROR: (time integration.*)", txt) or re.search(r"PETSC ERROR: ([A-Za-z].*)", txt)
                 return dict(status="failed: " + (msg.group(1)[:200] if msg else f"exit {r.returncode}"), cmd=cmd)
             m = DONE.search(r.stdout)
             with h5py.File(out, "r") as f:  # full precision (stdout rounds to 0.01 s)
@@ -111,6 +114,8 @@ def main():
     p.add_argument("--budget", type=int, default=200000, help="-integ_ts_max_steps of every run")
     p.add_argument("--timeout", type=float, default=900)
     p.add_argument("--ref-b", default="auto", help="second reference: ck5, ra34pw2 or auto (ck5 if N <= 64)")
+    p.add_argument("--ref-rtol", type=float, default=1e-13, help="rtol of the reference rodasp run (atol rtol/100)")
+    p.add_argument("--ref-b-rtol", type=float, default=None, help="rtol of the second reference (default 1e-13 for ck5, 1e-12 for ra34pw2)")
     p.add_argument("--build", default="build-wp")
     p.add_argument("--out", default=None)
     p.add_argument("--cases", default="", help="only these start:mu:sigma triples (comma-separated); default all")
@@ -142,14 +147,15 @@ def main():
                         continue
                     case = dict(model=["-N", str(N), "-mu", mu, "-sigma", sigma] + init)
                     tc = time.time()
-                    ref = run.run(case, METHODS["rodasp"][1] + ["-integ_ts_rtol", "1e-13", "-integ_ts_atol", "1e-15"], 1)
+                    ref = run.run(case, METHODS["rodasp"][1] + tol_opts(a.ref_rtol), 1)
                     if ref["status"] != "ok":
                         print(f"N={N} mu={mu} sigma={sigma} {start}: reference failed: {ref['status']}", flush=True)
                         continue
                     rb = a.ref_b if a.ref_b != "auto" else ("ck5" if N <= 64 else "ra34pw2")
-                    refb = run.run(case, METHODS[rb][1] + (["-integ_ts_rtol", "1e-13", "-integ_ts_atol", "1e-15"] if rb == "ck5" else ["-integ_ts_rtol", "1e-12", "-integ_ts_atol", "1e-14"]), 1)
+                    refb = run.run(case, METHODS[rb][1] + tol_opts(a.ref_b_rtol or (1e-13 if rb == "ck5" else 1e-12)), 1)
                     agree = float(np.abs(refb["R"] - ref["R"]).max()) if refb["status"] == "ok" else float("nan")
-                    print(f"N={N} mu={mu} sigma={sigma} start={start}: reference rodasp 1e-13 ({ref['wall']:.1f} s) vs {rb}: "
+                    print(f"N={N} mu={mu} sigma={sigma} start={start}: reference rodasp {a.ref_rtol:g} ({ref['wall']:.1f} s) vs {rb} "
+                          f"{a.ref_b_rtol or (1e-13 if rb == 'ck5' else 1e-12):g}: "
                           f"{agree:.2e} ({refb['status']})", flush=True)
                     jobs = [("paper ck5", None, PAPER)] + [(nm, t, METHODS[nm][1] + tol_opts(t)) for nm in names for t in tols]
                     skip = set()
