@@ -54,6 +54,12 @@ extreme_complete(very_buckled_sigma10_mu6.8e7 0.3 very_buckled -N 16 -mu 6.8e7 -
 extreme_complete(ring_relax_stiff 0.01 ring:1.05 -N 8 -mu 1e4 -K 1e3 -flow none -periods 1)
 extreme_complete(extension_stiff_sigma10 0.05 straight -N 8 -mu 1e4 -K 1e3 -sigma 10 -flow extension -periods 1)
 
+# Implicit types with a Newton solve per step (BDF, ARKIMEX) at a loose tolerance in the buckling phase (N = 64,
+# mu = 6.7e6, rtol 1e-3): a step whose Newton solve fails is retried smaller instead of aborting TSSolve with PETSc's
+# "TSStep has failed due to DIVERGED_NONLINEAR_SOLVE" (measured strain 0.65 at this loose tolerance).
+extreme_complete(bdf4_loose_newton_retry 1.0 straight -N 64 -mu 6.7e6 -integ_ts_type bdf -integ_ts_bdf_order 4 -integ_ts_rtol 1e-3 -integ_ts_atol 1e-5 -periods 1)
+extreme_complete(arkimex4_loose_newton_retry 1.0 straight -N 64 -mu 6.7e6 -integ_ts_type arkimex -integ_ts_arkimex_type 4 -integ_ts_rtol 1e-3 -integ_ts_atol 1e-5 -periods 1)
+
 # The monitors: -integ_monitor every k-th step, option range checks
 add_test(NAME extreme_monitor_stride COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/orbit_run.sh -r "^  integ step +0 t " -r "^  integ step +50 t "
   -r "max bond strain [0-9.e+-]+  min distance/d [0-9.]+  E_bend" -x "^  integ step +(1|49|51) t " --
