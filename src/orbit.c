@@ -15,6 +15,7 @@ struct _p_Orbit {
   PetscReal  rtol, atol, guess_amp;
   PetscBool  adapt_tol;          /* solve in stages of increasing map accuracy */
   PetscBool  error_budget;       /* re-evaluate the map at rtol/100 at the solution */
+  PetscBool  guess_pending;      /* the -orbit_guess spec is computed by OrbitSolve() unless a guess is set */
   PetscReal  stage_rtol;         /* the convergence tolerance of the current stage */
   PetscReal *xlast, *Nlast; /* last evaluated point and its undeflated residual */
   PetscBool  have_last;
@@ -215,7 +216,7 @@ PetscErrorCode OrbitSetFromOptions(Orbit o)
   PetscOptionsBegin(PETSC_COMM_SELF, "orbit_", "Periodic orbit (Newton-Krylov)", "Orbit");
   PetscCall(PetscOptionsReal("-rtol", "Converged when |F^p(x) - x| <= rtol |x| (> 0)", "", o->rtol, &o->rtol, NULL));
   PetscCall(PetscOptionsReal("-atol", "... or when |F^p(x) - x| <= atol, for the straight orbit x = 0 (> 0; default 1e-10 times the number of unknowns)", "", o->atol, &o->atol, NULL));
-  PetscCall(PetscOptionsString("-guess", "Initial guess: evolve:<n periods>, file:<path.h5>[:row] or mode:<k>", "", o->guess, guess, sizeof(guess), &flg));
+  PetscCall(PetscOptionsString("-guess", "Initial guess: evolve:<n periods>, file:<path.h5>[:row], mode:<k> or straight", "", o->guess, guess, sizeof(guess), &flg));
   if (flg) PetscCall(PetscStrncpy(o->guess, guess, sizeof(o->guess)));
   PetscCall(PetscOptionsReal("-guess_amplitude", "Curvature amplitude (1/L) of a mode:<k> guess", "", o->guess_amp, &o->guess_amp, NULL));
   PetscCall(PetscOptionsBool("-adapt_tol", "Newton in stages of map accuracy: integrator rtol 1e-6, 1e-8, then the requested one", "", o->adapt_tol, &o->adapt_tol, NULL));
@@ -241,7 +242,7 @@ PetscErrorCode OrbitSetFromOptions(Orbit o)
   PetscCall(PCSetType(pc, PCNONE));
   PetscCall(SNESSetFromOptions(o->snes));
   PetscCall(SNESSetConvergenceHistory(o->snes, o->hist, o->hist_its, 256, PETSC_FALSE));
-  PetscCall(OrbitSetGuessFromString(o, o->guess));
+  o->guess_pending = PETSC_TRUE; /* computed lazily: -help and programs that set their own guess pay nothing */
   if (flg) {
     for (PetscInt i = 0; i < ndefl; i++) {
       PetscReal *pos;
@@ -273,6 +274,8 @@ PetscErrorCode OrbitSetGuess(Orbit o, const PetscReal x[])
   PetscCall(VecGetArrayWrite(o->x, &a));
   PetscCall(PetscArraycpy(a, x, o->m));
   PetscCall(VecRestoreArrayWrite(o->x, &a));
+  PetscCall(PetscStrncpy(o->guess, "given", sizeof(o->guess)));
+  o->guess_pending = PETSC_FALSE;
   PetscFunctionReturn(0);
 }
 
@@ -312,7 +315,13 @@ PetscErrorCode OrbitSetGuessFromString(Orbit o, const char *spec)
     PetscCall(FilamentFromCurvature(o->fil, kappa, R));
     PetscCall(StrobeFromPositions(o->strobe, R, x));
     PetscCall(PetscFree(kappa));
-  } else SETERRQ(PETSC_COMM_SELF, PETSC_ERR_ARG_WRONG, "-orbit_guess %s: must be evolve:<n>, file:<path.h5>[:row] or mode:<k>", spec);
+  } else if (!strcmp(spec, "straight")) { /* the straight orbit along -init_angle, without perturbation */
+    PetscReal *kappa;
+    PetscCall(PetscCalloc1(o->fil->N - 2, &kappa));
+    PetscCall(FilamentFromCurvature(o->fil, kappa, R));
+    PetscCall(StrobeFromPositions(o->strobe, R, x));
+    PetscCall(PetscFree(kappa));
+  } else SETERRQ(PETSC_COMM_SELF, PETSC_ERR_ARG_WRONG, "-orbit_guess %s: must be evolve:<n>, file:<path.h5>[:row], mode:<k> or straight", spec);
   PetscCall(OrbitSetGuess(o, x));
   PetscCall(PetscStrncpy(o->guess, spec, sizeof(o->guess)));
   PetscCall(PetscFree2(R, x));
@@ -365,6 +374,7 @@ PetscErrorCode OrbitSolve(Orbit o)
   const PetscInt N = o->fil->N, n = o->n;
 
   PetscFunctionBeginUser;
+  if (o->guess_pending) PetscCall(OrbitSetGuessFromString(o, o->guess));
   PetscCall(PetscTime(&t0));
   PetscCall(StrobeGetEvaluations(o->strobe, &maps0));
   PetscCall(StrobeGetIntegrator(o->strobe, &in));
@@ -477,6 +487,7 @@ PetscErrorCode OrbitGetInfo(Orbit o, OrbitInfo *info)
 PetscErrorCode OrbitGetSolution(Orbit o, Vec *x)
 {
   PetscFunctionBeginUser;
+  if (o->guess_pending) PetscCall(OrbitSetGuessFromString(o, o->guess)); /* before OrbitSolve(): the guess */
   *x = o->x;
   PetscFunctionReturn(0);
 }

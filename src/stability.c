@@ -180,6 +180,15 @@ PetscErrorCode StabilityGetMultipliers(Stability s, PetscInt *k, const PetscReal
   PetscFunctionReturn(0);
 }
 
+/* The real eigenvector of multiplier i (its real part for a complex pair), m values. */
+PetscErrorCode StabilityGetVector(Stability s, PetscInt i, const PetscReal **v)
+{
+  PetscFunctionBeginUser;
+  PetscCheck(s->solved && i >= 0 && i < s->k, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "StabilityGetVector(): multiplier %" PetscInt_FMT " of %" PetscInt_FMT, i, s->k);
+  *v = &s->vec[i * s->m];
+  PetscFunctionReturn(0);
+}
+
 PetscErrorCode StabilityGetUnstableCount(Stability s, PetscInt *n)
 {
   PetscFunctionBeginUser;

@@ -15,6 +15,7 @@ struct _p_Strobe {
   PetscReal   fd_h;
   PetscReal  *R0, *R1, *xrec, *xp, *yp, *ym;
   PetscBool   recorded;
+  PetscReal   murec; /* mu of the record: a record is keyed on (x, mu), so a parameter change re-records */
   PetscInt    nmap;
 };
 
@@ -164,6 +165,7 @@ PetscErrorCode StrobeApply(Strobe s, const PetscReal x[], PetscReal y[])
   PetscCall(IntegratorIntegrate(s->integ, 0, s->p * T, s->R0, s->R1));
   PetscCall(StrobeFromPositions(s, s->R1, y));
   PetscCall(PetscArraycpy(s->xrec, x, s->m));
+  s->murec    = s->fil->mu;
   s->recorded = PETSC_TRUE;
   s->nmap++;
   PetscFunctionReturn(0);
@@ -182,7 +184,7 @@ PetscErrorCode StrobeApplyFrozen(Strobe s, const PetscReal x[], PetscReal y[])
 
 PetscErrorCode StrobeRecordAt(Strobe s, const PetscReal x[])
 {
-  PetscBool same = s->recorded;
+  PetscBool same = (PetscBool)(s->recorded && s->murec == s->fil->mu);
 
   PetscFunctionBeginUser;
   for (PetscInt k = 0; same && k < s->m; k++) same = (PetscBool)(s->xrec[k] == x[k]);

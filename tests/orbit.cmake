@@ -28,7 +28,7 @@ add_test(NAME orbit_err_guess_missing COMMAND ${OF_ERR} "cannot read file missin
 add_test(NAME orbit_err_guess_other_N COMMAND ${OF_ERR}
   "${OF_QS_FILE} has N = 32, dim = 2 but this run has -N 16 -dim 2: pass the file's -N/-dim"
   ${OF_ORBITFIND} -N 16 -orbit_guess file:${OF_QS_FILE})
-add_test(NAME orbit_err_guess_bogus COMMAND ${OF_ERR} "-orbit_guess bogus: must be evolve:<n>, file:<path.h5>[:row] or mode:<k>"
+add_test(NAME orbit_err_guess_bogus COMMAND ${OF_ERR} "-orbit_guess bogus: must be evolve:<n>, file:<path.h5>[:row], mode:<k> or straight"
   ${OF_ORBITFIND} -N 16 -orbit_guess bogus)
 add_test(NAME orbit_err_space_bogus COMMAND ${OF_ERR} "Unknown option bogus for -orbit_space. Available options: curvature shape"
   ${OF_ORBITFIND} -N 16 -orbit_space bogus)

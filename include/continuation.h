@@ -1,0 +1,35 @@
+/* Continuation: branches of periodic orbits followed in lambda = log(mu), pseudo-arclength (default) or natural
+   parameter, with the Floquet multipliers of every point, detection and location of folds, branch points, period
+   doublings and Neimark-Sacker points, and switching onto the branches that emanate there. Options -cont_*. */
+#pragma once
+#include <orbit.h>
+#include <stability.h>
+
+typedef enum { CONT_ARCLENGTH, CONT_NATURAL } ContinuationType;
+typedef enum { CONT_POINT_REGULAR, CONT_POINT_START, CONT_POINT_END, CONT_POINT_FOLD, CONT_POINT_BP, CONT_POINT_PD, CONT_POINT_NS } ContinuationPointType;
+PETSC_EXTERN const char *const ContinuationTypes[];
+PETSC_EXTERN const char *const ContinuationPointTypes[];
+
+#define CONT_MAX_MULT 16 /* multipliers kept per point (the leading ones by modulus) */
+
+typedef struct {
+  PetscInt              branch, period, newton;
+  ContinuationPointType type;
+  PetscReal             mu, kappa_rms, kappa_max, residual, ds, test; /* ds: the step to take from here; test: the located test function */
+  PetscInt              nmult, unstable;
+  PetscReal             mult[2 * CONT_MAX_MULT]; /* (re, im) pairs, decreasing modulus */
+} ContinuationPoint;
+
+typedef struct _p_Continuation *Continuation;
+
+PETSC_EXTERN PetscErrorCode ContinuationCreate(Strobe, Continuation *);
+PETSC_EXTERN PetscErrorCode ContinuationSetFromOptions(Continuation);
+PETSC_EXTERN PetscErrorCode ContinuationSetOutput(Continuation, const char *path); /* rewritten (temp + rename) after every point */
+PETSC_EXTERN PetscErrorCode ContinuationSetStart(Continuation, const PetscReal x[], PetscReal mu);
+PETSC_EXTERN PetscErrorCode ContinuationSetStartFromFile(Continuation, const char *spec); /* branch.h5:<point> */
+PETSC_EXTERN PetscErrorCode ContinuationRun(Continuation);
+PETSC_EXTERN PetscErrorCode ContinuationGetPoints(Continuation, PetscInt *n, const ContinuationPoint **pts, const PetscReal **x, const PetscReal **vectors);
+PETSC_EXTERN PetscErrorCode ContinuationGetLostCount(Continuation, PetscInt *n); /* branches that ended before their limits */
+PETSC_EXTERN PetscErrorCode ContinuationView(Continuation, PetscViewer);
+PETSC_EXTERN PetscErrorCode ContinuationWrite(Continuation, IOFile);
+PETSC_EXTERN PetscErrorCode ContinuationDestroy(Continuation *);

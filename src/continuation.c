@@ -1,0 +1,960 @@
+/* Continuation of periodic orbits in lambda = log(mu). Unknowns y = (x, lambda); the corrector is a PETSc SNES
+   (prefix -cont_, matrix-free Jacobian, GMRES) on G(y) = (F^p(x; e^lambda) - x, b.W (y - y_pred)) with the border b
+   the last tangent (pseudo-arclength) or e_lambda (natural parameter), W = diag(1/m, ..., 1/m, 1) so that curvature
+   (RMS) and lambda weigh alike. dF/dlambda is a central difference in lambda with the step sequence frozen, the same
+   smooth-map device as D F^p v (strobe.c). Test functions on the multipliers and on the tangent locate special points
+   by regula falsi along the arclength, with the orbit and its multipliers recomputed at every locator step. */
+#include <continuation.h>
+#include <private/filamentimpl.h>
+
+const char *const ContinuationTypes[]      = {"arclength", "natural", "ContinuationType", "CONT_", NULL};
+const char *const ContinuationPointTypes[] = {"regular", "start", "end", "fold", "branch point", "period doubling", "Neimark-Sacker", "ContinuationPointType", "CONT_POINT_", NULL};
+
+#define CONT_MAX_BRANCH 8
+
+typedef struct {
+  Strobe    strobe;
+  Stability stab;
+  PetscInt  p;
+  PetscBool owned; /* strobe created here (period 2p branches) */
+} Branch;
+
+typedef struct { /* where a branch starts: a point, its tangent (or none: computed with border e_lambda) */
+  PetscInt   branch, parent;
+  PetscReal *y, *t; /* m + 1 each; t may be NULL */
+  PetscReal  ds;
+  PetscInt   dir;
+  ContinuationPointType from;
+  ContinuationPoint     pt; /* with the multipliers when restarting from a file (nmult > 0) */
+} Start;
+
+struct _p_Continuation {
+  Integrator       integ;
+  Filament         fil;
+  Branch           br[CONT_MAX_BRANCH];
+  PetscInt         nbr, cur, m, nlost;
+  ContinuationType type;
+  PetscReal        ds0, ds_min, ds_max, mu_min, mu_max, rtol, atol, fd_h, loc_tol, switch_amp, switch_dlam, min_cos;
+  PetscInt         max_steps, dir, max_branches, max_newton;
+  PetscBool        stab_on, do_switch, monitor;
+  /* the corrector */
+  SNES       snes;
+  KSP        ksp;
+  Mat        J;
+  Vec        Y, G, Z, E, Xm;
+  PetscReal *ypred, *border, *flam, *ylin, *tmp, *tmp2;
+  PetscBool  lin_valid;
+  PetscReal  gx, xn, glam; /* |F - x|, |x| and the border residual at the last evaluated point */
+  /* branch starts still to be run */
+  Start    starts[CONT_MAX_BRANCH];
+  PetscInt nstarts, nrun;
+  /* results */
+  ContinuationPoint *pts;
+  PetscReal         *px, *pt, *pv; /* per point: x (m), tangent (m + 1), critical vector (m) */
+  PetscInt           npts, cap;
+  char               out[PETSC_MAX_PATH_LEN];
+};
+
+static PetscReal WDot(Continuation c, const PetscReal a[], const PetscReal b[])
+{
+  PetscReal s = 0;
+  for (PetscInt k = 0; k < c->m; k++) s += a[k] * b[k];
+  return s / c->m + a[c->m] * b[c->m];
+}
+
+static PetscErrorCode SetLambda(Continuation c, PetscReal lam)
+{
+  PetscFunctionBeginUser;
+  PetscCall(FilamentSetMu(c->fil, PetscExpReal(lam)));
+  PetscFunctionReturn(0);
+}
+
+static Strobe CurStrobe(Continuation c)
+{
+  return c->br[c->cur].strobe;
+}
+
+static PetscErrorCode FormFunction(SNES snes, Vec Yv, Vec Gv, void *ctx)
+{
+  Continuation       c = (Continuation)ctx;
+  const PetscScalar *y;
+  PetscScalar       *g;
+  PetscReal          gx = 0, xn = 0;
+
+  PetscFunctionBeginUser;
+  PetscCall(VecGetArrayRead(Yv, &y));
+  if (y[c->m] < PetscLogReal(c->mu_min) - 1 || y[c->m] > PetscLogReal(c->mu_max) + 1 || PetscIsInfOrNanReal(y[c->m])) {
+    /* far outside the requested range (a wild Newton step): never integrate there, the line search backs off */
+    PetscCall(VecRestoreArrayRead(Yv, &y));
+    PetscCall(SNESSetFunctionDomainError(snes));
+    PetscFunctionReturn(0);
+  }
+  PetscCall(VecGetArrayWrite(Gv, &g));
+  PetscCall(SetLambda(c, y[c->m]));
+  PetscCall(StrobeApply(CurStrobe(c), y, g));
+  for (PetscInt k = 0; k < c->m; k++) {
+    g[k] -= y[k];
+    gx += g[k] * g[k];
+    xn += y[k] * y[k];
+    c->tmp[k] = y[k] - c->ypred[k];
+  }
+  c->tmp[c->m] = y[c->m] - c->ypred[c->m];
+  g[c->m]      = WDot(c, c->border, c->tmp);
+  c->gx        = PetscSqrtReal(gx);
+  c->xn        = PetscSqrtReal(xn);
+  c->glam      = g[c->m];
+  c->lin_valid = PETSC_FALSE;
+  PetscCall(VecRestoreArrayWrite(Gv, &g));
+  PetscCall(VecRestoreArrayRead(Yv, &y));
+  PetscFunctionReturn(0);
+}
+
+/* The linearisation at y: steps recorded at (x, mu) and dF/dlambda there (frozen steps, central difference). */
+static PetscErrorCode Linearize(Continuation c, const PetscReal y[])
+{
+  const PetscInt m = c->m;
+  Strobe         s = CurStrobe(c);
+  PetscBool      same = c->lin_valid;
+
+  PetscFunctionBeginUser;
+  for (PetscInt k = 0; same && k <= m; k++) same = (PetscBool)(c->ylin[k] == y[k]);
+  if (same) PetscFunctionReturn(0);
+  PetscCall(SetLambda(c, y[m]));
+  PetscCall(StrobeRecordAt(s, y));
+  PetscCall(SetLambda(c, y[m] + c->fd_h));
+  PetscCall(StrobeApplyFrozen(s, y, c->tmp));
+  PetscCall(SetLambda(c, y[m] - c->fd_h));
+  PetscCall(StrobeApplyFrozen(s, y, c->tmp2));
+  PetscCall(SetLambda(c, y[m]));
+  for (PetscInt k = 0; k < m; k++) c->flam[k] = (c->tmp[k] - c->tmp2[k]) / (2 * c->fd_h);
+  PetscCall(PetscArraycpy(c->ylin, y, m + 1));
+  c->lin_valid = PETSC_TRUE;
+  PetscFunctionReturn(0);
+}
+
+static PetscErrorCode FormJacobian(SNES snes, Vec Yv, Mat A, Mat P, void *ctx)
+{
+  Continuation       c = (Continuation)ctx;
+  const PetscScalar *y;
+
+  PetscFunctionBeginUser;
+  PetscCall(VecGetArrayRead(Yv, &y));
+  PetscCall(Linearize(c, y));
+  PetscCall(VecRestoreArrayRead(Yv, &y));
+  PetscFunctionReturn(0);
+}
+
+/* [v; nu] -> [D F^p v - v + dF/dlambda nu; b.W (v, nu)] */
+static PetscErrorCode JacobianMult(Mat A, Vec V, Vec Yv)
+{
+  Continuation       c;
+  const PetscScalar *v;
+  PetscScalar       *y;
+
+  PetscFunctionBeginUser;
+  PetscCall(MatShellGetContext(A, &c));
+  PetscCall(VecGetArrayRead(V, &v));
+  PetscCall(VecGetArrayWrite(Yv, &y));
+  PetscCall(StrobeDerivative(CurStrobe(c), v, y));
+  for (PetscInt k = 0; k < c->m; k++) y[k] += c->flam[k] * v[c->m] - v[k];
+  y[c->m] = WDot(c, c->border, v);
+  PetscCall(VecRestoreArrayWrite(Yv, &y));
+  PetscCall(VecRestoreArrayRead(V, &v));
+  PetscFunctionReturn(0);
+}
+
+static PetscErrorCode Converged(SNES snes, PetscInt it, PetscReal xnorm, PetscReal snorm, PetscReal fnorm, SNESConvergedReason *reason, void *ctx)
+{
+  Continuation c = (Continuation)ctx;
+
+  PetscFunctionBeginUser;
+  PetscCall(SNESConvergedDefault(snes, it, xnorm, snorm, fnorm, reason, NULL));
+  if (*reason == SNES_CONVERGED_ITERATING && PetscAbsReal(c->glam) <= 1e-10) {
+    if (c->gx <= c->rtol * c->xn) *reason = SNES_CONVERGED_FNORM_RELATIVE;
+    else if (c->gx <= c->atol) *reason = SNES_CONVERGED_FNORM_ABS;
+  }
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode ContinuationCreate(Strobe strobe, Continuation *cont)
+{
+  Continuation c;
+
+  PetscFunctionBeginUser;
+  PetscCall(PetscCalloc1(1, &c));
+  PetscCall(StrobeGetIntegrator(strobe, &c->integ));
+  PetscCall(IntegratorGetFilament(c->integ, &c->fil));
+  c->br[0].strobe = strobe;
+  PetscCall(StrobeGetPeriods(strobe, &c->br[0].p));
+  c->nbr          = 1;
+  c->type         = CONT_ARCLENGTH;
+  c->ds0          = 0.05;
+  c->ds_min       = 1e-4;
+  c->ds_max       = 0.5;
+  c->mu_min       = 1e3;
+  c->mu_max       = 1e9;
+  c->rtol         = 1e-8;
+  c->atol         = -1;
+  c->fd_h         = 1e-5;
+  c->loc_tol      = 1e-4;
+  c->switch_amp   = 0.1;
+  c->switch_dlam  = 0.02;
+  c->min_cos      = 0.9;
+  c->max_steps    = 20;
+  c->max_newton   = 8;
+  c->dir          = 1;
+  c->max_branches = 3;
+  c->stab_on      = PETSC_TRUE;
+  *cont           = c;
+  PetscFunctionReturn(0);
+}
+
+static PetscErrorCode BranchSetUp(Continuation c, Branch *b)
+{
+  PetscFunctionBeginUser;
+  if (c->stab_on && !b->stab) {
+    PetscCall(StabilityCreate(b->strobe, &b->stab));
+    PetscCall(StabilitySetFromOptions(b->stab));
+  }
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode ContinuationSetFromOptions(Continuation c)
+{
+  PetscReal mu;
+
+  PetscFunctionBeginUser;
+  PetscCall(StrobeGetSize(c->br[0].strobe, &c->m));
+  PetscCall(FilamentGetParameters(c->fil, &mu, NULL, NULL, NULL));
+  if (c->atol < 0) c->atol = 1e-10 * c->m;
+  PetscOptionsBegin(PETSC_COMM_SELF, "cont_", "Continuation of orbit branches in log(mu)", "Continuation");
+  PetscCall(PetscOptionsEnum("-type", "Continuation: pseudo-arclength in (curvature, log mu) or natural parameter (log mu)", "", ContinuationTypes, (PetscEnum)c->type, (PetscEnum *)&c->type, NULL));
+  PetscCall(PetscOptionsReal("-ds", "First step (weighted arclength; in log mu for -cont_type natural)", "", c->ds0, &c->ds0, NULL));
+  PetscCall(PetscOptionsReal("-ds_min", "Smallest step before the branch is given up (> 0)", "", c->ds_min, &c->ds_min, NULL));
+  PetscCall(PetscOptionsReal("-ds_max", "Largest step (>= -cont_ds_min)", "", c->ds_max, &c->ds_max, NULL));
+  PetscCall(PetscOptionsReal("-mu_min", "Stop below this mu (> 0)", "", c->mu_min, &c->mu_min, NULL));
+  PetscCall(PetscOptionsReal("-mu_max", "Stop above this mu (> -cont_mu_min)", "", c->mu_max, &c->mu_max, NULL));
+  PetscCall(PetscOptionsInt("-max_steps", "Steps per branch (>= 1)", "", c->max_steps, &c->max_steps, NULL));
+  PetscCall(PetscOptionsInt("-direction", "Initial direction in mu: 1 (increasing) or -1", "", c->dir, &c->dir, NULL));
+  PetscCall(PetscOptionsReal("-rtol", "Corrector converged when |F^p(x) - x| <= rtol |x| (> 0)", "", c->rtol, &c->rtol, NULL));
+  PetscCall(PetscOptionsReal("-atol", "... or when |F^p(x) - x| <= atol (> 0; default 1e-10 times the number of unknowns)", "", c->atol, &c->atol, NULL));
+  PetscCall(PetscOptionsInt("-max_newton", "Corrector iterations before the step is halved (>= 1)", "", c->max_newton, &c->max_newton, NULL));
+  PetscCall(PetscOptionsReal("-fd_h", "Step in log mu of the central difference dF/dlog(mu) (in (0, 0.01])", "", c->fd_h, &c->fd_h, NULL));
+  PetscCall(PetscOptionsReal("-min_cos", "Reject a step whose tangent turns by more than acos(min_cos) (in (0, 1))", "", c->min_cos, &c->min_cos, NULL));
+  PetscCall(PetscOptionsBool("-stab", "Floquet multipliers at every point (needed for bifurcations other than folds)", "", c->stab_on, &c->stab_on, NULL));
+  PetscCall(PetscOptionsReal("-locate_tol", "A special point is located when its test function is below this (> 0)", "", c->loc_tol, &c->loc_tol, NULL));
+  PetscCall(PetscOptionsBool("-switch", "Follow the branches that emanate at period doublings and branch points", "", c->do_switch, &c->do_switch, NULL));
+  PetscCall(PetscOptionsInt("-max_branches", "Branches per run including the first (1..8)", "", c->max_branches, &c->max_branches, NULL));
+  PetscCall(PetscOptionsReal("-switch_amplitude", "Offset along the critical eigenvector of a switch guess, relative to max(|x|, 1) (> 0)", "", c->switch_amp, &c->switch_amp, NULL));
+  PetscCall(PetscOptionsReal("-switch_dlambda", "Distance in log mu from a period doubling where the period-2p orbit is sought (> 0)", "", c->switch_dlam, &c->switch_dlam, NULL));
+  PetscCall(PetscOptionsBool("-monitor", "One line per point", "", c->monitor, &c->monitor, NULL));
+  PetscOptionsEnd();
+  PetscCheck(c->ds0 > 0 && c->ds_min > 0 && c->ds_max >= c->ds_min, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-cont_ds %g -cont_ds_min %g -cont_ds_max %g: need 0 < ds_min <= ds_max and ds > 0", (double)c->ds0, (double)c->ds_min, (double)c->ds_max);
+  PetscCheck(c->mu_min > 0 && c->mu_max > c->mu_min, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-cont_mu_min %g -cont_mu_max %g: need 0 < mu_min < mu_max", (double)c->mu_min, (double)c->mu_max);
+  PetscCheck(c->max_steps >= 1, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-cont_max_steps %" PetscInt_FMT ": must be >= 1", c->max_steps);
+  PetscCheck(c->dir == 1 || c->dir == -1, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-cont_direction %" PetscInt_FMT ": must be 1 or -1", c->dir);
+  PetscCheck(c->rtol > 0 && c->atol > 0, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-cont_rtol %g -cont_atol %g: must be > 0", (double)c->rtol, (double)c->atol);
+  PetscCheck(c->max_newton >= 1, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-cont_max_newton %" PetscInt_FMT ": must be >= 1", c->max_newton);
+  PetscCheck(c->fd_h > 0 && c->fd_h <= 0.01, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-cont_fd_h %g: must be in (0, 0.01]", (double)c->fd_h);
+  PetscCheck(c->min_cos > 0 && c->min_cos < 1, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-cont_min_cos %g: must be in (0, 1)", (double)c->min_cos);
+  PetscCheck(c->loc_tol > 0, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-cont_locate_tol %g: must be > 0", (double)c->loc_tol);
+  PetscCheck(c->max_branches >= 1 && c->max_branches <= CONT_MAX_BRANCH, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-cont_max_branches %" PetscInt_FMT ": must be in [1, %d]", c->max_branches, CONT_MAX_BRANCH);
+  PetscCheck(c->switch_amp > 0 && c->switch_dlam > 0, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-cont_switch_amplitude %g -cont_switch_dlambda %g: must be > 0", (double)c->switch_amp, (double)c->switch_dlam);
+  PetscCheck(!c->do_switch || c->stab_on, PETSC_COMM_SELF, PETSC_ERR_ARG_INCOMP, "-cont_switch needs the multipliers: drop -cont_stab 0");
+
+  PetscCall(PetscMalloc6(c->m + 1, &c->ypred, c->m + 1, &c->border, c->m, &c->flam, c->m + 1, &c->ylin, c->m + 1, &c->tmp, c->m + 1, &c->tmp2));
+  PetscCall(VecCreateSeq(PETSC_COMM_SELF, c->m + 1, &c->Y));
+  PetscCall(VecDuplicate(c->Y, &c->G));
+  PetscCall(VecDuplicate(c->Y, &c->Z));
+  PetscCall(VecDuplicate(c->Y, &c->E));
+  PetscCall(VecCreateSeq(PETSC_COMM_SELF, c->m, &c->Xm));
+  PetscCall(MatCreateShell(PETSC_COMM_SELF, c->m + 1, c->m + 1, c->m + 1, c->m + 1, c, &c->J));
+  PetscCall(MatShellSetOperation(c->J, MATOP_MULT, (void (*)(void))JacobianMult));
+  PetscCall(SNESCreate(PETSC_COMM_SELF, &c->snes));
+  PetscCall(SNESSetOptionsPrefix(c->snes, "cont_"));
+  PetscCall(SNESSetFunction(c->snes, c->G, FormFunction, c));
+  PetscCall(SNESSetJacobian(c->snes, c->J, c->J, FormJacobian, c));
+  PetscCall(SNESSetConvergenceTest(c->snes, Converged, c, NULL));
+  PetscCall(SNESSetTolerances(c->snes, 0, 0, 1e-14, c->max_newton, 100000));
+  PetscCall(SNESGetKSP(c->snes, &c->ksp));
+  PetscCall(KSPSetType(c->ksp, KSPGMRES));
+  PetscCall(KSPSetTolerances(c->ksp, 1e-10, 1e-50, PETSC_DEFAULT, 200));
+  {
+    PC pc;
+    PetscCall(KSPGetPC(c->ksp, &pc));
+    PetscCall(PCSetType(pc, PCNONE));
+  }
+  PetscCall(SNESSetFromOptions(c->snes));
+  PetscCall(BranchSetUp(c, &c->br[0]));
+  (void)mu;
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode ContinuationSetOutput(Continuation c, const char *path)
+{
+  PetscFunctionBeginUser;
+  PetscCall(PetscStrncpy(c->out, path ? path : "", sizeof(c->out)));
+  PetscFunctionReturn(0);
+}
+
+static PetscErrorCode PushStart(Continuation c, PetscInt branch, PetscInt parent, const PetscReal y[], const PetscReal t[], PetscReal ds, PetscInt dir, ContinuationPointType from, Start **st)
+{
+  Start *s;
+
+  PetscFunctionBeginUser;
+  PetscCheck(c->nstarts < CONT_MAX_BRANCH, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "more than %d branch starts", CONT_MAX_BRANCH);
+  s = &c->starts[c->nstarts++];
+  PetscCall(PetscMemzero(s, sizeof(*s)));
+  s->branch = branch;
+  s->parent = parent;
+  s->ds     = ds;
+  s->dir    = dir;
+  s->from   = from;
+  PetscCall(PetscMalloc1(c->m + 1, &s->y));
+  PetscCall(PetscArraycpy(s->y, y, c->m + 1));
+  if (t) {
+    PetscCall(PetscMalloc1(c->m + 1, &s->t));
+    PetscCall(PetscArraycpy(s->t, t, c->m + 1));
+  }
+  if (st) *st = s;
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode ContinuationSetStart(Continuation c, const PetscReal x[], PetscReal mu)
+{
+  PetscFunctionBeginUser;
+  PetscCheck(c->Y, PETSC_COMM_SELF, PETSC_ERR_ORDER, "call ContinuationSetFromOptions() first");
+  PetscCheck(mu > 0, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "start mu %g must be > 0", (double)mu);
+  PetscCall(PetscArraycpy(c->tmp, x, c->m));
+  c->tmp[c->m] = PetscLogReal(mu);
+  PetscCall(PushStart(c, 0, -1, c->tmp, NULL, c->ds0, c->dir, CONT_POINT_START, NULL));
+  PetscFunctionReturn(0);
+}
+
+/* The corrector from the prediction y0 + s d with border b; on success y holds the point. */
+static PetscErrorCode Correct(Continuation c, const PetscReal y0[], const PetscReal d[], PetscReal s, const PetscReal b[], PetscReal y[], PetscInt *its, PetscBool *ok)
+{
+  SNESConvergedReason reason;
+  PetscScalar        *a;
+
+  PetscFunctionBeginUser;
+  *its = 0;
+  for (PetscInt k = 0; k <= c->m; k++) c->ypred[k] = y0[k] + s * d[k];
+  PetscCall(PetscArraycpy(c->border, b, c->m + 1));
+  PetscCall(VecGetArrayWrite(c->Y, &a));
+  PetscCall(PetscArraycpy(a, c->ypred, c->m + 1));
+  PetscCall(VecRestoreArrayWrite(c->Y, &a));
+  *ok = PETSC_FALSE;
+  if (c->ypred[c->m] < PetscLogReal(c->mu_min) - 1 || c->ypred[c->m] > PetscLogReal(c->mu_max) + 1) PetscFunctionReturn(0); /* far outside: not worth a solve */
+  PetscCall(SNESSolve(c->snes, NULL, c->Y));
+  PetscCall(SNESGetConvergedReason(c->snes, &reason));
+  PetscCall(SNESGetIterationNumber(c->snes, its));
+  *ok = (PetscBool)(reason > 0);
+  PetscCall(VecGetArrayRead(c->Y, (const PetscScalar **)&a));
+  PetscCall(PetscArraycpy(y, a, c->m + 1));
+  PetscCall(VecRestoreArrayRead(c->Y, (const PetscScalar **)&a));
+  if (*ok) { /* a corrector that moved farther than the step itself jumped (to another branch): refuse it */
+    PetscReal dist;
+    for (PetscInt k = 0; k <= c->m; k++) c->tmp2[k] = y[k] - c->ypred[k];
+    dist = PetscSqrtReal(WDot(c, c->tmp2, c->tmp2));
+    if (dist > PetscMax(PetscAbsReal(s), c->ds_min)) *ok = PETSC_FALSE;
+  }
+  PetscFunctionReturn(0);
+}
+
+/* The unit (W-norm) tangent at y: [D_x G; b^T W] t = e_{m+1}, so that b.W t > 0 keeps the orientation of b. */
+static PetscErrorCode Tangent(Continuation c, const PetscReal y[], const PetscReal b[], PetscReal t[], PetscBool *ok)
+{
+  KSPConvergedReason reason;
+  const PetscScalar *z;
+  PetscReal          nrm;
+
+  PetscFunctionBeginUser;
+  PetscCall(Linearize(c, y));
+  PetscCall(PetscArraycpy(c->border, b, c->m + 1));
+  PetscCall(VecSet(c->E, 0));
+  PetscCall(VecSetValue(c->E, c->m, 1, INSERT_VALUES));
+  PetscCall(VecAssemblyBegin(c->E));
+  PetscCall(VecAssemblyEnd(c->E));
+  PetscCall(KSPSetOperators(c->ksp, c->J, c->J));
+  PetscCall(KSPSolve(c->ksp, c->E, c->Z));
+  PetscCall(KSPGetConvergedReason(c->ksp, &reason));
+  *ok = (PetscBool)(reason > 0);
+  if (!*ok) {
+    PetscCall(PetscInfo(c->snes, "tangent solve failed at mu = %g: %s\n", (double)PetscExpReal(y[c->m]), KSPConvergedReasons[reason]));
+    PetscFunctionReturn(0);
+  }
+  PetscCall(VecGetArrayRead(c->Z, &z));
+  PetscCall(PetscArraycpy(t, z, c->m + 1));
+  PetscCall(VecRestoreArrayRead(c->Z, &z));
+  nrm = PetscSqrtReal(WDot(c, t, t));
+  for (PetscInt k = 0; k <= c->m; k++) t[k] /= nrm;
+  PetscFunctionReturn(0);
+}
+
+/* Multipliers, curvature measures and the residual of the point y (the residual of the last corrector evaluation). */
+static PetscErrorCode Evaluate(Continuation c, const PetscReal y[], ContinuationPoint *pt)
+{
+  const PetscInt N = c->fil->N;
+  PetscReal     *R, *kap, s2 = 0;
+  PetscInt       n;
+
+  PetscFunctionBeginUser;
+  pt->branch   = c->cur;
+  pt->period   = c->br[c->cur].p;
+  pt->mu       = PetscExpReal(y[c->m]);
+  pt->residual = c->gx; /* of the corrector's last evaluation, at y */
+  PetscCall(FilamentGetStateSize(c->fil, &n));
+  PetscCall(PetscMalloc2(n, &R, N - 2, &kap));
+  PetscCall(StrobeToPositions(CurStrobe(c), y, R));
+  PetscCall(FilamentCurvature(c->fil, R, kap));
+  pt->kappa_max = 0;
+  for (PetscInt i = 0; i < N - 2; i++) {
+    s2 += kap[i] * kap[i];
+    pt->kappa_max = PetscMax(pt->kappa_max, PetscAbsReal(kap[i]));
+  }
+  pt->kappa_rms = PetscSqrtReal(s2 / (N - 2));
+  PetscCall(PetscFree2(R, kap));
+  pt->nmult    = 0;
+  pt->unstable = -1;
+  if (c->stab_on) {
+    const PetscReal *re, *im;
+    PetscInt         k;
+    PetscScalar     *a;
+    Stability        st = c->br[c->cur].stab;
+    PetscCall(SetLambda(c, y[c->m]));
+    PetscCall(VecGetArrayWrite(c->Xm, &a));
+    PetscCall(PetscArraycpy(a, y, c->m));
+    PetscCall(VecRestoreArrayWrite(c->Xm, &a));
+    PetscCall(StabilitySolve(st, c->Xm));
+    PetscCall(StabilityGetMultipliers(st, &k, &re, &im, NULL));
+    PetscCall(StabilityGetUnstableCount(st, &pt->unstable));
+    pt->nmult = PetscMin(k, CONT_MAX_MULT);
+    for (PetscInt i = 0; i < pt->nmult; i++) {
+      pt->mult[2 * i]     = re[i];
+      pt->mult[2 * i + 1] = im[i];
+    }
+    c->lin_valid = PETSC_FALSE; /* the stability solve recorded steps of its own */
+  }
+  PetscFunctionReturn(0);
+}
+
+/* The critical multiplier of a test: real nearest +1 (BP), real nearest -1 (PD), complex nearest the circle (NS);
+   g is the signed test function, idx the multiplier (-1: none of that kind). */
+static void TestFunction(const ContinuationPoint *pt, ContinuationPointType type, PetscReal *g, PetscInt *idx)
+{
+  PetscReal best = PETSC_MAX_REAL;
+
+  *idx = -1;
+  *g   = 0;
+  for (PetscInt i = 0; i < pt->nmult; i++) {
+    const PetscReal re = pt->mult[2 * i], im = pt->mult[2 * i + 1];
+    PetscReal       v, d;
+    if (type == CONT_POINT_BP && im == 0) v = re - 1;
+    else if (type == CONT_POINT_PD && im == 0) v = re + 1;
+    else if (type == CONT_POINT_NS && im != 0) v = PetscHypotReal(re, im) - 1;
+    else continue;
+    d = PetscAbsReal(v);
+    if (d < best) best = d, *g = v, *idx = i;
+  }
+}
+
+static void Counts(const ContinuationPoint *pt, PetscInt *np, PetscInt *nm, PetscInt *nc)
+{
+  *np = *nm = *nc = 0;
+  for (PetscInt i = 0; i < pt->nmult; i++) {
+    const PetscReal re = pt->mult[2 * i], im = pt->mult[2 * i + 1];
+    if (im == 0 && re > 1) (*np)++;
+    else if (im == 0 && re < -1) (*nm)++;
+    else if (im != 0 && PetscHypotReal(re, im) > 1) (*nc)++;
+  }
+}
+
+static PetscErrorCode AppendPoint(Continuation c, const ContinuationPoint *pt, const PetscReal y[], const PetscReal t[], const PetscReal v[])
+{
+  const PetscInt m = c->m;
+
+  PetscFunctionBeginUser;
+  if (c->npts == c->cap) {
+    ContinuationPoint *p2;
+    PetscReal         *x2, *t2, *v2;
+    PetscInt           cap = PetscMax(2 * c->cap, 32);
+    PetscCall(PetscMalloc4(cap, &p2, cap * m, &x2, cap * (m + 1), &t2, cap * m, &v2));
+    if (c->npts) {
+      PetscCall(PetscArraycpy(p2, c->pts, c->npts));
+      PetscCall(PetscArraycpy(x2, c->px, c->npts * m));
+      PetscCall(PetscArraycpy(t2, c->pt, c->npts * (m + 1)));
+      PetscCall(PetscArraycpy(v2, c->pv, c->npts * m));
+    }
+    PetscCall(PetscFree4(c->pts, c->px, c->pt, c->pv));
+    c->pts = p2, c->px = x2, c->pt = t2, c->pv = v2, c->cap = cap;
+  }
+  c->pts[c->npts] = *pt;
+  PetscCall(PetscArraycpy(&c->px[c->npts * m], y, m));
+  PetscCall(PetscArraycpy(&c->pt[c->npts * (m + 1)], t, m + 1));
+  if (v) PetscCall(PetscArraycpy(&c->pv[c->npts * m], v, m));
+  else PetscCall(PetscArrayzero(&c->pv[c->npts * m], m));
+  c->npts++;
+  if (c->monitor || pt->type != CONT_POINT_REGULAR) {
+    PetscReal lead = pt->nmult ? PetscHypotReal(pt->mult[0], pt->mult[1]) : -1;
+    PetscCall(PetscPrintf(PETSC_COMM_SELF, "  cont %3" PetscInt_FMT "  branch %" PetscInt_FMT " (p %" PetscInt_FMT ")  mu %.6e  kappa rms %.4e max %.4e  Newton %" PetscInt_FMT "  ds %.3e  unstable %" PetscInt_FMT "  |m|max %.6f%s%s\n", c->npts - 1, pt->branch, pt->period, (double)pt->mu,
+                          (double)pt->kappa_rms, (double)pt->kappa_max, pt->newton, (double)pt->ds, pt->unstable, (double)lead, pt->type == CONT_POINT_REGULAR ? "" : "  ", pt->type == CONT_POINT_REGULAR ? "" : ContinuationPointTypes[pt->type]));
+  }
+  if (c->out[0]) {
+    IOFile f;
+    PetscCall(IOFileCreate(c->out, PETSC_TRUE, &f));
+    PetscCall(ContinuationWrite(c, f));
+    PetscCall(IOFileCommit(&f));
+  }
+  PetscFunctionReturn(0);
+}
+
+/* Regula falsi (Illinois) along the arclength from point 0 (y0, t0) towards point 1 at s1 on the test function of
+   the given type; every trial is a corrected orbit with its multipliers (and tangent, for folds). */
+static PetscErrorCode Locate(Continuation c, ContinuationPointType type, const PetscReal y0[], const PetscReal t0[], const ContinuationPoint *p0, PetscReal s1, const ContinuationPoint *p1, const PetscReal t1[], const PetscReal d[], const PetscReal b[])
+{
+  PetscReal         slo = 0, shi = s1, glo, ghi, g = 0, *y, *t, *v;
+  PetscInt          idx, side = 0, its = 0;
+  ContinuationPoint pt = {0};
+  PetscBool         ok = PETSC_FALSE, have = PETSC_FALSE;
+
+  PetscFunctionBeginUser;
+  PetscCall(PetscMalloc3(c->m + 1, &y, c->m + 1, &t, c->m, &v));
+  if (type == CONT_POINT_FOLD) glo = t0[c->m], ghi = t1[c->m];
+  else {
+    TestFunction(p0, type, &glo, &idx);
+    TestFunction(p1, type, &ghi, &idx);
+  }
+  for (PetscInt it = 0; it < 12; it++) {
+    PetscReal s = shi - ghi * (shi - slo) / (ghi - glo);
+    if (!(s > PetscMin(slo, shi) && s < PetscMax(slo, shi))) s = 0.5 * (slo + shi);
+    PetscCall(Correct(c, y0, d, s, b, y, &its, &ok));
+    if (!ok) break;
+    PetscCall(Tangent(c, y, t0, t, &ok));
+    if (!ok) break;
+    PetscCall(Evaluate(c, y, &pt));
+    pt.newton = its;
+    pt.type   = type;
+    if (type == CONT_POINT_FOLD) g = t[c->m];
+    else {
+      TestFunction(&pt, type, &g, &idx);
+      if (idx < 0) break;
+    }
+    have = PETSC_TRUE;
+    if (PetscAbsReal(g) <= c->loc_tol || PetscAbsReal(shi - slo) < 1e-8 * PetscAbsReal(s1)) break;
+    if ((g > 0) == (glo > 0)) {
+      slo = s, glo = g;
+      if (side == -1) ghi /= 2;
+      side = -1;
+    } else {
+      shi = s, ghi = g;
+      if (side == 1) glo /= 2;
+      side = 1;
+    }
+  }
+  if (have) {
+    pt.test = g;
+    pt.ds   = 0;
+    PetscCall(PetscArrayzero(v, c->m));
+    if (type == CONT_POINT_FOLD) {
+      for (PetscInt k = 0; k < c->m; k++) v[k] = t[k];
+    } else if (c->stab_on) { /* the eigenvector of the critical multiplier (real part for a complex pair) */
+      PetscReal gi;
+      TestFunction(&pt, type, &gi, &idx);
+      if (idx >= 0) {
+        const PetscReal *vec;
+        PetscCall(StabilityGetVector(c->br[c->cur].stab, idx, &vec));
+        PetscCall(PetscArraycpy(v, vec, c->m));
+      }
+    }
+    PetscCall(AppendPoint(c, &pt, y, t, v));
+    if (c->do_switch && (type == CONT_POINT_PD || type == CONT_POINT_BP) && c->nstarts < c->max_branches) {
+      /* queue the emanating branch: PD -> period 2p from x + a v near the point; BP -> along (v, 0) orthogonal to t */
+      PetscReal vn = 0, xn = 0, a, *w;
+      PetscCall(PetscMalloc1(c->m + 1, &w));
+      for (PetscInt k = 0; k < c->m; k++) vn += v[k] * v[k], xn += y[k] * y[k];
+      vn = PetscSqrtReal(vn / c->m);
+      a  = c->switch_amp * PetscMax(PetscSqrtReal(xn / c->m), 1) / PetscMax(vn, PETSC_SMALL);
+      if (type == CONT_POINT_BP) {
+        PetscReal tw;
+        for (PetscInt k = 0; k < c->m; k++) w[k] = v[k];
+        w[c->m] = 0;
+        tw      = WDot(c, w, t);
+        for (PetscInt k = 0; k <= c->m; k++) w[k] -= tw * t[k];
+        tw = PetscSqrtReal(WDot(c, w, w));
+        for (PetscInt k = 0; k <= c->m; k++) w[k] /= tw;
+        PetscCall(PushStart(c, c->cur, c->npts - 1, y, w, c->ds0, 1, CONT_POINT_BP, NULL));
+      } else {
+        Start *st;
+        for (PetscInt k = 0; k < c->m; k++) w[k] = y[k] + a * v[k];
+        w[c->m] = y[c->m];
+        PetscCall(PushStart(c, -1, c->npts - 1, y, w, c->ds0, 1, CONT_POINT_PD, &st)); /* t holds the guess x* + a v */
+      }
+      PetscCall(PetscFree(w));
+    }
+  } else PetscCall(PetscPrintf(PETSC_COMM_SELF, "  cont: a %s between mu = %g and %g could not be located (corrector failed or the multiplier left the computed set)\n", ContinuationPointTypes[type], (double)p0->mu, (double)p1->mu));
+  PetscCall(PetscFree3(y, t, v));
+  PetscFunctionReturn(0);
+}
+
+/* The period-2p orbit near a period doubling of the branch at y: at lambda +- switch_dlambda, the period-p orbit
+   there (natural corrector) is deflated and Newton (Orbit, period 2p) starts from x_p + a v. */
+static PetscErrorCode SwitchPeriodDoubling(Continuation c, Start *st)
+{
+  const PetscInt m = c->m, parent = c->cur;
+  PetscReal     *y, *e, *xg;
+  Branch        *b;
+  PetscInt       p2 = 2 * c->br[parent].p, its;
+  PetscBool      ok, found = PETSC_FALSE;
+
+  PetscFunctionBeginUser;
+  PetscCheck(c->nbr < CONT_MAX_BRANCH, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "at most %d branches", CONT_MAX_BRANCH);
+  b = &c->br[c->nbr];
+  PetscCall(StrobeCreate(c->integ, &b->strobe));
+  PetscCall(StrobeSetPeriods(b->strobe, p2));
+  PetscCall(StrobeSetFromOptions(b->strobe));
+  b->p     = p2;
+  b->owned = PETSC_TRUE;
+  PetscCall(BranchSetUp(c, b));
+  PetscCall(PetscCalloc3(m + 1, &y, m + 1, &e, m, &xg));
+  e[m] = 1;
+  for (PetscInt side = 1; side >= -1 && !found; side -= 2) {
+    Orbit     o;
+    OrbitInfo info;
+    Vec       X;
+    PetscReal dist = 0, xn = 0;
+    c->cur = parent;
+    PetscCall(Correct(c, st->y, e, side * c->switch_dlam, e, y, &its, &ok));
+    if (!ok) continue;
+    for (PetscInt k = 0; k < m; k++) xg[k] = y[k] + (st->t[k] - st->y[k]);
+    PetscCall(SetLambda(c, y[m]));
+    PetscCall(OrbitCreate(b->strobe, &o));
+    PetscCall(OrbitSetFromOptions(o));
+    PetscCall(OrbitAddDeflation(o, y));
+    PetscCall(OrbitSetGuess(o, xg));
+    PetscCall(OrbitSolve(o));
+    PetscCall(OrbitGetInfo(o, &info));
+    PetscCall(OrbitGetSolution(o, &X));
+    {
+      const PetscScalar *x;
+      PetscCall(VecGetArrayRead(X, &x));
+      for (PetscInt k = 0; k < m; k++) dist += PetscSqr(x[k] - y[k]), xn += y[k] * y[k];
+      PetscCall(PetscArraycpy(xg, x, m));
+      PetscCall(VecRestoreArrayRead(X, &x));
+    }
+    PetscCall(PetscPrintf(PETSC_COMM_SELF, "  cont: period-%" PetscInt_FMT " orbit sought at mu = %g: %s, minimal period %" PetscInt_FMT ", distance from the period-%" PetscInt_FMT " orbit %.3e\n", p2, (double)PetscExpReal(y[m]), info.converged ? "converged" : "not converged", info.minimal_period, c->br[parent].p, (double)PetscSqrtReal(dist)));
+    if (info.converged && info.minimal_period == p2 && PetscSqrtReal(dist) > 1e-4 * PetscMax(PetscSqrtReal(xn), 1)) {
+      found = PETSC_TRUE;
+      for (PetscInt k = 0; k < m; k++) st->y[k] = xg[k];
+      st->y[m] = y[m];
+      st->dir  = side;
+    }
+    PetscCall(OrbitDestroy(&o));
+  }
+  PetscCall(PetscFree(st->t));
+  c->cur = parent;
+  if (found) {
+    st->branch = c->nbr++;
+  } else {
+    PetscCall(StabilityDestroy(&b->stab));
+    PetscCall(StrobeDestroy(&b->strobe));
+    PetscCall(PetscMemzero(b, sizeof(*b)));
+    st->branch = -1;
+    PetscCall(PetscPrintf(PETSC_COMM_SELF, "  cont: no period-%" PetscInt_FMT " orbit found near the period doubling at mu = %g; try another -cont_switch_amplitude or -cont_switch_dlambda\n", p2, (double)PetscExpReal(st->y[m])));
+  }
+  PetscCall(PetscFree3(y, e, xg));
+  PetscFunctionReturn(0);
+}
+
+static PetscErrorCode RunBranch(Continuation c, Start *st)
+{
+  const PetscInt    m = c->m;
+  PetscReal        *y, *t, *yn, *tn, *d, *b, ds = st->ds;
+  ContinuationPoint p0 = {0}, p1 = {0};
+  PetscInt          its;
+  PetscBool         ok;
+  PetscScalar      *a;
+
+  PetscFunctionBeginUser;
+  c->cur = st->branch;
+  PetscCall(PetscMalloc6(m + 1, &y, m + 1, &t, m + 1, &yn, m + 1, &tn, m + 1, &d, m + 1, &b));
+  PetscCall(PetscArraycpy(y, st->y, m + 1));
+  c->lin_valid = PETSC_FALSE;
+  if (st->pt.nmult > 0 || st->from == CONT_POINT_START) { /* a restart carries its point; a fresh start is evaluated */
+    PetscCall(PetscArraycpy(t, st->t ? st->t : y, m + 1));
+    if (!st->t) {
+      PetscCall(PetscArrayzero(b, m + 1));
+      b[m] = 1;
+      PetscCall(Tangent(c, y, b, t, &ok));
+      PetscCheck(ok, PETSC_COMM_SELF, PETSC_ERR_NOT_CONVERGED, "continuation: no tangent at the start (mu = %g): the bordered Jacobian is singular there (a fold in mu?); start at another mu", (double)PetscExpReal(y[m]));
+      for (PetscInt k = 0; k <= m; k++) t[k] *= st->dir;
+    }
+    if (st->pt.nmult > 0 || st->pt.period > 0) p0 = st->pt;
+    else {
+      PetscCall(PetscArraycpy(c->ypred, y, m + 1));
+      PetscCall(VecGetArrayWrite(c->Y, &a));
+      PetscCall(PetscArraycpy(a, y, m + 1));
+      PetscCall(VecRestoreArrayWrite(c->Y, &a));
+      PetscCall(FormFunction(c->snes, c->Y, c->G, c)); /* the start's residual */
+      PetscCall(Evaluate(c, y, &p0));
+      p0.newton = 0;
+    }
+    p0.type = CONT_POINT_START;
+    p0.ds   = ds;
+    PetscCall(AppendPoint(c, &p0, y, t, NULL));
+  } else if (st->from == CONT_POINT_BP) { /* the first step along the new direction, corrected with it as border */
+    PetscCall(Correct(c, y, st->t, ds, st->t, yn, &its, &ok));
+    PetscCheck(ok, PETSC_COMM_SELF, PETSC_ERR_NOT_CONVERGED, "continuation: the corrector failed on the first step off the branch point at mu = %g; try another -cont_ds", (double)PetscExpReal(y[m]));
+    PetscCall(Tangent(c, yn, st->t, t, &ok));
+    PetscCheck(ok, PETSC_COMM_SELF, PETSC_ERR_NOT_CONVERGED, "continuation: no tangent on the first step off the branch point at mu = %g; try another -cont_ds", (double)PetscExpReal(y[m]));
+    PetscCall(PetscArraycpy(y, yn, m + 1));
+    PetscCall(Evaluate(c, y, &p0));
+    p0.newton = its;
+    p0.type   = CONT_POINT_START;
+    p0.ds     = ds;
+    PetscCall(AppendPoint(c, &p0, y, t, NULL));
+  } else { /* period doubling: the found period-2p orbit, direction away from the doubling */
+    PetscCall(PetscArrayzero(b, m + 1));
+    b[m] = 1;
+    PetscCall(Tangent(c, y, b, t, &ok));
+    PetscCheck(ok, PETSC_COMM_SELF, PETSC_ERR_NOT_CONVERGED, "continuation: no tangent at the period-%" PetscInt_FMT " orbit found at mu = %g", c->br[c->cur].p, (double)PetscExpReal(y[m]));
+    for (PetscInt k = 0; k <= m; k++) t[k] *= st->dir;
+    PetscCall(Evaluate(c, y, &p0));
+    p0.type = CONT_POINT_START;
+    p0.ds   = ds;
+    PetscCall(AppendPoint(c, &p0, y, t, NULL));
+  }
+  for (PetscInt step = 0; step < c->max_steps; step++) {
+    PetscReal cosang = 1;
+    /* predict, correct, check the turn of the tangent; halve the step on failure */
+    for (;;) {
+      if (c->type == CONT_ARCLENGTH) {
+        PetscCall(PetscArraycpy(d, t, m + 1));
+        PetscCall(PetscArraycpy(b, t, m + 1));
+      } else {
+        PetscCheck(PetscAbsReal(t[m]) > 1e-3, PETSC_COMM_SELF, PETSC_ERR_NOT_CONVERGED, "continuation: the branch turns (a fold) at mu = %g: natural-parameter continuation cannot pass it; use -cont_type arclength", (double)PetscExpReal(y[m]));
+        for (PetscInt k = 0; k <= m; k++) d[k] = t[k] / PetscAbsReal(t[m]);
+        PetscCall(PetscArrayzero(b, m + 1));
+        b[m] = 1;
+      }
+      PetscCall(Correct(c, y, d, ds, b, yn, &its, &ok));
+      if (ok) {
+        PetscCall(Tangent(c, yn, t, tn, &ok));
+      }
+      if (ok) {
+        cosang = WDot(c, tn, t);
+        if (c->type == CONT_NATURAL) cosang = 1;
+        ok = (PetscBool)(cosang >= c->min_cos);
+      }
+      if (ok) break;
+      ds *= 0.5;
+      if (ds < c->ds_min) break;
+    }
+    if (!ok) { /* the branch ends here with a diagnosis; the points so far are in the file */
+      c->nlost++;
+      PetscCall(PetscPrintf(PETSC_COMM_SELF, "continuation: branch %" PetscInt_FMT " LOST at mu = %g: the step fell below -cont_ds_min %g (%s); lower -cont_ds_min, tighten -integ_ts_rtol or restart from the last point with another -cont_ds\n", c->cur, (double)PetscExpReal(y[m]), (double)c->ds_min,
+                            its >= c->max_newton ? "the corrector did not converge" : "the corrector jumped, the tangent solve failed or the tangent turned too fast"));
+      break;
+    }
+    PetscCall(Evaluate(c, yn, &p1));
+    p1.newton = its;
+    p1.type   = CONT_POINT_REGULAR;
+    /* special points between p0 and p1 */
+    {
+      PetscInt np0, nm0, nc0, np1, nm1, nc1;
+      PetscBool fold = (PetscBool)(c->type == CONT_ARCLENGTH && t[m] * tn[m] < 0);
+      Counts(&p0, &np0, &nm0, &nc0);
+      Counts(&p1, &np1, &nm1, &nc1);
+      if (fold) PetscCall(Locate(c, CONT_POINT_FOLD, y, t, &p0, ds, &p1, tn, d, b));
+      if (c->stab_on && p0.nmult && p1.nmult) {
+        if (!fold && (np0 - np1) % 2) PetscCall(Locate(c, CONT_POINT_BP, y, t, &p0, ds, &p1, tn, d, b));
+        if ((nm0 - nm1) % 2) PetscCall(Locate(c, CONT_POINT_PD, y, t, &p0, ds, &p1, tn, d, b));
+        if (nc0 != nc1 && (np0 - np1) % 2 == 0 && (nm0 - nm1) % 2 == 0 && np0 + nm0 + nc0 != np1 + nm1 + nc1) PetscCall(Locate(c, CONT_POINT_NS, y, t, &p0, ds, &p1, tn, d, b));
+      }
+    }
+    /* step size for the next step: grow on easy corrections, shrink on hard ones */
+    if (its <= 2) ds = PetscMin(1.5 * ds, c->ds_max);
+    else if (its >= 5) ds = PetscMax(0.6 * ds, c->ds_min);
+    p1.ds = ds;
+    if (p1.mu <= c->mu_min || p1.mu >= c->mu_max || step == c->max_steps - 1) p1.type = CONT_POINT_END;
+    PetscCall(AppendPoint(c, &p1, yn, tn, NULL));
+    PetscCall(PetscArraycpy(y, yn, m + 1));
+    PetscCall(PetscArraycpy(t, tn, m + 1));
+    p0 = p1;
+    if (p1.type == CONT_POINT_END) break;
+  }
+  PetscCall(PetscFree6(y, t, yn, tn, d, b));
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode ContinuationRun(Continuation c)
+{
+  PetscFunctionBeginUser;
+  PetscCheck(c->nstarts > 0, PETSC_COMM_SELF, PETSC_ERR_ORDER, "ContinuationRun(): no start (ContinuationSetStart or -cont_restart)");
+  while (c->nrun < c->nstarts) {
+    Start *st = &c->starts[c->nrun++];
+    if (st->from == CONT_POINT_PD) PetscCall(SwitchPeriodDoubling(c, st));
+    if (st->branch < 0) continue;
+    if (st->from != CONT_POINT_START) PetscCall(PetscPrintf(PETSC_COMM_SELF, "  cont: branch %" PetscInt_FMT " (period %" PetscInt_FMT ") from the %s of point %" PetscInt_FMT "\n", st->branch, c->br[st->branch].p, ContinuationPointTypes[st->from], st->parent));
+    PetscCall(RunBranch(c, st));
+  }
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode ContinuationGetLostCount(Continuation c, PetscInt *n)
+{
+  PetscFunctionBeginUser;
+  *n = c->nlost;
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode ContinuationGetPoints(Continuation c, PetscInt *n, const ContinuationPoint **pts, const PetscReal **x, const PetscReal **vectors)
+{
+  PetscFunctionBeginUser;
+  if (n) *n = c->npts;
+  if (pts) *pts = c->pts;
+  if (x) *x = c->px;
+  if (vectors) *vectors = c->pv;
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode ContinuationView(Continuation c, PetscViewer v)
+{
+  PetscInt nspecial = 0;
+
+  PetscFunctionBeginUser;
+  PetscCall(PetscViewerASCIIPrintf(v, "Continuation (%s in log mu, %" PetscInt_FMT " branch(es), %" PetscInt_FMT " points):\n", ContinuationTypes[c->type], c->nbr, c->npts));
+  for (PetscInt i = 0; i < c->npts; i++) {
+    const ContinuationPoint *p = &c->pts[i];
+    if (p->type < CONT_POINT_FOLD) continue;
+    nspecial++;
+    PetscCall(PetscViewerASCIIPrintf(v, "  %-16s branch %" PetscInt_FMT " (period %" PetscInt_FMT ")  mu = %.6e  kappa rms %.4e  test function %.2e\n", ContinuationPointTypes[p->type], p->branch, p->period, (double)p->mu, (double)p->kappa_rms, (double)p->test));
+  }
+  if (!nspecial) PetscCall(PetscViewerASCIIPrintf(v, "  no special points on the computed stretch\n"));
+  for (PetscInt b = 0; b < c->nbr; b++) {
+    PetscInt first = -1, last = -1, nst = 0, nun = 0;
+    for (PetscInt i = 0; i < c->npts; i++)
+      if (c->pts[i].branch == b && c->pts[i].type < CONT_POINT_FOLD) {
+        if (first < 0) first = i;
+        last = i;
+        if (c->pts[i].unstable == 0) nst++;
+        else if (c->pts[i].unstable > 0) nun++;
+      }
+    if (first >= 0) PetscCall(PetscViewerASCIIPrintf(v, "  branch %" PetscInt_FMT " (period %" PetscInt_FMT "): mu %.4e .. %.4e, %" PetscInt_FMT " stable and %" PetscInt_FMT " unstable points\n", b, c->br[b].p, (double)c->pts[first].mu, (double)c->pts[last].mu, nst, nun));
+  }
+  PetscFunctionReturn(0);
+}
+
+/* Schema (README "Output"): /branch/points (one row per point: branch, period, type, mu, kappa_rms, kappa_max,
+   residual, unstable, stable, newton, ds, test, nmult), /branch/multipliers (2 * CONT_MAX_MULT per row, zero
+   padded beyond nmult), /branch/x (orbit unknowns), /branch/tangents (m + 1), /branch/vectors (critical vectors),
+   /branch/positions and /branch/curvature (first stroboscopic state of each orbit). */
+PetscErrorCode ContinuationWrite(Continuation c, IOFile f)
+{
+  const PetscInt N = c->fil->N, dim = c->fil->dim, np = c->npts, m = c->m, nc = 13;
+  PetscReal     *tab, *mult, *pos, *kap;
+  StrobeSpace    space;
+
+  PetscFunctionBeginUser;
+  if (!np) PetscFunctionReturn(0);
+  PetscCall(PetscCalloc4(np * nc, &tab, np * 2 * CONT_MAX_MULT, &mult, np * N * dim, &pos, np * (N - 2), &kap));
+  for (PetscInt i = 0; i < np; i++) {
+    const ContinuationPoint *p   = &c->pts[i];
+    PetscReal               *row = &tab[i * nc];
+    PetscInt                 brp = p->branch;
+    Strobe                   s   = c->br[brp].strobe;
+    row[0] = p->branch, row[1] = p->period, row[2] = p->type, row[3] = p->mu, row[4] = p->kappa_rms, row[5] = p->kappa_max, row[6] = p->residual;
+    row[7] = p->unstable, row[8] = p->unstable == 0, row[9] = p->newton, row[10] = p->ds, row[11] = p->test, row[12] = p->nmult;
+    for (PetscInt k = 0; k < 2 * p->nmult; k++) mult[i * 2 * CONT_MAX_MULT + k] = p->mult[k];
+    PetscCall(StrobeToPositions(s, &c->px[i * m], &pos[i * N * dim]));
+    PetscCall(FilamentCurvature(c->fil, &pos[i * N * dim], &kap[i * (N - 2)]));
+  }
+  PetscCall(StrobeGetSpace(c->br[0].strobe, &space));
+  PetscCall(IOWriteTable(f, "/branch", "points", np, nc, 1, tab));
+  PetscCall(IOWriteTable(f, "/branch", "multipliers", np, 2 * CONT_MAX_MULT, 1, mult));
+  PetscCall(IOWriteTable(f, "/branch", "x", np, m, 1, c->px));
+  PetscCall(IOWriteTable(f, "/branch", "tangents", np, m + 1, 1, c->pt));
+  PetscCall(IOWriteTable(f, "/branch", "vectors", np, m, 1, c->pv));
+  PetscCall(IOWriteTable(f, "/branch", "positions", np, N, dim, pos));
+  PetscCall(IOWriteTable(f, "/branch", "curvature", np, N - 2, 1, kap));
+  PetscCall(IOWriteFilament(f, "/branch", c->fil));
+  PetscCall(IOWriteAttributeString(f, "/branch", "columns", "branch,period,type,mu,kappa_rms,kappa_max,residual,unstable,stable,newton,ds,test,nmult"));
+  PetscCall(IOWriteAttributeString(f, "/branch", "types", "0 regular, 1 start, 2 end, 3 fold, 4 branch point, 5 period doubling, 6 Neimark-Sacker"));
+  PetscCall(IOWriteAttributeString(f, "/branch", "space", StrobeSpaces[space]));
+  PetscCall(IOWriteAttributeString(f, "/branch", "method", ContinuationTypes[c->type]));
+  PetscCall(PetscFree4(tab, mult, pos, kap));
+  PetscFunctionReturn(0);
+}
+
+/* Restart from row k of a branch file: the point, its tangent, next step and multipliers, so that the run goes
+   on exactly as the one that wrote the file. */
+PetscErrorCode ContinuationSetStartFromFile(Continuation c, const char *spec)
+{
+  char       path[PETSC_MAX_PATH_LEN], *colon;
+  PetscInt   k = -1, rows, cols, r2, c2, nc = 13;
+  PetscReal *tab, *x, *t, *mult;
+  Start     *st;
+
+  PetscFunctionBeginUser;
+  PetscCheck(c->Y, PETSC_COMM_SELF, PETSC_ERR_ORDER, "call ContinuationSetFromOptions() first");
+  PetscCall(PetscStrncpy(path, spec, sizeof(path)));
+  colon = strrchr(path, ':');
+  if (colon) {
+    char *end;
+    k = (PetscInt)strtol(colon + 1, &end, 10);
+    PetscCheck(*end == '\0' && end != colon + 1, PETSC_COMM_SELF, PETSC_ERR_ARG_WRONG, "-cont_restart %s: must be <branch.h5>[:point]", spec);
+    *colon = '\0';
+  }
+  PetscCall(IOReadTable(path, "/branch", "points", &rows, &cols, &tab));
+  PetscCheck(cols == nc, PETSC_COMM_SELF, PETSC_ERR_FILE_UNEXPECTED, "-cont_restart %s: /branch/points has %" PetscInt_FMT " columns, expected %" PetscInt_FMT, spec, cols, nc);
+  PetscCheck(k >= -rows && k < rows, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-cont_restart %s: point %" PetscInt_FMT " out of range [-%" PetscInt_FMT ", %" PetscInt_FMT ")", spec, k, rows, rows);
+  if (k < 0) k += rows;
+  PetscCall(IOReadTable(path, "/branch", "x", &r2, &c2, &x));
+  PetscCheck(c2 == c->m, PETSC_COMM_SELF, PETSC_ERR_FILE_UNEXPECTED, "-cont_restart %s: the file's orbits have %" PetscInt_FMT " unknowns, this run %" PetscInt_FMT ": pass the file's -N/-orbit_space", spec, c2, c->m);
+  PetscCall(IOReadTable(path, "/branch", "tangents", &r2, &c2, &t));
+  PetscCall(IOReadTable(path, "/branch", "multipliers", &r2, &c2, &mult));
+  {
+    const PetscReal *row = &tab[k * nc];
+    PetscCheck((PetscInt)row[1] == c->br[0].p, PETSC_COMM_SELF, PETSC_ERR_ARG_INCOMP, "-cont_restart %s: point %" PetscInt_FMT " is on a period-%d branch; pass -p %d", spec, k, (int)row[1], (int)row[1]);
+    PetscCheck(row[10] > 0, PETSC_COMM_SELF, PETSC_ERR_ARG_WRONG, "-cont_restart %s: point %" PetscInt_FMT " is a located %s, not a continuation step: restart from a regular point", spec, k, ContinuationPointTypes[(int)row[2]]);
+    PetscCall(PetscArraycpy(c->tmp, &x[k * c->m], c->m));
+    c->tmp[c->m] = PetscLogReal(row[3]);
+    PetscCall(PushStart(c, 0, -1, c->tmp, &t[k * (c->m + 1)], row[10], 1, CONT_POINT_START, &st));
+    st->pt.branch = 0, st->pt.period = (PetscInt)row[1], st->pt.mu = row[3], st->pt.kappa_rms = row[4], st->pt.kappa_max = row[5], st->pt.residual = row[6];
+    st->pt.unstable = (PetscInt)row[7], st->pt.newton = (PetscInt)row[9], st->pt.ds = row[10], st->pt.nmult = (PetscInt)row[12];
+    for (PetscInt i = 0; i < 2 * st->pt.nmult; i++) st->pt.mult[i] = mult[k * c2 + i];
+  }
+  PetscCall(PetscFree(tab));
+  PetscCall(PetscFree(x));
+  PetscCall(PetscFree(t));
+  PetscCall(PetscFree(mult));
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode ContinuationDestroy(Continuation *cont)
+{
+  Continuation c = *cont;
+
+  PetscFunctionBeginUser;
+  if (!c) PetscFunctionReturn(0);
+  for (PetscInt b = 0; b < c->nbr; b++) {
+    PetscCall(StabilityDestroy(&c->br[b].stab));
+    if (c->br[b].owned) PetscCall(StrobeDestroy(&c->br[b].strobe));
+  }
+  for (PetscInt i = 0; i < c->nstarts; i++) {
+    PetscCall(PetscFree(c->starts[i].y));
+    PetscCall(PetscFree(c->starts[i].t));
+  }
+  PetscCall(SNESDestroy(&c->snes));
+  PetscCall(MatDestroy(&c->J));
+  PetscCall(VecDestroy(&c->Y));
+  PetscCall(VecDestroy(&c->G));
+  PetscCall(VecDestroy(&c->Z));
+  PetscCall(VecDestroy(&c->E));
+  PetscCall(VecDestroy(&c->Xm));
+  PetscCall(PetscFree6(c->ypred, c->border, c->flam, c->ylin, c->tmp, c->tmp2));
+  PetscCall(PetscFree4(c->pts, c->px, c->pt, c->pv));
+  PetscCall(PetscFree(c));
+  *cont = NULL;
+  PetscFunctionReturn(0);
+}

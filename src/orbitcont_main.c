@@ -1,0 +1,136 @@
+/* orbitcont: continuation of orbit branches in mu. The first orbit is found as orbitfind finds it (-orbit_guess,
+   unprefixed SNES options) or read from a branch file (-cont_restart); the continuation's options are -cont_*.
+   With -cont_starts a,b,... and mpiexec -n k, start i runs on rank i mod k (own objects, own output file). */
+#include <filament.h>
+#include <integrator.h>
+#include <strobe.h>
+#include <orbit.h>
+#include <continuation.h>
+#include <io.h>
+
+static const char help[] = "orbitcont: continuation of periodic orbits of an elastic filament in mu, with bifurcations.\n"
+                           "  orbitcont -p 1 -mu 1e5 -orbit_guess straight -cont_mu_max 1e6 -o branch.h5\n"
+                           "  mpiexec -n 2 orbitcont -cont_starts straight,evolve:20 -o branch.h5   (branch-0.h5, branch-1.h5)\n";
+
+/* path.h5 -> path-<i>.h5 */
+static PetscErrorCode OutputName(const char *out, PetscInt i, PetscInt nstarts, char *path, size_t len)
+{
+  const char *dot;
+
+  PetscFunctionBeginUser;
+  if (nstarts == 1 || !out[0]) {
+    PetscCall(PetscStrncpy(path, out, len));
+    PetscFunctionReturn(0);
+  }
+  dot = strrchr(out, '.');
+  if (dot && !strcmp(dot, ".h5")) PetscCall(PetscSNPrintf(path, len, "%.*s-%d.h5", (int)(dot - out), out, (int)i));
+  else PetscCall(PetscSNPrintf(path, len, "%s-%d", out, (int)i));
+  PetscFunctionReturn(0);
+}
+
+int main(int argc, char **argv)
+{
+  Filament     fil;
+  Integrator   in;
+  Strobe       strobe;
+  PetscInt     p = 1, nstarts = 16;
+  char         out[PETSC_MAX_PATH_LEN] = "", restart[PETSC_MAX_PATH_LEN] = "", *starts[16];
+  PetscBool    overwrite = PETSC_FALSE, quiet = PETSC_FALSE, has_restart, has_starts, want_help;
+  PetscMPIInt  rank, size;
+  PetscReal    mu;
+  int          status = 0;
+
+  PetscFunctionBeginUser;
+  PetscCall(SlepcInitialize(&argc, &argv, NULL, help));
+  PetscCallMPI(MPI_Comm_rank(PETSC_COMM_WORLD, &rank));
+  PetscCallMPI(MPI_Comm_size(PETSC_COMM_WORLD, &size));
+  PetscOptionsBegin(PETSC_COMM_WORLD, NULL, "orbitcont", "");
+  PetscCall(PetscOptionsInt("-p", "Period of the orbits in forcing periods (>= 1)", "StrobeSetPeriods", p, &p, NULL));
+  PetscCall(PetscOptionsString("-o", "Output HDF5 file of the branch (rewritten after every point)", "", out, out, sizeof(out), NULL));
+  PetscCall(PetscOptionsBool("-o_overwrite", "Replace an existing output file", "", overwrite, &overwrite, NULL));
+  PetscCall(PetscOptionsString("-cont_restart", "Continue from point k of a branch file: <branch.h5>:<k>", "", restart, restart, sizeof(restart), &has_restart));
+  PetscCall(PetscOptionsStringArray("-cont_starts", "Several starts (orbit guesses, as -orbit_guess), one branch each, spread over the MPI ranks", "", starts, &nstarts, &has_starts));
+  PetscCall(PetscOptionsBool("-quiet", "Only the report, no run header", "", quiet, &quiet, NULL));
+  PetscOptionsEnd();
+  if (!has_starts) nstarts = 1;
+  PetscCheck(p >= 1, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-p %" PetscInt_FMT ": the period must be an integer >= 1", p);
+  PetscCheck(!has_restart || !has_starts, PETSC_COMM_SELF, PETSC_ERR_ARG_INCOMP, "-cont_restart and -cont_starts exclude each other");
+  PetscCheck(out[0], PETSC_COMM_SELF, PETSC_ERR_ARG_WRONG, "-o <branch.h5> is required (the branch is written after every point)");
+  PetscCall(PetscOptionsHasHelp(NULL, &want_help));
+  for (PetscInt i = rank; i < nstarts && !want_help; i += size) {
+    char      path[PETSC_MAX_PATH_LEN + 16];
+    PetscBool exists;
+    PetscCall(OutputName(out, i, nstarts, path, sizeof(path)));
+    PetscCall(PetscTestFile(path, '\0', &exists));
+    PetscCheck(!exists || overwrite, PETSC_COMM_SELF, PETSC_ERR_FILE_OPEN, "-o %s: the file exists; pass -o_overwrite to replace it", path);
+  }
+
+  PetscCall(FilamentCreate(PETSC_COMM_SELF, &fil));
+  PetscCall(FilamentSetFromOptions(fil));
+  PetscCall(FilamentSetUp(fil));
+  PetscCall(IntegratorCreate(fil, &in));
+  PetscCall(IntegratorSetFromOptions(in));
+  PetscCall(StrobeCreate(in, &strobe));
+  PetscCall(StrobeSetPeriods(strobe, p));
+  PetscCall(StrobeSetFromOptions(strobe));
+  PetscCall(FilamentGetParameters(fil, &mu, NULL, NULL, NULL));
+  if (!quiet && rank == 0) {
+    PetscCall(FilamentView(fil, PETSC_VIEWER_STDOUT_SELF));
+    PetscCall(IntegratorView(in, PETSC_VIEWER_STDOUT_SELF));
+  }
+  for (PetscInt i = rank; i < (want_help ? 1 : nstarts); i += size) {
+    Continuation cont;
+    char         path[PETSC_MAX_PATH_LEN + 16];
+
+    PetscCall(FilamentSetMu(fil, mu));
+    PetscCall(ContinuationCreate(strobe, &cont));
+    PetscCall(ContinuationSetFromOptions(cont));
+    PetscCall(OutputName(out, i, nstarts, path, sizeof(path)));
+    PetscCall(ContinuationSetOutput(cont, path));
+    if (has_restart) PetscCall(ContinuationSetStartFromFile(cont, restart));
+    else {
+      Orbit              orbit;
+      OrbitInfo          info;
+      Vec                X;
+      const PetscScalar *x;
+      PetscCall(OrbitCreate(strobe, &orbit));
+      PetscCall(OrbitSetFromOptions(orbit));
+      if (want_help) {
+        PetscCall(OrbitDestroy(&orbit));
+        PetscCall(ContinuationDestroy(&cont));
+        break; /* every option is registered by now */
+      }
+      if (has_starts) PetscCall(OrbitSetGuessFromString(orbit, starts[i]));
+      PetscCall(OrbitSolve(orbit));
+      PetscCall(OrbitGetInfo(orbit, &info));
+      PetscCall(OrbitView(orbit, PETSC_VIEWER_STDOUT_SELF));
+      if (!info.converged) {
+        PetscCall(PetscPrintf(PETSC_COMM_SELF, "orbitcont: the starting orbit (start %" PetscInt_FMT ") did not converge (%s); no branch from it\n", i, SNESConvergedReasons[info.reason]));
+        status = 3;
+        PetscCall(OrbitDestroy(&orbit));
+        PetscCall(ContinuationDestroy(&cont));
+        continue;
+      }
+      PetscCall(OrbitGetSolution(orbit, &X));
+      PetscCall(VecGetArrayRead(X, &x));
+      PetscCall(ContinuationSetStart(cont, x, mu));
+      PetscCall(VecRestoreArrayRead(X, &x));
+      PetscCall(OrbitDestroy(&orbit));
+    }
+    PetscCall(ContinuationRun(cont));
+    PetscCall(ContinuationView(cont, PETSC_VIEWER_STDOUT_SELF));
+    {
+      PetscInt lost;
+      PetscCall(ContinuationGetLostCount(cont, &lost));
+      if (lost) status = 4;
+    }
+    PetscCall(PetscPrintf(PETSC_COMM_SELF, "Wrote branch to %s\n", path));
+    PetscCall(ContinuationDestroy(&cont));
+  }
+  for (PetscInt i = 0; has_starts && i < nstarts; i++) PetscCall(PetscFree(starts[i]));
+  PetscCall(StrobeDestroy(&strobe));
+  PetscCall(IntegratorDestroy(&in));
+  PetscCall(FilamentDestroy(&fil));
+  PetscCall(SlepcFinalize());
+  return status;
+}

@@ -1,0 +1,41 @@
+# Continuation (orbitcont, label cont): the fold of the buckled period-1 branch at N = 32 (mu ~ 1.953e5) located
+# and turned, a restart that continues identically, branch switching at a period doubling, several starts over
+# 2 MPI ranks equal to 1 rank, and error paths with their exact messages. Driver runs work in build/tests/cont_runs.
+set(OF_CONT ${OF_BIN}/orbitcont)
+set(OF_CCHECK ${CMAKE_CURRENT_SOURCE_DIR}/cont_check.sh)
+set(OF_CDIR ${CMAKE_CURRENT_BINARY_DIR}/cont_runs)
+file(MAKE_DIRECTORY ${OF_CDIR})
+set(OF_FOLD_ARGS -N 32 -mu 2e5 -orbit_guess evolve:30 -cont_direction -1 -cont_ds 0.25 -cont_ds_max 0.25 -cont_max_steps 6
+  -cont_stab 0 -quiet)
+
+# the buckled branch from mu = 2e5 downwards: a fold, located, and the branch turns back (cont_check.sh fold)
+add_test(NAME cont_fold_run COMMAND ${OF_RUN} ${OF_CONT} ${OF_FOLD_ARGS} -o fold.h5 -o_overwrite)
+set_tests_properties(cont_fold_run PROPERTIES FIXTURES_SETUP cont_fold)
+add_test(NAME cont_fold COMMAND ${OF_CCHECK} fold fold.h5)
+# restart from point 2 of that run: the next points are the same (cont_check.sh restart)
+add_test(NAME cont_restart_run COMMAND ${OF_RUN} ${OF_CONT} -N 32 -cont_restart fold.h5:2 -cont_direction -1 -cont_ds_max 0.25
+  -cont_max_steps 3 -cont_stab 0 -quiet -o restart.h5 -o_overwrite)
+set_tests_properties(cont_restart_run PROPERTIES FIXTURES_REQUIRED cont_fold FIXTURES_SETUP cont_restart)
+add_test(NAME cont_restart COMMAND ${OF_CCHECK} restart fold.h5 restart.h5 2)
+set_tests_properties(cont_fold cont_restart_run PROPERTIES FIXTURES_REQUIRED cont_fold)
+set_tests_properties(cont_restart PROPERTIES FIXTURES_REQUIRED "cont_fold;cont_restart")
+
+# two starts over 2 ranks == 1 rank, bitwise
+add_test(NAME cont_mpi COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cont_mpi.sh ${OF_CONT} -N 16 -mu 1e5 -cont_starts straight,mode:2
+  -orbit_guess_amplitude 1 -cont_max_steps 2 -cont_stab 0 -quiet)
+
+# error paths
+add_test(NAME cont_err_direction COMMAND ${OF_ERR} "-cont_direction 2: must be 1 or -1" ${OF_CONT} -N 8 -cont_direction 2 -o e.h5)
+add_test(NAME cont_err_ds COMMAND ${OF_ERR} "-cont_ds 0.05 -cont_ds_min 1. -cont_ds_max 0.1: need 0 < ds_min <= ds_max and ds > 0"
+  ${OF_CONT} -N 8 -cont_ds_min 1 -cont_ds_max 0.1 -o e.h5)
+add_test(NAME cont_err_no_output COMMAND ${OF_ERR} "-o <branch.h5> is required" ${OF_CONT} -N 8)
+add_test(NAME cont_err_restart_range COMMAND ${OF_ERR} "-cont_restart fold.h5:99: point 99 out of range" ${OF_CONT} -N 32
+  -cont_restart fold.h5:99 -o e.h5)
+add_test(NAME cont_err_restart_N COMMAND ${OF_ERR} "the file's orbits have 30 unknowns, this run 14: pass the file's -N/-orbit_space"
+  ${OF_CONT} -N 16 -cont_restart fold.h5:1 -o e.h5)
+add_test(NAME cont_err_exists COMMAND ${OF_ERR} "-o fold.h5: the file exists; pass -o_overwrite to replace it" ${OF_CONT} -N 8 -o fold.h5)
+set_tests_properties(cont_err_restart_range cont_err_restart_N cont_err_exists PROPERTIES FIXTURES_REQUIRED cont_fold)
+
+set_tests_properties(cont_fold_run cont_fold cont_restart_run cont_restart cont_mpi cont_err_direction cont_err_ds cont_err_no_output
+  cont_err_restart_range cont_err_restart_N cont_err_exists PROPERTIES LABELS cont TIMEOUT 600 SKIP_RETURN_CODE 77
+  WORKING_DIRECTORY ${OF_CDIR})

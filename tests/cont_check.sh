@@ -1,0 +1,101 @@
+#!/usr/bin/env bash
+# cont_check.sh MODE FILE [FILE2 K]: checks a branch file written by orbitcont (README "Output", /branch).
+#   fold FILE        a fold is located; the branch turns back in mu there; the located mu agrees with the minimum
+#                    (maximum) of a parabola through the three regular points around the turn to 2e-4 relative; the
+#                    tangent's mu component at the fold is below 1e-3; with multipliers, one real multiplier is
+#                    within 2e-2 of +1 at the fold.
+#   pd FILE          a period doubling is located on the period-1 branch with a real multiplier within 2e-2 of -1, its
+#                    critical vector is non-zero, and a period-2 branch follows whose start has period 2.
+#   restart FILE FILE2 K   the regular points of FILE2 (restarted from point K of FILE) equal those of FILE after K:
+#                    mu to 1e-13 relative, orbit unknowns to 1e-11 relative to their norm.
+#   same FILE FILE2  two runs of the same branch agree exactly (points and orbits).
+# Needs /usr/bin/python3 with h5py and numpy: exits 77 (skipped) without them.
+set -u
+py=/usr/bin/python3
+[ -x $py ] || { echo "cont_check: SKIP: no $py"; exit 77; }
+$py -c "import h5py, numpy" 2> /dev/null || { echo "cont_check: SKIP: $py has no h5py/numpy"; exit 77; }
+exec $py - "$@" <<'PYEOF'
+import sys, h5py, numpy as np
+REG, START, END, FOLD, BP, PD, NS = range(7)
+fails = []
+def check(cond, msg):
+    print(("ok    " if cond else "FAIL  ") + msg)
+    if not cond: fails.append(msg)
+def load(path):
+    f = h5py.File(path, "r")
+    d = {k: f["/branch/" + k][...] for k in ["points", "multipliers", "x", "tangents", "vectors"]}
+    d["attrs"] = dict(f["/branch"].attrs)
+    return d
+mode, path = sys.argv[1], sys.argv[2]
+b = load(path)
+P, M = b["points"], b["multipliers"]
+typ, mu = P[:, 2].astype(int), P[:, 3]
+for r, m in zip(P, M):
+    print("  branch %d p %d %-2d mu %.8e kappa_rms %.5f unstable %2d  m0 %+.5f%+.5fi" % (r[0], r[1], r[2], r[3], r[4], r[7], m[0], m[1]))
+check(np.all(np.isfinite(P)) and np.all(np.isfinite(b["x"])), "all values finite")
+if mode == "fold":
+    folds = np.where(typ == FOLD)[0]
+    check(len(folds) >= 1, "a fold is located (%d)" % len(folds))
+    if len(folds):
+        i = folds[0]
+        reg = [j for j in range(len(P)) if typ[j] != FOLD and P[j, 0] == P[i, 0]]
+        k = max(j for j in range(len(reg)) if reg[j] < i)   # the regular point just before the fold row
+        lo, hi = reg[k - 1:k + 1], reg[k + 1:k + 2]
+        tri = lo + hi
+        check(len(tri) == 3, "three regular points around the fold: %s" % tri)
+        # the branch turns: mu moves one way before the fold, the other way after it
+        after = reg[k + 1:k + 3]
+        check(len(after) == 2, "two regular points after the fold")
+        if len(after) == 2:
+            d1, d2 = mu[tri[1]] - mu[tri[0]], mu[after[1]] - mu[after[0]]
+            check(d1 * d2 < 0, "mu turns back at the fold (%.3e before, %.3e after)" % (d1, d2))
+        # parabola through (s, log mu) with s the cumulative weighted arclength, extremum vs located fold
+        X = b["x"]; m = X.shape[1]
+        def dist(a, c): return np.sqrt(np.sum((X[a] - X[c]) ** 2) / m + (np.log(mu[a]) - np.log(mu[c])) ** 2)
+        s = np.array([0, dist(tri[0], tri[1]), dist(tri[0], tri[1]) + dist(tri[1], tri[2])])
+        c2, c1, c0 = np.polyfit(s, np.log(mu[tri]), 2)
+        lfit = c0 - c1 * c1 / (4 * c2)
+        err = abs(np.exp(lfit) - mu[i]) / mu[i]
+        check(err < 2e-4, "located fold mu %.8e vs parabola %.8e: %.1e relative (tolerance 2e-4)" % (mu[i], np.exp(lfit), err))
+        tl = b["tangents"][i, -1]
+        check(abs(tl) < 1e-3, "tangent mu component at the fold %.2e (tolerance 1e-3)" % tl)
+        if P[i, 12] > 0:
+            mm = M[i].reshape(-1, 2)[: int(P[i, 12])]
+            real = mm[mm[:, 1] == 0, 0]
+            dd = np.min(np.abs(real - 1)) if len(real) else np.inf
+            check(dd < 2e-2, "a real multiplier within %.2e of +1 at the fold (tolerance 2e-2)" % dd)
+elif mode == "pd":
+    pds = np.where((typ == PD) & (P[:, 1] == 1))[0]
+    check(len(pds) >= 1, "a period doubling is located on the period-1 branch (%d)" % len(pds))
+    if len(pds):
+        i = pds[0]
+        mm = M[i].reshape(-1, 2)[: int(P[i, 12])]
+        real = mm[mm[:, 1] == 0, 0]
+        dd = np.min(np.abs(real + 1)) if len(real) else np.inf
+        check(dd < 2e-2, "a real multiplier within %.2e of -1 at mu = %.6e (tolerance 2e-2)" % (dd, mu[i]))
+        check(np.linalg.norm(b["vectors"][i]) > 0, "the critical eigenvector is stored")
+    two = np.where(P[:, 1] == 2)[0]
+    check(len(two) >= 2, "a period-2 branch follows (%d points)" % len(two))
+    if len(two):
+        check(typ[two[0]] == START, "the period-2 branch starts with a start point")
+elif mode == "restart":
+    c, K = load(sys.argv[3]), int(sys.argv[4])
+    A = [j for j in range(K + 1, len(P)) if typ[j] in (REG, END)]
+    Bi = [j for j in range(1, len(c["points"])) if int(c["points"][j, 2]) in (REG, END)]
+    n = min(len(A), len(Bi))
+    check(n >= 2, "at least two continued points to compare (%d)" % n)
+    check(abs(c["points"][0, 3] - mu[K]) == 0, "the restart starts at point %d's mu exactly" % K)
+    for a, q in zip(A[:n], Bi[:n]):
+        em = abs(c["points"][q, 3] - mu[a]) / mu[a]
+        ex = np.linalg.norm(c["x"][q] - b["x"][a]) / max(np.linalg.norm(b["x"][a]), 1e-300)
+        check(em <= 1e-13 and ex <= 1e-11, "point %d vs restarted %d: mu %.1e, x %.1e relative" % (a, q, em, ex))
+elif mode == "same":
+    c = load(sys.argv[3])
+    check(c["points"].shape == P.shape, "same number of points (%s, %s)" % (P.shape, c["points"].shape))
+    if c["points"].shape == P.shape:
+        check(np.array_equal(c["points"][:, :7], P[:, :7]) and np.array_equal(c["x"], b["x"]), "points and orbits bitwise equal")
+else:
+    check(False, "unknown mode " + mode)
+print("cont_check: %s" % ("FAIL" if fails else "OK"))
+sys.exit(1 if fails else 0)
+PYEOF
