@@ -316,7 +316,8 @@ PetscErrorCode TracerGetPoints(Tracer tr, PetscInt *np, const PetscReal **X)
   PetscFunctionReturn(0);
 }
 
-/* circle c has radius rmin + (rmax - rmin) c/(circles - 1); odd circles are rotated by half a spacing */
+/* circle c has radius rmin + (rmax - rmin) c/(circles - 1), tracer j of it the angle 2 pi j/per_circle (the same angles
+   on every circle, so that a set of circles split over several runs, bench/tracers.sh JOBS > 1, is the same set) */
 PetscErrorCode TracerPlaceCircles(Tracer tr, const PetscReal R[])
 {
   const PetscInt nc = tr->circles, m = tr->per_circle;
@@ -334,7 +335,7 @@ PetscErrorCode TracerPlaceCircles(Tracer tr, const PetscReal R[])
   for (PetscInt k = 0; k < nc; k++) {
     const PetscReal rad = nc > 1 ? tr->rmin + (tr->rmax - tr->rmin) * k / (nc - 1) : tr->rmin;
     for (PetscInt j = 0; j < m; j++) {
-      const PetscReal th = 2 * PETSC_PI * (j + 0.5 * (k % 2)) / m;
+      const PetscReal th = 2 * PETSC_PI * j / m;
       X[3 * (k * m + j)]     = c[0] + rad * PetscCosReal(th);
       X[3 * (k * m + j) + 1] = c[1] + rad * PetscSinReal(th);
       X[3 * (k * m + j) + 2] = c[2];

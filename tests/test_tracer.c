@@ -58,7 +58,8 @@ static void DirectSum(PetscInt N, PetscInt dim, PetscReal d, const PetscReal R[]
 }
 
 /* (1) TracerVelocity = sin(sigma t) y x_hat + direct sum, relative 1e-13, at random points, points inside beads
-   (0.3 d from a centre) and just outside (0.6 d, 1.5 d); (2) continuity at R = d/2: |U(+) - U(-)| <= 1e-6 |U|. */
+   (0.3 d from a centre) and just outside (0.6 d, 1.5 d); (2) continuity at R = d/2: |U(+) - U(-)| <= 1e-6 |U|;
+   (3) for a planar filament, mirror symmetry in z (bitwise) and no out-of-plane velocity in its plane. */
 static PetscErrorCode TestVelocity(PetscInt dim)
 {
   const PetscInt  N = 16, np = 43; /* not a multiple of the kernel's 4 lanes */
@@ -111,6 +112,17 @@ static PetscErrorCode TestVelocity(PetscInt dim)
     mag  = PetscSqrtReal(PetscSqr(Up[0]) + PetscSqr(Up[1]) + PetscSqr(Up[2]));
     PetscCall(PetscPrintf(PETSC_COMM_SELF, "velocity dim %" PetscInt_FMT ": jump across a bead surface (R = d/2 +- 1e-9) %.2e of |U| %.2e (tol 1e-6 |U|)\n", dim, (double)jump, (double)mag));
     CHECK(jump <= 1e-6 * mag, "dim %" PetscInt_FMT ": velocity jumps by %g across a bead surface\n", dim, (double)jump);
+  }
+  if (dim == 2) { /* a planar filament: u_x, u_y even and u_z odd under z -> -z, bitwise; u_z = 0 at z = 0 exactly */
+    PetscReal Xm[3 * 43], Um[3 * 43], U0[3], X0[3] = {X[0], X[1], 0};
+    PetscBool mirror = PETSC_TRUE;
+    for (PetscInt p = 0; p < np; p++)
+      for (PetscInt c = 0; c < 3; c++) Xm[3 * p + c] = c == 2 ? -X[3 * p + c] : X[3 * p + c];
+    PetscCall(TracerVelocity(tr, t, R, np, Xm, Um));
+    PetscCall(TracerVelocity(tr, t, R, 1, X0, U0));
+    for (PetscInt p = 0; p < np; p++) mirror = mirror && Um[3 * p] == U[3 * p] && Um[3 * p + 1] == U[3 * p + 1] && Um[3 * p + 2] == -U[3 * p + 2];
+    PetscCall(PetscPrintf(PETSC_COMM_SELF, "velocity dim 2: mirror z -> -z %s, u_z at z = 0: %g\n", mirror ? "exact" : "BROKEN", (double)U0[2]));
+    CHECK(mirror && U0[2] == 0, "planar filament: the velocity is not mirror symmetric in z (bitwise) or u_z != 0 in the plane\n");
   }
   PetscCall(PetscRandomDestroy(&rnd));
   PetscCall(PetscFree2(R, F));
