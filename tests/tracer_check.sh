@@ -9,6 +9,8 @@
 #   restart 2 periods in one go == 1 period + restart (-init file:b.h5) for 1 more: tracers bitwise, probe 1e-12;
 #           a restart with other tracer options than the file's fails with the message
 #   scene   FILE.opts made tiny: the schema and the scene's values
+#   bench   bench/tracers.sh made tiny, 1 job and 2 jobs: the merged tracers of the split run equal the single run's
+#           (1e-12: circle radii are computed differently), and examples/tracers.py wrote its four figures
 # Every mode works in a fresh folder tracer_<mode>.d. Exit 77 (skipped) if /usr/bin/python3 has no h5py.
 set -u
 PY=/usr/bin/python3
@@ -139,6 +141,19 @@ elif mode == "restart":
     n = min(len(qc), len(qa) - j)
     dv = np.abs(vc[:n] - va[j:j + n]).max(); dt = np.abs(qc[:n] - qa[j:j + n]).max()
     ok(n == len(qc) and dt <= 1e-13 * qa[-1] and dv <= 1e-12 * np.abs(va).max(), f"probe samples of the restart = the uninterrupted run's: {n} of {len(qc)} rows, max time diff {dt:.1e}, max velocity diff {dv:.1e} (rel 1e-12)")
+elif mode == "bench":
+    one = h5py.File(sys.argv[2], "r")["tracers"]
+    parts = [h5py.File(p, "r")["tracers"] for p in sys.argv[3:5]]
+    X1 = one["positions"][...]
+    X2 = np.concatenate([g["positions"][...] for g in parts], axis=1)
+    ok(X1.shape == X2.shape, f"merged shape {X2.shape} = single run {X1.shape}")
+    if X1.shape == X2.shape:
+        dd = np.abs(X1 - X2).max()
+        ok(dd <= 1e-12, f"split tracers = single run: max diff {dd:.1e} (tol 1e-12)")
+    import os
+    for name in ("positions", "msd", "cdf", "probe"):
+        f = os.path.join(sys.argv[5], f"tracers_{name}.png")
+        ok(os.path.exists(f) and os.path.getsize(f) > 10000, f"figure {f} written")
 elif mode == "scene":
     opts, path, over = sys.argv[3], sys.argv[2], sys.argv[4:]
     toks = []
@@ -191,6 +206,13 @@ restart)
     echo "$out"; echo "tracer_check: FAIL: a restart with other tracer options must fail with: $msg"; exit 1
   fi
   echo "  ok   restart with other tracer options refused: $msg"
+  ;;
+bench)
+  BENCH=$1
+  for j in 1 2; do
+    N=12 CIRCLES=4 PER=4 TRANSIENT=1 STROBE=2 BIN="$BIN" EXTRA="-tracers_probe_rate 16" "$BENCH" "out$j" 2 $j || exit 1
+  done
+  check bench out1/tracers_job0.h5 out2/tracers_job0.h5 out2/tracers_job1.h5 out2
   ;;
 scene)
   OPTS=$1; shift
