@@ -6,8 +6,10 @@
 # when merging) and a contiguous block of circles: the tracer work, which dominates at many tracers, parallelises;
 # the filament is recomputed per job. Environment overrides: N (256), CIRCLES (16), PER (128), RMIN (0.1),
 # RMAX (0.8), TRANSIENT (10), STROBE (4), BIN (build/orbitevolve), EXTRA (more orbitevolve options).
-# Cost model (2-core VM, see the report): filament ~30-50 s per period at N = 256; tracers ~12 ns per
-# tracer-bead pair and RK4 stage, 4 stages per filament step.
+# Cost, measured on the shared 2-core VM (load ~6): N = 256 takes 2890 filament steps per period, 56 s wall; the
+# tracers add 4 x (tracers) x N pair evaluations per step, 2048 tracers +22 s wall per period (AVX2 kernel), so the
+# paper-scale run (10 + 256 cycles, 2048 tracers) is ~6 h here, ~3 h on an idle core. N = 128, 512 tracers,
+# 10 + 30 cycles: 1148 s wall. JOBS = 2 halves the tracer part; the filament part does not split.
 set -eu
 OUT=${1:?usage: bench/tracers.sh OUT CYCLES [JOBS]}
 CYCLES=${2:?usage: bench/tracers.sh OUT CYCLES [JOBS]}

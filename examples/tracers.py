@@ -11,7 +11,8 @@ their /trajectory must be identical. Writes four PNG figures and prints the numb
                          the fitted exponent over q >= 2
   tracers_cdf.png        rank-order CDF 1 - Q(ds) of the in-plane per-cycle displacement
                          ds = |(X, Y)_k((j+1)T) - (X, Y)_k(jT)| over all cycles j and tracers k; the tail exponent
-                         fitted over the largest 10% .. 0.1% of the samples (the paper finds ~ -3)
+                         fitted over the largest 10% .. 0.1% of the samples (the paper finds ~ -3); with tracers
+                         off the filament's plane (-tracers_z) also the CDF of the out-of-plane |Delta z|
   tracers_probe.png      velocity phase portrait at the probe point (U_x, U_y) and (U_x, U_z), cycles >= Q0
                          (default: the second half of the run), and the disturbance U - U0
 Cycles count from the release (t = 0 there, as in the paper). Needs numpy, h5py, matplotlib.
@@ -99,11 +100,16 @@ def main():
     print(f"rank-order CDF of the in-plane per-cycle displacement: {ds.size} samples, median {np.median(ds):.3e}, max {ds[0]:.3e}; "
           f"tail exponent over ranks {lo}..{hi} (largest 0.1%..10%): {tail:.2f} (the paper finds about -3)")
     fig, ax = plt.subplots(figsize=(5, 4))
-    ax.loglog(ds, P, ".", ms=2)
+    ax.loglog(ds, P, ".", ms=2, label="in-plane")
+    dz = np.abs(C[1:, :, 2] - C[:-1, :, 2]).ravel()
+    if dz.max() > 0:  # tracers off the filament's plane (-tracers_z): the out-of-plane component too
+        dz = np.sort(dz)[::-1]
+        ax.loglog(dz, np.arange(1, dz.size + 1) / dz.size, ".", ms=2, color="C2", label="|Delta z|")
+        print(f"out-of-plane per-cycle displacement |Delta z|: median {np.median(dz):.3e}, max {dz[0]:.3e}")
     if np.isfinite(tail):
         xx = ds[lo:hi]
         ax.loglog(xx, P[lo] * (xx / xx[0]) ** tail, "r-", lw=1, label=f"tail slope {tail:.2f}")
-        ax.legend()
+    ax.legend()
     ax.set_xlabel("Delta s / L (in-plane displacement per cycle)"); ax.set_ylabel("1 - Q(Delta s)"); ax.set_title("rank-order CDF")
     fig.tight_layout(); fig.savefig(os.path.join(a.outdir, "tracers_cdf.png"), dpi=120); plt.close(fig)
     # probe phase portrait
