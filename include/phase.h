@@ -43,6 +43,7 @@ PETSC_EXTERN PetscErrorCode PhaseSetFromOptions(Phase);
 PETSC_EXTERN PetscErrorCode PhaseDestroy(Phase *);
 PETSC_EXTERN PetscErrorCode PhaseView(Phase, PetscViewer);
 PETSC_EXTERN PetscErrorCode PhaseSetTolerances(Phase, PetscReal straight, PetscReal repeat, PetscReal between, PetscReal shape, PetscReal swim);
+PETSC_EXTERN PetscErrorCode PhaseGetTolerances(Phase, PetscReal *straight, PetscReal *repeat, PetscReal *between, PetscReal *shape, PetscReal *swim);
 PETSC_EXTERN PetscErrorCode PhaseSetTransient(Phase, PetscInt periods);
 PETSC_EXTERN PetscErrorCode PhaseSetMaxPeriod(Phase, PetscInt p);
 PETSC_EXTERN PetscErrorCode PhaseSetWindow(Phase, PetscInt periods); /* 0: automatic, max(4, periods/4) */

@@ -3,7 +3,7 @@
    same reading is made quantitative with |kappa|_2 = (int kappa^2 ds)^(1/2) and relative return errors over a late
    window of the run. Decision (defaults in brackets; the reasons in PhaseSetFromOptions and examples/README.md):
      straight           max |kappa| at phase 0 over the window < straight_tol [0.1 / L]
-     period p           smallest p <= max_period [4] with phase-0 return error |k(t)-k(t-pT)|/|k(t)| <= repeat_tol [1e-2]
+     period p           smallest p <= max_period [4] with phase-0 return error |k(t)-k(t-pT)|/|k(t)| <= repeat_tol [2e-2]
        complex          ... but the in-between phases do not repeat (error > between_tol [0.1]): Fig. 2 D
        complex transient... p = 1 and >= transient [10] periods of the run changed shape by > shape_tol [0.1]: Fig. 2 E
        periodic buckling / two-period / multi-period otherwise (p = 1 / 2 / > 2): Fig. 2 A, B
@@ -27,7 +27,7 @@ PetscErrorCode PhaseCreate(MPI_Comm comm, Phase *phase)
   PetscCall(PetscCalloc1(1, &ph));
   ph->comm         = comm;
   ph->straight_tol = 0.1;
-  ph->repeat_tol   = 1e-2;
+  ph->repeat_tol   = 2e-2;
   ph->between_tol  = 0.1;
   ph->shape_tol    = 0.1;
   ph->swim_tol     = 1e-6;
@@ -59,7 +59,10 @@ PetscErrorCode PhaseSetFromOptions(Phase ph)
   /* 0.1/L: 3.6 x |kappa| of the default start (1e-3 sin(2 pi s): 0.028); a buckled state has O(1..30). As a mode-2
      deflection w = A sin(2 pi s), |kappa|_2 = 27.9 A, so 0.1 means a deflection of 0.4 % of L. */
   PetscCall(PetscOptionsReal("-straight_tol", "Straight if |kappa|_2 < this (units 1/L) at every period end of the window", "PhaseSetTolerances", ph->straight_tol, &ph->straight_tol, NULL));
-  /* 1e-2: the paper's own test for an orbit of the stroboscopic map, |N_p(kappa)|/|kappa| <= 0.01 */
+  /* 2e-2: twice the paper's own test for an orbit of the map (|N_p(kappa)|/|kappa| <= 0.01), because an evolved state
+     that rotates slowly cannot repeat exactly in curvature (the shear is not rotation-invariant) and the paper counts
+     such states (two-period "rotated after two cycles"): Fig. 2 B at N = 256 turns by ~0.01 rad per period and keeps a
+     lag-2 error of 0.6-0.9e-2; a linear mode growing 7 % per period (N = 32, mu = 2e5) has 7.8e-2 */
   PetscCall(PetscOptionsReal("-repeat_tol", "Period p if |kappa(t) - kappa(t - pT)|_2/|kappa(t)|_2 <= this at every period end of the window, in (0, 1)", "PhaseSetTolerances", ph->repeat_tol, &ph->repeat_tol, NULL));
   /* 0.1: Fig. 2 D, a visible difference of the shapes between the period ends; a slow rotation (N = 32) gives 2e-2 */
   PetscCall(PetscOptionsReal("-between_tol", "A stroboscopically periodic state is complex if the return error at the in-between snapshots exceeds this", "PhaseSetTolerances", ph->between_tol, &ph->between_tol, NULL));
@@ -84,6 +87,17 @@ PetscErrorCode PhaseSetTolerances(Phase ph, PetscReal straight, PetscReal repeat
   ph->shape_tol    = shape;
   ph->swim_tol     = swim;
   PetscCall(PhaseCheck(ph));
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode PhaseGetTolerances(Phase ph, PetscReal *straight, PetscReal *repeat, PetscReal *between, PetscReal *shape, PetscReal *swim)
+{
+  PetscFunctionBeginUser;
+  if (straight) *straight = ph->straight_tol;
+  if (repeat) *repeat = ph->repeat_tol;
+  if (between) *between = ph->between_tol;
+  if (shape) *shape = ph->shape_tol;
+  if (swim) *swim = ph->swim_tol;
   PetscFunctionReturn(0);
 }
 

@@ -57,6 +57,6 @@ endforeach()
 # messages with ';' cannot travel through a CMake list: add_test() with quoted arguments
 add_test(NAME sweep_error_mu_given COMMAND ${OF_ERR} "-mu: orbitsweep sets mu and sigma per point; give them with -sweep_mu/-sweep_mu_range and -sweep_sigma/-sweep_sigma_range, or -sweep_points mu1,sigma1,..."
   ${OF_SWEEP} -mu 1e5 -sweep_points 1e5,1 -sweep_dir e.d)
-add_test(NAME sweep_error_between_tol COMMAND ${OF_ERR} "-phase_between_tol 0.001: must be finite and >= -phase_repeat_tol (0.01)"
+add_test(NAME sweep_error_between_tol COMMAND ${OF_ERR} "-phase_between_tol 0.001: must be finite and >= -phase_repeat_tol (0.02)"
   ${OF_SWEEP} -phase_between_tol 1e-3 -sweep_points 1e5,1 -sweep_dir e.d)
 set_tests_properties(sweep_error_mu_given sweep_error_between_tol PROPERTIES LABELS "phase" TIMEOUT 60 WORKING_DIRECTORY ${OF_SWDIR})

@@ -5,6 +5,7 @@
 #include "check.h"
 
 #define NC 30 /* curvature values: N = 32 beads, ds = 1/31 */
+#define PHASE_TEST_REPEAT_DEFAULT 2e-2
 
 typedef struct {
   PetscInt   n, m;
@@ -115,6 +116,14 @@ int main(int argc, char **argv)
   PetscCall(PetscInitialize(&argc, &argv, NULL, NULL));
   PetscCall(PhaseCreate(PETSC_COMM_SELF, &ph));
   PetscCall(PhaseSetFromOptions(ph));
+  {
+    PetscReal t[5];
+    const PetscReal doc[5] = {0.1, PHASE_TEST_REPEAT_DEFAULT, 0.1, 0.1, 1e-6}; /* the defaults examples/README.md states */
+    PetscCall(PhaseGetTolerances(ph, &t[0], &t[1], &t[2], &t[3], &t[4]));
+    for (PetscInt i = 0; i < 5; i++) CHECK(t[i] == doc[i], "default tolerance %" PetscInt_FMT ": %g, documented %g\n", i, (double)t[i], (double)doc[i]);
+  }
+  /* the edge cases below are built around repeat_tol 1e-2 whatever the default (the rest are the defaults) */
+  PetscCall(PhaseSetTolerances(ph, 0.1, 1e-2, 0.1, 0.1, 1e-6));
 
   /* straight: a decaying perturbation, norm 0.03 * 0.9^k; and a constant shape just below / above 0.1 */
   PetscCall(SeqCreate(20, 4, &s));
