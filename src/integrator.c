@@ -488,7 +488,7 @@ static PetscErrorCode CollectStats(Integrator in, TS ts, PetscInt steps)
    a collapsed step size, and the step budget. */
 static PetscErrorCode Diagnose(Integrator in, TS ts, TSConvergedReason reason)
 {
-  PetscReal          t, dt, strain, dmin, nrm;
+  PetscReal          t, dt, strain, dmin, nrm, rmax = 0;
   PetscInt           steps, maxsteps;
   const PetscScalar *x;
   char               desc[256];
@@ -503,7 +503,14 @@ static PetscErrorCode Diagnose(Integrator in, TS ts, TSConvergedReason reason)
   PetscCall(VecGetArrayRead(in->X, &x));
   PetscCall(FilamentBondStrain(in->fil, x, &strain));
   PetscCall(FilamentMinDistance(in->fil, x, &dmin));
+  for (PetscInt i = 0; i < in->n; i++) rmax = PetscMax(rmax, PetscAbsReal(x[i])); /* positions only, not the time */
   PetscCall(VecRestoreArrayRead(in->X, &x));
+  /* a filament carried far from the origin (extension flow grows like e^t) loses bond lengths to rounding: that,
+     not the springs or the method, is then the cause */
+  if (PetscIsNormalReal(rmax) && rmax > 1e6)
+    SETERRQ(PETSC_COMM_SELF, PETSC_ERR_NOT_CONVERGED,
+            "time integration stopped at t = %g (%s): the filament is %.3g L from the origin, carried there by the flow, and its bond vectors (differences of positions of that size) have lost ~%.0f of 16 digits to rounding, so strain, forces and step control are noise (max bond strain %.3g). Shorten the run (-periods, -sigma) or use a flow that does not carry the filament away",
+            (double)t, in->strain_stop ? "bond strain over -integ_max_strain" : TSConvergedReasons[reason], (double)rmax, (double)PetscLog10Real(rmax * (in->fil->N - 1)), (double)(in->strain_stop ? in->stop_strain : strain));
   if (ts == in->ts && in->strain_stop)
     SETERRQ(PETSC_COMM_SELF, PETSC_ERR_NOT_CONVERGED,
             "time integration stopped at t = %g: max bond strain %.3g exceeds -integ_max_strain %g (min bead distance %.3g d). %s",

@@ -35,6 +35,12 @@ extreme_error(soft_extension_advice
   "The springs are too soft for this flow and the chain no longer models an inextensible filament: raise the stretching stiffness -K, lower -mu, or raise -integ_max_strain (0: no limit)"
   -N 16 -mu 1e8 -K 1 -flow extension)
 
+# A filament carried far away: the stagnation-point flow (-x, y) moves the whole chain out like e^t, and over the long
+# period T = 2 pi/0.1 it reaches ~1e13 L, where bond vectors lose ~14 digits: the diagnosis names that, not the springs.
+extreme_error(carried_far_extension
+  "L from the origin, carried there by the flow, and its bond vectors (differences of positions of that size) have lost"
+  -N 8 -mu 1e4 -K 1e3 -sigma 0.1 -flow extension -integ_ts_max_steps 20000)
+
 # An unstable integration (explicit 3bs at a fixed step 0.1, 10^3 x its stability limit): with the strain limit off the
 # state overflows and is refused (no NaN reaches a file); with the default limit the jump is caught first.
 extreme_error(blowup_nonfinite
