@@ -230,6 +230,17 @@ static PetscErrorCode RecordStep(TS ts)
   }
   if (ts != in->ts) PetscFunctionReturn(0);
   h = in->tpre + in->hpre == t ? in->hpre : t - in->tpre;
+  if (nrm > 1e8) { /* positions 1e8 L from the origin: bond vectors keep < 8 digits; stop, Diagnose() says why */
+    const PetscScalar *x;
+    PetscReal          rmax = 0;
+    PetscCall(VecGetArrayRead(X, &x));
+    for (PetscInt i = 0; i < in->n; i++) rmax = PetscMax(rmax, PetscAbsReal(x[i]));
+    PetscCall(VecRestoreArrayRead(X, &x));
+    if (rmax > 1e8) {
+      PetscCall(TSSetConvergedReason(ts, TS_DIVERGED_STEP_REJECTED));
+      PetscFunctionReturn(0);
+    }
+  }
   if (in->max_strain > 0 || in->monitor_summary) {
     const PetscScalar *x;
     PetscReal          strain;
@@ -507,20 +518,20 @@ static PetscErrorCode Diagnose(Integrator in, TS ts, TSConvergedReason reason)
   PetscCall(VecRestoreArrayRead(in->X, &x));
   /* a filament carried far from the origin (extension flow grows like e^t) loses bond lengths to rounding: that,
      not the springs or the method, is then the cause */
-  if (PetscIsNormalReal(rmax) && rmax > 1e6)
+  if (PetscIsNormalReal(rmax) && rmax > 1e6 && strain < 1)
     SETERRQ(PETSC_COMM_SELF, PETSC_ERR_NOT_CONVERGED,
             "time integration stopped at t = %g (%s): the filament is %.3g L from the origin, carried there by the flow, and its bond vectors (differences of positions of that size) have lost ~%.0f of 16 digits to rounding, so strain, forces and step control are noise (max bond strain %.3g). Shorten the run (-periods, -sigma) or use a flow that does not carry the filament away",
-            (double)t, in->strain_stop ? "bond strain over -integ_max_strain" : TSConvergedReasons[reason], (double)rmax, (double)PetscLog10Real(rmax * (in->fil->N - 1)), (double)(in->strain_stop ? in->stop_strain : strain));
+            (double)t, in->strain_stop ? "bond strain over -integ_max_strain" : (rmax > 1e8 ? "positions beyond 1e8 L" : TSConvergedReasons[reason]), (double)rmax, (double)PetscLog10Real(rmax * (in->fil->N - 1)), (double)(in->strain_stop ? in->stop_strain : strain));
   if (ts == in->ts && in->strain_stop)
     SETERRQ(PETSC_COMM_SELF, PETSC_ERR_NOT_CONVERGED,
             "time integration stopped at t = %g: max bond strain %.3g exceeds -integ_max_strain %g (min bead distance %.3g d). %s",
             (double)in->stop_t, (double)in->stop_strain, (double)in->max_strain, (double)dmin,
             in->stop_strain > 100 * in->max_strain ? "The strain jumped far past the limit in one step: the integration is unstable (a fixed or too large step, or an explicit method on a stiff case): use the default implicit scene (-integ_ts_type rosw) with adaptive steps"
                                                     : "The springs are too soft for this flow and the chain no longer models an inextensible filament: raise the stretching stiffness -K, lower -mu, or raise -integ_max_strain (0: no limit)");
-  if (PetscIsInfOrNanReal(nrm))
+  if (PetscIsInfOrNanReal(nrm) || rmax > 1e8)
     SETERRQ(PETSC_COMM_SELF, PETSC_ERR_NOT_CONVERGED,
-            "time integration failed at t = %g (step %g) after %" PetscInt_FMT " steps: the state became non-finite (NaN or Inf); nothing non-finite is written. %s",
-            (double)t, (double)dt, steps,
+            "time integration failed at t = %g (step %g) after %" PetscInt_FMT " steps: the state %s; nothing non-finite is written. %s",
+            (double)t, (double)dt, steps, PetscIsInfOrNanReal(nrm) ? "became non-finite (NaN or Inf)" : "blew up (positions beyond 1e8 L, bonds stretched as much: an instability, not a drift)",
             in->is_explicit ? "The explicit method is unstable at this step size on this stiff problem: use the default implicit scene (-integ_ts_type rosw), or keep the step adaptive and tighten -integ_ts_rtol/-integ_ts_atol" : "Tighten -integ_ts_rtol/-integ_ts_atol or lower -integ_dt0; with -integ_ts_adapt_type none, take smaller steps");
   if (reason == TS_DIVERGED_STEP_REJECTED || reason == TS_DIVERGED_NONLINEAR_SOLVE)
     SETERRQ(PETSC_COMM_SELF, PETSC_ERR_NOT_CONVERGED,

@@ -36,15 +36,18 @@ extreme_error(soft_extension_advice
   -N 16 -mu 1e8 -K 1 -flow extension)
 
 # A filament carried far away: the stagnation-point flow (-x, y) moves the whole chain out like e^t, and over the long
-# period T = 2 pi/0.1 it reaches ~1e13 L, where bond vectors lose ~14 digits: the diagnosis names that, not the springs.
+# period T = 2 pi/0.1 it would reach ~1e13 L, where bond vectors lose ~14 digits (the paper's Cash-Karp then
+# "completed" a ring start with beads at distance 0 in bench/extreme/matrix.csv): the run stops at 1e8 L and the
+# diagnosis names that, not the springs.
 extreme_error(carried_far_extension
   "L from the origin, carried there by the flow, and its bond vectors (differences of positions of that size) have lost"
   -N 8 -mu 1e4 -K 1e3 -sigma 0.1 -flow extension -integ_ts_max_steps 20000)
 
 # An unstable integration (explicit 3bs at a fixed step 0.1, 10^3 x its stability limit): with the strain limit off the
-# state overflows and is refused (no NaN reaches a file); with the default limit the jump is caught first.
+# state grows until positions pass 1e8 L and is refused (before it overflows: no NaN reaches a file); with the
+# default strain limit the jump is caught first.
 extreme_error(blowup_nonfinite
-  "the state became non-finite (NaN or Inf); nothing non-finite is written. The explicit method is unstable at this step size on this stiff problem: use the default implicit scene (-integ_ts_type rosw)"
+  "blew up (positions beyond 1e8 L, bonds stretched as much: an instability, not a drift); nothing non-finite is written. The explicit method is unstable at this step size on this stiff problem: use the default implicit scene (-integ_ts_type rosw)"
   -N 16 -mu 1e4 -integ_ts_type rk -integ_ts_rk_type 3bs -integ_ts_adapt_type none -integ_dt0 0.1 -integ_max_strain 0)
 extreme_error(blowup_strain_jump
   "The strain jumped far past the limit in one step: the integration is unstable"

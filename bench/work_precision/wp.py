@@ -64,12 +64,14 @@ class Runner:
         self.a, self.exe, self.tmp = a, os.path.join(a.build, "orbitevolve"), tempfile.mkdtemp(prefix="wp-")
         self.k = 0
 
-    def run(self, case, extra, repeats):
-        """One period; returns a dict with status, median wall, counts and the final R, kappa (or None)."""
+    def run(self, case, extra, repeats, budget=None):
+        """One period; returns a dict with status, median wall, counts and the final R, kappa (or None).
+        budget: -integ_ts_max_steps (default --budget; the references run with 1e8)."""
         self.k += 1
+        budget = budget or self.a.budget
         out = os.path.join(self.tmp, f"run{self.k}.h5")
         cmd = [self.exe] + case["model"] + ["-periods", "1", "-o", out, "-o_overwrite", "-progress", "0",
-                                             "-integ_ts_max_steps", str(self.a.budget)] + extra
+                                             "-integ_ts_max_steps", str(budget)] + extra
         walls, m = [], None
         for rep in range(repeats):
             t0 = time.time()
@@ -81,7 +83,7 @@ class Runner:
                 txt = r.stdout + r.stderr
                 if "step budget" in txt:
                     need = re.search(r"the interval needs ~([0-9.e+]+) steps", txt)
-                    return dict(status=f"exceeds budget ({self.a.budget} steps" + (f"; needs ~{float(need.group(1)):.2g} per period)" if need else ")"), cmd=cmd)
+                    return dict(status=f"exceeds budget ({budget} steps" + (f"; needs ~{float(need.group(1)):.2g} per period)" if need else ")"), cmd=cmd)
                 msg = re.search(r"PETSC ERROR: (time integration.*)", txt) or re.search(r"PETSC ERROR: ([A-Za-z].*)", txt)
                 return dict(status="failed: " + (msg.group(1)[:200] if msg else f"exit {r.returncode}"), cmd=cmd)
             m = DONE.search(r.stdout)
@@ -147,12 +149,12 @@ def main():
                         continue
                     case = dict(model=["-N", str(N), "-mu", mu, "-sigma", sigma] + init)
                     tc = time.time()
-                    ref = run.run(case, METHODS["rodasp"][1] + tol_opts(a.ref_rtol), 1)
+                    ref = run.run(case, METHODS["rodasp"][1] + tol_opts(a.ref_rtol), 1, budget=100000000)
                     if ref["status"] != "ok":
                         print(f"N={N} mu={mu} sigma={sigma} {start}: reference failed: {ref['status']}", flush=True)
                         continue
                     rb = a.ref_b if a.ref_b != "auto" else ("ck5" if N <= 64 else "ra34pw2")
-                    refb = run.run(case, METHODS[rb][1] + tol_opts(a.ref_b_rtol or (1e-13 if rb == "ck5" else 1e-12)), 1)
+                    refb = run.run(case, METHODS[rb][1] + tol_opts(a.ref_b_rtol or (1e-13 if rb == "ck5" else 1e-12)), 1, budget=100000000)
                     agree = float(np.abs(refb["R"] - ref["R"]).max()) if refb["status"] == "ok" else float("nan")
                     print(f"N={N} mu={mu} sigma={sigma} start={start}: reference rodasp {a.ref_rtol:g} ({ref['wall']:.1f} s) vs {rb} "
                           f"{a.ref_b_rtol or (1e-13 if rb == 'ck5' else 1e-12):g}: "
