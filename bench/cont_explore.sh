@@ -6,6 +6,8 @@ set -u
 out=${OUT:-$PWD/cont-out}; mkdir -p "$out"
 [ -x unpacked/bundle/run.sh ] || { mkdir -p unpacked && tar -C unpacked -xJf .bundle/bundle.tar.xz; }
 B=$PWD/unpacked/bundle
+# programs newer than the bundle (same libraries): .gpubin/<program> replaces the packed one
+for p in .gpubin/orbitcont .gpubin/orbitfind .gpubin/orbitevolve .gpubin/orbitsweep; do [ -x "$p" ] && cp "$p" "$B/bin/"; done
 lim=${LIMIT:-560}
 job() { local name=$1; shift; ( cd "$out" && /usr/bin/time -v timeout $lim $B/run.sh "$@" > $name.log 2>&1; echo "exit $?" >> $name.log ) & }
 common="-stab_dense -cont_monitor -quiet -o_overwrite"
@@ -19,5 +21,10 @@ job straight32 orbitcont -N 32 -mu 1.5e5 -orbit_guess straight -cont_ds 0.05 -co
 # period-2 orbit at N = 64, mu = 0.84e6 (the headline's parameters, smaller N): Newton vs stability time
 job p2n64 orbitfind -N 64 -mu 0.84e6 -p 2 -orbit_guess evolve:20 -o p2n64.h5 -o_overwrite
 job p2n48 orbitfind -N 48 -mu 0.84e6 -p 2 -orbit_guess evolve:20 -o p2n48.h5 -o_overwrite
+# the paper's Fig. 2 panels at reduced N (FIG2_N, default 128) alongside, through a wrapper that runs the bundled orbitsweep
+if [ -n "${FIG2_N:-128}" ] && [ -x "$B/bin/orbitsweep" ]; then
+  printf '#!/bin/sh\nexec %s/run.sh orbitsweep "$@"\n' "$B" > "$out/orbitsweep.sh"; chmod +x "$out/orbitsweep.sh"
+  ( OUT=$out/fig2 BIN=$out/orbitsweep.sh N=${FIG2_N:-128} TIMEOUT=$lim CKPT=60 bash bench/phase_fig2.sh > $out/fig2.log 2>&1 ) &
+fi
 wait
 nproc > "$out/machine.txt"; grep -m1 "model name" /proc/cpuinfo >> "$out/machine.txt"

@@ -36,7 +36,7 @@ struct _p_Continuation {
   ContinuationType type;
   PetscReal        ds0, ds_min, ds_max, mu_min, mu_max, rtol, atol, fd_h, loc_tol, switch_amp, switch_dlam, min_cos;
   PetscInt         max_steps, dir, max_branches, max_newton;
-  PetscBool        stab_on, do_switch, monitor;
+  PetscBool        stab_on, do_switch, monitor, ds_set;
   /* the corrector */
   SNES       snes;
   KSP        ksp;
@@ -229,7 +229,7 @@ PetscErrorCode ContinuationSetFromOptions(Continuation c)
   if (c->atol < 0) c->atol = 1e-10 * c->m;
   PetscOptionsBegin(PETSC_COMM_SELF, "cont_", "Continuation of orbit branches in log(mu)", "Continuation");
   PetscCall(PetscOptionsEnum("-type", "Continuation: pseudo-arclength in (curvature, log mu) or natural parameter (log mu)", "", ContinuationTypes, (PetscEnum)c->type, (PetscEnum *)&c->type, NULL));
-  PetscCall(PetscOptionsReal("-ds", "First step (weighted arclength; in log mu for -cont_type natural)", "", c->ds0, &c->ds0, NULL));
+  PetscCall(PetscOptionsReal("-ds", "First step (weighted arclength; in log mu for -cont_type natural); with -cont_restart it replaces the file's next step", "", c->ds0, &c->ds0, &c->ds_set));
   PetscCall(PetscOptionsReal("-ds_min", "Smallest step before the branch is given up (> 0)", "", c->ds_min, &c->ds_min, NULL));
   PetscCall(PetscOptionsReal("-ds_max", "Largest step (>= -cont_ds_min)", "", c->ds_max, &c->ds_max, NULL));
   PetscCall(PetscOptionsReal("-mu_min", "Stop below this mu (> 0)", "", c->mu_min, &c->mu_min, NULL));
@@ -725,9 +725,10 @@ static PetscErrorCode RunBranch(Continuation c, Start *st)
     PetscCall(AppendPoint(c, &p0, y, t, NULL));
   }
   for (PetscInt step = 0; step < c->max_steps; step++) {
-    PetscReal cosang = 1;
+    PetscReal cosang;
     /* predict, correct, check the turn of the tangent; halve the step on failure */
     for (;;) {
+      cosang = 1;
       if (c->type == CONT_ARCLENGTH) {
         PetscCall(PetscArraycpy(d, t, m + 1));
         PetscCall(PetscArraycpy(b, t, m + 1));
@@ -747,6 +748,7 @@ static PetscErrorCode RunBranch(Continuation c, Start *st)
         ok = (PetscBool)(cosang >= c->min_cos);
       }
       if (ok) break;
+      if (c->monitor) PetscCall(PetscPrintf(PETSC_COMM_SELF, "  cont: step %.3e from mu = %.6e refused (corrector %" PetscInt_FMT " its, %s); halved\n", (double)ds, (double)PetscExpReal(y[m]), its, cosang < c->min_cos ? "tangent turned too fast" : "not converged, jumped or no tangent"));
       ds *= 0.5;
       if (ds < c->ds_min) break;
     }
@@ -919,7 +921,7 @@ PetscErrorCode ContinuationSetStartFromFile(Continuation c, const char *spec)
     PetscCheck(row[10] > 0, PETSC_COMM_SELF, PETSC_ERR_ARG_WRONG, "-cont_restart %s: point %" PetscInt_FMT " is a located %s, not a continuation step: restart from a regular point", spec, k, ContinuationPointTypes[(int)row[2]]);
     PetscCall(PetscArraycpy(c->tmp, &x[k * c->m], c->m));
     c->tmp[c->m] = PetscLogReal(row[3]);
-    PetscCall(PushStart(c, 0, -1, c->tmp, &t[k * (c->m + 1)], row[10], 1, CONT_POINT_START, &st));
+    PetscCall(PushStart(c, 0, -1, c->tmp, &t[k * (c->m + 1)], c->ds_set ? c->ds0 : row[10], 1, CONT_POINT_START, &st));
     st->pt.branch = 0, st->pt.period = (PetscInt)row[1], st->pt.mu = row[3], st->pt.kappa_rms = row[4], st->pt.kappa_max = row[5], st->pt.residual = row[6];
     st->pt.unstable = (PetscInt)row[7], st->pt.newton = (PetscInt)row[9], st->pt.ds = row[10], st->pt.nmult = (PetscInt)row[12];
     for (PetscInt i = 0; i < 2 * st->pt.nmult; i++) st->pt.mult[i] = mult[k * c2 + i];
