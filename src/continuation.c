@@ -357,7 +357,7 @@ static PetscErrorCode Correct(Continuation c, const PetscReal y0[], const PetscR
     PetscReal dist;
     for (PetscInt k = 0; k <= c->m; k++) c->tmp2[k] = y[k] - c->ypred[k];
     dist = PetscSqrtReal(WDot(c, c->tmp2, c->tmp2));
-    if (dist > PetscMax(PetscAbsReal(s), c->ds_min)) *ok = PETSC_FALSE;
+    if (dist > PetscMax(PetscAbsReal(s) * PetscSqrtReal(WDot(c, d, d)), c->ds_min)) *ok = PETSC_FALSE;
   }
   PetscFunctionReturn(0);
 }
