@@ -280,6 +280,12 @@ extern "C" int ofcuda_device_count(void)
   return n;
 }
 
+/* selects the device for the contexts created after it (one MPI rank per GPU: rank mod count) */
+extern "C" int ofcuda_set_device(int device)
+{
+  return (int)cudaSetDevice(device);
+}
+
 extern "C" const char *ofcuda_error_string(int code)
 {
   return cudaGetErrorString((cudaError_t)code);

@@ -12,6 +12,7 @@ typedef struct ofcuda_ctx ofcuda_ctx;
 
 /* Number of usable CUDA devices; 0 without a device or a driver. Never aborts. */
 int ofcuda_device_count(void);
+int ofcuda_set_device(int device);
 
 /* Allocates the persistent device and pinned host buffers for batches of up to max_batch filaments. */
 int ofcuda_create(int N, int dim, int max_batch, ofcuda_ctx **ctx);

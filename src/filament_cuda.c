@@ -32,6 +32,13 @@ PetscErrorCode FilamentCUDASetUp(Filament f)
   PetscFunctionBeginUser;
   PetscCheck(ofcuda_device_count() > 0, f->comm, PETSC_ERR_SUP, "-mobility_type cuda: no CUDA device is visible to this process (driver missing, or CUDA_VISIBLE_DEVICES empty); use -mobility_type cpu");
   PetscCall(FilamentCUDADestroy(f)); /* N or dim may have changed since the last SetUp */
+  { /* one rank per GPU: rank r of PETSC_COMM_WORLD binds device r mod count (several ranks may share one) */
+    PetscMPIInt rank;
+    int         count = ofcuda_device_count();
+    PetscCallMPI(MPI_Comm_rank(PETSC_COMM_WORLD, &rank));
+    OFCUDACall(ofcuda_set_device(rank % count));
+    PetscCall(PetscInfo(NULL, "rank %d uses CUDA device %d of %d\n", rank, rank % count, count));
+  }
   OFCUDACall(ofcuda_create((int)f->N, (int)f->dim, 1, &ctx));
   f->cuda = ctx;
   PetscFunctionReturn(0);
