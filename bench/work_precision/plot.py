@@ -72,7 +72,7 @@ def plot(rows, png, col):
     m0 = rows[0]
     fig.suptitle(f"one period, work-precision; commit {m0['commit']}, {m0['machine']} (shared cores)", fontsize=9)
     fig.tight_layout(rect=(0, 0.05, 1, 0.97))
-    fig.savefig(png, dpi=110)
+    fig.savefig(png, dpi=80)
     print("wrote", png)
 
 

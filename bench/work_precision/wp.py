@@ -70,8 +70,8 @@ class Runner:
         self.k += 1
         budget = budget or self.a.budget
         out = os.path.join(self.tmp, f"run{self.k}.h5")
-        cmd = [self.exe] + case["model"] + ["-periods", "1", "-o", out, "-o_overwrite", "-progress", "0",
-                                             "-integ_ts_max_steps", str(budget)] + extra
+        cmd = [self.exe] + case["model"] + ["-periods", "1", "-o", out, "-o_overwrite", "-progress", "0"] + extra + [
+            "-integ_ts_max_steps", str(budget)]  # after extra: an options file's own budget must not override it
         walls, m = [], None
         for rep in range(repeats):
             t0 = time.time()
