@@ -70,7 +70,7 @@ def plot(rows, png, col):
             seen.setdefault(ll if not ll.startswith("references") else "references agree", hh)
     fig.legend(list(seen.values()), list(seen.keys()), loc="lower center", ncol=min(6, len(seen)), fontsize=8)
     m0 = rows[0]
-    fig.suptitle(f"one period, work-precision; commit {m0['commit']}, {m0['machine']} (shared cores)", fontsize=9)
+    fig.suptitle(f"one period, work-precision; commit {m0['commit']}\n{m0['machine']} (shared cores)", fontsize=8)
     fig.tight_layout(rect=(0, 0.05, 1, 0.97))
     fig.savefig(png, dpi=80)
     print("wrote", png)
