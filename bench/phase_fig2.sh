@@ -3,14 +3,14 @@
 # panel, in parallel, each under `timeout`; then every panel is classified from what it has (a timed-out run leaves its
 # last checkpoint, written every CKPT seconds), and the table, the figure and the logs go under $OUT.
 #
-#   OUT=/path/out [BIN=build/orbitsweep] [N=256] [PERIODS_A=30 ... PERIODS_E=100] [TIMEOUT=10800] [CKPT=120]
+#   OUT=/path/out [BIN=build/orbitsweep] [N=256] [PERIODS_A=60 PERIODS_B=30 PERIODS_C=80 PERIODS_D=80 PERIODS_E=100] [TIMEOUT=10800] [CKPT=120]
 #   [MAXJOBS=5] [PANELS="a b c d e"] [EXTRA="-mobility_type cuda"] bench/phase_fig2.sh
 #
 # Rerunning with the same OUT continues every unfinished panel from its checkpoint (bitwise the same trajectory) and
 # skips finished ones. Outputs: $OUT/fig2-<p>/ (point file + summary.h5), $OUT/fig2-<p>.log, $OUT/fig2_phases.txt,
 # $OUT/fig2.png, $OUT/machine.txt. Cost at N = 256 (rodasp, dense LU, 10 snapshots per period): 124 s per period
 # measured for panel B on the 2-core VM under a load of 6-8 from other jobs (20 periods: 2474 s, 105610 steps); ~30-50 s
-# on an idle core. Panel E (100 periods) is then ~1-3.5 h, the five panels (270 periods) 2.5-9 h of CPU; the default
+# on an idle core. Panel E (100 periods) is then ~1-3.5 h, the five panels (300 periods) 2.5-10 h of CPU; the default
 # TIMEOUT (3 h) stops a slow panel at its last checkpoint, and a rerun with the same OUT continues it.
 set -u
 here=$(cd "$(dirname "$0")/.." && pwd)
@@ -29,7 +29,7 @@ OUT=$(cd "$OUT" && pwd)
 
 panels=${PANELS:-a b c d e}
 declare -A PAPER=([a]="periodic buckling" [b]="two-period" [c]="complex" [d]="complex" [e]="complex transient")
-declare -A PER=([a]=${PERIODS_A:-30} [b]=${PERIODS_B:-30} [c]=${PERIODS_C:-80} [d]=${PERIODS_D:-80} [e]=${PERIODS_E:-100})
+declare -A PER=([a]=${PERIODS_A:-60} [b]=${PERIODS_B:-30} [c]=${PERIODS_C:-80} [d]=${PERIODS_D:-80} [e]=${PERIODS_E:-100})
 opts() { ls "$here"/options/fig2-$1-*.opts; }
 
 {
