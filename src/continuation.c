@@ -513,25 +513,31 @@ static PetscErrorCode AppendPoint(Continuation c, const ContinuationPoint *pt, c
    the given type; every trial is a corrected orbit with its multipliers (and tangent, for folds). */
 static PetscErrorCode Locate(Continuation c, ContinuationPointType type, const PetscReal y0[], const PetscReal t0[], const ContinuationPoint *p0, PetscReal s1, const ContinuationPoint *p1, const PetscReal t1[], const PetscReal d[], const PetscReal b[])
 {
-  PetscReal         slo = 0, shi = s1, glo, ghi, g = 0, *y, *t, *v;
+  PetscReal         slo = 0, shi = s1, glo, ghi, g = 0, *y, *t, *v, *yb, *tb, snext = -1;
   PetscInt          idx, side = 0, its = 0;
-  ContinuationPoint pt = {0};
+  ContinuationPoint pt = {0}, best = {0};
   PetscBool         ok = PETSC_FALSE, have = PETSC_FALSE;
 
   PetscFunctionBeginUser;
-  PetscCall(PetscMalloc3(c->m + 1, &y, c->m + 1, &t, c->m, &v));
+  PetscCall(PetscMalloc5(c->m + 1, &y, c->m + 1, &t, c->m, &v, c->m + 1, &yb, c->m + 1, &tb));
   if (type == CONT_POINT_FOLD) glo = t0[c->m], ghi = t1[c->m];
   else {
     TestFunction(p0, type, &glo, &idx);
     TestFunction(p1, type, &ghi, &idx);
   }
-  for (PetscInt it = 0; it < 12; it++) {
-    PetscReal s = shi - ghi * (shi - slo) / (ghi - glo);
+  for (PetscInt it = 0, bad = 0; it < 12; it++) {
+    PetscReal s = snext >= 0 ? snext : shi - ghi * (shi - slo) / (ghi - glo);
+    snext       = -1;
     if (!(s > PetscMin(slo, shi) && s < PetscMax(slo, shi))) s = 0.5 * (slo + shi);
     PetscCall(Correct(c, y0, d, s, b, y, &its, &ok));
-    if (!ok) break;
-    PetscCall(Tangent(c, y, t0, t, &ok));
-    if (!ok) break;
+    if (ok) PetscCall(Tangent(c, y, t0, t, &ok));
+    /* a trial on another branch (at a branch point both meet): its tangent has turned away; retry nearer point 0 */
+    if (ok && WDot(c, t, t0) < c->min_cos) ok = PETSC_FALSE;
+    if (!ok) {
+      if (++bad > 3) break;
+      snext = 0.5 * (slo + s);
+      continue;
+    }
     PetscCall(Evaluate(c, y, &pt));
     pt.newton = its;
     pt.type   = type;
@@ -540,7 +546,21 @@ static PetscErrorCode Locate(Continuation c, ContinuationPointType type, const P
       TestFunction(&pt, type, &g, &idx);
       if (idx < 0) break;
     }
-    have = PETSC_TRUE;
+    if (!have || PetscAbsReal(g) < PetscAbsReal(best.test)) { /* keep the best trial, with its critical vector */
+      have      = PETSC_TRUE;
+      best      = pt;
+      best.test = g;
+      PetscCall(PetscArraycpy(yb, y, c->m + 1));
+      PetscCall(PetscArraycpy(tb, t, c->m + 1));
+      PetscCall(PetscArrayzero(v, c->m));
+      if (type == CONT_POINT_FOLD) {
+        for (PetscInt k = 0; k < c->m; k++) v[k] = t[k];
+      } else if (c->stab_on) { /* the eigenvector of the critical multiplier (real part for a complex pair) */
+        const PetscReal *vec;
+        PetscCall(StabilityGetVector(c->br[c->cur].stab, idx, &vec));
+        PetscCall(PetscArraycpy(v, vec, c->m));
+      }
+    }
     if (PetscAbsReal(g) <= c->loc_tol || PetscAbsReal(shi - slo) < 1e-8 * PetscAbsReal(s1)) break;
     if ((g > 0) == (glo > 0)) {
       slo = s, glo = g;
@@ -553,20 +573,10 @@ static PetscErrorCode Locate(Continuation c, ContinuationPointType type, const P
     }
   }
   if (have) {
-    pt.test = g;
-    pt.ds   = 0;
-    PetscCall(PetscArrayzero(v, c->m));
-    if (type == CONT_POINT_FOLD) {
-      for (PetscInt k = 0; k < c->m; k++) v[k] = t[k];
-    } else if (c->stab_on) { /* the eigenvector of the critical multiplier (real part for a complex pair) */
-      PetscReal gi;
-      TestFunction(&pt, type, &gi, &idx);
-      if (idx >= 0) {
-        const PetscReal *vec;
-        PetscCall(StabilityGetVector(c->br[c->cur].stab, idx, &vec));
-        PetscCall(PetscArraycpy(v, vec, c->m));
-      }
-    }
+    pt    = best;
+    pt.ds = 0;
+    PetscCall(PetscArraycpy(y, yb, c->m + 1));
+    PetscCall(PetscArraycpy(t, tb, c->m + 1));
     PetscCall(AppendPoint(c, &pt, y, t, v));
     if (c->do_switch && (type == CONT_POINT_PD || type == CONT_POINT_BP) && c->nstarts < c->max_branches) {
       /* queue the emanating branch: PD -> period 2p from x + a v near the point; BP -> along (v, 0) orthogonal to t */
@@ -593,7 +603,7 @@ static PetscErrorCode Locate(Continuation c, ContinuationPointType type, const P
       PetscCall(PetscFree(w));
     }
   } else PetscCall(PetscPrintf(PETSC_COMM_SELF, "  cont: a %s between mu = %g and %g could not be located (corrector failed or the multiplier left the computed set)\n", ContinuationPointTypes[type], (double)p0->mu, (double)p1->mu));
-  PetscCall(PetscFree3(y, t, v));
+  PetscCall(PetscFree5(y, t, v, yb, tb));
   PetscFunctionReturn(0);
 }
 
@@ -689,8 +699,12 @@ static PetscErrorCode RunBranch(Continuation c, Start *st)
       PetscCheck(ok, PETSC_COMM_SELF, PETSC_ERR_NOT_CONVERGED, "continuation: no tangent at the start (mu = %g): the bordered Jacobian is singular there (a fold in mu?); start at another mu", (double)PetscExpReal(y[m]));
       for (PetscInt k = 0; k <= m; k++) t[k] *= st->dir;
     }
-    if (st->pt.nmult > 0 || st->pt.period > 0) p0 = st->pt;
-    else {
+    if (st->pt.period > 0 && (st->pt.nmult > 0 || !c->stab_on)) p0 = st->pt; /* a restart with what it needs */
+    else if (st->pt.period > 0) { /* a restart from a run without multipliers: compute them */
+      PetscCall(Evaluate(c, y, &p0));
+      p0.residual = st->pt.residual;
+      p0.newton   = st->pt.newton;
+    } else {
       PetscCall(PetscArraycpy(c->ypred, y, m + 1));
       PetscCall(VecGetArrayWrite(c->Y, &a));
       PetscCall(PetscArraycpy(a, y, m + 1));

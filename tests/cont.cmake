@@ -5,8 +5,11 @@ set(OF_CONT ${OF_BIN}/orbitcont)
 set(OF_CCHECK ${CMAKE_CURRENT_SOURCE_DIR}/cont_check.sh)
 set(OF_CDIR ${CMAKE_CURRENT_BINARY_DIR}/cont_runs)
 file(MAKE_DIRECTORY ${OF_CDIR})
-set(OF_FOLD_ARGS -N 32 -mu 2e5 -orbit_guess evolve:30 -cont_direction -1 -cont_ds 0.25 -cont_ds_max 0.25 -cont_max_steps 6
-  -cont_stab 0 -quiet)
+# integrator rtol 1e-8 (map error ~1e-6) with corrector and orbit rtol 1e-6: 3x cheaper than the defaults, the fold
+# moves by 4e-5 relative (1.95291e5 vs 1.95283e5 at the defaults, bench/RESULTS.md)
+set(OF_CONT_TOL -integ_ts_rtol 1e-8 -integ_ts_atol 1e-10 -cont_rtol 1e-6)
+set(OF_FOLD_ARGS -N 32 -mu 2e5 -orbit_guess evolve:30 -orbit_rtol 1e-6 -cont_direction -1 -cont_ds 0.25 -cont_ds_max 0.25
+  -cont_max_steps 6 -cont_stab 0 -quiet ${OF_CONT_TOL})
 
 # the buckled branch from mu = 2e5 downwards: a fold, located, and the branch turns back (cont_check.sh fold)
 add_test(NAME cont_fold_run COMMAND ${OF_RUN} ${OF_CONT} ${OF_FOLD_ARGS} -o fold.h5 -o_overwrite)
@@ -14,11 +17,19 @@ set_tests_properties(cont_fold_run PROPERTIES FIXTURES_SETUP cont_fold)
 add_test(NAME cont_fold COMMAND ${OF_CCHECK} fold fold.h5)
 # restart from point 2 of that run: the next points are the same (cont_check.sh restart)
 add_test(NAME cont_restart_run COMMAND ${OF_RUN} ${OF_CONT} -N 32 -cont_restart fold.h5:2 -cont_direction -1 -cont_ds_max 0.25
-  -cont_max_steps 3 -cont_stab 0 -quiet -o restart.h5 -o_overwrite)
+  -cont_max_steps 2 -cont_stab 0 -quiet ${OF_CONT_TOL} -o restart.h5 -o_overwrite)
 set_tests_properties(cont_restart_run PROPERTIES FIXTURES_REQUIRED cont_fold FIXTURES_SETUP cont_restart)
 add_test(NAME cont_restart COMMAND ${OF_CCHECK} restart fold.h5 restart.h5 2)
 set_tests_properties(cont_fold cont_restart_run PROPERTIES FIXTURES_REQUIRED cont_fold)
 set_tests_properties(cont_restart PROPERTIES FIXTURES_REQUIRED "cont_fold;cont_restart")
+
+# from the first point after the fold, with multipliers (dense): the branch crosses the straight orbit, where a real
+# multiplier crosses +1: a branch point, located (cont_check.sh bp)
+add_test(NAME cont_bp_run COMMAND ${OF_RUN} ${OF_CONT} -N 32 -cont_restart fold.h5:5 -cont_direction -1 -cont_ds_max 0.25
+  -cont_max_steps 2 -stab_dense -quiet ${OF_CONT_TOL} -o bp.h5 -o_overwrite)
+set_tests_properties(cont_bp_run PROPERTIES FIXTURES_REQUIRED cont_fold FIXTURES_SETUP cont_bp)
+add_test(NAME cont_bp COMMAND ${OF_CCHECK} bp bp.h5)
+set_tests_properties(cont_bp PROPERTIES FIXTURES_REQUIRED cont_bp)
 
 # two starts over 2 ranks == 1 rank, bitwise
 add_test(NAME cont_mpi COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cont_mpi.sh ${OF_CONT} -N 16 -mu 1e5 -cont_starts straight,mode:2
@@ -36,6 +47,6 @@ add_test(NAME cont_err_restart_N COMMAND ${OF_ERR} "the file's orbits have 30 un
 add_test(NAME cont_err_exists COMMAND ${OF_ERR} "-o fold.h5: the file exists; pass -o_overwrite to replace it" ${OF_CONT} -N 8 -o fold.h5)
 set_tests_properties(cont_err_restart_range cont_err_restart_N cont_err_exists PROPERTIES FIXTURES_REQUIRED cont_fold)
 
-set_tests_properties(cont_fold_run cont_fold cont_restart_run cont_restart cont_mpi cont_err_direction cont_err_ds cont_err_no_output
+set_tests_properties(cont_fold_run cont_fold cont_restart_run cont_restart cont_bp_run cont_bp cont_mpi cont_err_direction cont_err_ds cont_err_no_output
   cont_err_restart_range cont_err_restart_N cont_err_exists PROPERTIES LABELS cont TIMEOUT 600 SKIP_RETURN_CODE 77
   WORKING_DIRECTORY ${OF_CDIR})

@@ -4,6 +4,9 @@
 #                    (maximum) of a parabola through the three regular points around the turn to 2e-4 relative; the
 #                    tangent's mu component at the fold is below 1e-3; with multipliers, one real multiplier is
 #                    within 2e-2 of +1 at the fold.
+#   bp FILE          a branch point is located between two regular points whose numbers of unstable multipliers
+#                    differ, with a real multiplier within 5e-3 of +1, near the straight orbit (kappa_rms < 0.1 and
+#                    below both neighbours').
 #   pd FILE          a period doubling is located on the period-1 branch with a real multiplier within 2e-2 of -1, its
 #                    critical vector is non-zero, and a period-2 branch follows whose start has period 2.
 #   restart FILE FILE2 K   the regular points of FILE2 (restarted from point K of FILE) equal those of FILE after K:
@@ -64,6 +67,20 @@ if mode == "fold":
             real = mm[mm[:, 1] == 0, 0]
             dd = np.min(np.abs(real - 1)) if len(real) else np.inf
             check(dd < 2e-2, "a real multiplier within %.2e of +1 at the fold (tolerance 2e-2)" % dd)
+elif mode == "bp":
+    bps = np.where(typ == BP)[0]
+    check(len(bps) >= 1, "a branch point is located (%d)" % len(bps))
+    if len(bps):
+        i = bps[0]
+        reg = [j for j in range(len(P)) if typ[j] != BP]
+        before = max(j for j in reg if j < i); after = min(j for j in reg if j > i)
+        check(P[before, 7] != P[after, 7], "unstable count changes across it (%d -> %d)" % (P[before, 7], P[after, 7]))
+        mm = M[i].reshape(-1, 2)[: int(P[i, 12])]
+        real = mm[mm[:, 1] == 0, 0]
+        dd = np.min(np.abs(real - 1)) if len(real) else np.inf
+        check(dd < 5e-3, "a real multiplier within %.2e of +1 at mu = %.6e (tolerance 5e-3)" % (dd, mu[i]))
+        k = P[i, 4]
+        check(k < 0.1 and k < P[before, 4] and k < P[after, 4], "near the straight orbit: kappa_rms %.3e < 0.1 and below its neighbours (%.3e, %.3e)" % (k, P[before, 4], P[after, 4]))
 elif mode == "pd":
     pds = np.where((typ == PD) & (P[:, 1] == 1))[0]
     check(len(pds) >= 1, "a period doubling is located on the period-1 branch (%d)" % len(pds))
