@@ -22,6 +22,7 @@ PETSC_EXTERN PetscErrorCode OrbitSetFromOptions(Orbit);
 PETSC_EXTERN PetscErrorCode OrbitSetGuess(Orbit, const PetscReal x[]);
 PETSC_EXTERN PetscErrorCode OrbitSetGuessFromString(Orbit, const char *spec);
 PETSC_EXTERN PetscErrorCode OrbitAddDeflation(Orbit, const PetscReal x[]);
+PETSC_EXTERN PetscErrorCode OrbitAddDeflationRadius(Orbit, const PetscReal x[], PetscReal radius);
 PETSC_EXTERN PetscErrorCode OrbitSolve(Orbit);
 PETSC_EXTERN PetscErrorCode OrbitGetInfo(Orbit, OrbitInfo *);
 PETSC_EXTERN PetscErrorCode OrbitGetSolution(Orbit, Vec *);

@@ -32,7 +32,7 @@ struct _p_Continuation {
   Integrator       integ;
   Filament         fil;
   Branch           br[CONT_MAX_BRANCH];
-  PetscInt         nbr, cur, m, nlost;
+  PetscInt         nbr, cur, m, nlost, label, nlabels; /* cur: the strobe/stability slot; label: the output branch id */
   ContinuationType type;
   PetscReal        ds0, ds_min, ds_max, mu_min, mu_max, rtol, atol, fd_h, loc_tol, switch_amp, switch_dlam, min_cos;
   PetscInt         max_steps, dir, max_branches, max_newton;
@@ -332,7 +332,7 @@ PetscErrorCode ContinuationSetStart(Continuation c, const PetscReal x[], PetscRe
 }
 
 /* The corrector from the prediction y0 + s d with border b; on success y holds the point. */
-static PetscErrorCode Correct(Continuation c, const PetscReal y0[], const PetscReal d[], PetscReal s, const PetscReal b[], PetscReal y[], PetscInt *its, PetscBool *ok)
+static PetscErrorCode Correct(Continuation c, const PetscReal y0[], const PetscReal d[], PetscReal s, const PetscReal b[], PetscBool jumpcheck, PetscReal y[], PetscInt *its, PetscBool *ok)
 {
   SNESConvergedReason reason;
   PetscScalar        *a;
@@ -353,7 +353,7 @@ static PetscErrorCode Correct(Continuation c, const PetscReal y0[], const PetscR
   PetscCall(VecGetArrayRead(c->Y, (const PetscScalar **)&a));
   PetscCall(PetscArraycpy(y, a, c->m + 1));
   PetscCall(VecRestoreArrayRead(c->Y, (const PetscScalar **)&a));
-  if (*ok) { /* a corrector that moved farther than the step itself jumped (to another branch): refuse it */
+  if (*ok && jumpcheck) { /* a corrector that moved farther than the step itself jumped (to another branch): refuse it */
     PetscReal dist;
     for (PetscInt k = 0; k <= c->m; k++) c->tmp2[k] = y[k] - c->ypred[k];
     dist = PetscSqrtReal(WDot(c, c->tmp2, c->tmp2));
@@ -400,7 +400,7 @@ static PetscErrorCode Evaluate(Continuation c, const PetscReal y[], Continuation
   PetscInt       n;
 
   PetscFunctionBeginUser;
-  pt->branch   = c->cur;
+  pt->branch   = c->label;
   pt->period   = c->br[c->cur].p;
   pt->mu       = PetscExpReal(y[c->m]);
   pt->residual = c->gx; /* of the corrector's last evaluation, at y */
@@ -529,7 +529,7 @@ static PetscErrorCode Locate(Continuation c, ContinuationPointType type, const P
     PetscReal s = snext >= 0 ? snext : shi - ghi * (shi - slo) / (ghi - glo);
     snext       = -1;
     if (!(s > PetscMin(slo, shi) && s < PetscMax(slo, shi))) s = 0.5 * (slo + shi);
-    PetscCall(Correct(c, y0, d, s, b, y, &its, &ok));
+    PetscCall(Correct(c, y0, d, s, b, PETSC_TRUE, y, &its, &ok));
     if (ok) PetscCall(Tangent(c, y, t0, t, &ok));
     /* a trial on another branch (at a branch point both meet): its tangent has turned away; retry nearer point 0 */
     if (ok && WDot(c, t, t0) < c->min_cos) ok = PETSC_FALSE;
@@ -634,13 +634,17 @@ static PetscErrorCode SwitchPeriodDoubling(Continuation c, Start *st)
     Vec       X;
     PetscReal dist = 0, xn = 0;
     c->cur = parent;
-    PetscCall(Correct(c, st->y, e, side * c->switch_dlam, e, y, &its, &ok));
+    PetscCall(Correct(c, st->y, e, side * c->switch_dlam, e, PETSC_FALSE, y, &its, &ok)); /* zero-order predictor in x */
     if (!ok) continue;
     for (PetscInt k = 0; k < m; k++) xg[k] = y[k] + (st->t[k] - st->y[k]);
     PetscCall(SetLambda(c, y[m]));
     PetscCall(OrbitCreate(b->strobe, &o));
     PetscCall(OrbitSetFromOptions(o));
-    PetscCall(OrbitAddDeflation(o, y));
+    {
+      PetscReal r2 = 0;
+      for (PetscInt k = 0; k < m; k++) r2 += PetscSqr(st->t[k] - st->y[k]);
+      PetscCall(OrbitAddDeflationRadius(o, y, 0.5 * PetscSqrtReal(r2))); /* repel within half the guess offset: the new orbit is near */
+    }
     PetscCall(OrbitSetGuess(o, xg));
     PetscCall(OrbitSolve(o));
     PetscCall(OrbitGetInfo(o, &info));
@@ -686,7 +690,8 @@ static PetscErrorCode RunBranch(Continuation c, Start *st)
   PetscScalar      *a;
 
   PetscFunctionBeginUser;
-  c->cur = st->branch;
+  c->cur   = st->branch;
+  c->label = c->nlabels++;
   PetscCall(PetscMalloc6(m + 1, &y, m + 1, &t, m + 1, &yn, m + 1, &tn, m + 1, &d, m + 1, &b));
   PetscCall(PetscArraycpy(y, st->y, m + 1));
   c->lin_valid = PETSC_FALSE;
@@ -717,7 +722,7 @@ static PetscErrorCode RunBranch(Continuation c, Start *st)
     p0.ds   = ds;
     PetscCall(AppendPoint(c, &p0, y, t, NULL));
   } else if (st->from == CONT_POINT_BP) { /* the first step along the new direction, corrected with it as border */
-    PetscCall(Correct(c, y, st->t, ds, st->t, yn, &its, &ok));
+    PetscCall(Correct(c, y, st->t, ds, st->t, PETSC_TRUE, yn, &its, &ok));
     PetscCheck(ok, PETSC_COMM_SELF, PETSC_ERR_NOT_CONVERGED, "continuation: the corrector failed on the first step off the branch point at mu = %g; try another -cont_ds", (double)PetscExpReal(y[m]));
     PetscCall(Tangent(c, yn, st->t, t, &ok));
     PetscCheck(ok, PETSC_COMM_SELF, PETSC_ERR_NOT_CONVERGED, "continuation: no tangent on the first step off the branch point at mu = %g; try another -cont_ds", (double)PetscExpReal(y[m]));
@@ -752,7 +757,7 @@ static PetscErrorCode RunBranch(Continuation c, Start *st)
         PetscCall(PetscArrayzero(b, m + 1));
         b[m] = 1;
       }
-      PetscCall(Correct(c, y, d, ds, b, yn, &its, &ok));
+      PetscCall(Correct(c, y, d, ds, b, PETSC_TRUE, yn, &its, &ok));
       if (ok) {
         PetscCall(Tangent(c, yn, t, tn, &ok));
       }
@@ -811,7 +816,7 @@ PetscErrorCode ContinuationRun(Continuation c)
     Start *st = &c->starts[c->nrun++];
     if (st->from == CONT_POINT_PD) PetscCall(SwitchPeriodDoubling(c, st));
     if (st->branch < 0) continue;
-    if (st->from != CONT_POINT_START) PetscCall(PetscPrintf(PETSC_COMM_SELF, "  cont: branch %" PetscInt_FMT " (period %" PetscInt_FMT ") from the %s of point %" PetscInt_FMT "\n", st->branch, c->br[st->branch].p, ContinuationPointTypes[st->from], st->parent));
+    if (st->from != CONT_POINT_START) PetscCall(PetscPrintf(PETSC_COMM_SELF, "  cont: branch %" PetscInt_FMT " (period %" PetscInt_FMT ") from the %s of point %" PetscInt_FMT "\n", c->nlabels, c->br[st->branch].p, ContinuationPointTypes[st->from], st->parent));
     PetscCall(RunBranch(c, st));
   }
   PetscFunctionReturn(0);
@@ -839,7 +844,7 @@ PetscErrorCode ContinuationView(Continuation c, PetscViewer v)
   PetscInt nspecial = 0;
 
   PetscFunctionBeginUser;
-  PetscCall(PetscViewerASCIIPrintf(v, "Continuation (%s in log mu, %" PetscInt_FMT " branch(es), %" PetscInt_FMT " points):\n", ContinuationTypes[c->type], c->nbr, c->npts));
+  PetscCall(PetscViewerASCIIPrintf(v, "Continuation (%s in log mu, %" PetscInt_FMT " branch(es), %" PetscInt_FMT " points):\n", ContinuationTypes[c->type], c->nlabels, c->npts));
   for (PetscInt i = 0; i < c->npts; i++) {
     const ContinuationPoint *p = &c->pts[i];
     if (p->type < CONT_POINT_FOLD) continue;
@@ -847,7 +852,7 @@ PetscErrorCode ContinuationView(Continuation c, PetscViewer v)
     PetscCall(PetscViewerASCIIPrintf(v, "  %-16s branch %" PetscInt_FMT " (period %" PetscInt_FMT ")  mu = %.6e  kappa rms %.4e  test function %.2e\n", ContinuationPointTypes[p->type], p->branch, p->period, (double)p->mu, (double)p->kappa_rms, (double)p->test));
   }
   if (!nspecial) PetscCall(PetscViewerASCIIPrintf(v, "  no special points on the computed stretch\n"));
-  for (PetscInt b = 0; b < c->nbr; b++) {
+  for (PetscInt b = 0; b < c->nlabels; b++) {
     PetscInt first = -1, last = -1, nst = 0, nun = 0;
     for (PetscInt i = 0; i < c->npts; i++)
       if (c->pts[i].branch == b && c->pts[i].type < CONT_POINT_FOLD) {
@@ -856,7 +861,7 @@ PetscErrorCode ContinuationView(Continuation c, PetscViewer v)
         if (c->pts[i].unstable == 0) nst++;
         else if (c->pts[i].unstable > 0) nun++;
       }
-    if (first >= 0) PetscCall(PetscViewerASCIIPrintf(v, "  branch %" PetscInt_FMT " (period %" PetscInt_FMT "): mu %.4e .. %.4e, %" PetscInt_FMT " stable and %" PetscInt_FMT " unstable points\n", b, c->br[b].p, (double)c->pts[first].mu, (double)c->pts[last].mu, nst, nun));
+    if (first >= 0) PetscCall(PetscViewerASCIIPrintf(v, "  branch %" PetscInt_FMT " (period %" PetscInt_FMT "): mu %.4e .. %.4e, %" PetscInt_FMT " stable and %" PetscInt_FMT " unstable points\n", b, c->pts[first].period, (double)c->pts[first].mu, (double)c->pts[last].mu, nst, nun));
   }
   PetscFunctionReturn(0);
 }
@@ -877,8 +882,7 @@ PetscErrorCode ContinuationWrite(Continuation c, IOFile f)
   for (PetscInt i = 0; i < np; i++) {
     const ContinuationPoint *p   = &c->pts[i];
     PetscReal               *row = &tab[i * nc];
-    PetscInt                 brp = p->branch;
-    Strobe                   s   = c->br[brp].strobe;
+    Strobe                   s   = c->br[0].strobe; /* x -> positions depends on the space only, not the period */
     row[0] = p->branch, row[1] = p->period, row[2] = p->type, row[3] = p->mu, row[4] = p->kappa_rms, row[5] = p->kappa_max, row[6] = p->residual;
     row[7] = p->unstable, row[8] = p->unstable == 0, row[9] = p->newton, row[10] = p->ds, row[11] = p->test, row[12] = p->nmult;
     for (PetscInt k = 0; k < 2 * p->nmult; k++) mult[i * 2 * CONT_MAX_MULT + k] = p->mult[k];

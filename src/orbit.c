@@ -21,6 +21,7 @@ struct _p_Orbit {
   PetscBool  have_last;
   PetscReal  best;          /* lowest (deflated) residual seen */
   PetscReal *defl;          /* deflated solutions, ndefl x m */
+  PetscReal  dradius2[256]; /* their squared repulsion radii (<= 0: max(|x_i|^2, 1)) */
   PetscInt   ndefl;
   PetscReal *states;        /* (p + 1) x n positions of the solution */
   PetscReal  hist[256];
@@ -69,7 +70,7 @@ static PetscErrorCode Deflation(Orbit o, const PetscReal x[], PetscReal *M, Pets
       d2 += (x[k] - xi[k]) * (x[k] - xi[k]);
       s2 += xi[k] * xi[k];
     }
-    s2 = PetscMax(s2, 1);
+    s2 = o->dradius2[i] > 0 ? o->dradius2[i] : PetscMax(s2, 1);
     mi = s2 / d2 + 1;
     *M *= mi;
     if (g)
@@ -249,6 +250,7 @@ PetscErrorCode OrbitSetFromOptions(Orbit o)
       PetscCall(PetscMalloc1(o->n, &pos));
       PetscCall(IOReadState(o->fil, defl[i], pos, NULL, NULL, 0));
       PetscCall(StrobeFromPositions(o->strobe, pos, &o->defl[o->ndefl * o->m]));
+      o->dradius2[o->ndefl] = -1;
       o->ndefl++;
       PetscCall(PetscFree(pos));
       PetscCall(PetscFree(defl[i]));
@@ -260,8 +262,18 @@ PetscErrorCode OrbitSetFromOptions(Orbit o)
 PetscErrorCode OrbitAddDeflation(Orbit o, const PetscReal x[])
 {
   PetscFunctionBeginUser;
+  PetscCall(OrbitAddDeflationRadius(o, x, -1));
+  PetscFunctionReturn(0);
+}
+
+/* radius > 0: the repulsion acts within that distance of x (e.g. a branch switch seeks an orbit close to x);
+   otherwise on the scale max(|x|, 1) of the orbit itself. */
+PetscErrorCode OrbitAddDeflationRadius(Orbit o, const PetscReal x[], PetscReal radius)
+{
+  PetscFunctionBeginUser;
   PetscCheck(o->ndefl < 256, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "at most 256 deflated orbits");
   PetscCall(PetscArraycpy(&o->defl[o->ndefl * o->m], x, o->m));
+  o->dradius2[o->ndefl] = radius > 0 ? radius * radius : -1;
   o->ndefl++;
   PetscFunctionReturn(0);
 }

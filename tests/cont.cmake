@@ -31,6 +31,18 @@ set_tests_properties(cont_bp_run PROPERTIES FIXTURES_REQUIRED cont_fold FIXTURES
 add_test(NAME cont_bp COMMAND ${OF_CCHECK} bp bp.h5)
 set_tests_properties(cont_bp PROPERTIES FIXTURES_REQUIRED cont_bp)
 
+# period doubling and the switch onto the period-2 branch: from point 17 of tests/data/pd32-branch.h5 (README there)
+# one step crosses the doubling at mu ~ 1.2254e6; the period-2 orbit is sought at log mu +- 0.005 with the period-1
+# orbit deflated, must converge with minimal period 2 (re-integrated: OrbitSolve's minimal-period check) and is
+# continued for one step (cont_check.sh pd)
+add_test(NAME cont_pd_run COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/orbit_run.sh -r "period-2 orbit sought at mu = [0-9.e+]+: converged, minimal period 2"
+  -r "branch 1 \\(period 2\\) from the period doubling" -- ${OF_CONT} -N 32 -cont_restart ${CMAKE_CURRENT_SOURCE_DIR}/data/pd32-branch.h5:17
+  -cont_ds_max 0.15 -cont_max_steps 1 -cont_max_branches 2 -cont_switch -cont_switch_dlambda 0.005 -stab_dense -quiet
+  ${OF_CONT_TOL} -orbit_rtol 1e-6 -o pd.h5 -o_overwrite)
+set_tests_properties(cont_pd_run PROPERTIES FIXTURES_SETUP cont_pd)
+add_test(NAME cont_pd COMMAND ${OF_CCHECK} pd pd.h5)
+set_tests_properties(cont_pd PROPERTIES FIXTURES_REQUIRED cont_pd)
+
 # two starts over 2 ranks == 1 rank, bitwise
 add_test(NAME cont_mpi COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cont_mpi.sh ${OF_CONT} -N 16 -mu 1e5 -cont_starts straight,mode:2
   -orbit_guess_amplitude 1 -cont_max_steps 2 -cont_stab 0 -quiet)
@@ -47,6 +59,6 @@ add_test(NAME cont_err_restart_N COMMAND ${OF_ERR} "the file's orbits have 30 un
 add_test(NAME cont_err_exists COMMAND ${OF_ERR} "-o fold.h5: the file exists; pass -o_overwrite to replace it" ${OF_CONT} -N 8 -o fold.h5)
 set_tests_properties(cont_err_restart_range cont_err_restart_N cont_err_exists PROPERTIES FIXTURES_REQUIRED cont_fold)
 
-set_tests_properties(cont_fold_run cont_fold cont_restart_run cont_restart cont_bp_run cont_bp cont_mpi cont_err_direction cont_err_ds cont_err_no_output
+set_tests_properties(cont_fold_run cont_fold cont_restart_run cont_restart cont_bp_run cont_bp cont_pd_run cont_pd cont_mpi cont_err_direction cont_err_ds cont_err_no_output
   cont_err_restart_range cont_err_restart_N cont_err_exists PROPERTIES LABELS cont TIMEOUT 600 SKIP_RETURN_CODE 77
   WORKING_DIRECTORY ${OF_CDIR})
