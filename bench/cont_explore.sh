@@ -12,14 +12,14 @@ lim=${LIMIT:-560}
 job() { local name=$1; shift; ( cd "$out" && /usr/bin/time -v timeout $lim $B/run.sh "$@" > $name.log 2>&1; echo "exit $?" >> $name.log ) & }
 common="-stab_dense -cont_monitor -quiet -o_overwrite"
 # buckled period-1 branch at N = 32 upward from 2e5 (period doubling towards the period-2 orbit at 1.2e6?), with switching
-job up32 orbitcont -N 32 -mu 2e5 -orbit_guess evolve:30 -cont_ds 0.05 -cont_ds_max 0.2 -cont_max_steps 60 -cont_mu_max 3e6 -cont_switch $common -o up32.h5
+[ -n "${EXPLORE:-}" ] && job up32 orbitcont -N 32 -mu 2e5 -orbit_guess evolve:30 -cont_ds 0.05 -cont_ds_max 0.2 -cont_max_steps 60 -cont_mu_max 3e6 -cont_switch $common -o up32.h5
 # the strongly buckled period-1 branch at N = 32 from 0.84e6 up (period-2 orbits exist at 1.2e6)
-job pd32 orbitcont -N 32 -mu 0.84e6 -orbit_guess evolve:20 -cont_ds 0.1 -cont_ds_max 0.3 -cont_max_steps 40 -cont_mu_max 2e6 -cont_switch $common -o pd32.h5
+[ -n "${EXPLORE:-}" ] && job pd32 orbitcont -N 32 -mu 0.84e6 -orbit_guess evolve:20 -cont_ds 0.1 -cont_ds_max 0.3 -cont_max_steps 40 -cont_mu_max 2e6 -cont_switch $common -o pd32.h5
 # the same at N = 24 (a cheaper test case?), both directions
-job up24 orbitcont -N 24 -mu 2e5 -orbit_guess evolve:30 -cont_ds 0.05 -cont_ds_max 0.2 -cont_max_steps 40 -cont_mu_max 3e6 -cont_switch $common -o up24.h5
-job down24 orbitcont -N 24 -mu 2e5 -orbit_guess evolve:30 -cont_direction -1 -cont_ds 0.2 -cont_ds_max 0.3 -cont_max_steps 20 $common -o down24.h5
+[ -n "${EXPLORE:-}" ] && job up24 orbitcont -N 24 -mu 2e5 -orbit_guess evolve:30 -cont_ds 0.05 -cont_ds_max 0.2 -cont_max_steps 40 -cont_mu_max 3e6 -cont_switch $common -o up24.h5
+[ -n "${EXPLORE:-}" ] && job down24 orbitcont -N 24 -mu 2e5 -orbit_guess evolve:30 -cont_direction -1 -cont_ds 0.2 -cont_ds_max 0.3 -cont_max_steps 20 $common -o down24.h5
 # straight branch at N = 32 through its branch point (~1.96e5 from the buckled branch) with switching
-job straight32 orbitcont -N 32 -mu 1.5e5 -orbit_guess straight -cont_ds 0.05 -cont_ds_max 0.1 -cont_max_steps 12 -cont_mu_max 3e5 -cont_switch $common -o straight32.h5
+[ -n "${EXPLORE:-}" ] && job straight32 orbitcont -N 32 -mu 1.5e5 -orbit_guess straight -cont_ds 0.05 -cont_ds_max 0.1 -cont_max_steps 12 -cont_mu_max 3e5 -cont_switch $common -o straight32.h5
 # period-2 orbit at N = 64, mu = 0.84e6 (the headline's parameters, smaller N): Newton vs stability time
 job p2n64 orbitfind -N 64 -mu 0.84e6 -p 2 -orbit_guess evolve:20 -o p2n64.h5 -o_overwrite
 job p2n48 orbitfind -N 48 -mu 0.84e6 -p 2 -orbit_guess evolve:20 -o p2n48.h5 -o_overwrite
