@@ -1,0 +1,59 @@
+#!/usr/bin/python3
+"""Bifurcation diagram of orbitcont branch files: mu (log) against an orbit measure, stable points solid, unstable
+dashed, special points marked (fold, branch point, period doubling, Neimark-Sacker).
+
+    examples/plot_branch.py branch.h5 [more.h5 ...] [-o branch.png] [--measure kappa_rms|kappa_max]
+
+Needs Debian's python3-h5py and python3-matplotlib."""
+import argparse
+import h5py
+import numpy as np
+import matplotlib
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+
+COLS = "branch,period,type,mu,kappa_rms,kappa_max,residual,unstable,stable,newton,ds,test,nmult".split(",")
+SPECIAL = {3: ("fold", "o", "tab:red"), 4: ("branch point", "s", "tab:green"), 5: ("period doubling", "D", "tab:purple"),
+           6: ("Neimark-Sacker", "^", "tab:orange")}
+
+ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+ap.add_argument("files", nargs="+")
+ap.add_argument("-o", default="branch.png")
+ap.add_argument("--measure", default="kappa_rms", choices=["kappa_rms", "kappa_max"])
+a = ap.parse_args()
+
+fig, ax = plt.subplots(figsize=(7, 4.5))
+seen = set()
+for path in a.files:
+    P = h5py.File(path, "r")["/branch/points"][...]
+    c = {k: P[:, i] for i, k in enumerate(COLS)}
+    for b in np.unique(c["branch"]):
+        sel = np.where((c["branch"] == b) & (c["type"] < 3))[0]    # the continuation steps, in order
+        if len(sel) == 0:
+            continue
+        mu, y, st = c["mu"][sel], c[a.measure][sel], c["stable"][sel]
+        per = int(c["period"][sel[0]])
+        color = "C%d" % (per - 1)
+        for i in range(len(sel) - 1):   # each segment styled by the stability of its end points
+            style = "-" if st[i] and st[i + 1] else "--"
+            ax.plot(mu[i:i + 2], y[i:i + 2], style, color=color, lw=1.5)
+        lab = "period %d" % per
+        if lab not in seen:
+            ax.plot([], [], "-", color=color, label=lab)
+            seen.add(lab)
+    for t, (name, mk, col) in SPECIAL.items():
+        sel = np.where(c["type"] == t)[0]
+        if len(sel):
+            ax.plot(c["mu"][sel], c[a.measure][sel], mk, color=col, ms=7, mfc="none", mew=1.5,
+                    label=name if name not in seen else None)
+            seen.add(name)
+ax.plot([], [], "k-", label="stable")
+ax.plot([], [], "k--", label="unstable")
+ax.set_xscale("log")
+ax.set_xlabel("mu")
+ax.set_ylabel({"kappa_rms": "RMS curvature of the orbit (1/L)", "kappa_max": "max |kappa| (1/L)"}[a.measure])
+ax.legend(fontsize=8)
+ax.set_title(", ".join(p.split("/")[-1] for p in a.files), fontsize=8)
+fig.tight_layout()
+fig.savefig(a.o, dpi=130)
+print("wrote", a.o)
