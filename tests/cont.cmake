@@ -43,6 +43,10 @@ set_tests_properties(cont_pd_run PROPERTIES FIXTURES_SETUP cont_pd)
 add_test(NAME cont_pd COMMAND ${OF_CCHECK} pd pd.h5)
 set_tests_properties(cont_pd PROPERTIES FIXTURES_REQUIRED cont_pd)
 
+# the bifurcation diagram script draws the fold run (skipped without python3-matplotlib/h5py)
+add_test(NAME cont_plot COMMAND sh -c "/usr/bin/python3 -c 'import h5py, matplotlib' 2>/dev/null || exit 77; /usr/bin/python3 ${OF_SRC}/examples/plot_branch.py fold.h5 pd.h5 -o branch.png && test -s branch.png")
+set_tests_properties(cont_plot PROPERTIES FIXTURES_REQUIRED "cont_fold;cont_pd")
+
 # two starts over 2 ranks == 1 rank, bitwise
 add_test(NAME cont_mpi COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cont_mpi.sh ${OF_CONT} -N 16 -mu 1e5 -cont_starts straight,mode:2
   -orbit_guess_amplitude 1 -cont_max_steps 2 -cont_stab 0 -quiet)
@@ -59,6 +63,6 @@ add_test(NAME cont_err_restart_N COMMAND ${OF_ERR} "the file's orbits have 30 un
 add_test(NAME cont_err_exists COMMAND ${OF_ERR} "-o fold.h5: the file exists; pass -o_overwrite to replace it" ${OF_CONT} -N 8 -o fold.h5)
 set_tests_properties(cont_err_restart_range cont_err_restart_N cont_err_exists PROPERTIES FIXTURES_REQUIRED cont_fold)
 
-set_tests_properties(cont_fold_run cont_fold cont_restart_run cont_restart cont_bp_run cont_bp cont_pd_run cont_pd cont_mpi cont_err_direction cont_err_ds cont_err_no_output
+set_tests_properties(cont_fold_run cont_fold cont_restart_run cont_restart cont_bp_run cont_bp cont_pd_run cont_pd cont_plot cont_mpi cont_err_direction cont_err_ds cont_err_no_output
   cont_err_restart_range cont_err_restart_N cont_err_exists PROPERTIES LABELS cont TIMEOUT 600 SKIP_RETURN_CODE 77
   WORKING_DIRECTORY ${OF_CDIR})
