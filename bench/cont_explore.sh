@@ -29,7 +29,7 @@ if [ -x "$B/bin/orbitsweep" ]; then
   ( cd "$out" && timeout $lim $B/run.sh orbitsweep -options_file $OLDPWD/options/sweep-small.opts -mobility_type cpu -sweep_dir sweep-cpu1 > sweep-cpu1.log 2>&1; echo "exit $?" >> sweep-cpu1.log ) &
 fi
 # the paper's Fig. 2 panels at reduced N (FIG2_N, default 128) alongside, through a wrapper that runs the bundled orbitsweep
-if [ -n "${FIG2_N:-128}" ] && [ -x "$B/bin/orbitsweep" ]; then
+if [ -n "${FIG2_N-128}" ] && [ -x "$B/bin/orbitsweep" ]; then
   printf '#!/bin/sh\nexec %s/run.sh orbitsweep "$@"\n' "$B" > "$out/orbitsweep.sh"; chmod +x "$out/orbitsweep.sh"
   ( OUT=$out/fig2 BIN=$out/orbitsweep.sh N=${FIG2_N:-128} TIMEOUT=$lim CKPT=60 bash bench/phase_fig2.sh > $out/fig2.log 2>&1 ) &
 fi
