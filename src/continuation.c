@@ -221,11 +221,8 @@ static PetscErrorCode BranchSetUp(Continuation c, Branch *b)
 
 PetscErrorCode ContinuationSetFromOptions(Continuation c)
 {
-  PetscReal mu;
-
   PetscFunctionBeginUser;
   PetscCall(StrobeGetSize(c->br[0].strobe, &c->m));
-  PetscCall(FilamentGetParameters(c->fil, &mu, NULL, NULL, NULL));
   if (c->atol < 0) c->atol = 1e-10 * c->m;
   PetscOptionsBegin(PETSC_COMM_SELF, "cont_", "Continuation of orbit branches in log(mu)", "Continuation");
   PetscCall(PetscOptionsEnum("-type", "Continuation: pseudo-arclength in (curvature, log mu) or natural parameter (log mu)", "", ContinuationTypes, (PetscEnum)c->type, (PetscEnum *)&c->type, NULL));
@@ -286,7 +283,6 @@ PetscErrorCode ContinuationSetFromOptions(Continuation c)
   }
   PetscCall(SNESSetFromOptions(c->snes));
   PetscCall(BranchSetUp(c, &c->br[0]));
-  (void)mu;
   PetscFunctionReturn(0);
 }
 

@@ -55,8 +55,8 @@ int main(int argc, char **argv)
   if (!has_starts) nstarts = 1;
   PetscCheck(p >= 1, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-p %" PetscInt_FMT ": the period must be an integer >= 1", p);
   PetscCheck(!has_restart || !has_starts, PETSC_COMM_SELF, PETSC_ERR_ARG_INCOMP, "-cont_restart and -cont_starts exclude each other");
-  PetscCheck(out[0], PETSC_COMM_SELF, PETSC_ERR_ARG_WRONG, "-o <branch.h5> is required (the branch is written after every point)");
   PetscCall(PetscOptionsHasHelp(NULL, &want_help));
+  PetscCheck(out[0] || want_help, PETSC_COMM_SELF, PETSC_ERR_ARG_WRONG, "-o <branch.h5> is required (the branch is written after every point)");
   for (PetscInt i = rank; i < nstarts && !want_help; i += size) {
     char      path[PETSC_MAX_PATH_LEN + 16];
     PetscBool exists;

@@ -51,6 +51,10 @@ set_tests_properties(cont_plot PROPERTIES FIXTURES_REQUIRED "cont_fold;cont_pd")
 add_test(NAME cont_mpi COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cont_mpi.sh ${OF_CONT} -N 16 -mu 1e5 -cont_starts straight,mode:2
   -orbit_guess_amplitude 1 -cont_max_steps 2 -cont_stab 0 -quiet)
 
+# -help lists the continuation's options and exits 0 without computing (no -o needed)
+add_test(NAME cont_help COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/orbit_run.sh -r "-cont_ds <0.05" -r "-cont_switch" -r "-stab_dense"
+  -x "PETSC ERROR" -- ${OF_CONT} -help -N 8)
+
 # error paths
 add_test(NAME cont_err_direction COMMAND ${OF_ERR} "-cont_direction 2: must be 1 or -1" ${OF_CONT} -N 8 -cont_direction 2 -o e.h5)
 add_test(NAME cont_err_ds COMMAND ${OF_ERR} "-cont_ds 0.05 -cont_ds_min 1. -cont_ds_max 0.1: need 0 < ds_min <= ds_max and ds > 0"
@@ -63,6 +67,6 @@ add_test(NAME cont_err_restart_N COMMAND ${OF_ERR} "the file's orbits have 30 un
 add_test(NAME cont_err_exists COMMAND ${OF_ERR} "-o fold.h5: the file exists; pass -o_overwrite to replace it" ${OF_CONT} -N 8 -o fold.h5)
 set_tests_properties(cont_err_restart_range cont_err_restart_N cont_err_exists PROPERTIES FIXTURES_REQUIRED cont_fold)
 
-set_tests_properties(cont_fold_run cont_fold cont_restart_run cont_restart cont_bp_run cont_bp cont_pd_run cont_pd cont_plot cont_mpi cont_err_direction cont_err_ds cont_err_no_output
+set_tests_properties(cont_fold_run cont_fold cont_restart_run cont_restart cont_bp_run cont_bp cont_pd_run cont_pd cont_plot cont_help cont_mpi cont_err_direction cont_err_ds cont_err_no_output
   cont_err_restart_range cont_err_restart_N cont_err_exists PROPERTIES LABELS cont TIMEOUT 600 SKIP_RETURN_CODE 77
   WORKING_DIRECTORY ${OF_CDIR})
