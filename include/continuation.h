@@ -28,7 +28,6 @@ PETSC_EXTERN PetscErrorCode ContinuationSetOutput(Continuation, const char *path
 PETSC_EXTERN PetscErrorCode ContinuationSetStart(Continuation, const PetscReal x[], PetscReal mu);
 PETSC_EXTERN PetscErrorCode ContinuationSetStartFromFile(Continuation, const char *spec); /* branch.h5:<point> */
 PETSC_EXTERN PetscErrorCode ContinuationRun(Continuation);
-PETSC_EXTERN PetscErrorCode ContinuationGetPoints(Continuation, PetscInt *n, const ContinuationPoint **pts, const PetscReal **x, const PetscReal **vectors);
 PETSC_EXTERN PetscErrorCode ContinuationGetLostCount(Continuation, PetscInt *n); /* branches that ended before their limits */
 PETSC_EXTERN PetscErrorCode ContinuationView(Continuation, PetscViewer);
 PETSC_EXTERN PetscErrorCode ContinuationWrite(Continuation, IOFile);

@@ -825,16 +825,6 @@ PetscErrorCode ContinuationGetLostCount(Continuation c, PetscInt *n)
   PetscFunctionReturn(0);
 }
 
-PetscErrorCode ContinuationGetPoints(Continuation c, PetscInt *n, const ContinuationPoint **pts, const PetscReal **x, const PetscReal **vectors)
-{
-  PetscFunctionBeginUser;
-  if (n) *n = c->npts;
-  if (pts) *pts = c->pts;
-  if (x) *x = c->px;
-  if (vectors) *vectors = c->pv;
-  PetscFunctionReturn(0);
-}
-
 PetscErrorCode ContinuationView(Continuation c, PetscViewer v)
 {
   PetscInt nspecial = 0;
