@@ -17,6 +17,9 @@ struct _p_Orbit {
   PetscBool  error_budget;       /* re-evaluate the map at rtol/100 at the solution */
   PetscBool  guess_pending;      /* the -orbit_guess spec is computed by OrbitSolve() unless a guess is set */
   PetscReal  stage_rtol;         /* the convergence tolerance of the current stage */
+  PetscInt   stagnation;         /* -orbit_stagnation k: stop when k Newton iterations reduced the residual < 2x */
+  PetscBool  stagnated;          /* the last solve was stopped by that test */
+  PetscReal  fn[256];            /* residual per Newton iteration of the current SNESSolve */
   PetscReal *xlast, *Nlast; /* last evaluated point and its undeflated residual */
   PetscBool  have_last;
   PetscReal  best;          /* lowest (deflated) residual seen */
@@ -48,6 +51,7 @@ PetscErrorCode OrbitCreate(Strobe strobe, Orbit *orbit)
   o->rtol      = 1e-8;
   o->atol      = -1; /* set from m below */
   o->guess_amp = 10;
+  o->stagnation = 3;
   o->adapt_tol    = PETSC_TRUE;
   o->error_budget = PETSC_TRUE;
   PetscCall(PetscStrncpy(o->guess, "evolve:20", sizeof(o->guess)));
@@ -198,6 +202,13 @@ static PetscErrorCode Converged(SNES snes, PetscInt it, PetscReal xnorm, PetscRe
     if (fnorm <= o->stage_rtol * xnorm) *reason = SNES_CONVERGED_FNORM_RELATIVE;
     else if (fnorm <= o->atol) *reason = SNES_CONVERGED_FNORM_ABS;
   }
+  /* stagnation: the residual sits at the map's noise floor (or Newton is lost); every further iteration costs
+     a GMRES solve of maps and gains nothing, so stop with the best iterate kept (OrbitDiagnosis says why) */
+  if (it < 256) o->fn[it] = fnorm;
+  if (*reason == SNES_CONVERGED_ITERATING && o->stagnation > 0 && it >= o->stagnation && it < 256 && fnorm > 0.5 * o->fn[it - o->stagnation]) {
+    o->stagnated = PETSC_TRUE;
+    *reason      = SNES_DIVERGED_LOCAL_MIN;
+  }
   PetscFunctionReturn(0);
 }
 
@@ -221,10 +232,12 @@ PetscErrorCode OrbitSetFromOptions(Orbit o)
   if (flg) PetscCall(PetscStrncpy(o->guess, guess, sizeof(o->guess)));
   PetscCall(PetscOptionsReal("-guess_amplitude", "Curvature amplitude (1/L) of a mode:<k> guess", "", o->guess_amp, &o->guess_amp, NULL));
   PetscCall(PetscOptionsBool("-adapt_tol", "Newton in stages of map accuracy: integrator rtol 1e-6, 1e-8, then the requested one", "", o->adapt_tol, &o->adapt_tol, NULL));
+  PetscCall(PetscOptionsInt("-stagnation", "Stop Newton when this many iterations reduced the residual less than 2x (>= 0; 0: never)", "", o->stagnation, &o->stagnation, NULL));
   PetscCall(PetscOptionsBool("-error_budget", "Estimate the map error at the orbit by one map at integrator rtol/100", "", o->error_budget, &o->error_budget, NULL));
   PetscCall(PetscOptionsStringArray("-deflate", "Comma-separated orbit files whose orbits are deflated (a new solve avoids them)", "", defl, &ndefl, &flg));
   PetscOptionsEnd();
   PetscCheck(o->rtol > 0 && o->atol > 0, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-orbit_rtol %g -orbit_atol %g: must be > 0", (double)o->rtol, (double)o->atol);
+  PetscCheck(o->stagnation >= 0, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-orbit_stagnation %" PetscInt_FMT ": must be >= 0 (0: never stop for stagnation)", o->stagnation);
   PetscCall(PetscMalloc4(o->m, &o->xlast, o->m, &o->Nlast, 256 * o->m, &o->defl, (o->p + 1) * o->n, &o->states));
   PetscCall(VecCreateSeq(PETSC_COMM_SELF, o->m, &o->x));
   PetscCall(VecDuplicate(o->x, &o->r));
@@ -407,6 +420,7 @@ PetscErrorCode OrbitSolve(Orbit o)
     o->best       = PETSC_MAX_REAL; /* the best iterate of the last stage run, judged with its own map */
     o->trial_failures = o->map_failures = 0;
     o->states_unevaluated = PETSC_FALSE;
+    o->stagnated          = PETSC_FALSE;
     PetscCall(VecCopy(o->x, o->xbest));
     PetscCall(SNESSolve(o->snes, NULL, o->x));
     PetscCall(SNESGetConvergedReason(o->snes, &o->info.reason));
@@ -554,8 +568,13 @@ static PetscErrorCode OrbitDiagnosis(Orbit o, char *buf, size_t len)
     PetscCall(PetscSNPrintf(buf, len, "GMRES did not solve the Newton system (KSP %s after %" PetscInt_FMT " iterations%s). D F^p - I is near-singular or its frozen-step derivative is noisy: tighten -integ_ts_rtol, set -orbit_fd_h to about sqrt(map error), raise -ksp_max_it / -ksp_gmres_restart or loosen -ksp_rtol; near a straight orbit use -orbit_space curvature", KSPConvergedReasons[kr], kits,
                             kr == KSP_DIVERGED_BREAKDOWN || kr == KSP_DIVERGED_BREAKDOWN_BICG ? ": GMRES broke down, the Krylov space stopped growing" : (kr == KSP_DIVERGED_ITS ? ": the iteration limit -ksp_max_it was reached" : "")));
     break;
-  case SNES_DIVERGED_LINE_SEARCH:
   case SNES_DIVERGED_LOCAL_MIN:
+    if (o->stagnated) {
+      PetscCall(PetscSNPrintf(buf, len, "stagnation: stopped early, the last -orbit_stagnation %" PetscInt_FMT " Newton iterations reduced |F^p(x) - x| less than 2x (last residual %.3e, best %.3e). The residual sits at the map's noise floor or Newton is lost: tighten -integ_ts_rtol, loosen -orbit_rtol, or try another guess (-orbit_stagnation 0 never stops)", o->stagnation, nh ? (double)h[nh - 1] : -1.0, (double)o->best));
+      break;
+    }
+    /* fall through */
+  case SNES_DIVERGED_LINE_SEARCH:
   case SNES_DIVERGED_TR_DELTA:
     PetscCall(PetscSNPrintf(buf, len, "stagnation: the Newton direction no longer reduces |F^p(x) - x| (last residual %.3e). The map is too inaccurate for -orbit_rtol %g, or the guess is outside the orbit's basin: tighten -integ_ts_rtol, loosen -orbit_rtol, try -snes_type newtontr, or another guess", nh ? (double)h[nh - 1] : -1.0, (double)o->rtol));
     break;
