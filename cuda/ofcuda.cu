@@ -416,11 +416,12 @@ static int ofc_launch(ofcuda_ctx *c, int nb, const double *dR, const ofc_params 
   int       tpt = c->tpt_force ? c->tpt_force : ((size_t)nb * ((p.N + 63) / 64) >= (size_t)4 * c->nsm ? 2 : 1);
   const int TI  = 32 * tpt;
   p.ntile       = (p.N + TI - 1) / TI;
-  /* Few blocks (small batch): split each tile's source sum over blocks, at least 64 sources each. */
+  /* Few blocks (small batch): split each tile's source sum over blocks, at least 32 sources each (one per lane
+     of a warp; on the H100 one N = 256 filament took 11.4 us with 64 and 10.4 us with 32, bench/gpu-h100). */
   int nsplit = c->nsplit_force;
   if (!nsplit) {
     const size_t blocks = (size_t)nb * p.ntile, want = (size_t)2 * c->nsm;
-    const int    maxs = p.N / 64 > 1 ? p.N / 64 : 1;
+    const int    maxs = p.N / 32 > 1 ? p.N / 32 : 1;
     nsplit            = blocks >= want ? 1 : (int)((want + blocks - 1) / blocks);
     if (nsplit > maxs) nsplit = maxs;
   }
