@@ -45,3 +45,9 @@ add_test(NAME orbit_scene_headline COMMAND ${OF_ORUN} -r "^Orbit \\(period 2, " 
   -r "^  CONVERGED: " -- ${OF_ORBITFIND} -options_file ${OF_SRC}/options/headline.opts -N 16 -mu 1e5 -orbit_guess mode:2
   -orbit_guess_amplitude 2 -stab 0)
 set_tests_properties(orbit_scene_headline PROPERTIES LABELS orbit TIMEOUT 300 WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+
+# Floquet multipliers of the straight orbit by two independent paths: free evolution (snapshot Ritz values,
+# bench/straight_dmd.py) against the dense shape-space monodromy
+add_test(NAME orbit_floquet_free COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/floquet_free.sh ${OF_BIN}/orbitevolve
+  ${OF_ORBITFIND} ${OF_SRC}/bench/straight_dmd.py)
+set_tests_properties(orbit_floquet_free PROPERTIES LABELS "orbit;stability" TIMEOUT 300 SKIP_RETURN_CODE 77)

@@ -1,0 +1,40 @@
+#!/usr/bin/env bash
+# floquet_free.sh ORBITEVOLVE ORBITFIND DMD: two independent paths to the Floquet multipliers of the straight orbit
+# (N = 16, mu = 2e5, sigma 0.75). (1) Free evolution: a run started straight with a small mode-k perturbation,
+# sampled once a period, whose snapshot differences give the leading multiplier of that symmetry class
+# (bench/straight_dmd.py); mode 2 excites the antisymmetric modes, mode 3 the symmetric ones. (2) The dense
+# monodromy of orbitfind in shape space (-orbit_space shape -stab_dense, finite differences of the frozen-step map).
+# Passes when each free-evolution value equals one of the dense multipliers to 2e-5 relative, and the shape-space
+# spectrum holds the neutral rotation multiplier 1 to 1e-6. (The curvature space is not used: it rebuilds every
+# start with unstrained bonds, which at N = 16 are strained 5-14 % at the strobe time, so its multipliers are
+# those of another map; README, Known limits.)
+set -u
+EVOLVE=$1 FIND=$2 DMD=$3
+PY=/usr/bin/python3
+"$PY" -c 'import h5py, numpy' > /dev/null 2>&1 || { echo "floquet_free: SKIP: $PY cannot import h5py and numpy"; exit 77; }
+dir="$PWD/floquet_free.d"
+rm -rf "$dir" && mkdir -p "$dir" && cd "$dir" || exit 1
+common="-N 16 -mu 2e5"
+for k in 2 3; do
+  "$EVOLVE" $common -init_perturb 1e-5 -init_perturb_mode $k -periods 12 -o free$k.h5 > free$k.log 2>&1 || { cat free$k.log; exit 1; }
+done
+"$FIND" $common -orbit_guess straight -orbit_space shape -stab_dense -o shape.h5 > shape.log 2>&1 || { cat shape.log; exit 1; }
+"$PY" "$DMD" --skip 2 --rank 2 --show 1 free2.h5 free3.h5 | tee dmd.txt
+"$PY" - << 'PYEOF'
+import sys
+import h5py, numpy as np
+m = np.array(h5py.File("shape.h5", "r")["/floquet/multipliers"])
+lam = m[:, 0] + 1j * m[:, 1]
+print("shape-space multipliers:", " ".join(f"{abs(l):.6f}" for l in lam[:5]))
+fails = 0
+if np.min(np.abs(lam - 1)) > 1e-6:
+    print("FAIL: no neutral multiplier 1 (rotation) in shape space"); fails += 1
+for line in open("dmd.txt"):
+    if line.startswith("#"): continue
+    f = line.split("|")
+    v = float(f[1].split()[0])
+    e = np.min(np.abs(np.abs(lam) - v)) / v
+    print(f"{f[0].split()[0]}: free evolution {v:.6f}, nearest dense multiplier off by {e:.1e} (tolerance 2e-5)")
+    if e > 2e-5: fails += 1
+sys.exit(1 if fails else 0)
+PYEOF
