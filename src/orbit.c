@@ -51,7 +51,7 @@ PetscErrorCode OrbitCreate(Strobe strobe, Orbit *orbit)
   o->rtol      = 1e-8;
   o->atol      = -1; /* set from m below */
   o->guess_amp = 10;
-  o->stagnation = 3;
+  o->stagnation = 5; /* deflated Newton can creep for 3-4 iterations before it converges (tests/cont.cmake, cont_pd) */
   o->adapt_tol    = PETSC_TRUE;
   o->error_budget = PETSC_TRUE;
   PetscCall(PetscStrncpy(o->guess, "evolve:20", sizeof(o->guess)));

@@ -97,7 +97,7 @@ extreme_newton(trial_map_fails "diagnosis: the map could not be evaluated at a N
   -snes_linesearch_type basic -snes_linesearch_damping 30 -orbit_adapt_tol 0 -integ_ts_max_steps 700)
 # an unreachable tolerance (1e-13 with a map at integrator rtol 1e-5): the residual stalls at the map's noise and
 # Newton stops early (before -snes_max_it 30); with -orbit_stagnation 0 it runs to the limit and says it stalled
-extreme_newton(stagnation "diagnosis: stagnation: stopped early, the last -orbit_stagnation 3 Newton iterations reduced |F^p(x) - x| less than 2x"
+extreme_newton(stagnation "diagnosis: stagnation: stopped early, the last -orbit_stagnation 5 Newton iterations reduced |F^p(x) - x| less than 2x"
   -integ_ts_rtol 1e-5 -integ_ts_atol 1e-7 -orbit_fd_h 1e-4 -orbit_rtol 1e-13 -orbit_atol 1e-15 -orbit_adapt_tol 0
   -orbit_error_budget 0 -snes_max_it 30 -snes_linesearch_type basic)
 extreme_newton(stagnation_max_it "stagnation, the residual fell less than 10x over the last 2 iterations"
