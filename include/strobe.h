@@ -26,6 +26,7 @@ PETSC_EXTERN PetscErrorCode StrobeToPositions(Strobe, const PetscReal x[], Petsc
 PETSC_EXTERN PetscErrorCode StrobeFromPositions(Strobe, const PetscReal R[], PetscReal x[]);
 PETSC_EXTERN PetscErrorCode StrobeApply(Strobe, const PetscReal x[], PetscReal y[]);       /* adaptive steps, recorded */
 PETSC_EXTERN PetscErrorCode StrobeApplyFrozen(Strobe, const PetscReal x[], PetscReal y[]); /* replays the last record */
+PETSC_EXTERN PetscErrorCode StrobeGetEndPositions(Strobe, const PetscReal **R1);               /* end state of the last evaluation */
 PETSC_EXTERN PetscErrorCode StrobeRecordAt(Strobe, const PetscReal x[]);                   /* record steps at x unless done */
 PETSC_EXTERN PetscErrorCode StrobeDerivative(Strobe, const PetscReal v[], PetscReal dy[]);  /* D F^p v at the recorded point */
 PETSC_EXTERN PetscErrorCode StrobeDerivativeStep(Strobe, const PetscReal v[], PetscReal h, PetscReal dy[]); /* with step h */

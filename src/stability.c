@@ -139,11 +139,30 @@ PetscErrorCode StabilitySolve(Stability s, Vec X)
 {
   const PetscScalar *x;
   PetscLogDouble     t0, t1;
+  StrobeSpace        space;
 
   PetscFunctionBeginUser;
   PetscCall(PetscTime(&t0));
+  /* The curvature space restarts every map with unstrained bonds (bond lengths a). Where the filament's bonds are
+     strained at the strobe time that map is not the filament's and its multipliers differ from the filament's
+     (N = 16: 5 % at strain 0.1; N = 32: 0.3 % at 1e-3; test orbit_floquet_free). So in curvature space the
+     record at x is made by an explicit map, whose end state gives the strain the map discards. */
+  PetscCall(StrobeGetSpace(s->strobe, &space));
+  s->end_strain = -1;
   PetscCall(VecGetArrayRead(X, &x));
-  PetscCall(StrobeRecordAt(s->strobe, x));
+  if (space == STROBE_SPACE_CURVATURE) {
+    Integrator       in;
+    Filament         fil;
+    const PetscReal *R1;
+    PetscReal       *y;
+    PetscCall(PetscMalloc1(s->m, &y));
+    PetscCall(StrobeApply(s->strobe, x, y));
+    PetscCall(PetscFree(y));
+    PetscCall(StrobeGetEndPositions(s->strobe, &R1));
+    PetscCall(StrobeGetIntegrator(s->strobe, &in));
+    PetscCall(IntegratorGetFilament(in, &fil));
+    PetscCall(FilamentBondStrain(fil, R1, &s->end_strain));
+  } else PetscCall(StrobeRecordAt(s->strobe, x));
   PetscCall(VecRestoreArrayRead(X, &x));
   if (s->dense) PetscCall(SolveDense(s));
   else PetscCall(SolveEPS(s));
@@ -164,33 +183,6 @@ PetscErrorCode StabilitySolve(Stability s, Vec X)
     }
     s->fd_accuracy = diff / PetscMax(nrm, PETSC_SMALL) / 15; /* Richardson: error of the h result */
     PetscCall(PetscFree2(d1, d2));
-  }
-  /* The curvature space restarts every map with unstrained bonds (bond lengths a). Where the filament's bonds are
-     strained at the strobe time that map is not the filament's and its multipliers differ from the filament's
-     (N = 16: 4 % at strain 0.1; N = 32: 0.3 % at 1e-3; test orbit_floquet_free): measure the strain the map
-     discards, one more map from x. Its steps are those of the record at x (same start, same tolerances). */
-  s->end_strain = -1;
-  {
-    StrobeSpace space;
-    PetscCall(StrobeGetSpace(s->strobe, &space));
-    if (space == STROBE_SPACE_CURVATURE) {
-      Integrator in;
-      Filament   fil;
-      PetscInt   n, p;
-      PetscReal  T, *R0, *R1;
-      PetscCall(StrobeGetIntegrator(s->strobe, &in));
-      PetscCall(IntegratorGetFilament(in, &fil));
-      PetscCall(FilamentGetStateSize(fil, &n));
-      PetscCall(FilamentGetPeriod(fil, &T));
-      PetscCall(StrobeGetPeriods(s->strobe, &p));
-      PetscCall(PetscMalloc2(n, &R0, n, &R1));
-      PetscCall(VecGetArrayRead(X, &x));
-      PetscCall(StrobeToPositions(s->strobe, x, R0));
-      PetscCall(VecRestoreArrayRead(X, &x));
-      PetscCall(IntegratorIntegrate(in, 0, p * T, R0, R1));
-      PetscCall(FilamentBondStrain(fil, R1, &s->end_strain));
-      PetscCall(PetscFree2(R0, R1));
-    }
   }
   PetscCall(PetscTime(&t1));
   s->wall   = t1 - t0;
@@ -252,7 +244,7 @@ PetscErrorCode StabilityView(Stability s, PetscViewer v)
   PetscCall(PetscViewerASCIIPrintf(v, "  accuracy of D F^p from the map (Richardson h vs 4h): %.1e relative\n", (double)s->fd_accuracy));
   if (s->end_strain >= 0)
     PetscCall(PetscViewerASCIIPrintf(v, "  max bond strain at the strobe time: %.1e (the curvature space restarts every map unstrained)%s\n", (double)s->end_strain,
-                                     s->end_strain > 1e-4 ? "\n  WARNING: the bonds are strained at the strobe time, so the curvature-space map is not the filament's and these multipliers can be off (N = 32: 0.3 % at strain 1e-3; N = 16: 4 % at 0.1): use -orbit_space shape for stability" : ""));
+                                     s->end_strain > 1e-4 ? "\n  WARNING: the bonds are strained at the strobe time, so the curvature-space map is not the filament's and these multipliers can be off (N = 32: 0.3 % at strain 1e-3; N = 16: 5 % at 0.1): use -orbit_space shape for stability" : ""));
   PetscFunctionReturn(0);
 }
 

@@ -171,6 +171,14 @@ PetscErrorCode StrobeApply(Strobe s, const PetscReal x[], PetscReal y[])
   PetscFunctionReturn(0);
 }
 
+/* Positions at the end of the last map evaluation (StrobeApply or StrobeApplyFrozen), lab frame. */
+PetscErrorCode StrobeGetEndPositions(Strobe s, const PetscReal **R1)
+{
+  PetscFunctionBeginUser;
+  *R1 = s->R1;
+  PetscFunctionReturn(0);
+}
+
 PetscErrorCode StrobeApplyFrozen(Strobe s, const PetscReal x[], PetscReal y[])
 {
   PetscFunctionBeginUser;
