@@ -21,7 +21,7 @@ printf '%s\n' "$@" | xargs -P "$JOBS" -I{} bash -c '
   $PROG -N $N -mu $mu -sigma $SIGMA -init_perturb $AMP -init_perturb_mode $MODE -periods $PERIODS $EXTRA \
     -o "$out/s$mu.h5" -o_overwrite > "$out/s$mu.log" 2>&1
   rc=$?; t1=$(date +%s.%N)
-  printf "mu %s exit %d wall %.1f s  %s\n" "$mu" $rc "$(echo "$t1 - $t0" | bc)" "$(grep -m1 "^Done" "$out/s$mu.log")" >> "$out/straight-runs.txt"'
+  printf "mu %s exit %d wall %.1f s  %s\n" "$mu" $rc "$(awk "BEGIN { print $t1 - $t0 }")" "$(grep -m1 "^Done" "$out/s$mu.log")" >> "$out/straight-runs.txt"'
 cat "$out/straight-runs.txt"
 py=python3; [ -x /usr/bin/python3 ] && py=/usr/bin/python3
 if $py -c 'import h5py, numpy' 2> /dev/null; then

@@ -10,7 +10,7 @@ The test of linearity is the user's: two perturbation amplitudes must give the s
 The integrator's error adds nearly the same small vector e every period, so the sampled map is affine,
 kappa_{k+1} = D kappa_k + e, with a fixed point near 0 that is not 0; an affine fit would show a spurious
 multiplier 1. The differences d_k = kappa_{k+1} - kappa_k obey d_{k+1} = D d_k exactly, so the Ritz values are
-taken from them (--no-difference: from the snapshots themselves).
+taken from them.
 
 usage: straight_dmd.py [--skip k] [--rank r] run1.h5 [run2.h5 ...]   (orbitevolve outputs, -strobe 1)
 prints per file: mu, |kappa| growth of the last period, and the leading Ritz values (modulus, argument/pi).
@@ -48,7 +48,6 @@ def main():
     ap.add_argument("files", nargs="+")
     ap.add_argument("--skip", type=int, default=1, help="snapshots to drop at the start (the initial transient)")
     ap.add_argument("--rank", type=int, default=0, help="at most this many Ritz values (0: as many as the data allow)")
-    ap.add_argument("--no-difference", action="store_true", help="use the snapshots, not their differences")
     ap.add_argument("--plot", help="PNG: leading multiplier against mu, one line per N")
     ap.add_argument("--show", type=int, default=4, help="Ritz values printed per file")
     a = ap.parse_args()
@@ -65,7 +64,7 @@ def main():
         nk = np.linalg.norm(K, axis=0)
         growth = nk[-1] / nk[-2]
         cosl = K[:, -1] @ K[:, -2] / (nk[-1] * nk[-2])
-        Kd = K if a.no_difference else np.diff(K, axis=1)
+        Kd = np.diff(K, axis=1)
         lam, res = ritz(Kd / np.linalg.norm(Kd[:, 0]), a.rank)
         vals = "  ".join(f"{abs(l):.5f} {np.angle(l) / np.pi:+.4f}" for l in lam[: a.show])
         print(f"{fn} {mu:.6g} {N} {K.shape[1]} {growth:.5f} {cosl:+.4f} {res:.1e} | {vals}")
@@ -75,7 +74,7 @@ def main():
 
 
 def plot(rows, out):
-    """Leading multiplier (signed where real) against mu per N, the crossing of +1 interpolated and marked."""
+    """Leading multiplier (modulus; negative for a real negative one) against mu per N, the crossing of +1 interpolated and marked."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -83,7 +82,7 @@ def plot(rows, out):
     for N in sorted({r[0] for r in rows}):
         pts = sorted((mu, l) for n, mu, l in rows if n == N)
         mu = np.array([p[0] for p in pts])
-        m = np.array([abs(p[1]) if abs(p[1].imag) < 1e-8 * abs(p[1]) and p[1].real > 0 else -abs(p[1]) if abs(p[1].imag) < 1e-8 * abs(p[1]) else abs(p[1]) for p in pts])
+        m = np.array([-abs(l) if l.imag == 0 and l.real < 0 else abs(l) for _, l in pts])  # real negative: signed
         line, = ax.plot(mu, m, "o-", label=f"N = {N}")
         k = np.nonzero((m[:-1] < 1) & (m[1:] >= 1))[0]
         for i in k:
