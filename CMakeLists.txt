@@ -61,5 +61,9 @@ foreach(prog ${OF_PROGRAMS})
   target_link_libraries(${prog}_exe PRIVATE orbitfind)
 endforeach()
 
+# CPU cost of the right-hand side and the implicit step's Jacobian (bench/RESULTS.md); built on demand
+add_executable(bench_rhs_jacobian EXCLUDE_FROM_ALL bench/rhs_jacobian.c)
+target_link_libraries(bench_rhs_jacobian PRIVATE orbitfind)
+
 enable_testing()
 add_subdirectory(tests)

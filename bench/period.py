@@ -2,8 +2,8 @@
 """One forcing period from the default start: wall time, steps, RHS evaluations and map error against a tight
 reference, for the default integrator and the paper's Cash-Karp. Usage:
   bench/period.py [--N 64,128,256] [--mu 0.84e6] [--sigma 0.75] [--build build] [--out bench/period.csv]
-The reference is TSROSW rodasp at rtol 1e-13 (checked against Cash-Karp at rtol 1e-13 where that is affordable,
-N <= 64); the error is max_i |R_i(T) - R_i^ref(T)| / L and max |kappa - kappa^ref|."""
+The reference is TSROSW rodasp at rtol 1e-13, checked against Cash-Karp at rtol 1e-13 where that is affordable
+(N <= 64) and against rodas5p at rtol 1e-13 above; the error is max_i |R_i(T) - R_i^ref(T)| / L and max |kappa - kappa^ref|."""
 import argparse, csv, os, re, subprocess, sys, tempfile, time
 import h5py, numpy as np
 
@@ -15,15 +15,21 @@ p.add_argument("--build", default="build")
 p.add_argument("--out", default="bench/period.csv")
 p.add_argument("--repeats", type=int, default=1)
 p.add_argument("--skip-ck-above", type=int, default=1000, help="skip Cash-Karp for N above this")
+p.add_argument("--methods", default=".", help="regular expression: run only the methods whose name matches")
 a = p.parse_args()
 exe = os.path.join(a.build, "orbitevolve")
 tmp = tempfile.mkdtemp()
 
+ROSW = ["-integ_ts_type", "rosw"]  # TSROSW; orbitfind makes rodasp its default subtype
 METHODS = [
-    ("default rodasp rtol1e-10", []),
-    ("rodasp rtol1e-8", ["-integ_ts_rtol", "1e-8", "-integ_ts_atol", "1e-10"]),
-    ("rodasp rtol1e-12", ["-integ_ts_rtol", "1e-12", "-integ_ts_atol", "1e-14"]),
-    ("ra34pw2 rtol1e-10", ["-integ_ts_rosw_type", "ra34pw2"]),
+    ("default rodas5p rtol1e-10", []),
+    ("rodas5p rtol1e-9", ["-integ_ts_rtol", "1e-9", "-integ_ts_atol", "1e-11"]),
+    ("rodas5p rtol1e-11", ["-integ_ts_rtol", "1e-11", "-integ_ts_atol", "1e-13"]),
+    ("rodas5p rtol1e-12", ["-integ_ts_rtol", "1e-12", "-integ_ts_atol", "1e-14"]),
+    ("rodasp rtol1e-8", ROSW + ["-integ_ts_rtol", "1e-8", "-integ_ts_atol", "1e-10"]),
+    ("rodasp rtol1e-10", ROSW),
+    ("rodasp rtol1e-12", ROSW + ["-integ_ts_rtol", "1e-12", "-integ_ts_atol", "1e-14"]),
+    ("ra34pw2 rtol1e-10", ROSW + ["-integ_ts_rosw_type", "ra34pw2"]),
     ("paper cashkarp", ["-options_file", "options/paper-cashkarp.opts"]),
 ]
 
@@ -46,14 +52,18 @@ def run(N, name, extra):
 
 rows = []
 for N in [int(x) for x in a.N.split(",")]:
-    ref = run(N, "reference rodasp 1e-13", ["-integ_ts_rtol", "1e-13", "-integ_ts_atol", "1e-15"])
+    ref = run(N, "reference rodasp 1e-13", ROSW + ["-integ_ts_rtol", "1e-13", "-integ_ts_atol", "1e-15"])
     check = None
     if N <= 64:
         ck = run(N, "reference ck5 1e-13", ["-integ_ts_type", "rk", "-integ_ts_rk_type", "ck5", "-integ_ts_rtol", "1e-13", "-integ_ts_atol", "1e-15"])
         check = float(np.abs(ck["R"] - ref["R"]).max())
         print(f"N={N}: references rodasp 1e-13 vs ck5 1e-13 agree to {check:.2e}", flush=True)
+    else:
+        r5 = run(N, "reference rodas5p 1e-13", ["-integ_ts_type", "rodas5p", "-integ_ts_rtol", "1e-13", "-integ_ts_atol", "1e-15"])
+        check = float(np.abs(r5["R"] - ref["R"]).max())
+        print(f"N={N}: references rodasp 1e-13 vs rodas5p 1e-13 agree to {check:.2e}", flush=True)
     for name, extra in METHODS:
-        if "cashkarp" in name and N > a.skip_ck_above:
+        if ("cashkarp" in name and N > a.skip_ck_above) or not re.search(a.methods, name):
             continue
         r = run(N, name, extra)
         err = float(np.abs(r["R"] - ref["R"]).max())

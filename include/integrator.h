@@ -22,6 +22,7 @@ PETSC_EXTERN PetscErrorCode IntegratorSetUp(Integrator);
 PETSC_EXTERN PetscErrorCode IntegratorView(Integrator, PetscViewer);
 PETSC_EXTERN PetscErrorCode IntegratorDestroy(Integrator *);
 PETSC_EXTERN PetscErrorCode IntegratorRegisterAll(void);
+PETSC_EXTERN PetscErrorCode IntegratorRegisterRodas5P(void); /* TS type "rodas5p" (src/rodas5p.c); called by IntegratorRegisterAll */
 
 PETSC_EXTERN PetscErrorCode IntegratorIntegrate(Integrator, PetscReal t0, PetscReal t1, const PetscReal R0[], PetscReal R1[]);
 PETSC_EXTERN PetscErrorCode IntegratorIntegrateFrozen(Integrator, const PetscReal R0[], PetscReal R1[]);

@@ -538,6 +538,48 @@ PetscErrorCode FilamentVelocity(Filament f, PetscReal t, const PetscReal R[], Pe
    combination of the <= 10 columns of M that the banded dF/dR selects. The second term: for the pair (i, j),
    Q = d(M(r) F_j)/dr with r = R_i - R_j is A' F rhat^T + C' (r.F) r rhat^T + C (r F^T + (r.F) I); it enters
    J_ii (+Q) and J_ij (-Q). */
+/* The pair part of FilamentVelocityJacobian(): for i < j, M_ij = M_ji = A I + C r r^T (r = R_i - R_j) into the
+   n x n M, and -(dM/dR) F of both directions into the column-major J with their sums in the diagonal blocks D.
+   Inlined with a constant dim (2 or 3) so that the small loops unroll. Half of the writes are strided by a column:
+   the pairs go in tiles of 32 x 32 beads so that the rows and columns they touch stay in cache. */
+static inline __attribute__((always_inline)) void JacobianPairs(const PetscInt dim, PetscInt N, const PetscReal *restrict R, const PetscReal *restrict F, PetscReal d, PetscReal mu0, PetscInt ld, PetscReal *restrict M, PetscReal *restrict J, PetscReal *restrict D)
+{
+  const PetscInt n = N * dim, T = 32;
+
+  for (PetscInt ib = 0; ib < N; ib += T)
+    for (PetscInt jb = ib; jb < N; jb += T)
+      for (PetscInt i = ib; i < PetscMin(ib + T, N); i++) {
+        const PetscReal *Fi = &F[i * dim];
+        PetscReal        Di[9] = {0};
+        for (PetscInt j = PetscMax(i + 1, jb); j < PetscMin(jb + T, N); j++) {
+          const PetscReal *Fj   = &F[j * dim];
+          PetscReal        r[3] = {0, 0, 0}, Rn, iRn, A, C, dA, dC, rFj = 0, rFi = 0;
+          for (PetscInt c = 0; c < dim; c++) {
+            r[c] = R[i * dim + c] - R[j * dim + c];
+            rFj += r[c] * Fj[c];
+            rFi += r[c] * Fi[c];
+          }
+          Rn = PetscSqrtReal(Dot(dim, r, r));
+          RPYCoefficients(Rn, d, mu0, &A, &C, &dA, &dC);
+          for (PetscInt a = 0; a < dim; a++)
+            for (PetscInt b = 0; b < dim; b++) M[(i * dim + a) * n + j * dim + b] = M[(j * dim + b) * n + i * dim + a] = A * (a == b) + C * r[a] * r[b];
+          if (Rn == 0) continue;
+          iRn = 1 / Rn;
+          for (PetscInt a = 0; a < dim; a++)
+            for (PetscInt b = 0; b < dim; b++) {
+              /* velocity of i from the force on j (separation r), and of j from the force on i (separation -r) */
+              const PetscReal Qij = (dA * Fj[a] + dC * rFj * r[a]) * r[b] * iRn + C * (r[a] * Fj[b] + rFj * (a == b));
+              const PetscReal Qji = -(dA * Fi[a] + dC * rFi * r[a]) * r[b] * iRn - C * (r[a] * Fi[b] + rFi * (a == b));
+              J[(j * dim + b) * ld + i * dim + a] -= Qij;
+              Di[a * 3 + b] += Qij;
+              J[(i * dim + b) * ld + j * dim + a] -= Qji;
+              D[j * 9 + a * 3 + b] += Qji;
+            }
+        }
+        for (PetscInt k = 0; k < 9; k++) D[i * 9 + k] += Di[k];
+      }
+}
+
 PetscErrorCode FilamentVelocityJacobian(Filament f, PetscReal t, const PetscReal R[], PetscInt ld, PetscReal J[])
 {
   const PetscInt N = f->N, dim = f->dim, n = N * dim;
@@ -549,11 +591,21 @@ PetscErrorCode FilamentVelocityJacobian(Filament f, PetscReal t, const PetscReal
   PetscCall(PetscMalloc2(N * 5 * 9, &band, N * 9, &D));
   PetscCall(FilamentForces(f, R, F));
   PetscCall(FilamentForceJacobianBand(f, R, band));
-  PetscCall(FilamentMobilityMatrix(f, R, M));
+  PetscCall(PetscArrayzero(D, N * 9));
+  PetscCall(PetscArrayzero(M, n * n));
+  for (PetscInt k = 0; k < n; k++) PetscCall(PetscArrayzero(&J[k * ld], n));
+  for (PetscInt i = 0; i < N; i++)
+    for (PetscInt c = 0; c < dim; c++) M[(i * dim + c) * n + i * dim + c] = f->mu0;
+  /* One pass over the unordered pairs (one square root and one set of RPY coefficients each): the symmetric
+     mobility blocks M_ij = M_ji, and the terms (dM/dR) F of both directions, into J and its diagonal blocks D. */
+  if (f->hydro == FILAMENT_HYDRO_RPY) {
+    if (dim == 2) JacobianPairs(2, N, R, F, f->d, f->mu0, ld, M, J, D);
+    else JacobianPairs(3, N, R, F, f->d, f->mu0, ld, M, J, D);
+  }
+  /* M (dF/dR): dF/dR is banded (bending couples beads k-2..k+2), so each column of J is 5 dim columns of M */
   for (PetscInt k = 0; k < N; k++)
     for (PetscInt b = 0; b < dim; b++) {
       PetscReal *col = &J[(k * dim + b) * ld];
-      PetscCall(PetscArrayzero(col, n));
       for (PetscInt j = PetscMax(0, k - 2); j <= PetscMin(N - 1, k + 2); j++)
         for (PetscInt c = 0; c < dim; c++) {
           const PetscReal  w  = band[(5 * j + k - j + 2) * 9 + c * 3 + b];
@@ -561,27 +613,6 @@ PetscErrorCode FilamentVelocityJacobian(Filament f, PetscReal t, const PetscReal
           for (PetscInt q = 0; q < n; q++) col[q] += w * Mc[q];
         }
     }
-  PetscCall(PetscArrayzero(D, N * 9));
-  if (f->hydro == FILAMENT_HYDRO_RPY) {
-    for (PetscInt j = 0; j < N; j++) {
-      const PetscReal *Fj = &F[j * dim];
-      for (PetscInt i = 0; i < N; i++) {
-        PetscReal r[3] = {0, 0, 0}, Rn, A, C, dA, dC, rF;
-        if (j == i) continue;
-        for (PetscInt c = 0; c < dim; c++) r[c] = R[i * dim + c] - R[j * dim + c];
-        Rn = PetscSqrtReal(Dot(dim, r, r));
-        if (Rn == 0) continue;
-        RPYCoefficients(Rn, f->d, f->mu0, &A, &C, &dA, &dC);
-        rF = Dot(dim, r, Fj);
-        for (PetscInt a = 0; a < dim; a++)
-          for (PetscInt b = 0; b < dim; b++) {
-            const PetscReal Q = (dA * Fj[a] + dC * rF * r[a]) * r[b] / Rn + C * (r[a] * Fj[b] + rF * (a == b));
-            J[(j * dim + b) * ld + i * dim + a] -= Q;
-            D[i * 9 + a * 3 + b] += Q;
-          }
-      }
-    }
-  }
   PetscCall(FilamentFlowGradient(f, t, G));
   for (PetscInt i = 0; i < N; i++)
     for (PetscInt a = 0; a < dim; a++)

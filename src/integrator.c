@@ -1,7 +1,8 @@
 /* Integrator: PETSc TS on the autonomous system (R, tau)' = (V(tau, R), 1) with the exact dense Jacobian.
    Two TS share the -integ_ options: "ts" adapts its steps and records them, "frozen" replays the recorded
    sequence with TSADAPTNONE, so that for a Rosenbrock method the map R0 -> R1 is a smooth function of R0.
-   Also registers the paper's Cash-Karp 5(4) tableau as TSRK type "ck5". */
+   Also registers the paper's Cash-Karp 5(4) tableau as TSRK type "ck5", RODASP as TSROSW type "rodasp" and
+   the TS type "rodas5p" (src/rodas5p.c). */
 #include <integrator.h>
 #include <private/filamentimpl.h>
 
@@ -30,7 +31,7 @@ struct _p_Integrator {
   void                 *step_ctx;
   PetscReal            *Rpre;         /* state at the start of the step being taken (only with a step monitor) */
   IntegratorStats stats;
-  PetscInt        rej_seen[2], lits_seen[2]; /* TS lifetime counters already added to stats */
+  PetscInt        rej_seen[2], lits_seen[2]; /* TS counters already added to stats (the frozen TS's run over its lifetime) */
   PetscLogEvent   ev_rhs, ev_jac;
 };
 
@@ -89,6 +90,7 @@ PetscErrorCode IntegratorRegisterAll(void)
   if (IntegratorRegistered) PetscFunctionReturn(0);
   PetscCall(TSRKRegister("ck5", 5, 6, A, b, c, be, 0, NULL));
   PetscCall(RegisterRODASP());
+  PetscCall(IntegratorRegisterRodas5P());
   IntegratorRegistered = PETSC_TRUE;
   PetscFunctionReturn(0);
 }
@@ -229,7 +231,12 @@ static PetscErrorCode RecordStep(TS ts)
     PetscFunctionReturn(0);
   }
   if (ts != in->ts) PetscFunctionReturn(0);
-  h = in->tpre + in->hpre == t ? in->hpre : t - in->tpre;
+  {
+    PetscErrorCode (*taken)(TS, PetscReal *) = NULL;
+    PetscCall(PetscObjectQueryFunction((PetscObject)ts, "TSGetStepTaken_C", &taken));
+    if (taken) PetscCall(taken(ts, &h)); /* rodas5p reports the step it took, also after rejections */
+    else h = in->tpre + in->hpre == t ? in->hpre : t - in->tpre;
+  }
   if (nrm > 1e8) { /* positions 1e8 L from the origin: bond vectors keep < 8 digits; stop, Diagnose() says why */
     const PetscScalar *x;
     PetscReal          rmax = 0;
@@ -330,9 +337,10 @@ PetscErrorCode IntegratorCreate(Filament fil, Integrator *integ)
   PetscFunctionReturn(0);
 }
 
-/* Defaults: RODASP, 4th-order stiffly accurate L-stable Rosenbrock (TSROSW rodasp, registered above), rtol 1e-10,
-   with the exact Jacobian and a dense LU, chosen by the
-   work-precision measurement in bench/RESULTS.md. The command line overrides all of it. */
+/* Defaults: Rodas5P, 5th-order stiffly accurate L-stable Rosenbrock (TS type rodas5p, src/rodas5p.c), rtol 1e-10,
+   with the exact Jacobian and a dense LU, chosen by the work-precision measurement in bench/RESULTS.md (at N = 128
+   and 256 it needs ~2x fewer steps than RODASP for a smaller map error). -integ_ts_type rosw selects RODASP, the
+   previous default, unless -integ_ts_rosw_type says otherwise. The command line overrides all of it. */
 static PetscErrorCode ConfigureTS(Integrator in, TS ts)
 {
   SNES snes;
@@ -343,8 +351,7 @@ static PetscErrorCode ConfigureTS(Integrator in, TS ts)
   PetscCall(TSSetOptionsPrefix(ts, "integ_"));
   PetscCall(TSSetApplicationContext(ts, in));
   PetscCall(TSSetProblemType(ts, TS_NONLINEAR));
-  PetscCall(TSSetType(ts, TSROSW));
-  PetscCall(TSRosWSetType(ts, "rodasp"));
+  PetscCall(TSSetType(ts, "rodas5p"));
   PetscCall(TSSetTolerances(ts, 1e-12, NULL, 1e-10, NULL));
   PetscCall(TSSetMaxSteps(ts, 2000000));
   /* an implicit type whose Newton solve fails on a step (BDF, ARKIMEX at loose tolerance in the buckling phase)
@@ -358,6 +365,18 @@ static PetscErrorCode ConfigureTS(Integrator in, TS ts)
   PetscCall(PCSetType(pc, PCLU));
   PetscCall(TSSetPreStep(ts, PreStep));
   PetscCall(TSSetPostStep(ts, RecordStep));
+  PetscFunctionReturn(0);
+}
+
+/* -integ_ts_type rosw without -integ_ts_rosw_type means RODASP (PETSc's own default is ra34pw2) */
+static PetscErrorCode DefaultRosWType(TS ts)
+{
+  PetscBool isrosw, given;
+
+  PetscFunctionBeginUser;
+  PetscCall(PetscObjectTypeCompare((PetscObject)ts, TSROSW, &isrosw));
+  PetscCall(PetscOptionsHasName(NULL, "integ_", "-ts_rosw_type", &given));
+  if (isrosw && !given) PetscCall(TSRosWSetType(ts, "rodasp"));
   PetscFunctionReturn(0);
 }
 
@@ -388,6 +407,8 @@ PetscErrorCode IntegratorSetFromOptions(Integrator in)
   PetscCall(ConfigureTS(in, in->frozen));
   PetscCall(TSSetFromOptions(in->ts));
   PetscCall(TSSetFromOptions(in->frozen));
+  PetscCall(DefaultRosWType(in->ts));
+  PetscCall(DefaultRosWType(in->frozen));
   PetscCall(AttachProblem(in, in->ts));
   PetscCall(AttachProblem(in, in->frozen));
   PetscCall(TSGetAdapt(in->frozen, &adapt));
@@ -526,23 +547,23 @@ static PetscErrorCode Diagnose(Integrator in, TS ts, TSConvergedReason reason)
     SETERRQ(PETSC_COMM_SELF, PETSC_ERR_NOT_CONVERGED,
             "time integration stopped at t = %g: max bond strain %.3g exceeds -integ_max_strain %g (min bead distance %.3g d). %s",
             (double)in->stop_t, (double)in->stop_strain, (double)in->max_strain, (double)dmin,
-            in->stop_strain > 100 * in->max_strain ? "The strain jumped far past the limit in one step: the integration is unstable (a fixed or too large step, or an explicit method on a stiff case): use the default implicit scene (-integ_ts_type rosw) with adaptive steps"
+            in->stop_strain > 100 * in->max_strain ? "The strain jumped far past the limit in one step: the integration is unstable (a fixed or too large step, or an explicit method on a stiff case): use the default implicit scene (-integ_ts_type rodas5p) with adaptive steps"
                                                     : "The springs are too soft for this flow and the chain no longer models an inextensible filament: raise the stretching stiffness -K, lower -mu, or raise -integ_max_strain (0: no limit)");
   if (PetscIsInfOrNanReal(nrm) || rmax > 1e8)
     SETERRQ(PETSC_COMM_SELF, PETSC_ERR_NOT_CONVERGED,
             "time integration failed at t = %g (step %g) after %" PetscInt_FMT " steps: the state %s; nothing non-finite is written. %s",
             (double)t, (double)dt, steps, PetscIsInfOrNanReal(nrm) ? "became non-finite (NaN or Inf)" : "blew up (positions beyond 1e8 L, bonds stretched as much: an instability, not a drift)",
-            in->is_explicit ? "The explicit method is unstable at this step size on this stiff problem: use the default implicit scene (-integ_ts_type rosw), or keep the step adaptive and tighten -integ_ts_rtol/-integ_ts_atol" : "Tighten -integ_ts_rtol/-integ_ts_atol or lower -integ_dt0; with -integ_ts_adapt_type none, take smaller steps");
+            in->is_explicit ? "The explicit method is unstable at this step size on this stiff problem: use the default implicit scene (-integ_ts_type rodas5p), or keep the step adaptive and tighten -integ_ts_rtol/-integ_ts_atol" : "Tighten -integ_ts_rtol/-integ_ts_atol or lower -integ_dt0; with -integ_ts_adapt_type none, take smaller steps");
   if (reason == TS_DIVERGED_STEP_REJECTED || reason == TS_DIVERGED_NONLINEAR_SOLVE)
     SETERRQ(PETSC_COMM_SELF, PETSC_ERR_NOT_CONVERGED,
-            "time integration failed at t = %g (step %g): %s; state finite, max bond strain %g, min bead distance %g d. The step size collapsed or the state became non-finite: the problem is too stiff or too deformed for this method/tolerance; use the default implicit scene (-integ_ts_type rosw) or tighten -integ_ts_rtol/-integ_ts_atol",
+            "time integration failed at t = %g (step %g): %s; state finite, max bond strain %g, min bead distance %g d. The step size collapsed or the state became non-finite: the problem is too stiff or too deformed for this method/tolerance; use the default implicit scene (-integ_ts_type rodas5p) or tighten -integ_ts_rtol/-integ_ts_atol",
             (double)t, (double)dt, TSConvergedReasons[reason], (double)strain, (double)dmin);
   {
     const PetscReal done = t - in->t0, mean = steps > 0 ? done / steps : 0, need = mean > 0 ? (in->t1 - in->t0) / mean : 0;
     SETERRQ(PETSC_COMM_SELF, PETSC_ERR_NOT_CONVERGED,
             "time integration stopped at t = %g before the end time: %s (step budget -integ_ts_max_steps exhausted?): %" PetscInt_FMT " steps (budget %" PetscInt_FMT ") of mean size %.3g covered [%g, %g] of [%g, %g], so the interval needs ~%.2g steps with %s. %s",
             (double)t, TSConvergedReasons[reason], steps, maxsteps, (double)mean, (double)in->t0, (double)t, (double)in->t0, (double)in->t1, (double)need, desc,
-            in->is_explicit ? "An explicit method on this stiff case is held at its stability limit whatever the tolerance: use the default implicit scene (-integ_ts_type rosw), or raise -integ_ts_max_steps" : "Loosen -integ_ts_rtol/-integ_ts_atol or raise -integ_ts_max_steps");
+            in->is_explicit ? "An explicit method on this stiff case is held at its stability limit whatever the tolerance: use the default implicit scene (-integ_ts_type rodas5p), or raise -integ_ts_max_steps" : "Loosen -integ_ts_rtol/-integ_ts_atol or raise -integ_ts_max_steps");
   }
 }
 
@@ -583,6 +604,7 @@ PetscErrorCode IntegratorIntegrate(Integrator in, PetscReal t0, PetscReal t1, co
   PetscCall(TSSetMaxTime(in->ts, t1));
   PetscCall(TSSetTimeStep(in->ts, PetscMin(in->dt0, t1 - t0)));
   PetscCall(TSSetSolution(in->ts, in->X));
+  in->rej_seen[0] = in->lits_seen[0] = 0; /* TSSolve() from step 0 resets the TS's rejection and linear-iteration counters */
   PetscCall(TSSolve(in->ts, in->X));
   PetscCall(TSGetConvergedReason(in->ts, &reason));
   PetscCall(TSGetTime(in->ts, &tend));

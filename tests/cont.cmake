@@ -5,9 +5,11 @@ set(OF_CONT ${OF_BIN}/orbitcont)
 set(OF_CCHECK ${CMAKE_CURRENT_SOURCE_DIR}/cont_check.sh)
 set(OF_CDIR ${CMAKE_CURRENT_BINARY_DIR}/cont_runs)
 file(MAKE_DIRECTORY ${OF_CDIR})
-# integrator rtol 1e-8 (map error ~1e-6) with corrector and orbit rtol 1e-6: 3x cheaper than the defaults, the fold
-# moves by 4e-5 relative (1.95291e5 vs 1.95283e5 at the defaults, bench/RESULTS.md)
-set(OF_CONT_TOL -integ_ts_rtol 1e-8 -integ_ts_atol 1e-10 -cont_rtol 1e-6)
+# integrator rtol 1e-9 (map error ~1e-6 at N = 32 with rodas5p, whose error is ~10x rodasp's at equal rtol on this
+# coarse chain) with corrector and orbit rtol 1e-6: cheaper than the defaults. With rodasp at rtol 1e-8 the fold moved
+# by 4e-5 relative (1.95291e5 vs 1.95283e5 at the defaults, bench/RESULTS.md); with rodas5p at 1e-8 the switch onto
+# the period-2 branch (cont_pd_run) failed: both deflated solves went back to period 1.
+set(OF_CONT_TOL -integ_ts_rtol 1e-9 -integ_ts_atol 1e-11 -cont_rtol 1e-6)
 set(OF_FOLD_ARGS -N 32 -mu 2e5 -orbit_guess evolve:30 -orbit_rtol 1e-6 -cont_direction -1 -cont_ds 0.25 -cont_ds_max 0.25
   -cont_max_steps 6 -cont_stab 0 -quiet ${OF_CONT_TOL})
 

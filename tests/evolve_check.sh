@@ -118,7 +118,8 @@ elif mode == "scene":
                    A=float(v.get("-init_perturb", 1e-3)), mode=int(v.get("-init_perturb_mode", 2)),
                    periods=int(v.get("-periods", 1)), strobe=int(v.get("-strobe", 1)))
     desc = s(g.attrs["integrator"])
-    want = v.get("-integ_ts_type", "rosw") + " " + v.get("-integ_ts_rk_type", v.get("-integ_ts_rosw_type", "rodasp"))
+    ts_type = v.get("-integ_ts_type", "rodas5p")  # the default; rosw means rodasp unless its type is given
+    want = ts_type + ({"rk": " " + v.get("-integ_ts_rk_type", ""), "rosw": " " + v.get("-integ_ts_rosw_type", "rodasp")}.get(ts_type, ""))
     ok(desc.startswith(want), f"integrator '{desc}' starts with '{want}'")
     if "-integ_ts_atol" in v:
         ok(f"atol {float(v['-integ_ts_atol']):g}" in desc and f"rtol {float(v['-integ_ts_rtol']):g}" in desc, f"integrator tolerances as in the file: '{desc}'")

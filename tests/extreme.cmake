@@ -23,7 +23,7 @@ endfunction()
 # (mean step ~1.5e-5 against T = 8.4) and stops at the step budget with the advice to use the implicit scene.
 extreme_complete(stiff_implicit 1e-3 straight -N 32 -mu 1e4 -K 1e3 -periods 1)
 extreme_error(stiff_explicit_budget
-  "An explicit method on this stiff case is held at its stability limit whatever the tolerance: use the default implicit scene (-integ_ts_type rosw), or raise -integ_ts_max_steps"
+  "An explicit method on this stiff case is held at its stability limit whatever the tolerance: use the default implicit scene (-integ_ts_type rodas5p), or raise -integ_ts_max_steps"
   -N 32 -mu 1e4 -K 1e3 -integ_ts_type rk -integ_ts_rk_type ck5 -integ_ts_max_steps 2000)
 
 # Soft end: mu = 1e8, K = 1 in steady extension stretches the springs without bound (4e3 strain in one period
@@ -47,7 +47,7 @@ extreme_error(carried_far_extension
 # state grows until positions pass 1e8 L and is refused (before it overflows: no NaN reaches a file); with the
 # default strain limit the jump is caught first.
 extreme_error(blowup_nonfinite
-  "blew up (positions beyond 1e8 L, bonds stretched as much: an instability, not a drift); nothing non-finite is written. The explicit method is unstable at this step size on this stiff problem: use the default implicit scene (-integ_ts_type rosw)"
+  "blew up (positions beyond 1e8 L, bonds stretched as much: an instability, not a drift); nothing non-finite is written. The explicit method is unstable at this step size on this stiff problem: use the default implicit scene (-integ_ts_type rodas5p)"
   -N 16 -mu 1e4 -integ_ts_type rk -integ_ts_rk_type 3bs -integ_ts_adapt_type none -integ_dt0 0.1 -integ_max_strain 0)
 extreme_error(blowup_strain_jump
   "The strain jumped far past the limit in one step: the integration is unstable"
@@ -92,9 +92,10 @@ extreme_newton(gmres_limit "diagnosis: GMRES did not solve the Newton system (KS
 # Newton steps 30x too long: the residual grows 4.5 -> 1.3e5 (divergence); the best iterate is the guess
 extreme_newton(divergence "diagnosis: divergence: the residual grew beyond -snes_divergence_tolerance times the first"
   -snes_linesearch_type basic -snes_linesearch_damping 30)
-# the same, with a step budget (700) that the guess's map fits (~680 steps) and the first long step's does not
+# the same, with a step budget (300) that the guess's map fits (186 steps with rodas5p, rtol 1e-8) and the first long
+# step's does not
 extreme_newton(trial_map_fails "diagnosis: the map could not be evaluated at a Newton trial point (1 failure(s); the last: time integration stopped at t = "
-  -snes_linesearch_type basic -snes_linesearch_damping 30 -orbit_adapt_tol 0 -integ_ts_max_steps 700)
+  -snes_linesearch_type basic -snes_linesearch_damping 30 -orbit_adapt_tol 0 -integ_ts_max_steps 300)
 # an unreachable tolerance (1e-13 with a map at integrator rtol 1e-5): the residual stalls at the map's noise and
 # Newton stops early (before -snes_max_it 30); with -orbit_stagnation 0 it runs to the limit and says it stalled
 extreme_newton(stagnation "diagnosis: stagnation: stopped early, the last -orbit_stagnation 5 Newton iterations reduced |F^p(x) - x| less than 2x"

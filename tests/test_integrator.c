@@ -1,7 +1,8 @@
 /* Unit tests of the integrator against exact facts: a straight chain in steady and periodic shear turns by
    cot(phi) = cot(phi0) + int gamma_dot (and returns after one period), the observed convergence order of each
    fixed-step method, the relaxation rate of a bent filament against the slowest bending eigenvalue of the
-   Jacobian, Cash-Karp against the implicit default, bitwise determinism and the frozen-step replay. */
+   Jacobian, Cash-Karp against the implicit default, bitwise determinism and the frozen-step replay, and which
+   method the defaults select. */
 #include <private/filamentimpl.h>
 #include <integrator.h>
 #include <petscblaslapack.h>
@@ -167,6 +168,7 @@ static PetscErrorCode TestOrders(PetscReal mu, PetscReal t1, PetscBool stiff)
     {"TSRK ck5",       TSRK,      "ts_rk_type",      "ck5",     5, {8, 8},   PETSC_TRUE },
     {"TSRK 4",         TSRK,      "ts_rk_type",      "4",       4, {8, 8},   PETSC_TRUE },
     {"TSROSW rodasp",  TSROSW,    "ts_rosw_type",    "rodasp",  4, {16, 8},  PETSC_FALSE},
+    {"TS rodas5p",     "rodas5p", NULL,              NULL,      5, {8, 8},   PETSC_FALSE},
     {"TSROSW ra34pw2", TSROSW,    "ts_rosw_type",    "ra34pw2", 3, {16, 16}, PETSC_FALSE},
     {"TSARKIMEX 3",    TSARKIMEX, "ts_arkimex_type", "3",       3, {16, 16}, PETSC_FALSE},
     {"TSBDF 2",        TSBDF,     "ts_bdf_order",    "2",       2, {64, 64}, PETSC_FALSE},
@@ -200,7 +202,8 @@ static PetscErrorCode TestOrders(PetscReal mu, PetscReal t1, PetscBool stiff)
     for (PetscInt k = 0; k < 3; k++) {
       const PetscInt    steps = cases[c].n[stiff] << k;
       char              dt[64];
-      const char *const opts[] = {"ts_type", cases[c].type, cases[c].subkey, cases[c].subtype, "ts_adapt_type", "none", "dt0", dt, NULL};
+      const char *const full[] = {"ts_type", cases[c].type, "ts_adapt_type", "none", "dt0", dt, cases[c].subkey, cases[c].subtype, NULL};
+      const char *const *opts  = full; /* a type without subtypes (subkey NULL) ends the list before it */
       IntegratorStats   st;
       PetscCall(PetscSNPrintf(dt, sizeof(dt), "%.17g", (double)(t1 / steps)));
       PetscCall(MakeIntegrator(f, opts, &in));
@@ -381,9 +384,34 @@ static PetscErrorCode TestDeterminismAndFrozen(const char *label, const char *co
   PetscFunctionReturn(0);
 }
 
+/* (h) The default is rodas5p, and -integ_ts_type rosw alone selects RODASP (not PETSc's ra34pw2). */
+static PetscErrorCode TestDescriptions(void)
+{
+  const char *const rosw[] = {"ts_type", "rosw", NULL};
+  Filament          f;
+  Integrator        in;
+  char              desc[256];
+
+  PetscFunctionBeginUser;
+  PetscCall(MakeFilament(8, 1e5, FILAMENT_FLOW_PERIODIC, 90, 0.05, 1, &f));
+  PetscCall(MakeIntegrator(f, NULL, &in));
+  PetscCall(IntegratorGetDescription(in, desc, sizeof(desc)));
+  PetscCall(PetscPrintf(PETSC_COMM_SELF, "description: default '%s'", desc));
+  CHECK(strstr(desc, "rodas5p rtol 1e-10") == desc, "default integrator is '%s', expected rodas5p rtol 1e-10\n", desc);
+  PetscCall(IntegratorDestroy(&in));
+  PetscCall(MakeIntegrator(f, rosw, &in));
+  PetscCall(IntegratorGetDescription(in, desc, sizeof(desc)));
+  PetscCall(PetscPrintf(PETSC_COMM_SELF, ", -integ_ts_type rosw '%s'\n", desc));
+  CHECK(strstr(desc, "rosw rodasp") == desc, "-integ_ts_type rosw gives '%s', expected rosw rodasp\n", desc);
+  PetscCall(IntegratorDestroy(&in));
+  PetscCall(FilamentDestroy(&f));
+  PetscFunctionReturn(0);
+}
+
 int main(int argc, char **argv)
 {
   const char *const ck[]            = {"ts_type", "rk", "ts_rk_type", "ck5", NULL};
+  const char *const rosw[]          = {"ts_type", "rosw", NULL};
   PetscInt          relaxN          = 16;
   PetscBool         relax_integrate = PETSC_TRUE, frozen_only = PETSC_FALSE;
   PetscReal         frozen_tol = 1e-13;
@@ -404,7 +432,9 @@ int main(int argc, char **argv)
     PetscCall(TestRelaxation(relaxN, relax_integrate));
     PetscCall(TestCashKarpVsDefault());
   }
-  PetscCall(TestDeterminismAndFrozen("rodasp (default)", NULL, frozen_tol));
+  PetscCall(TestDescriptions());
+  PetscCall(TestDeterminismAndFrozen("rodas5p (default)", NULL, frozen_tol));
+  PetscCall(TestDeterminismAndFrozen("rosw rodasp", rosw, frozen_tol));
   PetscCall(TestDeterminismAndFrozen("ck5", ck, frozen_tol));
   if (failures) PetscCall(PetscPrintf(PETSC_COMM_SELF, "test_integrator: %d FAILURES\n", (int)failures));
   else PetscCall(PetscPrintf(PETSC_COMM_SELF, "test_integrator: all checks passed\n"));

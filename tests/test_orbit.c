@@ -13,7 +13,7 @@
 #include "check.h"
 
 /* Common to every case: loosened integrator, explicit derivative step (the library default may change). */
-#define COMMON "-sigma 0.75 -K 16 -integ_ts_rtol 1e-8 -integ_ts_atol 1e-10 -orbit_fd_h 1e-5 "
+#define COMMON "-sigma 0.75 -K 16 -integ_ts_rtol 1e-9 -integ_ts_atol 1e-11 -orbit_fd_h 1e-5 "
 
 typedef struct {
   PetscOptions opt;
@@ -390,7 +390,10 @@ static PetscErrorCode TestSpaces(void)
    second one. (At mu = 0.84e6 no second orbit was reachable from evolve:10: the deflated solve stalls at a
    relative residual ~0.3.) Checks: both solves converge, re-evaluated residuals within the solver's tolerance
    max(1e-8 |x|, atol), |x2 - x1| > 1e-3 max(|x1|, 1), |x2| > 1 (not straight), and the undeflated residual of x1 is
-   small while x2 sits far from it. -snes_max_it 15 bounds the cost of a failing solve. */
+   small while x2 sits far from it. -snes_max_it 15 bounds the cost of a failing solve. One accuracy stage
+   (-orbit_adapt_tol 0): which orbit a deflated Newton reaches from a given guess depends on its path, and the
+   loose early stages change the path with every change of the integrator (with rodas5p they stall at a local
+   minimum of the deflated residual, 5e-2); at the case's tolerance alone it reaches x2 in 6 iterations. */
 static PetscErrorCode TestDeflation(void)
 {
   Case       c;
@@ -398,7 +401,7 @@ static PetscErrorCode TestDeflation(void)
   PetscReal *x1, *x2, d, tol1, tol2, atol;
 
   PetscFunctionBeginUser;
-  PetscCall(CaseCreate("(f) deflation", "-N 32 -mu 2e5 -orbit_guess evolve:30 -snes_max_it 15", &c));
+  PetscCall(CaseCreate("(f) deflation", "-N 32 -mu 2e5 -orbit_guess evolve:30 -snes_max_it 15 -orbit_adapt_tol 0", &c));
   PetscCall(PetscMalloc2(c.m, &x1, c.m, &x2));
   atol = 1e-10 * c.m; /* the library's default -orbit_atol */
   PetscCall(OrbitSolve(c.o));
