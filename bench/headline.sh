@@ -1,9 +1,9 @@
 #!/usr/bin/env bash
 # The headline command at N = 256 (defaults: sigma 0.75, K 16), timed, with its report kept:
-#   bench/headline.sh [build] [extra orbitfind options]   -> bench/headline-<host>.txt and headline.h5
+#   [TAG=name] bench/headline.sh [build] [extra orbitfind options]   -> bench/headline-<host>[-<TAG>].txt and headline.h5
 set -euo pipefail
 B=${1:-build}; shift || true
-out=bench/headline-$(hostname -s).txt
+out=bench/headline-$(hostname -s)${TAG:+-$TAG}.txt
 { echo "# $(date -u +%FT%TZ) $(git rev-parse --short HEAD 2>/dev/null) $(uname -n) $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2)"
   echo "# $B/orbitfind -p 2 -mu 0.84e6 -snes_monitor -o headline.h5 -o_overwrite $*"
   /usr/bin/time -f "wall %e s, user %U s, max RSS %M kB" "$B"/orbitfind -p 2 -mu 0.84e6 -snes_monitor -o headline.h5 -o_overwrite "$@"; } 2>&1 | tee "$out"
