@@ -9,7 +9,7 @@ paper configuration's time for comparison (markdown)."""
 import argparse, csv, math, sys
 from collections import defaultdict
 
-COLORS = {"ck5": "tab:red", "5dp": "tab:orange", "3bs": "tab:brown", "8vr": "tab:pink", "rodasp": "tab:blue",
+COLORS = {"ck5": "tab:red", "5dp": "tab:orange", "3bs": "tab:brown", "8vr": "tab:pink", "rodasp": "tab:blue", "rodas5p": "magenta",
           "ra34pw2": "tab:cyan", "rodas3": "tab:purple", "arkimex4": "tab:green", "bdf2": "tab:olive", "bdf4": "tab:gray"}
 
 
@@ -77,8 +77,8 @@ def plot(rows, png, col):
 
 
 def table(rows, targets=(1e-4, 1e-6, 1e-8)):
-    print("| N | start | mu | sigma | target error | fastest (method tol: s) | default rodasp (tol: s) | paper ck5: s, error | explicit ck5 (tol: s) |")
-    print("|---|---|---|---|---|---|---|---|---|")
+    print("| N | start | mu | sigma | target error | fastest (method tol: s) | default rodas5p (tol: s) | rodasp (tol: s) | paper ck5: s, error | explicit ck5 (tol: s) |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
     for (N, start, mu, sigma), rs in cases(rows).items():
         ok = [r for r in rs if r["status"] == "ok"]
         paper = next((r for r in ok if r["method"] == "paper ck5"), None)
@@ -87,11 +87,11 @@ def table(rows, targets=(1e-4, 1e-6, 1e-8)):
             def best(ms):
                 c = [r for r in reach if r["method"] in ms]
                 return min(c, key=lambda r: float(r["wall_s"])) if c else None
-            f, d, e = best({r["method"] for r in reach}), best({"rodasp"}), best({"ck5"})
+            f, d5, d, e = best({r["method"] for r in reach}), best({"rodas5p"}), best({"rodasp"}), best({"ck5"})
             fmt = lambda r: f"{r['method']} {r['tol']}: {float(r['wall_s']):.3g}" if r else "not reached"
             fmt2 = lambda r: f"{r['tol']}: {float(r['wall_s']):.3g}" if r else "not reached"
             pp = f"{float(paper['wall_s']):.3g}, {float(paper['map_error']):.1e}" if paper else "-"
-            print(f"| {N} | {start} | {mu:g} | {sigma:g} | {t:g} | {fmt(f)} | {fmt2(d)} | {pp} | {fmt2(e)} |")
+            print(f"| {N} | {start} | {mu:g} | {sigma:g} | {t:g} | {fmt(f)} | {fmt2(d5)} | {fmt2(d)} | {pp} | {fmt2(e)} |")
 
 
 if __name__ == "__main__":
