@@ -16,8 +16,7 @@ dir="$PWD/floquet_free.d"
 rm -rf "$dir" && mkdir -p "$dir" && cd "$dir" || exit 1
 common="-N 16 -mu 2e5"
 for k in 2 3; do
-  # rtol 1e-12: the snapshot differences are ~1e-6 L, and the DMD needs the integration error far below them
-  "$EVOLVE" $common -init_perturb 1e-5 -init_perturb_mode $k -periods 12 -integ_ts_rtol 1e-12 -integ_ts_atol 1e-14 -o free$k.h5 > free$k.log 2>&1 || { cat free$k.log; exit 1; }
+  "$EVOLVE" $common -init_perturb 1e-5 -init_perturb_mode $k -periods 12 -o free$k.h5 > free$k.log 2>&1 || { cat free$k.log; exit 1; }
 done
 # -integ_ts_type rosw (RODASP): in shape space the straight orbit is one of a family of rotated rods and D F - I is
 # singular there (README, Known limits). With the default rodas5p, Newton from the straight guess creeps at a relative
