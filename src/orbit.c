@@ -231,7 +231,7 @@ PetscErrorCode OrbitSetFromOptions(Orbit o)
   PetscCall(PetscOptionsString("-guess", "Initial guess: evolve:<n periods>, file:<path.h5>[:row], mode:<k> or straight", "", o->guess, guess, sizeof(guess), &flg));
   if (flg) PetscCall(PetscStrncpy(o->guess, guess, sizeof(o->guess)));
   PetscCall(PetscOptionsReal("-guess_amplitude", "Curvature amplitude (1/L) of a mode:<k> guess", "", o->guess_amp, &o->guess_amp, NULL));
-  PetscCall(PetscOptionsBool("-adapt_tol", "Newton in stages of map accuracy: integrator rtol 1e-7, 1e-9, then the requested one", "", o->adapt_tol, &o->adapt_tol, NULL));
+  PetscCall(PetscOptionsBool("-adapt_tol", "Newton in stages of map accuracy: integrator rtol 1e-7, 1e-9 (each only if > 10x looser than the requested), then the requested one", "", o->adapt_tol, &o->adapt_tol, NULL));
   PetscCall(PetscOptionsInt("-stagnation", "Stop Newton when this many iterations reduced the residual less than 2x (>= 0; 0: never)", "", o->stagnation, &o->stagnation, NULL));
   PetscCall(PetscOptionsBool("-error_budget", "Estimate the map error at the orbit by one map at integrator rtol/100", "", o->error_budget, &o->error_budget, NULL));
   PetscCall(PetscOptionsStringArray("-deflate", "Comma-separated orbit files whose orbits are deflated (a new solve avoids them)", "", defl, &ndefl, &flg));
@@ -406,9 +406,10 @@ PetscErrorCode OrbitSolve(Orbit o)
   PetscCall(IntegratorGetTolerances(in, &rtol, &atol));
   PetscCall(SNESSetConvergenceHistory(o->snes, o->hist, o->hist_its, 256, PETSC_FALSE)); /* one history per solve, all stages */
   /* Stages of map accuracy (inexact Newton in the map too): far from the orbit the map need not be accurate to
-     1e-10. Stage i integrates at rtol_i (1e-7, 1e-9) and stops at |N|/|x| <= 1e3 rtol_i (the map error is ~50 rtol
-     at N = 256 and up to ~1e4 rtol on coarse chains for rodas5p, bench/RESULTS.md; the stages were 1e-6, 1e-8 with
-     rodasp, whose error is ~1e3 rtol); the last stage runs at the requested tolerance to -orbit_rtol. Each stage is a fresh
+     1e-10. Stage i integrates at rtol_i (1e-7, 1e-9) and stops at |N|/|x| <= 1e3 rtol_i (rodas5p's map error is
+     60-100 rtol at N = 256, 640 rtol at N = 64, ~1e3 rtol at N = 32, bench/RESULTS.md; the stages were 1e-6, 1e-8
+     with rodasp, whose error is ~1e3 rtol). A stage runs only when it is > 10x looser than the requested rtol (at the
+     default 1e-10 the 1e-9 stage is skipped); the last stage runs at the requested tolerance to -orbit_rtol. Each stage is a fresh
      SNESSolve from the previous iterate, so SNES never compares residuals of two different maps. */
   its = lits = 0;
   for (PetscInt stage = 0; stage < 3; stage++) {

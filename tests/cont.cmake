@@ -5,7 +5,7 @@ set(OF_CONT ${OF_BIN}/orbitcont)
 set(OF_CCHECK ${CMAKE_CURRENT_SOURCE_DIR}/cont_check.sh)
 set(OF_CDIR ${CMAKE_CURRENT_BINARY_DIR}/cont_runs)
 file(MAKE_DIRECTORY ${OF_CDIR})
-# integrator rtol 1e-9 (map error ~1e-6 at N = 32 with rodas5p, whose error is ~10x rodasp's at equal rtol on this
+# integrator rtol 1e-9 (map error ~1e-6 at N = 32 with rodas5p, whose error is ~18x rodasp's at equal rtol on this
 # coarse chain) with corrector and orbit rtol 1e-6: cheaper than the defaults. With rodasp at rtol 1e-8 the fold moved
 # by 4e-5 relative (1.95291e5 vs 1.95283e5 at the defaults, bench/RESULTS.md); with rodas5p at 1e-8 the switch onto
 # the period-2 branch (cont_pd_run) failed: both deflated solves went back to period 1.
