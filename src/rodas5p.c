@@ -24,7 +24,7 @@ typedef struct {
 } TS_Rodas5P;
 
 /* The published transformed coefficients; rows 7 and 8 of a, and m and the embedded weights, follow from stiff
-   accuracy (stage 7 argument = stage 6 argument + u_6, stage 8 = stage 7 + u_7). */
+   accuracy (stage 7 argument = stage 6 argument + u_6, stage 8 = stage 7 + u_7). r is zeroed (PetscNew). */
 static void Rodas5PTableau(TS_Rodas5P *r)
 {
   static const PetscReal a6[6][5] = {
@@ -47,8 +47,6 @@ static void Rodas5PTableau(TS_Rodas5P *r)
   };
   static const PetscReal c[RODAS5P_STAGES] = {0, 0.6358126895828704, 0.4095798393397535, 0.9769306725060716, 0.4288403609558664, 1, 1, 1};
 
-  PetscMemzero(r->a, sizeof(r->a));
-  PetscMemzero(r->C, sizeof(r->C));
   r->gamma = 0.21193756319429014;
   for (PetscInt i = 0; i < RODAS5P_STAGES; i++) {
     for (PetscInt j = 0; j < 5; j++) r->a[i][j] = a6[PetscMin(i, 5)][j];
@@ -56,9 +54,10 @@ static void Rodas5PTableau(TS_Rodas5P *r)
     for (PetscInt j = 0; j < i; j++) r->C[i][j] = C[i][j];
     r->c[i] = c[i];
   }
-  for (PetscInt j = 0; j < RODAS5P_STAGES; j++) r->m[j] = j < 5 ? a6[5][j] : 1;
-  PetscArraycpy(r->me, r->m, RODAS5P_STAGES);
-  r->me[RODAS5P_STAGES - 1] = 0;
+  for (PetscInt j = 0; j < RODAS5P_STAGES; j++) {
+    r->m[j]  = j < 5 ? a6[5][j] : 1;
+    r->me[j] = j < RODAS5P_STAGES - 1 ? r->m[j] : 0;
+  }
 }
 
 /* X = X_0 + sum_j w_j u_j over the completed stages, with X_0 the state at the start of the step */
@@ -105,7 +104,10 @@ static PetscErrorCode TSStep_Rodas5P(TS ts)
       PetscCall(TSPreStage(ts, ti));
       PetscCall(Combine(r, r->a[i], i, r->Y));
       PetscCall(TSAdaptCheckStage(adapt, ts, ti, r->Y, &stageok));
-      if (!stageok) goto reject_step;
+      if (!stageok) { /* outside the function's domain: retry shorter (TSROSW would retry the same step) */
+        ts->time_step = h / 4;
+        goto reject_step;
+      }
       PetscCall(TSComputeIFunction(ts, ti, r->Y, r->Zero, r->F, PETSC_FALSE)); /* F = -V(Y_i) */
       for (PetscInt j = 0; j < i; j++) w[j] = r->C[i][j] / h;
       PetscCall(VecAXPBY(r->Rhs, -1, 0, r->F));
@@ -158,13 +160,11 @@ static PetscErrorCode TSEvaluateStep_Rodas5P(TS ts, PetscInt order, Vec X, Petsc
   TS_Rodas5P *r = (TS_Rodas5P *)ts->data;
 
   PetscFunctionBegin;
-  if (order == 5 || order == 4) {
+  if (order == 5 || order == 4) { /* before completion from X_0, after it from the completed solution */
     if (r->status == TS_STEP_INCOMPLETE) PetscCall(Combine(r, order == 5 ? r->m : r->me, RODAS5P_STAGES, X));
     else {
-      PetscScalar w[RODAS5P_STAGES];
-      for (PetscInt j = 0; j < RODAS5P_STAGES; j++) w[j] = order == 5 ? 0 : r->me[j] - r->m[j];
       PetscCall(VecCopy(ts->vec_sol, X));
-      PetscCall(VecMAXPY(X, RODAS5P_STAGES, w, r->U));
+      if (order == 4) PetscCall(VecAXPY(X, -1, r->U[RODAS5P_STAGES - 1])); /* the weights differ in the last stage only */
     }
     if (done) *done = PETSC_TRUE;
   } else {

@@ -202,8 +202,7 @@ static PetscErrorCode TestOrders(PetscReal mu, PetscReal t1, PetscBool stiff)
     for (PetscInt k = 0; k < 3; k++) {
       const PetscInt    steps = cases[c].n[stiff] << k;
       char              dt[64];
-      const char *const full[] = {"ts_type", cases[c].type, "ts_adapt_type", "none", "dt0", dt, cases[c].subkey, cases[c].subtype, NULL};
-      const char *const *opts  = full; /* a type without subtypes (subkey NULL) ends the list before it */
+      const char *const opts[] = {"ts_type", cases[c].type, "ts_adapt_type", "none", "dt0", dt, cases[c].subkey, cases[c].subtype, NULL}; /* subkey NULL (no subtypes) ends the list there */
       IntegratorStats   st;
       PetscCall(PetscSNPrintf(dt, sizeof(dt), "%.17g", (double)(t1 / steps)));
       PetscCall(MakeIntegrator(f, opts, &in));
