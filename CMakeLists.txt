@@ -7,8 +7,10 @@ set(CMAKE_C_STANDARD_REQUIRED ON)
 if(NOT CMAKE_BUILD_TYPE)
   set(CMAKE_BUILD_TYPE Release)
 endif()
-# no FMA contraction: the CUDA kernel reproduces the CPU forces operation by operation (tests/test_cuda.c, 1e-12)
-set(CMAKE_C_FLAGS_RELEASE "-O3 -march=x86-64-v3 -ffp-contract=off")
+# no FMA contraction: the CUDA kernel reproduces the CPU forces operation by operation (tests/test_cuda.c, 1e-12).
+# -fno-math-errno -fno-trapping-math change no result (IEEE arithmetic, no reassociation); they let GCC inline sqrt
+# and vectorize loops with selects, such as the planar Jacobian's pair loop (src/filament.c, JacobianColumns2).
+set(CMAKE_C_FLAGS_RELEASE "-O3 -march=x86-64-v3 -ffp-contract=off -fno-math-errno -fno-trapping-math")
 
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(PETSC REQUIRED IMPORTED_TARGET PETSc)

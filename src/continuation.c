@@ -582,14 +582,37 @@ static PetscErrorCode Locate(Continuation c, ContinuationPointType type, const P
       vn = PetscSqrtReal(vn / c->m);
       a  = c->switch_amp * PetscMax(PetscSqrtReal(xn / c->m), 1) / PetscMax(vn, PETSC_SMALL);
       if (type == CONT_POINT_BP) {
-        PetscReal tw;
+        /* The two branches' tangents span the null space of [D F^p - I, dF/dlambda] at the point: (v, 0) with v the +1
+           eigenvector, and (z, 1) with (D F^p - I) z = -dF/dlambda. The new direction is the part of that plane
+           W-orthogonal to this branch's tangent t. (v, 0) is used unless t itself is nearly along it (this branch
+           leaves the point along v, as a buckled branch crosses the straight one at a pitchfork); then (z, 1) is,
+           from the bordered solve with border e_lambda (Tangent(); z is fixed up to multiples of v, which the
+           projection removes). */
+        PetscReal tw, wn0;
+        PetscBool okz;
         for (PetscInt k = 0; k < c->m; k++) w[k] = v[k];
         w[c->m] = 0;
+        wn0     = PetscSqrtReal(WDot(c, w, w));
         tw      = WDot(c, w, t);
         for (PetscInt k = 0; k <= c->m; k++) w[k] -= tw * t[k];
         tw = PetscSqrtReal(WDot(c, w, w));
-        for (PetscInt k = 0; k <= c->m; k++) w[k] /= tw;
-        PetscCall(PushStart(c, c->cur, c->npts - 1, y, w, c->ds0, 1, CONT_POINT_BP, NULL));
+        if (tw < 0.5 * wn0) {
+          PetscReal *e;
+          PetscCall(PetscCalloc1(c->m + 1, &e));
+          e[c->m] = 1;
+          PetscCall(Tangent(c, y, e, w, &okz));
+          PetscCall(PetscFree(e));
+          if (okz) {
+            PetscCall(PetscInfo(c->snes, "branch point at mu = %g: this branch leaves along the +1 eigenvector (|(v, 0) - proj_t| = %g |v|); switching along (z, 1)\n", (double)PetscExpReal(y[c->m]), (double)(tw / wn0)));
+            tw = WDot(c, w, t);
+            for (PetscInt k = 0; k <= c->m; k++) w[k] -= tw * t[k];
+            tw = PetscSqrtReal(WDot(c, w, w));
+          } else tw = 0;
+        }
+        if (tw > 0) {
+          for (PetscInt k = 0; k <= c->m; k++) w[k] /= tw;
+          PetscCall(PushStart(c, c->cur, c->npts - 1, y, w, c->ds0, 1, CONT_POINT_BP, NULL));
+        } else PetscCall(PetscPrintf(PETSC_COMM_SELF, "  cont: no direction off the branch point at mu = %g (the bordered solve for the second null vector failed); not switched\n", (double)PetscExpReal(y[c->m])));
       } else {
         Start *st;
         for (PetscInt k = 0; k < c->m; k++) w[k] = y[k] + a * v[k];

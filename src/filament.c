@@ -540,7 +540,7 @@ PetscErrorCode FilamentVelocity(Filament f, PetscReal t, const PetscReal R[], Pe
    J_ii (+Q) and J_ij (-Q). */
 /* The pair part of FilamentVelocityJacobian(): for i < j, M_ij = M_ji = A I + C r r^T (r = R_i - R_j) into the
    n x n M, and -(dM/dR) F of both directions into the column-major J with their sums in the diagonal blocks D.
-   Inlined with a constant dim (2 or 3) so that the small loops unroll. Half of the writes are strided by a column:
+   Inlined with a constant dim so that the small loops unroll (used for dim 3; dim 2 has JacobianColumns2()). Half of the writes are strided by a column:
    the pairs go in tiles of 32 x 32 beads so that the rows and columns they touch stay in cache. */
 static inline __attribute__((always_inline)) void JacobianPairs(const PetscInt dim, PetscInt N, const PetscReal *restrict R, const PetscReal *restrict F, PetscReal d, PetscReal mu0, PetscInt ld, PetscReal *restrict M, PetscReal *restrict J, PetscReal *restrict D)
 {
@@ -580,10 +580,59 @@ static inline __attribute__((always_inline)) void JacobianPairs(const PetscInt d
       }
 }
 
+/* The planar RPY case of FilamentVelocityJacobian() (the one the headline runs), written to vectorize: the pairs are
+   visited as ordered pairs, one column bead j at a time against every bead i, so that each write (the columns of M
+   and J that belong to bead j, the diagonal sums D of bead i) is contiguous in i, the overlap branch is a select, and
+   a zero separation (i = j, or coincident beads) gives A = mu0, C = A' = C' = 0, i.e. the self block of M and no
+   (dM/dR) F term, without a test in the loop. Twice the pair evaluations of JacobianPairs() for ~3x less time
+   (bench_rhs_jacobian). Every entry of M and of J's first n rows is written, so neither needs zeroing; M stays
+   exactly symmetric (R_i - R_j = -(R_j - R_i) in floating point). */
+static void JacobianColumns2(PetscInt N, const PetscReal *restrict x, const PetscReal *restrict y, const PetscReal *restrict F, PetscReal d, PetscReal mu0, PetscInt ld, PetscReal *restrict M, PetscReal *restrict J, PetscReal *restrict D)
+{
+  const PetscInt  n = 2 * N;
+  const PetscReal d2 = d * d, nA = -mu0 * 9 / (16 * d), nC = mu0 * 3 / (16 * d);
+
+  for (PetscInt k = 0; k < 4 * N; k++) D[k] = 0;
+  for (PetscInt j = 0; j < N; j++) {
+    const PetscReal xj = x[j], yj = y[j], Fx = F[2 * j], Fy = F[2 * j + 1];
+    PetscReal *restrict M0 = &M[2 * j * n], *restrict M1 = &M[(2 * j + 1) * n];
+    PetscReal *restrict J0 = &J[2 * j * ld], *restrict J1 = &J[(2 * j + 1) * ld];
+    for (PetscInt i = 0; i < N; i++) {
+      const PetscReal rx = x[i] - xj, ry = y[i] - yj, R2 = rx * rx + ry * ry, Rn = PetscSqrtReal(R2);
+      const PetscInt  zero = R2 == 0, far = Rn >= d;
+      const PetscReal Rs = zero ? d : Rn, iR = 1 / Rs, iR2 = iR * iR, iR3 = iR2 * iR, iR4 = iR2 * iR2;
+      /* both branches are computed and one is selected (no control flow, so the loop vectorizes) */
+      const PetscReal Af = iR + d2 * iR3 / 6, Cf = iR3 - 0.5 * d2 * iR4 * iR, dAf = -iR2 - 0.5 * d2 * iR4, dCf = -3 * iR4 + 2.5 * d2 * iR4 * iR2;
+      const PetscReal An = mu0 + nA * Rs, Cn = nC * iR, dCn = -nC * iR2;
+      const PetscReal A  = zero ? mu0 : far ? Af : An;
+      const PetscReal C  = zero ? 0 : far ? Cf : Cn;
+      const PetscReal dA = zero ? 0 : far ? dAf : nA;
+      const PetscReal dC = zero ? 0 : far ? dCf : dCn;
+      const PetscReal rF = rx * Fx + ry * Fy, g0 = (dA * Fx + dC * rF * rx) * iR, g1 = (dA * Fy + dC * rF * ry) * iR;
+      /* Q(a, b) = d(M(r) F_j)_a / dr_b: velocity of bead i from the force on bead j */
+      const PetscReal Q00 = g0 * rx + C * (rx * Fx + rF), Q01 = g0 * ry + C * rx * Fy;
+      const PetscReal Q10 = g1 * rx + C * ry * Fx, Q11 = g1 * ry + C * (ry * Fy + rF);
+      M0[2 * i]     = A + C * rx * rx;
+      M0[2 * i + 1] = C * ry * rx;
+      M1[2 * i]     = C * rx * ry;
+      M1[2 * i + 1] = A + C * ry * ry;
+      J0[2 * i]     = -Q00;
+      J0[2 * i + 1] = -Q10;
+      J1[2 * i]     = -Q01;
+      J1[2 * i + 1] = -Q11;
+      D[4 * i] += Q00;
+      D[4 * i + 1] += Q01;
+      D[4 * i + 2] += Q10;
+      D[4 * i + 3] += Q11;
+    }
+  }
+}
+
 PetscErrorCode FilamentVelocityJacobian(Filament f, PetscReal t, const PetscReal R[], PetscInt ld, PetscReal J[])
 {
-  const PetscInt N = f->N, dim = f->dim, n = N * dim;
-  PetscReal      G[9], *M, *F = f->F, *band, *D;
+  const PetscInt  N = f->N, dim = f->dim, n = N * dim;
+  const PetscBool planar = (PetscBool)(dim == 2 && f->hydro == FILAMENT_HYDRO_RPY);
+  PetscReal       G[9], *M, *F = f->F, *band, *D;
 
   PetscFunctionBeginUser;
   if (!f->dF) PetscCall(PetscMalloc1(n * n, &f->dF));
@@ -591,32 +640,56 @@ PetscErrorCode FilamentVelocityJacobian(Filament f, PetscReal t, const PetscReal
   PetscCall(PetscMalloc2(N * 5 * 9, &band, N * 9, &D));
   PetscCall(FilamentForces(f, R, F));
   PetscCall(FilamentForceJacobianBand(f, R, band));
-  PetscCall(PetscArrayzero(D, N * 9));
-  PetscCall(PetscArrayzero(M, n * n));
-  for (PetscInt k = 0; k < n; k++) PetscCall(PetscArrayzero(&J[k * ld], n));
-  for (PetscInt i = 0; i < N; i++)
-    for (PetscInt c = 0; c < dim; c++) M[(i * dim + c) * n + i * dim + c] = f->mu0;
-  /* One pass over the unordered pairs (one square root and one set of RPY coefficients each): the symmetric
-     mobility blocks M_ij = M_ji, and the terms (dM/dR) F of both directions, into J and its diagonal blocks D. */
-  if (f->hydro == FILAMENT_HYDRO_RPY) {
-    if (dim == 2) JacobianPairs(2, N, R, F, f->d, f->mu0, ld, M, J, D);
-    else JacobianPairs(3, N, R, F, f->d, f->mu0, ld, M, J, D);
+  if (planar) {
+    /* positions as separate x and y arrays, so that the inner loop loads them contiguously; D holds 2 x 2 blocks */
+    PetscReal *xy;
+    PetscCall(PetscMalloc1(2 * N, &xy));
+    for (PetscInt i = 0; i < N; i++) xy[i] = R[2 * i], xy[N + i] = R[2 * i + 1];
+    JacobianColumns2(N, xy, xy + N, F, f->d, f->mu0, ld, M, J, D);
+    PetscCall(PetscFree(xy));
+  } else {
+    PetscCall(PetscArrayzero(D, N * 9));
+    PetscCall(PetscArrayzero(M, n * n));
+    for (PetscInt k = 0; k < n; k++) PetscCall(PetscArrayzero(&J[k * ld], n));
+    for (PetscInt i = 0; i < N; i++)
+      for (PetscInt c = 0; c < dim; c++) M[(i * dim + c) * n + i * dim + c] = f->mu0;
+    /* One pass over the unordered pairs (one square root and one set of RPY coefficients each): the symmetric
+       mobility blocks M_ij = M_ji, and the terms (dM/dR) F of both directions, into J and its diagonal blocks D. */
+    if (f->hydro == FILAMENT_HYDRO_RPY) JacobianPairs(3, N, R, F, f->d, f->mu0, ld, M, J, D);
   }
-  /* M (dF/dR): dF/dR is banded (bending couples beads k-2..k+2), so each column of J is 5 dim columns of M */
-  for (PetscInt k = 0; k < N; k++)
-    for (PetscInt b = 0; b < dim; b++) {
-      PetscReal *col = &J[(k * dim + b) * ld];
-      for (PetscInt j = PetscMax(0, k - 2); j <= PetscMin(N - 1, k + 2); j++)
-        for (PetscInt c = 0; c < dim; c++) {
-          const PetscReal  w  = band[(5 * j + k - j + 2) * 9 + c * 3 + b];
-          const PetscReal *Mc = &M[(j * dim + c) * n];
-          for (PetscInt q = 0; q < n; q++) col[q] += w * Mc[q];
+  /* M (dF/dR): dF/dR is banded (bending couples beads k-2..k+2), so the dim columns of bead k in J are combinations of
+     the <= 5 dim columns of M of beads k-2..k+2 (M is symmetric: its columns are its rows, contiguous); all dim
+     columns of bead k in one pass over those columns */
+  for (PetscInt k = 0; k < N; k++) {
+    const PetscReal *Mc[15];
+    PetscReal        w[15][3];
+    PetscInt         nc = 0;
+    for (PetscInt j = PetscMax(0, k - 2); j <= PetscMin(N - 1, k + 2); j++)
+      for (PetscInt c = 0; c < dim; c++, nc++) {
+        Mc[nc] = &M[(j * dim + c) * n];
+        for (PetscInt b = 0; b < dim; b++) w[nc][b] = band[(5 * j + k - j + 2) * 9 + c * 3 + b];
+      }
+    if (nc == 10) { /* planar interior bead: each column in one pass, its sum in the order of the loop below */
+      const PetscReal *restrict m0 = Mc[0], *restrict m1 = Mc[1], *restrict m2 = Mc[2], *restrict m3 = Mc[3], *restrict m4 = Mc[4];
+      const PetscReal *restrict m5 = Mc[5], *restrict m6 = Mc[6], *restrict m7 = Mc[7], *restrict m8 = Mc[8], *restrict m9 = Mc[9];
+      for (PetscInt b = 0; b < 2; b++) {
+        PetscReal *restrict c = &J[(2 * k + b) * ld];
+        const PetscReal     w0 = w[0][b], w1 = w[1][b], w2 = w[2][b], w3 = w[3][b], w4 = w[4][b], w5 = w[5][b], w6 = w[6][b], w7 = w[7][b], w8 = w[8][b], w9 = w[9][b];
+        for (PetscInt q = 0; q < n; q++) c[q] = c[q] + w0 * m0[q] + w1 * m1[q] + w2 * m2[q] + w3 * m3[q] + w4 * m4[q] + w5 * m5[q] + w6 * m6[q] + w7 * m7[q] + w8 * m8[q] + w9 * m9[q];
+      }
+    } else
+      for (PetscInt b = 0; b < dim; b++) {
+        PetscReal *restrict col = &J[(k * dim + b) * ld];
+        for (PetscInt l = 0; l < nc; l++) {
+          const PetscReal wl = w[l][b], *restrict m = Mc[l];
+          for (PetscInt q = 0; q < n; q++) col[q] += wl * m[q];
         }
-    }
+      }
+  }
   PetscCall(FilamentFlowGradient(f, t, G));
   for (PetscInt i = 0; i < N; i++)
     for (PetscInt a = 0; a < dim; a++)
-      for (PetscInt b = 0; b < dim; b++) J[(i * dim + b) * ld + i * dim + a] += D[i * 9 + a * 3 + b] + G[a * 3 + b];
+      for (PetscInt b = 0; b < dim; b++) J[(i * dim + b) * ld + i * dim + a] += (planar ? D[i * 4 + a * 2 + b] : D[i * 9 + a * 3 + b]) + G[a * 3 + b];
   PetscCall(PetscFree2(band, D));
   PetscFunctionReturn(0);
 }

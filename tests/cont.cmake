@@ -26,12 +26,15 @@ set_tests_properties(cont_fold cont_restart_run PROPERTIES FIXTURES_REQUIRED con
 set_tests_properties(cont_restart PROPERTIES FIXTURES_REQUIRED "cont_fold;cont_restart")
 
 # from the first point after the fold, with multipliers (dense): the branch crosses the straight orbit, where a real
-# multiplier crosses +1: a branch point, located (cont_check.sh bp)
+# multiplier crosses +1: a branch point, located (cont_check.sh bp); -cont_switch then follows the other branch through
+# it, the straight one, for 2 steps (cont_check.sh bpswitch: this branch leaves the point along the +1 eigenvector, so
+# the switch direction is the second null vector of the bordered Jacobian, not that eigenvector)
 add_test(NAME cont_bp_run COMMAND ${OF_RUN} ${OF_CONT} -N 32 -cont_restart fold.h5:5 -cont_direction -1 -cont_ds_max 0.25
-  -cont_max_steps 2 -stab_dense -quiet ${OF_CONT_TOL} -o bp.h5 -o_overwrite)
+  -cont_max_steps 2 -cont_switch -cont_max_branches 2 -stab_dense -quiet ${OF_CONT_TOL} -o bp.h5 -o_overwrite)
 set_tests_properties(cont_bp_run PROPERTIES FIXTURES_REQUIRED cont_fold FIXTURES_SETUP cont_bp)
 add_test(NAME cont_bp COMMAND ${OF_CCHECK} bp bp.h5)
-set_tests_properties(cont_bp PROPERTIES FIXTURES_REQUIRED cont_bp)
+add_test(NAME cont_bp_switch COMMAND ${OF_CCHECK} bpswitch bp.h5)
+set_tests_properties(cont_bp cont_bp_switch PROPERTIES FIXTURES_REQUIRED cont_bp)
 
 # period doubling and the switch onto the period-2 branch: from point 17 of tests/data/pd32-branch.h5 (README there)
 # one step crosses the doubling at mu ~ 1.2254e6; the period-2 orbit is sought at log mu +- 0.005 with the period-1
@@ -69,6 +72,6 @@ add_test(NAME cont_err_restart_N COMMAND ${OF_ERR} "the file's orbits have 30 un
 add_test(NAME cont_err_exists COMMAND ${OF_ERR} "-o fold.h5: the file exists; pass -o_overwrite to replace it" ${OF_CONT} -N 8 -o fold.h5)
 set_tests_properties(cont_err_restart_range cont_err_restart_N cont_err_exists PROPERTIES FIXTURES_REQUIRED cont_fold)
 
-set_tests_properties(cont_fold_run cont_fold cont_restart_run cont_restart cont_bp_run cont_bp cont_pd_run cont_pd cont_plot cont_help cont_mpi cont_err_direction cont_err_ds cont_err_no_output
+set_tests_properties(cont_fold_run cont_fold cont_restart_run cont_restart cont_bp_run cont_bp cont_bp_switch cont_pd_run cont_pd cont_plot cont_help cont_mpi cont_err_direction cont_err_ds cont_err_no_output
   cont_err_restart_range cont_err_restart_N cont_err_exists PROPERTIES LABELS cont TIMEOUT 600 SKIP_RETURN_CODE 77
   WORKING_DIRECTORY ${OF_CDIR})

@@ -7,6 +7,9 @@
 #   bp FILE          a branch point is located between two regular points whose numbers of unstable multipliers
 #                    differ, with a real multiplier within 5e-3 of +1, near the straight orbit (kappa_rms < 0.1 and
 #                    below both neighbours').
+#   bpswitch FILE    after a branch point on branch 0 where the buckled branch crosses the straight orbit, a second
+#                    branch starts there and is the straight branch: kappa_rms < 1e-3 x branch 0's largest at each of
+#                    its >= 3 points, mu moves away from the branch point, every point converged.
 #   pd FILE          a period doubling is located on the period-1 branch with a real multiplier within 2e-2 of -1, its
 #                    critical vector is non-zero, and a period-2 branch follows whose start has period 2.
 #   restart FILE FILE2 K   the regular points of FILE2 (restarted from point K of FILE) equal those of FILE after K:
@@ -72,7 +75,7 @@ elif mode == "bp":
     check(len(bps) >= 1, "a branch point is located (%d)" % len(bps))
     if len(bps):
         i = bps[0]
-        reg = [j for j in range(len(P)) if typ[j] != BP]
+        reg = [j for j in range(len(P)) if typ[j] != BP and P[j, 0] == P[i, 0]]
         before = max(j for j in reg if j < i); after = min(j for j in reg if j > i)
         check(P[before, 7] != P[after, 7], "unstable count changes across it (%d -> %d)" % (P[before, 7], P[after, 7]))
         mm = M[i].reshape(-1, 2)[: int(P[i, 12])]
@@ -81,6 +84,21 @@ elif mode == "bp":
         check(dd < 5e-3, "a real multiplier within %.2e of +1 at mu = %.6e (tolerance 5e-3)" % (dd, mu[i]))
         k = P[i, 4]
         check(k < 0.1 and k < P[before, 4] and k < P[after, 4], "near the straight orbit: kappa_rms %.3e < 0.1 and below its neighbours (%.3e, %.3e)" % (k, P[before, 4], P[after, 4]))
+elif mode == "bpswitch":
+    # the branch through the branch point here is the buckled one crossing the straight orbit (a pitchfork): the
+    # switch must land on the other branch there, the straight one (kappa_rms ~ 0 at every point, mu moving)
+    bps = np.where((typ == BP) & (P[:, 0] == 0))[0]
+    check(len(bps) >= 1, "a branch point is located on branch 0 (%d)" % len(bps))
+    new = np.where(P[:, 0] == 1)[0]
+    check(len(new) >= 3, "a second branch with at least 3 points follows (%d)" % len(new))
+    if len(bps) and len(new) >= 3:
+        i = bps[0]
+        check(typ[new[0]] == START, "the new branch begins with a start point")
+        kmax = P[new, 4].max()
+        check(kmax < 1e-3 * max(P[P[:, 0] == 0, 4].max(), 1e-300), "the new branch is the straight one: max kappa_rms %.2e < 1e-3 x branch 0's max (%.2e)" % (kmax, P[P[:, 0] == 0, 4].max()))
+        dl = np.abs(np.log(mu[new[-1]]) - np.log(mu[i]))
+        check(dl > 1e-3, "it moves in mu: |log mu - log mu_BP| = %.2e at its last point (> 1e-3)" % dl)
+        check(np.all(P[new, 6] <= 1e-5 * np.maximum(np.linalg.norm(b["x"][new], axis=1), 1)), "every point converged: residual <= 1e-5 max(|x|, 1) (largest %.2e)" % P[new, 6].max())
 elif mode == "pd":
     pds = np.where((typ == PD) & (P[:, 1] == 1))[0]
     check(len(pds) >= 1, "a period doubling is located on the period-1 branch (%d)" % len(pds))

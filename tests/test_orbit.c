@@ -2,7 +2,8 @@
    (a) the straight orbit from a bent guess below buckling, (b) quadratic Newton convergence to a buckled fixed
    point, (c) a genuine period-2 orbit confirmed by re-integrating it outside the solver, (d) the frozen-step
    derivative D F^p v against central differences of the frozen map (error ~ e^2), (e) curvature and shape
-   unknowns agree on the straight orbit, (f) deflation finds a second, distinct orbit (mu 2e5) from the same guess.
+   unknowns agree on the straight orbit, (f) deflation finds a second, distinct orbit (mu 2e5) from the same guess, (g) a GMRES breakdown (injected) ends
+   with its reason and the best iterate.
    Each case runs in its own options database (PetscOptionsPush), and fails if one of its options went unused.
    Integrator tolerances are loosened to rtol 1e-8 (the default is 1e-10) to keep the run short. */
 #include <filament.h>
@@ -431,10 +432,81 @@ static PetscErrorCode TestDeflation(void)
   PetscFunctionReturn(0);
 }
 
+/* (g) A GMRES breakdown ends the solve with its reason and the best iterate. No map of this problem gives an exactly
+   singular D F^p - I, so the breakdown is injected: the Newton operator is replaced by zero, GMRES's first Arnoldi
+   vector maps to 0 and its Hessenberg diagonal is exactly zero (PETSc: KSP_DIVERGED_BREAKDOWN). Checked: SNES stops
+   with DIVERGED_LINEAR_SOLVE after 0 Newton iterations, the KSP reason is the breakdown, the report's diagnosis says
+   so, and the solution kept is the guess (the only and best iterate) with its residual. */
+static PetscErrorCode ZeroMult(Mat A, Vec V, Vec Y)
+{
+  PetscFunctionBeginUser;
+  PetscCall(VecZeroEntries(Y));
+  PetscFunctionReturn(0);
+}
+
+static PetscErrorCode KeepJacobian(SNES snes, Vec X, Mat A, Mat P, void *ctx)
+{
+  PetscFunctionBeginUser;
+  PetscFunctionReturn(0);
+}
+
+static PetscErrorCode TestBreakdown(void)
+{
+  Case               c;
+  OrbitInfo          info;
+  SNES               snes;
+  KSP                ksp;
+  KSPConvergedReason kr;
+  Mat                Z;
+  PetscViewer        sv;
+  char               report[8192] = "";
+  const char        *text         = "GMRES broke down, the Krylov space stopped growing";
+  PetscReal         *x0, *x, d;
+
+  PetscFunctionBeginUser;
+  PetscCall(CaseCreate("(g) GMRES breakdown", "-N 16 -mu 1e5 -orbit_guess mode:2 -orbit_guess_amplitude 2 -orbit_adapt_tol 0", &c));
+  PetscCall(PetscMalloc2(c.m, &x0, c.m, &x));
+  PetscCall(OrbitSetGuessFromString(c.o, "mode:2"));
+  PetscCall(GetX(c.o, c.m, x0));
+  PetscCall(OrbitGetSNES(c.o, &snes));
+  PetscCall(MatCreateShell(PETSC_COMM_SELF, c.m, c.m, c.m, c.m, NULL, &Z));
+  PetscCall(MatShellSetOperation(Z, MATOP_MULT, (void (*)(void))ZeroMult));
+  PetscCall(SNESSetJacobian(snes, Z, Z, KeepJacobian, NULL));
+  PetscCall(OrbitSolve(c.o));
+  PetscCall(OrbitGetInfo(c.o, &info));
+  PetscCall(PrintInfo(&info));
+  PetscCall(SNESGetKSP(snes, &ksp));
+  PetscCall(KSPGetConvergedReason(ksp, &kr));
+  PetscCall(PetscViewerASCIIOpen(PETSC_COMM_SELF, "test_orbit_breakdown.txt", &sv)); /* OrbitView needs an ASCII viewer */
+  PetscCall(OrbitView(c.o, sv));
+  PetscCall(PetscViewerDestroy(&sv));
+  {
+    FILE  *fp = fopen("test_orbit_breakdown.txt", "r");
+    size_t nr;
+    PetscCheck(fp, PETSC_COMM_SELF, PETSC_ERR_FILE_OPEN, "cannot read back test_orbit_breakdown.txt");
+    nr         = fread(report, 1, sizeof(report) - 1, fp);
+    report[nr] = 0;
+    fclose(fp);
+  }
+  PetscCall(GetX(c.o, c.m, x));
+  d = DistInf(c.m, x, x0);
+  PetscCall(PetscPrintf(PETSC_COMM_SELF, "    KSP %s; |x - guess|_inf = %g; report:\n%s", KSPConvergedReasons[kr], (double)d, report));
+  CHECK(!info.converged && info.reason == SNES_DIVERGED_LINEAR_SOLVE, "(g) SNES reason %s, expected DIVERGED_LINEAR_SOLVE\n", SNESConvergedReasons[info.reason]);
+  CHECK(kr == KSP_DIVERGED_BREAKDOWN, "(g) KSP reason %s, expected DIVERGED_BREAKDOWN\n", KSPConvergedReasons[kr]);
+  CHECK(info.newton == 0, "(g) %d Newton iterations, expected 0 (the first linear solve breaks down)\n", (int)info.newton);
+  CHECK(strstr(report, "diagnosis: GMRES did not solve the Newton system (KSP DIVERGED_BREAKDOWN") && strstr(report, text), "(g) the report does not say that GMRES broke down\n");
+  CHECK(d == 0, "(g) the solution kept is not the guess (|x - guess| = %g)\n", (double)d);
+  CHECK(PetscIsNormalReal(info.residual) && info.residual > 0.1, "(g) residual of the kept iterate %g: not the guess's (finite, O(1))\n", (double)info.residual);
+  PetscCall(MatDestroy(&Z));
+  PetscCall(PetscFree2(x0, x));
+  PetscCall(CaseDestroy(&c));
+  PetscFunctionReturn(0);
+}
+
 int main(int argc, char **argv)
 {
   PetscLogDouble t0, t1;
-  char           only[64] = "abcdef";
+  char           only[64] = "abcdefg";
 
   PetscFunctionBeginUser;
   PetscCall(PetscInitialize(&argc, &argv, NULL, NULL));
@@ -446,6 +518,7 @@ int main(int argc, char **argv)
   if (strchr(only, 'd')) PetscCall(TestDerivative());
   if (strchr(only, 'e')) PetscCall(TestSpaces());
   if (strchr(only, 'f')) PetscCall(TestDeflation());
+  if (strchr(only, 'g')) PetscCall(TestBreakdown());
   PetscCall(PetscTime(&t1));
   PetscCall(PetscPrintf(PETSC_COMM_SELF, "%s: %d failures (%.1f s)\n", failures ? "FAILED" : "OK", (int)failures, (double)(t1 - t0)));
   PetscCall(PetscFinalize());
