@@ -417,12 +417,47 @@ static inline void RPYCoefficients(PetscReal R, PetscReal d, PetscReal mu0, Pets
   }
 }
 
-/* U = M F; each pair is visited once and applied both ways (M_ij = M_ji), halving the work. */
+/* The planar RPY product U = M F, written to vectorize (as JacobianColumns2()): every ordered pair, bead i against
+   all beads j with the sum over j in one reduction, the overlap branch as a select, and the zero separation (j = i, or
+   coincident beads) giving A = mu0, C = 0, i.e. the self term mu0 F_i, without a test. Twice the pair evaluations of
+   the symmetric loop below, in SIMD lanes. x, y, fx, fy: positions and forces as separate arrays. */
+static void MobilityApply2(PetscInt N, const PetscReal *restrict x, const PetscReal *restrict y, const PetscReal *restrict fx, const PetscReal *restrict fy, PetscReal d, PetscReal mu0, PetscReal *restrict U)
+{
+  const PetscReal d2 = d * d, nA = -mu0 * 9 / (16 * d), nC = mu0 * 3 / (16 * d);
+
+  for (PetscInt i = 0; i < N; i++) {
+    const PetscReal xi = x[i], yi = y[i];
+    PetscReal       ux = 0, uy = 0;
+    for (PetscInt j = 0; j < N; j++) {
+      const PetscReal rx = xi - x[j], ry = yi - y[j], R2 = rx * rx + ry * ry, Rn = PetscSqrtReal(R2);
+      const PetscInt  zero = R2 == 0, far = Rn >= d;
+      const PetscReal Rs = zero ? d : Rn, iR = 1 / Rs, iR2 = iR * iR, iR3 = iR2 * iR;
+      const PetscReal A = zero ? mu0 : far ? iR + d2 * iR3 / 6 : mu0 + nA * Rs;
+      const PetscReal C = zero ? 0 : far ? iR3 - 0.5 * d2 * iR3 * iR2 : nC * iR;
+      const PetscReal rF = C * (rx * fx[j] + ry * fy[j]);
+      ux += A * fx[j] + rF * rx;
+      uy += A * fy[j] + rF * ry;
+    }
+    U[2 * i]     = ux;
+    U[2 * i + 1] = uy;
+  }
+}
+
+/* U = M F; each pair is visited once and applied both ways (M_ij = M_ji), halving the work (planar RPY:
+   MobilityApply2()). */
 PetscErrorCode FilamentMobilityApply(Filament f, const PetscReal R[], const PetscReal F[], PetscReal U[])
 {
   const PetscInt N = f->N, dim = f->dim;
 
   PetscFunctionBeginUser;
+  if (dim == 2 && f->hydro == FILAMENT_HYDRO_RPY) {
+    PetscReal *w;
+    PetscCall(PetscMalloc1(4 * N, &w));
+    for (PetscInt i = 0; i < N; i++) w[i] = R[2 * i], w[N + i] = R[2 * i + 1], w[2 * N + i] = F[2 * i], w[3 * N + i] = F[2 * i + 1];
+    MobilityApply2(N, w, w + N, w + 2 * N, w + 3 * N, f->d, f->mu0, U);
+    PetscCall(PetscFree(w));
+    PetscFunctionReturn(0);
+  }
   for (PetscInt k = 0; k < N * dim; k++) U[k] = f->mu0 * F[k];
   if (f->hydro == FILAMENT_HYDRO_LOCAL) PetscFunctionReturn(0);
   for (PetscInt i = 0; i < N; i++) {
