@@ -619,8 +619,8 @@ static inline __attribute__((always_inline)) void JacobianPairs(const PetscInt d
    visited as ordered pairs, one column bead j at a time against every bead i, so that each write (the columns of M
    and J that belong to bead j, the diagonal sums D of bead i) is contiguous in i, the overlap branch is a select, and
    a zero separation (i = j, or coincident beads) gives A = mu0, C = A' = C' = 0, i.e. the self block of M and no
-   (dM/dR) F term, without a test in the loop. Twice the pair evaluations of JacobianPairs() for ~3x less time
-   (bench_rhs_jacobian). Every entry of M and of J's first n rows is written, so neither needs zeroing; M stays
+   (dM/dR) F term, without a test in the loop. Twice the pair evaluations of JacobianPairs(), in SIMD lanes (the whole
+   Jacobian is 1.4x faster at N = 256, bench_rhs_jacobian). Every entry of M and of J's first n rows is written, so neither needs zeroing; M stays
    exactly symmetric (R_i - R_j = -(R_j - R_i) in floating point). */
 static void JacobianColumns2(PetscInt N, const PetscReal *restrict x, const PetscReal *restrict y, const PetscReal *restrict F, PetscReal d, PetscReal mu0, PetscInt ld, PetscReal *restrict M, PetscReal *restrict J, PetscReal *restrict D)
 {
@@ -693,8 +693,7 @@ PetscErrorCode FilamentVelocityJacobian(Filament f, PetscReal t, const PetscReal
     if (f->hydro == FILAMENT_HYDRO_RPY) JacobianPairs(3, N, R, F, f->d, f->mu0, ld, M, J, D);
   }
   /* M (dF/dR): dF/dR is banded (bending couples beads k-2..k+2), so the dim columns of bead k in J are combinations of
-     the <= 5 dim columns of M of beads k-2..k+2 (M is symmetric: its columns are its rows, contiguous); all dim
-     columns of bead k in one pass over those columns */
+     the <= 5 dim columns of M of beads k-2..k+2 (M is symmetric: its columns are its rows, contiguous) */
   for (PetscInt k = 0; k < N; k++) {
     const PetscReal *Mc[15];
     PetscReal        w[15][3];
@@ -704,7 +703,7 @@ PetscErrorCode FilamentVelocityJacobian(Filament f, PetscReal t, const PetscReal
         Mc[nc] = &M[(j * dim + c) * n];
         for (PetscInt b = 0; b < dim; b++) w[nc][b] = band[(5 * j + k - j + 2) * 9 + c * 3 + b];
       }
-    if (nc == 10) { /* planar interior bead: each column in one pass, its sum in the order of the loop below */
+    if (dim == 2 && nc == 10) { /* planar interior bead: each column in one pass, its sum in the order of the loop below */
       const PetscReal *restrict m0 = Mc[0], *restrict m1 = Mc[1], *restrict m2 = Mc[2], *restrict m3 = Mc[3], *restrict m4 = Mc[4];
       const PetscReal *restrict m5 = Mc[5], *restrict m6 = Mc[6], *restrict m7 = Mc[7], *restrict m8 = Mc[8], *restrict m9 = Mc[9];
       for (PetscInt b = 0; b < 2; b++) {
