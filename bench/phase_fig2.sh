@@ -34,8 +34,9 @@ opts() { ls "$here"/options/fig2-$1-*.opts; }
 
 {
   echo "date: $(date -u +%FT%TZ)"
-  echo "host: $(hostname), $(nproc) cores, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2)"
+  echo "host: $(hostname), $(nproc --all) cores, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2)"
   echo "commit: $(git -C "$here" rev-parse --short HEAD 2>/dev/null) $(git -C "$here" status --porcelain 2>/dev/null | grep -q . && echo '(working tree modified)')"
+  echo "binary: $BIN (built from the commit above unless it is a copy from elsewhere)"
   echo "N = $N, timeout $TIMEOUT s per panel, checkpoint every $CKPT s, at most $MAXJOBS at once, extra options: $EXTRA"
 } > "$OUT/machine.txt"
 cat "$OUT/machine.txt"
