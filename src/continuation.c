@@ -740,11 +740,28 @@ static PetscErrorCode RunBranch(Continuation c, Start *st)
     p0.type = CONT_POINT_START;
     p0.ds   = ds;
     PetscCall(AppendPoint(c, &p0, y, t, NULL));
-  } else if (st->from == CONT_POINT_BP) { /* the first step along the new direction, corrected with it as border */
-    PetscCall(Correct(c, y, st->t, ds, st->t, PETSC_TRUE, yn, &its, &ok));
-    PetscCheck(ok, PETSC_COMM_SELF, PETSC_ERR_NOT_CONVERGED, "continuation: the corrector failed on the first step off the branch point at mu = %g; try another -cont_ds", (double)PetscExpReal(y[m]));
-    PetscCall(Tangent(c, yn, st->t, t, &ok));
-    PetscCheck(ok, PETSC_COMM_SELF, PETSC_ERR_NOT_CONVERGED, "continuation: no tangent on the first step off the branch point at mu = %g; try another -cont_ds", (double)PetscExpReal(y[m]));
+  } else if (st->from == CONT_POINT_BP) {
+    /* the first step along the new direction, corrected with it as border; on failure the step is halved down to
+       -cont_ds_min, then the opposite direction is tried (both halves of the new branch leave the point). If neither
+       converges the new branch is reported lost and the run goes on with its other starts. */
+    PetscReal dsk = ds;
+    ok            = PETSC_FALSE;
+    for (PetscInt sgn = 1; sgn >= -1 && !ok; sgn -= 2) {
+      for (dsk = ds; dsk >= c->ds_min && !ok; dsk *= 0.5) {
+        for (PetscInt k = 0; k <= m; k++) d[k] = sgn * st->t[k];
+        PetscCall(Correct(c, y, d, dsk, d, PETSC_TRUE, yn, &its, &ok));
+        if (ok) PetscCall(Tangent(c, yn, d, t, &ok));
+        if (!ok && c->monitor) PetscCall(PetscPrintf(PETSC_COMM_SELF, "  cont: first step %.3e off the branch point at mu = %.6e (direction %+d) refused (corrector %" PetscInt_FMT " its); %s\n", (double)dsk, (double)PetscExpReal(y[m]), (int)sgn, its, 0.5 * dsk >= c->ds_min ? "halved" : "next direction"));
+      }
+    }
+    if (!ok) {
+      c->nlost++;
+      c->nlabels--; /* no point carries this branch's label */
+      PetscCall(PetscPrintf(PETSC_COMM_SELF, "continuation: the branch from the branch point at mu = %g is LOST: the corrector failed on its first step in both directions down to -cont_ds_min %g; try another -cont_ds or -cont_ds_min\n", (double)PetscExpReal(y[m]), (double)c->ds_min));
+      PetscCall(PetscFree6(y, t, yn, tn, d, b));
+      PetscFunctionReturn(0);
+    }
+    ds = 2 * dsk; /* the step that converged */
     PetscCall(PetscArraycpy(y, yn, m + 1));
     PetscCall(Evaluate(c, y, &p0));
     p0.newton = its;
