@@ -122,7 +122,9 @@ PetscErrorCode FilamentSetUp(Filament f)
   n      = f->N * f->dim;
   PetscCall(PetscFree(f->F));
   PetscCall(PetscFree(f->dF));
+  PetscCall(PetscFree(f->soa));
   PetscCall(PetscMalloc1(n, &f->F));
+  PetscCall(PetscMalloc1(4 * f->N, &f->soa));
   PetscCall(FilamentCUDAAvailable(&have));
   f->use_cuda = PETSC_FALSE;
   if (f->mobtype == FILAMENT_MOBILITY_CUDA) {
@@ -155,6 +157,7 @@ PetscErrorCode FilamentDestroy(Filament *fil)
   if ((*fil)->cuda) PetscCall(FilamentCUDADestroy(*fil));
   PetscCall(PetscFree((*fil)->F));
   PetscCall(PetscFree((*fil)->dF));
+  PetscCall(PetscFree((*fil)->soa));
   PetscCall(PetscFree(*fil));
   PetscFunctionReturn(0);
 }
@@ -395,26 +398,20 @@ PetscErrorCode FilamentForceJacobian(Filament f, const PetscReal R[], PetscReal 
 /* ---------------------------------------------------------------- mobility */
 
 /* RPY pair tensor M = A I + C r r^T (8 pi eta = 1) and the radial derivatives A', C' used by the Jacobian.
-   Overlap branch (R < d) from Rotne-Prager-Yamakawa keeps M positive definite for compressed chains. */
-static inline void RPYCoefficients(PetscReal R, PetscReal d, PetscReal mu0, PetscReal *A, PetscReal *C, PetscReal *dA, PetscReal *dC)
+   Overlap branch (R < d) from Rotne-Prager-Yamakawa keeps M positive definite for compressed chains; R = 0 (i = j, or
+   coincident beads) gives the self block A = mu0, C = A' = C' = 0. Both branches are computed and one is selected, with
+   no control flow, so that the pair loops that inline this vectorize (-fno-trapping-math, CMakeLists.txt); iR returns
+   1/R (1/d at R = 0, where every term it multiplies vanishes). */
+static inline __attribute__((always_inline)) void RPYCoefficients(PetscReal R, PetscReal d, PetscReal mu0, PetscReal *A, PetscReal *C, PetscReal *dA, PetscReal *dC, PetscReal *iRout)
 {
-  if (R >= d) {
-    const PetscReal iR = 1 / R, iR2 = iR * iR, d2 = d * d;
-    *A  = iR + d2 * iR2 * iR / 6;
-    *C  = iR2 * iR - 0.5 * d2 * iR2 * iR2 * iR;
-    *dA = -iR2 - 0.5 * d2 * iR2 * iR2;
-    *dC = -3 * iR2 * iR2 + 2.5 * d2 * iR2 * iR2 * iR2;
-  } else if (R > 0) {
-    *A  = mu0 * (1 - 9 * R / (16 * d));
-    *C  = mu0 * 3 / (16 * d * R);
-    *dA = -mu0 * 9 / (16 * d);
-    *dC = -mu0 * 3 / (16 * d * R * R);
-  } else {
-    *A  = mu0;
-    *C  = 0;
-    *dA = 0;
-    *dC = 0;
-  }
+  const PetscInt  zero = R == 0, far = R >= d;
+  const PetscReal d2 = d * d, nA = -mu0 * 9 / (16 * d), nC = mu0 * 3 / (16 * d);
+  const PetscReal iR = 1 / (zero ? d : R), iR2 = iR * iR, iR3 = iR2 * iR, iR4 = iR2 * iR2;
+  *A     = zero ? mu0 : far ? iR + d2 * iR3 / 6 : mu0 + nA * R;
+  *C     = zero ? 0 : far ? iR3 - 0.5 * d2 * iR4 * iR : nC * iR;
+  *dA    = zero ? 0 : far ? -iR2 - 0.5 * d2 * iR4 : nA;
+  *dC    = zero ? 0 : far ? -3 * iR4 + 2.5 * d2 * iR4 * iR2 : -nC * iR2;
+  *iRout = iR;
 }
 
 /* The planar RPY product U = M F, written to vectorize (as JacobianColumns2()): every ordered pair, bead i against
@@ -423,18 +420,14 @@ static inline void RPYCoefficients(PetscReal R, PetscReal d, PetscReal mu0, Pets
    the symmetric loop below, in SIMD lanes. x, y, fx, fy: positions and forces as separate arrays. */
 static void MobilityApply2(PetscInt N, const PetscReal *restrict x, const PetscReal *restrict y, const PetscReal *restrict fx, const PetscReal *restrict fy, PetscReal d, PetscReal mu0, PetscReal *restrict U)
 {
-  const PetscReal d2 = d * d, nA = -mu0 * 9 / (16 * d), nC = mu0 * 3 / (16 * d);
-
   for (PetscInt i = 0; i < N; i++) {
     const PetscReal xi = x[i], yi = y[i];
     PetscReal       ux = 0, uy = 0;
     for (PetscInt j = 0; j < N; j++) {
-      const PetscReal rx = xi - x[j], ry = yi - y[j], R2 = rx * rx + ry * ry, Rn = PetscSqrtReal(R2);
-      const PetscInt  zero = R2 == 0, far = Rn >= d;
-      const PetscReal Rs = zero ? d : Rn, iR = 1 / Rs, iR2 = iR * iR, iR3 = iR2 * iR;
-      const PetscReal A = zero ? mu0 : far ? iR + d2 * iR3 / 6 : mu0 + nA * Rs;
-      const PetscReal C = zero ? 0 : far ? iR3 - 0.5 * d2 * iR3 * iR2 : nC * iR;
-      const PetscReal rF = C * (rx * fx[j] + ry * fy[j]);
+      const PetscReal rx = xi - x[j], ry = yi - y[j];
+      PetscReal       A, C, dA, dC, iR, rF;
+      RPYCoefficients(PetscSqrtReal(rx * rx + ry * ry), d, mu0, &A, &C, &dA, &dC, &iR);
+      rF = C * (rx * fx[j] + ry * fy[j]);
       ux += A * fx[j] + rF * rx;
       uy += A * fy[j] + rF * ry;
     }
@@ -451,11 +444,9 @@ PetscErrorCode FilamentMobilityApply(Filament f, const PetscReal R[], const Pets
 
   PetscFunctionBeginUser;
   if (dim == 2 && f->hydro == FILAMENT_HYDRO_RPY) {
-    PetscReal *w;
-    PetscCall(PetscMalloc1(4 * N, &w));
+    PetscReal *w = f->soa;
     for (PetscInt i = 0; i < N; i++) w[i] = R[2 * i], w[N + i] = R[2 * i + 1], w[2 * N + i] = F[2 * i], w[3 * N + i] = F[2 * i + 1];
     MobilityApply2(N, w, w + N, w + 2 * N, w + 3 * N, f->d, f->mu0, U);
-    PetscCall(PetscFree(w));
     PetscFunctionReturn(0);
   }
   for (PetscInt k = 0; k < N * dim; k++) U[k] = f->mu0 * F[k];
@@ -465,10 +456,9 @@ PetscErrorCode FilamentMobilityApply(Filament f, const PetscReal R[], const Pets
     PetscReal        Ui[3] = {0, 0, 0};
     for (PetscInt j = i + 1; j < N; j++) {
       const PetscReal *Rj = &R[j * dim], *Fj = &F[j * dim];
-      PetscReal        r[3] = {0, 0, 0}, A, C, dA, dC, R2, rFj, rFi;
+      PetscReal        r[3] = {0, 0, 0}, A, C, dA, dC, iR, rFj, rFi;
       for (PetscInt c = 0; c < dim; c++) r[c] = Ri[c] - Rj[c];
-      R2 = Dot(dim, r, r);
-      RPYCoefficients(PetscSqrtReal(R2), f->d, f->mu0, &A, &C, &dA, &dC);
+      RPYCoefficients(PetscSqrtReal(Dot(dim, r, r)), f->d, f->mu0, &A, &C, &dA, &dC, &iR);
       rFj = Dot(dim, r, Fj);
       rFi = Dot(dim, r, Fi);
       for (PetscInt c = 0; c < dim; c++) {
@@ -491,10 +481,10 @@ PetscErrorCode FilamentMobilityMatrix(Filament f, const PetscReal R[], PetscReal
     for (PetscInt c = 0; c < dim; c++) M[(i * dim + c) * n + i * dim + c] = f->mu0;
     if (f->hydro == FILAMENT_HYDRO_LOCAL) continue;
     for (PetscInt j = 0; j < N; j++) {
-      PetscReal r[3] = {0, 0, 0}, A, C, dA, dC;
+      PetscReal r[3] = {0, 0, 0}, A, C, dA, dC, iR;
       if (j == i) continue;
       for (PetscInt c = 0; c < dim; c++) r[c] = R[i * dim + c] - R[j * dim + c];
-      RPYCoefficients(PetscSqrtReal(Dot(dim, r, r)), f->d, f->mu0, &A, &C, &dA, &dC);
+      RPYCoefficients(PetscSqrtReal(Dot(dim, r, r)), f->d, f->mu0, &A, &C, &dA, &dC, &iR);
       for (PetscInt a = 0; a < dim; a++)
         for (PetscInt b = 0; b < dim; b++) M[(i * dim + a) * n + j * dim + b] = A * (a == b) + C * r[a] * r[b];
     }
@@ -588,18 +578,15 @@ static inline __attribute__((always_inline)) void JacobianPairs(const PetscInt d
         PetscReal        Di[9] = {0};
         for (PetscInt j = PetscMax(i + 1, jb); j < PetscMin(jb + T, N); j++) {
           const PetscReal *Fj   = &F[j * dim];
-          PetscReal        r[3] = {0, 0, 0}, Rn, iRn, A, C, dA, dC, rFj = 0, rFi = 0;
+          PetscReal        r[3] = {0, 0, 0}, iRn, A, C, dA, dC, rFj = 0, rFi = 0;
           for (PetscInt c = 0; c < dim; c++) {
             r[c] = R[i * dim + c] - R[j * dim + c];
             rFj += r[c] * Fj[c];
             rFi += r[c] * Fi[c];
           }
-          Rn = PetscSqrtReal(Dot(dim, r, r));
-          RPYCoefficients(Rn, d, mu0, &A, &C, &dA, &dC);
+          RPYCoefficients(PetscSqrtReal(Dot(dim, r, r)), d, mu0, &A, &C, &dA, &dC, &iRn);
           for (PetscInt a = 0; a < dim; a++)
             for (PetscInt b = 0; b < dim; b++) M[(i * dim + a) * n + j * dim + b] = M[(j * dim + b) * n + i * dim + a] = A * (a == b) + C * r[a] * r[b];
-          if (Rn == 0) continue;
-          iRn = 1 / Rn;
           for (PetscInt a = 0; a < dim; a++)
             for (PetscInt b = 0; b < dim; b++) {
               /* velocity of i from the force on j (separation r), and of j from the force on i (separation -r) */
@@ -624,8 +611,7 @@ static inline __attribute__((always_inline)) void JacobianPairs(const PetscInt d
    exactly symmetric (R_i - R_j = -(R_j - R_i) in floating point). */
 static void JacobianColumns2(PetscInt N, const PetscReal *restrict x, const PetscReal *restrict y, const PetscReal *restrict F, PetscReal d, PetscReal mu0, PetscInt ld, PetscReal *restrict M, PetscReal *restrict J, PetscReal *restrict D)
 {
-  const PetscInt  n = 2 * N;
-  const PetscReal d2 = d * d, nA = -mu0 * 9 / (16 * d), nC = mu0 * 3 / (16 * d);
+  const PetscInt n = 2 * N;
 
   for (PetscInt k = 0; k < 4 * N; k++) D[k] = 0;
   for (PetscInt j = 0; j < N; j++) {
@@ -633,16 +619,9 @@ static void JacobianColumns2(PetscInt N, const PetscReal *restrict x, const Pets
     PetscReal *restrict M0 = &M[2 * j * n], *restrict M1 = &M[(2 * j + 1) * n];
     PetscReal *restrict J0 = &J[2 * j * ld], *restrict J1 = &J[(2 * j + 1) * ld];
     for (PetscInt i = 0; i < N; i++) {
-      const PetscReal rx = x[i] - xj, ry = y[i] - yj, R2 = rx * rx + ry * ry, Rn = PetscSqrtReal(R2);
-      const PetscInt  zero = R2 == 0, far = Rn >= d;
-      const PetscReal Rs = zero ? d : Rn, iR = 1 / Rs, iR2 = iR * iR, iR3 = iR2 * iR, iR4 = iR2 * iR2;
-      /* both branches are computed and one is selected (no control flow, so the loop vectorizes) */
-      const PetscReal Af = iR + d2 * iR3 / 6, Cf = iR3 - 0.5 * d2 * iR4 * iR, dAf = -iR2 - 0.5 * d2 * iR4, dCf = -3 * iR4 + 2.5 * d2 * iR4 * iR2;
-      const PetscReal An = mu0 + nA * Rs, Cn = nC * iR, dCn = -nC * iR2;
-      const PetscReal A  = zero ? mu0 : far ? Af : An;
-      const PetscReal C  = zero ? 0 : far ? Cf : Cn;
-      const PetscReal dA = zero ? 0 : far ? dAf : nA;
-      const PetscReal dC = zero ? 0 : far ? dCf : dCn;
+      const PetscReal rx = x[i] - xj, ry = y[i] - yj;
+      PetscReal       A, C, dA, dC, iR;
+      RPYCoefficients(PetscSqrtReal(rx * rx + ry * ry), d, mu0, &A, &C, &dA, &dC, &iR);
       const PetscReal rF = rx * Fx + ry * Fy, g0 = (dA * Fx + dC * rF * rx) * iR, g1 = (dA * Fy + dC * rF * ry) * iR;
       /* Q(a, b) = d(M(r) F_j)_a / dr_b: velocity of bead i from the force on bead j */
       const PetscReal Q00 = g0 * rx + C * (rx * Fx + rF), Q01 = g0 * ry + C * rx * Fy;
@@ -677,11 +656,9 @@ PetscErrorCode FilamentVelocityJacobian(Filament f, PetscReal t, const PetscReal
   PetscCall(FilamentForceJacobianBand(f, R, band));
   if (planar) {
     /* positions as separate x and y arrays, so that the inner loop loads them contiguously; D holds 2 x 2 blocks */
-    PetscReal *xy;
-    PetscCall(PetscMalloc1(2 * N, &xy));
+    PetscReal *xy = f->soa;
     for (PetscInt i = 0; i < N; i++) xy[i] = R[2 * i], xy[N + i] = R[2 * i + 1];
     JacobianColumns2(N, xy, xy + N, F, f->d, f->mu0, ld, M, J, D);
-    PetscCall(PetscFree(xy));
   } else {
     PetscCall(PetscArrayzero(D, N * 9));
     PetscCall(PetscArrayzero(M, n * n));

@@ -18,6 +18,7 @@ struct _p_Filament {
   PetscReal a, d, B, H, mu0;
   PetscReal *F; /* work: forces, n */
   PetscReal *dF; /* work: dense force Jacobian, n*n */
+  PetscReal *soa; /* work: x, y, F_x, F_y as separate arrays (4 N) for the planar pair loops */
   PetscBool  use_cuda;
   void      *cuda; /* ofcuda context, opaque here */
 };
