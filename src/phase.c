@@ -3,7 +3,9 @@
    same reading is made quantitative with |kappa|_2 = (int kappa^2 ds)^(1/2) and relative return errors over a late
    window of the run. Decision (defaults in brackets; the reasons in PhaseSetFromOptions and examples/README.md):
      straight           max |kappa| at phase 0 over the window < straight_tol [0.1 / L]
-     period p           smallest p <= max_period [4] with phase-0 return error |k(t)-k(t-pT)|/|k(t)| <= repeat_tol [2e-2]
+     period p           smallest p <= max_period [4] with phase-0 return error |k(t)-k(t-pT)|/s(t) <= repeat_tol [2e-2],
+                        s(t) = the largest |kappa| of the period ending at t (its m + 1 snapshots), so that nearly straight
+                        period ends of a strongly buckled period are not judged on their own small norm (Fig. 2 E)
        complex          ... but the in-between phases do not repeat (error > between_tol [0.1]): Fig. 2 D
        complex transient... p = 1 and >= transient [10] periods of the run changed shape by > shape_tol [0.1]: Fig. 2 E
        periodic buckling / two-period / multi-period otherwise (p = 1 / 2 / > 2): Fig. 2 A, B
@@ -159,7 +161,7 @@ PetscErrorCode PhaseClassify(Phase ph, PetscInt n, PetscInt m, PetscInt nc, cons
   const PetscReal floor = ph->straight_tol; /* relative errors are taken against max(|kappa|, straight_tol) */
   const PetscInt  pmax  = PetscMin(ph->max_period, n - 1); /* a short run (a checkpoint) is judged on what it has */
   PetscInt        W, first, q;
-  PetscReal      *nrm;
+  PetscReal      *nrm, *scl;
 
   PetscFunctionBeginUser;
   PetscCheck(n >= 2, ph->comm, PETSC_ERR_ARG_OUTOFRANGE, "phase classification of %" PetscInt_FMT " periods: needs at least 2", n);
@@ -170,10 +172,16 @@ PetscErrorCode PhaseClassify(Phase ph, PetscInt n, PetscInt m, PetscInt nc, cons
   first      = n - W + 1;                /* window: period ends first..n */
   r->periods = n;
   r->window  = W;
-  PetscCall(PetscMalloc1(n * m + 1, &nrm));
+  PetscCall(PetscMalloc2(n * m + 1, &nrm, n + 1, &scl));
   for (PetscInt j = 0; j <= n * m; j++) {
     nrm[j] = Norm(nc, &kappa[j * nc]);
     PetscCheck(!PetscIsInfOrNanReal(nrm[j]), ph->comm, PETSC_ERR_FP, "phase classification: curvature at snapshot %" PetscInt_FMT " is not finite", j);
+  }
+  /* the scale of return errors in period k (snapshots (k-1) m .. k m): its largest |kappa|, at least straight_tol */
+  scl[0] = PetscMax(nrm[0], floor);
+  for (PetscInt k = 1; k <= n; k++) {
+    scl[k] = floor;
+    for (PetscInt j = (k - 1) * m; j <= k * m; j++) scl[k] = PetscMax(scl[k], nrm[j]);
   }
   for (PetscInt k = first; k <= n; k++) {
     r->amplitude += nrm[k * m] / W;
@@ -181,14 +189,14 @@ PetscErrorCode PhaseClassify(Phase ph, PetscInt n, PetscInt m, PetscInt nc, cons
   }
   for (PetscInt p = 1; p <= pmax; p++) {
     PetscReal e = 0;
-    for (PetscInt k = first; k <= n; k++) e = PetscMax(e, DiffNorm(nc, &kappa[k * m * nc], 1, &kappa[(k - p) * m * nc]) / PetscMax(nrm[k * m], floor));
+    for (PetscInt k = first; k <= n; k++) e = PetscMax(e, DiffNorm(nc, &kappa[k * m * nc], 1, &kappa[(k - p) * m * nc]) / scl[k]);
     r->ret[p - 1] = e;
     if (!r->period && e <= ph->repeat_tol) r->period = p;
   }
-  for (PetscInt k = first; k <= n; k++) r->mirror = PetscMax(r->mirror, DiffNorm(nc, &kappa[k * m * nc], -1, &kappa[(k - 1) * m * nc]) / PetscMax(nrm[k * m], floor));
+  for (PetscInt k = first; k <= n; k++) r->mirror = PetscMax(r->mirror, DiffNorm(nc, &kappa[k * m * nc], -1, &kappa[(k - 1) * m * nc]) / scl[k]);
   {
     const PetscInt p = r->period ? r->period : 1;
-    for (PetscInt j = first * m - (m - 1); j <= n * m; j++) r->between = PetscMax(r->between, DiffNorm(nc, &kappa[j * nc], 1, &kappa[(j - p * m) * nc]) / PetscMax(nrm[j], floor));
+    for (PetscInt j = first * m - (m - 1); j <= n * m; j++) r->between = PetscMax(r->between, DiffNorm(nc, &kappa[j * nc], 1, &kappa[(j - p * m) * nc]) / scl[(j + m - 1) / m]);
   }
   /* complex periods: the normalised shape moved from each of the last max_period shapes (either sign, so a growing
      or sign-alternating linear mode and a settled p-cycle count as simple); near-straight states are not judged */
@@ -232,7 +240,7 @@ PetscErrorCode PhaseClassify(Phase ph, PetscInt n, PetscInt m, PetscInt nc, cons
     r->rotation     = (ang[n * m] - ang[(n - q) * m]) / q; /* angle is continuous (unwrapped) along the run */
     r->swimming     = (PetscBool)(r->phase != PHASE_STRAIGHT && r->phase != PHASE_UNSETTLED && (r->displacement > ph->swim_tol || PetscAbsReal(r->rotation) > ph->swim_tol));
   }
-  PetscCall(PetscFree(nrm));
+  PetscCall(PetscFree2(nrm, scl));
   PetscFunctionReturn(0);
 }
 

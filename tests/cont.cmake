@@ -28,9 +28,11 @@ set_tests_properties(cont_restart PROPERTIES FIXTURES_REQUIRED "cont_fold;cont_r
 # from the first point after the fold, with multipliers (dense): the branch crosses the straight orbit, where a real
 # multiplier crosses +1: a branch point, located (cont_check.sh bp); -cont_switch then follows the other branch through
 # it, the straight one, for 2 steps (cont_check.sh bpswitch: this branch leaves the point along the +1 eigenvector, so
-# the switch direction is the second null vector of the bordered Jacobian, not that eigenvector)
+# the switch direction is the second null vector of the bordered Jacobian, not that eigenvector). The point is located
+# to a test function below 1e-7 (default 1e-4): the switch predictor starts at the located point, and with the default
+# the corrector's first step converged or not depending on the rounding of the right-hand side (2026-12-17)
 add_test(NAME cont_bp_run COMMAND ${OF_RUN} ${OF_CONT} -N 32 -cont_restart fold.h5:5 -cont_direction -1 -cont_ds_max 0.25
-  -cont_max_steps 2 -cont_switch -cont_max_branches 2 -stab_dense -quiet ${OF_CONT_TOL} -o bp.h5 -o_overwrite)
+  -cont_max_steps 2 -cont_switch -cont_max_branches 2 -cont_locate_tol 1e-7 -stab_dense -quiet ${OF_CONT_TOL} -o bp.h5 -o_overwrite)
 set_tests_properties(cont_bp_run PROPERTIES FIXTURES_REQUIRED cont_fold FIXTURES_SETUP cont_bp)
 add_test(NAME cont_bp COMMAND ${OF_CCHECK} bp bp.h5)
 add_test(NAME cont_bp_switch COMMAND ${OF_CCHECK} bpswitch bp.h5)

@@ -153,15 +153,15 @@ int main(int argc, char **argv)
   EXPECT(r, PHASE_PERIODIC_BUCKLING, "periodic after growth");
   CHECK(r.period == 1 && r.ret[0] < 1e-14 && r.between < 1e-14, "periodic: period %" PetscInt_FMT " (1), ret1 %.2e, between %.2e (both < 1e-14)\n", r.period, (double)r.ret[0], (double)r.between);
   CHECK(r.complex_periods == 0, "periodic after growth: %" PetscInt_FMT " complex periods, expected 0\n", r.complex_periods);
-  /* repeat_tol edge: a +-eps mode-5 alternation at phase 0 gives ret1 = 2 eps/|kappa_k| exactly (orthogonal modes) */
+  /* repeat_tol edge: a +-eps mode-5 alternation at phase 0 gives ret1 = 2 eps / s exactly (orthogonal modes), s the
+     largest |kappa| of the period: here the phase-3 snapshot B_3 (|B_3| > |B_0 + eps c| = (|B_0|^2 + eps^2)^(1/2)) */
   {
     const PetscReal amp = 5, target[2] = {0.0099, 0.0101};
     for (PetscInt t = 0; t < 2; t++) {
       PetscReal eps, nb;
-      Base(0, 4, amp, x);
-      nb = Norm(x);
-      /* |B + eps c| = sqrt(nb^2 + eps^2) (c has unit norm, orthogonal to modes 2, 3); solve 2 eps / sqrt(nb^2 + eps^2) = target */
-      eps = target[t] * nb / PetscSqrtReal(4 - target[t] * target[t]);
+      Base(3, 4, amp, x);
+      nb  = Norm(x);
+      eps = target[t] * nb / 2;
       PetscCall(FillPeriodic(&s, amp, eps, 0));
       PetscCall(Classify(ph, &s, &r));
       CHECK(PetscAbsReal(r.ret[0] - target[t]) < 1e-6 * target[t], "constructed ret1 %.10f, expected %.10f\n", (double)r.ret[0], (double)target[t]);
@@ -172,12 +172,10 @@ int main(int argc, char **argv)
   {
     const PetscReal amp = 5, target[2] = {0.099, 0.101};
     for (PetscInt t = 0; t < 2; t++) {
-      PetscReal b, nb = PETSC_MAX_REAL;
-      for (PetscInt ph2 = 1; ph2 < 4; ph2++) {
-        Base(ph2, 4, amp, x);
-        nb = PetscMin(nb, Norm(x)); /* the worst case is the smallest in-between norm */
-      }
-      b = target[t] * nb / PetscSqrtReal(4 - target[t] * target[t]);
+      PetscReal b, nb;
+      Base(3, 4, amp, x);
+      nb = Norm(x); /* the scale is the period's largest |kappa|: |B_3 + b e| = (|B_3|^2 + b^2)^(1/2) (e unit, orthogonal) */
+      b  = target[t] * nb / PetscSqrtReal(4 - target[t] * target[t]);
       PetscCall(FillPeriodic(&s, amp, 0, b));
       PetscCall(Classify(ph, &s, &r));
       CHECK(PetscAbsReal(r.between - target[t]) < 1e-6 * target[t], "constructed between error %.10f, expected %.10f\n", (double)r.between, (double)target[t]);
@@ -194,7 +192,14 @@ int main(int argc, char **argv)
       for (PetscInt i = 0; i < NC; i++) s.k[j * NC + i] = -s.k[j * NC + i];
   PetscCall(Classify(ph, &s, &r));
   EXPECT(r, PHASE_TWO_PERIOD, "mirror 2-cycle");
-  CHECK(r.period == 2 && r.mirror < 1e-14 && PetscAbsReal(r.ret[0] - 2) < 1e-12, "mirror 2-cycle: period %" PetscInt_FMT " (2), mirror error %.2e (< 1e-14), ret1 %.15g (2)\n", r.period, (double)r.mirror, (double)r.ret[0]);
+  {
+    PetscReal n0, n3; /* ret1 = |2 B_0| / (the period's largest |kappa|, |B_3|) */
+    Base(0, 4, 5, x);
+    n0 = Norm(x);
+    Base(3, 4, 5, x);
+    n3 = Norm(x);
+    CHECK(r.period == 2 && r.mirror < 1e-14 && PetscAbsReal(r.ret[0] - 2 * n0 / n3) < 1e-12, "mirror 2-cycle: period %" PetscInt_FMT " (2), mirror error %.2e (< 1e-14), ret1 %.15g (%.15g)\n", r.period, (double)r.mirror, (double)r.ret[0], (double)(2 * n0 / n3));
+  }
   CHECK(r.complex_periods == 0, "mirror 2-cycle: %" PetscInt_FMT " complex periods (sign-insensitive: 0)\n", r.complex_periods);
   /* two unrelated shapes alternating: also two-period, not mirror */
   for (PetscInt j = 0; j <= 80; j++) Mode((j / 4) % 2 ? 3 : 2, 4, &s.k[j * NC]);
@@ -234,6 +239,28 @@ int main(int argc, char **argv)
   PetscCall(Classify(ph, &s, &r));
   EXPECT(r, PHASE_TWO_PERIOD, "2-cycle after 12 complex periods");
   CHECK(r.complex_periods == 13, "2-cycle after 12 random periods: %" PetscInt_FMT " complex periods, expected 13\n", r.complex_periods);
+  /* Fig. 2 E at N = 256: after 12 random periods, period ends nearly straight (|kappa| 0.3) that differ by 5 % of their
+     own norm from period to period, in-between shapes strongly buckled (|kappa| 5) that repeat exactly. Judged against
+     the period's largest |kappa| the ends repeat (ret1 = 2 x 0.0075 / |B_3| = 2.9e-3): complex transient; judged on their
+     own norm (5e-2 > repeat_tol) it would be complex */
+  for (PetscInt j = 0; j <= 80; j++) {
+    const PetscInt k = (j + 3) / 4;
+    if (j == 0) Mode(2, 0.01, &s.k[0]);
+    else if (k <= 12) RandomShape(&st, 5, &s.k[j * NC]);
+    else if (j % 4) Base(j % 4, 4, 5, &s.k[j * NC]);
+    else {
+      PetscReal c[NC];
+      Mode(2, 0.3, &s.k[j * NC]);
+      Mode(5, 0.5 * 0.015 * (k % 2 ? 1 : -1), c);
+      for (PetscInt i = 0; i < NC; i++) s.k[j * NC + i] += c[i];
+    }
+  }
+  PetscCall(Classify(ph, &s, &r));
+  {
+    Base(3, 4, 5, x); /* the period's largest |kappa| */
+    CHECK(PetscAbsReal(r.ret[0] - 0.015 / Norm(x)) < 1e-9, "nearly straight period ends: ret1 %.10f, expected 2 * 0.0075 / |B_3| = %.10f\n", (double)r.ret[0], (double)(0.015 / Norm(x)));
+  }
+  EXPECT(r, PHASE_COMPLEX_TRANSIENT, "buckled in-between shapes repeat, nearly straight ends differ by 5 % of their own norm (Fig. 2 E)");
   /* R random periods, then a shape that drifts slowly (normalised change 0.05 per period < shape_tol, ret1 0.05 >
      repeat_tol): complex after R = 12 (still drifting after a complex stage), unsettled after R = 5 */
   for (PetscInt R = 5; R <= 12; R += 7) {
