@@ -4,7 +4,7 @@
 # reference; the rodas5p runs come before and after the (long) Cash-Karp runs so that a load change shows.
 #   usage: REF=<reference.h5, e.g. period.py's rodasp 1e-13 run> [BIN=build] [OUT=ck-ratio] [REPEATS=2]
 #          [RTOLS="1e-9"] [CK_ATOLS="7.8125e-7"] bench/ck_ratio.sh
-# RTOLS: rodas5p tolerances (atol = rtol/100). CK_ATOLS: Cash-Karp absolute tolerances (the paper's is 7.8125e-7 in
+# RTOLS: rodas5p tolerances, each "rtol" (atol = rtol/100) or "rtol:atol". CK_ATOLS: Cash-Karp absolute tolerances (the paper's is 7.8125e-7 in
 # units of L; looser ones show whether the explicit method gets cheaper when less accuracy is asked for: at its
 # stability limit it does not). Writes $OUT/log.txt (orbitevolve's Done lines and /usr/bin/time) and
 # $OUT/errors.txt (bench/map_error.py per run).
@@ -22,7 +22,11 @@ per() { # per NAME ARGS...
 }
 rodas() { # rodas FIRST LAST: repeats FIRST..LAST of every rtol
   for k in $(seq "$1" "$2"); do
-    for r in $RTOLS; do per "rodas5p_${r}_$k" -integ_ts_rtol "$r" -integ_ts_atol "$(awk -v r="$r" 'BEGIN{printf "%g", r/100}')"; done
+    for ra in $RTOLS; do
+      local r=${ra%%:*} a=${ra#*:}
+      [ "$a" = "$ra" ] && a=$(awk -v r="$r" 'BEGIN{printf "%g", r/100}')
+      per "rodas5p_${r}_${a}_$k" -integ_ts_rtol "$r" -integ_ts_atol "$a"
+    done
   done
 }
 rodas 1 "$REPEATS"

@@ -3,7 +3,7 @@
 # panel, in parallel, each under `timeout`; then every panel is classified from what it has (a timed-out run leaves its
 # last checkpoint, written every CKPT seconds), and the table, the figure and the logs go under $OUT.
 #
-#   OUT=/path/out [BIN=build/orbitsweep] [N=256] [PERIODS_A=60 PERIODS_B=30 PERIODS_C=80 PERIODS_D=80 PERIODS_E=100] [TIMEOUT=10800] [CKPT=120]
+#   OUT=/path/out [BIN=build/orbitsweep] [N=256] [PERIODS_A=60 PERIODS_B=30 PERIODS_C=80 PERIODS_D=80 PERIODS_E=130] [TIMEOUT=10800] [CKPT=120]
 #   [MAXJOBS=5] [PANELS="a b c d e"] [EXTRA="-mobility_type cuda"] bench/phase_fig2.sh
 #
 # Rerunning with the same OUT continues every unfinished panel from its checkpoint (bitwise the same trajectory) and
@@ -29,7 +29,7 @@ OUT=$(cd "$OUT" && pwd)
 
 panels=${PANELS:-a b c d e}
 declare -A PAPER=([a]="periodic buckling" [b]="two-period" [c]="complex" [d]="complex" [e]="complex transient")
-declare -A PER=([a]=${PERIODS_A:-60} [b]=${PERIODS_B:-30} [c]=${PERIODS_C:-80} [d]=${PERIODS_D:-80} [e]=${PERIODS_E:-100})
+declare -A PER=([a]=${PERIODS_A:-60} [b]=${PERIODS_B:-30} [c]=${PERIODS_C:-80} [d]=${PERIODS_D:-80} [e]=${PERIODS_E:-130})
 opts() { ls "$here"/options/fig2-$1-*.opts; }
 
 {

@@ -26,7 +26,7 @@ typedef struct {
   PetscInt  periods, window; /* periods classified, late-window length (periods) */
   PetscReal amplitude;       /* mean over the window of |kappa|_2 = (int kappa^2 ds)^(1/2) at phase 0, 1/L */
   PetscReal amplitude_max;   /* its maximum over the window */
-  PetscReal ret[PHASE_MAX_PERIOD_LIMIT]; /* ret[p-1]: max over the window of |kappa(t) - kappa(t - pT)| / |kappa(t)|, phase 0 */
+  PetscReal ret[PHASE_MAX_PERIOD_LIMIT]; /* ret[p-1]: max over the window of |kappa(t) - kappa(t - pT)| / (largest |kappa| of the period ending at t), phase 0 */
   PetscReal between;         /* the same for p = period (or 1) over every sampled phase of the period */
   PetscReal mirror;          /* max over the window of |kappa(t) + kappa(t - T)| / |kappa(t)|, phase 0 (0: mirror 2-cycle) */
   PetscInt  complex_periods; /* periods whose normalised shape changed by more than shape_tol (whole run) */

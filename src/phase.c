@@ -65,7 +65,7 @@ PetscErrorCode PhaseSetFromOptions(Phase ph)
      that rotates slowly cannot repeat exactly in curvature (the shear is not rotation-invariant) and the paper counts
      such states (two-period "rotated after two cycles"): Fig. 2 B at N = 256 turns by ~0.01 rad per period and keeps a
      lag-2 error of 0.6-0.9e-2; a linear mode growing 7 % per period (N = 32, mu = 2e5) has 7.8e-2 */
-  PetscCall(PetscOptionsReal("-repeat_tol", "Period p if |kappa(t) - kappa(t - pT)|_2/|kappa(t)|_2 <= this at every period end of the window, in (0, 1)", "PhaseSetTolerances", ph->repeat_tol, &ph->repeat_tol, NULL));
+  PetscCall(PetscOptionsReal("-repeat_tol", "Period p if |kappa(t) - kappa(t - pT)|_2 / (largest |kappa|_2 of the period ending at t) <= this at every period end of the window, in (0, 1)", "PhaseSetTolerances", ph->repeat_tol, &ph->repeat_tol, NULL));
   /* 0.1: Fig. 2 D, a visible difference of the shapes between the period ends; a slow rotation (N = 32) gives 2e-2 */
   PetscCall(PetscOptionsReal("-between_tol", "A stroboscopically periodic state is complex if the return error at the in-between snapshots exceeds this", "PhaseSetTolerances", ph->between_tol, &ph->between_tol, NULL));
   PetscCall(PetscOptionsReal("-shape_tol", "A period is complex if the normalised shape kappa/|kappa| moved by more than this from each of the last max_period ones (either sign), in (0, 2)", "PhaseSetTolerances", ph->shape_tol, &ph->shape_tol, NULL));
