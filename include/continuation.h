@@ -28,6 +28,8 @@ PETSC_EXTERN PetscErrorCode ContinuationSetOutput(Continuation, const char *path
 PETSC_EXTERN PetscErrorCode ContinuationSetStart(Continuation, const PetscReal x[], PetscReal mu);
 PETSC_EXTERN PetscErrorCode ContinuationSetStartFromFile(Continuation, const char *spec); /* branch.h5:<point> */
 PETSC_EXTERN PetscErrorCode ContinuationRun(Continuation);
+/* has[type] for type FOLD..NS: the special points between two neighbouring points p0, p1 (NULL: folds only) */
+PETSC_EXTERN PetscErrorCode ContinuationCrossings(const ContinuationPoint *p0, const ContinuationPoint *p1, PetscBool fold, PetscBool has[]);
 PETSC_EXTERN PetscErrorCode ContinuationGetLostCount(Continuation, PetscInt *n); /* branches that ended before their limits */
 PETSC_EXTERN PetscErrorCode ContinuationView(Continuation, PetscViewer);
 PETSC_EXTERN PetscErrorCode ContinuationWrite(Continuation, IOFile);

@@ -466,6 +466,28 @@ static void Counts(const ContinuationPoint *pt, PetscInt *np, PetscInt *nm, Pets
   }
 }
 
+/* Which special points lie between two neighbouring points of a branch, from the tangent's turn (fold) and the
+   multipliers (p0, p1 NULL or without multipliers: folds only). A real multiplier crossing +1 (BP) or -1 (PD) changes
+   the parity of the count of real multipliers beyond it; a complex pair crossing the circle (NS) changes the count of
+   complex multipliers outside by 2 with both parities kept and the total outside changed (a pair that meets the real
+   axis outside the circle and splits into two reals changes neither parity nor total: no bifurcation). At a fold the
+   +1 crossing is the fold's own, not a branch point. */
+PetscErrorCode ContinuationCrossings(const ContinuationPoint *p0, const ContinuationPoint *p1, PetscBool fold, PetscBool has[])
+{
+  PetscFunctionBeginUser;
+  for (PetscInt k = 0; k <= CONT_POINT_NS; k++) has[k] = PETSC_FALSE;
+  has[CONT_POINT_FOLD] = fold;
+  if (p0 && p1 && p0->nmult && p1->nmult) {
+    PetscInt np0, nm0, nc0, np1, nm1, nc1;
+    Counts(p0, &np0, &nm0, &nc0);
+    Counts(p1, &np1, &nm1, &nc1);
+    has[CONT_POINT_BP] = (PetscBool)(!fold && (np0 - np1) % 2);
+    has[CONT_POINT_PD] = (PetscBool)((nm0 - nm1) % 2 != 0);
+    has[CONT_POINT_NS] = (PetscBool)(nc0 != nc1 && (np0 - np1) % 2 == 0 && (nm0 - nm1) % 2 == 0 && np0 + nm0 + nc0 != np1 + nm1 + nc1);
+  }
+  PetscFunctionReturn(0);
+}
+
 static PetscErrorCode AppendPoint(Continuation c, const ContinuationPoint *pt, const PetscReal y[], const PetscReal t[], const PetscReal v[])
 {
   const PetscInt m = c->m;
@@ -818,16 +840,10 @@ static PetscErrorCode RunBranch(Continuation c, Start *st)
     p1.type   = CONT_POINT_REGULAR;
     /* special points between p0 and p1 */
     {
-      PetscInt np0, nm0, nc0, np1, nm1, nc1;
-      PetscBool fold = (PetscBool)(c->type == CONT_ARCLENGTH && t[m] * tn[m] < 0);
-      Counts(&p0, &np0, &nm0, &nc0);
-      Counts(&p1, &np1, &nm1, &nc1);
-      if (fold) PetscCall(Locate(c, CONT_POINT_FOLD, y, t, &p0, ds, &p1, tn, d, b));
-      if (c->stab_on && p0.nmult && p1.nmult) {
-        if (!fold && (np0 - np1) % 2) PetscCall(Locate(c, CONT_POINT_BP, y, t, &p0, ds, &p1, tn, d, b));
-        if ((nm0 - nm1) % 2) PetscCall(Locate(c, CONT_POINT_PD, y, t, &p0, ds, &p1, tn, d, b));
-        if (nc0 != nc1 && (np0 - np1) % 2 == 0 && (nm0 - nm1) % 2 == 0 && np0 + nm0 + nc0 != np1 + nm1 + nc1) PetscCall(Locate(c, CONT_POINT_NS, y, t, &p0, ds, &p1, tn, d, b));
-      }
+      PetscBool fold = (PetscBool)(c->type == CONT_ARCLENGTH && t[m] * tn[m] < 0), has[CONT_POINT_NS + 1];
+      PetscCall(ContinuationCrossings(c->stab_on ? &p0 : NULL, c->stab_on ? &p1 : NULL, fold, has));
+      for (PetscInt k = CONT_POINT_FOLD; k <= CONT_POINT_NS; k++)
+        if (has[k]) PetscCall(Locate(c, (ContinuationPointType)k, y, t, &p0, ds, &p1, tn, d, b));
     }
     /* step size for the next step: grow on easy corrections, shrink on hard ones */
     if (its <= 2) ds = PetscMin(1.5 * ds, c->ds_max);

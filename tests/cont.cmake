@@ -1,6 +1,8 @@
 # Continuation (orbitcont, label cont): the fold of the buckled period-1 branch at N = 32 (mu ~ 1.953e5) located
 # and turned, a restart that continues identically, branch switching at a period doubling, several starts over
 # 2 MPI ranks equal to 1 rank, and error paths with their exact messages. Driver runs work in build/tests/cont_runs.
+# the special-point logic (which crossings a step reports) on synthetic multipliers
+orbitfind_unit_test(test_crossings LABELS cont TIMEOUT 60)
 set(OF_CONT ${OF_BIN}/orbitcont)
 set(OF_CCHECK ${CMAKE_CURRENT_SOURCE_DIR}/cont_check.sh)
 set(OF_CDIR ${CMAKE_CURRENT_BINARY_DIR}/cont_runs)

@@ -1,0 +1,82 @@
+/* test_crossings: which special points ContinuationCrossings() reports between two neighbouring branch points, on
+   synthetic multiplier sets: a complex pair leaving the unit circle (Neimark-Sacker), a real multiplier crossing +1
+   (branch point) or -1 (period doubling), a fold with its own +1 crossing, a complex pair that splits into two reals
+   outside the circle (no bifurcation), a pair inside that splits with one real leaving (+1 crossing), and no
+   multipliers (folds only). The location of each point on a real branch is tested by tests/cont.cmake. */
+#include <continuation.h>
+#include "check.h"
+
+/* a point with multipliers given as (re, im) pairs; a complex pair is given once and stored with its conjugate */
+static void Point(ContinuationPoint *p, PetscInt n, const PetscReal z[])
+{
+  PetscMemzero(p, sizeof(*p));
+  for (PetscInt i = 0; i < n; i++) {
+    p->mult[2 * p->nmult]     = z[2 * i];
+    p->mult[2 * p->nmult + 1] = z[2 * i + 1];
+    p->nmult++;
+    if (z[2 * i + 1] != 0) {
+      p->mult[2 * p->nmult]     = z[2 * i];
+      p->mult[2 * p->nmult + 1] = -z[2 * i + 1];
+      p->nmult++;
+    }
+  }
+}
+
+static PetscErrorCode Expect(const char *what, const ContinuationPoint *p0, const ContinuationPoint *p1, PetscBool fold, PetscBool efold, PetscBool ebp, PetscBool epd, PetscBool ens)
+{
+  PetscBool has[CONT_POINT_NS + 1];
+
+  PetscFunctionBeginUser;
+  PetscCall(ContinuationCrossings(p0, p1, fold, has));
+  CHECK(has[CONT_POINT_FOLD] == efold && has[CONT_POINT_BP] == ebp && has[CONT_POINT_PD] == epd && has[CONT_POINT_NS] == ens, "%s: fold %d bp %d pd %d ns %d, expected %d %d %d %d\n", what, has[CONT_POINT_FOLD], has[CONT_POINT_BP], has[CONT_POINT_PD], has[CONT_POINT_NS], efold, ebp, epd, ens);
+  PetscFunctionReturn(0);
+}
+
+int main(int argc, char **argv)
+{
+  ContinuationPoint p0, p1;
+  const PetscReal   a = 0.7; /* argument of the pair */
+
+  PetscFunctionBeginUser;
+  PetscCall(PetscInitialize(&argc, &argv, NULL, NULL));
+  {
+    const PetscReal z0[] = {0.9 * PetscCosReal(a), 0.9 * PetscSinReal(a), 0.5, 0, -0.3, 0};
+    const PetscReal z1[] = {1.1 * PetscCosReal(a), 1.1 * PetscSinReal(a), 0.5, 0, -0.3, 0};
+    Point(&p0, 3, z0);
+    Point(&p1, 3, z1);
+    PetscCall(Expect("pair |m| 0.9 -> 1.1", &p0, &p1, PETSC_FALSE, PETSC_FALSE, PETSC_FALSE, PETSC_FALSE, PETSC_TRUE));
+    PetscCall(Expect("pair |m| 1.1 -> 0.9 (regaining stability)", &p1, &p0, PETSC_FALSE, PETSC_FALSE, PETSC_FALSE, PETSC_FALSE, PETSC_TRUE));
+    PetscCall(Expect("pair inside at both points", &p0, &p0, PETSC_FALSE, PETSC_FALSE, PETSC_FALSE, PETSC_FALSE, PETSC_FALSE));
+  }
+  {
+    const PetscReal z0[] = {0.95, 0, 0.2, 0.3}, z1[] = {1.05, 0, 0.2, 0.3};
+    Point(&p0, 2, z0);
+    Point(&p1, 2, z1);
+    PetscCall(Expect("real 0.95 -> 1.05", &p0, &p1, PETSC_FALSE, PETSC_FALSE, PETSC_TRUE, PETSC_FALSE, PETSC_FALSE));
+    PetscCall(Expect("real 0.95 -> 1.05 at a fold (the fold's own +1)", &p0, &p1, PETSC_TRUE, PETSC_TRUE, PETSC_FALSE, PETSC_FALSE, PETSC_FALSE));
+  }
+  {
+    const PetscReal z0[] = {-0.95, 0, 0.4, 0}, z1[] = {-1.05, 0, 0.4, 0};
+    Point(&p0, 2, z0);
+    Point(&p1, 2, z1);
+    PetscCall(Expect("real -0.95 -> -1.05", &p0, &p1, PETSC_FALSE, PETSC_FALSE, PETSC_FALSE, PETSC_TRUE, PETSC_FALSE));
+  }
+  {
+    const PetscReal z0[] = {1.2, 0.1, 0.3, 0}, z1[] = {1.3, 0, 1.1, 0, 0.3, 0};
+    Point(&p0, 2, z0);
+    Point(&p1, 3, z1);
+    PetscCall(Expect("pair outside splits into two reals outside", &p0, &p1, PETSC_FALSE, PETSC_FALSE, PETSC_FALSE, PETSC_FALSE, PETSC_FALSE));
+  }
+  {
+    const PetscReal z0[] = {0.9, 0.1}, z1[] = {1.05, 0, 0.8, 0};
+    Point(&p0, 1, z0);
+    Point(&p1, 2, z1);
+    PetscCall(Expect("pair inside splits, one real leaves through +1", &p0, &p1, PETSC_FALSE, PETSC_FALSE, PETSC_TRUE, PETSC_FALSE, PETSC_FALSE));
+  }
+  PetscCall(Expect("no multipliers, fold", NULL, NULL, PETSC_TRUE, PETSC_TRUE, PETSC_FALSE, PETSC_FALSE, PETSC_FALSE));
+  PetscCall(Expect("no multipliers, no fold", NULL, NULL, PETSC_FALSE, PETSC_FALSE, PETSC_FALSE, PETSC_FALSE, PETSC_FALSE));
+  if (failures) PetscCall(PetscPrintf(PETSC_COMM_SELF, "test_crossings: %" PetscInt_FMT " failures\n", failures));
+  else PetscCall(PetscPrintf(PETSC_COMM_SELF, "test_crossings: all checks passed\n"));
+  PetscCall(PetscFinalize());
+  return failures ? 1 : 0;
+}
