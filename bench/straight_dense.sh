@@ -12,7 +12,7 @@ N=${N:-64} JOBS=${JOBS:-$(nproc)} PROG=${PROG:-build/orbitfind} EXTRA=${EXTRA:-}
 [ $# -ge 1 ] || { echo "usage: OUT=dir bench/straight_dense.sh sigma:mu [sigma:mu ...]" >&2; exit 2; }
 mkdir -p "$out"
 { echo "# $(date -u +%FT%TZ) $(git -C "$(dirname "$0")" rev-parse --short HEAD 2>/dev/null) $(uname -n) $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2)"
-  echo "# N $N jobs $JOBS prog $PROG extra: $EXTRA"; } > "$out/straight-dense-runs.txt"
+  echo "# N $N jobs $JOBS prog $PROG extra: $EXTRA"; } >> "$out/straight-dense-runs.txt"
 export out N PROG EXTRA
 printf '%s\n' "$@" | xargs -P "$JOBS" -I{} bash -c '
   p={}; s=${p%%:*}; mu=${p#*:}; t0=$(date +%s.%N)
@@ -21,7 +21,7 @@ printf '%s\n' "$@" | xargs -P "$JOBS" -I{} bash -c '
   printf "sigma %s mu %s exit %d wall %.1f s\n" "$s" "$mu" $rc "$(awk "BEGIN { print $t1 - $t0 }")" >> "$out/straight-dense-runs.txt"'
 cat "$out/straight-dense-runs.txt"
 py=python3; [ -x /usr/bin/python3 ] && py=/usr/bin/python3
-$py - "$out"/d*.h5 << 'PY' | tee "$out/straight-dense.txt"
+$py - $(ls "$out"/d*.h5 | grep -v "\.best\.h5$") << 'PY' | tee "$out/straight-dense.txt"
 import sys, h5py, numpy as np
 print("sigma     mu          leading multipliers (|m|@arg/pi)                                    unstable  leading kind")
 rows = []
