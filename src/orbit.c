@@ -304,12 +304,14 @@ PetscErrorCode OrbitSetGuess(Orbit o, const PetscReal x[])
   PetscFunctionReturn(0);
 }
 
-PetscErrorCode OrbitSetGuessFromString(Orbit o, const char *spec)
+PetscErrorCode OrbitSetGuessFromString(Orbit o, const char *spec_in)
 {
   PetscReal  *R, *x, T;
   Integrator  in;
+  char        spec[sizeof(o->guess)]; /* a copy: spec_in may be o->guess, which OrbitSetGuess() overwrites */
 
   PetscFunctionBeginUser;
+  PetscCall(PetscStrncpy(spec, spec_in, sizeof(spec)));
   PetscCall(PetscMalloc2(o->n, &R, o->m, &x));
   PetscCall(StrobeGetIntegrator(o->strobe, &in));
   PetscCall(FilamentGetPeriod(o->fil, &T));
@@ -592,6 +594,17 @@ static PetscErrorCode OrbitDiagnosis(Orbit o, char *buf, size_t len)
     break;
   default:
     PetscCall(PetscSNPrintf(buf, len, "SNES stopped with %s (last residual %.3e)", SNESConvergedReasons[r], nh ? (double)h[nh - 1] : -1.0));
+  }
+  {
+    StrobeSpace sp;
+    PetscBool   straight;
+    PetscCall(StrobeGetSpace(o->strobe, &sp));
+    PetscCall(PetscStrcmp(o->guess, "straight", &straight));
+    if (straight && sp == STROBE_SPACE_CURVATURE) { /* x = 0 is an orbit exactly: its map is amplified integration noise */
+      size_t l;
+      PetscCall(PetscStrlen(buf, &l));
+      PetscCall(PetscSNPrintf(buf + l, len - l, ". The straight orbit (x = 0 in curvature space) is an orbit exactly, whatever the residual: a very unstable one maps x = 0 to integration noise amplified by its multipliers. To take its multipliers, accept x = 0 with -orbit_atol above that residual and -orbit_adapt_tol 0 (bench/straight_dense.sh)"));
+    }
   }
   if (o->states_unevaluated) {
     size_t l;

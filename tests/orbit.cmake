@@ -35,9 +35,14 @@ add_test(NAME orbit_err_space_bogus COMMAND ${OF_ERR} "Unknown option bogus for 
 add_test(NAME orbit_err_o_exists COMMAND ${OF_ERR} "-o ${OF_QS_FILE}: the file exists; pass -o_overwrite to replace it"
   ${OF_ORBITFIND} -N 16 -mu 1e5 -o ${OF_QS_FILE})
 set_tests_properties(orbit_err_guess_other_N orbit_err_o_exists PROPERTIES FIXTURES_REQUIRED orbit_qs_file)
+# a violently unstable straight orbit (N = 32, sigma 0.25, mu 1e6: x = 0 maps to amplified integration noise, |F(0)| ~ 40)
+# stops Newton (exit 3) and the diagnosis says that x = 0 is the orbit exactly and how to take its multipliers; the
+# header names the guess (it said "given" for every -orbit_guess until 2026-12-17)
+add_test(NAME orbit_straight_unstable_hint COMMAND ${OF_ERR} "The straight orbit (x = 0 in curvature space) is an orbit exactly"
+  ${OF_ORBITFIND} -N 32 -sigma 0.25 -mu 1e6 -orbit_guess straight -quiet -o straight_unstable.h5)
 
 set_tests_properties(orbit_quickstart orbit_h5_schema orbit_stab0 orbit_err_p0 orbit_err_guess_missing orbit_err_guess_other_N
-  orbit_err_guess_bogus orbit_err_space_bogus orbit_err_o_exists PROPERTIES LABELS orbit TIMEOUT 300
+  orbit_err_guess_bogus orbit_err_space_bogus orbit_err_o_exists orbit_straight_unstable_hint PROPERTIES LABELS orbit TIMEOUT 300
   WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
 
 # options/headline.opts (N = 256, p = 2) made tiny: the scene's p = 2 and sigma are what ran, the overrides win
