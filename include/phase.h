@@ -28,7 +28,7 @@ typedef struct {
   PetscReal amplitude_max;   /* its maximum over the window */
   PetscReal ret[PHASE_MAX_PERIOD_LIMIT]; /* ret[p-1]: max over the window of |kappa(t) - kappa(t - pT)| / (largest |kappa| of the period ending at t), phase 0 */
   PetscReal between;         /* the same for p = period (or 1) over every sampled phase of the period */
-  PetscReal mirror;          /* max over the window of |kappa(t) + kappa(t - T)| / |kappa(t)|, phase 0 (0: mirror 2-cycle) */
+  PetscReal mirror;          /* max over the window of |kappa(t) + kappa(t - T)| / (the same scale as ret), phase 0 (0: mirror 2-cycle) */
   PetscInt  complex_periods; /* periods whose normalised shape changed by more than shape_tol (whole run) */
   PetscInt  complex_window;  /* of those, in the window */
   PetscReal displacement;    /* centroid displacement per period, |c(n) - c(n - q)|/q, q a multiple of the period */

@@ -766,14 +766,15 @@ static PetscErrorCode RunBranch(Continuation c, Start *st)
     /* the first step along the new direction, corrected with it as border; on failure the step is halved down to
        -cont_ds_min, then the opposite direction is tried (both halves of the new branch leave the point). If neither
        converges the new branch is reported lost and the run goes on with its other starts. */
-    PetscReal dsk = ds;
-    ok            = PETSC_FALSE;
+    const PetscReal ds0 = ds;
+    ok                  = PETSC_FALSE;
     for (PetscInt sgn = 1; sgn >= -1 && !ok; sgn -= 2) {
-      for (dsk = ds; dsk >= c->ds_min && !ok; dsk *= 0.5) {
+      for (ds = ds0; ds >= c->ds_min; ds *= 0.5) {
         for (PetscInt k = 0; k <= m; k++) d[k] = sgn * st->t[k];
-        PetscCall(Correct(c, y, d, dsk, d, PETSC_TRUE, yn, &its, &ok));
+        PetscCall(Correct(c, y, d, ds, d, PETSC_TRUE, yn, &its, &ok));
         if (ok) PetscCall(Tangent(c, yn, d, t, &ok));
-        if (!ok && c->monitor) PetscCall(PetscPrintf(PETSC_COMM_SELF, "  cont: first step %.3e off the branch point at mu = %.6e (direction %+d) refused (corrector %" PetscInt_FMT " its); %s\n", (double)dsk, (double)PetscExpReal(y[m]), (int)sgn, its, 0.5 * dsk >= c->ds_min ? "halved" : "next direction"));
+        if (ok) break; /* ds: the step that converged */
+        if (c->monitor) PetscCall(PetscPrintf(PETSC_COMM_SELF, "  cont: first step %.3e off the branch point at mu = %.6e (direction %+d) refused (corrector %" PetscInt_FMT " its); %s\n", (double)ds, (double)PetscExpReal(y[m]), (int)sgn, its, 0.5 * ds >= c->ds_min ? "halved" : "next direction"));
       }
     }
     if (!ok) {
@@ -783,7 +784,6 @@ static PetscErrorCode RunBranch(Continuation c, Start *st)
       PetscCall(PetscFree6(y, t, yn, tn, d, b));
       PetscFunctionReturn(0);
     }
-    ds = 2 * dsk; /* the step that converged */
     PetscCall(PetscArraycpy(y, yn, m + 1));
     PetscCall(Evaluate(c, y, &p0));
     p0.newton = its;

@@ -158,7 +158,7 @@ static PetscReal DiffNorm(PetscInt nc, const PetscReal x[], PetscReal sgn, const
 
 PetscErrorCode PhaseClassify(Phase ph, PetscInt n, PetscInt m, PetscInt nc, const PetscReal kappa[], const PetscReal cen[], const PetscReal ang[], PhaseResult *r)
 {
-  const PetscReal floor = ph->straight_tol; /* relative errors are taken against max(|kappa|, straight_tol) */
+  const PetscReal floor = ph->straight_tol; /* return errors are taken against max(largest |kappa| of the period, straight_tol) */
   const PetscInt  pmax  = PetscMin(ph->max_period, n - 1); /* a short run (a checkpoint) is judged on what it has */
   PetscInt        W, first, q;
   PetscReal      *nrm, *scl;
@@ -177,8 +177,7 @@ PetscErrorCode PhaseClassify(Phase ph, PetscInt n, PetscInt m, PetscInt nc, cons
     nrm[j] = Norm(nc, &kappa[j * nc]);
     PetscCheck(!PetscIsInfOrNanReal(nrm[j]), ph->comm, PETSC_ERR_FP, "phase classification: curvature at snapshot %" PetscInt_FMT " is not finite", j);
   }
-  /* the scale of return errors in period k (snapshots (k-1) m .. k m): its largest |kappa|, at least straight_tol */
-  scl[0] = PetscMax(nrm[0], floor);
+  /* the scale of return errors in period k = 1..n (snapshots (k-1) m .. k m): its largest |kappa|, at least straight_tol */
   for (PetscInt k = 1; k <= n; k++) {
     scl[k] = floor;
     for (PetscInt j = (k - 1) * m; j <= k * m; j++) scl[k] = PetscMax(scl[k], nrm[j]);
