@@ -6,13 +6,13 @@
 #          [RTOLS="1e-9"] [CK_ATOLS="7.8125e-7"] bench/ck_ratio.sh
 # RTOLS: rodas5p tolerances, each "rtol" (atol = rtol/100) or "rtol:atol". CK_ATOLS: Cash-Karp absolute tolerances (the paper's is 7.8125e-7 in
 # units of L; looser ones show whether the explicit method gets cheaper when less accuracy is asked for: at its
-# stability limit it does not). Writes $OUT/log.txt (orbitevolve's Done lines and /usr/bin/time) and
+# stability limit it does not; "" runs none). Writes $OUT/log.txt (orbitevolve's Done lines and /usr/bin/time) and
 # $OUT/errors.txt (bench/map_error.py per run).
 set -uo pipefail
 here=$(cd "$(dirname "$0")/.." && pwd)
 REF=${REF:?set REF to a reference run of the default scene at N = 256, one period}
 BIN=${BIN:-$here/build} OUT=${OUT:-ck-ratio} REPEATS=${REPEATS:-2}
-RTOLS=${RTOLS:-1e-9} CK_ATOLS=${CK_ATOLS:-7.8125e-7}
+RTOLS=${RTOLS:-1e-9} CK_ATOLS=${CK_ATOLS-7.8125e-7}
 mkdir -p "$OUT"
 log=$OUT/log.txt
 echo "# $(date -u +%FT%TZ) $(git -C "$here" rev-parse --short HEAD) $(uname -n) $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2), BIN=$BIN" >> "$log"
@@ -33,4 +33,5 @@ rodas 1 "$REPEATS"
 for a in $CK_ATOLS; do per "cashkarp_$a" -options_file "$here/options/paper-cashkarp.opts" -integ_ts_atol "$a"; done
 rodas $((REPEATS + 1)) $((2 * REPEATS))
 cat "$log"
+shopt -s nullglob # CK_ATOLS="" runs no Cash-Karp: no cashkarp_*.h5
 for f in "$OUT"/rodas5p_*.h5 "$OUT"/cashkarp_*.h5; do echo "$(basename "$f"): $(/usr/bin/python3 "$here/bench/map_error.py" "$f" "$REF")"; done | tee "$OUT/errors.txt"

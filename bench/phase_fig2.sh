@@ -10,7 +10,7 @@
 # skips finished ones. Outputs: $OUT/fig2-<p>/ (point file + summary.h5), $OUT/fig2-<p>.log, $OUT/fig2_phases.txt,
 # $OUT/fig2.png, $OUT/machine.txt. Cost at N = 256 (rodasp, dense LU, 10 snapshots per period): 124 s per period
 # measured for panel B on the 2-core VM under a load of 6-8 from other jobs (20 periods: 2474 s, 105610 steps); ~30-50 s
-# on an idle core. Panel E (100 periods) is then ~1-3.5 h, the five panels (300 periods) 2.5-10 h of CPU; the default
+# on an idle core. Panel E (130 periods) is then ~1.3-4.5 h, the five panels (330 periods) 2.7-11 h of CPU; the default
 # TIMEOUT (3 h) stops a slow panel at its last checkpoint, and a rerun with the same OUT continues it.
 set -u
 here=$(cd "$(dirname "$0")/.." && pwd)
