@@ -113,6 +113,10 @@ static PetscErrorCode SolveEPS(Stability s)
   PetscInt nconv;
 
   PetscFunctionBeginUser;
+  /* The shell operator is the same object at every point of a branch, but its action (the recorded map at the new
+     x and mu) is not: an EPS that has solved once returns its old eigenpairs from EPSSolve unless its operators
+     are set again, which resets it (test cont_stab_eps: SLEPc and dense multipliers agree at every point). */
+  PetscCall(EPSSetOperators(s->eps, s->A, NULL));
   PetscCall(EPSSolve(s->eps));
   PetscCall(EPSGetConverged(s->eps, &nconv));
   s->k = nconv;

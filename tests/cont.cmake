@@ -40,6 +40,20 @@ add_test(NAME cont_bp COMMAND ${OF_CCHECK} bp bp.h5)
 add_test(NAME cont_bp_switch COMMAND ${OF_CCHECK} bpswitch bp.h5)
 set_tests_properties(cont_bp cont_bp_switch PROPERTIES FIXTURES_REQUIRED cont_bp)
 
+# multipliers at every point: the straight branch at N = 32 below its branch point, three points, with SLEPc and
+# with the dense monodromy (one EPS object serves the whole branch, and must not return an earlier point's pairs)
+foreach(k eps dense)
+  set(stab_args -stab_eps_nev 3)
+  if(k STREQUAL "dense")
+    set(stab_args -stab_dense)
+  endif()
+  add_test(NAME cont_stab_${k}_run COMMAND ${OF_RUN} ${OF_CONT} -N 32 -mu 1.5e5 -orbit_guess straight -cont_ds 0.05
+    -cont_max_steps 2 ${stab_args} -quiet -o stab_${k}.h5 -o_overwrite)
+  set_tests_properties(cont_stab_${k}_run PROPERTIES FIXTURES_SETUP cont_stab_${k})
+endforeach()
+add_test(NAME cont_stab_eps COMMAND ${OF_CCHECK} multipliers stab_eps.h5 stab_dense.h5)
+set_tests_properties(cont_stab_eps PROPERTIES FIXTURES_REQUIRED "cont_stab_eps;cont_stab_dense")
+
 # period doubling and the switch onto the period-2 branch: from point 17 of tests/data/pd32-branch.h5 (README there)
 # one step crosses the doubling at mu ~ 1.2254e6; the period-2 orbit is sought at log mu +- 0.005 with the period-1
 # orbit deflated, must converge with minimal period 2 (re-integrated: OrbitSolve's minimal-period check) and is
@@ -76,6 +90,6 @@ add_test(NAME cont_err_restart_N COMMAND ${OF_ERR} "the file's orbits have 30 un
 add_test(NAME cont_err_exists COMMAND ${OF_ERR} "-o fold.h5: the file exists; pass -o_overwrite to replace it" ${OF_CONT} -N 8 -o fold.h5)
 set_tests_properties(cont_err_restart_range cont_err_restart_N cont_err_exists PROPERTIES FIXTURES_REQUIRED cont_fold)
 
-set_tests_properties(cont_fold_run cont_fold cont_restart_run cont_restart cont_bp_run cont_bp cont_bp_switch cont_pd_run cont_pd cont_plot cont_help cont_mpi cont_err_direction cont_err_ds cont_err_no_output
+set_tests_properties(cont_stab_eps_run cont_stab_dense_run cont_stab_eps cont_fold_run cont_fold cont_restart_run cont_restart cont_bp_run cont_bp cont_bp_switch cont_pd_run cont_pd cont_plot cont_help cont_mpi cont_err_direction cont_err_ds cont_err_no_output
   cont_err_restart_range cont_err_restart_N cont_err_exists PROPERTIES LABELS cont TIMEOUT 600 SKIP_RETURN_CODE 77
   WORKING_DIRECTORY ${OF_CDIR})

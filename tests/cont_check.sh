@@ -15,6 +15,9 @@
 #   restart FILE FILE2 K   the regular points of FILE2 (restarted from point K of FILE) equal those of FILE after K:
 #                    mu to 1e-13 relative, orbit unknowns to 1e-11 relative to their norm.
 #   same FILE FILE2  two runs of the same branch agree exactly (points and orbits).
+#   multipliers FILE FILE2  the same branch with SLEPc (FILE) and dense (FILE2) multipliers: same points, >= 3 of
+#                    them, and at every point the 2 leading multipliers agree to 1e-4 relative (between points of the
+#                    straight branch they change by 4-10 %, so multipliers left over from an earlier point fail).
 # Needs /usr/bin/python3 with h5py and numpy: exits 77 (skipped) without them.
 set -u
 py=/usr/bin/python3
@@ -129,6 +132,17 @@ elif mode == "same":
     check(c["points"].shape == P.shape, "same number of points (%s, %s)" % (P.shape, c["points"].shape))
     if c["points"].shape == P.shape:
         check(np.array_equal(c["points"][:, :7], P[:, :7]) and np.array_equal(c["x"], b["x"]), "points and orbits bitwise equal")
+elif mode == "multipliers":
+    c = load(sys.argv[3])
+    check(c["points"].shape == P.shape and len(P) >= 3, "same number of points, >= 3 (%s, %s)" % (P.shape, c["points"].shape))
+    if c["points"].shape == P.shape:
+        check(np.array_equal(c["points"][:, 3], mu), "the same mu at every point")
+        for i in range(len(P)):
+            a, d = M[i].reshape(-1, 2)[:2], c["multipliers"][i].reshape(-1, 2)[:2]
+            e = np.abs((a[:, 0] + 1j * a[:, 1]) - (d[:, 0] + 1j * d[:, 1])).max() / np.abs(d[0, 0] + 1j * d[0, 1])
+            check(e <= 1e-4, "point %d, mu %.6e: SLEPc %s against dense %s: %.1e relative (tolerance 1e-4)" % (i, mu[i], np.round(a[:, 0], 6), np.round(d[:, 0], 6), e))
+        m0 = np.abs(M[:, 0] + 1j * M[:, 1])
+        check(np.ptp(m0) > 1e-3, "the leading multiplier changes along the branch (%s)" % np.round(m0, 6))
 else:
     check(False, "unknown mode " + mode)
 print("cont_check: %s" % ("FAIL" if fails else "OK"))
