@@ -22,14 +22,15 @@ tmp = tempfile.mkdtemp()
 
 ROSW = ["-integ_ts_type", "rosw"]  # TSROSW; orbitfind makes rodasp its default subtype
 METHODS = [
-    ("default rodas5p rtol1e-10", []),
+    ("default rodas5p", []),
+    ("rodas5p rtol1e-10 atol1e-12", ["-integ_ts_rtol", "1e-10", "-integ_ts_atol", "1e-12"]),
     ("rodas5p rtol1e-9", ["-integ_ts_rtol", "1e-9", "-integ_ts_atol", "1e-11"]),
     ("rodas5p rtol1e-11", ["-integ_ts_rtol", "1e-11", "-integ_ts_atol", "1e-13"]),
     ("rodas5p rtol1e-12", ["-integ_ts_rtol", "1e-12", "-integ_ts_atol", "1e-14"]),
     ("rodasp rtol1e-8", ROSW + ["-integ_ts_rtol", "1e-8", "-integ_ts_atol", "1e-10"]),
-    ("rodasp rtol1e-10", ROSW),
+    ("rodasp rtol1e-10", ROSW + ["-integ_ts_rtol", "1e-10", "-integ_ts_atol", "1e-12"]),
     ("rodasp rtol1e-12", ROSW + ["-integ_ts_rtol", "1e-12", "-integ_ts_atol", "1e-14"]),
-    ("ra34pw2 rtol1e-10", ROSW + ["-integ_ts_rosw_type", "ra34pw2"]),
+    ("ra34pw2 rtol1e-10", ROSW + ["-integ_ts_rosw_type", "ra34pw2", "-integ_ts_rtol", "1e-10", "-integ_ts_atol", "1e-12"]),
     ("paper cashkarp", ["-options_file", "options/paper-cashkarp.opts"]),
 ]
 

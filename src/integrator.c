@@ -337,9 +337,12 @@ PetscErrorCode IntegratorCreate(Filament fil, Integrator *integ)
   PetscFunctionReturn(0);
 }
 
-/* Defaults: Rodas5P, 5th-order stiffly accurate L-stable Rosenbrock (TS type rodas5p, src/rodas5p.c), rtol 1e-10,
-   with the exact Jacobian and a dense LU, chosen by the work-precision measurement in bench/RESULTS.md (at N = 128
-   and 256 it needs ~2x fewer steps than RODASP for a smaller map error). -integ_ts_type rosw selects RODASP, the
+/* Defaults: Rodas5P, 5th-order stiffly accurate L-stable Rosenbrock (TS type rodas5p, src/rodas5p.c), with the exact
+   Jacobian and a dense LU, chosen by the work-precision measurement in bench/RESULTS.md (at N = 128 and 256 it needs
+   ~2x fewer steps than RODASP for a smaller map error). Tolerances rtol = atol = 5e-11: the state is positions in
+   units of L, so the error is controlled in L; this is the cheapest setting measured that keeps the N = 256 map error
+   below 1e-8 (9.0e-9 in 1740 steps, against 5.7e-9 in 2406 for the earlier rtol 1e-10, atol 1e-12, whose atol held
+   the near-zero coordinates 100x tighter for nothing; bench/ck_ratio.sh with CK_ATOLS="", bench/RESULTS.md). -integ_ts_type rosw selects RODASP, the
    previous default, unless -integ_ts_rosw_type says otherwise. The command line overrides all of it. */
 static PetscErrorCode ConfigureTS(Integrator in, TS ts)
 {
@@ -352,7 +355,7 @@ static PetscErrorCode ConfigureTS(Integrator in, TS ts)
   PetscCall(TSSetApplicationContext(ts, in));
   PetscCall(TSSetProblemType(ts, TS_NONLINEAR));
   PetscCall(TSSetType(ts, "rodas5p"));
-  PetscCall(TSSetTolerances(ts, 1e-12, NULL, 1e-10, NULL));
+  PetscCall(TSSetTolerances(ts, 5e-11, NULL, 5e-11, NULL));
   PetscCall(TSSetMaxSteps(ts, 2000000));
   /* an implicit type whose Newton solve fails on a step (BDF, ARKIMEX at loose tolerance in the buckling phase)
      retries it with a smaller step instead of aborting TSSolve; a collapse is then diagnosed by Diagnose() */

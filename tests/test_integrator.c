@@ -396,7 +396,7 @@ static PetscErrorCode TestDescriptions(void)
   PetscCall(MakeIntegrator(f, NULL, &in));
   PetscCall(IntegratorGetDescription(in, desc, sizeof(desc)));
   PetscCall(PetscPrintf(PETSC_COMM_SELF, "description: default '%s'", desc));
-  CHECK(strstr(desc, "rodas5p rtol 1e-10") == desc, "default integrator is '%s', expected rodas5p rtol 1e-10\n", desc);
+  CHECK(strstr(desc, "rodas5p rtol 5e-11 atol 5e-11") == desc, "default integrator is '%s', expected rodas5p rtol 5e-11 atol 5e-11\n", desc);
   PetscCall(IntegratorDestroy(&in));
   PetscCall(MakeIntegrator(f, rosw, &in));
   PetscCall(IntegratorGetDescription(in, desc, sizeof(desc)));

@@ -111,7 +111,7 @@ static PetscErrorCode PrintInfo(const OrbitInfo *info)
 
 /* (a) Below buckling (mu = 1e5) the straight filament is the orbit: Newton from a bent mode-2 guess must land on
    kappa = 0. Tolerances: |x| < 1e-6 (1/L) and the re-evaluated residual below the absolute tolerance. This case
-   runs at the default integrator tolerances (rtol 1e-10, atol 1e-12): a Rosenbrock step keeps a straight chain
+   runs at rtol 1e-10, atol 1e-12 (the default until 2026-12-17): a Rosenbrock step keeps a straight chain
    straight only up to its local error (the straight states are a curved manifold, not a linear subspace), so
    |F(0)| ~ 2e-5 at rtol 1e-8 and ~1e-7 at 1e-10, and the numerical straight orbit sits at |x| ~ |F(0)|/(1 - m_0). */
 static PetscErrorCode TestStraight(void)
@@ -341,7 +341,7 @@ static PetscErrorCode TestDerivative(void)
 }
 
 /* (e) Curvature and shape unknowns on the straight orbit at mu = 1e5, N = 16, from the same bent guess (mode 2,
-   amplitude 2/L), at the default integrator tolerances (rtol 1e-10: see (a)) and -orbit_rtol 1e-7 (in shape space
+   amplitude 2/L), at rtol 1e-10, atol 1e-12 (see (a)) and -orbit_rtol 1e-7 (in shape space
    the straight orbit is one of a family, any orientation, so D F - I is singular and Newton is only linear at the
    end): both converge and their curvature profiles agree to 1e-6 of the guess amplitude. The buckled orbit is not
    used: it turns by ~5e-3 rad per period (printed by (b)), a fixed point of the curvature map but not of the
