@@ -1,19 +1,23 @@
 /* Strobe: the stroboscopic map F^p over p forcing periods, in one of two sets of unknowns:
    curvature (kappa, N-2 values; bead 0 at the origin, bond 0 along -init_angle, bond lengths a) or
-   shape (positions of beads 1..N-1 relative to bead 0). Its derivative is a central difference of the
-   map with the step sequence frozen at the base point, a smooth function of the input. */
+   shape (positions of beads 1..N-1 relative to bead 0). Its derivative is a finite difference of the map with the
+   step sequence frozen at the base point, a smooth function of the input: central (StrobeDerivativeStep, the
+   Floquet multipliers) or, for Newton's products, forward or central as -orbit_fd_type says (StrobeDerivative). */
 #pragma once
 #include <integrator.h>
 
 typedef enum { STROBE_SPACE_CURVATURE, STROBE_SPACE_SHAPE } StrobeSpace;
 PETSC_EXTERN const char *const StrobeSpaces[];
+typedef enum { STROBE_FD_FORWARD, STROBE_FD_CENTRAL } StrobeFDType; /* Newton's products (-orbit_fd_type) */
+PETSC_EXTERN const char *const StrobeFDTypes[];
 
 typedef struct _p_Strobe *Strobe;
 
 PETSC_EXTERN PetscErrorCode StrobeCreate(Integrator, Strobe *);
 PETSC_EXTERN PetscErrorCode StrobeSetPeriods(Strobe, PetscInt p);
 PETSC_EXTERN PetscErrorCode StrobeSetSpace(Strobe, StrobeSpace);
-PETSC_EXTERN PetscErrorCode StrobeSetFromOptions(Strobe); /* -orbit_space, -orbit_fd_h */
+PETSC_EXTERN PetscErrorCode StrobeSetFDType(Strobe, StrobeFDType); /* before StrobeSetFromOptions: the default */
+PETSC_EXTERN PetscErrorCode StrobeSetFromOptions(Strobe); /* -orbit_space, -orbit_fd_h, -orbit_fd_type */
 PETSC_EXTERN PetscErrorCode StrobeDestroy(Strobe *);
 PETSC_EXTERN PetscErrorCode StrobeGetSize(Strobe, PetscInt *m);
 PETSC_EXTERN PetscErrorCode StrobeGetPeriods(Strobe, PetscInt *p);
@@ -28,6 +32,6 @@ PETSC_EXTERN PetscErrorCode StrobeApply(Strobe, const PetscReal x[], PetscReal y
 PETSC_EXTERN PetscErrorCode StrobeApplyFrozen(Strobe, const PetscReal x[], PetscReal y[]); /* replays the last record */
 PETSC_EXTERN PetscErrorCode StrobeGetEndPositions(Strobe, const PetscReal **R1);               /* end state of the last evaluation */
 PETSC_EXTERN PetscErrorCode StrobeRecordAt(Strobe, const PetscReal x[]);                   /* record steps at x unless done */
-PETSC_EXTERN PetscErrorCode StrobeDerivative(Strobe, const PetscReal v[], PetscReal dy[]);  /* D F^p v at the recorded point */
-PETSC_EXTERN PetscErrorCode StrobeDerivativeStep(Strobe, const PetscReal v[], PetscReal h, PetscReal dy[]); /* with step h */
+PETSC_EXTERN PetscErrorCode StrobeDerivative(Strobe, const PetscReal v[], PetscReal dy[]);  /* Newton's D F^p v at the recorded point (-orbit_fd_type) */
+PETSC_EXTERN PetscErrorCode StrobeDerivativeStep(Strobe, const PetscReal v[], PetscReal h, PetscReal dy[]); /* central, relative step h */
 PETSC_EXTERN PetscErrorCode StrobeOrbitStates(Strobe, const PetscReal x[], PetscReal Rk[], PetscReal *rotation, PetscReal disp[3]);

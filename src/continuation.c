@@ -662,6 +662,7 @@ static PetscErrorCode SwitchPeriodDoubling(Continuation c, Start *st)
   PetscCheck(c->nbr < CONT_MAX_BRANCH, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "at most %d branches", CONT_MAX_BRANCH);
   b = &c->br[c->nbr];
   PetscCall(StrobeCreate(c->integ, &b->strobe));
+  PetscCall(StrobeSetFDType(b->strobe, STROBE_FD_CENTRAL)); /* correctors next to bifurcations (StrobeSetFDType) */
   PetscCall(StrobeSetPeriods(b->strobe, p2));
   PetscCall(StrobeSetFromOptions(b->strobe));
   b->p     = p2;

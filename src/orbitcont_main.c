@@ -71,6 +71,7 @@ int main(int argc, char **argv)
   PetscCall(IntegratorCreate(fil, &in));
   PetscCall(IntegratorSetFromOptions(in));
   PetscCall(StrobeCreate(in, &strobe));
+  PetscCall(StrobeSetFDType(strobe, STROBE_FD_CENTRAL)); /* correctors next to bifurcations (StrobeSetFDType) */
   PetscCall(StrobeSetPeriods(strobe, p));
   PetscCall(StrobeSetFromOptions(strobe));
   PetscCall(FilamentGetParameters(fil, &mu, NULL, NULL, NULL));

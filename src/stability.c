@@ -1,5 +1,5 @@
-/* Stability: Floquet multipliers. The monodromy operator D F^p is the same frozen-step derivative the Newton
-   solve uses (StrobeDerivative), wrapped as a MatShell for SLEPc EPS; -stab_dense assembles all its columns
+/* Stability: Floquet multipliers. The monodromy operator D F^p is the frozen-step central difference of the map
+   (StrobeDerivativeStep at -orbit_fd_h; Newton's products may be forward differences), wrapped as a MatShell for SLEPc EPS; -stab_dense assembles all its columns
    and calls LAPACK geev instead (exact for the whole spectrum, m map-derivative evaluations). */
 #include <stability.h>
 #include <petscblaslapack.h>
@@ -21,12 +21,14 @@ static PetscErrorCode MonodromyMult(Mat A, Vec V, Vec Y)
   Stability          s;
   const PetscScalar *v;
   PetscScalar       *y;
+  PetscReal          h;
 
   PetscFunctionBeginUser;
   PetscCall(MatShellGetContext(A, &s));
+  PetscCall(StrobeGetDerivativeStep(s->strobe, &h));
   PetscCall(VecGetArrayRead(V, &v));
   PetscCall(VecGetArrayWrite(Y, &y));
-  PetscCall(StrobeDerivative(s->strobe, v, y));
+  PetscCall(StrobeDerivativeStep(s->strobe, v, h, y));
   PetscCall(VecRestoreArrayWrite(Y, &y));
   PetscCall(VecRestoreArrayRead(V, &v));
   PetscFunctionReturn(0);
@@ -83,15 +85,16 @@ static void SortByModulus(PetscInt k, PetscReal *re, PetscReal *im, PetscReal *e
 static PetscErrorCode SolveDense(Stability s)
 {
   const PetscInt m = s->m;
-  PetscReal     *A, *e, *VR, *work, *col;
+  PetscReal     *A, *e, *VR, *work, *col, h;
   PetscBLASInt   bm, lwork, info, one = 1;
 
   PetscFunctionBeginUser;
+  PetscCall(StrobeGetDerivativeStep(s->strobe, &h));
   PetscCall(PetscMalloc5(m * m, &A, m, &e, m * m, &VR, 8 * m, &work, m, &col));
   for (PetscInt j = 0; j < m; j++) { /* column j of D F^p, stored column-major for LAPACK */
     PetscCall(PetscArrayzero(e, m));
     e[j] = 1;
-    PetscCall(StrobeDerivative(s->strobe, e, col));
+    PetscCall(StrobeDerivativeStep(s->strobe, e, h, col));
     PetscCall(PetscArraycpy(&A[j * m], col, m));
   }
   PetscCall(PetscBLASIntCast(m, &bm));

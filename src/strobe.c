@@ -1,11 +1,17 @@
 /* Strobe: x -> F^p(x), the filament integrated over p forcing periods from forcing phase 0, in curvature or
-   shape unknowns. The derivative D F^p v is (F(x + h v) - F(x - h v))/(2 h) with the step sequence frozen at
-   x: with adaptive steps the map is not smooth (a perturbed start picks other steps) and finite differences
-   would carry O(tol/h) noise; with a frozen sequence and a Rosenbrock method they are accurate to O(h^2). */
+   shape unknowns. The derivative D F^p v is a finite difference with the step sequence frozen at x: with adaptive
+   steps the map is not smooth (a perturbed start picks other steps) and finite differences would carry O(tol/h)
+   noise; with a frozen sequence the map is smooth and only rounding limits them. Two kinds: central,
+   (F(x + h v) - F(x - h v))/(2 h), accurate to O(h^2) + O(rounding/h) (two replays; the Floquet multipliers always
+   use it), and forward, (F(x + h v) - F(x))/h, O(h) + O(rounding/h) (one replay, F(x) replayed once per record),
+   for Newton's products, whose accuracy needs only to keep GMRES's Newton step good (-orbit_fd_type). Both take
+   the relative step -orbit_fd_h = 1e-5: the rounding of a frozen replay is ~1e-10 relative, so a smaller forward
+   step is worse (quick start: 79-83 maps for h = 3e-6..3e-5, 153 for 1e-8; central 131). */
 #include <strobe.h>
 #include <private/filamentimpl.h>
 
-const char *const StrobeSpaces[] = {"curvature", "shape", "StrobeSpace", "STROBE_SPACE_", NULL};
+const char *const StrobeSpaces[]   = {"curvature", "shape", "StrobeSpace", "STROBE_SPACE_", NULL};
+const char *const StrobeFDTypes[]  = {"forward", "central", "StrobeFDType", "STROBE_FD_", NULL};
 
 struct _p_Strobe {
   Integrator  integ;
@@ -13,8 +19,9 @@ struct _p_Strobe {
   StrobeSpace space;
   PetscInt    p, m, n;
   PetscReal   fd_h;
-  PetscReal  *R0, *R1, *xrec, *xp, *yp, *ym;
-  PetscBool   recorded;
+  StrobeFDType fd_type;                    /* of Newton's products */
+  PetscReal  *R0, *R1, *xrec, *xp, *yp, *ym, *yfrz;
+  PetscBool   recorded, yfrz_valid;        /* yfrz: the frozen replay at the record, for forward differences */
   PetscReal   murec; /* mu of the record: a record is keyed on (x, mu), so a parameter change re-records */
   PetscInt    nmap;
 };
@@ -29,8 +36,9 @@ PetscErrorCode StrobeCreate(Integrator integ, Strobe *strobe)
   PetscCall(IntegratorGetFilament(integ, &s->fil));
   s->p     = 1;
   s->space = STROBE_SPACE_CURVATURE;
-  s->fd_h  = 1e-5;
-  *strobe  = s;
+  s->fd_h    = 1e-5;
+  s->fd_type = STROBE_FD_FORWARD;
+  *strobe    = s;
   PetscFunctionReturn(0);
 }
 
@@ -41,9 +49,10 @@ static PetscErrorCode StrobeSetUp(Strobe s)
   PetscCall(FilamentGetStateSize(s->fil, &s->n));
   PetscCheck(s->space == STROBE_SPACE_SHAPE || s->fil->dim == 2, PETSC_COMM_SELF, PETSC_ERR_SUP, "-orbit_space curvature is planar: use -orbit_space shape with -dim 3");
   s->m = s->space == STROBE_SPACE_CURVATURE ? s->fil->N - 2 : s->n - s->fil->dim;
-  PetscCall(PetscFree6(s->R0, s->R1, s->xrec, s->xp, s->yp, s->ym));
-  PetscCall(PetscMalloc6(s->n, &s->R0, s->n, &s->R1, s->m, &s->xrec, s->m, &s->xp, s->m, &s->yp, s->m, &s->ym));
-  s->recorded = PETSC_FALSE;
+  PetscCall(PetscFree7(s->R0, s->R1, s->xrec, s->xp, s->yp, s->ym, s->yfrz));
+  PetscCall(PetscMalloc7(s->n, &s->R0, s->n, &s->R1, s->m, &s->xrec, s->m, &s->xp, s->m, &s->yp, s->m, &s->ym, s->m, &s->yfrz));
+  s->recorded   = PETSC_FALSE;
+  s->yfrz_valid = PETSC_FALSE;
   PetscFunctionReturn(0);
 }
 
@@ -53,6 +62,16 @@ PetscErrorCode StrobeSetPeriods(Strobe s, PetscInt p)
   PetscCheck(p >= 1, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-p %" PetscInt_FMT ": the number of periods must be >= 1", p);
   s->p        = p;
   s->recorded = PETSC_FALSE;
+  PetscFunctionReturn(0);
+}
+
+/* The default before the options: orbitcont's correctors work next to bifurcations, where D F - I is nearly
+   singular and the O(h) error of a forward difference spoils the Newton step (test cont_pd_run: the step across
+   the period doubling is refused), so they take central differences. */
+PetscErrorCode StrobeSetFDType(Strobe s, StrobeFDType type)
+{
+  PetscFunctionBeginUser;
+  s->fd_type = type;
   PetscFunctionReturn(0);
 }
 
@@ -69,7 +88,8 @@ PetscErrorCode StrobeSetFromOptions(Strobe s)
   PetscFunctionBeginUser;
   PetscOptionsBegin(PETSC_COMM_SELF, "orbit_", "Stroboscopic map", "Strobe");
   PetscCall(PetscOptionsEnum("-space", "Unknowns of the map: curvature (kappa, the paper's) or shape (positions relative to bead 0)", "StrobeSetSpace", StrobeSpaces, (PetscEnum)s->space, (PetscEnum *)&s->space, NULL));
-  PetscCall(PetscOptionsReal("-fd_h", "Relative step of the central difference D F^p v (frozen steps), in (0, 0.1]", "", s->fd_h, &s->fd_h, NULL));
+  PetscCall(PetscOptionsReal("-fd_h", "Relative step of the finite differences D F^p v (frozen steps), in (0, 0.1]", "", s->fd_h, &s->fd_h, NULL));
+  PetscCall(PetscOptionsEnum("-fd_type", "Finite difference of Newton's products D F^p v: forward (one frozen replay each) or central (two; orbitcont's default)", "StrobeSetFDType", StrobeFDTypes, (PetscEnum)s->fd_type, (PetscEnum *)&s->fd_type, NULL));
   PetscOptionsEnd();
   PetscCheck(s->fd_h > 0 && s->fd_h <= 0.1, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-orbit_fd_h %g: must be in (0, 0.1]", (double)s->fd_h);
   PetscCall(StrobeSetUp(s));
@@ -82,7 +102,7 @@ PetscErrorCode StrobeDestroy(Strobe *strobe)
 
   PetscFunctionBeginUser;
   if (!s) PetscFunctionReturn(0);
-  PetscCall(PetscFree6(s->R0, s->R1, s->xrec, s->xp, s->yp, s->ym));
+  PetscCall(PetscFree7(s->R0, s->R1, s->xrec, s->xp, s->yp, s->ym, s->yfrz));
   PetscCall(PetscFree(s));
   *strobe = NULL;
   PetscFunctionReturn(0);
@@ -165,8 +185,9 @@ PetscErrorCode StrobeApply(Strobe s, const PetscReal x[], PetscReal y[])
   PetscCall(IntegratorIntegrate(s->integ, 0, s->p * T, s->R0, s->R1));
   PetscCall(StrobeFromPositions(s, s->R1, y));
   PetscCall(PetscArraycpy(s->xrec, x, s->m));
-  s->murec    = s->fil->mu;
-  s->recorded = PETSC_TRUE;
+  s->murec      = s->fil->mu;
+  s->recorded   = PETSC_TRUE;
+  s->yfrz_valid = PETSC_FALSE;
   s->nmap++;
   PetscFunctionReturn(0);
 }
@@ -226,8 +247,32 @@ PetscErrorCode StrobeDerivativeStep(Strobe s, const PetscReal v[], PetscReal h, 
 
 PetscErrorCode StrobeDerivative(Strobe s, const PetscReal v[], PetscReal dy[])
 {
+  PetscReal vmax = 0, xmax = 0, eps;
+
   PetscFunctionBeginUser;
-  PetscCall(StrobeDerivativeStep(s, v, s->fd_h, dy));
+  if (s->fd_type == STROBE_FD_CENTRAL) {
+    PetscCall(StrobeDerivativeStep(s, v, s->fd_h, dy));
+    PetscFunctionReturn(0);
+  }
+  for (PetscInt k = 0; k < s->m; k++) {
+    vmax = PetscMax(vmax, PetscAbsReal(v[k]));
+    xmax = PetscMax(xmax, PetscAbsReal(s->xrec[k]));
+  }
+  if (vmax == 0) {
+    PetscCall(PetscArrayzero(dy, s->m));
+    PetscFunctionReturn(0);
+  }
+  /* the base value is the frozen replay at the record (not the recorded run's own result), so the difference is
+     of one smooth map whatever the TS type; it is replayed once per record, at the record's mu */
+  if (!s->yfrz_valid) {
+    PetscCheck(s->fil->mu == s->murec, PETSC_COMM_SELF, PETSC_ERR_ORDER, "StrobeDerivative() at mu %g, but the steps were recorded at mu %g", (double)s->fil->mu, (double)s->murec);
+    PetscCall(StrobeApplyFrozen(s, s->xrec, s->yfrz));
+    s->yfrz_valid = PETSC_TRUE;
+  }
+  eps = s->fd_h * (1 + xmax) / vmax;
+  for (PetscInt k = 0; k < s->m; k++) s->xp[k] = s->xrec[k] + eps * v[k];
+  PetscCall(StrobeApplyFrozen(s, s->xp, s->yp));
+  for (PetscInt k = 0; k < s->m; k++) dy[k] = (s->yp[k] - s->yfrz[k]) / eps;
   PetscFunctionReturn(0);
 }
 
