@@ -1,7 +1,8 @@
 #!/usr/bin/python3
 """Figures of orbitsweep results (Debian python3-matplotlib, python3-h5py).
 
-  phase_diagram.py SUMMARY.h5 [-o fig3.png]             the phase diagram in the (mu, sigma) plane, paper Fig. 3
+  phase_diagram.py SUMMARY.h5 [MORE.h5 ...] [-o fig3.png]  the phase diagram in the (mu, sigma) plane, paper Fig. 3
+                                                        (several summaries: rows of one grid run separately)
   phase_diagram.py --panels DIR [DIR ...] [-o fig2.png]  one column per orbitsweep directory (one point each),
                                                         paper Fig. 2: shapes at the last period ends and kappa(s)
                                                         at period ends (solid) and at 0.7 T after them (dashed)
@@ -32,17 +33,24 @@ def s(x):
     return x.decode() if isinstance(x, bytes) else str(x)
 
 
-def diagram(path, out):
-    g = h5py.File(path, "r")["sweep"]
-    a = g.attrs
-    names = s(a["phase_names"]).split(",")
-    mu, sigma = g["mu"][()].ravel(), g["sigma"][()].ravel()
-    phase, status = g["phase"][()].ravel().astype(int), g["status"][()].ravel().astype(int)
-    swim = g["swimming"][()].ravel().astype(bool)
+def diagram(paths, out):
+    """One diagram from one or more summary files (rows of a grid run separately, e.g. at other -integ_ settings)."""
+    mu, sigma, phase, status, swim, names_of = [], [], [], [], [], []
+    for path in paths:
+        g = h5py.File(path, "r")["sweep"]
+        a = g.attrs
+        names = s(a["phase_names"]).split(",")
+        m = g["mu"][()].ravel()
+        mu += list(m)
+        sigma += list(g["sigma"][()].ravel())
+        phase += list(g["phase"][()].ravel().astype(int))
+        status += list(g["status"][()].ravel().astype(int))
+        swim += list(g["swimming"][()].ravel().astype(bool))
+        names_of += [names] * len(m)
     fig, ax = plt.subplots(figsize=(7.5, 4.8))
     seen = set()
     for i in range(len(mu)):
-        name = "failed" if status[i] == 3 else names[phase[i]]
+        name = "failed" if status[i] == 3 else names_of[i][phase[i]]
         m, c, lab = STYLE[name]
         hollow = status[i] == 1 or name == "unsettled"
         kw = dict(marker=m, s=120 if m == "*" else 70, label=None if lab in seen else lab, zorder=3)
@@ -57,14 +65,14 @@ def diagram(path, out):
     ax.set_xlabel(r"$\bar\mu = 8\pi\eta S L^4/B$")
     ax.set_ylabel(r"$\sigma = \omega/S$")
     ax.set_title(f"orbitsweep: N = {int(a['N'])}, K = {float(a['K']):g}, {int(a['periods_requested'])} periods, "
-                 f"{int(a['points'])} points (dot: swimming)", fontsize=9)
+                 f"{len(mu)} points (dot: swimming)", fontsize=9)
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=8, loc="center left", bbox_to_anchor=(1.01, 0.5))
     fig.tight_layout()
     fig.savefig(out, dpi=130)
     counts = {}
     for i in range(len(mu)):
-        name = "missing" if status[i] == 3 else names[phase[i]]
+        name = "missing" if status[i] == 3 else names_of[i][phase[i]]
         counts[name] = counts.get(name, 0) + 1
     print("wrote", out, "phases:", counts)
 
@@ -111,13 +119,11 @@ def panels(dirs, out):
 
 
 p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-p.add_argument("inputs", nargs="+", help="a summary.h5, or with --panels orbitsweep directories")
+p.add_argument("inputs", nargs="+", help="summary.h5 files (one diagram), or with --panels orbitsweep directories")
 p.add_argument("--panels", action="store_true", help="Fig. 2 style: one column per directory")
 p.add_argument("-o", default=None, help="output PNG")
 args = p.parse_args()
 if args.panels:
     panels(args.inputs, args.o or "fig2.png")
 else:
-    if len(args.inputs) != 1:
-        sys.exit("phase_diagram.py: give one summary file (or --panels DIR ...)")
-    diagram(args.inputs[0], args.o or os.path.splitext(args.inputs[0])[0] + ".png")
+    diagram(args.inputs, args.o or os.path.splitext(args.inputs[0])[0] + ".png")
