@@ -221,22 +221,28 @@ PetscErrorCode StrobeRecordAt(Strobe s, const PetscReal x[])
   PetscFunctionReturn(0);
 }
 
-/* The step is relative: h (1 + |x|_inf)/|v|_inf in absolute terms, so the perturbation is a fixed fraction of
-   the state whatever the scale of v. */
-PetscErrorCode StrobeDerivativeStep(Strobe s, const PetscReal v[], PetscReal h, PetscReal dy[])
+/* The step of a difference along v is relative: h (1 + |x|_inf)/|v|_inf in absolute terms, so the perturbation is a
+   fixed fraction of the state whatever the scale of v; 0 for v = 0. */
+static PetscReal DifferenceStep(Strobe s, const PetscReal v[], PetscReal h)
 {
-  PetscReal vmax = 0, xmax = 0, eps;
+  PetscReal vmax = 0, xmax = 0;
 
-  PetscFunctionBeginUser;
   for (PetscInt k = 0; k < s->m; k++) {
     vmax = PetscMax(vmax, PetscAbsReal(v[k]));
     xmax = PetscMax(xmax, PetscAbsReal(s->xrec[k]));
   }
-  if (vmax == 0) {
+  return vmax == 0 ? 0 : h * (1 + xmax) / vmax;
+}
+
+PetscErrorCode StrobeDerivativeStep(Strobe s, const PetscReal v[], PetscReal h, PetscReal dy[])
+{
+  const PetscReal eps = DifferenceStep(s, v, h);
+
+  PetscFunctionBeginUser;
+  if (eps == 0) {
     PetscCall(PetscArrayzero(dy, s->m));
     PetscFunctionReturn(0);
   }
-  eps = h * (1 + xmax) / vmax;
   for (PetscInt k = 0; k < s->m; k++) s->xp[k] = s->xrec[k] + eps * v[k];
   PetscCall(StrobeApplyFrozen(s, s->xp, s->yp));
   for (PetscInt k = 0; k < s->m; k++) s->xp[k] = s->xrec[k] - eps * v[k];
@@ -247,18 +253,15 @@ PetscErrorCode StrobeDerivativeStep(Strobe s, const PetscReal v[], PetscReal h, 
 
 PetscErrorCode StrobeDerivative(Strobe s, const PetscReal v[], PetscReal dy[])
 {
-  PetscReal vmax = 0, xmax = 0, eps;
+  PetscReal eps;
 
   PetscFunctionBeginUser;
   if (s->fd_type == STROBE_FD_CENTRAL) {
     PetscCall(StrobeDerivativeStep(s, v, s->fd_h, dy));
     PetscFunctionReturn(0);
   }
-  for (PetscInt k = 0; k < s->m; k++) {
-    vmax = PetscMax(vmax, PetscAbsReal(v[k]));
-    xmax = PetscMax(xmax, PetscAbsReal(s->xrec[k]));
-  }
-  if (vmax == 0) {
+  eps = DifferenceStep(s, v, s->fd_h);
+  if (eps == 0) {
     PetscCall(PetscArrayzero(dy, s->m));
     PetscFunctionReturn(0);
   }
@@ -269,7 +272,6 @@ PetscErrorCode StrobeDerivative(Strobe s, const PetscReal v[], PetscReal dy[])
     PetscCall(StrobeApplyFrozen(s, s->xrec, s->yfrz));
     s->yfrz_valid = PETSC_TRUE;
   }
-  eps = s->fd_h * (1 + xmax) / vmax;
   for (PetscInt k = 0; k < s->m; k++) s->xp[k] = s->xrec[k] + eps * v[k];
   PetscCall(StrobeApplyFrozen(s, s->xp, s->yp));
   for (PetscInt k = 0; k < s->m; k++) dy[k] = (s->yp[k] - s->yfrz[k]) / eps;
