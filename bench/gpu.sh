@@ -48,7 +48,7 @@ if [ "$what" = all ] || [ "$what" = kernel ]; then
   section "gpu_kernel_bench: check, latency, throughput"
   if [ ! -x .gpubin/gpu_kernel_bench ]; then
     mkdir -p .gpubin
-    nvcc -O3 -arch=sm_90 -Icuda bench/gpu_kernel_bench.cu cuda/ofcuda.cu -o .gpubin/gpu_kernel_bench || status=1
+    nvcc -O3 -arch=sm_90 -Icuda bench/gpu_kernel_bench.cu cuda/ofcuda.cu cuda/ofcuda_step.cu -ldl -o .gpubin/gpu_kernel_bench || status=1
   fi
   .gpubin/gpu_kernel_bench all 2>&1 | tee "$out/gpu_kernel_bench.txt"
   if [ "${PIPESTATUS[0]}" != 0 ]; then
@@ -61,9 +61,12 @@ fi
 if [ "$what" = all ] || [ "$what" = orbit ]; then
   section "orbit runs"
   run_bundled test_cuda_map.txt test_cuda_map -test_N 256
-  for mt in cpu cuda; do # one period at N = 256: where the time goes (-log_view events FilRHS, FilJacobian, PCSetUp)
-    run_bundled evolve256_$mt.txt orbitevolve -N 256 -periods 1 -mobility_type $mt -o "$out/evolve256_$mt.h5" -o_overwrite -log_view
-  done
+  # one period at N = 256: where the time goes (-log_view events FilRHS, FilJacobian, PCSetUp on the host;
+  # DeviceLUFactor, DeviceLUSolve with the step on the device): all on the host CPU, the GPU velocity with the host LU,
+  # and velocity, Jacobian, LU and solves on the GPU (the default with -mobility_type cuda)
+  run_bundled evolve256_cpu.txt orbitevolve -N 256 -periods 1 -mobility_type cpu -o /tmp/evolve256_cpu.h5 -o_overwrite -log_view
+  run_bundled evolve256_cuda_hostlu.txt orbitevolve -N 256 -periods 1 -mobility_type cuda -integ_jacobian_type cpu -o /tmp/evolve256_cuda_hostlu.h5 -o_overwrite -log_view
+  run_bundled evolve256_cuda.txt orbitevolve -N 256 -periods 1 -mobility_type cuda -o /tmp/evolve256_cuda.h5 -o_overwrite -log_view
 fi
 
 if [ "$what" = headline ]; then
@@ -71,7 +74,7 @@ if [ "$what" = headline ]; then
   HEADLINE_TIMEOUT=${HEADLINE_TIMEOUT:-540}
   if [ -x "$B/bin/orbitfind" ]; then
     /usr/bin/time -f "headline wall %e s" timeout "$HEADLINE_TIMEOUT" "$B/run.sh" orbitfind -options_file options/headline.opts \
-      -mobility_type cuda -snes_monitor -o "$out/headline_cuda.h5" -o_overwrite 2>&1 | tee "$out/headline_cuda.txt"
+      -mobility_type cuda -snes_monitor -o /tmp/headline_cuda.h5 -o_overwrite 2>&1 | tee "$out/headline_cuda.txt"
     echo "exit ${PIPESTATUS[0]} (124: stopped by the timeout)"
   else
     echo "missing: $B/bin/orbitfind"

@@ -288,6 +288,8 @@ extern "C" int ofcuda_set_device(int device)
 
 extern "C" const char *ofcuda_error_string(int code)
 {
+  const char *step = ofcuda_step_error_string(code); /* the codes of ofcuda_step.cu beyond cudaError_t's range */
+  if (step) return step;
   return cudaGetErrorString((cudaError_t)code);
 }
 

@@ -39,8 +39,28 @@ int ofcuda_set_mapped_max(ofcuda_ctx *ctx, long bytes);
 
 int ofcuda_destroy(ofcuda_ctx *ctx);
 
-/* Text of a code returned by the functions above. */
+/* Text of a code returned by the functions above or below. */
 const char *ofcuda_error_string(int code);
+
+/* The implicit step's linear algebra on the device for one filament (cuda/ofcuda_step.cu): the matrix
+   P = shift I - J of order n = N dim + 1 (positions and the time tau), J = d(V, 1)/d(R, tau) the Jacobian of the
+   autonomous system, column-major with leading dimension n, exactly as the CPU integrator's IJacobian; assembled on
+   the device, LU-factored there by cuSOLVER (loaded at run time: create fails with a message when it is missing)
+   and solved there. Host inputs of assemble: R and the forces F (N dim), band = dF/dR in the CPU's band storage
+   (N x 5 blocks of 3 x 3, FilamentForceJacobianBand), dGR = (dG/dt) R (N dim), G the flow gradient; hydro as
+   above. get_matrix copies the assembled P (before factor) to the host, for tests. factor sets *singular when
+   U has a zero pivot. solve: x = P^{-1} b, host arrays of n. */
+typedef struct ofcuda_step ofcuda_step;
+
+int         ofcuda_step_create(int N, int dim, ofcuda_step **s);
+int         ofcuda_step_assemble(ofcuda_step *s, const double *R, const double *F, const double *band, const double *dGR, const double G[9], double d, double mu0, int hydro, double shift);
+int         ofcuda_step_get_matrix(ofcuda_step *s, double *P);
+int         ofcuda_step_factor(ofcuda_step *s, int *singular);
+int         ofcuda_step_solve(ofcuda_step *s, const double *b, double *x);
+int         ofcuda_step_destroy(ofcuda_step *s);
+/* The same assembly on the host through the kernels' own per-block code (P: n x n), for checks without a GPU. */
+int         ofcuda_step_assemble_host(int N, int dim, const double *R, const double *F, const double *band, const double *dGR, const double G[9], double d, double mu0, int hydro, double shift, double *P);
+const char *ofcuda_step_error_string(int code); /* NULL for a code that is not ofcuda_step's */
 
 #ifdef __cplusplus
 }

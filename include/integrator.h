@@ -7,6 +7,10 @@
 
 typedef struct _p_Integrator *Integrator;
 
+/* Where an implicit step's matrix shift I - J is assembled, factored and solved (-integ_jacobian_type) */
+typedef enum { INTEGRATOR_JACOBIAN_AUTO, INTEGRATOR_JACOBIAN_CPU, INTEGRATOR_JACOBIAN_CUDA } IntegratorJacobianType;
+PETSC_EXTERN const char *const IntegratorJacobianTypes[];
+
 typedef struct {
   PetscInt steps, rejects; /* accepted and rejected steps */
   PetscInt rhs, jac;       /* right-hand side (filament) evaluations, Jacobian assemblies */

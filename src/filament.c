@@ -154,7 +154,7 @@ PetscErrorCode FilamentDestroy(Filament *fil)
 {
   PetscFunctionBeginUser;
   if (!*fil) PetscFunctionReturn(0);
-  if ((*fil)->cuda) PetscCall(FilamentCUDADestroy(*fil));
+  PetscCall(FilamentCUDADestroy(*fil)); /* the velocity context and the device step, where they exist */
   PetscCall(PetscFree((*fil)->F));
   PetscCall(PetscFree((*fil)->dF));
   PetscCall(PetscFree((*fil)->soa));
@@ -323,7 +323,7 @@ static inline void AddBondBlock(PetscInt N, PetscReal *band, PetscInt i, PetscIn
 /* dF/dR = -Hess(H), analytic, in band storage (N x 5 blocks of 3 x 3). For the pair (p = b_{i-1}, q = b_i),
    with P_u = I - u u^T, t = P_u w, s = u.w: d2E/dp2 = kb/lp^2 (u t^T + t u^T + s P_u),
    d2E/dpdq = -kb/(lp lq) P_u P_w; stretching: ks (u u^T + (l-a)/l P_u). */
-static PetscErrorCode FilamentForceJacobianBand(Filament f, const PetscReal R[], PetscReal band[])
+PetscErrorCode FilamentForceJacobianBand(Filament f, const PetscReal R[], PetscReal band[])
 {
   const PetscInt  N = f->N, dim = f->dim;
   const PetscReal kb = f->B / f->a, ks = f->H / f->a;

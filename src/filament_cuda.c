@@ -25,6 +25,20 @@ PetscErrorCode FilamentCUDAAvailable(PetscBool *avail)
   PetscFunctionReturn(0);
 }
 
+/* Device i of the visible ones for rank r of PETSC_COMM_WORLD: r mod count (several ranks may share one) */
+static PetscErrorCode BindDevice(Filament f)
+{
+  PetscMPIInt rank;
+  int         count = ofcuda_device_count();
+
+  PetscFunctionBeginUser;
+  PetscCheck(count > 0, f->comm, PETSC_ERR_SUP, "the CUDA backend needs a CUDA device and none is visible to this process (driver missing, or CUDA_VISIBLE_DEVICES empty): use -mobility_type cpu and -integ_jacobian_type cpu");
+  PetscCallMPI(MPI_Comm_rank(PETSC_COMM_WORLD, &rank));
+  OFCUDACall(ofcuda_set_device(rank % count));
+  PetscCall(PetscInfo(NULL, "rank %d uses CUDA device %d of %d\n", rank, rank % count, count));
+  PetscFunctionReturn(0);
+}
+
 PetscErrorCode FilamentCUDASetUp(Filament f)
 {
   ofcuda_ctx *ctx;
@@ -32,13 +46,7 @@ PetscErrorCode FilamentCUDASetUp(Filament f)
   PetscFunctionBeginUser;
   PetscCheck(ofcuda_device_count() > 0, f->comm, PETSC_ERR_SUP, "-mobility_type cuda: no CUDA device is visible to this process (driver missing, or CUDA_VISIBLE_DEVICES empty); use -mobility_type cpu");
   PetscCall(FilamentCUDADestroy(f)); /* N or dim may have changed since the last SetUp */
-  { /* one rank per GPU: rank r of PETSC_COMM_WORLD binds device r mod count (several ranks may share one) */
-    PetscMPIInt rank;
-    int         count = ofcuda_device_count();
-    PetscCallMPI(MPI_Comm_rank(PETSC_COMM_WORLD, &rank));
-    OFCUDACall(ofcuda_set_device(rank % count));
-    PetscCall(PetscInfo(NULL, "rank %d uses CUDA device %d of %d\n", rank, rank % count, count));
-  }
+  PetscCall(BindDevice(f));
   OFCUDACall(ofcuda_create((int)f->N, (int)f->dim, 1, &ctx));
   f->cuda = ctx;
   PetscFunctionReturn(0);
@@ -56,11 +64,70 @@ PetscErrorCode FilamentCUDAVelocityBatch(Filament f, PetscInt nb, PetscReal t, c
   PetscFunctionReturn(0);
 }
 
+PetscErrorCode FilamentCUDAStepAssemble(Filament f, PetscReal t, const PetscReal R[], PetscReal shift)
+{
+  const PetscInt N = f->N, dim = f->dim, n = N * dim;
+  PetscReal      G[9], dG[9], *dGR;
+
+  PetscFunctionBeginUser;
+  if (!f->cudastep) {
+    ofcuda_step *s;
+    if (!f->cuda) PetscCall(BindDevice(f));
+    OFCUDACall(ofcuda_step_create((int)N, (int)dim, &s));
+    f->cudastep = s;
+    PetscCall(PetscMalloc1(N * 45 + n, &f->band));
+  }
+  dGR = f->band + N * 45;
+  /* the O(N) parts on the host, as for the CPU Jacobian: forces, their banded Jacobian, the flow and its rate */
+  PetscCall(FilamentForces(f, R, f->F));
+  PetscCall(FilamentForceJacobianBand(f, R, f->band));
+  PetscCall(FilamentFlowGradient(f, t, G));
+  PetscCall(FilamentFlowGradientRate(f, t, dG));
+  for (PetscInt i = 0; i < N; i++)
+    for (PetscInt r = 0; r < dim; r++) {
+      PetscReal s = 0;
+      for (PetscInt c = 0; c < dim; c++) s += dG[r * 3 + c] * R[i * dim + c];
+      dGR[i * dim + r] = s;
+    }
+  OFCUDACall(ofcuda_step_assemble((ofcuda_step *)f->cudastep, R, f->F, f->band, dGR, G, f->d, f->mu0, f->hydro == FILAMENT_HYDRO_LOCAL ? 1 : 0, shift));
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode FilamentCUDAStepGetMatrix(Filament f, PetscReal P[])
+{
+  PetscFunctionBeginUser;
+  PetscCheck(f->cudastep, f->comm, PETSC_ERR_ORDER, "FilamentCUDAStepAssemble() has not been called");
+  OFCUDACall(ofcuda_step_get_matrix((ofcuda_step *)f->cudastep, P));
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode FilamentCUDAStepFactor(Filament f, PetscBool *singular)
+{
+  int sing = 0;
+
+  PetscFunctionBeginUser;
+  PetscCheck(f->cudastep, f->comm, PETSC_ERR_ORDER, "FilamentCUDAStepAssemble() has not been called");
+  OFCUDACall(ofcuda_step_factor((ofcuda_step *)f->cudastep, &sing));
+  *singular = sing ? PETSC_TRUE : PETSC_FALSE;
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode FilamentCUDAStepSolve(Filament f, const PetscReal b[], PetscReal x[])
+{
+  PetscFunctionBeginUser;
+  PetscCheck(f->cudastep, f->comm, PETSC_ERR_ORDER, "FilamentCUDAStepFactor() has not been called");
+  OFCUDACall(ofcuda_step_solve((ofcuda_step *)f->cudastep, b, x));
+  PetscFunctionReturn(0);
+}
+
 PetscErrorCode FilamentCUDADestroy(Filament f)
 {
   PetscFunctionBeginUser;
   if (f->cuda) OFCUDACall(ofcuda_destroy((ofcuda_ctx *)f->cuda));
-  f->cuda = NULL;
+  if (f->cudastep) OFCUDACall(ofcuda_step_destroy((ofcuda_step *)f->cudastep));
+  f->cuda     = NULL;
+  f->cudastep = NULL;
+  PetscCall(PetscFree(f->band));
   PetscFunctionReturn(0);
 }
 
@@ -91,10 +158,42 @@ PetscErrorCode FilamentCUDAVelocityBatch(Filament f, PetscInt nb, PetscReal t, c
   SETERRQ(f->comm, PETSC_ERR_SUP, FILAMENT_NO_CUDA_MSG);
 }
 
+PetscErrorCode FilamentCUDAStepAssemble(Filament f, PetscReal t, const PetscReal R[], PetscReal shift)
+{
+  PetscFunctionBeginUser;
+  (void)t;
+  (void)R;
+  (void)shift;
+  SETERRQ(f->comm, PETSC_ERR_SUP, "orbitfind was built without CUDA (nvcc not found at configure time): -integ_jacobian_type cuda is unavailable; use -integ_jacobian_type cpu");
+}
+
+PetscErrorCode FilamentCUDAStepGetMatrix(Filament f, PetscReal P[])
+{
+  PetscFunctionBeginUser;
+  (void)P;
+  SETERRQ(f->comm, PETSC_ERR_SUP, FILAMENT_NO_CUDA_MSG);
+}
+
+PetscErrorCode FilamentCUDAStepFactor(Filament f, PetscBool *singular)
+{
+  PetscFunctionBeginUser;
+  (void)singular;
+  SETERRQ(f->comm, PETSC_ERR_SUP, FILAMENT_NO_CUDA_MSG);
+}
+
+PetscErrorCode FilamentCUDAStepSolve(Filament f, const PetscReal b[], PetscReal x[])
+{
+  PetscFunctionBeginUser;
+  (void)b;
+  (void)x;
+  SETERRQ(f->comm, PETSC_ERR_SUP, FILAMENT_NO_CUDA_MSG);
+}
+
 PetscErrorCode FilamentCUDADestroy(Filament f)
 {
   PetscFunctionBeginUser;
-  f->cuda = NULL;
+  f->cuda     = NULL;
+  f->cudastep = NULL;
   PetscFunctionReturn(0);
 }
 

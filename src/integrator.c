@@ -32,8 +32,12 @@ struct _p_Integrator {
   PetscReal            *Rpre;         /* state at the start of the step being taken (only with a step monitor) */
   IntegratorStats stats;
   PetscInt        rej_seen[2], lits_seen[2]; /* TS counters already added to stats (the frozen TS's run over its lifetime) */
-  PetscLogEvent   ev_rhs, ev_jac;
+  PetscLogEvent   ev_rhs, ev_jac, ev_fac, ev_sol;
+  IntegratorJacobianType jactype; /* as asked (-integ_jacobian_type) */
+  PetscBool              jac_cuda; /* resolved: the implicit step's matrix lives on the device */
 };
+
+const char *const IntegratorJacobianTypes[] = {"auto", "cpu", "cuda", "IntegratorJacobianType", "INTEGRATOR_JACOBIAN_", NULL};
 
 static PetscBool IntegratorRegistered = PETSC_FALSE;
 
@@ -165,10 +169,78 @@ static PetscErrorCode IFunction(TS ts, PetscReal t, Vec X, Vec Xdot, Vec F, void
   PetscFunctionReturn(0);
 }
 
+/* With the device step (-integ_jacobian_type cuda) P = shift I - J is assembled on the GPU and stays there: the host
+   Mat is only assembled again (its state increases), so that the KSP sets up its PC (DeviceLUSetUp) again. */
 static PetscErrorCode IJacobian(TS ts, PetscReal t, Vec X, Vec Xdot, PetscReal shift, Mat A, Mat P, void *ctx)
 {
+  Integrator in = (Integrator)ctx;
+
   PetscFunctionBeginUser;
-  PetscCall(FillJacobian((Integrator)ctx, X, shift, -1, P));
+  if (in->jac_cuda) {
+    const PetscScalar *x;
+    PetscCall(PetscLogEventBegin(in->ev_jac, 0, 0, 0, 0));
+    PetscCall(VecGetArrayRead(X, &x));
+    PetscCall(FilamentCUDAStepAssemble(in->fil, x[in->n], x, shift));
+    PetscCall(VecRestoreArrayRead(X, &x));
+    PetscCall(MatAssemblyBegin(P, MAT_FINAL_ASSEMBLY)); /* a new state: the KSP refactors */
+    PetscCall(MatAssemblyEnd(P, MAT_FINAL_ASSEMBLY));
+    in->stats.jac++;
+    PetscCall(PetscLogEventEnd(in->ev_jac, 0, 0, 0, 0));
+  } else PetscCall(FillJacobian(in, X, shift, -1, P));
+  PetscFunctionReturn(0);
+}
+
+/* The PC of the device step: LU by cuSOLVER on the device (FilamentCUDAStepFactor), one getrs per solve. Written as a
+   PCSHELL because PETSc 3.18 here has no CUDA: its own dense LU would need P on the host. A zero pivot is reported as
+   a PC failure, which the Rosenbrock step treats like PETSc's LU (a failed linear solve: the step is retried shorter). */
+static PetscErrorCode DeviceLUSetUp(PC pc)
+{
+  Integrator in;
+  PetscBool  singular;
+
+  PetscFunctionBeginUser;
+  PetscCall(PCShellGetContext(pc, &in));
+  PetscCall(PetscLogEventBegin(in->ev_fac, 0, 0, 0, 0));
+  PetscCall(FilamentCUDAStepFactor(in->fil, &singular));
+  PetscCall(PetscLogEventEnd(in->ev_fac, 0, 0, 0, 0));
+  if (singular) PetscCall(PCSetFailedReason(pc, PC_FACTOR_NUMERIC_ZEROPIVOT));
+  PetscFunctionReturn(0);
+}
+
+static PetscErrorCode DeviceLUApply(PC pc, Vec b, Vec x)
+{
+  Integrator         in;
+  const PetscScalar *pb;
+  PetscScalar       *px;
+
+  PetscFunctionBeginUser;
+  PetscCall(PCShellGetContext(pc, &in));
+  PetscCall(PetscLogEventBegin(in->ev_sol, 0, 0, 0, 0));
+  PetscCall(VecGetArrayRead(b, &pb));
+  PetscCall(VecGetArrayWrite(x, &px));
+  PetscCall(FilamentCUDAStepSolve(in->fil, pb, px));
+  PetscCall(VecRestoreArrayWrite(x, &px));
+  PetscCall(VecRestoreArrayRead(b, &pb));
+  PetscCall(PetscLogEventEnd(in->ev_sol, 0, 0, 0, 0));
+  PetscFunctionReturn(0);
+}
+
+static PetscErrorCode UseDeviceLU(Integrator in, TS ts)
+{
+  SNES snes;
+  KSP  ksp;
+  PC   pc;
+
+  PetscFunctionBeginUser;
+  PetscCall(TSGetSNES(ts, &snes));
+  PetscCall(SNESGetKSP(snes, &ksp));
+  PetscCall(KSPSetType(ksp, KSPPREONLY));
+  PetscCall(KSPGetPC(ksp, &pc));
+  PetscCall(PCSetType(pc, PCSHELL));
+  PetscCall(PCShellSetContext(pc, in));
+  PetscCall(PCShellSetName(pc, "dense LU on the device (cuSOLVER)"));
+  PetscCall(PCShellSetSetUp(pc, DeviceLUSetUp));
+  PetscCall(PCShellSetApply(pc, DeviceLUApply));
   PetscFunctionReturn(0);
 }
 
@@ -331,6 +403,8 @@ PetscErrorCode IntegratorCreate(Filament fil, Integrator *integ)
   in->max_strain     = 10;
   PetscCall(PetscLogEventRegister("FilRHS", TS_CLASSID, &in->ev_rhs));
   PetscCall(PetscLogEventRegister("FilJacobian", TS_CLASSID, &in->ev_jac));
+  PetscCall(PetscLogEventRegister("DeviceLUFactor", TS_CLASSID, &in->ev_fac));
+  PetscCall(PetscLogEventRegister("DeviceLUSolve", TS_CLASSID, &in->ev_sol));
   PetscCall(TSCreate(PETSC_COMM_SELF, &in->ts));
   PetscCall(TSCreate(PETSC_COMM_SELF, &in->frozen));
   *integ = in;
@@ -402,6 +476,7 @@ PetscErrorCode IntegratorSetFromOptions(Integrator in)
   PetscCall(PetscOptionsInt("-monitor_stride", "With -integ_monitor, print only every k-th accepted step (>= 1)", "", in->monitor_stride, &in->monitor_stride, NULL));
   PetscCall(PetscOptionsBool("-monitor_summary", "One line per integration: steps, rejections, step-size range, max bond strain, min bead distance, energies", "", in->monitor_summary, &in->monitor_summary, NULL));
   PetscCall(PetscOptionsReal("-max_strain", "Stop with a diagnosis when a bond is strained more than this, |b|/a - 1 (>= 0; 0: no limit)", "", in->max_strain, &in->max_strain, NULL));
+  PetscCall(PetscOptionsEnum("-jacobian_type", "Where an implicit step's Jacobian is assembled, factored and solved: cpu (PETSc dense LU), cuda (on the GPU, cuSOLVER; error without one) or auto (where the velocity runs, -mobility_type)", "", IntegratorJacobianTypes, (PetscEnum)in->jactype, (PetscEnum *)&in->jactype, NULL));
   PetscOptionsEnd();
   PetscCheck(in->dt0 > 0 && PetscIsNormalReal(in->dt0), PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-integ_dt0 %g: must be a finite number > 0", (double)in->dt0);
   PetscCheck(in->monitor_stride >= 1, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-integ_monitor_stride %" PetscInt_FMT ": must be >= 1", in->monitor_stride);
@@ -414,6 +489,18 @@ PetscErrorCode IntegratorSetFromOptions(Integrator in)
   PetscCall(DefaultRosWType(in->frozen));
   PetscCall(AttachProblem(in, in->ts));
   PetscCall(AttachProblem(in, in->frozen));
+  {
+    FilamentMobilityType mt;
+    PetscCall(FilamentGetMobilityType(in->fil, &mt));
+    in->jac_cuda = (PetscBool)(!in->is_explicit && (in->jactype == INTEGRATOR_JACOBIAN_CUDA || (in->jactype == INTEGRATOR_JACOBIAN_AUTO && mt == FILAMENT_MOBILITY_CUDA)));
+    if (in->jac_cuda) { /* after TSSetFromOptions(): the device LU replaces the KSP's PC */
+      PetscBool have;
+      PetscCall(FilamentCUDAAvailable(&have));
+      PetscCheck(have, PETSC_COMM_SELF, PETSC_ERR_SUP, "-integ_jacobian_type cuda: no CUDA device is visible to this process (or orbitfind was built without CUDA); use -integ_jacobian_type cpu");
+      PetscCall(UseDeviceLU(in, in->ts));
+      PetscCall(UseDeviceLU(in, in->frozen));
+    }
+  }
   PetscCall(TSGetAdapt(in->frozen, &adapt));
   PetscCall(TSAdaptSetType(adapt, TSADAPTNONE));
   if (in->monitor) PetscCall(TSMonitorSet(in->ts, MonitorStep, in, NULL));
@@ -687,7 +774,7 @@ PetscErrorCode IntegratorView(Integrator in, PetscViewer v)
 
   PetscFunctionBeginUser;
   PetscCall(IntegratorGetDescription(in, desc, sizeof(desc)));
-  PetscCall(PetscViewerASCIIPrintf(v, "Integrator: %s, exact final time, first step %g\n", desc, (double)in->dt0));
+  PetscCall(PetscViewerASCIIPrintf(v, "Integrator: %s, exact final time, first step %g%s\n", desc, (double)in->dt0, in->jac_cuda ? ", step matrix and LU on the GPU" : ""));
   PetscFunctionReturn(0);
 }
 

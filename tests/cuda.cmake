@@ -4,3 +4,8 @@ orbitfind_unit_test(test_cuda LABELS cuda)
 add_test(NAME test_cuda_error_path COMMAND ${OF_RUN} $<TARGET_FILE:test_cuda> -error_path)
 set_tests_properties(test_cuda_error_path PROPERTIES LABELS "unit;cuda" SKIP_RETURN_CODE 77 TIMEOUT 60)
 orbitfind_unit_test(test_cuda_map LABELS cuda)
+# the implicit step's matrix (cuda/ofcuda_step.cu) with the kernels' own code run on the host: runs without a GPU
+if(ORBITFIND_HAVE_CUDA)
+  add_test(NAME test_cuda_step_host COMMAND ${OF_RUN} $<TARGET_FILE:test_cuda> -step_host -sizes 3,7,64,256)
+  set_tests_properties(test_cuda_step_host PROPERTIES LABELS "unit;cuda" TIMEOUT 300)
+endif()

@@ -6,6 +6,8 @@
    The oracle must be built with -ffp-contract=off: without flow, V of the smooth initial state is ill
    conditioned, and FMA contraction alone moves it by ~1e-11 (see the force comment in ofcuda.cu). */
 #include <private/filamentimpl.h>
+#include <petscmat.h>
+#include <integrator.h>
 
 static const char help[] = "Compares the CUDA and CPU filament right-hand sides.\n";
 
@@ -153,6 +155,157 @@ static PetscErrorCode CompareCase(PetscInt N, PetscInt dim, FilamentHydro hydro,
   PetscFunctionReturn(0);
 }
 
+#if defined(ORBITFIND_HAVE_CUDA)
+  #include <ofcuda.h>
+
+/* The CPU oracle of the implicit step's matrix: P = shift I - J of order n + 1 from FilamentVelocityJacobian(), with
+   the time column -(dG/dt) R and a zero time row, as the integrator's IJacobian builds it (src/integrator.c). */
+static PetscErrorCode StepMatrixCPU(Filament f, PetscReal t, const PetscReal R[], PetscReal shift, PetscReal P[])
+{
+  const PetscInt n = f->N * f->dim, ld = n + 1, dim = f->dim;
+  PetscReal      dG[9];
+
+  PetscFunctionBeginUser;
+  PetscCall(FilamentVelocityJacobian(f, t, R, ld, P));
+  PetscCall(FilamentFlowGradientRate(f, t, dG));
+  for (PetscInt k = 0; k < n; k++)
+    for (PetscInt i = 0; i < n; i++) P[k * ld + i] = -P[k * ld + i];
+  for (PetscInt i = 0; i < f->N; i++)
+    for (PetscInt r = 0; r < dim; r++) {
+      PetscReal s = 0;
+      for (PetscInt c = 0; c < dim; c++) s += dG[r * 3 + c] * R[i * dim + c];
+      P[n * ld + i * dim + r] = -s;
+    }
+  for (PetscInt k = 0; k <= n; k++) P[k * ld + n] = 0;
+  for (PetscInt k = 0; k <= n; k++) P[k * ld + k] += shift;
+  PetscFunctionReturn(0);
+}
+
+static PetscReal MatrixError(PetscInt m, const PetscReal P[], const PetscReal Pref[])
+{
+  PetscReal e = 0, s = 0;
+  for (PetscInt k = 0; k < m; k++) {
+    const PetscReal d = PetscAbsReal(P[k] - Pref[k]);
+    if (!(d <= e)) e = d; /* a NaN fails */
+    s = PetscMax(s, PetscAbsReal(Pref[k]));
+  }
+  return e / s;
+}
+
+/* The implicit step's matrix of cuda/ofcuda_step.cu against the CPU oracle, for the chains of MakeChain() at two
+   shifts (0: P = -J alone; 1e3: a typical 1/(gamma h)). host: the kernels' per-block code run on the host
+   (ofcuda_step_assemble_host, no GPU needed); otherwise the device assembly, then its LU solve against PETSc's
+   dense LU of the CPU matrix (relative difference of the solutions, shift 1e3 so that P is well conditioned). */
+static PetscErrorCode CompareStep(PetscInt N, PetscInt dim, FilamentHydro hydro, FilamentFlow flow, PetscRandom rnd, PetscBool host, PetscReal *worst, PetscReal *worst_solve)
+{
+  Filament        f;
+  const PetscInt  n = N * dim, m = (n + 1) * (n + 1);
+  const PetscReal t = 0.3, shifts[2] = {0, 1e3};
+  PetscReal      *R, *P, *Pref, *band, *dGR, *b, *x;
+
+  PetscFunctionBeginUser;
+  PetscCall(CreateFilament(N, dim, hydro, flow, FILAMENT_MOBILITY_CPU, &f));
+  PetscCall(PetscMalloc7(n, &R, m, &P, m, &Pref, 45 * N, &band, n, &dGR, n + 1, &b, n + 1, &x));
+  *worst = *worst_solve = 0;
+  for (PetscInt kind = 0; kind < 6; kind++) {
+    PetscCall(MakeChain(f, rnd, kind, R));
+    for (PetscInt is = 0; is < 2; is++) {
+      PetscCall(StepMatrixCPU(f, t, R, shifts[is], Pref));
+      for (PetscInt k = 0; k < m; k++) P[k] = PETSC_MAX_REAL; /* poison: unwritten entries fail */
+      if (host) {
+        PetscReal G[9], dG[9];
+        PetscCall(FilamentForces(f, R, f->F));
+        PetscCall(FilamentForceJacobianBand(f, R, band));
+        PetscCall(FilamentFlowGradient(f, t, G));
+        PetscCall(FilamentFlowGradientRate(f, t, dG));
+        for (PetscInt i = 0; i < N; i++)
+          for (PetscInt r = 0; r < dim; r++) {
+            dGR[i * dim + r] = 0;
+            for (PetscInt c = 0; c < dim; c++) dGR[i * dim + r] += dG[r * 3 + c] * R[i * dim + c];
+          }
+        PetscCheck(!ofcuda_step_assemble_host((int)N, (int)dim, R, f->F, band, dGR, G, f->d, f->mu0, hydro == FILAMENT_HYDRO_LOCAL, shifts[is], P), PETSC_COMM_SELF, PETSC_ERR_LIB, "ofcuda_step_assemble_host failed");
+      } else {
+        PetscCall(FilamentCUDAStepAssemble(f, t, R, shifts[is]));
+        PetscCall(FilamentCUDAStepGetMatrix(f, P));
+      }
+      {
+        const PetscReal e = MatrixError(m, P, Pref);
+        if (!(e <= *worst)) *worst = PetscIsNanReal(e) ? PETSC_MAX_REAL : e;
+      }
+      if (!host && is == 1) { /* x = P^{-1} b on the device against PETSc's LU of Pref */
+        Mat       A, F;
+        Vec       vb, vx;
+        IS        row, col;
+        PetscBool singular;
+        PetscReal e = 0, s = 0;
+        for (PetscInt k = 0; k <= n; k++) PetscCall(PetscRandomGetValueReal(rnd, &b[k]));
+        PetscCall(FilamentCUDAStepFactor(f, &singular));
+        PetscCheck(!singular, PETSC_COMM_SELF, PETSC_ERR_PLIB, "the device LU found P singular at shift %g", (double)shifts[is]);
+        PetscCall(FilamentCUDAStepSolve(f, b, x));
+        PetscCall(MatCreateSeqDense(PETSC_COMM_SELF, n + 1, n + 1, Pref, &A));
+        PetscCall(MatGetOrdering(A, MATORDERINGNATURAL, &row, &col));
+        PetscCall(MatGetFactor(A, MATSOLVERPETSC, MAT_FACTOR_LU, &F));
+        PetscCall(MatLUFactorSymbolic(F, A, row, col, NULL));
+        PetscCall(MatLUFactorNumeric(F, A, NULL));
+        PetscCall(VecCreateSeqWithArray(PETSC_COMM_SELF, 1, n + 1, b, &vb));
+        PetscCall(VecDuplicate(vb, &vx));
+        PetscCall(MatSolve(F, vb, vx));
+        {
+          const PetscScalar *xr;
+          PetscCall(VecGetArrayRead(vx, &xr));
+          for (PetscInt k = 0; k <= n; k++) {
+            const PetscReal dk = PetscAbsReal(x[k] - xr[k]);
+            if (!(dk <= e)) e = dk;
+            s = PetscMax(s, PetscAbsReal(xr[k]));
+          }
+          PetscCall(VecRestoreArrayRead(vx, &xr));
+        }
+        if (!(e / s <= *worst_solve)) *worst_solve = e / s;
+        PetscCall(VecDestroy(&vb));
+        PetscCall(VecDestroy(&vx));
+        PetscCall(ISDestroy(&row));
+        PetscCall(ISDestroy(&col));
+        PetscCall(MatDestroy(&F));
+        PetscCall(MatDestroy(&A));
+      }
+    }
+  }
+  PetscCall(PetscFree7(R, P, Pref, band, dGR, b, x));
+  PetscCall(FilamentDestroy(&f));
+  PetscFunctionReturn(0);
+}
+
+/* All (N, dim, hydro, flow) cases of the step matrix; returns the number of failures. */
+static PetscErrorCode StepCases(PetscBool host, const PetscInt Ns[], PetscInt nN, PetscRandom rnd, PetscInt *nfail)
+{
+  const FilamentHydro hydros[] = {FILAMENT_HYDRO_RPY, FILAMENT_HYDRO_LOCAL};
+  const FilamentFlow  flows[]  = {FILAMENT_FLOW_NONE, FILAMENT_FLOW_PERIODIC, FILAMENT_FLOW_EXTENSION};
+  PetscReal           wa = 0, ws = 0;
+  PetscInt            ncase = 0;
+
+  PetscFunctionBeginUser;
+  *nfail = 0;
+  for (PetscInt in = 0; in < nN; in++)
+    for (PetscInt dim = 2; dim <= 3; dim++)
+      for (size_t ih = 0; ih < 2; ih++)
+        for (size_t iflow = 0; iflow < 3; iflow++) {
+          PetscReal w, wsol;
+          if (Ns[in] > 256) continue; /* the dense oracle is O(N^3) memory traffic */
+          PetscCall(CompareStep(Ns[in], dim, hydros[ih], flows[iflow], rnd, host, &w, &wsol));
+          ncase++;
+          wa = PetscMax(wa, w);
+          ws = PetscMax(ws, wsol);
+          if (!(w <= TEST_TOL) || !(wsol <= 1e-10)) {
+            (*nfail)++;
+            PetscCall(PetscPrintf(PETSC_COMM_WORLD, "FAIL step matrix (%s) N %" PetscInt_FMT " dim %" PetscInt_FMT " %s flow %s: matrix %g (tolerance %g), solve %g (tolerance 1e-10)\n", host ? "host" : "device", Ns[in], dim, FilamentHydros[hydros[ih]], FilamentFlows[flows[iflow]], (double)w, TEST_TOL, (double)wsol));
+          }
+        }
+  PetscCall(PetscPrintf(PETSC_COMM_WORLD, "test_cuda: step matrix (%s): %" PetscInt_FMT " cases x 6 chains x 2 shifts, largest relative difference %g (tolerance 1e-12)%s, %" PetscInt_FMT " failure(s)\n", host ? "kernel code on the host" : "device", ncase, (double)wa,
+                        host ? "" : (ws <= 1e-10 ? ", LU solves agree with PETSc's to <= 1e-10" : ", LU solves differ from PETSc's by > 1e-10"), *nfail));
+  PetscFunctionReturn(0);
+}
+#endif
+
 /* Keeps the first message of an error so the error-path test can check its text. */
 static PetscErrorCode RecordError(MPI_Comm comm, int line, const char *fun, const char *file, PetscErrorCode n, PetscErrorType p, const char *mess, void *ctx)
 {
@@ -184,6 +337,21 @@ static PetscErrorCode ExpectFailure(Filament f, PetscErrorCode (*fn)(Filament), 
   PetscFunctionReturn(0);
 }
 
+/* An integrator asked for the device step on a machine or build without it */
+static PetscErrorCode IntegratorWithDeviceStep(Filament f)
+{
+  Integrator in;
+
+  PetscFunctionBeginUser;
+  f->mobtype = FILAMENT_MOBILITY_CPU;
+  PetscCall(IntegratorCreate(f, &in));
+  PetscCall(PetscOptionsSetValue(NULL, "-integ_jacobian_type", "cuda"));
+  PetscCall(IntegratorSetFromOptions(in));
+  PetscCall(PetscOptionsClearValue(NULL, "-integ_jacobian_type"));
+  PetscCall(IntegratorDestroy(&in));
+  PetscFunctionReturn(0);
+}
+
 static PetscErrorCode ErrorPath(void)
 {
   Filament f;
@@ -199,6 +367,7 @@ static PetscErrorCode ErrorPath(void)
   f->mobtype = FILAMENT_MOBILITY_CUDA;
   PetscCall(ExpectFailure(f, FilamentSetUp, "FilamentSetUp with mobility type cuda", "-mobility_type cuda"));
   PetscCall(ExpectFailure(f, FilamentCUDASetUp, "FilamentCUDASetUp", backend));
+  PetscCall(ExpectFailure(f, IntegratorWithDeviceStep, "IntegratorSetFromOptions with -integ_jacobian_type cuda", "-integ_jacobian_type cuda: no CUDA device is visible"));
   PetscCall(FilamentDestroy(&f));
   PetscFunctionReturn(0);
 }
@@ -207,7 +376,7 @@ int main(int argc, char **argv)
 {
   const FilamentHydro hydros[] = {FILAMENT_HYDRO_RPY, FILAMENT_HYDRO_LOCAL};
   const FilamentFlow  flows[]  = {FILAMENT_FLOW_NONE, FILAMENT_FLOW_PERIODIC, FILAMENT_FLOW_EXTENSION};
-  PetscBool           avail, error_path = PETSC_FALSE, set;
+  PetscBool           avail, error_path = PETSC_FALSE, step_host = PETSC_FALSE, set;
   PetscRandom         rnd;
   PetscInt            Ns[16] = {3, 7, 64, 256, 1000}, nN = 5, nmax = 16, nfail = 0, ncase = 0;
   PetscReal           worst_all = 0.0;
@@ -215,11 +384,28 @@ int main(int argc, char **argv)
   PetscCall(PetscInitialize(&argc, &argv, NULL, help));
   PetscOptionsBegin(PETSC_COMM_WORLD, NULL, "CUDA right-hand side test", NULL);
   PetscCall(PetscOptionsBool("-error_path", "Check the failure when CUDA is asked for but absent", NULL, error_path, &error_path, NULL));
+  PetscCall(PetscOptionsBool("-step_host", "Only the implicit step's matrix, with the kernels' code run on the host (no GPU needed)", NULL, step_host, &step_host, NULL));
   PetscCall(PetscOptionsIntArray("-sizes", "Bead numbers N to compare (at most 16)", NULL, Ns, &nmax, &set));
   PetscOptionsEnd();
   if (set) nN = nmax;
   for (PetscInt in = 0; in < nN; in++) PetscCheck(Ns[in] >= 3, PETSC_COMM_WORLD, PETSC_ERR_ARG_OUTOFRANGE, "-sizes: N = %" PetscInt_FMT " must be >= 3", Ns[in]);
   PetscCall(FilamentCUDAAvailable(&avail));
+  if (step_host) {
+#if defined(ORBITFIND_HAVE_CUDA)
+    PetscCall(PetscRandomCreate(PETSC_COMM_SELF, &rnd));
+    PetscCall(PetscRandomSetInterval(rnd, 0.0, 1.0));
+    PetscCall(PetscRandomSetSeed(rnd, 20261218));
+    PetscCall(PetscRandomSeed(rnd));
+    PetscCall(StepCases(PETSC_TRUE, Ns, nN, rnd, &nfail));
+    PetscCall(PetscRandomDestroy(&rnd));
+    PetscCall(PetscFinalize());
+    return nfail ? 1 : 0;
+#else
+    PetscCall(PetscPrintf(PETSC_COMM_WORLD, "test_cuda: built without CUDA: skipped\n"));
+    PetscCall(PetscFinalize());
+    return 77;
+#endif
+  }
   if (error_path == avail) { /* each mode needs the opposite machine */
     PetscCall(PetscPrintf(PETSC_COMM_WORLD, "test_cuda: %s: skipped\n", avail ? "a CUDA device is present" : "no CUDA device"));
     PetscCall(PetscFinalize());
@@ -248,8 +434,15 @@ int main(int argc, char **argv)
             PetscCall(PetscPrintf(PETSC_COMM_WORLD, "FAIL N %" PetscInt_FMT " dim %" PetscInt_FMT " %s flow %s: relative difference %g > %g\n", Ns[in], dim, FilamentHydros[hydros[ih]], FilamentFlows[flows[iflow]], (double)worst, TEST_TOL));
           }
         }
-  PetscCall(PetscRandomDestroy(&rnd));
   PetscCall(PetscPrintf(PETSC_COMM_WORLD, "test_cuda: %" PetscInt_FMT " cases, largest relative difference %s 1e-12, %" PetscInt_FMT " failure(s)\n", ncase, worst_all <= TEST_TOL ? "<=" : ">", nfail));
+  #if defined(ORBITFIND_HAVE_CUDA)
+  {
+    PetscInt nstep;
+    PetscCall(StepCases(PETSC_FALSE, Ns, nN, rnd, &nstep));
+    nfail += nstep;
+  }
+  #endif
+  PetscCall(PetscRandomDestroy(&rnd));
   PetscCall(PetscFinalize());
   return nfail ? 1 : 0;
 }

@@ -21,10 +21,21 @@ struct _p_Filament {
   PetscReal *soa; /* work: x, y, F_x, F_y as separate arrays (4 N) for the planar pair loops */
   PetscBool  use_cuda;
   void      *cuda; /* ofcuda context, opaque here */
+  void      *cudastep; /* ofcuda_step: the implicit step's matrix on the device, created on first use */
+  PetscReal *band;     /* work: banded force Jacobian (N x 5 x 9) and (dG/dt) R (n) for the device step */
 };
+
+/* dF/dR in band storage: block (j, k = j + o - 2) at band[(5 j + o) 9 + 3 r + c], N x 5 blocks of 3 x 3 */
+PETSC_INTERN PetscErrorCode FilamentForceJacobianBand(Filament, const PetscReal R[], PetscReal band[]);
 
 /* CUDA backend, src/filament_cuda.c: every entry fails with a clear message in a build without CUDA */
 PETSC_INTERN PetscErrorCode FilamentCUDAAvailable(PetscBool *);
 PETSC_INTERN PetscErrorCode FilamentCUDASetUp(Filament);
 PETSC_INTERN PetscErrorCode FilamentCUDAVelocityBatch(Filament, PetscInt nb, PetscReal t, const PetscReal R[], PetscReal V[]);
 PETSC_INTERN PetscErrorCode FilamentCUDADestroy(Filament);
+/* The implicit step's P = shift I - J (the integrator's IJacobian, order n + 1) assembled, factored and solved on the
+   device: see ofcuda_step in cuda/ofcuda.h. GetMatrix copies the assembled P (column-major, ld n + 1) back, for tests. */
+PETSC_INTERN PetscErrorCode FilamentCUDAStepAssemble(Filament, PetscReal t, const PetscReal R[], PetscReal shift);
+PETSC_INTERN PetscErrorCode FilamentCUDAStepGetMatrix(Filament, PetscReal P[]);
+PETSC_INTERN PetscErrorCode FilamentCUDAStepFactor(Filament, PetscBool *singular);
+PETSC_INTERN PetscErrorCode FilamentCUDAStepSolve(Filament, const PetscReal b[], PetscReal x[]);
