@@ -18,6 +18,8 @@ status=0
 gpu=$(nvidia-smi --query-gpu=name,driver_version --format=csv,noheader 2>/dev/null | head -n 1)
 gpu=${gpu:-"no GPU visible"}
 section() { printf '\n== %s [%s]\n' "$1" "$gpu"; }
+# the device step loads cuSOLVER at run time (cuda/ofcuda_step.cu): say where this machine has it
+echo "cuSOLVER here: $(ls /usr/local/cuda/lib64/libcusolver.so* 2>/dev/null | tr '\n' ' ')$(ldconfig -p 2>/dev/null | grep -c libcusolver) in ldconfig"
 
 bundle=${BUNDLE:-.bundle/bundle.tar.xz}
 if [ -f "$bundle" ] && [ ! -x unpacked/bundle/run.sh ]; then
