@@ -36,7 +36,7 @@ struct _p_Continuation {
   ContinuationType type;
   PetscReal        ds0, ds_min, ds_max, mu_min, mu_max, rtol, atol, fd_h, loc_tol, switch_amp, switch_dlam, min_cos;
   PetscInt         max_steps, dir, max_branches, max_newton;
-  PetscBool        stab_on, do_switch, monitor, ds_set;
+  PetscBool        stab_on, do_switch, monitor, ds_set, reverse;
   /* the corrector */
   SNES       snes;
   KSP        ksp;
@@ -232,7 +232,7 @@ PetscErrorCode ContinuationSetFromOptions(Continuation c)
   PetscCall(PetscOptionsReal("-mu_min", "Stop below this mu (> 0)", "", c->mu_min, &c->mu_min, NULL));
   PetscCall(PetscOptionsReal("-mu_max", "Stop above this mu (> -cont_mu_min)", "", c->mu_max, &c->mu_max, NULL));
   PetscCall(PetscOptionsInt("-max_steps", "Steps per branch (>= 1)", "", c->max_steps, &c->max_steps, NULL));
-  PetscCall(PetscOptionsInt("-direction", "Initial direction: 1 (increasing mu) or -1; with -cont_restart 1 goes on along the file's tangent, -1 back along it", "", c->dir, &c->dir, NULL));
+  PetscCall(PetscOptionsInt("-direction", "Initial direction in mu: 1 (increasing) or -1; a restart goes on along the file's tangent (see -cont_reverse)", "", c->dir, &c->dir, NULL));
   PetscCall(PetscOptionsReal("-rtol", "Corrector converged when |F^p(x) - x| <= rtol |x| (> 0)", "", c->rtol, &c->rtol, NULL));
   PetscCall(PetscOptionsReal("-atol", "... or when |F^p(x) - x| <= atol (> 0; default 1e-10 times the number of unknowns)", "", c->atol, &c->atol, NULL));
   PetscCall(PetscOptionsInt("-max_newton", "Corrector iterations before the step is halved (>= 1)", "", c->max_newton, &c->max_newton, NULL));
@@ -240,6 +240,7 @@ PetscErrorCode ContinuationSetFromOptions(Continuation c)
   PetscCall(PetscOptionsReal("-min_cos", "Reject a step whose tangent turns by more than acos(min_cos) (in (0, 1))", "", c->min_cos, &c->min_cos, NULL));
   PetscCall(PetscOptionsBool("-stab", "Floquet multipliers at every point (needed for bifurcations other than folds)", "", c->stab_on, &c->stab_on, NULL));
   PetscCall(PetscOptionsReal("-locate_tol", "A special point is located when its test function is below this (> 0)", "", c->loc_tol, &c->loc_tol, NULL));
+  PetscCall(PetscOptionsBool("-reverse", "With -cont_restart: go back along the file's tangent instead of on (the other side of a branch point, say)", "", c->reverse, &c->reverse, NULL));
   PetscCall(PetscOptionsBool("-switch", "Follow the branches that emanate at period doublings and branch points", "", c->do_switch, &c->do_switch, NULL));
   PetscCall(PetscOptionsInt("-max_branches", "Branches per run including the first (1..8)", "", c->max_branches, &c->max_branches, NULL));
   PetscCall(PetscOptionsReal("-switch_amplitude", "Offset along the critical eigenvector of a switch guess, relative to max(|x|, 1) (> 0)", "", c->switch_amp, &c->switch_amp, NULL));
@@ -745,7 +746,7 @@ static PetscErrorCode RunBranch(Continuation c, Start *st)
       PetscCall(Tangent(c, y, b, t, &ok));
       PetscCheck(ok, PETSC_COMM_SELF, PETSC_ERR_NOT_CONVERGED, "continuation: no tangent at the start (mu = %g): the bordered Jacobian is singular there (a fold in mu?); start at another mu", (double)PetscExpReal(y[m]));
     }
-    for (PetscInt k = 0; k <= m; k++) t[k] *= st->dir; /* a restart's tangent is the file's: -1 goes back along it */
+    for (PetscInt k = 0; k <= m; k++) t[k] *= st->dir; /* a restart's tangent is the file's: -1 (-cont_reverse) goes back along it */
     if (st->pt.period > 0 && (st->pt.nmult > 0 || !c->stab_on)) p0 = st->pt; /* a restart with what it needs */
     else if (st->pt.period > 0) { /* a restart from a run without multipliers: compute them */
       PetscCall(Evaluate(c, y, &p0));
@@ -982,7 +983,7 @@ PetscErrorCode ContinuationSetStartFromFile(Continuation c, const char *spec)
     PetscCheck(row[10] > 0, PETSC_COMM_SELF, PETSC_ERR_ARG_WRONG, "-cont_restart %s: point %" PetscInt_FMT " is a located %s, not a continuation step: restart from a regular point", spec, k, ContinuationPointTypes[(int)row[2]]);
     PetscCall(PetscArraycpy(c->tmp, &x[k * c->m], c->m));
     c->tmp[c->m] = PetscLogReal(row[3]);
-    PetscCall(PushStart(c, 0, -1, c->tmp, &t[k * (c->m + 1)], c->ds_set ? c->ds0 : row[10], c->dir, CONT_POINT_START, &st));
+    PetscCall(PushStart(c, 0, -1, c->tmp, &t[k * (c->m + 1)], c->ds_set ? c->ds0 : row[10], c->reverse ? -1 : 1, CONT_POINT_START, &st));
     st->pt.branch = 0, st->pt.period = (PetscInt)row[1], st->pt.mu = row[3], st->pt.kappa_rms = row[4], st->pt.kappa_max = row[5], st->pt.residual = row[6];
     st->pt.unstable = (PetscInt)row[7], st->pt.newton = (PetscInt)row[9], st->pt.ds = row[10], st->pt.nmult = (PetscInt)row[12];
     for (PetscInt i = 0; i < 2 * st->pt.nmult; i++) st->pt.mult[i] = mult[k * c2 + i];

@@ -26,6 +26,12 @@ set_tests_properties(cont_restart_run PROPERTIES FIXTURES_REQUIRED cont_fold FIX
 add_test(NAME cont_restart COMMAND ${OF_CCHECK} restart fold.h5 restart.h5 2)
 set_tests_properties(cont_fold cont_restart_run PROPERTIES FIXTURES_REQUIRED cont_fold)
 set_tests_properties(cont_restart PROPERTIES FIXTURES_REQUIRED "cont_fold;cont_restart")
+# and back from there (-cont_reverse): towards point 1
+add_test(NAME cont_reverse_run COMMAND ${OF_RUN} ${OF_CONT} -N 32 -cont_restart fold.h5:2 -cont_reverse -cont_ds_max 0.25
+  -cont_max_steps 1 -cont_stab 0 -quiet ${OF_CONT_TOL} -o reverse.h5 -o_overwrite)
+set_tests_properties(cont_reverse_run PROPERTIES FIXTURES_REQUIRED cont_fold FIXTURES_SETUP cont_reverse)
+add_test(NAME cont_reverse COMMAND ${OF_CCHECK} reverse fold.h5 reverse.h5 2)
+set_tests_properties(cont_reverse PROPERTIES FIXTURES_REQUIRED "cont_fold;cont_reverse")
 
 # from the first point after the fold, with multipliers (dense): the branch crosses the straight orbit, where a real
 # multiplier crosses +1: a branch point, located (cont_check.sh bp); -cont_switch then follows the other branch through
@@ -90,6 +96,6 @@ add_test(NAME cont_err_restart_N COMMAND ${OF_ERR} "the file's orbits have 30 un
 add_test(NAME cont_err_exists COMMAND ${OF_ERR} "-o fold.h5: the file exists; pass -o_overwrite to replace it" ${OF_CONT} -N 8 -o fold.h5)
 set_tests_properties(cont_err_restart_range cont_err_restart_N cont_err_exists PROPERTIES FIXTURES_REQUIRED cont_fold)
 
-set_tests_properties(cont_stab_eps_run cont_stab_dense_run cont_stab_eps cont_fold_run cont_fold cont_restart_run cont_restart cont_bp_run cont_bp cont_bp_switch cont_pd_run cont_pd cont_plot cont_help cont_mpi cont_err_direction cont_err_ds cont_err_no_output
+set_tests_properties(cont_stab_eps_run cont_stab_dense_run cont_stab_eps cont_fold_run cont_fold cont_restart_run cont_restart cont_reverse_run cont_reverse cont_bp_run cont_bp cont_bp_switch cont_pd_run cont_pd cont_plot cont_help cont_mpi cont_err_direction cont_err_ds cont_err_no_output
   cont_err_restart_range cont_err_restart_N cont_err_exists PROPERTIES LABELS cont TIMEOUT 600 SKIP_RETURN_CODE 77
   WORKING_DIRECTORY ${OF_CDIR})

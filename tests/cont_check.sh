@@ -14,6 +14,8 @@
 #                    critical vector is non-zero, and a period-2 branch follows whose start has period 2.
 #   restart FILE FILE2 K   the regular points of FILE2 (restarted from point K of FILE) equal those of FILE after K:
 #                    mu to 1e-13 relative, orbit unknowns to 1e-11 relative to their norm.
+#   reverse FILE FILE2 K   FILE2 restarted from point K of FILE with -cont_reverse goes back: its first new point is
+#                    nearer (in orbit unknowns) to point K-1 of FILE than to point K+1, and its mu moves towards K-1's.
 #   same FILE FILE2  two runs of the same branch agree exactly (points and orbits).
 #   multipliers FILE FILE2  the same branch with SLEPc (FILE) and dense (FILE2) multipliers: same points, >= 3 of
 #                    them, and at every point the 2 leading multipliers agree to 1e-4 relative (between points of the
@@ -127,6 +129,14 @@ elif mode == "restart":
         em = abs(c["points"][q, 3] - mu[a]) / mu[a]
         ex = np.linalg.norm(c["x"][q] - b["x"][a]) / max(np.linalg.norm(b["x"][a]), 1e-300)
         check(em <= 1e-13 and ex <= 1e-11, "point %d vs restarted %d: mu %.1e, x %.1e relative" % (a, q, em, ex))
+elif mode == "reverse":
+    c, K = load(sys.argv[3]), int(sys.argv[4])
+    check(len(c["points"]) >= 2 and K >= 1 and K + 1 < len(P), "a continued point and neighbours of point %d" % K)
+    if len(c["points"]) >= 2 and K >= 1 and K + 1 < len(P):
+        x1 = c["x"][1]
+        db, df = np.linalg.norm(x1 - b["x"][K - 1]), np.linalg.norm(x1 - b["x"][K + 1])
+        check(db < df, "the first new point is nearer point %d (%.3g) than point %d (%.3g)" % (K - 1, db, K + 1, df))
+        check((c["points"][1, 3] - mu[K]) * (mu[K - 1] - mu[K]) > 0, "mu moves from %.6e towards %.6e (to %.6e)" % (mu[K], mu[K - 1], c["points"][1, 3]))
 elif mode == "same":
     c = load(sys.argv[3])
     check(c["points"].shape == P.shape, "same number of points (%s, %s)" % (P.shape, c["points"].shape))
