@@ -594,6 +594,8 @@ static PetscErrorCode Locate(Continuation c, ContinuationPointType type, const P
   if (have) {
     pt    = best;
     pt.ds = 0;
+    if (c->monitor && PetscAbsReal(best.test) > c->loc_tol) /* the locator stopped (refused trials or 12 of them) short of its tolerance */
+      PetscCall(PetscPrintf(PETSC_COMM_SELF, "  cont: the %s is located only to a test function of %.2e (-cont_locate_tol %g): the best of the trials is kept\n", ContinuationPointTypes[type], (double)PetscAbsReal(best.test), (double)c->loc_tol));
     PetscCall(PetscArraycpy(y, yb, c->m + 1));
     PetscCall(PetscArraycpy(t, tb, c->m + 1));
     PetscCall(AppendPoint(c, &pt, y, t, v));
