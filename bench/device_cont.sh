@@ -11,7 +11,7 @@ mkdir -p "$out"
 N=${N:-256}
 MU=${MU:-2.95e5}
 LIMIT=${LIMIT:-540}
-{ nvidia-smi --query-gpu=name,driver_version --format=csv,noheader; nproc; grep -m1 'model name' /proc/cpuinfo; } > "$out/device.txt" 2>&1
+[ -e "$out/device.txt" ] || { nvidia-smi --query-gpu=name,driver_version --format=csv,noheader; nproc; grep -m1 "model name" /proc/cpuinfo; } > "$out/device.txt" 2>&1
 [ -x unpacked/bundle/run.sh ] || { mkdir -p unpacked && tar -C unpacked -xJf .bundle/bundle.tar.xz; }
 B=$PWD/unpacked/bundle
 if [ -n "${RESTART:-}" ]; then start=(-cont_restart "$RESTART"); else start=(-mu "$MU" -orbit_guess straight); fi

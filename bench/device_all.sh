@@ -1,0 +1,36 @@
+#!/usr/bin/env bash
+# device_all.sh: one device call that checks and times the GPU step, then spends what is left of the call on the
+# N = 256 continuation (bench/device_cont.sh), so that a single lease gives all of issue #5's checks and numbers and
+# as much of #7's as fits. Every part has its own time limit inside DEADLINE seconds (default 560, under the call's
+# 600); outputs (at most 8 files: the device's limit) under $OUT.
+#   usage (device): OUT=$OUT [DEADLINE=560 HEADLINE=240] bash bench/device_all.sh
+set -uo pipefail
+out=${OUT:?}
+mkdir -p "$out"
+t0=$(date +%s)
+left() { echo $((${DEADLINE:-560} - ($(date +%s) - t0))); }
+gpu=$(nvidia-smi --query-gpu=name,driver_version --format=csv,noheader 2>/dev/null | head -n 1)
+{ echo "${gpu:-no GPU visible}"; nproc; grep -m1 'model name' /proc/cpuinfo; ls /usr/local/cuda/lib64/libcusolver.so* 2>&1; } > "$out/device.txt"
+[ -x unpacked/bundle/run.sh ] || { mkdir -p unpacked && tar -C unpacked -xJf .bundle/bundle.tar.xz; }
+B=$PWD/unpacked/bundle
+run() { # run LOG LIMIT PROG ARGS...
+  local log=$1 lim=$2; shift 2
+  echo "== $* [$gpu] (limit ${lim} s)" | tee "$out/$log"
+  /usr/bin/time -f "wall %e s" timeout "$lim" "$B/run.sh" "$@" >> "$out/$log" 2>&1
+  echo "exit $?" >> "$out/$log"
+  tail -n 4 "$out/$log"
+}
+# correctness: the right-hand side and the step matrix (assembly vs the CPU Jacobian, LU solves vs PETSc's)
+run test_cuda.txt 120 test_cuda -options_left
+# one period at N = 256 three ways (cpu; GPU velocity + host LU; all on the GPU): agreement and time
+run test_cuda_map.txt 200 test_cuda_map -test_N 256
+# where a step's time goes with everything on the GPU, and on the host for comparison (-log_view)
+run evolve256_cuda.txt 60 orbitevolve -N 256 -periods 1 -mobility_type cuda -o /tmp/e_cuda.h5 -o_overwrite -log_view
+run evolve256_cpu.txt 90 orbitevolve -N 256 -periods 1 -mobility_type cpu -o /tmp/e_cpu.h5 -o_overwrite -log_view
+# the headline orbit on the GPU
+lim=$(( $(left) < ${HEADLINE:-240} ? $(left) : ${HEADLINE:-240} ))
+[ "$lim" -gt 30 ] && run headline_cuda.txt "$lim" orbitfind -options_file options/headline.opts -mobility_type cuda -snes_monitor -o /tmp/headline.h5 -o_overwrite
+# the rest: the straight branch at N = 256 by continuation
+lim=$(left)
+[ "$lim" -gt 60 ] && LIMIT=$lim OUT=$out bash bench/device_cont.sh
+echo "device_all: $(( $(date +%s) - t0 )) s"
