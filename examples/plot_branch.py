@@ -49,7 +49,11 @@ for path in a.files:
             seen.add(name)
 ax.plot([], [], "k-", label="stable")
 ax.plot([], [], "k--", label="unstable")
-ax.set_xscale("log")
+lo, hi = ax.get_xlim()
+if lo > 0 and hi / lo > 1.5:   # mu spans decades: log axis; a zoom on one point: linear, with mu relative to its middle
+    ax.set_xscale("log")
+else:
+    ax.ticklabel_format(axis="x", style="sci", scilimits=(0, 0), useOffset=True)
 ax.set_xlabel("mu")
 ax.set_ylabel({"kappa_rms": "RMS curvature of the orbit (1/L)", "kappa_max": "max |kappa| (1/L)"}[a.measure])
 ax.legend(fontsize=8)
