@@ -125,6 +125,7 @@ PetscErrorCode FilamentSetUp(Filament f)
   PetscCall(PetscFree(f->soa));
   PetscCall(PetscMalloc1(n, &f->F));
   PetscCall(PetscMalloc1(4 * f->N, &f->soa));
+  PetscCall(FilamentCUDADestroy(f)); /* device buffers (velocity, step) sized for an earlier N or dim */
   PetscCall(FilamentCUDAAvailable(&have));
   f->use_cuda = PETSC_FALSE;
   if (f->mobtype == FILAMENT_MOBILITY_CUDA) {

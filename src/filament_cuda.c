@@ -70,13 +70,14 @@ PetscErrorCode FilamentCUDAStepAssemble(Filament f, PetscReal t, const PetscReal
   PetscReal      G[9], dG[9], *dGR;
 
   PetscFunctionBeginUser;
-  if (!f->cudastep) {
+  if (!f->band) PetscCall(PetscMalloc1(N * 45 + n, &f->band));
+  if (!f->cudastep && !f->step_emulate) {
     ofcuda_step *s;
     if (!f->cuda) PetscCall(BindDevice(f));
     OFCUDACall(ofcuda_step_create((int)N, (int)dim, &s));
     f->cudastep = s;
-    PetscCall(PetscMalloc1(N * 45 + n, &f->band));
   }
+  if (f->step_emulate && !f->emuP) PetscCall(PetscMalloc2((n + 1) * (n + 1), &f->emuP, n + 1, &f->emupiv));
   dGR = f->band + N * 45;
   /* the O(N) parts on the host, as for the CPU Jacobian: forces, their banded Jacobian, the flow and its rate */
   PetscCall(FilamentForces(f, R, f->F));
@@ -89,15 +90,20 @@ PetscErrorCode FilamentCUDAStepAssemble(Filament f, PetscReal t, const PetscReal
       for (PetscInt c = 0; c < dim; c++) s += dG[r * 3 + c] * R[i * dim + c];
       dGR[i * dim + r] = s;
     }
-  OFCUDACall(ofcuda_step_assemble((ofcuda_step *)f->cudastep, R, f->F, f->band, dGR, G, f->d, f->mu0, f->hydro == FILAMENT_HYDRO_LOCAL ? 1 : 0, shift));
+  if (f->step_emulate) OFCUDACall(ofcuda_step_assemble_host((int)N, (int)dim, R, f->F, f->band, dGR, G, f->d, f->mu0, f->hydro == FILAMENT_HYDRO_LOCAL ? 1 : 0, shift, f->emuP));
+  else OFCUDACall(ofcuda_step_assemble((ofcuda_step *)f->cudastep, R, f->F, f->band, dGR, G, f->d, f->mu0, f->hydro == FILAMENT_HYDRO_LOCAL ? 1 : 0, shift));
   PetscFunctionReturn(0);
 }
 
+/* With f->step_emulate (tests on machines without a GPU, -integ_jacobian_emulate) the matrix is the host run of the
+   kernels' code (ofcuda_step_assemble_host) and the LU is LAPACK's getrf/getrs: every other part of the device step's
+   path (the integrator's PCSHELL, its refactoring after each IJacobian, the two TS sharing one matrix) is exercised. */
 PetscErrorCode FilamentCUDAStepGetMatrix(Filament f, PetscReal P[])
 {
   PetscFunctionBeginUser;
-  PetscCheck(f->cudastep, f->comm, PETSC_ERR_ORDER, "FilamentCUDAStepAssemble() has not been called");
-  OFCUDACall(ofcuda_step_get_matrix((ofcuda_step *)f->cudastep, P));
+  PetscCheck(f->cudastep || f->emuP, f->comm, PETSC_ERR_ORDER, "FilamentCUDAStepAssemble() has not been called");
+  if (f->step_emulate) PetscCall(PetscArraycpy(P, f->emuP, (f->N * f->dim + 1) * (f->N * f->dim + 1)));
+  else OFCUDACall(ofcuda_step_get_matrix((ofcuda_step *)f->cudastep, P));
   PetscFunctionReturn(0);
 }
 
@@ -106,8 +112,14 @@ PetscErrorCode FilamentCUDAStepFactor(Filament f, PetscBool *singular)
   int sing = 0;
 
   PetscFunctionBeginUser;
-  PetscCheck(f->cudastep, f->comm, PETSC_ERR_ORDER, "FilamentCUDAStepAssemble() has not been called");
-  OFCUDACall(ofcuda_step_factor((ofcuda_step *)f->cudastep, &sing));
+  PetscCheck(f->cudastep || f->emuP, f->comm, PETSC_ERR_ORDER, "FilamentCUDAStepAssemble() has not been called");
+  if (f->step_emulate) {
+    PetscBLASInt n, info;
+    PetscCall(PetscBLASIntCast(f->N * f->dim + 1, &n));
+    PetscCallBLAS("LAPACKgetrf", LAPACKgetrf_(&n, &n, f->emuP, &n, f->emupiv, &info));
+    PetscCheck(info >= 0, f->comm, PETSC_ERR_LIB, "LAPACK getrf: argument %d is wrong", (int)-info);
+    sing = info > 0;
+  } else OFCUDACall(ofcuda_step_factor((ofcuda_step *)f->cudastep, &sing));
   *singular = sing ? PETSC_TRUE : PETSC_FALSE;
   PetscFunctionReturn(0);
 }
@@ -115,8 +127,14 @@ PetscErrorCode FilamentCUDAStepFactor(Filament f, PetscBool *singular)
 PetscErrorCode FilamentCUDAStepSolve(Filament f, const PetscReal b[], PetscReal x[])
 {
   PetscFunctionBeginUser;
-  PetscCheck(f->cudastep, f->comm, PETSC_ERR_ORDER, "FilamentCUDAStepFactor() has not been called");
-  OFCUDACall(ofcuda_step_solve((ofcuda_step *)f->cudastep, b, x));
+  PetscCheck(f->cudastep || f->emuP, f->comm, PETSC_ERR_ORDER, "FilamentCUDAStepFactor() has not been called");
+  if (f->step_emulate) {
+    PetscBLASInt n, one = 1, info;
+    PetscCall(PetscBLASIntCast(f->N * f->dim + 1, &n));
+    PetscCall(PetscArraycpy(x, b, n));
+    PetscCallBLAS("LAPACKgetrs", LAPACKgetrs_("N", &n, &one, f->emuP, &n, f->emupiv, x, &n, &info));
+    PetscCheck(info == 0, f->comm, PETSC_ERR_LIB, "LAPACK getrs: argument %d is wrong", (int)-info);
+  } else OFCUDACall(ofcuda_step_solve((ofcuda_step *)f->cudastep, b, x));
   PetscFunctionReturn(0);
 }
 
@@ -128,6 +146,7 @@ PetscErrorCode FilamentCUDADestroy(Filament f)
   f->cuda     = NULL;
   f->cudastep = NULL;
   PetscCall(PetscFree(f->band));
+  PetscCall(PetscFree2(f->emuP, f->emupiv));
   PetscFunctionReturn(0);
 }
 

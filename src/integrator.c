@@ -170,7 +170,8 @@ static PetscErrorCode IFunction(TS ts, PetscReal t, Vec X, Vec Xdot, Vec F, void
 }
 
 /* With the device step (-integ_jacobian_type cuda) P = shift I - J is assembled on the GPU and stays there: the host
-   Mat is only assembled again (its state increases), so that the KSP sets up its PC (DeviceLUSetUp) again. */
+   Mat is only assembled again, so that its state says it changed and the KSP sets up its PC (DeviceLUSetUp: the
+   factorization) before the next solve. (The TS steps seen so far refactor anyway; this does not rely on it.) */
 static PetscErrorCode IJacobian(TS ts, PetscReal t, Vec X, Vec Xdot, PetscReal shift, Mat A, Mat P, void *ctx)
 {
   Integrator in = (Integrator)ctx;
@@ -476,6 +477,7 @@ PetscErrorCode IntegratorSetFromOptions(Integrator in)
   PetscCall(PetscOptionsInt("-monitor_stride", "With -integ_monitor, print only every k-th accepted step (>= 1)", "", in->monitor_stride, &in->monitor_stride, NULL));
   PetscCall(PetscOptionsBool("-monitor_summary", "One line per integration: steps, rejections, step-size range, max bond strain, min bead distance, energies", "", in->monitor_summary, &in->monitor_summary, NULL));
   PetscCall(PetscOptionsReal("-max_strain", "Stop with a diagnosis when a bond is strained more than this, |b|/a - 1 (>= 0; 0: no limit)", "", in->max_strain, &in->max_strain, NULL));
+  PetscCall(PetscOptionsBool("-jacobian_emulate", "Tests: with -integ_jacobian_type cuda, run the device step's path on the host (its kernels' code, LAPACK's LU) where there is no GPU", "", in->fil->step_emulate, &in->fil->step_emulate, NULL));
   PetscCall(PetscOptionsEnum("-jacobian_type", "Where an implicit step's Jacobian is assembled, factored and solved: cpu (PETSc dense LU), cuda (on the GPU, cuSOLVER; error without one) or auto (where the velocity runs, -mobility_type)", "", IntegratorJacobianTypes, (PetscEnum)in->jactype, (PetscEnum *)&in->jactype, NULL));
   PetscOptionsEnd();
   PetscCheck(in->dt0 > 0 && PetscIsNormalReal(in->dt0), PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-integ_dt0 %g: must be a finite number > 0", (double)in->dt0);
@@ -496,7 +498,7 @@ PetscErrorCode IntegratorSetFromOptions(Integrator in)
     if (in->jac_cuda) { /* after TSSetFromOptions(): the device LU replaces the KSP's PC */
       PetscBool have;
       PetscCall(FilamentCUDAAvailable(&have));
-      PetscCheck(have, PETSC_COMM_SELF, PETSC_ERR_SUP, "-integ_jacobian_type cuda: no CUDA device is visible to this process (or orbitfind was built without CUDA); use -integ_jacobian_type cpu");
+      PetscCheck(have || in->fil->step_emulate, PETSC_COMM_SELF, PETSC_ERR_SUP, "-integ_jacobian_type cuda: no CUDA device is visible to this process (or orbitfind was built without CUDA); use -integ_jacobian_type cpu");
       PetscCall(UseDeviceLU(in, in->ts));
       PetscCall(UseDeviceLU(in, in->frozen));
     }

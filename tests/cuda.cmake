@@ -8,4 +8,7 @@ orbitfind_unit_test(test_cuda_map LABELS cuda)
 if(ORBITFIND_HAVE_CUDA)
   add_test(NAME test_cuda_step_host COMMAND ${OF_RUN} $<TARGET_FILE:test_cuda> -step_host -sizes 3,7,64,256)
   set_tests_properties(test_cuda_step_host PROPERTIES LABELS "unit;cuda" TIMEOUT 300)
+  # and the integrator's path through it (PCSHELL, refactoring, the frozen TS) with LAPACK in place of cuSOLVER
+  add_test(NAME test_cuda_step_emulated COMMAND ${OF_RUN} $<TARGET_FILE:test_cuda_map> -test_emulate -test_N 32 -test_tol 1e-8)
+  set_tests_properties(test_cuda_step_emulated PROPERTIES LABELS "unit;cuda" TIMEOUT 300)
 endif()

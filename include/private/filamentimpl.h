@@ -1,6 +1,7 @@
 /* Private layout of Filament, for the implementation files and the unit tests. */
 #pragma once
 #include <filament.h>
+#include <petscblaslapack.h>
 
 struct _p_Filament {
   MPI_Comm             comm;
@@ -23,6 +24,9 @@ struct _p_Filament {
   void      *cuda; /* ofcuda context, opaque here */
   void      *cudastep; /* ofcuda_step: the implicit step's matrix on the device, created on first use */
   PetscReal *band;     /* work: banded force Jacobian (N x 5 x 9) and (dG/dt) R (n) for the device step */
+  PetscBool  step_emulate; /* tests: the device step's path with its kernels' host code and LAPACK instead of a GPU */
+  PetscReal *emuP;         /* the emulated step matrix (n + 1)^2, LU-factored in place */
+  PetscBLASInt *emupiv;
 };
 
 /* dF/dR in band storage: block (j, k = j + o - 2) at band[(5 j + o) 9 + 3 r + c], N x 5 blocks of 3 x 3 */
