@@ -563,7 +563,7 @@ PetscErrorCode IntegratorGetDescription(Integrator in, char *buf, size_t len)
     PetscCall(PetscSNPrintf(sub, sizeof(sub), " %s", t));
   }
   PetscCall(IntegratorGetTolerances(in, &rtol, &atol));
-  PetscCall(PetscSNPrintf(buf, len, "%s%s rtol %g atol %g", type, sub, (double)rtol, (double)atol));
+  PetscCall(PetscSNPrintf(buf, len, "%s%s rtol %g atol %g%s", type, sub, (double)rtol, (double)atol, in->jac_cuda ? (in->fil->step_emulate ? ", step matrix and LU emulated on the host" : ", step matrix and LU on the GPU") : ""));
   PetscFunctionReturn(0);
 }
 
@@ -776,7 +776,7 @@ PetscErrorCode IntegratorView(Integrator in, PetscViewer v)
 
   PetscFunctionBeginUser;
   PetscCall(IntegratorGetDescription(in, desc, sizeof(desc)));
-  PetscCall(PetscViewerASCIIPrintf(v, "Integrator: %s, exact final time, first step %g%s\n", desc, (double)in->dt0, in->jac_cuda ? ", step matrix and LU on the GPU" : ""));
+  PetscCall(PetscViewerASCIIPrintf(v, "Integrator: %s, exact final time, first step %g\n", desc, (double)in->dt0));
   PetscFunctionReturn(0);
 }
 
