@@ -77,6 +77,7 @@ int main(int argc, char **argv)
   PetscCall(FilamentGetParameters(fil, &mu, NULL, NULL, NULL));
   if (!quiet && rank == 0) {
     PetscCall(FilamentView(fil, PETSC_VIEWER_STDOUT_SELF));
+    if (has_restart) PetscCall(PetscPrintf(PETSC_COMM_SELF, "  (mu above is the option's; the branch starts at the mu of %s)\n", restart));
     PetscCall(IntegratorView(in, PETSC_VIEWER_STDOUT_SELF));
   }
   for (PetscInt i = rank; i < (want_help ? 1 : nstarts); i += size) {
