@@ -363,37 +363,30 @@ extern "C" int ofcuda_step_solve(ofcuda_step *s, const double *b, double *x)
 
 /* The assembly of ofcuda_step_assemble() run on the host through the same block and finish functions (the D sums in
    plain order instead of the device's tree), so that a machine without a GPU checks the kernels' arithmetic and
-   indexing against the CPU Jacobian (tests/test_cuda_step_host.c). */
+   indexing against the CPU Jacobian (tests/test_cuda.c -step_host) and runs the device step's path (-integ_jacobian_emulate). */
+template <int DIM>
+static void ofc_step_assemble_host(const ofc_step_params &p, const double *R, const double *F, const double *band, const double *dGR, double *P)
+{
+  for (int k = 0; k < p.N; k++)
+    for (int i = 0; i < p.N; i++) ofc_step_block<DIM>(p, i, k, R, F, band, P);
+  for (int i = 0; i < p.N; i++) {
+    double D[DIM][DIM] = {}, Q[DIM][DIM];
+    for (int j = 0; j < p.N && !p.local; j++) {
+      if (j == i) continue;
+      ofc_step_q<DIM>(p, &R[i * DIM], &R[j * DIM], &F[j * DIM], Q);
+      for (int a = 0; a < DIM; a++)
+        for (int b = 0; b < DIM; b++) D[a][b] += Q[a][b];
+    }
+    ofc_step_finish<DIM>(p, i, D, dGR, P);
+  }
+}
+
 extern "C" int ofcuda_step_assemble_host(int N, int dim, const double *R, const double *F, const double *band, const double *dGR, const double G[9], double d, double mu0, int hydro, double shift, double *P)
 {
   const ofc_step_params p = ofc_step_make_params(N, dim, G, d, mu0, hydro, shift);
 
   if ((dim != 2 && dim != 3) || N < 3 || (hydro != 0 && hydro != 1)) return OFC_STEP_ERR_ARG;
-  for (int k = 0; k < N; k++)
-    for (int i = 0; i < N; i++) {
-      if (dim == 2) ofc_step_block<2>(p, i, k, R, F, band, P);
-      else ofc_step_block<3>(p, i, k, R, F, band, P);
-    }
-  for (int i = 0; i < N; i++) {
-    if (dim == 2) {
-      double D[2][2] = {{0, 0}, {0, 0}}, Q[2][2];
-      for (int j = 0; j < N && !p.local; j++) {
-        if (j == i) continue;
-        ofc_step_q<2>(p, &R[i * 2], &R[j * 2], &F[j * 2], Q);
-        for (int a = 0; a < 2; a++)
-          for (int b = 0; b < 2; b++) D[a][b] += Q[a][b];
-      }
-      ofc_step_finish<2>(p, i, D, dGR, P);
-    } else {
-      double D[3][3] = {{0, 0, 0}, {0, 0, 0}, {0, 0, 0}}, Q[3][3];
-      for (int j = 0; j < N && !p.local; j++) {
-        if (j == i) continue;
-        ofc_step_q<3>(p, &R[i * 3], &R[j * 3], &F[j * 3], Q);
-        for (int a = 0; a < 3; a++)
-          for (int b = 0; b < 3; b++) D[a][b] += Q[a][b];
-      }
-      ofc_step_finish<3>(p, i, D, dGR, P);
-    }
-  }
+  if (dim == 2) ofc_step_assemble_host<2>(p, R, F, band, dGR, P);
+  else ofc_step_assemble_host<3>(p, R, F, band, dGR, P);
   return 0;
 }
