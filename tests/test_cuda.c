@@ -156,8 +156,6 @@ static PetscErrorCode CompareCase(PetscInt N, PetscInt dim, FilamentHydro hydro,
 }
 
 #if defined(ORBITFIND_HAVE_CUDA)
-  #include <ofcuda.h>
-
 /* The CPU oracle of the implicit step's matrix: P = shift I - J of order n + 1 from FilamentVelocityJacobian(), with
    the time column -(dG/dt) R and a zero time row, as the integrator's IJacobian builds it (src/integrator.c). */
 static PetscErrorCode StepMatrixCPU(Filament f, PetscReal t, const PetscReal R[], PetscReal shift, PetscReal P[])
@@ -194,40 +192,27 @@ static PetscReal MatrixError(PetscInt m, const PetscReal P[], const PetscReal Pr
 
 /* The implicit step's matrix of cuda/ofcuda_step.cu against the CPU oracle, for the chains of MakeChain() at two
    shifts (0: P = -J alone; 1e3: a typical 1/(gamma h)). host: the kernels' per-block code run on the host
-   (ofcuda_step_assemble_host, no GPU needed); otherwise the device assembly, then its LU solve against PETSc's
+   (the emulated device step, ofcuda_step_assemble_host, no GPU needed); otherwise the device assembly, then its LU solve against PETSc's
    dense LU of the CPU matrix (relative difference of the solutions, shift 1e3 so that P is well conditioned). */
 static PetscErrorCode CompareStep(PetscInt N, PetscInt dim, FilamentHydro hydro, FilamentFlow flow, PetscRandom rnd, PetscBool host, PetscReal *worst, PetscReal *worst_solve)
 {
   Filament        f;
   const PetscInt  n = N * dim, m = (n + 1) * (n + 1);
   const PetscReal t = 0.3, shifts[2] = {0, 1e3};
-  PetscReal      *R, *P, *Pref, *band, *dGR, *b, *x;
+  PetscReal      *R, *P, *Pref, *b, *x;
 
   PetscFunctionBeginUser;
   PetscCall(CreateFilament(N, dim, hydro, flow, FILAMENT_MOBILITY_CPU, &f));
-  PetscCall(PetscMalloc7(n, &R, m, &P, m, &Pref, 45 * N, &band, n, &dGR, n + 1, &b, n + 1, &x));
+  f->step_emulate = host;
+  PetscCall(PetscMalloc5(n, &R, m, &P, m, &Pref, n + 1, &b, n + 1, &x));
   *worst = *worst_solve = 0;
   for (PetscInt kind = 0; kind < 6; kind++) {
     PetscCall(MakeChain(f, rnd, kind, R));
     for (PetscInt is = 0; is < 2; is++) {
       PetscCall(StepMatrixCPU(f, t, R, shifts[is], Pref));
       for (PetscInt k = 0; k < m; k++) P[k] = PETSC_MAX_REAL; /* poison: unwritten entries fail */
-      if (host) {
-        PetscReal G[9], dG[9];
-        PetscCall(FilamentForces(f, R, f->F));
-        PetscCall(FilamentForceJacobianBand(f, R, band));
-        PetscCall(FilamentFlowGradient(f, t, G));
-        PetscCall(FilamentFlowGradientRate(f, t, dG));
-        for (PetscInt i = 0; i < N; i++)
-          for (PetscInt r = 0; r < dim; r++) {
-            dGR[i * dim + r] = 0;
-            for (PetscInt c = 0; c < dim; c++) dGR[i * dim + r] += dG[r * 3 + c] * R[i * dim + c];
-          }
-        PetscCheck(!ofcuda_step_assemble_host((int)N, (int)dim, R, f->F, band, dGR, G, f->d, f->mu0, hydro == FILAMENT_HYDRO_LOCAL, shifts[is], P), PETSC_COMM_SELF, PETSC_ERR_LIB, "ofcuda_step_assemble_host failed");
-      } else {
-        PetscCall(FilamentCUDAStepAssemble(f, t, R, shifts[is]));
-        PetscCall(FilamentCUDAStepGetMatrix(f, P));
-      }
+      PetscCall(FilamentCUDAStepAssemble(f, t, R, shifts[is])); /* host: the kernels' code run on the host */
+      PetscCall(FilamentCUDAStepGetMatrix(f, P));
       {
         const PetscReal e = MatrixError(m, P, Pref);
         if (!(e <= *worst)) *worst = PetscIsNanReal(e) ? PETSC_MAX_REAL : e;
@@ -270,7 +255,7 @@ static PetscErrorCode CompareStep(PetscInt N, PetscInt dim, FilamentHydro hydro,
       }
     }
   }
-  PetscCall(PetscFree7(R, P, Pref, band, dGR, b, x));
+  PetscCall(PetscFree5(R, P, Pref, b, x));
   PetscCall(FilamentDestroy(&f));
   PetscFunctionReturn(0);
 }
