@@ -36,6 +36,8 @@ struct ofcuda_ctx {
   size_t       partial_cap; /* doubles */
   unsigned    *dcount;
   size_t       count_cap;
+  double      *dS, *hS; /* per-filament stiffness (B/a, H/a) on the device, and what was last uploaded there */
+  int          scap, sn;  /* filaments dS holds, filaments uploaded */
 };
 
 /* Everything the kernels read besides the arrays, passed by value so a launch needs no copy. */
@@ -45,6 +47,7 @@ struct ofc_params {
   double d2, d2_6, md2_2;   /* d^2, d^2/6, -d^2/2 */
   double mu0, nearA, nearC; /* overlap branch: A = mu0 - nearA R, C = nearC / R */
   double G[9];
+  const double *stiff; /* per filament (B/a, H/a) pairs on the device, or NULL: every filament has B_a, H_a */
 };
 
 /* The elastic forces below follow src/filament.c (FilamentForces) operation by operation, with products
@@ -65,32 +68,33 @@ __device__ __forceinline__ double ofc_dot_rn(const double *x, int xs, const doub
 /* Bond gradient g_k = dE/db_k (k in 0..N-2) into g; q is its index in the tile's bond arrays su, sl.
    Stretching first, then the bending pair (k-1, k), then (k, k+1): the CPU's order of accumulation. */
 template <int DIM>
-__device__ __forceinline__ void ofc_bond_gradient(const ofc_params &p, int k, int q, const double *su, const double *sl, int Q, double *g, int gs)
+__device__ __forceinline__ void ofc_bond_gradient(const ofc_params &p, double B_a, double H_a, int k, int q, const double *su, const double *sl, int Q, double *g, int gs)
 {
-  const double  l = sl[q], s = __dmul_rn(p.H_a, __dsub_rn(l, p.a));
+  const double  l = sl[q], s = __dmul_rn(H_a, __dsub_rn(l, p.a));
   const double *u = su + q;
 #pragma unroll
   for (int c = 0; c < DIM; c++) g[c * gs] = __dmul_rn(s, u[c * Q]);
   if (k >= 1) {
     const double cp = ofc_dot_rn<DIM>(u, Q, u - 1, Q);
 #pragma unroll
-    for (int c = 0; c < DIM; c++) g[c * gs] = __dadd_rn(g[c * gs], __ddiv_rn(__dmul_rn(-p.B_a, __dsub_rn(u[c * Q - 1], __dmul_rn(cp, u[c * Q]))), l));
+    for (int c = 0; c < DIM; c++) g[c * gs] = __dadd_rn(g[c * gs], __ddiv_rn(__dmul_rn(-B_a, __dsub_rn(u[c * Q - 1], __dmul_rn(cp, u[c * Q]))), l));
   }
   if (k + 1 <= p.N - 2) {
     const double cn = ofc_dot_rn<DIM>(u + 1, Q, u, Q);
 #pragma unroll
-    for (int c = 0; c < DIM; c++) g[c * gs] = __dadd_rn(g[c * gs], __ddiv_rn(__dmul_rn(-p.B_a, __dsub_rn(u[c * Q + 1], __dmul_rn(cn, u[c * Q]))), l));
+    for (int c = 0; c < DIM; c++) g[c * gs] = __dadd_rn(g[c * gs], __ddiv_rn(__dmul_rn(-B_a, __dsub_rn(u[c * Q + 1], __dmul_rn(cn, u[c * Q]))), l));
   }
 }
 
 /* Forces on beads [t0, t1) of filament Rb into sF[c*st + j-t0], positions into sR[c*(st+4) + j-t0+2].
    F_j = g_j - g_{j-1} needs bonds j-2..j+1, hence the two-bead halo on each side. sF may alias su
-   (the unit bond vectors are dead once the gradients sg exist). Ends synchronised. */
+   (the unit bond vectors are dead once the gradients sg exist). b: the filament, for its stiffness. Ends synchronised. */
 template <int DIM>
-__device__ void ofc_tile_forces(const ofc_params &p, const double *__restrict__ Rb, int t0, int t1, int st, double *sR, double *su, double *sl, double *sg, double *sF)
+__device__ void ofc_tile_forces(const ofc_params &p, int b, const double *__restrict__ Rb, int t0, int t1, int st, double *sR, double *su, double *sl, double *sg, double *sF)
 {
-  const int P = st + 4, Q = st + 3, S = st + 1, m0 = t0 - 2;
-  const int lo = max(m0, 0), hi = min(t1 + 2, p.N);
+  const int    P = st + 4, Q = st + 3, S = st + 1, m0 = t0 - 2;
+  const int    lo = max(m0, 0), hi = min(t1 + 2, p.N);
+  const double B_a = p.stiff ? p.stiff[2 * b] : p.B_a, H_a = p.stiff ? p.stiff[2 * b + 1] : p.H_a;
 
   /* flat loop so that consecutive threads read consecutive doubles */
   for (int idx = threadIdx.x; idx < (hi - lo) * DIM; idx += blockDim.x) {
@@ -109,7 +113,7 @@ __device__ void ofc_tile_forces(const ofc_params &p, const double *__restrict__ 
     sl[q] = l;
   }
   __syncthreads();
-  for (int k = max(t0 - 1, 0) + (int)threadIdx.x; k <= min(t1 - 1, p.N - 2); k += blockDim.x) ofc_bond_gradient<DIM>(p, k, k - m0, su, sl, Q, sg + k - (t0 - 1), S);
+  for (int k = max(t0 - 1, 0) + (int)threadIdx.x; k <= min(t1 - 1, p.N - 2); k += blockDim.x) ofc_bond_gradient<DIM>(p, B_a, H_a, k, k - m0, su, sl, Q, sg + k - (t0 - 1), S);
   __syncthreads();
   for (int jj = threadIdx.x; jj < t1 - t0; jj += blockDim.x) {
     const int j = t0 + jj;
@@ -192,7 +196,7 @@ __global__ void __launch_bounds__(OFC_THREADS) ofc_rpy_kernel(const ofc_params p
   double   *sR = smem, *su = sR + DIM * (st + 4), *sl = su + DIM * (st + 3), *sg = sl + (st + 3), *sF = su;
   for (int t0 = js; t0 < je; t0 += st) {
     const int t1 = min(je, t0 + st), nj = t1 - t0;
-    ofc_tile_forces<DIM>(p, Rb, t0, t1, st, sR, su, sl, sg, sF);
+    ofc_tile_forces<DIM>(p, b, Rb, t0, t1, st, sR, su, sl, sg, sF);
     /* each warp takes a contiguous slice; all lanes read the same source: shared-memory broadcast */
     const int per = (nj + OFC_WARPS - 1) / OFC_WARPS, ja = warp * per, jb = min(nj, ja + per);
 #pragma unroll 2
@@ -258,7 +262,7 @@ __global__ void __launch_bounds__(OFC_THREADS) ofc_local_kernel(const ofc_params
   const double *__restrict__ Rb = R + (size_t)b * p.N * DIM;
   double *sR = smem, *su = sR + DIM * (st + 4), *sl = su + DIM * (st + 3), *sg = sl + (st + 3), *sF = su;
 
-  ofc_tile_forces<DIM>(p, Rb, t0, t1, st, sR, su, sl, sg, sF);
+  ofc_tile_forces<DIM>(p, b, Rb, t0, t1, st, sR, su, sl, sg, sF);
   for (int idx = threadIdx.x; idx < (t1 - t0) * DIM; idx += blockDim.x) {
     const int jj = idx / DIM, c = idx % DIM;
     V[((size_t)b * p.N + t0) * DIM + idx] = p.mu0 * sF[c * st + jj] + ofc_flow<DIM>(p, &sR[jj + 2], st + 4, c);
@@ -366,6 +370,8 @@ extern "C" int ofcuda_destroy(ofcuda_ctx *c)
   ofc_free_batch(c);
   cudaFree(c->dpartial);
   cudaFree(c->dcount);
+  cudaFree(c->dS);
+  free(c->hS);
   if (c->stream) cudaStreamDestroy(c->stream);
   free(c);
   return err;
@@ -407,7 +413,9 @@ static int ofc_launch(ofcuda_ctx *c, int nb, const double *dR, const ofc_params 
     const size_t smem = ofc_tile_bytes(DIM, OFC_LT);
     for (int b0 = 0; b0 < nb; b0 += OFC_GRIDY) {
       const dim3 grid((p.N + OFC_LT - 1) / OFC_LT, (unsigned)(nb - b0 < OFC_GRIDY ? nb - b0 : OFC_GRIDY));
-      ofc_local_kernel<DIM><<<grid, block, smem, c->stream>>>(p, dR + (size_t)b0 * p.N * DIM, dV + (size_t)b0 * p.N * DIM);
+      ofc_params pb = p; /* this launch's filaments start at b0 */
+      if (pb.stiff) pb.stiff += 2 * (size_t)b0;
+      ofc_local_kernel<DIM><<<grid, block, smem, c->stream>>>(pb, dR + (size_t)b0 * p.N * DIM, dV + (size_t)b0 * p.N * DIM);
       OFC_TRY(cudaGetLastError());
     }
     return 0;
@@ -441,16 +449,17 @@ static int ofc_launch(ofcuda_ctx *c, int nb, const double *dR, const ofc_params 
     const size_t off   = (size_t)b0 * p.N * DIM;
     double      *part  = p.nsplit > 1 ? c->dpartial + (size_t)b0 * p.nsplit * p.N * DIM : NULL;
     unsigned    *count = p.nsplit > 1 ? c->dcount + (size_t)b0 * p.ntile : NULL;
-    if (tpt == 2) ofc_rpy_kernel<DIM, 2><<<grid, block, smem, c->stream>>>(p, dR + off, dV + off, part, count);
-    else ofc_rpy_kernel<DIM, 1><<<grid, block, smem, c->stream>>>(p, dR + off, dV + off, part, count);
+    ofc_params   pb    = p;
+    if (pb.stiff) pb.stiff += 2 * (size_t)b0;
+    if (tpt == 2) ofc_rpy_kernel<DIM, 2><<<grid, block, smem, c->stream>>>(pb, dR + off, dV + off, part, count);
+    else ofc_rpy_kernel<DIM, 1><<<grid, block, smem, c->stream>>>(pb, dR + off, dV + off, part, count);
     OFC_TRY(cudaGetLastError());
   }
   return 0;
 }
 
-extern "C" int ofcuda_velocity_device(ofcuda_ctx *c, int nb, const double *dR, const double G[9], double a, double d, double B, double H, double mu0, int hydro, double *dV)
+static ofc_params ofc_make_params(const ofcuda_ctx *c, double a, double d, double B, double H, double mu0, const double G[9])
 {
-  if (!c || nb < 1 || !dR || !dV || !G || (hydro != 0 && hydro != 1) || !(d > 0.0) || !(a > 0.0)) return (int)cudaErrorInvalidValue;
   ofc_params p;
   memset(&p, 0, sizeof(p));
   p.N     = c->N;
@@ -464,24 +473,71 @@ extern "C" int ofcuda_velocity_device(ofcuda_ctx *c, int nb, const double *dR, c
   p.nearA = mu0 * 9.0 / (16.0 * d);
   p.nearC = mu0 * 3.0 / (16.0 * d);
   memcpy(p.G, G, sizeof(p.G));
+  return p;
+}
+
+static int ofc_check_args(const ofcuda_ctx *c, int nb, const void *R, const void *V, const double G[9], double a, double d, int hydro)
+{
+  return (!c || nb < 1 || !R || !V || !G || (hydro != 0 && hydro != 1) || !(d > 0.0) || !(a > 0.0)) ? (int)cudaErrorInvalidValue : 0;
+}
+
+extern "C" int ofcuda_velocity_device(ofcuda_ctx *c, int nb, const double *dR, const double G[9], double a, double d, double B, double H, double mu0, int hydro, double *dV)
+{
+  OFC_TRY(ofc_check_args(c, nb, dR, dV, G, a, d, hydro));
+  const ofc_params p = ofc_make_params(c, a, d, B, H, mu0, G);
   return c->dim == 2 ? ofc_launch<2>(c, nb, dR, p, hydro, dV) : ofc_launch<3>(c, nb, dR, p, hydro, dV);
 }
 
-extern "C" int ofcuda_velocity(ofcuda_ctx *c, int nb, const double *R, const double G[9], double a, double d, double B, double H, double mu0, int hydro, double *V)
+/* Host R in, host V out, through the mapped or the staged buffers; p carries everything else. */
+static int ofc_velocity_host(ofcuda_ctx *c, int nb, const double *R, const ofc_params &p, int hydro, double *V)
 {
-  if (!c || nb < 1 || !R || !V) return (int)cudaErrorInvalidValue;
   const size_t bytes = sizeof(double) * (size_t)nb * c->N * c->dim;
-  int          err   = ofc_reserve_batch(c, nb);
-  if (err) return err;
+  OFC_TRY(ofc_reserve_batch(c, nb));
   memcpy(c->hR, R, bytes);
-  if (bytes <= c->mapped_max) {
-    if ((err = ofcuda_velocity_device(c, nb, c->mR, G, a, d, B, H, mu0, hydro, c->mV))) return err;
-  } else { /* pinned staging: the copies run as DMA without the driver's own pageable bounce */
+  if (bytes <= c->mapped_max) OFC_TRY(c->dim == 2 ? ofc_launch<2>(c, nb, c->mR, p, hydro, c->mV) : ofc_launch<3>(c, nb, c->mR, p, hydro, c->mV));
+  else { /* pinned staging: the copies run as DMA without the driver's own pageable bounce */
     OFC_TRY(cudaMemcpyAsync(c->dR, c->hR, bytes, cudaMemcpyHostToDevice, c->stream));
-    if ((err = ofcuda_velocity_device(c, nb, c->dR, G, a, d, B, H, mu0, hydro, c->dV))) return err;
+    OFC_TRY(c->dim == 2 ? ofc_launch<2>(c, nb, c->dR, p, hydro, c->dV) : ofc_launch<3>(c, nb, c->dR, p, hydro, c->dV));
     OFC_TRY(cudaMemcpyAsync(c->hV, c->dV, bytes, cudaMemcpyDeviceToHost, c->stream));
   }
   OFC_TRY(cudaStreamSynchronize(c->stream));
   memcpy(V, c->hV, bytes);
   return 0;
+}
+
+extern "C" int ofcuda_velocity(ofcuda_ctx *c, int nb, const double *R, const double G[9], double a, double d, double B, double H, double mu0, int hydro, double *V)
+{
+  OFC_TRY(ofc_check_args(c, nb, R, V, G, a, d, hydro));
+  return ofc_velocity_host(c, nb, R, ofc_make_params(c, a, d, B, H, mu0, G), hydro, V);
+}
+
+/* The stiffness pairs go to the device only when they changed since the last call (an ensemble keeps its members'
+   parameters for its whole run), by a synchronous copy: this is not the per-stage path. */
+extern "C" int ofcuda_velocity_stiffness(ofcuda_ctx *c, int nb, const double *R, const double *B, const double *H, const double G[9], double a, double d, double mu0, int hydro, double *V)
+{
+  OFC_TRY(ofc_check_args(c, nb, R, V, G, a, d, hydro));
+  if (!B || !H) return (int)cudaErrorInvalidValue;
+  ofc_params p = ofc_make_params(c, a, d, B[0], H[0], mu0, G);
+  if (nb > c->scap) {
+    cudaFree(c->dS);
+    free(c->hS);
+    c->dS = c->hS = NULL;
+    c->scap = c->sn = 0;
+    OFC_TRY(cudaMalloc((void **)&c->dS, sizeof(double) * 2 * (size_t)nb));
+    if (!(c->hS = (double *)malloc(sizeof(double) * 2 * (size_t)nb))) return (int)cudaErrorMemoryAllocation;
+    c->scap = nb;
+  }
+  int same = nb == c->sn;
+  for (int b = 0; b < nb && same; b++) same = c->hS[2 * b] == B[b] / a && c->hS[2 * b + 1] == H[b] / a;
+  if (!same) {
+    for (int b = 0; b < nb; b++) { /* the same divisions as B_a, H_a of ofc_make_params and the CPU's kb, ks */
+      c->hS[2 * b]     = B[b] / a;
+      c->hS[2 * b + 1] = H[b] / a;
+    }
+    OFC_TRY(cudaStreamSynchronize(c->stream));
+    OFC_TRY(cudaMemcpy(c->dS, c->hS, sizeof(double) * 2 * (size_t)nb, cudaMemcpyHostToDevice));
+    c->sn = nb;
+  }
+  p.stiff = c->dS;
+  return ofc_velocity_host(c, nb, R, p, hydro, V);
 }

@@ -22,6 +22,10 @@ int ofcuda_create(int N, int dim, int max_batch, ofcuda_ctx **ctx);
    block. Buffers grow when nb exceeds the current capacity. */
 int ofcuda_velocity(ofcuda_ctx *ctx, int nb, const double *R, const double G[9], double a, double d, double B, double H, double mu0, int hydro, double *V);
 
+/* Same for a batch whose filaments differ in stiffness (an ensemble of points of a parameter sweep): filament b has
+   bending B[b] and stretching H[b]; everything else is shared. */
+int ofcuda_velocity_stiffness(ofcuda_ctx *ctx, int nb, const double *R, const double *B, const double *H, const double G[9], double a, double d, double mu0, int hydro, double *V);
+
 /* Same on device pointers, enqueued on the context's stream without waiting (for benchmarks and for
    callers that keep their state on the device). */
 int ofcuda_velocity_device(ofcuda_ctx *ctx, int nb, const double *dR, const double G[9], double a, double d, double B, double H, double mu0, int hydro, double *dV);

@@ -48,6 +48,10 @@ PETSC_EXTERN PetscErrorCode FilamentFlowGradient(Filament, PetscReal t, PetscRea
 PETSC_EXTERN PetscErrorCode FilamentFlowGradientRate(Filament, PetscReal t, PetscReal dGdt[9]);
 PETSC_EXTERN PetscErrorCode FilamentVelocity(Filament, PetscReal t, const PetscReal R[], PetscReal V[]);
 PETSC_EXTERN PetscErrorCode FilamentVelocityBatch(Filament, PetscInt nb, PetscReal t, const PetscReal R[], PetscReal V[]);
+/* V of nb filaments that share everything but mu (the stiffness): the members of an Ensemble. R, V: nb x N dim. With the
+   CUDA backend one launch for all of them; FilamentEnsembleCompatible() says whether fil[] qualifies, and why not. */
+PETSC_EXTERN PetscErrorCode FilamentVelocityEnsemble(PetscInt nb, const Filament fil[], PetscReal t, const PetscReal R[], PetscReal V[]);
+PETSC_EXTERN PetscErrorCode FilamentEnsembleCompatible(PetscInt nb, const Filament fil[], PetscBool *ok, char why[], size_t len);
 PETSC_EXTERN PetscErrorCode FilamentVelocityJacobian(Filament, PetscReal t, const PetscReal R[], PetscInt ld, PetscReal J[]); /* dense, column-major, leading dim ld */
 
 /* Observables and maps */

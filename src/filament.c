@@ -552,6 +552,41 @@ PetscErrorCode FilamentVelocityBatch(Filament f, PetscInt nb, PetscReal t, const
   PetscFunctionReturn(0);
 }
 
+/* Everything but mu (B, H) must agree: the device launch shares N, dim, geometry, mobility and the flow; K may
+   differ too, since it enters only through H. */
+PetscErrorCode FilamentEnsembleCompatible(PetscInt nb, const Filament fil[], PetscBool *ok, char why[], size_t len)
+{
+  PetscFunctionBeginUser;
+  *ok = PETSC_TRUE;
+  if (why && len) why[0] = 0;
+  for (PetscInt b = 0; b < nb; b++) {
+    const Filament f = fil[b], g = fil[0];
+    const char    *what = NULL;
+    PetscCall(FilamentSetUp(f));
+    if (f->N != g->N || f->dim != g->dim) what = "N or dim";
+    else if (f->flow != g->flow || f->sigma != g->sigma) what = "the flow or sigma";
+    else if (f->hydro != g->hydro || f->a != g->a || f->d != g->d || f->mu0 != g->mu0) what = "the hydrodynamics (-hydro, -d_over_a)";
+    else if (f->use_cuda != g->use_cuda) what = "the backend (-mobility_type)";
+    if (what) {
+      *ok = PETSC_FALSE;
+      if (why) PetscCall(PetscSNPrintf(why, len, "member %" PetscInt_FMT " differs from member 0 in %s", b, what));
+      break;
+    }
+  }
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode FilamentVelocityEnsemble(PetscInt nb, const Filament fil[], PetscReal t, const PetscReal R[], PetscReal V[])
+{
+  const PetscInt n = fil[0]->N * fil[0]->dim;
+
+  PetscFunctionBeginUser;
+  if (fil[0]->use_cuda) PetscCall(FilamentCUDAVelocityEnsemble(nb, fil, t, R, V));
+  else
+    for (PetscInt b = 0; b < nb; b++) PetscCall(FilamentVelocityCPU(fil[b], t, &R[b * n], &V[b * n]));
+  PetscFunctionReturn(0);
+}
+
 PetscErrorCode FilamentVelocity(Filament f, PetscReal t, const PetscReal R[], PetscReal V[])
 {
   PetscFunctionBeginUser;

@@ -64,6 +64,26 @@ PetscErrorCode FilamentCUDAVelocityBatch(Filament f, PetscInt nb, PetscReal t, c
   PetscFunctionReturn(0);
 }
 
+/* One launch for filaments that differ only in stiffness (FilamentVelocityEnsemble checked that), on fil[0]'s context. */
+PetscErrorCode FilamentCUDAVelocityEnsemble(PetscInt nb, const Filament fil[], PetscReal t, const PetscReal R[], PetscReal V[])
+{
+  Filament   f = fil[0];
+  PetscReal  G[9], *B, *H;
+
+  PetscFunctionBeginUser;
+  PetscCheck(f->cuda, f->comm, PETSC_ERR_ORDER, "FilamentCUDASetUp() has not been called");
+  PetscCheck(nb >= 1 && nb <= INT_MAX, f->comm, PETSC_ERR_ARG_OUTOFRANGE, "Ensemble size %" PetscInt_FMT " out of range for the CUDA backend", nb);
+  PetscCall(PetscMalloc2(nb, &B, nb, &H));
+  for (PetscInt b = 0; b < nb; b++) {
+    B[b] = fil[b]->B;
+    H[b] = fil[b]->H;
+  }
+  PetscCall(FilamentFlowGradient(f, t, G));
+  OFCUDACall(ofcuda_velocity_stiffness((ofcuda_ctx *)f->cuda, (int)nb, R, B, H, G, f->a, f->d, f->mu0, f->hydro == FILAMENT_HYDRO_LOCAL ? 1 : 0, V));
+  PetscCall(PetscFree2(B, H));
+  PetscFunctionReturn(0);
+}
+
 PetscErrorCode FilamentCUDAStepAssemble(Filament f, PetscReal t, const PetscReal R[], PetscReal shift)
 {
   const PetscInt N = f->N, dim = f->dim, n = N * dim;
@@ -175,6 +195,16 @@ PetscErrorCode FilamentCUDAVelocityBatch(Filament f, PetscInt nb, PetscReal t, c
   (void)R;
   (void)V;
   SETERRQ(f->comm, PETSC_ERR_SUP, FILAMENT_NO_CUDA_MSG);
+}
+
+PetscErrorCode FilamentCUDAVelocityEnsemble(PetscInt nb, const Filament fil[], PetscReal t, const PetscReal R[], PetscReal V[])
+{
+  PetscFunctionBeginUser;
+  (void)nb;
+  (void)t;
+  (void)R;
+  (void)V;
+  SETERRQ(fil[0]->comm, PETSC_ERR_SUP, FILAMENT_NO_CUDA_MSG);
 }
 
 PetscErrorCode FilamentCUDAStepAssemble(Filament f, PetscReal t, const PetscReal R[], PetscReal shift)

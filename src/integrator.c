@@ -5,6 +5,7 @@
    the TS type "rodas5p" (src/rodas5p.c). */
 #include <integrator.h>
 #include <private/filamentimpl.h>
+#include <private/integratorimpl.h>
 
 struct _p_Integrator {
   Filament        fil;
@@ -118,20 +119,16 @@ static PetscErrorCode RHSFunction(TS ts, PetscReal t, Vec X, Vec Y, void *ctx)
   PetscFunctionReturn(0);
 }
 
-/* Dense J = dV/dR of the autonomous system into the column-major P: a P + b J. */
-static PetscErrorCode FillJacobian(Integrator in, Vec X, PetscReal a, PetscReal b, Mat P)
+/* a I + b J of the autonomous system (J = d(V, 1)/d(R, tau), order n + 1) at x = (R, tau) into the column-major P with
+   leading dimension n + 1; shared with the Ensemble's block-diagonal step (src/ensemble.c). */
+PetscErrorCode IntegratorStepMatrix(Filament fil, const PetscReal x[], PetscReal a, PetscReal b, PetscReal p[])
 {
-  const PetscInt     n = in->n, N = in->fil->N, dim = in->fil->dim, lda = n + 1;
-  const PetscScalar *x;
-  PetscScalar       *p;
-  PetscReal          dG[9];
+  const PetscInt N = fil->N, dim = fil->dim, n = N * dim, lda = n + 1;
+  PetscReal      dG[9];
 
   PetscFunctionBeginUser;
-  PetscCall(PetscLogEventBegin(in->ev_jac, 0, 0, 0, 0));
-  PetscCall(VecGetArrayRead(X, &x));
-  PetscCall(FilamentFlowGradientRate(in->fil, x[n], dG));
-  PetscCall(MatDenseGetArrayWrite(P, &p)); /* column-major, leading dimension n + 1 */
-  PetscCall(FilamentVelocityJacobian(in->fil, x[n], x, lda, p));
+  PetscCall(FilamentFlowGradientRate(fil, x[n], dG));
+  PetscCall(FilamentVelocityJacobian(fil, x[n], x, lda, p));
   if (b != 1)
     for (PetscInt k = 0; k < n; k++)
       for (PetscInt i = 0; i < n; i++) p[k * lda + i] *= b;
@@ -143,6 +140,20 @@ static PetscErrorCode FillJacobian(Integrator in, Vec X, PetscReal a, PetscReal 
     }
   for (PetscInt k = 0; k <= n; k++) p[k * lda + n] = 0;
   for (PetscInt k = 0; k <= n; k++) p[k * lda + k] += a;
+  PetscFunctionReturn(0);
+}
+
+/* Dense J = dV/dR of the autonomous system into the column-major P: a P + b J. */
+static PetscErrorCode FillJacobian(Integrator in, Vec X, PetscReal a, PetscReal b, Mat P)
+{
+  const PetscScalar *x;
+  PetscScalar       *p;
+
+  PetscFunctionBeginUser;
+  PetscCall(PetscLogEventBegin(in->ev_jac, 0, 0, 0, 0));
+  PetscCall(VecGetArrayRead(X, &x));
+  PetscCall(MatDenseGetArrayWrite(P, &p)); /* column-major, leading dimension n + 1 */
+  PetscCall(IntegratorStepMatrix(in->fil, x, a, b, p));
   PetscCall(MatDenseRestoreArrayWrite(P, &p));
   PetscCall(VecRestoreArrayRead(X, &x));
   PetscCall(MatAssemblyBegin(P, MAT_FINAL_ASSEMBLY));

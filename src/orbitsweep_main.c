@@ -5,6 +5,7 @@
    so a rerun skips finished points and continues partial ones bitwise; rank 0 assembles the summary at the end. */
 #include <filament.h>
 #include <integrator.h>
+#include <ensemble.h>
 #include <io.h>
 #include <phase.h>
 #include <private/filamentimpl.h>
@@ -49,6 +50,7 @@ typedef struct {
   PetscInt       npts, nmu, nsigma; /* nmu = nsigma = 0 for a point list */
   PetscReal     *mu, *sigma;
   PetscInt       periods, strobe;
+  PetscInt       batch; /* -sweep_batch: points of one sigma integrated together as an Ensemble (1: each alone) */
   char           dir[PETSC_MAX_PATH_LEN], summary[PETSC_MAX_PATH_LEN];
   PetscReal      ckpt;
   PetscBool      assemble, retry_failed, progress, quiet;
@@ -323,6 +325,62 @@ static PetscErrorCode PointIntegrate(const Sweep *sw, PetscInt i, const char *pa
   PetscFunctionReturn(0);
 }
 
+/* Point i's model and stored run: *need is false when its file says it is done (complete, or failed without
+   -sweep_retry_failed), and then fil and d are freed; otherwise d holds the periods done (0 for a fresh start). */
+static PetscErrorCode PointPrepare(const Sweep *sw, PetscInt i, Filament *fil, PointData *d, PetscBool *need)
+{
+  char      path[PETSC_MAX_PATH_LEN];
+  PetscBool exists;
+
+  PetscFunctionBeginUser;
+  *need = PETSC_TRUE;
+  PetscCall(PointPath(sw, i, path, sizeof(path)));
+  PetscCall(PointFilament(sw, i, fil));
+  PetscCall(PetscMemzero(d, sizeof(*d)));
+  PetscCall(PetscTestFile(path, 'r', &exists));
+  if (exists) {
+    PetscCall(PointRead(path, sw, *fil, sw->periods, d));
+    if (d->done >= sw->periods || (!strcmp(d->status, "failed") && !sw->retry_failed)) {
+      if (!sw->quiet) PetscCall(PetscFPrintf(PETSC_COMM_SELF, PETSC_STDOUT, "orbitsweep[%d]: point %" PetscInt_FMT " (mu %g, sigma %g): %s with %" PetscInt_FMT " periods in %s, skipped\n", sw->rank, i, (double)sw->mu[i], (double)sw->sigma[i], d->status, d->done, path));
+      PetscCall(PointDataFree(d));
+      PetscCall(FilamentDestroy(fil));
+      *need = PETSC_FALSE;
+      PetscFunctionReturn(0);
+    }
+    if (!strcmp(d->status, "failed")) { /* retry from the start */
+      PetscCall(PointDataFree(d));
+      PetscCall(PetscMemzero(d, sizeof(*d)));
+      exists = PETSC_FALSE;
+    } else if (!sw->quiet) PetscCall(PetscFPrintf(PETSC_COMM_SELF, PETSC_STDOUT, "orbitsweep[%d]: point %" PetscInt_FMT " (mu %g, sigma %g): continuing from period %" PetscInt_FMT " of %s\n", sw->rank, i, (double)sw->mu[i], (double)sw->sigma[i], d->done, path));
+  }
+  if (!exists) {
+    PetscInt N, dim;
+    PetscCall(FilamentGetBeads(*fil, &N, &dim));
+    PetscCall(PointDataAlloc(d, N, dim, sw->periods, sw->strobe));
+    PetscCall(FilamentInitialState(*fil, d->pos));
+    PetscCall(Observe(*fil, d, 0, 0.0, d->pos));
+    d->done = 0;
+  }
+  PetscFunctionReturn(0);
+}
+
+/* Writes point i's file as complete, or as failed with the message msg (then the integration error is reported). */
+static PetscErrorCode PointFinish(const Sweep *sw, PetscInt i, Filament fil, PointData *d, const char *msg)
+{
+  char path[PETSC_MAX_PATH_LEN];
+
+  PetscFunctionBeginUser;
+  PetscCall(PointPath(sw, i, path, sizeof(path)));
+  if (msg) {
+    PetscCall(PetscFPrintf(PETSC_COMM_SELF, PETSC_STDERR, "orbitsweep[%d]: point %" PetscInt_FMT " (mu %g, sigma %g) FAILED after %" PetscInt_FMT " periods: %s\n", sw->rank, i, (double)sw->mu[i], (double)sw->sigma[i], d->done, msg));
+    PetscCall(PointWrite(path, sw, fil, d, "failed", msg));
+  } else {
+    PetscCall(PointWrite(path, sw, fil, d, "complete", ""));
+    if (!sw->quiet) PetscCall(PetscFPrintf(PETSC_COMM_SELF, PETSC_STDOUT, "orbitsweep[%d]: point %" PetscInt_FMT " (mu %g, sigma %g): %" PetscInt_FMT " periods, %.1f s, %" PetscInt_FMT " steps -> %s\n", sw->rank, i, (double)sw->mu[i], (double)sw->sigma[i], d->done, (double)d->wall, d->steps, path));
+  }
+  PetscFunctionReturn(0);
+}
+
 /* Runs (or continues, or skips) point i. Integration failures are recorded in the point file, not fatal. */
 static PetscErrorCode PointRun(const Sweep *sw, PetscInt i)
 {
@@ -330,36 +388,12 @@ static PetscErrorCode PointRun(const Sweep *sw, PetscInt i)
   Filament   fil;
   Integrator in;
   PointData  d;
-  PetscBool  exists;
-  PetscInt   m = sw->strobe;
+  PetscBool  need;
 
   PetscFunctionBeginUser;
+  PetscCall(PointPrepare(sw, i, &fil, &d, &need));
+  if (!need) PetscFunctionReturn(0);
   PetscCall(PointPath(sw, i, path, sizeof(path)));
-  PetscCall(PointFilament(sw, i, &fil));
-  PetscCall(PetscMemzero(&d, sizeof(d)));
-  PetscCall(PetscTestFile(path, 'r', &exists));
-  if (exists) {
-    PetscCall(PointRead(path, sw, fil, sw->periods, &d));
-    if (d.done >= sw->periods || (!strcmp(d.status, "failed") && !sw->retry_failed)) {
-      if (!sw->quiet) PetscCall(PetscFPrintf(PETSC_COMM_SELF, PETSC_STDOUT, "orbitsweep[%d]: point %" PetscInt_FMT " (mu %g, sigma %g): %s with %" PetscInt_FMT " periods in %s, skipped\n", sw->rank, i, (double)sw->mu[i], (double)sw->sigma[i], d.status, d.done, path));
-      PetscCall(PointDataFree(&d));
-      PetscCall(FilamentDestroy(&fil));
-      PetscFunctionReturn(0);
-    }
-    if (!strcmp(d.status, "failed")) { /* retry from the start */
-      PetscCall(PointDataFree(&d));
-      PetscCall(PetscMemzero(&d, sizeof(d)));
-      exists = PETSC_FALSE;
-    } else if (!sw->quiet) PetscCall(PetscFPrintf(PETSC_COMM_SELF, PETSC_STDOUT, "orbitsweep[%d]: point %" PetscInt_FMT " (mu %g, sigma %g): continuing from period %" PetscInt_FMT " of %s\n", sw->rank, i, (double)sw->mu[i], (double)sw->sigma[i], d.done, path));
-  }
-  if (!exists) {
-    PetscInt N, dim;
-    PetscCall(FilamentGetBeads(fil, &N, &dim));
-    PetscCall(PointDataAlloc(&d, N, dim, sw->periods, m));
-    PetscCall(FilamentInitialState(fil, d.pos));
-    PetscCall(Observe(fil, &d, 0, 0.0, d.pos));
-    d.done = 0;
-  }
   PetscCall(IntegratorCreate(fil, &in));
   PetscCall(IntegratorSetFromOptions(in));
   {
@@ -368,18 +402,158 @@ static PetscErrorCode PointRun(const Sweep *sw, PetscInt i)
     PetscCall(PetscPushErrorHandler(PetscReturnErrorHandler, NULL));
     ierr = PointIntegrate(sw, i, path, fil, in, &d);
     PetscCall(PetscPopErrorHandler());
-    if (ierr) {
-      PetscCall(PetscErrorMessage(ierr, NULL, &msg));
-      PetscCall(PetscFPrintf(PETSC_COMM_SELF, PETSC_STDERR, "orbitsweep[%d]: point %" PetscInt_FMT " (mu %g, sigma %g) FAILED after %" PetscInt_FMT " periods: %s\n", sw->rank, i, (double)sw->mu[i], (double)sw->sigma[i], d.done, msg ? msg : "(no message)"));
-      PetscCall(PointWrite(path, sw, fil, &d, "failed", msg ? msg : "integration failed"));
-    } else {
-      PetscCall(PointWrite(path, sw, fil, &d, "complete", ""));
-      if (!sw->quiet) PetscCall(PetscFPrintf(PETSC_COMM_SELF, PETSC_STDOUT, "orbitsweep[%d]: point %" PetscInt_FMT " (mu %g, sigma %g): %" PetscInt_FMT " periods, %.1f s, %" PetscInt_FMT " steps -> %s\n", sw->rank, i, (double)sw->mu[i], (double)sw->sigma[i], d.done, (double)d.wall, d.steps, path));
-    }
+    if (ierr) PetscCall(PetscErrorMessage(ierr, NULL, &msg));
+    PetscCall(PointFinish(sw, i, fil, &d, ierr ? (msg ? msg : "integration failed") : NULL));
   }
   PetscCall(PointDataFree(&d));
   PetscCall(IntegratorDestroy(&in));
   PetscCall(FilamentDestroy(&fil));
+  PetscFunctionReturn(0);
+}
+
+/* -sweep_batch: the points of one batch (consecutive points of one sigma) that still need work and have done the same
+   number of periods are integrated as one Ensemble, snapshot interval by snapshot interval (each from the step
+   -integ_dt0, as PointIntegrate). When the ensemble fails on an interval, every member does that interval alone (an
+   ensemble of one, which is the Integrator's integration): the ones that fail alone are recorded as failed with their
+   own diagnosis, the others go on together. A point's steps and RHS count are the ensemble's (each RHS evaluates every
+   member), its wall time its share of the ensemble's. Members with different periods done run one by one. */
+typedef struct {
+  PetscInt  i;
+  Filament  fil;
+  PointData d;
+  PetscBool active;
+} Member;
+
+static PetscErrorCode EnsembleStep(PetscInt na, Member *mem[], PetscReal t0, PetscReal t1, PetscReal R0[], PetscReal R1[], PetscInt *steps, PetscInt *rhs, char **msg)
+{
+  Filament       *fil;
+  Ensemble        e;
+  IntegratorStats st = {0};
+  PetscErrorCode  ierr;
+
+  PetscFunctionBeginUser;
+  PetscCall(PetscMalloc1(na, &fil));
+  for (PetscInt b = 0; b < na; b++) fil[b] = mem[b]->fil;
+  PetscCall(EnsembleCreate(na, fil, &e));
+  PetscCall(EnsembleSetFromOptions(e));
+  PetscCall(PetscPushErrorHandler(PetscReturnErrorHandler, NULL));
+  ierr = EnsembleIntegrate(e, t0, t1, R0, R1);
+  PetscCall(PetscPopErrorHandler());
+  *msg = NULL;
+  if (ierr) PetscCall(PetscErrorMessage(ierr, NULL, msg));
+  if (ierr && !*msg) *msg = (char *)"integration failed";
+  PetscCall(EnsembleGetStats(e, &st));
+  *steps += st.steps;
+  *rhs += st.rhs;
+  PetscCall(EnsembleDestroy(&e));
+  PetscCall(PetscFree(fil));
+  PetscFunctionReturn(0);
+}
+
+static PetscErrorCode BatchIntegrate(const Sweep *sw, PetscInt nm, Member mem[])
+{
+  const PetscInt m = sw->strobe, n = mem[0].d.N * mem[0].d.dim, done0 = mem[0].d.done;
+  PetscReal      T, *R0, *R1, *Rb0, *Rb1;
+  Member       **act;
+  PetscInt       na = nm;
+  PetscLogDouble ts, tlast, tnow;
+  PetscReal     *wall0;
+  PetscInt      *steps0, *rhs0, steps = 0, rhs = 0;
+
+  PetscFunctionBeginUser;
+  PetscCall(FilamentGetPeriod(mem[0].fil, &T));
+  PetscCall(PetscMalloc6(nm * n, &R0, nm * n, &R1, nm, &act, nm, &wall0, nm, &steps0, nm, &rhs0));
+  PetscCall(PetscMalloc2(n, &Rb0, n, &Rb1));
+  for (PetscInt b = 0; b < nm; b++) {
+    act[b] = &mem[b];
+    PetscCall(PetscArraycpy(&R0[b * n], &mem[b].d.pos[done0 * n], n));
+    wall0[b]  = mem[b].d.wall;
+    steps0[b] = mem[b].d.steps;
+    rhs0[b]   = mem[b].d.rhs;
+  }
+  PetscCall(PetscTime(&ts));
+  tlast = ts;
+  for (PetscInt k = done0 + 1; k <= sw->periods && na > 0; k++) {
+    for (PetscInt s = 1; s <= m && na > 0; s++) {
+      const PetscInt j = (k - 1) * m + s;
+      char          *msg;
+      PetscCall(EnsembleStep(na, act, (j - 1) * T / m, j * T / m, R0, R1, &steps, &rhs, &msg));
+      if (msg) { /* each member does this interval alone; those that fail are done, the others go on together */
+        PetscInt na2 = 0;
+        if (!sw->quiet) PetscCall(PetscFPrintf(PETSC_COMM_SELF, PETSC_STDERR, "orbitsweep[%d]: ensemble of %" PetscInt_FMT " points stopped in period %" PetscInt_FMT " (%s); its points do that interval alone\n", sw->rank, na, k, msg));
+        for (PetscInt b = 0; b < na; b++) {
+          char *msg1;
+          PetscCall(PetscArraycpy(Rb0, &R0[b * n], n));
+          PetscCall(EnsembleStep(1, &act[b], (j - 1) * T / m, j * T / m, Rb0, Rb1, &steps, &rhs, &msg1));
+          if (msg1) {
+            act[b]->active = PETSC_FALSE;
+            PetscCall(PointFinish(sw, act[b]->i, act[b]->fil, &act[b]->d, msg1));
+            continue;
+          }
+          act[na2] = act[b];
+          PetscCall(PetscArraycpy(&R1[na2 * n], Rb1, n));
+          na2++;
+        }
+        na = na2;
+      }
+      for (PetscInt b = 0; b < na; b++) PetscCall(Observe(act[b]->fil, &act[b]->d, j, j * T / m, &R1[b * n]));
+      PetscCall(PetscArraycpy(R0, R1, na * n));
+    }
+    PetscCall(PetscTime(&tnow));
+    for (PetscInt b = 0; b < na; b++) {
+      Member *a = act[b];
+      PetscCall(PetscArraycpy(&a->d.pos[k * n], &R1[b * n], n));
+      a->d.done  = k;
+      a->d.wall  = wall0[a - mem] + (tnow - ts) / na;
+      a->d.steps = steps0[a - mem] + steps;
+      a->d.rhs   = rhs0[a - mem] + rhs;
+    }
+    if (sw->progress && na)
+      PetscCall(PetscFPrintf(PETSC_COMM_SELF, PETSC_STDERR, "orbitsweep[%d]: ensemble of %" PetscInt_FMT " points (sigma %g, mu %g ..) period %" PetscInt_FMT " of %" PetscInt_FMT ", %.1f s, remaining ~%.1f s\n", sw->rank, na, (double)sw->sigma[act[0]->i], (double)sw->mu[act[0]->i], k, sw->periods, tnow - ts, (tnow - ts) * (sw->periods - k) / (k - done0)));
+    if (tnow - tlast > sw->ckpt && k < sw->periods) {
+      for (PetscInt b = 0; b < na; b++) {
+        char path[PETSC_MAX_PATH_LEN];
+        PetscCall(PointPath(sw, act[b]->i, path, sizeof(path)));
+        PetscCall(PointWrite(path, sw, act[b]->fil, &act[b]->d, "partial", "checkpoint"));
+      }
+      tlast = tnow;
+    }
+  }
+  for (PetscInt b = 0; b < na; b++) {
+    act[b]->active = PETSC_FALSE;
+    PetscCall(PointFinish(sw, act[b]->i, act[b]->fil, &act[b]->d, NULL));
+  }
+  PetscCall(PetscFree6(R0, R1, act, wall0, steps0, rhs0));
+  PetscCall(PetscFree2(Rb0, Rb1));
+  PetscFunctionReturn(0);
+}
+
+/* Batch of the points first .. first + count - 1 (one sigma). */
+static PetscErrorCode BatchRun(const Sweep *sw, PetscInt first, PetscInt count)
+{
+  Member   *mem;
+  PetscInt  nm = 0;
+  PetscBool same = PETSC_TRUE;
+
+  PetscFunctionBeginUser;
+  PetscCall(PetscCalloc1(count, &mem));
+  for (PetscInt i = first; i < first + count; i++) {
+    PetscBool need;
+    PetscCall(PointPrepare(sw, i, &mem[nm].fil, &mem[nm].d, &need));
+    if (!need) continue;
+    mem[nm].i      = i;
+    mem[nm].active = PETSC_TRUE;
+    same           = (PetscBool)(same && mem[nm].d.done == mem[0].d.done);
+    nm++;
+  }
+  if (same && nm) PetscCall(BatchIntegrate(sw, nm, mem));
+  else
+    for (PetscInt b = 0; b < nm; b++) PetscCall(BatchIntegrate(sw, 1, &mem[b]));
+  for (PetscInt b = 0; b < nm; b++) {
+    PetscCall(PointDataFree(&mem[b].d));
+    PetscCall(FilamentDestroy(&mem[b].fil));
+  }
+  PetscCall(PetscFree(mem));
   PetscFunctionReturn(0);
 }
 
@@ -587,6 +761,7 @@ int main(int argc, char **argv)
   sw.strobe   = 4;
   sw.ckpt     = 300;
   sw.progress = PETSC_FALSE;
+  sw.batch    = 1;
   PetscCall(PetscOptionsHasHelp(NULL, &helpflag));
   for (PetscInt k = 0; k < 2; k++) {
     PetscCall(PetscOptionsHasName(NULL, NULL, k ? "-sigma" : "-mu", &has));
@@ -601,6 +776,7 @@ int main(int argc, char **argv)
   PetscCall(PetscOptionsString("-sweep_dir", "Directory of the point files (created if missing; reused points are skipped or continued)", "", sw.dir, sw.dir, sizeof(sw.dir), NULL));
   PetscCall(PetscOptionsString("-sweep_o", "Summary file (default <sweep_dir>/summary.h5; replaced at every run)", "", sw.summary, sw.summary, sizeof(sw.summary), NULL));
   PetscCall(PetscOptionsReal("-sweep_checkpoint_interval", "Rewrite a running point's file at most every this many wall seconds (> 0)", "", sw.ckpt, &sw.ckpt, NULL));
+  PetscCall(PetscOptionsInt("-sweep_batch", "Integrate up to this many consecutive points of one sigma together, as one ensemble (one step size, per-point error control; with -mobility_type cuda one kernel launch per right-hand side), in [1, 1024]", "", sw.batch, &sw.batch, NULL));
   PetscCall(PetscOptionsBool("-sweep_assemble", "Integrate nothing: classify the existing point files and write the summary", "", sw.assemble, &sw.assemble, NULL));
   PetscCall(PetscOptionsBool("-sweep_retry_failed", "Run points whose file records a failed integration again from the start", "", sw.retry_failed, &sw.retry_failed, NULL));
   PetscCall(PetscOptionsBool("-sweep_device_per_rank", "Set CUDA_VISIBLE_DEVICES to one device per rank of a node (with -mobility_type cuda)", "", devsel, &devsel, NULL));
@@ -612,6 +788,7 @@ int main(int argc, char **argv)
   if (!helpflag) {
     PetscCheck(sw.periods >= 3, PETSC_COMM_WORLD, PETSC_ERR_ARG_OUTOFRANGE, "-sweep_periods %" PetscInt_FMT ": must be >= 3", sw.periods);
     PetscCheck(sw.strobe >= 1, PETSC_COMM_WORLD, PETSC_ERR_ARG_OUTOFRANGE, "-sweep_strobe %" PetscInt_FMT ": must be >= 1", sw.strobe);
+    PetscCheck(sw.batch >= 1 && sw.batch <= 1024, PETSC_COMM_WORLD, PETSC_ERR_ARG_OUTOFRANGE, "-sweep_batch %" PetscInt_FMT ": must be in [1, 1024]", sw.batch);
     PetscCheck(sw.ckpt > 0, PETSC_COMM_WORLD, PETSC_ERR_ARG_OUTOFRANGE, "-sweep_checkpoint_interval %g: must be > 0", (double)sw.ckpt);
     PetscCheck(sw.dir[0], PETSC_COMM_WORLD, PETSC_ERR_ARG_WRONG, "-sweep_dir: a directory for the point files is required (e.g. -sweep_dir sweep.d)");
     if (ptset) {
@@ -657,6 +834,11 @@ int main(int argc, char **argv)
     PetscCall(IntegratorCreate(fil, &in));
     PetscCall(IntegratorSetFromOptions(in));
     PetscCall(IntegratorGetDescription(in, sw.integ, sizeof(sw.integ)));
+    if (sw.batch > 1) { /* part of every point's signature: a batch's points share their steps */
+      size_t len;
+      PetscCall(PetscStrlen(sw.integ, &len));
+      PetscCall(PetscSNPrintf(sw.integ + len, sizeof(sw.integ) - len, ", in ensembles of up to %" PetscInt_FMT " points", sw.batch));
+    }
     if (!helpflag && !sw.quiet && !sw.rank) {
       PetscInt N, dim;
       PetscCall(FilamentGetBeads(fil, &N, &dim));
@@ -670,8 +852,15 @@ int main(int argc, char **argv)
     if (!sw.rank) PetscCall(MakeDir(sw.dir));
     PetscCallMPI(MPI_Barrier(PETSC_COMM_WORLD));
     PetscCall(PetscTime(&sw.t0));
-    if (!sw.assemble)
+    if (!sw.assemble && sw.batch == 1)
       for (PetscInt i = sw.rank; i < sw.npts; i += sw.size) PetscCall(PointRun(&sw, i));
+    else if (!sw.assemble) /* batches of consecutive points of one sigma; batch k on rank k mod size, as points are */
+      for (PetscInt i = 0, k = 0; i < sw.npts; k++) {
+        PetscInt c = 1;
+        while (c < sw.batch && i + c < sw.npts && sw.sigma[i + c] == sw.sigma[i]) c++;
+        if (k % sw.size == sw.rank) PetscCall(BatchRun(&sw, i, c));
+        i += c;
+      }
     PetscCallMPI(MPI_Barrier(PETSC_COMM_WORLD));
     if (!sw.rank) PetscCall(Assemble(&sw, &nbad));
     PetscCall(PetscFree2(sw.mu, sw.sigma));

@@ -174,6 +174,24 @@ static PetscErrorCode TSEvaluateStep_Rodas5P(TS ts, PetscInt order, Vec X, Petsc
   PetscFunctionReturn(0);
 }
 
+/* The adaptor's error estimate: the norm of the difference of the two solutions, by TSErrorWeightedNorm() as
+   TSADAPTBASIC computes it without this hook, unless the application composed "TSErrorNorm_C" on the TS (the
+   Ensemble does: a batch of independent systems is held to the tolerance member by member, not on average). */
+static PetscErrorCode TSEvaluateWLTE_Rodas5P(TS ts, NormType wnormtype, PetscInt *order, PetscReal *wlte)
+{
+  TS_Rodas5P *r = (TS_Rodas5P *)ts->data;
+  PetscErrorCode (*norm)(TS, Vec, Vec, NormType, PetscReal *) = NULL;
+  PetscReal enorma, enormr;
+
+  PetscFunctionBegin;
+  PetscCall(TSEvaluateStep_Rodas5P(ts, 4, r->Y, NULL)); /* Y, the stage argument, is free once the stages are done */
+  PetscCall(PetscObjectQueryFunction((PetscObject)ts, "TSErrorNorm_C", &norm));
+  if (norm) PetscCall(norm(ts, ts->vec_sol, r->Y, wnormtype, wlte));
+  else PetscCall(TSErrorWeightedNorm(ts, ts->vec_sol, r->Y, wnormtype, wlte, &enorma, &enormr));
+  *order = 5;
+  PetscFunctionReturn(0);
+}
+
 static PetscErrorCode TSRollBack_Rodas5P(TS ts)
 {
   TS_Rodas5P *r = (TS_Rodas5P *)ts->data;
@@ -252,6 +270,7 @@ static PetscErrorCode TSCreate_Rodas5P(TS ts)
   ts->data                = r;
   ts->ops->step           = TSStep_Rodas5P;
   ts->ops->evaluatestep   = TSEvaluateStep_Rodas5P;
+  ts->ops->evaluatewlte   = TSEvaluateWLTE_Rodas5P;
   ts->ops->rollback       = TSRollBack_Rodas5P;
   ts->ops->setup          = TSSetUp_Rodas5P;
   ts->ops->reset          = TSReset_Rodas5P;

@@ -19,6 +19,8 @@ phase_test(sweep_mpi COMMAND ${OF_SWCHECK} mpi ${OF_RUN} ${OF_SWEEP})
 phase_test(sweep_resume COMMAND ${OF_SWCHECK} resume ${OF_RUN} ${OF_SWEEP})
 # killed mid-run (checkpoint every period), rerun: continues from the checkpoint, equals an uninterrupted run bitwise
 phase_test(sweep_interrupt COMMAND ${OF_SWCHECK} interrupt ${OF_RUN} ${OF_SWEEP})
+# -sweep_batch: ensembles of points of one sigma (2 ranks == 1 rank, close to unbatched, resume, a failing member)
+phase_test(sweep_batch COMMAND ${OF_SWCHECK} batch ${OF_RUN} ${OF_SWEEP})
 # a sweep point is the orbitevolve run with the same options, bitwise
 phase_test(sweep_evolve COMMAND env EVOLVE=${OF_BIN}/orbitevolve ${OF_SWCHECK} evolve ${OF_RUN} ${OF_SWEEP})
 # a failed integration is recorded per point (exit 3), skipped on rerun, run again with -sweep_retry_failed
@@ -39,6 +41,7 @@ set(OF_SWERR
   "mu_value|-sweep_mu: value 0. must be a finite number > 0|-sweep_mu|1e5,0|-sweep_sigma|1|-sweep_dir|e.d"
   "periods|-sweep_periods 2: must be >= 3|-sweep_periods|2|-sweep_points|1e5,1|-sweep_dir|e.d"
   "strobe|-sweep_strobe 0: must be >= 1|-sweep_strobe|0|-sweep_points|1e5,1|-sweep_dir|e.d"
+  "batch|-sweep_batch 0: must be in [1, 1024]|-sweep_batch|0|-sweep_points|1e5,1|-sweep_dir|e.d"
   "checkpoint|-sweep_checkpoint_interval 0.: must be > 0|-sweep_checkpoint_interval|0|-sweep_points|1e5,1|-sweep_dir|e.d"
   "repeat_tol|-phase_repeat_tol 2.: must be in (0, 1)|-phase_repeat_tol|2|-sweep_points|1e5,1|-sweep_dir|e.d"
   "straight_tol|-phase_straight_tol 0.: must be a finite number > 0|-phase_straight_tol|0|-sweep_points|1e5,1|-sweep_dir|e.d"

@@ -10,6 +10,10 @@
 #           checkpoint (status partial) and the result equals an uninterrupted run bitwise
 #   failed  a point whose integration fails (-integ_ts_max_steps 10) is recorded (status failed, the integrator's
 #           message), the run exits 3 and goes on with the other points; a rerun skips it; -sweep_retry_failed runs it
+#   batch   -sweep_batch 3 (points 0-2 of sigma 0.75 as one ensemble, point 3 alone): 2 ranks == 1 rank bitwise (batch k
+#           on rank k mod 2); against the unbatched sweep the same phases and positions to 1e-6 (point 3, a batch of one,
+#           bitwise); extended from 6 to 8 periods == a fresh 8-period batched run bitwise; a batch whose softest point
+#           trips -integ_max_strain records that point as failed (its own message) and completes the other
 #   evolve  a sweep point equals orbitevolve with the same model options, -periods and -strobe, bitwise (curvature at
 #           every snapshot, positions at the period ends): the driver runs the same library calls (needs EVOLVE=path)
 # Every mode works in its own fresh folder sweep_<mode>.d. Exit 77 (skipped) without h5py or mpiexec.
@@ -154,6 +158,44 @@ sys.exit(0 if st == 'failed' and 'integ_ts_max_steps' in msg else 1)" || die "po
   $RUN "$BIN" "${TWO[@]}" -sweep_retry_failed > c.log 2>&1 || { cat c.log; die "-sweep_retry_failed run failed"; }
   cat c.log
   grep -q "Phases: straight 2$" c.log || die "-sweep_retry_failed did not complete both points"
+  ;;
+batch)
+  MPIEXEC=$(command -v mpiexec) || { echo "sweep_check: SKIP: no mpiexec"; exit 77; }
+  ROOT=""; [ "$(id -u)" = 0 ] && ROOT=--allow-run-as-root
+  $RUN "$BIN" "${GRID[@]}" -sweep_periods 6 -sweep_batch 3 -sweep_dir one > one.log 2>&1 || { cat one.log; die "batched 1-rank sweep failed"; }
+  cat one.log
+  grep -q "in ensembles of up to 3 points" one.log || die "the run header does not say the points run in ensembles"
+  $MPIEXEC $ROOT -n 2 --oversubscribe $RUN "$BIN" "${GRID[@]}" -sweep_periods 6 -sweep_batch 3 -sweep_dir two > two.log 2>&1 || { cat two.log; die "batched 2-rank sweep failed"; }
+  cat two.log
+  for i in 0 1 2; do grep -q "^orbitsweep\[0\]: point $i " two.log || die "point $i (batch 0) did not run on rank 0"; done
+  grep -q "^orbitsweep\[1\]: point 3 " two.log || die "point 3 (batch 1) did not run on rank 1"
+  compare one two || fail=1
+  $RUN "$BIN" "${GRID[@]}" -sweep_periods 6 -sweep_dir single > s.log 2>&1 || { cat s.log; die "unbatched sweep failed"; }
+  "$PY" - << 'EOF2' || fail=1
+import h5py, numpy as np, sys, glob, os
+bad = 0
+for p in sorted(glob.glob("single/mu*.h5")):
+    a, b = h5py.File(p)["point"], h5py.File("one/" + os.path.basename(p))["point"]
+    d = np.abs(a["positions"][()] - b["positions"][()]).max()
+    same = a.attrs["phase"] == b.attrs["phase"] and a.attrs["phase_period"] == b.attrs["phase_period"]
+    ok = d <= 1e-6 and same and (d == 0) == ("sigma1.5" in p)
+    print(("  ok   " if ok else "  FAIL ") + f"{os.path.basename(p)}: batched vs alone max |dR| {d:.3e} (<= 1e-6; 0 for the batch of one), phase {b.attrs['phase']} == {a.attrs['phase']}")
+    bad += not ok
+sys.exit(1 if bad else 0)
+EOF2
+  $RUN "$BIN" "${GRID[@]}" -sweep_periods 8 -sweep_batch 3 -sweep_dir one > c.log 2>&1 || { cat c.log; die "batched extension to 8 periods failed"; }
+  cat c.log
+  [ "$(grep -c 'continuing from period 6 of' c.log)" = 4 ] || die "extension did not continue all 4 points from period 6"
+  $RUN "$BIN" "${GRID[@]}" -sweep_periods 8 -sweep_batch 3 -sweep_dir fresh > f.log 2>&1 || { cat f.log; die "fresh batched 8-period run failed"; }
+  compare one fresh || fail=1
+  TWO=(-N 24 -sweep_points 1e4,0.75,1e6,0.75 -sweep_periods 3 -sweep_strobe 1 -sweep_batch 2 -integ_max_strain 0.05 -sweep_dir strain)
+  $RUN "$BIN" "${TWO[@]}" > g.log 2>&1
+  rc=$?
+  cat g.log
+  [ $rc = 3 ] || die "exit code $rc with a failed point, expected 3"
+  grep -q "ensemble of 2 points stopped in period 1" g.log || die "the ensemble's stop is not reported"
+  grep -q "point 1 (mu 1e+06, sigma 0.75) FAILED after 0 periods: ensemble integration stopped at t = .*: member 0 (mu 1e+06) has a bond strain" g.log || die "the soft point's failure message is missing"
+  grep -q "point 0 (mu 10000., sigma 0.75): 3 periods" g.log || die "the stiff point did not complete"
   ;;
 evolve)
   EVOLVE=${EVOLVE:?set EVOLVE to the orbitevolve program}

@@ -36,6 +36,7 @@ PETSC_INTERN PetscErrorCode FilamentForceJacobianBand(Filament, const PetscReal 
 PETSC_INTERN PetscErrorCode FilamentCUDAAvailable(PetscBool *);
 PETSC_INTERN PetscErrorCode FilamentCUDASetUp(Filament);
 PETSC_INTERN PetscErrorCode FilamentCUDAVelocityBatch(Filament, PetscInt nb, PetscReal t, const PetscReal R[], PetscReal V[]);
+PETSC_INTERN PetscErrorCode FilamentCUDAVelocityEnsemble(PetscInt nb, const Filament fil[], PetscReal t, const PetscReal R[], PetscReal V[]);
 PETSC_INTERN PetscErrorCode FilamentCUDADestroy(Filament);
 /* The implicit step's P = shift I - J (the integrator's IJacobian, order n + 1) assembled, factored and solved on the
    device: see ofcuda_step in cuda/ofcuda.h. GetMatrix copies the assembled P (column-major, ld n + 1) back, for tests. */
