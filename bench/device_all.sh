@@ -2,7 +2,7 @@
 # device_all.sh: one device call that checks and times the GPU step, then spends what is left of the call on the
 # N = 256 continuation (bench/device_cont.sh), so that a single lease gives all of issue #5's checks and numbers and
 # as much of #7's as fits. Every part has its own time limit inside DEADLINE seconds (default 560, under the call's
-# 600); outputs (at most 8 files: the device's limit) under $OUT.
+# 600); outputs (7 files; the device returns at most 8) under $OUT.
 #   usage (device): OUT=$OUT [DEADLINE=560 HEADLINE=240] bash bench/device_all.sh
 set -uo pipefail
 out=${OUT:?}
@@ -13,20 +13,25 @@ gpu=$(nvidia-smi --query-gpu=name,driver_version --format=csv,noheader 2>/dev/nu
 { echo "${gpu:-no GPU visible}"; nproc; grep -m1 'model name' /proc/cpuinfo; ls /usr/local/cuda/lib64/libcusolver.so* 2>&1; } > "$out/device.txt"
 [ -x unpacked/bundle/run.sh ] || { mkdir -p unpacked && tar -C unpacked -xJf .bundle/bundle.tar.xz; }
 B=$PWD/unpacked/bundle
-run() { # run LOG LIMIT PROG ARGS...
+run() { # run LOG LIMIT PROG ARGS...: appends to $out/LOG
   local log=$1 lim=$2; shift 2
-  echo "== $* [$gpu] (limit ${lim} s)" | tee "$out/$log"
+  echo "== $* [$gpu] (limit ${lim} s)" | tee -a "$out/$log"
   /usr/bin/time -f "wall %e s" timeout "$lim" "$B/run.sh" "$@" >> "$out/$log" 2>&1
   echo "exit $?" >> "$out/$log"
   tail -n 4 "$out/$log"
 }
-# correctness: the right-hand side and the step matrix (assembly vs the CPU Jacobian, LU solves vs PETSc's)
-run test_cuda.txt 120 test_cuda -options_left
+# correctness: the right-hand side (single, batched, ensembles of different mu) and the step matrix (assembly vs the
+# CPU Jacobian, LU solves vs PETSc's); the ensemble all on the GPU vs the CPU
+run tests.txt 120 test_cuda -options_left
+run tests.txt 60 test_ensemble -test_device
 # one period at N = 256 three ways (cpu; GPU velocity + host LU; all on the GPU): agreement and time
-run test_cuda_map.txt 200 test_cuda_map -test_N 256
-# where a step's time goes with everything on the GPU, and on the host for comparison (-log_view)
+run tests.txt 200 test_cuda_map -test_N 256
+# where a step's time goes with everything on the GPU (-log_view)
 run evolve256_cuda.txt 60 orbitevolve -N 256 -periods 1 -mobility_type cuda -o /tmp/e_cuda.h5 -o_overwrite -log_view
-run evolve256_cpu.txt 90 orbitevolve -N 256 -periods 1 -mobility_type cpu -o /tmp/e_cpu.h5 -o_overwrite -log_view
+# issue #8: a sweep's points one by one and as one ensemble on the GPU
+lim=$(( $(left) < 150 ? $(left) : 150 ))
+[ "$lim" -gt 30 ] && PROG="timeout $lim $B/run.sh orbitsweep" N=256 NB=8 PERIODS=3 MOB=cuda bash bench/ensemble_gpu.sh > "$out/sweep_batch.txt" 2>&1
+tail -n 12 "$out/sweep_batch.txt"
 # the headline orbit on the GPU
 lim=$(( $(left) < ${HEADLINE:-240} ? $(left) : ${HEADLINE:-240} ))
 [ "$lim" -gt 30 ] && run headline_cuda.txt "$lim" orbitfind -options_file options/headline.opts -mobility_type cuda -snes_monitor -o /tmp/headline.h5 -o_overwrite

@@ -1,7 +1,8 @@
 /* test_cuda: the CUDA right-hand side against the CPU oracle, FilamentVelocityBatch on both paths,
    to 1e-12 relative (max-norm of the difference over max-norm of V, per filament) on random, compressed
    (bead spacing 0.3..0.9 d), coiled, coincident-bead and initial-state chains, N in {3, 7, 64, 256,
-   1000} (-sizes), dim 2 and 3, RPY and local drag, three flows, mixed batches. Exits 77 (skipped)
+   1000} (-sizes), dim 2 and 3, RPY and local drag, three flows, mixed batches, and ensembles of six different mu
+   (FilamentVelocityEnsemble: one launch with per-filament stiffness). Exits 77 (skipped)
    without a device. -error_path: without CUDA or a device, asking for it must fail with PETSC_ERR_SUP.
    The oracle must be built with -ffp-contract=off: without flow, V of the smooth initial state is ill
    conditioned, and FMA contraction alone moves it by ~1e-11 (see the force comment in ofcuda.cu). */
@@ -103,16 +104,23 @@ static PetscReal BatchError(PetscInt nb, PetscInt n, const PetscReal V[], const 
   return worst;
 }
 
-static PetscErrorCode CreateFilament(PetscInt N, PetscInt dim, FilamentHydro hydro, FilamentFlow flow, FilamentMobilityType mob, Filament *f)
+static PetscErrorCode CreateFilamentMu(PetscInt N, PetscInt dim, FilamentHydro hydro, FilamentFlow flow, FilamentMobilityType mob, PetscReal mu, Filament *f)
 {
   PetscFunctionBeginUser;
   PetscCall(FilamentCreate(PETSC_COMM_SELF, f));
   PetscCall(FilamentSetBeads(*f, N, dim));
-  PetscCall(FilamentSetParameters(*f, 0.84e6, 0.75, 16.0, 0.9961));
+  PetscCall(FilamentSetParameters(*f, mu, 0.75, 16.0, 0.9961));
   PetscCall(FilamentSetHydro(*f, hydro));
   PetscCall(FilamentSetFlow(*f, flow));
   (*f)->mobtype = mob;
   PetscCall(FilamentSetUp(*f));
+  PetscFunctionReturn(0);
+}
+
+static PetscErrorCode CreateFilament(PetscInt N, PetscInt dim, FilamentHydro hydro, FilamentFlow flow, FilamentMobilityType mob, Filament *f)
+{
+  PetscFunctionBeginUser;
+  PetscCall(CreateFilamentMu(N, dim, hydro, flow, mob, 0.84e6, f));
   PetscFunctionReturn(0);
 }
 
@@ -148,6 +156,24 @@ static PetscErrorCode CompareCase(PetscInt N, PetscInt dim, FilamentHydro hydro,
     for (PetscInt k = 0; k < n; k++) Vg[k] = PETSC_MAX_REAL;
     PetscCall(FilamentVelocityBatch(fg, 1, t, &R[b * n], Vg));
     *worst = PetscMax(*worst, BatchError(1, n, Vg, &Vc[b * n]));
+  }
+  { /* an ensemble: the six chains with six different mu, each filament's stiffness in the one launch (twice: the
+       second call finds the stiffness already on the device) */
+    Filament ec[6], eg[6];
+    for (PetscInt b = 0; b < 6; b++) {
+      PetscCall(CreateFilamentMu(N, dim, hydro, flow, FILAMENT_MOBILITY_CPU, 1e4 * PetscPowReal(10, 0.6 * b), &ec[b]));
+      PetscCall(CreateFilamentMu(N, dim, hydro, flow, FILAMENT_MOBILITY_CUDA, 1e4 * PetscPowReal(10, 0.6 * b), &eg[b]));
+    }
+    PetscCall(FilamentVelocityEnsemble(6, ec, t, R, Vc));
+    for (PetscInt rep = 0; rep < 2; rep++) {
+      for (PetscInt k = 0; k < 6 * n; k++) Vg[k] = PETSC_MAX_REAL;
+      PetscCall(FilamentVelocityEnsemble(6, eg, t, R, Vg));
+      *worst = PetscMax(*worst, BatchError(6, n, Vg, Vc));
+    }
+    for (PetscInt b = 0; b < 6; b++) {
+      PetscCall(FilamentDestroy(&ec[b]));
+      PetscCall(FilamentDestroy(&eg[b]));
+    }
   }
   PetscCall(PetscFree3(R, Vc, Vg));
   PetscCall(FilamentDestroy(&fc));

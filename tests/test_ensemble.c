@@ -6,6 +6,10 @@
        shared: the error is controlled per member, and the ensemble takes at least as many steps as its hardest member;
    (c) the emulated device path (-integ_jacobian_type cuda -integ_jacobian_emulate: the members' device steps with the
        kernels' host code and LAPACK) agrees with the host block LU to 1e-9;
+   -test_device (exit 77 without a CUDA device): the ensemble all on the GPU (-mobility_type cuda: one velocity launch
+       for all members, each member's step matrix and LU on the device) against the same ensemble on the CPU, one
+       period at N = -test_N (64), nb = -test_nb (4) members, to 1e-7; with wall times of both and of the members
+       integrated one by one on the GPU.
    (d) errors: members of different sigma are refused with a message that names the difference; a member that trips
        -integ_max_strain stops the ensemble with a message naming it and its mu. */
 #include <ensemble.h>
@@ -75,6 +79,47 @@ static PetscErrorCode Together(PetscInt nb, Filament fil[], PetscReal rtol, cons
   PetscFunctionReturn(0);
 }
 
+static PetscErrorCode Device(PetscInt N, PetscInt nb)
+{
+  Filament       *fc, *fg;
+  PetscReal      *mu, *R0, *Rc, *Rg, *Ra, d = 0, da = 0, tol = 1e-7;
+  const PetscInt  n = N * 2;
+  PetscInt        sc, sg;
+  PetscLogDouble  t0, t1, t2, t3;
+  char            desc[256];
+
+  PetscFunctionBeginUser;
+  PetscCall(PetscMalloc7(nb, &fc, nb, &fg, nb, &mu, nb * n, &R0, nb * n, &Rc, nb * n, &Rg, nb * n, &Ra));
+  for (PetscInt b = 0; b < nb; b++) mu[b] = 2e5 * PetscPowReal(8.0, b / (PetscReal)PetscMax(nb - 1, 1));
+  PetscCall(MakeMembers(nb, mu, NULL, N, fc));
+  PetscCall(PetscOptionsSetValue(NULL, "-mobility_type", "cuda"));
+  PetscCall(MakeMembers(nb, mu, NULL, N, fg));
+  PetscCall(PetscOptionsClearValue(NULL, "-mobility_type"));
+  PetscCheck(fg[0]->use_cuda && !fc[0]->use_cuda, PETSC_COMM_SELF, PETSC_ERR_PLIB, "the backends were not selected as asked");
+  for (PetscInt b = 0; b < nb; b++) PetscCall(FilamentInitialState(fc[b], &R0[b * n]));
+  PetscCall(PetscTime(&t0));
+  PetscCall(Together(nb, fc, 5e-11, R0, Rc, &sc, NULL, 0));
+  PetscCall(PetscTime(&t1));
+  PetscCall(Together(nb, fg, 5e-11, R0, Rg, &sg, desc, sizeof(desc)));
+  PetscCall(PetscTime(&t2));
+  for (PetscInt b = 0; b < nb; b++) PetscCall(Alone(fg[b], 5e-11, 5e-11, &R0[b * n], &Ra[b * n], NULL));
+  PetscCall(PetscTime(&t3));
+  for (PetscInt b = 0; b < nb; b++) {
+    d  = PetscMax(d, MaxDiff(n, &Rc[b * n], &Rg[b * n]));
+    da = PetscMax(da, MaxDiff(n, &Ra[b * n], &Rg[b * n]));
+  }
+  PetscCall(PetscPrintf(PETSC_COMM_SELF, "N = %" PetscInt_FMT ", %" PetscInt_FMT " members, one period: cpu ensemble %" PetscInt_FMT " steps %.2f s; gpu (%s) %" PetscInt_FMT " steps %.2f s; the members one by one on the gpu %.2f s\n", N, nb, sc, t1 - t0, desc, sg, t2 - t1, t3 - t2));
+  PetscCall(PetscPrintf(PETSC_COMM_SELF, "max |dR|: gpu ensemble vs cpu ensemble %.3e (tolerance %.1e); vs the members alone on the gpu %.3e\n", (double)d, (double)tol, (double)da));
+  CHECK(sc == sg || d <= tol, "the gpu and cpu ensembles differ\n");
+  CHECK(d <= tol, "gpu ensemble vs cpu ensemble: %g > %g\n", (double)d, (double)tol);
+  for (PetscInt b = 0; b < nb; b++) {
+    PetscCall(FilamentDestroy(&fc[b]));
+    PetscCall(FilamentDestroy(&fg[b]));
+  }
+  PetscCall(PetscFree7(fc, fg, mu, R0, Rc, Rg, Ra));
+  PetscFunctionReturn(0);
+}
+
 int main(int argc, char **argv)
 {
   const PetscInt  N = 24, nb = 3, n = N * 2;
@@ -86,6 +131,25 @@ int main(int argc, char **argv)
 
   PetscFunctionBeginUser;
   PetscCall(PetscInitialize(&argc, &argv, NULL, NULL));
+  {
+    PetscBool dev = PETSC_FALSE, have;
+    PetscInt  Nd = 64, nbd = 4;
+    PetscCall(PetscOptionsGetBool(NULL, NULL, "-test_device", &dev, NULL));
+    PetscCall(PetscOptionsGetInt(NULL, NULL, "-test_N", &Nd, NULL));
+    PetscCall(PetscOptionsGetInt(NULL, NULL, "-test_nb", &nbd, NULL));
+    if (dev) {
+      PetscCall(FilamentCUDAAvailable(&have));
+      if (!have) {
+        PetscCall(PetscPrintf(PETSC_COMM_SELF, "no CUDA device: skipped\n"));
+        PetscCall(PetscFinalize());
+        return 77;
+      }
+      PetscCall(Device(Nd, nbd));
+      PetscCall(PetscPrintf(PETSC_COMM_SELF, "%s: %" PetscInt_FMT " failures\n", failures ? "FAILED" : "passed", failures));
+      PetscCall(PetscFinalize());
+      return failures ? 1 : 0;
+    }
+  }
   PetscCall(MakeMembers(nb, mu, NULL, N, fil));
   PetscCall(PetscMalloc4(nb * n, &R0, nb * n, &R1, nb * n, &Ra, nb * n, &Rref));
   for (PetscInt b = 0; b < nb; b++) PetscCall(FilamentInitialState(fil[b], &R0[b * n]));
