@@ -61,6 +61,13 @@ int         ofcuda_step_assemble(ofcuda_step *s, const double *R, const double *
 int         ofcuda_step_get_matrix(ofcuda_step *s, double *P);
 int         ofcuda_step_factor(ofcuda_step *s, int *singular);
 int         ofcuda_step_solve(ofcuda_step *s, const double *b, double *x);
+/* The same in two halves, so that several steps (each on its own stream) work at once: _start enqueues and returns,
+   _finish waits and reports (each _start must be finished before the step's next call); factor = factor_start +
+   factor_finish, solve = solve_start + solve_finish. */
+int         ofcuda_step_factor_start(ofcuda_step *s);
+int         ofcuda_step_factor_finish(ofcuda_step *s, int *singular);
+int         ofcuda_step_solve_start(ofcuda_step *s, const double *b);
+int         ofcuda_step_solve_finish(ofcuda_step *s, double *x);
 int         ofcuda_step_destroy(ofcuda_step *s);
 /* The same assembly on the host through the kernels' own per-block code (P: n x n), for checks without a GPU. */
 int         ofcuda_step_assemble_host(int N, int dim, const double *R, const double *F, const double *band, const double *dGR, const double G[9], double d, double mu0, int hydro, double shift, double *P);

@@ -340,25 +340,49 @@ extern "C" int ofcuda_step_get_matrix(ofcuda_step *s, double *P)
   return (int)cudaStreamSynchronize(s->stream);
 }
 
-extern "C" int ofcuda_step_factor(ofcuda_step *s, int *singular)
+/* factor and solve in two halves: _start enqueues on the step's own stream and returns, _finish waits for it. Several
+   steps (the members of an ensemble, each with its stream) then run their LUs and solves on the device at once. */
+extern "C" int ofcuda_step_factor_start(ofcuda_step *s)
 {
   OFC_SOLVER_TRY(ofc_solver.getrf(s->solver, s->n, s->n, s->dP, s->n, s->dwork, s->dpiv, s->dinfo));
   OFC_STEP_TRY(cudaMemcpyAsync(s->hinfo, s->dinfo, sizeof(int), cudaMemcpyDeviceToHost, s->stream));
+  return 0;
+}
+
+extern "C" int ofcuda_step_factor_finish(ofcuda_step *s, int *singular)
+{
   OFC_STEP_TRY(cudaStreamSynchronize(s->stream));
   if (*s->hinfo < 0) return OFC_STEP_ERR_CUSOLVER; /* an argument was wrong: a bug, not a property of P */
   *singular = *s->hinfo > 0;                       /* U(info, info) = 0 */
   return 0;
 }
 
-extern "C" int ofcuda_step_solve(ofcuda_step *s, const double *b, double *x)
+extern "C" int ofcuda_step_factor(ofcuda_step *s, int *singular)
+{
+  OFC_STEP_TRY(ofcuda_step_factor_start(s));
+  return ofcuda_step_factor_finish(s, singular);
+}
+
+extern "C" int ofcuda_step_solve_start(ofcuda_step *s, const double *b)
 {
   memcpy(s->hx, b, sizeof(double) * s->n);
   OFC_STEP_TRY(cudaMemcpyAsync(s->dx, s->hx, sizeof(double) * s->n, cudaMemcpyHostToDevice, s->stream));
   OFC_SOLVER_TRY(ofc_solver.getrs(s->solver, CUBLAS_OP_N, s->n, 1, s->dP, s->n, s->dpiv, s->dx, s->n, s->dinfo));
   OFC_STEP_TRY(cudaMemcpyAsync(s->hx, s->dx, sizeof(double) * s->n, cudaMemcpyDeviceToHost, s->stream));
+  return 0;
+}
+
+extern "C" int ofcuda_step_solve_finish(ofcuda_step *s, double *x)
+{
   OFC_STEP_TRY(cudaStreamSynchronize(s->stream));
   memcpy(x, s->hx, sizeof(double) * s->n);
   return 0;
+}
+
+extern "C" int ofcuda_step_solve(ofcuda_step *s, const double *b, double *x)
+{
+  OFC_STEP_TRY(ofcuda_step_solve_start(s, b));
+  return ofcuda_step_solve_finish(s, x);
 }
 
 /* The assembly of ofcuda_step_assemble() run on the host through the same block and finish functions (the D sums in

@@ -93,9 +93,11 @@ static PetscErrorCode BlockLUSetUp(PC pc)
   PetscCall(PCShellGetContext(pc, &e));
   PetscCall(PetscBLASIntCast(e->n + 1, &k));
   PetscCall(PetscLogEventBegin(e->ev_fac, 0, 0, 0, 0));
+  if (e->jac_cuda)
+    for (PetscInt b = 0; b < e->nb; b++) PetscCall(FilamentCUDAStepFactorStart(e->fil[b])); /* all members' LUs at once */
   for (PetscInt b = 0; b < e->nb; b++) {
     PetscBool sing = PETSC_FALSE;
-    if (e->jac_cuda) PetscCall(FilamentCUDAStepFactor(e->fil[b], &sing));
+    if (e->jac_cuda) PetscCall(FilamentCUDAStepFactorFinish(e->fil[b], &sing));
     else {
       PetscCallBLAS("LAPACKgetrf", LAPACKgetrf_(&k, &k, &e->P[b * (e->n + 1) * (e->n + 1)], &k, &e->piv[b * (e->n + 1)], &info));
       PetscCheck(info >= 0, PETSC_COMM_SELF, PETSC_ERR_LIB, "LAPACK getrf: argument %d is wrong", (int)-info);
@@ -124,18 +126,23 @@ static PetscErrorCode BlockLUApply(PC pc, Vec bv, Vec xv)
   PetscCall(PetscLogEventBegin(e->ev_sol, 0, 0, 0, 0));
   PetscCall(VecGetArrayRead(bv, &pb));
   PetscCall(VecGetArrayWrite(xv, &px));
-  for (PetscInt b = 0; b < e->nb; b++) {
-    PetscReal *w = e->w, *v = e->w + n + 1;
+  for (PetscInt b = 0; b < e->nb; b++) { /* on the device: every member's solve is started before any is waited for */
+    PetscReal *w = e->w;
     PetscCall(PetscArraycpy(w, &pb[b * n], n));
     w[n] = pb[m];
-    if (e->jac_cuda) PetscCall(FilamentCUDAStepSolve(e->fil[b], w, v));
+    if (e->jac_cuda) PetscCall(FilamentCUDAStepSolveStart(e->fil[b], w));
     else {
       PetscCallBLAS("LAPACKgetrs", LAPACKgetrs_("N", &k, &one, &e->P[b * (n + 1) * (n + 1)], &k, &e->piv[b * (n + 1)], w, &k, &info));
       PetscCheck(info == 0, PETSC_COMM_SELF, PETSC_ERR_LIB, "LAPACK getrs: argument %d is wrong", (int)-info);
-      v = w;
+      PetscCall(PetscArraycpy(&px[b * n], w, n));
+      px[m] = w[n]; /* the same in every block: tau's row is (0, ..., 0, shift) */
     }
+  }
+  for (PetscInt b = 0; b < e->nb && e->jac_cuda; b++) {
+    PetscReal *v = e->w + n + 1;
+    PetscCall(FilamentCUDAStepSolveFinish(e->fil[b], v));
     PetscCall(PetscArraycpy(&px[b * n], v, n));
-    px[m] = v[n]; /* the same in every block: tau's row is (0, ..., 0, shift) */
+    px[m] = v[n];
   }
   PetscCall(VecRestoreArrayWrite(xv, &px));
   PetscCall(VecRestoreArrayRead(bv, &pb));

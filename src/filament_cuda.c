@@ -97,7 +97,7 @@ PetscErrorCode FilamentCUDAStepAssemble(Filament f, PetscReal t, const PetscReal
     OFCUDACall(ofcuda_step_create((int)N, (int)dim, &s));
     f->cudastep = s;
   }
-  if (f->step_emulate && !f->emuP) PetscCall(PetscMalloc2((n + 1) * (n + 1), &f->emuP, n + 1, &f->emupiv));
+  if (f->step_emulate && !f->emuP) PetscCall(PetscMalloc3((n + 1) * (n + 1), &f->emuP, n + 1, &f->emupiv, n + 1, &f->emux));
   dGR = f->band + N * 45;
   /* the O(N) parts on the host, as for the CPU Jacobian: forces, their banded Jacobian, the flow and its rate */
   PetscCall(FilamentForces(f, R, f->F));
@@ -127,10 +127,10 @@ PetscErrorCode FilamentCUDAStepGetMatrix(Filament f, PetscReal P[])
   PetscFunctionReturn(0);
 }
 
-PetscErrorCode FilamentCUDAStepFactor(Filament f, PetscBool *singular)
+/* Factor and solve in two halves (see ofcuda_step_factor_start in ofcuda.h): the Ensemble starts every member's and
+   then waits for each, so that their device work overlaps; emulated, _start does the work and _finish reports it. */
+PetscErrorCode FilamentCUDAStepFactorStart(Filament f)
 {
-  int sing = 0;
-
   PetscFunctionBeginUser;
   PetscCheck(f->cudastep || f->emuP, f->comm, PETSC_ERR_ORDER, "FilamentCUDAStepAssemble() has not been called");
   if (f->step_emulate) {
@@ -138,23 +138,57 @@ PetscErrorCode FilamentCUDAStepFactor(Filament f, PetscBool *singular)
     PetscCall(PetscBLASIntCast(f->N * f->dim + 1, &n));
     PetscCallBLAS("LAPACKgetrf", LAPACKgetrf_(&n, &n, f->emuP, &n, f->emupiv, &info));
     PetscCheck(info >= 0, f->comm, PETSC_ERR_LIB, "LAPACK getrf: argument %d is wrong", (int)-info);
-    sing = info > 0;
-  } else OFCUDACall(ofcuda_step_factor((ofcuda_step *)f->cudastep, &sing));
+    f->emusing = info > 0 ? PETSC_TRUE : PETSC_FALSE;
+  } else OFCUDACall(ofcuda_step_factor_start((ofcuda_step *)f->cudastep));
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode FilamentCUDAStepFactorFinish(Filament f, PetscBool *singular)
+{
+  int sing = 0;
+
+  PetscFunctionBeginUser;
+  if (f->step_emulate) sing = f->emusing;
+  else OFCUDACall(ofcuda_step_factor_finish((ofcuda_step *)f->cudastep, &sing));
   *singular = sing ? PETSC_TRUE : PETSC_FALSE;
   PetscFunctionReturn(0);
 }
 
-PetscErrorCode FilamentCUDAStepSolve(Filament f, const PetscReal b[], PetscReal x[])
+PetscErrorCode FilamentCUDAStepFactor(Filament f, PetscBool *singular)
+{
+  PetscFunctionBeginUser;
+  PetscCall(FilamentCUDAStepFactorStart(f));
+  PetscCall(FilamentCUDAStepFactorFinish(f, singular));
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode FilamentCUDAStepSolveStart(Filament f, const PetscReal b[])
 {
   PetscFunctionBeginUser;
   PetscCheck(f->cudastep || f->emuP, f->comm, PETSC_ERR_ORDER, "FilamentCUDAStepFactor() has not been called");
   if (f->step_emulate) {
     PetscBLASInt n, one = 1, info;
     PetscCall(PetscBLASIntCast(f->N * f->dim + 1, &n));
-    PetscCall(PetscArraycpy(x, b, n));
-    PetscCallBLAS("LAPACKgetrs", LAPACKgetrs_("N", &n, &one, f->emuP, &n, f->emupiv, x, &n, &info));
+    PetscCall(PetscArraycpy(f->emux, b, n));
+    PetscCallBLAS("LAPACKgetrs", LAPACKgetrs_("N", &n, &one, f->emuP, &n, f->emupiv, f->emux, &n, &info));
     PetscCheck(info == 0, f->comm, PETSC_ERR_LIB, "LAPACK getrs: argument %d is wrong", (int)-info);
-  } else OFCUDACall(ofcuda_step_solve((ofcuda_step *)f->cudastep, b, x));
+  } else OFCUDACall(ofcuda_step_solve_start((ofcuda_step *)f->cudastep, b));
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode FilamentCUDAStepSolveFinish(Filament f, PetscReal x[])
+{
+  PetscFunctionBeginUser;
+  if (f->step_emulate) PetscCall(PetscArraycpy(x, f->emux, f->N * f->dim + 1));
+  else OFCUDACall(ofcuda_step_solve_finish((ofcuda_step *)f->cudastep, x));
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode FilamentCUDAStepSolve(Filament f, const PetscReal b[], PetscReal x[])
+{
+  PetscFunctionBeginUser;
+  PetscCall(FilamentCUDAStepSolveStart(f, b));
+  PetscCall(FilamentCUDAStepSolveFinish(f, x));
   PetscFunctionReturn(0);
 }
 
@@ -166,7 +200,7 @@ PetscErrorCode FilamentCUDADestroy(Filament f)
   f->cuda     = NULL;
   f->cudastep = NULL;
   PetscCall(PetscFree(f->band));
-  PetscCall(PetscFree2(f->emuP, f->emupiv));
+  PetscCall(PetscFree3(f->emuP, f->emupiv, f->emux));
   PetscFunctionReturn(0);
 }
 
@@ -220,6 +254,33 @@ PetscErrorCode FilamentCUDAStepGetMatrix(Filament f, PetscReal P[])
 {
   PetscFunctionBeginUser;
   (void)P;
+  SETERRQ(f->comm, PETSC_ERR_SUP, FILAMENT_NO_CUDA_MSG);
+}
+
+PetscErrorCode FilamentCUDAStepFactorStart(Filament f)
+{
+  PetscFunctionBeginUser;
+  SETERRQ(f->comm, PETSC_ERR_SUP, FILAMENT_NO_CUDA_MSG);
+}
+
+PetscErrorCode FilamentCUDAStepFactorFinish(Filament f, PetscBool *singular)
+{
+  PetscFunctionBeginUser;
+  (void)singular;
+  SETERRQ(f->comm, PETSC_ERR_SUP, FILAMENT_NO_CUDA_MSG);
+}
+
+PetscErrorCode FilamentCUDAStepSolveStart(Filament f, const PetscReal b[])
+{
+  PetscFunctionBeginUser;
+  (void)b;
+  SETERRQ(f->comm, PETSC_ERR_SUP, FILAMENT_NO_CUDA_MSG);
+}
+
+PetscErrorCode FilamentCUDAStepSolveFinish(Filament f, PetscReal x[])
+{
+  PetscFunctionBeginUser;
+  (void)x;
   SETERRQ(f->comm, PETSC_ERR_SUP, FILAMENT_NO_CUDA_MSG);
 }
 

@@ -27,6 +27,8 @@ struct _p_Filament {
   PetscBool  step_emulate; /* tests: the device step's path with its kernels' host code and LAPACK instead of a GPU */
   PetscReal *emuP;         /* the emulated step matrix (n + 1)^2, LU-factored in place */
   PetscBLASInt *emupiv;
+  PetscReal    *emux;    /* the emulated solve's result, between SolveStart and SolveFinish */
+  PetscBool     emusing; /* the emulated factorization's zero pivot, between FactorStart and FactorFinish */
 };
 
 /* dF/dR in band storage: block (j, k = j + o - 2) at band[(5 j + o) 9 + 3 r + c], N x 5 blocks of 3 x 3 */
@@ -44,3 +46,9 @@ PETSC_INTERN PetscErrorCode FilamentCUDAStepAssemble(Filament, PetscReal t, cons
 PETSC_INTERN PetscErrorCode FilamentCUDAStepGetMatrix(Filament, PetscReal P[]);
 PETSC_INTERN PetscErrorCode FilamentCUDAStepFactor(Filament, PetscBool *singular);
 PETSC_INTERN PetscErrorCode FilamentCUDAStepSolve(Filament, const PetscReal b[], PetscReal x[]);
+/* Factor and Solve in two halves: Start enqueues on the member's own stream, Finish waits (an Ensemble overlaps its
+   members' device work this way); each Start must be finished before that filament's next call. */
+PETSC_INTERN PetscErrorCode FilamentCUDAStepFactorStart(Filament);
+PETSC_INTERN PetscErrorCode FilamentCUDAStepFactorFinish(Filament, PetscBool *singular);
+PETSC_INTERN PetscErrorCode FilamentCUDAStepSolveStart(Filament, const PetscReal b[]);
+PETSC_INTERN PetscErrorCode FilamentCUDAStepSolveFinish(Filament, PetscReal x[]);
