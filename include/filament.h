@@ -20,6 +20,7 @@ PETSC_EXTERN PetscErrorCode FilamentSetFromOptions(Filament);
 PETSC_EXTERN PetscErrorCode FilamentSetUp(Filament);
 PETSC_EXTERN PetscErrorCode FilamentView(Filament, PetscViewer);
 PETSC_EXTERN PetscErrorCode FilamentDestroy(Filament *);
+PETSC_EXTERN PetscErrorCode FilamentDuplicate(Filament, Filament *); /* same model, own work space, set up */
 
 /* Programmatic setters (call before SetFromOptions so the command line wins) */
 PETSC_EXTERN PetscErrorCode FilamentSetBeads(Filament, PetscInt N, PetscInt dim);

@@ -39,3 +39,4 @@ PETSC_EXTERN PetscErrorCode IntegratorGetTolerances(Integrator, PetscReal *rtol,
 PETSC_EXTERN PetscErrorCode IntegratorSetTolerances(Integrator, PetscReal rtol, PetscReal atol);
 PETSC_EXTERN PetscErrorCode IntegratorSetStepMonitor(Integrator, IntegratorStepMonitor, void *ctx);
 PETSC_EXTERN PetscErrorCode IntegratorGetRecordedSteps(Integrator, PetscInt *n);
+PETSC_EXTERN PetscErrorCode IntegratorGetRecord(Integrator, PetscReal *t0, PetscReal *t1, PetscInt *n, const PetscReal **h); /* what the frozen replay replays */

@@ -17,7 +17,8 @@ PETSC_EXTERN PetscErrorCode StrobeCreate(Integrator, Strobe *);
 PETSC_EXTERN PetscErrorCode StrobeSetPeriods(Strobe, PetscInt p);
 PETSC_EXTERN PetscErrorCode StrobeSetSpace(Strobe, StrobeSpace);
 PETSC_EXTERN PetscErrorCode StrobeSetFDType(Strobe, StrobeFDType); /* before StrobeSetFromOptions: the default */
-PETSC_EXTERN PetscErrorCode StrobeSetFromOptions(Strobe); /* -orbit_space, -orbit_fd_h, -orbit_fd_type */
+PETSC_EXTERN PetscErrorCode StrobeSetFDBatch(Strobe, PetscBool); /* central differences as one ensemble of both sides */
+PETSC_EXTERN PetscErrorCode StrobeSetFromOptions(Strobe); /* -orbit_space, -orbit_fd_h, -orbit_fd_type, -orbit_fd_batch */
 PETSC_EXTERN PetscErrorCode StrobeDestroy(Strobe *);
 PETSC_EXTERN PetscErrorCode StrobeGetSize(Strobe, PetscInt *m);
 PETSC_EXTERN PetscErrorCode StrobeGetPeriods(Strobe, PetscInt *p);

@@ -11,7 +11,7 @@
 struct _p_Ensemble {
   PetscInt               nb, n; /* members, filament state size; the TS state has nb n + 1 entries, tau last */
   Filament              *fil;   /* borrowed */
-  TS                     ts;
+  TS                     ts, frozen; /* adaptive; replays given step sizes (EnsembleIntegrateSteps, created on first use) */
   Vec                    X;
   Mat                    J;        /* MATSHELL: the blocks live in P (host) or in the members' device steps */
   PetscReal             *P, *w;    /* host blocks of order n + 1, LU-factored in place; w: two work vectors of n + 1 */
@@ -190,7 +190,7 @@ static PetscErrorCode MemberErrorNorm(TS ts, Vec U, Vec Y, NormType type, PetscR
   PetscFunctionReturn(0);
 }
 
-/* Stops the TS on a non-finite state or a member over -integ_max_strain; EnsembleIntegrate() says which member. */
+/* Stops the TS on a non-finite state or (adaptive TS) a member over -integ_max_strain; Diagnose() says which member. */
 static PetscErrorCode PostStep(TS ts)
 {
   Ensemble           e;
@@ -212,7 +212,7 @@ static PetscErrorCode PostStep(TS ts)
       PetscCall(TSSetConvergedReason(ts, TS_DIVERGED_NONLINEAR_SOLVE));
       break;
     }
-    if (e->max_strain > 0) {
+    if (e->max_strain > 0 && ts == e->ts) { /* a frozen replay is not stopped by it, as in the Integrator */
       PetscCall(FilamentBondStrain(e->fil[b], &x[b * e->n], &strain));
       if (strain > e->max_strain) {
         e->bad        = b;
@@ -222,6 +222,55 @@ static PetscErrorCode PostStep(TS ts)
     }
   }
   PetscCall(VecRestoreArrayRead(X, &x));
+  PetscFunctionReturn(0);
+}
+
+/* The Integrator's defaults (rodas5p, rtol = atol = 5e-11, exact final time) and its -integ_ options on ts */
+static PetscErrorCode ConfigureTS(Ensemble e, TS ts)
+{
+  PetscBool isrosw, given;
+
+  PetscFunctionBeginUser;
+  PetscCall(TSSetOptionsPrefix(ts, "integ_"));
+  PetscCall(TSSetApplicationContext(ts, e));
+  PetscCall(TSSetProblemType(ts, TS_NONLINEAR));
+  PetscCall(TSSetType(ts, "rodas5p"));
+  PetscCall(TSSetTolerances(ts, 5e-11, NULL, 5e-11, NULL));
+  PetscCall(TSSetMaxSteps(ts, 2000000));
+  if (ts == e->ts) PetscCall(TSSetMaxSNESFailures(ts, -1));
+  PetscCall(TSSetExactFinalTime(ts, TS_EXACTFINALTIME_MATCHSTEP));
+  PetscCall(TSSetPostStep(ts, PostStep));
+  PetscCall(TSSetFromOptions(ts));
+  PetscCall(PetscObjectTypeCompare((PetscObject)ts, TSROSW, &isrosw));
+  PetscCall(PetscOptionsHasName(NULL, "integ_", "-ts_rosw_type", &given));
+  if (isrosw && !given) PetscCall(TSRosWSetType(ts, "rodasp"));
+  PetscFunctionReturn(0);
+}
+
+/* Explicit types get the RHS form; implicit ones the implicit form and the block LU as the PC of their KSP, set after
+   TSSetFromOptions() so that no -integ_pc_type can replace it. */
+static PetscErrorCode AttachProblem(Ensemble e, TS ts)
+{
+  SNES snes;
+  KSP  ksp;
+  PC   pc;
+
+  PetscFunctionBeginUser;
+  if (e->is_explicit) {
+    PetscCall(TSSetRHSFunction(ts, NULL, RHSFunction, e));
+    PetscFunctionReturn(0);
+  }
+  PetscCall(TSSetIFunction(ts, NULL, IFunction, e));
+  PetscCall(TSSetIJacobian(ts, e->J, e->J, IJacobian, e));
+  PetscCall(TSGetSNES(ts, &snes));
+  PetscCall(SNESGetKSP(snes, &ksp));
+  PetscCall(KSPSetType(ksp, KSPPREONLY));
+  PetscCall(KSPGetPC(ksp, &pc));
+  PetscCall(PCSetType(pc, PCSHELL));
+  PetscCall(PCShellSetContext(pc, e));
+  PetscCall(PCShellSetName(pc, "block-diagonal dense LU, one block per member"));
+  PetscCall(PCShellSetSetUp(pc, BlockLUSetUp));
+  PetscCall(PCShellSetApply(pc, BlockLUApply));
   PetscFunctionReturn(0);
 }
 
@@ -247,15 +296,12 @@ PetscErrorCode EnsembleCreate(PetscInt nb, const Filament fil[], Ensemble *ens)
   PetscFunctionReturn(0);
 }
 
-/* The Integrator's defaults (rodas5p, rtol = atol = 5e-11, exact final time) and its -integ_ options; the step's
-   matrix goes to the PCSHELL after TSSetFromOptions(), so that no -integ_pc_type can replace the block LU. */
 PetscErrorCode EnsembleSetFromOptions(Ensemble e)
 {
   const PetscInt nb = e->nb;
   PetscInt       N, dim, m;
-  PetscBool      ok, isrosw, given, emulate;
+  PetscBool      ok, emulate;
   char           why[256];
-  TSType         type;
 
   PetscFunctionBeginUser;
   PetscCall(FilamentEnsembleCompatible(nb, e->fil, &ok, why, sizeof(why)));
@@ -278,28 +324,15 @@ PetscErrorCode EnsembleSetFromOptions(Ensemble e)
   PetscCall(VecCreateSeq(PETSC_COMM_SELF, m, &e->X));
   PetscCall(MatCreateShell(PETSC_COMM_SELF, m, m, m, m, e, &e->J));
   PetscCall(TSCreate(PETSC_COMM_SELF, &e->ts));
-  PetscCall(TSSetOptionsPrefix(e->ts, "integ_"));
-  PetscCall(TSSetApplicationContext(e->ts, e));
-  PetscCall(TSSetProblemType(e->ts, TS_NONLINEAR));
-  PetscCall(TSSetType(e->ts, "rodas5p"));
-  PetscCall(TSSetTolerances(e->ts, 5e-11, NULL, 5e-11, NULL));
-  PetscCall(TSSetMaxSteps(e->ts, 2000000));
-  PetscCall(TSSetMaxSNESFailures(e->ts, -1));
-  PetscCall(TSSetExactFinalTime(e->ts, TS_EXACTFINALTIME_MATCHSTEP));
-  PetscCall(TSSetPostStep(e->ts, PostStep));
-  PetscCall(TSSetFromOptions(e->ts));
-  PetscCall(PetscObjectTypeCompare((PetscObject)e->ts, TSROSW, &isrosw));
-  PetscCall(PetscOptionsHasName(NULL, "integ_", "-ts_rosw_type", &given));
-  if (isrosw && !given) PetscCall(TSRosWSetType(e->ts, "rodasp"));
-  PetscCall(TSGetType(e->ts, &type));
-  PetscCall(PetscStrInList(type, "rk,euler,ssp,mprk", ',', &e->is_explicit));
-  PetscCall(PetscStrcmp(type, "rodas5p", &e->member_norm));
-  if (e->is_explicit) PetscCall(TSSetRHSFunction(e->ts, NULL, RHSFunction, e));
-  else {
+  PetscCall(ConfigureTS(e, e->ts));
+  {
+    TSType type;
+    PetscCall(TSGetType(e->ts, &type));
+    PetscCall(PetscStrInList(type, "rk,euler,ssp,mprk", ',', &e->is_explicit));
+    PetscCall(PetscStrcmp(type, "rodas5p", &e->member_norm));
+  }
+  if (!e->is_explicit) {
     FilamentMobilityType mt;
-    SNES                 snes;
-    KSP                  ksp;
-    PC                   pc;
     PetscCall(FilamentGetMobilityType(e->fil[0], &mt));
     e->jac_cuda = (PetscBool)(e->jactype == INTEGRATOR_JACOBIAN_CUDA || (e->jactype == INTEGRATOR_JACOBIAN_AUTO && mt == FILAMENT_MOBILITY_CUDA));
     if (e->jac_cuda) {
@@ -308,18 +341,8 @@ PetscErrorCode EnsembleSetFromOptions(Ensemble e)
       PetscCheck(have || emulate, PETSC_COMM_SELF, PETSC_ERR_SUP, "-integ_jacobian_type cuda: no CUDA device is visible to this process (or orbitfind was built without CUDA); use -integ_jacobian_type cpu");
     } else PetscCall(PetscMalloc3((size_t)nb * (e->n + 1) * (e->n + 1), &e->P, nb * (e->n + 1), &e->piv, 2 * (e->n + 1), &e->w));
     if (!e->w) PetscCall(PetscMalloc1(2 * (e->n + 1), &e->w));
-    PetscCall(TSSetIFunction(e->ts, NULL, IFunction, e));
-    PetscCall(TSSetIJacobian(e->ts, e->J, e->J, IJacobian, e));
-    PetscCall(TSGetSNES(e->ts, &snes));
-    PetscCall(SNESGetKSP(snes, &ksp));
-    PetscCall(KSPSetType(ksp, KSPPREONLY));
-    PetscCall(KSPGetPC(ksp, &pc));
-    PetscCall(PCSetType(pc, PCSHELL));
-    PetscCall(PCShellSetContext(pc, e));
-    PetscCall(PCShellSetName(pc, "block-diagonal dense LU, one block per member"));
-    PetscCall(PCShellSetSetUp(pc, BlockLUSetUp));
-    PetscCall(PCShellSetApply(pc, BlockLUApply));
   }
+  PetscCall(AttachProblem(e, e->ts));
   if (e->member_norm) PetscCall(PetscObjectComposeFunction((PetscObject)e->ts, "TSErrorNorm_C", MemberErrorNorm));
   {
     PetscReal rtol, atol;
@@ -356,7 +379,7 @@ PetscErrorCode EnsembleGetDescription(Ensemble e, char *buf, size_t len)
 
 /* Why an integration stopped before t1, naming the member (its mu) that stopped it, or the one with the largest error
    estimate when the step size collapsed; the caller (orbitsweep) can then run that member alone. */
-static PetscErrorCode Diagnose(Ensemble e, TSConvergedReason reason)
+static PetscErrorCode Diagnose(Ensemble e, TS ts, TSConvergedReason reason)
 {
   PetscReal t, dt, mu, sigma, K, da;
   PetscInt  steps;
@@ -364,9 +387,9 @@ static PetscErrorCode Diagnose(Ensemble e, TSConvergedReason reason)
   const PetscInt b = e->bad >= 0 ? e->bad : e->worst;
 
   PetscFunctionBeginUser;
-  PetscCall(TSGetTime(e->ts, &t));
-  PetscCall(TSGetTimeStep(e->ts, &dt));
-  PetscCall(TSGetStepNumber(e->ts, &steps));
+  PetscCall(TSGetTime(ts, &t));
+  PetscCall(TSGetTimeStep(ts, &dt));
+  PetscCall(TSGetStepNumber(ts, &steps));
   PetscCall(EnsembleGetDescription(e, desc, sizeof(desc)));
   PetscCall(FilamentGetParameters(e->fil[b], &mu, &sigma, &K, &da));
   if (e->bad >= 0 && e->bad_strain > 0)
@@ -410,7 +433,60 @@ PetscErrorCode EnsembleIntegrate(Ensemble e, PetscReal t0, PetscReal t1, const P
   e->stats.rejects += rej;
   e->stats.solves += lits;
   e->stats.runs++;
-  if (reason < 0 || e->bad >= 0 || tend < t1 - 1e-12 * PetscMax(1, PetscAbsReal(t1))) PetscCall(Diagnose(e, reason));
+  if (reason < 0 || e->bad >= 0 || tend < t1 - 1e-12 * PetscMax(1, PetscAbsReal(t1))) PetscCall(Diagnose(e, e->ts, reason));
+  PetscCall(VecGetArrayRead(e->X, (const PetscScalar **)&x));
+  PetscCall(PetscArraycpy(R1, x, m));
+  PetscCall(VecRestoreArrayRead(e->X, (const PetscScalar **)&x));
+  PetscFunctionReturn(0);
+}
+
+/* Replays the step sizes h[0 .. nsteps-1] from t0 (a record of the Integrator, IntegratorGetRecord) on a second TS with
+   TSADAPTNONE: the frozen map of every member at once, e.g. the two sides of a central difference. On the CPU each
+   member's result is bitwise that of IntegratorIntegrateFrozen() from its start (the same operations per member). */
+PetscErrorCode EnsembleIntegrateSteps(Ensemble e, PetscReal t0, PetscReal t1, PetscInt nsteps, const PetscReal h[], const PetscReal R0[], PetscReal R1[])
+{
+  const PetscInt    m = e->nb * e->n;
+  PetscScalar      *x;
+  TSConvergedReason reason;
+  PetscInt          lits;
+
+  PetscFunctionBeginUser;
+  if (!e->setup) PetscCall(EnsembleSetFromOptions(e));
+  if (!e->frozen) {
+    TSAdapt adapt;
+    PetscCall(TSCreate(PETSC_COMM_SELF, &e->frozen));
+    PetscCall(ConfigureTS(e, e->frozen));
+    PetscCall(AttachProblem(e, e->frozen));
+    PetscCall(TSGetAdapt(e->frozen, &adapt));
+    PetscCall(TSAdaptSetType(adapt, TSADAPTNONE));
+  }
+  PetscCall(VecGetArrayWrite(e->X, &x));
+  PetscCall(PetscArraycpy(x, R0, m));
+  x[m] = t0;
+  PetscCall(VecRestoreArrayWrite(e->X, &x));
+  e->bad        = -1;
+  e->bad_strain = 0;
+  e->t0         = t0;
+  e->t1         = t1;
+  PetscCall(TSSetTime(e->frozen, t0));
+  PetscCall(TSSetStepNumber(e->frozen, 0));
+  PetscCall(TSSetMaxTime(e->frozen, t1));
+  PetscCall(TSSetSolution(e->frozen, e->X));
+  PetscCall(TSSetUp(e->frozen));
+  PetscCall(TSGetKSPIterations(e->frozen, &lits));
+  for (PetscInt k = 0; k < nsteps; k++) {
+    PetscCall(TSSetTimeStep(e->frozen, h[k]));
+    PetscCall(TSStep(e->frozen));
+    PetscCall(TSGetConvergedReason(e->frozen, &reason));
+    if (reason < 0 || e->bad >= 0) PetscCall(Diagnose(e, e->frozen, reason));
+  }
+  {
+    PetscInt lits1;
+    PetscCall(TSGetKSPIterations(e->frozen, &lits1));
+    e->stats.solves += lits1 - lits;
+  }
+  e->stats.steps += nsteps;
+  e->stats.runs++;
   PetscCall(VecGetArrayRead(e->X, (const PetscScalar **)&x));
   PetscCall(PetscArraycpy(R1, x, m));
   PetscCall(VecRestoreArrayRead(e->X, (const PetscScalar **)&x));
@@ -431,6 +507,7 @@ PetscErrorCode EnsembleDestroy(Ensemble *ens)
   PetscFunctionBeginUser;
   if (!e) PetscFunctionReturn(0);
   PetscCall(TSDestroy(&e->ts));
+  PetscCall(TSDestroy(&e->frozen));
   PetscCall(VecDestroy(&e->X));
   PetscCall(MatDestroy(&e->J));
   if (e->P) PetscCall(PetscFree3(e->P, e->piv, e->w));

@@ -30,6 +30,33 @@ PetscErrorCode FilamentCreate(MPI_Comm comm, Filament *fil)
   PetscFunctionReturn(0);
 }
 
+/* A filament with f's model (beads, parameters, flow, hydrodynamics, backend, start), set up, with its own work space
+   and device contexts: for an ensemble of copies of one filament (Strobe's batched central differences). */
+PetscErrorCode FilamentDuplicate(Filament f, Filament *g)
+{
+  Filament h;
+
+  PetscFunctionBeginUser;
+  PetscCall(FilamentCreate(f->comm, &h));
+  h->N                 = f->N;
+  h->dim               = f->dim;
+  h->mu                = f->mu;
+  h->sigma             = f->sigma;
+  h->K                 = f->K;
+  h->d_over_a          = f->d_over_a;
+  h->flow              = f->flow;
+  h->hydro             = f->hydro;
+  h->mobtype           = f->mobtype;
+  h->init_angle        = f->init_angle;
+  h->init_perturb      = f->init_perturb;
+  h->init_perturb_mode = f->init_perturb_mode;
+  h->paper_units       = f->paper_units;
+  h->step_emulate      = f->step_emulate;
+  PetscCall(FilamentSetUp(h));
+  *g = h;
+  PetscFunctionReturn(0);
+}
+
 PetscErrorCode FilamentSetBeads(Filament f, PetscInt N, PetscInt dim)
 {
   PetscFunctionBeginUser;

@@ -746,6 +746,18 @@ PetscErrorCode IntegratorIntegrateFrozen(Integrator in, const PetscReal R0[], Pe
   PetscFunctionReturn(0);
 }
 
+/* The record that IntegratorIntegrateFrozen() replays: the interval and the accepted step sizes (owned by in) */
+PetscErrorCode IntegratorGetRecord(Integrator in, PetscReal *t0, PetscReal *t1, PetscInt *n, const PetscReal **h)
+{
+  PetscFunctionBeginUser;
+  PetscCheck(in->nsteps > 0, PETSC_COMM_SELF, PETSC_ERR_ORDER, "IntegratorGetRecord() needs a recorded step sequence: call IntegratorIntegrate() first");
+  *t0 = in->t0;
+  *t1 = in->t1;
+  *n  = in->nsteps;
+  *h  = in->tsteps;
+  PetscFunctionReturn(0);
+}
+
 PetscErrorCode IntegratorGetRecordedSteps(Integrator in, PetscInt *n)
 {
   PetscFunctionBeginUser;

@@ -8,6 +8,7 @@
    the relative step -orbit_fd_h = 1e-5: the rounding of a frozen replay is ~1e-10 relative, so a smaller forward
    step is worse (quick start: 79-83 maps for h = 3e-6..3e-5, 153 for 1e-8; central 131). */
 #include <strobe.h>
+#include <ensemble.h>
 #include <private/filamentimpl.h>
 
 const char *const StrobeSpaces[]   = {"curvature", "shape", "StrobeSpace", "STROBE_SPACE_", NULL};
@@ -24,6 +25,10 @@ struct _p_Strobe {
   PetscBool   recorded, yfrz_valid;        /* yfrz: the frozen replay at the record, for forward differences */
   PetscReal   murec; /* mu of the record: a record is keyed on (x, mu), so a parameter change re-records */
   PetscInt    nmap;
+  PetscBool   fd_batch, fd_batch_set; /* -orbit_fd_batch: the two replays of a central difference as one ensemble */
+  Filament    twin;     /* the second member: a copy of fil (its own work space and device step) */
+  Ensemble    pair;
+  PetscReal  *Rpair;    /* the two starts and the two ends, 4 n */
 };
 
 PetscErrorCode StrobeCreate(Integrator integ, Strobe *strobe)
@@ -42,9 +47,19 @@ PetscErrorCode StrobeCreate(Integrator integ, Strobe *strobe)
   PetscFunctionReturn(0);
 }
 
+static PetscErrorCode DestroyPair(Strobe s)
+{
+  PetscFunctionBeginUser;
+  PetscCall(EnsembleDestroy(&s->pair));
+  PetscCall(FilamentDestroy(&s->twin));
+  PetscCall(PetscFree(s->Rpair));
+  PetscFunctionReturn(0);
+}
+
 static PetscErrorCode StrobeSetUp(Strobe s)
 {
   PetscFunctionBeginUser;
+  PetscCall(DestroyPair(s));
   PetscCall(FilamentSetUp(s->fil));
   PetscCall(FilamentGetStateSize(s->fil, &s->n));
   PetscCheck(s->space == STROBE_SPACE_SHAPE || s->fil->dim == 2, PETSC_COMM_SELF, PETSC_ERR_SUP, "-orbit_space curvature is planar: use -orbit_space shape with -dim 3");
@@ -75,6 +90,15 @@ PetscErrorCode StrobeSetFDType(Strobe s, StrobeFDType type)
   PetscFunctionReturn(0);
 }
 
+/* Central differences as one ensemble of the two sides (see StrobeDerivativeStep); before StrobeSetFromOptions */
+PetscErrorCode StrobeSetFDBatch(Strobe s, PetscBool batch)
+{
+  PetscFunctionBeginUser;
+  s->fd_batch     = batch;
+  s->fd_batch_set = PETSC_TRUE;
+  PetscFunctionReturn(0);
+}
+
 PetscErrorCode StrobeSetSpace(Strobe s, StrobeSpace space)
 {
   PetscFunctionBeginUser;
@@ -90,6 +114,13 @@ PetscErrorCode StrobeSetFromOptions(Strobe s)
   PetscCall(PetscOptionsEnum("-space", "Unknowns of the map: curvature (kappa, the paper's) or shape (positions relative to bead 0)", "StrobeSetSpace", StrobeSpaces, (PetscEnum)s->space, (PetscEnum *)&s->space, NULL));
   PetscCall(PetscOptionsReal("-fd_h", "Relative step of the finite differences D F^p v (frozen steps), in (0, 0.1]", "", s->fd_h, &s->fd_h, NULL));
   PetscCall(PetscOptionsEnum("-fd_type", "Finite difference of Newton's products D F^p v: forward (one frozen replay each) or central (two; orbitcont's default)", "StrobeSetFDType", StrobeFDTypes, (PetscEnum)s->fd_type, (PetscEnum *)&s->fd_type, NULL));
+  {
+    PetscBool batch;
+    PetscCall(FilamentSetUp(s->fil));
+    batch = s->fd_batch_set ? s->fd_batch : s->fil->use_cuda; /* the default: on where the velocity runs on the GPU */
+    PetscCall(PetscOptionsBool("-fd_batch", "Run the two replays of a central difference as one ensemble (one batched velocity launch and overlapping LUs on the GPU; default: on with -mobility_type cuda)", "StrobeSetFDBatch", batch, &batch, NULL));
+    s->fd_batch = batch;
+  }
   PetscOptionsEnd();
   PetscCheck(s->fd_h > 0 && s->fd_h <= 0.1, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-orbit_fd_h %g: must be in (0, 0.1]", (double)s->fd_h);
   PetscCall(StrobeSetUp(s));
@@ -103,6 +134,7 @@ PetscErrorCode StrobeDestroy(Strobe *strobe)
   PetscFunctionBeginUser;
   if (!s) PetscFunctionReturn(0);
   PetscCall(PetscFree7(s->R0, s->R1, s->xrec, s->xp, s->yp, s->ym, s->yfrz));
+  PetscCall(DestroyPair(s));
   PetscCall(PetscFree(s));
   *strobe = NULL;
   PetscFunctionReturn(0);
@@ -243,10 +275,38 @@ PetscErrorCode StrobeDerivativeStep(Strobe s, const PetscReal v[], PetscReal h, 
     PetscCall(PetscArrayzero(dy, s->m));
     PetscFunctionReturn(0);
   }
-  for (PetscInt k = 0; k < s->m; k++) s->xp[k] = s->xrec[k] + eps * v[k];
-  PetscCall(StrobeApplyFrozen(s, s->xp, s->yp));
-  for (PetscInt k = 0; k < s->m; k++) s->xp[k] = s->xrec[k] - eps * v[k];
-  PetscCall(StrobeApplyFrozen(s, s->xp, s->ym));
+  if (s->fd_batch) { /* both sides in one ensemble: the same frozen steps for each */
+    PetscReal        t0, t1;
+    PetscInt         ns;
+    const PetscReal *h;
+    const PetscInt   n = s->n;
+    PetscCheck(s->recorded, PETSC_COMM_SELF, PETSC_ERR_ORDER, "StrobeDerivativeStep() needs a step record: call StrobeApply() first");
+    if (!s->pair) {
+      Filament two[2];
+      PetscCall(FilamentDuplicate(s->fil, &s->twin));
+      two[0] = s->fil;
+      two[1] = s->twin;
+      PetscCall(EnsembleCreate(2, two, &s->pair));
+      PetscCall(EnsembleSetFromOptions(s->pair));
+      PetscCall(PetscMalloc1(4 * n, &s->Rpair));
+    }
+    if (s->twin->mu != s->fil->mu) PetscCall(FilamentSetMu(s->twin, s->fil->mu)); /* continuation moves mu */
+    for (PetscInt k = 0; k < s->m; k++) s->xp[k] = s->xrec[k] + eps * v[k];
+    PetscCall(StrobeToPositions(s, s->xp, s->Rpair));
+    for (PetscInt k = 0; k < s->m; k++) s->xp[k] = s->xrec[k] - eps * v[k];
+    PetscCall(StrobeToPositions(s, s->xp, s->Rpair + n));
+    PetscCall(IntegratorGetRecord(s->integ, &t0, &t1, &ns, &h));
+    PetscCall(EnsembleIntegrateSteps(s->pair, t0, t1, ns, h, s->Rpair, s->Rpair + 2 * n));
+    PetscCall(StrobeFromPositions(s, s->Rpair + 2 * n, s->yp));
+    PetscCall(StrobeFromPositions(s, s->Rpair + 3 * n, s->ym));
+    PetscCall(PetscArraycpy(s->R1, s->Rpair + 3 * n, n)); /* the end of the last evaluation, as for two replays */
+    s->nmap += 2;
+  } else {
+    for (PetscInt k = 0; k < s->m; k++) s->xp[k] = s->xrec[k] + eps * v[k];
+    PetscCall(StrobeApplyFrozen(s, s->xp, s->yp));
+    for (PetscInt k = 0; k < s->m; k++) s->xp[k] = s->xrec[k] - eps * v[k];
+    PetscCall(StrobeApplyFrozen(s, s->xp, s->ym));
+  }
   for (PetscInt k = 0; k < s->m; k++) dy[k] = (s->yp[k] - s->ym[k]) / (2 * eps);
   PetscFunctionReturn(0);
 }

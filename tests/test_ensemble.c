@@ -6,6 +6,8 @@
        shared: the error is controlled per member, and the ensemble takes at least as many steps as its hardest member;
    (c) the emulated device path (-integ_jacobian_type cuda -integ_jacobian_emulate: the members' device steps with the
        kernels' host code and LAPACK) agrees with the host block LU to 1e-9;
+   (e) the Strobe's central difference with both sides as one ensemble (-orbit_fd_batch, EnsembleIntegrateSteps on the
+       Integrator's record) is bitwise the one from two frozen replays, on the CPU;
    -test_device (exit 77 without a CUDA device): the ensemble all on the GPU (-mobility_type cuda: one velocity launch
        for all members, each member's step matrix and LU on the device) against the same ensemble on the CPU, one
        period at N = -test_N (64), nb = -test_nb (4) members, to 1e-7; with wall times of both and of the members
@@ -13,6 +15,7 @@
    (d) errors: members of different sigma are refused with a message that names the difference; a member that trips
        -integ_max_strain stops the ensemble with a message naming it and its mu. */
 #include <ensemble.h>
+#include <strobe.h>
 #include <private/filamentimpl.h>
 #include "check.h"
 
@@ -224,6 +227,48 @@ int main(int argc, char **argv)
     CHECK(ierr && msg && strstr(msg, "member 1 (mu 1e+07) has a bond strain"), "(d) the softest member's strain did not stop the ensemble with its name\n");
     PetscCall(EnsembleDestroy(&e));
     for (PetscInt b = 0; b < 2; b++) PetscCall(FilamentDestroy(&g[b]));
+  }
+
+  /* (e) */
+  {
+    Filament   f;
+    Integrator in;
+    Strobe     st;
+    PetscInt   m, nm0, nm1;
+    PetscReal *x, *y, *v, *d0, *d1, dd = 0, dmax = 0;
+
+    PetscCall(FilamentCreate(PETSC_COMM_SELF, &f));
+    PetscCall(FilamentSetBeads(f, N, 2));
+    PetscCall(FilamentSetFromOptions(f));
+    PetscCall(FilamentSetMu(f, 4e5));
+    PetscCall(FilamentSetUp(f));
+    PetscCall(IntegratorCreate(f, &in));
+    PetscCall(IntegratorSetFromOptions(in));
+    PetscCall(StrobeCreate(in, &st));
+    PetscCall(StrobeSetFromOptions(st));
+    PetscCall(StrobeGetSize(st, &m));
+    PetscCall(PetscMalloc5(m, &x, m, &y, m, &v, m, &d0, m, &d1));
+    PetscCall(FilamentInitialState(f, R0));
+    PetscCall(StrobeFromPositions(st, R0, x));
+    PetscCall(StrobeApply(st, x, y));
+    for (PetscInt k = 0; k < m; k++) v[k] = PetscSinReal(1.0 + k);
+    PetscCall(StrobeSetFDBatch(st, PETSC_FALSE));
+    PetscCall(StrobeGetEvaluations(st, &nm0));
+    PetscCall(StrobeDerivativeStep(st, v, 1e-5, d0));
+    PetscCall(StrobeSetFDBatch(st, PETSC_TRUE));
+    PetscCall(StrobeDerivativeStep(st, v, 1e-5, d1));
+    PetscCall(StrobeGetEvaluations(st, &nm1));
+    for (PetscInt k = 0; k < m; k++) {
+      dd   = PetscMax(dd, PetscAbsReal(d0[k] - d1[k]));
+      dmax = PetscMax(dmax, PetscAbsReal(d0[k]));
+    }
+    PetscCall(PetscPrintf(PETSC_COMM_SELF, "(e) central difference D F v (|D F v| %.3e): two replays vs one ensemble of both sides, max difference %.3e; %" PetscInt_FMT " map evaluations counted\n", (double)dmax, (double)dd, nm1 - nm0));
+    CHECK(dd == 0 && dmax > 0, "(e) the batched central difference differs from two replays by %g\n", (double)dd);
+    CHECK(nm1 - nm0 == 4, "(e) %" PetscInt_FMT " map evaluations counted for two central differences, expected 4\n", nm1 - nm0);
+    PetscCall(PetscFree5(x, y, v, d0, d1));
+    PetscCall(StrobeDestroy(&st));
+    PetscCall(IntegratorDestroy(&in));
+    PetscCall(FilamentDestroy(&f));
   }
 
   for (PetscInt b = 0; b < nb; b++) PetscCall(FilamentDestroy(&fil[b]));
