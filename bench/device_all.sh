@@ -23,7 +23,13 @@ run() { # run LOG LIMIT PROG ARGS...: appends to $out/LOG
 # correctness: the right-hand side (single, batched, ensembles of different mu) and the step matrix (assembly vs the
 # CPU Jacobian, LU solves vs PETSc's); the ensemble all on the GPU vs the CPU
 run tests.txt 120 test_cuda -options_left
+rc_cuda=$(tail -n 1 "$out/tests.txt")
 run tests.txt 60 test_ensemble -test_device
+rc_ens=$(tail -n 1 "$out/tests.txt")
+# the central differences of orbitfind/orbitcont go through the ensemble on the GPU (-orbit_fd_batch, on with cuda):
+# only if its checks passed; otherwise the two replays one after the other
+FD=()
+[ "$rc_cuda" = "exit 0" ] && [ "$rc_ens" = "exit 0" ] || { FD=(-orbit_fd_batch 0); echo "ensemble checks failed: -orbit_fd_batch 0 from here on" | tee -a "$out/tests.txt"; }
 # one period at N = 256 three ways (cpu; GPU velocity + host LU; all on the GPU): agreement and time
 run tests.txt 200 test_cuda_map -test_N 256
 # where a step's time goes with everything on the GPU (-log_view)
@@ -34,8 +40,8 @@ lim=$(( $(left) < 150 ? $(left) : 150 ))
 tail -n 12 "$out/sweep_batch.txt"
 # the headline orbit on the GPU
 lim=$(( $(left) < ${HEADLINE:-240} ? $(left) : ${HEADLINE:-240} ))
-[ "$lim" -gt 30 ] && run headline_cuda.txt "$lim" orbitfind -options_file options/headline.opts -mobility_type cuda -snes_monitor -o /tmp/headline.h5 -o_overwrite
+[ "$lim" -gt 30 ] && run headline_cuda.txt "$lim" orbitfind -options_file options/headline.opts -mobility_type cuda -snes_monitor "${FD[@]}" -o /tmp/headline.h5 -o_overwrite
 # the rest: the straight branch at N = 256 by continuation
 lim=$(left)
-[ "$lim" -gt 60 ] && LIMIT=$lim OUT=$out bash bench/device_cont.sh
+[ "$lim" -gt 60 ] && LIMIT=$lim OUT=$out bash bench/device_cont.sh "${FD[@]}"
 echo "device_all: $(( $(date +%s) - t0 )) s"
