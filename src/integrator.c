@@ -772,6 +772,19 @@ PetscErrorCode IntegratorGetStats(Integrator in, IntegratorStats *s)
   PetscFunctionReturn(0);
 }
 
+/* Work done for this integrator's filament elsewhere (the Strobe's batched replays, src/strobe.c) joins its totals. */
+PetscErrorCode IntegratorAddStats(Integrator in, const IntegratorStats *s)
+{
+  PetscFunctionBeginUser;
+  in->stats.steps += s->steps;
+  in->stats.rejects += s->rejects;
+  in->stats.rhs += s->rhs;
+  in->stats.jac += s->jac;
+  in->stats.solves += s->solves;
+  in->stats.runs += s->runs;
+  PetscFunctionReturn(0);
+}
+
 PetscErrorCode IntegratorResetStats(Integrator in)
 {
   PetscFunctionBeginUser;

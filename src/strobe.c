@@ -296,7 +296,19 @@ PetscErrorCode StrobeDerivativeStep(Strobe s, const PetscReal v[], PetscReal h, 
     for (PetscInt k = 0; k < s->m; k++) s->xp[k] = s->xrec[k] - eps * v[k];
     PetscCall(StrobeToPositions(s, s->xp, s->Rpair + n));
     PetscCall(IntegratorGetRecord(s->integ, &t0, &t1, &ns, &h));
-    PetscCall(EnsembleIntegrateSteps(s->pair, t0, t1, ns, h, s->Rpair, s->Rpair + 2 * n));
+    {
+      IntegratorStats a, b;
+      PetscCall(EnsembleGetStats(s->pair, &a));
+      PetscCall(EnsembleIntegrateSteps(s->pair, t0, t1, ns, h, s->Rpair, s->Rpair + 2 * n));
+      PetscCall(EnsembleGetStats(s->pair, &b));
+      b.steps  = 2 * (b.steps - a.steps); /* counted per filament, as two replays would be */
+      b.rejects = 0;
+      b.rhs    = 2 * (b.rhs - a.rhs);
+      b.jac    = 2 * (b.jac - a.jac);
+      b.solves = 2 * (b.solves - a.solves);
+      b.runs   = 2 * (b.runs - a.runs);
+      PetscCall(IntegratorAddStats(s->integ, &b));
+    }
     PetscCall(StrobeFromPositions(s, s->Rpair + 2 * n, s->yp));
     PetscCall(StrobeFromPositions(s, s->Rpair + 3 * n, s->ym));
     PetscCall(PetscArraycpy(s->R1, s->Rpair + 3 * n, n)); /* the end of the last evaluation, as for two replays */

@@ -236,6 +236,7 @@ int main(int argc, char **argv)
     Strobe     st;
     PetscInt   m, nm0, nm1;
     PetscReal *x, *y, *v, *d0, *d1, dd = 0, dmax = 0;
+    IntegratorStats s0, s1, s2;
 
     PetscCall(FilamentCreate(PETSC_COMM_SELF, &f));
     PetscCall(FilamentSetBeads(f, N, 2));
@@ -254,10 +255,16 @@ int main(int argc, char **argv)
     for (PetscInt k = 0; k < m; k++) v[k] = PetscSinReal(1.0 + k);
     PetscCall(StrobeSetFDBatch(st, PETSC_FALSE));
     PetscCall(StrobeGetEvaluations(st, &nm0));
+    PetscCall(IntegratorGetStats(in, &s0));
     PetscCall(StrobeDerivativeStep(st, v, 1e-5, d0));
+    PetscCall(IntegratorGetStats(in, &s1));
     PetscCall(StrobeSetFDBatch(st, PETSC_TRUE));
     PetscCall(StrobeDerivativeStep(st, v, 1e-5, d1));
+    PetscCall(IntegratorGetStats(in, &s2));
     PetscCall(StrobeGetEvaluations(st, &nm1));
+    CHECK(s2.steps - s1.steps == s1.steps - s0.steps && s2.rhs - s1.rhs == s1.rhs - s0.rhs && s2.jac - s1.jac == s1.jac - s0.jac && s2.solves - s1.solves == s1.solves - s0.solves,
+          "(e) the integrator's totals count the batched replays as %" PetscInt_FMT " steps, %" PetscInt_FMT " RHS, %" PetscInt_FMT " Jacobians, %" PetscInt_FMT " solves; two replays: %" PetscInt_FMT ", %" PetscInt_FMT ", %" PetscInt_FMT ", %" PetscInt_FMT "\n",
+          s2.steps - s1.steps, s2.rhs - s1.rhs, s2.jac - s1.jac, s2.solves - s1.solves, s1.steps - s0.steps, s1.rhs - s0.rhs, s1.jac - s0.jac, s1.solves - s0.solves);
     for (PetscInt k = 0; k < m; k++) {
       dd   = PetscMax(dd, PetscAbsReal(d0[k] - d1[k]));
       dmax = PetscMax(dmax, PetscAbsReal(d0[k]));
