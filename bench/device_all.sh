@@ -13,8 +13,10 @@ gpu=$(nvidia-smi --query-gpu=name,driver_version --format=csv,noheader 2>/dev/nu
 { echo "${gpu:-no GPU visible}"; nproc; grep -m1 'model name' /proc/cpuinfo; ls /usr/local/cuda/lib64/libcusolver.so* 2>&1; } > "$out/device.txt"
 [ -x unpacked/bundle/run.sh ] || { mkdir -p unpacked && tar -C unpacked -xJf .bundle/bundle.tar.xz; }
 B=$PWD/unpacked/bundle
-run() { # run LOG LIMIT PROG ARGS...: appends to $out/LOG
+run() { # run LOG LIMIT PROG ARGS...: appends to $out/LOG; the limit never reaches past DEADLINE
   local log=$1 lim=$2; shift 2
+  [ "$lim" -gt "$(left)" ] && lim=$(left)
+  [ "$lim" -gt 5 ] || { echo "== $* skipped: no time left" | tee -a "$out/$log"; return; }
   echo "== $* [$gpu] (limit ${lim} s)" | tee -a "$out/$log"
   /usr/bin/time -f "wall %e s" timeout "$lim" "$B/run.sh" "$@" >> "$out/$log" 2>&1
   echo "exit $?" >> "$out/$log"
@@ -31,7 +33,7 @@ rc_ens=$(tail -n 1 "$out/tests.txt")
 FD=()
 [ "$rc_cuda" = "exit 0" ] && [ "$rc_ens" = "exit 0" ] || { FD=(-orbit_fd_batch 0); echo "ensemble checks failed: -orbit_fd_batch 0 from here on" | tee -a "$out/tests.txt"; }
 # one period at N = 256 three ways (cpu; GPU velocity + host LU; all on the GPU): agreement and time
-run tests.txt 200 test_cuda_map -test_N 256
+run tests.txt 200 test_cuda_map -test_N ${MAP_N:-256}
 # where a step's time goes with everything on the GPU (-log_view)
 run evolve256_cuda.txt 60 orbitevolve -N 256 -periods 1 -mobility_type cuda -o /tmp/e_cuda.h5 -o_overwrite -log_view
 # issue #8: a sweep's points one by one and as one ensemble on the GPU
