@@ -74,6 +74,22 @@ int main(int argc, char **argv)
   PetscCheck(periods >= 1, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-periods %" PetscInt_FMT ": must be >= 1", periods);
   PetscCheck(strobe >= 1, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-strobe %" PetscInt_FMT ": must be >= 1", strobe);
   PetscCheck(ckpt > 0, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-checkpoint_interval %g: must be > 0", (double)ckpt);
+  {
+    PetscBool help;
+    PetscCall(PetscOptionsHasHelp(NULL, &help));
+    if (help) { /* -help lists the integrator's and the tracers' options too, and runs nothing */
+      PetscCall(FilamentSetUp(fil));
+      PetscCall(IntegratorCreate(fil, &in));
+      PetscCall(IntegratorSetFromOptions(in));
+      PetscCall(TracerCreate(fil, &trc));
+      PetscCall(TracerSetFromOptions(trc));
+      PetscCall(TracerDestroy(&trc));
+      PetscCall(IntegratorDestroy(&in));
+      PetscCall(FilamentDestroy(&fil));
+      PetscCall(PetscFinalize());
+      return 0;
+    }
+  }
   PetscCheck(out[0], PETSC_COMM_SELF, PETSC_ERR_ARG_WRONG, "-o: an output file name is required (e.g. -o run.h5)");
   if (!overwrite) {
     PetscBool exists;

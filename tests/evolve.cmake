@@ -76,3 +76,9 @@ foreach(scene buckling-extension phase-complex-transient phase-complex phase-per
   evolve_test(evolve_scene_${scene} COMMAND ${OF_EVCHECK} scene ${OF_RUN} ${OF_EVOLVE} ${OF_SRC}/options/${scene}.opts -N 12 -periods 1 -strobe 2)
 endforeach()
 evolve_test(evolve_scene_paper-cashkarp COMMAND ${OF_EVCHECK} scene ${OF_RUN} ${OF_EVOLVE} ${OF_SRC}/options/paper-cashkarp.opts -N 12 -periods 1 -strobe 2)
+
+# -help lists the model's, the integrator's and the tracers' options and exits 0 without -o
+add_test(NAME evolve_help COMMAND ${OF_EVOLVE} -help)
+set_tests_properties(evolve_help PROPERTIES LABELS "evolve" TIMEOUT 30
+  PASS_REGULAR_EXPRESSION "-integ_ts_type.*-tracers_"
+  FAIL_REGULAR_EXPRESSION "PETSC ERROR")
