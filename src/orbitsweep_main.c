@@ -421,7 +421,6 @@ typedef struct {
   PetscInt  i;
   Filament  fil;
   PointData d;
-  PetscBool active;
 } Member;
 
 static PetscErrorCode EnsembleStep(PetscInt na, Member *mem[], PetscReal t0, PetscReal t1, PetscReal R0[], PetscReal R1[], PetscInt *steps, PetscInt *rhs, char **msg)
@@ -486,7 +485,6 @@ static PetscErrorCode BatchIntegrate(const Sweep *sw, PetscInt nm, Member mem[])
           PetscCall(PetscArraycpy(Rb0, &R0[b * n], n));
           PetscCall(EnsembleStep(1, &act[b], (j - 1) * T / m, j * T / m, Rb0, Rb1, &steps, &rhs, &msg1));
           if (msg1) {
-            act[b]->active = PETSC_FALSE;
             PetscCall(PointFinish(sw, act[b]->i, act[b]->fil, &act[b]->d, msg1));
             continue;
           }
@@ -520,7 +518,6 @@ static PetscErrorCode BatchIntegrate(const Sweep *sw, PetscInt nm, Member mem[])
     }
   }
   for (PetscInt b = 0; b < na; b++) {
-    act[b]->active = PETSC_FALSE;
     PetscCall(PointFinish(sw, act[b]->i, act[b]->fil, &act[b]->d, NULL));
   }
   PetscCall(PetscFree6(R0, R1, act, wall0, steps0, rhs0));
@@ -542,7 +539,6 @@ static PetscErrorCode BatchRun(const Sweep *sw, PetscInt first, PetscInt count)
     PetscCall(PointPrepare(sw, i, &mem[nm].fil, &mem[nm].d, &need));
     if (!need) continue;
     mem[nm].i      = i;
-    mem[nm].active = PETSC_TRUE;
     same           = (PetscBool)(same && mem[nm].d.done == mem[0].d.done);
     nm++;
   }
