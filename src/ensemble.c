@@ -225,25 +225,16 @@ static PetscErrorCode PostStep(TS ts)
   PetscFunctionReturn(0);
 }
 
-/* The Integrator's defaults (rodas5p, rtol = atol = 5e-11, exact final time) and its -integ_ options on ts */
+/* The Integrator's defaults and its -integ_ options on ts (IntegratorTSDefaults, IntegratorTSDefaultRosW) */
 static PetscErrorCode ConfigureTS(Ensemble e, TS ts)
 {
-  PetscBool isrosw, given;
-
   PetscFunctionBeginUser;
-  PetscCall(TSSetOptionsPrefix(ts, "integ_"));
+  PetscCall(IntegratorTSDefaults(ts));
   PetscCall(TSSetApplicationContext(ts, e));
-  PetscCall(TSSetProblemType(ts, TS_NONLINEAR));
-  PetscCall(TSSetType(ts, "rodas5p"));
-  PetscCall(TSSetTolerances(ts, 5e-11, NULL, 5e-11, NULL));
-  PetscCall(TSSetMaxSteps(ts, 2000000));
   if (ts == e->ts) PetscCall(TSSetMaxSNESFailures(ts, -1));
-  PetscCall(TSSetExactFinalTime(ts, TS_EXACTFINALTIME_MATCHSTEP));
   PetscCall(TSSetPostStep(ts, PostStep));
   PetscCall(TSSetFromOptions(ts));
-  PetscCall(PetscObjectTypeCompare((PetscObject)ts, TSROSW, &isrosw));
-  PetscCall(PetscOptionsHasName(NULL, "integ_", "-ts_rosw_type", &given));
-  if (isrosw && !given) PetscCall(TSRosWSetType(ts, "rodasp"));
+  PetscCall(IntegratorTSDefaultRosW(ts));
   PetscFunctionReturn(0);
 }
 
@@ -355,24 +346,13 @@ PetscErrorCode EnsembleSetFromOptions(Ensemble e)
 
 PetscErrorCode EnsembleGetDescription(Ensemble e, char *buf, size_t len)
 {
-  TSType    type;
-  PetscReal rtol, atol;
-  char      sub[64] = "";
+  size_t k;
 
   PetscFunctionBeginUser;
   PetscCheck(e->setup, PETSC_COMM_SELF, PETSC_ERR_ORDER, "EnsembleSetFromOptions() has not been called");
-  PetscCall(TSGetType(e->ts, &type));
-  if (!strcmp(type, TSROSW)) {
-    TSRosWType t;
-    PetscCall(TSRosWGetType(e->ts, &t));
-    PetscCall(PetscSNPrintf(sub, sizeof(sub), " %s", t));
-  } else if (!strcmp(type, TSRK)) {
-    TSRKType t;
-    PetscCall(TSRKGetType(e->ts, &t));
-    PetscCall(PetscSNPrintf(sub, sizeof(sub), " %s", t));
-  }
-  PetscCall(TSGetTolerances(e->ts, &atol, NULL, &rtol, NULL));
-  PetscCall(PetscSNPrintf(buf, len, "%s%s rtol %g atol %g, ensemble of %" PetscInt_FMT " (error %s)%s", type, sub, (double)rtol, (double)atol, e->nb, e->member_norm ? "per member" : "over the whole ensemble",
+  PetscCall(IntegratorTSDescription(e->ts, buf, len));
+  PetscCall(PetscStrlen(buf, &k));
+  PetscCall(PetscSNPrintf(buf + k, len - k, ", ensemble of %" PetscInt_FMT " (error %s)%s", e->nb, e->member_norm ? "per member" : "over the whole ensemble",
                           e->jac_cuda ? (e->emulate ? ", step matrices and LU emulated on the host" : ", step matrices and LU on the GPU") : ""));
   PetscFunctionReturn(0);
 }
@@ -399,16 +379,13 @@ static PetscErrorCode Diagnose(Ensemble e, TS ts, TSConvergedReason reason)
   SETERRQ(PETSC_COMM_SELF, PETSC_ERR_NOT_CONVERGED, "ensemble integration stopped at t = %g (step %g, %" PetscInt_FMT " steps) before the end time %g: %s; the largest error estimate was member %" PetscInt_FMT "'s (mu %g) (%s). Run that member alone for its own diagnosis, or loosen -integ_ts_rtol/-integ_ts_atol or raise -integ_ts_max_steps", (double)t, (double)dt, steps, (double)e->t1, TSConvergedReasons[reason], b, (double)mu, desc);
 }
 
-PetscErrorCode EnsembleIntegrate(Ensemble e, PetscReal t0, PetscReal t1, const PetscReal R0[], PetscReal R1[])
+/* The stacked state (R0 of every member, then t0) into X, and the members' states out of it */
+static PetscErrorCode LoadState(Ensemble e, PetscReal t0, PetscReal t1, const PetscReal R0[])
 {
-  const PetscInt    m = e->nb * e->n;
-  PetscScalar      *x;
-  TSConvergedReason reason;
-  PetscReal         tend;
-  PetscInt          steps, rej, lits;
+  const PetscInt m = e->nb * e->n;
+  PetscScalar   *x;
 
   PetscFunctionBeginUser;
-  if (!e->setup) PetscCall(EnsembleSetFromOptions(e));
   PetscCall(VecGetArrayWrite(e->X, &x));
   PetscCall(PetscArraycpy(x, R0, m));
   x[m] = t0;
@@ -418,6 +395,29 @@ PetscErrorCode EnsembleIntegrate(Ensemble e, PetscReal t0, PetscReal t1, const P
   e->worst      = 0;
   e->t0         = t0;
   e->t1         = t1;
+  PetscFunctionReturn(0);
+}
+
+static PetscErrorCode StoreState(Ensemble e, PetscReal R1[])
+{
+  const PetscScalar *x;
+
+  PetscFunctionBeginUser;
+  PetscCall(VecGetArrayRead(e->X, &x));
+  PetscCall(PetscArraycpy(R1, x, e->nb * e->n));
+  PetscCall(VecRestoreArrayRead(e->X, &x));
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode EnsembleIntegrate(Ensemble e, PetscReal t0, PetscReal t1, const PetscReal R0[], PetscReal R1[])
+{
+  TSConvergedReason reason;
+  PetscReal         tend;
+  PetscInt          steps, rej, lits;
+
+  PetscFunctionBeginUser;
+  if (!e->setup) PetscCall(EnsembleSetFromOptions(e));
+  PetscCall(LoadState(e, t0, t1, R0));
   PetscCall(TSSetTime(e->ts, t0));
   PetscCall(TSSetStepNumber(e->ts, 0));
   PetscCall(TSSetMaxTime(e->ts, t1));
@@ -434,9 +434,7 @@ PetscErrorCode EnsembleIntegrate(Ensemble e, PetscReal t0, PetscReal t1, const P
   e->stats.solves += lits;
   e->stats.runs++;
   if (reason < 0 || e->bad >= 0 || tend < t1 - 1e-12 * PetscMax(1, PetscAbsReal(t1))) PetscCall(Diagnose(e, e->ts, reason));
-  PetscCall(VecGetArrayRead(e->X, (const PetscScalar **)&x));
-  PetscCall(PetscArraycpy(R1, x, m));
-  PetscCall(VecRestoreArrayRead(e->X, (const PetscScalar **)&x));
+  PetscCall(StoreState(e, R1));
   PetscFunctionReturn(0);
 }
 
@@ -445,8 +443,6 @@ PetscErrorCode EnsembleIntegrate(Ensemble e, PetscReal t0, PetscReal t1, const P
    member's result is bitwise that of IntegratorIntegrateFrozen() from its start (the same operations per member). */
 PetscErrorCode EnsembleIntegrateSteps(Ensemble e, PetscReal t0, PetscReal t1, PetscInt nsteps, const PetscReal h[], const PetscReal R0[], PetscReal R1[])
 {
-  const PetscInt    m = e->nb * e->n;
-  PetscScalar      *x;
   TSConvergedReason reason;
   PetscInt          lits;
 
@@ -460,14 +456,7 @@ PetscErrorCode EnsembleIntegrateSteps(Ensemble e, PetscReal t0, PetscReal t1, Pe
     PetscCall(TSGetAdapt(e->frozen, &adapt));
     PetscCall(TSAdaptSetType(adapt, TSADAPTNONE));
   }
-  PetscCall(VecGetArrayWrite(e->X, &x));
-  PetscCall(PetscArraycpy(x, R0, m));
-  x[m] = t0;
-  PetscCall(VecRestoreArrayWrite(e->X, &x));
-  e->bad        = -1;
-  e->bad_strain = 0;
-  e->t0         = t0;
-  e->t1         = t1;
+  PetscCall(LoadState(e, t0, t1, R0));
   PetscCall(TSSetTime(e->frozen, t0));
   PetscCall(TSSetStepNumber(e->frozen, 0));
   PetscCall(TSSetMaxTime(e->frozen, t1));
@@ -487,9 +476,7 @@ PetscErrorCode EnsembleIntegrateSteps(Ensemble e, PetscReal t0, PetscReal t1, Pe
   }
   e->stats.steps += nsteps;
   e->stats.runs++;
-  PetscCall(VecGetArrayRead(e->X, (const PetscScalar **)&x));
-  PetscCall(PetscArraycpy(R1, x, m));
-  PetscCall(VecRestoreArrayRead(e->X, (const PetscScalar **)&x));
+  PetscCall(StoreState(e, R1));
   PetscFunctionReturn(0);
 }
 

@@ -430,6 +430,18 @@ PetscErrorCode IntegratorCreate(Filament fil, Integrator *integ)
    below 1e-8 (9.0e-9 in 1740 steps, against 5.7e-9 in 2406 for the earlier rtol 1e-10, atol 1e-12, whose atol held
    the near-zero coordinates 100x tighter for nothing; bench/ck_ratio.sh with CK_ATOLS="", bench/RESULTS.md). -integ_ts_type rosw selects RODASP, the
    previous default, unless -integ_ts_rosw_type says otherwise. The command line overrides all of it. */
+PetscErrorCode IntegratorTSDefaults(TS ts)
+{
+  PetscFunctionBeginUser;
+  PetscCall(TSSetOptionsPrefix(ts, "integ_"));
+  PetscCall(TSSetProblemType(ts, TS_NONLINEAR));
+  PetscCall(TSSetType(ts, "rodas5p"));
+  PetscCall(TSSetTolerances(ts, 5e-11, NULL, 5e-11, NULL));
+  PetscCall(TSSetMaxSteps(ts, 2000000));
+  PetscCall(TSSetExactFinalTime(ts, TS_EXACTFINALTIME_MATCHSTEP));
+  PetscFunctionReturn(0);
+}
+
 static PetscErrorCode ConfigureTS(Integrator in, TS ts)
 {
   SNES snes;
@@ -437,16 +449,11 @@ static PetscErrorCode ConfigureTS(Integrator in, TS ts)
   PC   pc;
 
   PetscFunctionBeginUser;
-  PetscCall(TSSetOptionsPrefix(ts, "integ_"));
+  PetscCall(IntegratorTSDefaults(ts));
   PetscCall(TSSetApplicationContext(ts, in));
-  PetscCall(TSSetProblemType(ts, TS_NONLINEAR));
-  PetscCall(TSSetType(ts, "rodas5p"));
-  PetscCall(TSSetTolerances(ts, 5e-11, NULL, 5e-11, NULL));
-  PetscCall(TSSetMaxSteps(ts, 2000000));
   /* an implicit type whose Newton solve fails on a step (BDF, ARKIMEX at loose tolerance in the buckling phase)
      retries it with a smaller step instead of aborting TSSolve; a collapse is then diagnosed by Diagnose() */
   if (ts == in->ts) PetscCall(TSSetMaxSNESFailures(ts, -1));
-  PetscCall(TSSetExactFinalTime(ts, TS_EXACTFINALTIME_MATCHSTEP));
   PetscCall(TSGetSNES(ts, &snes));
   PetscCall(SNESGetKSP(snes, &ksp));
   PetscCall(KSPSetType(ksp, KSPPREONLY));
@@ -457,8 +464,8 @@ static PetscErrorCode ConfigureTS(Integrator in, TS ts)
   PetscFunctionReturn(0);
 }
 
-/* -integ_ts_type rosw without -integ_ts_rosw_type means RODASP (PETSc's own default is ra34pw2) */
-static PetscErrorCode DefaultRosWType(TS ts)
+/* -integ_ts_type rosw without -integ_ts_rosw_type means RODASP (PETSc's own default is ra34pw2); after TSSetFromOptions */
+PetscErrorCode IntegratorTSDefaultRosW(TS ts)
 {
   PetscBool isrosw, given;
 
@@ -498,8 +505,8 @@ PetscErrorCode IntegratorSetFromOptions(Integrator in)
   PetscCall(ConfigureTS(in, in->frozen));
   PetscCall(TSSetFromOptions(in->ts));
   PetscCall(TSSetFromOptions(in->frozen));
-  PetscCall(DefaultRosWType(in->ts));
-  PetscCall(DefaultRosWType(in->frozen));
+  PetscCall(IntegratorTSDefaultRosW(in->ts));
+  PetscCall(IntegratorTSDefaultRosW(in->frozen));
   PetscCall(AttachProblem(in, in->ts));
   PetscCall(AttachProblem(in, in->frozen));
   {
@@ -552,29 +559,41 @@ PetscErrorCode IntegratorSetTolerances(Integrator in, PetscReal rtol, PetscReal 
   PetscFunctionReturn(0);
 }
 
-PetscErrorCode IntegratorGetDescription(Integrator in, char *buf, size_t len)
+/* "type [subtype] rtol r atol a" of a TS, shared with the Ensemble's description */
+PetscErrorCode IntegratorTSDescription(TS ts, char *buf, size_t len)
 {
   TSType    type;
   PetscReal rtol, atol;
   char      sub[64] = "";
 
   PetscFunctionBeginUser;
-  PetscCall(TSGetType(in->ts, &type));
+  PetscCall(TSGetType(ts, &type));
   if (!strcmp(type, TSROSW)) {
     TSRosWType t;
-    PetscCall(TSRosWGetType(in->ts, &t));
+    PetscCall(TSRosWGetType(ts, &t));
     PetscCall(PetscSNPrintf(sub, sizeof(sub), " %s", t));
   } else if (!strcmp(type, TSRK)) {
     TSRKType t;
-    PetscCall(TSRKGetType(in->ts, &t));
+    PetscCall(TSRKGetType(ts, &t));
     PetscCall(PetscSNPrintf(sub, sizeof(sub), " %s", t));
   } else if (!strcmp(type, TSARKIMEX)) {
     TSARKIMEXType t;
-    PetscCall(TSARKIMEXGetType(in->ts, &t));
+    PetscCall(TSARKIMEXGetType(ts, &t));
     PetscCall(PetscSNPrintf(sub, sizeof(sub), " %s", t));
   }
-  PetscCall(IntegratorGetTolerances(in, &rtol, &atol));
-  PetscCall(PetscSNPrintf(buf, len, "%s%s rtol %g atol %g%s", type, sub, (double)rtol, (double)atol, in->jac_cuda ? (in->fil->step_emulate ? ", step matrix and LU emulated on the host" : ", step matrix and LU on the GPU") : ""));
+  PetscCall(TSGetTolerances(ts, &atol, NULL, &rtol, NULL));
+  PetscCall(PetscSNPrintf(buf, len, "%s%s rtol %g atol %g", type, sub, (double)rtol, (double)atol));
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode IntegratorGetDescription(Integrator in, char *buf, size_t len)
+{
+  size_t k;
+
+  PetscFunctionBeginUser;
+  PetscCall(IntegratorTSDescription(in->ts, buf, len));
+  PetscCall(PetscStrlen(buf, &k));
+  if (in->jac_cuda) PetscCall(PetscSNPrintf(buf + k, len - k, "%s", in->fil->step_emulate ? ", step matrix and LU emulated on the host" : ", step matrix and LU on the GPU"));
   PetscFunctionReturn(0);
 }
 

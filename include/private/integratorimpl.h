@@ -5,3 +5,10 @@
 /* a I + b J of the autonomous filament system at x = (R, tau) into the column-major P (order and leading dimension
    N dim + 1): the matrix of an implicit step, exactly as the Integrator's IJacobian assembles it on the CPU. */
 PETSC_INTERN PetscErrorCode IntegratorStepMatrix(Filament, const PetscReal x[], PetscReal a, PetscReal b, PetscReal P[]);
+
+/* The Integrator's TS defaults (options prefix integ_, rodas5p, rtol = atol = 5e-11, the step budget, exact final time),
+   its rule that -integ_ts_type rosw means RODASP (after TSSetFromOptions), and "type [subtype] rtol r atol a" of a TS:
+   the Ensemble's TS is configured and described by the same three. */
+PETSC_INTERN PetscErrorCode IntegratorTSDefaults(TS);
+PETSC_INTERN PetscErrorCode IntegratorTSDefaultRosW(TS);
+PETSC_INTERN PetscErrorCode IntegratorTSDescription(TS, char *buf, size_t len);
