@@ -67,20 +67,23 @@ PetscErrorCode FilamentCUDAVelocityBatch(Filament f, PetscInt nb, PetscReal t, c
 /* One launch for filaments that differ only in stiffness (FilamentVelocityEnsemble checked that), on fil[0]'s context. */
 PetscErrorCode FilamentCUDAVelocityEnsemble(PetscInt nb, const Filament fil[], PetscReal t, const PetscReal R[], PetscReal V[])
 {
-  Filament   f = fil[0];
-  PetscReal  G[9], *B, *H;
+  Filament  f = fil[0];
+  PetscReal G[9];
 
   PetscFunctionBeginUser;
   PetscCheck(f->cuda, f->comm, PETSC_ERR_ORDER, "FilamentCUDASetUp() has not been called");
   PetscCheck(nb >= 1 && nb <= INT_MAX, f->comm, PETSC_ERR_ARG_OUTOFRANGE, "Ensemble size %" PetscInt_FMT " out of range for the CUDA backend", nb);
-  PetscCall(PetscMalloc2(nb, &B, nb, &H));
+  if (nb > f->nens) { /* the members' stiffness, kept on member 0 so that a right-hand side allocates nothing */
+    PetscCall(PetscFree(f->ensBH));
+    PetscCall(PetscMalloc1(2 * nb, &f->ensBH));
+    f->nens = nb;
+  }
   for (PetscInt b = 0; b < nb; b++) {
-    B[b] = fil[b]->B;
-    H[b] = fil[b]->H;
+    f->ensBH[b]      = fil[b]->B;
+    f->ensBH[nb + b] = fil[b]->H;
   }
   PetscCall(FilamentFlowGradient(f, t, G));
-  OFCUDACall(ofcuda_velocity_stiffness((ofcuda_ctx *)f->cuda, (int)nb, R, B, H, G, f->a, f->d, f->mu0, f->hydro == FILAMENT_HYDRO_LOCAL ? 1 : 0, V));
-  PetscCall(PetscFree2(B, H));
+  OFCUDACall(ofcuda_velocity_stiffness((ofcuda_ctx *)f->cuda, (int)nb, R, f->ensBH, f->ensBH + nb, G, f->a, f->d, f->mu0, f->hydro == FILAMENT_HYDRO_LOCAL ? 1 : 0, V));
   PetscFunctionReturn(0);
 }
 
@@ -199,6 +202,8 @@ PetscErrorCode FilamentCUDADestroy(Filament f)
   if (f->cudastep) OFCUDACall(ofcuda_step_destroy((ofcuda_step *)f->cudastep));
   f->cuda     = NULL;
   f->cudastep = NULL;
+  f->nens     = 0;
+  PetscCall(PetscFree(f->ensBH));
   PetscCall(PetscFree(f->band));
   PetscCall(PetscFree3(f->emuP, f->emupiv, f->emux));
   PetscFunctionReturn(0);

@@ -29,6 +29,8 @@ struct _p_Filament {
   PetscBLASInt *emupiv;
   PetscReal    *emux;    /* the emulated solve's result, between SolveStart and SolveFinish */
   PetscBool     emusing; /* the emulated factorization's zero pivot, between FactorStart and FactorFinish */
+  PetscReal    *ensBH;   /* FilamentCUDAVelocityEnsemble on this (member 0): the members' B, then their H */
+  PetscInt      nens;    /* its capacity, members */
 };
 
 /* dF/dR in band storage: block (j, k = j + o - 2) at band[(5 j + o) 9 + 3 r + c], N x 5 blocks of 3 x 3 */
