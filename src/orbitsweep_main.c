@@ -423,29 +423,32 @@ typedef struct {
   PointData d;
 } Member;
 
-static PetscErrorCode EnsembleStep(PetscInt na, Member *mem[], PetscReal t0, PetscReal t1, PetscReal R0[], PetscReal R1[], PetscInt *steps, PetscInt *rhs, char **msg)
+/* One snapshot interval of the points mem[0 .. na-1] as the ensemble *e, created for them when NULL and kept for the
+   next intervals (as PointIntegrate keeps its Integrator); the ensemble's steps and RHS count are added up. */
+static PetscErrorCode EnsembleStep(PetscInt na, Member *mem[], Ensemble *e, PetscReal t0, PetscReal t1, PetscReal R0[], PetscReal R1[], PetscInt *steps, PetscInt *rhs, char **msg)
 {
-  Filament       *fil;
-  Ensemble        e;
-  IntegratorStats st = {0};
+  IntegratorStats a, b;
   PetscErrorCode  ierr;
 
   PetscFunctionBeginUser;
-  PetscCall(PetscMalloc1(na, &fil));
-  for (PetscInt b = 0; b < na; b++) fil[b] = mem[b]->fil;
-  PetscCall(EnsembleCreate(na, fil, &e));
-  PetscCall(EnsembleSetFromOptions(e));
+  if (!*e) {
+    Filament *fil;
+    PetscCall(PetscMalloc1(na, &fil));
+    for (PetscInt k = 0; k < na; k++) fil[k] = mem[k]->fil;
+    PetscCall(EnsembleCreate(na, fil, e)); /* copies the list */
+    PetscCall(PetscFree(fil));
+    PetscCall(EnsembleSetFromOptions(*e));
+  }
+  PetscCall(EnsembleGetStats(*e, &a));
   PetscCall(PetscPushErrorHandler(PetscReturnErrorHandler, NULL));
-  ierr = EnsembleIntegrate(e, t0, t1, R0, R1);
+  ierr = EnsembleIntegrate(*e, t0, t1, R0, R1);
   PetscCall(PetscPopErrorHandler());
   *msg = NULL;
   if (ierr) PetscCall(PetscErrorMessage(ierr, NULL, msg));
   if (ierr && !*msg) *msg = (char *)"integration failed";
-  PetscCall(EnsembleGetStats(e, &st));
-  *steps += st.steps;
-  *rhs += st.rhs;
-  PetscCall(EnsembleDestroy(&e));
-  PetscCall(PetscFree(fil));
+  PetscCall(EnsembleGetStats(*e, &b));
+  *steps += b.steps - a.steps;
+  *rhs += b.rhs - a.rhs;
   PetscFunctionReturn(0);
 }
 
@@ -458,6 +461,7 @@ static PetscErrorCode BatchIntegrate(const Sweep *sw, PetscInt nm, Member mem[])
   PetscLogDouble ts, tlast, tnow;
   PetscReal     *wall0;
   PetscInt      *steps0, *rhs0, steps = 0, rhs = 0;
+  Ensemble       ens = NULL;
 
   PetscFunctionBeginUser;
   PetscCall(FilamentGetPeriod(mem[0].fil, &T));
@@ -476,14 +480,17 @@ static PetscErrorCode BatchIntegrate(const Sweep *sw, PetscInt nm, Member mem[])
     for (PetscInt s = 1; s <= m && na > 0; s++) {
       const PetscInt j = (k - 1) * m + s;
       char          *msg;
-      PetscCall(EnsembleStep(na, act, (j - 1) * T / m, j * T / m, R0, R1, &steps, &rhs, &msg));
+      PetscCall(EnsembleStep(na, act, &ens, (j - 1) * T / m, j * T / m, R0, R1, &steps, &rhs, &msg));
       if (msg) { /* each member does this interval alone; those that fail are done, the others go on together */
         PetscInt na2 = 0;
+        PetscCall(EnsembleDestroy(&ens)); /* the survivors go on as a new ensemble */
         if (!sw->quiet) PetscCall(PetscFPrintf(PETSC_COMM_SELF, PETSC_STDERR, "orbitsweep[%d]: ensemble of %" PetscInt_FMT " points stopped in period %" PetscInt_FMT " (%s); its points do that interval alone\n", sw->rank, na, k, msg));
         for (PetscInt b = 0; b < na; b++) {
           char *msg1;
           PetscCall(PetscArraycpy(Rb0, &R0[b * n], n));
-          PetscCall(EnsembleStep(1, &act[b], (j - 1) * T / m, j * T / m, Rb0, Rb1, &steps, &rhs, &msg1));
+          Ensemble one = NULL;
+          PetscCall(EnsembleStep(1, &act[b], &one, (j - 1) * T / m, j * T / m, Rb0, Rb1, &steps, &rhs, &msg1));
+          PetscCall(EnsembleDestroy(&one));
           if (msg1) {
             PetscCall(PointFinish(sw, act[b]->i, act[b]->fil, &act[b]->d, msg1));
             continue;
@@ -520,6 +527,7 @@ static PetscErrorCode BatchIntegrate(const Sweep *sw, PetscInt nm, Member mem[])
   for (PetscInt b = 0; b < na; b++) {
     PetscCall(PointFinish(sw, act[b]->i, act[b]->fil, &act[b]->d, NULL));
   }
+  PetscCall(EnsembleDestroy(&ens));
   PetscCall(PetscFree6(R0, R1, act, wall0, steps0, rhs0));
   PetscCall(PetscFree2(Rb0, Rb1));
   PetscFunctionReturn(0);
