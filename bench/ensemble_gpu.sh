@@ -2,7 +2,7 @@
 # ensemble_gpu.sh: what batching buys a parameter sweep (issue #8): the same orbitsweep points integrated one by one
 # (-sweep_batch 1) and as one ensemble (-sweep_batch NB), wall time per point, with the velocity, step matrices and
 # LUs where -mobility_type MOB puts them. NB points of one sigma, mu log-spaced over [2e5, 1.6e6], PERIODS periods.
-#   usage: [PROG="unpacked/bundle/run.sh orbitsweep"] [N=256 NB=8 PERIODS=3 MOB=cuda] bash bench/ensemble_gpu.sh
+#   usage: [PROG="unpacked/bundle/run.sh orbitsweep"] [N=256 NB=8 PERIODS=3 MOB=cuda EXTRA=<more options>] bash bench/ensemble_gpu.sh
 set -uo pipefail
 PROG=${PROG:-build/orbitsweep}
 N=${N:-256} NB=${NB:-8} PERIODS=${PERIODS:-3} MOB=${MOB:-cuda}
@@ -13,7 +13,7 @@ work=$(mktemp -d)
 for batch in "$NB" 1; do
   echo "== N $N, $NB points, $PERIODS periods, -mobility_type $MOB, -sweep_batch $batch"
   s=$(date +%s.%N)
-  $PROG -N "$N" -mobility_type "$MOB" -sweep_points "$pts" -sweep_periods "$PERIODS" -sweep_strobe 1 -sweep_batch "$batch" -sweep_dir "$work/b$batch" -quiet 2>&1 | tail -n 3
+  $PROG -N "$N" -mobility_type "$MOB" -sweep_points "$pts" -sweep_periods "$PERIODS" -sweep_strobe 1 -sweep_batch "$batch" ${EXTRA:-} -sweep_dir "$work/b$batch" -quiet 2>&1 | tail -n 3
   e=$(date +%s.%N)
   $PY - "$work/b$batch" "$s" "$e" "$NB" << 'PY'
 import sys, glob, h5py
