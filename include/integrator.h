@@ -31,9 +31,7 @@ PETSC_EXTERN PetscErrorCode IntegratorRegisterRodas5P(void); /* TS type "rodas5p
 PETSC_EXTERN PetscErrorCode IntegratorIntegrate(Integrator, PetscReal t0, PetscReal t1, const PetscReal R0[], PetscReal R1[]);
 PETSC_EXTERN PetscErrorCode IntegratorIntegrateFrozen(Integrator, const PetscReal R0[], PetscReal R1[]);
 PETSC_EXTERN PetscErrorCode IntegratorGetStats(Integrator, IntegratorStats *);
-PETSC_EXTERN PetscErrorCode IntegratorResetStats(Integrator);
 PETSC_EXTERN PetscErrorCode IntegratorAddStats(Integrator, const IntegratorStats *); /* work done elsewhere for its filament */
-PETSC_EXTERN PetscErrorCode IntegratorGetTS(Integrator, TS *);
 PETSC_EXTERN PetscErrorCode IntegratorGetFilament(Integrator, Filament *);
 PETSC_EXTERN PetscErrorCode IntegratorGetDescription(Integrator, char *buf, size_t len);
 PETSC_EXTERN PetscErrorCode IntegratorGetTolerances(Integrator, PetscReal *rtol, PetscReal *atol);

@@ -8,7 +8,6 @@
 typedef struct _p_IOFile *IOFile;
 
 PETSC_EXTERN PetscErrorCode IOFileCreate(const char *path, PetscBool overwrite, IOFile *);
-PETSC_EXTERN PetscErrorCode IOFileGetViewer(IOFile, PetscViewer *);
 PETSC_EXTERN PetscErrorCode IOFileCommit(IOFile *);  /* close and rename onto the final name */
 PETSC_EXTERN PetscErrorCode IOFileDiscard(IOFile *); /* close and remove the temporary file */
 

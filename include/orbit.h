@@ -28,7 +28,6 @@ PETSC_EXTERN PetscErrorCode OrbitGetInfo(Orbit, OrbitInfo *);
 PETSC_EXTERN PetscErrorCode OrbitGetSolution(Orbit, Vec *);
 PETSC_EXTERN PetscErrorCode OrbitGetStates(Orbit, const PetscReal **Rk); /* (p + 1) x n positions, after OrbitSolve */
 PETSC_EXTERN PetscErrorCode OrbitGetSNES(Orbit, SNES *);
-PETSC_EXTERN PetscErrorCode OrbitGetStrobe(Orbit, Strobe *);
 PETSC_EXTERN PetscErrorCode OrbitView(Orbit, PetscViewer);
 PETSC_EXTERN PetscErrorCode OrbitWrite(Orbit, IOFile);
 PETSC_EXTERN PetscErrorCode OrbitDestroy(Orbit *);

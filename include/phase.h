@@ -52,6 +52,5 @@ PETSC_EXTERN PetscErrorCode PhaseSetWindow(Phase, PetscInt periods); /* 0: autom
    at every m-th), centroid (n m + 1) x 3 and angle (n m + 1, the direction of bond 0, continuous: unwrapped) may both
    be NULL (then no swimming report). */
 PETSC_EXTERN PetscErrorCode PhaseClassify(Phase, PetscInt n, PetscInt m, PetscInt ncurv, const PetscReal kappa[], const PetscReal centroid[], const PetscReal angle[], PhaseResult *);
-PETSC_EXTERN PetscErrorCode PhaseResultView(const PhaseResult *, PetscViewer);
 PETSC_EXTERN PetscErrorCode PhaseWriteAttributes(Phase, IOFile, const char *group);       /* the thresholds */
 PETSC_EXTERN PetscErrorCode PhaseResultWrite(const PhaseResult *, IOFile, const char *group); /* the result */

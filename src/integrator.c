@@ -804,20 +804,6 @@ PetscErrorCode IntegratorAddStats(Integrator in, const IntegratorStats *s)
   PetscFunctionReturn(0);
 }
 
-PetscErrorCode IntegratorResetStats(Integrator in)
-{
-  PetscFunctionBeginUser;
-  PetscCall(PetscMemzero(&in->stats, sizeof(in->stats)));
-  PetscFunctionReturn(0);
-}
-
-PetscErrorCode IntegratorGetTS(Integrator in, TS *ts)
-{
-  PetscFunctionBeginUser;
-  *ts = in->ts;
-  PetscFunctionReturn(0);
-}
-
 PetscErrorCode IntegratorGetFilament(Integrator in, Filament *f)
 {
   PetscFunctionBeginUser;

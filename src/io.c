@@ -30,13 +30,6 @@ PetscErrorCode IOFileCreate(const char *path, PetscBool overwrite, IOFile *file)
   PetscFunctionReturn(0);
 }
 
-PetscErrorCode IOFileGetViewer(IOFile f, PetscViewer *v)
-{
-  PetscFunctionBeginUser;
-  *v = f->v;
-  PetscFunctionReturn(0);
-}
-
 PetscErrorCode IOFileCommit(IOFile *file)
 {
   IOFile f = *file;

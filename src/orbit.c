@@ -536,13 +536,6 @@ PetscErrorCode OrbitGetSNES(Orbit o, SNES *snes)
   PetscFunctionReturn(0);
 }
 
-PetscErrorCode OrbitGetStrobe(Orbit o, Strobe *s)
-{
-  PetscFunctionBeginUser;
-  *s = o->strobe;
-  PetscFunctionReturn(0);
-}
-
 /* What a failed Newton solve means and what to change, from the SNES reason, the last KSP reason and the residual
    history (stagnation: less than a factor 10 over the last 2 iterations). Empty when converged. */
 static PetscErrorCode OrbitDiagnosis(Orbit o, char *buf, size_t len)

@@ -243,13 +243,6 @@ PetscErrorCode PhaseClassify(Phase ph, PetscInt n, PetscInt m, PetscInt nc, cons
   PetscFunctionReturn(0);
 }
 
-PetscErrorCode PhaseResultView(const PhaseResult *r, PetscViewer v)
-{
-  PetscFunctionBeginUser;
-  PetscCall(PetscViewerASCIIPrintf(v, "phase %s (period %" PetscInt_FMT "), |kappa| %.4g (max %.4g), return error p=1 %.3e p=2 %.3e, in-between %.3e, mirror %.3e, complex periods %" PetscInt_FMT " (%" PetscInt_FMT " in the last %" PetscInt_FMT "), displacement/period %.3e, rotation/period %.3e%s\n", PhaseTypes[r->phase], r->period, (double)r->amplitude, (double)r->amplitude_max, (double)r->ret[0], (double)r->ret[1], (double)r->between, (double)r->mirror, r->complex_periods, r->complex_window, r->window, (double)r->displacement, (double)r->rotation, r->swimming ? " (swimming)" : ""));
-  PetscFunctionReturn(0);
-}
-
 PetscErrorCode PhaseWriteAttributes(Phase ph, IOFile f, const char *g)
 {
   PetscFunctionBeginUser;
