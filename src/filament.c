@@ -671,8 +671,11 @@ static inline __attribute__((always_inline)) void JacobianPairs(const PetscInt d
    a zero separation (i = j, or coincident beads) gives A = mu0, C = A' = C' = 0, i.e. the self block of M and no
    (dM/dR) F term, without a test in the loop. Twice the pair evaluations of JacobianPairs(), in SIMD lanes (the whole
    Jacobian is 1.4x faster at N = 256, bench_rhs_jacobian). Every entry of M and of J's first n rows is written, so neither needs zeroing; M stays
-   exactly symmetric (R_i - R_j = -(R_j - R_i) in floating point). */
-static void JacobianColumns2(PetscInt N, const PetscReal *restrict x, const PetscReal *restrict y, const PetscReal *restrict F, PetscReal d, PetscReal mu0, PetscInt ld, PetscReal *restrict M, PetscReal *restrict J, PetscReal *restrict D)
+   exactly symmetric (R_i - R_j = -(R_j - R_i) in floating point). Compiled twice (target_clones), for AVX-512
+   (x86-64-v4) and for the build's baseline, the loader picking by the CPU: the same operations in the same order per
+   entry and no FMA contraction, so both give bitwise the same J; with BandColumn10() the AVX-512 versions take the
+   Jacobian from 0.77 to 0.31 ms at N = 256 (bench_rhs_jacobian, the 2-core AMD EPYC VM). */
+__attribute__((target_clones("arch=x86-64-v4", "default"))) static void JacobianColumns2(PetscInt N, const PetscReal *restrict x, const PetscReal *restrict y, const PetscReal *restrict F, PetscReal d, PetscReal mu0, PetscInt ld, PetscReal *restrict M, PetscReal *restrict J, PetscReal *restrict D)
 {
   const PetscInt n = 2 * N;
 
@@ -697,12 +700,23 @@ static void JacobianColumns2(PetscInt N, const PetscReal *restrict x, const Pets
       J0[2 * i + 1] = -Q10;
       J1[2 * i]     = -Q01;
       J1[2 * i + 1] = -Q11;
-      D[4 * i] += Q00;
-      D[4 * i + 1] += Q01;
-      D[4 * i + 2] += Q10;
-      D[4 * i + 3] += Q11;
+      D[i] += Q00;
+      D[N + i] += Q01;
+      D[2 * N + i] += Q10;
+      D[3 * N + i] += Q11;
     }
   }
+}
+
+/* c += sum_l w_l m_l over the 10 columns m_l of M that the planar band of an interior bead selects (a column of
+   M dF/dR), in one pass; compiled twice as JacobianColumns2(). */
+__attribute__((target_clones("arch=x86-64-v4", "default"))) static void BandColumn10(PetscInt n, const PetscReal *const Mc[], const PetscReal w[], PetscReal *restrict c)
+{
+  const PetscReal *restrict m0 = Mc[0], *restrict m1 = Mc[1], *restrict m2 = Mc[2], *restrict m3 = Mc[3], *restrict m4 = Mc[4];
+  const PetscReal *restrict m5 = Mc[5], *restrict m6 = Mc[6], *restrict m7 = Mc[7], *restrict m8 = Mc[8], *restrict m9 = Mc[9];
+  const PetscReal w0 = w[0], w1 = w[1], w2 = w[2], w3 = w[3], w4 = w[4], w5 = w[5], w6 = w[6], w7 = w[7], w8 = w[8], w9 = w[9];
+
+  for (PetscInt q = 0; q < n; q++) c[q] = c[q] + w0 * m0[q] + w1 * m1[q] + w2 * m2[q] + w3 * m3[q] + w4 * m4[q] + w5 * m5[q] + w6 * m6[q] + w7 * m7[q] + w8 * m8[q] + w9 * m9[q];
 }
 
 PetscErrorCode FilamentVelocityJacobian(Filament f, PetscReal t, const PetscReal R[], PetscInt ld, PetscReal J[])
@@ -743,15 +757,13 @@ PetscErrorCode FilamentVelocityJacobian(Filament f, PetscReal t, const PetscReal
         Mc[nc] = &M[(j * dim + c) * n];
         for (PetscInt b = 0; b < dim; b++) w[nc][b] = band[(5 * j + k - j + 2) * 9 + c * 3 + b];
       }
-    if (dim == 2 && nc == 10) { /* planar interior bead: each column in one pass, its sum in the order of the loop below */
-      const PetscReal *restrict m0 = Mc[0], *restrict m1 = Mc[1], *restrict m2 = Mc[2], *restrict m3 = Mc[3], *restrict m4 = Mc[4];
-      const PetscReal *restrict m5 = Mc[5], *restrict m6 = Mc[6], *restrict m7 = Mc[7], *restrict m8 = Mc[8], *restrict m9 = Mc[9];
+    if (dim == 2 && nc == 10) /* planar interior bead: each column in one pass, its sum in the order of the loop below */
       for (PetscInt b = 0; b < 2; b++) {
-        PetscReal *restrict c = &J[(2 * k + b) * ld];
-        const PetscReal     w0 = w[0][b], w1 = w[1][b], w2 = w[2][b], w3 = w[3][b], w4 = w[4][b], w5 = w[5][b], w6 = w[6][b], w7 = w[7][b], w8 = w[8][b], w9 = w[9][b];
-        for (PetscInt q = 0; q < n; q++) c[q] = c[q] + w0 * m0[q] + w1 * m1[q] + w2 * m2[q] + w3 * m3[q] + w4 * m4[q] + w5 * m5[q] + w6 * m6[q] + w7 * m7[q] + w8 * m8[q] + w9 * m9[q];
+        PetscReal wb[10];
+        for (PetscInt l = 0; l < 10; l++) wb[l] = w[l][b];
+        BandColumn10(n, Mc, wb, &J[(2 * k + b) * ld]);
       }
-    } else
+    else
       for (PetscInt b = 0; b < dim; b++) {
         PetscReal *restrict col = &J[(k * dim + b) * ld];
         for (PetscInt l = 0; l < nc; l++) {
@@ -763,7 +775,7 @@ PetscErrorCode FilamentVelocityJacobian(Filament f, PetscReal t, const PetscReal
   PetscCall(FilamentFlowGradient(f, t, G));
   for (PetscInt i = 0; i < N; i++)
     for (PetscInt a = 0; a < dim; a++)
-      for (PetscInt b = 0; b < dim; b++) J[(i * dim + b) * ld + i * dim + a] += (planar ? D[i * 4 + a * 2 + b] : D[i * 9 + a * 3 + b]) + G[a * 3 + b];
+      for (PetscInt b = 0; b < dim; b++) J[(i * dim + b) * ld + i * dim + a] += (planar ? D[(a * 2 + b) * N + i] : D[i * 9 + a * 3 + b]) + G[a * 3 + b];
   PetscCall(PetscFree2(band, D));
   PetscFunctionReturn(0);
 }
