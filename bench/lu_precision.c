@@ -1,6 +1,7 @@
 /* lu_precision.c: issue #2, what a single-precision LU could save at N = 256 (n = 513): dgetrf and sgetrf (each with
    the copy or conversion of the matrix that it needs), dgemv (one refinement residual b - A x) and one sgetrs/dgetrs
-   solve, averaged over 200 (factorizations) or 2000 (the rest) repetitions on a diagonally dominant random matrix.
+   solve, averaged over 200 (factorizations) or 2000 (the rest) repetitions on a diagonally dominant random matrix;
+   and dgemm of order n, the BLAS's peak, against which the LU's 2/3 n^3 flops give its floor.
    Every vector is initialized and reset before each timed call, so no NaN or denormal enters the timings.
    build and run: gcc -O2 bench/lu_precision.c -o lu_precision -llapack -lblas && ./lu_precision 513 */
 #include <stdio.h>
@@ -13,6 +14,7 @@ void sgetrf_(int *, int *, float *, int *, int *, int *);
 void dgetrs_(char *, int *, int *, double *, int *, int *, double *, int *, int *);
 void sgetrs_(char *, int *, int *, float *, int *, int *, float *, int *, int *);
 void dgemv_(char *, int *, int *, double *, double *, int *, double *, int *, double *, double *, int *);
+void dgemm_(char *, char *, int *, int *, int *, double *, double *, int *, double *, int *, double *, double *, int *);
 
 static double now(void)
 {
@@ -51,6 +53,14 @@ int main(int argc, char **argv)
     sgetrf_(&n, &n, F, &n, ips, &info);
   }
   printf("sgetrf+convert %.3f ms\n", (now() - t) / reps * 1e3);
+  {
+    double *C = malloc(sizeof(double) * n * n), zero = 0, dt;
+    t = now();
+    for (int r = 0; r < reps / 4; r++) dgemm_(&notrans, &notrans, &n, &n, &n, &plus1, A, &n, W, &n, &zero, C, &n);
+    dt = (now() - t) / (reps / 4);
+    printf("dgemm %.3f ms (%.1f GFlop/s; at that rate the LU would take %.3f ms)\n", dt * 1e3, 2.0 * n * n * n / dt * 1e-9, dt / 3 * 1e3);
+    free(C);
+  }
 
   reps *= 10;
   t = now();

@@ -178,7 +178,8 @@ int main(int argc, char **argv)
     CHECK(steps >= steps1, "(b) the ensemble took %" PetscInt_FMT " steps, fewer than member %" PetscInt_FMT " alone (%" PetscInt_FMT ")\n", steps, b, steps1);
   }
 
-  /* (c) */
+  /* (c), only where the CUDA sources were built: the emulation runs their host code */
+#if defined(ORBITFIND_HAVE_CUDA)
   {
     PetscReal d;
     PetscCall(PetscOptionsSetValue(NULL, "-integ_jacobian_type", "cuda"));
@@ -191,6 +192,9 @@ int main(int argc, char **argv)
     PetscCall(PetscPrintf(PETSC_COMM_SELF, "(c) %s: %" PetscInt_FMT " steps, against the host block LU max |dR| %.3e\n", desc, steps1, (double)d));
     CHECK(d <= 1e-9, "(c) emulated device steps differ from the host block LU by %g\n", (double)d);
   }
+#else
+  PetscCall(PetscPrintf(PETSC_COMM_SELF, "(c) skipped: built without CUDA, so there is no device step to emulate\n"));
+#endif
 
   /* (d) */
   {
