@@ -811,6 +811,10 @@ PetscErrorCode IntegratorGetFilament(Integrator in, Filament *f)
   PetscFunctionReturn(0);
 }
 
+/* OpenBLAS's name for the kernels it chose (NULL with another BLAS): a weak reference, bound at run time if the
+   BLAS behind -lblas is OpenBLAS. */
+extern char *openblas_get_corename(void) __attribute__((weak));
+
 PetscErrorCode IntegratorView(Integrator in, PetscViewer v)
 {
   char desc[256];
@@ -818,6 +822,17 @@ PetscErrorCode IntegratorView(Integrator in, PetscViewer v)
   PetscFunctionBeginUser;
   PetscCall(IntegratorGetDescription(in, desc, sizeof(desc)));
   PetscCall(PetscViewerASCIIPrintf(v, "Integrator: %s, exact final time, first step %g\n", desc, (double)in->dt0));
+  if (!in->is_explicit && !in->jac_cuda && openblas_get_corename) {
+    /* the dense LU is half of an implicit step: say which kernels it gets. Debian 12's OpenBLAS 0.3.21 takes an AMD
+       Zen 4 for a Haswell; its AVX-512 kernels factor 20 % faster there (bench/RESULTS.md, 2026-12-19). */
+    const char *core = openblas_get_corename();
+    PetscBool   avx512 = PETSC_FALSE, avx2core;
+#if defined(__x86_64__) && defined(__GNUC__)
+    avx512 = (PetscBool)__builtin_cpu_supports("avx512f");
+#endif
+    PetscCall(PetscStrInList(core, "Haswell,Zen,Sandybridge,Nehalem,Prescott,Core2,Penryn,Dunnington", ',', &avx2core));
+    PetscCall(PetscViewerASCIIPrintf(v, "  dense LU: OpenBLAS, %s kernels%s\n", core, avx512 && avx2core ? " on a CPU with AVX-512: OPENBLAS_CORETYPE=SkylakeX gives it faster ones" : ""));
+  }
   PetscFunctionReturn(0);
 }
 

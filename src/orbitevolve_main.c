@@ -145,11 +145,10 @@ int main(int argc, char **argv)
     }
   }
   if (!quiet) {
-    char desc[256];
     PetscCall(FilamentView(fil, PETSC_VIEWER_STDOUT_SELF));
-    PetscCall(IntegratorGetDescription(in, desc, sizeof(desc)));
     if (tracers) PetscCall(TracerView(trc, PETSC_VIEWER_STDOUT_SELF));
-    PetscCall(PetscPrintf(PETSC_COMM_SELF, "Integrator: %s\nEvolving %" PetscInt_FMT " periods (T = %g) from t = %g, %" PetscInt_FMT " snapshots per period -> %s\n", desc, periods, (double)T, (double)t0, strobe, out));
+    PetscCall(IntegratorView(in, PETSC_VIEWER_STDOUT_SELF));
+    PetscCall(PetscPrintf(PETSC_COMM_SELF, "Evolving %" PetscInt_FMT " periods (T = %g) from t = %g, %" PetscInt_FMT " snapshots per period -> %s\n", periods, (double)T, (double)t0, strobe, out));
   }
   {
     PetscBool help;
