@@ -24,6 +24,9 @@ function(evolve_test name)
   endif()
 endfunction()
 
+# The run header names the dense LU's OpenBLAS kernels (and the OPENBLAS_CORETYPE hint on AVX-512 CPUs)
+evolve_test(evolve_header_blas COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/blas_header.sh ${OF_RUN} ${OF_EVOLVE})
+
 # Output schema and numbers; restart == uninterrupted (bitwise)
 evolve_test(evolve_layout COMMAND ${OF_EVCHECK} layout ${OF_RUN} ${OF_EVOLVE})
 evolve_test(evolve_restart COMMAND ${OF_EVCHECK} restart ${OF_RUN} ${OF_EVOLVE} 2)
