@@ -826,12 +826,12 @@ PetscErrorCode IntegratorView(Integrator in, PetscViewer v)
     /* the dense LU is half of an implicit step: say which kernels it gets. Debian 12's OpenBLAS 0.3.21 takes an AMD
        Zen 4 for a Haswell; its AVX-512 kernels factor 20 % faster there (bench/RESULTS.md, 2026-12-19). */
     const char *core = openblas_get_corename();
-    PetscBool   avx512 = PETSC_FALSE, avx2core;
+    PetscBool   avx512 = PETSC_FALSE, pre512; /* pre512: kernels written for CPUs without AVX-512 */
 #if defined(__x86_64__) && defined(__GNUC__)
     avx512 = (PetscBool)__builtin_cpu_supports("avx512f");
 #endif
-    PetscCall(PetscStrInList(core, "Haswell,Zen,Sandybridge,Nehalem,Prescott,Core2,Penryn,Dunnington", ',', &avx2core));
-    PetscCall(PetscViewerASCIIPrintf(v, "  dense LU: OpenBLAS, %s kernels%s\n", core, avx512 && avx2core ? " on a CPU with AVX-512: OPENBLAS_CORETYPE=SkylakeX gives it faster ones" : ""));
+    PetscCall(PetscStrInList(core, "Haswell,Zen,Sandybridge,Nehalem,Prescott,Core2,Penryn,Dunnington", ',', &pre512));
+    PetscCall(PetscViewerASCIIPrintf(v, "  dense LU: OpenBLAS, %s kernels%s\n", core, avx512 && pre512 ? " on a CPU with AVX-512: OPENBLAS_CORETYPE=SkylakeX gives it faster ones" : ""));
   }
   PetscFunctionReturn(0);
 }
