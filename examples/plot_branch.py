@@ -12,7 +12,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 
-COLS = "branch,period,type,mu,kappa_rms,kappa_max,residual,unstable,stable,newton,ds,test,nmult".split(",")
+COLS = "branch,period,type,mu,kappa_rms,kappa_max,residual,unstable,stable,newton,ds,test,nmult,legs".split(",")
 SPECIAL = {3: ("fold", "o", "tab:red"), 4: ("branch point", "s", "tab:green"), 5: ("period doubling", "D", "tab:purple"),
            6: ("Neimark-Sacker", "^", "tab:orange")}
 
@@ -26,7 +26,7 @@ fig, ax = plt.subplots(figsize=(7, 4.5))
 seen = set()
 for path in a.files:
     P = h5py.File(path, "r")["/branch/points"][...]
-    c = {k: P[:, i] for i, k in enumerate(COLS)}
+    c = {k: P[:, i] for i, k in enumerate(COLS[: P.shape[1]])}  # files of 13 columns have no legs
     for b in np.unique(c["branch"]):
         sel = np.where((c["branch"] == b) & (c["type"] < 3))[0]    # the continuation steps, in order
         if len(sel) == 0:

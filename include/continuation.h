@@ -17,6 +17,7 @@ typedef struct {
   ContinuationPointType type;
   PetscReal             mu, kappa_rms, kappa_max, residual, ds, test; /* ds: the step to take from here; test: the located test function */
   PetscInt              nmult, unstable;
+  PetscInt              legs; /* the map of the point's branch: its period applied in legs parts (StrobeSetLegs; 2 on a branch from a period doubling) */
   PetscReal             mult[2 * CONT_MAX_MULT]; /* (re, im) pairs, decreasing modulus */
 } ContinuationPoint;
 

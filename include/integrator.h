@@ -30,6 +30,7 @@ PETSC_EXTERN PetscErrorCode IntegratorRegisterRodas5P(void); /* TS type "rodas5p
 
 PETSC_EXTERN PetscErrorCode IntegratorIntegrate(Integrator, PetscReal t0, PetscReal t1, const PetscReal R0[], PetscReal R1[]);
 PETSC_EXTERN PetscErrorCode IntegratorIntegrateFrozen(Integrator, const PetscReal R0[], PetscReal R1[]);
+PETSC_EXTERN PetscErrorCode IntegratorIntegrateSteps(Integrator, PetscReal t0, PetscReal t1, PetscInt n, const PetscReal h[], const PetscReal R0[], PetscReal R1[]);
 PETSC_EXTERN PetscErrorCode IntegratorGetStats(Integrator, IntegratorStats *);
 PETSC_EXTERN PetscErrorCode IntegratorAddStats(Integrator, const IntegratorStats *); /* work done elsewhere for its filament */
 PETSC_EXTERN PetscErrorCode IntegratorGetFilament(Integrator, Filament *);

@@ -15,6 +15,7 @@ typedef struct _p_Strobe *Strobe;
 
 PETSC_EXTERN PetscErrorCode StrobeCreate(Integrator, Strobe *);
 PETSC_EXTERN PetscErrorCode StrobeSetPeriods(Strobe, PetscInt p);
+PETSC_EXTERN PetscErrorCode StrobeSetLegs(Strobe, PetscInt legs); /* composed map: legs maps of p/legs periods, the gauge restored between */
 PETSC_EXTERN PetscErrorCode StrobeSetSpace(Strobe, StrobeSpace);
 PETSC_EXTERN PetscErrorCode StrobeSetFDType(Strobe, StrobeFDType); /* before StrobeSetFromOptions: the default */
 PETSC_EXTERN PetscErrorCode StrobeSetFDBatch(Strobe, PetscBool); /* central differences as one ensemble of both sides */
@@ -22,6 +23,7 @@ PETSC_EXTERN PetscErrorCode StrobeSetFromOptions(Strobe); /* -orbit_space, -orbi
 PETSC_EXTERN PetscErrorCode StrobeDestroy(Strobe *);
 PETSC_EXTERN PetscErrorCode StrobeGetSize(Strobe, PetscInt *m);
 PETSC_EXTERN PetscErrorCode StrobeGetPeriods(Strobe, PetscInt *p);
+PETSC_EXTERN PetscErrorCode StrobeGetLegs(Strobe, PetscInt *legs);
 PETSC_EXTERN PetscErrorCode StrobeGetSpace(Strobe, StrobeSpace *);
 PETSC_EXTERN PetscErrorCode StrobeGetIntegrator(Strobe, Integrator *);
 PETSC_EXTERN PetscErrorCode StrobeGetEvaluations(Strobe, PetscInt *nmap);

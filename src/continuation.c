@@ -17,11 +17,13 @@ typedef struct {
   Stability stab;
   PetscInt  p;
   PetscBool owned; /* strobe created here (period 2p branches) */
+  PetscInt  half;  /* a period-2p branch: the slot of the period-p branch it doubles (-1: none) */
 } Branch;
 
 typedef struct { /* where a branch starts: a point, its tangent (or none: computed with border e_lambda) */
-  PetscInt   branch, parent;
+  PetscInt   branch, parent, slot_parent; /* strobe slot, output point and (switches) the slot of the branch left */
   PetscReal *y, *t; /* m + 1 each; t may be NULL */
+  PetscReal *pred;  /* a switch's predictor direction where it is not t, the border (NULL: t) */
   PetscReal  ds;
   PetscInt   dir;
   ContinuationPointType from;
@@ -34,7 +36,7 @@ struct _p_Continuation {
   Branch           br[CONT_MAX_BRANCH];
   PetscInt         nbr, cur, m, nlost, label, nlabels; /* cur: the strobe/stability slot; label: the output branch id */
   ContinuationType type;
-  PetscReal        ds0, ds_min, ds_max, mu_min, mu_max, rtol, atol, fd_h, loc_tol, switch_amp, switch_dlam, min_cos;
+  PetscReal        ds0, ds_min, ds_max, mu_min, mu_max, rtol, atol, fd_h, loc_tol, switch_ds, min_cos;
   PetscInt         max_steps, dir, max_branches, max_newton;
   PetscBool        stab_on, do_switch, monitor, ds_set, reverse;
   /* the corrector */
@@ -185,6 +187,7 @@ PetscErrorCode ContinuationCreate(Strobe strobe, Continuation *cont)
   PetscCall(StrobeGetIntegrator(strobe, &c->integ));
   PetscCall(IntegratorGetFilament(c->integ, &c->fil));
   c->br[0].strobe = strobe;
+  c->br[0].half   = -1;
   PetscCall(StrobeGetPeriods(strobe, &c->br[0].p));
   c->nbr          = 1;
   c->type         = CONT_ARCLENGTH;
@@ -197,8 +200,7 @@ PetscErrorCode ContinuationCreate(Strobe strobe, Continuation *cont)
   c->atol         = -1;
   c->fd_h         = 1e-5;
   c->loc_tol      = 1e-4;
-  c->switch_amp   = 0.1;
-  c->switch_dlam  = 0.02;
+  c->switch_ds    = -1; /* -cont_ds */
   c->min_cos      = 0.9;
   c->max_steps    = 20;
   c->max_newton   = 8;
@@ -243,8 +245,11 @@ PetscErrorCode ContinuationSetFromOptions(Continuation c)
   PetscCall(PetscOptionsBool("-reverse", "With -cont_restart: go back along the file's tangent instead of on (the other side of a branch point, say)", "", c->reverse, &c->reverse, NULL));
   PetscCall(PetscOptionsBool("-switch", "Follow the branches that emanate at period doublings and branch points", "", c->do_switch, &c->do_switch, NULL));
   PetscCall(PetscOptionsInt("-max_branches", "Branches per run including the first (1..8)", "", c->max_branches, &c->max_branches, NULL));
-  PetscCall(PetscOptionsReal("-switch_amplitude", "Offset along the critical eigenvector of a switch guess, relative to max(|x|, 1) (> 0)", "", c->switch_amp, &c->switch_amp, NULL));
-  PetscCall(PetscOptionsReal("-switch_dlambda", "Distance in log mu from a period doubling where the period-2p orbit is sought (> 0)", "", c->switch_dlam, &c->switch_dlam, NULL));
+  {
+    PetscBool set;
+    PetscCall(PetscOptionsReal("-switch_ds", "First step off a branch point or period doubling along the new branch (weighted arclength, > 0; default -cont_ds), halved on failure", "", c->switch_ds, &c->switch_ds, &set));
+    PetscCheck(!set || c->switch_ds > 0, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-cont_switch_ds %g: must be > 0", (double)c->switch_ds);
+  }
   PetscCall(PetscOptionsBool("-monitor", "One line per point", "", c->monitor, &c->monitor, NULL));
   PetscOptionsEnd();
   PetscCheck(c->ds0 > 0 && c->ds_min > 0 && c->ds_max >= c->ds_min, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-cont_ds %g -cont_ds_min %g -cont_ds_max %g: need 0 < ds_min <= ds_max and ds > 0", (double)c->ds0, (double)c->ds_min, (double)c->ds_max);
@@ -257,7 +262,6 @@ PetscErrorCode ContinuationSetFromOptions(Continuation c)
   PetscCheck(c->min_cos > 0 && c->min_cos < 1, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-cont_min_cos %g: must be in (0, 1)", (double)c->min_cos);
   PetscCheck(c->loc_tol > 0, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-cont_locate_tol %g: must be > 0", (double)c->loc_tol);
   PetscCheck(c->max_branches >= 1 && c->max_branches <= CONT_MAX_BRANCH, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-cont_max_branches %" PetscInt_FMT ": must be in [1, %d]", c->max_branches, CONT_MAX_BRANCH);
-  PetscCheck(c->switch_amp > 0 && c->switch_dlam > 0, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-cont_switch_amplitude %g -cont_switch_dlambda %g: must be > 0", (double)c->switch_amp, (double)c->switch_dlam);
   PetscCheck(!c->do_switch || c->stab_on, PETSC_COMM_SELF, PETSC_ERR_ARG_INCOMP, "-cont_switch needs the multipliers: drop -cont_stab 0");
 
   PetscCall(PetscMalloc6(c->m + 1, &c->ypred, c->m + 1, &c->border, c->m, &c->flam, c->m + 1, &c->ylin, c->m + 1, &c->tmp, c->m + 1, &c->tmp2));
@@ -401,6 +405,7 @@ static PetscErrorCode Evaluate(Continuation c, const PetscReal y[], Continuation
   pt->period   = c->br[c->cur].p;
   pt->mu       = PetscExpReal(y[c->m]);
   pt->residual = c->gx; /* of the corrector's last evaluation, at y */
+  PetscCall(StrobeGetLegs(CurStrobe(c), &pt->legs));
   PetscCall(FilamentGetStateSize(c->fil, &n));
   PetscCall(PetscMalloc2(n, &R, N - 2, &kap));
   PetscCall(StrobeToPositions(CurStrobe(c), y, R));
@@ -600,50 +605,54 @@ static PetscErrorCode Locate(Continuation c, ContinuationPointType type, const P
     PetscCall(PetscArraycpy(t, tb, c->m + 1));
     PetscCall(AppendPoint(c, &pt, y, t, v));
     if (c->do_switch && (type == CONT_POINT_PD || type == CONT_POINT_BP) && c->nstarts < c->max_branches) {
-      /* queue the emanating branch: PD -> period 2p from x + a v near the point; BP -> along (v, 0) orthogonal to t */
-      PetscReal vn = 0, xn = 0, a, *w;
+      /* queue the emanating branch: BP -> period p, PD -> period 2p (its strobe made when it is run) */
+      PetscReal *w;
       PetscCall(PetscMalloc1(c->m + 1, &w));
-      for (PetscInt k = 0; k < c->m; k++) vn += v[k] * v[k], xn += y[k] * y[k];
-      vn = PetscSqrtReal(vn / c->m);
-      a  = c->switch_amp * PetscMax(PetscSqrtReal(xn / c->m), 1) / PetscMax(vn, PETSC_SMALL);
-      if (type == CONT_POINT_BP) {
-        /* The two branches' tangents span the null space of [D F^p - I, dF/dlambda] at the point: (v, 0) with v the +1
-           eigenvector, and (z, 1) with (D F^p - I) z = -dF/dlambda. The new direction is the part of that plane
-           W-orthogonal to this branch's tangent t. (v, 0) is used unless t itself is nearly along it (this branch
-           leaves the point along v, as a buckled branch crosses the straight one at a pitchfork); then (z, 1) is,
-           from the bordered solve with border e_lambda (Tangent(); z is fixed up to multiples of v, which the
-           projection removes). */
-        PetscReal tw, wn0;
-        PetscBool okz;
-        for (PetscInt k = 0; k < c->m; k++) w[k] = v[k];
-        w[c->m] = 0;
-        wn0     = PetscSqrtReal(WDot(c, w, w));
-        tw      = WDot(c, w, t);
-        for (PetscInt k = 0; k <= c->m; k++) w[k] -= tw * t[k];
-        tw = PetscSqrtReal(WDot(c, w, w));
-        if (tw < 0.5 * wn0) {
-          PetscReal *e;
-          PetscCall(PetscCalloc1(c->m + 1, &e));
-          e[c->m] = 1;
-          PetscCall(Tangent(c, y, e, w, &okz));
-          PetscCall(PetscFree(e));
-          if (okz) {
-            PetscCall(PetscInfo(c->snes, "branch point at mu = %g: this branch leaves along the +1 eigenvector (|(v, 0) - proj_t| = %g |v|); switching along (z, 1)\n", (double)PetscExpReal(y[c->m]), (double)(tw / wn0)));
-            tw = WDot(c, w, t);
-            for (PetscInt k = 0; k <= c->m; k++) w[k] -= tw * t[k];
-            tw = PetscSqrtReal(WDot(c, w, w));
-          } else tw = 0;
-        }
-        if (tw > 0) {
-          for (PetscInt k = 0; k <= c->m; k++) w[k] /= tw;
-          PetscCall(PushStart(c, c->cur, c->npts - 1, y, w, c->ds0, 1, CONT_POINT_BP, NULL));
-        } else PetscCall(PetscPrintf(PETSC_COMM_SELF, "  cont: no direction off the branch point at mu = %g (the bordered solve for the second null vector failed); not switched\n", (double)PetscExpReal(y[c->m])));
-      } else {
-        Start *st;
-        for (PetscInt k = 0; k < c->m; k++) w[k] = y[k] + a * v[k];
-        w[c->m] = y[c->m];
-        PetscCall(PushStart(c, -1, c->npts - 1, y, w, c->ds0, 1, CONT_POINT_PD, &st)); /* t holds the guess x* + a v */
+      /* The new branch leaves the point along the part of its null space W-orthogonal to this branch's tangent t.
+         BP: the two branches' tangents span the null space of [D F^p - I, dF/dlambda] there: (v, 0) with v the +1
+         eigenvector, and (z, 1) with (D F^p - I) z = -dF/dlambda. (v, 0) is used unless t itself is nearly along it
+         (this branch leaves the point along v, as a buckled branch crosses the straight one at a pitchfork); then
+         (z, 1) is, from the bordered solve with border e_lambda (Tangent(); z is fixed up to multiples of v, which the
+         projection removes).
+         PD: on the doubled map (F^p applied twice, StrobeSetLegs) the -1 eigenvector v of D F^p has multiplier +1 and
+         the period-2p orbits x* +- a v meet the period-p orbit in a pitchfork: the period-2p branch leaves along
+         (v, 0) itself (lambda moves only at second order in a), which need not be W-orthogonal to t (on the N = 32
+         test branch v is 97 % along t's x part). So its first step predicts along (v, 0) and corrects with the
+         projection as border: the period-p orbit, a solution of the doubled map too, meets that hyperplane only at
+         distance ~sqrt(a). Both switches are followed from the first step on with the amplitude fixed by the border and
+         lambda free (RunBranch), which needs neither the side of the bifurcation nor a normal-form coefficient. */
+      PetscReal tw, wn0;
+      PetscBool okz;
+      for (PetscInt k = 0; k < c->m; k++) w[k] = v[k];
+      w[c->m] = 0;
+      wn0     = PetscSqrtReal(WDot(c, w, w));
+      tw      = WDot(c, w, t);
+      for (PetscInt k = 0; k <= c->m; k++) w[k] -= tw * t[k];
+      tw = PetscSqrtReal(WDot(c, w, w));
+      if (type == CONT_POINT_BP && tw < 0.5 * wn0) {
+        PetscReal *e;
+        PetscCall(PetscCalloc1(c->m + 1, &e));
+        e[c->m] = 1;
+        PetscCall(Tangent(c, y, e, w, &okz));
+        PetscCall(PetscFree(e));
+        if (okz) {
+          PetscCall(PetscInfo(c->snes, "branch point at mu = %g: this branch leaves along the +1 eigenvector (|(v, 0) - proj_t| = %g |v|); switching along (z, 1)\n", (double)PetscExpReal(y[c->m]), (double)(tw / wn0)));
+          tw = WDot(c, w, t);
+          for (PetscInt k = 0; k <= c->m; k++) w[k] -= tw * t[k];
+          tw = PetscSqrtReal(WDot(c, w, w));
+        } else tw = 0;
       }
+      if (tw > 0) {
+        Start *st;
+        for (PetscInt k = 0; k <= c->m; k++) w[k] /= tw;
+        PetscCall(PushStart(c, type == CONT_POINT_BP ? c->cur : -1, c->npts - 1, y, w, c->switch_ds > 0 ? c->switch_ds : c->ds0, 1, type, &st));
+        st->slot_parent = c->cur;
+        if (type == CONT_POINT_PD) {
+          PetscCall(PetscMalloc1(c->m + 1, &st->pred));
+          for (PetscInt k = 0; k < c->m; k++) st->pred[k] = v[k] / wn0;
+          st->pred[c->m] = 0;
+        }
+      } else PetscCall(PetscPrintf(PETSC_COMM_SELF, "  cont: no direction off the %s at mu = %g (%s); not switched\n", ContinuationPointTypes[type], (double)PetscExpReal(y[c->m]), type == CONT_POINT_BP ? "the bordered solve for the second null vector failed" : "the critical vector lies along the branch's tangent"));
       PetscCall(PetscFree(w));
     }
   } else PetscCall(PetscPrintf(PETSC_COMM_SELF, "  cont: a %s between mu = %g and %g could not be located (corrector failed or the multiplier left the computed set)\n", ContinuationPointTypes[type], (double)p0->mu, (double)p1->mu));
@@ -651,84 +660,50 @@ static PetscErrorCode Locate(Continuation c, ContinuationPointType type, const P
   PetscFunctionReturn(0);
 }
 
-/* The period-2p orbit near a period doubling of the branch at y: at lambda +- switch_dlambda, the period-p orbit
-   there (natural corrector) is deflated and Newton (Orbit, period 2p) starts from x_p + a v. */
-static PetscErrorCode SwitchPeriodDoubling(Continuation c, Start *st)
+/* The slot of the period-2p branch that leaves a period doubling: its own strobe (and stability) for F^2p, on the same
+   integrator and unknowns. */
+static PetscErrorCode AddDoubledBranch(Continuation c, Start *st)
 {
-  const PetscInt m = c->m, parent = c->cur;
-  PetscReal     *y, *e, *xg;
-  Branch        *b;
-  PetscInt       p2 = 2 * c->br[parent].p, its;
-  PetscBool      ok, found = PETSC_FALSE;
+  Branch *b;
 
   PetscFunctionBeginUser;
   PetscCheck(c->nbr < CONT_MAX_BRANCH, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "at most %d branches", CONT_MAX_BRANCH);
   b = &c->br[c->nbr];
   PetscCall(StrobeCreate(c->integ, &b->strobe));
   PetscCall(StrobeSetFDType(b->strobe, STROBE_FD_CENTRAL)); /* correctors next to bifurcations (StrobeSetFDType) */
-  PetscCall(StrobeSetPeriods(b->strobe, p2));
+  PetscCall(StrobeSetPeriods(b->strobe, 2 * c->br[st->slot_parent].p));
+  PetscCall(StrobeSetLegs(b->strobe, 2)); /* the parent's map applied twice: the map whose pitchfork the doubling is */
   PetscCall(StrobeSetFromOptions(b->strobe));
-  b->p     = p2;
+  b->p     = 2 * c->br[st->slot_parent].p;
   b->owned = PETSC_TRUE;
+  b->half  = st->slot_parent;
   PetscCall(BranchSetUp(c, b));
-  PetscCall(PetscCalloc3(m + 1, &y, m + 1, &e, m, &xg));
-  e[m] = 1;
-  for (PetscInt side = 1; side >= -1 && !found; side -= 2) {
-    Orbit     o;
-    OrbitInfo info;
-    Vec       X;
-    PetscReal dist = 0, xn = 0;
-    c->cur = parent;
-    PetscCall(Correct(c, st->y, e, side * c->switch_dlam, e, PETSC_FALSE, y, &its, &ok)); /* zero-order predictor in x */
-    if (!ok) continue;
-    for (PetscInt k = 0; k < m; k++) xg[k] = y[k] + (st->t[k] - st->y[k]);
-    PetscCall(SetLambda(c, y[m]));
-    PetscCall(OrbitCreate(b->strobe, &o));
-    PetscCall(OrbitSetFromOptions(o));
-    {
-      PetscReal r2 = 0;
-      for (PetscInt k = 0; k < m; k++) r2 += PetscSqr(st->t[k] - st->y[k]);
-      PetscCall(OrbitAddDeflationRadius(o, y, 0.5 * PetscSqrtReal(r2))); /* repel within half the guess offset: the new orbit is near */
-    }
-    PetscCall(OrbitSetGuess(o, xg));
-    PetscCall(OrbitSolve(o));
-    PetscCall(OrbitGetInfo(o, &info));
-    PetscCall(OrbitGetSolution(o, &X));
-    {
-      const PetscScalar *x;
-      PetscCall(VecGetArrayRead(X, &x));
-      for (PetscInt k = 0; k < m; k++) dist += PetscSqr(x[k] - y[k]), xn += y[k] * y[k];
-      PetscCall(PetscArraycpy(xg, x, m));
-      PetscCall(VecRestoreArrayRead(X, &x));
-    }
-    PetscCall(PetscPrintf(PETSC_COMM_SELF, "  cont: period-%" PetscInt_FMT " orbit sought at mu = %g: %s, minimal period %" PetscInt_FMT ", distance from the period-%" PetscInt_FMT " orbit %.3e\n", p2, (double)PetscExpReal(y[m]), info.converged ? "converged" : "not converged", info.minimal_period, c->br[parent].p, (double)PetscSqrtReal(dist)));
-    if (info.converged && info.minimal_period == p2 && PetscSqrtReal(dist) > 1e-4 * PetscMax(PetscSqrtReal(xn), 1)) {
-      found = PETSC_TRUE;
-      for (PetscInt k = 0; k < m; k++) st->y[k] = xg[k];
-      st->y[m] = y[m];
-      st->dir  = side;
-    }
-    PetscCall(OrbitDestroy(&o));
-  }
-  PetscCall(PetscFree(st->t));
-  c->cur = parent;
-  if (found) {
-    st->branch = c->nbr++;
-  } else {
-    PetscCall(StabilityDestroy(&b->stab));
-    PetscCall(StrobeDestroy(&b->strobe));
-    PetscCall(PetscMemzero(b, sizeof(*b)));
-    st->branch = -1;
-    PetscCall(PetscPrintf(PETSC_COMM_SELF, "  cont: no period-%" PetscInt_FMT " orbit found near the period doubling at mu = %g; try another -cont_switch_amplitude or -cont_switch_dlambda\n", p2, (double)PetscExpReal(st->y[m])));
-  }
-  PetscCall(PetscFree3(y, e, xg));
+  st->branch = c->nbr++;
+  PetscFunctionReturn(0);
+}
+
+/* |F^p(x) - x| / max(|x|, 1) on the branch in slot `slot`: how far x is from being a fixed point of that branch's map
+   (a period-2p orbit from a period doubling must not be one of the period-p map). */
+static PetscErrorCode FixedPointDefect(Continuation c, PetscInt slot, const PetscReal y[], PetscReal *defect)
+{
+  PetscInt  cur = c->cur;
+  PetscReal d = 0, xn = 0;
+
+  PetscFunctionBeginUser;
+  c->cur = slot;
+  PetscCall(SetLambda(c, y[c->m]));
+  PetscCall(StrobeApply(CurStrobe(c), y, c->tmp2));
+  for (PetscInt k = 0; k < c->m; k++) d += PetscSqr(c->tmp2[k] - y[k]), xn += y[k] * y[k];
+  *defect      = PetscSqrtReal(d) / PetscMax(PetscSqrtReal(xn), 1);
+  c->cur       = cur;
+  c->lin_valid = PETSC_FALSE;
   PetscFunctionReturn(0);
 }
 
 static PetscErrorCode RunBranch(Continuation c, Start *st)
 {
   const PetscInt    m = c->m;
-  PetscReal        *y, *t, *yn, *tn, *d, *b, ds = st->ds;
+  PetscReal        *y, *t, *yn, *tn, *d, *b, ds = st->ds, defect;
   ContinuationPoint p0 = {0}, p1 = {0};
   PetscInt          its;
   PetscBool         ok;
@@ -766,25 +741,37 @@ static PetscErrorCode RunBranch(Continuation c, Start *st)
     p0.type = CONT_POINT_START;
     p0.ds   = ds;
     PetscCall(AppendPoint(c, &p0, y, t, NULL));
-  } else if (st->from == CONT_POINT_BP) {
-    /* the first step along the new direction, corrected with it as border; on failure the step is halved down to
-       -cont_ds_min, then the opposite direction is tried (both halves of the new branch leave the point). If neither
-       converges the new branch is reported lost and the run goes on with its other starts. */
+  } else {
+    /* a switch (branch point or period doubling): the first step along the new direction, corrected with it as
+       border (amplitude fixed, lambda free); on failure the step is halved down to -cont_ds_min, then the opposite
+       direction is tried (both halves of the new branch leave the point; off a period doubling they are the two
+       phases of one period-2p orbit). A period-2p point must not be a period-p orbit (FixedPointDefect: the
+       period-p orbit solves F^2p too). If neither direction converges the new branch is reported lost and the run
+       goes on with its other starts. */
     const PetscReal ds0 = ds;
+
     ok                  = PETSC_FALSE;
     for (PetscInt sgn = 1; sgn >= -1 && !ok; sgn -= 2) {
       for (ds = ds0; ds >= c->ds_min; ds *= 0.5) {
-        for (PetscInt k = 0; k <= m; k++) d[k] = sgn * st->t[k];
-        PetscCall(Correct(c, y, d, ds, d, PETSC_TRUE, yn, &its, &ok));
-        if (ok) PetscCall(Tangent(c, yn, d, t, &ok));
+        for (PetscInt k = 0; k <= m; k++) b[k] = sgn * st->t[k], d[k] = sgn * (st->pred ? st->pred[k] : st->t[k]);
+        PetscCall(Correct(c, y, d, ds, b, PETSC_TRUE, yn, &its, &ok));
+        if (ok) PetscCall(Tangent(c, yn, b, t, &ok));
+        if (ok && st->from == CONT_POINT_PD) {
+          PetscReal dx = 0, xn = 0;
+          for (PetscInt k = 0; k < m; k++) dx += PetscSqr(yn[k] - y[k]), xn += yn[k] * yn[k];
+          dx = PetscSqrtReal(dx) / PetscMax(PetscSqrtReal(xn), 1);
+          PetscCall(FixedPointDefect(c, st->slot_parent, yn, &defect));
+          ok = (PetscBool)(defect > 0.5 * dx); /* F^p flips the offset along v: |F^p(x) - x| ~ 2 |x - x*| on the new branch, ~ 0 on the old */
+          PetscCall(PetscPrintf(PETSC_COMM_SELF, "  cont: period-%" PetscInt_FMT " point at mu = %.6e, |F^%" PetscInt_FMT "(x) - x| = %.3e |x|: %s\n", c->br[c->cur].p, (double)PetscExpReal(yn[m]), c->br[st->slot_parent].p, (double)defect, ok ? "not a period-p orbit" : "the period-p orbit again, refused"));
+        }
         if (ok) break; /* ds: the step that converged */
-        if (c->monitor) PetscCall(PetscPrintf(PETSC_COMM_SELF, "  cont: first step %.3e off the branch point at mu = %.6e (direction %+d) refused (corrector %" PetscInt_FMT " its); %s\n", (double)ds, (double)PetscExpReal(y[m]), (int)sgn, its, 0.5 * ds >= c->ds_min ? "halved" : "next direction"));
+        if (c->monitor) PetscCall(PetscPrintf(PETSC_COMM_SELF, "  cont: first step %.3e off the %s at mu = %.6e (direction %+d) refused (corrector %" PetscInt_FMT " its); %s\n", (double)ds, ContinuationPointTypes[st->from], (double)PetscExpReal(y[m]), (int)sgn, its, 0.5 * ds >= c->ds_min ? "halved" : "next direction"));
       }
     }
     if (!ok) {
       c->nlost++;
       c->nlabels--; /* no point carries this branch's label */
-      PetscCall(PetscPrintf(PETSC_COMM_SELF, "continuation: the branch from the branch point at mu = %g is LOST: the corrector failed on its first step in both directions down to -cont_ds_min %g; try another -cont_ds or -cont_ds_min\n", (double)PetscExpReal(y[m]), (double)c->ds_min));
+      PetscCall(PetscPrintf(PETSC_COMM_SELF, "continuation: the branch from the %s at mu = %g is LOST: the corrector failed on its first step in both directions down to -cont_ds_min %g; try another -cont_switch_ds or -cont_ds_min\n", ContinuationPointTypes[st->from], (double)PetscExpReal(y[m]), (double)c->ds_min));
       PetscCall(PetscFree6(y, t, yn, tn, d, b));
       PetscFunctionReturn(0);
     }
@@ -793,16 +780,6 @@ static PetscErrorCode RunBranch(Continuation c, Start *st)
     p0.newton = its;
     p0.type   = CONT_POINT_START;
     p0.ds     = ds;
-    PetscCall(AppendPoint(c, &p0, y, t, NULL));
-  } else { /* period doubling: the found period-2p orbit, direction away from the doubling */
-    PetscCall(PetscArrayzero(b, m + 1));
-    b[m] = 1;
-    PetscCall(Tangent(c, y, b, t, &ok));
-    PetscCheck(ok, PETSC_COMM_SELF, PETSC_ERR_NOT_CONVERGED, "continuation: no tangent at the period-%" PetscInt_FMT " orbit found at mu = %g", c->br[c->cur].p, (double)PetscExpReal(y[m]));
-    for (PetscInt k = 0; k <= m; k++) t[k] *= st->dir;
-    PetscCall(Evaluate(c, y, &p0));
-    p0.type = CONT_POINT_START;
-    p0.ds   = ds;
     PetscCall(AppendPoint(c, &p0, y, t, NULL));
   }
   for (PetscInt step = 0; step < c->max_steps; step++) {
@@ -827,6 +804,11 @@ static PetscErrorCode RunBranch(Continuation c, Start *st)
         cosang = WDot(c, tn, t);
         if (c->type == CONT_NATURAL) cosang = 1;
         ok = (PetscBool)(cosang >= c->min_cos);
+      }
+      if (ok && c->br[c->cur].half >= 0) { /* a period-2p branch must not fall back onto the period-p orbit (a solution too) */
+        PetscCall(FixedPointDefect(c, c->br[c->cur].half, yn, &defect));
+        ok = (PetscBool)(defect > 100 * c->rtol);
+        if (!ok) PetscCall(PetscPrintf(PETSC_COMM_SELF, "  cont: step %.3e from mu = %.6e lands on a period-%" PetscInt_FMT " orbit (|F^%" PetscInt_FMT "(x) - x| = %.2e |x|); halved\n", (double)ds, (double)PetscExpReal(y[m]), c->br[c->br[c->cur].half].p, c->br[c->br[c->cur].half].p, (double)defect));
       }
       if (ok) break;
       if (c->monitor) PetscCall(PetscPrintf(PETSC_COMM_SELF, "  cont: step %.3e from mu = %.6e refused (corrector %" PetscInt_FMT " its, %s); halved\n", (double)ds, (double)PetscExpReal(y[m]), its, cosang < c->min_cos ? "tangent turned too fast" : "not converged, jumped or no tangent"));
@@ -870,8 +852,7 @@ PetscErrorCode ContinuationRun(Continuation c)
   PetscCheck(c->nstarts > 0, PETSC_COMM_SELF, PETSC_ERR_ORDER, "ContinuationRun(): no start (ContinuationSetStart or -cont_restart)");
   while (c->nrun < c->nstarts) {
     Start *st = &c->starts[c->nrun++];
-    if (st->from == CONT_POINT_PD) PetscCall(SwitchPeriodDoubling(c, st));
-    if (st->branch < 0) continue;
+    if (st->from == CONT_POINT_PD) PetscCall(AddDoubledBranch(c, st));
     if (st->from != CONT_POINT_START) PetscCall(PetscPrintf(PETSC_COMM_SELF, "  cont: branch %" PetscInt_FMT " (period %" PetscInt_FMT ") from the %s of point %" PetscInt_FMT "\n", c->nlabels, c->br[st->branch].p, ContinuationPointTypes[st->from], st->parent));
     PetscCall(RunBranch(c, st));
   }
@@ -913,12 +894,12 @@ PetscErrorCode ContinuationView(Continuation c, PetscViewer v)
 }
 
 /* Schema (README "Output"): /branch/points (one row per point: branch, period, type, mu, kappa_rms, kappa_max,
-   residual, unstable, stable, newton, ds, test, nmult), /branch/multipliers (2 * CONT_MAX_MULT per row, zero
+   residual, unstable, stable, newton, ds, test, nmult, legs), /branch/multipliers (2 * CONT_MAX_MULT per row, zero
    padded beyond nmult), /branch/x (orbit unknowns), /branch/tangents (m + 1), /branch/vectors (critical vectors),
    /branch/positions and /branch/curvature (first stroboscopic state of each orbit). */
 PetscErrorCode ContinuationWrite(Continuation c, IOFile f)
 {
-  const PetscInt N = c->fil->N, dim = c->fil->dim, np = c->npts, m = c->m, nc = 13;
+  const PetscInt N = c->fil->N, dim = c->fil->dim, np = c->npts, m = c->m, nc = 14;
   PetscReal     *tab, *mult, *pos, *kap;
   StrobeSpace    space;
 
@@ -930,7 +911,7 @@ PetscErrorCode ContinuationWrite(Continuation c, IOFile f)
     PetscReal               *row = &tab[i * nc];
     Strobe                   s   = c->br[0].strobe; /* x -> positions depends on the space only, not the period */
     row[0] = p->branch, row[1] = p->period, row[2] = p->type, row[3] = p->mu, row[4] = p->kappa_rms, row[5] = p->kappa_max, row[6] = p->residual;
-    row[7] = p->unstable, row[8] = p->unstable == 0, row[9] = p->newton, row[10] = p->ds, row[11] = p->test, row[12] = p->nmult;
+    row[7] = p->unstable, row[8] = p->unstable == 0, row[9] = p->newton, row[10] = p->ds, row[11] = p->test, row[12] = p->nmult, row[13] = p->legs;
     for (PetscInt k = 0; k < 2 * p->nmult; k++) mult[i * 2 * CONT_MAX_MULT + k] = p->mult[k];
     PetscCall(StrobeToPositions(s, &c->px[i * m], &pos[i * N * dim]));
     PetscCall(FilamentCurvature(c->fil, &pos[i * N * dim], &kap[i * (N - 2)]));
@@ -944,7 +925,7 @@ PetscErrorCode ContinuationWrite(Continuation c, IOFile f)
   PetscCall(IOWriteTable(f, "/branch", "positions", np, N, dim, pos));
   PetscCall(IOWriteTable(f, "/branch", "curvature", np, N - 2, 1, kap));
   PetscCall(IOWriteFilament(f, "/branch", c->fil));
-  PetscCall(IOWriteAttributeString(f, "/branch", "columns", "branch,period,type,mu,kappa_rms,kappa_max,residual,unstable,stable,newton,ds,test,nmult"));
+  PetscCall(IOWriteAttributeString(f, "/branch", "columns", "branch,period,type,mu,kappa_rms,kappa_max,residual,unstable,stable,newton,ds,test,nmult,legs"));
   PetscCall(IOWriteAttributeString(f, "/branch", "types", "0 regular, 1 start, 2 end, 3 fold, 4 branch point, 5 period doubling, 6 Neimark-Sacker"));
   PetscCall(IOWriteAttributeString(f, "/branch", "space", StrobeSpaces[space]));
   PetscCall(IOWriteAttributeString(f, "/branch", "method", ContinuationTypes[c->type]));
@@ -957,7 +938,7 @@ PetscErrorCode ContinuationWrite(Continuation c, IOFile f)
 PetscErrorCode ContinuationSetStartFromFile(Continuation c, const char *spec)
 {
   char       path[PETSC_MAX_PATH_LEN], *colon;
-  PetscInt   k = -1, rows, cols, r2, c2, nc = 13;
+  PetscInt   k = -1, rows, cols, r2, c2, nc;
   PetscReal *tab, *x, *t, *mult;
   Start     *st;
 
@@ -972,7 +953,8 @@ PetscErrorCode ContinuationSetStartFromFile(Continuation c, const char *spec)
     *colon = '\0';
   }
   PetscCall(IOReadTable(path, "/branch", "points", &rows, &cols, &tab));
-  PetscCheck(cols == nc, PETSC_COMM_SELF, PETSC_ERR_FILE_UNEXPECTED, "-cont_restart %s: /branch/points has %" PetscInt_FMT " columns, expected %" PetscInt_FMT, spec, cols, nc);
+  PetscCheck(cols == 13 || cols == 14, PETSC_COMM_SELF, PETSC_ERR_FILE_UNEXPECTED, "-cont_restart %s: /branch/points has %" PetscInt_FMT " columns, expected 14 (or 13: files without legs)", spec, cols);
+  nc = cols;
   PetscCheck(k >= -rows && k < rows, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-cont_restart %s: point %" PetscInt_FMT " out of range [-%" PetscInt_FMT ", %" PetscInt_FMT ")", spec, k, rows, rows);
   if (k < 0) k += rows;
   PetscCall(IOReadTable(path, "/branch", "x", &r2, &c2, &x));
@@ -989,6 +971,9 @@ PetscErrorCode ContinuationSetStartFromFile(Continuation c, const char *spec)
     st->pt.branch = 0, st->pt.period = (PetscInt)row[1], st->pt.mu = row[3], st->pt.kappa_rms = row[4], st->pt.kappa_max = row[5], st->pt.residual = row[6];
     st->pt.unstable = (PetscInt)row[7], st->pt.newton = (PetscInt)row[9], st->pt.ds = row[10], st->pt.nmult = (PetscInt)row[12];
     for (PetscInt i = 0; i < 2 * st->pt.nmult; i++) st->pt.mult[i] = mult[k * c2 + i];
+    st->pt.legs = nc > 13 ? (PetscInt)row[13] : 1;
+    PetscCheck(st->pt.legs >= 1 && st->pt.period % st->pt.legs == 0, PETSC_COMM_SELF, PETSC_ERR_FILE_UNEXPECTED, "-cont_restart %s: point %" PetscInt_FMT " has legs %" PetscInt_FMT ", which does not divide its period %" PetscInt_FMT, spec, k, st->pt.legs, st->pt.period);
+    PetscCall(StrobeSetLegs(c->br[0].strobe, st->pt.legs)); /* the same map as the branch's own (a period-2p branch from a doubling: the period-p map twice) */
   }
   PetscCall(PetscFree(tab));
   PetscCall(PetscFree(x));
@@ -1010,6 +995,7 @@ PetscErrorCode ContinuationDestroy(Continuation *cont)
   for (PetscInt i = 0; i < c->nstarts; i++) {
     PetscCall(PetscFree(c->starts[i].y));
     PetscCall(PetscFree(c->starts[i].t));
+    PetscCall(PetscFree(c->starts[i].pred));
   }
   PetscCall(SNESDestroy(&c->snes));
   PetscCall(MatDestroy(&c->J));

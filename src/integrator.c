@@ -744,23 +744,33 @@ PetscErrorCode IntegratorIntegrate(Integrator in, PetscReal t0, PetscReal t1, co
 /* Replays the step sequence of the last IntegratorIntegrate() from another start. */
 PetscErrorCode IntegratorIntegrateFrozen(Integrator in, const PetscReal R0[], PetscReal R1[])
 {
+  PetscFunctionBeginUser;
+  PetscCheck(in->nsteps > 0, PETSC_COMM_SELF, PETSC_ERR_ORDER, "IntegratorIntegrateFrozen() needs a recorded step sequence: call IntegratorIntegrate() first");
+  PetscCall(IntegratorIntegrateSteps(in, in->t0, in->t1, in->nsteps, in->tsteps, R0, R1));
+  PetscFunctionReturn(0);
+}
+
+/* Replays the step sizes h[0..n-1] from t0 (a copy of an earlier record, IntegratorGetRecord), which end at t1;
+   the record itself is left as it is. */
+PetscErrorCode IntegratorIntegrateSteps(Integrator in, PetscReal t0, PetscReal t1, PetscInt n, const PetscReal h[], const PetscReal R0[], PetscReal R1[])
+{
   TSConvergedReason reason;
 
   PetscFunctionBeginUser;
-  PetscCheck(in->nsteps > 0, PETSC_COMM_SELF, PETSC_ERR_ORDER, "IntegratorIntegrateFrozen() needs a recorded step sequence: call IntegratorIntegrate() first");
-  PetscCall(LoadState(in, in->t0, R0));
-  PetscCall(TSSetTime(in->frozen, in->t0));
+  PetscCheck(n > 0, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "IntegratorIntegrateSteps(): no steps to replay");
+  PetscCall(LoadState(in, t0, R0));
+  PetscCall(TSSetTime(in->frozen, t0));
   PetscCall(TSSetStepNumber(in->frozen, 0));
-  PetscCall(TSSetMaxTime(in->frozen, in->t1));
+  PetscCall(TSSetMaxTime(in->frozen, t1));
   PetscCall(TSSetSolution(in->frozen, in->X));
   PetscCall(TSSetUp(in->frozen));
-  for (PetscInt k = 0; k < in->nsteps; k++) {
-    PetscCall(TSSetTimeStep(in->frozen, in->tsteps[k]));
+  for (PetscInt k = 0; k < n; k++) {
+    PetscCall(TSSetTimeStep(in->frozen, h[k]));
     PetscCall(TSStep(in->frozen));
     PetscCall(TSGetConvergedReason(in->frozen, &reason));
     if (reason < 0) PetscCall(Diagnose(in, in->frozen, reason));
   }
-  PetscCall(CollectStats(in, in->frozen, in->nsteps));
+  PetscCall(CollectStats(in, in->frozen, n));
   PetscCall(StoreState(in, R1));
   PetscFunctionReturn(0);
 }

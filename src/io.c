@@ -186,8 +186,9 @@ PetscErrorCode IOReadTable(const char *path, const char *group, const char *name
   PetscFunctionReturn(0);
 }
 
-/* spec = "path[:k]". Finds /orbit or /trajectory, checks N and dim against the filament, returns row k of the
-   positions (default: last trajectory snapshot, first orbit state) and its time (0 for orbits). */
+/* spec = "path[:k]". Finds /orbit, /trajectory or /branch, checks N and dim against the filament, returns row k of
+   the positions (default: first orbit state, last trajectory snapshot, last branch point) and its time (0 for orbits
+   and branch points). */
 PetscErrorCode IOReadState(Filament fil, const char *spec, PetscReal R[], PetscReal *t, char group[], size_t glen)
 {
   char        path[PETSC_MAX_PATH_LEN], *colon, grp[32];
@@ -207,11 +208,14 @@ PetscErrorCode IOReadState(Filament fil, const char *spec, PetscReal R[], PetscR
     *colon = '\0';
   }
   PetscCall(OpenRead(path, &v));
-  PetscCall(PetscViewerHDF5HasGroup(v, "/orbit", &has));
-  PetscCall(PetscStrncpy(grp, has ? "/orbit" : "/trajectory", sizeof(grp)));
-  if (!has) {
-    PetscCall(PetscViewerHDF5HasGroup(v, "/trajectory", &has));
-    PetscCheck(has, PETSC_COMM_SELF, PETSC_ERR_FILE_UNEXPECTED, "%s: neither /orbit nor /trajectory found: not an orbitfind or orbitevolve file", path);
+  { /* the first of the groups that hold positions per row: an orbit's states, a trajectory's snapshots, a branch's points */
+    const char *groups[] = {"/orbit", "/trajectory", "/branch"};
+    has                  = PETSC_FALSE;
+    for (PetscInt g = 0; g < 3 && !has; g++) {
+      PetscCall(PetscViewerHDF5HasGroup(v, groups[g], &has));
+      if (has) PetscCall(PetscStrncpy(grp, groups[g], sizeof(grp)));
+    }
+    PetscCheck(has, PETSC_COMM_SELF, PETSC_ERR_FILE_UNEXPECTED, "%s: none of /orbit, /trajectory, /branch found: not an orbitfind, orbitevolve or orbitcont file", path);
   }
   PetscCall(PetscViewerHDF5ReadAttribute(v, grp, "N", PETSC_INT, NULL, &Nf));
   PetscCall(PetscViewerHDF5ReadAttribute(v, grp, "dim", PETSC_INT, NULL, &dimf));

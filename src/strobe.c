@@ -29,6 +29,12 @@ struct _p_Strobe {
   Filament    twin;     /* the second member: a copy of fil (its own work space and device step) */
   Ensemble    pair;
   PetscReal  *Rpair;    /* the two starts and the two ends, 4 n */
+  /* a composed map (StrobeSetLegs): legs maps of p/legs periods, the unknowns' gauge restored between them, and
+     the step record of every leg */
+  PetscInt    legs;
+  PetscReal  *xmid;     /* the unknowns between legs */
+  PetscInt   *nrec, *caprec;
+  PetscReal **hrec;
 };
 
 PetscErrorCode StrobeCreate(Integrator integ, Strobe *strobe)
@@ -40,6 +46,7 @@ PetscErrorCode StrobeCreate(Integrator integ, Strobe *strobe)
   s->integ = integ;
   PetscCall(IntegratorGetFilament(integ, &s->fil));
   s->p     = 1;
+  s->legs  = 1;
   s->space = STROBE_SPACE_CURVATURE;
   s->fd_h    = 1e-5;
   s->fd_type = STROBE_FD_FORWARD;
@@ -66,6 +73,8 @@ static PetscErrorCode StrobeSetUp(Strobe s)
   s->m = s->space == STROBE_SPACE_CURVATURE ? s->fil->N - 2 : s->n - s->fil->dim;
   PetscCall(PetscFree7(s->R0, s->R1, s->xrec, s->xp, s->yp, s->ym, s->yfrz));
   PetscCall(PetscMalloc7(s->n, &s->R0, s->n, &s->R1, s->m, &s->xrec, s->m, &s->xp, s->m, &s->yp, s->m, &s->ym, s->m, &s->yfrz));
+  PetscCall(PetscFree(s->xmid));
+  PetscCall(PetscMalloc1(s->m, &s->xmid));
   s->recorded   = PETSC_FALSE;
   s->yfrz_valid = PETSC_FALSE;
   PetscFunctionReturn(0);
@@ -75,8 +84,73 @@ PetscErrorCode StrobeSetPeriods(Strobe s, PetscInt p)
 {
   PetscFunctionBeginUser;
   PetscCheck(p >= 1, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-p %" PetscInt_FMT ": the number of periods must be >= 1", p);
-  s->p        = p;
+  s->p = p;
+  PetscCall(StrobeSetLegs(s, 1));
+  PetscFunctionReturn(0);
+}
+
+/* The map as legs maps of p/legs periods each, the unknowns' gauge restored between them (G o ... o G, G the map of
+   p/legs periods): the legs-th iterate of that map, whose periodic points its period doublings and branch points
+   connect to. In shape unknowns (translation removed) this is the integration over p periods up to rounding; in
+   curvature unknowns every leg restarts with unstrained bonds and bond 0 along -init_angle, as the one-period map
+   does, so where the orbit's bonds are strained or it turns over a period the two differ (src/continuation.c). After
+   StrobeSetPeriods. */
+PetscErrorCode StrobeSetLegs(Strobe s, PetscInt legs)
+{
+  PetscFunctionBeginUser;
+  PetscCheck(legs >= 1 && s->p % legs == 0, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "StrobeSetLegs(): %" PetscInt_FMT " legs do not divide %" PetscInt_FMT " periods", legs, s->p);
+  for (PetscInt k = 0; k < s->legs && s->hrec; k++) PetscCall(PetscFree(s->hrec[k]));
+  PetscCall(PetscFree3(s->nrec, s->caprec, s->hrec));
+  s->legs = legs;
+  if (legs > 1) PetscCall(PetscCalloc3(legs, &s->nrec, legs, &s->caprec, legs, &s->hrec));
   s->recorded = PETSC_FALSE;
+  PetscFunctionReturn(0);
+}
+
+/* Leg k of the map from positions R0 to R1: adaptive (its steps recorded) or replayed from the record. One leg
+   replays the integrator's own record; several keep copies of every leg's, so that another map on the same
+   integrator (the parent branch's, say) cannot replace them. */
+static PetscErrorCode Leg(Strobe s, PetscInt k, PetscBool frozen, const PetscReal R0[], PetscReal R1[])
+{
+  PetscReal T, t0, t1;
+  PetscInt  pl = s->p / s->legs;
+
+  PetscFunctionBeginUser;
+  PetscCall(FilamentGetPeriod(s->fil, &T));
+  t0 = k * pl * T, t1 = (k + 1) * pl * T;
+  if (!frozen) {
+    PetscCall(IntegratorIntegrate(s->integ, t0, t1, R0, R1));
+    if (s->legs > 1) {
+      PetscInt         n;
+      const PetscReal *h;
+      PetscReal        a, b;
+      PetscCall(IntegratorGetRecord(s->integ, &a, &b, &n, &h));
+      if (n > s->caprec[k]) {
+        PetscCall(PetscFree(s->hrec[k]));
+        PetscCall(PetscMalloc1(n, &s->hrec[k]));
+        s->caprec[k] = n;
+      }
+      PetscCall(PetscArraycpy(s->hrec[k], h, n));
+      s->nrec[k] = n;
+    }
+  } else if (s->legs == 1) PetscCall(IntegratorIntegrateFrozen(s->integ, R0, R1));
+  else PetscCall(IntegratorIntegrateSteps(s->integ, t0, t1, s->nrec[k], s->hrec[k], R0, R1));
+  PetscFunctionReturn(0);
+}
+
+/* x -> y through all legs (R0, R1 the work positions; R1 ends as the last leg's end state) */
+static PetscErrorCode Map(Strobe s, PetscBool frozen, const PetscReal x[], PetscReal y[])
+{
+  PetscFunctionBeginUser;
+  PetscCall(StrobeToPositions(s, x, s->R0));
+  for (PetscInt k = 0; k < s->legs; k++) {
+    if (k > 0) { /* restore the gauge: positions -> unknowns -> positions */
+      PetscCall(StrobeFromPositions(s, s->R1, s->xmid));
+      PetscCall(StrobeToPositions(s, s->xmid, s->R0));
+    }
+    PetscCall(Leg(s, k, frozen, s->R0, s->R1));
+  }
+  PetscCall(StrobeFromPositions(s, s->R1, y));
   PetscFunctionReturn(0);
 }
 
@@ -134,6 +208,8 @@ PetscErrorCode StrobeDestroy(Strobe *strobe)
   PetscFunctionBeginUser;
   if (!s) PetscFunctionReturn(0);
   PetscCall(PetscFree7(s->R0, s->R1, s->xrec, s->xp, s->yp, s->ym, s->yfrz));
+  PetscCall(PetscFree(s->xmid));
+  PetscCall(StrobeSetLegs(s, 1));
   PetscCall(DestroyPair(s));
   PetscCall(PetscFree(s));
   *strobe = NULL;
@@ -152,6 +228,13 @@ PetscErrorCode StrobeGetPeriods(Strobe s, PetscInt *p)
 {
   PetscFunctionBeginUser;
   *p = s->p;
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode StrobeGetLegs(Strobe s, PetscInt *legs)
+{
+  PetscFunctionBeginUser;
+  *legs = s->legs;
   PetscFunctionReturn(0);
 }
 
@@ -209,13 +292,8 @@ PetscErrorCode StrobeFromPositions(Strobe s, const PetscReal R[], PetscReal x[])
 
 PetscErrorCode StrobeApply(Strobe s, const PetscReal x[], PetscReal y[])
 {
-  PetscReal T;
-
   PetscFunctionBeginUser;
-  PetscCall(FilamentGetPeriod(s->fil, &T));
-  PetscCall(StrobeToPositions(s, x, s->R0));
-  PetscCall(IntegratorIntegrate(s->integ, 0, s->p * T, s->R0, s->R1));
-  PetscCall(StrobeFromPositions(s, s->R1, y));
+  PetscCall(Map(s, PETSC_FALSE, x, y));
   PetscCall(PetscArraycpy(s->xrec, x, s->m));
   s->murec      = s->fil->mu;
   s->recorded   = PETSC_TRUE;
@@ -236,9 +314,7 @@ PetscErrorCode StrobeApplyFrozen(Strobe s, const PetscReal x[], PetscReal y[])
 {
   PetscFunctionBeginUser;
   PetscCheck(s->recorded, PETSC_COMM_SELF, PETSC_ERR_ORDER, "StrobeApplyFrozen() needs a step record: call StrobeApply() first");
-  PetscCall(StrobeToPositions(s, x, s->R0));
-  PetscCall(IntegratorIntegrateFrozen(s->integ, s->R0, s->R1));
-  PetscCall(StrobeFromPositions(s, s->R1, y));
+  PetscCall(Map(s, PETSC_TRUE, x, y));
   s->nmap++;
   PetscFunctionReturn(0);
 }
@@ -275,7 +351,7 @@ PetscErrorCode StrobeDerivativeStep(Strobe s, const PetscReal v[], PetscReal h, 
     PetscCall(PetscArrayzero(dy, s->m));
     PetscFunctionReturn(0);
   }
-  if (s->fd_batch) { /* both sides in one ensemble: the same frozen steps for each */
+  if (s->fd_batch && s->legs == 1) { /* both sides in one ensemble: the same frozen steps for each (a composed map replays them one after the other) */
     PetscReal        t0, t1;
     PetscInt         ns;
     const PetscReal *h;
@@ -363,6 +439,11 @@ PetscErrorCode StrobeOrbitStates(Strobe s, const PetscReal x[], PetscReal Rk[], 
   PetscCall(FilamentOrientation(s->fil, Rk, &a0));
   for (PetscInt k = 1; k <= s->p; k++) {
     PetscReal d;
+    if (k > 1 && (k - 1) % (s->p / s->legs) == 0) { /* a composed map restores the gauge between its legs */
+      PetscCall(StrobeFromPositions(s, &Rk[(k - 1) * n], s->xmid));
+      PetscCall(StrobeToPositions(s, s->xmid, &Rk[(k - 1) * n]));
+      PetscCall(FilamentOrientation(s->fil, &Rk[(k - 1) * n], &a0));
+    }
     PetscCall(IntegratorIntegrate(s->integ, (k - 1) * T, k * T, &Rk[(k - 1) * n], &Rk[k * n]));
     PetscCall(FilamentOrientation(s->fil, &Rk[k * n], &a1));
     d = a1 - a0;

@@ -9,8 +9,7 @@ set(OF_CDIR ${CMAKE_CURRENT_BINARY_DIR}/cont_runs)
 file(MAKE_DIRECTORY ${OF_CDIR})
 # integrator rtol 1e-9 (map error ~1e-6 at N = 32 with rodas5p, whose error is ~18x rodasp's at equal rtol on this
 # coarse chain) with corrector and orbit rtol 1e-6: cheaper than the defaults. With rodasp at rtol 1e-8 the fold moved
-# by 4e-5 relative (1.95291e5 vs 1.95283e5 at the defaults, bench/RESULTS.md); with rodas5p at 1e-8 the switch onto
-# the period-2 branch (cont_pd_run) failed: both deflated solves went back to period 1.
+# by 4e-5 relative (1.95291e5 vs 1.95283e5 at the defaults, bench/RESULTS.md).
 set(OF_CONT_TOL -integ_ts_rtol 1e-9 -integ_ts_atol 1e-11 -cont_rtol 1e-6)
 set(OF_FOLD_ARGS -N 32 -mu 2e5 -orbit_guess evolve:30 -orbit_rtol 1e-6 -cont_direction -1 -cont_ds 0.25 -cont_ds_max 0.25
   -cont_max_steps 6 -cont_stab 0 -quiet ${OF_CONT_TOL})
@@ -61,13 +60,13 @@ add_test(NAME cont_stab_eps COMMAND ${OF_CCHECK} multipliers stab_eps.h5 stab_de
 set_tests_properties(cont_stab_eps PROPERTIES FIXTURES_REQUIRED "cont_stab_eps;cont_stab_dense")
 
 # period doubling and the switch onto the period-2 branch: from point 17 of tests/data/pd32-branch.h5 (README there)
-# one step crosses the doubling at mu ~ 1.2254e6; the period-2 orbit is sought at log mu +- 0.005 with the period-1
-# orbit deflated, must converge with minimal period 2 (re-integrated: OrbitSolve's minimal-period check) and is
-# continued for one step (cont_check.sh pd)
-add_test(NAME cont_pd_run COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/orbit_run.sh -r "period-2 orbit sought at mu = [0-9.e+]+: converged, minimal period 2"
+# one step crosses the doubling at mu ~ 1.2254e6; the period-2 branch's first point (amplitude along the -1
+# eigenvector fixed, mu free, on the period-1 map applied twice) must not be a period-1 orbit (re-integrated over one
+# period), must emanate from the doubling and is continued for one step (cont_check.sh pd)
+add_test(NAME cont_pd_run COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/orbit_run.sh -r "period-2 point at mu = [0-9.e+]+, [|]F.1[(]x[)] - x[|] = [0-9.e+-]+ [|]x[|]: not a period-p orbit"
   -r "branch 1 \\(period 2\\) from the period doubling" -- ${OF_CONT} -N 32 -cont_restart ${CMAKE_CURRENT_SOURCE_DIR}/data/pd32-branch.h5:17
-  -cont_ds_max 0.15 -cont_max_steps 1 -cont_max_branches 2 -cont_switch -cont_switch_dlambda 0.005 -stab_dense -quiet
-  ${OF_CONT_TOL} -orbit_rtol 1e-6 -o pd.h5 -o_overwrite)
+  -cont_ds_max 0.15 -cont_max_steps 1 -cont_max_branches 2 -cont_switch -stab_dense -quiet
+  ${OF_CONT_TOL} -o pd.h5 -o_overwrite)
 set_tests_properties(cont_pd_run PROPERTIES FIXTURES_SETUP cont_pd)
 add_test(NAME cont_pd COMMAND ${OF_CCHECK} pd pd.h5)
 set_tests_properties(cont_pd PROPERTIES FIXTURES_REQUIRED cont_pd)

@@ -11,7 +11,10 @@
 #                    branch starts there and is the straight branch: kappa_rms < 1e-3 x branch 0's largest at each of
 #                    its >= 3 points, mu moves away from the branch point, every point converged.
 #   pd FILE          a period doubling is located on the period-1 branch with a real multiplier within 2e-2 of -1, its
-#                    critical vector is non-zero, and a period-2 branch follows whose start has period 2.
+#                    critical vector is non-zero, and a period-2 branch follows that emanates from it: its start has
+#                    period 2, lies within 5e-2 |x| of the doubling's orbit and 1e-3 of its log mu, is off the
+#                    period-1 orbit along the critical vector (|cos| of the offset and the vector > 0.9), and has a
+#                    real multiplier within 5e-2 of +1 (the doubling's -1, squared); every point converged.
 #   restart FILE FILE2 K   the regular points of FILE2 (restarted from point K of FILE) equal those of FILE after K:
 #                    mu to 1e-13 relative, orbit unknowns to 1e-11 relative to their norm.
 #   reverse FILE FILE2 K   FILE2 restarted from point K of FILE with -cont_reverse goes back: its first new point is
@@ -116,8 +119,22 @@ elif mode == "pd":
         check(np.linalg.norm(b["vectors"][i]) > 0, "the critical eigenvector is stored")
     two = np.where(P[:, 1] == 2)[0]
     check(len(two) >= 2, "a period-2 branch follows (%d points)" % len(two))
-    if len(two):
-        check(typ[two[0]] == START, "the period-2 branch starts with a start point")
+    if len(two) and len(pds):
+        j, i = two[0], pds[0]
+        check(typ[j] == START, "the period-2 branch starts with a start point")
+        xi, xj, v = b["x"][i], b["x"][j], b["vectors"][i]
+        off = xj - xi
+        dx = np.linalg.norm(off) / np.linalg.norm(xi)
+        check(0 < dx < 5e-2, "its start is near the doubling's orbit: |x - x_PD| = %.2e |x_PD| (in (0, 5e-2))" % dx)
+        dl = abs(np.log(mu[j]) - np.log(mu[i]))
+        check(dl < 1e-3, "and near its mu: |log mu - log mu_PD| = %.2e (< 1e-3)" % dl)
+        cs = abs(off @ v) / max(np.linalg.norm(off) * np.linalg.norm(v), 1e-300)
+        check(cs > 0.9, "the offset is along the critical vector: |cos| = %.4f (> 0.9)" % cs)
+        mm = M[j].reshape(-1, 2)[: int(P[j, 12])]
+        real = mm[mm[:, 1] == 0, 0]
+        dd = np.min(np.abs(real - 1)) if len(real) else np.inf
+        check(dd < 5e-2, "a real multiplier within %.2e of +1 at its start (tolerance 5e-2)" % dd)
+        check(np.all(P[two, 6] <= 1e-5 * np.maximum(np.linalg.norm(b["x"][two], axis=1), 1)), "every period-2 point converged: residual <= 1e-5 max(|x|, 1) (largest %.2e)" % P[two, 6].max())
 elif mode == "restart":
     c, K = load(sys.argv[3]), int(sys.argv[4])
     A = [j for j in range(K + 1, len(P)) if typ[j] in (REG, END)]

@@ -257,7 +257,7 @@ static PetscErrorCode TestReadState(void)
   EXPECT_ERROR("file:test_io_traj.h5:last: the snapshot after ':' must be an integer", IOReadState(fil, spec, R, &t, NULL, 0));
   EXPECT_ERROR("test_io_traj.h5 has N = 12, dim = 2 but this run has -N 8 -dim 2: pass the file's -N/-dim", IOReadState(fil8, traj, R, &t, NULL, 0));
   EXPECT_ERROR("cannot read file test_io_absent.h5 (missing or unreadable)", IOReadState(fil, "test_io_absent.h5", R, &t, NULL, 0));
-  EXPECT_ERROR("test_io_other.h5: neither /orbit nor /trajectory found: not an orbitfind or orbitevolve file", IOReadState(fil, other, R, &t, NULL, 0));
+  EXPECT_ERROR("test_io_other.h5: none of /orbit, /trajectory, /branch found: not an orbitfind, orbitevolve or orbitcont file", IOReadState(fil, other, R, &t, NULL, 0));
   (void)remove(traj);
   (void)remove(orb);
   (void)remove(other);
