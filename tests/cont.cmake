@@ -70,6 +70,13 @@ add_test(NAME cont_pd_run COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/orbit_run.sh -r "p
 set_tests_properties(cont_pd_run PROPERTIES FIXTURES_SETUP cont_pd)
 add_test(NAME cont_pd COMMAND ${OF_CCHECK} pd pd.h5)
 set_tests_properties(cont_pd PROPERTIES FIXTURES_REQUIRED cont_pd)
+# a restart from the period-2 branch's start (point 3, legs 2: the period-1 map applied twice) continues it
+# identically (cont_check.sh restart)
+add_test(NAME cont_pd_restart_run COMMAND ${OF_RUN} ${OF_CONT} -N 32 -p 2 -cont_restart pd.h5:3 -cont_ds_max 0.15 -cont_max_steps 1
+  -stab_dense -quiet ${OF_CONT_TOL} -o pd_restart.h5 -o_overwrite)
+set_tests_properties(cont_pd_restart_run PROPERTIES FIXTURES_REQUIRED cont_pd FIXTURES_SETUP cont_pd_restart)
+add_test(NAME cont_pd_restart COMMAND ${OF_CCHECK} restart pd.h5 pd_restart.h5 3 1)
+set_tests_properties(cont_pd_restart PROPERTIES FIXTURES_REQUIRED cont_pd_restart)
 
 # the bifurcation diagram script draws the fold run (skipped without python3-matplotlib/h5py)
 add_test(NAME cont_plot COMMAND sh -c "/usr/bin/python3 -c 'import h5py, matplotlib' 2>/dev/null || exit 77; /usr/bin/python3 ${OF_SRC}/examples/plot_branch.py fold.h5 pd.h5 -o branch.png && test -s branch.png")
@@ -95,6 +102,6 @@ add_test(NAME cont_err_restart_N COMMAND ${OF_ERR} "the file's orbits have 30 un
 add_test(NAME cont_err_exists COMMAND ${OF_ERR} "-o fold.h5: the file exists; pass -o_overwrite to replace it" ${OF_CONT} -N 8 -o fold.h5)
 set_tests_properties(cont_err_restart_range cont_err_restart_N cont_err_exists PROPERTIES FIXTURES_REQUIRED cont_fold)
 
-set_tests_properties(cont_stab_eps_run cont_stab_dense_run cont_stab_eps cont_fold_run cont_fold cont_restart_run cont_restart cont_reverse_run cont_reverse cont_bp_run cont_bp cont_bp_switch cont_pd_run cont_pd cont_plot cont_help cont_mpi cont_err_direction cont_err_ds cont_err_no_output
+set_tests_properties(cont_stab_eps_run cont_stab_dense_run cont_stab_eps cont_fold_run cont_fold cont_restart_run cont_restart cont_reverse_run cont_reverse cont_bp_run cont_bp cont_bp_switch cont_pd_run cont_pd cont_pd_restart_run cont_pd_restart cont_plot cont_help cont_mpi cont_err_direction cont_err_ds cont_err_no_output
   cont_err_restart_range cont_err_restart_N cont_err_exists PROPERTIES LABELS cont TIMEOUT 600 SKIP_RETURN_CODE 77
   WORKING_DIRECTORY ${OF_CDIR})

@@ -15,8 +15,9 @@
 #                    period 2, lies within 5e-2 |x| of the doubling's orbit and 1e-3 of its log mu, is off the
 #                    period-1 orbit along the critical vector (|cos| of the offset and the vector > 0.9), and has a
 #                    real multiplier within 5e-2 of +1 (the doubling's -1, squared); every point converged.
-#   restart FILE FILE2 K   the regular points of FILE2 (restarted from point K of FILE) equal those of FILE after K:
-#                    mu to 1e-13 relative, orbit unknowns to 1e-11 relative to their norm.
+#   restart FILE FILE2 K [NMIN]   the regular points of FILE2 (restarted from point K of FILE) equal those of FILE
+#                    after K, at least NMIN (2) of them: mu to 1e-13 relative, orbit unknowns to 1e-11 relative to
+#                    their norm.
 #   reverse FILE FILE2 K   FILE2 restarted from point K of FILE with -cont_reverse goes back: its first new point is
 #                    nearer (in orbit unknowns) to point K-1 of FILE than to point K+1, and its mu moves towards K-1's.
 #   same FILE FILE2  two runs of the same branch agree exactly (points and orbits).
@@ -137,10 +138,11 @@ elif mode == "pd":
         check(np.all(P[two, 6] <= 1e-5 * np.maximum(np.linalg.norm(b["x"][two], axis=1), 1)), "every period-2 point converged: residual <= 1e-5 max(|x|, 1) (largest %.2e)" % P[two, 6].max())
 elif mode == "restart":
     c, K = load(sys.argv[3]), int(sys.argv[4])
+    nmin = int(sys.argv[5]) if len(sys.argv) > 5 else 2
     A = [j for j in range(K + 1, len(P)) if typ[j] in (REG, END)]
     Bi = [j for j in range(1, len(c["points"])) if int(c["points"][j, 2]) in (REG, END)]
     n = min(len(A), len(Bi))
-    check(n >= 2, "at least two continued points to compare (%d)" % n)
+    check(n >= nmin, "at least %d continued points to compare (%d)" % (nmin, n))
     check(abs(c["points"][0, 3] - mu[K]) == 0, "the restart starts at point %d's mu exactly" % K)
     for a, q in zip(A[:n], Bi[:n]):
         em = abs(c["points"][q, 3] - mu[a]) / mu[a]

@@ -3,7 +3,8 @@
    point, (c) a genuine period-2 orbit confirmed by re-integrating it outside the solver, (d) the frozen-step
    derivative D F^p v against central differences of the frozen map (error ~ e^2), (e) curvature and shape
    unknowns agree on the straight orbit, (f) deflation finds a second, distinct orbit (mu 2e5) from the same guess, (g) a GMRES breakdown (injected) ends
-   with its reason and the best iterate.
+   with its reason and the best iterate, (h) the composed map (StrobeSetLegs) is the one-period map applied twice,
+   with its frozen replay and derivative.
    Each case runs in its own options database (PetscOptionsPush), and fails if one of its options went unused.
    Integrator tolerances are loosened to rtol 1e-8 (the default is 1e-10) to keep the run short. */
 #include <filament.h>
@@ -503,10 +504,66 @@ static PetscErrorCode TestBreakdown(void)
   PetscFunctionReturn(0);
 }
 
+/* (h) The composed map of a period-2 branch from a doubling (StrobeSetLegs(s, 2), src/continuation.c), in curvature
+   unknowns at a strongly bent state (N = 16, mu 0.84e6, mode-2 guess of amplitude 5/L), against the one-period map G
+   on the same integrator:
+   - F(x) = G(G(x)) to 1e-7 relative (the second leg starts at t = T instead of 0: the same steps up to rounding of
+     the forcing phase, so the two agree to the step controller's sensitivity, far below the integrator tolerance);
+   - its frozen replay at the record equals the adaptive map to 1e-12 relative;
+   - D F v (frozen central difference, h = 1e-5) equals the chain D G(G(x)) D G(x) v to 1e-5 relative;
+   - in shape unknowns the composed map equals the two-period integration to 1e-6 relative (rtol 1e-9).
+   The two-period integration in curvature unknowns, which restarts only once, is printed against F (not checked):
+   it differs where the bonds are strained at t = T, which is why a doubling's branch uses F. */
+static PetscErrorCode TestLegs(void)
+{
+  const char *opts[2] = {"-N 16 -mu 0.84e6 -p 2 -orbit_guess mode:2 -orbit_guess_amplitude 5", "-N 16 -mu 0.84e6 -p 2 -orbit_space shape -orbit_guess mode:2 -orbit_guess_amplitude 5"};
+
+  PetscFunctionBeginUser;
+  for (PetscInt sp = 0; sp < 2; sp++) {
+    Case       c;
+    Strobe     g;
+    PetscReal *x, *y, *yf, *y1, *y2, *yc, *v, *d, *w, *dw, e;
+    PetscCall(CaseCreate(sp ? "(h') composed map, shape unknowns" : "(h) composed map, curvature unknowns", opts[sp], &c));
+    PetscCall(PetscMalloc1(10 * c.m, &x));
+    y = x + c.m, yf = y + c.m, y1 = yf + c.m, y2 = y1 + c.m, yc = y2 + c.m, v = yc + c.m, d = v + c.m, w = d + c.m, dw = w + c.m;
+    PetscCall(GetX(c.o, c.m, x));
+    PetscCall(StrobeApply(c.s, x, yc)); /* the two-period integration, one restart */
+    PetscCall(StrobeSetLegs(c.s, 2));
+    PetscCall(StrobeApply(c.s, x, y));
+    e = Dist2(c.m, y, yc) / Norm2(c.m, y);
+    PetscCall(PetscPrintf(PETSC_COMM_SELF, "    |F(x) - Phi_2T(x)| / |F(x)| = %.3e (the 2-period integration without the restart at T)%s\n", (double)e, sp ? "" : ", not checked"));
+    if (sp) CHECK(e <= 1e-6, "(h') in shape unknowns the composed map differs from the 2-period integration by %g relative (tolerance 1e-6)\n", (double)e);
+    else {
+      PetscCall(StrobeApplyFrozen(c.s, x, yf));
+      e = Dist2(c.m, y, yf) / Norm2(c.m, y);
+      PetscCall(PetscPrintf(PETSC_COMM_SELF, "    frozen replay vs adaptive: %.3e relative\n", (double)e));
+      CHECK(e <= 1e-12, "(h) the frozen replay of the composed map differs from it by %g relative (tolerance 1e-12)\n", (double)e);
+      PetscCall(Direction(c.m, v));
+      PetscCall(StrobeDerivativeStep(c.s, v, 1e-5, d));
+      PetscCall(StrobeCreate(c.in, &g)); /* the one-period map on the same integrator */
+      PetscCall(StrobeSetFromOptions(g));
+      PetscCall(StrobeApply(g, x, y1));
+      PetscCall(StrobeDerivativeStep(g, v, 1e-5, w));
+      PetscCall(StrobeApply(g, y1, y2));
+      PetscCall(StrobeDerivativeStep(g, w, 1e-5, dw));
+      e = Dist2(c.m, y, y2) / Norm2(c.m, y);
+      PetscCall(PetscPrintf(PETSC_COMM_SELF, "    |F(x) - G(G(x))| / |F(x)| = %.3e\n", (double)e));
+      CHECK(e <= 1e-7, "(h) the composed map differs from G(G(x)) by %g relative (tolerance 1e-7)\n", (double)e);
+      e = Dist2(c.m, d, dw) / Norm2(c.m, dw);
+      PetscCall(PetscPrintf(PETSC_COMM_SELF, "    |D F v - D G D G v| / |D G D G v| = %.3e (|D F v| = %.3e)\n", (double)e, (double)Norm2(c.m, d)));
+      CHECK(e <= 1e-5, "(h) the composed map's derivative differs from the chain rule by %g relative (tolerance 1e-5)\n", (double)e);
+      PetscCall(StrobeDestroy(&g));
+    }
+    PetscCall(PetscFree(x));
+    PetscCall(CaseDestroy(&c));
+  }
+  PetscFunctionReturn(0);
+}
+
 int main(int argc, char **argv)
 {
   PetscLogDouble t0, t1;
-  char           only[64] = "abcdefg";
+  char           only[64] = "abcdefgh";
 
   PetscFunctionBeginUser;
   PetscCall(PetscInitialize(&argc, &argv, NULL, NULL));
@@ -519,6 +576,7 @@ int main(int argc, char **argv)
   if (strchr(only, 'e')) PetscCall(TestSpaces());
   if (strchr(only, 'f')) PetscCall(TestDeflation());
   if (strchr(only, 'g')) PetscCall(TestBreakdown());
+  if (strchr(only, 'h')) PetscCall(TestLegs());
   PetscCall(PetscTime(&t1));
   PetscCall(PetscPrintf(PETSC_COMM_SELF, "%s: %d failures (%.1f s)\n", failures ? "FAILED" : "OK", (int)failures, (double)(t1 - t0)));
   PetscCall(PetscFinalize());
