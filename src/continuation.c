@@ -533,6 +533,45 @@ static PetscErrorCode AppendPoint(Continuation c, const ContinuationPoint *pt, c
   PetscFunctionReturn(0);
 }
 
+/* The second null vector (z, 1) of [D F^p - I, dF/dlambda] at a branch point y, with z W-orthogonal to the +1
+   eigenvector v: [D F^p - I, v; v^T W, 0] (z, nu) = (-dF/dlambda, 0), a bordered system that stays regular at the
+   point where the one with border e_lambda (Tangent) is singular (z is fixed there only up to multiples of v, and
+   GMRES returns any of them). The shell Jacobian is reused with v in the column of dF/dlambda. */
+static PetscErrorCode SecondNullVector(Continuation c, const PetscReal y[], const PetscReal v[], PetscReal zd[], PetscBool *ok)
+{
+  KSPConvergedReason reason;
+  const PetscScalar *z;
+  PetscScalar       *e;
+  PetscReal         *flam;
+
+  PetscFunctionBeginUser;
+  PetscCall(Linearize(c, y));
+  PetscCall(PetscMalloc1(c->m, &flam));
+  PetscCall(PetscArraycpy(flam, c->flam, c->m));
+  PetscCall(PetscArraycpy(c->flam, v, c->m));
+  for (PetscInt k = 0; k < c->m; k++) c->border[k] = v[k];
+  c->border[c->m] = 0;
+  PetscCall(VecGetArrayWrite(c->E, &e));
+  for (PetscInt k = 0; k < c->m; k++) e[k] = -flam[k];
+  e[c->m] = 0;
+  PetscCall(VecRestoreArrayWrite(c->E, &e));
+  PetscCall(KSPSetOperators(c->ksp, c->J, c->J));
+  PetscCall(KSPSolve(c->ksp, c->E, c->Z));
+  PetscCall(KSPGetConvergedReason(c->ksp, &reason));
+  PetscCall(PetscArraycpy(c->flam, flam, c->m)); /* the linearisation at y is dF/dlambda's again */
+  PetscCall(PetscFree(flam));
+  *ok = (PetscBool)(reason > 0);
+  if (!*ok) {
+    PetscCall(PetscInfo(c->snes, "second null vector solve failed at mu = %g: %s\n", (double)PetscExpReal(y[c->m]), KSPConvergedReasons[reason]));
+    PetscFunctionReturn(0);
+  }
+  PetscCall(VecGetArrayRead(c->Z, &z));
+  for (PetscInt k = 0; k < c->m; k++) zd[k] = z[k];
+  zd[c->m] = 1;
+  PetscCall(VecRestoreArrayRead(c->Z, &z));
+  PetscFunctionReturn(0);
+}
+
 /* Regula falsi (Illinois) along the arclength from point 0 (y0, t0) towards point 1 at s1 on the test function of
    the given type; every trial is a corrected orbit with its multipliers (and tangent, for folds). */
 static PetscErrorCode Locate(Continuation c, ContinuationPointType type, const PetscReal y0[], const PetscReal t0[], const ContinuationPoint *p0, PetscReal s1, const ContinuationPoint *p1, const PetscReal t1[], const PetscReal d[], const PetscReal b[])
@@ -608,51 +647,43 @@ static PetscErrorCode Locate(Continuation c, ContinuationPointType type, const P
       /* queue the emanating branch: BP -> period p, PD -> period 2p (its strobe made when it is run) */
       PetscReal *w;
       PetscCall(PetscMalloc1(c->m + 1, &w));
-      /* The new branch leaves the point along the part of its null space W-orthogonal to this branch's tangent t.
+      /* The first step off the point predicts along the new branch's direction pd and corrects with pd's part
+         W-orthogonal to this branch's tangent t as border (amplitude fixed, lambda free, RunBranch): the old branch
+         meets that hyperplane only at distance ~sqrt(step), and neither the side of the bifurcation nor a normal-form
+         coefficient is needed.
          BP: the two branches' tangents span the null space of [D F^p - I, dF/dlambda] there: (v, 0) with v the +1
-         eigenvector, and (z, 1) with (D F^p - I) z = -dF/dlambda. (v, 0) is used unless t itself is nearly along it
+         eigenvector, and (z, 1) with (D F^p - I) z = -dF/dlambda. pd = (v, 0) unless t itself is nearly along it
          (this branch leaves the point along v, as a buckled branch crosses the straight one at a pitchfork); then
-         (z, 1) is, from the bordered solve with border e_lambda (Tangent(); z is fixed up to multiples of v, which the
-         projection removes).
+         pd = (z, 1) with z W-orthogonal to v (SecondNullVector).
          PD: on the doubled map (F^p applied twice, StrobeSetLegs) the -1 eigenvector v of D F^p has multiplier +1 and
          the period-2p orbits x* +- a v meet the period-p orbit in a pitchfork: the period-2p branch leaves along
-         (v, 0) itself (lambda moves only at second order in a), which need not be W-orthogonal to t (on the N = 32
-         test branch v is 97 % along t's x part). So its first step predicts along (v, 0) and corrects with the
-         projection as border: the period-p orbit, a solution of the doubled map too, meets that hyperplane only at
-         distance ~sqrt(a). Both switches are followed from the first step on with the amplitude fixed by the border and
-         lambda free (RunBranch), which needs neither the side of the bifurcation nor a normal-form coefficient. */
-      PetscReal tw, wn0;
-      PetscBool okz;
-      for (PetscInt k = 0; k < c->m; k++) w[k] = v[k];
-      w[c->m] = 0;
-      wn0     = PetscSqrtReal(WDot(c, w, w));
-      tw      = WDot(c, w, t);
-      for (PetscInt k = 0; k <= c->m; k++) w[k] -= tw * t[k];
-      tw = PetscSqrtReal(WDot(c, w, w));
-      if (type == CONT_POINT_BP && tw < 0.5 * wn0) {
-        PetscReal *e;
-        PetscCall(PetscCalloc1(c->m + 1, &e));
-        e[c->m] = 1;
-        PetscCall(Tangent(c, y, e, w, &okz));
-        PetscCall(PetscFree(e));
-        if (okz) {
-          PetscCall(PetscInfo(c->snes, "branch point at mu = %g: this branch leaves along the +1 eigenvector (|(v, 0) - proj_t| = %g |v|); switching along (z, 1)\n", (double)PetscExpReal(y[c->m]), (double)(tw / wn0)));
-          tw = WDot(c, w, t);
-          for (PetscInt k = 0; k <= c->m; k++) w[k] -= tw * t[k];
-          tw = PetscSqrtReal(WDot(c, w, w));
-        } else tw = 0;
+         pd = (v, 0) (lambda moves only at second order in a), which need not be W-orthogonal to t (on the N = 32
+         test branch v is 97 % along t's x part, so a predictor along the projection starts on the old branch). */
+      PetscReal tw, pn, *pd;
+      PetscBool okz = PETSC_TRUE;
+      PetscCall(PetscMalloc1(c->m + 1, &pd));
+      for (PetscInt k = 0; k < c->m; k++) pd[k] = v[k];
+      pd[c->m] = 0;
+      pn = PetscSqrtReal(WDot(c, pd, pd));
+      tw = WDot(c, pd, t);
+      if (type == CONT_POINT_BP && PetscSqrtReal(PetscMax(pn * pn - tw * tw, 0)) < 0.5 * pn) {
+        PetscCall(PetscInfo(c->snes, "branch point at mu = %g: this branch leaves along the +1 eigenvector (|(v, 0) - proj_t| = %g |v|); switching along (z, 1)\n", (double)PetscExpReal(y[c->m]), (double)(PetscSqrtReal(PetscMax(pn * pn - tw * tw, 0)) / pn)));
+        PetscCall(SecondNullVector(c, y, v, pd, &okz));
+        pn = PetscSqrtReal(WDot(c, pd, pd));
       }
-      if (tw > 0) {
+      for (PetscInt k = 0; k <= c->m; k++) w[k] = pd[k];
+      tw = WDot(c, w, t);
+      for (PetscInt k = 0; k <= c->m; k++) w[k] -= tw * t[k];
+      tw = okz ? PetscSqrtReal(WDot(c, w, w)) : 0;
+      if (tw > 1e-3 * pn) {
         Start *st;
         for (PetscInt k = 0; k <= c->m; k++) w[k] /= tw;
         PetscCall(PushStart(c, type == CONT_POINT_BP ? c->cur : -1, c->npts - 1, y, w, c->switch_ds > 0 ? c->switch_ds : c->ds0, 1, type, &st));
         st->slot_parent = c->cur;
-        if (type == CONT_POINT_PD) {
-          PetscCall(PetscMalloc1(c->m + 1, &st->pred));
-          for (PetscInt k = 0; k < c->m; k++) st->pred[k] = v[k] / wn0;
-          st->pred[c->m] = 0;
-        }
-      } else PetscCall(PetscPrintf(PETSC_COMM_SELF, "  cont: no direction off the %s at mu = %g (%s); not switched\n", ContinuationPointTypes[type], (double)PetscExpReal(y[c->m]), type == CONT_POINT_BP ? "the bordered solve for the second null vector failed" : "the critical vector lies along the branch's tangent"));
+        PetscCall(PetscMalloc1(c->m + 1, &st->pred));
+        for (PetscInt k = 0; k <= c->m; k++) st->pred[k] = pd[k] / pn;
+      } else PetscCall(PetscPrintf(PETSC_COMM_SELF, "  cont: no direction off the %s at mu = %g (%s); not switched\n", ContinuationPointTypes[type], (double)PetscExpReal(y[c->m]), okz ? "the new direction lies along the branch's tangent" : "the bordered solve for the second null vector failed"));
+      PetscCall(PetscFree(pd));
       PetscCall(PetscFree(w));
     }
   } else PetscCall(PetscPrintf(PETSC_COMM_SELF, "  cont: a %s between mu = %g and %g could not be located (corrector failed or the multiplier left the computed set)\n", ContinuationPointTypes[type], (double)p0->mu, (double)p1->mu));

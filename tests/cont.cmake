@@ -35,11 +35,12 @@ set_tests_properties(cont_reverse PROPERTIES FIXTURES_REQUIRED "cont_fold;cont_r
 # from the first point after the fold, with multipliers (dense): the branch crosses the straight orbit, where a real
 # multiplier crosses +1: a branch point, located (cont_check.sh bp); -cont_switch then follows the other branch through
 # it, the straight one, for 2 steps (cont_check.sh bpswitch: this branch leaves the point along the +1 eigenvector, so
-# the switch direction is the second null vector of the bordered Jacobian, not that eigenvector). The point is located
-# to a test function below 1e-7 (default 1e-4): the switch predictor starts at the located point, and with the default
-# the corrector's first step converged or not depending on the rounding of the right-hand side (2026-12-17)
+# the switch direction is the second null vector of the bordered Jacobian, (z, 1) with z W-orthogonal to that
+# eigenvector, SecondNullVector). At the default -cont_locate_tol 1e-4: with the direction from the singular solve
+# of earlier versions the first step failed or not depending on the precision of the location and on the rounding
+# of the right-hand side (bench/RESULTS.md).
 add_test(NAME cont_bp_run COMMAND ${OF_RUN} ${OF_CONT} -N 32 -cont_restart fold.h5:5 -cont_direction -1 -cont_ds_max 0.25
-  -cont_max_steps 2 -cont_switch -cont_max_branches 2 -cont_locate_tol 1e-7 -stab_dense -quiet ${OF_CONT_TOL} -o bp.h5 -o_overwrite)
+  -cont_max_steps 2 -cont_switch -cont_max_branches 2 -stab_dense -quiet ${OF_CONT_TOL} -o bp.h5 -o_overwrite)
 set_tests_properties(cont_bp_run PROPERTIES FIXTURES_REQUIRED cont_fold FIXTURES_SETUP cont_bp)
 add_test(NAME cont_bp COMMAND ${OF_CCHECK} bp bp.h5)
 add_test(NAME cont_bp_switch COMMAND ${OF_CCHECK} bpswitch bp.h5)
@@ -70,6 +71,13 @@ add_test(NAME cont_pd_run COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/orbit_run.sh -r "p
 set_tests_properties(cont_pd_run PROPERTIES FIXTURES_SETUP cont_pd)
 add_test(NAME cont_pd COMMAND ${OF_CCHECK} pd pd.h5)
 set_tests_properties(cont_pd PROPERTIES FIXTURES_REQUIRED cont_pd)
+# the same switch from a doubling located 6x more precisely (-cont_locate_tol 1e-6: the old fixed-mu Newton switch
+# failed there, bench/RESULTS.md)
+add_test(NAME cont_pd_precise_run COMMAND ${OF_RUN} ${OF_CONT} -N 32 -cont_restart ${CMAKE_CURRENT_SOURCE_DIR}/data/pd32-branch.h5:17
+  -cont_ds_max 0.15 -cont_max_steps 1 -cont_max_branches 2 -cont_switch -cont_locate_tol 1e-6 -stab_dense -quiet ${OF_CONT_TOL} -o pd_precise.h5 -o_overwrite)
+set_tests_properties(cont_pd_precise_run PROPERTIES FIXTURES_SETUP cont_pd_precise)
+add_test(NAME cont_pd_precise COMMAND ${OF_CCHECK} pd pd_precise.h5)
+set_tests_properties(cont_pd_precise PROPERTIES FIXTURES_REQUIRED cont_pd_precise)
 # a restart from the period-2 branch's start (point 3, legs 2: the period-1 map applied twice) continues it
 # identically (cont_check.sh restart)
 add_test(NAME cont_pd_restart_run COMMAND ${OF_RUN} ${OF_CONT} -N 32 -p 2 -cont_restart pd.h5:3 -cont_ds_max 0.15 -cont_max_steps 1
@@ -102,6 +110,6 @@ add_test(NAME cont_err_restart_N COMMAND ${OF_ERR} "the file's orbits have 30 un
 add_test(NAME cont_err_exists COMMAND ${OF_ERR} "-o fold.h5: the file exists; pass -o_overwrite to replace it" ${OF_CONT} -N 8 -o fold.h5)
 set_tests_properties(cont_err_restart_range cont_err_restart_N cont_err_exists PROPERTIES FIXTURES_REQUIRED cont_fold)
 
-set_tests_properties(cont_stab_eps_run cont_stab_dense_run cont_stab_eps cont_fold_run cont_fold cont_restart_run cont_restart cont_reverse_run cont_reverse cont_bp_run cont_bp cont_bp_switch cont_pd_run cont_pd cont_pd_restart_run cont_pd_restart cont_plot cont_help cont_mpi cont_err_direction cont_err_ds cont_err_no_output
+set_tests_properties(cont_stab_eps_run cont_stab_dense_run cont_stab_eps cont_fold_run cont_fold cont_restart_run cont_restart cont_reverse_run cont_reverse cont_bp_run cont_bp cont_bp_switch cont_pd_run cont_pd cont_pd_precise_run cont_pd_precise cont_pd_restart_run cont_pd_restart cont_plot cont_help cont_mpi cont_err_direction cont_err_ds cont_err_no_output
   cont_err_restart_range cont_err_restart_N cont_err_exists PROPERTIES LABELS cont TIMEOUT 600 SKIP_RETURN_CODE 77
   WORKING_DIRECTORY ${OF_CDIR})
