@@ -445,8 +445,10 @@ static inline __attribute__((always_inline)) void RPYCoefficients(PetscReal R, P
 /* The planar RPY product U = M F, written to vectorize (as JacobianColumns2()): every ordered pair, bead i against
    all beads j with the sum over j in one reduction, the overlap branch as a select, and the zero separation (j = i, or
    coincident beads) giving A = mu0, C = 0, i.e. the self term mu0 F_i, without a test. Twice the pair evaluations of
-   the symmetric loop below, in SIMD lanes. x, y, fx, fy: positions and forces as separate arrays. */
-static void MobilityApply2(PetscInt N, const PetscReal *restrict x, const PetscReal *restrict y, const PetscReal *restrict fx, const PetscReal *restrict fy, PetscReal d, PetscReal mu0, PetscReal *restrict U)
+   the symmetric loop below, in SIMD lanes. x, y, fx, fy: positions and forces as separate arrays. Compiled twice
+   (target_clones, as JacobianColumns2()): on the 2-core VM's Zen 4 the AVX-512 clone takes the N = 256 right-hand
+   side from 0.162 to 0.066 ms (bench_rhs_jacobian, bench/RESULTS.md). */
+__attribute__((target_clones("arch=x86-64-v4", "default"))) static void MobilityApply2(PetscInt N, const PetscReal *restrict x, const PetscReal *restrict y, const PetscReal *restrict fx, const PetscReal *restrict fy, PetscReal d, PetscReal mu0, PetscReal *restrict U)
 {
   for (PetscInt i = 0; i < N; i++) {
     const PetscReal xi = x[i], yi = y[i];
