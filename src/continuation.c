@@ -731,6 +731,38 @@ static PetscErrorCode FixedPointDefect(Continuation c, PetscInt slot, const Pets
   PetscFunctionReturn(0);
 }
 
+/* Whether the point y with unit tangent t runs along a branch computed earlier in this run (another label, same period
+   and map): within 2 % of a segment's length of a segment between two consecutive points of it (W-norm), and parallel
+   to it (|cos| >= 0.9: a branch that only crosses another, at a branch point, goes on). A branch switched onto at one
+   branch point often comes back through another (the buckled branch that leaves the straight one at one branch point
+   and returns through the next): it would then re-trace the other's points. *seg: the segment's first point, -1:
+   none. */
+static PetscErrorCode JoinsBranch(Continuation c, const PetscReal y[], const PetscReal t[], PetscInt period, PetscInt legs, PetscInt *seg)
+{
+  const PetscInt m = c->m;
+  PetscReal     *a, *ab;
+
+  PetscFunctionBeginUser;
+  *seg = -1;
+  PetscCall(PetscMalloc2(m + 1, &a, m + 1, &ab));
+  for (PetscInt i = 0; i + 1 < c->npts && *seg < 0; i++) {
+    const ContinuationPoint *p = &c->pts[i], *q = &c->pts[i + 1];
+    PetscReal                l2, u, d2 = 0;
+    if (p->branch == c->label || q->branch != p->branch || p->period != period || p->legs != legs) continue;
+    for (PetscInt k = 0; k < m; k++) a[k] = y[k] - c->px[i * m + k], ab[k] = c->px[(i + 1) * m + k] - c->px[i * m + k];
+    a[m]  = y[m] - PetscLogReal(p->mu);
+    ab[m] = PetscLogReal(q->mu) - PetscLogReal(p->mu);
+    l2    = WDot(c, ab, ab);
+    if (l2 <= 0) continue;
+    u = PetscMin(PetscMax(WDot(c, a, ab) / l2, 0), 1);
+    for (PetscInt k = 0; k <= m; k++) a[k] -= u * ab[k];
+    d2 = WDot(c, a, a);
+    if (d2 <= PetscSqr(0.02) * l2 && PetscAbsReal(WDot(c, t, ab)) >= 0.9 * PetscSqrtReal(l2 * WDot(c, t, t))) *seg = i;
+  }
+  PetscCall(PetscFree2(a, ab));
+  PetscFunctionReturn(0);
+}
+
 static PetscErrorCode RunBranch(Continuation c, Start *st)
 {
   const PetscInt    m = c->m;
@@ -867,6 +899,14 @@ static PetscErrorCode RunBranch(Continuation c, Start *st)
     else if (its >= 5) ds = PetscMax(0.6 * ds, c->ds_min);
     p1.ds = ds;
     if (p1.mu <= c->mu_min || p1.mu >= c->mu_max || step == c->max_steps - 1) p1.type = CONT_POINT_END;
+    if (st->from != CONT_POINT_START && step > 0) { /* a switched branch that reaches one already computed stops there */
+      PetscInt seg;
+      PetscCall(JoinsBranch(c, yn, tn, p1.period, p1.legs, &seg));
+      if (seg >= 0) {
+        p1.type = CONT_POINT_END;
+        PetscCall(PetscPrintf(PETSC_COMM_SELF, "  cont: branch %" PetscInt_FMT " joins branch %" PetscInt_FMT " between its points %" PetscInt_FMT " and %" PetscInt_FMT " at mu = %.6e: stopped (computed already)\n", c->label, c->pts[seg].branch, seg, seg + 1, (double)p1.mu));
+      }
+    }
     PetscCall(AppendPoint(c, &p1, yn, tn, NULL));
     PetscCall(PetscArraycpy(y, yn, m + 1));
     PetscCall(PetscArraycpy(t, tn, m + 1));
