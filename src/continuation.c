@@ -703,8 +703,12 @@ static PetscErrorCode AddDoubledBranch(Continuation c, Start *st)
   PetscCall(StrobeCreate(c->integ, &b->strobe));
   PetscCall(StrobeSetFDType(b->strobe, STROBE_FD_CENTRAL)); /* correctors next to bifurcations (StrobeSetFDType) */
   PetscCall(StrobeSetPeriods(b->strobe, 2 * c->br[st->slot_parent].p));
-  PetscCall(StrobeSetLegs(b->strobe, 2)); /* the parent's map applied twice: the map whose pitchfork the doubling is */
   PetscCall(StrobeSetFromOptions(b->strobe));
+  {
+    PetscInt lp;
+    PetscCall(StrobeGetLegs(c->br[st->slot_parent].strobe, &lp));
+    PetscCall(StrobeSetLegs(b->strobe, 2 * lp)); /* the parent's map applied twice, the map whose pitchfork the doubling is (after the options: -orbit_legs is the first branch's) */
+  }
   b->p     = 2 * c->br[st->slot_parent].p;
   b->owned = PETSC_TRUE;
   b->half  = st->slot_parent;

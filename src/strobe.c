@@ -195,6 +195,15 @@ PetscErrorCode StrobeSetFromOptions(Strobe s)
     PetscCall(PetscOptionsBool("-fd_batch", "Run the two replays of a central difference as one ensemble (one batched velocity launch and overlapping LUs on the GPU; default: on with -mobility_type cuda)", "StrobeSetFDBatch", batch, &batch, NULL));
     s->fd_batch = batch;
   }
+  {
+    PetscInt  legs = s->legs;
+    PetscBool set;
+    PetscCall(PetscOptionsInt("-legs", "The map as this many maps of p/legs periods, the unknowns' gauge restored between them (must divide -p; 2 for the period-2p orbits of orbitcont's period-doubling branches)", "StrobeSetLegs", legs, &legs, &set));
+    if (set) {
+      PetscCheck(legs >= 1 && s->p % legs == 0, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-orbit_legs %" PetscInt_FMT ": must be >= 1 and divide the period %" PetscInt_FMT, legs, s->p);
+      PetscCall(StrobeSetLegs(s, legs));
+    }
+  }
   PetscOptionsEnd();
   PetscCheck(s->fd_h > 0 && s->fd_h <= 0.1, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-orbit_fd_h %g: must be in (0, 0.1]", (double)s->fd_h);
   PetscCall(StrobeSetUp(s));

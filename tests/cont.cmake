@@ -71,6 +71,12 @@ add_test(NAME cont_pd_run COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/orbit_run.sh -r "p
 set_tests_properties(cont_pd_run PROPERTIES FIXTURES_SETUP cont_pd)
 add_test(NAME cont_pd COMMAND ${OF_CCHECK} pd pd.h5)
 set_tests_properties(cont_pd PROPERTIES FIXTURES_REQUIRED cont_pd)
+# orbitfind confirms the period-2 start independently: with -p 2 -orbit_legs 2 from that point at its mu, Newton
+# converges at once with minimal period 2; with -orbit_legs 1 (another map in curvature unknowns) it does not start
+# there (tests/pd_orbitfind.sh)
+add_test(NAME cont_pd_orbitfind COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/pd_orbitfind.sh ${OF_BIN}/orbitfind pd.h5 3 -N 32
+  -integ_ts_rtol 1e-9 -integ_ts_atol 1e-11 -orbit_rtol 1e-6)
+set_tests_properties(cont_pd_orbitfind PROPERTIES FIXTURES_REQUIRED cont_pd)
 # the same switch from a doubling located 6x more precisely (-cont_locate_tol 1e-6: the old fixed-mu Newton switch
 # failed there, bench/RESULTS.md)
 add_test(NAME cont_pd_precise_run COMMAND ${OF_RUN} ${OF_CONT} -N 32 -cont_restart ${CMAKE_CURRENT_SOURCE_DIR}/data/pd32-branch.h5:17
@@ -110,6 +116,6 @@ add_test(NAME cont_err_restart_N COMMAND ${OF_ERR} "the file's orbits have 30 un
 add_test(NAME cont_err_exists COMMAND ${OF_ERR} "-o fold.h5: the file exists; pass -o_overwrite to replace it" ${OF_CONT} -N 8 -o fold.h5)
 set_tests_properties(cont_err_restart_range cont_err_restart_N cont_err_exists PROPERTIES FIXTURES_REQUIRED cont_fold)
 
-set_tests_properties(cont_stab_eps_run cont_stab_dense_run cont_stab_eps cont_fold_run cont_fold cont_restart_run cont_restart cont_reverse_run cont_reverse cont_bp_run cont_bp cont_bp_switch cont_pd_run cont_pd cont_pd_precise_run cont_pd_precise cont_pd_restart_run cont_pd_restart cont_plot cont_help cont_mpi cont_err_direction cont_err_ds cont_err_no_output
+set_tests_properties(cont_stab_eps_run cont_stab_dense_run cont_stab_eps cont_fold_run cont_fold cont_restart_run cont_restart cont_reverse_run cont_reverse cont_bp_run cont_bp cont_bp_switch cont_pd_run cont_pd cont_pd_orbitfind cont_pd_precise_run cont_pd_precise cont_pd_restart_run cont_pd_restart cont_plot cont_help cont_mpi cont_err_direction cont_err_ds cont_err_no_output
   cont_err_restart_range cont_err_restart_N cont_err_exists PROPERTIES LABELS cont TIMEOUT 600 SKIP_RETURN_CODE 77
   WORKING_DIRECTORY ${OF_CDIR})
