@@ -55,7 +55,13 @@ struct _p_Continuation {
   PetscReal         *px, *pt, *pv; /* per point: x (m), tangent (m + 1), critical vector (m) */
   PetscInt           npts, cap;
   char               out[PETSC_MAX_PATH_LEN];
+  /* branches known from earlier runs (-cont_known): per point file, branch, period, legs, lambda, and x (m) */
+  PetscInt   nknown;
+  PetscReal *ktab, *kx;
+  char       knames[CONT_MAX_BRANCH][PETSC_MAX_PATH_LEN];
 };
+
+static PetscErrorCode ReadKnown(Continuation, PetscInt, char *[]);
 
 static PetscReal WDot(Continuation c, const PetscReal a[], const PetscReal b[])
 {
@@ -244,6 +250,16 @@ PetscErrorCode ContinuationSetFromOptions(Continuation c)
   PetscCall(PetscOptionsReal("-locate_tol", "A special point is located when its test function is below this (> 0)", "", c->loc_tol, &c->loc_tol, NULL));
   PetscCall(PetscOptionsBool("-reverse", "With -cont_restart: go back along the file's tangent instead of on (the other side of a branch point, say)", "", c->reverse, &c->reverse, NULL));
   PetscCall(PetscOptionsBool("-switch", "Follow the branches that emanate at period doublings and branch points", "", c->do_switch, &c->do_switch, NULL));
+  {
+    char     *files[CONT_MAX_BRANCH];
+    PetscInt  nf = CONT_MAX_BRANCH;
+    PetscBool set;
+    PetscCall(PetscOptionsStringArray("-known", "Branch files of earlier runs (a.h5,b.h5,...): a branch that runs along one of theirs stops there", "", files, &nf, &set));
+    if (set) {
+      PetscCall(ReadKnown(c, nf, files));
+      for (PetscInt f = 0; f < nf; f++) PetscCall(PetscFree(files[f]));
+    }
+  }
   PetscCall(PetscOptionsInt("-max_branches", "Branches per run including the first (1..8)", "", c->max_branches, &c->max_branches, NULL));
   {
     PetscBool set;
@@ -735,35 +751,73 @@ static PetscErrorCode FixedPointDefect(Continuation c, PetscInt slot, const Pets
   PetscFunctionReturn(0);
 }
 
-/* Whether the point y with unit tangent t runs along a branch computed earlier in this run (another label, same period
-   and map): within 2 % of a segment's length of a segment between two consecutive points of it (W-norm), and parallel
-   to it (|cos| >= 0.9: a branch that only crosses another, at a branch point, goes on). A branch switched onto at one
-   branch point often comes back through another (the buckled branch that leaves the straight one at one branch point
-   and returns through the next): it would then re-trace the other's points. *seg: the segment's first point, -1:
-   none. */
-static PetscErrorCode JoinsBranch(Continuation c, const PetscReal y[], const PetscReal t[], PetscInt period, PetscInt legs, PetscInt *seg)
+/* Whether y (unit tangent t) lies on the segment from (xa, la) to (xb, lb): within 2 % of its length (W-norm) and
+   parallel to it (|cos| >= 0.9: a branch that only crosses another, at a branch point, goes on). a, ab: work, m + 1. */
+static PetscBool OnSegment(Continuation c, const PetscReal y[], const PetscReal t[], const PetscReal xa[], PetscReal la, const PetscReal xb[], PetscReal lb, PetscReal a[], PetscReal ab[])
+{
+  const PetscInt m = c->m;
+  PetscReal      l2, u;
+
+  for (PetscInt k = 0; k < m; k++) a[k] = y[k] - xa[k], ab[k] = xb[k] - xa[k];
+  a[m]  = y[m] - la;
+  ab[m] = lb - la;
+  l2    = WDot(c, ab, ab);
+  if (l2 <= 0) return PETSC_FALSE;
+  u = PetscMin(PetscMax(WDot(c, a, ab) / l2, 0), 1);
+  for (PetscInt k = 0; k <= m; k++) a[k] -= u * ab[k];
+  return (PetscBool)(WDot(c, a, a) <= PetscSqr(0.02) * l2 && PetscAbsReal(WDot(c, t, ab)) >= 0.9 * PetscSqrtReal(l2 * WDot(c, t, t)));
+}
+
+/* Whether the point y with unit tangent t runs along a branch of the same period and map computed earlier: in this
+   run (another label; when run is set) or in a -cont_known file. A branch switched onto at one branch point often
+   comes back through another (the buckled branch that leaves the straight one at one branch point and returns
+   through the next): it would then re-trace the other's points. *seg: the segment's first point (-1: none), *file:
+   the -cont_known file it is in (-1: this run). */
+static PetscErrorCode JoinsBranch(Continuation c, const PetscReal y[], const PetscReal t[], PetscInt period, PetscInt legs, PetscBool run, PetscInt *seg, PetscInt *file)
 {
   const PetscInt m = c->m;
   PetscReal     *a, *ab;
 
   PetscFunctionBeginUser;
-  *seg = -1;
+  *seg = *file = -1;
   PetscCall(PetscMalloc2(m + 1, &a, m + 1, &ab));
-  for (PetscInt i = 0; i + 1 < c->npts && *seg < 0; i++) {
+  for (PetscInt i = 0; run && i + 1 < c->npts && *seg < 0; i++) {
     const ContinuationPoint *p = &c->pts[i], *q = &c->pts[i + 1];
-    PetscReal                l2, u, d2 = 0;
     if (p->branch == c->label || q->branch != p->branch || p->period != period || p->legs != legs) continue;
-    for (PetscInt k = 0; k < m; k++) a[k] = y[k] - c->px[i * m + k], ab[k] = c->px[(i + 1) * m + k] - c->px[i * m + k];
-    a[m]  = y[m] - PetscLogReal(p->mu);
-    ab[m] = PetscLogReal(q->mu) - PetscLogReal(p->mu);
-    l2    = WDot(c, ab, ab);
-    if (l2 <= 0) continue;
-    u = PetscMin(PetscMax(WDot(c, a, ab) / l2, 0), 1);
-    for (PetscInt k = 0; k <= m; k++) a[k] -= u * ab[k];
-    d2 = WDot(c, a, a);
-    if (d2 <= PetscSqr(0.02) * l2 && PetscAbsReal(WDot(c, t, ab)) >= 0.9 * PetscSqrtReal(l2 * WDot(c, t, t))) *seg = i;
+    if (OnSegment(c, y, t, &c->px[i * m], PetscLogReal(p->mu), &c->px[(i + 1) * m], PetscLogReal(q->mu), a, ab)) *seg = i;
+  }
+  for (PetscInt i = 0; i + 1 < c->nknown && *seg < 0; i++) {
+    const PetscReal *p = &c->ktab[5 * i], *q = &c->ktab[5 * (i + 1)];
+    if (p[0] != q[0] || p[1] != q[1] || (PetscInt)p[2] != period || (PetscInt)p[3] != legs) continue;
+    if (OnSegment(c, y, t, &c->kx[i * m], p[4], &c->kx[(i + 1) * m], q[4], a, ab)) *seg = i, *file = (PetscInt)p[0];
   }
   PetscCall(PetscFree2(a, ab));
+  PetscFunctionReturn(0);
+}
+
+/* -cont_known: the points of earlier branch files, for JoinsBranch (same unknowns as this run). */
+static PetscErrorCode ReadKnown(Continuation c, PetscInt nf, char *files[])
+{
+  PetscFunctionBeginUser;
+  for (PetscInt f = 0; f < nf; f++) {
+    PetscInt   rows, cols, r2, c2;
+    PetscReal *tab, *x;
+    PetscCall(IOReadTable(files[f], "/branch", "points", &rows, &cols, &tab));
+    PetscCheck(cols == 13 || cols == 14, PETSC_COMM_SELF, PETSC_ERR_FILE_UNEXPECTED, "-cont_known %s: /branch/points has %" PetscInt_FMT " columns, expected 14 (or 13)", files[f], cols);
+    PetscCall(IOReadTable(files[f], "/branch", "x", &r2, &c2, &x));
+    PetscCheck(c2 == c->m && r2 == rows, PETSC_COMM_SELF, PETSC_ERR_FILE_UNEXPECTED, "-cont_known %s: the file's orbits have %" PetscInt_FMT " unknowns, this run %" PetscInt_FMT ": pass the file's -N/-orbit_space", files[f], c2, c->m);
+    PetscCall(PetscRealloc(sizeof(PetscReal) * 5 * (c->nknown + rows), &c->ktab));
+    PetscCall(PetscRealloc(sizeof(PetscReal) * c->m * (c->nknown + rows), &c->kx));
+    for (PetscInt i = 0; i < rows; i++) {
+      PetscReal *k = &c->ktab[5 * (c->nknown + i)];
+      k[0] = f, k[1] = tab[i * cols], k[2] = tab[i * cols + 1], k[3] = cols > 13 ? tab[i * cols + 13] : 1, k[4] = PetscLogReal(tab[i * cols + 3]);
+    }
+    PetscCall(PetscArraycpy(&c->kx[c->nknown * c->m], x, rows * c->m));
+    c->nknown += rows;
+    PetscCall(PetscStrncpy(c->knames[f], files[f], sizeof(c->knames[f])));
+    PetscCall(PetscFree(tab));
+    PetscCall(PetscFree(x));
+  }
   PetscFunctionReturn(0);
 }
 
@@ -903,12 +957,17 @@ static PetscErrorCode RunBranch(Continuation c, Start *st)
     else if (its >= 5) ds = PetscMax(0.6 * ds, c->ds_min);
     p1.ds = ds;
     if (p1.mu <= c->mu_min || p1.mu >= c->mu_max || step == c->max_steps - 1) p1.type = CONT_POINT_END;
-    if (st->from != CONT_POINT_START && step > 0) { /* a switched branch that reaches one already computed stops there */
-      PetscInt seg;
-      PetscCall(JoinsBranch(c, yn, tn, p1.period, p1.legs, &seg));
+    if (step > 0 && (st->from != CONT_POINT_START || c->nknown)) { /* a switched branch that reaches one computed already, or any that reaches a -cont_known one, stops there */
+      PetscInt seg, file;
+      PetscCall(JoinsBranch(c, yn, tn, p1.period, p1.legs, st->from != CONT_POINT_START, &seg, &file));
       if (seg >= 0) {
         p1.type = CONT_POINT_END;
-        PetscCall(PetscPrintf(PETSC_COMM_SELF, "  cont: branch %" PetscInt_FMT " joins branch %" PetscInt_FMT " between its points %" PetscInt_FMT " and %" PetscInt_FMT " at mu = %.6e: stopped (computed already)\n", c->label, c->pts[seg].branch, seg, seg + 1, (double)p1.mu));
+        if (file < 0) PetscCall(PetscPrintf(PETSC_COMM_SELF, "  cont: branch %" PetscInt_FMT " joins branch %" PetscInt_FMT " between its points %" PetscInt_FMT " and %" PetscInt_FMT " at mu = %.6e: stopped (computed already)\n", c->label, c->pts[seg].branch, seg, seg + 1, (double)p1.mu));
+        else {
+          PetscInt first = seg;
+          while (first > 0 && c->ktab[5 * (first - 1)] == file) first--; /* point numbers within the file */
+          PetscCall(PetscPrintf(PETSC_COMM_SELF, "  cont: branch %" PetscInt_FMT " joins branch %d of %s between its points %" PetscInt_FMT " and %" PetscInt_FMT " at mu = %.6e: stopped (computed already)\n", c->label, (int)c->ktab[5 * seg + 1], c->knames[file], seg - first, seg - first + 1, (double)p1.mu));
+        }
       }
     }
     PetscCall(AppendPoint(c, &p1, yn, tn, NULL));
@@ -1081,6 +1140,8 @@ PetscErrorCode ContinuationDestroy(Continuation *cont)
   PetscCall(VecDestroy(&c->Xm));
   PetscCall(PetscFree6(c->ypred, c->border, c->flam, c->ylin, c->tmp, c->tmp2));
   PetscCall(PetscFree4(c->pts, c->px, c->pt, c->pv));
+  PetscCall(PetscFree(c->ktab));
+  PetscCall(PetscFree(c->kx));
   PetscCall(PetscFree(c));
   *cont = NULL;
   PetscFunctionReturn(0);

@@ -71,6 +71,13 @@ add_test(NAME cont_pd_run COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/orbit_run.sh -r "p
 set_tests_properties(cont_pd_run PROPERTIES FIXTURES_SETUP cont_pd)
 add_test(NAME cont_pd COMMAND ${OF_CCHECK} pd pd.h5)
 set_tests_properties(cont_pd PROPERTIES FIXTURES_REQUIRED cont_pd)
+# a branch that runs along one of a -cont_known file stops there: restarted from point 10 of the test branch with that
+# file as known, the second step lies on its segment 12-13 (JoinsBranch; that a branch crossing another at a branch
+# point goes on is checked by cont_bp_switch, whose new branch leaves the crossing)
+add_test(NAME cont_known COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/orbit_run.sh
+  -r "branch 0 joins branch 0 of .*pd32-branch.h5 between its points 1[0-9] and 1[0-9] at mu = [0-9.e+]+: stopped"
+  -- ${OF_CONT} -N 32 -cont_restart ${CMAKE_CURRENT_SOURCE_DIR}/data/pd32-branch.h5:10 -cont_known ${CMAKE_CURRENT_SOURCE_DIR}/data/pd32-branch.h5
+  -cont_max_steps 4 -cont_stab 0 -quiet ${OF_CONT_TOL} -o known.h5 -o_overwrite)
 # orbitfind confirms the period-2 start independently: with -p 2 -orbit_legs 2 from that point at its mu, Newton
 # converges at once with minimal period 2; with -orbit_legs 1 (another map in curvature unknowns) it does not start
 # there (tests/pd_orbitfind.sh)
@@ -113,9 +120,11 @@ add_test(NAME cont_err_restart_range COMMAND ${OF_ERR} "-cont_restart fold.h5:99
   -cont_restart fold.h5:99 -o e.h5)
 add_test(NAME cont_err_restart_N COMMAND ${OF_ERR} "the file's orbits have 30 unknowns, this run 14: pass the file's -N/-orbit_space"
   ${OF_CONT} -N 16 -cont_restart fold.h5:1 -o e.h5)
+add_test(NAME cont_err_known_N COMMAND ${OF_ERR} "-cont_known ${CMAKE_CURRENT_SOURCE_DIR}/data/pd32-branch.h5: the file's orbits have 30 unknowns, this run 14: pass the file's -N/-orbit_space"
+  ${OF_CONT} -N 16 -mu 2e5 -cont_known ${CMAKE_CURRENT_SOURCE_DIR}/data/pd32-branch.h5 -o e.h5)
 add_test(NAME cont_err_exists COMMAND ${OF_ERR} "-o fold.h5: the file exists; pass -o_overwrite to replace it" ${OF_CONT} -N 8 -o fold.h5)
 set_tests_properties(cont_err_restart_range cont_err_restart_N cont_err_exists PROPERTIES FIXTURES_REQUIRED cont_fold)
 
-set_tests_properties(cont_stab_eps_run cont_stab_dense_run cont_stab_eps cont_fold_run cont_fold cont_restart_run cont_restart cont_reverse_run cont_reverse cont_bp_run cont_bp cont_bp_switch cont_pd_run cont_pd cont_pd_orbitfind cont_pd_precise_run cont_pd_precise cont_pd_restart_run cont_pd_restart cont_plot cont_help cont_mpi cont_err_direction cont_err_ds cont_err_no_output
-  cont_err_restart_range cont_err_restart_N cont_err_exists PROPERTIES LABELS cont TIMEOUT 600 SKIP_RETURN_CODE 77
+set_tests_properties(cont_stab_eps_run cont_stab_dense_run cont_stab_eps cont_fold_run cont_fold cont_restart_run cont_restart cont_reverse_run cont_reverse cont_bp_run cont_bp cont_bp_switch cont_pd_run cont_pd cont_known cont_pd_orbitfind cont_pd_precise_run cont_pd_precise cont_pd_restart_run cont_pd_restart cont_plot cont_help cont_mpi cont_err_direction cont_err_ds cont_err_no_output
+  cont_err_restart_range cont_err_restart_N cont_err_known_N cont_err_exists PROPERTIES LABELS cont TIMEOUT 600 SKIP_RETURN_CODE 77
   WORKING_DIRECTORY ${OF_CDIR})
