@@ -206,7 +206,7 @@ PetscErrorCode ContinuationCreate(Strobe strobe, Continuation *cont)
   c->atol         = -1;
   c->fd_h         = 1e-5;
   c->loc_tol      = 1e-4;
-  c->switch_ds    = -1; /* -cont_ds */
+  c->switch_ds    = -1; /* -cont_ds unless set */
   c->min_cos      = 0.9;
   c->max_steps    = 20;
   c->max_newton   = 8;
@@ -263,6 +263,7 @@ PetscErrorCode ContinuationSetFromOptions(Continuation c)
   PetscCall(PetscOptionsInt("-max_branches", "Branches per run including the first (1..8)", "", c->max_branches, &c->max_branches, NULL));
   {
     PetscBool set;
+    if (c->switch_ds < 0) c->switch_ds = c->ds0; /* the default, shown by -help */
     PetscCall(PetscOptionsReal("-switch_ds", "First step off a branch point or period doubling along the new branch (weighted arclength, > 0; default -cont_ds), halved on failure", "", c->switch_ds, &c->switch_ds, &set));
     PetscCheck(!set || c->switch_ds > 0, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-cont_switch_ds %g: must be > 0", (double)c->switch_ds);
   }
@@ -694,7 +695,7 @@ static PetscErrorCode Locate(Continuation c, ContinuationPointType type, const P
       if (tw > 1e-3 * pn) {
         Start *st;
         for (PetscInt k = 0; k <= c->m; k++) w[k] /= tw;
-        PetscCall(PushStart(c, type == CONT_POINT_BP ? c->cur : -1, c->npts - 1, y, w, c->switch_ds > 0 ? c->switch_ds : c->ds0, 1, type, &st));
+        PetscCall(PushStart(c, type == CONT_POINT_BP ? c->cur : -1, c->npts - 1, y, w, c->switch_ds, 1, type, &st));
         st->slot_parent = c->cur;
         PetscCall(PetscMalloc1(c->m + 1, &st->pred));
         for (PetscInt k = 0; k <= c->m; k++) st->pred[k] = pd[k] / pn;
