@@ -16,14 +16,13 @@ typedef struct {
   Strobe    strobe;
   Stability stab;
   PetscInt  p;
-  PetscBool owned; /* strobe created here (period 2p branches) */
-  PetscInt  half;  /* a period-2p branch: the slot of the period-p branch it doubles (-1: none) */
+  PetscInt  half;  /* a period-2p branch (its strobe created here): the slot of the period-p branch it doubles; -1: none */
 } Branch;
 
 typedef struct { /* where a branch starts: a point, its tangent (or none: computed with border e_lambda) */
   PetscInt   branch, parent, slot_parent; /* strobe slot, output point and (switches) the slot of the branch left */
   PetscReal *y, *t; /* m + 1 each; t may be NULL */
-  PetscReal *pred;  /* a switch's predictor direction where it is not t, the border (NULL: t) */
+  PetscReal *pred;  /* a switch's predictor direction (t is its border); NULL for other starts */
   PetscReal  ds;
   PetscInt   dir;
   ContinuationPointType from;
@@ -675,16 +674,18 @@ static PetscErrorCode Locate(Continuation c, ContinuationPointType type, const P
          PD: on the doubled map (F^p applied twice, StrobeSetLegs) the -1 eigenvector v of D F^p has multiplier +1 and
          the period-2p orbits x* +- a v meet the period-p orbit in a pitchfork: the period-2p branch leaves along
          pd = (v, 0) (lambda moves only at second order in a), which need not be W-orthogonal to t (on the N = 32
-         test branch v is 97 % along t's x part, so a predictor along the projection starts on the old branch). */
+         test branch, cont_pd_run with -info, |(v, 0) - proj_t| = 0.25 |v|: v is 97 % along t, so a predictor along the
+         projection starts on the old branch). */
       PetscReal tw, pn, *pd;
       PetscBool okz = PETSC_TRUE;
       PetscCall(PetscMalloc1(c->m + 1, &pd));
       for (PetscInt k = 0; k < c->m; k++) pd[k] = v[k];
       pd[c->m] = 0;
       pn = PetscSqrtReal(WDot(c, pd, pd));
-      tw = WDot(c, pd, t);
-      if (type == CONT_POINT_BP && PetscSqrtReal(PetscMax(pn * pn - tw * tw, 0)) < 0.5 * pn) {
-        PetscCall(PetscInfo(c->snes, "branch point at mu = %g: this branch leaves along the +1 eigenvector (|(v, 0) - proj_t| = %g |v|); switching along (z, 1)\n", (double)PetscExpReal(y[c->m]), (double)(PetscSqrtReal(PetscMax(pn * pn - tw * tw, 0)) / pn)));
+      tw = PetscSqrtReal(PetscMax(pn * pn - PetscSqr(WDot(c, pd, t)), 0)) / pn; /* |(v, 0) - proj_t| / |v| */
+      PetscCall(PetscInfo(c->snes, "%s at mu = %g: |(v, 0) - proj_t| = %g |v|\n", ContinuationPointTypes[type], (double)PetscExpReal(y[c->m]), (double)tw));
+      if (type == CONT_POINT_BP && tw < 0.5) {
+        PetscCall(PetscInfo(c->snes, "branch point at mu = %g: this branch leaves along the +1 eigenvector; switching along (z, 1)\n", (double)PetscExpReal(y[c->m])));
         PetscCall(SecondNullVector(c, y, v, pd, &okz));
         pn = PetscSqrtReal(WDot(c, pd, pd));
       }
@@ -727,7 +728,6 @@ static PetscErrorCode AddDoubledBranch(Continuation c, Start *st)
     PetscCall(StrobeSetLegs(b->strobe, 2 * lp)); /* the parent's map applied twice, the map whose pitchfork the doubling is (after the options: -orbit_legs is the first branch's) */
   }
   b->p     = 2 * c->br[st->slot_parent].p;
-  b->owned = PETSC_TRUE;
   b->half  = st->slot_parent;
   PetscCall(BranchSetUp(c, b));
   st->branch = c->nbr++;
@@ -875,7 +875,7 @@ static PetscErrorCode RunBranch(Continuation c, Start *st)
     ok                  = PETSC_FALSE;
     for (PetscInt sgn = 1; sgn >= -1 && !ok; sgn -= 2) {
       for (ds = ds0; ds >= c->ds_min; ds *= 0.5) {
-        for (PetscInt k = 0; k <= m; k++) b[k] = sgn * st->t[k], d[k] = sgn * (st->pred ? st->pred[k] : st->t[k]);
+        for (PetscInt k = 0; k <= m; k++) b[k] = sgn * st->t[k], d[k] = sgn * st->pred[k];
         PetscCall(Correct(c, y, d, ds, b, PETSC_TRUE, yn, &its, &ok));
         if (ok) PetscCall(Tangent(c, yn, b, t, &ok));
         if (ok && st->from == CONT_POINT_PD) {
@@ -1125,7 +1125,7 @@ PetscErrorCode ContinuationDestroy(Continuation *cont)
   if (!c) PetscFunctionReturn(0);
   for (PetscInt b = 0; b < c->nbr; b++) {
     PetscCall(StabilityDestroy(&c->br[b].stab));
-    if (c->br[b].owned) PetscCall(StrobeDestroy(&c->br[b].strobe));
+    if (c->br[b].half >= 0) PetscCall(StrobeDestroy(&c->br[b].strobe));
   }
   for (PetscInt i = 0; i < c->nstarts; i++) {
     PetscCall(PetscFree(c->starts[i].y));
