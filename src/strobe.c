@@ -338,6 +338,41 @@ PetscErrorCode StrobeRecordAt(Strobe s, const PetscReal x[])
   PetscFunctionReturn(0);
 }
 
+/* Both sides of a central difference (starts Rpair[0, 2n), ends Rpair[2n, 4n)) as one ensemble of two, through every
+   leg with that leg's frozen steps and the gauge restored between legs as in Map(): bitwise the two replays, with one
+   batched velocity launch per stage on the GPU. */
+static PetscErrorCode PairMap(Strobe s)
+{
+  const PetscInt  n = s->n, pl = s->p / s->legs;
+  PetscReal       T, t0, t1;
+  PetscInt        ns;
+  const PetscReal *h;
+  IntegratorStats a, b;
+
+  PetscFunctionBeginUser;
+  PetscCall(FilamentGetPeriod(s->fil, &T));
+  PetscCall(EnsembleGetStats(s->pair, &a));
+  for (PetscInt k = 0; k < s->legs; k++) {
+    if (k > 0)
+      for (PetscInt j = 0; j < 2; j++) {
+        PetscCall(StrobeFromPositions(s, s->Rpair + (2 + j) * n, s->xmid));
+        PetscCall(StrobeToPositions(s, s->xmid, s->Rpair + j * n));
+      }
+    if (s->legs == 1) PetscCall(IntegratorGetRecord(s->integ, &t0, &t1, &ns, &h));
+    else t0 = k * pl * T, t1 = (k + 1) * pl * T, ns = s->nrec[k], h = s->hrec[k];
+    PetscCall(EnsembleIntegrateSteps(s->pair, t0, t1, ns, h, s->Rpair, s->Rpair + 2 * n));
+  }
+  PetscCall(EnsembleGetStats(s->pair, &b));
+  b.steps   = 2 * (b.steps - a.steps); /* counted per filament, as two replays would be */
+  b.rejects = 0;
+  b.rhs     = 2 * (b.rhs - a.rhs);
+  b.jac     = 2 * (b.jac - a.jac);
+  b.solves  = 2 * (b.solves - a.solves);
+  b.runs    = 2 * (b.runs - a.runs);
+  PetscCall(IntegratorAddStats(s->integ, &b));
+  PetscFunctionReturn(0);
+}
+
 /* The step of a difference along v is relative: h (1 + |x|_inf)/|v|_inf in absolute terms, so the perturbation is a
    fixed fraction of the state whatever the scale of v; 0 for v = 0. */
 static PetscReal DifferenceStep(Strobe s, const PetscReal v[], PetscReal h)
@@ -360,11 +395,8 @@ PetscErrorCode StrobeDerivativeStep(Strobe s, const PetscReal v[], PetscReal h, 
     PetscCall(PetscArrayzero(dy, s->m));
     PetscFunctionReturn(0);
   }
-  if (s->fd_batch && s->legs == 1) { /* both sides in one ensemble: the same frozen steps for each (a composed map replays them one after the other) */
-    PetscReal        t0, t1;
-    PetscInt         ns;
-    const PetscReal *h;
-    const PetscInt   n = s->n;
+  if (s->fd_batch) {
+    const PetscInt n = s->n;
     PetscCheck(s->recorded, PETSC_COMM_SELF, PETSC_ERR_ORDER, "StrobeDerivativeStep() needs a step record: call StrobeApply() first");
     if (!s->pair) {
       Filament two[2];
@@ -380,20 +412,7 @@ PetscErrorCode StrobeDerivativeStep(Strobe s, const PetscReal v[], PetscReal h, 
     PetscCall(StrobeToPositions(s, s->xp, s->Rpair));
     for (PetscInt k = 0; k < s->m; k++) s->xp[k] = s->xrec[k] - eps * v[k];
     PetscCall(StrobeToPositions(s, s->xp, s->Rpair + n));
-    PetscCall(IntegratorGetRecord(s->integ, &t0, &t1, &ns, &h));
-    {
-      IntegratorStats a, b;
-      PetscCall(EnsembleGetStats(s->pair, &a));
-      PetscCall(EnsembleIntegrateSteps(s->pair, t0, t1, ns, h, s->Rpair, s->Rpair + 2 * n));
-      PetscCall(EnsembleGetStats(s->pair, &b));
-      b.steps  = 2 * (b.steps - a.steps); /* counted per filament, as two replays would be */
-      b.rejects = 0;
-      b.rhs    = 2 * (b.rhs - a.rhs);
-      b.jac    = 2 * (b.jac - a.jac);
-      b.solves = 2 * (b.solves - a.solves);
-      b.runs   = 2 * (b.runs - a.runs);
-      PetscCall(IntegratorAddStats(s->integ, &b));
-    }
+    PetscCall(PairMap(s));
     PetscCall(StrobeFromPositions(s, s->Rpair + 2 * n, s->yp));
     PetscCall(StrobeFromPositions(s, s->Rpair + 3 * n, s->ym));
     PetscCall(PetscArraycpy(s->R1, s->Rpair + 3 * n, n)); /* the end of the last evaluation, as for two replays */

@@ -7,7 +7,8 @@
    (c) the emulated device path (-integ_jacobian_type cuda -integ_jacobian_emulate: the members' device steps with the
        kernels' host code and LAPACK) agrees with the host block LU to 1e-9;
    (e) the Strobe's central difference with both sides as one ensemble (-orbit_fd_batch, EnsembleIntegrateSteps on the
-       Integrator's record) is bitwise the one from two frozen replays, on the CPU;
+       Integrator's record) is bitwise the one from two frozen replays, on the CPU, for the one-period map and for a
+       map of two one-period legs (StrobeSetLegs, the gauge restored between them);
    -test_device (exit 77 without a CUDA device): the ensemble all on the GPU (-mobility_type cuda: one velocity launch
        for all members, each member's step matrix and LU on the device) against the same ensemble on the CPU, one
        period at N = -test_N (64), nb = -test_nb (4) members, to 1e-7; with wall times of both and of the members
@@ -233,8 +234,8 @@ int main(int argc, char **argv)
     for (PetscInt b = 0; b < 2; b++) PetscCall(FilamentDestroy(&g[b]));
   }
 
-  /* (e) */
-  {
+  /* (e), for the one-period map and for the two-period map composed of two legs (p = 2, legs = 2) */
+  for (PetscInt legs = 1; legs <= 2; legs++) {
     Filament   f;
     Integrator in;
     Strobe     st;
@@ -251,6 +252,8 @@ int main(int argc, char **argv)
     PetscCall(IntegratorSetFromOptions(in));
     PetscCall(StrobeCreate(in, &st));
     PetscCall(StrobeSetFromOptions(st));
+    PetscCall(StrobeSetPeriods(st, legs));
+    PetscCall(StrobeSetLegs(st, legs));
     PetscCall(StrobeGetSize(st, &m));
     PetscCall(PetscMalloc5(m, &x, m, &y, m, &v, m, &d0, m, &d1));
     PetscCall(FilamentInitialState(f, R0));
@@ -273,8 +276,8 @@ int main(int argc, char **argv)
       dd   = PetscMax(dd, PetscAbsReal(d0[k] - d1[k]));
       dmax = PetscMax(dmax, PetscAbsReal(d0[k]));
     }
-    PetscCall(PetscPrintf(PETSC_COMM_SELF, "(e) central difference D F v (|D F v| %.3e): two replays vs one ensemble of both sides, max difference %.3e; %" PetscInt_FMT " map evaluations counted\n", (double)dmax, (double)dd, nm1 - nm0));
-    CHECK(dd == 0 && dmax > 0, "(e) the batched central difference differs from two replays by %g\n", (double)dd);
+    PetscCall(PetscPrintf(PETSC_COMM_SELF, "(e) legs %" PetscInt_FMT ": central difference D F v (|D F v| %.3e): two replays vs one ensemble of both sides, max difference %.3e; %" PetscInt_FMT " map evaluations counted\n", legs, (double)dmax, (double)dd, nm1 - nm0));
+    CHECK(dd == 0 && dmax > 0, "(e) legs %" PetscInt_FMT ": the batched central difference differs from two replays by %g\n", legs, (double)dd);
     CHECK(nm1 - nm0 == 4, "(e) %" PetscInt_FMT " map evaluations counted for two central differences, expected 4\n", nm1 - nm0);
     PetscCall(PetscFree5(x, y, v, d0, d1));
     PetscCall(StrobeDestroy(&st));
