@@ -555,18 +555,69 @@ PetscErrorCode FilamentFlowGradientRate(Filament f, PetscReal t, PetscReal dG[9]
 
 /* ---------------------------------------------------------------- velocity */
 
-static PetscErrorCode FilamentVelocityCPU(Filament f, PetscReal t, const PetscReal R[], PetscReal V[])
+/* The flow gradient in axes turned by theta against the lab's, Q^T G Q with Q the rotation by theta in the plane
+   (the co-rotating frame of the Integrator, -integ_frame corotating); theta = 0 gives G itself, bitwise. With dGdt and
+   dGdtheta (either may be NULL): its derivatives in t (Q^T (dG/dt) Q) and in theta (Ghat E - E Ghat, E = dQ/dtheta at 0). */
+PetscErrorCode FilamentFlowGradientInFrame(Filament f, PetscReal t, PetscReal theta, PetscReal G[9], PetscReal dGdt[9], PetscReal dGdtheta[9])
+{
+  PetscReal G0[9], R0[9];
+
+  PetscFunctionBeginUser;
+  PetscCall(FilamentFlowGradient(f, t, G0));
+  PetscCall(FilamentFlowGradientRate(f, t, R0));
+  if (theta == 0) {
+    PetscCall(PetscArraycpy(G, G0, 9));
+    if (dGdt) PetscCall(PetscArraycpy(dGdt, R0, 9));
+  } else {
+    PetscCheck(f->dim == 2, f->comm, PETSC_ERR_SUP, "the co-rotating frame is planar (-dim 2)");
+    const PetscReal c = PetscCosReal(theta), s = PetscSinReal(theta), Q[4] = {c, -s, s, c};
+    for (PetscInt w = 0; w < 2; w++) {
+      const PetscReal *A = w ? R0 : G0;
+      PetscReal       *B = w ? dGdt : G;
+      if (!B) continue;
+      for (PetscInt k = 0; k < 9; k++) B[k] = 0;
+      for (PetscInt a = 0; a < 2; a++) /* B_ab = sum_cd Q_ca A_cd Q_db */
+        for (PetscInt b = 0; b < 2; b++) {
+          PetscReal sum = 0;
+          for (PetscInt cc = 0; cc < 2; cc++)
+            for (PetscInt d = 0; d < 2; d++) sum += Q[cc * 2 + a] * A[cc * 3 + d] * Q[d * 2 + b];
+          B[a * 3 + b] = sum;
+        }
+    }
+  }
+  if (dGdtheta) { /* Ghat E - E Ghat, E = [0 -1; 1 0] */
+    for (PetscInt k = 0; k < 9; k++) dGdtheta[k] = 0;
+    dGdtheta[0] = G[1] + G[3];
+    dGdtheta[1] = -G[0] + G[4];
+    dGdtheta[3] = G[4] - G[0];
+    dGdtheta[4] = -G[3] - G[1];
+  }
+  PetscFunctionReturn(0);
+}
+
+static PetscErrorCode FilamentVelocityCPU(Filament f, const PetscReal G[9], const PetscReal R[], PetscReal V[])
 {
   const PetscInt N = f->N, dim = f->dim;
-  PetscReal      G[9];
 
   PetscFunctionBeginUser;
   PetscCall(FilamentForces(f, R, f->F));
   PetscCall(FilamentMobilityApply(f, R, f->F, V));
-  PetscCall(FilamentFlowGradient(f, t, G));
   for (PetscInt i = 0; i < N; i++)
     for (PetscInt a = 0; a < dim; a++)
       for (PetscInt b = 0; b < dim; b++) V[i * dim + a] += G[a * 3 + b] * R[i * dim + b];
+  PetscFunctionReturn(0);
+}
+
+/* V of the positions R given in axes turned by theta (in those axes): the elastic and hydrodynamic parts do not
+   depend on the axes, the flow's gradient is Q^T G Q. On the CPU only (the device kernels take the lab's flow). */
+PetscErrorCode FilamentVelocityInFrame(Filament f, PetscReal t, PetscReal theta, const PetscReal R[], PetscReal V[])
+{
+  PetscReal G[9];
+
+  PetscFunctionBeginUser;
+  PetscCheck(!f->use_cuda, f->comm, PETSC_ERR_SUP, "the velocity in a turned frame (-integ_frame corotating) runs on the CPU: use -mobility_type cpu");
+  PetscCall(FilamentFlowGradientInFrame(f, t, theta, G, NULL, NULL));
+  PetscCall(FilamentVelocityCPU(f, G, R, V));
   PetscFunctionReturn(0);
 }
 
@@ -576,8 +627,11 @@ PetscErrorCode FilamentVelocityBatch(Filament f, PetscInt nb, PetscReal t, const
 
   PetscFunctionBeginUser;
   if (f->use_cuda) PetscCall(FilamentCUDAVelocityBatch(f, nb, t, R, V));
-  else
-    for (PetscInt b = 0; b < nb; b++) PetscCall(FilamentVelocityCPU(f, t, &R[b * n], &V[b * n]));
+  else {
+    PetscReal G[9];
+    PetscCall(FilamentFlowGradient(f, t, G));
+    for (PetscInt b = 0; b < nb; b++) PetscCall(FilamentVelocityCPU(f, G, &R[b * n], &V[b * n]));
+  }
   PetscFunctionReturn(0);
 }
 
@@ -611,8 +665,11 @@ PetscErrorCode FilamentVelocityEnsemble(PetscInt nb, const Filament fil[], Petsc
 
   PetscFunctionBeginUser;
   if (fil[0]->use_cuda) PetscCall(FilamentCUDAVelocityEnsemble(nb, fil, t, R, V));
-  else
-    for (PetscInt b = 0; b < nb; b++) PetscCall(FilamentVelocityCPU(fil[b], t, &R[b * n], &V[b * n]));
+  else {
+    PetscReal G[9];
+    PetscCall(FilamentFlowGradient(fil[0], t, G)); /* the members share the flow (FilamentEnsembleCompatible) */
+    for (PetscInt b = 0; b < nb; b++) PetscCall(FilamentVelocityCPU(fil[b], G, &R[b * n], &V[b * n]));
+  }
   PetscFunctionReturn(0);
 }
 
@@ -721,11 +778,11 @@ __attribute__((target_clones("arch=x86-64-v4", "default"))) static void BandColu
   for (PetscInt q = 0; q < n; q++) c[q] = c[q] + w0 * m0[q] + w1 * m1[q] + w2 * m2[q] + w3 * m3[q] + w4 * m4[q] + w5 * m5[q] + w6 * m6[q] + w7 * m7[q] + w8 * m8[q] + w9 * m9[q];
 }
 
-PetscErrorCode FilamentVelocityJacobian(Filament f, PetscReal t, const PetscReal R[], PetscInt ld, PetscReal J[])
+static PetscErrorCode VelocityJacobian(Filament f, const PetscReal G[9], const PetscReal R[], PetscInt ld, PetscReal J[])
 {
   const PetscInt  N = f->N, dim = f->dim, n = N * dim;
   const PetscBool planar = (PetscBool)(dim == 2 && f->hydro == FILAMENT_HYDRO_RPY);
-  PetscReal       G[9], *M, *F = f->F, *band, *D;
+  PetscReal       *M, *F = f->F, *band, *D;
 
   PetscFunctionBeginUser;
   if (!f->dF) PetscCall(PetscMalloc1(n * n, &f->dF));
@@ -774,11 +831,31 @@ PetscErrorCode FilamentVelocityJacobian(Filament f, PetscReal t, const PetscReal
         }
       }
   }
-  PetscCall(FilamentFlowGradient(f, t, G));
   for (PetscInt i = 0; i < N; i++)
     for (PetscInt a = 0; a < dim; a++)
       for (PetscInt b = 0; b < dim; b++) J[(i * dim + b) * ld + i * dim + a] += (planar ? D[(a * 2 + b) * N + i] : D[i * 9 + a * 3 + b]) + G[a * 3 + b];
   PetscCall(PetscFree2(band, D));
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode FilamentVelocityJacobian(Filament f, PetscReal t, const PetscReal R[], PetscInt ld, PetscReal J[])
+{
+  PetscReal G[9];
+
+  PetscFunctionBeginUser;
+  PetscCall(FilamentFlowGradient(f, t, G));
+  PetscCall(VelocityJacobian(f, G, R, ld, J));
+  PetscFunctionReturn(0);
+}
+
+/* dV/dR of FilamentVelocityInFrame(), in the same axes */
+PetscErrorCode FilamentVelocityJacobianInFrame(Filament f, PetscReal t, PetscReal theta, const PetscReal R[], PetscInt ld, PetscReal J[])
+{
+  PetscReal G[9];
+
+  PetscFunctionBeginUser;
+  PetscCall(FilamentFlowGradientInFrame(f, t, theta, G, NULL, NULL));
+  PetscCall(VelocityJacobian(f, G, R, ld, J));
   PetscFunctionReturn(0);
 }
 

@@ -12,7 +12,10 @@ struct _p_Integrator {
   TS              ts, frozen;
   Vec             X;
   Mat             J, Jf;
-  PetscInt        n;                /* filament state size; the TS state has n + 1 entries */
+  PetscInt        n;                /* filament state size; the TS state has n + 1 entries (n + 2 in a turning frame) */
+  IntegratorFrame frame;            /* -integ_frame */
+  PetscInt        nx;               /* TS state size */
+  PetscReal      *wv, *wr;          /* work (turning frame): the velocity in frame axes, dOmega/dR; n each */
   PetscReal       dt0;              /* first step of every integration (relative to the interval) */
   PetscReal      *tsteps;           /* recorded accepted step sizes */
   PetscReal       tpre, hpre;       /* time and step size at the start of the step being taken */
@@ -39,6 +42,7 @@ struct _p_Integrator {
 };
 
 const char *const IntegratorJacobianTypes[] = {"auto", "cpu", "cuda", "IntegratorJacobianType", "INTEGRATOR_JACOBIAN_", NULL};
+const char *const IntegratorFrames[]        = {"lab", "corotating", "IntegratorFrame", "INTEGRATOR_FRAME_", NULL};
 
 static PetscBool IntegratorRegistered = PETSC_FALSE;
 
@@ -100,6 +104,9 @@ PetscErrorCode IntegratorRegisterAll(void)
   PetscFunctionReturn(0);
 }
 
+static PetscErrorCode FrameVelocity(Integrator, const PetscReal x[], PetscReal y[]);
+static PetscErrorCode ToLab(Integrator, const PetscReal x[], PetscReal R[]);
+
 static PetscErrorCode RHSFunction(TS ts, PetscReal t, Vec X, Vec Y, void *ctx)
 {
   Integrator         in = (Integrator)ctx;
@@ -110,12 +117,112 @@ static PetscErrorCode RHSFunction(TS ts, PetscReal t, Vec X, Vec Y, void *ctx)
   PetscCall(PetscLogEventBegin(in->ev_rhs, 0, 0, 0, 0));
   PetscCall(VecGetArrayRead(X, &x));
   PetscCall(VecGetArrayWrite(Y, &y));
-  PetscCall(FilamentVelocity(in->fil, x[in->n], x, y));
-  y[in->n] = 1;
+  PetscCall(IntegratorStateFunction(in, x, y));
   PetscCall(VecRestoreArrayWrite(Y, &y));
   PetscCall(VecRestoreArrayRead(X, &x));
   in->stats.rhs++;
   PetscCall(PetscLogEventEnd(in->ev_rhs, 0, 0, 0, 0));
+  PetscFunctionReturn(0);
+}
+
+/* The co-rotating frame (-integ_frame corotating, planar). The state is (r, tau, theta): lab positions R = Q(theta) r,
+   Q the rotation by theta, and
+       r' = v - Omega E r,   theta' = Omega,   v = Q^T V(Q r),   Omega = sum_i (r_i - rbar) x v_i / sum_i |r_i - rbar|^2,
+   E the rotation by 90 degrees: v is the lab velocity in the turning axes (the elastic and hydrodynamic parts do not
+   depend on the axes; the flow's gradient becomes Q^T G Q), Omega the filament's least-squares angular velocity.
+   Why: the exact flow keeps a straight filament straight, but in lab axes a Runge-Kutta or Rosenbrock step does not
+   (it sums stage velocities taken along lines of different directions with tension velocities that are not affine in
+   arc length), so the straight orbit is only an orbit to the local truncation error, which the compressional part of
+   the period amplifies (bench/straight_noise.sh: max |kappa| ~1e-4 after one period at N = 32, rtol 1e-9). In these
+   axes a straight filament's velocity is along its line plus a translation, every stage of a step is a line parallel
+   to the first, and it stays straight to rounding. Same solution, other discretization error. */
+static PetscErrorCode FrameVelocity(Integrator in, const PetscReal x[], PetscReal y[])
+{
+  const PetscInt N = in->fil->N, n = in->n;
+  PetscReal      cx = 0, cy = 0, S = 0, mom = 0, Om;
+
+  PetscFunctionBeginUser;
+  PetscCall(FilamentVelocityInFrame(in->fil, x[n], x[n + 1], x, y));
+  for (PetscInt i = 0; i < N; i++) cx += x[2 * i], cy += x[2 * i + 1];
+  cx /= N, cy /= N;
+  for (PetscInt i = 0; i < N; i++) {
+    const PetscReal dx = x[2 * i] - cx, dy = x[2 * i + 1] - cy;
+    S += dx * y[2 * i + 1] - dy * y[2 * i];
+    mom += dx * dx + dy * dy;
+  }
+  Om = S / mom;
+  for (PetscInt i = 0; i < N; i++) { /* - Omega E r, E r_i = (-y_i, x_i) */
+    y[2 * i] += Om * x[2 * i + 1];
+    y[2 * i + 1] -= Om * x[2 * i];
+  }
+  y[n]     = 1;
+  y[n + 1] = Om;
+  PetscFunctionReturn(0);
+}
+
+/* a I + b J of the co-rotating system at x = (r, tau, theta) into the column-major p (order and leading dimension
+   n + 2). With Jv = dv/dr (the lab Jacobian in the turning axes), u_i = E (r_i - rbar), V = sum_i v_i:
+     dOmega/dr_k = ((v_k - V/N)^T E + (u^T Jv)_k - 2 Omega (r_k - rbar)^T) / mom,
+     dOmega/dz = u^T (dv/dz) / mom for z = tau, theta (dv/dtau = Q^T (dG/dt) Q r, dv/dtheta = (Ghat E - E Ghat) r),
+   and d(r')/d(r, tau, theta) = (Jv, dv/dtau, dv/dtheta) - (E r) dOmega/d(r, tau, theta) - Omega (I_N (x) E, 0, 0). */
+static PetscErrorCode FrameStepMatrix(Integrator in, const PetscReal x[], PetscReal a, PetscReal b, PetscReal p[])
+{
+  const PetscInt N = in->fil->N, n = in->n, ld = n + 2;
+  PetscReal     *v = in->wv, *w = in->wr, G[9], Gt[9], Gth[9], cx = 0, cy = 0, S = 0, mom = 0, Om, Vx = 0, Vy = 0, wt = 0, wth = 0;
+
+  PetscFunctionBeginUser;
+  PetscCall(FilamentVelocityJacobianInFrame(in->fil, x[n], x[n + 1], x, ld, p));
+  PetscCall(FilamentVelocityInFrame(in->fil, x[n], x[n + 1], x, v));
+  PetscCall(FilamentFlowGradientInFrame(in->fil, x[n], x[n + 1], G, Gt, Gth));
+  for (PetscInt i = 0; i < N; i++) cx += x[2 * i], cy += x[2 * i + 1], Vx += v[2 * i], Vy += v[2 * i + 1];
+  cx /= N, cy /= N, Vx /= N, Vy /= N;
+  for (PetscInt i = 0; i < N; i++) {
+    const PetscReal dx = x[2 * i] - cx, dy = x[2 * i + 1] - cy;
+    S += dx * v[2 * i + 1] - dy * v[2 * i];
+    mom += dx * dx + dy * dy;
+  }
+  Om = S / mom;
+  /* the tau and theta columns of dv, and their u-weighted sums */
+  for (PetscInt i = 0; i < N; i++) {
+    const PetscReal rx = x[2 * i], ry = x[2 * i + 1], ux = -(ry - cy), uy = rx - cx;
+    const PetscReal tx = Gt[0] * rx + Gt[1] * ry, ty = Gt[3] * rx + Gt[4] * ry;
+    const PetscReal hx = Gth[0] * rx + Gth[1] * ry, hy = Gth[3] * rx + Gth[4] * ry;
+    p[n * ld + 2 * i] = tx, p[n * ld + 2 * i + 1] = ty;
+    p[(n + 1) * ld + 2 * i] = hx, p[(n + 1) * ld + 2 * i + 1] = hy;
+    wt += ux * tx + uy * ty;
+    wth += ux * hx + uy * hy;
+  }
+  wt /= mom, wth /= mom;
+  /* dOmega/dr */
+  for (PetscInt k = 0; k < N; k++)
+    for (PetscInt c = 0; c < 2; c++) {
+      const PetscReal *col = &p[(2 * k + c) * ld];
+      PetscReal        sum = c == 0 ? v[2 * k + 1] - Vy : -(v[2 * k] - Vx);
+      for (PetscInt i = 0; i < N; i++) sum += -(x[2 * i + 1] - cy) * col[2 * i] + (x[2 * i] - cx) * col[2 * i + 1];
+      sum -= 2 * Om * (x[2 * k + c] - (c ? cy : cx));
+      w[2 * k + c] = sum / mom;
+    }
+  /* the r' rows: - (E r) dOmega/d(.) and - Omega I (x) E */
+  for (PetscInt q = 0; q < n + 2; q++) {
+    PetscReal *col = &p[q * ld];
+    const PetscReal dq = q < n ? w[q] : q == n ? wt : wth;
+    for (PetscInt i = 0; i < N; i++) {
+      col[2 * i] -= -x[2 * i + 1] * dq;
+      col[2 * i + 1] -= x[2 * i] * dq;
+    }
+    col[n]     = 0;
+    col[n + 1] = dq;
+  }
+  for (PetscInt k = 0; k < N; k++) {
+    p[(2 * k + 1) * ld + 2 * k] += Om;
+    p[(2 * k) * ld + 2 * k + 1] -= Om;
+  }
+  for (PetscInt q = 0; q < n + 2; q++) {
+    PetscReal *col = &p[q * ld];
+    if (b != 1)
+      for (PetscInt i = 0; i < n + 2; i++) col[i] *= b;
+    col[q] += a;
+  }
   PetscFunctionReturn(0);
 }
 
@@ -152,8 +259,9 @@ static PetscErrorCode FillJacobian(Integrator in, Vec X, PetscReal a, PetscReal 
   PetscFunctionBeginUser;
   PetscCall(PetscLogEventBegin(in->ev_jac, 0, 0, 0, 0));
   PetscCall(VecGetArrayRead(X, &x));
-  PetscCall(MatDenseGetArrayWrite(P, &p)); /* column-major, leading dimension n + 1 */
-  PetscCall(IntegratorStepMatrix(in->fil, x, a, b, p));
+  PetscCall(MatDenseGetArrayWrite(P, &p)); /* column-major, leading dimension n + 1 (n + 2) */
+  if (in->frame == INTEGRATOR_FRAME_COROTATING) PetscCall(FrameStepMatrix(in, x, a, b, p));
+  else PetscCall(IntegratorStepMatrix(in->fil, x, a, b, p));
   PetscCall(MatDenseRestoreArrayWrite(P, &p));
   PetscCall(VecRestoreArrayRead(X, &x));
   PetscCall(MatAssemblyBegin(P, MAT_FINAL_ASSEMBLY));
@@ -290,7 +398,7 @@ static PetscErrorCode PreStep(TS ts)
     const PetscScalar *x;
     PetscCall(TSGetSolution(ts, &X));
     PetscCall(VecGetArrayRead(X, &x));
-    PetscCall(PetscArraycpy(in->Rpre, x, in->n));
+    PetscCall(ToLab(in, x, in->Rpre));
     PetscCall(VecRestoreArrayRead(X, &x));
   }
   PetscFunctionReturn(0);
@@ -366,7 +474,8 @@ static PetscErrorCode RecordStep(TS ts)
   if (in->step_monitor) {
     const PetscScalar *x;
     PetscCall(VecGetArrayRead(X, &x));
-    PetscCall(in->step_monitor(in->step_ctx, in->tpre, in->Rpre, t, x));
+    PetscCall(ToLab(in, x, in->wr)); /* the monitor gets lab positions */
+    PetscCall(in->step_monitor(in->step_ctx, in->tpre, in->Rpre, t, in->wr));
     PetscCall(VecRestoreArrayRead(X, &x));
   }
   PetscFunctionReturn(0);
@@ -483,13 +592,8 @@ PetscErrorCode IntegratorSetFromOptions(Integrator in)
   PetscFunctionBeginUser;
   PetscCall(FilamentSetUp(in->fil));
   PetscCall(FilamentGetStateSize(in->fil, &in->n));
-  PetscCall(VecDestroy(&in->X));
-  PetscCall(MatDestroy(&in->J));
-  PetscCall(MatDestroy(&in->Jf));
-  PetscCall(VecCreateSeq(PETSC_COMM_SELF, in->n + 1, &in->X));
-  PetscCall(MatCreateSeqDense(PETSC_COMM_SELF, in->n + 1, in->n + 1, NULL, &in->J));
-  PetscCall(MatCreateSeqDense(PETSC_COMM_SELF, in->n + 1, in->n + 1, NULL, &in->Jf));
   PetscOptionsBegin(PETSC_COMM_SELF, "integ_", "Time integration of the filament", "Integrator");
+  PetscCall(PetscOptionsEnum("-frame", "Axes of the integration: lab, or corotating (planar, CPU: axes that turn with the filament's least-squares rotation, in which a straight filament stays straight to rounding; see bench/straight_noise.sh)", "", IntegratorFrames, (PetscEnum)in->frame, (PetscEnum *)&in->frame, NULL));
   PetscCall(PetscOptionsReal("-dt0", "First step of every integration, in units of 1/S (> 0)", "", in->dt0, &in->dt0, NULL));
   PetscCall(PetscOptionsBool("-monitor", "Print bond strain, minimum distance, energies and step size at every step", "", in->monitor, &in->monitor, NULL));
   PetscCall(PetscOptionsInt("-monitor_stride", "With -integ_monitor, print only every k-th accepted step (>= 1)", "", in->monitor_stride, &in->monitor_stride, NULL));
@@ -499,6 +603,19 @@ PetscErrorCode IntegratorSetFromOptions(Integrator in)
   PetscCall(PetscOptionsEnum("-jacobian_type", "Where an implicit step's Jacobian is assembled, factored and solved: cpu (PETSc dense LU), cuda (on the GPU, cuSOLVER; error without one) or auto (where the velocity runs, -mobility_type)", "", IntegratorJacobianTypes, (PetscEnum)in->jactype, (PetscEnum *)&in->jactype, NULL));
   PetscOptionsEnd();
   PetscCheck(in->dt0 > 0 && PetscIsNormalReal(in->dt0), PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-integ_dt0 %g: must be a finite number > 0", (double)in->dt0);
+  if (in->frame == INTEGRATOR_FRAME_COROTATING) {
+    PetscCheck(in->fil->dim == 2, PETSC_COMM_SELF, PETSC_ERR_SUP, "-integ_frame corotating: planar only (-dim 2), not -dim %" PetscInt_FMT, in->fil->dim);
+    PetscCheck(!in->fil->use_cuda, PETSC_COMM_SELF, PETSC_ERR_SUP, "-integ_frame corotating: the CPU velocity only, use -mobility_type cpu (or -integ_frame lab)");
+  }
+  in->nx = in->n + 1 + (in->frame == INTEGRATOR_FRAME_COROTATING);
+  PetscCall(VecDestroy(&in->X));
+  PetscCall(MatDestroy(&in->J));
+  PetscCall(MatDestroy(&in->Jf));
+  PetscCall(PetscFree2(in->wv, in->wr));
+  PetscCall(PetscMalloc2(in->n, &in->wv, in->n, &in->wr));
+  PetscCall(VecCreateSeq(PETSC_COMM_SELF, in->nx, &in->X));
+  PetscCall(MatCreateSeqDense(PETSC_COMM_SELF, in->nx, in->nx, NULL, &in->J));
+  PetscCall(MatCreateSeqDense(PETSC_COMM_SELF, in->nx, in->nx, NULL, &in->Jf));
   PetscCheck(in->monitor_stride >= 1, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-integ_monitor_stride %" PetscInt_FMT ": must be >= 1", in->monitor_stride);
   PetscCheck(in->max_strain >= 0 && PetscIsNormalReal(in->max_strain + 1), PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-integ_max_strain %g: must be a finite number >= 0 (0: no limit)", (double)in->max_strain);
   PetscCall(ConfigureTS(in, in->ts));
@@ -513,6 +630,7 @@ PetscErrorCode IntegratorSetFromOptions(Integrator in)
     FilamentMobilityType mt;
     PetscCall(FilamentGetMobilityType(in->fil, &mt));
     in->jac_cuda = (PetscBool)(!in->is_explicit && (in->jactype == INTEGRATOR_JACOBIAN_CUDA || (in->jactype == INTEGRATOR_JACOBIAN_AUTO && mt == FILAMENT_MOBILITY_CUDA)));
+    PetscCheck(!in->jac_cuda || in->frame == INTEGRATOR_FRAME_LAB, PETSC_COMM_SELF, PETSC_ERR_SUP, "-integ_frame corotating: the step matrix is assembled on the CPU only, use -integ_jacobian_type cpu (or -integ_frame lab)");
     if (in->jac_cuda) { /* after TSSetFromOptions(): the device LU replaces the KSP's PC */
       PetscBool have;
       PetscCall(FilamentCUDAAvailable(&have));
@@ -597,6 +715,21 @@ PetscErrorCode IntegratorGetDescription(Integrator in, char *buf, size_t len)
   PetscFunctionReturn(0);
 }
 
+/* Lab positions of the state x: r itself, or Q(theta) r in the turning frame (R may be x) */
+static PetscErrorCode ToLab(Integrator in, const PetscReal x[], PetscReal R[])
+{
+  PetscFunctionBeginUser;
+  if (in->frame == INTEGRATOR_FRAME_COROTATING) {
+    const PetscReal c = PetscCosReal(x[in->n + 1]), s = PetscSinReal(x[in->n + 1]);
+    for (PetscInt i = 0; i < in->fil->N; i++) {
+      const PetscReal rx = x[2 * i], ry = x[2 * i + 1];
+      R[2 * i]     = c * rx - s * ry;
+      R[2 * i + 1] = s * rx + c * ry;
+    }
+  } else if (R != x) PetscCall(PetscArraycpy(R, x, in->n));
+  PetscFunctionReturn(0);
+}
+
 static PetscErrorCode LoadState(Integrator in, PetscReal t0, const PetscReal R0[])
 {
   PetscScalar *x;
@@ -605,6 +738,7 @@ static PetscErrorCode LoadState(Integrator in, PetscReal t0, const PetscReal R0[
   PetscCall(VecGetArrayWrite(in->X, &x));
   PetscCall(PetscArraycpy(x, R0, in->n));
   x[in->n] = t0;
+  if (in->frame == INTEGRATOR_FRAME_COROTATING) x[in->n + 1] = 0; /* the frame starts as the lab's */
   PetscCall(VecRestoreArrayWrite(in->X, &x));
   PetscFunctionReturn(0);
 }
@@ -615,7 +749,7 @@ static PetscErrorCode StoreState(Integrator in, PetscReal R1[])
 
   PetscFunctionBeginUser;
   PetscCall(VecGetArrayRead(in->X, &x));
-  PetscCall(PetscArraycpy(R1, x, in->n));
+  PetscCall(ToLab(in, x, R1));
   PetscCall(VecRestoreArrayRead(in->X, &x));
   PetscFunctionReturn(0);
 }
@@ -787,6 +921,43 @@ PetscErrorCode IntegratorGetRecord(Integrator in, PetscReal *t0, PetscReal *t1, 
   PetscFunctionReturn(0);
 }
 
+PetscErrorCode IntegratorGetFrame(Integrator in, IntegratorFrame *frame)
+{
+  PetscFunctionBeginUser;
+  PetscCall(IntegratorSetUp(in));
+  *frame = in->frame;
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode IntegratorGetStateSize(Integrator in, PetscInt *nx)
+{
+  PetscFunctionBeginUser;
+  PetscCall(IntegratorSetUp(in));
+  *nx = in->nx;
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode IntegratorStateFunction(Integrator in, const PetscReal x[], PetscReal y[])
+{
+  PetscFunctionBeginUser;
+  PetscCall(IntegratorSetUp(in));
+  if (in->frame == INTEGRATOR_FRAME_COROTATING) PetscCall(FrameVelocity(in, x, y));
+  else {
+    PetscCall(FilamentVelocity(in->fil, x[in->n], x, y));
+    y[in->n] = 1;
+  }
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode IntegratorStateJacobian(Integrator in, const PetscReal x[], PetscReal J[])
+{
+  PetscFunctionBeginUser;
+  PetscCall(IntegratorSetUp(in));
+  if (in->frame == INTEGRATOR_FRAME_COROTATING) PetscCall(FrameStepMatrix(in, x, 0, 1, J));
+  else PetscCall(IntegratorStepMatrix(in->fil, x, 0, 1, J));
+  PetscFunctionReturn(0);
+}
+
 PetscErrorCode IntegratorGetRecordedSteps(Integrator in, PetscInt *n)
 {
   PetscFunctionBeginUser;
@@ -859,6 +1030,7 @@ PetscErrorCode IntegratorDestroy(Integrator *integ)
   PetscCall(MatDestroy(&in->Jf));
   PetscCall(PetscFree(in->tsteps));
   PetscCall(PetscFree(in->Rpre));
+  PetscCall(PetscFree2(in->wv, in->wr));
   PetscCall(PetscFree(in));
   *integ = NULL;
   PetscFunctionReturn(0);

@@ -194,6 +194,11 @@ PetscErrorCode StrobeSetFromOptions(Strobe s)
     batch = s->fd_batch_set ? s->fd_batch : s->fil->use_cuda; /* the default: on where the velocity runs on the GPU */
     PetscCall(PetscOptionsBool("-fd_batch", "Run the two replays of a central difference as one ensemble (one batched velocity launch and overlapping LUs on the GPU; default: on with -mobility_type cuda)", "StrobeSetFDBatch", batch, &batch, NULL));
     s->fd_batch = batch;
+    if (batch) {
+      IntegratorFrame frame;
+      PetscCall(IntegratorGetFrame(s->integ, &frame));
+      PetscCheck(frame == INTEGRATOR_FRAME_LAB, PETSC_COMM_SELF, PETSC_ERR_SUP, "-orbit_fd_batch: the ensemble of the two replays integrates in lab axes, this map in the corotating frame (-integ_frame corotating): use -integ_frame lab or -orbit_fd_batch 0");
+    }
   }
   {
     PetscInt  legs = s->legs;

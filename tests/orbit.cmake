@@ -30,6 +30,8 @@ add_test(NAME orbit_err_guess_other_N COMMAND ${OF_ERR}
   ${OF_ORBITFIND} -N 16 -orbit_guess file:${OF_QS_FILE})
 add_test(NAME orbit_err_guess_bogus COMMAND ${OF_ERR} "-orbit_guess bogus: must be evolve:<n>, file:<path.h5>[:row], mode:<k> or straight"
   ${OF_ORBITFIND} -N 16 -orbit_guess bogus)
+add_test(NAME orbit_err_fd_batch_frame COMMAND ${OF_ERR} "-orbit_fd_batch: the ensemble of the two replays integrates in lab axes, this map in the corotating frame (-integ_frame corotating): use -integ_frame lab or -orbit_fd_batch 0"
+  ${OF_ORBITFIND} -N 8 -integ_frame corotating -orbit_fd_batch 1 -o e.h5)
 add_test(NAME orbit_err_space_bogus COMMAND ${OF_ERR} "Unknown option bogus for -orbit_space. Available options: curvature shape"
   ${OF_ORBITFIND} -N 16 -orbit_space bogus)
 add_test(NAME orbit_err_o_exists COMMAND ${OF_ERR} "-o ${OF_QS_FILE}: the file exists; pass -o_overwrite to replace it"
@@ -42,7 +44,7 @@ add_test(NAME orbit_straight_unstable_hint COMMAND ${OF_ERR} "The straight orbit
   ${OF_ORBITFIND} -N 32 -sigma 0.25 -mu 1e6 -orbit_guess straight -quiet -o straight_unstable.h5)
 
 set_tests_properties(orbit_quickstart orbit_h5_schema orbit_stab0 orbit_err_p0 orbit_err_guess_missing orbit_err_guess_other_N
-  orbit_err_guess_bogus orbit_err_space_bogus orbit_err_o_exists orbit_straight_unstable_hint PROPERTIES LABELS orbit TIMEOUT 300
+  orbit_err_guess_bogus orbit_err_fd_batch_frame orbit_err_space_bogus orbit_err_o_exists orbit_straight_unstable_hint PROPERTIES LABELS orbit TIMEOUT 300
   WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
 
 # options/headline.opts (N = 256, p = 2) made tiny: the scene's p = 2 and sigma are what ran, the overrides win

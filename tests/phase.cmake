@@ -42,6 +42,7 @@ set(OF_SWERR
   "periods|-sweep_periods 2: must be >= 3|-sweep_periods|2|-sweep_points|1e5,1|-sweep_dir|e.d"
   "strobe|-sweep_strobe 0: must be >= 1|-sweep_strobe|0|-sweep_points|1e5,1|-sweep_dir|e.d"
   "batch|-sweep_batch 0: must be in [1, 1024]|-sweep_batch|0|-sweep_points|1e5,1|-sweep_dir|e.d"
+  "batch_frame|-integ_frame corotating: an ensemble (-sweep_batch, -orbit_fd_batch) integrates in lab axes only, use -integ_frame lab or no batch|-sweep_batch|2|-integ_frame|corotating|-N|8|-sweep_points|1e5,1,2e5,1|-sweep_dir|e.d"
   "checkpoint|-sweep_checkpoint_interval 0.: must be > 0|-sweep_checkpoint_interval|0|-sweep_points|1e5,1|-sweep_dir|e.d"
   "repeat_tol|-phase_repeat_tol 2.: must be in (0, 1)|-phase_repeat_tol|2|-sweep_points|1e5,1|-sweep_dir|e.d"
   "straight_tol|-phase_straight_tol 0.: must be a finite number > 0|-phase_straight_tol|0|-sweep_points|1e5,1|-sweep_dir|e.d"

@@ -1,10 +1,11 @@
 /* Unit tests of the integrator against exact facts: a straight chain in steady and periodic shear turns by
    cot(phi) = cot(phi0) + int gamma_dot (and returns after one period), the observed convergence order of each
-   fixed-step method, the relaxation rate of a bent filament against the slowest bending eigenvalue of the
+   fixed-step method (rodas5p also in the co-rotating frame), the relaxation rate of a bent filament against the slowest bending eigenvalue of the
    Jacobian, Cash-Karp against the implicit default, bitwise determinism and the frozen-step replay, and which
-   method the defaults select. */
+   method the defaults select; the co-rotating frame's Jacobian, straight chains and accuracy. */
 #include <private/filamentimpl.h>
 #include <integrator.h>
+#include <private/integratorimpl.h>
 #include <petscblaslapack.h>
 
 #include "check.h"
@@ -169,6 +170,7 @@ static PetscErrorCode TestOrders(PetscReal mu, PetscReal t1, PetscBool stiff)
     {"TSRK 4",         TSRK,      "ts_rk_type",      "4",       4, {8, 8},   PETSC_TRUE },
     {"TSROSW rodasp",  TSROSW,    "ts_rosw_type",    "rodasp",  4, {16, 8},  PETSC_FALSE},
     {"TS rodas5p",     "rodas5p", NULL,              NULL,      5, {8, 8},   PETSC_FALSE},
+    {"rodas5p corot.", "rodas5p", "frame",           "corotating", 5, {8, 8}, PETSC_FALSE},
     {"TSROSW ra34pw2", TSROSW,    "ts_rosw_type",    "ra34pw2", 3, {16, 16}, PETSC_FALSE},
     {"TSARKIMEX 3",    TSARKIMEX, "ts_arkimex_type", "3",       3, {16, 16}, PETSC_FALSE},
     {"TSBDF 2",        TSBDF,     "ts_bdf_order",    "2",       2, {64, 64}, PETSC_FALSE},
@@ -407,10 +409,112 @@ static PetscErrorCode TestDescriptions(void)
   PetscFunctionReturn(0);
 }
 
+/* (i) The TS's Jacobian against central differences of its right-hand side, in both frames (-integ_frame), at a bent
+   chain, t = 1.3 and (corotating) theta = 0.7, every column including time and angle, each column's error relative
+   to its largest entry; (j) in the corotating frame a straight chain stays straight to rounding over one period at
+   N = 32, mu = 2.52e5, where the lab-frame step leaves the straight state by its truncation error (bench/straight_noise.sh);
+   (k) a bent start over one period: both frames against a tight lab-frame reference, to their tolerance. */
+static PetscErrorCode TestFrame(void)
+{
+  PetscFunctionBeginUser;
+  for (PetscInt fr = 0; fr < 2; fr++) { /* (i) */
+    const char *const opts[] = {"frame", IntegratorFrames[fr], NULL};
+    Filament          f;
+    Integrator        in;
+    PetscInt          nx, n;
+    PetscReal        *x, *xp, *yp, *ym, *J, worst = 0, worstcol = -1;
+
+    PetscCall(MakeFilament(12, 1e6, FILAMENT_FLOW_PERIODIC, 70, 0.2, 2, &f));
+    PetscCall(MakeIntegrator(f, opts, &in));
+    PetscCall(IntegratorGetStateSize(in, &nx));
+    PetscCall(FilamentGetStateSize(f, &n));
+    CHECK(nx == n + 1 + fr, "(i) %s frame: state of %d entries, expected %d\n", IntegratorFrames[fr], (int)nx, (int)(n + 1 + fr));
+    PetscCall(PetscMalloc5(nx, &x, nx, &xp, nx, &yp, nx, &ym, nx * nx, &J));
+    PetscCall(FilamentInitialState(f, x));
+    for (PetscInt i = 0; i < n; i++) x[i] += 0.01 * PetscSinReal(3.0 * i + 1); /* strained bonds too */
+    x[n] = 1.3;
+    if (fr) x[n + 1] = 0.7;
+    PetscCall(IntegratorStateJacobian(in, x, J));
+    for (PetscInt k = 0; k < nx; k++) {
+      const PetscReal h = 1e-6 * (1 + PetscAbsReal(x[k]));
+      PetscReal       err = 0, big = 0;
+      PetscCall(PetscArraycpy(xp, x, nx));
+      xp[k] = x[k] + h;
+      PetscCall(IntegratorStateFunction(in, xp, yp));
+      xp[k] = x[k] - h;
+      PetscCall(IntegratorStateFunction(in, xp, ym));
+      for (PetscInt i = 0; i < nx; i++) {
+        err = PetscMax(err, PetscAbsReal((yp[i] - ym[i]) / (2 * h) - J[k * nx + i]));
+        big = PetscMax(big, PetscAbsReal(J[k * nx + i]));
+      }
+      if (err / PetscMax(big, 1e-300) > worst) worst = err / PetscMax(big, 1e-300), worstcol = k;
+    }
+    PetscCall(PetscPrintf(PETSC_COMM_SELF, "frame %-10s Jacobian (order %d) vs central differences of the RHS: worst column %d, error %.2e of its largest entry (tol 1e-6)\n", IntegratorFrames[fr], (int)nx, (int)worstcol, (double)worst));
+    CHECK(worst <= 1e-6, "(i) %s frame: the Jacobian's column %d differs from central differences by %g of its largest entry\n", IntegratorFrames[fr], (int)worstcol, (double)worst);
+    PetscCall(PetscFree5(x, xp, yp, ym, J));
+    PetscCall(IntegratorDestroy(&in));
+    PetscCall(FilamentDestroy(&f));
+  }
+  { /* (j) */
+    Filament  f;
+    PetscInt  n;
+    PetscReal *R0, *R1, *kap, T, kmax[2] = {0, 0};
+    PetscCall(MakeFilament(32, 2.52e5, FILAMENT_FLOW_PERIODIC, 90, 0, 1, &f));
+    PetscCall(FilamentGetStateSize(f, &n));
+    PetscCall(FilamentGetPeriod(f, &T));
+    PetscCall(PetscMalloc3(n, &R0, n, &R1, f->N, &kap));
+    PetscCall(FilamentInitialState(f, R0));
+    for (PetscInt fr = 0; fr < 2; fr++) {
+      const char *const opts[] = {"frame", IntegratorFrames[fr], "ts_rtol", "1e-9", "ts_atol", "1e-11", NULL};
+      Integrator        in;
+      PetscCall(MakeIntegrator(f, opts, &in));
+      PetscCall(IntegratorIntegrate(in, 0, T, R0, R1));
+      PetscCall(FilamentCurvature(f, R1, kap));
+      for (PetscInt i = 0; i < f->N - 2; i++) kmax[fr] = PetscMax(kmax[fr], PetscAbsReal(kap[i]));
+      PetscCall(IntegratorDestroy(&in));
+    }
+    PetscCall(PetscPrintf(PETSC_COMM_SELF, "straight chain, N = 32, mu = 2.52e5, one period at rtol 1e-9: max |kappa| lab frame %.2e, corotating %.2e (tol 1e-7)\n", (double)kmax[0], (double)kmax[1]));
+    CHECK(kmax[1] <= 1e-7, "(j) the straight chain bent in the corotating frame: max |kappa| %g\n", (double)kmax[1]);
+    PetscCall(PetscFree3(R0, R1, kap));
+    PetscCall(FilamentDestroy(&f));
+  }
+  { /* (k) */
+    const char *const ref[] = {"ts_rtol", "1e-13", "ts_atol", "1e-13", NULL};
+    Filament          f;
+    Integrator        in;
+    PetscInt          n;
+    PetscReal        *R0, *R1, *Rref, T;
+    PetscCall(MakeFilament(32, 8.4e5, FILAMENT_FLOW_PERIODIC, 90, 0.05, 2, &f));
+    PetscCall(FilamentGetStateSize(f, &n));
+    PetscCall(FilamentGetPeriod(f, &T));
+    PetscCall(PetscMalloc3(n, &R0, n, &R1, n, &Rref));
+    PetscCall(FilamentInitialState(f, R0));
+    PetscCall(MakeIntegrator(f, ref, &in));
+    PetscCall(IntegratorIntegrate(in, 0, T, R0, Rref));
+    PetscCall(IntegratorDestroy(&in));
+    for (PetscInt fr = 0; fr < 2; fr++) {
+      const char *const opts[] = {"frame", IntegratorFrames[fr], "ts_rtol", "1e-9", "ts_atol", "1e-9", NULL};
+      IntegratorStats   st;
+      PetscReal         err;
+      PetscCall(MakeIntegrator(f, opts, &in));
+      PetscCall(IntegratorIntegrate(in, 0, T, R0, R1));
+      PetscCall(IntegratorGetStats(in, &st));
+      err = MaxDiff(n, R1, Rref);
+      PetscCall(PetscPrintf(PETSC_COMM_SELF, "bent chain, N = 32, mu = 8.4e5, one period at rtol = atol = 1e-9: %-10s frame %4d steps, error %.2e L against lab rtol 1e-13 (tol 1e-6)\n", IntegratorFrames[fr], (int)st.steps, (double)err));
+      CHECK(err <= 1e-6, "(k) %s frame: one period differs from the reference by %g\n", IntegratorFrames[fr], (double)err);
+      PetscCall(IntegratorDestroy(&in));
+    }
+    PetscCall(PetscFree3(R0, R1, Rref));
+    PetscCall(FilamentDestroy(&f));
+  }
+  PetscFunctionReturn(0);
+}
+
 int main(int argc, char **argv)
 {
   const char *const ck[]            = {"ts_type", "rk", "ts_rk_type", "ck5", NULL};
   const char *const rosw[]          = {"ts_type", "rosw", NULL};
+  const char *const corot[]         = {"frame", "corotating", NULL};
   PetscInt          relaxN          = 16;
   PetscBool         relax_integrate = PETSC_TRUE, frozen_only = PETSC_FALSE;
   PetscReal         frozen_tol = 1e-13;
@@ -430,11 +534,13 @@ int main(int argc, char **argv)
     PetscCall(TestOrders(3e3, 0.5, PETSC_TRUE));
     PetscCall(TestRelaxation(relaxN, relax_integrate));
     PetscCall(TestCashKarpVsDefault());
+    PetscCall(TestFrame());
   }
   PetscCall(TestDescriptions());
   PetscCall(TestDeterminismAndFrozen("rodas5p (default)", NULL, frozen_tol));
   PetscCall(TestDeterminismAndFrozen("rosw rodasp", rosw, frozen_tol));
   PetscCall(TestDeterminismAndFrozen("ck5", ck, frozen_tol));
+  PetscCall(TestDeterminismAndFrozen("rodas5p corotating", corot, frozen_tol));
   if (failures) PetscCall(PetscPrintf(PETSC_COMM_SELF, "test_integrator: %d FAILURES\n", (int)failures));
   else PetscCall(PetscPrintf(PETSC_COMM_SELF, "test_integrator: all checks passed\n"));
   PetscCall(PetscFinalize());

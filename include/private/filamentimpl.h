@@ -33,6 +33,12 @@ struct _p_Filament {
   PetscInt      nens;    /* its capacity, members */
 };
 
+/* The velocity, its Jacobian and the flow gradient in axes turned by theta against the lab's (src/filament.c; the
+   Integrator's co-rotating frame); theta = 0 gives the lab's, bitwise. CPU only. */
+PETSC_INTERN PetscErrorCode FilamentFlowGradientInFrame(Filament, PetscReal t, PetscReal theta, PetscReal G[9], PetscReal dGdt[9], PetscReal dGdtheta[9]);
+PETSC_INTERN PetscErrorCode FilamentVelocityInFrame(Filament, PetscReal t, PetscReal theta, const PetscReal R[], PetscReal V[]);
+PETSC_INTERN PetscErrorCode FilamentVelocityJacobianInFrame(Filament, PetscReal t, PetscReal theta, const PetscReal R[], PetscInt ld, PetscReal J[]);
+
 /* dF/dR in band storage: block (j, k = j + o - 2) at band[(5 j + o) 9 + 3 r + c], N x 5 blocks of 3 x 3 */
 PETSC_INTERN PetscErrorCode FilamentForceJacobianBand(Filament, const PetscReal R[], PetscReal band[]);
 

@@ -12,3 +12,9 @@ PETSC_INTERN PetscErrorCode IntegratorStepMatrix(Filament, const PetscReal x[], 
 PETSC_INTERN PetscErrorCode IntegratorTSDefaults(TS);
 PETSC_INTERN PetscErrorCode IntegratorTSDefaultRosW(TS);
 PETSC_INTERN PetscErrorCode IntegratorTSDescription(TS, char *buf, size_t len);
+
+/* The TS's right-hand side and its Jacobian (a = 0, b = 1: column-major, order and leading dimension nx) at a state x
+   of nx = IntegratorGetStateSize() entries ((R, tau), or (r, tau, theta) with -integ_frame corotating): for tests. */
+PETSC_INTERN PetscErrorCode IntegratorGetStateSize(Integrator, PetscInt *nx);
+PETSC_INTERN PetscErrorCode IntegratorStateFunction(Integrator, const PetscReal x[], PetscReal y[]);
+PETSC_INTERN PetscErrorCode IntegratorStateJacobian(Integrator, const PetscReal x[], PetscReal J[]);
