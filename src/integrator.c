@@ -193,34 +193,27 @@ static PetscErrorCode FrameStepMatrix(Integrator in, const PetscReal x[], PetscR
     wth += ux * hx + uy * hy;
   }
   wt /= mom, wth /= mom;
-  /* dOmega/dr */
-  for (PetscInt k = 0; k < N; k++)
-    for (PetscInt c = 0; c < 2; c++) {
-      const PetscReal *col = &p[(2 * k + c) * ld];
-      PetscReal        sum = c == 0 ? v[2 * k + 1] - Vy : -(v[2 * k] - Vx);
-      for (PetscInt i = 0; i < N; i++) sum += -(x[2 * i + 1] - cy) * col[2 * i] + (x[2 * i] - cx) * col[2 * i + 1];
-      sum -= 2 * Om * (x[2 * k + c] - (c ? cy : cx));
-      w[2 * k + c] = sum / mom;
-    }
-  /* the r' rows: - (E r) dOmega/d(.) and - Omega I (x) E */
+  /* one pass over the columns q (each stays in cache): dOmega/dq from the column of Jv, then the column's r' rows
+     less (E r) dOmega/dq, its Omega row, and the scaling by b and shift by a */
   for (PetscInt q = 0; q < n + 2; q++) {
-    PetscReal *col = &p[q * ld];
-    const PetscReal dq = q < n ? w[q] : q == n ? wt : wth;
+    PetscReal *col = &p[q * ld], dq;
+    if (q < n) {
+      const PetscInt k = q / 2, c = q % 2;
+      PetscReal      sum = c == 0 ? v[2 * k + 1] - Vy : -(v[2 * k] - Vx);
+      for (PetscInt i = 0; i < N; i++) sum += -(x[2 * i + 1] - cy) * col[2 * i] + (x[2 * i] - cx) * col[2 * i + 1];
+      sum -= 2 * Om * (x[q] - (c ? cy : cx));
+      dq = sum / mom;
+    } else dq = q == n ? wt : wth;
     for (PetscInt i = 0; i < N; i++) {
-      col[2 * i] -= -x[2 * i + 1] * dq;
-      col[2 * i + 1] -= x[2 * i] * dq;
+      col[2 * i]     = b * (col[2 * i] + x[2 * i + 1] * dq);
+      col[2 * i + 1] = b * (col[2 * i + 1] - x[2 * i] * dq);
+    }
+    if (q < n) { /* - Omega I (x) E: +Omega at (2k, 2k + 1), -Omega at (2k + 1, 2k) */
+      if (q % 2) col[q - 1] += b * Om;
+      else col[q + 1] -= b * Om;
     }
     col[n]     = 0;
-    col[n + 1] = dq;
-  }
-  for (PetscInt k = 0; k < N; k++) {
-    p[(2 * k + 1) * ld + 2 * k] += Om;
-    p[(2 * k) * ld + 2 * k + 1] -= Om;
-  }
-  for (PetscInt q = 0; q < n + 2; q++) {
-    PetscReal *col = &p[q * ld];
-    if (b != 1)
-      for (PetscInt i = 0; i < n + 2; i++) col[i] *= b;
+    col[n + 1] = b * dq;
     col[q] += a;
   }
   PetscFunctionReturn(0);
