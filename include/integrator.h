@@ -11,8 +11,9 @@ typedef struct _p_Integrator *Integrator;
 typedef enum { INTEGRATOR_JACOBIAN_AUTO, INTEGRATOR_JACOBIAN_CPU, INTEGRATOR_JACOBIAN_CUDA } IntegratorJacobianType;
 PETSC_EXTERN const char *const IntegratorJacobianTypes[];
 
-/* The axes the state is integrated in (-integ_frame): the lab's, or axes that turn with the filament (planar) */
-typedef enum { INTEGRATOR_FRAME_LAB, INTEGRATOR_FRAME_COROTATING } IntegratorFrame;
+/* The axes the state is integrated in (-integ_frame): the lab's, or axes that turn with the filament (planar, CPU);
+   auto (the default) resolves to corotating where that frame is available and to lab otherwise */
+typedef enum { INTEGRATOR_FRAME_LAB, INTEGRATOR_FRAME_COROTATING, INTEGRATOR_FRAME_AUTO } IntegratorFrame;
 PETSC_EXTERN const char *const IntegratorFrames[];
 
 typedef struct {
@@ -43,5 +44,6 @@ PETSC_EXTERN PetscErrorCode IntegratorGetTolerances(Integrator, PetscReal *rtol,
 PETSC_EXTERN PetscErrorCode IntegratorSetTolerances(Integrator, PetscReal rtol, PetscReal atol);
 PETSC_EXTERN PetscErrorCode IntegratorSetStepMonitor(Integrator, IntegratorStepMonitor, void *ctx);
 PETSC_EXTERN PetscErrorCode IntegratorGetRecordedSteps(Integrator, PetscInt *n);
-PETSC_EXTERN PetscErrorCode IntegratorGetFrame(Integrator, IntegratorFrame *); /* as resolved by IntegratorSetFromOptions */
+PETSC_EXTERN PetscErrorCode IntegratorSetFrame(Integrator, IntegratorFrame); /* before IntegratorSetFromOptions: -integ_frame's default */
+PETSC_EXTERN PetscErrorCode IntegratorGetFrame(Integrator, IntegratorFrame *); /* lab or corotating, as resolved by IntegratorSetFromOptions */
 PETSC_EXTERN PetscErrorCode IntegratorGetRecord(Integrator, PetscReal *t0, PetscReal *t1, PetscInt *n, const PetscReal **h); /* what the frozen replay replays */

@@ -293,7 +293,7 @@ PetscErrorCode EnsembleSetFromOptions(Ensemble e)
   PetscInt       N, dim, m;
   PetscBool      ok, emulate;
   char           why[256];
-  IntegratorFrame frame = INTEGRATOR_FRAME_LAB;
+  IntegratorFrame frame = INTEGRATOR_FRAME_AUTO;
 
   PetscFunctionBeginUser;
   PetscCall(FilamentEnsembleCompatible(nb, e->fil, &ok, why, sizeof(why)));
@@ -307,9 +307,9 @@ PetscErrorCode EnsembleSetFromOptions(Ensemble e)
   PetscCall(PetscOptionsReal("-max_strain", "Stop with a diagnosis when a bond is strained more than this, |b|/a - 1 (>= 0; 0: no limit)", "", e->max_strain, &e->max_strain, NULL));
   PetscCall(PetscOptionsBool("-jacobian_emulate", "Tests: with -integ_jacobian_type cuda, run the device step's path on the host (its kernels' code, LAPACK's LU) where there is no GPU", "", emulate, &emulate, NULL));
   PetscCall(PetscOptionsEnum("-jacobian_type", "Where an implicit step's Jacobian is assembled, factored and solved: cpu, cuda or auto (where the velocity runs)", "", IntegratorJacobianTypes, (PetscEnum)e->jactype, (PetscEnum *)&e->jactype, NULL));
-  PetscCall(PetscOptionsEnum("-frame", "Axes of the integration: an ensemble integrates in the lab's only", "", IntegratorFrames, (PetscEnum)frame, (PetscEnum *)&frame, NULL));
+  PetscCall(PetscOptionsEnum("-frame", "Axes of the integration: an ensemble integrates in the lab's only (auto: lab)", "", IntegratorFrames, (PetscEnum)frame, (PetscEnum *)&frame, NULL));
   PetscOptionsEnd();
-  PetscCheck(frame == INTEGRATOR_FRAME_LAB, PETSC_COMM_SELF, PETSC_ERR_SUP, "-integ_frame corotating: an ensemble (-sweep_batch, -orbit_fd_batch) integrates in lab axes only, use -integ_frame lab or no batch");
+  PetscCheck(frame != INTEGRATOR_FRAME_COROTATING, PETSC_COMM_SELF, PETSC_ERR_SUP, "-integ_frame corotating: an ensemble (-sweep_batch, -orbit_fd_batch) integrates in lab axes only, use -integ_frame lab or no batch");
   PetscCheck(e->dt0 > 0 && PetscIsNormalReal(e->dt0), PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-integ_dt0 %g: must be a finite number > 0", (double)e->dt0);
   PetscCheck(e->max_strain >= 0 && PetscIsNormalReal(e->max_strain + 1), PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-integ_max_strain %g: must be a finite number >= 0 (0: no limit)", (double)e->max_strain);
   for (PetscInt b = 0; b < nb; b++) e->fil[b]->step_emulate = emulate;

@@ -13,7 +13,8 @@ struct _p_Integrator {
   Vec             X;
   Mat             J, Jf;
   PetscInt        n;                /* filament state size; the TS state has n + 1 entries (n + 2 in a turning frame) */
-  IntegratorFrame frame;            /* -integ_frame */
+  IntegratorFrame frame_req;        /* -integ_frame as asked for (IntegratorSetFrame() sets its default): may be auto */
+  IntegratorFrame frame;            /* as resolved by IntegratorSetFromOptions(): lab or corotating */
   PetscInt        nx;               /* TS state size */
   PetscReal      *wv, *wr;          /* work (turning frame): the velocity in frame axes, dOmega/dR; n each */
   PetscReal       dt0;              /* first step of every integration (relative to the interval) */
@@ -42,7 +43,7 @@ struct _p_Integrator {
 };
 
 const char *const IntegratorJacobianTypes[] = {"auto", "cpu", "cuda", "IntegratorJacobianType", "INTEGRATOR_JACOBIAN_", NULL};
-const char *const IntegratorFrames[]        = {"lab", "corotating", "IntegratorFrame", "INTEGRATOR_FRAME_", NULL};
+const char *const IntegratorFrames[]        = {"lab", "corotating", "auto", "IntegratorFrame", "INTEGRATOR_FRAME_", NULL};
 
 static PetscBool IntegratorRegistered = PETSC_FALSE;
 
@@ -515,6 +516,7 @@ PetscErrorCode IntegratorCreate(Filament fil, Integrator *integ)
   in->dt0 = 1e-6;
   in->monitor_stride = 1;
   in->max_strain     = 10;
+  in->frame_req      = INTEGRATOR_FRAME_AUTO;
   PetscCall(PetscLogEventRegister("FilRHS", TS_CLASSID, &in->ev_rhs));
   PetscCall(PetscLogEventRegister("FilJacobian", TS_CLASSID, &in->ev_jac));
   PetscCall(PetscLogEventRegister("DeviceLUFactor", TS_CLASSID, &in->ev_fac));
@@ -580,13 +582,15 @@ PetscErrorCode IntegratorTSDefaultRosW(TS ts)
 
 PetscErrorCode IntegratorSetFromOptions(Integrator in)
 {
-  TSAdapt adapt;
+  TSAdapt         adapt;
+  IntegratorFrame frame;
 
   PetscFunctionBeginUser;
   PetscCall(FilamentSetUp(in->fil));
   PetscCall(FilamentGetStateSize(in->fil, &in->n));
+  frame = in->frame_req;
   PetscOptionsBegin(PETSC_COMM_SELF, "integ_", "Time integration of the filament", "Integrator");
-  PetscCall(PetscOptionsEnum("-frame", "Axes of the integration: lab, or corotating (planar, CPU: axes that turn with the filament's least-squares rotation, in which a straight filament stays straight to rounding; see bench/straight_noise.sh)", "", IntegratorFrames, (PetscEnum)in->frame, (PetscEnum *)&in->frame, NULL));
+  PetscCall(PetscOptionsEnum("-frame", "Axes of the integration: lab; corotating (planar, CPU velocity and step: axes that turn about the origin with the filament's least-squares rotation, in which a straight filament stays straight to rounding and the default takes ~35 % fewer steps, bench/RESULTS.md); auto: corotating for a planar filament in the periodic shear on the CPU, lab otherwise", "", IntegratorFrames, (PetscEnum)frame, (PetscEnum *)&frame, NULL));
   PetscCall(PetscOptionsReal("-dt0", "First step of every integration, in units of 1/S (> 0)", "", in->dt0, &in->dt0, NULL));
   PetscCall(PetscOptionsBool("-monitor", "Print bond strain, minimum distance, energies and step size at every step", "", in->monitor, &in->monitor, NULL));
   PetscCall(PetscOptionsInt("-monitor_stride", "With -integ_monitor, print only every k-th accepted step (>= 1)", "", in->monitor_stride, &in->monitor_stride, NULL));
@@ -596,6 +600,17 @@ PetscErrorCode IntegratorSetFromOptions(Integrator in)
   PetscCall(PetscOptionsEnum("-jacobian_type", "Where an implicit step's Jacobian is assembled, factored and solved: cpu (PETSc dense LU), cuda (on the GPU, cuSOLVER; error without one) or auto (where the velocity runs, -mobility_type)", "", IntegratorJacobianTypes, (PetscEnum)in->jactype, (PetscEnum *)&in->jactype, NULL));
   PetscOptionsEnd();
   PetscCheck(in->dt0 > 0 && PetscIsNormalReal(in->dt0), PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-integ_dt0 %g: must be a finite number > 0", (double)in->dt0);
+  {
+    FilamentMobilityType mt;
+    PetscBool            device_step;
+    PetscCall(FilamentGetMobilityType(in->fil, &mt));
+    device_step = (PetscBool)(in->jactype == INTEGRATOR_JACOBIAN_CUDA || (in->jactype == INTEGRATOR_JACOBIAN_AUTO && mt == FILAMENT_MOBILITY_CUDA));
+    /* auto: the corotating frame where it is available and pays. Its axes turn about the origin, so a filament
+       carried far from it (steady shear, extension: unbounded drift) moves fast in them, and the step control follows
+       that motion: those flows keep the lab's. The periodic shear brings the filament back every period. */
+    if (frame == INTEGRATOR_FRAME_AUTO) frame = (in->fil->dim == 2 && in->fil->flow == FILAMENT_FLOW_PERIODIC && !in->fil->use_cuda && !device_step) ? INTEGRATOR_FRAME_COROTATING : INTEGRATOR_FRAME_LAB;
+    in->frame = frame;
+  }
   if (in->frame == INTEGRATOR_FRAME_COROTATING) {
     PetscCheck(in->fil->dim == 2, PETSC_COMM_SELF, PETSC_ERR_SUP, "-integ_frame corotating: planar only (-dim 2), not -dim %" PetscInt_FMT, in->fil->dim);
     PetscCheck(!in->fil->use_cuda, PETSC_COMM_SELF, PETSC_ERR_SUP, "-integ_frame corotating: the CPU velocity only, use -mobility_type cpu (or -integ_frame lab)");
@@ -705,6 +720,8 @@ PetscErrorCode IntegratorGetDescription(Integrator in, char *buf, size_t len)
   PetscCall(IntegratorTSDescription(in->ts, buf, len));
   PetscCall(PetscStrlen(buf, &k));
   if (in->jac_cuda) PetscCall(PetscSNPrintf(buf + k, len - k, "%s", in->fil->step_emulate ? ", step matrix and LU emulated on the host" : ", step matrix and LU on the GPU"));
+  PetscCall(PetscStrlen(buf, &k));
+  if (in->frame == INTEGRATOR_FRAME_COROTATING) PetscCall(PetscSNPrintf(buf + k, len - k, ", corotating frame"));
   PetscFunctionReturn(0);
 }
 
@@ -911,6 +928,15 @@ PetscErrorCode IntegratorGetRecord(Integrator in, PetscReal *t0, PetscReal *t1, 
   *t1 = in->t1;
   *n  = in->nsteps;
   *h  = in->tsteps;
+  PetscFunctionReturn(0);
+}
+
+/* The frame IntegratorSetFromOptions() takes where -integ_frame is not given (default auto); callers that hand the
+   integration to an Ensemble (lab axes only) ask for lab so that both paths integrate the same equations. */
+PetscErrorCode IntegratorSetFrame(Integrator in, IntegratorFrame frame)
+{
+  PetscFunctionBeginUser;
+  in->frame_req = frame;
   PetscFunctionReturn(0);
 }
 

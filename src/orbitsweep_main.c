@@ -395,6 +395,7 @@ static PetscErrorCode PointRun(const Sweep *sw, PetscInt i)
   if (!need) PetscFunctionReturn(0);
   PetscCall(PointPath(sw, i, path, sizeof(path)));
   PetscCall(IntegratorCreate(fil, &in));
+  if (sw->batch > 1) PetscCall(IntegratorSetFrame(in, INTEGRATOR_FRAME_LAB)); /* the batches' Ensemble integrates in lab axes: so do the points alone */
   PetscCall(IntegratorSetFromOptions(in));
   {
     PetscErrorCode ierr;
@@ -836,6 +837,7 @@ int main(int argc, char **argv)
       PetscCall(FilamentSetFromOptions(fil));
     } else PetscCall(PointFilament(&sw, 0, &fil));
     PetscCall(IntegratorCreate(fil, &in));
+    if (sw.batch > 1) PetscCall(IntegratorSetFrame(in, INTEGRATOR_FRAME_LAB));
     PetscCall(IntegratorSetFromOptions(in));
     PetscCall(IntegratorGetDescription(in, sw.integ, sizeof(sw.integ)));
     if (sw.batch > 1) { /* part of every point's signature: a batch's points share their steps */

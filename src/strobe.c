@@ -197,7 +197,7 @@ PetscErrorCode StrobeSetFromOptions(Strobe s)
     if (batch) {
       IntegratorFrame frame;
       PetscCall(IntegratorGetFrame(s->integ, &frame));
-      PetscCheck(frame == INTEGRATOR_FRAME_LAB, PETSC_COMM_SELF, PETSC_ERR_SUP, "-orbit_fd_batch: the ensemble of the two replays integrates in lab axes, this map in the corotating frame (-integ_frame corotating): use -integ_frame lab or -orbit_fd_batch 0");
+      PetscCheck(frame == INTEGRATOR_FRAME_LAB, PETSC_COMM_SELF, PETSC_ERR_SUP, "-orbit_fd_batch: the ensemble of the two replays integrates in lab axes, this map in the corotating frame (-integ_frame, which is corotating by default for planar CPU runs): add -integ_frame lab or use -orbit_fd_batch 0");
     }
   }
   {

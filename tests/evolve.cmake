@@ -52,7 +52,7 @@ set(OF_EVERR
   "init_bogus|-init bogus: must be straight or file:<path.h5>[:snapshot]|-N|8|-init|bogus"
   "init_missing|cannot read file missing.h5 (missing or unreadable)|-N|8|-init|file:missing.h5"
   "budget|before the end time: CONVERGED_ITS (step budget -integ_ts_max_steps exhausted?)|-N|12|-integ_ts_max_steps|10"
-  "frame_bogus|Unknown option bogus for -integ_frame. Available options: lab corotating|-N|8|-integ_frame|bogus"
+  "frame_bogus|Unknown option bogus for -integ_frame. Available options: lab corotating auto|-N|8|-integ_frame|bogus"
   "frame_dim3|-integ_frame corotating: planar only (-dim 2), not -dim 3|-N|8|-dim|3|-integ_frame|corotating"
   "frame_device_step|-integ_frame corotating: the step matrix is assembled on the CPU only, use -integ_jacobian_type cpu (or -integ_frame lab)|-N|8|-integ_frame|corotating|-integ_jacobian_type|cuda|-integ_jacobian_emulate")
 foreach(e ${OF_EVERR})

@@ -92,10 +92,10 @@ extreme_newton(gmres_limit "diagnosis: GMRES did not solve the Newton system (KS
 # Newton steps 30x too long: the residual grows 4.5 -> 1.3e5 (divergence); the best iterate is the guess
 extreme_newton(divergence "diagnosis: divergence: the residual grew beyond -snes_divergence_tolerance times the first"
   -snes_linesearch_type basic -snes_linesearch_damping 30)
-# the same, with a step budget (300) that the guess's map fits (186 steps with rodas5p, rtol 1e-8) and the first long
-# step's does not
+# the same, with a step budget (200) that the guess's map fits (165 steps with rodas5p, rtol 1e-8, corotating frame)
+# and the first long step's (263) does not
 extreme_newton(trial_map_fails "diagnosis: the map could not be evaluated at a Newton trial point (1 failure(s); the last: time integration stopped at t = "
-  -snes_linesearch_type basic -snes_linesearch_damping 30 -orbit_adapt_tol 0 -integ_ts_max_steps 300)
+  -snes_linesearch_type basic -snes_linesearch_damping 30 -orbit_adapt_tol 0 -integ_ts_max_steps 200)
 # an unreachable tolerance (1e-13 with a map at integrator rtol 1e-5): the residual stalls at the map's noise and
 # Newton stops early (before -snes_max_it 30); with -orbit_stagnation 0 it runs to the limit and says it stalled
 extreme_newton(stagnation "diagnosis: stagnation: stopped early, the last -orbit_stagnation 5 Newton iterations reduced |F^p(x) - x| less than 2x"

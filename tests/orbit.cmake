@@ -30,8 +30,8 @@ add_test(NAME orbit_err_guess_other_N COMMAND ${OF_ERR}
   ${OF_ORBITFIND} -N 16 -orbit_guess file:${OF_QS_FILE})
 add_test(NAME orbit_err_guess_bogus COMMAND ${OF_ERR} "-orbit_guess bogus: must be evolve:<n>, file:<path.h5>[:row], mode:<k> or straight"
   ${OF_ORBITFIND} -N 16 -orbit_guess bogus)
-add_test(NAME orbit_err_fd_batch_frame COMMAND ${OF_ERR} "-orbit_fd_batch: the ensemble of the two replays integrates in lab axes, this map in the corotating frame (-integ_frame corotating): use -integ_frame lab or -orbit_fd_batch 0"
-  ${OF_ORBITFIND} -N 8 -integ_frame corotating -orbit_fd_batch 1 -o e.h5)
+add_test(NAME orbit_err_fd_batch_frame COMMAND ${OF_ERR} "-orbit_fd_batch: the ensemble of the two replays integrates in lab axes, this map in the corotating frame (-integ_frame, which is corotating by default for planar CPU runs): add -integ_frame lab or use -orbit_fd_batch 0"
+  ${OF_ORBITFIND} -N 8 -orbit_fd_batch 1 -o e.h5)
 add_test(NAME orbit_err_space_bogus COMMAND ${OF_ERR} "Unknown option bogus for -orbit_space. Available options: curvature shape"
   ${OF_ORBITFIND} -N 16 -orbit_space bogus)
 add_test(NAME orbit_err_o_exists COMMAND ${OF_ERR} "-o ${OF_QS_FILE}: the file exists; pass -o_overwrite to replace it"

@@ -11,7 +11,7 @@
 #   failed  a point whose integration fails (-integ_ts_max_steps 10) is recorded (status failed, the integrator's
 #           message), the run exits 3 and goes on with the other points; a rerun skips it; -sweep_retry_failed runs it
 #   batch   -sweep_batch 3 (points 0-2 of sigma 0.75 as one ensemble, point 3 alone): 2 ranks == 1 rank bitwise (batch k
-#           on rank k mod 2); against the unbatched sweep the same phases and positions to 1e-6 (point 3, a batch of one,
+#           on rank k mod 2); against the unbatched sweep (in lab axes, as ensembles integrate) the same phases and positions to 1e-6 (point 3, a batch of one,
 #           bitwise); extended from 6 to 8 periods == a fresh 8-period batched run bitwise; a batch whose softest point
 #           trips -integ_max_strain records that point as failed (its own message) and completes the other
 #   evolve  a sweep point equals orbitevolve with the same model options, -periods and -strobe, bitwise (curvature at
@@ -170,7 +170,7 @@ batch)
   for i in 0 1 2; do grep -q "^orbitsweep\[0\]: point $i " two.log || die "point $i (batch 0) did not run on rank 0"; done
   grep -q "^orbitsweep\[1\]: point 3 " two.log || die "point 3 (batch 1) did not run on rank 1"
   compare one two || fail=1
-  $RUN "$BIN" "${GRID[@]}" -sweep_periods 6 -sweep_dir single > s.log 2>&1 || { cat s.log; die "unbatched sweep failed"; }
+  $RUN "$BIN" "${GRID[@]}" -sweep_periods 6 -integ_frame lab -sweep_dir single > s.log 2>&1 || { cat s.log; die "unbatched sweep failed"; }
   "$PY" - << 'EOF2' || fail=1
 import h5py, numpy as np, sys, glob, os
 bad = 0

@@ -24,6 +24,7 @@ static PetscErrorCode Emulated(PetscInt N, PetscReal tol)
     PetscCall(FilamentSetBeads(f[k], N, 2));
     PetscCall(FilamentSetUp(f[k]));
     PetscCall(IntegratorCreate(f[k], &in[k]));
+    PetscCall(IntegratorSetFrame(in[k], INTEGRATOR_FRAME_LAB)); /* the device paths integrate in lab axes: compare like with like */
     if (k) {
       PetscCall(PetscOptionsSetValue(NULL, "-integ_jacobian_type", "cuda"));
       PetscCall(PetscOptionsSetValue(NULL, "-integ_jacobian_emulate", "1"));
@@ -89,6 +90,7 @@ int main(int argc, char **argv)
     f[k]->mobtype = k ? FILAMENT_MOBILITY_CUDA : FILAMENT_MOBILITY_CPU;
     PetscCall(FilamentSetUp(f[k]));
     PetscCall(IntegratorCreate(f[k], &in[k]));
+    PetscCall(IntegratorSetFrame(in[k], INTEGRATOR_FRAME_LAB)); /* the device paths integrate in lab axes: compare like with like */
     PetscCall(PetscOptionsSetValue(NULL, "-integ_jacobian_type", k == 2 ? "cuda" : "cpu"));
     PetscCall(IntegratorSetFromOptions(in[k]));
     PetscCall(PetscOptionsClearValue(NULL, "-integ_jacobian_type"));

@@ -49,6 +49,7 @@ static PetscErrorCode Alone(Filament f, PetscReal rtol, PetscReal atol, const Pe
 
   PetscFunctionBeginUser;
   PetscCall(IntegratorCreate(f, &in));
+  PetscCall(IntegratorSetFrame(in, INTEGRATOR_FRAME_LAB)); /* the Ensemble integrates in lab axes: compare like with like */
   PetscCall(IntegratorSetFromOptions(in));
   PetscCall(IntegratorSetTolerances(in, rtol, atol));
   PetscCall(FilamentGetPeriod(f, &T));
@@ -249,6 +250,7 @@ int main(int argc, char **argv)
     PetscCall(FilamentSetMu(f, 4e5));
     PetscCall(FilamentSetUp(f));
     PetscCall(IntegratorCreate(f, &in));
+    PetscCall(IntegratorSetFrame(in, INTEGRATOR_FRAME_LAB)); /* the Ensemble integrates in lab axes: compare like with like */
     PetscCall(IntegratorSetFromOptions(in));
     PetscCall(StrobeCreate(in, &st));
     PetscCall(StrobeSetFromOptions(st));

@@ -507,6 +507,57 @@ static PetscErrorCode TestFrame(void)
     PetscCall(PetscFree3(R0, R1, Rref));
     PetscCall(FilamentDestroy(&f));
   }
+  { /* (l) -integ_frame auto (the default): corotating for a planar filament in the periodic shear with the CPU step,
+       lab for the other flows, in 3-D and with the device step; IntegratorSetFrame() sets the default, the option
+       overrides it; the description names the corotating frame */
+    struct {
+      const char  *what;
+      FilamentFlow flow;
+      PetscInt     dim;
+      const char  *opts[5];
+      PetscBool    setlab;
+      IntegratorFrame expect;
+    } cs[] = {
+      {"periodic, planar",                      FILAMENT_FLOW_PERIODIC,  2, {NULL},                                                                PETSC_FALSE, INTEGRATOR_FRAME_COROTATING},
+      {"steady",                                FILAMENT_FLOW_STEADY,    2, {NULL},                                                                PETSC_FALSE, INTEGRATOR_FRAME_LAB       },
+      {"extension",                             FILAMENT_FLOW_EXTENSION, 2, {NULL},                                                                PETSC_FALSE, INTEGRATOR_FRAME_LAB       },
+      {"none",                                  FILAMENT_FLOW_NONE,      2, {NULL},                                                                PETSC_FALSE, INTEGRATOR_FRAME_LAB       },
+      {"periodic, -dim 3",                      FILAMENT_FLOW_PERIODIC,  3, {NULL},                                                                PETSC_FALSE, INTEGRATOR_FRAME_LAB       },
+      {"periodic, device step (emulated)",      FILAMENT_FLOW_PERIODIC,  2, {"jacobian_type", "cuda", "jacobian_emulate", "1", NULL},             PETSC_FALSE, INTEGRATOR_FRAME_LAB       },
+      {"periodic, IntegratorSetFrame(lab)",     FILAMENT_FLOW_PERIODIC,  2, {NULL},                                                                PETSC_TRUE,  INTEGRATOR_FRAME_LAB       },
+      {"periodic, set lab, -integ_frame corotating", FILAMENT_FLOW_PERIODIC, 2, {"frame", "corotating", NULL},                                   PETSC_TRUE,  INTEGRATOR_FRAME_COROTATING},
+      {"steady, -integ_frame corotating",       FILAMENT_FLOW_STEADY,    2, {"frame", "corotating", NULL},                                         PETSC_FALSE, INTEGRATOR_FRAME_COROTATING},
+    };
+    for (size_t k = 0; k < sizeof(cs) / sizeof(cs[0]); k++) {
+      Filament        f;
+      Integrator      in;
+      IntegratorFrame got;
+      char            desc[256], key[64];
+
+      PetscCall(FilamentCreate(PETSC_COMM_SELF, &f));
+      PetscCall(FilamentSetBeads(f, 8, cs[k].dim));
+      PetscCall(FilamentSetFlow(f, cs[k].flow));
+      PetscCall(FilamentSetUp(f));
+      for (PetscInt j = 0; cs[k].opts[j]; j += 2) {
+        PetscCall(PetscSNPrintf(key, sizeof(key), "-integ_%s", cs[k].opts[j]));
+        PetscCall(PetscOptionsSetValue(NULL, key, cs[k].opts[j + 1]));
+      }
+      PetscCall(IntegratorCreate(f, &in));
+      if (cs[k].setlab) PetscCall(IntegratorSetFrame(in, INTEGRATOR_FRAME_LAB));
+      PetscCall(IntegratorSetFromOptions(in));
+      for (PetscInt j = 0; cs[k].opts[j]; j += 2) {
+        PetscCall(PetscSNPrintf(key, sizeof(key), "-integ_%s", cs[k].opts[j]));
+        PetscCall(PetscOptionsClearValue(NULL, key));
+      }
+      PetscCall(IntegratorGetFrame(in, &got));
+      PetscCall(IntegratorGetDescription(in, desc, sizeof(desc)));
+      PetscCall(PetscPrintf(PETSC_COMM_SELF, "frame auto: %-44s -> %-10s ('%s')\n", cs[k].what, IntegratorFrames[got], desc));
+      CHECK(got == cs[k].expect, "(l) %s: frame %s, expected %s\n", cs[k].what, IntegratorFrames[got], IntegratorFrames[cs[k].expect]);
+      CHECK((strstr(desc, ", corotating frame") != NULL) == (got == INTEGRATOR_FRAME_COROTATING), "(l) %s: the description '%s' does not say the frame\n", cs[k].what, desc);
+      PetscCall(IntegratorDestroy(&in));
+      PetscCall(FilamentDestroy(&f));
+    }
+  }
   PetscFunctionReturn(0);
 }
 

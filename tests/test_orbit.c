@@ -147,19 +147,20 @@ static PetscErrorCode TestStraight(void)
 /* (b) Buckled fixed point at mu = 0.84e6, N = 32: Newton converges quadratically. In relative residuals
    e_k = |F(x_k) - x_k|/|x*| (x* the solution): e_{k+1} <= C e_k^2 with C = 10, checked at every Newton step
    where the claim says something (C e_k <= 0.5: the bound is at least twice as strong as e_{k+1} <= e_k) and can be
-   resolved (C e_k^2 above the noise floor of the map, 10 rtol_integ = 1e-7); at least two such steps. History
-   entries that start a new SNESSolve (0 linear iterations: the solver may run stages of map accuracy) are not
-   steps. Final |N|/|x| <= 1e-8. */
+   resolved (C e_k^2 above the noise floor of the map, 10 rtol_integ = 1e-9); at least two such steps. One map
+   accuracy throughout (-orbit_adapt_tol 0), so that the floor is that of every step; history entries that start a new
+   SNESSolve (0 linear iterations: stages of map accuracy) would not be steps. Final |N|/|x| <= 1e-8. (With the
+   stages and rtol 1e-9, the corotating frame's first stage lands so close that one step is left to test.) */
 static PetscErrorCode TestQuadratic(void)
 {
   Case       c;
   OrbitInfo  info;
   SNES       snes;
-  PetscReal *h, floor_ = 1e-7, Cq = 10;
+  PetscReal *h, floor_ = 1e-9, Cq = 10;
   PetscInt  *hits, nh, tested = 0;
 
   PetscFunctionBeginUser;
-  PetscCall(CaseCreate("(b) buckled fixed point, quadratic convergence", "-N 32 -mu 0.84e6 -orbit_guess evolve:10", &c));
+  PetscCall(CaseCreate("(b) buckled fixed point, quadratic convergence", "-N 32 -mu 0.84e6 -orbit_guess evolve:10 -orbit_adapt_tol 0 -integ_ts_rtol 1e-10 -integ_ts_atol 1e-12", &c));
   PetscCall(OrbitSolve(c.o));
   PetscCall(OrbitGetInfo(c.o, &info));
   PetscCall(PrintInfo(&info));
