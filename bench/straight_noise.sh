@@ -6,6 +6,8 @@
 # to the last bit; along y (the default 90) it turns, and a Runge-Kutta or Rosenbrock step, which combines stage
 # velocities along lines of different directions with tension velocities that are not affine in arc length, leaves
 # the straight manifold by its local truncation error; the compressional part of the period then amplifies that.
+# In the corotating frame (-integ_frame corotating, the default for planar CPU runs since 2026-12-20) the straight
+# state's velocities lie along one line and the sum stays on it: the offset is rounding.
 #   usage: [BIN=build N=32 MU=2.52e5] bench/straight_noise.sh
 set -euo pipefail
 BIN=${BIN:-build}
@@ -14,13 +16,17 @@ MU=${MU:-2.52e5}
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 cases=(
-  "rodas5p rtol 1e-7|-integ_ts_rtol 1e-7 -integ_ts_atol 1e-9"
-  "rodas5p rtol 1e-9|-integ_ts_rtol 1e-9 -integ_ts_atol 1e-11"
-  "rodas5p rtol 1e-11|-integ_ts_rtol 1e-11 -integ_ts_atol 1e-13"
-  "rk 5dp rtol 1e-9|-integ_ts_type rk -integ_ts_rk_type 5dp -integ_ts_rtol 1e-9 -integ_ts_atol 1e-11"
-  "rk 5dp rtol 1e-11|-integ_ts_type rk -integ_ts_rk_type 5dp -integ_ts_rtol 1e-11 -integ_ts_atol 1e-13"
-  "rodas5p rtol 1e-9, local drag|-hydro local -integ_ts_rtol 1e-9 -integ_ts_atol 1e-11"
-  "rodas5p rtol 1e-9, along x|-init_angle 0 -integ_ts_rtol 1e-9 -integ_ts_atol 1e-11"
+  "rodas5p rtol 1e-7, lab|-integ_frame lab -integ_ts_rtol 1e-7 -integ_ts_atol 1e-9"
+  "rodas5p rtol 1e-9, lab|-integ_frame lab -integ_ts_rtol 1e-9 -integ_ts_atol 1e-11"
+  "rodas5p rtol 1e-11, lab|-integ_frame lab -integ_ts_rtol 1e-11 -integ_ts_atol 1e-13"
+  "rk 5dp rtol 1e-9, lab|-integ_frame lab -integ_ts_type rk -integ_ts_rk_type 5dp -integ_ts_rtol 1e-9 -integ_ts_atol 1e-11"
+  "rk 5dp rtol 1e-11, lab|-integ_frame lab -integ_ts_type rk -integ_ts_rk_type 5dp -integ_ts_rtol 1e-11 -integ_ts_atol 1e-13"
+  "rodas5p rtol 1e-9, lab, local drag|-integ_frame lab -hydro local -integ_ts_rtol 1e-9 -integ_ts_atol 1e-11"
+  "rodas5p rtol 1e-9, lab, along x|-integ_frame lab -init_angle 0 -integ_ts_rtol 1e-9 -integ_ts_atol 1e-11"
+  "rodas5p rtol 1e-7, corotating|-integ_frame corotating -integ_ts_rtol 1e-7 -integ_ts_atol 1e-9"
+  "rodas5p rtol 1e-9, corotating|-integ_frame corotating -integ_ts_rtol 1e-9 -integ_ts_atol 1e-11"
+  "rodas5p default, corotating|-integ_frame corotating"
+  "rodas5p rtol 1e-9, corotating, local drag|-integ_frame corotating -hydro local -integ_ts_rtol 1e-9 -integ_ts_atol 1e-11"
 )
 echo "N = $N, mu = $MU, sigma 0.75, straight start; max |kappa| (1/L) at t = 0, T/8, ..., T; $(git rev-parse --short HEAD 2>/dev/null), $(hostname)"
 i=0
