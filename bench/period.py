@@ -2,7 +2,7 @@
 """One forcing period from the default start: wall time, steps, RHS evaluations and map error against a tight
 reference, for the default integrator and the paper's Cash-Karp. Usage:
   bench/period.py [--N 64,128,256] [--mu 0.84e6] [--sigma 0.75] [--build build] [--out bench/period.csv]
-The reference is TSROSW rodasp at rtol 1e-13, checked against Cash-Karp at rtol 1e-13 where that is affordable
+The reference is TSROSW rodasp at rtol 1e-13 in lab axes (-integ_frame lab), checked against Cash-Karp at rtol 1e-13 where that is affordable
 (N <= 64) and against rodas5p at rtol 1e-13 above; the error is max_i |R_i(T) - R_i^ref(T)| / L and max |kappa - kappa^ref|."""
 import argparse, csv, os, re, subprocess, sys, tempfile, time
 import h5py, numpy as np
@@ -21,8 +21,11 @@ exe = os.path.join(a.build, "orbitevolve")
 tmp = tempfile.mkdtemp()
 
 ROSW = ["-integ_ts_type", "rosw"]  # TSROSW; orbitfind makes rodasp its default subtype
+LAB = ["-integ_frame", "lab"]  # the references integrate in lab axes: a path independent of the default's frame
 METHODS = [
     ("default rodas5p", []),
+    ("rodas5p lab", LAB),  # the default until 2026-12-20
+    ("rodas5p rtol1e-12 atol1e-9", ["-integ_ts_rtol", "1e-12", "-integ_ts_atol", "1e-9"]),
     ("rodas5p rtol1e-10 atol1e-12", ["-integ_ts_rtol", "1e-10", "-integ_ts_atol", "1e-12"]),
     ("rodas5p rtol1e-9", ["-integ_ts_rtol", "1e-9", "-integ_ts_atol", "1e-11"]),
     ("rodas5p rtol1e-11", ["-integ_ts_rtol", "1e-11", "-integ_ts_atol", "1e-13"]),
@@ -53,14 +56,14 @@ def run(N, name, extra):
 
 rows = []
 for N in [int(x) for x in a.N.split(",")]:
-    ref = run(N, "reference rodasp 1e-13", ROSW + ["-integ_ts_rtol", "1e-13", "-integ_ts_atol", "1e-15"])
+    ref = run(N, "reference rodasp 1e-13", LAB + ROSW + ["-integ_ts_rtol", "1e-13", "-integ_ts_atol", "1e-15"])
     check = None
     if N <= 64:
-        ck = run(N, "reference ck5 1e-13", ["-integ_ts_type", "rk", "-integ_ts_rk_type", "ck5", "-integ_ts_rtol", "1e-13", "-integ_ts_atol", "1e-15"])
+        ck = run(N, "reference ck5 1e-13", LAB + ["-integ_ts_type", "rk", "-integ_ts_rk_type", "ck5", "-integ_ts_rtol", "1e-13", "-integ_ts_atol", "1e-15"])
         check = float(np.abs(ck["R"] - ref["R"]).max())
         print(f"N={N}: references rodasp 1e-13 vs ck5 1e-13 agree to {check:.2e}", flush=True)
     else:
-        r5 = run(N, "reference rodas5p 1e-13", ["-integ_ts_type", "rodas5p", "-integ_ts_rtol", "1e-13", "-integ_ts_atol", "1e-15"])
+        r5 = run(N, "reference rodas5p 1e-13", LAB + ["-integ_ts_type", "rodas5p", "-integ_ts_rtol", "1e-13", "-integ_ts_atol", "1e-15"])
         check = float(np.abs(r5["R"] - ref["R"]).max())
         print(f"N={N}: references rodasp 1e-13 vs rodas5p 1e-13 agree to {check:.2e}", flush=True)
     for name, extra in METHODS:

@@ -457,20 +457,32 @@ static PetscErrorCode Evaluate(Continuation c, const PetscReal y[], Continuation
   PetscFunctionReturn(0);
 }
 
-/* The critical multiplier of a test: real nearest +1 (BP), real nearest -1 (PD), complex nearest the circle (NS);
-   g is the signed test function, idx the multiplier (-1: none of that kind). */
-static void TestFunction(const ContinuationPoint *pt, ContinuationPointType type, PetscReal *g, PetscInt *idx)
+/* The critical multiplier of a test: real nearest +1 (BP), real nearest -1 (PD); for NS the complex pair of rank
+   `rank` by decreasing modulus (0: the largest), where rank is the number of pairs outside the circle at the bracket's
+   end with fewer of them: the pair that crosses. ("The pair nearest the circle" can be a different pair at each end
+   when one pair is well outside and another comes out: on the straight branch at N = 32 it gave the same sign at both
+   ends and a locator that ran to a point 0.27 off the circle.) g is the signed test function, idx the multiplier
+   (-1: none of that kind). */
+static void TestFunction(const ContinuationPoint *pt, ContinuationPointType type, PetscInt rank, PetscReal *g, PetscInt *idx)
 {
   PetscReal best = PETSC_MAX_REAL;
+  PetscInt  pairs = 0;
 
   *idx = -1;
   *g   = 0;
   for (PetscInt i = 0; i < pt->nmult; i++) {
     const PetscReal re = pt->mult[2 * i], im = pt->mult[2 * i + 1];
     PetscReal       v, d;
+    if (type == CONT_POINT_NS) {
+      if (im > 0 && pairs++ == rank) { /* the stored multipliers are in decreasing modulus */
+        *g   = PetscHypotReal(re, im) - 1;
+        *idx = i;
+        return;
+      }
+      continue;
+    }
     if (type == CONT_POINT_BP && im == 0) v = re - 1;
     else if (type == CONT_POINT_PD && im == 0) v = re + 1;
-    else if (type == CONT_POINT_NS && im != 0) v = PetscHypotReal(re, im) - 1;
     else continue;
     d = PetscAbsReal(v);
     if (d < best) best = d, *g = v, *idx = i;
@@ -491,22 +503,44 @@ static void Counts(const ContinuationPoint *pt, PetscInt *np, PetscInt *nm, Pets
 /* Which special points lie between two neighbouring points of a branch, from the tangent's turn (fold) and the
    multipliers (p0, p1 NULL or without multipliers: folds only). A real multiplier crossing +1 (BP) or -1 (PD) changes
    the parity of the count of real multipliers beyond it; a complex pair crossing the circle (NS) changes the count of
-   complex multipliers outside by 2 with both parities kept and the total outside changed (a pair that meets the real
-   axis outside the circle and splits into two reals changes neither parity nor total: no bifurcation). At a fold the
-   +1 crossing is the fold's own, not a branch point. */
+   complex multipliers outside by 2 and the total outside by 2. A pair that meets the real axis outside the circle and
+   splits into two reals (or the reverse) moves 2 between the counts with the total and both parities kept: no
+   bifurcation. Anything else that changes the complex count is reported as NS, also in one step with a BP or PD
+   (on the straight branch at N = 32 a real multiplier came back in through +1 and a pair went out within one step);
+   the locator then finds out from its test function (no sign change: not located). At a fold the +1 crossing is the
+   fold's own, not a branch point. */
 PetscErrorCode ContinuationCrossings(const ContinuationPoint *p0, const ContinuationPoint *p1, PetscBool fold, PetscBool has[])
 {
   PetscFunctionBeginUser;
   for (PetscInt k = 0; k <= CONT_POINT_NS; k++) has[k] = PETSC_FALSE;
   has[CONT_POINT_FOLD] = fold;
   if (p0 && p1 && p0->nmult && p1->nmult) {
-    PetscInt np0, nm0, nc0, np1, nm1, nc1;
+    PetscInt  np0, nm0, nc0, np1, nm1, nc1;
+    PetscBool collision;
     Counts(p0, &np0, &nm0, &nc0);
     Counts(p1, &np1, &nm1, &nc1);
+    collision          = (PetscBool)((np0 - np1) % 2 == 0 && (nm0 - nm1) % 2 == 0 && np0 + nm0 + nc0 == np1 + nm1 + nc1);
     has[CONT_POINT_BP] = (PetscBool)(!fold && (np0 - np1) % 2);
     has[CONT_POINT_PD] = (PetscBool)((nm0 - nm1) % 2 != 0);
-    has[CONT_POINT_NS] = (PetscBool)(nc0 != nc1 && (np0 - np1) % 2 == 0 && (nm0 - nm1) % 2 == 0 && np0 + nm0 + nc0 != np1 + nm1 + nc1);
+    has[CONT_POINT_NS] = (PetscBool)(nc0 != nc1 && !collision);
   }
+  PetscFunctionReturn(0);
+}
+
+/* The test function of a crossing of the given type (BP, PD, NS) between p0 and p1, evaluated at pt (p0, p1 or a
+   point between): what the locator drives to 0. idx: the critical multiplier of pt (-1: none). */
+PetscErrorCode ContinuationTestFunction(const ContinuationPoint *p0, const ContinuationPoint *p1, const ContinuationPoint *pt, ContinuationPointType type, PetscReal *g, PetscInt *idx)
+{
+  PetscInt rank = 0;
+
+  PetscFunctionBeginUser;
+  if (type == CONT_POINT_NS) {
+    PetscInt np, nm, nc0, nc1;
+    Counts(p0, &np, &nm, &nc0);
+    Counts(p1, &np, &nm, &nc1);
+    rank = PetscMin(nc0, nc1) / 2;
+  }
+  TestFunction(pt, type, rank, g, idx);
   PetscFunctionReturn(0);
 }
 
@@ -601,8 +635,13 @@ static PetscErrorCode Locate(Continuation c, ContinuationPointType type, const P
   PetscCall(PetscMalloc5(c->m + 1, &y, c->m + 1, &t, c->m, &v, c->m + 1, &yb, c->m + 1, &tb));
   if (type == CONT_POINT_FOLD) glo = t0[c->m], ghi = t1[c->m];
   else {
-    TestFunction(p0, type, &glo, &idx);
-    TestFunction(p1, type, &ghi, &idx);
+    PetscCall(ContinuationTestFunction(p0, p1, p0, type, &glo, &idx));
+    PetscCall(ContinuationTestFunction(p0, p1, p1, type, &ghi, &idx));
+    if ((glo > 0) == (ghi > 0) || idx < 0) { /* the counts changed, the test function did not: nothing to locate */
+      if (c->monitor) PetscCall(PetscPrintf(PETSC_COMM_SELF, "  cont: the multiplier counts between mu = %.6e and %.6e suggest a %s, but its test function keeps its sign (%.3e, %.3e): not located\n", (double)p0->mu, (double)p1->mu, ContinuationPointTypes[type], (double)glo, (double)ghi));
+      PetscCall(PetscFree5(y, t, v, yb, tb));
+      PetscFunctionReturn(0);
+    }
   }
   for (PetscInt it = 0, bad = 0; it < 12; it++) {
     PetscReal s = snext >= 0 ? snext : shi - ghi * (shi - slo) / (ghi - glo);
@@ -622,7 +661,7 @@ static PetscErrorCode Locate(Continuation c, ContinuationPointType type, const P
     pt.type   = type;
     if (type == CONT_POINT_FOLD) g = t[c->m];
     else {
-      TestFunction(&pt, type, &g, &idx);
+      PetscCall(ContinuationTestFunction(p0, p1, &pt, type, &g, &idx));
       if (idx < 0) break;
     }
     if (!have || PetscAbsReal(g) < PetscAbsReal(best.test)) { /* keep the best trial, with its critical vector */

@@ -73,6 +73,42 @@ int main(int argc, char **argv)
     Point(&p1, 2, z1);
     PetscCall(Expect("pair inside splits, one real leaves through +1", &p0, &p1, PETSC_FALSE, PETSC_FALSE, PETSC_TRUE, PETSC_FALSE, PETSC_FALSE));
   }
+  { /* both in one step (the straight branch, N = 32, mu 2.25e5 -> 2.75e5): a real comes back in through +1 and a pair
+       goes out */
+    const PetscReal z0[] = {1.0205, 0, 0.5056, 0.6506, 0.0316, 0}, z1[] = {0.8171, 1.0720, 0.2182, 0.4083, 0.0005, 0};
+    PetscReal       g0, g1;
+    PetscInt        i0, i1;
+    Point(&p0, 3, z0);
+    Point(&p1, 3, z1);
+    PetscCall(Expect("real in through +1 and a pair out, one step", &p0, &p1, PETSC_FALSE, PETSC_FALSE, PETSC_TRUE, PETSC_FALSE, PETSC_TRUE));
+    PetscCall(ContinuationTestFunction(&p0, &p1, &p0, CONT_POINT_NS, &g0, &i0));
+    PetscCall(ContinuationTestFunction(&p0, &p1, &p1, CONT_POINT_NS, &g1, &i1));
+    CHECK(i0 == 1 && i1 == 0 && g0 < 0 && g1 > 0 && PetscAbsReal(g1 - (PetscHypotReal(0.8171, 1.0720) - 1)) < 1e-12, "NS test function across the step: %g (multiplier %d) -> %g (%d), expected the largest pair: < 0 -> %g\n", (double)g0, (int)i0, (double)g1, (int)i1, (double)(PetscHypotReal(0.8171, 1.0720) - 1));
+  }
+  { /* a second pair goes out while the first is far outside (same branch, mu 2.75e5 -> 3.36e5): the pair nearest the
+       circle is the first at p0 (|m| 1.348) and the second at p1 (1.130), both outside; the crossing pair is the second */
+    const PetscReal z0[] = {0.8171, 1.0720, 0.2182, 0.4083, 0.0005, 0}, z1[] = {1.2171, 1.4112, -0.7177, 0.8726, 0.0041, 0};
+    PetscReal       g0, g1;
+    PetscInt        i0, i1;
+    Point(&p0, 3, z0);
+    Point(&p1, 3, z1);
+    PetscCall(Expect("a second pair out", &p0, &p1, PETSC_FALSE, PETSC_FALSE, PETSC_FALSE, PETSC_FALSE, PETSC_TRUE));
+    PetscCall(ContinuationTestFunction(&p0, &p1, &p0, CONT_POINT_NS, &g0, &i0));
+    PetscCall(ContinuationTestFunction(&p0, &p1, &p1, CONT_POINT_NS, &g1, &i1));
+    CHECK(i0 == 2 && i1 == 2 && PetscAbsReal(g0 - (PetscHypotReal(0.2182, 0.4083) - 1)) < 1e-12 && PetscAbsReal(g1 - (PetscHypotReal(-0.7177, 0.8726) - 1)) < 1e-12, "NS test function, second pair: %g (multiplier %d) -> %g (%d), expected the second pair's %g -> %g\n", (double)g0, (int)i0, (double)g1, (int)i1,
+          (double)(PetscHypotReal(0.2182, 0.4083) - 1), (double)(PetscHypotReal(-0.7177, 0.8726) - 1));
+  }
+  { /* a pair outside splits into two reals and one comes in through +1: BP; the counts suggest NS as well, but no
+       pair is left at p1, so the locator has nothing to locate */
+    const PetscReal z0[] = {1.2, 0.1, 0.3, 0}, z1[] = {1.3, 0, 0.9, 0, 0.3, 0};
+    PetscReal       g;
+    PetscInt        i;
+    Point(&p0, 2, z0);
+    Point(&p1, 3, z1);
+    PetscCall(Expect("pair outside splits, one real comes in through +1", &p0, &p1, PETSC_FALSE, PETSC_FALSE, PETSC_TRUE, PETSC_FALSE, PETSC_TRUE));
+    PetscCall(ContinuationTestFunction(&p0, &p1, &p1, CONT_POINT_NS, &g, &i));
+    CHECK(i == -1, "NS test function at a point without complex pairs: multiplier %d, expected none\n", (int)i);
+  }
   PetscCall(Expect("no multipliers, fold", NULL, NULL, PETSC_TRUE, PETSC_TRUE, PETSC_FALSE, PETSC_FALSE, PETSC_FALSE));
   PetscCall(Expect("no multipliers, no fold", NULL, NULL, PETSC_FALSE, PETSC_FALSE, PETSC_FALSE, PETSC_FALSE, PETSC_FALSE));
   if (failures) PetscCall(PetscPrintf(PETSC_COMM_SELF, "test_crossings: %" PetscInt_FMT " failures\n", failures));
