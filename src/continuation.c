@@ -457,35 +457,32 @@ static PetscErrorCode Evaluate(Continuation c, const PetscReal y[], Continuation
   PetscFunctionReturn(0);
 }
 
-/* The critical multiplier of a test: real nearest +1 (BP), real nearest -1 (PD); for NS the complex pair of rank
-   `rank` by decreasing modulus (0: the largest), where rank is the number of pairs outside the circle at the bracket's
-   end with fewer of them: the pair that crosses. ("The pair nearest the circle" can be a different pair at each end
-   when one pair is well outside and another comes out: on the straight branch at N = 32 it gave the same sign at both
-   ends and a locator that ran to a point 0.27 off the circle.) g is the signed test function, idx the multiplier
-   (-1: none of that kind). */
+/* The critical multiplier of a test, the one that crosses between the bracket's ends: for BP the real multiplier of
+   rank `rank` by decreasing value, for PD by increasing value, for NS the complex pair of that rank by decreasing
+   modulus (0: the largest), where rank is the number beyond +1 (BP), beyond -1 (PD) or of pairs outside the circle
+   (NS) at the end with fewer of them. ("The multiplier nearest the crossing" can be a different one at each end when
+   another stays just beyond it: on the N = 32 diagram's straight branch it gave an NS test function of the same sign
+   at both ends, and a locator that ran to a point 0.27 off the circle; on its buckled branch a BP bracket with 1.047
+   and 1.042 at the ends.) g is the signed test function, idx the multiplier (-1: none of that kind). */
 static void TestFunction(const ContinuationPoint *pt, ContinuationPointType type, PetscInt rank, PetscReal *g, PetscInt *idx)
 {
-  PetscReal best = PETSC_MAX_REAL;
-  PetscInt  pairs = 0;
-
   *idx = -1;
   *g   = 0;
   for (PetscInt i = 0; i < pt->nmult; i++) {
     const PetscReal re = pt->mult[2 * i], im = pt->mult[2 * i + 1];
-    PetscReal       v, d;
-    if (type == CONT_POINT_NS) {
-      if (im > 0 && pairs++ == rank) { /* the stored multipliers are in decreasing modulus */
-        *g   = PetscHypotReal(re, im) - 1;
-        *idx = i;
-        return;
-      }
-      continue;
+    PetscInt        before = 0; /* multipliers of the same kind ranked before this one */
+    if (type == CONT_POINT_NS ? !(im > 0) : im != 0) continue;
+    for (PetscInt j = 0; j < pt->nmult; j++) {
+      const PetscReal rj = pt->mult[2 * j], ij = pt->mult[2 * j + 1];
+      if (j == i || (type == CONT_POINT_NS ? !(ij > 0) : ij != 0)) continue;
+      if (type == CONT_POINT_NS) before += (PetscHypotReal(rj, ij) > PetscHypotReal(re, im) || (PetscHypotReal(rj, ij) == PetscHypotReal(re, im) && j < i));
+      else if (type == CONT_POINT_BP) before += (rj > re || (rj == re && j < i));
+      else before += (rj < re || (rj == re && j < i));
     }
-    if (type == CONT_POINT_BP && im == 0) v = re - 1;
-    else if (type == CONT_POINT_PD && im == 0) v = re + 1;
-    else continue;
-    d = PetscAbsReal(v);
-    if (d < best) best = d, *g = v, *idx = i;
+    if (before != rank) continue;
+    *g   = type == CONT_POINT_NS ? PetscHypotReal(re, im) - 1 : (type == CONT_POINT_BP ? re - 1 : re + 1);
+    *idx = i;
+    return;
   }
 }
 
@@ -531,15 +528,12 @@ PetscErrorCode ContinuationCrossings(const ContinuationPoint *p0, const Continua
    point between): what the locator drives to 0. idx: the critical multiplier of pt (-1: none). */
 PetscErrorCode ContinuationTestFunction(const ContinuationPoint *p0, const ContinuationPoint *p1, const ContinuationPoint *pt, ContinuationPointType type, PetscReal *g, PetscInt *idx)
 {
-  PetscInt rank = 0;
+  PetscInt np0, nm0, nc0, np1, nm1, nc1, rank;
 
   PetscFunctionBeginUser;
-  if (type == CONT_POINT_NS) {
-    PetscInt np, nm, nc0, nc1;
-    Counts(p0, &np, &nm, &nc0);
-    Counts(p1, &np, &nm, &nc1);
-    rank = PetscMin(nc0, nc1) / 2;
-  }
+  Counts(p0, &np0, &nm0, &nc0);
+  Counts(p1, &np1, &nm1, &nc1);
+  rank = type == CONT_POINT_NS ? PetscMin(nc0, nc1) / 2 : (type == CONT_POINT_BP ? PetscMin(np0, np1) : PetscMin(nm0, nm1));
   TestFunction(pt, type, rank, g, idx);
   PetscFunctionReturn(0);
 }

@@ -109,6 +109,18 @@ int main(int argc, char **argv)
     PetscCall(ContinuationTestFunction(&p0, &p1, &p1, CONT_POINT_NS, &g, &i));
     CHECK(i == -1, "NS test function at a point without complex pairs: multiplier %d, expected none\n", (int)i);
   }
+  { /* a real crosses +1 while another stays just beyond it: the real nearest +1 is 1.03 at p0 and 1.025 at p1 (the same
+       sign); the crossing one is the second largest real, 0.95 -> 1.025 */
+    const PetscReal z0[] = {1.03, 0, 0.95, 0, 0.2, 0.3}, z1[] = {1.04, 0, 1.025, 0, 0.2, 0.3};
+    PetscReal       g0, g1;
+    PetscInt        i0, i1;
+    Point(&p0, 3, z0);
+    Point(&p1, 3, z1);
+    PetscCall(Expect("a second real out through +1", &p0, &p1, PETSC_FALSE, PETSC_FALSE, PETSC_TRUE, PETSC_FALSE, PETSC_FALSE));
+    PetscCall(ContinuationTestFunction(&p0, &p1, &p0, CONT_POINT_BP, &g0, &i0));
+    PetscCall(ContinuationTestFunction(&p0, &p1, &p1, CONT_POINT_BP, &g1, &i1));
+    CHECK(i0 == 1 && i1 == 1 && PetscAbsReal(g0 + 0.05) < 1e-12 && PetscAbsReal(g1 - 0.025) < 1e-12, "BP test function, second real: %g (multiplier %d) -> %g (%d), expected -0.05 -> 0.025\n", (double)g0, (int)i0, (double)g1, (int)i1);
+  }
   PetscCall(Expect("no multipliers, fold", NULL, NULL, PETSC_TRUE, PETSC_TRUE, PETSC_FALSE, PETSC_FALSE, PETSC_FALSE));
   PetscCall(Expect("no multipliers, no fold", NULL, NULL, PETSC_FALSE, PETSC_FALSE, PETSC_FALSE, PETSC_FALSE, PETSC_FALSE));
   if (failures) PetscCall(PetscPrintf(PETSC_COMM_SELF, "test_crossings: %" PetscInt_FMT " failures\n", failures));
