@@ -26,7 +26,7 @@ job p2n48 orbitfind -N 48 -mu 0.84e6 -p 2 -orbit_guess evolve:20 -o p2n48.h5 -o_
 # the multi-rank GPU path (issue 9): 2 ranks sharing the one GPU vs 1 rank on the CPU, the same small sweep
 if [ -x "$B/bin/orbitsweep" ]; then
   ( cd "$out" && . $B/env.sh && timeout $lim mpiexec --allow-run-as-root --oversubscribe -n 2 orbitsweep -options_file $OLDPWD/options/sweep-small.opts -mobility_type cuda -info :sys -sweep_dir sweep-gpu2 > sweep-gpu2.log 2>&1; echo "exit $?" >> sweep-gpu2.log ) &
-  ( cd "$out" && timeout $lim $B/run.sh orbitsweep -options_file $OLDPWD/options/sweep-small.opts -mobility_type cpu -sweep_dir sweep-cpu1 > sweep-cpu1.log 2>&1; echo "exit $?" >> sweep-cpu1.log ) &
+  ( cd "$out" && timeout $lim $B/run.sh orbitsweep -options_file $OLDPWD/options/sweep-small.opts -mobility_type cpu -integ_frame lab -sweep_dir sweep-cpu1 > sweep-cpu1.log 2>&1; echo "exit $?" >> sweep-cpu1.log ) &
 fi
 # the paper's Fig. 2 panels at reduced N (FIG2_N, default 128) alongside, through a wrapper that runs the bundled orbitsweep
 if [ -n "${FIG2_N-128}" ] && [ -x "$B/bin/orbitsweep" ]; then

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # ensemble_gpu.sh: what batching buys a parameter sweep (issue #8): the same orbitsweep points integrated one by one
 # (-sweep_batch 1) and as one ensemble (-sweep_batch NB), wall time per point, with the velocity, step matrices and
-# LUs where -mobility_type MOB puts them. NB points of one sigma, mu log-spaced over [2e5, 1.6e6], PERIODS periods.
+# LUs where -mobility_type MOB puts them. NB points of one sigma, mu log-spaced over [2e5, 1.6e6], PERIODS periods. Lab axes throughout (-integ_frame lab), as the ensembles integrate, so that batch 1 and NB compare like with like.
 #   usage: [PROG="unpacked/bundle/run.sh orbitsweep"] [N=256 NB=8 PERIODS=3 MOB=cuda EXTRA=<more options>] bash bench/ensemble_gpu.sh
 set -uo pipefail
 PROG=${PROG:-build/orbitsweep}
@@ -13,7 +13,7 @@ work=$(mktemp -d)
 for batch in "$NB" 1; do
   echo "== N $N, $NB points, $PERIODS periods, -mobility_type $MOB, -sweep_batch $batch"
   s=$(date +%s.%N)
-  $PROG -N "$N" -mobility_type "$MOB" -sweep_points "$pts" -sweep_periods "$PERIODS" -sweep_strobe 1 -sweep_batch "$batch" ${EXTRA:-} -sweep_dir "$work/b$batch" -quiet 2>&1 | tail -n 3
+  $PROG -N "$N" -mobility_type "$MOB" -sweep_points "$pts" -sweep_periods "$PERIODS" -sweep_strobe 1 -sweep_batch "$batch" -integ_frame lab ${EXTRA:-} -sweep_dir "$work/b$batch" -quiet 2>&1 | tail -n 3
   e=$(date +%s.%N)
   $PY - "$work/b$batch" "$s" "$e" "$NB" << 'PY'
 import sys, glob, h5py
