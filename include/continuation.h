@@ -31,6 +31,7 @@ PETSC_EXTERN PetscErrorCode ContinuationSetStartFromFile(Continuation, const cha
 PETSC_EXTERN PetscErrorCode ContinuationRun(Continuation);
 /* has[type] for type FOLD..NS: the special points between two neighbouring points p0, p1 (NULL: folds only) */
 PETSC_EXTERN PetscErrorCode ContinuationCrossings(const ContinuationPoint *p0, const ContinuationPoint *p1, PetscBool fold, PetscBool has[]);
+PETSC_EXTERN PetscErrorCode ContinuationStepResolved(const ContinuationPoint *p0, const ContinuationPoint *p1, PetscBool *one); /* at most one change of stability between them */
 PETSC_EXTERN PetscErrorCode ContinuationTestFunction(const ContinuationPoint *p0, const ContinuationPoint *p1, const ContinuationPoint *pt, ContinuationPointType type, PetscReal *g, PetscInt *idx);
 PETSC_EXTERN PetscErrorCode ContinuationGetLostCount(Continuation, PetscInt *n); /* branches that ended before their limits */
 PETSC_EXTERN PetscErrorCode ContinuationView(Continuation, PetscViewer);

@@ -524,6 +524,27 @@ PetscErrorCode ContinuationCrossings(const ContinuationPoint *p0, const Continua
   PetscFunctionReturn(0);
 }
 
+/* Whether the change of the multipliers between two neighbouring points is at most one event: nothing, a real through
+   +1 (BP or fold) or -1 (PD), a complex pair through the circle (NS), or a pair meeting the real axis outside it
+   (collision: 2 moved between the complex and a real count, none across the circle). Anything else needs a shorter
+   step to be resolved. */
+PetscErrorCode ContinuationStepResolved(const ContinuationPoint *p0, const ContinuationPoint *p1, PetscBool *one)
+{
+  PetscInt np0, nm0, nc0, np1, nm1, nc1, dp, dm, dc;
+
+  PetscFunctionBeginUser;
+  *one = PETSC_TRUE;
+  if (!p0 || !p1 || !p0->nmult || !p1->nmult) PetscFunctionReturn(0);
+  Counts(p0, &np0, &nm0, &nc0);
+  Counts(p1, &np1, &nm1, &nc1);
+  dp = np1 - np0, dm = nm1 - nm0, dc = nc1 - nc0;
+  if (dc == 0 && PetscAbsInt(dp) + PetscAbsInt(dm) <= 1) PetscFunctionReturn(0);              /* nothing, BP/fold, PD */
+  if (dp == 0 && dm == 0 && PetscAbsInt(dc) == 2) PetscFunctionReturn(0);                     /* NS */
+  if (PetscAbsInt(dc) == 2 && dp + dm + dc == 0 && (dp == 0 || dm == 0)) PetscFunctionReturn(0); /* collision */
+  *one = PETSC_FALSE;
+  PetscFunctionReturn(0);
+}
+
 /* The test function of a crossing of the given type (BP, PD, NS) between p0 and p1, evaluated at pt (p0, p1 or a
    point between): what the locator drives to 0. idx: the critical multiplier of pt (-1: none). */
 PetscErrorCode ContinuationTestFunction(const ContinuationPoint *p0, const ContinuationPoint *p1, const ContinuationPoint *pt, ContinuationPointType type, PetscReal *g, PetscInt *idx)
@@ -939,36 +960,55 @@ static PetscErrorCode RunBranch(Continuation c, Start *st)
   }
   for (PetscInt step = 0; step < c->max_steps; step++) {
     PetscReal cosang;
-    /* predict, correct, check the turn of the tangent; halve the step on failure */
-    for (;;) {
-      cosang = 1;
-      if (c->type == CONT_ARCLENGTH) {
-        PetscCall(PetscArraycpy(d, t, m + 1));
-        PetscCall(PetscArraycpy(b, t, m + 1));
-      } else {
-        PetscCheck(PetscAbsReal(t[m]) > 1e-3, PETSC_COMM_SELF, PETSC_ERR_NOT_CONVERGED, "continuation: the branch turns (a fold) at mu = %g: natural-parameter continuation cannot pass it; use -cont_type arclength", (double)PetscExpReal(y[m]));
-        for (PetscInt k = 0; k <= m; k++) d[k] = t[k] / PetscAbsReal(t[m]);
-        PetscCall(PetscArrayzero(b, m + 1));
-        b[m] = 1;
+    /* predict, correct, check the turn of the tangent; halve the step on failure; then the multipliers at the new point:
+       a step across more than one change of stability is halved too, so that each special point has a bracket of its
+       own (on the N = 64 straight branch one step of 0.2 took a complex pair out and another one into two reals: the
+       counts alone could not tell); at most 4 such halvings a step (each costs a stability solve) */
+    for (PetscInt refine = 0;; refine++) {
+      for (;;) {
+        cosang = 1;
+        if (c->type == CONT_ARCLENGTH) {
+          PetscCall(PetscArraycpy(d, t, m + 1));
+          PetscCall(PetscArraycpy(b, t, m + 1));
+        } else {
+          PetscCheck(PetscAbsReal(t[m]) > 1e-3, PETSC_COMM_SELF, PETSC_ERR_NOT_CONVERGED, "continuation: the branch turns (a fold) at mu = %g: natural-parameter continuation cannot pass it; use -cont_type arclength", (double)PetscExpReal(y[m]));
+          for (PetscInt k = 0; k <= m; k++) d[k] = t[k] / PetscAbsReal(t[m]);
+          PetscCall(PetscArrayzero(b, m + 1));
+          b[m] = 1;
+        }
+        PetscCall(Correct(c, y, d, ds, b, PETSC_TRUE, yn, &its, &ok));
+        if (ok) {
+          PetscCall(Tangent(c, yn, t, tn, &ok));
+        }
+        if (ok) {
+          cosang = WDot(c, tn, t);
+          if (c->type == CONT_NATURAL) cosang = 1;
+          ok = (PetscBool)(cosang >= c->min_cos);
+        }
+        if (ok && c->br[c->cur].half >= 0) { /* a period-2p branch must not fall back onto the period-p orbit (a solution too) */
+          PetscCall(FixedPointDefect(c, c->br[c->cur].half, yn, &defect));
+          ok = (PetscBool)(defect > 100 * c->rtol);
+          if (!ok) PetscCall(PetscPrintf(PETSC_COMM_SELF, "  cont: step %.3e from mu = %.6e lands on a period-%" PetscInt_FMT " orbit (|F^%" PetscInt_FMT "(x) - x| = %.2e |x|); halved\n", (double)ds, (double)PetscExpReal(y[m]), c->br[c->br[c->cur].half].p, c->br[c->br[c->cur].half].p, (double)defect));
+        }
+        if (ok) break;
+        if (c->monitor) PetscCall(PetscPrintf(PETSC_COMM_SELF, "  cont: step %.3e from mu = %.6e refused (corrector %" PetscInt_FMT " its, %s); halved\n", (double)ds, (double)PetscExpReal(y[m]), its, cosang < c->min_cos ? "tangent turned too fast" : "not converged, jumped or no tangent"));
+        ds *= 0.5;
+        if (ds < c->ds_min) break;
       }
-      PetscCall(Correct(c, y, d, ds, b, PETSC_TRUE, yn, &its, &ok));
-      if (ok) {
-        PetscCall(Tangent(c, yn, t, tn, &ok));
+      if (!ok) break;
+      PetscCall(Evaluate(c, yn, &p1));
+      p1.newton = its;
+      p1.type   = CONT_POINT_REGULAR;
+      if (c->stab_on && refine < 4 && 0.5 * ds >= c->ds_min) {
+        PetscBool one;
+        PetscCall(ContinuationStepResolved(&p0, &p1, &one));
+        if (!one) {
+          if (c->monitor) PetscCall(PetscPrintf(PETSC_COMM_SELF, "  cont: step %.3e from mu = %.6e refused (the multipliers outside the circle changed by more than one event: %" PetscInt_FMT " -> %" PetscInt_FMT " unstable); halved\n", (double)ds, (double)PetscExpReal(y[m]), p0.unstable, p1.unstable));
+          ds *= 0.5;
+          continue;
+        }
       }
-      if (ok) {
-        cosang = WDot(c, tn, t);
-        if (c->type == CONT_NATURAL) cosang = 1;
-        ok = (PetscBool)(cosang >= c->min_cos);
-      }
-      if (ok && c->br[c->cur].half >= 0) { /* a period-2p branch must not fall back onto the period-p orbit (a solution too) */
-        PetscCall(FixedPointDefect(c, c->br[c->cur].half, yn, &defect));
-        ok = (PetscBool)(defect > 100 * c->rtol);
-        if (!ok) PetscCall(PetscPrintf(PETSC_COMM_SELF, "  cont: step %.3e from mu = %.6e lands on a period-%" PetscInt_FMT " orbit (|F^%" PetscInt_FMT "(x) - x| = %.2e |x|); halved\n", (double)ds, (double)PetscExpReal(y[m]), c->br[c->br[c->cur].half].p, c->br[c->br[c->cur].half].p, (double)defect));
-      }
-      if (ok) break;
-      if (c->monitor) PetscCall(PetscPrintf(PETSC_COMM_SELF, "  cont: step %.3e from mu = %.6e refused (corrector %" PetscInt_FMT " its, %s); halved\n", (double)ds, (double)PetscExpReal(y[m]), its, cosang < c->min_cos ? "tangent turned too fast" : "not converged, jumped or no tangent"));
-      ds *= 0.5;
-      if (ds < c->ds_min) break;
+      break;
     }
     if (!ok) { /* the branch ends here with a diagnosis; the points so far are in the file */
       c->nlost++;
@@ -976,9 +1016,6 @@ static PetscErrorCode RunBranch(Continuation c, Start *st)
                             its >= c->max_newton ? "the corrector did not converge" : "the corrector jumped, the tangent solve failed or the tangent turned too fast"));
       break;
     }
-    PetscCall(Evaluate(c, yn, &p1));
-    p1.newton = its;
-    p1.type   = CONT_POINT_REGULAR;
     /* special points between p0 and p1 */
     {
       PetscBool fold = (PetscBool)(c->type == CONT_ARCLENGTH && t[m] * tn[m] < 0), has[CONT_POINT_NS + 1];

@@ -121,6 +121,30 @@ int main(int argc, char **argv)
     PetscCall(ContinuationTestFunction(&p0, &p1, &p1, CONT_POINT_BP, &g1, &i1));
     CHECK(i0 == 1 && i1 == 1 && PetscAbsReal(g0 + 0.05) < 1e-12 && PetscAbsReal(g1 - 0.025) < 1e-12, "BP test function, second real: %g (multiplier %d) -> %g (%d), expected -0.05 -> 0.025\n", (double)g0, (int)i0, (double)g1, (int)i1);
   }
+  { /* ContinuationStepResolved: one event per step, or the step is halved */
+    struct {
+      const char *what;
+      PetscInt    n0, n1;
+      PetscReal   z0[8], z1[8];
+      PetscBool   one;
+    } cs[] = {
+      {"nothing changes", 2, 2, {0.5, 0, 0.2, 0.3}, {0.6, 0, 0.2, 0.35}, PETSC_TRUE},
+      {"one real out through +1", 2, 2, {0.95, 0, 0.2, 0.3}, {1.05, 0, 0.2, 0.3}, PETSC_TRUE},
+      {"one real out through -1", 2, 2, {-0.95, 0, 0.2, 0.3}, {-1.05, 0, 0.2, 0.3}, PETSC_TRUE},
+      {"a pair out", 2, 2, {0.5, 0, 0.6, 0.7}, {0.5, 0, 0.7, 0.8}, PETSC_TRUE},
+      {"a pair outside splits into two reals outside", 2, 3, {1.2, 0.1, 0.3, 0}, {1.3, 0, 1.1, 0, 0.3, 0}, PETSC_TRUE},
+      {"a real in and a pair out (N = 32 straight branch)", 3, 3, {1.0205, 0, 0.5056, 0.6506, 0.0316, 0}, {0.8171, 1.0720, 0.2182, 0.4083, 0.0005, 0}, PETSC_FALSE},
+      {"a pair splits outside and another goes out (N = 64 straight branch)", 2, 3, {2.7939, 0.3978, -0.1784, 0.6327}, {22.429, 0, -2.9454, 2.6594, 1.947, 0}, PETSC_FALSE},
+      {"two reals out through +1", 2, 2, {0.95, 0, 0.9, 0}, {1.05, 0, 1.02, 0}, PETSC_FALSE},
+    };
+    for (size_t k = 0; k < sizeof(cs) / sizeof(cs[0]); k++) {
+      PetscBool one;
+      Point(&p0, cs[k].n0, cs[k].z0);
+      Point(&p1, cs[k].n1, cs[k].z1);
+      PetscCall(ContinuationStepResolved(&p0, &p1, &one));
+      CHECK(one == cs[k].one, "ContinuationStepResolved, %s: %s, expected %s\n", cs[k].what, one ? "one event" : "more", cs[k].one ? "one event" : "more");
+    }
+  }
   PetscCall(Expect("no multipliers, fold", NULL, NULL, PETSC_TRUE, PETSC_TRUE, PETSC_FALSE, PETSC_FALSE, PETSC_FALSE));
   PetscCall(Expect("no multipliers, no fold", NULL, NULL, PETSC_FALSE, PETSC_FALSE, PETSC_FALSE, PETSC_FALSE, PETSC_FALSE));
   if (failures) PetscCall(PetscPrintf(PETSC_COMM_SELF, "test_crossings: %" PetscInt_FMT " failures\n", failures));
