@@ -28,7 +28,9 @@ for path in a.files:
     P = h5py.File(path, "r")["/branch/points"][...]
     c = {k: P[:, i] for i, k in enumerate(COLS[: P.shape[1]])}  # files of 13 columns have no legs
     for b in np.unique(c["branch"]):
-        sel = np.where((c["branch"] == b) & (c["type"] < 3))[0]    # the continuation steps, in order
+        # the continuation steps in file order, with the located special points between their steps' ends (orbitcont
+        # writes a located point before the step's end), so that a change of stability splits its step's segment
+        sel = np.where(c["branch"] == b)[0]
         if len(sel) == 0:
             continue
         mu, y, st = c["mu"][sel], c[a.measure][sel], c["stable"][sel]
