@@ -582,8 +582,10 @@ PetscErrorCode IntegratorTSDefaultRosW(TS ts)
 
 PetscErrorCode IntegratorSetFromOptions(Integrator in)
 {
-  TSAdapt         adapt;
-  IntegratorFrame frame;
+  TSAdapt              adapt;
+  IntegratorFrame      frame;
+  FilamentMobilityType mt;
+  PetscBool            device_step; /* -integ_jacobian_type asks for the step on the GPU (used only by implicit methods) */
 
   PetscFunctionBeginUser;
   PetscCall(FilamentSetUp(in->fil));
@@ -600,17 +602,13 @@ PetscErrorCode IntegratorSetFromOptions(Integrator in)
   PetscCall(PetscOptionsEnum("-jacobian_type", "Where an implicit step's Jacobian is assembled, factored and solved: cpu (PETSc dense LU), cuda (on the GPU, cuSOLVER; error without one) or auto (where the velocity runs, -mobility_type)", "", IntegratorJacobianTypes, (PetscEnum)in->jactype, (PetscEnum *)&in->jactype, NULL));
   PetscOptionsEnd();
   PetscCheck(in->dt0 > 0 && PetscIsNormalReal(in->dt0), PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-integ_dt0 %g: must be a finite number > 0", (double)in->dt0);
-  {
-    FilamentMobilityType mt;
-    PetscBool            device_step;
-    PetscCall(FilamentGetMobilityType(in->fil, &mt));
-    device_step = (PetscBool)(in->jactype == INTEGRATOR_JACOBIAN_CUDA || (in->jactype == INTEGRATOR_JACOBIAN_AUTO && mt == FILAMENT_MOBILITY_CUDA));
-    /* auto: the corotating frame where it is available and pays. Its axes turn about the origin, so a filament
-       carried far from it (steady shear, extension: unbounded drift) moves fast in them, and the step control follows
-       that motion: those flows keep the lab's. The periodic shear brings the filament back every period. */
-    if (frame == INTEGRATOR_FRAME_AUTO) frame = (in->fil->dim == 2 && in->fil->flow == FILAMENT_FLOW_PERIODIC && !in->fil->use_cuda && !device_step) ? INTEGRATOR_FRAME_COROTATING : INTEGRATOR_FRAME_LAB;
-    in->frame = frame;
-  }
+  PetscCall(FilamentGetMobilityType(in->fil, &mt));
+  device_step = (PetscBool)(in->jactype == INTEGRATOR_JACOBIAN_CUDA || (in->jactype == INTEGRATOR_JACOBIAN_AUTO && mt == FILAMENT_MOBILITY_CUDA));
+  /* auto: the corotating frame where it is available and pays. Its axes turn about the origin, so a filament carried
+     far from it (steady shear, extension: unbounded drift) moves fast in them, and the step control follows that
+     motion: those flows keep the lab's. The periodic shear brings the filament back every period. */
+  if (frame == INTEGRATOR_FRAME_AUTO) frame = (in->fil->dim == 2 && in->fil->flow == FILAMENT_FLOW_PERIODIC && !in->fil->use_cuda && !device_step) ? INTEGRATOR_FRAME_COROTATING : INTEGRATOR_FRAME_LAB;
+  in->frame = frame;
   if (in->frame == INTEGRATOR_FRAME_COROTATING) {
     PetscCheck(in->fil->dim == 2, PETSC_COMM_SELF, PETSC_ERR_SUP, "-integ_frame corotating: planar only (-dim 2), not -dim %" PetscInt_FMT, in->fil->dim);
     PetscCheck(!in->fil->use_cuda, PETSC_COMM_SELF, PETSC_ERR_SUP, "-integ_frame corotating: the CPU velocity only, use -mobility_type cpu (or -integ_frame lab)");
@@ -635,9 +633,7 @@ PetscErrorCode IntegratorSetFromOptions(Integrator in)
   PetscCall(AttachProblem(in, in->ts));
   PetscCall(AttachProblem(in, in->frozen));
   {
-    FilamentMobilityType mt;
-    PetscCall(FilamentGetMobilityType(in->fil, &mt));
-    in->jac_cuda = (PetscBool)(!in->is_explicit && (in->jactype == INTEGRATOR_JACOBIAN_CUDA || (in->jactype == INTEGRATOR_JACOBIAN_AUTO && mt == FILAMENT_MOBILITY_CUDA)));
+    in->jac_cuda = (PetscBool)(!in->is_explicit && device_step);
     PetscCheck(!in->jac_cuda || in->frame == INTEGRATOR_FRAME_LAB, PETSC_COMM_SELF, PETSC_ERR_SUP, "-integ_frame corotating: the step matrix is assembled on the CPU only, use -integ_jacobian_type cpu (or -integ_frame lab)");
     if (in->jac_cuda) { /* after TSSetFromOptions(): the device LU replaces the KSP's PC */
       PetscBool have;
