@@ -457,6 +457,17 @@ static PetscErrorCode Evaluate(Continuation c, const PetscReal y[], Continuation
   PetscFunctionReturn(0);
 }
 
+/* The ranking key of multiplier i for a test of this type (larger first): the value (BP), minus the value (PD), the
+   modulus of a pair, taken once by its member with im > 0 (NS); false where the multiplier is not of that kind */
+static PetscBool RankKey(const ContinuationPoint *pt, ContinuationPointType type, PetscInt i, PetscReal *key)
+{
+  const PetscReal re = pt->mult[2 * i], im = pt->mult[2 * i + 1];
+
+  if (type == CONT_POINT_NS) *key = PetscHypotReal(re, im);
+  else *key = type == CONT_POINT_BP ? re : -re;
+  return (PetscBool)(type == CONT_POINT_NS ? im > 0 : im == 0);
+}
+
 /* The critical multiplier of a test, the one that crosses between the bracket's ends: for BP the real multiplier of
    rank `rank` by decreasing value, for PD by increasing value, for NS the complex pair of that rank by decreasing
    modulus (0: the largest), where rank is the number beyond +1 (BP), beyond -1 (PD) or of pairs outside the circle
@@ -469,18 +480,13 @@ static void TestFunction(const ContinuationPoint *pt, ContinuationPointType type
   *idx = -1;
   *g   = 0;
   for (PetscInt i = 0; i < pt->nmult; i++) {
-    const PetscReal re = pt->mult[2 * i], im = pt->mult[2 * i + 1];
-    PetscInt        before = 0; /* multipliers of the same kind ranked before this one */
-    if (type == CONT_POINT_NS ? !(im > 0) : im != 0) continue;
-    for (PetscInt j = 0; j < pt->nmult; j++) {
-      const PetscReal rj = pt->mult[2 * j], ij = pt->mult[2 * j + 1];
-      if (j == i || (type == CONT_POINT_NS ? !(ij > 0) : ij != 0)) continue;
-      if (type == CONT_POINT_NS) before += (PetscHypotReal(rj, ij) > PetscHypotReal(re, im) || (PetscHypotReal(rj, ij) == PetscHypotReal(re, im) && j < i));
-      else if (type == CONT_POINT_BP) before += (rj > re || (rj == re && j < i));
-      else before += (rj < re || (rj == re && j < i));
-    }
+    PetscReal ki, kj;
+    PetscInt  before = 0; /* multipliers of the same kind ranked before this one (ties by index) */
+    if (!RankKey(pt, type, i, &ki)) continue;
+    for (PetscInt j = 0; j < pt->nmult; j++)
+      if (j != i && RankKey(pt, type, j, &kj)) before += (kj > ki || (kj == ki && j < i));
     if (before != rank) continue;
-    *g   = type == CONT_POINT_NS ? PetscHypotReal(re, im) - 1 : (type == CONT_POINT_BP ? re - 1 : re + 1);
+    *g   = type == CONT_POINT_PD ? 1 - ki : ki - 1; /* |m| - 1 (NS), m - 1 (BP), m + 1 (PD) */
     *idx = i;
     return;
   }

@@ -32,6 +32,20 @@ static PetscErrorCode Expect(const char *what, const ContinuationPoint *p0, cons
   PetscFunctionReturn(0);
 }
 
+/* The test function of the crossing of `type` between p0 and p1 at both ends: the critical multiplier (index into the
+   stored list, conjugates included) and its value, against the expected ones */
+static PetscErrorCode ExpectEnds(const char *what, const ContinuationPoint *p0, const ContinuationPoint *p1, ContinuationPointType type, PetscInt ei0, PetscReal eg0, PetscInt ei1, PetscReal eg1)
+{
+  PetscReal g0, g1;
+  PetscInt  i0, i1;
+
+  PetscFunctionBeginUser;
+  PetscCall(ContinuationTestFunction(p0, p1, p0, type, &g0, &i0));
+  PetscCall(ContinuationTestFunction(p0, p1, p1, type, &g1, &i1));
+  CHECK(i0 == ei0 && i1 == ei1 && PetscAbsReal(g0 - eg0) < 1e-12 && PetscAbsReal(g1 - eg1) < 1e-12, "%s: test function %g (multiplier %d) -> %g (%d), expected %g (%d) -> %g (%d)\n", what, (double)g0, (int)i0, (double)g1, (int)i1, (double)eg0, (int)ei0, (double)eg1, (int)ei1);
+  PetscFunctionReturn(0);
+}
+
 int main(int argc, char **argv)
 {
   ContinuationPoint p0, p1;
@@ -76,27 +90,18 @@ int main(int argc, char **argv)
   { /* both in one step (the straight branch, N = 32, mu 2.25e5 -> 2.75e5): a real comes back in through +1 and a pair
        goes out */
     const PetscReal z0[] = {1.0205, 0, 0.5056, 0.6506, 0.0316, 0}, z1[] = {0.8171, 1.0720, 0.2182, 0.4083, 0.0005, 0};
-    PetscReal       g0, g1;
-    PetscInt        i0, i1;
     Point(&p0, 3, z0);
     Point(&p1, 3, z1);
     PetscCall(Expect("real in through +1 and a pair out, one step", &p0, &p1, PETSC_FALSE, PETSC_FALSE, PETSC_TRUE, PETSC_FALSE, PETSC_TRUE));
-    PetscCall(ContinuationTestFunction(&p0, &p1, &p0, CONT_POINT_NS, &g0, &i0));
-    PetscCall(ContinuationTestFunction(&p0, &p1, &p1, CONT_POINT_NS, &g1, &i1));
-    CHECK(i0 == 1 && i1 == 0 && g0 < 0 && g1 > 0 && PetscAbsReal(g1 - (PetscHypotReal(0.8171, 1.0720) - 1)) < 1e-12, "NS test function across the step: %g (multiplier %d) -> %g (%d), expected the largest pair: < 0 -> %g\n", (double)g0, (int)i0, (double)g1, (int)i1, (double)(PetscHypotReal(0.8171, 1.0720) - 1));
+    PetscCall(ExpectEnds("NS across the step: the largest pair", &p0, &p1, CONT_POINT_NS, 1, PetscHypotReal(0.5056, 0.6506) - 1, 0, PetscHypotReal(0.8171, 1.0720) - 1));
   }
   { /* a second pair goes out while the first is far outside (same branch, mu 2.75e5 -> 3.36e5): the pair nearest the
        circle is the first at p0 (|m| 1.348) and the second at p1 (1.130), both outside; the crossing pair is the second */
     const PetscReal z0[] = {0.8171, 1.0720, 0.2182, 0.4083, 0.0005, 0}, z1[] = {1.2171, 1.4112, -0.7177, 0.8726, 0.0041, 0};
-    PetscReal       g0, g1;
-    PetscInt        i0, i1;
     Point(&p0, 3, z0);
     Point(&p1, 3, z1);
     PetscCall(Expect("a second pair out", &p0, &p1, PETSC_FALSE, PETSC_FALSE, PETSC_FALSE, PETSC_FALSE, PETSC_TRUE));
-    PetscCall(ContinuationTestFunction(&p0, &p1, &p0, CONT_POINT_NS, &g0, &i0));
-    PetscCall(ContinuationTestFunction(&p0, &p1, &p1, CONT_POINT_NS, &g1, &i1));
-    CHECK(i0 == 2 && i1 == 2 && PetscAbsReal(g0 - (PetscHypotReal(0.2182, 0.4083) - 1)) < 1e-12 && PetscAbsReal(g1 - (PetscHypotReal(-0.7177, 0.8726) - 1)) < 1e-12, "NS test function, second pair: %g (multiplier %d) -> %g (%d), expected the second pair's %g -> %g\n", (double)g0, (int)i0, (double)g1, (int)i1,
-          (double)(PetscHypotReal(0.2182, 0.4083) - 1), (double)(PetscHypotReal(-0.7177, 0.8726) - 1));
+    PetscCall(ExpectEnds("NS, second pair out", &p0, &p1, CONT_POINT_NS, 2, PetscHypotReal(0.2182, 0.4083) - 1, 2, PetscHypotReal(-0.7177, 0.8726) - 1));
   }
   { /* a pair outside splits into two reals and one comes in through +1: BP; the counts suggest NS as well, but no
        pair is left at p1, so the locator has nothing to locate */
@@ -112,14 +117,10 @@ int main(int argc, char **argv)
   { /* a real crosses +1 while another stays just beyond it: the real nearest +1 is 1.03 at p0 and 1.025 at p1 (the same
        sign); the crossing one is the second largest real, 0.95 -> 1.025 */
     const PetscReal z0[] = {1.03, 0, 0.95, 0, 0.2, 0.3}, z1[] = {1.04, 0, 1.025, 0, 0.2, 0.3};
-    PetscReal       g0, g1;
-    PetscInt        i0, i1;
     Point(&p0, 3, z0);
     Point(&p1, 3, z1);
     PetscCall(Expect("a second real out through +1", &p0, &p1, PETSC_FALSE, PETSC_FALSE, PETSC_TRUE, PETSC_FALSE, PETSC_FALSE));
-    PetscCall(ContinuationTestFunction(&p0, &p1, &p0, CONT_POINT_BP, &g0, &i0));
-    PetscCall(ContinuationTestFunction(&p0, &p1, &p1, CONT_POINT_BP, &g1, &i1));
-    CHECK(i0 == 1 && i1 == 1 && PetscAbsReal(g0 + 0.05) < 1e-12 && PetscAbsReal(g1 - 0.025) < 1e-12, "BP test function, second real: %g (multiplier %d) -> %g (%d), expected -0.05 -> 0.025\n", (double)g0, (int)i0, (double)g1, (int)i1);
+    PetscCall(ExpectEnds("BP, second real out", &p0, &p1, CONT_POINT_BP, 1, -0.05, 1, 0.025));
   }
   { /* ContinuationStepResolved: one event per step, or the step is halved */
     struct {
