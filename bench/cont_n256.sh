@@ -32,5 +32,6 @@ probe)
   tag=probe-$mu ;;
 *) echo "cont_n256.sh: unknown '$what' (straight, second, probe MU)" >&2; exit 2 ;;
 esac
-export OPENBLAS_CORETYPE=${OPENBLAS_CORETYPE:-SkylakeX}
+# OpenBLAS picks Haswell kernels on Zen 4 (and some machines preset OPENBLAS_CORETYPE=Haswell): its AVX-512 ones are faster
+grep -q avx512f /proc/cpuinfo && export OPENBLAS_CORETYPE=SkylakeX
 /usr/bin/time -f "wall %e s" "$prog" "${common[@]}" "${args[@]}" "$@" -o "$out/$tag.h5" -o_overwrite 2>&1 | tee "$out/$tag.log"
