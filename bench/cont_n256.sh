@@ -6,8 +6,9 @@
 #             special points located, then (-cont_switch) the branch out of the first branch point
 #   second:   the second stable buckled orbit (free evolution from the default start at 3.64e5 lands on it), followed
 #             downwards to find where it ends
+#   second-up FILE:K: the same orbit followed upwards from point K of the 'second' run's file
 #   probe MU: the period-1 orbit Newton finds from 15 periods of free evolution at MU, with its multipliers
-#   usage: [PROG=build/orbitcont] [OUT=.] bench/cont_n256.sh straight|second|probe MU [extra options]
+#   usage: [PROG=build/orbitcont] [OUT=.] bench/cont_n256.sh straight|second|second-up FILE:K|probe MU [extra options]
 set -euo pipefail
 what=${1:?straight, second or probe}; shift
 out=${OUT:-.}
@@ -24,13 +25,19 @@ second)
   args=(-mu 3.64e5 -orbit_guess evolve:15 -cont_direction -1 -cont_ds 0.3 -cont_ds_max 0.8 -cont_mu_min 2.5e5
         -cont_max_steps 30 -stab_eps_nev 2 -stab_eps_ncv 10 -stab_eps_tol 1e-6 -snes_monitor)
   tag=second ;;
+second-up)
+  start=${1:?second-up needs FILE:K}; shift
+  common=(-cont_monitor)
+  args=(-cont_restart "$start" -cont_reverse -cont_ds 0.4 -cont_ds_max 0.8 -cont_mu_max 1e6 -cont_max_steps 30
+        -stab_eps_nev 2 -stab_eps_ncv 10 -stab_eps_tol 1e-6 -snes_monitor)
+  tag=second-up ;;
 probe)
   mu=${1:?probe needs a mu}; shift
   prog=${PROG:-$here/build/orbitfind}
   common=(-N 256 -sigma 0.75)
   args=(-mu "$mu" -orbit_guess evolve:15 -stab 1 -stab_eps_nev 3 -stab_eps_ncv 12 -stab_eps_tol 1e-6 -snes_monitor)
   tag=probe-$mu ;;
-*) echo "cont_n256.sh: unknown '$what' (straight, second, probe MU)" >&2; exit 2 ;;
+*) echo "cont_n256.sh: unknown '$what' (straight, second, second-up FILE:K, probe MU)" >&2; exit 2 ;;
 esac
 # OpenBLAS picks Haswell kernels on Zen 4 (and some machines preset OPENBLAS_CORETYPE=Haswell): its AVX-512 ones are faster
 grep -q avx512f /proc/cpuinfo && export OPENBLAS_CORETYPE=SkylakeX
