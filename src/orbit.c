@@ -3,6 +3,7 @@
    by prod_i (s_i^2/|x - x_i|^2 + 1), s_i = max(|x_i|, 1), so that Newton is repelled from known orbits. Convergence: |N_p| <= rtol |x|
    or |N_p| <= atol (the straight orbit x = 0). */
 #include <orbit.h>
+#include <phase.h>
 #include <private/filamentimpl.h>
 
 struct _p_Orbit {
@@ -31,6 +32,8 @@ struct _p_Orbit {
   PetscInt   hist_its[256];
   OrbitInfo  info;
   char       guess[PETSC_MAX_PATH_LEN + 16];
+  char       guess_note[256]; /* how the free evolution of an evolve:<n> guess ended (OrbitGuessPhase) */
+  PetscInt   guess_period;    /* its period when that does not divide p (0 otherwise) */
   /* failure diagnosis: a map that could not be evaluated at a Newton trial point ends the solve with
      SNES_DIVERGED_FUNCTION_DOMAIN (the best iterate is kept); its message is kept for the report */
   PetscInt   trial_failures, map_failures; /* during the solve (trial points), after it (the best iterate) */
@@ -300,7 +303,37 @@ PetscErrorCode OrbitSetGuess(Orbit o, const PetscReal x[])
   PetscCall(PetscArraycpy(a, x, o->m));
   PetscCall(VecRestoreArrayWrite(o->x, &a));
   PetscCall(PetscStrncpy(o->guess, "given", sizeof(o->guess)));
+  o->guess_note[0] = '\0';
+  o->guess_period  = 0;
   o->guess_pending = PETSC_FALSE;
+  PetscFunctionReturn(0);
+}
+
+/* How the free evolution of an evolve:<n> guess ended, by the phase classifier of the sweeps (phase.c, default
+   thresholds) on its period-end curvatures. A state of period q lies near orbits of period q and its multiples
+   only: a two-period attractor has no period-1 orbit next to it, and Newton for -p 1 from it starts far away and
+   wanders. That is worth saying before the solve, with the period that would start close. */
+static PetscErrorCode OrbitGuessPhase(Orbit o, const char *spec, PetscInt nper, const PetscReal kappa[])
+{
+  Phase       ph;
+  PhaseResult r;
+  size_t      l;
+
+  PetscFunctionBeginUser;
+  PetscCall(PhaseCreate(PETSC_COMM_SELF, &ph));
+  PetscCall(PhaseSetMaxPeriod(ph, PetscMin(PHASE_MAX_PERIOD_LIMIT, PetscMax(4, o->p))));
+  PetscCall(PhaseClassify(ph, nper, 1, o->fil->N - 2, kappa, NULL, NULL, &r));
+  PetscCall(PhaseDestroy(&ph));
+  PetscCall(PetscSNPrintf(o->guess_note, sizeof(o->guess_note), "free evolution over %" PetscInt_FMT " periods ends %s (|kappa|_2 %.3g/L), return error at lag 1..%" PetscInt_FMT ":", nper, PhaseTypes[r.phase], (double)r.amplitude, PetscMin(PetscMax(4, o->p), nper - 1)));
+  for (PetscInt q = 1; q <= PetscMin(PetscMin(PHASE_MAX_PERIOD_LIMIT, PetscMax(4, o->p)), nper - 1); q++) {
+    PetscCall(PetscStrlen(o->guess_note, &l));
+    PetscCall(PetscSNPrintf(o->guess_note + l, sizeof(o->guess_note) - l, " %.2g", (double)r.ret[q - 1]));
+  }
+  if (r.phase != PHASE_STRAIGHT && r.period > 0 && o->p % r.period) {
+    o->guess_period = r.period;
+    PetscCall(PetscPrintf(PETSC_COMM_SELF, "Warning: -orbit_guess %s: the free evolution has settled on period %" PetscInt_FMT " (return error %.2g at lag %" PetscInt_FMT ", %.2g at lag %" PetscInt_FMT "), which does not divide -p %" PetscInt_FMT ": no orbit of period %" PetscInt_FMT " need be near it, and Newton may wander; -p %" PetscInt_FMT " starts next to one\n", spec, r.period, (double)r.ret[r.period - 1], r.period,
+                          (double)r.ret[PetscMin(o->p, nper - 1) - 1], PetscMin(o->p, nper - 1), o->p, o->p, r.period));
+  }
   PetscFunctionReturn(0);
 }
 
@@ -309,9 +342,13 @@ PetscErrorCode OrbitSetGuessFromString(Orbit o, const char *spec_in)
   PetscReal  *R, *x, T;
   Integrator  in;
   char        spec[sizeof(o->guess)]; /* a copy: spec_in may be o->guess, which OrbitSetGuess() overwrites */
+  char        note[sizeof(o->guess_note)];
+  PetscInt    gp;
 
   PetscFunctionBeginUser;
   PetscCall(PetscStrncpy(spec, spec_in, sizeof(spec)));
+  o->guess_note[0] = '\0';
+  o->guess_period  = 0;
   PetscCall(PetscMalloc2(o->n, &R, o->m, &x));
   PetscCall(StrobeGetIntegrator(o->strobe, &in));
   PetscCall(FilamentGetPeriod(o->fil, &T));
@@ -319,12 +356,19 @@ PetscErrorCode OrbitSetGuessFromString(Orbit o, const char *spec_in)
     char    *end;
     PetscInt nper = (PetscInt)strtol(spec + 7, &end, 10);
     PetscCheck(*end == '\0' && end != spec + 7 && nper >= 0, PETSC_COMM_SELF, PETSC_ERR_ARG_WRONG, "-orbit_guess %s: evolve:<n> needs an integer n >= 0", spec);
-    PetscReal rtol, atol;
+    PetscReal rtol, atol, *kappa;
     PetscCall(FilamentInitialState(o->fil, R));
     PetscCall(IntegratorGetTolerances(in, &rtol, &atol));
     if (rtol < 1e-6) PetscCall(IntegratorSetTolerances(in, 1e-6, atol * 1e-6 / rtol)); /* a guess needs no more */
-    for (PetscInt k = 0; k < nper; k++) PetscCall(IntegratorIntegrate(in, k * T, (k + 1) * T, R, R));
+    PetscCall(PetscMalloc1((nper + 1) * (o->fil->N - 2), &kappa));
+    PetscCall(FilamentCurvature(o->fil, R, kappa));
+    for (PetscInt k = 0; k < nper; k++) {
+      PetscCall(IntegratorIntegrate(in, k * T, (k + 1) * T, R, R));
+      PetscCall(FilamentCurvature(o->fil, R, &kappa[(k + 1) * (o->fil->N - 2)]));
+    }
     PetscCall(IntegratorSetTolerances(in, rtol, atol));
+    if (nper >= 2) PetscCall(OrbitGuessPhase(o, spec, nper, kappa));
+    PetscCall(PetscFree(kappa));
     PetscCall(StrobeFromPositions(o->strobe, R, x));
   } else if (!strncmp(spec, "file:", 5)) {
     PetscReal t;
@@ -349,8 +393,12 @@ PetscErrorCode OrbitSetGuessFromString(Orbit o, const char *spec_in)
     PetscCall(StrobeFromPositions(o->strobe, R, x));
     PetscCall(PetscFree(kappa));
   } else SETERRQ(PETSC_COMM_SELF, PETSC_ERR_ARG_WRONG, "-orbit_guess %s: must be evolve:<n>, file:<path.h5>[:row], mode:<k> or straight", spec);
+  PetscCall(PetscStrncpy(note, o->guess_note, sizeof(note)));
+  gp = o->guess_period;
   PetscCall(OrbitSetGuess(o, x));
   PetscCall(PetscStrncpy(o->guess, spec, sizeof(o->guess)));
+  PetscCall(PetscStrncpy(o->guess_note, note, sizeof(o->guess_note)));
+  o->guess_period = gp;
   PetscCall(PetscFree2(R, x));
   PetscFunctionReturn(0);
 }
@@ -598,6 +646,11 @@ static PetscErrorCode OrbitDiagnosis(Orbit o, char *buf, size_t len)
       PetscCall(PetscStrlen(buf, &l));
       PetscCall(PetscSNPrintf(buf + l, len - l, ". The straight orbit (x = 0 in curvature space) is an orbit exactly, whatever the residual: a very unstable one maps x = 0 to integration noise amplified by its multipliers. To take its multipliers, accept x = 0 with -orbit_atol above that residual and -orbit_adapt_tol 0 (bench/straight_dense.sh)"));
     }
+    if (o->guess_period) {
+      size_t l;
+      PetscCall(PetscStrlen(buf, &l));
+      PetscCall(PetscSNPrintf(buf + l, len - l, ". The guess's free evolution had settled on period %" PetscInt_FMT ", which does not divide -p %" PetscInt_FMT ": try -p %" PetscInt_FMT, o->guess_period, o->p, o->guess_period));
+    }
   }
   if (o->states_unevaluated) {
     size_t l;
@@ -622,6 +675,7 @@ PetscErrorCode OrbitView(Orbit o, PetscViewer v)
   PetscCall(IntegratorGetStats(in, &st));
   PetscCall(PetscViewerASCIIPrintf(v, "Orbit (period %" PetscInt_FMT ", %s space, %" PetscInt_FMT " unknowns, guess %s%s):\n", o->p, StrobeSpaces[space], o->m, o->guess, o->ndefl ? ", deflated" : ""));
   PetscCall(PetscViewerASCIIPrintf(v, "  %s: %s after %" PetscInt_FMT " Newton and %" PetscInt_FMT " GMRES iterations, %" PetscInt_FMT " map evaluations, %.2f s\n", info->converged ? "CONVERGED" : "NOT CONVERGED", SNESConvergedReasons[info->reason], info->newton, info->gmres, info->maps, (double)info->wall));
+  if (o->guess_note[0]) PetscCall(PetscViewerASCIIPrintf(v, "  guess: %s\n", o->guess_note));
   if (!info->converged) {
     char diag[2048];
     PetscCall(OrbitDiagnosis(o, diag, sizeof(diag)));

@@ -10,6 +10,7 @@ set(OF_QS_FILE orbit_quickstart.h5)
 # README quick start (options/quickstart.opts: N = 32, mu = 0.84e6, buckled period-1 orbit, with multipliers);
 # its file is the fixture of the schema check and of the error paths that need an existing orbit file.
 add_test(NAME orbit_quickstart COMMAND ${OF_ORUN} -r "^  CONVERGED: " -x "NOT CONVERGED" -r "Floquet multipliers"
+  -r "^  guess: free evolution over 10 periods ends periodic_buckling" -x "Warning: -orbit_guess"
   -r "Wrote orbit to ${OF_QS_FILE}" -- ${OF_ORBITFIND} -options_file ${OF_SRC}/options/quickstart.opts -o ${OF_QS_FILE} -o_overwrite)
 set_tests_properties(orbit_quickstart PROPERTIES FIXTURES_SETUP orbit_qs_file)
 
@@ -43,7 +44,13 @@ set_tests_properties(orbit_err_guess_other_N orbit_err_o_exists PROPERTIES FIXTU
 add_test(NAME orbit_straight_unstable_hint COMMAND ${OF_ERR} "The straight orbit (x = 0 in curvature space) is an orbit exactly"
   ${OF_ORBITFIND} -N 32 -sigma 0.25 -mu 1e6 -orbit_guess straight -quiet -o straight_unstable.h5)
 
-set_tests_properties(orbit_quickstart orbit_h5_schema orbit_stab0 orbit_err_p0 orbit_err_guess_missing orbit_err_guess_other_N
+# -p 1 from a two-period attractor (N = 64, sigma 0.5, mu 6.44e5: the Fig. 3 grid's two-period point, mirror 2-cycle):
+# the guess's free evolution is classified, a warning names the period that would start close, and the diagnosis of
+# the failed solve repeats it
+add_test(NAME orbit_guess_period_hint COMMAND ${OF_ERR} "The guess's free evolution had settled on period 2, which does not divide -p 1: try -p 2"
+  ${OF_ORBITFIND} -N 64 -sigma 0.5 -mu 643701 -p 1 -orbit_guess evolve:20 -snes_max_it 2 -stab 0 -quiet)
+
+set_tests_properties(orbit_quickstart orbit_h5_schema orbit_stab0 orbit_guess_period_hint orbit_err_p0 orbit_err_guess_missing orbit_err_guess_other_N
   orbit_err_guess_bogus orbit_err_fd_batch_frame orbit_err_space_bogus orbit_err_o_exists orbit_straight_unstable_hint PROPERTIES LABELS orbit TIMEOUT 300
   WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
 
