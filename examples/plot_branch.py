@@ -2,10 +2,14 @@
 """Bifurcation diagram of orbitcont branch files: mu (log) against an orbit measure, stable points solid, unstable
 dashed, special points marked (fold, branch point, period doubling, Neimark-Sacker).
 
-    examples/plot_branch.py branch.h5 [more.h5 ...] [-o branch.png] [--measure kappa_rms|kappa_max]
+    examples/plot_branch.py branch.h5 [more.h5 | table.txt ...] [-o branch.png] [--measure kappa_rms|kappa_max]
+
+A .txt file is a table of bench/branch_table.py (kappa_rms only): the branches kept in bench/ after their .h5 files
+are gone; each '# file' block of it is drawn as its own branches.
 
 Needs Debian's python3-h5py and python3-matplotlib."""
 import argparse
+import re
 import h5py
 import numpy as np
 import matplotlib
@@ -24,9 +28,36 @@ a = ap.parse_args()
 
 fig, ax = plt.subplots(figsize=(7, 4.5))
 seen = set()
+# point types by code, as orbitcont writes them (ContinuationPointTypes) and bench/branch_table.py prints them
+TYPES = {t: i for i, t in enumerate(["regular", "start", "end", "fold", "branch point", "period doubling", "Neimark-Sacker"])}
+ROW = re.compile(r"^\s*(\d+)\s+(\d+)\s+(%s)\s+(\S+)\s+(\S+)\s+(-?\d+)(\s|$)" % "|".join(TYPES))  # unstable -1: not computed
+
+
+def read_table(path):
+    """The columns of a bench/branch_table.py table; branches numbered apart per '# file' block."""
+    rows, block = [], -1
+    for line in open(path):
+        if line.startswith("# ") and ": N = " in line:
+            block += 1
+        m = ROW.match(line)
+        if m:
+            b, per, t, mu, krms, unst = m.groups()[:6]
+            rows.append((1000 * max(block, 0) + int(b), int(per), TYPES[t], float(mu), float(krms), int(unst)))
+    if not rows:
+        raise SystemExit("%s: no rows of bench/branch_table.py found" % path)
+    if a.measure != "kappa_rms":
+        raise SystemExit("%s: a table has kappa_rms only (--measure kappa_rms)" % path)
+    R = np.array(rows, dtype=float)
+    return {"branch": R[:, 0], "period": R[:, 1], "type": R[:, 2], "mu": R[:, 3], "kappa_rms": R[:, 4],
+            "stable": (R[:, 5] == 0).astype(float)}
+
+
 for path in a.files:
-    P = h5py.File(path, "r")["/branch/points"][...]
-    c = {k: P[:, i] for i, k in enumerate(COLS[: P.shape[1]])}  # files of 13 columns have no legs
+    if path.endswith(".txt"):
+        c = read_table(path)
+    else:
+        P = h5py.File(path, "r")["/branch/points"][...]
+        c = {k: P[:, i] for i, k in enumerate(COLS[: P.shape[1]])}  # files of 13 columns have no legs
     for b in np.unique(c["branch"]):
         # the continuation steps in file order, with the located special points between their steps' ends (orbitcont
         # writes a located point before the step's end), so that a change of stability splits its step's segment
@@ -43,6 +74,8 @@ for path in a.files:
         if lab not in seen:
             ax.plot([], [], "-", color=color, label=lab)
             seen.add(lab)
+    print("%s: %d points, %d branches, %d special points" % (path, len(c["mu"]), len(np.unique(c["branch"])),
+                                                           int(np.isin(c["type"], list(SPECIAL)).sum())))
     for t, (name, mk, col) in SPECIAL.items():
         sel = np.where(c["type"] == t)[0]
         if len(sel):

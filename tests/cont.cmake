@@ -99,8 +99,9 @@ set_tests_properties(cont_pd_restart_run PROPERTIES FIXTURES_REQUIRED cont_pd FI
 add_test(NAME cont_pd_restart COMMAND ${OF_CCHECK} restart pd.h5 pd_restart.h5 3 1)
 set_tests_properties(cont_pd_restart PROPERTIES FIXTURES_REQUIRED cont_pd_restart)
 
-# the bifurcation diagram script draws the fold run (skipped without python3-matplotlib/h5py)
-add_test(NAME cont_plot COMMAND sh -c "/usr/bin/python3 -c 'import h5py, matplotlib' 2>/dev/null || exit 77; /usr/bin/python3 ${OF_SRC}/examples/plot_branch.py fold.h5 pd.h5 -o branch.png && test -s branch.png")
+# the bifurcation diagram script draws the fold and pd runs, and reads the fold run from its table as from its file
+# (skipped without python3-matplotlib/h5py)
+add_test(NAME cont_plot COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/plot_check.sh ${OF_SRC} fold.h5 pd.h5)
 set_tests_properties(cont_plot PROPERTIES FIXTURES_REQUIRED "cont_fold;cont_pd")
 
 # two starts over 2 ranks == 1 rank, bitwise
