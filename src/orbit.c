@@ -315,24 +315,26 @@ PetscErrorCode OrbitSetGuess(Orbit o, const PetscReal x[])
    wanders. That is worth saying before the solve, with the period that would start close. */
 static PetscErrorCode OrbitGuessPhase(Orbit o, const char *spec, PetscInt nper, const PetscReal kappa[])
 {
-  Phase       ph;
-  PhaseResult r;
-  size_t      l;
+  const PetscInt qmax = PetscMin(PetscMin(PHASE_MAX_PERIOD_LIMIT, PetscMax(4, o->p)), nper - 1); /* lags looked at */
+  Phase          ph;
+  PhaseResult    r;
+  size_t         l;
 
   PetscFunctionBeginUser;
   PetscCall(PhaseCreate(PETSC_COMM_SELF, &ph));
-  PetscCall(PhaseSetMaxPeriod(ph, PetscMin(PHASE_MAX_PERIOD_LIMIT, PetscMax(4, o->p))));
+  PetscCall(PhaseSetMaxPeriod(ph, qmax));
   PetscCall(PhaseClassify(ph, nper, 1, o->fil->N - 2, kappa, NULL, NULL, &r));
   PetscCall(PhaseDestroy(&ph));
-  PetscCall(PetscSNPrintf(o->guess_note, sizeof(o->guess_note), "free evolution over %" PetscInt_FMT " periods ends %s (|kappa|_2 %.3g/L), return error at lag 1..%" PetscInt_FMT ":", nper, PhaseTypes[r.phase], (double)r.amplitude, PetscMin(PetscMax(4, o->p), nper - 1)));
-  for (PetscInt q = 1; q <= PetscMin(PetscMin(PHASE_MAX_PERIOD_LIMIT, PetscMax(4, o->p)), nper - 1); q++) {
+  PetscCall(PetscSNPrintf(o->guess_note, sizeof(o->guess_note), "free evolution over %" PetscInt_FMT " periods ends %s (|kappa|_2 %.3g/L), return error at lag 1..%" PetscInt_FMT ":", nper, PhaseTypes[r.phase], (double)r.amplitude, qmax));
+  for (PetscInt q = 1; q <= qmax; q++) {
     PetscCall(PetscStrlen(o->guess_note, &l));
     PetscCall(PetscSNPrintf(o->guess_note + l, sizeof(o->guess_note) - l, " %.2g", (double)r.ret[q - 1]));
   }
   if (r.phase != PHASE_STRAIGHT && r.period > 0 && o->p % r.period) {
-    o->guess_period = r.period;
-    PetscCall(PetscPrintf(PETSC_COMM_SELF, "Warning: -orbit_guess %s: the free evolution has settled on period %" PetscInt_FMT " (return error %.2g at lag %" PetscInt_FMT ", %.2g at lag %" PetscInt_FMT "), which does not divide -p %" PetscInt_FMT ": no orbit of period %" PetscInt_FMT " need be near it, and Newton may wander; -p %" PetscInt_FMT " starts next to one\n", spec, r.period, (double)r.ret[r.period - 1], r.period,
-                          (double)r.ret[PetscMin(o->p, nper - 1) - 1], PetscMin(o->p, nper - 1), o->p, o->p, r.period));
+    const PetscInt lp = PetscMin(o->p, qmax); /* the lag of the requested period, or the longest one looked at */
+    o->guess_period   = r.period;
+    PetscCall(PetscPrintf(PETSC_COMM_SELF, "Warning: -orbit_guess %s: the free evolution has settled on period %" PetscInt_FMT " (return error %.2g at lag %" PetscInt_FMT ", %.2g at lag %" PetscInt_FMT "), which does not divide -p %" PetscInt_FMT ": no orbit of period %" PetscInt_FMT " need be near it, and Newton may wander; -p %" PetscInt_FMT " starts next to one\n", spec, r.period,
+                          (double)r.ret[r.period - 1], r.period, (double)r.ret[lp - 1], lp, o->p, o->p, r.period));
   }
   PetscFunctionReturn(0);
 }
