@@ -10,7 +10,7 @@
 #   probe MU: the period-1 orbit Newton finds from 15 periods of free evolution at MU, with its multipliers
 #   usage: [PROG=build/orbitcont] [OUT=.] bench/cont_n256.sh straight|second|second-up FILE:K|probe MU [extra options]
 set -euo pipefail
-what=${1:?straight, second or probe}; shift
+what=${1:?straight, second, second-up FILE:K or probe MU}; shift
 out=${OUT:-.}
 mkdir -p "$out"
 here=$(cd "$(dirname "$0")/.." && pwd)

@@ -343,34 +343,30 @@ PetscErrorCode OrbitSetGuessFromString(Orbit o, const char *spec_in)
 {
   PetscReal  *R, *x, T;
   Integrator  in;
+  PetscReal  *ends = NULL; /* evolve:<n>: the curvature at the n + 1 period ends, for OrbitGuessPhase() */
+  PetscInt    nper = 0;
   char        spec[sizeof(o->guess)]; /* a copy: spec_in may be o->guess, which OrbitSetGuess() overwrites */
-  char        note[sizeof(o->guess_note)];
-  PetscInt    gp;
 
   PetscFunctionBeginUser;
   PetscCall(PetscStrncpy(spec, spec_in, sizeof(spec)));
-  o->guess_note[0] = '\0';
-  o->guess_period  = 0;
   PetscCall(PetscMalloc2(o->n, &R, o->m, &x));
   PetscCall(StrobeGetIntegrator(o->strobe, &in));
   PetscCall(FilamentGetPeriod(o->fil, &T));
   if (!strncmp(spec, "evolve:", 7)) {
-    char    *end;
-    PetscInt nper = (PetscInt)strtol(spec + 7, &end, 10);
+    char *end;
+    nper = (PetscInt)strtol(spec + 7, &end, 10);
     PetscCheck(*end == '\0' && end != spec + 7 && nper >= 0, PETSC_COMM_SELF, PETSC_ERR_ARG_WRONG, "-orbit_guess %s: evolve:<n> needs an integer n >= 0", spec);
-    PetscReal rtol, atol, *kappa;
+    PetscReal rtol, atol;
     PetscCall(FilamentInitialState(o->fil, R));
     PetscCall(IntegratorGetTolerances(in, &rtol, &atol));
     if (rtol < 1e-6) PetscCall(IntegratorSetTolerances(in, 1e-6, atol * 1e-6 / rtol)); /* a guess needs no more */
-    PetscCall(PetscMalloc1((nper + 1) * (o->fil->N - 2), &kappa));
-    PetscCall(FilamentCurvature(o->fil, R, kappa));
+    PetscCall(PetscMalloc1((nper + 1) * (o->fil->N - 2), &ends));
+    PetscCall(FilamentCurvature(o->fil, R, ends));
     for (PetscInt k = 0; k < nper; k++) {
       PetscCall(IntegratorIntegrate(in, k * T, (k + 1) * T, R, R));
-      PetscCall(FilamentCurvature(o->fil, R, &kappa[(k + 1) * (o->fil->N - 2)]));
+      PetscCall(FilamentCurvature(o->fil, R, &ends[(k + 1) * (o->fil->N - 2)]));
     }
     PetscCall(IntegratorSetTolerances(in, rtol, atol));
-    if (nper >= 2) PetscCall(OrbitGuessPhase(o, spec, nper, kappa));
-    PetscCall(PetscFree(kappa));
     PetscCall(StrobeFromPositions(o->strobe, R, x));
   } else if (!strncmp(spec, "file:", 5)) {
     PetscReal t;
@@ -395,12 +391,10 @@ PetscErrorCode OrbitSetGuessFromString(Orbit o, const char *spec_in)
     PetscCall(StrobeFromPositions(o->strobe, R, x));
     PetscCall(PetscFree(kappa));
   } else SETERRQ(PETSC_COMM_SELF, PETSC_ERR_ARG_WRONG, "-orbit_guess %s: must be evolve:<n>, file:<path.h5>[:row], mode:<k> or straight", spec);
-  PetscCall(PetscStrncpy(note, o->guess_note, sizeof(note)));
-  gp = o->guess_period;
-  PetscCall(OrbitSetGuess(o, x));
+  PetscCall(OrbitSetGuess(o, x)); /* clears the note of an earlier guess */
   PetscCall(PetscStrncpy(o->guess, spec, sizeof(o->guess)));
-  PetscCall(PetscStrncpy(o->guess_note, note, sizeof(o->guess_note)));
-  o->guess_period = gp;
+  if (nper >= 2) PetscCall(OrbitGuessPhase(o, spec, nper, ends));
+  PetscCall(PetscFree(ends));
   PetscCall(PetscFree2(R, x));
   PetscFunctionReturn(0);
 }
