@@ -16,7 +16,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 
-COLS = "branch,period,type,mu,kappa_rms,kappa_max,residual,unstable,stable,newton,ds,test,nmult,legs".split(",")
+COLS = "branch,period,type,mu,kappa_rms,kappa_max,residual,unstable,stable,newton,ds,test,nmult,legs,turn".split(",")
 SPECIAL = {3: ("fold", "o", "tab:red"), 4: ("branch point", "s", "tab:green"), 5: ("period doubling", "D", "tab:purple"),
            6: ("Neimark-Sacker", "^", "tab:orange")}
 

@@ -16,6 +16,7 @@ typedef struct {
   PetscInt              branch, period, newton;
   ContinuationPointType type;
   PetscReal             mu, kappa_rms, kappa_max, residual, ds, test; /* ds: the step to take from here; test: the located test function */
+  PetscReal             turn; /* end-to-end turn over the map at the orbit (rad, StrobeGetTurn; NaN: a file without it) */
   PetscInt              nmult, unstable;
   PetscInt              legs; /* the map of the point's branch: its period applied in legs parts (StrobeSetLegs; 2 on a branch from a period doubling) */
   PetscReal             mult[2 * CONT_MAX_MULT]; /* (re, im) pairs, decreasing modulus */

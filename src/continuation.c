@@ -409,6 +409,22 @@ static PetscErrorCode Tangent(Continuation c, const PetscReal y[], const PetscRe
   PetscFunctionReturn(0);
 }
 
+
+/* The end-to-end turn over the map at y = (x, log mu) (one adaptive evaluation), for a restart point whose file
+   has no turn column */
+static PetscErrorCode MeasureTurn(Continuation c, const PetscReal y[], PetscReal *turn)
+{
+  PetscReal *fx;
+
+  PetscFunctionBeginUser;
+  PetscCall(PetscMalloc1(c->m, &fx));
+  PetscCall(SetLambda(c, y[c->m]));
+  PetscCall(StrobeApply(CurStrobe(c), y, fx));
+  PetscCall(StrobeGetTurn(CurStrobe(c), turn));
+  PetscCall(PetscFree(fx));
+  c->lin_valid = PETSC_FALSE; /* the evaluation recorded steps of its own */
+  PetscFunctionReturn(0);
+}
 /* Multipliers, curvature measures and the residual of the point y (the residual of the last corrector evaluation). */
 static PetscErrorCode Evaluate(Continuation c, const PetscReal y[], ContinuationPoint *pt)
 {
@@ -421,6 +437,7 @@ static PetscErrorCode Evaluate(Continuation c, const PetscReal y[], Continuation
   pt->period   = c->br[c->cur].p;
   pt->mu       = PetscExpReal(y[c->m]);
   pt->residual = c->gx; /* of the corrector's last evaluation, at y */
+  PetscCall(StrobeGetTurn(CurStrobe(c), &pt->turn)); /* the same evaluation's */
   PetscCall(StrobeGetLegs(CurStrobe(c), &pt->legs));
   PetscCall(FilamentGetStateSize(c->fil, &n));
   PetscCall(PetscMalloc2(n, &R, N - 2, &kap));
@@ -592,8 +609,8 @@ static PetscErrorCode AppendPoint(Continuation c, const ContinuationPoint *pt, c
   c->npts++;
   if (c->monitor || pt->type != CONT_POINT_REGULAR) {
     PetscReal lead = pt->nmult ? PetscHypotReal(pt->mult[0], pt->mult[1]) : -1;
-    PetscCall(PetscPrintf(PETSC_COMM_SELF, "  cont %3" PetscInt_FMT "  branch %" PetscInt_FMT " (p %" PetscInt_FMT ")  mu %.6e  kappa rms %.4e max %.4e  Newton %" PetscInt_FMT "  ds %.3e  unstable %" PetscInt_FMT "  |m|max %.6f%s%s\n", c->npts - 1, pt->branch, pt->period, (double)pt->mu,
-                          (double)pt->kappa_rms, (double)pt->kappa_max, pt->newton, (double)pt->ds, pt->unstable, (double)lead, pt->type == CONT_POINT_REGULAR ? "" : "  ", pt->type == CONT_POINT_REGULAR ? "" : ContinuationPointTypes[pt->type]));
+    PetscCall(PetscPrintf(PETSC_COMM_SELF, "  cont %3" PetscInt_FMT "  branch %" PetscInt_FMT " (p %" PetscInt_FMT ")  mu %.6e  kappa rms %.4e max %.4e  Newton %" PetscInt_FMT "  ds %.3e  unstable %" PetscInt_FMT "  |m|max %.6f  turn %+.1e%s%s\n", c->npts - 1, pt->branch, pt->period, (double)pt->mu,
+                          (double)pt->kappa_rms, (double)pt->kappa_max, pt->newton, (double)pt->ds, pt->unstable, (double)lead, (double)pt->turn, pt->type == CONT_POINT_REGULAR ? "" : "  ", pt->type == CONT_POINT_REGULAR ? "" : ContinuationPointTypes[pt->type]));
   }
   if (c->out[0]) {
     IOFile f;
@@ -864,7 +881,7 @@ static PetscErrorCode ReadKnown(Continuation c, PetscInt nf, char *files[])
     PetscInt   rows, cols, r2, c2;
     PetscReal *tab, *x;
     PetscCall(IOReadTable(files[f], "/branch", "points", &rows, &cols, &tab));
-    PetscCheck(cols == 13 || cols == 14, PETSC_COMM_SELF, PETSC_ERR_FILE_UNEXPECTED, "-cont_known %s: /branch/points has %" PetscInt_FMT " columns, expected 14 (or 13)", files[f], cols);
+    PetscCheck(cols >= 13 && cols <= 15, PETSC_COMM_SELF, PETSC_ERR_FILE_UNEXPECTED, "-cont_known %s: /branch/points has %" PetscInt_FMT " columns, expected 15 (or 13, 14: older files)", files[f], cols);
     PetscCall(IOReadTable(files[f], "/branch", "x", &r2, &c2, &x));
     PetscCheck(c2 == c->m && r2 == rows, PETSC_COMM_SELF, PETSC_ERR_FILE_UNEXPECTED, "-cont_known %s: the file's orbits have %" PetscInt_FMT " unknowns, this run %" PetscInt_FMT ": pass the file's -N/-orbit_space", files[f], c2, c->m);
     PetscCall(PetscRealloc(sizeof(PetscReal) * 5 * (c->nknown + rows), &c->ktab));
@@ -906,11 +923,16 @@ static PetscErrorCode RunBranch(Continuation c, Start *st)
       PetscCheck(ok, PETSC_COMM_SELF, PETSC_ERR_NOT_CONVERGED, "continuation: no tangent at the start (mu = %g): the bordered Jacobian is singular there (a fold in mu?); start at another mu", (double)PetscExpReal(y[m]));
     }
     for (PetscInt k = 0; k <= m; k++) t[k] *= st->dir; /* a restart's tangent is the file's: -1 (-cont_reverse) goes back along it */
-    if (st->pt.period > 0 && (st->pt.nmult > 0 || !c->stab_on)) p0 = st->pt; /* a restart with what it needs */
+    if (st->pt.period > 0 && (st->pt.nmult > 0 || !c->stab_on)) { /* a restart with what it needs */
+      p0 = st->pt;
+      if (PetscIsNanReal(p0.turn)) PetscCall(MeasureTurn(c, y, &p0.turn)); /* a file from before the turn column */
+    }
     else if (st->pt.period > 0) { /* a restart from a run without multipliers: compute them */
       PetscCall(Evaluate(c, y, &p0));
       p0.residual = st->pt.residual;
       p0.newton   = st->pt.newton;
+      p0.turn     = st->pt.turn; /* Evaluate() reads the turn of a corrector that did not run */
+      if (PetscIsNanReal(p0.turn)) PetscCall(MeasureTurn(c, y, &p0.turn));
     } else {
       PetscCall(PetscArraycpy(c->ypred, y, m + 1));
       PetscCall(VecGetArrayWrite(c->Y, &a));
@@ -1079,9 +1101,11 @@ PetscErrorCode ContinuationGetLostCount(Continuation c, PetscInt *n)
 
 PetscErrorCode ContinuationView(Continuation c, PetscViewer v)
 {
-  PetscInt nspecial = 0;
+  PetscInt    nspecial = 0;
+  StrobeSpace space;
 
   PetscFunctionBeginUser;
+  PetscCall(StrobeGetSpace(c->br[0].strobe, &space));
   PetscCall(PetscViewerASCIIPrintf(v, "Continuation (%s in log mu, %" PetscInt_FMT " branch(es), %" PetscInt_FMT " points):\n", ContinuationTypes[c->type], c->nlabels, c->npts));
   for (PetscInt i = 0; i < c->npts; i++) {
     const ContinuationPoint *p = &c->pts[i];
@@ -1091,26 +1115,30 @@ PetscErrorCode ContinuationView(Continuation c, PetscViewer v)
   }
   if (!nspecial) PetscCall(PetscViewerASCIIPrintf(v, "  no special points on the computed stretch\n"));
   for (PetscInt b = 0; b < c->nlabels; b++) {
-    PetscInt first = -1, last = -1, nst = 0, nun = 0;
+    PetscInt  first = -1, last = -1, nst = 0, nun = 0;
+    PetscReal turn = 0;
     for (PetscInt i = 0; i < c->npts; i++)
       if (c->pts[i].branch == b && c->pts[i].type < CONT_POINT_FOLD) {
         if (first < 0) first = i;
         last = i;
         if (c->pts[i].unstable == 0) nst++;
         else if (c->pts[i].unstable > 0) nun++;
+        if (PetscAbsReal(c->pts[i].turn) > turn) turn = PetscAbsReal(c->pts[i].turn); /* NaN (unknown) never counts */
       }
     if (first >= 0) PetscCall(PetscViewerASCIIPrintf(v, "  branch %" PetscInt_FMT " (period %" PetscInt_FMT "): mu %.4e .. %.4e, %" PetscInt_FMT " stable and %" PetscInt_FMT " unstable points\n", b, c->pts[first].period, (double)c->pts[first].mu, (double)c->pts[last].mu, nst, nun));
+    if (first >= 0 && space == STROBE_SPACE_CURVATURE && turn > STAB_TURN_TOL)
+      PetscCall(PetscViewerASCIIPrintf(v, "    WARNING: its orbits turn by up to %.1e rad a map: they are fixed points of the curvature map, which resets the orientation every map, not periodic orbits of the filament, and their stability is the reset map's (src/stability.c); -orbit_space shape gives the filament's\n", (double)turn));
   }
   PetscFunctionReturn(0);
 }
 
 /* Schema (README "Output"): /branch/points (one row per point: branch, period, type, mu, kappa_rms, kappa_max,
-   residual, unstable, stable, newton, ds, test, nmult, legs), /branch/multipliers (2 * CONT_MAX_MULT per row, zero
+   residual, unstable, stable, newton, ds, test, nmult, legs, turn), /branch/multipliers (2 * CONT_MAX_MULT per row, zero
    padded beyond nmult), /branch/x (orbit unknowns), /branch/tangents (m + 1), /branch/vectors (critical vectors),
    /branch/positions and /branch/curvature (first stroboscopic state of each orbit). */
 PetscErrorCode ContinuationWrite(Continuation c, IOFile f)
 {
-  const PetscInt N = c->fil->N, dim = c->fil->dim, np = c->npts, m = c->m, nc = 14;
+  const PetscInt N = c->fil->N, dim = c->fil->dim, np = c->npts, m = c->m, nc = 15;
   PetscReal     *tab, *mult, *pos, *kap;
   StrobeSpace    space;
 
@@ -1122,7 +1150,7 @@ PetscErrorCode ContinuationWrite(Continuation c, IOFile f)
     PetscReal               *row = &tab[i * nc];
     Strobe                   s   = c->br[0].strobe; /* x -> positions depends on the space only, not the period */
     row[0] = p->branch, row[1] = p->period, row[2] = p->type, row[3] = p->mu, row[4] = p->kappa_rms, row[5] = p->kappa_max, row[6] = p->residual;
-    row[7] = p->unstable, row[8] = p->unstable == 0, row[9] = p->newton, row[10] = p->ds, row[11] = p->test, row[12] = p->nmult, row[13] = p->legs;
+    row[7] = p->unstable, row[8] = p->unstable == 0, row[9] = p->newton, row[10] = p->ds, row[11] = p->test, row[12] = p->nmult, row[13] = p->legs, row[14] = p->turn;
     for (PetscInt k = 0; k < 2 * p->nmult; k++) mult[i * 2 * CONT_MAX_MULT + k] = p->mult[k];
     PetscCall(StrobeToPositions(s, &c->px[i * m], &pos[i * N * dim]));
     PetscCall(FilamentCurvature(c->fil, &pos[i * N * dim], &kap[i * (N - 2)]));
@@ -1136,7 +1164,7 @@ PetscErrorCode ContinuationWrite(Continuation c, IOFile f)
   PetscCall(IOWriteTable(f, "/branch", "positions", np, N, dim, pos));
   PetscCall(IOWriteTable(f, "/branch", "curvature", np, N - 2, 1, kap));
   PetscCall(IOWriteFilament(f, "/branch", c->fil));
-  PetscCall(IOWriteAttributeString(f, "/branch", "columns", "branch,period,type,mu,kappa_rms,kappa_max,residual,unstable,stable,newton,ds,test,nmult,legs"));
+  PetscCall(IOWriteAttributeString(f, "/branch", "columns", "branch,period,type,mu,kappa_rms,kappa_max,residual,unstable,stable,newton,ds,test,nmult,legs,turn"));
   PetscCall(IOWriteAttributeString(f, "/branch", "types", "0 regular, 1 start, 2 end, 3 fold, 4 branch point, 5 period doubling, 6 Neimark-Sacker"));
   PetscCall(IOWriteAttributeString(f, "/branch", "space", StrobeSpaces[space]));
   PetscCall(IOWriteAttributeString(f, "/branch", "method", ContinuationTypes[c->type]));
@@ -1164,7 +1192,7 @@ PetscErrorCode ContinuationSetStartFromFile(Continuation c, const char *spec)
     *colon = '\0';
   }
   PetscCall(IOReadTable(path, "/branch", "points", &rows, &cols, &tab));
-  PetscCheck(cols == 13 || cols == 14, PETSC_COMM_SELF, PETSC_ERR_FILE_UNEXPECTED, "-cont_restart %s: /branch/points has %" PetscInt_FMT " columns, expected 14 (or 13: files without legs)", spec, cols);
+  PetscCheck(cols >= 13 && cols <= 15, PETSC_COMM_SELF, PETSC_ERR_FILE_UNEXPECTED, "-cont_restart %s: /branch/points has %" PetscInt_FMT " columns, expected 15 (or 13, 14: older files without legs or turn)", spec, cols);
   nc = cols;
   PetscCheck(k >= -rows && k < rows, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-cont_restart %s: point %" PetscInt_FMT " out of range [-%" PetscInt_FMT ", %" PetscInt_FMT ")", spec, k, rows, rows);
   if (k < 0) k += rows;
@@ -1183,6 +1211,7 @@ PetscErrorCode ContinuationSetStartFromFile(Continuation c, const char *spec)
     st->pt.unstable = (PetscInt)row[7], st->pt.newton = (PetscInt)row[9], st->pt.ds = row[10], st->pt.nmult = (PetscInt)row[12];
     for (PetscInt i = 0; i < 2 * st->pt.nmult; i++) st->pt.mult[i] = mult[k * c2 + i];
     st->pt.legs = nc > 13 ? (PetscInt)row[13] : 1;
+    st->pt.turn = nc > 14 ? row[14] : (PetscReal)NAN;
     PetscCheck(st->pt.legs >= 1 && st->pt.period % st->pt.legs == 0, PETSC_COMM_SELF, PETSC_ERR_FILE_UNEXPECTED, "-cont_restart %s: point %" PetscInt_FMT " has legs %" PetscInt_FMT ", which does not divide its period %" PetscInt_FMT, spec, k, st->pt.legs, st->pt.period);
     PetscCall(StrobeSetLegs(c->br[0].strobe, st->pt.legs)); /* the same map as the branch's own (a period-2p branch from a doubling: the period-p map twice) */
   }

@@ -13,6 +13,7 @@ struct _p_Stability {
   PetscBool  dense, solved;
   PetscReal  circle_tol, fd_accuracy, wall;
   PetscReal  end_strain; /* curvature space: max bond strain of the filament at the end of the map (-1: not measured) */
+  PetscReal  end_turn;   /* curvature space: turn of the end-to-end vector over the map (rad; valid where end_strain >= 0) */
   PetscReal *re, *im, *err, *vec; /* k multipliers, residuals and real eigenvectors (k x m; complex pairs as re, im) */
 };
 
@@ -153,7 +154,12 @@ PetscErrorCode StabilitySolve(Stability s, Vec X)
   /* The curvature space restarts every map with unstrained bonds (bond lengths a). Where the filament's bonds are
      strained at the strobe time that map is not the filament's and its multipliers differ from the filament's
      (N = 16: 5 % at strain 0.1; N = 32: 0.3 % at 1e-3; test orbit_floquet_free). So in curvature space the
-     record at x is made by an explicit map, whose end state gives the strain the map discards. */
+     record at x is made by an explicit map, whose end state gives the strain the map discards. The same map gives
+     the turn it discards: every map restarts along -init_angle, so a curvature fixed point that returns turned is
+     not a periodic orbit of the filament, whose orientation drifts, and its multipliers are the reset map's. They
+     can differ from the filament's in kind: N = 64, sigma 0.5, mu 6.44e5, p = 2 (turn 3.1e-2 rad) has one at
+     -1.49 here, while the orbit of the same attractor in shape space (turn 4e-12) has all inside, the largest 0.93
+     (bench/RESULTS.md, 2026-12-22). The straight orbit returns unturned to rounding. */
   PetscCall(StrobeGetSpace(s->strobe, &space));
   s->end_strain = -1;
   PetscCall(VecGetArrayRead(X, &x));
@@ -169,6 +175,7 @@ PetscErrorCode StabilitySolve(Stability s, Vec X)
     PetscCall(StrobeGetIntegrator(s->strobe, &in));
     PetscCall(IntegratorGetFilament(in, &fil));
     PetscCall(FilamentBondStrain(fil, R1, &s->end_strain));
+    PetscCall(StrobeGetTurn(s->strobe, &s->end_turn));
   } else PetscCall(StrobeRecordAt(s->strobe, x));
   PetscCall(VecRestoreArrayRead(X, &x));
   if (s->dense) PetscCall(SolveDense(s));
@@ -252,6 +259,11 @@ PetscErrorCode StabilityView(Stability s, PetscViewer v)
   if (s->end_strain >= 0)
     PetscCall(PetscViewerASCIIPrintf(v, "  max bond strain at the strobe time: %.1e (the curvature space restarts every map unstrained)%s\n", (double)s->end_strain,
                                      s->end_strain > 1e-4 ? "\n  WARNING: the bonds are strained at the strobe time, so the curvature-space map is not the filament's and these multipliers can be off (N = 32: 0.3 % at strain 1e-3; N = 16: 5 % at 0.1): use -orbit_space shape for stability" : ""));
+  if (s->end_strain >= 0) {
+    PetscCall(PetscViewerASCIIPrintf(v, "  turn of the end-to-end vector over the map: %+.3e rad (the curvature space restarts every map along -init_angle)\n", (double)s->end_turn));
+    if (PetscAbsReal(s->end_turn) > STAB_TURN_TOL)
+      PetscCall(PetscViewerASCIIPrintf(v, "  WARNING: the orbit returns turned by more than %g rad: it is a fixed point of the curvature map, which resets the orientation every map, not a periodic orbit of the filament, whose orientation drifts by about that much a map. These multipliers are the reset map's and can differ from the filament's in kind (N = 64, sigma 0.5, mu 6.44e5, p = 2: -1.49 here, all inside the unit circle in shape space): for the filament's stability solve with -orbit_space shape\n", (double)STAB_TURN_TOL));
+  }
   PetscFunctionReturn(0);
 }
 
@@ -273,6 +285,7 @@ PetscErrorCode StabilityWrite(Stability s, IOFile f)
   PetscCall(IOWriteAttributeString(f, "/floquet", "method", s->dense ? "dense" : "slepc"));
   PetscCall(IOWriteAttributeReal(f, "/floquet", "derivative_accuracy", s->fd_accuracy));
   PetscCall(IOWriteAttributeReal(f, "/floquet", "wall_time", s->wall));
+  if (s->end_strain >= 0) PetscCall(IOWriteAttributeReal(f, "/floquet", "map_turn", s->end_turn));
   PetscCall(PetscFree(mult));
   PetscFunctionReturn(0);
 }

@@ -25,6 +25,7 @@ struct _p_Strobe {
   PetscBool   recorded, yfrz_valid;        /* yfrz: the frozen replay at the record, for forward differences */
   PetscReal   murec; /* mu of the record: a record is keyed on (x, mu), so a parameter change re-records */
   PetscInt    nmap;
+  PetscReal   turn;     /* of the last adaptive evaluation: the end-to-end vector's turn summed over the legs */
   PetscBool   fd_batch, fd_batch_set; /* -orbit_fd_batch: the two replays of a central difference as one ensemble */
   Filament    twin;     /* the second member: a copy of fil (its own work space and device step) */
   Ensemble    pair;
@@ -141,15 +142,25 @@ static PetscErrorCode Leg(Strobe s, PetscInt k, PetscBool frozen, const PetscRea
 /* x -> y through all legs (R0, R1 the work positions; R1 ends as the last leg's end state) */
 static PetscErrorCode Map(Strobe s, PetscBool frozen, const PetscReal x[], PetscReal y[])
 {
+  PetscReal turn = 0;
+
   PetscFunctionBeginUser;
   PetscCall(StrobeToPositions(s, x, s->R0));
   for (PetscInt k = 0; k < s->legs; k++) {
+    PetscReal a0, a1, d;
     if (k > 0) { /* restore the gauge: positions -> unknowns -> positions */
       PetscCall(StrobeFromPositions(s, s->R1, s->xmid));
       PetscCall(StrobeToPositions(s, s->xmid, s->R0));
     }
     PetscCall(Leg(s, k, frozen, s->R0, s->R1));
+    PetscCall(FilamentOrientation(s->fil, s->R0, &a0));
+    PetscCall(FilamentOrientation(s->fil, s->R1, &a1));
+    d = a1 - a0;
+    while (d > PETSC_PI) d -= 2 * PETSC_PI;
+    while (d < -PETSC_PI) d += 2 * PETSC_PI;
+    turn += d;
   }
+  if (!frozen) s->turn = turn;
   PetscCall(StrobeFromPositions(s, s->R1, y));
   PetscFunctionReturn(0);
 }
@@ -313,6 +324,17 @@ PetscErrorCode StrobeApply(Strobe s, const PetscReal x[], PetscReal y[])
   s->recorded   = PETSC_TRUE;
   s->yfrz_valid = PETSC_FALSE;
   s->nmap++;
+  PetscFunctionReturn(0);
+}
+
+/* The turn of the end-to-end vector over the last adaptive evaluation (StrobeApply), summed over the legs, in
+   radians. In shape unknowns a fixed point returns unturned (the orientation is among the unknowns); in curvature
+   unknowns every map restarts along -init_angle, so a fixed point can return turned: it is then a fixed point of that
+   map but not a periodic orbit of the filament, whose orientation drifts (DESIGN.md section 3; src/stability.c). */
+PetscErrorCode StrobeGetTurn(Strobe s, PetscReal *turn)
+{
+  PetscFunctionBeginUser;
+  *turn = s->turn;
   PetscFunctionReturn(0);
 }
 

@@ -44,7 +44,12 @@ add_test(NAME cont_bp_run COMMAND ${OF_RUN} ${OF_CONT} -N 32 -cont_restart fold.
 set_tests_properties(cont_bp_run PROPERTIES FIXTURES_REQUIRED cont_fold FIXTURES_SETUP cont_bp)
 add_test(NAME cont_bp COMMAND ${OF_CCHECK} bp bp.h5)
 add_test(NAME cont_bp_switch COMMAND ${OF_CCHECK} bpswitch bp.h5)
-set_tests_properties(cont_bp cont_bp_switch PROPERTIES FIXTURES_REQUIRED cont_bp)
+# the turn of every point: zero on the straight branch, growing with the amplitude on the buckled one (fold.h5 has both
+# sides of the fold, bp.h5 the straight branch)
+add_test(NAME cont_turn COMMAND ${OF_CCHECK} turn fold.h5)
+add_test(NAME cont_turn_straight COMMAND ${OF_CCHECK} turn bp.h5)
+set_tests_properties(cont_bp cont_bp_switch cont_turn_straight PROPERTIES FIXTURES_REQUIRED cont_bp)
+set_tests_properties(cont_turn PROPERTIES FIXTURES_REQUIRED cont_fold)
 
 # multipliers at every point: the straight branch at N = 32 below its branch point, three points, with SLEPc and
 # with the dense monodromy (one EPS object serves the whole branch, and must not return an earlier point's pairs)
@@ -126,6 +131,6 @@ add_test(NAME cont_err_known_N COMMAND ${OF_ERR} "-cont_known ${CMAKE_CURRENT_SO
 add_test(NAME cont_err_exists COMMAND ${OF_ERR} "-o fold.h5: the file exists; pass -o_overwrite to replace it" ${OF_CONT} -N 8 -o fold.h5)
 set_tests_properties(cont_err_restart_range cont_err_restart_N cont_err_exists PROPERTIES FIXTURES_REQUIRED cont_fold)
 
-set_tests_properties(cont_stab_eps_run cont_stab_dense_run cont_stab_eps cont_fold_run cont_fold cont_restart_run cont_restart cont_reverse_run cont_reverse cont_bp_run cont_bp cont_bp_switch cont_pd_run cont_pd cont_known cont_pd_orbitfind cont_pd_precise_run cont_pd_precise cont_pd_restart_run cont_pd_restart cont_plot cont_help cont_mpi cont_err_direction cont_err_ds cont_err_no_output
+set_tests_properties(cont_stab_eps_run cont_stab_dense_run cont_stab_eps cont_fold_run cont_fold cont_restart_run cont_restart cont_reverse_run cont_reverse cont_bp_run cont_bp cont_bp_switch cont_turn cont_turn_straight cont_pd_run cont_pd cont_known cont_pd_orbitfind cont_pd_precise_run cont_pd_precise cont_pd_restart_run cont_pd_restart cont_plot cont_help cont_mpi cont_err_direction cont_err_ds cont_err_no_output
   cont_err_restart_range cont_err_restart_N cont_err_known_N cont_err_exists PROPERTIES LABELS cont TIMEOUT 600 SKIP_RETURN_CODE 77
   WORKING_DIRECTORY ${OF_CDIR})

@@ -24,6 +24,9 @@
 #   multipliers FILE FILE2  the same branch with SLEPc (FILE) and dense (FILE2) multipliers: same points, >= 3 of
 #                    them, and at every point the 2 leading multipliers agree to 1e-4 relative (between points of the
 #                    straight branch they change by 4-10 %, so multipliers left over from an earlier point fail).
+#   turn FILE        the turn column (end-to-end turn over the map): finite everywhere, >= 3 straight or buckled points;
+#                    the straight orbit's (kappa_rms < 1e-6) below 1e-7 rad; the buckled orbits' (kappa_rms > 0.1) above 1e-5 rad and growing with
+#                    kappa_rms along each branch (N = 32, mu ~2e5: 1.3e-4 rad at kappa_rms 0.2, 3.4e-4 at 0.45).
 # Needs /usr/bin/python3 with h5py and numpy: exits 77 (skipped) without them.
 set -u
 py=/usr/bin/python3
@@ -172,6 +175,17 @@ elif mode == "multipliers":
             check(e <= 1e-4, "point %d, mu %.6e: SLEPc %s against dense %s: %.1e relative (tolerance 1e-4)" % (i, mu[i], np.round(a[:, 0], 6), np.round(d[:, 0], 6), e))
         m0 = np.abs(M[:, 0] + 1j * M[:, 1])
         check(np.ptp(m0) > 1e-3, "the leading multiplier changes along the branch (%s)" % np.round(m0, 6))
+elif mode == "turn":
+    check(P.shape[1] == 15 and b["attrs"]["columns"].decode().endswith(",turn"), "a turn column (15 columns)")
+    turn, kr = P[:, 14], P[:, 4]
+    st, bu = kr < 1e-6, kr > 0.1
+    check(np.all(np.isfinite(turn)) and np.sum(st) + np.sum(bu) >= 3, "finite; %d straight and %d buckled points" % (np.sum(st), np.sum(bu)))
+    if np.any(st): check(np.all(np.abs(turn[st]) < 1e-7), "straight orbits return unturned: max |turn| %.1e (tolerance 1e-7)" % np.max(np.abs(turn[st])))
+    if np.any(bu): check(np.all(np.abs(turn[bu]) > 1e-5), "buckled orbits turn: min |turn| %.1e (> 1e-5)" % np.min(np.abs(turn[bu])))
+    for br in np.unique(P[bu, 0]):
+        sel = bu & (P[:, 0] == br)
+        o = np.argsort(kr[sel])
+        check(np.all(np.diff(np.abs(turn[sel][o])) > 0), "branch %d: |turn| grows with kappa_rms over its %d buckled points" % (br, np.sum(sel)))
 else:
     check(False, "unknown mode " + mode)
 print("cont_check: %s" % ("FAIL" if fails else "OK"))

@@ -11,6 +11,7 @@ set(OF_QS_FILE orbit_quickstart.h5)
 # its file is the fixture of the schema check and of the error paths that need an existing orbit file.
 add_test(NAME orbit_quickstart COMMAND ${OF_ORUN} -r "^  CONVERGED: " -x "NOT CONVERGED" -r "Floquet multipliers"
   -r "^  guess: free evolution over 10 periods ends periodic_buckling" -x "Warning: -orbit_guess"
+  -r "^  turn of the end-to-end vector over the map: -5[.][0-9]+e-03 rad" -r "^  WARNING: the orbit returns turned by more than 1e-06 rad"
   -r "Wrote orbit to ${OF_QS_FILE}" -- ${OF_ORBITFIND} -options_file ${OF_SRC}/options/quickstart.opts -o ${OF_QS_FILE} -o_overwrite)
 set_tests_properties(orbit_quickstart PROPERTIES FIXTURES_SETUP orbit_qs_file)
 

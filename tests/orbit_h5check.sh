@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # orbit_h5check.sh FILE N P: the orbit file schema of README "Output": /orbit/curvature (P x N-2), /orbit/positions
 # (P x N x 2), /orbit/residual_history, /floquet/multipliers (k x 2), /floquet/residuals, /floquet/vectors (k x m)
-# with their attributes; the curvature table agrees with the curvature of the positions; values are finite.
+# with their attributes; the curvature table agrees with the curvature of the positions; values are finite. In
+# curvature space (/floquet map_turn present) the stability's turn over its map equals the orbit's net rotation, two
+# integrations apart (the report's period-by-period states and the stability's explicit map), to 1e-6 relative.
 # Needs /usr/bin/python3 with h5py and numpy: exits 77 (skipped) without them.
 set -u
 py=/usr/bin/python3
@@ -52,6 +54,9 @@ if shape("/orbit/curvature") == (P, N - 2) and shape("/orbit/positions") == (P, 
         th = np.arctan2(p[:, 0] * q[:, 1] - p[:, 1] * q[:, 0], np.sum(p * q, axis=1))
         worst = max(worst, np.max(np.abs(2 / a * np.tan(th / 2) - kap[r])) / max(1.0, np.max(np.abs(kap[r]))))
     check(worst < 1e-10, "curvature table = curvature of the positions (2/a tan(theta/2)): %.2e relative (tolerance 1e-10)" % worst)
+if "map_turn" in fa:
+    rot, turn = float(f["/orbit"].attrs["rotation"]), float(fa["map_turn"])
+    check(abs(turn - rot) <= 1e-6 * abs(rot) + 1e-10, "/floquet map_turn %.6e = /orbit rotation %.6e (1e-6 relative)" % (turn, rot))
 print("orbit_h5check: %s" % ("OK" if not fails else "FAIL (%d)" % len(fails)))
 sys.exit(1 if fails else 0)
 PYEOF
