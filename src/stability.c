@@ -10,6 +10,8 @@ struct _p_Stability {
   EPS        eps;
   Mat        A;
   PetscInt   m, nev, k, nunstable;
+  PetscInt   neutral;   /* shape space: the multiplier of the rigid rotation (a family of rotated orbits), -1: none */
+  PetscReal  neutral_cos;
   PetscBool  dense, solved;
   PetscReal  circle_tol, fd_accuracy, wall;
   PetscReal  end_strain; /* curvature space: max bond strain of the filament at the end of the map (-1: not measured) */
@@ -143,6 +145,45 @@ static PetscErrorCode SolveEPS(Stability s)
   PetscFunctionReturn(0);
 }
 
+/* In planar shape unknowns (positions relative to bead 0) an orbit whose rotated copies are orbits too (the straight
+   orbit: a rigid rod returns at any angle) has the exact multiplier 1 of the rigid rotation, whose rounding can put it
+   just outside the unit circle. It is the real multiplier within -stab_circle_tol of 1 whose eigenvector is parallel
+   (|cos| > 0.99) to the rotation generator z x x of the orbit; it is reported and not counted as unstable. Buckled
+   orbits have no such mode (the shear selects their orientation). Curvature unknowns have no orientation. */
+static PetscErrorCode FindRotation(Stability s, Vec X)
+{
+  StrobeSpace        space;
+  Integrator         in;
+  Filament           fil;
+  const PetscScalar *x;
+  PetscReal          gg = 0;
+
+  PetscFunctionBeginUser;
+  s->neutral = -1;
+  PetscCall(StrobeGetSpace(s->strobe, &space));
+  PetscCall(StrobeGetIntegrator(s->strobe, &in));
+  PetscCall(IntegratorGetFilament(in, &fil));
+  if (space != STROBE_SPACE_SHAPE || fil->dim != 2) PetscFunctionReturn(0);
+  PetscCall(VecGetArrayRead(X, &x));
+  for (PetscInt j = 0; j < s->m; j++) gg += x[j] * x[j];
+  for (PetscInt i = 0; i < s->k && gg > 0; i++) {
+    const PetscReal *v = &s->vec[i * s->m];
+    PetscReal        vg = 0, vv = 0;
+    if (s->im[i] != 0 || PetscAbsReal(s->re[i] - 1) > s->circle_tol) continue;
+    for (PetscInt j = 0; j < s->m; j += 2) { /* generator (-x_y, x_x) per bead; |g| = |x| */
+      vg += -v[j] * x[j + 1] + v[j + 1] * x[j];
+      vv += v[j] * v[j] + v[j + 1] * v[j + 1];
+    }
+    if (vv > 0 && PetscAbsReal(vg) / PetscSqrtReal(vv * gg) > 0.99) {
+      s->neutral     = i;
+      s->neutral_cos = PetscAbsReal(vg) / PetscSqrtReal(vv * gg);
+      break;
+    }
+  }
+  PetscCall(VecRestoreArrayRead(X, &x));
+  PetscFunctionReturn(0);
+}
+
 PetscErrorCode StabilitySolve(Stability s, Vec X)
 {
   const PetscScalar *x;
@@ -181,9 +222,10 @@ PetscErrorCode StabilitySolve(Stability s, Vec X)
   if (s->dense) PetscCall(SolveDense(s));
   else PetscCall(SolveEPS(s));
   SortByModulus(s->k, s->re, s->im, s->err, s->vec, s->m);
+  PetscCall(FindRotation(s, X));
   s->nunstable = 0;
   for (PetscInt i = 0; i < s->k; i++)
-    if (PetscHypotReal(s->re[i], s->im[i]) > 1) s->nunstable++;
+    if (i != s->neutral && PetscHypotReal(s->re[i], s->im[i]) > 1) s->nunstable++;
   /* accuracy the map allows: the leading direction differentiated with steps h and 4h (O(h^2) truncation) */
   if (s->k > 0) {
     PetscReal *d1, *d2, diff = 0, nrm = 0, h;
@@ -239,7 +281,9 @@ PetscErrorCode StabilityView(Stability s, PetscViewer v)
   PetscFunctionBeginUser;
   if (!s || !s->solved) PetscFunctionReturn(0);
   PetscCall(StrobeGetSpace(s->strobe, &space));
-  lead = s->k ? PetscHypotReal(s->re[0], s->im[0]) : 0;
+  lead = 0; /* the largest modulus besides the rigid rotation's */
+  for (PetscInt i = 0; i < s->k; i++)
+    if (i != s->neutral) lead = PetscMax(lead, PetscHypotReal(s->re[i], s->im[i]));
   PetscCall(PetscViewerASCIIPrintf(v, "Floquet multipliers (%s, %s space%s, %.2f s):\n", s->dense ? "dense monodromy + LAPACK" : "SLEPc EPS", StrobeSpaces[space], space == STROBE_SPACE_SHAPE ? "; translations removed by fixing bead 0" : "", (double)s->wall));
   show = PetscMin(s->k, 10);
   for (PetscInt i = 0; i < show; i++) {
@@ -248,10 +292,12 @@ PetscErrorCode StabilityView(Stability s, PetscViewer v)
   }
   for (PetscInt i = 0; i < s->k; i++) {
     const PetscReal d1 = PetscHypotReal(s->re[i] - 1, s->im[i]), d2 = PetscHypotReal(s->re[i] + 1, s->im[i]);
+    if (i == s->neutral) continue;
     if (d1 < dp) dp = d1, ip = i;
     if (d2 < dm) dm = d2, im1 = i;
   }
-  PetscCall(PetscViewerASCIIPrintf(v, "  %" PetscInt_FMT " multiplier(s) outside the unit circle: %s (leading |m| = %.6e)\n", s->nunstable, s->nunstable ? "UNSTABLE" : "STABLE", (double)lead));
+  if (s->neutral >= 0) PetscCall(PetscViewerASCIIPrintf(v, "  multiplier %" PetscInt_FMT " (%+.9f) is the rigid rotation (|cos| with the rotation generator %.6f): rotated copies of this orbit are orbits too, so it is neutral and not counted\n", s->neutral, (double)s->re[s->neutral], (double)s->neutral_cos));
+  PetscCall(PetscViewerASCIIPrintf(v, "  %" PetscInt_FMT " multiplier(s) outside the unit circle%s: %s (leading |m| = %.6e)\n", s->nunstable, s->neutral >= 0 ? " besides the rotation's" : "", s->nunstable ? "UNSTABLE" : "STABLE", (double)lead));
   if (ip >= 0) PetscCall(PetscViewerASCIIPrintf(v, "  nearest +1: %+.6e%+.6ei (distance %.2e)%s\n", (double)s->re[ip], (double)s->im[ip], (double)dp, dp < s->circle_tol ? "  WARNING: a fold or branch point is near" : ""));
   if (im1 >= 0) PetscCall(PetscViewerASCIIPrintf(v, "  nearest -1: %+.6e%+.6ei (distance %.2e)%s\n", (double)s->re[im1], (double)s->im[im1], (double)dm, dm < s->circle_tol ? "  WARNING: a period doubling is near" : ""));
   if (PetscAbsReal(lead - 1) < s->circle_tol) PetscCall(PetscViewerASCIIPrintf(v, "  WARNING: the leading multiplier is within %g of the unit circle: stability is marginal\n", (double)s->circle_tol));
@@ -282,6 +328,7 @@ PetscErrorCode StabilityWrite(Stability s, IOFile f)
   PetscCall(IOWriteTable(f, "/floquet", "residuals", s->k, 1, 1, s->err));
   PetscCall(IOWriteTable(f, "/floquet", "vectors", s->k, s->m, 1, s->vec));
   PetscCall(IOWriteAttributeInt(f, "/floquet", "unstable", s->nunstable));
+  PetscCall(IOWriteAttributeInt(f, "/floquet", "neutral", s->neutral));
   PetscCall(IOWriteAttributeString(f, "/floquet", "method", s->dense ? "dense" : "slepc"));
   PetscCall(IOWriteAttributeReal(f, "/floquet", "derivative_accuracy", s->fd_accuracy));
   PetscCall(IOWriteAttributeReal(f, "/floquet", "wall_time", s->wall));

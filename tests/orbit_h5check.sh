@@ -42,7 +42,9 @@ for a in ["unstable", "method", "derivative_accuracy"]:
 if m and len(m) >= 2 and "unstable" in fa:
     mult = f["/floquet/multipliers"][()].reshape(k, -1)
     mod = np.hypot(mult[:, 0], mult[:, -1])
-    check(int(fa["unstable"]) == int(np.sum(mod > 1)), "/floquet unstable = %s equals the count of |m| > 1 (%d)" % (fa["unstable"], int(np.sum(mod > 1))))
+    nu = int(fa["neutral"]) if "neutral" in fa else -1  # the rigid rotation's multiplier (shape space), not counted
+    cnt = int(np.sum(mod > 1)) - int(nu >= 0 and mod[nu] > 1)
+    check(int(fa["unstable"]) == cnt, "/floquet unstable = %s equals the count of |m| > 1 besides the neutral one (%d)" % (fa["unstable"], cnt))
 for name in ["/orbit/curvature", "/orbit/positions", "/floquet/multipliers", "/floquet/vectors"]:
     if name in f: check(np.all(np.isfinite(f[name][()])), "%s finite" % name)
 if shape("/orbit/curvature") == (P, N - 2) and shape("/orbit/positions") == (P, N, 2):
