@@ -8,7 +8,11 @@
 #             downwards to find where it ends
 #   second-up FILE:K: the same orbit followed upwards from point K of the 'second' run's file
 #   probe MU: the period-1 orbit Newton finds from 15 periods of free evolution at MU, with its multipliers
-#   usage: [PROG=build/orbitcont] [OUT=.] bench/cont_n256.sh straight|second|second-up FILE:K|probe MU [extra options]
+#   shape-probe MU: the filament's period-1 orbit (shape unknowns: it must not turn) from 300 periods of free evolution
+#             at MU, with its multipliers (bench/RESULTS.md: curvature fixed points that turn are not the filament's)
+#   shape-branch FILE DIR: the filament's buckled branch in shape unknowns from the orbit in FILE (a shape-probe's),
+#             DIR 1 up or -1 down in mu
+#   usage: [PROG=build/orbitcont] [OUT=.] bench/cont_n256.sh straight|second|second-up FILE:K|probe MU|shape-probe MU|shape-branch FILE DIR [extra options]
 set -euo pipefail
 what=${1:?straight, second, second-up FILE:K or probe MU}; shift
 out=${OUT:-.}
@@ -37,7 +41,20 @@ probe)
   common=(-N 256 -sigma 0.75)
   args=(-mu "$mu" -orbit_guess evolve:15 -stab 1 -stab_eps_nev 3 -stab_eps_ncv 12 -stab_eps_tol 1e-6 -snes_monitor)
   tag=probe-$mu ;;
-*) echo "cont_n256.sh: unknown '$what' (straight, second, second-up FILE:K, probe MU)" >&2; exit 2 ;;
+shape-probe)
+  mu=${1:?shape-probe needs a mu}; shift
+  prog=${PROG:-$here/build/orbitfind}
+  common=(-N 256 -sigma 0.75)
+  args=(-mu "$mu" -orbit_space shape -orbit_guess evolve:300 -stab 1 -stab_eps_nev 3 -stab_eps_ncv 12 -stab_eps_tol 1e-6 -snes_monitor)
+  tag=shape-probe-$mu ;;
+shape-branch)
+  file=${1:?shape-branch needs FILE DIR}; dir=${2:?shape-branch needs FILE DIR}; shift 2
+  mu=$(/usr/bin/python3 -c "import h5py,sys; print(repr(float(h5py.File(sys.argv[1],'r')['/orbit'].attrs['mu'])))" "$file")
+  common=(-N 256 -sigma 0.75 -cont_monitor)
+  args=(-mu "$mu" -orbit_space shape -orbit_guess "file:$file" -cont_direction "$dir" -cont_ds 0.2 -cont_ds_max 0.6 -cont_mu_min 2.5e5
+        -cont_mu_max 1e6 -cont_max_steps 40 -stab_eps_nev 3 -stab_eps_ncv 12 -stab_eps_tol 1e-6)
+  tag=shape-branch$dir ;;
+*) echo "cont_n256.sh: unknown '$what' (straight, second, second-up FILE:K, probe MU, shape-probe MU, shape-branch FILE DIR)" >&2; exit 2 ;;
 esac
 # OpenBLAS picks Haswell kernels on Zen 4 (and some machines preset OPENBLAS_CORETYPE=Haswell): its AVX-512 ones are faster
 grep -q avx512f /proc/cpuinfo && export OPENBLAS_CORETYPE=SkylakeX
