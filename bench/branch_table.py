@@ -13,7 +13,9 @@ a = ap.parse_args()
 for fn in a.files:
     f = h5py.File(fn, "r")
     P, M = f["/branch/points"][...], f["/branch/multipliers"][...]
-    print(f"# {fn}: N = {f['/branch'].attrs['N']}, sigma = {f['/branch'].attrs['sigma']}, {len(P)} points")
+    sp = f["/branch"].attrs.get("space", b"curvature")
+    sp = sp.decode() if isinstance(sp, bytes) else str(sp)
+    print(f"# {fn}: N = {f['/branch'].attrs['N']}, sigma = {f['/branch'].attrs['sigma']}, space = {sp}, {len(P)} points")
     print("# branch period type            mu            kappa_rms   unstable  leading multipliers")
     for r, m in zip(P, M):
         mm = m.reshape(-1, 2)[: min(int(r[12]), a.nmult)]

@@ -34,11 +34,14 @@ ROW = re.compile(r"^\s*(\d+)\s+(\d+)\s+(%s)\s+(\S+)\s+(\S+)\s+(-?\d+)(\s|$)" % "
 
 
 def read_table(path):
-    """The columns of a bench/branch_table.py table; branches numbered apart per '# file' block."""
-    rows, block = [], -1
+    """The columns of a bench/branch_table.py table; branches numbered apart per '# file' block; the unknowns from its
+    header (tables from before 2026-12-22 do not name them: curvature)."""
+    rows, block, space = [], -1, "curvature"
     for line in open(path):
         if line.startswith("# ") and ": N = " in line:
             block += 1
+            if "space = shape" in line:
+                space = "shape"
         m = ROW.match(line)
         if m:
             b, per, t, mu, krms, unst = m.groups()[:6]
@@ -49,15 +52,18 @@ def read_table(path):
         raise SystemExit("%s: a table has kappa_rms only (--measure kappa_rms)" % path)
     R = np.array(rows, dtype=float)
     return {"branch": R[:, 0], "period": R[:, 1], "type": R[:, 2], "mu": R[:, 3], "kappa_rms": R[:, 4],
-            "stable": (R[:, 5] == 0).astype(float)}
+            "stable": (R[:, 5] == 0).astype(float)}, space
 
 
 for path in a.files:
     if path.endswith(".txt"):
-        c = read_table(path)
+        c, space = read_table(path)
     else:
-        P = h5py.File(path, "r")["/branch/points"][...]
+        f = h5py.File(path, "r")
+        P = f["/branch/points"][...]
         c = {k: P[:, i] for i, k in enumerate(COLS[: P.shape[1]])}  # files of 13 columns have no legs
+        space = f["/branch"].attrs.get("space", b"curvature")
+        space = space.decode() if isinstance(space, bytes) else str(space)
     for b in np.unique(c["branch"]):
         # the continuation steps in file order, with the located special points between their steps' ends (orbitcont
         # writes a located point before the step's end), so that a change of stability splits its step's segment
@@ -66,11 +72,12 @@ for path in a.files:
             continue
         mu, y, st = c["mu"][sel], c[a.measure][sel], c["stable"][sel]
         per = int(c["period"][sel[0]])
-        color = "C%d" % (per - 1)
+        # shape unknowns (the filament's orbits) apart from curvature ones (the reset map's where the orbits turn)
+        color = "C%d" % (per - 1 + (3 if space == "shape" else 0))
         for i in range(len(sel) - 1):   # each segment styled by the stability of its end points
             style = "-" if st[i] and st[i + 1] else "--"
             ax.plot(mu[i:i + 2], y[i:i + 2], style, color=color, lw=1.5)
-        lab = "period %d" % per
+        lab = "period %d, %s unknowns" % (per, space)
         if lab not in seen:
             ax.plot([], [], "-", color=color, label=lab)
             seen.add(lab)
