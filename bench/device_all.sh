@@ -34,14 +34,14 @@ FD=()
 [ "$rc_cuda" = "exit 0" ] && [ "$rc_ens" = "exit 0" ] || { FD=(-orbit_fd_batch 0); echo "ensemble checks failed: -orbit_fd_batch 0 from here on" | tee -a "$out/tests.txt"; }
 # and if the device step itself failed its checks (test_cuda's step-matrix and LU parts), the implicit step's linear
 # algebra stays on the host for the timings below (the velocity still runs on the GPU), so that they still measure something
-grep -q -E 'FAIL step|cuSOLVER|LU solves differ' "$out/tests.txt" && { FD+=(-integ_jacobian_type cpu); echo "device step checks failed: -integ_jacobian_type cpu from here on" | tee -a "$out/tests.txt"; }
+grep -q -E 'FAIL step|cuSOLVER' "$out/tests.txt" && { FD+=(-integ_jacobian_type cpu); echo "device step checks failed: -integ_jacobian_type cpu from here on" | tee -a "$out/tests.txt"; }
 # one period at N = 256 three ways (cpu; GPU velocity + host LU; all on the GPU): agreement and time
 run tests.txt 200 test_cuda_map -test_N ${MAP_N:-256}
 # where a step's time goes with everything on the GPU (-log_view)
 run evolve256_cuda.txt 60 orbitevolve -N 256 -periods 1 -mobility_type cuda "${FD[@]}" -o /tmp/e_cuda.h5 -o_overwrite -log_view
 # issue #8: a sweep's points one by one and as one ensemble on the GPU
 lim=$(( $(left) < 150 ? $(left) : 150 ))
-[ "$lim" -gt 30 ] && EXTRA="${FD[*]}" PROG="$B/run.sh orbitsweep" N=256 NB=8 PERIODS=2 MOB=cuda timeout "$lim" bash bench/ensemble_gpu.sh > "$out/sweep_batch.txt" 2>&1
+[ "$lim" -gt 30 ] && EXTRA="${FD[*]}" PROG="$B/run.sh orbitsweep" N=256 NB=8 PERIODS=3 MOB=cuda timeout "$lim" bash bench/ensemble_gpu.sh > "$out/sweep_batch.txt" 2>&1
 tail -n 12 "$out/sweep_batch.txt"
 # the headline orbit on the GPU
 lim=$(( $(left) < ${HEADLINE:-240} ? $(left) : ${HEADLINE:-240} ))

@@ -13,6 +13,7 @@
 static const char help[] = "Compares the CUDA and CPU filament right-hand sides.\n";
 
 #define TEST_TOL 1e-12
+#define TEST_SOLVE_TOL 1e-12 /* backward error of the device LU solve (a stable LU: ~n eps, n <= 769, so 1e-13) */
 
 /* Chains of several kinds, in units of the bond length a and bead diameter d:
    0 random walk (bonds 0.7..1.3 a), 1 compressed (spacing 0.3..0.9 d: neighbours and next neighbours
@@ -205,6 +206,25 @@ static PetscErrorCode StepMatrixCPU(Filament f, PetscReal t, const PetscReal R[]
   PetscFunctionReturn(0);
 }
 
+/* Normwise backward error of x as a solution of A x = b, A dense column-major m x m:
+   |A x - b|_inf / (|A|_inf |x|_inf + |b|_inf) */
+static PetscReal BackwardError(PetscInt m, const PetscReal A[], const PetscReal x[], const PetscReal b[])
+{
+  PetscReal r = 0, an = 0, xn = 0, bn = 0;
+  for (PetscInt i = 0; i < m; i++) {
+    PetscReal ri = -b[i], ai = 0;
+    for (PetscInt j = 0; j < m; j++) {
+      ri += A[j * m + i] * x[j];
+      ai += PetscAbsReal(A[j * m + i]);
+    }
+    if (!(PetscAbsReal(ri) <= r)) r = PetscAbsReal(ri); /* a NaN fails */
+    an = PetscMax(an, ai);
+    xn = PetscMax(xn, PetscAbsReal(x[i]));
+    bn = PetscMax(bn, PetscAbsReal(b[i]));
+  }
+  return r / (an * xn + bn);
+}
+
 static PetscReal MatrixError(PetscInt m, const PetscReal P[], const PetscReal Pref[])
 {
   PetscReal e = 0, s = 0;
@@ -219,8 +239,9 @@ static PetscReal MatrixError(PetscInt m, const PetscReal P[], const PetscReal Pr
 /* The implicit step's matrix of cuda/ofcuda_step.cu against the CPU oracle, for the chains of MakeChain() at two
    shifts (0: P = -J alone; 1e3: a typical 1/(gamma h)). host: the kernels' per-block code run on the host
    (the emulated device step, ofcuda_step_assemble_host, no GPU needed); otherwise the device assembly, then its LU solve against PETSc's
-   dense LU of the CPU matrix (relative difference of the solutions, shift 1e3 so that P is well conditioned). */
-static PetscErrorCode CompareStep(PetscInt N, PetscInt dim, FilamentHydro hydro, FilamentFlow flow, PetscRandom rnd, PetscBool host, PetscReal *worst, PetscReal *worst_solve)
+   dense LU of the CPU matrix (shift 1e3): the device solution's backward error, and the relative difference of the
+   two solutions for information. */
+static PetscErrorCode CompareStep(PetscInt N, PetscInt dim, FilamentHydro hydro, FilamentFlow flow, PetscRandom rnd, PetscBool host, PetscReal *worst, PetscReal *worst_solve, PetscReal *worst_diff, PetscBool *solve_fail)
 {
   Filament        f;
   const PetscInt  n = N * dim, m = (n + 1) * (n + 1);
@@ -231,7 +252,8 @@ static PetscErrorCode CompareStep(PetscInt N, PetscInt dim, FilamentHydro hydro,
   PetscCall(CreateFilament(N, dim, hydro, flow, FILAMENT_MOBILITY_CPU, &f));
   f->step_emulate = host;
   PetscCall(PetscMalloc5(n, &R, m, &P, m, &Pref, n + 1, &b, n + 1, &x));
-  *worst = *worst_solve = 0;
+  *worst = *worst_solve = *worst_diff = 0;
+  *solve_fail = PETSC_FALSE;
   for (PetscInt kind = 0; kind < 6; kind++) {
     PetscCall(MakeChain(f, rnd, kind, R));
     for (PetscInt is = 0; is < 2; is++) {
@@ -263,15 +285,22 @@ static PetscErrorCode CompareStep(PetscInt N, PetscInt dim, FilamentHydro hydro,
         PetscCall(MatSolve(F, vb, vx));
         {
           const PetscScalar *xr;
+          PetscReal          bdev, bref;
           PetscCall(VecGetArrayRead(vx, &xr));
           for (PetscInt k = 0; k <= n; k++) {
             const PetscReal dk = PetscAbsReal(x[k] - xr[k]);
             if (!(dk <= e)) e = dk;
             s = PetscMax(s, PetscAbsReal(xr[k]));
           }
+          bdev = BackwardError(n + 1, Pref, x, b);
+          bref = BackwardError(n + 1, Pref, xr, b);
           PetscCall(VecRestoreArrayRead(vx, &xr));
+          /* the solutions differ by up to cond(P) x rounding (1.3e-10 at N = 256 on an H100, 2026-12-22): the test is
+             the device solve's backward error, which a stable LU keeps at ~n eps whatever cond(P) */
+          if (!(bdev <= PetscMax(TEST_SOLVE_TOL, 10 * bref))) *solve_fail = PETSC_TRUE;
+          if (!(bdev <= *worst_solve)) *worst_solve = bdev;
+          if (!(e / s <= *worst_diff)) *worst_diff = e / s;
         }
-        if (!(e / s <= *worst_solve)) *worst_solve = e / s;
         PetscCall(VecDestroy(&vb));
         PetscCall(VecDestroy(&vx));
         PetscCall(ISDestroy(&row));
@@ -291,7 +320,7 @@ static PetscErrorCode StepCases(PetscBool host, const PetscInt Ns[], PetscInt nN
 {
   const FilamentHydro hydros[] = {FILAMENT_HYDRO_RPY, FILAMENT_HYDRO_LOCAL};
   const FilamentFlow  flows[]  = {FILAMENT_FLOW_NONE, FILAMENT_FLOW_PERIODIC, FILAMENT_FLOW_EXTENSION};
-  PetscReal           wa = 0, ws = 0;
+  PetscReal           wa = 0, ws = 0, wd = 0;
   PetscInt            ncase = 0;
 
   PetscFunctionBeginUser;
@@ -300,19 +329,21 @@ static PetscErrorCode StepCases(PetscBool host, const PetscInt Ns[], PetscInt nN
     for (PetscInt dim = 2; dim <= 3; dim++)
       for (size_t ih = 0; ih < 2; ih++)
         for (size_t iflow = 0; iflow < 3; iflow++) {
-          PetscReal w, wsol;
+          PetscReal w, wsol, wdiff;
+          PetscBool sfail;
           if (Ns[in] > 256) continue; /* the dense oracle is O(N^3) memory traffic */
-          PetscCall(CompareStep(Ns[in], dim, hydros[ih], flows[iflow], rnd, host, &w, &wsol));
+          PetscCall(CompareStep(Ns[in], dim, hydros[ih], flows[iflow], rnd, host, &w, &wsol, &wdiff, &sfail));
           ncase++;
           wa = PetscMax(wa, w);
           ws = PetscMax(ws, wsol);
-          if (!(w <= TEST_TOL) || !(wsol <= 1e-10)) {
+          wd = PetscMax(wd, wdiff);
+          if (!(w <= TEST_TOL) || sfail) {
             (*nfail)++;
-            PetscCall(PetscPrintf(PETSC_COMM_WORLD, "FAIL step matrix (%s) N %" PetscInt_FMT " dim %" PetscInt_FMT " %s flow %s: matrix %g (tolerance %g), solve %g (tolerance 1e-10)\n", host ? "host" : "device", Ns[in], dim, FilamentHydros[hydros[ih]], FilamentFlows[flows[iflow]], (double)w, TEST_TOL, (double)wsol));
+            PetscCall(PetscPrintf(PETSC_COMM_WORLD, "FAIL step matrix (%s) N %" PetscInt_FMT " dim %" PetscInt_FMT " %s flow %s: matrix %g (tolerance %g), solve backward error %g (tolerance %g or 10x PETSc's)\n", host ? "host" : "device", Ns[in], dim, FilamentHydros[hydros[ih]], FilamentFlows[flows[iflow]], (double)w, TEST_TOL, (double)wsol, TEST_SOLVE_TOL));
           }
         }
-  PetscCall(PetscPrintf(PETSC_COMM_WORLD, "test_cuda: step matrix (%s): %" PetscInt_FMT " cases x 6 chains x 2 shifts, largest relative difference %g (tolerance 1e-12)%s, %" PetscInt_FMT " failure(s)\n", host ? "kernel code on the host" : "device", ncase, (double)wa,
-                        host ? "" : (ws <= 1e-10 ? ", LU solves agree with PETSc's to <= 1e-10" : ", LU solves differ from PETSc's by > 1e-10"), *nfail));
+  PetscCall(PetscPrintf(PETSC_COMM_WORLD, "test_cuda: step matrix (%s): %" PetscInt_FMT " cases x 6 chains x 2 shifts, largest relative difference %g (tolerance 1e-12), %" PetscInt_FMT " failure(s)\n", host ? "kernel code on the host" : "device", ncase, (double)wa, *nfail));
+  if (!host) PetscCall(PetscPrintf(PETSC_COMM_WORLD, "test_cuda: device LU solves: largest backward error %g (tolerance %g or 10x PETSc's), largest difference from PETSc's solutions %g relative\n", (double)ws, TEST_SOLVE_TOL, (double)wd));
   PetscFunctionReturn(0);
 }
 #endif
