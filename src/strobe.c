@@ -139,6 +139,20 @@ static PetscErrorCode Leg(Strobe s, PetscInt k, PetscBool frozen, const PetscRea
   PetscFunctionReturn(0);
 }
 
+/* The turn of the end-to-end vector from R0 to R1, in (-pi, pi] */
+static PetscErrorCode Turn(Strobe s, const PetscReal R0[], const PetscReal R1[], PetscReal *d)
+{
+  PetscReal a0, a1;
+
+  PetscFunctionBeginUser;
+  PetscCall(FilamentOrientation(s->fil, R0, &a0));
+  PetscCall(FilamentOrientation(s->fil, R1, &a1));
+  *d = a1 - a0;
+  while (*d > PETSC_PI) *d -= 2 * PETSC_PI;
+  while (*d <= -PETSC_PI) *d += 2 * PETSC_PI;
+  PetscFunctionReturn(0);
+}
+
 /* x -> y through all legs (R0, R1 the work positions; R1 ends as the last leg's end state) */
 static PetscErrorCode Map(Strobe s, PetscBool frozen, const PetscReal x[], PetscReal y[])
 {
@@ -147,17 +161,14 @@ static PetscErrorCode Map(Strobe s, PetscBool frozen, const PetscReal x[], Petsc
   PetscFunctionBeginUser;
   PetscCall(StrobeToPositions(s, x, s->R0));
   for (PetscInt k = 0; k < s->legs; k++) {
-    PetscReal a0, a1, d;
+    PetscReal d;
     if (k > 0) { /* restore the gauge: positions -> unknowns -> positions */
       PetscCall(StrobeFromPositions(s, s->R1, s->xmid));
       PetscCall(StrobeToPositions(s, s->xmid, s->R0));
     }
     PetscCall(Leg(s, k, frozen, s->R0, s->R1));
-    PetscCall(FilamentOrientation(s->fil, s->R0, &a0));
-    PetscCall(FilamentOrientation(s->fil, s->R1, &a1));
-    d = a1 - a0;
-    while (d > PETSC_PI) d -= 2 * PETSC_PI;
-    while (d < -PETSC_PI) d += 2 * PETSC_PI;
+    if (frozen) continue; /* the turn is the adaptive map's; the derivatives' replays need none */
+    PetscCall(Turn(s, s->R0, s->R1, &d));
     turn += d;
   }
   if (!frozen) s->turn = turn;
@@ -486,26 +497,20 @@ PetscErrorCode StrobeDerivative(Strobe s, const PetscReal v[], PetscReal dy[])
 PetscErrorCode StrobeOrbitStates(Strobe s, const PetscReal x[], PetscReal Rk[], PetscReal *rotation, PetscReal disp[3])
 {
   const PetscInt N = s->fil->N, dim = s->fil->dim, n = s->n;
-  PetscReal      T, a0, a1, rot = 0;
+  PetscReal      T, rot = 0;
 
   PetscFunctionBeginUser;
   PetscCall(FilamentGetPeriod(s->fil, &T));
   PetscCall(StrobeToPositions(s, x, Rk));
-  PetscCall(FilamentOrientation(s->fil, Rk, &a0));
   for (PetscInt k = 1; k <= s->p; k++) {
     PetscReal d;
     if (k > 1 && (k - 1) % (s->p / s->legs) == 0) { /* a composed map restores the gauge between its legs */
       PetscCall(StrobeFromPositions(s, &Rk[(k - 1) * n], s->xmid));
       PetscCall(StrobeToPositions(s, s->xmid, &Rk[(k - 1) * n]));
-      PetscCall(FilamentOrientation(s->fil, &Rk[(k - 1) * n], &a0));
     }
     PetscCall(IntegratorIntegrate(s->integ, (k - 1) * T, k * T, &Rk[(k - 1) * n], &Rk[k * n]));
-    PetscCall(FilamentOrientation(s->fil, &Rk[k * n], &a1));
-    d = a1 - a0;
-    while (d > PETSC_PI) d -= 2 * PETSC_PI;
-    while (d < -PETSC_PI) d += 2 * PETSC_PI;
+    PetscCall(Turn(s, &Rk[(k - 1) * n], &Rk[k * n], &d));
     rot += d;
-    a0 = a1;
   }
   s->recorded = PETSC_FALSE; /* the per-period integrations replaced the record */
   *rotation   = rot;
