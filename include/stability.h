@@ -9,7 +9,7 @@
 typedef struct _p_Stability *Stability;
 
 /* a curvature-space orbit that turns more than this over its map (rad) is not a periodic orbit of the filament
-   (StrobeGetTurn): the straight orbit returns unturned to ~1e-9, buckled orbits turn 1e-3 to 3e-2 (bench/RESULTS.md) */
+   (StrobeGetTurn): the straight orbit returns unturned to ~1e-9, buckled orbits 1e-4 to 3e-2 (bench/RESULTS.md) */
 #define STAB_TURN_TOL 1e-6
 
 PETSC_EXTERN PetscErrorCode StabilityCreate(Strobe, Stability *);

@@ -409,7 +409,6 @@ static PetscErrorCode Tangent(Continuation c, const PetscReal y[], const PetscRe
   PetscFunctionReturn(0);
 }
 
-
 /* The end-to-end turn over the map at y = (x, log mu) (one adaptive evaluation), for a restart point whose file
    has no turn column */
 static PetscErrorCode MeasureTurn(Continuation c, const PetscReal y[], PetscReal *turn)
@@ -425,6 +424,7 @@ static PetscErrorCode MeasureTurn(Continuation c, const PetscReal y[], PetscReal
   c->lin_valid = PETSC_FALSE; /* the evaluation recorded steps of its own */
   PetscFunctionReturn(0);
 }
+
 /* Multipliers, curvature measures and the residual of the point y (the residual of the last corrector evaluation). */
 static PetscErrorCode Evaluate(Continuation c, const PetscReal y[], ContinuationPoint *pt)
 {

@@ -25,8 +25,8 @@
 #                    them, and at every point the 2 leading multipliers agree to 1e-4 relative (between points of the
 #                    straight branch they change by 4-10 %, so multipliers left over from an earlier point fail).
 #   turn FILE        the turn column (end-to-end turn over the map): finite everywhere, >= 3 straight or buckled points;
-#                    the straight orbit's (kappa_rms < 1e-6) below 1e-7 rad; the buckled orbits' (kappa_rms > 0.1) above 1e-5 rad and growing with
-#                    kappa_rms along each branch (N = 32, mu ~2e5: 1.3e-4 rad at kappa_rms 0.2, 3.4e-4 at 0.45).
+#                    the straight orbit's (kappa_rms < 1e-6) below 1e-7 rad; the buckled orbits' (kappa_rms > 0.1)
+#                    above 1e-5 rad and growing with kappa_rms along each branch (N = 32, mu ~2e5: 1.3e-4 rad at kappa_rms 0.2, 3.4e-4 at 0.45).
 # Needs /usr/bin/python3 with h5py and numpy: exits 77 (skipped) without them.
 set -u
 py=/usr/bin/python3
