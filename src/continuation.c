@@ -35,7 +35,7 @@ struct _p_Continuation {
   Branch           br[CONT_MAX_BRANCH];
   PetscInt         nbr, cur, m, nlost, label, nlabels; /* cur: the strobe/stability slot; label: the output branch id */
   ContinuationType type;
-  PetscReal        ds0, ds_min, ds_max, mu_min, mu_max, rtol, atol, fd_h, loc_tol, switch_ds, min_cos;
+  PetscReal        ds0, ds_min, ds_max, mu_min, mu_max, rtol, atol, fd_h, loc_tol, switch_ds, min_cos, max_corr;
   PetscInt         max_steps, dir, max_branches, max_newton;
   PetscBool        stab_on, do_switch, monitor, ds_set, reverse;
   /* the corrector */
@@ -207,6 +207,7 @@ PetscErrorCode ContinuationCreate(Strobe strobe, Continuation *cont)
   c->loc_tol      = 1e-4;
   c->switch_ds    = -1; /* -cont_ds unless set */
   c->min_cos      = 0.9;
+  c->max_corr     = 0.5;
   c->max_steps    = 20;
   c->max_newton   = 8;
   c->dir          = 1;
@@ -245,6 +246,7 @@ PetscErrorCode ContinuationSetFromOptions(Continuation c)
   PetscCall(PetscOptionsInt("-max_newton", "Corrector iterations before the step is halved (>= 1)", "", c->max_newton, &c->max_newton, NULL));
   PetscCall(PetscOptionsReal("-fd_h", "Step in log mu of the central difference dF/dlog(mu) (in (0, 0.01])", "", c->fd_h, &c->fd_h, NULL));
   PetscCall(PetscOptionsReal("-min_cos", "Reject a step whose tangent turns by more than acos(min_cos) (in (0, 1))", "", c->min_cos, &c->min_cos, NULL));
+  PetscCall(PetscOptionsReal("-max_correction", "Reject a step whose corrector moves the point farther from the prediction than this fraction of the step: it jumped to another branch (in (0, 1])", "", c->max_corr, &c->max_corr, NULL));
   PetscCall(PetscOptionsBool("-stab", "Floquet multipliers at every point (needed for bifurcations other than folds)", "", c->stab_on, &c->stab_on, NULL));
   PetscCall(PetscOptionsReal("-locate_tol", "A special point is located when its test function is below this (> 0)", "", c->loc_tol, &c->loc_tol, NULL));
   PetscCall(PetscOptionsBool("-reverse", "With -cont_restart: go back along the file's tangent instead of on (the other side of a branch point, say)", "", c->reverse, &c->reverse, NULL));
@@ -276,6 +278,7 @@ PetscErrorCode ContinuationSetFromOptions(Continuation c)
   PetscCheck(c->max_newton >= 1, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-cont_max_newton %" PetscInt_FMT ": must be >= 1", c->max_newton);
   PetscCheck(c->fd_h > 0 && c->fd_h <= 0.01, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-cont_fd_h %g: must be in (0, 0.01]", (double)c->fd_h);
   PetscCheck(c->min_cos > 0 && c->min_cos < 1, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-cont_min_cos %g: must be in (0, 1)", (double)c->min_cos);
+  PetscCheck(c->max_corr > 0 && c->max_corr <= 1, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-cont_max_correction %g: must be in (0, 1]", (double)c->max_corr);
   PetscCheck(c->loc_tol > 0, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-cont_locate_tol %g: must be > 0", (double)c->loc_tol);
   PetscCheck(c->max_branches >= 1 && c->max_branches <= CONT_MAX_BRANCH, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-cont_max_branches %" PetscInt_FMT ": must be in [1, %d]", c->max_branches, CONT_MAX_BRANCH);
   PetscCheck(!c->do_switch || c->stab_on, PETSC_COMM_SELF, PETSC_ERR_ARG_INCOMP, "-cont_switch needs the multipliers: drop -cont_stab 0");
@@ -348,8 +351,11 @@ PetscErrorCode ContinuationSetStart(Continuation c, const PetscReal x[], PetscRe
   PetscFunctionReturn(0);
 }
 
-/* The corrector from the prediction y0 + s d with border b; on success y holds the point. */
-static PetscErrorCode Correct(Continuation c, const PetscReal y0[], const PetscReal d[], PetscReal s, const PetscReal b[], PetscBool jumpcheck, PetscReal y[], PetscInt *its, PetscBool *ok)
+/* The corrector from the prediction y0 + s d with border b; on success y holds the point. A corrector that moved the
+   point farther from the prediction than maxcorr times the step jumped to another branch and is refused: on a smooth
+   branch that distance is O(s^2) (0.06-0.09 s on the N = 256 shape branch), while the jump from the buckled orbit at
+   5.5e5 onto a straight rod that 0.5 catches was 0.73 s, and 1 (the old bound) let it through. */
+static PetscErrorCode Correct(Continuation c, const PetscReal y0[], const PetscReal d[], PetscReal s, const PetscReal b[], PetscReal maxcorr, PetscReal y[], PetscInt *its, PetscBool *ok)
 {
   SNESConvergedReason reason;
   PetscScalar        *a;
@@ -370,11 +376,14 @@ static PetscErrorCode Correct(Continuation c, const PetscReal y0[], const PetscR
   PetscCall(VecGetArrayRead(c->Y, (const PetscScalar **)&a));
   PetscCall(PetscArraycpy(y, a, c->m + 1));
   PetscCall(VecRestoreArrayRead(c->Y, (const PetscScalar **)&a));
-  if (*ok && jumpcheck) { /* a corrector that moved farther than the step itself jumped (to another branch): refuse it */
+  if (*ok) {
     PetscReal dist;
     for (PetscInt k = 0; k <= c->m; k++) c->tmp2[k] = y[k] - c->ypred[k];
     dist = PetscSqrtReal(WDot(c, c->tmp2, c->tmp2));
-    if (dist > PetscMax(PetscAbsReal(s) * PetscSqrtReal(WDot(c, d, d)), c->ds_min)) *ok = PETSC_FALSE;
+    if (dist > PetscMax(maxcorr * PetscAbsReal(s) * PetscSqrtReal(WDot(c, d, d)), c->ds_min)) {
+      *ok = PETSC_FALSE;
+      if (c->monitor) PetscCall(PetscPrintf(PETSC_COMM_SELF, "  cont: the corrector moved the point %.2f steps from the prediction at mu = %.6e (-cont_max_correction %g): a jump\n", (double)(dist / (PetscAbsReal(s) * PetscSqrtReal(WDot(c, d, d)))), (double)PetscExpReal(y[c->m]), (double)maxcorr));
+    }
   }
   PetscFunctionReturn(0);
 }
@@ -686,7 +695,7 @@ static PetscErrorCode Locate(Continuation c, ContinuationPointType type, const P
     PetscReal s = snext >= 0 ? snext : shi - ghi * (shi - slo) / (ghi - glo);
     snext       = -1;
     if (!(s > PetscMin(slo, shi) && s < PetscMax(slo, shi))) s = 0.5 * (slo + shi);
-    PetscCall(Correct(c, y0, d, s, b, PETSC_TRUE, y, &its, &ok));
+    PetscCall(Correct(c, y0, d, s, b, c->max_corr, y, &its, &ok));
     if (ok) PetscCall(Tangent(c, y, t0, t, &ok));
     /* a trial on another branch (at a branch point both meet): its tangent has turned away; retry nearer point 0 */
     if (ok && WDot(c, t, t0) < c->min_cos) ok = PETSC_FALSE;
@@ -959,7 +968,7 @@ static PetscErrorCode RunBranch(Continuation c, Start *st)
     for (PetscInt sgn = 1; sgn >= -1 && !ok; sgn -= 2) {
       for (ds = ds0; ds >= c->ds_min; ds *= 0.5) {
         for (PetscInt k = 0; k <= m; k++) b[k] = sgn * st->t[k], d[k] = sgn * st->pred[k];
-        PetscCall(Correct(c, y, d, ds, b, PETSC_TRUE, yn, &its, &ok));
+        PetscCall(Correct(c, y, d, ds, b, 1, yn, &its, &ok)); /* off a branch point the predicted direction is only approximate: the old bound */
         if (ok) PetscCall(Tangent(c, yn, b, t, &ok));
         if (ok && st->from == CONT_POINT_PD) {
           PetscReal dx = 0, xn = 0;
@@ -1005,7 +1014,7 @@ static PetscErrorCode RunBranch(Continuation c, Start *st)
           PetscCall(PetscArrayzero(b, m + 1));
           b[m] = 1;
         }
-        PetscCall(Correct(c, y, d, ds, b, PETSC_TRUE, yn, &its, &ok));
+        PetscCall(Correct(c, y, d, ds, b, c->max_corr, yn, &its, &ok));
         if (ok) {
           PetscCall(Tangent(c, yn, t, tn, &ok));
         }

@@ -51,6 +51,22 @@ add_test(NAME cont_turn_straight COMMAND ${OF_CCHECK} turn bp.h5)
 set_tests_properties(cont_bp cont_bp_switch cont_turn_straight PROPERTIES FIXTURES_REQUIRED cont_bp)
 set_tests_properties(cont_turn PROPERTIES FIXTURES_REQUIRED cont_fold)
 
+# the jump check (-cont_max_correction): from point 5 of fold.h5 one step of 0.8 lands on the branch with a corrector
+# that moved the point 0.064 steps from the prediction; with the bound set to 0.05 that step is refused as a jump and
+# halved, and the accepted one moved it less (0.033); cont_check.sh correction recomputes both from the files. (At
+# N = 256 the default 0.5 refuses the jump from the buckled orbit onto a straight rod that 1 let through, 0.73 steps.)
+foreach(k 1 0.05)
+  set(jump_re)
+  if(k STREQUAL "0.05")
+    set(jump_re -r "moved the point 0[.]0[6-9] steps from the prediction .* a jump" -r "step 8[.]000e-01 from mu = [0-9.e+]+ refused")
+  endif()
+  add_test(NAME cont_jump_${k}_run COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/orbit_run.sh ${jump_re} -- ${OF_CONT} -N 32 -cont_restart fold.h5:5
+    -cont_ds 0.8 -cont_ds_max 1 -cont_max_steps 1 -cont_stab 0 -cont_max_correction ${k} -cont_monitor ${OF_CONT_TOL} -o jump_${k}.h5 -o_overwrite)
+  set_tests_properties(cont_jump_${k}_run PROPERTIES FIXTURES_REQUIRED cont_fold FIXTURES_SETUP cont_jump_${k})
+endforeach()
+add_test(NAME cont_jump COMMAND ${OF_CCHECK} correction jump_0.05.h5 0.05 jump_1.h5)
+set_tests_properties(cont_jump PROPERTIES FIXTURES_REQUIRED "cont_jump_1;cont_jump_0.05")
+
 # multipliers at every point: the straight branch at N = 32 below its branch point, three points, with SLEPc and
 # with the dense monodromy (one EPS object serves the whole branch, and must not return an earlier point's pairs)
 foreach(k eps dense)
@@ -128,9 +144,10 @@ add_test(NAME cont_err_restart_N COMMAND ${OF_ERR} "the file's orbits have 30 un
   ${OF_CONT} -N 16 -cont_restart fold.h5:1 -o e.h5)
 add_test(NAME cont_err_known_N COMMAND ${OF_ERR} "-cont_known ${CMAKE_CURRENT_SOURCE_DIR}/data/pd32-branch.h5: the file's orbits have 30 unknowns, this run 14: pass the file's -N/-orbit_space"
   ${OF_CONT} -N 16 -mu 2e5 -cont_known ${CMAKE_CURRENT_SOURCE_DIR}/data/pd32-branch.h5 -o e.h5)
+add_test(NAME cont_err_max_correction COMMAND ${OF_ERR} "-cont_max_correction 0.: must be in (0, 1]" ${OF_CONT} -N 8 -cont_max_correction 0 -o e.h5)
 add_test(NAME cont_err_exists COMMAND ${OF_ERR} "-o fold.h5: the file exists; pass -o_overwrite to replace it" ${OF_CONT} -N 8 -o fold.h5)
 set_tests_properties(cont_err_restart_range cont_err_restart_N cont_err_exists PROPERTIES FIXTURES_REQUIRED cont_fold)
 
-set_tests_properties(cont_stab_eps_run cont_stab_dense_run cont_stab_eps cont_fold_run cont_fold cont_restart_run cont_restart cont_reverse_run cont_reverse cont_bp_run cont_bp cont_bp_switch cont_turn cont_turn_straight cont_pd_run cont_pd cont_known cont_pd_orbitfind cont_pd_precise_run cont_pd_precise cont_pd_restart_run cont_pd_restart cont_plot cont_help cont_mpi cont_err_direction cont_err_ds cont_err_no_output
-  cont_err_restart_range cont_err_restart_N cont_err_known_N cont_err_exists PROPERTIES LABELS cont TIMEOUT 600 SKIP_RETURN_CODE 77
+set_tests_properties(cont_stab_eps_run cont_stab_dense_run cont_stab_eps cont_fold_run cont_fold cont_restart_run cont_restart cont_reverse_run cont_reverse cont_bp_run cont_bp cont_bp_switch cont_turn cont_turn_straight cont_jump_1_run cont_jump_0.05_run cont_jump cont_pd_run cont_pd cont_known cont_pd_orbitfind cont_pd_precise_run cont_pd_precise cont_pd_restart_run cont_pd_restart cont_plot cont_help cont_mpi cont_err_direction cont_err_ds cont_err_no_output
+  cont_err_restart_range cont_err_restart_N cont_err_known_N cont_err_max_correction cont_err_exists PROPERTIES LABELS cont TIMEOUT 600 SKIP_RETURN_CODE 77
   WORKING_DIRECTORY ${OF_CDIR})

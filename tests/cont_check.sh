@@ -27,6 +27,10 @@
 #   turn FILE        the turn column (end-to-end turn over the map): finite everywhere, >= 3 straight or buckled points;
 #                    the straight orbit's (kappa_rms < 1e-6) below 1e-7 rad; the buckled orbits' (kappa_rms > 0.1)
 #                    above 1e-5 rad and growing with kappa_rms along each branch (N = 32, mu ~2e5: 1.3e-4 rad at kappa_rms 0.2, 3.4e-4 at 0.45).
+#   correction FILE BOUND [FILE2]   every step of FILE's branches moved the corrected point less than BOUND steps from the
+#                    prediction (|y1 - y0 - s t0|_W / s with s = t0.W (y1 - y0), the arclength condition, recomputed from
+#                    the points, orbits and tangents); FILE2, the same step without the bound, moved it more than BOUND
+#                    (so that the bound was what decided).
 # Needs /usr/bin/python3 with h5py and numpy: exits 77 (skipped) without them.
 set -u
 py=/usr/bin/python3
@@ -186,6 +190,26 @@ elif mode == "turn":
         sel = bu & (P[:, 0] == br)
         o = np.argsort(kr[sel])
         check(np.all(np.diff(np.abs(turn[sel][o])) > 0), "branch %d: |turn| grows with kappa_rms over its %d buckled points" % (br, np.sum(sel)))
+elif mode == "correction":
+    def ratios(d):
+        P, X, T = d["points"], d["x"], d["tangents"]
+        m = X.shape[1]
+        W = lambda a, c: a[:m] @ c[:m] / m + a[m] * c[m]
+        out = []
+        for i in range(len(P) - 1):
+            if P[i, 0] != P[i + 1, 0] or P[i + 1, 2] in (FOLD, BP, PD, NS): continue
+            y0, y1 = np.append(X[i], np.log(P[i, 3])), np.append(X[i + 1], np.log(P[i + 1, 3]))
+            t = T[i] / np.sqrt(W(T[i], T[i]))
+            s = W(t, y1 - y0)
+            r = y1 - y0 - s * t
+            out.append(np.sqrt(W(r, r)) / abs(s))
+        return np.array(out)
+    bound = float(sys.argv[3])
+    r = ratios(b)
+    check(len(r) >= 1 and np.all(r <= bound), "every step's correction below %g steps: %s" % (bound, np.round(r, 4)))
+    if len(sys.argv) > 4:
+        r2 = ratios(load(sys.argv[4]))
+        check(len(r2) >= 1 and np.any(r2 > bound), "without the bound the step moved it more: %s" % np.round(r2, 4))
 else:
     check(False, "unknown mode " + mode)
 print("cont_check: %s" % ("FAIL" if fails else "OK"))
