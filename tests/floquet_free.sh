@@ -1,20 +1,22 @@
 #!/usr/bin/env bash
-# floquet_free.sh ORBITEVOLVE ORBITFIND DMD: two independent paths to the Floquet multipliers of the straight orbit
-# (N = 16, mu = 2e5, sigma 0.75). (1) Free evolution: a run started straight with a small mode-k perturbation,
+# floquet_free.sh ORBITEVOLVE ORBITFIND DMD [ANGLE]: two independent paths to the Floquet multipliers of the straight
+# orbit (N = 16, mu = 2e5, sigma 0.75; the rod along -init_angle ANGLE, default 90). (1) Free evolution: a run started straight with a small mode-k perturbation,
 # sampled once a period, whose snapshot differences give the leading multiplier of that symmetry class
 # (bench/straight_dmd.py); mode 2 excites the antisymmetric modes, mode 3 the symmetric ones. (2) The dense
 # monodromy of orbitfind in shape space (-orbit_space shape -stab_dense, finite differences of the frozen-step map).
 # Passes when each free-evolution value equals one of the dense multipliers to 5e-5 relative, and the shape-space
 # spectrum holds the neutral rotation multiplier 1 to 1e-6. (The curvature space is not used: it rebuilds every
 # start with unstrained bonds, which at N = 16 are strained 5-14 % at the strobe time, so its multipliers are
-# those of another map; README, Known limits.)
+# those of another map; README, Known limits.) With ANGLE != 90 also: the rod at ANGLE + 180 (the same rod, beads
+# numbered the other way) has the same dense multipliers to 1e-6, and the leading one differs from the rod along y's
+# (0.742319) by more than 1 %: the straight rods of the family do not share their stability (bench/RESULTS.md).
 set -u
-EVOLVE=$1 FIND=$2 DMD=$3
+EVOLVE=$1 FIND=$2 DMD=$3 ANGLE=${4:-90}
 PY=/usr/bin/python3
 "$PY" -c 'import h5py, numpy' > /dev/null 2>&1 || { echo "floquet_free: SKIP: $PY cannot import h5py and numpy"; exit 77; }
-dir="$PWD/floquet_free.d"
+dir="$PWD/floquet_free$ANGLE.d"
 rm -rf "$dir" && mkdir -p "$dir" && cd "$dir" || exit 1
-common="-N 16 -mu 2e5"
+common="-N 16 -mu 2e5 -init_angle $ANGLE"
 for k in 2 3; do
   "$EVOLVE" $common -init_perturb 1e-5 -init_perturb_mode $k -periods 12 -o free$k.h5 > free$k.log 2>&1 || { cat free$k.log; exit 1; }
 done
@@ -28,6 +30,9 @@ done
 # tolerances are pinned to rtol 1e-10, atol 1e-12 (the default until 2026-12-17): at the present default
 # rtol = atol = 5e-11 RODASP's Newton also creeps along the family here (stagnation at 1.3e-6 relative).
 "$FIND" $common -orbit_guess straight -orbit_space shape -integ_ts_type rosw -integ_ts_rtol 1e-10 -integ_ts_atol 1e-12 -stab_dense -o shape.h5 > shape.log 2>&1 || { cat shape.log; exit 1; }
+if [ "$ANGLE" != 90 ]; then
+  "$FIND" -N 16 -mu 2e5 -init_angle $(awk "BEGIN { print $ANGLE + 180 }") -orbit_guess straight -orbit_space shape -integ_ts_type rosw -integ_ts_rtol 1e-10 -integ_ts_atol 1e-12 -stab_dense -o flip.h5 > flip.log 2>&1 || { cat flip.log; exit 1; }
+fi
 "$PY" "$DMD" --skip 2 --rank 2 --show 1 free2.h5 free3.h5 | tee dmd.txt
 "$PY" - << 'PYEOF'
 import sys
@@ -45,5 +50,17 @@ for line in open("dmd.txt"):
     e = np.min(np.abs(np.abs(lam) - v)) / v
     print(f"{f[0].split()[0]}: free evolution {v:.6f}, nearest dense multiplier off by {e:.1e} (tolerance 5e-5)")
     if e > 5e-5: fails += 1
+import os
+if os.path.exists("flip.h5"):
+    mf = np.array(h5py.File("flip.h5", "r")["/floquet/multipliers"])
+    lf = mf[:, 0] + 1j * mf[:, 1]
+    k = min(len(lam), len(lf), 5)
+    e = np.max(np.abs(np.sort_complex(lam[:k]) - np.sort_complex(lf[:k])))
+    print(f"the rod turned by 180 degrees: multipliers {' '.join(f'{abs(l):.6f}' for l in lf[:k])}, off by {e:.1e} (tolerance 1e-6)")
+    if e > 1e-6: fails += 1
+    lead = max(abs(l) for l in lam if abs(l - 1) > 1e-6)
+    d = abs(lead - 0.742319) / 0.742319
+    print(f"leading multiplier {lead:.6f} against the rod along y's 0.742319: {d:.1%} apart (must be > 1 %)")
+    if d <= 0.01: fails += 1
 sys.exit(1 if fails else 0)
 PYEOF

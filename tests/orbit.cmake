@@ -71,4 +71,7 @@ set_tests_properties(orbit_scene_headline PROPERTIES LABELS orbit TIMEOUT 300 WO
 # bench/straight_dmd.py) against the dense shape-space monodromy
 add_test(NAME orbit_floquet_free COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/floquet_free.sh ${OF_BIN}/orbitevolve
   ${OF_ORBITFIND} ${OF_SRC}/bench/straight_dmd.py)
-set_tests_properties(orbit_floquet_free PROPERTIES LABELS "orbit;stability" TIMEOUT 300 SKIP_RETURN_CODE 77)
+# the same for the rod at 70 degrees, whose multipliers differ from the rod along y's; with its 180-degree turn
+add_test(NAME orbit_floquet_free_angle COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/floquet_free.sh ${OF_BIN}/orbitevolve
+  ${OF_ORBITFIND} ${OF_SRC}/bench/straight_dmd.py 70)
+set_tests_properties(orbit_floquet_free orbit_floquet_free_angle PROPERTIES LABELS "orbit;stability" TIMEOUT 300 SKIP_RETURN_CODE 77)
