@@ -67,6 +67,12 @@ endforeach()
 add_test(NAME cont_jump COMMAND ${OF_CCHECK} correction jump_0.05.h5 0.05 jump_1.h5)
 set_tests_properties(cont_jump PROPERTIES FIXTURES_REQUIRED "cont_jump_1;cont_jump_0.05")
 
+# symmetry class of the special points (bench/branch_symmetry.py): the buckled S-shaped orbits and the straight one
+# are point-symmetric (kappa(s) = -kappa(1 - s)); the fold's null vector and the transcritical branch point's keep
+# that symmetry (at N = 256 in shape unknowns the +1 crossing at 5.5e5 breaks it: bench/RESULTS.md)
+add_test(NAME cont_symmetry COMMAND sh -c "/usr/bin/python3 -c 'import h5py, numpy' 2> /dev/null || exit 77; /usr/bin/python3 ${OF_SRC}/bench/branch_symmetry.py --expect keeps fold.h5 && /usr/bin/python3 ${OF_SRC}/bench/branch_symmetry.py --expect keeps bp.h5")
+set_tests_properties(cont_symmetry PROPERTIES FIXTURES_REQUIRED "cont_fold;cont_bp")
+
 # multipliers at every point: the straight branch at N = 32 below its branch point, three points, with SLEPc and
 # with the dense monodromy (one EPS object serves the whole branch, and must not return an earlier point's pairs)
 foreach(k eps dense)
@@ -148,6 +154,6 @@ add_test(NAME cont_err_max_correction COMMAND ${OF_ERR} "-cont_max_correction 0.
 add_test(NAME cont_err_exists COMMAND ${OF_ERR} "-o fold.h5: the file exists; pass -o_overwrite to replace it" ${OF_CONT} -N 8 -o fold.h5)
 set_tests_properties(cont_err_restart_range cont_err_restart_N cont_err_exists PROPERTIES FIXTURES_REQUIRED cont_fold)
 
-set_tests_properties(cont_stab_eps_run cont_stab_dense_run cont_stab_eps cont_fold_run cont_fold cont_restart_run cont_restart cont_reverse_run cont_reverse cont_bp_run cont_bp cont_bp_switch cont_turn cont_turn_straight cont_jump_1_run cont_jump_0.05_run cont_jump cont_pd_run cont_pd cont_known cont_pd_orbitfind cont_pd_precise_run cont_pd_precise cont_pd_restart_run cont_pd_restart cont_plot cont_help cont_mpi cont_err_direction cont_err_ds cont_err_no_output
+set_tests_properties(cont_stab_eps_run cont_stab_dense_run cont_stab_eps cont_fold_run cont_fold cont_restart_run cont_restart cont_reverse_run cont_reverse cont_bp_run cont_bp cont_bp_switch cont_turn cont_turn_straight cont_jump_1_run cont_jump_0.05_run cont_jump cont_symmetry cont_pd_run cont_pd cont_known cont_pd_orbitfind cont_pd_precise_run cont_pd_precise cont_pd_restart_run cont_pd_restart cont_plot cont_help cont_mpi cont_err_direction cont_err_ds cont_err_no_output
   cont_err_restart_range cont_err_restart_N cont_err_known_N cont_err_max_correction cont_err_exists PROPERTIES LABELS cont TIMEOUT 600 SKIP_RETURN_CODE 77
   WORKING_DIRECTORY ${OF_CDIR})
