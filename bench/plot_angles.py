@@ -44,7 +44,7 @@ def main():
             v = np.array(sorted(data[mu]))
             gap = np.where(np.diff(v[:, 0]) > 10)[0]  # not sampled in between: no line across
             v = np.insert(v, gap + 1, np.nan, axis=0)
-            ax.plot(v[:, 0], v[:, 1], "o-", ms=3, label="mu = %.3g" % mu)
+            ax.plot(v[:, 0], v[:, 1], "o-", ms=3, label="mu = %.4g" % mu)
         ax.axhline(1, color="k", lw=0.8)
         ax.axvline(90, color="grey", lw=0.6, ls=":")
         ax.set_xlabel("orientation of the straight rod at the strobe time (degrees from x)")
@@ -57,9 +57,10 @@ def main():
         for p in a.thresholds:
             hdr = [l for l in open(p) if l.startswith("# N ")]
             lab = hdr[0].split()[2] if hdr else p
-            v = np.array([(float(r[0]), float(r[2])) for r in rows(p) if r[2] != "-"])
+            # stable rods (no threshold in range) break the line
+            v = np.array([(float(r[0]), float(r[2]) if r[2] != "-" else np.nan) for r in rows(p)])
             none = [float(r[0]) for r in rows(p) if r[2] == "-"]
-            if len(v):
+            if np.isfinite(v[:, 1]).any():
                 ax.plot(v[:, 0], v[:, 1], "o-", ms=3, label="N = %s: first loss of stability" % lab)
             if none and hdr:  # stable up to the run's upper mu (header "# N n sigma s mu MU0 .. MU1 ...")
                 f = hdr[0].split()
