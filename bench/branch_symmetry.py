@@ -13,6 +13,8 @@ Shape unknowns (bead positions, bead 0 at the origin) are turned into curvature 
 vector's curvature is a central difference of that.
 
 usage: branch_symmetry.py branch.h5 [point ...]   (default: every special point)
+       branch_symmetry.py orbit.h5                 (an orbitfind file: each strobe state's parity, and for p >= 2
+                                                    |k_j + k_0| / |k_0|, how near state j is to the mirror image of state 0)
 exits 1 if a point's orbit or vector is in neither class (both defects > --tol, default 1e-3), or, with
 --expect keeps|breaks, if a point's vector does not keep (break) its orbit's symmetry.
 """
@@ -44,6 +46,16 @@ def main():
     ap.add_argument("--expect", choices=["keeps", "breaks"])
     a = ap.parse_args()
     f = h5py.File(a.file, "r")
+    if "/branch" not in f and "/orbit/curvature" in f:
+        K = f["/orbit/curvature"][...]
+        R = f["/orbit/positions"][...]
+        print("# %s: state | +defect -defect | kappa_rms | |k_j + k_0|/|k_0| |k_j - k_0|/|k_0| | end-to-end angle (deg)" % a.file)
+        for j in range(len(K)):
+            kp = parity(K[j])
+            d = R[j][-1] - R[j][0]
+            print("%3d | %.1e %.1e | %.4f | %.3e %.3e | %.1f" % (j, kp[0], kp[1], np.sqrt(np.mean(K[j] ** 2)), np.linalg.norm(K[j] + K[0]) / np.linalg.norm(K[0]),
+                  np.linalg.norm(K[j] - K[0]) / np.linalg.norm(K[0]), np.degrees(np.arctan2(d[1], d[0]))))
+        return
     g = f["/branch"]
     space = g.attrs.get("space", b"curvature")
     space = space.decode() if isinstance(space, bytes) else str(space)
