@@ -1109,6 +1109,60 @@ PetscErrorCode ContinuationGetLostCount(Continuation c, PetscInt *n)
   PetscFunctionReturn(0);
 }
 
+/* The point reflection (x, y) -> (-x, -y) is a symmetry of the oscillating shear; on a filament it maps kappa(s) to
+   -kappa(1 - s). Parity defects of a curvature vector k: *sym = |k + Rk| / |k| (0: point-symmetric) and *anti =
+   |k - Rk| / |k| (0: the other parity), with (Rk)_i = k_{n-1-i}. */
+static void Parity(PetscInt n, const PetscReal k[], PetscReal *sym, PetscReal *anti)
+{
+  PetscReal a = 0, b = 0, nk = 0;
+  for (PetscInt i = 0; i < n; i++) {
+    a += PetscSqr(k[i] + k[n - 1 - i]);
+    b += PetscSqr(k[i] - k[n - 1 - i]);
+    nk += k[i] * k[i];
+  }
+  *sym  = nk > 0 ? PetscSqrtReal(a / nk) : 0;
+  *anti = nk > 0 ? PetscSqrtReal(b / nk) : 0;
+}
+
+/* Whether a special point's critical vector keeps or breaks its orbit's point symmetry (a fold or a transcritical
+   crossing keeps it; a pitchfork, where a pair of mirror-image branches starts, breaks it), in curvature whatever the
+   unknowns: through the bead positions, the vector's by a central difference (exact to rounding in curvature
+   unknowns, where the positions are a function of kappa that the difference inverts). bench/branch_symmetry.py
+   computes the same from a branch file. */
+static PetscErrorCode ViewSymmetry(Continuation c, PetscInt i, PetscViewer v)
+{
+  const PetscInt  m = c->m;
+  const PetscReal h = 1e-6, *x = c->px + i * m, *w = c->pv + i * m;
+  PetscReal      *xs, *R, *k, *kp, *km, ks, ka, vs, va, wn = 0;
+  PetscInt        N, dim, n;
+  Strobe          s = c->br[0].strobe; /* x -> positions depends on the space only */
+
+  PetscFunctionBeginUser;
+  for (PetscInt j = 0; j < m; j++) wn += w[j] * w[j];
+  if (wn == 0) PetscFunctionReturn(0); /* no critical vector stored (a fold without multipliers) */
+  PetscCall(FilamentGetBeads(c->fil, &N, &dim));
+  n = N - 2;
+  PetscCall(PetscMalloc5(m, &xs, N * dim, &R, n, &k, n, &kp, n, &km));
+  PetscCall(StrobeToPositions(s, x, R));
+  PetscCall(FilamentCurvature(c->fil, R, k));
+  for (PetscInt j = 0; j < m; j++) xs[j] = x[j] + h * w[j];
+  PetscCall(StrobeToPositions(s, xs, R));
+  PetscCall(FilamentCurvature(c->fil, R, kp));
+  for (PetscInt j = 0; j < m; j++) xs[j] = x[j] - h * w[j];
+  PetscCall(StrobeToPositions(s, xs, R));
+  PetscCall(FilamentCurvature(c->fil, R, km));
+  for (PetscInt j = 0; j < n; j++) kp[j] = (kp[j] - km[j]) / (2 * h);
+  Parity(n, k, &ks, &ka);
+  Parity(n, kp, &vs, &va);
+  if (c->pts[i].kappa_rms < 1e-6) ks = 0; /* a straight orbit is symmetric; its rounding-level kappa has no parity */
+  if (ks > 1e-3) PetscCall(PetscViewerASCIIPrintf(v, "    symmetry: the orbit is not point-symmetric (|k(s) + k(1-s)|/|k| = %.1e)\n", (double)ks));
+  else if (vs <= 1e-3) PetscCall(PetscViewerASCIIPrintf(v, "    symmetry: the critical vector keeps the orbit's point symmetry (defects %.1e, %.1e)\n", (double)ks, (double)vs));
+  else if (va <= 1e-3) PetscCall(PetscViewerASCIIPrintf(v, "    symmetry: the critical vector breaks the orbit's point symmetry (defects %.1e, %.1e): a symmetry-breaking bifurcation, mirror-image branches\n", (double)ks, (double)va));
+  else PetscCall(PetscViewerASCIIPrintf(v, "    symmetry: the critical vector has no definite parity (%.1e, %.1e)\n", (double)vs, (double)va));
+  PetscCall(PetscFree5(xs, R, k, kp, km));
+  PetscFunctionReturn(0);
+}
+
 PetscErrorCode ContinuationView(Continuation c, PetscViewer v)
 {
   PetscInt    nspecial = 0;
@@ -1122,6 +1176,7 @@ PetscErrorCode ContinuationView(Continuation c, PetscViewer v)
     if (p->type < CONT_POINT_FOLD) continue;
     nspecial++;
     PetscCall(PetscViewerASCIIPrintf(v, "  %-16s branch %" PetscInt_FMT " (period %" PetscInt_FMT ")  mu = %.6e  kappa rms %.4e  test function %.2e\n", ContinuationPointTypes[p->type], p->branch, p->period, (double)p->mu, (double)p->kappa_rms, (double)p->test));
+    if (p->type != CONT_POINT_NS) PetscCall(ViewSymmetry(c, i, v));
   }
   if (!nspecial) PetscCall(PetscViewerASCIIPrintf(v, "  no special points on the computed stretch\n"));
   for (PetscInt b = 0; b < c->nlabels; b++) {

@@ -92,7 +92,7 @@ set_tests_properties(cont_stab_eps PROPERTIES FIXTURES_REQUIRED "cont_stab_eps;c
 # eigenvector fixed, mu free, on the period-1 map applied twice) must not be a period-1 orbit (re-integrated over one
 # period), must emanate from the doubling and is continued for one step (cont_check.sh pd)
 add_test(NAME cont_pd_run COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/orbit_run.sh -r "period-2 point at mu = [0-9.e+]+, [|]F.1[(]x[)] - x[|] = [0-9.e+-]+ [|]x[|]: not a period-p orbit"
-  -r "branch 1 \\(period 2\\) from the period doubling" -- ${OF_CONT} -N 32 -cont_restart ${CMAKE_CURRENT_SOURCE_DIR}/data/pd32-branch.h5:17
+  -r "branch 1 \\(period 2\\) from the period doubling" -r "symmetry: the critical vector keeps the orbit's point symmetry \\(defects [0-9.e-]+, [0-9.e-]+\\)$" -- ${OF_CONT} -N 32 -cont_restart ${CMAKE_CURRENT_SOURCE_DIR}/data/pd32-branch.h5:17
   -cont_ds_max 0.15 -cont_max_steps 1 -cont_max_branches 2 -cont_switch -stab_dense -quiet
   ${OF_CONT_TOL} -o pd.h5 -o_overwrite)
 set_tests_properties(cont_pd_run PROPERTIES FIXTURES_SETUP cont_pd)
