@@ -1154,7 +1154,7 @@ static PetscErrorCode ViewSymmetry(Continuation c, PetscInt i, PetscViewer v)
   for (PetscInt j = 0; j < n; j++) kp[j] = (kp[j] - km[j]) / (2 * h);
   Parity(n, k, &ks, &ka);
   Parity(n, kp, &vs, &va);
-  if (c->pts[i].kappa_rms < 1e-6) ks = 0; /* a straight orbit is symmetric; its rounding-level kappa has no parity */
+  if (c->pts[i].kappa_rms < 1e-4) ks = 0; /* a straight orbit is symmetric; its kappa at the map-error level (3e-6 at N = 32, 70 degrees) has no parity */
   if (ks > 1e-3) PetscCall(PetscViewerASCIIPrintf(v, "    symmetry: the orbit is not point-symmetric (|k(s) + k(1-s)|/|k| = %.1e)\n", (double)ks));
   else if (vs <= 1e-3) PetscCall(PetscViewerASCIIPrintf(v, "    symmetry: the critical vector keeps the orbit's point symmetry (defects %.1e, %.1e)\n", (double)ks, (double)vs));
   else if (va <= 1e-3) PetscCall(PetscViewerASCIIPrintf(v, "    symmetry: the critical vector breaks the orbit's point symmetry (defects %.1e, %.1e): a symmetry-breaking bifurcation, mirror-image branches\n", (double)ks, (double)va));
@@ -1181,7 +1181,7 @@ PetscErrorCode ContinuationView(Continuation c, PetscViewer v)
   if (!nspecial) PetscCall(PetscViewerASCIIPrintf(v, "  no special points on the computed stretch\n"));
   for (PetscInt b = 0; b < c->nlabels; b++) {
     PetscInt  first = -1, last = -1, nst = 0, nun = 0;
-    PetscReal turn = 0;
+    PetscReal turn = 0, kmax = 0;
     for (PetscInt i = 0; i < c->npts; i++)
       if (c->pts[i].branch == b && c->pts[i].type < CONT_POINT_FOLD) {
         if (first < 0) first = i;
@@ -1189,8 +1189,20 @@ PetscErrorCode ContinuationView(Continuation c, PetscViewer v)
         if (c->pts[i].unstable == 0) nst++;
         else if (c->pts[i].unstable > 0) nun++;
         if (PetscAbsReal(c->pts[i].turn) > turn) turn = PetscAbsReal(c->pts[i].turn); /* NaN (unknown) never counts */
+        kmax = PetscMax(kmax, c->pts[i].kappa_rms);
       }
     if (first >= 0) PetscCall(PetscViewerASCIIPrintf(v, "  branch %" PetscInt_FMT " (period %" PetscInt_FMT "): mu %.4e .. %.4e, %" PetscInt_FMT " stable and %" PetscInt_FMT " unstable points\n", b, c->pts[first].period, (double)c->pts[first].mu, (double)c->pts[last].mu, nst, nun));
+    if (first >= 0 && kmax < 1e-6) { /* the rod's orientation (mod 180 degrees) from its first point's end-to-end vector */
+      PetscInt   N, dim;
+      PetscReal *R, angle;
+      PetscCall(FilamentGetBeads(c->fil, &N, &dim));
+      PetscCall(PetscMalloc1(N * dim, &R));
+      PetscCall(StrobeToPositions(c->br[0].strobe, c->px + first * c->m, R));
+      angle = PetscAtan2Real(R[(N - 1) * dim + 1] - R[1], R[(N - 1) * dim] - R[0]) * 180 / PETSC_PI;
+      angle = angle - 180 * PetscFloorReal(angle / 180);
+      PetscCall(PetscFree(R));
+      PetscCall(PetscViewerASCIIPrintf(v, "    note: a straight branch, the rod at %.4g degrees from x; straight rods at every orientation are orbits too, and they lose stability at other mu (README, Known limits; bench/straight_angles.sh)\n", (double)angle));
+    }
     if (first >= 0 && space == STROBE_SPACE_CURVATURE && turn > STAB_TURN_TOL)
       PetscCall(PetscViewerASCIIPrintf(v, "    WARNING: its orbits turn by up to %.1e rad a map: they are fixed points of the curvature map, which resets the orientation every map, not periodic orbits of the filament, and their stability is the reset map's (src/stability.c); -orbit_space shape gives the filament's\n", (double)turn));
   }

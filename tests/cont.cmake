@@ -39,7 +39,8 @@ set_tests_properties(cont_reverse PROPERTIES FIXTURES_REQUIRED "cont_fold;cont_r
 # eigenvector, SecondNullVector). At the default -cont_locate_tol 1e-4: with the direction from the singular solve
 # of earlier versions the first step failed or not depending on the precision of the location and on the rounding
 # of the right-hand side (bench/RESULTS.md).
-add_test(NAME cont_bp_run COMMAND ${OF_RUN} ${OF_CONT} -N 32 -cont_restart fold.h5:5 -cont_direction -1 -cont_ds_max 0.25
+add_test(NAME cont_bp_run COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/orbit_run.sh -r "note: a straight branch, the rod at 90 degrees from x"
+  -r "symmetry: the critical vector keeps the orbit's point symmetry" -x "symmetry: the critical vector breaks" -- ${OF_CONT} -N 32 -cont_restart fold.h5:5 -cont_direction -1 -cont_ds_max 0.25
   -cont_max_steps 2 -cont_switch -cont_max_branches 2 -stab_dense -quiet ${OF_CONT_TOL} -o bp.h5 -o_overwrite)
 set_tests_properties(cont_bp_run PROPERTIES FIXTURES_REQUIRED cont_fold FIXTURES_SETUP cont_bp)
 add_test(NAME cont_bp COMMAND ${OF_CCHECK} bp bp.h5)
