@@ -59,6 +59,8 @@ def main():
             lab = hdr[0].split()[2] if hdr else p
             # stable rods (no threshold in range) break the line
             v = np.array([(float(r[0]), float(r[2]) if r[2] != "-" else np.nan) for r in rows(p)])
+            gap = np.where(np.diff(v[:, 0]) > 10)[0]  # not sampled in between: no line across
+            v = np.insert(v, gap + 1, np.nan, axis=0)
             none = [float(r[0]) for r in rows(p) if r[2] == "-"]
             if np.isfinite(v[:, 1]).any():
                 ax.plot(v[:, 0], v[:, 1], "o-", ms=3, label="N = %s: first loss of stability" % lab)
