@@ -74,6 +74,11 @@ set_tests_properties(cont_jump PROPERTIES FIXTURES_REQUIRED "cont_jump_1;cont_ju
 add_test(NAME cont_symmetry COMMAND sh -c "/usr/bin/python3 -c 'import h5py, numpy' 2> /dev/null || exit 77; /usr/bin/python3 ${OF_SRC}/bench/branch_symmetry.py --expect keeps fold.h5 && /usr/bin/python3 ${OF_SRC}/bench/branch_symmetry.py --expect keeps bp.h5")
 set_tests_properties(cont_symmetry PROPERTIES FIXTURES_REQUIRED "cont_fold;cont_bp")
 
+# the straight-rod figure script draws the committed tables (skipped without matplotlib), and branch_symmetry.py's
+# orbit mode reproduces the N = 256 period-2 orbit's near-mirror periods from its kept file (|k1 + k0| / |k0| < 0.05)
+add_test(NAME cont_plot_angles COMMAND sh -c "/usr/bin/python3 -c 'import matplotlib, numpy' 2> /dev/null || exit 77; /usr/bin/python3 ${OF_SRC}/bench/plot_angles.py -o angles.png --angles ${OF_SRC}/bench/straight-angles-n256.txt --thresholds ${OF_SRC}/bench/straight-thresholds-n32.txt ${OF_SRC}/bench/straight-thresholds-n64.txt && test -s angles.png")
+add_test(NAME cont_symmetry_p2 COMMAND sh -c "/usr/bin/python3 -c 'import h5py, numpy' 2> /dev/null || exit 77; /usr/bin/python3 ${OF_SRC}/bench/branch_symmetry.py ${OF_SRC}/bench/n256/shape-probe-8.4e5.h5 | tee p2sym.txt && awk '$1 == 1 && $2 == \"|\" { ok = ($3 < 1e-6 && $8 < 0.05) } END { exit !ok }' p2sym.txt")
+
 # multipliers at every point: the straight branch at N = 32 below its branch point, three points, with SLEPc and
 # with the dense monodromy (one EPS object serves the whole branch, and must not return an earlier point's pairs)
 foreach(k eps dense)
@@ -155,6 +160,6 @@ add_test(NAME cont_err_max_correction COMMAND ${OF_ERR} "-cont_max_correction 0.
 add_test(NAME cont_err_exists COMMAND ${OF_ERR} "-o fold.h5: the file exists; pass -o_overwrite to replace it" ${OF_CONT} -N 8 -o fold.h5)
 set_tests_properties(cont_err_restart_range cont_err_restart_N cont_err_exists PROPERTIES FIXTURES_REQUIRED cont_fold)
 
-set_tests_properties(cont_stab_eps_run cont_stab_dense_run cont_stab_eps cont_fold_run cont_fold cont_restart_run cont_restart cont_reverse_run cont_reverse cont_bp_run cont_bp cont_bp_switch cont_turn cont_turn_straight cont_jump_1_run cont_jump_0.05_run cont_jump cont_symmetry cont_pd_run cont_pd cont_known cont_pd_orbitfind cont_pd_precise_run cont_pd_precise cont_pd_restart_run cont_pd_restart cont_plot cont_help cont_mpi cont_err_direction cont_err_ds cont_err_no_output
+set_tests_properties(cont_stab_eps_run cont_stab_dense_run cont_stab_eps cont_fold_run cont_fold cont_restart_run cont_restart cont_reverse_run cont_reverse cont_bp_run cont_bp cont_bp_switch cont_turn cont_turn_straight cont_jump_1_run cont_jump_0.05_run cont_jump cont_symmetry cont_plot_angles cont_symmetry_p2 cont_pd_run cont_pd cont_known cont_pd_orbitfind cont_pd_precise_run cont_pd_precise cont_pd_restart_run cont_pd_restart cont_plot cont_help cont_mpi cont_err_direction cont_err_ds cont_err_no_output
   cont_err_restart_range cont_err_restart_N cont_err_known_N cont_err_max_correction cont_err_exists PROPERTIES LABELS cont TIMEOUT 600 SKIP_RETURN_CODE 77
   WORKING_DIRECTORY ${OF_CDIR})
