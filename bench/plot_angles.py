@@ -1,6 +1,6 @@
 #!/usr/bin/python3
 """The straight rod's stability against its orientation (issue #7): the largest multiplier |m| against theta, one
-line per mu, from bench/straight_angles.sh tables; and, from bench/straight_thresholds.sh tables, the threshold mu
+line per mu, from `bench/straight_angles.sh multipliers` tables; and, from `... thresholds` tables, the threshold mu
 against theta (a second panel).
 
 usage: plot_angles.py -o out.png [--angles a.txt ...] [--thresholds t.txt ...]
