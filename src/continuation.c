@@ -379,10 +379,11 @@ static PetscErrorCode Correct(Continuation c, const PetscReal y0[], const PetscR
   if (*ok) {
     PetscReal dist;
     for (PetscInt k = 0; k <= c->m; k++) c->tmp2[k] = y[k] - c->ypred[k];
-    dist = PetscSqrtReal(WDot(c, c->tmp2, c->tmp2));
-    if (dist > PetscMax(maxcorr * PetscAbsReal(s) * PetscSqrtReal(WDot(c, d, d)), c->ds_min)) {
+    const PetscReal step = PetscAbsReal(s) * PetscSqrtReal(WDot(c, d, d));
+    dist                 = PetscSqrtReal(WDot(c, c->tmp2, c->tmp2));
+    if (dist > PetscMax(maxcorr * step, c->ds_min)) {
       *ok = PETSC_FALSE;
-      if (c->monitor) PetscCall(PetscPrintf(PETSC_COMM_SELF, "  cont: the corrector moved the point %.2f steps from the prediction at mu = %.6e (-cont_max_correction %g): a jump\n", (double)(dist / (PetscAbsReal(s) * PetscSqrtReal(WDot(c, d, d)))), (double)PetscExpReal(y[c->m]), (double)maxcorr));
+      if (c->monitor) PetscCall(PetscPrintf(PETSC_COMM_SELF, "  cont: the corrector moved the point %.2f steps from the prediction at mu = %.6e (-cont_max_correction %g): a jump\n", (double)(dist / step), (double)PetscExpReal(y[c->m]), (double)maxcorr));
     }
   }
   PetscFunctionReturn(0);
@@ -1109,6 +1110,10 @@ PetscErrorCode ContinuationGetLostCount(Continuation c, PetscInt *n)
   PetscFunctionReturn(0);
 }
 
+/* an orbit whose kappa_rms is below this is straight: the map error leaves ~1e-6 off the axes (3e-6 at a located
+   point, N = 32, 70 degrees), while the buckled orbits next to a branch point have 1e-3 and more */
+#define CONT_STRAIGHT_KAPPA 1e-4
+
 /* The point reflection (x, y) -> (-x, -y) is a symmetry of the oscillating shear; on a filament it maps kappa(s) to
    -kappa(1 - s). Parity defects of a curvature vector k: *sym = |k + Rk| / |k| (0: point-symmetric) and *anti =
    |k - Rk| / |k| (0: the other parity), with (Rk)_i = k_{n-1-i}. */
@@ -1154,7 +1159,7 @@ static PetscErrorCode ViewSymmetry(Continuation c, PetscInt i, PetscViewer v)
   for (PetscInt j = 0; j < n; j++) kp[j] = (kp[j] - km[j]) / (2 * h);
   Parity(n, k, &ks, &ka);
   Parity(n, kp, &vs, &va);
-  if (c->pts[i].kappa_rms < 1e-4) ks = 0; /* a straight orbit is symmetric; its kappa at the map-error level (3e-6 at N = 32, 70 degrees) has no parity */
+  if (c->pts[i].kappa_rms < CONT_STRAIGHT_KAPPA) ks = 0; /* a straight orbit is symmetric; its map-error kappa has no parity */
   if (ks > 1e-3) PetscCall(PetscViewerASCIIPrintf(v, "    symmetry: the orbit is not point-symmetric (|k(s) + k(1-s)|/|k| = %.1e)\n", (double)ks));
   else if (vs <= 1e-3) PetscCall(PetscViewerASCIIPrintf(v, "    symmetry: the critical vector keeps the orbit's point symmetry (defects %.1e, %.1e)\n", (double)ks, (double)vs));
   else if (va <= 1e-3) PetscCall(PetscViewerASCIIPrintf(v, "    symmetry: the critical vector breaks the orbit's point symmetry (defects %.1e, %.1e): a symmetry-breaking bifurcation, mirror-image branches\n", (double)ks, (double)va));
@@ -1192,14 +1197,15 @@ PetscErrorCode ContinuationView(Continuation c, PetscViewer v)
         kmax = PetscMax(kmax, c->pts[i].kappa_rms);
       }
     if (first >= 0) PetscCall(PetscViewerASCIIPrintf(v, "  branch %" PetscInt_FMT " (period %" PetscInt_FMT "): mu %.4e .. %.4e, %" PetscInt_FMT " stable and %" PetscInt_FMT " unstable points\n", b, c->pts[first].period, (double)c->pts[first].mu, (double)c->pts[last].mu, nst, nun));
-    if (first >= 0 && kmax < 1e-6) { /* the rod's orientation (mod 180 degrees) from its first point's end-to-end vector */
+    if (first >= 0 && kmax < CONT_STRAIGHT_KAPPA) { /* the rod's orientation (mod 180 degrees) at its first point */
       PetscInt   N, dim;
       PetscReal *R, angle;
       PetscCall(FilamentGetBeads(c->fil, &N, &dim));
       PetscCall(PetscMalloc1(N * dim, &R));
       PetscCall(StrobeToPositions(c->br[0].strobe, c->px + first * c->m, R));
-      angle = PetscAtan2Real(R[(N - 1) * dim + 1] - R[1], R[(N - 1) * dim] - R[0]) * 180 / PETSC_PI;
-      angle = angle - 180 * PetscFloorReal(angle / 180);
+      PetscCall(FilamentOrientation(c->fil, R, &angle));
+      angle *= 180 / PETSC_PI;
+      angle -= 180 * PetscFloorReal(angle / 180);
       PetscCall(PetscFree(R));
       PetscCall(PetscViewerASCIIPrintf(v, "    note: a straight branch, the rod at %.4g degrees from x; straight rods at every orientation are orbits too, and they lose stability at other mu (README, Known limits; bench/straight_angles.sh)\n", (double)angle));
     }
