@@ -32,6 +32,7 @@ PETSC_EXTERN PetscErrorCode StrobeGetDerivativeStep(Strobe, PetscReal *h);
 PETSC_EXTERN PetscErrorCode StrobeToPositions(Strobe, const PetscReal x[], PetscReal R[]);
 PETSC_EXTERN PetscErrorCode StrobeFromPositions(Strobe, const PetscReal R[], PetscReal x[]);
 PETSC_EXTERN PetscErrorCode StrobeApply(Strobe, const PetscReal x[], PetscReal y[]);       /* adaptive steps, recorded */
+PETSC_EXTERN PetscErrorCode StrobeTryApply(Strobe, const PetscReal x[], PetscReal y[], PetscBool *ok, char why[], size_t len); /* integration failure: *ok false, why */
 PETSC_EXTERN PetscErrorCode StrobeApplyFrozen(Strobe, const PetscReal x[], PetscReal y[]); /* replays the last record */
 PETSC_EXTERN PetscErrorCode StrobeGetEndPositions(Strobe, const PetscReal **R1);               /* end state of the last evaluation */
 PETSC_EXTERN PetscErrorCode StrobeGetTurn(Strobe, PetscReal *turn);                           /* end-to-end turn over the last StrobeApply (rad) */

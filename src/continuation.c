@@ -46,6 +46,8 @@ struct _p_Continuation {
   PetscReal *ypred, *border, *flam, *ylin, *tmp, *tmp2;
   PetscBool  lin_valid;
   PetscReal  gx, xn, glam; /* |F - x|, |x| and the border residual at the last evaluated point */
+  PetscInt   trial_failures; /* maps that failed at the corrector's trial points (since the last Correct()) */
+  char       trial_failure[1024], refusal[1200]; /* the last failure's message; why Correct() refused its point */
   /* branch starts still to be run */
   Start    starts[CONT_MAX_BRANCH];
   PetscInt nstarts, nrun;
@@ -98,7 +100,19 @@ static PetscErrorCode FormFunction(SNES snes, Vec Yv, Vec Gv, void *ctx)
   }
   PetscCall(VecGetArrayWrite(Gv, &g));
   PetscCall(SetLambda(c, y[c->m]));
-  PetscCall(StrobeApply(CurStrobe(c), y, g));
+  { /* a map that fails at a trial point (a wild Newton step: the N = 256 switch at 5.507e5 tried a shape with a
+       bond strain of 10) is a domain error: the line search backs off or the step is refused, not an abort */
+    PetscBool ok;
+    PetscCall(StrobeTryApply(CurStrobe(c), y, g, &ok, c->trial_failure, sizeof(c->trial_failure)));
+    if (!ok) {
+      c->trial_failures++;
+      c->lin_valid = PETSC_FALSE;
+      PetscCall(VecRestoreArrayWrite(Gv, &g));
+      PetscCall(VecRestoreArrayRead(Yv, &y));
+      PetscCall(SNESSetFunctionDomainError(snes));
+      PetscFunctionReturn(0);
+    }
+  }
   for (PetscInt k = 0; k < c->m; k++) {
     g[k] -= y[k];
     gx += g[k] * g[k];
@@ -367,12 +381,19 @@ static PetscErrorCode Correct(Continuation c, const PetscReal y0[], const PetscR
   PetscCall(VecGetArrayWrite(c->Y, &a));
   PetscCall(PetscArraycpy(a, c->ypred, c->m + 1));
   PetscCall(VecRestoreArrayWrite(c->Y, &a));
-  *ok = PETSC_FALSE;
-  if (c->ypred[c->m] < PetscLogReal(c->mu_min) - 1 || c->ypred[c->m] > PetscLogReal(c->mu_max) + 1) PetscFunctionReturn(0); /* far outside: not worth a solve */
+  *ok                = PETSC_FALSE;
+  c->trial_failures = 0;
+  c->refusal[0]     = 0;
+  if (c->ypred[c->m] < PetscLogReal(c->mu_min) - 1 || c->ypred[c->m] > PetscLogReal(c->mu_max) + 1) { /* far outside: not worth a solve */
+    PetscCall(PetscStrcpy(c->refusal, "the prediction is far outside -cont_mu_min/-cont_mu_max"));
+    PetscFunctionReturn(0);
+  }
   PetscCall(SNESSolve(c->snes, NULL, c->Y));
   PetscCall(SNESGetConvergedReason(c->snes, &reason));
   PetscCall(SNESGetIterationNumber(c->snes, its));
   *ok = (PetscBool)(reason > 0);
+  if (!*ok && c->trial_failures) PetscCall(PetscSNPrintf(c->refusal, sizeof(c->refusal), "the map failed at %" PetscInt_FMT " trial point(s), the last: %s", c->trial_failures, c->trial_failure));
+  else if (!*ok) PetscCall(PetscSNPrintf(c->refusal, sizeof(c->refusal), "not converged: %s", SNESConvergedReasons[reason]));
   PetscCall(VecGetArrayRead(c->Y, (const PetscScalar **)&a));
   PetscCall(PetscArraycpy(y, a, c->m + 1));
   PetscCall(VecRestoreArrayRead(c->Y, (const PetscScalar **)&a));
@@ -383,6 +404,7 @@ static PetscErrorCode Correct(Continuation c, const PetscReal y0[], const PetscR
     dist                 = PetscSqrtReal(WDot(c, c->tmp2, c->tmp2));
     if (dist > PetscMax(maxcorr * step, c->ds_min)) {
       *ok = PETSC_FALSE;
+      PetscCall(PetscSNPrintf(c->refusal, sizeof(c->refusal), "jumped %.2f steps", (double)(dist / step)));
       if (c->monitor) PetscCall(PetscPrintf(PETSC_COMM_SELF, "  cont: the corrector moved the point %.2f steps from the prediction at mu = %.6e (-cont_max_correction %g): a jump\n", (double)(dist / step), (double)PetscExpReal(y[c->m]), (double)maxcorr));
     }
   }
@@ -671,6 +693,56 @@ static PetscErrorCode SecondNullVector(Continuation c, const PetscReal y[], cons
   PetscFunctionReturn(0);
 }
 
+/* Queues the branch that leaves the located point y (tangent t of the branch it is on, critical vector v) of type BP or
+   PD, as the next start: from Locate(), or from a restart at a located point (-cont_restart FILE:K -cont_switch). The
+   point is the last one appended (its parent), on strobe slot c->cur. */
+static PetscErrorCode QueueSwitch(Continuation c, ContinuationPointType type, const PetscReal y[], const PetscReal t[], const PetscReal v[])
+{
+  PetscReal *w, *pd, tw, pn;
+  PetscBool  okz = PETSC_TRUE;
+
+  PetscFunctionBeginUser;
+  /* BP -> a branch of period p, PD -> of period 2p (its strobe made when it is run).
+     The first step off the point predicts along the new branch's direction pd and corrects with pd's part
+     W-orthogonal to this branch's tangent t as border (amplitude fixed, lambda free, RunBranch): the old branch
+     meets that hyperplane only at distance ~sqrt(step), and neither the side of the bifurcation nor a normal-form
+     coefficient is needed.
+     BP: the two branches' tangents span the null space of [D F^p - I, dF/dlambda] there: (v, 0) with v the +1
+     eigenvector, and (z, 1) with (D F^p - I) z = -dF/dlambda. pd = (v, 0) unless t itself is nearly along it
+     (this branch leaves the point along v, as a buckled branch crosses the straight one at a pitchfork); then
+     pd = (z, 1) with z W-orthogonal to v (SecondNullVector).
+     PD: on the doubled map (F^p applied twice, StrobeSetLegs) the -1 eigenvector v of D F^p has multiplier +1 and
+     the period-2p orbits x* +- a v meet the period-p orbit in a pitchfork: the period-2p branch leaves along
+     pd = (v, 0) (lambda moves only at second order in a), which need not be W-orthogonal to t (on the N = 32
+     test branch, cont_pd_run with -info, |(v, 0) - proj_t| = 0.25 |v|: v is 97 % along t, so a predictor along the
+     projection starts on the old branch). */
+  PetscCall(PetscMalloc2(c->m + 1, &w, c->m + 1, &pd));
+  for (PetscInt k = 0; k < c->m; k++) pd[k] = v[k];
+  pd[c->m] = 0;
+  pn = PetscSqrtReal(WDot(c, pd, pd));
+  tw = PetscSqrtReal(PetscMax(pn * pn - PetscSqr(WDot(c, pd, t)), 0)) / pn; /* |(v, 0) - proj_t| / |v| */
+  PetscCall(PetscInfo(c->snes, "%s at mu = %g: |(v, 0) - proj_t| = %g |v|\n", ContinuationPointTypes[type], (double)PetscExpReal(y[c->m]), (double)tw));
+  if (type == CONT_POINT_BP && tw < 0.5) {
+    PetscCall(PetscInfo(c->snes, "branch point at mu = %g: this branch leaves along the +1 eigenvector; switching along (z, 1)\n", (double)PetscExpReal(y[c->m])));
+    PetscCall(SecondNullVector(c, y, v, pd, &okz));
+    pn = PetscSqrtReal(WDot(c, pd, pd));
+  }
+  for (PetscInt k = 0; k <= c->m; k++) w[k] = pd[k];
+  tw = WDot(c, w, t);
+  for (PetscInt k = 0; k <= c->m; k++) w[k] -= tw * t[k];
+  tw = okz ? PetscSqrtReal(WDot(c, w, w)) : 0;
+  if (tw > 1e-3 * pn) {
+    Start *st;
+    for (PetscInt k = 0; k <= c->m; k++) w[k] /= tw;
+    PetscCall(PushStart(c, type == CONT_POINT_BP ? c->cur : -1, c->npts - 1, y, w, c->switch_ds, 1, type, &st));
+    st->slot_parent = c->cur;
+    PetscCall(PetscMalloc1(c->m + 1, &st->pred));
+    for (PetscInt k = 0; k <= c->m; k++) st->pred[k] = pd[k] / pn;
+  } else PetscCall(PetscPrintf(PETSC_COMM_SELF, "  cont: no direction off the %s at mu = %g (%s); not switched\n", ContinuationPointTypes[type], (double)PetscExpReal(y[c->m]), okz ? "the new direction lies along the branch's tangent" : "the bordered solve for the second null vector failed"));
+  PetscCall(PetscFree2(w, pd));
+  PetscFunctionReturn(0);
+}
+
 /* Regula falsi (Illinois) along the arclength from point 0 (y0, t0) towards point 1 at s1 on the test function of
    the given type; every trial is a corrected orbit with its multipliers (and tangent, for folds). */
 static PetscErrorCode Locate(Continuation c, ContinuationPointType type, const PetscReal y0[], const PetscReal t0[], const ContinuationPoint *p0, PetscReal s1, const ContinuationPoint *p1, const PetscReal t1[], const PetscReal d[], const PetscReal b[])
@@ -747,51 +819,7 @@ static PetscErrorCode Locate(Continuation c, ContinuationPointType type, const P
     PetscCall(PetscArraycpy(y, yb, c->m + 1));
     PetscCall(PetscArraycpy(t, tb, c->m + 1));
     PetscCall(AppendPoint(c, &pt, y, t, v));
-    if (c->do_switch && (type == CONT_POINT_PD || type == CONT_POINT_BP) && c->nstarts < c->max_branches) {
-      /* queue the emanating branch: BP -> period p, PD -> period 2p (its strobe made when it is run) */
-      PetscReal *w;
-      PetscCall(PetscMalloc1(c->m + 1, &w));
-      /* The first step off the point predicts along the new branch's direction pd and corrects with pd's part
-         W-orthogonal to this branch's tangent t as border (amplitude fixed, lambda free, RunBranch): the old branch
-         meets that hyperplane only at distance ~sqrt(step), and neither the side of the bifurcation nor a normal-form
-         coefficient is needed.
-         BP: the two branches' tangents span the null space of [D F^p - I, dF/dlambda] there: (v, 0) with v the +1
-         eigenvector, and (z, 1) with (D F^p - I) z = -dF/dlambda. pd = (v, 0) unless t itself is nearly along it
-         (this branch leaves the point along v, as a buckled branch crosses the straight one at a pitchfork); then
-         pd = (z, 1) with z W-orthogonal to v (SecondNullVector).
-         PD: on the doubled map (F^p applied twice, StrobeSetLegs) the -1 eigenvector v of D F^p has multiplier +1 and
-         the period-2p orbits x* +- a v meet the period-p orbit in a pitchfork: the period-2p branch leaves along
-         pd = (v, 0) (lambda moves only at second order in a), which need not be W-orthogonal to t (on the N = 32
-         test branch, cont_pd_run with -info, |(v, 0) - proj_t| = 0.25 |v|: v is 97 % along t, so a predictor along the
-         projection starts on the old branch). */
-      PetscReal tw, pn, *pd;
-      PetscBool okz = PETSC_TRUE;
-      PetscCall(PetscMalloc1(c->m + 1, &pd));
-      for (PetscInt k = 0; k < c->m; k++) pd[k] = v[k];
-      pd[c->m] = 0;
-      pn = PetscSqrtReal(WDot(c, pd, pd));
-      tw = PetscSqrtReal(PetscMax(pn * pn - PetscSqr(WDot(c, pd, t)), 0)) / pn; /* |(v, 0) - proj_t| / |v| */
-      PetscCall(PetscInfo(c->snes, "%s at mu = %g: |(v, 0) - proj_t| = %g |v|\n", ContinuationPointTypes[type], (double)PetscExpReal(y[c->m]), (double)tw));
-      if (type == CONT_POINT_BP && tw < 0.5) {
-        PetscCall(PetscInfo(c->snes, "branch point at mu = %g: this branch leaves along the +1 eigenvector; switching along (z, 1)\n", (double)PetscExpReal(y[c->m])));
-        PetscCall(SecondNullVector(c, y, v, pd, &okz));
-        pn = PetscSqrtReal(WDot(c, pd, pd));
-      }
-      for (PetscInt k = 0; k <= c->m; k++) w[k] = pd[k];
-      tw = WDot(c, w, t);
-      for (PetscInt k = 0; k <= c->m; k++) w[k] -= tw * t[k];
-      tw = okz ? PetscSqrtReal(WDot(c, w, w)) : 0;
-      if (tw > 1e-3 * pn) {
-        Start *st;
-        for (PetscInt k = 0; k <= c->m; k++) w[k] /= tw;
-        PetscCall(PushStart(c, type == CONT_POINT_BP ? c->cur : -1, c->npts - 1, y, w, c->switch_ds, 1, type, &st));
-        st->slot_parent = c->cur;
-        PetscCall(PetscMalloc1(c->m + 1, &st->pred));
-        for (PetscInt k = 0; k <= c->m; k++) st->pred[k] = pd[k] / pn;
-      } else PetscCall(PetscPrintf(PETSC_COMM_SELF, "  cont: no direction off the %s at mu = %g (%s); not switched\n", ContinuationPointTypes[type], (double)PetscExpReal(y[c->m]), okz ? "the new direction lies along the branch's tangent" : "the bordered solve for the second null vector failed"));
-      PetscCall(PetscFree(pd));
-      PetscCall(PetscFree(w));
-    }
+    if (c->do_switch && (type == CONT_POINT_PD || type == CONT_POINT_BP) && c->nstarts < c->max_branches) PetscCall(QueueSwitch(c, type, y, t, v));
   } else PetscCall(PetscPrintf(PETSC_COMM_SELF, "  cont: a %s between mu = %g and %g could not be located (corrector failed or the multiplier left the computed set)\n", ContinuationPointTypes[type], (double)p0->mu, (double)p1->mu));
   PetscCall(PetscFree5(y, t, v, yb, tb));
   PetscFunctionReturn(0);
@@ -949,7 +977,9 @@ static PetscErrorCode RunBranch(Continuation c, Start *st)
       PetscCall(VecGetArrayWrite(c->Y, &a));
       PetscCall(PetscArraycpy(a, y, m + 1));
       PetscCall(VecRestoreArrayWrite(c->Y, &a));
+      c->trial_failures = 0;
       PetscCall(FormFunction(c->snes, c->Y, c->G, c)); /* the start's residual */
+      PetscCheck(!c->trial_failures, PETSC_COMM_SELF, PETSC_ERR_NOT_CONVERGED, "continuation: the map cannot be evaluated at the start (mu = %g): %s", (double)PetscExpReal(y[m]), c->trial_failure);
       PetscCall(Evaluate(c, y, &p0));
       p0.newton = 0;
     }
@@ -970,17 +1000,21 @@ static PetscErrorCode RunBranch(Continuation c, Start *st)
       for (ds = ds0; ds >= c->ds_min; ds *= 0.5) {
         for (PetscInt k = 0; k <= m; k++) b[k] = sgn * st->t[k], d[k] = sgn * st->pred[k];
         PetscCall(Correct(c, y, d, ds, b, 1, yn, &its, &ok)); /* off a branch point the predicted direction is only approximate: the old bound */
-        if (ok) PetscCall(Tangent(c, yn, b, t, &ok));
+        if (ok) {
+          PetscCall(Tangent(c, yn, b, t, &ok));
+          if (!ok) PetscCall(PetscStrcpy(c->refusal, "the tangent solve failed"));
+        }
         if (ok && st->from == CONT_POINT_PD) {
           PetscReal dx = 0, xn = 0;
           for (PetscInt k = 0; k < m; k++) dx += PetscSqr(yn[k] - y[k]), xn += yn[k] * yn[k];
           dx = PetscSqrtReal(dx) / PetscMax(PetscSqrtReal(xn), 1);
           PetscCall(FixedPointDefect(c, st->slot_parent, yn, &defect));
           ok = (PetscBool)(defect > 0.5 * dx); /* F^p flips the offset along v: |F^p(x) - x| ~ 2 |x - x*| on the new branch, ~ 0 on the old */
+          if (!ok) PetscCall(PetscSNPrintf(c->refusal, sizeof(c->refusal), "landed on the period-%" PetscInt_FMT " orbit", c->br[st->slot_parent].p));
           PetscCall(PetscPrintf(PETSC_COMM_SELF, "  cont: period-%" PetscInt_FMT " point at mu = %.6e, |F^%" PetscInt_FMT "(x) - x| = %.3e |x|: %s\n", c->br[c->cur].p, (double)PetscExpReal(yn[m]), c->br[st->slot_parent].p, (double)defect, ok ? "not a period-p orbit" : "the period-p orbit again, refused"));
         }
         if (ok) break; /* ds: the step that converged */
-        if (c->monitor) PetscCall(PetscPrintf(PETSC_COMM_SELF, "  cont: first step %.3e off the %s at mu = %.6e (direction %+d) refused (corrector %" PetscInt_FMT " its); %s\n", (double)ds, ContinuationPointTypes[st->from], (double)PetscExpReal(y[m]), (int)sgn, its, 0.5 * ds >= c->ds_min ? "halved" : "next direction"));
+        if (c->monitor) PetscCall(PetscPrintf(PETSC_COMM_SELF, "  cont: first step %.3e off the %s at mu = %.6e (direction %+d) refused (corrector %" PetscInt_FMT " its, %s); %s\n", (double)ds, ContinuationPointTypes[st->from], (double)PetscExpReal(y[m]), (int)sgn, its, c->refusal, 0.5 * ds >= c->ds_min ? "halved" : "next direction"));
       }
     }
     if (!ok) {
@@ -1018,19 +1052,22 @@ static PetscErrorCode RunBranch(Continuation c, Start *st)
         PetscCall(Correct(c, y, d, ds, b, c->max_corr, yn, &its, &ok));
         if (ok) {
           PetscCall(Tangent(c, yn, t, tn, &ok));
+          if (!ok) PetscCall(PetscStrcpy(c->refusal, "the tangent solve failed"));
         }
         if (ok) {
           cosang = WDot(c, tn, t);
           if (c->type == CONT_NATURAL) cosang = 1;
           ok = (PetscBool)(cosang >= c->min_cos);
+          if (!ok) PetscCall(PetscSNPrintf(c->refusal, sizeof(c->refusal), "tangent turned too fast: cos %.3f < -cont_min_cos %g", (double)cosang, (double)c->min_cos));
         }
         if (ok && c->br[c->cur].half >= 0) { /* a period-2p branch must not fall back onto the period-p orbit (a solution too) */
           PetscCall(FixedPointDefect(c, c->br[c->cur].half, yn, &defect));
           ok = (PetscBool)(defect > 100 * c->rtol);
+          if (!ok) PetscCall(PetscSNPrintf(c->refusal, sizeof(c->refusal), "landed on the period-%" PetscInt_FMT " orbit", c->br[c->br[c->cur].half].p));
           if (!ok) PetscCall(PetscPrintf(PETSC_COMM_SELF, "  cont: step %.3e from mu = %.6e lands on a period-%" PetscInt_FMT " orbit (|F^%" PetscInt_FMT "(x) - x| = %.2e |x|); halved\n", (double)ds, (double)PetscExpReal(y[m]), c->br[c->br[c->cur].half].p, c->br[c->br[c->cur].half].p, (double)defect));
         }
         if (ok) break;
-        if (c->monitor) PetscCall(PetscPrintf(PETSC_COMM_SELF, "  cont: step %.3e from mu = %.6e refused (corrector %" PetscInt_FMT " its, %s); halved\n", (double)ds, (double)PetscExpReal(y[m]), its, cosang < c->min_cos ? "tangent turned too fast" : "not converged, jumped or no tangent"));
+        if (c->monitor) PetscCall(PetscPrintf(PETSC_COMM_SELF, "  cont: step %.3e from mu = %.6e refused (corrector %" PetscInt_FMT " its, %s); halved\n", (double)ds, (double)PetscExpReal(y[m]), its, c->refusal));
         ds *= 0.5;
         if (ds < c->ds_min) break;
       }
@@ -1051,8 +1088,7 @@ static PetscErrorCode RunBranch(Continuation c, Start *st)
     }
     if (!ok) { /* the branch ends here with a diagnosis; the points so far are in the file */
       c->nlost++;
-      PetscCall(PetscPrintf(PETSC_COMM_SELF, "continuation: branch %" PetscInt_FMT " LOST at mu = %g: the step fell below -cont_ds_min %g (%s); lower -cont_ds_min, tighten -integ_ts_rtol or restart from the last point with another -cont_ds\n", c->cur, (double)PetscExpReal(y[m]), (double)c->ds_min,
-                            its >= c->max_newton ? "the corrector did not converge" : "the corrector jumped, the tangent solve failed or the tangent turned too fast"));
+      PetscCall(PetscPrintf(PETSC_COMM_SELF, "continuation: branch %" PetscInt_FMT " LOST at mu = %g: the step fell below -cont_ds_min %g (the last refusal: %s); lower -cont_ds_min, tighten -integ_ts_rtol or restart from the last point with another -cont_ds\n", c->cur, (double)PetscExpReal(y[m]), (double)c->ds_min, c->refusal));
       break;
     }
     /* special points between p0 and p1 */
@@ -1286,17 +1322,35 @@ PetscErrorCode ContinuationSetStartFromFile(Continuation c, const char *spec)
   {
     const PetscReal *row = &tab[k * nc];
     PetscCheck((PetscInt)row[1] == c->br[0].p, PETSC_COMM_SELF, PETSC_ERR_ARG_INCOMP, "-cont_restart %s: point %" PetscInt_FMT " is on a period-%d branch; pass -p %d", spec, k, (int)row[1], (int)row[1]);
-    PetscCheck(row[10] > 0, PETSC_COMM_SELF, PETSC_ERR_ARG_WRONG, "-cont_restart %s: point %" PetscInt_FMT " is a located %s, not a continuation step: restart from a regular point", spec, k, ContinuationPointTypes[(int)row[2]]);
+    const ContinuationPointType type = (ContinuationPointType)(int)row[2];
+    const PetscBool             located = (PetscBool)(row[10] <= 0), sw = (PetscBool)(located && (type == CONT_POINT_BP || type == CONT_POINT_PD));
+    PetscCheck(!located || (sw && c->do_switch), PETSC_COMM_SELF, PETSC_ERR_ARG_WRONG, "-cont_restart %s: point %" PetscInt_FMT " is a located %s, not a continuation step: restart from a regular point%s", spec, k, ContinuationPointTypes[type], sw ? ", or pass -cont_switch to follow the branch that leaves it" : "");
     PetscCall(PetscArraycpy(c->tmp, &x[k * c->m], c->m));
     c->tmp[c->m] = PetscLogReal(row[3]);
     PetscCall(PushStart(c, 0, -1, c->tmp, &t[k * (c->m + 1)], c->ds_set ? c->ds0 : row[10], c->reverse ? -1 : 1, CONT_POINT_START, &st));
     st->pt.branch = 0, st->pt.period = (PetscInt)row[1], st->pt.mu = row[3], st->pt.kappa_rms = row[4], st->pt.kappa_max = row[5], st->pt.residual = row[6];
-    st->pt.unstable = (PetscInt)row[7], st->pt.newton = (PetscInt)row[9], st->pt.ds = row[10], st->pt.nmult = (PetscInt)row[12];
+    st->pt.unstable = (PetscInt)row[7], st->pt.newton = (PetscInt)row[9], st->pt.ds = row[10], st->pt.test = row[11], st->pt.nmult = (PetscInt)row[12];
     for (PetscInt i = 0; i < 2 * st->pt.nmult; i++) st->pt.mult[i] = mult[k * c2 + i];
     st->pt.legs = nc > 13 ? (PetscInt)row[13] : 1;
     st->pt.turn = nc > 14 ? row[14] : (PetscReal)NAN;
     PetscCheck(st->pt.legs >= 1 && st->pt.period % st->pt.legs == 0, PETSC_COMM_SELF, PETSC_ERR_FILE_UNEXPECTED, "-cont_restart %s: point %" PetscInt_FMT " has legs %" PetscInt_FMT ", which does not divide its period %" PetscInt_FMT, spec, k, st->pt.legs, st->pt.period);
     PetscCall(StrobeSetLegs(c->br[0].strobe, st->pt.legs)); /* the same map as the branch's own (a period-2p branch from a doubling: the period-p map twice) */
+    if (sw) { /* the located point is this run's point 0, and the branch that leaves it the run's start */
+      PetscReal *v, *y;
+      PetscCall(IOReadTable(path, "/branch", "vectors", &r2, &c2, &v));
+      PetscCheck(c2 == c->m, PETSC_COMM_SELF, PETSC_ERR_FILE_UNEXPECTED, "-cont_restart %s: /branch/vectors has %" PetscInt_FMT " columns, expected %" PetscInt_FMT, spec, c2, c->m);
+      st->pt.type   = type;
+      st->pt.branch = c->label = c->nlabels++;
+      c->cur        = 0;
+      c->nstarts    = 0; /* the point itself is not continued */
+      y             = st->y; /* not c->tmp: the solves in QueueSwitch() use it */
+      PetscCall(PetscFree(st->t));
+      PetscCall(AppendPoint(c, &st->pt, y, &t[k * (c->m + 1)], &v[k * c->m]));
+      PetscCall(QueueSwitch(c, type, y, &t[k * (c->m + 1)], &v[k * c->m]));
+      PetscCheck(c->nstarts == 1, PETSC_COMM_SELF, PETSC_ERR_ARG_WRONG, "-cont_restart %s: no direction off the %s of point %" PetscInt_FMT, spec, ContinuationPointTypes[type], k);
+      PetscCall(PetscFree(y));
+      PetscCall(PetscFree(v));
+    }
   }
   PetscCall(PetscFree(tab));
   PetscCall(PetscFree(x));

@@ -99,15 +99,9 @@ static PetscErrorCode FormFunction(SNES snes, Vec X, Vec F, void *ctx)
   PetscCall(VecGetArrayRead(X, &x));
   PetscCall(VecGetArrayWrite(F, &f));
   { /* a map failure at a trial point ends the solve with a reason and the best iterate, not an abort */
-    PetscErrorCode ierr;
-    PetscCall(PetscPushErrorHandler(PetscReturnErrorHandler, NULL));
-    ierr = StrobeApply(o->strobe, x, f);
-    PetscCall(PetscPopErrorHandler());
-    if (ierr) {
-      const char *text;
-      char       *specific;
-      PetscCall(PetscErrorMessage(ierr, &text, &specific));
-      PetscCall(PetscStrncpy(o->trial_failure, specific ? specific : text, sizeof(o->trial_failure)));
+    PetscBool ok;
+    PetscCall(StrobeTryApply(o->strobe, x, f, &ok, o->trial_failure, sizeof(o->trial_failure)));
+    if (!ok) {
       o->trial_failures++;
       o->have_last = PETSC_FALSE;
       PetscCall(VecRestoreArrayWrite(F, &f));

@@ -23,6 +23,7 @@ struct _p_Strobe {
   StrobeFDType fd_type;                    /* of Newton's products */
   PetscReal  *R0, *R1, *xrec, *xp, *yp, *ym, *yfrz;
   PetscBool   recorded, yfrz_valid;        /* yfrz: the frozen replay at the record, for forward differences */
+  PetscBool   lost;                        /* a failed StrobeTryApply() overwrote the integrator's record of xrec */
   PetscReal   murec; /* mu of the record: a record is keyed on (x, mu), so a parameter change re-records */
   PetscInt    nmap;
   PetscReal   turn;     /* of the last adaptive evaluation: the end-to-end vector's turn summed over the legs */
@@ -104,7 +105,7 @@ PetscErrorCode StrobeSetLegs(Strobe s, PetscInt legs)
   PetscCall(PetscFree3(s->nrec, s->caprec, s->hrec));
   s->legs = legs;
   if (legs > 1) PetscCall(PetscCalloc3(legs, &s->nrec, legs, &s->caprec, legs, &s->hrec));
-  s->recorded = PETSC_FALSE;
+  s->recorded = s->lost = PETSC_FALSE;
   PetscFunctionReturn(0);
 }
 
@@ -333,8 +334,33 @@ PetscErrorCode StrobeApply(Strobe s, const PetscReal x[], PetscReal y[])
   PetscCall(PetscArraycpy(s->xrec, x, s->m));
   s->murec      = s->fil->mu;
   s->recorded   = PETSC_TRUE;
+  s->lost       = PETSC_FALSE;
   s->yfrz_valid = PETSC_FALSE;
   s->nmap++;
+  PetscFunctionReturn(0);
+}
+
+/* StrobeApply() for a solver's trial point: an integration that fails there (a non-finite state, a bond strain over
+   -integ_max_strain, a step size collapse) is returned as *ok = false and its message in why[] instead of an error,
+   so that a Newton line search or a continuation step can back off. Errors of any other kind (memory, a bad
+   argument) still stop the run. */
+PetscErrorCode StrobeTryApply(Strobe s, const PetscReal x[], PetscReal y[], PetscBool *ok, char why[], size_t len)
+{
+  PetscErrorCode ierr;
+
+  PetscFunctionBeginUser;
+  PetscCall(PetscPushErrorHandler(PetscReturnErrorHandler, NULL));
+  ierr = StrobeApply(s, x, y);
+  PetscCall(PetscPopErrorHandler());
+  *ok = (PetscBool)!ierr;
+  if (ierr) {
+    const char *text;
+    char       *specific;
+    PetscCheck(ierr == PETSC_ERR_NOT_CONVERGED || ierr == PETSC_ERR_FP || ierr == PETSC_ERR_MAT_LU_ZRPVT, PETSC_COMM_SELF, ierr, "the map failed at a trial point with an error that is not an integration failure");
+    PetscCall(PetscErrorMessage(ierr, &text, &specific));
+    PetscCall(PetscStrncpy(why, specific ? specific : text, len));
+    if (s->recorded) s->lost = PETSC_TRUE; /* the integrator's steps are the failed map's now, xrec's are gone */
+  }
   PetscFunctionReturn(0);
 }
 
@@ -357,10 +383,30 @@ PetscErrorCode StrobeGetEndPositions(Strobe s, const PetscReal **R1)
   PetscFunctionReturn(0);
 }
 
+/* The derivatives replay the steps recorded at xrec. A failed trial map (StrobeTryApply) has overwritten them, while
+   the solver may still ask for products at xrec (SNES's local-minimum check after a failed line search multiplies by
+   the Jacobian of the last good iterate): they are recorded there again first, at the record's mu. Before this the
+   replay ran the failed map's partial steps. */
+static PetscErrorCode RestoreRecord(Strobe s)
+{
+  const PetscReal mu = s->fil->mu, turn = s->turn;
+
+  PetscFunctionBeginUser;
+  if (!s->lost) PetscFunctionReturn(0);
+  if (mu != s->murec) PetscCall(FilamentSetMu(s->fil, s->murec));
+  PetscCall(Map(s, PETSC_FALSE, s->xrec, s->yp));
+  if (mu != s->murec) PetscCall(FilamentSetMu(s->fil, mu));
+  s->turn = turn; /* the turn is the last StrobeApply()'s */
+  s->lost = PETSC_FALSE;
+  s->nmap++;
+  PetscFunctionReturn(0);
+}
+
 PetscErrorCode StrobeApplyFrozen(Strobe s, const PetscReal x[], PetscReal y[])
 {
   PetscFunctionBeginUser;
   PetscCheck(s->recorded, PETSC_COMM_SELF, PETSC_ERR_ORDER, "StrobeApplyFrozen() needs a step record: call StrobeApply() first");
+  PetscCall(RestoreRecord(s));
   PetscCall(Map(s, PETSC_TRUE, x, y));
   s->nmap++;
   PetscFunctionReturn(0);
@@ -368,7 +414,7 @@ PetscErrorCode StrobeApplyFrozen(Strobe s, const PetscReal x[], PetscReal y[])
 
 PetscErrorCode StrobeRecordAt(Strobe s, const PetscReal x[])
 {
-  PetscBool same = (PetscBool)(s->recorded && s->murec == s->fil->mu);
+  PetscBool same = (PetscBool)(s->recorded && !s->lost && s->murec == s->fil->mu);
 
   PetscFunctionBeginUser;
   for (PetscInt k = 0; same && k < s->m; k++) same = (PetscBool)(s->xrec[k] == x[k]);
@@ -436,6 +482,7 @@ PetscErrorCode StrobeDerivativeStep(Strobe s, const PetscReal v[], PetscReal h, 
   if (s->fd_batch) {
     const PetscInt n = s->n;
     PetscCheck(s->recorded, PETSC_COMM_SELF, PETSC_ERR_ORDER, "StrobeDerivativeStep() needs a step record: call StrobeApply() first");
+    PetscCall(RestoreRecord(s));
     if (!s->pair) {
       Filament two[2];
       PetscCall(FilamentDuplicate(s->fil, &s->twin));
@@ -512,7 +559,7 @@ PetscErrorCode StrobeOrbitStates(Strobe s, const PetscReal x[], PetscReal Rk[], 
     PetscCall(Turn(s, &Rk[(k - 1) * n], &Rk[k * n], &d));
     rot += d;
   }
-  s->recorded = PETSC_FALSE; /* the per-period integrations replaced the record */
+  s->recorded = s->lost = PETSC_FALSE; /* the per-period integrations replaced the record */
   *rotation   = rot;
   for (PetscInt c = 0; c < 3; c++) disp[c] = 0;
   for (PetscInt i = 0; i < N; i++)

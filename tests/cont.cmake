@@ -68,6 +68,16 @@ endforeach()
 add_test(NAME cont_jump COMMAND ${OF_CCHECK} correction jump_0.05.h5 0.05 jump_1.h5)
 set_tests_properties(cont_jump PROPERTIES FIXTURES_REQUIRED "cont_jump_1;cont_jump_0.05")
 
+# a map that fails at a corrector's trial point refuses the step, with the integrator's message, instead of ending the
+# run (the N = 256 switch off 5.507e5 aborted on a trial shape with a bond strain of 10): with -integ_max_strain 0.01
+# below the start orbit's own strain (0.013 at mu = 2e5) every trial fails, the branch ends LOST with that diagnosis,
+# the start point is written, and orbitcont exits 4 (a lost branch)
+add_test(NAME cont_trial_failure COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/orbit_run.sh -e 4
+  -r "step 2[.]500e-01 from mu = 2[.]000000e[+]05 refused [(]corrector 0 its, the map failed at 1 trial point[(]s[)], the last: time integration stopped at t = [0-9.e-]+: max bond strain 0[.]01[0-9]* exceeds -integ_max_strain 0[.]01 "
+  -r "branch 0 LOST at mu = 200000[.]: the step fell below -cont_ds_min 0[.]0001 [(]the last refusal: the map failed" -r "Wrote branch to trial_failure[.]h5" -x "PETSC ERROR"
+  -- ${OF_CONT} -N 32 -cont_restart fold.h5:0 -cont_reverse -cont_ds_max 0.25 -cont_max_steps 2 -cont_stab 0 -cont_monitor ${OF_CONT_TOL} -integ_max_strain 0.01 -o trial_failure.h5 -o_overwrite)
+set_tests_properties(cont_trial_failure PROPERTIES FIXTURES_REQUIRED cont_fold)
+
 # symmetry class of the special points (bench/branch_symmetry.py): the buckled S-shaped orbits and the straight one
 # are point-symmetric (kappa(s) = -kappa(1 - s)); the fold's null vector and the transcritical branch point's keep
 # that symmetry (at N = 256 in shape unknowns the +1 crossing at 5.5e5 breaks it: bench/RESULTS.md)
@@ -131,6 +141,19 @@ add_test(NAME cont_pd_restart_run COMMAND ${OF_RUN} ${OF_CONT} -N 32 -p 2 -cont_
 set_tests_properties(cont_pd_restart_run PROPERTIES FIXTURES_REQUIRED cont_pd FIXTURES_SETUP cont_pd_restart)
 add_test(NAME cont_pd_restart COMMAND ${OF_CCHECK} restart pd.h5 pd_restart.h5 3 1)
 set_tests_properties(cont_pd_restart PROPERTIES FIXTURES_REQUIRED cont_pd_restart)
+# a restart at a located branch point or period doubling with -cont_switch follows the branch that leaves it, the
+# same branch (to the last bit) as the run that located it: the straight branch off bp.h5's branch point (point 2), the
+# period-2 branch off pd.h5's doubling (point 1); without -cont_switch such a restart is refused (cont_err_restart_located)
+add_test(NAME cont_switch_restart_bp_run COMMAND ${OF_RUN} ${OF_CONT} -N 32 -cont_restart bp.h5:2 -cont_ds_max 0.25 -cont_max_steps 2
+  -cont_switch -cont_max_branches 1 -stab_dense -quiet ${OF_CONT_TOL} -o switch_bp.h5 -o_overwrite)
+set_tests_properties(cont_switch_restart_bp_run PROPERTIES FIXTURES_REQUIRED cont_bp FIXTURES_SETUP cont_switch_bp)
+add_test(NAME cont_switch_restart_bp COMMAND ${OF_CCHECK} switch bp.h5 switch_bp.h5 2 3)
+set_tests_properties(cont_switch_restart_bp PROPERTIES FIXTURES_REQUIRED cont_switch_bp)
+add_test(NAME cont_switch_restart_pd_run COMMAND ${OF_RUN} ${OF_CONT} -N 32 -cont_restart pd.h5:1 -cont_ds_max 0.15 -cont_max_steps 1
+  -cont_switch -cont_max_branches 1 -stab_dense -quiet ${OF_CONT_TOL} -o switch_pd.h5 -o_overwrite)
+set_tests_properties(cont_switch_restart_pd_run PROPERTIES FIXTURES_REQUIRED cont_pd FIXTURES_SETUP cont_switch_pd)
+add_test(NAME cont_switch_restart_pd COMMAND ${OF_CCHECK} switch pd.h5 switch_pd.h5 1 2)
+set_tests_properties(cont_switch_restart_pd PROPERTIES FIXTURES_REQUIRED cont_switch_pd)
 
 # the bifurcation diagram script draws the fold and pd runs, and reads the fold run from its table as from its file
 # (skipped without python3-matplotlib/h5py)
@@ -158,8 +181,11 @@ add_test(NAME cont_err_known_N COMMAND ${OF_ERR} "-cont_known ${CMAKE_CURRENT_SO
   ${OF_CONT} -N 16 -mu 2e5 -cont_known ${CMAKE_CURRENT_SOURCE_DIR}/data/pd32-branch.h5 -o e.h5)
 add_test(NAME cont_err_max_correction COMMAND ${OF_ERR} "-cont_max_correction 0.: must be in (0, 1]" ${OF_CONT} -N 8 -cont_max_correction 0 -o e.h5)
 add_test(NAME cont_err_exists COMMAND ${OF_ERR} "-o fold.h5: the file exists; pass -o_overwrite to replace it" ${OF_CONT} -N 8 -o fold.h5)
+add_test(NAME cont_err_restart_located COMMAND ${OF_ERR} "-cont_restart bp.h5:2: point 2 is a located branch point, not a continuation step: restart from a regular point, or pass -cont_switch to follow the branch that leaves it"
+  ${OF_CONT} -N 32 -cont_restart bp.h5:2 -o e.h5)
+set_tests_properties(cont_err_restart_located PROPERTIES FIXTURES_REQUIRED cont_bp)
 set_tests_properties(cont_err_restart_range cont_err_restart_N cont_err_exists PROPERTIES FIXTURES_REQUIRED cont_fold)
 
-set_tests_properties(cont_stab_eps_run cont_stab_dense_run cont_stab_eps cont_fold_run cont_fold cont_restart_run cont_restart cont_reverse_run cont_reverse cont_bp_run cont_bp cont_bp_switch cont_turn cont_turn_straight cont_jump_1_run cont_jump_0.05_run cont_jump cont_symmetry cont_plot_angles cont_symmetry_p2 cont_pd_run cont_pd cont_known cont_pd_orbitfind cont_pd_precise_run cont_pd_precise cont_pd_restart_run cont_pd_restart cont_plot cont_help cont_mpi cont_err_direction cont_err_ds cont_err_no_output
+set_tests_properties(cont_stab_eps_run cont_stab_dense_run cont_stab_eps cont_fold_run cont_fold cont_restart_run cont_restart cont_reverse_run cont_reverse cont_bp_run cont_bp cont_bp_switch cont_turn cont_turn_straight cont_jump_1_run cont_jump_0.05_run cont_jump cont_trial_failure cont_symmetry cont_plot_angles cont_symmetry_p2 cont_pd_run cont_pd cont_known cont_pd_orbitfind cont_pd_precise_run cont_pd_precise cont_pd_restart_run cont_pd_restart cont_switch_restart_bp_run cont_switch_restart_bp cont_switch_restart_pd_run cont_switch_restart_pd cont_err_restart_located cont_plot cont_help cont_mpi cont_err_direction cont_err_ds cont_err_no_output
   cont_err_restart_range cont_err_restart_N cont_err_known_N cont_err_max_correction cont_err_exists PROPERTIES LABELS cont TIMEOUT 600 SKIP_RETURN_CODE 77
   WORKING_DIRECTORY ${OF_CDIR})

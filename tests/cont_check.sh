@@ -18,6 +18,10 @@
 #   restart FILE FILE2 K [NMIN]   the regular points of FILE2 (restarted from point K of FILE) equal those of FILE
 #                    after K, at least NMIN (2) of them: mu to 1e-13 relative, orbit unknowns to 1e-11 relative to
 #                    their norm.
+#   switch FILE FILE2 K [NMIN]   FILE2 restarted with -cont_switch from point K of FILE, a located branch point or
+#                    period doubling: its point 0 is that point (mu, orbit and critical vector exactly), and the branch
+#                    it switches to equals the one that FILE's own run switched to (its first branch after K), at
+#                    least NMIN (2) points: mu to 1e-13 relative, orbit unknowns to 1e-11 relative to their norm.
 #   reverse FILE FILE2 K   FILE2 restarted from point K of FILE with -cont_reverse goes back: its first new point is
 #                    nearer (in orbit unknowns) to point K-1 of FILE than to point K+1, and its mu moves towards K-1's.
 #   same FILE FILE2  two runs of the same branch agree exactly (points and orbits).
@@ -155,6 +159,26 @@ elif mode == "restart":
         em = abs(c["points"][q, 3] - mu[a]) / mu[a]
         ex = np.linalg.norm(c["x"][q] - b["x"][a]) / max(np.linalg.norm(b["x"][a]), 1e-300)
         check(em <= 1e-13 and ex <= 1e-11, "point %d vs restarted %d: mu %.1e, x %.1e relative" % (a, q, em, ex))
+elif mode == "switch":
+    c, K = load(sys.argv[3]), int(sys.argv[4])
+    nmin = int(sys.argv[5]) if len(sys.argv) > 5 else 2
+    C = c["points"]
+    check(int(C[0, 2]) == typ[K] and typ[K] in (BP, PD), "the restart's point 0 is point %d, a located %s" % (K, "branch point" if typ[K] == BP else "period doubling"))
+    check(C[0, 3] == mu[K] and np.array_equal(c["x"][0], b["x"][K]) and np.array_equal(c["vectors"][0], b["vectors"][K]), "with point %d's mu, orbit and critical vector exactly" % K)
+    starts = [j for j in range(K + 1, len(P)) if typ[j] == START]
+    check(len(starts) >= 1, "FILE has a branch that starts after point %d" % K)
+    cs = [j for j in range(1, len(C)) if int(C[j, 2]) == START]
+    check(len(cs) >= 1, "the restart has a switched branch")
+    if starts and cs:
+        A = [j for j in range(starts[0], len(P)) if P[j, 0] == P[starts[0], 0] and typ[j] in (START, REG, END)]
+        Bi = [j for j in range(cs[0], len(C)) if C[j, 0] == C[cs[0], 0] and int(C[j, 2]) in (START, REG, END)]
+        n = min(len(A), len(Bi))
+        check(n >= nmin, "at least %d points of the switched branch to compare (%d)" % (nmin, n))
+        check(C[cs[0], 1] == P[starts[0], 1], "the same period (%d)" % P[starts[0], 1])
+        for a, q in zip(A[:n], Bi[:n]):
+            em = abs(C[q, 3] - mu[a]) / mu[a]
+            ex = np.linalg.norm(c["x"][q] - b["x"][a]) / max(np.linalg.norm(b["x"][a]), 1e-300)
+            check(em <= 1e-13 and ex <= 1e-11, "point %d vs switched-from-the-restart %d: mu %.1e, x %.1e relative" % (a, q, em, ex))
 elif mode == "reverse":
     c, K = load(sys.argv[3]), int(sys.argv[4])
     check(len(c["points"]) >= 2 and K >= 1 and K + 1 < len(P), "a continued point and neighbours of point %d" % K)
