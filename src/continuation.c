@@ -6,6 +6,7 @@
    by regula falsi along the arclength, with the orbit and its multipliers recomputed at every locator step. */
 #include <continuation.h>
 #include <private/filamentimpl.h>
+#include <private/options.h>
 
 const char *const ContinuationTypes[]      = {"arclength", "natural", "ContinuationType", "CONT_", NULL};
 const char *const ContinuationPointTypes[] = {"regular", "start", "end", "fold", "branch point", "period doubling", "Neimark-Sacker", "ContinuationPointType", "CONT_POINT_", NULL};
@@ -247,39 +248,39 @@ PetscErrorCode ContinuationSetFromOptions(Continuation c)
   PetscCall(StrobeGetSize(c->br[0].strobe, &c->m));
   if (c->atol < 0) c->atol = 1e-10 * c->m;
   PetscOptionsBegin(PETSC_COMM_SELF, "cont_", "Continuation of orbit branches in log(mu)", "Continuation");
-  PetscCall(PetscOptionsEnum("-type", "Continuation: pseudo-arclength in (curvature, log mu) or natural parameter (log mu)", "", ContinuationTypes, (PetscEnum)c->type, (PetscEnum *)&c->type, NULL));
-  PetscCall(PetscOptionsReal("-ds", "First step (weighted arclength; in log mu for -cont_type natural); with -cont_restart it replaces the file's next step", "", c->ds0, &c->ds0, &c->ds_set));
-  PetscCall(PetscOptionsReal("-ds_min", "Smallest step before the branch is given up (> 0)", "", c->ds_min, &c->ds_min, NULL));
-  PetscCall(PetscOptionsReal("-ds_max", "Largest step (>= -cont_ds_min)", "", c->ds_max, &c->ds_max, NULL));
-  PetscCall(PetscOptionsReal("-mu_min", "Stop below this mu (> 0)", "", c->mu_min, &c->mu_min, NULL));
-  PetscCall(PetscOptionsReal("-mu_max", "Stop above this mu (> -cont_mu_min)", "", c->mu_max, &c->mu_max, NULL));
-  PetscCall(PetscOptionsInt("-max_steps", "Steps per branch (>= 1)", "", c->max_steps, &c->max_steps, NULL));
-  PetscCall(PetscOptionsInt("-direction", "Initial direction in mu: 1 (increasing) or -1; a restart goes on along the file's tangent (see -cont_reverse)", "", c->dir, &c->dir, NULL));
-  PetscCall(PetscOptionsReal("-rtol", "Corrector converged when |F^p(x) - x| <= rtol |x| (> 0)", "", c->rtol, &c->rtol, NULL));
-  PetscCall(PetscOptionsReal("-atol", "... or when |F^p(x) - x| <= atol (> 0; default 1e-10 times the number of unknowns)", "", c->atol, &c->atol, NULL));
-  PetscCall(PetscOptionsInt("-max_newton", "Corrector iterations before the step is halved (>= 1)", "", c->max_newton, &c->max_newton, NULL));
-  PetscCall(PetscOptionsReal("-fd_h", "Step in log mu of the central difference dF/dlog(mu) (in (0, 0.01])", "", c->fd_h, &c->fd_h, NULL));
-  PetscCall(PetscOptionsReal("-min_cos", "Reject a step whose tangent turns by more than acos(min_cos) (in (0, 1))", "", c->min_cos, &c->min_cos, NULL));
-  PetscCall(PetscOptionsReal("-max_correction", "Reject a step whose corrector moves the point farther from the prediction than this fraction of the step: it jumped to another branch (in (0, 1])", "", c->max_corr, &c->max_corr, NULL));
+  PetscCall(OFOptionsEnum("-type", "Continuation: pseudo-arclength in (curvature, log mu) or natural parameter (log mu)", "", ContinuationTypes, (PetscEnum)c->type, (PetscEnum *)&c->type, NULL));
+  PetscCall(OFOptionsReal("-ds", "First step (weighted arclength; in log mu for -cont_type natural); with -cont_restart it replaces the file's next step", "", c->ds0, &c->ds0, &c->ds_set));
+  PetscCall(OFOptionsReal("-ds_min", "Smallest step before the branch is given up (> 0)", "", c->ds_min, &c->ds_min, NULL));
+  PetscCall(OFOptionsReal("-ds_max", "Largest step (>= -cont_ds_min)", "", c->ds_max, &c->ds_max, NULL));
+  PetscCall(OFOptionsReal("-mu_min", "Stop below this mu (> 0)", "", c->mu_min, &c->mu_min, NULL));
+  PetscCall(OFOptionsReal("-mu_max", "Stop above this mu (> -cont_mu_min)", "", c->mu_max, &c->mu_max, NULL));
+  PetscCall(OFOptionsInt("-max_steps", "Steps per branch (>= 1)", "", c->max_steps, &c->max_steps, NULL));
+  PetscCall(OFOptionsInt("-direction", "Initial direction in mu: 1 (increasing) or -1; a restart goes on along the file's tangent (see -cont_reverse)", "", c->dir, &c->dir, NULL));
+  PetscCall(OFOptionsReal("-rtol", "Corrector converged when |F^p(x) - x| <= rtol |x| (> 0)", "", c->rtol, &c->rtol, NULL));
+  PetscCall(OFOptionsReal("-atol", "... or when |F^p(x) - x| <= atol (> 0; default 1e-10 times the number of unknowns)", "", c->atol, &c->atol, NULL));
+  PetscCall(OFOptionsInt("-max_newton", "Corrector iterations before the step is halved (>= 1)", "", c->max_newton, &c->max_newton, NULL));
+  PetscCall(OFOptionsReal("-fd_h", "Step in log mu of the central difference dF/dlog(mu) (in (0, 0.01])", "", c->fd_h, &c->fd_h, NULL));
+  PetscCall(OFOptionsReal("-min_cos", "Reject a step whose tangent turns by more than acos(min_cos) (in (0, 1))", "", c->min_cos, &c->min_cos, NULL));
+  PetscCall(OFOptionsReal("-max_correction", "Reject a step whose corrector moves the point farther from the prediction than this fraction of the step: it jumped to another branch (in (0, 1])", "", c->max_corr, &c->max_corr, NULL));
   PetscCall(PetscOptionsBool("-stab", "Floquet multipliers at every point (needed for bifurcations other than folds)", "", c->stab_on, &c->stab_on, NULL));
-  PetscCall(PetscOptionsReal("-locate_tol", "A special point is located when its test function is below this (> 0)", "", c->loc_tol, &c->loc_tol, NULL));
+  PetscCall(OFOptionsReal("-locate_tol", "A special point is located when its test function is below this (> 0)", "", c->loc_tol, &c->loc_tol, NULL));
   PetscCall(PetscOptionsBool("-reverse", "With -cont_restart: go back along the file's tangent instead of on (the other side of a branch point, say)", "", c->reverse, &c->reverse, NULL));
   PetscCall(PetscOptionsBool("-switch", "Follow the branches that emanate at period doublings and branch points", "", c->do_switch, &c->do_switch, NULL));
   {
     char     *files[CONT_MAX_BRANCH];
     PetscInt  nf = CONT_MAX_BRANCH;
     PetscBool set;
-    PetscCall(PetscOptionsStringArray("-known", "Branch files of earlier runs (a.h5,b.h5,...): a branch that runs along one of theirs stops there", "", files, &nf, &set));
+    PetscCall(OFOptionsStringArray("-known", "Branch files of earlier runs (a.h5,b.h5,...): a branch that runs along one of theirs stops there", "", files, &nf, &set));
     if (set) {
       PetscCall(ReadKnown(c, nf, files));
       for (PetscInt f = 0; f < nf; f++) PetscCall(PetscFree(files[f]));
     }
   }
-  PetscCall(PetscOptionsInt("-max_branches", "Branches per run including the first (1..8)", "", c->max_branches, &c->max_branches, NULL));
+  PetscCall(OFOptionsInt("-max_branches", "Branches per run including the first (1..8)", "", c->max_branches, &c->max_branches, NULL));
   {
     PetscBool set;
     if (c->switch_ds < 0) c->switch_ds = c->ds0; /* the default, shown by -help */
-    PetscCall(PetscOptionsReal("-switch_ds", "First step off a branch point or period doubling along the new branch (weighted arclength, > 0; default -cont_ds), halved on failure", "", c->switch_ds, &c->switch_ds, &set));
+    PetscCall(OFOptionsReal("-switch_ds", "First step off a branch point or period doubling along the new branch (weighted arclength, > 0; default -cont_ds), halved on failure", "", c->switch_ds, &c->switch_ds, &set));
     PetscCheck(!set || c->switch_ds > 0, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-cont_switch_ds %g: must be > 0", (double)c->switch_ds);
   }
   PetscCall(PetscOptionsBool("-monitor", "One line per point", "", c->monitor, &c->monitor, NULL));

@@ -7,6 +7,7 @@
 #include <ensemble.h>
 #include <private/filamentimpl.h>
 #include <private/integratorimpl.h>
+#include <private/options.h>
 
 struct _p_Ensemble {
   PetscInt               nb, n; /* members, filament state size; the TS state has nb n + 1 entries, tau last */
@@ -303,11 +304,11 @@ PetscErrorCode EnsembleSetFromOptions(Ensemble e)
   m    = nb * e->n + 1;
   emulate = e->fil[0]->step_emulate;
   PetscOptionsBegin(PETSC_COMM_SELF, "integ_", "Time integration of an ensemble of filaments", "Ensemble");
-  PetscCall(PetscOptionsReal("-dt0", "First step of every integration, in units of 1/S (> 0)", "", e->dt0, &e->dt0, NULL));
-  PetscCall(PetscOptionsReal("-max_strain", "Stop with a diagnosis when a bond is strained more than this, |b|/a - 1 (>= 0; 0: no limit)", "", e->max_strain, &e->max_strain, NULL));
+  PetscCall(OFOptionsReal("-dt0", "First step of every integration, in units of 1/S (> 0)", "", e->dt0, &e->dt0, NULL));
+  PetscCall(OFOptionsReal("-max_strain", "Stop with a diagnosis when a bond is strained more than this, |b|/a - 1 (>= 0; 0: no limit)", "", e->max_strain, &e->max_strain, NULL));
   PetscCall(PetscOptionsBool("-jacobian_emulate", "Tests: with -integ_jacobian_type cuda, run the device step's path on the host (its kernels' code, LAPACK's LU) where there is no GPU", "", emulate, &emulate, NULL));
-  PetscCall(PetscOptionsEnum("-jacobian_type", "Where an implicit step's Jacobian is assembled, factored and solved: cpu, cuda or auto (where the velocity runs)", "", IntegratorJacobianTypes, (PetscEnum)e->jactype, (PetscEnum *)&e->jactype, NULL));
-  PetscCall(PetscOptionsEnum("-frame", "Axes of the integration: an ensemble integrates in the lab's only (auto: lab)", "", IntegratorFrames, (PetscEnum)frame, (PetscEnum *)&frame, NULL));
+  PetscCall(OFOptionsEnum("-jacobian_type", "Where an implicit step's Jacobian is assembled, factored and solved: cpu, cuda or auto (where the velocity runs)", "", IntegratorJacobianTypes, (PetscEnum)e->jactype, (PetscEnum *)&e->jactype, NULL));
+  PetscCall(OFOptionsEnum("-frame", "Axes of the integration: an ensemble integrates in the lab's only (auto: lab)", "", IntegratorFrames, (PetscEnum)frame, (PetscEnum *)&frame, NULL));
   PetscOptionsEnd();
   PetscCheck(frame != INTEGRATOR_FRAME_COROTATING, PETSC_COMM_SELF, PETSC_ERR_SUP, "-integ_frame corotating: an ensemble (-sweep_batch, -orbit_fd_batch) integrates in lab axes only, use -integ_frame lab or no batch");
   PetscCheck(e->dt0 > 0 && PetscIsNormalReal(e->dt0), PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-integ_dt0 %g: must be a finite number > 0", (double)e->dt0);

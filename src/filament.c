@@ -2,6 +2,7 @@
    the velocity (ODE right-hand side) and its exact Jacobian, curvature maps, initial states.
    Units: L = 1, time 1/S, 8 pi eta = 1, so B = 1/mu, a = 1/(N-1), d = d_over_a a, H = K B/d^2. */
 #include <private/filamentimpl.h>
+#include <private/options.h>
 
 const char *const FilamentFlows[]         = {"periodic", "steady", "extension", "none", "FilamentFlow", "FILAMENT_FLOW_", NULL};
 const char *const FilamentHydros[]        = {"rpy", "local", "FilamentHydro", "FILAMENT_HYDRO_", NULL};
@@ -107,18 +108,18 @@ PetscErrorCode FilamentSetFromOptions(Filament f)
 
   PetscFunctionBeginUser;
   PetscOptionsBegin(f->comm, NULL, "Filament model (units L = 1, 1/S = 1)", "Filament");
-  PetscCall(PetscOptionsInt("-N", "Number of beads (>= 3)", "FilamentSetBeads", f->N, &f->N, NULL));
-  PetscCall(PetscOptionsInt("-dim", "Space dimension: 2 (planar) or 3", "FilamentSetBeads", f->dim, &f->dim, NULL));
-  PetscCall(PetscOptionsReal("-mu", "Elastoviscous number 8 pi eta S L^4/B (> 0)", "FilamentSetParameters", f->mu, &f->mu, NULL));
-  PetscCall(PetscOptionsReal("-sigma", "Forcing frequency omega/S (> 0); period T = 2 pi/sigma", "FilamentSetParameters", f->sigma, &f->sigma, NULL));
-  PetscCall(PetscOptionsReal("-K", "Stretching stiffness H d^2/B (> 0)", "FilamentSetParameters", f->K, &f->K, NULL));
-  PetscCall(PetscOptionsReal("-d_over_a", "Bead diameter over bond length, in (0, 4]", "FilamentSetParameters", f->d_over_a, &f->d_over_a, NULL));
-  PetscCall(PetscOptionsEnum("-flow", "Background flow", "FilamentSetFlow", FilamentFlows, (PetscEnum)f->flow, (PetscEnum *)&f->flow, NULL));
-  PetscCall(PetscOptionsEnum("-hydro", "Hydrodynamic interactions: rpy (Rotne-Prager-Yamakawa) or local (self mobility only)", "FilamentSetHydro", FilamentHydros, (PetscEnum)f->hydro, (PetscEnum *)&f->hydro, NULL));
-  PetscCall(PetscOptionsEnum("-mobility_type", "Velocity backend: cpu, cuda (error if no GPU) or auto (GPU when present)", "", FilamentMobilityTypes, (PetscEnum)f->mobtype, (PetscEnum *)&f->mobtype, NULL));
-  PetscCall(PetscOptionsReal("-init_angle", "Direction of the initial straight filament, degrees from x", "", angle, &angle, NULL));
-  PetscCall(PetscOptionsReal("-init_perturb", "Amplitude A (units of L) of the perpendicular displacement A sin(k pi i/(N-1))", "", f->init_perturb, &f->init_perturb, NULL));
-  PetscCall(PetscOptionsInt("-init_perturb_mode", "Mode k (>= 1) of the initial perturbation", "", f->init_perturb_mode, &f->init_perturb_mode, NULL));
+  PetscCall(OFOptionsInt("-N", "Number of beads (>= 3)", "FilamentSetBeads", f->N, &f->N, NULL));
+  PetscCall(OFOptionsInt("-dim", "Space dimension: 2 (planar) or 3", "FilamentSetBeads", f->dim, &f->dim, NULL));
+  PetscCall(OFOptionsReal("-mu", "Elastoviscous number 8 pi eta S L^4/B (> 0)", "FilamentSetParameters", f->mu, &f->mu, NULL));
+  PetscCall(OFOptionsReal("-sigma", "Forcing frequency omega/S (> 0); period T = 2 pi/sigma", "FilamentSetParameters", f->sigma, &f->sigma, NULL));
+  PetscCall(OFOptionsReal("-K", "Stretching stiffness H d^2/B (> 0)", "FilamentSetParameters", f->K, &f->K, NULL));
+  PetscCall(OFOptionsReal("-d_over_a", "Bead diameter over bond length, in (0, 4]", "FilamentSetParameters", f->d_over_a, &f->d_over_a, NULL));
+  PetscCall(OFOptionsEnum("-flow", "Background flow", "FilamentSetFlow", FilamentFlows, (PetscEnum)f->flow, (PetscEnum *)&f->flow, NULL));
+  PetscCall(OFOptionsEnum("-hydro", "Hydrodynamic interactions: rpy (Rotne-Prager-Yamakawa) or local (self mobility only)", "FilamentSetHydro", FilamentHydros, (PetscEnum)f->hydro, (PetscEnum *)&f->hydro, NULL));
+  PetscCall(OFOptionsEnum("-mobility_type", "Velocity backend: cpu, cuda (error if no GPU) or auto (GPU when present)", "", FilamentMobilityTypes, (PetscEnum)f->mobtype, (PetscEnum *)&f->mobtype, NULL));
+  PetscCall(OFOptionsReal("-init_angle", "Direction of the initial straight filament, degrees from x", "", angle, &angle, NULL));
+  PetscCall(OFOptionsReal("-init_perturb", "Amplitude A (units of L) of the perpendicular displacement A sin(k pi i/(N-1))", "", f->init_perturb, &f->init_perturb, NULL));
+  PetscCall(OFOptionsInt("-init_perturb_mode", "Mode k (>= 1) of the initial perturbation", "", f->init_perturb_mode, &f->init_perturb_mode, NULL));
   PetscCall(PetscOptionsBool("-paper_units", "Also print the parameters in the paper's units (L = 1.28, S = 2, eta = 10, d = 0.005)", "", f->paper_units, &f->paper_units, NULL));
   PetscOptionsEnd();
   f->init_angle = angle * PETSC_PI / 180.0;

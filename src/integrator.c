@@ -6,6 +6,7 @@
 #include <integrator.h>
 #include <private/filamentimpl.h>
 #include <private/integratorimpl.h>
+#include <private/options.h>
 
 struct _p_Integrator {
   Filament        fil;
@@ -592,14 +593,14 @@ PetscErrorCode IntegratorSetFromOptions(Integrator in)
   PetscCall(FilamentGetStateSize(in->fil, &in->n));
   frame = in->frame_req;
   PetscOptionsBegin(PETSC_COMM_SELF, "integ_", "Time integration of the filament", "Integrator");
-  PetscCall(PetscOptionsEnum("-frame", "Axes of the integration: lab; corotating (planar, CPU velocity and step: axes that turn about the origin with the filament's least-squares rotation, in which a straight filament stays straight to rounding and the default takes ~35 % fewer steps, bench/RESULTS.md); auto: corotating for a planar filament in the periodic shear on the CPU, lab otherwise", "", IntegratorFrames, (PetscEnum)frame, (PetscEnum *)&frame, NULL));
-  PetscCall(PetscOptionsReal("-dt0", "First step of every integration, in units of 1/S (> 0)", "", in->dt0, &in->dt0, NULL));
+  PetscCall(OFOptionsEnum("-frame", "Axes of the integration: lab; corotating (planar, CPU velocity and step: axes that turn about the origin with the filament's least-squares rotation, in which a straight filament stays straight to rounding and the default takes ~35 % fewer steps, bench/RESULTS.md); auto: corotating for a planar filament in the periodic shear on the CPU, lab otherwise", "", IntegratorFrames, (PetscEnum)frame, (PetscEnum *)&frame, NULL));
+  PetscCall(OFOptionsReal("-dt0", "First step of every integration, in units of 1/S (> 0)", "", in->dt0, &in->dt0, NULL));
   PetscCall(PetscOptionsBool("-monitor", "Print bond strain, minimum distance, energies and step size at every step", "", in->monitor, &in->monitor, NULL));
-  PetscCall(PetscOptionsInt("-monitor_stride", "With -integ_monitor, print only every k-th accepted step (>= 1)", "", in->monitor_stride, &in->monitor_stride, NULL));
+  PetscCall(OFOptionsInt("-monitor_stride", "With -integ_monitor, print only every k-th accepted step (>= 1)", "", in->monitor_stride, &in->monitor_stride, NULL));
   PetscCall(PetscOptionsBool("-monitor_summary", "One line per integration: steps, rejections, step-size range, max bond strain, min bead distance, energies", "", in->monitor_summary, &in->monitor_summary, NULL));
-  PetscCall(PetscOptionsReal("-max_strain", "Stop with a diagnosis when a bond is strained more than this, |b|/a - 1 (>= 0; 0: no limit)", "", in->max_strain, &in->max_strain, NULL));
+  PetscCall(OFOptionsReal("-max_strain", "Stop with a diagnosis when a bond is strained more than this, |b|/a - 1 (>= 0; 0: no limit)", "", in->max_strain, &in->max_strain, NULL));
   PetscCall(PetscOptionsBool("-jacobian_emulate", "Tests: with -integ_jacobian_type cuda, run the device step's path on the host (its kernels' code, LAPACK's LU) where there is no GPU", "", in->fil->step_emulate, &in->fil->step_emulate, NULL));
-  PetscCall(PetscOptionsEnum("-jacobian_type", "Where an implicit step's Jacobian is assembled, factored and solved: cpu (PETSc dense LU), cuda (on the GPU, cuSOLVER; error without one) or auto (where the velocity runs, -mobility_type)", "", IntegratorJacobianTypes, (PetscEnum)in->jactype, (PetscEnum *)&in->jactype, NULL));
+  PetscCall(OFOptionsEnum("-jacobian_type", "Where an implicit step's Jacobian is assembled, factored and solved: cpu (PETSc dense LU), cuda (on the GPU, cuSOLVER; error without one) or auto (where the velocity runs, -mobility_type)", "", IntegratorJacobianTypes, (PetscEnum)in->jactype, (PetscEnum *)&in->jactype, NULL));
   PetscOptionsEnd();
   PetscCheck(in->dt0 > 0 && PetscIsNormalReal(in->dt0), PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-integ_dt0 %g: must be a finite number > 0", (double)in->dt0);
   PetscCall(FilamentGetMobilityType(in->fil, &mt));

@@ -5,6 +5,7 @@
 #include <orbit.h>
 #include <phase.h>
 #include <private/filamentimpl.h>
+#include <private/options.h>
 
 struct _p_Orbit {
   Strobe     strobe;
@@ -223,15 +224,15 @@ PetscErrorCode OrbitSetFromOptions(Orbit o)
   PetscCall(FilamentGetStateSize(o->fil, &o->n));
   if (o->atol < 0) o->atol = 1e-10 * o->m;
   PetscOptionsBegin(PETSC_COMM_SELF, "orbit_", "Periodic orbit (Newton-Krylov)", "Orbit");
-  PetscCall(PetscOptionsReal("-rtol", "Converged when |F^p(x) - x| <= rtol |x| (> 0)", "", o->rtol, &o->rtol, NULL));
-  PetscCall(PetscOptionsReal("-atol", "... or when |F^p(x) - x| <= atol, for the straight orbit x = 0 (> 0; default 1e-10 times the number of unknowns)", "", o->atol, &o->atol, NULL));
-  PetscCall(PetscOptionsString("-guess", "Initial guess: evolve:<n periods>, file:<path.h5>[:row], mode:<k> or straight", "", o->guess, guess, sizeof(guess), &flg));
+  PetscCall(OFOptionsReal("-rtol", "Converged when |F^p(x) - x| <= rtol |x| (> 0)", "", o->rtol, &o->rtol, NULL));
+  PetscCall(OFOptionsReal("-atol", "... or when |F^p(x) - x| <= atol, for the straight orbit x = 0 (> 0; default 1e-10 times the number of unknowns)", "", o->atol, &o->atol, NULL));
+  PetscCall(OFOptionsString("-guess", "Initial guess: evolve:<n periods>, file:<path.h5>[:row], mode:<k> or straight", "", o->guess, guess, sizeof(guess), &flg));
   if (flg) PetscCall(PetscStrncpy(o->guess, guess, sizeof(o->guess)));
-  PetscCall(PetscOptionsReal("-guess_amplitude", "Curvature amplitude (1/L) of a mode:<k> guess", "", o->guess_amp, &o->guess_amp, NULL));
+  PetscCall(OFOptionsReal("-guess_amplitude", "Curvature amplitude (1/L) of a mode:<k> guess", "", o->guess_amp, &o->guess_amp, NULL));
   PetscCall(PetscOptionsBool("-adapt_tol", "Newton in stages of map accuracy: integrator rtol 1e-7, 1e-9 (each only if > 10x looser than the requested), then the requested one", "", o->adapt_tol, &o->adapt_tol, NULL));
-  PetscCall(PetscOptionsInt("-stagnation", "Stop Newton when this many iterations reduced the residual less than 2x (>= 0; 0: never)", "", o->stagnation, &o->stagnation, NULL));
+  PetscCall(OFOptionsInt("-stagnation", "Stop Newton when this many iterations reduced the residual less than 2x (>= 0; 0: never)", "", o->stagnation, &o->stagnation, NULL));
   PetscCall(PetscOptionsBool("-error_budget", "Estimate the map error at the orbit by one map at integrator rtol/100", "", o->error_budget, &o->error_budget, NULL));
-  PetscCall(PetscOptionsStringArray("-deflate", "Comma-separated orbit files whose orbits are deflated (a new solve avoids them)", "", defl, &ndefl, &flg));
+  PetscCall(OFOptionsStringArray("-deflate", "Comma-separated orbit files whose orbits are deflated (a new solve avoids them)", "", defl, &ndefl, &flg));
   PetscOptionsEnd();
   PetscCheck(o->rtol > 0 && o->atol > 0, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-orbit_rtol %g -orbit_atol %g: must be > 0", (double)o->rtol, (double)o->atol);
   PetscCheck(o->stagnation >= 0, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-orbit_stagnation %" PetscInt_FMT ": must be >= 0 (0: never stop for stagnation)", o->stagnation);

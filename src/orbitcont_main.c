@@ -7,6 +7,7 @@
 #include <orbit.h>
 #include <continuation.h>
 #include <io.h>
+#include <private/options.h>
 
 static const char help[] = "orbitcont: continuation of periodic orbits of an elastic filament in mu, with bifurcations.\n"
                            "  orbitcont -p 1 -mu 1e5 -orbit_guess straight -cont_mu_max 1e6 -o branch.h5\n"
@@ -45,11 +46,11 @@ int main(int argc, char **argv)
   PetscCallMPI(MPI_Comm_rank(PETSC_COMM_WORLD, &rank));
   PetscCallMPI(MPI_Comm_size(PETSC_COMM_WORLD, &size));
   PetscOptionsBegin(PETSC_COMM_WORLD, NULL, "orbitcont", "");
-  PetscCall(PetscOptionsInt("-p", "Period of the orbits in forcing periods (>= 1)", "StrobeSetPeriods", p, &p, NULL));
-  PetscCall(PetscOptionsString("-o", "Output HDF5 file of the branch (rewritten after every point)", "", out, out, sizeof(out), NULL));
+  PetscCall(OFOptionsInt("-p", "Period of the orbits in forcing periods (>= 1)", "StrobeSetPeriods", p, &p, NULL));
+  PetscCall(OFOptionsString("-o", "Output HDF5 file of the branch (rewritten after every point)", "", out, out, sizeof(out), NULL));
   PetscCall(PetscOptionsBool("-o_overwrite", "Replace an existing output file", "", overwrite, &overwrite, NULL));
-  PetscCall(PetscOptionsString("-cont_restart", "Continue from point k of a branch file: <branch.h5>:<k>", "", restart, restart, sizeof(restart), &has_restart));
-  PetscCall(PetscOptionsStringArray("-cont_starts", "Several starts (orbit guesses, as -orbit_guess), one branch each, spread over the MPI ranks", "", starts, &nstarts, &has_starts));
+  PetscCall(OFOptionsString("-cont_restart", "Continue from point k of a branch file: <branch.h5>:<k>", "", restart, restart, sizeof(restart), &has_restart));
+  PetscCall(OFOptionsStringArray("-cont_starts", "Several starts (orbit guesses, as -orbit_guess), one branch each, spread over the MPI ranks", "", starts, &nstarts, &has_starts));
   PetscCall(PetscOptionsBool("-quiet", "Only the report, no run header", "", quiet, &quiet, NULL));
   PetscOptionsEnd();
   if (!has_starts) nstarts = 1;

@@ -6,6 +6,7 @@
 #include <integrator.h>
 #include <io.h>
 #include <tracer.h>
+#include <private/options.h>
 
 static const char help[] = "orbitevolve: time evolution of an elastic filament in periodically driven Stokes flow.\n"
                            "  orbitevolve [model options] -periods n [-strobe m] -o run.h5\n";
@@ -62,13 +63,13 @@ int main(int argc, char **argv)
   PetscCall(FilamentCreate(PETSC_COMM_SELF, &fil));
   PetscCall(FilamentSetFromOptions(fil));
   PetscOptionsBegin(PETSC_COMM_WORLD, NULL, "orbitevolve", "");
-  PetscCall(PetscOptionsInt("-periods", "Number of forcing periods to integrate (>= 1)", "", periods, &periods, NULL));
-  PetscCall(PetscOptionsInt("-strobe", "Snapshots per period (>= 1); snapshot 0 is the initial state", "", strobe, &strobe, NULL));
-  PetscCall(PetscOptionsString("-o", "Output HDF5 file", "", out, out, sizeof(out), NULL));
+  PetscCall(OFOptionsInt("-periods", "Number of forcing periods to integrate (>= 1)", "", periods, &periods, NULL));
+  PetscCall(OFOptionsInt("-strobe", "Snapshots per period (>= 1); snapshot 0 is the initial state", "", strobe, &strobe, NULL));
+  PetscCall(OFOptionsString("-o", "Output HDF5 file", "", out, out, sizeof(out), NULL));
   PetscCall(PetscOptionsBool("-o_overwrite", "Replace an existing output file", "", overwrite, &overwrite, NULL));
-  PetscCall(PetscOptionsString("-init", "Initial state: straight (with -init_perturb) or file:<path.h5>[:snapshot]", "", init, init, sizeof(init), NULL));
+  PetscCall(OFOptionsString("-init", "Initial state: straight (with -init_perturb) or file:<path.h5>[:snapshot]", "", init, init, sizeof(init), NULL));
   PetscCall(PetscOptionsBool("-progress", "Progress lines on stderr (period k of n, elapsed, remaining)", "", progress, &progress, NULL));
-  PetscCall(PetscOptionsReal("-checkpoint_interval", "Rewrite the output file at most every this many wall seconds (> 0)", "", ckpt, &ckpt, NULL));
+  PetscCall(OFOptionsReal("-checkpoint_interval", "Rewrite the output file at most every this many wall seconds (> 0)", "", ckpt, &ckpt, NULL));
   PetscCall(PetscOptionsBool("-quiet", "No run header and summary on stdout", "", quiet, &quiet, NULL));
   PetscOptionsEnd();
   PetscCheck(periods >= 1, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-periods %" PetscInt_FMT ": must be >= 1", periods);

@@ -7,6 +7,7 @@
 #include <orbit.h>
 #include <stability.h>
 #include <io.h>
+#include <private/options.h>
 
 static const char help[] = "orbitfind: periodic orbits of an elastic filament in periodically driven Stokes flow.\n"
                            "  orbitfind -p 2 -mu 0.84e6 -snes_monitor [-o orbit.h5]\n";
@@ -29,8 +30,8 @@ int main(int argc, char **argv)
   PetscCallMPI(MPI_Comm_size(PETSC_COMM_WORLD, &size));
   PetscCheck(size == 1, PETSC_COMM_WORLD, PETSC_ERR_SUP, "orbitfind runs one orbit on one rank; for sweeps over parameters use one process per parameter (see README)");
   PetscOptionsBegin(PETSC_COMM_WORLD, NULL, "orbitfind", "");
-  PetscCall(PetscOptionsInt("-p", "Period of the orbit in forcing periods (>= 1)", "StrobeSetPeriods", p, &p, NULL));
-  PetscCall(PetscOptionsString("-o", "Output HDF5 file for the orbit (none by default)", "", out, out, sizeof(out), NULL));
+  PetscCall(OFOptionsInt("-p", "Period of the orbit in forcing periods (>= 1)", "StrobeSetPeriods", p, &p, NULL));
+  PetscCall(OFOptionsString("-o", "Output HDF5 file for the orbit (none by default)", "", out, out, sizeof(out), NULL));
   PetscCall(PetscOptionsBool("-o_overwrite", "Replace an existing output file", "", overwrite, &overwrite, NULL));
   PetscCall(PetscOptionsBool("-stab", "Compute the Floquet multipliers of the orbit", "", dostab, &dostab, NULL));
   PetscCall(PetscOptionsBool("-quiet", "Only the report, no run header", "", quiet, &quiet, NULL));

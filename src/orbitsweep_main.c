@@ -12,6 +12,7 @@
 #include <sys/stat.h>
 #include <errno.h>
 #include <stdlib.h>
+#include <private/options.h>
 
 static const char help[] = "orbitsweep: dynamical phases of the filament over a (mu, sigma) grid (MPI: point i on rank i mod size).\n"
                            "  orbitsweep [model options] -sweep_mu_range lo,hi,n -sweep_sigma 0.75,1.5 -sweep_periods n -sweep_dir DIR\n"
@@ -690,9 +691,9 @@ static PetscErrorCode ParseAxis(PetscOptionItems *PetscOptionsObject, const char
   PetscCall(PetscSNPrintf(opt, sizeof(opt), "-sweep_%s", name));
   PetscCall(PetscSNPrintf(ropt, sizeof(ropt), "-sweep_%s_range", name));
   PetscCall(PetscSNPrintf(desc, sizeof(desc), "Values of %s (comma-separated, each > 0)", name));
-  PetscCall(PetscOptionsRealArray(opt, desc, "", vals, &nv, &set));
+  PetscCall(OFOptionsRealArray(opt, desc, "", vals, &nv, &set));
   PetscCall(PetscSNPrintf(desc, sizeof(desc), "lo,hi,n: n values of %s from lo to hi, %s spaced", name, logspace ? "logarithmically" : "linearly"));
-  PetscCall(PetscOptionsRealArray(ropt, desc, "", r, &nr, &rset));
+  PetscCall(OFOptionsRealArray(ropt, desc, "", r, &nr, &rset));
   *n = 0;
   *x = NULL;
   PetscCheck(!(set && rset), PETSC_COMM_SELF, PETSC_ERR_ARG_INCOMP, "%s and %s: give one of them", opt, ropt);
@@ -775,13 +776,13 @@ int main(int argc, char **argv)
   PetscOptionsBegin(PETSC_COMM_WORLD, NULL, "orbitsweep", "");
   PetscCall(ParseAxis(PetscOptionsObject, "mu", PETSC_TRUE, &sw.nmu, &mus));
   PetscCall(ParseAxis(PetscOptionsObject, "sigma", PETSC_FALSE, &sw.nsigma, &sigmas));
-  PetscCall(PetscOptionsRealArray("-sweep_points", "Points mu1,sigma1,mu2,sigma2,... (instead of a grid)", "", pts, &npt, &ptset));
-  PetscCall(PetscOptionsInt("-sweep_periods", "Forcing periods per point (>= 3)", "", sw.periods, &sw.periods, NULL));
-  PetscCall(PetscOptionsInt("-sweep_strobe", "Snapshots per period (>= 1; > 1 lets the classifier compare in-between shapes)", "", sw.strobe, &sw.strobe, NULL));
-  PetscCall(PetscOptionsString("-sweep_dir", "Directory of the point files (created if missing; reused points are skipped or continued)", "", sw.dir, sw.dir, sizeof(sw.dir), NULL));
-  PetscCall(PetscOptionsString("-sweep_o", "Summary file (default <sweep_dir>/summary.h5; replaced at every run)", "", sw.summary, sw.summary, sizeof(sw.summary), NULL));
-  PetscCall(PetscOptionsReal("-sweep_checkpoint_interval", "Rewrite a running point's file at most every this many wall seconds (> 0)", "", sw.ckpt, &sw.ckpt, NULL));
-  PetscCall(PetscOptionsInt("-sweep_batch", "Integrate up to this many consecutive points of one sigma together, as one ensemble (one step size, per-point error control; with -mobility_type cuda one kernel launch per right-hand side), in [1, 1024]", "", sw.batch, &sw.batch, NULL));
+  PetscCall(OFOptionsRealArray("-sweep_points", "Points mu1,sigma1,mu2,sigma2,... (instead of a grid)", "", pts, &npt, &ptset));
+  PetscCall(OFOptionsInt("-sweep_periods", "Forcing periods per point (>= 3)", "", sw.periods, &sw.periods, NULL));
+  PetscCall(OFOptionsInt("-sweep_strobe", "Snapshots per period (>= 1; > 1 lets the classifier compare in-between shapes)", "", sw.strobe, &sw.strobe, NULL));
+  PetscCall(OFOptionsString("-sweep_dir", "Directory of the point files (created if missing; reused points are skipped or continued)", "", sw.dir, sw.dir, sizeof(sw.dir), NULL));
+  PetscCall(OFOptionsString("-sweep_o", "Summary file (default <sweep_dir>/summary.h5; replaced at every run)", "", sw.summary, sw.summary, sizeof(sw.summary), NULL));
+  PetscCall(OFOptionsReal("-sweep_checkpoint_interval", "Rewrite a running point's file at most every this many wall seconds (> 0)", "", sw.ckpt, &sw.ckpt, NULL));
+  PetscCall(OFOptionsInt("-sweep_batch", "Integrate up to this many consecutive points of one sigma together, as one ensemble (one step size, per-point error control; with -mobility_type cuda one kernel launch per right-hand side), in [1, 1024]", "", sw.batch, &sw.batch, NULL));
   PetscCall(PetscOptionsBool("-sweep_assemble", "Integrate nothing: classify the existing point files and write the summary", "", sw.assemble, &sw.assemble, NULL));
   PetscCall(PetscOptionsBool("-sweep_retry_failed", "Run points whose file records a failed integration again from the start", "", sw.retry_failed, &sw.retry_failed, NULL));
   PetscCall(PetscOptionsBool("-sweep_device_per_rank", "Set CUDA_VISIBLE_DEVICES to one device per rank of a node (with -mobility_type cuda)", "", devsel, &devsel, NULL));

@@ -12,6 +12,7 @@
      no period          complex if the shape changed by > shape_tol in a period of the window or in >= transient
                         periods of the run (Fig. 2 C), else unsettled (a simple shape still growing or decaying) */
 #include <phase.h>
+#include <private/options.h>
 
 const char *const PhaseTypes[] = {"straight", "periodic_buckling", "two_period", "complex", "complex_transient", "multi_period", "unsettled", "failed", "PhaseType", "PHASE_", NULL};
 
@@ -60,21 +61,21 @@ PetscErrorCode PhaseSetFromOptions(Phase ph)
   PetscOptionsBegin(ph->comm, "phase_", "Dynamical-phase classification (stroboscopic curvature)", "Phase");
   /* 0.1/L: 3.6 x |kappa| of the default start (1e-3 sin(2 pi s): 0.028); a buckled state has O(1..30). As a mode-2
      deflection w = A sin(2 pi s), |kappa|_2 = 27.9 A, so 0.1 means a deflection of 0.4 % of L. */
-  PetscCall(PetscOptionsReal("-straight_tol", "Straight if |kappa|_2 < this (units 1/L) at every period end of the window", "PhaseSetTolerances", ph->straight_tol, &ph->straight_tol, NULL));
+  PetscCall(OFOptionsReal("-straight_tol", "Straight if |kappa|_2 < this (units 1/L) at every period end of the window", "PhaseSetTolerances", ph->straight_tol, &ph->straight_tol, NULL));
   /* 2e-2: twice the paper's own test for an orbit of the map (|N_p(kappa)|/|kappa| <= 0.01), because an evolved state
      that rotates slowly cannot repeat exactly in curvature (the shear is not rotation-invariant) and the paper counts
      such states (two-period "rotated after two cycles"): Fig. 2 B at N = 256 turns by ~0.01 rad per period and keeps a
      lag-2 error of 0.6-0.9e-2; a linear mode growing 7 % per period (N = 32, mu = 2e5) has 7.8e-2 */
-  PetscCall(PetscOptionsReal("-repeat_tol", "Period p if |kappa(t) - kappa(t - pT)|_2 / (largest |kappa|_2 of the period ending at t) <= this at every period end of the window, in (0, 1)", "PhaseSetTolerances", ph->repeat_tol, &ph->repeat_tol, NULL));
+  PetscCall(OFOptionsReal("-repeat_tol", "Period p if |kappa(t) - kappa(t - pT)|_2 / (largest |kappa|_2 of the period ending at t) <= this at every period end of the window, in (0, 1)", "PhaseSetTolerances", ph->repeat_tol, &ph->repeat_tol, NULL));
   /* 0.1: Fig. 2 D, a visible difference of the shapes between the period ends; a slow rotation (N = 32) gives 2e-2 */
-  PetscCall(PetscOptionsReal("-between_tol", "A stroboscopically periodic state is complex if the return error at the in-between snapshots exceeds this", "PhaseSetTolerances", ph->between_tol, &ph->between_tol, NULL));
-  PetscCall(PetscOptionsReal("-shape_tol", "A period is complex if the normalised shape kappa/|kappa| moved by more than this from each of the last max_period ones (either sign), in (0, 2)", "PhaseSetTolerances", ph->shape_tol, &ph->shape_tol, NULL));
-  PetscCall(PetscOptionsReal("-swim_tol", "Swimming if the centroid moves more than this (units of L) or bond 0 turns more than this (radians) per period", "PhaseSetTolerances", ph->swim_tol, &ph->swim_tol, NULL));
+  PetscCall(OFOptionsReal("-between_tol", "A stroboscopically periodic state is complex if the return error at the in-between snapshots exceeds this", "PhaseSetTolerances", ph->between_tol, &ph->between_tol, NULL));
+  PetscCall(OFOptionsReal("-shape_tol", "A period is complex if the normalised shape kappa/|kappa| moved by more than this from each of the last max_period ones (either sign), in (0, 2)", "PhaseSetTolerances", ph->shape_tol, &ph->shape_tol, NULL));
+  PetscCall(OFOptionsReal("-swim_tol", "Swimming if the centroid moves more than this (units of L) or bond 0 turns more than this (radians) per period", "PhaseSetTolerances", ph->swim_tol, &ph->swim_tol, NULL));
   /* 10 periods: a buckling transient (growth and saturation of one mode) changes the shape for a few periods only */
-  PetscCall(PetscOptionsInt("-transient", "Complex transient: a period-1 state after at least this many complex periods (also: complex if nothing repeats after as many)", "PhaseSetTransient", ph->transient, &ph->transient, NULL));
+  PetscCall(OFOptionsInt("-transient", "Complex transient: a period-1 state after at least this many complex periods (also: complex if nothing repeats after as many)", "PhaseSetTransient", ph->transient, &ph->transient, NULL));
   /* 4: the paper finds period-2 and period-4 orbits (Sec. III C); a period-3 cycle appears at N = 32, mu = 4.2e5 */
-  PetscCall(PetscOptionsInt("-max_period", "Largest period looked for (1..8); periods > 2 are reported as multi_period", "PhaseSetMaxPeriod", ph->max_period, &ph->max_period, NULL));
-  PetscCall(PetscOptionsInt("-window", "Late window, periods (0: max(4, periods/4))", "PhaseSetWindow", ph->window, &ph->window, NULL));
+  PetscCall(OFOptionsInt("-max_period", "Largest period looked for (1..8); periods > 2 are reported as multi_period", "PhaseSetMaxPeriod", ph->max_period, &ph->max_period, NULL));
+  PetscCall(OFOptionsInt("-window", "Late window, periods (0: max(4, periods/4))", "PhaseSetWindow", ph->window, &ph->window, NULL));
   PetscOptionsEnd();
   PetscCall(PhaseCheck(ph));
   PetscFunctionReturn(0);

@@ -4,6 +4,7 @@
 #include <stability.h>
 #include <petscblaslapack.h>
 #include <private/filamentimpl.h>
+#include <private/options.h>
 
 struct _p_Stability {
   Strobe     strobe;
@@ -56,7 +57,7 @@ PetscErrorCode StabilitySetFromOptions(Stability s)
   PetscCall(StrobeGetSize(s->strobe, &s->m));
   PetscOptionsBegin(PETSC_COMM_SELF, "stab_", "Floquet stability", "Stability");
   PetscCall(PetscOptionsBool("-dense", "Dense monodromy matrix + LAPACK (all multipliers; for small N)", "", s->dense, &s->dense, NULL));
-  PetscCall(PetscOptionsReal("-circle_tol", "Warn when a multiplier is this close to the unit circle or to +1/-1 (> 0)", "", s->circle_tol, &s->circle_tol, NULL));
+  PetscCall(OFOptionsReal("-circle_tol", "Warn when a multiplier is this close to the unit circle or to +1/-1 (> 0)", "", s->circle_tol, &s->circle_tol, NULL));
   PetscOptionsEnd();
   PetscCheck(s->circle_tol > 0, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-stab_circle_tol %g: must be > 0", (double)s->circle_tol);
   PetscCall(MatCreateShell(PETSC_COMM_SELF, s->m, s->m, s->m, s->m, s, &s->A));

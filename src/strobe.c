@@ -10,6 +10,7 @@
 #include <strobe.h>
 #include <ensemble.h>
 #include <private/filamentimpl.h>
+#include <private/options.h>
 
 const char *const StrobeSpaces[]   = {"curvature", "shape", "StrobeSpace", "STROBE_SPACE_", NULL};
 const char *const StrobeFDTypes[]  = {"forward", "central", "StrobeFDType", "STROBE_FD_", NULL};
@@ -208,9 +209,9 @@ PetscErrorCode StrobeSetFromOptions(Strobe s)
 {
   PetscFunctionBeginUser;
   PetscOptionsBegin(PETSC_COMM_SELF, "orbit_", "Stroboscopic map", "Strobe");
-  PetscCall(PetscOptionsEnum("-space", "Unknowns of the map: curvature (kappa, the paper's) or shape (positions relative to bead 0)", "StrobeSetSpace", StrobeSpaces, (PetscEnum)s->space, (PetscEnum *)&s->space, NULL));
-  PetscCall(PetscOptionsReal("-fd_h", "Relative step of the finite differences D F^p v (frozen steps), in (0, 0.1]", "", s->fd_h, &s->fd_h, NULL));
-  PetscCall(PetscOptionsEnum("-fd_type", "Finite difference of Newton's products D F^p v: forward (one frozen replay each) or central (two; orbitcont's default)", "StrobeSetFDType", StrobeFDTypes, (PetscEnum)s->fd_type, (PetscEnum *)&s->fd_type, NULL));
+  PetscCall(OFOptionsEnum("-space", "Unknowns of the map: curvature (kappa, the paper's) or shape (positions relative to bead 0)", "StrobeSetSpace", StrobeSpaces, (PetscEnum)s->space, (PetscEnum *)&s->space, NULL));
+  PetscCall(OFOptionsReal("-fd_h", "Relative step of the finite differences D F^p v (frozen steps), in (0, 0.1]", "", s->fd_h, &s->fd_h, NULL));
+  PetscCall(OFOptionsEnum("-fd_type", "Finite difference of Newton's products D F^p v: forward (one frozen replay each) or central (two; orbitcont's default)", "StrobeSetFDType", StrobeFDTypes, (PetscEnum)s->fd_type, (PetscEnum *)&s->fd_type, NULL));
   {
     PetscBool batch;
     PetscCall(FilamentSetUp(s->fil));
@@ -226,7 +227,7 @@ PetscErrorCode StrobeSetFromOptions(Strobe s)
   {
     PetscInt  legs = s->legs;
     PetscBool set;
-    PetscCall(PetscOptionsInt("-legs", "The map as this many maps of p/legs periods, the unknowns' gauge restored between them (must divide -p; 2 for the period-2p orbits of orbitcont's period-doubling branches)", "StrobeSetLegs", legs, &legs, &set));
+    PetscCall(OFOptionsInt("-legs", "The map as this many maps of p/legs periods, the unknowns' gauge restored between them (must divide -p; 2 for the period-2p orbits of orbitcont's period-doubling branches)", "StrobeSetLegs", legs, &legs, &set));
     if (set) {
       PetscCheck(legs >= 1 && s->p % legs == 0, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-orbit_legs %" PetscInt_FMT ": must be >= 1 and divide the period %" PetscInt_FMT, legs, s->p);
       PetscCall(StrobeSetLegs(s, legs));

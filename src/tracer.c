@@ -3,6 +3,7 @@
    from the cubic Hermite interpolant of the step (positions and FilamentVelocity at both ends), which is
    O(h^4) accurate, so the tracer positions are 4th-order consistent with the filament's steps. */
 #include <tracer.h>
+#include <private/options.h>
 
 struct _p_Tracer {
   Filament  fil;
@@ -80,15 +81,15 @@ PetscErrorCode TracerSetFromOptions(Tracer tr)
   probe[1] = 0.5;
   probe[2] = 2 * tr->d;
   PetscOptionsBegin(PETSC_COMM_SELF, "tracers_", "Passive tracers and velocity probe (paper Sec. III D)", "Tracer");
-  PetscCall(PetscOptionsInt("-circles", "Concentric circles of tracers in the x-y plane (0: no tracers; <= 10000)", "", tr->circles, &tr->circles, NULL));
-  PetscCall(PetscOptionsInt("-per_circle", "Tracers per circle (>= 1)", "", tr->per_circle, &tr->per_circle, NULL));
-  PetscCall(PetscOptionsReal("-radius_min", "Radius of the innermost circle, units of L (> 0)", "", tr->rmin, &tr->rmin, NULL));
-  PetscCall(PetscOptionsReal("-radius_max", "Radius of the outermost circle, units of L (>= -tracers_radius_min)", "", tr->rmax, &tr->rmax, NULL));
-  PetscCall(PetscOptionsInt("-start_period", "Release the tracers after this many periods of the run (>= 0, < -periods)", "", tr->start_period, &tr->start_period, NULL));
-  PetscCall(PetscOptionsRealArray("-center", "Centre x,y of the circles (default: the filament's centre of mass at the release)", "", center, &nc, &tr->center_set));
-  PetscCall(PetscOptionsReal("-z", "Height of the plane of the circles above the filament's centre of mass, units of L", "", tr->z, &tr->z, NULL));
-  PetscCall(PetscOptionsRealArray("-probe", "Eulerian probe point x,y,z for the velocity phase portrait (default 0,L/2,2d)", "", probe, &npr, &tr->probe_set));
-  PetscCall(PetscOptionsInt("-probe_rate", "Probe samples per period (>= 1)", "", tr->probe_rate, &tr->probe_rate, NULL));
+  PetscCall(OFOptionsInt("-circles", "Concentric circles of tracers in the x-y plane (0: no tracers; <= 10000)", "", tr->circles, &tr->circles, NULL));
+  PetscCall(OFOptionsInt("-per_circle", "Tracers per circle (>= 1)", "", tr->per_circle, &tr->per_circle, NULL));
+  PetscCall(OFOptionsReal("-radius_min", "Radius of the innermost circle, units of L (> 0)", "", tr->rmin, &tr->rmin, NULL));
+  PetscCall(OFOptionsReal("-radius_max", "Radius of the outermost circle, units of L (>= -tracers_radius_min)", "", tr->rmax, &tr->rmax, NULL));
+  PetscCall(OFOptionsInt("-start_period", "Release the tracers after this many periods of the run (>= 0, < -periods)", "", tr->start_period, &tr->start_period, NULL));
+  PetscCall(OFOptionsRealArray("-center", "Centre x,y of the circles (default: the filament's centre of mass at the release)", "", center, &nc, &tr->center_set));
+  PetscCall(OFOptionsReal("-z", "Height of the plane of the circles above the filament's centre of mass, units of L", "", tr->z, &tr->z, NULL));
+  PetscCall(OFOptionsRealArray("-probe", "Eulerian probe point x,y,z for the velocity phase portrait (default 0,L/2,2d)", "", probe, &npr, &tr->probe_set));
+  PetscCall(OFOptionsInt("-probe_rate", "Probe samples per period (>= 1)", "", tr->probe_rate, &tr->probe_rate, NULL));
   PetscOptionsEnd();
   PetscCheck(tr->circles >= 0 && tr->circles <= 10000, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-tracers_circles %" PetscInt_FMT ": must be in [0, 10000] (0: no tracers)", tr->circles);
   PetscCheck(tr->per_circle >= 1 && tr->per_circle <= 1000000, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-tracers_per_circle %" PetscInt_FMT ": must be in [1, 1000000]", tr->per_circle);

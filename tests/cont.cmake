@@ -87,6 +87,8 @@ set_tests_properties(cont_symmetry PROPERTIES FIXTURES_REQUIRED "cont_fold;cont_
 # the straight-rod figure script draws the committed tables (skipped without matplotlib), and branch_symmetry.py's
 # orbit mode reproduces the N = 256 period-2 orbit's near-mirror periods from its kept file (|k1 + k0| / |k0| < 0.05)
 add_test(NAME cont_plot_angles COMMAND sh -c "/usr/bin/python3 -c 'import matplotlib, numpy' 2> /dev/null || exit 77; /usr/bin/python3 ${OF_SRC}/bench/plot_angles.py -o angles.png --angles ${OF_SRC}/bench/straight-angles-n256.txt --thresholds ${OF_SRC}/bench/straight-thresholds-n32.txt ${OF_SRC}/bench/straight-thresholds-n64.txt && test -s angles.png")
+# bench/evolve_returns.py (does an evolved period-2 orbit stay one?) on a synthetic 2-cycle with a known drift and turn
+add_test(NAME cont_evolve_returns COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/evolve_returns_test.py)
 add_test(NAME cont_symmetry_p2 COMMAND sh -c "/usr/bin/python3 -c 'import h5py, numpy' 2> /dev/null || exit 77; /usr/bin/python3 ${OF_SRC}/bench/branch_symmetry.py ${OF_SRC}/bench/n256/shape-probe-8.4e5.h5 | tee p2sym.txt && awk '$1 == 1 && $2 == \"|\" { ok = ($3 < 1e-6 && $8 < 0.05) } END { exit !ok }' p2sym.txt")
 
 # multipliers at every point: the straight branch at N = 32 below its branch point, three points, with SLEPc and
@@ -186,6 +188,6 @@ add_test(NAME cont_err_restart_located COMMAND ${OF_ERR} "-cont_restart bp.h5:2:
 set_tests_properties(cont_err_restart_located PROPERTIES FIXTURES_REQUIRED cont_bp)
 set_tests_properties(cont_err_restart_range cont_err_restart_N cont_err_exists PROPERTIES FIXTURES_REQUIRED cont_fold)
 
-set_tests_properties(cont_stab_eps_run cont_stab_dense_run cont_stab_eps cont_fold_run cont_fold cont_restart_run cont_restart cont_reverse_run cont_reverse cont_bp_run cont_bp cont_bp_switch cont_turn cont_turn_straight cont_jump_1_run cont_jump_0.05_run cont_jump cont_trial_failure cont_symmetry cont_plot_angles cont_symmetry_p2 cont_pd_run cont_pd cont_known cont_pd_orbitfind cont_pd_precise_run cont_pd_precise cont_pd_restart_run cont_pd_restart cont_switch_restart_bp_run cont_switch_restart_bp cont_switch_restart_pd_run cont_switch_restart_pd cont_err_restart_located cont_plot cont_help cont_mpi cont_err_direction cont_err_ds cont_err_no_output
+set_tests_properties(cont_stab_eps_run cont_stab_dense_run cont_stab_eps cont_fold_run cont_fold cont_restart_run cont_restart cont_reverse_run cont_reverse cont_bp_run cont_bp cont_bp_switch cont_turn cont_turn_straight cont_jump_1_run cont_jump_0.05_run cont_jump cont_trial_failure cont_symmetry cont_plot_angles cont_evolve_returns cont_symmetry_p2 cont_pd_run cont_pd cont_known cont_pd_orbitfind cont_pd_precise_run cont_pd_precise cont_pd_restart_run cont_pd_restart cont_switch_restart_bp_run cont_switch_restart_bp cont_switch_restart_pd_run cont_switch_restart_pd cont_err_restart_located cont_plot cont_help cont_mpi cont_err_direction cont_err_ds cont_err_no_output
   cont_err_restart_range cont_err_restart_N cont_err_known_N cont_err_max_correction cont_err_exists PROPERTIES LABELS cont TIMEOUT 600 SKIP_RETURN_CODE 77
   WORKING_DIRECTORY ${OF_CDIR})

@@ -38,6 +38,12 @@ add_test(NAME orbit_err_space_bogus COMMAND ${OF_ERR} "Unknown option bogus for 
   ${OF_ORBITFIND} -N 16 -orbit_space bogus)
 add_test(NAME orbit_err_o_exists COMMAND ${OF_ERR} "-o ${OF_QS_FILE}: the file exists; pass -o_overwrite to replace it"
   ${OF_ORBITFIND} -N 16 -mu 1e5 -o ${OF_QS_FILE})
+# an option that takes a value but is given without one (PETSc would leave it unset and run at the default: until
+# 2026-12-22 "-mu -p 2" ran at mu = 8.4e5), in a prefixed block and as the last argument
+add_test(NAME orbit_err_no_value COMMAND ${OF_ERR} "-mu: needs a value (it is followed by another option or by nothing)"
+  ${OF_ORBITFIND} -N 16 -mu -p 2 -o e_novalue.h5)
+add_test(NAME orbit_err_no_value_prefixed COMMAND ${OF_ERR} "-orbit_rtol: needs a value (it is followed by another option or by nothing)"
+  ${OF_ORBITFIND} -N 16 -o e_novalue.h5 -orbit_rtol)
 set_tests_properties(orbit_err_guess_other_N orbit_err_o_exists PROPERTIES FIXTURES_REQUIRED orbit_qs_file)
 # a violently unstable straight orbit (N = 32, sigma 0.25, mu 1e6: x = 0 maps to amplified integration noise, |F(0)| ~ 40)
 # stops Newton (exit 3) and the diagnosis says that x = 0 is the orbit exactly and how to take its multipliers; the
@@ -58,7 +64,7 @@ add_test(NAME orbit_shape_straight_neutral COMMAND ${OF_ORUN} -r "^  multiplier 
   -r "^  0 multiplier[(]s[)] outside the unit circle besides the rotation's: STABLE [(]leading [|]m[|] = 7[.]6[34][0-9]+e-01[)]" -x "WARNING"
   -- ${OF_ORBITFIND} -N 32 -sigma 0.75 -mu 1.5e5 -orbit_guess straight -orbit_space shape -stab_dense -o shape_straight.h5 -o_overwrite)
 set_tests_properties(orbit_quickstart orbit_h5_schema orbit_stab0 orbit_shape_straight_neutral orbit_guess_period_hint orbit_err_p0 orbit_err_guess_missing orbit_err_guess_other_N
-  orbit_err_guess_bogus orbit_err_fd_batch_frame orbit_err_space_bogus orbit_err_o_exists orbit_straight_unstable_hint PROPERTIES LABELS orbit TIMEOUT 300
+  orbit_err_guess_bogus orbit_err_fd_batch_frame orbit_err_space_bogus orbit_err_no_value orbit_err_no_value_prefixed orbit_err_o_exists orbit_straight_unstable_hint PROPERTIES LABELS orbit TIMEOUT 300
   WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
 
 # options/headline.opts (N = 256, p = 2) made tiny: the scene's p = 2 and sigma are what ran, the overrides win
