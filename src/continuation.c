@@ -644,7 +644,6 @@ static PetscErrorCode AppendPoint(Continuation c, const ContinuationPoint *pt, c
     PetscReal lead = pt->nmult ? PetscHypotReal(pt->mult[0], pt->mult[1]) : -1;
     PetscCall(PetscPrintf(PETSC_COMM_SELF, "  cont %3" PetscInt_FMT "  branch %" PetscInt_FMT " (p %" PetscInt_FMT ")  mu %.6e  kappa rms %.4e max %.4e  Newton %" PetscInt_FMT "  ds %.3e  unstable %" PetscInt_FMT "  |m|max %.6f  turn %+.1e%s%s\n", c->npts - 1, pt->branch, pt->period, (double)pt->mu,
                           (double)pt->kappa_rms, (double)pt->kappa_max, pt->newton, (double)pt->ds, pt->unstable, (double)lead, (double)pt->turn, pt->type == CONT_POINT_REGULAR ? "" : "  ", pt->type == CONT_POINT_REGULAR ? "" : ContinuationPointTypes[pt->type]));
-    fflush(stdout); /* a point can take many minutes: redirected to a file, stdout is block buffered (PETSc 3.18 has no PetscFFlush) */
   }
   if (c->out[0]) {
     IOFile f;

@@ -60,6 +60,7 @@ int main(int argc, char **argv)
 
   PetscFunctionBeginUser;
   PetscCall(PetscInitialize(&argc, &argv, NULL, help));
+  setvbuf(stdout, NULL, _IOLBF, 0); /* a run's report reaches a redirected log line by line: runs take hours and may be killed (a time limit), and block buffering lost the whole report */
   PetscCall(FilamentCreate(PETSC_COMM_SELF, &fil));
   PetscCall(FilamentSetFromOptions(fil));
   PetscOptionsBegin(PETSC_COMM_WORLD, NULL, "orbitevolve", "");

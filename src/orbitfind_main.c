@@ -27,6 +27,7 @@ int main(int argc, char **argv)
 
   PetscFunctionBeginUser;
   PetscCall(SlepcInitialize(&argc, &argv, NULL, help));
+  setvbuf(stdout, NULL, _IOLBF, 0); /* a run's report reaches a redirected log line by line: runs take hours and may be killed (a time limit), and block buffering lost the whole report */
   PetscCallMPI(MPI_Comm_size(PETSC_COMM_WORLD, &size));
   PetscCheck(size == 1, PETSC_COMM_WORLD, PETSC_ERR_SUP, "orbitfind runs one orbit on one rank; for sweeps over parameters use one process per parameter (see README)");
   PetscOptionsBegin(PETSC_COMM_WORLD, NULL, "orbitfind", "");

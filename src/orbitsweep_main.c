@@ -759,6 +759,7 @@ int main(int argc, char **argv)
 
   PetscFunctionBeginUser;
   PetscCall(PetscInitialize(&argc, &argv, NULL, help));
+  setvbuf(stdout, NULL, _IOLBF, 0); /* a run's report reaches a redirected log line by line: runs take hours and may be killed (a time limit), and block buffering lost the whole report */
   PetscCall(PetscMemzero(&sw, sizeof(sw)));
   PetscCall(PetscArrayzero(pts, 2 * SWEEP_MAX));
   PetscCallMPI(MPI_Comm_rank(PETSC_COMM_WORLD, &sw.rank));
