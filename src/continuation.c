@@ -1052,6 +1052,18 @@ static PetscErrorCode RunBranch(Continuation c, Start *st)
         PetscCall(Correct(c, y, d, ds, b, c->max_corr, yn, &its, &ok));
         if (ok) {
           PetscCall(Tangent(c, yn, t, tn, &ok));
+          if (!ok && c->type == CONT_ARCLENGTH) {
+            /* the corrected point stands; only its tangent solve failed (GMRES broke down on the N = 64 period-2 branch
+               past its fold, true residual 0.24, at every step): the secant from the last point is the tangent then, a
+               first-order approximation that serves as predictor and border alike */
+            PetscReal nrm;
+            for (PetscInt k = 0; k <= m; k++) tn[k] = yn[k] - y[k];
+            nrm = PetscSqrtReal(WDot(c, tn, tn));
+            if (WDot(c, tn, t) < 0) nrm = -nrm;
+            for (PetscInt k = 0; k <= m && nrm != 0; k++) tn[k] /= nrm;
+            ok = (PetscBool)(nrm != 0);
+            if (ok && c->monitor) PetscCall(PetscPrintf(PETSC_COMM_SELF, "  cont: the tangent solve at mu = %.6e failed; the secant from the last point is its tangent\n", (double)PetscExpReal(yn[m])));
+          }
           if (!ok) PetscCall(PetscStrcpy(c->refusal, "the tangent solve failed"));
         }
         if (ok) {

@@ -52,6 +52,19 @@ add_test(NAME cont_turn_straight COMMAND ${OF_CCHECK} turn bp.h5)
 set_tests_properties(cont_bp cont_bp_switch cont_turn_straight PROPERTIES FIXTURES_REQUIRED cont_bp)
 set_tests_properties(cont_turn PROPERTIES FIXTURES_REQUIRED cont_fold)
 
+# a tangent solve that fails after a converged corrector takes the secant from the last point as the tangent: with
+# the KSP cut to 6 iterations (and SNES allowed its failed linear solves) every tangent solve fails, the branch still
+# goes through the fold of fold.h5 on converged points, and the fold is reported as not located (its locator needs
+# true tangents)
+add_test(NAME cont_tangent_secant_run COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/orbit_run.sh
+  -r "the tangent solve at mu = [0-9.e+]+ failed; the secant from the last point is its tangent"
+  -r "a fold between mu = 195319[.] and 195403[.] could not be located" --
+  ${OF_CONT} -N 32 -cont_restart fold.h5:1 -cont_ds_max 0.25 -cont_max_steps 5 -cont_stab 0 -cont_monitor ${OF_CONT_TOL}
+  -cont_ksp_max_it 6 -cont_snes_max_linear_solve_fail 1000 -o secant.h5 -o_overwrite)
+set_tests_properties(cont_tangent_secant_run PROPERTIES FIXTURES_REQUIRED cont_fold FIXTURES_SETUP cont_secant)
+add_test(NAME cont_tangent_secant COMMAND ${OF_CCHECK} turns secant.h5)
+set_tests_properties(cont_tangent_secant PROPERTIES FIXTURES_REQUIRED cont_secant)
+
 # the jump check (-cont_max_correction): from point 5 of fold.h5 one step of 0.8 lands on the branch with a corrector
 # that moved the point 0.064 steps from the prediction; with the bound set to 0.05 that step is refused as a jump and
 # halved, and the accepted one moved it less (0.033); cont_check.sh correction recomputes both from the files. (At
@@ -188,6 +201,6 @@ add_test(NAME cont_err_restart_located COMMAND ${OF_ERR} "-cont_restart bp.h5:2:
 set_tests_properties(cont_err_restart_located PROPERTIES FIXTURES_REQUIRED cont_bp)
 set_tests_properties(cont_err_restart_range cont_err_restart_N cont_err_exists PROPERTIES FIXTURES_REQUIRED cont_fold)
 
-set_tests_properties(cont_stab_eps_run cont_stab_dense_run cont_stab_eps cont_fold_run cont_fold cont_restart_run cont_restart cont_reverse_run cont_reverse cont_bp_run cont_bp cont_bp_switch cont_turn cont_turn_straight cont_jump_1_run cont_jump_0.05_run cont_jump cont_trial_failure cont_symmetry cont_plot_angles cont_evolve_returns cont_symmetry_p2 cont_pd_run cont_pd cont_known cont_pd_orbitfind cont_pd_precise_run cont_pd_precise cont_pd_restart_run cont_pd_restart cont_switch_restart_bp_run cont_switch_restart_bp cont_switch_restart_pd_run cont_switch_restart_pd cont_err_restart_located cont_plot cont_help cont_mpi cont_err_direction cont_err_ds cont_err_no_output
+set_tests_properties(cont_stab_eps_run cont_stab_dense_run cont_stab_eps cont_fold_run cont_fold cont_restart_run cont_restart cont_reverse_run cont_reverse cont_bp_run cont_bp cont_bp_switch cont_turn cont_turn_straight cont_jump_1_run cont_jump_0.05_run cont_jump cont_trial_failure cont_tangent_secant_run cont_tangent_secant cont_symmetry cont_plot_angles cont_evolve_returns cont_symmetry_p2 cont_pd_run cont_pd cont_known cont_pd_orbitfind cont_pd_precise_run cont_pd_precise cont_pd_restart_run cont_pd_restart cont_switch_restart_bp_run cont_switch_restart_bp cont_switch_restart_pd_run cont_switch_restart_pd cont_err_restart_located cont_plot cont_help cont_mpi cont_err_direction cont_err_ds cont_err_no_output
   cont_err_restart_range cont_err_restart_N cont_err_known_N cont_err_max_correction cont_err_exists PROPERTIES LABELS cont TIMEOUT 600 SKIP_RETURN_CODE 77
   WORKING_DIRECTORY ${OF_CDIR})

@@ -22,6 +22,8 @@
 #                    period doubling: its point 0 is that point (mu, orbit and critical vector exactly), and the branch
 #                    it switches to equals the one that FILE's own run switched to (its first branch after K), at
 #                    least NMIN (2) points: mu to 1e-13 relative, orbit unknowns to 1e-11 relative to their norm.
+#   turns FILE       >= 4 points, every one converged (residual <= 1e-5 max(|x|, 1)), and mu turns back exactly once
+#                    along the branch (it went through a fold).
 #   reverse FILE FILE2 K   FILE2 restarted from point K of FILE with -cont_reverse goes back: its first new point is
 #                    nearer (in orbit unknowns) to point K-1 of FILE than to point K+1, and its mu moves towards K-1's.
 #   same FILE FILE2  two runs of the same branch agree exactly (points and orbits).
@@ -179,6 +181,12 @@ elif mode == "switch":
             em = abs(C[q, 3] - mu[a]) / mu[a]
             ex = np.linalg.norm(c["x"][q] - b["x"][a]) / max(np.linalg.norm(b["x"][a]), 1e-300)
             check(em <= 1e-13 and ex <= 1e-11, "point %d vs switched-from-the-restart %d: mu %.1e, x %.1e relative" % (a, q, em, ex))
+elif mode == "turns":
+    reg = [j for j in range(len(P)) if typ[j] in (START, REG, END)]
+    xn = np.maximum(np.linalg.norm(b["x"][reg], axis=1), 1)
+    check(len(reg) >= 4 and np.all(P[reg, 6] <= 1e-5 * xn), "%d points, every one converged: residual <= 1e-5 max(|x|, 1) (largest %.2e)" % (len(reg), (P[reg, 6] / xn).max()))
+    d = np.sign(np.diff(mu[reg]))
+    check(np.count_nonzero(d[1:] != d[:-1]) == 1, "mu turns back exactly once along the branch (steps: %s)" % "".join("+" if v > 0 else "-" for v in d))
 elif mode == "reverse":
     c, K = load(sys.argv[3]), int(sys.argv[4])
     check(len(c["points"]) >= 2 and K >= 1 and K + 1 < len(P), "a continued point and neighbours of point %d" % K)
