@@ -1337,29 +1337,32 @@ PetscErrorCode ContinuationSetStartFromFile(Continuation c, const char *spec)
     const ContinuationPointType type = (ContinuationPointType)(int)row[2];
     const PetscBool             located = (PetscBool)(row[10] <= 0), sw = (PetscBool)(located && (type == CONT_POINT_BP || type == CONT_POINT_PD));
     PetscCheck(!located || (sw && c->do_switch), PETSC_COMM_SELF, PETSC_ERR_ARG_WRONG, "-cont_restart %s: point %" PetscInt_FMT " is a located %s, not a continuation step: restart from a regular point%s", spec, k, ContinuationPointTypes[type], sw ? ", or pass -cont_switch to follow the branch that leaves it" : "");
+    ContinuationPoint pt = {0};
+    pt.period = (PetscInt)row[1], pt.mu = row[3], pt.kappa_rms = row[4], pt.kappa_max = row[5], pt.residual = row[6];
+    pt.unstable = (PetscInt)row[7], pt.newton = (PetscInt)row[9], pt.ds = row[10], pt.test = row[11], pt.nmult = (PetscInt)row[12];
+    for (PetscInt i = 0; i < 2 * pt.nmult; i++) pt.mult[i] = mult[k * c2 + i];
+    pt.legs = nc > 13 ? (PetscInt)row[13] : 1;
+    pt.turn = nc > 14 ? row[14] : (PetscReal)NAN;
+    PetscCheck(pt.legs >= 1 && pt.period % pt.legs == 0, PETSC_COMM_SELF, PETSC_ERR_FILE_UNEXPECTED, "-cont_restart %s: point %" PetscInt_FMT " has legs %" PetscInt_FMT ", which does not divide its period %" PetscInt_FMT, spec, k, pt.legs, pt.period);
+    PetscCall(StrobeSetLegs(c->br[0].strobe, pt.legs)); /* the same map as the branch's own (a period-2p branch from a doubling: the period-p map twice) */
     PetscCall(PetscArraycpy(c->tmp, &x[k * c->m], c->m));
     c->tmp[c->m] = PetscLogReal(row[3]);
-    PetscCall(PushStart(c, 0, -1, c->tmp, &t[k * (c->m + 1)], c->ds_set ? c->ds0 : row[10], c->reverse ? -1 : 1, CONT_POINT_START, &st));
-    st->pt.branch = 0, st->pt.period = (PetscInt)row[1], st->pt.mu = row[3], st->pt.kappa_rms = row[4], st->pt.kappa_max = row[5], st->pt.residual = row[6];
-    st->pt.unstable = (PetscInt)row[7], st->pt.newton = (PetscInt)row[9], st->pt.ds = row[10], st->pt.test = row[11], st->pt.nmult = (PetscInt)row[12];
-    for (PetscInt i = 0; i < 2 * st->pt.nmult; i++) st->pt.mult[i] = mult[k * c2 + i];
-    st->pt.legs = nc > 13 ? (PetscInt)row[13] : 1;
-    st->pt.turn = nc > 14 ? row[14] : (PetscReal)NAN;
-    PetscCheck(st->pt.legs >= 1 && st->pt.period % st->pt.legs == 0, PETSC_COMM_SELF, PETSC_ERR_FILE_UNEXPECTED, "-cont_restart %s: point %" PetscInt_FMT " has legs %" PetscInt_FMT ", which does not divide its period %" PetscInt_FMT, spec, k, st->pt.legs, st->pt.period);
-    PetscCall(StrobeSetLegs(c->br[0].strobe, st->pt.legs)); /* the same map as the branch's own (a period-2p branch from a doubling: the period-p map twice) */
-    if (sw) { /* the located point is this run's point 0, and the branch that leaves it the run's start */
+    if (!sw) {
+      PetscCall(PushStart(c, 0, -1, c->tmp, &t[k * (c->m + 1)], c->ds_set ? c->ds0 : row[10], c->reverse ? -1 : 1, CONT_POINT_START, &st));
+      st->pt = pt;
+    } else { /* the located point is this run's point 0, and the branch that leaves it the run's start */
       PetscReal *v, *y;
       PetscCall(IOReadTable(path, "/branch", "vectors", &r2, &c2, &v));
       PetscCheck(c2 == c->m, PETSC_COMM_SELF, PETSC_ERR_FILE_UNEXPECTED, "-cont_restart %s: /branch/vectors has %" PetscInt_FMT " columns, expected %" PetscInt_FMT, spec, c2, c->m);
-      st->pt.type   = type;
-      st->pt.branch = c->label = c->nlabels++;
-      c->cur        = 0;
-      c->nstarts    = 0; /* the point itself is not continued */
-      y             = st->y; /* not c->tmp: the solves in QueueSwitch() use it */
-      PetscCall(PetscFree(st->t));
-      PetscCall(AppendPoint(c, &st->pt, y, &t[k * (c->m + 1)], &v[k * c->m]));
+      PetscCall(PetscMalloc1(c->m + 1, &y)); /* not c->tmp: the solves in QueueSwitch() use it */
+      PetscCall(PetscArraycpy(y, c->tmp, c->m + 1));
+      const PetscInt n0 = c->nstarts;
+      pt.type           = type;
+      pt.branch         = c->label = c->nlabels++;
+      c->cur    = 0;
+      PetscCall(AppendPoint(c, &pt, y, &t[k * (c->m + 1)], &v[k * c->m]));
       PetscCall(QueueSwitch(c, type, y, &t[k * (c->m + 1)], &v[k * c->m]));
-      PetscCheck(c->nstarts == 1, PETSC_COMM_SELF, PETSC_ERR_ARG_WRONG, "-cont_restart %s: no direction off the %s of point %" PetscInt_FMT, spec, ContinuationPointTypes[type], k);
+      PetscCheck(c->nstarts == n0 + 1, PETSC_COMM_SELF, PETSC_ERR_ARG_WRONG, "-cont_restart %s: no direction off the %s of point %" PetscInt_FMT, spec, ContinuationPointTypes[type], k);
       PetscCall(PetscFree(y));
       PetscCall(PetscFree(v));
     }

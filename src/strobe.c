@@ -357,8 +357,8 @@ PetscErrorCode StrobeTryApply(Strobe s, const PetscReal x[], PetscReal y[], Pets
   if (ierr) {
     const char *text;
     char       *specific;
-    PetscCheck(ierr == PETSC_ERR_NOT_CONVERGED || ierr == PETSC_ERR_FP || ierr == PETSC_ERR_MAT_LU_ZRPVT, PETSC_COMM_SELF, ierr, "the map failed at a trial point with an error that is not an integration failure");
     PetscCall(PetscErrorMessage(ierr, &text, &specific));
+    PetscCheck(ierr == PETSC_ERR_NOT_CONVERGED || ierr == PETSC_ERR_FP || ierr == PETSC_ERR_MAT_LU_ZRPVT, PETSC_COMM_SELF, ierr, "the map failed at a trial point with an error that is not an integration failure: %s", specific ? specific : text);
     PetscCall(PetscStrncpy(why, specific ? specific : text, len));
     if (s->recorded) s->lost = PETSC_TRUE; /* the integrator's steps are the failed map's now, xrec's are gone */
   }
