@@ -71,8 +71,9 @@ def main():
             dk = (kappa(topos(X[i] + h * V[i])) - kappa(topos(X[i] - h * V[i]))) / (2 * h)
         else:
             k, dk = X[i], V[i]
-        if np.linalg.norm(dk) == 0:
-            print("%3d %-15s %.6e | no critical vector stored" % (i, TYPES[int(P[i, 2])], P[i, 3]))
+        if np.linalg.norm(dk) == 0:  # a regular point: the orbit's parity only
+            kp = parity(k) if np.linalg.norm(k) > 1e-8 else (0.0, float("nan"))
+            print("%3d %-15s %.6e | %.3e %.3e | no critical vector stored" % (i, TYPES[int(P[i, 2])], P[i, 3], kp[0], kp[1]))
             continue
         kp = parity(k) if np.linalg.norm(k) > 1e-8 else (0.0, float("nan"))  # a straight orbit is symmetric
         vp = parity(dk)
