@@ -3,7 +3,8 @@
 # free evolution at each mu, with its multipliers, one orbitfind per mu, JOBS at once (issue #7: where the stable
 # period-2 orbits exist, and what their leading multiplier does as mu falls towards their birth).
 #   Each run: orbitfind -p P -orbit_space shape -orbit_guess GUESS -stab 1, writing $OUT/p<P>-m<mu>.{h5,log}; GUESS is
-#   evolve:EVOLVE unless set (file:orbit.h5: Newton from an orbit at another mu, for orbits free evolution leaves).
+#   evolve:EVOLVE unless set (file:orbit.h5: Newton from an orbit at another mu, for orbits free evolution leaves;
+#   %MU% in GUESS is replaced by each run's mu: file:dir/p2-m%MU%.h5 takes each mu's orbit from an earlier scan).
 #   Table $OUT/orbits.txt, sorted by mu: mu, the free evolution's phase, Newton's result, kappa_rms of the orbit
 #   (|kappa|_2 of the guess line), the net rotation over P periods, the three leading multipliers (re, im), the
 #   number outside the unit circle, wall seconds.
@@ -23,8 +24,8 @@ grep -q avx512f /proc/cpuinfo && export OPENBLAS_CORETYPE=SkylakeX # OpenBLAS pi
   echo "# mu phase newton kappa_rms rotation_rad  m0_re m0_im  m1_re m1_im  m2_re m2_im  unstable wall_s"; } > "$out/orbits.txt"
 export out N SIGMA P GUESS PROG EXTRA STAB
 printf '%s\n' $1 | xargs -P "$JOBS" -I{} bash -c '
-  mu={} log="$out/p$P-m{}.log" t0=$(date +%s.%N)
-  $PROG -N $N -sigma $SIGMA -mu $mu -p $P -orbit_space shape -orbit_guess $GUESS -stab 1 $STAB $EXTRA \
+  mu={} log="$out/p$P-m{}.log" t0=$(date +%s.%N) guess=${GUESS//%MU%/{}}
+  $PROG -N $N -sigma $SIGMA -mu $mu -p $P -orbit_space shape -orbit_guess $guess -stab 1 $STAB $EXTRA \
     -o "$out/p$P-m$mu.h5" -o_overwrite > "$log" 2>&1
   rc=$?; t1=$(date +%s.%N)
   phase=$(sed -n -E "s/.*free evolution over [0-9]+ periods ends ([a-z_]+) .*/\1/p" "$log" | head -n 1)

@@ -19,7 +19,7 @@ PETSC_EXTERN PetscErrorCode StrobeSetLegs(Strobe, PetscInt legs); /* composed ma
 PETSC_EXTERN PetscErrorCode StrobeSetSpace(Strobe, StrobeSpace);
 PETSC_EXTERN PetscErrorCode StrobeSetFDType(Strobe, StrobeFDType); /* before StrobeSetFromOptions: the default */
 PETSC_EXTERN PetscErrorCode StrobeSetFDBatch(Strobe, PetscBool); /* central differences as one ensemble of both sides */
-PETSC_EXTERN PetscErrorCode StrobeSetFromOptions(Strobe); /* -orbit_space, -orbit_fd_h, -orbit_fd_type, -orbit_fd_batch */
+PETSC_EXTERN PetscErrorCode StrobeSetFromOptions(Strobe); /* -orbit_space, -orbit_fd_h, -orbit_fd_h_min, -orbit_fd_type, -orbit_fd_batch */
 PETSC_EXTERN PetscErrorCode StrobeDestroy(Strobe *);
 PETSC_EXTERN PetscErrorCode StrobeGetSize(Strobe, PetscInt *m);
 PETSC_EXTERN PetscErrorCode StrobeGetPeriods(Strobe, PetscInt *p);
@@ -28,6 +28,9 @@ PETSC_EXTERN PetscErrorCode StrobeGetSpace(Strobe, StrobeSpace *);
 PETSC_EXTERN PetscErrorCode StrobeGetIntegrator(Strobe, Integrator *);
 PETSC_EXTERN PetscErrorCode StrobeGetEvaluations(Strobe, PetscInt *nmap);
 PETSC_EXTERN PetscErrorCode StrobeGetDerivativeStep(Strobe, PetscReal *h);
+PETSC_EXTERN PetscErrorCode StrobeGetFDType(Strobe, StrobeFDType *);
+PETSC_EXTERN PetscErrorCode StrobeRefineDerivativeStep(Strobe, PetscBool *refined); /* GMRES failed: step / 10, central, to -orbit_fd_h_min */
+PETSC_EXTERN PetscErrorCode StrobeResetDerivativeStep(Strobe);                      /* back to the options' step and type */
 
 PETSC_EXTERN PetscErrorCode StrobeToPositions(Strobe, const PetscReal x[], PetscReal R[]);
 PETSC_EXTERN PetscErrorCode StrobeFromPositions(Strobe, const PetscReal R[], PetscReal x[]);

@@ -366,6 +366,21 @@ PetscErrorCode ContinuationSetStart(Continuation c, const PetscReal x[], PetscRe
   PetscFunctionReturn(0);
 }
 
+/* GMRES failed in a corrector or tangent solve at log mu lam: the products' step is refined for the rest of the
+   branch (StrobeRefineDerivativeStep, which says why; -orbit_fd_h_min) and the solve is repeated. *refined: false at
+   the floor, and the failure stands. */
+static PetscErrorCode RefineProducts(Continuation c, const char *what, PetscReal lam, PetscBool *refined)
+{
+  PetscReal h;
+
+  PetscFunctionBeginUser;
+  PetscCall(StrobeRefineDerivativeStep(CurStrobe(c), refined));
+  if (!*refined) PetscFunctionReturn(0);
+  PetscCall(StrobeGetDerivativeStep(CurStrobe(c), &h));
+  PetscCall(PetscPrintf(PETSC_COMM_SELF, "  cont: GMRES failed in the %s solve at mu = %.6e; the products D F^p v are now central differences at relative step %g on this branch (-orbit_fd_h_min), and the solve is repeated\n", what, (double)PetscExpReal(lam), (double)h));
+  PetscFunctionReturn(0);
+}
+
 /* The corrector from the prediction y0 + s d with border b; on success y holds the point. A corrector that moved the
    point farther from the prediction than maxcorr times the step jumped to another branch and is refused: on a smooth
    branch that distance is O(s^2) (0.06-0.09 s on the N = 256 shape branch), while the jump from the buckled orbit at
@@ -389,9 +404,18 @@ static PetscErrorCode Correct(Continuation c, const PetscReal y0[], const PetscR
     PetscCall(PetscStrcpy(c->refusal, "the prediction is far outside -cont_mu_min/-cont_mu_max"));
     PetscFunctionReturn(0);
   }
-  PetscCall(SNESSolve(c->snes, NULL, c->Y));
-  PetscCall(SNESGetConvergedReason(c->snes, &reason));
-  PetscCall(SNESGetIterationNumber(c->snes, its));
+  for (;;) {
+    PetscBool refined = PETSC_FALSE;
+    PetscCall(SNESSolve(c->snes, NULL, c->Y));
+    PetscCall(SNESGetConvergedReason(c->snes, &reason));
+    PetscCall(SNESGetIterationNumber(c->snes, its));
+    if (reason == SNES_DIVERGED_LINEAR_SOLVE) PetscCall(RefineProducts(c, "corrector", c->ypred[c->m], &refined));
+    if (!refined) break;
+    PetscCall(VecGetArrayWrite(c->Y, &a)); /* the same step again from its prediction */
+    PetscCall(PetscArraycpy(a, c->ypred, c->m + 1));
+    PetscCall(VecRestoreArrayWrite(c->Y, &a));
+    c->trial_failures = 0;
+  }
   *ok = (PetscBool)(reason > 0);
   if (!*ok && c->trial_failures) PetscCall(PetscSNPrintf(c->refusal, sizeof(c->refusal), "the map failed at %" PetscInt_FMT " trial point(s), the last: %s", c->trial_failures, c->trial_failure));
   else if (!*ok) PetscCall(PetscSNPrintf(c->refusal, sizeof(c->refusal), "not converged: %s", SNESConvergedReasons[reason]));
@@ -427,8 +451,13 @@ static PetscErrorCode Tangent(Continuation c, const PetscReal y[], const PetscRe
   PetscCall(VecAssemblyBegin(c->E));
   PetscCall(VecAssemblyEnd(c->E));
   PetscCall(KSPSetOperators(c->ksp, c->J, c->J));
-  PetscCall(KSPSolve(c->ksp, c->E, c->Z));
-  PetscCall(KSPGetConvergedReason(c->ksp, &reason));
+  for (;;) {
+    PetscBool refined = PETSC_FALSE;
+    PetscCall(KSPSolve(c->ksp, c->E, c->Z));
+    PetscCall(KSPGetConvergedReason(c->ksp, &reason));
+    if (reason < 0) PetscCall(RefineProducts(c, "tangent", y[c->m], &refined));
+    if (!refined) break;
+  }
   *ok = (PetscBool)(reason > 0);
   if (!*ok) {
     PetscCall(PetscInfo(c->snes, "tangent solve failed at mu = %g: %s\n", (double)PetscExpReal(y[c->m]), KSPConvergedReasons[reason]));
@@ -950,6 +979,7 @@ static PetscErrorCode RunBranch(Continuation c, Start *st)
   PetscFunctionBeginUser;
   c->cur   = st->branch;
   c->label = c->nlabels++;
+  PetscCall(StrobeResetDerivativeStep(CurStrobe(c))); /* a refinement (RefineProducts) holds for the branch it was made on */
   PetscCall(PetscMalloc6(m + 1, &y, m + 1, &t, m + 1, &yn, m + 1, &tn, m + 1, &d, m + 1, &b));
   PetscCall(PetscArraycpy(y, st->y, m + 1));
   c->lin_valid = PETSC_FALSE;

@@ -453,6 +453,7 @@ PetscErrorCode OrbitSolve(Orbit o)
      default 1e-10 the 1e-9 stage is skipped); the last stage runs at the requested tolerance to -orbit_rtol. Each stage is a fresh
      SNESSolve from the previous iterate, so SNES never compares residuals of two different maps. */
   its = lits = 0;
+  o->info.fd_refinements = 0;
   for (PetscInt stage = 0; stage < 3; stage++) {
     const PetscReal srtol = stage == 0 ? 1e-7 : (stage == 1 ? 1e-9 : rtol);
     PetscInt        i1, l1;
@@ -471,6 +472,23 @@ PetscErrorCode OrbitSolve(Orbit o)
     PetscCall(SNESGetLinearSolveIterations(o->snes, &l1));
     its += i1;
     lits += l1;
+    /* GMRES failed on the products, or Newton stalled on the steps they gave: refine their step and redo the stage
+       (N = 64, the period-2 orbit past its fold from a point at 4.18e5: forward differences at 1e-5 stall at a
+       residual of 3.6e-4 and their GMRES breaks down from another start; central at 1e-6 converges in 4
+       iterations). A stall at the map's noise floor costs one more stage. */
+    if (o->info.reason == SNES_DIVERGED_LINEAR_SOLVE || o->info.reason == SNES_DIVERGED_LOCAL_MIN || o->info.reason == SNES_DIVERGED_LINE_SEARCH) {
+      PetscBool refined;
+      PetscCall(StrobeRefineDerivativeStep(o->strobe, &refined));
+      if (refined) {
+        PetscReal h;
+        PetscCall(StrobeGetDerivativeStep(o->strobe, &h));
+        PetscCall(PetscInfo(o->snes, "%s: products now central at relative step %g, stage %" PetscInt_FMT " again from the best iterate\n", SNESConvergedReasons[o->info.reason], (double)h, stage));
+        o->info.fd_refinements++;
+        PetscCall(VecCopy(o->xbest, o->x));
+        stage--;
+        continue;
+      }
+    }
     if (o->info.reason < 0) break;
   }
   PetscCall(IntegratorSetTolerances(in, rtol, atol));
@@ -582,13 +600,14 @@ static PetscErrorCode OrbitDiagnosis(Orbit o, char *buf, size_t len)
   KSP                 ksp;
   KSPConvergedReason  kr;
   PetscInt            kits, nh, maxit;
-  PetscReal          *h;
+  PetscReal          *h, h_now;
   PetscBool           stagnant;
   SNESConvergedReason r = o->info.reason;
 
   PetscFunctionBeginUser;
   buf[0] = 0;
   if (o->info.converged) PetscFunctionReturn(0);
+  PetscCall(StrobeGetDerivativeStep(o->strobe, &h_now));
   PetscCall(SNESGetKSP(o->snes, &ksp));
   PetscCall(KSPGetConvergedReason(ksp, &kr));
   PetscCall(KSPGetIterationNumber(ksp, &kits));
@@ -601,7 +620,7 @@ static PetscErrorCode OrbitDiagnosis(Orbit o, char *buf, size_t len)
     PetscCall(PetscSNPrintf(buf, len, "the map could not be evaluated at a Newton trial point (%" PetscInt_FMT " failure(s); the last: %s). The Newton step left the region where the integration succeeds: damp it (-snes_linesearch_type bt -snes_linesearch_damping 0.5, or -snes_type newtontr), start closer (-orbit_guess evolve:<more periods>), or change the integrator setting the message names", o->trial_failures, o->trial_failure));
     break;
   case SNES_DIVERGED_LINEAR_SOLVE:
-    PetscCall(PetscSNPrintf(buf, len, "GMRES did not solve the Newton system (KSP %s after %" PetscInt_FMT " iterations%s). D F^p - I is near-singular or its frozen-step derivative is noisy: tighten -integ_ts_rtol, set -orbit_fd_h to about sqrt(map error), raise -ksp_max_it / -ksp_gmres_restart or loosen -ksp_rtol; near a straight orbit use -orbit_space curvature", KSPConvergedReasons[kr], kits,
+    PetscCall(PetscSNPrintf(buf, len, "GMRES did not solve the Newton system (KSP %s after %" PetscInt_FMT " iterations%s). D F^p - I is near-singular or its frozen-step derivative is noisy or inconsistent: tighten -integ_ts_rtol, try another -orbit_fd_h / -orbit_fd_h_min, raise -ksp_max_it / -ksp_gmres_restart or loosen -ksp_rtol; near a straight orbit use -orbit_space curvature", KSPConvergedReasons[kr], kits,
                             kr == KSP_DIVERGED_BREAKDOWN || kr == KSP_DIVERGED_BREAKDOWN_BICG ? ": GMRES broke down, the Krylov space stopped growing" : (kr == KSP_DIVERGED_ITS ? ": the iteration limit -ksp_max_it was reached" : "")));
     break;
   case SNES_DIVERGED_LOCAL_MIN:
@@ -643,6 +662,11 @@ static PetscErrorCode OrbitDiagnosis(Orbit o, char *buf, size_t len)
       PetscCall(PetscSNPrintf(buf + l, len - l, ". The guess's free evolution had settled on period %" PetscInt_FMT ", which does not divide -p %" PetscInt_FMT ": try -p %" PetscInt_FMT, o->guess_period, o->p, o->guess_period));
     }
   }
+  if (o->info.fd_refinements) {
+    size_t l;
+    PetscCall(PetscStrlen(buf, &l));
+    PetscCall(PetscSNPrintf(buf + l, len - l, ". This was with the products' step refined %" PetscInt_FMT " time(s), to %g relative (central; floor -orbit_fd_h_min)", o->info.fd_refinements, (double)h_now));
+  }
   if (o->states_unevaluated) {
     size_t l;
     PetscCall(PetscStrlen(buf, &l));
@@ -667,6 +691,11 @@ PetscErrorCode OrbitView(Orbit o, PetscViewer v)
   PetscCall(PetscViewerASCIIPrintf(v, "Orbit (period %" PetscInt_FMT ", %s space, %" PetscInt_FMT " unknowns, guess %s%s):\n", o->p, StrobeSpaces[space], o->m, o->guess, o->ndefl ? ", deflated" : ""));
   PetscCall(PetscViewerASCIIPrintf(v, "  %s: %s after %" PetscInt_FMT " Newton and %" PetscInt_FMT " GMRES iterations, %" PetscInt_FMT " map evaluations, %.2f s\n", info->converged ? "CONVERGED" : "NOT CONVERGED", SNESConvergedReasons[info->reason], info->newton, info->gmres, info->maps, (double)info->wall));
   if (o->guess_note[0]) PetscCall(PetscViewerASCIIPrintf(v, "  guess: %s\n", o->guess_note));
+  if (info->fd_refinements) {
+    PetscReal h;
+    PetscCall(StrobeGetDerivativeStep(o->strobe, &h));
+    PetscCall(PetscViewerASCIIPrintf(v, "  Newton failed on the products D F^p v %" PetscInt_FMT " time(s) (GMRES failed or Newton stalled): their step was refined to %g relative, central differences (-orbit_fd_h, -orbit_fd_h_min), and Newton went on from the best iterate\n", info->fd_refinements, (double)h));
+  }
   if (!info->converged) {
     char diag[2048];
     PetscCall(OrbitDiagnosis(o, diag, sizeof(diag)));

@@ -6,7 +6,8 @@
    use it), and forward, (F(x + h v) - F(x))/h, O(h) + O(rounding/h) (one replay, F(x) replayed once per record),
    for Newton's products, whose accuracy needs only to keep GMRES's Newton step good (-orbit_fd_type). Both take
    the relative step -orbit_fd_h = 1e-5: the rounding of a frozen replay is ~1e-10 relative, so a smaller forward
-   step is worse (quick start: 79-83 maps for h = 3e-6..3e-5, 153 for 1e-8; central 131). */
+   step is worse (quick start: 79-83 maps for h = 3e-6..3e-5, 153 for 1e-8; central 131). Where GMRES fails on
+   these products, the solvers refine the step (StrobeRefineDerivativeStep) down to -orbit_fd_h_min. */
 #include <strobe.h>
 #include <ensemble.h>
 #include <private/filamentimpl.h>
@@ -20,8 +21,8 @@ struct _p_Strobe {
   Filament    fil;
   StrobeSpace space;
   PetscInt    p, m, n;
-  PetscReal   fd_h;
-  StrobeFDType fd_type;                    /* of Newton's products */
+  PetscReal   fd_h, fd_h0, fd_h_min;       /* the products' step now, the option's, the refinement's floor */
+  StrobeFDType fd_type, fd_type0;          /* of Newton's products, now and the option's */
   PetscReal  *R0, *R1, *xrec, *xp, *yp, *ym, *yfrz;
   PetscBool   recorded, yfrz_valid;        /* yfrz: the frozen replay at the record, for forward differences */
   PetscBool   lost;                        /* a failed StrobeTryApply() overwrote the integrator's record of xrec */
@@ -51,9 +52,10 @@ PetscErrorCode StrobeCreate(Integrator integ, Strobe *strobe)
   s->p     = 1;
   s->legs  = 1;
   s->space = STROBE_SPACE_CURVATURE;
-  s->fd_h    = 1e-5;
-  s->fd_type = STROBE_FD_FORWARD;
-  *strobe    = s;
+  s->fd_h     = 1e-5;
+  s->fd_h_min = 1e-6;
+  s->fd_type  = STROBE_FD_FORWARD;
+  *strobe     = s;
   PetscFunctionReturn(0);
 }
 
@@ -207,10 +209,13 @@ PetscErrorCode StrobeSetSpace(Strobe s, StrobeSpace space)
 
 PetscErrorCode StrobeSetFromOptions(Strobe s)
 {
+  PetscBool hmin_set = PETSC_FALSE;
+
   PetscFunctionBeginUser;
   PetscOptionsBegin(PETSC_COMM_SELF, "orbit_", "Stroboscopic map", "Strobe");
   PetscCall(OFOptionsEnum("-space", "Unknowns of the map: curvature (kappa, the paper's) or shape (positions relative to bead 0)", "StrobeSetSpace", StrobeSpaces, (PetscEnum)s->space, (PetscEnum *)&s->space, NULL));
   PetscCall(OFOptionsReal("-fd_h", "Relative step of the finite differences D F^p v (frozen steps), in (0, 0.1]", "", s->fd_h, &s->fd_h, NULL));
+  PetscCall(OFOptionsReal("-fd_h_min", "Smallest relative step the products are refined to where GMRES fails on them, in (0, -orbit_fd_h] (= -orbit_fd_h: never refine)", "StrobeRefineDerivativeStep", s->fd_h_min, &s->fd_h_min, &hmin_set));
   PetscCall(OFOptionsEnum("-fd_type", "Finite difference of Newton's products D F^p v: forward (one frozen replay each) or central (two; orbitcont's default)", "StrobeSetFDType", StrobeFDTypes, (PetscEnum)s->fd_type, (PetscEnum *)&s->fd_type, NULL));
   {
     PetscBool batch;
@@ -235,6 +240,10 @@ PetscErrorCode StrobeSetFromOptions(Strobe s)
   }
   PetscOptionsEnd();
   PetscCheck(s->fd_h > 0 && s->fd_h <= 0.1, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-orbit_fd_h %g: must be in (0, 0.1]", (double)s->fd_h);
+  if (!hmin_set) s->fd_h_min = PetscMin(s->fd_h_min, s->fd_h); /* the default floor above a smaller -orbit_fd_h: no refinement */
+  PetscCheck(s->fd_h_min > 0 && s->fd_h_min <= s->fd_h, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-orbit_fd_h_min %g: must be in (0, -orbit_fd_h = %g]", (double)s->fd_h_min, (double)s->fd_h);
+  s->fd_h0    = s->fd_h;
+  s->fd_type0 = s->fd_type;
   PetscCall(StrobeSetUp(s));
   PetscFunctionReturn(0);
 }
@@ -294,6 +303,41 @@ PetscErrorCode StrobeGetDerivativeStep(Strobe s, PetscReal *h)
 {
   PetscFunctionBeginUser;
   *h = s->fd_h;
+  PetscFunctionReturn(0);
+}
+
+/* GMRES failed on the products at the current step: make it 10x smaller, and central, down to -orbit_fd_h_min.
+   Next to strongly unstable orbits the map is so nonlinear across a relative step of 1e-5 that products along
+   different directions are inconsistent with one linear operator, and GMRES's own residual falls while the true
+   one stalls (N = 64, sigma 0.75, the period-2 orbit at 4.19e5 past its fold, |m| up to 8.3: GMRES's residual
+   1e-12, the true one 21 % with forward differences at 1e-5; central 0.4 % at 1e-5, 0.02 % at 1e-6 and 0.1 % at
+   1e-7, where rounding takes over). *refined is false at the floor. Products are bitwise those of the coarser step
+   until a solver calls this. */
+PetscErrorCode StrobeRefineDerivativeStep(Strobe s, PetscBool *refined)
+{
+  PetscFunctionBeginUser;
+  *refined = (PetscBool)(s->fd_h / 10 >= s->fd_h_min * (1 - 1e-12));
+  if (!*refined) PetscFunctionReturn(0);
+  s->fd_h /= 10;
+  s->fd_type = STROBE_FD_CENTRAL;
+  PetscFunctionReturn(0);
+}
+
+/* Back to the options' step and type (a continuation's new branch) */
+PetscErrorCode StrobeResetDerivativeStep(Strobe s)
+{
+  PetscFunctionBeginUser;
+  if (s->fd_h0 > 0) {
+    s->fd_h    = s->fd_h0;
+    s->fd_type = s->fd_type0;
+  }
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode StrobeGetFDType(Strobe s, StrobeFDType *type)
+{
+  PetscFunctionBeginUser;
+  *type = s->fd_type;
   PetscFunctionReturn(0);
 }
 

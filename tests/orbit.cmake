@@ -44,6 +44,19 @@ add_test(NAME orbit_err_no_value COMMAND ${OF_ERR} "-mu: needs a value (it is fo
   ${OF_ORBITFIND} -N 16 -mu -p 2 -o e_novalue.h5)
 add_test(NAME orbit_err_no_value_prefixed COMMAND ${OF_ERR} "-orbit_rtol: needs a value (it is followed by another option or by nothing)"
   ${OF_ORBITFIND} -N 16 -o e_novalue.h5 -orbit_rtol)
+add_test(NAME orbit_err_fd_h_min COMMAND ${OF_ERR} "-orbit_fd_h_min 0.0001: must be in (0, -orbit_fd_h = 1e-05]"
+  ${OF_ORBITFIND} -N 16 -orbit_fd_h_min 1e-4 -o e_fdhmin.h5)
+# Newton's products at a strongly unstable orbit (N = 64, sigma 0.75, the period-2 orbit past its fold, |m| up to 8.3;
+# tests/data/p2-n64-4.18e5.h5, its point at 4.179195e5): at 4.19e5 forward differences at the default step 1e-5 stall
+# at a residual of 3.6e-4 (fd_refine_off: exit 3, a stagnation diagnosis); refined (StrobeRefineDerivativeStep) to
+# central differences at 1e-6 Newton converges to the map's accuracy (fd_refine)
+set(OF_FDREF ${OF_ORBITFIND} -N 64 -sigma 0.75 -p 2 -orbit_space shape -mu 4.19e5 -orbit_guess file:${OF_SRC}/tests/data/p2-n64-4.18e5.h5
+  -stab 0 -orbit_adapt_tol 0 -orbit_stagnation 3)
+add_test(NAME orbit_fd_refine COMMAND ${OF_ORUN} -r "^  CONVERGED: " -x "NOT CONVERGED"
+  -r "^  Newton failed on the products D F\\^p v 1 time[(]s[)] [(]GMRES failed or Newton stalled[)]: their step was refined to 1e-06 relative"
+  -r "residual re-evaluated outside the solver: [0-9.e+-]+ absolute, [0-9.]+e-(09|1[0-9]) relative" -- ${OF_FDREF})
+add_test(NAME orbit_fd_refine_off COMMAND ${OF_ORUN} -e 3 -r "^  NOT CONVERGED: DIVERGED_LOCAL_MIN" -r "diagnosis: stagnation" -x "refined"
+  -- ${OF_FDREF} -orbit_fd_h_min 1e-5)
 set_tests_properties(orbit_err_guess_other_N orbit_err_o_exists PROPERTIES FIXTURES_REQUIRED orbit_qs_file)
 # a violently unstable straight orbit (N = 32, sigma 0.25, mu 1e6: x = 0 maps to amplified integration noise, |F(0)| ~ 40)
 # stops Newton (exit 3) and the diagnosis says that x = 0 is the orbit exactly and how to take its multipliers; the
@@ -64,7 +77,7 @@ add_test(NAME orbit_shape_straight_neutral COMMAND ${OF_ORUN} -r "^  multiplier 
   -r "^  0 multiplier[(]s[)] outside the unit circle besides the rotation's: STABLE [(]leading [|]m[|] = 7[.]6[34][0-9]+e-01[)]" -x "WARNING"
   -- ${OF_ORBITFIND} -N 32 -sigma 0.75 -mu 1.5e5 -orbit_guess straight -orbit_space shape -stab_dense -o shape_straight.h5 -o_overwrite)
 set_tests_properties(orbit_quickstart orbit_h5_schema orbit_stab0 orbit_shape_straight_neutral orbit_guess_period_hint orbit_err_p0 orbit_err_guess_missing orbit_err_guess_other_N
-  orbit_err_guess_bogus orbit_err_fd_batch_frame orbit_err_space_bogus orbit_err_no_value orbit_err_no_value_prefixed orbit_err_o_exists orbit_straight_unstable_hint PROPERTIES LABELS orbit TIMEOUT 300
+  orbit_err_guess_bogus orbit_err_fd_batch_frame orbit_err_space_bogus orbit_err_no_value orbit_err_no_value_prefixed orbit_err_o_exists orbit_straight_unstable_hint orbit_err_fd_h_min orbit_fd_refine orbit_fd_refine_off PROPERTIES LABELS orbit TIMEOUT 300
   WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
 
 # options/headline.opts (N = 256, p = 2) made tiny: the scene's p = 2 and sigma are what ran, the overrides win
