@@ -4,7 +4,8 @@ dashed, special points marked (fold, branch point, period doubling, Neimark-Sack
 
     examples/plot_branch.py branch.h5 [more.h5 | table.txt ...] [-o branch.png] [--measure kappa_rms|kappa_max]
 
-A .txt file is a table of bench/branch_table.py (kappa_rms only): the branches kept in bench/ after their .h5 files
+A segment next to a located special point is drawn as the other end's stability; a switched branch is joined to the
+nearest branch point or period doubling of another branch in its file. A .txt file is a table of bench/branch_table.py (kappa_rms only): the branches kept in bench/ after their .h5 files
 are gone; each '# file' block of it is drawn as its own branches.
 
 Needs Debian's python3-h5py and python3-matplotlib."""
@@ -74,9 +75,26 @@ for path in a.files:
         per = int(c["period"][sel[0]])
         # shape unknowns (the filament's orbits) apart from curvature ones (the reset map's where the orbits turn)
         color = "C%d" % (per - 1 + (3 if space == "shape" else 0))
-        for i in range(len(sel) - 1):   # each segment styled by the stability of its end points
-            style = "-" if st[i] and st[i + 1] else "--"
-            ax.plot(mu[i:i + 2], y[i:i + 2], style, color=color, lw=1.5)
+        ty = c["type"][sel]
+        for i in range(len(sel) - 1):
+            # a segment is styled by the stability of its inside: where one end is a located special point (stability
+            # changes there), by the other end; between two regular ends, solid only when both are stable
+            s0, s1 = st[i], st[i + 1]
+            if ty[i] in SPECIAL and ty[i + 1] not in SPECIAL:
+                s0 = s1
+            elif ty[i + 1] in SPECIAL and ty[i] not in SPECIAL:
+                s1 = s0
+            ax.plot(mu[i:i + 2], y[i:i + 2], "-" if s0 and s1 else "--", color=color, lw=1.5)
+        # a switched branch leaves a branch point or period doubling of another branch of the file (the file does not
+        # say which): its first point is joined to the nearest one, in log mu and the measure, when that is close
+        bp = np.where(np.isin(c["type"], [4, 5]) & (c["branch"] != b))[0]
+        if len(bp) and b > 0:
+            lm, ly = np.log(c["mu"][bp]), c[a.measure][bp]
+            scale = max(np.ptp(np.log(c["mu"])), 1e-3), max(np.ptp(c[a.measure]), 1e-3)
+            d = np.hypot((lm - np.log(mu[0])) / scale[0], (ly - y[0]) / scale[1])
+            k = int(np.argmin(d))
+            if d[k] < 0.25:
+                ax.plot([c["mu"][bp[k]], mu[0]], [ly[k], y[0]], "-" if st[0] else "--", color=color, lw=1.5)
         lab = "period %d, %s unknowns" % (per, space)
         if lab not in seen:
             ax.plot([], [], "-", color=color, label=lab)

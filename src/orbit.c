@@ -454,10 +454,33 @@ PetscErrorCode OrbitSolve(Orbit o)
      SNESSolve from the previous iterate, so SNES never compares residuals of two different maps. */
   its = lits = 0;
   o->info.fd_refinements = 0;
+  /* A guess read from a file may be an orbit already (a restart, a continuation's start): its relative residual with
+     the final map skips the stages whose target it meets. Their loose maps would move it: at N = 256, p = 2 the map at
+     rtol 1e-7 is 2e-4 (relative) from the accurate one, above that stage's target of 1e-4, and Newton spent 3
+     iterations (6 minutes) there on an orbit converged to 9e-11. */
+  PetscReal r_guess = -1;
+  {
+    PetscBool file;
+    PetscCall(PetscStrncmp(o->guess, "file:", 5, &file));
+    if (o->adapt_tol && file) {
+      PetscReal *xg, *yg, nx = 0;
+      PetscBool  ok;
+      char       why[256];
+      PetscCall(PetscMalloc2(o->m, &xg, o->m, &yg));
+      PetscCall(VecGetArrayRead(o->x, &x));
+      PetscCall(PetscArraycpy(xg, x, o->m));
+      PetscCall(VecRestoreArrayRead(o->x, &x));
+      PetscCall(StrobeTryApply(o->strobe, xg, yg, &ok, why, sizeof(why)));
+      for (PetscInt k = 0; k < o->m; k++) nx += xg[k] * xg[k];
+      if (ok) r_guess = Norm(o->m, yg, xg) / PetscMax(PetscSqrtReal(nx), PETSC_SMALL);
+      PetscCall(PetscFree2(xg, yg));
+    }
+  }
   for (PetscInt stage = 0; stage < 3; stage++) {
     const PetscReal srtol = stage == 0 ? 1e-7 : (stage == 1 ? 1e-9 : rtol);
     PetscInt        i1, l1;
     if (stage < 2 && (!o->adapt_tol || srtol <= 10 * rtol)) continue;
+    if (stage < 2 && r_guess >= 0 && r_guess <= 1e3 * srtol) continue; /* the guess meets this stage's target already */
     PetscCall(IntegratorSetTolerances(in, srtol, atol * srtol / rtol));
     o->stage_rtol = stage < 2 ? PetscMax(o->rtol, 1e3 * srtol) : o->rtol;
     o->have_last  = PETSC_FALSE;

@@ -57,7 +57,11 @@ add_test(NAME orbit_fd_refine COMMAND ${OF_ORUN} -r "^  CONVERGED: " -x "NOT CON
   -r "residual re-evaluated outside the solver: [0-9.e+-]+ absolute, [0-9.]+e-(09|1[0-9]) relative" -- ${OF_FDREF})
 add_test(NAME orbit_fd_refine_off COMMAND ${OF_ORUN} -e 3 -r "^  NOT CONVERGED: DIVERGED_LOCAL_MIN" -r "diagnosis: stagnation" -x "refined"
   -- ${OF_FDREF} -orbit_fd_h_min 1e-5)
-set_tests_properties(orbit_err_guess_other_N orbit_err_o_exists PROPERTIES FIXTURES_REQUIRED orbit_qs_file)
+# a converged orbit read back as the guess is converged already: its residual with the final map skips the stages of
+# looser maps, which had moved it (3 Newton iterations and 42 maps before 2026-12-22; 0 and 4 since)
+add_test(NAME orbit_guess_file_converged COMMAND ${OF_ORUN} -r "^  CONVERGED: [A-Z_]+ after 0 Newton and 0 GMRES iterations, [1-6] map evaluations"
+  -- ${OF_ORBITFIND} -options_file ${OF_SRC}/options/quickstart.opts -orbit_guess file:${OF_QS_FILE} -stab 0)
+set_tests_properties(orbit_err_guess_other_N orbit_err_o_exists orbit_guess_file_converged PROPERTIES FIXTURES_REQUIRED orbit_qs_file)
 # a violently unstable straight orbit (N = 32, sigma 0.25, mu 1e6: x = 0 maps to amplified integration noise, |F(0)| ~ 40)
 # stops Newton (exit 3) and the diagnosis says that x = 0 is the orbit exactly and how to take its multipliers; the
 # header names the guess (it said "given" for every -orbit_guess until 2026-12-17)
@@ -77,7 +81,7 @@ add_test(NAME orbit_shape_straight_neutral COMMAND ${OF_ORUN} -r "^  multiplier 
   -r "^  0 multiplier[(]s[)] outside the unit circle besides the rotation's: STABLE [(]leading [|]m[|] = 7[.]6[34][0-9]+e-01[)]" -x "WARNING"
   -- ${OF_ORBITFIND} -N 32 -sigma 0.75 -mu 1.5e5 -orbit_guess straight -orbit_space shape -stab_dense -o shape_straight.h5 -o_overwrite)
 set_tests_properties(orbit_quickstart orbit_h5_schema orbit_stab0 orbit_shape_straight_neutral orbit_guess_period_hint orbit_err_p0 orbit_err_guess_missing orbit_err_guess_other_N
-  orbit_err_guess_bogus orbit_err_fd_batch_frame orbit_err_space_bogus orbit_err_no_value orbit_err_no_value_prefixed orbit_err_o_exists orbit_straight_unstable_hint orbit_err_fd_h_min orbit_fd_refine orbit_fd_refine_off PROPERTIES LABELS orbit TIMEOUT 300
+  orbit_err_guess_bogus orbit_err_fd_batch_frame orbit_err_space_bogus orbit_err_no_value orbit_err_no_value_prefixed orbit_err_o_exists orbit_straight_unstable_hint orbit_err_fd_h_min orbit_fd_refine orbit_fd_refine_off orbit_guess_file_converged PROPERTIES LABELS orbit TIMEOUT 300
   WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
 
 # options/headline.opts (N = 256, p = 2) made tiny: the scene's p = 2 and sigma are what ran, the overrides win
