@@ -2,10 +2,12 @@
 """Bifurcation diagram of orbitcont branch files: mu (log) against an orbit measure, stable points solid, unstable
 dashed, special points marked (fold, branch point, period doubling, Neimark-Sacker).
 
-    examples/plot_branch.py branch.h5 [more.h5 | table.txt ...] [-o branch.png] [--measure kappa_rms|kappa_max]
+    examples/plot_branch.py branch.h5 [more.h5 | orbit.h5 | table.txt ...] [-o branch.png] [--measure kappa_rms|kappa_max]
+                            [--mu-range LO HI] [--title TEXT]
 
 A segment next to a located special point is drawn as the other end's stability; a switched branch is joined to the
-nearest branch point or period doubling of another branch in its file. A .txt file is a table of bench/branch_table.py (kappa_rms only): the branches kept in bench/ after their .h5 files
+nearest branch point or period doubling of another branch in its file. An orbitfind file (no /branch) is one marker,
+filled when its multipliers are all inside the circle. A .txt file is a table of bench/branch_table.py (kappa_rms only): the branches kept in bench/ after their .h5 files
 are gone; each '# file' block of it is drawn as its own branches.
 
 Needs Debian's python3-h5py and python3-matplotlib."""
@@ -25,6 +27,8 @@ ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDe
 ap.add_argument("files", nargs="+")
 ap.add_argument("-o", default="branch.png")
 ap.add_argument("--measure", default="kappa_rms", choices=["kappa_rms", "kappa_max"])
+ap.add_argument("--title", help="the figure's title (default: the file names)")
+ap.add_argument("--mu-range", nargs=2, type=float, metavar=("LO", "HI"), help="the mu axis from LO to HI")
 a = ap.parse_args()
 
 fig, ax = plt.subplots(figsize=(7, 4.5))
@@ -61,6 +65,20 @@ for path in a.files:
         c, space = read_table(path)
     else:
         f = h5py.File(path, "r")
+        if "/branch" not in f and "/orbit" in f:   # an orbitfind file: one orbit, a marker (filled when stable)
+            at = f["/orbit"].attrs
+            K = f["/orbit/curvature"][0]
+            yv = np.sqrt(np.mean(K ** 2)) if a.measure == "kappa_rms" else np.abs(K).max()
+            sp = at.get("space", b"curvature")
+            sp = sp.decode() if isinstance(sp, bytes) else str(sp)
+            color = "C%d" % (int(at["periods"]) - 1 + (3 if sp == "shape" else 0))
+            M = f["/floquet/multipliers"][...] if "/floquet/multipliers" in f else None
+            stable = M is not None and bool(np.all(np.hypot(M[:, 0], M[:, 1]) <= 1))
+            ax.plot([at["mu"]], [yv], "o", color=color, ms=5, mfc=color if stable else "none",
+                    label=None if "orbitfind orbit" in seen else "orbitfind orbit (filled: stable)")
+            seen.add("orbitfind orbit")
+            print("%s: one orbit at mu %.6g, %s" % (path, at["mu"], "stable" if stable else "unstable" if M is not None else "no multipliers"))
+            continue
         P = f["/branch/points"][...]
         c = {k: P[:, i] for i, k in enumerate(COLS[: P.shape[1]])}  # files of 13 columns have no legs
         space = f["/branch"].attrs.get("space", b"curvature")
@@ -109,6 +127,8 @@ for path in a.files:
             seen.add(name)
 ax.plot([], [], "k-", label="stable")
 ax.plot([], [], "k--", label="unstable")
+if a.mu_range:
+    ax.set_xlim(*a.mu_range)
 lo, hi = ax.get_xlim()
 if lo > 0 and hi / lo > 1.5:   # mu spans decades: log axis; a zoom on one point: linear, with mu relative to its middle
     ax.set_xscale("log")
@@ -117,7 +137,7 @@ else:
 ax.set_xlabel("mu")
 ax.set_ylabel({"kappa_rms": "RMS curvature of the orbit (1/L)", "kappa_max": "max |kappa| (1/L)"}[a.measure])
 ax.legend(fontsize=8)
-ax.set_title(", ".join(p.split("/")[-1] for p in a.files), fontsize=8)
+ax.set_title(a.title or ", ".join(p.split("/")[-1] for p in a.files), fontsize=8)
 fig.tight_layout()
 fig.savefig(a.o, dpi=130)
 print("wrote", a.o)

@@ -186,6 +186,9 @@ set_tests_properties(cont_switch_restart_pd PROPERTIES FIXTURES_REQUIRED cont_sw
 # (skipped without python3-matplotlib/h5py)
 add_test(NAME cont_plot COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/plot_check.sh ${OF_SRC} fold.h5 pd.h5)
 set_tests_properties(cont_plot PROPERTIES FIXTURES_REQUIRED "cont_fold;cont_pd")
+# orbitfind files drawn as single orbits, stable or not by their multipliers: the kept N = 256 period-2 orbits at
+# 7.0e5 (a complex pair at |m| 1.094) and 7.6e5 (all inside)
+add_test(NAME cont_plot_orbits COMMAND sh -c "/usr/bin/python3 -c 'import h5py, matplotlib' 2> /dev/null || exit 77; out=$(/usr/bin/python3 ${OF_SRC}/examples/plot_branch.py ${OF_SRC}/bench/n256/p2-orbit-7.0e5.h5 ${OF_SRC}/bench/n256/p2-orbit-7.6e5.h5 --mu-range 6.5e5 8e5 --title orbits -o orbits.png) || exit 1; echo \"$out\"; echo \"$out\" | grep -q 'p2-orbit-7.0e5.h5: one orbit at mu 700000, unstable' && echo \"$out\" | grep -q 'p2-orbit-7.6e5.h5: one orbit at mu 760000, stable' && test -s orbits.png")
 
 # two starts over 2 ranks == 1 rank, bitwise
 add_test(NAME cont_mpi COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cont_mpi.sh ${OF_CONT} -N 16 -mu 1e5 -cont_starts straight,mode:2
@@ -213,6 +216,6 @@ add_test(NAME cont_err_restart_located COMMAND ${OF_ERR} "-cont_restart bp.h5:2:
 set_tests_properties(cont_err_restart_located PROPERTIES FIXTURES_REQUIRED cont_bp)
 set_tests_properties(cont_err_restart_range cont_err_restart_N cont_err_exists PROPERTIES FIXTURES_REQUIRED cont_fold)
 
-set_tests_properties(cont_stab_eps_run cont_stab_dense_run cont_stab_eps cont_fold_run cont_fold cont_restart_run cont_restart cont_reverse_run cont_reverse cont_bp_run cont_bp cont_bp_switch cont_turn cont_turn_straight cont_jump_1_run cont_jump_0.05_run cont_jump cont_trial_failure cont_fd_refine cont_tangent_secant_run cont_tangent_secant cont_symmetry cont_plot_angles cont_evolve_returns cont_orbit_table cont_symmetry_p2 cont_pd_run cont_pd cont_known cont_pd_orbitfind cont_pd_precise_run cont_pd_precise cont_pd_restart_run cont_pd_restart cont_switch_restart_bp_run cont_switch_restart_bp cont_switch_restart_pd_run cont_switch_restart_pd cont_err_restart_located cont_plot cont_help cont_mpi cont_err_direction cont_err_ds cont_err_no_output
+set_tests_properties(cont_stab_eps_run cont_stab_dense_run cont_stab_eps cont_fold_run cont_fold cont_restart_run cont_restart cont_reverse_run cont_reverse cont_bp_run cont_bp cont_bp_switch cont_turn cont_turn_straight cont_jump_1_run cont_jump_0.05_run cont_jump cont_trial_failure cont_fd_refine cont_tangent_secant_run cont_tangent_secant cont_symmetry cont_plot_angles cont_evolve_returns cont_orbit_table cont_symmetry_p2 cont_pd_run cont_pd cont_known cont_pd_orbitfind cont_pd_precise_run cont_pd_precise cont_pd_restart_run cont_pd_restart cont_switch_restart_bp_run cont_switch_restart_bp cont_switch_restart_pd_run cont_switch_restart_pd cont_err_restart_located cont_plot cont_plot_orbits cont_help cont_mpi cont_err_direction cont_err_ds cont_err_no_output
   cont_err_restart_range cont_err_restart_N cont_err_known_N cont_err_max_correction cont_err_exists PROPERTIES LABELS cont TIMEOUT 600 SKIP_RETURN_CODE 77
   WORKING_DIRECTORY ${OF_CDIR})
