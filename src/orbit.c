@@ -498,8 +498,9 @@ PetscErrorCode OrbitSolve(Orbit o)
     /* GMRES failed on the products, or Newton stalled on the steps they gave: refine their step and redo the stage
        (N = 64, the period-2 orbit past its fold from a point at 4.18e5: forward differences at 1e-5 stall at a
        residual of 3.6e-4 and their GMRES breaks down from another start; central at 1e-6 converges in 4
-       iterations). A stall at the map's noise floor costs one more stage. */
-    if (o->info.reason == SNES_DIVERGED_LINEAR_SOLVE || o->info.reason == SNES_DIVERGED_LOCAL_MIN || o->info.reason == SNES_DIVERGED_LINE_SEARCH) {
+       iterations). A stall at the map's noise floor costs one more stage; a line search that failed because the map
+       failed at its trial points (trial_failures) is not the products' doing. */
+    if (o->info.reason == SNES_DIVERGED_LINEAR_SOLVE || o->info.reason == SNES_DIVERGED_LOCAL_MIN || (o->info.reason == SNES_DIVERGED_LINE_SEARCH && !o->trial_failures)) {
       PetscBool refined;
       PetscCall(StrobeRefineDerivativeStep(o->strobe, &refined));
       if (refined) {
