@@ -793,15 +793,21 @@ static PetscErrorCode Locate(Continuation c, ContinuationPointType type, const P
       PetscFunctionReturn(0);
     }
   }
+  /* one line per trial under -cont_monitor: at N = 256 a trial (corrector and multipliers) takes 10-30 minutes */
+  if (c->monitor) PetscCall(PetscPrintf(PETSC_COMM_SELF, "  cont: locating the %s between mu = %.6e and %.6e (test function %.3e, %.3e)\n", ContinuationPointTypes[type], (double)p0->mu, (double)p1->mu, (double)glo, (double)ghi));
   for (PetscInt it = 0, bad = 0; it < 12; it++) {
     PetscReal s = snext >= 0 ? snext : shi - ghi * (shi - slo) / (ghi - glo);
     snext       = -1;
     if (!(s > PetscMin(slo, shi) && s < PetscMax(slo, shi))) s = 0.5 * (slo + shi);
+    const char *why = NULL;
     PetscCall(Correct(c, y0, d, s, b, c->max_corr, y, &its, &ok));
+    if (!ok) why = c->refusal;
     if (ok) PetscCall(Tangent(c, y, t0, t, &ok));
+    if (!ok && !why) why = "the tangent solve failed";
     /* a trial on another branch (at a branch point both meet): its tangent has turned away; retry nearer point 0 */
-    if (ok && WDot(c, t, t0) < c->min_cos) ok = PETSC_FALSE;
+    if (ok && WDot(c, t, t0) < c->min_cos) ok = PETSC_FALSE, why = "its tangent turned away (another branch)";
     if (!ok) {
+      if (c->monitor) PetscCall(PetscPrintf(PETSC_COMM_SELF, "  cont:   trial %" PetscInt_FMT " at mu = %.6e refused: %s\n", it, (double)PetscExpReal(y[c->m]), why[0] ? why : "the corrector failed"));
       if (++bad > 3) break;
       snext = 0.5 * (slo + s);
       continue;
@@ -814,6 +820,7 @@ static PetscErrorCode Locate(Continuation c, ContinuationPointType type, const P
       PetscCall(ContinuationTestFunction(p0, p1, &pt, type, &g, &idx));
       if (idx < 0) break;
     }
+    if (c->monitor) PetscCall(PetscPrintf(PETSC_COMM_SELF, "  cont:   trial %" PetscInt_FMT " at mu = %.6e: test function %.3e (Newton %" PetscInt_FMT ")\n", it, (double)pt.mu, (double)g, its));
     if (!have || PetscAbsReal(g) < PetscAbsReal(best.test)) { /* keep the best trial, with its critical vector */
       have      = PETSC_TRUE;
       best      = pt;

@@ -18,6 +18,13 @@ set(OF_FOLD_ARGS -N 32 -mu 2e5 -orbit_guess evolve:30 -orbit_rtol 1e-6 -cont_dir
 add_test(NAME cont_fold_run COMMAND ${OF_RUN} ${OF_CONT} ${OF_FOLD_ARGS} -o fold.h5 -o_overwrite)
 set_tests_properties(cont_fold_run PROPERTIES FIXTURES_SETUP cont_fold)
 add_test(NAME cont_fold COMMAND ${OF_CCHECK} fold fold.h5)
+# the locator says what it does under -cont_monitor, one line per trial (at N = 256 a trial takes 10-30 minutes, and a
+# silent hour of locating was taken for a stuck corrector on 2026-12-22)
+add_test(NAME cont_locate_monitor COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/orbit_run.sh
+  -r "^  cont: locating the fold between mu = 1[.]95[0-9]+e[+]05 and 1[.]95[0-9]+e[+]05 [(]test function "
+  -r "^  cont:   trial 0 at mu = 1[.]9528[0-9]+e[+]05: test function [-0-9.e+]+ [(]Newton [0-9]+[)]"
+  -r "^  cont   [0-9]+  branch 0 [(]p 1[)]  mu 1[.]95282[0-9]e[+]05 .* fold$" --
+  ${OF_CONT} ${OF_FOLD_ARGS} -cont_monitor -o locate_monitor.h5 -o_overwrite)
 # restart from point 2 of that run: the next points are the same (cont_check.sh restart)
 add_test(NAME cont_restart_run COMMAND ${OF_RUN} ${OF_CONT} -N 32 -cont_restart fold.h5:2 -cont_direction -1 -cont_ds_max 0.25
   -cont_max_steps 2 -cont_stab 0 -quiet ${OF_CONT_TOL} -o restart.h5 -o_overwrite)
@@ -216,6 +223,6 @@ add_test(NAME cont_err_restart_located COMMAND ${OF_ERR} "-cont_restart bp.h5:2:
 set_tests_properties(cont_err_restart_located PROPERTIES FIXTURES_REQUIRED cont_bp)
 set_tests_properties(cont_err_restart_range cont_err_restart_N cont_err_exists PROPERTIES FIXTURES_REQUIRED cont_fold)
 
-set_tests_properties(cont_stab_eps_run cont_stab_dense_run cont_stab_eps cont_fold_run cont_fold cont_restart_run cont_restart cont_reverse_run cont_reverse cont_bp_run cont_bp cont_bp_switch cont_turn cont_turn_straight cont_jump_1_run cont_jump_0.05_run cont_jump cont_trial_failure cont_fd_refine cont_tangent_secant_run cont_tangent_secant cont_symmetry cont_plot_angles cont_evolve_returns cont_orbit_table cont_symmetry_p2 cont_pd_run cont_pd cont_known cont_pd_orbitfind cont_pd_precise_run cont_pd_precise cont_pd_restart_run cont_pd_restart cont_switch_restart_bp_run cont_switch_restart_bp cont_switch_restart_pd_run cont_switch_restart_pd cont_err_restart_located cont_plot cont_plot_orbits cont_help cont_mpi cont_err_direction cont_err_ds cont_err_no_output
+set_tests_properties(cont_stab_eps_run cont_stab_dense_run cont_stab_eps cont_fold_run cont_fold cont_locate_monitor cont_restart_run cont_restart cont_reverse_run cont_reverse cont_bp_run cont_bp cont_bp_switch cont_turn cont_turn_straight cont_jump_1_run cont_jump_0.05_run cont_jump cont_trial_failure cont_fd_refine cont_tangent_secant_run cont_tangent_secant cont_symmetry cont_plot_angles cont_evolve_returns cont_orbit_table cont_symmetry_p2 cont_pd_run cont_pd cont_known cont_pd_orbitfind cont_pd_precise_run cont_pd_precise cont_pd_restart_run cont_pd_restart cont_switch_restart_bp_run cont_switch_restart_bp cont_switch_restart_pd_run cont_switch_restart_pd cont_err_restart_located cont_plot cont_plot_orbits cont_help cont_mpi cont_err_direction cont_err_ds cont_err_no_output
   cont_err_restart_range cont_err_restart_N cont_err_known_N cont_err_max_correction cont_err_exists PROPERTIES LABELS cont TIMEOUT 600 SKIP_RETURN_CODE 77
   WORKING_DIRECTORY ${OF_CDIR})
