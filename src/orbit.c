@@ -462,7 +462,7 @@ PetscErrorCode OrbitSolve(Orbit o)
   {
     PetscBool file;
     PetscCall(PetscStrncmp(o->guess, "file:", 5, &file));
-    if (o->adapt_tol && file) {
+    if (o->adapt_tol && file && 1e-7 > 10 * rtol) { /* only where a looser stage would run (the loop's own condition) */
       PetscReal *xg, *yg, nx = 0;
       PetscBool  ok;
       char       why[256];

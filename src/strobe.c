@@ -215,7 +215,7 @@ PetscErrorCode StrobeSetFromOptions(Strobe s)
   PetscOptionsBegin(PETSC_COMM_SELF, "orbit_", "Stroboscopic map", "Strobe");
   PetscCall(OFOptionsEnum("-space", "Unknowns of the map: curvature (kappa, the paper's) or shape (positions relative to bead 0)", "StrobeSetSpace", StrobeSpaces, (PetscEnum)s->space, (PetscEnum *)&s->space, NULL));
   PetscCall(OFOptionsReal("-fd_h", "Relative step of the finite differences D F^p v (frozen steps), in (0, 0.1]", "", s->fd_h, &s->fd_h, NULL));
-  PetscCall(OFOptionsReal("-fd_h_min", "Smallest relative step the products are refined to where GMRES fails on them, in (0, -orbit_fd_h] (= -orbit_fd_h: never refine)", "StrobeRefineDerivativeStep", s->fd_h_min, &s->fd_h_min, &hmin_set));
+  PetscCall(OFOptionsReal("-fd_h_min", "Smallest relative step the products are refined to where GMRES fails on them or Newton stalls, in (0, -orbit_fd_h] (= -orbit_fd_h: never refine)", "StrobeRefineDerivativeStep", s->fd_h_min, &s->fd_h_min, &hmin_set));
   PetscCall(OFOptionsEnum("-fd_type", "Finite difference of Newton's products D F^p v: forward (one frozen replay each) or central (two; orbitcont's default)", "StrobeSetFDType", StrobeFDTypes, (PetscEnum)s->fd_type, (PetscEnum *)&s->fd_type, NULL));
   {
     PetscBool batch;
@@ -306,12 +306,12 @@ PetscErrorCode StrobeGetDerivativeStep(Strobe s, PetscReal *h)
   PetscFunctionReturn(0);
 }
 
-/* GMRES failed on the products at the current step: make it 10x smaller, and central, down to -orbit_fd_h_min.
+/* GMRES failed on the products at the current step, or Newton stalled on them: make it 10x smaller, and central, down to -orbit_fd_h_min.
    Next to strongly unstable orbits the map is so nonlinear across a relative step of 1e-5 that products along
    different directions are inconsistent with one linear operator, and GMRES's own residual falls while the true
-   one stalls (N = 64, sigma 0.75, the period-2 orbit at 4.19e5 past its fold, |m| up to 8.3: GMRES's residual
-   1e-12, the true one 21 % with forward differences at 1e-5; central 0.4 % at 1e-5, 0.02 % at 1e-6 and 0.1 % at
-   1e-7, where rounding takes over). *refined is false at the floor. Products are bitwise those of the coarser step
+   one stalls (N = 64, sigma 0.75, the period-2 orbit at 4.19e5 past its fold, |m| up to 8.3; bench/fd_step_scan.sh:
+   GMRES's residual 1e-11..5e-10, the true one 23 % with forward differences at 1e-5; central 0.4 % at 1e-5,
+   0.02 % at 1e-6 and 0.1 % at 1e-7, where rounding takes over). *refined is false at the floor. Products are bitwise those of the coarser step
    until a solver calls this. */
 PetscErrorCode StrobeRefineDerivativeStep(Strobe s, PetscBool *refined)
 {
@@ -331,13 +331,6 @@ PetscErrorCode StrobeResetDerivativeStep(Strobe s)
     s->fd_h    = s->fd_h0;
     s->fd_type = s->fd_type0;
   }
-  PetscFunctionReturn(0);
-}
-
-PetscErrorCode StrobeGetFDType(Strobe s, StrobeFDType *type)
-{
-  PetscFunctionBeginUser;
-  *type = s->fd_type;
   PetscFunctionReturn(0);
 }
 
