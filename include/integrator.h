@@ -46,4 +46,7 @@ PETSC_EXTERN PetscErrorCode IntegratorSetStepMonitor(Integrator, IntegratorStepM
 PETSC_EXTERN PetscErrorCode IntegratorGetRecordedSteps(Integrator, PetscInt *n);
 PETSC_EXTERN PetscErrorCode IntegratorSetFrame(Integrator, IntegratorFrame); /* before IntegratorSetFromOptions: -integ_frame's default */
 PETSC_EXTERN PetscErrorCode IntegratorGetFrame(Integrator, IntegratorFrame *); /* lab or corotating, as resolved by IntegratorSetFromOptions */
+/* The tangent of a replay of steps h[] (src/tangent.c): dR1 = (d R1/d R0) dR0 for k directions (n x k, column-major) */
+PETSC_EXTERN PetscErrorCode IntegratorTangentSteps(Integrator, PetscReal t0, PetscReal t1, PetscInt n, const PetscReal h[], const PetscReal R0[], PetscInt k, const PetscReal dR0[], PetscReal R1[], PetscReal dR1[]);
+PETSC_EXTERN PetscErrorCode IntegratorTangentSupported(Integrator, PetscBool *ok, char why[], size_t len);
 PETSC_EXTERN PetscErrorCode IntegratorGetRecord(Integrator, PetscReal *t0, PetscReal *t1, PetscInt *n, const PetscReal **h); /* what the frozen replay replays */

@@ -40,5 +40,6 @@ PETSC_EXTERN PetscErrorCode StrobeGetEndPositions(Strobe, const PetscReal **R1);
 PETSC_EXTERN PetscErrorCode StrobeGetTurn(Strobe, PetscReal *turn);                           /* end-to-end turn over the last StrobeApply (rad) */
 PETSC_EXTERN PetscErrorCode StrobeRecordAt(Strobe, const PetscReal x[]);                   /* record steps at x unless done */
 PETSC_EXTERN PetscErrorCode StrobeDerivative(Strobe, const PetscReal v[], PetscReal dy[]);  /* Newton's D F^p v at the recorded point (-orbit_fd_type) */
+PETSC_EXTERN PetscErrorCode StrobeTangent(Strobe, PetscInt k, const PetscReal V[], PetscReal DY[]); /* exact D F^p V, V m x k */
 PETSC_EXTERN PetscErrorCode StrobeDerivativeStep(Strobe, const PetscReal v[], PetscReal h, PetscReal dy[]); /* central, relative step h */
 PETSC_EXTERN PetscErrorCode StrobeOrbitStates(Strobe, const PetscReal x[], PetscReal Rk[], PetscReal *rotation, PetscReal disp[3]);

@@ -945,6 +945,20 @@ PetscErrorCode IntegratorGetFrame(Integrator in, IntegratorFrame *frame)
   PetscFunctionReturn(0);
 }
 
+/* Whether IntegratorTangentSteps() can differentiate this integrator's steps: Rodas5P steps, whose stages it replays */
+PetscErrorCode IntegratorTangentSupported(Integrator in, PetscBool *ok, char why[], size_t len)
+{
+  TSType type;
+
+  PetscFunctionBeginUser;
+  PetscCall(IntegratorSetUp(in));
+  PetscCall(TSGetType(in->ts, &type));
+  PetscCall(PetscStrcmp(type, "rodas5p", ok));
+  if (!*ok) PetscCall(PetscSNPrintf(why, len, "the tangent differentiates Rodas5P steps (-integ_ts_type rodas5p), not %s: use -orbit_jacobian fd", type));
+  else if (why) why[0] = '\0';
+  PetscFunctionReturn(0);
+}
+
 PetscErrorCode IntegratorGetStateSize(Integrator in, PetscInt *nx)
 {
   PetscFunctionBeginUser;

@@ -4,6 +4,7 @@
    or |N_p| <= atol (the straight orbit x = 0). */
 #include <orbit.h>
 #include <phase.h>
+#include <stability.h>
 #include <private/filamentimpl.h>
 #include <private/options.h>
 
@@ -707,13 +708,19 @@ PetscErrorCode OrbitView(Orbit o, PetscViewer v)
   StrobeSpace     space;
   IntegratorStats st;
   Integrator      in;
+  PetscBool       reset;
 
   PetscFunctionBeginUser;
   PetscCall(StrobeGetSpace(o->strobe, &space));
   PetscCall(StrobeGetIntegrator(o->strobe, &in));
   PetscCall(IntegratorGetStats(in, &st));
+  /* A curvature fixed point whose filament returns turned solves the paper's reset map only: say so first, and keep
+     "CONVERGED" alone for periodic orbits of the filament. */
+  reset = (PetscBool)(space == STROBE_SPACE_CURVATURE && info->converged && PetscAbsReal(info->rotation) > STAB_TURN_TOL);
+  if (reset)
+    PetscCall(PetscViewerASCIIPrintf(v, "Fixed point of the curvature (reset) map, NOT a periodic orbit of the filament: it returns turned by %.2e rad over %" PetscInt_FMT " period(s); -orbit_space shape finds the filament's orbits\n", (double)info->rotation, o->p));
   PetscCall(PetscViewerASCIIPrintf(v, "Orbit (period %" PetscInt_FMT ", %s space, %" PetscInt_FMT " unknowns, guess %s%s):\n", o->p, StrobeSpaces[space], o->m, o->guess, o->ndefl ? ", deflated" : ""));
-  PetscCall(PetscViewerASCIIPrintf(v, "  %s: %s after %" PetscInt_FMT " Newton and %" PetscInt_FMT " GMRES iterations, %" PetscInt_FMT " map evaluations, %.2f s\n", info->converged ? "CONVERGED" : "NOT CONVERGED", SNESConvergedReasons[info->reason], info->newton, info->gmres, info->maps, (double)info->wall));
+  PetscCall(PetscViewerASCIIPrintf(v, "  %s: %s after %" PetscInt_FMT " Newton and %" PetscInt_FMT " GMRES iterations, %" PetscInt_FMT " map evaluations, %.2f s\n", reset ? "CONVERGED TO A RESET-MAP FIXED POINT" : (info->converged ? "CONVERGED" : "NOT CONVERGED"), SNESConvergedReasons[info->reason], info->newton, info->gmres, info->maps, (double)info->wall));
   if (o->guess_note[0]) PetscCall(PetscViewerASCIIPrintf(v, "  guess: %s\n", o->guess_note));
   if (info->fd_refinements) {
     PetscReal h;

@@ -282,6 +282,23 @@ static PetscErrorCode TSCreate_Rodas5P(TS ts)
   PetscFunctionReturn(0);
 }
 
+/* The tableau for the tangent of a step sequence (src/tangent.c), which replays the stages outside the TS */
+PetscErrorCode IntegratorRodas5PTableau(PetscInt *stages, PetscReal *gamma, PetscReal a[], PetscReal C[], PetscReal m[])
+{
+  TS_Rodas5P r;
+
+  PetscFunctionBeginUser;
+  PetscCall(PetscMemzero(&r, sizeof(r)));
+  Rodas5PTableau(&r);
+  *stages = RODAS5P_STAGES;
+  *gamma  = r.gamma;
+  for (PetscInt i = 0; i < RODAS5P_STAGES; i++) {
+    for (PetscInt j = 0; j < RODAS5P_STAGES; j++) a[i * RODAS5P_STAGES + j] = r.a[i][j], C[i * RODAS5P_STAGES + j] = r.C[i][j];
+    m[i] = r.m[i];
+  }
+  PetscFunctionReturn(0);
+}
+
 PetscErrorCode IntegratorRegisterRodas5P(void)
 {
   PetscFunctionBegin;

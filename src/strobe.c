@@ -28,6 +28,7 @@ struct _p_Strobe {
   PetscBool   lost;                        /* a failed StrobeTryApply() overwrote the integrator's record of xrec */
   PetscReal   murec; /* mu of the record: a record is keyed on (x, mu), so a parameter change re-records */
   PetscInt    nmap;
+  PetscInt    ntangent; /* directions carried by StrobeTangent() */
   PetscReal   turn;     /* of the last adaptive evaluation: the end-to-end vector's turn summed over the legs */
   PetscBool   fd_batch, fd_batch_set; /* -orbit_fd_batch: the two replays of a central difference as one ensemble */
   Filament    twin;     /* the second member: a copy of fil (its own work space and device step) */
@@ -51,7 +52,7 @@ PetscErrorCode StrobeCreate(Integrator integ, Strobe *strobe)
   PetscCall(IntegratorGetFilament(integ, &s->fil));
   s->p     = 1;
   s->legs  = 1;
-  s->space = STROBE_SPACE_CURVATURE;
+  s->space = STROBE_SPACE_SHAPE; /* a fixed point is a periodic orbit of the filament, orientation included */
   s->fd_h     = 1e-5;
   s->fd_h_min = 1e-6;
   s->fd_type  = STROBE_FD_FORWARD;
@@ -213,7 +214,7 @@ PetscErrorCode StrobeSetFromOptions(Strobe s)
 
   PetscFunctionBeginUser;
   PetscOptionsBegin(PETSC_COMM_SELF, "orbit_", "Stroboscopic map", "Strobe");
-  PetscCall(OFOptionsEnum("-space", "Unknowns of the map: curvature (kappa, the paper's) or shape (positions relative to bead 0)", "StrobeSetSpace", StrobeSpaces, (PetscEnum)s->space, (PetscEnum *)&s->space, NULL));
+  PetscCall(OFOptionsEnum("-space", "Unknowns of the map: shape (positions relative to bead 0: periodic orbits of the filament) or curvature (kappa: the paper's map, which resets the orientation every map)", "StrobeSetSpace", StrobeSpaces, (PetscEnum)s->space, (PetscEnum *)&s->space, NULL));
   PetscCall(OFOptionsReal("-fd_h", "Relative step of the finite differences D F^p v (frozen steps), in (0, 0.1]", "", s->fd_h, &s->fd_h, NULL));
   PetscCall(OFOptionsReal("-fd_h_min", "Smallest relative step the products are refined to where GMRES fails on them or Newton stalls, in (0, -orbit_fd_h] (= -orbit_fd_h: never refine)", "StrobeRefineDerivativeStep", s->fd_h_min, &s->fd_h_min, &hmin_set));
   PetscCall(OFOptionsEnum("-fd_type", "Finite difference of Newton's products D F^p v: forward (one frozen replay each) or central (two; orbitcont's default)", "StrobeSetFDType", StrobeFDTypes, (PetscEnum)s->fd_type, (PetscEnum *)&s->fd_type, NULL));
@@ -574,6 +575,100 @@ PetscErrorCode StrobeDerivative(Strobe s, const PetscReal v[], PetscReal dy[])
   for (PetscInt k = 0; k < s->m; k++) s->xp[k] = s->xrec[k] + eps * v[k];
   PetscCall(StrobeApplyFrozen(s, s->xp, s->yp));
   for (PetscInt k = 0; k < s->m; k++) dy[k] = (s->yp[k] - s->yfrz[k]) / eps;
+  PetscFunctionReturn(0);
+}
+
+/* Tangents of StrobeToPositions at x: dR (n x k) from dx (m x k), column-major. Curvature: bead 0 fixed, bond i along
+   phi_i = init_angle + sum_{j<i} 2 atan(a kappa_j/2), so dR_{i+1} = dR_i + a (-sin phi_i, cos phi_i) dphi_i. */
+static PetscErrorCode ToPositionsTangent(Strobe s, const PetscReal x[], PetscInt k, const PetscReal dx[], PetscReal dR[])
+{
+  const PetscInt N = s->fil->N, dim = s->fil->dim, n = s->n, m = s->m;
+
+  PetscFunctionBeginUser;
+  for (PetscInt j = 0; j < k; j++) {
+    const PetscReal *v = &dx[j * m];
+    PetscReal       *w = &dR[j * n];
+    if (s->space == STROBE_SPACE_SHAPE) {
+      for (PetscInt c = 0; c < dim; c++) w[c] = 0;
+      PetscCall(PetscArraycpy(&w[dim], v, m));
+    } else {
+      const PetscReal a = s->fil->a;
+      PetscReal       phi = s->fil->init_angle, dphi = 0;
+      w[0] = w[1] = 0;
+      for (PetscInt i = 0; i < N - 1; i++) {
+        if (i > 0) {
+          const PetscReal z = a * x[i - 1] / 2;
+          phi += 2 * PetscAtanReal(z);
+          dphi += a / (1 + z * z) * v[i - 1];
+        }
+        w[2 * (i + 1)]     = w[2 * i] - a * PetscSinReal(phi) * dphi;
+        w[2 * (i + 1) + 1] = w[2 * i + 1] + a * PetscCosReal(phi) * dphi;
+      }
+    }
+  }
+  PetscFunctionReturn(0);
+}
+
+/* Tangents of StrobeFromPositions at R. Curvature (planar): kappa_i = (2/a) tan(theta_i/2), theta_i = atan2(p x q,
+   p . q) for the bonds p, q at bead i, so dkappa_i = (1/a) (1 + tan^2(theta_i/2)) (dot dcz - cz ddot)/(cz^2 + dot^2). */
+static PetscErrorCode FromPositionsTangent(Strobe s, const PetscReal R[], PetscInt k, const PetscReal dR[], PetscReal dx[])
+{
+  const PetscInt N = s->fil->N, dim = s->fil->dim, n = s->n, m = s->m;
+
+  PetscFunctionBeginUser;
+  for (PetscInt j = 0; j < k; j++) {
+    const PetscReal *w = &dR[j * n];
+    PetscReal       *v = &dx[j * m];
+    if (s->space == STROBE_SPACE_SHAPE) {
+      for (PetscInt c = 0; c < m; c++) v[c] = w[dim + c] - w[c % dim];
+    } else {
+      const PetscReal a = s->fil->a;
+      for (PetscInt i = 1; i < N - 1; i++) {
+        const PetscReal px = R[2 * i] - R[2 * i - 2], py = R[2 * i + 1] - R[2 * i - 1];
+        const PetscReal qx = R[2 * i + 2] - R[2 * i], qy = R[2 * i + 3] - R[2 * i + 1];
+        const PetscReal dpx = w[2 * i] - w[2 * i - 2], dpy = w[2 * i + 1] - w[2 * i - 1];
+        const PetscReal dqx = w[2 * i + 2] - w[2 * i], dqy = w[2 * i + 3] - w[2 * i + 1];
+        const PetscReal cz = px * qy - py * qx, dot = px * qx + py * qy;
+        const PetscReal dcz = dpx * qy + px * dqy - dpy * qx - py * dqx, ddot = dpx * qx + px * dqx + dpy * qy + py * dqy;
+        const PetscReal th = PetscAtan2Real(cz, dot), tn = PetscTanReal(th / 2);
+        v[i - 1] = (1 + tn * tn) / a * (dot * dcz - cz * ddot) / (cz * cz + dot * dot);
+      }
+    }
+  }
+  PetscFunctionReturn(0);
+}
+
+/* D F^p applied to k directions V (m x k, column-major) at the record: the tangent of the frozen replay through every
+   leg (IntegratorTangentSteps), exact to rounding, its cost per direction far below a map for a block. */
+PetscErrorCode StrobeTangent(Strobe s, PetscInt k, const PetscReal V[], PetscReal DY[])
+{
+  const PetscInt n = s->n, m = s->m, pl = s->p / s->legs;
+  PetscReal     *dR0, *dR1, *dxm, T;
+
+  PetscFunctionBeginUser;
+  PetscCheck(s->recorded, PETSC_COMM_SELF, PETSC_ERR_ORDER, "StrobeTangent() needs a step record: call StrobeApply() first");
+  PetscCall(RestoreRecord(s));
+  PetscCall(FilamentGetPeriod(s->fil, &T));
+  PetscCall(PetscMalloc3(n * k, &dR0, n * k, &dR1, m * k, &dxm));
+  PetscCall(StrobeToPositions(s, s->xrec, s->R0));
+  PetscCall(ToPositionsTangent(s, s->xrec, k, V, dR0));
+  for (PetscInt l = 0; l < s->legs; l++) {
+    PetscReal        t0, t1;
+    PetscInt         ns;
+    const PetscReal *h;
+    if (l > 0) { /* the gauge restored between legs, as in Map() */
+      PetscCall(StrobeFromPositions(s, s->R1, s->xmid));
+      PetscCall(FromPositionsTangent(s, s->R1, k, dR1, dxm));
+      PetscCall(StrobeToPositions(s, s->xmid, s->R0));
+      PetscCall(ToPositionsTangent(s, s->xmid, k, dxm, dR0));
+    }
+    if (s->legs == 1) PetscCall(IntegratorGetRecord(s->integ, &t0, &t1, &ns, &h));
+    else t0 = l * pl * T, t1 = (l + 1) * pl * T, ns = s->nrec[l], h = s->hrec[l];
+    PetscCall(IntegratorTangentSteps(s->integ, t0, t1, ns, h, s->R0, k, dR0, s->R1, dR1));
+  }
+  PetscCall(FromPositionsTangent(s, s->R1, k, dR1, DY));
+  PetscCall(PetscFree3(dR0, dR1, dxm));
+  s->ntangent += k;
   PetscFunctionReturn(0);
 }
 

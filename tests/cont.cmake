@@ -3,7 +3,9 @@
 # 2 MPI ranks equal to 1 rank, and error paths with their exact messages. Driver runs work in build/tests/cont_runs.
 # the special-point logic (which crossings a step reports) on synthetic multipliers
 orbitfind_unit_test(test_crossings LABELS cont TIMEOUT 60)
-set(OF_CONT ${OF_BIN}/orbitcont)
+# These scenes were built on the paper's curvature map (fold, branch point, period doubling of the reset map at
+# N = 32): they pin -orbit_space curvature, and the runs that test shape unknowns say -orbit_space shape after it.
+set(OF_CONT ${OF_BIN}/orbitcont -orbit_space curvature)
 set(OF_CCHECK ${CMAKE_CURRENT_SOURCE_DIR}/cont_check.sh)
 set(OF_CDIR ${CMAKE_CURRENT_BINARY_DIR}/cont_runs)
 file(MAKE_DIRECTORY ${OF_CDIR})

@@ -18,3 +18,6 @@ PETSC_INTERN PetscErrorCode IntegratorTSDescription(TS, char *buf, size_t len);
 PETSC_INTERN PetscErrorCode IntegratorGetStateSize(Integrator, PetscInt *nx);
 PETSC_INTERN PetscErrorCode IntegratorStateFunction(Integrator, const PetscReal x[], PetscReal y[]);
 PETSC_INTERN PetscErrorCode IntegratorStateJacobian(Integrator, const PetscReal x[], PetscReal J[]);
+
+/* Rodas5P's transformed coefficients (src/rodas5p.c): a and C row-major, stages x stages (8) */
+PETSC_INTERN PetscErrorCode IntegratorRodas5PTableau(PetscInt *stages, PetscReal *gamma, PetscReal a[], PetscReal C[], PetscReal m[]);

@@ -1,0 +1,126 @@
+/* Unit test of the map's tangent (StrobeTangent, src/tangent.c) against the central frozen difference
+   (StrobeDerivativeStep) on random directions, for curvature and shape unknowns, lab and corotating axes, one and two
+   legs, at a straight and a buckled start. Properties:
+   (a) the difference between tangent and central difference falls at the difference's order, O(h^2): at least
+       30x per decade of h (100x in exact arithmetic), from h = 1e-2 relative down to where rounding stops it;
+   (b) at its best step the central difference agrees with the tangent to 3e-7 relative in shape unknowns and 1e-6
+       in curvature unknowns, whose differences carry more rounding (without the second-derivative terms K_i of
+       src/tangent.c the difference stops falling at 1e-5 to 5e-4 instead);
+   (c) a block of k directions gives the columns of k single products to 1e-10 (the same arithmetic, BLAS3);
+   (d) the tangent is linear: T(2 v1 - 3 v2) = 2 T v1 - 3 T v2 to 1e-10. */
+#include <filament.h>
+#include <integrator.h>
+#include <strobe.h>
+
+#include "check.h"
+
+static PetscReal Norm(PetscInt m, const PetscReal *a)
+{
+  PetscReal s = 0;
+  for (PetscInt i = 0; i < m; i++) s += a[i] * a[i];
+  return PetscSqrtReal(s);
+}
+
+static PetscReal Dist(PetscInt m, const PetscReal *a, const PetscReal *b)
+{
+  PetscReal s = 0;
+  for (PetscInt i = 0; i < m; i++) s += (a[i] - b[i]) * (a[i] - b[i]);
+  return PetscSqrtReal(s);
+}
+
+static PetscErrorCode RunCase(const char *name, const char *opts, PetscInt p, PetscInt legs, PetscBool buckled, PetscReal tol)
+{
+  PetscOptions opt;
+  Filament     fil;
+  Integrator   in;
+  Strobe       s;
+  PetscInt     m, n;
+  PetscReal   *x, *R, *y, *V, *T, *T1, *D, err[6], *w;
+  PetscRandom  rnd;
+  const PetscInt k = 3;
+  const PetscReal hs[6] = {1e-2, 1e-3, 1e-4, 1e-5, 1e-6, 1e-7};
+
+  PetscFunctionBeginUser;
+  PetscCall(PetscPrintf(PETSC_COMM_SELF, "--- %s: %s, p %d, legs %d, %s start\n", name, opts, (int)p, (int)legs, buckled ? "buckled" : "straight"));
+  PetscCall(PetscOptionsCreate(&opt));
+  PetscCall(PetscOptionsPush(opt));
+  PetscCall(PetscOptionsInsertString(opt, opts));
+  PetscCall(FilamentCreate(PETSC_COMM_SELF, &fil));
+  PetscCall(FilamentSetFromOptions(fil));
+  PetscCall(FilamentSetUp(fil));
+  PetscCall(IntegratorCreate(fil, &in));
+  PetscCall(IntegratorSetFromOptions(in));
+  PetscCall(StrobeCreate(in, &s));
+  PetscCall(StrobeSetPeriods(s, p));
+  PetscCall(StrobeSetFromOptions(s));
+  PetscCall(StrobeSetLegs(s, legs));
+  PetscCall(StrobeGetSize(s, &m));
+  PetscCall(FilamentGetStateSize(fil, &n));
+  PetscCall(PetscMalloc7(m, &x, n, &R, m, &y, m * k, &V, m * k, &T, m * k, &T1, m, &D));
+  PetscCall(PetscMalloc1(m, &w));
+  PetscCall(FilamentInitialState(fil, R)); /* straight along -init_angle with the -init_perturb mode */
+  if (buckled) { /* a buckled shape: evolve the perturbed filament for one period */
+    PetscReal T0;
+    PetscCall(FilamentGetPeriod(fil, &T0));
+    PetscCall(IntegratorIntegrate(in, 0, T0, R, R));
+  }
+  PetscCall(StrobeFromPositions(s, R, x));
+  PetscCall(StrobeApply(s, x, y));
+  PetscCall(PetscRandomCreate(PETSC_COMM_SELF, &rnd));
+  PetscCall(PetscRandomSetInterval(rnd, -1, 1));
+  for (PetscInt i = 0; i < m * k; i++) PetscCall(PetscRandomGetValueReal(rnd, &V[i]));
+  PetscCall(PetscRandomDestroy(&rnd));
+
+  PetscCall(StrobeTangent(s, k, V, T)); /* the block */
+  for (PetscInt j = 0; j < k; j++) {
+    PetscReal d;
+    PetscCall(StrobeTangent(s, 1, &V[j * m], &T1[j * m]));
+    d = Dist(m, &T[j * m], &T1[j * m]) / Norm(m, &T1[j * m]);
+    CHECK(d <= 1e-10, "%s: block column %d differs from the single product by %.2e > 1e-10\n", name, (int)j, (double)d);
+  }
+  for (PetscInt i = 0; i < m; i++) w[i] = 2 * V[i] - 3 * V[m + i];
+  PetscCall(StrobeTangent(s, 1, w, D));
+  for (PetscInt i = 0; i < m; i++) w[i] = 2 * T[i] - 3 * T[m + i];
+  {
+    const PetscReal d = Dist(m, D, w) / Norm(m, w);
+    CHECK(d <= 1e-10, "%s: the tangent is not linear: %.2e > 1e-10\n", name, (double)d);
+  }
+  for (PetscInt j = 0; j < k; j++) {
+    PetscReal best = PETSC_MAX_REAL;
+    for (PetscInt q = 0; q < 6; q++) {
+      PetscCall(StrobeDerivativeStep(s, &V[j * m], hs[q], D));
+      err[q] = Dist(m, D, &T[j * m]) / Norm(m, &T[j * m]);
+      best   = PetscMin(best, err[q]);
+    }
+    PetscCall(PetscPrintf(PETSC_COMM_SELF, "    direction %d: |T v| %.4e, |central(h) - T v|/|T v| at h = 1e-2..1e-7: %.1e %.1e %.1e %.1e %.1e %.1e\n", (int)j, (double)Norm(m, &T[j * m]), (double)err[0], (double)err[1], (double)err[2], (double)err[3], (double)err[4], (double)err[5]));
+    for (PetscInt q = 0; q + 1 < 6 && err[q + 1] > best; q++) /* the truncation-dominated side, above the minimum */
+      if (err[q] >= 100 * best) CHECK(err[q + 1] <= err[q] / 30, "%s: from h = %g to %g the difference fell only %.1fx (O(h^2): 100x)\n", name, (double)hs[q], (double)hs[q + 1], (double)(err[q] / err[q + 1]));
+    CHECK(best <= tol, "%s: the central difference agrees with the tangent only to %.2e > %g\n", name, (double)best, (double)tol);
+  }
+  PetscCall(PetscFree7(x, R, y, V, T, T1, D));
+  PetscCall(PetscFree(w));
+  PetscCall(CheckOptionsUsed(opt));
+  PetscCall(StrobeDestroy(&s));
+  PetscCall(IntegratorDestroy(&in));
+  PetscCall(FilamentDestroy(&fil));
+  PetscCall(PetscOptionsPop());
+  PetscCall(PetscOptionsDestroy(&opt));
+  PetscFunctionReturn(0);
+}
+
+int main(int argc, char **argv)
+{
+  PetscCall(PetscInitialize(&argc, &argv, NULL, NULL));
+  PetscCall(RunCase("shape corotating buckled", "-N 16 -mu 2e5 -sigma 0.75 -init_perturb 3e-2 -orbit_space shape", 1, 1, PETSC_TRUE, 3e-7));
+  PetscCall(RunCase("curvature corotating buckled", "-N 16 -mu 2e5 -sigma 0.75 -init_perturb 3e-2 -orbit_space curvature", 1, 1, PETSC_TRUE, 1e-6));
+  PetscCall(RunCase("shape lab buckled", "-N 16 -mu 2e5 -sigma 0.75 -init_perturb 3e-2 -orbit_space shape -integ_frame lab", 1, 1, PETSC_TRUE, 3e-7));
+  PetscCall(RunCase("curvature lab straight", "-N 16 -mu 1e5 -sigma 0.75 -init_perturb 0 -orbit_space curvature -integ_frame lab", 1, 1, PETSC_FALSE, 1e-6));
+  PetscCall(RunCase("shape corotating straight", "-N 16 -mu 1e5 -sigma 0.75 -init_perturb 0 -orbit_space shape", 1, 1, PETSC_FALSE, 3e-7));
+  PetscCall(RunCase("shape two legs", "-N 12 -mu 2e5 -sigma 0.75 -init_perturb 3e-2 -orbit_space shape", 2, 2, PETSC_TRUE, 3e-7));
+  PetscCall(RunCase("curvature two legs", "-N 12 -mu 2e5 -sigma 0.75 -init_perturb 3e-2 -orbit_space curvature", 2, 2, PETSC_TRUE, 1e-6));
+  PetscCall(RunCase("shape 3-D lab", "-N 10 -dim 3 -mu 2e5 -sigma 0.75 -init_perturb 3e-2 -orbit_space shape", 1, 1, PETSC_TRUE, 3e-7));
+  if (failures) PetscCall(PetscPrintf(PETSC_COMM_SELF, "test_tangent: %d failure(s)\n", (int)failures));
+  else PetscCall(PetscPrintf(PETSC_COMM_SELF, "test_tangent: all properties hold\n"));
+  PetscCall(PetscFinalize());
+  return failures ? 1 : 0;
+}
