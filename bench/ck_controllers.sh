@@ -5,6 +5,7 @@
 # 1e-12: the error control in units of L, see RESULTS.md); steps and map error against REF. Two runs at a time (steps
 # and errors are exact; the walls printed are those of a shared machine).
 #   usage: REF=<reference.h5, e.g. period.py's rodasp 1e-13 run> [BIN=build] [OUT=ck-controllers] bench/ck_controllers.sh
+case "${1:-}" in -h|--help) sed -n '2,/^[^#]/{/^#/s/^# \{0,1\}//p}' "$0"; exit 0;; esac
 set -uo pipefail
 here=$(cd "$(dirname "$0")/.." && pwd)
 REF=${REF:?set REF to a reference run of the default scene at N = 256, one period}

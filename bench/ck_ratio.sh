@@ -10,6 +10,7 @@
 # units of L; looser ones show whether the explicit method gets cheaper when less accuracy is asked for: at its
 # stability limit it does not; "" runs none). Writes $OUT/log.txt (orbitevolve's Done lines and /usr/bin/time) and
 # $OUT/errors.txt (bench/map_error.py per run). RODAS_OPTS: more orbitevolve options for the rodas5p runs only.
+case "${1:-}" in -h|--help) sed -n '2,/^[^#]/{/^#/s/^# \{0,1\}//p}' "$0"; exit 0;; esac
 set -uo pipefail
 here=$(cd "$(dirname "$0")/.." && pwd)
 REF=${REF:?set REF to a reference run of the default scene at N = 256, one period}

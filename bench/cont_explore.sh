@@ -2,6 +2,7 @@
 # cont_explore.sh: continuation runs at small N (bifurcation structure for the orbitcont tests and RESULTS.md) and
 # the stability/Newton time ratio of a period-2 orbit, in parallel (one process each) on a many-core machine.
 #   usage: OUT=dir bench/cont_explore.sh     needs the bundle (.bundle/bundle.tar.xz with bin/orbitcont, orbitfind)
+case "${1:-}" in -h|--help) sed -n '2,/^[^#]/{/^#/s/^# \{0,1\}//p}' "$0"; exit 0;; esac
 set -u
 out=${OUT:-$PWD/cont-out}; mkdir -p "$out"
 [ -x unpacked/bundle/run.sh ] || { mkdir -p unpacked && tar -C unpacked -xJf .bundle/bundle.tar.xz; }

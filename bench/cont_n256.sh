@@ -13,6 +13,7 @@
 #   shape-branch FILE DIR: the filament's buckled branch in shape unknowns from the orbit in FILE (a shape-probe's),
 #             DIR 1 up or -1 down in mu
 #   usage: [PROG=build/orbitcont] [OUT=.] bench/cont_n256.sh straight|second|second-up FILE:K|probe MU|shape-probe MU|shape-branch FILE DIR [extra options]
+case "${1:-}" in -h|--help) sed -n '2,/^[^#]/{/^#/s/^# \{0,1\}//p}' "$0"; exit 0;; esac
 set -euo pipefail
 what=${1:?straight, second, second-up FILE:K or probe MU}; shift
 out=${OUT:-.}

@@ -4,6 +4,7 @@
 # as much of #7's as fits. Every part has its own time limit inside DEADLINE seconds (default 560, under the call's
 # 600); outputs (7 files; the device returns at most 8) under $OUT.
 #   usage (device): OUT=$OUT [DEADLINE=560 HEADLINE=240] bash bench/device_all.sh
+case "${1:-}" in -h|--help) sed -n '2,/^[^#]/{/^#/s/^# \{0,1\}//p}' "$0"; exit 0;; esac
 set -uo pipefail
 out=${OUT:?}
 mkdir -p "$out"

@@ -5,6 +5,7 @@
 # The branch file is rewritten after every point, so a run stopped by the call's time limit keeps what it did;
 # a later call goes on with RESTART=<branch.h5>:<point> (the file carried back into the tree).
 #   usage (device): OUT=$OUT [N=256 MU=2.95e5 LIMIT=540 RESTART=] bench/device_cont.sh [extra orbitcont options]
+case "${1:-}" in -h|--help) sed -n '2,/^[^#]/{/^#/s/^# \{0,1\}//p}' "$0"; exit 0;; esac
 set -uo pipefail
 out=${OUT:?}
 mkdir -p "$out"

@@ -3,6 +3,7 @@
 # (-sweep_batch 1) and as one ensemble (-sweep_batch NB), wall time per point, with the velocity, step matrices and
 # LUs where -mobility_type MOB puts them. NB points of one sigma, mu log-spaced over [2e5, 1.6e6], PERIODS periods. Lab axes throughout (-integ_frame lab), as the ensembles integrate, so that batch 1 and NB compare like with like.
 #   usage: [PROG="unpacked/bundle/run.sh orbitsweep"] [N=256 NB=8 PERIODS=3 MOB=cuda EXTRA=<more options>] bash bench/ensemble_gpu.sh
+case "${1:-}" in -h|--help) sed -n '2,/^[^#]/{/^#/s/^# \{0,1\}//p}' "$0"; exit 0;; esac
 set -uo pipefail
 PROG=${PROG:-build/orbitsweep}
 N=${N:-256} NB=${NB:-8} PERIODS=${PERIODS:-3} MOB=${MOB:-cuda}

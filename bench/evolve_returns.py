@@ -9,15 +9,15 @@ Needs one snapshot a period (-strobe 1). Per file, over the last W periods (defa
   and the end-to-end vector's turn per period over the window (rad; an orbit of the filament does not turn).
 Prints one row per file, with mu read from the file name's "m<mu>" part when there is one.
 """
-import re, sys
+import argparse, re
+
+ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+ap.add_argument("-w", type=int, default=10, help="window: the last W periods (default 10)")
+ap.add_argument("files", nargs="+", metavar="RUN.h5", help="orbitevolve files with one snapshot a period")
+opt = ap.parse_args()
+W, args = opt.w, opt.files
 import h5py, numpy as np
 
-args = sys.argv[1:]
-W = 10
-if args[:1] == ["-w"]:
-    W, args = int(args[1]), args[2:]
-if not args:
-    sys.exit(__doc__)
 print("# file mu periods kappa_rms ret1_late ret1_early ret2_late ret2_early turn_per_period_rad")
 for path in args:
     with h5py.File(path, "r") as f:

@@ -6,6 +6,7 @@
 # Table: type, relative step h, GMRES iterations, GMRES's own last residual and the true one |(D F - I) dx + F|,
 # both relative to |F|, and the KSP reason. A linear operator has both equal; the gap is the products' inconsistency.
 #   usage: [PROG=build/orbitfind] bench/fd_step_scan.sh > table.txt
+case "${1:-}" in -h|--help) sed -n '2,/^[^#]/{/^#/s/^# \{0,1\}//p}' "$0"; exit 0;; esac
 set -uo pipefail
 here=$(cd "$(dirname "$0")/.." && pwd)
 PROG=${PROG:-$here/build/orbitfind}

@@ -1,6 +1,8 @@
 #!/usr/bin/env bash
 # The headline command at N = 256 (defaults: sigma 0.75, K 16), timed, with its report kept:
 #   [TAG=name] bench/headline.sh [build] [extra orbitfind options]   -> bench/headline-<host>[-<TAG>].txt and headline.h5
+#   usage: [TAG=name] bench/headline.sh [build] [extra orbitfind options]
+case "${1:-}" in -h|--help) sed -n '2,/^[^#]/{/^#/s/^# \{0,1\}//p}' "$0"; exit 0;; esac
 set -euo pipefail
 B=${1:-build}; shift || true
 out=bench/headline-$(hostname -s)${TAG:+-$TAG}.txt

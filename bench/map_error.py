@@ -2,12 +2,15 @@
 """Map error of one run against a reference run of the same scene, as bench/period.py measures it:
   bench/map_error.py run.h5 reference.h5   ->  max_i |R_i - R_i^ref| / L and max |kappa - kappa^ref| at the last snapshot
 (for runs made by hand, e.g. the paper's Cash-Karp at N = 256, which period.py skips with --skip-ck-above)."""
-import sys
+import argparse, sys
+
+ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+ap.add_argument("run", help="orbitevolve file of the run")
+ap.add_argument("reference", help="orbitevolve file of the reference run (same scene, same end time)")
+opt = ap.parse_args()
 import h5py, numpy as np
 
-if len(sys.argv) != 3:
-    sys.exit(__doc__)
-run, ref = (h5py.File(p, "r") for p in sys.argv[1:])
+run, ref = (h5py.File(p, "r") for p in (opt.run, opt.reference))
 for k in ("N", "mu", "sigma"):
     a, b = run["/trajectory"].attrs.get(k), ref["/trajectory"].attrs.get(k)
     if a is not None and b is not None and not np.allclose(a, b):

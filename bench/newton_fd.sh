@@ -3,6 +3,7 @@
 # the forward step (-orbit_fd_h), on one scene: Newton and GMRES iterations, map evaluations, wall, and the
 # leading multiplier of the converged orbit (always from central differences).
 #   usage: [BIN=build] [SCENE=options/quickstart.opts] [HS="3e-5 1e-5 3e-6 1e-6 1e-8"] [EXTRA=..] bench/newton_fd.sh
+case "${1:-}" in -h|--help) sed -n '2,/^[^#]/{/^#/s/^# \{0,1\}//p}' "$0"; exit 0;; esac
 set -uo pipefail
 here=$(cd "$(dirname "$0")/.." && pwd)
 BIN=${BIN:-$here/build} SCENE=${SCENE:-$here/options/quickstart.opts} HS=${HS:-3e-5 1e-5 3e-6 1e-6 1e-8} EXTRA=${EXTRA:-}

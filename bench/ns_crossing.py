@@ -4,8 +4,13 @@ point) in a bench/orbit_scan.sh table. Per converged row: mu, the complex pair o
 leading multipliers, its modulus and argument; then every crossing of |m| = 1 between neighbouring rows, interpolated
 linearly in |m| and by the parabola through the bracket and the next row, with its bracket. Rows without
 multipliers (Newton failed, the job was stopped) are listed and skipped. orbitfind files (/floquet) are rows too."""
+import argparse
 import math
-import sys
+
+ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+ap.add_argument("inputs", nargs="+", metavar="orbits.txt|orbit.h5",
+                help="bench/orbit_scan.sh tables and/or orbitfind files with /floquet")
+opt = ap.parse_args()
 
 rows = []
 
@@ -20,7 +25,7 @@ def add(mu, ms, name):
 
 
 lines = []
-for path in sys.argv[1:]:
+for path in opt.inputs:
     if path.endswith(".h5"):
         import h5py
         with h5py.File(path, "r") as f:

@@ -13,6 +13,8 @@
 #            N = 256 Newton only at 7.15e5 and 7.25e5 from the kept orbits at 7.0e5 and 7.6e5, into OUT/n256c and d.
 # Every orbitfind is stopped at the call's end (timeout in PROG). Run from the repository root; BUNDLE is the unpacked
 # device bundle (bench/RESULTS.md, "device bundle").
+#   usage (device): bench/ns_scan_device.sh BUNDLE OUT newton|check|floquet
+case "${1:-}" in -h|--help) sed -n '2,/^[^#]/{/^#/s/^# \{0,1\}//p}' "$0"; exit 0;; esac
 set -uo pipefail
 B=$1 O=$2 what=$3 R=$PWD D=$PWD/.bundle
 export OPENBLAS_CORETYPE=SkylakeX

@@ -11,6 +11,7 @@
 #   usage: OUT=dir [N=64] [SIGMA=0.75] [P=2] [EVOLVE=300] [GUESS=evolve:EVOLVE] [JOBS=ncpu] [PROG=build/orbitfind] [STAB="SLEPc options"]
 #          [EXTRA="options"] bench/orbit_scan.sh "mu1 ..."
 # PROG may be a command with arguments (the device bundle: "$B/run.sh orbitfind").
+case "${1:-}" in -h|--help) sed -n '2,/^[^#]/{/^#/s/^# \{0,1\}//p}' "$0"; exit 0;; esac
 set -uo pipefail
 [ $# -eq 1 ] || { echo "usage: OUT=dir bench/orbit_scan.sh \"mu1 ...\"" >&2; exit 2; }
 out=${OUT:?set OUT to the output folder}

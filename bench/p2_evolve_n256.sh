@@ -5,6 +5,8 @@
 # the repository root; BUNDLE is the device bundle (bench/RESULTS.md, "device bundle"), the N = 128 start orbit is
 # bench/orbit_scan.sh's p2-m6.2e5.h5 of the N = 128 scan, copied to .bundle/p2-n128-m6.2e5.h5.
 # Then: bench/evolve_returns.py OUT/ev256/m*.h5
+#   usage (device): bench/p2_evolve_n256.sh BUNDLE OUT
+case "${1:-}" in -h|--help) sed -n '2,/^[^#]/{/^#/s/^# \{0,1\}//p}' "$0"; exit 0;; esac
 B=$1; O=$2; R=$PWD; mkdir -p $O/ev256 $O/c128
 export OPENBLAS_CORETYPE=SkylakeX
 ( cd $O/c128 && timeout 545 $B/run.sh orbitcont -N 128 -sigma 0.75 -p 2 -orbit_space shape -mu 6.2e5 -orbit_guess file:$R/.bundle/p2-n128-m6.2e5.h5 \

@@ -12,6 +12,8 @@
 # measured for panel B on the 2-core VM under a load of 6-8 from other jobs (20 periods: 2474 s, 105610 steps); ~30-50 s
 # on an idle core. Panel E (130 periods) is then ~1.3-4.5 h, the five panels (330 periods) 2.7-11 h of CPU; the default
 # TIMEOUT (3 h) stops a slow panel at its last checkpoint, and a rerun with the same OUT continues it.
+#   usage: OUT=/path/out [options as environment variables, above] bench/phase_fig2.sh
+case "${1:-}" in -h|--help) sed -n '2,/^[^#]/{/^#/s/^# \{0,1\}//p}' "$0"; exit 0;; esac
 set -u
 here=$(cd "$(dirname "$0")/.." && pwd)
 OUT=${OUT:?set OUT to the output directory}

@@ -9,6 +9,8 @@
 #     leaves): orbitfind -p 2 at 6.4e5, 6.3e5 and 6.2e5 from the state evolved 52 periods at 6.4e5
 #     (.bundle/ev256-m6.4e5.h5, a copy of that run's file), with its two leading multipliers.
 # Run from the repository root; BUNDLE is the device bundle.
+#   usage (device): bench/pitchfork_evolve_n256.sh BUNDLE OUT
+case "${1:-}" in -h|--help) sed -n '2,/^[^#]/{/^#/s/^# \{0,1\}//p}' "$0"; exit 0;; esac
 B=$1; O=$2; R=$PWD; mkdir -p $O/pf $O/p2
 export OPENBLAS_CORETYPE=SkylakeX
 # the points' mu, as the file has them (the device has no h5py: on 2026-12-22 this read failed there, -mu got no value

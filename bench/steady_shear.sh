@@ -2,8 +2,9 @@
 # Steady shear, the comparison with Liu et al. (PNAS 2018): one orbitevolve run per mu from the same start (straight
 # along the flow, tilted 3 deg into the compressional quadrant, perturbation 1e-3 x modes 1+2+3), then the figure
 # and the class table (examples/steady_shear.py).
-#   bench/steady_shear.sh OUT [N]        (MUS="..." overrides the mu list; BIN=path/to/orbitevolve)
+#   usage: bench/steady_shear.sh OUT [N]        (MUS="..." overrides the mu list; BIN=path/to/orbitevolve)
 # Measured on the 2-core VM at N = 64 (see the report): t = 0..50, 13 values of mu, ~4 minutes in all.
+case "${1:-}" in -h|--help) sed -n '2,/^[^#]/{/^#/s/^# \{0,1\}//p}' "$0"; exit 0;; esac
 set -eu
 OUT=${1:?usage: bench/steady_shear.sh OUT [N]}
 N=${2:-64}

@@ -15,6 +15,7 @@
 #   usage: OUT=dir [N=256] [SIGMA=0.75] [JOBS=ncpu] [PROG=build/orbitfind|orbitcont] [STAB="-stab_dense"|SLEPc options]
 #          [DS=0.03] [EXTRA="options"] bench/straight_angles.sh multipliers|thresholds ...
 # PROG may be a command with arguments (the device bundle: "$B/run.sh orbitfind"). JOBS runs at once.
+case "${1:-}" in -h|--help) sed -n '2,/^[^#]/{/^#/s/^# \{0,1\}//p}' "$0"; exit 0;; esac
 set -uo pipefail
 mode=${1:-}; shift || true
 case "$mode:$#" in

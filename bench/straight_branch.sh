@@ -7,6 +7,7 @@
 #          [EXTRA="orbitevolve options"] bench/straight_branch.sh mu1 mu2 ...
 # PROG may be a command with arguments (the device bundle: "$B/run.sh orbitevolve"). Writes $OUT/s<mu>.h5,
 # $OUT/s<mu>.log and, when python3 with h5py is there, $OUT/straight.txt.
+case "${1:-}" in -h|--help) sed -n '2,/^[^#]/{/^#/s/^# \{0,1\}//p}' "$0"; exit 0;; esac
 set -uo pipefail
 out=${OUT:?set OUT to the output folder}
 N=${N:-256} SIGMA=${SIGMA:-0.75} PERIODS=${PERIODS:-8} AMP=${AMP:-1e-5} MODE=${MODE:-2}

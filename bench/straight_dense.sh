@@ -6,6 +6,7 @@
 # through -1 is the paper's route through period two, through +1 buckling.
 #   usage: OUT=dir [N=64] [JOBS=ncpu] [PROG=build/orbitfind] [EXTRA="orbitfind options"] bench/straight_dense.sh sigma:mu ...
 # Writes $OUT/d<sigma>_<mu>.h5 and .log, and $OUT/straight-dense.txt (the 4 largest multipliers per point).
+case "${1:-}" in -h|--help) sed -n '2,/^[^#]/{/^#/s/^# \{0,1\}//p}' "$0"; exit 0;; esac
 set -uo pipefail
 out=${OUT:?set OUT to the output folder}
 N=${N:-64} JOBS=${JOBS:-$(nproc)} PROG=${PROG:-build/orbitfind} EXTRA=${EXTRA:-}

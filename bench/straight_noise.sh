@@ -9,6 +9,7 @@
 # In the corotating frame (-integ_frame corotating, the default for planar CPU runs since 2026-12-20) the straight
 # state's velocities lie along one line and the sum stays on it: the offset is rounding.
 #   usage: [BIN=build N=32 MU=2.52e5] bench/straight_noise.sh
+case "${1:-}" in -h|--help) sed -n '2,/^[^#]/{/^#/s/^# \{0,1\}//p}' "$0"; exit 0;; esac
 set -euo pipefail
 BIN=${BIN:-build}
 N=${N:-32}

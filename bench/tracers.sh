@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Passive tracers at paper scale (Sec. III D, Fig. mixing): the scene options/tracers.opts (mu = 3.3e6, sigma = 1.5,
 # N = 256, release after 10 cycles) advected for CYCLES cycles, then the four figures (examples/tracers.py).
-#   bench/tracers.sh OUT CYCLES [JOBS]
+#   usage: bench/tracers.sh OUT CYCLES [JOBS]
 # JOBS > 1 splits the circles over JOBS processes that each integrate the same filament (bitwise identical, checked
 # when merging) and a contiguous block of circles: the tracer work, which dominates at many tracers, parallelises;
 # the filament is recomputed per job. Environment overrides: N (256), CIRCLES (16), PER (128), RMIN (0.1),
@@ -10,6 +10,7 @@
 # tracers add 4 x (tracers) x N pair evaluations per step, 2048 tracers +22 s wall per period (AVX2 kernel), so the
 # paper-scale run (10 + 256 cycles, 2048 tracers) is ~6 h here, ~3 h on an idle core. N = 128, 512 tracers,
 # 10 + 30 cycles: 1148 s wall. JOBS = 2 halves the tracer part; the filament part does not split.
+case "${1:-}" in -h|--help) sed -n '2,/^[^#]/{/^#/s/^# \{0,1\}//p}' "$0"; exit 0;; esac
 set -eu
 OUT=${1:?usage: bench/tracers.sh OUT CYCLES [JOBS]}
 CYCLES=${2:?usage: bench/tracers.sh OUT CYCLES [JOBS]}

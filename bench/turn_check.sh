@@ -7,6 +7,7 @@
 #   the straight orbit in both unknowns.
 # Prints the lines that matter of each report; the full reports go to OUT (default .).
 #   usage: [PROG=build/orbitfind] [OUT=.] bench/turn_check.sh
+case "${1:-}" in -h|--help) sed -n '2,/^[^#]/{/^#/s/^# \{0,1\}//p}' "$0"; exit 0;; esac
 set -uo pipefail
 here=$(cd "$(dirname "$0")/.." && pwd)
 prog=${PROG:-$here/build/orbitfind}

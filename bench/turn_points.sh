@@ -3,6 +3,7 @@
 # before its turn column), each by orbitfind at the point's mu from the point's orbit with no Newton step; one line
 # per point: K, mu, kappa_rms, the rotation and the residual re-evaluated at the final tolerance.
 #   usage: [PROG=build/orbitfind] bench/turn_points.sh branch.h5 0 3 7 [-- extra orbitfind options]
+case "${1:-}" in -h|--help) sed -n '2,/^[^#]/{/^#/s/^# \{0,1\}//p}' "$0"; exit 0;; esac
 set -uo pipefail
 here=$(cd "$(dirname "$0")/.." && pwd)
 prog=${PROG:-$here/build/orbitfind}

@@ -1,15 +1,26 @@
 #!/usr/bin/python3
 """Plot an orbitfind result: the p stroboscopic shapes, kappa(s), and (if present) the Floquet multipliers with
-the unit circle. Usage: examples/plot_orbit.py orbit.h5 [out.png]   (Debian python3-matplotlib, python3-h5py)"""
-import sys
+the unit circle (Debian python3-matplotlib, python3-h5py).
+
+  examples/plot_orbit.py orbit.h5 [-o out.png]      (the older form `plot_orbit.py orbit.h5 out.png` also works)"""
+import argparse
+
+ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+ap.add_argument("orbit", help="orbitfind output file (orbit.h5)")
+ap.add_argument("out_pos", nargs="?", metavar="out.png", help="output figure (same as -o)")
+ap.add_argument("-o", "--output", help="output figure (default: the input's name with .png)")
+args = ap.parse_args()
+if args.output and args.out_pos and args.output != args.out_pos:
+    ap.error("two output names given: %s and %s" % (args.out_pos, args.output))
+path = args.orbit
+out = args.output or args.out_pos or path.rsplit(".", 1)[0] + ".png"
+
 import h5py
 import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
-path = sys.argv[1]
-out = sys.argv[2] if len(sys.argv) > 2 else path.rsplit(".", 1)[0] + ".png"
 f = h5py.File(path, "r")
 o = f["/orbit"]
 pos, kap = o["positions"][()], o["curvature"][()]
