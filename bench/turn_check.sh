@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
-# turn_check.sh: curvature-space fixed points that return turned are not periodic orbits of the filament (README
-# "Known limits", src/stability.c). Two cases, each in curvature and in shape unknowns, with the multipliers:
+# turn_check.sh: curvature-space fixed points that return turned are not periodic orbits of the filament (docs/limits.md,
+# src/stability.c). Two cases, each in curvature and in shape unknowns, with the multipliers:
 #   N = 64, sigma 0.5, mu 6.44e5, -p 2 from 20 periods of free evolution (the Fig. 3 grid's two-period point);
 #   the N = 32 quick start (options/quickstart.opts), and shape-space Newton from 100, 400 and 1500 periods of free
 #   evolution (does the filament settle on a period-1 orbit?); N = 64, sigma 0.75, mu 8.4e5 from 30 and 300 periods;
