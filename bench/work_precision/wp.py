@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""Work-precision sweep (issue #6, DESIGN.md section 7): one forcing period from a perturbed straight and a buckled
+"""Work-precision sweep (issue #6): one forcing period from a perturbed straight and a buckled
 start, every integrator the project offers, tolerances 1e-3 .. 1e-10, against a reference from two different
 methods at tight tolerance. Usage (from the repository root):
 
