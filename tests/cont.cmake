@@ -160,7 +160,7 @@ add_test(NAME cont_known COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/orbit_run.sh
 # orbitfind confirms the period-2 start independently: with -p 2 -orbit_legs 2 from that point at its mu, Newton
 # converges at once with minimal period 2; with -orbit_legs 1 (another map in curvature unknowns) it does not start
 # there (tests/pd_orbitfind.sh)
-add_test(NAME cont_pd_orbitfind COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/pd_orbitfind.sh ${OF_BIN}/orbitfind pd.h5 3 -N 32
+add_test(NAME cont_pd_orbitfind COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/pd_orbitfind.sh ${OF_BIN}/orbitfind pd.h5 3 -orbit_space curvature -N 32
   -integ_ts_rtol 1e-9 -integ_ts_atol 1e-11 -orbit_rtol 1e-6)
 set_tests_properties(cont_pd_orbitfind PROPERTIES FIXTURES_REQUIRED cont_pd)
 # the same switch from a doubling located 6x more precisely (-cont_locate_tol 1e-6: the old fixed-mu Newton switch

@@ -80,7 +80,7 @@ extreme_error(max_strain_negative "-integ_max_strain -1.: must be a finite numbe
 # Newton on hard cases (orbitfind, N = 16, mu = 1e5, mode-2 guess): every failure ends with exit 3, a diagnosis that
 # names the cause and what to change, and the best iterate (lowest residual seen) in <o>.best.h5 (extreme_newton.sh).
 set(OF_XNEWTON ${CMAKE_CURRENT_SOURCE_DIR}/extreme_newton.sh)
-set(OF_XORBIT ${OF_BIN}/orbitfind -N 16 -mu 1e5 -orbit_guess mode:2 -orbit_guess_amplitude 2 -integ_ts_rtol 1e-8
+set(OF_XORBIT ${OF_BIN}/orbitfind -orbit_space curvature -N 16 -mu 1e5 -orbit_guess mode:2 -orbit_guess_amplitude 2 -integ_ts_rtol 1e-8
   -integ_ts_atol 1e-10 -orbit_fd_h 1e-5 -stab 0 -quiet)
 function(extreme_newton name msg)
   add_test(NAME extreme_newton_${name} COMMAND ${OF_XNEWTON} ${OF_RUN} "${msg}" -- ${OF_XORBIT} ${ARGN})

@@ -7,20 +7,38 @@ set(OF_ORBITFIND ${OF_BIN}/orbitfind)
 set(OF_ORUN ${CMAKE_CURRENT_SOURCE_DIR}/orbit_run.sh)
 set(OF_QS_FILE orbit_quickstart.h5)
 
-# README quick start (options/quickstart.opts: N = 32, mu = 0.84e6, buckled period-1 orbit, with multipliers);
-# its file is the fixture of the schema check and of the error paths that need an existing orbit file.
-add_test(NAME orbit_quickstart COMMAND ${OF_ORUN} -r "^  CONVERGED: " -x "NOT CONVERGED" -r "Floquet multipliers"
-  -r "^  guess: free evolution over 10 periods ends periodic_buckling" -x "Warning: -orbit_guess"
-  -r "^  turn of the end-to-end vector over the map: -5[.][0-9]+e-03 rad" -r "^  WARNING: the orbit returns turned by more than 1e-06 rad"
+# README quick start (options/quickstart.opts: N = 64, sigma 0.5, mu 6.44e5, a buckled period-2 orbit in shape
+# unknowns, with multipliers); its file is the fixture of the schema check and of the error paths that need an
+# existing orbit file. A periodic orbit of the filament: it does not turn, and no reset-map warning is printed.
+add_test(NAME orbit_quickstart COMMAND ${OF_ORUN} -r "^  CONVERGED: " -x "NOT CONVERGED" -x "RESET-MAP" -r "Floquet multipliers"
+  -r "^Orbit [(]period 2, shape space" -r "^  guess: free evolution over 20 periods ends two_period" -x "Warning: -orbit_guess"
+  -r "net rotation over 2 periods -?[0-9.]+e-(0[7-9]|1[0-9]) rad" -x "WARNING: the orbit returns turned"
   -r "Wrote orbit to ${OF_QS_FILE}" -- ${OF_ORBITFIND} -options_file ${OF_SRC}/options/quickstart.opts -o ${OF_QS_FILE} -o_overwrite)
+# the quick start's orbit re-integrated from its written positions returns, orientation included (1e-6 L, rad)
+add_test(NAME orbit_quickstart_returns COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/orbit_returns.sh ${OF_BIN}/orbitevolve
+  ${OF_QS_FILE} 2 1e-6 pass -N 64 -sigma 0.5 -mu 6.44e5)
+set_tests_properties(orbit_quickstart_returns PROPERTIES FIXTURES_REQUIRED orbit_qs_file LABELS orbit TIMEOUT 300
+  WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+# the paper's curvature unknowns on the former quick start (N = 32, mu 0.84e6): a fixed point of the reset map that
+# turns 5e-3 rad a period; the report says so in its first line, and re-integrated it does not return (1e-3)
+add_test(NAME orbit_curvature_reset COMMAND ${OF_ORUN} -r "^Fixed point of the curvature [(]reset[)] map, NOT a periodic orbit"
+  -r "^  CONVERGED TO A RESET-MAP FIXED POINT: " -r "^  WARNING: the orbit returns turned by more than 1e-06 rad"
+  -- ${OF_ORBITFIND} -N 32 -mu 0.84e6 -sigma 0.75 -p 1 -orbit_guess evolve:10 -orbit_space curvature
+  -o curvature_reset.h5 -o_overwrite)
+set_tests_properties(orbit_curvature_reset PROPERTIES FIXTURES_SETUP orbit_cr_file)
+add_test(NAME orbit_curvature_reset_misses COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/orbit_returns.sh ${OF_BIN}/orbitevolve
+  curvature_reset.h5 1 1e-3 fail -N 32 -sigma 0.75 -mu 0.84e6)
+set_tests_properties(orbit_curvature_reset orbit_curvature_reset_misses PROPERTIES LABELS orbit TIMEOUT 300
+  WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+set_tests_properties(orbit_curvature_reset_misses PROPERTIES FIXTURES_REQUIRED orbit_cr_file)
 set_tests_properties(orbit_quickstart PROPERTIES FIXTURES_SETUP orbit_qs_file)
 
 # -o file schema (README "Output"), checked with /usr/bin/python3 + h5py (skipped when missing)
-add_test(NAME orbit_h5_schema COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/orbit_h5check.sh ${OF_QS_FILE} 32 1)
+add_test(NAME orbit_h5_schema COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/orbit_h5check.sh ${OF_QS_FILE} 64 2)
 set_tests_properties(orbit_h5_schema PROPERTIES FIXTURES_REQUIRED orbit_qs_file SKIP_RETURN_CODE 77)
 
 # -stab 0 computes nothing after the orbit; -stab 1 does (right-hand-side counts from -log_view)
-add_test(NAME orbit_stab0 COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/orbit_stab0.sh ${OF_ORBITFIND} -N 16 -mu 1e5
+add_test(NAME orbit_stab0 COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/orbit_stab0.sh ${OF_ORBITFIND} -orbit_space curvature -N 16 -mu 1e5
   -orbit_guess mode:2 -orbit_guess_amplitude 2 -integ_ts_rtol 1e-8 -integ_ts_atol 1e-10 -orbit_fd_h 1e-5 -quiet)
 
 # error paths: non-zero exit and the exact message
@@ -28,7 +46,7 @@ add_test(NAME orbit_err_p0 COMMAND ${OF_ERR} "-p 0: the period must be an intege
 add_test(NAME orbit_err_guess_missing COMMAND ${OF_ERR} "cannot read file missing.h5 (missing or unreadable)"
   ${OF_ORBITFIND} -N 16 -orbit_guess file:missing.h5)
 add_test(NAME orbit_err_guess_other_N COMMAND ${OF_ERR}
-  "${OF_QS_FILE} has N = 32, dim = 2 but this run has -N 16 -dim 2: pass the file's -N/-dim"
+  "${OF_QS_FILE} has N = 64, dim = 2 but this run has -N 16 -dim 2: pass the file's -N/-dim"
   ${OF_ORBITFIND} -N 16 -orbit_guess file:${OF_QS_FILE})
 add_test(NAME orbit_err_guess_bogus COMMAND ${OF_ERR} "-orbit_guess bogus: must be evolve:<n>, file:<path.h5>[:row], mode:<k> or straight"
   ${OF_ORBITFIND} -N 16 -orbit_guess bogus)
@@ -66,7 +84,7 @@ set_tests_properties(orbit_err_guess_other_N orbit_err_o_exists orbit_guess_file
 # stops Newton (exit 3) and the diagnosis says that x = 0 is the orbit exactly and how to take its multipliers; the
 # header names the guess (it said "given" for every -orbit_guess until 2026-12-17)
 add_test(NAME orbit_straight_unstable_hint COMMAND ${OF_ERR} "The straight orbit (x = 0 in curvature space) is an orbit exactly"
-  ${OF_ORBITFIND} -N 32 -sigma 0.25 -mu 1e6 -orbit_guess straight -quiet -o straight_unstable.h5)
+  ${OF_ORBITFIND} -N 32 -sigma 0.25 -mu 1e6 -orbit_guess straight -orbit_space curvature -quiet -o straight_unstable.h5)
 
 # -p 1 from a two-period attractor (N = 64, sigma 0.5, mu 6.44e5: the Fig. 3 grid's two-period point, mirror 2-cycle):
 # the guess's free evolution is classified, a warning names the period that would start close, and the diagnosis of
@@ -84,10 +102,11 @@ set_tests_properties(orbit_quickstart orbit_h5_schema orbit_stab0 orbit_shape_st
   orbit_err_guess_bogus orbit_err_fd_batch_frame orbit_err_space_bogus orbit_err_no_value orbit_err_no_value_prefixed orbit_err_o_exists orbit_straight_unstable_hint orbit_err_fd_h_min orbit_fd_refine orbit_fd_refine_off orbit_guess_file_converged PROPERTIES LABELS orbit TIMEOUT 300
   WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
 
-# options/headline.opts (N = 256, p = 2) made tiny: the scene's p = 2 and sigma are what ran, the overrides win
-add_test(NAME orbit_scene_headline COMMAND ${OF_ORUN} -r "^Orbit \\(period 2, " -r "N = 16, dim = 2, mu = 100000., sigma = 0.75"
-  -r "^  CONVERGED: " -- ${OF_ORBITFIND} -options_file ${OF_SRC}/options/headline.opts -N 16 -mu 1e5 -orbit_guess mode:2
-  -orbit_guess_amplitude 2 -stab 0)
+# options/headline.opts (N = 256, p = 2) at N = 48, as typed otherwise: the default guess (evolve:20) and the default
+# shape unknowns converge to the period-2 orbit of the filament (it does not turn)
+add_test(NAME orbit_scene_headline COMMAND ${OF_ORUN} -r "^Orbit [(]period 2, shape space" -r "N = 48, dim = 2, mu = 840000., sigma = 0.75"
+  -r "^  CONVERGED: " -r "net rotation over 2 periods -?[0-9.]+e-(0[7-9]|1[0-9]) rad"
+  -- ${OF_ORBITFIND} -options_file ${OF_SRC}/options/headline.opts -N 48 -stab 0)
 set_tests_properties(orbit_scene_headline PROPERTIES LABELS orbit TIMEOUT 300 WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
 
 # Floquet multipliers of the straight orbit by two independent paths: free evolution (snapshot Ritz values,

@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # orbit_h5check.sh FILE N P: the orbit file schema of README "Output": /orbit/curvature (P x N-2), /orbit/positions
-# (P x N x 2), /orbit/residual_history, /floquet/multipliers (k x 2), /floquet/residuals, /floquet/vectors (k x m)
+# (P x N x 2), /orbit/residual_history, /floquet/multipliers (k x 2), /floquet/residuals, /floquet/vectors (k x m,
+# m = N - 2 in curvature and 2 N - 2 in planar shape unknowns)
 # with their attributes; the curvature table agrees with the curvature of the positions; values are finite. In
 # curvature space (/floquet map_turn present) the stability's turn over its map equals the orbit's net rotation, two
 # integrations apart (the report's period-by-period states and the stability's explicit map), to 1e-6 relative.
@@ -26,7 +27,10 @@ m = shape("/floquet/multipliers")
 check(m is not None and len(m) == 2 and m[0] >= 1 and m[1] == 2, "/floquet/multipliers shape %s is (k, 2)" % (m,))
 k = m[0] if m else 0
 check(shape("/floquet/residuals") is not None and shape("/floquet/residuals")[0] == k, "/floquet/residuals has k = %d rows (%s)" % (k, shape("/floquet/residuals")))
-check(shape("/floquet/vectors") == (k, N - 2), "/floquet/vectors shape %s == %s" % (shape("/floquet/vectors"), (k, N - 2)))
+space = f["/orbit"].attrs.get("space", b"curvature") if "/orbit" in f else b"curvature"
+space = space.decode() if isinstance(space, bytes) else str(space)
+mu_n = N - 2 if space == "curvature" else 2 * N - 2  # unknowns: kappa, or beads 1..N-1 relative to bead 0 (planar)
+check(shape("/floquet/vectors") == (k, mu_n), "/floquet/vectors shape %s == %s (%s space)" % (shape("/floquet/vectors"), (k, mu_n), space))
 oa = f["/orbit"].attrs if "/orbit" in f else {}
 for a in ["N", "dim", "mu", "sigma", "K", "d_over_a", "period", "flow", "hydro", "periods", "minimal_period", "space", "status",
           "snes_reason", "residual", "residual_relative", "newton_iterations", "gmres_iterations", "map_evaluations",

@@ -25,7 +25,7 @@ run 2 legs2.log; rc2=$?
 run 1 legs1.log "${@}"
 grep -E "CONVERGED|residual history|NOTE" legs2.log legs1.log
 [ $rc2 -eq 0 ] || { echo "pd_orbitfind: FAIL: orbitfind -orbit_legs 2 exit code $rc2"; status=1; }
-grep -qE "^  CONVERGED: .* after [01] Newton" legs2.log || { echo "pd_orbitfind: FAIL: -orbit_legs 2 did not converge in <= 1 Newton iteration"; status=1; }
+grep -qE "^  CONVERGED( TO A RESET-MAP FIXED POINT)?: .* after [01] Newton" legs2.log || { echo "pd_orbitfind: FAIL: -orbit_legs 2 did not converge in <= 1 Newton iteration"; status=1; }
 grep -q "NOTE: this orbit has period 1" legs2.log && { echo "pd_orbitfind: FAIL: -orbit_legs 2 found a period-1 orbit"; status=1; }
 r2=$(first legs2.log) r1=$(first legs1.log)
 echo "first residuals: legs 2 $r2, legs 1 $r1"

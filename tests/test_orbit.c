@@ -15,7 +15,7 @@
 #include "check.h"
 
 /* Common to every case: loosened integrator, explicit derivative step (the library default may change). */
-#define COMMON "-sigma 0.75 -K 16 -integ_ts_rtol 1e-9 -integ_ts_atol 1e-11 -orbit_fd_h 1e-5 "
+#define COMMON "-orbit_space curvature -sigma 0.75 -K 16 -integ_ts_rtol 1e-9 -integ_ts_atol 1e-11 -orbit_fd_h 1e-5 "
 
 typedef struct {
   PetscOptions opt;

@@ -10,7 +10,7 @@
 
 #include "check.h"
 
-#define COMMON "-sigma 0.75 -K 16 -integ_ts_rtol 1e-8 -integ_ts_atol 1e-10 -orbit_fd_h 1e-5 "
+#define COMMON "-orbit_space curvature -sigma 0.75 -K 16 -integ_ts_rtol 1e-8 -integ_ts_atol 1e-10 -orbit_fd_h 1e-5 "
 
 typedef struct {
   PetscOptions opt;
