@@ -1,6 +1,7 @@
-/* Stability: Floquet multipliers. The monodromy operator D F^p is the frozen-step central difference of the map
-   (StrobeDerivativeStep at -orbit_fd_h; Newton's products may be forward differences), wrapped as a MatShell for SLEPc EPS; -stab_dense assembles all its columns
-   and calls LAPACK geev instead (exact for the whole spectrum, m map-derivative evaluations). */
+/* Stability: Floquet multipliers. The monodromy D F^p is the map's tangent (StrobeTangent, Rodas5P steps: the default)
+   or the frozen-step central difference of the map (StrobeDerivativeStep at -orbit_fd_h; -stab_tangent 0). By default
+   it is assembled whole, as one block of m tangent directions, and LAPACK geev gives every multiplier; -stab_dense 0
+   wraps the products as a MatShell for SLEPc EPS instead (the leading ones). */
 #include <stability.h>
 #include <petscblaslapack.h>
 #include <private/filamentimpl.h>
@@ -14,6 +15,7 @@ struct _p_Stability {
   PetscInt   neutral;   /* shape space: the multiplier of the rigid rotation (a family of rotated orbits), -1: none */
   PetscReal  neutral_cos;
   PetscBool  dense, solved;
+  PetscBool  tangent;   /* the products are the map's tangent (StrobeTangent), not central frozen differences */
   PetscReal  circle_tol, fd_accuracy, wall;
   PetscReal  end_strain; /* curvature space: max bond strain of the filament at the end of the map (-1: not measured) */
   PetscReal  end_turn;   /* curvature space: turn of the end-to-end vector over the map (rad; valid where end_strain >= 0) */
@@ -32,7 +34,8 @@ static PetscErrorCode MonodromyMult(Mat A, Vec V, Vec Y)
   PetscCall(StrobeGetDerivativeStep(s->strobe, &h));
   PetscCall(VecGetArrayRead(V, &v));
   PetscCall(VecGetArrayWrite(Y, &y));
-  PetscCall(StrobeDerivativeStep(s->strobe, v, h, y));
+  if (s->tangent) PetscCall(StrobeTangent(s->strobe, 1, v, y));
+  else PetscCall(StrobeDerivativeStep(s->strobe, v, h, y));
   PetscCall(VecRestoreArrayWrite(Y, &y));
   PetscCall(VecRestoreArrayRead(V, &v));
   PetscFunctionReturn(0);
@@ -56,7 +59,17 @@ PetscErrorCode StabilitySetFromOptions(Stability s)
   PetscFunctionBeginUser;
   PetscCall(StrobeGetSize(s->strobe, &s->m));
   PetscOptionsBegin(PETSC_COMM_SELF, "stab_", "Floquet stability", "Stability");
-  PetscCall(PetscOptionsBool("-dense", "Dense monodromy matrix + LAPACK (all multipliers; for small N)", "", s->dense, &s->dense, NULL));
+  {
+    Integrator in;
+    PetscBool  ok;
+    PetscCall(StrobeGetIntegrator(s->strobe, &in));
+    PetscCall(IntegratorTangentSupported(in, &ok, NULL, 0));
+    s->tangent = ok;
+    s->dense   = ok; /* the whole monodromy as one block of the tangent: all multipliers, exact, cheaper than EPS */
+    PetscCall(PetscOptionsBool("-tangent", "Products of the monodromy by the map's tangent (exact; Rodas5P steps), or by central frozen differences (-stab_tangent 0)", "StrobeTangent", s->tangent, &s->tangent, NULL));
+    PetscCheck(!s->tangent || ok, PETSC_COMM_SELF, PETSC_ERR_SUP, "-stab_tangent: the tangent differentiates Rodas5P steps (-integ_ts_type rodas5p): use -stab_tangent 0 with this integrator");
+  }
+  PetscCall(PetscOptionsBool("-dense", "Dense monodromy matrix + LAPACK, all multipliers (default with the tangent, whose block gives every column at once); 0: SLEPc EPS, the leading ones", "", s->dense, &s->dense, NULL));
   PetscCall(OFOptionsReal("-circle_tol", "Warn when a multiplier is this close to the unit circle or to +1/-1 (> 0)", "", s->circle_tol, &s->circle_tol, NULL));
   PetscOptionsEnd();
   PetscCheck(s->circle_tol > 0, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-stab_circle_tol %g: must be > 0", (double)s->circle_tol);
@@ -89,18 +102,24 @@ static void SortByModulus(PetscInt k, PetscReal *re, PetscReal *im, PetscReal *e
 static PetscErrorCode SolveDense(Stability s)
 {
   const PetscInt m = s->m;
-  PetscReal     *A, *e, *VR, *work, *col, h;
+  PetscReal     *A, *e, *VR, *work, *col, *work2, h;
   PetscBLASInt   bm, lwork, info, one = 1;
 
   PetscFunctionBeginUser;
   PetscCall(StrobeGetDerivativeStep(s->strobe, &h));
-  PetscCall(PetscMalloc5(m * m, &A, m, &e, m * m, &VR, 8 * m, &work, m, &col));
-  for (PetscInt j = 0; j < m; j++) { /* column j of D F^p, stored column-major for LAPACK */
-    PetscCall(PetscArrayzero(e, m));
-    e[j] = 1;
-    PetscCall(StrobeDerivativeStep(s->strobe, e, h, col));
-    PetscCall(PetscArraycpy(&A[j * m], col, m));
-  }
+  PetscCall(PetscMalloc6(m * m, &A, m, &e, m * m, &VR, 8 * m, &work, m, &col, m * m, &work2));
+  if (s->tangent) { /* all columns as one block of the tangent: D F^p I */
+    for (PetscInt j = 0; j < m * m; j++) VR[j] = 0;
+    for (PetscInt j = 0; j < m; j++) VR[j * m + j] = 1;
+    PetscCall(StrobeTangent(s->strobe, m, VR, A));
+  } else
+    for (PetscInt j = 0; j < m; j++) { /* column j of D F^p, stored column-major for LAPACK */
+      PetscCall(PetscArrayzero(e, m));
+      e[j] = 1;
+      PetscCall(StrobeDerivativeStep(s->strobe, e, h, col));
+      PetscCall(PetscArraycpy(&A[j * m], col, m));
+    }
+  PetscCall(PetscArraycpy(work2, A, m * m));
   PetscCall(PetscBLASIntCast(m, &bm));
   lwork = 8 * bm;
   s->k  = m;
@@ -109,8 +128,32 @@ static PetscErrorCode SolveDense(Stability s)
   PetscCallBLAS("LAPACKgeev", LAPACKgeev_("N", "V", &bm, A, &bm, s->re, s->im, NULL, &one, VR, &bm, work, &lwork, &info));
   PetscCheck(!info, PETSC_COMM_SELF, PETSC_ERR_LIB, "LAPACK geev failed with info %d", (int)info);
   PetscCall(PetscArraycpy(s->vec, VR, m * m));
-  for (PetscInt i = 0; i < m; i++) s->err[i] = 0; /* direct solver: error is that of the columns (see fd_accuracy) */
-  PetscCall(PetscFree5(A, e, VR, work, col));
+  /* the relative residual |A z - lambda z| / |lambda z| of each eigenpair against the assembled matrix (work2), as
+     EPS reports its own: the eigensolver's accuracy; the columns' is fd_accuracy's */
+  for (PetscInt i = 0; i < m; i++) {
+    const PetscBool pair = (PetscBool)(s->im[i] != 0 && i + 1 < m);
+    const PetscReal lr = s->re[i], li = s->im[i];
+    const PetscReal *zr = &VR[i * m], *zi = pair ? &VR[(i + 1) * m] : NULL;
+    PetscReal        num = 0, den = 0;
+    for (PetscInt r = 0; r < m; r++) {
+      PetscReal ar = 0, ai = 0;
+      for (PetscInt c = 0; c < m; c++) {
+        ar += work2[c * m + r] * zr[c];
+        if (pair) ai += work2[c * m + r] * zi[c];
+      }
+      if (pair) {
+        const PetscReal er = ar - (lr * zr[r] - li * zi[r]), ei = ai - (lr * zi[r] + li * zr[r]);
+        num += er * er + ei * ei;
+        den += (lr * lr + li * li) * (zr[r] * zr[r] + zi[r] * zi[r]);
+      } else {
+        num += (ar - lr * zr[r]) * (ar - lr * zr[r]);
+        den += lr * lr * zr[r] * zr[r];
+      }
+    }
+    s->err[i] = den > 0 ? PetscSqrtReal(num / den) : 0;
+    if (pair) s->err[i + 1] = s->err[i], i++;
+  }
+  PetscCall(PetscFree6(A, e, VR, work, col, work2));
   PetscFunctionReturn(0);
 }
 
@@ -232,13 +275,16 @@ PetscErrorCode StabilitySolve(Stability s, Vec X)
     PetscReal *d1, *d2, diff = 0, nrm = 0, h;
     PetscCall(PetscMalloc2(s->m, &d1, s->m, &d2));
     PetscCall(StrobeGetDerivativeStep(s->strobe, &h));
-    PetscCall(StrobeDerivativeStep(s->strobe, s->vec, h, d1));
-    PetscCall(StrobeDerivativeStep(s->strobe, s->vec, 4 * h, d2));
+    if (s->tangent) PetscCall(StrobeTangent(s->strobe, 1, s->vec, d1));
+    else PetscCall(StrobeDerivativeStep(s->strobe, s->vec, h, d1));
+    PetscCall(StrobeDerivativeStep(s->strobe, s->vec, s->tangent ? h : 4 * h, d2));
     for (PetscInt c = 0; c < s->m; c++) {
       diff = PetscMax(diff, PetscAbsReal(d1[c] - d2[c]));
       nrm  = PetscMax(nrm, PetscAbsReal(d1[c]));
     }
-    s->fd_accuracy = diff / PetscMax(nrm, PETSC_SMALL) / 15; /* Richardson: error of the h result */
+    /* the tangent against an independent path, the central difference at h (its truncation and rounding bound the
+       agreement); or Richardson's estimate of the difference's own error from h and 4h */
+    s->fd_accuracy = diff / PetscMax(nrm, PETSC_SMALL) / (s->tangent ? 1 : 15);
     PetscCall(PetscFree2(d1, d2));
   }
   PetscCall(PetscTime(&t1));
@@ -285,11 +331,11 @@ PetscErrorCode StabilityView(Stability s, PetscViewer v)
   lead = 0; /* the largest modulus besides the rigid rotation's */
   for (PetscInt i = 0; i < s->k; i++)
     if (i != s->neutral) lead = PetscMax(lead, PetscHypotReal(s->re[i], s->im[i]));
-  PetscCall(PetscViewerASCIIPrintf(v, "Floquet multipliers (%s, %s space%s, %.2f s):\n", s->dense ? "dense monodromy + LAPACK" : "SLEPc EPS", StrobeSpaces[space], space == STROBE_SPACE_SHAPE ? "; translations removed by fixing bead 0" : "", (double)s->wall));
+  PetscCall(PetscViewerASCIIPrintf(v, "Floquet multipliers (%s%s, %s space%s, %.2f s):\n", s->dense ? "dense monodromy + LAPACK" : "SLEPc EPS", s->tangent ? " on the map's tangent" : " on central differences", StrobeSpaces[space], space == STROBE_SPACE_SHAPE ? "; translations removed by fixing bead 0" : "", (double)s->wall));
   show = PetscMin(s->k, 10);
   for (PetscInt i = 0; i < show; i++) {
     const PetscReal mod = PetscHypotReal(s->re[i], s->im[i]), arg = PetscAtan2Real(s->im[i], s->re[i]);
-    PetscCall(PetscViewerASCIIPrintf(v, "  %2" PetscInt_FMT ": %+.6e %+.6ei  |m| %.6e  arg %+.4f  %s  EPS residual %.1e\n", i, (double)s->re[i], (double)s->im[i], (double)mod, (double)arg, s->im[i] != 0 ? "complex" : "real", (double)s->err[i]));
+    PetscCall(PetscViewerASCIIPrintf(v, "  %2" PetscInt_FMT ": %+.6e %+.6ei  |m| %.6e  arg %+.4f  %s  residual %.1e\n", i, (double)s->re[i], (double)s->im[i], (double)mod, (double)arg, s->im[i] != 0 ? "complex" : "real", (double)s->err[i]));
   }
   for (PetscInt i = 0; i < s->k; i++) {
     const PetscReal d1 = PetscHypotReal(s->re[i] - 1, s->im[i]), d2 = PetscHypotReal(s->re[i] + 1, s->im[i]);
@@ -302,7 +348,8 @@ PetscErrorCode StabilityView(Stability s, PetscViewer v)
   if (ip >= 0) PetscCall(PetscViewerASCIIPrintf(v, "  nearest +1: %+.6e%+.6ei (distance %.2e)%s\n", (double)s->re[ip], (double)s->im[ip], (double)dp, dp < s->circle_tol ? "  WARNING: a fold or branch point is near" : ""));
   if (im1 >= 0) PetscCall(PetscViewerASCIIPrintf(v, "  nearest -1: %+.6e%+.6ei (distance %.2e)%s\n", (double)s->re[im1], (double)s->im[im1], (double)dm, dm < s->circle_tol ? "  WARNING: a period doubling is near" : ""));
   if (PetscAbsReal(lead - 1) < s->circle_tol) PetscCall(PetscViewerASCIIPrintf(v, "  WARNING: the leading multiplier is within %g of the unit circle: stability is marginal\n", (double)s->circle_tol));
-  PetscCall(PetscViewerASCIIPrintf(v, "  accuracy of D F^p from the map (Richardson h vs 4h): %.1e relative\n", (double)s->fd_accuracy));
+  if (s->tangent) PetscCall(PetscViewerASCIIPrintf(v, "  D F^p by the map's tangent; against a central difference of the map along the leading vector: %.1e relative\n", (double)s->fd_accuracy));
+  else PetscCall(PetscViewerASCIIPrintf(v, "  accuracy of D F^p from the map (Richardson h vs 4h): %.1e relative\n", (double)s->fd_accuracy));
   if (s->end_strain >= 0)
     PetscCall(PetscViewerASCIIPrintf(v, "  max bond strain at the strobe time: %.1e (the curvature space restarts every map unstrained)%s\n", (double)s->end_strain,
                                      s->end_strain > 1e-4 ? "\n  WARNING: the bonds are strained at the strobe time, so the curvature-space map is not the filament's and these multipliers can be off (N = 32: 0.3 % at strain 1e-3; N = 16: 5 % at 0.1): use -orbit_space shape for stability" : ""));

@@ -6,9 +6,11 @@
    its derivative along dX0 is
      W du_i = J(Y_i) dY_i + sum_{j<i} (C_ij/h) du_j + K_i dX0,     dY_i = dX0 + sum_{j<i} a_ij du_j,
    with K_i dX0 = (dJ/dX [dX0]) u_i = (d/ds J(X0 + s u_i)) dX0 (the second derivative is symmetric). K_i is the
-   central difference of two exact Jacobians along the fixed direction u_i, so the product stays linear in dX0; its
-   step is 1e-5 bond lengths, where the truncation (~1e-10) and the rounding (~1e-11) are far below the map's own
-   accuracy. Each stage costs three dense Jacobians and, for the k directions, two matrix products and one LU solve
+   central difference of two exact Jacobians along the fixed direction u_i, so the product stays linear in dX0. Its
+   step, 3e-3 bond lengths, balances the difference's truncation against its rounding: J is stiff (large entries that
+   cancel in the difference), and a step of 1e-5 bond lengths left a 5e-5 relative error in the products at N = 64,
+   3e-3 leaves ~1e-7 there (tests/test_tangent.c). An analytic second derivative of the velocity would remove it.
+   Each stage costs three dense Jacobians and, for the k directions, two matrix products and one LU solve
    with k right-hand sides (BLAS3): cheap per direction for a block (the whole monodromy), not for one product.
    Written by hand because PETSc 3.18's TSForward covers RK and Theta methods only, not Rosenbrock ones. */
 #include <integrator.h>
@@ -107,7 +109,7 @@ static PetscErrorCode TangentStep(Integrator in, Tangent *t, PetscReal h)
       PetscReal a, d;
       PetscCall(IntegratorGetFilament(in, &fil));
       PetscCall(FilamentGetGeometry(fil, &a, &d));
-      tau = 1e-5 * a / unrm;
+      tau = 3e-3 * a / unrm;
       for (PetscInt c = 0; c < nx; c++) t->y[c] = t->x[c] + tau * ui[c];
       PetscCall(IntegratorStateJacobian(in, t->y, t->Jp));
       for (PetscInt c = 0; c < nx; c++) t->y[c] = t->x[c] - tau * ui[c];

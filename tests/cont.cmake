@@ -128,7 +128,7 @@ add_test(NAME cont_symmetry_p2 COMMAND sh -c "/usr/bin/python3 -c 'import h5py, 
 # multipliers at every point: the straight branch at N = 32 below its branch point, three points, with SLEPc and
 # with the dense monodromy (one EPS object serves the whole branch, and must not return an earlier point's pairs)
 foreach(k eps dense)
-  set(stab_args -stab_eps_nev 3)
+  set(stab_args -stab_dense 0 -stab_eps_nev 3)
   if(k STREQUAL "dense")
     set(stab_args -stab_dense)
   endif()

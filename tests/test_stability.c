@@ -10,7 +10,7 @@
 
 #include "check.h"
 
-#define COMMON "-orbit_space curvature -sigma 0.75 -K 16 -integ_ts_rtol 1e-8 -integ_ts_atol 1e-10 -orbit_fd_h 1e-5 "
+#define COMMON "-stab_dense 0 -stab_tangent 0 -orbit_space curvature -sigma 0.75 -K 16 -integ_ts_rtol 1e-8 -integ_ts_atol 1e-10 -orbit_fd_h 1e-5 "
 
 typedef struct {
   PetscOptions opt;
@@ -178,6 +178,21 @@ static PetscErrorCode TestEPSvsDense(void)
     CHECK(c.info.xnorm > 10, "(b) not the buckled orbit: |x| = %g\n", (double)c.info.xnorm);
     CHECK(worst <= tol, "(b) EPS and dense multipliers differ by %g of the leading modulus\n", (double)worst);
     CHECK(nun[0] == nun[1], "(b) unstable counts differ: EPS %d, dense %d\n", (int)nun[0], (int)nun[1]);
+    { /* the dense monodromy from the map's tangent (one block of m directions) against the central differences' */
+      Stability        tg;
+      PetscInt         kt;
+      const PetscReal *ret, *imt;
+      PetscReal        wt = 0;
+      PetscCall(PetscOptionsSetValue(c.opt, "-stab_tangent", "1"));
+      PetscCall(StabilityCreate(c.s, &tg));
+      PetscCall(StabilitySetFromOptions(tg));
+      PetscCall(StabilitySolve(tg, x));
+      PetscCall(StabilityGetMultipliers(tg, &kt, &ret, &imt, NULL));
+      for (PetscInt i = 0; i < PetscMin(ncmp, kt); i++) wt = PetscMax(wt, Nearest(ret[i], imt[i], PetscMin(ncmp + 2, k[1]), re[1], im[1]) / lead);
+      PetscCall(PetscPrintf(PETSC_COMM_SELF, "    dense on the tangent against dense on central differences: worst mismatch %.2e x |m_0| (tolerance 1e-6)\n", (double)wt));
+      CHECK(kt == c.m && wt <= 1e-6, "(b) the tangent's multipliers differ from the central differences' by %g of the leading modulus\n", (double)wt);
+      PetscCall(StabilityDestroy(&tg));
+    }
     PetscCall(StabilityDestroy(&st[1]));
   }
   PetscCall(CaseDestroy(&c));

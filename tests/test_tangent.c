@@ -6,8 +6,9 @@
    (b) at its best step the central difference agrees with the tangent to 3e-7 relative in shape unknowns and 1e-6
        in curvature unknowns, whose differences carry more rounding (without the second-derivative terms K_i of
        src/tangent.c the difference stops falling at 1e-5 to 5e-4 instead);
-   (c) a block of k directions gives the columns of k single products to 1e-10 (the same arithmetic, BLAS3);
-   (d) the tangent is linear: T(2 v1 - 3 v2) = 2 T v1 - 3 T v2 to 1e-10. */
+   (c) a block of k directions gives the columns of k single products to 1e-8 (the same operations, in BLAS3 and
+       BLAS2 order: rounding that the map's sensitivity amplifies, 4e-10 at N = 48);
+   (d) the tangent is linear: T(2 v1 - 3 v2) = 2 T v1 - 3 T v2 to 1e-8. */
 #include <filament.h>
 #include <integrator.h>
 #include <strobe.h>
@@ -76,14 +77,14 @@ static PetscErrorCode RunCase(const char *name, const char *opts, PetscInt p, Pe
     PetscReal d;
     PetscCall(StrobeTangent(s, 1, &V[j * m], &T1[j * m]));
     d = Dist(m, &T[j * m], &T1[j * m]) / Norm(m, &T1[j * m]);
-    CHECK(d <= 1e-10, "%s: block column %d differs from the single product by %.2e > 1e-10\n", name, (int)j, (double)d);
+    CHECK(d <= 1e-8, "%s: block column %d differs from the single product by %.2e > 1e-8\n", name, (int)j, (double)d);
   }
   for (PetscInt i = 0; i < m; i++) w[i] = 2 * V[i] - 3 * V[m + i];
   PetscCall(StrobeTangent(s, 1, w, D));
   for (PetscInt i = 0; i < m; i++) w[i] = 2 * T[i] - 3 * T[m + i];
   {
     const PetscReal d = Dist(m, D, w) / Norm(m, w);
-    CHECK(d <= 1e-10, "%s: the tangent is not linear: %.2e > 1e-10\n", name, (double)d);
+    CHECK(d <= 1e-8, "%s: the tangent is not linear: %.2e > 1e-8\n", name, (double)d);
   }
   for (PetscInt j = 0; j < k; j++) {
     PetscReal best = PETSC_MAX_REAL;
@@ -118,6 +119,7 @@ int main(int argc, char **argv)
   PetscCall(RunCase("shape corotating straight", "-N 16 -mu 1e5 -sigma 0.75 -init_perturb 0 -orbit_space shape", 1, 1, PETSC_FALSE, 3e-7));
   PetscCall(RunCase("shape two legs", "-N 12 -mu 2e5 -sigma 0.75 -init_perturb 3e-2 -orbit_space shape", 2, 2, PETSC_TRUE, 3e-7));
   PetscCall(RunCase("curvature two legs", "-N 12 -mu 2e5 -sigma 0.75 -init_perturb 3e-2 -orbit_space curvature", 2, 2, PETSC_TRUE, 1e-6));
+  PetscCall(RunCase("shape N = 48", "-N 48 -mu 6.44e5 -sigma 0.5 -init_perturb 3e-2 -orbit_space shape", 1, 1, PETSC_TRUE, 1e-6));
   PetscCall(RunCase("shape 3-D lab", "-N 10 -dim 3 -mu 2e5 -sigma 0.75 -init_perturb 3e-2 -orbit_space shape", 1, 1, PETSC_TRUE, 3e-7));
   if (failures) PetscCall(PetscPrintf(PETSC_COMM_SELF, "test_tangent: %d failure(s)\n", (int)failures));
   else PetscCall(PetscPrintf(PETSC_COMM_SELF, "test_tangent: all properties hold\n"));
