@@ -27,6 +27,8 @@ typedef struct _p_Continuation *Continuation;
 PETSC_EXTERN PetscErrorCode ContinuationCreate(Strobe, Continuation *);
 PETSC_EXTERN PetscErrorCode ContinuationSetFromOptions(Continuation);
 PETSC_EXTERN PetscErrorCode ContinuationSetOutput(Continuation, const char *path); /* rewritten (temp + rename) after every point */
+/* the file the branch went to: the output, or the fallback file that took it when a write failed (*fallback) */
+PETSC_EXTERN PetscErrorCode ContinuationGetOutput(Continuation, const char **path, PetscBool *fallback);
 PETSC_EXTERN PetscErrorCode ContinuationSetStart(Continuation, const PetscReal x[], PetscReal mu);
 PETSC_EXTERN PetscErrorCode ContinuationSetStartFromFile(Continuation, const char *spec); /* branch.h5:<point> */
 PETSC_EXTERN PetscErrorCode ContinuationRun(Continuation);

@@ -11,6 +11,26 @@ PETSC_EXTERN PetscErrorCode IOFileCreate(const char *path, PetscBool overwrite, 
 PETSC_EXTERN PetscErrorCode IOFileCommit(IOFile *);  /* close and rename onto the final name */
 PETSC_EXTERN PetscErrorCode IOFileDiscard(IOFile *); /* close and remove the temporary file */
 
+/* For the programs' main(), after PetscInitialize: an error in what the user gave (an option, an input or output
+   file: the PETSC_ERR_ARG_*, PETSC_ERR_FILE_* and PETSC_ERR_USER_INPUT codes) is reported as one line on stderr,
+   "<prog>: error: <message>", without the PETSc traceback; other errors keep PETSc's full report. */
+PETSC_EXTERN PetscErrorCode IOPushProgramErrorHandler(const char *prog);
+/* main() of a program whose body is prog_main (which initializes and finalizes): PETSc calls MPI_Abort() for an
+   error that reaches a function named main, with Open MPI's abort banner after the message; an error returned by
+   prog_main instead finalizes (fin: PetscFinalize or SlepcFinalize) and exits with the error code. With several
+   ranks the others may wait in a collective call, so there the error still aborts them all. */
+PETSC_EXTERN int IOProgramMain(int (*prog_main)(int, char **), PetscErrorCode (*fin)(void), int argc, char **argv);
+
+/* Checks an output path before any work: its directory exists and takes new files, and the file does not exist
+   unless overwrite. opt names the option in the messages ("-o"). */
+PETSC_EXTERN PetscErrorCode IOCheckOutput(const char *opt, const char *path, PetscBool overwrite);
+/* Writes path through fn (temp + rename). When that fails (disk full, directory gone), the same content goes to a
+   fallback file, <name>.fallback-<pid>.h5 in the working directory, else in $TMPDIR or /tmp; the message on stderr
+   names it, written[] gets the name of the file written and *fellback says whether it is a fallback. Fails only
+   when no place takes the file. */
+typedef PetscErrorCode (*IOWriteFn)(IOFile, void *);
+PETSC_EXTERN PetscErrorCode IOWriteFile(const char *opt, const char *path, IOWriteFn fn, void *ctx, char written[], size_t len, PetscBool *fellback);
+
 PETSC_EXTERN PetscErrorCode IOWriteTable(IOFile, const char *group, const char *name, PetscInt rows, PetscInt cols, PetscInt bs, const PetscReal data[]);
 PETSC_EXTERN PetscErrorCode IOWriteAttributeReal(IOFile, const char *obj, const char *name, PetscReal);
 PETSC_EXTERN PetscErrorCode IOWriteAttributeInt(IOFile, const char *obj, const char *name, PetscInt);

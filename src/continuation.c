@@ -56,7 +56,8 @@ struct _p_Continuation {
   ContinuationPoint *pts;
   PetscReal         *px, *pt, *pv; /* per point: x (m), tangent (m + 1), critical vector (m) */
   PetscInt           npts, cap;
-  char               out[PETSC_MAX_PATH_LEN];
+  char               out[PETSC_MAX_PATH_LEN + 64];
+  PetscBool          out_fallback; /* a write of out failed: out is now the fallback file that took the branch */
   /* branches known from earlier runs (-cont_known): per point file, branch, period, legs, lambda, and x (m) */
   PetscInt   nknown;
   PetscReal *ktab, *kx;
@@ -329,6 +330,22 @@ PetscErrorCode ContinuationSetOutput(Continuation c, const char *path)
 {
   PetscFunctionBeginUser;
   PetscCall(PetscStrncpy(c->out, path ? path : "", sizeof(c->out)));
+  c->out_fallback = PETSC_FALSE;
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode ContinuationGetOutput(Continuation c, const char **path, PetscBool *fallback)
+{
+  PetscFunctionBeginUser;
+  if (path) *path = c->out;
+  if (fallback) *fallback = c->out_fallback;
+  PetscFunctionReturn(0);
+}
+
+static PetscErrorCode WriteBranch(IOFile f, void *ctx)
+{
+  PetscFunctionBeginUser;
+  PetscCall(ContinuationWrite((Continuation)ctx, f));
   PetscFunctionReturn(0);
 }
 
@@ -674,11 +691,14 @@ static PetscErrorCode AppendPoint(Continuation c, const ContinuationPoint *pt, c
     PetscCall(PetscPrintf(PETSC_COMM_SELF, "  cont %3" PetscInt_FMT "  branch %" PetscInt_FMT " (p %" PetscInt_FMT ")  mu %.6e  kappa rms %.4e max %.4e  Newton %" PetscInt_FMT "  ds %.3e  unstable %" PetscInt_FMT "  |m|max %.6f  turn %+.1e%s%s\n", c->npts - 1, pt->branch, pt->period, (double)pt->mu,
                           (double)pt->kappa_rms, (double)pt->kappa_max, pt->newton, (double)pt->ds, pt->unstable, (double)lead, (double)pt->turn, pt->type == CONT_POINT_REGULAR ? "" : "  ", pt->type == CONT_POINT_REGULAR ? "" : ContinuationPointTypes[pt->type]));
   }
-  if (c->out[0]) {
-    IOFile f;
-    PetscCall(IOFileCreate(c->out, PETSC_TRUE, &f));
-    PetscCall(ContinuationWrite(c, f));
-    PetscCall(IOFileCommit(&f));
+  if (c->out[0]) { /* a failed write goes to a fallback file, and so do the later points */
+    char      written[sizeof(c->out)];
+    PetscBool fell;
+    PetscCall(IOWriteFile("-o", c->out, WriteBranch, c, written, sizeof(written), &fell));
+    if (fell) {
+      PetscCall(PetscStrncpy(c->out, written, sizeof(c->out)));
+      c->out_fallback = PETSC_TRUE;
+    }
   }
   PetscFunctionReturn(0);
 }

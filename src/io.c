@@ -7,16 +7,34 @@
 #include <private/filamentimpl.h>
 #include <unistd.h>
 #include <stdio.h>
+#include <stdlib.h>
+#include <errno.h>
+#include <fcntl.h>
+#include <sys/stat.h>
 
+/* an HDF5 call of this file, checked */
+#define IOCallHDF5(...) \
+  do { \
+    herr_t e_ = (__VA_ARGS__); \
+    PetscCheck(e_ >= 0, PETSC_COMM_SELF, PETSC_ERR_LIB, "HDF5 call %s failed", #__VA_ARGS__); \
+  } while (0)
+
+/* A file is built by HDF5 in a staging copy in /dev/shm (memory) and copied to <path>.tmp.<pid> with plain write()
+   calls at the commit, then renamed onto path. A failed write (disk full) is then a POSIX error that leaves
+   HDF5 sound: HDF5 1.10 keeps a file whose close failed in a broken state and crashes at MPI_Finalize. Without a
+   usable /dev/shm the staging copy is the temporary file itself. */
 struct _p_IOFile {
   PetscViewer v;
-  char        path[PETSC_MAX_PATH_LEN], tmp[PETSC_MAX_PATH_LEN + 32];
+  char        path[PETSC_MAX_PATH_LEN], tmp[PETSC_MAX_PATH_LEN + 32], stage[PETSC_MAX_PATH_LEN + 64];
 };
 
 PetscErrorCode IOFileCreate(const char *path, PetscBool overwrite, IOFile *file)
 {
-  IOFile    f;
-  PetscBool exists;
+  static int  count = 0;
+  IOFile      f;
+  PetscBool   exists;
+  struct stat st;
+  int         fd;
 
   PetscFunctionBeginUser;
   PetscCheck(path && path[0], PETSC_COMM_SELF, PETSC_ERR_ARG_WRONG, "-o: an output file name is required");
@@ -25,9 +43,40 @@ PetscErrorCode IOFileCreate(const char *path, PetscBool overwrite, IOFile *file)
   PetscCall(PetscCalloc1(1, &f));
   PetscCall(PetscStrncpy(f->path, path, sizeof(f->path)));
   PetscCall(PetscSNPrintf(f->tmp, sizeof(f->tmp), "%s.tmp.%d", path, (int)getpid()));
-  PetscCall(PetscViewerHDF5Open(PETSC_COMM_SELF, f->tmp, FILE_MODE_WRITE, &f->v));
+  fd = open(f->tmp, O_WRONLY | O_CREAT | O_TRUNC, 0666); /* the place is taken now: a missing directory fails here */
+  if (fd < 0) {
+    const int e = errno;
+    PetscCall(PetscFree(f));
+    SETERRQ(PETSC_COMM_SELF, PETSC_ERR_FILE_OPEN, "cannot create %s (%s)", path, strerror(e));
+  }
+  (void)close(fd);
+  if (stat("/dev/shm", &st) == 0 && S_ISDIR(st.st_mode) && access("/dev/shm", W_OK | X_OK) == 0)
+    PetscCall(PetscSNPrintf(f->stage, sizeof(f->stage), "/dev/shm/orbitfind-%d-%d.h5", (int)getpid(), count++));
+  else PetscCall(PetscStrncpy(f->stage, f->tmp, sizeof(f->stage)));
+  PetscCall(PetscViewerHDF5Open(PETSC_COMM_SELF, f->stage, FILE_MODE_WRITE, &f->v));
   *file = f;
   PetscFunctionReturn(0);
+}
+
+/* Copies the staging file to the temporary one; on failure *err is errno. */
+static void CopyFile(const char *from, const char *to, int *err)
+{
+  char    buf[1 << 16];
+  int     in = open(from, O_RDONLY), out = -1;
+  ssize_t n = 0;
+
+  *err = 0;
+  if (in < 0 || (out = open(to, O_WRONLY | O_TRUNC)) < 0) *err = errno;
+  while (!*err && (n = read(in, buf, sizeof(buf))) > 0)
+    for (ssize_t off = 0; off < n && !*err;) {
+      const ssize_t w = write(out, buf + off, (size_t)(n - off));
+      if (w < 0) *err = errno;
+      else off += w;
+    }
+  if (!*err && n < 0) *err = errno;
+  if (!*err && fsync(out) != 0) *err = errno;
+  if (out >= 0 && close(out) != 0 && !*err) *err = errno;
+  if (in >= 0) (void)close(in);
 }
 
 PetscErrorCode IOFileCommit(IOFile *file)
@@ -36,23 +85,181 @@ PetscErrorCode IOFileCommit(IOFile *file)
 
   PetscFunctionBeginUser;
   PetscCall(PetscViewerDestroy(&f->v));
-  PetscCheck(rename(f->tmp, f->path) == 0, PETSC_COMM_SELF, PETSC_ERR_FILE_WRITE, "cannot rename %s to %s", f->tmp, f->path);
+  if (strcmp(f->stage, f->tmp)) {
+    int e;
+    CopyFile(f->stage, f->tmp, &e);
+    (void)remove(f->stage);
+    f->stage[0] = '\0';
+    PetscCheck(!e, PETSC_COMM_SELF, PETSC_ERR_FILE_WRITE, "cannot write %s (%s)", f->tmp, strerror(e));
+  }
+  PetscCheck(rename(f->tmp, f->path) == 0, PETSC_COMM_SELF, PETSC_ERR_FILE_WRITE, "cannot rename %s to %s (%s)", f->tmp, f->path, strerror(errno));
   PetscCall(PetscFree(f));
   *file = NULL;
   PetscFunctionReturn(0);
 }
 
+/* Also after a failed write or commit: closing a file whose writes failed may fail again, which is ignored. */
 PetscErrorCode IOFileDiscard(IOFile *file)
 {
   IOFile f = *file;
 
   PetscFunctionBeginUser;
   if (!f) PetscFunctionReturn(0);
-  PetscCall(PetscViewerDestroy(&f->v));
+  PetscCall(PetscPushErrorHandler(PetscReturnErrorHandler, NULL));
+  (void)PetscViewerDestroy(&f->v);
+  PetscCall(PetscPopErrorHandler());
+  if (f->stage[0]) (void)remove(f->stage);
   (void)remove(f->tmp);
   PetscCall(PetscFree(f));
   *file = NULL;
   PetscFunctionReturn(0);
+}
+
+PetscErrorCode IOCheckOutput(const char *opt, const char *path, PetscBool overwrite)
+{
+  char        dir[PETSC_MAX_PATH_LEN], probe[PETSC_MAX_PATH_LEN + 32], *slash;
+  struct stat st;
+  int         fd;
+
+  PetscFunctionBeginUser;
+  PetscCheck(path && path[0], PETSC_COMM_SELF, PETSC_ERR_ARG_WRONG, "%s: an output file name is required", opt);
+  if (stat(path, &st) == 0) {
+    PetscCheck(!S_ISDIR(st.st_mode), PETSC_COMM_SELF, PETSC_ERR_FILE_OPEN, "%s %s: is a directory, not a file name", opt, path);
+    PetscCheck(overwrite, PETSC_COMM_SELF, PETSC_ERR_FILE_OPEN, "%s %s: the file exists; pass -o_overwrite to replace it", opt, path);
+  }
+  PetscCall(PetscStrncpy(dir, path, sizeof(dir)));
+  slash = strrchr(dir, '/');
+  if (!slash) PetscCall(PetscStrncpy(dir, ".", sizeof(dir)));
+  else if (slash == dir) dir[1] = '\0';
+  else *slash = '\0';
+  PetscCheck(stat(dir, &st) == 0, PETSC_COMM_SELF, PETSC_ERR_FILE_OPEN, "%s %s: the directory %s does not exist", opt, path, dir);
+  PetscCheck(S_ISDIR(st.st_mode), PETSC_COMM_SELF, PETSC_ERR_FILE_OPEN, "%s %s: %s is not a directory", opt, path, dir);
+  /* a real file creation, under the temporary name the write will use: access() passes for root on a read-only
+     mode and cannot see a read-only mount or an exhausted inode table */
+  PetscCall(PetscSNPrintf(probe, sizeof(probe), "%s.tmp.%d", path, (int)getpid()));
+  fd = open(probe, O_WRONLY | O_CREAT | O_EXCL, 0666);
+  PetscCheck(fd >= 0, PETSC_COMM_SELF, PETSC_ERR_FILE_OPEN, "%s %s: cannot create files in %s (%s)", opt, path, dir, strerror(errno));
+  (void)close(fd);
+  (void)remove(probe);
+  PetscFunctionReturn(0);
+}
+
+static char io_prog[64];
+
+static PetscBool IsUserError(PetscErrorCode n)
+{
+  switch (n) {
+  case PETSC_ERR_ARG_WRONG:
+  case PETSC_ERR_ARG_OUTOFRANGE:
+  case PETSC_ERR_ARG_INCOMP:
+  case PETSC_ERR_ARG_SIZ:
+  case PETSC_ERR_ARG_UNKNOWN_TYPE:
+  case PETSC_ERR_FILE_OPEN:
+  case PETSC_ERR_FILE_READ:
+  case PETSC_ERR_FILE_WRITE:
+  case PETSC_ERR_FILE_UNEXPECTED:
+  case PETSC_ERR_USER_INPUT:
+    return PETSC_TRUE;
+  default:
+    return PETSC_FALSE;
+  }
+}
+
+static PetscErrorCode ProgramErrorHandler(MPI_Comm comm, int line, const char *fun, const char *file, PetscErrorCode n, PetscErrorType p, const char *mess, void *ctx)
+{
+  if (!IsUserError(n)) return PetscTraceBackErrorHandler(comm, line, fun, file, n, p, mess, ctx);
+  if (p == PETSC_ERROR_INITIAL) {
+    PetscMPIInt size = 1, rank = 0;
+    (void)MPI_Comm_size(PETSC_COMM_WORLD, &size);
+    (void)MPI_Comm_rank(PETSC_COMM_WORLD, &rank);
+    if (size > 1) fprintf(stderr, "[%d] %s: error: %s\n", (int)rank, io_prog, mess ? mess : "");
+    else fprintf(stderr, "%s: error: %s\n", io_prog, mess ? mess : "");
+    fflush(stderr);
+  }
+  return n;
+}
+
+PetscErrorCode IOPushProgramErrorHandler(const char *prog)
+{
+  PetscFunctionBeginUser;
+  PetscCall(PetscStrncpy(io_prog, prog, sizeof(io_prog)));
+  PetscCall(PetscPushErrorHandler(ProgramErrorHandler, NULL));
+  PetscFunctionReturn(0);
+}
+
+int IOProgramMain(int (*prog_main)(int, char **), PetscErrorCode (*fin)(void), int argc, char **argv)
+{
+  const int   rc = prog_main(argc, argv);
+  PetscBool   init = PETSC_FALSE, done = PETSC_TRUE;
+  PetscMPIInt size = 1;
+
+  if (!rc) return 0;
+  if (rc < 0 || rc > 255 || PetscInitialized(&init) || PetscFinalized(&done) || !init || done) return rc;
+  (void)MPI_Comm_size(PETSC_COMM_WORLD, &size);
+  if (size > 1) (void)MPI_Abort(PETSC_COMM_WORLD, rc);
+  (void)PetscPopErrorHandler();
+  (void)fin();
+  return rc;
+}
+
+/* One attempt: create, fill, commit; on failure the temporary file is removed and msg[] says why. */
+static PetscErrorCode TryWrite(const char *path, IOWriteFn fn, void *ctx, PetscErrorCode *err, char msg[], size_t len)
+{
+  IOFile         f = NULL;
+  PetscErrorCode ierr;
+  H5E_auto2_t    efunc;
+  void          *edata;
+
+  PetscFunctionBeginUser;
+  msg[0] = '\0';
+  IOCallHDF5(H5Eget_auto2(H5E_DEFAULT, &efunc, &edata));
+  IOCallHDF5(H5Eset_auto2(H5E_DEFAULT, NULL, NULL)); /* the message below says what failed */
+  PetscCall(PetscPushErrorHandler(PetscReturnErrorHandler, NULL));
+  ierr = IOFileCreate(path, PETSC_TRUE, &f);
+  if (!ierr) ierr = fn(f, ctx);
+  if (!ierr) ierr = IOFileCommit(&f);
+  PetscCall(PetscPopErrorHandler());
+  if (ierr) {
+    char *spec = NULL;
+    PetscCall(PetscErrorMessage(ierr, NULL, &spec));
+    PetscCall(PetscStrncpy(msg, spec ? spec : "write failed", len));
+    PetscCall(IOFileDiscard(&f));
+  }
+  IOCallHDF5(H5Eset_auto2(H5E_DEFAULT, efunc, edata));
+  *err = ierr;
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode IOWriteFile(const char *opt, const char *path, IOWriteFn fn, void *ctx, char written[], size_t len, PetscBool *fellback)
+{
+  PetscErrorCode ierr;
+  char           why[1024], why2[1024], alt[PETSC_MAX_PATH_LEN + 64], tried[3 * PETSC_MAX_PATH_LEN] = "";
+  const char    *base = strrchr(path, '/'), *tmpdir = getenv("TMPDIR");
+  const char    *dirs[2];
+
+  PetscFunctionBeginUser;
+  *fellback = PETSC_FALSE;
+  PetscCall(TryWrite(path, fn, ctx, &ierr, why, sizeof(why)));
+  if (!ierr) {
+    if (written) PetscCall(PetscStrncpy(written, path, len));
+    PetscFunctionReturn(0);
+  }
+  base    = base ? base + 1 : path;
+  dirs[0] = ".";
+  dirs[1] = tmpdir && tmpdir[0] ? tmpdir : "/tmp";
+  for (PetscInt d = 0; d < 2; d++) {
+    PetscCall(PetscSNPrintf(alt, sizeof(alt), "%s/%s.fallback-%d.h5", dirs[d], base, (int)getpid()));
+    PetscCall(TryWrite(alt, fn, ctx, &ierr, why2, sizeof(why2)));
+    if (!ierr) {
+      PetscCall(PetscFPrintf(PETSC_COMM_SELF, PETSC_STDERR, "%s %s: writing failed (%s); the result was written to %s instead\n", opt, path, why, alt));
+      if (written) PetscCall(PetscStrncpy(written, alt, len));
+      *fellback = PETSC_TRUE;
+      PetscFunctionReturn(0);
+    }
+    PetscCall(PetscStrlcat(tried, d ? ", " : "", sizeof(tried)));
+    PetscCall(PetscStrlcat(tried, alt, sizeof(tried)));
+  }
+  SETERRQ(PETSC_COMM_SELF, PETSC_ERR_FILE_WRITE, "%s %s: writing failed (%s), and so did the fallback files %s (%s): the result is lost", opt, path, why, tried, why2);
 }
 
 PetscErrorCode IOWriteTable(IOFile f, const char *group, const char *name, PetscInt rows, PetscInt cols, PetscInt bs, const PetscReal data[])

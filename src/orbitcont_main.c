@@ -29,7 +29,7 @@ static PetscErrorCode OutputName(const char *out, PetscInt i, PetscInt nstarts, 
   PetscFunctionReturn(0);
 }
 
-int main(int argc, char **argv)
+static int ProgramMain(int argc, char **argv)
 {
   Filament     fil;
   Integrator   in;
@@ -43,6 +43,7 @@ int main(int argc, char **argv)
 
   PetscFunctionBeginUser;
   PetscCall(SlepcInitialize(&argc, &argv, NULL, help));
+  PetscCall(IOPushProgramErrorHandler("orbitcont")); /* one line for a bad option or file */
   setvbuf(stdout, NULL, _IOLBF, 0); /* a run's report reaches a redirected log line by line: runs take hours and may be killed (a time limit), and block buffering lost the whole report */
   PetscCallMPI(MPI_Comm_rank(PETSC_COMM_WORLD, &rank));
   PetscCallMPI(MPI_Comm_size(PETSC_COMM_WORLD, &size));
@@ -60,11 +61,9 @@ int main(int argc, char **argv)
   PetscCall(PetscOptionsHasHelp(NULL, &want_help));
   PetscCheck(out[0] || want_help, PETSC_COMM_SELF, PETSC_ERR_ARG_WRONG, "-o <branch.h5> is required (the branch is written after every point)");
   for (PetscInt i = rank; i < nstarts && !want_help; i += size) {
-    char      path[PETSC_MAX_PATH_LEN + 16];
-    PetscBool exists;
+    char path[PETSC_MAX_PATH_LEN + 16];
     PetscCall(OutputName(out, i, nstarts, path, sizeof(path)));
-    PetscCall(PetscTestFile(path, '\0', &exists));
-    PetscCheck(!exists || overwrite, PETSC_COMM_SELF, PETSC_ERR_FILE_OPEN, "-o %s: the file exists; pass -o_overwrite to replace it", path);
+    PetscCall(IOCheckOutput("-o", path, overwrite)); /* before any work */
   }
 
   PetscCall(FilamentCreate(PETSC_COMM_SELF, &fil));
@@ -128,7 +127,13 @@ int main(int argc, char **argv)
       PetscCall(ContinuationGetLostCount(cont, &lost));
       if (lost) status = 4;
     }
-    PetscCall(PetscPrintf(PETSC_COMM_SELF, "Wrote branch to %s\n", path));
+    {
+      const char *written;
+      PetscBool   fell;
+      PetscCall(ContinuationGetOutput(cont, &written, &fell));
+      if (fell && !status) status = 5;
+      PetscCall(PetscPrintf(PETSC_COMM_SELF, "Wrote branch to %s\n", written));
+    }
     PetscCall(ContinuationDestroy(&cont));
   }
   for (PetscInt i = 0; has_starts && i < nstarts; i++) PetscCall(PetscFree(starts[i]));
@@ -137,4 +142,9 @@ int main(int argc, char **argv)
   PetscCall(FilamentDestroy(&fil));
   PetscCall(SlepcFinalize());
   return status;
+}
+
+int main(int argc, char **argv)
+{
+  return IOProgramMain(ProgramMain, SlepcFinalize, argc, argv);
 }

@@ -16,18 +16,29 @@ typedef struct {
   PetscReal *time, *pos, *kappa;
 } Trajectory;
 
-static PetscErrorCode WriteTrajectory(const char *path, PetscBool overwrite, Filament fil, Integrator in, Tracer trc, const Trajectory *tr, PetscInt periods, PetscInt strobe, PetscLogDouble wall, const char *status)
+typedef struct {
+  Filament          fil;
+  Integrator        in;
+  Tracer            trc;
+  const Trajectory *tr;
+  PetscInt          periods, strobe;
+  PetscLogDouble    wall;
+  const char       *status;
+} WriteCtx;
+
+static PetscErrorCode WriteContent(IOFile f, void *ctx)
 {
-  IOFile   f;
-  PetscInt N, dim;
-  char     desc[256];
-  IntegratorStats st;
+  WriteCtx         *c = (WriteCtx *)ctx;
+  Filament          fil = c->fil;
+  const Trajectory *tr = c->tr;
+  PetscInt          N, dim, periods = c->periods, strobe = c->strobe;
+  char              desc[256];
+  IntegratorStats   st;
 
   PetscFunctionBeginUser;
   PetscCall(FilamentGetBeads(fil, &N, &dim));
-  PetscCall(IntegratorGetDescription(in, desc, sizeof(desc)));
-  PetscCall(IntegratorGetStats(in, &st));
-  PetscCall(IOFileCreate(path, overwrite, &f));
+  PetscCall(IntegratorGetDescription(c->in, desc, sizeof(desc)));
+  PetscCall(IntegratorGetStats(c->in, &st));
   PetscCall(IOWriteTable(f, "/trajectory", "time", tr->nsnap, 1, 1, tr->time));
   PetscCall(IOWriteTable(f, "/trajectory", "positions", tr->nsnap, N, dim, tr->pos));
   PetscCall(IOWriteTable(f, "/trajectory", "curvature", tr->nsnap, N - 2, 1, tr->kappa));
@@ -35,16 +46,32 @@ static PetscErrorCode WriteTrajectory(const char *path, PetscBool overwrite, Fil
   PetscCall(IOWriteAttributeInt(f, "/trajectory", "periods", periods));
   PetscCall(IOWriteAttributeInt(f, "/trajectory", "strobe", strobe));
   PetscCall(IOWriteAttributeString(f, "/trajectory", "integrator", desc));
-  PetscCall(IOWriteAttributeString(f, "/trajectory", "status", status));
+  PetscCall(IOWriteAttributeString(f, "/trajectory", "status", c->status));
   PetscCall(IOWriteAttributeInt(f, "/trajectory", "steps", st.steps));
   PetscCall(IOWriteAttributeInt(f, "/trajectory", "rhs_evaluations", st.rhs));
-  PetscCall(IOWriteAttributeReal(f, "/trajectory", "wall_time", (PetscReal)wall));
-  if (trc) PetscCall(TracerWrite(trc, f));
-  PetscCall(IOFileCommit(&f));
+  PetscCall(IOWriteAttributeReal(f, "/trajectory", "wall_time", (PetscReal)c->wall));
+  if (c->trc) PetscCall(TracerWrite(c->trc, f));
   PetscFunctionReturn(0);
 }
 
-int main(int argc, char **argv)
+/* Writes the trajectory to out[]; when that fails and a fallback file takes it, out[] becomes the fallback's name
+   (later checkpoints go there too) and *fell is set. */
+static PetscErrorCode WriteTrajectory(char out[], size_t len, Filament fil, Integrator in, Tracer trc, const Trajectory *tr, PetscInt periods, PetscInt strobe, PetscLogDouble wall, const char *status, PetscBool *fell)
+{
+  WriteCtx  c = {fil, in, trc, tr, periods, strobe, wall, status};
+  char      written[PETSC_MAX_PATH_LEN + 64];
+  PetscBool f;
+
+  PetscFunctionBeginUser;
+  PetscCall(IOWriteFile("-o", out, WriteContent, &c, written, sizeof(written), &f));
+  if (f) {
+    *fell = PETSC_TRUE;
+    PetscCall(PetscStrncpy(out, written, len));
+  }
+  PetscFunctionReturn(0);
+}
+
+static int ProgramMain(int argc, char **argv)
 {
   Filament       fil;
   Integrator     in;
@@ -53,13 +80,15 @@ int main(int argc, char **argv)
   PetscBool      tracers;
   PetscInt       release = -1; /* snapshot index at which the tracers are released */
   PetscInt       periods = 1, strobe = 1, n, N, dim, total, j0;
-  char           out[PETSC_MAX_PATH_LEN] = "", init[PETSC_MAX_PATH_LEN] = "straight";
+  char           out[PETSC_MAX_PATH_LEN + 64] = "", init[PETSC_MAX_PATH_LEN] = "straight";
+  PetscBool      fell = PETSC_FALSE; /* an output went to a fallback file: exit code 5 */
   PetscBool      overwrite = PETSC_FALSE, progress = PETSC_TRUE, quiet = PETSC_FALSE;
   PetscReal      T, t0 = 0, *R, ckpt = 60;
   PetscLogDouble tstart, tnow, tlast;
 
   PetscFunctionBeginUser;
   PetscCall(PetscInitialize(&argc, &argv, NULL, help));
+  PetscCall(IOPushProgramErrorHandler("orbitevolve")); /* one line for a bad option or file */
   setvbuf(stdout, NULL, _IOLBF, 0); /* a run's report reaches a redirected log line by line: runs take hours and may be killed (a time limit), and block buffering lost the whole report */
   PetscCall(FilamentCreate(PETSC_COMM_SELF, &fil));
   PetscCall(FilamentSetFromOptions(fil));
@@ -93,11 +122,7 @@ int main(int argc, char **argv)
     }
   }
   PetscCheck(out[0], PETSC_COMM_SELF, PETSC_ERR_ARG_WRONG, "-o: an output file name is required (e.g. -o run.h5)");
-  if (!overwrite) {
-    PetscBool exists;
-    PetscCall(PetscTestFile(out, '\0', &exists));
-    PetscCheck(!exists, PETSC_COMM_SELF, PETSC_ERR_FILE_OPEN, "-o %s: the file exists; pass -o_overwrite to replace it", out);
-  }
+  PetscCall(IOCheckOutput("-o", out, overwrite)); /* before any work */
   PetscCall(FilamentSetUp(fil));
   PetscCall(IntegratorCreate(fil, &in));
   PetscCall(IntegratorSetFromOptions(in));
@@ -175,12 +200,12 @@ int main(int argc, char **argv)
     if (progress && k % strobe == 0 && tnow - tstart > 2)
       PetscCall(PetscFPrintf(PETSC_COMM_SELF, PETSC_STDERR, "orbitevolve: period %" PetscInt_FMT " of %" PetscInt_FMT ", elapsed %.1f s, remaining ~%.1f s\n", k / strobe, periods, tnow - tstart, (tnow - tstart) * (total - k) / k));
     if (tnow - tlast > ckpt && k < total) {
-      PetscCall(WriteTrajectory(out, PETSC_TRUE, fil, in, tracers ? trc : NULL, &tr, periods, strobe, tnow - tstart, "partial (checkpoint)"));
+      PetscCall(WriteTrajectory(out, sizeof(out), fil, in, tracers ? trc : NULL, &tr, periods, strobe, tnow - tstart, "partial (checkpoint)", &fell));
       tlast = tnow;
     }
   }
   PetscCall(PetscTime(&tnow));
-  if (total) PetscCall(WriteTrajectory(out, PETSC_TRUE, fil, in, tracers ? trc : NULL, &tr, periods, strobe, tnow - tstart, "complete"));
+  if (total) PetscCall(WriteTrajectory(out, sizeof(out), fil, in, tracers ? trc : NULL, &tr, periods, strobe, tnow - tstart, "complete", &fell));
   if (!quiet) {
     IntegratorStats st;
     PetscReal       strain, eb, es;
@@ -201,5 +226,10 @@ int main(int argc, char **argv)
   PetscCall(IntegratorDestroy(&in));
   PetscCall(FilamentDestroy(&fil));
   PetscCall(PetscFinalize());
-  return 0;
+  return fell ? 5 : 0;
+}
+
+int main(int argc, char **argv)
+{
+  return IOProgramMain(ProgramMain, PetscFinalize, argc, argv);
 }

@@ -12,7 +12,22 @@
 static const char help[] = "orbitfind: periodic orbits of an elastic filament in periodically driven Stokes flow.\n"
                            "  orbitfind -p 2 -mu 0.84e6 -snes_monitor [-o orbit.h5]\n";
 
-int main(int argc, char **argv)
+typedef struct {
+  Orbit     orbit;
+  Stability stab; /* NULL: the orbit only */
+} OutputCtx;
+
+static PetscErrorCode WriteOutput(IOFile f, void *ctx)
+{
+  OutputCtx *c = (OutputCtx *)ctx;
+
+  PetscFunctionBeginUser;
+  PetscCall(OrbitWrite(c->orbit, f));
+  if (c->stab) PetscCall(StabilityWrite(c->stab, f));
+  PetscFunctionReturn(0);
+}
+
+static int ProgramMain(int argc, char **argv)
 {
   Filament   fil;
   Integrator in;
@@ -24,9 +39,11 @@ int main(int argc, char **argv)
   char       out[PETSC_MAX_PATH_LEN] = "";
   PetscBool  overwrite = PETSC_FALSE, dostab = PETSC_TRUE, quiet = PETSC_FALSE;
   PetscMPIInt size;
+  int         status = 0; /* 5: an output went to a fallback file */
 
   PetscFunctionBeginUser;
   PetscCall(SlepcInitialize(&argc, &argv, NULL, help));
+  PetscCall(IOPushProgramErrorHandler("orbitfind")); /* one line for a bad option or file */
   setvbuf(stdout, NULL, _IOLBF, 0); /* a run's report reaches a redirected log line by line: runs take hours and may be killed (a time limit), and block buffering lost the whole report */
   PetscCallMPI(MPI_Comm_size(PETSC_COMM_WORLD, &size));
   PetscCheck(size == 1, PETSC_COMM_WORLD, PETSC_ERR_SUP, "orbitfind runs one orbit on one rank; for sweeps over parameters use one process per parameter (see README)");
@@ -38,11 +55,7 @@ int main(int argc, char **argv)
   PetscCall(PetscOptionsBool("-quiet", "Only the report, no run header", "", quiet, &quiet, NULL));
   PetscOptionsEnd();
   PetscCheck(p >= 1, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-p %" PetscInt_FMT ": the period must be an integer >= 1", p);
-  if (out[0] && !overwrite) {
-    PetscBool exists;
-    PetscCall(PetscTestFile(out, '\0', &exists));
-    PetscCheck(!exists, PETSC_COMM_SELF, PETSC_ERR_FILE_OPEN, "-o %s: the file exists; pass -o_overwrite to replace it", out);
-  }
+  if (out[0]) PetscCall(IOCheckOutput("-o", out, overwrite)); /* before any work: a solve can take hours */
 
   PetscCall(FilamentCreate(PETSC_COMM_SELF, &fil));
   PetscCall(FilamentSetFromOptions(fil));
@@ -81,15 +94,14 @@ int main(int argc, char **argv)
       PetscCall(StabilityView(stab, PETSC_VIEWER_STDOUT_SELF));
     }
     if (out[0]) {
-      IOFile f;
-      char   path[PETSC_MAX_PATH_LEN + 16];
+      OutputCtx ctx = {orbit, pass == 1 ? stab : NULL};
+      char      path[PETSC_MAX_PATH_LEN + 16], written[PETSC_MAX_PATH_LEN + 64];
+      PetscBool fell;
       if (info.converged) PetscCall(PetscStrncpy(path, out, sizeof(path)));
       else PetscCall(PetscSNPrintf(path, sizeof(path), "%s.best.h5", out));
-      PetscCall(IOFileCreate(path, PETSC_TRUE, &f));
-      PetscCall(OrbitWrite(orbit, f));
-      if (pass == 1) PetscCall(StabilityWrite(stab, f));
-      PetscCall(IOFileCommit(&f));
-      PetscCall(PetscPrintf(PETSC_COMM_SELF, "%s %s%s\n", info.converged ? "Wrote orbit to" : "Newton failed; best iterate written to", path, pass == 1 ? " (with /floquet)" : ""));
+      PetscCall(IOWriteFile("-o", path, WriteOutput, &ctx, written, sizeof(written), &fell));
+      if (fell) status = 5;
+      PetscCall(PetscPrintf(PETSC_COMM_SELF, "%s %s%s\n", info.converged ? "Wrote orbit to" : "Newton failed; best iterate written to", written, pass == 1 ? " (with /floquet)" : ""));
     }
   }
 finish:
@@ -99,5 +111,10 @@ finish:
   PetscCall(IntegratorDestroy(&in));
   PetscCall(FilamentDestroy(&fil));
   PetscCall(SlepcFinalize());
-  return info.converged || info.reason == 0 ? 0 : 3;
+  return info.converged || info.reason == 0 ? status : 3;
+}
+
+int main(int argc, char **argv)
+{
+  return IOProgramMain(ProgramMain, SlepcFinalize, argc, argv);
 }

@@ -231,15 +231,28 @@ static PetscErrorCode PointRead(const char *path, const Sweep *sw, Filament fil,
   PetscFunctionReturn(0);
 }
 
-static PetscErrorCode PointWrite(const char *path, const Sweep *sw, Filament fil, const PointData *d, const char *status, const char *message)
+/* a point file or the summary went to a fallback file (the message names it): exit code 5 */
+static PetscBool sweep_fallback = PETSC_FALSE;
+
+typedef struct {
+  const Sweep     *sw;
+  Filament         fil;
+  const PointData *d;
+  const char      *status, *message;
+} PointWriteCtx;
+
+static PetscErrorCode PointWriteContent(IOFile f, void *ctx)
 {
-  IOFile         f;
-  const PetscInt m = sw->strobe, ns = d->done * m + 1;
-  Model          md;
+  const PointWriteCtx *c = (const PointWriteCtx *)ctx;
+  const Sweep         *sw = c->sw;
+  const PointData     *d = c->d;
+  Filament             fil = c->fil;
+  const char          *status = c->status, *message = c->message;
+  const PetscInt       m = sw->strobe, ns = d->done * m + 1;
+  Model                md;
 
   PetscFunctionBeginUser;
   PetscCall(ModelGet(fil, &md));
-  PetscCall(IOFileCreate(path, PETSC_TRUE, &f));
   PetscCall(IOWriteTable(f, "/point", "time", ns, 1, 1, d->time));
   PetscCall(IOWriteTable(f, "/point", "curvature", ns, d->nc, 1, d->kappa));
   PetscCall(IOWriteTable(f, "/point", "centroid", ns, 3, 1, d->cen));
@@ -267,7 +280,17 @@ static PetscErrorCode PointWrite(const char *path, const Sweep *sw, Filament fil
     PetscCall(PetscPopErrorHandler());
     if (!ierr) PetscCall(PhaseResultWrite(&r, f, "/point"));
   }
-  PetscCall(IOFileCommit(&f));
+  PetscFunctionReturn(0);
+}
+
+static PetscErrorCode PointWrite(const char *path, const Sweep *sw, Filament fil, const PointData *d, const char *status, const char *message)
+{
+  PointWriteCtx c = {sw, fil, d, status, message};
+  PetscBool     fell;
+
+  PetscFunctionBeginUser;
+  PetscCall(IOWriteFile("-sweep_dir", path, PointWriteContent, &c, NULL, 0, &fell));
+  if (fell) sweep_fallback = PETSC_TRUE;
   PetscFunctionReturn(0);
 }
 
@@ -563,6 +586,43 @@ static PetscErrorCode BatchRun(const Sweep *sw, PetscInt first, PetscInt count)
   PetscFunctionReturn(0);
 }
 
+typedef struct {
+  const Sweep            *sw;
+  const PetscReal *const *col;
+  const char *const      *names;
+  PetscInt                ncol;
+  const char             *pnames;
+} SummaryCtx;
+
+static PetscErrorCode SummaryWriteContent(IOFile f, void *ctx)
+{
+  const SummaryCtx *c = (const SummaryCtx *)ctx;
+  Filament          fil;
+  Model             md;
+
+  PetscFunctionBeginUser;
+  for (PetscInt k = 0; k < c->ncol; k++) PetscCall(IOWriteTable(f, "/sweep", c->names[k], c->sw->npts, 1, 1, c->col[k]));
+  PetscCall(PointFilament(c->sw, 0, &fil));
+  PetscCall(ModelGet(fil, &md));
+  PetscCall(IOWriteFilament(f, "/sweep", fil));
+  PetscCall(IOWriteAttributeReal(f, "/sweep", "init_perturb", md.perturb));
+  PetscCall(IOWriteAttributeInt(f, "/sweep", "init_perturb_mode", md.perturb_mode));
+  PetscCall(FilamentDestroy(&fil));
+  PetscCall(IOWriteAttributeString(f, "/sweep", "note", "mu and sigma attributes are those of point 0; per-point values are the mu and sigma tables"));
+  PetscCall(IOWriteAttributeString(f, "/sweep", "phase_names", c->pnames));
+  PetscCall(IOWriteAttributeString(f, "/sweep", "status_names", "complete,partial,failed,missing"));
+  PetscCall(IOWriteAttributeInt(f, "/sweep", "points", c->sw->npts));
+  PetscCall(IOWriteAttributeInt(f, "/sweep", "n_mu", c->sw->nmu));
+  PetscCall(IOWriteAttributeInt(f, "/sweep", "n_sigma", c->sw->nsigma));
+  PetscCall(IOWriteAttributeInt(f, "/sweep", "periods_requested", c->sw->periods));
+  PetscCall(IOWriteAttributeInt(f, "/sweep", "strobe", c->sw->strobe));
+  PetscCall(IOWriteAttributeString(f, "/sweep", "integrator", c->sw->integ));
+  PetscCall(IOWriteAttributeString(f, "/sweep", "point_dir", c->sw->dir));
+  PetscCall(IOWriteAttributeInt(f, "/sweep", "ranks", c->sw->size));
+  PetscCall(PhaseWriteAttributes(c->sw->phase, f, "/sweep"));
+  PetscFunctionReturn(0);
+}
+
 /* Rank 0: reads every point file, classifies it with this run's -phase_ options, writes the summary and a table;
    *nbad counts the failed and missing points. */
 static PetscErrorCode Assemble(const Sweep *sw, PetscInt *nbad)
@@ -570,12 +630,10 @@ static PetscErrorCode Assemble(const Sweep *sw, PetscInt *nbad)
   enum { C_MU, C_SIGMA, C_PHASE, C_PERIOD, C_STATUS, C_PERIODS, C_AMP, C_AMPMAX, C_RET1, C_RET2, C_BETWEEN, C_MIRROR, C_CPLX, C_DISP, C_ROT, C_SWIM, C_WALL, C_NCOL };
   const char *names[C_NCOL] = {"mu", "sigma", "phase", "period", "status", "periods", "amplitude", "amplitude_max", "return_error_1", "return_error_2", "between_error", "mirror_error", "complex_periods", "displacement_per_period", "rotation_per_period", "swimming", "wall_time"};
   PetscReal  *col[C_NCOL];
-  IOFile      f;
   Filament    fil;
   const char *stname[] = {"complete", "partial", "failed", "missing"};
-  char        path[PETSC_MAX_PATH_LEN], pnames[256] = "";
+  char        path[PETSC_MAX_PATH_LEN], pnames[256] = "", summary[PETSC_MAX_PATH_LEN + 64];
   PetscInt    count[PHASE_FAILED + 2];
-  Model       md;
 
   PetscFunctionBeginUser;
   PetscCall(PetscArrayzero(count, PHASE_FAILED + 2));
@@ -629,32 +687,19 @@ static PetscErrorCode Assemble(const Sweep *sw, PetscInt *nbad)
     PetscCall(PetscStrlcat(pnames, PhaseTypes[p], sizeof(pnames)));
     if (p < PHASE_FAILED) PetscCall(PetscStrlcat(pnames, ",", sizeof(pnames)));
   }
-  PetscCall(IOFileCreate(sw->summary, PETSC_TRUE, &f));
-  for (PetscInt c = 0; c < C_NCOL; c++) PetscCall(IOWriteTable(f, "/sweep", names[c], sw->npts, 1, 1, col[c]));
-  PetscCall(PointFilament(sw, 0, &fil));
-  PetscCall(ModelGet(fil, &md));
-  PetscCall(IOWriteFilament(f, "/sweep", fil));
-  PetscCall(IOWriteAttributeReal(f, "/sweep", "init_perturb", md.perturb));
-  PetscCall(IOWriteAttributeInt(f, "/sweep", "init_perturb_mode", md.perturb_mode));
-  PetscCall(FilamentDestroy(&fil));
-  PetscCall(IOWriteAttributeString(f, "/sweep", "note", "mu and sigma attributes are those of point 0; per-point values are the mu and sigma tables"));
-  PetscCall(IOWriteAttributeString(f, "/sweep", "phase_names", pnames));
-  PetscCall(IOWriteAttributeString(f, "/sweep", "status_names", "complete,partial,failed,missing"));
-  PetscCall(IOWriteAttributeInt(f, "/sweep", "points", sw->npts));
-  PetscCall(IOWriteAttributeInt(f, "/sweep", "n_mu", sw->nmu));
-  PetscCall(IOWriteAttributeInt(f, "/sweep", "n_sigma", sw->nsigma));
-  PetscCall(IOWriteAttributeInt(f, "/sweep", "periods_requested", sw->periods));
-  PetscCall(IOWriteAttributeInt(f, "/sweep", "strobe", sw->strobe));
-  PetscCall(IOWriteAttributeString(f, "/sweep", "integrator", sw->integ));
-  PetscCall(IOWriteAttributeString(f, "/sweep", "point_dir", sw->dir));
-  PetscCall(IOWriteAttributeInt(f, "/sweep", "ranks", sw->size));
-  PetscCall(PhaseWriteAttributes(sw->phase, f, "/sweep"));
-  PetscCall(IOFileCommit(&f));
+  {
+    SummaryCtx c = {sw, (const PetscReal *const *)col, names, C_NCOL, pnames};
+    char       written[PETSC_MAX_PATH_LEN + 64];
+    PetscBool  fell;
+    PetscCall(IOWriteFile("-sweep_o", sw->summary, SummaryWriteContent, &c, written, sizeof(written), &fell));
+    if (fell) sweep_fallback = PETSC_TRUE;
+    PetscCall(PetscStrncpy(summary, written, sizeof(summary)));
+  }
   if (!sw->quiet) {
     PetscCall(PetscPrintf(PETSC_COMM_SELF, "Phases:"));
     for (PetscInt p = 0; p <= PHASE_FAILED + 1; p++)
       if (count[p]) PetscCall(PetscPrintf(PETSC_COMM_SELF, " %s %" PetscInt_FMT, p <= PHASE_FAILED ? PhaseTypes[p] : "missing", count[p]));
-    PetscCall(PetscPrintf(PETSC_COMM_SELF, "\nWrote %s (%" PetscInt_FMT " points)\n", sw->summary, sw->npts));
+    PetscCall(PetscPrintf(PETSC_COMM_SELF, "\nWrote %s (%" PetscInt_FMT " points)\n", summary, sw->npts));
   }
   for (PetscInt c = 0; c < C_NCOL; c++) PetscCall(PetscFree(col[c]));
   *nbad = count[PHASE_FAILED] + count[PHASE_FAILED + 1];
@@ -749,7 +794,7 @@ static PetscErrorCode SelectDevice(void)
   PetscFunctionReturn(0);
 }
 
-int main(int argc, char **argv)
+static int ProgramMain(int argc, char **argv)
 {
   Sweep      sw;
   PetscReal *mus = NULL, *sigmas = NULL, pts[2 * SWEEP_MAX];
@@ -759,6 +804,7 @@ int main(int argc, char **argv)
 
   PetscFunctionBeginUser;
   PetscCall(PetscInitialize(&argc, &argv, NULL, help));
+  PetscCall(IOPushProgramErrorHandler("orbitsweep")); /* one line for a bad option or file */
   setvbuf(stdout, NULL, _IOLBF, 0); /* a run's report reaches a redirected log line by line: runs take hours and may be killed (a time limit), and block buffering lost the whole report */
   PetscCall(PetscMemzero(&sw, sizeof(sw)));
   PetscCall(PetscArrayzero(pts, 2 * SWEEP_MAX));
@@ -847,6 +893,13 @@ int main(int argc, char **argv)
       PetscCall(PetscStrlen(sw.integ, &len));
       PetscCall(PetscSNPrintf(sw.integ + len, sizeof(sw.integ) - len, ", in ensembles of up to %" PetscInt_FMT " points", sw.batch));
     }
+    if (!helpflag && !sw.rank) { /* before any work: the directory takes files, and so does the summary's */
+      char path[PETSC_MAX_PATH_LEN];
+      PetscCall(MakeDir(sw.dir));
+      PetscCall(PointPath(&sw, 0, path, sizeof(path)));
+      PetscCall(IOCheckOutput("-sweep_dir", path, PETSC_TRUE));
+      PetscCall(IOCheckOutput("-sweep_o", sw.summary, PETSC_TRUE));
+    }
     if (!helpflag && !sw.quiet && !sw.rank) {
       PetscInt N, dim;
       PetscCall(FilamentGetBeads(fil, &N, &dim));
@@ -857,7 +910,6 @@ int main(int argc, char **argv)
     PetscCall(FilamentDestroy(&fil));
   }
   if (!helpflag) {
-    if (!sw.rank) PetscCall(MakeDir(sw.dir));
     PetscCallMPI(MPI_Barrier(PETSC_COMM_WORLD));
     PetscCall(PetscTime(&sw.t0));
     if (!sw.assemble && sw.batch == 1)
@@ -877,5 +929,10 @@ int main(int argc, char **argv)
   PetscCall(PetscFree(sigmas));
   PetscCall(PhaseDestroy(&sw.phase));
   PetscCall(PetscFinalize());
-  return nbad ? 3 : 0;
+  return nbad ? 3 : (sweep_fallback ? 5 : 0);
+}
+
+int main(int argc, char **argv)
+{
+  return IOProgramMain(ProgramMain, PetscFinalize, argc, argv);
 }
