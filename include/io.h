@@ -41,3 +41,16 @@ PETSC_EXTERN PetscErrorCode IOWriteFilament(IOFile, const char *group, Filament)
 PETSC_EXTERN PetscErrorCode IOReadTable(const char *path, const char *group, const char *name, PetscInt *rows, PetscInt *cols, PetscReal **data);
 PETSC_EXTERN PetscErrorCode IOReadState(Filament, const char *spec, PetscReal R[], PetscReal *t, char group[], size_t glen);
 PETSC_EXTERN PetscErrorCode IOReadAttributeReal(const char *path, const char *obj, const char *name, PetscReal *);
+/* Fails with one message when path is missing, not HDF5, or damaged so that HDF5 cannot open it. */
+PETSC_EXTERN PetscErrorCode IOCheckInputFile(const char *path);
+/* Runs a call that reads the input file of option opt; its error comes back as one error with the same code and
+   the message "<opt>: <message>" (unchanged when it names opt already). */
+#define IOCallOption(opt, ...) \
+  do { \
+    PetscErrorCode ierr_io_; \
+    PetscCall(PetscPushErrorHandler(PetscReturnErrorHandler, NULL)); \
+    ierr_io_ = (__VA_ARGS__); \
+    PetscCall(PetscPopErrorHandler()); \
+    if (ierr_io_) PetscCall(IOOptionError(opt, ierr_io_)); \
+  } while (0)
+PETSC_EXTERN PetscErrorCode IOOptionError(const char *opt, PetscErrorCode);

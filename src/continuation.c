@@ -975,9 +975,9 @@ static PetscErrorCode ReadKnown(Continuation c, PetscInt nf, char *files[])
   for (PetscInt f = 0; f < nf; f++) {
     PetscInt   rows, cols, r2, c2;
     PetscReal *tab, *x;
-    PetscCall(IOReadTable(files[f], "/branch", "points", &rows, &cols, &tab));
+    IOCallOption("-cont_known", IOReadTable(files[f], "/branch", "points", &rows, &cols, &tab));
     PetscCheck(cols >= 13 && cols <= 15, PETSC_COMM_SELF, PETSC_ERR_FILE_UNEXPECTED, "-cont_known %s: /branch/points has %" PetscInt_FMT " columns, expected 15 (or 13, 14: older files)", files[f], cols);
-    PetscCall(IOReadTable(files[f], "/branch", "x", &r2, &c2, &x));
+    IOCallOption("-cont_known", IOReadTable(files[f], "/branch", "x", &r2, &c2, &x));
     PetscCheck(c2 == c->m && r2 == rows, PETSC_COMM_SELF, PETSC_ERR_FILE_UNEXPECTED, "-cont_known %s: the file's orbits have %" PetscInt_FMT " unknowns, this run %" PetscInt_FMT ": pass the file's -N/-orbit_space", files[f], c2, c->m);
     PetscCall(PetscRealloc(sizeof(PetscReal) * 5 * (c->nknown + rows), &c->ktab));
     PetscCall(PetscRealloc(sizeof(PetscReal) * c->m * (c->nknown + rows), &c->kx));

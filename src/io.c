@@ -1,5 +1,5 @@
-/* io: HDF5 output and input through PetscViewerHDF5. Tables are written one row per viewer time step, so
-   a (rows x N x dim) dataset is rows VecView calls of a Vec with block size dim; the row count is stored
+/* io: HDF5 output through PetscViewerHDF5, input through the HDF5 C API. Tables are written one row per viewer time
+   step, so a (rows x N x dim) dataset is rows VecView calls of a Vec with block size dim; the row count is stored
    as the attribute "rows" because the 3.18 viewer cannot report the number of time steps of a dataset. */
 #include <petscvec.h>
 #include <io.h>
@@ -179,12 +179,29 @@ static PetscErrorCode ProgramErrorHandler(MPI_Comm comm, int line, const char *f
   return n;
 }
 
+/* HDF5's own error stack is silenced too: every failed HDF5 call of this code ends in a PETSc error that names the
+   call or says what is wrong with the file, and the stack ("H5F__super_read(): file signature not found") only
+   buried that line. */
 PetscErrorCode IOPushProgramErrorHandler(const char *prog)
 {
   PetscFunctionBeginUser;
   PetscCall(PetscStrncpy(io_prog, prog, sizeof(io_prog)));
   PetscCall(PetscPushErrorHandler(ProgramErrorHandler, NULL));
+  IOCallHDF5(H5Eset_auto2(H5E_DEFAULT, NULL, NULL));
   PetscFunctionReturn(0);
+}
+
+PetscErrorCode IOOptionError(const char *opt, PetscErrorCode ierr)
+{
+  char  *spec = NULL, msg[1024];
+  size_t n;
+
+  PetscFunctionBeginUser;
+  PetscCall(PetscErrorMessage(ierr, NULL, &spec));
+  PetscCall(PetscStrncpy(msg, spec ? spec : "(no message)", sizeof(msg))); /* spec is PETSc's buffer, reused below */
+  PetscCall(PetscStrlen(opt, &n));
+  if (!strncmp(msg, opt, n) && (msg[n] == ' ' || msg[n] == ':')) SETERRQ(PETSC_COMM_SELF, ierr, "%s", msg);
+  SETERRQ(PETSC_COMM_SELF, ierr, "%s: %s", opt, msg);
 }
 
 int IOProgramMain(int (*prog_main)(int, char **), PetscErrorCode (*fin)(void), int argc, char **argv)
@@ -329,124 +346,208 @@ PetscErrorCode IOWriteFilament(IOFile f, const char *group, Filament fil)
   PetscFunctionReturn(0);
 }
 
-static PetscErrorCode OpenRead(const char *path, PetscViewer *v)
+/* Reading goes through the HDF5 C API (one hyperslab per request: a row of a 10^5-row table costs one read), with a
+   message for every way a file can be unusable: missing, not HDF5, damaged or truncated, a missing group, dataset
+   or attribute, a dataset of the wrong shape, rows that cannot be read. */
+static PetscErrorCode OpenRead(const char *path, hid_t *fid)
 {
   PetscBool exists;
+  htri_t    is;
 
   PetscFunctionBeginUser;
   PetscCall(PetscTestFile(path, 'r', &exists));
   PetscCheck(exists, PETSC_COMM_SELF, PETSC_ERR_FILE_OPEN, "cannot read file %s (missing or unreadable)", path);
-  PetscCall(PetscViewerHDF5Open(PETSC_COMM_SELF, path, FILE_MODE_READ, v));
+  is = H5Fis_hdf5(path);
+  PetscCheck(is > 0, PETSC_COMM_SELF, PETSC_ERR_FILE_UNEXPECTED, "%s: not an HDF5 file", path);
+  *fid = H5Fopen(path, H5F_ACC_RDONLY, H5P_DEFAULT);
+  PetscCheck(*fid >= 0, PETSC_COMM_SELF, PETSC_ERR_FILE_UNEXPECTED, "%s: a damaged or truncated HDF5 file (HDF5 cannot open it)", path);
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode IOCheckInputFile(const char *path)
+{
+  hid_t fid;
+
+  PetscFunctionBeginUser;
+  PetscCall(OpenRead(path, &fid));
+  IOCallHDF5(H5Fclose(fid));
+  PetscFunctionReturn(0);
+}
+
+/* whether the object at the absolute path obj ("/a/b") exists, checked link by link */
+static PetscErrorCode HasObject(hid_t fid, const char *obj, PetscBool *has)
+{
+  char part[PETSC_MAX_PATH_LEN];
+
+  PetscFunctionBeginUser;
+  *has = PETSC_TRUE;
+  for (const char *c = obj + 1; *has; c++)
+    if (*c == '/' || *c == '\0') {
+      PetscCall(PetscStrncpy(part, obj, (size_t)(c - obj) + 1));
+      *has = H5Lexists(fid, part, H5P_DEFAULT) > 0 ? PETSC_TRUE : PETSC_FALSE;
+      if (!*c) break;
+    }
+  PetscFunctionReturn(0);
+}
+
+/* attribute name of object obj as a native int (PETSC_INT) or double (PETSC_REAL) */
+static PetscErrorCode ReadAttr(hid_t fid, const char *path, const char *obj, const char *name, PetscDataType type, void *x)
+{
+  PetscBool has;
+  hid_t     a;
+  herr_t    e;
+  int       iv;
+
+  PetscFunctionBeginUser;
+  PetscCall(HasObject(fid, obj, &has));
+  PetscCheck(has, PETSC_COMM_SELF, PETSC_ERR_FILE_UNEXPECTED, "%s: no %s in the file", path, obj);
+  PetscCheck(H5Aexists_by_name(fid, obj, name, H5P_DEFAULT) > 0, PETSC_COMM_SELF, PETSC_ERR_FILE_UNEXPECTED, "%s: no attribute %s on %s", path, name, obj);
+  a = H5Aopen_by_name(fid, obj, name, H5P_DEFAULT, H5P_DEFAULT);
+  PetscCheck(a >= 0, PETSC_COMM_SELF, PETSC_ERR_FILE_UNEXPECTED, "%s: the attribute %s of %s cannot be read", path, name, obj);
+  if (type == PETSC_INT) {
+    e = H5Aread(a, H5T_NATIVE_INT, &iv);
+    *(PetscInt *)x = iv;
+  } else e = H5Aread(a, H5T_NATIVE_DOUBLE, x);
+  (void)H5Aclose(a);
+  PetscCheck(e >= 0, PETSC_COMM_SELF, PETSC_ERR_FILE_UNEXPECTED, "%s: the attribute %s of %s cannot be read as a number", path, name, obj);
   PetscFunctionReturn(0);
 }
 
 PetscErrorCode IOReadAttributeReal(const char *path, const char *obj, const char *name, PetscReal *x)
 {
-  PetscViewer v;
-  PetscBool   has;
+  hid_t fid;
 
   PetscFunctionBeginUser;
-  PetscCall(OpenRead(path, &v));
-  PetscCall(PetscViewerHDF5HasAttribute(v, obj, name, &has));
-  PetscCheck(has, PETSC_COMM_SELF, PETSC_ERR_FILE_UNEXPECTED, "%s: no attribute %s on %s", path, name, obj);
-  PetscCall(PetscViewerHDF5ReadAttribute(v, obj, name, PETSC_REAL, NULL, x));
-  PetscCall(PetscViewerDestroy(&v));
+  PetscCall(OpenRead(path, &fid));
+  PetscCall(ReadAttr(fid, path, obj, name, PETSC_REAL, x));
+  IOCallHDF5(H5Fclose(fid));
   PetscFunctionReturn(0);
 }
 
-/* Reads a whole table written by IOWriteTable(); *cols counts scalars per row (columns times block size). */
-PetscErrorCode IOReadTable(const char *path, const char *group, const char *name, PetscInt *rows, PetscInt *cols, PetscReal **data)
+/* Opens the table group/name: its rows (the "rows" attribute, which counts the rows complete when the file was
+   written; the dataset may have more) and its values per row (*cols: columns times block size). */
+static PetscErrorCode TableOpen(hid_t fid, const char *path, const char *group, const char *name, hid_t *dset, PetscInt *rows, PetscInt *cols)
 {
-  PetscViewer v;
-  PetscBool   has;
-  char        obj[PETSC_MAX_PATH_LEN];
-  PetscInt    bs, len;
-  Vec         row;
+  char      obj[PETSC_MAX_PATH_LEN];
+  PetscBool has;
+  hid_t     space;
+  hsize_t   dims[3];
+  int       nd;
 
   PetscFunctionBeginUser;
-  PetscCall(OpenRead(path, &v));
   PetscCall(PetscSNPrintf(obj, sizeof(obj), "%s/%s", group, name));
-  PetscCall(PetscViewerHDF5HasDataset(v, obj, &has));
+  PetscCall(HasObject(fid, obj, &has));
   PetscCheck(has, PETSC_COMM_SELF, PETSC_ERR_FILE_UNEXPECTED, "%s: no dataset %s (not a file written by orbitfind/orbitevolve?)", path, obj);
-  PetscCall(PetscViewerHDF5ReadAttribute(v, obj, "rows", PETSC_INT, NULL, rows));
-  PetscCall(PetscViewerHDF5PushGroup(v, group));
-  PetscCall(PetscViewerHDF5PushTimestepping(v));
-  PetscCall(PetscViewerHDF5SetTimestep(v, 0));
-  PetscCall(PetscViewerHDF5ReadSizes(v, name, &bs, &len));
-  *cols = len;
-  PetscCall(VecCreateSeq(PETSC_COMM_SELF, len, &row));
-  PetscCall(VecSetBlockSize(row, bs));
-  PetscCall(PetscObjectSetName((PetscObject)row, name));
-  PetscCall(PetscMalloc1(*rows * len, data));
-  for (PetscInt k = 0; k < *rows; k++) {
-    const PetscScalar *a;
-    PetscCall(PetscViewerHDF5SetTimestep(v, k));
-    PetscCall(VecLoad(row, v));
-    PetscCall(VecGetArrayRead(row, &a));
-    PetscCall(PetscArraycpy(&(*data)[k * len], a, len));
-    PetscCall(VecRestoreArrayRead(row, &a));
-  }
-  PetscCall(VecDestroy(&row));
-  PetscCall(PetscViewerHDF5PopTimestepping(v));
-  PetscCall(PetscViewerHDF5PopGroup(v));
-  PetscCall(PetscViewerDestroy(&v));
+  *dset = H5Dopen2(fid, obj, H5P_DEFAULT);
+  PetscCheck(*dset >= 0, PETSC_COMM_SELF, PETSC_ERR_FILE_UNEXPECTED, "%s: %s is not a dataset or cannot be opened", path, obj);
+  space = H5Dget_space(*dset);
+  nd    = space >= 0 ? H5Sget_simple_extent_ndims(space) : -1;
+  if (nd >= 1 && nd <= 3) (void)H5Sget_simple_extent_dims(space, dims, NULL);
+  if (space >= 0) (void)H5Sclose(space);
+  PetscCheck(nd >= 1 && nd <= 3, PETSC_COMM_SELF, PETSC_ERR_FILE_UNEXPECTED, "%s: %s has %d dimensions, expected 1 to 3 (rows x columns [x block])", path, obj, nd);
+  *cols = 1;
+  for (int d = 1; d < nd; d++) *cols *= (PetscInt)dims[d];
+  if (H5Aexists(*dset, "rows") > 0) {
+    PetscCall(ReadAttr(fid, path, obj, "rows", PETSC_INT, rows));
+    PetscCheck(*rows >= 0 && (hsize_t)*rows <= dims[0], PETSC_COMM_SELF, PETSC_ERR_FILE_UNEXPECTED, "%s: %s has %" PetscInt_FMT " rows by its attribute but %llu in the file (a damaged file)", path, obj, *rows, (unsigned long long)dims[0]);
+  } else *rows = (PetscInt)dims[0];
+  PetscFunctionReturn(0);
+}
+
+/* rows first .. first + count - 1 of an open table into data (count x cols, allocated by the caller) */
+static PetscErrorCode TableRead(hid_t dset, const char *path, const char *obj, PetscInt first, PetscInt count, PetscInt cols, PetscReal data[])
+{
+  hid_t   space, mem;
+  hsize_t start[3] = {(hsize_t)first, 0, 0}, cnt[3], dims[3], n = (hsize_t)(count * cols);
+  int     nd;
+  herr_t  e;
+
+  PetscFunctionBeginUser;
+  if (!count) PetscFunctionReturn(0);
+  space = H5Dget_space(dset);
+  nd    = H5Sget_simple_extent_ndims(space);
+  (void)H5Sget_simple_extent_dims(space, dims, NULL);
+  cnt[0] = (hsize_t)count;
+  for (int d = 1; d < nd; d++) cnt[d] = dims[d];
+  e   = H5Sselect_hyperslab(space, H5S_SELECT_SET, start, NULL, cnt, NULL);
+  mem = H5Screate_simple(1, &n, NULL);
+  if (e >= 0) e = H5Dread(dset, H5T_NATIVE_DOUBLE, mem, space, H5P_DEFAULT, data);
+  (void)H5Sclose(mem);
+  (void)H5Sclose(space);
+  PetscCheck(e >= 0, PETSC_COMM_SELF, PETSC_ERR_FILE_UNEXPECTED, "%s: rows %" PetscInt_FMT " to %" PetscInt_FMT " of %s cannot be read (a damaged or truncated file)", path, first, first + count - 1, obj);
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode IOReadTable(const char *path, const char *group, const char *name, PetscInt *rows, PetscInt *cols, PetscReal **data)
+{
+  hid_t fid, dset;
+  char  obj[PETSC_MAX_PATH_LEN];
+
+  PetscFunctionBeginUser;
+  PetscCall(OpenRead(path, &fid));
+  PetscCall(PetscSNPrintf(obj, sizeof(obj), "%s/%s", group, name));
+  PetscCall(TableOpen(fid, path, group, name, &dset, rows, cols));
+  PetscCall(PetscMalloc1(PetscMax(*rows * *cols, 1), data));
+  PetscCall(TableRead(dset, path, obj, 0, *rows, *cols, *data));
+  IOCallHDF5(H5Dclose(dset));
+  IOCallHDF5(H5Fclose(fid));
   PetscFunctionReturn(0);
 }
 
 /* spec = "path[:k]". Finds /orbit, /trajectory or /branch, checks N and dim against the filament, returns row k of
    the positions (default: first orbit state, last trajectory snapshot, last branch point) and its time (0 for orbits
-   and branch points). */
+   and branch points). Only that row is read. */
 PetscErrorCode IOReadState(Filament fil, const char *spec, PetscReal R[], PetscReal *t, char group[], size_t glen)
 {
-  char        path[PETSC_MAX_PATH_LEN], *colon, grp[32];
-  PetscInt    k = PETSC_MIN_INT, rows, cols, Nf, dimf;
-  PetscReal  *pos, *times = NULL;
-  PetscViewer v;
-  PetscBool   has;
+  char      path[PETSC_MAX_PATH_LEN], *colon, grp[32], obj[64];
+  PetscInt  k = PETSC_MIN_INT, rows, cols, Nf, dimf;
+  hid_t     fid, dset;
+  PetscBool has;
 
   PetscFunctionBeginUser;
   PetscCall(PetscStrncpy(path, spec, sizeof(path)));
   colon = strrchr(path, ':');
   if (colon) {
-    char *end;
-    long  val = strtol(colon + 1, &end, 10);
+    char     *end;
+    long long val = strtoll(colon + 1, &end, 10);
     PetscCheck(*end == '\0' && end != colon + 1, PETSC_COMM_SELF, PETSC_ERR_ARG_WRONG, "file:%s: the snapshot after ':' must be an integer", spec);
+    PetscCheck(val > PETSC_MIN_INT && val <= PETSC_MAX_INT, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "file:%s: snapshot %lld out of range", spec, val);
     k      = (PetscInt)val;
     *colon = '\0';
   }
-  PetscCall(OpenRead(path, &v));
+  PetscCall(OpenRead(path, &fid));
   { /* the first of the groups that hold positions per row: an orbit's states, a trajectory's snapshots, a branch's points */
     const char *groups[] = {"/orbit", "/trajectory", "/branch"};
     has                  = PETSC_FALSE;
     for (PetscInt g = 0; g < 3 && !has; g++) {
-      PetscCall(PetscViewerHDF5HasGroup(v, groups[g], &has));
+      PetscCall(HasObject(fid, groups[g], &has));
       if (has) PetscCall(PetscStrncpy(grp, groups[g], sizeof(grp)));
     }
     PetscCheck(has, PETSC_COMM_SELF, PETSC_ERR_FILE_UNEXPECTED, "%s: none of /orbit, /trajectory, /branch found: not an orbitfind, orbitevolve or orbitcont file", path);
   }
-  PetscCall(PetscViewerHDF5ReadAttribute(v, grp, "N", PETSC_INT, NULL, &Nf));
-  PetscCall(PetscViewerHDF5ReadAttribute(v, grp, "dim", PETSC_INT, NULL, &dimf));
-  PetscCall(PetscViewerDestroy(&v));
+  PetscCall(ReadAttr(fid, path, grp, "N", PETSC_INT, &Nf));
+  PetscCall(ReadAttr(fid, path, grp, "dim", PETSC_INT, &dimf));
   PetscCheck(Nf == fil->N && dimf == fil->dim, PETSC_COMM_SELF, PETSC_ERR_ARG_INCOMP, "%s has N = %" PetscInt_FMT ", dim = %" PetscInt_FMT " but this run has -N %" PetscInt_FMT " -dim %" PetscInt_FMT ": pass the file's -N/-dim", path, Nf, dimf, fil->N, fil->dim);
-  PetscCall(IOReadTable(path, grp, "positions", &rows, &cols, &pos));
+  PetscCall(TableOpen(fid, path, grp, "positions", &dset, &rows, &cols));
   PetscCheck(cols == fil->N * fil->dim, PETSC_COMM_SELF, PETSC_ERR_FILE_UNEXPECTED, "%s: %s/positions has %" PetscInt_FMT " values per row, expected %" PetscInt_FMT, path, grp, cols, fil->N * fil->dim);
   if (k == PETSC_MIN_INT) k = !strcmp(grp, "/orbit") ? 0 : rows - 1;
   PetscCheck(k >= -rows && k < rows, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "file:%s: snapshot %" PetscInt_FMT " out of range [-%" PetscInt_FMT ", %" PetscInt_FMT ")", spec, k, rows, rows);
   if (k < 0) k += rows;
-  for (PetscInt i = 0; i < cols; i++) {
-    PetscCheck(!PetscIsInfOrNanReal(pos[k * cols + i]), PETSC_COMM_SELF, PETSC_ERR_FILE_UNEXPECTED, "%s: row %" PetscInt_FMT " of %s/positions contains NaN or Inf", path, k, grp);
-    R[i] = pos[k * cols + i];
-  }
-  PetscCall(PetscFree(pos));
+  PetscCall(PetscSNPrintf(obj, sizeof(obj), "%s/positions", grp));
+  PetscCall(TableRead(dset, path, obj, k, 1, cols, R));
+  IOCallHDF5(H5Dclose(dset));
+  for (PetscInt i = 0; i < cols; i++) PetscCheck(!PetscIsInfOrNanReal(R[i]), PETSC_COMM_SELF, PETSC_ERR_FILE_UNEXPECTED, "%s: row %" PetscInt_FMT " of %s/positions contains NaN or Inf", path, k, grp);
   if (t) {
     *t = 0;
     if (!strcmp(grp, "/trajectory")) {
-      PetscInt one;
-      PetscCall(IOReadTable(path, grp, "time", &rows, &one, &times));
-      *t = times[k];
-      PetscCall(PetscFree(times));
+      PetscInt trows, one;
+      PetscCall(TableOpen(fid, path, grp, "time", &dset, &trows, &one));
+      PetscCheck(one == 1 && trows > k, PETSC_COMM_SELF, PETSC_ERR_FILE_UNEXPECTED, "%s: %s/time has %" PetscInt_FMT " rows of %" PetscInt_FMT ", expected at least %" PetscInt_FMT " of 1", path, grp, trows, one, k + 1);
+      PetscCall(TableRead(dset, path, "/trajectory/time", k, 1, 1, t));
+      IOCallHDF5(H5Dclose(dset));
     }
   }
+  IOCallHDF5(H5Fclose(fid));
   if (group) PetscCall(PetscStrncpy(group, grp, glen));
   PetscFunctionReturn(0);
 }

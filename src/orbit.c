@@ -259,7 +259,7 @@ PetscErrorCode OrbitSetFromOptions(Orbit o)
     for (PetscInt i = 0; i < ndefl; i++) {
       PetscReal *pos;
       PetscCall(PetscMalloc1(o->n, &pos));
-      PetscCall(IOReadState(o->fil, defl[i], pos, NULL, NULL, 0));
+      IOCallOption("-orbit_deflate", IOReadState(o->fil, defl[i], pos, NULL, NULL, 0));
       PetscCall(StrobeFromPositions(o->strobe, pos, &o->defl[o->ndefl * o->m]));
       o->dradius2[o->ndefl] = -1;
       o->ndefl++;
@@ -365,7 +365,7 @@ PetscErrorCode OrbitSetGuessFromString(Orbit o, const char *spec_in)
     PetscCall(StrobeFromPositions(o->strobe, R, x));
   } else if (!strncmp(spec, "file:", 5)) {
     PetscReal t;
-    PetscCall(IOReadState(o->fil, spec + 5, R, &t, NULL, 0));
+    IOCallOption("-orbit_guess", IOReadState(o->fil, spec + 5, R, &t, NULL, 0));
     if (PetscAbsReal(t / T - PetscFloorReal(t / T + 0.5)) > 1e-9) PetscCall(PetscPrintf(PETSC_COMM_SELF, "Warning: -orbit_guess %s is at t = %g, not a multiple of the period; its forcing phase is ignored\n", spec, (double)t));
     PetscCall(StrobeFromPositions(o->strobe, R, x));
   } else if (!strncmp(spec, "mode:", 5)) {

@@ -90,7 +90,7 @@ static int ProgramMain(int argc, char **argv)
     PetscCall(ContinuationSetFromOptions(cont));
     PetscCall(OutputName(out, i, nstarts, path, sizeof(path)));
     PetscCall(ContinuationSetOutput(cont, path));
-    if (has_restart) PetscCall(ContinuationSetStartFromFile(cont, restart));
+    if (has_restart) IOCallOption("-cont_restart", ContinuationSetStartFromFile(cont, restart));
     else {
       Orbit              orbit;
       OrbitInfo          info;

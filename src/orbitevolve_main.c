@@ -145,7 +145,7 @@ static int ProgramMain(int argc, char **argv)
   tr.nsnap = 0;
   PetscCall(PetscMalloc3(total + 1, &tr.time, (total + 1) * n, &tr.pos, (total + 1) * (N - 2), &tr.kappa));
   R = tr.pos;
-  if (!strncmp(init, "file:", 5)) PetscCall(IOReadState(fil, init + 5, R, &t0, NULL, 0));
+  if (!strncmp(init, "file:", 5)) IOCallOption("-init", IOReadState(fil, init + 5, R, &t0, NULL, 0));
   else {
     PetscCheck(!strcmp(init, "straight"), PETSC_COMM_SELF, PETSC_ERR_ARG_WRONG, "-init %s: must be straight or file:<path.h5>[:snapshot]", init);
     PetscCall(FilamentInitialState(fil, R));
@@ -161,7 +161,7 @@ static int ProgramMain(int argc, char **argv)
       PetscCall(PetscStrncpy(path, init + 5, sizeof(path)));
       colon = strrchr(path, ':');
       if (colon) *colon = '\0';
-      PetscCall(TracerLoad(trc, path, t0, &restored));
+      IOCallOption("-init", TracerLoad(trc, path, t0, &restored));
     }
     if (restored) {
       PetscCall(TracerRecord(trc, t0));

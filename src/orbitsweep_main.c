@@ -194,6 +194,7 @@ static PetscErrorCode PointRead(const char *path, const Sweep *sw, Filament fil,
 
   PetscFunctionBeginUser;
   PetscCall(FilamentGetBeads(fil, &N, &dim));
+  IOCallOption("-sweep_dir", IOCheckInputFile(path));
   PetscCall(PetscViewerHDF5Open(PETSC_COMM_SELF, path, FILE_MODE_READ, &v));
   PetscCall(CheckSignature(v, path, sw, fil));
   PetscCall(ReadAttr(v, path, "periods", PETSC_INT, &done));
@@ -223,7 +224,7 @@ static PetscErrorCode PointRead(const char *path, const Sweep *sw, Filament fil,
   for (PetscInt t = 0; t < 5; t++) {
     const PetscInt wrows = t == 4 ? done + 1 : done * m + 1, wcols = t == 0 || t == 3 ? 1 : (t == 1 ? N - 2 : (t == 2 ? 3 : N * dim));
     PetscReal     *dst   = t == 0 ? d->time : (t == 1 ? d->kappa : (t == 2 ? d->cen : (t == 3 ? d->ang : d->pos)));
-    PetscCall(IOReadTable(path, "/point", tab[t], &rows, &cols, &buf));
+    IOCallOption("-sweep_dir", IOReadTable(path, "/point", tab[t], &rows, &cols, &buf));
     PetscCheck(rows == wrows && cols == wcols, PETSC_COMM_SELF, PETSC_ERR_FILE_UNEXPECTED, "%s: /point/%s is %" PetscInt_FMT " x %" PetscInt_FMT ", expected %" PetscInt_FMT " x %" PetscInt_FMT, path, tab[t], rows, cols, wrows, wcols);
     PetscCall(PetscArraycpy(dst, buf, rows * cols));
     PetscCall(PetscFree(buf));

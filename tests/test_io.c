@@ -193,6 +193,8 @@ static PetscErrorCode TestReadState(void)
   IOFile         f;
   PetscReal      pos[3 * 24], time[3] = {0, 4.1887902047863905, 8.377580409572781}, R[24], t;
   char           group[32], spec[PETSC_MAX_PATH_LEN];
+  PetscInt       dr2, dc2;
+  PetscReal     *dd2 = NULL;
 
   PetscFunctionBeginUser;
   PetscCall(FilamentCreate(PETSC_COMM_SELF, &fil));
@@ -258,6 +260,40 @@ static PetscErrorCode TestReadState(void)
   EXPECT_ERROR("test_io_traj.h5 has N = 12, dim = 2 but this run has -N 8 -dim 2: pass the file's -N/-dim", IOReadState(fil8, traj, R, &t, NULL, 0));
   EXPECT_ERROR("cannot read file test_io_absent.h5 (missing or unreadable)", IOReadState(fil, "test_io_absent.h5", R, &t, NULL, 0));
   EXPECT_ERROR("test_io_other.h5: none of /orbit, /trajectory, /branch found: not an orbitfind, orbitevolve or orbitcont file", IOReadState(fil, other, R, &t, NULL, 0));
+  { /* a trajectory group with the right N and dim but without positions, or without its N attribute */
+    const char *nopos = "test_io_nopos.h5", *noattr = "test_io_noattr.h5";
+    (void)remove(nopos);
+    (void)remove(noattr);
+    PetscCall(IOFileCreate(nopos, PETSC_FALSE, &f));
+    PetscCall(IOWriteTable(f, "/trajectory", "time", rows, 1, 1, time));
+    PetscCall(IOWriteFilament(f, "/trajectory", fil));
+    PetscCall(IOFileCommit(&f));
+    EXPECT_ERROR("test_io_nopos.h5: no dataset /trajectory/positions (not a file written by orbitfind/orbitevolve?)", IOReadState(fil, nopos, R, &t, NULL, 0));
+    PetscCall(IOFileCreate(noattr, PETSC_FALSE, &f));
+    PetscCall(IOWriteTable(f, "/trajectory", "positions", rows, N, dim, pos));
+    PetscCall(IOFileCommit(&f));
+    EXPECT_ERROR("test_io_noattr.h5: no attribute N on /trajectory", IOReadState(fil, noattr, R, &t, NULL, 0));
+    (void)remove(nopos);
+    (void)remove(noattr);
+  }
+  { /* a file that is not HDF5, and a valid one cut to half its size */
+    const char *junk = "test_io_junk.h5", *cut = "test_io_cut.h5";
+    FILE       *fp   = fopen(junk, "w");
+    char        buf[1 << 15];
+    size_t      nb;
+    CHECK(fp && fputs("not HDF5\n", fp) >= 0 && fclose(fp) == 0, "cannot write %s\n", junk);
+    EXPECT_ERROR("test_io_junk.h5: not an HDF5 file", IOReadState(fil, junk, R, &t, NULL, 0));
+    EXPECT_ERROR("test_io_junk.h5: not an HDF5 file", IOReadTable(junk, "/trajectory", "time", &dr2, &dc2, &dd2));
+    fp = fopen(traj, "rb");
+    nb = fp ? fread(buf, 1, sizeof(buf), fp) : 0;
+    if (fp) (void)fclose(fp);
+    CHECK(nb > 0 && nb < sizeof(buf), "%s: unexpected size %zu\n", traj, nb);
+    fp = fopen(cut, "wb");
+    CHECK(fp && fwrite(buf, 1, nb / 2, fp) == nb / 2 && fclose(fp) == 0, "cannot write %s\n", cut);
+    EXPECT_ERROR("test_io_cut.h5: a damaged or truncated HDF5 file (HDF5 cannot open it)", IOReadState(fil, cut, R, &t, NULL, 0));
+    (void)remove(junk);
+    (void)remove(cut);
+  }
   (void)remove(traj);
   (void)remove(orb);
   (void)remove(other);
