@@ -104,6 +104,7 @@ static int ProgramMain(int argc, char **argv)
   PetscOptionsEnd();
   PetscCheck(periods >= 1, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-periods %" PetscInt_FMT ": must be >= 1", periods);
   PetscCheck(strobe >= 1, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-strobe %" PetscInt_FMT ": must be >= 1", strobe);
+  PetscCheck((long long)periods * strobe < PETSC_MAX_INT, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-periods %" PetscInt_FMT " -strobe %" PetscInt_FMT ": %lld snapshots, more than the %d a run can count", periods, strobe, (long long)periods * strobe, (int)PETSC_MAX_INT - 1);
   PetscCheck(ckpt > 0, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-checkpoint_interval %g: must be > 0", (double)ckpt);
   {
     PetscBool help;

@@ -842,6 +842,7 @@ static int ProgramMain(int argc, char **argv)
   if (!helpflag) {
     PetscCheck(sw.periods >= 3, PETSC_COMM_WORLD, PETSC_ERR_ARG_OUTOFRANGE, "-sweep_periods %" PetscInt_FMT ": must be >= 3", sw.periods);
     PetscCheck(sw.strobe >= 1, PETSC_COMM_WORLD, PETSC_ERR_ARG_OUTOFRANGE, "-sweep_strobe %" PetscInt_FMT ": must be >= 1", sw.strobe);
+    PetscCheck((long long)sw.periods * sw.strobe < PETSC_MAX_INT, PETSC_COMM_WORLD, PETSC_ERR_ARG_OUTOFRANGE, "-sweep_periods %" PetscInt_FMT " -sweep_strobe %" PetscInt_FMT ": %lld snapshots, more than the %d a point can count", sw.periods, sw.strobe, (long long)sw.periods * sw.strobe, (int)PETSC_MAX_INT - 1);
     PetscCheck(sw.batch >= 1 && sw.batch <= 1024, PETSC_COMM_WORLD, PETSC_ERR_ARG_OUTOFRANGE, "-sweep_batch %" PetscInt_FMT ": must be in [1, 1024]", sw.batch);
     PetscCheck(sw.ckpt > 0, PETSC_COMM_WORLD, PETSC_ERR_ARG_OUTOFRANGE, "-sweep_checkpoint_interval %g: must be > 0", (double)sw.ckpt);
     PetscCheck(sw.dir[0], PETSC_COMM_WORLD, PETSC_ERR_ARG_WRONG, "-sweep_dir: a directory for the point files is required (e.g. -sweep_dir sweep.d)");

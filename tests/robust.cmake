@@ -8,3 +8,22 @@ endforeach()
 # unreadable input files: one line on stderr naming the option, the file and what is wrong (input_check.sh)
 add_test(NAME robust_input_files COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/input_check.sh ${OF_BIN})
 set_tests_properties(robust_input_files PROPERTIES LABELS "robust" TIMEOUT 120)
+# count options parsed in 64 bits: a value beyond the PetscInt range is refused with the option, the value and the
+# limit, as is a product of counts beyond it
+set(OF_ROBUST_ERR
+  "periods_3e9|orbitevolve: error: -periods 3000000000: out of range: an integer option is at most 2147483647 (and at least -2147483648)|${OF_BIN}/orbitevolve|-N|8|-periods|3000000000"
+  "periods_1e11|orbitevolve: error: -periods 1e11: out of range: an integer option is at most 2147483647 (and at least -2147483648)|${OF_BIN}/orbitevolve|-N|8|-periods|1e11"
+  "periods_strobe|orbitevolve: error: -periods 100000000 -strobe 100: 10000000000 snapshots, more than the 2147483646 a run can count|${OF_BIN}/orbitevolve|-N|8|-periods|100000000|-strobe|100"
+  "p_negative_huge|orbitfind: error: -p -5000000000: out of range: an integer option is at most 2147483647 (and at least -2147483648)|${OF_BIN}/orbitfind|-N|8|-p|-5000000000"
+  "N_huge|orbitcont: error: -N 99999999999: out of range|${OF_BIN}/orbitcont|-N|99999999999|-orbit_guess|straight"
+  "sweep_periods|orbitsweep: error: -sweep_periods 4294967296: out of range|${OF_BIN}/orbitsweep|-sweep_points|1e5,1|-sweep_periods|4294967296|-sweep_dir|robust_e.d"
+  "sweep_product|orbitsweep: error: -sweep_periods 2000000000 -sweep_strobe 4: 8000000000 snapshots|${OF_BIN}/orbitsweep|-sweep_points|1e5,1|-sweep_periods|2000000000|-sweep_dir|robust_e.d"
+  "tracers_huge|orbitevolve: error: -tracers_circles 1e10: out of range|${OF_BIN}/orbitevolve|-N|8|-tracers_circles|1e10")
+foreach(e ${OF_ROBUST_ERR})
+  string(REPLACE "|" ";" parts "${e}")
+  list(GET parts 0 tag)
+  list(GET parts 1 msg)
+  list(SUBLIST parts 2 -1 args)
+  add_test(NAME robust_count_${tag} COMMAND ${OF_ERR} "${msg}" ${args} -o robust_count_${tag}.h5)
+  set_tests_properties(robust_count_${tag} PROPERTIES LABELS "robust" TIMEOUT 60 WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+endforeach()

@@ -5,6 +5,9 @@
    themselves (-snes_*, -ksp_*, -integ_ts_*, -stab_eps_*) keep PETSc's behaviour. */
 #pragma once
 #include <petscsys.h>
+#include <errno.h>
+#include <stdlib.h>
+#include <string.h>
 
 static inline PetscErrorCode OFRequireValue_Private(PetscErrorCode ierr, PetscOptionItems *obj, const char opt[])
 {
@@ -18,8 +21,35 @@ static inline PetscErrorCode OFRequireValue_Private(PetscErrorCode ierr, PetscOp
   PetscFunctionReturn(0);
 }
 
+/* An integer option is first read as text and parsed in 64 bits (strtoll, or strtod for forms such as 1e11), so a
+   value beyond the PetscInt range stops with a message that names the option, the value and the limit (PETSc
+   3.18's own parse wraps 3000000000 to -1294967296 without a word). Text that is no number is left to PETSc's
+   parse and its message. */
+static inline PetscErrorCode OFOptionsIntRange_Private(PetscOptionItems *obj, const char opt[], const char text[], const char man[], PetscInt cur, PetscInt *val, PetscBool *set)
+{
+  char      buf[256], *end;
+  PetscBool has;
+
+  PetscFunctionBegin;
+  PetscCall(PetscOptionsGetString(obj->options, obj->prefix, opt, buf, sizeof(buf), &has));
+  if (has && buf[0]) {
+    const char *name = opt + 1;
+    long long   v;
+    errno = 0;
+    v     = strtoll(buf, &end, 10);
+    if (*end || errno == ERANGE) { /* 1e11, or beyond long long: in range, PETSc's parse refuses a real */
+      double d = strtod(buf, &end);
+      if (!*end && end != buf) {
+        PetscCheck(d >= (double)PETSC_MIN_INT && d <= (double)PETSC_MAX_INT, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-%s%s %s: out of range: an integer option is at most %d (and at least %d)", obj->prefix ? obj->prefix : "", name, buf, (int)PETSC_MAX_INT, (int)PETSC_MIN_INT);
+      }
+    } else PetscCheck(v >= PETSC_MIN_INT && v <= PETSC_MAX_INT, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-%s%s %s: out of range: an integer option is at most %d (and at least %d)", obj->prefix ? obj->prefix : "", name, buf, (int)PETSC_MAX_INT, (int)PETSC_MIN_INT);
+  }
+  PetscCall(PetscOptionsInt_Private(obj, opt, text, man, cur, val, set, PETSC_MIN_INT, PETSC_MAX_INT));
+  PetscFunctionReturn(0);
+}
+
 #define OFOptionsReal(a, b, c, d, e, f)            OFRequireValue_Private(PetscOptionsReal(a, b, c, d, e, f), PetscOptionsObject, a)
-#define OFOptionsInt(a, b, c, d, e, f)             OFRequireValue_Private(PetscOptionsInt(a, b, c, d, e, f), PetscOptionsObject, a)
+#define OFOptionsInt(a, b, c, d, e, f)             OFRequireValue_Private(OFOptionsIntRange_Private(PetscOptionsObject, a, b, c, d, e, f), PetscOptionsObject, a)
 #define OFOptionsEnum(a, b, c, d, e, f, g)         OFRequireValue_Private(PetscOptionsEnum(a, b, c, d, e, f, g), PetscOptionsObject, a)
 #define OFOptionsString(a, b, c, d, e, f, g)       OFRequireValue_Private(PetscOptionsString(a, b, c, d, e, f, g), PetscOptionsObject, a)
 #define OFOptionsRealArray(a, b, c, d, e, f)       OFRequireValue_Private(PetscOptionsRealArray(a, b, c, d, e, f), PetscOptionsObject, a)
