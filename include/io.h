@@ -3,6 +3,7 @@
    Schema (README "Output"): /trajectory, /orbit, /floquet groups with the model parameters as attributes. */
 #pragma once
 #include <petscviewerhdf5.h>
+#include <petscksp.h>
 #include <filament.h>
 
 typedef struct _p_IOFile *IOFile;
@@ -20,6 +21,16 @@ PETSC_EXTERN PetscErrorCode IOPushProgramErrorHandler(const char *prog);
    prog_main instead finalizes (fin: PetscFinalize or SlepcFinalize) and exits with the error code. With several
    ranks the others may wait in a collective call, so there the error still aborts them all. */
 PETSC_EXTERN int IOProgramMain(int (*prog_main)(int, char **), PetscErrorCode (*fin)(void), int argc, char **argv);
+
+/* SIGINT and SIGTERM set a flag that the programs check at safe points (a Newton iteration, a continuation point,
+   a sweep period, an evolution snapshot), where they save what they have and stop; a second signal ends the
+   process at once. Installed after PetscInitialize: it replaces PETSc's handler for these two signals only, which
+   prints a traceback and aborts, so that a scheduler's time limit (SIGTERM) does not lose the work done. */
+PETSC_EXTERN PetscErrorCode IOInstallSignalHandlers(void);
+PETSC_EXTERN int            IOInterrupted(void); /* the signal received (0: none) */
+PETSC_EXTERN const char    *IOSignalName(int);
+/* a KSP convergence test that ends the linear solve at once when a signal came (around the test that was set) */
+PETSC_EXTERN PetscErrorCode IOKSPStopOnSignal(KSP);
 
 /* Checks an output path before any work: its directory exists and takes new files, and the file does not exist
    unless overwrite. opt names the option in the messages ("-o"). */

@@ -700,6 +700,8 @@ static PetscErrorCode AppendPoint(Continuation c, const ContinuationPoint *pt, c
       c->out_fallback = PETSC_TRUE;
     }
   }
+  /* SIGINT/SIGTERM: the file has every point so far; stop here (a point is the step between two safe files) */
+  PetscCheck(!IOInterrupted(), PETSC_COMM_SELF, PETSC_ERR_SIG, "interrupted by %s: %s holds the branch's %" PetscInt_FMT " points so far (go on with -cont_restart %s:%" PetscInt_FMT ")", IOSignalName(IOInterrupted()), c->out[0] ? c->out : "(no file)", c->npts, c->out, c->npts - 1);
   PetscFunctionReturn(0);
 }
 

@@ -11,6 +11,7 @@
 #include <errno.h>
 #include <fcntl.h>
 #include <sys/stat.h>
+#include <signal.h>
 
 /* an HDF5 call of this file, checked */
 #define IOCallHDF5(...) \
@@ -159,6 +160,7 @@ static PetscBool IsUserError(PetscErrorCode n)
   case PETSC_ERR_FILE_WRITE:
   case PETSC_ERR_FILE_UNEXPECTED:
   case PETSC_ERR_USER_INPUT:
+  case PETSC_ERR_SIG:
     return PETSC_TRUE;
   default:
     return PETSC_FALSE;
@@ -182,11 +184,19 @@ static PetscErrorCode ProgramErrorHandler(MPI_Comm comm, int line, const char *f
 /* HDF5's own error stack is silenced too: every failed HDF5 call of this code ends in a PETSc error that names the
    call or says what is wrong with the file, and the stack ("H5F__super_read(): file signature not found") only
    buried that line. */
+static PetscErrorCode PopProgramErrorHandler(void)
+{
+  PetscFunctionBeginUser;
+  PetscCall(PetscPopErrorHandler());
+  PetscFunctionReturn(0);
+}
+
 PetscErrorCode IOPushProgramErrorHandler(const char *prog)
 {
   PetscFunctionBeginUser;
   PetscCall(PetscStrncpy(io_prog, prog, sizeof(io_prog)));
   PetscCall(PetscPushErrorHandler(ProgramErrorHandler, NULL));
+  PetscCall(PetscRegisterFinalize(PopProgramErrorHandler)); /* popped by PetscFinalize: -malloc_dump stays empty */
   IOCallHDF5(H5Eset_auto2(H5E_DEFAULT, NULL, NULL));
   PetscFunctionReturn(0);
 }
@@ -206,17 +216,99 @@ PetscErrorCode IOOptionError(const char *opt, PetscErrorCode ierr)
 
 int IOProgramMain(int (*prog_main)(int, char **), PetscErrorCode (*fin)(void), int argc, char **argv)
 {
-  const int   rc = prog_main(argc, argv);
+  int         rc = prog_main(argc, argv);
   PetscBool   init = PETSC_FALSE, done = PETSC_TRUE;
   PetscMPIInt size = 1;
 
   if (!rc) return 0;
+  if (IOInterrupted()) rc = 128 + IOInterrupted(); /* the shell's code for a process ended by that signal */
   if (rc < 0 || rc > 255 || PetscInitialized(&init) || PetscFinalized(&done) || !init || done) return rc;
   (void)MPI_Comm_size(PETSC_COMM_WORLD, &size);
   if (size > 1) (void)MPI_Abort(PETSC_COMM_WORLD, rc);
-  (void)PetscPopErrorHandler();
   (void)fin();
   return rc;
+}
+
+static volatile sig_atomic_t io_signal = 0;
+
+static void OnSignal(int sig)
+{
+  if (io_signal) { /* the second one: the default action, now */
+    (void)signal(sig, SIG_DFL);
+    (void)raise(sig);
+  }
+  io_signal = sig;
+}
+
+PetscErrorCode IOInstallSignalHandlers(void)
+{
+  struct sigaction sa;
+
+  PetscFunctionBeginUser;
+  PetscCall(PetscMemzero(&sa, sizeof(sa)));
+  sa.sa_handler = OnSignal;
+  sigemptyset(&sa.sa_mask);
+  PetscCheck(sigaction(SIGINT, &sa, NULL) == 0 && sigaction(SIGTERM, &sa, NULL) == 0, PETSC_COMM_SELF, PETSC_ERR_SYS, "sigaction: %s", strerror(errno));
+  PetscFunctionReturn(0);
+}
+
+int IOInterrupted(void)
+{
+  return (int)io_signal;
+}
+
+const char *IOSignalName(int sig)
+{
+  return sig == SIGINT ? "SIGINT" : (sig == SIGTERM ? "SIGTERM" : "a signal");
+}
+
+typedef struct {
+  PetscErrorCode (*test)(KSP, PetscInt, PetscReal, KSPConvergedReason *, void *);
+  void *ctx;
+  PetscErrorCode (*destroy)(void *);
+} KSPStop;
+
+static PetscErrorCode KSPStopTest(KSP ksp, PetscInt it, PetscReal rnorm, KSPConvergedReason *reason, void *ctx)
+{
+  KSPStop *s = (KSPStop *)ctx;
+
+  PetscFunctionBeginUser;
+  PetscCall(s->test(ksp, it, rnorm, reason, s->ctx));
+  if (io_signal && *reason == KSP_CONVERGED_ITERATING) *reason = KSP_CONVERGED_ITS; /* Newton takes this step */
+  PetscFunctionReturn(0);
+}
+
+static PetscErrorCode KSPStopDestroy(void *ctx)
+{
+  KSPStop *s = (KSPStop *)ctx;
+
+  PetscFunctionBeginUser;
+  if (s->destroy) PetscCall(s->destroy(s->ctx));
+  PetscCall(PetscFree(s));
+  PetscFunctionReturn(0);
+}
+
+/* KSPSetConvergenceTest() destroys the context of the test it replaces, so the default test gets a context of its
+   own; a test with a context to destroy is left unwrapped (the signal then waits for the Newton iteration). */
+PetscErrorCode IOKSPStopOnSignal(KSP ksp)
+{
+  KSPStop *s;
+  PetscErrorCode (*test)(KSP, PetscInt, PetscReal, KSPConvergedReason *, void *);
+  PetscErrorCode (*destroy)(void *);
+  void *ctx;
+
+  PetscFunctionBeginUser;
+  PetscCall(KSPGetConvergenceTest(ksp, &test, &ctx, &destroy));
+  if (test != KSPConvergedDefault && destroy) PetscFunctionReturn(0);
+  PetscCall(PetscNew(&s));
+  s->test = test;
+  s->ctx  = ctx;
+  if (test == KSPConvergedDefault) {
+    PetscCall(KSPConvergedDefaultCreate(&s->ctx));
+    s->destroy = KSPConvergedDefaultDestroy;
+  }
+  PetscCall(KSPSetConvergenceTest(ksp, KSPStopTest, s, KSPStopDestroy));
+  PetscFunctionReturn(0);
 }
 
 /* One attempt: create, fill, commit; on failure the temporary file is removed and msg[] says why. */

@@ -207,6 +207,7 @@ static PetscErrorCode Converged(SNES snes, PetscInt it, PetscReal xnorm, PetscRe
     o->stagnated = PETSC_TRUE;
     *reason      = SNES_DIVERGED_LOCAL_MIN;
   }
+  if (*reason == SNES_CONVERGED_ITERATING && IOInterrupted()) *reason = SNES_DIVERGED_FUNCTION_COUNT; /* SIGINT/TERM */
   PetscFunctionReturn(0);
 }
 

@@ -81,7 +81,8 @@ static int ProgramMain(int argc, char **argv)
     if (has_restart) PetscCall(PetscPrintf(PETSC_COMM_SELF, "  (mu above is the option's; the branch starts at the mu of %s)\n", restart));
     PetscCall(IntegratorView(in, PETSC_VIEWER_STDOUT_SELF));
   }
-  for (PetscInt i = rank; i < (want_help ? 1 : nstarts); i += size) {
+  if (!want_help) PetscCall(IOInstallSignalHandlers()); /* the branch file stops at the point done (AppendPoint) */
+  for (PetscInt i = rank; i < (want_help ? 1 : nstarts) && !IOInterrupted(); i += size) {
     Continuation cont;
     char         path[PETSC_MAX_PATH_LEN + 16];
 
@@ -104,6 +105,13 @@ static int ProgramMain(int argc, char **argv)
         break; /* every option is registered by now */
       }
       if (has_starts) PetscCall(OrbitSetGuessFromString(orbit, starts[i]));
+      {
+        SNES snes;
+        KSP  ksp;
+        PetscCall(OrbitGetSNES(orbit, &snes));
+        PetscCall(SNESGetKSP(snes, &ksp));
+        PetscCall(IOKSPStopOnSignal(ksp));
+      }
       PetscCall(OrbitSolve(orbit));
       PetscCall(OrbitGetInfo(orbit, &info));
       PetscCall(OrbitView(orbit, PETSC_VIEWER_STDOUT_SELF));

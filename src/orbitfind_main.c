@@ -80,6 +80,14 @@ static int ProgramMain(int argc, char **argv)
     PetscCall(PetscOptionsHasHelp(NULL, &help));
     if (help) goto finish; /* -help lists every option (they are all registered by now) without solving */
   }
+  { /* SIGINT/SIGTERM end Newton at its next iteration (the linear solve at once), and the best iterate is written */
+    SNES snes;
+    KSP  ksp;
+    PetscCall(IOInstallSignalHandlers());
+    PetscCall(OrbitGetSNES(orbit, &snes));
+    PetscCall(SNESGetKSP(snes, &ksp));
+    PetscCall(IOKSPStopOnSignal(ksp));
+  }
   PetscCall(OrbitSolve(orbit));
   PetscCall(OrbitGetInfo(orbit, &info));
   PetscCall(OrbitView(orbit, PETSC_VIEWER_STDOUT_SELF));
@@ -88,7 +96,7 @@ static int ProgramMain(int argc, char **argv)
   for (PetscInt pass = 0; pass < 2; pass++) {
     if (pass == 1) {
       Vec x;
-      if (!stab || !info.converged) break;
+      if (!stab || !info.converged || IOInterrupted()) break;
       PetscCall(OrbitGetSolution(orbit, &x));
       PetscCall(StabilitySolve(stab, x));
       PetscCall(StabilityView(stab, PETSC_VIEWER_STDOUT_SELF));
@@ -101,7 +109,8 @@ static int ProgramMain(int argc, char **argv)
       else PetscCall(PetscSNPrintf(path, sizeof(path), "%s.best.h5", out));
       PetscCall(IOWriteFile("-o", path, WriteOutput, &ctx, written, sizeof(written), &fell));
       if (fell) status = 5;
-      PetscCall(PetscPrintf(PETSC_COMM_SELF, "%s %s%s\n", info.converged ? "Wrote orbit to" : "Newton failed; best iterate written to", written, pass == 1 ? " (with /floquet)" : ""));
+      if (IOInterrupted() && !info.converged) PetscCall(PetscFPrintf(PETSC_COMM_SELF, PETSC_STDERR, "orbitfind: interrupted by %s after %" PetscInt_FMT " Newton iterations; best iterate written to %s\n", IOSignalName(IOInterrupted()), info.newton, written));
+      else PetscCall(PetscPrintf(PETSC_COMM_SELF, "%s %s%s\n", info.converged ? "Wrote orbit to" : "Newton failed; best iterate written to", written, pass == 1 ? " (with /floquet)" : ""));
     }
   }
 finish:
@@ -111,6 +120,7 @@ finish:
   PetscCall(IntegratorDestroy(&in));
   PetscCall(FilamentDestroy(&fil));
   PetscCall(SlepcFinalize());
+  if (IOInterrupted()) return 128 + IOInterrupted(); /* the shell's code for a process ended by that signal */
   return info.converged || info.reason == 0 ? status : 3;
 }
 

@@ -341,6 +341,10 @@ static PetscErrorCode PointIntegrate(const Sweep *sw, PetscInt i, const char *pa
     d->rhs   = rhs0 + st.rhs;
     if (sw->progress)
       PetscCall(PetscFPrintf(PETSC_COMM_SELF, PETSC_STDERR, "orbitsweep[%d]: point %" PetscInt_FMT " (mu %g, sigma %g) period %" PetscInt_FMT " of %" PetscInt_FMT ", %.1f s, remaining ~%.1f s\n", sw->rank, i, (double)sw->mu[i], (double)sw->sigma[i], k, sw->periods, tnow - ts, (tnow - ts) * (sw->periods - k) / (k - kstart)));
+    if (IOInterrupted() && k < sw->periods) { /* SIGINT/SIGTERM: the point as far as it got, continued by a rerun */
+      PetscCall(PointWrite(path, sw, fil, d, "partial", "interrupted"));
+      break;
+    }
     if (tnow - tlast > sw->ckpt && k < sw->periods) {
       PetscCall(PointWrite(path, sw, fil, d, "partial", "checkpoint"));
       tlast = tnow;
@@ -429,6 +433,13 @@ static PetscErrorCode PointRun(const Sweep *sw, PetscInt i)
     ierr = PointIntegrate(sw, i, path, fil, in, &d);
     PetscCall(PetscPopErrorHandler());
     if (ierr) PetscCall(PetscErrorMessage(ierr, NULL, &msg));
+    if (!ierr && d.done < sw->periods && IOInterrupted()) {
+      const PetscInt done = d.done;
+      PetscCall(PointDataFree(&d));
+      PetscCall(IntegratorDestroy(&in));
+      PetscCall(FilamentDestroy(&fil));
+      SETERRQ(PETSC_COMM_SELF, PETSC_ERR_SIG, "interrupted by %s: point %" PetscInt_FMT " (mu %g, sigma %g) saved as partial at period %" PetscInt_FMT " of %" PetscInt_FMT " in %s; a rerun continues it", IOSignalName(IOInterrupted()), i, (double)sw->mu[i], (double)sw->sigma[i], done, sw->periods, path);
+    }
     PetscCall(PointFinish(sw, i, fil, &d, ierr ? (msg ? msg : "integration failed") : NULL));
   }
   PetscCall(PointDataFree(&d));
@@ -541,16 +552,18 @@ static PetscErrorCode BatchIntegrate(const Sweep *sw, PetscInt nm, Member mem[])
     }
     if (sw->progress && na)
       PetscCall(PetscFPrintf(PETSC_COMM_SELF, PETSC_STDERR, "orbitsweep[%d]: ensemble of %" PetscInt_FMT " points (sigma %g, mu %g ..) period %" PetscInt_FMT " of %" PetscInt_FMT ", %.1f s, remaining ~%.1f s\n", sw->rank, na, (double)sw->sigma[act[0]->i], (double)sw->mu[act[0]->i], k, sw->periods, tnow - ts, (tnow - ts) * (sw->periods - k) / (k - done0)));
-    if (tnow - tlast > sw->ckpt && k < sw->periods) {
+    if ((tnow - tlast > sw->ckpt || IOInterrupted()) && k < sw->periods) { /* a signal: save and stop */
       for (PetscInt b = 0; b < na; b++) {
         char path[PETSC_MAX_PATH_LEN];
         PetscCall(PointPath(sw, act[b]->i, path, sizeof(path)));
-        PetscCall(PointWrite(path, sw, act[b]->fil, &act[b]->d, "partial", "checkpoint"));
+        PetscCall(PointWrite(path, sw, act[b]->fil, &act[b]->d, "partial", IOInterrupted() ? "interrupted" : "checkpoint"));
       }
       tlast = tnow;
+      if (IOInterrupted()) break;
     }
   }
   for (PetscInt b = 0; b < na; b++) {
+    if (act[b]->d.done < sw->periods) continue; /* interrupted: saved as partial above */
     PetscCall(PointFinish(sw, act[b]->i, act[b]->fil, &act[b]->d, NULL));
   }
   PetscCall(EnsembleDestroy(&ens));
@@ -578,12 +591,13 @@ static PetscErrorCode BatchRun(const Sweep *sw, PetscInt first, PetscInt count)
   }
   if (same && nm) PetscCall(BatchIntegrate(sw, nm, mem));
   else
-    for (PetscInt b = 0; b < nm; b++) PetscCall(BatchIntegrate(sw, 1, &mem[b]));
+    for (PetscInt b = 0; b < nm && !IOInterrupted(); b++) PetscCall(BatchIntegrate(sw, 1, &mem[b]));
   for (PetscInt b = 0; b < nm; b++) {
     PetscCall(PointDataFree(&mem[b].d));
     PetscCall(FilamentDestroy(&mem[b].fil));
   }
   PetscCall(PetscFree(mem));
+  PetscCheck(!IOInterrupted(), PETSC_COMM_SELF, PETSC_ERR_SIG, "interrupted by %s: the points of the batch from point %" PetscInt_FMT " saved as partial; a rerun continues them", IOSignalName(IOInterrupted()), first);
   PetscFunctionReturn(0);
 }
 
@@ -912,6 +926,7 @@ static int ProgramMain(int argc, char **argv)
     PetscCall(FilamentDestroy(&fil));
   }
   if (!helpflag) {
+    PetscCall(IOInstallSignalHandlers()); /* a point stops at its next period end, saved as partial */
     PetscCallMPI(MPI_Barrier(PETSC_COMM_WORLD));
     PetscCall(PetscTime(&sw.t0));
     if (!sw.assemble && sw.batch == 1)
