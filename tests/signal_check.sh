@@ -53,14 +53,14 @@ orbitcont)
   fi
   ;;
 orbitsweep)
-  args=(-N 8 -sweep_points 1e5,1 -sweep_periods 60 -sweep_strobe 2 -sweep_dir sw.d)
-  start sweep.log "period ([3-9]|[1-5][0-9]) of 60" INT -- "$bin/orbitsweep" "${args[@]}" -progress
+  args=(-N 24 -sweep_points 1e5,1 -sweep_periods 600 -sweep_strobe 2 -sweep_dir sw.d)
+  start sweep.log "period ([3-9]|[1-9][0-9]) of 600" INT -- "$bin/orbitsweep" "${args[@]}" -progress
   want $RC 130 orbitsweep
   has sweep.log "orbitsweep: error: interrupted by SIGINT: point 0 (mu 100000., sigma 1.) saved as partial at period "
   "$bin/orbitsweep" "${args[@]}" > rerun.log 2>&1 || { echo "FAIL: the rerun failed"; fail=1; }
   sed 's/^/  [rerun] /' rerun.log | grep "point 0"
   has rerun.log "orbitsweep[0]: point 0 (mu 100000., sigma 1.): continuing from period "
-  has rerun.log "orbitsweep[0]: point 0 (mu 100000., sigma 1.): 60 periods"
+  has rerun.log "orbitsweep[0]: point 0 (mu 100000., sigma 1.): 600 periods"
   ;;
 *) echo "signal_check.sh: unknown case $case"; exit 2 ;;
 esac
