@@ -48,6 +48,25 @@ PETSC_EXTERN PetscErrorCode IOWriteAttributeInt(IOFile, const char *obj, const c
 PETSC_EXTERN PetscErrorCode IOWriteAttributeString(IOFile, const char *obj, const char *name, const char *);
 PETSC_EXTERN PetscErrorCode IOWriteFilament(IOFile, const char *group, Filament);
 
+/* Streams: tables that grow by rows, for runs of any length. Rows are buffered in memory (up to cap rows per table)
+   and appended to extendable datasets (the layout of IOWriteTable, read by IOReadTable and IOReadState) at
+   IOStreamFlush, which also rewrites the attributes set since and flushes the file: a killed run leaves a file that
+   is valid up to its last flush. The file is written as <path>.tmp.<pid> and renamed onto path at the first
+   flush (the file stays open: later flushes go to path). A flush costs O(rows since the last one). */
+typedef struct _p_IOStream *IOStream;
+PETSC_EXTERN PetscErrorCode IOStreamCreate(const char *path, PetscInt cap, IOStream *);
+PETSC_EXTERN PetscErrorCode IOStreamAddTable(IOStream, const char *group, const char *name, PetscInt cols, PetscInt bs, PetscInt *id);
+PETSC_EXTERN PetscErrorCode IOStreamAppend(IOStream, PetscInt id, const PetscReal row[]);
+PETSC_EXTERN PetscErrorCode IOStreamPending(IOStream, PetscInt *rows); /* rows buffered in the fullest table */
+PETSC_EXTERN PetscErrorCode IOStreamFlush(IOStream);
+PETSC_EXTERN PetscErrorCode IOStreamDestroy(IOStream *); /* flushes first */
+/* after an error: closes without a flush; the file keeps its last flush, or is removed when there was none */
+PETSC_EXTERN PetscErrorCode IOStreamAbort(IOStream *);
+PETSC_EXTERN PetscErrorCode IOStreamWriteAttributeReal(IOStream, const char *obj, const char *name, PetscReal);
+PETSC_EXTERN PetscErrorCode IOStreamWriteAttributeInt(IOStream, const char *obj, const char *name, PetscInt);
+PETSC_EXTERN PetscErrorCode IOStreamWriteAttributeString(IOStream, const char *obj, const char *name, const char *);
+PETSC_EXTERN PetscErrorCode IOStreamWriteFilament(IOStream, const char *group, Filament);
+
 /* Reading: "path[:k]" selects row k (negative counts from the end) of the positions of /orbit or /trajectory. */
 PETSC_EXTERN PetscErrorCode IOReadTable(const char *path, const char *group, const char *name, PetscInt *rows, PetscInt *cols, PetscReal **data);
 PETSC_EXTERN PetscErrorCode IOReadState(Filament, const char *spec, PetscReal R[], PetscReal *t, char group[], size_t glen);

@@ -438,6 +438,236 @@ PetscErrorCode IOWriteFilament(IOFile f, const char *group, Filament fil)
   PetscFunctionReturn(0);
 }
 
+#define IO_STREAM_MAX 8
+
+typedef struct {
+  hid_t      d;
+  PetscInt   cols, bs, done, nbuf; /* done: rows in the file */
+  PetscReal *buf;
+  char       obj[PETSC_MAX_PATH_LEN];
+} StreamTable;
+
+struct _p_IOStream {
+  hid_t       f;
+  PetscInt    cap, ntab;
+  PetscBool   visible; /* renamed onto path */
+  StreamTable tab[IO_STREAM_MAX];
+  char        path[PETSC_MAX_PATH_LEN], tmp[PETSC_MAX_PATH_LEN + 32];
+};
+
+PetscErrorCode IOStreamCreate(const char *path, PetscInt cap, IOStream *stream)
+{
+  IOStream s;
+
+  PetscFunctionBeginUser;
+  PetscCall(PetscNew(&s));
+  s->cap = PetscMax(cap, 1);
+  PetscCall(PetscStrncpy(s->path, path, sizeof(s->path)));
+  PetscCall(PetscSNPrintf(s->tmp, sizeof(s->tmp), "%s.tmp.%d", path, (int)getpid()));
+  s->f = H5Fcreate(s->tmp, H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+  PetscCheck(s->f >= 0, PETSC_COMM_SELF, PETSC_ERR_FILE_OPEN, "cannot create %s (%s)", s->tmp, strerror(errno));
+  *stream = s;
+  PetscFunctionReturn(0);
+}
+
+static PetscErrorCode StreamGroup(IOStream s, const char *group)
+{
+  PetscFunctionBeginUser;
+  if (H5Lexists(s->f, group, H5P_DEFAULT) <= 0) {
+    hid_t g = H5Gcreate2(s->f, group, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+    PetscCheck(g >= 0, PETSC_COMM_SELF, PETSC_ERR_FILE_WRITE, "%s: cannot create the group %s", s->path, group);
+    IOCallHDF5(H5Gclose(g));
+  }
+  PetscFunctionReturn(0);
+}
+
+static PetscErrorCode StreamAttr(IOStream s, const char *obj, const char *name, hid_t type, const void *x)
+{
+  hid_t sp, a;
+
+  PetscFunctionBeginUser;
+  if (H5Aexists_by_name(s->f, obj, name, H5P_DEFAULT) > 0) IOCallHDF5(H5Adelete_by_name(s->f, obj, name, H5P_DEFAULT));
+  sp = H5Screate(H5S_SCALAR);
+  a  = H5Acreate_by_name(s->f, obj, name, type, sp, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+  PetscCheck(a >= 0, PETSC_COMM_SELF, PETSC_ERR_FILE_WRITE, "%s: cannot write the attribute %s of %s", s->path, name, obj);
+  IOCallHDF5(H5Awrite(a, type, x));
+  IOCallHDF5(H5Aclose(a));
+  IOCallHDF5(H5Sclose(sp));
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode IOStreamWriteAttributeReal(IOStream s, const char *obj, const char *name, PetscReal x)
+{
+  PetscFunctionBeginUser;
+  PetscCall(StreamGroup(s, obj));
+  PetscCall(StreamAttr(s, obj, name, H5T_NATIVE_DOUBLE, &x));
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode IOStreamWriteAttributeInt(IOStream s, const char *obj, const char *name, PetscInt x)
+{
+  int v = (int)x;
+
+  PetscFunctionBeginUser;
+  PetscCall(StreamGroup(s, obj));
+  PetscCall(StreamAttr(s, obj, name, H5T_NATIVE_INT, &v));
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode IOStreamWriteAttributeString(IOStream s, const char *obj, const char *name, const char *str)
+{
+  hid_t t = H5Tcopy(H5T_C_S1);
+
+  PetscFunctionBeginUser;
+  PetscCall(StreamGroup(s, obj));
+  IOCallHDF5(H5Tset_size(t, strlen(str) + 1));
+  IOCallHDF5(H5Tset_strpad(t, H5T_STR_NULLTERM));
+  PetscCall(StreamAttr(s, obj, name, t, str));
+  IOCallHDF5(H5Tclose(t));
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode IOStreamWriteFilament(IOStream s, const char *group, Filament fil)
+{
+  PetscFunctionBeginUser;
+  PetscCall(IOStreamWriteAttributeInt(s, group, "N", fil->N));
+  PetscCall(IOStreamWriteAttributeInt(s, group, "dim", fil->dim));
+  PetscCall(IOStreamWriteAttributeReal(s, group, "mu", fil->mu));
+  PetscCall(IOStreamWriteAttributeReal(s, group, "sigma", fil->sigma));
+  PetscCall(IOStreamWriteAttributeReal(s, group, "K", fil->K));
+  PetscCall(IOStreamWriteAttributeReal(s, group, "d_over_a", fil->d_over_a));
+  PetscCall(IOStreamWriteAttributeReal(s, group, "init_angle_degrees", fil->init_angle * 180 / PETSC_PI));
+  PetscCall(IOStreamWriteAttributeReal(s, group, "period", 2 * PETSC_PI / fil->sigma));
+  PetscCall(IOStreamWriteAttributeString(s, group, "flow", FilamentFlows[fil->flow]));
+  PetscCall(IOStreamWriteAttributeString(s, group, "hydro", FilamentHydros[fil->hydro]));
+  PetscCall(IOStreamWriteAttributeString(s, group, "units", "L = 1, time 1/S, 8 pi eta = 1"));
+  PetscFunctionReturn(0);
+}
+
+/* A dataset rows x cols [x bs] with unlimited rows, in chunks of about 64 KiB (the viewer's one-row chunks made
+   the 200 001 snapshots of a run 200 001 chunks), with the attributes of IOWriteTable's. */
+PetscErrorCode IOStreamAddTable(IOStream s, const char *group, const char *name, PetscInt cols, PetscInt bs, PetscInt *id)
+{
+  StreamTable  *t;
+  const int     nd      = bs > 1 ? 3 : 2;
+  const hsize_t rowsize = (hsize_t)(cols * bs) * sizeof(PetscReal);
+  hsize_t       dims[3] = {0, (hsize_t)cols, (hsize_t)bs}, maxd[3] = {H5S_UNLIMITED, (hsize_t)cols, (hsize_t)bs}, chunk[3];
+  hid_t         sp, pl;
+  int           one = 1, zero = 0;
+
+  PetscFunctionBeginUser;
+  PetscCheck(s->ntab < IO_STREAM_MAX, PETSC_COMM_SELF, PETSC_ERR_SUP, "at most %d tables in a stream", IO_STREAM_MAX);
+  t = &s->tab[s->ntab];
+  PetscCall(StreamGroup(s, group));
+  PetscCall(PetscSNPrintf(t->obj, sizeof(t->obj), "%s/%s", group, name));
+  chunk[0] = PetscMax(1, 65536 / rowsize);
+  chunk[1] = dims[1];
+  chunk[2] = dims[2];
+  sp       = H5Screate_simple(nd, dims, maxd);
+  pl       = H5Pcreate(H5P_DATASET_CREATE);
+  IOCallHDF5(H5Pset_chunk(pl, nd, chunk));
+  t->d = H5Dcreate2(s->f, t->obj, H5T_NATIVE_DOUBLE, sp, H5P_DEFAULT, pl, H5P_DEFAULT);
+  IOCallHDF5(H5Pclose(pl));
+  IOCallHDF5(H5Sclose(sp));
+  PetscCheck(t->d >= 0, PETSC_COMM_SELF, PETSC_ERR_FILE_WRITE, "%s: cannot create the dataset %s", s->path, t->obj);
+  PetscCall(StreamAttr(s, t->obj, "timestepping", H5T_NATIVE_INT, &one));
+  PetscCall(StreamAttr(s, t->obj, "rows", H5T_NATIVE_INT, &zero));
+  t->cols = cols;
+  t->bs   = bs;
+  PetscCall(PetscMalloc1(s->cap * cols * bs, &t->buf));
+  *id = s->ntab++;
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode IOStreamAppend(IOStream s, PetscInt id, const PetscReal row[])
+{
+  StreamTable *t = &s->tab[id];
+
+  PetscFunctionBeginUser;
+  if (t->nbuf == s->cap) PetscCall(IOStreamFlush(s));
+  for (PetscInt k = 0; k < t->cols * t->bs; k++) PetscCheck(!PetscIsInfOrNanReal(row[k]), PETSC_COMM_SELF, PETSC_ERR_FP, "refusing to write non-finite values to %s (row %" PetscInt_FMT ")", t->obj, t->done + t->nbuf);
+  PetscCall(PetscArraycpy(&t->buf[t->nbuf * t->cols * t->bs], row, t->cols * t->bs));
+  t->nbuf++;
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode IOStreamPending(IOStream s, PetscInt *rows)
+{
+  PetscFunctionBeginUser;
+  *rows = 0;
+  for (PetscInt i = 0; i < s->ntab; i++) *rows = PetscMax(*rows, s->tab[i].nbuf);
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode IOStreamFlush(IOStream s)
+{
+  PetscFunctionBeginUser;
+  for (PetscInt i = 0; i < s->ntab; i++) {
+    StreamTable  *t  = &s->tab[i];
+    const hsize_t n  = (hsize_t)(t->nbuf * t->cols * t->bs);
+    hsize_t       dims[3] = {(hsize_t)(t->done + t->nbuf), (hsize_t)t->cols, (hsize_t)t->bs};
+    hsize_t       start[3] = {(hsize_t)t->done, 0, 0}, cnt[3] = {(hsize_t)t->nbuf, (hsize_t)t->cols, (hsize_t)t->bs};
+    hid_t         fs, ms;
+    int           rows;
+
+    if (!t->nbuf) continue;
+    IOCallHDF5(H5Dset_extent(t->d, dims));
+    fs = H5Dget_space(t->d);
+    IOCallHDF5(H5Sselect_hyperslab(fs, H5S_SELECT_SET, start, NULL, cnt, NULL));
+    ms = H5Screate_simple(1, &n, NULL);
+    {
+      const herr_t e = H5Dwrite(t->d, H5T_NATIVE_DOUBLE, ms, fs, H5P_DEFAULT, t->buf);
+      (void)H5Sclose(ms);
+      (void)H5Sclose(fs);
+      PetscCheck(e >= 0, PETSC_COMM_SELF, PETSC_ERR_FILE_WRITE, "%s: cannot append to %s (%s)", s->path, t->obj, strerror(errno));
+    }
+    t->done += t->nbuf;
+    t->nbuf = 0;
+    rows    = (int)t->done;
+    PetscCall(StreamAttr(s, t->obj, "rows", H5T_NATIVE_INT, &rows));
+  }
+  PetscCheck(H5Fflush(s->f, H5F_SCOPE_GLOBAL) >= 0, PETSC_COMM_SELF, PETSC_ERR_FILE_WRITE, "%s: cannot flush (%s)", s->path, strerror(errno));
+  if (!s->visible) {
+    PetscCheck(rename(s->tmp, s->path) == 0, PETSC_COMM_SELF, PETSC_ERR_FILE_WRITE, "cannot rename %s to %s (%s)", s->tmp, s->path, strerror(errno));
+    s->visible = PETSC_TRUE;
+  }
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode IOStreamDestroy(IOStream *stream)
+{
+  IOStream s = *stream;
+
+  PetscFunctionBeginUser;
+  if (!s) PetscFunctionReturn(0);
+  PetscCall(IOStreamFlush(s));
+  for (PetscInt i = 0; i < s->ntab; i++) {
+    IOCallHDF5(H5Dclose(s->tab[i].d));
+    PetscCall(PetscFree(s->tab[i].buf));
+  }
+  IOCallHDF5(H5Fclose(s->f));
+  PetscCall(PetscFree(s));
+  *stream = NULL;
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode IOStreamAbort(IOStream *stream)
+{
+  IOStream s = *stream;
+
+  PetscFunctionBeginUser;
+  if (!s) PetscFunctionReturn(0);
+  for (PetscInt i = 0; i < s->ntab; i++) {
+    if (s->tab[i].d >= 0) (void)H5Dclose(s->tab[i].d);
+    PetscCall(PetscFree(s->tab[i].buf));
+  }
+  (void)H5Fclose(s->f);
+  if (!s->visible) (void)remove(s->tmp);
+  PetscCall(PetscFree(s));
+  *stream = NULL;
+  PetscFunctionReturn(0);
+}
+
 /* Reading goes through the HDF5 C API (one hyperslab per request: a row of a 10^5-row table costs one read), with a
    message for every way a file can be unusable: missing, not HDF5, damaged or truncated, a missing group, dataset
    or attribute, a dataset of the wrong shape, rows that cannot be read. */

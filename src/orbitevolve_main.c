@@ -8,6 +8,8 @@
 #include <tracer.h>
 #include <private/options.h>
 
+static PetscErrorCode EvolveStreaming(Filament, Integrator, const char *, const char *, PetscInt, PetscInt, PetscReal, PetscBool, PetscBool);
+
 static const char help[] = "orbitevolve: time evolution of an elastic filament in periodically driven Stokes flow.\n"
                            "  orbitevolve [model options] -periods n [-strobe m] -o run.h5\n";
 
@@ -141,6 +143,15 @@ static int ProgramMain(int argc, char **argv)
   PetscCall(FilamentGetBeads(fil, &N, &dim));
   PetscCall(FilamentGetPeriod(fil, &T));
   total    = periods * strobe;
+  if (!tracers) {
+    PetscCall(IOInstallSignalHandlers()); /* a signal: flush and stop at the next snapshot */
+    PetscCall(EvolveStreaming(fil, in, init, out, periods, strobe, ckpt, progress, quiet));
+    PetscCall(TracerDestroy(&trc));
+    PetscCall(IntegratorDestroy(&in));
+    PetscCall(FilamentDestroy(&fil));
+    PetscCall(PetscFinalize());
+    return 0;
+  }
   tr.n     = n;
   tr.N     = N;
   tr.nsnap = 0;
@@ -228,6 +239,133 @@ static int ProgramMain(int argc, char **argv)
   PetscCall(FilamentDestroy(&fil));
   PetscCall(PetscFinalize());
   return fell ? 5 : 0;
+}
+
+/* The loop of EvolveStreaming from snapshot 1; on return *R0 is the last state. */
+static PetscErrorCode EvolveLoop(Filament fil, Integrator in, IOStream st, PetscInt ids[3], const char *out, PetscInt periods, PetscInt strobe, PetscReal ckpt, PetscBool progress, PetscReal t0, PetscReal **pR0, PetscReal **pR1, PetscInt *pnsnap, PetscLogDouble *pstart)
+{
+  const PetscInt  total = periods * strobe, it = ids[0], ip = ids[1], ik = ids[2];
+  PetscInt        N, dim, j0, nsnap = *pnsnap;
+  PetscReal       T, *R0 = *pR0, *R1 = *pR1, *kappa, *sw;
+  PetscLogDouble  tstart, tnow, tlast, tprog;
+  IntegratorStats stats;
+
+  PetscFunctionBeginUser;
+  PetscCall(FilamentGetBeads(fil, &N, &dim));
+  PetscCall(FilamentGetPeriod(fil, &T));
+  PetscCall(PetscMalloc1(N - 2, &kappa));
+  PetscCall(PetscTime(&tstart));
+  tlast = tprog = tstart;
+  /* snapshot times j T/m from a global index j, so that a restart at snapshot j0 computes the same times */
+  j0 = (PetscInt)PetscFloorReal(t0 * strobe / T + 0.5);
+  if (j0 * T / strobe != t0) j0 = -1; /* a start off the snapshot grid: times t0 + k T/m */
+  for (PetscInt k = 1; k <= total; k++) {
+    const PetscReal ta = j0 >= 0 ? (j0 + k - 1) * T / strobe : t0 + (k - 1) * T / strobe;
+    const PetscReal tb = j0 >= 0 ? (j0 + k) * T / strobe : t0 + k * T / strobe;
+    const char     *status = NULL;
+    PetscCall(IntegratorIntegrate(in, ta, tb, R0, R1));
+    PetscCall(FilamentCurvature(fil, R1, kappa));
+    PetscCall(IOStreamAppend(st, it, &tb));
+    PetscCall(IOStreamAppend(st, ip, R1));
+    PetscCall(IOStreamAppend(st, ik, kappa));
+    nsnap++;
+    sw = R0, R0 = R1, R1 = sw;
+    PetscCall(PetscTime(&tnow));
+    if (progress && tnow - tprog >= 5) { /* a line every 5 s, not one per period */
+      PetscCall(PetscFPrintf(PETSC_COMM_SELF, PETSC_STDERR, "orbitevolve: period %" PetscInt_FMT " of %" PetscInt_FMT ", elapsed %.1f s, remaining ~%.1f s\n", k / strobe, periods, tnow - tstart, (tnow - tstart) * (total - k) / k));
+      tprog = tnow;
+    }
+    if (k == total) status = "complete";
+    else if (IOInterrupted()) status = "partial (interrupted)";
+    else if (tnow - tlast > ckpt) status = "partial (checkpoint)";
+    if (status) {
+      PetscCall(IntegratorGetStats(in, &stats));
+      PetscCall(IOStreamWriteAttributeString(st, "/trajectory", "status", status));
+      PetscCall(IOStreamWriteAttributeInt(st, "/trajectory", "steps", stats.steps));
+      PetscCall(IOStreamWriteAttributeInt(st, "/trajectory", "rhs_evaluations", stats.rhs));
+      PetscCall(IOStreamWriteAttributeReal(st, "/trajectory", "wall_time", (PetscReal)(tnow - tstart)));
+      PetscCall(IOStreamFlush(st));
+      tlast = tnow;
+    }
+    if (IOInterrupted() && k < total) {
+      PetscCall(PetscFree(kappa));
+      SETERRQ(PETSC_COMM_SELF, PETSC_ERR_SIG, "interrupted by %s at t = %g: %s holds snapshots 0 .. %" PetscInt_FMT " (go on with -init file:%s)", IOSignalName(IOInterrupted()), (double)tb, out, nsnap - 1, out);
+    }
+  }
+  PetscCall(PetscFree(kappa));
+  *pR0    = R0;
+  *pR1    = R1;
+  *pnsnap = nsnap;
+  *pstart = tstart;
+  PetscFunctionReturn(0);
+}
+
+/* The run without tracers: snapshots stream to the file (IOStream), buffered up to about 8 MiB and flushed at every
+   checkpoint, so memory is bounded whatever -periods is and a checkpoint writes only the snapshots since the last.
+   A killed run's file holds the snapshots up to its last flush, and -init file:<it> goes on from its last one. */
+static PetscErrorCode EvolveStreaming(Filament fil, Integrator in, const char *init, const char *out, PetscInt periods, PetscInt strobe, PetscReal ckpt, PetscBool progress, PetscBool quiet)
+{
+  const PetscInt  total = periods * strobe;
+  PetscInt        n, N, dim, cap, it, ip, ik, nsnap;
+  PetscReal       T, t0 = 0, *A, *B, *R0, *R1, *kappa;
+  PetscLogDouble  tstart, tnow;
+  IOStream        st;
+  IntegratorStats stats;
+  char            desc[256];
+
+  PetscFunctionBeginUser;
+  PetscCall(FilamentGetStateSize(fil, &n));
+  PetscCall(FilamentGetBeads(fil, &N, &dim));
+  PetscCall(FilamentGetPeriod(fil, &T));
+  PetscCall(PetscMalloc3(n, &A, n, &B, N - 2, &kappa));
+  R0 = A;
+  R1 = B;
+  if (!strncmp(init, "file:", 5)) IOCallOption("-init", IOReadState(fil, init + 5, R0, &t0, NULL, 0));
+  else {
+    PetscCheck(!strcmp(init, "straight"), PETSC_COMM_SELF, PETSC_ERR_ARG_WRONG, "-init %s: must be straight or file:<path.h5>[:snapshot]", init);
+    PetscCall(FilamentInitialState(fil, R0));
+  }
+  cap = (PetscInt)PetscMin((PetscReal)total + 1, PetscMax(1.0, 8.0 * 1048576 / (sizeof(PetscReal) * (1.0 + n + N - 2))));
+  PetscCall(IOStreamCreate(out, cap, &st));
+  PetscCall(IOStreamAddTable(st, "/trajectory", "time", 1, 1, &it));
+  PetscCall(IOStreamAddTable(st, "/trajectory", "positions", N, dim, &ip));
+  PetscCall(IOStreamAddTable(st, "/trajectory", "curvature", N - 2, 1, &ik));
+  PetscCall(IOStreamWriteFilament(st, "/trajectory", fil));
+  PetscCall(IOStreamWriteAttributeInt(st, "/trajectory", "periods", periods));
+  PetscCall(IOStreamWriteAttributeInt(st, "/trajectory", "strobe", strobe));
+  PetscCall(IntegratorGetDescription(in, desc, sizeof(desc)));
+  PetscCall(IOStreamWriteAttributeString(st, "/trajectory", "integrator", desc));
+  if (!quiet) {
+    PetscCall(FilamentView(fil, PETSC_VIEWER_STDOUT_SELF));
+    PetscCall(IntegratorView(in, PETSC_VIEWER_STDOUT_SELF));
+    PetscCall(PetscPrintf(PETSC_COMM_SELF, "Evolving %" PetscInt_FMT " periods (T = %g) from t = %g, %" PetscInt_FMT " snapshots per period -> %s\n", periods, (double)T, (double)t0, strobe, out));
+  }
+  PetscCall(FilamentCurvature(fil, R0, kappa));
+  PetscCall(IOStreamAppend(st, it, &t0));
+  PetscCall(IOStreamAppend(st, ip, R0));
+  PetscCall(IOStreamAppend(st, ik, kappa));
+  nsnap = 1;
+  {
+    PetscInt       ids[3] = {it, ip, ik};
+    PetscErrorCode ierr   = EvolveLoop(fil, in, st, ids, out, periods, strobe, ckpt, progress, t0, &R0, &R1, &nsnap, &tstart);
+    if (ierr) { /* reported already; the file keeps what its last flush wrote */
+      PetscCall(IOStreamAbort(&st));
+      PetscCall(PetscFree3(A, B, kappa));
+      return ierr;
+    }
+  }
+  PetscCall(IOStreamDestroy(&st));
+  PetscCall(PetscTime(&tnow));
+  if (!quiet) {
+    PetscReal strain, eb, es;
+    PetscCall(IntegratorGetStats(in, &stats));
+    PetscCall(FilamentBondStrain(fil, R0, &strain));
+    PetscCall(FilamentEnergy(fil, R0, &eb, &es));
+    PetscCall(PetscPrintf(PETSC_COMM_SELF, "Done: %.2f s wall, %" PetscInt_FMT " steps (%" PetscInt_FMT " rejected), %" PetscInt_FMT " RHS, %" PetscInt_FMT " Jacobians, %" PetscInt_FMT " linear solves\n", tnow - tstart, stats.steps, stats.rejects, stats.rhs, stats.jac, stats.solves));
+    PetscCall(PetscPrintf(PETSC_COMM_SELF, "Final state: bending energy %.6e, max bond strain %.3e; wrote %" PetscInt_FMT " snapshots to %s\n", (double)eb, (double)strain, nsnap, out));
+  }
+  PetscCall(PetscFree3(A, B, kappa));
+  PetscFunctionReturn(0);
 }
 
 int main(int argc, char **argv)

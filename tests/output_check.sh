@@ -7,7 +7,8 @@
 #   full      the output's directory is on a full tmpfs (private mount namespace; root only, else skipped): the
 #             check passes (a file can be created), the write fails, and the result goes to a fallback file in the
 #             working directory whose name the message gives; that file is read back (orbitevolve -init file:);
-#             exit code 5 (orbitsweep: 3, its point is missing from the directory)
+#             exit code 5 (orbitsweep: 3, its point is missing from the directory). orbitevolve streams its
+#             snapshots to the file from the start, so it stops at once with the file system's message
 set -u
 case=$1; bin=$2
 work=$(mktemp -d "${TMPDIR:-/tmp}/output_check.XXXXXX")
@@ -89,7 +90,7 @@ full)
     FIND=(${FIND[*]}); CONT=(${CONT[*]}); EVOLVE=(${EVOLVE[*]}); SWEEP=(${SWEEP[*]})
     expect orbitfind 5 '-o full/f.h5: writing failed (cannot write full/f.h5.tmp.' '' -- $bin/orbitfind \${FIND[@]} -quiet -o full/f.h5; check_fallback orbitfind
     expect orbitcont 5 '-o full/c.h5: writing failed (' '' -- $bin/orbitcont \${CONT[@]} -quiet -o full/c.h5; check_fallback orbitcont
-    expect orbitevolve 5 '-o full/e.h5: writing failed (' '' -- $bin/orbitevolve \${EVOLVE[@]} -quiet -o full/e.h5; check_fallback orbitevolve
+    expect orbitevolve 65 '(No space left on device)' 'Evolving' -- $bin/orbitevolve \${EVOLVE[@]} -o full/e.h5
     expect orbitsweep 3 'writing failed (' '' -- $bin/orbitsweep \${SWEEP[@]} -quiet -sweep_dir full; check_fallback orbitsweep
     ls full
     exit \$fail"

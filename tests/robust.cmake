@@ -33,3 +33,7 @@ foreach(c orbitfind orbitcont orbitsweep)
   add_test(NAME robust_signal_${c} COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/signal_check.sh ${c} ${OF_BIN})
   set_tests_properties(robust_signal_${c} PROPERTIES LABELS "robust" TIMEOUT 180)
 endforeach()
+# orbitevolve's streamed output: a run killed (SIGKILL) at a random time leaves a file valid up to its last flush,
+# bitwise equal to the uninterrupted run, and a restart from it continues bitwise; SIGTERM flushes (stream_check.sh)
+add_test(NAME robust_stream_kill COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/stream_check.sh ${OF_BIN})
+set_tests_properties(robust_stream_kill PROPERTIES LABELS "robust" TIMEOUT 120 SKIP_RETURN_CODE 77)
