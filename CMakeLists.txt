@@ -12,6 +12,14 @@ endif()
 # and vectorize loops with selects, such as the planar Jacobian's pair loop (src/filament.c, JacobianColumns2).
 set(CMAKE_C_FLAGS_RELEASE "-O3 -march=x86-64-v3 -ffp-contract=off -fno-math-errno -fno-trapping-math")
 
+# -DORBITFIND_SANITIZE=ON: AddressSanitizer and UndefinedBehaviorSanitizer, halting at the first error
+# (tests/sanitize.sh builds the suite with it in build-sanitize and runs it)
+option(ORBITFIND_SANITIZE "Build with -fsanitize=address,undefined" OFF)
+if(ORBITFIND_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer -g)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(PETSC REQUIRED IMPORTED_TARGET PETSc)
 pkg_check_modules(SLEPC REQUIRED IMPORTED_TARGET SLEPc)

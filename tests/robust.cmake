@@ -37,3 +37,6 @@ endforeach()
 # bitwise equal to the uninterrupted run, and a restart from it continues bitwise; SIGTERM flushes (stream_check.sh)
 add_test(NAME robust_stream_kill COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/stream_check.sh ${OF_BIN})
 set_tests_properties(robust_stream_kill PROPERTIES LABELS "robust" TIMEOUT 120 SKIP_RETURN_CODE 77)
+# -malloc_dump: no PETSc allocation left at the end of each program, on normal runs, restarts and reruns
+add_test(NAME robust_malloc_dump COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/malloc_dump_check.sh ${OF_BIN})
+set_tests_properties(robust_malloc_dump PROPERTIES LABELS "robust" TIMEOUT 120)
