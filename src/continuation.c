@@ -56,7 +56,8 @@ struct _p_Continuation {
   ContinuationPoint *pts;
   PetscReal         *px, *pt, *pv; /* per point: x (m), tangent (m + 1), critical vector (m) */
   PetscInt           npts, cap;
-  char               out[PETSC_MAX_PATH_LEN];
+  char               out[PETSC_MAX_PATH_LEN + 64];
+  PetscBool          out_fallback; /* a write of out failed: out is now the fallback file that took the branch */
   /* branches known from earlier runs (-cont_known): per point file, branch, period, legs, lambda, and x (m) */
   PetscInt   nknown;
   PetscReal *ktab, *kx;
@@ -329,6 +330,22 @@ PetscErrorCode ContinuationSetOutput(Continuation c, const char *path)
 {
   PetscFunctionBeginUser;
   PetscCall(PetscStrncpy(c->out, path ? path : "", sizeof(c->out)));
+  c->out_fallback = PETSC_FALSE;
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode ContinuationGetOutput(Continuation c, const char **path, PetscBool *fallback)
+{
+  PetscFunctionBeginUser;
+  if (path) *path = c->out;
+  if (fallback) *fallback = c->out_fallback;
+  PetscFunctionReturn(0);
+}
+
+static PetscErrorCode WriteBranch(IOFile f, void *ctx)
+{
+  PetscFunctionBeginUser;
+  PetscCall(ContinuationWrite((Continuation)ctx, f));
   PetscFunctionReturn(0);
 }
 
@@ -674,12 +691,17 @@ static PetscErrorCode AppendPoint(Continuation c, const ContinuationPoint *pt, c
     PetscCall(PetscPrintf(PETSC_COMM_SELF, "  cont %3" PetscInt_FMT "  branch %" PetscInt_FMT " (p %" PetscInt_FMT ")  mu %.6e  kappa rms %.4e max %.4e  Newton %" PetscInt_FMT "  ds %.3e  unstable %" PetscInt_FMT "  |m|max %.6f  turn %+.1e%s%s\n", c->npts - 1, pt->branch, pt->period, (double)pt->mu,
                           (double)pt->kappa_rms, (double)pt->kappa_max, pt->newton, (double)pt->ds, pt->unstable, (double)lead, (double)pt->turn, pt->type == CONT_POINT_REGULAR ? "" : "  ", pt->type == CONT_POINT_REGULAR ? "" : ContinuationPointTypes[pt->type]));
   }
-  if (c->out[0]) {
-    IOFile f;
-    PetscCall(IOFileCreate(c->out, PETSC_TRUE, &f));
-    PetscCall(ContinuationWrite(c, f));
-    PetscCall(IOFileCommit(&f));
+  if (c->out[0]) { /* a failed write goes to a fallback file, and so do the later points */
+    char      written[sizeof(c->out)];
+    PetscBool fell;
+    PetscCall(IOWriteFile("-o", c->out, WriteBranch, c, written, sizeof(written), &fell));
+    if (fell) {
+      PetscCall(PetscStrncpy(c->out, written, sizeof(c->out)));
+      c->out_fallback = PETSC_TRUE;
+    }
   }
+  /* SIGINT/SIGTERM: the file has every point so far; stop here (a point is the step between two safe files) */
+  PetscCheck(!IOInterrupted(), PETSC_COMM_SELF, PETSC_ERR_SIG, "interrupted by %s: %s holds the branch's %" PetscInt_FMT " points so far (go on with -cont_restart %s:%" PetscInt_FMT ")", IOSignalName(IOInterrupted()), c->out[0] ? c->out : "(no file)", c->npts, c->out, c->npts - 1);
   PetscFunctionReturn(0);
 }
 
@@ -955,9 +977,9 @@ static PetscErrorCode ReadKnown(Continuation c, PetscInt nf, char *files[])
   for (PetscInt f = 0; f < nf; f++) {
     PetscInt   rows, cols, r2, c2;
     PetscReal *tab, *x;
-    PetscCall(IOReadTable(files[f], "/branch", "points", &rows, &cols, &tab));
+    IOCallOption("-cont_known", IOReadTable(files[f], "/branch", "points", &rows, &cols, &tab));
     PetscCheck(cols >= 13 && cols <= 15, PETSC_COMM_SELF, PETSC_ERR_FILE_UNEXPECTED, "-cont_known %s: /branch/points has %" PetscInt_FMT " columns, expected 15 (or 13, 14: older files)", files[f], cols);
-    PetscCall(IOReadTable(files[f], "/branch", "x", &r2, &c2, &x));
+    IOCallOption("-cont_known", IOReadTable(files[f], "/branch", "x", &r2, &c2, &x));
     PetscCheck(c2 == c->m && r2 == rows, PETSC_COMM_SELF, PETSC_ERR_FILE_UNEXPECTED, "-cont_known %s: the file's orbits have %" PetscInt_FMT " unknowns, this run %" PetscInt_FMT ": pass the file's -N/-orbit_space", files[f], c2, c->m);
     PetscCall(PetscRealloc(sizeof(PetscReal) * 5 * (c->nknown + rows), &c->ktab));
     PetscCall(PetscRealloc(sizeof(PetscReal) * c->m * (c->nknown + rows), &c->kx));

@@ -8,6 +8,8 @@
 #include <tracer.h>
 #include <private/options.h>
 
+static PetscErrorCode EvolveStreaming(Filament, Integrator, const char *, const char *, PetscInt, PetscInt, PetscReal, PetscBool, PetscBool);
+
 static const char help[] = "orbitevolve: time evolution of an elastic filament in periodically driven Stokes flow.\n"
                            "  orbitevolve [model options] -periods n [-strobe m] -o run.h5\n";
 
@@ -16,18 +18,29 @@ typedef struct {
   PetscReal *time, *pos, *kappa;
 } Trajectory;
 
-static PetscErrorCode WriteTrajectory(const char *path, PetscBool overwrite, Filament fil, Integrator in, Tracer trc, const Trajectory *tr, PetscInt periods, PetscInt strobe, PetscLogDouble wall, const char *status)
+typedef struct {
+  Filament          fil;
+  Integrator        in;
+  Tracer            trc;
+  const Trajectory *tr;
+  PetscInt          periods, strobe;
+  PetscLogDouble    wall;
+  const char       *status;
+} WriteCtx;
+
+static PetscErrorCode WriteContent(IOFile f, void *ctx)
 {
-  IOFile   f;
-  PetscInt N, dim;
-  char     desc[256];
-  IntegratorStats st;
+  WriteCtx         *c = (WriteCtx *)ctx;
+  Filament          fil = c->fil;
+  const Trajectory *tr = c->tr;
+  PetscInt          N, dim, periods = c->periods, strobe = c->strobe;
+  char              desc[256];
+  IntegratorStats   st;
 
   PetscFunctionBeginUser;
   PetscCall(FilamentGetBeads(fil, &N, &dim));
-  PetscCall(IntegratorGetDescription(in, desc, sizeof(desc)));
-  PetscCall(IntegratorGetStats(in, &st));
-  PetscCall(IOFileCreate(path, overwrite, &f));
+  PetscCall(IntegratorGetDescription(c->in, desc, sizeof(desc)));
+  PetscCall(IntegratorGetStats(c->in, &st));
   PetscCall(IOWriteTable(f, "/trajectory", "time", tr->nsnap, 1, 1, tr->time));
   PetscCall(IOWriteTable(f, "/trajectory", "positions", tr->nsnap, N, dim, tr->pos));
   PetscCall(IOWriteTable(f, "/trajectory", "curvature", tr->nsnap, N - 2, 1, tr->kappa));
@@ -35,16 +48,32 @@ static PetscErrorCode WriteTrajectory(const char *path, PetscBool overwrite, Fil
   PetscCall(IOWriteAttributeInt(f, "/trajectory", "periods", periods));
   PetscCall(IOWriteAttributeInt(f, "/trajectory", "strobe", strobe));
   PetscCall(IOWriteAttributeString(f, "/trajectory", "integrator", desc));
-  PetscCall(IOWriteAttributeString(f, "/trajectory", "status", status));
+  PetscCall(IOWriteAttributeString(f, "/trajectory", "status", c->status));
   PetscCall(IOWriteAttributeInt(f, "/trajectory", "steps", st.steps));
   PetscCall(IOWriteAttributeInt(f, "/trajectory", "rhs_evaluations", st.rhs));
-  PetscCall(IOWriteAttributeReal(f, "/trajectory", "wall_time", (PetscReal)wall));
-  if (trc) PetscCall(TracerWrite(trc, f));
-  PetscCall(IOFileCommit(&f));
+  PetscCall(IOWriteAttributeReal(f, "/trajectory", "wall_time", (PetscReal)c->wall));
+  if (c->trc) PetscCall(TracerWrite(c->trc, f));
   PetscFunctionReturn(0);
 }
 
-int main(int argc, char **argv)
+/* Writes the trajectory to out[]; when that fails and a fallback file takes it, out[] becomes the fallback's name
+   (later checkpoints go there too) and *fell is set. */
+static PetscErrorCode WriteTrajectory(char out[], size_t len, Filament fil, Integrator in, Tracer trc, const Trajectory *tr, PetscInt periods, PetscInt strobe, PetscLogDouble wall, const char *status, PetscBool *fell)
+{
+  WriteCtx  c = {fil, in, trc, tr, periods, strobe, wall, status};
+  char      written[PETSC_MAX_PATH_LEN + 64];
+  PetscBool f;
+
+  PetscFunctionBeginUser;
+  PetscCall(IOWriteFile("-o", out, WriteContent, &c, written, sizeof(written), &f));
+  if (f) {
+    *fell = PETSC_TRUE;
+    PetscCall(PetscStrncpy(out, written, len));
+  }
+  PetscFunctionReturn(0);
+}
+
+static int ProgramMain(int argc, char **argv)
 {
   Filament       fil;
   Integrator     in;
@@ -53,13 +82,15 @@ int main(int argc, char **argv)
   PetscBool      tracers;
   PetscInt       release = -1; /* snapshot index at which the tracers are released */
   PetscInt       periods = 1, strobe = 1, n, N, dim, total, j0;
-  char           out[PETSC_MAX_PATH_LEN] = "", init[PETSC_MAX_PATH_LEN] = "straight";
+  char           out[PETSC_MAX_PATH_LEN + 64] = "", init[PETSC_MAX_PATH_LEN] = "straight";
+  PetscBool      fell = PETSC_FALSE; /* an output went to a fallback file: exit code 5 */
   PetscBool      overwrite = PETSC_FALSE, progress = PETSC_TRUE, quiet = PETSC_FALSE;
   PetscReal      T, t0 = 0, *R, ckpt = 60;
   PetscLogDouble tstart, tnow, tlast;
 
   PetscFunctionBeginUser;
   PetscCall(PetscInitialize(&argc, &argv, NULL, help));
+  PetscCall(IOPushProgramErrorHandler("orbitevolve")); /* one line for a bad option or file */
   setvbuf(stdout, NULL, _IOLBF, 0); /* a run's report reaches a redirected log line by line: runs take hours and may be killed (a time limit), and block buffering lost the whole report */
   PetscCall(FilamentCreate(PETSC_COMM_SELF, &fil));
   PetscCall(FilamentSetFromOptions(fil));
@@ -75,6 +106,7 @@ int main(int argc, char **argv)
   PetscOptionsEnd();
   PetscCheck(periods >= 1, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-periods %" PetscInt_FMT ": must be >= 1", periods);
   PetscCheck(strobe >= 1, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-strobe %" PetscInt_FMT ": must be >= 1", strobe);
+  PetscCheck((long long)periods * strobe < PETSC_MAX_INT, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-periods %" PetscInt_FMT " -strobe %" PetscInt_FMT ": %lld snapshots, more than the %d a run can count", periods, strobe, (long long)periods * strobe, (int)PETSC_MAX_INT - 1);
   PetscCheck(ckpt > 0, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-checkpoint_interval %g: must be > 0", (double)ckpt);
   {
     PetscBool help;
@@ -93,11 +125,7 @@ int main(int argc, char **argv)
     }
   }
   PetscCheck(out[0], PETSC_COMM_SELF, PETSC_ERR_ARG_WRONG, "-o: an output file name is required (e.g. -o run.h5)");
-  if (!overwrite) {
-    PetscBool exists;
-    PetscCall(PetscTestFile(out, '\0', &exists));
-    PetscCheck(!exists, PETSC_COMM_SELF, PETSC_ERR_FILE_OPEN, "-o %s: the file exists; pass -o_overwrite to replace it", out);
-  }
+  PetscCall(IOCheckOutput("-o", out, overwrite)); /* before any work */
   PetscCall(FilamentSetUp(fil));
   PetscCall(IntegratorCreate(fil, &in));
   PetscCall(IntegratorSetFromOptions(in));
@@ -115,12 +143,21 @@ int main(int argc, char **argv)
   PetscCall(FilamentGetBeads(fil, &N, &dim));
   PetscCall(FilamentGetPeriod(fil, &T));
   total    = periods * strobe;
+  if (!tracers) {
+    PetscCall(IOInstallSignalHandlers()); /* a signal: flush and stop at the next snapshot */
+    PetscCall(EvolveStreaming(fil, in, init, out, periods, strobe, ckpt, progress, quiet));
+    PetscCall(TracerDestroy(&trc));
+    PetscCall(IntegratorDestroy(&in));
+    PetscCall(FilamentDestroy(&fil));
+    PetscCall(PetscFinalize());
+    return 0;
+  }
   tr.n     = n;
   tr.N     = N;
   tr.nsnap = 0;
   PetscCall(PetscMalloc3(total + 1, &tr.time, (total + 1) * n, &tr.pos, (total + 1) * (N - 2), &tr.kappa));
   R = tr.pos;
-  if (!strncmp(init, "file:", 5)) PetscCall(IOReadState(fil, init + 5, R, &t0, NULL, 0));
+  if (!strncmp(init, "file:", 5)) IOCallOption("-init", IOReadState(fil, init + 5, R, &t0, NULL, 0));
   else {
     PetscCheck(!strcmp(init, "straight"), PETSC_COMM_SELF, PETSC_ERR_ARG_WRONG, "-init %s: must be straight or file:<path.h5>[:snapshot]", init);
     PetscCall(FilamentInitialState(fil, R));
@@ -136,7 +173,7 @@ int main(int argc, char **argv)
       PetscCall(PetscStrncpy(path, init + 5, sizeof(path)));
       colon = strrchr(path, ':');
       if (colon) *colon = '\0';
-      PetscCall(TracerLoad(trc, path, t0, &restored));
+      IOCallOption("-init", TracerLoad(trc, path, t0, &restored));
     }
     if (restored) {
       PetscCall(TracerRecord(trc, t0));
@@ -175,12 +212,12 @@ int main(int argc, char **argv)
     if (progress && k % strobe == 0 && tnow - tstart > 2)
       PetscCall(PetscFPrintf(PETSC_COMM_SELF, PETSC_STDERR, "orbitevolve: period %" PetscInt_FMT " of %" PetscInt_FMT ", elapsed %.1f s, remaining ~%.1f s\n", k / strobe, periods, tnow - tstart, (tnow - tstart) * (total - k) / k));
     if (tnow - tlast > ckpt && k < total) {
-      PetscCall(WriteTrajectory(out, PETSC_TRUE, fil, in, tracers ? trc : NULL, &tr, periods, strobe, tnow - tstart, "partial (checkpoint)"));
+      PetscCall(WriteTrajectory(out, sizeof(out), fil, in, tracers ? trc : NULL, &tr, periods, strobe, tnow - tstart, "partial (checkpoint)", &fell));
       tlast = tnow;
     }
   }
   PetscCall(PetscTime(&tnow));
-  if (total) PetscCall(WriteTrajectory(out, PETSC_TRUE, fil, in, tracers ? trc : NULL, &tr, periods, strobe, tnow - tstart, "complete"));
+  if (total) PetscCall(WriteTrajectory(out, sizeof(out), fil, in, tracers ? trc : NULL, &tr, periods, strobe, tnow - tstart, "complete", &fell));
   if (!quiet) {
     IntegratorStats st;
     PetscReal       strain, eb, es;
@@ -201,5 +238,137 @@ int main(int argc, char **argv)
   PetscCall(IntegratorDestroy(&in));
   PetscCall(FilamentDestroy(&fil));
   PetscCall(PetscFinalize());
-  return 0;
+  return fell ? 5 : 0;
+}
+
+/* The loop of EvolveStreaming from snapshot 1; on return *R0 is the last state. */
+static PetscErrorCode EvolveLoop(Filament fil, Integrator in, IOStream st, PetscInt ids[3], const char *out, PetscInt periods, PetscInt strobe, PetscReal ckpt, PetscBool progress, PetscReal t0, PetscReal **pR0, PetscReal **pR1, PetscInt *pnsnap, PetscLogDouble *pstart)
+{
+  const PetscInt  total = periods * strobe, it = ids[0], ip = ids[1], ik = ids[2];
+  PetscInt        N, dim, j0, nsnap = *pnsnap;
+  PetscReal       T, *R0 = *pR0, *R1 = *pR1, *kappa, *sw;
+  PetscLogDouble  tstart, tnow, tlast, tprog;
+  IntegratorStats stats;
+
+  PetscFunctionBeginUser;
+  PetscCall(FilamentGetBeads(fil, &N, &dim));
+  PetscCall(FilamentGetPeriod(fil, &T));
+  PetscCall(PetscMalloc1(N - 2, &kappa));
+  PetscCall(PetscTime(&tstart));
+  tlast = tprog = tstart;
+  /* snapshot times j T/m from a global index j, so that a restart at snapshot j0 computes the same times */
+  j0 = (PetscInt)PetscFloorReal(t0 * strobe / T + 0.5);
+  if (j0 * T / strobe != t0) j0 = -1; /* a start off the snapshot grid: times t0 + k T/m */
+  for (PetscInt k = 1; k <= total; k++) {
+    const PetscReal ta = j0 >= 0 ? (j0 + k - 1) * T / strobe : t0 + (k - 1) * T / strobe;
+    const PetscReal tb = j0 >= 0 ? (j0 + k) * T / strobe : t0 + k * T / strobe;
+    const char     *status = NULL;
+    PetscCall(IntegratorIntegrate(in, ta, tb, R0, R1));
+    PetscCall(FilamentCurvature(fil, R1, kappa));
+    PetscCall(IOStreamAppend(st, it, &tb));
+    PetscCall(IOStreamAppend(st, ip, R1));
+    PetscCall(IOStreamAppend(st, ik, kappa));
+    nsnap++;
+    sw = R0, R0 = R1, R1 = sw;
+    PetscCall(PetscTime(&tnow));
+    if (progress && tnow - tprog >= 5) { /* a line every 5 s, not one per period */
+      PetscCall(PetscFPrintf(PETSC_COMM_SELF, PETSC_STDERR, "orbitevolve: period %" PetscInt_FMT " of %" PetscInt_FMT ", elapsed %.1f s, remaining ~%.1f s\n", k / strobe, periods, tnow - tstart, (tnow - tstart) * (total - k) / k));
+      tprog = tnow;
+    }
+    if (k == total) status = "complete";
+    else if (IOInterrupted()) status = "partial (interrupted)";
+    else if (tnow - tlast > ckpt) status = "partial (checkpoint)";
+    if (status) {
+      PetscCall(IntegratorGetStats(in, &stats));
+      PetscCall(IOStreamWriteAttributeString(st, "/trajectory", "status", status));
+      PetscCall(IOStreamWriteAttributeInt(st, "/trajectory", "steps", stats.steps));
+      PetscCall(IOStreamWriteAttributeInt(st, "/trajectory", "rhs_evaluations", stats.rhs));
+      PetscCall(IOStreamWriteAttributeReal(st, "/trajectory", "wall_time", (PetscReal)(tnow - tstart)));
+      PetscCall(IOStreamFlush(st));
+      tlast = tnow;
+    }
+    if (IOInterrupted() && k < total) {
+      PetscCall(PetscFree(kappa));
+      SETERRQ(PETSC_COMM_SELF, PETSC_ERR_SIG, "interrupted by %s at t = %g: %s holds snapshots 0 .. %" PetscInt_FMT " (go on with -init file:%s)", IOSignalName(IOInterrupted()), (double)tb, out, nsnap - 1, out);
+    }
+  }
+  PetscCall(PetscFree(kappa));
+  *pR0    = R0;
+  *pR1    = R1;
+  *pnsnap = nsnap;
+  *pstart = tstart;
+  PetscFunctionReturn(0);
+}
+
+/* The run without tracers: snapshots stream to the file (IOStream), buffered up to about 8 MiB and flushed at every
+   checkpoint, so memory is bounded whatever -periods is and a checkpoint writes only the snapshots since the last.
+   A killed run's file holds the snapshots up to its last flush, and -init file:<it> goes on from its last one. */
+static PetscErrorCode EvolveStreaming(Filament fil, Integrator in, const char *init, const char *out, PetscInt periods, PetscInt strobe, PetscReal ckpt, PetscBool progress, PetscBool quiet)
+{
+  const PetscInt  total = periods * strobe;
+  PetscInt        n, N, dim, cap, it, ip, ik, nsnap;
+  PetscReal       T, t0 = 0, *A, *B, *R0, *R1, *kappa;
+  PetscLogDouble  tstart, tnow;
+  IOStream        st;
+  IntegratorStats stats;
+  char            desc[256];
+
+  PetscFunctionBeginUser;
+  PetscCall(FilamentGetStateSize(fil, &n));
+  PetscCall(FilamentGetBeads(fil, &N, &dim));
+  PetscCall(FilamentGetPeriod(fil, &T));
+  PetscCall(PetscMalloc3(n, &A, n, &B, N - 2, &kappa));
+  R0 = A;
+  R1 = B;
+  if (!strncmp(init, "file:", 5)) IOCallOption("-init", IOReadState(fil, init + 5, R0, &t0, NULL, 0));
+  else {
+    PetscCheck(!strcmp(init, "straight"), PETSC_COMM_SELF, PETSC_ERR_ARG_WRONG, "-init %s: must be straight or file:<path.h5>[:snapshot]", init);
+    PetscCall(FilamentInitialState(fil, R0));
+  }
+  cap = (PetscInt)PetscMin((PetscReal)total + 1, PetscMax(1.0, 8.0 * 1048576 / (sizeof(PetscReal) * (1.0 + n + N - 2))));
+  PetscCall(IOStreamCreate(out, cap, &st));
+  PetscCall(IOStreamAddTable(st, "/trajectory", "time", 1, 1, &it));
+  PetscCall(IOStreamAddTable(st, "/trajectory", "positions", N, dim, &ip));
+  PetscCall(IOStreamAddTable(st, "/trajectory", "curvature", N - 2, 1, &ik));
+  PetscCall(IOStreamWriteFilament(st, "/trajectory", fil));
+  PetscCall(IOStreamWriteAttributeInt(st, "/trajectory", "periods", periods));
+  PetscCall(IOStreamWriteAttributeInt(st, "/trajectory", "strobe", strobe));
+  PetscCall(IntegratorGetDescription(in, desc, sizeof(desc)));
+  PetscCall(IOStreamWriteAttributeString(st, "/trajectory", "integrator", desc));
+  if (!quiet) {
+    PetscCall(FilamentView(fil, PETSC_VIEWER_STDOUT_SELF));
+    PetscCall(IntegratorView(in, PETSC_VIEWER_STDOUT_SELF));
+    PetscCall(PetscPrintf(PETSC_COMM_SELF, "Evolving %" PetscInt_FMT " periods (T = %g) from t = %g, %" PetscInt_FMT " snapshots per period -> %s\n", periods, (double)T, (double)t0, strobe, out));
+  }
+  PetscCall(FilamentCurvature(fil, R0, kappa));
+  PetscCall(IOStreamAppend(st, it, &t0));
+  PetscCall(IOStreamAppend(st, ip, R0));
+  PetscCall(IOStreamAppend(st, ik, kappa));
+  nsnap = 1;
+  {
+    PetscInt       ids[3] = {it, ip, ik};
+    PetscErrorCode ierr   = EvolveLoop(fil, in, st, ids, out, periods, strobe, ckpt, progress, t0, &R0, &R1, &nsnap, &tstart);
+    if (ierr) { /* reported already; the file keeps what its last flush wrote */
+      PetscCall(IOStreamAbort(&st));
+      PetscCall(PetscFree3(A, B, kappa));
+      return ierr;
+    }
+  }
+  PetscCall(IOStreamDestroy(&st));
+  PetscCall(PetscTime(&tnow));
+  if (!quiet) {
+    PetscReal strain, eb, es;
+    PetscCall(IntegratorGetStats(in, &stats));
+    PetscCall(FilamentBondStrain(fil, R0, &strain));
+    PetscCall(FilamentEnergy(fil, R0, &eb, &es));
+    PetscCall(PetscPrintf(PETSC_COMM_SELF, "Done: %.2f s wall, %" PetscInt_FMT " steps (%" PetscInt_FMT " rejected), %" PetscInt_FMT " RHS, %" PetscInt_FMT " Jacobians, %" PetscInt_FMT " linear solves\n", tnow - tstart, stats.steps, stats.rejects, stats.rhs, stats.jac, stats.solves));
+    PetscCall(PetscPrintf(PETSC_COMM_SELF, "Final state: bending energy %.6e, max bond strain %.3e; wrote %" PetscInt_FMT " snapshots to %s\n", (double)eb, (double)strain, nsnap, out));
+  }
+  PetscCall(PetscFree3(A, B, kappa));
+  PetscFunctionReturn(0);
+}
+
+int main(int argc, char **argv)
+{
+  return IOProgramMain(ProgramMain, PetscFinalize, argc, argv);
 }

@@ -194,6 +194,7 @@ static PetscErrorCode PointRead(const char *path, const Sweep *sw, Filament fil,
 
   PetscFunctionBeginUser;
   PetscCall(FilamentGetBeads(fil, &N, &dim));
+  IOCallOption("-sweep_dir", IOCheckInputFile(path));
   PetscCall(PetscViewerHDF5Open(PETSC_COMM_SELF, path, FILE_MODE_READ, &v));
   PetscCall(CheckSignature(v, path, sw, fil));
   PetscCall(ReadAttr(v, path, "periods", PETSC_INT, &done));
@@ -223,7 +224,7 @@ static PetscErrorCode PointRead(const char *path, const Sweep *sw, Filament fil,
   for (PetscInt t = 0; t < 5; t++) {
     const PetscInt wrows = t == 4 ? done + 1 : done * m + 1, wcols = t == 0 || t == 3 ? 1 : (t == 1 ? N - 2 : (t == 2 ? 3 : N * dim));
     PetscReal     *dst   = t == 0 ? d->time : (t == 1 ? d->kappa : (t == 2 ? d->cen : (t == 3 ? d->ang : d->pos)));
-    PetscCall(IOReadTable(path, "/point", tab[t], &rows, &cols, &buf));
+    IOCallOption("-sweep_dir", IOReadTable(path, "/point", tab[t], &rows, &cols, &buf));
     PetscCheck(rows == wrows && cols == wcols, PETSC_COMM_SELF, PETSC_ERR_FILE_UNEXPECTED, "%s: /point/%s is %" PetscInt_FMT " x %" PetscInt_FMT ", expected %" PetscInt_FMT " x %" PetscInt_FMT, path, tab[t], rows, cols, wrows, wcols);
     PetscCall(PetscArraycpy(dst, buf, rows * cols));
     PetscCall(PetscFree(buf));
@@ -231,15 +232,28 @@ static PetscErrorCode PointRead(const char *path, const Sweep *sw, Filament fil,
   PetscFunctionReturn(0);
 }
 
-static PetscErrorCode PointWrite(const char *path, const Sweep *sw, Filament fil, const PointData *d, const char *status, const char *message)
+/* a point file or the summary went to a fallback file (the message names it): exit code 5 */
+static PetscBool sweep_fallback = PETSC_FALSE;
+
+typedef struct {
+  const Sweep     *sw;
+  Filament         fil;
+  const PointData *d;
+  const char      *status, *message;
+} PointWriteCtx;
+
+static PetscErrorCode PointWriteContent(IOFile f, void *ctx)
 {
-  IOFile         f;
-  const PetscInt m = sw->strobe, ns = d->done * m + 1;
-  Model          md;
+  const PointWriteCtx *c = (const PointWriteCtx *)ctx;
+  const Sweep         *sw = c->sw;
+  const PointData     *d = c->d;
+  Filament             fil = c->fil;
+  const char          *status = c->status, *message = c->message;
+  const PetscInt       m = sw->strobe, ns = d->done * m + 1;
+  Model                md;
 
   PetscFunctionBeginUser;
   PetscCall(ModelGet(fil, &md));
-  PetscCall(IOFileCreate(path, PETSC_TRUE, &f));
   PetscCall(IOWriteTable(f, "/point", "time", ns, 1, 1, d->time));
   PetscCall(IOWriteTable(f, "/point", "curvature", ns, d->nc, 1, d->kappa));
   PetscCall(IOWriteTable(f, "/point", "centroid", ns, 3, 1, d->cen));
@@ -267,7 +281,17 @@ static PetscErrorCode PointWrite(const char *path, const Sweep *sw, Filament fil
     PetscCall(PetscPopErrorHandler());
     if (!ierr) PetscCall(PhaseResultWrite(&r, f, "/point"));
   }
-  PetscCall(IOFileCommit(&f));
+  PetscFunctionReturn(0);
+}
+
+static PetscErrorCode PointWrite(const char *path, const Sweep *sw, Filament fil, const PointData *d, const char *status, const char *message)
+{
+  PointWriteCtx c = {sw, fil, d, status, message};
+  PetscBool     fell;
+
+  PetscFunctionBeginUser;
+  PetscCall(IOWriteFile("-sweep_dir", path, PointWriteContent, &c, NULL, 0, &fell));
+  if (fell) sweep_fallback = PETSC_TRUE;
   PetscFunctionReturn(0);
 }
 
@@ -317,6 +341,10 @@ static PetscErrorCode PointIntegrate(const Sweep *sw, PetscInt i, const char *pa
     d->rhs   = rhs0 + st.rhs;
     if (sw->progress)
       PetscCall(PetscFPrintf(PETSC_COMM_SELF, PETSC_STDERR, "orbitsweep[%d]: point %" PetscInt_FMT " (mu %g, sigma %g) period %" PetscInt_FMT " of %" PetscInt_FMT ", %.1f s, remaining ~%.1f s\n", sw->rank, i, (double)sw->mu[i], (double)sw->sigma[i], k, sw->periods, tnow - ts, (tnow - ts) * (sw->periods - k) / (k - kstart)));
+    if (IOInterrupted() && k < sw->periods) { /* SIGINT/SIGTERM: the point as far as it got, continued by a rerun */
+      PetscCall(PointWrite(path, sw, fil, d, "partial", "interrupted"));
+      break;
+    }
     if (tnow - tlast > sw->ckpt && k < sw->periods) {
       PetscCall(PointWrite(path, sw, fil, d, "partial", "checkpoint"));
       tlast = tnow;
@@ -405,6 +433,13 @@ static PetscErrorCode PointRun(const Sweep *sw, PetscInt i)
     ierr = PointIntegrate(sw, i, path, fil, in, &d);
     PetscCall(PetscPopErrorHandler());
     if (ierr) PetscCall(PetscErrorMessage(ierr, NULL, &msg));
+    if (!ierr && d.done < sw->periods && IOInterrupted()) {
+      const PetscInt done = d.done;
+      PetscCall(PointDataFree(&d));
+      PetscCall(IntegratorDestroy(&in));
+      PetscCall(FilamentDestroy(&fil));
+      SETERRQ(PETSC_COMM_SELF, PETSC_ERR_SIG, "interrupted by %s: point %" PetscInt_FMT " (mu %g, sigma %g) saved as partial at period %" PetscInt_FMT " of %" PetscInt_FMT " in %s; a rerun continues it", IOSignalName(IOInterrupted()), i, (double)sw->mu[i], (double)sw->sigma[i], done, sw->periods, path);
+    }
     PetscCall(PointFinish(sw, i, fil, &d, ierr ? (msg ? msg : "integration failed") : NULL));
   }
   PetscCall(PointDataFree(&d));
@@ -517,16 +552,18 @@ static PetscErrorCode BatchIntegrate(const Sweep *sw, PetscInt nm, Member mem[])
     }
     if (sw->progress && na)
       PetscCall(PetscFPrintf(PETSC_COMM_SELF, PETSC_STDERR, "orbitsweep[%d]: ensemble of %" PetscInt_FMT " points (sigma %g, mu %g ..) period %" PetscInt_FMT " of %" PetscInt_FMT ", %.1f s, remaining ~%.1f s\n", sw->rank, na, (double)sw->sigma[act[0]->i], (double)sw->mu[act[0]->i], k, sw->periods, tnow - ts, (tnow - ts) * (sw->periods - k) / (k - done0)));
-    if (tnow - tlast > sw->ckpt && k < sw->periods) {
+    if ((tnow - tlast > sw->ckpt || IOInterrupted()) && k < sw->periods) { /* a signal: save and stop */
       for (PetscInt b = 0; b < na; b++) {
         char path[PETSC_MAX_PATH_LEN];
         PetscCall(PointPath(sw, act[b]->i, path, sizeof(path)));
-        PetscCall(PointWrite(path, sw, act[b]->fil, &act[b]->d, "partial", "checkpoint"));
+        PetscCall(PointWrite(path, sw, act[b]->fil, &act[b]->d, "partial", IOInterrupted() ? "interrupted" : "checkpoint"));
       }
       tlast = tnow;
+      if (IOInterrupted()) break;
     }
   }
   for (PetscInt b = 0; b < na; b++) {
+    if (act[b]->d.done < sw->periods) continue; /* interrupted: saved as partial above */
     PetscCall(PointFinish(sw, act[b]->i, act[b]->fil, &act[b]->d, NULL));
   }
   PetscCall(EnsembleDestroy(&ens));
@@ -554,12 +591,50 @@ static PetscErrorCode BatchRun(const Sweep *sw, PetscInt first, PetscInt count)
   }
   if (same && nm) PetscCall(BatchIntegrate(sw, nm, mem));
   else
-    for (PetscInt b = 0; b < nm; b++) PetscCall(BatchIntegrate(sw, 1, &mem[b]));
+    for (PetscInt b = 0; b < nm && !IOInterrupted(); b++) PetscCall(BatchIntegrate(sw, 1, &mem[b]));
   for (PetscInt b = 0; b < nm; b++) {
     PetscCall(PointDataFree(&mem[b].d));
     PetscCall(FilamentDestroy(&mem[b].fil));
   }
   PetscCall(PetscFree(mem));
+  PetscCheck(!IOInterrupted(), PETSC_COMM_SELF, PETSC_ERR_SIG, "interrupted by %s: the points of the batch from point %" PetscInt_FMT " saved as partial; a rerun continues them", IOSignalName(IOInterrupted()), first);
+  PetscFunctionReturn(0);
+}
+
+typedef struct {
+  const Sweep            *sw;
+  const PetscReal *const *col;
+  const char *const      *names;
+  PetscInt                ncol;
+  const char             *pnames;
+} SummaryCtx;
+
+static PetscErrorCode SummaryWriteContent(IOFile f, void *ctx)
+{
+  const SummaryCtx *c = (const SummaryCtx *)ctx;
+  Filament          fil;
+  Model             md;
+
+  PetscFunctionBeginUser;
+  for (PetscInt k = 0; k < c->ncol; k++) PetscCall(IOWriteTable(f, "/sweep", c->names[k], c->sw->npts, 1, 1, c->col[k]));
+  PetscCall(PointFilament(c->sw, 0, &fil));
+  PetscCall(ModelGet(fil, &md));
+  PetscCall(IOWriteFilament(f, "/sweep", fil));
+  PetscCall(IOWriteAttributeReal(f, "/sweep", "init_perturb", md.perturb));
+  PetscCall(IOWriteAttributeInt(f, "/sweep", "init_perturb_mode", md.perturb_mode));
+  PetscCall(FilamentDestroy(&fil));
+  PetscCall(IOWriteAttributeString(f, "/sweep", "note", "mu and sigma attributes are those of point 0; per-point values are the mu and sigma tables"));
+  PetscCall(IOWriteAttributeString(f, "/sweep", "phase_names", c->pnames));
+  PetscCall(IOWriteAttributeString(f, "/sweep", "status_names", "complete,partial,failed,missing"));
+  PetscCall(IOWriteAttributeInt(f, "/sweep", "points", c->sw->npts));
+  PetscCall(IOWriteAttributeInt(f, "/sweep", "n_mu", c->sw->nmu));
+  PetscCall(IOWriteAttributeInt(f, "/sweep", "n_sigma", c->sw->nsigma));
+  PetscCall(IOWriteAttributeInt(f, "/sweep", "periods_requested", c->sw->periods));
+  PetscCall(IOWriteAttributeInt(f, "/sweep", "strobe", c->sw->strobe));
+  PetscCall(IOWriteAttributeString(f, "/sweep", "integrator", c->sw->integ));
+  PetscCall(IOWriteAttributeString(f, "/sweep", "point_dir", c->sw->dir));
+  PetscCall(IOWriteAttributeInt(f, "/sweep", "ranks", c->sw->size));
+  PetscCall(PhaseWriteAttributes(c->sw->phase, f, "/sweep"));
   PetscFunctionReturn(0);
 }
 
@@ -570,12 +645,10 @@ static PetscErrorCode Assemble(const Sweep *sw, PetscInt *nbad)
   enum { C_MU, C_SIGMA, C_PHASE, C_PERIOD, C_STATUS, C_PERIODS, C_AMP, C_AMPMAX, C_RET1, C_RET2, C_BETWEEN, C_MIRROR, C_CPLX, C_DISP, C_ROT, C_SWIM, C_WALL, C_NCOL };
   const char *names[C_NCOL] = {"mu", "sigma", "phase", "period", "status", "periods", "amplitude", "amplitude_max", "return_error_1", "return_error_2", "between_error", "mirror_error", "complex_periods", "displacement_per_period", "rotation_per_period", "swimming", "wall_time"};
   PetscReal  *col[C_NCOL];
-  IOFile      f;
   Filament    fil;
   const char *stname[] = {"complete", "partial", "failed", "missing"};
-  char        path[PETSC_MAX_PATH_LEN], pnames[256] = "";
+  char        path[PETSC_MAX_PATH_LEN], pnames[256] = "", summary[PETSC_MAX_PATH_LEN + 64];
   PetscInt    count[PHASE_FAILED + 2];
-  Model       md;
 
   PetscFunctionBeginUser;
   PetscCall(PetscArrayzero(count, PHASE_FAILED + 2));
@@ -629,32 +702,19 @@ static PetscErrorCode Assemble(const Sweep *sw, PetscInt *nbad)
     PetscCall(PetscStrlcat(pnames, PhaseTypes[p], sizeof(pnames)));
     if (p < PHASE_FAILED) PetscCall(PetscStrlcat(pnames, ",", sizeof(pnames)));
   }
-  PetscCall(IOFileCreate(sw->summary, PETSC_TRUE, &f));
-  for (PetscInt c = 0; c < C_NCOL; c++) PetscCall(IOWriteTable(f, "/sweep", names[c], sw->npts, 1, 1, col[c]));
-  PetscCall(PointFilament(sw, 0, &fil));
-  PetscCall(ModelGet(fil, &md));
-  PetscCall(IOWriteFilament(f, "/sweep", fil));
-  PetscCall(IOWriteAttributeReal(f, "/sweep", "init_perturb", md.perturb));
-  PetscCall(IOWriteAttributeInt(f, "/sweep", "init_perturb_mode", md.perturb_mode));
-  PetscCall(FilamentDestroy(&fil));
-  PetscCall(IOWriteAttributeString(f, "/sweep", "note", "mu and sigma attributes are those of point 0; per-point values are the mu and sigma tables"));
-  PetscCall(IOWriteAttributeString(f, "/sweep", "phase_names", pnames));
-  PetscCall(IOWriteAttributeString(f, "/sweep", "status_names", "complete,partial,failed,missing"));
-  PetscCall(IOWriteAttributeInt(f, "/sweep", "points", sw->npts));
-  PetscCall(IOWriteAttributeInt(f, "/sweep", "n_mu", sw->nmu));
-  PetscCall(IOWriteAttributeInt(f, "/sweep", "n_sigma", sw->nsigma));
-  PetscCall(IOWriteAttributeInt(f, "/sweep", "periods_requested", sw->periods));
-  PetscCall(IOWriteAttributeInt(f, "/sweep", "strobe", sw->strobe));
-  PetscCall(IOWriteAttributeString(f, "/sweep", "integrator", sw->integ));
-  PetscCall(IOWriteAttributeString(f, "/sweep", "point_dir", sw->dir));
-  PetscCall(IOWriteAttributeInt(f, "/sweep", "ranks", sw->size));
-  PetscCall(PhaseWriteAttributes(sw->phase, f, "/sweep"));
-  PetscCall(IOFileCommit(&f));
+  {
+    SummaryCtx c = {sw, (const PetscReal *const *)col, names, C_NCOL, pnames};
+    char       written[PETSC_MAX_PATH_LEN + 64];
+    PetscBool  fell;
+    PetscCall(IOWriteFile("-sweep_o", sw->summary, SummaryWriteContent, &c, written, sizeof(written), &fell));
+    if (fell) sweep_fallback = PETSC_TRUE;
+    PetscCall(PetscStrncpy(summary, written, sizeof(summary)));
+  }
   if (!sw->quiet) {
     PetscCall(PetscPrintf(PETSC_COMM_SELF, "Phases:"));
     for (PetscInt p = 0; p <= PHASE_FAILED + 1; p++)
       if (count[p]) PetscCall(PetscPrintf(PETSC_COMM_SELF, " %s %" PetscInt_FMT, p <= PHASE_FAILED ? PhaseTypes[p] : "missing", count[p]));
-    PetscCall(PetscPrintf(PETSC_COMM_SELF, "\nWrote %s (%" PetscInt_FMT " points)\n", sw->summary, sw->npts));
+    PetscCall(PetscPrintf(PETSC_COMM_SELF, "\nWrote %s (%" PetscInt_FMT " points)\n", summary, sw->npts));
   }
   for (PetscInt c = 0; c < C_NCOL; c++) PetscCall(PetscFree(col[c]));
   *nbad = count[PHASE_FAILED] + count[PHASE_FAILED + 1];
@@ -749,7 +809,7 @@ static PetscErrorCode SelectDevice(void)
   PetscFunctionReturn(0);
 }
 
-int main(int argc, char **argv)
+static int ProgramMain(int argc, char **argv)
 {
   Sweep      sw;
   PetscReal *mus = NULL, *sigmas = NULL, pts[2 * SWEEP_MAX];
@@ -759,6 +819,7 @@ int main(int argc, char **argv)
 
   PetscFunctionBeginUser;
   PetscCall(PetscInitialize(&argc, &argv, NULL, help));
+  PetscCall(IOPushProgramErrorHandler("orbitsweep")); /* one line for a bad option or file */
   setvbuf(stdout, NULL, _IOLBF, 0); /* a run's report reaches a redirected log line by line: runs take hours and may be killed (a time limit), and block buffering lost the whole report */
   PetscCall(PetscMemzero(&sw, sizeof(sw)));
   PetscCall(PetscArrayzero(pts, 2 * SWEEP_MAX));
@@ -795,6 +856,7 @@ int main(int argc, char **argv)
   if (!helpflag) {
     PetscCheck(sw.periods >= 3, PETSC_COMM_WORLD, PETSC_ERR_ARG_OUTOFRANGE, "-sweep_periods %" PetscInt_FMT ": must be >= 3", sw.periods);
     PetscCheck(sw.strobe >= 1, PETSC_COMM_WORLD, PETSC_ERR_ARG_OUTOFRANGE, "-sweep_strobe %" PetscInt_FMT ": must be >= 1", sw.strobe);
+    PetscCheck((long long)sw.periods * sw.strobe < PETSC_MAX_INT, PETSC_COMM_WORLD, PETSC_ERR_ARG_OUTOFRANGE, "-sweep_periods %" PetscInt_FMT " -sweep_strobe %" PetscInt_FMT ": %lld snapshots, more than the %d a point can count", sw.periods, sw.strobe, (long long)sw.periods * sw.strobe, (int)PETSC_MAX_INT - 1);
     PetscCheck(sw.batch >= 1 && sw.batch <= 1024, PETSC_COMM_WORLD, PETSC_ERR_ARG_OUTOFRANGE, "-sweep_batch %" PetscInt_FMT ": must be in [1, 1024]", sw.batch);
     PetscCheck(sw.ckpt > 0, PETSC_COMM_WORLD, PETSC_ERR_ARG_OUTOFRANGE, "-sweep_checkpoint_interval %g: must be > 0", (double)sw.ckpt);
     PetscCheck(sw.dir[0], PETSC_COMM_WORLD, PETSC_ERR_ARG_WRONG, "-sweep_dir: a directory for the point files is required (e.g. -sweep_dir sweep.d)");
@@ -847,6 +909,13 @@ int main(int argc, char **argv)
       PetscCall(PetscStrlen(sw.integ, &len));
       PetscCall(PetscSNPrintf(sw.integ + len, sizeof(sw.integ) - len, ", in ensembles of up to %" PetscInt_FMT " points", sw.batch));
     }
+    if (!helpflag && !sw.rank) { /* before any work: the directory takes files, and so does the summary's */
+      char path[PETSC_MAX_PATH_LEN];
+      PetscCall(MakeDir(sw.dir));
+      PetscCall(PointPath(&sw, 0, path, sizeof(path)));
+      PetscCall(IOCheckOutput("-sweep_dir", path, PETSC_TRUE));
+      PetscCall(IOCheckOutput("-sweep_o", sw.summary, PETSC_TRUE));
+    }
     if (!helpflag && !sw.quiet && !sw.rank) {
       PetscInt N, dim;
       PetscCall(FilamentGetBeads(fil, &N, &dim));
@@ -857,7 +926,7 @@ int main(int argc, char **argv)
     PetscCall(FilamentDestroy(&fil));
   }
   if (!helpflag) {
-    if (!sw.rank) PetscCall(MakeDir(sw.dir));
+    PetscCall(IOInstallSignalHandlers()); /* a point stops at its next period end, saved as partial */
     PetscCallMPI(MPI_Barrier(PETSC_COMM_WORLD));
     PetscCall(PetscTime(&sw.t0));
     if (!sw.assemble && sw.batch == 1)
@@ -877,5 +946,10 @@ int main(int argc, char **argv)
   PetscCall(PetscFree(sigmas));
   PetscCall(PhaseDestroy(&sw.phase));
   PetscCall(PetscFinalize());
-  return nbad ? 3 : 0;
+  return nbad ? 3 : (sweep_fallback ? 5 : 0);
+}
+
+int main(int argc, char **argv)
+{
+  return IOProgramMain(ProgramMain, PetscFinalize, argc, argv);
 }
