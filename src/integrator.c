@@ -1035,7 +1035,7 @@ PetscErrorCode IntegratorView(Integrator in, PetscViewer v)
   PetscCall(PetscViewerASCIIPrintf(v, "Integrator: %s, exact final time, first step %g\n", desc, (double)in->dt0));
   if (!in->is_explicit && !in->jac_cuda && openblas_get_corename) {
     /* the dense LU is half of an implicit step: say which kernels it gets. Debian 12's OpenBLAS 0.3.21 takes an AMD
-       Zen 4 for a Haswell; its AVX-512 kernels factor 20 % faster there (bench/RESULTS.md, 2026-12-19). */
+       Zen 4 for a Haswell; its AVX-512 kernels factor 20 % faster there (bench/RESULTS.md). */
     const char *core = openblas_get_corename();
     PetscBool   avx512 = PETSC_FALSE, pre512; /* pre512: kernels written for CPUs without AVX-512 */
 #if defined(__x86_64__) && defined(__GNUC__)

@@ -244,7 +244,7 @@ PetscErrorCode StabilitySolve(Stability s, Vec X)
      not a periodic orbit of the filament, whose orientation drifts, and its multipliers are the reset map's. They
      can differ from the filament's in kind: N = 64, sigma 0.5, mu 6.44e5, p = 2 (turn 3.1e-2 rad) has one at
      -1.49 here, while the orbit of the same attractor in shape space (turn 4e-12) has all inside, the largest 0.93
-     (bench/RESULTS.md, 2026-12-22). The straight orbit returns unturned to rounding. */
+     (bench/RESULTS.md). The straight orbit returns unturned to rounding. */
   PetscCall(StrobeGetSpace(s->strobe, &space));
   s->end_strain = -1;
   PetscCall(VecGetArrayRead(X, &x));

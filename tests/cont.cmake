@@ -21,7 +21,7 @@ add_test(NAME cont_fold_run COMMAND ${OF_RUN} ${OF_CONT} ${OF_FOLD_ARGS} -o fold
 set_tests_properties(cont_fold_run PROPERTIES FIXTURES_SETUP cont_fold)
 add_test(NAME cont_fold COMMAND ${OF_CCHECK} fold fold.h5)
 # the locator says what it does under -cont_monitor, one line per trial (at N = 256 a trial takes 10-30 minutes, and a
-# silent hour of locating was taken for a stuck corrector on 2026-12-22)
+# silent hour of locating is easily taken for a stuck corrector)
 add_test(NAME cont_locate_monitor COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/orbit_run.sh
   -r "^  cont: locating the fold between mu = 1[.]95[0-9]+e[+]05 and 1[.]95[0-9]+e[+]05 [(]test function "
   -r "^  cont:   trial 0 at mu = 1[.]9528[0-9]+e[+]05: test function [-0-9.e+]+ [(]Newton [0-9]+[)]"
@@ -76,7 +76,7 @@ set_tests_properties(cont_tangent_secant PROPERTIES FIXTURES_REQUIRED cont_secan
 
 # Newton's products at a strongly unstable orbit (orbit_fd_refine): at the default step the first tangent solve of
 # the N = 64 period-2 branch past its fold fails (GMRES breaks down); the step is refined to 1e-6 for the branch and
-# the branch goes on (it was LOST there before, 2026-12-22)
+# the branch goes on (without the refinement it is LOST there)
 add_test(NAME cont_fd_refine COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/orbit_run.sh
   -r "cont: GMRES failed in the tangent solve at mu = 4[.]179195e[+]05; the products D F\\^p v are now central differences at relative step 1e-06 on this branch"
   -r "^  cont   1  branch 0 [(]p 2[)]  mu 4[.]2[0-9]+e[+]05 .* Newton [1-8] " -x "LOST" -x "secant" --

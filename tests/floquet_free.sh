@@ -33,7 +33,7 @@ done
 # the family move the orbit along it, and the rods of the family do not share their multipliers exactly: the one found
 # here depends on Newton's path (0.742294..0.742296 with this schedule, within 3e-6 of the free value with the earlier 1e-6, 1e-8 one; free
 # evolution 0.742320 at any amplitude 1e-6..1e-5 and rtol 1e-10..1e-12), hence the tolerance 5e-5. The integrator
-# tolerances are pinned to rtol 1e-10, atol 1e-12 (the default until 2026-12-17): at the present default
+# tolerances are pinned to rtol 1e-10, atol 1e-12 (tighter than the default): at the present default
 # rtol = atol = 5e-11 RODASP's Newton also creeps along the family here (stagnation at 1.3e-6 relative).
 "$FIND" $common -orbit_guess straight -orbit_space shape -integ_ts_type rosw -integ_ts_rtol 1e-10 -integ_ts_atol 1e-12 -stab_dense -o shape.h5 > shape.log 2>&1 || { cat shape.log; exit 1; }
 if [ "$ANGLE" != 90 ]; then

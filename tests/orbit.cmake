@@ -56,8 +56,8 @@ add_test(NAME orbit_err_space_bogus COMMAND ${OF_ERR} "Unknown option bogus for 
   ${OF_ORBITFIND} -N 16 -orbit_space bogus)
 add_test(NAME orbit_err_o_exists COMMAND ${OF_ERR} "-o ${OF_QS_FILE}: the file exists; pass -o_overwrite to replace it"
   ${OF_ORBITFIND} -N 16 -mu 1e5 -o ${OF_QS_FILE})
-# an option that takes a value but is given without one (PETSc would leave it unset and run at the default: until
-# 2026-12-22 "-mu -p 2" ran at mu = 8.4e5), in a prefixed block and as the last argument
+# an option that takes a value but is given without one (PETSc would leave it unset and run at the default: "-mu -p 2"
+# would run at mu = 8.4e5), in a prefixed block and as the last argument
 add_test(NAME orbit_err_no_value COMMAND ${OF_ERR} "-mu: needs a value (it is followed by another option or by nothing)"
   ${OF_ORBITFIND} -N 16 -mu -p 2 -o e_novalue.h5)
 add_test(NAME orbit_err_no_value_prefixed COMMAND ${OF_ERR} "-orbit_rtol: needs a value (it is followed by another option or by nothing)"
@@ -76,13 +76,13 @@ add_test(NAME orbit_fd_refine COMMAND ${OF_ORUN} -r "^  CONVERGED: " -x "NOT CON
 add_test(NAME orbit_fd_refine_off COMMAND ${OF_ORUN} -e 3 -r "^  NOT CONVERGED: DIVERGED_LOCAL_MIN" -r "diagnosis: stagnation" -x "refined"
   -- ${OF_FDREF} -orbit_fd_h_min 1e-5)
 # a converged orbit read back as the guess is converged already: its residual with the final map skips the stages of
-# looser maps, which had moved it (3 Newton iterations and 42 maps before 2026-12-22; 0 and 4 since)
+# looser maps, which would move it (3 Newton iterations and 42 maps without the check)
 add_test(NAME orbit_guess_file_converged COMMAND ${OF_ORUN} -r "^  CONVERGED: [A-Z_]+ after 0 Newton and 0 GMRES iterations, [1-6] map evaluations"
   -- ${OF_ORBITFIND} -options_file ${OF_SRC}/options/quickstart.opts -orbit_guess file:${OF_QS_FILE} -stab 0)
 set_tests_properties(orbit_err_guess_other_N orbit_err_o_exists orbit_guess_file_converged PROPERTIES FIXTURES_REQUIRED orbit_qs_file)
 # a violently unstable straight orbit (N = 32, sigma 0.25, mu 1e6: x = 0 maps to amplified integration noise, |F(0)| ~ 40)
 # stops Newton (exit 3) and the diagnosis says that x = 0 is the orbit exactly and how to take its multipliers; the
-# header names the guess (it said "given" for every -orbit_guess until 2026-12-17)
+# header names the guess (not "given")
 add_test(NAME orbit_straight_unstable_hint COMMAND ${OF_ERR} "The straight orbit (x = 0 in curvature space) is an orbit exactly"
   ${OF_ORBITFIND} -N 32 -sigma 0.25 -mu 1e6 -orbit_guess straight -orbit_space curvature -quiet -o straight_unstable.h5)
 

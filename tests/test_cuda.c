@@ -13,7 +13,7 @@
 static const char help[] = "Compares the CUDA and CPU filament right-hand sides.\n";
 
 #define TEST_TOL 1e-12
-#define TEST_SOLVE_TOL 1e-12 /* backward error of the device LU solve: a stable LU gives ~1e-15 (H100, 2026-12-22) */
+#define TEST_SOLVE_TOL 1e-12 /* backward error of the device LU solve: a stable LU gives ~1e-15 (H100) */
 
 /* Chains of several kinds, in units of the bond length a and bead diameter d:
    0 random walk (bonds 0.7..1.3 a), 1 compressed (spacing 0.3..0.9 d: neighbours and next neighbours
@@ -295,7 +295,7 @@ static PetscErrorCode CompareStep(PetscInt N, PetscInt dim, FilamentHydro hydro,
           bdev = BackwardError(n + 1, Pref, x, b);
           bref = BackwardError(n + 1, Pref, xr, b);
           PetscCall(VecRestoreArrayRead(vx, &xr));
-          /* the solutions differ by up to cond(P) x rounding (1.3e-10 at N = 256 on an H100, 2026-12-22): the test is
+          /* the solutions differ by up to cond(P) x rounding (1.3e-10 at N = 256 on an H100): the test is
              the device solve's backward error, which a stable LU keeps at ~n eps whatever cond(P) */
           if (!(bdev <= PetscMax(TEST_SOLVE_TOL, 10 * bref))) *solve_fail = PETSC_TRUE;
           if (!(bdev <= *worst_solve)) *worst_solve = bdev;

@@ -112,7 +112,7 @@ static PetscErrorCode PrintInfo(const OrbitInfo *info)
 
 /* (a) Below buckling (mu = 1e5) the straight filament is the orbit: Newton from a bent mode-2 guess must land on
    kappa = 0. Tolerances: |x| < 1e-6 (1/L) and the re-evaluated residual below the absolute tolerance. This case
-   runs at rtol 1e-10, atol 1e-12 (the default until 2026-12-17): a Rosenbrock step keeps a straight chain
+   runs at rtol 1e-10, atol 1e-12 (tighter than the default): a Rosenbrock step keeps a straight chain
    straight only up to its local error (the straight states are a curved manifold, not a linear subspace), so
    |F(0)| ~ 2e-5 at rtol 1e-8 and ~1e-7 at 1e-10, and the numerical straight orbit sits at |x| ~ |F(0)|/(1 - m_0). */
 static PetscErrorCode TestStraight(void)
