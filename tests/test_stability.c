@@ -178,7 +178,9 @@ static PetscErrorCode TestEPSvsDense(void)
     CHECK(c.info.xnorm > 10, "(b) not the buckled orbit: |x| = %g\n", (double)c.info.xnorm);
     CHECK(worst <= tol, "(b) EPS and dense multipliers differ by %g of the leading modulus\n", (double)worst);
     CHECK(nun[0] == nun[1], "(b) unstable counts differ: EPS %d, dense %d\n", (int)nun[0], (int)nun[1]);
-    { /* the dense monodromy from the map's tangent (one block of m directions) against the central differences' */
+    { /* the dense monodromy from the map's tangent (one block of m directions) against the central differences'. At
+         this loose integrator rtol and |x| = 82 the differences' own error is ~1e-4 (EPS and dense differ by 5e-4
+         above), so 1e-4 of the leading modulus; tests/test_tangent.c checks the tangent to 3e-7 */
       Stability        tg;
       PetscInt         kt;
       const PetscReal *ret, *imt;
@@ -189,8 +191,8 @@ static PetscErrorCode TestEPSvsDense(void)
       PetscCall(StabilitySolve(tg, x));
       PetscCall(StabilityGetMultipliers(tg, &kt, &ret, &imt, NULL));
       for (PetscInt i = 0; i < PetscMin(ncmp, kt); i++) wt = PetscMax(wt, Nearest(ret[i], imt[i], PetscMin(ncmp + 2, k[1]), re[1], im[1]) / lead);
-      PetscCall(PetscPrintf(PETSC_COMM_SELF, "    dense on the tangent against dense on central differences: worst mismatch %.2e x |m_0| (tolerance 1e-6)\n", (double)wt));
-      CHECK(kt == c.m && wt <= 1e-6, "(b) the tangent's multipliers differ from the central differences' by %g of the leading modulus\n", (double)wt);
+      PetscCall(PetscPrintf(PETSC_COMM_SELF, "    dense on the tangent against dense on central differences: worst mismatch %.2e x |m_0| (tolerance 1e-4)\n", (double)wt));
+      CHECK(kt == c.m && wt <= 1e-4, "(b) the tangent's multipliers differ from the central differences' by %g of the leading modulus\n", (double)wt);
       PetscCall(StabilityDestroy(&tg));
     }
     PetscCall(StabilityDestroy(&st[1]));
