@@ -17,7 +17,7 @@ cd "$work" || exit 1
 fail=0
 
 FIND=(-N 8 -mu 1e5 -stab 0)
-CONT=(-N 8 -mu 1e5 -orbit_guess straight -cont_mu_max 1.2e5)
+CONT=(-N 8 -mu 1e5 -orbit_guess straight -orbit_space curvature -cont_mu_max 1.2e5) # x = 0 is the straight orbit exactly
 EVOLVE=(-N 8 -periods 2)
 SWEEP=(-N 8 -sweep_points 1e5,1 -sweep_periods 3 -sweep_strobe 1)
 
