@@ -40,7 +40,7 @@ orbitfind)
   done
   ;;
 orbitcont)
-  start cont.log "^  cont +2 " TERM -- "$bin/orbitcont" -N 8 -mu 1e5 -orbit_guess straight -cont_mu_max 1e7 -cont_ds_max 0.02 \
+  start cont.log "^  cont +2 " TERM -- "$bin/orbitcont" -N 8 -mu 1e5 -orbit_guess straight -orbit_space curvature -cont_mu_max 1e7 -cont_ds_max 0.02 \
     -cont_monitor -o cont.h5
   want $RC 143 orbitcont
   n=$(sed -n 's/.*interrupted by SIGTERM: cont.h5 holds the branch.s \([0-9]*\) points so far.*/\1/p' cont.log)
