@@ -28,7 +28,6 @@ struct _p_Strobe {
   PetscBool   lost;                        /* a failed StrobeTryApply() overwrote the integrator's record of xrec */
   PetscReal   murec; /* mu of the record: a record is keyed on (x, mu), so a parameter change re-records */
   PetscInt    nmap;
-  PetscInt    ntangent; /* directions carried by StrobeTangent() */
   PetscReal   turn;     /* of the last adaptive evaluation: the end-to-end vector's turn summed over the legs */
   PetscBool   fd_batch, fd_batch_set; /* -orbit_fd_batch: the two replays of a central difference as one ensemble */
   Filament    twin;     /* the second member: a copy of fil (its own work space and device step) */
@@ -668,7 +667,6 @@ PetscErrorCode StrobeTangent(Strobe s, PetscInt k, const PetscReal V[], PetscRea
   }
   PetscCall(FromPositionsTangent(s, s->R1, k, dR1, DY));
   PetscCall(PetscFree3(dR0, dR1, dxm));
-  s->ntangent += k;
   PetscFunctionReturn(0);
 }
 
