@@ -77,5 +77,9 @@ endforeach()
 add_executable(bench_rhs_jacobian EXCLUDE_FROM_ALL bench/rhs_jacobian.c)
 target_link_libraries(bench_rhs_jacobian PRIVATE orbitfind)
 
+# the derivative's cost against the map's (bench/tangent_cost.sh); built on demand
+add_executable(bench_tangent_cost EXCLUDE_FROM_ALL bench/tangent_cost.c)
+target_link_libraries(bench_tangent_cost PRIVATE orbitfind)
+
 enable_testing()
 add_subdirectory(tests)

@@ -11,6 +11,11 @@ PETSC_EXTERN const char *const StrobeSpaces[];
 typedef enum { STROBE_FD_FORWARD, STROBE_FD_CENTRAL } StrobeFDType; /* Newton's products (-orbit_fd_type) */
 PETSC_EXTERN const char *const StrobeFDTypes[];
 
+typedef enum { STROBE_JACOBIAN_TANGENT, STROBE_JACOBIAN_FD } StrobeJacobian; /* Newton's products (-orbit_jacobian) */
+PETSC_EXTERN const char *const StrobeJacobians[];
+typedef enum { STROBE_TANGENT_PATH_AUTO, STROBE_TANGENT_PATH_MATRIX, STROBE_TANGENT_PATH_STORED } StrobeTangentPath;
+PETSC_EXTERN const char *const StrobeTangentPaths[];
+
 typedef struct _p_Strobe *Strobe;
 
 PETSC_EXTERN PetscErrorCode StrobeCreate(Integrator, Strobe *);
@@ -19,7 +24,10 @@ PETSC_EXTERN PetscErrorCode StrobeSetLegs(Strobe, PetscInt legs); /* composed ma
 PETSC_EXTERN PetscErrorCode StrobeSetSpace(Strobe, StrobeSpace);
 PETSC_EXTERN PetscErrorCode StrobeSetFDType(Strobe, StrobeFDType); /* before StrobeSetFromOptions: the default */
 PETSC_EXTERN PetscErrorCode StrobeSetFDBatch(Strobe, PetscBool); /* central differences as one ensemble of both sides */
-PETSC_EXTERN PetscErrorCode StrobeSetFromOptions(Strobe); /* -orbit_space, -orbit_fd_h, -orbit_fd_h_min, -orbit_fd_type, -orbit_fd_batch */
+PETSC_EXTERN PetscErrorCode StrobeSetJacobian(Strobe, StrobeJacobian); /* before StrobeSetFromOptions: the default */
+PETSC_EXTERN PetscErrorCode StrobeGetJacobian(Strobe, StrobeJacobian *);
+PETSC_EXTERN PetscErrorCode StrobeSetTangentPath(Strobe, StrobeTangentPath);
+PETSC_EXTERN PetscErrorCode StrobeSetFromOptions(Strobe); /* -orbit_space, -orbit_jacobian, -orbit_tangent_path, -orbit_fd_h, ... */
 PETSC_EXTERN PetscErrorCode StrobeDestroy(Strobe *);
 PETSC_EXTERN PetscErrorCode StrobeGetSize(Strobe, PetscInt *m);
 PETSC_EXTERN PetscErrorCode StrobeGetPeriods(Strobe, PetscInt *p);
@@ -39,7 +47,8 @@ PETSC_EXTERN PetscErrorCode StrobeApplyFrozen(Strobe, const PetscReal x[], Petsc
 PETSC_EXTERN PetscErrorCode StrobeGetEndPositions(Strobe, const PetscReal **R1);               /* end state of the last evaluation */
 PETSC_EXTERN PetscErrorCode StrobeGetTurn(Strobe, PetscReal *turn);                           /* end-to-end turn over the last StrobeApply (rad) */
 PETSC_EXTERN PetscErrorCode StrobeRecordAt(Strobe, const PetscReal x[]);                   /* record steps at x unless done */
-PETSC_EXTERN PetscErrorCode StrobeDerivative(Strobe, const PetscReal v[], PetscReal dy[]);  /* Newton's D F^p v at the recorded point (-orbit_fd_type) */
-PETSC_EXTERN PetscErrorCode StrobeTangent(Strobe, PetscInt k, const PetscReal V[], PetscReal DY[]); /* exact D F^p V, V m x k */
+PETSC_EXTERN PetscErrorCode StrobeDerivative(Strobe, const PetscReal v[], PetscReal dy[]);  /* Newton's D F^p v at the recorded point (-orbit_jacobian) */
+PETSC_EXTERN PetscErrorCode StrobeTangent(Strobe, PetscInt k, const PetscReal V[], PetscReal DY[]); /* D F^p V, V m x k */
+PETSC_EXTERN PetscErrorCode StrobeTangentNewton(Strobe, const PetscReal v[], PetscReal dy[]); /* cheaper, less accurate */
 PETSC_EXTERN PetscErrorCode StrobeDerivativeStep(Strobe, const PetscReal v[], PetscReal h, PetscReal dy[]); /* central, relative step h */
 PETSC_EXTERN PetscErrorCode StrobeOrbitStates(Strobe, const PetscReal x[], PetscReal Rk[], PetscReal *rotation, PetscReal disp[3]);

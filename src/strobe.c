@@ -15,6 +15,13 @@
 
 const char *const StrobeSpaces[]   = {"curvature", "shape", "StrobeSpace", "STROBE_SPACE_", NULL};
 const char *const StrobeFDTypes[]  = {"forward", "central", "StrobeFDType", "STROBE_FD_", NULL};
+const char *const StrobeJacobians[] = {"tangent", "fd", "StrobeJacobian", "STROBE_JACOBIAN_", NULL};
+const char *const StrobeTangentPaths[] = {"auto", "matrix", "stored", "StrobeTangentPath", "STROBE_TANGENT_PATH_", NULL};
+
+/* Below this many directions StrobeTangent() takes the stored linearization (velocity differences and kept factors,
+   ~25 velocities and 8 solves a step per direction), from it on the exact stage Jacobians (25 Jacobians, one LU and
+   BLAS3 a step for all directions together): a Jacobian costs ~8 velocities at N = 256, so the two meet near here. */
+#define STROBE_TANGENT_BLOCK 8
 
 struct _p_Strobe {
   Integrator  integ;
@@ -39,6 +46,14 @@ struct _p_Strobe {
   PetscReal  *xmid;     /* the unknowns between legs */
   PetscInt   *nrec, *caprec;
   PetscReal **hrec;
+  /* the derivative: Newton's products by the tangent or by frozen differences; the tangent's path and its record */
+  StrobeJacobian          jac;
+  StrobeTangentPath       tpath;
+  PetscReal               tmem_mb;  /* -orbit_tangent_memory: the stored path keeps every step's LU within this */
+  IntegratorLinearization *lin;     /* one per leg */
+  PetscReal               *linR1;   /* legs n: the end positions of every leg's linearization */
+  PetscReal               *linx;    /* legs m: the unknowns at the start of every leg */
+  PetscBool               lin_valid;
 };
 
 PetscErrorCode StrobeCreate(Integrator integ, Strobe *strobe)
@@ -55,6 +70,9 @@ PetscErrorCode StrobeCreate(Integrator integ, Strobe *strobe)
   s->fd_h     = 1e-5;
   s->fd_h_min = 1e-6;
   s->fd_type  = STROBE_FD_FORWARD;
+  s->jac      = STROBE_JACOBIAN_TANGENT;
+  s->tpath    = STROBE_TANGENT_PATH_AUTO;
+  s->tmem_mb  = 8192;
   *strobe     = s;
   PetscFunctionReturn(0);
 }
@@ -82,6 +100,7 @@ static PetscErrorCode StrobeSetUp(Strobe s)
   PetscCall(PetscMalloc1(s->m, &s->xmid));
   s->recorded   = PETSC_FALSE;
   s->yfrz_valid = PETSC_FALSE;
+  s->lin_valid  = PETSC_FALSE;
   PetscFunctionReturn(0);
 }
 
@@ -105,6 +124,9 @@ PetscErrorCode StrobeSetLegs(Strobe s, PetscInt legs)
   PetscFunctionBeginUser;
   PetscCheck(legs >= 1 && s->p % legs == 0, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "StrobeSetLegs(): %" PetscInt_FMT " legs do not divide %" PetscInt_FMT " periods", legs, s->p);
   for (PetscInt k = 0; k < s->legs && s->hrec; k++) PetscCall(PetscFree(s->hrec[k]));
+  for (PetscInt k = 0; k < s->legs && s->lin; k++) PetscCall(IntegratorLinearizationDestroy(&s->lin[k]));
+  PetscCall(PetscFree3(s->lin, s->linR1, s->linx));
+  s->lin_valid = PETSC_FALSE;
   PetscCall(PetscFree3(s->nrec, s->caprec, s->hrec));
   s->legs = legs;
   if (legs > 1) PetscCall(PetscCalloc3(legs, &s->nrec, legs, &s->caprec, legs, &s->hrec));
@@ -216,6 +238,16 @@ PetscErrorCode StrobeSetFromOptions(Strobe s)
   PetscCall(OFOptionsEnum("-space", "Unknowns of the map: shape (positions relative to bead 0: periodic orbits of the filament) or curvature (kappa: the paper's map, which resets the orientation every map)", "StrobeSetSpace", StrobeSpaces, (PetscEnum)s->space, (PetscEnum *)&s->space, NULL));
   PetscCall(OFOptionsReal("-fd_h", "Relative step of the finite differences D F^p v (frozen steps), in (0, 0.1]", "", s->fd_h, &s->fd_h, NULL));
   PetscCall(OFOptionsReal("-fd_h_min", "Smallest relative step the products are refined to where GMRES fails on them or Newton stalls, in (0, -orbit_fd_h] (= -orbit_fd_h: never refine)", "StrobeRefineDerivativeStep", s->fd_h_min, &s->fd_h_min, &hmin_set));
+  {
+    PetscBool ok;
+    char      why[256];
+    PetscCall(IntegratorTangentSupported(s->integ, &ok, why, sizeof(why)));
+    if (!ok) s->jac = STROBE_JACOBIAN_FD;
+    PetscCall(OFOptionsEnum("-jacobian", "Newton's products D F^p v: tangent (the map's own derivative, Rodas5P steps; the default there) or fd (frozen finite differences)", "StrobeSetJacobian", StrobeJacobians, (PetscEnum)s->jac, (PetscEnum *)&s->jac, NULL));
+    PetscCheck(s->jac == STROBE_JACOBIAN_FD || ok, PETSC_COMM_SELF, PETSC_ERR_SUP, "-orbit_jacobian tangent: %s", why);
+  }
+  PetscCall(OFOptionsEnum("-tangent_path", "How the tangent is applied: stored (kept LU factors and velocity differences, for a few directions), matrix (exact stage Jacobians and BLAS3, for blocks) or auto (stored below 8 directions)", "StrobeTangent", StrobeTangentPaths, (PetscEnum)s->tpath, (PetscEnum *)&s->tpath, NULL));
+  PetscCall(OFOptionsReal("-tangent_memory", "MB the stored tangent may keep for its LU factors (beyond: refactored at every product), > 0", "StrobeTangent", s->tmem_mb, &s->tmem_mb, NULL));
   PetscCall(OFOptionsEnum("-fd_type", "Finite difference of Newton's products D F^p v: forward (one frozen replay each) or central (two; orbitcont's default)", "StrobeSetFDType", StrobeFDTypes, (PetscEnum)s->fd_type, (PetscEnum *)&s->fd_type, NULL));
   {
     PetscBool batch;
@@ -239,6 +271,7 @@ PetscErrorCode StrobeSetFromOptions(Strobe s)
     }
   }
   PetscOptionsEnd();
+  PetscCheck(s->tmem_mb > 0, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-orbit_tangent_memory %g: must be > 0 (MB)", (double)s->tmem_mb);
   PetscCheck(s->fd_h > 0 && s->fd_h <= 0.1, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-orbit_fd_h %g: must be in (0, 0.1]", (double)s->fd_h);
   if (!hmin_set) s->fd_h_min = PetscMin(s->fd_h_min, s->fd_h); /* the default floor above a smaller -orbit_fd_h: no refinement */
   PetscCheck(s->fd_h_min > 0 && s->fd_h_min <= s->fd_h, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-orbit_fd_h_min %g: must be in (0, -orbit_fd_h = %g]", (double)s->fd_h_min, (double)s->fd_h);
@@ -316,7 +349,7 @@ PetscErrorCode StrobeGetDerivativeStep(Strobe s, PetscReal *h)
 PetscErrorCode StrobeRefineDerivativeStep(Strobe s, PetscBool *refined)
 {
   PetscFunctionBeginUser;
-  *refined = (PetscBool)(s->fd_h / 10 >= s->fd_h_min * (1 - 1e-12));
+  *refined = (PetscBool)(s->jac == STROBE_JACOBIAN_FD && s->fd_h / 10 >= s->fd_h_min * (1 - 1e-12)); /* the tangent has no step */
   if (!*refined) PetscFunctionReturn(0);
   s->fd_h /= 10;
   s->fd_type = STROBE_FD_CENTRAL;
@@ -374,6 +407,7 @@ PetscErrorCode StrobeApply(Strobe s, const PetscReal x[], PetscReal y[])
   s->recorded   = PETSC_TRUE;
   s->lost       = PETSC_FALSE;
   s->yfrz_valid = PETSC_FALSE;
+  s->lin_valid  = PETSC_FALSE;
   s->nmap++;
   PetscFunctionReturn(0);
 }
@@ -555,6 +589,10 @@ PetscErrorCode StrobeDerivative(Strobe s, const PetscReal v[], PetscReal dy[])
   PetscReal eps;
 
   PetscFunctionBeginUser;
+  if (s->jac == STROBE_JACOBIAN_TANGENT) {
+    PetscCall(StrobeTangentNewton(s, v, dy));
+    PetscFunctionReturn(0);
+  }
   if (s->fd_type == STROBE_FD_CENTRAL) {
     PetscCall(StrobeDerivativeStep(s, v, s->fd_h, dy));
     PetscFunctionReturn(0);
@@ -637,18 +675,67 @@ static PetscErrorCode FromPositionsTangent(Strobe s, const PetscReal R[], PetscI
   PetscFunctionReturn(0);
 }
 
-/* D F^p applied to k directions V (m x k, column-major) at the record: the tangent of the frozen replay through every
-   leg (IntegratorTangentSteps), exact to rounding, its cost per direction far below a map for a block. */
-PetscErrorCode StrobeTangent(Strobe s, PetscInt k, const PetscReal V[], PetscReal DY[])
+/* The stored linearization of every leg at the record (IntegratorLinearizationSetUp), built at the first product
+   after a record: one replay with a Jacobian and an LU a step, then kept until the next StrobeApply(). */
+static PetscErrorCode LinearizeRecord(Strobe s)
 {
   const PetscInt n = s->n, m = s->m, pl = s->p / s->legs;
-  PetscReal     *dR0, *dR1, *dxm, T;
+  const size_t   budget = (size_t)(s->tmem_mb * 1048576.0 / s->legs);
+  PetscReal      T;
+
+  PetscFunctionBeginUser;
+  if (s->lin_valid) PetscFunctionReturn(0);
+  PetscCall(RestoreRecord(s));
+  PetscCall(FilamentGetPeriod(s->fil, &T));
+  if (!s->lin) {
+    PetscCall(PetscCalloc3(s->legs, &s->lin, s->legs * n, &s->linR1, s->legs * m, &s->linx));
+    for (PetscInt l = 0; l < s->legs; l++) PetscCall(IntegratorLinearizationCreate(s->integ, &s->lin[l]));
+  }
+  PetscCall(PetscArraycpy(s->linx, s->xrec, m));
+  for (PetscInt l = 0; l < s->legs; l++) {
+    PetscReal        t0, t1;
+    PetscInt         ns;
+    const PetscReal *h;
+    if (l > 0) PetscCall(StrobeFromPositions(s, &s->linR1[(l - 1) * n], &s->linx[l * m])); /* the gauge, as in Map() */
+    PetscCall(StrobeToPositions(s, &s->linx[l * m], s->R0));
+    if (s->legs == 1) PetscCall(IntegratorGetRecord(s->integ, &t0, &t1, &ns, &h));
+    else t0 = l * pl * T, t1 = (l + 1) * pl * T, ns = s->nrec[l], h = s->hrec[l];
+    PetscCall(IntegratorLinearizationSetUp(s->lin[l], t0, ns, h, s->R0, budget, &s->linR1[l * n]));
+  }
+  s->lin_valid = PETSC_TRUE;
+  PetscFunctionReturn(0);
+}
+
+/* D F^p applied to k directions V (m x k, column-major) at the record: the tangent of the frozen replay through every
+   leg. Few directions go through the stored linearization (IntegratorLinearizationApply: velocity differences and
+   kept factors), blocks through the exact stage Jacobians (IntegratorTangentSteps: BLAS3); -orbit_tangent_path. */
+static PetscErrorCode Tangent(Strobe s, IntegratorDifference dif, PetscInt k, const PetscReal V[], PetscReal DY[])
+{
+  const PetscInt    n = s->n, m = s->m, pl = s->p / s->legs;
+  StrobeTangentPath path = s->tpath;
+  PetscReal        *dR0, *dR1, *dxm, T;
 
   PetscFunctionBeginUser;
   PetscCheck(s->recorded, PETSC_COMM_SELF, PETSC_ERR_ORDER, "StrobeTangent() needs a step record: call StrobeApply() first");
+  PetscCheck(s->fil->mu == s->murec, PETSC_COMM_SELF, PETSC_ERR_ORDER, "StrobeTangent() at mu %g, but the steps were recorded at mu %g", (double)s->fil->mu, (double)s->murec);
+  if (path == STROBE_TANGENT_PATH_AUTO) path = k < STROBE_TANGENT_BLOCK ? STROBE_TANGENT_PATH_STORED : STROBE_TANGENT_PATH_MATRIX;
+  PetscCall(PetscMalloc3(n * k, &dR0, n * k, &dR1, m * k, &dxm));
+  if (path == STROBE_TANGENT_PATH_STORED) {
+    PetscCall(LinearizeRecord(s));
+    PetscCall(ToPositionsTangent(s, s->linx, k, V, dR0));
+    for (PetscInt l = 0; l < s->legs; l++) {
+      if (l > 0) {
+        PetscCall(FromPositionsTangent(s, &s->linR1[(l - 1) * n], k, dR1, dxm));
+        PetscCall(ToPositionsTangent(s, &s->linx[l * m], k, dxm, dR0));
+      }
+      PetscCall(IntegratorLinearizationApply(s->lin[l], dif, k, dR0, dR1));
+    }
+    PetscCall(FromPositionsTangent(s, &s->linR1[(s->legs - 1) * n], k, dR1, DY));
+    PetscCall(PetscFree3(dR0, dR1, dxm));
+    PetscFunctionReturn(0);
+  }
   PetscCall(RestoreRecord(s));
   PetscCall(FilamentGetPeriod(s->fil, &T));
-  PetscCall(PetscMalloc3(n * k, &dR0, n * k, &dR1, m * k, &dxm));
   PetscCall(StrobeToPositions(s, s->xrec, s->R0));
   PetscCall(ToPositionsTangent(s, s->xrec, k, V, dR0));
   for (PetscInt l = 0; l < s->legs; l++) {
@@ -667,6 +754,44 @@ PetscErrorCode StrobeTangent(Strobe s, PetscInt k, const PetscReal V[], PetscRea
   }
   PetscCall(FromPositionsTangent(s, s->R1, k, dR1, DY));
   PetscCall(PetscFree3(dR0, dR1, dxm));
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode StrobeTangent(Strobe s, PetscInt k, const PetscReal V[], PetscReal DY[])
+{
+  PetscFunctionBeginUser;
+  PetscCall(Tangent(s, INTEGRATOR_DIFFERENCE_CENTRAL, k, V, DY));
+  PetscFunctionReturn(0);
+}
+
+/* Newton's product by the tangent: the stored path with forward differences inside (one velocity for J(Y_i) dY_i,
+   one for K_i dX0: half the cost of StrobeTangent's central ones, 1e-6 to 1e-4 relative, against 1e-3 for the frozen
+   forward difference of the whole map) */
+PetscErrorCode StrobeTangentNewton(Strobe s, const PetscReal v[], PetscReal dy[])
+{
+  PetscFunctionBeginUser;
+  PetscCall(Tangent(s, INTEGRATOR_DIFFERENCE_FORWARD, 1, v, dy));
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode StrobeSetTangentPath(Strobe s, StrobeTangentPath path)
+{
+  PetscFunctionBeginUser;
+  s->tpath = path;
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode StrobeSetJacobian(Strobe s, StrobeJacobian jac)
+{
+  PetscFunctionBeginUser;
+  s->jac = jac;
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode StrobeGetJacobian(Strobe s, StrobeJacobian *jac)
+{
+  PetscFunctionBeginUser;
+  *jac = s->jac;
   PetscFunctionReturn(0);
 }
 

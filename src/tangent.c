@@ -126,6 +126,46 @@ static PetscErrorCode TangentStep(Integrator in, Tangent *t, PetscReal h)
   PetscFunctionReturn(0);
 }
 
+/* Lab positions and their tangents <-> the TS state: (R, tau) or, corotating, (r, tau, theta) with the frame on the
+   lab's at the start, so r = R, theta = 0 there; at the end R = Q(theta) r, dR = Q dr + Q' r dtheta. */
+static void StateFromPositions(PetscInt n, PetscInt nx, PetscReal t0, const PetscReal R0[], PetscInt k, const PetscReal dR0[], PetscReal x[], PetscReal dx[])
+{
+  for (PetscInt c = 0; c < nx; c++) x[c] = 0;
+  for (PetscInt c = 0; c < n; c++) x[c] = R0[c];
+  x[n] = t0;
+  for (PetscInt j = 0; j < k; j++) {
+    for (PetscInt c = 0; c < nx; c++) dx[j * nx + c] = 0;
+    for (PetscInt c = 0; c < n; c++) dx[j * nx + c] = dR0[j * n + c];
+  }
+}
+
+static void PositionsFromState(IntegratorFrame frame, PetscInt n, PetscInt nx, const PetscReal x[], PetscInt k, const PetscReal dx[], PetscReal R1[], PetscReal dR1[])
+{
+  if (frame == INTEGRATOR_FRAME_COROTATING) {
+    const PetscInt  N = n / 2;
+    const PetscReal c = PetscCosReal(x[n + 1]), sn = PetscSinReal(x[n + 1]);
+    for (PetscInt j = 0; j < k; j++) {
+      const PetscReal *d = &dx[j * nx], dth = d[n + 1];
+      for (PetscInt i = 0; i < N; i++) {
+        const PetscReal rx = x[2 * i], ry = x[2 * i + 1];
+        dR1[j * n + 2 * i]     = c * d[2 * i] - sn * d[2 * i + 1] + (-sn * rx - c * ry) * dth;
+        dR1[j * n + 2 * i + 1] = sn * d[2 * i] + c * d[2 * i + 1] + (c * rx - sn * ry) * dth;
+      }
+    }
+    if (R1)
+      for (PetscInt i = 0; i < N; i++) {
+        const PetscReal rx = x[2 * i], ry = x[2 * i + 1];
+        R1[2 * i]     = c * rx - sn * ry;
+        R1[2 * i + 1] = sn * rx + c * ry;
+      }
+  } else {
+    for (PetscInt j = 0; j < k; j++)
+      for (PetscInt c = 0; c < n; c++) dR1[j * n + c] = dx[j * nx + c];
+    if (R1)
+      for (PetscInt c = 0; c < n; c++) R1[c] = x[c];
+  }
+}
+
 /* The replay of the step sizes h[0..n-1] from (t0, R0), as IntegratorIntegrateSteps() takes it, with the tangents
    dR0 (n_fil x k, column-major: k directions in lab positions) carried to dR1. R1 may be NULL. Rodas5P only. */
 PetscErrorCode IntegratorTangentSteps(Integrator in, PetscReal t0, PetscReal t1, PetscInt nsteps, const PetscReal h[], const PetscReal R0[], PetscInt k, const PetscReal dR0[], PetscReal R1[], PetscReal dR1[])
@@ -146,35 +186,306 @@ PetscErrorCode IntegratorTangentSteps(Integrator in, PetscReal t0, PetscReal t1,
   PetscCall(FilamentGetStateSize(fil, &n));
   PetscCall(IntegratorGetFrame(in, &frame));
   PetscCall(TangentCreate(in, k, &t));
-  /* the TS state: (R, tau) or, corotating, (r, tau, theta) with the frame on the lab's at the start */
-  PetscCall(PetscArrayzero(t.x, t.nx));
-  PetscCall(PetscArraycpy(t.x, R0, n));
-  t.x[n] = t0;
-  PetscCall(PetscArrayzero(t.dx, t.nx * k));
-  for (PetscInt j = 0; j < k; j++) PetscCall(PetscArraycpy(&t.dx[j * t.nx], &dR0[j * n], n));
+  StateFromPositions(n, t.nx, t0, R0, k, dR0, t.x, t.dx);
   for (PetscInt q = 0; q < nsteps; q++) PetscCall(TangentStep(in, &t, h[q]));
-  /* back to lab positions: R = Q(theta) r, dR = Q dr + Q' r dtheta */
-  if (frame == INTEGRATOR_FRAME_COROTATING) {
-    const PetscInt  N = n / 2;
-    const PetscReal c = PetscCosReal(t.x[n + 1]), sn = PetscSinReal(t.x[n + 1]);
-    for (PetscInt j = 0; j < k; j++) {
-      const PetscReal *dx = &t.dx[j * t.nx], dth = dx[n + 1];
-      for (PetscInt i = 0; i < N; i++) {
-        const PetscReal rx = t.x[2 * i], ry = t.x[2 * i + 1];
-        dR1[j * n + 2 * i]     = c * dx[2 * i] - sn * dx[2 * i + 1] + (-sn * rx - c * ry) * dth;
-        dR1[j * n + 2 * i + 1] = sn * dx[2 * i] + c * dx[2 * i + 1] + (c * rx - sn * ry) * dth;
+  PositionsFromState(frame, n, t.nx, t.x, k, t.dx, R1, dR1);
+  PetscCall(TangentDestroy(&t));
+  PetscFunctionReturn(0);
+}
+
+/* The stored linearization of a record, for products along a few directions at a time (a GMRES or Krylov-Schur
+   product). The path above builds three dense Jacobians a stage, which pays only when they serve many directions.
+   Here what does not depend on the direction is kept per step: the start X0, the stage increments u_i, V(X0),
+   V(Y_i), V(X0 +- rho_i u_i) and the LU factors of W (within the memory budget; beyond it W is rebuilt and factored
+   at every product, one Jacobian and one LU a step). A product then costs, per stage and direction, two velocities
+   for the central difference
+     J(Y_i) dY_i = (V(Y_i + e dY_i) - V(Y_i - e dY_i)) / (2 e) + O(e^2),
+   two for the second-derivative term as the mean of the mixed differences at (t, rho) and (-t, -rho),
+     K_i dX0 = sum_{+-} (V(X0 +- t d +- rho u_i) - V(X0 +- t d) - V(X0 +- rho u_i) + V(X0)) / (2 t rho) + O(t^2 + rho^2)
+   (V(X0 +- t d) once a step), and one solve with the stored factors: no Jacobian, no factorization. One-sided
+   versions of either difference leave errors of 1e-5 to 1e-4 in the product (first order in their steps).
+   The steps: e = 1e-5 bond lengths over the direction's largest entry (the error is flat from 1e-3 to 1e-7); t and
+   rho = 1e-4 filament lengths (the mixed difference's rounding grows with the velocity's stiffness, its truncation
+   with the step, and the best step is a fixed fraction of L from N = 16 to 48). The product is linear in the
+   direction up to those differences' errors: 1e-9 to 1e-6 of the exact path's (tests/test_tangent.c). */
+#define TANGENT_JV_STEP         1e-5
+#define TANGENT_JV_STEP_FORWARD 1e-6
+#define TANGENT_K_STEP          1e-4
+#define TANGENT_K_STEP_FORWARD  1e-5
+
+struct _n_IntegratorLinearization {
+  Integrator      in;
+  IntegratorFrame frame;
+  PetscInt        n, nx, s, nsteps, ncap, kcap;
+  PetscReal       gamma, a[TANGENT_MAX_STAGES * TANGENT_MAX_STAGES], C[TANGENT_MAX_STAGES * TANGENT_MAX_STAGES];
+  PetscReal       m[TANGENT_MAX_STAGES], bond, length, jv_step, jv_step_forward, k_step, k_step_forward;
+  PetscReal      *h, *x0, *u, *v0, *vr, *rho, *x1; /* per step: h, X0, u (s nx), V(X0), V(X0 +- rho u) (2 s nx), rho (2 s) */
+  PetscReal      *vy, *vrf;                        /* per step: V(Y_i), V(X0 + rho_f u_i) (s nx each) */
+  PetscBool       have[2];                          /* vr (central) and vrf (forward) computed for this record */
+  PetscBool       stored, Wcap;                     /* W's factors of every step kept (else one step's, rebuilt); room for them */
+  PetscReal      *W;
+  PetscBLASInt   *piv;
+  PetscReal      *y, *v, *w, *dx, *dy, *du, *vt, *tau; /* work: nx, nx, nx, nx k, nx k, s nx k, 2 nx k, k */
+};
+
+PetscErrorCode IntegratorLinearizationCreate(Integrator in, IntegratorLinearization *lin)
+{
+  IntegratorLinearization L;
+  Filament                fil;
+  PetscReal               d;
+
+  PetscFunctionBeginUser;
+  PetscCall(PetscCalloc1(1, &L));
+  L->in = in;
+  PetscCall(IntegratorGetStateSize(in, &L->nx));
+  PetscCall(IntegratorGetFrame(in, &L->frame));
+  PetscCall(IntegratorGetFilament(in, &fil));
+  PetscCall(FilamentGetStateSize(fil, &L->n));
+  PetscCall(FilamentGetGeometry(fil, &L->bond, &d));
+  {
+    PetscInt N, dim;
+    PetscCall(FilamentGetBeads(fil, &N, &dim));
+    L->length = (N - 1) * L->bond;
+  }
+  PetscCall(IntegratorRodas5PTableau(&L->s, &L->gamma, L->a, L->C, L->m));
+  L->jv_step = TANGENT_JV_STEP;
+  L->jv_step_forward = TANGENT_JV_STEP_FORWARD;
+  L->k_step  = TANGENT_K_STEP;
+  L->k_step_forward = TANGENT_K_STEP_FORWARD;
+  PetscCall(PetscMalloc3(L->nx, &L->y, L->nx, &L->v, L->nx, &L->w));
+  *lin = L;
+  PetscFunctionReturn(0);
+}
+
+static PetscErrorCode LinearizationFreeRecord(IntegratorLinearization L)
+{
+  PetscFunctionBeginUser;
+  PetscCall(PetscFree7(L->h, L->x0, L->u, L->v0, L->vr, L->rho, L->x1));
+  PetscCall(PetscFree2(L->vy, L->vrf));
+  PetscCall(PetscFree2(L->W, L->piv));
+  L->nsteps = L->ncap = 0;
+  L->Wcap   = PETSC_FALSE;
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode IntegratorLinearizationDestroy(IntegratorLinearization *lin)
+{
+  IntegratorLinearization L = *lin;
+
+  PetscFunctionBeginUser;
+  if (!L) PetscFunctionReturn(0);
+  PetscCall(LinearizationFreeRecord(L));
+  PetscCall(PetscFree3(L->y, L->v, L->w));
+  PetscCall(PetscFree5(L->dx, L->dy, L->du, L->vt, L->tau));
+  PetscCall(PetscFree(L));
+  *lin = NULL;
+  PetscFunctionReturn(0);
+}
+
+/* The difference steps: e in bond lengths, t and rho in filament lengths (for tests; defaults above) */
+PetscErrorCode IntegratorLinearizationSetSteps(IntegratorLinearization L, PetscReal jv_step, PetscReal k_step)
+{
+  PetscFunctionBeginUser;
+  L->jv_step = jv_step;
+  L->k_step  = k_step;
+  PetscFunctionReturn(0);
+}
+
+/* W = I/(h gamma) - J(x), LU-factored into W, piv */
+static PetscErrorCode LinearizationFactor(IntegratorLinearization L, const PetscReal x[], PetscReal h, PetscReal W[], PetscBLASInt piv[])
+{
+  const PetscInt  nx    = L->nx;
+  const PetscReal shift = 1 / (h * L->gamma);
+  PetscBLASInt    bn, info;
+
+  PetscFunctionBeginUser;
+  PetscCall(PetscBLASIntCast(nx, &bn));
+  PetscCall(IntegratorStateJacobian(L->in, x, W));
+  for (PetscInt c = 0; c < nx * nx; c++) W[c] = -W[c];
+  for (PetscInt c = 0; c < nx; c++) W[c * nx + c] += shift;
+  PetscCallBLAS("LAPACKgetrf", LAPACKgetrf_(&bn, &bn, W, &bn, piv, &info));
+  PetscCheck(!info, PETSC_COMM_SELF, PETSC_ERR_MAT_LU_ZRPVT, "the tangent's step matrix is singular (LAPACK getrf info %d)", (int)info);
+  PetscFunctionReturn(0);
+}
+
+static PetscReal MaxAbs(PetscInt n, const PetscReal x[])
+{
+  PetscReal r = 0;
+  for (PetscInt c = 0; c < n; c++) r = PetscMax(r, PetscAbsReal(x[c]));
+  return r;
+}
+
+/* Replays the step sizes h[0..nsteps-1] from (t0, R0) as IntegratorTangentSteps() does and keeps what the products
+   need; R1 (may be NULL) gets the end positions. The factors are kept if they take at most max_bytes. */
+PetscErrorCode IntegratorLinearizationSetUp(IntegratorLinearization L, PetscReal t0, PetscInt nsteps, const PetscReal h[], const PetscReal R0[], size_t max_bytes, PetscReal R1[])
+{
+  const PetscInt nx = L->nx, s = L->s;
+  PetscBLASInt   bn, bone = 1, info;
+  PetscBool      ok;
+  char           why[256];
+  double         fbytes = (double)nsteps * nx * (nx * sizeof(PetscReal) + sizeof(PetscBLASInt));
+
+  PetscFunctionBeginUser;
+  PetscCall(IntegratorTangentSupported(L->in, &ok, why, sizeof(why)));
+  PetscCheck(ok, PETSC_COMM_SELF, PETSC_ERR_SUP, "the tangent of the map: %s", why);
+  PetscCheck(nsteps > 0, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "IntegratorLinearizationSetUp(): no steps to replay");
+  PetscCall(PetscBLASIntCast(nx, &bn));
+  L->stored = (PetscBool)(fbytes <= (double)max_bytes);
+  if (nsteps > L->ncap || (L->stored && !L->Wcap)) { /* the buffers are kept across records: no new pages to touch */
+    PetscCall(LinearizationFreeRecord(L));
+    const PetscInt grown = (PetscInt)(1.1 * nsteps) + 1; /* room for the next record's few more steps */
+    L->ncap = (!L->stored || (double)grown * nx * (nx * sizeof(PetscReal) + sizeof(PetscBLASInt)) <= (double)max_bytes) ? grown : nsteps;
+    PetscCall(PetscMalloc7(L->ncap, &L->h, L->ncap * nx, &L->x0, L->ncap * s * nx, &L->u, L->ncap * nx, &L->v0, 2 * L->ncap * s * nx, &L->vr, 2 * L->ncap * s, &L->rho, nx, &L->x1));
+    PetscCall(PetscMalloc2(L->ncap * s * nx, &L->vy, L->ncap * s * nx, &L->vrf));
+    L->Wcap = L->stored;
+    PetscCall(PetscMalloc2((L->stored ? L->ncap : 1) * nx * nx, &L->W, (L->stored ? L->ncap : 1) * nx, &L->piv));
+  }
+  if (!L->Wcap) L->stored = PETSC_FALSE;
+  L->nsteps = nsteps;
+  PetscCall(PetscArraycpy(L->h, h, nsteps));
+  StateFromPositions(L->n, nx, t0, R0, 0, NULL, L->x1, NULL);
+  for (PetscInt q = 0; q < nsteps; q++) {
+    PetscReal    *x0 = &L->x0[q * nx], *u = &L->u[q * s * nx], *vy = &L->vy[q * s * nx];
+    PetscReal    *W  = L->stored ? &L->W[q * nx * nx] : L->W;
+    PetscBLASInt *piv = L->stored ? &L->piv[q * nx] : L->piv;
+
+    PetscCall(PetscArraycpy(x0, L->x1, nx));
+    PetscCall(LinearizationFactor(L, x0, h[q], W, piv));
+    for (PetscInt i = 0; i < s; i++) {
+      PetscReal *ui = &u[i * nx];
+      PetscCall(PetscArraycpy(L->y, x0, nx));
+      for (PetscInt j = 0; j < i; j++)
+        if (L->a[i * s + j] != 0)
+          for (PetscInt c = 0; c < nx; c++) L->y[c] += L->a[i * s + j] * u[j * nx + c];
+      PetscCall(IntegratorStateFunction(L->in, L->y, ui));
+      PetscCall(PetscArraycpy(&vy[i * nx], ui, nx));
+      if (i == 0) PetscCall(PetscArraycpy(&L->v0[q * nx], ui, nx)); /* Y_0 = X0 */
+      for (PetscInt j = 0; j < i; j++)
+        for (PetscInt c = 0; c < nx; c++) ui[c] += L->C[i * s + j] / h[q] * u[j * nx + c];
+      PetscCallBLAS("LAPACKgetrs", LAPACKgetrs_("N", &bn, &bone, W, &bn, piv, ui, &bn, &info));
+    }
+    for (PetscInt i = 0; i < s; i++)
+      for (PetscInt c = 0; c < nx; c++) L->x1[c] += L->m[i] * u[i * nx + c];
+  }
+  L->have[0] = L->have[1] = PETSC_FALSE;
+  if (R1) PositionsFromState(L->frame, L->n, nx, L->x1, 0, NULL, R1, NULL);
+  PetscFunctionReturn(0);
+}
+
+/* V(X0 +- rho u_i) (central: both sides) or V(X0 + rho u_i) (forward) at every stage of the record, for the mixed
+   differences of K_i; computed at the first product of that kind after a record */
+static PetscErrorCode LinearizationSecondOrderData(IntegratorLinearization L, IntegratorDifference dif)
+{
+  const PetscInt  nx = L->nx, s = L->s, nsides = dif == INTEGRATOR_DIFFERENCE_CENTRAL ? 2 : 1;
+  const PetscReal step = dif == INTEGRATOR_DIFFERENCE_CENTRAL ? L->k_step : L->k_step_forward;
+
+  PetscFunctionBeginUser;
+  if (L->have[dif]) PetscFunctionReturn(0);
+  for (PetscInt q = 0; q < L->nsteps; q++)
+    for (PetscInt i = 0; i < s; i++) {
+      const PetscReal *x0 = &L->x0[q * nx], *ui = &L->u[(q * s + i) * nx], umax = MaxAbs(nx, ui);
+      PetscReal       *rho = &L->rho[(2 * q + dif) * s + i];
+      PetscReal       *vr  = dif == INTEGRATOR_DIFFERENCE_CENTRAL ? &L->vr[2 * (q * s + i) * nx] : &L->vrf[(q * s + i) * nx];
+      *rho = umax > 0 ? step * L->length / umax : 0;
+      if (umax > 0)
+        for (PetscInt sg = 0; sg < nsides; sg++) {
+          for (PetscInt c = 0; c < nx; c++) L->y[c] = x0[c] + (1 - 2 * sg) * *rho * ui[c];
+          PetscCall(IntegratorStateFunction(L->in, L->y, &vr[sg * nx]));
+        }
+    }
+  L->have[dif] = PETSC_TRUE;
+  PetscFunctionReturn(0);
+}
+
+/* Whether the factors of every step are kept, and the bytes they take */
+PetscErrorCode IntegratorLinearizationGetMemory(IntegratorLinearization L, PetscBool *stored, double *bytes)
+{
+  PetscFunctionBeginUser;
+  if (stored) *stored = L->stored;
+  if (bytes) *bytes = (double)(L->stored ? L->nsteps : 1) * L->nx * (L->nx * sizeof(PetscReal) + sizeof(PetscBLASInt));
+  PetscFunctionReturn(0);
+}
+
+/* dR1 = (d R1 / d R0) dR0 for k directions (n x k, column-major, lab positions) */
+PetscErrorCode IntegratorLinearizationApply(IntegratorLinearization L, IntegratorDifference dif, PetscInt k, const PetscReal dR0[], PetscReal dR1[])
+{
+  const PetscInt nx = L->nx, s = L->s, nsides = dif == INTEGRATOR_DIFFERENCE_CENTRAL ? 2 : 1;
+  PetscBLASInt   bn, bk, info;
+
+  PetscFunctionBeginUser;
+  PetscCheck(L->nsteps > 0, PETSC_COMM_SELF, PETSC_ERR_ORDER, "IntegratorLinearizationApply() before IntegratorLinearizationSetUp()");
+  PetscCall(LinearizationSecondOrderData(L, dif));
+  PetscCall(PetscBLASIntCast(nx, &bn));
+  PetscCall(PetscBLASIntCast(k, &bk));
+  if (k > L->kcap) {
+    PetscCall(PetscFree5(L->dx, L->dy, L->du, L->vt, L->tau));
+    PetscCall(PetscMalloc5(nx * k, &L->dx, nx * k, &L->dy, s * nx * k, &L->du, 2 * nx * k, &L->vt, k, &L->tau));
+    L->kcap = k;
+  }
+  StateFromPositions(L->n, nx, 0, dR0, k, dR0, L->w, L->dx); /* only the tangents matter here */
+  for (PetscInt q = 0; q < L->nsteps; q++) {
+    const PetscReal *x0 = &L->x0[q * nx], *u = &L->u[q * s * nx], *v0 = &L->v0[q * nx], hq = L->h[q];
+    PetscReal       *W   = L->stored ? &L->W[q * nx * nx] : L->W;
+    PetscBLASInt    *piv = L->stored ? &L->piv[q * nx] : L->piv;
+
+    if (!L->stored) PetscCall(LinearizationFactor(L, x0, hq, W, piv));
+    for (PetscInt j = 0; j < k; j++) { /* V(X0 +- t d) */
+      const PetscReal dmax = MaxAbs(nx, &L->dx[j * nx]);
+      L->tau[j] = dmax > 0 ? (dif == INTEGRATOR_DIFFERENCE_CENTRAL ? L->k_step : L->k_step_forward) * L->length / dmax : 0;
+      if (dmax == 0) continue;
+      for (PetscInt sg = 0; sg < nsides; sg++) {
+        for (PetscInt c = 0; c < nx; c++) L->y[c] = x0[c] + (1 - 2 * sg) * L->tau[j] * L->dx[j * nx + c];
+        PetscCall(IntegratorStateFunction(L->in, L->y, &L->vt[(2 * j + sg) * nx]));
       }
     }
-    if (R1)
-      for (PetscInt i = 0; i < N; i++) {
-        const PetscReal rx = t.x[2 * i], ry = t.x[2 * i + 1];
-        R1[2 * i]     = c * rx - sn * ry;
-        R1[2 * i + 1] = sn * rx + c * ry;
+    for (PetscInt i = 0; i < s; i++) {
+      const PetscReal *ui = &u[i * nx], rho = L->rho[(2 * q + dif) * s + i];
+      const PetscReal *vri = dif == INTEGRATOR_DIFFERENCE_CENTRAL ? &L->vr[2 * (q * s + i) * nx] : &L->vrf[(q * s + i) * nx];
+      const PetscReal *vyi = &L->vy[(q * s + i) * nx];
+      PetscReal       *dui = &L->du[i * nx * k];
+
+      PetscCall(PetscArraycpy(L->y, x0, nx)); /* the stage argument Y_i */
+      for (PetscInt j = 0; j < i; j++)
+        if (L->a[i * s + j] != 0)
+          for (PetscInt c = 0; c < nx; c++) L->y[c] += L->a[i * s + j] * u[j * nx + c];
+      PetscCall(PetscArraycpy(L->dy, L->dx, nx * k));
+      for (PetscInt j = 0; j < i; j++)
+        if (L->a[i * s + j] != 0)
+          for (PetscInt c = 0; c < nx * k; c++) L->dy[c] += L->a[i * s + j] * L->du[j * nx * k + c];
+      for (PetscInt c = 0; c < nx * k; c++) dui[c] = 0;
+      for (PetscInt j = 0; j < i; j++)
+        for (PetscInt c = 0; c < nx * k; c++) dui[c] += L->C[i * s + j] / hq * L->du[j * nx * k + c];
+      for (PetscInt j = 0; j < k; j++) {
+        const PetscReal *dyj = &L->dy[j * nx], *dxj = &L->dx[j * nx], ymax = MaxAbs(nx, dyj);
+        PetscReal       *d   = &dui[j * nx];
+        if (ymax > 0 && dif == INTEGRATOR_DIFFERENCE_FORWARD) { /* J(Y_i) dY_i */
+          const PetscReal e = L->jv_step_forward * L->bond / ymax;
+          for (PetscInt c = 0; c < nx; c++) L->w[c] = L->y[c] + e * dyj[c];
+          PetscCall(IntegratorStateFunction(L->in, L->w, L->v));
+          for (PetscInt c = 0; c < nx; c++) d[c] += (L->v[c] - vyi[c]) / e;
+        } else if (ymax > 0) {
+          const PetscReal e = L->jv_step * L->bond / ymax;
+          for (PetscInt c = 0; c < nx; c++) L->w[c] = L->y[c] + e * dyj[c];
+          PetscCall(IntegratorStateFunction(L->in, L->w, L->v));
+          for (PetscInt c = 0; c < nx; c++) d[c] += L->v[c] / (2 * e);
+          for (PetscInt c = 0; c < nx; c++) L->w[c] = L->y[c] - e * dyj[c];
+          PetscCall(IntegratorStateFunction(L->in, L->w, L->v));
+          for (PetscInt c = 0; c < nx; c++) d[c] -= L->v[c] / (2 * e);
+        }
+        if (rho > 0 && L->tau[j] > 0) /* K_i dX0: the mixed differences at (t, rho) and (-t, -rho), averaged */
+          for (PetscInt sg = 0; sg < nsides; sg++) {
+            const PetscReal t = (1 - 2 * sg) * L->tau[j], r = (1 - 2 * sg) * rho, *vtj = &L->vt[(2 * j + sg) * nx];
+            const PetscReal *vrs = &vri[sg * nx];
+            for (PetscInt c = 0; c < nx; c++) L->w[c] = x0[c] + t * dxj[c] + r * ui[c];
+            PetscCall(IntegratorStateFunction(L->in, L->w, L->v));
+            for (PetscInt c = 0; c < nx; c++) d[c] += (L->v[c] - vtj[c] - vrs[c] + v0[c]) / (nsides * t * r);
+          }
       }
-  } else {
-    for (PetscInt j = 0; j < k; j++) PetscCall(PetscArraycpy(&dR1[j * n], &t.dx[j * t.nx], n));
-    if (R1) PetscCall(PetscArraycpy(R1, t.x, n));
+      PetscCallBLAS("LAPACKgetrs", LAPACKgetrs_("N", &bn, &bk, W, &bn, piv, dui, &bn, &info));
+    }
+    for (PetscInt i = 0; i < s; i++)
+      for (PetscInt c = 0; c < nx * k; c++) L->dx[c] += L->m[i] * L->du[i * nx * k + c];
   }
-  PetscCall(TangentDestroy(&t));
+  PositionsFromState(L->frame, L->n, nx, L->x1, k, L->dx, NULL, dR1);
   PetscFunctionReturn(0);
 }

@@ -67,9 +67,13 @@ add_test(NAME orbit_err_fd_h_min COMMAND ${OF_ERR} "-orbit_fd_h_min 0.0001: must
 # Newton's products at a strongly unstable orbit (N = 64, sigma 0.75, the period-2 orbit past its fold, |m| up to 8.3;
 # tests/data/p2-n64-4.18e5.h5, its point at 4.179195e5): at 4.19e5 forward differences at the default step 1e-5 stall
 # at a residual of 3.6e-4 (fd_refine_off: exit 3, a stagnation diagnosis); refined (StrobeRefineDerivativeStep) to
-# central differences at 1e-6 Newton converges to the map's accuracy (fd_refine)
-set(OF_FDREF ${OF_ORBITFIND} -N 64 -sigma 0.75 -p 2 -orbit_space shape -mu 4.19e5 -orbit_guess file:${OF_SRC}/tests/data/p2-n64-4.18e5.h5
+# central differences at 1e-6 Newton converges to the map's accuracy (fd_refine). The tangent's products (the default)
+# need no refinement there: Newton converges to the map's accuracy at once (orbit_tangent_unstable)
+set(OF_UNSTABLE ${OF_ORBITFIND} -N 64 -sigma 0.75 -p 2 -orbit_space shape -mu 4.19e5 -orbit_guess file:${OF_SRC}/tests/data/p2-n64-4.18e5.h5
   -stab 0 -orbit_adapt_tol 0 -orbit_stagnation 3)
+set(OF_FDREF ${OF_UNSTABLE} -orbit_jacobian fd)
+add_test(NAME orbit_tangent_unstable COMMAND ${OF_ORUN} -r "^  CONVERGED: " -x "NOT CONVERGED" -x "refined"
+  -r "residual re-evaluated outside the solver: [0-9.e+-]+ absolute, [0-9.]+e-(09|1[0-9]) relative" -- ${OF_UNSTABLE})
 add_test(NAME orbit_fd_refine COMMAND ${OF_ORUN} -r "^  CONVERGED: " -x "NOT CONVERGED"
   -r "^  Newton failed on the products D F\\^p v 1 time[(]s[)] [(]GMRES failed or Newton stalled[)]: their step was refined to 1e-06 relative"
   -r "residual re-evaluated outside the solver: [0-9.e+-]+ absolute, [0-9.]+e-(09|1[0-9]) relative" -- ${OF_FDREF})
@@ -99,7 +103,7 @@ add_test(NAME orbit_shape_straight_neutral COMMAND ${OF_ORUN} -r "^  multiplier 
   -r "^  0 multiplier[(]s[)] outside the unit circle besides the rotation's: STABLE [(]leading [|]m[|] = 7[.]6[34][0-9]+e-01[)]" -x "WARNING"
   -- ${OF_ORBITFIND} -N 32 -sigma 0.75 -mu 1.5e5 -orbit_guess straight -orbit_space shape -stab_dense -o shape_straight.h5 -o_overwrite)
 set_tests_properties(orbit_quickstart orbit_h5_schema orbit_stab0 orbit_shape_straight_neutral orbit_guess_period_hint orbit_err_p0 orbit_err_guess_missing orbit_err_guess_other_N
-  orbit_err_guess_bogus orbit_err_fd_batch_frame orbit_err_space_bogus orbit_err_no_value orbit_err_no_value_prefixed orbit_err_o_exists orbit_straight_unstable_hint orbit_err_fd_h_min orbit_fd_refine orbit_fd_refine_off orbit_guess_file_converged PROPERTIES LABELS orbit TIMEOUT 300
+  orbit_err_guess_bogus orbit_err_fd_batch_frame orbit_err_space_bogus orbit_err_no_value orbit_err_no_value_prefixed orbit_err_o_exists orbit_straight_unstable_hint orbit_err_fd_h_min orbit_fd_refine orbit_fd_refine_off orbit_tangent_unstable orbit_guess_file_converged PROPERTIES LABELS orbit TIMEOUT 300
   WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
 
 # options/headline.opts (N = 256, p = 2) at N = 48, as typed otherwise: the default guess (evolve:20) and the default

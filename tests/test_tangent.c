@@ -8,7 +8,10 @@
        src/tangent.c the difference stops falling at 1e-5 to 5e-4 instead);
    (c) a block of k directions gives the columns of k single products to 1e-8 (the same operations, in BLAS3 and
        BLAS2 order: rounding that the map's sensitivity amplifies, 4e-10 at N = 48);
-   (d) the tangent is linear: T(2 v1 - 3 v2) = 2 T v1 - 3 T v2 to 1e-8. */
+   (d) the tangent is linear: T(2 v1 - 3 v2) = 2 T v1 - 3 T v2 to 1e-8;
+   (e) the stored path (IntegratorLinearization: velocity differences and kept factors) agrees with the exact one to
+       twice the tolerance of (b) (seen: 1e-9..1e-6), its block columns with its single products to 1e-8, and Newton's
+       cheaper product (forward differences inside) with the exact one to 3e-4 (seen: 6e-7..1e-4). */
 #include <filament.h>
 #include <integrator.h>
 #include <strobe.h>
@@ -72,6 +75,7 @@ static PetscErrorCode RunCase(const char *name, const char *opts, PetscInt p, Pe
   for (PetscInt i = 0; i < m * k; i++) PetscCall(PetscRandomGetValueReal(rnd, &V[i]));
   PetscCall(PetscRandomDestroy(&rnd));
 
+  PetscCall(StrobeSetTangentPath(s, STROBE_TANGENT_PATH_MATRIX));
   PetscCall(StrobeTangent(s, k, V, T)); /* the block */
   for (PetscInt j = 0; j < k; j++) {
     PetscReal d;
@@ -97,6 +101,22 @@ static PetscErrorCode RunCase(const char *name, const char *opts, PetscInt p, Pe
     for (PetscInt q = 0; q + 1 < 6 && err[q + 1] > best; q++) /* the truncation-dominated side, above the minimum */
       if (err[q] >= 100 * best) CHECK(err[q + 1] <= err[q] / 30, "%s: from h = %g to %g the difference fell only %.1fx (O(h^2): 100x)\n", name, (double)hs[q], (double)hs[q + 1], (double)(err[q] / err[q + 1]));
     CHECK(best <= tol, "%s: the central difference agrees with the tangent only to %.2e > %g\n", name, (double)best, (double)tol);
+  }
+  { /* the stored path (velocity differences, kept factors) against the exact one, block and single */
+    PetscCall(StrobeSetTangentPath(s, STROBE_TANGENT_PATH_STORED));
+    PetscCall(StrobeTangent(s, k, V, T1));
+    for (PetscInt j = 0; j < k; j++) {
+      PetscReal d = Dist(m, &T1[j * m], &T[j * m]) / Norm(m, &T[j * m]), e;
+      PetscCall(StrobeTangent(s, 1, &V[j * m], D));
+      e = Dist(m, D, &T1[j * m]) / Norm(m, &T1[j * m]);
+      PetscCall(PetscPrintf(PETSC_COMM_SELF, "    direction %d: stored vs exact %.2e, stored block vs single %.2e\n", (int)j, (double)d, (double)e));
+      CHECK(d <= 2 * tol, "%s: the stored tangent differs from the exact one by %.2e > %g\n", name, (double)d, (double)(2 * tol));
+      CHECK(e <= 1e-8, "%s: the stored tangent's block column %d differs from its single product by %.2e > 1e-8\n", name, (int)j, (double)e);
+      PetscCall(StrobeTangentNewton(s, &V[j * m], D));
+      d = Dist(m, D, &T[j * m]) / Norm(m, &T[j * m]);
+      PetscCall(PetscPrintf(PETSC_COMM_SELF, "    direction %d: Newton's vs exact %.2e\n", (int)j, (double)d));
+      CHECK(d <= 3e-4, "%s: Newton's tangent product differs from the exact one by %.2e > 3e-4\n", name, (double)d);
+    }
   }
   PetscCall(PetscFree7(x, R, y, V, T, T1, D));
   PetscCall(PetscFree(w));
