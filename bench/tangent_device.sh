@@ -5,7 +5,7 @@
 # (orbitfind -p 2 -mu 0.84e6 -snes_monitor) with Newton's products by frozen differences (-orbit_jacobian fd) and by
 # the tangent (the default), Newton alone (-stab 0), and the tangent run with its Floquet report, end to end.
 # Every run stops inside DEADLINE seconds (default 570, under the call's 600). Outputs: 7 files under $OUT.
-#   usage (device): OUT=$OUT [DEADLINE=570] bash bench/tangent_device.sh
+#   usage (device): OUT=$OUT COMMIT=<hash> [DEADLINE=570] bash bench/tangent_device.sh
 #   the bundle (.bundle/bundle.tar.xz) holds orbitfind, test_cuda, test_cuda_map and bench_tangent_cost
 case "${1:-}" in -h|--help) sed -n '2,/^[^#]/{/^#/s/^# \{0,1\}//p}' "$0"; exit 0;; esac
 set -uo pipefail
@@ -16,7 +16,7 @@ t0=$(date +%s)
 left() { echo $((${DEADLINE:-570} - ($(date +%s) - t0))); }
 gpu=$(nvidia-smi --query-gpu=name,driver_version --format=csv,noheader 2>/dev/null | head -n 1)
 { echo "${gpu:-no GPU visible}"; nproc; grep -m1 'model name' /proc/cpuinfo; git rev-parse --short HEAD 2>/dev/null
-  cat .commit 2>/dev/null; date -u +%FT%TZ; } > "$out/device.txt"
+  echo "commit ${COMMIT:-not given}"; date -u +%FT%TZ; } > "$out/device.txt"
 [ -x unpacked/bundle/run.sh ] || { mkdir -p unpacked && tar -C unpacked -xJf .bundle/bundle.tar.xz; }
 B=$PWD/unpacked/bundle
 job() { # job CORE LOG PROG ARGS...: in the background on one core, limited to what is left of DEADLINE
