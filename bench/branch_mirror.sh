@@ -2,7 +2,7 @@
 # branch_mirror.sh BRANCH.h5 "k1 k2 ..." [N] [SIGMA]: for period-2 points of an orbitcont file, how close the two
 # periods are to mirror images: each point's orbit is re-integrated over 2 periods (orbitevolve at the point's mu) and
 # |k(T) + k(0)| / |k(0)| (mirror defect) and |k(2T) - k(0)| / |k(0)| (return, ~ the map error) are printed.
-# usage: [PROG=build/orbitevolve] bench/branch_mirror.sh bench/n64/p2-branch-down.h5 "0 3 5 10 15 23" 64 0.75
+# usage: [PROG=build/orbitevolve] bench/branch_mirror.sh bench/results/diagram/n64/p2-branch-down.h5 "0 3 5 10 15 23" 64 0.75
 case "${1:-}" in -h|--help) sed -n '2,/^[^#]/{/^#/s/^# \{0,1\}//p}' "$0"; exit 0;; esac
 set -euo pipefail
 file=${1:?branch file}; pts=${2:?points}; N=${3:-64}; SIGMA=${4:-0.75}

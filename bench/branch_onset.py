@@ -1,11 +1,11 @@
 #!/usr/bin/python3
-"""Where a buckled branch meets the straight one, from a bench/branch_table.py table (issue #7): (1) the straight
+"""Where a buckled branch meets the straight one, from a tools/branch_table.py table (issue #7): (1) the straight
 orbit's leading real multiplier crossing +1, by linear interpolation between the two straight points (kappa_rms <
 --straight_tol) that bracket it, with extra straight points from elsewhere given as --straight mu:multiplier; (2) the
 buckled branch's square-root law kappa_rms^2 = c (mu - mu_c) through its two points of smallest kappa_rms; (3) at the
 buckled point nearest mu_c, its 1 - m against the straight orbit's slope s = dm/dmu at the crossing: a pitchfork's
 exchange of stability predicts 1 - m = 2 s (mu - mu_c), a transcritical one s (mu - mu_c).
-Usage: bench/branch_onset.py bench/cont-n256-buckled.txt [--straight 3.0e5:0.894093 --straight 3.15e5:1.118555]"""
+Usage: bench/branch_onset.py bench/results/diagram/cont-n256-buckled.txt [--straight 3.0e5:0.894093 --straight 3.15e5:1.118555]"""
 import argparse
 import re
 

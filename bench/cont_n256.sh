@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # cont_n256.sh: issue #7's N = 256, sigma = 0.75 diagram on the CPU (corotating frame, the default there), one branch
 # family per call; each writes OUT/<what>.h5 (rewritten after every point, so a run stopped early keeps its points)
-# and OUT/<what>.log. Tables: bench/branch_table.py OUT/<what>.h5 --nmult 3.
+# and OUT/<what>.log. Tables: tools/branch_table.py OUT/<what>.h5 --nmult 3.
 #   straight: the straight orbit from mu = 1e5 up to 1e6 by arclength continuation, SLEPc multipliers at every point,
 #             special points located, then (-cont_switch) the branch out of the first branch point
 #   second:   the second stable buckled orbit (free evolution from the default start at 3.64e5 lands on it), followed

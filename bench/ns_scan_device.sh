@@ -3,8 +3,8 @@
 # sigma 0.75), scanned densely on the device host's 16 cores (bench/orbit_scan.sh, one orbitfind per mu), in two calls
 # because an N = 256 period-2 orbit with its multipliers takes longer than one call:
 #   newton:  N = 256, Newton only (-stab 0) at 6 mu between 7.1e5 and 7.4e5, from the kept orbits at 7.0e5 and 7.6e5
-#            (bench/n256/p2-orbit-*.h5), into OUT/n256a and OUT/n256b; N = 128, orbit and multipliers at 9 mu between
-#            5.8e5 and 6.2e5 from the scan's orbit at 6.2e5 (.bundle/p2-n128-m6.2e5.h5, bench/p2-scan-n128.txt's run),
+#            (tests/data/n256/p2-orbit-{7.0e5,7.6e5}.h5), into OUT/n256a and OUT/n256b; N = 128, orbit and multipliers at 9 mu between
+#            5.8e5 and 6.2e5 from the scan's orbit at 6.2e5 (.bundle/p2-n128-m6.2e5.h5, bench/results/diagram/p2-scan-n128.txt's run),
 #            into OUT/n128.
 #   floquet: N = 256, the multipliers of the newton call's orbits (the .h5 of its OUT/n256a and n256b, copied to
 #            .bundle/n256/), Newton converged at iteration 0, into OUT/n256f.
@@ -21,9 +21,9 @@ export OPENBLAS_CORETYPE=SkylakeX
 export PROG="timeout 565 $B/run.sh orbitfind"
 case $what in
 newton)
-  ( OUT=$O/n256a N=256 JOBS=3 GUESS=file:$R/bench/n256/p2-orbit-7.0e5.h5 EXTRA="-stab 0 -orbit_adapt_tol 0" \
+  ( OUT=$O/n256a N=256 JOBS=3 GUESS=file:$R/tests/data/n256/p2-orbit-7.0e5.h5 EXTRA="-stab 0 -orbit_adapt_tol 0" \
       bash bench/orbit_scan.sh "7.10e5 7.15e5 7.20e5" > /dev/null 2>&1 ) &
-  ( OUT=$O/n256b N=256 JOBS=3 GUESS=file:$R/bench/n256/p2-orbit-7.6e5.h5 EXTRA="-stab 0 -orbit_adapt_tol 0" \
+  ( OUT=$O/n256b N=256 JOBS=3 GUESS=file:$R/tests/data/n256/p2-orbit-7.6e5.h5 EXTRA="-stab 0 -orbit_adapt_tol 0" \
       bash bench/orbit_scan.sh "7.25e5 7.30e5 7.40e5" > /dev/null 2>&1 ) &
   ( OUT=$O/n128 N=128 JOBS=9 GUESS=file:$D/p2-n128-m6.2e5.h5 EXTRA="-orbit_adapt_tol 0" \
       bash bench/orbit_scan.sh "5.80e5 5.85e5 5.90e5 5.95e5 6.00e5 6.05e5 6.10e5 6.15e5 6.20e5" > /dev/null 2>&1 ) &
@@ -31,9 +31,9 @@ newton)
 check)
   ( OUT=$O/n128c N=128 JOBS=4 GUESS=file:$D/p2-n128-m6.00e5.h5 EXTRA="-orbit_adapt_tol 0" \
       bash bench/orbit_scan.sh "5.975e5 5.9825e5 5.99e5 5.90e5" > /dev/null 2>&1 ) &
-  ( OUT=$O/n256c N=256 JOBS=1 GUESS=file:$R/bench/n256/p2-orbit-7.0e5.h5 EXTRA="-stab 0 -orbit_adapt_tol 0 -snes_monitor" \
+  ( OUT=$O/n256c N=256 JOBS=1 GUESS=file:$R/tests/data/n256/p2-orbit-7.0e5.h5 EXTRA="-stab 0 -orbit_adapt_tol 0 -snes_monitor" \
       bash bench/orbit_scan.sh "7.15e5" > /dev/null 2>&1 ) &
-  ( OUT=$O/n256d N=256 JOBS=1 GUESS=file:$R/bench/n256/p2-orbit-7.6e5.h5 EXTRA="-stab 0 -orbit_adapt_tol 0 -snes_monitor" \
+  ( OUT=$O/n256d N=256 JOBS=1 GUESS=file:$R/tests/data/n256/p2-orbit-7.6e5.h5 EXTRA="-stab 0 -orbit_adapt_tol 0 -snes_monitor" \
       bash bench/orbit_scan.sh "7.25e5" > /dev/null 2>&1 ) &
   wait ;;
 floquet)

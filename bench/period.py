@@ -1,7 +1,7 @@
 #!/usr/bin/python3
 """One forcing period from the default start: wall time, steps, RHS evaluations and map error against a tight
 reference, for the default integrator and the paper's Cash-Karp. Usage:
-  bench/period.py [--N 64,128,256] [--mu 0.84e6] [--sigma 0.75] [--build build] [--out bench/period.csv]
+  bench/period.py [--N 64,128,256] [--mu 0.84e6] [--sigma 0.75] [--build build] [--out bench/results/integrators/period.csv]
 The reference is TSROSW rodasp at rtol 1e-13 in lab axes (-integ_frame lab), checked against Cash-Karp at rtol 1e-13 where that is affordable
 (N <= 64) and against rodas5p at rtol 1e-13 above; the error is max_i |R_i(T) - R_i^ref(T)| / L and max |kappa - kappa^ref|."""
 import argparse, csv, os, re, subprocess, sys, tempfile, time
@@ -12,7 +12,7 @@ p.add_argument("--N", default="64,128,256")
 p.add_argument("--mu", default="0.84e6")
 p.add_argument("--sigma", default="0.75")
 p.add_argument("--build", default="build")
-p.add_argument("--out", default="bench/period.csv")
+p.add_argument("--out", default="bench/results/integrators/period.csv")
 p.add_argument("--repeats", type=int, default=1)
 p.add_argument("--skip-ck-above", type=int, default=1000, help="skip Cash-Karp for N above this")
 p.add_argument("--methods", default=".", help="regular expression: run only the methods whose name matches")

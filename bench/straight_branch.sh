@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # straight_branch.sh: where the straight orbit loses stability, and how (issue #7), from one perturbed run per mu.
-# Each run starts straight with a small mode perturbation and is sampled once a period; bench/straight_dmd.py
+# Each run starts straight with a small mode perturbation and is sampled once a period; tools/straight_dmd.py
 # turns the snapshots into the leading Floquet multipliers (a multiplier crossing +1: a buckled branch bifurcates;
 # -1: period doubling; a complex pair: Neimark-Sacker). The runs are independent: JOBS of them at once.
 #   usage: OUT=dir [N=256] [SIGMA=0.75] [PERIODS=8] [AMP=1e-5] [MODE=2] [JOBS=ncpu] [PROG=build/orbitevolve]
@@ -26,5 +26,5 @@ printf '%s\n' "$@" | xargs -P "$JOBS" -I{} bash -c '
 cat "$out/straight-runs.txt"
 py=python3; [ -x /usr/bin/python3 ] && py=/usr/bin/python3
 if $py -c 'import h5py, numpy' 2> /dev/null; then
-  $py "$(dirname "$0")/straight_dmd.py" --skip 2 --rank 3 "$out"/s*.h5 | tee "$out/straight.txt"
+  $py "$(dirname "$0")/../tools/straight_dmd.py" --skip 2 --rank 3 "$out"/s*.h5 | tee "$out/straight.txt"
 fi

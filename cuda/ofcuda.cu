@@ -427,7 +427,7 @@ static int ofc_launch(ofcuda_ctx *c, int nb, const double *dR, const ofc_params 
   const int TI  = 32 * tpt;
   p.ntile       = (p.N + TI - 1) / TI;
   /* Few blocks (small batch): split each tile's source sum over blocks, at least 32 sources each (one per lane
-     of a warp; on the H100 one N = 256 filament took 11.4 us with 64 and 10.4 us with 32, bench/gpu-h100). */
+     of a warp; on the H100 one N = 256 filament took 11.4 us with 64 and 10.4 us with 32, bench/results/gpu-h100). */
   int nsplit = c->nsplit_force;
   if (!nsplit) {
     const size_t blocks = (size_t)nb * p.ntile, want = (size_t)2 * c->nsm;

@@ -7,7 +7,7 @@ dashed, special points marked (fold, branch point, period doubling, Neimark-Sack
 
 A segment next to a located special point is drawn as the other end's stability; a switched branch is joined to the
 nearest branch point or period doubling of another branch in its file. An orbitfind file (no /branch) is one marker,
-filled when its multipliers are all inside the circle. A .txt file is a table of bench/branch_table.py (kappa_rms only): the branches kept in bench/ after their .h5 files
+filled when its multipliers are all inside the circle. A .txt file is a table of tools/branch_table.py (kappa_rms only): the branches kept in bench/ after their .h5 files
 are gone; each '# file' block of it is drawn as its own branches.
 
 Needs Debian's python3-h5py and python3-matplotlib."""
@@ -33,13 +33,13 @@ a = ap.parse_args()
 
 fig, ax = plt.subplots(figsize=(7, 4.5))
 seen = set()
-# point types by code, as orbitcont writes them (ContinuationPointTypes) and bench/branch_table.py prints them
+# point types by code, as orbitcont writes them (ContinuationPointTypes) and tools/branch_table.py prints them
 TYPES = {t: i for i, t in enumerate(["regular", "start", "end", "fold", "branch point", "period doubling", "Neimark-Sacker"])}
 ROW = re.compile(r"^\s*(\d+)\s+(\d+)\s+(%s)\s+(\S+)\s+(\S+)\s+(-?\d+)(\s|$)" % "|".join(TYPES))  # unstable -1: not computed
 
 
 def read_table(path):
-    """The columns of a bench/branch_table.py table; branches numbered apart per '# file' block; the unknowns from its
+    """The columns of a tools/branch_table.py table; branches numbered apart per '# file' block; the unknowns from its
     header (tables from before 2026-12-22 do not name them: curvature)."""
     rows, block, space = [], -1, "curvature"
     for line in open(path):
@@ -52,7 +52,7 @@ def read_table(path):
             b, per, t, mu, krms, unst = m.groups()[:6]
             rows.append((1000 * max(block, 0) + int(b), int(per), TYPES[t], float(mu), float(krms), int(unst)))
     if not rows:
-        raise SystemExit("%s: no rows of bench/branch_table.py found" % path)
+        raise SystemExit("%s: no rows of tools/branch_table.py found" % path)
     if a.measure != "kappa_rms":
         raise SystemExit("%s: a table has kappa_rms only (--measure kappa_rms)" % path)
     R = np.array(rows, dtype=float)

@@ -3,7 +3,7 @@
 
   tracers.py run.h5 [more.h5 ...] --outdir DIR [--late Q0]
 
-Several files of the same filament run with different tracer circles (bench/tracers.sh JOBS > 1) are merged:
+Several files of the same filament run with different tracer circles (tools/tracers.sh JOBS > 1) are merged:
 their /trajectory must be identical. Writes four PNG figures and prints the numbers behind them:
   tracers_positions.png  tracers at the release (q = 0), after 8 cycles and at the end, coloured by the radius of
                          their initial circle, with the filament

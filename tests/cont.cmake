@@ -109,21 +109,21 @@ add_test(NAME cont_trial_failure COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/orbit_run.s
   -- ${OF_CONT} -N 32 -cont_restart fold.h5:0 -cont_reverse -cont_ds_max 0.25 -cont_max_steps 2 -cont_stab 0 -cont_monitor ${OF_CONT_TOL} -integ_max_strain 0.01 -o trial_failure.h5 -o_overwrite)
 set_tests_properties(cont_trial_failure PROPERTIES FIXTURES_REQUIRED cont_fold)
 
-# symmetry class of the special points (bench/branch_symmetry.py): the buckled S-shaped orbits and the straight one
+# symmetry class of the special points (tools/branch_symmetry.py): the buckled S-shaped orbits and the straight one
 # are point-symmetric (kappa(s) = -kappa(1 - s)); the fold's null vector and the transcritical branch point's keep
 # that symmetry (at N = 256 in shape unknowns the +1 crossing at 5.5e5 breaks it: bench/RESULTS.md)
-add_test(NAME cont_symmetry COMMAND sh -c "/usr/bin/python3 -c 'import h5py, numpy' 2> /dev/null || exit 77; /usr/bin/python3 ${OF_SRC}/bench/branch_symmetry.py --expect keeps fold.h5 && /usr/bin/python3 ${OF_SRC}/bench/branch_symmetry.py --expect keeps bp.h5")
+add_test(NAME cont_symmetry COMMAND sh -c "/usr/bin/python3 -c 'import h5py, numpy' 2> /dev/null || exit 77; /usr/bin/python3 ${OF_SRC}/tools/branch_symmetry.py --expect keeps fold.h5 && /usr/bin/python3 ${OF_SRC}/tools/branch_symmetry.py --expect keeps bp.h5")
 set_tests_properties(cont_symmetry PROPERTIES FIXTURES_REQUIRED "cont_fold;cont_bp")
 
 # the straight-rod figure script draws the committed tables (skipped without matplotlib), and branch_symmetry.py's
 # orbit mode reproduces the N = 256 period-2 orbit's near-mirror periods from its kept file (|k1 + k0| / |k0| < 0.05)
-add_test(NAME cont_plot_angles COMMAND sh -c "/usr/bin/python3 -c 'import matplotlib, numpy' 2> /dev/null || exit 77; /usr/bin/python3 ${OF_SRC}/bench/plot_angles.py -o angles.png --angles ${OF_SRC}/bench/straight-angles-n256.txt --thresholds ${OF_SRC}/bench/straight-thresholds-n32.txt ${OF_SRC}/bench/straight-thresholds-n64.txt && test -s angles.png")
-# bench/evolve_returns.py (does an evolved period-2 orbit stay one?) on a synthetic 2-cycle with a known drift and turn
+add_test(NAME cont_plot_angles COMMAND sh -c "/usr/bin/python3 -c 'import matplotlib, numpy' 2> /dev/null || exit 77; /usr/bin/python3 ${OF_SRC}/tools/plot_angles.py -o angles.png --angles ${OF_SRC}/tests/data/straight-angles-n256.txt --thresholds ${OF_SRC}/tests/data/straight-thresholds-n32.txt ${OF_SRC}/tests/data/straight-thresholds-n64.txt && test -s angles.png")
+# tools/evolve_returns.py (does an evolved period-2 orbit stay one?) on a synthetic 2-cycle with a known drift and turn
 add_test(NAME cont_evolve_returns COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/evolve_returns_test.py)
-# bench/orbit_table.py on the kept N = 256 period-2 orbits: the stable one at 8.4e5 (no multiplier outside, mirror
+# tools/orbit_table.py on the kept N = 256 period-2 orbits: the stable one at 8.4e5 (no multiplier outside, mirror
 # defect 3.2 % as branch_symmetry.py finds) and the one at 7.0e5, unstable through its complex pair (2 outside)
-add_test(NAME cont_orbit_table COMMAND sh -c "/usr/bin/python3 -c 'import h5py, numpy' 2> /dev/null || exit 77; /usr/bin/python3 ${OF_SRC}/bench/orbit_table.py ${OF_SRC}/bench/n256/shape-probe-8.4e5.h5 ${OF_SRC}/bench/n256/p2-orbit-7.0e5.h5 | tee orbit_table.txt && awk 'NR == 2 { a = ($5 == 2 && $7 > 0.03 && $7 < 0.034 && $10 == 0) } NR == 3 { b = ($5 == 2 && $10 == 2) } END { exit !(a && b) }' orbit_table.txt")
-add_test(NAME cont_symmetry_p2 COMMAND sh -c "/usr/bin/python3 -c 'import h5py, numpy' 2> /dev/null || exit 77; /usr/bin/python3 ${OF_SRC}/bench/branch_symmetry.py ${OF_SRC}/bench/n256/shape-probe-8.4e5.h5 | tee p2sym.txt && awk '$1 == 1 && $2 == \"|\" { ok = ($3 < 1e-6 && $8 < 0.05) } END { exit !ok }' p2sym.txt")
+add_test(NAME cont_orbit_table COMMAND sh -c "/usr/bin/python3 -c 'import h5py, numpy' 2> /dev/null || exit 77; /usr/bin/python3 ${OF_SRC}/tools/orbit_table.py ${OF_SRC}/tests/data/n256/shape-probe-8.4e5.h5 ${OF_SRC}/tests/data/n256/p2-orbit-7.0e5.h5 | tee orbit_table.txt && awk 'NR == 2 { a = ($5 == 2 && $7 > 0.03 && $7 < 0.034 && $10 == 0) } NR == 3 { b = ($5 == 2 && $10 == 2) } END { exit !(a && b) }' orbit_table.txt")
+add_test(NAME cont_symmetry_p2 COMMAND sh -c "/usr/bin/python3 -c 'import h5py, numpy' 2> /dev/null || exit 77; /usr/bin/python3 ${OF_SRC}/tools/branch_symmetry.py ${OF_SRC}/tests/data/n256/shape-probe-8.4e5.h5 | tee p2sym.txt && awk '$1 == 1 && $2 == \"|\" { ok = ($3 < 1e-6 && $8 < 0.05) } END { exit !ok }' p2sym.txt")
 
 # multipliers at every point: the straight branch at N = 32 below its branch point, three points, with SLEPc and
 # with the dense monodromy (one EPS object serves the whole branch, and must not return an earlier point's pairs)
@@ -197,7 +197,7 @@ add_test(NAME cont_plot COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/plot_check.sh ${OF_S
 set_tests_properties(cont_plot PROPERTIES FIXTURES_REQUIRED "cont_fold;cont_pd")
 # orbitfind files drawn as single orbits, stable or not by their multipliers: the kept N = 256 period-2 orbits at
 # 7.0e5 (a complex pair at |m| 1.094) and 7.6e5 (all inside)
-add_test(NAME cont_plot_orbits COMMAND sh -c "/usr/bin/python3 -c 'import h5py, matplotlib' 2> /dev/null || exit 77; out=$(/usr/bin/python3 ${OF_SRC}/examples/plot_branch.py ${OF_SRC}/bench/n256/p2-orbit-7.0e5.h5 ${OF_SRC}/bench/n256/p2-orbit-7.6e5.h5 --mu-range 6.5e5 8e5 --title orbits -o orbits.png) || exit 1; echo \"$out\"; echo \"$out\" | grep -q 'p2-orbit-7.0e5.h5: one orbit at mu 700000, unstable' && echo \"$out\" | grep -q 'p2-orbit-7.6e5.h5: one orbit at mu 760000, stable' && test -s orbits.png")
+add_test(NAME cont_plot_orbits COMMAND sh -c "/usr/bin/python3 -c 'import h5py, matplotlib' 2> /dev/null || exit 77; out=$(/usr/bin/python3 ${OF_SRC}/examples/plot_branch.py ${OF_SRC}/tests/data/n256/p2-orbit-7.0e5.h5 ${OF_SRC}/tests/data/n256/p2-orbit-7.6e5.h5 --mu-range 6.5e5 8e5 --title orbits -o orbits.png) || exit 1; echo \"$out\"; echo \"$out\" | grep -q 'p2-orbit-7.0e5.h5: one orbit at mu 700000, unstable' && echo \"$out\" | grep -q 'p2-orbit-7.6e5.h5: one orbit at mu 760000, stable' && test -s orbits.png")
 
 # two starts over 2 ranks == 1 rank, bitwise
 add_test(NAME cont_mpi COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cont_mpi.sh ${OF_CONT} -N 16 -mu 1e5 -cont_starts straight,mode:2

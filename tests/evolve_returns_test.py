@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""Checks bench/evolve_returns.py on a synthetic orbitevolve file: a 2-cycle k, -k (times a drift 1 + e n) whose
+"""Checks tools/evolve_returns.py on a synthetic orbitevolve file: a 2-cycle k, -k (times a drift 1 + e n) whose
 end-to-end vector turns by a fixed angle a period. Expected: ret1 ~ 2, ret2 = the drift's 2e / (1 + e n) at the
 window's largest n, the turn per period the set one, to the 3 digits the script prints (1e-2 relative; a wrong lag or
 window is off by more); exits 77 without h5py/numpy."""

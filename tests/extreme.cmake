@@ -37,7 +37,7 @@ extreme_error(soft_extension_advice
 
 # A filament carried far away: the stagnation-point flow (-x, y) moves the whole chain out like e^t, and over the long
 # period T = 2 pi/0.1 it would reach ~1e13 L, where bond vectors lose ~14 digits (the paper's Cash-Karp then
-# "completed" a ring start with beads at distance 0 in bench/extreme/matrix.csv): the run stops at 1e8 L and the
+# "completed" a ring start with beads at distance 0 in bench/results/extreme/matrix.csv): the run stops at 1e8 L and the
 # diagnosis names that, not the springs.
 extreme_error(carried_far_extension
   "L from the origin, carried there by the flow, and its bond vectors (differences of positions of that size) have lost"

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # extreme_check.sh RUN BIN BUILD SRC TOL START -- ARGS...: one stiff or extreme orbitevolve run that must complete.
 # RUN is run_checked.sh (fails on unused options), BIN orbitevolve, BUILD the folder that holds it, SRC the source
-# root, TOL the bound on the bond strain, START "straight" or SHAPE[:gap] of bench/work_precision/starts.py (the
+# root, TOL the bound on the bond strain, START "straight" or SHAPE[:gap] of tools/starts.py (the
 # shape is made at the run's -N and passed as -init file:start.h5:1). Runs ARGS with -integ_monitor_summary and
 # checks with h5py: exit 0, status complete, every snapshot finite, max bond strain over the snapshots <= TOL, the
 # monitor's max bond strain over every accepted step <= TOL and >= the snapshots' (the monitor sees every step).
@@ -19,7 +19,7 @@ rm -rf "$dir" && mkdir -p "$dir" && cd "$dir" || exit 1
 init=()
 if [ "$START" != straight ]; then
   shape=${START%%:*}; gap=1.05; [ "$shape" != "$START" ] && gap=${START#*:}
-  "$PY" "$SRC/bench/work_precision/starts.py" "$shape" "$N" start.h5 --build "$BUILD" --gap "$gap" || exit 1
+  "$PY" "$SRC/tools/starts.py" "$shape" "$N" start.h5 --build "$BUILD" --gap "$gap" || exit 1
   init=(-init file:start.h5:1)
 fi
 "$RUN" "$BIN" "$@" "${init[@]+"${init[@]}"}" -integ_monitor_summary -progress 0 -o run.h5 > out.txt 2>&1

@@ -2,7 +2,7 @@
 # floquet_free.sh ORBITEVOLVE ORBITFIND DMD [ANGLE]: two independent paths to the Floquet multipliers of the straight
 # orbit (N = 16, mu = 2e5, sigma 0.75; the rod along -init_angle ANGLE, default 90). (1) Free evolution: a run started straight with a small mode-k perturbation,
 # sampled once a period, whose snapshot differences give the leading multiplier of that symmetry class
-# (bench/straight_dmd.py); mode 2 excites the antisymmetric modes, mode 3 the symmetric ones. (2) The dense
+# (tools/straight_dmd.py); mode 2 excites the antisymmetric modes, mode 3 the symmetric ones. (2) The dense
 # monodromy of orbitfind in shape space (-orbit_space shape -stab_dense, finite differences of the frozen-step map).
 # Passes when each free-evolution value equals one of the dense multipliers to 5e-5 relative, and the shape-space
 # spectrum holds the neutral rotation multiplier 1 to 1e-6. (The curvature space is not used: it rebuilds every

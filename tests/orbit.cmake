@@ -110,10 +110,10 @@ add_test(NAME orbit_scene_headline COMMAND ${OF_ORUN} -r "^Orbit [(]period 2, sh
 set_tests_properties(orbit_scene_headline PROPERTIES LABELS orbit TIMEOUT 300 WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
 
 # Floquet multipliers of the straight orbit by two independent paths: free evolution (snapshot Ritz values,
-# bench/straight_dmd.py) against the dense shape-space monodromy
+# tools/straight_dmd.py) against the dense shape-space monodromy
 add_test(NAME orbit_floquet_free COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/floquet_free.sh ${OF_BIN}/orbitevolve
-  ${OF_ORBITFIND} ${OF_SRC}/bench/straight_dmd.py)
+  ${OF_ORBITFIND} ${OF_SRC}/tools/straight_dmd.py)
 # the same for the rod at 70 degrees, whose multipliers differ from the rod along y's; with its 180-degree turn
 add_test(NAME orbit_floquet_free_angle COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/floquet_free.sh ${OF_BIN}/orbitevolve
-  ${OF_ORBITFIND} ${OF_SRC}/bench/straight_dmd.py 70)
+  ${OF_ORBITFIND} ${OF_SRC}/tools/straight_dmd.py 70)
 set_tests_properties(orbit_floquet_free orbit_floquet_free_angle PROPERTIES LABELS "orbit;stability" TIMEOUT 300 SKIP_RETURN_CODE 77)

@@ -17,7 +17,7 @@ tracer_test(tracer_passive ${OF_TRCHECK} passive ${OF_RUN} ${OF_BIN}/orbitevolve
 tracer_test(tracer_probe_only ${OF_TRCHECK} probe ${OF_RUN} ${OF_BIN}/orbitevolve)
 tracer_test(tracer_restart ${OF_TRCHECK} restart ${OF_RUN} ${OF_BIN}/orbitevolve)
 tracer_test(tracer_scene ${OF_TRCHECK} scene ${OF_RUN} ${OF_BIN}/orbitevolve ${OF_SRC}/options/tracers.opts)
-tracer_test(tracer_bench_split ${OF_TRCHECK} bench ${OF_RUN} ${OF_BIN}/orbitevolve ${OF_SRC}/bench/tracers.sh)
+tracer_test(tracer_bench_split ${OF_TRCHECK} bench ${OF_RUN} ${OF_BIN}/orbitevolve ${OF_SRC}/tools/tracers.sh)
 
 # Error paths: exact message, non-zero exit, no output file ("tag|message|args...")
 set(OF_TRERR

@@ -9,7 +9,7 @@
 #   restart 2 periods in one go == 1 period + restart (-init file:b.h5) for 1 more: tracers bitwise, probe 1e-12;
 #           a restart with other tracer options than the file's fails with the message
 #   scene   FILE.opts made tiny: the schema and the scene's values
-#   bench   bench/tracers.sh made tiny, 1 job and 2 jobs: the merged tracers of the split run equal the single run's
+#   bench   tools/tracers.sh made tiny, 1 job and 2 jobs: the merged tracers of the split run equal the single run's
 #           (1e-12: circle radii are computed differently), and examples/tracers.py wrote its four figures
 # Every mode works in a fresh folder tracer_<mode>.d. Exit 77 (skipped) if /usr/bin/python3 has no h5py.
 set -u

@@ -3,7 +3,7 @@
 or stop with a diagnosis that says what happened and what to change, leaving no output file under its final name.
 Usage (from the repository root; one benchmark at a time on the shared VM):
 
-  nice -n 10 bench/extreme/matrix.py [--build build-wp] [--timeout 60] [--budget 20000] [--out bench/extreme/matrix.csv]
+  nice -n 10 bench/extreme/matrix.py [--build build-wp] [--timeout 60] [--budget 20000] [--out bench/results/extreme/matrix.csv]
 
 Design (a full cross product is 4 x 3 x 3 x 4 x 4 x 6 = 3456 runs per integrator, not affordable):
   one factor at a time around the base point N = 32, mu = 1.7e5, K = 16, sigma = 0.75, flow periodic, start straight:
@@ -22,7 +22,7 @@ import numpy as np
 import h5py
 
 HERE = os.path.dirname(os.path.abspath(__file__))
-sys.path.insert(0, os.path.join(HERE, "..", "work_precision"))
+sys.path.insert(0, os.path.join(HERE, "..", "..", "tools"))
 import starts  # noqa: E402
 
 BASE = dict(N=32, mu="1.7e5", K="16", sigma="0.75", flow="periodic", start="straight")
@@ -104,7 +104,7 @@ def main():
     p.add_argument("--build", default="build-wp")
     p.add_argument("--timeout", type=float, default=60)
     p.add_argument("--budget", type=int, default=20000)
-    p.add_argument("--out", default=os.path.join(HERE, "matrix.csv"))
+    p.add_argument("--out", default=os.path.join(HERE, "..", "results", "extreme", "matrix.csv"))
     p.add_argument("--only", default="", help="only design parts starting with this (e.g. corner, ofat:mu)")
     a = p.parse_args()
     exe = os.path.join(a.build, "orbitevolve")

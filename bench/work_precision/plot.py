@@ -1,6 +1,6 @@
 #!/usr/bin/python3
 """Plots and tables of the work-precision CSVs of wp.py. Usage:
-  bench/work_precision/plot.py CSV [CSV...] [--png bench/work_precision/wp-N64.png] [--kappa] [--table]
+  bench/work_precision/plot.py CSV [CSV...] [--png bench/results/work_precision/wp-N64.png] [--kappa] [--table]
 One panel per case (N, start, mu, sigma): log error against log wall time, one line per method (tolerance
 1e-3 .. 1e-10 along the line), the paper's configuration (Cash-Karp, atol 1e-6 paper units, max norm) as a star,
 and the agreement of the two references as a dashed line (errors below it are not resolved).

@@ -5,7 +5,7 @@ methods at tight tolerance. Usage (from the repository root):
 
   nice -n 10 bench/work_precision/wp.py --N 64 [--mu 1.7e5,0.84e6,6.7e6] [--sigma 0.75,1.5] [--starts straight,buckled]
       [--methods all|ck5,rodasp,...] [--tols 1e-3,...,1e-10] [--repeats 3] [--budget 200000] [--timeout 900]
-      [--build build-wp] [--out bench/work_precision/wp-N64.csv]
+      [--build build-wp] [--out bench/results/work_precision/wp-N64.csv]
 
 Every run is `orbitevolve -periods 1` with -integ_ts_rtol tol -integ_ts_atol tol/100 (the project's default ratio),
 plus the step budget -integ_ts_max_steps BUDGET: a run that needs more steps stops with the integrator's
@@ -22,7 +22,7 @@ import numpy as np
 import h5py
 
 HERE = os.path.dirname(os.path.abspath(__file__))
-sys.path.insert(0, HERE)
+sys.path.insert(0, os.path.join(HERE, "..", "..", "tools"))
 import starts  # noqa: E402
 
 METHODS = {  # name: (kind, TS options)
@@ -127,7 +127,7 @@ def main():
     names = ALL if a.methods == "all" else a.methods.split(",")
     tols = [float(t) for t in a.tols.split(",")]
     Ns = [int(x) for x in a.N.split(",")]
-    out = a.out or os.path.join(HERE, f"wp-N{'-'.join(map(str, Ns))}.csv")
+    out = a.out or os.path.join(HERE, "..", "results", "work_precision", f"wp-N{'-'.join(map(str, Ns))}.csv")
     info = dict(commit=commit(), machine=machine(), started=time.strftime("%Y-%m-%d %H:%M:%S UTC", time.gmtime()))
     print(f"# work-precision: commit {info['commit']}, machine {info['machine']}, {info['started']}", flush=True)
     run = Runner(a)

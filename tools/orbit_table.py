@@ -2,7 +2,7 @@
 """One line per orbitfind file: mu, sigma, N, period p, kappa_rms of the first state, the mirror defect of the two
 halves of a period-2 orbit (|k(T) + k(0)| / |k(0)|, '-' for other periods), the net rotation over p periods, Newton's
 residual, and the leading multipliers (|m| and arg for complex ones) with the count outside the unit circle.
-Usage: bench/orbit_table.py orbit.h5 [more.h5] [--nmult 3]"""
+Usage: tools/orbit_table.py orbit.h5 [more.h5] [--nmult 3]"""
 import argparse
 import h5py, numpy as np
 

@@ -109,7 +109,7 @@ def write_start(R, out, build):
         kk = kap[...]
         kk[1] = curvature(R, a)
         kap[...] = kk
-        g.attrs["status"] = "start shape written by bench/work_precision/starts.py"
+        g.attrs["status"] = "start shape written by tools/starts.py"
 
 
 def make(shape, N, out, build="build-wp", gap=1.05):

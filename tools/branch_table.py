@@ -1,6 +1,6 @@
 #!/usr/bin/python3
 """One line per point of orbitcont branch files: branch, period, type, mu, kappa_rms, unstable count and the leading
-multipliers (with modulus and argument of complex ones). Usage: bench/branch_table.py branch.h5 [more.h5] [--nmult 4]"""
+multipliers (with modulus and argument of complex ones). Usage: tools/branch_table.py branch.h5 [more.h5] [--nmult 4]"""
 import argparse
 import h5py
 import numpy as np
