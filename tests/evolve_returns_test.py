@@ -9,7 +9,7 @@ try:
 except ImportError:
     sys.exit(77)
 here = os.path.dirname(os.path.abspath(__file__))
-script = os.path.join(here, "..", "bench", "evolve_returns.py")
+script = os.path.join(here, "..", "tools", "evolve_returns.py")
 n, N, e, a = 30, 8, 1e-4, -3e-3
 k = np.sin(np.linspace(0, 3, N - 2))
 K = np.array([(-1) ** i * (1 + e * i) * k for i in range(n + 1)])
