@@ -118,7 +118,7 @@ int main(int argc, char **argv)
   PetscCall(PhaseSetFromOptions(ph));
   {
     PetscReal t[5];
-    const PetscReal doc[5] = {0.1, PHASE_TEST_REPEAT_DEFAULT, 0.1, 0.1, 1e-6}; /* the defaults examples/README.md states */
+    const PetscReal doc[5] = {0.1, PHASE_TEST_REPEAT_DEFAULT, 0.1, 0.1, 1e-6}; /* the defaults docs/options.md states */
     PetscCall(PhaseGetTolerances(ph, &t[0], &t[1], &t[2], &t[3], &t[4]));
     for (PetscInt i = 0; i < 5; i++) CHECK(t[i] == doc[i], "default tolerance %" PetscInt_FMT ": %g, documented %g\n", i, (double)t[i], (double)doc[i]);
   }
