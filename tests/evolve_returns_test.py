@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""Checks bench/evolve_returns.py on a synthetic orbitevolve file: a 2-cycle k, -k (times a drift 1 + e n) whose
+"""Checks tools/evolve_returns.py on a synthetic orbitevolve file: a 2-cycle k, -k (times a drift 1 + e n) whose
 end-to-end vector turns by a fixed angle a period. Expected: ret1 ~ 2, ret2 = the drift's 2e / (1 + e n) at the
 window's largest n, the turn per period the set one, to the 3 digits the script prints (1e-2 relative; a wrong lag or
 window is off by more); exits 77 without h5py/numpy."""
@@ -9,7 +9,7 @@ try:
 except ImportError:
     sys.exit(77)
 here = os.path.dirname(os.path.abspath(__file__))
-script = os.path.join(here, "..", "bench", "evolve_returns.py")
+script = os.path.join(here, "..", "tools", "evolve_returns.py")
 n, N, e, a = 30, 8, 1e-4, -3e-3
 k = np.sin(np.linspace(0, 3, N - 2))
 K = np.array([(-1) ** i * (1 + e * i) * k for i in range(n + 1)])
