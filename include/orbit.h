@@ -12,6 +12,7 @@ typedef struct {
   PetscBool           converged;
   SNESConvergedReason reason;
   PetscInt            newton, gmres, maps, minimal_period;
+  PetscInt            tangents, linearizations; /* tangent products and the linearizations they used */
   PetscInt            fd_refinements; /* times GMRES failed or Newton stalled and the products' step was refined (StrobeRefineDerivativeStep) */
   PetscReal           residual, xnorm, rotation, displacement[3], wall;
   PetscReal           map_error; /* |F(x) at rtol/100 - F(x)|, an estimate of the map's error at the orbit (< 0: not computed) */

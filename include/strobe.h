@@ -35,6 +35,7 @@ PETSC_EXTERN PetscErrorCode StrobeGetLegs(Strobe, PetscInt *legs);
 PETSC_EXTERN PetscErrorCode StrobeGetSpace(Strobe, StrobeSpace *);
 PETSC_EXTERN PetscErrorCode StrobeGetIntegrator(Strobe, Integrator *);
 PETSC_EXTERN PetscErrorCode StrobeGetEvaluations(Strobe, PetscInt *nmap);
+PETSC_EXTERN PetscErrorCode StrobeGetTangentCounts(Strobe, PetscInt *nprod, PetscInt *nlin);
 PETSC_EXTERN PetscErrorCode StrobeGetDerivativeStep(Strobe, PetscReal *h);
 PETSC_EXTERN PetscErrorCode StrobeRefineDerivativeStep(Strobe, PetscBool *refined); /* GMRES failed or Newton stalled: step / 10, central, to -orbit_fd_h_min */
 PETSC_EXTERN PetscErrorCode StrobeResetDerivativeStep(Strobe);                      /* back to the options' step and type */

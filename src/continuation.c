@@ -1239,7 +1239,7 @@ static void Parity(PetscInt n, const PetscReal k[], PetscReal *sym, PetscReal *a
 /* Whether a special point's critical vector keeps or breaks its orbit's point symmetry (a fold or a transcritical
    crossing keeps it; a pitchfork, where a pair of mirror-image branches starts, breaks it), in curvature whatever the
    unknowns: through the bead positions, the vector's by a central difference (exact to rounding in curvature
-   unknowns, where the positions are a function of kappa that the difference inverts). bench/branch_symmetry.py
+   unknowns, where the positions are a function of kappa that the difference inverts). tools/branch_symmetry.py
    computes the same from a branch file. */
 static PetscErrorCode ViewSymmetry(Continuation c, PetscInt i, PetscViewer v)
 {

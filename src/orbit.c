@@ -436,7 +436,7 @@ PetscErrorCode OrbitSolve(Orbit o)
   Integrator     in;
   PetscReal      rtol, atol;
   PetscLogDouble t0, t1;
-  PetscInt       maps0, its, lits;
+  PetscInt       maps0, tan0, lin0, its, lits;
   PetscReal     *xk, *x0;
   const PetscScalar *x;
   const PetscInt N = o->fil->N, n = o->n;
@@ -445,6 +445,7 @@ PetscErrorCode OrbitSolve(Orbit o)
   if (o->guess_pending) PetscCall(OrbitSetGuessFromString(o, o->guess));
   PetscCall(PetscTime(&t0));
   PetscCall(StrobeGetEvaluations(o->strobe, &maps0));
+  PetscCall(StrobeGetTangentCounts(o->strobe, &tan0, &lin0));
   PetscCall(StrobeGetIntegrator(o->strobe, &in));
   PetscCall(IntegratorGetTolerances(in, &rtol, &atol));
   PetscCall(SNESSetConvergenceHistory(o->snes, o->hist, o->hist_its, 256, PETSC_FALSE)); /* one history per solve, all stages */
@@ -585,6 +586,9 @@ PetscErrorCode OrbitSolve(Orbit o)
   PetscCall(PetscFree2(xk, x0));
   PetscCall(StrobeGetEvaluations(o->strobe, &o->info.maps));
   o->info.maps -= maps0;
+  PetscCall(StrobeGetTangentCounts(o->strobe, &o->info.tangents, &o->info.linearizations));
+  o->info.tangents -= tan0;
+  o->info.linearizations -= lin0;
   PetscCall(PetscTime(&t1));
   o->info.wall = t1 - t0;
   PetscFunctionReturn(0);
@@ -721,7 +725,11 @@ PetscErrorCode OrbitView(Orbit o, PetscViewer v)
   if (reset)
     PetscCall(PetscViewerASCIIPrintf(v, "Fixed point of the curvature (reset) map, NOT a periodic orbit of the filament: it returns turned by %.2e rad over %" PetscInt_FMT " period(s); -orbit_space shape finds the filament's orbits\n", (double)info->rotation, o->p));
   PetscCall(PetscViewerASCIIPrintf(v, "Orbit (period %" PetscInt_FMT ", %s space, %" PetscInt_FMT " unknowns, guess %s%s):\n", o->p, StrobeSpaces[space], o->m, o->guess, o->ndefl ? ", deflated" : ""));
-  PetscCall(PetscViewerASCIIPrintf(v, "  %s: %s after %" PetscInt_FMT " Newton and %" PetscInt_FMT " GMRES iterations, %" PetscInt_FMT " map evaluations, %.2f s\n", reset ? "CONVERGED TO A RESET-MAP FIXED POINT" : (info->converged ? "CONVERGED" : "NOT CONVERGED"), SNESConvergedReasons[info->reason], info->newton, info->gmres, info->maps, (double)info->wall));
+  {
+    char tan[96] = "";
+    if (info->tangents) PetscCall(PetscSNPrintf(tan, sizeof(tan), ", %" PetscInt_FMT " tangent products on %" PetscInt_FMT " linearizations", info->tangents, info->linearizations));
+    PetscCall(PetscViewerASCIIPrintf(v, "  %s: %s after %" PetscInt_FMT " Newton and %" PetscInt_FMT " GMRES iterations, %" PetscInt_FMT " map evaluations%s, %.2f s\n", reset ? "CONVERGED TO A RESET-MAP FIXED POINT" : (info->converged ? "CONVERGED" : "NOT CONVERGED"), SNESConvergedReasons[info->reason], info->newton, info->gmres, info->maps, tan, (double)info->wall));
+  }
   if (o->guess_note[0]) PetscCall(PetscViewerASCIIPrintf(v, "  guess: %s\n", o->guess_note));
   if (info->fd_refinements) {
     PetscReal h;
@@ -784,6 +792,7 @@ PetscErrorCode OrbitWrite(Orbit o, IOFile f)
   PetscCall(IOWriteAttributeInt(f, "/orbit", "newton_iterations", o->info.newton));
   PetscCall(IOWriteAttributeInt(f, "/orbit", "gmres_iterations", o->info.gmres));
   PetscCall(IOWriteAttributeInt(f, "/orbit", "map_evaluations", o->info.maps));
+  PetscCall(IOWriteAttributeInt(f, "/orbit", "tangent_products", o->info.tangents));
   PetscCall(IOWriteAttributeReal(f, "/orbit", "wall_time", o->info.wall));
   PetscCall(IOWriteAttributeReal(f, "/orbit", "map_error_estimate", o->info.map_error));
   PetscCall(IOWriteAttributeReal(f, "/orbit", "rotation", o->info.rotation));

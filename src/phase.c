@@ -1,7 +1,7 @@
 /* Phase: dynamical-phase classification of a stroboscopic run (paper Sec. III A and App. "Detailed description of
    the dynamical phases"). The paper classifies by eye from the intrinsic (curvature) stroboscopic snapshots; here the
    same reading is made quantitative with |kappa|_2 = (int kappa^2 ds)^(1/2) and relative return errors over a late
-   window of the run. Decision (defaults in brackets; the reasons in PhaseSetFromOptions and examples/README.md):
+   window of the run. Decision (defaults in brackets; the reasons in PhaseSetFromOptions and docs/options.md):
      straight           max |kappa| at phase 0 over the window < straight_tol [0.1 / L]
      period p           smallest p <= max_period [4] with phase-0 return error |k(t)-k(t-pT)|/s(t) <= repeat_tol [2e-2],
                         s(t) = the largest |kappa| of the period ending at t (its m + 1 snapshots), so that nearly straight

@@ -54,6 +54,7 @@ struct _p_Strobe {
   PetscReal               *linR1;   /* legs n: the end positions of every leg's linearization */
   PetscReal               *linx;    /* legs m: the unknowns at the start of every leg */
   PetscBool               lin_valid;
+  PetscInt                ntan, nlin; /* tangent products (one a direction) and linearizations set up */
 };
 
 PetscErrorCode StrobeCreate(Integrator integ, Strobe *strobe)
@@ -248,7 +249,10 @@ PetscErrorCode StrobeSetFromOptions(Strobe s)
   }
   PetscCall(OFOptionsEnum("-tangent_path", "How the tangent is applied: stored (kept LU factors and velocity differences, for a few directions), matrix (exact stage Jacobians and BLAS3, for blocks) or auto (stored below 8 directions)", "StrobeTangent", StrobeTangentPaths, (PetscEnum)s->tpath, (PetscEnum *)&s->tpath, NULL));
   PetscCall(OFOptionsReal("-tangent_memory", "MB the stored tangent may keep for its LU factors (beyond: refactored at every product), > 0", "StrobeTangent", s->tmem_mb, &s->tmem_mb, NULL));
-  PetscCall(OFOptionsEnum("-fd_type", "Finite difference of Newton's products D F^p v: forward (one frozen replay each) or central (two; orbitcont's default)", "StrobeSetFDType", StrobeFDTypes, (PetscEnum)s->fd_type, (PetscEnum *)&s->fd_type, NULL));
+  {
+    if (s->jac == STROBE_JACOBIAN_TANGENT) s->fd_type = STROBE_FD_CENTRAL; /* Newton converges quadratically on it */
+    PetscCall(OFOptionsEnum("-fd_type", "Differences of Newton's products D F^p v: with -orbit_jacobian fd, of the map (forward: one frozen replay each; central: two); with tangent, of the velocity inside the tangent (central, the default there: 1e-9..1e-6; forward: 1.5x cheaper, 1e-6..1e-4, Newton then converges linearly)", "StrobeSetFDType", StrobeFDTypes, (PetscEnum)s->fd_type, (PetscEnum *)&s->fd_type, NULL));
+  }
   {
     PetscBool batch;
     PetscCall(FilamentSetUp(s->fil));
@@ -364,6 +368,15 @@ PetscErrorCode StrobeResetDerivativeStep(Strobe s)
     s->fd_h    = s->fd_h0;
     s->fd_type = s->fd_type0;
   }
+  PetscFunctionReturn(0);
+}
+
+/* Tangent products so far (one a direction) and stored linearizations set up (one replay with an LU a step each) */
+PetscErrorCode StrobeGetTangentCounts(Strobe s, PetscInt *nprod, PetscInt *nlin)
+{
+  PetscFunctionBeginUser;
+  if (nprod) *nprod = s->ntan;
+  if (nlin) *nlin = s->nlin;
   PetscFunctionReturn(0);
 }
 
@@ -589,8 +602,9 @@ PetscErrorCode StrobeDerivative(Strobe s, const PetscReal v[], PetscReal dy[])
   PetscReal eps;
 
   PetscFunctionBeginUser;
-  if (s->jac == STROBE_JACOBIAN_TANGENT) {
-    PetscCall(StrobeTangentNewton(s, v, dy));
+  if (s->jac == STROBE_JACOBIAN_TANGENT) { /* the difference type inside the tangent follows -orbit_fd_type */
+    if (s->fd_type == STROBE_FD_CENTRAL) PetscCall(StrobeTangent(s, 1, v, dy));
+    else PetscCall(StrobeTangentNewton(s, v, dy));
     PetscFunctionReturn(0);
   }
   if (s->fd_type == STROBE_FD_CENTRAL) {
@@ -703,6 +717,7 @@ static PetscErrorCode LinearizeRecord(Strobe s)
     PetscCall(IntegratorLinearizationSetUp(s->lin[l], t0, ns, h, s->R0, budget, &s->linR1[l * n]));
   }
   s->lin_valid = PETSC_TRUE;
+  s->nlin++;
   PetscFunctionReturn(0);
 }
 
@@ -719,6 +734,7 @@ static PetscErrorCode Tangent(Strobe s, IntegratorDifference dif, PetscInt k, co
   PetscCheck(s->recorded, PETSC_COMM_SELF, PETSC_ERR_ORDER, "StrobeTangent() needs a step record: call StrobeApply() first");
   PetscCheck(s->fil->mu == s->murec, PETSC_COMM_SELF, PETSC_ERR_ORDER, "StrobeTangent() at mu %g, but the steps were recorded at mu %g", (double)s->fil->mu, (double)s->murec);
   if (path == STROBE_TANGENT_PATH_AUTO) path = k < STROBE_TANGENT_BLOCK ? STROBE_TANGENT_PATH_STORED : STROBE_TANGENT_PATH_MATRIX;
+  s->ntan += k;
   PetscCall(PetscMalloc3(n * k, &dR0, n * k, &dR1, m * k, &dxm));
   if (path == STROBE_TANGENT_PATH_STORED) {
     PetscCall(LinearizeRecord(s));

@@ -318,7 +318,7 @@ PetscErrorCode TracerGetPoints(Tracer tr, PetscInt *np, const PetscReal **X)
 }
 
 /* circle c has radius rmin + (rmax - rmin) c/(circles - 1), tracer j of it the angle 2 pi j/per_circle (the same angles
-   on every circle, so that a set of circles split over several runs, bench/tracers.sh JOBS > 1, is the same set) */
+   on every circle, so that a set of circles split over several runs, tools/tracers.sh JOBS > 1, is the same set) */
 PetscErrorCode TracerPlaceCircles(Tracer tr, const PetscReal R[])
 {
   const PetscInt nc = tr->circles, m = tr->per_circle;

@@ -77,11 +77,17 @@ set_tests_properties(cont_tangent_secant PROPERTIES FIXTURES_REQUIRED cont_secan
 # Newton's products at a strongly unstable orbit (orbit_fd_refine): at the default step the first tangent solve of
 # the N = 64 period-2 branch past its fold fails (GMRES breaks down); the step is refined to 1e-6 for the branch and
 # the branch goes on (without the refinement it is LOST there)
+# with -orbit_jacobian fd (the map's tangent, the default, needs no refinement there: cont_tangent_unstable)
+set(OF_CONT_UNSTABLE ${OF_CONT} -N 64 -sigma 0.75 -p 2 -orbit_space shape -mu 4.179195e5
+  -orbit_guess file:${OF_SRC}/tests/data/p2-n64-4.18e5.h5 -orbit_adapt_tol 0 -cont_direction 1 -cont_ds 0.01
+  -cont_max_steps 1 -cont_stab 0 -cont_monitor)
 add_test(NAME cont_fd_refine COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/orbit_run.sh
   -r "cont: GMRES failed in the tangent solve at mu = 4[.]179195e[+]05; the products D F\\^p v are now central differences at relative step 1e-06 on this branch"
   -r "^  cont   1  branch 0 [(]p 2[)]  mu 4[.]2[0-9]+e[+]05 .* Newton [1-8] " -x "LOST" -x "secant" --
-  ${OF_CONT} -N 64 -sigma 0.75 -p 2 -orbit_space shape -mu 4.179195e5 -orbit_guess file:${OF_SRC}/tests/data/p2-n64-4.18e5.h5
-  -orbit_adapt_tol 0 -cont_direction 1 -cont_ds 0.01 -cont_max_steps 1 -cont_stab 0 -cont_monitor -o fd_refine.h5 -o_overwrite)
+  ${OF_CONT_UNSTABLE} -orbit_jacobian fd -o fd_refine.h5 -o_overwrite)
+add_test(NAME cont_tangent_unstable COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/orbit_run.sh
+  -r "^  cont   1  branch 0 [(]p 2[)]  mu 4[.]2[0-9]+e[+]05 .* Newton [1-8] " -x "LOST" -x "secant" -x "GMRES failed" --
+  ${OF_CONT_UNSTABLE} -o tangent_unstable.h5 -o_overwrite)
 
 # the jump check (-cont_max_correction): from point 5 of fold.h5 one step of 0.8 lands on the branch with a corrector
 # that moved the point 0.064 steps from the prediction; with the bound set to 0.05 that step is refused as a jump and
@@ -225,6 +231,6 @@ add_test(NAME cont_err_restart_located COMMAND ${OF_ERR} "-cont_restart bp.h5:2:
 set_tests_properties(cont_err_restart_located PROPERTIES FIXTURES_REQUIRED cont_bp)
 set_tests_properties(cont_err_restart_range cont_err_restart_N cont_err_exists PROPERTIES FIXTURES_REQUIRED cont_fold)
 
-set_tests_properties(cont_stab_eps_run cont_stab_dense_run cont_stab_eps cont_fold_run cont_fold cont_locate_monitor cont_restart_run cont_restart cont_reverse_run cont_reverse cont_bp_run cont_bp cont_bp_switch cont_turn cont_turn_straight cont_jump_1_run cont_jump_0.05_run cont_jump cont_trial_failure cont_fd_refine cont_tangent_secant_run cont_tangent_secant cont_symmetry cont_plot_angles cont_evolve_returns cont_orbit_table cont_symmetry_p2 cont_pd_run cont_pd cont_known cont_pd_orbitfind cont_pd_precise_run cont_pd_precise cont_pd_restart_run cont_pd_restart cont_switch_restart_bp_run cont_switch_restart_bp cont_switch_restart_pd_run cont_switch_restart_pd cont_err_restart_located cont_plot cont_plot_orbits cont_help cont_mpi cont_err_direction cont_err_ds cont_err_no_output
+set_tests_properties(cont_stab_eps_run cont_stab_dense_run cont_stab_eps cont_fold_run cont_fold cont_locate_monitor cont_restart_run cont_restart cont_reverse_run cont_reverse cont_bp_run cont_bp cont_bp_switch cont_turn cont_turn_straight cont_jump_1_run cont_jump_0.05_run cont_jump cont_trial_failure cont_fd_refine cont_tangent_unstable cont_tangent_secant_run cont_tangent_secant cont_symmetry cont_plot_angles cont_evolve_returns cont_orbit_table cont_symmetry_p2 cont_pd_run cont_pd cont_known cont_pd_orbitfind cont_pd_precise_run cont_pd_precise cont_pd_restart_run cont_pd_restart cont_switch_restart_bp_run cont_switch_restart_bp cont_switch_restart_pd_run cont_switch_restart_pd cont_err_restart_located cont_plot cont_plot_orbits cont_help cont_mpi cont_err_direction cont_err_ds cont_err_no_output
   cont_err_restart_range cont_err_restart_N cont_err_known_N cont_err_max_correction cont_err_exists PROPERTIES LABELS cont TIMEOUT 600 SKIP_RETURN_CODE 77
   WORKING_DIRECTORY ${OF_CDIR})

@@ -98,10 +98,13 @@ add_test(NAME orbit_guess_period_hint COMMAND ${OF_ERR} "The guess's free evolut
 
 # the straight orbit in shape unknowns (N = 32, sigma 0.75, mu 1.5e5, dense): rotated straight rods are orbits too, so
 # its multiplier 1 (1 + 1e-8 from rounding) is the rigid rotation's, found by its eigenvector and not counted; the
-# leading one besides it is curvature space's 0.7631 to the bond-strain error (1e-3 at N = 32: 0.7640)
+# leading one besides it is curvature space's 0.7631 to the bond-strain error (1e-3 at N = 32: 0.7640). Newton takes
+# frozen differences here: on this family of orbits D F^p - I is singular, and Newton on the tangent (exact or stored)
+# stalls at 1e-6 where differences reach 2e-8 (docs/limits.md)
 add_test(NAME orbit_shape_straight_neutral COMMAND ${OF_ORUN} -r "^  multiplier 0 [(][+](1[.]0000000|0[.]9999999)[0-9]+[)] is the rigid rotation [(][|]cos[|] with the rotation generator 0[.]99"
   -r "^  0 multiplier[(]s[)] outside the unit circle besides the rotation's: STABLE [(]leading [|]m[|] = 7[.]6[34][0-9]+e-01[)]" -x "WARNING"
-  -- ${OF_ORBITFIND} -N 32 -sigma 0.75 -mu 1.5e5 -orbit_guess straight -orbit_space shape -stab_dense -o shape_straight.h5 -o_overwrite)
+  -- ${OF_ORBITFIND} -N 32 -sigma 0.75 -mu 1.5e5 -orbit_guess straight -orbit_space shape -stab_dense -o shape_straight.h5 -o_overwrite
+  -orbit_jacobian fd)
 set_tests_properties(orbit_quickstart orbit_h5_schema orbit_stab0 orbit_shape_straight_neutral orbit_guess_period_hint orbit_err_p0 orbit_err_guess_missing orbit_err_guess_other_N
   orbit_err_guess_bogus orbit_err_fd_batch_frame orbit_err_space_bogus orbit_err_no_value orbit_err_no_value_prefixed orbit_err_o_exists orbit_straight_unstable_hint orbit_err_fd_h_min orbit_fd_refine orbit_fd_refine_off orbit_tangent_unstable orbit_guess_file_converged PROPERTIES LABELS orbit TIMEOUT 300
   WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
