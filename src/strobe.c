@@ -71,7 +71,7 @@ PetscErrorCode StrobeCreate(Integrator integ, Strobe *strobe)
   s->fd_h     = 1e-5;
   s->fd_h_min = 1e-6;
   s->fd_type  = STROBE_FD_FORWARD;
-  s->jac      = STROBE_JACOBIAN_TANGENT;
+  s->jac      = STROBE_JACOBIAN_FD; /* the tangent is no cheaper per Newton product yet and stalls on singular families */
   s->tpath    = STROBE_TANGENT_PATH_AUTO;
   s->tmem_mb  = 8192;
   *strobe     = s;
@@ -243,8 +243,7 @@ PetscErrorCode StrobeSetFromOptions(Strobe s)
     PetscBool ok;
     char      why[256];
     PetscCall(IntegratorTangentSupported(s->integ, &ok, why, sizeof(why)));
-    if (!ok) s->jac = STROBE_JACOBIAN_FD;
-    PetscCall(OFOptionsEnum("-jacobian", "Newton's products D F^p v: tangent (the map's own derivative, Rodas5P steps; the default there) or fd (frozen finite differences)", "StrobeSetJacobian", StrobeJacobians, (PetscEnum)s->jac, (PetscEnum *)&s->jac, NULL));
+    PetscCall(OFOptionsEnum("-jacobian", "Newton's products D F^p v: fd (frozen finite differences of the map) or tangent (the map's own derivative, Rodas5P steps: quadratic Newton, no step to refine at strongly unstable orbits; stalls on a singular family such as the straight rods in shape unknowns)", "StrobeSetJacobian", StrobeJacobians, (PetscEnum)s->jac, (PetscEnum *)&s->jac, NULL));
     PetscCheck(s->jac == STROBE_JACOBIAN_FD || ok, PETSC_COMM_SELF, PETSC_ERR_SUP, "-orbit_jacobian tangent: %s", why);
   }
   PetscCall(OFOptionsEnum("-tangent_path", "How the tangent is applied: stored (kept LU factors and velocity differences, for a few directions), matrix (exact stage Jacobians and BLAS3, for blocks) or auto (stored below 8 directions)", "StrobeTangent", StrobeTangentPaths, (PetscEnum)s->tpath, (PetscEnum *)&s->tpath, NULL));

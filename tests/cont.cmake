@@ -77,7 +77,7 @@ set_tests_properties(cont_tangent_secant PROPERTIES FIXTURES_REQUIRED cont_secan
 # Newton's products at a strongly unstable orbit (orbit_fd_refine): at the default step the first tangent solve of
 # the N = 64 period-2 branch past its fold fails (GMRES breaks down); the step is refined to 1e-6 for the branch and
 # the branch goes on (without the refinement it is LOST there)
-# with -orbit_jacobian fd (the map's tangent, the default, needs no refinement there: cont_tangent_unstable)
+# with -orbit_jacobian fd (the default; the map's tangent needs no refinement there: cont_tangent_unstable)
 set(OF_CONT_UNSTABLE ${OF_CONT} -N 64 -sigma 0.75 -p 2 -orbit_space shape -mu 4.179195e5
   -orbit_guess file:${OF_SRC}/tests/data/p2-n64-4.18e5.h5 -orbit_adapt_tol 0 -cont_direction 1 -cont_ds 0.01
   -cont_max_steps 1 -cont_stab 0 -cont_monitor)
@@ -87,7 +87,7 @@ add_test(NAME cont_fd_refine COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/orbit_run.sh
   ${OF_CONT_UNSTABLE} -orbit_jacobian fd -o fd_refine.h5 -o_overwrite)
 add_test(NAME cont_tangent_unstable COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/orbit_run.sh
   -r "^  cont   1  branch 0 [(]p 2[)]  mu 4[.]2[0-9]+e[+]05 .* Newton [1-8] " -x "LOST" -x "secant" -x "GMRES failed" --
-  ${OF_CONT_UNSTABLE} -o tangent_unstable.h5 -o_overwrite)
+  ${OF_CONT_UNSTABLE} -orbit_jacobian tangent -o tangent_unstable.h5 -o_overwrite)
 
 # the jump check (-cont_max_correction): from point 5 of fold.h5 one step of 0.8 lands on the branch with a corrector
 # that moved the point 0.064 steps from the prediction; with the bound set to 0.05 that step is refused as a jump and

@@ -67,13 +67,14 @@ add_test(NAME orbit_err_fd_h_min COMMAND ${OF_ERR} "-orbit_fd_h_min 0.0001: must
 # Newton's products at a strongly unstable orbit (N = 64, sigma 0.75, the period-2 orbit past its fold, |m| up to 8.3;
 # tests/data/p2-n64-4.18e5.h5, its point at 4.179195e5): at 4.19e5 forward differences at the default step 1e-5 stall
 # at a residual of 3.6e-4 (fd_refine_off: exit 3, a stagnation diagnosis); refined (StrobeRefineDerivativeStep) to
-# central differences at 1e-6 Newton converges to the map's accuracy (fd_refine). The tangent's products (the default)
-# need no refinement there: Newton converges to the map's accuracy at once (orbit_tangent_unstable)
+# central differences at 1e-6 Newton converges to the map's accuracy (fd_refine). The tangent's products
+# (-orbit_jacobian tangent) need no refinement there: Newton converges to the map's accuracy at once
 set(OF_UNSTABLE ${OF_ORBITFIND} -N 64 -sigma 0.75 -p 2 -orbit_space shape -mu 4.19e5 -orbit_guess file:${OF_SRC}/tests/data/p2-n64-4.18e5.h5
   -stab 0 -orbit_adapt_tol 0 -orbit_stagnation 3)
 set(OF_FDREF ${OF_UNSTABLE} -orbit_jacobian fd)
 add_test(NAME orbit_tangent_unstable COMMAND ${OF_ORUN} -r "^  CONVERGED: " -x "NOT CONVERGED" -x "refined"
-  -r "residual re-evaluated outside the solver: [0-9.e+-]+ absolute, [0-9.]+e-(09|1[0-9]) relative" -- ${OF_UNSTABLE})
+  -r "residual re-evaluated outside the solver: [0-9.e+-]+ absolute, [0-9.]+e-(09|1[0-9]) relative" -- ${OF_UNSTABLE}
+  -orbit_jacobian tangent)
 add_test(NAME orbit_fd_refine COMMAND ${OF_ORUN} -r "^  CONVERGED: " -x "NOT CONVERGED"
   -r "^  Newton failed on the products D F\\^p v 1 time[(]s[)] [(]GMRES failed or Newton stalled[)]: their step was refined to 1e-06 relative"
   -r "residual re-evaluated outside the solver: [0-9.e+-]+ absolute, [0-9.]+e-(09|1[0-9]) relative" -- ${OF_FDREF})

@@ -150,17 +150,20 @@ static PetscErrorCode TestStraight(void)
    resolved (C e_k^2 above the noise floor of the map, 10 rtol_integ = 1e-9); at least two such steps. One map
    accuracy throughout (-orbit_adapt_tol 0), so that the floor is that of every step; history entries that start a new
    SNESSolve (0 linear iterations: stages of map accuracy) would not be steps. Final |N|/|x| <= 1e-8. (With the
-   stages and rtol 1e-9, the corotating frame's first stage lands so close that one step is left to test.) */
-static PetscErrorCode TestQuadratic(void)
+   stages and rtol 1e-9, the corotating frame's first stage lands so close that one step is left to test.) Both with
+   frozen differences and with the map's tangent (-orbit_jacobian tangent). */
+static PetscErrorCode TestQuadratic(const char *jacobian)
 {
   Case       c;
   OrbitInfo  info;
   SNES       snes;
   PetscReal *h, floor_ = 1e-9, Cq = 10;
   PetscInt  *hits, nh, tested = 0;
+  char       opts[256];
 
   PetscFunctionBeginUser;
-  PetscCall(CaseCreate("(b) buckled fixed point, quadratic convergence", "-N 32 -mu 0.84e6 -orbit_guess evolve:10 -orbit_adapt_tol 0 -integ_ts_rtol 1e-10 -integ_ts_atol 1e-12", &c));
+  PetscCall(PetscSNPrintf(opts, sizeof(opts), "-N 32 -mu 0.84e6 -orbit_guess evolve:10 -orbit_adapt_tol 0 -integ_ts_rtol 1e-10 -integ_ts_atol 1e-12 -orbit_jacobian %s", jacobian));
+  PetscCall(CaseCreate("(b) buckled fixed point, quadratic convergence", opts, &c));
   PetscCall(OrbitSolve(c.o));
   PetscCall(OrbitGetInfo(c.o, &info));
   PetscCall(PrintInfo(&info));
@@ -571,7 +574,8 @@ int main(int argc, char **argv)
   PetscCall(PetscOptionsGetString(NULL, NULL, "-only", only, sizeof(only), NULL)); /* e.g. -only bd */
   PetscCall(PetscTime(&t0));
   if (strchr(only, 'a')) PetscCall(TestStraight());
-  if (strchr(only, 'b')) PetscCall(TestQuadratic());
+  if (strchr(only, 'b')) PetscCall(TestQuadratic("fd"));
+  if (strchr(only, 'b')) PetscCall(TestQuadratic("tangent")); /* the map's tangent, central differences inside */
   if (strchr(only, 'c')) PetscCall(TestPeriod2());
   if (strchr(only, 'd')) PetscCall(TestDerivative());
   if (strchr(only, 'e')) PetscCall(TestSpaces());
