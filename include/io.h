@@ -50,17 +50,20 @@ PETSC_EXTERN PetscErrorCode IOWriteFilament(IOFile, const char *group, Filament)
 
 /* Streams: tables that grow by rows, for runs of any length. Rows are buffered in memory (up to cap rows per table)
    and appended to extendable datasets (the layout of IOWriteTable, read by IOReadTable and IOReadState) at
-   IOStreamFlush, which also rewrites the attributes set since and flushes the file: a killed run leaves a file that
+   IOStreamFlush, which also writes the attributes set since and flushes the file: a killed run leaves a file that
    is valid up to its last flush. The file is written as <path>.tmp.<pid> and renamed onto path at the first
-   flush (the file stays open: later flushes go to path). A flush costs O(rows since the last one). */
+   flush (the file stays open: later flushes go to path). A flush costs O(rows since the last one). A flush that
+   the disk cannot take (full, a size limit, a quota) fails before it writes anything, with one message naming opt,
+   the file and the rows it keeps; the file stays as the last flush left it (IOStreamAbort then closes it). */
 typedef struct _p_IOStream *IOStream;
-PETSC_EXTERN PetscErrorCode IOStreamCreate(const char *path, PetscInt cap, IOStream *);
+PETSC_EXTERN PetscErrorCode IOStreamCreate(const char *opt, const char *path, PetscInt cap, IOStream *);
 PETSC_EXTERN PetscErrorCode IOStreamAddTable(IOStream, const char *group, const char *name, PetscInt cols, PetscInt bs, PetscInt *id);
 PETSC_EXTERN PetscErrorCode IOStreamAppend(IOStream, PetscInt id, const PetscReal row[]);
 PETSC_EXTERN PetscErrorCode IOStreamPending(IOStream, PetscInt *rows); /* rows buffered in the fullest table */
 PETSC_EXTERN PetscErrorCode IOStreamFlush(IOStream);
 PETSC_EXTERN PetscErrorCode IOStreamDestroy(IOStream *); /* flushes first */
-/* after an error: closes without a flush; the file keeps its last flush, or is removed when there was none */
+/* after an error: closes without a flush and without writing to the file; it keeps its last flush, or is removed
+   when there was none */
 PETSC_EXTERN PetscErrorCode IOStreamAbort(IOStream *);
 PETSC_EXTERN PetscErrorCode IOStreamWriteAttributeReal(IOStream, const char *obj, const char *name, PetscReal);
 PETSC_EXTERN PetscErrorCode IOStreamWriteAttributeInt(IOStream, const char *obj, const char *name, PetscInt);

@@ -1,6 +1,9 @@
 /* io: HDF5 output through PetscViewerHDF5, input through the HDF5 C API. Tables are written one row per viewer time
    step, so a (rows x N x dim) dataset is rows VecView calls of a Vec with block size dim; the row count is stored
    as the attribute "rows" because the 3.18 viewer cannot report the number of time steps of a dataset. */
+#if !defined(_GNU_SOURCE)
+  #define _GNU_SOURCE /* memfd_create, posix_fallocate */
+#endif
 #include <petscvec.h>
 #include <io.h>
 #include <petsclayouthdf5.h>
@@ -12,6 +15,7 @@
 #include <fcntl.h>
 #include <sys/stat.h>
 #include <signal.h>
+#include <sys/mman.h>
 
 /* an HDF5 call of this file, checked */
 #define IOCallHDF5(...) \
@@ -438,34 +442,52 @@ PetscErrorCode IOWriteFilament(IOFile f, const char *group, Filament fil)
   PetscFunctionReturn(0);
 }
 
-#define IO_STREAM_MAX 8
+#define IO_STREAM_MAX      8
+#define IO_STREAM_MAX_ATTR 32
 
 typedef struct {
   hid_t      d;
-  PetscInt   cols, bs, done, nbuf; /* done: rows in the file */
+  PetscInt   cols, bs, done, nbuf, chunk; /* done: rows in the file; chunk: rows per chunk */
   PetscReal *buf;
   char       obj[PETSC_MAX_PATH_LEN];
 } StreamTable;
 
+/* an attribute set on the stream, written at the next flush: between flushes HDF5 holds no unwritten change, so a
+   flush that cannot start (no space) leaves nothing that closing the file would still have to write */
+typedef struct {
+  char      obj[PETSC_MAX_PATH_LEN], name[64];
+  hid_t     type; /* H5T_NATIVE_INT, H5T_NATIVE_DOUBLE, or -1 for a string */
+  int       i;
+  double    r;
+  char     *s;
+  PetscBool dirty;
+} StreamAttribute;
+
 struct _p_IOStream {
-  hid_t       f;
-  PetscInt    cap, ntab;
-  PetscBool   visible; /* renamed onto path */
-  StreamTable tab[IO_STREAM_MAX];
-  char        path[PETSC_MAX_PATH_LEN], tmp[PETSC_MAX_PATH_LEN + 32];
+  hid_t           f;
+  PetscInt        cap, ntab, nattr;
+  PetscBool       visible; /* renamed onto path */
+  PetscBool       broken;  /* a flush failed: HDF5 may hold changes that must not reach the file */
+  StreamTable     tab[IO_STREAM_MAX];
+  StreamAttribute attr[IO_STREAM_MAX_ATTR];
+  char            opt[32], path[PETSC_MAX_PATH_LEN], tmp[PETSC_MAX_PATH_LEN + 32];
 };
 
-PetscErrorCode IOStreamCreate(const char *path, PetscInt cap, IOStream *stream)
+PetscErrorCode IOStreamCreate(const char *opt, const char *path, PetscInt cap, IOStream *stream)
 {
   IOStream s;
 
   PetscFunctionBeginUser;
+  /* past a file size limit (ulimit -f) a write fails with EFBIG, which the flush reports, instead of the signal's
+     default action that ends the process without a word */
+  (void)signal(SIGXFSZ, SIG_IGN);
   PetscCall(PetscNew(&s));
   s->cap = PetscMax(cap, 1);
+  PetscCall(PetscStrncpy(s->opt, opt, sizeof(s->opt)));
   PetscCall(PetscStrncpy(s->path, path, sizeof(s->path)));
   PetscCall(PetscSNPrintf(s->tmp, sizeof(s->tmp), "%s.tmp.%d", path, (int)getpid()));
   s->f = H5Fcreate(s->tmp, H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
-  PetscCheck(s->f >= 0, PETSC_COMM_SELF, PETSC_ERR_FILE_OPEN, "cannot create %s (%s)", s->tmp, strerror(errno));
+  PetscCheck(s->f >= 0, PETSC_COMM_SELF, PETSC_ERR_FILE_OPEN, "%s %s: cannot create %s (%s)", opt, path, s->tmp, strerror(errno));
   *stream = s;
   PetscFunctionReturn(0);
 }
@@ -496,34 +518,71 @@ static PetscErrorCode StreamAttr(IOStream s, const char *obj, const char *name, 
   PetscFunctionReturn(0);
 }
 
-PetscErrorCode IOStreamWriteAttributeReal(IOStream s, const char *obj, const char *name, PetscReal x)
+/* the pending entry of attribute obj:name (a new one, or the one set before) */
+static PetscErrorCode StreamAttrEntry(IOStream s, const char *obj, const char *name, hid_t type, StreamAttribute **e)
 {
   PetscFunctionBeginUser;
-  PetscCall(StreamGroup(s, obj));
-  PetscCall(StreamAttr(s, obj, name, H5T_NATIVE_DOUBLE, &x));
+  *e = NULL;
+  for (PetscInt i = 0; i < s->nattr && !*e; i++)
+    if (!strcmp(s->attr[i].obj, obj) && !strcmp(s->attr[i].name, name)) *e = &s->attr[i];
+  if (!*e) {
+    PetscCheck(s->nattr < IO_STREAM_MAX_ATTR, PETSC_COMM_SELF, PETSC_ERR_SUP, "at most %d attributes in a stream", IO_STREAM_MAX_ATTR);
+    *e = &s->attr[s->nattr++];
+    PetscCall(PetscStrncpy((*e)->obj, obj, sizeof((*e)->obj)));
+    PetscCall(PetscStrncpy((*e)->name, name, sizeof((*e)->name)));
+  }
+  PetscCall(PetscFree((*e)->s));
+  (*e)->type  = type;
+  (*e)->dirty = PETSC_TRUE;
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode IOStreamWriteAttributeReal(IOStream s, const char *obj, const char *name, PetscReal x)
+{
+  StreamAttribute *e;
+
+  PetscFunctionBeginUser;
+  PetscCall(StreamAttrEntry(s, obj, name, H5T_NATIVE_DOUBLE, &e));
+  e->r = (double)x;
   PetscFunctionReturn(0);
 }
 
 PetscErrorCode IOStreamWriteAttributeInt(IOStream s, const char *obj, const char *name, PetscInt x)
 {
-  int v = (int)x;
+  StreamAttribute *e;
 
   PetscFunctionBeginUser;
-  PetscCall(StreamGroup(s, obj));
-  PetscCall(StreamAttr(s, obj, name, H5T_NATIVE_INT, &v));
+  PetscCall(StreamAttrEntry(s, obj, name, H5T_NATIVE_INT, &e));
+  e->i = (int)x;
   PetscFunctionReturn(0);
 }
 
 PetscErrorCode IOStreamWriteAttributeString(IOStream s, const char *obj, const char *name, const char *str)
 {
-  hid_t t = H5Tcopy(H5T_C_S1);
+  StreamAttribute *e;
 
   PetscFunctionBeginUser;
-  PetscCall(StreamGroup(s, obj));
-  IOCallHDF5(H5Tset_size(t, strlen(str) + 1));
-  IOCallHDF5(H5Tset_strpad(t, H5T_STR_NULLTERM));
-  PetscCall(StreamAttr(s, obj, name, t, str));
-  IOCallHDF5(H5Tclose(t));
+  PetscCall(StreamAttrEntry(s, obj, name, -1, &e));
+  PetscCall(PetscStrallocpy(str, &e->s));
+  PetscFunctionReturn(0);
+}
+
+static PetscErrorCode StreamWriteAttributes(IOStream s)
+{
+  PetscFunctionBeginUser;
+  for (PetscInt i = 0; i < s->nattr; i++) {
+    StreamAttribute *e = &s->attr[i];
+    if (!e->dirty) continue;
+    PetscCall(StreamGroup(s, e->obj));
+    if (e->type == -1) {
+      hid_t t = H5Tcopy(H5T_C_S1);
+      IOCallHDF5(H5Tset_size(t, strlen(e->s) + 1));
+      IOCallHDF5(H5Tset_strpad(t, H5T_STR_NULLTERM));
+      PetscCall(StreamAttr(s, e->obj, e->name, t, e->s));
+      IOCallHDF5(H5Tclose(t));
+    } else PetscCall(StreamAttr(s, e->obj, e->name, e->type, e->type == H5T_NATIVE_INT ? (const void *)&e->i : (const void *)&e->r));
+    e->dirty = PETSC_FALSE;
+  }
   PetscFunctionReturn(0);
 }
 
@@ -572,8 +631,9 @@ PetscErrorCode IOStreamAddTable(IOStream s, const char *group, const char *name,
   PetscCheck(t->d >= 0, PETSC_COMM_SELF, PETSC_ERR_FILE_WRITE, "%s: cannot create the dataset %s", s->path, t->obj);
   PetscCall(StreamAttr(s, t->obj, "timestepping", H5T_NATIVE_INT, &one));
   PetscCall(StreamAttr(s, t->obj, "rows", H5T_NATIVE_INT, &zero));
-  t->cols = cols;
-  t->bs   = bs;
+  t->cols  = cols;
+  t->bs    = bs;
+  t->chunk = (PetscInt)chunk[0];
   PetscCall(PetscMalloc1(s->cap * cols * bs, &t->buf));
   *id = s->ntab++;
   PetscFunctionReturn(0);
@@ -599,71 +659,160 @@ PetscErrorCode IOStreamPending(IOStream s, PetscInt *rows)
   PetscFunctionReturn(0);
 }
 
+/* Bytes the next flush may add to the file: the new chunks of every table, the B-tree nodes that index them and the
+   object headers of the attributes (a sixteenth of the data and 64 KiB cover them with room: a flush of 8 MiB adds
+   about 40 KiB of metadata), and the attributes' values. */
+static hsize_t StreamFlushBytes(IOStream s)
+{
+  hsize_t raw = 0, meta = 65536;
+
+  for (PetscInt i = 0; i < s->ntab; i++) {
+    const StreamTable *t = &s->tab[i];
+    const hsize_t      had = (hsize_t)((t->done + t->chunk - 1) / t->chunk), will = (hsize_t)((t->done + t->nbuf + t->chunk - 1) / t->chunk);
+    raw += (will - had) * (hsize_t)(t->chunk * t->cols * t->bs) * sizeof(PetscReal);
+  }
+  for (PetscInt i = 0; i < s->nattr; i++)
+    if (s->attr[i].dirty) meta += 512 + (s->attr[i].s ? strlen(s->attr[i].s) : 0);
+  return raw + raw / 16 + meta;
+}
+
+/* The file's descriptor (sec2, HDF5's default driver), or -1 for another driver. */
+static int StreamDescriptor(IOStream s)
+{
+  hid_t fapl = H5Fget_access_plist(s->f);
+  int  *fd   = NULL;
+
+  if (fapl < 0) return -1;
+  if (H5Pget_driver(fapl) != H5FD_SEC2 || H5Fget_vfd_handle(s->f, fapl, (void **)&fd) < 0 || !fd) fd = NULL;
+  (void)H5Pclose(fapl);
+  return fd ? *fd : -1;
+}
+
+/* HDF5 updates its file in place, so a write that fails halfway (disk full) leaves metadata that no longer matches
+   the data, and the whole file unreadable. The flush therefore first reserves the disk blocks it may use
+   (posix_fallocate past the file's end, StreamFlushBytes): when the disk or a size limit cannot take them, the flush
+   stops before HDF5 writes anything and the file stays as its last flush left it. The reserved space past HDF5's end
+   is given back by the next flush (HDF5 cuts the file to its end) or at IOStreamDestroy. Writes into reserved blocks
+   do not fail for space on file systems that update in place (ext4, xfs, tmpfs); copy-on-write ones (btrfs, zfs)
+   may still fail there, and so may a device error: then the file may be damaged, and the message says so. */
 PetscErrorCode IOStreamFlush(IOStream s)
 {
+  const PetscInt kept = s->ntab ? s->tab[0].done : 0;
+  hsize_t        size = 0, need = StreamFlushBytes(s);
+  PetscErrorCode ierr = 0;
+  int            fd   = StreamDescriptor(s), e;
+
   PetscFunctionBeginUser;
-  for (PetscInt i = 0; i < s->ntab; i++) {
-    StreamTable  *t  = &s->tab[i];
-    const hsize_t n  = (hsize_t)(t->nbuf * t->cols * t->bs);
-    hsize_t       dims[3] = {(hsize_t)(t->done + t->nbuf), (hsize_t)t->cols, (hsize_t)t->bs};
+  PetscCheck(!s->broken, PETSC_COMM_SELF, PETSC_ERR_FILE_WRITE, "%s %s: the stream stopped at an earlier write error", s->opt, s->path);
+  if (fd >= 0 && H5Fget_filesize(s->f, &size) >= 0 && (e = posix_fallocate(fd, (off_t)size, (off_t)need)) != 0 && (e == ENOSPC || e == EFBIG || e == EDQUOT || e == EIO)) {
+    s->broken = PETSC_TRUE; /* HDF5 has nothing to write yet: closing leaves the file as it is */
+    if (s->visible) SETERRQ(PETSC_COMM_SELF, PETSC_ERR_FILE_WRITE, "%s %s: cannot write the next %" PetscInt_FMT " snapshots (%s): the run stops; the file keeps the %" PetscInt_FMT " snapshots flushed before, intact", s->opt, s->path, s->ntab ? s->tab[0].nbuf : 0, strerror(e), kept);
+    SETERRQ(PETSC_COMM_SELF, PETSC_ERR_FILE_WRITE, "%s %s: cannot write the first %" PetscInt_FMT " snapshots (%s): the run stops, and no file is left", s->opt, s->path, s->ntab ? s->tab[0].nbuf : 0, strerror(e));
+  }
+  PetscCall(PetscPushErrorHandler(PetscReturnErrorHandler, NULL)); /* one message below, whichever call failed */
+  ierr = StreamWriteAttributes(s);
+  for (PetscInt i = 0; !ierr && i < s->ntab; i++) {
+    StreamTable  *t        = &s->tab[i];
+    const hsize_t n        = (hsize_t)(t->nbuf * t->cols * t->bs);
+    hsize_t       dims[3]  = {(hsize_t)(t->done + t->nbuf), (hsize_t)t->cols, (hsize_t)t->bs};
     hsize_t       start[3] = {(hsize_t)t->done, 0, 0}, cnt[3] = {(hsize_t)t->nbuf, (hsize_t)t->cols, (hsize_t)t->bs};
     hid_t         fs, ms;
+    herr_t        w;
     int           rows;
 
     if (!t->nbuf) continue;
-    IOCallHDF5(H5Dset_extent(t->d, dims));
+    w  = H5Dset_extent(t->d, dims);
     fs = H5Dget_space(t->d);
-    IOCallHDF5(H5Sselect_hyperslab(fs, H5S_SELECT_SET, start, NULL, cnt, NULL));
+    if (w >= 0) w = H5Sselect_hyperslab(fs, H5S_SELECT_SET, start, NULL, cnt, NULL);
     ms = H5Screate_simple(1, &n, NULL);
-    {
-      const herr_t e = H5Dwrite(t->d, H5T_NATIVE_DOUBLE, ms, fs, H5P_DEFAULT, t->buf);
-      (void)H5Sclose(ms);
-      (void)H5Sclose(fs);
-      PetscCheck(e >= 0, PETSC_COMM_SELF, PETSC_ERR_FILE_WRITE, "%s: cannot append to %s (%s)", s->path, t->obj, strerror(errno));
+    if (w >= 0) w = H5Dwrite(t->d, H5T_NATIVE_DOUBLE, ms, fs, H5P_DEFAULT, t->buf);
+    (void)H5Sclose(ms);
+    (void)H5Sclose(fs);
+    if (w < 0) {
+      ierr = PETSC_ERR_FILE_WRITE;
+      break;
     }
-    t->done += t->nbuf;
-    t->nbuf = 0;
-    rows    = (int)t->done;
-    PetscCall(StreamAttr(s, t->obj, "rows", H5T_NATIVE_INT, &rows));
+    rows = (int)(t->done + t->nbuf);
+    ierr = StreamAttr(s, t->obj, "rows", H5T_NATIVE_INT, &rows);
   }
-  PetscCheck(H5Fflush(s->f, H5F_SCOPE_GLOBAL) >= 0, PETSC_COMM_SELF, PETSC_ERR_FILE_WRITE, "%s: cannot flush (%s)", s->path, strerror(errno));
+  e = errno;
+  if (!ierr && H5Fflush(s->f, H5F_SCOPE_GLOBAL) < 0) ierr = PETSC_ERR_FILE_WRITE, e = errno;
+  PetscCall(PetscPopErrorHandler());
+  if (ierr) {
+    s->broken = PETSC_TRUE;
+    if (s->visible) SETERRQ(PETSC_COMM_SELF, PETSC_ERR_FILE_WRITE, "%s %s: writing failed (%s) after the space for it was reserved: the run stops; the file had %" PetscInt_FMT " snapshots at its last flush and may now be damaged", s->opt, s->path, strerror(e), kept);
+    SETERRQ(PETSC_COMM_SELF, PETSC_ERR_FILE_WRITE, "%s %s: writing failed (%s): the run stops, and no file is left", s->opt, s->path, strerror(e));
+  }
+  for (PetscInt i = 0; i < s->ntab; i++) {
+    s->tab[i].done += s->tab[i].nbuf;
+    s->tab[i].nbuf = 0;
+  }
+  if (fd >= 0) {
+    hsize_t after = 0;
+    (void)H5Fget_filesize(s->f, &after);
+    PetscCall(PetscInfo(NULL, "stream %s: flushed %" PetscInt_FMT " snapshots, the file grew by %llu bytes of the %llu reserved\n", s->path, s->ntab ? s->tab[0].done - kept : 0, (unsigned long long)(after - size), (unsigned long long)need));
+  }
   if (!s->visible) {
-    PetscCheck(rename(s->tmp, s->path) == 0, PETSC_COMM_SELF, PETSC_ERR_FILE_WRITE, "cannot rename %s to %s (%s)", s->tmp, s->path, strerror(errno));
+    PetscCheck(rename(s->tmp, s->path) == 0, PETSC_COMM_SELF, PETSC_ERR_FILE_WRITE, "%s: cannot rename %s to %s (%s)", s->opt, s->tmp, s->path, strerror(errno));
     s->visible = PETSC_TRUE;
   }
   PetscFunctionReturn(0);
 }
 
+static PetscErrorCode StreamFree(IOStream s)
+{
+  PetscFunctionBeginUser;
+  for (PetscInt i = 0; i < s->ntab; i++) PetscCall(PetscFree(s->tab[i].buf));
+  for (PetscInt i = 0; i < s->nattr; i++) PetscCall(PetscFree(s->attr[i].s));
+  PetscCall(PetscFree(s));
+  PetscFunctionReturn(0);
+}
+
 PetscErrorCode IOStreamDestroy(IOStream *stream)
 {
-  IOStream s = *stream;
+  IOStream    s = *stream;
+  hsize_t     size = 0;
+  struct stat st;
 
   PetscFunctionBeginUser;
   if (!s) PetscFunctionReturn(0);
   PetscCall(IOStreamFlush(s));
-  for (PetscInt i = 0; i < s->ntab; i++) {
-    IOCallHDF5(H5Dclose(s->tab[i].d));
-    PetscCall(PetscFree(s->tab[i].buf));
-  }
+  IOCallHDF5(H5Fget_filesize(s->f, &size));
+  for (PetscInt i = 0; i < s->ntab; i++) IOCallHDF5(H5Dclose(s->tab[i].d));
   IOCallHDF5(H5Fclose(s->f));
-  PetscCall(PetscFree(s));
+  /* the reservation of the last flush, past HDF5's end */
+  if (stat(s->path, &st) == 0 && (hsize_t)st.st_size > size) PetscCheck(truncate(s->path, (off_t)size) == 0, PETSC_COMM_SELF, PETSC_ERR_FILE_WRITE, "%s %s: cannot trim the file to %llu bytes (%s)", s->opt, s->path, (unsigned long long)size, strerror(errno));
+  PetscCall(StreamFree(s));
   *stream = NULL;
   PetscFunctionReturn(0);
 }
 
+/* After a failed flush HDF5 may hold changes it could not write (or, when the reservation failed, none), and it
+   writes what it holds when the file is closed. The descriptor is first pointed at an anonymous memory file, so that
+   closing writes nothing more to the disk and the file keeps its last flush; HDF5 reads nothing at the close. */
 PetscErrorCode IOStreamAbort(IOStream *stream)
 {
   IOStream s = *stream;
 
   PetscFunctionBeginUser;
   if (!s) PetscFunctionReturn(0);
-  for (PetscInt i = 0; i < s->ntab; i++) {
-    if (s->tab[i].d >= 0) (void)H5Dclose(s->tab[i].d);
-    PetscCall(PetscFree(s->tab[i].buf));
+  if (s->broken) {
+    const int fd = StreamDescriptor(s);
+#if defined(__linux__)
+    const int m = memfd_create("orbitfind-stream-abort", 0);
+#else
+    const int m = open("/dev/null", O_WRONLY);
+#endif
+    if (fd >= 0 && m >= 0) (void)dup2(m, fd);
+    if (m >= 0) (void)close(m);
   }
+  PetscCall(PetscPushErrorHandler(PetscReturnErrorHandler, NULL));
+  for (PetscInt i = 0; i < s->ntab; i++)
+    if (s->tab[i].d >= 0) (void)H5Dclose(s->tab[i].d);
   (void)H5Fclose(s->f);
+  PetscCall(PetscPopErrorHandler());
   if (!s->visible) (void)remove(s->tmp);
-  PetscCall(PetscFree(s));
+  PetscCall(StreamFree(s));
   *stream = NULL;
   PetscFunctionReturn(0);
 }

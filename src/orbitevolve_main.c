@@ -326,7 +326,7 @@ static PetscErrorCode EvolveStreaming(Filament fil, Integrator in, const char *i
     PetscCall(FilamentInitialState(fil, R0));
   }
   cap = (PetscInt)PetscMin((PetscReal)total + 1, PetscMax(1.0, 8.0 * 1048576 / (sizeof(PetscReal) * (1.0 + n + N - 2))));
-  PetscCall(IOStreamCreate(out, cap, &st));
+  PetscCall(IOStreamCreate("-o", out, cap, &st));
   PetscCall(IOStreamAddTable(st, "/trajectory", "time", 1, 1, &it));
   PetscCall(IOStreamAddTable(st, "/trajectory", "positions", N, dim, &ip));
   PetscCall(IOStreamAddTable(st, "/trajectory", "curvature", N - 2, 1, &ik));
@@ -344,6 +344,8 @@ static PetscErrorCode EvolveStreaming(Filament fil, Integrator in, const char *i
   PetscCall(IOStreamAppend(st, it, &t0));
   PetscCall(IOStreamAppend(st, ip, R0));
   PetscCall(IOStreamAppend(st, ik, kappa));
+  PetscCall(IOStreamWriteAttributeString(st, "/trajectory", "status", "partial (started)"));
+  PetscCall(IOStreamFlush(st)); /* the file exists from the start, with the run's attributes and snapshot 0 */
   nsnap = 1;
   {
     PetscInt       ids[3] = {it, ip, ik};
