@@ -344,8 +344,6 @@ static PetscErrorCode EvolveStreaming(Filament fil, Integrator in, const char *i
   PetscCall(IOStreamAppend(st, it, &t0));
   PetscCall(IOStreamAppend(st, ip, R0));
   PetscCall(IOStreamAppend(st, ik, kappa));
-  PetscCall(IOStreamWriteAttributeString(st, "/trajectory", "status", "partial (started)"));
-  PetscCall(IOStreamFlush(st)); /* the file exists from the start, with the run's attributes and snapshot 0 */
   nsnap = 1;
   {
     PetscInt       ids[3] = {it, ip, ik};

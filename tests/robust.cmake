@@ -40,3 +40,7 @@ set_tests_properties(robust_stream_kill PROPERTIES LABELS "robust" TIMEOUT 120 S
 # -malloc_dump: no PETSc allocation left at the end of each program, on normal runs, restarts and reruns
 add_test(NAME robust_malloc_dump COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/malloc_dump_check.sh ${OF_BIN})
 set_tests_properties(robust_malloc_dump PROPERTIES LABELS "robust" TIMEOUT 120)
+# a streamed orbitevolve run whose file meets a size limit (disk full without root: prlimit): one error line, exit 67,
+# and the file keeps every snapshot flushed before, bitwise, readable with h5py (stream_full_check.sh)
+add_test(NAME robust_stream_full COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/stream_full_check.sh ${OF_BIN})
+set_tests_properties(robust_stream_full PROPERTIES LABELS "robust" TIMEOUT 120 SKIP_RETURN_CODE 77)

@@ -1,0 +1,70 @@
+#!/usr/bin/env bash
+# stream_full_check.sh BINDIR: a streamed orbitevolve run whose file hits a size limit (the disk-full case, without
+# root: prlimit lowers the running process's RLIMIT_FSIZE to 1 MB once it has started, past MPI's own files; the
+# program itself ignores SIGXFSZ). N = 8, 300 periods x 100 snapshots (5.5 MB of output), a flush every 0.05 s. Checks:
+#   - the run stops non-zero (not a crash: exit 67, PETSc's file write error) with one error line that names -o, the
+#     file and the number of snapshots kept;
+#   - the file opens with h5py, holds exactly that number of rows in every dataset (time, positions, curvature and
+#     their "rows" attributes), 0 < rows < 30001, and its rows are bitwise the first rows of an unlimited run;
+#   - its size is within the limit, and -init file: continues from its last snapshot;
+#   - a run whose first flush (its 8 MiB buffer full, no checkpoint before) meets the limit stops the same way and
+#     leaves neither the file nor its temporary.
+set -u
+bin=$1
+PY=/usr/bin/python3
+command -v prlimit > /dev/null || { echo "prlimit not found: skipped"; exit 77; }
+$PY -c 'import h5py, numpy' 2> /dev/null || { echo "h5py not found: skipped"; exit 77; }
+work=$(mktemp -d "${TMPDIR:-/tmp}/stream_full_check.XXXXXX")
+trap 'rm -rf "$work"' EXIT
+cd "$work" || exit 1
+fail=0
+limit=1000000
+RUN=(-N 8 -periods 300 -strobe 100 -checkpoint_interval 0.05)
+
+"$bin/orbitevolve" "${RUN[@]}" -quiet -o A.h5 || { echo "FAIL: the unlimited run A"; exit 1; }
+"$bin/orbitevolve" "${RUN[@]}" -o B.h5 > B.log 2>&1 &
+pid=$!
+for _ in $(seq 1 200); do grep -q "^Evolving" B.log && break; sleep 0.05; done
+prlimit --fsize=$limit --pid $pid || { echo "FAIL: prlimit"; kill $pid; exit 1; }
+wait $pid; rc=$?
+grep -v '^ ' B.log | grep -vE '^(Filament|Integrator|Evolving)' | sed 's/^/  [B.log] /'
+[ $rc -eq 67 ] || { echo "FAIL: exit $rc, expected 67 (a file write error)"; fail=1; }
+errs=$(grep -c "error" B.log)
+[ "$errs" -eq 1 ] || { echo "FAIL: $errs lines with 'error', expected one"; fail=1; }
+n=$(sed -n 's/^orbitevolve: error: -o B\.h5: cannot write the next [0-9]* snapshots (File too large): the run stops; the file keeps the \([0-9]*\) snapshots flushed before, intact$/\1/p' B.log)
+[ -n "$n" ] || { echo "FAIL: no 'cannot write ... keeps the n snapshots flushed before, intact' line"; exit 1; }
+size=$(stat -c %s B.h5)
+[ "$size" -le $limit ] || { echo "FAIL: B.h5 has $size bytes, over the limit $limit"; fail=1; }
+$PY - "$n" << 'PYEOF' || fail=1
+import sys, h5py, numpy as np
+n = int(sys.argv[1])
+with h5py.File("A.h5", "r") as a, h5py.File("B.h5", "r") as b:
+    ok = 0 < n < 30001
+    if not ok: print("FAIL: %d snapshots kept, expected 0 < n < 30001" % n)
+    for d in ("time", "positions", "curvature"):
+        x, y = a["trajectory/" + d], b["trajectory/" + d]
+        if y.shape[0] != n or y.attrs["rows"] != n:
+            print("FAIL: %s has %d rows (attribute %d), expected %d" % (d, y.shape[0], y.attrs["rows"], n)); ok = False
+        elif not np.array_equal(x[:n], y[:n]):
+            print("FAIL: %s differs from the unlimited run's first %d rows" % (d, n)); ok = False
+    print("B.h5: %d snapshots, bitwise the first %d of A.h5 (%d), status '%s'"
+          % (n, n, a["trajectory/time"].shape[0], b["trajectory"].attrs["status"].decode()))
+    sys.exit(0 if ok else 1)
+PYEOF
+"$bin/orbitevolve" -N 8 -periods 1 -strobe 100 -quiet -init file:B.h5 -o C.h5 ||
+  { echo "FAIL: -init file:B.h5 does not continue"; fail=1; }
+
+# the first flush meets the limit: nothing was in the file yet
+"$bin/orbitevolve" -N 8 -periods 600 -strobe 100 -checkpoint_interval 1000 -o D.h5 > D.log 2>&1 &
+pid=$!
+for _ in $(seq 1 200); do grep -q "^Evolving" D.log && break; sleep 0.05; done
+prlimit --fsize=$limit --pid $pid || { echo "FAIL: prlimit"; kill $pid; exit 1; }
+wait $pid; rc=$?
+grep "error" D.log | sed 's/^/  [D.log] /'
+[ $rc -eq 67 ] || { echo "FAIL: first flush: exit $rc, expected 67"; fail=1; }
+grep -qE "^orbitevolve: error: -o D\.h5: cannot write the first [0-9]+ snapshots \(File too large\): the run stops, and no file is left$" D.log ||
+  { echo "FAIL: first flush: no 'cannot write the first n snapshots ... no file is left' line"; fail=1; }
+left=$(ls D.h5* 2> /dev/null)
+[ -z "$left" ] || { echo "FAIL: first flush: left $left"; fail=1; }
+[ $fail -eq 0 ] && echo "stream_full_check: OK"
+exit $fail
