@@ -48,18 +48,22 @@ PETSC_EXTERN PetscErrorCode IOWriteAttributeInt(IOFile, const char *obj, const c
 PETSC_EXTERN PetscErrorCode IOWriteAttributeString(IOFile, const char *obj, const char *name, const char *);
 PETSC_EXTERN PetscErrorCode IOWriteFilament(IOFile, const char *group, Filament);
 
-/* Streams: tables that grow by rows, for runs of any length. Rows are buffered in memory (up to cap rows per table)
-   and appended to extendable datasets (the layout of IOWriteTable, read by IOReadTable and IOReadState) at
+/* Streams: tables that grow by rows, for runs of any length. Rows are buffered in memory (up to bytes per table, at
+   least one row) and appended to extendable datasets (the layout of IOWriteTable, read by IOReadTable and IOReadState) at
    IOStreamFlush, which also writes the attributes set since and flushes the file: a killed run leaves a file that
    is valid up to its last flush. The file is written as <path>.tmp.<pid> and renamed onto path at the first
    flush (the file stays open: later flushes go to path). A flush costs O(rows since the last one). A flush that
    the disk cannot take (full, a size limit, a quota) fails before it writes anything, with one message naming opt,
    the file and the rows it keeps; the file stays as the last flush left it (IOStreamAbort then closes it). */
 typedef struct _p_IOStream *IOStream;
-PETSC_EXTERN PetscErrorCode IOStreamCreate(const char *opt, const char *path, PetscInt cap, IOStream *);
+PETSC_EXTERN PetscErrorCode IOStreamCreate(const char *opt, const char *path, size_t bytes, IOStream *);
 PETSC_EXTERN PetscErrorCode IOStreamAddTable(IOStream, const char *group, const char *name, PetscInt cols, PetscInt bs, PetscInt *id);
 PETSC_EXTERN PetscErrorCode IOStreamAppend(IOStream, PetscInt id, const PetscReal row[]);
 PETSC_EXTERN PetscErrorCode IOStreamPending(IOStream, PetscInt *rows); /* rows buffered in the fullest table */
+/* the rows appended since the last call are one record (a snapshot: its rows in every table); flushes when a table's
+   buffer could not take another record of that size, so that flushes fall between records (a record larger than a
+   buffer is flushed within it) */
+PETSC_EXTERN PetscErrorCode IOStreamEndRecord(IOStream);
 PETSC_EXTERN PetscErrorCode IOStreamFlush(IOStream);
 PETSC_EXTERN PetscErrorCode IOStreamDestroy(IOStream *); /* flushes first */
 /* after an error: closes without a flush and without writing to the file; it keeps its last flush, or is removed
@@ -72,6 +76,8 @@ PETSC_EXTERN PetscErrorCode IOStreamWriteFilament(IOStream, const char *group, F
 
 /* Reading: "path[:k]" selects row k (negative counts from the end) of the positions of /orbit or /trajectory. */
 PETSC_EXTERN PetscErrorCode IOReadTable(const char *path, const char *group, const char *name, PetscInt *rows, PetscInt *cols, PetscReal **data);
+/* row k of the table only (*data: cols values, PetscFree by the caller); *rows: the table's rows */
+PETSC_EXTERN PetscErrorCode IOReadTableRow(const char *path, const char *group, const char *name, PetscInt k, PetscInt *rows, PetscInt *cols, PetscReal **data);
 PETSC_EXTERN PetscErrorCode IOReadState(Filament, const char *spec, PetscReal R[], PetscReal *t, char group[], size_t glen);
 PETSC_EXTERN PetscErrorCode IOReadAttributeReal(const char *path, const char *obj, const char *name, PetscReal *);
 /* Fails with one message when path is missing, not HDF5, or damaged so that HDF5 cannot open it. */

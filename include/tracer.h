@@ -29,14 +29,17 @@ PETSC_EXTERN PetscErrorCode TracerPlaceCircles(Tracer, const PetscReal R[]); /* 
 /* One RK4 step of every tracer over [t0, t1] given the filament state and velocity at both ends */
 PETSC_EXTERN PetscErrorCode TracerAdvance(Tracer, PetscReal t0, const PetscReal R0[], const PetscReal V0[], PetscReal t1, const PetscReal R1[], const PetscReal V1[]);
 
-/* Driving from a time integration: TracerAttach sets the step monitor; TracerBegin samples the probe at the run's
-   start; TracerRelease places the circles and starts advecting; TracerRecord stores the positions as a row. */
+/* Driving from a time integration: TracerSetStream adds the /tracers tables to the run's output stream (every row
+   goes there, so memory stays bounded whatever the run's length); TracerAttach sets the step monitor; TracerBegin
+   samples the probe at the run's start; TracerRelease places the circles and starts advecting; TracerRecord appends
+   the positions as a row; TracerUpdateStream sets the attributes that change (steps, release), for the next flush. */
+PETSC_EXTERN PetscErrorCode TracerSetStream(Tracer, IOStream);
+PETSC_EXTERN PetscErrorCode TracerUpdateStream(Tracer);
 PETSC_EXTERN PetscErrorCode TracerAttach(Tracer, Integrator);
 PETSC_EXTERN PetscErrorCode TracerBegin(Tracer, PetscReal t, const PetscReal R[]);
 PETSC_EXTERN PetscErrorCode TracerRelease(Tracer, PetscReal t, const PetscReal R[]);
 PETSC_EXTERN PetscErrorCode TracerRecord(Tracer, PetscReal t);
 PETSC_EXTERN PetscErrorCode TracerStepMonitor(void *ctx, PetscReal t0, const PetscReal R0[], PetscReal t1, const PetscReal R1[]);
-PETSC_EXTERN PetscErrorCode TracerWrite(Tracer, IOFile); /* the /tracers group */
 /* Restart: if path has /tracers/positions with a row at time t (bitwise), continue those tracers from it */
 PETSC_EXTERN PetscErrorCode TracerLoad(Tracer, const char *path, PetscReal t, PetscBool *restored);
 PETSC_EXTERN PetscErrorCode TracerGetCost(Tracer, PetscInt *steps, PetscLogDouble *seconds);

@@ -443,11 +443,12 @@ PetscErrorCode IOWriteFilament(IOFile f, const char *group, Filament fil)
 }
 
 #define IO_STREAM_MAX      8
-#define IO_STREAM_MAX_ATTR 32
+#define IO_STREAM_MAX_ATTR 64
 
 typedef struct {
   hid_t      d;
   PetscInt   cols, bs, done, nbuf, chunk; /* done: rows in the file; chunk: rows per chunk */
+  PetscInt   cap, alloc, mark;             /* rows: at most buffered, allocated, buffered at the last record's end */
   PetscReal *buf;
   char       obj[PETSC_MAX_PATH_LEN];
 } StreamTable;
@@ -465,7 +466,8 @@ typedef struct {
 
 struct _p_IOStream {
   hid_t           f;
-  PetscInt        cap, ntab, nattr;
+  PetscInt        ntab, nattr;
+  size_t          bytes; /* buffer of each table */
   PetscBool       visible; /* renamed onto path */
   PetscBool       broken;  /* a flush failed: HDF5 may hold changes that must not reach the file */
   StreamTable     tab[IO_STREAM_MAX];
@@ -473,7 +475,7 @@ struct _p_IOStream {
   char            opt[32], path[PETSC_MAX_PATH_LEN], tmp[PETSC_MAX_PATH_LEN + 32];
 };
 
-PetscErrorCode IOStreamCreate(const char *opt, const char *path, PetscInt cap, IOStream *stream)
+PetscErrorCode IOStreamCreate(const char *opt, const char *path, size_t bytes, IOStream *stream)
 {
   IOStream s;
 
@@ -482,7 +484,7 @@ PetscErrorCode IOStreamCreate(const char *opt, const char *path, PetscInt cap, I
      default action that ends the process without a word */
   (void)signal(SIGXFSZ, SIG_IGN);
   PetscCall(PetscNew(&s));
-  s->cap = PetscMax(cap, 1);
+  s->bytes = bytes;
   PetscCall(PetscStrncpy(s->opt, opt, sizeof(s->opt)));
   PetscCall(PetscStrncpy(s->path, path, sizeof(s->path)));
   PetscCall(PetscSNPrintf(s->tmp, sizeof(s->tmp), "%s.tmp.%d", path, (int)getpid()));
@@ -634,7 +636,7 @@ PetscErrorCode IOStreamAddTable(IOStream s, const char *group, const char *name,
   t->cols  = cols;
   t->bs    = bs;
   t->chunk = (PetscInt)chunk[0];
-  PetscCall(PetscMalloc1(s->cap * cols * bs, &t->buf));
+  t->cap   = (PetscInt)PetscMax(1, s->bytes / rowsize);
   *id = s->ntab++;
   PetscFunctionReturn(0);
 }
@@ -644,7 +646,16 @@ PetscErrorCode IOStreamAppend(IOStream s, PetscInt id, const PetscReal row[])
   StreamTable *t = &s->tab[id];
 
   PetscFunctionBeginUser;
-  if (t->nbuf == s->cap) PetscCall(IOStreamFlush(s));
+  if (t->nbuf == t->cap) PetscCall(IOStreamFlush(s)); /* a record larger than the buffer: flushed within it */
+  if (t->nbuf == t->alloc) { /* the buffer grows to its cap as rows come: a short run holds only what it has */
+    PetscReal     *b;
+    const PetscInt alloc = PetscMin(t->cap, PetscMax(2 * t->alloc, 64));
+    PetscCall(PetscMalloc1(alloc * t->cols * t->bs, &b));
+    PetscCall(PetscArraycpy(b, t->buf, t->nbuf * t->cols * t->bs));
+    PetscCall(PetscFree(t->buf));
+    t->buf   = b;
+    t->alloc = alloc;
+  }
   for (PetscInt k = 0; k < t->cols * t->bs; k++) PetscCheck(!PetscIsInfOrNanReal(row[k]), PETSC_COMM_SELF, PETSC_ERR_FP, "refusing to write non-finite values to %s (row %" PetscInt_FMT ")", t->obj, t->done + t->nbuf);
   PetscCall(PetscArraycpy(&t->buf[t->nbuf * t->cols * t->bs], row, t->cols * t->bs));
   t->nbuf++;
@@ -656,6 +667,20 @@ PetscErrorCode IOStreamPending(IOStream s, PetscInt *rows)
   PetscFunctionBeginUser;
   *rows = 0;
   for (PetscInt i = 0; i < s->ntab; i++) *rows = PetscMax(*rows, s->tab[i].nbuf);
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode IOStreamEndRecord(IOStream s)
+{
+  PetscBool full = PETSC_FALSE;
+
+  PetscFunctionBeginUser;
+  for (PetscInt i = 0; i < s->ntab; i++) {
+    StreamTable *t = &s->tab[i];
+    if (t->nbuf + (t->nbuf - t->mark) > t->cap) full = PETSC_TRUE; /* another record of this size would not fit */
+  }
+  if (full) PetscCall(IOStreamFlush(s));
+  for (PetscInt i = 0; i < s->ntab; i++) s->tab[i].mark = s->tab[i].nbuf;
   PetscFunctionReturn(0);
 }
 
@@ -745,7 +770,7 @@ PetscErrorCode IOStreamFlush(IOStream s)
   }
   for (PetscInt i = 0; i < s->ntab; i++) {
     s->tab[i].done += s->tab[i].nbuf;
-    s->tab[i].nbuf = 0;
+    s->tab[i].nbuf = s->tab[i].mark = 0;
   }
   if (fd >= 0) {
     hsize_t after = 0;
@@ -960,6 +985,23 @@ PetscErrorCode IOReadTable(const char *path, const char *group, const char *name
   PetscCall(TableOpen(fid, path, group, name, &dset, rows, cols));
   PetscCall(PetscMalloc1(PetscMax(*rows * *cols, 1), data));
   PetscCall(TableRead(dset, path, obj, 0, *rows, *cols, *data));
+  IOCallHDF5(H5Dclose(dset));
+  IOCallHDF5(H5Fclose(fid));
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode IOReadTableRow(const char *path, const char *group, const char *name, PetscInt k, PetscInt *rows, PetscInt *cols, PetscReal **data)
+{
+  hid_t fid, dset;
+  char  obj[PETSC_MAX_PATH_LEN];
+
+  PetscFunctionBeginUser;
+  PetscCall(OpenRead(path, &fid));
+  PetscCall(PetscSNPrintf(obj, sizeof(obj), "%s/%s", group, name));
+  PetscCall(TableOpen(fid, path, group, name, &dset, rows, cols));
+  PetscCheck(k >= 0 && k < *rows, PETSC_COMM_SELF, PETSC_ERR_FILE_UNEXPECTED, "%s: %s has %" PetscInt_FMT " rows, no row %" PetscInt_FMT, path, obj, *rows, k);
+  PetscCall(PetscMalloc1(PetscMax(*cols, 1), data));
+  PetscCall(TableRead(dset, path, obj, k, 1, *cols, *data));
   IOCallHDF5(H5Dclose(dset));
   IOCallHDF5(H5Fclose(fid));
   PetscFunctionReturn(0);

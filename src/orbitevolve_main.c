@@ -8,85 +8,22 @@
 #include <tracer.h>
 #include <private/options.h>
 
-static PetscErrorCode EvolveStreaming(Filament, Integrator, const char *, const char *, PetscInt, PetscInt, PetscReal, PetscBool, PetscBool);
+static PetscErrorCode EvolveStreaming(Filament, Integrator, Tracer, PetscInt, const char *, const char *, PetscInt, PetscInt, PetscReal, PetscBool, PetscBool);
 
 static const char help[] = "orbitevolve: time evolution of an elastic filament in periodically driven Stokes flow.\n"
                            "  orbitevolve [model options] -periods n [-strobe m] -o run.h5\n";
 
-typedef struct {
-  PetscInt   nsnap, n, N;
-  PetscReal *time, *pos, *kappa;
-} Trajectory;
-
-typedef struct {
-  Filament          fil;
-  Integrator        in;
-  Tracer            trc;
-  const Trajectory *tr;
-  PetscInt          periods, strobe;
-  PetscLogDouble    wall;
-  const char       *status;
-} WriteCtx;
-
-static PetscErrorCode WriteContent(IOFile f, void *ctx)
-{
-  WriteCtx         *c = (WriteCtx *)ctx;
-  Filament          fil = c->fil;
-  const Trajectory *tr = c->tr;
-  PetscInt          N, dim, periods = c->periods, strobe = c->strobe;
-  char              desc[256];
-  IntegratorStats   st;
-
-  PetscFunctionBeginUser;
-  PetscCall(FilamentGetBeads(fil, &N, &dim));
-  PetscCall(IntegratorGetDescription(c->in, desc, sizeof(desc)));
-  PetscCall(IntegratorGetStats(c->in, &st));
-  PetscCall(IOWriteTable(f, "/trajectory", "time", tr->nsnap, 1, 1, tr->time));
-  PetscCall(IOWriteTable(f, "/trajectory", "positions", tr->nsnap, N, dim, tr->pos));
-  PetscCall(IOWriteTable(f, "/trajectory", "curvature", tr->nsnap, N - 2, 1, tr->kappa));
-  PetscCall(IOWriteFilament(f, "/trajectory", fil));
-  PetscCall(IOWriteAttributeInt(f, "/trajectory", "periods", periods));
-  PetscCall(IOWriteAttributeInt(f, "/trajectory", "strobe", strobe));
-  PetscCall(IOWriteAttributeString(f, "/trajectory", "integrator", desc));
-  PetscCall(IOWriteAttributeString(f, "/trajectory", "status", c->status));
-  PetscCall(IOWriteAttributeInt(f, "/trajectory", "steps", st.steps));
-  PetscCall(IOWriteAttributeInt(f, "/trajectory", "rhs_evaluations", st.rhs));
-  PetscCall(IOWriteAttributeReal(f, "/trajectory", "wall_time", (PetscReal)c->wall));
-  if (c->trc) PetscCall(TracerWrite(c->trc, f));
-  PetscFunctionReturn(0);
-}
-
-/* Writes the trajectory to out[]; when that fails and a fallback file takes it, out[] becomes the fallback's name
-   (later checkpoints go there too) and *fell is set. */
-static PetscErrorCode WriteTrajectory(char out[], size_t len, Filament fil, Integrator in, Tracer trc, const Trajectory *tr, PetscInt periods, PetscInt strobe, PetscLogDouble wall, const char *status, PetscBool *fell)
-{
-  WriteCtx  c = {fil, in, trc, tr, periods, strobe, wall, status};
-  char      written[PETSC_MAX_PATH_LEN + 64];
-  PetscBool f;
-
-  PetscFunctionBeginUser;
-  PetscCall(IOWriteFile("-o", out, WriteContent, &c, written, sizeof(written), &f));
-  if (f) {
-    *fell = PETSC_TRUE;
-    PetscCall(PetscStrncpy(out, written, len));
-  }
-  PetscFunctionReturn(0);
-}
-
 static int ProgramMain(int argc, char **argv)
 {
-  Filament       fil;
-  Integrator     in;
-  Trajectory     tr;
-  Tracer         trc;
-  PetscBool      tracers;
-  PetscInt       release = -1; /* snapshot index at which the tracers are released */
-  PetscInt       periods = 1, strobe = 1, n, N, dim, total, j0;
-  char           out[PETSC_MAX_PATH_LEN + 64] = "", init[PETSC_MAX_PATH_LEN] = "straight";
-  PetscBool      fell = PETSC_FALSE; /* an output went to a fallback file: exit code 5 */
-  PetscBool      overwrite = PETSC_FALSE, progress = PETSC_TRUE, quiet = PETSC_FALSE;
-  PetscReal      T, t0 = 0, *R, ckpt = 60;
-  PetscLogDouble tstart, tnow, tlast;
+  Filament   fil;
+  Integrator in;
+  Tracer     trc;
+  PetscBool  tracers;
+  PetscInt   release = -1; /* snapshot index at which the tracers are released */
+  PetscInt   periods = 1, strobe = 1;
+  char       out[PETSC_MAX_PATH_LEN + 64] = "", init[PETSC_MAX_PATH_LEN] = "straight";
+  PetscBool  overwrite = PETSC_FALSE, progress = PETSC_TRUE, quiet = PETSC_FALSE;
+  PetscReal  ckpt = 60;
 
   PetscFunctionBeginUser;
   PetscCall(PetscInitialize(&argc, &argv, NULL, help));
@@ -139,116 +76,52 @@ static int ProgramMain(int argc, char **argv)
     release = sp * strobe;
     PetscCall(TracerAttach(trc, in));
   }
-  PetscCall(FilamentGetStateSize(fil, &n));
-  PetscCall(FilamentGetBeads(fil, &N, &dim));
-  PetscCall(FilamentGetPeriod(fil, &T));
-  total    = periods * strobe;
-  if (!tracers) {
-    PetscCall(IOInstallSignalHandlers()); /* a signal: flush and stop at the next snapshot */
-    PetscCall(EvolveStreaming(fil, in, init, out, periods, strobe, ckpt, progress, quiet));
-    PetscCall(TracerDestroy(&trc));
-    PetscCall(IntegratorDestroy(&in));
-    PetscCall(FilamentDestroy(&fil));
-    PetscCall(PetscFinalize());
-    return 0;
-  }
-  tr.n     = n;
-  tr.N     = N;
-  tr.nsnap = 0;
-  PetscCall(PetscMalloc3(total + 1, &tr.time, (total + 1) * n, &tr.pos, (total + 1) * (N - 2), &tr.kappa));
-  R = tr.pos;
-  if (!strncmp(init, "file:", 5)) IOCallOption("-init", IOReadState(fil, init + 5, R, &t0, NULL, 0));
-  else {
-    PetscCheck(!strcmp(init, "straight"), PETSC_COMM_SELF, PETSC_ERR_ARG_WRONG, "-init %s: must be straight or file:<path.h5>[:snapshot]", init);
-    PetscCall(FilamentInitialState(fil, R));
-  }
-  tr.time[0] = t0;
-  PetscCall(FilamentCurvature(fil, R, tr.kappa));
-  tr.nsnap = 1;
-  if (tracers) {
-    PetscBool restored = PETSC_FALSE;
-    PetscCall(TracerBegin(trc, t0, R));
-    if (!strncmp(init, "file:", 5)) { /* continue the file's tracers if it has them at this snapshot */
-      char  path[PETSC_MAX_PATH_LEN], *colon;
-      PetscCall(PetscStrncpy(path, init + 5, sizeof(path)));
-      colon = strrchr(path, ':');
-      if (colon) *colon = '\0';
-      IOCallOption("-init", TracerLoad(trc, path, t0, &restored));
-    }
-    if (restored) {
-      PetscCall(TracerRecord(trc, t0));
-      release = -1;
-    } else if (release == 0) {
-      PetscCall(TracerRelease(trc, t0, R));
-      PetscCall(TracerRecord(trc, t0));
-    }
-  }
-  if (!quiet) {
-    PetscCall(FilamentView(fil, PETSC_VIEWER_STDOUT_SELF));
-    if (tracers) PetscCall(TracerView(trc, PETSC_VIEWER_STDOUT_SELF));
-    PetscCall(IntegratorView(in, PETSC_VIEWER_STDOUT_SELF));
-    PetscCall(PetscPrintf(PETSC_COMM_SELF, "Evolving %" PetscInt_FMT " periods (T = %g) from t = %g, %" PetscInt_FMT " snapshots per period -> %s\n", periods, (double)T, (double)t0, strobe, out));
-  }
-  {
-    PetscBool help;
-    PetscCall(PetscOptionsHasHelp(NULL, &help));
-    if (help) total = 0; /* -help lists the options without integrating or writing */
-  }
-  PetscCall(PetscTime(&tstart));
-  tlast = tstart;
-  /* snapshot times j T/m from a global index j, so that a restart at snapshot j0 computes the same times */
-  j0 = (PetscInt)PetscFloorReal(t0 * strobe / T + 0.5);
-  if (j0 * T / strobe != t0) j0 = -1; /* a start off the snapshot grid: times t0 + k T/m */
-  for (PetscInt k = 1; k <= total; k++) {
-    const PetscReal ta = j0 >= 0 ? (j0 + k - 1) * T / strobe : t0 + (k - 1) * T / strobe;
-    const PetscReal tb = j0 >= 0 ? (j0 + k) * T / strobe : t0 + k * T / strobe;
-    PetscCall(IntegratorIntegrate(in, ta, tb, &tr.pos[(k - 1) * n], &tr.pos[k * n]));
-    tr.time[k] = tb;
-    PetscCall(FilamentCurvature(fil, &tr.pos[k * n], &tr.kappa[k * (N - 2)]));
-    tr.nsnap = k + 1;
-    if (tracers && k == release) PetscCall(TracerRelease(trc, tb, &tr.pos[k * n]));
-    if (tracers && (release < 0 || k >= release)) PetscCall(TracerRecord(trc, tb));
-    PetscCall(PetscTime(&tnow));
-    if (progress && k % strobe == 0 && tnow - tstart > 2)
-      PetscCall(PetscFPrintf(PETSC_COMM_SELF, PETSC_STDERR, "orbitevolve: period %" PetscInt_FMT " of %" PetscInt_FMT ", elapsed %.1f s, remaining ~%.1f s\n", k / strobe, periods, tnow - tstart, (tnow - tstart) * (total - k) / k));
-    if (tnow - tlast > ckpt && k < total) {
-      PetscCall(WriteTrajectory(out, sizeof(out), fil, in, tracers ? trc : NULL, &tr, periods, strobe, tnow - tstart, "partial (checkpoint)", &fell));
-      tlast = tnow;
-    }
-  }
-  PetscCall(PetscTime(&tnow));
-  if (total) PetscCall(WriteTrajectory(out, sizeof(out), fil, in, tracers ? trc : NULL, &tr, periods, strobe, tnow - tstart, "complete", &fell));
-  if (!quiet) {
-    IntegratorStats st;
-    PetscReal       strain, eb, es;
-    PetscCall(IntegratorGetStats(in, &st));
-    PetscCall(FilamentBondStrain(fil, &tr.pos[total * n], &strain));
-    PetscCall(FilamentEnergy(fil, &tr.pos[total * n], &eb, &es));
-    PetscCall(PetscPrintf(PETSC_COMM_SELF, "Done: %.2f s wall, %" PetscInt_FMT " steps (%" PetscInt_FMT " rejected), %" PetscInt_FMT " RHS, %" PetscInt_FMT " Jacobians, %" PetscInt_FMT " linear solves\n", tnow - tstart, st.steps, st.rejects, st.rhs, st.jac, st.solves));
-    if (tracers) {
-      PetscInt       ts;
-      PetscLogDouble sec;
-      PetscCall(TracerGetCost(trc, &ts, &sec));
-      PetscCall(PetscPrintf(PETSC_COMM_SELF, "Tracers: %" PetscInt_FMT " RK4 steps, %.2f s wall in the tracer/probe code\n", ts, sec));
-    }
-    PetscCall(PetscPrintf(PETSC_COMM_SELF, "Final state: bending energy %.6e, max bond strain %.3e; wrote %" PetscInt_FMT " snapshots to %s\n", (double)eb, (double)strain, tr.nsnap, out));
-  }
-  PetscCall(PetscFree3(tr.time, tr.pos, tr.kappa));
+  PetscCall(IOInstallSignalHandlers()); /* a signal: flush and stop at the next snapshot */
+  PetscCall(EvolveStreaming(fil, in, tracers ? trc : NULL, release, init, out, periods, strobe, ckpt, progress, quiet));
   PetscCall(TracerDestroy(&trc));
   PetscCall(IntegratorDestroy(&in));
   PetscCall(FilamentDestroy(&fil));
   PetscCall(PetscFinalize());
-  return fell ? 5 : 0;
+  return 0;
 }
 
-/* The loop of EvolveStreaming from snapshot 1; on return *R0 is the last state. */
-static PetscErrorCode EvolveLoop(Filament fil, Integrator in, IOStream st, PetscInt ids[3], const char *out, PetscInt periods, PetscInt strobe, PetscReal ckpt, PetscBool progress, PetscReal t0, PetscReal **pR0, PetscReal **pR1, PetscInt *pnsnap, PetscLogDouble *pstart)
+/* The tracers at the start t0 of the run: the probe's first sample, then the tracers of the -init file when it has
+   them at t0 (a restart goes on with them), else their release when it is at snapshot 0. *release: the snapshot of
+   the release still to come (-1: none). */
+static PetscErrorCode TracersBegin(Tracer trc, const char *init, PetscReal t0, const PetscReal R0[], PetscInt *release)
+{
+  PetscBool restored = PETSC_FALSE;
+
+  PetscFunctionBeginUser;
+  PetscCall(TracerBegin(trc, t0, R0));
+  if (!strncmp(init, "file:", 5)) {
+    char path[PETSC_MAX_PATH_LEN], *colon;
+    PetscCall(PetscStrncpy(path, init + 5, sizeof(path)));
+    colon = strrchr(path, ':');
+    if (colon) *colon = '\0';
+    IOCallOption("-init", TracerLoad(trc, path, t0, &restored));
+  }
+  if (restored) {
+    PetscCall(TracerRecord(trc, t0));
+    *release = -1;
+  } else if (*release == 0) {
+    PetscCall(TracerRelease(trc, t0, R0));
+    PetscCall(TracerRecord(trc, t0));
+    *release = -1;
+  }
+  PetscFunctionReturn(0);
+}
+
+/* The loop of EvolveStreaming from snapshot 1; on return *R0 is the last state. With tracers (trc), each snapshot
+   also records their positions from the release on; the probe samples come from the step monitor. */
+static PetscErrorCode EvolveLoop(Filament fil, Integrator in, Tracer trc, PetscInt release, IOStream st, PetscInt ids[3], const char *out, PetscInt periods, PetscInt strobe, PetscReal ckpt, PetscBool progress, PetscReal t0, PetscReal **pR0, PetscReal **pR1, PetscInt *pnsnap, PetscLogDouble *pstart)
 {
   const PetscInt  total = periods * strobe, it = ids[0], ip = ids[1], ik = ids[2];
   PetscInt        N, dim, j0, nsnap = *pnsnap;
   PetscReal       T, *R0 = *pR0, *R1 = *pR1, *kappa, *sw;
   PetscLogDouble  tstart, tnow, tlast, tprog;
   IntegratorStats stats;
+  PetscBool       moving = (PetscBool)(trc && release < 0); /* tracers recorded at every snapshot */
 
   PetscFunctionBeginUser;
   PetscCall(FilamentGetBeads(fil, &N, &dim));
@@ -268,6 +141,12 @@ static PetscErrorCode EvolveLoop(Filament fil, Integrator in, IOStream st, Petsc
     PetscCall(IOStreamAppend(st, it, &tb));
     PetscCall(IOStreamAppend(st, ip, R1));
     PetscCall(IOStreamAppend(st, ik, kappa));
+    if (trc && k == release) {
+      PetscCall(TracerRelease(trc, tb, R1));
+      moving = PETSC_TRUE;
+    }
+    if (moving) PetscCall(TracerRecord(trc, tb));
+    PetscCall(IOStreamEndRecord(st)); /* a flush that a full buffer calls for falls between snapshots */
     nsnap++;
     sw = R0, R0 = R1, R1 = sw;
     PetscCall(PetscTime(&tnow));
@@ -284,6 +163,7 @@ static PetscErrorCode EvolveLoop(Filament fil, Integrator in, IOStream st, Petsc
       PetscCall(IOStreamWriteAttributeInt(st, "/trajectory", "steps", stats.steps));
       PetscCall(IOStreamWriteAttributeInt(st, "/trajectory", "rhs_evaluations", stats.rhs));
       PetscCall(IOStreamWriteAttributeReal(st, "/trajectory", "wall_time", (PetscReal)(tnow - tstart)));
+      if (trc) PetscCall(TracerUpdateStream(trc));
       PetscCall(IOStreamFlush(st));
       tlast = tnow;
     }
@@ -300,13 +180,13 @@ static PetscErrorCode EvolveLoop(Filament fil, Integrator in, IOStream st, Petsc
   PetscFunctionReturn(0);
 }
 
-/* The run without tracers: snapshots stream to the file (IOStream), buffered up to about 8 MiB and flushed at every
-   checkpoint, so memory is bounded whatever -periods is and a checkpoint writes only the snapshots since the last.
-   A killed run's file holds the snapshots up to its last flush, and -init file:<it> goes on from its last one. */
-static PetscErrorCode EvolveStreaming(Filament fil, Integrator in, const char *init, const char *out, PetscInt periods, PetscInt strobe, PetscReal ckpt, PetscBool progress, PetscBool quiet)
+/* Snapshots stream to the file (IOStream), buffered up to about 4 MiB a table and flushed at every checkpoint, so
+   memory is bounded whatever -periods is and a checkpoint writes only the snapshots since the last; the tracers'
+   rows and probe samples go the same way (trc, NULL without tracers). A killed run's file holds the snapshots up to
+   its last flush, and -init file:<it> goes on from its last one (with its tracers). */
+static PetscErrorCode EvolveStreaming(Filament fil, Integrator in, Tracer trc, PetscInt release, const char *init, const char *out, PetscInt periods, PetscInt strobe, PetscReal ckpt, PetscBool progress, PetscBool quiet)
 {
-  const PetscInt  total = periods * strobe;
-  PetscInt        n, N, dim, cap, it, ip, ik, nsnap;
+  PetscInt        n, N, dim, it, ip, ik, nsnap;
   PetscReal       T, t0 = 0, *A, *B, *R0, *R1, *kappa;
   PetscLogDouble  tstart, tnow;
   IOStream        st;
@@ -325,8 +205,7 @@ static PetscErrorCode EvolveStreaming(Filament fil, Integrator in, const char *i
     PetscCheck(!strcmp(init, "straight"), PETSC_COMM_SELF, PETSC_ERR_ARG_WRONG, "-init %s: must be straight or file:<path.h5>[:snapshot]", init);
     PetscCall(FilamentInitialState(fil, R0));
   }
-  cap = (PetscInt)PetscMin((PetscReal)total + 1, PetscMax(1.0, 8.0 * 1048576 / (sizeof(PetscReal) * (1.0 + n + N - 2))));
-  PetscCall(IOStreamCreate("-o", out, cap, &st));
+  PetscCall(IOStreamCreate("-o", out, 4 * 1048576, &st));
   PetscCall(IOStreamAddTable(st, "/trajectory", "time", 1, 1, &it));
   PetscCall(IOStreamAddTable(st, "/trajectory", "positions", N, dim, &ip));
   PetscCall(IOStreamAddTable(st, "/trajectory", "curvature", N - 2, 1, &ik));
@@ -335,8 +214,10 @@ static PetscErrorCode EvolveStreaming(Filament fil, Integrator in, const char *i
   PetscCall(IOStreamWriteAttributeInt(st, "/trajectory", "strobe", strobe));
   PetscCall(IntegratorGetDescription(in, desc, sizeof(desc)));
   PetscCall(IOStreamWriteAttributeString(st, "/trajectory", "integrator", desc));
+  if (trc) PetscCall(TracerSetStream(trc, st));
   if (!quiet) {
     PetscCall(FilamentView(fil, PETSC_VIEWER_STDOUT_SELF));
+    if (trc) PetscCall(TracerView(trc, PETSC_VIEWER_STDOUT_SELF));
     PetscCall(IntegratorView(in, PETSC_VIEWER_STDOUT_SELF));
     PetscCall(PetscPrintf(PETSC_COMM_SELF, "Evolving %" PetscInt_FMT " periods (T = %g) from t = %g, %" PetscInt_FMT " snapshots per period -> %s\n", periods, (double)T, (double)t0, strobe, out));
   }
@@ -344,10 +225,13 @@ static PetscErrorCode EvolveStreaming(Filament fil, Integrator in, const char *i
   PetscCall(IOStreamAppend(st, it, &t0));
   PetscCall(IOStreamAppend(st, ip, R0));
   PetscCall(IOStreamAppend(st, ik, kappa));
-  nsnap = 1;
   {
     PetscInt       ids[3] = {it, ip, ik};
-    PetscErrorCode ierr   = EvolveLoop(fil, in, st, ids, out, periods, strobe, ckpt, progress, t0, &R0, &R1, &nsnap, &tstart);
+    PetscErrorCode ierr   = 0;
+    if (trc) ierr = TracersBegin(trc, init, t0, R0, &release);
+    if (!ierr) ierr = IOStreamEndRecord(st);
+    nsnap = 1;
+    if (!ierr) ierr = EvolveLoop(fil, in, trc, release, st, ids, out, periods, strobe, ckpt, progress, t0, &R0, &R1, &nsnap, &tstart);
     if (ierr) { /* reported already; the file keeps what its last flush wrote */
       PetscCall(IOStreamAbort(&st));
       PetscCall(PetscFree3(A, B, kappa));
@@ -362,6 +246,12 @@ static PetscErrorCode EvolveStreaming(Filament fil, Integrator in, const char *i
     PetscCall(FilamentBondStrain(fil, R0, &strain));
     PetscCall(FilamentEnergy(fil, R0, &eb, &es));
     PetscCall(PetscPrintf(PETSC_COMM_SELF, "Done: %.2f s wall, %" PetscInt_FMT " steps (%" PetscInt_FMT " rejected), %" PetscInt_FMT " RHS, %" PetscInt_FMT " Jacobians, %" PetscInt_FMT " linear solves\n", tnow - tstart, stats.steps, stats.rejects, stats.rhs, stats.jac, stats.solves));
+    if (trc) {
+      PetscInt       ts;
+      PetscLogDouble sec;
+      PetscCall(TracerGetCost(trc, &ts, &sec));
+      PetscCall(PetscPrintf(PETSC_COMM_SELF, "Tracers: %" PetscInt_FMT " RK4 steps, %.2f s wall in the tracer/probe code\n", ts, sec));
+    }
     PetscCall(PetscPrintf(PETSC_COMM_SELF, "Final state: bending energy %.6e, max bond strain %.3e; wrote %" PetscInt_FMT " snapshots to %s\n", (double)eb, (double)strain, nsnap, out));
   }
   PetscCall(PetscFree3(A, B, kappa));

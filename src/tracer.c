@@ -18,12 +18,11 @@ struct _p_Tracer {
   PetscReal *X, *radius; /* np x 3 positions, np initial radii */
   PetscBool  released;
   PetscReal  t_release;
-  /* history: rows x np x 3 positions at the recorded times */
-  PetscInt   rows, maxrows;
-  PetscReal *hist, *htime;
-  /* probe samples on the grid j T/probe_rate */
-  PetscInt   prows, pmax, pnext;
-  PetscReal *ptime, *pvel;
+  /* output: the rows recorded since the release (or the restart), the probe samples on the grid j T/probe_rate */
+  PetscInt  rows, prows, pnext;
+  IOStream  st;                                /* where the rows go (TracerSetStream) */
+  PetscInt  id_pt, id_pv, id_t, id_x, id_r;    /* its tables: probe time, velocity; time, positions, initial radius */
+  PetscBool radius_written;
   /* work */
   PetscReal *Rm, *F0, *Fm, *F1, *V0, *V1, *Rc, tc; /* Rc, V1, tc: cache of the last step end */
   PetscBool  cache;
@@ -143,8 +142,6 @@ PetscErrorCode TracerDestroy(Tracer *tracer)
   PetscCall(PetscFree(tr->soa));
   PetscCall(PetscFree5(tr->k1, tr->k2, tr->k3, tr->k4, tr->Xs));
   PetscCall(PetscFree2(tr->X, tr->radius));
-  PetscCall(PetscFree2(tr->hist, tr->htime));
-  PetscCall(PetscFree2(tr->ptime, tr->pvel));
   PetscCall(PetscFree(tr));
   *tracer = NULL;
   PetscFunctionReturn(0);
@@ -384,23 +381,18 @@ PetscErrorCode TracerAdvance(Tracer tr, PetscReal t0, const PetscReal R0[], cons
   PetscFunctionReturn(0);
 }
 
+/* The velocity row first, then its time: a time in the file has its velocity. Without a stream (tracers driven by
+   hand, read with TracerGetPoints) the samples are counted only. */
 static PetscErrorCode ProbeSample(Tracer tr, PetscReal t, const PetscReal R[])
 {
+  PetscReal u[3];
+
   PetscFunctionBeginUser;
-  if (tr->prows == tr->pmax) {
-    PetscReal *tt, *vv;
-    tr->pmax = PetscMax(2 * tr->pmax, 256);
-    PetscCall(PetscMalloc2(tr->pmax, &tt, 3 * tr->pmax, &vv));
-    if (tr->prows) {
-      PetscCall(PetscArraycpy(tt, tr->ptime, tr->prows));
-      PetscCall(PetscArraycpy(vv, tr->pvel, 3 * tr->prows));
-    }
-    PetscCall(PetscFree2(tr->ptime, tr->pvel));
-    tr->ptime = tt;
-    tr->pvel  = vv;
-  }
-  PetscCall(TracerVelocity(tr, t, R, 1, tr->probe, &tr->pvel[3 * tr->prows]));
-  tr->ptime[tr->prows++] = t;
+  tr->prows++;
+  if (!tr->st) PetscFunctionReturn(0);
+  PetscCall(TracerVelocity(tr, t, R, 1, tr->probe, u));
+  PetscCall(IOStreamAppend(tr->st, tr->id_pv, u));
+  PetscCall(IOStreamAppend(tr->st, tr->id_pt, &t));
   PetscFunctionReturn(0);
 }
 
@@ -433,24 +425,20 @@ PetscErrorCode TracerRelease(Tracer tr, PetscReal t, const PetscReal R[])
   PetscFunctionReturn(0);
 }
 
+/* The positions row first, then its time: a time in the file has its positions (TracerLoad finds a restart's row by
+   its time). The initial radii go out with the first row. */
 PetscErrorCode TracerRecord(Tracer tr, PetscReal t)
 {
   PetscFunctionBeginUser;
   if (!tr->np) PetscFunctionReturn(0);
-  if (tr->rows == tr->maxrows) {
-    PetscReal *hh, *tt;
-    tr->maxrows = PetscMax(2 * tr->maxrows, 16);
-    PetscCall(PetscMalloc2(tr->maxrows * 3 * tr->np, &hh, tr->maxrows, &tt));
-    if (tr->rows) {
-      PetscCall(PetscArraycpy(hh, tr->hist, tr->rows * 3 * tr->np));
-      PetscCall(PetscArraycpy(tt, tr->htime, tr->rows));
-    }
-    PetscCall(PetscFree2(tr->hist, tr->htime));
-    tr->hist  = hh;
-    tr->htime = tt;
+  PetscCheck(tr->st && tr->id_x >= 0 && tr->np == tr->circles * tr->per_circle, PETSC_COMM_SELF, PETSC_ERR_ORDER, "TracerRecord() needs TracerSetStream() and the -tracers_circles x -tracers_per_circle tracers");
+  if (!tr->radius_written) {
+    for (PetscInt p = 0; p < tr->np; p++) PetscCall(IOStreamAppend(tr->st, tr->id_r, &tr->radius[p]));
+    tr->radius_written = PETSC_TRUE;
   }
-  PetscCall(PetscArraycpy(&tr->hist[tr->rows * 3 * tr->np], tr->X, 3 * tr->np));
-  tr->htime[tr->rows++] = t;
+  PetscCall(IOStreamAppend(tr->st, tr->id_x, tr->X));
+  PetscCall(IOStreamAppend(tr->st, tr->id_t, &t));
+  tr->rows++;
   PetscFunctionReturn(0);
 }
 
@@ -499,43 +487,56 @@ PetscErrorCode TracerGetCost(Tracer tr, PetscInt *steps, PetscLogDouble *seconds
   PetscFunctionReturn(0);
 }
 
-/* /tracers: probe_time (m x 1), probe_velocity (m x 3); after the release also time (rows x 1),
-   positions (rows x np x 3) and initial_radius (np x 1); the options and the scheme as attributes. */
-PetscErrorCode TracerWrite(Tracer tr, IOFile f)
+/* /tracers in the stream: probe_time (m x 1), probe_velocity (m x 3), and with -tracers_circles also time (rows x 1),
+   positions (rows x np x 3) and initial_radius (np x 1), empty until the release; the options and the scheme as
+   attributes (TracerUpdateStream adds those that change during the run). */
+PetscErrorCode TracerSetStream(Tracer tr, IOStream st)
+{
+  const char    *g  = "/tracers";
+  const PetscInt np = tr->circles * tr->per_circle;
+
+  PetscFunctionBeginUser;
+  tr->st   = st;
+  tr->id_t = tr->id_x = tr->id_r = -1;
+  if (!tr->active) PetscFunctionReturn(0);
+  PetscCall(IOStreamAddTable(st, g, "probe_time", 1, 1, &tr->id_pt));
+  PetscCall(IOStreamAddTable(st, g, "probe_velocity", 3, 1, &tr->id_pv));
+  if (np) {
+    PetscCall(IOStreamAddTable(st, g, "time", 1, 1, &tr->id_t));
+    PetscCall(IOStreamAddTable(st, g, "positions", np, 3, &tr->id_x));
+    PetscCall(IOStreamAddTable(st, g, "initial_radius", 1, 1, &tr->id_r));
+  }
+  PetscCall(IOStreamWriteAttributeInt(st, g, "count", np));
+  PetscCall(IOStreamWriteAttributeInt(st, g, "circles", tr->circles));
+  PetscCall(IOStreamWriteAttributeInt(st, g, "per_circle", tr->per_circle));
+  PetscCall(IOStreamWriteAttributeReal(st, g, "radius_min", tr->rmin));
+  PetscCall(IOStreamWriteAttributeReal(st, g, "radius_max", tr->rmax));
+  PetscCall(IOStreamWriteAttributeReal(st, g, "z", tr->z));
+  PetscCall(IOStreamWriteAttributeInt(st, g, "start_period", tr->start_period));
+  PetscCall(IOStreamWriteAttributeReal(st, g, "probe_x", tr->probe[0]));
+  PetscCall(IOStreamWriteAttributeReal(st, g, "probe_y", tr->probe[1]));
+  PetscCall(IOStreamWriteAttributeReal(st, g, "probe_z", tr->probe[2]));
+  PetscCall(IOStreamWriteAttributeInt(st, g, "probe_rate", tr->probe_rate));
+  PetscCall(IOStreamWriteAttributeString(st, g, "scheme", "RK4 per accepted filament step, filament at the stages from the cubic Hermite interpolant of the step"));
+  PetscCall(IOStreamWriteAttributeString(st, g, "kernel", "U0 + sum_i G(r - R_i) F_i, G = (1/R)[I + RR/R^2 + d^2/(4R^2)(I/3 - RR/R^2)] (8 pi eta = 1); mu0 I inside a bead (R < d/2)"));
+  PetscCall(TracerUpdateStream(tr));
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode TracerUpdateStream(Tracer tr)
 {
   const char *g = "/tracers";
 
   PetscFunctionBeginUser;
-  if (!tr->active) PetscFunctionReturn(0);
-  PetscCheck(tr->prows > 0, PETSC_COMM_SELF, PETSC_ERR_ORDER, "TracerWrite() before TracerBegin()");
-  PetscCall(IOWriteTable(f, g, "probe_time", tr->prows, 1, 1, tr->ptime));
-  PetscCall(IOWriteTable(f, g, "probe_velocity", tr->prows, 3, 1, tr->pvel));
-  if (tr->np && tr->rows) {
-    PetscCall(IOWriteTable(f, g, "time", tr->rows, 1, 1, tr->htime));
-    PetscCall(IOWriteTable(f, g, "positions", tr->rows, tr->np, 3, tr->hist));
-    PetscCall(IOWriteTable(f, g, "initial_radius", tr->np, 1, 1, tr->radius));
-  }
-  PetscCall(IOWriteAttributeInt(f, g, "count", tr->np));
-  PetscCall(IOWriteAttributeInt(f, g, "circles", tr->circles));
-  PetscCall(IOWriteAttributeInt(f, g, "per_circle", tr->per_circle));
-  PetscCall(IOWriteAttributeReal(f, g, "radius_min", tr->rmin));
-  PetscCall(IOWriteAttributeReal(f, g, "radius_max", tr->rmax));
-  PetscCall(IOWriteAttributeReal(f, g, "z", tr->z));
-  PetscCall(IOWriteAttributeInt(f, g, "start_period", tr->start_period));
-  PetscCall(IOWriteAttributeInt(f, g, "released", tr->released && tr->rows ? 1 : 0));
-  PetscCall(IOWriteAttributeReal(f, g, "release_time", tr->released ? tr->t_release : -1));
-  PetscCall(IOWriteAttributeReal(f, g, "probe_x", tr->probe[0]));
-  PetscCall(IOWriteAttributeReal(f, g, "probe_y", tr->probe[1]));
-  PetscCall(IOWriteAttributeReal(f, g, "probe_z", tr->probe[2]));
-  PetscCall(IOWriteAttributeInt(f, g, "probe_rate", tr->probe_rate));
-  PetscCall(IOWriteAttributeInt(f, g, "steps", tr->steps));
-  PetscCall(IOWriteAttributeReal(f, g, "wall_time", (PetscReal)tr->seconds));
-  PetscCall(IOWriteAttributeString(f, g, "scheme", "RK4 per accepted filament step, filament at the stages from the cubic Hermite interpolant of the step"));
-  PetscCall(IOWriteAttributeString(f, g, "kernel", "U0 + sum_i G(r - R_i) F_i, G = (1/R)[I + RR/R^2 + d^2/(4R^2)(I/3 - RR/R^2)] (8 pi eta = 1); mu0 I inside a bead (R < d/2)"));
+  if (!tr->active || !tr->st) PetscFunctionReturn(0);
+  PetscCall(IOStreamWriteAttributeInt(tr->st, g, "released", tr->released && tr->rows ? 1 : 0));
+  PetscCall(IOStreamWriteAttributeReal(tr->st, g, "release_time", tr->released ? tr->t_release : -1));
+  PetscCall(IOStreamWriteAttributeInt(tr->st, g, "steps", tr->steps));
+  PetscCall(IOStreamWriteAttributeReal(tr->st, g, "wall_time", (PetscReal)tr->seconds));
   PetscFunctionReturn(0);
 }
 
-/* The tracers of a file written by TracerWrite(), at the row whose time equals t bitwise (a restart at one of the
+/* The tracers of a file written through TracerSetStream(), at the row whose time equals t bitwise (a restart at one of the
    file's snapshots after the release); *restored false if the file has no such row. The count must match. */
 PetscErrorCode TracerLoad(Tracer tr, const char *path, PetscReal t, PetscBool *restored)
 {
@@ -556,12 +557,13 @@ PetscErrorCode TracerLoad(Tracer tr, const char *path, PetscReal t, PetscBool *r
     if (tt[r] == t) k = r;
   PetscCall(PetscFree(tt));
   if (k < 0) PetscFunctionReturn(0);
-  PetscCall(IOReadTable(path, "/tracers", "positions", &rows, &cols, &pos));
+  PetscCall(IOReadTableRow(path, "/tracers", "positions", k, &rows, &cols, &pos)); /* that row only */
   PetscCheck(cols == 3 * tr->circles * tr->per_circle, PETSC_COMM_SELF, PETSC_ERR_ARG_INCOMP, "%s has %" PetscInt_FMT " tracers but this run has -tracers_circles %" PetscInt_FMT " x -tracers_per_circle %" PetscInt_FMT ": pass the file's tracer options", path, cols / 3, tr->circles, tr->per_circle);
-  for (PetscInt i = 0; i < cols; i++) PetscCheck(!PetscIsInfOrNanReal(pos[k * cols + i]), PETSC_COMM_SELF, PETSC_ERR_FILE_UNEXPECTED, "%s: row %" PetscInt_FMT " of /tracers/positions contains NaN or Inf", path, k);
-  PetscCall(TracerSetPoints(tr, cols / 3, &pos[k * cols]));
+  for (PetscInt i = 0; i < cols; i++) PetscCheck(!PetscIsInfOrNanReal(pos[i]), PETSC_COMM_SELF, PETSC_ERR_FILE_UNEXPECTED, "%s: row %" PetscInt_FMT " of /tracers/positions contains NaN or Inf", path, k);
+  PetscCall(TracerSetPoints(tr, cols / 3, pos));
   PetscCall(PetscFree(pos));
   PetscCall(IOReadTable(path, "/tracers", "initial_radius", &rows, &one, &rad));
+  PetscCheck(rows * one == tr->np, PETSC_COMM_SELF, PETSC_ERR_FILE_UNEXPECTED, "%s: /tracers/initial_radius has %" PetscInt_FMT " values, expected %" PetscInt_FMT, path, rows * one, tr->np);
   PetscCall(PetscArraycpy(tr->radius, rad, tr->np));
   PetscCall(PetscFree(rad));
   PetscCall(IOReadAttributeReal(path, "/tracers", "release_time", &tr->t_release));
