@@ -44,3 +44,8 @@ set_tests_properties(robust_malloc_dump PROPERTIES LABELS "robust" TIMEOUT 120)
 # and the file keeps every snapshot flushed before, bitwise, readable with h5py (stream_full_check.sh)
 add_test(NAME robust_stream_full COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/stream_full_check.sh ${OF_BIN})
 set_tests_properties(robust_stream_full PROPERTIES LABELS "robust" TIMEOUT 120 SKIP_RETURN_CODE 77)
+# tracer runs stream like the trajectory: memory flat from 20 to 80 periods of 1000 tracers (-memory_view), chunked
+# appendable /tracers tables, a flush per snapshot = one flush bitwise, SIGTERM keeps consistent rows and a restart
+# continues them bitwise (tracer_stream_check.sh)
+add_test(NAME robust_stream_tracers COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/tracer_stream_check.sh ${OF_BIN})
+set_tests_properties(robust_stream_tracers PROPERTIES LABELS "robust;tracer" TIMEOUT 180 SKIP_RETURN_CODE 77)
