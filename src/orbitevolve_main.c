@@ -38,7 +38,7 @@ static int ProgramMain(int argc, char **argv)
   PetscCall(PetscOptionsBool("-o_overwrite", "Replace an existing output file", "", overwrite, &overwrite, NULL));
   PetscCall(OFOptionsString("-init", "Initial state: straight (with -init_perturb) or file:<path.h5>[:snapshot]", "", init, init, sizeof(init), NULL));
   PetscCall(PetscOptionsBool("-progress", "Progress lines on stderr (period k of n, elapsed, remaining)", "", progress, &progress, NULL));
-  PetscCall(OFOptionsReal("-checkpoint_interval", "Rewrite the output file at most every this many wall seconds (> 0)", "", ckpt, &ckpt, NULL));
+  PetscCall(OFOptionsReal("-checkpoint_interval", "Flush the output file (the snapshots since the last flush) at most every this many wall seconds (> 0)", "", ckpt, &ckpt, NULL));
   PetscCall(PetscOptionsBool("-quiet", "No run header and summary on stdout", "", quiet, &quiet, NULL));
   PetscOptionsEnd();
   PetscCheck(periods >= 1, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-periods %" PetscInt_FMT ": must be >= 1", periods);
