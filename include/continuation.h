@@ -40,3 +40,6 @@ PETSC_EXTERN PetscErrorCode ContinuationGetLostCount(Continuation, PetscInt *n);
 PETSC_EXTERN PetscErrorCode ContinuationView(Continuation, PetscViewer);
 PETSC_EXTERN PetscErrorCode ContinuationWrite(Continuation, IOFile);
 PETSC_EXTERN PetscErrorCode ContinuationDestroy(Continuation *);
+/* the corrector's SNES (its KSP serves the tangent solves too) and the points in the output so far */
+PETSC_EXTERN PetscErrorCode ContinuationGetSNES(Continuation, SNES *);
+PETSC_EXTERN PetscErrorCode ContinuationGetPointCount(Continuation, PetscInt *);

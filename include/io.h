@@ -3,7 +3,7 @@
    Schema (README "Output"): /trajectory, /orbit, /floquet groups with the model parameters as attributes. */
 #pragma once
 #include <petscviewerhdf5.h>
-#include <petscksp.h>
+#include <petscsnes.h>
 #include <filament.h>
 
 typedef struct _p_IOFile *IOFile;
@@ -31,6 +31,11 @@ PETSC_EXTERN int            IOInterrupted(void); /* the signal received (0: none
 PETSC_EXTERN const char    *IOSignalName(int);
 /* a KSP convergence test that ends the linear solve at once when a signal came (around the test that was set) */
 PETSC_EXTERN PetscErrorCode IOKSPStopOnSignal(KSP);
+/* for solves whose caller cannot take an unconverged result as a stop (it would retry or halve its step): a SNES
+   monitor and a monitor of its KSP call stop(ctx, signal) at each Newton and linear iteration once a signal came;
+   stop returns the error (PETSC_ERR_SIG, its message says what was kept) that ends the solve and the run */
+typedef PetscErrorCode (*IOStopFn)(void *ctx, int sig);
+PETSC_EXTERN PetscErrorCode IOSNESStopOnSignal(SNES, IOStopFn stop, void *ctx);
 
 /* Checks an output path before any work: its directory exists and takes new files, and the file does not exist
    unless overwrite. opt names the option in the messages ("-o"). */

@@ -1463,3 +1463,19 @@ PetscErrorCode ContinuationDestroy(Continuation *cont)
   *cont = NULL;
   PetscFunctionReturn(0);
 }
+
+/* For the programs' handling of SIGINT/SIGTERM (orbitcont_main.c): the corrector's SNES, whose KSP also serves the
+   tangent solves, and the number of points written to the output so far. */
+PetscErrorCode ContinuationGetSNES(Continuation c, SNES *snes)
+{
+  PetscFunctionBeginUser;
+  *snes = c->snes;
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode ContinuationGetPointCount(Continuation c, PetscInt *n)
+{
+  PetscFunctionBeginUser;
+  *n = c->npts;
+  PetscFunctionReturn(0);
+}

@@ -315,6 +315,53 @@ PetscErrorCode IOKSPStopOnSignal(KSP ksp)
   PetscFunctionReturn(0);
 }
 
+typedef struct {
+  IOStopFn stop;
+  void    *ctx;
+} SNESStop;
+
+static PetscErrorCode SNESStopMonitor(SNES snes, PetscInt it, PetscReal fnorm, void *ctx)
+{
+  SNESStop *s = (SNESStop *)ctx;
+
+  PetscFunctionBeginUser;
+  if (io_signal) PetscCall(s->stop(s->ctx, (int)io_signal));
+  PetscFunctionReturn(0);
+}
+
+static PetscErrorCode KSPStopMonitor(KSP ksp, PetscInt it, PetscReal rnorm, void *ctx)
+{
+  SNESStop *s = (SNESStop *)ctx;
+
+  PetscFunctionBeginUser;
+  if (io_signal) PetscCall(s->stop(s->ctx, (int)io_signal));
+  PetscFunctionReturn(0);
+}
+
+static PetscErrorCode SNESStopDestroy(void **ctx)
+{
+  PetscFunctionBeginUser;
+  PetscCall(PetscFree(*ctx));
+  PetscFunctionReturn(0);
+}
+
+/* Monitors, not convergence tests: they add to what the solver has (its options' monitors included) and replace
+   nothing. The context belongs to the SNES monitor; the KSP is the SNES's and goes with it. */
+PetscErrorCode IOSNESStopOnSignal(SNES snes, IOStopFn stop, void *ctx)
+{
+  SNESStop *s;
+  KSP       ksp;
+
+  PetscFunctionBeginUser;
+  PetscCall(PetscNew(&s));
+  s->stop = stop;
+  s->ctx  = ctx;
+  PetscCall(SNESMonitorSet(snes, SNESStopMonitor, s, SNESStopDestroy));
+  PetscCall(SNESGetKSP(snes, &ksp));
+  PetscCall(KSPMonitorSet(ksp, KSPStopMonitor, s, NULL));
+  PetscFunctionReturn(0);
+}
+
 /* One attempt: create, fill, commit; on failure the temporary file is removed and msg[] says why. */
 static PetscErrorCode TryWrite(const char *path, IOWriteFn fn, void *ctx, PetscErrorCode *err, char msg[], size_t len)
 {

@@ -29,6 +29,23 @@ static PetscErrorCode OutputName(const char *out, PetscInt i, PetscInt nstarts, 
   PetscFunctionReturn(0);
 }
 
+/* SIGINT/SIGTERM in a point's Newton iterations or linear solves (IOSNESStopOnSignal): the run stops there, and the
+   branch file keeps every point done (the continuation rewrites it after each). A point takes minutes at N = 256, so
+   waiting for it to end (the check after each point) could outlast a scheduler's grace time. */
+static PetscErrorCode StopContinuation(void *ctx, int sig)
+{
+  Continuation cont = (Continuation)ctx;
+  const char  *path;
+  PetscBool    fell;
+  PetscInt     n;
+
+  PetscFunctionBeginUser;
+  PetscCall(ContinuationGetOutput(cont, &path, &fell));
+  PetscCall(ContinuationGetPointCount(cont, &n));
+  PetscCheck(n > 0, PETSC_COMM_SELF, PETSC_ERR_SIG, "interrupted by %s in a Newton iteration or linear solve, before the branch's first point: %s not written", IOSignalName(sig), path);
+  SETERRQ(PETSC_COMM_SELF, PETSC_ERR_SIG, "interrupted by %s in a Newton iteration or linear solve: %s holds the branch's %" PetscInt_FMT " points so far (go on with -cont_restart %s:%" PetscInt_FMT ")", IOSignalName(sig), path, n, path, n - 1);
+}
+
 static int ProgramMain(int argc, char **argv)
 {
   Filament     fil;
@@ -114,6 +131,7 @@ static int ProgramMain(int argc, char **argv)
       }
       PetscCall(OrbitSolve(orbit));
       PetscCall(OrbitGetInfo(orbit, &info));
+      PetscCheck(!IOInterrupted(), PETSC_COMM_SELF, PETSC_ERR_SIG, "interrupted by %s in the Newton iterations of the starting orbit (start %" PetscInt_FMT ", %" PetscInt_FMT " iterations): no branch point yet, %s not written", IOSignalName(IOInterrupted()), i, info.newton, path);
       PetscCall(OrbitView(orbit, PETSC_VIEWER_STDOUT_SELF));
       if (!info.converged) {
         PetscCall(PetscPrintf(PETSC_COMM_SELF, "orbitcont: the starting orbit (start %" PetscInt_FMT ") did not converge (%s); no branch from it\n", i, SNESConvergedReasons[info.reason]));
@@ -127,6 +145,11 @@ static int ProgramMain(int argc, char **argv)
       PetscCall(ContinuationSetStart(cont, x, mu));
       PetscCall(VecRestoreArrayRead(X, &x));
       PetscCall(OrbitDestroy(&orbit));
+    }
+    {
+      SNES snes;
+      PetscCall(ContinuationGetSNES(cont, &snes));
+      PetscCall(IOSNESStopOnSignal(snes, StopContinuation, cont));
     }
     PetscCall(ContinuationRun(cont));
     PetscCall(ContinuationView(cont, PETSC_VIEWER_STDOUT_SELF));

@@ -27,9 +27,10 @@ foreach(e ${OF_ROBUST_ERR})
   add_test(NAME robust_count_${tag} COMMAND ${OF_ERR} "${msg}" ${args} -o robust_count_${tag}.h5)
   set_tests_properties(robust_count_${tag} PROPERTIES LABELS "robust" TIMEOUT 60 WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
 endforeach()
-# SIGINT/SIGTERM: orbitfind writes its best iterate, orbitcont stops with its branch file complete, orbitsweep saves
-# its point as partial (a rerun continues it); exit 128 + signal (signal_check.sh)
-foreach(c orbitfind orbitcont orbitsweep)
+# SIGINT/SIGTERM: orbitfind writes its best iterate, orbitcont stops with its branch file complete (also within a
+# corrector's Newton iterations and in its starting orbit's), orbitsweep saves its point as partial (a rerun continues
+# it); exit 128 + signal (signal_check.sh)
+foreach(c orbitfind orbitcont orbitcont_newton orbitsweep)
   add_test(NAME robust_signal_${c} COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/signal_check.sh ${c} ${OF_BIN})
   set_tests_properties(robust_signal_${c} PROPERTIES LABELS "robust" TIMEOUT 180)
 endforeach()
