@@ -842,13 +842,18 @@ static PetscErrorCode StreamFree(IOStream s)
 
 PetscErrorCode IOStreamDestroy(IOStream *stream)
 {
-  IOStream    s = *stream;
-  hsize_t     size = 0;
-  struct stat st;
+  IOStream       s = *stream;
+  hsize_t        size = 0;
+  struct stat    st;
+  PetscErrorCode ierr;
 
   PetscFunctionBeginUser;
   if (!s) PetscFunctionReturn(0);
-  PetscCall(IOStreamFlush(s));
+  ierr = IOStreamFlush(s); /* on failure (reported there) the stream is closed as after any failed flush */
+  if (ierr) {
+    PetscCall(IOStreamAbort(stream));
+    PetscFunctionReturn(ierr);
+  }
   IOCallHDF5(H5Fget_filesize(s->f, &size));
   for (PetscInt i = 0; i < s->ntab; i++) IOCallHDF5(H5Dclose(s->tab[i].d));
   IOCallHDF5(H5Fclose(s->f));
@@ -864,10 +869,13 @@ PetscErrorCode IOStreamDestroy(IOStream *stream)
    closing writes nothing more to the disk and the file keeps its last flush; HDF5 reads nothing at the close. */
 PetscErrorCode IOStreamAbort(IOStream *stream)
 {
-  IOStream s = *stream;
+  IOStream    s = *stream;
+  hsize_t     size = 0;
+  struct stat st;
 
   PetscFunctionBeginUser;
   if (!s) PetscFunctionReturn(0);
+  if (H5Fget_filesize(s->f, &size) < 0) size = 0;
   if (s->broken) {
     const int fd = StreamDescriptor(s);
 #if defined(__linux__)
@@ -884,6 +892,11 @@ PetscErrorCode IOStreamAbort(IOStream *stream)
   (void)H5Fclose(s->f);
   PetscCall(PetscPopErrorHandler());
   if (!s->visible) (void)remove(s->tmp);
+  /* past HDF5's end (taken before the close) lies only space that a flush reserved: nothing refers to it */
+  else if (size && stat(s->path, &st) == 0 && (hsize_t)st.st_size > size) {
+    const int e = truncate(s->path, (off_t)size); /* a failure leaves zeros past HDF5's end, which readers ignore */
+    (void)e;
+  }
   PetscCall(StreamFree(s));
   *stream = NULL;
   PetscFunctionReturn(0);

@@ -7,8 +7,9 @@
 #   - the file opens with h5py, holds exactly that number of rows in every dataset (time, positions, curvature and
 #     their "rows" attributes), 0 < rows < 30001, and its rows are bitwise the first rows of an unlimited run;
 #   - its size is within the limit, and -init file: continues from its last snapshot;
-#   - a run whose first flush (its 8 MiB buffer full, no checkpoint before) meets the limit stops the same way and
-#     leaves neither the file nor its temporary.
+#   - a run whose first flush meets the limit stops the same way and leaves neither the file nor its temporary:
+#     the flush of a full buffer (600 periods, 4 MiB of positions at 32768 snapshots, no checkpoint before) and the
+#     final one (300 periods, all in the buffer).
 set -u
 bin=$1
 PY=/usr/bin/python3
@@ -55,16 +56,18 @@ PYEOF
   { echo "FAIL: -init file:B.h5 does not continue"; fail=1; }
 
 # the first flush meets the limit: nothing was in the file yet
-"$bin/orbitevolve" -N 8 -periods 600 -strobe 100 -checkpoint_interval 1000 -o D.h5 > D.log 2>&1 &
-pid=$!
-for _ in $(seq 1 200); do grep -q "^Evolving" D.log && break; sleep 0.05; done
-prlimit --fsize=$limit --pid $pid || { echo "FAIL: prlimit"; kill $pid; exit 1; }
-wait $pid; rc=$?
-grep "error" D.log | sed 's/^/  [D.log] /'
-[ $rc -eq 67 ] || { echo "FAIL: first flush: exit $rc, expected 67"; fail=1; }
-grep -qE "^orbitevolve: error: -o D\.h5: cannot write the first [0-9]+ snapshots \(File too large\): the run stops, and no file is left$" D.log ||
-  { echo "FAIL: first flush: no 'cannot write the first n snapshots ... no file is left' line"; fail=1; }
-left=$(ls D.h5* 2> /dev/null)
-[ -z "$left" ] || { echo "FAIL: first flush: left $left"; fail=1; }
+for p in 600 300; do
+  "$bin/orbitevolve" -N 8 -periods $p -strobe 100 -checkpoint_interval 1000 -o D$p.h5 > D$p.log 2>&1 &
+  pid=$!
+  for _ in $(seq 1 200); do grep -q "^Evolving" D$p.log && break; sleep 0.05; done
+  prlimit --fsize=$limit --pid $pid || { echo "FAIL: prlimit"; kill $pid; exit 1; }
+  wait $pid; rc=$?
+  grep "error" D$p.log | sed "s/^/  [D$p.log] /"
+  [ $rc -eq 67 ] || { echo "FAIL: first flush, $p periods: exit $rc, expected 67"; fail=1; }
+  grep -qE "^orbitevolve: error: -o D$p\.h5: cannot write the first [0-9]+ snapshots \(File too large\): the run stops, and no file is left$" D$p.log ||
+    { echo "FAIL: first flush, $p periods: no 'cannot write the first n snapshots ... no file is left' line"; fail=1; }
+  left=$(ls D$p.h5* 2> /dev/null)
+  [ -z "$left" ] || { echo "FAIL: first flush, $p periods: left $left"; fail=1; }
+done
 [ $fail -eq 0 ] && echo "stream_full_check: OK"
 exit $fail
