@@ -82,7 +82,8 @@ PETSC_EXTERN PetscErrorCode IOStreamWriteFilament(IOStream, const char *group, F
 /* Reading: "path[:k]" selects row k (negative counts from the end) of the positions of /orbit or /trajectory. */
 PETSC_EXTERN PetscErrorCode IOReadTable(const char *path, const char *group, const char *name, PetscInt *rows, PetscInt *cols, PetscReal **data);
 /* row k of the table only (*data: cols values, PetscFree by the caller); *rows: the table's rows */
-PETSC_EXTERN PetscErrorCode IOReadTableRow(const char *path, const char *group, const char *name, PetscInt k, PetscInt *rows, PetscInt *cols, PetscReal **data);
+PETSC_EXTERN PetscErrorCode IOReadTableRow(const char *path, const char *group, const char *name, PetscInt k, PetscInt *rows, PetscInt *cols,
+                                           PetscReal **data);
 PETSC_EXTERN PetscErrorCode IOReadState(Filament, const char *spec, PetscReal R[], PetscReal *t, char group[], size_t glen);
 PETSC_EXTERN PetscErrorCode IOReadAttributeReal(const char *path, const char *obj, const char *name, PetscReal *);
 /* Fails with one message when path is missing, not HDF5, or damaged so that HDF5 cannot open it. */

@@ -740,7 +740,8 @@ static hsize_t StreamFlushBytes(IOStream s)
 
   for (PetscInt i = 0; i < s->ntab; i++) {
     const StreamTable *t = &s->tab[i];
-    const hsize_t      had = (hsize_t)((t->done + t->chunk - 1) / t->chunk), will = (hsize_t)((t->done + t->nbuf + t->chunk - 1) / t->chunk);
+    const hsize_t      had  = (hsize_t)((t->done + t->chunk - 1) / t->chunk);
+    const hsize_t      will = (hsize_t)((t->done + t->nbuf + t->chunk - 1) / t->chunk);
     raw += (will - had) * (hsize_t)(t->chunk * t->cols * t->bs) * sizeof(PetscReal);
   }
   for (PetscInt i = 0; i < s->nattr; i++)
@@ -776,10 +777,15 @@ PetscErrorCode IOStreamFlush(IOStream s)
 
   PetscFunctionBeginUser;
   PetscCheck(!s->broken, PETSC_COMM_SELF, PETSC_ERR_FILE_WRITE, "%s %s: the stream stopped at an earlier write error", s->opt, s->path);
-  if (fd >= 0 && H5Fget_filesize(s->f, &size) >= 0 && (e = posix_fallocate(fd, (off_t)size, (off_t)need)) != 0 && (e == ENOSPC || e == EFBIG || e == EDQUOT || e == EIO)) {
+  e = fd >= 0 && H5Fget_filesize(s->f, &size) >= 0 ? posix_fallocate(fd, (off_t)size, (off_t)need) : 0;
+  if (e == ENOSPC || e == EFBIG || e == EDQUOT || e == EIO) { /* others (no support for it): the flush goes on */
+    const PetscInt next = s->ntab ? s->tab[0].nbuf : 0;
     s->broken = PETSC_TRUE; /* HDF5 has nothing to write yet: closing leaves the file as it is */
-    if (s->visible) SETERRQ(PETSC_COMM_SELF, PETSC_ERR_FILE_WRITE, "%s %s: cannot write the next %" PetscInt_FMT " snapshots (%s): the run stops; the file keeps the %" PetscInt_FMT " snapshots flushed before, intact", s->opt, s->path, s->ntab ? s->tab[0].nbuf : 0, strerror(e), kept);
-    SETERRQ(PETSC_COMM_SELF, PETSC_ERR_FILE_WRITE, "%s %s: cannot write the first %" PetscInt_FMT " snapshots (%s): the run stops, and no file is left", s->opt, s->path, s->ntab ? s->tab[0].nbuf : 0, strerror(e));
+    PetscCheck(!s->visible, PETSC_COMM_SELF, PETSC_ERR_FILE_WRITE,
+               "%s %s: cannot write the next %" PetscInt_FMT " snapshots (%s): the run stops; the file keeps the %" PetscInt_FMT
+               " snapshots flushed before, intact", s->opt, s->path, next, strerror(e), kept);
+    SETERRQ(PETSC_COMM_SELF, PETSC_ERR_FILE_WRITE, "%s %s: cannot write the first %" PetscInt_FMT " snapshots (%s): the run stops, and no file is left",
+            s->opt, s->path, next, strerror(e));
   }
   PetscCall(PetscPushErrorHandler(PetscReturnErrorHandler, NULL)); /* one message below, whichever call failed */
   ierr = StreamWriteAttributes(s);
@@ -812,8 +818,11 @@ PetscErrorCode IOStreamFlush(IOStream s)
   PetscCall(PetscPopErrorHandler());
   if (ierr) {
     s->broken = PETSC_TRUE;
-    if (s->visible) SETERRQ(PETSC_COMM_SELF, PETSC_ERR_FILE_WRITE, "%s %s: writing failed (%s) after the space for it was reserved: the run stops; the file had %" PetscInt_FMT " snapshots at its last flush and may now be damaged", s->opt, s->path, strerror(e), kept);
-    SETERRQ(PETSC_COMM_SELF, PETSC_ERR_FILE_WRITE, "%s %s: writing failed (%s): the run stops, and no file is left", s->opt, s->path, strerror(e));
+    PetscCheck(!s->visible, PETSC_COMM_SELF, PETSC_ERR_FILE_WRITE,
+               "%s %s: writing failed (%s) after the space for it was reserved: the run stops; the file had %" PetscInt_FMT
+               " snapshots at its last flush and may now be damaged", s->opt, s->path, strerror(e), kept);
+    SETERRQ(PETSC_COMM_SELF, PETSC_ERR_FILE_WRITE, "%s %s: writing failed (%s): the run stops, and no file is left", s->opt, s->path,
+            strerror(e));
   }
   for (PetscInt i = 0; i < s->ntab; i++) {
     s->tab[i].done += s->tab[i].nbuf;
@@ -822,7 +831,8 @@ PetscErrorCode IOStreamFlush(IOStream s)
   if (fd >= 0) {
     hsize_t after = 0;
     (void)H5Fget_filesize(s->f, &after);
-    PetscCall(PetscInfo(NULL, "stream %s: flushed %" PetscInt_FMT " snapshots, the file grew by %llu bytes of the %llu reserved\n", s->path, s->ntab ? s->tab[0].done - kept : 0, (unsigned long long)(after - size), (unsigned long long)need));
+    PetscCall(PetscInfo(NULL, "stream %s: flushed %" PetscInt_FMT " snapshots, the file grew by %llu bytes of the %llu reserved\n", s->path,
+                        s->ntab ? s->tab[0].done - kept : 0, (unsigned long long)(after - size), (unsigned long long)need));
   }
   if (!s->visible) {
     PetscCheck(rename(s->tmp, s->path) == 0, PETSC_COMM_SELF, PETSC_ERR_FILE_WRITE, "%s: cannot rename %s to %s (%s)", s->opt, s->tmp, s->path, strerror(errno));
@@ -858,7 +868,9 @@ PetscErrorCode IOStreamDestroy(IOStream *stream)
   for (PetscInt i = 0; i < s->ntab; i++) IOCallHDF5(H5Dclose(s->tab[i].d));
   IOCallHDF5(H5Fclose(s->f));
   /* the reservation of the last flush, past HDF5's end */
-  if (stat(s->path, &st) == 0 && (hsize_t)st.st_size > size) PetscCheck(truncate(s->path, (off_t)size) == 0, PETSC_COMM_SELF, PETSC_ERR_FILE_WRITE, "%s %s: cannot trim the file to %llu bytes (%s)", s->opt, s->path, (unsigned long long)size, strerror(errno));
+  if (stat(s->path, &st) == 0 && (hsize_t)st.st_size > size)
+    PetscCheck(truncate(s->path, (off_t)size) == 0, PETSC_COMM_SELF, PETSC_ERR_FILE_WRITE, "%s %s: cannot trim the file to %llu bytes (%s)", s->opt, s->path,
+               (unsigned long long)size, strerror(errno));
   PetscCall(StreamFree(s));
   *stream = NULL;
   PetscFunctionReturn(0);

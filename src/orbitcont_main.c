@@ -42,8 +42,11 @@ static PetscErrorCode StopContinuation(void *ctx, int sig)
   PetscFunctionBeginUser;
   PetscCall(ContinuationGetOutput(cont, &path, &fell));
   PetscCall(ContinuationGetPointCount(cont, &n));
-  PetscCheck(n > 0, PETSC_COMM_SELF, PETSC_ERR_SIG, "interrupted by %s in a Newton iteration or linear solve, before the branch's first point: %s not written", IOSignalName(sig), path);
-  SETERRQ(PETSC_COMM_SELF, PETSC_ERR_SIG, "interrupted by %s in a Newton iteration or linear solve: %s holds the branch's %" PetscInt_FMT " points so far (go on with -cont_restart %s:%" PetscInt_FMT ")", IOSignalName(sig), path, n, path, n - 1);
+  PetscCheck(n > 0, PETSC_COMM_SELF, PETSC_ERR_SIG, "interrupted by %s in a Newton iteration or linear solve, before the branch's first point: %s not written",
+             IOSignalName(sig), path);
+  SETERRQ(PETSC_COMM_SELF, PETSC_ERR_SIG,
+          "interrupted by %s in a Newton iteration or linear solve: %s holds the branch's %" PetscInt_FMT " points so far (go on with -cont_restart %s:%" PetscInt_FMT ")",
+          IOSignalName(sig), path, n, path, n - 1);
 }
 
 static int ProgramMain(int argc, char **argv)
@@ -131,7 +134,9 @@ static int ProgramMain(int argc, char **argv)
       }
       PetscCall(OrbitSolve(orbit));
       PetscCall(OrbitGetInfo(orbit, &info));
-      PetscCheck(!IOInterrupted(), PETSC_COMM_SELF, PETSC_ERR_SIG, "interrupted by %s in the Newton iterations of the starting orbit (start %" PetscInt_FMT ", %" PetscInt_FMT " iterations): no branch point yet, %s not written", IOSignalName(IOInterrupted()), i, info.newton, path);
+      PetscCheck(!IOInterrupted(), PETSC_COMM_SELF, PETSC_ERR_SIG,
+                 "interrupted by %s in the Newton iterations of the starting orbit (start %" PetscInt_FMT ", %" PetscInt_FMT " iterations): no branch point yet, %s not written",
+                 IOSignalName(IOInterrupted()), i, info.newton, path);
       PetscCall(OrbitView(orbit, PETSC_VIEWER_STDOUT_SELF));
       if (!info.converged) {
         PetscCall(PetscPrintf(PETSC_COMM_SELF, "orbitcont: the starting orbit (start %" PetscInt_FMT ") did not converge (%s); no branch from it\n", i, SNESConvergedReasons[info.reason]));

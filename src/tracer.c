@@ -431,7 +431,8 @@ PetscErrorCode TracerRecord(Tracer tr, PetscReal t)
 {
   PetscFunctionBeginUser;
   if (!tr->np) PetscFunctionReturn(0);
-  PetscCheck(tr->st && tr->id_x >= 0 && tr->np == tr->circles * tr->per_circle, PETSC_COMM_SELF, PETSC_ERR_ORDER, "TracerRecord() needs TracerSetStream() and the -tracers_circles x -tracers_per_circle tracers");
+  PetscCheck(tr->st && tr->id_x >= 0 && tr->np == tr->circles * tr->per_circle, PETSC_COMM_SELF, PETSC_ERR_ORDER,
+             "TracerRecord() needs TracerSetStream() and the -tracers_circles x -tracers_per_circle tracers");
   if (!tr->radius_written) {
     for (PetscInt p = 0; p < tr->np; p++) PetscCall(IOStreamAppend(tr->st, tr->id_r, &tr->radius[p]));
     tr->radius_written = PETSC_TRUE;
