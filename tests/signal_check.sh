@@ -7,7 +7,8 @@
 #   orbitcont_newton
 #               SIGTERM once point 0 of an N = 128 period-2 restart is out, in its first corrector (without a signal the
 #               next point takes over 5 minutes on the 2-core VM: corrector, tangent, Floquet, locating a Neimark-Sacker
-#               point): the run stops within the corrector, exit 143 within 15 s, the message says so and that the
+#               point): the run stops within the corrector, exit 143 within 60 s (one map evaluation: 1-5 s, more under
+#               sanitizers), the message says so and that the
 #               file holds its 1 point (which reads back; point 1 is out of range);
 #               SIGINT in the Newton iterations of orbitcont's starting orbit: exit 130, the message says no point was
 #               computed, and no file is written
@@ -66,7 +67,7 @@ orbitcont_newton)
   start newton.log "^  cont +0 " TERM -- "$bin/orbitcont" -N 128 -sigma 0.75 -p 2 -orbit_space shape -cont_restart "$src":0 -cont_direction -1 \
     -cont_ds 0.1 -cont_max_steps 2 -cont_monitor -cont_snes_monitor -o newton.h5
   want $RC 143 orbitcont_newton
-  awk -v s="$SIGNALLED" -v e="$ENDED" 'BEGIN { d = e - s; printf "orbitcont_newton: exit %.2f s after SIGTERM (limit 15)\n", d; exit !(d < 15) }' ||
+  awk -v s="$SIGNALLED" -v e="$ENDED" 'BEGIN { d = e - s; printf "orbitcont_newton: exit %.2f s after SIGTERM (limit 60)\n", d; exit !(d < 60) }' ||
     { echo "FAIL: orbitcont_newton took too long to stop"; fail=1; }
   has newton.log "orbitcont: error: interrupted by SIGTERM in a Newton iteration or linear solve: newton.h5 holds the branch's 1 points so far (go on with -cont_restart newton.h5:0)"
   grep -q "^  cont +1 " newton.log && { echo "FAIL: a point after the signal"; fail=1; }
