@@ -8,8 +8,8 @@
 #               SIGTERM once point 0 of an N = 128 period-2 restart is out, in its first corrector (without a signal the
 #               next point takes over 5 minutes on the 2-core VM: corrector, tangent, Floquet, locating a Neimark-Sacker
 #               point): the run stops within the corrector, exit 143 within 60 s (one map evaluation: 1-5 s, more under
-#               sanitizers), the message says so and that the
-#               file holds its 1 point (which reads back; point 1 is out of range);
+#               sanitizers), the message says so and that the file holds its 1 point (which reads back; point 1 is out
+#               of range);
 #               SIGINT in the Newton iterations of orbitcont's starting orbit: exit 130, the message says no point was
 #               computed, and no file is written
 #   orbitsweep  SIGINT in period 3 or later: the point file is saved as partial and a rerun continues it to the end
