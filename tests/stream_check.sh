@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # stream_check.sh BINDIR [SEED]: orbitevolve's streamed output survives a kill. An uninterrupted run A (N = 16,
-# 300 periods x 10 snapshots); a run B killed with SIGKILL at a random time (0.4 .. 1.8 s, of about 2.6 s) with a
-# flush every 0.1 s; then:
+# 300 periods x 10 snapshots, 2.6 s); a run B killed with SIGKILL at a random time (0.4 .. 1.8 s after its header
+# line) with a flush every 0.1 s; then:
 #   - B's file opens and holds r >= 1 rows, bitwise equal to A's first r rows (time, positions, curvature);
 #   - C = a restart from B's last row (-init file:B.h5) reproduces A's rows r-1 .. end bitwise;
 #   - SIGTERM instead of SIGKILL: the run flushes, says how far it got and exits 143.
@@ -13,8 +13,11 @@ work=$(mktemp -d "${TMPDIR:-/tmp}/stream_check.XXXXXX")
 trap 'rm -rf "$work"' EXIT
 cd "$work" || exit 1
 fail=0
-RUN=(-N 16 -periods 300 -strobe 10 -quiet)
+RUNV=(-N 16 -periods 300 -strobe 10) # with its header (the delays count from it)
+RUN=("${RUNV[@]}" -quiet)
 
+# the delays count from the run's header line, past the start (MPI, setup), which takes seconds under load or sanitizers
+waitrun() { for _ in $(seq 1 600); do grep -q "^Evolving" "$1" && return; sleep 0.05; done; echo "FAIL: no header in $1"; }
 rows() { h5dump -a /trajectory/time/rows "$1" 2> /dev/null | sed -n 's/^ *(0): \([0-9]*\)$/\1/p'; }
 # dump FILE DATASET FIRST COUNT COLS...: the rows as text
 dump() {
@@ -42,8 +45,9 @@ total=$(rows A.h5)
 
 delay=$(awk -v s="$seed" 'BEGIN { srand(s); printf "%.2f", 0.4 + 1.4 * rand() }')
 echo "seed $seed: SIGKILL after $delay s"
-"$bin/orbitevolve" "${RUN[@]}" -checkpoint_interval 0.1 -o B.h5 &
+"$bin/orbitevolve" "${RUNV[@]}" -checkpoint_interval 0.1 -o B.h5 > B.log 2>&1 &
 pid=$!
+waitrun B.log
 sleep "$delay"
 kill -KILL $pid
 wait $pid 2> /dev/null
@@ -60,9 +64,10 @@ per=$(( (left + 9) / 10 )); [ $per -lt 1 ] && per=1
 NAME=restart A2=A.h5 F1=$((r - 1)) B2=C.h5 F2=0 CNT=$((left + 1)) same
 
 # SIGTERM: a flush and a message, exit 143
-"$bin/orbitevolve" "${RUN[@]}" -o D.h5 > D.log 2>&1 &
+"$bin/orbitevolve" "${RUNV[@]}" -o D.h5 > D.log 2>&1 &
 pid=$!
-sleep 0.8
+waitrun D.log
+sleep 0.3
 kill -TERM $pid
 wait $pid; rc=$?
 cat D.log

@@ -20,8 +20,12 @@ fail=0
 TR=(-N 16 -tracers_circles 10 -tracers_per_circle 100 -strobe 20)
 maxmem() { sed -n 's/^Maximum (over computational time) process memory: *total \([0-9.e+]*\).*/\1/p' "$1"; }
 
-"$bin/orbitevolve" "${TR[@]}" -periods 20 -quiet -memory_view -o m20.h5 > m20.log 2>&1 || { cat m20.log; echo "FAIL: 20 periods"; exit 1; }
-"$bin/orbitevolve" "${TR[@]}" -periods 80 -quiet -memory_view -o m80.h5 > m80.log 2>&1 || { cat m80.log; echo "FAIL: 80 periods"; exit 1; }
+# under AddressSanitizer (tests/sanitize.sh) its quarantine of freed blocks would grow with the run: off for these two
+asan=${ASAN_OPTIONS:+$ASAN_OPTIONS:}quarantine_size_mb=0:thread_local_quarantine_size_kb=0
+for p in 20 80; do
+  ASAN_OPTIONS=$asan "$bin/orbitevolve" "${TR[@]}" -periods $p -quiet -memory_view -o m$p.h5 > m$p.log 2>&1 ||
+    { cat m$p.log; echo "FAIL: $p periods"; exit 1; }
+done
 a=$(maxmem m20.log); b=$(maxmem m80.log)
 [ -n "$a" ] && [ -n "$b" ] || { echo "FAIL: no maximum memory line from -memory_view"; exit 1; }
 awk -v a="$a" -v b="$b" 'BEGIN { d = (b - a) / 1e6; printf "memory: 20 periods %.1f MB, 80 periods %.1f MB: +%.2f MB for 28.8 MB more tracer rows (limit 4)\n", a / 1e6, b / 1e6, d; exit !(d < 4) }' ||
