@@ -27,9 +27,10 @@ foreach(e ${OF_ROBUST_ERR})
   add_test(NAME robust_count_${tag} COMMAND ${OF_ERR} "${msg}" ${args} -o robust_count_${tag}.h5)
   set_tests_properties(robust_count_${tag} PROPERTIES LABELS "robust" TIMEOUT 60 WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
 endforeach()
-# SIGINT/SIGTERM: orbitfind writes its best iterate, orbitcont stops with its branch file complete, orbitsweep saves
-# its point as partial (a rerun continues it); exit 128 + signal (signal_check.sh)
-foreach(c orbitfind orbitcont orbitsweep)
+# SIGINT/SIGTERM: orbitfind writes its best iterate, orbitcont stops with its branch file complete (also within a
+# corrector's Newton iterations and in its starting orbit's), orbitsweep saves its point as partial (a rerun continues
+# it); exit 128 + signal (signal_check.sh)
+foreach(c orbitfind orbitcont orbitcont_newton orbitsweep)
   add_test(NAME robust_signal_${c} COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/signal_check.sh ${c} ${OF_BIN})
   set_tests_properties(robust_signal_${c} PROPERTIES LABELS "robust" TIMEOUT 180)
 endforeach()
@@ -40,3 +41,12 @@ set_tests_properties(robust_stream_kill PROPERTIES LABELS "robust" TIMEOUT 120 S
 # -malloc_dump: no PETSc allocation left at the end of each program, on normal runs, restarts and reruns
 add_test(NAME robust_malloc_dump COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/malloc_dump_check.sh ${OF_BIN})
 set_tests_properties(robust_malloc_dump PROPERTIES LABELS "robust" TIMEOUT 120)
+# a streamed orbitevolve run whose file meets a size limit (disk full without root: prlimit): one error line, exit 67,
+# and the file keeps every snapshot flushed before, bitwise, readable with h5py (stream_full_check.sh)
+add_test(NAME robust_stream_full COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/stream_full_check.sh ${OF_BIN})
+set_tests_properties(robust_stream_full PROPERTIES LABELS "robust" TIMEOUT 120 SKIP_RETURN_CODE 77)
+# tracer runs stream like the trajectory: memory flat from 20 to 80 periods of 1000 tracers (-memory_view), chunked
+# appendable /tracers tables, a flush per snapshot = one flush bitwise, SIGTERM keeps consistent rows and a restart
+# continues them bitwise (tracer_stream_check.sh)
+add_test(NAME robust_stream_tracers COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/tracer_stream_check.sh ${OF_BIN})
+set_tests_properties(robust_stream_tracers PROPERTIES LABELS "robust;tracer" TIMEOUT 180 SKIP_RETURN_CODE 77)
