@@ -34,7 +34,8 @@ int main(int argc, char **argv)
   PetscCall(PetscOptionsGetInt(NULL, NULL, "-reps", &reps, NULL));
   PetscCall(PetscOptionsGetInt(NULL, NULL, "-p", &p, NULL));
   PetscCall(PetscOptionsGetBool(NULL, NULL, "-skip_matrix", &skip_matrix, NULL));
-  PetscCheck(k >= 1 && reps >= 1 && p >= 1, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-k %d -reps %d -p %d: each must be >= 1", (int)k, (int)reps, (int)p);
+  PetscCheck(k >= 1 && reps >= 1 && p >= 1, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE,
+             "-k %d -reps %d -p %d: each must be >= 1", (int)k, (int)reps, (int)p);
   PetscCall(FilamentCreate(PETSC_COMM_SELF, &fil));
   PetscCall(FilamentSetFromOptions(fil));
   PetscCall(FilamentSetUp(fil));
@@ -69,7 +70,8 @@ int main(int argc, char **argv)
   PetscCall(PetscTime(&t0));
   for (PetscInt r = 0; r < reps; r++) PetscCall(StrobeDerivative(s, V, d));
   PetscCall(PetscTime(&t1));
-  PetscCall(PetscPrintf(PETSC_COMM_SELF, "%-40s %9.3f s  %6.3f maps\n", "product, frozen forward difference", (t1 - t0) / reps, (t1 - t0) / reps / tmap));
+  PetscCall(PetscPrintf(PETSC_COMM_SELF, "%-40s %9.3f s  %6.3f maps\n", "product, frozen forward difference",
+                        (t1 - t0) / reps, (t1 - t0) / reps / tmap));
 
   PetscCall(StrobeSetTangentPath(s, STROBE_TANGENT_PATH_STORED));
   PetscCall(PetscTime(&t0));
@@ -80,15 +82,20 @@ int main(int argc, char **argv)
     PetscCall(PetscTime(&t0));
     for (PetscInt r = 0; r < reps; r++) PetscCall(StrobeTangent(s, 1, V, T));
     PetscCall(PetscTime(&t1));
-    PetscCall(PetscPrintf(PETSC_COMM_SELF, "%-40s %9.3f s  %6.3f maps\n", "stored tangent: set-up", tsetup_and_one - (t1 - t0) / reps, (tsetup_and_one - (t1 - t0) / reps) / tmap));
-    PetscCall(PetscPrintf(PETSC_COMM_SELF, "%-40s %9.3f s  %6.3f maps\n", "stored tangent: one product", (t1 - t0) / reps, (t1 - t0) / reps / tmap));
+    PetscCall(PetscPrintf(PETSC_COMM_SELF, "%-40s %9.3f s  %6.3f maps\n", "stored tangent: set-up",
+                          tsetup_and_one - (t1 - t0) / reps, (tsetup_and_one - (t1 - t0) / reps) / tmap));
+    PetscCall(PetscPrintf(PETSC_COMM_SELF, "%-40s %9.3f s  %6.3f maps\n", "stored tangent: one product",
+                          (t1 - t0) / reps, (t1 - t0) / reps / tmap));
   }
-  PetscCall(PetscPrintf(PETSC_COMM_SELF, "  |forward difference - stored| / |stored| = %.2e\n", (double)(Dist(m, d, T, &nrm) / nrm)));
+  PetscCall(PetscPrintf(PETSC_COMM_SELF, "  |forward difference - stored| / |stored| = %.2e\n",
+                        (double)(Dist(m, d, T, &nrm) / nrm)));
   PetscCall(PetscTime(&t0));
   for (PetscInt r = 0; r < reps; r++) PetscCall(StrobeTangentNewton(s, V, d));
   PetscCall(PetscTime(&t1));
-  PetscCall(PetscPrintf(PETSC_COMM_SELF, "%-40s %9.3f s  %6.3f maps\n", "stored tangent, Newton's: one product", (t1 - t0) / reps, (t1 - t0) / reps / tmap));
-  PetscCall(PetscPrintf(PETSC_COMM_SELF, "  |Newton's - stored| / |stored| = %.2e\n", (double)(Dist(m, d, T, &nrm) / nrm)));
+  PetscCall(PetscPrintf(PETSC_COMM_SELF, "%-40s %9.3f s  %6.3f maps\n", "stored tangent, Newton's: one product",
+                        (t1 - t0) / reps, (t1 - t0) / reps / tmap));
+  PetscCall(
+      PetscPrintf(PETSC_COMM_SELF, "  |Newton's - stored| / |stored| = %.2e\n", (double)(Dist(m, d, T, &nrm) / nrm)));
   PetscCall(PetscTime(&t0));
   PetscCall(StrobeTangent(s, k, V, T));
   PetscCall(PetscTime(&t1));

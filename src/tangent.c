@@ -25,8 +25,8 @@ typedef struct {
   PetscReal     m[TANGENT_MAX_STAGES];
   PetscReal    *W, *J, *Jp, *Jm; /* nx^2 each: the step matrix (LU-factored), a stage Jacobian, the two K_i sides */
   PetscBLASInt *piv;
-  PetscReal    *x, *y, *v, *u;  /* state, stage argument, stage velocity (nx each), stage increments (s nx) */
-  PetscReal    *dx, *dy, *du;    /* tangents: nx k, nx k, s nx k (column-major, leading dimension nx) */
+  PetscReal    *x, *y, *v, *u; /* state, stage argument, stage velocity (nx each), stage increments (s nx) */
+  PetscReal    *dx, *dy, *du;  /* tangents: nx k, nx k, s nx k (column-major, leading dimension nx) */
 } Tangent;
 
 static PetscErrorCode TangentCreate(Integrator in, PetscInt k, Tangent *t)
@@ -52,7 +52,8 @@ static PetscErrorCode TangentDestroy(Tangent *t)
 }
 
 /* C (nx x k) += alpha A (nx x nx) B (nx x k), column-major */
-static PetscErrorCode Gemm(PetscInt nx, PetscInt k, PetscReal alpha, const PetscReal *A, const PetscReal *B, PetscReal *C)
+static PetscErrorCode Gemm(PetscInt nx, PetscInt k, PetscReal alpha, const PetscReal *A, const PetscReal *B,
+                           PetscReal *C)
 {
   PetscBLASInt bn, bk;
   PetscReal    one = 1;
@@ -60,7 +61,8 @@ static PetscErrorCode Gemm(PetscInt nx, PetscInt k, PetscReal alpha, const Petsc
   PetscFunctionBeginUser;
   PetscCall(PetscBLASIntCast(nx, &bn));
   PetscCall(PetscBLASIntCast(k, &bk));
-  PetscCallBLAS("BLASgemm", BLASgemm_("N", "N", &bn, &bk, &bn, &alpha, (PetscReal *)A, &bn, (PetscReal *)B, &bn, &one, C, &bn));
+  PetscCallBLAS("BLASgemm",
+                BLASgemm_("N", "N", &bn, &bk, &bn, &alpha, (PetscReal *)A, &bn, (PetscReal *)B, &bn, &one, C, &bn));
   PetscFunctionReturn(0);
 }
 
@@ -78,7 +80,8 @@ static PetscErrorCode TangentStep(Integrator in, Tangent *t, PetscReal h)
   for (PetscInt c = 0; c < nx * nx; c++) t->W[c] = -t->W[c];
   for (PetscInt c = 0; c < nx; c++) t->W[c * nx + c] += shift;
   PetscCallBLAS("LAPACKgetrf", LAPACKgetrf_(&bn, &bn, t->W, &bn, t->piv, &info));
-  PetscCheck(!info, PETSC_COMM_SELF, PETSC_ERR_MAT_LU_ZRPVT, "the tangent's step matrix is singular (LAPACK getrf info %d)", (int)info);
+  PetscCheck(!info, PETSC_COMM_SELF, PETSC_ERR_MAT_LU_ZRPVT,
+             "the tangent's step matrix is singular (LAPACK getrf info %d)", (int)info);
   for (PetscInt i = 0; i < s; i++) {
     PetscReal *ui = &t->u[i * nx], *dui = &t->du[i * nx * k], unrm = 0, tau;
 
@@ -128,7 +131,8 @@ static PetscErrorCode TangentStep(Integrator in, Tangent *t, PetscReal h)
 
 /* Lab positions and their tangents <-> the TS state: (R, tau) or, corotating, (r, tau, theta) with the frame on the
    lab's at the start, so r = R, theta = 0 there; at the end R = Q(theta) r, dR = Q dr + Q' r dtheta. */
-static void StateFromPositions(PetscInt n, PetscInt nx, PetscReal t0, const PetscReal R0[], PetscInt k, const PetscReal dR0[], PetscReal x[], PetscReal dx[])
+static void StateFromPositions(PetscInt n, PetscInt nx, PetscReal t0, const PetscReal R0[], PetscInt k,
+                               const PetscReal dR0[], PetscReal x[], PetscReal dx[])
 {
   for (PetscInt c = 0; c < nx; c++) x[c] = 0;
   for (PetscInt c = 0; c < n; c++) x[c] = R0[c];
@@ -139,7 +143,8 @@ static void StateFromPositions(PetscInt n, PetscInt nx, PetscReal t0, const Pets
   }
 }
 
-static void PositionsFromState(IntegratorFrame frame, PetscInt n, PetscInt nx, const PetscReal x[], PetscInt k, const PetscReal dx[], PetscReal R1[], PetscReal dR1[])
+static void PositionsFromState(IntegratorFrame frame, PetscInt n, PetscInt nx, const PetscReal x[], PetscInt k,
+                               const PetscReal dx[], PetscReal R1[], PetscReal dR1[])
 {
   if (frame == INTEGRATOR_FRAME_COROTATING) {
     const PetscInt  N = n / 2;
@@ -148,14 +153,14 @@ static void PositionsFromState(IntegratorFrame frame, PetscInt n, PetscInt nx, c
       const PetscReal *d = &dx[j * nx], dth = d[n + 1];
       for (PetscInt i = 0; i < N; i++) {
         const PetscReal rx = x[2 * i], ry = x[2 * i + 1];
-        dR1[j * n + 2 * i]     = c * d[2 * i] - sn * d[2 * i + 1] + (-sn * rx - c * ry) * dth;
+        dR1[j * n + 2 * i] = c * d[2 * i] - sn * d[2 * i + 1] + (-sn * rx - c * ry) * dth;
         dR1[j * n + 2 * i + 1] = sn * d[2 * i] + c * d[2 * i + 1] + (c * rx - sn * ry) * dth;
       }
     }
     if (R1)
       for (PetscInt i = 0; i < N; i++) {
         const PetscReal rx = x[2 * i], ry = x[2 * i + 1];
-        R1[2 * i]     = c * rx - sn * ry;
+        R1[2 * i] = c * rx - sn * ry;
         R1[2 * i + 1] = sn * rx + c * ry;
       }
   } else {
@@ -168,7 +173,9 @@ static void PositionsFromState(IntegratorFrame frame, PetscInt n, PetscInt nx, c
 
 /* The replay of the step sizes h[0..n-1] from (t0, R0), as IntegratorIntegrateSteps() takes it, with the tangents
    dR0 (n_fil x k, column-major: k directions in lab positions) carried to dR1. R1 may be NULL. Rodas5P only. */
-PetscErrorCode IntegratorTangentSteps(Integrator in, PetscReal t0, PetscReal t1, PetscInt nsteps, const PetscReal h[], const PetscReal R0[], PetscInt k, const PetscReal dR0[], PetscReal R1[], PetscReal dR1[])
+PetscErrorCode IntegratorTangentSteps(Integrator in, PetscReal t0, PetscReal t1, PetscInt nsteps, const PetscReal h[],
+                                      const PetscReal R0[], PetscInt k, const PetscReal dR0[], PetscReal R1[],
+                                      PetscReal dR1[])
 {
   Tangent         t;
   Filament        fil;
@@ -219,13 +226,13 @@ struct _n_IntegratorLinearization {
   PetscInt        n, nx, s, nsteps, ncap, kcap;
   PetscReal       gamma, a[TANGENT_MAX_STAGES * TANGENT_MAX_STAGES], C[TANGENT_MAX_STAGES * TANGENT_MAX_STAGES];
   PetscReal       m[TANGENT_MAX_STAGES], bond, length, jv_step, jv_step_forward, k_step, k_step_forward;
-  PetscReal      *h, *x0, *u, *v0, *vr, *rho, *x1; /* per step: h, X0, u (s nx), V(X0), V(X0 +- rho u) (2 s nx), rho (2 s) */
-  PetscReal      *vy, *vrf;                        /* per step: V(Y_i), V(X0 + rho_f u_i) (s nx each) */
-  PetscBool       have[2];                          /* vr (central) and vrf (forward) computed for this record */
-  PetscBool       stored, Wcap;                     /* W's factors of every step kept (else one step's, rebuilt); room for them */
-  PetscReal      *W;
-  PetscBLASInt   *piv;
-  PetscReal      *y, *v, *w, *dx, *dy, *du, *vt, *tau; /* work: nx, nx, nx, nx k, nx k, s nx k, 2 nx k, k */
+  PetscReal *h, *x0, *u, *v0, *vr, *rho, *x1; /* per step: h, X0, u (s nx), V(X0), V(X0 +- rho u) (2 s nx), rho (2 s) */
+  PetscReal *vy, *vrf;                        /* per step: V(Y_i), V(X0 + rho_f u_i) (s nx each) */
+  PetscBool  have[2];                         /* vr (central) and vrf (forward) computed for this record */
+  PetscBool  stored, Wcap; /* W's factors of every step kept (else one step's, rebuilt); room for them */
+  PetscReal *W;
+  PetscBLASInt *piv;
+  PetscReal    *y, *v, *w, *dx, *dy, *du, *vt, *tau; /* work: nx, nx, nx, nx k, nx k, s nx k, 2 nx k, k */
 };
 
 PetscErrorCode IntegratorLinearizationCreate(Integrator in, IntegratorLinearization *lin)
@@ -250,7 +257,7 @@ PetscErrorCode IntegratorLinearizationCreate(Integrator in, IntegratorLinearizat
   PetscCall(IntegratorRodas5PTableau(&L->s, &L->gamma, L->a, L->C, L->m));
   L->jv_step = TANGENT_JV_STEP;
   L->jv_step_forward = TANGENT_JV_STEP_FORWARD;
-  L->k_step  = TANGENT_K_STEP;
+  L->k_step = TANGENT_K_STEP;
   L->k_step_forward = TANGENT_K_STEP_FORWARD;
   PetscCall(PetscMalloc3(L->nx, &L->y, L->nx, &L->v, L->nx, &L->w));
   *lin = L;
@@ -264,7 +271,7 @@ static PetscErrorCode LinearizationFreeRecord(IntegratorLinearization L)
   PetscCall(PetscFree2(L->vy, L->vrf));
   PetscCall(PetscFree2(L->W, L->piv));
   L->nsteps = L->ncap = 0;
-  L->Wcap   = PETSC_FALSE;
+  L->Wcap = PETSC_FALSE;
   PetscFunctionReturn(0);
 }
 
@@ -287,14 +294,15 @@ PetscErrorCode IntegratorLinearizationSetSteps(IntegratorLinearization L, PetscR
 {
   PetscFunctionBeginUser;
   L->jv_step = jv_step;
-  L->k_step  = k_step;
+  L->k_step = k_step;
   PetscFunctionReturn(0);
 }
 
 /* W = I/(h gamma) - J(x), LU-factored into W, piv */
-static PetscErrorCode LinearizationFactor(IntegratorLinearization L, const PetscReal x[], PetscReal h, PetscReal W[], PetscBLASInt piv[])
+static PetscErrorCode LinearizationFactor(IntegratorLinearization L, const PetscReal x[], PetscReal h, PetscReal W[],
+                                          PetscBLASInt piv[])
 {
-  const PetscInt  nx    = L->nx;
+  const PetscInt  nx = L->nx;
   const PetscReal shift = 1 / (h * L->gamma);
   PetscBLASInt    bn, info;
 
@@ -304,7 +312,8 @@ static PetscErrorCode LinearizationFactor(IntegratorLinearization L, const Petsc
   for (PetscInt c = 0; c < nx * nx; c++) W[c] = -W[c];
   for (PetscInt c = 0; c < nx; c++) W[c * nx + c] += shift;
   PetscCallBLAS("LAPACKgetrf", LAPACKgetrf_(&bn, &bn, W, &bn, piv, &info));
-  PetscCheck(!info, PETSC_COMM_SELF, PETSC_ERR_MAT_LU_ZRPVT, "the tangent's step matrix is singular (LAPACK getrf info %d)", (int)info);
+  PetscCheck(!info, PETSC_COMM_SELF, PETSC_ERR_MAT_LU_ZRPVT,
+             "the tangent's step matrix is singular (LAPACK getrf info %d)", (int)info);
   PetscFunctionReturn(0);
 }
 
@@ -317,7 +326,8 @@ static PetscReal MaxAbs(PetscInt n, const PetscReal x[])
 
 /* Replays the step sizes h[0..nsteps-1] from (t0, R0) as IntegratorTangentSteps() does and keeps what the products
    need; R1 (may be NULL) gets the end positions. The factors are kept if they take at most max_bytes. */
-PetscErrorCode IntegratorLinearizationSetUp(IntegratorLinearization L, PetscReal t0, PetscInt nsteps, const PetscReal h[], const PetscReal R0[], size_t max_bytes, PetscReal R1[])
+PetscErrorCode IntegratorLinearizationSetUp(IntegratorLinearization L, PetscReal t0, PetscInt nsteps,
+                                            const PetscReal h[], const PetscReal R0[], size_t max_bytes, PetscReal R1[])
 {
   const PetscInt nx = L->nx, s = L->s;
   PetscBLASInt   bn, bone = 1, info;
@@ -328,14 +338,18 @@ PetscErrorCode IntegratorLinearizationSetUp(IntegratorLinearization L, PetscReal
   PetscFunctionBeginUser;
   PetscCall(IntegratorTangentSupported(L->in, &ok, why, sizeof(why)));
   PetscCheck(ok, PETSC_COMM_SELF, PETSC_ERR_SUP, "the tangent of the map: %s", why);
-  PetscCheck(nsteps > 0, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "IntegratorLinearizationSetUp(): no steps to replay");
+  PetscCheck(nsteps > 0, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE,
+             "IntegratorLinearizationSetUp(): no steps to replay");
   PetscCall(PetscBLASIntCast(nx, &bn));
   L->stored = (PetscBool)(fbytes <= (double)max_bytes);
   if (nsteps > L->ncap || (L->stored && !L->Wcap)) { /* the buffers are kept across records: no new pages to touch */
     PetscCall(LinearizationFreeRecord(L));
     const PetscInt grown = (PetscInt)(1.1 * nsteps) + 1; /* room for the next record's few more steps */
-    L->ncap = (!L->stored || (double)grown * nx * (nx * sizeof(PetscReal) + sizeof(PetscBLASInt)) <= (double)max_bytes) ? grown : nsteps;
-    PetscCall(PetscMalloc7(L->ncap, &L->h, L->ncap * nx, &L->x0, L->ncap * s * nx, &L->u, L->ncap * nx, &L->v0, 2 * L->ncap * s * nx, &L->vr, 2 * L->ncap * s, &L->rho, nx, &L->x1));
+    L->ncap = (!L->stored || (double)grown * nx * (nx * sizeof(PetscReal) + sizeof(PetscBLASInt)) <= (double)max_bytes)
+                  ? grown
+                  : nsteps;
+    PetscCall(PetscMalloc7(L->ncap, &L->h, L->ncap * nx, &L->x0, L->ncap * s * nx, &L->u, L->ncap * nx, &L->v0,
+                           2 * L->ncap * s * nx, &L->vr, 2 * L->ncap * s, &L->rho, nx, &L->x1));
     PetscCall(PetscMalloc2(L->ncap * s * nx, &L->vy, L->ncap * s * nx, &L->vrf));
     L->Wcap = L->stored;
     PetscCall(PetscMalloc2((L->stored ? L->ncap : 1) * nx * nx, &L->W, (L->stored ? L->ncap : 1) * nx, &L->piv));
@@ -346,7 +360,7 @@ PetscErrorCode IntegratorLinearizationSetUp(IntegratorLinearization L, PetscReal
   StateFromPositions(L->n, nx, t0, R0, 0, NULL, L->x1, NULL);
   for (PetscInt q = 0; q < nsteps; q++) {
     PetscReal    *x0 = &L->x0[q * nx], *u = &L->u[q * s * nx], *vy = &L->vy[q * s * nx];
-    PetscReal    *W  = L->stored ? &L->W[q * nx * nx] : L->W;
+    PetscReal    *W = L->stored ? &L->W[q * nx * nx] : L->W;
     PetscBLASInt *piv = L->stored ? &L->piv[q * nx] : L->piv;
 
     PetscCall(PetscArraycpy(x0, L->x1, nx));
@@ -385,7 +399,7 @@ static PetscErrorCode LinearizationSecondOrderData(IntegratorLinearization L, In
     for (PetscInt i = 0; i < s; i++) {
       const PetscReal *x0 = &L->x0[q * nx], *ui = &L->u[(q * s + i) * nx], umax = MaxAbs(nx, ui);
       PetscReal       *rho = &L->rho[(2 * q + dif) * s + i];
-      PetscReal       *vr  = dif == INTEGRATOR_DIFFERENCE_CENTRAL ? &L->vr[2 * (q * s + i) * nx] : &L->vrf[(q * s + i) * nx];
+      PetscReal *vr = dif == INTEGRATOR_DIFFERENCE_CENTRAL ? &L->vr[2 * (q * s + i) * nx] : &L->vrf[(q * s + i) * nx];
       *rho = umax > 0 ? step * L->length / umax : 0;
       if (umax > 0)
         for (PetscInt sg = 0; sg < nsides; sg++) {
@@ -407,13 +421,15 @@ PetscErrorCode IntegratorLinearizationGetMemory(IntegratorLinearization L, Petsc
 }
 
 /* dR1 = (d R1 / d R0) dR0 for k directions (n x k, column-major, lab positions) */
-PetscErrorCode IntegratorLinearizationApply(IntegratorLinearization L, IntegratorDifference dif, PetscInt k, const PetscReal dR0[], PetscReal dR1[])
+PetscErrorCode IntegratorLinearizationApply(IntegratorLinearization L, IntegratorDifference dif, PetscInt k,
+                                            const PetscReal dR0[], PetscReal dR1[])
 {
   const PetscInt nx = L->nx, s = L->s, nsides = dif == INTEGRATOR_DIFFERENCE_CENTRAL ? 2 : 1;
   PetscBLASInt   bn, bk, info;
 
   PetscFunctionBeginUser;
-  PetscCheck(L->nsteps > 0, PETSC_COMM_SELF, PETSC_ERR_ORDER, "IntegratorLinearizationApply() before IntegratorLinearizationSetUp()");
+  PetscCheck(L->nsteps > 0, PETSC_COMM_SELF, PETSC_ERR_ORDER,
+             "IntegratorLinearizationApply() before IntegratorLinearizationSetUp()");
   PetscCall(LinearizationSecondOrderData(L, dif));
   PetscCall(PetscBLASIntCast(nx, &bn));
   PetscCall(PetscBLASIntCast(k, &bk));
@@ -425,13 +441,14 @@ PetscErrorCode IntegratorLinearizationApply(IntegratorLinearization L, Integrato
   StateFromPositions(L->n, nx, 0, dR0, k, dR0, L->w, L->dx); /* only the tangents matter here */
   for (PetscInt q = 0; q < L->nsteps; q++) {
     const PetscReal *x0 = &L->x0[q * nx], *u = &L->u[q * s * nx], *v0 = &L->v0[q * nx], hq = L->h[q];
-    PetscReal       *W   = L->stored ? &L->W[q * nx * nx] : L->W;
+    PetscReal       *W = L->stored ? &L->W[q * nx * nx] : L->W;
     PetscBLASInt    *piv = L->stored ? &L->piv[q * nx] : L->piv;
 
     if (!L->stored) PetscCall(LinearizationFactor(L, x0, hq, W, piv));
     for (PetscInt j = 0; j < k; j++) { /* V(X0 +- t d) */
       const PetscReal dmax = MaxAbs(nx, &L->dx[j * nx]);
-      L->tau[j] = dmax > 0 ? (dif == INTEGRATOR_DIFFERENCE_CENTRAL ? L->k_step : L->k_step_forward) * L->length / dmax : 0;
+      L->tau[j] =
+          dmax > 0 ? (dif == INTEGRATOR_DIFFERENCE_CENTRAL ? L->k_step : L->k_step_forward) * L->length / dmax : 0;
       if (dmax == 0) continue;
       for (PetscInt sg = 0; sg < nsides; sg++) {
         for (PetscInt c = 0; c < nx; c++) L->y[c] = x0[c] + (1 - 2 * sg) * L->tau[j] * L->dx[j * nx + c];
@@ -440,7 +457,8 @@ PetscErrorCode IntegratorLinearizationApply(IntegratorLinearization L, Integrato
     }
     for (PetscInt i = 0; i < s; i++) {
       const PetscReal *ui = &u[i * nx], rho = L->rho[(2 * q + dif) * s + i];
-      const PetscReal *vri = dif == INTEGRATOR_DIFFERENCE_CENTRAL ? &L->vr[2 * (q * s + i) * nx] : &L->vrf[(q * s + i) * nx];
+      const PetscReal *vri =
+          dif == INTEGRATOR_DIFFERENCE_CENTRAL ? &L->vr[2 * (q * s + i) * nx] : &L->vrf[(q * s + i) * nx];
       const PetscReal *vyi = &L->vy[(q * s + i) * nx];
       PetscReal       *dui = &L->du[i * nx * k];
 
@@ -457,7 +475,7 @@ PetscErrorCode IntegratorLinearizationApply(IntegratorLinearization L, Integrato
         for (PetscInt c = 0; c < nx * k; c++) dui[c] += L->C[i * s + j] / hq * L->du[j * nx * k + c];
       for (PetscInt j = 0; j < k; j++) {
         const PetscReal *dyj = &L->dy[j * nx], *dxj = &L->dx[j * nx], ymax = MaxAbs(nx, dyj);
-        PetscReal       *d   = &dui[j * nx];
+        PetscReal       *d = &dui[j * nx];
         if (ymax > 0 && dif == INTEGRATOR_DIFFERENCE_FORWARD) { /* J(Y_i) dY_i */
           const PetscReal e = L->jv_step_forward * L->bond / ymax;
           for (PetscInt c = 0; c < nx; c++) L->w[c] = L->y[c] + e * dyj[c];
@@ -474,7 +492,7 @@ PetscErrorCode IntegratorLinearizationApply(IntegratorLinearization L, Integrato
         }
         if (rho > 0 && L->tau[j] > 0) /* K_i dX0: the mixed differences at (t, rho) and (-t, -rho), averaged */
           for (PetscInt sg = 0; sg < nsides; sg++) {
-            const PetscReal t = (1 - 2 * sg) * L->tau[j], r = (1 - 2 * sg) * rho, *vtj = &L->vt[(2 * j + sg) * nx];
+            const PetscReal  t = (1 - 2 * sg) * L->tau[j], r = (1 - 2 * sg) * rho, *vtj = &L->vt[(2 * j + sg) * nx];
             const PetscReal *vrs = &vri[sg * nx];
             for (PetscInt c = 0; c < nx; c++) L->w[c] = x0[c] + t * dxj[c] + r * ui[c];
             PetscCall(IntegratorStateFunction(L->in, L->w, L->v));
