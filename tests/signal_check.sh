@@ -63,7 +63,7 @@ orbitcont)
   fi
   ;;
 orbitcont_newton)
-  src=$(cd "$(dirname "$0")/.." && pwd)/bench/n128/p2-ns-cont.h5
+  src=$(cd "$(dirname "$0")/.." && pwd)/tests/data/p2-n128-ns-cont.h5
   start newton.log "^  cont +0 " TERM -- "$bin/orbitcont" -N 128 -sigma 0.75 -p 2 -orbit_space shape -cont_restart "$src":0 -cont_direction -1 \
     -cont_ds 0.1 -cont_max_steps 2 -cont_monitor -cont_snes_monitor -o newton.h5
   want $RC 143 orbitcont_newton
