@@ -947,8 +947,8 @@ PetscErrorCode SweepCreate(MPI_Comm comm, Sweep *sweep)
   PetscFunctionReturn(0);
 }
 
-/* Reads the options; a value is checked as it is read, the options together in SweepSetUp. -progress and -quiet
-   have no -sweep_ prefix: they are the program's report options, as in orbitevolve. */
+/* Reads the options: the axes' values are checked as they are read, the other options together in SweepSetUp.
+   -progress and -quiet have no -sweep_ prefix: they are the program's report options, as in orbitevolve. */
 PetscErrorCode SweepSetFromOptions(Sweep sw)
 {
   PetscFunctionBeginUser;
