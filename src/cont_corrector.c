@@ -61,8 +61,8 @@ PetscErrorCode ContFormFunction(SNES snes, Vec Yv, Vec Gv, void *ctx)
 /* The linearisation at y: steps recorded at (x, mu) and dF/dlambda there (frozen steps, central difference). */
 PetscErrorCode ContLinearize(Continuation c, const PetscReal y[])
 {
-  const PetscInt m = c->m;
-  Strobe         s = CurStrobe(c);
+  const PetscInt m    = c->m;
+  Strobe         s    = CurStrobe(c);
   PetscBool      same = c->lin_valid;
 
   PetscFunctionBeginUser;
@@ -112,7 +112,8 @@ static PetscErrorCode JacobianMult(Mat A, Vec V, Vec Yv)
   PetscFunctionReturn(0);
 }
 
-static PetscErrorCode Converged(SNES snes, PetscInt it, PetscReal xnorm, PetscReal snorm, PetscReal fnorm, SNESConvergedReason *reason, void *ctx)
+static PetscErrorCode Converged(SNES snes, PetscInt it, PetscReal xnorm, PetscReal snorm, PetscReal fnorm,
+                                SNESConvergedReason *reason, void *ctx)
 {
   Continuation c = (Continuation)ctx;
 
@@ -129,7 +130,8 @@ static PetscErrorCode Converged(SNES snes, PetscInt it, PetscReal xnorm, PetscRe
 PetscErrorCode ContCorrectorSetUp(Continuation c)
 {
   PetscFunctionBeginUser;
-  PetscCall(PetscMalloc6(c->m + 1, &c->ypred, c->m + 1, &c->border, c->m, &c->dfdlambda, c->m + 1, &c->ylin, c->m + 1, &c->tmp, c->m + 1, &c->tmp2));
+  PetscCall(PetscMalloc6(c->m + 1, &c->ypred, c->m + 1, &c->border, c->m, &c->dfdlambda, c->m + 1, &c->ylin, c->m + 1,
+                         &c->tmp, c->m + 1, &c->tmp2));
   PetscCall(VecCreateSeq(PETSC_COMM_SELF, c->m + 1, &c->Y));
   PetscCall(VecDuplicate(c->Y, &c->G));
   PetscCall(VecDuplicate(c->Y, &c->Z));
@@ -166,15 +168,19 @@ static PetscErrorCode RefineProducts(Continuation c, const char *what, PetscReal
   PetscCall(StrobeRefineDerivativeStep(CurStrobe(c), refined));
   if (!*refined) PetscFunctionReturn(0);
   PetscCall(StrobeGetDerivativeStep(CurStrobe(c), &h));
-  PetscCall(PetscPrintf(PETSC_COMM_SELF, "  cont: GMRES failed in the %s solve at mu = %.6e; the products D F^p v are now central differences at relative step %g on this branch (-orbit_fd_h_min), and the solve is repeated\n", what, (double)PetscExpReal(lam), (double)h));
+  PetscCall(PetscPrintf(PETSC_COMM_SELF,
+                        "  cont: GMRES failed in the %s solve at mu = %.6e; the products D F^p v are now central "
+                        "differences at relative step %g on this branch (-orbit_fd_h_min), and the solve is repeated\n",
+                        what, (double)PetscExpReal(lam), (double)h));
   PetscFunctionReturn(0);
 }
 
 /* The corrector from the prediction y0 + s d with border b; on success y holds the point. A corrector that moved the
    point farther from the prediction than maxcorr times the step jumped to another branch and is refused: on a smooth
    branch that distance is O(s^2) (0.06-0.09 s on the N = 256 shape branch), while the jump from the buckled orbit at
-   5.5e5 onto a straight rod that 0.5 catches was 0.73 s, and 1 (the old bound) let it through. */
-PetscErrorCode ContCorrect(Continuation c, const PetscReal y0[], const PetscReal d[], PetscReal s, const PetscReal b[], PetscReal maxcorr, PetscReal y[], PetscInt *its, PetscBool *ok)
+   5.5e5 onto a straight rod that 0.5 catches was 0.73 s, which a bound of 1 lets through. */
+PetscErrorCode ContCorrect(Continuation c, const PetscReal y0[], const PetscReal d[], PetscReal s, const PetscReal b[],
+                           PetscReal maxcorr, PetscReal y[], PetscInt *its, PetscBool *ok)
 {
   SNESConvergedReason reason;
   PetscScalar        *a;
@@ -186,10 +192,11 @@ PetscErrorCode ContCorrect(Continuation c, const PetscReal y0[], const PetscReal
   PetscCall(VecGetArrayWrite(c->Y, &a));
   PetscCall(PetscArraycpy(a, c->ypred, c->m + 1));
   PetscCall(VecRestoreArrayWrite(c->Y, &a));
-  *ok                = PETSC_FALSE;
+  *ok               = PETSC_FALSE;
   c->trial_failures = 0;
   c->refusal[0]     = 0;
-  if (c->ypred[c->m] < PetscLogReal(c->mu_min) - 1 || c->ypred[c->m] > PetscLogReal(c->mu_max) + 1) { /* far outside: not worth a solve */
+  /* far outside the requested range: not worth a solve */
+  if (c->ypred[c->m] < PetscLogReal(c->mu_min) - 1 || c->ypred[c->m] > PetscLogReal(c->mu_max) + 1) {
     PetscCall(PetscStrcpy(c->refusal, "the prediction is far outside -cont_mu_min/-cont_mu_max"));
     PetscFunctionReturn(0);
   }
@@ -206,8 +213,12 @@ PetscErrorCode ContCorrect(Continuation c, const PetscReal y0[], const PetscReal
     c->trial_failures = 0;
   }
   *ok = (PetscBool)(reason > 0);
-  if (!*ok && c->trial_failures) PetscCall(PetscSNPrintf(c->refusal, sizeof(c->refusal), "the map failed at %" PetscInt_FMT " trial point(s), the last: %s", c->trial_failures, c->trial_failure));
-  else if (!*ok) PetscCall(PetscSNPrintf(c->refusal, sizeof(c->refusal), "not converged: %s", SNESConvergedReasons[reason]));
+  if (!*ok && c->trial_failures)
+    PetscCall(PetscSNPrintf(c->refusal, sizeof(c->refusal),
+                            "the map failed at %" PetscInt_FMT " trial point(s), the last: %s", c->trial_failures,
+                            c->trial_failure));
+  else if (!*ok)
+    PetscCall(PetscSNPrintf(c->refusal, sizeof(c->refusal), "not converged: %s", SNESConvergedReasons[reason]));
   PetscCall(VecGetArrayRead(c->Y, (const PetscScalar **)&a));
   PetscCall(PetscArraycpy(y, a, c->m + 1));
   PetscCall(VecRestoreArrayRead(c->Y, (const PetscScalar **)&a));
@@ -219,7 +230,11 @@ PetscErrorCode ContCorrect(Continuation c, const PetscReal y0[], const PetscReal
     if (dist > PetscMax(maxcorr * step, c->ds_min)) {
       *ok = PETSC_FALSE;
       PetscCall(PetscSNPrintf(c->refusal, sizeof(c->refusal), "jumped %.2f steps", (double)(dist / step)));
-      if (c->monitor) PetscCall(PetscPrintf(PETSC_COMM_SELF, "  cont: the corrector moved the point %.2f steps from the prediction at mu = %.6e (-cont_max_correction %g): a jump\n", (double)(dist / step), (double)PetscExpReal(y[c->m]), (double)maxcorr));
+      if (c->monitor)
+        PetscCall(PetscPrintf(PETSC_COMM_SELF,
+                              "  cont: the corrector moved the point %.2f steps from the prediction at mu = %.6e "
+                              "(-cont_max_correction %g): a jump\n",
+                              (double)(dist / step), (double)PetscExpReal(y[c->m]), (double)maxcorr));
     }
   }
   PetscFunctionReturn(0);
@@ -249,7 +264,8 @@ PetscErrorCode ContTangent(Continuation c, const PetscReal y[], const PetscReal 
   }
   *ok = (PetscBool)(reason > 0);
   if (!*ok) {
-    PetscCall(PetscInfo(c->snes, "tangent solve failed at mu = %g: %s\n", (double)PetscExpReal(y[c->m]), KSPConvergedReasons[reason]));
+    PetscCall(PetscInfo(c->snes, "tangent solve failed at mu = %g: %s\n", (double)PetscExpReal(y[c->m]),
+                        KSPConvergedReasons[reason]));
     PetscFunctionReturn(0);
   }
   PetscCall(VecGetArrayRead(c->Z, &z));

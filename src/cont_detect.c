@@ -21,7 +21,8 @@ static PetscBool RankKey(const ContinuationPoint *pt, ContinuationPointType type
    another stays just beyond it: on the N = 32 diagram's straight branch it gave an NS test function of the same sign
    at both ends, and a locator that ran to a point 0.27 off the circle; on its buckled branch a BP bracket with 1.047
    and 1.042 at the ends.) g is the signed test function, idx the multiplier (-1: none of that kind). */
-static void TestFunction(const ContinuationPoint *pt, ContinuationPointType type, PetscInt rank, PetscReal *g, PetscInt *idx)
+static void TestFunction(const ContinuationPoint *pt, ContinuationPointType type, PetscInt rank, PetscReal *g,
+                         PetscInt *idx)
 {
   *idx = -1;
   *g   = 0;
@@ -58,7 +59,8 @@ static void Counts(const ContinuationPoint *pt, PetscInt *np, PetscInt *nm, Pets
    (on the straight branch at N = 32 a real multiplier came back in through +1 and a pair went out within one step);
    the locator then finds out from its test function (no sign change: not located). At a fold the +1 crossing is the
    fold's own, not a branch point. */
-PetscErrorCode ContinuationCrossings(const ContinuationPoint *p0, const ContinuationPoint *p1, PetscBool fold, PetscBool has[])
+PetscErrorCode ContinuationCrossings(const ContinuationPoint *p0, const ContinuationPoint *p1, PetscBool fold,
+                                     PetscBool has[])
 {
   PetscFunctionBeginUser;
   for (PetscInt k = 0; k <= CONT_POINT_NS; k++) has[k] = PETSC_FALSE;
@@ -68,7 +70,7 @@ PetscErrorCode ContinuationCrossings(const ContinuationPoint *p0, const Continua
     PetscBool collision;
     Counts(p0, &np0, &nm0, &nc0);
     Counts(p1, &np1, &nm1, &nc1);
-    collision          = (PetscBool)((np0 - np1) % 2 == 0 && (nm0 - nm1) % 2 == 0 && np0 + nm0 + nc0 == np1 + nm1 + nc1);
+    collision = (PetscBool)((np0 - np1) % 2 == 0 && (nm0 - nm1) % 2 == 0 && np0 + nm0 + nc0 == np1 + nm1 + nc1);
     has[CONT_POINT_BP] = (PetscBool)(!fold && (np0 - np1) % 2);
     has[CONT_POINT_PD] = (PetscBool)((nm0 - nm1) % 2 != 0);
     has[CONT_POINT_NS] = (PetscBool)(nc0 != nc1 && !collision);
@@ -90,8 +92,8 @@ PetscErrorCode ContinuationStepResolved(const ContinuationPoint *p0, const Conti
   Counts(p0, &np0, &nm0, &nc0);
   Counts(p1, &np1, &nm1, &nc1);
   dp = np1 - np0, dm = nm1 - nm0, dc = nc1 - nc0;
-  if (dc == 0 && PetscAbsInt(dp) + PetscAbsInt(dm) <= 1) PetscFunctionReturn(0);              /* nothing, BP/fold, PD */
-  if (dp == 0 && dm == 0 && PetscAbsInt(dc) == 2) PetscFunctionReturn(0);                     /* NS */
+  if (dc == 0 && PetscAbsInt(dp) + PetscAbsInt(dm) <= 1) PetscFunctionReturn(0); /* nothing, BP/fold, PD */
+  if (dp == 0 && dm == 0 && PetscAbsInt(dc) == 2) PetscFunctionReturn(0);        /* NS */
   if (PetscAbsInt(dc) == 2 && dp + dm + dc == 0 && (dp == 0 || dm == 0)) PetscFunctionReturn(0); /* collision */
   *one = PETSC_FALSE;
   PetscFunctionReturn(0);
@@ -99,21 +101,26 @@ PetscErrorCode ContinuationStepResolved(const ContinuationPoint *p0, const Conti
 
 /* The test function of a crossing of the given type (BP, PD, NS) between p0 and p1, evaluated at pt (p0, p1 or a
    point between): what the locator drives to 0. idx: the critical multiplier of pt (-1: none). */
-PetscErrorCode ContinuationTestFunction(const ContinuationPoint *p0, const ContinuationPoint *p1, const ContinuationPoint *pt, ContinuationPointType type, PetscReal *g, PetscInt *idx)
+PetscErrorCode ContinuationTestFunction(const ContinuationPoint *p0, const ContinuationPoint *p1,
+                                        const ContinuationPoint *pt, ContinuationPointType type, PetscReal *g,
+                                        PetscInt *idx)
 {
   PetscInt np0, nm0, nc0, np1, nm1, nc1, rank;
 
   PetscFunctionBeginUser;
   Counts(p0, &np0, &nm0, &nc0);
   Counts(p1, &np1, &nm1, &nc1);
-  rank = type == CONT_POINT_NS ? PetscMin(nc0, nc1) / 2 : (type == CONT_POINT_BP ? PetscMin(np0, np1) : PetscMin(nm0, nm1));
+  rank = type == CONT_POINT_NS ? PetscMin(nc0, nc1) / 2
+                               : (type == CONT_POINT_BP ? PetscMin(np0, np1) : PetscMin(nm0, nm1));
   TestFunction(pt, type, rank, g, idx);
   PetscFunctionReturn(0);
 }
 
 /* Regula falsi (Illinois) along the arclength from point 0 (y0, t0) towards point 1 at s1 on the test function of
    the given type; every trial is a corrected orbit with its multipliers (and tangent, for folds). */
-PetscErrorCode ContLocate(Continuation c, ContinuationPointType type, const PetscReal y0[], const PetscReal t0[], const ContinuationPoint *p0, PetscReal s1, const ContinuationPoint *p1, const PetscReal t1[], const PetscReal d[], const PetscReal b[])
+PetscErrorCode ContLocate(Continuation c, ContinuationPointType type, const PetscReal y0[], const PetscReal t0[],
+                          const ContinuationPoint *p0, PetscReal s1, const ContinuationPoint *p1, const PetscReal t1[],
+                          const PetscReal d[], const PetscReal b[])
 {
   PetscReal         slo = 0, shi = s1, glo, ghi, g = 0, *y, *t, *v, *yb, *tb, snext = -1;
   PetscInt          idx, side = 0, its = 0;
@@ -127,13 +134,20 @@ PetscErrorCode ContLocate(Continuation c, ContinuationPointType type, const Pets
     PetscCall(ContinuationTestFunction(p0, p1, p0, type, &glo, &idx));
     PetscCall(ContinuationTestFunction(p0, p1, p1, type, &ghi, &idx));
     if ((glo > 0) == (ghi > 0) || idx < 0) { /* the counts changed, the test function did not: nothing to locate */
-      if (c->monitor) PetscCall(PetscPrintf(PETSC_COMM_SELF, "  cont: the multiplier counts between mu = %.6e and %.6e suggest a %s, but its test function keeps its sign (%.3e, %.3e): not located\n", (double)p0->mu, (double)p1->mu, ContinuationPointTypes[type], (double)glo, (double)ghi));
+      if (c->monitor)
+        PetscCall(PetscPrintf(PETSC_COMM_SELF,
+                              "  cont: the multiplier counts between mu = %.6e and %.6e suggest a %s, but its test "
+                              "function keeps its sign (%.3e, %.3e): not located\n",
+                              (double)p0->mu, (double)p1->mu, ContinuationPointTypes[type], (double)glo, (double)ghi));
       PetscCall(PetscFree5(y, t, v, yb, tb));
       PetscFunctionReturn(0);
     }
   }
   /* one line per trial under -cont_monitor: at N = 256 a trial (corrector and multipliers) takes 10-30 minutes */
-  if (c->monitor) PetscCall(PetscPrintf(PETSC_COMM_SELF, "  cont: locating the %s between mu = %.6e and %.6e (test function %.3e, %.3e)\n", ContinuationPointTypes[type], (double)p0->mu, (double)p1->mu, (double)glo, (double)ghi));
+  if (c->monitor)
+    PetscCall(PetscPrintf(PETSC_COMM_SELF,
+                          "  cont: locating the %s between mu = %.6e and %.6e (test function %.3e, %.3e)\n",
+                          ContinuationPointTypes[type], (double)p0->mu, (double)p1->mu, (double)glo, (double)ghi));
   for (PetscInt it = 0, bad = 0; it < 12; it++) {
     PetscReal s = snext >= 0 ? snext : shi - ghi * (shi - slo) / (ghi - glo);
     snext       = -1;
@@ -146,7 +160,9 @@ PetscErrorCode ContLocate(Continuation c, ContinuationPointType type, const Pets
     /* a trial on another branch (at a branch point both meet): its tangent has turned away; retry nearer point 0 */
     if (ok && WDot(c, t, t0) < c->min_cos) ok = PETSC_FALSE, why = "its tangent turned away (another branch)";
     if (!ok) {
-      if (c->monitor) PetscCall(PetscPrintf(PETSC_COMM_SELF, "  cont:   trial %" PetscInt_FMT " at mu = %.6e refused: %s\n", it, (double)PetscExpReal(y[c->m]), why[0] ? why : "the corrector failed"));
+      if (c->monitor)
+        PetscCall(PetscPrintf(PETSC_COMM_SELF, "  cont:   trial %" PetscInt_FMT " at mu = %.6e refused: %s\n", it,
+                              (double)PetscExpReal(y[c->m]), why[0] ? why : "the corrector failed"));
       if (++bad > 3) break;
       snext = 0.5 * (slo + s);
       continue;
@@ -159,7 +175,11 @@ PetscErrorCode ContLocate(Continuation c, ContinuationPointType type, const Pets
       PetscCall(ContinuationTestFunction(p0, p1, &pt, type, &g, &idx));
       if (idx < 0) break;
     }
-    if (c->monitor) PetscCall(PetscPrintf(PETSC_COMM_SELF, "  cont:   trial %" PetscInt_FMT " at mu = %.6e: test function %.3e (Newton %" PetscInt_FMT ")\n", it, (double)pt.mu, (double)g, its));
+    if (c->monitor)
+      PetscCall(PetscPrintf(PETSC_COMM_SELF,
+                            "  cont:   trial %" PetscInt_FMT " at mu = %.6e: test function %.3e"
+                            " (Newton %" PetscInt_FMT ")\n",
+                            it, (double)pt.mu, (double)g, its));
     if (!have || PetscAbsReal(g) < PetscAbsReal(best.test)) { /* keep the best trial, with its critical vector */
       have      = PETSC_TRUE;
       best      = pt;
@@ -189,20 +209,30 @@ PetscErrorCode ContLocate(Continuation c, ContinuationPointType type, const Pets
   if (have) {
     pt    = best;
     pt.ds = 0;
-    if (c->monitor && PetscAbsReal(best.test) > c->loc_tol) /* the locator stopped (refused trials or 12 of them) short of its tolerance */
-      PetscCall(PetscPrintf(PETSC_COMM_SELF, "  cont: the %s is located only to a test function of %.2e (-cont_locate_tol %g): the best of the trials is kept\n", ContinuationPointTypes[type], (double)PetscAbsReal(best.test), (double)c->loc_tol));
+    /* the locator stopped (refused trials or 12 of them) short of its tolerance */
+    if (c->monitor && PetscAbsReal(best.test) > c->loc_tol)
+      PetscCall(PetscPrintf(PETSC_COMM_SELF,
+                            "  cont: the %s is located only to a test function of %.2e (-cont_locate_tol %g): the best "
+                            "of the trials is kept\n",
+                            ContinuationPointTypes[type], (double)PetscAbsReal(best.test), (double)c->loc_tol));
     PetscCall(PetscArraycpy(y, yb, c->m + 1));
     PetscCall(PetscArraycpy(t, tb, c->m + 1));
     PetscCall(ContAppendPoint(c, &pt, y, t, v));
-    if (c->do_switch && (type == CONT_POINT_PD || type == CONT_POINT_BP) && c->nstarts < c->max_branches) PetscCall(ContQueueSwitch(c, type, y, t, v));
-  } else PetscCall(PetscPrintf(PETSC_COMM_SELF, "  cont: a %s between mu = %g and %g could not be located (corrector failed or the multiplier left the computed set)\n", ContinuationPointTypes[type], (double)p0->mu, (double)p1->mu));
+    if (c->do_switch && (type == CONT_POINT_PD || type == CONT_POINT_BP) && c->nstarts < c->max_branches)
+      PetscCall(ContQueueSwitch(c, type, y, t, v));
+  } else
+    PetscCall(PetscPrintf(PETSC_COMM_SELF,
+                          "  cont: a %s between mu = %g and %g could not be located (corrector failed or the "
+                          "multiplier left the computed set)\n",
+                          ContinuationPointTypes[type], (double)p0->mu, (double)p1->mu));
   PetscCall(PetscFree5(y, t, v, yb, tb));
   PetscFunctionReturn(0);
 }
 
 /* Whether y (unit tangent t) lies on the segment from (xa, la) to (xb, lb): within 2 % of its length (W-norm) and
    parallel to it (|cos| >= 0.9: a branch that only crosses another, at a branch point, goes on). a, ab: work, m + 1. */
-static PetscBool OnSegment(Continuation c, const PetscReal y[], const PetscReal t[], const PetscReal xa[], PetscReal la, const PetscReal xb[], PetscReal lb, PetscReal a[], PetscReal ab[])
+static PetscBool OnSegment(Continuation c, const PetscReal y[], const PetscReal t[], const PetscReal xa[], PetscReal la,
+                           const PetscReal xb[], PetscReal lb, PetscReal a[], PetscReal ab[])
 {
   const PetscInt m = c->m;
   PetscReal      l2, u;
@@ -214,7 +244,8 @@ static PetscBool OnSegment(Continuation c, const PetscReal y[], const PetscReal 
   if (l2 <= 0) return PETSC_FALSE;
   u = PetscMin(PetscMax(WDot(c, a, ab) / l2, 0), 1);
   for (PetscInt k = 0; k <= m; k++) a[k] -= u * ab[k];
-  return (PetscBool)(WDot(c, a, a) <= PetscSqr(0.02) * l2 && PetscAbsReal(WDot(c, t, ab)) >= 0.9 * PetscSqrtReal(l2 * WDot(c, t, t)));
+  return (PetscBool)(WDot(c, a, a) <= PetscSqr(0.02) * l2 &&
+                     PetscAbsReal(WDot(c, t, ab)) >= 0.9 * PetscSqrtReal(l2 * WDot(c, t, t)));
 }
 
 /* Whether the point y with unit tangent t runs along a branch of the same period and map computed earlier: in this
@@ -222,7 +253,8 @@ static PetscBool OnSegment(Continuation c, const PetscReal y[], const PetscReal 
    comes back through another (the buckled branch that leaves the straight one at one branch point and returns
    through the next): it would then re-trace the other's points. *seg: the segment's first point (-1: none), *file:
    the -cont_known file it is in (-1: this run). */
-PetscErrorCode ContJoinsBranch(Continuation c, const PetscReal y[], const PetscReal t[], PetscInt period, PetscInt legs, PetscBool run, PetscInt *seg, PetscInt *file)
+PetscErrorCode ContJoinsBranch(Continuation c, const PetscReal y[], const PetscReal t[], PetscInt period, PetscInt legs,
+                               PetscBool run, PetscInt *seg, PetscInt *file)
 {
   const PetscInt m = c->m;
   PetscReal     *a, *ab;
@@ -233,12 +265,14 @@ PetscErrorCode ContJoinsBranch(Continuation c, const PetscReal y[], const PetscR
   for (PetscInt i = 0; run && i + 1 < c->npts && *seg < 0; i++) {
     const ContinuationPoint *p = &c->pts[i], *q = &c->pts[i + 1];
     if (p->branch == c->label || q->branch != p->branch || p->period != period || p->legs != legs) continue;
-    if (OnSegment(c, y, t, &c->pts_x[i * m], PetscLogReal(p->mu), &c->pts_x[(i + 1) * m], PetscLogReal(q->mu), a, ab)) *seg = i;
+    if (OnSegment(c, y, t, &c->pts_x[i * m], PetscLogReal(p->mu), &c->pts_x[(i + 1) * m], PetscLogReal(q->mu), a, ab))
+      *seg = i;
   }
   for (PetscInt i = 0; i + 1 < c->nknown && *seg < 0; i++) {
     const PetscReal *p = &c->known_pts[5 * i], *q = &c->known_pts[5 * (i + 1)];
     if (p[0] != q[0] || p[1] != q[1] || (PetscInt)p[2] != period || (PetscInt)p[3] != legs) continue;
-    if (OnSegment(c, y, t, &c->known_x[i * m], p[4], &c->known_x[(i + 1) * m], q[4], a, ab)) *seg = i, *file = (PetscInt)p[0];
+    if (OnSegment(c, y, t, &c->known_x[i * m], p[4], &c->known_x[(i + 1) * m], q[4], a, ab))
+      *seg = i, *file = (PetscInt)p[0];
   }
   PetscCall(PetscFree2(a, ab));
   PetscFunctionReturn(0);

@@ -26,7 +26,8 @@ static PetscErrorCode WriteBranch(IOFile f, void *ctx)
   PetscFunctionReturn(0);
 }
 
-PetscErrorCode ContAppendPoint(Continuation c, const ContinuationPoint *pt, const PetscReal y[], const PetscReal t[], const PetscReal v[])
+PetscErrorCode ContAppendPoint(Continuation c, const ContinuationPoint *pt, const PetscReal y[], const PetscReal t[],
+                               const PetscReal v[])
 {
   const PetscInt m = c->m;
 
@@ -53,8 +54,14 @@ PetscErrorCode ContAppendPoint(Continuation c, const ContinuationPoint *pt, cons
   c->npts++;
   if (c->monitor || pt->type != CONT_POINT_REGULAR) {
     PetscReal lead = pt->nmult ? PetscHypotReal(pt->mult[0], pt->mult[1]) : -1;
-    PetscCall(PetscPrintf(PETSC_COMM_SELF, "  cont %3" PetscInt_FMT "  branch %" PetscInt_FMT " (p %" PetscInt_FMT ")  mu %.6e  kappa rms %.4e max %.4e  Newton %" PetscInt_FMT "  ds %.3e  unstable %" PetscInt_FMT "  |m|max %.6f  turn %+.1e%s%s\n", c->npts - 1, pt->branch, pt->period, (double)pt->mu,
-                          (double)pt->kappa_rms, (double)pt->kappa_max, pt->newton, (double)pt->ds, pt->unstable, (double)lead, (double)pt->turn, pt->type == CONT_POINT_REGULAR ? "" : "  ", pt->type == CONT_POINT_REGULAR ? "" : ContinuationPointTypes[pt->type]));
+    PetscCall(PetscPrintf(PETSC_COMM_SELF,
+                          "  cont %3" PetscInt_FMT "  branch %" PetscInt_FMT " (p %" PetscInt_FMT
+                          ")  mu %.6e  kappa rms %.4e max %.4e  Newton %" PetscInt_FMT
+                          "  ds %.3e  unstable %" PetscInt_FMT "  |m|max %.6f  turn %+.1e%s%s\n",
+                          c->npts - 1, pt->branch, pt->period, (double)pt->mu, (double)pt->kappa_rms,
+                          (double)pt->kappa_max, pt->newton, (double)pt->ds, pt->unstable, (double)lead,
+                          (double)pt->turn, pt->type == CONT_POINT_REGULAR ? "" : "  ",
+                          pt->type == CONT_POINT_REGULAR ? "" : ContinuationPointTypes[pt->type]));
   }
   if (c->out[0]) { /* a failed write goes to a fallback file, and so do the later points */
     char      written[sizeof(c->out)];
@@ -66,14 +73,17 @@ PetscErrorCode ContAppendPoint(Continuation c, const ContinuationPoint *pt, cons
     }
   }
   /* SIGINT/SIGTERM: the file has every point so far; stop here (a point is the step between two safe files) */
-  PetscCheck(!IOInterrupted(), PETSC_COMM_SELF, PETSC_ERR_SIG, "interrupted by %s: %s holds the branch's %" PetscInt_FMT " points so far (go on with -cont_restart %s:%" PetscInt_FMT ")", IOSignalName(IOInterrupted()), c->out[0] ? c->out : "(no file)", c->npts, c->out, c->npts - 1);
+  PetscCheck(!IOInterrupted(), PETSC_COMM_SELF, PETSC_ERR_SIG,
+             "interrupted by %s: %s holds the branch's %" PetscInt_FMT
+             " points so far (go on with -cont_restart %s:%" PetscInt_FMT ")",
+             IOSignalName(IOInterrupted()), c->out[0] ? c->out : "(no file)", c->npts, c->out, c->npts - 1);
   PetscFunctionReturn(0);
 }
 
 /* Schema (README "Output"): /branch/points (one row per point: branch, period, type, mu, kappa_rms, kappa_max,
-   residual, unstable, stable, newton, ds, test, nmult, legs, turn), /branch/multipliers (2 * CONT_MAX_MULT per row, zero
-   padded beyond nmult), /branch/x (orbit unknowns), /branch/tangents (m + 1), /branch/vectors (critical vectors),
-   /branch/positions and /branch/curvature (first stroboscopic state of each orbit). */
+   residual, unstable, stable, newton, ds, test, nmult, legs, turn), /branch/multipliers (2 * CONT_MAX_MULT per row,
+   zero padded beyond nmult), /branch/x (orbit unknowns), /branch/tangents (m + 1), /branch/vectors (critical
+   vectors), /branch/positions and /branch/curvature (first stroboscopic state of each orbit). */
 PetscErrorCode ContinuationWrite(Continuation c, IOFile f)
 {
   const PetscInt N = c->fil->N, dim = c->fil->dim, np = c->npts, m = c->m, nc = 15;
@@ -87,8 +97,10 @@ PetscErrorCode ContinuationWrite(Continuation c, IOFile f)
     const ContinuationPoint *p   = &c->pts[i];
     PetscReal               *row = &tab[i * nc];
     Strobe                   s   = c->br[0].strobe; /* x -> positions depends on the space only, not the period */
-    row[0] = p->branch, row[1] = p->period, row[2] = p->type, row[3] = p->mu, row[4] = p->kappa_rms, row[5] = p->kappa_max, row[6] = p->residual;
-    row[7] = p->unstable, row[8] = p->unstable == 0, row[9] = p->newton, row[10] = p->ds, row[11] = p->test, row[12] = p->nmult, row[13] = p->legs, row[14] = p->turn;
+    row[0] = p->branch, row[1] = p->period, row[2] = p->type, row[3] = p->mu, row[4] = p->kappa_rms,
+    row[5] = p->kappa_max, row[6] = p->residual;
+    row[7] = p->unstable, row[8] = p->unstable == 0, row[9] = p->newton, row[10] = p->ds, row[11] = p->test,
+    row[12] = p->nmult, row[13] = p->legs, row[14] = p->turn;
     for (PetscInt k = 0; k < 2 * p->nmult; k++) mult[i * 2 * CONT_MAX_MULT + k] = p->mult[k];
     PetscCall(StrobeToPositions(s, &c->pts_x[i * m], &pos[i * N * dim]));
     PetscCall(FilamentCurvature(c->fil, &pos[i * N * dim], &kap[i * (N - 2)]));
@@ -102,8 +114,12 @@ PetscErrorCode ContinuationWrite(Continuation c, IOFile f)
   PetscCall(IOWriteTable(f, "/branch", "positions", np, N, dim, pos));
   PetscCall(IOWriteTable(f, "/branch", "curvature", np, N - 2, 1, kap));
   PetscCall(IOWriteFilament(f, "/branch", c->fil));
-  PetscCall(IOWriteAttributeString(f, "/branch", "columns", "branch,period,type,mu,kappa_rms,kappa_max,residual,unstable,stable,newton,ds,test,nmult,legs,turn"));
-  PetscCall(IOWriteAttributeString(f, "/branch", "types", "0 regular, 1 start, 2 end, 3 fold, 4 branch point, 5 period doubling, 6 Neimark-Sacker"));
+  PetscCall(IOWriteAttributeString(f, "/branch", "columns",
+                                   "branch,period,type,mu,kappa_rms,kappa_max,residual,unstable,stable,newton,ds,test,"
+                                   "nmult,legs,turn"));
+  PetscCall(IOWriteAttributeString(f, "/branch", "types",
+                                   "0 regular, 1 start, 2 end, 3 fold, 4 branch point, 5 period doubling, 6 "
+                                   "Neimark-Sacker"));
   PetscCall(IOWriteAttributeString(f, "/branch", "space", StrobeSpaces[space]));
   PetscCall(IOWriteAttributeString(f, "/branch", "method", ContinuationTypes[c->type]));
   PetscCall(PetscFree4(tab, mult, pos, kap));
@@ -126,50 +142,76 @@ PetscErrorCode ContinuationSetStartFromFile(Continuation c, const char *spec)
   if (colon) {
     char *end;
     k = (PetscInt)strtol(colon + 1, &end, 10);
-    PetscCheck(*end == '\0' && end != colon + 1, PETSC_COMM_SELF, PETSC_ERR_ARG_WRONG, "-cont_restart %s: must be <branch.h5>[:point]", spec);
+    PetscCheck(*end == '\0' && end != colon + 1, PETSC_COMM_SELF, PETSC_ERR_ARG_WRONG,
+               "-cont_restart %s: must be <branch.h5>[:point]", spec);
     *colon = '\0';
   }
   PetscCall(IOReadTable(path, "/branch", "points", &rows, &cols, &tab));
-  PetscCheck(cols >= 13 && cols <= 15, PETSC_COMM_SELF, PETSC_ERR_FILE_UNEXPECTED, "-cont_restart %s: /branch/points has %" PetscInt_FMT " columns, expected 15 (or 13, 14: older files without legs or turn)", spec, cols);
+  PetscCheck(cols >= 13 && cols <= 15, PETSC_COMM_SELF, PETSC_ERR_FILE_UNEXPECTED,
+             "-cont_restart %s: /branch/points has %" PetscInt_FMT
+             " columns, expected 15 (or 13, 14: older files without legs or turn)",
+             spec, cols);
   nc = cols;
-  PetscCheck(k >= -rows && k < rows, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-cont_restart %s: point %" PetscInt_FMT " out of range [-%" PetscInt_FMT ", %" PetscInt_FMT ")", spec, k, rows, rows);
+  PetscCheck(k >= -rows && k < rows, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE,
+             "-cont_restart %s: point %" PetscInt_FMT " out of range [-%" PetscInt_FMT ", %" PetscInt_FMT ")", spec, k,
+             rows, rows);
   if (k < 0) k += rows;
   PetscCall(IOReadTable(path, "/branch", "x", &r2, &c2, &x));
-  PetscCheck(c2 == c->m, PETSC_COMM_SELF, PETSC_ERR_FILE_UNEXPECTED, "-cont_restart %s: the file's orbits have %" PetscInt_FMT " unknowns, this run %" PetscInt_FMT ": pass the file's -N/-orbit_space", spec, c2, c->m);
+  PetscCheck(c2 == c->m, PETSC_COMM_SELF, PETSC_ERR_FILE_UNEXPECTED,
+             "-cont_restart %s: the file's orbits have %" PetscInt_FMT " unknowns, this run %" PetscInt_FMT
+             ": pass the file's -N/-orbit_space",
+             spec, c2, c->m);
   PetscCall(IOReadTable(path, "/branch", "tangents", &r2, &c2, &t));
   PetscCall(IOReadTable(path, "/branch", "multipliers", &r2, &c2, &mult));
   {
     const PetscReal *row = &tab[k * nc];
-    PetscCheck((PetscInt)row[1] == c->br[0].p, PETSC_COMM_SELF, PETSC_ERR_ARG_INCOMP, "-cont_restart %s: point %" PetscInt_FMT " is on a period-%d branch; pass -p %d", spec, k, (int)row[1], (int)row[1]);
-    const ContinuationPointType type = (ContinuationPointType)(int)row[2];
-    const PetscBool             located = (PetscBool)(row[10] <= 0), sw = (PetscBool)(located && (type == CONT_POINT_BP || type == CONT_POINT_PD));
-    PetscCheck(!located || (sw && c->do_switch), PETSC_COMM_SELF, PETSC_ERR_ARG_WRONG, "-cont_restart %s: point %" PetscInt_FMT " is a located %s, not a continuation step: restart from a regular point%s", spec, k, ContinuationPointTypes[type], sw ? ", or pass -cont_switch to follow the branch that leaves it" : "");
+    PetscCheck((PetscInt)row[1] == c->br[0].p, PETSC_COMM_SELF, PETSC_ERR_ARG_INCOMP,
+               "-cont_restart %s: point %" PetscInt_FMT " is on a period-%d branch; pass -p %d", spec, k, (int)row[1],
+               (int)row[1]);
+    const ContinuationPointType type    = (ContinuationPointType)(int)row[2];
+    const PetscBool             located = (PetscBool)(row[10] <= 0);
+    const PetscBool             sw      = (PetscBool)(located && (type == CONT_POINT_BP || type == CONT_POINT_PD));
+    PetscCheck(!located || (sw && c->do_switch), PETSC_COMM_SELF, PETSC_ERR_ARG_WRONG,
+               "-cont_restart %s: point %" PetscInt_FMT
+               " is a located %s, not a continuation step: restart from a regular point%s",
+               spec, k, ContinuationPointTypes[type],
+               sw ? ", or pass -cont_switch to follow the branch that leaves it" : "");
     ContinuationPoint pt = {0};
     pt.period = (PetscInt)row[1], pt.mu = row[3], pt.kappa_rms = row[4], pt.kappa_max = row[5], pt.residual = row[6];
-    pt.unstable = (PetscInt)row[7], pt.newton = (PetscInt)row[9], pt.ds = row[10], pt.test = row[11], pt.nmult = (PetscInt)row[12];
+    pt.unstable = (PetscInt)row[7], pt.newton = (PetscInt)row[9], pt.ds = row[10], pt.test = row[11];
+    pt.nmult = (PetscInt)row[12];
     for (PetscInt i = 0; i < 2 * pt.nmult; i++) pt.mult[i] = mult[k * c2 + i];
     pt.legs = nc > 13 ? (PetscInt)row[13] : 1;
     pt.turn = nc > 14 ? row[14] : (PetscReal)NAN;
-    PetscCheck(pt.legs >= 1 && pt.period % pt.legs == 0, PETSC_COMM_SELF, PETSC_ERR_FILE_UNEXPECTED, "-cont_restart %s: point %" PetscInt_FMT " has legs %" PetscInt_FMT ", which does not divide its period %" PetscInt_FMT, spec, k, pt.legs, pt.period);
-    PetscCall(StrobeSetLegs(c->br[0].strobe, pt.legs)); /* the same map as the branch's own (a period-2p branch from a doubling: the period-p map twice) */
+    PetscCheck(pt.legs >= 1 && pt.period % pt.legs == 0, PETSC_COMM_SELF, PETSC_ERR_FILE_UNEXPECTED,
+               "-cont_restart %s: point %" PetscInt_FMT " has legs %" PetscInt_FMT
+               ", which does not divide its period %" PetscInt_FMT,
+               spec, k, pt.legs, pt.period);
+    /* the same map as the branch's own (a period-2p branch from a doubling: the period-p map twice) */
+    PetscCall(StrobeSetLegs(c->br[0].strobe, pt.legs));
     PetscCall(PetscArraycpy(c->tmp, &x[k * c->m], c->m));
     c->tmp[c->m] = PetscLogReal(row[3]);
     if (!sw) {
-      PetscCall(ContPushStart(c, 0, -1, c->tmp, &t[k * (c->m + 1)], c->ds_set ? c->ds0 : row[10], c->reverse ? -1 : 1, CONT_POINT_START, &st));
+      PetscCall(ContPushStart(c, 0, -1, c->tmp, &t[k * (c->m + 1)], c->ds_set ? c->ds0 : row[10], c->reverse ? -1 : 1,
+                              CONT_POINT_START, &st));
       st->pt = pt;
     } else { /* the located point is this run's point 0, and the branch that leaves it the run's start */
       PetscReal *v, *y;
       PetscCall(IOReadTable(path, "/branch", "vectors", &r2, &c2, &v));
-      PetscCheck(c2 == c->m, PETSC_COMM_SELF, PETSC_ERR_FILE_UNEXPECTED, "-cont_restart %s: /branch/vectors has %" PetscInt_FMT " columns, expected %" PetscInt_FMT, spec, c2, c->m);
+      PetscCheck(c2 == c->m, PETSC_COMM_SELF, PETSC_ERR_FILE_UNEXPECTED,
+                 "-cont_restart %s: /branch/vectors has %" PetscInt_FMT " columns, expected %" PetscInt_FMT, spec, c2,
+                 c->m);
       PetscCall(PetscMalloc1(c->m + 1, &y)); /* not c->tmp: the solves in ContQueueSwitch() use it */
       PetscCall(PetscArraycpy(y, c->tmp, c->m + 1));
       const PetscInt n0 = c->nstarts;
-      pt.type           = type;
-      pt.branch         = c->label = c->nlabels++;
+      pt.type   = type;
+      pt.branch = c->label = c->nlabels++;
       c->cur    = 0;
       PetscCall(ContAppendPoint(c, &pt, y, &t[k * (c->m + 1)], &v[k * c->m]));
       PetscCall(ContQueueSwitch(c, type, y, &t[k * (c->m + 1)], &v[k * c->m]));
-      PetscCheck(c->nstarts == n0 + 1, PETSC_COMM_SELF, PETSC_ERR_ARG_WRONG, "-cont_restart %s: no direction off the %s of point %" PetscInt_FMT, spec, ContinuationPointTypes[type], k);
+      PetscCheck(c->nstarts == n0 + 1, PETSC_COMM_SELF, PETSC_ERR_ARG_WRONG,
+                 "-cont_restart %s: no direction off the %s of point %" PetscInt_FMT, spec,
+                 ContinuationPointTypes[type], k);
       PetscCall(PetscFree(y));
       PetscCall(PetscFree(v));
     }
@@ -189,14 +231,20 @@ PetscErrorCode ContReadKnown(Continuation c, PetscInt nf, char *files[])
     PetscInt   rows, cols, r2, c2;
     PetscReal *tab, *x;
     IOCallOption("-cont_known", IOReadTable(files[f], "/branch", "points", &rows, &cols, &tab));
-    PetscCheck(cols >= 13 && cols <= 15, PETSC_COMM_SELF, PETSC_ERR_FILE_UNEXPECTED, "-cont_known %s: /branch/points has %" PetscInt_FMT " columns, expected 15 (or 13, 14: older files)", files[f], cols);
+    PetscCheck(cols >= 13 && cols <= 15, PETSC_COMM_SELF, PETSC_ERR_FILE_UNEXPECTED,
+               "-cont_known %s: /branch/points has %" PetscInt_FMT " columns, expected 15 (or 13, 14: older files)",
+               files[f], cols);
     IOCallOption("-cont_known", IOReadTable(files[f], "/branch", "x", &r2, &c2, &x));
-    PetscCheck(c2 == c->m && r2 == rows, PETSC_COMM_SELF, PETSC_ERR_FILE_UNEXPECTED, "-cont_known %s: the file's orbits have %" PetscInt_FMT " unknowns, this run %" PetscInt_FMT ": pass the file's -N/-orbit_space", files[f], c2, c->m);
+    PetscCheck(c2 == c->m && r2 == rows, PETSC_COMM_SELF, PETSC_ERR_FILE_UNEXPECTED,
+               "-cont_known %s: the file's orbits have %" PetscInt_FMT " unknowns, this run %" PetscInt_FMT
+               ": pass the file's -N/-orbit_space",
+               files[f], c2, c->m);
     PetscCall(PetscRealloc(sizeof(PetscReal) * 5 * (c->nknown + rows), &c->known_pts));
     PetscCall(PetscRealloc(sizeof(PetscReal) * c->m * (c->nknown + rows), &c->known_x));
     for (PetscInt i = 0; i < rows; i++) {
       PetscReal *k = &c->known_pts[5 * (c->nknown + i)];
-      k[0] = f, k[1] = tab[i * cols], k[2] = tab[i * cols + 1], k[3] = cols > 13 ? tab[i * cols + 13] : 1, k[4] = PetscLogReal(tab[i * cols + 3]);
+      k[0] = f, k[1] = tab[i * cols], k[2] = tab[i * cols + 1], k[3] = cols > 13 ? tab[i * cols + 13] : 1,
+      k[4] = PetscLogReal(tab[i * cols + 3]);
     }
     PetscCall(PetscArraycpy(&c->known_x[c->nknown * c->m], x, rows * c->m));
     c->nknown += rows;

@@ -6,7 +6,8 @@
    eigenvector v: [D F^p - I, v; v^T W, 0] (z, nu) = (-dF/dlambda, 0), a bordered system that stays regular at the
    point where the one with border e_lambda (ContTangent) is singular (z is fixed there only up to multiples of v, and
    GMRES returns any of them). The shell Jacobian is reused with v in the column of dF/dlambda. */
-static PetscErrorCode SecondNullVector(Continuation c, const PetscReal y[], const PetscReal v[], PetscReal zd[], PetscBool *ok)
+static PetscErrorCode SecondNullVector(Continuation c, const PetscReal y[], const PetscReal v[], PetscReal zd[],
+                                       PetscBool *ok)
 {
   KSPConvergedReason reason;
   const PetscScalar *z;
@@ -31,7 +32,8 @@ static PetscErrorCode SecondNullVector(Continuation c, const PetscReal y[], cons
   PetscCall(PetscFree(dfdlambda_y));
   *ok = (PetscBool)(reason > 0);
   if (!*ok) {
-    PetscCall(PetscInfo(c->snes, "second null vector solve failed at mu = %g: %s\n", (double)PetscExpReal(y[c->m]), KSPConvergedReasons[reason]));
+    PetscCall(PetscInfo(c->snes, "second null vector solve failed at mu = %g: %s\n", (double)PetscExpReal(y[c->m]),
+                        KSPConvergedReasons[reason]));
     PetscFunctionReturn(0);
   }
   PetscCall(VecGetArrayRead(c->Z, &z));
@@ -41,10 +43,11 @@ static PetscErrorCode SecondNullVector(Continuation c, const PetscReal y[], cons
   PetscFunctionReturn(0);
 }
 
-/* Queues the branch that leaves the located point y (tangent t of the branch it is on, critical vector v) of type BP or
-   PD, as the next start: from ContLocate(), or from a restart at a located point (-cont_restart FILE:K -cont_switch). The
-   point is the last one appended (its parent), on strobe slot c->cur. */
-PetscErrorCode ContQueueSwitch(Continuation c, ContinuationPointType type, const PetscReal y[], const PetscReal t[], const PetscReal v[])
+/* Queues the branch that leaves the located point y (tangent t of the branch it is on, critical vector v) of type BP
+   or PD, as the next start: from ContLocate(), or from a restart at a located point (-cont_restart FILE:K
+   -cont_switch). The point is the last one appended (its parent), on strobe slot c->cur. */
+PetscErrorCode ContQueueSwitch(Continuation c, ContinuationPointType type, const PetscReal y[], const PetscReal t[],
+                               const PetscReal v[])
 {
   PetscReal *w, *pd, tw, pn;
   PetscBool  okz = PETSC_TRUE;
@@ -52,9 +55,9 @@ PetscErrorCode ContQueueSwitch(Continuation c, ContinuationPointType type, const
   PetscFunctionBeginUser;
   /* BP -> a branch of period p, PD -> of period 2p (its strobe made when it is run).
      The first step off the point predicts along the new branch's direction pd and corrects with pd's part
-     W-orthogonal to this branch's tangent t as border (amplitude fixed, lambda free, RunBranch): the old branch
-     meets that hyperplane only at distance ~sqrt(step), and neither the side of the bifurcation nor a normal-form
-     coefficient is needed.
+     W-orthogonal to this branch's tangent t as border (amplitude fixed, lambda free, ContSwitchFirstStep): the old
+     branch meets that hyperplane only at distance ~sqrt(step), and neither the side of the bifurcation nor a
+     normal-form coefficient is needed.
      BP: the two branches' tangents span the null space of [D F^p - I, dF/dlambda] there: (v, 0) with v the +1
      eigenvector, and (z, 1) with (D F^p - I) z = -dF/dlambda. pd = (v, 0) unless t itself is nearly along it
      (this branch leaves the point along v, as a buckled branch crosses the straight one at a pitchfork); then
@@ -67,11 +70,15 @@ PetscErrorCode ContQueueSwitch(Continuation c, ContinuationPointType type, const
   PetscCall(PetscMalloc2(c->m + 1, &w, c->m + 1, &pd));
   for (PetscInt k = 0; k < c->m; k++) pd[k] = v[k];
   pd[c->m] = 0;
-  pn = PetscSqrtReal(WDot(c, pd, pd));
-  tw = PetscSqrtReal(PetscMax(pn * pn - PetscSqr(WDot(c, pd, t)), 0)) / pn; /* |(v, 0) - proj_t| / |v| */
-  PetscCall(PetscInfo(c->snes, "%s at mu = %g: |(v, 0) - proj_t| = %g |v|\n", ContinuationPointTypes[type], (double)PetscExpReal(y[c->m]), (double)tw));
+  pn       = PetscSqrtReal(WDot(c, pd, pd));
+  tw       = PetscSqrtReal(PetscMax(pn * pn - PetscSqr(WDot(c, pd, t)), 0)) / pn; /* |(v, 0) - proj_t| / |v| */
+  PetscCall(PetscInfo(c->snes, "%s at mu = %g: |(v, 0) - proj_t| = %g |v|\n", ContinuationPointTypes[type],
+                      (double)PetscExpReal(y[c->m]), (double)tw));
   if (type == CONT_POINT_BP && tw < 0.5) {
-    PetscCall(PetscInfo(c->snes, "branch point at mu = %g: this branch leaves along the +1 eigenvector; switching along (z, 1)\n", (double)PetscExpReal(y[c->m])));
+    PetscCall(PetscInfo(c->snes,
+                        "branch point at mu = %g: this branch leaves along the +1 eigenvector; switching "
+                        "along (z, 1)\n",
+                        (double)PetscExpReal(y[c->m])));
     PetscCall(SecondNullVector(c, y, v, pd, &okz));
     pn = PetscSqrtReal(WDot(c, pd, pd));
   }
@@ -86,7 +93,11 @@ PetscErrorCode ContQueueSwitch(Continuation c, ContinuationPointType type, const
     st->slot_parent = c->cur;
     PetscCall(PetscMalloc1(c->m + 1, &st->pred));
     for (PetscInt k = 0; k <= c->m; k++) st->pred[k] = pd[k] / pn;
-  } else PetscCall(PetscPrintf(PETSC_COMM_SELF, "  cont: no direction off the %s at mu = %g (%s); not switched\n", ContinuationPointTypes[type], (double)PetscExpReal(y[c->m]), okz ? "the new direction lies along the branch's tangent" : "the bordered solve for the second null vector failed"));
+  } else
+    PetscCall(PetscPrintf(PETSC_COMM_SELF, "  cont: no direction off the %s at mu = %g (%s); not switched\n",
+                          ContinuationPointTypes[type], (double)PetscExpReal(y[c->m]),
+                          okz ? "the new direction lies along the branch's tangent"
+                              : "the bordered solve for the second null vector failed"));
   PetscCall(PetscFree2(w, pd));
   PetscFunctionReturn(0);
 }
@@ -98,7 +109,8 @@ PetscErrorCode ContAddDoubledBranch(Continuation c, Start *st)
   Branch *b;
 
   PetscFunctionBeginUser;
-  PetscCheck(c->nbr < CONT_MAX_BRANCH, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "at most %d branches", CONT_MAX_BRANCH);
+  PetscCheck(c->nbr < CONT_MAX_BRANCH, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "at most %d branches",
+             CONT_MAX_BRANCH);
   b = &c->br[c->nbr];
   PetscCall(StrobeCreate(c->integ, &b->strobe));
   PetscCall(StrobeSetFDType(b->strobe, STROBE_FD_CENTRAL)); /* correctors next to bifurcations (StrobeSetFDType) */
@@ -107,10 +119,12 @@ PetscErrorCode ContAddDoubledBranch(Continuation c, Start *st)
   {
     PetscInt lp;
     PetscCall(StrobeGetLegs(c->br[st->slot_parent].strobe, &lp));
-    PetscCall(StrobeSetLegs(b->strobe, 2 * lp)); /* the parent's map applied twice, the map whose pitchfork the doubling is (after the options: -orbit_legs is the first branch's) */
+    /* the parent's map applied twice, the map whose pitchfork the doubling is (after the options: -orbit_legs is the
+       first branch's) */
+    PetscCall(StrobeSetLegs(b->strobe, 2 * lp));
   }
-  b->p     = 2 * c->br[st->slot_parent].p;
-  b->half  = st->slot_parent;
+  b->p    = 2 * c->br[st->slot_parent].p;
+  b->half = st->slot_parent;
   PetscCall(ContBranchSetUp(c, b));
   st->branch = c->nbr++;
   PetscFunctionReturn(0);
@@ -154,7 +168,8 @@ PetscErrorCode ContSwitchFirstStep(Continuation c, Start *st, PetscReal y[], Pet
   for (PetscInt sgn = 1; sgn >= -1 && !*ok; sgn -= 2) {
     for (*ds = ds0; *ds >= c->ds_min; *ds *= 0.5) {
       for (PetscInt k = 0; k <= m; k++) b[k] = sgn * st->t[k], d[k] = sgn * st->pred[k];
-      /* off a branch point the predicted direction is only approximate: the jump bound 1 */
+      /* off a branch point the predicted direction is only approximate: a looser jump bound (1) than
+         -cont_max_correction */
       PetscCall(ContCorrect(c, y, d, *ds, b, 1, yn, &its, ok));
       if (*ok) {
         PetscCall(ContTangent(c, yn, b, t, ok));

@@ -11,7 +11,9 @@
 #include <private/options.h>
 
 const char *const ContinuationTypes[]      = {"arclength", "natural", "ContinuationType", "CONT_", NULL};
-const char *const ContinuationPointTypes[] = {"regular", "start", "end", "fold", "branch point", "period doubling", "Neimark-Sacker", "ContinuationPointType", "CONT_POINT_", NULL};
+const char *const ContinuationPointTypes[] = {"regular",        "start",          "end",
+                                              "fold",           "branch point",   "period doubling",
+                                              "Neimark-Sacker", "ContinuationPointType", "CONT_POINT_", NULL};
 
 PetscErrorCode ContinuationCreate(Strobe strobe, Continuation *cont)
 {
@@ -63,67 +65,113 @@ PetscErrorCode ContinuationSetFromOptions(Continuation c)
   PetscCall(StrobeGetSize(c->br[0].strobe, &c->m));
   if (c->atol < 0) c->atol = 1e-10 * c->m;
   PetscOptionsBegin(PETSC_COMM_SELF, "cont_", "Continuation of orbit branches in log(mu)", "Continuation");
-  PetscCall(OFOptionsEnum("-type", "Continuation: pseudo-arclength in (curvature, log mu) or natural parameter (log mu)", "", ContinuationTypes, (PetscEnum)c->type, (PetscEnum *)&c->type, NULL));
-  PetscCall(OFOptionsReal("-ds", "First step (weighted arclength; in log mu for -cont_type natural); with -cont_restart it replaces the file's next step", "", c->ds0, &c->ds0, &c->ds_set));
-  PetscCall(OFOptionsReal("-ds_min", "Smallest step before the branch is given up (> 0)", "", c->ds_min, &c->ds_min, NULL));
+  PetscCall(OFOptionsEnum("-type",
+                          "Continuation: pseudo-arclength in (curvature, log mu) or natural parameter (log mu)", "",
+                          ContinuationTypes, (PetscEnum)c->type, (PetscEnum *)&c->type, NULL));
+  PetscCall(OFOptionsReal("-ds",
+                          "First step (weighted arclength; in log mu for -cont_type natural); with -cont_restart it "
+                          "replaces the file's next step",
+                          "", c->ds0, &c->ds0, &c->ds_set));
+  PetscCall(
+      OFOptionsReal("-ds_min", "Smallest step before the branch is given up (> 0)", "", c->ds_min, &c->ds_min, NULL));
   PetscCall(OFOptionsReal("-ds_max", "Largest step (>= -cont_ds_min)", "", c->ds_max, &c->ds_max, NULL));
   PetscCall(OFOptionsReal("-mu_min", "Stop below this mu (> 0)", "", c->mu_min, &c->mu_min, NULL));
   PetscCall(OFOptionsReal("-mu_max", "Stop above this mu (> -cont_mu_min)", "", c->mu_max, &c->mu_max, NULL));
   PetscCall(OFOptionsInt("-max_steps", "Steps per branch (>= 1)", "", c->max_steps, &c->max_steps, NULL));
-  PetscCall(OFOptionsInt("-direction", "Initial direction in mu: 1 (increasing) or -1; a restart goes on along the file's tangent (see -cont_reverse)", "", c->dir, &c->dir, NULL));
-  PetscCall(OFOptionsReal("-rtol", "Corrector converged when |F^p(x) - x| <= rtol |x| (> 0)", "", c->rtol, &c->rtol, NULL));
-  PetscCall(OFOptionsReal("-atol", "... or when |F^p(x) - x| <= atol (> 0; default 1e-10 times the number of unknowns)", "", c->atol, &c->atol, NULL));
-  PetscCall(OFOptionsInt("-max_newton", "Corrector iterations before the step is halved (>= 1)", "", c->max_newton, &c->max_newton, NULL));
-  PetscCall(OFOptionsReal("-fd_h", "Step in log mu of the central difference dF/dlog(mu) (in (0, 0.01])", "", c->fd_h, &c->fd_h, NULL));
-  PetscCall(OFOptionsReal("-min_cos", "Reject a step whose tangent turns by more than acos(min_cos) (in (0, 1))", "", c->min_cos, &c->min_cos, NULL));
-  PetscCall(OFOptionsReal("-max_correction", "Reject a step whose corrector moves the point farther from the prediction than this fraction of the step: it jumped to another branch (in (0, 1])", "", c->max_corr, &c->max_corr, NULL));
-  PetscCall(PetscOptionsBool("-stab", "Floquet multipliers at every point (needed for bifurcations other than folds)", "", c->stab_on, &c->stab_on, NULL));
-  PetscCall(OFOptionsReal("-locate_tol", "A special point is located when its test function is below this (> 0)", "", c->loc_tol, &c->loc_tol, NULL));
-  PetscCall(PetscOptionsBool("-reverse", "With -cont_restart: go back along the file's tangent instead of on (the other side of a branch point, say)", "", c->reverse, &c->reverse, NULL));
-  PetscCall(PetscOptionsBool("-switch", "Follow the branches that emanate at period doublings and branch points", "", c->do_switch, &c->do_switch, NULL));
+  PetscCall(OFOptionsInt("-direction",
+                         "Initial direction in mu: 1 (increasing) or -1; a restart goes on along the file's tangent "
+                         "(see -cont_reverse)",
+                         "", c->dir, &c->dir, NULL));
+  PetscCall(
+      OFOptionsReal("-rtol", "Corrector converged when |F^p(x) - x| <= rtol |x| (> 0)", "", c->rtol, &c->rtol, NULL));
+  PetscCall(OFOptionsReal("-atol", "... or when |F^p(x) - x| <= atol (> 0; default 1e-10 times the number of unknowns)",
+                          "", c->atol, &c->atol, NULL));
+  PetscCall(OFOptionsInt("-max_newton", "Corrector iterations before the step is halved (>= 1)", "", c->max_newton,
+                         &c->max_newton, NULL));
+  PetscCall(OFOptionsReal("-fd_h", "Step in log mu of the central difference dF/dlog(mu) (in (0, 0.01])", "", c->fd_h,
+                          &c->fd_h, NULL));
+  PetscCall(OFOptionsReal("-min_cos", "Reject a step whose tangent turns by more than acos(min_cos) (in (0, 1))", "",
+                          c->min_cos, &c->min_cos, NULL));
+  PetscCall(OFOptionsReal("-max_correction",
+                          "Reject a step whose corrector moves the point farther from the prediction than this "
+                          "fraction of the step: it jumped to another branch (in (0, 1])",
+                          "", c->max_corr, &c->max_corr, NULL));
+  PetscCall(PetscOptionsBool("-stab", "Floquet multipliers at every point (needed for bifurcations other than folds)",
+                             "", c->stab_on, &c->stab_on, NULL));
+  PetscCall(OFOptionsReal("-locate_tol", "A special point is located when its test function is below this (> 0)", "",
+                          c->loc_tol, &c->loc_tol, NULL));
+  PetscCall(PetscOptionsBool("-reverse",
+                             "With -cont_restart: go back along the file's tangent instead of on (the other side of a "
+                             "branch point, say)",
+                             "", c->reverse, &c->reverse, NULL));
+  PetscCall(PetscOptionsBool("-switch", "Follow the branches that emanate at period doublings and branch points", "",
+                             c->do_switch, &c->do_switch, NULL));
   {
     char     *files[CONT_MAX_BRANCH];
     PetscInt  nf = CONT_MAX_BRANCH;
     PetscBool set;
-    PetscCall(OFOptionsStringArray("-known", "Branch files of earlier runs (a.h5,b.h5,...): a branch that runs along one of theirs stops there", "", files, &nf, &set));
+    PetscCall(OFOptionsStringArray("-known",
+                                   "Branch files of earlier runs (a.h5,b.h5,...): a branch that runs along one of "
+                                   "theirs stops there",
+                                   "", files, &nf, &set));
     if (set) {
       PetscCall(ContReadKnown(c, nf, files));
       for (PetscInt f = 0; f < nf; f++) PetscCall(PetscFree(files[f]));
     }
   }
-  PetscCall(OFOptionsInt("-max_branches", "Branches per run including the first (1..8)", "", c->max_branches, &c->max_branches, NULL));
+  PetscCall(OFOptionsInt("-max_branches", "Branches per run including the first (1..8)", "", c->max_branches,
+                         &c->max_branches, NULL));
   {
     PetscBool set;
     if (c->switch_ds < 0) c->switch_ds = c->ds0; /* the default, shown by -help */
-    PetscCall(OFOptionsReal("-switch_ds", "First step off a branch point or period doubling along the new branch (weighted arclength, > 0; default -cont_ds), halved on failure", "", c->switch_ds, &c->switch_ds, &set));
-    PetscCheck(!set || c->switch_ds > 0, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-cont_switch_ds %g: must be > 0", (double)c->switch_ds);
+    PetscCall(OFOptionsReal("-switch_ds",
+                            "First step off a branch point or period doubling along the new branch (weighted "
+                            "arclength, > 0; default -cont_ds), halved on failure",
+                            "", c->switch_ds, &c->switch_ds, &set));
+    PetscCheck(!set || c->switch_ds > 0, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-cont_switch_ds %g: must be > 0",
+               (double)c->switch_ds);
   }
   PetscCall(PetscOptionsBool("-monitor", "One line per point", "", c->monitor, &c->monitor, NULL));
   PetscOptionsEnd();
-  PetscCheck(c->ds0 > 0 && c->ds_min > 0 && c->ds_max >= c->ds_min, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-cont_ds %g -cont_ds_min %g -cont_ds_max %g: need 0 < ds_min <= ds_max and ds > 0", (double)c->ds0, (double)c->ds_min, (double)c->ds_max);
-  PetscCheck(c->mu_min > 0 && c->mu_max > c->mu_min, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-cont_mu_min %g -cont_mu_max %g: need 0 < mu_min < mu_max", (double)c->mu_min, (double)c->mu_max);
-  PetscCheck(c->max_steps >= 1, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-cont_max_steps %" PetscInt_FMT ": must be >= 1", c->max_steps);
-  PetscCheck(c->dir == 1 || c->dir == -1, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-cont_direction %" PetscInt_FMT ": must be 1 or -1", c->dir);
-  PetscCheck(c->rtol > 0 && c->atol > 0, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-cont_rtol %g -cont_atol %g: must be > 0", (double)c->rtol, (double)c->atol);
-  PetscCheck(c->max_newton >= 1, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-cont_max_newton %" PetscInt_FMT ": must be >= 1", c->max_newton);
-  PetscCheck(c->fd_h > 0 && c->fd_h <= 0.01, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-cont_fd_h %g: must be in (0, 0.01]", (double)c->fd_h);
-  PetscCheck(c->min_cos > 0 && c->min_cos < 1, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-cont_min_cos %g: must be in (0, 1)", (double)c->min_cos);
-  PetscCheck(c->max_corr > 0 && c->max_corr <= 1, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-cont_max_correction %g: must be in (0, 1]", (double)c->max_corr);
-  PetscCheck(c->loc_tol > 0, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-cont_locate_tol %g: must be > 0", (double)c->loc_tol);
-  PetscCheck(c->max_branches >= 1 && c->max_branches <= CONT_MAX_BRANCH, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-cont_max_branches %" PetscInt_FMT ": must be in [1, %d]", c->max_branches, CONT_MAX_BRANCH);
-  PetscCheck(!c->do_switch || c->stab_on, PETSC_COMM_SELF, PETSC_ERR_ARG_INCOMP, "-cont_switch needs the multipliers: drop -cont_stab 0");
+  PetscCheck(c->ds0 > 0 && c->ds_min > 0 && c->ds_max >= c->ds_min, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE,
+             "-cont_ds %g -cont_ds_min %g -cont_ds_max %g: need 0 < ds_min <= ds_max and ds > 0", (double)c->ds0,
+             (double)c->ds_min, (double)c->ds_max);
+  PetscCheck(c->mu_min > 0 && c->mu_max > c->mu_min, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE,
+             "-cont_mu_min %g -cont_mu_max %g: need 0 < mu_min < mu_max", (double)c->mu_min, (double)c->mu_max);
+  PetscCheck(c->max_steps >= 1, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE,
+             "-cont_max_steps %" PetscInt_FMT ": must be >= 1", c->max_steps);
+  PetscCheck(c->dir == 1 || c->dir == -1, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE,
+             "-cont_direction %" PetscInt_FMT ": must be 1 or -1", c->dir);
+  PetscCheck(c->rtol > 0 && c->atol > 0, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE,
+             "-cont_rtol %g -cont_atol %g: must be > 0", (double)c->rtol, (double)c->atol);
+  PetscCheck(c->max_newton >= 1, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE,
+             "-cont_max_newton %" PetscInt_FMT ": must be >= 1", c->max_newton);
+  PetscCheck(c->fd_h > 0 && c->fd_h <= 0.01, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE,
+             "-cont_fd_h %g: must be in (0, 0.01]", (double)c->fd_h);
+  PetscCheck(c->min_cos > 0 && c->min_cos < 1, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE,
+             "-cont_min_cos %g: must be in (0, 1)", (double)c->min_cos);
+  PetscCheck(c->max_corr > 0 && c->max_corr <= 1, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE,
+             "-cont_max_correction %g: must be in (0, 1]", (double)c->max_corr);
+  PetscCheck(c->loc_tol > 0, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-cont_locate_tol %g: must be > 0",
+             (double)c->loc_tol);
+  PetscCheck(c->max_branches >= 1 && c->max_branches <= CONT_MAX_BRANCH, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE,
+             "-cont_max_branches %" PetscInt_FMT ": must be in [1, %d]", c->max_branches, CONT_MAX_BRANCH);
+  PetscCheck(!c->do_switch || c->stab_on, PETSC_COMM_SELF, PETSC_ERR_ARG_INCOMP,
+             "-cont_switch needs the multipliers: drop -cont_stab 0");
 
   PetscCall(ContCorrectorSetUp(c));
   PetscCall(ContBranchSetUp(c, &c->br[0]));
   PetscFunctionReturn(0);
 }
 
-PetscErrorCode ContPushStart(Continuation c, PetscInt branch, PetscInt parent, const PetscReal y[], const PetscReal t[], PetscReal ds, PetscInt dir, ContinuationPointType from, Start **st)
+PetscErrorCode ContPushStart(Continuation c, PetscInt branch, PetscInt parent, const PetscReal y[], const PetscReal t[],
+                             PetscReal ds, PetscInt dir, ContinuationPointType from, Start **st)
 {
   Start *s;
 
   PetscFunctionBeginUser;
-  PetscCheck(c->nstarts < CONT_MAX_BRANCH, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "more than %d branch starts", CONT_MAX_BRANCH);
+  PetscCheck(c->nstarts < CONT_MAX_BRANCH, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "more than %d branch starts",
+             CONT_MAX_BRANCH);
   s = &c->starts[c->nstarts++];
   PetscCall(PetscMemzero(s, sizeof(*s)));
   s->branch = branch;
@@ -326,8 +374,9 @@ static PetscErrorCode StopIfJoined(Continuation c, const Start *st, const PetscR
   p1->type = CONT_POINT_END;
   if (file < 0)
     PetscCall(PetscPrintf(PETSC_COMM_SELF,
-                          "  cont: branch %" PetscInt_FMT " joins branch %" PetscInt_FMT " between its points %" PetscInt_FMT
-                          " and %" PetscInt_FMT " at mu = %.6e: stopped (computed already)\n",
+                          "  cont: branch %" PetscInt_FMT " joins branch %" PetscInt_FMT
+                          " between its points %" PetscInt_FMT " and %" PetscInt_FMT
+                          " at mu = %.6e: stopped (computed already)\n",
                           c->label, c->pts[seg].branch, seg, seg + 1, (double)p1->mu));
   else {
     PetscInt first = seg;
@@ -373,9 +422,9 @@ static PetscErrorCode RunBranch(Continuation c, Start *st)
     if (!ok) { /* the branch ends here with a diagnosis; the points so far are in the file */
       c->nlost++;
       PetscCall(PetscPrintf(PETSC_COMM_SELF,
-                            "continuation: branch %" PetscInt_FMT " LOST at mu = %g: the step fell below -cont_ds_min %g "
-                            "(the last refusal: %s); lower -cont_ds_min, tighten -integ_ts_rtol or restart from the last "
-                            "point with another -cont_ds\n",
+                            "continuation: branch %" PetscInt_FMT " LOST at mu = %g: the step fell below "
+                            "-cont_ds_min %g (the last refusal: %s); lower -cont_ds_min, tighten -integ_ts_rtol or "
+                            "restart from the last point with another -cont_ds\n",
                             c->cur, (double)PetscExpReal(y[m]), (double)c->ds_min, c->refusal));
       break;
     }
@@ -404,11 +453,16 @@ static PetscErrorCode RunBranch(Continuation c, Start *st)
 PetscErrorCode ContinuationRun(Continuation c)
 {
   PetscFunctionBeginUser;
-  PetscCheck(c->nstarts > 0, PETSC_COMM_SELF, PETSC_ERR_ORDER, "ContinuationRun(): no start (ContinuationSetStart or -cont_restart)");
+  PetscCheck(c->nstarts > 0, PETSC_COMM_SELF, PETSC_ERR_ORDER,
+             "ContinuationRun(): no start (ContinuationSetStart or -cont_restart)");
   while (c->nrun < c->nstarts) {
     Start *st = &c->starts[c->nrun++];
     if (st->from == CONT_POINT_PD) PetscCall(ContAddDoubledBranch(c, st));
-    if (st->from != CONT_POINT_START) PetscCall(PetscPrintf(PETSC_COMM_SELF, "  cont: branch %" PetscInt_FMT " (period %" PetscInt_FMT ") from the %s of point %" PetscInt_FMT "\n", c->nlabels, c->br[st->branch].p, ContinuationPointTypes[st->from], st->parent));
+    if (st->from != CONT_POINT_START)
+      PetscCall(PetscPrintf(PETSC_COMM_SELF,
+                            "  cont: branch %" PetscInt_FMT " (period %" PetscInt_FMT
+                            ") from the %s of point %" PetscInt_FMT "\n",
+                            c->nlabels, c->br[st->branch].p, ContinuationPointTypes[st->from], st->parent));
     PetscCall(RunBranch(c, st));
   }
   PetscFunctionReturn(0);
@@ -470,11 +524,24 @@ static PetscErrorCode ViewSymmetry(Continuation c, PetscInt i, PetscViewer v)
   for (PetscInt j = 0; j < n; j++) kp[j] = (kp[j] - km[j]) / (2 * h);
   Parity(n, k, &ks, &ka);
   Parity(n, kp, &vs, &va);
-  if (c->pts[i].kappa_rms < CONT_STRAIGHT_KAPPA) ks = 0; /* a straight orbit is symmetric; its map-error kappa has no parity */
-  if (ks > 1e-3) PetscCall(PetscViewerASCIIPrintf(v, "    symmetry: the orbit is not point-symmetric (|k(s) + k(1-s)|/|k| = %.1e)\n", (double)ks));
-  else if (vs <= 1e-3) PetscCall(PetscViewerASCIIPrintf(v, "    symmetry: the critical vector keeps the orbit's point symmetry (defects %.1e, %.1e)\n", (double)ks, (double)vs));
-  else if (va <= 1e-3) PetscCall(PetscViewerASCIIPrintf(v, "    symmetry: the critical vector breaks the orbit's point symmetry (defects %.1e, %.1e): a symmetry-breaking bifurcation, mirror-image branches\n", (double)ks, (double)va));
-  else PetscCall(PetscViewerASCIIPrintf(v, "    symmetry: the critical vector has no definite parity (%.1e, %.1e)\n", (double)vs, (double)va));
+  /* a straight orbit is symmetric; its map-error kappa has no parity */
+  if (c->pts[i].kappa_rms < CONT_STRAIGHT_KAPPA) ks = 0;
+  if (ks > 1e-3)
+    PetscCall(PetscViewerASCIIPrintf(v, "    symmetry: the orbit is not point-symmetric (|k(s) + k(1-s)|/|k| = %.1e)\n",
+                                     (double)ks));
+  else if (vs <= 1e-3)
+    PetscCall(PetscViewerASCIIPrintf(v,
+                                     "    symmetry: the critical vector keeps the orbit's point symmetry (defects "
+                                     "%.1e, %.1e)\n",
+                                     (double)ks, (double)vs));
+  else if (va <= 1e-3)
+    PetscCall(PetscViewerASCIIPrintf(v,
+                                     "    symmetry: the critical vector breaks the orbit's point symmetry (defects "
+                                     "%.1e, %.1e): a symmetry-breaking bifurcation, mirror-image branches\n",
+                                     (double)ks, (double)va));
+  else
+    PetscCall(PetscViewerASCIIPrintf(v, "    symmetry: the critical vector has no definite parity (%.1e, %.1e)\n",
+                                     (double)vs, (double)va));
   PetscCall(PetscFree5(xs, R, k, kp, km));
   PetscFunctionReturn(0);
 }
@@ -486,12 +553,19 @@ PetscErrorCode ContinuationView(Continuation c, PetscViewer v)
 
   PetscFunctionBeginUser;
   PetscCall(StrobeGetSpace(c->br[0].strobe, &space));
-  PetscCall(PetscViewerASCIIPrintf(v, "Continuation (%s in log mu, %" PetscInt_FMT " branch(es), %" PetscInt_FMT " points):\n", ContinuationTypes[c->type], c->nlabels, c->npts));
+  PetscCall(PetscViewerASCIIPrintf(v,
+                                   "Continuation (%s in log mu, %" PetscInt_FMT " branch(es), %" PetscInt_FMT
+                                   " points):\n",
+                                   ContinuationTypes[c->type], c->nlabels, c->npts));
   for (PetscInt i = 0; i < c->npts; i++) {
     const ContinuationPoint *p = &c->pts[i];
     if (p->type < CONT_POINT_FOLD) continue;
     nspecial++;
-    PetscCall(PetscViewerASCIIPrintf(v, "  %-16s branch %" PetscInt_FMT " (period %" PetscInt_FMT ")  mu = %.6e  kappa rms %.4e  test function %.2e\n", ContinuationPointTypes[p->type], p->branch, p->period, (double)p->mu, (double)p->kappa_rms, (double)p->test));
+    PetscCall(PetscViewerASCIIPrintf(v,
+                                     "  %-16s branch %" PetscInt_FMT " (period %" PetscInt_FMT
+                                     ")  mu = %.6e  kappa rms %.4e  test function %.2e\n",
+                                     ContinuationPointTypes[p->type], p->branch, p->period, (double)p->mu,
+                                     (double)p->kappa_rms, (double)p->test));
     if (p->type != CONT_POINT_NS) PetscCall(ViewSymmetry(c, i, v));
   }
   if (!nspecial) PetscCall(PetscViewerASCIIPrintf(v, "  no special points on the computed stretch\n"));
@@ -507,7 +581,13 @@ PetscErrorCode ContinuationView(Continuation c, PetscViewer v)
         if (PetscAbsReal(c->pts[i].turn) > turn) turn = PetscAbsReal(c->pts[i].turn); /* NaN (unknown) never counts */
         kmax = PetscMax(kmax, c->pts[i].kappa_rms);
       }
-    if (first >= 0) PetscCall(PetscViewerASCIIPrintf(v, "  branch %" PetscInt_FMT " (period %" PetscInt_FMT "): mu %.4e .. %.4e, %" PetscInt_FMT " stable and %" PetscInt_FMT " unstable points\n", b, c->pts[first].period, (double)c->pts[first].mu, (double)c->pts[last].mu, nst, nun));
+    if (first >= 0)
+      PetscCall(PetscViewerASCIIPrintf(v,
+                                       "  branch %" PetscInt_FMT " (period %" PetscInt_FMT
+                                       "): mu %.4e .. %.4e, %" PetscInt_FMT " stable and %" PetscInt_FMT
+                                       " unstable points\n",
+                                       b, c->pts[first].period, (double)c->pts[first].mu, (double)c->pts[last].mu, nst,
+                                       nun));
     if (first >= 0 && kmax < CONT_STRAIGHT_KAPPA) { /* the rod's orientation (mod 180 degrees) at its first point */
       PetscInt   N, dim;
       PetscReal *R, angle;
@@ -518,10 +598,19 @@ PetscErrorCode ContinuationView(Continuation c, PetscViewer v)
       angle *= 180 / PETSC_PI;
       angle -= 180 * PetscFloorReal(angle / 180);
       PetscCall(PetscFree(R));
-      PetscCall(PetscViewerASCIIPrintf(v, "    note: a straight branch, the rod at %.4g degrees from x; straight rods at every orientation are orbits too, and they lose stability at other mu (README, Known limits; bench/straight_angles.sh)\n", (double)angle));
+      PetscCall(PetscViewerASCIIPrintf(v,
+                                       "    note: a straight branch, the rod at %.4g degrees from x; straight rods at "
+                                       "every orientation are orbits too, and they lose stability at other mu (README, "
+                                       "Known limits; bench/straight_angles.sh)\n",
+                                       (double)angle));
     }
     if (first >= 0 && space == STROBE_SPACE_CURVATURE && turn > STAB_TURN_TOL)
-      PetscCall(PetscViewerASCIIPrintf(v, "    WARNING: its orbits turn by up to %.1e rad a map: they are fixed points of the curvature map, which resets the orientation every map, not periodic orbits of the filament, and their stability is the reset map's (src/stability.c); -orbit_space shape gives the filament's\n", (double)turn));
+      PetscCall(PetscViewerASCIIPrintf(v,
+                                       "    WARNING: its orbits turn by up to %.1e rad a map: they are fixed points of "
+                                       "the curvature map, which resets the orientation every map, not periodic orbits "
+                                       "of the filament, and their stability is the reset map's (src/stability.c); "
+                                       "-orbit_space shape gives the filament's\n",
+                                       (double)turn));
   }
   PetscFunctionReturn(0);
 }

@@ -1,6 +1,6 @@
 /* The Continuation object's data and the internal interface between its sources: continuation.c (the object's
-   lifecycle and the branch driver), cont_corrector.c (the bordered Newton corrector, the tangent and the evaluation of a
-   point), cont_detect.c (detection and location of special points, and joins with branches computed already),
+   lifecycle and the branch driver), cont_corrector.c (the bordered Newton corrector, the tangent and the evaluation of
+   a point), cont_detect.c (detection and location of special points, and joins with branches computed already),
    cont_switch.c (branch switching at branch points and period doublings) and cont_io.c (branch file output, restart
    and -cont_known files). */
 #pragma once
@@ -12,7 +12,7 @@ typedef struct {
   Strobe    strobe;
   Stability stab;
   PetscInt  p;
-  PetscInt  half; /* a period-2p branch (its strobe created here): the slot of the period-p branch it doubles; -1: none */
+  PetscInt  half; /* period-2p branch (its strobe created here): the slot of the period-p branch it doubles; -1: none */
 } Branch;
 
 typedef struct { /* where a branch starts: a point, its tangent (or none: computed with border e_lambda) */
