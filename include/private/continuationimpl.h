@@ -59,7 +59,7 @@ struct _p_Continuation {
   char       known_files[CONT_MAX_BRANCH][PETSC_MAX_PATH_LEN];
 };
 
-/* The weighted inner product b.W a, W = diag(1/m, ..., 1/m, 1), on vectors of m + 1 */
+/* The weighted inner product a.W b, W = diag(1/m, ..., 1/m, 1), on vectors of m + 1 */
 static inline PetscReal WDot(Continuation c, const PetscReal a[], const PetscReal b[])
 {
   PetscReal s = 0;
@@ -73,7 +73,8 @@ static inline Strobe CurStrobe(Continuation c)
   return c->br[c->cur].strobe;
 }
 
-/* cont_corrector.c */
+/* cont_corrector.c: the corrector's arrays and SNES; lambda into the filament; G(y); the linearisation at y; the
+   corrector from y0 + s d with border b; the unit tangent; the turn of a restart point; a point's measures */
 PETSC_INTERN PetscErrorCode ContCorrectorSetUp(Continuation);
 PETSC_INTERN PetscErrorCode ContSetLambda(Continuation, PetscReal lam);
 PETSC_INTERN PetscErrorCode ContFormFunction(SNES, Vec Yv, Vec Gv, void *ctx);
@@ -86,7 +87,8 @@ PETSC_INTERN PetscErrorCode ContTangent(Continuation, const PetscReal y[], const
 PETSC_INTERN PetscErrorCode ContMeasureTurn(Continuation, const PetscReal y[], PetscReal *turn);
 PETSC_INTERN PetscErrorCode ContEvaluate(Continuation, const PetscReal y[], ContinuationPoint *pt);
 
-/* cont_detect.c */
+/* cont_detect.c: location of a special point of the given type between two points, and whether a point runs along a
+   branch computed already */
 PETSC_INTERN PetscErrorCode ContLocate(Continuation, ContinuationPointType type, const PetscReal y0[],
                                        const PetscReal t0[], const ContinuationPoint *p0, PetscReal s1,
                                        const ContinuationPoint *p1, const PetscReal t1[], const PetscReal d[],
@@ -94,7 +96,8 @@ PETSC_INTERN PetscErrorCode ContLocate(Continuation, ContinuationPointType type,
 PETSC_INTERN PetscErrorCode ContJoinsBranch(Continuation, const PetscReal y[], const PetscReal t[], PetscInt period,
                                             PetscInt legs, PetscBool run, PetscInt *seg, PetscInt *file);
 
-/* cont_switch.c */
+/* cont_switch.c: the start queued off a located BP or PD, the period-2p slot, the fixed-point defect on another slot's
+   map, and the first point of a switched branch */
 PETSC_INTERN PetscErrorCode ContQueueSwitch(Continuation, ContinuationPointType type, const PetscReal y[],
                                             const PetscReal t[], const PetscReal v[]);
 PETSC_INTERN PetscErrorCode ContAddDoubledBranch(Continuation, Start *st);
@@ -103,12 +106,12 @@ PETSC_INTERN PetscErrorCode ContSwitchFirstStep(Continuation, Start *st, PetscRe
                                                 PetscReal d[], PetscReal b[], PetscReal *ds, ContinuationPoint *p0,
                                                 PetscBool *ok);
 
-/* cont_io.c */
+/* cont_io.c: a point appended to the results (and to the output file), and the -cont_known files read */
 PETSC_INTERN PetscErrorCode ContAppendPoint(Continuation, const ContinuationPoint *pt, const PetscReal y[],
                                             const PetscReal t[], const PetscReal v[]);
 PETSC_INTERN PetscErrorCode ContReadKnown(Continuation, PetscInt nf, char *files[]);
 
-/* continuation.c */
+/* continuation.c: a branch slot's stability solver, and a branch start queued */
 PETSC_INTERN PetscErrorCode ContBranchSetUp(Continuation, Branch *b);
 PETSC_INTERN PetscErrorCode ContPushStart(Continuation, PetscInt branch, PetscInt parent, const PetscReal y[],
                                           const PetscReal t[], PetscReal ds, PetscInt dir, ContinuationPointType from,
