@@ -118,7 +118,7 @@ PetscErrorCode StrobeSetPeriods(Strobe s, PetscInt p)
    p/legs periods): the legs-th iterate of that map, whose periodic points its period doublings and branch points
    connect to. In shape unknowns (translation removed) this is the integration over p periods up to rounding; in
    curvature unknowns every leg restarts with unstrained bonds and bond 0 along -init_angle, as the one-period map
-   does, so where the orbit's bonds are strained or it turns over a period the two differ (src/continuation.c). After
+   does, so where the orbit's bonds are strained or it turns over a period the two differ (src/cont_switch.c). After
    StrobeSetPeriods. */
 PetscErrorCode StrobeSetLegs(Strobe s, PetscInt legs)
 {

@@ -508,7 +508,7 @@ static PetscErrorCode TestBreakdown(void)
   PetscFunctionReturn(0);
 }
 
-/* (h) The composed map of a period-2 branch from a doubling (StrobeSetLegs(s, 2), src/continuation.c), in curvature
+/* (h) The composed map of a period-2 branch from a doubling (StrobeSetLegs(s, 2), src/cont_switch.c), in curvature
    unknowns at a strongly bent state (N = 16, mu 0.84e6, mode-2 guess of amplitude 5/L), against the one-period map G
    on the same integrator:
    - F(x) = G(G(x)) to 1e-7 relative (the second leg starts at t = T instead of 0: the same steps up to rounding of
