@@ -357,7 +357,11 @@ static PetscErrorCode PointIntegrate(Sweep sw, PetscInt i, const char *path, Fil
   for (PetscInt k = d->done + 1; k <= sw->periods; k++) {
     for (PetscInt s = 1; s <= m; s++) {
       const PetscInt j = (k - 1) * m + s;
-      PetscCall(IntegratorIntegrate(in, (j - 1) * T / m, j * T / m, R0, R1));
+      PetscErrorCode  ierr = IntegratorIntegrate(in, (j - 1) * T / m, j * T / m, R0, R1);
+      if (ierr) { /* a failed integration: the caller records the point as failed; the work space goes first */
+        PetscCall(PetscFree2(R0, R1));
+        PetscFunctionReturn(ierr);
+      }
       PetscCall(Observe(fil, d, j, j * T / m, R1));
       PetscCall(PetscArraycpy(R0, R1, n));
     }

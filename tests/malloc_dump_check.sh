@@ -22,5 +22,6 @@ check orbitevolve_restart -- "$bin/orbitevolve" -N 8 -periods 1 -quiet -init fil
 check orbitevolve_tracers -- "$bin/orbitevolve" -N 8 -periods 2 -quiet -tracers_circles 1 -tracers_per_circle 4 -o t.h5
 check orbitsweep -- "$bin/orbitsweep" -N 8 -sweep_points 1e5,1 -sweep_periods 3 -sweep_strobe 1 -sweep_dir sw.d -quiet
 check orbitsweep_rerun -- "$bin/orbitsweep" -N 8 -sweep_points 1e5,1 -sweep_periods 3 -sweep_strobe 1 -sweep_dir sw.d -quiet
+check orbitsweep_failed_point -- "$bin/orbitsweep" -N 8 -sweep_points 1e5,1 -sweep_periods 3 -sweep_strobe 1 -sweep_dir swf.d -quiet -integ_ts_max_steps 10
 [ $fail -eq 0 ] && echo "malloc_dump_check: OK"
 exit $fail
