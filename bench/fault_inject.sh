@@ -7,6 +7,8 @@
 #   corrupt  -cont_restart from a branch file with 4 KiB of its middle overwritten
 #   truncate -orbit_guess file: from an orbit file cut to half its size
 # The mounts are made in a private mount namespace (unshare -m; root), so nothing outlives the script.
+#   usage (root): bench/fault_inject.sh BINDIR
+case "${1:-}" in -h|--help) sed -n '2,/^[^#]/{/^#/s/^# \{0,1\}//p}' "$0"; exit 0;; esac
 set -u
 bin=$(cd "$1" && pwd)
 work=$(mktemp -d "${TMPDIR:-/tmp}/fault_inject.XXXXXX")

@@ -1,5 +1,5 @@
 #!/bin/bash
-# p2_evolve_n256.sh BUNDLE OUT: the 2026-12-22 device call that made bench/results/diagram/p2-evolve-n256.txt: free evolution at N = 256 from
+# p2_evolve_n256.sh BUNDLE OUT: the device call that made bench/results/diagram/p2-evolve-n256.txt: free evolution at N = 256 from
 # the stable period-2 orbit at 8.4e5 (tests/data/n256/shape-probe-8.4e5.h5) at 14 lower mu, 100 periods each (stopped by the
 # call limit after 48-64), and the N = 128 period-2 branch from 6.2e5 down (which made only its start point). Run from
 # the repository root; BUNDLE is the device bundle (bench/RESULTS.md, "device bundle"), the N = 128 start orbit is

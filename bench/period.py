@@ -24,7 +24,7 @@ ROSW = ["-integ_ts_type", "rosw"]  # TSROSW; orbitfind makes rodasp its default 
 LAB = ["-integ_frame", "lab"]  # the references integrate in lab axes: a path independent of the default's frame
 METHODS = [
     ("default rodas5p", []),
-    ("rodas5p lab", LAB),  # the default until 2026-12-20
+    ("rodas5p lab", LAB),  # lab axes: the default in 3-D, other flows and on the GPU
     ("rodas5p rtol1e-12 atol1e-9", ["-integ_ts_rtol", "1e-12", "-integ_ts_atol", "1e-9"]),
     ("rodas5p rtol1e-10 atol1e-12", ["-integ_ts_rtol", "1e-10", "-integ_ts_atol", "1e-12"]),
     ("rodas5p rtol1e-9", ["-integ_ts_rtol", "1e-9", "-integ_ts_atol", "1e-11"]),

@@ -1,5 +1,5 @@
 #!/bin/bash
-# pitchfork_evolve_n256.sh BUNDLE OUT: one device call (2026-12-22) of two questions at N = 256, sigma = 0.75.
+# pitchfork_evolve_n256.sh BUNDLE OUT: one device call of two questions at N = 256, sigma = 0.75.
 #  1. Is the symmetry-breaking pitchfork of the buckled shape branch at 5.507223e5 super- or subcritical? Free
 #     evolution from the symmetric orbits just past it (bench/results/diagram/n256/shape-branch-bp.h5 points 2-4, unstable through one
 #     real multiplier 1.0018-1.654), 100 periods each (-checkpoint_interval 30: what the call limit leaves is kept).
@@ -13,8 +13,8 @@
 case "${1:-}" in -h|--help) sed -n '2,/^[^#]/{/^#/s/^# \{0,1\}//p}' "$0"; exit 0;; esac
 B=$1; O=$2; R=$PWD; mkdir -p $O/pf $O/p2
 export OPENBLAS_CORETYPE=SkylakeX
-# the points' mu, as the file has them (the device has no h5py: on 2026-12-22 this read failed there, -mu got no value
-# and the three runs went at the default 8.4e5, which -mu without a value no longer allows)
+# the points' mu, as the file has them, written out: the device has no h5py to read them there (and -mu needs a
+# value)
 mus=(0 0 550734.2857266623 555611.6457869835 557728.5694315613)
 for k in 2 3 4; do
   mu=${mus[$k]}

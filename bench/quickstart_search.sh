@@ -4,7 +4,7 @@
 # Usage: bench/quickstart_search.sh [BUILD_DIR] > table.txt
 # Each line: N sigma mu p guess | status, Newton, maps, seconds, max |kappa|, net rotation over p periods.
 set -u
-case "${1:-}" in -h|--help) sed -n 2,5p "$0"; exit 0;; esac
+case "${1:-}" in -h|--help) sed -n '2,/^[^#]/{/^#/s/^# \{0,1\}//p}' "$0"; exit 0;; esac
 B=${1:-build}
 printf '%-4s %-5s %-8s %-2s %-10s | %-14s %-6s %-5s %-7s %-10s %s\n' N sigma mu p guess status newton maps sec kappa_max rotation
 while read -r N sigma mu p guess; do

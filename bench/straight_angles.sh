@@ -11,7 +11,6 @@
 #       every point, steps DS in log mu; the first located special point is the threshold. Writes
 #       $OUT/t<theta>.{h5,log} and $OUT/thresholds.txt: theta, the first special point's type and mu, its largest
 #       |m|, the number of points, wall seconds ("none" if the rod stayed stable up to MU1).
-# Until 2026-12-22 the two modes were two scripts, straight_angles.sh and straight_thresholds.sh, with the same runs.
 #   usage: OUT=dir [N=256] [SIGMA=0.75] [JOBS=ncpu] [PROG=build/orbitfind|orbitcont] [STAB="-stab_dense"|SLEPc options]
 #          [DS=0.03] [EXTRA="options"] bench/straight_angles.sh multipliers|thresholds ...
 # PROG may be a command with arguments (the device bundle: "$B/run.sh orbitfind"). JOBS runs at once.

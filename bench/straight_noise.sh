@@ -6,7 +6,7 @@
 # to the last bit; along y (the default 90) it turns, and a Runge-Kutta or Rosenbrock step, which combines stage
 # velocities along lines of different directions with tension velocities that are not affine in arc length, leaves
 # the straight manifold by its local truncation error; the compressional part of the period then amplifies that.
-# In the corotating frame (-integ_frame corotating, the default for planar CPU runs since 2026-12-20) the straight
+# In the corotating frame (-integ_frame corotating, the default for planar CPU runs) the straight
 # state's velocities lie along one line and the sum stays on it: the offset is rounding.
 #   usage: [BIN=build N=32 MU=2.52e5] bench/straight_noise.sh
 case "${1:-}" in -h|--help) sed -n '2,/^[^#]/{/^#/s/^# \{0,1\}//p}' "$0"; exit 0;; esac

@@ -2,7 +2,7 @@
 """strobe_norms.py FILE [--strobe m] [--periods a:b]: the stroboscopic curvature of a run, as the phase classifier
 sees it (src/phase.c): per period k, |kappa| = (int kappa^2 ds)^(1/2) at its end and its largest over the period's
 m + 1 snapshots (the scale s), and the lag-1 return error |kappa(kT) - kappa((k-1)T)| / max(s, 0.1); the last column
-is the same difference over max(|kappa(kT)|, 0.1), the scale the classifier used before 2026-12-17. Reads an
+is the same difference over max(|kappa(kT)|, 0.1), the end-of-period scale, for comparison. Reads an
 orbitevolve file (/trajectory/curvature) or an orbitsweep point file (/point/curvature); m defaults to the file's
 strobe (orbitsweep) or must be given (orbitevolve -strobe m)."""
 import argparse

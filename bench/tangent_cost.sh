@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
-# The derivative's cost against the map's, old and new side by side in one run (bench/tangent_cost.c): one map, one
-# frozen forward-difference product (the old Newton product), the stored tangent (set-up, one product, Newton's
+# The derivative's cost against the map's, the products side by side in one run (bench/tangent_cost.c): one map, one
+# frozen forward-difference product (Newton's default product), the stored tangent (set-up, one product, Newton's
 # product), blocks of K directions by the stored and the exact-Jacobian paths, at each N given; one core, Haswell
 # kernels. Output: bench/results/tangent/cost-<host>.txt
 #   usage: bench/tangent_cost.sh [build] [N ...]     (default: build 64 256)

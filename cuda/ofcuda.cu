@@ -1,4 +1,4 @@
-/* ofcuda: one fused fp64 kernel for the filament right-hand side V = M(R) F(R) + G R (DESIGN.md s. 2).
+/* ofcuda: one fused fp64 kernel for the filament right-hand side V = M(R) F(R) + G R (docs/model.md).
    A block owns a tile of 32 (or 64) target beads of one filament and a range of source beads: it
    computes the elastic forces of its sources in shared memory, each warp sums the RPY interactions of
    one slice of them onto the tile, and a fixed-order reduction (over warps, then over the blocks that

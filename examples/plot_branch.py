@@ -40,7 +40,7 @@ ROW = re.compile(r"^\s*(\d+)\s+(\d+)\s+(%s)\s+(\S+)\s+(\S+)\s+(-?\d+)(\s|$)" % "
 
 def read_table(path):
     """The columns of a tools/branch_table.py table; branches numbered apart per '# file' block; the unknowns from its
-    header (tables from before 2026-12-22 do not name them: curvature)."""
+    header (a header that does not name them: curvature)."""
     rows, block, space = [], -1, "curvature"
     for line in open(path):
         if line.startswith("# ") and ": N = " in line:

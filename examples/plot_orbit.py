@@ -2,7 +2,7 @@
 """Plot an orbitfind result: the p stroboscopic shapes, kappa(s), and (if present) the Floquet multipliers with
 the unit circle (Debian python3-matplotlib, python3-h5py).
 
-  examples/plot_orbit.py orbit.h5 [-o out.png]      (the older form `plot_orbit.py orbit.h5 out.png` also works)"""
+  examples/plot_orbit.py orbit.h5 [-o out.png]      (`plot_orbit.py orbit.h5 out.png` also works)"""
 import argparse
 
 ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)

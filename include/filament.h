@@ -1,4 +1,4 @@
-/* Filament: the bead-spring model of Agrawal & Mitra (DESIGN.md section 2).
+/* Filament: the bead-spring model of Agrawal & Mitra (docs/model.md).
    Parameters and their nondimensionalisation, elastic energy and forces, Rotne-Prager-Yamakawa
    mobility, background flow, the full velocity (ODE right-hand side) and its exact Jacobian,
    curvature maps and initial states. Units: L = 1, time 1/S, 8 pi eta = 1. */

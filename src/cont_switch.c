@@ -55,8 +55,8 @@ PetscErrorCode ContQueueSwitch(Continuation c, ContinuationPointType type, const
   PetscFunctionBeginUser;
   /* BP -> a branch of period p, PD -> of period 2p (its strobe made when it is run).
      The first step off the point predicts along the new branch's direction pd and corrects with pd's part
-     W-orthogonal to this branch's tangent t as border (amplitude fixed, lambda free, ContSwitchFirstStep): the old
-     branch meets that hyperplane only at distance ~sqrt(step), and neither the side of the bifurcation nor a
+     W-orthogonal to this branch's tangent t as border (amplitude fixed, lambda free, ContSwitchFirstStep): the branch
+     it leaves meets that hyperplane only at distance ~sqrt(step), and neither the side of the bifurcation nor a
      normal-form coefficient is needed.
      BP: the two branches' tangents span the null space of [D F^p - I, dF/dlambda] there: (v, 0) with v the +1
      eigenvector, and (z, 1) with (D F^p - I) z = -dF/dlambda. pd = (v, 0) unless t itself is nearly along it
@@ -66,7 +66,7 @@ PetscErrorCode ContQueueSwitch(Continuation c, ContinuationPointType type, const
      the period-2p orbits x* +- a v meet the period-p orbit in a pitchfork: the period-2p branch leaves along
      pd = (v, 0) (lambda moves only at second order in a), which need not be W-orthogonal to t (on the N = 32
      test branch, cont_pd_run with -info, |(v, 0) - proj_t| = 0.25 |v|: v is 97 % along t, so a predictor along the
-     projection starts on the old branch). */
+     projection starts on the branch it leaves). */
   PetscCall(PetscMalloc2(c->m + 1, &w, c->m + 1, &pd));
   for (PetscInt k = 0; k < c->m; k++) pd[k] = v[k];
   pd[c->m] = 0;
@@ -180,7 +180,7 @@ PetscErrorCode ContSwitchFirstStep(Continuation c, Start *st, PetscReal y[], Pet
         for (PetscInt k = 0; k < m; k++) dx += PetscSqr(yn[k] - y[k]), xn += yn[k] * yn[k];
         dx = PetscSqrtReal(dx) / PetscMax(PetscSqrtReal(xn), 1);
         PetscCall(ContFixedPointDefect(c, st->slot_parent, yn, &defect));
-        /* F^p flips the offset along v: |F^p(x) - x| ~ 2 |x - x*| on the new branch, ~ 0 on the old */
+        /* F^p flips the offset along v: |F^p(x) - x| ~ 2 |x - x*| on the new branch, ~ 0 on the branch it leaves */
         *ok = (PetscBool)(defect > 0.5 * dx);
         if (!*ok)
           PetscCall(PetscSNPrintf(c->refusal, sizeof(c->refusal), "landed on the period-%" PetscInt_FMT " orbit",

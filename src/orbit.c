@@ -459,8 +459,8 @@ PetscErrorCode OrbitSolve(Orbit o)
   o->info.fd_refinements = 0;
   /* A guess read from a file may be an orbit already (a restart, a continuation's start): its relative residual with
      the final map skips the stages whose target it meets. Their loose maps would move it: at N = 256, p = 2 the map at
-     rtol 1e-7 is 2e-4 (relative) from the accurate one, above that stage's target of 1e-4, and Newton spent 3
-     iterations (6 minutes) there on an orbit converged to 9e-11. */
+     rtol 1e-7 is 2e-4 (relative) from the accurate one, above that stage's target of 1e-4, and Newton would spend 3
+     iterations there on an orbit converged to 9e-11. */
   PetscReal r_guess = -1;
   {
     PetscBool file;

@@ -451,7 +451,7 @@ PetscErrorCode StrobeTryApply(Strobe s, const PetscReal x[], PetscReal y[], Pets
 /* The turn of the end-to-end vector over the last adaptive evaluation (StrobeApply), summed over the legs, in
    radians. In shape unknowns a fixed point returns unturned (the orientation is among the unknowns); in curvature
    unknowns every map restarts along -init_angle, so a fixed point can return turned: it is then a fixed point of that
-   map but not a periodic orbit of the filament, whose orientation drifts (DESIGN.md section 3; src/stability.c). */
+   map but not a periodic orbit of the filament, whose orientation drifts (docs/limits.md; src/stability.c). */
 PetscErrorCode StrobeGetTurn(Strobe s, PetscReal *turn)
 {
   PetscFunctionBeginUser;

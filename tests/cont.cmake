@@ -46,8 +46,8 @@ set_tests_properties(cont_reverse PROPERTIES FIXTURES_REQUIRED "cont_fold;cont_r
 # it, the straight one, for 2 steps (cont_check.sh bpswitch: this branch leaves the point along the +1 eigenvector, so
 # the switch direction is the second null vector of the bordered Jacobian, (z, 1) with z W-orthogonal to that
 # eigenvector, SecondNullVector). At the default -cont_locate_tol 1e-4: with the direction from the singular solve
-# of earlier versions the first step failed or not depending on the precision of the location and on the rounding
-# of the right-hand side (bench/RESULTS.md).
+# instead, the first step fails or not depending on the precision of the location and on the rounding of the
+# right-hand side (bench/RESULTS.md).
 add_test(NAME cont_bp_run COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/orbit_run.sh -r "note: a straight branch, the rod at 90 degrees from x"
   -r "symmetry: the critical vector keeps the orbit's point symmetry" -x "symmetry: the critical vector breaks" -- ${OF_CONT} -N 32 -cont_restart fold.h5:5 -cont_direction -1 -cont_ds_max 0.25
   -cont_max_steps 2 -cont_switch -cont_max_branches 2 -stab_dense -quiet ${OF_CONT_TOL} -o bp.h5 -o_overwrite)
@@ -169,8 +169,8 @@ add_test(NAME cont_known COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/orbit_run.sh
 add_test(NAME cont_pd_orbitfind COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/pd_orbitfind.sh ${OF_BIN}/orbitfind pd.h5 3 -orbit_space curvature -N 32
   -integ_ts_rtol 1e-9 -integ_ts_atol 1e-11 -orbit_rtol 1e-6)
 set_tests_properties(cont_pd_orbitfind PROPERTIES FIXTURES_REQUIRED cont_pd)
-# the same switch from a doubling located 6x more precisely (-cont_locate_tol 1e-6: the old fixed-mu Newton switch
-# failed there, bench/RESULTS.md)
+# the same switch from a doubling located 6x more precisely (-cont_locate_tol 1e-6: a switch by Newton at fixed mu
+# fails there, bench/RESULTS.md)
 add_test(NAME cont_pd_precise_run COMMAND ${OF_RUN} ${OF_CONT} -N 32 -cont_restart ${CMAKE_CURRENT_SOURCE_DIR}/data/pd32-branch.h5:17
   -cont_ds_max 0.15 -cont_max_steps 1 -cont_max_branches 2 -cont_switch -cont_locate_tol 1e-6 -stab_dense -quiet ${OF_CONT_TOL} -o pd_precise.h5 -o_overwrite)
 set_tests_properties(cont_pd_precise_run PROPERTIES FIXTURES_SETUP cont_pd_precise)

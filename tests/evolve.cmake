@@ -70,7 +70,7 @@ add_test(NAME evolve_error_init_other_N
   COMMAND ${OF_ERR} "evolve_fixture.h5 has N = 12, dim = 2 but this run has -N 8 -dim 2: pass the file's -N/-dim" ${OF_EVOLVE} -N 8 -init file:evolve_fixture.h5 -o evolve_error_init_other_N.h5)
 add_test(NAME evolve_error_init_out_of_range
   COMMAND ${OF_ERR} "file:evolve_fixture.h5:3: snapshot 3 out of range [-3, 3)" ${OF_EVOLVE} -N 12 -init file:evolve_fixture.h5:3 -o evolve_error_init_out_of_range.h5)
-# negative k: the message currently names k + rows (-1), not the -4 that was asked for (see the report): prefix only
+# negative k: the message names k + rows (-1), not the -4 that was asked for, so only its prefix is checked
 add_test(NAME evolve_error_init_out_of_range_negative
   COMMAND ${OF_ERR} "file:evolve_fixture.h5:-4: snapshot" ${OF_EVOLVE} -N 12 -init file:evolve_fixture.h5:-4 -o evolve_error_init_out_of_range_negative.h5)
 set_tests_properties(evolve_error_output_exists evolve_error_init_other_N evolve_error_init_out_of_range evolve_error_init_out_of_range_negative

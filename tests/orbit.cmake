@@ -19,7 +19,7 @@ add_test(NAME orbit_quickstart_returns COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/orbit
   ${OF_QS_FILE} 2 1e-6 pass -N 64 -sigma 0.5 -mu 6.44e5)
 set_tests_properties(orbit_quickstart_returns PROPERTIES FIXTURES_REQUIRED orbit_qs_file LABELS orbit TIMEOUT 300
   WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
-# the paper's curvature unknowns on the former quick start (N = 32, mu 0.84e6): a fixed point of the reset map that
+# the paper's curvature unknowns at N = 32, mu 0.84e6, p = 1: a fixed point of the reset map that
 # turns 5e-3 rad a period; the report says so in its first line, and re-integrated it does not return (1e-3)
 add_test(NAME orbit_curvature_reset COMMAND ${OF_ORUN} -r "^Fixed point of the curvature [(]reset[)] map, NOT a periodic orbit"
   -r "^  CONVERGED TO A RESET-MAP FIXED POINT: " -r "^  WARNING: the orbit returns turned by more than 1e-06 rad"

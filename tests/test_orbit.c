@@ -1,4 +1,4 @@
-/* Unit tests of the orbit solver (Filament, Integrator, Strobe, Orbit; DESIGN.md sections 3 and 6):
+/* Unit tests of the orbit solver (Filament, Integrator, Strobe, Orbit; docs/model.md, the stroboscopic map):
    (a) the straight orbit from a bent guess below buckling, (b) quadratic Newton convergence to a buckled fixed
    point, (c) a genuine period-2 orbit confirmed by re-integrating it outside the solver, (d) the frozen-step
    derivative D F^p v against central differences of the frozen map (error ~ e^2), (e) curvature and shape

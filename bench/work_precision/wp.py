@@ -29,7 +29,7 @@ METHODS = {  # name: (kind, TS options)
     "ck5": ("explicit", ["-integ_ts_type", "rk", "-integ_ts_rk_type", "ck5"]),
     "5dp": ("explicit", ["-integ_ts_type", "rk", "-integ_ts_rk_type", "5dp"]),
     "3bs": ("explicit", ["-integ_ts_type", "rk", "-integ_ts_rk_type", "3bs"]),
-    "rodas5p": ("implicit", ["-integ_ts_type", "rodas5p"]),  # the default since 2026-12-17
+    "rodas5p": ("implicit", ["-integ_ts_type", "rodas5p"]),  # the default
     "rodasp": ("implicit", ["-integ_ts_type", "rosw", "-integ_ts_rosw_type", "rodasp"]),
     "ra34pw2": ("implicit", ["-integ_ts_type", "rosw", "-integ_ts_rosw_type", "ra34pw2"]),
     "rodas3": ("implicit", ["-integ_ts_type", "rosw", "-integ_ts_rosw_type", "rodas3"]),
