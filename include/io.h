@@ -1,6 +1,6 @@
 /* io: HDF5 files through PETSc's HDF5 viewer. Every file is written under a temporary name and renamed
    when complete; datasets are tables (rows x columns [x dim]) written one row per viewer time step.
-   Schema (README "Output"): /trajectory, /orbit, /floquet groups with the model parameters as attributes. */
+   Schema (docs/output.md): /trajectory, /orbit, /floquet groups with the model parameters as attributes. */
 #pragma once
 #include <petscviewerhdf5.h>
 #include <petscsnes.h>

@@ -80,7 +80,7 @@ PetscErrorCode ContAppendPoint(Continuation c, const ContinuationPoint *pt, cons
   PetscFunctionReturn(0);
 }
 
-/* Schema (README "Output"): /branch/points (one row per point: branch, period, type, mu, kappa_rms, kappa_max,
+/* Schema (docs/output.md): /branch/points (one row per point: branch, period, type, mu, kappa_rms, kappa_max,
    residual, unstable, stable, newton, ds, test, nmult, legs, turn), /branch/multipliers (2 * CONT_MAX_MULT per row,
    zero padded beyond nmult), /branch/x (orbit unknowns), /branch/tangents (m + 1), /branch/vectors (critical
    vectors), /branch/positions and /branch/curvature (first stroboscopic state of each orbit). */

@@ -532,9 +532,9 @@ PetscErrorCode IntegratorCreate(Filament fil, Integrator *integ)
    Jacobian and a dense LU, chosen by the work-precision measurement in bench/RESULTS.md (at N = 128 and 256 it needs
    ~2x fewer steps than RODASP for a smaller map error). Tolerances rtol = atol = 5e-11: the state is positions in
    units of L, so the error is controlled in L; this is the cheapest setting measured that keeps the N = 256 map error
-   below 1e-8 (9.0e-9 in 1740 steps, against 5.7e-9 in 2406 for the earlier rtol 1e-10, atol 1e-12, whose atol held
-   the near-zero coordinates 100x tighter for nothing; bench/ck_ratio.sh with CK_ATOLS="", bench/RESULTS.md). -integ_ts_type rosw selects RODASP, the
-   previous default, unless -integ_ts_rosw_type says otherwise. The command line overrides all of it. */
+   below 1e-8 (9.0e-9 in 1740 steps, against 5.7e-9 in 2406 at rtol 1e-10, atol 1e-12, whose atol holds the
+   near-zero coordinates 100x tighter for nothing; bench/ck_ratio.sh with CK_ATOLS="", bench/RESULTS.md).
+   -integ_ts_type rosw selects RODASP unless -integ_ts_rosw_type says otherwise. The command line overrides all of it. */
 PetscErrorCode IntegratorTSDefaults(TS ts)
 {
   PetscFunctionBeginUser;

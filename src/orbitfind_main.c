@@ -46,7 +46,7 @@ static int ProgramMain(int argc, char **argv)
   PetscCall(IOPushProgramErrorHandler("orbitfind")); /* one line for a bad option or file */
   setvbuf(stdout, NULL, _IOLBF, 0); /* a run's report reaches a redirected log line by line: runs take hours and may be killed (a time limit), and block buffering lost the whole report */
   PetscCallMPI(MPI_Comm_size(PETSC_COMM_WORLD, &size));
-  PetscCheck(size == 1, PETSC_COMM_WORLD, PETSC_ERR_SUP, "orbitfind runs one orbit on one rank; for sweeps over parameters use one process per parameter (see README)");
+  PetscCheck(size == 1, PETSC_COMM_WORLD, PETSC_ERR_SUP, "orbitfind runs one orbit on one rank; for sweeps over parameters use one process per parameter (docs/options.md, \"MPI and GPU\")");
   PetscOptionsBegin(PETSC_COMM_WORLD, NULL, "orbitfind", "");
   PetscCall(OFOptionsInt("-p", "Period of the orbit in forcing periods (>= 1)", "StrobeSetPeriods", p, &p, NULL));
   PetscCall(OFOptionsString("-o", "Output HDF5 file for the orbit (none by default)", "", out, out, sizeof(out), NULL));

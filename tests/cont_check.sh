@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# cont_check.sh MODE FILE [FILE2 K]: checks a branch file written by orbitcont (README "Output", /branch).
+# cont_check.sh MODE FILE [FILE2 K]: checks a branch file written by orbitcont (docs/output.md, /branch).
 #   fold FILE        a fold is located; the branch turns back in mu there; the located mu agrees with the minimum
 #                    (maximum) of a parabola through the three regular points around the turn to 2e-4 relative; the
 #                    tangent's mu component at the fold is below 1e-3; with multipliers, one real multiplier is

@@ -7,7 +7,7 @@
 # Passes when each free-evolution value equals one of the dense multipliers to 5e-5 relative, and the shape-space
 # spectrum holds the neutral rotation multiplier 1 to 1e-6. (The curvature space is not used: it rebuilds every
 # start with unstrained bonds, which at N = 16 are strained 5-14 % at the strobe time, so its multipliers are
-# those of another map; README, Known limits.) With ANGLE != 90 also:
+# those of another map; docs/limits.md.) With ANGLE != 90 also:
 #  - the rod at ANGLE + 180 (the same rod, beads numbered the other way) has the same dense multipliers to 1e-6;
 #  - its two leading multipliers differ from the rod along y's (0.930233, 0.742319) by more than 1 %: the straight
 #    rods of the family do not share their stability (bench/RESULTS.md);
@@ -27,13 +27,13 @@ for k in 2 3; do
   "$EVOLVE" $common -init_perturb 1e-5 -init_perturb_mode $k -periods 12 -o free$k.h5 > free$k.log 2>&1 || { cat free$k.log; exit 1; }
 done
 # -integ_ts_type rosw (RODASP): in shape space the straight orbit is one of a family of rotated rods and D F - I is
-# singular there (README, Known limits). With the default rodas5p, Newton from the straight guess creeps at a relative
+# singular there (docs/limits.md). With the default rodas5p, Newton from the straight guess creeps at a relative
 # residual ~2e-7 (0.3 % per iteration) and the multipliers of that iterate are 3e-4 off; with RODASP it converges in
 # 2 iterations. The dense monodromies of both methods at the converged orbit agree to 1e-6. Newton's corrections along
 # the family move the orbit along it, and the rods of the family do not share their multipliers exactly: the one found
-# here depends on Newton's path (0.742294..0.742296 with this schedule, within 3e-6 of the free value with the earlier 1e-6, 1e-8 one; free
-# evolution 0.742320 at any amplitude 1e-6..1e-5 and rtol 1e-10..1e-12), hence the tolerance 5e-5. The integrator
-# tolerances are pinned to rtol 1e-10, atol 1e-12 (tighter than the default): at the present default
+# here depends on Newton's path (0.742294..0.742296; free evolution 0.742320 at any amplitude 1e-6..1e-5 and rtol
+# 1e-10..1e-12), hence the tolerance 5e-5. The integrator tolerances are pinned to rtol 1e-10, atol 1e-12 (tighter
+# than the default): at the default
 # rtol = atol = 5e-11 RODASP's Newton also creeps along the family here (stagnation at 1.3e-6 relative).
 "$FIND" $common -orbit_guess straight -orbit_space shape -integ_ts_type rosw -integ_ts_rtol 1e-10 -integ_ts_atol 1e-12 -stab_dense -o shape.h5 > shape.log 2>&1 || { cat shape.log; exit 1; }
 if [ "$ANGLE" != 90 ]; then

@@ -33,7 +33,7 @@ set_tests_properties(orbit_curvature_reset orbit_curvature_reset_misses PROPERTI
 set_tests_properties(orbit_curvature_reset_misses PROPERTIES FIXTURES_REQUIRED orbit_cr_file)
 set_tests_properties(orbit_quickstart PROPERTIES FIXTURES_SETUP orbit_qs_file)
 
-# -o file schema (README "Output"), checked with /usr/bin/python3 + h5py (skipped when missing)
+# -o file schema (docs/output.md), checked with /usr/bin/python3 + h5py (skipped when missing)
 add_test(NAME orbit_h5_schema COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/orbit_h5check.sh ${OF_QS_FILE} 64 2)
 set_tests_properties(orbit_h5_schema PROPERTIES FIXTURES_REQUIRED orbit_qs_file SKIP_RETURN_CODE 77)
 

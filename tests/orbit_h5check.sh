@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# orbit_h5check.sh FILE N P: the orbit file schema of README "Output": /orbit/curvature (P x N-2), /orbit/positions
+# orbit_h5check.sh FILE N P: the orbit file schema of docs/output.md: /orbit/curvature (P x N-2), /orbit/positions
 # (P x N x 2), /orbit/residual_history, /floquet/multipliers (k x 2), /floquet/residuals, /floquet/vectors (k x m,
 # m = N - 2 in curvature and 2 N - 2 in planar shape unknowns)
 # with their attributes; the curvature table agrees with the curvature of the positions; values are finite. In

@@ -271,8 +271,8 @@ static PetscErrorCode TestRelaxation(PetscInt N, PetscBool integrate)
   PetscCall(MakeFilament(N, mu, FILAMENT_FLOW_NONE, 90, 1e-3, 1, &f));
   PetscCall(FilamentGetStateSize(f, &n));
   PetscCall(SlowestBendingRate(f, &l1, &l2));
-  PetscCall(PetscPrintf(PETSC_COMM_SELF, "relaxation N = %d: C_1 = -lambda_1 mu = %.1f, C_2 (next mode) = %.1f%s\n", (int)N, (double)(-l1 * mu), (double)(-l2 * mu), N == 256 ? " (DESIGN.md: 4714, 34101 for N = 256)" : ""));
-  if (N == 256) CHECK(PetscAbsReal(-l1 * mu / 4714 - 1) < 0.02, "relaxation N = 256: C_1 = %g, DESIGN.md has 4714\n", (double)(-l1 * mu));
+  PetscCall(PetscPrintf(PETSC_COMM_SELF, "relaxation N = %d: C_1 = -lambda_1 mu = %.1f, C_2 (next mode) = %.1f%s\n", (int)N, (double)(-l1 * mu), (double)(-l2 * mu), N == 256 ? " (reference: 4714, 34101 for N = 256)" : ""));
+  if (N == 256) CHECK(PetscAbsReal(-l1 * mu / 4714 - 1) < 0.02, "relaxation N = 256: C_1 = %g, the reference is 4714\n", (double)(-l1 * mu));
   if (integrate) {
     PetscCall(PetscMalloc3(n, &R0, n, &R1, n, &R2));
     PetscCall(FilamentInitialState(f, R0));
@@ -573,7 +573,7 @@ int main(int argc, char **argv)
   PetscFunctionBeginUser;
   PetscCall(PetscInitialize(&argc, &argv, NULL, NULL));
   PetscOptionsBegin(PETSC_COMM_SELF, "test_", "test_integrator", "");
-  PetscCall(PetscOptionsInt("-relax_N", "Beads of the relaxation test (256 compares C_1 with DESIGN.md)", "", relaxN, &relaxN, NULL));
+  PetscCall(PetscOptionsInt("-relax_N", "Beads of the relaxation test (256 compares C_1 with the reference 4714)", "", relaxN, &relaxN, NULL));
   PetscCall(PetscOptionsBool("-relax_integrate", "Also integrate the relaxation (slow at large N)", "", relax_integrate, &relax_integrate, NULL));
   PetscCall(PetscOptionsReal("-frozen_tol", "Tolerance of frozen replay vs adaptive run (0: bitwise)", "", frozen_tol, &frozen_tol, NULL));
   PetscCall(PetscOptionsBool("-frozen_only", "Run only the determinism and frozen-replay tests", "", frozen_only, &frozen_only, NULL));
