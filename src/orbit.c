@@ -451,10 +451,10 @@ PetscErrorCode OrbitSolve(Orbit o)
   PetscCall(SNESSetConvergenceHistory(o->snes, o->hist, o->hist_its, 256, PETSC_FALSE)); /* one history per solve, all stages */
   /* Stages of map accuracy (inexact Newton in the map too): far from the orbit the map need not be accurate to
      1e-10. Stage i integrates at rtol_i (1e-7, 1e-9) and stops at |N|/|x| <= 1e3 rtol_i (rodas5p's map error is
-     60-100 rtol at N = 256, 640 rtol at N = 64, ~1e3 rtol at N = 32, bench/RESULTS.md; the stages were 1e-6, 1e-8
-     with rodasp, whose error is ~1e3 rtol). A stage runs only when it is > 10x looser than the requested rtol (at the
-     default 1e-10 the 1e-9 stage is skipped); the last stage runs at the requested tolerance to -orbit_rtol. Each stage is a fresh
-     SNESSolve from the previous iterate, so SNES never compares residuals of two different maps. */
+     60-100 rtol at N = 256, 640 rtol at N = 64, ~1e3 rtol at N = 32, bench/RESULTS.md). A stage runs only when it is
+     > 10x looser than the requested rtol (at rtol 1e-10 the 1e-9 stage is skipped, at the default 5e-11 it runs); the
+     last stage runs at the requested tolerance to -orbit_rtol. Each stage is a fresh SNESSolve from the previous
+     iterate, so SNES never compares residuals of two different maps. */
   its = lits = 0;
   o->info.fd_refinements = 0;
   /* A guess read from a file may be an orbit already (a restart, a continuation's start): its relative residual with
