@@ -54,6 +54,9 @@ PETSC_EXTERN PetscErrorCode FilamentVelocityBatch(Filament, PetscInt nb, PetscRe
 PETSC_EXTERN PetscErrorCode FilamentVelocityEnsemble(PetscInt nb, const Filament fil[], PetscReal t, const PetscReal R[], PetscReal V[]);
 PETSC_EXTERN PetscErrorCode FilamentEnsembleCompatible(PetscInt nb, const Filament fil[], PetscBool *ok, char why[], size_t len);
 PETSC_EXTERN PetscErrorCode FilamentVelocityJacobian(Filament, PetscReal t, const PetscReal R[], PetscInt ld, PetscReal J[]); /* dense, column-major, leading dim ld */
+/* dV = (dV/dR) dR for k directions (columns of dR and dV, leading dimension ld), analytic, without the matrix; CPU */
+PETSC_EXTERN PetscErrorCode FilamentVelocityJacobianApply(Filament, PetscReal t, const PetscReal R[], PetscInt k, PetscInt ld,
+                                                          const PetscReal dR[], PetscReal dV[]);
 
 /* Observables and maps */
 PETSC_EXTERN PetscErrorCode FilamentCurvature(Filament, const PetscReal R[], PetscReal kappa[]); /* N-2 values */

@@ -48,14 +48,14 @@ PETSC_EXTERN PetscErrorCode IntegratorSetFrame(Integrator, IntegratorFrame); /* 
 PETSC_EXTERN PetscErrorCode IntegratorGetFrame(Integrator, IntegratorFrame *); /* lab or corotating, as resolved by IntegratorSetFromOptions */
 /* The tangent of a replay of steps h[] (src/tangent.c): dR1 = (d R1/d R0) dR0 for k directions (n x k, column-major) */
 PETSC_EXTERN PetscErrorCode IntegratorTangentSteps(Integrator, PetscReal t0, PetscReal t1, PetscInt n, const PetscReal h[], const PetscReal R0[], PetscInt k, const PetscReal dR0[], PetscReal R1[], PetscReal dR1[]);
-/* The stored linearization of a record (src/tangent.c): its products along a few directions cost velocity
-   differences and solves with the kept factors, no Jacobian and no factorization */
+/* The stored linearization of a record (src/tangent.c): its products along a few directions cost analytic Jacobian
+   products and solves with the kept factors, no Jacobian matrix and no factorization */
 typedef struct _n_IntegratorLinearization *IntegratorLinearization;
 typedef enum { INTEGRATOR_DIFFERENCE_CENTRAL, INTEGRATOR_DIFFERENCE_FORWARD } IntegratorDifference;
 PETSC_EXTERN PetscErrorCode IntegratorLinearizationCreate(Integrator, IntegratorLinearization *);
 PETSC_EXTERN PetscErrorCode IntegratorLinearizationSetUp(IntegratorLinearization, PetscReal t0, PetscInt n, const PetscReal h[], const PetscReal R0[], size_t max_bytes, PetscReal R1[]);
 PETSC_EXTERN PetscErrorCode IntegratorLinearizationApply(IntegratorLinearization, IntegratorDifference, PetscInt k, const PetscReal dR0[], PetscReal dR1[]);
-PETSC_EXTERN PetscErrorCode IntegratorLinearizationSetSteps(IntegratorLinearization, PetscReal jv_step, PetscReal k_step);
+PETSC_EXTERN PetscErrorCode IntegratorLinearizationSetStep(IntegratorLinearization, PetscReal k_step);
 PETSC_EXTERN PetscErrorCode IntegratorLinearizationGetMemory(IntegratorLinearization, PetscBool *stored, double *bytes);
 PETSC_EXTERN PetscErrorCode IntegratorLinearizationDestroy(IntegratorLinearization *);
 PETSC_EXTERN PetscErrorCode IntegratorTangentSupported(Integrator, PetscBool *ok, char why[], size_t len);

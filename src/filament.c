@@ -187,6 +187,7 @@ PetscErrorCode FilamentDestroy(Filament *fil)
   PetscCall(PetscFree((*fil)->F));
   PetscCall(PetscFree((*fil)->dF));
   PetscCall(PetscFree((*fil)->soa));
+  PetscCall(PetscFree((*fil)->jvw));
   PetscCall(PetscFree(*fil));
   PetscFunctionReturn(0);
 }
@@ -857,6 +858,178 @@ PetscErrorCode FilamentVelocityJacobianInFrame(Filament f, PetscReal t, PetscRea
   PetscFunctionBeginUser;
   PetscCall(FilamentFlowGradientInFrame(f, t, theta, G, NULL, NULL));
   PetscCall(VelocityJacobian(f, G, R, ld, J));
+  PetscFunctionReturn(0);
+}
+
+/* The planar RPY part of the Jacobian's product for K directions at once (K a constant, so that the loop over
+   directions unrolls): for each source bead j and every target bead i, with r = R_i - R_j, e = dR_i - dR_j and
+   s = r.e / |r|,
+     d(M(r) F_j) + M(r) dF_j = (A' s) F_j + A dF_j + (C' s (r.F_j) + C (e.F_j + r.dF_j)) r + C (r.F_j) e,
+   the derivative of A F + C (r.F) r along e. The loop over i writes arrays indexed by i (no reduction), so it
+   vectorizes as JacobianColumns2() does; the self pair (r = 0) gives A = mu0, C = A' = C' = 0, i.e. mu0 dF_i.
+   x, y, fx, fy: positions and forces; ex, ey, gx, gy: direction q's dR and dF at [q N + i]; ux, uy: the result. */
+static inline __attribute__((always_inline)) void JacobianApplyPairs2(const PetscInt K, PetscInt N,
+                                                                      const PetscReal *restrict x,
+                                                                      const PetscReal *restrict y,
+                                                                      const PetscReal *restrict fx,
+                                                                      const PetscReal *restrict fy,
+                                                                      const PetscReal *restrict ex,
+                                                                      const PetscReal *restrict ey,
+                                                                      const PetscReal *restrict gx,
+                                                                      const PetscReal *restrict gy, PetscReal d,
+                                                                      PetscReal mu0, PetscReal *restrict ux,
+                                                                      PetscReal *restrict uy)
+{
+  for (PetscInt k = 0; k < K * N; k++) ux[k] = uy[k] = 0;
+  for (PetscInt j = 0; j < N; j++) {
+    const PetscReal xj = x[j], yj = y[j], Fx = fx[j], Fy = fy[j];
+    PetscReal       exj[K], eyj[K], gxj[K], gyj[K];
+    for (PetscInt q = 0; q < K; q++) exj[q] = ex[q * N + j], eyj[q] = ey[q * N + j], gxj[q] = gx[q * N + j], gyj[q] = gy[q * N + j];
+    for (PetscInt i = 0; i < N; i++) {
+      const PetscReal rx = x[i] - xj, ry = y[i] - yj;
+      PetscReal       A, C, dA, dC, iR;
+      RPYCoefficients(PetscSqrtReal(rx * rx + ry * ry), d, mu0, &A, &C, &dA, &dC, &iR);
+      const PetscReal rF = rx * Fx + ry * Fy, CrF = C * rF;
+      for (PetscInt q = 0; q < K; q++) {
+        const PetscReal erx = ex[q * N + i] - exj[q], ery = ey[q * N + i] - eyj[q];
+        const PetscReal s = (rx * erx + ry * ery) * iR;
+        const PetscReal w = dC * s * rF + C * (erx * Fx + ery * Fy + rx * gxj[q] + ry * gyj[q]);
+        ux[q * N + i] += dA * s * Fx + A * gxj[q] + w * rx + CrF * erx;
+        uy[q * N + i] += dA * s * Fy + A * gyj[q] + w * ry + CrF * ery;
+      }
+    }
+  }
+}
+
+#define JACOBIAN_APPLY_PAIRS2(K) \
+  __attribute__((target_clones("arch=x86-64-v4", "default"))) static void JacobianApplyPairs2_##K( \
+    PetscInt N, const PetscReal *restrict x, const PetscReal *restrict y, const PetscReal *restrict fx, \
+    const PetscReal *restrict fy, const PetscReal *restrict ex, const PetscReal *restrict ey, \
+    const PetscReal *restrict gx, const PetscReal *restrict gy, PetscReal d, PetscReal mu0, PetscReal *restrict ux, \
+    PetscReal *restrict uy) \
+  { \
+    JacobianApplyPairs2(K, N, x, y, fx, fy, ex, ey, gx, gy, d, mu0, ux, uy); \
+  }
+JACOBIAN_APPLY_PAIRS2(1)
+JACOBIAN_APPLY_PAIRS2(2)
+JACOBIAN_APPLY_PAIRS2(4)
+JACOBIAN_APPLY_PAIRS2(8)
+
+/* dF = (dF/dR) e with the band of FilamentForceJacobianBand() */
+static void ForceBandApply(PetscInt N, PetscInt dim, const PetscReal band[], const PetscReal e[], PetscReal dF[])
+{
+  for (PetscInt j = 0; j < N; j++)
+    for (PetscInt r = 0; r < dim; r++) {
+      PetscReal v = 0;
+      for (PetscInt k = PetscMax(0, j - 2); k <= PetscMin(N - 1, j + 2); k++)
+        for (PetscInt c = 0; c < dim; c++) v += band[(5 * j + k - j + 2) * 9 + r * 3 + c] * e[k * dim + c];
+      dF[j * dim + r] = v;
+    }
+}
+
+/* dV = M (dF/dR) dR + (dM[dR]) F + G dR for k directions, without forming the Jacobian: one pass over the pairs for
+   up to 8 directions (their RPY coefficients computed once), where the Jacobian costs a pass with n columns. */
+static PetscErrorCode VelocityJacobianApply(Filament f, const PetscReal G[9], const PetscReal R[], PetscInt k,
+                                            PetscInt ld, const PetscReal dR[], PetscReal dV[])
+{
+  const PetscInt  N = f->N, dim = f->dim, n = N * dim, KB = 8;
+  const PetscBool planar = (PetscBool)(dim == 2 && f->hydro == FILAMENT_HYDRO_RPY);
+  const PetscInt  need = N * 45 + (planar ? 6 * KB * N : n);
+  PetscReal      *band, *F = f->F;
+
+  PetscFunctionBeginUser;
+  if (need > f->jvcap) {
+    PetscCall(PetscFree(f->jvw));
+    PetscCall(PetscMalloc1(need, &f->jvw));
+    f->jvcap = need;
+  }
+  band = f->jvw;
+  PetscCall(FilamentForces(f, R, F));
+  PetscCall(FilamentForceJacobianBand(f, R, band));
+  if (planar) {
+    PetscReal *xy = f->soa, *w = f->jvw + N * 45;
+    for (PetscInt i = 0; i < N; i++) xy[i] = R[2 * i], xy[N + i] = R[2 * i + 1], xy[2 * N + i] = F[2 * i], xy[3 * N + i] = F[2 * i + 1];
+    for (PetscInt q0 = 0; q0 < k; q0 += KB) {
+      const PetscInt nq = PetscMin(KB, k - q0), K = nq == 1 ? 1 : nq == 2 ? 2 : nq <= 4 ? 4 : 8;
+      PetscReal     *ex = w, *ey = w + K * N, *gx = w + 2 * K * N, *gy = w + 3 * K * N, *ux = w + 4 * K * N, *uy = w + 5 * K * N;
+      for (PetscInt q = 0; q < K; q++) {
+        const PetscReal *e = &dR[(q0 + q) * ld];
+        PetscReal       *g = ux; /* dF of this direction, bead-major, before the pair pass overwrites ux */
+        if (q >= nq) {
+          for (PetscInt i = 0; i < N; i++) ex[q * N + i] = ey[q * N + i] = gx[q * N + i] = gy[q * N + i] = 0;
+          continue;
+        }
+        ForceBandApply(N, 2, band, e, g);
+        for (PetscInt i = 0; i < N; i++) {
+          ex[q * N + i] = e[2 * i], ey[q * N + i] = e[2 * i + 1];
+          gx[q * N + i] = g[2 * i], gy[q * N + i] = g[2 * i + 1];
+        }
+      }
+      switch (K) {
+      case 1: JacobianApplyPairs2_1(N, xy, xy + N, xy + 2 * N, xy + 3 * N, ex, ey, gx, gy, f->d, f->mu0, ux, uy); break;
+      case 2: JacobianApplyPairs2_2(N, xy, xy + N, xy + 2 * N, xy + 3 * N, ex, ey, gx, gy, f->d, f->mu0, ux, uy); break;
+      case 4: JacobianApplyPairs2_4(N, xy, xy + N, xy + 2 * N, xy + 3 * N, ex, ey, gx, gy, f->d, f->mu0, ux, uy); break;
+      default: JacobianApplyPairs2_8(N, xy, xy + N, xy + 2 * N, xy + 3 * N, ex, ey, gx, gy, f->d, f->mu0, ux, uy);
+      }
+      for (PetscInt q = 0; q < nq; q++) {
+        const PetscReal *e = &dR[(q0 + q) * ld];
+        PetscReal       *v = &dV[(q0 + q) * ld];
+        for (PetscInt i = 0; i < N; i++) {
+          v[2 * i]     = ux[q * N + i] + G[0] * e[2 * i] + G[1] * e[2 * i + 1];
+          v[2 * i + 1] = uy[q * N + i] + G[3] * e[2 * i] + G[4] * e[2 * i + 1];
+        }
+      }
+    }
+    PetscFunctionReturn(0);
+  }
+  /* dim 3 or local drag: each direction by itself, one pass over the unordered pairs */
+  for (PetscInt q = 0; q < k; q++) {
+    const PetscReal *e = &dR[q * ld];
+    PetscReal       *v = &dV[q * ld], *g = f->jvw + N * 45;
+    ForceBandApply(N, dim, band, e, g);
+    for (PetscInt c = 0; c < n; c++) v[c] = f->mu0 * g[c];
+    if (f->hydro == FILAMENT_HYDRO_RPY)
+      for (PetscInt i = 0; i < N; i++)
+        for (PetscInt j = i + 1; j < N; j++) {
+          PetscReal r[3] = {0, 0, 0}, er[3] = {0, 0, 0}, A, C, dA, dC, iR;
+          for (PetscInt c = 0; c < dim; c++) r[c] = R[i * dim + c] - R[j * dim + c], er[c] = e[i * dim + c] - e[j * dim + c];
+          RPYCoefficients(PetscSqrtReal(Dot(dim, r, r)), f->d, f->mu0, &A, &C, &dA, &dC, &iR);
+          const PetscReal s = Dot(dim, r, er) * iR;
+          for (PetscInt side = 0; side < 2; side++) { /* bead i from bead j's force, then j from i's (r, e change sign) */
+            const PetscInt   a = side ? j : i, b = side ? i : j;
+            const PetscReal  sg = side ? -1 : 1, *Fb = &F[b * dim], *gb = &g[b * dim];
+            const PetscReal  rF = sg * Dot(dim, r, Fb), w = dC * s * rF + C * sg * (Dot(dim, er, Fb) + Dot(dim, r, gb));
+            for (PetscInt c = 0; c < dim; c++)
+              v[a * dim + c] += dA * s * Fb[c] + A * gb[c] + w * sg * r[c] + C * rF * sg * er[c];
+          }
+        }
+    for (PetscInt i = 0; i < N; i++)
+      for (PetscInt a = 0; a < dim; a++)
+        for (PetscInt b = 0; b < dim; b++) v[i * dim + a] += G[a * 3 + b] * e[i * dim + b];
+  }
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode FilamentVelocityJacobianApply(Filament f, PetscReal t, const PetscReal R[], PetscInt k, PetscInt ld,
+                                             const PetscReal dR[], PetscReal dV[])
+{
+  PetscReal G[9];
+
+  PetscFunctionBeginUser;
+  PetscCall(FilamentFlowGradient(f, t, G));
+  PetscCall(VelocityJacobianApply(f, G, R, k, ld, dR, dV));
+  PetscFunctionReturn(0);
+}
+
+/* (dV/dR) dR of FilamentVelocityInFrame(), in the same axes */
+PetscErrorCode FilamentVelocityJacobianApplyInFrame(Filament f, PetscReal t, PetscReal theta, const PetscReal R[],
+                                                    PetscInt k, PetscInt ld, const PetscReal dR[], PetscReal dV[])
+{
+  PetscReal G[9];
+
+  PetscFunctionBeginUser;
+  PetscCall(FilamentFlowGradientInFrame(f, t, theta, G, NULL, NULL));
+  PetscCall(VelocityJacobianApply(f, G, R, k, ld, dR, dV));
   PetscFunctionReturn(0);
 }
 

@@ -988,6 +988,75 @@ PetscErrorCode IntegratorStateJacobian(Integrator in, const PetscReal x[], Petsc
   PetscFunctionReturn(0);
 }
 
+/* dY = J(x) dX for k directions (columns of nx entries), analytic, without forming J: the velocity's product
+   (FilamentVelocityJacobianApply()) and the time and frame rows. Co-rotating: with v the velocity in the turning axes,
+   c the centroid, S = sum_i (r_i - c) x v_i, mom = sum_i |r_i - c|^2 and Omega = S / mom,
+     dv = Jv dr + (dv/dtau) dtau + (dv/dtheta) dtheta,
+     dOmega = (sum_i (dr_i - dc) x v_i + (r_i - c) x dv_i - 2 Omega sum_i (r_i - c).(dr_i - dc)) / mom,
+     d(r')_i = dv_i - dOmega E r_i - Omega E dr_i,   d(tau') = 0,   d(theta') = dOmega. */
+PetscErrorCode IntegratorStateJacobianApply(Integrator in, const PetscReal x[], PetscInt k, const PetscReal dX[],
+                                            PetscReal dY[])
+{
+  const PetscInt n = in->n, nx = in->nx, N = in->fil->N;
+
+  PetscFunctionBeginUser;
+  PetscCall(IntegratorSetUp(in));
+  if (in->frame != INTEGRATOR_FRAME_COROTATING) {
+    PetscReal dG[9];
+    const PetscInt dim = in->fil->dim;
+    PetscCall(FilamentVelocityJacobianApply(in->fil, x[n], x, k, nx, dX, dY));
+    PetscCall(FilamentFlowGradientRate(in->fil, x[n], dG));
+    for (PetscInt q = 0; q < k; q++) {
+      const PetscReal dt = dX[q * nx + n];
+      PetscReal      *y = &dY[q * nx];
+      if (dt != 0)
+        for (PetscInt i = 0; i < N; i++)
+          for (PetscInt a = 0; a < dim; a++)
+            for (PetscInt b = 0; b < dim; b++) y[i * dim + a] += dt * dG[a * 3 + b] * x[i * dim + b];
+      y[n] = 0;
+    }
+    PetscFunctionReturn(0);
+  }
+  {
+    PetscReal *v = in->wv, G[9], Gt[9], Gth[9], cx = 0, cy = 0, S = 0, mom = 0, Om;
+    PetscCall(FilamentVelocityInFrame(in->fil, x[n], x[n + 1], x, v));
+    PetscCall(FilamentVelocityJacobianApplyInFrame(in->fil, x[n], x[n + 1], x, k, nx, dX, dY));
+    PetscCall(FilamentFlowGradientInFrame(in->fil, x[n], x[n + 1], G, Gt, Gth));
+    for (PetscInt i = 0; i < N; i++) cx += x[2 * i], cy += x[2 * i + 1];
+    cx /= N, cy /= N;
+    for (PetscInt i = 0; i < N; i++) {
+      const PetscReal ex = x[2 * i] - cx, ey = x[2 * i + 1] - cy;
+      S += ex * v[2 * i + 1] - ey * v[2 * i];
+      mom += ex * ex + ey * ey;
+    }
+    Om = S / mom;
+    for (PetscInt q = 0; q < k; q++) {
+      const PetscReal *d = &dX[q * nx], dtau = d[n], dth = d[n + 1];
+      PetscReal       *y = &dY[q * nx], dcx = 0, dcy = 0, dS = 0, dmom = 0, dOm;
+      for (PetscInt i = 0; i < N; i++) {
+        const PetscReal rx = x[2 * i], ry = x[2 * i + 1];
+        y[2 * i] += dtau * (Gt[0] * rx + Gt[1] * ry) + dth * (Gth[0] * rx + Gth[1] * ry);
+        y[2 * i + 1] += dtau * (Gt[3] * rx + Gt[4] * ry) + dth * (Gth[3] * rx + Gth[4] * ry);
+        dcx += d[2 * i], dcy += d[2 * i + 1];
+      }
+      dcx /= N, dcy /= N;
+      for (PetscInt i = 0; i < N; i++) {
+        const PetscReal ex = x[2 * i] - cx, ey = x[2 * i + 1] - cy, dex = d[2 * i] - dcx, dey = d[2 * i + 1] - dcy;
+        dS += dex * v[2 * i + 1] - dey * v[2 * i] + ex * y[2 * i + 1] - ey * y[2 * i];
+        dmom += 2 * (ex * dex + ey * dey);
+      }
+      dOm = (dS - Om * dmom) / mom;
+      for (PetscInt i = 0; i < N; i++) {
+        y[2 * i] += dOm * x[2 * i + 1] + Om * d[2 * i + 1];
+        y[2 * i + 1] -= dOm * x[2 * i] + Om * d[2 * i];
+      }
+      y[n]     = 0;
+      y[n + 1] = dOm;
+    }
+  }
+  PetscFunctionReturn(0);
+}
+
 PetscErrorCode IntegratorGetRecordedSteps(Integrator in, PetscInt *n)
 {
   PetscFunctionBeginUser;

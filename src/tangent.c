@@ -202,44 +202,39 @@ PetscErrorCode IntegratorTangentSteps(Integrator in, PetscReal t0, PetscReal t1,
 
 /* The stored linearization of a record, for products along a few directions at a time (a GMRES or Krylov-Schur
    product). The path above builds three dense Jacobians a stage, which pays only when they serve many directions.
-   Here what does not depend on the direction is kept per step: the start X0, the stage increments u_i, V(X0),
-   V(Y_i), V(X0 +- rho_i u_i) and the LU factors of W (within the memory budget; beyond it W is rebuilt and factored
-   at every product, one Jacobian and one LU a step). A product then costs, per stage and direction, two velocities
-   for the central difference
-     J(Y_i) dY_i = (V(Y_i + e dY_i) - V(Y_i - e dY_i)) / (2 e) + O(e^2),
-   two for the second-derivative term as the mean of the mixed differences at (t, rho) and (-t, -rho),
-     K_i dX0 = sum_{+-} (V(X0 +- t d +- rho u_i) - V(X0 +- t d) - V(X0 +- rho u_i) + V(X0)) / (2 t rho) + O(t^2 + rho^2)
-   (V(X0 +- t d) once a step), and one solve with the stored factors: no Jacobian, no factorization. One-sided
-   versions of either difference leave errors of 1e-5 to 1e-4 in the product (first order in their steps).
-   The steps: e = 1e-5 bond lengths over the direction's largest entry (the error is flat from 1e-3 to 1e-7); t and
-   rho = 1e-4 filament lengths (the mixed difference's rounding grows with the velocity's stiffness, its truncation
-   with the step, and the best step is a fixed fraction of L from N = 16 to 48). The product is linear in the
-   direction up to those differences' errors: 1e-9 to 1e-6 of the exact path's (tests/test_tangent.c). */
-#define TANGENT_JV_STEP         1e-5
-#define TANGENT_JV_STEP_FORWARD 1e-6
-#define TANGENT_K_STEP          1e-4
-#define TANGENT_K_STEP_FORWARD  1e-5
+   Here what does not depend on the direction is kept per step: the start X0, the stage increments u_i and the LU
+   factors of W (within the memory budget; beyond it W is rebuilt and factored at every product, one Jacobian and one
+   LU a step). A product then costs, per step and for all k directions at once:
+     J(Y_i) dY_i     analytic (IntegratorStateJacobianApply: one pass over the bead pairs a stage),
+     K_i dX0         the central difference of two analytic products along the eight u_i,
+                       K_i d = (J(X0 + t d) u_i - J(X0 - t d) u_i) / (2 t) + O(t^2),  both sides one pass for all i,
+                     or, forward, (J(X0 + t d) u_i - J(X0) u_i) / t + O(t) with J(X0) u_i kept from the record,
+   and one solve per stage with the stored factors: no Jacobian, no factorization. The only approximation is the
+   difference in K_i; its step t = 1e-3 filament lengths over the direction's largest entry (central; 1e-5 forward)
+   balances truncation against rounding, which grows with J's stiffness as eps |J u| / t. */
+#define TANGENT_K_STEP         1e-3
+#define TANGENT_K_STEP_FORWARD 1e-5
 
 struct _n_IntegratorLinearization {
   Integrator      in;
   IntegratorFrame frame;
   PetscInt        n, nx, s, nsteps, ncap, kcap;
   PetscReal       gamma, a[TANGENT_MAX_STAGES * TANGENT_MAX_STAGES], C[TANGENT_MAX_STAGES * TANGENT_MAX_STAGES];
-  PetscReal       m[TANGENT_MAX_STAGES], bond, length, jv_step, jv_step_forward, k_step, k_step_forward;
-  PetscReal *h, *x0, *u, *v0, *vr, *rho, *x1; /* per step: h, X0, u (s nx), V(X0), V(X0 +- rho u) (2 s nx), rho (2 s) */
-  PetscReal *vy, *vrf;                        /* per step: V(Y_i), V(X0 + rho_f u_i) (s nx each) */
-  PetscBool  have[2];                         /* vr (central) and vrf (forward) computed for this record */
-  PetscBool  stored, Wcap; /* W's factors of every step kept (else one step's, rebuilt); room for them */
-  PetscReal *W;
-  PetscBLASInt *piv;
-  PetscReal    *y, *v, *w, *dx, *dy, *du, *vt, *tau; /* work: nx, nx, nx, nx k, nx k, s nx k, 2 nx k, k */
+  PetscReal       m[TANGENT_MAX_STAGES], length, k_step, k_step_forward;
+  PetscReal      *h, *x0, *u, *ju, *x1; /* per step: h, X0, u_i (s nx), J(X0) u_i (s nx, forward only); the end */
+  PetscBool       have_ju;              /* ju computed for this record */
+  PetscBool       stored, Wcap; /* W's factors of every step kept (else one step's, rebuilt); room for them */
+  PetscReal      *W;
+  PetscBLASInt   *piv;
+  PetscReal      *y, *w, *jp, *jm; /* work: nx, nx, s nx, s nx */
+  PetscReal      *dx, *dy, *du, *kd, *jd; /* work: nx k, nx k, s nx k, s nx k (K_i d_j), nx k */
 };
 
 PetscErrorCode IntegratorLinearizationCreate(Integrator in, IntegratorLinearization *lin)
 {
   IntegratorLinearization L;
   Filament                fil;
-  PetscReal               d;
+  PetscReal               a, d;
 
   PetscFunctionBeginUser;
   PetscCall(PetscCalloc1(1, &L));
@@ -248,18 +243,16 @@ PetscErrorCode IntegratorLinearizationCreate(Integrator in, IntegratorLinearizat
   PetscCall(IntegratorGetFrame(in, &L->frame));
   PetscCall(IntegratorGetFilament(in, &fil));
   PetscCall(FilamentGetStateSize(fil, &L->n));
-  PetscCall(FilamentGetGeometry(fil, &L->bond, &d));
+  PetscCall(FilamentGetGeometry(fil, &a, &d));
   {
     PetscInt N, dim;
     PetscCall(FilamentGetBeads(fil, &N, &dim));
-    L->length = (N - 1) * L->bond;
+    L->length = (N - 1) * a;
   }
   PetscCall(IntegratorRodas5PTableau(&L->s, &L->gamma, L->a, L->C, L->m));
-  L->jv_step = TANGENT_JV_STEP;
-  L->jv_step_forward = TANGENT_JV_STEP_FORWARD;
-  L->k_step = TANGENT_K_STEP;
+  L->k_step         = TANGENT_K_STEP;
   L->k_step_forward = TANGENT_K_STEP_FORWARD;
-  PetscCall(PetscMalloc3(L->nx, &L->y, L->nx, &L->v, L->nx, &L->w));
+  PetscCall(PetscMalloc4(L->nx, &L->y, L->nx, &L->w, L->s * L->nx, &L->jp, L->s * L->nx, &L->jm));
   *lin = L;
   PetscFunctionReturn(0);
 }
@@ -267,8 +260,7 @@ PetscErrorCode IntegratorLinearizationCreate(Integrator in, IntegratorLinearizat
 static PetscErrorCode LinearizationFreeRecord(IntegratorLinearization L)
 {
   PetscFunctionBeginUser;
-  PetscCall(PetscFree7(L->h, L->x0, L->u, L->v0, L->vr, L->rho, L->x1));
-  PetscCall(PetscFree2(L->vy, L->vrf));
+  PetscCall(PetscFree5(L->h, L->x0, L->u, L->ju, L->x1));
   PetscCall(PetscFree2(L->W, L->piv));
   L->nsteps = L->ncap = 0;
   L->Wcap = PETSC_FALSE;
@@ -282,18 +274,17 @@ PetscErrorCode IntegratorLinearizationDestroy(IntegratorLinearization *lin)
   PetscFunctionBeginUser;
   if (!L) PetscFunctionReturn(0);
   PetscCall(LinearizationFreeRecord(L));
-  PetscCall(PetscFree3(L->y, L->v, L->w));
-  PetscCall(PetscFree5(L->dx, L->dy, L->du, L->vt, L->tau));
+  PetscCall(PetscFree4(L->y, L->w, L->jp, L->jm));
+  PetscCall(PetscFree5(L->dx, L->dy, L->du, L->kd, L->jd));
   PetscCall(PetscFree(L));
   *lin = NULL;
   PetscFunctionReturn(0);
 }
 
-/* The difference steps: e in bond lengths, t and rho in filament lengths (for tests; defaults above) */
-PetscErrorCode IntegratorLinearizationSetSteps(IntegratorLinearization L, PetscReal jv_step, PetscReal k_step)
+/* The step of the central difference in K_i, in filament lengths (for tests; the default above) */
+PetscErrorCode IntegratorLinearizationSetStep(IntegratorLinearization L, PetscReal k_step)
 {
   PetscFunctionBeginUser;
-  L->jv_step = jv_step;
   L->k_step = k_step;
   PetscFunctionReturn(0);
 }
@@ -348,9 +339,8 @@ PetscErrorCode IntegratorLinearizationSetUp(IntegratorLinearization L, PetscReal
     L->ncap = (!L->stored || (double)grown * nx * (nx * sizeof(PetscReal) + sizeof(PetscBLASInt)) <= (double)max_bytes)
                   ? grown
                   : nsteps;
-    PetscCall(PetscMalloc7(L->ncap, &L->h, L->ncap * nx, &L->x0, L->ncap * s * nx, &L->u, L->ncap * nx, &L->v0,
-                           2 * L->ncap * s * nx, &L->vr, 2 * L->ncap * s, &L->rho, nx, &L->x1));
-    PetscCall(PetscMalloc2(L->ncap * s * nx, &L->vy, L->ncap * s * nx, &L->vrf));
+    PetscCall(PetscMalloc5(L->ncap, &L->h, L->ncap * nx, &L->x0, L->ncap * s * nx, &L->u, L->ncap * s * nx, &L->ju, nx,
+                           &L->x1));
     L->Wcap = L->stored;
     PetscCall(PetscMalloc2((L->stored ? L->ncap : 1) * nx * nx, &L->W, (L->stored ? L->ncap : 1) * nx, &L->piv));
   }
@@ -359,7 +349,7 @@ PetscErrorCode IntegratorLinearizationSetUp(IntegratorLinearization L, PetscReal
   PetscCall(PetscArraycpy(L->h, h, nsteps));
   StateFromPositions(L->n, nx, t0, R0, 0, NULL, L->x1, NULL);
   for (PetscInt q = 0; q < nsteps; q++) {
-    PetscReal    *x0 = &L->x0[q * nx], *u = &L->u[q * s * nx], *vy = &L->vy[q * s * nx];
+    PetscReal    *x0 = &L->x0[q * nx], *u = &L->u[q * s * nx];
     PetscReal    *W = L->stored ? &L->W[q * nx * nx] : L->W;
     PetscBLASInt *piv = L->stored ? &L->piv[q * nx] : L->piv;
 
@@ -372,8 +362,6 @@ PetscErrorCode IntegratorLinearizationSetUp(IntegratorLinearization L, PetscReal
         if (L->a[i * s + j] != 0)
           for (PetscInt c = 0; c < nx; c++) L->y[c] += L->a[i * s + j] * u[j * nx + c];
       PetscCall(IntegratorStateFunction(L->in, L->y, ui));
-      PetscCall(PetscArraycpy(&vy[i * nx], ui, nx));
-      if (i == 0) PetscCall(PetscArraycpy(&L->v0[q * nx], ui, nx)); /* Y_0 = X0 */
       for (PetscInt j = 0; j < i; j++)
         for (PetscInt c = 0; c < nx; c++) ui[c] += L->C[i * s + j] / h[q] * u[j * nx + c];
       PetscCallBLAS("LAPACKgetrs", LAPACKgetrs_("N", &bn, &bone, W, &bn, piv, ui, &bn, &info));
@@ -381,33 +369,8 @@ PetscErrorCode IntegratorLinearizationSetUp(IntegratorLinearization L, PetscReal
     for (PetscInt i = 0; i < s; i++)
       for (PetscInt c = 0; c < nx; c++) L->x1[c] += L->m[i] * u[i * nx + c];
   }
-  L->have[0] = L->have[1] = PETSC_FALSE;
+  L->have_ju = PETSC_FALSE;
   if (R1) PositionsFromState(L->frame, L->n, nx, L->x1, 0, NULL, R1, NULL);
-  PetscFunctionReturn(0);
-}
-
-/* V(X0 +- rho u_i) (central: both sides) or V(X0 + rho u_i) (forward) at every stage of the record, for the mixed
-   differences of K_i; computed at the first product of that kind after a record */
-static PetscErrorCode LinearizationSecondOrderData(IntegratorLinearization L, IntegratorDifference dif)
-{
-  const PetscInt  nx = L->nx, s = L->s, nsides = dif == INTEGRATOR_DIFFERENCE_CENTRAL ? 2 : 1;
-  const PetscReal step = dif == INTEGRATOR_DIFFERENCE_CENTRAL ? L->k_step : L->k_step_forward;
-
-  PetscFunctionBeginUser;
-  if (L->have[dif]) PetscFunctionReturn(0);
-  for (PetscInt q = 0; q < L->nsteps; q++)
-    for (PetscInt i = 0; i < s; i++) {
-      const PetscReal *x0 = &L->x0[q * nx], *ui = &L->u[(q * s + i) * nx], umax = MaxAbs(nx, ui);
-      PetscReal       *rho = &L->rho[(2 * q + dif) * s + i];
-      PetscReal *vr = dif == INTEGRATOR_DIFFERENCE_CENTRAL ? &L->vr[2 * (q * s + i) * nx] : &L->vrf[(q * s + i) * nx];
-      *rho = umax > 0 ? step * L->length / umax : 0;
-      if (umax > 0)
-        for (PetscInt sg = 0; sg < nsides; sg++) {
-          for (PetscInt c = 0; c < nx; c++) L->y[c] = x0[c] + (1 - 2 * sg) * *rho * ui[c];
-          PetscCall(IntegratorStateFunction(L->in, L->y, &vr[sg * nx]));
-        }
-    }
-  L->have[dif] = PETSC_TRUE;
   PetscFunctionReturn(0);
 }
 
@@ -424,45 +387,56 @@ PetscErrorCode IntegratorLinearizationGetMemory(IntegratorLinearization L, Petsc
 PetscErrorCode IntegratorLinearizationApply(IntegratorLinearization L, IntegratorDifference dif, PetscInt k,
                                             const PetscReal dR0[], PetscReal dR1[])
 {
-  const PetscInt nx = L->nx, s = L->s, nsides = dif == INTEGRATOR_DIFFERENCE_CENTRAL ? 2 : 1;
-  PetscBLASInt   bn, bk, info;
+  const PetscInt  nx = L->nx, s = L->s;
+  const PetscBool central = (PetscBool)(dif == INTEGRATOR_DIFFERENCE_CENTRAL);
+  PetscBLASInt    bn, bk, info;
 
   PetscFunctionBeginUser;
   PetscCheck(L->nsteps > 0, PETSC_COMM_SELF, PETSC_ERR_ORDER,
              "IntegratorLinearizationApply() before IntegratorLinearizationSetUp()");
-  PetscCall(LinearizationSecondOrderData(L, dif));
+  if (!central && !L->have_ju) { /* J(X0) u_i of every step, for the forward differences */
+    for (PetscInt q = 0; q < L->nsteps; q++)
+      PetscCall(IntegratorStateJacobianApply(L->in, &L->x0[q * nx], s, &L->u[q * s * nx], &L->ju[q * s * nx]));
+    L->have_ju = PETSC_TRUE;
+  }
   PetscCall(PetscBLASIntCast(nx, &bn));
   PetscCall(PetscBLASIntCast(k, &bk));
   if (k > L->kcap) {
-    PetscCall(PetscFree5(L->dx, L->dy, L->du, L->vt, L->tau));
-    PetscCall(PetscMalloc5(nx * k, &L->dx, nx * k, &L->dy, s * nx * k, &L->du, 2 * nx * k, &L->vt, k, &L->tau));
+    PetscCall(PetscFree5(L->dx, L->dy, L->du, L->kd, L->jd));
+    PetscCall(PetscMalloc5(nx * k, &L->dx, nx * k, &L->dy, s * nx * k, &L->du, s * nx * k, &L->kd, nx * k, &L->jd));
     L->kcap = k;
   }
   StateFromPositions(L->n, nx, 0, dR0, k, dR0, L->w, L->dx); /* only the tangents matter here */
   for (PetscInt q = 0; q < L->nsteps; q++) {
-    const PetscReal *x0 = &L->x0[q * nx], *u = &L->u[q * s * nx], *v0 = &L->v0[q * nx], hq = L->h[q];
+    const PetscReal *x0 = &L->x0[q * nx], *u = &L->u[q * s * nx], hq = L->h[q];
     PetscReal       *W = L->stored ? &L->W[q * nx * nx] : L->W;
     PetscBLASInt    *piv = L->stored ? &L->piv[q * nx] : L->piv;
 
     if (!L->stored) PetscCall(LinearizationFactor(L, x0, hq, W, piv));
-    for (PetscInt j = 0; j < k; j++) { /* V(X0 +- t d) */
-      const PetscReal dmax = MaxAbs(nx, &L->dx[j * nx]);
-      L->tau[j] =
-          dmax > 0 ? (dif == INTEGRATOR_DIFFERENCE_CENTRAL ? L->k_step : L->k_step_forward) * L->length / dmax : 0;
-      if (dmax == 0) continue;
-      for (PetscInt sg = 0; sg < nsides; sg++) {
-        for (PetscInt c = 0; c < nx; c++) L->y[c] = x0[c] + (1 - 2 * sg) * L->tau[j] * L->dx[j * nx + c];
-        PetscCall(IntegratorStateFunction(L->in, L->y, &L->vt[(2 * j + sg) * nx]));
+    for (PetscInt j = 0; j < k; j++) { /* K_i d_j for every stage i: kd[(i k + j) nx] */
+      const PetscReal *dxj = &L->dx[j * nx], dmax = MaxAbs(nx, dxj);
+      const PetscReal  t = dmax > 0 ? (central ? L->k_step : L->k_step_forward) * L->length / dmax : 0;
+      if (t == 0) {
+        for (PetscInt i = 0; i < s; i++) PetscCall(PetscArrayzero(&L->kd[(i * k + j) * nx], nx));
+        continue;
+      }
+      for (PetscInt c = 0; c < nx; c++) L->y[c] = x0[c] + t * dxj[c];
+      PetscCall(IntegratorStateJacobianApply(L->in, L->y, s, u, L->jp));
+      if (central) {
+        for (PetscInt c = 0; c < nx; c++) L->y[c] = x0[c] - t * dxj[c];
+        PetscCall(IntegratorStateJacobianApply(L->in, L->y, s, u, L->jm));
+      }
+      for (PetscInt i = 0; i < s; i++) {
+        const PetscReal *p = &L->jp[i * nx], *m = central ? &L->jm[i * nx] : &L->ju[(q * s + i) * nx];
+        PetscReal       *kd = &L->kd[(i * k + j) * nx];
+        const PetscReal  den = central ? 2 * t : t;
+        for (PetscInt c = 0; c < nx; c++) kd[c] = (p[c] - m[c]) / den;
       }
     }
     for (PetscInt i = 0; i < s; i++) {
-      const PetscReal *ui = &u[i * nx], rho = L->rho[(2 * q + dif) * s + i];
-      const PetscReal *vri =
-          dif == INTEGRATOR_DIFFERENCE_CENTRAL ? &L->vr[2 * (q * s + i) * nx] : &L->vrf[(q * s + i) * nx];
-      const PetscReal *vyi = &L->vy[(q * s + i) * nx];
-      PetscReal       *dui = &L->du[i * nx * k];
+      PetscReal *dui = &L->du[i * nx * k];
 
-      PetscCall(PetscArraycpy(L->y, x0, nx)); /* the stage argument Y_i */
+      PetscCall(PetscArraycpy(L->y, x0, nx)); /* the stage argument Y_i and its tangents dY_i */
       for (PetscInt j = 0; j < i; j++)
         if (L->a[i * s + j] != 0)
           for (PetscInt c = 0; c < nx; c++) L->y[c] += L->a[i * s + j] * u[j * nx + c];
@@ -470,35 +444,10 @@ PetscErrorCode IntegratorLinearizationApply(IntegratorLinearization L, Integrato
       for (PetscInt j = 0; j < i; j++)
         if (L->a[i * s + j] != 0)
           for (PetscInt c = 0; c < nx * k; c++) L->dy[c] += L->a[i * s + j] * L->du[j * nx * k + c];
-      for (PetscInt c = 0; c < nx * k; c++) dui[c] = 0;
+      PetscCall(IntegratorStateJacobianApply(L->in, L->y, k, L->dy, L->jd));
+      for (PetscInt c = 0; c < nx * k; c++) dui[c] = L->jd[c] + L->kd[i * k * nx + c];
       for (PetscInt j = 0; j < i; j++)
         for (PetscInt c = 0; c < nx * k; c++) dui[c] += L->C[i * s + j] / hq * L->du[j * nx * k + c];
-      for (PetscInt j = 0; j < k; j++) {
-        const PetscReal *dyj = &L->dy[j * nx], *dxj = &L->dx[j * nx], ymax = MaxAbs(nx, dyj);
-        PetscReal       *d = &dui[j * nx];
-        if (ymax > 0 && dif == INTEGRATOR_DIFFERENCE_FORWARD) { /* J(Y_i) dY_i */
-          const PetscReal e = L->jv_step_forward * L->bond / ymax;
-          for (PetscInt c = 0; c < nx; c++) L->w[c] = L->y[c] + e * dyj[c];
-          PetscCall(IntegratorStateFunction(L->in, L->w, L->v));
-          for (PetscInt c = 0; c < nx; c++) d[c] += (L->v[c] - vyi[c]) / e;
-        } else if (ymax > 0) {
-          const PetscReal e = L->jv_step * L->bond / ymax;
-          for (PetscInt c = 0; c < nx; c++) L->w[c] = L->y[c] + e * dyj[c];
-          PetscCall(IntegratorStateFunction(L->in, L->w, L->v));
-          for (PetscInt c = 0; c < nx; c++) d[c] += L->v[c] / (2 * e);
-          for (PetscInt c = 0; c < nx; c++) L->w[c] = L->y[c] - e * dyj[c];
-          PetscCall(IntegratorStateFunction(L->in, L->w, L->v));
-          for (PetscInt c = 0; c < nx; c++) d[c] -= L->v[c] / (2 * e);
-        }
-        if (rho > 0 && L->tau[j] > 0) /* K_i dX0: the mixed differences at (t, rho) and (-t, -rho), averaged */
-          for (PetscInt sg = 0; sg < nsides; sg++) {
-            const PetscReal  t = (1 - 2 * sg) * L->tau[j], r = (1 - 2 * sg) * rho, *vtj = &L->vt[(2 * j + sg) * nx];
-            const PetscReal *vrs = &vri[sg * nx];
-            for (PetscInt c = 0; c < nx; c++) L->w[c] = x0[c] + t * dxj[c] + r * ui[c];
-            PetscCall(IntegratorStateFunction(L->in, L->w, L->v));
-            for (PetscInt c = 0; c < nx; c++) d[c] += (L->v[c] - vtj[c] - vrs[c] + v0[c]) / (nsides * t * r);
-          }
-      }
       PetscCallBLAS("LAPACKgetrs", LAPACKgetrs_("N", &bn, &bk, W, &bn, piv, dui, &bn, &info));
     }
     for (PetscInt i = 0; i < s; i++)

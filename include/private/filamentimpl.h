@@ -31,6 +31,8 @@ struct _p_Filament {
   PetscBool     emusing; /* the emulated factorization's zero pivot, between FactorStart and FactorFinish */
   PetscReal    *ensBH;   /* FilamentCUDAVelocityEnsemble on this (member 0): the members' B, then their H */
   PetscInt      nens;    /* its capacity, members */
+  PetscReal    *jvw;     /* work of FilamentVelocityJacobianApply(): the force band, then directions and their dF */
+  PetscInt      jvcap;   /* its capacity, reals */
 };
 
 /* The velocity, its Jacobian and the flow gradient in axes turned by theta against the lab's (src/filament.c; the
@@ -38,6 +40,9 @@ struct _p_Filament {
 PETSC_INTERN PetscErrorCode FilamentFlowGradientInFrame(Filament, PetscReal t, PetscReal theta, PetscReal G[9], PetscReal dGdt[9], PetscReal dGdtheta[9]);
 PETSC_INTERN PetscErrorCode FilamentVelocityInFrame(Filament, PetscReal t, PetscReal theta, const PetscReal R[], PetscReal V[]);
 PETSC_INTERN PetscErrorCode FilamentVelocityJacobianInFrame(Filament, PetscReal t, PetscReal theta, const PetscReal R[], PetscInt ld, PetscReal J[]);
+PETSC_INTERN PetscErrorCode FilamentVelocityJacobianApplyInFrame(Filament, PetscReal t, PetscReal theta, const PetscReal R[],
+                                                                 PetscInt k, PetscInt ld, const PetscReal dR[],
+                                                                 PetscReal dV[]);
 
 /* dF/dR in band storage: block (j, k = j + o - 2) at band[(5 j + o) 9 + 3 r + c], N x 5 blocks of 3 x 3 */
 PETSC_INTERN PetscErrorCode FilamentForceJacobianBand(Filament, const PetscReal R[], PetscReal band[]);

@@ -18,6 +18,9 @@ PETSC_INTERN PetscErrorCode IntegratorTSDescription(TS, char *buf, size_t len);
 PETSC_INTERN PetscErrorCode IntegratorGetStateSize(Integrator, PetscInt *nx);
 PETSC_INTERN PetscErrorCode IntegratorStateFunction(Integrator, const PetscReal x[], PetscReal y[]);
 PETSC_INTERN PetscErrorCode IntegratorStateJacobian(Integrator, const PetscReal x[], PetscReal J[]);
+/* J(x) dX for k directions (nx x k, column-major), analytic, without the matrix */
+PETSC_INTERN PetscErrorCode IntegratorStateJacobianApply(Integrator, const PetscReal x[], PetscInt k, const PetscReal dX[],
+                                                         PetscReal dY[]);
 
 /* Rodas5P's transformed coefficients (src/rodas5p.c): a and C row-major, stages x stages (8) */
 PETSC_INTERN PetscErrorCode IntegratorRodas5PTableau(PetscInt *stages, PetscReal *gamma, PetscReal a[], PetscReal C[], PetscReal m[]);
