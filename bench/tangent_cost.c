@@ -1,14 +1,23 @@
 /* Cost of the map's derivative against the map, side by side in one run: one adaptive map (StrobeApply), one frozen
    forward-difference product (-orbit_jacobian fd: one frozen replay), the stored tangent's set-up (one replay with
    a Jacobian and an LU a step), one stored product (central differences inside; Newton's: forward ones), blocks of
-   -k directions by the stored and by the exact-Jacobian (matrix) paths. Each cost is printed in seconds and in maps;
-   the products are checked against each other.
+   -k directions by the stored and by the exact-Jacobian (matrix) paths; and with -orbit_jacobian tangent, the map
+   that captures its linearization as it runs and Newton's products from it (no set-up replay). Each cost is printed in seconds and in maps;
+   the products are checked against each other. Times are the process's CPU time (clock_gettime with CLOCK_PROCESS_CPUTIME_ID), so that other
+   jobs on a shared machine do not count; the runs are single-threaded.
      bench_tangent_cost -N 256 [-k 16] [-reps 3] [-skip_matrix] [any orbitfind option]
    Built on demand: cmake --build build --target bench_tangent_cost; bench/tangent_cost.sh runs it. */
 #include <filament.h>
 #include <integrator.h>
 #include <strobe.h>
-#include <petsctime.h>
+#include <time.h>
+
+static void CPUTime(PetscReal *t)
+{
+  struct timespec ts;
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  *t = ts.tv_sec + 1e-9 * ts.tv_nsec;
+}
 
 static PetscReal Dist(PetscInt m, const PetscReal *a, const PetscReal *b, PetscReal *nb)
 {
@@ -57,9 +66,9 @@ int main(int argc, char **argv)
   for (PetscInt i = 0; i < m * k; i++) PetscCall(PetscRandomGetValueReal(rnd, &V[i]));
   PetscCall(PetscRandomDestroy(&rnd));
 
-  PetscCall(PetscTime(&t0));
+  CPUTime(&t0);
   for (PetscInt r = 0; r < reps; r++) PetscCall(StrobeApply(s, x, y));
-  PetscCall(PetscTime(&t1));
+  CPUTime(&t1);
   tmap = (t1 - t0) / reps;
   PetscCall(IntegratorGetRecordedSteps(in, &nsteps));
   PetscCall(PetscPrintf(PETSC_COMM_SELF, "N %d, m %d, p %d, %d steps\n", (int)(n / 2), (int)m, (int)p, (int)nsteps));
@@ -67,21 +76,21 @@ int main(int argc, char **argv)
 
   PetscCall(StrobeSetJacobian(s, STROBE_JACOBIAN_FD));
   PetscCall(StrobeDerivative(s, V, d)); /* the first replays the base once per record */
-  PetscCall(PetscTime(&t0));
+  CPUTime(&t0);
   for (PetscInt r = 0; r < reps; r++) PetscCall(StrobeDerivative(s, V, d));
-  PetscCall(PetscTime(&t1));
+  CPUTime(&t1);
   PetscCall(PetscPrintf(PETSC_COMM_SELF, "%-40s %9.3f s  %6.3f maps\n", "product, frozen forward difference",
                         (t1 - t0) / reps, (t1 - t0) / reps / tmap));
 
   PetscCall(StrobeSetTangentPath(s, STROBE_TANGENT_PATH_STORED));
-  PetscCall(PetscTime(&t0));
+  CPUTime(&t0);
   PetscCall(StrobeTangent(s, 1, V, T)); /* set-up and one product */
-  PetscCall(PetscTime(&t1));
+  CPUTime(&t1);
   {
     const PetscReal tsetup_and_one = t1 - t0;
-    PetscCall(PetscTime(&t0));
+    CPUTime(&t0);
     for (PetscInt r = 0; r < reps; r++) PetscCall(StrobeTangent(s, 1, V, T));
-    PetscCall(PetscTime(&t1));
+    CPUTime(&t1);
     PetscCall(PetscPrintf(PETSC_COMM_SELF, "%-40s %9.3f s  %6.3f maps\n", "stored tangent: set-up",
                           tsetup_and_one - (t1 - t0) / reps, (tsetup_and_one - (t1 - t0) / reps) / tmap));
     PetscCall(PetscPrintf(PETSC_COMM_SELF, "%-40s %9.3f s  %6.3f maps\n", "stored tangent: one product",
@@ -89,16 +98,41 @@ int main(int argc, char **argv)
   }
   PetscCall(PetscPrintf(PETSC_COMM_SELF, "  |forward difference - stored| / |stored| = %.2e\n",
                         (double)(Dist(m, d, T, &nrm) / nrm)));
-  PetscCall(PetscTime(&t0));
+  CPUTime(&t0);
   for (PetscInt r = 0; r < reps; r++) PetscCall(StrobeTangentNewton(s, V, d));
-  PetscCall(PetscTime(&t1));
+  CPUTime(&t1);
   PetscCall(PetscPrintf(PETSC_COMM_SELF, "%-40s %9.3f s  %6.3f maps\n", "stored tangent, Newton's: one product",
                         (t1 - t0) / reps, (t1 - t0) / reps / tmap));
   PetscCall(
       PetscPrintf(PETSC_COMM_SELF, "  |Newton's - stored| / |stored| = %.2e\n", (double)(Dist(m, d, T, &nrm) / nrm)));
-  PetscCall(PetscTime(&t0));
+  { /* Newton's products with -orbit_jacobian tangent: the map captures its linearization, no set-up replay */
+    PetscReal *dc;
+    PetscCall(PetscMalloc1(m, &dc));
+    PetscCall(StrobeSetJacobian(s, STROBE_JACOBIAN_TANGENT));
+    PetscCall(StrobeApply(s, x, y)); /* first touch of the kept buffers */
+    CPUTime(&t0);
+    for (PetscInt r = 0; r < reps; r++) PetscCall(StrobeApply(s, x, y));
+    CPUTime(&t1);
+    PetscCall(PetscPrintf(PETSC_COMM_SELF, "%-40s %9.3f s  %6.3f maps\n", "map capturing its linearization",
+                          (t1 - t0) / reps, (t1 - t0) / reps / tmap));
+    CPUTime(&t0);
+    PetscCall(StrobeTangentNewton(s, V, dc));
+    CPUTime(&t1);
+    PetscCall(PetscPrintf(PETSC_COMM_SELF, "%-40s %9.3f s  %6.3f maps\n", "captured, Newton's: first product",
+                          t1 - t0, (t1 - t0) / tmap));
+    CPUTime(&t0);
+    for (PetscInt r = 0; r < reps; r++) PetscCall(StrobeTangentNewton(s, V, dc));
+    CPUTime(&t1);
+    PetscCall(PetscPrintf(PETSC_COMM_SELF, "%-40s %9.3f s  %6.3f maps\n", "captured, Newton's: one product",
+                          (t1 - t0) / reps, (t1 - t0) / reps / tmap));
+    PetscCall(PetscPrintf(PETSC_COMM_SELF, "  |captured Newton's - stored| / |stored| = %.2e\n",
+                          (double)(Dist(m, dc, T, &nrm) / nrm)));
+    PetscCall(StrobeSetJacobian(s, STROBE_JACOBIAN_FD));
+    PetscCall(PetscFree(dc));
+  }
+  CPUTime(&t0);
   PetscCall(StrobeTangent(s, k, V, T));
-  PetscCall(PetscTime(&t1));
+  CPUTime(&t1);
   {
     char what[64];
     PetscCall(PetscSNPrintf(what, sizeof(what), "stored tangent: block of %d", (int)k));
@@ -108,9 +142,9 @@ int main(int argc, char **argv)
     PetscReal worst = 0;
     char      what[64];
     PetscCall(StrobeSetTangentPath(s, STROBE_TANGENT_PATH_MATRIX));
-    PetscCall(PetscTime(&t0));
+    CPUTime(&t0);
     PetscCall(StrobeTangent(s, k, V, Tm));
-    PetscCall(PetscTime(&t1));
+    CPUTime(&t1);
     PetscCall(PetscSNPrintf(what, sizeof(what), "exact-Jacobian tangent: block of %d", (int)k));
     PetscCall(PetscPrintf(PETSC_COMM_SELF, "%-40s %9.3f s  %6.3f maps\n", what, t1 - t0, (t1 - t0) / tmap));
     for (PetscInt j = 0; j < k; j++) worst = PetscMax(worst, Dist(m, &T[j * m], &Tm[j * m], &nrm) / nrm);

@@ -867,7 +867,10 @@ PetscErrorCode FilamentVelocityJacobianInFrame(Filament f, PetscReal t, PetscRea
      d(M(r) F_j) + M(r) dF_j = (A' s) F_j + A dF_j + (C' s (r.F_j) + C (e.F_j + r.dF_j)) r + C (r.F_j) e,
    the derivative of A F + C (r.F) r along e. The loop over i writes arrays indexed by i (no reduction), so it
    vectorizes as JacobianColumns2() does; the self pair (r = 0) gives A = mu0, C = A' = C' = 0, i.e. mu0 dF_i.
-   x, y, fx, fy: positions and forces; ex, ey, gx, gy: direction q's dR and dF at [q N + i]; ux, uy: the result. */
+   x, y, fx, fy: positions and forces; ex, ey, gx, gy: direction q's dR and dF at [q N + i]; ux, uy: the result.
+   The targets go in tiles of JACOBIAN_APPLY_TILE beads, so that a tile's ex, ey, ux, uy for 8 directions (16 KB)
+   stay in the L1 cache while every source passes over them. */
+#define JACOBIAN_APPLY_TILE 64
 static inline __attribute__((always_inline)) void JacobianApplyPairs2(const PetscInt K, PetscInt N,
                                                                       const PetscReal *restrict x,
                                                                       const PetscReal *restrict y,
@@ -881,15 +884,19 @@ static inline __attribute__((always_inline)) void JacobianApplyPairs2(const Pets
                                                                       PetscReal *restrict uy)
 {
   for (PetscInt k = 0; k < K * N; k++) ux[k] = uy[k] = 0;
+  for (PetscInt i0 = 0; i0 < N; i0 += JACOBIAN_APPLY_TILE)
   for (PetscInt j = 0; j < N; j++) {
     const PetscReal xj = x[j], yj = y[j], Fx = fx[j], Fy = fy[j];
+    const PetscInt  i1 = PetscMin(N, i0 + JACOBIAN_APPLY_TILE);
     PetscReal       exj[K], eyj[K], gxj[K], gyj[K];
     for (PetscInt q = 0; q < K; q++) exj[q] = ex[q * N + j], eyj[q] = ey[q * N + j], gxj[q] = gx[q * N + j], gyj[q] = gy[q * N + j];
-    for (PetscInt i = 0; i < N; i++) {
+#pragma GCC ivdep
+    for (PetscInt i = i0; i < i1; i++) {
       const PetscReal rx = x[i] - xj, ry = y[i] - yj;
       PetscReal       A, C, dA, dC, iR;
       RPYCoefficients(PetscSqrtReal(rx * rx + ry * ry), d, mu0, &A, &C, &dA, &dC, &iR);
       const PetscReal rF = rx * Fx + ry * Fy, CrF = C * rF;
+#pragma GCC unroll 8
       for (PetscInt q = 0; q < K; q++) {
         const PetscReal erx = ex[q * N + i] - exj[q], ery = ey[q * N + i] - eyj[q];
         const PetscReal s = (rx * erx + ry * ery) * iR;

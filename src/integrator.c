@@ -4,6 +4,7 @@
    Also registers the paper's Cash-Karp 5(4) tableau as TSRK type "ck5", RODASP as TSROSW type "rodasp" and
    the TS type "rodas5p" (src/rodas5p.c). */
 #include <integrator.h>
+#include <petscblaslapack.h>
 #include <private/filamentimpl.h>
 #include <private/integratorimpl.h>
 #include <private/options.h>
@@ -41,6 +42,12 @@ struct _p_Integrator {
   PetscLogEvent   ev_rhs, ev_jac, ev_fac, ev_sol;
   IntegratorJacobianType jactype; /* as asked (-integ_jacobian_type) */
   PetscBool              jac_cuda; /* resolved: the implicit step's matrix lives on the device */
+  PetscReal             *lu;       /* the adaptive TS's step factors on the CPU (HostLU), nx^2, and pivots */
+  PetscBLASInt          *lupiv;
+  PetscBool              host_lu;  /* the adaptive TS is Rodas5P with HostLU: its steps can be captured */
+  IntegratorLinearization capture; /* filled by the next IntegratorIntegrate() (IntegratorCaptureLinearization) */
+  size_t                 capture_bytes;
+  PetscLogEvent          ev_hfac, ev_hsol;
 };
 
 const char *const IntegratorJacobianTypes[] = {"auto", "cpu", "cuda", "IntegratorJacobianType", "INTEGRATOR_JACOBIAN_", NULL};
@@ -340,6 +347,91 @@ static PetscErrorCode DeviceLUApply(PC pc, Vec b, Vec x)
   PetscFunctionReturn(0);
 }
 
+/* The PC of the adaptive TS's CPU step with Rodas5P: LAPACK getrf on a copy of P and getrs per solve, the operations
+   of PETSc's dense LU (MatLUFactor_SeqDense), so the map is unchanged, but with the factors and pivots where the
+   integrator can hand them to the map's tangent (IntegratorCaptureLinearization): PETSc 3.18 keeps a dense factor's
+   pivots private. A zero pivot is a PC failure, which the step treats as PETSc's LU's (retried shorter). */
+static PetscErrorCode HostLUSetUp(PC pc)
+{
+  Integrator         in;
+  Mat                P;
+  const PetscScalar *p;
+  PetscInt           lda;
+  PetscBLASInt       bn, info;
+
+  PetscFunctionBeginUser;
+  PetscCall(PCShellGetContext(pc, &in));
+  PetscCall(PCGetOperators(pc, NULL, &P));
+  PetscCall(PetscLogEventBegin(in->ev_hfac, 0, 0, 0, 0));
+  PetscCall(PetscBLASIntCast(in->nx, &bn));
+  PetscCall(MatDenseGetLDA(P, &lda));
+  PetscCall(MatDenseGetArrayRead(P, &p));
+  for (PetscInt c = 0; c < in->nx; c++) PetscCall(PetscArraycpy(&in->lu[c * in->nx], &p[c * lda], in->nx));
+  PetscCall(MatDenseRestoreArrayRead(P, &p));
+  PetscCallBLAS("LAPACKgetrf", LAPACKgetrf_(&bn, &bn, in->lu, &bn, in->lupiv, &info));
+  PetscCall(PetscLogFlops(2.0 * in->nx * in->nx * in->nx / 3.0));
+  PetscCall(PetscLogEventEnd(in->ev_hfac, 0, 0, 0, 0));
+  if (info) PetscCall(PCSetFailedReason(pc, PC_FACTOR_NUMERIC_ZEROPIVOT));
+  PetscFunctionReturn(0);
+}
+
+static PetscErrorCode HostLUApply(PC pc, Vec b, Vec x)
+{
+  Integrator   in;
+  PetscScalar *px;
+  PetscBLASInt bn, bone = 1, info;
+
+  PetscFunctionBeginUser;
+  PetscCall(PCShellGetContext(pc, &in));
+  PetscCall(PetscLogEventBegin(in->ev_hsol, 0, 0, 0, 0));
+  PetscCall(PetscBLASIntCast(in->nx, &bn));
+  PetscCall(VecCopy(b, x));
+  PetscCall(VecGetArray(x, &px));
+  PetscCallBLAS("LAPACKgetrs", LAPACKgetrs_("N", &bn, &bone, in->lu, &bn, in->lupiv, px, &bn, &info));
+  PetscCall(VecRestoreArray(x, &px));
+  PetscCall(PetscLogFlops(2.0 * in->nx * in->nx));
+  PetscCall(PetscLogEventEnd(in->ev_hsol, 0, 0, 0, 0));
+  PetscFunctionReturn(0);
+}
+
+/* HostLU for the adaptive TS when it is Rodas5P with the LU that the integrator sets (not another -integ_pc_type) */
+static PetscErrorCode UseHostLU(Integrator in, TS ts)
+{
+  SNES      snes;
+  KSP       ksp;
+  PC        pc;
+  PetscBool rodas, lu, pre;
+
+  PetscFunctionBeginUser;
+  in->host_lu = PETSC_FALSE;
+  PetscCall(PetscObjectTypeCompare((PetscObject)ts, "rodas5p", &rodas));
+  if (!rodas) PetscFunctionReturn(0);
+  PetscCall(TSGetSNES(ts, &snes));
+  PetscCall(SNESGetKSP(snes, &ksp));
+  PetscCall(KSPGetPC(ksp, &pc));
+  PetscCall(PetscObjectTypeCompare((PetscObject)ksp, KSPPREONLY, &pre));
+  PetscCall(PetscObjectTypeCompare((PetscObject)pc, PCLU, &lu));
+  if (!pre || !lu) PetscFunctionReturn(0);
+  PetscCall(PetscFree2(in->lu, in->lupiv));
+  PetscCall(PetscMalloc2(in->nx * in->nx, &in->lu, in->nx, &in->lupiv));
+  PetscCall(PCSetType(pc, PCSHELL));
+  PetscCall(PCShellSetContext(pc, in));
+  PetscCall(PCShellSetName(pc, "dense LU (LAPACK getrf/getrs; the factors are kept for the map's tangent)"));
+  PetscCall(PCShellSetSetUp(pc, HostLUSetUp));
+  PetscCall(PCShellSetApply(pc, HostLUApply));
+  in->host_lu = PETSC_TRUE;
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode IntegratorCaptureLinearization(Integrator in, IntegratorLinearization L, size_t max_bytes)
+{
+  PetscFunctionBeginUser;
+  in->capture       = L;
+  in->capture_bytes = max_bytes;
+  if (L) PetscCall(IntegratorLinearizationCaptureBegin(L, max_bytes)); /* incomplete until a run captures it whole */
+  PetscFunctionReturn(0);
+}
+
 static PetscErrorCode UseDeviceLU(Integrator in, TS ts)
 {
   SNES snes;
@@ -466,6 +558,22 @@ static PetscErrorCode RecordStep(TS ts)
     in->tsteps = tmp;
   }
   in->tsteps[in->nsteps++] = h;
+  if (in->capture && in->host_lu) { /* the step just accepted, with the factors its stages used */
+    PetscErrorCode (*stages)(TS, Vec *, const Vec **, const Vec **) = NULL;
+    Vec                X0;
+    const Vec         *U, *F;
+    const PetscScalar *x0, *u[INTEGRATOR_RODAS5P_STAGES], *f[INTEGRATOR_RODAS5P_STAGES];
+    PetscCall(PetscObjectQueryFunction((PetscObject)ts, "TSRodas5PGetStages_C", &stages));
+    PetscCheck(stages, PETSC_COMM_SELF, PETSC_ERR_PLIB, "the capture of the tangent needs the Rodas5P TS");
+    PetscCall(stages(ts, &X0, &U, &F));
+    PetscCall(VecGetArrayRead(X0, &x0));
+    for (PetscInt i = 0; i < INTEGRATOR_RODAS5P_STAGES; i++) PetscCall(VecGetArrayRead(U[i], &u[i]));
+    for (PetscInt i = 0; i < INTEGRATOR_RODAS5P_STAGES; i++) PetscCall(VecGetArrayRead(F[i], &f[i]));
+    PetscCall(IntegratorLinearizationCaptureStep(in->capture, h, x0, u, f, in->lu, in->lupiv));
+    for (PetscInt i = 0; i < INTEGRATOR_RODAS5P_STAGES; i++) PetscCall(VecRestoreArrayRead(F[i], &f[i]));
+    for (PetscInt i = 0; i < INTEGRATOR_RODAS5P_STAGES; i++) PetscCall(VecRestoreArrayRead(U[i], &u[i]));
+    PetscCall(VecRestoreArrayRead(X0, &x0));
+  }
   if (in->step_monitor) {
     const PetscScalar *x;
     PetscCall(VecGetArrayRead(X, &x));
@@ -522,6 +630,8 @@ PetscErrorCode IntegratorCreate(Filament fil, Integrator *integ)
   PetscCall(PetscLogEventRegister("FilJacobian", TS_CLASSID, &in->ev_jac));
   PetscCall(PetscLogEventRegister("DeviceLUFactor", TS_CLASSID, &in->ev_fac));
   PetscCall(PetscLogEventRegister("DeviceLUSolve", TS_CLASSID, &in->ev_sol));
+  PetscCall(PetscLogEventRegister("StepLUFactor", TS_CLASSID, &in->ev_hfac));
+  PetscCall(PetscLogEventRegister("StepLUSolve", TS_CLASSID, &in->ev_hsol));
   PetscCall(TSCreate(PETSC_COMM_SELF, &in->ts));
   PetscCall(TSCreate(PETSC_COMM_SELF, &in->frozen));
   *integ = in;
@@ -642,7 +752,7 @@ PetscErrorCode IntegratorSetFromOptions(Integrator in)
       PetscCheck(have || in->fil->step_emulate, PETSC_COMM_SELF, PETSC_ERR_SUP, "-integ_jacobian_type cuda: no CUDA device is visible to this process (or orbitfind was built without CUDA); use -integ_jacobian_type cpu");
       PetscCall(UseDeviceLU(in, in->ts));
       PetscCall(UseDeviceLU(in, in->frozen));
-    }
+    } else PetscCall(UseHostLU(in, in->ts));
   }
   PetscCall(TSGetAdapt(in->frozen, &adapt));
   PetscCall(TSAdaptSetType(adapt, TSADAPTNONE));
@@ -868,6 +978,7 @@ PetscErrorCode IntegratorIntegrate(Integrator in, PetscReal t0, PetscReal t1, co
   PetscCall(TSSetTimeStep(in->ts, PetscMin(in->dt0, t1 - t0)));
   PetscCall(TSSetSolution(in->ts, in->X));
   in->rej_seen[0] = in->lits_seen[0] = 0; /* TSSolve() from step 0 resets the TS's rejection and linear-iteration counters */
+  if (in->capture && in->host_lu) PetscCall(IntegratorLinearizationCaptureBegin(in->capture, in->capture_bytes));
   PetscCall(TSSolve(in->ts, in->X));
   PetscCall(TSGetConvergedReason(in->ts, &reason));
   PetscCall(TSGetTime(in->ts, &tend));
@@ -878,6 +989,12 @@ PetscErrorCode IntegratorIntegrate(Integrator in, PetscReal t0, PetscReal t1, co
     PetscCall(CollectStats(in, in->ts, steps));
   }
   if (reason < 0 || tend < t1 - 1e-12 * PetscMax(1, PetscAbsReal(t1))) PetscCall(Diagnose(in, in->ts, reason));
+  if (in->capture && in->host_lu) {
+    const PetscScalar *x;
+    PetscCall(VecGetArrayRead(in->X, &x));
+    PetscCall(IntegratorLinearizationCaptureEnd(in->capture, x));
+    PetscCall(VecRestoreArrayRead(in->X, &x));
+  }
   PetscCall(StoreState(in, R1));
   PetscFunctionReturn(0);
 }
@@ -997,6 +1114,17 @@ PetscErrorCode IntegratorStateJacobian(Integrator in, const PetscReal x[], Petsc
 PetscErrorCode IntegratorStateJacobianApply(Integrator in, const PetscReal x[], PetscInt k, const PetscReal dX[],
                                             PetscReal dY[])
 {
+  PetscFunctionBeginUser;
+  PetscCall(IntegratorStateJacobianApplyAt(in, x, NULL, k, dX, dY));
+  PetscFunctionReturn(0);
+}
+
+/* IntegratorStateJacobianApply() where the caller has f = IntegratorStateFunction(x) (NULL: computed here): the
+   co-rotating rows need the velocity at x, v_i = f_i + Omega E r_i with Omega = f[n + 1], and the stored tangent
+   has it from the base step, which saves a velocity evaluation a product. */
+PetscErrorCode IntegratorStateJacobianApplyAt(Integrator in, const PetscReal x[], const PetscReal f[], PetscInt k,
+                                              const PetscReal dX[], PetscReal dY[])
+{
   const PetscInt n = in->n, nx = in->nx, N = in->fil->N;
 
   PetscFunctionBeginUser;
@@ -1019,7 +1147,12 @@ PetscErrorCode IntegratorStateJacobianApply(Integrator in, const PetscReal x[], 
   }
   {
     PetscReal *v = in->wv, G[9], Gt[9], Gth[9], cx = 0, cy = 0, S = 0, mom = 0, Om;
-    PetscCall(FilamentVelocityInFrame(in->fil, x[n], x[n + 1], x, v));
+    if (f)
+      for (PetscInt i = 0; i < N; i++) {
+        v[2 * i]     = f[2 * i] - f[n + 1] * x[2 * i + 1];
+        v[2 * i + 1] = f[2 * i + 1] + f[n + 1] * x[2 * i];
+      }
+    else PetscCall(FilamentVelocityInFrame(in->fil, x[n], x[n + 1], x, v));
     PetscCall(FilamentVelocityJacobianApplyInFrame(in->fil, x[n], x[n + 1], x, k, nx, dX, dY));
     PetscCall(FilamentFlowGradientInFrame(in->fil, x[n], x[n + 1], G, Gt, Gth));
     for (PetscInt i = 0; i < N; i++) cx += x[2 * i], cy += x[2 * i + 1];
@@ -1130,6 +1263,7 @@ PetscErrorCode IntegratorDestroy(Integrator *integ)
   PetscCall(PetscFree(in->tsteps));
   PetscCall(PetscFree(in->Rpre));
   PetscCall(PetscFree2(in->wv, in->wr));
+  PetscCall(PetscFree2(in->lu, in->lupiv));
   PetscCall(PetscFree(in));
   *integ = NULL;
   PetscFunctionReturn(0);

@@ -18,7 +18,8 @@ typedef struct {
   PetscReal    gamma;
   PetscReal    h_taken;          /* size of the last accepted step, exactly as used in its stages */
   Vec         *U;                /* stage increments u_i */
-  Vec          Y, F, Rhs, Zero;  /* stage argument, IFunction value, linear right-hand side, Xdot = 0 */
+  Vec         *F;                /* stage IFunction values -V(Y_i) */
+  Vec          Y, Rhs, Zero;     /* stage argument, linear right-hand side, Xdot = 0 */
   Vec          Xprev;            /* state at the start of the step (rollback) */
   TSStepStatus status;
 } TS_Rodas5P;
@@ -108,9 +109,9 @@ static PetscErrorCode TSStep_Rodas5P(TS ts)
         ts->time_step = h / 4;
         goto reject_step;
       }
-      PetscCall(TSComputeIFunction(ts, ti, r->Y, r->Zero, r->F, PETSC_FALSE)); /* F = -V(Y_i) */
+      PetscCall(TSComputeIFunction(ts, ti, r->Y, r->Zero, r->F[i], PETSC_FALSE)); /* F = -V(Y_i) */
       for (PetscInt j = 0; j < i; j++) w[j] = r->C[i][j] / h;
-      PetscCall(VecAXPBY(r->Rhs, -1, 0, r->F));
+      PetscCall(VecAXPBY(r->Rhs, -1, 0, r->F[i]));
       if (i) PetscCall(VecMAXPY(r->Rhs, i, w, r->U));
       PetscCall(KSPSolve(ksp, r->Rhs, r->U[i]));
       PetscCall(KSPGetIterationNumber(ksp, &its));
@@ -208,7 +209,7 @@ static PetscErrorCode TSSetUp_Rodas5P(TS ts)
   PetscFunctionBegin;
   if (!r->U) PetscCall(VecDuplicateVecs(ts->vec_sol, RODAS5P_STAGES, &r->U));
   if (!r->Y) PetscCall(VecDuplicate(ts->vec_sol, &r->Y));
-  if (!r->F) PetscCall(VecDuplicate(ts->vec_sol, &r->F));
+  if (!r->F) PetscCall(VecDuplicateVecs(ts->vec_sol, RODAS5P_STAGES, &r->F));
   if (!r->Rhs) PetscCall(VecDuplicate(ts->vec_sol, &r->Rhs));
   if (!r->Xprev) PetscCall(VecDuplicate(ts->vec_sol, &r->Xprev));
   if (!r->Zero) {
@@ -225,7 +226,7 @@ static PetscErrorCode TSReset_Rodas5P(TS ts)
   PetscFunctionBegin;
   if (r->U) PetscCall(VecDestroyVecs(RODAS5P_STAGES, &r->U));
   PetscCall(VecDestroy(&r->Y));
-  PetscCall(VecDestroy(&r->F));
+  if (r->F) PetscCall(VecDestroyVecs(RODAS5P_STAGES, &r->F));
   PetscCall(VecDestroy(&r->Rhs));
   PetscCall(VecDestroy(&r->Xprev));
   PetscCall(VecDestroy(&r->Zero));
@@ -241,10 +242,24 @@ static PetscErrorCode TSGetStepTaken_Rodas5P(TS ts, PetscReal *h)
   PetscFunctionReturn(0);
 }
 
+/* What the step just accepted leaves for its tangent (src/tangent.c, captured while the map runs): its start X_0,
+   the stage increments u_i and the stage values F_i = -V(Y_i). Valid until the next step. */
+static PetscErrorCode TSRodas5PGetStages_Rodas5P(TS ts, Vec *X0, const Vec **U, const Vec **F)
+{
+  TS_Rodas5P *r = (TS_Rodas5P *)ts->data;
+
+  PetscFunctionBegin;
+  *X0 = r->Xprev;
+  *U  = r->U;
+  *F  = r->F;
+  PetscFunctionReturn(0);
+}
+
 static PetscErrorCode TSDestroy_Rodas5P(TS ts)
 {
   PetscFunctionBegin;
   PetscCall(PetscObjectComposeFunction((PetscObject)ts, "TSGetStepTaken_C", NULL));
+  PetscCall(PetscObjectComposeFunction((PetscObject)ts, "TSRodas5PGetStages_C", NULL));
   PetscCall(TSReset_Rodas5P(ts));
   PetscCall(PetscFree(ts->data));
   PetscFunctionReturn(0);
@@ -279,6 +294,7 @@ static PetscErrorCode TSCreate_Rodas5P(TS ts)
   ts->usessnes            = PETSC_TRUE;
   ts->default_adapt_type  = TSADAPTBASIC;
   PetscCall(PetscObjectComposeFunction((PetscObject)ts, "TSGetStepTaken_C", TSGetStepTaken_Rodas5P));
+  PetscCall(PetscObjectComposeFunction((PetscObject)ts, "TSRodas5PGetStages_C", TSRodas5PGetStages_Rodas5P));
   PetscFunctionReturn(0);
 }
 

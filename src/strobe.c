@@ -181,19 +181,59 @@ static PetscErrorCode Turn(Strobe s, const PetscReal R0[], const PetscReal R1[],
 }
 
 /* x -> y through all legs (R0, R1 the work positions; R1 ends as the last leg's end state) */
-static PetscErrorCode Map(Strobe s, PetscBool frozen, const PetscReal x[], PetscReal y[])
+/* Whether the adaptive map captures its linearization: with Newton's products by the tangent (Rodas5P steps) */
+static PetscErrorCode Capturing(Strobe s, PetscBool *c)
 {
-  PetscReal turn = 0;
+  char why[256];
 
   PetscFunctionBeginUser;
+  *c = PETSC_FALSE;
+  if (s->jac == STROBE_JACOBIAN_TANGENT) PetscCall(IntegratorTangentSupported(s->integ, c, why, sizeof(why)));
+  PetscFunctionReturn(0);
+}
+
+/* The per-leg linearizations of the tangent's stored path, made on first use */
+static PetscErrorCode LinearizationsCreate(Strobe s)
+{
+  PetscFunctionBeginUser;
+  if (s->lin) PetscFunctionReturn(0);
+  PetscCall(PetscCalloc3(s->legs, &s->lin, s->legs * s->n, &s->linR1, s->legs * s->m, &s->linx));
+  for (PetscInt l = 0; l < s->legs; l++) PetscCall(IntegratorLinearizationCreate(s->integ, &s->lin[l]));
+  PetscFunctionReturn(0);
+}
+
+/* x -> F^p(x). The adaptive map (not frozen) with Newton's products by the tangent captures each leg's linearization
+   as it integrates (its steps' own factors: IntegratorCaptureLinearization), so the products need no replay;
+   *captured says whether every leg was captured (NULL: capture nothing). */
+static PetscErrorCode Map(Strobe s, PetscBool frozen, const PetscReal x[], PetscReal y[], PetscBool *captured)
+{
+  PetscReal      turn = 0;
+  const size_t   budget = (size_t)(s->tmem_mb * 1048576.0 / s->legs);
+  const PetscInt n = s->n, m = s->m;
+
+  PetscFunctionBeginUser;
+  PetscCall(IntegratorCaptureLinearization(s->integ, NULL, 0)); /* none left over from a map that failed */
+  if (captured) {
+    *captured = PETSC_FALSE;
+    PetscCall(LinearizationsCreate(s));
+  }
   PetscCall(StrobeToPositions(s, x, s->R0));
+  if (captured) PetscCall(PetscArraycpy(s->linx, x, m));
   for (PetscInt k = 0; k < s->legs; k++) {
     PetscReal d;
     if (k > 0) { /* restore the gauge: positions -> unknowns -> positions */
       PetscCall(StrobeFromPositions(s, s->R1, s->xmid));
       PetscCall(StrobeToPositions(s, s->xmid, s->R0));
+      if (captured) PetscCall(PetscArraycpy(&s->linx[k * m], s->xmid, m));
     }
+    if (captured) PetscCall(IntegratorCaptureLinearization(s->integ, s->lin[k], budget));
     PetscCall(Leg(s, k, frozen, s->R0, s->R1));
+    if (captured) {
+      PetscBool done;
+      PetscCall(IntegratorCaptureLinearization(s->integ, NULL, 0));
+      PetscCall(IntegratorLinearizationGetComplete(s->lin[k], &done, &s->linR1[k * n]));
+      *captured = (PetscBool)((k == 0 || *captured) && done);
+    }
     if (frozen) continue; /* the turn is the adaptive map's; the derivatives' replays need none */
     PetscCall(Turn(s, s->R0, s->R1, &d));
     turn += d;
@@ -412,14 +452,18 @@ PetscErrorCode StrobeFromPositions(Strobe s, const PetscReal R[], PetscReal x[])
 
 PetscErrorCode StrobeApply(Strobe s, const PetscReal x[], PetscReal y[])
 {
+  PetscBool capture, captured = PETSC_FALSE;
+
   PetscFunctionBeginUser;
-  PetscCall(Map(s, PETSC_FALSE, x, y));
+  s->lin_valid = PETSC_FALSE;
+  PetscCall(Capturing(s, &capture));
+  PetscCall(Map(s, PETSC_FALSE, x, y, capture ? &captured : NULL));
   PetscCall(PetscArraycpy(s->xrec, x, s->m));
   s->murec      = s->fil->mu;
   s->recorded   = PETSC_TRUE;
   s->lost       = PETSC_FALSE;
   s->yfrz_valid = PETSC_FALSE;
-  s->lin_valid  = PETSC_FALSE;
+  s->lin_valid  = captured;
   s->nmap++;
   PetscFunctionReturn(0);
 }
@@ -474,11 +518,13 @@ PetscErrorCode StrobeGetEndPositions(Strobe s, const PetscReal **R1)
 static PetscErrorCode RestoreRecord(Strobe s)
 {
   const PetscReal mu = s->fil->mu, turn = s->turn;
+  PetscBool       capture;
 
   PetscFunctionBeginUser;
   if (!s->lost) PetscFunctionReturn(0);
   if (mu != s->murec) PetscCall(FilamentSetMu(s->fil, s->murec));
-  PetscCall(Map(s, PETSC_FALSE, s->xrec, s->yp));
+  PetscCall(Capturing(s, &capture));
+  PetscCall(Map(s, PETSC_FALSE, s->xrec, s->yp, capture ? &s->lin_valid : NULL));
   if (mu != s->murec) PetscCall(FilamentSetMu(s->fil, mu));
   s->turn = turn; /* the turn is the last StrobeApply()'s */
   s->lost = PETSC_FALSE;
@@ -491,7 +537,7 @@ PetscErrorCode StrobeApplyFrozen(Strobe s, const PetscReal x[], PetscReal y[])
   PetscFunctionBeginUser;
   PetscCheck(s->recorded, PETSC_COMM_SELF, PETSC_ERR_ORDER, "StrobeApplyFrozen() needs a step record: call StrobeApply() first");
   PetscCall(RestoreRecord(s));
-  PetscCall(Map(s, PETSC_TRUE, x, y));
+  PetscCall(Map(s, PETSC_TRUE, x, y, NULL));
   s->nmap++;
   PetscFunctionReturn(0);
 }
@@ -698,12 +744,10 @@ static PetscErrorCode LinearizeRecord(Strobe s)
 
   PetscFunctionBeginUser;
   if (s->lin_valid) PetscFunctionReturn(0);
-  PetscCall(RestoreRecord(s));
+  PetscCall(RestoreRecord(s)); /* a lost record is made again, and captured where Capturing() */
+  if (s->lin_valid) PetscFunctionReturn(0);
   PetscCall(FilamentGetPeriod(s->fil, &T));
-  if (!s->lin) {
-    PetscCall(PetscCalloc3(s->legs, &s->lin, s->legs * n, &s->linR1, s->legs * m, &s->linx));
-    for (PetscInt l = 0; l < s->legs; l++) PetscCall(IntegratorLinearizationCreate(s->integ, &s->lin[l]));
-  }
+  PetscCall(LinearizationsCreate(s));
   PetscCall(PetscArraycpy(s->linx, s->xrec, m));
   for (PetscInt l = 0; l < s->legs; l++) {
     PetscReal        t0, t1;

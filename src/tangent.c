@@ -202,18 +202,23 @@ PetscErrorCode IntegratorTangentSteps(Integrator in, PetscReal t0, PetscReal t1,
 
 /* The stored linearization of a record, for products along a few directions at a time (a GMRES or Krylov-Schur
    product). The path above builds three dense Jacobians a stage, which pays only when they serve many directions.
-   Here what does not depend on the direction is kept per step: the start X0, the stage increments u_i and the LU
-   factors of W (within the memory budget; beyond it W is rebuilt and factored at every product, one Jacobian and one
-   LU a step). A product then costs, per step and for all k directions at once:
-     J(Y_i) dY_i     analytic (IntegratorStateJacobianApply: one pass over the bead pairs a stage),
-     K_i dX0         the central difference of two analytic products along the eight u_i,
-                       K_i d = (J(X0 + t d) u_i - J(X0 - t d) u_i) / (2 t) + O(t^2),  both sides one pass for all i,
-                     or, forward, (J(X0 + t d) u_i - J(X0) u_i) / t + O(t) with J(X0) u_i kept from the record,
+   Here what does not depend on the direction is kept per step: the start X0, the stage increments u_i, the stage
+   values f(Y_i) and the LU factors of W (within the memory budget; beyond it W is rebuilt and factored at every
+   product, one Jacobian and one LU a step). They are captured from the map itself as it runs (the CPU step's own
+   factors, src/integrator.c HostLU; IntegratorCaptureLinearization), or else made by one replay of the steps
+   (IntegratorLinearizationSetUp). A product then costs, per step and for all k directions at once:
+     J(Y_i) dY_i     analytic (IntegratorStateJacobianApplyAt: one pass over the bead pairs a stage),
+     K_i dX0         a difference of analytic products along the eight u_i,
+                       forward:  K_i d = (J(X0 + t d) u_i - J(X0) u_i) / t + O(t), J(X0) u_i kept per record,
+                       central:  (J(X0 + t d) u_i - J(X0 - t d) u_i) / (2 t) + O(t^2),
+                     one pass for all eight u_i a side,
    and one solve per stage with the stored factors: no Jacobian, no factorization. The only approximation is the
-   difference in K_i; its step t = 1e-3 filament lengths over the direction's largest entry (central; 1e-5 forward)
-   balances truncation against rounding, which grows with J's stiffness as eps |J u| / t. */
+   difference in K_i; its step t = 1e-5 (forward) or 1e-3 (central) filament lengths over the direction's largest
+   entry balances truncation against rounding, which grows with J's stiffness as eps |J u| / t: 1e-9 to 3e-7
+   relative to the exact path (tests/test_tangent.c). */
 #define TANGENT_K_STEP         1e-3
 #define TANGENT_K_STEP_FORWARD 1e-5
+#define TANGENT_CHUNK          32 /* steps of factors per allocation: a record grows without copying its factors */
 
 struct _n_IntegratorLinearization {
   Integrator      in;
@@ -221,13 +226,20 @@ struct _n_IntegratorLinearization {
   PetscInt        n, nx, s, nsteps, ncap, kcap;
   PetscReal       gamma, a[TANGENT_MAX_STAGES * TANGENT_MAX_STAGES], C[TANGENT_MAX_STAGES * TANGENT_MAX_STAGES];
   PetscReal       m[TANGENT_MAX_STAGES], length, k_step, k_step_forward;
-  PetscReal      *h, *x0, *u, *ju, *x1; /* per step: h, X0, u_i (s nx), J(X0) u_i (s nx, forward only); the end */
+  PetscReal      *h, *x0, *u, *fy, *ju; /* per step: h, X0, u_i, f(Y_i), J(X0) u_i (s nx each but h, x0) */
+  PetscReal      *x1;                   /* the end state */
   PetscBool       have_ju;              /* ju computed for this record */
-  PetscBool       stored, Wcap; /* W's factors of every step kept (else one step's, rebuilt); room for them */
-  PetscReal      *W;
-  PetscBLASInt   *piv;
-  PetscReal      *y, *w, *jp, *jm; /* work: nx, nx, s nx, s nx */
-  PetscReal      *dx, *dy, *du, *kd, *jd; /* work: nx k, nx k, s nx k, s nx k (K_i d_j), nx k */
+  PetscBool       complete;             /* a whole record is held (set up, or captured to its end) */
+  PetscBool       stored;               /* the factors of every step are kept (else W is rebuilt per product) */
+  size_t          max_bytes;            /* the factors' budget of the record being captured */
+  PetscInt        nchunk, chunkcap;     /* chunks of TANGENT_CHUNK steps' factors allocated, and room for pointers */
+  PetscReal     **Wc;                   /* factors, chunk by chunk */
+  PetscBLASInt  **pc;                   /* their pivots */
+  PetscReal      *W1;                   /* one step's factors when they are not stored */
+  PetscBLASInt   *piv1;
+  PetscReal      *y, *w;                       /* work: nx each */
+  PetscReal      *jp, *jm;                     /* work: s nx each */
+  PetscReal      *dx, *dy, *du, *kd, *jd;      /* work: nx k, nx k, s nx k, s nx k (K_i d_j), nx k */
 };
 
 PetscErrorCode IntegratorLinearizationCreate(Integrator in, IntegratorLinearization *lin)
@@ -235,6 +247,7 @@ PetscErrorCode IntegratorLinearizationCreate(Integrator in, IntegratorLinearizat
   IntegratorLinearization L;
   Filament                fil;
   PetscReal               a, d;
+  PetscInt                N, dim;
 
   PetscFunctionBeginUser;
   PetscCall(PetscCalloc1(1, &L));
@@ -244,26 +257,24 @@ PetscErrorCode IntegratorLinearizationCreate(Integrator in, IntegratorLinearizat
   PetscCall(IntegratorGetFilament(in, &fil));
   PetscCall(FilamentGetStateSize(fil, &L->n));
   PetscCall(FilamentGetGeometry(fil, &a, &d));
-  {
-    PetscInt N, dim;
-    PetscCall(FilamentGetBeads(fil, &N, &dim));
-    L->length = (N - 1) * a;
-  }
+  PetscCall(FilamentGetBeads(fil, &N, &dim));
+  L->length = (N - 1) * a;
   PetscCall(IntegratorRodas5PTableau(&L->s, &L->gamma, L->a, L->C, L->m));
   L->k_step         = TANGENT_K_STEP;
   L->k_step_forward = TANGENT_K_STEP_FORWARD;
   PetscCall(PetscMalloc4(L->nx, &L->y, L->nx, &L->w, L->s * L->nx, &L->jp, L->s * L->nx, &L->jm));
+  PetscCall(PetscMalloc3(L->nx, &L->x1, L->nx * L->nx, &L->W1, L->nx, &L->piv1));
   *lin = L;
   PetscFunctionReturn(0);
 }
 
-static PetscErrorCode LinearizationFreeRecord(IntegratorLinearization L)
+static PetscErrorCode LinearizationFreeFactors(IntegratorLinearization L)
 {
   PetscFunctionBeginUser;
-  PetscCall(PetscFree5(L->h, L->x0, L->u, L->ju, L->x1));
-  PetscCall(PetscFree2(L->W, L->piv));
-  L->nsteps = L->ncap = 0;
-  L->Wcap = PETSC_FALSE;
+  for (PetscInt c = 0; c < L->nchunk; c++) PetscCall(PetscFree2(L->Wc[c], L->pc[c]));
+  PetscCall(PetscFree2(L->Wc, L->pc));
+  L->nchunk = L->chunkcap = 0;
+  L->stored = PETSC_FALSE;
   PetscFunctionReturn(0);
 }
 
@@ -273,7 +284,9 @@ PetscErrorCode IntegratorLinearizationDestroy(IntegratorLinearization *lin)
 
   PetscFunctionBeginUser;
   if (!L) PetscFunctionReturn(0);
-  PetscCall(LinearizationFreeRecord(L));
+  PetscCall(LinearizationFreeFactors(L));
+  PetscCall(PetscFree5(L->h, L->x0, L->u, L->fy, L->ju));
+  PetscCall(PetscFree3(L->x1, L->W1, L->piv1));
   PetscCall(PetscFree4(L->y, L->w, L->jp, L->jm));
   PetscCall(PetscFree5(L->dx, L->dy, L->du, L->kd, L->jd));
   PetscCall(PetscFree(L));
@@ -281,11 +294,78 @@ PetscErrorCode IntegratorLinearizationDestroy(IntegratorLinearization *lin)
   PetscFunctionReturn(0);
 }
 
-/* The step of the central difference in K_i, in filament lengths (for tests; the default above) */
-PetscErrorCode IntegratorLinearizationSetStep(IntegratorLinearization L, PetscReal k_step)
+/* The step of the difference in K_i, in filament lengths, central and forward (for tests; the defaults above) */
+PetscErrorCode IntegratorLinearizationSetStep(IntegratorLinearization L, PetscReal k_step, PetscReal k_step_forward)
 {
   PetscFunctionBeginUser;
-  L->k_step = k_step;
+  if (k_step > 0) L->k_step = k_step;
+  if (k_step_forward > 0) L->k_step_forward = k_step_forward;
+  PetscFunctionReturn(0);
+}
+
+static double FactorBytes(IntegratorLinearization L, PetscInt nsteps)
+{
+  return (double)nsteps * L->nx * (L->nx * sizeof(PetscReal) + sizeof(PetscBLASInt));
+}
+
+/* Room for step q's data (and, while they are stored, its factors); beyond the budget the factors are dropped */
+static PetscErrorCode LinearizationReserve(IntegratorLinearization L, PetscInt q)
+{
+  const PetscInt nx = L->nx, s = L->s;
+
+  PetscFunctionBeginUser;
+  if (q >= L->ncap) { /* kept across records: a record of as many steps touches no new pages */
+    const PetscInt cap = PetscMax(q + 1, (PetscInt)(1.25 * L->ncap) + 16);
+    PetscReal     *h, *x0, *u, *fy, *ju;
+    PetscCall(PetscMalloc5(cap, &h, cap * nx, &x0, cap * s * nx, &u, cap * s * nx, &fy, cap * s * nx, &ju));
+    if (L->ncap) {
+      PetscCall(PetscArraycpy(h, L->h, q));
+      PetscCall(PetscArraycpy(x0, L->x0, q * nx));
+      PetscCall(PetscArraycpy(u, L->u, q * s * nx));
+      PetscCall(PetscArraycpy(fy, L->fy, q * s * nx));
+    }
+    PetscCall(PetscFree5(L->h, L->x0, L->u, L->fy, L->ju));
+    L->h = h, L->x0 = x0, L->u = u, L->fy = fy, L->ju = ju, L->ncap = cap;
+  }
+  if (!L->stored) PetscFunctionReturn(0);
+  if (FactorBytes(L, q + 1) > (double)L->max_bytes) {
+    PetscCall(LinearizationFreeFactors(L));
+    PetscFunctionReturn(0);
+  }
+  if (q / TANGENT_CHUNK >= L->nchunk) {
+    if (L->nchunk == L->chunkcap) {
+      PetscReal    **Wc;
+      PetscBLASInt **pc;
+      const PetscInt cap = 2 * L->chunkcap + 8;
+      PetscCall(PetscCalloc2(cap, &Wc, cap, &pc));
+      for (PetscInt c = 0; c < L->nchunk; c++) Wc[c] = L->Wc[c], pc[c] = L->pc[c];
+      PetscCall(PetscFree2(L->Wc, L->pc));
+      L->Wc = Wc, L->pc = pc, L->chunkcap = cap;
+    }
+    PetscCall(PetscMalloc2(TANGENT_CHUNK * nx * nx, &L->Wc[L->nchunk], TANGENT_CHUNK * nx, &L->pc[L->nchunk]));
+    L->nchunk++;
+  }
+  PetscFunctionReturn(0);
+}
+
+/* Step q's factors: stored, or (not stored) the one-step buffer */
+static void StepFactors(IntegratorLinearization L, PetscInt q, PetscReal **W, PetscBLASInt **piv)
+{
+  if (L->stored) {
+    *W   = &L->Wc[q / TANGENT_CHUNK][(q % TANGENT_CHUNK) * L->nx * L->nx];
+    *piv = &L->pc[q / TANGENT_CHUNK][(q % TANGENT_CHUNK) * L->nx];
+  } else *W = L->W1, *piv = L->piv1;
+}
+
+/* A new record: nothing held, the factors stored while they fit in max_bytes */
+static PetscErrorCode LinearizationBegin(IntegratorLinearization L, size_t max_bytes)
+{
+  PetscFunctionBeginUser;
+  L->nsteps    = 0;
+  L->complete  = PETSC_FALSE;
+  L->have_ju   = PETSC_FALSE;
+  L->max_bytes = max_bytes;
+  L->stored    = (PetscBool)(max_bytes > 0);
   PetscFunctionReturn(0);
 }
 
@@ -324,7 +404,6 @@ PetscErrorCode IntegratorLinearizationSetUp(IntegratorLinearization L, PetscReal
   PetscBLASInt   bn, bone = 1, info;
   PetscBool      ok;
   char           why[256];
-  double         fbytes = (double)nsteps * nx * (nx * sizeof(PetscReal) + sizeof(PetscBLASInt));
 
   PetscFunctionBeginUser;
   PetscCall(IntegratorTangentSupported(L->in, &ok, why, sizeof(why)));
@@ -332,27 +411,17 @@ PetscErrorCode IntegratorLinearizationSetUp(IntegratorLinearization L, PetscReal
   PetscCheck(nsteps > 0, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE,
              "IntegratorLinearizationSetUp(): no steps to replay");
   PetscCall(PetscBLASIntCast(nx, &bn));
-  L->stored = (PetscBool)(fbytes <= (double)max_bytes);
-  if (nsteps > L->ncap || (L->stored && !L->Wcap)) { /* the buffers are kept across records: no new pages to touch */
-    PetscCall(LinearizationFreeRecord(L));
-    const PetscInt grown = (PetscInt)(1.1 * nsteps) + 1; /* room for the next record's few more steps */
-    L->ncap = (!L->stored || (double)grown * nx * (nx * sizeof(PetscReal) + sizeof(PetscBLASInt)) <= (double)max_bytes)
-                  ? grown
-                  : nsteps;
-    PetscCall(PetscMalloc5(L->ncap, &L->h, L->ncap * nx, &L->x0, L->ncap * s * nx, &L->u, L->ncap * s * nx, &L->ju, nx,
-                           &L->x1));
-    L->Wcap = L->stored;
-    PetscCall(PetscMalloc2((L->stored ? L->ncap : 1) * nx * nx, &L->W, (L->stored ? L->ncap : 1) * nx, &L->piv));
-  }
-  if (!L->Wcap) L->stored = PETSC_FALSE;
-  L->nsteps = nsteps;
-  PetscCall(PetscArraycpy(L->h, h, nsteps));
+  PetscCall(LinearizationBegin(L, FactorBytes(L, nsteps) <= (double)max_bytes ? max_bytes : 0));
+  if (!L->stored) PetscCall(LinearizationFreeFactors(L));
   StateFromPositions(L->n, nx, t0, R0, 0, NULL, L->x1, NULL);
   for (PetscInt q = 0; q < nsteps; q++) {
-    PetscReal    *x0 = &L->x0[q * nx], *u = &L->u[q * s * nx];
-    PetscReal    *W = L->stored ? &L->W[q * nx * nx] : L->W;
-    PetscBLASInt *piv = L->stored ? &L->piv[q * nx] : L->piv;
+    PetscReal    *x0, *u, *fy, *W;
+    PetscBLASInt *piv;
 
+    PetscCall(LinearizationReserve(L, q));
+    x0 = &L->x0[q * nx], u = &L->u[q * s * nx], fy = &L->fy[q * s * nx];
+    StepFactors(L, q, &W, &piv);
+    L->h[q] = h[q];
     PetscCall(PetscArraycpy(x0, L->x1, nx));
     PetscCall(LinearizationFactor(L, x0, h[q], W, piv));
     for (PetscInt i = 0; i < s; i++) {
@@ -361,16 +430,70 @@ PetscErrorCode IntegratorLinearizationSetUp(IntegratorLinearization L, PetscReal
       for (PetscInt j = 0; j < i; j++)
         if (L->a[i * s + j] != 0)
           for (PetscInt c = 0; c < nx; c++) L->y[c] += L->a[i * s + j] * u[j * nx + c];
-      PetscCall(IntegratorStateFunction(L->in, L->y, ui));
+      PetscCall(IntegratorStateFunction(L->in, L->y, &fy[i * nx]));
+      PetscCall(PetscArraycpy(ui, &fy[i * nx], nx));
       for (PetscInt j = 0; j < i; j++)
         for (PetscInt c = 0; c < nx; c++) ui[c] += L->C[i * s + j] / h[q] * u[j * nx + c];
       PetscCallBLAS("LAPACKgetrs", LAPACKgetrs_("N", &bn, &bone, W, &bn, piv, ui, &bn, &info));
     }
     for (PetscInt i = 0; i < s; i++)
       for (PetscInt c = 0; c < nx; c++) L->x1[c] += L->m[i] * u[i * nx + c];
+    L->nsteps = q + 1;
   }
-  L->have_ju = PETSC_FALSE;
+  L->complete = PETSC_TRUE;
   if (R1) PositionsFromState(L->frame, L->n, nx, L->x1, 0, NULL, R1, NULL);
+  PetscFunctionReturn(0);
+}
+
+/* Capture from a running map (src/integrator.c, RecordStep): a record begins, takes each accepted step as the
+   Rodas5P step left it (X0, u_i, -f(Y_i), and the factors of W that its solves used), and ends at the end state. */
+PetscErrorCode IntegratorLinearizationCaptureBegin(IntegratorLinearization L, size_t max_bytes)
+{
+  PetscFunctionBeginUser;
+  PetscCall(LinearizationBegin(L, max_bytes));
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode IntegratorLinearizationCaptureStep(IntegratorLinearization L, PetscReal h, const PetscReal x0[],
+                                                  const PetscReal *const u[], const PetscReal *const mf[],
+                                                  const PetscReal W[], const PetscBLASInt piv[])
+{
+  const PetscInt nx = L->nx, s = L->s, q = L->nsteps;
+  PetscReal     *Wq;
+  PetscBLASInt  *pq;
+
+  PetscFunctionBeginUser;
+  PetscCall(LinearizationReserve(L, q));
+  L->h[q] = h;
+  PetscCall(PetscArraycpy(&L->x0[q * nx], x0, nx));
+  for (PetscInt i = 0; i < s; i++) {
+    PetscReal *fy = &L->fy[(q * s + i) * nx];
+    PetscCall(PetscArraycpy(&L->u[(q * s + i) * nx], u[i], nx));
+    for (PetscInt c = 0; c < nx; c++) fy[c] = -mf[i][c];
+  }
+  if (L->stored) {
+    StepFactors(L, q, &Wq, &pq);
+    PetscCall(PetscArraycpy(Wq, W, nx * nx));
+    PetscCall(PetscArraycpy(pq, piv, nx));
+  }
+  L->nsteps = q + 1;
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode IntegratorLinearizationCaptureEnd(IntegratorLinearization L, const PetscReal x1[])
+{
+  PetscFunctionBeginUser;
+  PetscCall(PetscArraycpy(L->x1, x1, L->nx));
+  L->complete = (PetscBool)(L->nsteps > 0);
+  PetscFunctionReturn(0);
+}
+
+/* Whether the linearization holds a whole record (captured or set up), and the end positions of it */
+PetscErrorCode IntegratorLinearizationGetComplete(IntegratorLinearization L, PetscBool *complete, PetscReal R1[])
+{
+  PetscFunctionBeginUser;
+  *complete = L->complete;
+  if (L->complete && R1) PositionsFromState(L->frame, L->n, L->nx, L->x1, 0, NULL, R1, NULL);
   PetscFunctionReturn(0);
 }
 
@@ -379,7 +502,7 @@ PetscErrorCode IntegratorLinearizationGetMemory(IntegratorLinearization L, Petsc
 {
   PetscFunctionBeginUser;
   if (stored) *stored = L->stored;
-  if (bytes) *bytes = (double)(L->stored ? L->nsteps : 1) * L->nx * (L->nx * sizeof(PetscReal) + sizeof(PetscBLASInt));
+  if (bytes) *bytes = FactorBytes(L, L->stored ? L->nsteps : 1);
   PetscFunctionReturn(0);
 }
 
@@ -392,11 +515,12 @@ PetscErrorCode IntegratorLinearizationApply(IntegratorLinearization L, Integrato
   PetscBLASInt    bn, bk, info;
 
   PetscFunctionBeginUser;
-  PetscCheck(L->nsteps > 0, PETSC_COMM_SELF, PETSC_ERR_ORDER,
-             "IntegratorLinearizationApply() before IntegratorLinearizationSetUp()");
-  if (!central && !L->have_ju) { /* J(X0) u_i of every step, for the forward differences */
+  PetscCheck(L->complete, PETSC_COMM_SELF, PETSC_ERR_ORDER,
+             "IntegratorLinearizationApply() before a record was set up or captured");
+  if (!central && !L->have_ju) { /* J(X0) u_i of every step, for the forward differences; f(X0) = f(Y_1) */
     for (PetscInt q = 0; q < L->nsteps; q++)
-      PetscCall(IntegratorStateJacobianApply(L->in, &L->x0[q * nx], s, &L->u[q * s * nx], &L->ju[q * s * nx]));
+      PetscCall(IntegratorStateJacobianApplyAt(L->in, &L->x0[q * nx], &L->fy[q * s * nx], s, &L->u[q * s * nx],
+                                               &L->ju[q * s * nx]));
     L->have_ju = PETSC_TRUE;
   }
   PetscCall(PetscBLASIntCast(nx, &bn));
@@ -408,10 +532,11 @@ PetscErrorCode IntegratorLinearizationApply(IntegratorLinearization L, Integrato
   }
   StateFromPositions(L->n, nx, 0, dR0, k, dR0, L->w, L->dx); /* only the tangents matter here */
   for (PetscInt q = 0; q < L->nsteps; q++) {
-    const PetscReal *x0 = &L->x0[q * nx], *u = &L->u[q * s * nx], hq = L->h[q];
-    PetscReal       *W = L->stored ? &L->W[q * nx * nx] : L->W;
-    PetscBLASInt    *piv = L->stored ? &L->piv[q * nx] : L->piv;
+    const PetscReal *x0 = &L->x0[q * nx], *u = &L->u[q * s * nx], *fy = &L->fy[q * s * nx], hq = L->h[q];
+    PetscReal       *W;
+    PetscBLASInt    *piv;
 
+    StepFactors(L, q, &W, &piv);
     if (!L->stored) PetscCall(LinearizationFactor(L, x0, hq, W, piv));
     for (PetscInt j = 0; j < k; j++) { /* K_i d_j for every stage i: kd[(i k + j) nx] */
       const PetscReal *dxj = &L->dx[j * nx], dmax = MaxAbs(nx, dxj);
@@ -421,16 +546,16 @@ PetscErrorCode IntegratorLinearizationApply(IntegratorLinearization L, Integrato
         continue;
       }
       for (PetscInt c = 0; c < nx; c++) L->y[c] = x0[c] + t * dxj[c];
-      PetscCall(IntegratorStateJacobianApply(L->in, L->y, s, u, L->jp));
+      PetscCall(IntegratorStateJacobianApplyAt(L->in, L->y, NULL, s, u, L->jp));
       if (central) {
         for (PetscInt c = 0; c < nx; c++) L->y[c] = x0[c] - t * dxj[c];
-        PetscCall(IntegratorStateJacobianApply(L->in, L->y, s, u, L->jm));
+        PetscCall(IntegratorStateJacobianApplyAt(L->in, L->y, NULL, s, u, L->jm));
       }
       for (PetscInt i = 0; i < s; i++) {
-        const PetscReal *p = &L->jp[i * nx], *m = central ? &L->jm[i * nx] : &L->ju[(q * s + i) * nx];
+        const PetscReal *p = &L->jp[i * nx], *mm = central ? &L->jm[i * nx] : &L->ju[(q * s + i) * nx];
         PetscReal       *kd = &L->kd[(i * k + j) * nx];
         const PetscReal  den = central ? 2 * t : t;
-        for (PetscInt c = 0; c < nx; c++) kd[c] = (p[c] - m[c]) / den;
+        for (PetscInt c = 0; c < nx; c++) kd[c] = (p[c] - mm[c]) / den;
       }
     }
     for (PetscInt i = 0; i < s; i++) {
@@ -444,7 +569,7 @@ PetscErrorCode IntegratorLinearizationApply(IntegratorLinearization L, Integrato
       for (PetscInt j = 0; j < i; j++)
         if (L->a[i * s + j] != 0)
           for (PetscInt c = 0; c < nx * k; c++) L->dy[c] += L->a[i * s + j] * L->du[j * nx * k + c];
-      PetscCall(IntegratorStateJacobianApply(L->in, L->y, k, L->dy, L->jd));
+      PetscCall(IntegratorStateJacobianApplyAt(L->in, L->y, &fy[i * nx], k, L->dy, L->jd));
       for (PetscInt c = 0; c < nx * k; c++) dui[c] = L->jd[c] + L->kd[i * k * nx + c];
       for (PetscInt j = 0; j < i; j++)
         for (PetscInt c = 0; c < nx * k; c++) dui[c] += L->C[i * s + j] / hq * L->du[j * nx * k + c];

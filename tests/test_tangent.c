@@ -12,7 +12,9 @@
    (e) the stored path (IntegratorLinearization: velocity differences and kept factors) agrees with the exact one to
        twice the tolerance of (b) (seen: 1e-9..1e-6), its block columns with its single products to the same (the
        differences' rounding differs with the order of the solves: up to 6e-7 seen), and Newton's
-       cheaper product (forward differences inside) with the exact one to 3e-4 (seen: 6e-7..1e-4). */
+       cheaper product (forward differences inside) with the exact one to 3e-4 (seen: 6e-7..1e-4);
+   (f) the linearization the map captures as it runs (-orbit_jacobian tangent) gives the replayed one's products to
+       1e-7 (rounding that the map amplifies, as in (c): seen 4e-14..3.5e-9), with no replay. */
 #include <filament.h>
 #include <integrator.h>
 #include <strobe.h>
@@ -118,6 +120,24 @@ static PetscErrorCode RunCase(const char *name, const char *opts, PetscInt p, Pe
       PetscCall(PetscPrintf(PETSC_COMM_SELF, "    direction %d: Newton's vs exact %.2e\n", (int)j, (double)d));
       CHECK(d <= 3e-4, "%s: Newton's tangent product differs from the exact one by %.2e > 3e-4\n", name, (double)d);
     }
+  }
+  { /* (f) the linearization captured from the map as it runs (Newton's products by the tangent) against the one the
+       replay sets up: the same steps, so the same products up to rounding; and no replay is made for it */
+    PetscInt nlin0, nlin1;
+    PetscCall(StrobeSetTangentPath(s, STROBE_TANGENT_PATH_STORED));
+    PetscCall(StrobeTangent(s, k, V, T1)); /* replayed (the record was made with -orbit_jacobian fd) */
+    PetscCall(StrobeSetJacobian(s, STROBE_JACOBIAN_TANGENT));
+    PetscCall(StrobeApply(s, x, y));
+    PetscCall(StrobeGetTangentCounts(s, NULL, &nlin0));
+    PetscCall(StrobeTangent(s, k, V, T));
+    PetscCall(StrobeGetTangentCounts(s, NULL, &nlin1));
+    CHECK(nlin1 == nlin0, "%s: the captured linearization was replayed (%d set-ups)\n", name, (int)(nlin1 - nlin0));
+    for (PetscInt j = 0; j < k; j++) {
+      const PetscReal d = Dist(m, &T[j * m], &T1[j * m]) / Norm(m, &T1[j * m]);
+      PetscCall(PetscPrintf(PETSC_COMM_SELF, "    direction %d: captured vs replayed %.2e\n", (int)j, (double)d));
+      CHECK(d <= 1e-7, "%s: the captured tangent differs from the replayed one by %.2e > 1e-7\n", name, (double)d);
+    }
+    PetscCall(StrobeSetJacobian(s, STROBE_JACOBIAN_FD));
   }
   PetscCall(PetscFree7(x, R, y, V, T, T1, D));
   PetscCall(PetscFree(w));

@@ -21,6 +21,18 @@ PETSC_INTERN PetscErrorCode IntegratorStateJacobian(Integrator, const PetscReal 
 /* J(x) dX for k directions (nx x k, column-major), analytic, without the matrix */
 PETSC_INTERN PetscErrorCode IntegratorStateJacobianApply(Integrator, const PetscReal x[], PetscInt k, const PetscReal dX[],
                                                          PetscReal dY[]);
+/* the same where f = IntegratorStateFunction(x) is known (NULL: computed) */
+PETSC_INTERN PetscErrorCode IntegratorStateJacobianApplyAt(Integrator, const PetscReal x[], const PetscReal f[], PetscInt k,
+                                                           const PetscReal dX[], PetscReal dY[]);
+
+#define INTEGRATOR_RODAS5P_STAGES 8 /* stages of the TS type rodas5p */
 
 /* Rodas5P's transformed coefficients (src/rodas5p.c): a and C row-major, stages x stages (8) */
 PETSC_INTERN PetscErrorCode IntegratorRodas5PTableau(PetscInt *stages, PetscReal *gamma, PetscReal a[], PetscReal C[], PetscReal m[]);
+
+/* The capture of a linearization from the running map (src/tangent.c; called by the Integrator's step hooks) */
+PETSC_INTERN PetscErrorCode IntegratorLinearizationCaptureBegin(IntegratorLinearization, size_t max_bytes);
+PETSC_INTERN PetscErrorCode IntegratorLinearizationCaptureStep(IntegratorLinearization, PetscReal h, const PetscReal x0[],
+                                                               const PetscReal *const u[], const PetscReal *const mf[],
+                                                               const PetscReal W[], const PetscBLASInt piv[]);
+PETSC_INTERN PetscErrorCode IntegratorLinearizationCaptureEnd(IntegratorLinearization, const PetscReal x1[]);
