@@ -1,8 +1,9 @@
-/* Cost of one filament right-hand side, mobility matrix, dense velocity Jacobian (the implicit step's
-   assembly) and the Jacobian applied to 1 and 8 directions without forming it on this CPU: bench_rhs_jacobian -N 256 [-reps 50] [-hydro rpy|local] [any filament option].
-   Built on demand: cmake --build build --target bench_rhs_jacobian. The state is the default start plus a
-   smooth perturbation (all pairs at generic separations); a checksum of J makes runs comparable.
-   Times are the process's CPU time (clock_gettime with CLOCK_PROCESS_CPUTIME_ID): other jobs on a shared machine do not count. */
+/* Cost of one filament right-hand side, mobility matrix, dense velocity Jacobian (the implicit step's assembly) and
+   the Jacobian applied to 1 and 8 directions without forming it, on this CPU:
+     bench_rhs_jacobian -N 256 [-reps 50] [-hydro rpy|local] [any filament option]
+   Built on demand: cmake --build build --target bench_rhs_jacobian. The state is the default start plus a smooth
+   perturbation (all pairs at generic separations); a checksum of J makes runs comparable. Times are the process's
+   CPU time (clock_gettime, CLOCK_PROCESS_CPUTIME_ID): other jobs on a shared machine do not count. */
 #include <private/filamentimpl.h>
 #include <time.h>
 
@@ -51,7 +52,8 @@ int main(int argc, char **argv)
     CPUTime(&t0);
     for (PetscInt k = 0; k < reps; k++) PetscCall(FilamentVelocityJacobianApply(f, 0.3, R, kb, n, dR, dV));
     CPUTime(&t1);
-    PetscCall(PetscPrintf(PETSC_COMM_SELF, "N %d  J applied to %d   %8.3f ms\n", (int)N, (int)kb, 1e3 * (t1 - t0) / reps));
+    PetscCall(
+      PetscPrintf(PETSC_COMM_SELF, "N %d  J applied to %d   %8.3f ms\n", (int)N, (int)kb, 1e3 * (t1 - t0) / reps));
     PetscCall(PetscFree2(dR, dV));
   }
   for (PetscInt k = 0; k < n; k++)

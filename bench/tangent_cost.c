@@ -2,9 +2,9 @@
    forward-difference product (-orbit_jacobian fd: one frozen replay), the stored tangent's set-up (one replay with
    a Jacobian and an LU a step), one stored product (central differences inside; Newton's: forward ones), blocks of
    -k directions by the stored and by the exact-Jacobian (matrix) paths; and with -orbit_jacobian tangent, the map
-   that captures its linearization as it runs and Newton's products from it (no set-up replay). Each cost is printed in seconds and in maps;
-   the products are checked against each other. Times are the process's CPU time (clock_gettime with CLOCK_PROCESS_CPUTIME_ID), so that other
-   jobs on a shared machine do not count; the runs are single-threaded.
+   that captures its linearization as it runs and Newton's products from it (no set-up replay). Each cost is
+   printed in seconds and in maps; the products are checked against each other. Times are the process's CPU time
+   (clock_gettime, CLOCK_PROCESS_CPUTIME_ID), so that other jobs on a shared machine do not count; one thread.
      bench_tangent_cost -N 256 [-k 16] [-reps 3] [-skip_matrix] [any orbitfind option]
    Built on demand: cmake --build build --target bench_tangent_cost; bench/tangent_cost.sh runs it. */
 #include <filament.h>
