@@ -4,6 +4,7 @@
    Also registers the paper's Cash-Karp 5(4) tableau as TSRK type "ck5", RODASP as TSROSW type "rodasp" and
    the TS type "rodas5p" (src/rodas5p.c). */
 #include <integrator.h>
+#include <petscblaslapack.h>
 #include <private/filamentimpl.h>
 #include <private/integratorimpl.h>
 #include <private/options.h>
@@ -41,6 +42,12 @@ struct _p_Integrator {
   PetscLogEvent   ev_rhs, ev_jac, ev_fac, ev_sol;
   IntegratorJacobianType jactype; /* as asked (-integ_jacobian_type) */
   PetscBool              jac_cuda; /* resolved: the implicit step's matrix lives on the device */
+  PetscReal             *lu;       /* the adaptive TS's step factors on the CPU (HostLU), nx^2, and pivots */
+  PetscBLASInt          *lupiv;
+  PetscBool              host_lu;  /* the adaptive TS is Rodas5P with HostLU: its steps can be captured */
+  IntegratorLinearization capture; /* filled by the next IntegratorIntegrate() (IntegratorCaptureLinearization) */
+  size_t                 capture_bytes;
+  PetscLogEvent          ev_hfac, ev_hsol;
 };
 
 const char *const IntegratorJacobianTypes[] = {"auto", "cpu", "cuda", "IntegratorJacobianType", "INTEGRATOR_JACOBIAN_", NULL};
@@ -340,6 +347,91 @@ static PetscErrorCode DeviceLUApply(PC pc, Vec b, Vec x)
   PetscFunctionReturn(0);
 }
 
+/* The PC of the adaptive TS's CPU step with Rodas5P: LAPACK getrf on a copy of P and getrs per solve, the operations
+   of PETSc's dense LU (MatLUFactor_SeqDense), so the map is unchanged, but with the factors and pivots where the
+   integrator can hand them to the map's tangent (IntegratorCaptureLinearization): PETSc 3.18 keeps a dense factor's
+   pivots private. A zero pivot is a PC failure, which the step treats as PETSc's LU's (retried shorter). */
+static PetscErrorCode HostLUSetUp(PC pc)
+{
+  Integrator         in;
+  Mat                P;
+  const PetscScalar *p;
+  PetscInt           lda;
+  PetscBLASInt       bn, info;
+
+  PetscFunctionBeginUser;
+  PetscCall(PCShellGetContext(pc, &in));
+  PetscCall(PCGetOperators(pc, NULL, &P));
+  PetscCall(PetscLogEventBegin(in->ev_hfac, 0, 0, 0, 0));
+  PetscCall(PetscBLASIntCast(in->nx, &bn));
+  PetscCall(MatDenseGetLDA(P, &lda));
+  PetscCall(MatDenseGetArrayRead(P, &p));
+  for (PetscInt c = 0; c < in->nx; c++) PetscCall(PetscArraycpy(&in->lu[c * in->nx], &p[c * lda], in->nx));
+  PetscCall(MatDenseRestoreArrayRead(P, &p));
+  PetscCallBLAS("LAPACKgetrf", LAPACKgetrf_(&bn, &bn, in->lu, &bn, in->lupiv, &info));
+  PetscCall(PetscLogFlops(2.0 * in->nx * in->nx * in->nx / 3.0));
+  PetscCall(PetscLogEventEnd(in->ev_hfac, 0, 0, 0, 0));
+  if (info) PetscCall(PCSetFailedReason(pc, PC_FACTOR_NUMERIC_ZEROPIVOT));
+  PetscFunctionReturn(0);
+}
+
+static PetscErrorCode HostLUApply(PC pc, Vec b, Vec x)
+{
+  Integrator   in;
+  PetscScalar *px;
+  PetscBLASInt bn, bone = 1, info;
+
+  PetscFunctionBeginUser;
+  PetscCall(PCShellGetContext(pc, &in));
+  PetscCall(PetscLogEventBegin(in->ev_hsol, 0, 0, 0, 0));
+  PetscCall(PetscBLASIntCast(in->nx, &bn));
+  PetscCall(VecCopy(b, x));
+  PetscCall(VecGetArray(x, &px));
+  PetscCallBLAS("LAPACKgetrs", LAPACKgetrs_("N", &bn, &bone, in->lu, &bn, in->lupiv, px, &bn, &info));
+  PetscCall(VecRestoreArray(x, &px));
+  PetscCall(PetscLogFlops(2.0 * in->nx * in->nx));
+  PetscCall(PetscLogEventEnd(in->ev_hsol, 0, 0, 0, 0));
+  PetscFunctionReturn(0);
+}
+
+/* HostLU for the adaptive TS when it is Rodas5P with the LU that the integrator sets (not another -integ_pc_type) */
+static PetscErrorCode UseHostLU(Integrator in, TS ts)
+{
+  SNES      snes;
+  KSP       ksp;
+  PC        pc;
+  PetscBool rodas, lu, pre;
+
+  PetscFunctionBeginUser;
+  in->host_lu = PETSC_FALSE;
+  PetscCall(PetscObjectTypeCompare((PetscObject)ts, "rodas5p", &rodas));
+  if (!rodas) PetscFunctionReturn(0);
+  PetscCall(TSGetSNES(ts, &snes));
+  PetscCall(SNESGetKSP(snes, &ksp));
+  PetscCall(KSPGetPC(ksp, &pc));
+  PetscCall(PetscObjectTypeCompare((PetscObject)ksp, KSPPREONLY, &pre));
+  PetscCall(PetscObjectTypeCompare((PetscObject)pc, PCLU, &lu));
+  if (!pre || !lu) PetscFunctionReturn(0);
+  PetscCall(PetscFree2(in->lu, in->lupiv));
+  PetscCall(PetscMalloc2(in->nx * in->nx, &in->lu, in->nx, &in->lupiv));
+  PetscCall(PCSetType(pc, PCSHELL));
+  PetscCall(PCShellSetContext(pc, in));
+  PetscCall(PCShellSetName(pc, "dense LU (LAPACK getrf/getrs; the factors are kept for the map's tangent)"));
+  PetscCall(PCShellSetSetUp(pc, HostLUSetUp));
+  PetscCall(PCShellSetApply(pc, HostLUApply));
+  in->host_lu = PETSC_TRUE;
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode IntegratorCaptureLinearization(Integrator in, IntegratorLinearization L, size_t max_bytes)
+{
+  PetscFunctionBeginUser;
+  in->capture       = L;
+  in->capture_bytes = max_bytes;
+  if (L) PetscCall(IntegratorLinearizationCaptureBegin(L, max_bytes)); /* incomplete until a run captures it whole */
+  PetscFunctionReturn(0);
+}
+
 static PetscErrorCode UseDeviceLU(Integrator in, TS ts)
 {
   SNES snes;
@@ -466,6 +558,22 @@ static PetscErrorCode RecordStep(TS ts)
     in->tsteps = tmp;
   }
   in->tsteps[in->nsteps++] = h;
+  if (in->capture && in->host_lu) { /* the step just accepted, with the factors its stages used */
+    PetscErrorCode (*stages)(TS, Vec *, const Vec **, const Vec **) = NULL;
+    Vec                X0;
+    const Vec         *U, *F;
+    const PetscScalar *x0, *u[INTEGRATOR_RODAS5P_STAGES], *f[INTEGRATOR_RODAS5P_STAGES];
+    PetscCall(PetscObjectQueryFunction((PetscObject)ts, "TSRodas5PGetStages_C", &stages));
+    PetscCheck(stages, PETSC_COMM_SELF, PETSC_ERR_PLIB, "the capture of the tangent needs the Rodas5P TS");
+    PetscCall(stages(ts, &X0, &U, &F));
+    PetscCall(VecGetArrayRead(X0, &x0));
+    for (PetscInt i = 0; i < INTEGRATOR_RODAS5P_STAGES; i++) PetscCall(VecGetArrayRead(U[i], &u[i]));
+    for (PetscInt i = 0; i < INTEGRATOR_RODAS5P_STAGES; i++) PetscCall(VecGetArrayRead(F[i], &f[i]));
+    PetscCall(IntegratorLinearizationCaptureStep(in->capture, h, x0, u, f, in->lu, in->lupiv));
+    for (PetscInt i = 0; i < INTEGRATOR_RODAS5P_STAGES; i++) PetscCall(VecRestoreArrayRead(F[i], &f[i]));
+    for (PetscInt i = 0; i < INTEGRATOR_RODAS5P_STAGES; i++) PetscCall(VecRestoreArrayRead(U[i], &u[i]));
+    PetscCall(VecRestoreArrayRead(X0, &x0));
+  }
   if (in->step_monitor) {
     const PetscScalar *x;
     PetscCall(VecGetArrayRead(X, &x));
@@ -522,6 +630,8 @@ PetscErrorCode IntegratorCreate(Filament fil, Integrator *integ)
   PetscCall(PetscLogEventRegister("FilJacobian", TS_CLASSID, &in->ev_jac));
   PetscCall(PetscLogEventRegister("DeviceLUFactor", TS_CLASSID, &in->ev_fac));
   PetscCall(PetscLogEventRegister("DeviceLUSolve", TS_CLASSID, &in->ev_sol));
+  PetscCall(PetscLogEventRegister("StepLUFactor", TS_CLASSID, &in->ev_hfac));
+  PetscCall(PetscLogEventRegister("StepLUSolve", TS_CLASSID, &in->ev_hsol));
   PetscCall(TSCreate(PETSC_COMM_SELF, &in->ts));
   PetscCall(TSCreate(PETSC_COMM_SELF, &in->frozen));
   *integ = in;
@@ -642,7 +752,7 @@ PetscErrorCode IntegratorSetFromOptions(Integrator in)
       PetscCheck(have || in->fil->step_emulate, PETSC_COMM_SELF, PETSC_ERR_SUP, "-integ_jacobian_type cuda: no CUDA device is visible to this process (or orbitfind was built without CUDA); use -integ_jacobian_type cpu");
       PetscCall(UseDeviceLU(in, in->ts));
       PetscCall(UseDeviceLU(in, in->frozen));
-    }
+    } else PetscCall(UseHostLU(in, in->ts));
   }
   PetscCall(TSGetAdapt(in->frozen, &adapt));
   PetscCall(TSAdaptSetType(adapt, TSADAPTNONE));
@@ -868,6 +978,7 @@ PetscErrorCode IntegratorIntegrate(Integrator in, PetscReal t0, PetscReal t1, co
   PetscCall(TSSetTimeStep(in->ts, PetscMin(in->dt0, t1 - t0)));
   PetscCall(TSSetSolution(in->ts, in->X));
   in->rej_seen[0] = in->lits_seen[0] = 0; /* TSSolve() from step 0 resets the TS's rejection and linear-iteration counters */
+  if (in->capture && in->host_lu) PetscCall(IntegratorLinearizationCaptureBegin(in->capture, in->capture_bytes));
   PetscCall(TSSolve(in->ts, in->X));
   PetscCall(TSGetConvergedReason(in->ts, &reason));
   PetscCall(TSGetTime(in->ts, &tend));
@@ -878,6 +989,12 @@ PetscErrorCode IntegratorIntegrate(Integrator in, PetscReal t0, PetscReal t1, co
     PetscCall(CollectStats(in, in->ts, steps));
   }
   if (reason < 0 || tend < t1 - 1e-12 * PetscMax(1, PetscAbsReal(t1))) PetscCall(Diagnose(in, in->ts, reason));
+  if (in->capture && in->host_lu) {
+    const PetscScalar *x;
+    PetscCall(VecGetArrayRead(in->X, &x));
+    PetscCall(IntegratorLinearizationCaptureEnd(in->capture, x));
+    PetscCall(VecRestoreArrayRead(in->X, &x));
+  }
   PetscCall(StoreState(in, R1));
   PetscFunctionReturn(0);
 }
@@ -988,6 +1105,91 @@ PetscErrorCode IntegratorStateJacobian(Integrator in, const PetscReal x[], Petsc
   PetscFunctionReturn(0);
 }
 
+/* dY = J(x) dX for k directions (columns of nx entries), analytic, without forming J: the velocity's product
+   (FilamentVelocityJacobianApply()) and the time and frame rows. Co-rotating: with v the velocity in the turning axes,
+   c the centroid, S = sum_i (r_i - c) x v_i, mom = sum_i |r_i - c|^2 and Omega = S / mom,
+     dv = Jv dr + (dv/dtau) dtau + (dv/dtheta) dtheta,
+     dOmega = (sum_i (dr_i - dc) x v_i + (r_i - c) x dv_i - 2 Omega sum_i (r_i - c).(dr_i - dc)) / mom,
+     d(r')_i = dv_i - dOmega E r_i - Omega E dr_i,   d(tau') = 0,   d(theta') = dOmega. */
+PetscErrorCode IntegratorStateJacobianApply(Integrator in, const PetscReal x[], PetscInt k, const PetscReal dX[],
+                                            PetscReal dY[])
+{
+  PetscFunctionBeginUser;
+  PetscCall(IntegratorStateJacobianApplyAt(in, x, NULL, k, dX, dY));
+  PetscFunctionReturn(0);
+}
+
+/* IntegratorStateJacobianApply() where the caller has f = IntegratorStateFunction(x) (NULL: computed here): the
+   co-rotating rows need the velocity at x, v_i = f_i + Omega E r_i with Omega = f[n + 1], and the stored tangent
+   has it from the base step, which saves a velocity evaluation a product. */
+PetscErrorCode IntegratorStateJacobianApplyAt(Integrator in, const PetscReal x[], const PetscReal f[], PetscInt k,
+                                              const PetscReal dX[], PetscReal dY[])
+{
+  const PetscInt n = in->n, nx = in->nx, N = in->fil->N;
+
+  PetscFunctionBeginUser;
+  PetscCall(IntegratorSetUp(in));
+  if (in->frame != INTEGRATOR_FRAME_COROTATING) {
+    PetscReal dG[9];
+    const PetscInt dim = in->fil->dim;
+    PetscCall(FilamentVelocityJacobianApply(in->fil, x[n], x, k, nx, dX, dY));
+    PetscCall(FilamentFlowGradientRate(in->fil, x[n], dG));
+    for (PetscInt q = 0; q < k; q++) {
+      const PetscReal dt = dX[q * nx + n];
+      PetscReal      *y = &dY[q * nx];
+      if (dt != 0)
+        for (PetscInt i = 0; i < N; i++)
+          for (PetscInt a = 0; a < dim; a++)
+            for (PetscInt b = 0; b < dim; b++) y[i * dim + a] += dt * dG[a * 3 + b] * x[i * dim + b];
+      y[n] = 0;
+    }
+    PetscFunctionReturn(0);
+  }
+  {
+    PetscReal *v = in->wv, G[9], Gt[9], Gth[9], cx = 0, cy = 0, S = 0, mom = 0, Om;
+    if (f)
+      for (PetscInt i = 0; i < N; i++) {
+        v[2 * i]     = f[2 * i] - f[n + 1] * x[2 * i + 1];
+        v[2 * i + 1] = f[2 * i + 1] + f[n + 1] * x[2 * i];
+      }
+    else PetscCall(FilamentVelocityInFrame(in->fil, x[n], x[n + 1], x, v));
+    PetscCall(FilamentVelocityJacobianApplyInFrame(in->fil, x[n], x[n + 1], x, k, nx, dX, dY));
+    PetscCall(FilamentFlowGradientInFrame(in->fil, x[n], x[n + 1], G, Gt, Gth));
+    for (PetscInt i = 0; i < N; i++) cx += x[2 * i], cy += x[2 * i + 1];
+    cx /= N, cy /= N;
+    for (PetscInt i = 0; i < N; i++) {
+      const PetscReal ex = x[2 * i] - cx, ey = x[2 * i + 1] - cy;
+      S += ex * v[2 * i + 1] - ey * v[2 * i];
+      mom += ex * ex + ey * ey;
+    }
+    Om = S / mom;
+    for (PetscInt q = 0; q < k; q++) {
+      const PetscReal *d = &dX[q * nx], dtau = d[n], dth = d[n + 1];
+      PetscReal       *y = &dY[q * nx], dcx = 0, dcy = 0, dS = 0, dmom = 0, dOm;
+      for (PetscInt i = 0; i < N; i++) {
+        const PetscReal rx = x[2 * i], ry = x[2 * i + 1];
+        y[2 * i] += dtau * (Gt[0] * rx + Gt[1] * ry) + dth * (Gth[0] * rx + Gth[1] * ry);
+        y[2 * i + 1] += dtau * (Gt[3] * rx + Gt[4] * ry) + dth * (Gth[3] * rx + Gth[4] * ry);
+        dcx += d[2 * i], dcy += d[2 * i + 1];
+      }
+      dcx /= N, dcy /= N;
+      for (PetscInt i = 0; i < N; i++) {
+        const PetscReal ex = x[2 * i] - cx, ey = x[2 * i + 1] - cy, dex = d[2 * i] - dcx, dey = d[2 * i + 1] - dcy;
+        dS += dex * v[2 * i + 1] - dey * v[2 * i] + ex * y[2 * i + 1] - ey * y[2 * i];
+        dmom += 2 * (ex * dex + ey * dey);
+      }
+      dOm = (dS - Om * dmom) / mom;
+      for (PetscInt i = 0; i < N; i++) {
+        y[2 * i] += dOm * x[2 * i + 1] + Om * d[2 * i + 1];
+        y[2 * i + 1] -= dOm * x[2 * i] + Om * d[2 * i];
+      }
+      y[n]     = 0;
+      y[n + 1] = dOm;
+    }
+  }
+  PetscFunctionReturn(0);
+}
+
 PetscErrorCode IntegratorGetRecordedSteps(Integrator in, PetscInt *n)
 {
   PetscFunctionBeginUser;
@@ -1061,6 +1263,7 @@ PetscErrorCode IntegratorDestroy(Integrator *integ)
   PetscCall(PetscFree(in->tsteps));
   PetscCall(PetscFree(in->Rpre));
   PetscCall(PetscFree2(in->wv, in->wr));
+  PetscCall(PetscFree2(in->lu, in->lupiv));
   PetscCall(PetscFree(in));
   *integ = NULL;
   PetscFunctionReturn(0);
