@@ -18,7 +18,7 @@ const char *const StrobeFDTypes[]  = {"forward", "central", "StrobeFDType", "STR
 const char *const StrobeJacobians[] = {"tangent", "fd", "StrobeJacobian", "STROBE_JACOBIAN_", NULL};
 const char *const StrobeTangentPaths[] = {"auto", "matrix", "stored", "StrobeTangentPath", "STROBE_TANGENT_PATH_", NULL};
 
-/* Below this many directions StrobeTangent() takes the stored linearization (velocity differences and kept factors,
+/* Below this many directions StrobeTangent() takes the stored linearization (analytic Jacobian products and kept factors,
    ~25 velocities and 8 solves a step per direction), from it on the exact stage Jacobians (25 Jacobians, one LU and
    BLAS3 a step for all directions together): a Jacobian costs ~8 velocities at N = 256, so the two meet near here. */
 #define STROBE_TANGENT_BLOCK 8
@@ -286,11 +286,10 @@ PetscErrorCode StrobeSetFromOptions(Strobe s)
     PetscCall(OFOptionsEnum("-jacobian", "Newton's products D F^p v: fd (frozen finite differences of the map) or tangent (the map's own derivative, Rodas5P steps: quadratic Newton, no step to refine at strongly unstable orbits; stalls on a singular family such as the straight rods in shape unknowns)", "StrobeSetJacobian", StrobeJacobians, (PetscEnum)s->jac, (PetscEnum *)&s->jac, NULL));
     PetscCheck(s->jac == STROBE_JACOBIAN_FD || ok, PETSC_COMM_SELF, PETSC_ERR_SUP, "-orbit_jacobian tangent: %s", why);
   }
-  PetscCall(OFOptionsEnum("-tangent_path", "How the tangent is applied: stored (kept LU factors and velocity differences, for a few directions), matrix (exact stage Jacobians and BLAS3, for blocks) or auto (stored below 8 directions)", "StrobeTangent", StrobeTangentPaths, (PetscEnum)s->tpath, (PetscEnum *)&s->tpath, NULL));
+  PetscCall(OFOptionsEnum("-tangent_path", "How the tangent is applied: stored (kept LU factors and analytic Jacobian products, for a few directions), matrix (exact stage Jacobians and BLAS3, for blocks) or auto (stored below 8 directions)", "StrobeTangent", StrobeTangentPaths, (PetscEnum)s->tpath, (PetscEnum *)&s->tpath, NULL));
   PetscCall(OFOptionsReal("-tangent_memory", "MB the stored tangent may keep for its LU factors (beyond: refactored at every product), > 0", "StrobeTangent", s->tmem_mb, &s->tmem_mb, NULL));
   {
-    if (s->jac == STROBE_JACOBIAN_TANGENT) s->fd_type = STROBE_FD_CENTRAL; /* Newton converges quadratically on it */
-    PetscCall(OFOptionsEnum("-fd_type", "Differences of Newton's products D F^p v: with -orbit_jacobian fd, of the map (forward: one frozen replay each; central: two); with tangent, of the velocity inside the tangent (central, the default there: 1e-9..1e-6; forward: 1.5x cheaper, 1e-6..1e-4, Newton then converges linearly)", "StrobeSetFDType", StrobeFDTypes, (PetscEnum)s->fd_type, (PetscEnum *)&s->fd_type, NULL));
+    PetscCall(OFOptionsEnum("-fd_type", "Differences of Newton's products D F^p v: with -orbit_jacobian fd, of the map (forward: one frozen replay each; central: two); with tangent, in its second-derivative term (forward: 1e-10..5e-7 relative; central: 1e-10..3e-7, one more pass over the pairs a step)", "StrobeSetFDType", StrobeFDTypes, (PetscEnum)s->fd_type, (PetscEnum *)&s->fd_type, NULL));
   }
   {
     PetscBool batch;
@@ -765,8 +764,8 @@ static PetscErrorCode LinearizeRecord(Strobe s)
 }
 
 /* D F^p applied to k directions V (m x k, column-major) at the record: the tangent of the frozen replay through every
-   leg. Few directions go through the stored linearization (IntegratorLinearizationApply: velocity differences and
-   kept factors), blocks through the exact stage Jacobians (IntegratorTangentSteps: BLAS3); -orbit_tangent_path. */
+   leg. Few directions go through the stored linearization (IntegratorLinearizationApply: analytic Jacobian products
+   and kept factors), blocks through the exact stage Jacobians (IntegratorTangentSteps: BLAS3); -orbit_tangent_path. */
 static PetscErrorCode Tangent(Strobe s, IntegratorDifference dif, PetscInt k, const PetscReal V[], PetscReal DY[])
 {
   const PetscInt    n = s->n, m = s->m, pl = s->p / s->legs;
@@ -823,9 +822,9 @@ PetscErrorCode StrobeTangent(Strobe s, PetscInt k, const PetscReal V[], PetscRea
   PetscFunctionReturn(0);
 }
 
-/* Newton's product by the tangent: the stored path with forward differences inside (one velocity for J(Y_i) dY_i,
-   one for K_i dX0: half the cost of StrobeTangent's central ones, 1e-6 to 1e-4 relative, against 1e-3 for the frozen
-   forward difference of the whole map) */
+/* Newton's product by the tangent: the stored path with a forward difference in its second-derivative term (one
+   pass over the bead pairs a step fewer than StrobeTangent's central one; 1e-10 to 5e-7 relative, against 1e-3 for
+   the frozen forward difference of the whole map) */
 PetscErrorCode StrobeTangentNewton(Strobe s, const PetscReal v[], PetscReal dy[])
 {
   PetscFunctionBeginUser;

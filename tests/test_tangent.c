@@ -9,10 +9,11 @@
    (c) a block of k directions gives the columns of k single products to 1e-8 (the same operations, in BLAS3 and
        BLAS2 order: rounding that the map's sensitivity amplifies, 4e-10 at N = 48);
    (d) the tangent is linear: T(2 v1 - 3 v2) = 2 T v1 - 3 T v2 to 1e-8;
-   (e) the stored path (IntegratorLinearization: velocity differences and kept factors) agrees with the exact one to
-       twice the tolerance of (b) (seen: 1e-9..1e-6), its block columns with its single products to the same (the
-       differences' rounding differs with the order of the solves: up to 6e-7 seen), and Newton's
-       cheaper product (forward differences inside) with the exact one to 3e-4 (seen: 6e-7..1e-4);
+   (e) the stored path (IntegratorLinearization: analytic products and kept factors) agrees with the exact one to
+       twice the tolerance of (b) (seen: 1e-10..3e-7), its block columns with its single products to the same (the
+       rounding differs with the order of the solves: up to 4e-9 seen), and Newton's cheaper product (a forward
+       difference in the second-derivative term) with the exact one to the same (seen: 1.5e-10..4.5e-7);
+   At N = 256 (and any N) the same runs by hand: test_tangent -check_N 256 (bench/tangent_check.sh).
    (f) the linearization the map captures as it runs (-orbit_jacobian tangent) gives the replayed one's products to
        1e-7 (rounding that the map amplifies, as in (c): seen 4e-14..3.5e-9), with no replay. */
 #include <filament.h>
@@ -105,7 +106,7 @@ static PetscErrorCode RunCase(const char *name, const char *opts, PetscInt p, Pe
       if (err[q] >= 100 * best) CHECK(err[q + 1] <= err[q] / 30, "%s: from h = %g to %g the difference fell only %.1fx (O(h^2): 100x)\n", name, (double)hs[q], (double)hs[q + 1], (double)(err[q] / err[q + 1]));
     CHECK(best <= tol, "%s: the central difference agrees with the tangent only to %.2e > %g\n", name, (double)best, (double)tol);
   }
-  { /* the stored path (velocity differences, kept factors) against the exact one, block and single */
+  { /* the stored path (analytic products, kept factors) against the exact one, block and single */
     PetscCall(StrobeSetTangentPath(s, STROBE_TANGENT_PATH_STORED));
     PetscCall(StrobeTangent(s, k, V, T1));
     for (PetscInt j = 0; j < k; j++) {
@@ -118,7 +119,8 @@ static PetscErrorCode RunCase(const char *name, const char *opts, PetscInt p, Pe
       PetscCall(StrobeTangentNewton(s, &V[j * m], D));
       d = Dist(m, D, &T[j * m]) / Norm(m, &T[j * m]);
       PetscCall(PetscPrintf(PETSC_COMM_SELF, "    direction %d: Newton's vs exact %.2e\n", (int)j, (double)d));
-      CHECK(d <= 3e-4, "%s: Newton's tangent product differs from the exact one by %.2e > 3e-4\n", name, (double)d);
+      CHECK(d <= 2 * tol, "%s: Newton's tangent product differs from the exact one by %.2e > %g\n", name, (double)d,
+            (double)(2 * tol));
     }
   }
   { /* (f) the linearization captured from the map as it runs (Newton's products by the tangent) against the one the
@@ -152,7 +154,27 @@ static PetscErrorCode RunCase(const char *name, const char *opts, PetscInt p, Pe
 
 int main(int argc, char **argv)
 {
+  PetscInt  checkN = 0;
+  PetscBool big;
+
   PetscCall(PetscInitialize(&argc, &argv, NULL, NULL));
+  PetscCall(PetscOptionsGetInt(NULL, NULL, "-check_N", &checkN, &big));
+  if (big) { /* bench/tangent_check.sh: the same properties at a large N (the default scene), buckled and straight */
+    char o[4][160];
+    PetscCheck(checkN >= 3, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-check_N %d: must be >= 3", (int)checkN);
+    PetscCall(PetscSNPrintf(o[0], sizeof(o[0]), "-N %d -mu 8.4e5 -sigma 0.75 -init_perturb 3e-2 -orbit_space shape", (int)checkN));
+    PetscCall(PetscSNPrintf(o[1], sizeof(o[1]), "-N %d -mu 8.4e5 -sigma 0.75 -init_perturb 3e-2 -orbit_space curvature", (int)checkN));
+    PetscCall(PetscSNPrintf(o[2], sizeof(o[2]), "-N %d -mu 1e5 -sigma 0.75 -init_perturb 0 -orbit_space shape", (int)checkN));
+    PetscCall(PetscSNPrintf(o[3], sizeof(o[3]), "-N %d -mu 1e5 -sigma 0.75 -init_perturb 0 -orbit_space curvature", (int)checkN));
+    PetscCall(RunCase("shape buckled", o[0], 1, 1, PETSC_TRUE, 3e-6));
+    PetscCall(RunCase("curvature buckled", o[1], 1, 1, PETSC_TRUE, 3e-6));
+    PetscCall(RunCase("shape straight", o[2], 1, 1, PETSC_FALSE, 3e-6));
+    PetscCall(RunCase("curvature straight", o[3], 1, 1, PETSC_FALSE, 3e-6));
+    PetscCall(PetscPrintf(PETSC_COMM_SELF, "test_tangent -check_N %d: %s\n", (int)checkN, failures ? "FAILED" : "all properties hold"));
+    PetscCall(PetscFinalize());
+    return failures ? 1 : 0;
+  }
+  PetscCall(RunCase("curvature N = 32", "-N 32 -mu 3e5 -sigma 0.75 -init_perturb 3e-2 -orbit_space curvature", 1, 1, PETSC_TRUE, 1e-6));
   PetscCall(RunCase("shape corotating buckled", "-N 16 -mu 2e5 -sigma 0.75 -init_perturb 3e-2 -orbit_space shape", 1, 1, PETSC_TRUE, 3e-7));
   PetscCall(RunCase("curvature corotating buckled", "-N 16 -mu 2e5 -sigma 0.75 -init_perturb 3e-2 -orbit_space curvature", 1, 1, PETSC_TRUE, 1e-6));
   PetscCall(RunCase("shape lab buckled", "-N 16 -mu 2e5 -sigma 0.75 -init_perturb 3e-2 -orbit_space shape -integ_frame lab", 1, 1, PETSC_TRUE, 3e-7));
