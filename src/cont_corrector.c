@@ -11,50 +11,32 @@ PetscErrorCode ContSetLambda(Continuation c, PetscReal lam)
   PetscFunctionReturn(0);
 }
 
-PetscErrorCode ContFormFunction(SNES snes, Vec Yv, Vec Gv, void *ctx)
+/* Before the map at a trial point: far outside the requested range (a wild Newton step) it is never integrated (a
+   domain error: the line search backs off); else lambda goes into the filament, and the map's evaluation replaces
+   the record of the linearisation. A map that fails at a trial point (a wild Newton step: the N = 256 switch at
+   5.507e5 tried a shape with a bond strain of 10) is a domain error too, in the Newton layer. */
+static PetscErrorCode PrepareTrial(void *ctx, const PetscReal y[], PetscBool *ok)
 {
-  Continuation       c = (Continuation)ctx;
-  const PetscScalar *y;
-  PetscScalar       *g;
-  PetscReal          gx = 0, xn = 0;
+  Continuation c = (Continuation)ctx;
 
   PetscFunctionBeginUser;
-  PetscCall(VecGetArrayRead(Yv, &y));
-  if (y[c->m] < PetscLogReal(c->mu_min) - 1 || y[c->m] > PetscLogReal(c->mu_max) + 1 || PetscIsInfOrNanReal(y[c->m])) {
-    /* far outside the requested range (a wild Newton step): never integrate there, the line search backs off */
-    PetscCall(VecRestoreArrayRead(Yv, &y));
-    PetscCall(SNESSetFunctionDomainError(snes));
-    PetscFunctionReturn(0);
-  }
-  PetscCall(VecGetArrayWrite(Gv, &g));
+  *ok = (PetscBool)!(y[c->m] < PetscLogReal(c->mu_min) - 1 || y[c->m] > PetscLogReal(c->mu_max) + 1 ||
+                     PetscIsInfOrNanReal(y[c->m]));
+  if (!*ok) PetscFunctionReturn(0);
   PetscCall(ContSetLambda(c, y[c->m]));
-  { /* a map that fails at a trial point (a wild Newton step: the N = 256 switch at 5.507e5 tried a shape with a
-       bond strain of 10) is a domain error: the line search backs off or the step is refused, not an abort */
-    PetscBool ok;
-    PetscCall(StrobeTryApply(CurStrobe(c), y, g, &ok, c->trial_failure, sizeof(c->trial_failure)));
-    if (!ok) {
-      c->trial_failures++;
-      c->lin_valid = PETSC_FALSE;
-      PetscCall(VecRestoreArrayWrite(Gv, &g));
-      PetscCall(VecRestoreArrayRead(Yv, &y));
-      PetscCall(SNESSetFunctionDomainError(snes));
-      PetscFunctionReturn(0);
-    }
-  }
-  for (PetscInt k = 0; k < c->m; k++) {
-    g[k] -= y[k];
-    gx += g[k] * g[k];
-    xn += y[k] * y[k];
-    c->tmp[k] = y[k] - c->ypred[k];
-  }
-  c->tmp[c->m] = y[c->m] - c->ypred[c->m];
-  g[c->m]      = WDot(c, c->border, c->tmp);
-  c->gx        = PetscSqrtReal(gx);
-  c->xn        = PetscSqrtReal(xn);
-  c->glam      = g[c->m];
   c->lin_valid = PETSC_FALSE;
-  PetscCall(VecRestoreArrayWrite(Gv, &g));
-  PetscCall(VecRestoreArrayRead(Yv, &y));
+  PetscFunctionReturn(0);
+}
+
+/* The border row of G(y): b.W (y - y_pred) */
+static PetscErrorCode BorderResidual(void *ctx, const PetscReal y[], PetscReal g[], PetscReal *merit)
+{
+  Continuation c = (Continuation)ctx;
+
+  PetscFunctionBeginUser;
+  for (PetscInt k = 0; k <= c->m; k++) c->tmp[k] = y[k] - c->ypred[k];
+  g[c->m] = WDot(c, c->border, c->tmp);
+  c->glam = g[c->m];
   PetscFunctionReturn(0);
 }
 
@@ -81,54 +63,58 @@ PetscErrorCode ContLinearize(Continuation c, const PetscReal y[])
   PetscFunctionReturn(0);
 }
 
-static PetscErrorCode FormJacobian(SNES snes, Vec Yv, Mat A, Mat P, void *ctx)
+static PetscErrorCode Linearize(void *ctx, const PetscReal y[])
 {
-  Continuation       c = (Continuation)ctx;
-  const PetscScalar *y;
-
   PetscFunctionBeginUser;
-  PetscCall(VecGetArrayRead(Yv, &y));
-  PetscCall(ContLinearize(c, y));
-  PetscCall(VecRestoreArrayRead(Yv, &y));
+  PetscCall(ContLinearize((Continuation)ctx, y));
   PetscFunctionReturn(0);
 }
 
-/* [v; nu] -> [D F^p v - v + dF/dlambda nu; b.W (v, nu)] */
-static PetscErrorCode JacobianMult(Mat A, Vec V, Vec Yv)
-{
-  Continuation       c;
-  const PetscScalar *v;
-  PetscScalar       *y;
-
-  PetscFunctionBeginUser;
-  PetscCall(MatShellGetContext(A, &c));
-  PetscCall(VecGetArrayRead(V, &v));
-  PetscCall(VecGetArrayWrite(Yv, &y));
-  PetscCall(StrobeDerivative(CurStrobe(c), v, y));
-  for (PetscInt k = 0; k < c->m; k++) y[k] += c->dfdlambda[k] * v[c->m] - v[k];
-  y[c->m] = WDot(c, c->border, v);
-  PetscCall(VecRestoreArrayWrite(Yv, &y));
-  PetscCall(VecRestoreArrayRead(V, &v));
-  PetscFunctionReturn(0);
-}
-
-static PetscErrorCode Converged(SNES snes, PetscInt it, PetscReal xnorm, PetscReal snorm, PetscReal fnorm,
-                                SNESConvergedReason *reason, void *ctx)
+/* The border row of the products: [v; nu] -> b.W (v, nu) (the Newton layer forms D F^p v - v + dF/dlambda nu) */
+static PetscErrorCode BorderProduct(void *ctx, const PetscReal v[], PetscReal y[])
 {
   Continuation c = (Continuation)ctx;
 
   PetscFunctionBeginUser;
-  PetscCall(SNESConvergedDefault(snes, it, xnorm, snorm, fnorm, reason, NULL));
-  if (*reason == SNES_CONVERGED_ITERATING && PetscAbsReal(c->glam) <= 1e-10) {
-    if (c->gx <= c->rtol * c->xn) *reason = SNES_CONVERGED_FNORM_RELATIVE;
-    else if (c->gx <= c->atol) *reason = SNES_CONVERGED_FNORM_ABS;
-  }
+  y[c->m] = WDot(c, c->border, v);
   PetscFunctionReturn(0);
 }
 
-/* The corrector's work arrays and its solver: SNES (prefix -cont_) on the shell Jacobian, unpreconditioned GMRES. */
+/* Converged on |F^p(x) - x| and |x| of the last evaluation, once the border equation holds */
+static PetscErrorCode BorderedNorms(void *ctx, PetscInt it, PetscReal *xnorm, PetscReal *fnorm, PetscBool *test)
+{
+  Continuation c = (Continuation)ctx;
+
+  PetscFunctionBeginUser;
+  PetscCall(NewtonGetLastEvaluation(c->newton, NULL, NULL, xnorm, fnorm, NULL));
+  *test = (PetscBool)(PetscAbsReal(c->glam) <= 1e-10);
+  PetscFunctionReturn(0);
+}
+
+/* GMRES failed in a corrector or tangent solve: the products' step is refined for the rest of the branch
+   (StrobeRefineDerivativeStep, which says why; -orbit_fd_h_min) and the solve is repeated; at the floor the failure
+   stands. The point of the solve: the prediction (corrector) or the linearisation's (tangent). */
+static PetscErrorCode ProductsRefined(void *ctx, PetscBool linear)
+{
+  Continuation    c   = (Continuation)ctx;
+  const PetscReal lam = linear ? c->ylin[c->m] : c->ypred[c->m];
+  PetscReal       h;
+
+  PetscFunctionBeginUser;
+  PetscCall(StrobeGetDerivativeStep(CurStrobe(c), &h));
+  PetscCall(PetscPrintf(PETSC_COMM_SELF,
+                        "  cont: GMRES failed in the %s solve at mu = %.6e; the products D F^p v are now central "
+                        "differences at relative step %g on this branch (-orbit_fd_h_min), and the solve is repeated\n",
+                        linear ? "tangent" : "corrector", (double)PetscExpReal(lam), (double)h));
+  PetscFunctionReturn(0);
+}
+
+/* The corrector's work arrays and its Newton: SNES (prefix -cont_) on the bordered shell Jacobian */
 PetscErrorCode ContCorrectorSetUp(Continuation c)
 {
+  const NewtonOps ops = {.prepare   = PrepareTrial,  .residual = BorderResidual, .linearize = Linearize,
+                         .product   = BorderProduct, .norms    = BorderedNorms,  .refined   = ProductsRefined};
+
   PetscFunctionBeginUser;
   PetscCall(PetscMalloc6(c->m + 1, &c->ypred, c->m + 1, &c->border, c->m, &c->dfdlambda, c->m + 1, &c->ylin, c->m + 1,
                          &c->tmp, c->m + 1, &c->tmp2));
@@ -137,41 +123,14 @@ PetscErrorCode ContCorrectorSetUp(Continuation c)
   PetscCall(VecDuplicate(c->Y, &c->Z));
   PetscCall(VecDuplicate(c->Y, &c->E));
   PetscCall(VecCreateSeq(PETSC_COMM_SELF, c->m, &c->Xm));
-  PetscCall(MatCreateShell(PETSC_COMM_SELF, c->m + 1, c->m + 1, c->m + 1, c->m + 1, c, &c->J));
-  PetscCall(MatShellSetOperation(c->J, MATOP_MULT, (void (*)(void))JacobianMult));
-  PetscCall(SNESCreate(PETSC_COMM_SELF, &c->snes));
-  PetscCall(SNESSetOptionsPrefix(c->snes, "cont_"));
-  PetscCall(SNESSetFunction(c->snes, c->G, ContFormFunction, c));
-  PetscCall(SNESSetJacobian(c->snes, c->J, c->J, FormJacobian, c));
-  PetscCall(SNESSetConvergenceTest(c->snes, Converged, c, NULL));
-  PetscCall(SNESSetTolerances(c->snes, 0, 0, 1e-14, c->max_newton, 100000));
-  PetscCall(SNESGetKSP(c->snes, &c->ksp));
-  PetscCall(KSPSetType(c->ksp, KSPGMRES));
-  PetscCall(KSPSetTolerances(c->ksp, 1e-10, 1e-50, PETSC_DEFAULT, 200));
-  {
-    PC pc;
-    PetscCall(KSPGetPC(c->ksp, &pc));
-    PetscCall(PCSetType(pc, PCNONE));
-  }
-  PetscCall(SNESSetFromOptions(c->snes));
-  PetscFunctionReturn(0);
-}
-
-/* GMRES failed in a corrector or tangent solve at log mu lam: the products' step is refined for the rest of the
-   branch (StrobeRefineDerivativeStep, which says why; -orbit_fd_h_min) and the solve is repeated. *refined: false at
-   the floor, and the failure stands. */
-static PetscErrorCode RefineProducts(Continuation c, const char *what, PetscReal lam, PetscBool *refined)
-{
-  PetscReal h;
-
-  PetscFunctionBeginUser;
-  PetscCall(StrobeRefineDerivativeStep(CurStrobe(c), refined));
-  if (!*refined) PetscFunctionReturn(0);
-  PetscCall(StrobeGetDerivativeStep(CurStrobe(c), &h));
-  PetscCall(PetscPrintf(PETSC_COMM_SELF,
-                        "  cont: GMRES failed in the %s solve at mu = %.6e; the products D F^p v are now central "
-                        "differences at relative step %g on this branch (-orbit_fd_h_min), and the solve is repeated\n",
-                        what, (double)PetscExpReal(lam), (double)h));
+  PetscCall(NewtonCreate(CurStrobe(c), 1, &c->newton));
+  PetscCall(NewtonSetOptionsPrefix(c->newton, "cont_"));
+  PetscCall(NewtonSetOps(c->newton, &ops, c));
+  PetscCall(NewtonSetParameterColumn(c->newton, c->dfdlambda));
+  PetscCall(NewtonSetTolerances(c->newton, c->rtol, c->atol));
+  PetscCall(NewtonSetMaxIterations(c->newton, c->max_newton));
+  PetscCall(NewtonSetFromOptions(c->newton));
+  PetscCall(NewtonSetUp(c->newton));
   PetscFunctionReturn(0);
 }
 
@@ -184,6 +143,10 @@ PetscErrorCode ContCorrect(Continuation c, const PetscReal y0[], const PetscReal
 {
   SNESConvergedReason reason;
   PetscScalar        *a;
+  Newton              newton;
+  SNES                snes;
+  PetscInt            nfail;
+  const char         *failure;
 
   PetscFunctionBeginUser;
   *its = 0;
@@ -192,31 +155,24 @@ PetscErrorCode ContCorrect(Continuation c, const PetscReal y0[], const PetscReal
   PetscCall(VecGetArrayWrite(c->Y, &a));
   PetscCall(PetscArraycpy(a, c->ypred, c->m + 1));
   PetscCall(VecRestoreArrayWrite(c->Y, &a));
-  *ok               = PETSC_FALSE;
-  c->trial_failures = 0;
-  c->refusal[0]     = 0;
+  *ok           = PETSC_FALSE;
+  c->refusal[0] = 0;
   /* far outside the requested range: not worth a solve */
   if (c->ypred[c->m] < PetscLogReal(c->mu_min) - 1 || c->ypred[c->m] > PetscLogReal(c->mu_max) + 1) {
     PetscCall(PetscStrcpy(c->refusal, "the prediction is far outside -cont_mu_min/-cont_mu_max"));
     PetscFunctionReturn(0);
   }
-  for (;;) {
-    PetscBool refined = PETSC_FALSE;
-    PetscCall(SNESSolve(c->snes, NULL, c->Y));
-    PetscCall(SNESGetConvergedReason(c->snes, &reason));
-    PetscCall(SNESGetIterationNumber(c->snes, its));
-    if (reason == SNES_DIVERGED_LINEAR_SOLVE) PetscCall(RefineProducts(c, "corrector", c->ypred[c->m], &refined));
-    if (!refined) break;
-    PetscCall(VecGetArrayWrite(c->Y, &a)); /* the same step again from its prediction */
-    PetscCall(PetscArraycpy(a, c->ypred, c->m + 1));
-    PetscCall(VecRestoreArrayWrite(c->Y, &a));
-    c->trial_failures = 0;
-  }
+  /* where GMRES fails the products' step is refined and the same step solved again from its prediction */
+  PetscCall(ContGetNewton(c, &newton));
+  PetscCall(NewtonSolve(newton, c->Y));
+  PetscCall(NewtonGetSNES(newton, &snes));
+  PetscCall(SNESGetConvergedReason(snes, &reason));
+  PetscCall(SNESGetIterationNumber(snes, its)); /* of the last try */
+  PetscCall(NewtonGetTrialFailures(newton, &nfail, &failure));
   *ok = (PetscBool)(reason > 0);
-  if (!*ok && c->trial_failures)
+  if (!*ok && nfail)
     PetscCall(PetscSNPrintf(c->refusal, sizeof(c->refusal),
-                            "the map failed at %" PetscInt_FMT " trial point(s), the last: %s", c->trial_failures,
-                            c->trial_failure));
+                            "the map failed at %" PetscInt_FMT " trial point(s), the last: %s", nfail, failure));
   else if (!*ok)
     PetscCall(PetscSNPrintf(c->refusal, sizeof(c->refusal), "not converged: %s", SNESConvergedReasons[reason]));
   PetscCall(VecGetArrayRead(c->Y, (const PetscScalar **)&a));
@@ -246,6 +202,7 @@ PetscErrorCode ContTangent(Continuation c, const PetscReal y[], const PetscReal 
   KSPConvergedReason reason;
   const PetscScalar *z;
   PetscReal          nrm;
+  Newton             newton;
 
   PetscFunctionBeginUser;
   PetscCall(ContLinearize(c, y));
@@ -254,17 +211,13 @@ PetscErrorCode ContTangent(Continuation c, const PetscReal y[], const PetscReal 
   PetscCall(VecSetValue(c->E, c->m, 1, INSERT_VALUES));
   PetscCall(VecAssemblyBegin(c->E));
   PetscCall(VecAssemblyEnd(c->E));
-  PetscCall(KSPSetOperators(c->ksp, c->J, c->J));
-  for (;;) {
-    PetscBool refined = PETSC_FALSE;
-    PetscCall(KSPSolve(c->ksp, c->E, c->Z));
-    PetscCall(KSPGetConvergedReason(c->ksp, &reason));
-    if (reason < 0) PetscCall(RefineProducts(c, "tangent", y[c->m], &refined));
-    if (!refined) break;
-  }
+  PetscCall(ContGetNewton(c, &newton));
+  PetscCall(NewtonSolveLinear(newton, c->E, c->Z, PETSC_TRUE, &reason));
   *ok = (PetscBool)(reason > 0);
   if (!*ok) {
-    PetscCall(PetscInfo(c->snes, "tangent solve failed at mu = %g: %s\n", (double)PetscExpReal(y[c->m]),
+    SNES snes;
+    PetscCall(NewtonGetSNES(newton, &snes));
+    PetscCall(PetscInfo(snes, "tangent solve failed at mu = %g: %s\n", (double)PetscExpReal(y[c->m]),
                         KSPConvergedReasons[reason]));
     PetscFunctionReturn(0);
   }
@@ -303,7 +256,7 @@ PetscErrorCode ContEvaluate(Continuation c, const PetscReal y[], ContinuationPoi
   pt->branch   = c->label;
   pt->period   = c->br[c->cur].p;
   pt->mu       = PetscExpReal(y[c->m]);
-  pt->residual = c->gx; /* of the corrector's last evaluation, at y */
+  PetscCall(NewtonGetLastEvaluation(c->newton, NULL, NULL, NULL, &pt->residual, NULL)); /* the corrector's, at y */
   PetscCall(StrobeGetTurn(CurStrobe(c), &pt->turn)); /* the same evaluation's */
   PetscCall(StrobeGetLegs(CurStrobe(c), &pt->legs));
   PetscCall(FilamentGetStateSize(c->fil, &n));

@@ -13,6 +13,8 @@ static PetscErrorCode SecondNullVector(Continuation c, const PetscReal y[], cons
   const PetscScalar *z;
   PetscScalar       *e;
   PetscReal         *dfdlambda_y;
+  Newton             newton;
+  SNES               snes;
 
   PetscFunctionBeginUser;
   PetscCall(ContLinearize(c, y));
@@ -25,14 +27,14 @@ static PetscErrorCode SecondNullVector(Continuation c, const PetscReal y[], cons
   for (PetscInt k = 0; k < c->m; k++) e[k] = -dfdlambda_y[k];
   e[c->m] = 0;
   PetscCall(VecRestoreArrayWrite(c->E, &e));
-  PetscCall(KSPSetOperators(c->ksp, c->J, c->J));
-  PetscCall(KSPSolve(c->ksp, c->E, c->Z));
-  PetscCall(KSPGetConvergedReason(c->ksp, &reason));
+  PetscCall(ContGetNewton(c, &newton));
+  PetscCall(NewtonSolveLinear(newton, c->E, c->Z, PETSC_FALSE, &reason));
   PetscCall(PetscArraycpy(c->dfdlambda, dfdlambda_y, c->m)); /* the linearisation at y is dF/dlambda's again */
   PetscCall(PetscFree(dfdlambda_y));
   *ok = (PetscBool)(reason > 0);
   if (!*ok) {
-    PetscCall(PetscInfo(c->snes, "second null vector solve failed at mu = %g: %s\n", (double)PetscExpReal(y[c->m]),
+    PetscCall(NewtonGetSNES(newton, &snes));
+    PetscCall(PetscInfo(snes, "second null vector solve failed at mu = %g: %s\n", (double)PetscExpReal(y[c->m]),
                         KSPConvergedReasons[reason]));
     PetscFunctionReturn(0);
   }
@@ -51,6 +53,7 @@ PetscErrorCode ContQueueSwitch(Continuation c, ContinuationPointType type, const
 {
   PetscReal *w, *pd, tw, pn;
   PetscBool  okz = PETSC_TRUE;
+  SNES       snes;
 
   PetscFunctionBeginUser;
   /* BP -> a branch of period p, PD -> of period 2p (its strobe made when it is run).
@@ -72,10 +75,11 @@ PetscErrorCode ContQueueSwitch(Continuation c, ContinuationPointType type, const
   pd[c->m] = 0;
   pn       = PetscSqrtReal(WDot(c, pd, pd));
   tw       = PetscSqrtReal(PetscMax(pn * pn - PetscSqr(WDot(c, pd, t)), 0)) / pn; /* |(v, 0) - proj_t| / |v| */
-  PetscCall(PetscInfo(c->snes, "%s at mu = %g: |(v, 0) - proj_t| = %g |v|\n", ContinuationPointTypes[type],
+  PetscCall(NewtonGetSNES(c->newton, &snes));
+  PetscCall(PetscInfo(snes, "%s at mu = %g: |(v, 0) - proj_t| = %g |v|\n", ContinuationPointTypes[type],
                       (double)PetscExpReal(y[c->m]), (double)tw));
   if (type == CONT_POINT_BP && tw < 0.5) {
-    PetscCall(PetscInfo(c->snes,
+    PetscCall(PetscInfo(snes,
                         "branch point at mu = %g: this branch leaves along the +1 eigenvector; switching "
                         "along (z, 1)\n",
                         (double)PetscExpReal(y[c->m])));

@@ -236,11 +236,16 @@ static PetscErrorCode StartAtPoint(Continuation c, Start *st, const PetscReal y[
     PetscCall(VecGetArrayWrite(c->Y, &a));
     PetscCall(PetscArraycpy(a, y, m + 1));
     PetscCall(VecRestoreArrayWrite(c->Y, &a));
-    c->trial_failures = 0;
-    PetscCall(ContFormFunction(c->snes, c->Y, c->G, c)); /* the start's residual */
-    PetscCheck(!c->trial_failures, PETSC_COMM_SELF, PETSC_ERR_NOT_CONVERGED,
+    Newton      newton;
+    PetscInt    nfail0, nfail;
+    const char *failure;
+    PetscCall(ContGetNewton(c, &newton));
+    PetscCall(NewtonGetTrialFailures(newton, &nfail0, NULL));
+    PetscCall(NewtonComputeFunction(newton, c->Y, c->G)); /* the start's residual */
+    PetscCall(NewtonGetTrialFailures(newton, &nfail, &failure));
+    PetscCheck(nfail == nfail0, PETSC_COMM_SELF, PETSC_ERR_NOT_CONVERGED,
                "continuation: the map cannot be evaluated at the start (mu = %g): %s", (double)PetscExpReal(y[m]),
-               c->trial_failure);
+               failure);
     PetscCall(ContEvaluate(c, y, p0));
     p0->newton = 0;
   }
@@ -630,8 +635,7 @@ PetscErrorCode ContinuationDestroy(Continuation *cont)
     PetscCall(PetscFree(c->starts[i].t));
     PetscCall(PetscFree(c->starts[i].pred));
   }
-  PetscCall(SNESDestroy(&c->snes));
-  PetscCall(MatDestroy(&c->J));
+  PetscCall(NewtonDestroy(&c->newton));
   PetscCall(VecDestroy(&c->Y));
   PetscCall(VecDestroy(&c->G));
   PetscCall(VecDestroy(&c->Z));
@@ -651,7 +655,7 @@ PetscErrorCode ContinuationDestroy(Continuation *cont)
 PetscErrorCode ContinuationGetSNES(Continuation c, SNES *snes)
 {
   PetscFunctionBeginUser;
-  *snes = c->snes;
+  PetscCall(NewtonGetSNES(c->newton, snes));
   PetscFunctionReturn(0);
 }
 

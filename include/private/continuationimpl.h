@@ -5,6 +5,7 @@
    and -cont_known files). */
 #pragma once
 #include <continuation.h>
+#include <newton.h>
 
 #define CONT_MAX_BRANCH 8
 
@@ -34,16 +35,13 @@ struct _p_Continuation {
   PetscReal        ds0, ds_min, ds_max, mu_min, mu_max, rtol, atol, fd_h, loc_tol, switch_ds, min_cos, max_corr;
   PetscInt         max_steps, dir, max_branches, max_newton;
   PetscBool        stab_on, do_switch, monitor, ds_set, reverse;
-  /* the corrector */
-  SNES       snes;
-  KSP        ksp;
-  Mat        J;
+  /* the corrector: Newton (SNES prefix -cont_) on y = (x, lambda), with the border row and dF/dlambda added here */
+  Newton     newton;
   Vec        Y, G, Z, E, Xm;
   PetscReal *ypred, *border, *dfdlambda, *ylin, *tmp, *tmp2; /* dfdlambda: dF/dlambda at ylin */
   PetscBool  lin_valid;
-  PetscReal  gx, xn, glam; /* |F - x|, |x| and the border residual at the last evaluated point */
-  PetscInt   trial_failures; /* maps that failed at the corrector's trial points (since the last Correct()) */
-  char       trial_failure[1024], refusal[1200]; /* the last failure's message; why Correct() refused its point */
+  PetscReal  glam;          /* the border residual at the last evaluated point */
+  char       refusal[1200]; /* why Correct() refused its point */
   /* branch starts still to be run */
   Start    starts[CONT_MAX_BRANCH];
   PetscInt nstarts, nrun;
@@ -73,11 +71,17 @@ static inline Strobe CurStrobe(Continuation c)
   return c->br[c->cur].strobe;
 }
 
-/* cont_corrector.c: the corrector's arrays and SNES; lambda into the filament; G(y); the linearisation at y; the
+/* The corrector's Newton, on the map of the branch being computed */
+static inline PetscErrorCode ContGetNewton(Continuation c, Newton *newton)
+{
+  *newton = c->newton;
+  return NewtonSetStrobe(c->newton, CurStrobe(c));
+}
+
+/* cont_corrector.c: the corrector's arrays and Newton; lambda into the filament; the linearisation at y; the
    corrector from y0 + s d with border b; the unit tangent; the turn of a restart point; a point's measures */
 PETSC_INTERN PetscErrorCode ContCorrectorSetUp(Continuation);
 PETSC_INTERN PetscErrorCode ContSetLambda(Continuation, PetscReal lam);
-PETSC_INTERN PetscErrorCode ContFormFunction(SNES, Vec Yv, Vec Gv, void *ctx);
 PETSC_INTERN PetscErrorCode ContLinearize(Continuation, const PetscReal y[]);
 PETSC_INTERN PetscErrorCode ContCorrect(Continuation, const PetscReal y0[], const PetscReal d[], PetscReal s,
                                         const PetscReal b[], PetscReal maxcorr, PetscReal y[], PetscInt *its,
