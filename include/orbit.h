@@ -1,6 +1,9 @@
-/* Orbit: a periodic orbit of the stroboscopic map, N_p(x) = F^p(x) - x = 0, solved by Jacobian-free
-   Newton-Krylov (PETSc SNES, unprefixed options, matrix-free shell Jacobian, KSP GMRES), with initial guesses
-   (evolve:n, file:, mode:k), deflation of known orbits and a per-orbit report. */
+/* Orbit: a periodic orbit of the stroboscopic map, N_p(x) = F^p(x) - x = 0, solved by the Newton layer (newton.h:
+   Jacobian-free Newton-Krylov, unprefixed SNES options) in stages of map accuracy, with initial guesses
+   (evolve:n, file:, mode:k), deflation of known orbits and a per-orbit report.
+   It owns its Newton, the solution and the p + 1 states of the orbit found. Lifecycle: OrbitCreate,
+   OrbitSetFromOptions (-orbit_*, and the SNES's), OrbitSetUp (arrays, the Newton's set-up, the -orbit_deflate files;
+   called by the functions that need it if the program does not), OrbitSolve, OrbitView / OrbitWrite, OrbitDestroy. */
 #pragma once
 #include <petscsnes.h>
 #include <strobe.h>
@@ -21,6 +24,7 @@ typedef struct {
 
 PETSC_EXTERN PetscErrorCode OrbitCreate(Strobe, Orbit *);
 PETSC_EXTERN PetscErrorCode OrbitSetFromOptions(Orbit);
+PETSC_EXTERN PetscErrorCode OrbitSetUp(Orbit);
 PETSC_EXTERN PetscErrorCode OrbitSetGuess(Orbit, const PetscReal x[]);
 PETSC_EXTERN PetscErrorCode OrbitSetGuessFromString(Orbit, const char *spec);
 PETSC_EXTERN PetscErrorCode OrbitAddDeflation(Orbit, const PetscReal x[]);

@@ -1,8 +1,9 @@
-/* Orbit: Jacobian-free Newton-Krylov for N_p(x) = F^p(x) - x. The Jacobian is a MatShell applying
-   D F^p v - v (frozen-step central difference, see strobe.c); deflation (Farrell et al.) multiplies the residual
-   by prod_i (s_i^2/|x - x_i|^2 + 1), s_i = max(|x_i|, 1), so that Newton is repelled from known orbits. Convergence: |N_p| <= rtol |x|
-   or |N_p| <= atol (the straight orbit x = 0). */
+/* Orbit: N_p(x) = F^p(x) - x = 0 by the Newton layer (newton.c: the shell Jacobian D F^p v - v, trial failures,
+   convergence |N_p| <= rtol |x| or |N_p| <= atol (the straight orbit x = 0), the products' step refinement), in
+   stages of map accuracy. Deflation (Farrell et al.), completed here through the layer's hooks, multiplies the
+   residual by prod_i (s_i^2/|x - x_i|^2 + 1), s_i = max(|x_i|, 1), so that Newton is repelled from known orbits. */
 #include <orbit.h>
+#include <newton.h>
 #include <phase.h>
 #include <stability.h>
 #include <private/filamentimpl.h>
@@ -11,22 +12,19 @@
 struct _p_Orbit {
   Strobe     strobe;
   Filament   fil;
-  SNES       snes;
-  Mat        J;
-  Vec        x, r, xbest;
+  Newton     newton;             /* the Newton-Krylov solver of N_p(x) = 0 (unprefixed SNES options) */
+  Vec        x;
   PetscInt   m, n, p;
   PetscReal  rtol, atol, guess_amp;
   PetscBool  adapt_tol;          /* solve in stages of increasing map accuracy */
   PetscBool  error_budget;       /* re-evaluate the map at rtol/100 at the solution */
   PetscBool  guess_pending;      /* the -orbit_guess spec is computed by OrbitSolve() unless a guess is set */
-  PetscReal  stage_rtol;         /* the convergence tolerance of the current stage */
+  PetscInt   stage;              /* the stage of map accuracy being solved */
   PetscInt   stagnation;         /* -orbit_stagnation k: stop when k Newton iterations reduced the residual < 2x */
-  PetscBool  stagnated;          /* the last solve was stopped by that test */
-  PetscReal  fn[256];            /* residual per Newton iteration of the current SNESSolve */
-  PetscReal *xlast, *Nlast; /* last evaluated point and its undeflated residual */
-  PetscBool  have_last;
-  PetscReal  best;          /* lowest (deflated) residual seen */
   PetscReal *defl;          /* deflated solutions, ndefl x m */
+  char      *defl_files[16]; /* -orbit_deflate, read by OrbitSetUp */
+  PetscInt   ndefl_files;
+  PetscBool  setup;
   PetscReal  dradius2[256]; /* their squared repulsion radii (<= 0: max(|x_i|^2, 1)) */
   PetscInt   ndefl;
   PetscReal *states;        /* (p + 1) x n positions of the solution */
@@ -36,33 +34,12 @@ struct _p_Orbit {
   char       guess[PETSC_MAX_PATH_LEN + 16];
   char       guess_note[256]; /* how the free evolution of an evolve:<n> guess ended (OrbitGuessPhase) */
   PetscInt   guess_period;    /* its period when that does not divide p (0 otherwise) */
-  /* failure diagnosis: a map that could not be evaluated at a Newton trial point ends the solve with
-     SNES_DIVERGED_FUNCTION_DOMAIN (the best iterate is kept); its message is kept for the report */
-  PetscInt   trial_failures, map_failures; /* during the solve (trial points), after it (the best iterate) */
-  char       trial_failure[1024], map_failure[1024];
+  /* failure diagnosis: a map that could not be evaluated at the best iterate after the solve (at a Newton trial point
+     the Newton layer counts it) */
+  PetscInt   map_failures;
+  char       map_failure[1024];
   PetscBool  states_unevaluated; /* the best iterate's p periods could not be integrated: every state row is x */
 };
-
-PetscErrorCode OrbitCreate(Strobe strobe, Orbit *orbit)
-{
-  Orbit      o;
-  Integrator in;
-
-  PetscFunctionBeginUser;
-  PetscCall(PetscCalloc1(1, &o));
-  o->strobe = strobe;
-  PetscCall(StrobeGetIntegrator(strobe, &in));
-  PetscCall(IntegratorGetFilament(in, &o->fil));
-  o->rtol      = 1e-8;
-  o->atol      = -1; /* set from m below */
-  o->guess_amp = 10;
-  o->stagnation = 5; /* deflated Newton can creep for 3-4 iterations before it converges (tests/cont.cmake, cont_pd) */
-  o->adapt_tol    = PETSC_TRUE;
-  o->error_budget = PETSC_TRUE;
-  PetscCall(PetscStrncpy(o->guess, "evolve:20", sizeof(o->guess)));
-  *orbit = o;
-  PetscFunctionReturn(0);
-}
 
 /* Deflation factor M(x) = prod_i (s_i^2/|x - x_i|^2 + 1), s_i = max(|x_i|, 1): the distance is measured relative
    to the size of the deflated orbit, so the repulsion acts on the scale of the orbit whatever its units; and,
@@ -90,141 +67,114 @@ static PetscErrorCode Deflation(Orbit o, const PetscReal x[], PetscReal *M, Pets
   PetscFunctionReturn(0);
 }
 
-static PetscErrorCode FormFunction(SNES snes, Vec X, Vec F, void *ctx)
-{
-  Orbit              o = (Orbit)ctx;
-  const PetscScalar *x;
-  PetscScalar       *f;
-  PetscReal          M, nr = 0, rel;
-
-  PetscFunctionBeginUser;
-  PetscCall(VecGetArrayRead(X, &x));
-  PetscCall(VecGetArrayWrite(F, &f));
-  { /* a map failure at a trial point ends the solve with a reason and the best iterate, not an abort */
-    PetscBool ok;
-    PetscCall(StrobeTryApply(o->strobe, x, f, &ok, o->trial_failure, sizeof(o->trial_failure)));
-    if (!ok) {
-      o->trial_failures++;
-      o->have_last = PETSC_FALSE;
-      PetscCall(VecRestoreArrayWrite(F, &f));
-      PetscCall(VecRestoreArrayRead(X, &x));
-      PetscCall(SNESSetFunctionDomainError(snes));
-      PetscFunctionReturn(0);
-    }
-  }
-  for (PetscInt k = 0; k < o->m; k++) {
-    f[k] -= x[k];
-    o->xlast[k] = x[k];
-    o->Nlast[k] = f[k];
-    nr += f[k] * f[k];
-  }
-  o->have_last = PETSC_TRUE;
-  PetscCall(Deflation(o, x, &M, NULL));
-  /* the best iterate is judged by the deflated residual, so a failed deflated solve never returns a deflated orbit;
-     absolute, as SNES's merit function: a residual relative to |x| would prefer a diverged iterate with huge |x| */
-  rel = M * PetscSqrtReal(nr);
-  if (rel < o->best) {
-    o->best = rel;
-    PetscCall(VecCopy(X, o->xbest));
-  }
-  if (M != 1)
-    for (PetscInt k = 0; k < o->m; k++) f[k] *= M;
-  PetscCall(VecRestoreArrayWrite(F, &f));
-  PetscCall(VecRestoreArrayRead(X, &x));
-  PetscFunctionReturn(0);
-}
-
-/* Records the step sequence at the Newton iterate; the shell then differentiates the frozen map there. */
-static PetscErrorCode FormJacobian(SNES snes, Vec X, Mat A, Mat P, void *ctx)
-{
-  Orbit              o = (Orbit)ctx;
-  const PetscScalar *x;
-  PetscBool          same = o->have_last;
-
-  PetscFunctionBeginUser;
-  PetscCall(VecGetArrayRead(X, &x));
-  for (PetscInt k = 0; same && k < o->m; k++) same = (PetscBool)(x[k] == o->xlast[k]);
-  PetscCall(VecRestoreArrayRead(X, &x));
-  if (!same) PetscCall(FormFunction(snes, X, o->r, o));
-  else {
-    PetscCall(VecGetArrayRead(X, &x));
-    PetscCall(StrobeRecordAt(o->strobe, x));
-    PetscCall(VecRestoreArrayRead(X, &x));
-  }
-  PetscFunctionReturn(0);
-}
-
-/* J v = M (D F^p v - v) + N (grad M . v) */
-static PetscErrorCode JacobianMult(Mat A, Vec V, Vec Y)
-{
-  Orbit              o;
-  const PetscScalar *v;
-  PetscScalar       *y;
-
-  PetscFunctionBeginUser;
-  PetscCall(MatShellGetContext(A, &o));
-  PetscCall(VecGetArrayRead(V, &v));
-  PetscCall(VecGetArrayWrite(Y, &y));
-  PetscCall(StrobeDerivative(o->strobe, v, y));
-  for (PetscInt k = 0; k < o->m; k++) y[k] -= v[k];
-  if (o->ndefl) {
-    PetscReal M, gv = 0, *g;
-    PetscCall(PetscMalloc1(o->m, &g));
-    PetscCall(Deflation(o, o->xlast, &M, g));
-    for (PetscInt k = 0; k < o->m; k++) gv += g[k] * v[k];
-    for (PetscInt k = 0; k < o->m; k++) y[k] = M * y[k] + gv * o->Nlast[k];
-    PetscCall(PetscFree(g));
-  }
-  PetscCall(VecRestoreArrayWrite(Y, &y));
-  PetscCall(VecRestoreArrayRead(V, &v));
-  PetscFunctionReturn(0);
-}
-
-static PetscErrorCode Converged(SNES snes, PetscInt it, PetscReal xnorm, PetscReal snorm, PetscReal fnorm, SNESConvergedReason *reason, void *ctx)
+/* The Newton layer's completion of N_p(x) = F^p(x) - x: the deflation factor, which also ranks the iterates (the best
+   iterate is judged by the deflated residual, so a failed deflated solve never returns a deflated orbit; absolute,
+   as SNES's merit function: a residual relative to |x| would prefer a diverged iterate with huge |x|). */
+static PetscErrorCode DeflateResidual(void *ctx, const PetscReal x[], PetscReal f[], PetscReal *merit)
 {
   Orbit     o = (Orbit)ctx;
-  PetscReal nr = 0;
+  PetscReal M;
 
   PetscFunctionBeginUser;
-  PetscCall(SNESConvergedDefault(snes, it, xnorm, snorm, fnorm, reason, NULL));
-  if (it == 0 && o->have_last) { /* SNES passes xnorm = 0 before the first step */
-    PetscReal nx = 0;
-    for (PetscInt k = 0; k < o->m; k++) nx += o->xlast[k] * o->xlast[k];
-    xnorm = PetscSqrtReal(nx);
+  PetscCall(Deflation(o, x, &M, NULL));
+  *merit = M * *merit;
+  if (M != 1)
+    for (PetscInt k = 0; k < o->m; k++) f[k] *= M;
+  PetscFunctionReturn(0);
+}
+
+/* J v = M (D F^p v - v) + N (grad M . v), given y = D F^p v - v */
+static PetscErrorCode DeflateProduct(void *ctx, const PetscReal v[], PetscReal y[])
+{
+  Orbit            o = (Orbit)ctx;
+  const PetscReal *xlast, *Nlast;
+  PetscReal        M, gv = 0, *g;
+
+  PetscFunctionBeginUser;
+  if (!o->ndefl) PetscFunctionReturn(0);
+  PetscCall(NewtonGetLastEvaluation(o->newton, &xlast, &Nlast, NULL, NULL, NULL));
+  PetscCall(PetscMalloc1(o->m, &g));
+  PetscCall(Deflation(o, xlast, &M, g));
+  for (PetscInt k = 0; k < o->m; k++) gv += g[k] * v[k];
+  for (PetscInt k = 0; k < o->m; k++) y[k] = M * y[k] + gv * Nlast[k];
+  PetscCall(PetscFree(g));
+  PetscFunctionReturn(0);
+}
+
+/* Convergence judges the undeflated residual of the current iterate */
+static PetscErrorCode UndeflatedNorms(void *ctx, PetscInt it, PetscReal *xnorm, PetscReal *fnorm, PetscBool *test)
+{
+  Orbit     o = (Orbit)ctx;
+  PetscBool valid;
+  PetscReal gnorm;
+
+  PetscFunctionBeginUser;
+  PetscCall(NewtonGetLastEvaluation(o->newton, NULL, NULL, NULL, &gnorm, &valid));
+  if (o->ndefl && valid) *fnorm = gnorm;
+  PetscFunctionReturn(0);
+}
+
+/* GMRES failed on the products, or Newton stalled on the steps they gave: their step was refined, and the stage is
+   solved again from the best iterate */
+static PetscErrorCode ProductsRefined(void *ctx, PetscBool linear)
+{
+  Orbit               o = (Orbit)ctx;
+  SNES                snes;
+  SNESConvergedReason reason;
+  PetscReal           h;
+
+  PetscFunctionBeginUser;
+  PetscCall(NewtonGetSNES(o->newton, &snes));
+  PetscCall(SNESGetConvergedReason(snes, &reason));
+  PetscCall(StrobeGetDerivativeStep(o->strobe, &h));
+  PetscCall(PetscInfo(snes, "%s: products now central at relative step %g, stage %" PetscInt_FMT " again from the best iterate\n",
+                      SNESConvergedReasons[reason], (double)h, o->stage));
+  o->info.fd_refinements++;
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode OrbitCreate(Strobe strobe, Orbit *orbit)
+{
+  Orbit      o;
+  Integrator in;
+
+  PetscFunctionBeginUser;
+  PetscCall(PetscCalloc1(1, &o));
+  o->strobe = strobe;
+  PetscCall(StrobeGetIntegrator(strobe, &in));
+  PetscCall(IntegratorGetFilament(in, &o->fil));
+  o->rtol      = 1e-8;
+  o->atol      = -1; /* set from m below */
+  o->guess_amp = 10;
+  o->stagnation = 5; /* deflated Newton can creep for 3-4 iterations before it converges (tests/cont.cmake, cont_pd) */
+  o->adapt_tol    = PETSC_TRUE;
+  o->error_budget = PETSC_TRUE;
+  PetscCall(PetscStrncpy(o->guess, "evolve:20", sizeof(o->guess)));
+  PetscCall(NewtonCreate(strobe, 0, &o->newton));
+  {
+    const NewtonOps ops = {.residual = DeflateResidual, .product = DeflateProduct, .norms = UndeflatedNorms,
+                           .refined = ProductsRefined};
+    PetscCall(NewtonSetOps(o->newton, &ops, o));
   }
-  /* judge the undeflated residual of the current iterate */
-  if (o->ndefl && o->have_last) {
-    for (PetscInt k = 0; k < o->m; k++) nr += o->Nlast[k] * o->Nlast[k];
-    fnorm = PetscSqrtReal(nr);
-  }
-  if (*reason == SNES_CONVERGED_ITERATING) {
-    if (fnorm <= o->stage_rtol * xnorm) *reason = SNES_CONVERGED_FNORM_RELATIVE;
-    else if (fnorm <= o->atol) *reason = SNES_CONVERGED_FNORM_ABS;
-  }
-  /* stagnation: the residual sits at the map's noise floor (or Newton is lost); every further iteration costs
-     a GMRES solve of maps and gains nothing, so stop with the best iterate kept (OrbitDiagnosis says why) */
-  if (it < 256) o->fn[it] = fnorm;
-  if (*reason == SNES_CONVERGED_ITERATING && o->stagnation > 0 && it >= o->stagnation && it < 256 && fnorm > 0.5 * o->fn[it - o->stagnation]) {
-    o->stagnated = PETSC_TRUE;
-    *reason      = SNES_DIVERGED_LOCAL_MIN;
-  }
-  if (*reason == SNES_CONVERGED_ITERATING && IOInterrupted()) *reason = SNES_DIVERGED_FUNCTION_COUNT; /* SIGINT/TERM */
+  PetscCall(NewtonSetStopOnSignal(o->newton, PETSC_TRUE));
+  PetscCall(NewtonSetRefineOnStall(o->newton, PETSC_TRUE));
+  PetscCall(NewtonSetRestartFromBest(o->newton, PETSC_TRUE));
+  *orbit = o;
   PetscFunctionReturn(0);
 }
 
 PetscErrorCode OrbitSetFromOptions(Orbit o)
 {
-  char      guess[sizeof(o->guess)] = "", *defl[16];
-  PetscInt  ndefl = 16;
+  char      guess[sizeof(o->guess)] = "";
   PetscBool flg;
-  KSP       ksp;
-  PC        pc;
 
   PetscFunctionBeginUser;
   PetscCall(StrobeGetSize(o->strobe, &o->m));
   PetscCall(StrobeGetPeriods(o->strobe, &o->p));
   PetscCall(FilamentGetStateSize(o->fil, &o->n));
   if (o->atol < 0) o->atol = 1e-10 * o->m;
+  for (PetscInt i = 0; i < o->ndefl_files; i++) PetscCall(PetscFree(o->defl_files[i]));
+  o->ndefl_files = 16;
   PetscOptionsBegin(PETSC_COMM_SELF, "orbit_", "Periodic orbit (Newton-Krylov)", "Orbit");
   PetscCall(OFOptionsReal("-rtol", "Converged when |F^p(x) - x| <= rtol |x| (> 0)", "", o->rtol, &o->rtol, NULL));
   PetscCall(OFOptionsReal("-atol", "... or when |F^p(x) - x| <= atol, for the straight orbit x = 0 (> 0; default 1e-10 times the number of unknowns)", "", o->atol, &o->atol, NULL));
@@ -234,40 +184,40 @@ PetscErrorCode OrbitSetFromOptions(Orbit o)
   PetscCall(PetscOptionsBool("-adapt_tol", "Newton in stages of map accuracy: integrator rtol 1e-7, 1e-9 (each only if > 10x looser than the requested), then the requested one", "", o->adapt_tol, &o->adapt_tol, NULL));
   PetscCall(OFOptionsInt("-stagnation", "Stop Newton when this many iterations reduced the residual less than 2x (>= 0; 0: never)", "", o->stagnation, &o->stagnation, NULL));
   PetscCall(PetscOptionsBool("-error_budget", "Estimate the map error at the orbit by one map at integrator rtol/100", "", o->error_budget, &o->error_budget, NULL));
-  PetscCall(OFOptionsStringArray("-deflate", "Comma-separated orbit files whose orbits are deflated (a new solve avoids them)", "", defl, &ndefl, &flg));
+  PetscCall(OFOptionsStringArray("-deflate", "Comma-separated orbit files whose orbits are deflated (a new solve avoids them)", "", o->defl_files, &o->ndefl_files, &flg));
   PetscOptionsEnd();
+  if (!flg) o->ndefl_files = 0;
   PetscCheck(o->rtol > 0 && o->atol > 0, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-orbit_rtol %g -orbit_atol %g: must be > 0", (double)o->rtol, (double)o->atol);
   PetscCheck(o->stagnation >= 0, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-orbit_stagnation %" PetscInt_FMT ": must be >= 0 (0: never stop for stagnation)", o->stagnation);
-  PetscCall(PetscMalloc4(o->m, &o->xlast, o->m, &o->Nlast, 256 * o->m, &o->defl, (o->p + 1) * o->n, &o->states));
-  PetscCall(VecCreateSeq(PETSC_COMM_SELF, o->m, &o->x));
-  PetscCall(VecDuplicate(o->x, &o->r));
-  PetscCall(VecDuplicate(o->x, &o->xbest));
-  PetscCall(MatCreateShell(PETSC_COMM_SELF, o->m, o->m, o->m, o->m, o, &o->J));
-  PetscCall(MatShellSetOperation(o->J, MATOP_MULT, (void (*)(void))JacobianMult));
-  PetscCall(SNESCreate(PETSC_COMM_SELF, &o->snes));
-  PetscCall(SNESSetFunction(o->snes, o->r, FormFunction, o));
-  PetscCall(SNESSetJacobian(o->snes, o->J, o->J, FormJacobian, o));
-  PetscCall(SNESSetConvergenceTest(o->snes, Converged, o, NULL));
-  PetscCall(SNESSetTolerances(o->snes, 0, 0, 1e-14, 50, 100000));
-  PetscCall(SNESGetKSP(o->snes, &ksp));
-  PetscCall(KSPSetType(ksp, KSPGMRES));
-  PetscCall(KSPSetTolerances(ksp, 1e-10, 1e-50, PETSC_DEFAULT, 200));
-  PetscCall(KSPGetPC(ksp, &pc));
-  PetscCall(PCSetType(pc, PCNONE));
-  PetscCall(SNESSetFromOptions(o->snes));
-  PetscCall(SNESSetConvergenceHistory(o->snes, o->hist, o->hist_its, 256, PETSC_FALSE));
+  PetscCall(NewtonSetStagnation(o->newton, o->stagnation));
+  PetscCall(NewtonSetFromOptions(o->newton));
   o->guess_pending = PETSC_TRUE; /* computed lazily: -help and programs that set their own guess pay nothing */
-  if (flg) {
-    for (PetscInt i = 0; i < ndefl; i++) {
-      PetscReal *pos;
-      PetscCall(PetscMalloc1(o->n, &pos));
-      IOCallOption("-orbit_deflate", IOReadState(o->fil, defl[i], pos, NULL, NULL, 0));
-      PetscCall(StrobeFromPositions(o->strobe, pos, &o->defl[o->ndefl * o->m]));
-      o->dradius2[o->ndefl] = -1;
-      o->ndefl++;
-      PetscCall(PetscFree(pos));
-      PetscCall(PetscFree(defl[i]));
-    }
+  PetscFunctionReturn(0);
+}
+
+/* The solution and work arrays, the Newton layer's, and the orbits of the -orbit_deflate files. Called by the
+   functions that need it where the program did not. */
+PetscErrorCode OrbitSetUp(Orbit o)
+{
+  SNES snes;
+
+  PetscFunctionBeginUser;
+  if (o->setup) PetscFunctionReturn(0);
+  PetscCheck(o->m > 0, PETSC_COMM_SELF, PETSC_ERR_ORDER, "call OrbitSetFromOptions() first");
+  o->setup = PETSC_TRUE;
+  PetscCall(PetscMalloc2(256 * o->m, &o->defl, (o->p + 1) * o->n, &o->states));
+  PetscCall(VecCreateSeq(PETSC_COMM_SELF, o->m, &o->x));
+  PetscCall(NewtonSetUp(o->newton));
+  PetscCall(NewtonGetSNES(o->newton, &snes));
+  PetscCall(SNESSetConvergenceHistory(snes, o->hist, o->hist_its, 256, PETSC_FALSE));
+  for (PetscInt i = 0; i < o->ndefl_files; i++) {
+    PetscReal *pos;
+    PetscCall(PetscMalloc1(o->n, &pos));
+    IOCallOption("-orbit_deflate", IOReadState(o->fil, o->defl_files[i], pos, NULL, NULL, 0));
+    PetscCall(StrobeFromPositions(o->strobe, pos, &o->defl[o->ndefl * o->m]));
+    o->dradius2[o->ndefl] = -1;
+    o->ndefl++;
+    PetscCall(PetscFree(pos));
   }
   PetscFunctionReturn(0);
 }
@@ -284,6 +234,7 @@ PetscErrorCode OrbitAddDeflation(Orbit o, const PetscReal x[])
 PetscErrorCode OrbitAddDeflationRadius(Orbit o, const PetscReal x[], PetscReal radius)
 {
   PetscFunctionBeginUser;
+  PetscCall(OrbitSetUp(o));
   PetscCheck(o->ndefl < 256, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "at most 256 deflated orbits");
   PetscCall(PetscArraycpy(&o->defl[o->ndefl * o->m], x, o->m));
   o->dradius2[o->ndefl] = radius > 0 ? radius * radius : -1;
@@ -296,6 +247,7 @@ PetscErrorCode OrbitSetGuess(Orbit o, const PetscReal x[])
   PetscScalar *a;
 
   PetscFunctionBeginUser;
+  PetscCall(OrbitSetUp(o));
   PetscCall(VecGetArrayWrite(o->x, &a));
   PetscCall(PetscArraycpy(a, x, o->m));
   PetscCall(VecRestoreArrayWrite(o->x, &a));
@@ -437,18 +389,22 @@ PetscErrorCode OrbitSolve(Orbit o)
   PetscReal      rtol, atol;
   PetscLogDouble t0, t1;
   PetscInt       maps0, tan0, lin0, its, lits;
-  PetscReal     *xk, *x0;
+  PetscReal     *xk, *x0, best;
+  Vec            xbest;
+  SNES           snes;
   const PetscScalar *x;
   const PetscInt N = o->fil->N, n = o->n;
 
   PetscFunctionBeginUser;
+  PetscCall(OrbitSetUp(o));
   if (o->guess_pending) PetscCall(OrbitSetGuessFromString(o, o->guess));
   PetscCall(PetscTime(&t0));
   PetscCall(StrobeGetEvaluations(o->strobe, &maps0));
   PetscCall(StrobeGetTangentCounts(o->strobe, &tan0, &lin0));
   PetscCall(StrobeGetIntegrator(o->strobe, &in));
   PetscCall(IntegratorGetTolerances(in, &rtol, &atol));
-  PetscCall(SNESSetConvergenceHistory(o->snes, o->hist, o->hist_its, 256, PETSC_FALSE)); /* one history per solve, all stages */
+  PetscCall(NewtonGetSNES(o->newton, &snes));
+  PetscCall(SNESSetConvergenceHistory(snes, o->hist, o->hist_its, 256, PETSC_FALSE)); /* one history per solve, all stages */
   /* Stages of map accuracy (inexact Newton in the map too): far from the orbit the map need not be accurate to
      1e-10. Stage i integrates at rtol_i (1e-7, 1e-9) and stops at |N|/|x| <= 1e3 rtol_i (rodas5p's map error is
      60-100 rtol at N = 256, 640 rtol at N = 64, ~1e3 rtol at N = 32, bench/RESULTS.md; the stages were 1e-6, 1e-8
@@ -485,44 +441,29 @@ PetscErrorCode OrbitSolve(Orbit o)
     if (stage < 2 && (!o->adapt_tol || srtol <= 10 * rtol)) continue;
     if (stage < 2 && r_guess >= 0 && r_guess <= 1e3 * srtol) continue; /* the guess meets this stage's target already */
     PetscCall(IntegratorSetTolerances(in, srtol, atol * srtol / rtol));
-    o->stage_rtol = stage < 2 ? PetscMax(o->rtol, 1e3 * srtol) : o->rtol;
-    o->have_last  = PETSC_FALSE;
-    o->best       = PETSC_MAX_REAL; /* the best iterate of the last stage run, judged with its own map */
-    o->trial_failures = o->map_failures = 0;
+    PetscCall(NewtonSetTolerances(o->newton, stage < 2 ? PetscMax(o->rtol, 1e3 * srtol) : o->rtol, o->atol));
+    o->stage              = stage;
+    o->map_failures       = 0;
     o->states_unevaluated = PETSC_FALSE;
-    o->stagnated          = PETSC_FALSE;
-    PetscCall(VecCopy(o->x, o->xbest));
-    PetscCall(SNESSolve(o->snes, NULL, o->x));
-    PetscCall(SNESGetConvergedReason(o->snes, &o->info.reason));
-    PetscCall(SNESGetIterationNumber(o->snes, &i1));
-    PetscCall(SNESGetLinearSolveIterations(o->snes, &l1));
+    /* the best iterate is that of the stage's last try, judged with its own map. Where GMRES failed on the products,
+       or Newton stalled on the steps they gave, their step is refined and the stage solved again from it (N = 64, the
+       period-2 orbit past its fold from a point at 4.18e5: forward differences at 1e-5 stall at a residual of 3.6e-4
+       and their GMRES breaks down from another start; central at 1e-6 converges in 4 iterations). A stall at the
+       map's noise floor costs one more try; a line search that failed because the map failed at its trial points is
+       not the products' doing. */
+    PetscCall(NewtonSolve(o->newton, o->x));
+    PetscCall(NewtonGetConvergedReason(o->newton, &o->info.reason));
+    PetscCall(NewtonGetIterations(o->newton, &i1, &l1));
     its += i1;
     lits += l1;
-    /* GMRES failed on the products, or Newton stalled on the steps they gave: refine their step and redo the stage
-       (N = 64, the period-2 orbit past its fold from a point at 4.18e5: forward differences at 1e-5 stall at a
-       residual of 3.6e-4 and their GMRES breaks down from another start; central at 1e-6 converges in 4
-       iterations). A stall at the map's noise floor costs one more stage; a line search that failed because the map
-       failed at its trial points (trial_failures) is not the products' doing. */
-    if (o->info.reason == SNES_DIVERGED_LINEAR_SOLVE || o->info.reason == SNES_DIVERGED_LOCAL_MIN || (o->info.reason == SNES_DIVERGED_LINE_SEARCH && !o->trial_failures)) {
-      PetscBool refined;
-      PetscCall(StrobeRefineDerivativeStep(o->strobe, &refined));
-      if (refined) {
-        PetscReal h;
-        PetscCall(StrobeGetDerivativeStep(o->strobe, &h));
-        PetscCall(PetscInfo(o->snes, "%s: products now central at relative step %g, stage %" PetscInt_FMT " again from the best iterate\n", SNESConvergedReasons[o->info.reason], (double)h, stage));
-        o->info.fd_refinements++;
-        PetscCall(VecCopy(o->xbest, o->x));
-        stage--;
-        continue;
-      }
-    }
     if (o->info.reason < 0) break;
   }
   PetscCall(IntegratorSetTolerances(in, rtol, atol));
   o->info.converged = (PetscBool)(o->info.reason > 0);
   o->info.newton    = its;
   o->info.gmres     = lits;
-  if (!o->info.converged) PetscCall(VecCopy(o->xbest, o->x)); /* keep the best iterate, never the last wanderer */
+  PetscCall(NewtonGetBest(o->newton, &best, &xbest));
+  if (!o->info.converged) PetscCall(VecCopy(xbest, o->x)); /* keep the best iterate, never the last wanderer */
   /* the residual of the solution, re-evaluated with adaptive steps outside the solver */
   PetscCall(VecGetArrayRead(o->x, &x));
   PetscCall(PetscMalloc2(o->m, &xk, o->m, &x0));
@@ -537,7 +478,7 @@ PetscErrorCode OrbitSolve(Orbit o)
     PetscBool ok;
     OrbitGuarded(o, StrobeApply(o->strobe, x0, xk), &ok);
     /* unevaluable at the final tolerance: the best relative residual the solver saw (at its stage's tolerance) */
-    o->info.residual = ok ? Norm(o->m, xk, x0) : o->best;
+    o->info.residual = ok ? Norm(o->m, xk, x0) : best;
     o->info.map_error = -1;
     if (o->error_budget && ok) { /* the map error at the orbit: the same map at a 100x tighter tolerance */
       PetscReal *xt;
@@ -604,6 +545,7 @@ PetscErrorCode OrbitGetInfo(Orbit o, OrbitInfo *info)
 PetscErrorCode OrbitGetSolution(Orbit o, Vec *x)
 {
   PetscFunctionBeginUser;
+  PetscCall(OrbitSetUp(o));
   if (o->guess_pending) PetscCall(OrbitSetGuessFromString(o, o->guess)); /* before OrbitSolve(): the guess */
   *x = o->x;
   PetscFunctionReturn(0);
@@ -619,7 +561,7 @@ PetscErrorCode OrbitGetStates(Orbit o, const PetscReal **Rk)
 PetscErrorCode OrbitGetSNES(Orbit o, SNES *snes)
 {
   PetscFunctionBeginUser;
-  *snes = o->snes;
+  PetscCall(NewtonGetSNES(o->newton, snes));
   PetscFunctionReturn(0);
 }
 
@@ -627,35 +569,41 @@ PetscErrorCode OrbitGetSNES(Orbit o, SNES *snes)
    history (stagnation: less than a factor 10 over the last 2 iterations). Empty when converged. */
 static PetscErrorCode OrbitDiagnosis(Orbit o, char *buf, size_t len)
 {
+  SNES                snes;
   KSP                 ksp;
   KSPConvergedReason  kr;
-  PetscInt            kits, nh, maxit;
-  PetscReal          *h, h_now;
-  PetscBool           stagnant;
+  PetscInt            kits, nh, maxit, trial_failures;
+  PetscReal          *h, h_now, best;
+  PetscBool           stagnant, stagnated;
+  const char         *trial_failure;
   SNESConvergedReason r = o->info.reason;
 
   PetscFunctionBeginUser;
   buf[0] = 0;
   if (o->info.converged) PetscFunctionReturn(0);
   PetscCall(StrobeGetDerivativeStep(o->strobe, &h_now));
-  PetscCall(SNESGetKSP(o->snes, &ksp));
+  PetscCall(NewtonGetSNES(o->newton, &snes));
+  PetscCall(NewtonGetTrialFailures(o->newton, &trial_failures, &trial_failure));
+  PetscCall(NewtonGetStagnated(o->newton, &stagnated));
+  PetscCall(NewtonGetBest(o->newton, &best, NULL));
+  PetscCall(SNESGetKSP(snes, &ksp));
   PetscCall(KSPGetConvergedReason(ksp, &kr));
   PetscCall(KSPGetIterationNumber(ksp, &kits));
-  PetscCall(SNESGetTolerances(o->snes, NULL, NULL, NULL, &maxit, NULL));
-  PetscCall(SNESGetConvergenceHistory(o->snes, &h, NULL, &nh));
+  PetscCall(SNESGetTolerances(snes, NULL, NULL, NULL, &maxit, NULL));
+  PetscCall(SNESGetConvergenceHistory(snes, &h, NULL, &nh));
   stagnant = (PetscBool)(nh >= 3 && h[nh - 1] > 0.1 * h[nh - 3]);
-  if (o->trial_failures && r == SNES_DIVERGED_LINE_SEARCH) r = SNES_DIVERGED_FUNCTION_DOMAIN; /* the line search failed because of it */
+  if (trial_failures && r == SNES_DIVERGED_LINE_SEARCH) r = SNES_DIVERGED_FUNCTION_DOMAIN; /* the line search failed because of it */
   switch (r) {
   case SNES_DIVERGED_FUNCTION_DOMAIN:
-    PetscCall(PetscSNPrintf(buf, len, "the map could not be evaluated at a Newton trial point (%" PetscInt_FMT " failure(s); the last: %s). The Newton step left the region where the integration succeeds: damp it (-snes_linesearch_type bt -snes_linesearch_damping 0.5, or -snes_type newtontr), start closer (-orbit_guess evolve:<more periods>), or change the integrator setting the message names", o->trial_failures, o->trial_failure));
+    PetscCall(PetscSNPrintf(buf, len, "the map could not be evaluated at a Newton trial point (%" PetscInt_FMT " failure(s); the last: %s). The Newton step left the region where the integration succeeds: damp it (-snes_linesearch_type bt -snes_linesearch_damping 0.5, or -snes_type newtontr), start closer (-orbit_guess evolve:<more periods>), or change the integrator setting the message names", trial_failures, trial_failure));
     break;
   case SNES_DIVERGED_LINEAR_SOLVE:
     PetscCall(PetscSNPrintf(buf, len, "GMRES did not solve the Newton system (KSP %s after %" PetscInt_FMT " iterations%s). D F^p - I is near-singular or its frozen-step derivative is noisy or inconsistent: tighten -integ_ts_rtol, try another -orbit_fd_h / -orbit_fd_h_min, raise -ksp_max_it / -ksp_gmres_restart or loosen -ksp_rtol; near a straight orbit use -orbit_space curvature", KSPConvergedReasons[kr], kits,
                             kr == KSP_DIVERGED_BREAKDOWN || kr == KSP_DIVERGED_BREAKDOWN_BICG ? ": GMRES broke down, the Krylov space stopped growing" : (kr == KSP_DIVERGED_ITS ? ": the iteration limit -ksp_max_it was reached" : "")));
     break;
   case SNES_DIVERGED_LOCAL_MIN:
-    if (o->stagnated) {
-      PetscCall(PetscSNPrintf(buf, len, "stagnation: stopped early, the last -orbit_stagnation %" PetscInt_FMT " Newton iterations reduced |F^p(x) - x| less than 2x (last residual %.3e, best %.3e). The residual sits at the map's noise floor or Newton is lost: tighten -integ_ts_rtol, loosen -orbit_rtol, or try another guess (-orbit_stagnation 0 never stops)", o->stagnation, nh ? (double)h[nh - 1] : -1.0, (double)o->best));
+    if (stagnated) {
+      PetscCall(PetscSNPrintf(buf, len, "stagnation: stopped early, the last -orbit_stagnation %" PetscInt_FMT " Newton iterations reduced |F^p(x) - x| less than 2x (last residual %.3e, best %.3e). The residual sits at the map's noise floor or Newton is lost: tighten -integ_ts_rtol, loosen -orbit_rtol, or try another guess (-orbit_stagnation 0 never stops)", o->stagnation, nh ? (double)h[nh - 1] : -1.0, (double)best));
       break;
     }
     /* fall through */
@@ -710,6 +658,7 @@ PetscErrorCode OrbitView(Orbit o, PetscViewer v)
   OrbitInfo      *info = &o->info;
   PetscInt        nh;
   PetscReal      *h;
+  SNES            snes;
   StrobeSpace     space;
   IntegratorStats st;
   Integrator      in;
@@ -741,7 +690,8 @@ PetscErrorCode OrbitView(Orbit o, PetscViewer v)
     PetscCall(OrbitDiagnosis(o, diag, sizeof(diag)));
     PetscCall(PetscViewerASCIIPrintf(v, "  diagnosis: %s; the best iterate (lowest residual) is kept\n", diag));
   }
-  PetscCall(SNESGetConvergenceHistory(o->snes, &h, NULL, &nh));
+  PetscCall(NewtonGetSNES(o->newton, &snes));
+  PetscCall(SNESGetConvergenceHistory(snes, &h, NULL, &nh));
   PetscCall(PetscViewerASCIIPrintf(v, "  residual history |F^p(x) - x|:"));
   for (PetscInt k = 0; k < nh; k++) PetscCall(PetscViewerASCIIPrintf(v, " %.3e", (double)h[k]));
   PetscCall(PetscViewerASCIIPrintf(v, "\n  residual re-evaluated outside the solver: %.3e absolute, %.3e relative to |x| = %.4e\n", (double)info->residual, (double)(info->residual / PetscMax(info->xnorm, PETSC_SMALL)), (double)info->xnorm));
@@ -764,6 +714,7 @@ PetscErrorCode OrbitWrite(Orbit o, IOFile f)
   char            desc[256];
   PetscReal       rtol, atol;
   PetscReal      *h;
+  SNES            snes;
   PetscInt        nh;
 
   PetscFunctionBeginUser;
@@ -801,7 +752,8 @@ PetscErrorCode OrbitWrite(Orbit o, IOFile f)
   PetscCall(IOWriteAttributeString(f, "/orbit", "integrator", desc));
   PetscCall(IOWriteAttributeReal(f, "/orbit", "integrator_rtol", rtol));
   PetscCall(IOWriteAttributeReal(f, "/orbit", "integrator_atol", atol));
-  PetscCall(SNESGetConvergenceHistory(o->snes, &h, NULL, &nh));
+  PetscCall(NewtonGetSNES(o->newton, &snes));
+  PetscCall(SNESGetConvergenceHistory(snes, &h, NULL, &nh));
   if (nh > 0) PetscCall(IOWriteTable(f, "/orbit", "residual_history", nh, 1, 1, h));
   PetscFunctionReturn(0);
 }
@@ -812,12 +764,10 @@ PetscErrorCode OrbitDestroy(Orbit *orbit)
 
   PetscFunctionBeginUser;
   if (!o) PetscFunctionReturn(0);
-  PetscCall(SNESDestroy(&o->snes));
-  PetscCall(MatDestroy(&o->J));
+  PetscCall(NewtonDestroy(&o->newton));
   PetscCall(VecDestroy(&o->x));
-  PetscCall(VecDestroy(&o->r));
-  PetscCall(VecDestroy(&o->xbest));
-  PetscCall(PetscFree4(o->xlast, o->Nlast, o->defl, o->states));
+  PetscCall(PetscFree2(o->defl, o->states));
+  for (PetscInt i = 0; i < o->ndefl_files; i++) PetscCall(PetscFree(o->defl_files[i]));
   PetscCall(PetscFree(o));
   *orbit = NULL;
   PetscFunctionReturn(0);

@@ -124,6 +124,7 @@ static int ProgramMain(int argc, char **argv)
         PetscCall(ContinuationDestroy(&cont));
         break; /* every option is registered by now */
       }
+      PetscCall(OrbitSetUp(orbit));
       if (has_starts) PetscCall(OrbitSetGuessFromString(orbit, starts[i]));
       {
         SNES snes;

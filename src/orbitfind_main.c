@@ -71,6 +71,7 @@ static int ProgramMain(int argc, char **argv)
   }
   PetscCall(OrbitCreate(strobe, &orbit));
   PetscCall(OrbitSetFromOptions(orbit));
+  PetscCall(OrbitSetUp(orbit));
   if (dostab) {
     PetscCall(StabilityCreate(strobe, &stab));
     PetscCall(StabilitySetFromOptions(stab));
