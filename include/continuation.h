@@ -1,6 +1,10 @@
 /* Continuation: branches of periodic orbits followed in lambda = log(mu), pseudo-arclength (default) or natural
    parameter, with the Floquet multipliers of every point, detection and location of folds, branch points, period
-   doublings and Neimark-Sacker points, and switching onto the branches that emanate there. Options -cont_*. */
+   doublings and Neimark-Sacker points, and switching onto the branches that emanate there. Options -cont_*.
+   It owns the corrector (a Newton, newton.h), the maps and stability solvers of its branches and the points found.
+   Lifecycle: ContinuationCreate, ContinuationSetFromOptions (-cont_*, and the corrector's SNES), ContinuationSetUp
+   (the corrector's arrays, the first branch's stability solver, the -cont_known files), ContinuationSetStart or
+   ContinuationSetStartFromFile, ContinuationRun, ContinuationView, ContinuationDestroy. */
 #pragma once
 #include <orbit.h>
 #include <stability.h>
@@ -26,6 +30,7 @@ typedef struct _p_Continuation *Continuation;
 
 PETSC_EXTERN PetscErrorCode ContinuationCreate(Strobe, Continuation *);
 PETSC_EXTERN PetscErrorCode ContinuationSetFromOptions(Continuation);
+PETSC_EXTERN PetscErrorCode ContinuationSetUp(Continuation);
 PETSC_EXTERN PetscErrorCode ContinuationSetOutput(Continuation, const char *path); /* rewritten (temp + rename) after every point */
 /* the file the branch went to: the output, or the fallback file that took it when a write failed (*fallback) */
 PETSC_EXTERN PetscErrorCode ContinuationGetOutput(Continuation, const char **path, PetscBool *fallback);

@@ -109,12 +109,22 @@ static PetscErrorCode ProductsRefined(void *ctx, PetscBool linear)
   PetscFunctionReturn(0);
 }
 
-/* The corrector's work arrays and its Newton: SNES (prefix -cont_) on the bordered shell Jacobian */
-PetscErrorCode ContCorrectorSetUp(Continuation c)
+/* The corrector's Newton (SNES prefix -cont_) on the bordered system, with the hooks above */
+PetscErrorCode ContCorrectorCreate(Continuation c)
 {
   const NewtonOps ops = {.prepare   = PrepareTrial,  .residual = BorderResidual, .linearize = Linearize,
                          .product   = BorderProduct, .norms    = BorderedNorms,  .refined   = ProductsRefined};
 
+  PetscFunctionBeginUser;
+  PetscCall(NewtonCreate(CurStrobe(c), 1, &c->newton));
+  PetscCall(NewtonSetOptionsPrefix(c->newton, "cont_"));
+  PetscCall(NewtonSetOps(c->newton, &ops, c));
+  PetscFunctionReturn(0);
+}
+
+/* The corrector's work arrays and vectors, and its Newton's set-up on the column dF/dlambda */
+PetscErrorCode ContCorrectorSetUp(Continuation c)
+{
   PetscFunctionBeginUser;
   PetscCall(PetscMalloc6(c->m + 1, &c->ypred, c->m + 1, &c->border, c->m, &c->dfdlambda, c->m + 1, &c->ylin, c->m + 1,
                          &c->tmp, c->m + 1, &c->tmp2));
@@ -123,13 +133,7 @@ PetscErrorCode ContCorrectorSetUp(Continuation c)
   PetscCall(VecDuplicate(c->Y, &c->Z));
   PetscCall(VecDuplicate(c->Y, &c->E));
   PetscCall(VecCreateSeq(PETSC_COMM_SELF, c->m, &c->Xm));
-  PetscCall(NewtonCreate(CurStrobe(c), 1, &c->newton));
-  PetscCall(NewtonSetOptionsPrefix(c->newton, "cont_"));
-  PetscCall(NewtonSetOps(c->newton, &ops, c));
   PetscCall(NewtonSetParameterColumn(c->newton, c->dfdlambda));
-  PetscCall(NewtonSetTolerances(c->newton, c->rtol, c->atol));
-  PetscCall(NewtonSetMaxIterations(c->newton, c->max_newton));
-  PetscCall(NewtonSetFromOptions(c->newton));
   PetscCall(NewtonSetUp(c->newton));
   PetscFunctionReturn(0);
 }

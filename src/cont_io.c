@@ -136,7 +136,7 @@ PetscErrorCode ContinuationSetStartFromFile(Continuation c, const char *spec)
   Start     *st;
 
   PetscFunctionBeginUser;
-  PetscCheck(c->Y, PETSC_COMM_SELF, PETSC_ERR_ORDER, "call ContinuationSetFromOptions() first");
+  PetscCheck(c->Y, PETSC_COMM_SELF, PETSC_ERR_ORDER, "call ContinuationSetUp() first");
   PetscCall(PetscStrncpy(path, spec, sizeof(path)));
   colon = strrchr(path, ':');
   if (colon) {
@@ -223,22 +223,24 @@ PetscErrorCode ContinuationSetStartFromFile(Continuation c, const char *spec)
   PetscFunctionReturn(0);
 }
 
-/* -cont_known: the points of earlier branch files, for JoinsBranch (same unknowns as this run). */
-PetscErrorCode ContReadKnown(Continuation c, PetscInt nf, char *files[])
+/* -cont_known: the points of the earlier branch files named by the option, for JoinsBranch (same unknowns as this
+   run). */
+PetscErrorCode ContReadKnown(Continuation c)
 {
   PetscFunctionBeginUser;
-  for (PetscInt f = 0; f < nf; f++) {
-    PetscInt   rows, cols, r2, c2;
-    PetscReal *tab, *x;
-    IOCallOption("-cont_known", IOReadTable(files[f], "/branch", "points", &rows, &cols, &tab));
+  for (PetscInt f = 0; f < c->nknown_files; f++) {
+    const char *file = c->known_files[f];
+    PetscInt    rows, cols, r2, c2;
+    PetscReal  *tab, *x;
+    IOCallOption("-cont_known", IOReadTable(file, "/branch", "points", &rows, &cols, &tab));
     PetscCheck(cols >= 13 && cols <= 15, PETSC_COMM_SELF, PETSC_ERR_FILE_UNEXPECTED,
                "-cont_known %s: /branch/points has %" PetscInt_FMT " columns, expected 15 (or 13, 14: older files)",
-               files[f], cols);
-    IOCallOption("-cont_known", IOReadTable(files[f], "/branch", "x", &r2, &c2, &x));
+               file, cols);
+    IOCallOption("-cont_known", IOReadTable(file, "/branch", "x", &r2, &c2, &x));
     PetscCheck(c2 == c->m && r2 == rows, PETSC_COMM_SELF, PETSC_ERR_FILE_UNEXPECTED,
                "-cont_known %s: the file's orbits have %" PetscInt_FMT " unknowns, this run %" PetscInt_FMT
                ": pass the file's -N/-orbit_space",
-               files[f], c2, c->m);
+               file, c2, c->m);
     PetscCall(PetscRealloc(sizeof(PetscReal) * 5 * (c->nknown + rows), &c->known_pts));
     PetscCall(PetscRealloc(sizeof(PetscReal) * c->m * (c->nknown + rows), &c->known_x));
     for (PetscInt i = 0; i < rows; i++) {
@@ -248,7 +250,6 @@ PetscErrorCode ContReadKnown(Continuation c, PetscInt nf, char *files[])
     }
     PetscCall(PetscArraycpy(&c->known_x[c->nknown * c->m], x, rows * c->m));
     c->nknown += rows;
-    PetscCall(PetscStrncpy(c->known_files[f], files[f], sizeof(c->known_files[f])));
     PetscCall(PetscFree(tab));
     PetscCall(PetscFree(x));
   }

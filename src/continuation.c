@@ -45,6 +45,7 @@ PetscErrorCode ContinuationCreate(Strobe strobe, Continuation *cont)
   c->dir          = 1;
   c->max_branches = 3;
   c->stab_on      = PETSC_TRUE;
+  PetscCall(ContCorrectorCreate(c));
   *cont           = c;
   PetscFunctionReturn(0);
 }
@@ -114,9 +115,10 @@ PetscErrorCode ContinuationSetFromOptions(Continuation c)
                                    "Branch files of earlier runs (a.h5,b.h5,...): a branch that runs along one of "
                                    "theirs stops there",
                                    "", files, &nf, &set));
-    if (set) {
-      PetscCall(ContReadKnown(c, nf, files));
-      for (PetscInt f = 0; f < nf; f++) PetscCall(PetscFree(files[f]));
+    c->nknown_files = set ? nf : 0; /* read by ContinuationSetUp */
+    for (PetscInt f = 0; f < c->nknown_files; f++) {
+      PetscCall(PetscStrncpy(c->known_files[f], files[f], sizeof(c->known_files[f])));
+      PetscCall(PetscFree(files[f]));
     }
   }
   PetscCall(OFOptionsInt("-max_branches", "Branches per run including the first (1..8)", "", c->max_branches,
@@ -159,8 +161,21 @@ PetscErrorCode ContinuationSetFromOptions(Continuation c)
   PetscCheck(!c->do_switch || c->stab_on, PETSC_COMM_SELF, PETSC_ERR_ARG_INCOMP,
              "-cont_switch needs the multipliers: drop -cont_stab 0");
 
+  PetscCall(NewtonSetTolerances(c->newton, c->rtol, c->atol));
+  PetscCall(NewtonSetMaxIterations(c->newton, c->max_newton));
+  PetscCall(NewtonSetFromOptions(c->newton));
+  PetscFunctionReturn(0);
+}
+
+/* The corrector's arrays and Newton, the first branch's stability solver and the -cont_known files */
+PetscErrorCode ContinuationSetUp(Continuation c)
+{
+  PetscFunctionBeginUser;
+  PetscCheck(c->m > 0, PETSC_COMM_SELF, PETSC_ERR_ORDER, "call ContinuationSetFromOptions() first");
+  PetscCheck(!c->Y, PETSC_COMM_SELF, PETSC_ERR_ORDER, "ContinuationSetUp() called twice");
   PetscCall(ContCorrectorSetUp(c));
   PetscCall(ContBranchSetUp(c, &c->br[0]));
+  PetscCall(ContReadKnown(c));
   PetscFunctionReturn(0);
 }
 
@@ -192,7 +207,7 @@ PetscErrorCode ContPushStart(Continuation c, PetscInt branch, PetscInt parent, c
 PetscErrorCode ContinuationSetStart(Continuation c, const PetscReal x[], PetscReal mu)
 {
   PetscFunctionBeginUser;
-  PetscCheck(c->Y, PETSC_COMM_SELF, PETSC_ERR_ORDER, "call ContinuationSetFromOptions() first");
+  PetscCheck(c->Y, PETSC_COMM_SELF, PETSC_ERR_ORDER, "call ContinuationSetUp() first");
   PetscCheck(mu > 0, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "start mu %g must be > 0", (double)mu);
   PetscCall(PetscArraycpy(c->tmp, x, c->m));
   c->tmp[c->m] = PetscLogReal(mu);

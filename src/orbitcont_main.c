@@ -109,6 +109,7 @@ static int ProgramMain(int argc, char **argv)
     PetscCall(FilamentSetMu(fil, mu));
     PetscCall(ContinuationCreate(strobe, &cont));
     PetscCall(ContinuationSetFromOptions(cont));
+    PetscCall(ContinuationSetUp(cont));
     PetscCall(OutputName(out, i, nstarts, path, sizeof(path)));
     PetscCall(ContinuationSetOutput(cont, path));
     if (has_restart) IOCallOption("-cont_restart", ContinuationSetStartFromFile(cont, restart));

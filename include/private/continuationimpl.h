@@ -55,6 +55,7 @@ struct _p_Continuation {
   PetscInt   nknown;
   PetscReal *known_pts, *known_x;
   char       known_files[CONT_MAX_BRANCH][PETSC_MAX_PATH_LEN];
+  PetscInt   nknown_files;
 };
 
 /* The weighted inner product a.W b, W = diag(1/m, ..., 1/m, 1), on vectors of m + 1 */
@@ -78,8 +79,10 @@ static inline PetscErrorCode ContGetNewton(Continuation c, Newton *newton)
   return NewtonSetStrobe(c->newton, CurStrobe(c));
 }
 
-/* cont_corrector.c: the corrector's arrays and Newton; lambda into the filament; the linearisation at y; the
-   corrector from y0 + s d with border b; the unit tangent; the turn of a restart point; a point's measures */
+/* cont_corrector.c: the corrector's Newton created, its arrays and the Newton's set-up; lambda into the filament; the
+   linearisation at y; the corrector from y0 + s d with border b; the unit tangent; the turn of a restart point; a
+   point's measures */
+PETSC_INTERN PetscErrorCode ContCorrectorCreate(Continuation);
 PETSC_INTERN PetscErrorCode ContCorrectorSetUp(Continuation);
 PETSC_INTERN PetscErrorCode ContSetLambda(Continuation, PetscReal lam);
 PETSC_INTERN PetscErrorCode ContLinearize(Continuation, const PetscReal y[]);
@@ -113,7 +116,7 @@ PETSC_INTERN PetscErrorCode ContSwitchFirstStep(Continuation, Start *st, PetscRe
 /* cont_io.c: a point appended to the results (and to the output file), and the -cont_known files read */
 PETSC_INTERN PetscErrorCode ContAppendPoint(Continuation, const ContinuationPoint *pt, const PetscReal y[],
                                             const PetscReal t[], const PetscReal v[]);
-PETSC_INTERN PetscErrorCode ContReadKnown(Continuation, PetscInt nf, char *files[]);
+PETSC_INTERN PetscErrorCode ContReadKnown(Continuation);
 
 /* continuation.c: a branch slot's stability solver, and a branch start queued */
 PETSC_INTERN PetscErrorCode ContBranchSetUp(Continuation, Branch *b);
