@@ -56,6 +56,7 @@ PetscErrorCode ContBranchSetUp(Continuation c, Branch *b)
   if (c->stab_on && !b->stab) {
     PetscCall(StabilityCreate(b->strobe, &b->stab));
     PetscCall(StabilitySetFromOptions(b->stab));
+    PetscCall(StabilitySetUp(b->stab));
   }
   PetscFunctionReturn(0);
 }

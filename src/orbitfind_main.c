@@ -75,6 +75,7 @@ static int ProgramMain(int argc, char **argv)
   if (dostab) {
     PetscCall(StabilityCreate(strobe, &stab));
     PetscCall(StabilitySetFromOptions(stab));
+    PetscCall(StabilitySetUp(stab));
   }
   {
     PetscBool help;

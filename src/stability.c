@@ -50,7 +50,13 @@ PetscErrorCode StabilityCreate(Strobe strobe, Stability *stab)
   s->strobe     = strobe;
   s->nev        = 8;
   s->circle_tol = 1e-2;
-  *stab         = s;
+  /* the eigensolver's defaults, which its -stab_eps_* options may change */
+  PetscCall(EPSCreate(PETSC_COMM_SELF, &s->eps));
+  PetscCall(EPSSetOptionsPrefix(s->eps, "stab_"));
+  PetscCall(EPSSetProblemType(s->eps, EPS_NHEP));
+  PetscCall(EPSSetWhichEigenpairs(s->eps, EPS_LARGEST_MAGNITUDE));
+  PetscCall(EPSSetTolerances(s->eps, 1e-8, 500));
+  *stab = s;
   PetscFunctionReturn(0);
 }
 
@@ -73,16 +79,20 @@ PetscErrorCode StabilitySetFromOptions(Stability s)
   PetscCall(OFOptionsReal("-circle_tol", "Warn when a multiplier is this close to the unit circle or to +1/-1 (> 0)", "", s->circle_tol, &s->circle_tol, NULL));
   PetscOptionsEnd();
   PetscCheck(s->circle_tol > 0, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-stab_circle_tol %g: must be > 0", (double)s->circle_tol);
+  PetscCall(EPSSetDimensions(s->eps, PetscMin(s->nev, s->m), PETSC_DEFAULT, PETSC_DEFAULT));
+  PetscCall(EPSSetFromOptions(s->eps));
+  PetscFunctionReturn(0);
+}
+
+/* The monodromy's shell (the eigensolver's operator, set at every solve). Called by StabilitySolve if the program
+   did not. */
+PetscErrorCode StabilitySetUp(Stability s)
+{
+  PetscFunctionBeginUser;
+  if (s->A) PetscFunctionReturn(0);
+  PetscCheck(s->m > 0, PETSC_COMM_SELF, PETSC_ERR_ORDER, "call StabilitySetFromOptions() first");
   PetscCall(MatCreateShell(PETSC_COMM_SELF, s->m, s->m, s->m, s->m, s, &s->A));
   PetscCall(MatShellSetOperation(s->A, MATOP_MULT, (void (*)(void))MonodromyMult));
-  PetscCall(EPSCreate(PETSC_COMM_SELF, &s->eps));
-  PetscCall(EPSSetOptionsPrefix(s->eps, "stab_"));
-  PetscCall(EPSSetOperators(s->eps, s->A, NULL));
-  PetscCall(EPSSetProblemType(s->eps, EPS_NHEP));
-  PetscCall(EPSSetWhichEigenpairs(s->eps, EPS_LARGEST_MAGNITUDE));
-  PetscCall(EPSSetDimensions(s->eps, PetscMin(s->nev, s->m), PETSC_DEFAULT, PETSC_DEFAULT));
-  PetscCall(EPSSetTolerances(s->eps, 1e-8, 500));
-  PetscCall(EPSSetFromOptions(s->eps));
   PetscFunctionReturn(0);
 }
 
@@ -235,6 +245,7 @@ PetscErrorCode StabilitySolve(Stability s, Vec X)
   StrobeSpace        space;
 
   PetscFunctionBeginUser;
+  PetscCall(StabilitySetUp(s));
   PetscCall(PetscTime(&t0));
   /* The curvature space restarts every map with unstrained bonds (bond lengths a). Where the filament's bonds are
      strained at the strobe time that map is not the filament's and its multipliers differ from the filament's
