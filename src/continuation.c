@@ -1,11 +1,12 @@
-/* Continuation of periodic orbits in lambda = log(mu). Unknowns y = (x, lambda); the corrector is a PETSc SNES
-   (prefix -cont_, matrix-free Jacobian, GMRES) on G(y) = (F^p(x; e^lambda) - x, b.W (y - y_pred)) with the border b
-   the last tangent (pseudo-arclength) or e_lambda (natural parameter), W = diag(1/m, ..., 1/m, 1) so that curvature
-   (RMS) and lambda weigh alike. dF/dlambda is a central difference in lambda with the step sequence frozen, the same
-   smooth-map device as D F^p v (strobe.c). Test functions on the multipliers and on the tangent locate special points
-   by regula falsi along the arclength, with the orbit and its multipliers recomputed at every locator step.
-   This file: the object's lifecycle (create, options, view, destroy) and the driver that runs the queued branch
-   starts one after the other, each step by step. */
+/* Continuation of periodic orbits in lambda = log(mu). Unknowns y = (x, lambda); the corrector is the Newton layer
+   (newton.c: SNES prefix -cont_, matrix-free Jacobian, GMRES) on G(y) = (F^p(x; e^lambda) - x, b.W (y - y_pred))
+   with the border b the last tangent (pseudo-arclength) or e_lambda (natural parameter), W = diag(1/m, ..., 1/m, 1)
+   so that curvature (RMS) and lambda weigh alike. dF/dlambda is a central difference in lambda with the step
+   sequence frozen, the same smooth-map device as D F^p v (strobe.c). Test functions on the multipliers and on the
+   tangent locate special points by regula falsi along the arclength, with the orbit and its multipliers recomputed
+   at every locator step.
+   This file: the object's lifecycle (create, options, set-up, view, destroy) and the driver that runs the queued
+   branch starts one after the other, each step by step. */
 #include <private/continuationimpl.h>
 #include <private/filamentimpl.h>
 #include <private/options.h>
