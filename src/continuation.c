@@ -1,11 +1,12 @@
-/* Continuation of periodic orbits in lambda = log(mu). Unknowns y = (x, lambda); the corrector is a PETSc SNES
-   (prefix -cont_, matrix-free Jacobian, GMRES) on G(y) = (F^p(x; e^lambda) - x, b.W (y - y_pred)) with the border b
-   the last tangent (pseudo-arclength) or e_lambda (natural parameter), W = diag(1/m, ..., 1/m, 1) so that curvature
-   (RMS) and lambda weigh alike. dF/dlambda is a central difference in lambda with the step sequence frozen, the same
-   smooth-map device as D F^p v (strobe.c). Test functions on the multipliers and on the tangent locate special points
-   by regula falsi along the arclength, with the orbit and its multipliers recomputed at every locator step.
-   This file: the object's lifecycle (create, options, view, destroy) and the driver that runs the queued branch
-   starts one after the other, each step by step. */
+/* Continuation of periodic orbits in lambda = log(mu). Unknowns y = (x, lambda); the corrector is the Newton layer
+   (newton.c: SNES prefix -cont_, matrix-free Jacobian, GMRES) on G(y) = (F^p(x; e^lambda) - x, b.W (y - y_pred))
+   with the border b the last tangent (pseudo-arclength) or e_lambda (natural parameter), W = diag(1/m, ..., 1/m, 1)
+   so that curvature (RMS) and lambda weigh alike. dF/dlambda is a central difference in lambda with the step
+   sequence frozen, the same smooth-map device as D F^p v (strobe.c). Test functions on the multipliers and on the
+   tangent locate special points by regula falsi along the arclength, with the orbit and its multipliers recomputed
+   at every locator step.
+   This file: the object's lifecycle (create, options, set-up, view, destroy) and the driver that runs the queued
+   branch starts one after the other, each step by step. */
 #include <private/continuationimpl.h>
 #include <private/filamentimpl.h>
 #include <private/options.h>
@@ -45,6 +46,7 @@ PetscErrorCode ContinuationCreate(Strobe strobe, Continuation *cont)
   c->dir          = 1;
   c->max_branches = 3;
   c->stab_on      = PETSC_TRUE;
+  PetscCall(ContCorrectorCreate(c));
   *cont           = c;
   PetscFunctionReturn(0);
 }
@@ -55,6 +57,7 @@ PetscErrorCode ContBranchSetUp(Continuation c, Branch *b)
   if (c->stab_on && !b->stab) {
     PetscCall(StabilityCreate(b->strobe, &b->stab));
     PetscCall(StabilitySetFromOptions(b->stab));
+    PetscCall(StabilitySetUp(b->stab));
   }
   PetscFunctionReturn(0);
 }
@@ -114,9 +117,10 @@ PetscErrorCode ContinuationSetFromOptions(Continuation c)
                                    "Branch files of earlier runs (a.h5,b.h5,...): a branch that runs along one of "
                                    "theirs stops there",
                                    "", files, &nf, &set));
-    if (set) {
-      PetscCall(ContReadKnown(c, nf, files));
-      for (PetscInt f = 0; f < nf; f++) PetscCall(PetscFree(files[f]));
+    c->nknown_files = set ? nf : 0; /* read by ContinuationSetUp */
+    for (PetscInt f = 0; f < c->nknown_files; f++) {
+      PetscCall(PetscStrncpy(c->known_files[f], files[f], sizeof(c->known_files[f])));
+      PetscCall(PetscFree(files[f]));
     }
   }
   PetscCall(OFOptionsInt("-max_branches", "Branches per run including the first (1..8)", "", c->max_branches,
@@ -159,8 +163,21 @@ PetscErrorCode ContinuationSetFromOptions(Continuation c)
   PetscCheck(!c->do_switch || c->stab_on, PETSC_COMM_SELF, PETSC_ERR_ARG_INCOMP,
              "-cont_switch needs the multipliers: drop -cont_stab 0");
 
+  PetscCall(NewtonSetTolerances(c->newton, c->rtol, c->atol));
+  PetscCall(NewtonSetMaxIterations(c->newton, c->max_newton));
+  PetscCall(NewtonSetFromOptions(c->newton));
+  PetscFunctionReturn(0);
+}
+
+/* The corrector's arrays and Newton, the first branch's stability solver and the -cont_known files */
+PetscErrorCode ContinuationSetUp(Continuation c)
+{
+  PetscFunctionBeginUser;
+  PetscCheck(c->m > 0, PETSC_COMM_SELF, PETSC_ERR_ORDER, "call ContinuationSetFromOptions() first");
+  PetscCheck(!c->Y, PETSC_COMM_SELF, PETSC_ERR_ORDER, "ContinuationSetUp() called twice");
   PetscCall(ContCorrectorSetUp(c));
   PetscCall(ContBranchSetUp(c, &c->br[0]));
+  PetscCall(ContReadKnown(c));
   PetscFunctionReturn(0);
 }
 
@@ -192,7 +209,7 @@ PetscErrorCode ContPushStart(Continuation c, PetscInt branch, PetscInt parent, c
 PetscErrorCode ContinuationSetStart(Continuation c, const PetscReal x[], PetscReal mu)
 {
   PetscFunctionBeginUser;
-  PetscCheck(c->Y, PETSC_COMM_SELF, PETSC_ERR_ORDER, "call ContinuationSetFromOptions() first");
+  PetscCheck(c->Y, PETSC_COMM_SELF, PETSC_ERR_ORDER, "call ContinuationSetUp() first");
   PetscCheck(mu > 0, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "start mu %g must be > 0", (double)mu);
   PetscCall(PetscArraycpy(c->tmp, x, c->m));
   c->tmp[c->m] = PetscLogReal(mu);
@@ -236,11 +253,16 @@ static PetscErrorCode StartAtPoint(Continuation c, Start *st, const PetscReal y[
     PetscCall(VecGetArrayWrite(c->Y, &a));
     PetscCall(PetscArraycpy(a, y, m + 1));
     PetscCall(VecRestoreArrayWrite(c->Y, &a));
-    c->trial_failures = 0;
-    PetscCall(ContFormFunction(c->snes, c->Y, c->G, c)); /* the start's residual */
-    PetscCheck(!c->trial_failures, PETSC_COMM_SELF, PETSC_ERR_NOT_CONVERGED,
+    Newton      newton;
+    PetscInt    nfail0, nfail;
+    const char *failure;
+    PetscCall(ContGetNewton(c, &newton));
+    PetscCall(NewtonGetTrialFailures(newton, &nfail0, NULL));
+    PetscCall(NewtonComputeFunction(newton, c->Y, c->G)); /* the start's residual */
+    PetscCall(NewtonGetTrialFailures(newton, &nfail, &failure));
+    PetscCheck(nfail == nfail0, PETSC_COMM_SELF, PETSC_ERR_NOT_CONVERGED,
                "continuation: the map cannot be evaluated at the start (mu = %g): %s", (double)PetscExpReal(y[m]),
-               c->trial_failure);
+               failure);
     PetscCall(ContEvaluate(c, y, p0));
     p0->newton = 0;
   }
@@ -630,8 +652,7 @@ PetscErrorCode ContinuationDestroy(Continuation *cont)
     PetscCall(PetscFree(c->starts[i].t));
     PetscCall(PetscFree(c->starts[i].pred));
   }
-  PetscCall(SNESDestroy(&c->snes));
-  PetscCall(MatDestroy(&c->J));
+  PetscCall(NewtonDestroy(&c->newton));
   PetscCall(VecDestroy(&c->Y));
   PetscCall(VecDestroy(&c->G));
   PetscCall(VecDestroy(&c->Z));
@@ -651,7 +672,7 @@ PetscErrorCode ContinuationDestroy(Continuation *cont)
 PetscErrorCode ContinuationGetSNES(Continuation c, SNES *snes)
 {
   PetscFunctionBeginUser;
-  *snes = c->snes;
+  PetscCall(NewtonGetSNES(c->newton, snes));
   PetscFunctionReturn(0);
 }
 

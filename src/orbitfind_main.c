@@ -71,9 +71,11 @@ static int ProgramMain(int argc, char **argv)
   }
   PetscCall(OrbitCreate(strobe, &orbit));
   PetscCall(OrbitSetFromOptions(orbit));
+  PetscCall(OrbitSetUp(orbit));
   if (dostab) {
     PetscCall(StabilityCreate(strobe, &stab));
     PetscCall(StabilitySetFromOptions(stab));
+    PetscCall(StabilitySetUp(stab));
   }
   {
     PetscBool help;
