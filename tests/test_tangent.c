@@ -36,6 +36,8 @@ static PetscReal Dist(PetscInt m, const PetscReal *a, const PetscReal *b)
   return PetscSqrtReal(s);
 }
 
+static PetscInt hfirst = 0; /* the first difference step taken: 1 (1e-3) at large N, where 1e-2 of |x| tangles beads */
+
 static PetscErrorCode RunCase(const char *name, const char *opts, PetscInt p, PetscInt legs, PetscBool buckled, PetscReal tol)
 {
   PetscOptions opt;
@@ -96,13 +98,14 @@ static PetscErrorCode RunCase(const char *name, const char *opts, PetscInt p, Pe
   }
   for (PetscInt j = 0; j < k; j++) {
     PetscReal best = PETSC_MAX_REAL;
-    for (PetscInt q = 0; q < 6; q++) {
+    for (PetscInt q = 0; q < hfirst; q++) err[q] = 0;
+    for (PetscInt q = hfirst; q < 6; q++) {
       PetscCall(StrobeDerivativeStep(s, &V[j * m], hs[q], D));
       err[q] = Dist(m, D, &T[j * m]) / Norm(m, &T[j * m]);
       best   = PetscMin(best, err[q]);
     }
     PetscCall(PetscPrintf(PETSC_COMM_SELF, "    direction %d: |T v| %.4e, |central(h) - T v|/|T v| at h = 1e-2..1e-7: %.1e %.1e %.1e %.1e %.1e %.1e\n", (int)j, (double)Norm(m, &T[j * m]), (double)err[0], (double)err[1], (double)err[2], (double)err[3], (double)err[4], (double)err[5]));
-    for (PetscInt q = 0; q + 1 < 6 && err[q + 1] > best; q++) /* the truncation-dominated side, above the minimum */
+    for (PetscInt q = hfirst; q + 1 < 6 && err[q + 1] > best; q++) /* the truncation side, above the minimum */
       if (err[q] >= 100 * best) CHECK(err[q + 1] <= err[q] / 30, "%s: from h = %g to %g the difference fell only %.1fx (O(h^2): 100x)\n", name, (double)hs[q], (double)hs[q + 1], (double)(err[q] / err[q + 1]));
     CHECK(best <= tol, "%s: the central difference agrees with the tangent only to %.2e > %g\n", name, (double)best, (double)tol);
   }
@@ -162,6 +165,7 @@ int main(int argc, char **argv)
   if (big) { /* bench/tangent_check.sh: the same properties at a large N (the default scene), buckled and straight */
     char o[4][160];
     PetscCheck(checkN >= 3, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-check_N %d: must be >= 3", (int)checkN);
+    hfirst = 1;
     PetscCall(PetscSNPrintf(o[0], sizeof(o[0]), "-N %d -mu 8.4e5 -sigma 0.75 -init_perturb 3e-2 -orbit_space shape", (int)checkN));
     PetscCall(PetscSNPrintf(o[1], sizeof(o[1]), "-N %d -mu 8.4e5 -sigma 0.75 -init_perturb 3e-2 -orbit_space curvature", (int)checkN));
     PetscCall(PetscSNPrintf(o[2], sizeof(o[2]), "-N %d -mu 1e5 -sigma 0.75 -init_perturb 0 -orbit_space shape", (int)checkN));
