@@ -676,7 +676,7 @@ PetscErrorCode OrbitView(Orbit o, PetscViewer v)
   PetscCall(PetscViewerASCIIPrintf(v, "Orbit (period %" PetscInt_FMT ", %s space, %" PetscInt_FMT " unknowns, guess %s%s):\n", o->p, StrobeSpaces[space], o->m, o->guess, o->ndefl ? ", deflated" : ""));
   {
     char tan[96] = "";
-    if (info->tangents) PetscCall(PetscSNPrintf(tan, sizeof(tan), ", %" PetscInt_FMT " tangent products on %" PetscInt_FMT " linearizations", info->tangents, info->linearizations));
+    if (info->tangents) PetscCall(PetscSNPrintf(tan, sizeof(tan), ", %" PetscInt_FMT " tangent products, %" PetscInt_FMT " linearizations replayed", info->tangents, info->linearizations));
     PetscCall(PetscViewerASCIIPrintf(v, "  %s: %s after %" PetscInt_FMT " Newton and %" PetscInt_FMT " GMRES iterations, %" PetscInt_FMT " map evaluations%s, %.2f s\n", reset ? "CONVERGED TO A RESET-MAP FIXED POINT" : (info->converged ? "CONVERGED" : "NOT CONVERGED"), SNESConvergedReasons[info->reason], info->newton, info->gmres, info->maps, tan, (double)info->wall));
   }
   if (o->guess_note[0]) PetscCall(PetscViewerASCIIPrintf(v, "  guess: %s\n", o->guess_note));
