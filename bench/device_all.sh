@@ -4,6 +4,8 @@
 # as much of #7's as fits. Every part has its own time limit inside DEADLINE seconds (default 560, under the call's
 # 600); outputs (7 files; the device returns at most 8) under $OUT.
 #   usage (device): OUT=$OUT [DEADLINE=560 HEADLINE=240] bash bench/device_all.sh
+#   CHECKS_ONLY=1: stop after the correctness checks (test_cuda, test_ensemble, test_cuda_map); the bundle then needs
+#   only those three programs.
 case "${1:-}" in -h|--help) sed -n '2,/^[^#]/{/^#/s/^# \{0,1\}//p}' "$0"; exit 0;; esac
 set -uo pipefail
 out=${OUT:?}
@@ -38,6 +40,7 @@ FD=()
 grep -q -E 'FAIL step|cuSOLVER' "$out/tests.txt" && { FD+=(-integ_jacobian_type cpu); echo "device step checks failed: -integ_jacobian_type cpu from here on" | tee -a "$out/tests.txt"; }
 # one period at N = 256 three ways (cpu; GPU velocity + host LU; all on the GPU): agreement and time
 run tests.txt 200 test_cuda_map -test_N ${MAP_N:-256}
+[ -n "${CHECKS_ONLY:-}" ] && { echo "device_all: checks only, $(( $(date +%s) - t0 )) s"; exit 0; }
 # where a step's time goes with everything on the GPU (-log_view)
 run evolve256_cuda.txt 60 orbitevolve -N 256 -periods 1 -mobility_type cuda "${FD[@]}" -o /tmp/e_cuda.h5 -o_overwrite -log_view
 # issue #8: a sweep's points one by one and as one ensemble on the GPU
