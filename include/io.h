@@ -59,7 +59,9 @@ PETSC_EXTERN PetscErrorCode IOWriteFilament(IOFile, const char *group, Filament)
    is valid up to its last flush. The file is written as <path>.tmp.<pid> and renamed onto path at the first
    flush (the file stays open: later flushes go to path). A flush costs O(rows since the last one). A flush that
    the disk cannot take (full, a size limit, a quota) fails before it writes anything, with one message naming opt,
-   the file and the rows it keeps; the file stays as the last flush left it (IOStreamAbort then closes it). */
+   the file and the rows it keeps; the file stays as the last flush left it (IOStreamAbort then closes it). The rows
+   of a failed flush go to a fallback file (named as IOWriteFile's: the same tables holding only those rows, each with
+   the attribute first_row, and the stream's attributes), and the message names it. */
 typedef struct _p_IOStream *IOStream;
 PETSC_EXTERN PetscErrorCode IOStreamCreate(const char *opt, const char *path, size_t bytes, IOStream *);
 PETSC_EXTERN PetscErrorCode IOStreamAddTable(IOStream, const char *group, const char *name, PetscInt cols, PetscInt bs, PetscInt *id);

@@ -497,7 +497,7 @@ typedef struct {
   PetscInt   cols, bs, done, nbuf, chunk; /* done: rows in the file; chunk: rows per chunk */
   PetscInt   cap, alloc, mark;             /* rows: at most buffered, allocated, buffered at the last record's end */
   PetscReal *buf;
-  char       obj[PETSC_MAX_PATH_LEN];
+  char       obj[PETSC_MAX_PATH_LEN], group[PETSC_MAX_PATH_LEN], name[64];
 } StreamTable;
 
 /* an attribute set on the stream, written at the next flush: between flushes HDF5 holds no unwritten change, so a
@@ -517,6 +517,7 @@ struct _p_IOStream {
   size_t          bytes; /* buffer of each table */
   PetscBool       visible; /* renamed onto path */
   PetscBool       broken;  /* a flush failed: HDF5 may hold changes that must not reach the file */
+  PetscBool       fallback; /* the fallback file of a failed flush: no fallback of its own */
   StreamTable     tab[IO_STREAM_MAX];
   StreamAttribute attr[IO_STREAM_MAX_ATTR];
   char            opt[32], path[PETSC_MAX_PATH_LEN], tmp[PETSC_MAX_PATH_LEN + 32];
@@ -536,7 +537,13 @@ PetscErrorCode IOStreamCreate(const char *opt, const char *path, size_t bytes, I
   PetscCall(PetscStrncpy(s->path, path, sizeof(s->path)));
   PetscCall(PetscSNPrintf(s->tmp, sizeof(s->tmp), "%s.tmp.%d", path, (int)getpid()));
   s->f = H5Fcreate(s->tmp, H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
-  PetscCheck(s->f >= 0, PETSC_COMM_SELF, PETSC_ERR_FILE_OPEN, "%s %s: cannot create %s (%s)", opt, path, s->tmp, strerror(errno));
+  if (s->f < 0) {
+    const int e = errno;
+    char      tmp[sizeof(s->tmp)];
+    PetscCall(PetscStrncpy(tmp, s->tmp, sizeof(tmp)));
+    PetscCall(PetscFree(s));
+    SETERRQ(PETSC_COMM_SELF, PETSC_ERR_FILE_OPEN, "%s %s: cannot create %s (%s)", opt, path, tmp, strerror(e));
+  }
   *stream = s;
   PetscFunctionReturn(0);
 }
@@ -668,6 +675,8 @@ PetscErrorCode IOStreamAddTable(IOStream s, const char *group, const char *name,
   t = &s->tab[s->ntab];
   PetscCall(StreamGroup(s, group));
   PetscCall(PetscSNPrintf(t->obj, sizeof(t->obj), "%s/%s", group, name));
+  PetscCall(PetscStrncpy(t->group, group, sizeof(t->group)));
+  PetscCall(PetscStrncpy(t->name, name, sizeof(t->name)));
   chunk[0] = PetscMax(1, 65536 / rowsize);
   chunk[1] = dims[1];
   chunk[2] = dims[2];
@@ -761,6 +770,89 @@ static int StreamDescriptor(IOStream s)
   return fd ? *fd : -1;
 }
 
+/* Writes the rows buffered in s to a new stream file alt: the same tables holding only those rows, each with the
+   attribute first_row (the index of its first row in s's file), and every attribute set on s. The buffers are lent to
+   the copy, not copied. On failure alt and its temporary are removed and why[] says what failed. */
+static PetscErrorCode StreamWriteCopy(IOStream s, const char *alt, PetscErrorCode *err, char why[], size_t len)
+{
+  IOStream       c = NULL;
+  PetscErrorCode ierr;
+
+  PetscFunctionBeginUser;
+  why[0] = '\0';
+  PetscCall(PetscPushErrorHandler(PetscReturnErrorHandler, NULL));
+  ierr = IOStreamCreate(s->opt, alt, s->bytes, &c);
+  if (!ierr) c->fallback = PETSC_TRUE;
+  for (PetscInt i = 0; !ierr && i < s->ntab; i++) {
+    PetscInt id;
+    ierr = IOStreamAddTable(c, s->tab[i].group, s->tab[i].name, s->tab[i].cols, s->tab[i].bs, &id);
+    if (!ierr) ierr = IOStreamWriteAttributeInt(c, s->tab[i].obj, "first_row", s->tab[i].done);
+  }
+  for (PetscInt i = 0; !ierr && i < s->nattr; i++) {
+    const StreamAttribute *e = &s->attr[i];
+    if (e->type == -1) ierr = IOStreamWriteAttributeString(c, e->obj, e->name, e->s);
+    else if (e->type == H5T_NATIVE_INT) ierr = IOStreamWriteAttributeInt(c, e->obj, e->name, e->i);
+    else ierr = IOStreamWriteAttributeReal(c, e->obj, e->name, e->r);
+  }
+  if (!ierr) {
+    for (PetscInt i = 0; i < s->ntab; i++) {
+      c->tab[i].buf   = s->tab[i].buf;
+      c->tab[i].nbuf  = s->tab[i].nbuf;
+      c->tab[i].alloc = s->tab[i].alloc;
+    }
+    ierr = IOStreamFlush(c);
+    for (PetscInt i = 0; i < s->ntab; i++) { /* the buffers go back to s */
+      c->tab[i].buf   = NULL;
+      c->tab[i].nbuf  = 0;
+      c->tab[i].alloc = 0;
+    }
+  }
+  if (!ierr) ierr = IOStreamDestroy(&c);
+  PetscCall(PetscPopErrorHandler());
+  if (ierr) {
+    char *spec = NULL;
+    PetscCall(PetscErrorMessage(ierr, NULL, &spec));
+    PetscCall(PetscStrncpy(why, spec && spec[0] ? spec : "write failed", len));
+    if (c) PetscCall(IOStreamAbort(&c));
+  }
+  *err = ierr;
+  PetscFunctionReturn(0);
+}
+
+/* After a failed flush of s: the rows it holds go to a fallback file, <name>.fallback-<pid>.h5 in the working
+   directory, else in $TMPDIR or /tmp (as IOWriteFile's results do). msg[] gets the end of the flush's error message:
+   the file that took them, or the files tried and why they failed. */
+static PetscErrorCode StreamFallback(IOStream s, char msg[], size_t len)
+{
+  const char    *base = strrchr(s->path, '/'), *tmpdir = getenv("TMPDIR");
+  const char    *dirs[2];
+  const PetscInt next = s->ntab ? s->tab[0].nbuf : 0, first = s->ntab ? s->tab[0].done : 0;
+  char           alt[PETSC_MAX_PATH_LEN + 64], why[1024], tried[3 * PETSC_MAX_PATH_LEN] = "";
+  PetscErrorCode ierr = 0;
+
+  PetscFunctionBeginUser;
+  msg[0] = '\0';
+  if (s->fallback) PetscFunctionReturn(0);
+  base    = base ? base + 1 : s->path;
+  dirs[0] = ".";
+  dirs[1] = tmpdir && tmpdir[0] ? tmpdir : "/tmp";
+  for (PetscInt d = 0; d < 2; d++) {
+    PetscCall(PetscSNPrintf(alt, sizeof(alt), "%s/%s.fallback-%d.h5", dirs[d], base, (int)getpid()));
+    PetscCall(StreamWriteCopy(s, alt, &ierr, why, sizeof(why)));
+    if (!ierr) {
+      PetscCall(PetscSNPrintf(msg, len,
+                              "; these %" PetscInt_FMT " snapshots (rows %" PetscInt_FMT " .. %" PetscInt_FMT
+                              " of the run) were written to %s instead", next, first, first + next - 1, alt));
+      PetscFunctionReturn(0);
+    }
+    PetscCall(PetscStrlcat(tried, d ? ", " : "", sizeof(tried)));
+    PetscCall(PetscStrlcat(tried, alt, sizeof(tried)));
+  }
+  PetscCall(PetscSNPrintf(msg, len, "; the fallback files %s failed too (%s): these %" PetscInt_FMT " snapshots are lost",
+                          tried, why, next));
+  PetscFunctionReturn(0);
+}
+
 /* HDF5 updates its file in place, so a write that fails halfway (disk full) leaves metadata that no longer matches
    the data, and the whole file unreadable. The flush therefore first reserves the disk blocks it may use
    (posix_fallocate past the file's end, StreamFlushBytes): when the disk or a size limit cannot take them, the flush
@@ -777,15 +869,22 @@ PetscErrorCode IOStreamFlush(IOStream s)
 
   PetscFunctionBeginUser;
   PetscCheck(!s->broken, PETSC_COMM_SELF, PETSC_ERR_FILE_WRITE, "%s %s: the stream stopped at an earlier write error", s->opt, s->path);
+  /* a fallback file reserves too: a write that fails inside HDF5 leaves it dirty data that its close then tries to
+     write, which under a file size limit fails again and leaves the file open in HDF5 to the end of the process */
   e = fd >= 0 && H5Fget_filesize(s->f, &size) >= 0 ? posix_fallocate(fd, (off_t)size, (off_t)need) : 0;
   if (e == ENOSPC || e == EFBIG || e == EDQUOT || e == EIO) { /* others (no support for it): the flush goes on */
     const PetscInt next = s->ntab ? s->tab[0].nbuf : 0;
+    char           fb[4 * PETSC_MAX_PATH_LEN + 1024];
     s->broken = PETSC_TRUE; /* HDF5 has nothing to write yet: closing leaves the file as it is */
+    /* in a fallback file the message is only the cause: StreamFallback's message gives the rest */
+    PetscCheck(!s->fallback, PETSC_COMM_SELF, PETSC_ERR_FILE_WRITE, "%s", strerror(e));
+    PetscCall(StreamFallback(s, fb, sizeof(fb)));
     PetscCheck(!s->visible, PETSC_COMM_SELF, PETSC_ERR_FILE_WRITE,
                "%s %s: cannot write the next %" PetscInt_FMT " snapshots (%s): the run stops; the file keeps the %" PetscInt_FMT
-               " snapshots flushed before, intact", s->opt, s->path, next, strerror(e), kept);
-    SETERRQ(PETSC_COMM_SELF, PETSC_ERR_FILE_WRITE, "%s %s: cannot write the first %" PetscInt_FMT " snapshots (%s): the run stops, and no file is left",
-            s->opt, s->path, next, strerror(e));
+               " snapshots flushed before, intact%s", s->opt, s->path, next, strerror(e), kept, fb);
+    SETERRQ(PETSC_COMM_SELF, PETSC_ERR_FILE_WRITE,
+            "%s %s: cannot write the first %" PetscInt_FMT " snapshots (%s): the run stops, and no file is left%s",
+            s->opt, s->path, next, strerror(e), fb);
   }
   PetscCall(PetscPushErrorHandler(PetscReturnErrorHandler, NULL)); /* one message below, whichever call failed */
   ierr = StreamWriteAttributes(s);
@@ -817,12 +916,16 @@ PetscErrorCode IOStreamFlush(IOStream s)
   if (!ierr && H5Fflush(s->f, H5F_SCOPE_GLOBAL) < 0) ierr = PETSC_ERR_FILE_WRITE, e = errno;
   PetscCall(PetscPopErrorHandler());
   if (ierr) {
+    char fb[4 * PETSC_MAX_PATH_LEN + 1024];
     s->broken = PETSC_TRUE;
+    /* in a fallback file the message is only the cause: StreamFallback's message gives the rest */
+    PetscCheck(!s->fallback, PETSC_COMM_SELF, PETSC_ERR_FILE_WRITE, "%s", strerror(e));
+    PetscCall(StreamFallback(s, fb, sizeof(fb)));
     PetscCheck(!s->visible, PETSC_COMM_SELF, PETSC_ERR_FILE_WRITE,
                "%s %s: writing failed (%s) after the space for it was reserved: the run stops; the file had %" PetscInt_FMT
-               " snapshots at its last flush and may now be damaged", s->opt, s->path, strerror(e), kept);
-    SETERRQ(PETSC_COMM_SELF, PETSC_ERR_FILE_WRITE, "%s %s: writing failed (%s): the run stops, and no file is left", s->opt, s->path,
-            strerror(e));
+               " snapshots at its last flush and may now be damaged%s", s->opt, s->path, strerror(e), kept, fb);
+    SETERRQ(PETSC_COMM_SELF, PETSC_ERR_FILE_WRITE, "%s %s: writing failed (%s): the run stops, and no file is left%s",
+            s->opt, s->path, strerror(e), fb);
   }
   for (PetscInt i = 0; i < s->ntab; i++) {
     s->tab[i].done += s->tab[i].nbuf;

@@ -42,7 +42,8 @@ set_tests_properties(robust_stream_kill PROPERTIES LABELS "robust" TIMEOUT 120 S
 add_test(NAME robust_malloc_dump COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/malloc_dump_check.sh ${OF_BIN})
 set_tests_properties(robust_malloc_dump PROPERTIES LABELS "robust" TIMEOUT 120)
 # a streamed orbitevolve run whose file meets a size limit (disk full without root: prlimit): one error line, exit 67,
-# and the file keeps every snapshot flushed before, bitwise, readable with h5py (stream_full_check.sh)
+# and the file keeps every snapshot flushed before, bitwise, readable with h5py; the failed flush's snapshots are
+# bitwise in the fallback file the message names (stream_full_check.sh)
 add_test(NAME robust_stream_full COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/stream_full_check.sh ${OF_BIN})
 set_tests_properties(robust_stream_full PROPERTIES LABELS "robust" TIMEOUT 120 SKIP_RETURN_CODE 77)
 # tracer runs stream like the trajectory: memory flat from 20 to 80 periods of 1000 tracers (-memory_view), chunked
