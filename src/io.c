@@ -1108,7 +1108,7 @@ static PetscErrorCode TableOpen(hid_t fid, const char *path, const char *group, 
   PetscFunctionBeginUser;
   PetscCall(PetscSNPrintf(obj, sizeof(obj), "%s/%s", group, name));
   PetscCall(HasObject(fid, obj, &has));
-  PetscCheck(has, PETSC_COMM_SELF, PETSC_ERR_FILE_UNEXPECTED, "%s: no dataset %s (not a file written by orbitfind/orbitevolve?)", path, obj);
+  PetscCheck(has, PETSC_COMM_SELF, PETSC_ERR_FILE_UNEXPECTED, "%s: no dataset %s (not a file written by orbitfind, orbitevolve or orbitcont?)", path, obj);
   *dset = H5Dopen2(fid, obj, H5P_DEFAULT);
   PetscCheck(*dset >= 0, PETSC_COMM_SELF, PETSC_ERR_FILE_UNEXPECTED, "%s: %s is not a dataset or cannot be opened", path, obj);
   space = H5Dget_space(*dset);

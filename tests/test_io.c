@@ -119,7 +119,7 @@ static PetscErrorCode TestTables(void)
     PetscCall(PetscFree(str));
   }
   EXPECT_ERROR("no attribute missing on /even", IOReadAttributeReal(path, "/even", "missing", &x));
-  EXPECT_ERROR("no dataset /even/nothere (not a file written by orbitfind/orbitevolve?)", IOReadTable(path, "/even", "nothere", &dr, &dc, &dd));
+  EXPECT_ERROR("no dataset /even/nothere (not a file written by orbitfind, orbitevolve or orbitcont?)", IOReadTable(path, "/even", "nothere", &dr, &dc, &dd));
   EXPECT_ERROR("cannot read file test_io_absent.h5 (missing or unreadable)", IOReadTable("test_io_absent.h5", "/even", "t0", &dr, &dc, &dd));
   (void)remove(path);
   PetscFunctionReturn(0);
@@ -268,7 +268,7 @@ static PetscErrorCode TestReadState(void)
     PetscCall(IOWriteTable(f, "/trajectory", "time", rows, 1, 1, time));
     PetscCall(IOWriteFilament(f, "/trajectory", fil));
     PetscCall(IOFileCommit(&f));
-    EXPECT_ERROR("test_io_nopos.h5: no dataset /trajectory/positions (not a file written by orbitfind/orbitevolve?)", IOReadState(fil, nopos, R, &t, NULL, 0));
+    EXPECT_ERROR("test_io_nopos.h5: no dataset /trajectory/positions (not a file written by orbitfind, orbitevolve or orbitcont?)", IOReadState(fil, nopos, R, &t, NULL, 0));
     PetscCall(IOFileCreate(noattr, PETSC_FALSE, &f));
     PetscCall(IOWriteTable(f, "/trajectory", "positions", rows, N, dim, pos));
     PetscCall(IOFileCommit(&f));
