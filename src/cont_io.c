@@ -2,6 +2,8 @@
    branch file (-cont_restart) and the branch files of earlier runs (-cont_known). */
 #include <private/continuationimpl.h>
 #include <private/filamentimpl.h>
+#include <errno.h>
+#include <stdlib.h>
 
 PetscErrorCode ContinuationSetOutput(Continuation c, const char *path)
 {
@@ -131,7 +133,8 @@ PetscErrorCode ContinuationWrite(Continuation c, IOFile f)
 PetscErrorCode ContinuationSetStartFromFile(Continuation c, const char *spec)
 {
   char       path[PETSC_MAX_PATH_LEN], *colon;
-  PetscInt   k = -1, rows, cols, r2, c2, nc;
+  PetscInt   k, rows, cols, r2, c2, nc;
+  long long  kin = -1; /* the point as given, parsed in 64 bits: one past the PetscInt range is refused, not wrapped */
   PetscReal *tab, *x, *t, *mult;
   Start     *st;
 
@@ -141,9 +144,11 @@ PetscErrorCode ContinuationSetStartFromFile(Continuation c, const char *spec)
   colon = strrchr(path, ':');
   if (colon) {
     char *end;
-    k = (PetscInt)strtol(colon + 1, &end, 10);
+    errno = 0;
+    kin   = strtoll(colon + 1, &end, 10);
     PetscCheck(*end == '\0' && end != colon + 1, PETSC_COMM_SELF, PETSC_ERR_ARG_WRONG,
-               "-cont_restart %s: must be <branch.h5>[:point]", spec);
+               "-cont_restart %s: must be <branch.h5>[:point], the point an integer", spec);
+    PetscCheck(errno != ERANGE, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-cont_restart %s: the point is out of range", spec);
     *colon = '\0';
   }
   PetscCall(IOReadTable(path, "/branch", "points", &rows, &cols, &tab));
@@ -152,10 +157,9 @@ PetscErrorCode ContinuationSetStartFromFile(Continuation c, const char *spec)
              " columns, expected 15 (or 13, 14: older files without legs or turn)",
              spec, cols);
   nc = cols;
-  PetscCheck(k >= -rows && k < rows, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE,
-             "-cont_restart %s: point %" PetscInt_FMT " out of range [-%" PetscInt_FMT ", %" PetscInt_FMT ")", spec, k,
-             rows, rows);
-  if (k < 0) k += rows;
+  PetscCheck(kin >= -rows && kin < rows, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE,
+             "-cont_restart %s: point %lld out of range [-%" PetscInt_FMT ", %" PetscInt_FMT ")", spec, kin, rows, rows);
+  k = (PetscInt)(kin < 0 ? kin + rows : kin);
   PetscCall(IOReadTable(path, "/branch", "x", &r2, &c2, &x));
   PetscCheck(c2 == c->m, PETSC_COMM_SELF, PETSC_ERR_FILE_UNEXPECTED,
              "-cont_restart %s: the file's orbits have %" PetscInt_FMT " unknowns, this run %" PetscInt_FMT

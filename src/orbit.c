@@ -350,9 +350,17 @@ PetscErrorCode OrbitSetGuessFromString(Orbit o, const char *spec_in)
   PetscCall(StrobeGetIntegrator(o->strobe, &in));
   PetscCall(FilamentGetPeriod(o->fil, &T));
   if (!strncmp(spec, "evolve:", 7)) {
-    char *end;
-    nper = (PetscInt)strtol(spec + 7, &end, 10);
-    PetscCheck(*end == '\0' && end != spec + 7 && nper >= 0, PETSC_COMM_SELF, PETSC_ERR_ARG_WRONG, "-orbit_guess %s: evolve:<n> needs an integer n >= 0", spec);
+    char     *end;
+    long long n;
+    /* 64 bits, so that a count past the PetscInt range is refused, not wrapped; the curvature at the n + 1 period
+       ends is kept, (n + 1) (N - 2) values */
+    const long long nmax = (long long)PETSC_MAX_INT / (o->fil->N - 2) - 1;
+    errno                = 0;
+    n                    = strtoll(spec + 7, &end, 10);
+    PetscCheck(*end == '\0' && end != spec + 7 && n >= 0, PETSC_COMM_SELF, PETSC_ERR_ARG_WRONG, "-orbit_guess %s: evolve:<n> needs an integer n >= 0", spec);
+    PetscCheck(errno != ERANGE && n <= nmax, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE,
+               "-orbit_guess %s: out of range: evolve:<n> is at most %lld periods at -N %" PetscInt_FMT, spec, nmax, o->fil->N);
+    nper = (PetscInt)n;
     PetscReal rtol, atol;
     PetscCall(FilamentInitialState(o->fil, R));
     PetscCall(IntegratorGetTolerances(in, &rtol, &atol));
@@ -372,10 +380,16 @@ PetscErrorCode OrbitSetGuessFromString(Orbit o, const char *spec_in)
     PetscCall(StrobeFromPositions(o->strobe, R, x));
   } else if (!strncmp(spec, "mode:", 5)) {
     char          *end;
-    PetscInt       k = (PetscInt)strtol(spec + 5, &end, 10);
+    long long      kin;
+    PetscInt       k;
     const PetscInt N = o->fil->N;
     PetscReal     *kappa;
-    PetscCheck(*end == '\0' && end != spec + 5 && k >= 1, PETSC_COMM_SELF, PETSC_ERR_ARG_WRONG, "-orbit_guess %s: mode:<k> needs an integer k >= 1", spec);
+    errno = 0;
+    kin   = strtoll(spec + 5, &end, 10); /* 64 bits: a k past the PetscInt range is refused, not wrapped */
+    PetscCheck(*end == '\0' && end != spec + 5 && kin >= 1, PETSC_COMM_SELF, PETSC_ERR_ARG_WRONG, "-orbit_guess %s: mode:<k> needs an integer k >= 1", spec);
+    PetscCheck(errno != ERANGE && kin <= PETSC_MAX_INT, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE,
+               "-orbit_guess %s: out of range: mode:<k> is at most %d", spec, (int)PETSC_MAX_INT);
+    k = (PetscInt)kin;
     PetscCall(PetscMalloc1(N - 2, &kappa));
     for (PetscInt i = 1; i < N - 1; i++) kappa[i - 1] = o->guess_amp * PetscSinReal(k * PETSC_PI * i / (N - 1));
     PetscCall(FilamentFromCurvature(o->fil, kappa, R));

@@ -9,7 +9,8 @@ endforeach()
 add_test(NAME robust_input_files COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/input_check.sh ${OF_BIN})
 set_tests_properties(robust_input_files PROPERTIES LABELS "robust" TIMEOUT 120)
 # count options parsed in 64 bits: a value beyond the PetscInt range is refused with the option, the value and the
-# limit, as is a product of counts beyond it
+# limit, as is a product of counts beyond it; so are the counts inside option values (-orbit_guess evolve:<n> and
+# mode:<k>, -cont_restart <file>:<point>), which a 32-bit parse wrapped to 1 and 0
 set(OF_ROBUST_ERR
   "periods_3e9|orbitevolve: error: -periods 3000000000: out of range: an integer option is at most 2147483647 (and at least -2147483648)|${OF_BIN}/orbitevolve|-N|8|-periods|3000000000"
   "periods_1e11|orbitevolve: error: -periods 1e11: out of range: an integer option is at most 2147483647 (and at least -2147483648)|${OF_BIN}/orbitevolve|-N|8|-periods|1e11"
@@ -18,7 +19,10 @@ set(OF_ROBUST_ERR
   "N_huge|orbitcont: error: -N 99999999999: out of range|${OF_BIN}/orbitcont|-N|99999999999|-orbit_guess|straight"
   "sweep_periods|orbitsweep: error: -sweep_periods 4294967296: out of range|${OF_BIN}/orbitsweep|-sweep_points|1e5,1|-sweep_periods|4294967296|-sweep_dir|robust_e.d"
   "sweep_product|orbitsweep: error: -sweep_periods 2000000000 -sweep_strobe 4: 8000000000 snapshots|${OF_BIN}/orbitsweep|-sweep_points|1e5,1|-sweep_periods|2000000000|-sweep_dir|robust_e.d"
-  "tracers_huge|orbitevolve: error: -tracers_circles 1e10: out of range|${OF_BIN}/orbitevolve|-N|8|-tracers_circles|1e10")
+  "tracers_huge|orbitevolve: error: -tracers_circles 1e10: out of range|${OF_BIN}/orbitevolve|-N|8|-tracers_circles|1e10"
+  "guess_evolve|orbitfind: error: -orbit_guess evolve:4294967297: out of range: evolve:<n> is at most 357913940 periods at -N 8|${OF_BIN}/orbitfind|-N|8|-orbit_guess|evolve:4294967297"
+  "guess_mode|orbitfind: error: -orbit_guess mode:4294967297: out of range: mode:<k> is at most 2147483647|${OF_BIN}/orbitfind|-N|8|-orbit_guess|mode:4294967297"
+  "restart_point|orbitcont: error: -cont_restart ${CMAKE_CURRENT_SOURCE_DIR}/data/pd32-branch.h5:4294967296: point 4294967296 out of range|${OF_BIN}/orbitcont|-N|32|-orbit_space|curvature|-cont_restart|${CMAKE_CURRENT_SOURCE_DIR}/data/pd32-branch.h5:4294967296")
 foreach(e ${OF_ROBUST_ERR})
   string(REPLACE "|" ";" parts "${e}")
   list(GET parts 0 tag)
