@@ -866,8 +866,10 @@ PetscErrorCode IOStreamFlush(IOStream s)
   hsize_t        size = 0, need = StreamFlushBytes(s);
   PetscErrorCode ierr = 0;
   int            fd   = StreamDescriptor(s), e;
+  PetscLogDouble t0, t1;
 
   PetscFunctionBeginUser;
+  PetscCall(PetscTime(&t0));
   PetscCheck(!s->broken, PETSC_COMM_SELF, PETSC_ERR_FILE_WRITE, "%s %s: the stream stopped at an earlier write error", s->opt, s->path);
   /* a fallback file reserves too: a write that fails inside HDF5 leaves it dirty data that its close then tries to
      write, which under a file size limit fails again and leaves the file open in HDF5 to the end of the process */
@@ -934,8 +936,10 @@ PetscErrorCode IOStreamFlush(IOStream s)
   if (fd >= 0) {
     hsize_t after = 0;
     (void)H5Fget_filesize(s->f, &after);
-    PetscCall(PetscInfo(NULL, "stream %s: flushed %" PetscInt_FMT " snapshots, the file grew by %llu bytes of the %llu reserved\n", s->path,
-                        s->ntab ? s->tab[0].done - kept : 0, (unsigned long long)(after - size), (unsigned long long)need));
+    PetscCall(PetscTime(&t1)); /* the write's cost, which tests/stream_scale_check.sh bounds */
+    PetscCall(PetscInfo(NULL, "stream %s: flushed %" PetscInt_FMT " snapshots in %.6f s, the file grew by %llu bytes of the %llu reserved\n",
+                        s->path, s->ntab ? s->tab[0].done - kept : 0, (double)(t1 - t0), (unsigned long long)(after - size),
+                        (unsigned long long)need));
   }
   if (!s->visible) {
     PetscCheck(rename(s->tmp, s->path) == 0, PETSC_COMM_SELF, PETSC_ERR_FILE_WRITE, "%s: cannot rename %s to %s (%s)", s->opt, s->tmp, s->path, strerror(errno));
