@@ -90,6 +90,9 @@ PETSC_EXTERN PetscErrorCode IOReadState(Filament, const char *spec, PetscReal R[
 PETSC_EXTERN PetscErrorCode IOReadAttributeReal(const char *path, const char *obj, const char *name, PetscReal *);
 /* Fails with one message when path is missing, not HDF5, or damaged so that HDF5 cannot open it. */
 PETSC_EXTERN PetscErrorCode IOCheckInputFile(const char *path);
+/* Whether path is an HDF5 file that holds the object obj ("/a/b"); false, without a message, for a missing file, one
+   that is not HDF5 or one that HDF5 cannot open. */
+PETSC_EXTERN PetscErrorCode IOFileHasObject(const char *path, const char *obj, PetscBool *has);
 /* Runs a call that reads the input file of option opt; its error comes back as one error with the same code and
    the message "<opt>: <message>" (unchanged when it names opt already). */
 #define IOCallOption(opt, ...) \

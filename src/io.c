@@ -1049,6 +1049,22 @@ PetscErrorCode IOCheckInputFile(const char *path)
   PetscFunctionReturn(0);
 }
 
+static PetscErrorCode HasObject(hid_t, const char *, PetscBool *);
+
+PetscErrorCode IOFileHasObject(const char *path, const char *obj, PetscBool *has)
+{
+  hid_t fid;
+
+  PetscFunctionBeginUser;
+  *has = PETSC_FALSE;
+  if (H5Fis_hdf5(path) <= 0) PetscFunctionReturn(0);
+  fid = H5Fopen(path, H5F_ACC_RDONLY, H5P_DEFAULT);
+  if (fid < 0) PetscFunctionReturn(0);
+  PetscCall(HasObject(fid, obj, has));
+  IOCallHDF5(H5Fclose(fid));
+  PetscFunctionReturn(0);
+}
+
 /* whether the object at the absolute path obj ("/a/b") exists, checked link by link */
 static PetscErrorCode HasObject(hid_t fid, const char *obj, PetscBool *has)
 {

@@ -11,6 +11,7 @@
 #include <sys/stat.h>
 #include <errno.h>
 #include <stdlib.h>
+#include <unistd.h>
 #include <private/options.h>
 
 #define SWEEP_MAX 4096
@@ -1112,6 +1113,14 @@ PetscErrorCode SweepSetUp(Sweep sw)
     PetscCall(MakeDir(sw->dir));
     PetscCall(PointPath(sw, 0, path, sizeof(path)));
     PetscCall(IOCheckOutput("-sweep_dir", path, PETSC_TRUE));
+    /* a rerun rewrites its summary, but no other file: a -sweep_o that names an orbit or a run is kept */
+    if (access(sw->summary, F_OK) == 0) {
+      PetscBool summary;
+      PetscCall(IOFileHasObject(sw->summary, "/sweep", &summary));
+      PetscCheck(summary, PETSC_COMM_SELF, PETSC_ERR_FILE_OPEN,
+                 "-sweep_o %s: the file exists and is not an orbitsweep summary (no /sweep): remove it or name another file",
+                 sw->summary);
+    }
     PetscCall(IOCheckOutput("-sweep_o", sw->summary, PETSC_TRUE));
   }
   PetscCall(IntegratorDestroy(&in));

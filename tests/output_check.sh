@@ -4,6 +4,9 @@
 #             header), exit non-zero
 #   readonly  the output's directory is read-only (a read-only tmpfs in a private mount namespace when root,
 #             else chmod 555): the same, with "cannot create files in"
+#   exists    the output file exists: orbitfind, orbitcont and orbitevolve refuse it before any work without
+#             -o_overwrite; orbitsweep rewrites its own summary on a rerun but refuses a -sweep_o that is no summary
+#             (an orbitevolve file); each refused file is left unchanged (md5sum)
 #   full      the output's directory is on a full tmpfs (private mount namespace; root only, else skipped): the
 #             check passes (a file can be created), the write fails, and the result goes to a fallback file in the
 #             working directory whose name the message gives; that file is read back (orbitevolve -init file:);
@@ -63,6 +66,21 @@ nodir)
   refuse_all nodir "the directory nodir does not exist"
   touch file.txt
   expect orbitsweep nz "orbitsweep: error: -sweep_dir file.txt/sub: cannot create it (Not a directory)" "orbitsweep: 1 points" -- "$bin/orbitsweep" "${SWEEP[@]}" -sweep_dir file.txt/sub
+  ;;
+exists)
+  "$bin/orbitevolve" -N 8 -periods 1 -strobe 2 -quiet -o run.h5 > /dev/null 2>&1 || { echo "FAIL: fixture"; exit 1; }
+  sum=$(md5sum run.h5)
+  msg="run.h5: the file exists; pass -o_overwrite to replace it"
+  expect orbitfind nz "orbitfind: error: -o $msg" "Filament: N =" -- "$bin/orbitfind" "${FIND[@]}" -o run.h5
+  expect orbitcont nz "orbitcont: error: -o $msg" "Filament: N =" -- "$bin/orbitcont" "${CONT[@]}" -o run.h5
+  expect orbitevolve nz "orbitevolve: error: -o $msg" "Filament: N =" -- "$bin/orbitevolve" "${EVOLVE[@]}" -o run.h5
+  expect orbitsweep_o nz "orbitsweep: error: -sweep_o run.h5: the file exists and is not an orbitsweep summary (no /sweep)" \
+    "orbitsweep: 1 points" -- "$bin/orbitsweep" "${SWEEP[@]}" -sweep_dir sw.d -sweep_o run.h5
+  [ "$(md5sum run.h5)" = "$sum" ] || { echo "FAIL: run.h5 changed"; fail=1; }
+  for i in 1 2; do
+    "$bin/orbitsweep" "${SWEEP[@]}" -quiet -sweep_dir sw.d -sweep_o sum.h5 > sweep$i.log 2>&1 ||
+      { echo "FAIL: orbitsweep run $i with its own summary sum.h5"; cat sweep$i.log; fail=1; }
+  done
   ;;
 readonly)
   if [ "$(id -u)" = 0 ]; then

@@ -1,7 +1,7 @@
 # No lost work and clear errors (issue 33; LABELS robust): outputs checked before any work and a fallback file when
 # the final write fails (output_check.sh), one error line for unreadable input files, 64-bit count options.
 set(OF_OCHECK ${CMAKE_CURRENT_SOURCE_DIR}/output_check.sh)
-foreach(c nodir readonly full)
+foreach(c nodir readonly exists full)
   add_test(NAME robust_output_${c} COMMAND ${OF_OCHECK} ${c} ${OF_BIN})
   set_tests_properties(robust_output_${c} PROPERTIES LABELS "robust" TIMEOUT 120 SKIP_RETURN_CODE 77)
 endforeach()
