@@ -148,7 +148,8 @@ PetscErrorCode ContinuationSetStartFromFile(Continuation c, const char *spec)
     kin   = strtoll(colon + 1, &end, 10);
     PetscCheck(*end == '\0' && end != colon + 1, PETSC_COMM_SELF, PETSC_ERR_ARG_WRONG,
                "-cont_restart %s: must be <branch.h5>[:point], the point an integer", spec);
-    PetscCheck(errno != ERANGE, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-cont_restart %s: the point is out of range", spec);
+    PetscCheck(errno != ERANGE, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-cont_restart %s: the point is out of range",
+               spec);
     *colon = '\0';
   }
   PetscCall(IOReadTable(path, "/branch", "points", &rows, &cols, &tab));
@@ -158,7 +159,8 @@ PetscErrorCode ContinuationSetStartFromFile(Continuation c, const char *spec)
              spec, cols);
   nc = cols;
   PetscCheck(kin >= -rows && kin < rows, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE,
-             "-cont_restart %s: point %lld out of range [-%" PetscInt_FMT ", %" PetscInt_FMT ")", spec, kin, rows, rows);
+             "-cont_restart %s: point %lld out of range [-%" PetscInt_FMT ", %" PetscInt_FMT ")", spec, kin, rows,
+             rows);
   k = (PetscInt)(kin < 0 ? kin + rows : kin);
   PetscCall(IOReadTable(path, "/branch", "x", &r2, &c2, &x));
   PetscCheck(c2 == c->m, PETSC_COMM_SELF, PETSC_ERR_FILE_UNEXPECTED,

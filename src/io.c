@@ -848,8 +848,9 @@ static PetscErrorCode StreamFallback(IOStream s, char msg[], size_t len)
     PetscCall(PetscStrlcat(tried, d ? ", " : "", sizeof(tried)));
     PetscCall(PetscStrlcat(tried, alt, sizeof(tried)));
   }
-  PetscCall(PetscSNPrintf(msg, len, "; the fallback files %s failed too (%s): these %" PetscInt_FMT " snapshots are lost",
-                          tried, why, next));
+  PetscCall(PetscSNPrintf(msg, len,
+                          "; the fallback files %s failed too (%s): these %" PetscInt_FMT " snapshots are lost", tried,
+                          why, next));
   PetscFunctionReturn(0);
 }
 
@@ -937,9 +938,10 @@ PetscErrorCode IOStreamFlush(IOStream s)
     hsize_t after = 0;
     (void)H5Fget_filesize(s->f, &after);
     PetscCall(PetscTime(&t1)); /* the write's cost, which tests/stream_scale_check.sh bounds */
-    PetscCall(PetscInfo(NULL, "stream %s: flushed %" PetscInt_FMT " snapshots in %.6f s, the file grew by %llu bytes of the %llu reserved\n",
-                        s->path, s->ntab ? s->tab[0].done - kept : 0, (double)(t1 - t0), (unsigned long long)(after - size),
-                        (unsigned long long)need));
+    PetscCall(PetscInfo(NULL,
+                        "stream %s: flushed %" PetscInt_FMT " snapshots in %.6f s, the file grew by %llu bytes of the %llu"
+                        " reserved\n", s->path, s->ntab ? s->tab[0].done - kept : 0, (double)(t1 - t0),
+                        (unsigned long long)(after - size), (unsigned long long)need));
   }
   if (!s->visible) {
     PetscCheck(rename(s->tmp, s->path) == 0, PETSC_COMM_SELF, PETSC_ERR_FILE_WRITE, "%s: cannot rename %s to %s (%s)", s->opt, s->tmp, s->path, strerror(errno));
@@ -1128,7 +1130,8 @@ static PetscErrorCode TableOpen(hid_t fid, const char *path, const char *group, 
   PetscFunctionBeginUser;
   PetscCall(PetscSNPrintf(obj, sizeof(obj), "%s/%s", group, name));
   PetscCall(HasObject(fid, obj, &has));
-  PetscCheck(has, PETSC_COMM_SELF, PETSC_ERR_FILE_UNEXPECTED, "%s: no dataset %s (not a file written by orbitfind, orbitevolve or orbitcont?)", path, obj);
+  PetscCheck(has, PETSC_COMM_SELF, PETSC_ERR_FILE_UNEXPECTED,
+             "%s: no dataset %s (not a file written by orbitfind, orbitevolve or orbitcont?)", path, obj);
   *dset = H5Dopen2(fid, obj, H5P_DEFAULT);
   PetscCheck(*dset >= 0, PETSC_COMM_SELF, PETSC_ERR_FILE_UNEXPECTED, "%s: %s is not a dataset or cannot be opened", path, obj);
   space = H5Dget_space(*dset);

@@ -357,9 +357,11 @@ PetscErrorCode OrbitSetGuessFromString(Orbit o, const char *spec_in)
     const long long nmax = (long long)PETSC_MAX_INT / (o->fil->N - 2) - 1;
     errno                = 0;
     n                    = strtoll(spec + 7, &end, 10);
-    PetscCheck(*end == '\0' && end != spec + 7 && n >= 0, PETSC_COMM_SELF, PETSC_ERR_ARG_WRONG, "-orbit_guess %s: evolve:<n> needs an integer n >= 0", spec);
+    PetscCheck(*end == '\0' && end != spec + 7 && n >= 0, PETSC_COMM_SELF, PETSC_ERR_ARG_WRONG,
+               "-orbit_guess %s: evolve:<n> needs an integer n >= 0", spec);
     PetscCheck(errno != ERANGE && n <= nmax, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE,
-               "-orbit_guess %s: out of range: evolve:<n> is at most %lld periods at -N %" PetscInt_FMT, spec, nmax, o->fil->N);
+               "-orbit_guess %s: out of range: evolve:<n> is at most %lld periods at -N %" PetscInt_FMT, spec, nmax,
+               o->fil->N);
     nper = (PetscInt)n;
     PetscReal rtol, atol;
     PetscCall(FilamentInitialState(o->fil, R));
@@ -386,7 +388,8 @@ PetscErrorCode OrbitSetGuessFromString(Orbit o, const char *spec_in)
     PetscReal     *kappa;
     errno = 0;
     kin   = strtoll(spec + 5, &end, 10); /* 64 bits: a k past the PetscInt range is refused, not wrapped */
-    PetscCheck(*end == '\0' && end != spec + 5 && kin >= 1, PETSC_COMM_SELF, PETSC_ERR_ARG_WRONG, "-orbit_guess %s: mode:<k> needs an integer k >= 1", spec);
+    PetscCheck(*end == '\0' && end != spec + 5 && kin >= 1, PETSC_COMM_SELF, PETSC_ERR_ARG_WRONG,
+               "-orbit_guess %s: mode:<k> needs an integer k >= 1", spec);
     PetscCheck(errno != ERANGE && kin <= PETSC_MAX_INT, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE,
                "-orbit_guess %s: out of range: mode:<k> is at most %d", spec, (int)PETSC_MAX_INT);
     k = (PetscInt)kin;

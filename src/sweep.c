@@ -1118,8 +1118,8 @@ PetscErrorCode SweepSetUp(Sweep sw)
       PetscBool summary;
       PetscCall(IOFileHasObject(sw->summary, "/sweep", &summary));
       PetscCheck(summary, PETSC_COMM_SELF, PETSC_ERR_FILE_OPEN,
-                 "-sweep_o %s: the file exists and is not an orbitsweep summary (no /sweep): remove it or name another file",
-                 sw->summary);
+                 "-sweep_o %s: the file exists and is not an orbitsweep summary (no /sweep): remove it or name another"
+                 " file", sw->summary);
     }
     PetscCall(IOCheckOutput("-sweep_o", sw->summary, PETSC_TRUE));
   }

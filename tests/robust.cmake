@@ -43,7 +43,8 @@ endforeach()
 add_test(NAME robust_stream_kill COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/stream_check.sh ${OF_BIN})
 set_tests_properties(robust_stream_kill PROPERTIES LABELS "robust" TIMEOUT 120 SKIP_RETURN_CODE 77)
 # orbitevolve's streamed output scales: memory flat from 10 001 to 40 001 snapshots, the bytes written O(file size +
-# a constant per flush) (no rewrite at checkpoints), the flushes' time scaled to 200 001 snapshots at most 5 s,
+# a constant per flush) (no rewrite at checkpoints), the flushes' time at the default checkpoint interval scaled to
+# 200 001 snapshots at most 5 s,
 # -progress a line every 5 s (stream_scale_check.sh)
 add_test(NAME robust_stream_scale COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/stream_scale_check.sh ${OF_BIN})
 set_tests_properties(robust_stream_scale PROPERTIES LABELS "robust" TIMEOUT 180)

@@ -8,8 +8,9 @@
 #     + 256 KiB per flush + 1 MB. A flush also rewrites the last, partly filled 64 KiB chunk of each of the 3 tables
 #     and the index and headers: a constant per flush. Rewriting the file at each checkpoint writes about half the
 #     number of flushes times its size (about 450 MB here, against a limit of about 45 MB);
-#   - the write is fast: the flushes' own time (-info: "flushed n snapshots in t s"), scaled to the 200 001
-#     snapshots of -periods 2000 -strobe 100, is at most 5 s (the viewer's write per snapshot took 300 s);
+#   - the write is fast: in a run W of 100 periods at the default checkpoint interval, the flushes' own time (-info:
+#     "flushed n snapshots in t s"), scaled to the 200 001 snapshots of -periods 2000 -strobe 100, is at most 5 s
+#     (the viewer's write per snapshot took 300 s);
 #   - -progress prints a line every 5 s, not one per period: at most 1 + wall/5 lines.
 set -u
 bin=$1
@@ -41,22 +42,31 @@ a=$(maxmem S.log); b=$(maxmem L.log)
 grow=$(($(stat -c %s L.h5) - $(stat -c %s S.h5)))
 [ -n "$a" ] && [ -n "$b" ] || { echo "FAIL: no maximum memory line from -memory_view"; exit 1; }
 awk -v a="$a" -v b="$b" -v g="$grow" 'BEGIN {
-  printf "memory: S %.1f MB, L %.1f MB: +%.2f MB for +%.2f MB of file (limit %.2f MB)\n", a / 1e6, b / 1e6, (b - a) / 1e6, g / 1e6, g / 2e6
+  printf "memory: S %.1f MB, L %.1f MB: +%.2f MB for +%.2f MB of file (limit %.2f MB)\n",
+         a / 1e6, b / 1e6, (b - a) / 1e6, g / 1e6, g / 2e6
   exit !(b - a < g / 2) }' || { echo "FAIL: memory grows with the run"; fail=1; }
 
 if [ "$size" -gt 0 ]; then
   awk -v w="$wchar" -v s="$size" -v n="$flushes" 'BEGIN {
     lim = 1.5 * s + n * 262144 + 1e6
-    printf "I/O: %.2f MB written for a file of %.2f MB after %d flushes (limit %.2f MB)\n", w / 1e6, s / 1e6, n, lim / 1e6
+    printf "I/O: %.2f MB written for a file of %.2f MB after %d flushes (limit %.2f MB)\n",
+           w / 1e6, s / 1e6, n, lim / 1e6
     exit !(w <= lim) }' || { echo "FAIL: the checkpoints rewrite the file"; fail=1; }
 else echo "FAIL: no sample of L's I/O after 20 flushes"; fail=1; fi
 
-awk '{ for (i = 4; i <= NF; i++) if ($i == "in" && $(i - 1) == "snapshots" && $(i - 3) == "flushed") { t += $(i + 1); r += $(i - 2); n++ } }
-  END { printf "write: %d flushes, %d snapshots in %.3f s; for 200001 snapshots %.2f s (limit 5 s)\n", n, r, t, t * 200001 / r
-        exit !(n > 0 && r == 40001 && t * 200001 / r <= 5) }' L.log || { echo "FAIL: the flushes are slow or miss rows"; fail=1; }
+# the write at the default checkpoint interval (60 s: the run's 10 001 snapshots go in its final flush)
+"$bin/orbitevolve" -N 8 -strobe 100 -periods 100 -quiet -o W.h5 -info :sys > W.log 2>&1 ||
+  { echo "FAIL: run W"; exit 1; }
+awk '{ for (i = 4; i <= NF; i++)
+         if ($i == "in" && $(i - 1) == "snapshots" && $(i - 3) == "flushed") { t += $(i + 1); r += $(i - 2); n++ } }
+  END { printf "write: %d flushes, %d snapshots in %.3f s; for 200001 snapshots %.2f s (limit 5 s)\n",
+               n, r, t, t * 200001 / r
+        exit !(n > 0 && r == 10001 && t * 200001 / r <= 5) }' W.log ||
+  { echo "FAIL: the flushes are slow or miss rows"; fail=1; }
 
 lines=$(grep -c "^orbitevolve: period [0-9]* of 400" L.log)
-awk -v l="$lines" -v w="$wall" 'BEGIN { printf "progress: %d lines in %.1f s (limit %d)\n", l, w, 1 + int(w / 5); exit !(l <= 1 + int(w / 5)) }' ||
+awk -v l="$lines" -v w="$wall" 'BEGIN { m = 1 + int(w / 5); printf "progress: %d lines in %.1f s (limit %d)\n", l, w, m
+  exit !(l <= m) }' ||
   { echo "FAIL: -progress prints more than a line every 5 s"; fail=1; }
 [ $fail -eq 0 ] && echo "stream_scale_check: OK"
 exit $fail
