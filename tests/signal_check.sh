@@ -5,7 +5,8 @@
 #   orbitcont   SIGTERM after point 2: the branch file holds every point done (its last row reads back, the next is
 #               out of range) and the message says how many
 #   orbitcont_newton
-#               SIGTERM once point 0 of an N = 128 period-2 restart is out, in its first corrector (without a signal the
+#               SIGTERM once the first corrector of an N = 128 period-2 restart has printed its first residual (point 0
+#               is out and the signal lands inside Newton, not between points) (without a signal the
 #               next point takes over 5 minutes on the 2-core VM: corrector, tangent, Floquet, locating a Neimark-Sacker
 #               point): the run stops within the corrector, exit 143 within 60 s (one map evaluation: 1-5 s, more under
 #               sanitizers), the message says so and that the file holds its 1 point (which reads back; point 1 is out
@@ -15,6 +16,7 @@
 #   orbitsweep  SIGINT in period 3 or later: the point file is saved as partial and a rerun continues it to the end
 set -u
 case=$1; bin=$2
+data=$(cd "$(dirname "$0")" && pwd)/data # before the cd below: $0 may be a relative path
 work=$(mktemp -d "${TMPDIR:-/tmp}/signal_check.XXXXXX")
 trap 'rm -rf "$work"' EXIT
 cd "$work" || exit 1
@@ -63,8 +65,8 @@ orbitcont)
   fi
   ;;
 orbitcont_newton)
-  src=$(cd "$(dirname "$0")/.." && pwd)/tests/data/p2-n128-ns-cont.h5
-  start newton.log "^  cont +0 " TERM -- "$bin/orbitcont" -N 128 -sigma 0.75 -p 2 -orbit_space shape -cont_restart "$src":0 -cont_direction -1 \
+  src=$data/p2-n128-ns-cont.h5
+  start newton.log "^ *0 SNES Function norm" TERM -- "$bin/orbitcont" -N 128 -sigma 0.75 -p 2 -orbit_space shape -cont_restart "$src":0 -cont_direction -1 \
     -cont_ds 0.1 -cont_max_steps 2 -cont_monitor -cont_snes_monitor -o newton.h5
   want $RC 143 orbitcont_newton
   awk -v s="$SIGNALLED" -v e="$ENDED" 'BEGIN { d = e - s; printf "orbitcont_newton: exit %.2f s after SIGTERM (limit 60)\n", d; exit !(d < 60) }' ||
