@@ -59,7 +59,9 @@ PETSC_EXTERN PetscErrorCode IOWriteFilament(IOFile, const char *group, Filament)
    is valid up to its last flush. The file is written as <path>.tmp.<pid> and renamed onto path at the first
    flush (the file stays open: later flushes go to path). A flush costs O(rows since the last one). A flush that
    the disk cannot take (full, a size limit, a quota) fails before it writes anything, with one message naming opt,
-   the file and the rows it keeps; the file stays as the last flush left it (IOStreamAbort then closes it). */
+   the file and the rows it keeps; the file stays as the last flush left it (IOStreamAbort then closes it). The rows
+   of a failed flush go to a fallback file (named as IOWriteFile's: the same tables holding only those rows, each with
+   the attribute first_row, and the stream's attributes), and the message names it. */
 typedef struct _p_IOStream *IOStream;
 PETSC_EXTERN PetscErrorCode IOStreamCreate(const char *opt, const char *path, size_t bytes, IOStream *);
 PETSC_EXTERN PetscErrorCode IOStreamAddTable(IOStream, const char *group, const char *name, PetscInt cols, PetscInt bs, PetscInt *id);
@@ -88,6 +90,9 @@ PETSC_EXTERN PetscErrorCode IOReadState(Filament, const char *spec, PetscReal R[
 PETSC_EXTERN PetscErrorCode IOReadAttributeReal(const char *path, const char *obj, const char *name, PetscReal *);
 /* Fails with one message when path is missing, not HDF5, or damaged so that HDF5 cannot open it. */
 PETSC_EXTERN PetscErrorCode IOCheckInputFile(const char *path);
+/* Whether path is an HDF5 file that holds the object obj ("/a/b"); false, without a message, for a missing file, one
+   that is not HDF5 or one that HDF5 cannot open. */
+PETSC_EXTERN PetscErrorCode IOFileHasObject(const char *path, const char *obj, PetscBool *has);
 /* Runs a call that reads the input file of option opt; its error comes back as one error with the same code and
    the message "<opt>: <message>" (unchanged when it names opt already). */
 #define IOCallOption(opt, ...) \
