@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # The tangent's checks of tests/test_tangent.c at a large N (default 256), which CI cannot afford: against the central
-# frozen difference at five steps, 1e-3..1e-7 (its O(h^2) fall, its best agreement within 3e-6), block vs single products,
+# frozen difference at five steps, 1e-3..1e-7 (its O(h^2) fall; its best agreement within 3e-6 or twice its own
+# error, min |D(h) - D(h/10)|, which rough random directions make large at this N), block vs single products,
 # linearity, the stored and captured paths; shape and curvature unknowns, buckled and straight starts of the default
 # scene. One core, Haswell kernels. Output: bench/results/tangent/check-n<N>-<host>.txt
 #   usage: bench/tangent_check.sh [build] [N]     (default: build 256)

@@ -98,7 +98,8 @@ static PetscErrorCode RunCase(const char *name, const char *opts, PetscInt p, Pe
     CHECK(d <= 1e-8, "%s: the tangent is not linear: %.2e > 1e-8\n", name, (double)d);
   }
   for (PetscInt j = 0; j < k; j++) {
-    PetscReal best = PETSC_MAX_REAL;
+    PetscReal best = PETSC_MAX_REAL, rich = PETSC_MAX_REAL; /* rich: the difference's own error, min |D(h) - D(h/10)| */
+    PetscBool have = PETSC_FALSE;
     for (PetscInt q = 0; q < hfirst; q++) err[q] = 0;
     for (PetscInt q = hfirst; q < 6; q++) {
       PetscErrorCode ierr;
@@ -112,11 +113,17 @@ static PetscErrorCode RunCase(const char *name, const char *opts, PetscInt p, Pe
       }
       err[q] = Dist(m, D, &T[j * m]) / Norm(m, &T[j * m]);
       best   = PetscMin(best, err[q]);
+      if (have) rich = PetscMin(rich, Dist(m, D, w) / Norm(m, &T[j * m]));
+      PetscCall(PetscArraycpy(w, D, m));
+      have = PETSC_TRUE;
     }
     PetscCall(PetscPrintf(PETSC_COMM_SELF, "    direction %d: |T v| %.4e, |central(h) - T v|/|T v| at h = 1e-2..1e-7: %.1e %.1e %.1e %.1e %.1e %.1e\n", (int)j, (double)Norm(m, &T[j * m]), (double)err[0], (double)err[1], (double)err[2], (double)err[3], (double)err[4], (double)err[5]));
     for (PetscInt q = hfirst; q + 1 < 6 && err[q + 1] > best; q++) /* the truncation side, above the minimum */
       if (err[q] > 0 && err[q + 1] > 0 && err[q] >= 100 * best) CHECK(err[q + 1] <= err[q] / 30, "%s: from h = %g to %g the difference fell only %.1fx (O(h^2): 100x)\n", name, (double)hs[q], (double)hs[q + 1], (double)(err[q] / err[q + 1]));
-    CHECK(best <= tol, "%s: the central difference agrees with the tangent only to %.2e > %g\n", name, (double)best, (double)tol);
+    if (hfirst) { /* large N: rough random directions make the difference itself poor; within its own error */
+      PetscCall(PetscPrintf(PETSC_COMM_SELF, "    direction %d: the difference's own error (min |D(h) - D(h/10)|) %.1e\n", (int)j, (double)rich));
+      CHECK(best <= PetscMax(tol, 2 * rich), "%s: the central difference agrees with the tangent only to %.2e > max(%g, 2 x its own error %.1e)\n", name, (double)best, (double)tol, (double)rich);
+    } else CHECK(best <= tol, "%s: the central difference agrees with the tangent only to %.2e > %g\n", name, (double)best, (double)tol);
   }
   { /* the stored path (analytic products, kept factors) against the exact one, block and single */
     PetscCall(StrobeSetTangentPath(s, STROBE_TANGENT_PATH_STORED));
