@@ -213,11 +213,13 @@ PetscErrorCode IntegratorTangentSteps(Integrator in, PetscReal t0, PetscReal t1,
                        central:  (J(X0 + t d) u_i - J(X0 - t d) u_i) / (2 t) + O(t^2),
                      one pass for all eight u_i a side,
    and one solve per stage with the stored factors: no Jacobian, no factorization. The only approximation is the
-   difference in K_i; its step t = 1e-5 (forward) or 1e-3 (central) filament lengths over the direction's largest
-   entry balances truncation against rounding, which grows with J's stiffness as eps |J u| / t: 1e-9 to 3e-7
-   relative to the exact path (tests/test_tangent.c). */
-#define TANGENT_K_STEP         1e-3
-#define TANGENT_K_STEP_FORWARD 1e-5
+   difference in K_i; its step t = 5e-4 (forward) or 3e-3 (central, as the exact path's) bond lengths over the
+   direction's largest entry balances truncation against rounding, which grows with J's stiffness as eps |J u| / t:
+   1e-10 to 5e-7 relative to the exact path at N <= 48 (tests/test_tangent.c). In bond lengths, because J varies on
+   that scale: in filament lengths the central step was a quarter bond at N = 256, and the central and forward
+   products differed by 6e-5 there; in bond lengths by 5e-7 (bench_tangent_cost -N 256 -k 2). */
+#define TANGENT_K_STEP         3e-3
+#define TANGENT_K_STEP_FORWARD 5e-4
 #define TANGENT_CHUNK          32 /* steps of factors per allocation: a record grows without copying its factors */
 
 struct _n_IntegratorLinearization {
@@ -225,7 +227,7 @@ struct _n_IntegratorLinearization {
   IntegratorFrame frame;
   PetscInt        n, nx, s, nsteps, ncap, kcap;
   PetscReal       gamma, a[TANGENT_MAX_STAGES * TANGENT_MAX_STAGES], C[TANGENT_MAX_STAGES * TANGENT_MAX_STAGES];
-  PetscReal       m[TANGENT_MAX_STAGES], length, k_step, k_step_forward;
+  PetscReal       m[TANGENT_MAX_STAGES], bond, k_step, k_step_forward;
   PetscReal      *h, *x0, *u, *fy, *ju; /* per step: h, X0, u_i, f(Y_i), J(X0) u_i (s nx each but h, x0) */
   PetscReal      *x1;                   /* the end state */
   PetscBool       have_ju;              /* ju computed for this record */
@@ -258,7 +260,7 @@ PetscErrorCode IntegratorLinearizationCreate(Integrator in, IntegratorLinearizat
   PetscCall(FilamentGetStateSize(fil, &L->n));
   PetscCall(FilamentGetGeometry(fil, &a, &d));
   PetscCall(FilamentGetBeads(fil, &N, &dim));
-  L->length = (N - 1) * a;
+  L->bond = a;
   PetscCall(IntegratorRodas5PTableau(&L->s, &L->gamma, L->a, L->C, L->m));
   L->k_step         = TANGENT_K_STEP;
   L->k_step_forward = TANGENT_K_STEP_FORWARD;
@@ -294,7 +296,7 @@ PetscErrorCode IntegratorLinearizationDestroy(IntegratorLinearization *lin)
   PetscFunctionReturn(0);
 }
 
-/* The step of the difference in K_i, in filament lengths, central and forward (for tests; the defaults above) */
+/* The step of the difference in K_i, in bond lengths, central and forward (for tests; the defaults above) */
 PetscErrorCode IntegratorLinearizationSetStep(IntegratorLinearization L, PetscReal k_step, PetscReal k_step_forward)
 {
   PetscFunctionBeginUser;
@@ -540,7 +542,7 @@ PetscErrorCode IntegratorLinearizationApply(IntegratorLinearization L, Integrato
     if (!L->stored) PetscCall(LinearizationFactor(L, x0, hq, W, piv));
     for (PetscInt j = 0; j < k; j++) { /* K_i d_j for every stage i: kd[(i k + j) nx] */
       const PetscReal *dxj = &L->dx[j * nx], dmax = MaxAbs(nx, dxj);
-      const PetscReal  t = dmax > 0 ? (central ? L->k_step : L->k_step_forward) * L->length / dmax : 0;
+      const PetscReal  t = dmax > 0 ? (central ? L->k_step : L->k_step_forward) * L->bond / dmax : 0;
       if (t == 0) {
         for (PetscInt i = 0; i < s; i++) PetscCall(PetscArrayzero(&L->kd[(i * k + j) * nx], nx));
         continue;
