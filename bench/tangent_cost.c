@@ -1,11 +1,12 @@
 /* Cost of the map's derivative against the map, side by side in one run: one adaptive map (StrobeApply), one frozen
    forward-difference product (-orbit_jacobian fd: one frozen replay), the stored tangent's set-up (one replay with
    a Jacobian and an LU a step), one stored product (central differences inside; Newton's: forward ones), blocks of
-   -k directions by the stored and by the exact-Jacobian (matrix) paths; and with -orbit_jacobian tangent, the map
+   -ndir directions by the stored and by the exact-Jacobian (matrix) paths; and with -orbit_jacobian tangent, the map
    that captures its linearization as it runs and Newton's products from it (no set-up replay). Each cost is
    printed in seconds and in maps; the products are checked against each other. Times are the process's CPU time
    (clock_gettime, CLOCK_PROCESS_CPUTIME_ID), so that other jobs on a shared machine do not count; one thread.
-     bench_tangent_cost -N 256 [-k 16] [-reps 3] [-skip_matrix] [any orbitfind option]
+     bench_tangent_cost -N 256 [-ndir 16] [-reps 3] [-skip_matrix] [any orbitfind option]
+   (-ndir, not -k: PETSc's option names ignore case, and -k would set the filament's stretching constant -K)
    Built on demand: cmake --build build --target bench_tangent_cost; bench/tangent_cost.sh runs it. */
 #include <filament.h>
 #include <integrator.h>
@@ -39,12 +40,12 @@ int main(int argc, char **argv)
 
   PetscFunctionBeginUser;
   PetscCall(PetscInitialize(&argc, &argv, NULL, NULL));
-  PetscCall(PetscOptionsGetInt(NULL, NULL, "-k", &k, NULL));
+  PetscCall(PetscOptionsGetInt(NULL, NULL, "-ndir", &k, NULL));
   PetscCall(PetscOptionsGetInt(NULL, NULL, "-reps", &reps, NULL));
   PetscCall(PetscOptionsGetInt(NULL, NULL, "-p", &p, NULL));
   PetscCall(PetscOptionsGetBool(NULL, NULL, "-skip_matrix", &skip_matrix, NULL));
   PetscCheck(k >= 1 && reps >= 1 && p >= 1, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE,
-             "-k %d -reps %d -p %d: each must be >= 1", (int)k, (int)reps, (int)p);
+             "-ndir %d -reps %d -p %d: each must be >= 1", (int)k, (int)reps, (int)p);
   PetscCall(FilamentCreate(PETSC_COMM_SELF, &fil));
   PetscCall(FilamentSetFromOptions(fil));
   PetscCall(FilamentSetUp(fil));

@@ -13,4 +13,4 @@ cmake --build "$B" --target bench_tangent_cost > /dev/null
 mkdir -p bench/results/tangent
 out=bench/results/tangent/cost-$(hostname -s).txt
 { echo "# $(date -u +%FT%TZ) $(git rev-parse --short HEAD) $(uname -n) $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2)"
-  for N in "$@"; do taskset -c 0 "$B"/bench_tangent_cost -N "$N" -k "${K:-16}" -reps 2; done; } 2>&1 | tee "$out"
+  for N in "$@"; do taskset -c 0 "$B"/bench_tangent_cost -N "$N" -ndir "${NDIR:-16}" -reps 2; done; } 2>&1 | tee "$out"
