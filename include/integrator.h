@@ -55,12 +55,10 @@ typedef enum { INTEGRATOR_DIFFERENCE_CENTRAL, INTEGRATOR_DIFFERENCE_FORWARD } In
 PETSC_EXTERN PetscErrorCode IntegratorLinearizationCreate(Integrator, IntegratorLinearization *);
 PETSC_EXTERN PetscErrorCode IntegratorLinearizationSetUp(IntegratorLinearization, PetscReal t0, PetscInt n, const PetscReal h[], const PetscReal R0[], size_t max_bytes, PetscReal R1[]);
 PETSC_EXTERN PetscErrorCode IntegratorLinearizationApply(IntegratorLinearization, IntegratorDifference, PetscInt k, const PetscReal dR0[], PetscReal dR1[]);
-PETSC_EXTERN PetscErrorCode IntegratorLinearizationSetStep(IntegratorLinearization, PetscReal k_step, PetscReal k_step_forward);
 PETSC_EXTERN PetscErrorCode IntegratorLinearizationGetComplete(IntegratorLinearization, PetscBool *complete, PetscReal R1[]);
 /* The next IntegratorIntegrate() fills L as it runs (its own factors, no replay), the factors within max_bytes;
    NULL stops it. Rodas5P on the CPU only: elsewhere nothing is captured and L stays incomplete. */
 PETSC_EXTERN PetscErrorCode IntegratorCaptureLinearization(Integrator, IntegratorLinearization L, size_t max_bytes);
-PETSC_EXTERN PetscErrorCode IntegratorLinearizationGetMemory(IntegratorLinearization, PetscBool *stored, double *bytes);
 PETSC_EXTERN PetscErrorCode IntegratorLinearizationDestroy(IntegratorLinearization *);
 PETSC_EXTERN PetscErrorCode IntegratorTangentSupported(Integrator, PetscBool *ok, char why[], size_t len);
 PETSC_EXTERN PetscErrorCode IntegratorGetRecord(Integrator, PetscReal *t0, PetscReal *t1, PetscInt *n, const PetscReal **h); /* what the frozen replay replays */

@@ -227,7 +227,7 @@ struct _n_IntegratorLinearization {
   IntegratorFrame frame;
   PetscInt        n, nx, s, nsteps, ncap, kcap;
   PetscReal       gamma, a[TANGENT_MAX_STAGES * TANGENT_MAX_STAGES], C[TANGENT_MAX_STAGES * TANGENT_MAX_STAGES];
-  PetscReal       m[TANGENT_MAX_STAGES], bond, k_step, k_step_forward;
+  PetscReal       m[TANGENT_MAX_STAGES], bond;
   PetscReal      *h, *x0, *u, *fy, *ju; /* per step: h, X0, u_i, f(Y_i), J(X0) u_i (s nx each but h, x0) */
   PetscReal      *x1;                   /* the end state */
   PetscBool       have_ju;              /* ju computed for this record */
@@ -262,8 +262,6 @@ PetscErrorCode IntegratorLinearizationCreate(Integrator in, IntegratorLinearizat
   PetscCall(FilamentGetBeads(fil, &N, &dim));
   L->bond = a;
   PetscCall(IntegratorRodas5PTableau(&L->s, &L->gamma, L->a, L->C, L->m));
-  L->k_step         = TANGENT_K_STEP;
-  L->k_step_forward = TANGENT_K_STEP_FORWARD;
   PetscCall(PetscMalloc4(L->nx, &L->y, L->nx, &L->w, L->s * L->nx, &L->jp, L->s * L->nx, &L->jm));
   PetscCall(PetscMalloc3(L->nx, &L->x1, L->nx * L->nx, &L->W1, L->nx, &L->piv1));
   *lin = L;
@@ -293,15 +291,6 @@ PetscErrorCode IntegratorLinearizationDestroy(IntegratorLinearization *lin)
   PetscCall(PetscFree5(L->dx, L->dy, L->du, L->kd, L->jd));
   PetscCall(PetscFree(L));
   *lin = NULL;
-  PetscFunctionReturn(0);
-}
-
-/* The step of the difference in K_i, in bond lengths, central and forward (for tests; the defaults above) */
-PetscErrorCode IntegratorLinearizationSetStep(IntegratorLinearization L, PetscReal k_step, PetscReal k_step_forward)
-{
-  PetscFunctionBeginUser;
-  if (k_step > 0) L->k_step = k_step;
-  if (k_step_forward > 0) L->k_step_forward = k_step_forward;
   PetscFunctionReturn(0);
 }
 
@@ -499,15 +488,6 @@ PetscErrorCode IntegratorLinearizationGetComplete(IntegratorLinearization L, Pet
   PetscFunctionReturn(0);
 }
 
-/* Whether the factors of every step are kept, and the bytes they take */
-PetscErrorCode IntegratorLinearizationGetMemory(IntegratorLinearization L, PetscBool *stored, double *bytes)
-{
-  PetscFunctionBeginUser;
-  if (stored) *stored = L->stored;
-  if (bytes) *bytes = FactorBytes(L, L->stored ? L->nsteps : 1);
-  PetscFunctionReturn(0);
-}
-
 /* dR1 = (d R1 / d R0) dR0 for k directions (n x k, column-major, lab positions) */
 PetscErrorCode IntegratorLinearizationApply(IntegratorLinearization L, IntegratorDifference dif, PetscInt k,
                                             const PetscReal dR0[], PetscReal dR1[])
@@ -542,7 +522,7 @@ PetscErrorCode IntegratorLinearizationApply(IntegratorLinearization L, Integrato
     if (!L->stored) PetscCall(LinearizationFactor(L, x0, hq, W, piv));
     for (PetscInt j = 0; j < k; j++) { /* K_i d_j for every stage i: kd[(i k + j) nx] */
       const PetscReal *dxj = &L->dx[j * nx], dmax = MaxAbs(nx, dxj);
-      const PetscReal  t = dmax > 0 ? (central ? L->k_step : L->k_step_forward) * L->bond / dmax : 0;
+      const PetscReal  t = dmax > 0 ? (central ? TANGENT_K_STEP : TANGENT_K_STEP_FORWARD) * L->bond / dmax : 0;
       if (t == 0) {
         for (PetscInt i = 0; i < s; i++) PetscCall(PetscArrayzero(&L->kd[(i * k + j) * nx], nx));
         continue;
