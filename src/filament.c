@@ -889,7 +889,10 @@ static inline __attribute__((always_inline)) void JacobianApplyPairs2(const Pets
     const PetscReal xj = x[j], yj = y[j], Fx = fx[j], Fy = fy[j];
     const PetscInt  i1 = PetscMin(N, i0 + JACOBIAN_APPLY_TILE);
     PetscReal       exj[K], eyj[K], gxj[K], gyj[K];
-    for (PetscInt q = 0; q < K; q++) exj[q] = ex[q * N + j], eyj[q] = ey[q * N + j], gxj[q] = gx[q * N + j], gyj[q] = gy[q * N + j];
+    for (PetscInt q = 0; q < K; q++) {
+      exj[q] = ex[q * N + j], eyj[q] = ey[q * N + j];
+      gxj[q] = gx[q * N + j], gyj[q] = gy[q * N + j];
+    }
 #pragma GCC ivdep
     for (PetscInt i = i0; i < i1; i++) {
       const PetscReal rx = x[i] - xj, ry = y[i] - yj;
@@ -955,10 +958,14 @@ static PetscErrorCode VelocityJacobianApply(Filament f, const PetscReal G[9], co
   PetscCall(FilamentForceJacobianBand(f, R, band));
   if (planar) {
     PetscReal *xy = f->soa, *w = f->jvw + N * 45;
-    for (PetscInt i = 0; i < N; i++) xy[i] = R[2 * i], xy[N + i] = R[2 * i + 1], xy[2 * N + i] = F[2 * i], xy[3 * N + i] = F[2 * i + 1];
+    for (PetscInt i = 0; i < N; i++) {
+      xy[i] = R[2 * i], xy[N + i] = R[2 * i + 1];
+      xy[2 * N + i] = F[2 * i], xy[3 * N + i] = F[2 * i + 1];
+    }
     for (PetscInt q0 = 0; q0 < k; q0 += KB) {
       const PetscInt nq = PetscMin(KB, k - q0), K = nq == 1 ? 1 : nq == 2 ? 2 : nq <= 4 ? 4 : 8;
-      PetscReal     *ex = w, *ey = w + K * N, *gx = w + 2 * K * N, *gy = w + 3 * K * N, *ux = w + 4 * K * N, *uy = w + 5 * K * N;
+      PetscReal     *ex = w, *ey = w + K * N, *gx = w + 2 * K * N, *gy = w + 3 * K * N;
+      PetscReal     *ux = w + 4 * K * N, *uy = w + 5 * K * N;
       for (PetscInt q = 0; q < K; q++) {
         const PetscReal *e = &dR[(q0 + q) * ld];
         PetscReal       *g = ux; /* dF of this direction, bead-major, before the pair pass overwrites ux */
@@ -999,10 +1006,14 @@ static PetscErrorCode VelocityJacobianApply(Filament f, const PetscReal G[9], co
       for (PetscInt i = 0; i < N; i++)
         for (PetscInt j = i + 1; j < N; j++) {
           PetscReal r[3] = {0, 0, 0}, er[3] = {0, 0, 0}, A, C, dA, dC, iR;
-          for (PetscInt c = 0; c < dim; c++) r[c] = R[i * dim + c] - R[j * dim + c], er[c] = e[i * dim + c] - e[j * dim + c];
+          for (PetscInt c = 0; c < dim; c++) {
+            r[c]  = R[i * dim + c] - R[j * dim + c];
+            er[c] = e[i * dim + c] - e[j * dim + c];
+          }
           RPYCoefficients(PetscSqrtReal(Dot(dim, r, r)), f->d, f->mu0, &A, &C, &dA, &dC, &iR);
           const PetscReal s = Dot(dim, r, er) * iR;
-          for (PetscInt side = 0; side < 2; side++) { /* bead i from bead j's force, then j from i's (r, e change sign) */
+          /* bead i from bead j's force, then j from i's (r, e change sign) */
+          for (PetscInt side = 0; side < 2; side++) {
             const PetscInt   a = side ? j : i, b = side ? i : j;
             const PetscReal  sg = side ? -1 : 1, *Fb = &F[b * dim], *gb = &g[b * dim];
             const PetscReal  rF = sg * Dot(dim, r, Fb), w = dC * s * rF + C * sg * (Dot(dim, er, Fb) + Dot(dim, r, gb));

@@ -18,8 +18,8 @@ const char *const StrobeFDTypes[]  = {"forward", "central", "StrobeFDType", "STR
 const char *const StrobeJacobians[] = {"tangent", "fd", "StrobeJacobian", "STROBE_JACOBIAN_", NULL};
 const char *const StrobeTangentPaths[] = {"auto", "matrix", "stored", "StrobeTangentPath", "STROBE_TANGENT_PATH_", NULL};
 
-/* Below this many directions StrobeTangent() takes the stored linearization (analytic Jacobian products and kept factors,
-   ~25 velocities and 8 solves a step per direction), from it on the exact stage Jacobians (25 Jacobians, one LU and
+/* Below this many directions StrobeTangent() takes the stored linearization (analytic Jacobian products and kept
+   factors, ~25 velocities and 8 solves a step per direction), from it on the exact stage Jacobians (25 Jacobians, one LU and
    BLAS3 a step for all directions together): a Jacobian costs ~8 velocities at N = 256, so the two meet near here. */
 #define STROBE_TANGENT_BLOCK 8
 
