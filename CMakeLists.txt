@@ -56,7 +56,7 @@ if(ORBITFIND_HAVE_CUDA)
   add_library(orbitfind_cuda STATIC cuda/ofcuda.cu cuda/ofcuda_step.cu)
   target_include_directories(orbitfind_cuda PUBLIC ${CMAKE_SOURCE_DIR}/cuda)
   target_include_directories(orbitfind_cuda PRIVATE ${CUDAToolkit_INCLUDE_DIRS}) # cusolverDn.h: types only, the library is dlopen()ed
-  target_link_libraries(orbitfind_cuda PUBLIC ${CMAKE_DL_LIBS})
+  target_link_libraries(orbitfind_cuda PUBLIC ${CMAKE_DL_LIBS} lapack blas) # BLAS and LAPACK: the step object on the host
   set_target_properties(orbitfind_cuda PROPERTIES POSITION_INDEPENDENT_CODE ON CUDA_RUNTIME_LIBRARY Static)
   target_compile_definitions(orbitfind PUBLIC ORBITFIND_HAVE_CUDA=1)
   target_link_libraries(orbitfind PUBLIC orbitfind_cuda CUDA::cudart_static)

@@ -49,14 +49,41 @@ const char *ofcuda_error_string(int code);
 /* The implicit step's linear algebra on the device for one filament (cuda/ofcuda_step.cu): the matrix
    P = shift I - J of order n = N dim + 1 (positions and the time tau), J = d(V, 1)/d(R, tau) the Jacobian of the
    autonomous system, column-major with leading dimension n, exactly as the CPU integrator's IJacobian; assembled on
-   the device, LU-factored there by cuSOLVER (loaded at run time: create fails with a message when it is missing)
-   and solved there. Host inputs of assemble: R and the forces F (N dim), band = dF/dR in the CPU's band storage
-   (N x 5 blocks of 3 x 3, FilamentForceJacobianBand), dGR = (dG/dt) R (N dim), G the flow gradient; hydro as
-   above. get_matrix copies the assembled P (before factor) to the host, for tests. factor sets *singular when
-   U has a zero pivot. solve: x = P^{-1} b, host arrays of n. */
+   the device and solved there. Host inputs of assemble: R and the forces F (N dim), band = dF/dR in the CPU's band
+   storage (N x 5 blocks of 3 x 3, FilamentForceJacobianBand), dGR = (dG/dt) R (N dim), G the flow gradient; hydro
+   as above. get_matrix copies the assembled P to the host, for tests. factor prepares the solves for the assembled
+   P and sets *singular when P has no usable inverse. solve: x = P^{-1} b, host arrays of n.
+   Two solvers (set_solver):
+   - OFCUDA_STEP_LU: cuSOLVER getrf once per factor, getrs per solve. A getrs of one vector is latency-bound
+     (~160 us at n = 513 on an H100), as is a getrf (~1.2 ms).
+   - OFCUDA_STEP_INVERSE: an explicit approximate inverse X of P kept from step to step. factor measures
+     E = I - P X (one GEMM, ||E||_F to the host), applies Newton-Schulz updates X <- X + X E (E -> E^2, one GEMM
+     each and one more to square E) until ||E||_F^(2^k) <= 1e-8 (at most 3), and rebuilds X from an LU only when
+     ||E||_F >= 1/2. A solve is x = X b plus corrections x += X (b - P x), every
+     one two matrix-vector products, until the residual's backward error ||b - P x|| / (||P||_F ||x|| + ||b||) is
+     <= tol; that final residual is computed and checked on every solve, so a solve is as accurate as the LU's or
+     falls back to the LU. Both keep the error control of the step unchanged. */
 typedef struct ofcuda_step ofcuda_step;
 
+enum { OFCUDA_STEP_LU = 0, OFCUDA_STEP_INVERSE = 1 };
+
+/* what the solver did since create (or the last set_solver) */
+typedef struct {
+  long   factors, fresh, updates; /* factor calls; inverses built from an LU; Newton-Schulz updates */
+  long   solves, corrections;     /* solves; corrections x += X r over all solves (the inverse solver) */
+  long   late, fallbacks;         /* solves that needed corrections beyond the planned ones; solves done by the LU */
+  double emax, bemax;             /* largest ||I - P X||_F seen at a factor; largest accepted backward error */
+} ofcuda_step_stats;
+
 int         ofcuda_step_create(int N, int dim, ofcuda_step **s);
+/* The same object with every array on the host: BLAS and LAPACK in place of cuBLAS and cuSOLVER, the assembly by
+   the kernels' own per-block code, the same solver logic; for machines without a GPU (tests, and the integrator's
+   -integ_jacobian_emulate). */
+int         ofcuda_step_create_host(int N, int dim, ofcuda_step **s);
+/* solver: OFCUDA_STEP_LU or OFCUDA_STEP_INVERSE; tol: the inverse solver's backward error (<= 0: 1e-14); resets the
+   statistics and forgets the inverse */
+int         ofcuda_step_set_solver(ofcuda_step *s, int solver, double tol);
+int         ofcuda_step_get_stats(ofcuda_step *s, ofcuda_step_stats *st);
 int         ofcuda_step_assemble(ofcuda_step *s, const double *R, const double *F, const double *band, const double *dGR, const double G[9], double d, double mu0, int hydro, double shift);
 int         ofcuda_step_get_matrix(ofcuda_step *s, double *P);
 int         ofcuda_step_factor(ofcuda_step *s, int *singular);
@@ -69,7 +96,7 @@ int         ofcuda_step_factor_finish(ofcuda_step *s, int *singular);
 int         ofcuda_step_solve_start(ofcuda_step *s, const double *b);
 int         ofcuda_step_solve_finish(ofcuda_step *s, double *x);
 int         ofcuda_step_destroy(ofcuda_step *s);
-/* The same assembly on the host through the kernels' own per-block code (P: n x n), for checks without a GPU. */
+/* The assembly on the host through the kernels' own per-block code (P: n x n), for checks without a GPU. */
 int         ofcuda_step_assemble_host(int N, int dim, const double *R, const double *F, const double *band, const double *dGR, const double G[9], double d, double mu0, int hydro, double shift, double *P);
 const char *ofcuda_step_error_string(int code); /* NULL for a code that is not ofcuda_step's */
 

@@ -1,17 +1,22 @@
 /* ofcuda_step: the implicit step's linear algebra for one filament on the device (see ofcuda.h).
    A Rosenbrock step factors P = shift I - J once and solves with it once per stage, where J is the dense Jacobian
    of the autonomous system (V(R, tau), 1). On the host that is a dense assembly and a dense LU of order N dim + 1
-   per step, ~20x the cost of the right-hand side at N = 256 (bench/RESULTS.md), so the GPU velocity alone changes
-   little. Here P is assembled by two kernels, factored by cuSOLVER's getrf and solved by getrs, and never leaves
-   the device; per step the host sends R, the forces F and the banded force Jacobian (O(N), computed on the host
-   as for the CPU path) and per stage one vector each way.
-   cuSOLVER is loaded with dlopen() on first use, so that a build with CUDA runs everywhere (the CPU path and
-   the GPU velocity need only the CUDA runtime, linked statically) and the bundle for the device need not carry
-   its 140 MB: ofcuda_step_create() fails with a message naming the library when it is missing. */
+   per step, ~20x the cost of the right-hand side at N = 256 (bench/RESULTS.md). Here P is assembled by two kernels
+   and never leaves the device; per step the host sends R, the forces F and the banded force Jacobian (O(N), computed
+   on the host as for the CPU path) and per stage one vector each way. The solves go through cuSOLVER's LU or through
+   an explicit inverse kept up to date by Newton-Schulz GEMMs (cuBLAS), whose stage solves are matrix-vector products:
+   on a GPU both a getrf and a one-vector getrs of order 513 are latency-bound, a GEMM and a GEMV are not.
+   cuSOLVER and cuBLAS are loaded with dlopen() on first use, so that a build with CUDA runs everywhere (the CPU path
+   and the GPU velocity need only the CUDA runtime, linked statically) and the bundle for the device need not carry
+   their 700 MB: ofcuda_step_create() fails with a message naming the library when one is missing.
+   The same object runs on the host (ofcuda_step_create_host) with BLAS and LAPACK, so that the solver logic is tested
+   without a GPU. */
 #include "ofcuda.h"
 
 #include <cuda_runtime.h>
+#include <cublas_v2.h>
 #include <cusolverDn.h>
+#include <math.h>
 #include <dlfcn.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -19,7 +24,9 @@
 
 #define OFC_STEP_ERR_LOAD     100001 /* cuSOLVER could not be loaded */
 #define OFC_STEP_ERR_CUSOLVER 100002 /* a cuSOLVER call failed */
-#define OFC_STEP_ERR_ARG      100003 /* bad dim, N or hydro */
+#define OFC_STEP_ERR_ARG      100003 /* bad dim, N, hydro or solver */
+#define OFC_STEP_ERR_CUBLAS   100004 /* a cuBLAS call failed */
+#define OFC_STEP_ERR_MEM      100005 /* a host allocation failed */
 
 #define OFC_STEP_TRY(call) \
   do { \
@@ -29,6 +36,10 @@
 #define OFC_SOLVER_TRY(call) \
   do { \
     if ((call) != CUSOLVER_STATUS_SUCCESS) return OFC_STEP_ERR_CUSOLVER; \
+  } while (0)
+#define OFC_BLAS_TRY(call) \
+  do { \
+    if ((call) != CUBLAS_STATUS_SUCCESS) return OFC_STEP_ERR_CUBLAS; \
   } while (0)
 
 /* ------------------------------------------------------------------ cuSOLVER, loaded at run time */
@@ -54,7 +65,8 @@ static struct {
 /* $OFCUDA_CUSOLVER first, then the loader's search path, then the toolkit's default place */
 static int ofc_load_cusolver(void)
 {
-  const char *names[] = {getenv("OFCUDA_CUSOLVER"), "libcusolver.so.12", "libcusolver.so.11", "libcusolver.so", "/usr/local/cuda/lib64/libcusolver.so.12", "/usr/local/cuda/lib64/libcusolver.so.11"};
+  const char *names[] = {getenv("OFCUDA_CUSOLVER"), "libcusolver.so.13", "libcusolver.so.12", "libcusolver.so.11", "libcusolver.so",
+                         "/usr/local/cuda/lib64/libcusolver.so.12", "/usr/local/cuda/lib64/libcusolver.so.11"};
   void       *h       = NULL;
 
   if (ofc_solver.tried) return ofc_solver.ok ? 0 : OFC_STEP_ERR_LOAD;
@@ -79,15 +91,80 @@ static int ofc_load_cusolver(void)
   return 0;
 }
 
+/* ------------------------------------------------------------------ cuBLAS, loaded at run time as cuSOLVER is */
+
+typedef cublasStatus_t (*ofc_bcreate_t)(cublasHandle_t *);
+typedef cublasStatus_t (*ofc_bdestroy_t)(cublasHandle_t);
+typedef cublasStatus_t (*ofc_bsetstream_t)(cublasHandle_t, cudaStream_t);
+typedef cublasStatus_t (*ofc_bsetpm_t)(cublasHandle_t, cublasPointerMode_t);
+typedef cublasStatus_t (*ofc_dgemm_t)(cublasHandle_t, cublasOperation_t, cublasOperation_t, int, int, int, const double *, const double *, int, const double *, int, const double *, double *, int);
+typedef cublasStatus_t (*ofc_dgemv_t)(cublasHandle_t, cublasOperation_t, int, int, const double *, const double *, int, const double *, int, const double *, double *, int);
+typedef cublasStatus_t (*ofc_dnrm2_t)(cublasHandle_t, int, const double *, int, double *);
+
+static struct {
+  int              tried, ok;
+  char             why[512];
+  ofc_bcreate_t    create;
+  ofc_bdestroy_t   destroy;
+  ofc_bsetstream_t setstream;
+  ofc_bsetpm_t     setpm;
+  ofc_dgemm_t      gemm;
+  ofc_dgemv_t      gemv;
+  ofc_dnrm2_t      nrm2;
+} ofc_blas;
+
+static int ofc_load_cublas(void)
+{
+  const char *names[] = {getenv("OFCUDA_CUBLAS"), "libcublas.so.13", "libcublas.so.12", "libcublas.so.11", "libcublas.so",
+                         "/usr/local/cuda/lib64/libcublas.so.12", "/usr/local/cuda/lib64/libcublas.so.11"};
+  void       *h       = NULL;
+
+  if (ofc_blas.tried) return ofc_blas.ok ? 0 : OFC_STEP_ERR_LOAD;
+  ofc_blas.tried = 1;
+  for (unsigned i = 0; i < sizeof(names) / sizeof(names[0]) && !h; i++)
+    if (names[i] && names[i][0]) h = dlopen(names[i], RTLD_NOW | RTLD_LOCAL);
+  if (!h) {
+    snprintf(ofc_blas.why, sizeof(ofc_blas.why), "cuBLAS not found (libcublas.so.12 from the CUDA toolkit; tried $OFCUDA_CUBLAS, the loader path and /usr/local/cuda/lib64): %s", dlerror());
+    return OFC_STEP_ERR_LOAD;
+  }
+  ofc_blas.create    = (ofc_bcreate_t)dlsym(h, "cublasCreate_v2");
+  ofc_blas.destroy   = (ofc_bdestroy_t)dlsym(h, "cublasDestroy_v2");
+  ofc_blas.setstream = (ofc_bsetstream_t)dlsym(h, "cublasSetStream_v2");
+  ofc_blas.setpm     = (ofc_bsetpm_t)dlsym(h, "cublasSetPointerMode_v2");
+  ofc_blas.gemm      = (ofc_dgemm_t)dlsym(h, "cublasDgemm_v2");
+  ofc_blas.gemv      = (ofc_dgemv_t)dlsym(h, "cublasDgemv_v2");
+  ofc_blas.nrm2      = (ofc_dnrm2_t)dlsym(h, "cublasDnrm2_v2");
+  if (!ofc_blas.create || !ofc_blas.destroy || !ofc_blas.setstream || !ofc_blas.setpm || !ofc_blas.gemm || !ofc_blas.gemv || !ofc_blas.nrm2) {
+    snprintf(ofc_blas.why, sizeof(ofc_blas.why), "cuBLAS was loaded but lacks cublasDgemm_v2, cublasDgemv_v2 or cublasDnrm2_v2");
+    return OFC_STEP_ERR_LOAD;
+  }
+  ofc_blas.ok = 1;
+  return 0;
+}
+
+/* BLAS and LAPACK (Fortran calling convention, 32-bit integers as in Debian's reference and OpenBLAS builds) for the
+   object's host mode */
+extern "C" {
+void   dgemm_(const char *, const char *, const int *, const int *, const int *, const double *, const double *, const int *, const double *, const int *, const double *, double *, const int *);
+void   dgemv_(const char *, const int *, const int *, const double *, const double *, const int *, const double *, const int *, const double *, double *, const int *);
+double dnrm2_(const int *, const double *, const int *);
+void   dgetrf_(const int *, const int *, double *, const int *, int *, int *);
+void   dgetrs_(const char *, const int *, const int *, const double *, const int *, const int *, double *, const int *, int *);
+}
+
 extern "C" const char *ofcuda_step_error_string(int code)
 {
   switch (code) {
   case OFC_STEP_ERR_LOAD:
-    return ofc_solver.why[0] ? ofc_solver.why : "cuSOLVER could not be loaded";
+    return ofc_solver.why[0] ? ofc_solver.why : ofc_blas.why[0] ? ofc_blas.why : "cuSOLVER or cuBLAS could not be loaded";
+  case OFC_STEP_ERR_CUBLAS:
+    return "a cuBLAS call (GEMM, GEMV or norm of the inverse solver) failed";
+  case OFC_STEP_ERR_MEM:
+    return "ofcuda_step: out of host memory";
   case OFC_STEP_ERR_CUSOLVER:
     return "a cuSOLVER call (dense LU) failed";
   case OFC_STEP_ERR_ARG:
-    return "ofcuda_step: dim must be 2 or 3, N >= 3, hydro 0 (RPY) or 1 (local drag)";
+    return "ofcuda_step: dim must be 2 or 3, N >= 3, hydro 0 (RPY) or 1 (local drag), solver LU or INVERSE";
   default:
     return NULL;
   }
@@ -186,6 +263,22 @@ __host__ __device__ inline void ofc_step_finish(const ofc_step_params &p, int i,
   if (i == 0) P[(size_t)n * p.ld + n] = p.shift;
 }
 
+static ofc_step_params ofc_step_make_params(int N, int dim, const double G[9], double d, double mu0, int hydro, double shift)
+{
+  ofc_step_params p;
+  p.N     = N;
+  p.ld    = N * dim + 1;
+  p.local = hydro == 1;
+  p.d     = d;
+  p.d2    = d * d;
+  p.mu0   = mu0;
+  p.nA    = -mu0 * 9 / (16 * d);
+  p.nC    = mu0 * 3 / (16 * d);
+  p.shift = shift;
+  for (int q = 0; q < 9; q++) p.G[q] = G[q];
+  return p;
+}
+
 /* ------------------------------------------------------------------ kernels */
 
 #define OFC_STEP_BX 128 /* beads i per block of the block kernel (threads), one column bead k per grid row */
@@ -231,160 +324,6 @@ __global__ void ofc_step_diag_kernel(ofc_step_params p, const double *__restrict
   }
 }
 
-/* ------------------------------------------------------------------ the object */
-
-struct ofcuda_step {
-  int                N, dim, n; /* n = N dim + 1: the order of P */
-  cudaStream_t       stream;
-  cusolverDnHandle_t solver;
-  double            *dP, *dwork, *din, *dx; /* din: R, F, band, dGR (the assembly's inputs); dx: a solve's vector */
-  double            *hin, *hx;              /* pinned staging for din and dx */
-  int               *dpiv, *dinfo, *hinfo;
-  int                lwork;
-};
-
-static size_t ofc_step_in_size(int N, int dim) { return (size_t)3 * N * dim + (size_t)45 * N; }
-
-static ofc_step_params ofc_step_make_params(int N, int dim, const double G[9], double d, double mu0, int hydro, double shift)
-{
-  ofc_step_params p;
-  p.N     = N;
-  p.ld    = N * dim + 1;
-  p.local = hydro == 1;
-  p.d     = d;
-  p.d2    = d * d;
-  p.mu0   = mu0;
-  p.nA    = -mu0 * 9 / (16 * d);
-  p.nC    = mu0 * 3 / (16 * d);
-  p.shift = shift;
-  for (int q = 0; q < 9; q++) p.G[q] = G[q];
-  return p;
-}
-
-extern "C" int ofcuda_step_create(int N, int dim, ofcuda_step **out)
-{
-  ofcuda_step *s;
-  const size_t nin = ofc_step_in_size(N, dim);
-
-  *out = NULL;
-  if ((dim != 2 && dim != 3) || N < 3) return OFC_STEP_ERR_ARG;
-  OFC_STEP_TRY(ofc_load_cusolver());
-  s = (ofcuda_step *)calloc(1, sizeof(*s));
-  if (!s) return (int)cudaErrorMemoryAllocation;
-  s->N   = N;
-  s->dim = dim;
-  s->n   = N * dim + 1;
-  *out   = s; /* from here on ofcuda_step_destroy() frees whatever was allocated */
-  OFC_STEP_TRY(cudaStreamCreateWithFlags(&s->stream, cudaStreamNonBlocking));
-  OFC_SOLVER_TRY(ofc_solver.create(&s->solver));
-  OFC_SOLVER_TRY(ofc_solver.setstream(s->solver, s->stream));
-  OFC_STEP_TRY(cudaMalloc(&s->dP, sizeof(double) * s->n * s->n));
-  OFC_STEP_TRY(cudaMalloc(&s->din, sizeof(double) * nin));
-  OFC_STEP_TRY(cudaMalloc(&s->dx, sizeof(double) * s->n));
-  OFC_STEP_TRY(cudaMalloc(&s->dpiv, sizeof(int) * s->n));
-  OFC_STEP_TRY(cudaMalloc(&s->dinfo, sizeof(int)));
-  OFC_STEP_TRY(cudaMallocHost(&s->hin, sizeof(double) * nin));
-  OFC_STEP_TRY(cudaMallocHost(&s->hx, sizeof(double) * s->n));
-  OFC_STEP_TRY(cudaMallocHost(&s->hinfo, sizeof(int)));
-  OFC_SOLVER_TRY(ofc_solver.getrf_bs(s->solver, s->n, s->n, s->dP, s->n, &s->lwork));
-  OFC_STEP_TRY(cudaMalloc(&s->dwork, sizeof(double) * (s->lwork > 0 ? s->lwork : 1)));
-  return 0;
-}
-
-extern "C" int ofcuda_step_destroy(ofcuda_step *s)
-{
-  if (!s) return 0;
-  if (s->solver) ofc_solver.destroy(s->solver);
-  cudaFree(s->dP);
-  cudaFree(s->dwork);
-  cudaFree(s->din);
-  cudaFree(s->dx);
-  cudaFree(s->dpiv);
-  cudaFree(s->dinfo);
-  cudaFreeHost(s->hin);
-  cudaFreeHost(s->hx);
-  cudaFreeHost(s->hinfo);
-  if (s->stream) cudaStreamDestroy(s->stream);
-  free(s);
-  return (int)cudaGetLastError();
-}
-
-extern "C" int ofcuda_step_assemble(ofcuda_step *s, const double *R, const double *F, const double *band, const double *dGR, const double G[9], double d, double mu0, int hydro, double shift)
-{
-  const int             N = s->N, nd = N * s->dim;
-  const ofc_step_params p = ofc_step_make_params(N, s->dim, G, d, mu0, hydro, shift);
-  const size_t          nin = ofc_step_in_size(N, s->dim);
-  double               *dR = s->din, *dF = dR + nd, *dGRd = dF + nd, *dband = dGRd + nd;
-  const dim3            grid((N + OFC_STEP_BX - 1) / OFC_STEP_BX, N);
-
-  if (hydro != 0 && hydro != 1) return OFC_STEP_ERR_ARG;
-  OFC_STEP_TRY(cudaStreamSynchronize(s->stream)); /* the staging buffer may still feed the previous copy */
-  memcpy(s->hin, R, sizeof(double) * nd);
-  memcpy(s->hin + nd, F, sizeof(double) * nd);
-  memcpy(s->hin + 2 * nd, dGR, sizeof(double) * nd);
-  memcpy(s->hin + 3 * nd, band, sizeof(double) * 45 * N);
-  OFC_STEP_TRY(cudaMemcpyAsync(s->din, s->hin, sizeof(double) * nin, cudaMemcpyHostToDevice, s->stream));
-  if (s->dim == 2) {
-    ofc_step_blocks_kernel<2><<<grid, OFC_STEP_BX, 0, s->stream>>>(p, dR, dF, dband, s->dP);
-    ofc_step_diag_kernel<2><<<N, OFC_STEP_DT, 0, s->stream>>>(p, dR, dF, dGRd, s->dP);
-  } else {
-    ofc_step_blocks_kernel<3><<<grid, OFC_STEP_BX, 0, s->stream>>>(p, dR, dF, dband, s->dP);
-    ofc_step_diag_kernel<3><<<N, OFC_STEP_DT, 0, s->stream>>>(p, dR, dF, dGRd, s->dP);
-  }
-  return (int)cudaGetLastError();
-}
-
-extern "C" int ofcuda_step_get_matrix(ofcuda_step *s, double *P)
-{
-  OFC_STEP_TRY(cudaMemcpyAsync(P, s->dP, sizeof(double) * s->n * s->n, cudaMemcpyDeviceToHost, s->stream));
-  return (int)cudaStreamSynchronize(s->stream);
-}
-
-/* factor and solve in two halves: _start enqueues on the step's own stream and returns, _finish waits for it. Several
-   steps (the members of an ensemble, each with its stream) then run their LUs and solves on the device at once. */
-extern "C" int ofcuda_step_factor_start(ofcuda_step *s)
-{
-  OFC_SOLVER_TRY(ofc_solver.getrf(s->solver, s->n, s->n, s->dP, s->n, s->dwork, s->dpiv, s->dinfo));
-  OFC_STEP_TRY(cudaMemcpyAsync(s->hinfo, s->dinfo, sizeof(int), cudaMemcpyDeviceToHost, s->stream));
-  return 0;
-}
-
-extern "C" int ofcuda_step_factor_finish(ofcuda_step *s, int *singular)
-{
-  OFC_STEP_TRY(cudaStreamSynchronize(s->stream));
-  if (*s->hinfo < 0) return OFC_STEP_ERR_CUSOLVER; /* an argument was wrong: a bug, not a property of P */
-  *singular = *s->hinfo > 0;                       /* U(info, info) = 0 */
-  return 0;
-}
-
-extern "C" int ofcuda_step_factor(ofcuda_step *s, int *singular)
-{
-  OFC_STEP_TRY(ofcuda_step_factor_start(s));
-  return ofcuda_step_factor_finish(s, singular);
-}
-
-extern "C" int ofcuda_step_solve_start(ofcuda_step *s, const double *b)
-{
-  memcpy(s->hx, b, sizeof(double) * s->n);
-  OFC_STEP_TRY(cudaMemcpyAsync(s->dx, s->hx, sizeof(double) * s->n, cudaMemcpyHostToDevice, s->stream));
-  OFC_SOLVER_TRY(ofc_solver.getrs(s->solver, CUBLAS_OP_N, s->n, 1, s->dP, s->n, s->dpiv, s->dx, s->n, s->dinfo));
-  OFC_STEP_TRY(cudaMemcpyAsync(s->hx, s->dx, sizeof(double) * s->n, cudaMemcpyDeviceToHost, s->stream));
-  return 0;
-}
-
-extern "C" int ofcuda_step_solve_finish(ofcuda_step *s, double *x)
-{
-  OFC_STEP_TRY(cudaStreamSynchronize(s->stream));
-  memcpy(x, s->hx, sizeof(double) * s->n);
-  return 0;
-}
-
-extern "C" int ofcuda_step_solve(ofcuda_step *s, const double *b, double *x)
-{
-  OFC_STEP_TRY(ofcuda_step_solve_start(s, b));
-  return ofcuda_step_solve_finish(s, x);
-}
-
 /* The assembly of ofcuda_step_assemble() run on the host through the same block and finish functions (the D sums in
    plain order instead of the device's tree), so that a machine without a GPU checks the kernels' arithmetic and
    indexing against the CPU Jacobian (tests/test_cuda.c -step_host) and runs the device step's path (-integ_jacobian_emulate). */
@@ -413,4 +352,504 @@ extern "C" int ofcuda_step_assemble_host(int N, int dim, const double *R, const 
   if (dim == 2) ofc_step_assemble_host<2>(p, R, F, band, dGR, P);
   else ofc_step_assemble_host<3>(p, R, F, band, dGR, P);
   return 0;
+}
+
+/* ------------------------------------------------------------------ the object */
+
+#define OFC_EMAX     0.5   /* ||I - P X||_F from which X is rebuilt from an LU rather than updated */
+#define OFC_MAXCORR  16    /* corrections a solve may take before it falls back to the LU */
+#define OFC_TOL      1e-14 /* default backward error of an inverse-solver solve */
+#define OFC_NS_MAX    3     /* Newton-Schulz updates a factor may make */
+#define OFC_NS_TARGET 1e-8  /* the bound on ||I - P X||_F at which a factor stops updating */
+
+__global__ void ofc_identity_kernel(int n, double *A)
+{
+  const int i = blockIdx.x * blockDim.x + threadIdx.x;
+  if (i < n) A[(size_t)i * n + i] = 1;
+}
+
+struct ofcuda_step {
+  int                N, dim, n; /* n = N dim + 1: the order of P */
+  int                host;      /* every array on the host: BLAS and LAPACK instead of cuBLAS and cuSOLVER */
+  int                solver;    /* OFCUDA_STEP_LU or OFCUDA_STEP_INVERSE */
+  double             tol;
+  cudaStream_t       stream;
+  cusolverDnHandle_t cus;
+  cublasHandle_t     blas;
+  double            *dP, *dLU, *dX, *dT, *dE; /* P; its LU; the inverse X and a second buffer; E = I - P X */
+  double            *dwork, *din, *db, *dr;   /* getrf workspace; the assembly's inputs; a solve's b and residual */
+  double            *dx;                      /* a solve's x, then the norms of its residuals (n + OFC_MAXCORR + 2) */
+  double            *dq;                      /* ||E||_F and ||P||_F */
+  double            *hin, *hx, *hq;           /* pinned staging for din, dx and dq */
+  int               *dpiv, *dinfo, *hinfo;
+  int                lwork;
+  /* the inverse solver's state */
+  int               have_inv; /* dX approximates the inverse of the P before the last assembly */
+  int               use_lu;   /* solves of this P go through dLU (X was unusable) */
+  int               lu_valid; /* dLU holds the LU of the current P */
+  int               ncorr;    /* corrections the next solve plans */
+  int               done;     /* corrections the running solve has made */
+  int               ns_max;   /* Newton-Schulz updates a factor may make: OFC_NS_MAX, or $OFCUDA_NS_MAX (benchmarks) */
+  double            pnorm, bnorm;
+  ofcuda_step_stats st;
+};
+
+static size_t ofc_step_in_size(int N, int dim) { return (size_t)3 * N * dim + (size_t)45 * N; }
+
+/* --- the few operations the solvers need, on the device (cuBLAS, cuSOLVER, the stream) or on the host (BLAS,
+   LAPACK); every matrix is n x n with leading dimension n */
+
+static int ofc_alloc(ofcuda_step *s, double **p, size_t count)
+{
+  if (s->host) return (*p = (double *)calloc(count ? count : 1, sizeof(double))) ? 0 : OFC_STEP_ERR_MEM;
+  return (int)cudaMalloc(p, sizeof(double) * (count ? count : 1));
+}
+
+static void ofc_free(ofcuda_step *s, void *p)
+{
+  if (s->host) free(p);
+  else cudaFree(p);
+}
+
+/* C = alpha A B + beta C */
+static int ofc_gemm(ofcuda_step *s, double alpha, const double *A, const double *B, double beta, double *C)
+{
+  if (s->host) dgemm_("N", "N", &s->n, &s->n, &s->n, &alpha, A, &s->n, B, &s->n, &beta, C, &s->n);
+  else OFC_BLAS_TRY(ofc_blas.gemm(s->blas, CUBLAS_OP_N, CUBLAS_OP_N, s->n, s->n, s->n, &alpha, A, s->n, B, s->n, &beta, C, s->n));
+  return 0;
+}
+
+/* y = alpha A x + beta y */
+static int ofc_gemv(ofcuda_step *s, double alpha, const double *A, const double *x, double beta, double *y)
+{
+  const int one = 1;
+  if (s->host) dgemv_("N", &s->n, &s->n, &alpha, A, &s->n, x, &one, &beta, y, &one);
+  else OFC_BLAS_TRY(ofc_blas.gemv(s->blas, CUBLAS_OP_N, s->n, s->n, &alpha, A, s->n, x, 1, &beta, y, 1));
+  return 0;
+}
+
+/* *res = ||x||_2 of count entries; res is where the object keeps its results (device memory on the device) */
+static int ofc_nrm2(ofcuda_step *s, int count, const double *x, double *res)
+{
+  const int one = 1;
+  if (s->host) *res = dnrm2_(&count, x, &one);
+  else {
+    OFC_BLAS_TRY(ofc_blas.setpm(s->blas, CUBLAS_POINTER_MODE_DEVICE));
+    OFC_BLAS_TRY(ofc_blas.nrm2(s->blas, count, x, 1, res));
+    OFC_BLAS_TRY(ofc_blas.setpm(s->blas, CUBLAS_POINTER_MODE_HOST));
+  }
+  return 0;
+}
+
+static int ofc_copy(ofcuda_step *s, double *dst, const double *src, size_t count)
+{
+  if (s->host) memcpy(dst, src, sizeof(double) * count);
+  else OFC_STEP_TRY(cudaMemcpyAsync(dst, src, sizeof(double) * count, cudaMemcpyDeviceToDevice, s->stream));
+  return 0;
+}
+
+static int ofc_identity(ofcuda_step *s, double *A)
+{
+  if (s->host) {
+    memset(A, 0, sizeof(double) * s->n * s->n);
+    for (int i = 0; i < s->n; i++) A[(size_t)i * s->n + i] = 1;
+  } else {
+    OFC_STEP_TRY(cudaMemsetAsync(A, 0, sizeof(double) * s->n * s->n, s->stream));
+    ofc_identity_kernel<<<(s->n + 255) / 256, 256, 0, s->stream>>>(s->n, A);
+    OFC_STEP_TRY(cudaGetLastError());
+  }
+  return 0;
+}
+
+static int ofc_wait(ofcuda_step *s) { return s->host ? 0 : (int)cudaStreamSynchronize(s->stream); }
+
+/* LU of A in place, info to s->hinfo once waited for */
+static int ofc_getrf(ofcuda_step *s, double *A)
+{
+  if (s->host) dgetrf_(&s->n, &s->n, A, &s->n, s->dpiv, s->hinfo);
+  else {
+    OFC_SOLVER_TRY(ofc_solver.getrf(s->cus, s->n, s->n, A, s->n, s->dwork, s->dpiv, s->dinfo));
+    OFC_STEP_TRY(cudaMemcpyAsync(s->hinfo, s->dinfo, sizeof(int), cudaMemcpyDeviceToHost, s->stream));
+  }
+  return 0;
+}
+
+/* B = A^{-1} B for nrhs columns, A factored by ofc_getrf */
+static int ofc_getrs(ofcuda_step *s, const double *A, int nrhs, double *B)
+{
+  int info;
+  if (s->host) dgetrs_("N", &s->n, &nrhs, A, &s->n, s->dpiv, B, &s->n, &info);
+  else OFC_SOLVER_TRY(ofc_solver.getrs(s->cus, CUBLAS_OP_N, s->n, nrhs, A, s->n, s->dpiv, B, s->n, s->dinfo));
+  return 0;
+}
+
+/* --- create and destroy */
+
+static int ofc_step_alloc(ofcuda_step *s)
+{
+  const size_t nn = (size_t)s->n * s->n;
+  OFC_STEP_TRY(ofc_alloc(s, &s->dP, nn));
+  OFC_STEP_TRY(ofc_alloc(s, &s->dLU, nn));
+  OFC_STEP_TRY(ofc_alloc(s, &s->dX, nn));
+  OFC_STEP_TRY(ofc_alloc(s, &s->dT, nn));
+  OFC_STEP_TRY(ofc_alloc(s, &s->dE, nn));
+  OFC_STEP_TRY(ofc_alloc(s, &s->din, ofc_step_in_size(s->N, s->dim)));
+  OFC_STEP_TRY(ofc_alloc(s, &s->db, s->n));
+  OFC_STEP_TRY(ofc_alloc(s, &s->dr, s->n));
+  OFC_STEP_TRY(ofc_alloc(s, &s->dx, s->n + OFC_MAXCORR + 2));
+  OFC_STEP_TRY(ofc_alloc(s, &s->dq, 2));
+  if (s->host) {
+    if (!(s->dpiv = (int *)calloc(s->n, sizeof(int))) || !(s->hinfo = (int *)calloc(1, sizeof(int)))) return OFC_STEP_ERR_MEM;
+    s->hin = s->din; /* no staging on the host */
+    s->hx  = s->dx;
+    s->hq  = s->dq;
+    return 0;
+  }
+  OFC_STEP_TRY(cudaMalloc(&s->dpiv, sizeof(int) * s->n));
+  OFC_STEP_TRY(cudaMalloc(&s->dinfo, sizeof(int)));
+  OFC_STEP_TRY(cudaMallocHost(&s->hin, sizeof(double) * ofc_step_in_size(s->N, s->dim)));
+  OFC_STEP_TRY(cudaMallocHost(&s->hx, sizeof(double) * (s->n + OFC_MAXCORR + 2)));
+  OFC_STEP_TRY(cudaMallocHost(&s->hq, sizeof(double) * 2));
+  OFC_STEP_TRY(cudaMallocHost(&s->hinfo, sizeof(int)));
+  OFC_SOLVER_TRY(ofc_solver.getrf_bs(s->cus, s->n, s->n, s->dP, s->n, &s->lwork));
+  OFC_STEP_TRY(cudaMalloc(&s->dwork, sizeof(double) * (s->lwork > 0 ? s->lwork : 1)));
+  return 0;
+}
+
+static int ofc_step_new(int N, int dim, int host, ofcuda_step **out)
+{
+  ofcuda_step *s;
+
+  *out = NULL;
+  if ((dim != 2 && dim != 3) || N < 3) return OFC_STEP_ERR_ARG;
+  if (!host) {
+    OFC_STEP_TRY(ofc_load_cusolver());
+    OFC_STEP_TRY(ofc_load_cublas());
+  }
+  s = (ofcuda_step *)calloc(1, sizeof(*s));
+  if (!s) return OFC_STEP_ERR_MEM;
+  s->N      = N;
+  s->dim    = dim;
+  s->n      = N * dim + 1;
+  s->host   = host;
+  s->solver = OFCUDA_STEP_LU;
+  s->tol    = OFC_TOL;
+  s->ns_max = getenv("OFCUDA_NS_MAX") ? atoi(getenv("OFCUDA_NS_MAX")) : OFC_NS_MAX;
+  if (s->ns_max < 1 || s->ns_max > 8) s->ns_max = OFC_NS_MAX;
+  *out      = s; /* from here on ofcuda_step_destroy() frees whatever was allocated */
+  if (!host) {
+    OFC_STEP_TRY(cudaStreamCreateWithFlags(&s->stream, cudaStreamNonBlocking));
+    OFC_SOLVER_TRY(ofc_solver.create(&s->cus));
+    OFC_SOLVER_TRY(ofc_solver.setstream(s->cus, s->stream));
+    OFC_BLAS_TRY(ofc_blas.create(&s->blas));
+    OFC_BLAS_TRY(ofc_blas.setstream(s->blas, s->stream));
+  }
+  return ofc_step_alloc(s);
+}
+
+extern "C" int ofcuda_step_create(int N, int dim, ofcuda_step **s) { return ofc_step_new(N, dim, 0, s); }
+extern "C" int ofcuda_step_create_host(int N, int dim, ofcuda_step **s) { return ofc_step_new(N, dim, 1, s); }
+
+extern "C" int ofcuda_step_destroy(ofcuda_step *s)
+{
+  if (!s) return 0;
+  ofc_free(s, s->dP);
+  ofc_free(s, s->dLU);
+  ofc_free(s, s->dX);
+  ofc_free(s, s->dT);
+  ofc_free(s, s->dE);
+  ofc_free(s, s->din);
+  ofc_free(s, s->db);
+  ofc_free(s, s->dr);
+  ofc_free(s, s->dx);
+  ofc_free(s, s->dq);
+  if (s->host) {
+    free(s->dpiv);
+    free(s->hinfo);
+    free(s);
+    return 0;
+  }
+  if (s->cus) ofc_solver.destroy(s->cus);
+  if (s->blas) ofc_blas.destroy(s->blas);
+  cudaFree(s->dwork);
+  cudaFree(s->dpiv);
+  cudaFree(s->dinfo);
+  cudaFreeHost(s->hin);
+  cudaFreeHost(s->hx);
+  cudaFreeHost(s->hq);
+  cudaFreeHost(s->hinfo);
+  if (s->stream) cudaStreamDestroy(s->stream);
+  free(s);
+  return (int)cudaGetLastError();
+}
+
+extern "C" int ofcuda_step_set_solver(ofcuda_step *s, int solver, double tol)
+{
+  if (solver != OFCUDA_STEP_LU && solver != OFCUDA_STEP_INVERSE) return OFC_STEP_ERR_ARG;
+  s->solver   = solver;
+  s->tol      = tol > 0 ? tol : OFC_TOL;
+  s->have_inv = 0;
+  s->ncorr    = 0;
+  memset(&s->st, 0, sizeof(s->st));
+  return 0;
+}
+
+extern "C" int ofcuda_step_get_stats(ofcuda_step *s, ofcuda_step_stats *st)
+{
+  *st = s->st;
+  return 0;
+}
+
+/* --- assembly */
+
+extern "C" int ofcuda_step_assemble(ofcuda_step *s, const double *R, const double *F, const double *band, const double *dGR, const double G[9], double d, double mu0, int hydro, double shift)
+{
+  const int             N = s->N, nd = N * s->dim;
+  const ofc_step_params p = ofc_step_make_params(N, s->dim, G, d, mu0, hydro, shift);
+  const size_t          nin = ofc_step_in_size(N, s->dim);
+  double               *dR = s->din, *dF = dR + nd, *dGRd = dF + nd, *dband = dGRd + nd;
+  const dim3            grid((N + OFC_STEP_BX - 1) / OFC_STEP_BX, N);
+
+  if (hydro != 0 && hydro != 1) return OFC_STEP_ERR_ARG;
+  s->lu_valid = 0;
+  if (s->host) {
+    if (s->dim == 2) ofc_step_assemble_host<2>(p, R, F, band, dGR, s->dP);
+    else ofc_step_assemble_host<3>(p, R, F, band, dGR, s->dP);
+    return 0;
+  }
+  OFC_STEP_TRY(cudaStreamSynchronize(s->stream)); /* the staging buffer may still feed the previous copy */
+  memcpy(s->hin, R, sizeof(double) * nd);
+  memcpy(s->hin + nd, F, sizeof(double) * nd);
+  memcpy(s->hin + 2 * nd, dGR, sizeof(double) * nd);
+  memcpy(s->hin + 3 * nd, band, sizeof(double) * 45 * N);
+  OFC_STEP_TRY(cudaMemcpyAsync(s->din, s->hin, sizeof(double) * nin, cudaMemcpyHostToDevice, s->stream));
+  if (s->dim == 2) {
+    ofc_step_blocks_kernel<2><<<grid, OFC_STEP_BX, 0, s->stream>>>(p, dR, dF, dband, s->dP);
+    ofc_step_diag_kernel<2><<<N, OFC_STEP_DT, 0, s->stream>>>(p, dR, dF, dGRd, s->dP);
+  } else {
+    ofc_step_blocks_kernel<3><<<grid, OFC_STEP_BX, 0, s->stream>>>(p, dR, dF, dband, s->dP);
+    ofc_step_diag_kernel<3><<<N, OFC_STEP_DT, 0, s->stream>>>(p, dR, dF, dGRd, s->dP);
+  }
+  return (int)cudaGetLastError();
+}
+
+extern "C" int ofcuda_step_get_matrix(ofcuda_step *s, double *P)
+{
+  if (s->host) {
+    memcpy(P, s->dP, sizeof(double) * s->n * s->n);
+    return 0;
+  }
+  OFC_STEP_TRY(cudaMemcpyAsync(P, s->dP, sizeof(double) * s->n * s->n, cudaMemcpyDeviceToHost, s->stream));
+  return (int)cudaStreamSynchronize(s->stream);
+}
+
+/* --- factor. LU: getrf of a copy of P (P stays for the inverse solver's residuals). INVERSE: _start enqueues
+   E = I - P X and the norms of E and P; _finish reads them and either updates X <- X + X E (Newton-Schulz: the new
+   residual is E^2, so ||E^2||_F <= ||E||_F^2) or rebuilds X = P^{-1} from an LU when ||E||_F >= OFC_EMAX (the first
+   step, a jump in the step size, or a rejected step). _start of several steps, each on its own stream, overlaps. */
+
+static int ofc_lu_start(ofcuda_step *s)
+{
+  OFC_STEP_TRY(ofc_copy(s, s->dLU, s->dP, (size_t)s->n * s->n));
+  return ofc_getrf(s, s->dLU);
+}
+
+static int ofc_lu_finish(ofcuda_step *s, int *singular)
+{
+  OFC_STEP_TRY(ofc_wait(s));
+  if (*s->hinfo < 0) return OFC_STEP_ERR_CUSOLVER; /* an argument was wrong: a bug, not a property of P */
+  *singular   = *s->hinfo > 0;                     /* U(info, info) = 0 */
+  s->lu_valid = !*singular;
+  return 0;
+}
+
+/* X = P^{-1} from an LU, and E = I - P X with its norm: the rounding level that the updates start from */
+static int ofc_inverse_fresh(ofcuda_step *s, int *singular)
+{
+  OFC_STEP_TRY(ofc_lu_start(s));
+  OFC_STEP_TRY(ofc_lu_finish(s, singular));
+  s->st.fresh++;
+  if (*singular) return 0;
+  OFC_STEP_TRY(ofc_identity(s, s->dX));
+  OFC_STEP_TRY(ofc_getrs(s, s->dLU, s->n, s->dX));
+  OFC_STEP_TRY(ofc_identity(s, s->dE));
+  OFC_STEP_TRY(ofc_gemm(s, -1, s->dP, s->dX, 1, s->dE));
+  OFC_STEP_TRY(ofc_nrm2(s, s->n * s->n, s->dE, &s->dq[0]));
+  if (!s->host) OFC_STEP_TRY(cudaMemcpyAsync(s->hq, s->dq, sizeof(double), cudaMemcpyDeviceToHost, s->stream));
+  OFC_STEP_TRY(ofc_wait(s));
+  s->have_inv = 1;
+  return 0;
+}
+
+extern "C" int ofcuda_step_factor_start(ofcuda_step *s)
+{
+  s->st.factors++;
+  if (s->solver == OFCUDA_STEP_LU) return ofc_lu_start(s);
+  if (s->have_inv) {
+    OFC_STEP_TRY(ofc_identity(s, s->dE));
+    OFC_STEP_TRY(ofc_gemm(s, -1, s->dP, s->dX, 1, s->dE));
+    OFC_STEP_TRY(ofc_nrm2(s, s->n * s->n, s->dE, &s->dq[0]));
+  }
+  OFC_STEP_TRY(ofc_nrm2(s, s->n * s->n, s->dP, &s->dq[1]));
+  if (!s->host) OFC_STEP_TRY(cudaMemcpyAsync(s->hq, s->dq, sizeof(double) * 2, cudaMemcpyDeviceToHost, s->stream));
+  return 0;
+}
+
+extern "C" int ofcuda_step_factor_finish(ofcuda_step *s, int *singular)
+{
+  double e;
+
+  *singular = 0;
+  if (s->solver == OFCUDA_STEP_LU) return ofc_lu_finish(s, singular);
+  OFC_STEP_TRY(ofc_wait(s));
+  s->pnorm  = s->hq[1];
+  s->use_lu = 0;
+  e         = s->have_inv ? s->hq[0] : INFINITY;
+  if (getenv("OFC_DEBUG")) fprintf(stderr, "factor: e %g pnorm %g\n", e, s->pnorm);
+  if (!(e < OFC_EMAX)) {
+    OFC_STEP_TRY(ofc_inverse_fresh(s, singular));
+    if (*singular) {
+      s->have_inv = 0;
+      return 0;
+    }
+    e = s->hq[0];
+    if (getenv("OFC_DEBUG")) fprintf(stderr, "  fresh: e %g\n", e);
+    if (!(e < OFC_EMAX)) { /* P so ill-conditioned that its computed inverse is not one: the LU serves this step */
+      s->use_lu   = 1;
+      s->have_inv = 0;
+      return 0;
+    }
+    s->ncorr = 0;
+  }
+  if (e > s->st.emax) s->st.emax = e;
+  /* X <- X + X E, through the second buffer; while the bound e^(2^k) on the residual is above OFC_NS_TARGET, square
+     E (the new residual) and update again: a GEMM each, against a correction per stage solve (eight a step) */
+  for (int k = 0; k < s->ns_max && e > 0; k++) {
+    double *t;
+    if (k) {
+      OFC_STEP_TRY(ofc_gemm(s, 1, s->dE, s->dE, 0, s->dT));
+      t     = s->dE;
+      s->dE = s->dT;
+      s->dT = t;
+    }
+    t     = s->dX;
+    s->dX = s->dT;
+    s->dT = t;
+    OFC_STEP_TRY(ofc_copy(s, s->dX, s->dT, (size_t)s->n * s->n));
+    OFC_STEP_TRY(ofc_gemm(s, 1, s->dT, s->dE, 1, s->dX));
+    s->st.updates++;
+    e *= e;
+    if (e <= OFC_NS_TARGET) break;
+  }
+  return 0;
+}
+
+extern "C" int ofcuda_step_factor(ofcuda_step *s, int *singular)
+{
+  OFC_STEP_TRY(ofcuda_step_factor_start(s));
+  return ofcuda_step_factor_finish(s, singular);
+}
+
+/* --- solve. LU: getrs. INVERSE: x = X b and the planned corrections, then the final residual r = b - P x, all
+   enqueued at once, with the norm of every residual written after x; _finish checks the last one against
+   tol (||P||_F ||x|| + ||b||) and, if it is too large, corrects on (one wait each) up to OFC_MAXCORR, then falls back
+   to the LU. The next solve plans as many corrections as the first residual that passed needed. */
+
+static int ofc_residual(ofcuda_step *s, int k) /* r = b - P x and its norm into dx[n + k] */
+{
+  OFC_STEP_TRY(ofc_copy(s, s->dr, s->db, s->n));
+  OFC_STEP_TRY(ofc_gemv(s, -1, s->dP, s->dx, 1, s->dr));
+  return ofc_nrm2(s, s->n, s->dr, &s->dx[s->n + k]);
+}
+
+static int ofc_fetch(ofcuda_step *s, int count) /* x and the norms after it to the host */
+{
+  if (!s->host) OFC_STEP_TRY(cudaMemcpyAsync(s->hx, s->dx, sizeof(double) * count, cudaMemcpyDeviceToHost, s->stream));
+  return 0;
+}
+
+extern "C" int ofcuda_step_solve_start(ofcuda_step *s, const double *b)
+{
+  double bb = 0;
+
+  s->st.solves++;
+  if (s->host) memcpy(s->db, b, sizeof(double) * s->n);
+  else {
+    memcpy(s->hx, b, sizeof(double) * s->n);
+    OFC_STEP_TRY(cudaMemcpyAsync(s->db, s->hx, sizeof(double) * s->n, cudaMemcpyHostToDevice, s->stream));
+  }
+  if (s->solver == OFCUDA_STEP_LU || s->use_lu) {
+    OFC_STEP_TRY(ofc_copy(s, s->dx, s->db, s->n));
+    OFC_STEP_TRY(ofc_getrs(s, s->dLU, 1, s->dx));
+    if (s->use_lu) s->st.fallbacks++;
+    return ofc_fetch(s, s->n);
+  }
+  for (int i = 0; i < s->n; i++) bb += b[i] * b[i];
+  s->bnorm = sqrt(bb);
+  s->done  = s->ncorr;
+  OFC_STEP_TRY(ofc_gemv(s, 1, s->dX, s->db, 0, s->dx));
+  for (int k = 0; k < s->ncorr; k++) {
+    OFC_STEP_TRY(ofc_residual(s, k));
+    OFC_STEP_TRY(ofc_gemv(s, 1, s->dX, s->dr, 1, s->dx));
+  }
+  OFC_STEP_TRY(ofc_residual(s, s->ncorr));
+  return ofc_fetch(s, s->n + s->ncorr + 1);
+}
+
+static double ofc_xnorm(const ofcuda_step *s)
+{
+  double xx = 0;
+  for (int i = 0; i < s->n; i++) xx += s->hx[i] * s->hx[i];
+  return sqrt(xx);
+}
+
+extern "C" int ofcuda_step_solve_finish(ofcuda_step *s, double *x)
+{
+  OFC_STEP_TRY(ofc_wait(s));
+  if (s->solver == OFCUDA_STEP_INVERSE && !s->use_lu) {
+    const double scale = s->pnorm * ofc_xnorm(s) + s->bnorm, bound = s->tol * scale;
+    int          k     = s->done, first = -1;
+    double       res   = s->hx[s->n + k];
+
+    for (int j = 0; j <= k && first < 0; j++)
+      if (s->hx[s->n + j] <= bound) first = j;
+    while (!(res <= s->tol * (s->pnorm * ofc_xnorm(s) + s->bnorm)) && k < OFC_MAXCORR) { /* NaN corrects on */
+      OFC_STEP_TRY(ofc_gemv(s, 1, s->dX, s->dr, 1, s->dx));
+      OFC_STEP_TRY(ofc_residual(s, k + 1));
+      OFC_STEP_TRY(ofc_fetch(s, s->n + k + 2));
+      OFC_STEP_TRY(ofc_wait(s));
+      k++;
+      res = s->hx[s->n + k];
+      s->st.late++;
+    }
+    s->st.corrections += k;
+    if (res <= s->tol * (s->pnorm * ofc_xnorm(s) + s->bnorm)) {
+      const double be = res / (s->pnorm * ofc_xnorm(s) + s->bnorm);
+      if (be > s->st.bemax) s->st.bemax = be;
+      s->ncorr = first >= 0 ? first : k;
+    } else { /* X does not converge on this b: the LU for the rest of this P, a new X at the next factor */
+      int singular;
+      s->have_inv = 0;
+      s->use_lu   = 1;
+      s->ncorr    = 0;
+      if (!s->lu_valid) {
+        OFC_STEP_TRY(ofc_lu_start(s));
+        OFC_STEP_TRY(ofc_lu_finish(s, &singular));
+        if (singular) return OFC_STEP_ERR_CUSOLVER;
+      }
+      OFC_STEP_TRY(ofc_copy(s, s->dx, s->db, s->n));
+      OFC_STEP_TRY(ofc_getrs(s, s->dLU, 1, s->dx));
+      OFC_STEP_TRY(ofc_fetch(s, s->n));
+      OFC_STEP_TRY(ofc_wait(s));
+      s->st.fallbacks++;
+    }
+  }
+  memcpy(x, s->hx, sizeof(double) * s->n);
+  return 0;
+}
+
+extern "C" int ofcuda_step_solve(ofcuda_step *s, const double *b, double *x)
+{
+  OFC_STEP_TRY(ofcuda_step_solve_start(s, b));
+  return ofcuda_step_solve_finish(s, x);
 }

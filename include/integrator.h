@@ -40,6 +40,9 @@ PETSC_EXTERN PetscErrorCode IntegratorGetStats(Integrator, IntegratorStats *);
 PETSC_EXTERN PetscErrorCode IntegratorAddStats(Integrator, const IntegratorStats *); /* work done elsewhere for its filament */
 PETSC_EXTERN PetscErrorCode IntegratorGetFilament(Integrator, Filament *);
 PETSC_EXTERN PetscErrorCode IntegratorGetDescription(Integrator, char *buf, size_t len);
+/* One line on what the device step's solver did (factors, inverses from an LU, updates, corrections a solve, solves
+   by the LU); an empty string when the step is not on the device. */
+PETSC_EXTERN PetscErrorCode IntegratorGetStepSolverSummary(Integrator, char *buf, size_t len);
 PETSC_EXTERN PetscErrorCode IntegratorGetTolerances(Integrator, PetscReal *rtol, PetscReal *atol);
 PETSC_EXTERN PetscErrorCode IntegratorSetTolerances(Integrator, PetscReal rtol, PetscReal atol);
 PETSC_EXTERN PetscErrorCode IntegratorSetStepMonitor(Integrator, IntegratorStepMonitor, void *ctx);

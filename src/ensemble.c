@@ -293,6 +293,7 @@ PetscErrorCode EnsembleSetFromOptions(Ensemble e)
   const PetscInt nb = e->nb;
   PetscInt       N, dim, m;
   PetscBool      ok, emulate;
+  FilamentStepSolver solver;
   char           why[256];
   IntegratorFrame frame = INTEGRATOR_FRAME_AUTO;
 
@@ -303,17 +304,22 @@ PetscErrorCode EnsembleSetFromOptions(Ensemble e)
   e->n = N * dim;
   m    = nb * e->n + 1;
   emulate = e->fil[0]->step_emulate;
+  solver  = e->fil[0]->step_solver;
   PetscOptionsBegin(PETSC_COMM_SELF, "integ_", "Time integration of an ensemble of filaments", "Ensemble");
   PetscCall(OFOptionsReal("-dt0", "First step of every integration, in units of 1/S (> 0)", "", e->dt0, &e->dt0, NULL));
   PetscCall(OFOptionsReal("-max_strain", "Stop with a diagnosis when a bond is strained more than this, |b|/a - 1 (>= 0; 0: no limit)", "", e->max_strain, &e->max_strain, NULL));
   PetscCall(PetscOptionsBool("-jacobian_emulate", "Tests: with -integ_jacobian_type cuda, run the device step's path on the host (its kernels' code, LAPACK's LU) where there is no GPU", "", emulate, &emulate, NULL));
   PetscCall(OFOptionsEnum("-jacobian_type", "Where an implicit step's Jacobian is assembled, factored and solved: cpu, cuda or auto (where the velocity runs)", "", IntegratorJacobianTypes, (PetscEnum)e->jactype, (PetscEnum *)&e->jactype, NULL));
+  PetscCall(OFOptionsEnum("-step_solver", "With -integ_jacobian_type cuda, each member's device step solves: lu or inverse (as for one filament)", "", FilamentStepSolvers, (PetscEnum)solver, (PetscEnum *)&solver, NULL));
   PetscCall(OFOptionsEnum("-frame", "Axes of the integration: an ensemble integrates in the lab's only (auto: lab)", "", IntegratorFrames, (PetscEnum)frame, (PetscEnum *)&frame, NULL));
   PetscOptionsEnd();
   PetscCheck(frame != INTEGRATOR_FRAME_COROTATING, PETSC_COMM_SELF, PETSC_ERR_SUP, "-integ_frame corotating: an ensemble (-sweep_batch, -orbit_fd_batch) integrates in lab axes only, use -integ_frame lab or no batch");
   PetscCheck(e->dt0 > 0 && PetscIsNormalReal(e->dt0), PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-integ_dt0 %g: must be a finite number > 0", (double)e->dt0);
   PetscCheck(e->max_strain >= 0 && PetscIsNormalReal(e->max_strain + 1), PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-integ_max_strain %g: must be a finite number >= 0 (0: no limit)", (double)e->max_strain);
-  for (PetscInt b = 0; b < nb; b++) e->fil[b]->step_emulate = emulate;
+  for (PetscInt b = 0; b < nb; b++) {
+    e->fil[b]->step_emulate = emulate;
+    e->fil[b]->step_solver  = solver;
+  }
   e->emulate = emulate;
 
   PetscCall(VecCreateSeq(PETSC_COMM_SELF, m, &e->X));

@@ -6,6 +6,7 @@
 
 const char *const FilamentFlows[]         = {"periodic", "steady", "extension", "none", "FilamentFlow", "FILAMENT_FLOW_", NULL};
 const char *const FilamentHydros[]        = {"rpy", "local", "FilamentHydro", "FILAMENT_HYDRO_", NULL};
+const char *const FilamentStepSolvers[]   = {"lu", "inverse", "FilamentStepSolver", "FILAMENT_STEP_SOLVER_", NULL};
 const char *const FilamentMobilityTypes[] = {"cpu", "cuda", "auto", "FilamentMobilityType", "FILAMENT_MOBILITY_", NULL};
 
 PetscErrorCode FilamentCreate(MPI_Comm comm, Filament *fil)
@@ -53,6 +54,7 @@ PetscErrorCode FilamentDuplicate(Filament f, Filament *g)
   h->init_perturb_mode = f->init_perturb_mode;
   h->paper_units       = f->paper_units;
   h->step_emulate      = f->step_emulate;
+  h->step_solver       = f->step_solver;
   PetscCall(FilamentSetUp(h));
   *g = h;
   PetscFunctionReturn(0);

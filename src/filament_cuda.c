@@ -87,20 +87,35 @@ PetscErrorCode FilamentCUDAVelocityEnsemble(PetscInt nb, const Filament fil[], P
   PetscFunctionReturn(0);
 }
 
+/* The device step, created on first use: on the GPU, or with f->step_emulate the same object on the host (BLAS,
+   LAPACK, the kernels' per-block code), so that a machine without a GPU runs every part of the device step's path
+   (tests, -integ_jacobian_emulate). */
+static PetscErrorCode StepGet(Filament f, ofcuda_step **s)
+{
+  PetscFunctionBeginUser;
+  if (!f->cudastep) {
+    ofcuda_step *c;
+    if (f->step_emulate) OFCUDACall(ofcuda_step_create_host((int)f->N, (int)f->dim, &c));
+    else {
+      if (!f->cuda) PetscCall(BindDevice(f));
+      OFCUDACall(ofcuda_step_create((int)f->N, (int)f->dim, &c));
+    }
+    f->cudastep = c;
+    OFCUDACall(ofcuda_step_set_solver(c, f->step_solver == FILAMENT_STEP_SOLVER_INVERSE ? OFCUDA_STEP_INVERSE : OFCUDA_STEP_LU, 0));
+  }
+  *s = (ofcuda_step *)f->cudastep;
+  PetscFunctionReturn(0);
+}
+
 PetscErrorCode FilamentCUDAStepAssemble(Filament f, PetscReal t, const PetscReal R[], PetscReal shift)
 {
   const PetscInt N = f->N, dim = f->dim, n = N * dim;
   PetscReal      G[9], dG[9], *dGR;
+  ofcuda_step   *s;
 
   PetscFunctionBeginUser;
   if (!f->band) PetscCall(PetscMalloc1(N * 45 + n, &f->band));
-  if (!f->cudastep && !f->step_emulate) {
-    ofcuda_step *s;
-    if (!f->cuda) PetscCall(BindDevice(f));
-    OFCUDACall(ofcuda_step_create((int)N, (int)dim, &s));
-    f->cudastep = s;
-  }
-  if (f->step_emulate && !f->emuP) PetscCall(PetscMalloc3((n + 1) * (n + 1), &f->emuP, n + 1, &f->emupiv, n + 1, &f->emux));
+  PetscCall(StepGet(f, &s));
   dGR = f->band + N * 45;
   /* the O(N) parts on the host, as for the CPU Jacobian: forces, their banded Jacobian, the flow and its rate */
   PetscCall(FilamentForces(f, R, f->F));
@@ -109,40 +124,29 @@ PetscErrorCode FilamentCUDAStepAssemble(Filament f, PetscReal t, const PetscReal
   PetscCall(FilamentFlowGradientRate(f, t, dG));
   for (PetscInt i = 0; i < N; i++)
     for (PetscInt r = 0; r < dim; r++) {
-      PetscReal s = 0;
-      for (PetscInt c = 0; c < dim; c++) s += dG[r * 3 + c] * R[i * dim + c];
-      dGR[i * dim + r] = s;
+      PetscReal sum = 0;
+      for (PetscInt c = 0; c < dim; c++) sum += dG[r * 3 + c] * R[i * dim + c];
+      dGR[i * dim + r] = sum;
     }
-  if (f->step_emulate) OFCUDACall(ofcuda_step_assemble_host((int)N, (int)dim, R, f->F, f->band, dGR, G, f->d, f->mu0, f->hydro == FILAMENT_HYDRO_LOCAL ? 1 : 0, shift, f->emuP));
-  else OFCUDACall(ofcuda_step_assemble((ofcuda_step *)f->cudastep, R, f->F, f->band, dGR, G, f->d, f->mu0, f->hydro == FILAMENT_HYDRO_LOCAL ? 1 : 0, shift));
+  OFCUDACall(ofcuda_step_assemble(s, R, f->F, f->band, dGR, G, f->d, f->mu0, f->hydro == FILAMENT_HYDRO_LOCAL ? 1 : 0, shift));
   PetscFunctionReturn(0);
 }
 
-/* With f->step_emulate (tests on machines without a GPU, -integ_jacobian_emulate) the matrix is the host run of the
-   kernels' code (ofcuda_step_assemble_host) and the LU is LAPACK's getrf/getrs: every other part of the device step's
-   path (the integrator's PCSHELL, its refactoring after each IJacobian, the two TS sharing one matrix) is exercised. */
 PetscErrorCode FilamentCUDAStepGetMatrix(Filament f, PetscReal P[])
 {
   PetscFunctionBeginUser;
-  PetscCheck(f->cudastep || f->emuP, f->comm, PETSC_ERR_ORDER, "FilamentCUDAStepAssemble() has not been called");
-  if (f->step_emulate) PetscCall(PetscArraycpy(P, f->emuP, (f->N * f->dim + 1) * (f->N * f->dim + 1)));
-  else OFCUDACall(ofcuda_step_get_matrix((ofcuda_step *)f->cudastep, P));
+  PetscCheck(f->cudastep, f->comm, PETSC_ERR_ORDER, "FilamentCUDAStepAssemble() has not been called");
+  OFCUDACall(ofcuda_step_get_matrix((ofcuda_step *)f->cudastep, P));
   PetscFunctionReturn(0);
 }
 
 /* Factor and solve in two halves (see ofcuda_step_factor_start in ofcuda.h): the Ensemble starts every member's and
-   then waits for each, so that their device work overlaps; emulated, _start does the work and _finish reports it. */
+   then waits for each, so that their device work overlaps. */
 PetscErrorCode FilamentCUDAStepFactorStart(Filament f)
 {
   PetscFunctionBeginUser;
-  PetscCheck(f->cudastep || f->emuP, f->comm, PETSC_ERR_ORDER, "FilamentCUDAStepAssemble() has not been called");
-  if (f->step_emulate) {
-    PetscBLASInt n, info;
-    PetscCall(PetscBLASIntCast(f->N * f->dim + 1, &n));
-    PetscCallBLAS("LAPACKgetrf", LAPACKgetrf_(&n, &n, f->emuP, &n, f->emupiv, &info));
-    PetscCheck(info >= 0, f->comm, PETSC_ERR_LIB, "LAPACK getrf: argument %d is wrong", (int)-info);
-    f->emusing = info > 0 ? PETSC_TRUE : PETSC_FALSE;
-  } else OFCUDACall(ofcuda_step_factor_start((ofcuda_step *)f->cudastep));
+  PetscCheck(f->cudastep, f->comm, PETSC_ERR_ORDER, "FilamentCUDAStepAssemble() has not been called");
+  OFCUDACall(ofcuda_step_factor_start((ofcuda_step *)f->cudastep));
   PetscFunctionReturn(0);
 }
 
@@ -151,8 +155,7 @@ PetscErrorCode FilamentCUDAStepFactorFinish(Filament f, PetscBool *singular)
   int sing = 0;
 
   PetscFunctionBeginUser;
-  if (f->step_emulate) sing = f->emusing;
-  else OFCUDACall(ofcuda_step_factor_finish((ofcuda_step *)f->cudastep, &sing));
+  OFCUDACall(ofcuda_step_factor_finish((ofcuda_step *)f->cudastep, &sing));
   *singular = sing ? PETSC_TRUE : PETSC_FALSE;
   PetscFunctionReturn(0);
 }
@@ -168,22 +171,15 @@ PetscErrorCode FilamentCUDAStepFactor(Filament f, PetscBool *singular)
 PetscErrorCode FilamentCUDAStepSolveStart(Filament f, const PetscReal b[])
 {
   PetscFunctionBeginUser;
-  PetscCheck(f->cudastep || f->emuP, f->comm, PETSC_ERR_ORDER, "FilamentCUDAStepFactor() has not been called");
-  if (f->step_emulate) {
-    PetscBLASInt n, one = 1, info;
-    PetscCall(PetscBLASIntCast(f->N * f->dim + 1, &n));
-    PetscCall(PetscArraycpy(f->emux, b, n));
-    PetscCallBLAS("LAPACKgetrs", LAPACKgetrs_("N", &n, &one, f->emuP, &n, f->emupiv, f->emux, &n, &info));
-    PetscCheck(info == 0, f->comm, PETSC_ERR_LIB, "LAPACK getrs: argument %d is wrong", (int)-info);
-  } else OFCUDACall(ofcuda_step_solve_start((ofcuda_step *)f->cudastep, b));
+  PetscCheck(f->cudastep, f->comm, PETSC_ERR_ORDER, "FilamentCUDAStepFactor() has not been called");
+  OFCUDACall(ofcuda_step_solve_start((ofcuda_step *)f->cudastep, b));
   PetscFunctionReturn(0);
 }
 
 PetscErrorCode FilamentCUDAStepSolveFinish(Filament f, PetscReal x[])
 {
   PetscFunctionBeginUser;
-  if (f->step_emulate) PetscCall(PetscArraycpy(x, f->emux, f->N * f->dim + 1));
-  else OFCUDACall(ofcuda_step_solve_finish((ofcuda_step *)f->cudastep, x));
+  OFCUDACall(ofcuda_step_solve_finish((ofcuda_step *)f->cudastep, x));
   PetscFunctionReturn(0);
 }
 
@@ -192,6 +188,35 @@ PetscErrorCode FilamentCUDAStepSolve(Filament f, const PetscReal b[], PetscReal 
   PetscFunctionBeginUser;
   PetscCall(FilamentCUDAStepSolveStart(f, b));
   PetscCall(FilamentCUDAStepSolveFinish(f, x));
+  PetscFunctionReturn(0);
+}
+
+/* A new solver (the statistics restart) for the steps from here on */
+PetscErrorCode FilamentCUDAStepSetSolver(Filament f, FilamentStepSolver solver)
+{
+  PetscFunctionBeginUser;
+  f->step_solver = solver;
+  if (f->cudastep) OFCUDACall(ofcuda_step_set_solver((ofcuda_step *)f->cudastep, solver == FILAMENT_STEP_SOLVER_INVERSE ? OFCUDA_STEP_INVERSE : OFCUDA_STEP_LU, 0));
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode FilamentCUDAStepGetStats(Filament f, FilamentStepStats *st)
+{
+  ofcuda_step_stats c;
+
+  PetscFunctionBeginUser;
+  PetscCall(PetscMemzero(st, sizeof(*st)));
+  if (!f->cudastep) PetscFunctionReturn(0);
+  OFCUDACall(ofcuda_step_get_stats((ofcuda_step *)f->cudastep, &c));
+  st->factors     = c.factors;
+  st->fresh       = c.fresh;
+  st->updates     = c.updates;
+  st->solves      = c.solves;
+  st->corrections = c.corrections;
+  st->late        = c.late;
+  st->fallbacks   = c.fallbacks;
+  st->emax        = c.emax;
+  st->bemax       = c.bemax;
   PetscFunctionReturn(0);
 }
 
@@ -205,7 +230,6 @@ PetscErrorCode FilamentCUDADestroy(Filament f)
   f->nens     = 0;
   PetscCall(PetscFree(f->ensBH));
   PetscCall(PetscFree(f->band));
-  PetscCall(PetscFree3(f->emuP, f->emupiv, f->emux));
   PetscFunctionReturn(0);
 }
 
@@ -253,6 +277,21 @@ PetscErrorCode FilamentCUDAStepAssemble(Filament f, PetscReal t, const PetscReal
   (void)R;
   (void)shift;
   SETERRQ(f->comm, PETSC_ERR_SUP, "orbitfind was built without CUDA (nvcc not found at configure time): -integ_jacobian_type cuda is unavailable; use -integ_jacobian_type cpu");
+}
+
+PetscErrorCode FilamentCUDAStepSetSolver(Filament f, FilamentStepSolver solver)
+{
+  PetscFunctionBeginUser;
+  f->step_solver = solver;
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode FilamentCUDAStepGetStats(Filament f, FilamentStepStats *st)
+{
+  PetscFunctionBeginUser;
+  (void)f;
+  PetscCall(PetscMemzero(st, sizeof(*st)));
+  PetscFunctionReturn(0);
 }
 
 PetscErrorCode FilamentCUDAStepGetMatrix(Filament f, PetscReal P[])

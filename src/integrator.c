@@ -710,6 +710,7 @@ PetscErrorCode IntegratorSetFromOptions(Integrator in)
   PetscCall(PetscOptionsBool("-monitor_summary", "One line per integration: steps, rejections, step-size range, max bond strain, min bead distance, energies", "", in->monitor_summary, &in->monitor_summary, NULL));
   PetscCall(OFOptionsReal("-max_strain", "Stop with a diagnosis when a bond is strained more than this, |b|/a - 1 (>= 0; 0: no limit)", "", in->max_strain, &in->max_strain, NULL));
   PetscCall(PetscOptionsBool("-jacobian_emulate", "Tests: with -integ_jacobian_type cuda, run the device step's path on the host (its kernels' code, LAPACK's LU) where there is no GPU", "", in->fil->step_emulate, &in->fil->step_emulate, NULL));
+  PetscCall(OFOptionsEnum("-step_solver", "With -integ_jacobian_type cuda, the device step's solves: lu (cuSOLVER getrf/getrs) or inverse (an inverse kept by Newton-Schulz GEMMs, solves as matrix-vector products, each checked to a backward error of 1e-14 and done by the LU if it misses)", "", FilamentStepSolvers, (PetscEnum)in->fil->step_solver, (PetscEnum *)&in->fil->step_solver, NULL));
   PetscCall(OFOptionsEnum("-jacobian_type", "Where an implicit step's Jacobian is assembled, factored and solved: cpu (PETSc dense LU), cuda (on the GPU, cuSOLVER; error without one) or auto (where the velocity runs, -mobility_type)", "", IntegratorJacobianTypes, (PetscEnum)in->jactype, (PetscEnum *)&in->jactype, NULL));
   PetscOptionsEnd();
   PetscCheck(in->dt0 > 0 && PetscIsNormalReal(in->dt0), PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-integ_dt0 %g: must be a finite number > 0", (double)in->dt0);
@@ -826,9 +827,22 @@ PetscErrorCode IntegratorGetDescription(Integrator in, char *buf, size_t len)
   PetscFunctionBeginUser;
   PetscCall(IntegratorTSDescription(in->ts, buf, len));
   PetscCall(PetscStrlen(buf, &k));
-  if (in->jac_cuda) PetscCall(PetscSNPrintf(buf + k, len - k, "%s", in->fil->step_emulate ? ", step matrix and LU emulated on the host" : ", step matrix and LU on the GPU"));
+  if (in->jac_cuda)
+    PetscCall(PetscSNPrintf(buf + k, len - k, ", step matrix and %s %s", in->fil->step_solver == FILAMENT_STEP_SOLVER_INVERSE ? "solves by its inverse (Newton-Schulz)" : "LU", in->fil->step_emulate ? "emulated on the host" : "on the GPU"));
   PetscCall(PetscStrlen(buf, &k));
   if (in->frame == INTEGRATOR_FRAME_COROTATING) PetscCall(PetscSNPrintf(buf + k, len - k, ", corotating frame"));
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode IntegratorGetStepSolverSummary(Integrator in, char *buf, size_t len)
+{
+  FilamentStepStats st;
+
+  PetscFunctionBeginUser;
+  buf[0] = 0;
+  if (!in->jac_cuda) PetscFunctionReturn(0);
+  PetscCall(FilamentCUDAStepGetStats(in->fil, &st));
+  PetscCall(PetscSNPrintf(buf, len, "device step (%s): %" PetscInt64_FMT " factors, %" PetscInt64_FMT " inverses from an LU, %" PetscInt64_FMT " Newton-Schulz updates, %" PetscInt64_FMT " solves with %.2f corrections each, %" PetscInt64_FMT " by the LU; max ||I - P X||_F %.2e, max backward error %.2e", FilamentStepSolvers[in->fil->step_solver], st.factors, st.fresh, st.updates, st.solves, st.solves ? (double)st.corrections / (double)st.solves : 0.0, st.fallbacks, (double)st.emax, (double)st.bemax));
   PetscFunctionReturn(0);
 }
 

@@ -246,6 +246,11 @@ static PetscErrorCode EvolveStreaming(Filament fil, Integrator in, Tracer trc, P
     PetscCall(FilamentBondStrain(fil, R0, &strain));
     PetscCall(FilamentEnergy(fil, R0, &eb, &es));
     PetscCall(PetscPrintf(PETSC_COMM_SELF, "Done: %.2f s wall, %" PetscInt_FMT " steps (%" PetscInt_FMT " rejected), %" PetscInt_FMT " RHS, %" PetscInt_FMT " Jacobians, %" PetscInt_FMT " linear solves\n", tnow - tstart, stats.steps, stats.rejects, stats.rhs, stats.jac, stats.solves));
+    {
+      char line[512];
+      PetscCall(IntegratorGetStepSolverSummary(in, line, sizeof(line)));
+      if (line[0]) PetscCall(PetscPrintf(PETSC_COMM_SELF, "%s\n", line));
+    }
     if (trc) {
       PetscInt       ts;
       PetscLogDouble sec;

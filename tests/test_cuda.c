@@ -241,11 +241,56 @@ static PetscReal MatrixError(PetscInt m, const PetscReal P[], const PetscReal Pr
    (the emulated device step, ofcuda_step_assemble_host, no GPU needed); otherwise the device assembly, then its LU solve against PETSc's
    dense LU of the CPU matrix (shift 1e3): the device solution's backward error, and the relative difference of the
    two solutions for information. */
+/* x = P^{-1} b by the device step (factored already) against PETSc's LU of the CPU's Pref: the device solve's backward
+   error bdev, PETSc's bref, and their solutions' relative difference */
+static PetscErrorCode SolveAgainstPETSc(Filament f, PetscInt m, const PetscReal Pref[], PetscRandom rnd, PetscReal b[], PetscReal x[], PetscReal *bdev, PetscReal *bref, PetscReal *diff)
+{
+  Mat                A, F;
+  Vec                vb, vx;
+  IS                 row, col;
+  const PetscScalar *xr;
+  PetscReal          e = 0, s = 0;
+
+  PetscFunctionBeginUser;
+  for (PetscInt k = 0; k < m; k++) PetscCall(PetscRandomGetValueReal(rnd, &b[k]));
+  PetscCall(FilamentCUDAStepSolve(f, b, x));
+  PetscCall(MatCreateSeqDense(PETSC_COMM_SELF, m, m, (PetscScalar *)Pref, &A));
+  PetscCall(MatGetOrdering(A, MATORDERINGNATURAL, &row, &col));
+  PetscCall(MatGetFactor(A, MATSOLVERPETSC, MAT_FACTOR_LU, &F));
+  PetscCall(MatLUFactorSymbolic(F, A, row, col, NULL));
+  PetscCall(MatLUFactorNumeric(F, A, NULL));
+  PetscCall(VecCreateSeqWithArray(PETSC_COMM_SELF, 1, m, b, &vb));
+  PetscCall(VecDuplicate(vb, &vx));
+  PetscCall(MatSolve(F, vb, vx));
+  PetscCall(VecGetArrayRead(vx, &xr));
+  for (PetscInt k = 0; k < m; k++) {
+    const PetscReal dk = PetscAbsReal(x[k] - xr[k]);
+    if (!(dk <= e)) e = dk;
+    s = PetscMax(s, PetscAbsReal(xr[k]));
+  }
+  *bdev = BackwardError(m, Pref, x, b);
+  *bref = BackwardError(m, Pref, xr, b);
+  *diff = e / s;
+  PetscCall(VecRestoreArrayRead(vx, &xr));
+  PetscCall(VecDestroy(&vb));
+  PetscCall(VecDestroy(&vx));
+  PetscCall(ISDestroy(&row));
+  PetscCall(ISDestroy(&col));
+  PetscCall(MatDestroy(&F));
+  PetscCall(MatDestroy(&A));
+  PetscFunctionReturn(0);
+}
+
+/* The step matrix of the kernels (device, or their code on the host) against the CPU's, for 6 chains x 2 shifts; and
+   with each solver, a solve at the shift 1e3 and at two shifts 1e-6 and 2e-6 relative away (the inverse solver's
+   Newton-Schulz updates, which must serve them), each against PETSc's LU. The solutions differ by up to cond(P) x
+   rounding (1.3e-10 at N = 256 on an H100): the test is the device solve's backward error, which a stable LU keeps
+   at ~n eps whatever cond(P). */
 static PetscErrorCode CompareStep(PetscInt N, PetscInt dim, FilamentHydro hydro, FilamentFlow flow, PetscRandom rnd, PetscBool host, PetscReal *worst, PetscReal *worst_solve, PetscReal *worst_diff, PetscBool *solve_fail)
 {
   Filament        f;
   const PetscInt  n = N * dim, m = (n + 1) * (n + 1);
-  const PetscReal t = 0.3, shifts[2] = {0, 1e3};
+  const PetscReal t = 0.3, shifts[2] = {0, 1e3}, near[3] = {1e3, 1e3 + 1e-3, 1e3 + 2e-3};
   PetscReal      *R, *P, *Pref, *b, *x;
 
   PetscFunctionBeginUser;
@@ -265,48 +310,26 @@ static PetscErrorCode CompareStep(PetscInt N, PetscInt dim, FilamentHydro hydro,
         const PetscReal e = MatrixError(m, P, Pref);
         if (!(e <= *worst)) *worst = PetscIsNanReal(e) ? PETSC_MAX_REAL : e;
       }
-      if (!host && is == 1) { /* x = P^{-1} b on the device against PETSc's LU of Pref */
-        Mat       A, F;
-        Vec       vb, vx;
-        IS        row, col;
+    }
+    for (PetscInt solver = 0; solver < 2; solver++) {
+      FilamentStepStats st;
+      PetscCall(FilamentCUDAStepSetSolver(f, solver ? FILAMENT_STEP_SOLVER_INVERSE : FILAMENT_STEP_SOLVER_LU));
+      for (PetscInt is = 0; is < 3; is++) {
         PetscBool singular;
-        PetscReal e = 0, s = 0;
-        for (PetscInt k = 0; k <= n; k++) PetscCall(PetscRandomGetValueReal(rnd, &b[k]));
+        PetscReal bdev, bref, diff;
+        PetscCall(StepMatrixCPU(f, t, R, near[is], Pref));
+        PetscCall(FilamentCUDAStepAssemble(f, t, R, near[is]));
         PetscCall(FilamentCUDAStepFactor(f, &singular));
-        PetscCheck(!singular, PETSC_COMM_SELF, PETSC_ERR_PLIB, "the device LU found P singular at shift %g", (double)shifts[is]);
-        PetscCall(FilamentCUDAStepSolve(f, b, x));
-        PetscCall(MatCreateSeqDense(PETSC_COMM_SELF, n + 1, n + 1, Pref, &A));
-        PetscCall(MatGetOrdering(A, MATORDERINGNATURAL, &row, &col));
-        PetscCall(MatGetFactor(A, MATSOLVERPETSC, MAT_FACTOR_LU, &F));
-        PetscCall(MatLUFactorSymbolic(F, A, row, col, NULL));
-        PetscCall(MatLUFactorNumeric(F, A, NULL));
-        PetscCall(VecCreateSeqWithArray(PETSC_COMM_SELF, 1, n + 1, b, &vb));
-        PetscCall(VecDuplicate(vb, &vx));
-        PetscCall(MatSolve(F, vb, vx));
-        {
-          const PetscScalar *xr;
-          PetscReal          bdev, bref;
-          PetscCall(VecGetArrayRead(vx, &xr));
-          for (PetscInt k = 0; k <= n; k++) {
-            const PetscReal dk = PetscAbsReal(x[k] - xr[k]);
-            if (!(dk <= e)) e = dk;
-            s = PetscMax(s, PetscAbsReal(xr[k]));
-          }
-          bdev = BackwardError(n + 1, Pref, x, b);
-          bref = BackwardError(n + 1, Pref, xr, b);
-          PetscCall(VecRestoreArrayRead(vx, &xr));
-          /* the solutions differ by up to cond(P) x rounding (1.3e-10 at N = 256 on an H100): the test is
-             the device solve's backward error, which a stable LU keeps at ~n eps whatever cond(P) */
-          if (!(bdev <= PetscMax(TEST_SOLVE_TOL, 10 * bref))) *solve_fail = PETSC_TRUE;
-          if (!(bdev <= *worst_solve)) *worst_solve = bdev;
-          if (!(e / s <= *worst_diff)) *worst_diff = e / s;
-        }
-        PetscCall(VecDestroy(&vb));
-        PetscCall(VecDestroy(&vx));
-        PetscCall(ISDestroy(&row));
-        PetscCall(ISDestroy(&col));
-        PetscCall(MatDestroy(&F));
-        PetscCall(MatDestroy(&A));
+        PetscCheck(!singular, PETSC_COMM_SELF, PETSC_ERR_PLIB, "the device step found P singular at shift %g", (double)near[is]);
+        PetscCall(SolveAgainstPETSc(f, n + 1, Pref, rnd, b, x, &bdev, &bref, &diff));
+        if (!(bdev <= PetscMax(TEST_SOLVE_TOL, 10 * bref))) *solve_fail = PETSC_TRUE;
+        if (!(bdev <= *worst_solve)) *worst_solve = bdev;
+        if (!(diff <= *worst_diff)) *worst_diff = diff;
+      }
+      PetscCall(FilamentCUDAStepGetStats(f, &st));
+      if (solver && (st.fresh != 1 || st.updates < 3 || st.fallbacks)) {
+        *solve_fail = PETSC_TRUE;
+        PetscCall(PetscPrintf(PETSC_COMM_WORLD, "FAIL inverse solver, chain %" PetscInt_FMT ": %" PetscInt64_FMT " inverses from an LU (expected 1), %" PetscInt64_FMT " updates (>= 3), %" PetscInt64_FMT " solves by the LU (0)\n", kind, st.fresh, st.updates, st.fallbacks));
       }
     }
   }
@@ -343,7 +366,7 @@ static PetscErrorCode StepCases(PetscBool host, const PetscInt Ns[], PetscInt nN
           }
         }
   PetscCall(PetscPrintf(PETSC_COMM_WORLD, "test_cuda: step matrix (%s): %" PetscInt_FMT " cases x 6 chains x 2 shifts, largest relative difference %g (tolerance 1e-12), %" PetscInt_FMT " failure(s)\n", host ? "kernel code on the host" : "device", ncase, (double)wa, *nfail));
-  if (!host) PetscCall(PetscPrintf(PETSC_COMM_WORLD, "test_cuda: device LU solves: largest backward error %g (tolerance %g or 10x PETSc's), largest difference from PETSc's solutions %g relative\n", (double)ws, TEST_SOLVE_TOL, (double)wd));
+  PetscCall(PetscPrintf(PETSC_COMM_WORLD, "test_cuda: %s solves (LU and inverse): largest backward error %g (tolerance %g or 10x PETSc's), largest difference from PETSc's solutions %g relative\n", host ? "host-run device step" : "device", (double)ws, TEST_SOLVE_TOL, (double)wd));
   PetscFunctionReturn(0);
 }
 #endif

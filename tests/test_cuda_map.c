@@ -1,24 +1,43 @@
-/* -test_emulate (no GPU needed): the device step's path with its kernels' host code and LAPACK
-   (-integ_jacobian_emulate) against the CPU path, for one period and for the frozen replay of its steps (the second
-   TS, which shares the step matrix), to 1e-8 at N = 32; this checks the integrator's PCSHELL, its refactoring after
-   every IJacobian and the sharing, everything of the device step but the device.
-   A whole one-period map on the GPU against the CPU: the same integrator from the same start (1) all on the CPU,
-   (2) with the velocity from the CUDA kernel (-mobility_type cuda) and the step's Jacobian and LU on the host
-   (-integ_jacobian_type cpu), (3) with the velocity, Jacobian, LU and solves on the device (-integ_jacobian_type
-   cuda); the end states of (2) and (3) must agree with (1) to the map's accuracy at this tolerance (1e-7).
+/* -test_emulate (no GPU needed): the device step's path run on the host (its kernels' code, BLAS and LAPACK;
+   -integ_jacobian_emulate) with each of its two solvers, LU and inverse, against the CPU path, for one period and for
+   the frozen replay of its steps (the second TS, which shares the step matrix), to 1e-8 at N = 32; this checks the
+   integrator's PCSHELL, its refactoring after every IJacobian, the sharing and the inverse solver's logic (its
+   Newton-Schulz updates must serve most steps, no solve may fall back to the LU, every accepted solve's backward
+   error is <= 1e-14), everything of the device step but the device.
+   Without -test_emulate, a whole one-period map on the GPU against the CPU: the same integrator from the same start
+   (1) all on the CPU, (2) with the velocity from the CUDA kernel (-mobility_type cuda) and the step's Jacobian and LU
+   on the host (-integ_jacobian_type cpu), (3) with the velocity, Jacobian and the solves on the device
+   (-integ_jacobian_type cuda) by cuSOLVER's LU, (4) the same by the inverse solver; the end states of (2)-(4) must
+   agree with (1) to the map's accuracy at this tolerance (1e-7), and (4) obeys the solver checks above.
    Exits 77 (skipped) without a CUDA device. */
 #include <private/filamentimpl.h>
 #include <integrator.h>
 
-static PetscErrorCode Emulated(PetscInt N, PetscReal tol)
+/* the inverse solver's checks; prints what the solver did */
+static PetscErrorCode CheckSolver(Filament f, const char *name, PetscBool inverse, PetscBool *ok)
 {
-  Filament   f[2];
-  Integrator in[2];
-  PetscInt   n;
-  PetscReal *R0, *R1[2], *Rf[2], T, d = 0, df = 0;
+  FilamentStepStats st;
 
   PetscFunctionBeginUser;
-  for (PetscInt k = 0; k < 2; k++) {
+  PetscCall(FilamentCUDAStepGetStats(f, &st));
+  PetscCall(PetscPrintf(PETSC_COMM_SELF, "  %s: %" PetscInt64_FMT " factors (%" PetscInt64_FMT " from an LU, %" PetscInt64_FMT " Newton-Schulz updates), %" PetscInt64_FMT " solves, %.2f corrections a solve, %" PetscInt64_FMT " late, %" PetscInt64_FMT " by the LU; max ||I - P X||_F %.2e, max backward error %.2e\n", name, st.factors, st.fresh, st.updates, st.solves, st.solves ? (double)st.corrections / (double)st.solves : 0.0, st.late, st.fallbacks, (double)st.emax, (double)st.bemax));
+  *ok = PETSC_TRUE;
+  if (inverse) *ok = (PetscBool)(st.factors > 0 && st.updates >= st.factors / 2 && st.fallbacks == 0 && st.bemax <= 1e-14);
+  if (!*ok) PetscCall(PetscPrintf(PETSC_COMM_SELF, "FAIL %s: the inverse solver must update at least half its factors, fall back on no solve and keep backward errors <= 1e-14\n", name));
+  PetscFunctionReturn(0);
+}
+
+static PetscErrorCode Emulated(PetscInt N, PetscReal tol, PetscBool *pass)
+{
+  const char *name[3] = {"cpu", "emulated device step, LU", "emulated device step, inverse"};
+  Filament    f[3];
+  Integrator  in[3];
+  PetscInt    n;
+  PetscReal  *R0, *R1[3], *Rf[3], T, d[3] = {0, 0, 0}, df[3] = {0, 0, 0};
+
+  PetscFunctionBeginUser;
+  *pass = PETSC_TRUE;
+  for (PetscInt k = 0; k < 3; k++) {
     IntegratorStats st;
     PetscCall(FilamentCreate(PETSC_COMM_SELF, &f[k]));
     PetscCall(FilamentSetBeads(f[k], N, 2));
@@ -28,43 +47,52 @@ static PetscErrorCode Emulated(PetscInt N, PetscReal tol)
     if (k) {
       PetscCall(PetscOptionsSetValue(NULL, "-integ_jacobian_type", "cuda"));
       PetscCall(PetscOptionsSetValue(NULL, "-integ_jacobian_emulate", "1"));
+      PetscCall(PetscOptionsSetValue(NULL, "-integ_step_solver", k == 1 ? "lu" : "inverse"));
     }
     PetscCall(IntegratorSetFromOptions(in[k]));
     PetscCall(PetscOptionsClearValue(NULL, "-integ_jacobian_type"));
     PetscCall(PetscOptionsClearValue(NULL, "-integ_jacobian_emulate"));
+    PetscCall(PetscOptionsClearValue(NULL, "-integ_step_solver"));
     PetscCall(FilamentGetStateSize(f[k], &n));
-    if (!k) PetscCall(PetscMalloc5(n, &R0, n, &R1[0], n, &R1[1], n, &Rf[0], n, &Rf[1]));
+    if (!k) PetscCall(PetscMalloc7(n, &R0, n, &R1[0], n, &R1[1], n, &R1[2], n, &Rf[0], n, &Rf[1], n, &Rf[2]));
     PetscCall(FilamentInitialState(f[k], R0));
     PetscCall(FilamentGetPeriod(f[k], &T));
     PetscCall(IntegratorIntegrate(in[k], 0, T, R0, R1[k]));
     PetscCall(IntegratorIntegrateFrozen(in[k], R0, Rf[k])); /* the second TS, on the same recorded steps */
     PetscCall(IntegratorGetStats(in[k], &st));
-    PetscCall(PetscPrintf(PETSC_COMM_SELF, "N = %" PetscInt_FMT " %s: %" PetscInt_FMT " steps, %" PetscInt_FMT " Jacobians, %" PetscInt_FMT " linear solves\n", N, k ? "emulated device step" : "cpu", st.steps, st.jac, st.solves));
-    PetscCheck(!k || f[k]->emuP, PETSC_COMM_SELF, PETSC_ERR_PLIB, "the emulated device step was not used");
+    PetscCall(PetscPrintf(PETSC_COMM_SELF, "N = %" PetscInt_FMT " %s: %" PetscInt_FMT " steps, %" PetscInt_FMT " Jacobians, %" PetscInt_FMT " linear solves\n", N, name[k], st.steps, st.jac, st.solves));
+    PetscCheck(!k || f[k]->cudastep, PETSC_COMM_SELF, PETSC_ERR_PLIB, "the emulated device step was not used");
+    if (k) {
+      PetscBool ok;
+      PetscCall(CheckSolver(f[k], name[k], (PetscBool)(k == 2), &ok));
+      if (!ok) *pass = PETSC_FALSE;
+    }
   }
-  for (PetscInt i = 0; i < n; i++) {
-    const PetscReal e = PetscAbsReal(R1[0][i] - R1[1][i]), ef = PetscAbsReal(Rf[0][i] - Rf[1][i]);
-    if (!(e <= d)) d = e;
-    if (!(ef <= df)) df = ef;
+  for (PetscInt k = 1; k < 3; k++) {
+    for (PetscInt i = 0; i < n; i++) {
+      const PetscReal e = PetscAbsReal(R1[0][i] - R1[k][i]), ef = PetscAbsReal(Rf[0][i] - Rf[k][i]);
+      if (!(e <= d[k])) d[k] = e; /* a NaN fails */
+      if (!(ef <= df[k])) df[k] = ef;
+    }
+    PetscCall(PetscPrintf(PETSC_COMM_SELF, "cpu vs %s: one period %.3e, frozen replay %.3e (max |dR| / L, tolerance %.1e)\n", name[k], (double)d[k], (double)df[k], (double)tol));
+    if (!(d[k] <= tol && df[k] <= tol)) *pass = PETSC_FALSE;
   }
-  PetscCall(PetscPrintf(PETSC_COMM_SELF, "cpu vs emulated device step: one period %.3e, frozen replay %.3e (max |dR| / L, tolerance %.1e)\n", (double)d, (double)df, (double)tol));
-  for (PetscInt k = 0; k < 2; k++) {
+  for (PetscInt k = 0; k < 3; k++) {
     PetscCall(IntegratorDestroy(&in[k]));
     PetscCall(FilamentDestroy(&f[k]));
   }
-  PetscCall(PetscFree5(R0, R1[0], R1[1], Rf[0], Rf[1]));
-  PetscCheck(d <= tol && df <= tol, PETSC_COMM_SELF, PETSC_ERR_NOT_CONVERGED, "the emulated device step differs from the CPU path by more than %g", (double)tol);
+  PetscCall(PetscFree7(R0, R1[0], R1[1], R1[2], Rf[0], Rf[1], Rf[2]));
   PetscFunctionReturn(0);
 }
 
 int main(int argc, char **argv)
 {
-  Filament   f[3];
-  Integrator in[3];
-  const char *name[3] = {"cpu", "cuda velocity, host LU", "cuda velocity, device LU"};
-  PetscInt   N = 64, n;
-  PetscReal *R0, *R1[3], T, d[3] = {0, 0, 0}, tol = 1e-7;
-  PetscBool  have, emulate = PETSC_FALSE;
+  const char *name[4] = {"cpu", "cuda velocity, host LU", "cuda velocity, device LU", "cuda velocity, device inverse"};
+  Filament    f[4];
+  Integrator  in[4];
+  PetscInt    N = 64, n;
+  PetscReal  *R0, *R1[4], T, d[4] = {0, 0, 0, 0}, tol = 1e-7;
+  PetscBool   have, emulate = PETSC_FALSE, pass = PETSC_TRUE;
 
   PetscFunctionBeginUser;
   PetscCall(PetscInitialize(&argc, &argv, NULL, NULL));
@@ -72,9 +100,9 @@ int main(int argc, char **argv)
   PetscCall(PetscOptionsGetReal(NULL, NULL, "-test_tol", &tol, NULL));
   PetscCall(PetscOptionsGetBool(NULL, NULL, "-test_emulate", &emulate, NULL));
   if (emulate) {
-    PetscCall(Emulated(N, tol));
+    PetscCall(Emulated(N, tol, &pass));
     PetscCall(PetscFinalize());
-    return 0;
+    return pass ? 0 : 1;
   }
   PetscCall(FilamentCUDAAvailable(&have));
   if (!have) {
@@ -82,8 +110,8 @@ int main(int argc, char **argv)
     PetscCall(PetscFinalize());
     return 77;
   }
-  for (PetscInt k = 0; k < 3; k++) {
-    PetscLogDouble t0, t1;
+  for (PetscInt k = 0; k < 4; k++) {
+    PetscLogDouble  t0, t1;
     IntegratorStats st;
     PetscCall(FilamentCreate(PETSC_COMM_SELF, &f[k]));
     PetscCall(FilamentSetBeads(f[k], N, 2));
@@ -91,11 +119,13 @@ int main(int argc, char **argv)
     PetscCall(FilamentSetUp(f[k]));
     PetscCall(IntegratorCreate(f[k], &in[k]));
     PetscCall(IntegratorSetFrame(in[k], INTEGRATOR_FRAME_LAB)); /* the device paths integrate in lab axes: compare like with like */
-    PetscCall(PetscOptionsSetValue(NULL, "-integ_jacobian_type", k == 2 ? "cuda" : "cpu"));
+    PetscCall(PetscOptionsSetValue(NULL, "-integ_jacobian_type", k >= 2 ? "cuda" : "cpu"));
+    PetscCall(PetscOptionsSetValue(NULL, "-integ_step_solver", k == 3 ? "inverse" : "lu"));
     PetscCall(IntegratorSetFromOptions(in[k]));
     PetscCall(PetscOptionsClearValue(NULL, "-integ_jacobian_type"));
+    PetscCall(PetscOptionsClearValue(NULL, "-integ_step_solver"));
     PetscCall(FilamentGetStateSize(f[k], &n));
-    if (!k) PetscCall(PetscMalloc4(n, &R0, n, &R1[0], n, &R1[1], n, &R1[2]));
+    if (!k) PetscCall(PetscMalloc5(n, &R0, n, &R1[0], n, &R1[1], n, &R1[2], n, &R1[3]));
     PetscCall(FilamentInitialState(f[k], R0));
     PetscCall(FilamentGetPeriod(f[k], &T));
     PetscCall(PetscTime(&t0));
@@ -103,19 +133,25 @@ int main(int argc, char **argv)
     PetscCall(PetscTime(&t1));
     PetscCall(IntegratorGetStats(in[k], &st));
     PetscCall(PetscPrintf(PETSC_COMM_SELF, "N = %" PetscInt_FMT " %s: one period %.3f s, %" PetscInt_FMT " steps, %" PetscInt_FMT " RHS, %" PetscInt_FMT " Jacobians\n", N, name[k], t1 - t0, st.steps, st.rhs, st.jac));
+    if (k >= 2) {
+      PetscBool ok;
+      PetscCall(CheckSolver(f[k], name[k], (PetscBool)(k == 3), &ok));
+      if (!ok) pass = PETSC_FALSE;
+    }
   }
-  for (PetscInt k = 1; k < 3; k++) {
+  for (PetscInt k = 1; k < 4; k++) {
     for (PetscInt i = 0; i < n; i++) {
       const PetscReal e = PetscAbsReal(R1[0][i] - R1[k][i]);
       if (!(e <= d[k])) d[k] = e; /* a NaN fails */
     }
     PetscCall(PetscPrintf(PETSC_COMM_SELF, "one-period map, cpu vs %s: max |R_cpu - R| / L = %.3e (tolerance %.1e)\n", name[k], (double)d[k], (double)tol));
+    if (!(d[k] <= tol)) pass = PETSC_FALSE;
   }
-  for (PetscInt k = 0; k < 3; k++) {
+  for (PetscInt k = 0; k < 4; k++) {
     PetscCall(IntegratorDestroy(&in[k]));
     PetscCall(FilamentDestroy(&f[k]));
   }
-  PetscCall(PetscFree4(R0, R1[0], R1[1], R1[2]));
+  PetscCall(PetscFree5(R0, R1[0], R1[1], R1[2], R1[3]));
   PetscCall(PetscFinalize());
-  return d[1] <= tol && d[2] <= tol ? 0 : 1;
+  return pass ? 0 : 1;
 }

@@ -3,6 +3,10 @@
 #include <filament.h>
 #include <petscblaslapack.h>
 
+/* the device step's linear solver (cuda/ofcuda.h: OFCUDA_STEP_LU, OFCUDA_STEP_INVERSE, in that order) */
+typedef enum { FILAMENT_STEP_SOLVER_LU, FILAMENT_STEP_SOLVER_INVERSE } FilamentStepSolver;
+PETSC_INTERN const char *const FilamentStepSolvers[];
+
 struct _p_Filament {
   MPI_Comm             comm;
   PetscInt             N, dim;
@@ -24,11 +28,8 @@ struct _p_Filament {
   void      *cuda; /* ofcuda context, opaque here */
   void      *cudastep; /* ofcuda_step: the implicit step's matrix on the device, created on first use */
   PetscReal *band;     /* work: banded force Jacobian (N x 5 x 9) and (dG/dt) R (n) for the device step */
-  PetscBool  step_emulate; /* tests: the device step's path with its kernels' host code and LAPACK instead of a GPU */
-  PetscReal *emuP;         /* the emulated step matrix (n + 1)^2, LU-factored in place */
-  PetscBLASInt *emupiv;
-  PetscReal    *emux;    /* the emulated solve's result, between SolveStart and SolveFinish */
-  PetscBool     emusing; /* the emulated factorization's zero pivot, between FactorStart and FactorFinish */
+  PetscBool  step_emulate; /* tests: the device step on the host (its kernels' code, BLAS and LAPACK), no GPU needed */
+  FilamentStepSolver step_solver; /* the device step's solver: FILAMENT_STEP_SOLVER_LU or _INVERSE (-integ_step_solver) */
   PetscReal    *ensBH;   /* FilamentCUDAVelocityEnsemble on this (member 0): the members' B, then their H */
   PetscInt      nens;    /* its capacity, members */
   PetscReal    *jvw;     /* work of FilamentVelocityJacobianApply(): the force band, then directions and their dF */
@@ -65,3 +66,12 @@ PETSC_INTERN PetscErrorCode FilamentCUDAStepFactorStart(Filament);
 PETSC_INTERN PetscErrorCode FilamentCUDAStepFactorFinish(Filament, PetscBool *singular);
 PETSC_INTERN PetscErrorCode FilamentCUDAStepSolveStart(Filament, const PetscReal b[]);
 PETSC_INTERN PetscErrorCode FilamentCUDAStepSolveFinish(Filament, PetscReal x[]);
+/* What the device step's solver did since the step was created: factors, inverses rebuilt from an LU, Newton-Schulz
+   updates, solves, corrections, solves by the LU, the largest ||I - P X||_F and accepted backward error (see
+   cuda/ofcuda.h). All zero before the first assembly or with no CUDA build. */
+typedef struct {
+  PetscInt64 factors, fresh, updates, solves, corrections, late, fallbacks;
+  PetscReal  emax, bemax;
+} FilamentStepStats;
+PETSC_INTERN PetscErrorCode FilamentCUDAStepGetStats(Filament, FilamentStepStats *);
+PETSC_INTERN PetscErrorCode FilamentCUDAStepSetSolver(Filament, FilamentStepSolver);

@@ -1,0 +1,40 @@
+#!/usr/bin/env bash
+# device_step.sh: the device step's checks and timings in one device call (issue #30), with the card named in every
+# log. Checks: test_cuda (right-hand side; step matrix; LU and inverse solves against PETSc's LU), test_ensemble
+# -test_device with each solver, test_cuda_map -test_N 256 (one period: cpu, GPU velocity + host LU, device LU, device
+# inverse; each against the cpu). Timings: one period at N = 256 with each solver under -log_view, the inverse solver
+# with at most 1, 2 and 3 Newton-Schulz updates a step, and the headline orbit on the GPU.
+#   usage (device): OUT=$OUT [DEADLINE=540] bash bench/device_step.sh   (needs .bundle/bundle.tar.xz; docs/gpu.md)
+case "${1:-}" in -h|--help) sed -n '2,/^[^#]/{/^#/s/^# \{0,1\}//p}' "$0"; exit 0;; esac
+set -uo pipefail
+out=${OUT:?}
+mkdir -p "$out"
+t0=$(date +%s)
+left() { echo $((${DEADLINE:-540} - ($(date +%s) - t0))); }
+gpu=$(nvidia-smi --query-gpu=name,driver_version --format=csv,noheader 2>/dev/null | head -n 1)
+{ echo "${gpu:-no GPU visible}"; nproc; grep -m1 'model name' /proc/cpuinfo; git rev-parse HEAD 2>/dev/null; } > "$out/device.txt"
+[ -x unpacked/bundle/run.sh ] || { mkdir -p unpacked && tar -C unpacked -xJf .bundle/bundle.tar.xz; }
+B=$PWD/unpacked/bundle
+export OPENBLAS_CORETYPE=Haswell
+run() { # run LOG LIMIT PROG ARGS...: appends to $out/LOG; the limit never reaches past DEADLINE
+  local log=$1 lim=$2; shift 2
+  [ "$lim" -gt "$(left)" ] && lim=$(left)
+  [ "$lim" -gt 5 ] || { echo "== $* skipped: no time left" | tee -a "$out/$log"; return; }
+  echo "== $* [$gpu] (limit ${lim} s)" | tee -a "$out/$log"
+  /usr/bin/time -f "wall %e s" timeout "$lim" "$B/run.sh" "$@" >> "$out/$log" 2>&1
+  echo "exit $?" >> "$out/$log"
+  tail -n 3 "$out/$log"
+}
+run tests.txt 60 test_cuda
+run tests.txt 60 test_ensemble -test_device
+run tests.txt 60 test_ensemble -test_device -integ_step_solver inverse
+run tests.txt 200 test_cuda_map -test_N 256
+for s in lu inverse; do
+  run period.txt 40 orbitevolve -N 256 -periods 1 -mobility_type cuda -integ_step_solver $s -o /tmp/p.h5 -o_overwrite -log_view
+done
+for k in 1 2; do
+  echo "OFCUDA_NS_MAX=$k" >> "$out/period.txt"
+  OFCUDA_NS_MAX=$k run period.txt 40 orbitevolve -N 256 -periods 1 -mobility_type cuda -integ_step_solver inverse -o /tmp/p.h5 -o_overwrite
+done
+run headline.txt "$(left)" orbitfind -p 2 -mu 0.84e6 -snes_monitor -mobility_type cuda -integ_step_solver inverse -o /tmp/h.h5 -o_overwrite
+echo "device_step: $(( $(date +%s) - t0 )) s" | tee -a "$out/device.txt"
