@@ -59,7 +59,7 @@ const char *ofcuda_error_string(int code);
    - OFCUDA_STEP_INVERSE: an explicit approximate inverse X of P kept from step to step. factor measures
      E = I - P X (one GEMM, ||E||_F to the host), applies Newton-Schulz updates X <- X + X E (E -> E^2, one GEMM
      each and one more to square E) until ||E||_F^(2^k) <= 1e-8 (at most 3), and rebuilds X from an LU only when
-     ||E||_F >= 1/2. A solve is x = X b plus corrections x += X (b - P x), every
+     ||E||_F >= 1/2 and, measured, ||E^2||_F >= 1/2 too. A solve is x = X b plus corrections x += X (b - P x), every
      one two matrix-vector products, until the residual's backward error ||b - P x|| / (||P||_F ||x|| + ||b||) is
      <= tol; that final residual is computed and checked on every solve, so a solve is as accurate as the LU's or
      falls back to the LU. Both keep the error control of the step unchanged. */
@@ -72,6 +72,7 @@ typedef struct {
   long   factors, fresh, updates; /* factor calls; inverses built from an LU; Newton-Schulz updates */
   long   solves, corrections;     /* solves; corrections x += X r over all solves (the inverse solver) */
   long   late, fallbacks;         /* solves that needed corrections beyond the planned ones; solves done by the LU */
+  long   rescued;                 /* factors with ||E||_F >= 1/2 whose ||E^2||_F was below it: updated, not rebuilt */
   double emax, bemax;             /* largest ||I - P X||_F seen at a factor; largest accepted backward error */
 } ofcuda_step_stats;
 

@@ -357,6 +357,7 @@ extern "C" int ofcuda_step_assemble_host(int N, int dim, const double *R, const 
 /* ------------------------------------------------------------------ the object */
 
 #define OFC_EMAX     0.5   /* ||I - P X||_F from which X is rebuilt from an LU rather than updated */
+#define OFC_ETRY     1e3   /* below it, ||E^2||_F is measured first: X is rebuilt only if that is >= OFC_EMAX too */
 #define OFC_MAXCORR  16    /* corrections a solve may take before it falls back to the LU */
 #define OFC_TOL      1e-14 /* default backward error of an inverse-solver solve */
 #define OFC_NS_MAX    3     /* Newton-Schulz updates a factor may make */
@@ -376,7 +377,7 @@ struct ofcuda_step {
   cudaStream_t       stream;
   cusolverDnHandle_t cus;
   cublasHandle_t     blas;
-  double            *dP, *dLU, *dX, *dT, *dE; /* P; its LU; the inverse X and a second buffer; E = I - P X */
+  double            *dP, *dLU, *dX, *dT, *dE, *dS; /* P; its LU; the inverse X and a second buffer; E = I - P X; E^2 */
   double            *dwork, *din, *db, *dr;   /* getrf workspace; the assembly's inputs; a solve's b and residual */
   double            *dx;                      /* a solve's x, then the norms of its residuals (n + OFC_MAXCORR + 2) */
   double            *dq;                      /* ||E||_F and ||P||_F */
@@ -493,6 +494,7 @@ static int ofc_step_alloc(ofcuda_step *s)
   OFC_STEP_TRY(ofc_alloc(s, &s->dX, nn));
   OFC_STEP_TRY(ofc_alloc(s, &s->dT, nn));
   OFC_STEP_TRY(ofc_alloc(s, &s->dE, nn));
+  OFC_STEP_TRY(ofc_alloc(s, &s->dS, nn));
   OFC_STEP_TRY(ofc_alloc(s, &s->din, ofc_step_in_size(s->N, s->dim)));
   OFC_STEP_TRY(ofc_alloc(s, &s->db, s->n));
   OFC_STEP_TRY(ofc_alloc(s, &s->dr, s->n));
@@ -558,6 +560,7 @@ extern "C" int ofcuda_step_destroy(ofcuda_step *s)
   ofc_free(s, s->dX);
   ofc_free(s, s->dT);
   ofc_free(s, s->dE);
+  ofc_free(s, s->dS);
   ofc_free(s, s->din);
   ofc_free(s, s->db);
   ofc_free(s, s->dr);
@@ -681,6 +684,18 @@ static int ofc_inverse_fresh(ofcuda_step *s, int *singular)
   return 0;
 }
 
+/* X <- X + X E (the residual becomes E^2), the old X kept in the second buffer */
+static int ofc_update(ofcuda_step *s)
+{
+  double *t = s->dX;
+  s->dX     = s->dT;
+  s->dT     = t;
+  OFC_STEP_TRY(ofc_copy(s, s->dX, s->dT, (size_t)s->n * s->n));
+  OFC_STEP_TRY(ofc_gemm(s, 1, s->dT, s->dE, 1, s->dX));
+  s->st.updates++;
+  return 0;
+}
+
 extern "C" int ofcuda_step_factor_start(ofcuda_step *s)
 {
   s->st.factors++;
@@ -705,7 +720,26 @@ extern "C" int ofcuda_step_factor_finish(ofcuda_step *s, int *singular)
   s->pnorm  = s->hq[1];
   s->use_lu = 0;
   e         = s->have_inv ? s->hq[0] : INFINITY;
-  if (getenv("OFC_DEBUG")) fprintf(stderr, "factor: e %g pnorm %g\n", e, s->pnorm);
+  if (e >= OFC_EMAX && e < OFC_ETRY) {
+    /* ||E||_F bounds the spectral radius loosely (by up to sqrt(n)); the updated X's residual is E^2, so measure
+       that (a GEMM and a wait, against ~2 ms for an LU and an inverse) and keep the update if it is small enough */
+    double e2;
+    OFC_STEP_TRY(ofc_gemm(s, 1, s->dE, s->dE, 0, s->dS));
+    OFC_STEP_TRY(ofc_nrm2(s, s->n * s->n, s->dS, &s->dq[0]));
+    if (!s->host) OFC_STEP_TRY(cudaMemcpyAsync(s->hq, s->dq, sizeof(double), cudaMemcpyDeviceToHost, s->stream));
+    OFC_STEP_TRY(ofc_wait(s));
+    e2 = s->hq[0];
+    if (e > s->st.emax) s->st.emax = e;
+    if (e2 < OFC_EMAX) {
+      double *t;
+      OFC_STEP_TRY(ofc_update(s));
+      t     = s->dE;
+      s->dE = s->dS;
+      s->dS = t;
+      e     = e2;
+      s->st.rescued++;
+    } else e = INFINITY;
+  }
   if (!(e < OFC_EMAX)) {
     OFC_STEP_TRY(ofc_inverse_fresh(s, singular));
     if (*singular) {
@@ -713,7 +747,6 @@ extern "C" int ofcuda_step_factor_finish(ofcuda_step *s, int *singular)
       return 0;
     }
     e = s->hq[0];
-    if (getenv("OFC_DEBUG")) fprintf(stderr, "  fresh: e %g\n", e);
     if (!(e < OFC_EMAX)) { /* P so ill-conditioned that its computed inverse is not one: the LU serves this step */
       s->use_lu   = 1;
       s->have_inv = 0;
@@ -725,19 +758,14 @@ extern "C" int ofcuda_step_factor_finish(ofcuda_step *s, int *singular)
   /* X <- X + X E, through the second buffer; while the bound e^(2^k) on the residual is above OFC_NS_TARGET, square
      E (the new residual) and update again: a GEMM each, against a correction per stage solve (eight a step) */
   for (int k = 0; k < s->ns_max && e > 0; k++) {
-    double *t;
     if (k) {
-      OFC_STEP_TRY(ofc_gemm(s, 1, s->dE, s->dE, 0, s->dT));
+      double *t;
+      OFC_STEP_TRY(ofc_gemm(s, 1, s->dE, s->dE, 0, s->dS));
       t     = s->dE;
-      s->dE = s->dT;
-      s->dT = t;
+      s->dE = s->dS;
+      s->dS = t;
     }
-    t     = s->dX;
-    s->dX = s->dT;
-    s->dT = t;
-    OFC_STEP_TRY(ofc_copy(s, s->dX, s->dT, (size_t)s->n * s->n));
-    OFC_STEP_TRY(ofc_gemm(s, 1, s->dT, s->dE, 1, s->dX));
-    s->st.updates++;
+    OFC_STEP_TRY(ofc_update(s));
     e *= e;
     if (e <= OFC_NS_TARGET) break;
   }

@@ -215,6 +215,7 @@ PetscErrorCode FilamentCUDAStepGetStats(Filament f, FilamentStepStats *st)
   st->corrections = c.corrections;
   st->late        = c.late;
   st->fallbacks   = c.fallbacks;
+  st->rescued     = c.rescued;
   st->emax        = c.emax;
   st->bemax       = c.bemax;
   PetscFunctionReturn(0);

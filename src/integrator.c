@@ -842,7 +842,12 @@ PetscErrorCode IntegratorGetStepSolverSummary(Integrator in, char *buf, size_t l
   buf[0] = 0;
   if (!in->jac_cuda) PetscFunctionReturn(0);
   PetscCall(FilamentCUDAStepGetStats(in->fil, &st));
-  PetscCall(PetscSNPrintf(buf, len, "device step (%s): %" PetscInt64_FMT " factors, %" PetscInt64_FMT " inverses from an LU, %" PetscInt64_FMT " Newton-Schulz updates, %" PetscInt64_FMT " solves with %.2f corrections each, %" PetscInt64_FMT " by the LU; max ||I - P X||_F %.2e, max backward error %.2e", FilamentStepSolvers[in->fil->step_solver], st.factors, st.fresh, st.updates, st.solves, st.solves ? (double)st.corrections / (double)st.solves : 0.0, st.fallbacks, (double)st.emax, (double)st.bemax));
+  PetscCall(PetscSNPrintf(buf, len,
+                          "device step (%s): %" PetscInt64_FMT " factors, %" PetscInt64_FMT " inverses from an LU (%" PetscInt64_FMT
+                          " spared by measuring E^2), %" PetscInt64_FMT " Newton-Schulz updates, %" PetscInt64_FMT
+                          " solves with %.2f corrections each, %" PetscInt64_FMT " by the LU; max ||I - P X||_F %.2e, max backward error %.2e",
+                          FilamentStepSolvers[in->fil->step_solver], st.factors, st.fresh, st.rescued, st.updates, st.solves,
+                          st.solves ? (double)st.corrections / (double)st.solves : 0.0, st.fallbacks, (double)st.emax, (double)st.bemax));
   PetscFunctionReturn(0);
 }
 

@@ -20,7 +20,12 @@ static PetscErrorCode CheckSolver(Filament f, const char *name, PetscBool invers
 
   PetscFunctionBeginUser;
   PetscCall(FilamentCUDAStepGetStats(f, &st));
-  PetscCall(PetscPrintf(PETSC_COMM_SELF, "  %s: %" PetscInt64_FMT " factors (%" PetscInt64_FMT " from an LU, %" PetscInt64_FMT " Newton-Schulz updates), %" PetscInt64_FMT " solves, %.2f corrections a solve, %" PetscInt64_FMT " late, %" PetscInt64_FMT " by the LU; max ||I - P X||_F %.2e, max backward error %.2e\n", name, st.factors, st.fresh, st.updates, st.solves, st.solves ? (double)st.corrections / (double)st.solves : 0.0, st.late, st.fallbacks, (double)st.emax, (double)st.bemax));
+  PetscCall(PetscPrintf(PETSC_COMM_SELF,
+                        "  %s: %" PetscInt64_FMT " factors (%" PetscInt64_FMT " from an LU, %" PetscInt64_FMT " spared by E^2, %" PetscInt64_FMT
+                        " Newton-Schulz updates), %" PetscInt64_FMT " solves, %.2f corrections a solve, %" PetscInt64_FMT " late, %" PetscInt64_FMT
+                        " by the LU; max ||I - P X||_F %.2e, max backward error %.2e\n",
+                        name, st.factors, st.fresh, st.rescued, st.updates, st.solves, st.solves ? (double)st.corrections / (double)st.solves : 0.0,
+                        st.late, st.fallbacks, (double)st.emax, (double)st.bemax));
   *ok = PETSC_TRUE;
   if (inverse) *ok = (PetscBool)(st.factors > 0 && st.updates >= st.factors / 2 && st.fallbacks == 0 && st.bemax <= 1e-14);
   if (!*ok) PetscCall(PetscPrintf(PETSC_COMM_SELF, "FAIL %s: the inverse solver must update at least half its factors, fall back on no solve and keep backward errors <= 1e-14\n", name));

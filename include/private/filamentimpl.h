@@ -70,7 +70,7 @@ PETSC_INTERN PetscErrorCode FilamentCUDAStepSolveFinish(Filament, PetscReal x[])
    updates, solves, corrections, solves by the LU, the largest ||I - P X||_F and accepted backward error (see
    cuda/ofcuda.h). All zero before the first assembly or with no CUDA build. */
 typedef struct {
-  PetscInt64 factors, fresh, updates, solves, corrections, late, fallbacks;
+  PetscInt64 factors, fresh, rescued, updates, solves, corrections, late, fallbacks;
   PetscReal  emax, bemax;
 } FilamentStepStats;
 PETSC_INTERN PetscErrorCode FilamentCUDAStepGetStats(Filament, FilamentStepStats *);
