@@ -3,7 +3,7 @@
 # log. Checks: test_cuda (right-hand side; step matrix; LU and inverse solves against PETSc's LU), test_ensemble
 # -test_device with each solver, test_cuda_map -test_N 256 (one period: cpu, GPU velocity + host LU, device LU, device
 # inverse; each against the cpu). Timings: one period at N = 256 with each solver under -log_view, the inverse solver
-# with at most 1, 2 and 3 Newton-Schulz updates a step, and the headline orbit on the GPU.
+# with at most 2 and 3 Newton-Schulz updates a step, and the headline orbit on the GPU.
 #   usage (device): OUT=$OUT [DEADLINE=540] bash bench/device_step.sh   (needs .bundle/bundle.tar.xz; docs/gpu.md)
 case "${1:-}" in -h|--help) sed -n '2,/^[^#]/{/^#/s/^# \{0,1\}//p}' "$0"; exit 0;; esac
 set -uo pipefail
@@ -32,7 +32,7 @@ run tests.txt 200 test_cuda_map -test_N 256
 for s in lu inverse; do
   run period.txt 40 orbitevolve -N 256 -periods 1 -mobility_type cuda -integ_step_solver $s -o /tmp/p.h5 -o_overwrite -log_view
 done
-for k in 1 2; do
+for k in 2; do
   echo "OFCUDA_NS_MAX=$k" >> "$out/period.txt"
   OFCUDA_NS_MAX=$k run period.txt 40 orbitevolve -N 256 -periods 1 -mobility_type cuda -integ_step_solver inverse -o /tmp/p.h5 -o_overwrite
 done
