@@ -65,7 +65,7 @@ if [ "$what" = all ] || [ "$what" = orbit ]; then
   section "orbit runs"
   run_bundled test_cuda_map.txt test_cuda_map -test_N 256
   # one period at N = 256: where the time goes (-log_view events FilRHS, FilJacobian, PCSetUp on the host;
-  # DeviceLUFactor, DeviceLUSolve with the step on the device): all on the host CPU, the GPU velocity with the host LU,
+  # DeviceStepFactor, DeviceStepSolve with the step on the device): all on the host CPU, the GPU velocity with the host LU,
   # and velocity, Jacobian, LU and solves on the GPU (the default with -mobility_type cuda)
   run_bundled evolve256_cpu.txt orbitevolve -N 256 -periods 1 -mobility_type cpu -integ_frame lab -o /tmp/evolve256_cpu.h5 -o_overwrite -log_view
   run_bundled evolve256_cuda_hostlu.txt orbitevolve -N 256 -periods 1 -mobility_type cuda -integ_jacobian_type cpu -o /tmp/evolve256_cuda_hostlu.h5 -o_overwrite -log_view

@@ -291,7 +291,7 @@ static PetscErrorCode IFunction(TS ts, PetscReal t, Vec X, Vec Xdot, Vec F, void
 }
 
 /* With the device step (-integ_jacobian_type cuda) P = shift I - J is assembled on the GPU and stays there: the host
-   Mat is only assembled again, so that its state says it changed and the KSP sets up its PC (DeviceLUSetUp: the
+   Mat is only assembled again, so that its state says it changed and the KSP sets up its PC (DeviceStepSetUp: the
    factorization) before the next solve. (The TS steps seen so far refactor anyway; this does not rely on it.) */
 static PetscErrorCode IJacobian(TS ts, PetscReal t, Vec X, Vec Xdot, PetscReal shift, Mat A, Mat P, void *ctx)
 {
@@ -312,10 +312,10 @@ static PetscErrorCode IJacobian(TS ts, PetscReal t, Vec X, Vec Xdot, PetscReal s
   PetscFunctionReturn(0);
 }
 
-/* The PC of the device step: LU by cuSOLVER on the device (FilamentCUDAStepFactor), one getrs per solve. Written as a
-   PCSHELL because PETSc 3.18 here has no CUDA: its own dense LU would need P on the host. A zero pivot is reported as
-   a PC failure, which the Rosenbrock step treats like PETSc's LU (a failed linear solve: the step is retried shorter). */
-static PetscErrorCode DeviceLUSetUp(PC pc)
+/* The PC of the device step (FilamentCUDAStepFactor, FilamentCUDAStepSolve): cuSOLVER's LU or the inverse solver on
+   the device (cuda/ofcuda.h). Written as a PCSHELL because PETSc 3.18 here has no CUDA: its own dense LU would need P
+   on the host. A singular P is reported as a PC failure, which the Rosenbrock step treats like PETSc's LU (a failed linear solve: the step is retried shorter). */
+static PetscErrorCode DeviceStepSetUp(PC pc)
 {
   Integrator in;
   PetscBool  singular;
@@ -329,7 +329,7 @@ static PetscErrorCode DeviceLUSetUp(PC pc)
   PetscFunctionReturn(0);
 }
 
-static PetscErrorCode DeviceLUApply(PC pc, Vec b, Vec x)
+static PetscErrorCode DeviceStepApply(PC pc, Vec b, Vec x)
 {
   Integrator         in;
   const PetscScalar *pb;
@@ -432,7 +432,7 @@ PetscErrorCode IntegratorCaptureLinearization(Integrator in, IntegratorLineariza
   PetscFunctionReturn(0);
 }
 
-static PetscErrorCode UseDeviceLU(Integrator in, TS ts)
+static PetscErrorCode UseDeviceStep(Integrator in, TS ts)
 {
   SNES snes;
   KSP  ksp;
@@ -445,9 +445,9 @@ static PetscErrorCode UseDeviceLU(Integrator in, TS ts)
   PetscCall(KSPGetPC(ksp, &pc));
   PetscCall(PCSetType(pc, PCSHELL));
   PetscCall(PCShellSetContext(pc, in));
-  PetscCall(PCShellSetName(pc, "dense LU on the device (cuSOLVER)"));
-  PetscCall(PCShellSetSetUp(pc, DeviceLUSetUp));
-  PetscCall(PCShellSetApply(pc, DeviceLUApply));
+  PetscCall(PCShellSetName(pc, in->fil->step_solver == FILAMENT_STEP_SOLVER_INVERSE ? "device step: inverse kept by Newton-Schulz (cuBLAS), checked solves" : "device step: dense LU (cuSOLVER)"));
+  PetscCall(PCShellSetSetUp(pc, DeviceStepSetUp));
+  PetscCall(PCShellSetApply(pc, DeviceStepApply));
   PetscFunctionReturn(0);
 }
 
@@ -628,8 +628,8 @@ PetscErrorCode IntegratorCreate(Filament fil, Integrator *integ)
   in->frame_req      = INTEGRATOR_FRAME_AUTO;
   PetscCall(PetscLogEventRegister("FilRHS", TS_CLASSID, &in->ev_rhs));
   PetscCall(PetscLogEventRegister("FilJacobian", TS_CLASSID, &in->ev_jac));
-  PetscCall(PetscLogEventRegister("DeviceLUFactor", TS_CLASSID, &in->ev_fac));
-  PetscCall(PetscLogEventRegister("DeviceLUSolve", TS_CLASSID, &in->ev_sol));
+  PetscCall(PetscLogEventRegister("DeviceStepFactor", TS_CLASSID, &in->ev_fac));
+  PetscCall(PetscLogEventRegister("DeviceStepSolve", TS_CLASSID, &in->ev_sol));
   PetscCall(PetscLogEventRegister("StepLUFactor", TS_CLASSID, &in->ev_hfac));
   PetscCall(PetscLogEventRegister("StepLUSolve", TS_CLASSID, &in->ev_hsol));
   PetscCall(TSCreate(PETSC_COMM_SELF, &in->ts));
@@ -751,8 +751,8 @@ PetscErrorCode IntegratorSetFromOptions(Integrator in)
       PetscBool have;
       PetscCall(FilamentCUDAAvailable(&have));
       PetscCheck(have || in->fil->step_emulate, PETSC_COMM_SELF, PETSC_ERR_SUP, "-integ_jacobian_type cuda: no CUDA device is visible to this process (or orbitfind was built without CUDA); use -integ_jacobian_type cpu");
-      PetscCall(UseDeviceLU(in, in->ts));
-      PetscCall(UseDeviceLU(in, in->frozen));
+      PetscCall(UseDeviceStep(in, in->ts));
+      PetscCall(UseDeviceStep(in, in->frozen));
     } else PetscCall(UseHostLU(in, in->ts));
   }
   PetscCall(TSGetAdapt(in->frozen, &adapt));
