@@ -2,7 +2,13 @@
    curvature (kappa, N-2 values; bead 0 at the origin, bond 0 along -init_angle, bond lengths a) or
    shape (positions of beads 1..N-1 relative to bead 0). Its derivative is a finite difference of the map with the
    step sequence frozen at the base point, a smooth function of the input: central (StrobeDerivativeStep, the
-   Floquet multipliers) or, for Newton's products, forward or central as -orbit_fd_type says (StrobeDerivative). */
+   Floquet multipliers) or, for Newton's products, forward or central as -orbit_fd_type says (StrobeDerivative).
+   Owns: its work space, the step record of the last adaptive evaluation (per leg), the tangent's linearizations and,
+   with -orbit_fd_batch, a twin filament and the Ensemble of a central difference's two replays. Borrows the
+   Integrator and its Filament (their creator destroys them after the Strobe); the map's parameter mu and its
+   tolerances are set through it (StrobeSetMu, StrobeSetAccuracy).
+   Lifecycle: StrobeCreate, the setters (StrobeSetPeriods, ...), StrobeSetFromOptions (options -orbit_*, read only),
+   StrobeSetUp (allocates; the operations call it where a setter left it out of date), the operations, StrobeDestroy. */
 #pragma once
 #include <integrator.h>
 
@@ -28,6 +34,11 @@ PETSC_EXTERN PetscErrorCode StrobeSetJacobian(Strobe, StrobeJacobian); /* before
 PETSC_EXTERN PetscErrorCode StrobeGetJacobian(Strobe, StrobeJacobian *);
 PETSC_EXTERN PetscErrorCode StrobeSetTangentPath(Strobe, StrobeTangentPath);
 PETSC_EXTERN PetscErrorCode StrobeSetFromOptions(Strobe); /* -orbit_space, -orbit_jacobian, -orbit_tangent_path, -orbit_fd_h, ... */
+PETSC_EXTERN PetscErrorCode StrobeSetUp(Strobe);
+PETSC_EXTERN PetscErrorCode StrobeSetMu(Strobe, PetscReal mu); /* the map's parameter (the filament's mu) */
+PETSC_EXTERN PetscErrorCode StrobeGetMu(Strobe, PetscReal *mu);
+PETSC_EXTERN PetscErrorCode StrobeSetAccuracy(Strobe, PetscReal rtol, PetscReal atol); /* PETSC_DEFAULT: the options' */
+PETSC_EXTERN PetscErrorCode StrobeGetAccuracy(Strobe, PetscReal *rtol, PetscReal *atol);
 PETSC_EXTERN PetscErrorCode StrobeDestroy(Strobe *);
 PETSC_EXTERN PetscErrorCode StrobeGetSize(Strobe, PetscInt *m);
 PETSC_EXTERN PetscErrorCode StrobeGetPeriods(Strobe, PetscInt *p);
@@ -45,6 +56,7 @@ PETSC_EXTERN PetscErrorCode StrobeFromPositions(Strobe, const PetscReal R[], Pet
 PETSC_EXTERN PetscErrorCode StrobeApply(Strobe, const PetscReal x[], PetscReal y[]);       /* adaptive steps, recorded */
 PETSC_EXTERN PetscErrorCode StrobeTryApply(Strobe, const PetscReal x[], PetscReal y[], PetscBool *ok, char why[], size_t len); /* integration failure: *ok false, why */
 PETSC_EXTERN PetscErrorCode StrobeApplyFrozen(Strobe, const PetscReal x[], PetscReal y[]); /* replays the last record */
+PETSC_EXTERN PetscErrorCode StrobeApplyFrozenAt(Strobe, const PetscReal x[], PetscReal mu, PetscReal y[]); /* at mu */
 PETSC_EXTERN PetscErrorCode StrobeGetEndPositions(Strobe, const PetscReal **R1);               /* end state of the last evaluation */
 PETSC_EXTERN PetscErrorCode StrobeGetTurn(Strobe, PetscReal *turn);                           /* end-to-end turn over the last StrobeApply (rad) */
 PETSC_EXTERN PetscErrorCode StrobeRecordAt(Strobe, const PetscReal x[]);                   /* record steps at x unless done */

@@ -127,6 +127,7 @@ PetscErrorCode ContAddDoubledBranch(Continuation c, Start *st)
        first branch's) */
     PetscCall(StrobeSetLegs(b->strobe, 2 * lp));
   }
+  PetscCall(StrobeSetUp(b->strobe));
   b->p    = 2 * c->br[st->slot_parent].p;
   b->half = st->slot_parent;
   PetscCall(ContBranchSetUp(c, b));

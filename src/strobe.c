@@ -28,14 +28,20 @@ struct _p_Strobe {
   Filament    fil;
   StrobeSpace space;
   PetscInt    p, m, n;
+  PetscBool   setupcalled;
   PetscReal   fd_h, fd_h0, fd_h_min;       /* the products' step now, the option's, the refinement's floor */
   StrobeFDType fd_type, fd_type0;          /* of Newton's products, now and the option's */
-  PetscReal  *R0, *R1, *xrec, *xp, *yp, *ym, *yfrz;
-  PetscBool   recorded, yfrz_valid;        /* yfrz: the frozen replay at the record, for forward differences */
+  PetscReal  *R0, *R1;                     /* work positions of a map */
+  PetscReal  *xrec;                        /* the point of the step record */
+  PetscReal  *xpert, *yplus, *yminus;      /* a difference's perturbed point and the maps of its two sides */
+  PetscReal  *ybase;                       /* the frozen replay at the record: the base of forward differences */
+  PetscBool   recorded, ybase_valid;
   PetscBool   lost;                        /* a failed StrobeTryApply() overwrote the integrator's record of xrec */
-  PetscReal   murec; /* mu of the record: a record is keyed on (x, mu), so a parameter change re-records */
+  PetscReal   mu_record; /* mu of the record: a record is of (x, mu); another map on the filament may move mu */
   PetscInt    nmap;
   PetscReal   turn;     /* of the last adaptive evaluation: the end-to-end vector's turn summed over the legs */
+  PetscBool   accuracy_set;  /* StrobeSetAccuracy() overrides the integrator's tolerances rtol0, atol0 */
+  PetscReal   rtol0, atol0;
   PetscBool   fd_batch, fd_batch_set; /* -orbit_fd_batch: the two replays of a central difference as one ensemble */
   Filament    twin;     /* the second member: a copy of fil (its own work space and device step) */
   Ensemble    pair;
@@ -87,21 +93,63 @@ static PetscErrorCode DestroyPair(Strobe s)
   PetscFunctionReturn(0);
 }
 
-static PetscErrorCode StrobeSetUp(Strobe s)
+/* The per-leg step records and linearizations (of the current number of legs) */
+static PetscErrorCode DestroyLegs(Strobe s)
 {
   PetscFunctionBeginUser;
-  PetscCall(DestroyPair(s));
+  for (PetscInt k = 0; k < s->legs && s->hrec; k++) PetscCall(PetscFree(s->hrec[k]));
+  for (PetscInt k = 0; k < s->legs && s->lin; k++) PetscCall(IntegratorLinearizationDestroy(&s->lin[k]));
+  PetscCall(PetscFree3(s->lin, s->linR1, s->linx));
+  PetscCall(PetscFree3(s->nrec, s->caprec, s->hrec));
+  s->lin_valid = PETSC_FALSE;
+  PetscFunctionReturn(0);
+}
+
+/* Sizes and work space from the set-up filament and the space; the legs' step records; with -orbit_fd_batch (on by
+   default where the velocity runs on the GPU) the twin filament and the Ensemble of the two replays of a central
+   difference. New sizes forget the record. The map's operations call it where the set-up is missing or out of date
+   (after StrobeSetSpace, StrobeSetPeriods, StrobeSetLegs, StrobeSetFDBatch, StrobeSetFromOptions). */
+PetscErrorCode StrobeSetUp(Strobe s)
+{
+  PetscInt n, m;
+
+  PetscFunctionBeginUser;
+  if (s->setupcalled) PetscFunctionReturn(0);
   PetscCall(FilamentSetUp(s->fil));
-  PetscCall(FilamentGetStateSize(s->fil, &s->n));
-  PetscCheck(s->space == STROBE_SPACE_SHAPE || s->fil->dim == 2, PETSC_COMM_SELF, PETSC_ERR_SUP, "-orbit_space curvature is planar: use -orbit_space shape with -dim 3");
-  s->m = s->space == STROBE_SPACE_CURVATURE ? s->fil->N - 2 : s->n - s->fil->dim;
-  PetscCall(PetscFree7(s->R0, s->R1, s->xrec, s->xp, s->yp, s->ym, s->yfrz));
-  PetscCall(PetscMalloc7(s->n, &s->R0, s->n, &s->R1, s->m, &s->xrec, s->m, &s->xp, s->m, &s->yp, s->m, &s->ym, s->m, &s->yfrz));
-  PetscCall(PetscFree(s->xmid));
-  PetscCall(PetscMalloc1(s->m, &s->xmid));
-  s->recorded   = PETSC_FALSE;
-  s->yfrz_valid = PETSC_FALSE;
-  s->lin_valid  = PETSC_FALSE;
+  PetscCall(FilamentGetStateSize(s->fil, &n));
+  PetscCheck(s->space == STROBE_SPACE_SHAPE || s->fil->dim == 2, PETSC_COMM_SELF, PETSC_ERR_SUP,
+             "-orbit_space curvature is planar: use -orbit_space shape with -dim 3");
+  m = s->space == STROBE_SPACE_CURVATURE ? s->fil->N - 2 : n - s->fil->dim;
+  if (!s->R0 || n != s->n || m != s->m) {
+    PetscCall(DestroyPair(s));
+    s->n = n;
+    s->m = m;
+    PetscCall(PetscFree7(s->R0, s->R1, s->xrec, s->xpert, s->yplus, s->yminus, s->ybase));
+    PetscCall(PetscMalloc7(n, &s->R0, n, &s->R1, m, &s->xrec, m, &s->xpert, m, &s->yplus, m, &s->yminus, m, &s->ybase));
+    PetscCall(PetscFree(s->xmid));
+    PetscCall(PetscMalloc1(m, &s->xmid));
+    s->recorded = s->lost = s->ybase_valid = s->lin_valid = PETSC_FALSE;
+  }
+  if (s->legs > 1 && !s->nrec) PetscCall(PetscCalloc3(s->legs, &s->nrec, s->legs, &s->caprec, s->legs, &s->hrec));
+  if (!s->fd_batch_set) s->fd_batch = s->fil->use_cuda;
+  if (s->fd_batch) {
+    IntegratorFrame frame;
+    PetscCall(IntegratorGetFrame(s->integ, &frame));
+    PetscCheck(frame == INTEGRATOR_FRAME_LAB, PETSC_COMM_SELF, PETSC_ERR_SUP,
+               "-orbit_fd_batch: the ensemble of the two replays integrates in lab axes, this map in the corotating "
+               "frame (-integ_frame, which is corotating by default for planar CPU runs): add -integ_frame lab or use "
+               "-orbit_fd_batch 0");
+  }
+  if (s->fd_batch && !s->pair) {
+    Filament two[2];
+    PetscCall(FilamentDuplicate(s->fil, &s->twin));
+    two[0] = s->fil;
+    two[1] = s->twin;
+    PetscCall(EnsembleCreate(2, two, &s->pair));
+    PetscCall(EnsembleSetFromOptions(s->pair));
+    PetscCall(PetscMalloc1(4 * s->n, &s->Rpair));
+  } else if (!s->fd_batch) PetscCall(DestroyPair(s));
+  s->setupcalled = PETSC_TRUE;
   PetscFunctionReturn(0);
 }
 
@@ -124,21 +172,17 @@ PetscErrorCode StrobeSetLegs(Strobe s, PetscInt legs)
 {
   PetscFunctionBeginUser;
   PetscCheck(legs >= 1 && s->p % legs == 0, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "StrobeSetLegs(): %" PetscInt_FMT " legs do not divide %" PetscInt_FMT " periods", legs, s->p);
-  for (PetscInt k = 0; k < s->legs && s->hrec; k++) PetscCall(PetscFree(s->hrec[k]));
-  for (PetscInt k = 0; k < s->legs && s->lin; k++) PetscCall(IntegratorLinearizationDestroy(&s->lin[k]));
-  PetscCall(PetscFree3(s->lin, s->linR1, s->linx));
-  s->lin_valid = PETSC_FALSE;
-  PetscCall(PetscFree3(s->nrec, s->caprec, s->hrec));
-  s->legs = legs;
-  if (legs > 1) PetscCall(PetscCalloc3(legs, &s->nrec, legs, &s->caprec, legs, &s->hrec));
-  s->recorded = s->lost = PETSC_FALSE;
+  PetscCall(DestroyLegs(s));
+  s->legs        = legs;
+  s->recorded    = s->lost = PETSC_FALSE;
+  s->setupcalled = PETSC_FALSE;
   PetscFunctionReturn(0);
 }
 
 /* Leg k of the map from positions R0 to R1: adaptive (its steps recorded) or replayed from the record. One leg
    replays the integrator's own record; several keep copies of every leg's, so that another map on the same
    integrator (the parent branch's, say) cannot replace them. */
-static PetscErrorCode Leg(Strobe s, PetscInt k, PetscBool frozen, const PetscReal R0[], PetscReal R1[])
+static PetscErrorCode MapLeg(Strobe s, PetscInt k, PetscBool frozen, const PetscReal R0[], PetscReal R1[])
 {
   PetscReal T, t0, t1;
   PetscInt  pl = s->p / s->legs;
@@ -227,7 +271,7 @@ static PetscErrorCode Map(Strobe s, PetscBool frozen, const PetscReal x[], Petsc
       if (captured) PetscCall(PetscArraycpy(&s->linx[k * m], s->xmid, m));
     }
     if (captured) PetscCall(IntegratorCaptureLinearization(s->integ, s->lin[k], budget));
-    PetscCall(Leg(s, k, frozen, s->R0, s->R1));
+    PetscCall(MapLeg(s, k, frozen, s->R0, s->R1));
     if (captured) {
       PetscBool done;
       PetscCall(IntegratorCaptureLinearization(s->integ, NULL, 0));
@@ -253,20 +297,23 @@ PetscErrorCode StrobeSetFDType(Strobe s, StrobeFDType type)
   PetscFunctionReturn(0);
 }
 
-/* Central differences as one ensemble of the two sides (see StrobeDerivativeStep); before StrobeSetFromOptions */
+/* Central differences as one ensemble of the two sides (see StrobeDerivativeStep); before StrobeSetFromOptions: the
+   default */
 PetscErrorCode StrobeSetFDBatch(Strobe s, PetscBool batch)
 {
   PetscFunctionBeginUser;
   s->fd_batch     = batch;
   s->fd_batch_set = PETSC_TRUE;
+  s->setupcalled  = PETSC_FALSE;
   PetscFunctionReturn(0);
 }
 
 PetscErrorCode StrobeSetSpace(Strobe s, StrobeSpace space)
 {
   PetscFunctionBeginUser;
-  s->space = space;
-  PetscCall(StrobeSetUp(s));
+  s->space       = space;
+  s->recorded    = s->lost = PETSC_FALSE;
+  s->setupcalled = PETSC_FALSE;
   PetscFunctionReturn(0);
 }
 
@@ -292,16 +339,9 @@ PetscErrorCode StrobeSetFromOptions(Strobe s)
     PetscCall(OFOptionsEnum("-fd_type", "Differences of Newton's products D F^p v: with -orbit_jacobian fd, of the map (forward: one frozen replay each; central: two); with tangent, in its second-derivative term (forward: 1e-10..5e-7 relative; central: 1e-10..3e-7, one more pass over the pairs a step)", "StrobeSetFDType", StrobeFDTypes, (PetscEnum)s->fd_type, (PetscEnum *)&s->fd_type, NULL));
   }
   {
-    PetscBool batch;
-    PetscCall(FilamentSetUp(s->fil));
-    batch = s->fd_batch_set ? s->fd_batch : s->fil->use_cuda; /* the default: on where the velocity runs on the GPU */
-    PetscCall(PetscOptionsBool("-fd_batch", "Run the two replays of a central difference as one ensemble (one batched velocity launch and overlapping LUs on the GPU; default: on with -mobility_type cuda)", "StrobeSetFDBatch", batch, &batch, NULL));
-    s->fd_batch = batch;
-    if (batch) {
-      IntegratorFrame frame;
-      PetscCall(IntegratorGetFrame(s->integ, &frame));
-      PetscCheck(frame == INTEGRATOR_FRAME_LAB, PETSC_COMM_SELF, PETSC_ERR_SUP, "-orbit_fd_batch: the ensemble of the two replays integrates in lab axes, this map in the corotating frame (-integ_frame, which is corotating by default for planar CPU runs): add -integ_frame lab or use -orbit_fd_batch 0");
-    }
+    PetscBool batch = s->fd_batch_set ? s->fd_batch : s->fil->use_cuda, set; /* the default once the filament is set up */
+    PetscCall(PetscOptionsBool("-fd_batch", "Run the two replays of a central difference as one ensemble (one batched velocity launch and overlapping LUs on the GPU; default: on with -mobility_type cuda)", "StrobeSetFDBatch", batch, &batch, &set));
+    if (set) PetscCall(StrobeSetFDBatch(s, batch));
   }
   {
     PetscInt  legs = s->legs;
@@ -317,9 +357,9 @@ PetscErrorCode StrobeSetFromOptions(Strobe s)
   PetscCheck(s->fd_h > 0 && s->fd_h <= 0.1, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-orbit_fd_h %g: must be in (0, 0.1]", (double)s->fd_h);
   if (!hmin_set) s->fd_h_min = PetscMin(s->fd_h_min, s->fd_h); /* the default floor above a smaller -orbit_fd_h: no refinement */
   PetscCheck(s->fd_h_min > 0 && s->fd_h_min <= s->fd_h, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-orbit_fd_h_min %g: must be in (0, -orbit_fd_h = %g]", (double)s->fd_h_min, (double)s->fd_h);
-  s->fd_h0    = s->fd_h;
-  s->fd_type0 = s->fd_type;
-  PetscCall(StrobeSetUp(s));
+  s->fd_h0       = s->fd_h;
+  s->fd_type0    = s->fd_type;
+  s->setupcalled = PETSC_FALSE; /* the space or -orbit_fd_batch may have changed */
   PetscFunctionReturn(0);
 }
 
@@ -329,9 +369,9 @@ PetscErrorCode StrobeDestroy(Strobe *strobe)
 
   PetscFunctionBeginUser;
   if (!s) PetscFunctionReturn(0);
-  PetscCall(PetscFree7(s->R0, s->R1, s->xrec, s->xp, s->yp, s->ym, s->yfrz));
+  PetscCall(PetscFree7(s->R0, s->R1, s->xrec, s->xpert, s->yplus, s->yminus, s->ybase));
   PetscCall(PetscFree(s->xmid));
-  PetscCall(StrobeSetLegs(s, 1));
+  PetscCall(DestroyLegs(s));
   PetscCall(DestroyPair(s));
   PetscCall(PetscFree(s));
   *strobe = NULL;
@@ -341,7 +381,7 @@ PetscErrorCode StrobeDestroy(Strobe *strobe)
 PetscErrorCode StrobeGetSize(Strobe s, PetscInt *m)
 {
   PetscFunctionBeginUser;
-  if (!s->R0) PetscCall(StrobeSetUp(s));
+  PetscCall(StrobeSetUp(s));
   *m = s->m;
   PetscFunctionReturn(0);
 }
@@ -430,6 +470,7 @@ PetscErrorCode StrobeToPositions(Strobe s, const PetscReal x[], PetscReal R[])
   const PetscInt dim = s->fil->dim;
 
   PetscFunctionBeginUser;
+  PetscCall(StrobeSetUp(s));
   if (s->space == STROBE_SPACE_CURVATURE) PetscCall(FilamentFromCurvature(s->fil, x, R));
   else {
     for (PetscInt c = 0; c < dim; c++) R[c] = 0;
@@ -443,6 +484,7 @@ PetscErrorCode StrobeFromPositions(Strobe s, const PetscReal R[], PetscReal x[])
   const PetscInt dim = s->fil->dim;
 
   PetscFunctionBeginUser;
+  PetscCall(StrobeSetUp(s));
   if (s->space == STROBE_SPACE_CURVATURE) PetscCall(FilamentCurvature(s->fil, R, x));
   else
     for (PetscInt k = 0; k < s->m; k++) x[k] = R[dim + k] - R[k % dim];
@@ -454,14 +496,15 @@ PetscErrorCode StrobeApply(Strobe s, const PetscReal x[], PetscReal y[])
   PetscBool capture, captured = PETSC_FALSE;
 
   PetscFunctionBeginUser;
+  PetscCall(StrobeSetUp(s));
   s->lin_valid = PETSC_FALSE;
   PetscCall(Capturing(s, &capture));
   PetscCall(Map(s, PETSC_FALSE, x, y, capture ? &captured : NULL));
   PetscCall(PetscArraycpy(s->xrec, x, s->m));
-  s->murec      = s->fil->mu;
+  s->mu_record      = s->fil->mu;
   s->recorded   = PETSC_TRUE;
   s->lost       = PETSC_FALSE;
-  s->yfrz_valid = PETSC_FALSE;
+  s->ybase_valid = PETSC_FALSE;
   s->lin_valid  = captured;
   s->nmap++;
   PetscFunctionReturn(0);
@@ -506,14 +549,14 @@ PetscErrorCode StrobeGetTurn(Strobe s, PetscReal *turn)
 PetscErrorCode StrobeGetEndPositions(Strobe s, const PetscReal **R1)
 {
   PetscFunctionBeginUser;
+  PetscCall(StrobeSetUp(s));
   *R1 = s->R1;
   PetscFunctionReturn(0);
 }
 
 /* The derivatives replay the steps recorded at xrec. A failed trial map (StrobeTryApply) has overwritten them, while
    the solver may still ask for products at xrec (SNES's local-minimum check after a failed line search multiplies by
-   the Jacobian of the last good iterate): they are recorded there again first, at the record's mu. Before this the
-   replay ran the failed map's partial steps. */
+   the Jacobian of the last good iterate): they are recorded there again first, at the record's mu. */
 static PetscErrorCode RestoreRecord(Strobe s)
 {
   const PetscReal mu = s->fil->mu, turn = s->turn;
@@ -521,10 +564,10 @@ static PetscErrorCode RestoreRecord(Strobe s)
 
   PetscFunctionBeginUser;
   if (!s->lost) PetscFunctionReturn(0);
-  if (mu != s->murec) PetscCall(FilamentSetMu(s->fil, s->murec));
+  if (mu != s->mu_record) PetscCall(FilamentSetMu(s->fil, s->mu_record));
   PetscCall(Capturing(s, &capture));
-  PetscCall(Map(s, PETSC_FALSE, s->xrec, s->yp, capture ? &s->lin_valid : NULL));
-  if (mu != s->murec) PetscCall(FilamentSetMu(s->fil, mu));
+  PetscCall(Map(s, PETSC_FALSE, s->xrec, s->yplus, capture ? &s->lin_valid : NULL));
+  if (mu != s->mu_record) PetscCall(FilamentSetMu(s->fil, mu));
   s->turn = turn; /* the turn is the last StrobeApply()'s */
   s->lost = PETSC_FALSE;
   s->nmap++;
@@ -541,13 +584,74 @@ PetscErrorCode StrobeApplyFrozen(Strobe s, const PetscReal x[], PetscReal y[])
   PetscFunctionReturn(0);
 }
 
-PetscErrorCode StrobeRecordAt(Strobe s, const PetscReal x[])
+/* The record's steps replayed at the parameter mu, the map's own mu unchanged: a frozen difference in mu (a
+   continuation's dF/dlambda) */
+PetscErrorCode StrobeApplyFrozenAt(Strobe s, const PetscReal x[], PetscReal mu, PetscReal y[])
 {
-  PetscBool same = (PetscBool)(s->recorded && !s->lost && s->murec == s->fil->mu);
+  const PetscReal mu_map = s->fil->mu;
 
   PetscFunctionBeginUser;
+  PetscCheck(s->recorded, PETSC_COMM_SELF, PETSC_ERR_ORDER, "StrobeApplyFrozenAt() needs a step record: call StrobeApply() first");
+  PetscCall(RestoreRecord(s));
+  PetscCall(FilamentSetMu(s->fil, mu));
+  PetscCall(Map(s, PETSC_TRUE, x, y, NULL));
+  PetscCall(FilamentSetMu(s->fil, mu_map));
+  s->nmap++;
+  PetscFunctionReturn(0);
+}
+
+/* The map's parameter: the filament's mu (shared by every map on it). The record keeps the mu it was made at:
+   StrobeRecordAt() records again where mu moved, and a lost record is made again at its own mu, while products and
+   replays run at the map's mu (after a failed trial map at another mu, SNES multiplies by the Jacobian of its last
+   good iterate). */
+PetscErrorCode StrobeSetMu(Strobe s, PetscReal mu)
+{
+  PetscFunctionBeginUser;
+  if (mu == s->fil->mu) PetscFunctionReturn(0);
+  PetscCall(FilamentSetMu(s->fil, mu));
+  if (s->twin) PetscCall(FilamentSetMu(s->twin, mu));
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode StrobeGetMu(Strobe s, PetscReal *mu)
+{
+  PetscFunctionBeginUser;
+  *mu = s->fil->mu;
+  PetscFunctionReturn(0);
+}
+
+/* The tolerances the map integrates at (its integrator's): a solver's looser stages, a tighter check. PETSC_DEFAULT
+   for both: back to those of the integrator's options. Frozen replays of a record do not depend on them. */
+PetscErrorCode StrobeSetAccuracy(Strobe s, PetscReal rtol, PetscReal atol)
+{
+  PetscReal r, a;
+
+  PetscFunctionBeginUser;
+  if (!s->accuracy_set) PetscCall(IntegratorGetTolerances(s->integ, &s->rtol0, &s->atol0));
+  s->accuracy_set = (PetscBool)(rtol != (PetscReal)PETSC_DEFAULT || atol != (PetscReal)PETSC_DEFAULT);
+  if (rtol == (PetscReal)PETSC_DEFAULT) rtol = s->rtol0;
+  if (atol == (PetscReal)PETSC_DEFAULT) atol = s->atol0;
+  PetscCall(IntegratorGetTolerances(s->integ, &r, &a));
+  if (r != rtol || a != atol) PetscCall(IntegratorSetTolerances(s->integ, rtol, atol));
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode StrobeGetAccuracy(Strobe s, PetscReal *rtol, PetscReal *atol)
+{
+  PetscFunctionBeginUser;
+  PetscCall(IntegratorGetTolerances(s->integ, rtol, atol));
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode StrobeRecordAt(Strobe s, const PetscReal x[])
+{
+  PetscBool same;
+
+  PetscFunctionBeginUser;
+  PetscCall(StrobeSetUp(s));
+  same = (PetscBool)(s->recorded && !s->lost && s->mu_record == s->fil->mu);
   for (PetscInt k = 0; same && k < s->m; k++) same = (PetscBool)(s->xrec[k] == x[k]);
-  if (!same) PetscCall(StrobeApply(s, x, s->yp));
+  if (!same) PetscCall(StrobeApply(s, x, s->yplus));
   PetscFunctionReturn(0);
 }
 
@@ -601,9 +705,11 @@ static PetscReal DifferenceStep(Strobe s, const PetscReal v[], PetscReal h)
 
 PetscErrorCode StrobeDerivativeStep(Strobe s, const PetscReal v[], PetscReal h, PetscReal dy[])
 {
-  const PetscReal eps = DifferenceStep(s, v, h);
+  PetscReal eps;
 
   PetscFunctionBeginUser;
+  PetscCall(StrobeSetUp(s));
+  eps = DifferenceStep(s, v, h);
   if (eps == 0) {
     PetscCall(PetscArrayzero(dy, s->m));
     PetscFunctionReturn(0);
@@ -612,32 +718,23 @@ PetscErrorCode StrobeDerivativeStep(Strobe s, const PetscReal v[], PetscReal h, 
     const PetscInt n = s->n;
     PetscCheck(s->recorded, PETSC_COMM_SELF, PETSC_ERR_ORDER, "StrobeDerivativeStep() needs a step record: call StrobeApply() first");
     PetscCall(RestoreRecord(s));
-    if (!s->pair) {
-      Filament two[2];
-      PetscCall(FilamentDuplicate(s->fil, &s->twin));
-      two[0] = s->fil;
-      two[1] = s->twin;
-      PetscCall(EnsembleCreate(2, two, &s->pair));
-      PetscCall(EnsembleSetFromOptions(s->pair));
-      PetscCall(PetscMalloc1(4 * n, &s->Rpair));
-    }
-    if (s->twin->mu != s->fil->mu) PetscCall(FilamentSetMu(s->twin, s->fil->mu)); /* continuation moves mu */
-    for (PetscInt k = 0; k < s->m; k++) s->xp[k] = s->xrec[k] + eps * v[k];
-    PetscCall(StrobeToPositions(s, s->xp, s->Rpair));
-    for (PetscInt k = 0; k < s->m; k++) s->xp[k] = s->xrec[k] - eps * v[k];
-    PetscCall(StrobeToPositions(s, s->xp, s->Rpair + n));
+    if (s->twin->mu != s->fil->mu) PetscCall(FilamentSetMu(s->twin, s->fil->mu)); /* another map on fil moved mu */
+    for (PetscInt k = 0; k < s->m; k++) s->xpert[k] = s->xrec[k] + eps * v[k];
+    PetscCall(StrobeToPositions(s, s->xpert, s->Rpair));
+    for (PetscInt k = 0; k < s->m; k++) s->xpert[k] = s->xrec[k] - eps * v[k];
+    PetscCall(StrobeToPositions(s, s->xpert, s->Rpair + n));
     PetscCall(PairMap(s));
-    PetscCall(StrobeFromPositions(s, s->Rpair + 2 * n, s->yp));
-    PetscCall(StrobeFromPositions(s, s->Rpair + 3 * n, s->ym));
+    PetscCall(StrobeFromPositions(s, s->Rpair + 2 * n, s->yplus));
+    PetscCall(StrobeFromPositions(s, s->Rpair + 3 * n, s->yminus));
     PetscCall(PetscArraycpy(s->R1, s->Rpair + 3 * n, n)); /* the end of the last evaluation, as for two replays */
     s->nmap += 2;
   } else {
-    for (PetscInt k = 0; k < s->m; k++) s->xp[k] = s->xrec[k] + eps * v[k];
-    PetscCall(StrobeApplyFrozen(s, s->xp, s->yp));
-    for (PetscInt k = 0; k < s->m; k++) s->xp[k] = s->xrec[k] - eps * v[k];
-    PetscCall(StrobeApplyFrozen(s, s->xp, s->ym));
+    for (PetscInt k = 0; k < s->m; k++) s->xpert[k] = s->xrec[k] + eps * v[k];
+    PetscCall(StrobeApplyFrozen(s, s->xpert, s->yplus));
+    for (PetscInt k = 0; k < s->m; k++) s->xpert[k] = s->xrec[k] - eps * v[k];
+    PetscCall(StrobeApplyFrozen(s, s->xpert, s->yminus));
   }
-  for (PetscInt k = 0; k < s->m; k++) dy[k] = (s->yp[k] - s->ym[k]) / (2 * eps);
+  for (PetscInt k = 0; k < s->m; k++) dy[k] = (s->yplus[k] - s->yminus[k]) / (2 * eps);
   PetscFunctionReturn(0);
 }
 
@@ -646,6 +743,7 @@ PetscErrorCode StrobeDerivative(Strobe s, const PetscReal v[], PetscReal dy[])
   PetscReal eps;
 
   PetscFunctionBeginUser;
+  PetscCall(StrobeSetUp(s));
   if (s->jac == STROBE_JACOBIAN_TANGENT) { /* the difference type inside the tangent follows -orbit_fd_type */
     if (s->fd_type == STROBE_FD_CENTRAL) PetscCall(StrobeTangent(s, 1, v, dy));
     else PetscCall(StrobeTangentNewton(s, v, dy));
@@ -662,14 +760,14 @@ PetscErrorCode StrobeDerivative(Strobe s, const PetscReal v[], PetscReal dy[])
   }
   /* the base value is the frozen replay at the record (not the recorded run's own result), so the difference is
      of one smooth map whatever the TS type; it is replayed once per record, at the record's mu */
-  if (!s->yfrz_valid) {
-    PetscCheck(s->fil->mu == s->murec, PETSC_COMM_SELF, PETSC_ERR_ORDER, "StrobeDerivative() at mu %g, but the steps were recorded at mu %g", (double)s->fil->mu, (double)s->murec);
-    PetscCall(StrobeApplyFrozen(s, s->xrec, s->yfrz));
-    s->yfrz_valid = PETSC_TRUE;
+  if (!s->ybase_valid) {
+    PetscCheck(s->fil->mu == s->mu_record, PETSC_COMM_SELF, PETSC_ERR_ORDER, "StrobeDerivative() at mu %g, but the steps were recorded at mu %g", (double)s->fil->mu, (double)s->mu_record);
+    PetscCall(StrobeApplyFrozen(s, s->xrec, s->ybase));
+    s->ybase_valid = PETSC_TRUE;
   }
-  for (PetscInt k = 0; k < s->m; k++) s->xp[k] = s->xrec[k] + eps * v[k];
-  PetscCall(StrobeApplyFrozen(s, s->xp, s->yp));
-  for (PetscInt k = 0; k < s->m; k++) dy[k] = (s->yp[k] - s->yfrz[k]) / eps;
+  for (PetscInt k = 0; k < s->m; k++) s->xpert[k] = s->xrec[k] + eps * v[k];
+  PetscCall(StrobeApplyFrozen(s, s->xpert, s->yplus));
+  for (PetscInt k = 0; k < s->m; k++) dy[k] = (s->yplus[k] - s->ybase[k]) / eps;
   PetscFunctionReturn(0);
 }
 
@@ -774,7 +872,7 @@ static PetscErrorCode Tangent(Strobe s, IntegratorDifference dif, PetscInt k, co
 
   PetscFunctionBeginUser;
   PetscCheck(s->recorded, PETSC_COMM_SELF, PETSC_ERR_ORDER, "StrobeTangent() needs a step record: call StrobeApply() first");
-  PetscCheck(s->fil->mu == s->murec, PETSC_COMM_SELF, PETSC_ERR_ORDER, "StrobeTangent() at mu %g, but the steps were recorded at mu %g", (double)s->fil->mu, (double)s->murec);
+  PetscCheck(s->fil->mu == s->mu_record, PETSC_COMM_SELF, PETSC_ERR_ORDER, "StrobeTangent() at mu %g, but the steps were recorded at mu %g", (double)s->fil->mu, (double)s->mu_record);
   if (path == STROBE_TANGENT_PATH_AUTO) path = k < STROBE_TANGENT_BLOCK ? STROBE_TANGENT_PATH_STORED : STROBE_TANGENT_PATH_MATRIX;
   s->ntan += k;
   PetscCall(PetscMalloc3(n * k, &dR0, n * k, &dR1, m * k, &dxm));
@@ -857,10 +955,13 @@ PetscErrorCode StrobeGetJacobian(Strobe s, StrobeJacobian *jac)
    of the centroid over the p periods. */
 PetscErrorCode StrobeOrbitStates(Strobe s, const PetscReal x[], PetscReal Rk[], PetscReal *rotation, PetscReal disp[3])
 {
-  const PetscInt N = s->fil->N, dim = s->fil->dim, n = s->n;
+  const PetscInt N = s->fil->N, dim = s->fil->dim;
+  PetscInt       n;
   PetscReal      T, rot = 0;
 
   PetscFunctionBeginUser;
+  PetscCall(StrobeSetUp(s));
+  n = s->n;
   PetscCall(FilamentGetPeriod(s->fil, &T));
   PetscCall(StrobeToPositions(s, x, Rk));
   for (PetscInt k = 1; k <= s->p; k++) {
