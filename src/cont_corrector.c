@@ -4,10 +4,11 @@
 #include <private/continuationimpl.h>
 #include <private/filamentimpl.h>
 
+/* The parameter of the current branch's map (and of every map on the shared filament) */
 PetscErrorCode ContSetLambda(Continuation c, PetscReal lam)
 {
   PetscFunctionBeginUser;
-  PetscCall(FilamentSetMu(c->fil, PetscExpReal(lam)));
+  PetscCall(StrobeSetMu(CurStrobe(c), PetscExpReal(lam)));
   PetscFunctionReturn(0);
 }
 
@@ -52,11 +53,8 @@ PetscErrorCode ContLinearize(Continuation c, const PetscReal y[])
   if (same) PetscFunctionReturn(0);
   PetscCall(ContSetLambda(c, y[m]));
   PetscCall(StrobeRecordAt(s, y));
-  PetscCall(ContSetLambda(c, y[m] + c->fd_h));
-  PetscCall(StrobeApplyFrozen(s, y, c->tmp));
-  PetscCall(ContSetLambda(c, y[m] - c->fd_h));
-  PetscCall(StrobeApplyFrozen(s, y, c->tmp2));
-  PetscCall(ContSetLambda(c, y[m]));
+  PetscCall(StrobeApplyFrozenAt(s, y, PetscExpReal(y[m] + c->fd_h), c->tmp));
+  PetscCall(StrobeApplyFrozenAt(s, y, PetscExpReal(y[m] - c->fd_h), c->tmp2));
   for (PetscInt k = 0; k < m; k++) c->dfdlambda[k] = (c->tmp[k] - c->tmp2[k]) / (2 * c->fd_h);
   PetscCall(PetscArraycpy(c->ylin, y, m + 1));
   c->lin_valid = PETSC_TRUE;

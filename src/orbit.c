@@ -317,15 +317,15 @@ PetscErrorCode OrbitSetGuessFromString(Orbit o, const char *spec_in)
     nper = (PetscInt)n;
     PetscReal rtol, atol;
     PetscCall(FilamentInitialState(o->fil, R));
-    PetscCall(IntegratorGetTolerances(in, &rtol, &atol));
-    if (rtol < 1e-6) PetscCall(IntegratorSetTolerances(in, 1e-6, atol * 1e-6 / rtol)); /* a guess needs no more */
+    PetscCall(StrobeGetAccuracy(o->strobe, &rtol, &atol));
+    if (rtol < 1e-6) PetscCall(StrobeSetAccuracy(o->strobe, 1e-6, atol * 1e-6 / rtol)); /* a guess needs no more */
     PetscCall(PetscMalloc1((nper + 1) * (o->fil->N - 2), &ends));
     PetscCall(FilamentCurvature(o->fil, R, ends));
     for (PetscInt k = 0; k < nper; k++) {
       PetscCall(IntegratorIntegrate(in, k * T, (k + 1) * T, R, R));
       PetscCall(FilamentCurvature(o->fil, R, &ends[(k + 1) * (o->fil->N - 2)]));
     }
-    PetscCall(IntegratorSetTolerances(in, rtol, atol));
+    PetscCall(StrobeSetAccuracy(o->strobe, PETSC_DEFAULT, PETSC_DEFAULT));
     PetscCall(StrobeFromPositions(o->strobe, R, x));
   } else if (!strncmp(spec, "file:", 5)) {
     PetscReal t;
@@ -402,7 +402,6 @@ static PetscReal Norm(PetscInt m, const PetscReal *a, const PetscReal *b)
 
 PetscErrorCode OrbitSolve(Orbit o)
 {
-  Integrator     in;
   PetscReal      rtol, atol;
   PetscLogDouble t0, t1;
   PetscInt       maps0, tan0, lin0, its, lits;
@@ -418,8 +417,7 @@ PetscErrorCode OrbitSolve(Orbit o)
   PetscCall(PetscTime(&t0));
   PetscCall(StrobeGetEvaluations(o->strobe, &maps0));
   PetscCall(StrobeGetTangentCounts(o->strobe, &tan0, &lin0));
-  PetscCall(StrobeGetIntegrator(o->strobe, &in));
-  PetscCall(IntegratorGetTolerances(in, &rtol, &atol));
+  PetscCall(StrobeGetAccuracy(o->strobe, &rtol, &atol));
   PetscCall(NewtonGetSNES(o->newton, &snes));
   PetscCall(SNESSetConvergenceHistory(snes, o->hist, o->hist_its, 256, PETSC_FALSE)); /* one history per solve, all stages */
   /* Stages of map accuracy (inexact Newton in the map too): far from the orbit the map need not be accurate to
@@ -457,7 +455,7 @@ PetscErrorCode OrbitSolve(Orbit o)
     PetscInt        i1, l1;
     if (stage < 2 && (!o->adapt_tol || srtol <= 10 * rtol)) continue;
     if (stage < 2 && r_guess >= 0 && r_guess <= 1e3 * srtol) continue; /* the guess meets this stage's target already */
-    PetscCall(IntegratorSetTolerances(in, srtol, atol * srtol / rtol));
+    PetscCall(StrobeSetAccuracy(o->strobe, srtol, atol * srtol / rtol));
     PetscCall(NewtonSetTolerances(o->newton, stage < 2 ? PetscMax(o->rtol, 1e3 * srtol) : o->rtol, o->atol));
     o->stage              = stage;
     o->map_failures       = 0;
@@ -475,7 +473,7 @@ PetscErrorCode OrbitSolve(Orbit o)
     lits += l1;
     if (o->info.reason < 0) break;
   }
-  PetscCall(IntegratorSetTolerances(in, rtol, atol));
+  PetscCall(StrobeSetAccuracy(o->strobe, PETSC_DEFAULT, PETSC_DEFAULT));
   o->info.converged = (PetscBool)(o->info.reason > 0);
   o->info.newton    = its;
   o->info.gmres     = lits;
@@ -500,9 +498,9 @@ PetscErrorCode OrbitSolve(Orbit o)
     if (o->error_budget && ok) { /* the map error at the orbit: the same map at a 100x tighter tolerance */
       PetscReal *xt;
       PetscCall(PetscMalloc1(o->m, &xt));
-      PetscCall(IntegratorSetTolerances(in, rtol / 100, atol / 100));
+      PetscCall(StrobeSetAccuracy(o->strobe, rtol / 100, atol / 100));
       OrbitGuarded(o, StrobeApply(o->strobe, x0, xt), &ok);
-      PetscCall(IntegratorSetTolerances(in, rtol, atol));
+      PetscCall(StrobeSetAccuracy(o->strobe, PETSC_DEFAULT, PETSC_DEFAULT));
       if (ok) o->info.map_error = Norm(o->m, xt, xk);
       PetscCall(PetscFree(xt));
     }
