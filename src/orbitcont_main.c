@@ -1,13 +1,11 @@
 /* orbitcont: continuation of orbit branches in mu. The first orbit is found as orbitfind finds it (-orbit_guess,
    unprefixed SNES options) or read from a branch file (-cont_restart); the continuation's options are -cont_*.
    With -cont_starts a,b,... and mpiexec -n k, start i runs on rank i mod k (own objects, own output file). */
-#include <filament.h>
-#include <integrator.h>
-#include <strobe.h>
 #include <orbit.h>
 #include <continuation.h>
 #include <io.h>
 #include <private/options.h>
+#include <private/program.h>
 
 static const char help[] = "orbitcont: continuation of periodic orbits of an elastic filament in mu, with bifurcations.\n"
                            "  orbitcont -p 1 -mu 1e5 -orbit_guess straight -cont_mu_max 1e6 -o branch.h5\n"
@@ -51,9 +49,8 @@ static PetscErrorCode StopContinuation(void *ctx, int sig)
 
 static int ProgramMain(int argc, char **argv)
 {
-  Filament     fil;
-  Integrator   in;
-  Strobe       strobe;
+  ProgramMap   map;
+  StrobeFDType central = STROBE_FD_CENTRAL;
   PetscInt     p = 1, nstarts = 16;
   char         out[PETSC_MAX_PATH_LEN] = "", restart[PETSC_MAX_PATH_LEN] = "", *starts[16];
   PetscBool    overwrite = PETSC_FALSE, quiet = PETSC_FALSE, has_restart, has_starts, want_help;
@@ -86,28 +83,20 @@ static int ProgramMain(int argc, char **argv)
     PetscCall(IOCheckOutput("-o", path, overwrite)); /* before any work */
   }
 
-  PetscCall(FilamentCreate(PETSC_COMM_SELF, &fil));
-  PetscCall(FilamentSetFromOptions(fil));
-  PetscCall(FilamentSetUp(fil));
-  PetscCall(IntegratorCreate(fil, &in));
-  PetscCall(IntegratorSetFromOptions(in));
-  PetscCall(StrobeCreate(in, &strobe));
-  PetscCall(StrobeSetFDType(strobe, STROBE_FD_CENTRAL)); /* correctors next to bifurcations (StrobeSetFDType) */
-  PetscCall(StrobeSetPeriods(strobe, p));
-  PetscCall(StrobeSetFromOptions(strobe));
-  PetscCall(FilamentGetParameters(fil, &mu, NULL, NULL, NULL));
+  PetscCall(ProgramMapCreate(p, &central, &map)); /* correctors next to bifurcations (StrobeSetFDType) */
+  PetscCall(StrobeGetMu(map.strobe, &mu));
   if (!quiet && rank == 0) {
-    PetscCall(FilamentView(fil, PETSC_VIEWER_STDOUT_SELF));
+    PetscCall(FilamentView(map.fil, PETSC_VIEWER_STDOUT_SELF));
     if (has_restart) PetscCall(PetscPrintf(PETSC_COMM_SELF, "  (mu above is the option's; the branch starts at the mu of %s)\n", restart));
-    PetscCall(IntegratorView(in, PETSC_VIEWER_STDOUT_SELF));
+    PetscCall(IntegratorView(map.in, PETSC_VIEWER_STDOUT_SELF));
   }
   if (!want_help) PetscCall(IOInstallSignalHandlers()); /* the branch file stops at the point done (AppendPoint) */
   for (PetscInt i = rank; i < (want_help ? 1 : nstarts) && !IOInterrupted(); i += size) {
     Continuation cont;
     char         path[PETSC_MAX_PATH_LEN + 16];
 
-    PetscCall(FilamentSetMu(fil, mu));
-    PetscCall(ContinuationCreate(strobe, &cont));
+    PetscCall(StrobeSetMu(map.strobe, mu)); /* the previous start's branch moved it */
+    PetscCall(ContinuationCreate(map.strobe, &cont));
     PetscCall(ContinuationSetFromOptions(cont));
     PetscCall(ContinuationSetUp(cont));
     PetscCall(OutputName(out, i, nstarts, path, sizeof(path)));
@@ -118,7 +107,7 @@ static int ProgramMain(int argc, char **argv)
       OrbitInfo          info;
       Vec                X;
       const PetscScalar *x;
-      PetscCall(OrbitCreate(strobe, &orbit));
+      PetscCall(OrbitCreate(map.strobe, &orbit));
       PetscCall(OrbitSetFromOptions(orbit));
       if (want_help) {
         PetscCall(OrbitDestroy(&orbit));
@@ -175,9 +164,7 @@ static int ProgramMain(int argc, char **argv)
     PetscCall(ContinuationDestroy(&cont));
   }
   for (PetscInt i = 0; has_starts && i < nstarts; i++) PetscCall(PetscFree(starts[i]));
-  PetscCall(StrobeDestroy(&strobe));
-  PetscCall(IntegratorDestroy(&in));
-  PetscCall(FilamentDestroy(&fil));
+  PetscCall(ProgramMapDestroy(&map));
   PetscCall(SlepcFinalize());
   return status;
 }

@@ -1,13 +1,11 @@
 /* orbitfind: periodic orbits of the stroboscopic map F^p by Jacobian-free Newton-Krylov, their Floquet
    multipliers (SLEPc) and a report per orbit. SNES/KSP options are unprefixed (-snes_monitor, -ksp_monitor),
    the integrator's are -integ_*, the orbit's -orbit_*, the stability solve's -stab_*. */
-#include <filament.h>
-#include <integrator.h>
-#include <strobe.h>
 #include <orbit.h>
 #include <stability.h>
 #include <io.h>
 #include <private/options.h>
+#include <private/program.h>
 
 static const char help[] = "orbitfind: periodic orbits of an elastic filament in periodically driven Stokes flow.\n"
                            "  orbitfind -p 2 -mu 0.84e6 -snes_monitor [-o orbit.h5]\n";
@@ -29,9 +27,7 @@ static PetscErrorCode WriteOutput(IOFile f, void *ctx)
 
 static int ProgramMain(int argc, char **argv)
 {
-  Filament   fil;
-  Integrator in;
-  Strobe     strobe;
+  ProgramMap map;
   Orbit      orbit;
   Stability  stab = NULL;
   OrbitInfo  info = {0};
@@ -57,23 +53,16 @@ static int ProgramMain(int argc, char **argv)
   PetscCheck(p >= 1, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-p %" PetscInt_FMT ": the period must be an integer >= 1", p);
   if (out[0]) PetscCall(IOCheckOutput("-o", out, overwrite)); /* before any work: a solve can take hours */
 
-  PetscCall(FilamentCreate(PETSC_COMM_SELF, &fil));
-  PetscCall(FilamentSetFromOptions(fil));
-  PetscCall(FilamentSetUp(fil));
-  PetscCall(IntegratorCreate(fil, &in));
-  PetscCall(IntegratorSetFromOptions(in));
-  PetscCall(StrobeCreate(in, &strobe));
-  PetscCall(StrobeSetPeriods(strobe, p));
-  PetscCall(StrobeSetFromOptions(strobe));
+  PetscCall(ProgramMapCreate(p, NULL, &map));
   if (!quiet) {
-    PetscCall(FilamentView(fil, PETSC_VIEWER_STDOUT_SELF));
-    PetscCall(IntegratorView(in, PETSC_VIEWER_STDOUT_SELF));
+    PetscCall(FilamentView(map.fil, PETSC_VIEWER_STDOUT_SELF));
+    PetscCall(IntegratorView(map.in, PETSC_VIEWER_STDOUT_SELF));
   }
-  PetscCall(OrbitCreate(strobe, &orbit));
+  PetscCall(OrbitCreate(map.strobe, &orbit));
   PetscCall(OrbitSetFromOptions(orbit));
   PetscCall(OrbitSetUp(orbit));
   if (dostab) {
-    PetscCall(StabilityCreate(strobe, &stab));
+    PetscCall(StabilityCreate(map.strobe, &stab));
     PetscCall(StabilitySetFromOptions(stab));
     PetscCall(StabilitySetUp(stab));
   }
@@ -118,9 +107,7 @@ static int ProgramMain(int argc, char **argv)
 finish:
   PetscCall(StabilityDestroy(&stab));
   PetscCall(OrbitDestroy(&orbit));
-  PetscCall(StrobeDestroy(&strobe));
-  PetscCall(IntegratorDestroy(&in));
-  PetscCall(FilamentDestroy(&fil));
+  PetscCall(ProgramMapDestroy(&map));
   PetscCall(SlepcFinalize());
   if (IOInterrupted()) return 128 + IOInterrupted(); /* the shell's code for a process ended by that signal */
   return info.converged || info.reason == 0 ? status : 3;
