@@ -4,7 +4,10 @@
    weighted norms, not their average). The implicit step's matrix is block diagonal, one dense LU per member, on the
    host (LAPACK) or on the device (cuSOLVER, with the CUDA backend), and with the CUDA backend every right-hand side of
    the ensemble is one kernel launch. For parameter sweeps (orbitsweep -sweep_batch), where it turns nb small,
-   latency-bound GPU steps into one. Same -integ_ options as the Integrator. */
+   latency-bound GPU steps into one. Same -integ_ options as the Integrator.
+   It owns its TS (adaptive and frozen) and the block LU factors; it borrows the members' filaments. Lifecycle:
+   EnsembleCreate (sizes, the TS), EnsembleSetFromOptions (-integ_*, the TS's set-up), the integrations,
+   EnsembleDestroy. */
 #pragma once
 #include <integrator.h>
 

@@ -1,7 +1,11 @@
 /* Filament: the bead-spring model of Agrawal & Mitra (docs/model.md).
    Parameters and their nondimensionalisation, elastic energy and forces, Rotne-Prager-Yamakawa
    mobility, background flow, the full velocity (ODE right-hand side) and its exact Jacobian,
-   curvature maps and initial states. Units: L = 1, time 1/S, 8 pi eta = 1. */
+   curvature maps and initial states. Units: L = 1, time 1/S, 8 pi eta = 1.
+   It owns its parameters, the work space of the forces and, with the CUDA backend, the device buffers of the
+   velocity and the step. Lifecycle: FilamentCreate, the setters, FilamentSetFromOptions (the model's options,
+   unprefixed: -N, -mu, -sigma, ...), FilamentSetUp (derived constants, work space, the backend's choice), the physics,
+   FilamentView, FilamentDestroy. Integrator, Strobe, Ensemble and Tracer borrow it: destroy it after them. */
 #pragma once
 #include <petscsys.h>
 #include <petscviewer.h>

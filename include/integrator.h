@@ -1,6 +1,10 @@
 /* Integrator: a PETSc TS over the filament ODE, made autonomous by carrying the time as the last state
    entry (Rosenbrock methods then keep their order in the periodic flow). Integrates exactly to the end
-   time; records the accepted step sequence and replays it (a smooth map for derivatives). Prefix -integ_. */
+   time; records the accepted step sequence and replays it (a smooth map for derivatives). Prefix -integ_.
+   It owns two TS (the adaptive one and the frozen replay), the record of the last integration's steps and the
+   implicit step's matrices and factors; it borrows its Filament. Lifecycle: IntegratorCreate (the TS with their
+   defaults), IntegratorSetFrame, IntegratorSetFromOptions (-integ_*; also allocates and sets up the TS),
+   IntegratorSetUp (SetFromOptions if not done), the integrations, IntegratorView, IntegratorDestroy. */
 #pragma once
 #include <petscts.h>
 #include <filament.h>

@@ -1,6 +1,10 @@
 /* io: HDF5 files through PETSc's HDF5 viewer. Every file is written under a temporary name and renamed
    when complete; datasets are tables (rows x columns [x dim]) written one row per viewer time step.
-   Schema (docs/output.md): /trajectory, /orbit, /floquet groups with the model parameters as attributes. */
+   Schema (docs/output.md): /trajectory, /orbit, /floquet groups with the model parameters as attributes.
+   Objects: IOFile (one file written at once: IOFileCreate, the writes, IOFileCommit or IOFileDiscard) and IOStream
+   (a growing run file flushed in records: IOStreamCreate, IOStreamAddTable, IOStreamAppend / IOStreamEndRecord,
+   IOStreamDestroy or IOStreamAbort); each owns its viewer and temporary name. The rest are the programs' helpers:
+   error handler, signals, output checks and readers. */
 #pragma once
 #include <petscviewerhdf5.h>
 #include <petscsnes.h>

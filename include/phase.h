@@ -1,7 +1,9 @@
 /* Phase: classification of a stroboscopic run into the dynamical phases of Agrawal & Mitra (Sec. III A, Fig. 2
    and 3): straight, periodic buckling, two-period, complex, complex transient (plus multi-period, unsettled and
    failed), from the curvature at every snapshot (strobe per period) and, for swimming, the centroid and the
-   direction of bond 0. Thresholds are options (prefix -phase_); docs/options.md ("Phase classification") and phase.c say why. */
+   direction of bond 0. Thresholds are options (prefix -phase_); docs/options.md ("Phase classification") and
+   phase.c say why. It owns only its thresholds; PhaseClassify reads the caller's arrays. Lifecycle: PhaseCreate, the
+   setters, PhaseSetFromOptions (-phase_*), PhaseClassify, PhaseView, PhaseDestroy. */
 #pragma once
 #include <petscsys.h>
 #include <io.h>

@@ -3,7 +3,11 @@
    G(R) = 1/(8 pi eta R) [I + RR/R^2 + d^2/(4R^2) (I/3 - RR/R^2)] (the exact flow outside a translating
    sphere of diameter d; inside a bead, R < d/2, its surface value 1/(3 pi eta d) I). Tracers are always 3-D.
    They are advanced per accepted filament step (IntegratorSetStepMonitor) by classical RK4, the filament
-   state at the stage times from the cubic Hermite interpolant of the step. Options prefix -tracers_. */
+   state at the stage times from the cubic Hermite interpolant of the step. Options prefix -tracers_.
+   It owns the tracer positions and its work space; it borrows its Filament and the IOStream it writes its tables
+   to. Lifecycle:
+   TracerCreate, TracerSetFromOptions (-tracers_*), TracerSetStream / TracerAttach (the integrator's step monitor),
+   TracerBegin / TracerRelease / TracerRecord while the run goes, TracerView, TracerDestroy. */
 #pragma once
 #include <integrator.h>
 #include <io.h>
