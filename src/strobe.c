@@ -339,8 +339,12 @@ PetscErrorCode StrobeSetFromOptions(Strobe s)
     PetscCall(OFOptionsEnum("-fd_type", "Differences of Newton's products D F^p v: with -orbit_jacobian fd, of the map (forward: one frozen replay each; central: two); with tangent, in its second-derivative term (forward: 1e-10..5e-7 relative; central: 1e-10..3e-7, one more pass over the pairs a step)", "StrobeSetFDType", StrobeFDTypes, (PetscEnum)s->fd_type, (PetscEnum *)&s->fd_type, NULL));
   }
   {
-    PetscBool batch = s->fd_batch_set ? s->fd_batch : s->fil->use_cuda, set; /* the default once the filament is set up */
-    PetscCall(PetscOptionsBool("-fd_batch", "Run the two replays of a central difference as one ensemble (one batched velocity launch and overlapping LUs on the GPU; default: on with -mobility_type cuda)", "StrobeSetFDBatch", batch, &batch, &set));
+    /* the default as it will resolve once the filament is set up */
+    PetscBool batch = s->fd_batch_set ? s->fd_batch : s->fil->use_cuda, set;
+    PetscCall(PetscOptionsBool("-fd_batch",
+                               "Run the two replays of a central difference as one ensemble (one batched velocity launch "
+                               "and overlapping LUs on the GPU; default: on with -mobility_type cuda)",
+                               "StrobeSetFDBatch", batch, &batch, &set));
     if (set) PetscCall(StrobeSetFDBatch(s, batch));
   }
   {
@@ -591,7 +595,8 @@ PetscErrorCode StrobeApplyFrozenAt(Strobe s, const PetscReal x[], PetscReal mu, 
   const PetscReal mu_map = s->fil->mu;
 
   PetscFunctionBeginUser;
-  PetscCheck(s->recorded, PETSC_COMM_SELF, PETSC_ERR_ORDER, "StrobeApplyFrozenAt() needs a step record: call StrobeApply() first");
+  PetscCheck(s->recorded, PETSC_COMM_SELF, PETSC_ERR_ORDER,
+             "StrobeApplyFrozenAt() needs a step record: call StrobeApply() first");
   PetscCall(RestoreRecord(s));
   PetscCall(FilamentSetMu(s->fil, mu));
   PetscCall(Map(s, PETSC_TRUE, x, y, NULL));
@@ -761,7 +766,9 @@ PetscErrorCode StrobeDerivative(Strobe s, const PetscReal v[], PetscReal dy[])
   /* the base value is the frozen replay at the record (not the recorded run's own result), so the difference is
      of one smooth map whatever the TS type; it is replayed once per record, at the record's mu */
   if (!s->ybase_valid) {
-    PetscCheck(s->fil->mu == s->mu_record, PETSC_COMM_SELF, PETSC_ERR_ORDER, "StrobeDerivative() at mu %g, but the steps were recorded at mu %g", (double)s->fil->mu, (double)s->mu_record);
+    PetscCheck(s->fil->mu == s->mu_record, PETSC_COMM_SELF, PETSC_ERR_ORDER,
+               "StrobeDerivative() at mu %g, but the steps were recorded at mu %g", (double)s->fil->mu,
+               (double)s->mu_record);
     PetscCall(StrobeApplyFrozen(s, s->xrec, s->ybase));
     s->ybase_valid = PETSC_TRUE;
   }
@@ -872,7 +879,8 @@ static PetscErrorCode Tangent(Strobe s, IntegratorDifference dif, PetscInt k, co
 
   PetscFunctionBeginUser;
   PetscCheck(s->recorded, PETSC_COMM_SELF, PETSC_ERR_ORDER, "StrobeTangent() needs a step record: call StrobeApply() first");
-  PetscCheck(s->fil->mu == s->mu_record, PETSC_COMM_SELF, PETSC_ERR_ORDER, "StrobeTangent() at mu %g, but the steps were recorded at mu %g", (double)s->fil->mu, (double)s->mu_record);
+  PetscCheck(s->fil->mu == s->mu_record, PETSC_COMM_SELF, PETSC_ERR_ORDER,
+             "StrobeTangent() at mu %g, but the steps were recorded at mu %g", (double)s->fil->mu, (double)s->mu_record);
   if (path == STROBE_TANGENT_PATH_AUTO) path = k < STROBE_TANGENT_BLOCK ? STROBE_TANGENT_PATH_STORED : STROBE_TANGENT_PATH_MATRIX;
   s->ntan += k;
   PetscCall(PetscMalloc3(n * k, &dR0, n * k, &dR1, m * k, &dxm));
