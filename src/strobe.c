@@ -342,8 +342,8 @@ PetscErrorCode StrobeSetFromOptions(Strobe s)
     /* the default as it will resolve once the filament is set up */
     PetscBool batch = s->fd_batch_set ? s->fd_batch : s->fil->use_cuda, set;
     PetscCall(PetscOptionsBool("-fd_batch",
-                               "Run the two replays of a central difference as one ensemble (one batched velocity launch "
-                               "and overlapping LUs on the GPU; default: on with -mobility_type cuda)",
+                               "Run the two replays of a central difference as one ensemble (one batched velocity "
+                               "launch and overlapping LUs on the GPU; default: on with -mobility_type cuda)",
                                "StrobeSetFDBatch", batch, &batch, &set));
     if (set) PetscCall(StrobeSetFDBatch(s, batch));
   }
@@ -880,7 +880,8 @@ static PetscErrorCode Tangent(Strobe s, IntegratorDifference dif, PetscInt k, co
   PetscFunctionBeginUser;
   PetscCheck(s->recorded, PETSC_COMM_SELF, PETSC_ERR_ORDER, "StrobeTangent() needs a step record: call StrobeApply() first");
   PetscCheck(s->fil->mu == s->mu_record, PETSC_COMM_SELF, PETSC_ERR_ORDER,
-             "StrobeTangent() at mu %g, but the steps were recorded at mu %g", (double)s->fil->mu, (double)s->mu_record);
+             "StrobeTangent() at mu %g, but the steps were recorded at mu %g", (double)s->fil->mu,
+             (double)s->mu_record);
   if (path == STROBE_TANGENT_PATH_AUTO) path = k < STROBE_TANGENT_BLOCK ? STROBE_TANGENT_PATH_STORED : STROBE_TANGENT_PATH_MATRIX;
   s->ntan += k;
   PetscCall(PetscMalloc3(n * k, &dR0, n * k, &dR1, m * k, &dxm));
