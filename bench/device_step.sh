@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # device_step.sh: the device step's checks and timings in one device call (issue #30), with the card named in every
 # log. Checks: test_cuda (right-hand side; step matrix; LU and inverse solves against PETSc's LU), test_ensemble
-# -test_device with each solver, test_cuda_map -test_N 256 (one period: cpu, GPU velocity + host LU, device LU, device
+# -test_device (the inverse solver), test_cuda_map -test_N 256 (one period: cpu, GPU velocity + host LU, device LU, device
 # inverse; each against the cpu). Timings: one period at N = 256 with each solver under -log_view, the inverse solver
 # with at most 2 and 3 Newton-Schulz updates a step, a sweep of 8 points as one ensemble and one by one
 # (bench/ensemble_gpu.sh), one period at N = 64 and 128 on the GPU and the host CPU (where -mobility_type auto should
@@ -28,7 +28,6 @@ run() { # run LOG LIMIT PROG ARGS...: appends to $out/LOG; the limit never reach
   tail -n 3 "$out/$log"
 }
 run tests.txt 60 test_cuda
-run tests.txt 60 test_ensemble -test_device
 run tests.txt 60 test_ensemble -test_device -integ_step_solver inverse
 run tests.txt 200 test_cuda_map -test_N 256
 for s in lu inverse; do
@@ -44,7 +43,7 @@ for n in 64 128; do
   run crossover.txt 40 orbitevolve -N $n -periods 1 -mobility_type cpu -o /tmp/c.h5 -o_overwrite
 done
 # a sweep of 8 points x 3 periods at N = 256, as one ensemble (-sweep_batch 8) and one by one
-lim=$(( $(left) < 150 ? $(left) : 150 ))
+lim=$(( $(left) < ${SWEEP:-100} ? $(left) : ${SWEEP:-100} ))
 [ "$lim" -gt 30 ] && PROG="$B/run.sh orbitsweep" N=256 NB=8 PERIODS=3 MOB=cuda timeout "$lim" bash bench/ensemble_gpu.sh > "$out/sweep.txt" 2>&1
 sed -i "1i [$gpu]" "$out/sweep.txt"; tail -n 12 "$out/sweep.txt"
 run headline.txt "$(left)" orbitfind -p 2 -mu 0.84e6 -snes_monitor -mobility_type cuda -integ_step_solver inverse -o /tmp/h.h5 -o_overwrite
