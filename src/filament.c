@@ -6,6 +6,10 @@
 
 const char *const FilamentFlows[]         = {"periodic", "steady", "extension", "none", "FilamentFlow", "FILAMENT_FLOW_", NULL};
 const char *const FilamentHydros[]        = {"rpy", "local", "FilamentHydro", "FILAMENT_HYDRO_", NULL};
+/* -mobility_type auto: the GPU from this N up, where one period on it (lab axes, the device step) is faster than on a
+   core of a 2-core VM in the corotating frame (bench/RESULTS.md, the GPU section) */
+#define FILAMENT_CUDA_AUTO_MIN_N 192
+
 const char *const FilamentStepSolvers[]   = {"lu", "inverse", "FilamentStepSolver", "FILAMENT_STEP_SOLVER_", NULL};
 const char *const FilamentMobilityTypes[] = {"cpu", "cuda", "auto", "FilamentMobilityType", "FILAMENT_MOBILITY_", NULL};
 
@@ -119,7 +123,7 @@ PetscErrorCode FilamentSetFromOptions(Filament f)
   PetscCall(OFOptionsReal("-d_over_a", "Bead diameter over bond length, in (0, 4]", "FilamentSetParameters", f->d_over_a, &f->d_over_a, NULL));
   PetscCall(OFOptionsEnum("-flow", "Background flow", "FilamentSetFlow", FilamentFlows, (PetscEnum)f->flow, (PetscEnum *)&f->flow, NULL));
   PetscCall(OFOptionsEnum("-hydro", "Hydrodynamic interactions: rpy (Rotne-Prager-Yamakawa) or local (self mobility only)", "FilamentSetHydro", FilamentHydros, (PetscEnum)f->hydro, (PetscEnum *)&f->hydro, NULL));
-  PetscCall(OFOptionsEnum("-mobility_type", "Velocity backend: cpu, cuda (error if no GPU) or auto (GPU when present)", "", FilamentMobilityTypes, (PetscEnum)f->mobtype, (PetscEnum *)&f->mobtype, NULL));
+  PetscCall(OFOptionsEnum("-mobility_type", "Velocity backend: cpu, cuda (error if no GPU) or auto (the GPU when present and N is large enough for it to be faster)", "", FilamentMobilityTypes, (PetscEnum)f->mobtype, (PetscEnum *)&f->mobtype, NULL));
   PetscCall(OFOptionsReal("-init_angle", "Direction of the initial straight filament, degrees from x", "", angle, &angle, NULL));
   PetscCall(OFOptionsReal("-init_perturb", "Amplitude A (units of L) of the perpendicular displacement A sin(k pi i/(N-1))", "", f->init_perturb, &f->init_perturb, NULL));
   PetscCall(OFOptionsInt("-init_perturb_mode", "Mode k (>= 1) of the initial perturbation", "", f->init_perturb_mode, &f->init_perturb_mode, NULL));
@@ -162,7 +166,7 @@ PetscErrorCode FilamentSetUp(Filament f)
   if (f->mobtype == FILAMENT_MOBILITY_CUDA) {
     PetscCheck(have, f->comm, PETSC_ERR_SUP, "-mobility_type cuda: no usable CUDA device (or this build has no CUDA backend); use -mobility_type cpu or auto");
     f->use_cuda = PETSC_TRUE;
-  } else if (f->mobtype == FILAMENT_MOBILITY_AUTO) f->use_cuda = have;
+  } else if (f->mobtype == FILAMENT_MOBILITY_AUTO) f->use_cuda = (PetscBool)(have && f->N >= FILAMENT_CUDA_AUTO_MIN_N);
   if (f->use_cuda) PetscCall(FilamentCUDASetUp(f));
   f->setup = PETSC_TRUE;
   PetscFunctionReturn(0);
@@ -172,7 +176,16 @@ PetscErrorCode FilamentView(Filament f, PetscViewer v)
 {
   PetscFunctionBeginUser;
   PetscCall(PetscViewerASCIIPrintf(v, "Filament: N = %" PetscInt_FMT ", dim = %" PetscInt_FMT ", mu = %g, sigma = %g (T = %g), K = %g, d/a = %g\n", f->N, f->dim, (double)f->mu, (double)f->sigma, (double)(2 * PETSC_PI / f->sigma), (double)f->K, (double)f->d_over_a));
-  PetscCall(PetscViewerASCIIPrintf(v, "  flow %s, hydrodynamics %s, velocity backend %s\n", FilamentFlows[f->flow], FilamentHydros[f->hydro], f->use_cuda ? "cuda (GPU)" : "cpu"));
+  {
+    char why[128] = "";
+    if (f->mobtype == FILAMENT_MOBILITY_AUTO) {
+      PetscBool have;
+      PetscCall(FilamentCUDAAvailable(&have));
+      if (!have) PetscCall(PetscSNPrintf(why, sizeof(why), " (auto: no GPU)"));
+      else PetscCall(PetscSNPrintf(why, sizeof(why), " (auto: N %s %d, where the GPU is %s than this CPU)", f->N >= FILAMENT_CUDA_AUTO_MIN_N ? ">=" : "<", FILAMENT_CUDA_AUTO_MIN_N, f->use_cuda ? "faster" : "slower"));
+    }
+    PetscCall(PetscViewerASCIIPrintf(v, "  flow %s, hydrodynamics %s, velocity backend %s%s\n", FilamentFlows[f->flow], FilamentHydros[f->hydro], f->use_cuda ? "cuda (GPU)" : "cpu", why));
+  }
   if (f->paper_units) {
     /* paper: L = 1.28, S = 2, eta = 10; B = 8 pi eta S L^4/mu, omega = sigma S, H = K B/d^2 with the paper's d */
     const PetscReal L = 1.28, S = 2.0, eta = 10.0, dp = f->d_over_a * L / (f->N - 1);
