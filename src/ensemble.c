@@ -17,9 +17,8 @@ struct _p_Ensemble {
   Mat                    J;        /* MATSHELL: the blocks live in P (host) or in the members' device steps */
   PetscReal             *P, *w;    /* host blocks of order n + 1, LU-factored in place; w: two work vectors of n + 1 */
   PetscBLASInt          *piv;
-  PetscReal              dt0, max_strain;
-  PetscBool              setup, is_explicit, jac_cuda, member_norm, emulate;
-  IntegratorJacobianType jactype;
+  IntegratorCommon       cfg; /* the options shared with the Integrator */
+  PetscBool              setup, is_explicit, jac_cuda, member_norm;
   PetscInt               worst;       /* member with the largest error in the last error estimate */
   PetscInt               bad;         /* member that stopped the last integration (-1: none) */
   PetscReal              bad_strain;  /* its bond strain when the strain guard stopped it */
@@ -213,9 +212,9 @@ static PetscErrorCode PostStep(TS ts)
       PetscCall(TSSetConvergedReason(ts, TS_DIVERGED_NONLINEAR_SOLVE));
       break;
     }
-    if (e->max_strain > 0 && ts == e->ts) { /* a frozen replay is not stopped by it, as in the Integrator */
+    if (e->cfg.max_strain > 0 && ts == e->ts) { /* a frozen replay is not stopped by it, as in the Integrator */
       PetscCall(FilamentBondStrain(e->fil[b], &x[b * e->n], &strain));
-      if (strain > e->max_strain) {
+      if (strain > e->cfg.max_strain) {
         e->bad        = b;
         e->bad_strain = strain;
         PetscCall(TSSetConvergedReason(ts, TS_DIVERGED_STEP_REJECTED));
@@ -275,8 +274,7 @@ PetscErrorCode EnsembleCreate(PetscInt nb, const Filament fil[], Ensemble *ens)
   PetscCall(IntegratorRegisterAll());
   PetscCall(PetscCalloc1(1, &e));
   e->nb         = nb;
-  e->dt0        = 1e-6;
-  e->max_strain = 10;
+  PetscCall(IntegratorCommonDefaults(&e->cfg));
   e->bad        = -1;
   PetscCall(PetscMalloc1(nb, &e->fil));
   for (PetscInt b = 0; b < nb; b++) e->fil[b] = fil[b];
@@ -292,8 +290,7 @@ PetscErrorCode EnsembleSetFromOptions(Ensemble e)
 {
   const PetscInt nb = e->nb;
   PetscInt       N, dim, m;
-  PetscBool      ok, emulate;
-  FilamentStepSolver solver;
+  PetscBool      ok;
   char           why[256];
   IntegratorFrame frame = INTEGRATOR_FRAME_AUTO;
 
@@ -303,24 +300,14 @@ PetscErrorCode EnsembleSetFromOptions(Ensemble e)
   PetscCall(FilamentGetBeads(e->fil[0], &N, &dim));
   e->n = N * dim;
   m    = nb * e->n + 1;
-  emulate = e->fil[0]->step_emulate;
-  solver  = e->fil[0]->step_solver;
+  e->cfg.emulate = e->fil[0]->step_emulate; /* member 0's settings are the defaults */
+  e->cfg.solver  = e->fil[0]->step_solver;
   PetscOptionsBegin(PETSC_COMM_SELF, "integ_", "Time integration of an ensemble of filaments", "Ensemble");
-  PetscCall(OFOptionsReal("-dt0", "First step of every integration, in units of 1/S (> 0)", "", e->dt0, &e->dt0, NULL));
-  PetscCall(OFOptionsReal("-max_strain", "Stop with a diagnosis when a bond is strained more than this, |b|/a - 1 (>= 0; 0: no limit)", "", e->max_strain, &e->max_strain, NULL));
-  PetscCall(PetscOptionsBool("-jacobian_emulate", "Tests: with -integ_jacobian_type cuda, run the device step's path on the host (its kernels' code, LAPACK's LU) where there is no GPU", "", emulate, &emulate, NULL));
-  PetscCall(OFOptionsEnum("-jacobian_type", "Where an implicit step's Jacobian is assembled, factored and solved: cpu, cuda or auto (where the velocity runs)", "", IntegratorJacobianTypes, (PetscEnum)e->jactype, (PetscEnum *)&e->jactype, NULL));
-  PetscCall(OFOptionsEnum("-step_solver", "With -integ_jacobian_type cuda, each member's device step solves: lu or inverse (as for one filament)", "", FilamentStepSolvers, (PetscEnum)solver, (PetscEnum *)&solver, NULL));
+  PetscCall(IntegratorCommonRead(PetscOptionsObject, &e->cfg));
   PetscCall(OFOptionsEnum("-frame", "Axes of the integration: an ensemble integrates in the lab's only (auto: lab)", "", IntegratorFrames, (PetscEnum)frame, (PetscEnum *)&frame, NULL));
   PetscOptionsEnd();
   PetscCheck(frame != INTEGRATOR_FRAME_COROTATING, PETSC_COMM_SELF, PETSC_ERR_SUP, "-integ_frame corotating: an ensemble (-sweep_batch, -orbit_fd_batch) integrates in lab axes only, use -integ_frame lab or no batch");
-  PetscCheck(e->dt0 > 0 && PetscIsNormalReal(e->dt0), PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-integ_dt0 %g: must be a finite number > 0", (double)e->dt0);
-  PetscCheck(e->max_strain >= 0 && PetscIsNormalReal(e->max_strain + 1), PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-integ_max_strain %g: must be a finite number >= 0 (0: no limit)", (double)e->max_strain);
-  for (PetscInt b = 0; b < nb; b++) {
-    e->fil[b]->step_emulate = emulate;
-    e->fil[b]->step_solver  = solver;
-  }
-  e->emulate = emulate;
+  for (PetscInt b = 0; b < nb; b++) PetscCall(IntegratorCommonApply(&e->cfg, e->fil[b]));
 
   PetscCall(VecCreateSeq(PETSC_COMM_SELF, m, &e->X));
   PetscCall(MatCreateShell(PETSC_COMM_SELF, m, m, m, m, e, &e->J));
@@ -335,11 +322,11 @@ PetscErrorCode EnsembleSetFromOptions(Ensemble e)
   if (!e->is_explicit) {
     FilamentMobilityType mt;
     PetscCall(FilamentGetMobilityType(e->fil[0], &mt));
-    e->jac_cuda = (PetscBool)(e->jactype == INTEGRATOR_JACOBIAN_CUDA || (e->jactype == INTEGRATOR_JACOBIAN_AUTO && mt == FILAMENT_MOBILITY_CUDA));
+    e->jac_cuda = (PetscBool)(e->cfg.jactype == INTEGRATOR_JACOBIAN_CUDA || (e->cfg.jactype == INTEGRATOR_JACOBIAN_AUTO && mt == FILAMENT_MOBILITY_CUDA));
     if (e->jac_cuda) {
       PetscBool have;
       PetscCall(FilamentCUDAAvailable(&have));
-      PetscCheck(have || emulate, PETSC_COMM_SELF, PETSC_ERR_SUP, "-integ_jacobian_type cuda: no CUDA device is visible to this process (or orbitfind was built without CUDA); use -integ_jacobian_type cpu");
+      PetscCheck(have || e->cfg.emulate, PETSC_COMM_SELF, PETSC_ERR_SUP, "-integ_jacobian_type cuda: no CUDA device is visible to this process (or orbitfind was built without CUDA); use -integ_jacobian_type cpu");
     } else PetscCall(PetscMalloc3((size_t)nb * (e->n + 1) * (e->n + 1), &e->P, nb * (e->n + 1), &e->piv, 2 * (e->n + 1), &e->w));
     if (!e->w) PetscCall(PetscMalloc1(2 * (e->n + 1), &e->w));
   }
@@ -363,7 +350,7 @@ PetscErrorCode EnsembleGetDescription(Ensemble e, char *buf, size_t len)
   PetscCall(IntegratorTSDescription(e->ts, buf, len));
   PetscCall(PetscStrlen(buf, &k));
   PetscCall(PetscSNPrintf(buf + k, len - k, ", ensemble of %" PetscInt_FMT " (error %s)%s", e->nb, e->member_norm ? "per member" : "over the whole ensemble",
-                          e->jac_cuda ? (e->emulate ? ", step matrices and LU emulated on the host" : ", step matrices and LU on the GPU") : ""));
+                          e->jac_cuda ? (e->cfg.emulate ? ", step matrices and solves emulated on the host" : ", step matrices and solves on the GPU") : ""));
   PetscFunctionReturn(0);
 }
 
@@ -383,7 +370,7 @@ static PetscErrorCode Diagnose(Ensemble e, TS ts, TSConvergedReason reason)
   PetscCall(EnsembleGetDescription(e, desc, sizeof(desc)));
   PetscCall(FilamentGetParameters(e->fil[b], &mu, &sigma, &K, &da));
   if (e->bad >= 0 && e->bad_strain > 0)
-    SETERRQ(PETSC_COMM_SELF, PETSC_ERR_NOT_CONVERGED, "ensemble integration stopped at t = %g: member %" PetscInt_FMT " (mu %g) has a bond strain %.3g over -integ_max_strain %g (%s)", (double)t, b, (double)mu, (double)e->bad_strain, (double)e->max_strain, desc);
+    SETERRQ(PETSC_COMM_SELF, PETSC_ERR_NOT_CONVERGED, "ensemble integration stopped at t = %g: member %" PetscInt_FMT " (mu %g) has a bond strain %.3g over -integ_max_strain %g (%s)", (double)t, b, (double)mu, (double)e->bad_strain, (double)e->cfg.max_strain, desc);
   if (e->bad >= 0)
     SETERRQ(PETSC_COMM_SELF, PETSC_ERR_NOT_CONVERGED, "ensemble integration failed at t = %g after %" PetscInt_FMT " steps: the state of member %" PetscInt_FMT " (mu %g) became non-finite or blew up (positions beyond 1e8 L); nothing non-finite is written (%s)", (double)t, steps, b, (double)mu, desc);
   SETERRQ(PETSC_COMM_SELF, PETSC_ERR_NOT_CONVERGED, "ensemble integration stopped at t = %g (step %g, %" PetscInt_FMT " steps) before the end time %g: %s; the largest error estimate was member %" PetscInt_FMT "'s (mu %g) (%s). Run that member alone for its own diagnosis, or loosen -integ_ts_rtol/-integ_ts_atol or raise -integ_ts_max_steps", (double)t, (double)dt, steps, (double)e->t1, TSConvergedReasons[reason], b, (double)mu, desc);
@@ -431,7 +418,7 @@ PetscErrorCode EnsembleIntegrate(Ensemble e, PetscReal t0, PetscReal t1, const P
   PetscCall(TSSetTime(e->ts, t0));
   PetscCall(TSSetStepNumber(e->ts, 0));
   PetscCall(TSSetMaxTime(e->ts, t1));
-  PetscCall(TSSetTimeStep(e->ts, PetscMin(e->dt0, t1 - t0)));
+  PetscCall(TSSetTimeStep(e->ts, PetscMin(e->cfg.dt0, t1 - t0)));
   PetscCall(TSSetSolution(e->ts, e->X));
   PetscCall(TSSolve(e->ts, e->X));
   PetscCall(TSGetConvergedReason(e->ts, &reason));

@@ -29,7 +29,7 @@ PetscErrorCode FilamentCreate(MPI_Comm comm, Filament *fil)
   f->flow              = FILAMENT_FLOW_PERIODIC;
   f->hydro             = FILAMENT_HYDRO_RPY;
   f->mobtype           = FILAMENT_MOBILITY_CPU;
-  f->step_solver       = FILAMENT_STEP_SOLVER_INVERSE; /* 1.6x the LU a period at N = 256 on an H200 (bench/RESULTS.md) */
+  f->step_solver       = FILAMENT_STEP_SOLVER_INVERSE; /* 2.7x the LU a period at N = 256 on an H100 (bench/RESULTS.md) */
   f->init_angle        = PETSC_PI / 2;
   f->init_perturb      = 1e-3;
   f->init_perturb_mode = 2;

@@ -191,10 +191,11 @@ PetscErrorCode FilamentCUDAStepSolve(Filament f, const PetscReal b[], PetscReal 
   PetscFunctionReturn(0);
 }
 
-/* A new solver (the statistics restart) for the steps from here on */
+/* A new solver (the statistics restart) for the steps from here on; the same solver changes nothing */
 PetscErrorCode FilamentCUDAStepSetSolver(Filament f, FilamentStepSolver solver)
 {
   PetscFunctionBeginUser;
+  if (solver == f->step_solver) PetscFunctionReturn(0);
   f->step_solver = solver;
   if (f->cudastep) OFCUDACall(ofcuda_step_set_solver((ofcuda_step *)f->cudastep, solver == FILAMENT_STEP_SOLVER_INVERSE ? OFCUDA_STEP_INVERSE : OFCUDA_STEP_LU, 0));
   PetscFunctionReturn(0);

@@ -19,7 +19,7 @@ struct _p_Integrator {
   IntegratorFrame frame;            /* as resolved by IntegratorSetFromOptions(): lab or corotating */
   PetscInt        nx;               /* TS state size */
   PetscReal      *wv, *wr;          /* work (turning frame): the velocity in frame axes, dOmega/dR; n each */
-  PetscReal       dt0;              /* first step of every integration (relative to the interval) */
+  IntegratorCommon cfg;             /* -integ_dt0, -integ_max_strain, -integ_jacobian_type, the device step */
   PetscReal      *tsteps;           /* recorded accepted step sizes */
   PetscReal       tpre, hpre;       /* time and step size at the start of the step being taken */
   PetscInt        nsteps, maxsteps; /* recorded count, capacity */
@@ -27,7 +27,6 @@ struct _p_Integrator {
   PetscBool       setup, monitor;
   PetscInt        monitor_stride;   /* -integ_monitor prints every this many accepted steps */
   PetscBool       monitor_summary;  /* one line per integration: steps, step-size range, strain and distance extremes */
-  PetscReal       max_strain;       /* stop with a diagnosis when a bond strain exceeds this (0: never) */
   PetscBool       is_explicit;      /* the adaptive TS is an explicit type (only for the diagnosis) */
   PetscBool       strain_stop;      /* the last integration was stopped by -integ_max_strain */
   PetscReal       stop_strain, stop_t;
@@ -40,7 +39,6 @@ struct _p_Integrator {
   IntegratorStats stats;
   PetscInt        rej_seen[2], lits_seen[2]; /* TS counters already added to stats (the frozen TS's run over its lifetime) */
   PetscLogEvent   ev_rhs, ev_jac, ev_fac, ev_sol;
-  IntegratorJacobianType jactype; /* as asked (-integ_jacobian_type) */
   PetscBool              jac_cuda; /* resolved: the implicit step's matrix lives on the device */
   PetscReal             *lu;       /* the adaptive TS's step factors on the CPU (HostLU), nx^2, and pivots */
   PetscBLASInt          *lupiv;
@@ -527,7 +525,7 @@ static PetscErrorCode RecordStep(TS ts)
       PetscFunctionReturn(0);
     }
   }
-  if (in->max_strain > 0 || in->monitor_summary) {
+  if (in->cfg.max_strain > 0 || in->monitor_summary) {
     const PetscScalar *x;
     PetscReal          strain;
     PetscCall(VecGetArrayRead(X, &x));
@@ -541,7 +539,7 @@ static PetscErrorCode RecordStep(TS ts)
       in->run.dmin   = PetscMin(in->run.dmin, dmin);
     }
     PetscCall(VecRestoreArrayRead(X, &x));
-    if (in->max_strain > 0 && strain > in->max_strain) { /* stop here; IntegratorIntegrate() diagnoses it */
+    if (in->cfg.max_strain > 0 && strain > in->cfg.max_strain) { /* stop here; IntegratorIntegrate() diagnoses it */
       in->strain_stop = PETSC_TRUE;
       in->stop_strain = strain;
       in->stop_t      = t;
@@ -622,9 +620,8 @@ PetscErrorCode IntegratorCreate(Filament fil, Integrator *integ)
   PetscCall(IntegratorRegisterAll());
   PetscCall(PetscCalloc1(1, &in));
   in->fil = fil;
-  in->dt0 = 1e-6;
+  PetscCall(IntegratorCommonDefaults(&in->cfg));
   in->monitor_stride = 1;
-  in->max_strain     = 10;
   in->frame_req      = INTEGRATOR_FRAME_AUTO;
   PetscCall(PetscLogEventRegister("FilRHS", TS_CLASSID, &in->ev_rhs));
   PetscCall(PetscLogEventRegister("FilJacobian", TS_CLASSID, &in->ev_jac));
@@ -691,6 +688,38 @@ PetscErrorCode IntegratorTSDefaultRosW(TS ts)
   PetscFunctionReturn(0);
 }
 
+PetscErrorCode IntegratorCommonDefaults(IntegratorCommon *c)
+{
+  PetscFunctionBeginUser;
+  c->dt0        = 1e-6;
+  c->max_strain = 10;
+  c->jactype    = INTEGRATOR_JACOBIAN_AUTO;
+  c->emulate    = PETSC_FALSE;
+  c->solver     = FILAMENT_STEP_SOLVER_INVERSE; /* 2.7x the LU a period at N = 256 on an H100 (bench/RESULTS.md) */
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode IntegratorCommonRead(PetscOptionItems *PetscOptionsObject, IntegratorCommon *c)
+{
+  PetscFunctionBeginUser;
+  PetscCall(OFOptionsReal("-dt0", "First step of every integration, in units of 1/S (> 0)", "", c->dt0, &c->dt0, NULL));
+  PetscCall(OFOptionsReal("-max_strain", "Stop with a diagnosis when a bond is strained more than this, |b|/a - 1 (>= 0; 0: no limit)", "", c->max_strain, &c->max_strain, NULL));
+  PetscCall(PetscOptionsBool("-jacobian_emulate", "Tests: with -integ_jacobian_type cuda, run the device step on the host (its kernels' code, BLAS and LAPACK) where there is no GPU", "", c->emulate, &c->emulate, NULL));
+  PetscCall(OFOptionsEnum("-step_solver", "With -integ_jacobian_type cuda, the device step's solves: lu (cuSOLVER getrf/getrs) or inverse (an inverse kept by Newton-Schulz GEMMs, solves as matrix-vector products, each checked to a backward error of 1e-14 and done by the LU if it misses)", "", FilamentStepSolvers, (PetscEnum)c->solver, (PetscEnum *)&c->solver, NULL));
+  PetscCall(OFOptionsEnum("-jacobian_type", "Where an implicit step's Jacobian is assembled, factored and solved: cpu (PETSc dense LU), cuda (on the GPU; error without one) or auto (where the velocity runs, -mobility_type)", "", IntegratorJacobianTypes, (PetscEnum)c->jactype, (PetscEnum *)&c->jactype, NULL));
+  PetscCheck(c->dt0 > 0 && PetscIsNormalReal(c->dt0), PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-integ_dt0 %g: must be a finite number > 0", (double)c->dt0);
+  PetscCheck(c->max_strain >= 0 && PetscIsNormalReal(c->max_strain + 1), PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-integ_max_strain %g: must be a finite number >= 0 (0: no limit)", (double)c->max_strain);
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode IntegratorCommonApply(const IntegratorCommon *c, Filament f)
+{
+  PetscFunctionBeginUser;
+  f->step_emulate = c->emulate;
+  PetscCall(FilamentCUDAStepSetSolver(f, c->solver));
+  PetscFunctionReturn(0);
+}
+
 PetscErrorCode IntegratorSetFromOptions(Integrator in)
 {
   TSAdapt              adapt;
@@ -704,18 +733,16 @@ PetscErrorCode IntegratorSetFromOptions(Integrator in)
   frame = in->frame_req;
   PetscOptionsBegin(PETSC_COMM_SELF, "integ_", "Time integration of the filament", "Integrator");
   PetscCall(OFOptionsEnum("-frame", "Axes of the integration: lab; corotating (planar, CPU velocity and step: axes that turn about the origin with the filament's least-squares rotation, in which a straight filament stays straight to rounding and the default takes ~35 % fewer steps, bench/RESULTS.md); auto: corotating for a planar filament in the periodic shear on the CPU, lab otherwise", "", IntegratorFrames, (PetscEnum)frame, (PetscEnum *)&frame, NULL));
-  PetscCall(OFOptionsReal("-dt0", "First step of every integration, in units of 1/S (> 0)", "", in->dt0, &in->dt0, NULL));
   PetscCall(PetscOptionsBool("-monitor", "Print bond strain, minimum distance, energies and step size at every step", "", in->monitor, &in->monitor, NULL));
   PetscCall(OFOptionsInt("-monitor_stride", "With -integ_monitor, print only every k-th accepted step (>= 1)", "", in->monitor_stride, &in->monitor_stride, NULL));
   PetscCall(PetscOptionsBool("-monitor_summary", "One line per integration: steps, rejections, step-size range, max bond strain, min bead distance, energies", "", in->monitor_summary, &in->monitor_summary, NULL));
-  PetscCall(OFOptionsReal("-max_strain", "Stop with a diagnosis when a bond is strained more than this, |b|/a - 1 (>= 0; 0: no limit)", "", in->max_strain, &in->max_strain, NULL));
-  PetscCall(PetscOptionsBool("-jacobian_emulate", "Tests: with -integ_jacobian_type cuda, run the device step's path on the host (its kernels' code, LAPACK's LU) where there is no GPU", "", in->fil->step_emulate, &in->fil->step_emulate, NULL));
-  PetscCall(OFOptionsEnum("-step_solver", "With -integ_jacobian_type cuda, the device step's solves: lu (cuSOLVER getrf/getrs) or inverse (an inverse kept by Newton-Schulz GEMMs, solves as matrix-vector products, each checked to a backward error of 1e-14 and done by the LU if it misses)", "", FilamentStepSolvers, (PetscEnum)in->fil->step_solver, (PetscEnum *)&in->fil->step_solver, NULL));
-  PetscCall(OFOptionsEnum("-jacobian_type", "Where an implicit step's Jacobian is assembled, factored and solved: cpu (PETSc dense LU), cuda (on the GPU, cuSOLVER; error without one) or auto (where the velocity runs, -mobility_type)", "", IntegratorJacobianTypes, (PetscEnum)in->jactype, (PetscEnum *)&in->jactype, NULL));
+  in->cfg.emulate = in->fil->step_emulate; /* the filament's settings are the defaults */
+  in->cfg.solver  = in->fil->step_solver;
+  PetscCall(IntegratorCommonRead(PetscOptionsObject, &in->cfg));
   PetscOptionsEnd();
-  PetscCheck(in->dt0 > 0 && PetscIsNormalReal(in->dt0), PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-integ_dt0 %g: must be a finite number > 0", (double)in->dt0);
+  PetscCall(IntegratorCommonApply(&in->cfg, in->fil));
   PetscCall(FilamentGetMobilityType(in->fil, &mt));
-  device_step = (PetscBool)(in->jactype == INTEGRATOR_JACOBIAN_CUDA || (in->jactype == INTEGRATOR_JACOBIAN_AUTO && mt == FILAMENT_MOBILITY_CUDA));
+  device_step = (PetscBool)(in->cfg.jactype == INTEGRATOR_JACOBIAN_CUDA || (in->cfg.jactype == INTEGRATOR_JACOBIAN_AUTO && mt == FILAMENT_MOBILITY_CUDA));
   /* auto: the corotating frame where it is available and pays. Its axes turn about the origin, so a filament carried
      far from it (steady shear, extension: unbounded drift) moves fast in them, and the step control follows that
      motion: those flows keep the lab's. The periodic shear brings the filament back every period. */
@@ -735,7 +762,6 @@ PetscErrorCode IntegratorSetFromOptions(Integrator in)
   PetscCall(MatCreateSeqDense(PETSC_COMM_SELF, in->nx, in->nx, NULL, &in->J));
   PetscCall(MatCreateSeqDense(PETSC_COMM_SELF, in->nx, in->nx, NULL, &in->Jf));
   PetscCheck(in->monitor_stride >= 1, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-integ_monitor_stride %" PetscInt_FMT ": must be >= 1", in->monitor_stride);
-  PetscCheck(in->max_strain >= 0 && PetscIsNormalReal(in->max_strain + 1), PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-integ_max_strain %g: must be a finite number >= 0 (0: no limit)", (double)in->max_strain);
   PetscCall(ConfigureTS(in, in->ts));
   PetscCall(ConfigureTS(in, in->frozen));
   PetscCall(TSSetFromOptions(in->ts));
@@ -938,8 +964,8 @@ static PetscErrorCode Diagnose(Integrator in, TS ts, TSConvergedReason reason)
   if (ts == in->ts && in->strain_stop)
     SETERRQ(PETSC_COMM_SELF, PETSC_ERR_NOT_CONVERGED,
             "time integration stopped at t = %g: max bond strain %.3g exceeds -integ_max_strain %g (min bead distance %.3g d). %s",
-            (double)in->stop_t, (double)in->stop_strain, (double)in->max_strain, (double)dmin,
-            in->stop_strain > 100 * in->max_strain ? "The strain jumped far past the limit in one step: the integration is unstable (a fixed or too large step, or an explicit method on a stiff case): use the default implicit scene (-integ_ts_type rodas5p) with adaptive steps"
+            (double)in->stop_t, (double)in->stop_strain, (double)in->cfg.max_strain, (double)dmin,
+            in->stop_strain > 100 * in->cfg.max_strain ? "The strain jumped far past the limit in one step: the integration is unstable (a fixed or too large step, or an explicit method on a stiff case): use the default implicit scene (-integ_ts_type rodas5p) with adaptive steps"
                                                     : "The springs are too soft for this flow and the chain no longer models an inextensible filament: raise the stretching stiffness -K, lower -mu, or raise -integ_max_strain (0: no limit)");
   if (PetscIsInfOrNanReal(nrm) || rmax > 1e8)
     SETERRQ(PETSC_COMM_SELF, PETSC_ERR_NOT_CONVERGED,
@@ -994,7 +1020,7 @@ PetscErrorCode IntegratorIntegrate(Integrator in, PetscReal t0, PetscReal t1, co
   PetscCall(TSSetTime(in->ts, t0));
   PetscCall(TSSetStepNumber(in->ts, 0));
   PetscCall(TSSetMaxTime(in->ts, t1));
-  PetscCall(TSSetTimeStep(in->ts, PetscMin(in->dt0, t1 - t0)));
+  PetscCall(TSSetTimeStep(in->ts, PetscMin(in->cfg.dt0, t1 - t0)));
   PetscCall(TSSetSolution(in->ts, in->X));
   in->rej_seen[0] = in->lits_seen[0] = 0; /* TSSolve() from step 0 resets the TS's rejection and linear-iteration counters */
   if (in->capture && in->host_lu) PetscCall(IntegratorLinearizationCaptureBegin(in->capture, in->capture_bytes));
@@ -1253,7 +1279,7 @@ PetscErrorCode IntegratorView(Integrator in, PetscViewer v)
 
   PetscFunctionBeginUser;
   PetscCall(IntegratorGetDescription(in, desc, sizeof(desc)));
-  PetscCall(PetscViewerASCIIPrintf(v, "Integrator: %s, exact final time, first step %g\n", desc, (double)in->dt0));
+  PetscCall(PetscViewerASCIIPrintf(v, "Integrator: %s, exact final time, first step %g\n", desc, (double)in->cfg.dt0));
   if (!in->is_explicit && !in->jac_cuda && openblas_get_corename) {
     /* the dense LU is half of an implicit step: say which kernels it gets. Debian 12's OpenBLAS 0.3.21 takes an AMD
        Zen 4 for a Haswell; its AVX-512 kernels factor 20 % faster there (bench/RESULTS.md). */

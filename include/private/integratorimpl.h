@@ -1,6 +1,22 @@
 /* Parts of the Integrator shared with the Ensemble (src/ensemble.c). */
 #pragma once
 #include <integrator.h>
+#include <private/filamentimpl.h>
+
+/* The options that an Integrator and an Ensemble share (prefix integ_): the first step, the strain guard, where the
+   implicit step's matrix is assembled and solved, and the device step's solver. IntegratorCommonDefaults() sets the
+   defaults, IntegratorCommonRead() reads them inside an options block (PetscOptionsBegin .. End) and checks them. */
+typedef struct {
+  PetscReal              dt0;        /* first step of every integration, 1/S */
+  PetscReal              max_strain; /* stop with a diagnosis when a bond strain exceeds this (0: never) */
+  IntegratorJacobianType jactype;    /* cpu, cuda or auto */
+  PetscBool              emulate;    /* the device step on the host (tests) */
+  FilamentStepSolver     solver;     /* the device step's solves */
+} IntegratorCommon;
+PETSC_INTERN PetscErrorCode IntegratorCommonDefaults(IntegratorCommon *);
+PETSC_INTERN PetscErrorCode IntegratorCommonRead(PetscOptionItems *PetscOptionsObject, IntegratorCommon *);
+/* the filament's device step as the options ask (emulation and solver) */
+PETSC_INTERN PetscErrorCode IntegratorCommonApply(const IntegratorCommon *, Filament);
 
 /* a I + b J of the autonomous filament system at x = (R, tau) into the column-major P (order and leading dimension
    N dim + 1): the matrix of an implicit step, exactly as the Integrator's IJacobian assembles it on the CPU. */
