@@ -3,7 +3,8 @@
 end-to-end vector turns by a fixed angle a period. Expected: ret1 ~ 2, ret2 = the drift's 2e / (1 + e n) at the
 window's largest n, the turn per period the set one, to the 3 digits the script prints (1e-2 relative; a wrong lag or
 window is off by more); exits 77 without h5py/numpy."""
-import os, subprocess, sys, tempfile
+import argparse, os, subprocess, sys, tempfile
+argparse.ArgumentParser(description=__doc__).parse_args()
 try:
     import h5py, numpy as np
 except ImportError:
