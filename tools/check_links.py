@@ -6,7 +6,9 @@ link or image [text](target) outside code blocks and code spans is checked:
   - a relative target (no scheme, not starting with '/') must name a file or directory of the repository that
     exists and that git tracks (so that a clone has it);
   - a target's #fragment, in the same file or another .md, must be the GitHub anchor of one of its headings.
-Absolute URLs (http:, https:, mailto:) are not fetched. With --width W, a line longer than W characters (code
+Absolute URLs (http:, https:, mailto:) are not fetched. Every table (a header row, then a delimiter row) must have
+the header's number of cells in every row and end at a blank line (GitHub takes a following text line for a row).
+With --width W, a line longer than W characters (code
 blocks included) is an error too. Exits 1 and prints FILE:LINE: what for each broken link or long line, 0 when
 there is none.
 """
@@ -67,6 +69,45 @@ def slug(heading):
     return h.replace(' ', '-')
 
 
+def cells(line):
+    """The cells of a table row; pipes inside code spans and escaped pipes do not separate cells."""
+    t = re.sub(r'`[^`]*`', lambda m: 'x' * len(m.group(0)), line.strip()).replace('\\|', 'xx')
+    t = t[1:] if t.startswith('|') else t
+    t = t[:-1] if t.endswith('|') else t
+    return len(t.split('|'))
+
+
+DELIM = re.compile(r'^\s*\|?\s*:?-+:?\s*(\|\s*:?-+:?\s*)*\|?\s*$')
+
+
+def table_errors(path):
+    """(line, what) for each table row whose cell count differs from its header's, or a table not ended by a blank
+    line."""
+    out, fenced = [], False
+    with open(path, encoding='utf-8') as f:
+        lines = f.read().split('\n')
+    i = 0
+    while i < len(lines):
+        line = lines[i]
+        if FENCE.match(line):
+            fenced = not fenced
+        elif not fenced and '|' in line and i + 1 < len(lines) and DELIM.match(lines[i + 1]) and '-' in lines[i + 1]:
+            n = cells(line)
+            if cells(lines[i + 1]) != n:
+                out.append((i + 2, 'table delimiter row has %d cells, its header %d' % (cells(lines[i + 1]), n)))
+            j = i + 2
+            while j < len(lines) and lines[j].strip() and '|' in lines[j]:
+                if cells(lines[j]) != n:
+                    out.append((j + 1, 'table row has %d cells, its header %d' % (cells(lines[j]), n)))
+                j += 1
+            if j < len(lines) and lines[j].strip():
+                out.append((j + 1, 'a text line right after a table (GitHub shows it as a row): leave a blank line'))
+            i = j
+            continue
+        i += 1
+    return out
+
+
 def anchors(path, cache={}):
     if path not in cache:
         seen, out = {}, set()
@@ -95,6 +136,9 @@ def main():
     files = md_files(root, tracked)
     for rel in files:
         path = os.path.join(root, rel)
+        for n, what in table_errors(path):
+            print('%s:%d: %s' % (rel, n, what))
+            bad += 1
         if args.width > 0:
             with open(path, encoding='utf-8') as f:
                 for n, line in enumerate(f, 1):
