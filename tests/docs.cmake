@@ -1,6 +1,6 @@
-# The documentation: every relative link of a tracked .md names a tracked file (and an existing heading for a
-# #fragment), tables render (cells per row, a blank line after), and no .md line is longer than 120 characters (tools/check_links.py); every script answers --help
-# through argparse (tests/help_check.sh).
+# The documentation (tools/check_links.py): every relative link of a tracked .md names a tracked file (and an
+# existing heading for a #fragment), tables render (cells per row, a blank line after), and no .md line is longer
+# than 120 characters. Every script answers --help through argparse (tests/help_check.sh).
 add_test(NAME docs_links COMMAND /usr/bin/python3 ${OF_SRC}/tools/check_links.py --width 120 ${OF_SRC})
 set_tests_properties(docs_links PROPERTIES LABELS "docs" TIMEOUT 60)
 add_test(NAME docs_script_help COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/help_check.sh ${OF_SRC})
