@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
-# malloc_dump_check.sh BINDIR: each program, on a normal run and on an error path, ends with no PETSc allocation
-# left: -malloc_dump prints one "[ 0] <n> bytes <function>() at <file>" line per block still allocated.
+# malloc_dump_check.sh BINDIR: each program, on a normal run, a failed solve or point, and an output refused before
+# any work, ends with no PETSc allocation left: -malloc_dump prints one "[ 0] <n> bytes <function>() at <file>"
+# line per block still allocated.
 set -u
 bin=$1
 work=$(mktemp -d "${TMPDIR:-/tmp}/malloc_dump.XXXXXX")
@@ -23,5 +24,9 @@ check orbitevolve_tracers -- "$bin/orbitevolve" -N 8 -periods 2 -quiet -tracers_
 check orbitsweep -- "$bin/orbitsweep" -N 8 -sweep_points 1e5,1 -sweep_periods 3 -sweep_strobe 1 -sweep_dir sw.d -quiet
 check orbitsweep_rerun -- "$bin/orbitsweep" -N 8 -sweep_points 1e5,1 -sweep_periods 3 -sweep_strobe 1 -sweep_dir sw.d -quiet
 check orbitsweep_failed_point -- "$bin/orbitsweep" -N 8 -sweep_points 1e5,1 -sweep_periods 3 -sweep_strobe 1 -sweep_dir swf.d -quiet -integ_ts_max_steps 10
+# error exits: only the output checks, which run before any object is built, end with nothing left; an error after
+# set-up has begun leaves its objects to the process's end (docs/testing.md, "PETSc's -malloc_dump")
+check orbitfind_err_output -- "$bin/orbitfind" -N 8 -quiet -o nodir/f.h5
+check orbitcont_err_output -- "$bin/orbitcont" -N 8 -orbit_guess straight -quiet -o nodir/c.h5
 [ $fail -eq 0 ] && echo "malloc_dump_check: OK"
 exit $fail
