@@ -80,7 +80,7 @@ int         ofcuda_step_create(int N, int dim, ofcuda_step **s);
 /* The same object with every array on the host: BLAS and LAPACK in place of cuBLAS and cuSOLVER, the assembly by
    the kernels' own per-block code, the same solver logic; for machines without a GPU (tests, and the integrator's
    -integ_jacobian_emulate). */
-int         ofcuda_step_create_host(int N, int dim, ofcuda_step **s);
+int ofcuda_step_create_host(int N, int dim, ofcuda_step **s);
 /* solver: OFCUDA_STEP_LU or OFCUDA_STEP_INVERSE; tol: the inverse solver's backward error (<= 0: 1e-14); resets the
    statistics and forgets the inverse */
 int         ofcuda_step_set_solver(ofcuda_step *s, int solver, double tol);

@@ -65,8 +65,13 @@ static struct {
 /* $OFCUDA_CUSOLVER first, then the loader's search path, then the toolkit's default place */
 static int ofc_load_cusolver(void)
 {
-  const char *names[] = {getenv("OFCUDA_CUSOLVER"), "libcusolver.so.13", "libcusolver.so.12", "libcusolver.so.11", "libcusolver.so",
-                         "/usr/local/cuda/lib64/libcusolver.so.12", "/usr/local/cuda/lib64/libcusolver.so.11"};
+  const char *names[] = {getenv("OFCUDA_CUSOLVER"),
+                         "libcusolver.so.13",
+                         "libcusolver.so.12",
+                         "libcusolver.so.11",
+                         "libcusolver.so",
+                         "/usr/local/cuda/lib64/libcusolver.so.12",
+                         "/usr/local/cuda/lib64/libcusolver.so.11"};
   void       *h       = NULL;
 
   if (ofc_solver.tried) return ofc_solver.ok ? 0 : OFC_STEP_ERR_LOAD;
@@ -97,8 +102,11 @@ typedef cublasStatus_t (*ofc_bcreate_t)(cublasHandle_t *);
 typedef cublasStatus_t (*ofc_bdestroy_t)(cublasHandle_t);
 typedef cublasStatus_t (*ofc_bsetstream_t)(cublasHandle_t, cudaStream_t);
 typedef cublasStatus_t (*ofc_bsetpm_t)(cublasHandle_t, cublasPointerMode_t);
-typedef cublasStatus_t (*ofc_dgemm_t)(cublasHandle_t, cublasOperation_t, cublasOperation_t, int, int, int, const double *, const double *, int, const double *, int, const double *, double *, int);
-typedef cublasStatus_t (*ofc_dgemv_t)(cublasHandle_t, cublasOperation_t, int, int, const double *, const double *, int, const double *, int, const double *, double *, int);
+typedef cublasStatus_t (*ofc_dgemm_t)(cublasHandle_t, cublasOperation_t, cublasOperation_t, int, int, int,
+                                      const double *, const double *, int, const double *, int, const double *,
+                                      double *, int);
+typedef cublasStatus_t (*ofc_dgemv_t)(cublasHandle_t, cublasOperation_t, int, int, const double *, const double *, int,
+                                      const double *, int, const double *, double *, int);
 typedef cublasStatus_t (*ofc_dnrm2_t)(cublasHandle_t, int, const double *, int, double *);
 
 static struct {
@@ -115,8 +123,13 @@ static struct {
 
 static int ofc_load_cublas(void)
 {
-  const char *names[] = {getenv("OFCUDA_CUBLAS"), "libcublas.so.13", "libcublas.so.12", "libcublas.so.11", "libcublas.so",
-                         "/usr/local/cuda/lib64/libcublas.so.12", "/usr/local/cuda/lib64/libcublas.so.11"};
+  const char *names[] = {getenv("OFCUDA_CUBLAS"),
+                         "libcublas.so.13",
+                         "libcublas.so.12",
+                         "libcublas.so.11",
+                         "libcublas.so",
+                         "/usr/local/cuda/lib64/libcublas.so.12",
+                         "/usr/local/cuda/lib64/libcublas.so.11"};
   void       *h       = NULL;
 
   if (ofc_blas.tried) return ofc_blas.ok ? 0 : OFC_STEP_ERR_LOAD;
@@ -124,7 +137,10 @@ static int ofc_load_cublas(void)
   for (unsigned i = 0; i < sizeof(names) / sizeof(names[0]) && !h; i++)
     if (names[i] && names[i][0]) h = dlopen(names[i], RTLD_NOW | RTLD_LOCAL);
   if (!h) {
-    snprintf(ofc_blas.why, sizeof(ofc_blas.why), "cuBLAS not found (libcublas.so.12 from the CUDA toolkit; tried $OFCUDA_CUBLAS, the loader path and /usr/local/cuda/lib64): %s", dlerror());
+    snprintf(ofc_blas.why, sizeof(ofc_blas.why),
+             "cuBLAS not found (libcublas.so.12 from the CUDA toolkit; tried $OFCUDA_CUBLAS, the loader path and "
+             "/usr/local/cuda/lib64): %s",
+             dlerror());
     return OFC_STEP_ERR_LOAD;
   }
   ofc_blas.create    = (ofc_bcreate_t)dlsym(h, "cublasCreate_v2");
@@ -134,8 +150,10 @@ static int ofc_load_cublas(void)
   ofc_blas.gemm      = (ofc_dgemm_t)dlsym(h, "cublasDgemm_v2");
   ofc_blas.gemv      = (ofc_dgemv_t)dlsym(h, "cublasDgemv_v2");
   ofc_blas.nrm2      = (ofc_dnrm2_t)dlsym(h, "cublasDnrm2_v2");
-  if (!ofc_blas.create || !ofc_blas.destroy || !ofc_blas.setstream || !ofc_blas.setpm || !ofc_blas.gemm || !ofc_blas.gemv || !ofc_blas.nrm2) {
-    snprintf(ofc_blas.why, sizeof(ofc_blas.why), "cuBLAS was loaded but lacks cublasDgemm_v2, cublasDgemv_v2 or cublasDnrm2_v2");
+  if (!ofc_blas.create || !ofc_blas.destroy || !ofc_blas.setstream || !ofc_blas.setpm || !ofc_blas.gemm ||
+      !ofc_blas.gemv || !ofc_blas.nrm2) {
+    snprintf(ofc_blas.why, sizeof(ofc_blas.why),
+             "cuBLAS was loaded but lacks cublasDgemm_v2, cublasDgemv_v2 or cublasDnrm2_v2");
     return OFC_STEP_ERR_LOAD;
   }
   ofc_blas.ok = 1;
@@ -145,18 +163,23 @@ static int ofc_load_cublas(void)
 /* BLAS and LAPACK (Fortran calling convention, 32-bit integers as in Debian's reference and OpenBLAS builds) for the
    object's host mode */
 extern "C" {
-void   dgemm_(const char *, const char *, const int *, const int *, const int *, const double *, const double *, const int *, const double *, const int *, const double *, double *, const int *);
-void   dgemv_(const char *, const int *, const int *, const double *, const double *, const int *, const double *, const int *, const double *, double *, const int *);
+void   dgemm_(const char *, const char *, const int *, const int *, const int *, const double *, const double *,
+              const int *, const double *, const int *, const double *, double *, const int *);
+void   dgemv_(const char *, const int *, const int *, const double *, const double *, const int *, const double *,
+              const int *, const double *, double *, const int *);
 double dnrm2_(const int *, const double *, const int *);
 void   dgetrf_(const int *, const int *, double *, const int *, int *, int *);
-void   dgetrs_(const char *, const int *, const int *, const double *, const int *, const int *, double *, const int *, int *);
+void   dgetrs_(const char *, const int *, const int *, const double *, const int *, const int *, double *, const int *,
+               int *);
 }
 
 extern "C" const char *ofcuda_step_error_string(int code)
 {
   switch (code) {
   case OFC_STEP_ERR_LOAD:
-    return ofc_solver.why[0] ? ofc_solver.why : ofc_blas.why[0] ? ofc_blas.why : "cuSOLVER or cuBLAS could not be loaded";
+    return ofc_solver.why[0] ? ofc_solver.why
+           : ofc_blas.why[0] ? ofc_blas.why
+                             : "cuSOLVER or cuBLAS could not be loaded";
   case OFC_STEP_ERR_CUBLAS:
     return "a cuBLAS call (GEMM, GEMV or norm of the inverse solver) failed";
   case OFC_STEP_ERR_MEM:
@@ -263,7 +286,8 @@ __host__ __device__ inline void ofc_step_finish(const ofc_step_params &p, int i,
   if (i == 0) P[(size_t)n * p.ld + n] = p.shift;
 }
 
-static ofc_step_params ofc_step_make_params(int N, int dim, const double G[9], double d, double mu0, int hydro, double shift)
+static ofc_step_params ofc_step_make_params(int N, int dim, const double G[9], double d, double mu0, int hydro,
+                                            double shift)
 {
   ofc_step_params p;
   p.N     = N;
@@ -326,9 +350,11 @@ __global__ void ofc_step_diag_kernel(ofc_step_params p, const double *__restrict
 
 /* The assembly of ofcuda_step_assemble() run on the host through the same block and finish functions (the D sums in
    plain order instead of the device's tree), so that a machine without a GPU checks the kernels' arithmetic and
-   indexing against the CPU Jacobian (tests/test_cuda.c -step_host) and runs the device step's path (-integ_jacobian_emulate). */
+   indexing against the CPU Jacobian (tests/test_cuda.c -step_host) and runs the device step's path
+   (-integ_jacobian_emulate). */
 template <int DIM>
-static void ofc_step_assemble_host(const ofc_step_params &p, const double *R, const double *F, const double *band, const double *dGR, double *P)
+static void ofc_step_assemble_host(const ofc_step_params &p, const double *R, const double *F, const double *band,
+                                   const double *dGR, double *P)
 {
   for (int k = 0; k < p.N; k++)
     for (int i = 0; i < p.N; i++) ofc_step_block<DIM>(p, i, k, R, F, band, P);
@@ -344,22 +370,26 @@ static void ofc_step_assemble_host(const ofc_step_params &p, const double *R, co
   }
 }
 
-extern "C" int ofcuda_step_assemble_host(int N, int dim, const double *R, const double *F, const double *band, const double *dGR, const double G[9], double d, double mu0, int hydro, double shift, double *P)
+extern "C" int ofcuda_step_assemble_host(int N, int dim, const double *R, const double *F, const double *band,
+                                         const double *dGR, const double G[9], double d, double mu0, int hydro,
+                                         double shift, double *P)
 {
   const ofc_step_params p = ofc_step_make_params(N, dim, G, d, mu0, hydro, shift);
 
   if ((dim != 2 && dim != 3) || N < 3 || (hydro != 0 && hydro != 1)) return OFC_STEP_ERR_ARG;
-  if (dim == 2) ofc_step_assemble_host<2>(p, R, F, band, dGR, P);
-  else ofc_step_assemble_host<3>(p, R, F, band, dGR, P);
+  if (dim == 2)
+    ofc_step_assemble_host<2>(p, R, F, band, dGR, P);
+  else
+    ofc_step_assemble_host<3>(p, R, F, band, dGR, P);
   return 0;
 }
 
 /* ------------------------------------------------------------------ the object */
 
-#define OFC_EMAX     0.5   /* ||I - P X||_F from which X is rebuilt from an LU rather than updated */
-#define OFC_ETRY     1e3   /* below it, ||E^2||_F is measured first: X is rebuilt only if that is >= OFC_EMAX too */
-#define OFC_MAXCORR  16    /* corrections a solve may take before it falls back to the LU */
-#define OFC_TOL      1e-14 /* default backward error of an inverse-solver solve */
+#define OFC_EMAX      0.5   /* ||I - P X||_F from which X is rebuilt from an LU rather than updated */
+#define OFC_ETRY      1e3   /* below it, ||E^2||_F is measured first: X is rebuilt only if that is >= OFC_EMAX too */
+#define OFC_MAXCORR   16    /* corrections a solve may take before it falls back to the LU */
+#define OFC_TOL       1e-14 /* default backward error of an inverse-solver solve */
 #define OFC_NS_MAX    3     /* Newton-Schulz updates a factor may make */
 #define OFC_NS_TARGET 1e-8  /* the bound on ||I - P X||_F at which a factor stops updating */
 
@@ -378,10 +408,10 @@ struct ofcuda_step {
   cusolverDnHandle_t cus;
   cublasHandle_t     blas;
   double            *dP, *dLU, *dX, *dT, *dE, *dS; /* P; its LU; the inverse X and a second buffer; E = I - P X; E^2 */
-  double            *dwork, *din, *db, *dr;   /* getrf workspace; the assembly's inputs; a solve's b and residual */
-  double            *dx;                      /* a solve's x, then the norms of its residuals (n + OFC_MAXCORR + 2) */
-  double            *dq;                      /* ||E||_F and ||P||_F */
-  double            *hin, *hx, *hq;           /* pinned staging for din, dx and dq */
+  double            *dwork, *din, *db, *dr; /* getrf workspace; the assembly's inputs; a solve's b and residual */
+  double            *dx;                    /* a solve's x, then the norms of its residuals (n + OFC_MAXCORR + 2) */
+  double            *dq;                    /* ||E||_F and ||P||_F */
+  double            *hin, *hx, *hq;         /* pinned staging for din, dx and dq */
   int               *dpiv, *dinfo, *hinfo;
   int                lwork;
   /* the inverse solver's state */
@@ -408,15 +438,20 @@ static int ofc_alloc(ofcuda_step *s, double **p, size_t count)
 
 static void ofc_free(ofcuda_step *s, void *p)
 {
-  if (s->host) free(p);
-  else cudaFree(p);
+  if (s->host)
+    free(p);
+  else
+    cudaFree(p);
 }
 
 /* C = alpha A B + beta C */
 static int ofc_gemm(ofcuda_step *s, double alpha, const double *A, const double *B, double beta, double *C)
 {
-  if (s->host) dgemm_("N", "N", &s->n, &s->n, &s->n, &alpha, A, &s->n, B, &s->n, &beta, C, &s->n);
-  else OFC_BLAS_TRY(ofc_blas.gemm(s->blas, CUBLAS_OP_N, CUBLAS_OP_N, s->n, s->n, s->n, &alpha, A, s->n, B, s->n, &beta, C, s->n));
+  if (s->host)
+    dgemm_("N", "N", &s->n, &s->n, &s->n, &alpha, A, &s->n, B, &s->n, &beta, C, &s->n);
+  else
+    OFC_BLAS_TRY(
+        ofc_blas.gemm(s->blas, CUBLAS_OP_N, CUBLAS_OP_N, s->n, s->n, s->n, &alpha, A, s->n, B, s->n, &beta, C, s->n));
   return 0;
 }
 
@@ -424,8 +459,10 @@ static int ofc_gemm(ofcuda_step *s, double alpha, const double *A, const double 
 static int ofc_gemv(ofcuda_step *s, double alpha, const double *A, const double *x, double beta, double *y)
 {
   const int one = 1;
-  if (s->host) dgemv_("N", &s->n, &s->n, &alpha, A, &s->n, x, &one, &beta, y, &one);
-  else OFC_BLAS_TRY(ofc_blas.gemv(s->blas, CUBLAS_OP_N, s->n, s->n, &alpha, A, s->n, x, 1, &beta, y, 1));
+  if (s->host)
+    dgemv_("N", &s->n, &s->n, &alpha, A, &s->n, x, &one, &beta, y, &one);
+  else
+    OFC_BLAS_TRY(ofc_blas.gemv(s->blas, CUBLAS_OP_N, s->n, s->n, &alpha, A, s->n, x, 1, &beta, y, 1));
   return 0;
 }
 
@@ -433,7 +470,8 @@ static int ofc_gemv(ofcuda_step *s, double alpha, const double *A, const double 
 static int ofc_nrm2(ofcuda_step *s, int count, const double *x, double *res)
 {
   const int one = 1;
-  if (s->host) *res = dnrm2_(&count, x, &one);
+  if (s->host)
+    *res = dnrm2_(&count, x, &one);
   else {
     OFC_BLAS_TRY(ofc_blas.setpm(s->blas, CUBLAS_POINTER_MODE_DEVICE));
     OFC_BLAS_TRY(ofc_blas.nrm2(s->blas, count, x, 1, res));
@@ -444,8 +482,10 @@ static int ofc_nrm2(ofcuda_step *s, int count, const double *x, double *res)
 
 static int ofc_copy(ofcuda_step *s, double *dst, const double *src, size_t count)
 {
-  if (s->host) memcpy(dst, src, sizeof(double) * count);
-  else OFC_STEP_TRY(cudaMemcpyAsync(dst, src, sizeof(double) * count, cudaMemcpyDeviceToDevice, s->stream));
+  if (s->host)
+    memcpy(dst, src, sizeof(double) * count);
+  else
+    OFC_STEP_TRY(cudaMemcpyAsync(dst, src, sizeof(double) * count, cudaMemcpyDeviceToDevice, s->stream));
   return 0;
 }
 
@@ -467,7 +507,8 @@ static int ofc_wait(ofcuda_step *s) { return s->host ? 0 : (int)cudaStreamSynchr
 /* LU of A in place, info to s->hinfo once waited for */
 static int ofc_getrf(ofcuda_step *s, double *A)
 {
-  if (s->host) dgetrf_(&s->n, &s->n, A, &s->n, s->dpiv, s->hinfo);
+  if (s->host)
+    dgetrf_(&s->n, &s->n, A, &s->n, s->dpiv, s->hinfo);
   else {
     OFC_SOLVER_TRY(ofc_solver.getrf(s->cus, s->n, s->n, A, s->n, s->dwork, s->dpiv, s->dinfo));
     OFC_STEP_TRY(cudaMemcpyAsync(s->hinfo, s->dinfo, sizeof(int), cudaMemcpyDeviceToHost, s->stream));
@@ -479,8 +520,10 @@ static int ofc_getrf(ofcuda_step *s, double *A)
 static int ofc_getrs(ofcuda_step *s, const double *A, int nrhs, double *B)
 {
   int info;
-  if (s->host) dgetrs_("N", &s->n, &nrhs, A, &s->n, s->dpiv, B, &s->n, &info);
-  else OFC_SOLVER_TRY(ofc_solver.getrs(s->cus, CUBLAS_OP_N, s->n, nrhs, A, s->n, s->dpiv, B, s->n, s->dinfo));
+  if (s->host)
+    dgetrs_("N", &s->n, &nrhs, A, &s->n, s->dpiv, B, &s->n, &info);
+  else
+    OFC_SOLVER_TRY(ofc_solver.getrs(s->cus, CUBLAS_OP_N, s->n, nrhs, A, s->n, s->dpiv, B, s->n, s->dinfo));
   return 0;
 }
 
@@ -501,7 +544,8 @@ static int ofc_step_alloc(ofcuda_step *s)
   OFC_STEP_TRY(ofc_alloc(s, &s->dx, s->n + OFC_MAXCORR + 2));
   OFC_STEP_TRY(ofc_alloc(s, &s->dq, 2));
   if (s->host) {
-    if (!(s->dpiv = (int *)calloc(s->n, sizeof(int))) || !(s->hinfo = (int *)calloc(1, sizeof(int)))) return OFC_STEP_ERR_MEM;
+    if (!(s->dpiv = (int *)calloc(s->n, sizeof(int))) || !(s->hinfo = (int *)calloc(1, sizeof(int))))
+      return OFC_STEP_ERR_MEM;
     s->hin = s->din; /* no staging on the host */
     s->hx  = s->dx;
     s->hq  = s->dq;
@@ -538,7 +582,7 @@ static int ofc_step_new(int N, int dim, int host, ofcuda_step **out)
   s->tol    = OFC_TOL;
   s->ns_max = getenv("OFCUDA_NS_MAX") ? atoi(getenv("OFCUDA_NS_MAX")) : OFC_NS_MAX;
   if (s->ns_max < 1 || s->ns_max > 8) s->ns_max = OFC_NS_MAX;
-  *out      = s; /* from here on ofcuda_step_destroy() frees whatever was allocated */
+  *out = s; /* from here on ofcuda_step_destroy() frees whatever was allocated */
   if (!host) {
     OFC_STEP_TRY(cudaStreamCreateWithFlags(&s->stream, cudaStreamNonBlocking));
     OFC_SOLVER_TRY(ofc_solver.create(&s->cus));
@@ -616,8 +660,10 @@ extern "C" int ofcuda_step_assemble(ofcuda_step *s, const double *R, const doubl
   if (hydro != 0 && hydro != 1) return OFC_STEP_ERR_ARG;
   s->lu_valid = 0;
   if (s->host) {
-    if (s->dim == 2) ofc_step_assemble_host<2>(p, R, F, band, dGR, s->dP);
-    else ofc_step_assemble_host<3>(p, R, F, band, dGR, s->dP);
+    if (s->dim == 2)
+      ofc_step_assemble_host<2>(p, R, F, band, dGR, s->dP);
+    else
+      ofc_step_assemble_host<3>(p, R, F, band, dGR, s->dP);
     return 0;
   }
   OFC_STEP_TRY(cudaStreamSynchronize(s->stream)); /* the staging buffer may still feed the previous copy */
@@ -738,7 +784,8 @@ extern "C" int ofcuda_step_factor_finish(ofcuda_step *s, int *singular)
       s->dS = t;
       e     = e2;
       s->st.rescued++;
-    } else e = INFINITY;
+    } else
+      e = INFINITY;
   }
   if (!(e < OFC_EMAX)) {
     OFC_STEP_TRY(ofc_inverse_fresh(s, singular));
@@ -801,7 +848,8 @@ extern "C" int ofcuda_step_solve_start(ofcuda_step *s, const double *b)
   double bb = 0;
 
   s->st.solves++;
-  if (s->host) memcpy(s->db, b, sizeof(double) * s->n);
+  if (s->host)
+    memcpy(s->db, b, sizeof(double) * s->n);
   else {
     memcpy(s->hx, b, sizeof(double) * s->n);
     OFC_STEP_TRY(cudaMemcpyAsync(s->db, s->hx, sizeof(double) * s->n, cudaMemcpyHostToDevice, s->stream));
@@ -836,8 +884,8 @@ extern "C" int ofcuda_step_solve_finish(ofcuda_step *s, double *x)
   OFC_STEP_TRY(ofc_wait(s));
   if (s->solver == OFCUDA_STEP_INVERSE && !s->use_lu) {
     const double scale = s->pnorm * ofc_xnorm(s) + s->bnorm, bound = s->tol * scale;
-    int          k     = s->done, first = -1;
-    double       res   = s->hx[s->n + k];
+    int          k = s->done, first = -1;
+    double       res = s->hx[s->n + k];
 
     for (int j = 0; j <= k && first < 0; j++)
       if (s->hx[s->n + j] <= bound) first = j;

@@ -3,8 +3,9 @@
    time; records the accepted step sequence and replays it (a smooth map for derivatives). Prefix -integ_.
    It owns two TS (the adaptive one and the frozen replay), the record of the last integration's steps and the
    implicit step's matrices and factors; it borrows its Filament. Lifecycle: IntegratorCreate (the TS with their
-   defaults), IntegratorSetFrame, IntegratorSetFromOptions (-integ_*; also allocates and sets up the TS),
-   IntegratorSetUp (SetFromOptions if not done), the integrations, IntegratorView, IntegratorDestroy. */
+   defaults), IntegratorSetFrame, IntegratorSetFromOptions (reads -integ_* and the TS's options), IntegratorSetUp
+   (resolves the frame and the backends, allocates, attaches the problem; every operation calls it when needed), the
+   integrations, IntegratorView, IntegratorDestroy. */
 #pragma once
 #include <petscts.h>
 #include <filament.h>
@@ -52,7 +53,7 @@ PETSC_EXTERN PetscErrorCode IntegratorSetTolerances(Integrator, PetscReal rtol, 
 PETSC_EXTERN PetscErrorCode IntegratorSetStepMonitor(Integrator, IntegratorStepMonitor, void *ctx);
 PETSC_EXTERN PetscErrorCode IntegratorGetRecordedSteps(Integrator, PetscInt *n);
 PETSC_EXTERN PetscErrorCode IntegratorSetFrame(Integrator, IntegratorFrame); /* before IntegratorSetFromOptions: -integ_frame's default */
-PETSC_EXTERN PetscErrorCode IntegratorGetFrame(Integrator, IntegratorFrame *); /* lab or corotating, as resolved by IntegratorSetFromOptions */
+PETSC_EXTERN PetscErrorCode IntegratorGetFrame(Integrator, IntegratorFrame *); /* lab or corotating, as resolved by IntegratorSetUp */
 /* The tangent of a replay of steps h[] (src/tangent.c): dR1 = (d R1/d R0) dR0 for k directions (n x k, column-major) */
 PETSC_EXTERN PetscErrorCode IntegratorTangentSteps(Integrator, PetscReal t0, PetscReal t1, PetscInt n, const PetscReal h[], const PetscReal R0[], PetscInt k, const PetscReal dR0[], PetscReal R1[], PetscReal dR1[]);
 /* The stored linearization of a record (src/tangent.c): its products along a few directions cost analytic Jacobian

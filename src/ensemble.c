@@ -322,11 +322,14 @@ PetscErrorCode EnsembleSetFromOptions(Ensemble e)
   if (!e->is_explicit) {
     FilamentMobilityType mt;
     PetscCall(FilamentGetMobilityType(e->fil[0], &mt));
-    e->jac_cuda = (PetscBool)(e->cfg.jactype == INTEGRATOR_JACOBIAN_CUDA || (e->cfg.jactype == INTEGRATOR_JACOBIAN_AUTO && mt == FILAMENT_MOBILITY_CUDA));
+    e->jac_cuda = (PetscBool)(e->cfg.jactype == INTEGRATOR_JACOBIAN_CUDA ||
+                              (e->cfg.jactype == INTEGRATOR_JACOBIAN_AUTO && mt == FILAMENT_MOBILITY_CUDA));
     if (e->jac_cuda) {
       PetscBool have;
       PetscCall(FilamentCUDAAvailable(&have));
-      PetscCheck(have || e->cfg.emulate, PETSC_COMM_SELF, PETSC_ERR_SUP, "-integ_jacobian_type cuda: no CUDA device is visible to this process (or orbitfind was built without CUDA); use -integ_jacobian_type cpu");
+      PetscCheck(have || e->cfg.emulate, PETSC_COMM_SELF, PETSC_ERR_SUP,
+                 "-integ_jacobian_type cuda: no CUDA device is visible to this process (or orbitfind was built without "
+                 "CUDA); use -integ_jacobian_type cpu");
     } else PetscCall(PetscMalloc3((size_t)nb * (e->n + 1) * (e->n + 1), &e->P, nb * (e->n + 1), &e->piv, 2 * (e->n + 1), &e->w));
     if (!e->w) PetscCall(PetscMalloc1(2 * (e->n + 1), &e->w));
   }
@@ -349,8 +352,11 @@ PetscErrorCode EnsembleGetDescription(Ensemble e, char *buf, size_t len)
   PetscCheck(e->setup, PETSC_COMM_SELF, PETSC_ERR_ORDER, "EnsembleSetFromOptions() has not been called");
   PetscCall(IntegratorTSDescription(e->ts, buf, len));
   PetscCall(PetscStrlen(buf, &k));
-  PetscCall(PetscSNPrintf(buf + k, len - k, ", ensemble of %" PetscInt_FMT " (error %s)%s", e->nb, e->member_norm ? "per member" : "over the whole ensemble",
-                          e->jac_cuda ? (e->cfg.emulate ? ", step matrices and solves emulated on the host" : ", step matrices and solves on the GPU") : ""));
+  PetscCall(PetscSNPrintf(buf + k, len - k, ", ensemble of %" PetscInt_FMT " (error %s)%s", e->nb,
+                          e->member_norm ? "per member" : "over the whole ensemble",
+                          e->jac_cuda ? (e->cfg.emulate ? ", step matrices and solves emulated on the host"
+                                                        : ", step matrices and solves on the GPU")
+                                      : ""));
   PetscFunctionReturn(0);
 }
 
@@ -370,7 +376,10 @@ static PetscErrorCode Diagnose(Ensemble e, TS ts, TSConvergedReason reason)
   PetscCall(EnsembleGetDescription(e, desc, sizeof(desc)));
   PetscCall(FilamentGetParameters(e->fil[b], &mu, &sigma, &K, &da));
   if (e->bad >= 0 && e->bad_strain > 0)
-    SETERRQ(PETSC_COMM_SELF, PETSC_ERR_NOT_CONVERGED, "ensemble integration stopped at t = %g: member %" PetscInt_FMT " (mu %g) has a bond strain %.3g over -integ_max_strain %g (%s)", (double)t, b, (double)mu, (double)e->bad_strain, (double)e->cfg.max_strain, desc);
+    SETERRQ(PETSC_COMM_SELF, PETSC_ERR_NOT_CONVERGED,
+            "ensemble integration stopped at t = %g: member %" PetscInt_FMT
+            " (mu %g) has a bond strain %.3g over -integ_max_strain %g (%s)",
+            (double)t, b, (double)mu, (double)e->bad_strain, (double)e->cfg.max_strain, desc);
   if (e->bad >= 0)
     SETERRQ(PETSC_COMM_SELF, PETSC_ERR_NOT_CONVERGED, "ensemble integration failed at t = %g after %" PetscInt_FMT " steps: the state of member %" PetscInt_FMT " (mu %g) became non-finite or blew up (positions beyond 1e8 L); nothing non-finite is written (%s)", (double)t, steps, b, (double)mu, desc);
   SETERRQ(PETSC_COMM_SELF, PETSC_ERR_NOT_CONVERGED, "ensemble integration stopped at t = %g (step %g, %" PetscInt_FMT " steps) before the end time %g: %s; the largest error estimate was member %" PetscInt_FMT "'s (mu %g) (%s). Run that member alone for its own diagnosis, or loosen -integ_ts_rtol/-integ_ts_atol or raise -integ_ts_max_steps", (double)t, (double)dt, steps, (double)e->t1, TSConvergedReasons[reason], b, (double)mu, desc);

@@ -29,7 +29,7 @@ PetscErrorCode FilamentCreate(MPI_Comm comm, Filament *fil)
   f->flow              = FILAMENT_FLOW_PERIODIC;
   f->hydro             = FILAMENT_HYDRO_RPY;
   f->mobtype           = FILAMENT_MOBILITY_CPU;
-  f->step_solver       = FILAMENT_STEP_SOLVER_INVERSE; /* 2.7x the LU a period at N = 256 on an H100 (bench/RESULTS.md) */
+  f->step_solver       = FILAMENT_STEP_SOLVER_INVERSE; /* 2.7x the LU a period at N = 256 on an H100 */
   f->init_angle        = PETSC_PI / 2;
   f->init_perturb      = 1e-3;
   f->init_perturb_mode = 2;
@@ -123,7 +123,10 @@ PetscErrorCode FilamentSetFromOptions(Filament f)
   PetscCall(OFOptionsReal("-d_over_a", "Bead diameter over bond length, in (0, 4]", "FilamentSetParameters", f->d_over_a, &f->d_over_a, NULL));
   PetscCall(OFOptionsEnum("-flow", "Background flow", "FilamentSetFlow", FilamentFlows, (PetscEnum)f->flow, (PetscEnum *)&f->flow, NULL));
   PetscCall(OFOptionsEnum("-hydro", "Hydrodynamic interactions: rpy (Rotne-Prager-Yamakawa) or local (self mobility only)", "FilamentSetHydro", FilamentHydros, (PetscEnum)f->hydro, (PetscEnum *)&f->hydro, NULL));
-  PetscCall(OFOptionsEnum("-mobility_type", "Velocity backend: cpu, cuda (error if no GPU) or auto (the GPU when present and N is large enough for it to be faster)", "", FilamentMobilityTypes, (PetscEnum)f->mobtype, (PetscEnum *)&f->mobtype, NULL));
+  PetscCall(OFOptionsEnum("-mobility_type",
+                          "Velocity backend: cpu, cuda (error if no GPU) or auto (the GPU when present and N is large "
+                          "enough for it to be faster)",
+                          "", FilamentMobilityTypes, (PetscEnum)f->mobtype, (PetscEnum *)&f->mobtype, NULL));
   PetscCall(OFOptionsReal("-init_angle", "Direction of the initial straight filament, degrees from x", "", angle, &angle, NULL));
   PetscCall(OFOptionsReal("-init_perturb", "Amplitude A (units of L) of the perpendicular displacement A sin(k pi i/(N-1))", "", f->init_perturb, &f->init_perturb, NULL));
   PetscCall(OFOptionsInt("-init_perturb_mode", "Mode k (>= 1) of the initial perturbation", "", f->init_perturb_mode, &f->init_perturb_mode, NULL));
@@ -166,7 +169,8 @@ PetscErrorCode FilamentSetUp(Filament f)
   if (f->mobtype == FILAMENT_MOBILITY_CUDA) {
     PetscCheck(have, f->comm, PETSC_ERR_SUP, "-mobility_type cuda: no usable CUDA device (or this build has no CUDA backend); use -mobility_type cpu or auto");
     f->use_cuda = PETSC_TRUE;
-  } else if (f->mobtype == FILAMENT_MOBILITY_AUTO) f->use_cuda = (PetscBool)(have && f->N >= FILAMENT_CUDA_AUTO_MIN_N);
+  } else if (f->mobtype == FILAMENT_MOBILITY_AUTO)
+    f->use_cuda = (PetscBool)(have && f->N >= FILAMENT_CUDA_AUTO_MIN_N);
   if (f->use_cuda) PetscCall(FilamentCUDASetUp(f));
   f->setup = PETSC_TRUE;
   PetscFunctionReturn(0);
@@ -181,10 +185,15 @@ PetscErrorCode FilamentView(Filament f, PetscViewer v)
     if (f->mobtype == FILAMENT_MOBILITY_AUTO) {
       PetscBool have;
       PetscCall(FilamentCUDAAvailable(&have));
-      if (!have) PetscCall(PetscSNPrintf(why, sizeof(why), " (auto: no GPU)"));
-      else PetscCall(PetscSNPrintf(why, sizeof(why), " (auto: N %s %d, where the GPU is %s than this CPU)", f->N >= FILAMENT_CUDA_AUTO_MIN_N ? ">=" : "<", FILAMENT_CUDA_AUTO_MIN_N, f->use_cuda ? "faster" : "slower"));
+      if (!have)
+        PetscCall(PetscSNPrintf(why, sizeof(why), " (auto: no GPU)"));
+      else
+        PetscCall(PetscSNPrintf(why, sizeof(why), " (auto: N %s %d, where the GPU is %s than this CPU)",
+                                f->N >= FILAMENT_CUDA_AUTO_MIN_N ? ">=" : "<", FILAMENT_CUDA_AUTO_MIN_N,
+                                f->use_cuda ? "faster" : "slower"));
     }
-    PetscCall(PetscViewerASCIIPrintf(v, "  flow %s, hydrodynamics %s, velocity backend %s%s\n", FilamentFlows[f->flow], FilamentHydros[f->hydro], f->use_cuda ? "cuda (GPU)" : "cpu", why));
+    PetscCall(PetscViewerASCIIPrintf(v, "  flow %s, hydrodynamics %s, velocity backend %s%s\n", FilamentFlows[f->flow],
+                                     FilamentHydros[f->hydro], f->use_cuda ? "cuda (GPU)" : "cpu", why));
   }
   if (f->paper_units) {
     /* paper: L = 1.28, S = 2, eta = 10; B = 8 pi eta S L^4/mu, omega = sigma S, H = K B/d^2 with the paper's d */

@@ -95,13 +95,15 @@ static PetscErrorCode StepGet(Filament f, ofcuda_step **s)
   PetscFunctionBeginUser;
   if (!f->cudastep) {
     ofcuda_step *c;
-    if (f->step_emulate) OFCUDACall(ofcuda_step_create_host((int)f->N, (int)f->dim, &c));
+    if (f->step_emulate)
+      OFCUDACall(ofcuda_step_create_host((int)f->N, (int)f->dim, &c));
     else {
       if (!f->cuda) PetscCall(BindDevice(f));
       OFCUDACall(ofcuda_step_create((int)f->N, (int)f->dim, &c));
     }
     f->cudastep = c;
-    OFCUDACall(ofcuda_step_set_solver(c, f->step_solver == FILAMENT_STEP_SOLVER_INVERSE ? OFCUDA_STEP_INVERSE : OFCUDA_STEP_LU, 0));
+    OFCUDACall(ofcuda_step_set_solver(
+        c, f->step_solver == FILAMENT_STEP_SOLVER_INVERSE ? OFCUDA_STEP_INVERSE : OFCUDA_STEP_LU, 0));
   }
   *s = (ofcuda_step *)f->cudastep;
   PetscFunctionReturn(0);
@@ -128,7 +130,8 @@ PetscErrorCode FilamentCUDAStepAssemble(Filament f, PetscReal t, const PetscReal
       for (PetscInt c = 0; c < dim; c++) sum += dG[r * 3 + c] * R[i * dim + c];
       dGR[i * dim + r] = sum;
     }
-  OFCUDACall(ofcuda_step_assemble(s, R, f->F, f->band, dGR, G, f->d, f->mu0, f->hydro == FILAMENT_HYDRO_LOCAL ? 1 : 0, shift));
+  OFCUDACall(
+      ofcuda_step_assemble(s, R, f->F, f->band, dGR, G, f->d, f->mu0, f->hydro == FILAMENT_HYDRO_LOCAL ? 1 : 0, shift));
   PetscFunctionReturn(0);
 }
 
@@ -197,7 +200,9 @@ PetscErrorCode FilamentCUDAStepSetSolver(Filament f, FilamentStepSolver solver)
   PetscFunctionBeginUser;
   if (solver == f->step_solver) PetscFunctionReturn(0);
   f->step_solver = solver;
-  if (f->cudastep) OFCUDACall(ofcuda_step_set_solver((ofcuda_step *)f->cudastep, solver == FILAMENT_STEP_SOLVER_INVERSE ? OFCUDA_STEP_INVERSE : OFCUDA_STEP_LU, 0));
+  if (f->cudastep)
+    OFCUDACall(ofcuda_step_set_solver(
+        (ofcuda_step *)f->cudastep, solver == FILAMENT_STEP_SOLVER_INVERSE ? OFCUDA_STEP_INVERSE : OFCUDA_STEP_LU, 0));
   PetscFunctionReturn(0);
 }
 

@@ -16,17 +16,18 @@ struct _p_Integrator {
   Mat             J, Jf;
   PetscInt        n;                /* filament state size; the TS state has n + 1 entries (n + 2 in a turning frame) */
   IntegratorFrame frame_req;        /* -integ_frame as asked for (IntegratorSetFrame() sets its default): may be auto */
-  IntegratorFrame frame;            /* as resolved by IntegratorSetFromOptions(): lab or corotating */
+  IntegratorFrame frame;            /* as resolved by IntegratorSetUp(): lab or corotating */
   PetscInt        nx;               /* TS state size */
   PetscReal      *wv, *wr;          /* work (turning frame): the velocity in frame axes, dOmega/dR; n each */
   IntegratorCommon cfg;             /* -integ_dt0, -integ_max_strain, -integ_jacobian_type, the device step */
+  PetscBool       options_read;     /* IntegratorSetFromOptions() has run */
   PetscReal      *tsteps;           /* recorded accepted step sizes */
   PetscReal       tpre, hpre;       /* time and step size at the start of the step being taken */
   PetscInt        nsteps, maxsteps; /* recorded count, capacity */
   PetscReal       t0, t1;           /* interval of the recording */
   PetscBool       setup, monitor;
   PetscInt        monitor_stride;   /* -integ_monitor prints every this many accepted steps */
-  PetscBool       monitor_summary;  /* one line per integration: steps, step-size range, strain and distance extremes */
+  PetscBool        monitor_summary; /* one line per integration: steps, step-size range, strain and distance extremes */
   PetscBool       is_explicit;      /* the adaptive TS is an explicit type (only for the diagnosis) */
   PetscBool       strain_stop;      /* the last integration was stopped by -integ_max_strain */
   PetscReal       stop_strain, stop_t;
@@ -38,7 +39,7 @@ struct _p_Integrator {
   PetscReal            *Rpre;         /* state at the start of the step being taken (only with a step monitor) */
   IntegratorStats stats;
   PetscInt        rej_seen[2], lits_seen[2]; /* TS counters already added to stats (the frozen TS's run over its lifetime) */
-  PetscLogEvent   ev_rhs, ev_jac, ev_fac, ev_sol;
+  PetscLogEvent           ev_rhs, ev_jac, ev_fac, ev_sol;
   PetscBool              jac_cuda; /* resolved: the implicit step's matrix lives on the device */
   PetscReal             *lu;       /* the adaptive TS's step factors on the CPU (HostLU), nx^2, and pivots */
   PetscBLASInt          *lupiv;
@@ -312,7 +313,8 @@ static PetscErrorCode IJacobian(TS ts, PetscReal t, Vec X, Vec Xdot, PetscReal s
 
 /* The PC of the device step (FilamentCUDAStepFactor, FilamentCUDAStepSolve): cuSOLVER's LU or the inverse solver on
    the device (cuda/ofcuda.h). Written as a PCSHELL because PETSc 3.18 here has no CUDA: its own dense LU would need P
-   on the host. A singular P is reported as a PC failure, which the Rosenbrock step treats like PETSc's LU (a failed linear solve: the step is retried shorter). */
+   on the host. A singular P is reported as a PC failure, which the Rosenbrock step treats like PETSc's LU (a failed
+   linear solve: the step is retried shorter). */
 static PetscErrorCode DeviceStepSetUp(PC pc)
 {
   Integrator in;
@@ -424,6 +426,7 @@ static PetscErrorCode UseHostLU(Integrator in, TS ts)
 PetscErrorCode IntegratorCaptureLinearization(Integrator in, IntegratorLinearization L, size_t max_bytes)
 {
   PetscFunctionBeginUser;
+  PetscCall(IntegratorSetUp(in));
   in->capture       = L;
   in->capture_bytes = max_bytes;
   if (L) PetscCall(IntegratorLinearizationCaptureBegin(L, max_bytes)); /* incomplete until a run captures it whole */
@@ -443,7 +446,9 @@ static PetscErrorCode UseDeviceStep(Integrator in, TS ts)
   PetscCall(KSPGetPC(ksp, &pc));
   PetscCall(PCSetType(pc, PCSHELL));
   PetscCall(PCShellSetContext(pc, in));
-  PetscCall(PCShellSetName(pc, in->fil->step_solver == FILAMENT_STEP_SOLVER_INVERSE ? "device step: inverse kept by Newton-Schulz (cuBLAS), checked solves" : "device step: dense LU (cuSOLVER)"));
+  PetscCall(PCShellSetName(pc, in->fil->step_solver == FILAMENT_STEP_SOLVER_INVERSE
+                                   ? "device step: inverse kept by Newton-Schulz (cuBLAS), checked solves"
+                                   : "device step: dense LU (cuSOLVER)"));
   PetscCall(PCShellSetSetUp(pc, DeviceStepSetUp));
   PetscCall(PCShellSetApply(pc, DeviceStepApply));
   PetscFunctionReturn(0);
@@ -703,12 +708,26 @@ PetscErrorCode IntegratorCommonRead(PetscOptionItems *PetscOptionsObject, Integr
 {
   PetscFunctionBeginUser;
   PetscCall(OFOptionsReal("-dt0", "First step of every integration, in units of 1/S (> 0)", "", c->dt0, &c->dt0, NULL));
-  PetscCall(OFOptionsReal("-max_strain", "Stop with a diagnosis when a bond is strained more than this, |b|/a - 1 (>= 0; 0: no limit)", "", c->max_strain, &c->max_strain, NULL));
-  PetscCall(PetscOptionsBool("-jacobian_emulate", "Tests: with -integ_jacobian_type cuda, run the device step on the host (its kernels' code, BLAS and LAPACK) where there is no GPU", "", c->emulate, &c->emulate, NULL));
-  PetscCall(OFOptionsEnum("-step_solver", "With -integ_jacobian_type cuda, the device step's solves: lu (cuSOLVER getrf/getrs) or inverse (an inverse kept by Newton-Schulz GEMMs, solves as matrix-vector products, each checked to a backward error of 1e-14 and done by the LU if it misses)", "", FilamentStepSolvers, (PetscEnum)c->solver, (PetscEnum *)&c->solver, NULL));
-  PetscCall(OFOptionsEnum("-jacobian_type", "Where an implicit step's Jacobian is assembled, factored and solved: cpu (PETSc dense LU), cuda (on the GPU; error without one) or auto (where the velocity runs, -mobility_type)", "", IntegratorJacobianTypes, (PetscEnum)c->jactype, (PetscEnum *)&c->jactype, NULL));
-  PetscCheck(c->dt0 > 0 && PetscIsNormalReal(c->dt0), PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-integ_dt0 %g: must be a finite number > 0", (double)c->dt0);
-  PetscCheck(c->max_strain >= 0 && PetscIsNormalReal(c->max_strain + 1), PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-integ_max_strain %g: must be a finite number >= 0 (0: no limit)", (double)c->max_strain);
+  PetscCall(OFOptionsReal("-max_strain",
+                          "Stop with a diagnosis when a bond is strained more than this, |b|/a - 1 (>= 0; 0: no limit)",
+                          "", c->max_strain, &c->max_strain, NULL));
+  PetscCall(PetscOptionsBool("-jacobian_emulate",
+                             "Tests: with -integ_jacobian_type cuda, run the device step on the host (its kernels' "
+                             "code, BLAS and LAPACK) where there is no GPU",
+                             "", c->emulate, &c->emulate, NULL));
+  PetscCall(OFOptionsEnum("-step_solver",
+                          "With -integ_jacobian_type cuda, the device step's solves: lu (cuSOLVER getrf/getrs) or "
+                          "inverse (an inverse kept by Newton-Schulz GEMMs, solves as matrix-vector products, each "
+                          "checked to a backward error of 1e-14 and done by the LU if it misses)",
+                          "", FilamentStepSolvers, (PetscEnum)c->solver, (PetscEnum *)&c->solver, NULL));
+  PetscCall(OFOptionsEnum("-jacobian_type",
+                          "Where an implicit step's Jacobian is assembled, factored and solved: cpu (PETSc dense LU), "
+                          "cuda (on the GPU; error without one) or auto (where the velocity runs, -mobility_type)",
+                          "", IntegratorJacobianTypes, (PetscEnum)c->jactype, (PetscEnum *)&c->jactype, NULL));
+  PetscCheck(c->dt0 > 0 && PetscIsNormalReal(c->dt0), PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE,
+             "-integ_dt0 %g: must be a finite number > 0", (double)c->dt0);
+  PetscCheck(c->max_strain >= 0 && PetscIsNormalReal(c->max_strain + 1), PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE,
+             "-integ_max_strain %g: must be a finite number >= 0 (0: no limit)", (double)c->max_strain);
   PetscFunctionReturn(0);
 }
 
@@ -720,19 +739,21 @@ PetscErrorCode IntegratorCommonApply(const IntegratorCommon *c, Filament f)
   PetscFunctionReturn(0);
 }
 
+/* Reads the options (-integ_*, and the TS's own through TSSetFromOptions); IntegratorSetUp() resolves the frame and
+   the backends, allocates and attaches the problem, and every operation calls it when it has not run since. */
 PetscErrorCode IntegratorSetFromOptions(Integrator in)
 {
-  TSAdapt              adapt;
-  IntegratorFrame      frame;
-  FilamentMobilityType mt;
-  PetscBool            device_step; /* -integ_jacobian_type asks for the step on the GPU (used only by implicit methods) */
+  IntegratorFrame frame;
 
   PetscFunctionBeginUser;
-  PetscCall(FilamentSetUp(in->fil));
-  PetscCall(FilamentGetStateSize(in->fil, &in->n));
   frame = in->frame_req;
   PetscOptionsBegin(PETSC_COMM_SELF, "integ_", "Time integration of the filament", "Integrator");
-  PetscCall(OFOptionsEnum("-frame", "Axes of the integration: lab; corotating (planar, CPU velocity and step: axes that turn about the origin with the filament's least-squares rotation, in which a straight filament stays straight to rounding and the default takes ~35 % fewer steps, bench/RESULTS.md); auto: corotating for a planar filament in the periodic shear on the CPU, lab otherwise", "", IntegratorFrames, (PetscEnum)frame, (PetscEnum *)&frame, NULL));
+  PetscCall(OFOptionsEnum("-frame",
+                          "Axes of the integration: lab; corotating (planar, CPU velocity and step: axes that turn "
+                          "about the origin with the filament's least-squares rotation, in which a straight filament "
+                          "stays straight to rounding and the default takes ~35 % fewer steps, bench/RESULTS.md); "
+                          "auto: corotating for a planar filament in the periodic shear on the CPU, lab otherwise",
+                          "", IntegratorFrames, (PetscEnum)frame, (PetscEnum *)&frame, NULL));
   PetscCall(PetscOptionsBool("-monitor", "Print bond strain, minimum distance, energies and step size at every step", "", in->monitor, &in->monitor, NULL));
   PetscCall(OFOptionsInt("-monitor_stride", "With -integ_monitor, print only every k-th accepted step (>= 1)", "", in->monitor_stride, &in->monitor_stride, NULL));
   PetscCall(PetscOptionsBool("-monitor_summary", "One line per integration: steps, rejections, step-size range, max bond strain, min bead distance, energies", "", in->monitor_summary, &in->monitor_summary, NULL));
@@ -740,9 +761,41 @@ PetscErrorCode IntegratorSetFromOptions(Integrator in)
   in->cfg.solver  = in->fil->step_solver;
   PetscCall(IntegratorCommonRead(PetscOptionsObject, &in->cfg));
   PetscOptionsEnd();
+  in->frame_req = frame;
+  PetscCheck(in->monitor_stride >= 1, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE,
+             "-integ_monitor_stride %" PetscInt_FMT ": must be >= 1", in->monitor_stride);
+  PetscCall(ConfigureTS(in, in->ts));
+  PetscCall(ConfigureTS(in, in->frozen));
+  PetscCall(TSSetFromOptions(in->ts));
+  PetscCall(TSSetFromOptions(in->frozen));
+  PetscCall(IntegratorTSDefaultRosW(in->ts));
+  PetscCall(IntegratorTSDefaultRosW(in->frozen));
+  {
+    PetscReal rtol, atol;
+    PetscCall(IntegratorGetTolerances(in, &rtol, &atol));
+    PetscCheck(rtol >= 0 && atol >= 0 && rtol + atol > 0, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-integ_ts_rtol %g -integ_ts_atol %g: tolerances must be >= 0 and not both zero", (double)rtol, (double)atol);
+  }
+  in->options_read = PETSC_TRUE;
+  in->setup        = PETSC_FALSE;
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode IntegratorSetUp(Integrator in)
+{
+  TSAdapt              adapt;
+  IntegratorFrame      frame = in->frame_req;
+  FilamentMobilityType mt;
+  PetscBool            device_step; /* -integ_jacobian_type asks for the step on the GPU (used only by implicit methods) */
+
+  PetscFunctionBeginUser;
+  if (in->setup) PetscFunctionReturn(0);
+  if (!in->options_read) PetscCall(IntegratorSetFromOptions(in));
+  PetscCall(FilamentSetUp(in->fil));
+  PetscCall(FilamentGetStateSize(in->fil, &in->n));
   PetscCall(IntegratorCommonApply(&in->cfg, in->fil));
   PetscCall(FilamentGetMobilityType(in->fil, &mt));
-  device_step = (PetscBool)(in->cfg.jactype == INTEGRATOR_JACOBIAN_CUDA || (in->cfg.jactype == INTEGRATOR_JACOBIAN_AUTO && mt == FILAMENT_MOBILITY_CUDA));
+  device_step = (PetscBool)(in->cfg.jactype == INTEGRATOR_JACOBIAN_CUDA ||
+                            (in->cfg.jactype == INTEGRATOR_JACOBIAN_AUTO && mt == FILAMENT_MOBILITY_CUDA));
   /* auto: the corotating frame where it is available and pays. Its axes turn about the origin, so a filament carried
      far from it (steady shear, extension: unbounded drift) moves fast in them, and the step control follows that
      motion: those flows keep the lab's. The periodic shear brings the filament back every period. */
@@ -761,13 +814,6 @@ PetscErrorCode IntegratorSetFromOptions(Integrator in)
   PetscCall(VecCreateSeq(PETSC_COMM_SELF, in->nx, &in->X));
   PetscCall(MatCreateSeqDense(PETSC_COMM_SELF, in->nx, in->nx, NULL, &in->J));
   PetscCall(MatCreateSeqDense(PETSC_COMM_SELF, in->nx, in->nx, NULL, &in->Jf));
-  PetscCheck(in->monitor_stride >= 1, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-integ_monitor_stride %" PetscInt_FMT ": must be >= 1", in->monitor_stride);
-  PetscCall(ConfigureTS(in, in->ts));
-  PetscCall(ConfigureTS(in, in->frozen));
-  PetscCall(TSSetFromOptions(in->ts));
-  PetscCall(TSSetFromOptions(in->frozen));
-  PetscCall(IntegratorTSDefaultRosW(in->ts));
-  PetscCall(IntegratorTSDefaultRosW(in->frozen));
   PetscCall(AttachProblem(in, in->ts));
   PetscCall(AttachProblem(in, in->frozen));
   {
@@ -784,19 +830,7 @@ PetscErrorCode IntegratorSetFromOptions(Integrator in)
   PetscCall(TSGetAdapt(in->frozen, &adapt));
   PetscCall(TSAdaptSetType(adapt, TSADAPTNONE));
   if (in->monitor) PetscCall(TSMonitorSet(in->ts, MonitorStep, in, NULL));
-  {
-    PetscReal rtol, atol;
-    PetscCall(IntegratorGetTolerances(in, &rtol, &atol));
-    PetscCheck(rtol >= 0 && atol >= 0 && rtol + atol > 0, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-integ_ts_rtol %g -integ_ts_atol %g: tolerances must be >= 0 and not both zero", (double)rtol, (double)atol);
-  }
   in->setup = PETSC_TRUE;
-  PetscFunctionReturn(0);
-}
-
-PetscErrorCode IntegratorSetUp(Integrator in)
-{
-  PetscFunctionBeginUser;
-  if (!in->setup) PetscCall(IntegratorSetFromOptions(in));
   PetscFunctionReturn(0);
 }
 
@@ -851,10 +885,14 @@ PetscErrorCode IntegratorGetDescription(Integrator in, char *buf, size_t len)
   size_t k;
 
   PetscFunctionBeginUser;
+  PetscCall(IntegratorSetUp(in));
   PetscCall(IntegratorTSDescription(in->ts, buf, len));
   PetscCall(PetscStrlen(buf, &k));
   if (in->jac_cuda)
-    PetscCall(PetscSNPrintf(buf + k, len - k, ", step matrix and %s %s", in->fil->step_solver == FILAMENT_STEP_SOLVER_INVERSE ? "solves by its inverse (Newton-Schulz)" : "LU", in->fil->step_emulate ? "emulated on the host" : "on the GPU"));
+    PetscCall(PetscSNPrintf(
+        buf + k, len - k, ", step matrix and %s %s",
+        in->fil->step_solver == FILAMENT_STEP_SOLVER_INVERSE ? "solves by its inverse (Newton-Schulz)" : "LU",
+        in->fil->step_emulate ? "emulated on the host" : "on the GPU"));
   PetscCall(PetscStrlen(buf, &k));
   if (in->frame == INTEGRATOR_FRAME_COROTATING) PetscCall(PetscSNPrintf(buf + k, len - k, ", corotating frame"));
   PetscFunctionReturn(0);
@@ -865,15 +903,18 @@ PetscErrorCode IntegratorGetStepSolverSummary(Integrator in, char *buf, size_t l
   FilamentStepStats st;
 
   PetscFunctionBeginUser;
+  PetscCall(IntegratorSetUp(in));
   buf[0] = 0;
   if (!in->jac_cuda) PetscFunctionReturn(0);
   PetscCall(FilamentCUDAStepGetStats(in->fil, &st));
-  PetscCall(PetscSNPrintf(buf, len,
-                          "device step (%s): %" PetscInt64_FMT " factors, %" PetscInt64_FMT " inverses from an LU (%" PetscInt64_FMT
-                          " spared by measuring E^2), %" PetscInt64_FMT " Newton-Schulz updates, %" PetscInt64_FMT
-                          " solves with %.2f corrections each, %" PetscInt64_FMT " by the LU; max ||I - P X||_F %.2e, max backward error %.2e",
-                          FilamentStepSolvers[in->fil->step_solver], st.factors, st.fresh, st.rescued, st.updates, st.solves,
-                          st.solves ? (double)st.corrections / (double)st.solves : 0.0, st.fallbacks, (double)st.emax, (double)st.bemax));
+  PetscCall(PetscSNPrintf(
+      buf, len,
+      "device step (%s): %" PetscInt64_FMT " factors, %" PetscInt64_FMT " inverses from an LU (%" PetscInt64_FMT
+      " spared by measuring E^2), %" PetscInt64_FMT " Newton-Schulz updates, %" PetscInt64_FMT
+      " solves with %.2f corrections each, %" PetscInt64_FMT
+      " by the LU; max ||I - P X||_F %.2e, max backward error %.2e",
+      FilamentStepSolvers[in->fil->step_solver], st.factors, st.fresh, st.rescued, st.updates, st.solves,
+      st.solves ? (double)st.corrections / (double)st.solves : 0.0, st.fallbacks, (double)st.emax, (double)st.bemax));
   PetscFunctionReturn(0);
 }
 
@@ -963,10 +1004,15 @@ static PetscErrorCode Diagnose(Integrator in, TS ts, TSConvergedReason reason)
             (double)t, in->strain_stop ? "bond strain over -integ_max_strain" : (rmax > 1e8 ? "positions beyond 1e8 L" : TSConvergedReasons[reason]), (double)rmax, (double)PetscLog10Real(rmax * (in->fil->N - 1)), (double)(in->strain_stop ? in->stop_strain : strain));
   if (ts == in->ts && in->strain_stop)
     SETERRQ(PETSC_COMM_SELF, PETSC_ERR_NOT_CONVERGED,
-            "time integration stopped at t = %g: max bond strain %.3g exceeds -integ_max_strain %g (min bead distance %.3g d). %s",
+            "time integration stopped at t = %g: max bond strain %.3g exceeds -integ_max_strain %g (min bead distance "
+            "%.3g d). %s",
             (double)in->stop_t, (double)in->stop_strain, (double)in->cfg.max_strain, (double)dmin,
-            in->stop_strain > 100 * in->cfg.max_strain ? "The strain jumped far past the limit in one step: the integration is unstable (a fixed or too large step, or an explicit method on a stiff case): use the default implicit scene (-integ_ts_type rodas5p) with adaptive steps"
-                                                    : "The springs are too soft for this flow and the chain no longer models an inextensible filament: raise the stretching stiffness -K, lower -mu, or raise -integ_max_strain (0: no limit)");
+            in->stop_strain > 100 * in->cfg.max_strain
+                ? "The strain jumped far past the limit in one step: the integration is unstable (a fixed or too large "
+                  "step, or an explicit method on a stiff case): use the default implicit scene (-integ_ts_type "
+                  "rodas5p) with adaptive steps"
+                : "The springs are too soft for this flow and the chain no longer models an inextensible filament: "
+                  "raise the stretching stiffness -K, lower -mu, or raise -integ_max_strain (0: no limit)");
   if (PetscIsInfOrNanReal(nrm) || rmax > 1e8)
     SETERRQ(PETSC_COMM_SELF, PETSC_ERR_NOT_CONVERGED,
             "time integration failed at t = %g (step %g) after %" PetscInt_FMT " steps: the state %s; nothing non-finite is written. %s",
@@ -1010,6 +1056,7 @@ PetscErrorCode IntegratorIntegrate(Integrator in, PetscReal t0, PetscReal t1, co
 
   PetscFunctionBeginUser;
   PetscCall(IntegratorSetUp(in));
+  PetscCall(IntegratorSetUp(in));
   PetscCall(LoadState(in, t0, R0));
   in->nsteps      = 0;
   in->t0          = t0;
@@ -1048,6 +1095,7 @@ PetscErrorCode IntegratorIntegrate(Integrator in, PetscReal t0, PetscReal t1, co
 PetscErrorCode IntegratorIntegrateFrozen(Integrator in, const PetscReal R0[], PetscReal R1[])
 {
   PetscFunctionBeginUser;
+  PetscCall(IntegratorSetUp(in));
   PetscCheck(in->nsteps > 0, PETSC_COMM_SELF, PETSC_ERR_ORDER, "IntegratorIntegrateFrozen() needs a recorded step sequence: call IntegratorIntegrate() first");
   PetscCall(IntegratorIntegrateSteps(in, in->t0, in->t1, in->nsteps, in->tsteps, R0, R1));
   PetscFunctionReturn(0);
@@ -1060,6 +1108,7 @@ PetscErrorCode IntegratorIntegrateSteps(Integrator in, PetscReal t0, PetscReal t
   TSConvergedReason reason;
 
   PetscFunctionBeginUser;
+  PetscCall(IntegratorSetUp(in));
   PetscCheck(n > 0, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "IntegratorIntegrateSteps(): no steps to replay");
   PetscCall(LoadState(in, t0, R0));
   PetscCall(TSSetTime(in->frozen, t0));
@@ -1096,12 +1145,14 @@ PetscErrorCode IntegratorSetFrame(Integrator in, IntegratorFrame frame)
 {
   PetscFunctionBeginUser;
   in->frame_req = frame;
+  in->setup     = PETSC_FALSE; /* resolved again by the next operation */
   PetscFunctionReturn(0);
 }
 
 PetscErrorCode IntegratorGetFrame(Integrator in, IntegratorFrame *frame)
 {
   PetscFunctionBeginUser;
+  PetscCall(IntegratorSetUp(in));
   PetscCall(IntegratorSetUp(in));
   *frame = in->frame;
   PetscFunctionReturn(0);
@@ -1114,6 +1165,7 @@ PetscErrorCode IntegratorTangentSupported(Integrator in, PetscBool *ok, char why
 
   PetscFunctionBeginUser;
   PetscCall(IntegratorSetUp(in));
+  PetscCall(IntegratorSetUp(in));
   PetscCall(TSGetType(in->ts, &type));
   PetscCall(PetscStrcmp(type, "rodas5p", ok));
   if (!*ok) PetscCall(PetscSNPrintf(why, len, "the tangent differentiates Rodas5P steps (-integ_ts_type rodas5p), not %s: use -orbit_jacobian fd", type));
@@ -1125,6 +1177,7 @@ PetscErrorCode IntegratorGetStateSize(Integrator in, PetscInt *nx)
 {
   PetscFunctionBeginUser;
   PetscCall(IntegratorSetUp(in));
+  PetscCall(IntegratorSetUp(in));
   *nx = in->nx;
   PetscFunctionReturn(0);
 }
@@ -1132,6 +1185,7 @@ PetscErrorCode IntegratorGetStateSize(Integrator in, PetscInt *nx)
 PetscErrorCode IntegratorStateFunction(Integrator in, const PetscReal x[], PetscReal y[])
 {
   PetscFunctionBeginUser;
+  PetscCall(IntegratorSetUp(in));
   PetscCall(IntegratorSetUp(in));
   if (in->frame == INTEGRATOR_FRAME_COROTATING) PetscCall(FrameVelocity(in, x, y));
   else {
@@ -1144,6 +1198,7 @@ PetscErrorCode IntegratorStateFunction(Integrator in, const PetscReal x[], Petsc
 PetscErrorCode IntegratorStateJacobian(Integrator in, const PetscReal x[], PetscReal J[])
 {
   PetscFunctionBeginUser;
+  PetscCall(IntegratorSetUp(in));
   PetscCall(IntegratorSetUp(in));
   if (in->frame == INTEGRATOR_FRAME_COROTATING) PetscCall(FrameStepMatrix(in, x, 0, 1, J));
   else PetscCall(IntegratorStepMatrix(in->fil, x, 0, 1, J));
@@ -1160,6 +1215,7 @@ PetscErrorCode IntegratorStateJacobianApply(Integrator in, const PetscReal x[], 
                                             PetscReal dY[])
 {
   PetscFunctionBeginUser;
+  PetscCall(IntegratorSetUp(in));
   PetscCall(IntegratorStateJacobianApplyAt(in, x, NULL, k, dX, dY));
   PetscFunctionReturn(0);
 }
@@ -1173,6 +1229,7 @@ PetscErrorCode IntegratorStateJacobianApplyAt(Integrator in, const PetscReal x[]
   const PetscInt n = in->n, nx = in->nx, N = in->fil->N;
 
   PetscFunctionBeginUser;
+  PetscCall(IntegratorSetUp(in));
   PetscCall(IntegratorSetUp(in));
   if (in->frame != INTEGRATOR_FRAME_COROTATING) {
     PetscReal dG[9];
@@ -1278,6 +1335,7 @@ PetscErrorCode IntegratorView(Integrator in, PetscViewer v)
   char desc[256];
 
   PetscFunctionBeginUser;
+  PetscCall(IntegratorSetUp(in));
   PetscCall(IntegratorGetDescription(in, desc, sizeof(desc)));
   PetscCall(PetscViewerASCIIPrintf(v, "Integrator: %s, exact final time, first step %g\n", desc, (double)in->cfg.dt0));
   if (!in->is_explicit && !in->jac_cuda && openblas_get_corename) {

@@ -164,6 +164,7 @@ static PetscBool IsUserError(PetscErrorCode n)
   case PETSC_ERR_FILE_WRITE:
   case PETSC_ERR_FILE_UNEXPECTED:
   case PETSC_ERR_USER_INPUT:
+  case PETSC_ERR_USER: /* PetscOptionsEnum's unknown value of a choice option */
   case PETSC_ERR_SIG:
     return PETSC_TRUE;
   default:

@@ -52,6 +52,7 @@ static int ProgramMain(int argc, char **argv)
       PetscCall(FilamentSetUp(fil));
       PetscCall(IntegratorCreate(fil, &in));
       PetscCall(IntegratorSetFromOptions(in));
+      PetscCall(IntegratorSetUp(in));
       PetscCall(TracerCreate(fil, &trc));
       PetscCall(TracerSetFromOptions(trc));
       PetscCall(TracerDestroy(&trc));
@@ -66,6 +67,7 @@ static int ProgramMain(int argc, char **argv)
   PetscCall(FilamentSetUp(fil));
   PetscCall(IntegratorCreate(fil, &in));
   PetscCall(IntegratorSetFromOptions(in));
+  PetscCall(IntegratorSetUp(in));
   PetscCall(TracerCreate(fil, &trc));
   PetscCall(TracerSetFromOptions(trc));
   PetscCall(TracerIsActive(trc, &tracers));

@@ -9,6 +9,7 @@ PetscErrorCode ProgramMapCreate(PetscInt p, const StrobeFDType *fd_type, Program
   PetscCall(FilamentSetUp(map->fil));
   PetscCall(IntegratorCreate(map->fil, &map->in));
   PetscCall(IntegratorSetFromOptions(map->in));
+  PetscCall(IntegratorSetUp(map->in));
   PetscCall(StrobeCreate(map->in, &map->strobe));
   if (fd_type) PetscCall(StrobeSetFDType(map->strobe, *fd_type));
   PetscCall(StrobeSetPeriods(map->strobe, p));

@@ -481,6 +481,7 @@ static PetscErrorCode PointRun(Sweep sw, PetscInt i)
   /* the batches' Ensemble integrates in lab axes: so do the points alone */
   if (sw->batch > 1) PetscCall(IntegratorSetFrame(in, INTEGRATOR_FRAME_LAB));
   PetscCall(IntegratorSetFromOptions(in));
+  PetscCall(IntegratorSetUp(in));
   {
     PetscErrorCode ierr;
     char          *msg = NULL;
@@ -1101,6 +1102,7 @@ PetscErrorCode SweepSetUp(Sweep sw)
   PetscCall(IntegratorCreate(fil, &in));
   if (sw->batch > 1) PetscCall(IntegratorSetFrame(in, INTEGRATOR_FRAME_LAB));
   PetscCall(IntegratorSetFromOptions(in));
+  PetscCall(IntegratorSetUp(in));
   PetscCall(IntegratorGetDescription(in, sw->integ, sizeof(sw->integ)));
   if (sw->batch > 1) { /* part of every point's signature: a batch's points share their steps */
     size_t len;

@@ -185,6 +185,7 @@ PetscErrorCode IntegratorTangentSteps(Integrator in, PetscReal t0, PetscReal t1,
   char            why[256];
 
   PetscFunctionBeginUser;
+  PetscCall(IntegratorSetUp(in));
   PetscCall(IntegratorTangentSupported(in, &ok, why, sizeof(why)));
   PetscCheck(ok, PETSC_COMM_SELF, PETSC_ERR_SUP, "the tangent of the map: %s", why);
   PetscCheck(nsteps > 0, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "IntegratorTangentSteps(): no steps to replay");
@@ -252,6 +253,7 @@ PetscErrorCode IntegratorLinearizationCreate(Integrator in, IntegratorLinearizat
   PetscInt                N, dim;
 
   PetscFunctionBeginUser;
+  PetscCall(IntegratorSetUp(in));
   PetscCall(PetscCalloc1(1, &L));
   L->in = in;
   PetscCall(IntegratorGetStateSize(in, &L->nx));

@@ -243,7 +243,8 @@ static PetscReal MatrixError(PetscInt m, const PetscReal P[], const PetscReal Pr
    two solutions for information. */
 /* x = P^{-1} b by the device step (factored already) against PETSc's LU of the CPU's Pref: the device solve's backward
    error bdev, PETSc's bref, and their solutions' relative difference */
-static PetscErrorCode SolveAgainstPETSc(Filament f, PetscInt m, const PetscReal Pref[], PetscRandom rnd, PetscReal b[], PetscReal x[], PetscReal *bdev, PetscReal *bref, PetscReal *diff)
+static PetscErrorCode SolveAgainstPETSc(Filament f, PetscInt m, const PetscReal Pref[], PetscRandom rnd, PetscReal b[],
+                                        PetscReal x[], PetscReal *bdev, PetscReal *bref, PetscReal *diff)
 {
   Mat                A, F;
   Vec                vb, vx;
@@ -320,7 +321,8 @@ static PetscErrorCode CompareStep(PetscInt N, PetscInt dim, FilamentHydro hydro,
         PetscCall(StepMatrixCPU(f, t, R, near[is], Pref));
         PetscCall(FilamentCUDAStepAssemble(f, t, R, near[is]));
         PetscCall(FilamentCUDAStepFactor(f, &singular));
-        PetscCheck(!singular, PETSC_COMM_SELF, PETSC_ERR_PLIB, "the device step found P singular at shift %g", (double)near[is]);
+        PetscCheck(!singular, PETSC_COMM_SELF, PETSC_ERR_PLIB, "the device step found P singular at shift %g",
+                   (double)near[is]);
         PetscCall(SolveAgainstPETSc(f, n + 1, Pref, rnd, b, x, &bdev, &bref, &diff));
         if (!(bdev <= PetscMax(TEST_SOLVE_TOL, 10 * bref))) *solve_fail = PETSC_TRUE;
         if (!(bdev <= *worst_solve)) *worst_solve = bdev;
@@ -329,7 +331,11 @@ static PetscErrorCode CompareStep(PetscInt N, PetscInt dim, FilamentHydro hydro,
       PetscCall(FilamentCUDAStepGetStats(f, &st));
       if (solver && (st.fresh != 1 || st.updates < 3 || st.fallbacks)) {
         *solve_fail = PETSC_TRUE;
-        PetscCall(PetscPrintf(PETSC_COMM_WORLD, "FAIL inverse solver, chain %" PetscInt_FMT ": %" PetscInt64_FMT " inverses from an LU (expected 1), %" PetscInt64_FMT " updates (>= 3), %" PetscInt64_FMT " solves by the LU (0)\n", kind, st.fresh, st.updates, st.fallbacks));
+        PetscCall(PetscPrintf(PETSC_COMM_WORLD,
+                              "FAIL inverse solver, chain %" PetscInt_FMT ": %" PetscInt64_FMT
+                              " inverses from an LU (expected 1), %" PetscInt64_FMT " updates (>= 3), %" PetscInt64_FMT
+                              " solves by the LU (0)\n",
+                              kind, st.fresh, st.updates, st.fallbacks));
       }
     }
   }
@@ -366,7 +372,10 @@ static PetscErrorCode StepCases(PetscBool host, const PetscInt Ns[], PetscInt nN
           }
         }
   PetscCall(PetscPrintf(PETSC_COMM_WORLD, "test_cuda: step matrix (%s): %" PetscInt_FMT " cases x 6 chains x 2 shifts, largest relative difference %g (tolerance 1e-12), %" PetscInt_FMT " failure(s)\n", host ? "kernel code on the host" : "device", ncase, (double)wa, *nfail));
-  PetscCall(PetscPrintf(PETSC_COMM_WORLD, "test_cuda: %s solves (LU and inverse): largest backward error %g (tolerance %g or 10x PETSc's), largest difference from PETSc's solutions %g relative\n", host ? "host-run device step" : "device", (double)ws, TEST_SOLVE_TOL, (double)wd));
+  PetscCall(PetscPrintf(PETSC_COMM_WORLD,
+                        "test_cuda: %s solves (LU and inverse): largest backward error %g (tolerance %g or 10x "
+                        "PETSc's), largest difference from PETSc's solutions %g relative\n",
+                        host ? "host-run device step" : "device", (double)ws, TEST_SOLVE_TOL, (double)wd));
   PetscFunctionReturn(0);
 }
 #endif
@@ -413,6 +422,7 @@ static PetscErrorCode IntegratorWithDeviceStep(Filament f)
   PetscCall(PetscOptionsSetValue(NULL, "-integ_jacobian_type", "cuda"));
   PetscCall(IntegratorSetFromOptions(in));
   PetscCall(PetscOptionsClearValue(NULL, "-integ_jacobian_type"));
+  PetscCall(IntegratorSetUp(in)); /* where the backends are resolved: fails without a GPU */
   PetscCall(IntegratorDestroy(&in));
   PetscFunctionReturn(0);
 }

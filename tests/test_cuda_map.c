@@ -21,14 +21,21 @@ static PetscErrorCode CheckSolver(Filament f, const char *name, PetscBool invers
   PetscFunctionBeginUser;
   PetscCall(FilamentCUDAStepGetStats(f, &st));
   PetscCall(PetscPrintf(PETSC_COMM_SELF,
-                        "  %s: %" PetscInt64_FMT " factors (%" PetscInt64_FMT " from an LU, %" PetscInt64_FMT " spared by E^2, %" PetscInt64_FMT
-                        " Newton-Schulz updates), %" PetscInt64_FMT " solves, %.2f corrections a solve, %" PetscInt64_FMT " late, %" PetscInt64_FMT
+                        "  %s: %" PetscInt64_FMT " factors (%" PetscInt64_FMT " from an LU, %" PetscInt64_FMT
+                        " spared by E^2, %" PetscInt64_FMT " Newton-Schulz updates), %" PetscInt64_FMT
+                        " solves, %.2f corrections a solve, %" PetscInt64_FMT " late, %" PetscInt64_FMT
                         " by the LU; max ||I - P X||_F %.2e, max backward error %.2e\n",
-                        name, st.factors, st.fresh, st.rescued, st.updates, st.solves, st.solves ? (double)st.corrections / (double)st.solves : 0.0,
-                        st.late, st.fallbacks, (double)st.emax, (double)st.bemax));
+                        name, st.factors, st.fresh, st.rescued, st.updates, st.solves,
+                        st.solves ? (double)st.corrections / (double)st.solves : 0.0, st.late, st.fallbacks,
+                        (double)st.emax, (double)st.bemax));
   *ok = PETSC_TRUE;
-  if (inverse) *ok = (PetscBool)(st.factors > 0 && st.updates >= st.factors / 2 && st.fallbacks == 0 && st.bemax <= 1e-14);
-  if (!*ok) PetscCall(PetscPrintf(PETSC_COMM_SELF, "FAIL %s: the inverse solver must update at least half its factors, fall back on no solve and keep backward errors <= 1e-14\n", name));
+  if (inverse)
+    *ok = (PetscBool)(st.factors > 0 && st.updates >= st.factors / 2 && st.fallbacks == 0 && st.bemax <= 1e-14);
+  if (!*ok)
+    PetscCall(PetscPrintf(PETSC_COMM_SELF,
+                          "FAIL %s: the inverse solver must update at least half its factors, fall back on no solve "
+                          "and keep backward errors <= 1e-14\n",
+                          name));
   PetscFunctionReturn(0);
 }
 
@@ -65,7 +72,10 @@ static PetscErrorCode Emulated(PetscInt N, PetscReal tol, PetscBool *pass)
     PetscCall(IntegratorIntegrate(in[k], 0, T, R0, R1[k]));
     PetscCall(IntegratorIntegrateFrozen(in[k], R0, Rf[k])); /* the second TS, on the same recorded steps */
     PetscCall(IntegratorGetStats(in[k], &st));
-    PetscCall(PetscPrintf(PETSC_COMM_SELF, "N = %" PetscInt_FMT " %s: %" PetscInt_FMT " steps, %" PetscInt_FMT " Jacobians, %" PetscInt_FMT " linear solves\n", N, name[k], st.steps, st.jac, st.solves));
+    PetscCall(PetscPrintf(PETSC_COMM_SELF,
+                          "N = %" PetscInt_FMT " %s: %" PetscInt_FMT " steps, %" PetscInt_FMT
+                          " Jacobians, %" PetscInt_FMT " linear solves\n",
+                          N, name[k], st.steps, st.jac, st.solves));
     PetscCheck(!k || f[k]->cudastep, PETSC_COMM_SELF, PETSC_ERR_PLIB, "the emulated device step was not used");
     if (k) {
       PetscBool ok;
@@ -79,7 +89,9 @@ static PetscErrorCode Emulated(PetscInt N, PetscReal tol, PetscBool *pass)
       if (!(e <= d[k])) d[k] = e; /* a NaN fails */
       if (!(ef <= df[k])) df[k] = ef;
     }
-    PetscCall(PetscPrintf(PETSC_COMM_SELF, "cpu vs %s: one period %.3e, frozen replay %.3e (max |dR| / L, tolerance %.1e)\n", name[k], (double)d[k], (double)df[k], (double)tol));
+    PetscCall(PetscPrintf(PETSC_COMM_SELF,
+                          "cpu vs %s: one period %.3e, frozen replay %.3e (max |dR| / L, tolerance %.1e)\n", name[k],
+                          (double)d[k], (double)df[k], (double)tol));
     if (!(d[k] <= tol && df[k] <= tol)) *pass = PETSC_FALSE;
   }
   for (PetscInt k = 0; k < 3; k++) {

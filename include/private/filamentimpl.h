@@ -29,7 +29,8 @@ struct _p_Filament {
   void      *cudastep; /* ofcuda_step: the implicit step's matrix on the device, created on first use */
   PetscReal *band;     /* work: banded force Jacobian (N x 5 x 9) and (dG/dt) R (n) for the device step */
   PetscBool  step_emulate; /* tests: the device step on the host (its kernels' code, BLAS and LAPACK), no GPU needed */
-  FilamentStepSolver step_solver; /* the device step's solver: FILAMENT_STEP_SOLVER_LU or _INVERSE (-integ_step_solver) */
+  FilamentStepSolver
+                step_solver; /* the device step's solver: FILAMENT_STEP_SOLVER_LU or _INVERSE (-integ_step_solver) */
   PetscReal    *ensBH;   /* FilamentCUDAVelocityEnsemble on this (member 0): the members' B, then their H */
   PetscInt      nens;    /* its capacity, members */
   PetscReal    *jvw;     /* work of FilamentVelocityJacobianApply(): the force band, then directions and their dF */
