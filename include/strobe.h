@@ -8,7 +8,8 @@
    Integrator and its Filament (their creator destroys them after the Strobe); the map's parameter mu and its
    tolerances are set through it (StrobeSetMu, StrobeSetAccuracy).
    Lifecycle: StrobeCreate, the setters (StrobeSetPeriods, ...), StrobeSetFromOptions (options -orbit_*, read only),
-   StrobeSetUp (allocates; the operations call it where a setter left it out of date), the operations, StrobeDestroy. */
+   StrobeSetUp (allocates; the operations call it where a setter left it out of date), the operations, StrobeView,
+   StrobeDestroy. */
 #pragma once
 #include <integrator.h>
 
@@ -39,6 +40,7 @@ PETSC_EXTERN PetscErrorCode StrobeSetMu(Strobe, PetscReal mu); /* the map's para
 PETSC_EXTERN PetscErrorCode StrobeGetMu(Strobe, PetscReal *mu);
 PETSC_EXTERN PetscErrorCode StrobeSetAccuracy(Strobe, PetscReal rtol, PetscReal atol); /* PETSC_DEFAULT: the options' */
 PETSC_EXTERN PetscErrorCode StrobeGetAccuracy(Strobe, PetscReal *rtol, PetscReal *atol);
+PETSC_EXTERN PetscErrorCode StrobeView(Strobe, PetscViewer); /* one line: periods, legs, unknowns, the derivative */
 PETSC_EXTERN PetscErrorCode StrobeDestroy(Strobe *);
 PETSC_EXTERN PetscErrorCode StrobeGetSize(Strobe, PetscInt *m);
 PETSC_EXTERN PetscErrorCode StrobeGetPeriods(Strobe, PetscInt *p);

@@ -89,6 +89,7 @@ static int ProgramMain(int argc, char **argv)
     PetscCall(FilamentView(map.fil, PETSC_VIEWER_STDOUT_SELF));
     if (has_restart) PetscCall(PetscPrintf(PETSC_COMM_SELF, "  (mu above is the option's; the branch starts at the mu of %s)\n", restart));
     PetscCall(IntegratorView(map.in, PETSC_VIEWER_STDOUT_SELF));
+    PetscCall(StrobeView(map.strobe, PETSC_VIEWER_STDOUT_SELF));
   }
   if (!want_help) PetscCall(IOInstallSignalHandlers()); /* the branch file stops at the point done (AppendPoint) */
   for (PetscInt i = rank; i < (want_help ? 1 : nstarts) && !IOInterrupted(); i += size) {

@@ -61,6 +61,7 @@ static int ProgramMain(int argc, char **argv)
   PetscCall(OrbitCreate(map.strobe, &orbit));
   PetscCall(OrbitSetFromOptions(orbit));
   PetscCall(OrbitSetUp(orbit));
+  if (!quiet) PetscCall(StrobeView(map.strobe, PETSC_VIEWER_STDOUT_SELF));
   if (dostab) {
     PetscCall(StabilityCreate(map.strobe, &stab));
     PetscCall(StabilitySetFromOptions(stab));
