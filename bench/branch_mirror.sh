@@ -8,7 +8,7 @@ set -euo pipefail
 file=${1:?branch file}; pts=${2:?points}; N=${3:-64}; SIGMA=${4:-0.75}
 prog=${PROG:-$(cd "$(dirname "$0")/.." && pwd)/build/orbitevolve}
 py=/usr/bin/python3
-grep -q avx512f /proc/cpuinfo && export OPENBLAS_CORETYPE=SkylakeX
+export OPENBLAS_CORETYPE=${OPENBLAS_CORETYPE:-Haswell} # the kernels of the tests and timings (docs/accuracy.md)
 tmp=$(mktemp -d); trap 'rm -rf "$tmp"' EXIT
 echo "# $file N $N sigma $SIGMA: point mu kappa_rms mirror_defect return_2T"
 for k in $pts; do

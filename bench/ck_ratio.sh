@@ -4,8 +4,7 @@
 # reference; the rodas5p runs come before and after the (long) Cash-Karp runs so that a load change shows.
 #   usage: REF=<reference.h5, e.g. period.py's rodasp 1e-13 run> [BIN=build] [OUT=ck-ratio] [REPEATS=2]
 #          [RTOLS="1e-9"] [CK_ATOLS="7.8125e-7"] [RODAS_OPTS="-integ_frame corotating"] bench/ck_ratio.sh
-# OpenBLAS 0.3.21 (Debian 12) takes an AMD Zen 4 for a Haswell; OPENBLAS_CORETYPE=SkylakeX gives its dense LU the
-# AVX-512 kernels (20 % faster at n = 513); the log's header records the setting.
+# The log's header records OPENBLAS_CORETYPE (the tests and timings use Haswell; docs/accuracy.md).
 # RTOLS: rodas5p tolerances, each "rtol" (atol = rtol/100) or "rtol:atol". CK_ATOLS: Cash-Karp absolute tolerances (the paper's is 7.8125e-7 in
 # units of L; looser ones show whether the explicit method gets cheaper when less accuracy is asked for: at its
 # stability limit it does not; "" runs none). Writes $OUT/log.txt (orbitevolve's Done lines and /usr/bin/time) and

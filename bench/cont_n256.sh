@@ -59,6 +59,5 @@ shape-branch)
   tag=shape-branch$dir ;;
 *) echo "cont_n256.sh: unknown '$what' (straight, second, second-up FILE:K, probe MU, shape-probe MU, shape-branch FILE DIR)" >&2; exit 2 ;;
 esac
-# OpenBLAS picks Haswell kernels on Zen 4 (and some machines preset OPENBLAS_CORETYPE=Haswell): its AVX-512 ones are faster
-grep -q avx512f /proc/cpuinfo && export OPENBLAS_CORETYPE=SkylakeX
+export OPENBLAS_CORETYPE=${OPENBLAS_CORETYPE:-Haswell} # the kernels of the tests and timings (docs/accuracy.md)
 /usr/bin/time -f "wall %e s" "$prog" "${common[@]}" "${args[@]}" "$@" -o "$out/$tag.h5" -o_overwrite 2>&1 | tee "$out/$tag.log"

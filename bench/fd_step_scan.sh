@@ -10,7 +10,7 @@ case "${1:-}" in -h|--help) sed -n '2,/^[^#]/{/^#/s/^# \{0,1\}//p}' "$0"; exit 0
 set -uo pipefail
 here=$(cd "$(dirname "$0")/.." && pwd)
 PROG=${PROG:-$here/build/orbitfind}
-grep -q avx512f /proc/cpuinfo && export OPENBLAS_CORETYPE=SkylakeX # OpenBLAS picks Haswell kernels otherwise
+export OPENBLAS_CORETYPE=${OPENBLAS_CORETYPE:-Haswell} # the kernels of the tests and timings (docs/accuracy.md)
 echo "# $(date -u +%FT%TZ) $(git -C "$here" rev-parse --short HEAD 2>/dev/null) $(uname -n) $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2)"
 echo "# orbitfind -N 64 -sigma 0.75 -p 2 -orbit_space shape -mu 4.19e5 -orbit_guess file:tests/data/p2-n64-4.18e5.h5 -snes_max_it 1"
 echo "# type h gmres_its own_residual_rel true_residual_rel ksp_reason"

@@ -17,7 +17,7 @@
 case "${1:-}" in -h|--help) sed -n '2,/^[^#]/{/^#/s/^# \{0,1\}//p}' "$0"; exit 0;; esac
 set -uo pipefail
 B=$1 O=$2 what=$3 R=$PWD D=$PWD/.bundle
-export OPENBLAS_CORETYPE=SkylakeX
+export OPENBLAS_CORETYPE=${OPENBLAS_CORETYPE:-Haswell} # the kernels of the tests and timings (docs/accuracy.md)
 export PROG="timeout 565 $B/run.sh orbitfind"
 case $what in
 newton)

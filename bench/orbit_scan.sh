@@ -19,7 +19,7 @@ N=${N:-64} SIGMA=${SIGMA:-0.75} P=${P:-2} EVOLVE=${EVOLVE:-300} JOBS=${JOBS:-$(n
 PROG=${PROG:-build/orbitfind} GUESS=${GUESS:-evolve:$EVOLVE}
 STAB=${STAB:--stab_eps_nev 3 -stab_eps_ncv 12 -stab_eps_tol 1e-6}
 mkdir -p "$out"
-grep -q avx512f /proc/cpuinfo && export OPENBLAS_CORETYPE=SkylakeX # OpenBLAS picks Haswell kernels otherwise
+export OPENBLAS_CORETYPE=${OPENBLAS_CORETYPE:-Haswell} # the kernels of the tests and timings (docs/accuracy.md)
 { echo "# $(date -u +%FT%TZ) $(git -C "$(dirname "$0")" rev-parse --short HEAD 2>/dev/null) $(uname -n) $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2) jobs $JOBS"
   echo "# N $N sigma $SIGMA p $P guess $GUESS stab: $STAB extra: $EXTRA"
   echo "# mu phase newton kappa_rms rotation_rad  m0_re m0_im  m1_re m1_im  m2_re m2_im  unstable wall_s"; } > "$out/orbits.txt"

@@ -8,7 +8,7 @@
 #   usage (device): bench/p2_evolve_n256.sh BUNDLE OUT
 case "${1:-}" in -h|--help) sed -n '2,/^[^#]/{/^#/s/^# \{0,1\}//p}' "$0"; exit 0;; esac
 B=$1; O=$2; R=$PWD; mkdir -p $O/ev256 $O/c128
-export OPENBLAS_CORETYPE=SkylakeX
+export OPENBLAS_CORETYPE=${OPENBLAS_CORETYPE:-Haswell} # the kernels of the tests and timings (docs/accuracy.md)
 ( cd $O/c128 && timeout 545 $B/run.sh orbitcont -N 128 -sigma 0.75 -p 2 -orbit_space shape -mu 6.2e5 -orbit_guess file:$R/.bundle/p2-n128-m6.2e5.h5 \
    -cont_direction -1 -cont_ds 0.03 -cont_ds_max 0.06 -cont_mu_min 3e5 -cont_max_steps 20 -cont_monitor -stab_eps_nev 3 -stab_eps_ncv 12 -stab_eps_tol 1e-6 -o c128.h5 > c128.log 2>&1 ) &
 for mu in 8.2e5 8.0e5 7.8e5 7.6e5 7.4e5 7.2e5 7.0e5 6.8e5 6.6e5 6.4e5 6.2e5 6.0e5 5.6e5 5.2e5; do

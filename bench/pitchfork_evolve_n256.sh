@@ -12,7 +12,7 @@
 #   usage (device): bench/pitchfork_evolve_n256.sh BUNDLE OUT
 case "${1:-}" in -h|--help) sed -n '2,/^[^#]/{/^#/s/^# \{0,1\}//p}' "$0"; exit 0;; esac
 B=$1; O=$2; R=$PWD; mkdir -p $O/pf $O/p2
-export OPENBLAS_CORETYPE=SkylakeX
+export OPENBLAS_CORETYPE=${OPENBLAS_CORETYPE:-Haswell} # the kernels of the tests and timings (docs/accuracy.md)
 # the points' mu, as the file has them, written out: the device has no h5py to read them there (and -mu needs a
 # value)
 mus=(0 0 550734.2857266623 555611.6457869835 557728.5694315613)

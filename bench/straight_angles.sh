@@ -27,8 +27,7 @@ N=${N:-256} SIGMA=${SIGMA:-0.75} JOBS=${JOBS:-$(nproc)} EXTRA=${EXTRA:-} DS=${DS
 [ "$mode" = multipliers ] && PROG=${PROG:-build/orbitfind} || PROG=${PROG:-build/orbitcont}
 STAB=${STAB:--stab_eps_nev 3 -stab_eps_ncv 12 -stab_eps_tol 1e-7}
 mkdir -p "$out"
-# OpenBLAS picks Haswell kernels on AVX-512 machines unless told (bench/cont_n256.sh)
-grep -q avx512f /proc/cpuinfo && export OPENBLAS_CORETYPE=SkylakeX
+export OPENBLAS_CORETYPE=${OPENBLAS_CORETYPE:-Haswell} # the kernels of the tests and timings (docs/accuracy.md)
 { echo "# $(date -u +%FT%TZ) $(git -C "$(dirname "$0")" rev-parse --short HEAD 2>/dev/null) $(uname -n) $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2) jobs $JOBS"
   echo "# N $N sigma $SIGMA ${range}stab: $STAB extra: $EXTRA"
   echo "# $cols"; } > "$out/$table"

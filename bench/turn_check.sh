@@ -13,7 +13,7 @@ here=$(cd "$(dirname "$0")/.." && pwd)
 prog=${PROG:-$here/build/orbitfind}
 out=${OUT:-.}
 mkdir -p "$out"
-grep -q avx512f /proc/cpuinfo && export OPENBLAS_CORETYPE=SkylakeX
+export OPENBLAS_CORETYPE=${OPENBLAS_CORETYPE:-Haswell} # the kernels of the tests and timings (docs/accuracy.md)
 keep='^Orbit|CONVERGED|guess:|net rotation|turn of|outside the unit|^ +[0-3]: |WARNING: the orbit returns'
 run() { # run TAG ARGS...
   local tag=$1; shift

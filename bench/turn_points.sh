@@ -9,7 +9,7 @@ here=$(cd "$(dirname "$0")/.." && pwd)
 prog=${PROG:-$here/build/orbitfind}
 file=${1:?branch file}; shift
 ks=(); while [ $# -gt 0 ] && [ "$1" != "--" ]; do ks+=("$1"); shift; done; [ "${1:-}" = "--" ] && shift
-grep -q avx512f /proc/cpuinfo && export OPENBLAS_CORETYPE=SkylakeX
+export OPENBLAS_CORETYPE=${OPENBLAS_CORETYPE:-Haswell} # the kernels of the tests and timings (docs/accuracy.md)
 tmp=$(mktemp -d); trap 'rm -rf "$tmp"' EXIT
 read -r N sigma < <(/usr/bin/python3 -c "import h5py,sys; a=h5py.File(sys.argv[1],'r')['/branch'].attrs; print(int(a['N']), float(a['sigma']))" "$file")
 for k in "${ks[@]}"; do

@@ -1347,7 +1347,7 @@ PetscErrorCode IntegratorView(Integrator in, PetscViewer v)
     avx512 = (PetscBool)__builtin_cpu_supports("avx512f");
 #endif
     PetscCall(PetscStrInList(core, "Haswell,Zen,Sandybridge,Nehalem,Prescott,Core2,Penryn,Dunnington", ',', &pre512));
-    PetscCall(PetscViewerASCIIPrintf(v, "  dense LU: OpenBLAS, %s kernels%s\n", core, avx512 && pre512 ? " on a CPU with AVX-512: OPENBLAS_CORETYPE=SkylakeX gives it faster ones" : ""));
+    PetscCall(PetscViewerASCIIPrintf(v, "  dense LU: OpenBLAS, %s kernels%s\n", core, avx512 && pre512 ? " on a CPU with AVX-512 (OPENBLAS_CORETYPE=SkylakeX may be faster: test it before use)" : ""));
   }
   PetscFunctionReturn(0);
 }
