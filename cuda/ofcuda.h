@@ -81,9 +81,9 @@ int         ofcuda_step_create(int N, int dim, ofcuda_step **s);
    the kernels' own per-block code, the same solver logic; for machines without a GPU (tests, and the integrator's
    -integ_jacobian_emulate). */
 int ofcuda_step_create_host(int N, int dim, ofcuda_step **s);
-/* solver: OFCUDA_STEP_LU or OFCUDA_STEP_INVERSE; tol: the inverse solver's backward error (<= 0: 1e-14); resets the
-   statistics and forgets the inverse */
-int         ofcuda_step_set_solver(ofcuda_step *s, int solver, double tol);
+/* solver: OFCUDA_STEP_LU or OFCUDA_STEP_INVERSE (backward error 1e-14); resets the statistics and forgets the
+   inverse */
+int         ofcuda_step_set_solver(ofcuda_step *s, int solver);
 int         ofcuda_step_get_stats(ofcuda_step *s, ofcuda_step_stats *st);
 int         ofcuda_step_assemble(ofcuda_step *s, const double *R, const double *F, const double *band, const double *dGR, const double G[9], double d, double mu0, int hydro, double shift);
 int         ofcuda_step_get_matrix(ofcuda_step *s, double *P);
@@ -97,8 +97,6 @@ int         ofcuda_step_factor_finish(ofcuda_step *s, int *singular);
 int         ofcuda_step_solve_start(ofcuda_step *s, const double *b);
 int         ofcuda_step_solve_finish(ofcuda_step *s, double *x);
 int         ofcuda_step_destroy(ofcuda_step *s);
-/* The assembly on the host through the kernels' own per-block code (P: n x n), for checks without a GPU. */
-int         ofcuda_step_assemble_host(int N, int dim, const double *R, const double *F, const double *band, const double *dGR, const double G[9], double d, double mu0, int hydro, double shift, double *P);
 const char *ofcuda_step_error_string(int code); /* NULL for a code that is not ofcuda_step's */
 
 #ifdef __cplusplus

@@ -62,34 +62,47 @@ static struct {
   ofc_getrs_t     getrs;
 } ofc_solver;
 
-/* $OFCUDA_CUSOLVER first, then the loader's search path, then the toolkit's default place */
+/* The first of $ENV, the loader's search path (libNAME.so.13, .12, .11, .so) and the toolkit's default place that
+   dlopen() opens; NULL with the reason in why otherwise. */
+static void *ofc_dlopen_first(const char *env, const char *name, const char *what, char *why, size_t len)
+{
+  const char *versions[] = {".so.13", ".so.12", ".so.11", ".so"};
+  char        path[256];
+  void       *h = NULL;
+
+  if (getenv(env) && getenv(env)[0]) h = dlopen(getenv(env), RTLD_NOW | RTLD_LOCAL);
+  for (unsigned i = 0; i < sizeof(versions) / sizeof(versions[0]) && !h; i++) {
+    snprintf(path, sizeof(path), "lib%s%s", name, versions[i]);
+    h = dlopen(path, RTLD_NOW | RTLD_LOCAL);
+  }
+  for (unsigned i = 1; i < 3 && !h; i++) {
+    snprintf(path, sizeof(path), "/usr/local/cuda/lib64/lib%s%s", name, versions[i]);
+    h = dlopen(path, RTLD_NOW | RTLD_LOCAL);
+  }
+  if (!h)
+    snprintf(why, len, "%s not found (lib%s.so.12 from the CUDA toolkit; tried $%s, the loader path and "
+             "/usr/local/cuda/lib64): %s", what, name, env, dlerror());
+  return h;
+}
+
 static int ofc_load_cusolver(void)
 {
-  const char *names[] = {getenv("OFCUDA_CUSOLVER"),
-                         "libcusolver.so.13",
-                         "libcusolver.so.12",
-                         "libcusolver.so.11",
-                         "libcusolver.so",
-                         "/usr/local/cuda/lib64/libcusolver.so.12",
-                         "/usr/local/cuda/lib64/libcusolver.so.11"};
-  void       *h       = NULL;
+  void *h;
 
   if (ofc_solver.tried) return ofc_solver.ok ? 0 : OFC_STEP_ERR_LOAD;
   ofc_solver.tried = 1;
-  for (unsigned i = 0; i < sizeof(names) / sizeof(names[0]) && !h; i++)
-    if (names[i] && names[i][0]) h = dlopen(names[i], RTLD_NOW | RTLD_LOCAL);
-  if (!h) {
-    snprintf(ofc_solver.why, sizeof(ofc_solver.why), "cuSOLVER not found (libcusolver.so.12 from the CUDA toolkit; tried $OFCUDA_CUSOLVER, the loader path and /usr/local/cuda/lib64): %s", dlerror());
+  if (!(h = ofc_dlopen_first("OFCUDA_CUSOLVER", "cusolver", "cuSOLVER", ofc_solver.why, sizeof(ofc_solver.why))))
     return OFC_STEP_ERR_LOAD;
-  }
   ofc_solver.create    = (ofc_create_t)dlsym(h, "cusolverDnCreate");
   ofc_solver.destroy   = (ofc_destroy_t)dlsym(h, "cusolverDnDestroy");
   ofc_solver.setstream = (ofc_setstream_t)dlsym(h, "cusolverDnSetStream");
   ofc_solver.getrf_bs  = (ofc_getrf_bs_t)dlsym(h, "cusolverDnDgetrf_bufferSize");
   ofc_solver.getrf     = (ofc_getrf_t)dlsym(h, "cusolverDnDgetrf");
   ofc_solver.getrs     = (ofc_getrs_t)dlsym(h, "cusolverDnDgetrs");
-  if (!ofc_solver.create || !ofc_solver.destroy || !ofc_solver.setstream || !ofc_solver.getrf_bs || !ofc_solver.getrf || !ofc_solver.getrs) {
-    snprintf(ofc_solver.why, sizeof(ofc_solver.why), "cuSOLVER was loaded but lacks the dense LU entries (cusolverDnDgetrf/getrs)");
+  if (!ofc_solver.create || !ofc_solver.destroy || !ofc_solver.setstream || !ofc_solver.getrf_bs || !ofc_solver.getrf ||
+      !ofc_solver.getrs) {
+    snprintf(ofc_solver.why, sizeof(ofc_solver.why),
+             "cuSOLVER was loaded but lacks the dense LU entries (cusolverDnDgetrf/getrs)");
     return OFC_STEP_ERR_LOAD;
   }
   ofc_solver.ok = 1;
@@ -123,26 +136,12 @@ static struct {
 
 static int ofc_load_cublas(void)
 {
-  const char *names[] = {getenv("OFCUDA_CUBLAS"),
-                         "libcublas.so.13",
-                         "libcublas.so.12",
-                         "libcublas.so.11",
-                         "libcublas.so",
-                         "/usr/local/cuda/lib64/libcublas.so.12",
-                         "/usr/local/cuda/lib64/libcublas.so.11"};
-  void       *h       = NULL;
+  void *h;
 
   if (ofc_blas.tried) return ofc_blas.ok ? 0 : OFC_STEP_ERR_LOAD;
   ofc_blas.tried = 1;
-  for (unsigned i = 0; i < sizeof(names) / sizeof(names[0]) && !h; i++)
-    if (names[i] && names[i][0]) h = dlopen(names[i], RTLD_NOW | RTLD_LOCAL);
-  if (!h) {
-    snprintf(ofc_blas.why, sizeof(ofc_blas.why),
-             "cuBLAS not found (libcublas.so.12 from the CUDA toolkit; tried $OFCUDA_CUBLAS, the loader path and "
-             "/usr/local/cuda/lib64): %s",
-             dlerror());
+  if (!(h = ofc_dlopen_first("OFCUDA_CUBLAS", "cublas", "cuBLAS", ofc_blas.why, sizeof(ofc_blas.why))))
     return OFC_STEP_ERR_LOAD;
-  }
   ofc_blas.create    = (ofc_bcreate_t)dlsym(h, "cublasCreate_v2");
   ofc_blas.destroy   = (ofc_bdestroy_t)dlsym(h, "cublasDestroy_v2");
   ofc_blas.setstream = (ofc_bsetstream_t)dlsym(h, "cublasSetStream_v2");
@@ -351,7 +350,7 @@ __global__ void ofc_step_diag_kernel(ofc_step_params p, const double *__restrict
 /* The assembly of ofcuda_step_assemble() run on the host through the same block and finish functions (the D sums in
    plain order instead of the device's tree), so that a machine without a GPU checks the kernels' arithmetic and
    indexing against the CPU Jacobian (tests/test_cuda.c -step_host) and runs the device step's path
-   (-integ_jacobian_emulate). */
+   (-integ_jacobian_emulate): the assembly of the object's host mode. */
 template <int DIM>
 static void ofc_step_assemble_host(const ofc_step_params &p, const double *R, const double *F, const double *band,
                                    const double *dGR, double *P)
@@ -370,26 +369,13 @@ static void ofc_step_assemble_host(const ofc_step_params &p, const double *R, co
   }
 }
 
-extern "C" int ofcuda_step_assemble_host(int N, int dim, const double *R, const double *F, const double *band,
-                                         const double *dGR, const double G[9], double d, double mu0, int hydro,
-                                         double shift, double *P)
-{
-  const ofc_step_params p = ofc_step_make_params(N, dim, G, d, mu0, hydro, shift);
-
-  if ((dim != 2 && dim != 3) || N < 3 || (hydro != 0 && hydro != 1)) return OFC_STEP_ERR_ARG;
-  if (dim == 2)
-    ofc_step_assemble_host<2>(p, R, F, band, dGR, P);
-  else
-    ofc_step_assemble_host<3>(p, R, F, band, dGR, P);
-  return 0;
-}
 
 /* ------------------------------------------------------------------ the object */
 
 #define OFC_EMAX      0.5   /* ||I - P X||_F from which X is rebuilt from an LU rather than updated */
 #define OFC_ETRY      1e3   /* below it, ||E^2||_F is measured first: X is rebuilt only if that is >= OFC_EMAX too */
 #define OFC_MAXCORR   16    /* corrections a solve may take before it falls back to the LU */
-#define OFC_TOL       1e-14 /* default backward error of an inverse-solver solve */
+#define OFC_TOL       1e-14 /* the backward error an inverse-solver solve must reach */
 #define OFC_NS_MAX    3     /* Newton-Schulz updates a factor may make */
 #define OFC_NS_TARGET 1e-8  /* the bound on ||I - P X||_F at which a factor stops updating */
 
@@ -403,7 +389,6 @@ struct ofcuda_step {
   int                N, dim, n; /* n = N dim + 1: the order of P */
   int                host;      /* every array on the host: BLAS and LAPACK instead of cuBLAS and cuSOLVER */
   int                solver;    /* OFCUDA_STEP_LU or OFCUDA_STEP_INVERSE */
-  double             tol;
   cudaStream_t       stream;
   cusolverDnHandle_t cus;
   cublasHandle_t     blas;
@@ -579,7 +564,6 @@ static int ofc_step_new(int N, int dim, int host, ofcuda_step **out)
   s->n      = N * dim + 1;
   s->host   = host;
   s->solver = OFCUDA_STEP_LU;
-  s->tol    = OFC_TOL;
   s->ns_max = getenv("OFCUDA_NS_MAX") ? atoi(getenv("OFCUDA_NS_MAX")) : OFC_NS_MAX;
   if (s->ns_max < 1 || s->ns_max > 8) s->ns_max = OFC_NS_MAX;
   *out = s; /* from here on ofcuda_step_destroy() frees whatever was allocated */
@@ -630,11 +614,10 @@ extern "C" int ofcuda_step_destroy(ofcuda_step *s)
   return (int)cudaGetLastError();
 }
 
-extern "C" int ofcuda_step_set_solver(ofcuda_step *s, int solver, double tol)
+extern "C" int ofcuda_step_set_solver(ofcuda_step *s, int solver)
 {
   if (solver != OFCUDA_STEP_LU && solver != OFCUDA_STEP_INVERSE) return OFC_STEP_ERR_ARG;
   s->solver   = solver;
-  s->tol      = tol > 0 ? tol : OFC_TOL;
   s->have_inv = 0;
   s->ncorr    = 0;
   memset(&s->st, 0, sizeof(s->st));
@@ -827,8 +810,8 @@ extern "C" int ofcuda_step_factor(ofcuda_step *s, int *singular)
 
 /* --- solve. LU: getrs. INVERSE: x = X b and the planned corrections, then the final residual r = b - P x, all
    enqueued at once, with the norm of every residual written after x; _finish checks the last one against
-   tol (||P||_F ||x|| + ||b||) and, if it is too large, corrects on (one wait each) up to OFC_MAXCORR, then falls back
-   to the LU. The next solve plans as many corrections as the first residual that passed needed. */
+   OFC_TOL (||P||_F ||x|| + ||b||) and, if it is too large, corrects on (one wait each) up to OFC_MAXCORR, then
+   falls back to the LU. The next solve plans as many corrections as the first residual that passed needed. */
 
 static int ofc_residual(ofcuda_step *s, int k) /* r = b - P x and its norm into dx[n + k] */
 {
@@ -872,24 +855,25 @@ extern "C" int ofcuda_step_solve_start(ofcuda_step *s, const double *b)
   return ofc_fetch(s, s->n + s->ncorr + 1);
 }
 
-static double ofc_xnorm(const ofcuda_step *s)
+/* ||P||_F ||x|| + ||b|| for the x on the host: the scale of a solve's backward error */
+static double ofc_scale(const ofcuda_step *s)
 {
   double xx = 0;
   for (int i = 0; i < s->n; i++) xx += s->hx[i] * s->hx[i];
-  return sqrt(xx);
+  return s->pnorm * sqrt(xx) + s->bnorm;
 }
 
 extern "C" int ofcuda_step_solve_finish(ofcuda_step *s, double *x)
 {
   OFC_STEP_TRY(ofc_wait(s));
   if (s->solver == OFCUDA_STEP_INVERSE && !s->use_lu) {
-    const double scale = s->pnorm * ofc_xnorm(s) + s->bnorm, bound = s->tol * scale;
+    const double bound = OFC_TOL * ofc_scale(s);
     int          k = s->done, first = -1;
     double       res = s->hx[s->n + k];
 
     for (int j = 0; j <= k && first < 0; j++)
       if (s->hx[s->n + j] <= bound) first = j;
-    while (!(res <= s->tol * (s->pnorm * ofc_xnorm(s) + s->bnorm)) && k < OFC_MAXCORR) { /* NaN corrects on */
+    while (!(res <= OFC_TOL * ofc_scale(s)) && k < OFC_MAXCORR) { /* NaN corrects on */
       OFC_STEP_TRY(ofc_gemv(s, 1, s->dX, s->dr, 1, s->dx));
       OFC_STEP_TRY(ofc_residual(s, k + 1));
       OFC_STEP_TRY(ofc_fetch(s, s->n + k + 2));
@@ -899,8 +883,8 @@ extern "C" int ofcuda_step_solve_finish(ofcuda_step *s, double *x)
       s->st.late++;
     }
     s->st.corrections += k;
-    if (res <= s->tol * (s->pnorm * ofc_xnorm(s) + s->bnorm)) {
-      const double be = res / (s->pnorm * ofc_xnorm(s) + s->bnorm);
+    if (res <= OFC_TOL * ofc_scale(s)) {
+      const double be = res / ofc_scale(s);
       if (be > s->st.bemax) s->st.bemax = be;
       s->ncorr = first >= 0 ? first : k;
     } else { /* X does not converge on this b: the LU for the rest of this P, a new X at the next factor */

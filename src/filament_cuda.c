@@ -102,8 +102,7 @@ static PetscErrorCode StepGet(Filament f, ofcuda_step **s)
       OFCUDACall(ofcuda_step_create((int)f->N, (int)f->dim, &c));
     }
     f->cudastep = c;
-    OFCUDACall(ofcuda_step_set_solver(
-        c, f->step_solver == FILAMENT_STEP_SOLVER_INVERSE ? OFCUDA_STEP_INVERSE : OFCUDA_STEP_LU, 0));
+    OFCUDACall(ofcuda_step_set_solver(c, (int)f->step_solver)); /* FilamentStepSolver has ofcuda's order */
   }
   *s = (ofcuda_step *)f->cudastep;
   PetscFunctionReturn(0);
@@ -200,9 +199,7 @@ PetscErrorCode FilamentCUDAStepSetSolver(Filament f, FilamentStepSolver solver)
   PetscFunctionBeginUser;
   if (solver == f->step_solver) PetscFunctionReturn(0);
   f->step_solver = solver;
-  if (f->cudastep)
-    OFCUDACall(ofcuda_step_set_solver(
-        (ofcuda_step *)f->cudastep, solver == FILAMENT_STEP_SOLVER_INVERSE ? OFCUDA_STEP_INVERSE : OFCUDA_STEP_LU, 0));
+  if (f->cudastep) OFCUDACall(ofcuda_step_set_solver((ofcuda_step *)f->cudastep, (int)solver));
   PetscFunctionReturn(0);
 }
 
