@@ -2,8 +2,8 @@
    -integ_jacobian_emulate) with each of its two solvers, LU and inverse, against the CPU path, for one period and for
    the frozen replay of its steps (the second TS, which shares the step matrix), to 1e-8 at N = 32; this checks the
    integrator's PCSHELL, its refactoring after every IJacobian, the sharing and the inverse solver's logic (its
-   Newton-Schulz updates must serve most steps, no solve may fall back to the LU, every accepted solve's backward
-   error is <= 1e-14), everything of the device step but the device.
+   Newton-Schulz updates must serve most steps, no solve may fall back to the LU; the solves' backward errors are
+   checked against PETSc's LU in test_cuda), everything of the device step but the device.
    Without -test_emulate, a whole one-period map on the GPU against the CPU: the same integrator from the same start
    (1) all on the CPU, (2) with the velocity from the CUDA kernel (-mobility_type cuda) and the step's Jacobian and LU
    on the host (-integ_jacobian_type cpu), (3) with the velocity, Jacobian and the solves on the device
@@ -30,11 +30,10 @@ static PetscErrorCode CheckSolver(Filament f, const char *name, PetscBool invers
                         (double)st.emax, (double)st.bemax));
   *ok = PETSC_TRUE;
   if (inverse)
-    *ok = (PetscBool)(st.factors > 0 && st.updates >= st.factors / 2 && st.fallbacks == 0 && st.bemax <= 1e-14);
+    *ok = (PetscBool)(st.factors > 0 && st.updates >= st.factors / 2 && st.fallbacks == 0);
   if (!*ok)
     PetscCall(PetscPrintf(PETSC_COMM_SELF,
-                          "FAIL %s: the inverse solver must update at least half its factors, fall back on no solve "
-                          "and keep backward errors <= 1e-14\n",
+                          "FAIL %s: the inverse solver must update at least half its factors and fall back on no solve\n",
                           name));
   PetscFunctionReturn(0);
 }
