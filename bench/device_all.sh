@@ -8,23 +8,8 @@
 #   only those three programs.
 case "${1:-}" in -h|--help) sed -n '2,/^[^#]/{/^#/s/^# \{0,1\}//p}' "$0"; exit 0;; esac
 set -uo pipefail
-out=${OUT:?}
-mkdir -p "$out"
-t0=$(date +%s)
-left() { echo $((${DEADLINE:-560} - ($(date +%s) - t0))); }
-gpu=$(nvidia-smi --query-gpu=name,driver_version --format=csv,noheader 2>/dev/null | head -n 1)
-{ echo "${gpu:-no GPU visible}"; nproc; grep -m1 'model name' /proc/cpuinfo; ls /usr/local/cuda/lib64/libcusolver.so* 2>&1; } > "$out/device.txt"
-[ -x unpacked/bundle/run.sh ] || { mkdir -p unpacked && tar -C unpacked -xJf .bundle/bundle.tar.xz; }
-B=$PWD/unpacked/bundle
-run() { # run LOG LIMIT PROG ARGS...: appends to $out/LOG; the limit never reaches past DEADLINE
-  local log=$1 lim=$2; shift 2
-  [ "$lim" -gt "$(left)" ] && lim=$(left)
-  [ "$lim" -gt 5 ] || { echo "== $* skipped: no time left" | tee -a "$out/$log"; return; }
-  echo "== $* [$gpu] (limit ${lim} s)" | tee -a "$out/$log"
-  /usr/bin/time -f "wall %e s" timeout "$lim" "$B/run.sh" "$@" >> "$out/$log" 2>&1
-  echo "exit $?" >> "$out/$log"
-  tail -n 4 "$out/$log"
-}
+DEADLINE_DEFAULT=560
+. "$(dirname "$0")/device_lib.sh"
 # correctness: the right-hand side (single, batched, ensembles of different mu) and the step matrix (assembly vs the
 # CPU Jacobian, LU solves vs PETSc's); the ensemble all on the GPU vs the CPU
 run tests.txt 120 test_cuda -options_left

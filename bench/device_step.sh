@@ -9,24 +9,8 @@
 #   usage (device): OUT=$OUT [DEADLINE=540] bash bench/device_step.sh   (needs .bundle/bundle.tar.xz; docs/gpu.md)
 case "${1:-}" in -h|--help) sed -n '2,/^[^#]/{/^#/s/^# \{0,1\}//p}' "$0"; exit 0;; esac
 set -uo pipefail
-out=${OUT:?}
-mkdir -p "$out"
-t0=$(date +%s)
-left() { echo $((${DEADLINE:-540} - ($(date +%s) - t0))); }
-gpu=$(nvidia-smi --query-gpu=name,driver_version --format=csv,noheader 2>/dev/null | head -n 1)
-{ echo "${gpu:-no GPU visible}"; nproc; grep -m1 'model name' /proc/cpuinfo; git rev-parse HEAD 2>/dev/null; } > "$out/device.txt"
-[ -x unpacked/bundle/run.sh ] || { mkdir -p unpacked && tar -C unpacked -xJf .bundle/bundle.tar.xz; }
-B=$PWD/unpacked/bundle
-export OPENBLAS_CORETYPE=Haswell
-run() { # run LOG LIMIT PROG ARGS...: appends to $out/LOG; the limit never reaches past DEADLINE
-  local log=$1 lim=$2; shift 2
-  [ "$lim" -gt "$(left)" ] && lim=$(left)
-  [ "$lim" -gt 5 ] || { echo "== $* skipped: no time left" | tee -a "$out/$log"; return; }
-  echo "== $* [$gpu] (limit ${lim} s)" | tee -a "$out/$log"
-  /usr/bin/time -f "wall %e s" timeout "$lim" "$B/run.sh" "$@" >> "$out/$log" 2>&1
-  echo "exit $?" >> "$out/$log"
-  tail -n 3 "$out/$log"
-}
+DEADLINE_DEFAULT=540
+. "$(dirname "$0")/device_lib.sh"
 run tests.txt 60 test_cuda
 run tests.txt 60 test_ensemble -test_device -integ_step_solver inverse
 run tests.txt 200 test_cuda_map -test_N 256
