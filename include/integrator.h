@@ -53,7 +53,8 @@ PETSC_EXTERN PetscErrorCode IntegratorSetTolerances(Integrator, PetscReal rtol, 
 PETSC_EXTERN PetscErrorCode IntegratorSetStepMonitor(Integrator, IntegratorStepMonitor, void *ctx);
 PETSC_EXTERN PetscErrorCode IntegratorGetRecordedSteps(Integrator, PetscInt *n);
 PETSC_EXTERN PetscErrorCode IntegratorSetFrame(Integrator, IntegratorFrame); /* before IntegratorSetFromOptions: -integ_frame's default */
-PETSC_EXTERN PetscErrorCode IntegratorGetFrame(Integrator, IntegratorFrame *); /* lab or corotating, as resolved by IntegratorSetUp */
+/* lab or corotating, as resolved by IntegratorSetUp */
+PETSC_EXTERN PetscErrorCode IntegratorGetFrame(Integrator, IntegratorFrame *);
 /* The tangent of a replay of steps h[] (src/tangent.c): dR1 = (d R1/d R0) dR0 for k directions (n x k, column-major) */
 PETSC_EXTERN PetscErrorCode IntegratorTangentSteps(Integrator, PetscReal t0, PetscReal t1, PetscInt n, const PetscReal h[], const PetscReal R0[], PetscInt k, const PetscReal dR0[], PetscReal R1[], PetscReal dR1[]);
 /* The stored linearization of a record (src/tangent.c): its products along a few directions cost analytic Jacobian

@@ -698,9 +698,7 @@ PetscErrorCode IntegratorCommonDefaults(IntegratorCommon *c)
   PetscFunctionBeginUser;
   c->dt0        = 1e-6;
   c->max_strain = 10;
-  c->jactype    = INTEGRATOR_JACOBIAN_AUTO;
-  c->emulate    = PETSC_FALSE;
-  c->solver     = FILAMENT_STEP_SOLVER_INVERSE; /* 2.7x the LU a period at N = 256 on an H100 (bench/RESULTS.md) */
+  c->jactype    = INTEGRATOR_JACOBIAN_AUTO; /* emulate and solver: the filament's, taken when the options are read */
   PetscFunctionReturn(0);
 }
 
@@ -773,7 +771,9 @@ PetscErrorCode IntegratorSetFromOptions(Integrator in)
   {
     PetscReal rtol, atol;
     PetscCall(IntegratorGetTolerances(in, &rtol, &atol));
-    PetscCheck(rtol >= 0 && atol >= 0 && rtol + atol > 0, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-integ_ts_rtol %g -integ_ts_atol %g: tolerances must be >= 0 and not both zero", (double)rtol, (double)atol);
+    PetscCheck(rtol >= 0 && atol >= 0 && rtol + atol > 0, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE,
+               "-integ_ts_rtol %g -integ_ts_atol %g: tolerances must be >= 0 and not both zero", (double)rtol,
+               (double)atol);
   }
   in->options_read = PETSC_TRUE;
   in->setup        = PETSC_FALSE;
@@ -785,7 +785,7 @@ PetscErrorCode IntegratorSetUp(Integrator in)
   TSAdapt              adapt;
   IntegratorFrame      frame = in->frame_req;
   FilamentMobilityType mt;
-  PetscBool            device_step; /* -integ_jacobian_type asks for the step on the GPU (used only by implicit methods) */
+  PetscBool            device_step; /* -integ_jacobian_type asks for the device step (implicit methods only) */
 
   PetscFunctionBeginUser;
   if (in->setup) PetscFunctionReturn(0);
@@ -1347,7 +1347,10 @@ PetscErrorCode IntegratorView(Integrator in, PetscViewer v)
     avx512 = (PetscBool)__builtin_cpu_supports("avx512f");
 #endif
     PetscCall(PetscStrInList(core, "Haswell,Zen,Sandybridge,Nehalem,Prescott,Core2,Penryn,Dunnington", ',', &pre512));
-    PetscCall(PetscViewerASCIIPrintf(v, "  dense LU: OpenBLAS, %s kernels%s\n", core, avx512 && pre512 ? " on a CPU with AVX-512 (OPENBLAS_CORETYPE=SkylakeX may be faster: test it before use)" : ""));
+    PetscCall(PetscViewerASCIIPrintf(
+        v, "  dense LU: OpenBLAS, %s kernels%s\n", core,
+        avx512 && pre512 ? " on a CPU with AVX-512 (OPENBLAS_CORETYPE=SkylakeX may be faster: test it before use)"
+                         : ""));
   }
   PetscFunctionReturn(0);
 }

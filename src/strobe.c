@@ -371,14 +371,15 @@ PetscErrorCode StrobeView(Strobe s, PetscViewer v)
 {
   PetscFunctionBeginUser;
   PetscCall(StrobeSetUp(s));
-  PetscCall(PetscViewerASCIIPrintf(v, "Map: F^%" PetscInt_FMT " (%" PetscInt_FMT " leg%s), %s unknowns (%" PetscInt_FMT "), ", s->p,
-                                   s->legs, s->legs == 1 ? "" : "s", StrobeSpaces[s->space], s->m));
+  PetscCall(
+      PetscViewerASCIIPrintf(v, "Map: F^%" PetscInt_FMT " (%" PetscInt_FMT " leg%s), %s unknowns (%" PetscInt_FMT "), ",
+                             s->p, s->legs, s->legs == 1 ? "" : "s", StrobeSpaces[s->space], s->m));
   if (s->jac == STROBE_JACOBIAN_TANGENT)
-    PetscCall(PetscViewerASCIIPrintf(v, "Newton's products by the tangent (%s path, %g MB)", StrobeTangentPaths[s->tpath],
-                                     (double)s->tmem_mb));
+    PetscCall(PetscViewerASCIIPrintf(v, "Newton's products by the tangent (%s path, %g MB)",
+                                     StrobeTangentPaths[s->tpath], (double)s->tmem_mb));
   else
-    PetscCall(PetscViewerASCIIPrintf(v, "Newton's products by %s frozen differences, step %g", StrobeFDTypes[s->fd_type],
-                                     (double)s->fd_h));
+    PetscCall(PetscViewerASCIIPrintf(v, "Newton's products by %s frozen differences, step %g",
+                                     StrobeFDTypes[s->fd_type], (double)s->fd_h));
   PetscCall(PetscViewerASCIIPrintf(v, "%s\n", s->fd_batch ? ", central differences as one ensemble" : ""));
   PetscFunctionReturn(0);
 }

@@ -236,11 +236,6 @@ static PetscReal MatrixError(PetscInt m, const PetscReal P[], const PetscReal Pr
   return e / s;
 }
 
-/* The implicit step's matrix of cuda/ofcuda_step.cu against the CPU oracle, for the chains of MakeChain() at two
-   shifts (0: P = -J alone; 1e3: a typical 1/(gamma h)). host: the kernels' per-block code run on the host
-   (the emulated device step: ofcuda_step_create_host, no GPU needed); otherwise the device assembly, then its LU solve against PETSc's
-   dense LU of the CPU matrix (shift 1e3): the device solution's backward error, and the relative difference of the
-   two solutions for information. */
 /* x = P^{-1} b by the device step (factored already) against PETSc's LU of the CPU's Pref: the device solve's backward
    error bdev, PETSc's bref, and their solutions' relative difference */
 static PetscErrorCode SolveAgainstPETSc(Filament f, PetscInt m, const PetscReal Pref[], PetscRandom rnd, PetscReal b[],

@@ -32,9 +32,9 @@ static PetscErrorCode CheckSolver(Filament f, const char *name, PetscBool invers
   if (inverse)
     *ok = (PetscBool)(st.factors > 0 && st.updates >= st.factors / 2 && st.fallbacks == 0);
   if (!*ok)
-    PetscCall(PetscPrintf(PETSC_COMM_SELF,
-                          "FAIL %s: the inverse solver must update at least half its factors and fall back on no solve\n",
-                          name));
+    PetscCall(PetscPrintf(
+        PETSC_COMM_SELF,
+        "FAIL %s: the inverse solver must update at least half its factors and fall back on no solve\n", name));
   PetscFunctionReturn(0);
 }
 
