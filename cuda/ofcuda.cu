@@ -333,12 +333,13 @@ static int ofc_reserve_split(ofcuda_ctx *c, size_t npartial, size_t ncount)
     c->partial_cap = npartial;
   }
   if (ncount > c->count_cap) {
-    OFC_TRY(cudaStreamSynchronize(c->stream)); /* earlier launches may still use the old counters */
+    OFC_TRY(cudaDeviceSynchronize()); /* earlier launches, on any stream, may still use the old counters */
     cudaFree(c->dcount);
     c->dcount    = NULL;
     c->count_cap = 0;
     OFC_TRY(cudaMalloc((void **)&c->dcount, sizeof(unsigned) * ncount));
     OFC_TRY(cudaMemsetAsync(c->dcount, 0, sizeof(unsigned) * ncount, c->stream));
+    OFC_TRY(cudaStreamSynchronize(c->stream)); /* zero before a launch on another stream (ofcuda_velocity_device_on) */
     c->count_cap = ncount;
   }
   return 0;
@@ -405,7 +406,8 @@ extern "C" int ofcuda_set_mapped_max(ofcuda_ctx *c, long bytes)
 }
 
 template <int DIM>
-static int ofc_launch(ofcuda_ctx *c, int nb, const double *dR, const ofc_params &p0, int hydro, double *dV)
+static int ofc_launch(ofcuda_ctx *c, cudaStream_t stream, int nb, const double *dR, const ofc_params &p0, int hydro,
+                      double *dV)
 {
   ofc_params p = p0;
   if (hydro) {
@@ -415,7 +417,7 @@ static int ofc_launch(ofcuda_ctx *c, int nb, const double *dR, const ofc_params 
       const dim3 grid((p.N + OFC_LT - 1) / OFC_LT, (unsigned)(nb - b0 < OFC_GRIDY ? nb - b0 : OFC_GRIDY));
       ofc_params pb = p; /* this launch's filaments start at b0 */
       if (pb.stiff) pb.stiff += 2 * (size_t)b0;
-      ofc_local_kernel<DIM><<<grid, block, smem, c->stream>>>(pb, dR + (size_t)b0 * p.N * DIM, dV + (size_t)b0 * p.N * DIM);
+      ofc_local_kernel<DIM><<<grid, block, smem, stream>>>(pb, dR + (size_t)b0 * p.N * DIM, dV + (size_t)b0 * p.N * DIM);
       OFC_TRY(cudaGetLastError());
     }
     return 0;
@@ -451,8 +453,8 @@ static int ofc_launch(ofcuda_ctx *c, int nb, const double *dR, const ofc_params 
     unsigned    *count = p.nsplit > 1 ? c->dcount + (size_t)b0 * p.ntile : NULL;
     ofc_params   pb    = p;
     if (pb.stiff) pb.stiff += 2 * (size_t)b0;
-    if (tpt == 2) ofc_rpy_kernel<DIM, 2><<<grid, block, smem, c->stream>>>(pb, dR + off, dV + off, part, count);
-    else ofc_rpy_kernel<DIM, 1><<<grid, block, smem, c->stream>>>(pb, dR + off, dV + off, part, count);
+    if (tpt == 2) ofc_rpy_kernel<DIM, 2><<<grid, block, smem, stream>>>(pb, dR + off, dV + off, part, count);
+    else ofc_rpy_kernel<DIM, 1><<<grid, block, smem, stream>>>(pb, dR + off, dV + off, part, count);
     OFC_TRY(cudaGetLastError());
   }
   return 0;
@@ -485,7 +487,16 @@ extern "C" int ofcuda_velocity_device(ofcuda_ctx *c, int nb, const double *dR, c
 {
   OFC_TRY(ofc_check_args(c, nb, dR, dV, G, a, d, hydro));
   const ofc_params p = ofc_make_params(c, a, d, B, H, mu0, G);
-  return c->dim == 2 ? ofc_launch<2>(c, nb, dR, p, hydro, dV) : ofc_launch<3>(c, nb, dR, p, hydro, dV);
+  return c->dim == 2 ? ofc_launch<2>(c, c->stream, nb, dR, p, hydro, dV) : ofc_launch<3>(c, c->stream, nb, dR, p, hydro, dV);
+}
+
+extern "C" int ofcuda_velocity_device_on(ofcuda_ctx *c, void *stream, int nb, const double *dR, const double G[9],
+                                         double a, double d, double B, double H, double mu0, int hydro, double *dV)
+{
+  OFC_TRY(ofc_check_args(c, nb, dR, dV, G, a, d, hydro));
+  const ofc_params   p  = ofc_make_params(c, a, d, B, H, mu0, G);
+  const cudaStream_t st = (cudaStream_t)stream;
+  return c->dim == 2 ? ofc_launch<2>(c, st, nb, dR, p, hydro, dV) : ofc_launch<3>(c, st, nb, dR, p, hydro, dV);
 }
 
 /* Host R in, host V out, through the mapped or the staged buffers; p carries everything else. */
@@ -494,10 +505,10 @@ static int ofc_velocity_host(ofcuda_ctx *c, int nb, const double *R, const ofc_p
   const size_t bytes = sizeof(double) * (size_t)nb * c->N * c->dim;
   OFC_TRY(ofc_reserve_batch(c, nb));
   memcpy(c->hR, R, bytes);
-  if (bytes <= c->mapped_max) OFC_TRY(c->dim == 2 ? ofc_launch<2>(c, nb, c->mR, p, hydro, c->mV) : ofc_launch<3>(c, nb, c->mR, p, hydro, c->mV));
+  if (bytes <= c->mapped_max) OFC_TRY(c->dim == 2 ? ofc_launch<2>(c, c->stream, nb, c->mR, p, hydro, c->mV) : ofc_launch<3>(c, c->stream, nb, c->mR, p, hydro, c->mV));
   else { /* pinned staging: the copies run as DMA without the driver's own pageable bounce */
     OFC_TRY(cudaMemcpyAsync(c->dR, c->hR, bytes, cudaMemcpyHostToDevice, c->stream));
-    OFC_TRY(c->dim == 2 ? ofc_launch<2>(c, nb, c->dR, p, hydro, c->dV) : ofc_launch<3>(c, nb, c->dR, p, hydro, c->dV));
+    OFC_TRY(c->dim == 2 ? ofc_launch<2>(c, c->stream, nb, c->dR, p, hydro, c->dV) : ofc_launch<3>(c, c->stream, nb, c->dR, p, hydro, c->dV));
     OFC_TRY(cudaMemcpyAsync(c->hV, c->dV, bytes, cudaMemcpyDeviceToHost, c->stream));
   }
   OFC_TRY(cudaStreamSynchronize(c->stream));

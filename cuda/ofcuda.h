@@ -30,6 +30,11 @@ int ofcuda_velocity_stiffness(ofcuda_ctx *ctx, int nb, const double *R, const do
    callers that keep their state on the device). */
 int ofcuda_velocity_device(ofcuda_ctx *ctx, int nb, const double *dR, const double G[9], double a, double d, double B, double H, double mu0, int hydro, double *dV);
 
+/* The same, enqueued on the given stream (a cudaStream_t as void*) instead of the context's: for a caller whose
+   other device work runs on a stream of its own (the resident stages of ofcuda_step_stages). */
+int ofcuda_velocity_device_on(ofcuda_ctx *ctx, void *stream, int nb, const double *dR, const double G[9], double a,
+                              double d, double B, double H, double mu0, int hydro, double *dV);
+
 /* The context's cudaStream_t, as void* so that C callers need no CUDA header; and a wait on it. */
 void *ofcuda_stream(ofcuda_ctx *ctx);
 int   ofcuda_synchronize(ofcuda_ctx *ctx);
@@ -70,6 +75,7 @@ enum { OFCUDA_STEP_LU = 0, OFCUDA_STEP_INVERSE = 1 };
 /* what the solver did since create (or the last set_solver) */
 typedef struct {
   long   factors, fresh, updates; /* factor calls; inverses built from an LU; Newton-Schulz updates */
+  long   steps, redone;           /* steps whose stages ran resident (ofcuda_step_stages); of them, handed back */
   long   solves, corrections;     /* solves; corrections x += X r over all solves (the inverse solver) */
   long   late, fallbacks;         /* solves that needed corrections beyond the planned ones; solves done by the LU */
   long   rescued;                 /* factors with ||E||_F >= 1/2 whose ||E^2||_F was below it: updated, not rebuilt */
@@ -96,6 +102,21 @@ int         ofcuda_step_factor_start(ofcuda_step *s);
 int         ofcuda_step_factor_finish(ofcuda_step *s, int *singular);
 int         ofcuda_step_solve_start(ofcuda_step *s, const double *b);
 int         ofcuda_step_solve_finish(ofcuda_step *s, double *x);
+/* All stages of one Rosenbrock step in the transformed form (src/rodas5p.c) with the assembled and factored P of
+   the inverse solver, resident: the stage arguments, right-hand sides, solves and their residuals stay in the
+   object's memory (the device's, or the host's for an object of ofcuda_step_create_host), and a step moves X0 in and
+   X1 and the last stage's increment out, one wait. Stage i:
+     Y_i = X0 + sum_{j<i} a_ij u_j,  b_i = (V(Y_i), 1) + sum_{j<i} (C_ij / h) u_j,  u_i = P^{-1} b_i,
+   X1 = X0 + sum_j m_j u_j; a, C row-major stages x stages, stages <= 8. Each solve is x = X b plus as many
+   corrections x += X (b - P x) as the last steps needed, and every final residual is checked at the end of the step
+   against the bound of ofcuda_step_solve (backward error 1e-14). rhs(ctx, i, tau_i, Y, V) writes V(Y)'s first n - 1
+   entries (the positions' velocity at time tau_i) into V, both in the object's memory, enqueued on stream (device)
+   or computed (host); it returns 0 or a code of its own, which the step returns. *ok = 1: X1 and ulast are the
+   step's; 0: a solve missed the bound, or X is not usable for this P (the inverse was not kept, the LU serves it),
+   and the caller does this step by solves (ofcuda_step_solve), which correct on or fall back to the LU. */
+typedef int (*ofcuda_step_rhs)(void *ctx, void *stream, int stage, double tau, const double *Y, double *V);
+int         ofcuda_step_stages(ofcuda_step *s, int stages, const double *a, const double *C, const double *m, double h,
+                               const double *X0, ofcuda_step_rhs rhs, void *ctx, double *X1, double *ulast, int *ok);
 int         ofcuda_step_destroy(ofcuda_step *s);
 const char *ofcuda_step_error_string(int code); /* NULL for a code that is not ofcuda_step's */
 

@@ -378,6 +378,47 @@ static void ofc_step_assemble_host(const ofc_step_params &p, const double *R, co
 #define OFC_TOL       1e-14 /* the backward error an inverse-solver solve must reach */
 #define OFC_NS_MAX    3     /* Newton-Schulz updates a factor may make */
 #define OFC_NS_TARGET 1e-8  /* the bound on ||I - P X||_F at which a factor stops updating */
+#define OFC_STAGES_MAX 8    /* stages of a resident step (ofcuda_step_stages): Rodas5P's */
+#define OFC_STAGE_KMAX 4    /* corrections a resident solve plans at most */
+#define OFC_STAGE_CALM 16   /* resident steps that needed fewer corrections before the plan is lowered by one */
+/* the resident step's vectors of n: X0, Y, then U, B (OFC_STAGES_MAX each) and the residuals R (OFC_STAGES_MAX x
+   (OFC_STAGE_KMAX + 1)), contiguous from U on so that one launch takes all their norms */
+#define OFC_STAGE_NORMS (2 * OFC_STAGES_MAX + OFC_STAGES_MAX * (OFC_STAGE_KMAX + 1))
+#define OFC_STAGE_VECS  (2 + OFC_STAGE_NORMS)
+
+struct ofc_weights {
+  double w[OFC_STAGES_MAX];
+};
+
+/* out = base + sum_{j<k} w_j U_j, with base's last entry taken as 1 when tail_one (the time's velocity); out may be
+   base */
+__global__ void ofc_combine_kernel(int n, const double *base, int tail_one, const double *U, int k, ofc_weights w,
+                                   double *out)
+{
+  const int i = blockIdx.x * blockDim.x + threadIdx.x;
+  if (i >= n) return;
+  double v = tail_one && i == n - 1 ? 1.0 : base[i];
+  for (int j = 0; j < k; j++) v += w.w[j] * U[(size_t)j * n + i];
+  out[i] = v;
+}
+
+#define OFC_SUMSQ_THREADS 256
+
+/* out[b] = sum of squares of the b-th vector of n at V, one block each */
+__global__ void ofc_sumsq_kernel(int n, const double *V, double *out)
+{
+  __shared__ double red[OFC_SUMSQ_THREADS];
+  const double     *v   = V + (size_t)blockIdx.x * n;
+  double            sum = 0;
+  for (int i = threadIdx.x; i < n; i += blockDim.x) sum += v[i] * v[i];
+  red[threadIdx.x] = sum;
+  __syncthreads();
+  for (int w = blockDim.x / 2; w > 0; w >>= 1) {
+    if (threadIdx.x < w) red[threadIdx.x] += red[threadIdx.x + w];
+    __syncthreads();
+  }
+  if (!threadIdx.x) out[blockIdx.x] = red[0];
+}
 
 __global__ void ofc_identity_kernel(int n, double *A)
 {
@@ -407,6 +448,13 @@ struct ofcuda_step {
   int               done;     /* corrections the running solve has made */
   int               ns_max;   /* Newton-Schulz updates a factor may make: OFC_NS_MAX, or $OFCUDA_NS_MAX (benchmarks) */
   double            pnorm, bnorm;
+  double            shift;     /* of the assembled P */
+  int               factored;  /* the assembled P has been factored (a second factor of it reuses the first) */
+  int               fsingular; /* what that factor found */
+  int               fskip;     /* the running factor reuses the first */
+  double           *dst, *hst; /* the resident step's vectors and squared norms; pinned staging for its X0 and out */
+  int               kplan;     /* corrections each resident solve plans (the stage-by-stage solves plan ncorr) */
+  int               calm;      /* resident steps in a row that needed fewer corrections than planned */
   ofcuda_step_stats st;
 };
 
@@ -528,6 +576,7 @@ static int ofc_step_alloc(ofcuda_step *s)
   OFC_STEP_TRY(ofc_alloc(s, &s->dr, s->n));
   OFC_STEP_TRY(ofc_alloc(s, &s->dx, s->n + OFC_MAXCORR + 2));
   OFC_STEP_TRY(ofc_alloc(s, &s->dq, 2));
+  OFC_STEP_TRY(ofc_alloc(s, &s->dst, (size_t)OFC_STAGE_VECS * s->n + OFC_STAGE_NORMS));
   if (s->host) {
     if (!(s->dpiv = (int *)calloc(s->n, sizeof(int))) || !(s->hinfo = (int *)calloc(1, sizeof(int))))
       return OFC_STEP_ERR_MEM;
@@ -541,6 +590,8 @@ static int ofc_step_alloc(ofcuda_step *s)
   OFC_STEP_TRY(cudaMallocHost(&s->hin, sizeof(double) * ofc_step_in_size(s->N, s->dim)));
   OFC_STEP_TRY(cudaMallocHost(&s->hx, sizeof(double) * (s->n + OFC_MAXCORR + 2)));
   OFC_STEP_TRY(cudaMallocHost(&s->hq, sizeof(double) * 2));
+  OFC_STEP_TRY(cudaMallocHost(&s->hst, sizeof(double) * (2 * s->n + OFC_STAGE_NORMS)));
+  OFC_STEP_TRY(cudaMemset(s->dst, 0, sizeof(double) * ((size_t)OFC_STAGE_VECS * s->n + OFC_STAGE_NORMS)));
   OFC_STEP_TRY(cudaMallocHost(&s->hinfo, sizeof(int)));
   OFC_SOLVER_TRY(ofc_solver.getrf_bs(s->cus, s->n, s->n, s->dP, s->n, &s->lwork));
   OFC_STEP_TRY(cudaMalloc(&s->dwork, sizeof(double) * (s->lwork > 0 ? s->lwork : 1)));
@@ -594,6 +645,7 @@ extern "C" int ofcuda_step_destroy(ofcuda_step *s)
   ofc_free(s, s->dr);
   ofc_free(s, s->dx);
   ofc_free(s, s->dq);
+  ofc_free(s, s->dst);
   if (s->host) {
     free(s->dpiv);
     free(s->hinfo);
@@ -608,6 +660,7 @@ extern "C" int ofcuda_step_destroy(ofcuda_step *s)
   cudaFreeHost(s->hin);
   cudaFreeHost(s->hx);
   cudaFreeHost(s->hq);
+  cudaFreeHost(s->hst);
   cudaFreeHost(s->hinfo);
   if (s->stream) cudaStreamDestroy(s->stream);
   free(s);
@@ -620,6 +673,9 @@ extern "C" int ofcuda_step_set_solver(ofcuda_step *s, int solver)
   s->solver   = solver;
   s->have_inv = 0;
   s->ncorr    = 0;
+  s->kplan    = 0;
+  s->calm     = 0;
+  s->factored = 0;
   memset(&s->st, 0, sizeof(s->st));
   return 0;
 }
@@ -642,6 +698,8 @@ extern "C" int ofcuda_step_assemble(ofcuda_step *s, const double *R, const doubl
 
   if (hydro != 0 && hydro != 1) return OFC_STEP_ERR_ARG;
   s->lu_valid = 0;
+  s->factored = 0;
+  s->shift    = shift;
   if (s->host) {
     if (s->dim == 2)
       ofc_step_assemble_host<2>(p, R, F, band, dGR, s->dP);
@@ -727,6 +785,10 @@ static int ofc_update(ofcuda_step *s)
 
 extern "C" int ofcuda_step_factor_start(ofcuda_step *s)
 {
+  if (s->factored) { /* this P's factor is done: the resident stages made it and then handed the step back */
+    s->fskip = 1;
+    return 0;
+  }
   s->st.factors++;
   if (s->solver == OFCUDA_STEP_LU) return ofc_lu_start(s);
   if (s->have_inv) {
@@ -739,7 +801,22 @@ extern "C" int ofcuda_step_factor_start(ofcuda_step *s)
   return 0;
 }
 
+static int ofc_factor_finish(ofcuda_step *s, int *singular);
+
 extern "C" int ofcuda_step_factor_finish(ofcuda_step *s, int *singular)
+{
+  if (s->fskip) {
+    s->fskip  = 0;
+    *singular = s->fsingular;
+    return 0;
+  }
+  OFC_STEP_TRY(ofc_factor_finish(s, singular));
+  s->factored  = 1;
+  s->fsingular = *singular;
+  return 0;
+}
+
+static int ofc_factor_finish(ofcuda_step *s, int *singular)
 {
   double e;
 
@@ -912,4 +989,121 @@ extern "C" int ofcuda_step_solve(ofcuda_step *s, const double *b, double *x)
 {
   OFC_STEP_TRY(ofcuda_step_solve_start(s, b));
   return ofcuda_step_solve_finish(s, x);
+}
+
+/* --- the resident stages (ofcuda_step_stages in ofcuda.h) */
+
+static int ofc_combine(ofcuda_step *s, const double *base, int tail_one, const double *U, int k, const ofc_weights &w,
+                       double *out)
+{
+  const int n = s->n;
+  if (s->host) {
+    for (int i = 0; i < n; i++) {
+      double v = tail_one && i == n - 1 ? 1.0 : base[i];
+      for (int j = 0; j < k; j++) v += w.w[j] * U[(size_t)j * n + i];
+      out[i] = v;
+    }
+    return 0;
+  }
+  ofc_combine_kernel<<<(n + 255) / 256, 256, 0, s->stream>>>(n, base, tail_one, U, k, w, out);
+  return (int)cudaGetLastError();
+}
+
+static int ofc_sumsq(ofcuda_step *s, const double *V, int count, double *out)
+{
+  if (s->host) {
+    for (int b = 0; b < count; b++) {
+      double sum = 0;
+      for (int i = 0; i < s->n; i++) sum += V[(size_t)b * s->n + i] * V[(size_t)b * s->n + i];
+      out[b] = sum;
+    }
+    return 0;
+  }
+  ofc_sumsq_kernel<<<count, OFC_SUMSQ_THREADS, 0, s->stream>>>(s->n, V, out);
+  return (int)cudaGetLastError();
+}
+
+extern "C" int ofcuda_step_stages(ofcuda_step *s, int ns, const double *a, const double *C, const double *m, double h,
+                                  const double *X0, ofcuda_step_rhs rhs, void *ctx, double *X1, double *ulast, int *ok)
+{
+  const int     n = s->n, K = s->kplan, R1 = OFC_STAGE_KMAX + 1;
+  double       *dX0 = s->dst, *dY = dX0 + n, *dU = dY + n, *dB = dU + (size_t)OFC_STAGES_MAX * n;
+  double       *dR = dB + (size_t)OFC_STAGES_MAX * n, *dsq = s->dst + (size_t)OFC_STAGE_VECS * n;
+  const double *sq = s->host ? dsq : s->hst + 2 * n;
+  double        tu[OFC_STAGES_MAX]; /* the time's entry of each u_i: its row of P is shift e_n, so u_i's is b_i's / shift */
+  ofc_weights   w;
+  int           pass = 1, plan = 0;
+
+  *ok = 0;
+  if (ns < 1 || ns > OFC_STAGES_MAX || !(h > 0) || !rhs) return OFC_STEP_ERR_ARG;
+  if (s->solver != OFCUDA_STEP_INVERSE || !s->factored || s->fsingular || s->use_lu || !s->have_inv) return 0;
+  if (s->host)
+    memcpy(dX0, X0, sizeof(double) * n);
+  else {
+    memcpy(s->hst, X0, sizeof(double) * n); /* the last call's wait has emptied the staging */
+    OFC_STEP_TRY(cudaMemcpyAsync(dX0, s->hst, sizeof(double) * n, cudaMemcpyHostToDevice, s->stream));
+  }
+  for (int i = 0; i < ns; i++) {
+    double *ui = dU + (size_t)i * n, *bi = dB + (size_t)i * n, tau = X0[n - 1], t = 1;
+    for (int j = 0; j < i; j++) {
+      w.w[j] = a[i * ns + j];
+      tau += w.w[j] * tu[j];
+    }
+    OFC_STEP_TRY(ofc_combine(s, dX0, 0, dU, i, w, dY));
+    OFC_STEP_TRY(rhs(ctx, s->host ? NULL : (void *)s->stream, i, tau, dY, bi));
+    for (int j = 0; j < i; j++) {
+      w.w[j] = C[i * ns + j] / h;
+      t += w.w[j] * tu[j];
+    }
+    tu[i] = t / s->shift;
+    OFC_STEP_TRY(ofc_combine(s, bi, 1, dU, i, w, bi));
+    OFC_STEP_TRY(ofc_gemv(s, 1, s->dX, bi, 0, ui));
+    for (int k = 0; k <= K; k++) { /* r_k = b - P u after k corrections; the last one is the check */
+      double *r = dR + ((size_t)i * R1 + k) * n;
+      OFC_STEP_TRY(ofc_copy(s, r, bi, n));
+      OFC_STEP_TRY(ofc_gemv(s, -1, s->dP, ui, 1, r));
+      if (k < K) OFC_STEP_TRY(ofc_gemv(s, 1, s->dX, r, 1, ui));
+    }
+  }
+  for (int j = 0; j < ns; j++) w.w[j] = m[j];
+  OFC_STEP_TRY(ofc_combine(s, dX0, 0, dU, ns, w, dY));
+  OFC_STEP_TRY(ofc_sumsq(s, dU, OFC_STAGE_NORMS, dsq));
+  if (!s->host) {
+    OFC_STEP_TRY(cudaMemcpyAsync(s->hst, dY, sizeof(double) * n, cudaMemcpyDeviceToHost, s->stream));
+    OFC_STEP_TRY(cudaMemcpyAsync(s->hst + n, dU + (size_t)(ns - 1) * n, sizeof(double) * n, cudaMemcpyDeviceToHost,
+                                 s->stream));
+    OFC_STEP_TRY(cudaMemcpyAsync(s->hst + 2 * n, dsq, sizeof(double) * OFC_STAGE_NORMS, cudaMemcpyDeviceToHost,
+                                 s->stream));
+    OFC_STEP_TRY(ofc_wait(s));
+  }
+  for (int i = 0; i < ns; i++) { /* the bound of ofcuda_step_solve_finish on every stage's final residual */
+    const double scale = s->pnorm * sqrt(sq[i]) + sqrt(sq[OFC_STAGES_MAX + i]), bound = OFC_TOL * scale;
+    const double res   = sqrt(sq[2 * OFC_STAGES_MAX + i * R1 + K]);
+    int          first = K + 1;
+    for (int k = K; k >= 0; k--)
+      if (sqrt(sq[2 * OFC_STAGES_MAX + i * R1 + k]) <= bound) first = k;
+    if (first > plan) plan = first;
+    if (!(res <= bound)) pass = 0; /* NaN fails */
+    else if (res / scale > s->st.bemax) s->st.bemax = res / scale;
+  }
+  s->st.steps++;
+  s->st.solves += ns;
+  s->st.corrections += (long)K * ns;
+  /* a step handed back costs a transfer each way a stage: raise the plan at once, lower it only after
+     OFC_STAGE_CALM steps in a row that needed less */
+  if (plan >= K) {
+    s->kplan = plan < OFC_STAGE_KMAX ? plan : OFC_STAGE_KMAX;
+    s->calm  = 0;
+  } else if (++s->calm >= OFC_STAGE_CALM) {
+    s->kplan = K - 1;
+    s->calm  = 0;
+  }
+  if (!pass) {
+    s->st.redone++;
+    return 0;
+  }
+  memcpy(X1, s->host ? dY : s->hst, sizeof(double) * n);
+  memcpy(ulast, s->host ? dU + (size_t)(ns - 1) * n : s->hst + n, sizeof(double) * n);
+  *ok = 1;
+  return 0;
 }

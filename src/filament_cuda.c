@@ -193,6 +193,52 @@ PetscErrorCode FilamentCUDAStepSolve(Filament f, const PetscReal b[], PetscReal 
   PetscFunctionReturn(0);
 }
 
+/* The stage right-hand side of the resident step: the device velocity on the step's stream, or with the emulated
+   step the filament's own velocity on the host arrays. A PETSc error is kept for the caller, which raises it. */
+typedef struct {
+  Filament       f;
+  PetscErrorCode perr;
+} StageRHSCtx;
+
+  #define STAGE_RHS_PETSC_ERROR (-1)
+
+static int StageRHS(void *ctx, void *stream, int stage, double tau, const double *Y, double *V)
+{
+  StageRHSCtx *c = (StageRHSCtx *)ctx;
+  Filament     f = c->f;
+  PetscReal    G[9];
+
+  (void)stage;
+  if (f->step_emulate) {
+    c->perr = FilamentVelocity(f, tau, Y, V);
+    return c->perr ? STAGE_RHS_PETSC_ERROR : 0;
+  }
+  if ((c->perr = FilamentFlowGradient(f, tau, G))) return STAGE_RHS_PETSC_ERROR;
+  return ofcuda_velocity_device_on((ofcuda_ctx *)f->cuda, stream, 1, Y, G, f->a, f->d, f->B, f->H, f->mu0,
+                                   f->hydro == FILAMENT_HYDRO_LOCAL ? 1 : 0, V);
+}
+
+PetscErrorCode FilamentCUDAStepStages(Filament f, PetscInt stages, const PetscReal a[], const PetscReal C[],
+                                      const PetscReal m[], PetscReal h, const PetscReal X0[], PetscReal X1[],
+                                      PetscReal ulast[], PetscBool *done)
+{
+  StageRHSCtx c = {f, 0};
+  int         ok = 0, ierr;
+
+  PetscFunctionBeginUser;
+  *done = PETSC_FALSE;
+  PetscCheck(f->cudastep, f->comm, PETSC_ERR_ORDER, "FilamentCUDAStepFactor() has not been called");
+  if (!f->step_emulate && !f->cuda) PetscFunctionReturn(0); /* the velocity on the CPU: the stages stay there too */
+  ierr = ofcuda_step_stages((ofcuda_step *)f->cudastep, (int)stages, a, C, m, h, X0, StageRHS, &c, X1, ulast, &ok);
+  if (ierr == STAGE_RHS_PETSC_ERROR) {
+    PetscCheck(c.perr, f->comm, PETSC_ERR_PLIB, "the stage right-hand side failed without an error code");
+    SETERRQ(f->comm, c.perr, "the right-hand side of a resident stage failed");
+  }
+  OFCUDACall(ierr);
+  *done = ok ? PETSC_TRUE : PETSC_FALSE;
+  PetscFunctionReturn(0);
+}
+
 /* A new solver (the statistics restart) for the steps from here on; the same solver changes nothing */
 PetscErrorCode FilamentCUDAStepSetSolver(Filament f, FilamentStepSolver solver)
 {
@@ -212,6 +258,8 @@ PetscErrorCode FilamentCUDAStepGetStats(Filament f, FilamentStepStats *st)
   if (!f->cudastep) PetscFunctionReturn(0);
   OFCUDACall(ofcuda_step_get_stats((ofcuda_step *)f->cudastep, &c));
   st->factors     = c.factors;
+  st->steps       = c.steps;
+  st->redone      = c.redone;
   st->fresh       = c.fresh;
   st->updates     = c.updates;
   st->solves      = c.solves;
@@ -336,6 +384,16 @@ PetscErrorCode FilamentCUDAStepFactor(Filament f, PetscBool *singular)
 {
   PetscFunctionBeginUser;
   (void)singular;
+  SETERRQ(f->comm, PETSC_ERR_SUP, FILAMENT_NO_CUDA_MSG);
+}
+
+PetscErrorCode FilamentCUDAStepStages(Filament f, PetscInt stages, const PetscReal a[], const PetscReal C[],
+                                      const PetscReal m[], PetscReal h, const PetscReal X0[], PetscReal X1[],
+                                      PetscReal ulast[], PetscBool *done)
+{
+  PetscFunctionBeginUser;
+  (void)stages, (void)a, (void)C, (void)m, (void)h, (void)X0, (void)X1, (void)ulast;
+  *done = PETSC_FALSE;
   SETERRQ(f->comm, PETSC_ERR_SUP, FILAMENT_NO_CUDA_MSG);
 }
 

@@ -47,6 +47,11 @@ struct _p_Integrator {
   IntegratorLinearization capture; /* filled by the next IntegratorIntegrate() (IntegratorCaptureLinearization) */
   size_t                 capture_bytes;
   PetscLogEvent          ev_hfac, ev_hsol;
+  PetscBool              resident; /* -integ_step_resident: the device step runs a step's stages on the device */
+  PetscLogEvent          ev_stages;
+  PetscInt               rk_s;     /* Rodas5P's stages and coefficients, for the resident stages */
+  PetscReal              rk_a[INTEGRATOR_RODAS5P_STAGES * INTEGRATOR_RODAS5P_STAGES];
+  PetscReal              rk_C[INTEGRATOR_RODAS5P_STAGES * INTEGRATOR_RODAS5P_STAGES], rk_m[INTEGRATOR_RODAS5P_STAGES];
 };
 
 const char *const IntegratorJacobianTypes[] = {"auto", "cpu", "cuda", "IntegratorJacobianType", "INTEGRATOR_JACOBIAN_", NULL};
@@ -347,6 +352,43 @@ static PetscErrorCode DeviceStepApply(PC pc, Vec b, Vec x)
   PetscFunctionReturn(0);
 }
 
+/* The stages of a Rodas5P step on the device (-integ_step_resident, TSRodas5PSetStages_C): the inverse solver's
+   factor, then every stage's argument, velocity, right-hand side and solve where P and its inverse are, with X0 sent
+   and X1 and u_8 fetched once a step (FilamentCUDAStepStages); the TS keeps the step control. A step whose solves
+   miss their backward-error bound, or whose P the LU serves, goes back to the TS's own loop, which solves stage by
+   stage through the PC below (the factor is not repeated). */
+static PetscErrorCode DeviceStages(TS ts, PetscReal h, Vec X0, Vec X, Vec ulast, PetscBool *done, PetscBool *failed,
+                                   void *ctx)
+{
+  Integrator         in = (Integrator)ctx;
+  PetscBool          singular;
+  const PetscScalar *x0;
+  PetscScalar       *x, *u;
+
+  PetscFunctionBeginUser;
+  (void)ts;
+  *done = *failed = PETSC_FALSE;
+  if (!in->resident || in->fil->step_solver != FILAMENT_STEP_SOLVER_INVERSE) PetscFunctionReturn(0);
+  PetscCall(PetscLogEventBegin(in->ev_fac, 0, 0, 0, 0));
+  PetscCall(FilamentCUDAStepFactor(in->fil, &singular));
+  PetscCall(PetscLogEventEnd(in->ev_fac, 0, 0, 0, 0));
+  if (singular) {
+    *failed = PETSC_TRUE;
+    PetscFunctionReturn(0);
+  }
+  PetscCall(PetscLogEventBegin(in->ev_stages, 0, 0, 0, 0));
+  PetscCall(VecGetArrayRead(X0, &x0));
+  PetscCall(VecGetArray(X, &x));
+  PetscCall(VecGetArray(ulast, &u));
+  PetscCall(FilamentCUDAStepStages(in->fil, in->rk_s, in->rk_a, in->rk_C, in->rk_m, h, x0, x, u, done));
+  PetscCall(VecRestoreArray(ulast, &u));
+  PetscCall(VecRestoreArray(X, &x));
+  PetscCall(VecRestoreArrayRead(X0, &x0));
+  if (*done) in->stats.rhs += in->rk_s;
+  PetscCall(PetscLogEventEnd(in->ev_stages, 0, 0, 0, 0));
+  PetscFunctionReturn(0);
+}
+
 /* The PC of the adaptive TS's CPU step with Rodas5P: LAPACK getrf on a copy of P and getrs per solve, the operations
    of PETSc's dense LU (MatLUFactor_SeqDense), so the map is unchanged, but with the factors and pivots where the
    integrator can hand them to the map's tangent (IntegratorCaptureLinearization): PETSc 3.18 keeps a dense factor's
@@ -451,6 +493,11 @@ static PetscErrorCode UseDeviceStep(Integrator in, TS ts)
                                    : "device step: dense LU (cuSOLVER)"));
   PetscCall(PCShellSetSetUp(pc, DeviceStepSetUp));
   PetscCall(PCShellSetApply(pc, DeviceStepApply));
+  {
+    PetscErrorCode (*set)(TS, TSRodas5PStagesFn, void *) = NULL;
+    PetscCall(PetscObjectQueryFunction((PetscObject)ts, "TSRodas5PSetStages_C", &set));
+    if (set) PetscCall(set(ts, DeviceStages, in)); /* a Rodas5P TS */
+  }
   PetscFunctionReturn(0);
 }
 
@@ -634,6 +681,12 @@ PetscErrorCode IntegratorCreate(Filament fil, Integrator *integ)
   PetscCall(PetscLogEventRegister("DeviceStepSolve", TS_CLASSID, &in->ev_sol));
   PetscCall(PetscLogEventRegister("StepLUFactor", TS_CLASSID, &in->ev_hfac));
   PetscCall(PetscLogEventRegister("StepLUSolve", TS_CLASSID, &in->ev_hsol));
+  PetscCall(PetscLogEventRegister("DeviceStages", TS_CLASSID, &in->ev_stages));
+  {
+    PetscReal gamma;
+    PetscCall(IntegratorRodas5PTableau(&in->rk_s, &gamma, in->rk_a, in->rk_C, in->rk_m));
+  }
+  in->resident = PETSC_TRUE;
   PetscCall(TSCreate(PETSC_COMM_SELF, &in->ts));
   PetscCall(TSCreate(PETSC_COMM_SELF, &in->frozen));
   *integ = in;
@@ -755,6 +808,10 @@ PetscErrorCode IntegratorSetFromOptions(Integrator in)
   PetscCall(PetscOptionsBool("-monitor", "Print bond strain, minimum distance, energies and step size at every step", "", in->monitor, &in->monitor, NULL));
   PetscCall(OFOptionsInt("-monitor_stride", "With -integ_monitor, print only every k-th accepted step (>= 1)", "", in->monitor_stride, &in->monitor_stride, NULL));
   PetscCall(PetscOptionsBool("-monitor_summary", "One line per integration: steps, rejections, step-size range, max bond strain, min bead distance, energies", "", in->monitor_summary, &in->monitor_summary, NULL));
+  PetscCall(PetscOptionsBool("-step_resident",
+                             "With the device step's inverse solver and Rodas5P, run a step's stages on the device "
+                             "(one transfer each way a step; 0: a transfer each way a stage)",
+                             "", in->resident, &in->resident, NULL));
   in->cfg.emulate = in->fil->step_emulate; /* the filament's settings are the defaults */
   in->cfg.solver  = in->fil->step_solver;
   PetscCall(IntegratorCommonRead(PetscOptionsObject, &in->cfg));
@@ -911,10 +968,11 @@ PetscErrorCode IntegratorGetStepSolverSummary(Integrator in, char *buf, size_t l
       buf, len,
       "device step (%s): %" PetscInt64_FMT " factors, %" PetscInt64_FMT " inverses from an LU (%" PetscInt64_FMT
       " spared by measuring E^2), %" PetscInt64_FMT " Newton-Schulz updates, %" PetscInt64_FMT
-      " solves with %.2f corrections each, %" PetscInt64_FMT
-      " by the LU; max ||I - P X||_F %.2e, max backward error %.2e",
+      " solves with %.2f corrections each, %" PetscInt64_FMT " by the LU; %" PetscInt64_FMT
+      " steps with resident stages (%" PetscInt64_FMT " handed back); max ||I - P X||_F %.2e, max backward error %.2e",
       FilamentStepSolvers[in->fil->step_solver], st.factors, st.fresh, st.rescued, st.updates, st.solves,
-      st.solves ? (double)st.corrections / (double)st.solves : 0.0, st.fallbacks, (double)st.emax, (double)st.bemax));
+      st.solves ? (double)st.corrections / (double)st.solves : 0.0, st.fallbacks, st.steps, st.redone,
+      (double)st.emax, (double)st.bemax));
   PetscFunctionReturn(0);
 }
 
@@ -1056,7 +1114,6 @@ PetscErrorCode IntegratorIntegrate(Integrator in, PetscReal t0, PetscReal t1, co
 
   PetscFunctionBeginUser;
   PetscCall(IntegratorSetUp(in));
-  PetscCall(IntegratorSetUp(in));
   PetscCall(LoadState(in, t0, R0));
   in->nsteps      = 0;
   in->t0          = t0;
@@ -1153,7 +1210,6 @@ PetscErrorCode IntegratorGetFrame(Integrator in, IntegratorFrame *frame)
 {
   PetscFunctionBeginUser;
   PetscCall(IntegratorSetUp(in));
-  PetscCall(IntegratorSetUp(in));
   *frame = in->frame;
   PetscFunctionReturn(0);
 }
@@ -1164,7 +1220,6 @@ PetscErrorCode IntegratorTangentSupported(Integrator in, PetscBool *ok, char why
   TSType type;
 
   PetscFunctionBeginUser;
-  PetscCall(IntegratorSetUp(in));
   PetscCall(IntegratorSetUp(in));
   PetscCall(TSGetType(in->ts, &type));
   PetscCall(PetscStrcmp(type, "rodas5p", ok));
@@ -1177,7 +1232,6 @@ PetscErrorCode IntegratorGetStateSize(Integrator in, PetscInt *nx)
 {
   PetscFunctionBeginUser;
   PetscCall(IntegratorSetUp(in));
-  PetscCall(IntegratorSetUp(in));
   *nx = in->nx;
   PetscFunctionReturn(0);
 }
@@ -1185,7 +1239,6 @@ PetscErrorCode IntegratorGetStateSize(Integrator in, PetscInt *nx)
 PetscErrorCode IntegratorStateFunction(Integrator in, const PetscReal x[], PetscReal y[])
 {
   PetscFunctionBeginUser;
-  PetscCall(IntegratorSetUp(in));
   PetscCall(IntegratorSetUp(in));
   if (in->frame == INTEGRATOR_FRAME_COROTATING) PetscCall(FrameVelocity(in, x, y));
   else {
@@ -1198,7 +1251,6 @@ PetscErrorCode IntegratorStateFunction(Integrator in, const PetscReal x[], Petsc
 PetscErrorCode IntegratorStateJacobian(Integrator in, const PetscReal x[], PetscReal J[])
 {
   PetscFunctionBeginUser;
-  PetscCall(IntegratorSetUp(in));
   PetscCall(IntegratorSetUp(in));
   if (in->frame == INTEGRATOR_FRAME_COROTATING) PetscCall(FrameStepMatrix(in, x, 0, 1, J));
   else PetscCall(IntegratorStepMatrix(in->fil, x, 0, 1, J));
@@ -1229,7 +1281,6 @@ PetscErrorCode IntegratorStateJacobianApplyAt(Integrator in, const PetscReal x[]
   const PetscInt n = in->n, nx = in->nx, N = in->fil->N;
 
   PetscFunctionBeginUser;
-  PetscCall(IntegratorSetUp(in));
   PetscCall(IntegratorSetUp(in));
   if (in->frame != INTEGRATOR_FRAME_COROTATING) {
     PetscReal dG[9];

@@ -7,9 +7,10 @@
      X_1 = X_0 + sum_j m_j u_j,   embedded X_1 - u_8 (stiff accuracy: the two weight vectors differ in the last entry).
    One Jacobian and one factorisation per step, through the TS's IJacobian and the KSP of its SNES (so the
    -integ_ksp_ and -integ_pc_ options apply; the integrator sets a dense LU). The step-size control is the TS's
-   TSAdapt, as for TSROSW. No dF/dt term: the integrator makes the filament ODE autonomous (time is a state). */
+   TSAdapt, as for TSROSW. No dF/dt term: the integrator makes the filament ODE autonomous (time is a state).
+   An application may run a step's stage sequence itself ("TSRodas5PSetStages_C", below: the device step's). */
 #include <petsc/private/tsimpl.h>
-#include <integrator.h>
+#include <private/integratorimpl.h>
 
 #define RODAS5P_STAGES 8
 
@@ -22,6 +23,8 @@ typedef struct {
   Vec          Y, Rhs, Zero;     /* stage argument, linear right-hand side, Xdot = 0 */
   Vec          Xprev;            /* state at the start of the step (rollback) */
   TSStepStatus status;
+  TSRodas5PStagesFn stages;      /* the application's stage sequence, or NULL */
+  void             *stages_ctx;
 } TS_Rodas5P;
 
 /* The published transformed coefficients; rows 7 and 8 of a, and m and the embedded weights, follow from stiff
@@ -82,11 +85,13 @@ static PetscErrorCode TSStep_Rodas5P(TS ts)
   Mat         A, P;
   TSAdapt     adapt;
   PetscInt    rejections = 0;
-  PetscBool   accept     = PETSC_TRUE, stageok;
+  PetscBool   accept     = PETSC_TRUE, stageok, resident;
   PetscReal   next_h     = ts->time_step;
 
   PetscFunctionBegin;
   if (!ts->steprollback) PetscCall(VecCopy(ts->vec_sol, r->Xprev));
+  /* the application's stages skip TSPreStage, TSPostStage and TSAdaptCheckStage: only without hooks for them */
+  resident = (PetscBool)(r->stages && !ts->prestage && !ts->poststage && !ts->functiondomainerror);
   PetscCall(TSGetSNES(ts, &snes));
   PetscCall(SNESGetKSP(snes, &ksp));
   PetscCall(TSGetIJacobian(ts, &A, &P, NULL, NULL));
@@ -96,6 +101,21 @@ static PetscErrorCode TSStep_Rodas5P(TS ts)
     const PetscReal h = ts->time_step;
     PetscCall(TSComputeIJacobian(ts, ts->ptime, r->Xprev, r->Zero, 1 / (h * r->gamma), A, P, PETSC_FALSE));
     PetscCall(KSPSetOperators(ksp, A, P));
+    if (resident) {
+      PetscBool done, failed;
+      PetscCall(r->stages(ts, h, r->Xprev, ts->vec_sol, r->U[s - 1], &done, &failed, r->stages_ctx));
+      if (failed) { /* the step's matrix has no usable factorization: as a failed linear solve below */
+        ts->num_snes_failures++;
+        if (ts->max_snes_failures > 0 && ts->num_snes_failures >= ts->max_snes_failures)
+          ts->reason = TS_DIVERGED_NONLINEAR_SOLVE;
+        ts->time_step = h / 4;
+        goto reject_step;
+      }
+      if (done) {
+        ts->ksp_its += s;
+        goto stages_done;
+      }
+    }
     for (PetscInt i = 0; i < s; i++) {
       const PetscReal    ti = ts->ptime + r->c[i] * h;
       PetscScalar        w[RODAS5P_STAGES];
@@ -129,6 +149,7 @@ static PetscErrorCode TSStep_Rodas5P(TS ts)
       PetscCall(TSPostStage(ts, ti, i, r->U));
     }
     PetscCall(Combine(r, r->m, s, ts->vec_sol));
+  stages_done:
     r->status = TS_STEP_PENDING;
     PetscCall(TSAdaptCandidatesClear(adapt));
     PetscCall(TSAdaptCandidateAdd(adapt, "rodas5p", 5, 1, 1.0, (PetscReal)s, PETSC_TRUE));
@@ -255,9 +276,25 @@ static PetscErrorCode TSRodas5PGetStages_Rodas5P(TS ts, Vec *X0, const Vec **U, 
   PetscFunctionReturn(0);
 }
 
+/* fn runs the stages of every step from here on (NULL: the TS's own loop). fn(ts, h, X0, X, ulast, &done, &failed,
+   ctx) comes after the step's IJacobian at X0 with shift 1/(h gamma): done, X = X0 + sum m_j u_j and ulast = u_8
+   (the error estimate's, as the weights of the two solutions differ in the last stage only); failed, the step's
+   matrix is singular (retried shorter, as a failed linear solve); neither, the TS's own loop runs the step. The
+   stage vectors other than u_8 are then not the step's: TSRodas5PGetStages_C is for steps of the TS's own loop. */
+static PetscErrorCode TSRodas5PSetStages_Rodas5P(TS ts, TSRodas5PStagesFn fn, void *ctx)
+{
+  TS_Rodas5P *r = (TS_Rodas5P *)ts->data;
+
+  PetscFunctionBegin;
+  r->stages     = fn;
+  r->stages_ctx = ctx;
+  PetscFunctionReturn(0);
+}
+
 static PetscErrorCode TSDestroy_Rodas5P(TS ts)
 {
   PetscFunctionBegin;
+  PetscCall(PetscObjectComposeFunction((PetscObject)ts, "TSRodas5PSetStages_C", NULL));
   PetscCall(PetscObjectComposeFunction((PetscObject)ts, "TSGetStepTaken_C", NULL));
   PetscCall(PetscObjectComposeFunction((PetscObject)ts, "TSRodas5PGetStages_C", NULL));
   PetscCall(TSReset_Rodas5P(ts));
@@ -295,6 +332,7 @@ static PetscErrorCode TSCreate_Rodas5P(TS ts)
   ts->default_adapt_type  = TSADAPTBASIC;
   PetscCall(PetscObjectComposeFunction((PetscObject)ts, "TSGetStepTaken_C", TSGetStepTaken_Rodas5P));
   PetscCall(PetscObjectComposeFunction((PetscObject)ts, "TSRodas5PGetStages_C", TSRodas5PGetStages_Rodas5P));
+  PetscCall(PetscObjectComposeFunction((PetscObject)ts, "TSRodas5PSetStages_C", TSRodas5PSetStages_Rodas5P));
   PetscFunctionReturn(0);
 }
 

@@ -43,6 +43,11 @@ PETSC_INTERN PetscErrorCode IntegratorStateJacobianApplyAt(Integrator, const Pet
 
 #define INTEGRATOR_RODAS5P_STAGES 8 /* stages of the TS type rodas5p */
 
+/* A Rodas5P step's stages run by the application (src/rodas5p.c, TSRodas5PSetStages_C): fn(ts, h, X0, X, ulast,
+   &done, &failed, ctx) */
+typedef PetscErrorCode (*TSRodas5PStagesFn)(TS, PetscReal h, Vec X0, Vec X, Vec ulast, PetscBool *done,
+                                            PetscBool *failed, void *ctx);
+
 /* Rodas5P's transformed coefficients (src/rodas5p.c): a and C row-major, stages x stages (8) */
 PETSC_INTERN PetscErrorCode IntegratorRodas5PTableau(PetscInt *stages, PetscReal *gamma, PetscReal a[], PetscReal C[], PetscReal m[]);
 
