@@ -52,6 +52,7 @@ int main(int argc, char **argv)
   PetscCall(IntegratorCreate(fil, &in));
   PetscCall(IntegratorSetFromOptions(in));
   PetscCall(StrobeCreate(in, &s));
+  PetscCall(StrobeSetOptionsPrefix(s, "orbit_")); /* the programs' -orbit_* map options */
   PetscCall(StrobeSetPeriods(s, p));
   PetscCall(StrobeSetFromOptions(s));
   PetscCall(StrobeGetSize(s, &m));

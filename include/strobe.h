@@ -3,13 +3,18 @@
    shape (positions of beads 1..N-1 relative to bead 0). Its derivative is a finite difference of the map with the
    step sequence frozen at the base point, a smooth function of the input: central (StrobeDerivativeStep, the
    Floquet multipliers) or, for Newton's products, forward or central as -orbit_fd_type says (StrobeDerivative).
-   Owns: its work space, the step record of the last adaptive evaluation (per leg), the tangent's linearizations and,
-   with -orbit_fd_batch, a twin filament and the Ensemble of a central difference's two replays. Borrows the
-   Integrator and its Filament (their creator destroys them after the Strobe); the map's parameter mu and its
-   tolerances are set through it (StrobeSetMu, StrobeSetAccuracy).
-   Lifecycle: StrobeCreate, the setters (StrobeSetPeriods, ...), StrobeSetFromOptions (options -orbit_*, read only),
-   StrobeSetUp (allocates; the operations call it where a setter left it out of date), the operations, StrobeView,
-   StrobeDestroy. */
+   Owns: its work space, the step record of the last adaptive evaluation (per leg), the tangent's linearizations,
+   its options prefix and, with -orbit_fd_batch, a twin filament and the Ensemble of a central difference's two
+   replays. Borrows the Integrator and its Filament (their creator destroys them after the Strobe); the map's
+   parameter mu and its tolerances are set through it (StrobeSetMu, StrobeSetAccuracy).
+   Options prefix: as a PETSc object's, set by its creator (StrobeSetOptionsPrefix / StrobeAppendOptionsPrefix,
+   before StrobeSetFromOptions); StrobeSetFromOptions reads -<prefix>space, -<prefix>fd_h, ... and its messages name
+   the options with the prefix. Every creator in the repository (ProgramMapCreate, the continuation's doubled
+   branches, which take their parent's, the tests and benches) sets "orbit_", so the option names in this file and
+   in docs/options.md are the -orbit_* ones; without a prefix they are -space, -fd_h, ...
+   Lifecycle: StrobeCreate, StrobeSetOptionsPrefix, the setters (StrobeSetPeriods, ...), StrobeSetFromOptions (read
+   only), StrobeSetUp (allocates; the operations call it where a setter left it out of date), the operations,
+   StrobeView, StrobeDestroy. */
 #pragma once
 #include <integrator.h>
 
@@ -26,6 +31,9 @@ PETSC_EXTERN const char *const StrobeTangentPaths[];
 typedef struct _p_Strobe *Strobe;
 
 PETSC_EXTERN PetscErrorCode StrobeCreate(Integrator, Strobe *);
+PETSC_EXTERN PetscErrorCode StrobeSetOptionsPrefix(Strobe, const char prefix[]); /* NULL or "": none */
+PETSC_EXTERN PetscErrorCode StrobeAppendOptionsPrefix(Strobe, const char prefix[]);
+PETSC_EXTERN PetscErrorCode StrobeGetOptionsPrefix(Strobe, const char *prefix[]); /* NULL: none */
 PETSC_EXTERN PetscErrorCode StrobeSetPeriods(Strobe, PetscInt p);
 PETSC_EXTERN PetscErrorCode StrobeSetLegs(Strobe, PetscInt legs); /* composed map: legs maps of p/legs periods, the gauge restored between */
 PETSC_EXTERN PetscErrorCode StrobeSetSpace(Strobe, StrobeSpace);
@@ -34,7 +42,7 @@ PETSC_EXTERN PetscErrorCode StrobeSetFDBatch(Strobe, PetscBool); /* central diff
 PETSC_EXTERN PetscErrorCode StrobeSetJacobian(Strobe, StrobeJacobian); /* before StrobeSetFromOptions: the default */
 PETSC_EXTERN PetscErrorCode StrobeGetJacobian(Strobe, StrobeJacobian *);
 PETSC_EXTERN PetscErrorCode StrobeSetTangentPath(Strobe, StrobeTangentPath);
-PETSC_EXTERN PetscErrorCode StrobeSetFromOptions(Strobe); /* -orbit_space, -orbit_jacobian, -orbit_tangent_path, -orbit_fd_h, ... */
+PETSC_EXTERN PetscErrorCode StrobeSetFromOptions(Strobe); /* under its prefix: -orbit_space, -orbit_fd_h, ... */
 PETSC_EXTERN PetscErrorCode StrobeSetUp(Strobe);
 PETSC_EXTERN PetscErrorCode StrobeSetMu(Strobe, PetscReal mu); /* the map's parameter (the filament's mu) */
 PETSC_EXTERN PetscErrorCode StrobeGetMu(Strobe, PetscReal *mu);

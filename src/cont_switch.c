@@ -117,6 +117,11 @@ PetscErrorCode ContAddDoubledBranch(Continuation c, Start *st)
              CONT_MAX_BRANCH);
   b = &c->br[c->nbr];
   PetscCall(StrobeCreate(c->integ, &b->strobe));
+  { /* the options of the parent's map (-orbit_* in orbitcont) */
+    const char *prefix;
+    PetscCall(StrobeGetOptionsPrefix(c->br[st->slot_parent].strobe, &prefix));
+    PetscCall(StrobeSetOptionsPrefix(b->strobe, prefix));
+  }
   PetscCall(StrobeSetFDType(b->strobe, STROBE_FD_CENTRAL)); /* correctors next to bifurcations (StrobeSetFDType) */
   PetscCall(StrobeSetPeriods(b->strobe, 2 * c->br[st->slot_parent].p));
   PetscCall(StrobeSetFromOptions(b->strobe));

@@ -11,6 +11,7 @@ PetscErrorCode ProgramMapCreate(PetscInt p, const StrobeFDType *fd_type, Program
   PetscCall(IntegratorSetFromOptions(map->in));
   PetscCall(IntegratorSetUp(map->in));
   PetscCall(StrobeCreate(map->in, &map->strobe));
+  PetscCall(StrobeSetOptionsPrefix(map->strobe, "orbit_")); /* the programs' map options are -orbit_* */
   if (fd_type) PetscCall(StrobeSetFDType(map->strobe, *fd_type));
   PetscCall(StrobeSetPeriods(map->strobe, p));
   PetscCall(StrobeSetFromOptions(map->strobe));

@@ -26,6 +26,7 @@ const char *const StrobeTangentPaths[] = {"auto", "matrix", "stored", "StrobeTan
 struct _p_Strobe {
   Integrator  integ;
   Filament    fil;
+  char       *prefix;  /* of its options (StrobeSetOptionsPrefix; NULL: none), e.g. the programs' "orbit_" */
   StrobeSpace space;
   PetscInt    p, m, n;
   PetscBool   setupcalled;
@@ -84,6 +85,12 @@ PetscErrorCode StrobeCreate(Integrator integ, Strobe *strobe)
   PetscFunctionReturn(0);
 }
 
+/* the prefix as the messages write it: "-%sfd_h" names the option the user gives */
+static const char *Prefix(Strobe s)
+{
+  return s->prefix ? s->prefix : "";
+}
+
 static PetscErrorCode DestroyPair(Strobe s)
 {
   PetscFunctionBeginUser;
@@ -118,7 +125,7 @@ PetscErrorCode StrobeSetUp(Strobe s)
   PetscCall(FilamentSetUp(s->fil));
   PetscCall(FilamentGetStateSize(s->fil, &n));
   PetscCheck(s->space == STROBE_SPACE_SHAPE || s->fil->dim == 2, PETSC_COMM_SELF, PETSC_ERR_SUP,
-             "-orbit_space curvature is planar: use -orbit_space shape with -dim 3");
+             "-%sspace curvature is planar: use -%sspace shape with -dim 3", Prefix(s), Prefix(s));
   m = s->space == STROBE_SPACE_CURVATURE ? s->fil->N - 2 : n - s->fil->dim;
   if (!s->R0 || n != s->n || m != s->m) {
     PetscCall(DestroyPair(s));
@@ -136,9 +143,10 @@ PetscErrorCode StrobeSetUp(Strobe s)
     IntegratorFrame frame;
     PetscCall(IntegratorGetFrame(s->integ, &frame));
     PetscCheck(frame == INTEGRATOR_FRAME_LAB, PETSC_COMM_SELF, PETSC_ERR_SUP,
-               "-orbit_fd_batch: the ensemble of the two replays integrates in lab axes, this map in the corotating "
+               "-%sfd_batch: the ensemble of the two replays integrates in lab axes, this map in the corotating "
                "frame (-integ_frame, which is corotating by default for planar CPU runs): add -integ_frame lab or use "
-               "-orbit_fd_batch 0");
+               "-%sfd_batch 0",
+               Prefix(s), Prefix(s));
   }
   if (s->fd_batch && !s->pair) {
     Filament two[2];
@@ -317,27 +325,83 @@ PetscErrorCode StrobeSetSpace(Strobe s, StrobeSpace space)
   PetscFunctionReturn(0);
 }
 
-PetscErrorCode StrobeSetFromOptions(Strobe s)
+/* The prefix of the Strobe's options, as KSPSetOptionsPrefix: StrobeSetFromOptions reads -<prefix>space,
+   -<prefix>fd_h, ... The programs' Strobes take "orbit_" (ProgramMapCreate); NULL or "" clears it. */
+PetscErrorCode StrobeSetOptionsPrefix(Strobe s, const char prefix[])
 {
-  PetscBool hmin_set = PETSC_FALSE;
+  PetscFunctionBeginUser;
+  PetscCheck(!prefix || prefix[0] != '-', PETSC_COMM_SELF, PETSC_ERR_ARG_WRONG,
+             "StrobeSetOptionsPrefix(%s): the prefix must not begin with a hyphen", prefix);
+  PetscCall(PetscFree(s->prefix));
+  if (prefix && prefix[0]) PetscCall(PetscStrallocpy(prefix, &s->prefix));
+  PetscFunctionReturn(0);
+}
+
+/* prefix appended to the one set (the whole prefix if none is) */
+PetscErrorCode StrobeAppendOptionsPrefix(Strobe s, const char prefix[])
+{
+  char *old = s->prefix, *cat;
+  size_t la, lb;
 
   PetscFunctionBeginUser;
-  PetscOptionsBegin(PETSC_COMM_SELF, "orbit_", "Stroboscopic map", "Strobe");
+  if (!prefix || !prefix[0]) PetscFunctionReturn(0);
+  if (!old) {
+    PetscCall(StrobeSetOptionsPrefix(s, prefix));
+    PetscFunctionReturn(0);
+  }
+  PetscCheck(prefix[0] != '-', PETSC_COMM_SELF, PETSC_ERR_ARG_WRONG,
+             "StrobeAppendOptionsPrefix(%s): the prefix must not begin with a hyphen", prefix);
+  PetscCall(PetscStrlen(old, &la));
+  PetscCall(PetscStrlen(prefix, &lb));
+  PetscCall(PetscMalloc1(la + lb + 1, &cat));
+  PetscCall(PetscStrcpy(cat, old));
+  PetscCall(PetscStrcat(cat, prefix));
+  PetscCall(PetscFree(old));
+  s->prefix = cat;
+  PetscFunctionReturn(0);
+}
+
+/* NULL where none is set; the string is the Strobe's */
+PetscErrorCode StrobeGetOptionsPrefix(Strobe s, const char *prefix[])
+{
+  PetscFunctionBeginUser;
+  *prefix = s->prefix;
+  PetscFunctionReturn(0);
+}
+
+/* Reads the options under the Strobe's prefix (StrobeSetOptionsPrefix); the messages and the help texts name them
+   with it. */
+PetscErrorCode StrobeSetFromOptions(Strobe s)
+{
+  const char *P        = Prefix(s);
+  PetscBool   hmin_set = PETSC_FALSE;
+  char        hmin_help[256], fdtype_help[512];
+
+  PetscFunctionBeginUser;
+  PetscCall(PetscSNPrintf(hmin_help, sizeof(hmin_help),
+                          "Smallest relative step the products are refined to where GMRES fails on them or Newton "
+                          "stalls, in (0, -%sfd_h] (= -%sfd_h: never refine)",
+                          P, P));
+  PetscCall(PetscSNPrintf(fdtype_help, sizeof(fdtype_help),
+                          "Differences of Newton's products D F^p v: with -%sjacobian fd, of the map (forward: one "
+                          "frozen replay each; central: two); with tangent, in its second-derivative term (forward: "
+                          "1e-10..5e-7 relative; central: 1e-10..3e-7, one more pass over the pairs a step)",
+                          P));
+  PetscOptionsBegin(PETSC_COMM_SELF, s->prefix, "Stroboscopic map", "Strobe");
   PetscCall(OFOptionsEnum("-space", "Unknowns of the map: shape (positions relative to bead 0: periodic orbits of the filament) or curvature (kappa: the paper's map, which resets the orientation every map)", "StrobeSetSpace", StrobeSpaces, (PetscEnum)s->space, (PetscEnum *)&s->space, NULL));
   PetscCall(OFOptionsReal("-fd_h", "Relative step of the finite differences D F^p v (frozen steps), in (0, 0.1]", "", s->fd_h, &s->fd_h, NULL));
-  PetscCall(OFOptionsReal("-fd_h_min", "Smallest relative step the products are refined to where GMRES fails on them or Newton stalls, in (0, -orbit_fd_h] (= -orbit_fd_h: never refine)", "StrobeRefineDerivativeStep", s->fd_h_min, &s->fd_h_min, &hmin_set));
+  PetscCall(OFOptionsReal("-fd_h_min", hmin_help, "StrobeRefineDerivativeStep", s->fd_h_min, &s->fd_h_min, &hmin_set));
   {
     PetscBool ok;
     char      why[256];
     PetscCall(IntegratorTangentSupported(s->integ, &ok, why, sizeof(why)));
     PetscCall(OFOptionsEnum("-jacobian", "Newton's products D F^p v: fd (frozen finite differences of the map) or tangent (the map's own derivative, Rodas5P steps: quadratic Newton, no step to refine at strongly unstable orbits; stalls on a singular family such as the straight rods in shape unknowns)", "StrobeSetJacobian", StrobeJacobians, (PetscEnum)s->jac, (PetscEnum *)&s->jac, NULL));
-    PetscCheck(s->jac == STROBE_JACOBIAN_FD || ok, PETSC_COMM_SELF, PETSC_ERR_SUP, "-orbit_jacobian tangent: %s", why);
+    PetscCheck(s->jac == STROBE_JACOBIAN_FD || ok, PETSC_COMM_SELF, PETSC_ERR_SUP, "-%sjacobian tangent: %s", P, why);
   }
   PetscCall(OFOptionsEnum("-tangent_path", "How the tangent is applied: stored (kept LU factors and analytic Jacobian products, for a few directions), matrix (exact stage Jacobians and BLAS3, for blocks) or auto (stored below 8 directions)", "StrobeTangent", StrobeTangentPaths, (PetscEnum)s->tpath, (PetscEnum *)&s->tpath, NULL));
   PetscCall(OFOptionsReal("-tangent_memory", "MB the stored tangent may keep for its LU factors (beyond: refactored at every product), > 0", "StrobeTangent", s->tmem_mb, &s->tmem_mb, NULL));
-  {
-    PetscCall(OFOptionsEnum("-fd_type", "Differences of Newton's products D F^p v: with -orbit_jacobian fd, of the map (forward: one frozen replay each; central: two); with tangent, in its second-derivative term (forward: 1e-10..5e-7 relative; central: 1e-10..3e-7, one more pass over the pairs a step)", "StrobeSetFDType", StrobeFDTypes, (PetscEnum)s->fd_type, (PetscEnum *)&s->fd_type, NULL));
-  }
+  PetscCall(OFOptionsEnum("-fd_type", fdtype_help, "StrobeSetFDType", StrobeFDTypes, (PetscEnum)s->fd_type,
+                          (PetscEnum *)&s->fd_type, NULL));
   {
     /* the default as it will resolve once the filament is set up */
     PetscBool batch = s->fd_batch_set ? s->fd_batch : s->fil->use_cuda, set;
@@ -352,18 +416,23 @@ PetscErrorCode StrobeSetFromOptions(Strobe s)
     PetscBool set;
     PetscCall(OFOptionsInt("-legs", "The map as this many maps of p/legs periods, the unknowns' gauge restored between them (must divide -p; 2 for the period-2p orbits of orbitcont's period-doubling branches)", "StrobeSetLegs", legs, &legs, &set));
     if (set) {
-      PetscCheck(legs >= 1 && s->p % legs == 0, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-orbit_legs %" PetscInt_FMT ": must be >= 1 and divide the period %" PetscInt_FMT, legs, s->p);
+      PetscCheck(legs >= 1 && s->p % legs == 0, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE,
+                 "-%slegs %" PetscInt_FMT ": must be >= 1 and divide the period %" PetscInt_FMT, P, legs, s->p);
       PetscCall(StrobeSetLegs(s, legs));
     }
   }
   PetscOptionsEnd();
-  PetscCheck(s->tmem_mb > 0, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-orbit_tangent_memory %g: must be > 0 (MB)", (double)s->tmem_mb);
-  PetscCheck(s->fd_h > 0 && s->fd_h <= 0.1, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-orbit_fd_h %g: must be in (0, 0.1]", (double)s->fd_h);
-  if (!hmin_set) s->fd_h_min = PetscMin(s->fd_h_min, s->fd_h); /* the default floor above a smaller -orbit_fd_h: no refinement */
-  PetscCheck(s->fd_h_min > 0 && s->fd_h_min <= s->fd_h, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-orbit_fd_h_min %g: must be in (0, -orbit_fd_h = %g]", (double)s->fd_h_min, (double)s->fd_h);
+  PetscCheck(s->tmem_mb > 0, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-%stangent_memory %g: must be > 0 (MB)", P,
+             (double)s->tmem_mb);
+  PetscCheck(s->fd_h > 0 && s->fd_h <= 0.1, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE,
+             "-%sfd_h %g: must be in (0, 0.1]", P, (double)s->fd_h);
+  /* the default floor above a smaller -fd_h: no refinement */
+  if (!hmin_set) s->fd_h_min = PetscMin(s->fd_h_min, s->fd_h);
+  PetscCheck(s->fd_h_min > 0 && s->fd_h_min <= s->fd_h, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE,
+             "-%sfd_h_min %g: must be in (0, -%sfd_h = %g]", P, (double)s->fd_h_min, P, (double)s->fd_h);
   s->fd_h0       = s->fd_h;
   s->fd_type0    = s->fd_type;
-  s->setupcalled = PETSC_FALSE; /* the space or -orbit_fd_batch may have changed */
+  s->setupcalled = PETSC_FALSE; /* the space or -fd_batch may have changed */
   PetscFunctionReturn(0);
 }
 
@@ -394,6 +463,7 @@ PetscErrorCode StrobeDestroy(Strobe *strobe)
   PetscCall(PetscFree(s->xmid));
   PetscCall(DestroyLegs(s));
   PetscCall(DestroyPair(s));
+  PetscCall(PetscFree(s->prefix));
   PetscCall(PetscFree(s));
   *strobe = NULL;
   PetscFunctionReturn(0);

@@ -253,6 +253,7 @@ int main(int argc, char **argv)
     PetscCall(IntegratorSetFrame(in, INTEGRATOR_FRAME_LAB)); /* the Ensemble integrates in lab axes: compare like with like */
     PetscCall(IntegratorSetFromOptions(in));
     PetscCall(StrobeCreate(in, &st));
+    PetscCall(StrobeSetOptionsPrefix(st, "orbit_")); /* the programs' -orbit_* map options */
     PetscCall(StrobeSetFromOptions(st));
     PetscCall(StrobeSetPeriods(st, legs));
     PetscCall(StrobeSetLegs(st, legs));

@@ -47,6 +47,7 @@ static PetscErrorCode CaseCreate(const char *name, const char *opts, Case *c)
   PetscCall(IntegratorCreate(c->fil, &c->in));
   PetscCall(IntegratorSetFromOptions(c->in));
   PetscCall(StrobeCreate(c->in, &c->s));
+  PetscCall(StrobeSetOptionsPrefix(c->s, "orbit_")); /* the programs' -orbit_* map options */
   PetscCall(StrobeSetPeriods(c->s, c->p));
   PetscCall(StrobeSetFromOptions(c->s));
   PetscCall(StrobeGetSize(c->s, &c->m));
@@ -545,6 +546,7 @@ static PetscErrorCode TestLegs(void)
       PetscCall(Direction(c.m, v));
       PetscCall(StrobeDerivativeStep(c.s, v, 1e-5, d));
       PetscCall(StrobeCreate(c.in, &g)); /* the one-period map on the same integrator */
+      PetscCall(StrobeSetOptionsPrefix(g, "orbit_")); /* the programs' -orbit_* map options */
       PetscCall(StrobeSetFromOptions(g));
       PetscCall(StrobeApply(g, x, y1));
       PetscCall(StrobeDerivativeStep(g, v, 1e-5, w));

@@ -41,6 +41,7 @@ static PetscErrorCode CaseSolve(const char *name, const char *opts, Case *c)
   PetscCall(IntegratorCreate(c->fil, &c->in));
   PetscCall(IntegratorSetFromOptions(c->in));
   PetscCall(StrobeCreate(c->in, &c->s));
+  PetscCall(StrobeSetOptionsPrefix(c->s, "orbit_")); /* the programs' -orbit_* map options */
   PetscCall(StrobeSetPeriods(c->s, c->p));
   PetscCall(StrobeSetFromOptions(c->s));
   PetscCall(StrobeGetSize(c->s, &c->m));

@@ -62,6 +62,7 @@ static PetscErrorCode RunCase(const char *name, const char *opts, PetscInt p, Pe
   PetscCall(IntegratorCreate(fil, &in));
   PetscCall(IntegratorSetFromOptions(in));
   PetscCall(StrobeCreate(in, &s));
+  PetscCall(StrobeSetOptionsPrefix(s, "orbit_")); /* the programs' -orbit_* map options */
   PetscCall(StrobeSetPeriods(s, p));
   PetscCall(StrobeSetFromOptions(s));
   PetscCall(StrobeSetLegs(s, legs));
