@@ -47,6 +47,7 @@ struct ofc_params {
   double d2, d2_6, md2_2;   /* d^2, d^2/6, -d^2/2 */
   double mu0, nearA, nearC; /* overlap branch: A = mu0 - nearA R, C = nearC / R */
   double G[9];
+  const double *Gd;    /* the flow gradient in device memory (read at run time: a captured graph's), or NULL: G */
   const double *stiff; /* per filament (B/a, H/a) pairs on the device, or NULL: every filament has B_a, H_a */
 };
 
@@ -162,7 +163,7 @@ __device__ __forceinline__ double ofc_flow(const ofc_params &p, const double *x,
 {
   double u = 0.0;
 #pragma unroll
-  for (int e = 0; e < DIM; e++) u = fma(p.G[c * 3 + e], x[e * cs], u);
+  for (int e = 0; e < DIM; e++) u = fma(p.Gd ? p.Gd[c * 3 + e] : p.G[c * 3 + e], x[e * cs], u);
   return u;
 }
 
@@ -496,6 +497,17 @@ extern "C" int ofcuda_velocity_device_on(ofcuda_ctx *c, void *stream, int nb, co
   OFC_TRY(ofc_check_args(c, nb, dR, dV, G, a, d, hydro));
   const ofc_params   p  = ofc_make_params(c, a, d, B, H, mu0, G);
   const cudaStream_t st = (cudaStream_t)stream;
+  return c->dim == 2 ? ofc_launch<2>(c, st, nb, dR, p, hydro, dV) : ofc_launch<3>(c, st, nb, dR, p, hydro, dV);
+}
+
+extern "C" int ofcuda_velocity_device_gptr(ofcuda_ctx *c, void *stream, int nb, const double *dR, const double *dG,
+                                           double a, double d, double B, double H, double mu0, int hydro, double *dV)
+{
+  const double zero[9] = {0};
+  OFC_TRY(ofc_check_args(c, nb, dR, dV, dG, a, d, hydro));
+  ofc_params         p  = ofc_make_params(c, a, d, B, H, mu0, zero);
+  const cudaStream_t st = (cudaStream_t)stream;
+  p.Gd                  = dG;
   return c->dim == 2 ? ofc_launch<2>(c, st, nb, dR, p, hydro, dV) : ofc_launch<3>(c, st, nb, dR, p, hydro, dV);
 }
 

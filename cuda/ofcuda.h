@@ -35,6 +35,11 @@ int ofcuda_velocity_device(ofcuda_ctx *ctx, int nb, const double *dR, const doub
 int ofcuda_velocity_device_on(ofcuda_ctx *ctx, void *stream, int nb, const double *dR, const double G[9], double a,
                               double d, double B, double H, double mu0, int hydro, double *dV);
 
+/* The same with the flow gradient G read from device memory dG (9 doubles) when the kernel runs, not when it is
+   enqueued: for a launch captured in a CUDA graph that is replayed with other G. */
+int ofcuda_velocity_device_gptr(ofcuda_ctx *ctx, void *stream, int nb, const double *dR, const double *dG, double a,
+                                double d, double B, double H, double mu0, int hydro, double *dV);
+
 /* The context's cudaStream_t, as void* so that C callers need no CUDA header; and a wait on it. */
 void *ofcuda_stream(ofcuda_ctx *ctx);
 int   ofcuda_synchronize(ofcuda_ctx *ctx);
@@ -76,6 +81,8 @@ enum { OFCUDA_STEP_LU = 0, OFCUDA_STEP_INVERSE = 1 };
 typedef struct {
   long   factors, fresh, updates; /* factor calls; inverses built from an LU; Newton-Schulz updates */
   long   steps, redone;           /* steps whose stages ran resident (ofcuda_step_stages); of them, handed back */
+  long   graphs;                  /* CUDA graphs captured for them */
+  int    graph_error;             /* the error that turned the graphs off (0: none) */
   long   solves, corrections;     /* solves; corrections x += X r over all solves (the inverse solver) */
   long   late, fallbacks;         /* solves that needed corrections beyond the planned ones; solves done by the LU */
   long   rescued;                 /* factors with ||E||_F >= 1/2 whose ||E^2||_F was below it: updated, not rebuilt */
@@ -115,6 +122,13 @@ int         ofcuda_step_solve_finish(ofcuda_step *s, double *x);
    step's; 0: a solve missed the bound, or X is not usable for this P (the inverse was not kept, the LU serves it),
    and the caller does this step by solves (ofcuda_step_solve), which correct on or fall back to the LU. */
 typedef int (*ofcuda_step_rhs)(void *ctx, void *stream, int stage, double tau, const double *Y, double *V);
+/* On the device the stages may instead call the velocity kernel of vel themselves (set_velocity; NULL vel: rhs again),
+   with the flow gradient at each stage's time from grad(gctx, tau, G): then each step's whole sequence is one CUDA
+   graph (captured once for each number of planned corrections, replayed with that step's X0, h and gradients in a
+   parameter block), unless graph is 0. */
+int         ofcuda_step_set_velocity(ofcuda_step *s, ofcuda_ctx *vel, double a, double d, double B, double H,
+                                     double mu0, int hydro, int (*grad)(void *gctx, double tau, double G[9]),
+                                     void *gctx, int graph);
 int         ofcuda_step_stages(ofcuda_step *s, int stages, const double *a, const double *C, const double *m, double h,
                                const double *X0, ofcuda_step_rhs rhs, void *ctx, double *X1, double *ulast, int *ok);
 int         ofcuda_step_destroy(ofcuda_step *s);

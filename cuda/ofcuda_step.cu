@@ -385,22 +385,14 @@ static void ofc_step_assemble_host(const ofc_step_params &p, const double *R, co
    (OFC_STAGE_KMAX + 1)), contiguous from U on so that one launch takes all their norms */
 #define OFC_STAGE_NORMS (2 * OFC_STAGES_MAX + OFC_STAGES_MAX * (OFC_STAGE_KMAX + 1))
 #define OFC_STAGE_VECS  (2 + OFC_STAGE_NORMS)
-
-struct ofc_weights {
-  double w[OFC_STAGES_MAX];
-};
-
-/* out = base + sum_{j<k} w_j U_j, with base's last entry taken as 1 when tail_one (the time's velocity); out may be
-   base */
-__global__ void ofc_combine_kernel(int n, const double *base, int tail_one, const double *U, int k, ofc_weights w,
-                                   double *out)
-{
-  const int i = blockIdx.x * blockDim.x + threadIdx.x;
-  if (i >= n) return;
-  double v = tail_one && i == n - 1 ? 1.0 : base[i];
-  for (int j = 0; j < k; j++) v += w.w[j] * U[(size_t)j * n + i];
-  out[i] = v;
-}
+/* A resident step's varying inputs are one parameter block, so that the same enqueued sequence (or its captured graph)
+   serves every step: X0 (n), a (row-major, OFC_STAGES_MAX^2), C / h (the same), m (OFC_STAGES_MAX), the flow gradient
+   at each stage's time (9 each) */
+#define OFC_PAR_A(n)    ((size_t)(n))
+#define OFC_PAR_C(n)    (OFC_PAR_A(n) + OFC_STAGES_MAX * OFC_STAGES_MAX)
+#define OFC_PAR_M(n)    (OFC_PAR_C(n) + OFC_STAGES_MAX * OFC_STAGES_MAX)
+#define OFC_PAR_G(n)    (OFC_PAR_M(n) + OFC_STAGES_MAX)
+#define OFC_PAR_SIZE(n) (OFC_PAR_G(n) + 9 * OFC_STAGES_MAX)
 
 #define OFC_SUMSQ_THREADS 256
 
@@ -454,6 +446,14 @@ struct ofcuda_step {
   int               fskip;     /* the running factor reuses the first */
   double           *dst, *hst; /* the resident step's vectors and squared norms; pinned staging for its X0 and out */
   int               kplan;     /* corrections each resident solve plans (the stage-by-stage solves plan ncorr) */
+  double           *dpar, *hpar; /* the resident step's parameter block (see below), and its pinned staging */
+  ofcuda_ctx       *vel;         /* the velocity the resident stages call themselves (ofcuda_step_set_velocity) */
+  double            va, vd, vB, vH, vmu0;
+  int               vhydro, graph_on;
+  int (*grad)(void *, double, double[9]);
+  void             *gctx;
+  cudaGraphExec_t   gexec[OFC_STAGE_KMAX + 1]; /* the captured sequences, by planned corrections, for gns stages */
+  int               gns;
   int               calm;      /* resident steps in a row that needed fewer corrections than planned */
   ofcuda_step_stats st;
 };
@@ -577,6 +577,7 @@ static int ofc_step_alloc(ofcuda_step *s)
   OFC_STEP_TRY(ofc_alloc(s, &s->dx, s->n + OFC_MAXCORR + 2));
   OFC_STEP_TRY(ofc_alloc(s, &s->dq, 2));
   OFC_STEP_TRY(ofc_alloc(s, &s->dst, (size_t)OFC_STAGE_VECS * s->n + OFC_STAGE_NORMS));
+  OFC_STEP_TRY(ofc_alloc(s, &s->dpar, OFC_PAR_SIZE(s->n)));
   if (s->host) {
     if (!(s->dpiv = (int *)calloc(s->n, sizeof(int))) || !(s->hinfo = (int *)calloc(1, sizeof(int))))
       return OFC_STEP_ERR_MEM;
@@ -591,6 +592,7 @@ static int ofc_step_alloc(ofcuda_step *s)
   OFC_STEP_TRY(cudaMallocHost(&s->hx, sizeof(double) * (s->n + OFC_MAXCORR + 2)));
   OFC_STEP_TRY(cudaMallocHost(&s->hq, sizeof(double) * 2));
   OFC_STEP_TRY(cudaMallocHost(&s->hst, sizeof(double) * (2 * s->n + OFC_STAGE_NORMS)));
+  OFC_STEP_TRY(cudaMallocHost(&s->hpar, sizeof(double) * OFC_PAR_SIZE(s->n)));
   OFC_STEP_TRY(cudaMemset(s->dst, 0, sizeof(double) * ((size_t)OFC_STAGE_VECS * s->n + OFC_STAGE_NORMS)));
   OFC_STEP_TRY(cudaMallocHost(&s->hinfo, sizeof(int)));
   OFC_SOLVER_TRY(ofc_solver.getrf_bs(s->cus, s->n, s->n, s->dP, s->n, &s->lwork));
@@ -646,6 +648,7 @@ extern "C" int ofcuda_step_destroy(ofcuda_step *s)
   ofc_free(s, s->dx);
   ofc_free(s, s->dq);
   ofc_free(s, s->dst);
+  ofc_free(s, s->dpar);
   if (s->host) {
     free(s->dpiv);
     free(s->hinfo);
@@ -661,6 +664,9 @@ extern "C" int ofcuda_step_destroy(ofcuda_step *s)
   cudaFreeHost(s->hx);
   cudaFreeHost(s->hq);
   cudaFreeHost(s->hst);
+  cudaFreeHost(s->hpar);
+  for (int k = 0; k <= OFC_STAGE_KMAX; k++)
+    if (s->gexec[k]) cudaGraphExecDestroy(s->gexec[k]);
   cudaFreeHost(s->hinfo);
   if (s->stream) cudaStreamDestroy(s->stream);
   free(s);
@@ -771,13 +777,11 @@ static int ofc_inverse_fresh(ofcuda_step *s, int *singular)
   return 0;
 }
 
-/* X <- X + X E (the residual becomes E^2), the old X kept in the second buffer */
+/* X <- X + X E (the residual becomes E^2), through a copy of the old X: X stays at its address, which the resident
+   stages' graphs hold */
 static int ofc_update(ofcuda_step *s)
 {
-  double *t = s->dX;
-  s->dX     = s->dT;
-  s->dT     = t;
-  OFC_STEP_TRY(ofc_copy(s, s->dX, s->dT, (size_t)s->n * s->n));
+  OFC_STEP_TRY(ofc_copy(s, s->dT, s->dX, (size_t)s->n * s->n));
   OFC_STEP_TRY(ofc_gemm(s, 1, s->dT, s->dE, 1, s->dX));
   s->st.updates++;
   return 0;
@@ -993,19 +997,30 @@ extern "C" int ofcuda_step_solve(ofcuda_step *s, const double *b, double *x)
 
 /* --- the resident stages (ofcuda_step_stages in ofcuda.h) */
 
-static int ofc_combine(ofcuda_step *s, const double *base, int tail_one, const double *U, int k, const ofc_weights &w,
+/* out = base + sum_{j<k} w_j U_j as ofc_combine_kernel, the weights read from device memory */
+__global__ void ofc_combine_dev_kernel(int n, const double *base, int tail_one, const double *U, int k,
+                                       const double *w, double *out)
+{
+  const int i = blockIdx.x * blockDim.x + threadIdx.x;
+  if (i >= n) return;
+  double v = tail_one && i == n - 1 ? 1.0 : base[i];
+  for (int j = 0; j < k; j++) v += w[j] * U[(size_t)j * n + i];
+  out[i] = v;
+}
+
+static int ofc_combine(ofcuda_step *s, const double *base, int tail_one, const double *U, int k, const double *w,
                        double *out)
 {
   const int n = s->n;
   if (s->host) {
     for (int i = 0; i < n; i++) {
       double v = tail_one && i == n - 1 ? 1.0 : base[i];
-      for (int j = 0; j < k; j++) v += w.w[j] * U[(size_t)j * n + i];
+      for (int j = 0; j < k; j++) v += w[j] * U[(size_t)j * n + i];
       out[i] = v;
     }
     return 0;
   }
-  ofc_combine_kernel<<<(n + 255) / 256, 256, 0, s->stream>>>(n, base, tail_one, U, k, w, out);
+  ofc_combine_dev_kernel<<<(n + 255) / 256, 256, 0, s->stream>>>(n, base, tail_one, U, k, w, out);
   return (int)cudaGetLastError();
 }
 
@@ -1023,40 +1038,48 @@ static int ofc_sumsq(ofcuda_step *s, const double *V, int count, double *out)
   return (int)cudaGetLastError();
 }
 
-extern "C" int ofcuda_step_stages(ofcuda_step *s, int ns, const double *a, const double *C, const double *m, double h,
-                                  const double *X0, ofcuda_step_rhs rhs, void *ctx, double *X1, double *ulast, int *ok)
+extern "C" int ofcuda_step_set_velocity(ofcuda_step *s, ofcuda_ctx *vel, double a, double d, double B, double H,
+                                        double mu0, int hydro, int (*grad)(void *, double, double[9]), void *gctx,
+                                        int graph)
 {
-  const int     n = s->n, K = s->kplan, R1 = OFC_STAGE_KMAX + 1;
-  double       *dX0 = s->dst, *dY = dX0 + n, *dU = dY + n, *dB = dU + (size_t)OFC_STAGES_MAX * n;
-  double       *dR = dB + (size_t)OFC_STAGES_MAX * n, *dsq = s->dst + (size_t)OFC_STAGE_VECS * n;
-  const double *sq = s->host ? dsq : s->hst + 2 * n;
-  double        tu[OFC_STAGES_MAX]; /* the time's entry of each u_i: its row of P is shift e_n, so u_i's is b_i's / shift */
-  ofc_weights   w;
-  int           pass = 1, plan = 0;
+  if (vel && (s->host || !grad)) return OFC_STEP_ERR_ARG;
+  if (vel != s->vel || a != s->va || d != s->vd || B != s->vB || H != s->vH || mu0 != s->vmu0 || hydro != s->vhydro)
+    for (int k = 0; k <= OFC_STAGE_KMAX; k++) /* the graphs hold the velocity's parameters */
+      if (s->gexec[k]) cudaGraphExecDestroy(s->gexec[k]), s->gexec[k] = NULL;
+  s->vel      = vel;
+  s->va       = a;
+  s->vd       = d;
+  s->vB       = B;
+  s->vH       = H;
+  s->vmu0     = mu0;
+  s->vhydro   = hydro;
+  s->grad     = grad;
+  s->gctx     = gctx;
+  s->graph_on = graph;
+  return 0;
+}
 
-  *ok = 0;
-  if (ns < 1 || ns > OFC_STAGES_MAX || !(h > 0) || !rhs) return OFC_STEP_ERR_ARG;
-  if (s->solver != OFCUDA_STEP_INVERSE || !s->factored || s->fsingular || s->use_lu || !s->have_inv) return 0;
-  if (s->host)
-    memcpy(dX0, X0, sizeof(double) * n);
-  else {
-    memcpy(s->hst, X0, sizeof(double) * n); /* the last call's wait has emptied the staging */
-    OFC_STEP_TRY(cudaMemcpyAsync(dX0, s->hst, sizeof(double) * n, cudaMemcpyHostToDevice, s->stream));
-  }
+/* The step's sequence from the parameter block dpar on: stages, X1 into Y, the squared norms, and (device) the copies
+   of X1, u_ns and the norms to the staging hst. Enqueued as it is, or captured once into a graph. */
+static int ofc_stages_enqueue(ofcuda_step *s, int ns, int K, ofcuda_step_rhs rhs, void *ctx, const double *taus)
+{
+  const int     n = s->n, R1 = OFC_STAGE_KMAX + 1;
+  const double *par = s->dpar;
+  double       *dX0 = s->dpar, *dY = s->dst + n, *dU = dY + n, *dB = dU + (size_t)OFC_STAGES_MAX * n;
+  double       *dR = dB + (size_t)OFC_STAGES_MAX * n, *dsq = s->dst + (size_t)OFC_STAGE_VECS * n;
+
+  if (!s->host)
+    OFC_STEP_TRY(cudaMemcpyAsync(s->dpar, s->hpar, sizeof(double) * OFC_PAR_SIZE(n), cudaMemcpyHostToDevice,
+                                 s->stream));
   for (int i = 0; i < ns; i++) {
-    double *ui = dU + (size_t)i * n, *bi = dB + (size_t)i * n, tau = X0[n - 1], t = 1;
-    for (int j = 0; j < i; j++) {
-      w.w[j] = a[i * ns + j];
-      tau += w.w[j] * tu[j];
-    }
-    OFC_STEP_TRY(ofc_combine(s, dX0, 0, dU, i, w, dY));
-    OFC_STEP_TRY(rhs(ctx, s->host ? NULL : (void *)s->stream, i, tau, dY, bi));
-    for (int j = 0; j < i; j++) {
-      w.w[j] = C[i * ns + j] / h;
-      t += w.w[j] * tu[j];
-    }
-    tu[i] = t / s->shift;
-    OFC_STEP_TRY(ofc_combine(s, bi, 1, dU, i, w, bi));
+    double *ui = dU + (size_t)i * n, *bi = dB + (size_t)i * n;
+    OFC_STEP_TRY(ofc_combine(s, dX0, 0, dU, i, par + OFC_PAR_A(n) + i * OFC_STAGES_MAX, dY));
+    if (s->vel)
+      OFC_STEP_TRY(ofcuda_velocity_device_gptr(s->vel, (void *)s->stream, 1, dY, par + OFC_PAR_G(n) + 9 * i, s->va,
+                                               s->vd, s->vB, s->vH, s->vmu0, s->vhydro, bi));
+    else
+      OFC_STEP_TRY(rhs(ctx, s->host ? NULL : (void *)s->stream, i, taus[i], dY, bi));
+    OFC_STEP_TRY(ofc_combine(s, bi, 1, dU, i, par + OFC_PAR_C(n) + i * OFC_STAGES_MAX, bi));
     OFC_STEP_TRY(ofc_gemv(s, 1, s->dX, bi, 0, ui));
     for (int k = 0; k <= K; k++) { /* r_k = b - P u after k corrections; the last one is the check */
       double *r = dR + ((size_t)i * R1 + k) * n;
@@ -1065,8 +1088,7 @@ extern "C" int ofcuda_step_stages(ofcuda_step *s, int ns, const double *a, const
       if (k < K) OFC_STEP_TRY(ofc_gemv(s, 1, s->dX, r, 1, ui));
     }
   }
-  for (int j = 0; j < ns; j++) w.w[j] = m[j];
-  OFC_STEP_TRY(ofc_combine(s, dX0, 0, dU, ns, w, dY));
+  OFC_STEP_TRY(ofc_combine(s, dX0, 0, dU, ns, par + OFC_PAR_M(n), dY));
   OFC_STEP_TRY(ofc_sumsq(s, dU, OFC_STAGE_NORMS, dsq));
   if (!s->host) {
     OFC_STEP_TRY(cudaMemcpyAsync(s->hst, dY, sizeof(double) * n, cudaMemcpyDeviceToHost, s->stream));
@@ -1074,8 +1096,89 @@ extern "C" int ofcuda_step_stages(ofcuda_step *s, int ns, const double *a, const
                                  s->stream));
     OFC_STEP_TRY(cudaMemcpyAsync(s->hst + 2 * n, dsq, sizeof(double) * OFC_STAGE_NORMS, cudaMemcpyDeviceToHost,
                                  s->stream));
-    OFC_STEP_TRY(ofc_wait(s));
   }
+  return 0;
+}
+
+/* The graph of the sequence for ns stages and K planned corrections, captured on first use. The velocity kernel's
+   split buffers are reserved by an uncaptured launch first (no allocation inside the capture). */
+static int ofc_stages_graph(ofcuda_step *s, int ns, int K, cudaGraphExec_t *exec)
+{
+  cudaGraph_t g = NULL;
+  int         err;
+
+  if (s->gexec[K] && s->gns == ns) {
+    *exec = s->gexec[K];
+    return 0;
+  }
+  if (s->gns != ns) {
+    for (int k = 0; k <= OFC_STAGE_KMAX; k++)
+      if (s->gexec[k]) cudaGraphExecDestroy(s->gexec[k]), s->gexec[k] = NULL;
+    s->gns = ns;
+  }
+  OFC_STEP_TRY(cudaMemcpyAsync(s->dpar, s->hpar, sizeof(double) * OFC_PAR_SIZE(s->n), cudaMemcpyHostToDevice,
+                               s->stream));
+  OFC_STEP_TRY(ofcuda_velocity_device_gptr(s->vel, (void *)s->stream, 1, s->dpar, s->dpar + OFC_PAR_G(s->n), s->va,
+                                           s->vd, s->vB, s->vH, s->vmu0, s->vhydro, s->dst + s->n));
+  OFC_STEP_TRY(cudaStreamSynchronize(s->stream));
+  OFC_STEP_TRY(cudaStreamBeginCapture(s->stream, cudaStreamCaptureModeRelaxed));
+  err = ofc_stages_enqueue(s, ns, K, NULL, NULL, NULL);
+  {
+    const int end = (int)cudaStreamEndCapture(s->stream, &g);
+    if (!err) err = end;
+  }
+  if (!err) err = (int)cudaGraphInstantiate(&s->gexec[K], g, 0);
+  if (g) cudaGraphDestroy(g);
+  if (err) {
+    s->gexec[K] = NULL;
+    return err;
+  }
+  s->st.graphs++;
+  *exec = s->gexec[K];
+  return 0;
+}
+
+extern "C" int ofcuda_step_stages(ofcuda_step *s, int ns, const double *a, const double *C, const double *m, double h,
+                                  const double *X0, ofcuda_step_rhs rhs, void *ctx, double *X1, double *ulast, int *ok)
+{
+  const int     n = s->n, K = s->kplan, R1 = OFC_STAGE_KMAX + 1;
+  double       *par = s->host ? s->dpar : s->hpar;
+  const double *sq  = s->host ? s->dst + (size_t)OFC_STAGE_VECS * n : s->hst + 2 * n;
+  const double *dY = s->dst + n, *dU = dY + n;
+  double        tu[OFC_STAGES_MAX]; /* the time's entry of each u_i: its row of P is shift e_n, so u_i's is b_i's / shift */
+  double        taus[OFC_STAGES_MAX];
+  int           pass = 1, plan = 0;
+
+  *ok = 0;
+  if (ns < 1 || ns > OFC_STAGES_MAX || !(h > 0) || (!rhs && !s->vel)) return OFC_STEP_ERR_ARG;
+  if (s->solver != OFCUDA_STEP_INVERSE || !s->factored || s->fsingular || s->use_lu || !s->have_inv) return 0;
+  memset(par, 0, sizeof(double) * OFC_PAR_SIZE(n)); /* the last call's wait has emptied the staging */
+  memcpy(par, X0, sizeof(double) * n);
+  for (int i = 0; i < ns; i++) {
+    double tau = X0[n - 1], t = 1;
+    for (int j = 0; j < i; j++) {
+      par[OFC_PAR_A(n) + i * OFC_STAGES_MAX + j] = a[i * ns + j];
+      par[OFC_PAR_C(n) + i * OFC_STAGES_MAX + j] = C[i * ns + j] / h;
+      tau += a[i * ns + j] * tu[j];
+      t += C[i * ns + j] / h * tu[j];
+    }
+    par[OFC_PAR_M(n) + i] = m[i];
+    tu[i]   = t / s->shift;
+    taus[i] = tau;
+    if (s->vel) OFC_STEP_TRY(s->grad(s->gctx, tau, &par[OFC_PAR_G(n) + 9 * i]));
+  }
+  if (s->vel && s->graph_on) {
+    cudaGraphExec_t exec;
+    const int       gerr = ofc_stages_graph(s, ns, K, &exec);
+    if (gerr) { /* no graph here (a capture the runtime or cuBLAS refuses): the same sequence, launch by launch */
+      (void)cudaGetLastError();
+      s->graph_on       = 0;
+      s->st.graph_error = gerr;
+    } else
+      OFC_STEP_TRY(cudaGraphLaunch(exec, s->stream));
+  }
+  if (!s->vel || !s->graph_on) OFC_STEP_TRY(ofc_stages_enqueue(s, ns, K, rhs, ctx, taus));
+  OFC_STEP_TRY(ofc_wait(s));
   for (int i = 0; i < ns; i++) { /* the bound of ofcuda_step_solve_finish on every stage's final residual */
     const double scale = s->pnorm * sqrt(sq[i]) + sqrt(sq[OFC_STAGES_MAX + i]), bound = OFC_TOL * scale;
     const double res   = sqrt(sq[2 * OFC_STAGES_MAX + i * R1 + K]);

@@ -218,9 +218,17 @@ static int StageRHS(void *ctx, void *stream, int stage, double tau, const double
                                    f->hydro == FILAMENT_HYDRO_LOCAL ? 1 : 0, V);
 }
 
+/* the flow gradient at a stage's time, for the device velocity the resident stages call themselves */
+static int StageGradient(void *ctx, double tau, double G[9])
+{
+  StageRHSCtx *c = (StageRHSCtx *)ctx;
+  c->perr        = FilamentFlowGradient(c->f, tau, G);
+  return c->perr ? STAGE_RHS_PETSC_ERROR : 0;
+}
+
 PetscErrorCode FilamentCUDAStepStages(Filament f, PetscInt stages, const PetscReal a[], const PetscReal C[],
                                       const PetscReal m[], PetscReal h, const PetscReal X0[], PetscReal X1[],
-                                      PetscReal ulast[], PetscBool *done)
+                                      PetscReal ulast[], PetscBool graph, PetscBool *done)
 {
   StageRHSCtx c = {f, 0};
   int         ok = 0, ierr;
@@ -229,6 +237,10 @@ PetscErrorCode FilamentCUDAStepStages(Filament f, PetscInt stages, const PetscRe
   *done = PETSC_FALSE;
   PetscCheck(f->cudastep, f->comm, PETSC_ERR_ORDER, "FilamentCUDAStepFactor() has not been called");
   if (!f->step_emulate && !f->cuda) PetscFunctionReturn(0); /* the velocity on the CPU: the stages stay there too */
+  /* on the device the stages call the velocity kernel themselves (and can be one graph); emulated, StageRHS */
+  OFCUDACall(ofcuda_step_set_velocity((ofcuda_step *)f->cudastep, f->step_emulate ? NULL : (ofcuda_ctx *)f->cuda, f->a,
+                                      f->d, f->B, f->H, f->mu0, f->hydro == FILAMENT_HYDRO_LOCAL ? 1 : 0,
+                                      StageGradient, &c, graph ? 1 : 0));
   ierr = ofcuda_step_stages((ofcuda_step *)f->cudastep, (int)stages, a, C, m, h, X0, StageRHS, &c, X1, ulast, &ok);
   if (ierr == STAGE_RHS_PETSC_ERROR) {
     PetscCheck(c.perr, f->comm, PETSC_ERR_PLIB, "the stage right-hand side failed without an error code");
@@ -260,6 +272,8 @@ PetscErrorCode FilamentCUDAStepGetStats(Filament f, FilamentStepStats *st)
   st->factors     = c.factors;
   st->steps       = c.steps;
   st->redone      = c.redone;
+  st->graphs      = c.graphs;
+  st->graph_error = c.graph_error;
   st->fresh       = c.fresh;
   st->updates     = c.updates;
   st->solves      = c.solves;
@@ -389,10 +403,10 @@ PetscErrorCode FilamentCUDAStepFactor(Filament f, PetscBool *singular)
 
 PetscErrorCode FilamentCUDAStepStages(Filament f, PetscInt stages, const PetscReal a[], const PetscReal C[],
                                       const PetscReal m[], PetscReal h, const PetscReal X0[], PetscReal X1[],
-                                      PetscReal ulast[], PetscBool *done)
+                                      PetscReal ulast[], PetscBool graph, PetscBool *done)
 {
   PetscFunctionBeginUser;
-  (void)stages, (void)a, (void)C, (void)m, (void)h, (void)X0, (void)X1, (void)ulast;
+  (void)stages, (void)a, (void)C, (void)m, (void)h, (void)X0, (void)X1, (void)ulast, (void)graph;
   *done = PETSC_FALSE;
   SETERRQ(f->comm, PETSC_ERR_SUP, FILAMENT_NO_CUDA_MSG);
 }

@@ -48,6 +48,7 @@ struct _p_Integrator {
   size_t                 capture_bytes;
   PetscLogEvent          ev_hfac, ev_hsol;
   PetscBool              resident; /* -integ_step_resident: the device step runs a step's stages on the device */
+  PetscBool              graph;    /* -integ_step_graph: those stages as one CUDA graph a step */
   PetscLogEvent          ev_stages;
   PetscInt               rk_s;     /* Rodas5P's stages and coefficients, for the resident stages */
   PetscReal              rk_a[INTEGRATOR_RODAS5P_STAGES * INTEGRATOR_RODAS5P_STAGES];
@@ -380,7 +381,7 @@ static PetscErrorCode DeviceStages(TS ts, PetscReal h, Vec X0, Vec X, Vec ulast,
   PetscCall(VecGetArrayRead(X0, &x0));
   PetscCall(VecGetArray(X, &x));
   PetscCall(VecGetArray(ulast, &u));
-  PetscCall(FilamentCUDAStepStages(in->fil, in->rk_s, in->rk_a, in->rk_C, in->rk_m, h, x0, x, u, done));
+  PetscCall(FilamentCUDAStepStages(in->fil, in->rk_s, in->rk_a, in->rk_C, in->rk_m, h, x0, x, u, in->graph, done));
   PetscCall(VecRestoreArray(ulast, &u));
   PetscCall(VecRestoreArray(X, &x));
   PetscCall(VecRestoreArrayRead(X0, &x0));
@@ -687,6 +688,7 @@ PetscErrorCode IntegratorCreate(Filament fil, Integrator *integ)
     PetscCall(IntegratorRodas5PTableau(&in->rk_s, &gamma, in->rk_a, in->rk_C, in->rk_m));
   }
   in->resident = PETSC_TRUE;
+  in->graph    = PETSC_TRUE;
   PetscCall(TSCreate(PETSC_COMM_SELF, &in->ts));
   PetscCall(TSCreate(PETSC_COMM_SELF, &in->frozen));
   *integ = in;
@@ -812,6 +814,10 @@ PetscErrorCode IntegratorSetFromOptions(Integrator in)
                              "With the device step's inverse solver and Rodas5P, run a step's stages on the device "
                              "(one transfer each way a step; 0: a transfer each way a stage)",
                              "", in->resident, &in->resident, NULL));
+  PetscCall(PetscOptionsBool("-step_graph",
+                             "With -integ_step_resident on a GPU, launch a step's stages as one CUDA graph (captured "
+                             "once; 0: kernel by kernel)",
+                             "", in->graph, &in->graph, NULL));
   in->cfg.emulate = in->fil->step_emulate; /* the filament's settings are the defaults */
   in->cfg.solver  = in->fil->step_solver;
   PetscCall(IntegratorCommonRead(PetscOptionsObject, &in->cfg));
@@ -969,10 +975,11 @@ PetscErrorCode IntegratorGetStepSolverSummary(Integrator in, char *buf, size_t l
       "device step (%s): %" PetscInt64_FMT " factors, %" PetscInt64_FMT " inverses from an LU (%" PetscInt64_FMT
       " spared by measuring E^2), %" PetscInt64_FMT " Newton-Schulz updates, %" PetscInt64_FMT
       " solves with %.2f corrections each, %" PetscInt64_FMT " by the LU; %" PetscInt64_FMT
-      " steps with resident stages (%" PetscInt64_FMT " handed back); max ||I - P X||_F %.2e, max backward error %.2e",
+      " steps with resident stages (%" PetscInt64_FMT " handed back, %" PetscInt64_FMT " graphs%s); max ||I - P X||_F "
+      "%.2e, max backward error %.2e",
       FilamentStepSolvers[in->fil->step_solver], st.factors, st.fresh, st.rescued, st.updates, st.solves,
-      st.solves ? (double)st.corrections / (double)st.solves : 0.0, st.fallbacks, st.steps, st.redone,
-      (double)st.emax, (double)st.bemax));
+      st.solves ? (double)st.corrections / (double)st.solves : 0.0, st.fallbacks, st.steps, st.redone, st.graphs,
+      st.graph_error ? ", turned off by a capture error" : "", (double)st.emax, (double)st.bemax));
   PetscFunctionReturn(0);
 }
 

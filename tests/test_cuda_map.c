@@ -10,13 +10,15 @@
    (1) all on the CPU, (2) with the velocity from the CUDA kernel (-mobility_type cuda) and the step's Jacobian and LU
    on the host (-integ_jacobian_type cpu), (3) with the velocity, Jacobian and the solves on the device
    (-integ_jacobian_type cuda) by cuSOLVER's LU, (4) the same by the inverse solver stage by stage, (5) by the inverse
-   solver with the resident stages; the end states of (2)-(5) must agree with (1) to the map's accuracy at this
-   tolerance (1e-7), and (4), (5) obey the solver checks above. Exits 77 (skipped) without a CUDA device. */
+   solver with the resident stages launched kernel by kernel (-integ_step_graph 0), (6) the same as one CUDA graph a
+   step; the end states of (2)-(6) must agree with (1) to the map's accuracy at this tolerance (1e-7), (4)-(6) obey the
+   solver checks above, and (6) must have run its graphs. Exits 77 (skipped) without a CUDA device. */
 #include <private/filamentimpl.h>
 #include <integrator.h>
 
 /* the inverse solver's checks, and with resident stages theirs; prints what the solver did */
-static PetscErrorCode CheckSolver(Filament f, const char *name, PetscBool inverse, PetscBool resident, PetscBool *ok)
+static PetscErrorCode CheckSolver(Filament f, const char *name, PetscBool inverse, PetscBool resident, PetscBool graph,
+                                  PetscBool *ok)
 {
   FilamentStepStats st;
 
@@ -45,6 +47,15 @@ static PetscErrorCode CheckSolver(Filament f, const char *name, PetscBool invers
   if (!resident && st.steps) {
     *ok = PETSC_FALSE;
     PetscCall(PetscPrintf(PETSC_COMM_SELF, "FAIL %s: -integ_step_resident 0 ran resident stages\n", name));
+  }
+  if (graph && (!st.graphs || st.graph_error)) {
+    *ok = PETSC_FALSE;
+    PetscCall(PetscPrintf(PETSC_COMM_SELF, "FAIL %s: %" PetscInt64_FMT " graphs captured, capture error %d\n", name,
+                          st.graphs, (int)st.graph_error));
+  }
+  if (!graph && st.graphs) {
+    *ok = PETSC_FALSE;
+    PetscCall(PetscPrintf(PETSC_COMM_SELF, "FAIL %s: -integ_step_graph 0 captured graphs\n", name));
   }
   PetscFunctionReturn(0);
 }
@@ -95,7 +106,7 @@ static PetscErrorCode Emulated(PetscInt N, PetscReal tol, PetscBool *pass)
     PetscCheck(!k || f[k]->cudastep, PETSC_COMM_SELF, PETSC_ERR_PLIB, "the emulated device step was not used");
     if (k) {
       PetscBool ok;
-      PetscCall(CheckSolver(f[k], name[k], (PetscBool)(k >= 2), (PetscBool)(k == 3), &ok));
+      PetscCall(CheckSolver(f[k], name[k], (PetscBool)(k >= 2), (PetscBool)(k == 3), PETSC_FALSE, &ok));
       if (!ok) *pass = PETSC_FALSE;
     }
   }
@@ -121,12 +132,13 @@ static PetscErrorCode Emulated(PetscInt N, PetscReal tol, PetscBool *pass)
 
 int main(int argc, char **argv)
 {
-  const char *name[5] = {"cpu", "cuda velocity, host LU", "cuda velocity, device LU", "cuda velocity, device inverse",
-                         "cuda velocity, device inverse, resident stages"};
-  Filament    f[5];
-  Integrator  in[5];
+  const char *name[6] = {"cpu", "cuda velocity, host LU", "cuda velocity, device LU", "cuda velocity, device inverse",
+                         "cuda velocity, device inverse, resident stages", "cuda velocity, device inverse, resident "
+                                                                           "stages as a graph"};
+  Filament    f[6];
+  Integrator  in[6];
   PetscInt    N = 64, n;
-  PetscReal  *R0, *R1[5], T, d[5] = {0, 0, 0, 0, 0}, tol = 1e-7;
+  PetscReal  *R0, *R1[6], T, d[6] = {0, 0, 0, 0, 0, 0}, tol = 1e-7;
   PetscBool   have, emulate = PETSC_FALSE, pass = PETSC_TRUE;
 
   PetscFunctionBeginUser;
@@ -145,7 +157,7 @@ int main(int argc, char **argv)
     PetscCall(PetscFinalize());
     return 77;
   }
-  for (PetscInt k = 0; k < 5; k++) {
+  for (PetscInt k = 0; k < 6; k++) {
     PetscLogDouble  t0, t1;
     IntegratorStats st;
     PetscCall(FilamentCreate(PETSC_COMM_SELF, &f[k]));
@@ -156,13 +168,15 @@ int main(int argc, char **argv)
     PetscCall(IntegratorSetFrame(in[k], INTEGRATOR_FRAME_LAB)); /* the device paths integrate in lab axes: compare like with like */
     PetscCall(PetscOptionsSetValue(NULL, "-integ_jacobian_type", k >= 2 ? "cuda" : "cpu"));
     PetscCall(PetscOptionsSetValue(NULL, "-integ_step_solver", k >= 3 ? "inverse" : "lu"));
-    PetscCall(PetscOptionsSetValue(NULL, "-integ_step_resident", k == 4 ? "1" : "0"));
+    PetscCall(PetscOptionsSetValue(NULL, "-integ_step_resident", k >= 4 ? "1" : "0"));
+    PetscCall(PetscOptionsSetValue(NULL, "-integ_step_graph", k == 5 ? "1" : "0"));
     PetscCall(IntegratorSetFromOptions(in[k]));
     PetscCall(PetscOptionsClearValue(NULL, "-integ_jacobian_type"));
     PetscCall(PetscOptionsClearValue(NULL, "-integ_step_solver"));
     PetscCall(PetscOptionsClearValue(NULL, "-integ_step_resident"));
+    PetscCall(PetscOptionsClearValue(NULL, "-integ_step_graph"));
     PetscCall(FilamentGetStateSize(f[k], &n));
-    if (!k) PetscCall(PetscMalloc6(n, &R0, n, &R1[0], n, &R1[1], n, &R1[2], n, &R1[3], n, &R1[4]));
+    if (!k) PetscCall(PetscMalloc7(n, &R0, n, &R1[0], n, &R1[1], n, &R1[2], n, &R1[3], n, &R1[4], n, &R1[5]));
     PetscCall(FilamentInitialState(f[k], R0));
     PetscCall(FilamentGetPeriod(f[k], &T));
     PetscCall(PetscTime(&t0));
@@ -172,11 +186,11 @@ int main(int argc, char **argv)
     PetscCall(PetscPrintf(PETSC_COMM_SELF, "N = %" PetscInt_FMT " %s: one period %.3f s, %" PetscInt_FMT " steps, %" PetscInt_FMT " RHS, %" PetscInt_FMT " Jacobians\n", N, name[k], t1 - t0, st.steps, st.rhs, st.jac));
     if (k >= 2) {
       PetscBool ok;
-      PetscCall(CheckSolver(f[k], name[k], (PetscBool)(k >= 3), (PetscBool)(k == 4), &ok));
+      PetscCall(CheckSolver(f[k], name[k], (PetscBool)(k >= 3), (PetscBool)(k >= 4), (PetscBool)(k == 5), &ok));
       if (!ok) pass = PETSC_FALSE;
     }
   }
-  for (PetscInt k = 1; k < 5; k++) {
+  for (PetscInt k = 1; k < 6; k++) {
     for (PetscInt i = 0; i < n; i++) {
       const PetscReal e = PetscAbsReal(R1[0][i] - R1[k][i]);
       if (!(e <= d[k])) d[k] = e; /* a NaN fails */
@@ -184,11 +198,11 @@ int main(int argc, char **argv)
     PetscCall(PetscPrintf(PETSC_COMM_SELF, "one-period map, cpu vs %s: max |R_cpu - R| / L = %.3e (tolerance %.1e)\n", name[k], (double)d[k], (double)tol));
     if (!(d[k] <= tol)) pass = PETSC_FALSE;
   }
-  for (PetscInt k = 0; k < 5; k++) {
+  for (PetscInt k = 0; k < 6; k++) {
     PetscCall(IntegratorDestroy(&in[k]));
     PetscCall(FilamentDestroy(&f[k]));
   }
-  PetscCall(PetscFree6(R0, R1[0], R1[1], R1[2], R1[3], R1[4]));
+  PetscCall(PetscFree7(R0, R1[0], R1[1], R1[2], R1[3], R1[4], R1[5]));
   PetscCall(PetscFinalize());
   return pass ? 0 : 1;
 }

@@ -63,11 +63,12 @@ PETSC_INTERN PetscErrorCode FilamentCUDAStepFactor(Filament, PetscBool *singular
 PETSC_INTERN PetscErrorCode FilamentCUDAStepSolve(Filament, const PetscReal b[], PetscReal x[]);
 /* All stages of a Rosenbrock step (transformed form, a and C row-major stages x stages, weights m) with the factored
    P, resident on the device (ofcuda_step_stages in cuda/ofcuda.h): X0 in, X1 = X0 + sum m_j u_j and the last stage's
-   u out. *done false: the caller does the step by FilamentCUDAStepSolve (a solve missed its bound, the LU serves
-   this P, or the velocity runs on the CPU). */
+   u out; graph: as one CUDA graph a step. *done false: the caller does the step by FilamentCUDAStepSolve (a solve
+   missed its bound, the LU serves this P, or the velocity runs on the CPU). */
 PETSC_INTERN PetscErrorCode FilamentCUDAStepStages(Filament, PetscInt stages, const PetscReal a[], const PetscReal C[],
                                                    const PetscReal m[], PetscReal h, const PetscReal X0[],
-                                                   PetscReal X1[], PetscReal ulast[], PetscBool *done);
+                                                   PetscReal X1[], PetscReal ulast[], PetscBool graph,
+                                                   PetscBool *done);
 /* Factor and Solve in two halves: Start enqueues on the member's own stream, Finish waits (an Ensemble overlaps its
    members' device work this way); each Start must be finished before that filament's next call. */
 PETSC_INTERN PetscErrorCode FilamentCUDAStepFactorStart(Filament);
@@ -80,6 +81,8 @@ PETSC_INTERN PetscErrorCode FilamentCUDAStepSolveFinish(Filament, PetscReal x[])
 typedef struct {
   PetscInt64 factors, fresh, rescued, updates, solves, corrections, late, fallbacks;
   PetscInt64 steps, redone; /* steps whose stages ran resident (FilamentCUDAStepStages); of them, handed back */
+  PetscInt64 graphs;        /* CUDA graphs captured for them */
+  PetscInt   graph_error;   /* the CUDA error that turned the graphs off, 0 if none */
   PetscReal  emax, bemax;
 } FilamentStepStats;
 PETSC_INTERN PetscErrorCode FilamentCUDAStepGetStats(Filament, FilamentStepStats *);
