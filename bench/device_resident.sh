@@ -5,7 +5,7 @@
 # resident stages as one CUDA graph a step; each against the cpu, with its time). Timings: one N = 256 period with the
 # stage-by-stage, resident and graph paths under -log_view, and the graph path with at most 1 and 2 Newton-Schulz
 # updates a step; one period at N = 128 and 192 on the GPU and this host's CPU (where -mobility_type auto should
-# switch); the headline orbit's Floquet report from its stored orbit (tests/data/n256/shape-probe-8.4e5.h5) by SLEPc
+# switch); the headline's Newton (-stab 0) and the headline orbit's Floquet report from its stored orbit (tests/data/n256/shape-probe-8.4e5.h5) by SLEPc
 # on central differences, the two replays one after the other (resident) and as one ensemble.
 #   usage (device): OUT=$OUT [DEADLINE=540] bash bench/device_resident.sh   (needs .bundle/bundle.tar.xz; docs/gpu.md)
 case "${1:-}" in -h|--help) sed -n '2,/^[^#]/{/^#/s/^# \{0,1\}//p}' "$0"; exit 0;; esac
@@ -25,6 +25,7 @@ for n in 128 192; do
   run crossover.txt 40 orbitevolve -N $n -periods 1 -mobility_type cuda -o /tmp/c.h5 -o_overwrite
   run crossover.txt 40 orbitevolve -N $n -periods 1 -mobility_type cpu -o /tmp/c.h5 -o_overwrite
 done
+run headline.txt 150 orbitfind -p 2 -mu 0.84e6 -snes_monitor -mobility_type auto -stab 0 -o /tmp/h.h5 -o_overwrite
 orbit=tests/data/n256/shape-probe-8.4e5.h5
 for b in 0 1; do
   lim=$(( $(left) / (2 - b) ))
