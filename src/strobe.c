@@ -112,9 +112,10 @@ static PetscErrorCode DestroyLegs(Strobe s)
   PetscFunctionReturn(0);
 }
 
-/* Sizes and work space from the set-up filament and the space; the legs' step records; with -orbit_fd_batch (on by
-   default where the velocity runs on the GPU) the twin filament and the Ensemble of the two replays of a central
-   difference. New sizes forget the record. The map's operations call it where the set-up is missing or out of date
+/* Sizes and work space from the set-up filament and the space; the legs' step records; with -orbit_fd_batch the twin
+   filament and the Ensemble of the two replays of a central difference (off by default: on a GPU one replay after the
+   other runs the device step's resident stages, one wait a step, and beat the Ensemble's stage-by-stage transfers
+   there, bench/RESULTS.md "Resident stages on the H200"). New sizes forget the record. The map's operations call it where the set-up is missing or out of date
    (after StrobeSetSpace, StrobeSetPeriods, StrobeSetLegs, StrobeSetFDBatch, StrobeSetFromOptions). */
 PetscErrorCode StrobeSetUp(Strobe s)
 {
@@ -138,7 +139,7 @@ PetscErrorCode StrobeSetUp(Strobe s)
     s->recorded = s->lost = s->ybase_valid = s->lin_valid = PETSC_FALSE;
   }
   if (s->legs > 1 && !s->nrec) PetscCall(PetscCalloc3(s->legs, &s->nrec, s->legs, &s->caprec, s->legs, &s->hrec));
-  if (!s->fd_batch_set) s->fd_batch = s->fil->use_cuda;
+  if (!s->fd_batch_set) s->fd_batch = PETSC_FALSE;
   if (s->fd_batch) {
     IntegratorFrame frame;
     PetscCall(IntegratorGetFrame(s->integ, &frame));
@@ -403,11 +404,10 @@ PetscErrorCode StrobeSetFromOptions(Strobe s)
   PetscCall(OFOptionsEnum("-fd_type", fdtype_help, "StrobeSetFDType", StrobeFDTypes, (PetscEnum)s->fd_type,
                           (PetscEnum *)&s->fd_type, NULL));
   {
-    /* the default as it will resolve once the filament is set up */
-    PetscBool batch = s->fd_batch_set ? s->fd_batch : s->fil->use_cuda, set;
+    PetscBool batch = s->fd_batch_set ? s->fd_batch : PETSC_FALSE, set;
     PetscCall(PetscOptionsBool("-fd_batch",
                                "Run the two replays of a central difference as one ensemble (one batched velocity "
-                               "launch and overlapping LUs on the GPU; default: on with -mobility_type cuda)",
+                               "launch and overlapping LUs on the GPU, stage by stage)",
                                "StrobeSetFDBatch", batch, &batch, &set));
     if (set) PetscCall(StrobeSetFDBatch(s, batch));
   }
