@@ -100,6 +100,9 @@ int         ofcuda_step_set_solver(ofcuda_step *s, int solver);
 int         ofcuda_step_get_stats(ofcuda_step *s, ofcuda_step_stats *st);
 int         ofcuda_step_assemble(ofcuda_step *s, const double *R, const double *F, const double *band, const double *dGR, const double G[9], double d, double mu0, int hydro, double shift);
 int         ofcuda_step_get_matrix(ofcuda_step *s, double *P);
+/* The elastic constants (bond length a, bending B, stretching H) with which assemble builds the force band itself
+   when it is given band = NULL: on the device, by one kernel, with no band to send. */
+int         ofcuda_step_set_elastic(ofcuda_step *s, double a, double B, double H);
 int         ofcuda_step_factor(ofcuda_step *s, int *singular);
 int         ofcuda_step_solve(ofcuda_step *s, const double *b, double *x);
 /* The same in two halves, so that several steps (each on its own stream) work at once: _start enqueues and returns,

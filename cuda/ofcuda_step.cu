@@ -302,6 +302,110 @@ static ofc_step_params ofc_step_make_params(int N, int dim, const double G[9], d
   return p;
 }
 
+/* ------------------------------------------------------------------ the force Jacobian's band
+
+   dF/dR = -Hess(E) of the elastic energy, as src/filament.c's FilamentForceJacobianBand builds it (the same formulas:
+   stretching ks (u u^T + (l - a)/l P_u) on each bond, and for each bending pair (p = b_{i-1}, q = b_i)
+   d2E/dp2 = kb/lp^2 (u t^T + t u^T + s P_u), d2E/dpdq = -kb/(lp lq) P_u P_w), in the same band storage, block (j, k =
+   j + o - 2) at band[(5 j + o) 9 + 3 r + c]. The host scatters each bond-space block into four bead blocks; here each
+   bead gathers its five blocks (no atomics, one thread a bead), so the sums run in another order and the band agrees
+   with the host's to rounding. On the device this spares the host's O(N) loop (~50 us at N = 256 on a VM core, more
+   on a GPU machine's slower cores) and its copy (45 N doubles) every step. */
+
+struct ofc_elastic {
+  int    N, dim;
+  double a, kb, ks; /* bond length, B / a, H / a */
+};
+
+/* unit vector and length of bond i, b_i = R_{i+1} - R_i (three components, the third 0 in the plane) */
+__host__ __device__ static inline void ofc_band_bond(const ofc_elastic &e, const double *R, int i, double u[3],
+                                                     double *l)
+{
+  double b[3] = {0, 0, 0};
+  for (int c = 0; c < e.dim; c++) b[c] = R[(i + 1) * e.dim + c] - R[i * e.dim + c];
+  *l = sqrt(b[0] * b[0] + b[1] * b[1] + b[2] * b[2]);
+  for (int c = 0; c < 3; c++) u[c] = b[c] / *l;
+}
+
+/* the bending pair (p, p + 1)'s blocks: which 0 = d2E/dp2, 1 = d2E/dq2, 2 = d2E/dpdq (row p, column q) */
+__host__ __device__ static inline void ofc_band_pair(const ofc_elastic &e, const double *R, int p, int which,
+                                                     double Y[9])
+{
+  double up[3], uq[3], lp, lq, s = 0;
+  ofc_band_bond(e, R, p, up, &lp);
+  ofc_band_bond(e, R, p + 1, uq, &lq);
+  for (int c = 0; c < 3; c++) s += up[c] * uq[c];
+  for (int r = 0; r < 3; r++)
+    for (int c = 0; c < 3; c++) {
+      const double Pp = (r == c) - up[r] * up[c], Pq = (r == c) - uq[r] * uq[c];
+      if (which == 0) Y[r * 3 + c] = e.kb / (lp * lp) * (up[r] * (uq[c] - s * up[c]) + (uq[r] - s * up[r]) * up[c] + s * Pp);
+      else if (which == 1)
+        Y[r * 3 + c] = e.kb / (lq * lq) * (uq[r] * (up[c] - s * uq[c]) + (up[r] - s * uq[r]) * uq[c] + s * Pq);
+      else {
+        double pq = 0;
+        for (int k = 0; k < 3; k++) pq += ((r == k) - up[r] * up[k]) * ((k == c) - uq[k] * uq[c]);
+        Y[r * 3 + c] = -e.kb / (lp * lq) * pq;
+      }
+    }
+}
+
+/* the bond-space Hessian block (i, ip), |i - ip| <= 1 */
+__host__ __device__ static inline void ofc_band_hess(const ofc_elastic &e, const double *R, int i, int ip, double H[9])
+{
+  double Y[9];
+  for (int q = 0; q < 9; q++) H[q] = 0;
+  if (i == ip) {
+    double u[3], l;
+    ofc_band_bond(e, R, i, u, &l);
+    for (int r = 0; r < 3; r++)
+      for (int c = 0; c < 3; c++) H[r * 3 + c] = e.ks * (u[r] * u[c] + (l - e.a) / l * ((r == c) - u[r] * u[c]));
+    if (i >= 1) {
+      ofc_band_pair(e, R, i - 1, 1, Y);
+      for (int q = 0; q < 9; q++) H[q] += Y[q];
+    }
+    if (i <= e.N - 3) {
+      ofc_band_pair(e, R, i, 0, Y);
+      for (int q = 0; q < 9; q++) H[q] += Y[q];
+    }
+  } else if (ip == i + 1)
+    ofc_band_pair(e, R, i, 2, H);
+  else {
+    ofc_band_pair(e, R, ip, 2, Y);
+    for (int r = 0; r < 3; r++)
+      for (int c = 0; c < 3; c++) H[r * 3 + c] = Y[c * 3 + r];
+  }
+}
+
+/* bead j's five blocks: block (j, k) = -sum over the bonds i at j and i' at k of sigma_j(i) sigma_k(i') H(i, i'),
+   sigma_j(i) = +1 for bond j - 1 (b_{j-1} = R_j - R_{j-1}) and -1 for bond j */
+__host__ __device__ static inline void ofc_band_bead(const ofc_elastic &e, const double *R, int j, double *band)
+{
+  for (int o = 0; o < 5; o++) {
+    double    *blk = &band[(5 * (size_t)j + o) * 9];
+    const int  k   = j + o - 2;
+    for (int q = 0; q < 9; q++) blk[q] = 0;
+    if (k < 0 || k >= e.N) continue;
+    for (int bi = 0; bi < 2; bi++) {
+      const int i = j - 1 + bi; /* bond j - 1 (sign +1), then bond j (-1) */
+      if (i < 0 || i > e.N - 2) continue;
+      for (int bk = 0; bk < 2; bk++) {
+        const int ip = k - 1 + bk;
+        double    H[9];
+        if (ip < 0 || ip > e.N - 2 || ip - i > 1 || i - ip > 1) continue;
+        ofc_band_hess(e, R, i, ip, H);
+        const double sg = (bi ? -1.0 : 1.0) * (bk ? -1.0 : 1.0);
+        for (int q = 0; q < 9; q++) blk[q] -= sg * H[q];
+      }
+    }
+  }
+}
+
+__global__ void ofc_band_kernel(ofc_elastic e, const double *__restrict__ R, double *__restrict__ band)
+{
+  const int j = blockIdx.x * blockDim.x + threadIdx.x;
+  if (j < e.N) ofc_band_bead(e, R, j, band);
+}
+
 /* ------------------------------------------------------------------ kernels */
 
 #define OFC_STEP_BX 128 /* beads i per block of the block kernel (threads), one column bead k per grid row */
@@ -445,6 +549,8 @@ struct ofcuda_step {
   int               fsingular; /* what that factor found */
   int               fskip;     /* the running factor reuses the first */
   double           *dst, *hst; /* the resident step's vectors and squared norms; pinned staging for its X0 and out */
+  ofc_elastic       el;        /* set_elastic: the band is built here when assemble gets none */
+  int               el_set;
   int               kplan;     /* corrections each resident solve plans (the stage-by-stage solves plan ncorr) */
   double           *dpar, *hpar; /* the resident step's parameter block (see below), and its pinned staging */
   ofcuda_ctx       *vel;         /* the velocity the resident stages call themselves (ofcuda_step_set_velocity) */
@@ -702,11 +808,15 @@ extern "C" int ofcuda_step_assemble(ofcuda_step *s, const double *R, const doubl
   double               *dR = s->din, *dF = dR + nd, *dGRd = dF + nd, *dband = dGRd + nd;
   const dim3            grid((N + OFC_STEP_BX - 1) / OFC_STEP_BX, N);
 
-  if (hydro != 0 && hydro != 1) return OFC_STEP_ERR_ARG;
+  if ((hydro != 0 && hydro != 1) || (!band && !s->el_set)) return OFC_STEP_ERR_ARG;
   s->lu_valid = 0;
   s->factored = 0;
   s->shift    = shift;
   if (s->host) {
+    if (!band) { /* built here, by the device kernel's per-bead code */
+      for (int j = 0; j < N; j++) ofc_band_bead(s->el, R, j, dband);
+      band = dband;
+    }
     if (s->dim == 2)
       ofc_step_assemble_host<2>(p, R, F, band, dGR, s->dP);
     else
@@ -717,8 +827,13 @@ extern "C" int ofcuda_step_assemble(ofcuda_step *s, const double *R, const doubl
   memcpy(s->hin, R, sizeof(double) * nd);
   memcpy(s->hin + nd, F, sizeof(double) * nd);
   memcpy(s->hin + 2 * nd, dGR, sizeof(double) * nd);
-  memcpy(s->hin + 3 * nd, band, sizeof(double) * 45 * N);
-  OFC_STEP_TRY(cudaMemcpyAsync(s->din, s->hin, sizeof(double) * nin, cudaMemcpyHostToDevice, s->stream));
+  if (band) memcpy(s->hin + 3 * nd, band, sizeof(double) * 45 * N);
+  OFC_STEP_TRY(cudaMemcpyAsync(s->din, s->hin, sizeof(double) * (band ? nin : 3 * (size_t)nd), cudaMemcpyHostToDevice,
+                               s->stream));
+  if (!band) {
+    ofc_band_kernel<<<(N + 127) / 128, 128, 0, s->stream>>>(s->el, dR, dband);
+    OFC_STEP_TRY(cudaGetLastError());
+  }
   if (s->dim == 2) {
     ofc_step_blocks_kernel<2><<<grid, OFC_STEP_BX, 0, s->stream>>>(p, dR, dF, dband, s->dP);
     ofc_step_diag_kernel<2><<<N, OFC_STEP_DT, 0, s->stream>>>(p, dR, dF, dGRd, s->dP);
@@ -727,6 +842,18 @@ extern "C" int ofcuda_step_assemble(ofcuda_step *s, const double *R, const doubl
     ofc_step_diag_kernel<3><<<N, OFC_STEP_DT, 0, s->stream>>>(p, dR, dF, dGRd, s->dP);
   }
   return (int)cudaGetLastError();
+}
+
+extern "C" int ofcuda_step_set_elastic(ofcuda_step *s, double a, double B, double H)
+{
+  if (!(a > 0)) return OFC_STEP_ERR_ARG;
+  s->el.N   = s->N;
+  s->el.dim = s->dim;
+  s->el.a   = a;
+  s->el.kb  = B / a;
+  s->el.ks  = H / a;
+  s->el_set = 1;
+  return 0;
 }
 
 extern "C" int ofcuda_step_get_matrix(ofcuda_step *s, double *P)

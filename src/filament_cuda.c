@@ -113,14 +113,17 @@ PetscErrorCode FilamentCUDAStepAssemble(Filament f, PetscReal t, const PetscReal
   const PetscInt N = f->N, dim = f->dim, n = N * dim;
   PetscReal      G[9], dG[9], *dGR;
   ofcuda_step   *s;
+  const PetscBool host_band = getenv("OFCUDA_HOST_BAND") ? PETSC_TRUE : PETSC_FALSE;
 
   PetscFunctionBeginUser;
   if (!f->band) PetscCall(PetscMalloc1(N * 45 + n, &f->band));
   PetscCall(StepGet(f, &s));
   dGR = f->band + N * 45;
-  /* the O(N) parts on the host, as for the CPU Jacobian: forces, their banded Jacobian, the flow and its rate */
+  /* the forces and the flow's rate on the host, as for the CPU Jacobian; the force band by the step object itself
+     (on the device one kernel, with no band to send), or with $OFCUDA_HOST_BAND set (benchmarks) on the host */
   PetscCall(FilamentForces(f, R, f->F));
-  PetscCall(FilamentForceJacobianBand(f, R, f->band));
+  if (host_band) PetscCall(FilamentForceJacobianBand(f, R, f->band));
+  else OFCUDACall(ofcuda_step_set_elastic(s, f->a, f->B, f->H));
   PetscCall(FilamentFlowGradient(f, t, G));
   PetscCall(FilamentFlowGradientRate(f, t, dG));
   for (PetscInt i = 0; i < N; i++)
@@ -130,7 +133,8 @@ PetscErrorCode FilamentCUDAStepAssemble(Filament f, PetscReal t, const PetscReal
       dGR[i * dim + r] = sum;
     }
   OFCUDACall(
-      ofcuda_step_assemble(s, R, f->F, f->band, dGR, G, f->d, f->mu0, f->hydro == FILAMENT_HYDRO_LOCAL ? 1 : 0, shift));
+      ofcuda_step_assemble(s, R, f->F, host_band ? f->band : NULL, dGR, G, f->d, f->mu0,
+                           f->hydro == FILAMENT_HYDRO_LOCAL ? 1 : 0, shift));
   PetscFunctionReturn(0);
 }
 
