@@ -22,9 +22,14 @@ PETSC_EXTERN PetscErrorCode IOFileDiscard(IOFile *); /* close and remove the tem
 PETSC_EXTERN PetscErrorCode IOPushProgramErrorHandler(const char *prog);
 /* main() of a program whose body is prog_main (which initializes and finalizes): PETSc calls MPI_Abort() for an
    error that reaches a function named main, with Open MPI's abort banner after the message; an error returned by
-   prog_main instead finalizes (fin: PetscFinalize or SlepcFinalize) and exits with the error code. With several
-   ranks the others may wait in a collective call, so there the error still aborts them all. */
-PETSC_EXTERN int IOProgramMain(int (*prog_main)(int, char **), PetscErrorCode (*fin)(void), int argc, char **argv);
+   prog_main instead destroys what the program had built (destroy(ctx), where destroy is not NULL), finalizes (fin:
+   PetscFinalize or SlepcFinalize, so that -malloc_dump lists nothing) and exits with the error code. ctx is the
+   program's context, the struct that holds every object it owns; prog_main gets it too, and its normal end calls
+   destroy(ctx) itself. destroy must take objects never created or only partly set up. With several ranks the
+   others may wait in a collective call, so there the error still aborts them all (no clean-up, no dump). */
+typedef int (*IOProgramFn)(int, char **, void *ctx);
+PETSC_EXTERN int IOProgramMain(IOProgramFn prog_main, PetscErrorCode (*destroy)(void *ctx), void *ctx,
+                               PetscErrorCode (*fin)(void), int argc, char **argv);
 
 /* SIGINT and SIGTERM set a flag that the programs check at safe points (a Newton iteration, a continuation point,
    a sweep period, an evolution snapshot), where they save what they have and stop; a second signal ends the

@@ -128,9 +128,14 @@ PetscErrorCode ContinuationWrite(Continuation c, IOFile f)
   PetscFunctionReturn(0);
 }
 
-/* Restart from row k of a branch file: the point, its tangent, next step and multipliers, so that the run goes
-   on exactly as the one that wrote the file. */
-PetscErrorCode ContinuationSetStartFromFile(Continuation c, const char *spec)
+/* The tables of a branch file that a restart reads, and a copy of its point: the caller frees them, also after an
+   error (a point out of range, another N, a located point: user errors that end the program, which -malloc_dump
+   then finds with nothing left) */
+typedef struct {
+  PetscReal *tab, *x, *t, *mult, *v, *y;
+} RestartTables;
+
+static PetscErrorCode StartFromFile(Continuation c, const char *spec, RestartTables *b)
 {
   char       path[PETSC_MAX_PATH_LEN], *colon;
   PetscInt   k, rows, cols, r2, c2, nc;
@@ -152,7 +157,8 @@ PetscErrorCode ContinuationSetStartFromFile(Continuation c, const char *spec)
                spec);
     *colon = '\0';
   }
-  PetscCall(IOReadTable(path, "/branch", "points", &rows, &cols, &tab));
+  PetscCall(IOReadTable(path, "/branch", "points", &rows, &cols, &b->tab));
+  tab = b->tab;
   PetscCheck(cols >= 13 && cols <= 15, PETSC_COMM_SELF, PETSC_ERR_FILE_UNEXPECTED,
              "-cont_restart %s: /branch/points has %" PetscInt_FMT
              " columns, expected 15 (or 13, 14: older files without legs or turn)",
@@ -162,13 +168,16 @@ PetscErrorCode ContinuationSetStartFromFile(Continuation c, const char *spec)
              "-cont_restart %s: point %lld out of range [-%" PetscInt_FMT ", %" PetscInt_FMT ")", spec, kin, rows,
              rows);
   k = (PetscInt)(kin < 0 ? kin + rows : kin);
-  PetscCall(IOReadTable(path, "/branch", "x", &r2, &c2, &x));
+  PetscCall(IOReadTable(path, "/branch", "x", &r2, &c2, &b->x));
+  x = b->x;
   PetscCheck(c2 == c->m, PETSC_COMM_SELF, PETSC_ERR_FILE_UNEXPECTED,
              "-cont_restart %s: the file's orbits have %" PetscInt_FMT " unknowns, this run %" PetscInt_FMT
              ": pass the file's -N/-orbit_space",
              spec, c2, c->m);
-  PetscCall(IOReadTable(path, "/branch", "tangents", &r2, &c2, &t));
-  PetscCall(IOReadTable(path, "/branch", "multipliers", &r2, &c2, &mult));
+  PetscCall(IOReadTable(path, "/branch", "tangents", &r2, &c2, &b->t));
+  PetscCall(IOReadTable(path, "/branch", "multipliers", &r2, &c2, &b->mult));
+  t    = b->t;
+  mult = b->mult;
   {
     const PetscReal *row = &tab[k * nc];
     PetscCheck((PetscInt)row[1] == c->br[0].p, PETSC_COMM_SELF, PETSC_ERR_ARG_INCOMP,
@@ -203,11 +212,13 @@ PetscErrorCode ContinuationSetStartFromFile(Continuation c, const char *spec)
       st->pt = pt;
     } else { /* the located point is this run's point 0, and the branch that leaves it the run's start */
       PetscReal *v, *y;
-      PetscCall(IOReadTable(path, "/branch", "vectors", &r2, &c2, &v));
+      PetscCall(IOReadTable(path, "/branch", "vectors", &r2, &c2, &b->v));
+      v = b->v;
       PetscCheck(c2 == c->m, PETSC_COMM_SELF, PETSC_ERR_FILE_UNEXPECTED,
                  "-cont_restart %s: /branch/vectors has %" PetscInt_FMT " columns, expected %" PetscInt_FMT, spec, c2,
                  c->m);
-      PetscCall(PetscMalloc1(c->m + 1, &y)); /* not c->tmp: the solves in ContQueueSwitch() use it */
+      PetscCall(PetscMalloc1(c->m + 1, &b->y)); /* not c->tmp: the solves in ContQueueSwitch() use it */
+      y = b->y;
       PetscCall(PetscArraycpy(y, c->tmp, c->m + 1));
       const PetscInt n0 = c->nstarts;
       pt.type   = type;
@@ -218,46 +229,72 @@ PetscErrorCode ContinuationSetStartFromFile(Continuation c, const char *spec)
       PetscCheck(c->nstarts == n0 + 1, PETSC_COMM_SELF, PETSC_ERR_ARG_WRONG,
                  "-cont_restart %s: no direction off the %s of point %" PetscInt_FMT, spec,
                  ContinuationPointTypes[type], k);
-      PetscCall(PetscFree(y));
-      PetscCall(PetscFree(v));
     }
   }
-  PetscCall(PetscFree(tab));
-  PetscCall(PetscFree(x));
-  PetscCall(PetscFree(t));
-  PetscCall(PetscFree(mult));
+  PetscFunctionReturn(0);
+}
+
+/* Restart from row k of a branch file: the point, its tangent, next step and multipliers, so that the run goes
+   on exactly as the one that wrote the file. */
+PetscErrorCode ContinuationSetStartFromFile(Continuation c, const char *spec)
+{
+  RestartTables  b = {NULL, NULL, NULL, NULL, NULL, NULL};
+  PetscErrorCode ierr;
+
+  PetscFunctionBeginUser;
+  ierr = StartFromFile(c, spec, &b);
+  PetscCall(PetscFree(b.tab));
+  PetscCall(PetscFree(b.x));
+  PetscCall(PetscFree(b.t));
+  PetscCall(PetscFree(b.mult));
+  PetscCall(PetscFree(b.v));
+  PetscCall(PetscFree(b.y));
+  PetscCall(ierr); /* reported already */
   PetscFunctionReturn(0);
 }
 
 /* -cont_known: the points of the earlier branch files named by the option, for JoinsBranch (same unknowns as this
    run). */
+static PetscErrorCode ReadKnownFile(Continuation c, PetscInt f, PetscReal **ptab, PetscReal **px)
+{
+  const char *file = c->known_files[f];
+  PetscInt    rows, cols, r2, c2;
+  PetscReal  *tab, *x;
+
+  PetscFunctionBeginUser;
+  IOCallOption("-cont_known", IOReadTable(file, "/branch", "points", &rows, &cols, ptab));
+  tab = *ptab;
+  PetscCheck(cols >= 13 && cols <= 15, PETSC_COMM_SELF, PETSC_ERR_FILE_UNEXPECTED,
+             "-cont_known %s: /branch/points has %" PetscInt_FMT " columns, expected 15 (or 13, 14: older files)",
+             file, cols);
+  IOCallOption("-cont_known", IOReadTable(file, "/branch", "x", &r2, &c2, px));
+  x = *px;
+  PetscCheck(c2 == c->m && r2 == rows, PETSC_COMM_SELF, PETSC_ERR_FILE_UNEXPECTED,
+             "-cont_known %s: the file's orbits have %" PetscInt_FMT " unknowns, this run %" PetscInt_FMT
+             ": pass the file's -N/-orbit_space",
+             file, c2, c->m);
+  PetscCall(PetscRealloc(sizeof(PetscReal) * 5 * (c->nknown + rows), &c->known_pts));
+  PetscCall(PetscRealloc(sizeof(PetscReal) * c->m * (c->nknown + rows), &c->known_x));
+  for (PetscInt i = 0; i < rows; i++) {
+    PetscReal *k = &c->known_pts[5 * (c->nknown + i)];
+    k[0] = f, k[1] = tab[i * cols], k[2] = tab[i * cols + 1], k[3] = cols > 13 ? tab[i * cols + 13] : 1,
+    k[4] = PetscLogReal(tab[i * cols + 3]);
+  }
+  PetscCall(PetscArraycpy(&c->known_x[c->nknown * c->m], x, rows * c->m));
+  c->nknown += rows;
+  PetscFunctionReturn(0);
+}
+
+/* the tables of each file are freed here, also after an error (another N: a user error that ends the program) */
 PetscErrorCode ContReadKnown(Continuation c)
 {
   PetscFunctionBeginUser;
   for (PetscInt f = 0; f < c->nknown_files; f++) {
-    const char *file = c->known_files[f];
-    PetscInt    rows, cols, r2, c2;
-    PetscReal  *tab, *x;
-    IOCallOption("-cont_known", IOReadTable(file, "/branch", "points", &rows, &cols, &tab));
-    PetscCheck(cols >= 13 && cols <= 15, PETSC_COMM_SELF, PETSC_ERR_FILE_UNEXPECTED,
-               "-cont_known %s: /branch/points has %" PetscInt_FMT " columns, expected 15 (or 13, 14: older files)",
-               file, cols);
-    IOCallOption("-cont_known", IOReadTable(file, "/branch", "x", &r2, &c2, &x));
-    PetscCheck(c2 == c->m && r2 == rows, PETSC_COMM_SELF, PETSC_ERR_FILE_UNEXPECTED,
-               "-cont_known %s: the file's orbits have %" PetscInt_FMT " unknowns, this run %" PetscInt_FMT
-               ": pass the file's -N/-orbit_space",
-               file, c2, c->m);
-    PetscCall(PetscRealloc(sizeof(PetscReal) * 5 * (c->nknown + rows), &c->known_pts));
-    PetscCall(PetscRealloc(sizeof(PetscReal) * c->m * (c->nknown + rows), &c->known_x));
-    for (PetscInt i = 0; i < rows; i++) {
-      PetscReal *k = &c->known_pts[5 * (c->nknown + i)];
-      k[0] = f, k[1] = tab[i * cols], k[2] = tab[i * cols + 1], k[3] = cols > 13 ? tab[i * cols + 13] : 1,
-      k[4] = PetscLogReal(tab[i * cols + 3]);
-    }
-    PetscCall(PetscArraycpy(&c->known_x[c->nknown * c->m], x, rows * c->m));
-    c->nknown += rows;
+    PetscReal     *tab = NULL, *x = NULL;
+    PetscErrorCode ierr = ReadKnownFile(c, f, &tab, &x);
     PetscCall(PetscFree(tab));
     PetscCall(PetscFree(x));
+    PetscCall(ierr); /* reported already */
   }
   PetscFunctionReturn(0);
 }

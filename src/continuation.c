@@ -415,29 +415,22 @@ static PetscErrorCode StopIfJoined(Continuation c, const Start *st, const PetscR
 /* One branch from its start: the first point (StartAtPoint, or ContSwitchFirstStep off a branch point or period
    doubling), then up to -cont_max_steps steps, each with the special points it crossed located and appended before
    its own point. */
-static PetscErrorCode RunBranch(Continuation c, Start *st)
+static PetscErrorCode BranchSteps(Continuation c, Start *st, PetscReal y[], PetscReal t[], PetscReal yn[], PetscReal tn[],
+                                  PetscReal d[], PetscReal b[])
 {
-  const PetscInt    m = c->m;
-  PetscReal        *y, *t, *yn, *tn, *d, *b, ds = st->ds;
+  const PetscInt    m  = c->m;
+  PetscReal         ds = st->ds;
   ContinuationPoint p0 = {0}, p1 = {0};
   PetscInt          its;
   PetscBool         ok;
 
   PetscFunctionBeginUser;
-  c->cur   = st->branch;
-  c->label = c->nlabels++;
-  /* a refinement (RefineProducts) holds for the branch it was made on */
-  PetscCall(StrobeResetDerivativeStep(CurStrobe(c)));
-  PetscCall(PetscMalloc6(m + 1, &y, m + 1, &t, m + 1, &yn, m + 1, &tn, m + 1, &d, m + 1, &b));
   PetscCall(PetscArraycpy(y, st->y, m + 1));
   c->lin_valid = PETSC_FALSE;
   if (st->pt.nmult > 0 || st->from == CONT_POINT_START) PetscCall(StartAtPoint(c, st, y, t, b, ds, &p0));
   else {
     PetscCall(ContSwitchFirstStep(c, st, y, t, yn, d, b, &ds, &p0, &ok));
-    if (!ok) {
-      PetscCall(PetscFree6(y, t, yn, tn, d, b));
-      PetscFunctionReturn(0);
-    }
+    if (!ok) PetscFunctionReturn(0);
   }
   for (PetscInt step = 0; step < c->max_steps; step++) {
     PetscCall(TakeStep(c, y, t, &p0, &ds, yn, tn, d, b, &p1, &its, &ok));
@@ -468,7 +461,26 @@ static PetscErrorCode RunBranch(Continuation c, Start *st)
     p0 = p1;
     if (p1.type == CONT_POINT_END) break;
   }
+  PetscFunctionReturn(0);
+}
+
+/* The work space of BranchSteps is freed here also after an error: a signal stops the run inside a step
+   (PETSC_ERR_SIG), and the program ends with -malloc_dump listing nothing. */
+static PetscErrorCode RunBranch(Continuation c, Start *st)
+{
+  const PetscInt m = c->m;
+  PetscReal     *y, *t, *yn, *tn, *d, *b;
+  PetscErrorCode ierr;
+
+  PetscFunctionBeginUser;
+  c->cur   = st->branch;
+  c->label = c->nlabels++;
+  /* a refinement (RefineProducts) holds for the branch it was made on */
+  PetscCall(StrobeResetDerivativeStep(CurStrobe(c)));
+  PetscCall(PetscMalloc6(m + 1, &y, m + 1, &t, m + 1, &yn, m + 1, &tn, m + 1, &d, m + 1, &b));
+  ierr = BranchSteps(c, st, y, t, yn, tn, d, b);
   PetscCall(PetscFree6(y, t, yn, tn, d, b));
+  PetscCall(ierr); /* reported already */
   PetscFunctionReturn(0);
 }
 

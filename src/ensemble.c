@@ -303,7 +303,7 @@ PetscErrorCode EnsembleSetFromOptions(Ensemble e)
   e->cfg.emulate = e->fil[0]->step_emulate; /* member 0's settings are the defaults */
   e->cfg.solver  = e->fil[0]->step_solver;
   PetscOptionsBegin(PETSC_COMM_SELF, "integ_", "Time integration of an ensemble of filaments", "Ensemble");
-  PetscCall(IntegratorCommonRead(PetscOptionsObject, &e->cfg));
+  PetscCall(OFOptionsCall(IntegratorCommonRead(PetscOptionsObject, &e->cfg))); /* its checks end the block */
   PetscCall(OFOptionsEnum("-frame", "Axes of the integration: an ensemble integrates in the lab's only (auto: lab)", "", IntegratorFrames, (PetscEnum)frame, (PetscEnum *)&frame, NULL));
   PetscOptionsEnd();
   PetscCheck(frame != INTEGRATOR_FRAME_COROTATING, PETSC_COMM_SELF, PETSC_ERR_SUP, "-integ_frame corotating: an ensemble (-sweep_batch, -orbit_fd_batch) integrates in lab axes only, use -integ_frame lab or no batch");

@@ -219,9 +219,10 @@ PetscErrorCode IOOptionError(const char *opt, PetscErrorCode ierr)
   SETERRQ(PETSC_COMM_SELF, ierr, "%s: %s", opt, msg);
 }
 
-int IOProgramMain(int (*prog_main)(int, char **), PetscErrorCode (*fin)(void), int argc, char **argv)
+int IOProgramMain(IOProgramFn prog_main, PetscErrorCode (*destroy)(void *), void *ctx, PetscErrorCode (*fin)(void),
+                  int argc, char **argv)
 {
-  int         rc = prog_main(argc, argv);
+  int         rc = prog_main(argc, argv, ctx);
   PetscBool   init = PETSC_FALSE, done = PETSC_TRUE;
   PetscMPIInt size = 1;
 
@@ -230,6 +231,7 @@ int IOProgramMain(int (*prog_main)(int, char **), PetscErrorCode (*fin)(void), i
   if (rc < 0 || rc > 255 || PetscInitialized(&init) || PetscFinalized(&done) || !init || done) return rc;
   (void)MPI_Comm_size(PETSC_COMM_WORLD, &size);
   if (size > 1) (void)MPI_Abort(PETSC_COMM_WORLD, rc);
+  if (destroy) (void)destroy(ctx); /* an error here is reported by the handler; the exit code stays the first one */
   (void)fin();
   return rc;
 }

@@ -195,6 +195,17 @@ PetscErrorCode OrbitSetFromOptions(Orbit o)
   PetscFunctionReturn(0);
 }
 
+/* the orbit of a -orbit_deflate file, read through pos[] (the filament's state size) */
+static PetscErrorCode AddDeflationFile(Orbit o, const char *file, PetscReal pos[])
+{
+  PetscFunctionBeginUser;
+  IOCallOption("-orbit_deflate", IOReadState(o->fil, file, pos, NULL, NULL, 0));
+  PetscCall(StrobeFromPositions(o->strobe, pos, &o->defl[o->ndefl * o->m]));
+  o->dradius2[o->ndefl] = -1;
+  o->ndefl++;
+  PetscFunctionReturn(0);
+}
+
 /* The solution and work arrays, the Newton layer's, and the orbits of the -orbit_deflate files. Called by the
    functions that need it where the program did not. */
 PetscErrorCode OrbitSetUp(Orbit o)
@@ -210,14 +221,13 @@ PetscErrorCode OrbitSetUp(Orbit o)
   PetscCall(NewtonSetUp(o->newton));
   PetscCall(NewtonGetSNES(o->newton, &snes));
   PetscCall(SNESSetConvergenceHistory(snes, o->hist, o->hist_its, 256, PETSC_FALSE));
-  for (PetscInt i = 0; i < o->ndefl_files; i++) {
-    PetscReal *pos;
+  if (o->ndefl_files) { /* pos is freed also after an error (an unreadable file: a user error that ends the program) */
+    PetscReal     *pos;
+    PetscErrorCode ierr = 0;
     PetscCall(PetscMalloc1(o->n, &pos));
-    IOCallOption("-orbit_deflate", IOReadState(o->fil, o->defl_files[i], pos, NULL, NULL, 0));
-    PetscCall(StrobeFromPositions(o->strobe, pos, &o->defl[o->ndefl * o->m]));
-    o->dradius2[o->ndefl] = -1;
-    o->ndefl++;
+    for (PetscInt i = 0; i < o->ndefl_files && !ierr; i++) ierr = AddDeflationFile(o, o->defl_files[i], pos);
     PetscCall(PetscFree(pos));
+    PetscCall(ierr); /* reported already */
   }
   PetscFunctionReturn(0);
 }
@@ -288,17 +298,16 @@ static PetscErrorCode OrbitGuessPhase(Orbit o, const char *spec, PetscInt nper, 
   PetscFunctionReturn(0);
 }
 
-PetscErrorCode OrbitSetGuessFromString(Orbit o, const char *spec_in)
+/* The guess of spec: positions R and the unknowns x (work space of the caller, which frees it and *pends also
+   after an error: a bad spec or an unreadable file is a user error that ends the program, and -malloc_dump then
+   lists nothing). *pends, *pnper: evolve:<n>'s curvature at the n + 1 period ends and n. */
+static PetscErrorCode GuessFromString(Orbit o, const char *spec, PetscReal R[], PetscReal x[], PetscReal **pends,
+                                      PetscInt *pnper)
 {
-  PetscReal  *R, *x, T;
-  Integrator  in;
-  PetscReal  *ends = NULL; /* evolve:<n>: the curvature at the n + 1 period ends, for OrbitGuessPhase() */
-  PetscInt    nper = 0;
-  char        spec[sizeof(o->guess)]; /* a copy: spec_in may be o->guess, which OrbitSetGuess() overwrites */
+  PetscReal  T;
+  Integrator in;
 
   PetscFunctionBeginUser;
-  PetscCall(PetscStrncpy(spec, spec_in, sizeof(spec)));
-  PetscCall(PetscMalloc2(o->n, &R, o->m, &x));
   PetscCall(StrobeGetIntegrator(o->strobe, &in));
   PetscCall(FilamentGetPeriod(o->fil, &T));
   if (!strncmp(spec, "evolve:", 7)) {
@@ -314,12 +323,14 @@ PetscErrorCode OrbitSetGuessFromString(Orbit o, const char *spec_in)
     PetscCheck(errno != ERANGE && n <= nmax, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE,
                "-orbit_guess %s: out of range: evolve:<n> is at most %lld periods at -N %" PetscInt_FMT, spec, nmax,
                o->fil->N);
-    nper = (PetscInt)n;
-    PetscReal rtol, atol;
+    const PetscInt nper = (PetscInt)n;
+    PetscReal     *ends, rtol, atol;
+    *pnper = nper;
     PetscCall(FilamentInitialState(o->fil, R));
     PetscCall(StrobeGetAccuracy(o->strobe, &rtol, &atol));
     if (rtol < 1e-6) PetscCall(StrobeSetAccuracy(o->strobe, 1e-6, atol * 1e-6 / rtol)); /* a guess needs no more */
-    PetscCall(PetscMalloc1((nper + 1) * (o->fil->N - 2), &ends));
+    PetscCall(PetscMalloc1((nper + 1) * (o->fil->N - 2), pends));
+    ends = *pends;
     PetscCall(FilamentCurvature(o->fil, R, ends));
     for (PetscInt k = 0; k < nper; k++) {
       PetscCall(IntegratorIntegrate(in, k * T, (k + 1) * T, R, R));
@@ -357,6 +368,26 @@ PetscErrorCode OrbitSetGuessFromString(Orbit o, const char *spec_in)
     PetscCall(StrobeFromPositions(o->strobe, R, x));
     PetscCall(PetscFree(kappa));
   } else SETERRQ(PETSC_COMM_SELF, PETSC_ERR_ARG_WRONG, "-orbit_guess %s: must be evolve:<n>, file:<path.h5>[:row], mode:<k> or straight", spec);
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode OrbitSetGuessFromString(Orbit o, const char *spec_in)
+{
+  PetscReal     *R, *x;
+  PetscReal     *ends = NULL; /* evolve:<n>: the curvature at the n + 1 period ends, for OrbitGuessPhase() */
+  PetscInt       nper = 0;
+  char           spec[sizeof(o->guess)]; /* a copy: spec_in may be o->guess, which OrbitSetGuess() overwrites */
+  PetscErrorCode ierr;
+
+  PetscFunctionBeginUser;
+  PetscCall(PetscStrncpy(spec, spec_in, sizeof(spec)));
+  PetscCall(PetscMalloc2(o->n, &R, o->m, &x));
+  ierr = GuessFromString(o, spec, R, x, &ends, &nper);
+  if (ierr) { /* reported already */
+    PetscCall(PetscFree(ends));
+    PetscCall(PetscFree2(R, x));
+    PetscCall(ierr);
+  }
   PetscCall(OrbitSetGuess(o, x)); /* clears the note of an earlier guess */
   PetscCall(PetscStrncpy(o->guess, spec, sizeof(o->guess)));
   if (nper >= 2) PetscCall(OrbitGuessPhase(o, spec, nper, ends));

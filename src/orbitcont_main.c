@@ -47,12 +47,33 @@ static PetscErrorCode StopContinuation(void *ctx, int sig)
           IOSignalName(sig), path, n, path, n - 1);
 }
 
-static int ProgramMain(int argc, char **argv)
-{
+/* every object the program owns: ProgramDestroy destroys them at its end and, through IOProgramMain, after an
+   error (each Destroy takes an object that is NULL or only partly set up) */
+typedef struct {
   ProgramMap   map;
+  Continuation cont;       /* the branch of the start being run */
+  Orbit        orbit;      /* its starting orbit, while it is solved */
+  char        *starts[16]; /* -cont_starts (NULL where not given) */
+} ProgramCtx;
+
+static PetscErrorCode ProgramDestroy(void *ctx)
+{
+  ProgramCtx *c = (ProgramCtx *)ctx;
+
+  PetscFunctionBeginUser;
+  PetscCall(OrbitDestroy(&c->orbit));
+  PetscCall(ContinuationDestroy(&c->cont));
+  for (size_t i = 0; i < sizeof(c->starts) / sizeof(c->starts[0]); i++) PetscCall(PetscFree(c->starts[i]));
+  PetscCall(ProgramMapDestroy(&c->map));
+  PetscFunctionReturn(0);
+}
+
+static int ProgramMain(int argc, char **argv, void *ctx)
+{
+  ProgramCtx  *c       = (ProgramCtx *)ctx;
   StrobeFDType central = STROBE_FD_CENTRAL;
   PetscInt     p = 1, nstarts = 16;
-  char         out[PETSC_MAX_PATH_LEN] = "", restart[PETSC_MAX_PATH_LEN] = "", *starts[16];
+  char         out[PETSC_MAX_PATH_LEN] = "", restart[PETSC_MAX_PATH_LEN] = "", **starts = c->starts;
   PetscBool    overwrite = PETSC_FALSE, quiet = PETSC_FALSE, has_restart, has_starts, want_help;
   PetscMPIInt  rank, size;
   PetscReal    mu;
@@ -83,21 +104,22 @@ static int ProgramMain(int argc, char **argv)
     PetscCall(IOCheckOutput("-o", path, overwrite)); /* before any work */
   }
 
-  PetscCall(ProgramMapCreate(p, &central, &map)); /* correctors next to bifurcations (StrobeSetFDType) */
-  PetscCall(StrobeGetMu(map.strobe, &mu));
+  PetscCall(ProgramMapCreate(p, &central, &c->map)); /* correctors next to bifurcations (StrobeSetFDType) */
+  PetscCall(StrobeGetMu(c->map.strobe, &mu));
   if (!quiet && rank == 0) {
-    PetscCall(FilamentView(map.fil, PETSC_VIEWER_STDOUT_SELF));
+    PetscCall(FilamentView(c->map.fil, PETSC_VIEWER_STDOUT_SELF));
     if (has_restart) PetscCall(PetscPrintf(PETSC_COMM_SELF, "  (mu above is the option's; the branch starts at the mu of %s)\n", restart));
-    PetscCall(IntegratorView(map.in, PETSC_VIEWER_STDOUT_SELF));
-    PetscCall(StrobeView(map.strobe, PETSC_VIEWER_STDOUT_SELF));
+    PetscCall(IntegratorView(c->map.in, PETSC_VIEWER_STDOUT_SELF));
+    PetscCall(StrobeView(c->map.strobe, PETSC_VIEWER_STDOUT_SELF));
   }
   if (!want_help) PetscCall(IOInstallSignalHandlers()); /* the branch file stops at the point done (AppendPoint) */
   for (PetscInt i = rank; i < (want_help ? 1 : nstarts) && !IOInterrupted(); i += size) {
     Continuation cont;
     char         path[PETSC_MAX_PATH_LEN + 16];
 
-    PetscCall(StrobeSetMu(map.strobe, mu)); /* the previous start's branch moved it */
-    PetscCall(ContinuationCreate(map.strobe, &cont));
+    PetscCall(StrobeSetMu(c->map.strobe, mu)); /* the previous start's branch moved it */
+    PetscCall(ContinuationCreate(c->map.strobe, &c->cont));
+    cont = c->cont;
     PetscCall(ContinuationSetFromOptions(cont));
     PetscCall(ContinuationSetUp(cont));
     PetscCall(OutputName(out, i, nstarts, path, sizeof(path)));
@@ -108,11 +130,12 @@ static int ProgramMain(int argc, char **argv)
       OrbitInfo          info;
       Vec                X;
       const PetscScalar *x;
-      PetscCall(OrbitCreate(map.strobe, &orbit));
+      PetscCall(OrbitCreate(c->map.strobe, &c->orbit));
+      orbit = c->orbit;
       PetscCall(OrbitSetFromOptions(orbit));
       if (want_help) {
-        PetscCall(OrbitDestroy(&orbit));
-        PetscCall(ContinuationDestroy(&cont));
+        PetscCall(OrbitDestroy(&c->orbit));
+        PetscCall(ContinuationDestroy(&c->cont));
         break; /* every option is registered by now */
       }
       PetscCall(OrbitSetUp(orbit));
@@ -133,15 +156,15 @@ static int ProgramMain(int argc, char **argv)
       if (!info.converged) {
         PetscCall(PetscPrintf(PETSC_COMM_SELF, "orbitcont: the starting orbit (start %" PetscInt_FMT ") did not converge (%s); no branch from it\n", i, SNESConvergedReasons[info.reason]));
         status = 3;
-        PetscCall(OrbitDestroy(&orbit));
-        PetscCall(ContinuationDestroy(&cont));
+        PetscCall(OrbitDestroy(&c->orbit));
+        PetscCall(ContinuationDestroy(&c->cont));
         continue;
       }
       PetscCall(OrbitGetSolution(orbit, &X));
       PetscCall(VecGetArrayRead(X, &x));
       PetscCall(ContinuationSetStart(cont, x, mu));
       PetscCall(VecRestoreArrayRead(X, &x));
-      PetscCall(OrbitDestroy(&orbit));
+      PetscCall(OrbitDestroy(&c->orbit));
     }
     {
       SNES snes;
@@ -162,15 +185,16 @@ static int ProgramMain(int argc, char **argv)
       if (fell && !status) status = 5;
       PetscCall(PetscPrintf(PETSC_COMM_SELF, "Wrote branch to %s\n", written));
     }
-    PetscCall(ContinuationDestroy(&cont));
+    PetscCall(ContinuationDestroy(&c->cont));
   }
-  for (PetscInt i = 0; has_starts && i < nstarts; i++) PetscCall(PetscFree(starts[i]));
-  PetscCall(ProgramMapDestroy(&map));
+  PetscCall(ProgramDestroy(c));
   PetscCall(SlepcFinalize());
   return status;
 }
 
 int main(int argc, char **argv)
 {
-  return IOProgramMain(ProgramMain, SlepcFinalize, argc, argv);
+  ProgramCtx ctx = {{NULL, NULL, NULL}, NULL, NULL, {NULL}};
+
+  return IOProgramMain(ProgramMain, ProgramDestroy, &ctx, SlepcFinalize, argc, argv);
 }

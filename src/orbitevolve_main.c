@@ -8,17 +8,41 @@
 #include <tracer.h>
 #include <private/options.h>
 
-static PetscErrorCode EvolveStreaming(Filament, Integrator, Tracer, PetscInt, const char *, const char *, PetscInt, PetscInt, PetscReal, PetscBool, PetscBool);
+/* every object the program owns: ProgramDestroy destroys them at its end and, through IOProgramMain, after an
+   error (each Destroy takes an object that is NULL or only partly set up) */
+typedef struct {
+  Filament   fil;
+  Integrator in;
+  Tracer     trc;
+  IOStream   st;       /* the output, while it is written; after an error it is aborted (it keeps its last flush) */
+  PetscReal *A, *B, *kappa; /* the states of a snapshot interval and the curvature (one allocation) */
+} ProgramCtx;
+
+static PetscErrorCode ProgramDestroy(void *ctx)
+{
+  ProgramCtx *c = (ProgramCtx *)ctx;
+
+  PetscFunctionBeginUser;
+  PetscCall(IOStreamAbort(&c->st));
+  PetscCall(PetscFree3(c->A, c->B, c->kappa));
+  PetscCall(TracerDestroy(&c->trc));
+  PetscCall(IntegratorDestroy(&c->in));
+  PetscCall(FilamentDestroy(&c->fil));
+  PetscFunctionReturn(0);
+}
+
+static PetscErrorCode EvolveStreaming(ProgramCtx *, PetscBool, PetscInt, const char *, const char *, PetscInt, PetscInt, PetscReal, PetscBool, PetscBool);
 
 static const char help[] = "orbitevolve: time evolution of an elastic filament in periodically driven Stokes flow.\n"
                            "  orbitevolve [model options] -periods n [-strobe m] -o run.h5\n";
 
-static int ProgramMain(int argc, char **argv)
+static int ProgramMain(int argc, char **argv, void *ctx)
 {
-  Filament   fil;
-  Integrator in;
-  Tracer     trc;
-  PetscBool  tracers;
+  ProgramCtx *c = (ProgramCtx *)ctx;
+  Filament    fil;
+  Integrator  in;
+  Tracer      trc;
+  PetscBool   tracers;
   PetscInt   release = -1; /* snapshot index at which the tracers are released */
   PetscInt   periods = 1, strobe = 1;
   char       out[PETSC_MAX_PATH_LEN + 64] = "", init[PETSC_MAX_PATH_LEN] = "straight";
@@ -29,7 +53,8 @@ static int ProgramMain(int argc, char **argv)
   PetscCall(PetscInitialize(&argc, &argv, NULL, help));
   PetscCall(IOPushProgramErrorHandler("orbitevolve")); /* one line for a bad option or file */
   setvbuf(stdout, NULL, _IOLBF, 0); /* a run's report reaches a redirected log line by line: runs take hours and may be killed (a time limit), and block buffering lost the whole report */
-  PetscCall(FilamentCreate(PETSC_COMM_SELF, &fil));
+  PetscCall(FilamentCreate(PETSC_COMM_SELF, &c->fil));
+  fil = c->fil;
   PetscCall(FilamentSetFromOptions(fil));
   PetscOptionsBegin(PETSC_COMM_WORLD, NULL, "orbitevolve", "");
   PetscCall(OFOptionsInt("-periods", "Number of forcing periods to integrate (>= 1)", "", periods, &periods, NULL));
@@ -50,14 +75,12 @@ static int ProgramMain(int argc, char **argv)
     PetscCall(PetscOptionsHasHelp(NULL, &help));
     if (help) { /* -help lists the integrator's and the tracers' options too, and runs nothing */
       PetscCall(FilamentSetUp(fil));
-      PetscCall(IntegratorCreate(fil, &in));
-      PetscCall(IntegratorSetFromOptions(in));
-      PetscCall(IntegratorSetUp(in));
-      PetscCall(TracerCreate(fil, &trc));
-      PetscCall(TracerSetFromOptions(trc));
-      PetscCall(TracerDestroy(&trc));
-      PetscCall(IntegratorDestroy(&in));
-      PetscCall(FilamentDestroy(&fil));
+      PetscCall(IntegratorCreate(fil, &c->in));
+      PetscCall(IntegratorSetFromOptions(c->in));
+      PetscCall(IntegratorSetUp(c->in));
+      PetscCall(TracerCreate(fil, &c->trc));
+      PetscCall(TracerSetFromOptions(c->trc));
+      PetscCall(ProgramDestroy(c));
       PetscCall(PetscFinalize());
       return 0;
     }
@@ -65,10 +88,12 @@ static int ProgramMain(int argc, char **argv)
   PetscCheck(out[0], PETSC_COMM_SELF, PETSC_ERR_ARG_WRONG, "-o: an output file name is required (e.g. -o run.h5)");
   PetscCall(IOCheckOutput("-o", out, overwrite)); /* before any work */
   PetscCall(FilamentSetUp(fil));
-  PetscCall(IntegratorCreate(fil, &in));
+  PetscCall(IntegratorCreate(fil, &c->in));
+  in = c->in;
   PetscCall(IntegratorSetFromOptions(in));
   PetscCall(IntegratorSetUp(in));
-  PetscCall(TracerCreate(fil, &trc));
+  PetscCall(TracerCreate(fil, &c->trc));
+  trc = c->trc;
   PetscCall(TracerSetFromOptions(trc));
   PetscCall(TracerIsActive(trc, &tracers));
   if (tracers) {
@@ -79,10 +104,8 @@ static int ProgramMain(int argc, char **argv)
     PetscCall(TracerAttach(trc, in));
   }
   PetscCall(IOInstallSignalHandlers()); /* a signal: flush and stop at the next snapshot */
-  PetscCall(EvolveStreaming(fil, in, tracers ? trc : NULL, release, init, out, periods, strobe, ckpt, progress, quiet));
-  PetscCall(TracerDestroy(&trc));
-  PetscCall(IntegratorDestroy(&in));
-  PetscCall(FilamentDestroy(&fil));
+  PetscCall(EvolveStreaming(c, tracers, release, init, out, periods, strobe, ckpt, progress, quiet));
+  PetscCall(ProgramDestroy(c));
   PetscCall(PetscFinalize());
   return 0;
 }
@@ -116,11 +139,11 @@ static PetscErrorCode TracersBegin(Tracer trc, const char *init, PetscReal t0, c
 
 /* The loop of EvolveStreaming from snapshot 1; on return *R0 is the last state. With tracers (trc), each snapshot
    also records their positions from the release on; the probe samples come from the step monitor. */
-static PetscErrorCode EvolveLoop(Filament fil, Integrator in, Tracer trc, PetscInt release, IOStream st, PetscInt ids[3], const char *out, PetscInt periods, PetscInt strobe, PetscReal ckpt, PetscBool progress, PetscReal t0, PetscReal **pR0, PetscReal **pR1, PetscInt *pnsnap, PetscLogDouble *pstart)
+static PetscErrorCode EvolveLoop(Filament fil, Integrator in, Tracer trc, PetscInt release, IOStream st, PetscInt ids[3], const char *out, PetscInt periods, PetscInt strobe, PetscReal ckpt, PetscBool progress, PetscReal t0, PetscReal **pR0, PetscReal **pR1, PetscReal *kappa, PetscInt *pnsnap, PetscLogDouble *pstart)
 {
   const PetscInt  total = periods * strobe, it = ids[0], ip = ids[1], ik = ids[2];
   PetscInt        N, dim, j0, nsnap = *pnsnap;
-  PetscReal       T, *R0 = *pR0, *R1 = *pR1, *kappa, *sw;
+  PetscReal       T, *R0 = *pR0, *R1 = *pR1, *sw;
   PetscLogDouble  tstart, tnow, tlast, tprog;
   IntegratorStats stats;
   PetscBool       moving = (PetscBool)(trc && release < 0); /* tracers recorded at every snapshot */
@@ -128,7 +151,6 @@ static PetscErrorCode EvolveLoop(Filament fil, Integrator in, Tracer trc, PetscI
   PetscFunctionBeginUser;
   PetscCall(FilamentGetBeads(fil, &N, &dim));
   PetscCall(FilamentGetPeriod(fil, &T));
-  PetscCall(PetscMalloc1(N - 2, &kappa));
   PetscCall(PetscTime(&tstart));
   tlast = tprog = tstart;
   /* snapshot times j T/m from a global index j, so that a restart at snapshot j0 computes the same times */
@@ -169,12 +191,8 @@ static PetscErrorCode EvolveLoop(Filament fil, Integrator in, Tracer trc, PetscI
       PetscCall(IOStreamFlush(st));
       tlast = tnow;
     }
-    if (IOInterrupted() && k < total) {
-      PetscCall(PetscFree(kappa));
-      SETERRQ(PETSC_COMM_SELF, PETSC_ERR_SIG, "interrupted by %s at t = %g: %s holds snapshots 0 .. %" PetscInt_FMT " (go on with -init file:%s)", IOSignalName(IOInterrupted()), (double)tb, out, nsnap - 1, out);
-    }
+    if (IOInterrupted() && k < total) SETERRQ(PETSC_COMM_SELF, PETSC_ERR_SIG, "interrupted by %s at t = %g: %s holds snapshots 0 .. %" PetscInt_FMT " (go on with -init file:%s)", IOSignalName(IOInterrupted()), (double)tb, out, nsnap - 1, out);
   }
-  PetscCall(PetscFree(kappa));
   *pR0    = R0;
   *pR1    = R1;
   *pnsnap = nsnap;
@@ -185,11 +203,16 @@ static PetscErrorCode EvolveLoop(Filament fil, Integrator in, Tracer trc, PetscI
 /* Snapshots stream to the file (IOStream), buffered up to about 4 MiB a table and flushed at every checkpoint, so
    memory is bounded whatever -periods is and a checkpoint writes only the snapshots since the last; the tracers'
    rows and probe samples go the same way (trc, NULL without tracers). A killed run's file holds the snapshots up to
-   its last flush, and -init file:<it> goes on from its last one (with its tracers). */
-static PetscErrorCode EvolveStreaming(Filament fil, Integrator in, Tracer trc, PetscInt release, const char *init, const char *out, PetscInt periods, PetscInt strobe, PetscReal ckpt, PetscBool progress, PetscBool quiet)
+   its last flush, and -init file:<it> goes on from its last one (with its tracers). The stream and the buffers are
+   c's (c->st, c->A, c->B, c->kappa): after an error ProgramDestroy aborts the stream, whose file keeps what its
+   last flush wrote. */
+static PetscErrorCode EvolveStreaming(ProgramCtx *c, PetscBool tracers, PetscInt release, const char *init, const char *out, PetscInt periods, PetscInt strobe, PetscReal ckpt, PetscBool progress, PetscBool quiet)
 {
+  Filament        fil = c->fil;
+  Integrator      in  = c->in;
+  Tracer          trc = tracers ? c->trc : NULL;
   PetscInt        n, N, dim, it, ip, ik, nsnap;
-  PetscReal       T, t0 = 0, *A, *B, *R0, *R1, *kappa;
+  PetscReal       T, t0 = 0, *R0, *R1, *kappa;
   PetscLogDouble  tstart, tnow;
   IOStream        st;
   IntegratorStats stats;
@@ -199,15 +222,17 @@ static PetscErrorCode EvolveStreaming(Filament fil, Integrator in, Tracer trc, P
   PetscCall(FilamentGetStateSize(fil, &n));
   PetscCall(FilamentGetBeads(fil, &N, &dim));
   PetscCall(FilamentGetPeriod(fil, &T));
-  PetscCall(PetscMalloc3(n, &A, n, &B, N - 2, &kappa));
-  R0 = A;
-  R1 = B;
+  PetscCall(PetscMalloc3(n, &c->A, n, &c->B, N - 2, &c->kappa));
+  R0    = c->A;
+  R1    = c->B;
+  kappa = c->kappa;
   if (!strncmp(init, "file:", 5)) IOCallOption("-init", IOReadState(fil, init + 5, R0, &t0, NULL, 0));
   else {
     PetscCheck(!strcmp(init, "straight"), PETSC_COMM_SELF, PETSC_ERR_ARG_WRONG, "-init %s: must be straight or file:<path.h5>[:snapshot]", init);
     PetscCall(FilamentInitialState(fil, R0));
   }
-  PetscCall(IOStreamCreate("-o", out, 4 * 1048576, &st));
+  PetscCall(IOStreamCreate("-o", out, 4 * 1048576, &c->st));
+  st = c->st;
   PetscCall(IOStreamAddTable(st, "/trajectory", "time", 1, 1, &it));
   PetscCall(IOStreamAddTable(st, "/trajectory", "positions", N, dim, &ip));
   PetscCall(IOStreamAddTable(st, "/trajectory", "curvature", N - 2, 1, &ik));
@@ -228,19 +253,13 @@ static PetscErrorCode EvolveStreaming(Filament fil, Integrator in, Tracer trc, P
   PetscCall(IOStreamAppend(st, ip, R0));
   PetscCall(IOStreamAppend(st, ik, kappa));
   {
-    PetscInt       ids[3] = {it, ip, ik};
-    PetscErrorCode ierr   = 0;
-    if (trc) ierr = TracersBegin(trc, init, t0, R0, &release);
-    if (!ierr) ierr = IOStreamEndRecord(st);
+    PetscInt ids[3] = {it, ip, ik};
+    if (trc) PetscCall(TracersBegin(trc, init, t0, R0, &release));
+    PetscCall(IOStreamEndRecord(st));
     nsnap = 1;
-    if (!ierr) ierr = EvolveLoop(fil, in, trc, release, st, ids, out, periods, strobe, ckpt, progress, t0, &R0, &R1, &nsnap, &tstart);
-    if (ierr) { /* reported already; the file keeps what its last flush wrote */
-      PetscCall(IOStreamAbort(&st));
-      PetscCall(PetscFree3(A, B, kappa));
-      return ierr;
-    }
+    PetscCall(EvolveLoop(fil, in, trc, release, st, ids, out, periods, strobe, ckpt, progress, t0, &R0, &R1, kappa, &nsnap, &tstart));
   }
-  PetscCall(IOStreamDestroy(&st));
+  PetscCall(IOStreamDestroy(&c->st));
   PetscCall(PetscTime(&tnow));
   if (!quiet) {
     PetscReal strain, eb, es;
@@ -261,11 +280,13 @@ static PetscErrorCode EvolveStreaming(Filament fil, Integrator in, Tracer trc, P
     }
     PetscCall(PetscPrintf(PETSC_COMM_SELF, "Final state: bending energy %.6e, max bond strain %.3e; wrote %" PetscInt_FMT " snapshots to %s\n", (double)eb, (double)strain, nsnap, out));
   }
-  PetscCall(PetscFree3(A, B, kappa));
+  PetscCall(PetscFree3(c->A, c->B, c->kappa));
   PetscFunctionReturn(0);
 }
 
 int main(int argc, char **argv)
 {
-  return IOProgramMain(ProgramMain, PetscFinalize, argc, argv);
+  ProgramCtx ctx = {NULL, NULL, NULL, NULL, NULL, NULL, NULL};
+
+  return IOProgramMain(ProgramMain, ProgramDestroy, &ctx, PetscFinalize, argc, argv);
 }

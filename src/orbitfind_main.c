@@ -25,12 +25,29 @@ static PetscErrorCode WriteOutput(IOFile f, void *ctx)
   PetscFunctionReturn(0);
 }
 
-static int ProgramMain(int argc, char **argv)
-{
+/* every object the program owns: ProgramDestroy destroys them at its end and, through IOProgramMain, after an
+   error (each Destroy takes an object that is NULL or only partly set up) */
+typedef struct {
   ProgramMap map;
   Orbit      orbit;
-  Stability  stab = NULL;
-  OrbitInfo  info = {0};
+  Stability  stab; /* NULL: -stab 0 */
+} ProgramCtx;
+
+static PetscErrorCode ProgramDestroy(void *ctx)
+{
+  ProgramCtx *c = (ProgramCtx *)ctx;
+
+  PetscFunctionBeginUser;
+  PetscCall(StabilityDestroy(&c->stab));
+  PetscCall(OrbitDestroy(&c->orbit));
+  PetscCall(ProgramMapDestroy(&c->map));
+  PetscFunctionReturn(0);
+}
+
+static int ProgramMain(int argc, char **argv, void *ctx)
+{
+  ProgramCtx *c    = (ProgramCtx *)ctx;
+  OrbitInfo   info = {0};
   PetscInt   p = 1;
   char       out[PETSC_MAX_PATH_LEN] = "";
   PetscBool  overwrite = PETSC_FALSE, dostab = PETSC_TRUE, quiet = PETSC_FALSE;
@@ -53,19 +70,19 @@ static int ProgramMain(int argc, char **argv)
   PetscCheck(p >= 1, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-p %" PetscInt_FMT ": the period must be an integer >= 1", p);
   if (out[0]) PetscCall(IOCheckOutput("-o", out, overwrite)); /* before any work: a solve can take hours */
 
-  PetscCall(ProgramMapCreate(p, NULL, &map));
+  PetscCall(ProgramMapCreate(p, NULL, &c->map));
   if (!quiet) {
-    PetscCall(FilamentView(map.fil, PETSC_VIEWER_STDOUT_SELF));
-    PetscCall(IntegratorView(map.in, PETSC_VIEWER_STDOUT_SELF));
+    PetscCall(FilamentView(c->map.fil, PETSC_VIEWER_STDOUT_SELF));
+    PetscCall(IntegratorView(c->map.in, PETSC_VIEWER_STDOUT_SELF));
   }
-  PetscCall(OrbitCreate(map.strobe, &orbit));
-  PetscCall(OrbitSetFromOptions(orbit));
-  PetscCall(OrbitSetUp(orbit));
-  if (!quiet) PetscCall(StrobeView(map.strobe, PETSC_VIEWER_STDOUT_SELF));
+  PetscCall(OrbitCreate(c->map.strobe, &c->orbit));
+  PetscCall(OrbitSetFromOptions(c->orbit));
+  PetscCall(OrbitSetUp(c->orbit));
+  if (!quiet) PetscCall(StrobeView(c->map.strobe, PETSC_VIEWER_STDOUT_SELF));
   if (dostab) {
-    PetscCall(StabilityCreate(map.strobe, &stab));
-    PetscCall(StabilitySetFromOptions(stab));
-    PetscCall(StabilitySetUp(stab));
+    PetscCall(StabilityCreate(c->map.strobe, &c->stab));
+    PetscCall(StabilitySetFromOptions(c->stab));
+    PetscCall(StabilitySetUp(c->stab));
   }
   {
     PetscBool help;
@@ -76,39 +93,37 @@ static int ProgramMain(int argc, char **argv)
     SNES snes;
     KSP  ksp;
     PetscCall(IOInstallSignalHandlers());
-    PetscCall(OrbitGetSNES(orbit, &snes));
+    PetscCall(OrbitGetSNES(c->orbit, &snes));
     PetscCall(SNESGetKSP(snes, &ksp));
     PetscCall(IOKSPStopOnSignal(ksp));
   }
-  PetscCall(OrbitSolve(orbit));
-  PetscCall(OrbitGetInfo(orbit, &info));
-  PetscCall(OrbitView(orbit, PETSC_VIEWER_STDOUT_SELF));
+  PetscCall(OrbitSolve(c->orbit));
+  PetscCall(OrbitGetInfo(c->orbit, &info));
+  PetscCall(OrbitView(c->orbit, PETSC_VIEWER_STDOUT_SELF));
   /* the orbit is written as soon as it is found (a long stability solve cannot lose it), then again with
      /floquet once the multipliers are known; each write is temp + rename */
   for (PetscInt pass = 0; pass < 2; pass++) {
     if (pass == 1) {
       Vec x;
-      if (!stab || !info.converged || IOInterrupted()) break;
-      PetscCall(OrbitGetSolution(orbit, &x));
-      PetscCall(StabilitySolve(stab, x));
-      PetscCall(StabilityView(stab, PETSC_VIEWER_STDOUT_SELF));
+      if (!c->stab || !info.converged || IOInterrupted()) break;
+      PetscCall(OrbitGetSolution(c->orbit, &x));
+      PetscCall(StabilitySolve(c->stab, x));
+      PetscCall(StabilityView(c->stab, PETSC_VIEWER_STDOUT_SELF));
     }
     if (out[0]) {
-      OutputCtx ctx = {orbit, pass == 1 ? stab : NULL};
+      OutputCtx octx = {c->orbit, pass == 1 ? c->stab : NULL};
       char      path[PETSC_MAX_PATH_LEN + 16], written[PETSC_MAX_PATH_LEN + 64];
       PetscBool fell;
       if (info.converged) PetscCall(PetscStrncpy(path, out, sizeof(path)));
       else PetscCall(PetscSNPrintf(path, sizeof(path), "%s.best.h5", out));
-      PetscCall(IOWriteFile("-o", path, WriteOutput, &ctx, written, sizeof(written), &fell));
+      PetscCall(IOWriteFile("-o", path, WriteOutput, &octx, written, sizeof(written), &fell));
       if (fell) status = 5;
       if (IOInterrupted() && !info.converged) PetscCall(PetscFPrintf(PETSC_COMM_SELF, PETSC_STDERR, "orbitfind: interrupted by %s after %" PetscInt_FMT " Newton iterations; best iterate written to %s\n", IOSignalName(IOInterrupted()), info.newton, written));
       else PetscCall(PetscPrintf(PETSC_COMM_SELF, "%s %s%s\n", info.converged ? "Wrote orbit to" : "Newton failed; best iterate written to", written, pass == 1 ? " (with /floquet)" : ""));
     }
   }
 finish:
-  PetscCall(StabilityDestroy(&stab));
-  PetscCall(OrbitDestroy(&orbit));
-  PetscCall(ProgramMapDestroy(&map));
+  PetscCall(ProgramDestroy(c));
   PetscCall(SlepcFinalize());
   if (IOInterrupted()) return 128 + IOInterrupted(); /* the shell's code for a process ended by that signal */
   return info.converged || info.reason == 0 ? status : 3;
@@ -116,5 +131,7 @@ finish:
 
 int main(int argc, char **argv)
 {
-  return IOProgramMain(ProgramMain, SlepcFinalize, argc, argv);
+  ProgramCtx ctx = {{NULL, NULL, NULL}, NULL, NULL};
+
+  return IOProgramMain(ProgramMain, ProgramDestroy, &ctx, SlepcFinalize, argc, argv);
 }

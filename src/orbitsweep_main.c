@@ -11,9 +11,18 @@ static const char help[] = "orbitsweep: dynamical phases of the filament over a 
                            " -sweep_periods n -sweep_dir DIR\n";
 
 /* exit code: 3 when points failed or are missing, 5 when a point file or the summary went to a fallback file */
-static int ProgramMain(int argc, char **argv)
+/* the program's one object; SweepDestroy takes one that is NULL or only partly set up (IOProgramMain calls it
+   after an error) */
+static PetscErrorCode ProgramDestroy(void *ctx)
 {
-  Sweep     sw;
+  PetscFunctionBeginUser;
+  PetscCall(SweepDestroy((Sweep *)ctx));
+  PetscFunctionReturn(0);
+}
+
+static int ProgramMain(int argc, char **argv, void *ctx)
+{
+  Sweep    *sw = (Sweep *)ctx;
   PetscBool helpflag, quiet, fell = PETSC_FALSE;
   PetscInt  nbad = 0;
 
@@ -24,22 +33,24 @@ static int ProgramMain(int argc, char **argv)
      block buffering lost the whole report */
   setvbuf(stdout, NULL, _IOLBF, 0);
   PetscCall(PetscOptionsHasHelp(NULL, &helpflag));
-  PetscCall(SweepCreate(PETSC_COMM_WORLD, &sw));
-  PetscCall(SweepSetFromOptions(sw));
-  PetscCall(SweepSetUp(sw));
+  PetscCall(SweepCreate(PETSC_COMM_WORLD, sw));
+  PetscCall(SweepSetFromOptions(*sw));
+  PetscCall(SweepSetUp(*sw));
   if (!helpflag) { /* -help lists the options and runs nothing */
-    PetscCall(SweepGetQuiet(sw, &quiet));
-    if (!quiet) PetscCall(SweepView(sw, PETSC_VIEWER_STDOUT_WORLD));
-    PetscCall(SweepRun(sw));
-    PetscCall(SweepGetFailedCount(sw, &nbad));
-    PetscCall(SweepGetWroteFallback(sw, &fell));
+    PetscCall(SweepGetQuiet(*sw, &quiet));
+    if (!quiet) PetscCall(SweepView(*sw, PETSC_VIEWER_STDOUT_WORLD));
+    PetscCall(SweepRun(*sw));
+    PetscCall(SweepGetFailedCount(*sw, &nbad));
+    PetscCall(SweepGetWroteFallback(*sw, &fell));
   }
-  PetscCall(SweepDestroy(&sw));
+  PetscCall(ProgramDestroy(sw));
   PetscCall(PetscFinalize());
   return nbad ? 3 : (fell ? 5 : 0);
 }
 
 int main(int argc, char **argv)
 {
-  return IOProgramMain(ProgramMain, PetscFinalize, argc, argv);
+  Sweep sw = NULL;
+
+  return IOProgramMain(ProgramMain, ProgramDestroy, &sw, PetscFinalize, argc, argv);
 }

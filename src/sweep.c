@@ -970,8 +970,8 @@ PetscErrorCode SweepSetFromOptions(Sweep sw)
   PetscCall(PetscArrayzero(sw->pts, 2 * SWEEP_MAX));
   sw->npt = 2 * SWEEP_MAX;
   PetscOptionsBegin(sw->comm, NULL, "orbitsweep", "");
-  PetscCall(ParseAxis(PetscOptionsObject, sw, 0, "mu", PETSC_TRUE));
-  PetscCall(ParseAxis(PetscOptionsObject, sw, 1, "sigma", PETSC_FALSE));
+  PetscCall(OFOptionsCall(ParseAxis(PetscOptionsObject, sw, 0, "mu", PETSC_TRUE)));
+  PetscCall(OFOptionsCall(ParseAxis(PetscOptionsObject, sw, 1, "sigma", PETSC_FALSE)));
   PetscCall(OFOptionsRealArray("-sweep_points", "Points mu1,sigma1,mu2,sigma2,... (instead of a grid)", "", sw->pts,
                                &sw->npt, &sw->ptset));
   PetscCall(OFOptionsInt("-sweep_periods", "Forcing periods per point (>= 3)", "", sw->periods, &sw->periods, NULL));
@@ -1085,21 +1085,25 @@ static PetscErrorCode SetUpPoints(Sweep sw)
    on every rank, before any work, and the integrator's description (part of every point's signature); rank 0 makes
    the point directory and checks that it and the summary's take files. Under -help: the model's and the
    integrator's options listed, nothing else. */
-PetscErrorCode SweepSetUp(Sweep sw)
+/* The body of SweepSetUp. Point 0's model (fil, in, and with -sweep_batch an ensemble of it, whose options are so
+   checked before any work) is the caller's to destroy, also after an error: a bad model, integrator or ensemble
+   option is a user error that ends the program, and -malloc_dump then lists nothing. */
+static PetscErrorCode SetUpModel(Sweep sw, Filament *pfil, Integrator *pin, Ensemble *pens)
 {
   Filament   fil;
   Integrator in;
 
   PetscFunctionBeginUser;
-  if (sw->setupcalled) PetscFunctionReturn(0);
   if (!sw->help) PetscCall(SetUpPoints(sw));
   if (sw->devsel) PetscCall(SelectDevice(sw->comm));
   if (sw->help) {
-    PetscCall(FilamentCreate(PETSC_COMM_SELF, &fil));
-    PetscCall(FilamentSetFromOptions(fil));
-  } else PetscCall(PointFilament(sw, 0, &fil));
+    PetscCall(FilamentCreate(PETSC_COMM_SELF, pfil));
+    PetscCall(FilamentSetFromOptions(*pfil));
+  } else PetscCall(PointFilament(sw, 0, pfil));
+  fil = *pfil;
   PetscCall(FilamentGetBeads(fil, &sw->N, &sw->dim));
-  PetscCall(IntegratorCreate(fil, &in));
+  PetscCall(IntegratorCreate(fil, pin));
+  in = *pin;
   if (sw->batch > 1) PetscCall(IntegratorSetFrame(in, INTEGRATOR_FRAME_LAB));
   PetscCall(IntegratorSetFromOptions(in));
   PetscCall(IntegratorSetUp(in));
@@ -1125,8 +1129,27 @@ PetscErrorCode SweepSetUp(Sweep sw)
     }
     PetscCall(IOCheckOutput("-sweep_o", sw->summary, PETSC_TRUE));
   }
+  if (sw->batch > 1 && !sw->help) {
+    PetscCall(EnsembleCreate(1, pfil, pens));
+    PetscCall(EnsembleSetFromOptions(*pens));
+  }
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode SweepSetUp(Sweep sw)
+{
+  Filament       fil = NULL;
+  Integrator     in  = NULL;
+  Ensemble       ens = NULL;
+  PetscErrorCode ierr;
+
+  PetscFunctionBeginUser;
+  if (sw->setupcalled) PetscFunctionReturn(0);
+  ierr = SetUpModel(sw, &fil, &in, &ens);
+  PetscCall(EnsembleDestroy(&ens));
   PetscCall(IntegratorDestroy(&in));
   PetscCall(FilamentDestroy(&fil));
+  PetscCall(ierr); /* reported already */
   sw->setupcalled = PETSC_TRUE;
   PetscFunctionReturn(0);
 }

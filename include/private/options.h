@@ -9,6 +9,16 @@
 #include <stdlib.h>
 #include <string.h>
 
+/* An error inside a PetscOptionsBegin() block returns past its PetscOptionsEnd(), which frees the block's title and
+   prefix (PetscOptionsBegin allocates them): every wrapper below ends the block itself before it returns an error,
+   so that a program stopped by a bad option value leaves nothing allocated (-malloc_dump). A block whose query
+   failed is not used again: the error ends the program. */
+static inline PetscErrorCode OFEndOnError_Private(PetscErrorCode ierr, PetscOptionItems *obj)
+{
+  if (ierr) (void)PetscOptionsEnd_Private(obj);
+  return ierr;
+}
+
 static inline PetscErrorCode OFRequireValue_Private(PetscErrorCode ierr, PetscOptionItems *obj, const char opt[])
 {
   char      buf[2];
@@ -48,9 +58,47 @@ static inline PetscErrorCode OFOptionsIntRange_Private(PetscOptionItems *obj, co
   PetscFunctionReturn(0);
 }
 
-#define OFOptionsReal(a, b, c, d, e, f)            OFRequireValue_Private(PetscOptionsReal(a, b, c, d, e, f), PetscOptionsObject, a)
-#define OFOptionsInt(a, b, c, d, e, f)             OFRequireValue_Private(OFOptionsIntRange_Private(PetscOptionsObject, a, b, c, d, e, f), PetscOptionsObject, a)
-#define OFOptionsEnum(a, b, c, d, e, f, g)         OFRequireValue_Private(PetscOptionsEnum(a, b, c, d, e, f, g), PetscOptionsObject, a)
-#define OFOptionsString(a, b, c, d, e, f, g)       OFRequireValue_Private(PetscOptionsString(a, b, c, d, e, f, g), PetscOptionsObject, a)
-#define OFOptionsRealArray(a, b, c, d, e, f)       OFRequireValue_Private(PetscOptionsRealArray(a, b, c, d, e, f), PetscOptionsObject, a)
-#define OFOptionsStringArray(a, b, c, d, e, f)     OFRequireValue_Private(PetscOptionsStringArray(a, b, c, d, e, f), PetscOptionsObject, a)
+/* The value of a choice option is checked against its list first, with PETSc's message: PETSc 3.18's own check
+   (PetscOptionsGetEList) returns its error without freeing the two strings it allocated. */
+static inline PetscErrorCode OFOptionsEnum_Private(PetscOptionItems *obj, const char opt[], const char text[],
+                                                   const char man[], const char *const *list, PetscEnum cur,
+                                                   PetscEnum *val, PetscBool *set)
+{
+  char      buf[256], avail[1024] = "";
+  PetscBool has, found;
+  PetscEnum e;
+
+  PetscFunctionBegin;
+  PetscCall(PetscOptionsGetString(obj->options, obj->prefix, opt, buf, sizeof(buf), &has));
+  if (has && buf[0]) {
+    PetscCall(PetscEnumFind(list, buf, &e, &found));
+    if (!found) {
+      PetscInt n = 0;
+      while (list[n]) n++;
+      for (PetscInt i = 0; i + 2 < n; i++) { /* the names, without the enum's type name and prefix */
+        PetscCall(PetscStrlcat(avail, list[i], sizeof(avail)));
+        PetscCall(PetscStrlcat(avail, " ", sizeof(avail)));
+      }
+      PetscCall(PetscStrtolower(avail));
+      SETERRQ(PETSC_COMM_SELF, PETSC_ERR_USER, "Unknown option %s for -%s%s. Available options: %s", buf,
+              obj->prefix ? obj->prefix : "", opt + 1, avail);
+    }
+  }
+  PetscCall(PetscOptionsEnum_Private(obj, opt, text, man, list, cur, val, set));
+  PetscFunctionReturn(0);
+}
+
+/* A call of a helper that reads options of the enclosing block (it takes PetscOptionsObject) and checks them there:
+   the block is ended when it fails, as by the wrappers below. */
+#define OFOptionsCall(call) OFEndOnError_Private(call, PetscOptionsObject)
+/* a query q of option a: its value required, the block ended when it fails */
+#define OFQuery_Private(q, a) \
+  OFEndOnError_Private(OFRequireValue_Private(q, PetscOptionsObject, a), PetscOptionsObject)
+#define OFOptionsReal(a, b, c, d, e, f)        OFQuery_Private(PetscOptionsReal(a, b, c, d, e, f), a)
+#define OFOptionsInt(a, b, c, d, e, f) \
+  OFQuery_Private(OFOptionsIntRange_Private(PetscOptionsObject, a, b, c, d, e, f), a)
+#define OFOptionsEnum(a, b, c, d, e, f, g) \
+  OFQuery_Private(OFOptionsEnum_Private(PetscOptionsObject, a, b, c, d, e, f, g), a)
+#define OFOptionsString(a, b, c, d, e, f, g)   OFQuery_Private(PetscOptionsString(a, b, c, d, e, f, g), a)
+#define OFOptionsRealArray(a, b, c, d, e, f)   OFQuery_Private(PetscOptionsRealArray(a, b, c, d, e, f), a)
+#define OFOptionsStringArray(a, b, c, d, e, f) OFQuery_Private(PetscOptionsStringArray(a, b, c, d, e, f), a)
