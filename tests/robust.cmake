@@ -48,7 +48,8 @@ set_tests_properties(robust_stream_kill PROPERTIES LABELS "robust" TIMEOUT 120 S
 # -progress a line every 5 s (stream_scale_check.sh)
 add_test(NAME robust_stream_scale COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/stream_scale_check.sh ${OF_BIN})
 set_tests_properties(robust_stream_scale PROPERTIES LABELS "robust" TIMEOUT 180)
-# -malloc_dump: no PETSc allocation left at the end of each program, on normal runs, restarts and reruns
+# -malloc_dump: no PETSc allocation left at the end of each program, on normal runs, restarts and reruns, and on
+# error exits: bad option values, unreadable input files of -orbit_guess, -init and -cont_restart, SIGTERM
 add_test(NAME robust_malloc_dump COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/malloc_dump_check.sh ${OF_BIN})
 set_tests_properties(robust_malloc_dump PROPERTIES LABELS "robust" TIMEOUT 120)
 # a streamed orbitevolve run whose file meets a size limit (disk full without root: prlimit): one error line, exit 67,
