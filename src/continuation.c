@@ -415,8 +415,8 @@ static PetscErrorCode StopIfJoined(Continuation c, const Start *st, const PetscR
 /* One branch from its start: the first point (StartAtPoint, or ContSwitchFirstStep off a branch point or period
    doubling), then up to -cont_max_steps steps, each with the special points it crossed located and appended before
    its own point. */
-static PetscErrorCode BranchSteps(Continuation c, Start *st, PetscReal y[], PetscReal t[], PetscReal yn[], PetscReal tn[],
-                                  PetscReal d[], PetscReal b[])
+static PetscErrorCode BranchSteps(Continuation c, Start *st, PetscReal y[], PetscReal t[], PetscReal yn[],
+                                  PetscReal tn[], PetscReal d[], PetscReal b[])
 {
   const PetscInt    m  = c->m;
   PetscReal         ds = st->ds;

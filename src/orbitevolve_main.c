@@ -31,7 +31,8 @@ static PetscErrorCode ProgramDestroy(void *ctx)
   PetscFunctionReturn(0);
 }
 
-static PetscErrorCode EvolveStreaming(ProgramCtx *, PetscBool, PetscInt, const char *, const char *, PetscInt, PetscInt, PetscReal, PetscBool, PetscBool);
+static PetscErrorCode EvolveStreaming(ProgramCtx *, PetscBool, PetscInt, const char *, const char *, PetscInt, PetscInt,
+                                      PetscReal, PetscBool, PetscBool);
 
 static const char help[] = "orbitevolve: time evolution of an elastic filament in periodically driven Stokes flow.\n"
                            "  orbitevolve [model options] -periods n [-strobe m] -o run.h5\n";
@@ -139,7 +140,10 @@ static PetscErrorCode TracersBegin(Tracer trc, const char *init, PetscReal t0, c
 
 /* The loop of EvolveStreaming from snapshot 1; on return *R0 is the last state. With tracers (trc), each snapshot
    also records their positions from the release on; the probe samples come from the step monitor. */
-static PetscErrorCode EvolveLoop(Filament fil, Integrator in, Tracer trc, PetscInt release, IOStream st, PetscInt ids[3], const char *out, PetscInt periods, PetscInt strobe, PetscReal ckpt, PetscBool progress, PetscReal t0, PetscReal **pR0, PetscReal **pR1, PetscReal *kappa, PetscInt *pnsnap, PetscLogDouble *pstart)
+static PetscErrorCode EvolveLoop(Filament fil, Integrator in, Tracer trc, PetscInt release, IOStream st,
+                                 PetscInt ids[3], const char *out, PetscInt periods, PetscInt strobe, PetscReal ckpt,
+                                 PetscBool progress, PetscReal t0, PetscReal **pR0, PetscReal **pR1, PetscReal *kappa,
+                                 PetscInt *pnsnap, PetscLogDouble *pstart)
 {
   const PetscInt  total = periods * strobe, it = ids[0], ip = ids[1], ik = ids[2];
   PetscInt        N, dim, j0, nsnap = *pnsnap;
@@ -191,7 +195,9 @@ static PetscErrorCode EvolveLoop(Filament fil, Integrator in, Tracer trc, PetscI
       PetscCall(IOStreamFlush(st));
       tlast = tnow;
     }
-    if (IOInterrupted() && k < total) SETERRQ(PETSC_COMM_SELF, PETSC_ERR_SIG, "interrupted by %s at t = %g: %s holds snapshots 0 .. %" PetscInt_FMT " (go on with -init file:%s)", IOSignalName(IOInterrupted()), (double)tb, out, nsnap - 1, out);
+    if (IOInterrupted() && k < total)
+      SETERRQ(PETSC_COMM_SELF, PETSC_ERR_SIG, "interrupted by %s at t = %g: %s holds snapshots 0 .. %" PetscInt_FMT
+              " (go on with -init file:%s)", IOSignalName(IOInterrupted()), (double)tb, out, nsnap - 1, out);
   }
   *pR0    = R0;
   *pR1    = R1;
@@ -206,7 +212,9 @@ static PetscErrorCode EvolveLoop(Filament fil, Integrator in, Tracer trc, PetscI
    its last flush, and -init file:<it> goes on from its last one (with its tracers). The stream and the buffers are
    c's (c->st, c->A, c->B, c->kappa): after an error ProgramDestroy aborts the stream, whose file keeps what its
    last flush wrote. */
-static PetscErrorCode EvolveStreaming(ProgramCtx *c, PetscBool tracers, PetscInt release, const char *init, const char *out, PetscInt periods, PetscInt strobe, PetscReal ckpt, PetscBool progress, PetscBool quiet)
+static PetscErrorCode EvolveStreaming(ProgramCtx *c, PetscBool tracers, PetscInt release, const char *init,
+                                      const char *out, PetscInt periods, PetscInt strobe, PetscReal ckpt,
+                                      PetscBool progress, PetscBool quiet)
 {
   Filament        fil = c->fil;
   Integrator      in  = c->in;
@@ -257,7 +265,8 @@ static PetscErrorCode EvolveStreaming(ProgramCtx *c, PetscBool tracers, PetscInt
     if (trc) PetscCall(TracersBegin(trc, init, t0, R0, &release));
     PetscCall(IOStreamEndRecord(st));
     nsnap = 1;
-    PetscCall(EvolveLoop(fil, in, trc, release, st, ids, out, periods, strobe, ckpt, progress, t0, &R0, &R1, kappa, &nsnap, &tstart));
+    PetscCall(EvolveLoop(fil, in, trc, release, st, ids, out, periods, strobe, ckpt, progress, t0, &R0, &R1, kappa,
+                         &nsnap, &tstart));
   }
   PetscCall(IOStreamDestroy(&c->st));
   PetscCall(PetscTime(&tnow));

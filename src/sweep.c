@@ -213,26 +213,39 @@ static PetscErrorCode CheckSignature(PetscViewer v, const char *path, Sweep sw, 
   PetscFunctionReturn(0);
 }
 
-/* Reads a point file into d (allocated for max(periods stored, cap) periods). */
-static PetscErrorCode PointRead(const char *path, Sweep sw, Filament fil, PetscInt cap, PointData *d)
+/* The attributes of a point file, checked against this run (CheckSignature) */
+static PetscErrorCode PointReadAttributes(PetscViewer v, const char *path, Sweep sw, Filament fil, PointData *d,
+                                          PetscInt *done)
 {
-  PetscViewer v;
-  PetscInt    done, rows, cols, N, dim, m = sw->strobe;
-  PetscReal  *buf;
-  const char *tab[] = {"time", "curvature", "centroid", "angle", "positions"};
-
   PetscFunctionBeginUser;
-  PetscCall(FilamentGetBeads(fil, &N, &dim));
-  IOCallOption("-sweep_dir", IOCheckInputFile(path));
-  PetscCall(PetscViewerHDF5Open(PETSC_COMM_SELF, path, FILE_MODE_READ, &v));
   PetscCall(CheckSignature(v, path, sw, fil));
-  PetscCall(ReadAttr(v, path, "periods", PETSC_INT, &done));
+  PetscCall(ReadAttr(v, path, "periods", PETSC_INT, done));
   PetscCall(ReadAttrString(v, path, "status", d->status, sizeof(d->status)));
   PetscCall(ReadAttrString(v, path, "message", d->message, sizeof(d->message)));
   PetscCall(ReadAttr(v, path, "wall_time", PETSC_REAL, &d->wall));
   PetscCall(ReadAttr(v, path, "steps", PETSC_INT, &d->steps));
   PetscCall(ReadAttr(v, path, "rhs_evaluations", PETSC_INT, &d->rhs));
+  PetscFunctionReturn(0);
+}
+
+/* Reads a point file into d (allocated for max(periods stored, cap) periods). A file of another model or a damaged
+   one is a user error that ends the program: the viewer and the table read are freed before it returns (the
+   caller frees d). */
+static PetscErrorCode PointRead(const char *path, Sweep sw, Filament fil, PetscInt cap, PointData *d)
+{
+  PetscViewer    v;
+  PetscInt       done, rows, cols, N, dim, m = sw->strobe;
+  PetscReal     *buf;
+  const char    *tab[] = {"time", "curvature", "centroid", "angle", "positions"};
+  PetscErrorCode ierr;
+
+  PetscFunctionBeginUser;
+  PetscCall(FilamentGetBeads(fil, &N, &dim));
+  IOCallOption("-sweep_dir", IOCheckInputFile(path));
+  PetscCall(PetscViewerHDF5Open(PETSC_COMM_SELF, path, FILE_MODE_READ, &v));
+  ierr = PointReadAttributes(v, path, sw, fil, d, &done);
   PetscCall(PetscViewerDestroy(&v));
+  PetscCall(ierr); /* reported already */
   {
     char      st[16], msg[1024];
     PetscReal w;
@@ -255,6 +268,7 @@ static PetscErrorCode PointRead(const char *path, Sweep sw, Filament fil, PetscI
     const PetscInt wcols = t == 0 || t == 3 ? 1 : (t == 1 ? N - 2 : (t == 2 ? 3 : N * dim));
     PetscReal     *dst   = t == 0 ? d->time : (t == 1 ? d->kappa : (t == 2 ? d->cen : (t == 3 ? d->ang : d->pos)));
     IOCallOption("-sweep_dir", IOReadTable(path, "/point", tab[t], &rows, &cols, &buf));
+    if (rows != wrows || cols != wcols) PetscCall(PetscFree(buf)); /* for the error below */
     PetscCheck(rows == wrows && cols == wcols, PETSC_COMM_SELF, PETSC_ERR_FILE_UNEXPECTED,
                "%s: /point/%s is %" PetscInt_FMT " x %" PetscInt_FMT ", expected %" PetscInt_FMT " x %" PetscInt_FMT,
                path, tab[t], rows, cols, wrows, wcols);
@@ -406,7 +420,12 @@ static PetscErrorCode PointPrepare(Sweep sw, PetscInt i, Filament *fil, PointDat
   PetscCall(PetscMemzero(d, sizeof(*d)));
   PetscCall(PetscTestFile(path, 'r', &exists));
   if (exists) {
-    PetscCall(PointRead(path, sw, *fil, sw->periods, d));
+    PetscErrorCode ierr = PointRead(path, sw, *fil, sw->periods, d);
+    if (ierr) { /* a file this run cannot continue: a user error that ends the program */
+      PetscCall(PointDataFree(d));
+      PetscCall(FilamentDestroy(fil));
+      PetscCall(ierr); /* reported already */
+    }
     if (d->done >= sw->periods || (!strcmp(d->status, "failed") && !sw->retry_failed)) {
       if (!sw->quiet)
         PetscCall(PetscFPrintf(PETSC_COMM_SELF, PETSC_STDOUT,
@@ -651,8 +670,16 @@ static PetscErrorCode BatchRun(Sweep sw, PetscInt first, PetscInt count)
   PetscFunctionBeginUser;
   PetscCall(PetscCalloc1(count, &mem));
   for (PetscInt i = first; i < first + count; i++) {
-    PetscBool need;
-    PetscCall(PointPrepare(sw, i, &mem[nm].fil, &mem[nm].d, &need));
+    PetscBool      need;
+    PetscErrorCode ierr = PointPrepare(sw, i, &mem[nm].fil, &mem[nm].d, &need);
+    if (ierr) { /* a point file this run cannot continue (a user error that ends the program) */
+      for (PetscInt b = 0; b < nm; b++) {
+        PetscCall(PointDataFree(&mem[b].d));
+        PetscCall(FilamentDestroy(&mem[b].fil));
+      }
+      PetscCall(PetscFree(mem));
+      PetscCall(ierr); /* reported already */
+    }
     if (!need) continue;
     mem[nm].i = i;
     same      = (PetscBool)(same && mem[nm].d.done == mem[0].d.done);

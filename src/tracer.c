@@ -559,11 +559,19 @@ PetscErrorCode TracerLoad(Tracer tr, const char *path, PetscReal t, PetscBool *r
   PetscCall(PetscFree(tt));
   if (k < 0) PetscFunctionReturn(0);
   PetscCall(IOReadTableRow(path, "/tracers", "positions", k, &rows, &cols, &pos)); /* that row only */
+  /* pos and rad are freed before the errors below, user errors that end the program (-malloc_dump lists nothing) */
+  if (cols != 3 * tr->circles * tr->per_circle) PetscCall(PetscFree(pos));
   PetscCheck(cols == 3 * tr->circles * tr->per_circle, PETSC_COMM_SELF, PETSC_ERR_ARG_INCOMP, "%s has %" PetscInt_FMT " tracers but this run has -tracers_circles %" PetscInt_FMT " x -tracers_per_circle %" PetscInt_FMT ": pass the file's tracer options", path, cols / 3, tr->circles, tr->per_circle);
-  for (PetscInt i = 0; i < cols; i++) PetscCheck(!PetscIsInfOrNanReal(pos[i]), PETSC_COMM_SELF, PETSC_ERR_FILE_UNEXPECTED, "%s: row %" PetscInt_FMT " of /tracers/positions contains NaN or Inf", path, k);
+  for (PetscInt i = 0; i < cols; i++)
+    if (PetscIsInfOrNanReal(pos[i])) {
+      PetscCall(PetscFree(pos));
+      SETERRQ(PETSC_COMM_SELF, PETSC_ERR_FILE_UNEXPECTED,
+              "%s: row %" PetscInt_FMT " of /tracers/positions contains NaN or Inf", path, k);
+    }
   PetscCall(TracerSetPoints(tr, cols / 3, pos));
   PetscCall(PetscFree(pos));
   PetscCall(IOReadTable(path, "/tracers", "initial_radius", &rows, &one, &rad));
+  if (rows * one != tr->np) PetscCall(PetscFree(rad));
   PetscCheck(rows * one == tr->np, PETSC_COMM_SELF, PETSC_ERR_FILE_UNEXPECTED, "%s: /tracers/initial_radius has %" PetscInt_FMT " values, expected %" PetscInt_FMT, path, rows * one, tr->np);
   PetscCall(PetscArraycpy(tr->radius, rad, tr->np));
   PetscCall(PetscFree(rad));

@@ -2,8 +2,9 @@
 # malloc_dump_check.sh BINDIR: each program ends with no PETSc allocation left, on a normal run, a failed solve or
 # point, and on error exits: an output refused before any work, a bad option value (read before and after set-up has
 # begun), an unreadable input file of -orbit_guess, -init and -cont_restart (not HDF5, truncated, a missing dataset,
-# another N) and a run stopped by SIGTERM. -malloc_dump prints one "[ 0] <n> bytes <function>() at <file>" line per
-# block still allocated. The files with a dataset removed need /usr/bin/python3 with h5py (skipped without it).
+# another N), files of another run (tracers, a sweep directory) and a run stopped by SIGTERM. -malloc_dump prints
+# one "[ 0] <n> bytes <function>() at <file>" line per block still allocated. The files with a dataset removed need
+# /usr/bin/python3 with h5py (skipped without it).
 set -u
 bin=$1
 work=$(mktemp -d "${TMPDIR:-/tmp}/malloc_dump.XXXXXX")
@@ -92,6 +93,14 @@ check_err orbitcont_err_restart_point "point 7 out of range" -- \
   "$bin/orbitcont" -N 8 -orbit_space curvature -cont_restart b.h5:7 -quiet -o x.h5
 check_err orbitfind_err_deflate "-orbit_deflate: junk.h5: not an HDF5 file" -- \
   "$bin/orbitfind" -N 8 -orbit_deflate junk.h5 -quiet
+# files of another run: a tracer restart with other tracer options, a sweep directory of another model
+check_err orbitevolve_err_init_tracers "t.h5 has 4 tracers but this run has -tracers_circles 2" -- \
+  "$bin/orbitevolve" -N 8 -periods 1 -tracers_circles 2 -tracers_per_circle 4 -init file:t.h5 -quiet -o x.h5
+check_err orbitsweep_err_model "was computed with K = 16; this run has 8" -- \
+  "$bin/orbitsweep" -N 8 -K 8 -sweep_points 1e5,1 -sweep_periods 3 -sweep_strobe 1 -sweep_dir sw.d -quiet
+check_err orbitsweep_err_model_batch "was computed with K = 16; this run has 8" -- \
+  "$bin/orbitsweep" -N 8 -K 8 -sweep_batch 2 -sweep_points 2e5,1,1e5,1 -sweep_periods 3 -sweep_strobe 1 \
+  -sweep_dir sw.d -quiet
 if /usr/bin/python3 -c 'import h5py' 2> /dev/null; then
   /usr/bin/python3 - << 'PYEOF' || { echo "FAIL: h5py fixtures"; exit 1; }
 import h5py, shutil
