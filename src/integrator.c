@@ -820,7 +820,7 @@ PetscErrorCode IntegratorSetFromOptions(Integrator in)
                              "", in->graph, &in->graph, NULL));
   in->cfg.emulate = in->fil->step_emulate; /* the filament's settings are the defaults */
   in->cfg.solver  = in->fil->step_solver;
-  PetscCall(IntegratorCommonRead(PetscOptionsObject, &in->cfg));
+  PetscCall(OFOptionsCall(IntegratorCommonRead(PetscOptionsObject, &in->cfg)));
   PetscOptionsEnd();
   in->frame_req = frame;
   PetscCheck(in->monitor_stride >= 1, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE,
