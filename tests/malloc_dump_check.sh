@@ -64,6 +64,7 @@ check_err orbitcont_err_count "-N 99999999999: out of range" -- \
   "$bin/orbitcont" -N 99999999999 -orbit_guess straight -quiet -o x.h5
 check_err orbitevolve_err_N "-N 2:" -- "$bin/orbitevolve" -N 2 -quiet -o x.h5
 check_err orbitevolve_err_flow "Unknown option bogus for -flow" -- "$bin/orbitevolve" -N 8 -flow bogus -quiet -o x.h5
+check_err orbitevolve_err_dt0 "-integ_dt0 0.: must be" -- "$bin/orbitevolve" -N 8 -integ_dt0 0 -quiet -o x.h5
 check_err orbitevolve_err_tracers "-tracers_circles -1:" -- \
   "$bin/orbitevolve" -N 8 -tracers_circles -1 -quiet -o x.h5
 check_err orbitsweep_err_range "-sweep_mu_range" -- \
