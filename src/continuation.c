@@ -125,18 +125,15 @@ PetscErrorCode ContinuationSetFromOptions(Continuation c)
   }
   PetscCall(OFOptionsInt("-max_branches", "Branches per run including the first (1..8)", "", c->max_branches,
                          &c->max_branches, NULL));
-  {
-    PetscBool set;
-    if (c->switch_ds < 0) c->switch_ds = c->ds0; /* the default, shown by -help */
-    PetscCall(OFOptionsReal("-switch_ds",
-                            "First step off a branch point or period doubling along the new branch (weighted "
-                            "arclength, > 0; default -cont_ds), halved on failure",
-                            "", c->switch_ds, &c->switch_ds, &set));
-    PetscCheck(!set || c->switch_ds > 0, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-cont_switch_ds %g: must be > 0",
-               (double)c->switch_ds);
-  }
+  if (c->switch_ds < 0) c->switch_ds = c->ds0; /* the default, shown by -help */
+  PetscCall(OFOptionsReal("-switch_ds",
+                          "First step off a branch point or period doubling along the new branch (weighted "
+                          "arclength, > 0; default -cont_ds), halved on failure",
+                          "", c->switch_ds, &c->switch_ds, NULL));
   PetscCall(PetscOptionsBool("-monitor", "One line per point", "", c->monitor, &c->monitor, NULL));
   PetscOptionsEnd();
+  PetscCheck(c->switch_ds > 0, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-cont_switch_ds %g: must be > 0",
+             (double)c->switch_ds);
   PetscCheck(c->ds0 > 0 && c->ds_min > 0 && c->ds_max >= c->ds_min, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE,
              "-cont_ds %g -cont_ds_min %g -cont_ds_max %g: need 0 < ds_min <= ds_max and ds > 0", (double)c->ds0,
              (double)c->ds_min, (double)c->ds_max);

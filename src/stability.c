@@ -62,6 +62,8 @@ PetscErrorCode StabilityCreate(Strobe strobe, Stability *stab)
 
 PetscErrorCode StabilitySetFromOptions(Stability s)
 {
+  PetscBool tangent_ok;
+
   PetscFunctionBeginUser;
   PetscCall(StrobeGetSize(s->strobe, &s->m));
   PetscOptionsBegin(PETSC_COMM_SELF, "stab_", "Floquet stability", "Stability");
@@ -73,11 +75,12 @@ PetscErrorCode StabilitySetFromOptions(Stability s)
     s->tangent = ok;
     s->dense   = ok; /* the whole monodromy as one block of the tangent: all multipliers, exact, cheaper than EPS */
     PetscCall(PetscOptionsBool("-tangent", "Products of the monodromy by the map's tangent (exact; Rodas5P steps), or by central frozen differences (-stab_tangent 0)", "StrobeTangent", s->tangent, &s->tangent, NULL));
-    PetscCheck(!s->tangent || ok, PETSC_COMM_SELF, PETSC_ERR_SUP, "-stab_tangent: the tangent differentiates Rodas5P steps (-integ_ts_type rodas5p): use -stab_tangent 0 with this integrator");
+    tangent_ok = ok;
   }
   PetscCall(PetscOptionsBool("-dense", "Dense monodromy matrix + LAPACK, all multipliers (default with the tangent, whose block gives every column at once); 0: SLEPc EPS, the leading ones", "", s->dense, &s->dense, NULL));
   PetscCall(OFOptionsReal("-circle_tol", "Warn when a multiplier is this close to the unit circle or to +1/-1 (> 0)", "", s->circle_tol, &s->circle_tol, NULL));
   PetscOptionsEnd();
+  PetscCheck(!s->tangent || tangent_ok, PETSC_COMM_SELF, PETSC_ERR_SUP, "-stab_tangent: the tangent differentiates Rodas5P steps (-integ_ts_type rodas5p): use -stab_tangent 0 with this integrator");
   PetscCheck(s->circle_tol > 0, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-stab_circle_tol %g: must be > 0", (double)s->circle_tol);
   PetscCall(EPSSetDimensions(s->eps, PetscMin(s->nev, s->m), PETSC_DEFAULT, PETSC_DEFAULT));
   PetscCall(EPSSetFromOptions(s->eps));
