@@ -13,6 +13,8 @@ const char *const FilamentHydros[]        = {"rpy", "local", "FilamentHydro", "F
 const char *const FilamentStepSolvers[]   = {"lu", "inverse", "FilamentStepSolver", "FILAMENT_STEP_SOLVER_", NULL};
 const char *const FilamentMobilityTypes[] = {"cpu", "cuda", "auto", "FilamentMobilityType", "FILAMENT_MOBILITY_", NULL};
 
+static const FilamentOps FilamentOpsCPU; /* below, with the CPU velocity */
+
 PetscErrorCode FilamentCreate(MPI_Comm comm, Filament *fil)
 {
   Filament f;
@@ -30,6 +32,7 @@ PetscErrorCode FilamentCreate(MPI_Comm comm, Filament *fil)
   f->hydro             = FILAMENT_HYDRO_RPY;
   f->mobtype           = FILAMENT_MOBILITY_CPU;
   f->step_solver       = FILAMENT_STEP_SOLVER_INVERSE; /* 2.7x the LU a period at N = 256 on an H100 */
+  f->ops               = &FilamentOpsCPU;
   f->init_angle        = PETSC_PI / 2;
   f->init_perturb      = 1e-3;
   f->init_perturb_mode = 2;
@@ -163,15 +166,17 @@ PetscErrorCode FilamentSetUp(Filament f)
   PetscCall(PetscFree(f->soa));
   PetscCall(PetscMalloc1(n, &f->F));
   PetscCall(PetscMalloc1(4 * f->N, &f->soa));
-  PetscCall(FilamentCUDADestroy(f)); /* device buffers (velocity, step) sized for an earlier N or dim */
-  PetscCall(FilamentCUDAAvailable(&have));
-  f->use_cuda = PETSC_FALSE;
+  /* the backend's and the device step's buffers were sized for an earlier N or dim */
+  PetscCall(f->ops->destroy(f));
+  PetscCall(FilamentCUDAStepDestroy(f));
+  PetscCall(FilamentOpsCUDA.available(&have));
+  f->ops = &FilamentOpsCPU;
   if (f->mobtype == FILAMENT_MOBILITY_CUDA) {
     PetscCheck(have, f->comm, PETSC_ERR_SUP, "-mobility_type cuda: no usable CUDA device (or this build has no CUDA backend); use -mobility_type cpu or auto");
-    f->use_cuda = PETSC_TRUE;
-  } else if (f->mobtype == FILAMENT_MOBILITY_AUTO)
-    f->use_cuda = (PetscBool)(have && f->N >= FILAMENT_CUDA_AUTO_MIN_N);
-  if (f->use_cuda) PetscCall(FilamentCUDASetUp(f));
+    f->ops = &FilamentOpsCUDA;
+  } else if (f->mobtype == FILAMENT_MOBILITY_AUTO && have && f->N >= FILAMENT_CUDA_AUTO_MIN_N)
+    f->ops = &FilamentOpsCUDA;
+  PetscCall(f->ops->setup(f));
   f->setup = PETSC_TRUE;
   PetscFunctionReturn(0);
 }
@@ -184,16 +189,16 @@ PetscErrorCode FilamentView(Filament f, PetscViewer v)
     char why[128] = "";
     if (f->mobtype == FILAMENT_MOBILITY_AUTO) {
       PetscBool have;
-      PetscCall(FilamentCUDAAvailable(&have));
+      PetscCall(FilamentOpsCUDA.available(&have));
       if (!have)
         PetscCall(PetscSNPrintf(why, sizeof(why), " (auto: no GPU)"));
       else
         PetscCall(PetscSNPrintf(why, sizeof(why), " (auto: N %s %d, where the GPU is %s than this CPU)",
                                 f->N >= FILAMENT_CUDA_AUTO_MIN_N ? ">=" : "<", FILAMENT_CUDA_AUTO_MIN_N,
-                                f->use_cuda ? "faster" : "slower"));
+                                f->ops == &FilamentOpsCUDA ? "faster" : "slower"));
     }
     PetscCall(PetscViewerASCIIPrintf(v, "  flow %s, hydrodynamics %s, velocity backend %s%s\n", FilamentFlows[f->flow],
-                                     FilamentHydros[f->hydro], f->use_cuda ? "cuda (GPU)" : "cpu", why));
+                                     FilamentHydros[f->hydro], f->ops->name, why));
   }
   if (f->paper_units) {
     /* paper: L = 1.28, S = 2, eta = 10; B = 8 pi eta S L^4/mu, omega = sigma S, H = K B/d^2 with the paper's d */
@@ -208,7 +213,8 @@ PetscErrorCode FilamentDestroy(Filament *fil)
 {
   PetscFunctionBeginUser;
   if (!*fil) PetscFunctionReturn(0);
-  PetscCall(FilamentCUDADestroy(*fil)); /* the velocity context and the device step, where they exist */
+  PetscCall((*fil)->ops->destroy(*fil)); /* the velocity backend's contexts */
+  PetscCall(FilamentCUDAStepDestroy(*fil)); /* the device step, where it exists */
   PetscCall(PetscFree((*fil)->F));
   PetscCall(PetscFree((*fil)->dF));
   PetscCall(PetscFree((*fil)->soa));
@@ -281,7 +287,7 @@ PetscErrorCode FilamentGetInitAngle(Filament f, PetscReal *angle)
 PetscErrorCode FilamentGetMobilityType(Filament f, FilamentMobilityType *t)
 {
   PetscFunctionBeginUser;
-  *t = f->use_cuda ? FILAMENT_MOBILITY_CUDA : FILAMENT_MOBILITY_CPU;
+  *t = f->ops->type;
   PetscFunctionReturn(0);
 }
 
@@ -642,23 +648,58 @@ PetscErrorCode FilamentVelocityInFrame(Filament f, PetscReal t, PetscReal theta,
   PetscReal G[9];
 
   PetscFunctionBeginUser;
-  PetscCheck(!f->use_cuda, f->comm, PETSC_ERR_SUP, "the velocity in a turned frame (-integ_frame corotating) runs on the CPU: use -mobility_type cpu");
+  PetscCheck(f->ops->type == FILAMENT_MOBILITY_CPU, f->comm, PETSC_ERR_SUP,
+             "the velocity in a turned frame (-integ_frame corotating) runs on the CPU: use -mobility_type cpu");
   PetscCall(FilamentFlowGradientInFrame(f, t, theta, G, NULL, NULL));
   PetscCall(FilamentVelocityCPU(f, G, R, V));
   PetscFunctionReturn(0);
 }
 
-PetscErrorCode FilamentVelocityBatch(Filament f, PetscInt nb, PetscReal t, const PetscReal R[], PetscReal V[])
+/* The CPU backend: no contexts of its own (the work space is the filament's), one filament after another */
+static PetscErrorCode AvailableCPU(PetscBool *avail)
+{
+  PetscFunctionBeginUser;
+  *avail = PETSC_TRUE;
+  PetscFunctionReturn(0);
+}
+
+static PetscErrorCode NothingCPU(Filament f)
+{
+  PetscFunctionBeginUser;
+  (void)f;
+  PetscFunctionReturn(0);
+}
+
+static PetscErrorCode VelocityBatchCPU(Filament f, PetscInt nb, PetscReal t, const PetscReal R[], PetscReal V[])
 {
   const PetscInt n = f->N * f->dim;
+  PetscReal      G[9];
 
   PetscFunctionBeginUser;
-  if (f->use_cuda) PetscCall(FilamentCUDAVelocityBatch(f, nb, t, R, V));
-  else {
-    PetscReal G[9];
-    PetscCall(FilamentFlowGradient(f, t, G));
-    for (PetscInt b = 0; b < nb; b++) PetscCall(FilamentVelocityCPU(f, G, &R[b * n], &V[b * n]));
-  }
+  PetscCall(FilamentFlowGradient(f, t, G));
+  for (PetscInt b = 0; b < nb; b++) PetscCall(FilamentVelocityCPU(f, G, &R[b * n], &V[b * n]));
+  PetscFunctionReturn(0);
+}
+
+static PetscErrorCode VelocityEnsembleCPU(PetscInt nb, const Filament fil[], PetscReal t, const PetscReal R[],
+                                          PetscReal V[])
+{
+  const PetscInt n = fil[0]->N * fil[0]->dim;
+  PetscReal      G[9];
+
+  PetscFunctionBeginUser;
+  PetscCall(FilamentFlowGradient(fil[0], t, G)); /* the members share the flow (FilamentEnsembleCompatible) */
+  for (PetscInt b = 0; b < nb; b++) PetscCall(FilamentVelocityCPU(fil[b], G, &R[b * n], &V[b * n]));
+  PetscFunctionReturn(0);
+}
+
+static const FilamentOps FilamentOpsCPU = {FILAMENT_MOBILITY_CPU, "cpu", AvailableCPU, NothingCPU, NothingCPU,
+                                           VelocityBatchCPU, VelocityEnsembleCPU};
+
+PetscErrorCode FilamentVelocityBatch(Filament f, PetscInt nb, PetscReal t, const PetscReal R[], PetscReal V[])
+{
+  PetscFunctionBeginUser;
+  PetscCall(f->ops->velocitybatch(f, nb, t, R, V));
   PetscFunctionReturn(0);
 }
 
@@ -676,7 +717,7 @@ PetscErrorCode FilamentEnsembleCompatible(PetscInt nb, const Filament fil[], Pet
     if (f->N != g->N || f->dim != g->dim) what = "N or dim";
     else if (f->flow != g->flow || f->sigma != g->sigma) what = "the flow or sigma";
     else if (f->hydro != g->hydro || f->a != g->a || f->d != g->d || f->mu0 != g->mu0) what = "the hydrodynamics (-hydro, -d_over_a)";
-    else if (f->use_cuda != g->use_cuda) what = "the backend (-mobility_type)";
+    else if (f->ops != g->ops) what = "the backend (-mobility_type)";
     if (what) {
       *ok = PETSC_FALSE;
       if (why) PetscCall(PetscSNPrintf(why, len, "member %" PetscInt_FMT " differs from member 0 in %s", b, what));
@@ -688,15 +729,8 @@ PetscErrorCode FilamentEnsembleCompatible(PetscInt nb, const Filament fil[], Pet
 
 PetscErrorCode FilamentVelocityEnsemble(PetscInt nb, const Filament fil[], PetscReal t, const PetscReal R[], PetscReal V[])
 {
-  const PetscInt n = fil[0]->N * fil[0]->dim;
-
   PetscFunctionBeginUser;
-  if (fil[0]->use_cuda) PetscCall(FilamentCUDAVelocityEnsemble(nb, fil, t, R, V));
-  else {
-    PetscReal G[9];
-    PetscCall(FilamentFlowGradient(fil[0], t, G)); /* the members share the flow (FilamentEnsembleCompatible) */
-    for (PetscInt b = 0; b < nb; b++) PetscCall(FilamentVelocityCPU(fil[b], G, &R[b * n], &V[b * n]));
-  }
+  PetscCall(fil[0]->ops->velocityensemble(nb, fil, t, R, V)); /* the members share it (FilamentEnsembleCompatible) */
   PetscFunctionReturn(0);
 }
 

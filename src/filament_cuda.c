@@ -1,6 +1,7 @@
-/* Filament CUDA backend: the batched right-hand side V = M(R) F(R) + G R through cuda/ofcuda.
-   Host side only; the kernels know nothing of PETSc. In a build without CUDA every entry but
-   FilamentCUDAAvailable and FilamentCUDADestroy fails loudly rather than falling back to the CPU. */
+/* Filament CUDA backend: the batched right-hand side V = M(R) F(R) + G R through cuda/ofcuda, installed as the
+   table FilamentOpsCUDA by FilamentSetUp(), and the device step (FilamentCUDAStep*). Host side only; the kernels know
+   nothing of PETSc. In a build without CUDA every entry but the availability, the destroys, the statistics and the
+   solver's choice fails loudly rather than falling back to the CPU. */
 #include <private/filamentimpl.h>
 
 #if defined(ORBITFIND_HAVE_CUDA)
@@ -39,25 +40,35 @@ static PetscErrorCode BindDevice(Filament f)
   PetscFunctionReturn(0);
 }
 
-PetscErrorCode FilamentCUDASetUp(Filament f)
+static PetscErrorCode DestroyCUDA(Filament f)
+{
+  PetscFunctionBeginUser;
+  if (f->cuda) OFCUDACall(ofcuda_destroy((ofcuda_ctx *)f->cuda));
+  f->cuda = NULL;
+  f->nens = 0;
+  PetscCall(PetscFree(f->ensBH));
+  PetscFunctionReturn(0);
+}
+
+static PetscErrorCode SetUpCUDA(Filament f)
 {
   ofcuda_ctx *ctx;
 
   PetscFunctionBeginUser;
   PetscCheck(ofcuda_device_count() > 0, f->comm, PETSC_ERR_SUP, "-mobility_type cuda: no CUDA device is visible to this process (driver missing, or CUDA_VISIBLE_DEVICES empty); use -mobility_type cpu");
-  PetscCall(FilamentCUDADestroy(f)); /* N or dim may have changed since the last SetUp */
+  PetscCall(DestroyCUDA(f)); /* N or dim may have changed since the last SetUp */
   PetscCall(BindDevice(f));
   OFCUDACall(ofcuda_create((int)f->N, (int)f->dim, 1, &ctx));
   f->cuda = ctx;
   PetscFunctionReturn(0);
 }
 
-PetscErrorCode FilamentCUDAVelocityBatch(Filament f, PetscInt nb, PetscReal t, const PetscReal R[], PetscReal V[])
+static PetscErrorCode VelocityBatchCUDA(Filament f, PetscInt nb, PetscReal t, const PetscReal R[], PetscReal V[])
 {
   PetscReal G[9];
 
   PetscFunctionBeginUser;
-  PetscCheck(f->cuda, f->comm, PETSC_ERR_ORDER, "FilamentCUDASetUp() has not been called");
+  PetscCheck(f->cuda, f->comm, PETSC_ERR_ORDER, "FilamentSetUp() has not set up the CUDA velocity");
   PetscCheck(nb >= 1 && nb <= INT_MAX, f->comm, PETSC_ERR_ARG_OUTOFRANGE, "Batch size %" PetscInt_FMT " out of range for the CUDA backend", nb);
   PetscCall(FilamentFlowGradient(f, t, G));
   OFCUDACall(ofcuda_velocity((ofcuda_ctx *)f->cuda, (int)nb, R, G, f->a, f->d, f->B, f->H, f->mu0, f->hydro == FILAMENT_HYDRO_LOCAL ? 1 : 0, V));
@@ -65,13 +76,14 @@ PetscErrorCode FilamentCUDAVelocityBatch(Filament f, PetscInt nb, PetscReal t, c
 }
 
 /* One launch for filaments that differ only in stiffness (FilamentVelocityEnsemble checked that), on fil[0]'s context. */
-PetscErrorCode FilamentCUDAVelocityEnsemble(PetscInt nb, const Filament fil[], PetscReal t, const PetscReal R[], PetscReal V[])
+static PetscErrorCode VelocityEnsembleCUDA(PetscInt nb, const Filament fil[], PetscReal t, const PetscReal R[],
+                                           PetscReal V[])
 {
   Filament  f = fil[0];
   PetscReal G[9];
 
   PetscFunctionBeginUser;
-  PetscCheck(f->cuda, f->comm, PETSC_ERR_ORDER, "FilamentCUDASetUp() has not been called");
+  PetscCheck(f->cuda, f->comm, PETSC_ERR_ORDER, "FilamentSetUp() has not set up the CUDA velocity");
   PetscCheck(nb >= 1 && nb <= INT_MAX, f->comm, PETSC_ERR_ARG_OUTOFRANGE, "Ensemble size %" PetscInt_FMT " out of range for the CUDA backend", nb);
   if (nb > f->nens) { /* the members' stiffness, kept on member 0 so that a right-hand side allocates nothing */
     PetscCall(PetscFree(f->ensBH));
@@ -272,18 +284,17 @@ PetscErrorCode FilamentCUDAStepGetStats(Filament f, FilamentStepStats *st)
   PetscFunctionReturn(0);
 }
 
-PetscErrorCode FilamentCUDADestroy(Filament f)
+PetscErrorCode FilamentCUDAStepDestroy(Filament f)
 {
   PetscFunctionBeginUser;
-  if (f->cuda) OFCUDACall(ofcuda_destroy((ofcuda_ctx *)f->cuda));
   if (f->cudastep) OFCUDACall(ofcuda_step_destroy((ofcuda_step *)f->cudastep));
-  f->cuda     = NULL;
   f->cudastep = NULL;
-  f->nens     = 0;
-  PetscCall(PetscFree(f->ensBH));
   PetscCall(PetscFree(f->band));
   PetscFunctionReturn(0);
 }
+
+const FilamentOps FilamentOpsCUDA = {FILAMENT_MOBILITY_CUDA, "cuda (GPU)", FilamentCUDAAvailable, SetUpCUDA,
+                                     DestroyCUDA, VelocityBatchCUDA, VelocityEnsembleCUDA};
 
 #else /* !ORBITFIND_HAVE_CUDA */
 
@@ -296,13 +307,13 @@ PetscErrorCode FilamentCUDAAvailable(PetscBool *avail)
   PetscFunctionReturn(0);
 }
 
-PetscErrorCode FilamentCUDASetUp(Filament f)
+static PetscErrorCode SetUpCUDA(Filament f)
 {
   PetscFunctionBeginUser;
   SETERRQ(f->comm, PETSC_ERR_SUP, FILAMENT_NO_CUDA_MSG);
 }
 
-PetscErrorCode FilamentCUDAVelocityBatch(Filament f, PetscInt nb, PetscReal t, const PetscReal R[], PetscReal V[])
+static PetscErrorCode VelocityBatchCUDA(Filament f, PetscInt nb, PetscReal t, const PetscReal R[], PetscReal V[])
 {
   PetscFunctionBeginUser;
   (void)nb;
@@ -312,7 +323,8 @@ PetscErrorCode FilamentCUDAVelocityBatch(Filament f, PetscInt nb, PetscReal t, c
   SETERRQ(f->comm, PETSC_ERR_SUP, FILAMENT_NO_CUDA_MSG);
 }
 
-PetscErrorCode FilamentCUDAVelocityEnsemble(PetscInt nb, const Filament fil[], PetscReal t, const PetscReal R[], PetscReal V[])
+static PetscErrorCode VelocityEnsembleCUDA(PetscInt nb, const Filament fil[], PetscReal t, const PetscReal R[],
+                                           PetscReal V[])
 {
   PetscFunctionBeginUser;
   (void)nb;
@@ -405,12 +417,21 @@ PetscErrorCode FilamentCUDAStepSolve(Filament f, const PetscReal b[], PetscReal 
   SETERRQ(f->comm, PETSC_ERR_SUP, FILAMENT_NO_CUDA_MSG);
 }
 
-PetscErrorCode FilamentCUDADestroy(Filament f)
+static PetscErrorCode DestroyCUDA(Filament f)
 {
   PetscFunctionBeginUser;
-  f->cuda     = NULL;
+  f->cuda = NULL;
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode FilamentCUDAStepDestroy(Filament f)
+{
+  PetscFunctionBeginUser;
   f->cudastep = NULL;
   PetscFunctionReturn(0);
 }
+
+const FilamentOps FilamentOpsCUDA = {FILAMENT_MOBILITY_CUDA, "cuda (GPU)", FilamentCUDAAvailable, SetUpCUDA,
+                                     DestroyCUDA, VelocityBatchCUDA, VelocityEnsembleCUDA};
 
 #endif

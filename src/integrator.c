@@ -856,11 +856,16 @@ PetscErrorCode IntegratorSetUp(Integrator in)
   /* auto: the corotating frame where it is available and pays. Its axes turn about the origin, so a filament carried
      far from it (steady shear, extension: unbounded drift) moves fast in them, and the step control follows that
      motion: those flows keep the lab's. The periodic shear brings the filament back every period. */
-  if (frame == INTEGRATOR_FRAME_AUTO) frame = (in->fil->dim == 2 && in->fil->flow == FILAMENT_FLOW_PERIODIC && !in->fil->use_cuda && !device_step) ? INTEGRATOR_FRAME_COROTATING : INTEGRATOR_FRAME_LAB;
+  if (frame == INTEGRATOR_FRAME_AUTO) {
+    const PetscBool cpu = (PetscBool)(mt == FILAMENT_MOBILITY_CPU && !device_step);
+    frame = (in->fil->dim == 2 && in->fil->flow == FILAMENT_FLOW_PERIODIC && cpu) ? INTEGRATOR_FRAME_COROTATING
+                                                                                  : INTEGRATOR_FRAME_LAB;
+  }
   in->frame = frame;
   if (in->frame == INTEGRATOR_FRAME_COROTATING) {
     PetscCheck(in->fil->dim == 2, PETSC_COMM_SELF, PETSC_ERR_SUP, "-integ_frame corotating: planar only (-dim 2), not -dim %" PetscInt_FMT, in->fil->dim);
-    PetscCheck(!in->fil->use_cuda, PETSC_COMM_SELF, PETSC_ERR_SUP, "-integ_frame corotating: the CPU velocity only, use -mobility_type cpu (or -integ_frame lab)");
+    PetscCheck(mt == FILAMENT_MOBILITY_CPU, PETSC_COMM_SELF, PETSC_ERR_SUP,
+               "-integ_frame corotating: the CPU velocity only, use -mobility_type cpu (or -integ_frame lab)");
   }
   in->nx = in->n + 1 + (in->frame == INTEGRATOR_FRAME_COROTATING);
   PetscCall(VecDestroy(&in->X));

@@ -138,7 +138,11 @@ PetscErrorCode StrobeSetUp(Strobe s)
     s->recorded = s->lost = s->ybase_valid = s->lin_valid = PETSC_FALSE;
   }
   if (s->legs > 1 && !s->nrec) PetscCall(PetscCalloc3(s->legs, &s->nrec, s->legs, &s->caprec, s->legs, &s->hrec));
-  if (!s->fd_batch_set) s->fd_batch = s->fil->use_cuda;
+  if (!s->fd_batch_set) {
+    FilamentMobilityType mt;
+    PetscCall(FilamentGetMobilityType(s->fil, &mt));
+    s->fd_batch = (PetscBool)(mt == FILAMENT_MOBILITY_CUDA);
+  }
   if (s->fd_batch) {
     IntegratorFrame frame;
     PetscCall(IntegratorGetFrame(s->integ, &frame));
@@ -404,7 +408,10 @@ PetscErrorCode StrobeSetFromOptions(Strobe s)
                           (PetscEnum *)&s->fd_type, NULL));
   {
     /* the default as it will resolve once the filament is set up */
-    PetscBool batch = s->fd_batch_set ? s->fd_batch : s->fil->use_cuda, set;
+    FilamentMobilityType mt;
+    PetscBool            batch, set;
+    PetscCall(FilamentGetMobilityType(s->fil, &mt));
+    batch = s->fd_batch_set ? s->fd_batch : (PetscBool)(mt == FILAMENT_MOBILITY_CUDA);
     PetscCall(PetscOptionsBool("-fd_batch",
                                "Run the two replays of a central difference as one ensemble (one batched velocity "
                                "launch and overlapping LUs on the GPU; default: on with -mobility_type cuda)",

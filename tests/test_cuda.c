@@ -138,8 +138,9 @@ static PetscErrorCode CompareCase(PetscInt N, PetscInt dim, FilamentHydro hydro,
   PetscCall(CreateFilament(N, dim, hydro, flow, FILAMENT_MOBILITY_CPU, &fc));
   PetscCall(CreateFilament(N, dim, hydro, flow, FILAMENT_MOBILITY_CUDA, &fg));
   /* otherwise the comparison could pass by comparing the CPU with itself */
-  PetscCheck(!fc->use_cuda, PETSC_COMM_SELF, PETSC_ERR_PLIB, "mobility type cpu selected the CUDA path");
-  PetscCheck(fg->use_cuda && fg->cuda, PETSC_COMM_SELF, PETSC_ERR_PLIB, "mobility type cuda did not set up the CUDA path");
+  PetscCheck(fc->ops != &FilamentOpsCUDA, PETSC_COMM_SELF, PETSC_ERR_PLIB, "mobility type cpu selected the CUDA path");
+  PetscCheck(fg->ops == &FilamentOpsCUDA && fg->cuda, PETSC_COMM_SELF, PETSC_ERR_PLIB,
+             "mobility type cuda did not set up the CUDA path");
   PetscCall(PetscMalloc3(nbig * n, &R, nbig * n, &Vc, nbig * n, &Vg));
   for (PetscInt b = 0; b < nbig; b++) PetscCall(MakeChain(fc, rnd, b % 6, &R[b * n]));
 
@@ -436,7 +437,7 @@ static PetscErrorCode ErrorPath(void)
   PetscCall(FilamentSetBeads(f, 16, 2));
   f->mobtype = FILAMENT_MOBILITY_CUDA;
   PetscCall(ExpectFailure(f, FilamentSetUp, "FilamentSetUp with mobility type cuda", "-mobility_type cuda"));
-  PetscCall(ExpectFailure(f, FilamentCUDASetUp, "FilamentCUDASetUp", backend));
+  PetscCall(ExpectFailure(f, FilamentOpsCUDA.setup, "FilamentOpsCUDA.setup", backend));
   PetscCall(ExpectFailure(f, IntegratorWithDeviceStep, "IntegratorSetFromOptions with -integ_jacobian_type cuda", "-integ_jacobian_type cuda: no CUDA device is visible"));
   PetscCall(FilamentDestroy(&f));
   PetscFunctionReturn(0);

@@ -100,7 +100,8 @@ static PetscErrorCode Device(PetscInt N, PetscInt nb)
   PetscCall(PetscOptionsSetValue(NULL, "-mobility_type", "cuda"));
   PetscCall(MakeMembers(nb, mu, NULL, N, fg));
   PetscCall(PetscOptionsClearValue(NULL, "-mobility_type"));
-  PetscCheck(fg[0]->use_cuda && !fc[0]->use_cuda, PETSC_COMM_SELF, PETSC_ERR_PLIB, "the backends were not selected as asked");
+  PetscCheck(fg[0]->ops == &FilamentOpsCUDA && fc[0]->ops != &FilamentOpsCUDA, PETSC_COMM_SELF, PETSC_ERR_PLIB,
+             "the backends were not selected as asked");
   for (PetscInt b = 0; b < nb; b++) PetscCall(FilamentInitialState(fc[b], &R0[b * n]));
   PetscCall(PetscTime(&t0));
   PetscCall(Together(nb, fc, 5e-11, R0, Rc, &sc, NULL, 0));

@@ -7,6 +7,22 @@
 typedef enum { FILAMENT_STEP_SOLVER_LU, FILAMENT_STEP_SOLVER_INVERSE } FilamentStepSolver;
 PETSC_INTERN const char *const FilamentStepSolvers[];
 
+/* The velocity backend as a table of operations, the way PETSc's impls/ are: FilamentSetUp() resolves -mobility_type
+   and installs one table (the CPU's in src/filament.c, FilamentOpsCUDA in src/filament_cuda.c), and the velocity's
+   call sites call through it. The device step (FilamentCUDAStep* below) is no entry: its variant is chosen once by the
+   Integrator's and the Ensemble's IntegratorSetUp through their PC (-integ_jacobian_type), and it runs with either
+   velocity backend. */
+typedef struct {
+  FilamentMobilityType type; /* FILAMENT_MOBILITY_CPU or FILAMENT_MOBILITY_CUDA: the resolved choice */
+  const char          *name; /* as FilamentView() prints it */
+  PetscErrorCode (*available)(PetscBool *); /* whether this process can run it (-mobility_type auto asks) */
+  PetscErrorCode (*setup)(Filament);        /* its contexts, after the work space of FilamentSetUp() */
+  PetscErrorCode (*destroy)(Filament);      /* their release; the filament can be set up again */
+  PetscErrorCode (*velocitybatch)(Filament, PetscInt nb, PetscReal t, const PetscReal R[], PetscReal V[]);
+  PetscErrorCode (*velocityensemble)(PetscInt nb, const Filament fil[], PetscReal t, const PetscReal R[],
+                                     PetscReal V[]);
+} FilamentOps;
+
 struct _p_Filament {
   MPI_Comm             comm;
   PetscInt             N, dim;
@@ -24,14 +40,14 @@ struct _p_Filament {
   PetscReal *F; /* work: forces, n */
   PetscReal *dF; /* work: dense force Jacobian, n*n */
   PetscReal *soa; /* work: x, y, F_x, F_y as separate arrays (4 N) for the planar pair loops */
-  PetscBool  use_cuda;
-  void      *cuda; /* ofcuda context, opaque here */
+  const FilamentOps *ops; /* the velocity backend (FilamentSetUp; the CPU's until then) */
+  void      *cuda; /* ofcuda context of the CUDA velocity, opaque here */
   void      *cudastep; /* ofcuda_step: the implicit step's matrix on the device, created on first use */
   PetscReal *band;     /* work: banded force Jacobian (N x 5 x 9) and (dG/dt) R (n) for the device step */
   PetscBool  step_emulate; /* tests: the device step on the host (its kernels' code, BLAS and LAPACK), no GPU needed */
   FilamentStepSolver
                 step_solver; /* the device step's solver: FILAMENT_STEP_SOLVER_LU or _INVERSE (-integ_step_solver) */
-  PetscReal    *ensBH;   /* FilamentCUDAVelocityEnsemble on this (member 0): the members' B, then their H */
+  PetscReal    *ensBH;   /* the CUDA ensemble velocity on this (member 0): the members' B, then their H */
   PetscInt      nens;    /* its capacity, members */
   PetscReal    *jvw;     /* work of FilamentVelocityJacobianApply(): the force band, then directions and their dF */
   PetscInt      jvcap;   /* its capacity, reals */
@@ -49,15 +65,15 @@ PETSC_INTERN PetscErrorCode FilamentVelocityJacobianApplyInFrame(Filament, Petsc
 /* dF/dR in band storage: block (j, k = j + o - 2) at band[(5 j + o) 9 + 3 r + c], N x 5 blocks of 3 x 3 */
 PETSC_INTERN PetscErrorCode FilamentForceJacobianBand(Filament, const PetscReal R[], PetscReal band[]);
 
-/* CUDA backend, src/filament_cuda.c: every entry fails with a clear message in a build without CUDA */
-PETSC_INTERN PetscErrorCode FilamentCUDAAvailable(PetscBool *);
-PETSC_INTERN PetscErrorCode FilamentCUDASetUp(Filament);
-PETSC_INTERN PetscErrorCode FilamentCUDAVelocityBatch(Filament, PetscInt nb, PetscReal t, const PetscReal R[], PetscReal V[]);
-PETSC_INTERN PetscErrorCode FilamentCUDAVelocityEnsemble(PetscInt nb, const Filament fil[], PetscReal t, const PetscReal R[], PetscReal V[]);
-PETSC_INTERN PetscErrorCode FilamentCUDADestroy(Filament);
+/* CUDA backend, src/filament_cuda.c: the velocity's table, whether a device is visible, and the device step. In a
+   build without CUDA every entry but the availability, the destroys, the statistics and the solver's choice fails with
+   a clear message. */
+PETSC_INTERN const FilamentOps FilamentOpsCUDA;
+PETSC_INTERN PetscErrorCode    FilamentCUDAAvailable(PetscBool *);
 /* The implicit step's P = shift I - J (the integrator's IJacobian, order n + 1) assembled, factored and solved on the
    device: see ofcuda_step in cuda/ofcuda.h. GetMatrix copies the assembled P (column-major, ld n + 1) back, for tests. */
 PETSC_INTERN PetscErrorCode FilamentCUDAStepAssemble(Filament, PetscReal t, const PetscReal R[], PetscReal shift);
+PETSC_INTERN PetscErrorCode FilamentCUDAStepDestroy(Filament); /* the step's device matrix and work, if any */
 PETSC_INTERN PetscErrorCode FilamentCUDAStepGetMatrix(Filament, PetscReal P[]);
 PETSC_INTERN PetscErrorCode FilamentCUDAStepFactor(Filament, PetscBool *singular);
 PETSC_INTERN PetscErrorCode FilamentCUDAStepSolve(Filament, const PetscReal b[], PetscReal x[]);
