@@ -40,7 +40,10 @@ PETSC_EXTERN PetscErrorCode FilamentGetParameters(Filament, PetscReal *mu, Petsc
 PETSC_EXTERN PetscErrorCode FilamentGetGeometry(Filament, PetscReal *a, PetscReal *d);
 PETSC_EXTERN PetscErrorCode FilamentGetFlow(Filament, FilamentFlow *);
 PETSC_EXTERN PetscErrorCode FilamentGetHydro(Filament, FilamentHydro *);
+PETSC_EXTERN PetscErrorCode FilamentGetMu(Filament, PetscReal *mu);
 PETSC_EXTERN PetscErrorCode FilamentGetInitAngle(Filament, PetscReal *radians);
+/* -init_perturb and -init_perturb_mode: FilamentInitialState() displaces bead i by amplitude sin(mode pi i/(N-1)) */
+PETSC_EXTERN PetscErrorCode FilamentGetInitPerturbation(Filament, PetscReal *amplitude, PetscInt *mode);
 PETSC_EXTERN PetscErrorCode FilamentGetMobilityType(Filament, FilamentMobilityType *);
 
 /* Physics on raw arrays R[N*dim] (bead-major: x0 y0 [z0] x1 y1 ...) */

@@ -277,6 +277,22 @@ PetscErrorCode FilamentGetHydro(Filament f, FilamentHydro *hydro)
   PetscFunctionReturn(0);
 }
 
+PetscErrorCode FilamentGetMu(Filament f, PetscReal *mu)
+{
+  PetscFunctionBeginUser;
+  *mu = f->mu;
+  PetscFunctionReturn(0);
+}
+
+/* either argument may be NULL */
+PetscErrorCode FilamentGetInitPerturbation(Filament f, PetscReal *amplitude, PetscInt *mode)
+{
+  PetscFunctionBeginUser;
+  if (amplitude) *amplitude = f->init_perturb;
+  if (mode) *mode = f->init_perturb_mode;
+  PetscFunctionReturn(0);
+}
+
 PetscErrorCode FilamentGetInitAngle(Filament f, PetscReal *angle)
 {
   PetscFunctionBeginUser;

@@ -6,7 +6,6 @@
 #include <newton.h>
 #include <phase.h>
 #include <stability.h>
-#include <private/filamentimpl.h>
 #include <private/options.h>
 
 struct _p_Orbit {
@@ -268,11 +267,13 @@ static PetscErrorCode OrbitGuessPhase(Orbit o, const char *spec, PetscInt nper, 
   Phase          ph;
   PhaseResult    r;
   size_t         l;
+  PetscInt       N;
 
   PetscFunctionBeginUser;
+  PetscCall(FilamentGetBeads(o->fil, &N, NULL));
   PetscCall(PhaseCreate(PETSC_COMM_SELF, &ph));
   PetscCall(PhaseSetMaxPeriod(ph, qmax));
-  PetscCall(PhaseClassify(ph, nper, 1, o->fil->N - 2, kappa, NULL, NULL, &r));
+  PetscCall(PhaseClassify(ph, nper, 1, N - 2, kappa, NULL, NULL, &r));
   PetscCall(PhaseDestroy(&ph));
   PetscCall(PetscSNPrintf(o->guess_note, sizeof(o->guess_note), "free evolution over %" PetscInt_FMT " periods ends %s (|kappa|_2 %.3g/L), return error at lag 1..%" PetscInt_FMT ":", nper, PhaseTypes[r.phase], (double)r.amplitude, qmax));
   for (PetscInt q = 1; q <= qmax; q++) {
@@ -293,11 +294,12 @@ PetscErrorCode OrbitSetGuessFromString(Orbit o, const char *spec_in)
   PetscReal  *R, *x, T;
   Integrator  in;
   PetscReal  *ends = NULL; /* evolve:<n>: the curvature at the n + 1 period ends, for OrbitGuessPhase() */
-  PetscInt    nper = 0;
+  PetscInt    nper = 0, N;
   char        spec[sizeof(o->guess)]; /* a copy: spec_in may be o->guess, which OrbitSetGuess() overwrites */
 
   PetscFunctionBeginUser;
   PetscCall(PetscStrncpy(spec, spec_in, sizeof(spec)));
+  PetscCall(FilamentGetBeads(o->fil, &N, NULL));
   PetscCall(PetscMalloc2(o->n, &R, o->m, &x));
   PetscCall(StrobeGetIntegrator(o->strobe, &in));
   PetscCall(FilamentGetPeriod(o->fil, &T));
@@ -306,24 +308,24 @@ PetscErrorCode OrbitSetGuessFromString(Orbit o, const char *spec_in)
     long long n;
     /* 64 bits, so that a count past the PetscInt range is refused, not wrapped; the curvature at the n + 1 period
        ends is kept, (n + 1) (N - 2) values */
-    const long long nmax = (long long)PETSC_MAX_INT / (o->fil->N - 2) - 1;
+    const long long nmax = (long long)PETSC_MAX_INT / (N - 2) - 1;
     errno                = 0;
     n                    = strtoll(spec + 7, &end, 10);
     PetscCheck(*end == '\0' && end != spec + 7 && n >= 0, PETSC_COMM_SELF, PETSC_ERR_ARG_WRONG,
                "-orbit_guess %s: evolve:<n> needs an integer n >= 0", spec);
     PetscCheck(errno != ERANGE && n <= nmax, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE,
                "-orbit_guess %s: out of range: evolve:<n> is at most %lld periods at -N %" PetscInt_FMT, spec, nmax,
-               o->fil->N);
+               N);
     nper = (PetscInt)n;
     PetscReal rtol, atol;
     PetscCall(FilamentInitialState(o->fil, R));
     PetscCall(StrobeGetAccuracy(o->strobe, &rtol, &atol));
     if (rtol < 1e-6) PetscCall(StrobeSetAccuracy(o->strobe, 1e-6, atol * 1e-6 / rtol)); /* a guess needs no more */
-    PetscCall(PetscMalloc1((nper + 1) * (o->fil->N - 2), &ends));
+    PetscCall(PetscMalloc1((nper + 1) * (N - 2), &ends));
     PetscCall(FilamentCurvature(o->fil, R, ends));
     for (PetscInt k = 0; k < nper; k++) {
       PetscCall(IntegratorIntegrate(in, k * T, (k + 1) * T, R, R));
-      PetscCall(FilamentCurvature(o->fil, R, &ends[(k + 1) * (o->fil->N - 2)]));
+      PetscCall(FilamentCurvature(o->fil, R, &ends[(k + 1) * (N - 2)]));
     }
     PetscCall(StrobeSetAccuracy(o->strobe, PETSC_DEFAULT, PETSC_DEFAULT));
     PetscCall(StrobeFromPositions(o->strobe, R, x));
@@ -336,7 +338,6 @@ PetscErrorCode OrbitSetGuessFromString(Orbit o, const char *spec_in)
     char          *end;
     long long      kin;
     PetscInt       k;
-    const PetscInt N = o->fil->N;
     PetscReal     *kappa;
     errno = 0;
     kin   = strtoll(spec + 5, &end, 10); /* 64 bits: a k past the PetscInt range is refused, not wrapped */
@@ -352,7 +353,7 @@ PetscErrorCode OrbitSetGuessFromString(Orbit o, const char *spec_in)
     PetscCall(PetscFree(kappa));
   } else if (!strcmp(spec, "straight")) { /* the straight orbit along -init_angle, without perturbation */
     PetscReal *kappa;
-    PetscCall(PetscCalloc1(o->fil->N - 2, &kappa));
+    PetscCall(PetscCalloc1(N - 2, &kappa));
     PetscCall(FilamentFromCurvature(o->fil, kappa, R));
     PetscCall(StrobeFromPositions(o->strobe, R, x));
     PetscCall(PetscFree(kappa));
@@ -409,9 +410,11 @@ PetscErrorCode OrbitSolve(Orbit o)
   Vec            xbest;
   SNES           snes;
   const PetscScalar *x;
-  const PetscInt N = o->fil->N, n = o->n;
+  const PetscInt n = o->n;
+  PetscInt       N;
 
   PetscFunctionBeginUser;
+  PetscCall(FilamentGetBeads(o->fil, &N, NULL));
   PetscCall(OrbitSetUp(o));
   if (o->guess_pending) PetscCall(OrbitSetGuessFromString(o, o->guess));
   PetscCall(PetscTime(&t0));
@@ -722,7 +725,8 @@ PetscErrorCode OrbitView(Orbit o, PetscViewer v)
 
 PetscErrorCode OrbitWrite(Orbit o, IOFile f)
 {
-  const PetscInt  N = o->fil->N, dim = o->fil->dim, n = o->n;
+  const PetscInt  n = o->n;
+  PetscInt        N, dim;
   PetscReal      *kap;
   StrobeSpace     space;
   Integrator      in;
@@ -733,6 +737,7 @@ PetscErrorCode OrbitWrite(Orbit o, IOFile f)
   PetscInt        nh;
 
   PetscFunctionBeginUser;
+  PetscCall(FilamentGetBeads(o->fil, &N, &dim));
   PetscCall(StrobeGetSpace(o->strobe, &space));
   PetscCall(StrobeGetIntegrator(o->strobe, &in));
   PetscCall(IntegratorGetDescription(in, desc, sizeof(desc)));

@@ -10,7 +10,6 @@
    these products, the solvers refine the step (StrobeRefineDerivativeStep) down to -orbit_fd_h_min. */
 #include <strobe.h>
 #include <ensemble.h>
-#include <private/filamentimpl.h>
 #include <private/options.h>
 
 const char *const StrobeSpaces[]   = {"curvature", "shape", "StrobeSpace", "STROBE_SPACE_", NULL};
@@ -118,15 +117,16 @@ static PetscErrorCode DestroyLegs(Strobe s)
    (after StrobeSetSpace, StrobeSetPeriods, StrobeSetLegs, StrobeSetFDBatch, StrobeSetFromOptions). */
 PetscErrorCode StrobeSetUp(Strobe s)
 {
-  PetscInt n, m;
+  PetscInt n, m, N, dim;
 
   PetscFunctionBeginUser;
   if (s->setupcalled) PetscFunctionReturn(0);
   PetscCall(FilamentSetUp(s->fil));
   PetscCall(FilamentGetStateSize(s->fil, &n));
-  PetscCheck(s->space == STROBE_SPACE_SHAPE || s->fil->dim == 2, PETSC_COMM_SELF, PETSC_ERR_SUP,
+  PetscCall(FilamentGetBeads(s->fil, &N, &dim));
+  PetscCheck(s->space == STROBE_SPACE_SHAPE || dim == 2, PETSC_COMM_SELF, PETSC_ERR_SUP,
              "-%sspace curvature is planar: use -%sspace shape with -dim 3", Prefix(s), Prefix(s));
-  m = s->space == STROBE_SPACE_CURVATURE ? s->fil->N - 2 : n - s->fil->dim;
+  m = s->space == STROBE_SPACE_CURVATURE ? N - 2 : n - dim;
   if (!s->R0 || n != s->n || m != s->m) {
     PetscCall(DestroyPair(s));
     s->n = n;
@@ -565,10 +565,11 @@ PetscErrorCode StrobeGetEvaluations(Strobe s, PetscInt *nmap)
 
 PetscErrorCode StrobeToPositions(Strobe s, const PetscReal x[], PetscReal R[])
 {
-  const PetscInt dim = s->fil->dim;
+  PetscInt dim;
 
   PetscFunctionBeginUser;
   PetscCall(StrobeSetUp(s));
+  PetscCall(FilamentGetBeads(s->fil, NULL, &dim));
   if (s->space == STROBE_SPACE_CURVATURE) PetscCall(FilamentFromCurvature(s->fil, x, R));
   else {
     for (PetscInt c = 0; c < dim; c++) R[c] = 0;
@@ -579,10 +580,11 @@ PetscErrorCode StrobeToPositions(Strobe s, const PetscReal x[], PetscReal R[])
 
 PetscErrorCode StrobeFromPositions(Strobe s, const PetscReal R[], PetscReal x[])
 {
-  const PetscInt dim = s->fil->dim;
+  PetscInt dim;
 
   PetscFunctionBeginUser;
   PetscCall(StrobeSetUp(s));
+  PetscCall(FilamentGetBeads(s->fil, NULL, &dim));
   if (s->space == STROBE_SPACE_CURVATURE) PetscCall(FilamentCurvature(s->fil, R, x));
   else
     for (PetscInt k = 0; k < s->m; k++) x[k] = R[dim + k] - R[k % dim];
@@ -599,7 +601,7 @@ PetscErrorCode StrobeApply(Strobe s, const PetscReal x[], PetscReal y[])
   PetscCall(Capturing(s, &capture));
   PetscCall(Map(s, PETSC_FALSE, x, y, capture ? &captured : NULL));
   PetscCall(PetscArraycpy(s->xrec, x, s->m));
-  s->mu_record      = s->fil->mu;
+  PetscCall(FilamentGetMu(s->fil, &s->mu_record));
   s->recorded   = PETSC_TRUE;
   s->lost       = PETSC_FALSE;
   s->ybase_valid = PETSC_FALSE;
@@ -657,11 +659,13 @@ PetscErrorCode StrobeGetEndPositions(Strobe s, const PetscReal **R1)
    the Jacobian of the last good iterate): they are recorded there again first, at the record's mu. */
 static PetscErrorCode RestoreRecord(Strobe s)
 {
-  const PetscReal mu = s->fil->mu, turn = s->turn;
+  const PetscReal turn = s->turn;
+  PetscReal       mu;
   PetscBool       capture;
 
   PetscFunctionBeginUser;
   if (!s->lost) PetscFunctionReturn(0);
+  PetscCall(FilamentGetMu(s->fil, &mu));
   if (mu != s->mu_record) PetscCall(FilamentSetMu(s->fil, s->mu_record));
   PetscCall(Capturing(s, &capture));
   PetscCall(Map(s, PETSC_FALSE, s->xrec, s->yplus, capture ? &s->lin_valid : NULL));
@@ -686,9 +690,10 @@ PetscErrorCode StrobeApplyFrozen(Strobe s, const PetscReal x[], PetscReal y[])
    continuation's dF/dlambda) */
 PetscErrorCode StrobeApplyFrozenAt(Strobe s, const PetscReal x[], PetscReal mu, PetscReal y[])
 {
-  const PetscReal mu_map = s->fil->mu;
+  PetscReal mu_map;
 
   PetscFunctionBeginUser;
+  PetscCall(FilamentGetMu(s->fil, &mu_map));
   PetscCheck(s->recorded, PETSC_COMM_SELF, PETSC_ERR_ORDER,
              "StrobeApplyFrozenAt() needs a step record: call StrobeApply() first");
   PetscCall(RestoreRecord(s));
@@ -705,8 +710,11 @@ PetscErrorCode StrobeApplyFrozenAt(Strobe s, const PetscReal x[], PetscReal mu, 
    good iterate). */
 PetscErrorCode StrobeSetMu(Strobe s, PetscReal mu)
 {
+  PetscReal now;
+
   PetscFunctionBeginUser;
-  if (mu == s->fil->mu) PetscFunctionReturn(0);
+  PetscCall(FilamentGetMu(s->fil, &now));
+  if (mu == now) PetscFunctionReturn(0);
   PetscCall(FilamentSetMu(s->fil, mu));
   if (s->twin) PetscCall(FilamentSetMu(s->twin, mu));
   PetscFunctionReturn(0);
@@ -715,7 +723,7 @@ PetscErrorCode StrobeSetMu(Strobe s, PetscReal mu)
 PetscErrorCode StrobeGetMu(Strobe s, PetscReal *mu)
 {
   PetscFunctionBeginUser;
-  *mu = s->fil->mu;
+  PetscCall(FilamentGetMu(s->fil, mu));
   PetscFunctionReturn(0);
 }
 
@@ -745,10 +753,12 @@ PetscErrorCode StrobeGetAccuracy(Strobe s, PetscReal *rtol, PetscReal *atol)
 PetscErrorCode StrobeRecordAt(Strobe s, const PetscReal x[])
 {
   PetscBool same;
+  PetscReal mu;
 
   PetscFunctionBeginUser;
   PetscCall(StrobeSetUp(s));
-  same = (PetscBool)(s->recorded && !s->lost && s->mu_record == s->fil->mu);
+  PetscCall(FilamentGetMu(s->fil, &mu));
+  same = (PetscBool)(s->recorded && !s->lost && s->mu_record == mu);
   for (PetscInt k = 0; same && k < s->m; k++) same = (PetscBool)(s->xrec[k] == x[k]);
   if (!same) PetscCall(StrobeApply(s, x, s->yplus));
   PetscFunctionReturn(0);
@@ -815,9 +825,12 @@ PetscErrorCode StrobeDerivativeStep(Strobe s, const PetscReal v[], PetscReal h, 
   }
   if (s->fd_batch) {
     const PetscInt n = s->n;
+    PetscReal      mu, mu_twin;
     PetscCheck(s->recorded, PETSC_COMM_SELF, PETSC_ERR_ORDER, "StrobeDerivativeStep() needs a step record: call StrobeApply() first");
     PetscCall(RestoreRecord(s));
-    if (s->twin->mu != s->fil->mu) PetscCall(FilamentSetMu(s->twin, s->fil->mu)); /* another map on fil moved mu */
+    PetscCall(FilamentGetMu(s->fil, &mu));
+    PetscCall(FilamentGetMu(s->twin, &mu_twin));
+    if (mu_twin != mu) PetscCall(FilamentSetMu(s->twin, mu)); /* another map on fil moved mu */
     for (PetscInt k = 0; k < s->m; k++) s->xpert[k] = s->xrec[k] + eps * v[k];
     PetscCall(StrobeToPositions(s, s->xpert, s->Rpair));
     for (PetscInt k = 0; k < s->m; k++) s->xpert[k] = s->xrec[k] - eps * v[k];
@@ -860,9 +873,10 @@ PetscErrorCode StrobeDerivative(Strobe s, const PetscReal v[], PetscReal dy[])
   /* the base value is the frozen replay at the record (not the recorded run's own result), so the difference is
      of one smooth map whatever the TS type; it is replayed once per record, at the record's mu */
   if (!s->ybase_valid) {
-    PetscCheck(s->fil->mu == s->mu_record, PETSC_COMM_SELF, PETSC_ERR_ORDER,
-               "StrobeDerivative() at mu %g, but the steps were recorded at mu %g", (double)s->fil->mu,
-               (double)s->mu_record);
+    PetscReal mu;
+    PetscCall(FilamentGetMu(s->fil, &mu));
+    PetscCheck(mu == s->mu_record, PETSC_COMM_SELF, PETSC_ERR_ORDER,
+               "StrobeDerivative() at mu %g, but the steps were recorded at mu %g", (double)mu, (double)s->mu_record);
     PetscCall(StrobeApplyFrozen(s, s->xrec, s->ybase));
     s->ybase_valid = PETSC_TRUE;
   }
@@ -876,9 +890,14 @@ PetscErrorCode StrobeDerivative(Strobe s, const PetscReal v[], PetscReal dy[])
    phi_i = init_angle + sum_{j<i} 2 atan(a kappa_j/2), so dR_{i+1} = dR_i + a (-sin phi_i, cos phi_i) dphi_i. */
 static PetscErrorCode ToPositionsTangent(Strobe s, const PetscReal x[], PetscInt k, const PetscReal dx[], PetscReal dR[])
 {
-  const PetscInt N = s->fil->N, dim = s->fil->dim, n = s->n, m = s->m;
+  const PetscInt n = s->n, m = s->m;
+  PetscInt       N, dim;
+  PetscReal      a, angle;
 
   PetscFunctionBeginUser;
+  PetscCall(FilamentGetBeads(s->fil, &N, &dim));
+  PetscCall(FilamentGetGeometry(s->fil, &a, NULL));
+  PetscCall(FilamentGetInitAngle(s->fil, &angle));
   for (PetscInt j = 0; j < k; j++) {
     const PetscReal *v = &dx[j * m];
     PetscReal       *w = &dR[j * n];
@@ -886,8 +905,7 @@ static PetscErrorCode ToPositionsTangent(Strobe s, const PetscReal x[], PetscInt
       for (PetscInt c = 0; c < dim; c++) w[c] = 0;
       PetscCall(PetscArraycpy(&w[dim], v, m));
     } else {
-      const PetscReal a = s->fil->a;
-      PetscReal       phi = s->fil->init_angle, dphi = 0;
+      PetscReal phi = angle, dphi = 0;
       w[0] = w[1] = 0;
       for (PetscInt i = 0; i < N - 1; i++) {
         if (i > 0) {
@@ -907,16 +925,19 @@ static PetscErrorCode ToPositionsTangent(Strobe s, const PetscReal x[], PetscInt
    p . q) for the bonds p, q at bead i, so dkappa_i = (1/a) (1 + tan^2(theta_i/2)) (dot dcz - cz ddot)/(cz^2 + dot^2). */
 static PetscErrorCode FromPositionsTangent(Strobe s, const PetscReal R[], PetscInt k, const PetscReal dR[], PetscReal dx[])
 {
-  const PetscInt N = s->fil->N, dim = s->fil->dim, n = s->n, m = s->m;
+  const PetscInt n = s->n, m = s->m;
+  PetscInt       N, dim;
+  PetscReal      a;
 
   PetscFunctionBeginUser;
+  PetscCall(FilamentGetBeads(s->fil, &N, &dim));
+  PetscCall(FilamentGetGeometry(s->fil, &a, NULL));
   for (PetscInt j = 0; j < k; j++) {
     const PetscReal *w = &dR[j * n];
     PetscReal       *v = &dx[j * m];
     if (s->space == STROBE_SPACE_SHAPE) {
       for (PetscInt c = 0; c < m; c++) v[c] = w[dim + c] - w[c % dim];
     } else {
-      const PetscReal a = s->fil->a;
       for (PetscInt i = 1; i < N - 1; i++) {
         const PetscReal px = R[2 * i] - R[2 * i - 2], py = R[2 * i + 1] - R[2 * i - 1];
         const PetscReal qx = R[2 * i + 2] - R[2 * i], qy = R[2 * i + 3] - R[2 * i + 1];
@@ -969,13 +990,13 @@ static PetscErrorCode Tangent(Strobe s, IntegratorDifference dif, PetscInt k, co
 {
   const PetscInt    n = s->n, m = s->m, pl = s->p / s->legs;
   StrobeTangentPath path = s->tpath;
-  PetscReal        *dR0, *dR1, *dxm, T;
+  PetscReal        *dR0, *dR1, *dxm, T, mu;
 
   PetscFunctionBeginUser;
   PetscCheck(s->recorded, PETSC_COMM_SELF, PETSC_ERR_ORDER, "StrobeTangent() needs a step record: call StrobeApply() first");
-  PetscCheck(s->fil->mu == s->mu_record, PETSC_COMM_SELF, PETSC_ERR_ORDER,
-             "StrobeTangent() at mu %g, but the steps were recorded at mu %g", (double)s->fil->mu,
-             (double)s->mu_record);
+  PetscCall(FilamentGetMu(s->fil, &mu));
+  PetscCheck(mu == s->mu_record, PETSC_COMM_SELF, PETSC_ERR_ORDER,
+             "StrobeTangent() at mu %g, but the steps were recorded at mu %g", (double)mu, (double)s->mu_record);
   if (path == STROBE_TANGENT_PATH_AUTO) path = k < STROBE_TANGENT_BLOCK ? STROBE_TANGENT_PATH_STORED : STROBE_TANGENT_PATH_MATRIX;
   s->ntan += k;
   PetscCall(PetscMalloc3(n * k, &dR0, n * k, &dR1, m * k, &dxm));
@@ -1058,12 +1079,12 @@ PetscErrorCode StrobeGetJacobian(Strobe s, StrobeJacobian *jac)
    of the centroid over the p periods. */
 PetscErrorCode StrobeOrbitStates(Strobe s, const PetscReal x[], PetscReal Rk[], PetscReal *rotation, PetscReal disp[3])
 {
-  const PetscInt N = s->fil->N, dim = s->fil->dim;
-  PetscInt       n;
-  PetscReal      T, rot = 0;
+  PetscInt  n, N, dim;
+  PetscReal T, rot = 0;
 
   PetscFunctionBeginUser;
   PetscCall(StrobeSetUp(s));
+  PetscCall(FilamentGetBeads(s->fil, &N, &dim));
   n = s->n;
   PetscCall(FilamentGetPeriod(s->fil, &T));
   PetscCall(StrobeToPositions(s, x, Rk));

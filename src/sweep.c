@@ -7,7 +7,6 @@
 #include <ensemble.h>
 #include <io.h>
 #include <phase.h>
-#include <private/filamentimpl.h>
 #include <sys/stat.h>
 #include <errno.h>
 #include <stdlib.h>
@@ -66,8 +65,7 @@ static PetscErrorCode ModelGet(Filament fil, Model *m)
   PetscCall(FilamentGetHydro(fil, &m->hydro));
   PetscCall(FilamentGetMobilityType(fil, &m->mobtype));
   m->angle_degrees = angle * 180 / PETSC_PI;
-  m->perturb       = fil->init_perturb;
-  m->perturb_mode  = fil->init_perturb_mode;
+  PetscCall(FilamentGetInitPerturbation(fil, &m->perturb, &m->perturb_mode));
   PetscFunctionReturn(0);
 }
 
