@@ -85,28 +85,37 @@ static void *ofc_dlopen_first(const char *env, const char *name, const char *wha
   return h;
 }
 
-static int ofc_load_cusolver(void)
+/* A library's entries, loaded once: *tried and *ok record the outcome, why the reason of a failure (lacks, where the
+   library opened but one of names[] is not in it); names[i] goes into *fns[i], a function pointer's storage. */
+static int ofc_load_entries(int *tried, int *ok, char *why, size_t len, const char *env, const char *name,
+                            const char *what, int count, const char *const names[], void **const fns[],
+                            const char *lacks)
 {
   void *h;
 
-  if (ofc_solver.tried) return ofc_solver.ok ? 0 : OFC_STEP_ERR_LOAD;
-  ofc_solver.tried = 1;
-  if (!(h = ofc_dlopen_first("OFCUDA_CUSOLVER", "cusolver", "cuSOLVER", ofc_solver.why, sizeof(ofc_solver.why))))
-    return OFC_STEP_ERR_LOAD;
-  ofc_solver.create    = (ofc_create_t)dlsym(h, "cusolverDnCreate");
-  ofc_solver.destroy   = (ofc_destroy_t)dlsym(h, "cusolverDnDestroy");
-  ofc_solver.setstream = (ofc_setstream_t)dlsym(h, "cusolverDnSetStream");
-  ofc_solver.getrf_bs  = (ofc_getrf_bs_t)dlsym(h, "cusolverDnDgetrf_bufferSize");
-  ofc_solver.getrf     = (ofc_getrf_t)dlsym(h, "cusolverDnDgetrf");
-  ofc_solver.getrs     = (ofc_getrs_t)dlsym(h, "cusolverDnDgetrs");
-  if (!ofc_solver.create || !ofc_solver.destroy || !ofc_solver.setstream || !ofc_solver.getrf_bs || !ofc_solver.getrf ||
-      !ofc_solver.getrs) {
-    snprintf(ofc_solver.why, sizeof(ofc_solver.why),
-             "cuSOLVER was loaded but lacks the dense LU entries (cusolverDnDgetrf/getrs)");
-    return OFC_STEP_ERR_LOAD;
-  }
-  ofc_solver.ok = 1;
+  if (*tried) return *ok ? 0 : OFC_STEP_ERR_LOAD;
+  *tried = 1;
+  if (!(h = ofc_dlopen_first(env, name, what, why, len))) return OFC_STEP_ERR_LOAD;
+  for (int i = 0; i < count; i++)
+    if (!(*fns[i] = dlsym(h, names[i]))) {
+      snprintf(why, len, "%s", lacks);
+      return OFC_STEP_ERR_LOAD;
+    }
+  *ok = 1;
   return 0;
+}
+
+static int ofc_load_cusolver(void)
+{
+  const char *const names[] = {"cusolverDnCreate",  "cusolverDnDestroy", "cusolverDnSetStream",
+                               "cusolverDnDgetrf_bufferSize", "cusolverDnDgetrf", "cusolverDnDgetrs"};
+  void **const      fns[]   = {(void **)&ofc_solver.create,   (void **)&ofc_solver.destroy,
+                               (void **)&ofc_solver.setstream, (void **)&ofc_solver.getrf_bs,
+                               (void **)&ofc_solver.getrf,    (void **)&ofc_solver.getrs};
+
+  return ofc_load_entries(&ofc_solver.tried, &ofc_solver.ok, ofc_solver.why, sizeof(ofc_solver.why), "OFCUDA_CUSOLVER",
+                          "cusolver", "cuSOLVER", 6, names, fns,
+                          "cuSOLVER was loaded but lacks the dense LU entries (cusolverDnDgetrf/getrs)");
 }
 
 /* ------------------------------------------------------------------ cuBLAS, loaded at run time as cuSOLVER is */
@@ -136,27 +145,15 @@ static struct {
 
 static int ofc_load_cublas(void)
 {
-  void *h;
+  const char *const names[] = {"cublasCreate_v2", "cublasDestroy_v2", "cublasSetStream_v2", "cublasSetPointerMode_v2",
+                               "cublasDgemm_v2",  "cublasDgemv_v2",   "cublasDnrm2_v2"};
+  void **const      fns[]   = {(void **)&ofc_blas.create, (void **)&ofc_blas.destroy, (void **)&ofc_blas.setstream,
+                               (void **)&ofc_blas.setpm,  (void **)&ofc_blas.gemm,    (void **)&ofc_blas.gemv,
+                               (void **)&ofc_blas.nrm2};
 
-  if (ofc_blas.tried) return ofc_blas.ok ? 0 : OFC_STEP_ERR_LOAD;
-  ofc_blas.tried = 1;
-  if (!(h = ofc_dlopen_first("OFCUDA_CUBLAS", "cublas", "cuBLAS", ofc_blas.why, sizeof(ofc_blas.why))))
-    return OFC_STEP_ERR_LOAD;
-  ofc_blas.create    = (ofc_bcreate_t)dlsym(h, "cublasCreate_v2");
-  ofc_blas.destroy   = (ofc_bdestroy_t)dlsym(h, "cublasDestroy_v2");
-  ofc_blas.setstream = (ofc_bsetstream_t)dlsym(h, "cublasSetStream_v2");
-  ofc_blas.setpm     = (ofc_bsetpm_t)dlsym(h, "cublasSetPointerMode_v2");
-  ofc_blas.gemm      = (ofc_dgemm_t)dlsym(h, "cublasDgemm_v2");
-  ofc_blas.gemv      = (ofc_dgemv_t)dlsym(h, "cublasDgemv_v2");
-  ofc_blas.nrm2      = (ofc_dnrm2_t)dlsym(h, "cublasDnrm2_v2");
-  if (!ofc_blas.create || !ofc_blas.destroy || !ofc_blas.setstream || !ofc_blas.setpm || !ofc_blas.gemm ||
-      !ofc_blas.gemv || !ofc_blas.nrm2) {
-    snprintf(ofc_blas.why, sizeof(ofc_blas.why),
-             "cuBLAS was loaded but lacks cublasDgemm_v2, cublasDgemv_v2 or cublasDnrm2_v2");
-    return OFC_STEP_ERR_LOAD;
-  }
-  ofc_blas.ok = 1;
-  return 0;
+  return ofc_load_entries(&ofc_blas.tried, &ofc_blas.ok, ofc_blas.why, sizeof(ofc_blas.why), "OFCUDA_CUBLAS", "cublas",
+                          "cuBLAS", 7, names, fns,
+                          "cuBLAS was loaded but lacks cublasDgemm_v2, cublasDgemv_v2 or cublasDnrm2_v2");
 }
 
 /* BLAS and LAPACK (Fortran calling convention, 32-bit integers as in Debian's reference and OpenBLAS builds) for the
