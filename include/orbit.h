@@ -23,6 +23,7 @@ typedef struct {
 } OrbitInfo;
 
 PETSC_EXTERN PetscErrorCode OrbitCreate(Strobe, Orbit *);
+PETSC_EXTERN PetscErrorCode OrbitSetOptionsPrefix(Orbit, const char prefix[]); /* default "orbit_" */
 PETSC_EXTERN PetscErrorCode OrbitSetFromOptions(Orbit);
 PETSC_EXTERN PetscErrorCode OrbitSetUp(Orbit);
 PETSC_EXTERN PetscErrorCode OrbitSetGuess(Orbit, const PetscReal x[]);

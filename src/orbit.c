@@ -12,6 +12,7 @@ struct _p_Orbit {
   Strobe     strobe;
   Filament   fil;
   Newton     newton;             /* the Newton-Krylov solver of N_p(x) = 0 (unprefixed SNES options) */
+  char      *prefix;             /* of its options (OrbitSetOptionsPrefix; NULL: none) */
   Vec        x;
   PetscInt   m, n, p;
   PetscReal  rtol, atol, guess_amp;
@@ -149,6 +150,7 @@ PetscErrorCode OrbitCreate(Strobe strobe, Orbit *orbit)
   o->adapt_tol    = PETSC_TRUE;
   o->error_budget = PETSC_TRUE;
   PetscCall(PetscStrncpy(o->guess, "evolve:20", sizeof(o->guess)));
+  PetscCall(OrbitSetOptionsPrefix(o, "orbit_")); /* the default: the programs' -orbit_* (orbitfind, orbitcont) */
   PetscCall(NewtonCreate(strobe, 0, &o->newton));
   {
     const NewtonOps ops = {.residual = DeflateResidual, .product = DeflateProduct, .norms = UndeflatedNorms,
@@ -159,6 +161,18 @@ PetscErrorCode OrbitCreate(Strobe strobe, Orbit *orbit)
   PetscCall(NewtonSetRefineOnStall(o->newton, PETSC_TRUE));
   PetscCall(NewtonSetRestartFromBest(o->newton, PETSC_TRUE));
   *orbit = o;
+  PetscFunctionReturn(0);
+}
+
+/* The prefix of the Orbit's options, as StrobeSetOptionsPrefix: OrbitSetFromOptions reads -<prefix>rtol,
+   -<prefix>guess, ...; NULL or "" clears it. The messages name the options with the programs' prefix orbit_. */
+PetscErrorCode OrbitSetOptionsPrefix(Orbit o, const char prefix[])
+{
+  PetscFunctionBeginUser;
+  PetscCheck(!prefix || prefix[0] != '-', PETSC_COMM_SELF, PETSC_ERR_ARG_WRONG,
+             "OrbitSetOptionsPrefix(%s): the prefix must not begin with a hyphen", prefix);
+  PetscCall(PetscFree(o->prefix));
+  if (prefix && prefix[0]) PetscCall(PetscStrallocpy(prefix, &o->prefix));
   PetscFunctionReturn(0);
 }
 
@@ -174,7 +188,7 @@ PetscErrorCode OrbitSetFromOptions(Orbit o)
   if (o->atol < 0) o->atol = 1e-10 * o->m;
   for (PetscInt i = 0; i < o->ndefl_files; i++) PetscCall(PetscFree(o->defl_files[i]));
   o->ndefl_files = 16;
-  PetscOptionsBegin(PETSC_COMM_SELF, "orbit_", "Periodic orbit (Newton-Krylov)", "Orbit");
+  PetscOptionsBegin(PETSC_COMM_SELF, o->prefix, "Periodic orbit (Newton-Krylov)", "Orbit");
   PetscCall(OFOptionsReal("-rtol", "Converged when |F^p(x) - x| <= rtol |x| (> 0)", "", o->rtol, &o->rtol, NULL));
   PetscCall(OFOptionsReal("-atol", "... or when |F^p(x) - x| <= atol, for the straight orbit x = 0 (> 0; default 1e-10 times the number of unknowns)", "", o->atol, &o->atol, NULL));
   PetscCall(OFOptionsString("-guess", "Initial guess: evolve:<n periods>, file:<path.h5>[:row], mode:<k> or straight", "", o->guess, guess, sizeof(guess), &flg));
@@ -186,8 +200,13 @@ PetscErrorCode OrbitSetFromOptions(Orbit o)
   PetscCall(OFOptionsStringArray("-deflate", "Comma-separated orbit files whose orbits are deflated (a new solve avoids them)", "", o->defl_files, &o->ndefl_files, &flg));
   PetscOptionsEnd();
   if (!flg) o->ndefl_files = 0;
-  PetscCheck(o->rtol > 0 && o->atol > 0, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-orbit_rtol %g -orbit_atol %g: must be > 0", (double)o->rtol, (double)o->atol);
-  PetscCheck(o->stagnation >= 0, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-orbit_stagnation %" PetscInt_FMT ": must be >= 0 (0: never stop for stagnation)", o->stagnation);
+  {
+    const char *P = o->prefix ? o->prefix : "";
+    PetscCheck(o->rtol > 0 && o->atol > 0, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE,
+               "-%srtol %g -%satol %g: must be > 0", P, (double)o->rtol, P, (double)o->atol);
+    PetscCheck(o->stagnation >= 0, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE,
+               "-%sstagnation %" PetscInt_FMT ": must be >= 0 (0: never stop for stagnation)", P, o->stagnation);
+  }
   PetscCall(NewtonSetStagnation(o->newton, o->stagnation));
   PetscCall(NewtonSetFromOptions(o->newton));
   o->guess_pending = PETSC_TRUE; /* computed lazily: -help and programs that set their own guess pay nothing */
@@ -788,6 +807,7 @@ PetscErrorCode OrbitDestroy(Orbit *orbit)
   PetscCall(VecDestroy(&o->x));
   PetscCall(PetscFree2(o->defl, o->states));
   for (PetscInt i = 0; i < o->ndefl_files; i++) PetscCall(PetscFree(o->defl_files[i]));
+  PetscCall(PetscFree(o->prefix));
   PetscCall(PetscFree(o));
   *orbit = NULL;
   PetscFunctionReturn(0);

@@ -27,3 +27,23 @@ static inline PetscErrorCode CheckOptionsUsed(PetscOptions opt)
   PetscCall(PetscOptionsLeftRestore(opt, &cnt, &names, &values));
   PetscFunctionReturn(0);
 }
+
+/* A test case's own options database, pushed (PetscOptionsPush): the options of common, then of opts (either may be
+   NULL). CheckOptionsPop() pops and destroys it. */
+static inline PetscErrorCode CheckOptionsPush(const char *common, const char *opts, PetscOptions *opt)
+{
+  PetscFunctionBeginUser;
+  PetscCall(PetscOptionsCreate(opt));
+  PetscCall(PetscOptionsPush(*opt));
+  if (common) PetscCall(PetscOptionsInsertString(*opt, common));
+  if (opts) PetscCall(PetscOptionsInsertString(*opt, opts));
+  PetscFunctionReturn(0);
+}
+
+static inline PetscErrorCode CheckOptionsPop(PetscOptions *opt)
+{
+  PetscFunctionBeginUser;
+  PetscCall(PetscOptionsPop());
+  PetscCall(PetscOptionsDestroy(opt));
+  PetscFunctionReturn(0);
+}

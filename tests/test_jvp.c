@@ -21,9 +21,7 @@ static PetscErrorCode RunCase(const char *opts, PetscInt k)
   PetscRandom  rnd;
 
   PetscFunctionBeginUser;
-  PetscCall(PetscOptionsCreate(&opt));
-  PetscCall(PetscOptionsPush(opt));
-  PetscCall(PetscOptionsInsertString(opt, opts));
+  PetscCall(CheckOptionsPush(NULL, opts, &opt));
   PetscCall(FilamentCreate(PETSC_COMM_SELF, &fil));
   PetscCall(FilamentSetFromOptions(fil));
   PetscCall(FilamentSetUp(fil));
@@ -77,8 +75,7 @@ static PetscErrorCode RunCase(const char *opts, PetscInt k)
   PetscCall(PetscFree2(v1, v2));
   PetscCall(IntegratorDestroy(&in));
   PetscCall(FilamentDestroy(&fil));
-  PetscCall(PetscOptionsPop());
-  PetscCall(PetscOptionsDestroy(&opt));
+  PetscCall(CheckOptionsPop(&opt));
   PetscFunctionReturn(0);
 }
 

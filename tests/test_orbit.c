@@ -11,6 +11,7 @@
 #include <integrator.h>
 #include <strobe.h>
 #include <orbit.h>
+#include <private/program.h>
 
 #include "check.h"
 
@@ -19,6 +20,7 @@
 
 typedef struct {
   PetscOptions opt;
+  ProgramMap   map; /* the programs' chain Filament -> Integrator -> Strobe (-orbit_* map options) */
   Filament     fil;
   Integrator   in;
   Strobe       s;
@@ -32,24 +34,16 @@ static PetscErrorCode CaseCreate(const char *name, const char *opts, Case *c)
   PetscFunctionBeginUser;
   PetscCall(PetscMemzero(c, sizeof(*c)));
   PetscCall(PetscPrintf(PETSC_COMM_SELF, "--- %s: %s%s\n", name, COMMON, opts));
-  PetscCall(PetscOptionsCreate(&c->opt));
-  PetscCall(PetscOptionsPush(c->opt));
-  PetscCall(PetscOptionsInsertString(c->opt, COMMON));
-  PetscCall(PetscOptionsInsertString(c->opt, opts));
+  PetscCall(CheckOptionsPush(COMMON, opts, &c->opt));
   c->p = 1;
   PetscCall(PetscOptionsGetInt(c->opt, NULL, "-p", &c->p, NULL));
-  PetscCall(FilamentCreate(PETSC_COMM_SELF, &c->fil));
-  PetscCall(FilamentSetFromOptions(c->fil));
-  PetscCall(FilamentSetUp(c->fil));
+  PetscCall(ProgramMapCreate(c->p, NULL, &c->map));
+  c->fil = c->map.fil;
+  c->in  = c->map.in;
+  c->s   = c->map.strobe;
   PetscCall(FilamentGetBeads(c->fil, &c->N, NULL));
   PetscCall(FilamentGetStateSize(c->fil, &c->n));
   PetscCall(FilamentGetPeriod(c->fil, &c->T));
-  PetscCall(IntegratorCreate(c->fil, &c->in));
-  PetscCall(IntegratorSetFromOptions(c->in));
-  PetscCall(StrobeCreate(c->in, &c->s));
-  PetscCall(StrobeSetOptionsPrefix(c->s, "orbit_")); /* the programs' -orbit_* map options */
-  PetscCall(StrobeSetPeriods(c->s, c->p));
-  PetscCall(StrobeSetFromOptions(c->s));
   PetscCall(StrobeGetSize(c->s, &c->m));
   PetscCall(OrbitCreate(c->s, &c->o));
   PetscCall(OrbitSetFromOptions(c->o));
@@ -61,11 +55,8 @@ static PetscErrorCode CaseDestroy(Case *c)
   PetscFunctionBeginUser;
   PetscCall(CheckOptionsUsed(c->opt));
   PetscCall(OrbitDestroy(&c->o));
-  PetscCall(StrobeDestroy(&c->s));
-  PetscCall(IntegratorDestroy(&c->in));
-  PetscCall(FilamentDestroy(&c->fil));
-  PetscCall(PetscOptionsPop());
-  PetscCall(PetscOptionsDestroy(&c->opt));
+  PetscCall(ProgramMapDestroy(&c->map));
+  PetscCall(CheckOptionsPop(&c->opt));
   PetscFunctionReturn(0);
 }
 

@@ -19,6 +19,7 @@
 #include <filament.h>
 #include <integrator.h>
 #include <strobe.h>
+#include <private/program.h>
 
 #include "check.h"
 
@@ -42,6 +43,7 @@ static PetscInt hfirst = 0; /* the first difference step: 1 (1e-3) with -check_N
 static PetscErrorCode RunCase(const char *name, const char *opts, PetscInt p, PetscInt legs, PetscBool buckled, PetscReal tol)
 {
   PetscOptions opt;
+  ProgramMap   map;
   Filament     fil;
   Integrator   in;
   Strobe       s;
@@ -53,18 +55,11 @@ static PetscErrorCode RunCase(const char *name, const char *opts, PetscInt p, Pe
 
   PetscFunctionBeginUser;
   PetscCall(PetscPrintf(PETSC_COMM_SELF, "--- %s: %s, p %d, legs %d, %s start\n", name, opts, (int)p, (int)legs, buckled ? "buckled" : "straight"));
-  PetscCall(PetscOptionsCreate(&opt));
-  PetscCall(PetscOptionsPush(opt));
-  PetscCall(PetscOptionsInsertString(opt, opts));
-  PetscCall(FilamentCreate(PETSC_COMM_SELF, &fil));
-  PetscCall(FilamentSetFromOptions(fil));
-  PetscCall(FilamentSetUp(fil));
-  PetscCall(IntegratorCreate(fil, &in));
-  PetscCall(IntegratorSetFromOptions(in));
-  PetscCall(StrobeCreate(in, &s));
-  PetscCall(StrobeSetOptionsPrefix(s, "orbit_")); /* the programs' -orbit_* map options */
-  PetscCall(StrobeSetPeriods(s, p));
-  PetscCall(StrobeSetFromOptions(s));
+  PetscCall(CheckOptionsPush(NULL, opts, &opt));
+  PetscCall(ProgramMapCreate(p, NULL, &map)); /* the programs' chain, -orbit_* map options */
+  fil = map.fil;
+  in  = map.in;
+  s   = map.strobe;
   PetscCall(StrobeSetLegs(s, legs));
   PetscCall(StrobeGetSize(s, &m));
   PetscCall(FilamentGetStateSize(fil, &n));
@@ -164,11 +159,8 @@ static PetscErrorCode RunCase(const char *name, const char *opts, PetscInt p, Pe
   PetscCall(PetscFree7(x, R, y, V, T, T1, D));
   PetscCall(PetscFree(w));
   PetscCall(CheckOptionsUsed(opt));
-  PetscCall(StrobeDestroy(&s));
-  PetscCall(IntegratorDestroy(&in));
-  PetscCall(FilamentDestroy(&fil));
-  PetscCall(PetscOptionsPop());
-  PetscCall(PetscOptionsDestroy(&opt));
+  PetscCall(ProgramMapDestroy(&map));
+  PetscCall(CheckOptionsPop(&opt));
   PetscFunctionReturn(0);
 }
 
