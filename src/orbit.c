@@ -6,13 +6,13 @@
 #include <newton.h>
 #include <phase.h>
 #include <stability.h>
-#include <private/filamentimpl.h>
 #include <private/options.h>
 
 struct _p_Orbit {
   Strobe     strobe;
   Filament   fil;
   Newton     newton;             /* the Newton-Krylov solver of N_p(x) = 0 (unprefixed SNES options) */
+  char      *prefix;             /* of its options (OrbitSetOptionsPrefix; NULL: none) */
   Vec        x;
   PetscInt   m, n, p;
   PetscReal  rtol, atol, guess_amp;
@@ -150,6 +150,7 @@ PetscErrorCode OrbitCreate(Strobe strobe, Orbit *orbit)
   o->adapt_tol    = PETSC_TRUE;
   o->error_budget = PETSC_TRUE;
   PetscCall(PetscStrncpy(o->guess, "evolve:20", sizeof(o->guess)));
+  PetscCall(OrbitSetOptionsPrefix(o, "orbit_")); /* the default: the programs' -orbit_* (orbitfind, orbitcont) */
   PetscCall(NewtonCreate(strobe, 0, &o->newton));
   {
     const NewtonOps ops = {.residual = DeflateResidual, .product = DeflateProduct, .norms = UndeflatedNorms,
@@ -160,6 +161,18 @@ PetscErrorCode OrbitCreate(Strobe strobe, Orbit *orbit)
   PetscCall(NewtonSetRefineOnStall(o->newton, PETSC_TRUE));
   PetscCall(NewtonSetRestartFromBest(o->newton, PETSC_TRUE));
   *orbit = o;
+  PetscFunctionReturn(0);
+}
+
+/* The prefix of the Orbit's options, as StrobeSetOptionsPrefix: OrbitSetFromOptions reads -<prefix>rtol,
+   -<prefix>guess, ...; NULL or "" clears it. The messages name the options with the programs' prefix orbit_. */
+PetscErrorCode OrbitSetOptionsPrefix(Orbit o, const char prefix[])
+{
+  PetscFunctionBeginUser;
+  PetscCheck(!prefix || prefix[0] != '-', PETSC_COMM_SELF, PETSC_ERR_ARG_WRONG,
+             "OrbitSetOptionsPrefix(%s): the prefix must not begin with a hyphen", prefix);
+  PetscCall(PetscFree(o->prefix));
+  if (prefix && prefix[0]) PetscCall(PetscStrallocpy(prefix, &o->prefix));
   PetscFunctionReturn(0);
 }
 
@@ -175,7 +188,7 @@ PetscErrorCode OrbitSetFromOptions(Orbit o)
   if (o->atol < 0) o->atol = 1e-10 * o->m;
   for (PetscInt i = 0; i < o->ndefl_files; i++) PetscCall(PetscFree(o->defl_files[i]));
   o->ndefl_files = 16;
-  PetscOptionsBegin(PETSC_COMM_SELF, "orbit_", "Periodic orbit (Newton-Krylov)", "Orbit");
+  PetscOptionsBegin(PETSC_COMM_SELF, o->prefix, "Periodic orbit (Newton-Krylov)", "Orbit");
   PetscCall(OFOptionsReal("-rtol", "Converged when |F^p(x) - x| <= rtol |x| (> 0)", "", o->rtol, &o->rtol, NULL));
   PetscCall(OFOptionsReal("-atol", "... or when |F^p(x) - x| <= atol, for the straight orbit x = 0 (> 0; default 1e-10 times the number of unknowns)", "", o->atol, &o->atol, NULL));
   PetscCall(OFOptionsString("-guess", "Initial guess: evolve:<n periods>, file:<path.h5>[:row], mode:<k> or straight", "", o->guess, guess, sizeof(guess), &flg));
@@ -187,8 +200,13 @@ PetscErrorCode OrbitSetFromOptions(Orbit o)
   PetscCall(OFOptionsStringArray("-deflate", "Comma-separated orbit files whose orbits are deflated (a new solve avoids them)", "", o->defl_files, &o->ndefl_files, &flg));
   PetscOptionsEnd();
   if (!flg) o->ndefl_files = 0;
-  PetscCheck(o->rtol > 0 && o->atol > 0, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-orbit_rtol %g -orbit_atol %g: must be > 0", (double)o->rtol, (double)o->atol);
-  PetscCheck(o->stagnation >= 0, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-orbit_stagnation %" PetscInt_FMT ": must be >= 0 (0: never stop for stagnation)", o->stagnation);
+  {
+    const char *P = o->prefix ? o->prefix : "";
+    PetscCheck(o->rtol > 0 && o->atol > 0, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE,
+               "-%srtol %g -%satol %g: must be > 0", P, (double)o->rtol, P, (double)o->atol);
+    PetscCheck(o->stagnation >= 0, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE,
+               "-%sstagnation %" PetscInt_FMT ": must be >= 0 (0: never stop for stagnation)", P, o->stagnation);
+  }
   PetscCall(NewtonSetStagnation(o->newton, o->stagnation));
   PetscCall(NewtonSetFromOptions(o->newton));
   o->guess_pending = PETSC_TRUE; /* computed lazily: -help and programs that set their own guess pay nothing */
@@ -278,11 +296,13 @@ static PetscErrorCode OrbitGuessPhase(Orbit o, const char *spec, PetscInt nper, 
   Phase          ph;
   PhaseResult    r;
   size_t         l;
+  PetscInt       N;
 
   PetscFunctionBeginUser;
+  PetscCall(FilamentGetBeads(o->fil, &N, NULL));
   PetscCall(PhaseCreate(PETSC_COMM_SELF, &ph));
   PetscCall(PhaseSetMaxPeriod(ph, qmax));
-  PetscCall(PhaseClassify(ph, nper, 1, o->fil->N - 2, kappa, NULL, NULL, &r));
+  PetscCall(PhaseClassify(ph, nper, 1, N - 2, kappa, NULL, NULL, &r));
   PetscCall(PhaseDestroy(&ph));
   PetscCall(PetscSNPrintf(o->guess_note, sizeof(o->guess_note), "free evolution over %" PetscInt_FMT " periods ends %s (|kappa|_2 %.3g/L), return error at lag 1..%" PetscInt_FMT ":", nper, PhaseTypes[r.phase], (double)r.amplitude, qmax));
   for (PetscInt q = 1; q <= qmax; q++) {
@@ -306,8 +326,10 @@ static PetscErrorCode GuessFromString(Orbit o, const char *spec, PetscReal R[], 
 {
   PetscReal  T;
   Integrator in;
+  PetscInt   N;
 
   PetscFunctionBeginUser;
+  PetscCall(FilamentGetBeads(o->fil, &N, NULL));
   PetscCall(StrobeGetIntegrator(o->strobe, &in));
   PetscCall(FilamentGetPeriod(o->fil, &T));
   if (!strncmp(spec, "evolve:", 7)) {
@@ -315,26 +337,26 @@ static PetscErrorCode GuessFromString(Orbit o, const char *spec, PetscReal R[], 
     long long n;
     /* 64 bits, so that a count past the PetscInt range is refused, not wrapped; the curvature at the n + 1 period
        ends is kept, (n + 1) (N - 2) values */
-    const long long nmax = (long long)PETSC_MAX_INT / (o->fil->N - 2) - 1;
+    const long long nmax = (long long)PETSC_MAX_INT / (N - 2) - 1;
     errno                = 0;
     n                    = strtoll(spec + 7, &end, 10);
     PetscCheck(*end == '\0' && end != spec + 7 && n >= 0, PETSC_COMM_SELF, PETSC_ERR_ARG_WRONG,
                "-orbit_guess %s: evolve:<n> needs an integer n >= 0", spec);
     PetscCheck(errno != ERANGE && n <= nmax, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE,
                "-orbit_guess %s: out of range: evolve:<n> is at most %lld periods at -N %" PetscInt_FMT, spec, nmax,
-               o->fil->N);
+               N);
     const PetscInt nper = (PetscInt)n;
     PetscReal     *ends, rtol, atol;
     *pnper = nper;
     PetscCall(FilamentInitialState(o->fil, R));
     PetscCall(StrobeGetAccuracy(o->strobe, &rtol, &atol));
     if (rtol < 1e-6) PetscCall(StrobeSetAccuracy(o->strobe, 1e-6, atol * 1e-6 / rtol)); /* a guess needs no more */
-    PetscCall(PetscMalloc1((nper + 1) * (o->fil->N - 2), pends));
+    PetscCall(PetscMalloc1((nper + 1) * (N - 2), pends));
     ends = *pends;
     PetscCall(FilamentCurvature(o->fil, R, ends));
     for (PetscInt k = 0; k < nper; k++) {
       PetscCall(IntegratorIntegrate(in, k * T, (k + 1) * T, R, R));
-      PetscCall(FilamentCurvature(o->fil, R, &ends[(k + 1) * (o->fil->N - 2)]));
+      PetscCall(FilamentCurvature(o->fil, R, &ends[(k + 1) * (N - 2)]));
     }
     PetscCall(StrobeSetAccuracy(o->strobe, PETSC_DEFAULT, PETSC_DEFAULT));
     PetscCall(StrobeFromPositions(o->strobe, R, x));
@@ -347,7 +369,6 @@ static PetscErrorCode GuessFromString(Orbit o, const char *spec, PetscReal R[], 
     char          *end;
     long long      kin;
     PetscInt       k;
-    const PetscInt N = o->fil->N;
     PetscReal     *kappa;
     errno = 0;
     kin   = strtoll(spec + 5, &end, 10); /* 64 bits: a k past the PetscInt range is refused, not wrapped */
@@ -363,7 +384,7 @@ static PetscErrorCode GuessFromString(Orbit o, const char *spec, PetscReal R[], 
     PetscCall(PetscFree(kappa));
   } else if (!strcmp(spec, "straight")) { /* the straight orbit along -init_angle, without perturbation */
     PetscReal *kappa;
-    PetscCall(PetscCalloc1(o->fil->N - 2, &kappa));
+    PetscCall(PetscCalloc1(N - 2, &kappa));
     PetscCall(FilamentFromCurvature(o->fil, kappa, R));
     PetscCall(StrobeFromPositions(o->strobe, R, x));
     PetscCall(PetscFree(kappa));
@@ -440,9 +461,11 @@ PetscErrorCode OrbitSolve(Orbit o)
   Vec            xbest;
   SNES           snes;
   const PetscScalar *x;
-  const PetscInt N = o->fil->N, n = o->n;
+  const PetscInt n = o->n;
+  PetscInt       N;
 
   PetscFunctionBeginUser;
+  PetscCall(FilamentGetBeads(o->fil, &N, NULL));
   PetscCall(OrbitSetUp(o));
   if (o->guess_pending) PetscCall(OrbitSetGuessFromString(o, o->guess));
   PetscCall(PetscTime(&t0));
@@ -753,7 +776,8 @@ PetscErrorCode OrbitView(Orbit o, PetscViewer v)
 
 PetscErrorCode OrbitWrite(Orbit o, IOFile f)
 {
-  const PetscInt  N = o->fil->N, dim = o->fil->dim, n = o->n;
+  const PetscInt  n = o->n;
+  PetscInt        N, dim;
   PetscReal      *kap;
   StrobeSpace     space;
   Integrator      in;
@@ -764,6 +788,7 @@ PetscErrorCode OrbitWrite(Orbit o, IOFile f)
   PetscInt        nh;
 
   PetscFunctionBeginUser;
+  PetscCall(FilamentGetBeads(o->fil, &N, &dim));
   PetscCall(StrobeGetSpace(o->strobe, &space));
   PetscCall(StrobeGetIntegrator(o->strobe, &in));
   PetscCall(IntegratorGetDescription(in, desc, sizeof(desc)));
@@ -814,6 +839,7 @@ PetscErrorCode OrbitDestroy(Orbit *orbit)
   PetscCall(VecDestroy(&o->x));
   PetscCall(PetscFree2(o->defl, o->states));
   for (PetscInt i = 0; i < o->ndefl_files; i++) PetscCall(PetscFree(o->defl_files[i]));
+  PetscCall(PetscFree(o->prefix));
   PetscCall(PetscFree(o));
   *orbit = NULL;
   PetscFunctionReturn(0);
