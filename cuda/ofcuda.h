@@ -60,7 +60,7 @@ const char *ofcuda_error_string(int code);
    P = shift I - J of order n = N dim + 1 (positions and the time tau), J = d(V, 1)/d(R, tau) the Jacobian of the
    autonomous system, column-major with leading dimension n, exactly as the CPU integrator's IJacobian; assembled on
    the device and solved there. Host inputs of assemble: R and the forces F (N dim), band = dF/dR in the CPU's band
-   storage (N x 5 blocks of 3 x 3, FilamentForceJacobianBand), dGR = (dG/dt) R (N dim), G the flow gradient; hydro
+   storage (N x 5 blocks of 3 x 3, FilamentForceJacobianBand; NULL: built by the object, see set_elastic), dGR = (dG/dt) R (N dim), G the flow gradient; hydro
    as above. get_matrix copies the assembled P to the host, for tests. factor prepares the solves for the assembled
    P and sets *singular when P has no usable inverse. solve: x = P^{-1} b, host arrays of n.
    Two solvers (set_solver):

@@ -2,8 +2,9 @@
    A Rosenbrock step factors P = shift I - J once and solves with it once per stage, where J is the dense Jacobian
    of the autonomous system (V(R, tau), 1). On the host that is a dense assembly and a dense LU of order N dim + 1
    per step, ~20x the cost of the right-hand side at N = 256 (bench/RESULTS.md). Here P is assembled by two kernels
-   and never leaves the device; per step the host sends R, the forces F and the banded force Jacobian (O(N), computed
-   on the host as for the CPU path) and per stage one vector each way. The solves go through cuSOLVER's LU or through
+   and never leaves the device; per step the host sends R, the forces F and (dG/dt) R (O(N), computed on the host as
+   for the CPU path), the banded force Jacobian is built by a kernel, and the stages either send one vector each way
+   or stay on the device (ofcuda_step_stages). The solves go through cuSOLVER's LU or through
    an explicit inverse kept up to date by Newton-Schulz GEMMs (cuBLAS), whose stage solves are matrix-vector products:
    on a GPU both a getrf and a one-vector getrs of order 513 are latency-bound, a GEMM and a GEMV are not.
    cuSOLVER and cuBLAS are loaded with dlopen() on first use, so that a build with CUDA runs everywhere (the CPU path
