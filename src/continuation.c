@@ -132,11 +132,11 @@ PetscErrorCode ContinuationSetFromOptions(Continuation c)
                           "", c->switch_ds, &c->switch_ds, NULL));
   PetscCall(PetscOptionsBool("-monitor", "One line per point", "", c->monitor, &c->monitor, NULL));
   PetscOptionsEnd();
-  PetscCheck(c->switch_ds > 0, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-cont_switch_ds %g: must be > 0",
-             (double)c->switch_ds);
   PetscCheck(c->ds0 > 0 && c->ds_min > 0 && c->ds_max >= c->ds_min, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE,
              "-cont_ds %g -cont_ds_min %g -cont_ds_max %g: need 0 < ds_min <= ds_max and ds > 0", (double)c->ds0,
              (double)c->ds_min, (double)c->ds_max);
+  PetscCheck(c->switch_ds > 0, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-cont_switch_ds %g: must be > 0",
+             (double)c->switch_ds);
   PetscCheck(c->mu_min > 0 && c->mu_max > c->mu_min, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE,
              "-cont_mu_min %g -cont_mu_max %g: need 0 < mu_min < mu_max", (double)c->mu_min, (double)c->mu_max);
   PetscCheck(c->max_steps >= 1, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE,

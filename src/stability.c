@@ -80,7 +80,7 @@ PetscErrorCode StabilitySetFromOptions(Stability s)
   PetscCall(PetscOptionsBool("-dense", "Dense monodromy matrix + LAPACK, all multipliers (default with the tangent, whose block gives every column at once); 0: SLEPc EPS, the leading ones", "", s->dense, &s->dense, NULL));
   PetscCall(OFOptionsReal("-circle_tol", "Warn when a multiplier is this close to the unit circle or to +1/-1 (> 0)", "", s->circle_tol, &s->circle_tol, NULL));
   PetscOptionsEnd();
-  PetscCheck(!s->tangent || tangent_ok, PETSC_COMM_SELF, PETSC_ERR_SUP, "-stab_tangent: the tangent differentiates Rodas5P steps (-integ_ts_type rodas5p): use -stab_tangent 0 with this integrator");
+  PetscCheck(!s->tangent || tangent_ok, PETSC_COMM_SELF, PETSC_ERR_ARG_INCOMP, "-stab_tangent: the tangent differentiates Rodas5P steps (-integ_ts_type rodas5p): use -stab_tangent 0 with this integrator");
   PetscCheck(s->circle_tol > 0, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-stab_circle_tol %g: must be > 0", (double)s->circle_tol);
   PetscCall(EPSSetDimensions(s->eps, PetscMin(s->nev, s->m), PETSC_DEFAULT, PETSC_DEFAULT));
   PetscCall(EPSSetFromOptions(s->eps));

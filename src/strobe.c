@@ -375,8 +375,9 @@ PetscErrorCode StrobeGetOptionsPrefix(Strobe s, const char *prefix[])
 PetscErrorCode StrobeSetFromOptions(Strobe s)
 {
   const char *P        = Prefix(s);
-  PetscBool   hmin_set = PETSC_FALSE;
-  char        hmin_help[256], fdtype_help[512];
+  PetscBool   hmin_set = PETSC_FALSE, tangent_ok, legs_set;
+  PetscInt    legs = s->legs;
+  char        hmin_help[256], fdtype_help[512], why[256];
 
   PetscFunctionBeginUser;
   PetscCall(PetscSNPrintf(hmin_help, sizeof(hmin_help),
@@ -392,12 +393,9 @@ PetscErrorCode StrobeSetFromOptions(Strobe s)
   PetscCall(OFOptionsEnum("-space", "Unknowns of the map: shape (positions relative to bead 0: periodic orbits of the filament) or curvature (kappa: the paper's map, which resets the orientation every map)", "StrobeSetSpace", StrobeSpaces, (PetscEnum)s->space, (PetscEnum *)&s->space, NULL));
   PetscCall(OFOptionsReal("-fd_h", "Relative step of the finite differences D F^p v (frozen steps), in (0, 0.1]", "", s->fd_h, &s->fd_h, NULL));
   PetscCall(OFOptionsReal("-fd_h_min", hmin_help, "StrobeRefineDerivativeStep", s->fd_h_min, &s->fd_h_min, &hmin_set));
+  PetscCall(IntegratorTangentSupported(s->integ, &tangent_ok, why, sizeof(why)));
   {
-    PetscBool ok;
-    char      why[256];
-    PetscCall(IntegratorTangentSupported(s->integ, &ok, why, sizeof(why)));
     PetscCall(OFOptionsEnum("-jacobian", "Newton's products D F^p v: fd (frozen finite differences of the map) or tangent (the map's own derivative, Rodas5P steps: quadratic Newton, no step to refine at strongly unstable orbits; stalls on a singular family such as the straight rods in shape unknowns)", "StrobeSetJacobian", StrobeJacobians, (PetscEnum)s->jac, (PetscEnum *)&s->jac, NULL));
-    PetscCheck(s->jac == STROBE_JACOBIAN_FD || ok, PETSC_COMM_SELF, PETSC_ERR_SUP, "-%sjacobian tangent: %s", P, why);
   }
   PetscCall(OFOptionsEnum("-tangent_path", "How the tangent is applied: stored (kept LU factors and analytic Jacobian products, for a few directions), matrix (exact stage Jacobians and BLAS3, for blocks) or auto (stored below 8 directions)", "StrobeTangent", StrobeTangentPaths, (PetscEnum)s->tpath, (PetscEnum *)&s->tpath, NULL));
   PetscCall(OFOptionsReal("-tangent_memory", "MB the stored tangent may keep for its LU factors (beyond: refactored at every product), > 0", "StrobeTangent", s->tmem_mb, &s->tmem_mb, NULL));
@@ -412,16 +410,17 @@ PetscErrorCode StrobeSetFromOptions(Strobe s)
     if (set) PetscCall(StrobeSetFDBatch(s, batch));
   }
   {
-    PetscInt  legs = s->legs;
-    PetscBool set;
-    PetscCall(OFOptionsInt("-legs", "The map as this many maps of p/legs periods, the unknowns' gauge restored between them (must divide -p; 2 for the period-2p orbits of orbitcont's period-doubling branches)", "StrobeSetLegs", legs, &legs, &set));
-    if (set) {
-      PetscCheck(legs >= 1 && s->p % legs == 0, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE,
-                 "-%slegs %" PetscInt_FMT ": must be >= 1 and divide the period %" PetscInt_FMT, P, legs, s->p);
-      PetscCall(StrobeSetLegs(s, legs));
-    }
+    PetscCall(OFOptionsInt("-legs", "The map as this many maps of p/legs periods, the unknowns' gauge restored between them (must divide -p; 2 for the period-2p orbits of orbitcont's period-doubling branches)", "StrobeSetLegs", legs, &legs, &legs_set));
   }
   PetscOptionsEnd();
+  /* checked after the block, so that an error leaves nothing of it allocated */
+  PetscCheck(s->jac == STROBE_JACOBIAN_FD || tangent_ok, PETSC_COMM_SELF, PETSC_ERR_ARG_INCOMP, "-%sjacobian tangent: %s", P,
+             why);
+  if (legs_set) {
+    PetscCheck(legs >= 1 && s->p % legs == 0, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE,
+               "-%slegs %" PetscInt_FMT ": must be >= 1 and divide the period %" PetscInt_FMT, P, legs, s->p);
+    PetscCall(StrobeSetLegs(s, legs));
+  }
   PetscCheck(s->tmem_mb > 0, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-%stangent_memory %g: must be > 0 (MB)", P,
              (double)s->tmem_mb);
   PetscCheck(s->fd_h > 0 && s->fd_h <= 0.1, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE,

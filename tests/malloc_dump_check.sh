@@ -65,6 +65,13 @@ check_err orbitcont_err_count "-N 99999999999: out of range" -- \
 check_err orbitevolve_err_N "-N 2:" -- "$bin/orbitevolve" -N 2 -quiet -o x.h5
 check_err orbitevolve_err_flow "Unknown option bogus for -flow" -- "$bin/orbitevolve" -N 8 -flow bogus -quiet -o x.h5
 check_err orbitevolve_err_dt0 "-integ_dt0 0.: must be" -- "$bin/orbitevolve" -N 8 -integ_dt0 0 -quiet -o x.h5
+check_err orbitfind_err_legs "-orbit_legs 3: must be" -- "$bin/orbitfind" -N 8 -p 2 -orbit_legs 3 -quiet
+check_err orbitfind_err_jacobian "-orbit_jacobian tangent: the tangent" -- \
+  "$bin/orbitfind" -N 8 -integ_ts_type rk -orbit_jacobian tangent -quiet
+check_err orbitfind_err_stab_tangent "-stab_tangent: the tangent" -- \
+  "$bin/orbitfind" -N 8 -integ_ts_type rk -stab_tangent 1 -quiet
+check_err orbitcont_err_switch_ds "-cont_switch_ds -1.: must be" -- \
+  "$bin/orbitcont" -N 8 -orbit_guess straight -cont_switch_ds -1 -quiet -o x.h5
 check_err orbitevolve_err_tracers "-tracers_circles -1:" -- \
   "$bin/orbitevolve" -N 8 -tracers_circles -1 -quiet -o x.h5
 check_err orbitsweep_err_range "-sweep_mu_range" -- \
