@@ -2,7 +2,6 @@
    on a matrix-free Jacobian, the unit tangent from the same bordered Jacobian, and the evaluation of a corrected point
    (curvature, multipliers). */
 #include <private/continuationimpl.h>
-#include <private/filamentimpl.h>
 
 /* The parameter of the current branch's map (and of every map on the shared filament) */
 PetscErrorCode ContSetLambda(Continuation c, PetscReal lam)
@@ -250,11 +249,11 @@ PetscErrorCode ContMeasureTurn(Continuation c, const PetscReal y[], PetscReal *t
 /* Multipliers, curvature measures and the residual of the point y (the residual of the last corrector evaluation). */
 PetscErrorCode ContEvaluate(Continuation c, const PetscReal y[], ContinuationPoint *pt)
 {
-  const PetscInt N = c->fil->N;
-  PetscReal     *R, *kap, s2 = 0;
-  PetscInt       n;
+  PetscInt   N, n;
+  PetscReal *R, *kap, s2 = 0;
 
   PetscFunctionBeginUser;
+  PetscCall(FilamentGetBeads(c->fil, &N, NULL));
   pt->branch   = c->label;
   pt->period   = c->br[c->cur].p;
   pt->mu       = PetscExpReal(y[c->m]);

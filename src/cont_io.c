@@ -1,7 +1,6 @@
 /* The continuation's files: the output path, the branch file rewritten at every point, the restart from a point of a
    branch file (-cont_restart) and the branch files of earlier runs (-cont_known). */
 #include <private/continuationimpl.h>
-#include <private/filamentimpl.h>
 #include <errno.h>
 #include <stdlib.h>
 
@@ -88,11 +87,13 @@ PetscErrorCode ContAppendPoint(Continuation c, const ContinuationPoint *pt, cons
    vectors), /branch/positions and /branch/curvature (first stroboscopic state of each orbit). */
 PetscErrorCode ContinuationWrite(Continuation c, IOFile f)
 {
-  const PetscInt N = c->fil->N, dim = c->fil->dim, np = c->npts, m = c->m, nc = 15;
+  const PetscInt np = c->npts, m = c->m, nc = 15;
+  PetscInt       N, dim;
   PetscReal     *tab, *mult, *pos, *kap;
   StrobeSpace    space;
 
   PetscFunctionBeginUser;
+  PetscCall(FilamentGetBeads(c->fil, &N, &dim));
   if (!np) PetscFunctionReturn(0);
   PetscCall(PetscCalloc4(np * nc, &tab, np * 2 * CONT_MAX_MULT, &mult, np * N * dim, &pos, np * (N - 2), &kap));
   for (PetscInt i = 0; i < np; i++) {

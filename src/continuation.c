@@ -8,7 +8,6 @@
    This file: the object's lifecycle (create, options, set-up, view, destroy) and the driver that runs the queued
    branch starts one after the other, each step by step. */
 #include <private/continuationimpl.h>
-#include <private/filamentimpl.h>
 #include <private/options.h>
 
 const char *const ContinuationTypes[]      = {"arclength", "natural", "ContinuationType", "CONT_", NULL};

@@ -7,7 +7,6 @@
 #include <petscvec.h>
 #include <io.h>
 #include <petsclayouthdf5.h>
-#include <private/filamentimpl.h>
 #include <unistd.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -475,20 +474,61 @@ PetscErrorCode IOWriteAttributeString(IOFile f, const char *obj, const char *nam
   PetscFunctionReturn(0);
 }
 
+/* The filament's attributes (N, dim, mu, sigma, K, d_over_a, init_angle_degrees, period, flow, hydro, units), one
+   list for the two writers: a file's (IOWriteFilament) and a stream's (IOStreamWriteFilament) */
+typedef struct {
+  PetscErrorCode (*wint)(void *, const char *, const char *, PetscInt);
+  PetscErrorCode (*wreal)(void *, const char *, const char *, PetscReal);
+  PetscErrorCode (*wstr)(void *, const char *, const char *, const char *);
+  void *ctx;
+} AttributeWriter;
+
+static PetscErrorCode WriteFilamentAttributes(const AttributeWriter *w, const char *group, Filament fil)
+{
+  PetscInt      N, dim;
+  PetscReal     mu, sigma, K, d_over_a, angle;
+  FilamentFlow  flow;
+  FilamentHydro hydro;
+
+  PetscFunctionBeginUser;
+  PetscCall(FilamentGetBeads(fil, &N, &dim));
+  PetscCall(FilamentGetParameters(fil, &mu, &sigma, &K, &d_over_a));
+  PetscCall(FilamentGetInitAngle(fil, &angle));
+  PetscCall(FilamentGetFlow(fil, &flow));
+  PetscCall(FilamentGetHydro(fil, &hydro));
+  PetscCall(w->wint(w->ctx, group, "N", N));
+  PetscCall(w->wint(w->ctx, group, "dim", dim));
+  PetscCall(w->wreal(w->ctx, group, "mu", mu));
+  PetscCall(w->wreal(w->ctx, group, "sigma", sigma));
+  PetscCall(w->wreal(w->ctx, group, "K", K));
+  PetscCall(w->wreal(w->ctx, group, "d_over_a", d_over_a));
+  PetscCall(w->wreal(w->ctx, group, "init_angle_degrees", angle * 180 / PETSC_PI));
+  PetscCall(w->wreal(w->ctx, group, "period", 2 * PETSC_PI / sigma));
+  PetscCall(w->wstr(w->ctx, group, "flow", FilamentFlows[flow]));
+  PetscCall(w->wstr(w->ctx, group, "hydro", FilamentHydros[hydro]));
+  PetscCall(w->wstr(w->ctx, group, "units", "L = 1, time 1/S, 8 pi eta = 1"));
+  PetscFunctionReturn(0);
+}
+
+static PetscErrorCode FileInt(void *c, const char *g, const char *n, PetscInt x)
+{
+  return IOWriteAttributeInt((IOFile)c, g, n, x);
+}
+static PetscErrorCode FileReal(void *c, const char *g, const char *n, PetscReal x)
+{
+  return IOWriteAttributeReal((IOFile)c, g, n, x);
+}
+static PetscErrorCode FileString(void *c, const char *g, const char *n, const char *x)
+{
+  return IOWriteAttributeString((IOFile)c, g, n, x);
+}
+
 PetscErrorCode IOWriteFilament(IOFile f, const char *group, Filament fil)
 {
+  const AttributeWriter w = {FileInt, FileReal, FileString, f};
+
   PetscFunctionBeginUser;
-  PetscCall(IOWriteAttributeInt(f, group, "N", fil->N));
-  PetscCall(IOWriteAttributeInt(f, group, "dim", fil->dim));
-  PetscCall(IOWriteAttributeReal(f, group, "mu", fil->mu));
-  PetscCall(IOWriteAttributeReal(f, group, "sigma", fil->sigma));
-  PetscCall(IOWriteAttributeReal(f, group, "K", fil->K));
-  PetscCall(IOWriteAttributeReal(f, group, "d_over_a", fil->d_over_a));
-  PetscCall(IOWriteAttributeReal(f, group, "init_angle_degrees", fil->init_angle * 180 / PETSC_PI));
-  PetscCall(IOWriteAttributeReal(f, group, "period", 2 * PETSC_PI / fil->sigma));
-  PetscCall(IOWriteAttributeString(f, group, "flow", FilamentFlows[fil->flow]));
-  PetscCall(IOWriteAttributeString(f, group, "hydro", FilamentHydros[fil->hydro]));
-  PetscCall(IOWriteAttributeString(f, group, "units", "L = 1, time 1/S, 8 pi eta = 1"));
+  PetscCall(WriteFilamentAttributes(&w, group, fil));
   PetscFunctionReturn(0);
 }
 
@@ -645,20 +685,25 @@ static PetscErrorCode StreamWriteAttributes(IOStream s)
   PetscFunctionReturn(0);
 }
 
+static PetscErrorCode StreamInt(void *c, const char *g, const char *n, PetscInt x)
+{
+  return IOStreamWriteAttributeInt((IOStream)c, g, n, x);
+}
+static PetscErrorCode StreamReal(void *c, const char *g, const char *n, PetscReal x)
+{
+  return IOStreamWriteAttributeReal((IOStream)c, g, n, x);
+}
+static PetscErrorCode StreamString(void *c, const char *g, const char *n, const char *x)
+{
+  return IOStreamWriteAttributeString((IOStream)c, g, n, x);
+}
+
 PetscErrorCode IOStreamWriteFilament(IOStream s, const char *group, Filament fil)
 {
+  const AttributeWriter w = {StreamInt, StreamReal, StreamString, s};
+
   PetscFunctionBeginUser;
-  PetscCall(IOStreamWriteAttributeInt(s, group, "N", fil->N));
-  PetscCall(IOStreamWriteAttributeInt(s, group, "dim", fil->dim));
-  PetscCall(IOStreamWriteAttributeReal(s, group, "mu", fil->mu));
-  PetscCall(IOStreamWriteAttributeReal(s, group, "sigma", fil->sigma));
-  PetscCall(IOStreamWriteAttributeReal(s, group, "K", fil->K));
-  PetscCall(IOStreamWriteAttributeReal(s, group, "d_over_a", fil->d_over_a));
-  PetscCall(IOStreamWriteAttributeReal(s, group, "init_angle_degrees", fil->init_angle * 180 / PETSC_PI));
-  PetscCall(IOStreamWriteAttributeReal(s, group, "period", 2 * PETSC_PI / fil->sigma));
-  PetscCall(IOStreamWriteAttributeString(s, group, "flow", FilamentFlows[fil->flow]));
-  PetscCall(IOStreamWriteAttributeString(s, group, "hydro", FilamentHydros[fil->hydro]));
-  PetscCall(IOStreamWriteAttributeString(s, group, "units", "L = 1, time 1/S, 8 pi eta = 1"));
+  PetscCall(WriteFilamentAttributes(&w, group, fil));
   PetscFunctionReturn(0);
 }
 
@@ -1214,7 +1259,7 @@ PetscErrorCode IOReadTableRow(const char *path, const char *group, const char *n
 PetscErrorCode IOReadState(Filament fil, const char *spec, PetscReal R[], PetscReal *t, char group[], size_t glen)
 {
   char      path[PETSC_MAX_PATH_LEN], *colon, grp[32], obj[64];
-  PetscInt  k = PETSC_MIN_INT, rows, cols, Nf, dimf;
+  PetscInt  k = PETSC_MIN_INT, rows, cols, Nf, dimf, N, dim;
   hid_t     fid, dset;
   PetscBool has;
 
@@ -1241,9 +1286,10 @@ PetscErrorCode IOReadState(Filament fil, const char *spec, PetscReal R[], PetscR
   }
   PetscCall(ReadAttr(fid, path, grp, "N", PETSC_INT, &Nf));
   PetscCall(ReadAttr(fid, path, grp, "dim", PETSC_INT, &dimf));
-  PetscCheck(Nf == fil->N && dimf == fil->dim, PETSC_COMM_SELF, PETSC_ERR_ARG_INCOMP, "%s has N = %" PetscInt_FMT ", dim = %" PetscInt_FMT " but this run has -N %" PetscInt_FMT " -dim %" PetscInt_FMT ": pass the file's -N/-dim", path, Nf, dimf, fil->N, fil->dim);
+  PetscCall(FilamentGetBeads(fil, &N, &dim));
+  PetscCheck(Nf == N && dimf == dim, PETSC_COMM_SELF, PETSC_ERR_ARG_INCOMP, "%s has N = %" PetscInt_FMT ", dim = %" PetscInt_FMT " but this run has -N %" PetscInt_FMT " -dim %" PetscInt_FMT ": pass the file's -N/-dim", path, Nf, dimf, N, dim);
   PetscCall(TableOpen(fid, path, grp, "positions", &dset, &rows, &cols));
-  PetscCheck(cols == fil->N * fil->dim, PETSC_COMM_SELF, PETSC_ERR_FILE_UNEXPECTED, "%s: %s/positions has %" PetscInt_FMT " values per row, expected %" PetscInt_FMT, path, grp, cols, fil->N * fil->dim);
+  PetscCheck(cols == N * dim, PETSC_COMM_SELF, PETSC_ERR_FILE_UNEXPECTED, "%s: %s/positions has %" PetscInt_FMT " values per row, expected %" PetscInt_FMT, path, grp, cols, N * dim);
   if (k == PETSC_MIN_INT) k = !strcmp(grp, "/orbit") ? 0 : rows - 1;
   PetscCheck(k >= -rows && k < rows, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "file:%s: snapshot %" PetscInt_FMT " out of range [-%" PetscInt_FMT ", %" PetscInt_FMT ")", spec, k, rows, rows);
   if (k < 0) k += rows;

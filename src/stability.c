@@ -4,7 +4,6 @@
    wraps the products as a MatShell for SLEPc EPS instead (the leading ones). */
 #include <stability.h>
 #include <petscblaslapack.h>
-#include <private/filamentimpl.h>
 #include <private/options.h>
 
 struct _p_Stability {
@@ -212,6 +211,7 @@ static PetscErrorCode FindRotation(Stability s, Vec X)
   StrobeSpace        space;
   Integrator         in;
   Filament           fil;
+  PetscInt           dim;
   const PetscScalar *x;
   PetscReal          gg = 0;
 
@@ -220,7 +220,8 @@ static PetscErrorCode FindRotation(Stability s, Vec X)
   PetscCall(StrobeGetSpace(s->strobe, &space));
   PetscCall(StrobeGetIntegrator(s->strobe, &in));
   PetscCall(IntegratorGetFilament(in, &fil));
-  if (space != STROBE_SPACE_SHAPE || fil->dim != 2) PetscFunctionReturn(0);
+  PetscCall(FilamentGetBeads(fil, NULL, &dim));
+  if (space != STROBE_SPACE_SHAPE || dim != 2) PetscFunctionReturn(0);
   PetscCall(VecGetArrayRead(X, &x));
   for (PetscInt j = 0; j < s->m; j++) gg += x[j] * x[j];
   for (PetscInt i = 0; i < s->k && gg > 0; i++) {
