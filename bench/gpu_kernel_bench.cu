@@ -319,7 +319,8 @@ static int run_checks(void)
         }
         const bool ok = worst <= tol;
         nfail += !ok;
-        printf("  N %5d dim %d %-5s  max rel err %.2e  %s\n", N, dim, hydro ? "local" : "rpy", worst, ok ? "ok" : "FAIL");
+        printf("  N %5d dim %d %-5s  max rel err %.2e  %s\n", N, dim, hydro ? "local" : "rpy", worst,
+               ok ? "ok" : "FAIL");
         CHECK_CUDA(cudaFree(dR));
         CHECK_CUDA(cudaFree(dV));
         CHECK_OFC(ofcuda_destroy(ctx));
@@ -342,7 +343,8 @@ static int run_checks(void)
       const double e  = batch_error(nb, n, V.data(), Vref.data());
       const bool   ok = e <= tol;
       nfail += !ok;
-      printf("  N     3 dim 3 %-5s  nb %d nsplit %d  max rel err %.2e  %s\n", hydro ? "local" : "rpy", nb, nsplit, e, ok ? "ok" : "FAIL");
+      printf("  N     3 dim 3 %-5s  nb %d nsplit %d  max rel err %.2e  %s\n", hydro ? "local" : "rpy", nb, nsplit, e,
+             ok ? "ok" : "FAIL");
       CHECK_OFC(ofcuda_destroy(ctx));
     }
 
@@ -372,7 +374,8 @@ __global__ void naive_forces(Model m, const double *R, double *F)
       const int q = k + o;
       if (q < 0 || q > m.N - 2) continue;
       double s = 0.0;
-      for (int c = 0; c < DIM; c++) s += (R[(q + 1) * DIM + c] - R[q * DIM + c]) * (R[(q + 1) * DIM + c] - R[q * DIM + c]);
+      for (int c = 0; c < DIM; c++)
+        s += (R[(q + 1) * DIM + c] - R[q * DIM + c]) * (R[(q + 1) * DIM + c] - R[q * DIM + c]);
       l[o + 1] = sqrt(s);
       for (int c = 0; c < DIM; c++) u[o + 1][c] = (R[(q + 1) * DIM + c] - R[q * DIM + c]) / l[o + 1];
     }
@@ -460,7 +463,8 @@ static void run_latency(void)
          "   arrays; host = wall clock of ofcuda_velocity, host arrays in and out, through staged copies\n"
          "   or mapped host memory; naive = thread-per-bead forces + RPY, two launches, cudaEvent)\n",
          gpu_name);
-  printf("  %-5s %-3s %-10s %10s %12s %12s %10s\n", "N", "dim", "shape", "kernel_us", "host_copy_us", "host_map_us", "naive_us");
+  printf("  %-5s %-3s %-10s %10s %12s %12s %10s\n", "N", "dim", "shape", "kernel_us", "host_copy_us", "host_map_us",
+         "naive_us");
   for (int N : {64, 256, 1024})
     for (int dim = 2; dim <= 3; dim++) {
       const Model         m = model_make(N, dim, &rng);
@@ -488,7 +492,8 @@ static void run_latency(void)
       for (int nsplit : {0, 1, 2, 4, 8, 16}) {
         if (nsplit > N / 32) continue;
         CHECK_OFC(ofcuda_set_tuning(ctx, nsplit ? 1 : 0, nsplit));
-        const double tk = event_median_us(s, 200, [&]() { CHECK_OFC(ofcuda_velocity_device(ctx, 1, dR, m.G, m.a, m.d, m.B, m.H, m.mu0, 0, dV)); });
+        const double tk = event_median_us(
+            s, 200, [&]() { CHECK_OFC(ofcuda_velocity_device(ctx, 1, dR, m.G, m.a, m.d, m.B, m.H, m.mu0, 0, dV)); });
         double       th[2];
         for (int mode = 0; mode < 2; mode++) { /* 0: staged copies, 1: mapped host memory */
           std::vector<double> tw(200);
@@ -538,7 +543,9 @@ static void run_throughput(void)
         for (int tpt : {0, 1, 2}) {
           if (tpt && nb < nbmax) continue; /* fixed shapes only at the largest batch */
           CHECK_OFC(ofcuda_set_tuning(ctx, tpt, 0));
-          auto launch = [&]() { CHECK_OFC(ofcuda_velocity_device(ctx, nb, dR, m.G, m.a, m.d, m.B, m.H, m.mu0, 0, dV)); };
+          auto launch = [&]() {
+            CHECK_OFC(ofcuda_velocity_device(ctx, nb, dR, m.G, m.a, m.d, m.B, m.H, m.mu0, 0, dV));
+          };
           for (int k = 0; k < 3; k++) launch();
           float ms;
           CHECK_CUDA(cudaEventRecord(e0, s));
@@ -553,7 +560,8 @@ static void run_throughput(void)
           CHECK_CUDA(cudaEventSynchronize(e1));
           CHECK_CUDA(cudaEventElapsedTime(&ms, e0, e1));
           const double us = 1e3 * ms / reps;
-          printf("  %-5d %-3d %-6d %-6s %12.2f %12.4f %12.3e\n", N, dim, nb, tpt ? (tpt == 1 ? "1" : "2") : "auto", us, us / nb, (double)nb * N * N / (us * 1e-6));
+          printf("  %-5d %-3d %-6d %-6s %12.2f %12.4f %12.3e\n", N, dim, nb, tpt ? (tpt == 1 ? "1" : "2") : "auto", us,
+                 us / nb, (double)nb * N * N / (us * 1e-6));
         }
       CHECK_CUDA(cudaEventDestroy(e0));
       CHECK_CUDA(cudaEventDestroy(e1));
@@ -574,7 +582,8 @@ int main(int argc, char **argv)
   }
   cudaDeviceProp prop;
   CHECK_CUDA(cudaGetDeviceProperties(&prop, 0));
-  snprintf(gpu_name, sizeof(gpu_name), "%s (sm_%d%d, %d SMs)", prop.name, prop.major, prop.minor, prop.multiProcessorCount);
+  snprintf(gpu_name, sizeof(gpu_name), "%s (sm_%d%d, %d SMs)", prop.name, prop.major, prop.minor,
+           prop.multiProcessorCount);
   printf("gpu_kernel_bench: device 0 of %d: %s\n", ndev, gpu_name);
   int nfail = check_oracle();
   if (!strcmp(what, "all") || !strcmp(what, "check")) nfail += run_checks();

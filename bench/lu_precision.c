@@ -58,7 +58,8 @@ int main(int argc, char **argv)
     t = now();
     for (int r = 0; r < reps / 4; r++) dgemm_(&notrans, &notrans, &n, &n, &n, &plus1, A, &n, W, &n, &zero, C, &n);
     dt = (now() - t) / (reps / 4);
-    printf("dgemm %.3f ms (%.1f GFlop/s; at that rate the LU would take %.3f ms)\n", dt * 1e3, 2.0 * n * n * n / dt * 1e-9, dt / 3 * 1e3);
+    printf("dgemm %.3f ms (%.1f GFlop/s; at that rate the LU would take %.3f ms)\n", dt * 1e3,
+           2.0 * n * n * n / dt * 1e-9, dt / 3 * 1e3);
     free(C);
   }
 

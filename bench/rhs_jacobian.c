@@ -24,7 +24,8 @@ int main(int argc, char **argv)
   PetscCall(PetscInitialize(&argc, &argv, NULL, NULL));
   PetscCall(PetscOptionsGetInt(NULL, NULL, "-N", &N, NULL));
   PetscCall(PetscOptionsGetInt(NULL, NULL, "-reps", &reps, NULL));
-  PetscCheck(N >= 3 && reps >= 1, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-N %d -reps %d: need N >= 3 and reps >= 1", (int)N, (int)reps);
+  PetscCheck(N >= 3 && reps >= 1, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE,
+             "-N %d -reps %d: need N >= 3 and reps >= 1", (int)N, (int)reps);
   PetscCall(FilamentCreate(PETSC_COMM_SELF, &f));
   PetscCall(FilamentSetBeads(f, N, 2));
   PetscCall(FilamentSetFromOptions(f));

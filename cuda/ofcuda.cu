@@ -69,7 +69,8 @@ __device__ __forceinline__ double ofc_dot_rn(const double *x, int xs, const doub
 /* Bond gradient g_k = dE/db_k (k in 0..N-2) into g; q is its index in the tile's bond arrays su, sl.
    Stretching first, then the bending pair (k-1, k), then (k, k+1): the CPU's order of accumulation. */
 template <int DIM>
-__device__ __forceinline__ void ofc_bond_gradient(const ofc_params &p, double B_a, double H_a, int k, int q, const double *su, const double *sl, int Q, double *g, int gs)
+__device__ __forceinline__ void ofc_bond_gradient(const ofc_params &p, double B_a, double H_a, int k, int q,
+                                                  const double *su, const double *sl, int Q, double *g, int gs)
 {
   const double  l = sl[q], s = __dmul_rn(H_a, __dsub_rn(l, p.a));
   const double *u = su + q;
@@ -78,20 +79,24 @@ __device__ __forceinline__ void ofc_bond_gradient(const ofc_params &p, double B_
   if (k >= 1) {
     const double cp = ofc_dot_rn<DIM>(u, Q, u - 1, Q);
 #pragma unroll
-    for (int c = 0; c < DIM; c++) g[c * gs] = __dadd_rn(g[c * gs], __ddiv_rn(__dmul_rn(-B_a, __dsub_rn(u[c * Q - 1], __dmul_rn(cp, u[c * Q]))), l));
+    for (int c = 0; c < DIM; c++)
+      g[c * gs] = __dadd_rn(g[c * gs], __ddiv_rn(__dmul_rn(-B_a, __dsub_rn(u[c * Q - 1], __dmul_rn(cp, u[c * Q]))), l));
   }
   if (k + 1 <= p.N - 2) {
     const double cn = ofc_dot_rn<DIM>(u + 1, Q, u, Q);
 #pragma unroll
-    for (int c = 0; c < DIM; c++) g[c * gs] = __dadd_rn(g[c * gs], __ddiv_rn(__dmul_rn(-B_a, __dsub_rn(u[c * Q + 1], __dmul_rn(cn, u[c * Q]))), l));
+    for (int c = 0; c < DIM; c++)
+      g[c * gs] = __dadd_rn(g[c * gs], __ddiv_rn(__dmul_rn(-B_a, __dsub_rn(u[c * Q + 1], __dmul_rn(cn, u[c * Q]))), l));
   }
 }
 
 /* Forces on beads [t0, t1) of filament Rb into sF[c*st + j-t0], positions into sR[c*(st+4) + j-t0+2].
    F_j = g_j - g_{j-1} needs bonds j-2..j+1, hence the two-bead halo on each side. sF may alias su
-   (the unit bond vectors are dead once the gradients sg exist). b: the filament, for its stiffness. Ends synchronised. */
+   (the unit bond vectors are dead once the gradients sg exist). b: the filament, for its stiffness. Ends synchronised.
+ */
 template <int DIM>
-__device__ void ofc_tile_forces(const ofc_params &p, int b, const double *__restrict__ Rb, int t0, int t1, int st, double *sR, double *su, double *sl, double *sg, double *sF)
+__device__ void ofc_tile_forces(const ofc_params &p, int b, const double *__restrict__ Rb, int t0, int t1, int st,
+                                double *sR, double *su, double *sl, double *sg, double *sF)
 {
   const int    P = st + 4, Q = st + 3, S = st + 1, m0 = t0 - 2;
   const int    lo = max(m0, 0), hi = min(t1 + 2, p.N);
@@ -114,7 +119,8 @@ __device__ void ofc_tile_forces(const ofc_params &p, int b, const double *__rest
     sl[q] = l;
   }
   __syncthreads();
-  for (int k = max(t0 - 1, 0) + (int)threadIdx.x; k <= min(t1 - 1, p.N - 2); k += blockDim.x) ofc_bond_gradient<DIM>(p, B_a, H_a, k, k - m0, su, sl, Q, sg + k - (t0 - 1), S);
+  for (int k = max(t0 - 1, 0) + (int)threadIdx.x; k <= min(t1 - 1, p.N - 2); k += blockDim.x)
+    ofc_bond_gradient<DIM>(p, B_a, H_a, k, k - m0, su, sl, Q, sg + k - (t0 - 1), S);
   __syncthreads();
   for (int jj = threadIdx.x; jj < t1 - t0; jj += blockDim.x) {
     const int j = t0 + jj;
@@ -130,7 +136,8 @@ __device__ void ofc_tile_forces(const ofc_params &p, int b, const double *__rest
 /* One RPY interaction of source (xj, fj) onto target xi. The self pair (r = 0) lands in the overlap
    branch with 1/R := 0, which gives exactly the self mobility mu0 I, so no j != i test is needed. */
 template <int DIM>
-__device__ __forceinline__ void ofc_rpy_pair(const ofc_params &p, const double xi[DIM], const double xj[DIM], const double fj[DIM], double acc[DIM])
+__device__ __forceinline__ void ofc_rpy_pair(const ofc_params &p, const double xi[DIM], const double xj[DIM],
+                                             const double fj[DIM], double acc[DIM])
 {
   double r[DIM], r2 = 0.0, rf = 0.0;
 #pragma unroll
@@ -168,7 +175,9 @@ __device__ __forceinline__ double ofc_flow(const ofc_params &p, const double *x,
 }
 
 template <int DIM, int TPT>
-__global__ void __launch_bounds__(OFC_THREADS) ofc_rpy_kernel(const ofc_params p, const double *__restrict__ R, double *__restrict__ V, double *__restrict__ partial, unsigned *__restrict__ count)
+__global__ void __launch_bounds__(OFC_THREADS)
+    ofc_rpy_kernel(const ofc_params p, const double *__restrict__ R, double *__restrict__ V,
+                   double *__restrict__ partial, unsigned *__restrict__ count)
 {
   constexpr int            TI = 32 * TPT;
   extern __shared__ double smem[];
@@ -256,7 +265,8 @@ __global__ void __launch_bounds__(OFC_THREADS) ofc_rpy_kernel(const ofc_params p
 
 /* Local drag: V = mu0 F + G R, one block per OFC_LT beads. */
 template <int DIM>
-__global__ void __launch_bounds__(OFC_THREADS) ofc_local_kernel(const ofc_params p, const double *__restrict__ R, double *__restrict__ V)
+__global__ void __launch_bounds__(OFC_THREADS)
+    ofc_local_kernel(const ofc_params p, const double *__restrict__ R, double *__restrict__ V)
 {
   extern __shared__ double smem[];
   const int                b = blockIdx.y, t0 = blockIdx.x * OFC_LT, t1 = min(p.N, t0 + OFC_LT), st = OFC_LT;
@@ -272,7 +282,8 @@ __global__ void __launch_bounds__(OFC_THREADS) ofc_local_kernel(const ofc_params
 
 static size_t ofc_tile_bytes(int dim, int st)
 {
-  return sizeof(double) * (size_t)(dim * (st + 4) + dim * (st + 3) + (st + 3) + dim * (st + 1)); /* sR, su (= sF), sl, sg */
+  return sizeof(double) *
+         (size_t)(dim * (st + 4) + dim * (st + 3) + (st + 3) + dim * (st + 1)); /* sR, su (= sF), sl, sg */
 }
 
 extern "C" int ofcuda_device_count(void)
@@ -357,7 +368,10 @@ extern "C" int ofcuda_create(int N, int dim, int max_batch, ofcuda_ctx **ctx)
   c->dim        = dim;
   c->mapped_max = OFC_MAPPED_MAX;
   int err;
-  if ((err = (int)cudaGetDevice(&dev)) || (err = (int)cudaDeviceGetAttribute(&c->nsm, cudaDevAttrMultiProcessorCount, dev)) || (err = (int)cudaStreamCreateWithFlags(&c->stream, cudaStreamNonBlocking)) || (err = ofc_reserve_batch(c, max_batch))) {
+  if ((err = (int)cudaGetDevice(&dev)) ||
+      (err = (int)cudaDeviceGetAttribute(&c->nsm, cudaDevAttrMultiProcessorCount, dev)) ||
+      (err = (int)cudaStreamCreateWithFlags(&c->stream, cudaStreamNonBlocking)) ||
+      (err = ofc_reserve_batch(c, max_batch))) {
     ofcuda_destroy(c);
     return err;
   }
@@ -418,7 +432,8 @@ static int ofc_launch(ofcuda_ctx *c, cudaStream_t stream, int nb, const double *
       const dim3 grid((p.N + OFC_LT - 1) / OFC_LT, (unsigned)(nb - b0 < OFC_GRIDY ? nb - b0 : OFC_GRIDY));
       ofc_params pb = p; /* this launch's filaments start at b0 */
       if (pb.stiff) pb.stiff += 2 * (size_t)b0;
-      ofc_local_kernel<DIM><<<grid, block, smem, stream>>>(pb, dR + (size_t)b0 * p.N * DIM, dV + (size_t)b0 * p.N * DIM);
+      ofc_local_kernel<DIM>
+          <<<grid, block, smem, stream>>>(pb, dR + (size_t)b0 * p.N * DIM, dV + (size_t)b0 * p.N * DIM);
       OFC_TRY(cudaGetLastError());
     }
     return 0;
@@ -461,7 +476,8 @@ static int ofc_launch(ofcuda_ctx *c, cudaStream_t stream, int nb, const double *
   return 0;
 }
 
-static ofc_params ofc_make_params(const ofcuda_ctx *c, double a, double d, double B, double H, double mu0, const double G[9])
+static ofc_params ofc_make_params(const ofcuda_ctx *c, double a, double d, double B, double H, double mu0,
+                                  const double G[9])
 {
   ofc_params p;
   memset(&p, 0, sizeof(p));
@@ -479,16 +495,21 @@ static ofc_params ofc_make_params(const ofcuda_ctx *c, double a, double d, doubl
   return p;
 }
 
-static int ofc_check_args(const ofcuda_ctx *c, int nb, const void *R, const void *V, const double G[9], double a, double d, int hydro)
+static int ofc_check_args(const ofcuda_ctx *c, int nb, const void *R, const void *V, const double G[9], double a,
+                          double d, int hydro)
 {
-  return (!c || nb < 1 || !R || !V || !G || (hydro != 0 && hydro != 1) || !(d > 0.0) || !(a > 0.0)) ? (int)cudaErrorInvalidValue : 0;
+  return (!c || nb < 1 || !R || !V || !G || (hydro != 0 && hydro != 1) || !(d > 0.0) || !(a > 0.0))
+             ? (int)cudaErrorInvalidValue
+             : 0;
 }
 
-extern "C" int ofcuda_velocity_device(ofcuda_ctx *c, int nb, const double *dR, const double G[9], double a, double d, double B, double H, double mu0, int hydro, double *dV)
+extern "C" int ofcuda_velocity_device(ofcuda_ctx *c, int nb, const double *dR, const double G[9], double a, double d,
+                                      double B, double H, double mu0, int hydro, double *dV)
 {
   OFC_TRY(ofc_check_args(c, nb, dR, dV, G, a, d, hydro));
   const ofc_params p = ofc_make_params(c, a, d, B, H, mu0, G);
-  return c->dim == 2 ? ofc_launch<2>(c, c->stream, nb, dR, p, hydro, dV) : ofc_launch<3>(c, c->stream, nb, dR, p, hydro, dV);
+  return c->dim == 2 ? ofc_launch<2>(c, c->stream, nb, dR, p, hydro, dV)
+                     : ofc_launch<3>(c, c->stream, nb, dR, p, hydro, dV);
 }
 
 extern "C" int ofcuda_velocity_device_on(ofcuda_ctx *c, void *stream, int nb, const double *dR, const double G[9],
@@ -517,10 +538,13 @@ static int ofc_velocity_host(ofcuda_ctx *c, int nb, const double *R, const ofc_p
   const size_t bytes = sizeof(double) * (size_t)nb * c->N * c->dim;
   OFC_TRY(ofc_reserve_batch(c, nb));
   memcpy(c->hR, R, bytes);
-  if (bytes <= c->mapped_max) OFC_TRY(c->dim == 2 ? ofc_launch<2>(c, c->stream, nb, c->mR, p, hydro, c->mV) : ofc_launch<3>(c, c->stream, nb, c->mR, p, hydro, c->mV));
+  if (bytes <= c->mapped_max)
+    OFC_TRY(c->dim == 2 ? ofc_launch<2>(c, c->stream, nb, c->mR, p, hydro, c->mV)
+                        : ofc_launch<3>(c, c->stream, nb, c->mR, p, hydro, c->mV));
   else { /* pinned staging: the copies run as DMA without the driver's own pageable bounce */
     OFC_TRY(cudaMemcpyAsync(c->dR, c->hR, bytes, cudaMemcpyHostToDevice, c->stream));
-    OFC_TRY(c->dim == 2 ? ofc_launch<2>(c, c->stream, nb, c->dR, p, hydro, c->dV) : ofc_launch<3>(c, c->stream, nb, c->dR, p, hydro, c->dV));
+    OFC_TRY(c->dim == 2 ? ofc_launch<2>(c, c->stream, nb, c->dR, p, hydro, c->dV)
+                        : ofc_launch<3>(c, c->stream, nb, c->dR, p, hydro, c->dV));
     OFC_TRY(cudaMemcpyAsync(c->hV, c->dV, bytes, cudaMemcpyDeviceToHost, c->stream));
   }
   OFC_TRY(cudaStreamSynchronize(c->stream));
@@ -528,7 +552,8 @@ static int ofc_velocity_host(ofcuda_ctx *c, int nb, const double *R, const ofc_p
   return 0;
 }
 
-extern "C" int ofcuda_velocity(ofcuda_ctx *c, int nb, const double *R, const double G[9], double a, double d, double B, double H, double mu0, int hydro, double *V)
+extern "C" int ofcuda_velocity(ofcuda_ctx *c, int nb, const double *R, const double G[9], double a, double d, double B,
+                               double H, double mu0, int hydro, double *V)
 {
   OFC_TRY(ofc_check_args(c, nb, R, V, G, a, d, hydro));
   return ofc_velocity_host(c, nb, R, ofc_make_params(c, a, d, B, H, mu0, G), hydro, V);
@@ -536,7 +561,8 @@ extern "C" int ofcuda_velocity(ofcuda_ctx *c, int nb, const double *R, const dou
 
 /* The stiffness pairs go to the device only when they changed since the last call (an ensemble keeps its members'
    parameters for its whole run), by a synchronous copy: this is not the per-stage path. */
-extern "C" int ofcuda_velocity_stiffness(ofcuda_ctx *c, int nb, const double *R, const double *B, const double *H, const double G[9], double a, double d, double mu0, int hydro, double *V)
+extern "C" int ofcuda_velocity_stiffness(ofcuda_ctx *c, int nb, const double *R, const double *B, const double *H,
+                                         const double G[9], double a, double d, double mu0, int hydro, double *V)
 {
   OFC_TRY(ofc_check_args(c, nb, R, V, G, a, d, hydro));
   if (!B || !H) return (int)cudaErrorInvalidValue;

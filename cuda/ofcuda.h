@@ -20,15 +20,18 @@ int ofcuda_create(int N, int dim, int max_batch, ofcuda_ctx **ctx);
 /* Host arrays in and out (R and V hold nb*N*dim doubles); blocks until V is written. hydro: 0 = RPY,
    1 = local drag (self term only). G is the row-major 3x3 flow gradient, U0 = G R on the dim x dim
    block. Buffers grow when nb exceeds the current capacity. */
-int ofcuda_velocity(ofcuda_ctx *ctx, int nb, const double *R, const double G[9], double a, double d, double B, double H, double mu0, int hydro, double *V);
+int ofcuda_velocity(ofcuda_ctx *ctx, int nb, const double *R, const double G[9], double a, double d, double B, double H,
+                    double mu0, int hydro, double *V);
 
 /* Same for a batch whose filaments differ in stiffness (an ensemble of points of a parameter sweep): filament b has
    bending B[b] and stretching H[b]; everything else is shared. */
-int ofcuda_velocity_stiffness(ofcuda_ctx *ctx, int nb, const double *R, const double *B, const double *H, const double G[9], double a, double d, double mu0, int hydro, double *V);
+int ofcuda_velocity_stiffness(ofcuda_ctx *ctx, int nb, const double *R, const double *B, const double *H,
+                              const double G[9], double a, double d, double mu0, int hydro, double *V);
 
 /* Same on device pointers, enqueued on the context's stream without waiting (for benchmarks and for
    callers that keep their state on the device). */
-int ofcuda_velocity_device(ofcuda_ctx *ctx, int nb, const double *dR, const double G[9], double a, double d, double B, double H, double mu0, int hydro, double *dV);
+int ofcuda_velocity_device(ofcuda_ctx *ctx, int nb, const double *dR, const double G[9], double a, double d, double B,
+                           double H, double mu0, int hydro, double *dV);
 
 /* The same, enqueued on the given stream (a cudaStream_t as void*) instead of the context's: for a caller whose
    other device work runs on a stream of its own (the resident stages of ofcuda_step_stages). */
@@ -60,10 +63,10 @@ const char *ofcuda_error_string(int code);
    P = shift I - J of order n = N dim + 1 (positions and the time tau), J = d(V, 1)/d(R, tau) the Jacobian of the
    autonomous system, column-major with leading dimension n, exactly as the CPU integrator's IJacobian; assembled on
    the device and solved there. Host inputs of assemble: R and the forces F (N dim), band = dF/dR in the CPU's band
-   storage (N x 5 blocks of 3 x 3, FilamentForceJacobianBand; NULL: built by the object, see set_elastic), dGR = (dG/dt) R (N dim), G the flow gradient; hydro
-   as above. get_matrix copies the assembled P to the host, for tests. factor prepares the solves for the assembled
-   P and sets *singular when P has no usable inverse. solve: x = P^{-1} b, host arrays of n.
-   Two solvers (set_solver):
+   storage (N x 5 blocks of 3 x 3, FilamentForceJacobianBand; NULL: built by the object, see set_elastic), dGR = (dG/dt)
+   R (N dim), G the flow gradient; hydro as above. get_matrix copies the assembled P to the host, for tests. factor
+   prepares the solves for the assembled P and sets *singular when P has no usable inverse. solve: x = P^{-1} b, host
+   arrays of n. Two solvers (set_solver):
    - OFCUDA_STEP_LU: cuSOLVER getrf once per factor, getrs per solve. A getrs of one vector is latency-bound
      (~160 us at n = 513 on an H100), as is a getrf (~1.2 ms).
    - OFCUDA_STEP_INVERSE: an explicit approximate inverse X of P kept from step to step. factor measures
@@ -98,7 +101,8 @@ int ofcuda_step_create_host(int N, int dim, ofcuda_step **s);
    inverse */
 int         ofcuda_step_set_solver(ofcuda_step *s, int solver);
 int         ofcuda_step_get_stats(ofcuda_step *s, ofcuda_step_stats *st);
-int         ofcuda_step_assemble(ofcuda_step *s, const double *R, const double *F, const double *band, const double *dGR, const double G[9], double d, double mu0, int hydro, double shift);
+int ofcuda_step_assemble(ofcuda_step *s, const double *R, const double *F, const double *band, const double *dGR,
+                         const double G[9], double d, double mu0, int hydro, double shift);
 int         ofcuda_step_get_matrix(ofcuda_step *s, double *P);
 /* The elastic constants (bond length a, bending B, stretching H) with which assemble builds the force band itself
    when it is given band = NULL: on the device, by one kernel, with no band to send. */

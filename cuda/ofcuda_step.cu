@@ -50,7 +50,8 @@ typedef cusolverStatus_t (*ofc_destroy_t)(cusolverDnHandle_t);
 typedef cusolverStatus_t (*ofc_setstream_t)(cusolverDnHandle_t, cudaStream_t);
 typedef cusolverStatus_t (*ofc_getrf_bs_t)(cusolverDnHandle_t, int, int, double *, int, int *);
 typedef cusolverStatus_t (*ofc_getrf_t)(cusolverDnHandle_t, int, int, double *, int, double *, int *, int *);
-typedef cusolverStatus_t (*ofc_getrs_t)(cusolverDnHandle_t, cublasOperation_t, int, int, const double *, int, const int *, double *, int, int *);
+typedef cusolverStatus_t (*ofc_getrs_t)(cusolverDnHandle_t, cublasOperation_t, int, int, const double *, int,
+                                        const int *, double *, int, int *);
 
 static struct {
   int             tried, ok;
@@ -199,7 +200,8 @@ struct ofc_step_params {
 };
 
 /* RPY pair coefficients M = A I + C r r^T and A', C' exactly as RPYCoefficients() in src/filament.c */
-__host__ __device__ inline void ofc_step_rpy(const ofc_step_params &p, double R, double *A, double *C, double *dA, double *dC, double *iRout)
+__host__ __device__ inline void ofc_step_rpy(const ofc_step_params &p, double R, double *A, double *C, double *dA,
+                                             double *dC, double *iRout)
 {
   const int    zero = R == 0, far = R >= p.d;
   const double iR = 1 / (zero ? p.d : R), iR2 = iR * iR, iR3 = iR2 * iR, iR4 = iR2 * iR2;
@@ -213,7 +215,8 @@ __host__ __device__ inline void ofc_step_rpy(const ofc_step_params &p, double R,
 /* Q(a, b) = d(M(r) F_j)_a / dr_b for r = R_i - R_j: the velocity of bead i from the force on bead j, differentiated
    (JacobianColumns2() and JacobianPairs() in src/filament.c) */
 template <int DIM>
-__host__ __device__ inline void ofc_step_q(const ofc_step_params &p, const double *Ri, const double *Rj, const double *Fj, double Q[DIM][DIM])
+__host__ __device__ inline void ofc_step_q(const ofc_step_params &p, const double *Ri, const double *Rj,
+                                           const double *Fj, double Q[DIM][DIM])
 {
   double r[DIM], R2 = 0, rF = 0, A, C, dA, dC, iR;
   for (int c = 0; c < DIM; c++) {
@@ -223,14 +226,16 @@ __host__ __device__ inline void ofc_step_q(const ofc_step_params &p, const doubl
   }
   ofc_step_rpy(p, sqrt(R2), &A, &C, &dA, &dC, &iR);
   for (int a = 0; a < DIM; a++)
-    for (int b = 0; b < DIM; b++) Q[a][b] = (dA * Fj[a] + dC * rF * r[a]) * r[b] * iR + C * (r[a] * Fj[b] + rF * (a == b));
+    for (int b = 0; b < DIM; b++)
+      Q[a][b] = (dA * Fj[a] + dC * rF * r[a]) * r[b] * iR + C * (r[a] * Fj[b] + rF * (a == b));
 }
 
 /* Block (i, k) of P without its diagonal terms: -(sum_{j = k-2..k+2} M_ij (dF/dR)_jk - Q_ik), i.e. minus the
    off-diagonal part of J (M dF/dR, with dF/dR banded, and -(dM/dR) F). band: the CPU's band storage, block (j, k)
    at band[(5 j + k - j + 2) 9 + 3 r + c]. */
 template <int DIM>
-__host__ __device__ inline void ofc_step_block(const ofc_step_params &p, int i, int k, const double *R, const double *F, const double *band, double *P)
+__host__ __device__ inline void ofc_step_block(const ofc_step_params &p, int i, int k, const double *R, const double *F,
+                                               const double *band, double *P)
 {
   double    blk[DIM][DIM];
   const int j0 = k - 2 < 0 ? 0 : k - 2, j1 = k + 2 > p.N - 1 ? p.N - 1 : k + 2;
@@ -270,7 +275,8 @@ __host__ __device__ inline void ofc_step_block(const ofc_step_params &p, int i, 
 /* The rest of bead i's rows and columns, given D = sum_j Q_ij: the diagonal block gets -(D + G) and the shift, the
    time column -dGR (J's column dV/dtau = (dG/dt) R), the time row (tau' = 1 does not depend on the state) zero. */
 template <int DIM>
-__host__ __device__ inline void ofc_step_finish(const ofc_step_params &p, int i, const double D[DIM][DIM], const double *dGR, double *P)
+__host__ __device__ inline void ofc_step_finish(const ofc_step_params &p, int i, const double D[DIM][DIM],
+                                                const double *dGR, double *P)
 {
   const int n = p.ld - 1;
   for (int a = 0; a < DIM; a++)
@@ -336,7 +342,8 @@ __host__ __device__ static inline void ofc_band_pair(const ofc_elastic &e, const
   for (int r = 0; r < 3; r++)
     for (int c = 0; c < 3; c++) {
       const double Pp = (r == c) - up[r] * up[c], Pq = (r == c) - uq[r] * uq[c];
-      if (which == 0) Y[r * 3 + c] = e.kb / (lp * lp) * (up[r] * (uq[c] - s * up[c]) + (uq[r] - s * up[r]) * up[c] + s * Pp);
+      if (which == 0)
+        Y[r * 3 + c] = e.kb / (lp * lp) * (up[r] * (uq[c] - s * up[c]) + (uq[r] - s * up[r]) * up[c] + s * Pp);
       else if (which == 1)
         Y[r * 3 + c] = e.kb / (lq * lq) * (uq[r] * (up[c] - s * uq[c]) + (up[r] - s * uq[r]) * uq[c] + s * Pq);
       else {
@@ -410,7 +417,8 @@ __global__ void ofc_band_kernel(ofc_elastic e, const double *__restrict__ R, dou
 #define OFC_STEP_DT 128 /* threads of the diagonal kernel, one block per bead */
 
 template <int DIM>
-__global__ void ofc_step_blocks_kernel(ofc_step_params p, const double *__restrict__ R, const double *__restrict__ F, const double *__restrict__ band, double *__restrict__ P)
+__global__ void ofc_step_blocks_kernel(ofc_step_params p, const double *__restrict__ R, const double *__restrict__ F,
+                                       const double *__restrict__ band, double *__restrict__ P)
 {
   const int i = blockIdx.x * OFC_STEP_BX + threadIdx.x, k = blockIdx.y;
   if (i < p.N) ofc_step_block<DIM>(p, i, k, R, F, band, P);
@@ -418,7 +426,8 @@ __global__ void ofc_step_blocks_kernel(ofc_step_params p, const double *__restri
 
 /* D_i = sum_j Q_ij over the threads, then a fixed-order tree in shared memory (the same sum on every run) */
 template <int DIM>
-__global__ void ofc_step_diag_kernel(ofc_step_params p, const double *__restrict__ R, const double *__restrict__ F, const double *__restrict__ dGR, double *__restrict__ P)
+__global__ void ofc_step_diag_kernel(ofc_step_params p, const double *__restrict__ R, const double *__restrict__ F,
+                                     const double *__restrict__ dGR, double *__restrict__ P)
 {
   __shared__ double s[DIM * DIM][OFC_STEP_DT];
   const int         i = blockIdx.x, t = threadIdx.x;
@@ -798,7 +807,8 @@ extern "C" int ofcuda_step_get_stats(ofcuda_step *s, ofcuda_step_stats *st)
 
 /* --- assembly */
 
-extern "C" int ofcuda_step_assemble(ofcuda_step *s, const double *R, const double *F, const double *band, const double *dGR, const double G[9], double d, double mu0, int hydro, double shift)
+extern "C" int ofcuda_step_assemble(ofcuda_step *s, const double *R, const double *F, const double *band,
+                                    const double *dGR, const double G[9], double d, double mu0, int hydro, double shift)
 {
   const int             N = s->N, nd = N * s->dim;
   const ofc_step_params p = ofc_step_make_params(N, s->dim, G, d, mu0, hydro, shift);
@@ -1270,7 +1280,7 @@ extern "C" int ofcuda_step_stages(ofcuda_step *s, int ns, const double *a, const
   double       *par = s->host ? s->dpar : s->hpar;
   const double *sq  = s->host ? s->dst + (size_t)OFC_STAGE_VECS * n : s->hst + 2 * n;
   const double *dY = s->dst + n, *dU = dY + n;
-  double        tu[OFC_STAGES_MAX]; /* the time's entry of each u_i: its row of P is shift e_n, so u_i's is b_i's / shift */
+  double tu[OFC_STAGES_MAX]; /* the time's entry of each u_i: its row of P is shift e_n, so u_i's is b_i's / shift */
   double        taus[OFC_STAGES_MAX];
   int           pass = 1, plan = 0;
 

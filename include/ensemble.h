@@ -17,9 +17,11 @@ typedef struct _p_Ensemble *Ensemble;
 PETSC_EXTERN PetscErrorCode EnsembleCreate(PetscInt nb, const Filament fil[], Ensemble *);
 PETSC_EXTERN PetscErrorCode EnsembleSetFromOptions(Ensemble);
 /* R0, R1: nb x N dim, member-major. A failure is a PETSc error whose message names the member that caused it. */
-PETSC_EXTERN PetscErrorCode EnsembleIntegrate(Ensemble, PetscReal t0, PetscReal t1, const PetscReal R0[], PetscReal R1[]);
+PETSC_EXTERN PetscErrorCode EnsembleIntegrate(Ensemble, PetscReal t0, PetscReal t1, const PetscReal R0[],
+                                              PetscReal R1[]);
 /* Replays the step sizes h[] of an Integrator's record (IntegratorGetRecord) from t0 for every member: frozen maps. */
-PETSC_EXTERN PetscErrorCode EnsembleIntegrateSteps(Ensemble, PetscReal t0, PetscReal t1, PetscInt nsteps, const PetscReal h[], const PetscReal R0[], PetscReal R1[]);
+PETSC_EXTERN PetscErrorCode EnsembleIntegrateSteps(Ensemble, PetscReal t0, PetscReal t1, PetscInt nsteps,
+                                                   const PetscReal h[], const PetscReal R0[], PetscReal R1[]);
 /* steps, rejects, Jacobian assemblies (of the whole ensemble); rhs and solves count ensemble evaluations */
 PETSC_EXTERN PetscErrorCode EnsembleGetStats(Ensemble, IntegratorStats *);
 PETSC_EXTERN PetscErrorCode EnsembleGetDescription(Ensemble, char *buf, size_t len);

@@ -54,26 +54,29 @@ PETSC_EXTERN PetscErrorCode IOCheckOutput(const char *opt, const char *path, Pet
    names it, written[] gets the name of the file written and *fellback says whether it is a fallback. Fails only
    when no place takes the file. */
 typedef PetscErrorCode (*IOWriteFn)(IOFile, void *);
-PETSC_EXTERN PetscErrorCode IOWriteFile(const char *opt, const char *path, IOWriteFn fn, void *ctx, char written[], size_t len, PetscBool *fellback);
+PETSC_EXTERN PetscErrorCode IOWriteFile(const char *opt, const char *path, IOWriteFn fn, void *ctx, char written[],
+                                        size_t len, PetscBool *fellback);
 
-PETSC_EXTERN PetscErrorCode IOWriteTable(IOFile, const char *group, const char *name, PetscInt rows, PetscInt cols, PetscInt bs, const PetscReal data[]);
+PETSC_EXTERN PetscErrorCode IOWriteTable(IOFile, const char *group, const char *name, PetscInt rows, PetscInt cols,
+                                         PetscInt bs, const PetscReal data[]);
 PETSC_EXTERN PetscErrorCode IOWriteAttributeReal(IOFile, const char *obj, const char *name, PetscReal);
 PETSC_EXTERN PetscErrorCode IOWriteAttributeInt(IOFile, const char *obj, const char *name, PetscInt);
 PETSC_EXTERN PetscErrorCode IOWriteAttributeString(IOFile, const char *obj, const char *name, const char *);
 PETSC_EXTERN PetscErrorCode IOWriteFilament(IOFile, const char *group, Filament);
 
 /* Streams: tables that grow by rows, for runs of any length. Rows are buffered in memory (up to bytes per table, at
-   least one row) and appended to extendable datasets (the layout of IOWriteTable, read by IOReadTable and IOReadState) at
-   IOStreamFlush, which also writes the attributes set since and flushes the file: a killed run leaves a file that
-   is valid up to its last flush. The file is written as <path>.tmp.<pid> and renamed onto path at the first
-   flush (the file stays open: later flushes go to path). A flush costs O(rows since the last one). A flush that
-   the disk cannot take (full, a size limit, a quota) fails before it writes anything, with one message naming opt,
-   the file and the rows it keeps; the file stays as the last flush left it (IOStreamAbort then closes it). The rows
-   of a failed flush go to a fallback file (named as IOWriteFile's: the same tables holding only those rows, each with
-   the attribute first_row, and the stream's attributes), and the message names it. */
+   least one row) and appended to extendable datasets (the layout of IOWriteTable, read by IOReadTable and IOReadState)
+   at IOStreamFlush, which also writes the attributes set since and flushes the file: a killed run leaves a file that is
+   valid up to its last flush. The file is written as <path>.tmp.<pid> and renamed onto path at the first flush (the
+   file stays open: later flushes go to path). A flush costs O(rows since the last one). A flush that the disk cannot
+   take (full, a size limit, a quota) fails before it writes anything, with one message naming opt, the file and the
+   rows it keeps; the file stays as the last flush left it (IOStreamAbort then closes it). The rows of a failed flush go
+   to a fallback file (named as IOWriteFile's: the same tables holding only those rows, each with the attribute
+   first_row, and the stream's attributes), and the message names it. */
 typedef struct _p_IOStream *IOStream;
 PETSC_EXTERN PetscErrorCode IOStreamCreate(const char *opt, const char *path, size_t bytes, IOStream *);
-PETSC_EXTERN PetscErrorCode IOStreamAddTable(IOStream, const char *group, const char *name, PetscInt cols, PetscInt bs, PetscInt *id);
+PETSC_EXTERN PetscErrorCode IOStreamAddTable(IOStream, const char *group, const char *name, PetscInt cols, PetscInt bs,
+                                             PetscInt *id);
 PETSC_EXTERN PetscErrorCode IOStreamAppend(IOStream, PetscInt id, const PetscReal row[]);
 PETSC_EXTERN PetscErrorCode IOStreamPending(IOStream, PetscInt *rows); /* rows buffered in the fullest table */
 /* the rows appended since the last call are one record (a snapshot: its rows in every table); flushes when a table's
@@ -91,11 +94,13 @@ PETSC_EXTERN PetscErrorCode IOStreamWriteAttributeString(IOStream, const char *o
 PETSC_EXTERN PetscErrorCode IOStreamWriteFilament(IOStream, const char *group, Filament);
 
 /* Reading: "path[:k]" selects row k (negative counts from the end) of the positions of /orbit or /trajectory. */
-PETSC_EXTERN PetscErrorCode IOReadTable(const char *path, const char *group, const char *name, PetscInt *rows, PetscInt *cols, PetscReal **data);
+PETSC_EXTERN PetscErrorCode IOReadTable(const char *path, const char *group, const char *name, PetscInt *rows,
+                                        PetscInt *cols, PetscReal **data);
 /* row k of the table only (*data: cols values, PetscFree by the caller); *rows: the table's rows */
-PETSC_EXTERN PetscErrorCode IOReadTableRow(const char *path, const char *group, const char *name, PetscInt k, PetscInt *rows, PetscInt *cols,
-                                           PetscReal **data);
-PETSC_EXTERN PetscErrorCode IOReadState(Filament, const char *spec, PetscReal R[], PetscReal *t, char group[], size_t glen);
+PETSC_EXTERN PetscErrorCode IOReadTableRow(const char *path, const char *group, const char *name, PetscInt k,
+                                           PetscInt *rows, PetscInt *cols, PetscReal **data);
+PETSC_EXTERN PetscErrorCode IOReadState(Filament, const char *spec, PetscReal R[], PetscReal *t, char group[],
+                                        size_t glen);
 PETSC_EXTERN PetscErrorCode IOReadAttributeReal(const char *path, const char *obj, const char *name, PetscReal *);
 /* Fails with one message when path is missing, not HDF5, or damaged so that HDF5 cannot open it. */
 PETSC_EXTERN PetscErrorCode IOCheckInputFile(const char *path);

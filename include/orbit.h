@@ -16,9 +16,10 @@ typedef struct {
   SNESConvergedReason reason;
   PetscInt            newton, gmres, maps, minimal_period;
   PetscInt            tangents, linearizations; /* tangent products and the linearizations they used */
-  PetscInt            fd_refinements; /* times GMRES failed or Newton stalled and the products' step was refined (StrobeRefineDerivativeStep) */
+  PetscInt            fd_refinements; /* times GMRES failed or Newton stalled and the products' step was refined
+                                         (StrobeRefineDerivativeStep) */
   PetscReal           residual, xnorm, rotation, displacement[3], wall;
-  PetscReal           map_error; /* |F(x) at rtol/100 - F(x)|, an estimate of the map's error at the orbit (< 0: not computed) */
+  PetscReal map_error; /* |F(x) at rtol/100 - F(x)|, an estimate of the map's error at the orbit (< 0: not computed) */
   PetscReal           kappa_max, energy_bend, strain_max;
 } OrbitInfo;
 

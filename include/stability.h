@@ -19,7 +19,8 @@ PETSC_EXTERN PetscErrorCode StabilityCreate(Strobe, Stability *);
 PETSC_EXTERN PetscErrorCode StabilitySetFromOptions(Stability);
 PETSC_EXTERN PetscErrorCode StabilitySetUp(Stability);
 PETSC_EXTERN PetscErrorCode StabilitySolve(Stability, Vec x);
-PETSC_EXTERN PetscErrorCode StabilityGetMultipliers(Stability, PetscInt *k, const PetscReal **re, const PetscReal **im, const PetscReal **err);
+PETSC_EXTERN PetscErrorCode StabilityGetMultipliers(Stability, PetscInt *k, const PetscReal **re, const PetscReal **im,
+                                                    const PetscReal **err);
 PETSC_EXTERN PetscErrorCode StabilityGetVector(Stability, PetscInt i, const PetscReal **v);
 PETSC_EXTERN PetscErrorCode StabilityGetUnstableCount(Stability, PetscInt *);
 PETSC_EXTERN PetscErrorCode StabilityView(Stability, PetscViewer);

@@ -35,7 +35,8 @@ PETSC_EXTERN PetscErrorCode StrobeSetOptionsPrefix(Strobe, const char prefix[]);
 PETSC_EXTERN PetscErrorCode StrobeAppendOptionsPrefix(Strobe, const char prefix[]);
 PETSC_EXTERN PetscErrorCode StrobeGetOptionsPrefix(Strobe, const char *prefix[]); /* NULL: none */
 PETSC_EXTERN PetscErrorCode StrobeSetPeriods(Strobe, PetscInt p);
-PETSC_EXTERN PetscErrorCode StrobeSetLegs(Strobe, PetscInt legs); /* composed map: legs maps of p/legs periods, the gauge restored between */
+PETSC_EXTERN PetscErrorCode
+StrobeSetLegs(Strobe, PetscInt legs); /* composed map: legs maps of p/legs periods, the gauge restored between */
 PETSC_EXTERN PetscErrorCode StrobeSetSpace(Strobe, StrobeSpace);
 PETSC_EXTERN PetscErrorCode StrobeSetFDType(Strobe, StrobeFDType); /* before StrobeSetFromOptions: the default */
 PETSC_EXTERN PetscErrorCode StrobeSetFDBatch(Strobe, PetscBool); /* central differences as one ensemble of both sides */
@@ -58,20 +59,28 @@ PETSC_EXTERN PetscErrorCode StrobeGetIntegrator(Strobe, Integrator *);
 PETSC_EXTERN PetscErrorCode StrobeGetEvaluations(Strobe, PetscInt *nmap);
 PETSC_EXTERN PetscErrorCode StrobeGetTangentCounts(Strobe, PetscInt *nprod, PetscInt *nlin);
 PETSC_EXTERN PetscErrorCode StrobeGetDerivativeStep(Strobe, PetscReal *h);
-PETSC_EXTERN PetscErrorCode StrobeRefineDerivativeStep(Strobe, PetscBool *refined); /* GMRES failed or Newton stalled: step / 10, central, to -orbit_fd_h_min */
-PETSC_EXTERN PetscErrorCode StrobeResetDerivativeStep(Strobe);                      /* back to the options' step and type */
+PETSC_EXTERN PetscErrorCode StrobeRefineDerivativeStep(
+    Strobe, PetscBool *refined); /* GMRES failed or Newton stalled: step / 10, central, to -orbit_fd_h_min */
+PETSC_EXTERN PetscErrorCode StrobeResetDerivativeStep(Strobe); /* back to the options' step and type */
 
 PETSC_EXTERN PetscErrorCode StrobeToPositions(Strobe, const PetscReal x[], PetscReal R[]);
 PETSC_EXTERN PetscErrorCode StrobeFromPositions(Strobe, const PetscReal R[], PetscReal x[]);
-PETSC_EXTERN PetscErrorCode StrobeApply(Strobe, const PetscReal x[], PetscReal y[]);       /* adaptive steps, recorded */
-PETSC_EXTERN PetscErrorCode StrobeTryApply(Strobe, const PetscReal x[], PetscReal y[], PetscBool *ok, char why[], size_t len); /* integration failure: *ok false, why */
+PETSC_EXTERN PetscErrorCode StrobeApply(Strobe, const PetscReal x[], PetscReal y[]); /* adaptive steps, recorded */
+PETSC_EXTERN PetscErrorCode StrobeTryApply(Strobe, const PetscReal x[], PetscReal y[], PetscBool *ok, char why[],
+                                           size_t len); /* integration failure: *ok false, why */
 PETSC_EXTERN PetscErrorCode StrobeApplyFrozen(Strobe, const PetscReal x[], PetscReal y[]); /* replays the last record */
 PETSC_EXTERN PetscErrorCode StrobeApplyFrozenAt(Strobe, const PetscReal x[], PetscReal mu, PetscReal y[]); /* at mu */
-PETSC_EXTERN PetscErrorCode StrobeGetEndPositions(Strobe, const PetscReal **R1);               /* end state of the last evaluation */
-PETSC_EXTERN PetscErrorCode StrobeGetTurn(Strobe, PetscReal *turn);                           /* end-to-end turn over the last StrobeApply (rad) */
-PETSC_EXTERN PetscErrorCode StrobeRecordAt(Strobe, const PetscReal x[]);                   /* record steps at x unless done */
-PETSC_EXTERN PetscErrorCode StrobeDerivative(Strobe, const PetscReal v[], PetscReal dy[]);  /* Newton's D F^p v at the recorded point (-orbit_jacobian) */
-PETSC_EXTERN PetscErrorCode StrobeTangent(Strobe, PetscInt k, const PetscReal V[], PetscReal DY[]); /* D F^p V, V m x k */
-PETSC_EXTERN PetscErrorCode StrobeTangentNewton(Strobe, const PetscReal v[], PetscReal dy[]); /* cheaper, less accurate */
-PETSC_EXTERN PetscErrorCode StrobeDerivativeStep(Strobe, const PetscReal v[], PetscReal h, PetscReal dy[]); /* central, relative step h */
-PETSC_EXTERN PetscErrorCode StrobeOrbitStates(Strobe, const PetscReal x[], PetscReal Rk[], PetscReal *rotation, PetscReal disp[3]);
+PETSC_EXTERN PetscErrorCode StrobeGetEndPositions(Strobe, const PetscReal **R1); /* end state of the last evaluation */
+PETSC_EXTERN PetscErrorCode StrobeGetTurn(Strobe,
+                                          PetscReal *turn); /* end-to-end turn over the last StrobeApply (rad) */
+PETSC_EXTERN PetscErrorCode StrobeRecordAt(Strobe, const PetscReal x[]); /* record steps at x unless done */
+PETSC_EXTERN PetscErrorCode StrobeDerivative(
+    Strobe, const PetscReal v[], PetscReal dy[]); /* Newton's D F^p v at the recorded point (-orbit_jacobian) */
+PETSC_EXTERN PetscErrorCode StrobeTangent(Strobe, PetscInt k, const PetscReal V[],
+                                          PetscReal DY[]); /* D F^p V, V m x k */
+PETSC_EXTERN PetscErrorCode StrobeTangentNewton(Strobe, const PetscReal v[],
+                                                PetscReal dy[]); /* cheaper, less accurate */
+PETSC_EXTERN PetscErrorCode StrobeDerivativeStep(Strobe, const PetscReal v[], PetscReal h,
+                                                 PetscReal dy[]); /* central, relative step h */
+PETSC_EXTERN PetscErrorCode StrobeOrbitStates(Strobe, const PetscReal x[], PetscReal Rk[], PetscReal *rotation,
+                                              PetscReal disp[3]);

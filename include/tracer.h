@@ -22,16 +22,20 @@ PETSC_EXTERN PetscErrorCode TracerIsActive(Tracer, PetscBool *); /* tracers or a
 PETSC_EXTERN PetscErrorCode TracerGetStartPeriod(Tracer, PetscInt *);
 
 /* Physics on raw arrays: R[N*dim] filament, F[N*dim] bead forces, X[np*3] points, U[np*3] velocities */
-PETSC_EXTERN PetscErrorCode TracerDisturbance(Tracer, const PetscReal R[], const PetscReal F[], PetscInt np, const PetscReal X[], PetscReal U[]); /* sum_i G F_i */
-PETSC_EXTERN PetscErrorCode TracerVelocity(Tracer, PetscReal t, const PetscReal R[], PetscInt np, const PetscReal X[], PetscReal U[]);            /* U0 + sum_i G F_i(R) */
+PETSC_EXTERN PetscErrorCode TracerDisturbance(Tracer, const PetscReal R[], const PetscReal F[], PetscInt np,
+                                              const PetscReal X[], PetscReal U[]); /* sum_i G F_i */
+PETSC_EXTERN PetscErrorCode TracerVelocity(Tracer, PetscReal t, const PetscReal R[], PetscInt np, const PetscReal X[],
+                                           PetscReal U[]); /* U0 + sum_i G F_i(R) */
 
 /* Tracer positions */
 PETSC_EXTERN PetscErrorCode TracerSetPoints(Tracer, PetscInt np, const PetscReal X[]);
 PETSC_EXTERN PetscErrorCode TracerGetPoints(Tracer, PetscInt *np, const PetscReal **X);
-PETSC_EXTERN PetscErrorCode TracerPlaceCircles(Tracer, const PetscReal R[]); /* -tracers_circles etc., centred on -tracers_center or the centre of mass of R */
+PETSC_EXTERN PetscErrorCode TracerPlaceCircles(
+    Tracer, const PetscReal R[]); /* -tracers_circles etc., centred on -tracers_center or the centre of mass of R */
 
 /* One RK4 step of every tracer over [t0, t1] given the filament state and velocity at both ends */
-PETSC_EXTERN PetscErrorCode TracerAdvance(Tracer, PetscReal t0, const PetscReal R0[], const PetscReal V0[], PetscReal t1, const PetscReal R1[], const PetscReal V1[]);
+PETSC_EXTERN PetscErrorCode TracerAdvance(Tracer, PetscReal t0, const PetscReal R0[], const PetscReal V0[],
+                                          PetscReal t1, const PetscReal R1[], const PetscReal V1[]);
 
 /* Driving from a time integration: TracerSetStream adds the /tracers tables to the run's output stream (every row
    goes there, so memory stays bounded whatever the run's length); TracerAttach sets the step monitor; TracerBegin
@@ -43,7 +47,8 @@ PETSC_EXTERN PetscErrorCode TracerAttach(Tracer, Integrator);
 PETSC_EXTERN PetscErrorCode TracerBegin(Tracer, PetscReal t, const PetscReal R[]);
 PETSC_EXTERN PetscErrorCode TracerRelease(Tracer, PetscReal t, const PetscReal R[]);
 PETSC_EXTERN PetscErrorCode TracerRecord(Tracer, PetscReal t);
-PETSC_EXTERN PetscErrorCode TracerStepMonitor(void *ctx, PetscReal t0, const PetscReal R0[], PetscReal t1, const PetscReal R1[]);
+PETSC_EXTERN PetscErrorCode TracerStepMonitor(void *ctx, PetscReal t0, const PetscReal R0[], PetscReal t1,
+                                              const PetscReal R1[]);
 /* Restart: if path has /tracers/positions with a row at time t (bitwise), continue those tracers from it */
 PETSC_EXTERN PetscErrorCode TracerLoad(Tracer, const char *path, PetscReal t, PetscBool *restored);
 PETSC_EXTERN PetscErrorCode TracerGetCost(Tracer, PetscInt *steps, PetscLogDouble *seconds);

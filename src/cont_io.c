@@ -154,8 +154,8 @@ static PetscErrorCode StartFromFile(Continuation c, const char *spec, RestartTab
     kin   = strtoll(colon + 1, &end, 10);
     PetscCheck(*end == '\0' && end != colon + 1, PETSC_COMM_SELF, PETSC_ERR_ARG_WRONG,
                "-cont_restart %s: must be <branch.h5>[:point], the point an integer", spec);
-    PetscCheck(errno != ERANGE, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-cont_restart %s: the point is out of range",
-               spec);
+    PetscCheck(errno != ERANGE, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE,
+               "-cont_restart %s: the point is out of range", spec);
     *colon = '\0';
   }
   PetscCall(IOReadTable(path, "/branch", "points", &rows, &cols, &b->tab));

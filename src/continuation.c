@@ -628,11 +628,12 @@ PetscErrorCode ContinuationView(Continuation c, PetscViewer v)
       angle *= 180 / PETSC_PI;
       angle -= 180 * PetscFloorReal(angle / 180);
       PetscCall(PetscFree(R));
-      PetscCall(PetscViewerASCIIPrintf(v,
-                                       "    note: a straight branch, the rod at %.4g degrees from x; straight rods at "
-                                       "every orientation are orbits too, and they lose stability at other mu (docs/limits.md; "
-                                       "bench/straight_angles.sh)\n",
-                                       (double)angle));
+      PetscCall(PetscViewerASCIIPrintf(
+          v,
+          "    note: a straight branch, the rod at %.4g degrees from x; straight rods at "
+          "every orientation are orbits too, and they lose stability at other mu (docs/limits.md; "
+          "bench/straight_angles.sh)\n",
+          (double)angle));
     }
     if (first >= 0 && space == STROBE_SPACE_CURVATURE && turn > STAB_TURN_TOL)
       PetscCall(PetscViewerASCIIPrintf(v,

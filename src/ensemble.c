@@ -12,7 +12,7 @@
 struct _p_Ensemble {
   PetscInt               nb, n; /* members, filament state size; the TS state has nb n + 1 entries, tau last */
   Filament              *fil;   /* borrowed */
-  TS                     ts, frozen; /* adaptive; replays given step sizes (EnsembleIntegrateSteps, created on first use) */
+  TS ts, frozen;                /* adaptive; replays given step sizes (EnsembleIntegrateSteps, created on first use) */
   Vec                    X;
   Mat                    J;        /* MATSHELL: the blocks live in P (host) or in the members' device steps */
   PetscReal             *P, *w;    /* host blocks of order n + 1, LU-factored in place; w: two work vectors of n + 1 */
@@ -94,12 +94,14 @@ static PetscErrorCode BlockLUSetUp(PC pc)
   PetscCall(PetscBLASIntCast(e->n + 1, &k));
   PetscCall(PetscLogEventBegin(e->ev_fac, 0, 0, 0, 0));
   if (e->jac_cuda)
-    for (PetscInt b = 0; b < e->nb; b++) PetscCall(FilamentCUDAStepFactorStart(e->fil[b])); /* all members' LUs at once */
+    for (PetscInt b = 0; b < e->nb; b++)
+      PetscCall(FilamentCUDAStepFactorStart(e->fil[b])); /* all members' LUs at once */
   for (PetscInt b = 0; b < e->nb; b++) {
     PetscBool sing = PETSC_FALSE;
     if (e->jac_cuda) PetscCall(FilamentCUDAStepFactorFinish(e->fil[b], &sing));
     else {
-      PetscCallBLAS("LAPACKgetrf", LAPACKgetrf_(&k, &k, &e->P[b * (e->n + 1) * (e->n + 1)], &k, &e->piv[b * (e->n + 1)], &info));
+      PetscCallBLAS("LAPACKgetrf",
+                    LAPACKgetrf_(&k, &k, &e->P[b * (e->n + 1) * (e->n + 1)], &k, &e->piv[b * (e->n + 1)], &info));
       PetscCheck(info >= 0, PETSC_COMM_SELF, PETSC_ERR_LIB, "LAPACK getrf: argument %d is wrong", (int)-info);
       sing = info > 0 ? PETSC_TRUE : PETSC_FALSE;
     }
@@ -132,7 +134,8 @@ static PetscErrorCode BlockLUApply(PC pc, Vec bv, Vec xv)
     w[n] = pb[m];
     if (e->jac_cuda) PetscCall(FilamentCUDAStepSolveStart(e->fil[b], w));
     else {
-      PetscCallBLAS("LAPACKgetrs", LAPACKgetrs_("N", &k, &one, &e->P[b * (n + 1) * (n + 1)], &k, &e->piv[b * (n + 1)], w, &k, &info));
+      PetscCallBLAS("LAPACKgetrs",
+                    LAPACKgetrs_("N", &k, &one, &e->P[b * (n + 1) * (n + 1)], &k, &e->piv[b * (n + 1)], w, &k, &info));
       PetscCheck(info == 0, PETSC_COMM_SELF, PETSC_ERR_LIB, "LAPACK getrs: argument %d is wrong", (int)-info);
       PetscCall(PetscArraycpy(&px[b * n], w, n));
       px[m] = w[n]; /* the same in every block: tau's row is (0, ..., 0, shift) */
@@ -172,7 +175,8 @@ static PetscErrorCode MemberErrorNorm(TS ts, Vec U, Vec Y, NormType type, PetscR
     PetscInt  cnt = 0;
     for (PetscInt j = 0; j <= n; j++) {
       const PetscInt  i   = j < n ? b * n + j : m;
-      const PetscReal err = PetscAbsScalar(y[i] - u[i]), tol = atol + rtol * PetscMax(PetscAbsScalar(u[i]), PetscAbsScalar(y[i]));
+      const PetscReal err = PetscAbsScalar(y[i] - u[i]),
+                      tol = atol + rtol * PetscMax(PetscAbsScalar(u[i]), PetscAbsScalar(y[i]));
       if (!(tol > 0)) continue;
       if (type == NORM_INFINITY) s = PetscMax(s, err / tol);
       else s += PetscSqr(err / tol);
@@ -270,7 +274,8 @@ PetscErrorCode EnsembleCreate(PetscInt nb, const Filament fil[], Ensemble *ens)
   Ensemble e;
 
   PetscFunctionBeginUser;
-  PetscCheck(nb >= 1, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "An ensemble needs at least one member (got %" PetscInt_FMT ")", nb);
+  PetscCheck(nb >= 1, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE,
+             "An ensemble needs at least one member (got %" PetscInt_FMT ")", nb);
   PetscCall(IntegratorRegisterAll());
   PetscCall(PetscCalloc1(1, &e));
   e->nb         = nb;
@@ -296,7 +301,9 @@ PetscErrorCode EnsembleSetFromOptions(Ensemble e)
 
   PetscFunctionBeginUser;
   PetscCall(FilamentEnsembleCompatible(nb, e->fil, &ok, why, sizeof(why)));
-  PetscCheck(ok, PETSC_COMM_SELF, PETSC_ERR_ARG_INCOMP, "Ensemble: the members must share everything but mu (N, dim, flow, sigma, hydrodynamics, backend): %s", why);
+  PetscCheck(ok, PETSC_COMM_SELF, PETSC_ERR_ARG_INCOMP,
+             "Ensemble: the members must share everything but mu (N, dim, flow, sigma, hydrodynamics, backend): %s",
+             why);
   PetscCall(FilamentGetBeads(e->fil[0], &N, &dim));
   e->n = N * dim;
   m    = nb * e->n + 1;
@@ -304,9 +311,12 @@ PetscErrorCode EnsembleSetFromOptions(Ensemble e)
   e->cfg.solver  = e->fil[0]->step_solver;
   PetscOptionsBegin(PETSC_COMM_SELF, "integ_", "Time integration of an ensemble of filaments", "Ensemble");
   PetscCall(OFOptionsCall(IntegratorCommonRead(PetscOptionsObject, &e->cfg))); /* its checks end the block */
-  PetscCall(OFOptionsEnum("-frame", "Axes of the integration: an ensemble integrates in the lab's only (auto: lab)", "", IntegratorFrames, (PetscEnum)frame, (PetscEnum *)&frame, NULL));
+  PetscCall(OFOptionsEnum("-frame", "Axes of the integration: an ensemble integrates in the lab's only (auto: lab)", "",
+                          IntegratorFrames, (PetscEnum)frame, (PetscEnum *)&frame, NULL));
   PetscOptionsEnd();
-  PetscCheck(frame != INTEGRATOR_FRAME_COROTATING, PETSC_COMM_SELF, PETSC_ERR_SUP, "-integ_frame corotating: an ensemble (-sweep_batch, -orbit_fd_batch) integrates in lab axes only, use -integ_frame lab or no batch");
+  PetscCheck(frame != INTEGRATOR_FRAME_COROTATING, PETSC_COMM_SELF, PETSC_ERR_SUP,
+             "-integ_frame corotating: an ensemble (-sweep_batch, -orbit_fd_batch) integrates in lab axes only, use "
+             "-integ_frame lab or no batch");
   for (PetscInt b = 0; b < nb; b++) PetscCall(IntegratorCommonApply(&e->cfg, e->fil[b]));
 
   PetscCall(VecCreateSeq(PETSC_COMM_SELF, m, &e->X));
@@ -330,7 +340,9 @@ PetscErrorCode EnsembleSetFromOptions(Ensemble e)
       PetscCheck(have || e->cfg.emulate, PETSC_COMM_SELF, PETSC_ERR_SUP,
                  "-integ_jacobian_type cuda: no CUDA device is visible to this process (or orbitfind was built without "
                  "CUDA); use -integ_jacobian_type cpu");
-    } else PetscCall(PetscMalloc3((size_t)nb * (e->n + 1) * (e->n + 1), &e->P, nb * (e->n + 1), &e->piv, 2 * (e->n + 1), &e->w));
+    } else
+      PetscCall(
+          PetscMalloc3((size_t)nb * (e->n + 1) * (e->n + 1), &e->P, nb * (e->n + 1), &e->piv, 2 * (e->n + 1), &e->w));
     if (!e->w) PetscCall(PetscMalloc1(2 * (e->n + 1), &e->w));
   }
   PetscCall(AttachProblem(e, e->ts));
@@ -338,7 +350,9 @@ PetscErrorCode EnsembleSetFromOptions(Ensemble e)
   {
     PetscReal rtol, atol;
     PetscCall(TSGetTolerances(e->ts, &atol, NULL, &rtol, NULL));
-    PetscCheck(rtol >= 0 && atol >= 0 && rtol + atol > 0, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-integ_ts_rtol %g -integ_ts_atol %g: tolerances must be >= 0 and not both zero", (double)rtol, (double)atol);
+    PetscCheck(rtol >= 0 && atol >= 0 && rtol + atol > 0, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE,
+               "-integ_ts_rtol %g -integ_ts_atol %g: tolerances must be >= 0 and not both zero", (double)rtol,
+               (double)atol);
   }
   e->setup = PETSC_TRUE;
   PetscFunctionReturn(0);
@@ -381,8 +395,16 @@ static PetscErrorCode Diagnose(Ensemble e, TS ts, TSConvergedReason reason)
             " (mu %g) has a bond strain %.3g over -integ_max_strain %g (%s)",
             (double)t, b, (double)mu, (double)e->bad_strain, (double)e->cfg.max_strain, desc);
   if (e->bad >= 0)
-    SETERRQ(PETSC_COMM_SELF, PETSC_ERR_NOT_CONVERGED, "ensemble integration failed at t = %g after %" PetscInt_FMT " steps: the state of member %" PetscInt_FMT " (mu %g) became non-finite or blew up (positions beyond 1e8 L); nothing non-finite is written (%s)", (double)t, steps, b, (double)mu, desc);
-  SETERRQ(PETSC_COMM_SELF, PETSC_ERR_NOT_CONVERGED, "ensemble integration stopped at t = %g (step %g, %" PetscInt_FMT " steps) before the end time %g: %s; the largest error estimate was member %" PetscInt_FMT "'s (mu %g) (%s). Run that member alone for its own diagnosis, or loosen -integ_ts_rtol/-integ_ts_atol or raise -integ_ts_max_steps", (double)t, (double)dt, steps, (double)e->t1, TSConvergedReasons[reason], b, (double)mu, desc);
+    SETERRQ(PETSC_COMM_SELF, PETSC_ERR_NOT_CONVERGED,
+            "ensemble integration failed at t = %g after %" PetscInt_FMT " steps: the state of member %" PetscInt_FMT
+            " (mu %g) became non-finite or blew up (positions beyond 1e8 L); nothing non-finite is written (%s)",
+            (double)t, steps, b, (double)mu, desc);
+  SETERRQ(PETSC_COMM_SELF, PETSC_ERR_NOT_CONVERGED,
+          "ensemble integration stopped at t = %g (step %g, %" PetscInt_FMT
+          " steps) before the end time %g: %s; the largest error estimate was member %" PetscInt_FMT
+          "'s (mu %g) (%s). Run that member alone for its own diagnosis, or loosen -integ_ts_rtol/-integ_ts_atol or "
+          "raise -integ_ts_max_steps",
+          (double)t, (double)dt, steps, (double)e->t1, TSConvergedReasons[reason], b, (double)mu, desc);
 }
 
 /* The stacked state (R0 of every member, then t0) into X, and the members' states out of it */
@@ -439,7 +461,8 @@ PetscErrorCode EnsembleIntegrate(Ensemble e, PetscReal t0, PetscReal t1, const P
   e->stats.rejects += rej;
   e->stats.solves += lits;
   e->stats.runs++;
-  if (reason < 0 || e->bad >= 0 || tend < t1 - 1e-12 * PetscMax(1, PetscAbsReal(t1))) PetscCall(Diagnose(e, e->ts, reason));
+  if (reason < 0 || e->bad >= 0 || tend < t1 - 1e-12 * PetscMax(1, PetscAbsReal(t1)))
+    PetscCall(Diagnose(e, e->ts, reason));
   PetscCall(StoreState(e, R1));
   PetscFunctionReturn(0);
 }
@@ -447,7 +470,8 @@ PetscErrorCode EnsembleIntegrate(Ensemble e, PetscReal t0, PetscReal t1, const P
 /* Replays the step sizes h[0 .. nsteps-1] from t0 (a record of the Integrator, IntegratorGetRecord) on a second TS with
    TSADAPTNONE: the frozen map of every member at once, e.g. the two sides of a central difference. On the CPU each
    member's result is bitwise that of IntegratorIntegrateFrozen() from its start (the same operations per member). */
-PetscErrorCode EnsembleIntegrateSteps(Ensemble e, PetscReal t0, PetscReal t1, PetscInt nsteps, const PetscReal h[], const PetscReal R0[], PetscReal R1[])
+PetscErrorCode EnsembleIntegrateSteps(Ensemble e, PetscReal t0, PetscReal t1, PetscInt nsteps, const PetscReal h[],
+                                      const PetscReal R0[], PetscReal R1[])
 {
   TSConvergedReason reason;
   PetscInt          lits;

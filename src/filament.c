@@ -4,7 +4,7 @@
 #include <private/filamentimpl.h>
 #include <private/options.h>
 
-const char *const FilamentFlows[]         = {"periodic", "steady", "extension", "none", "FilamentFlow", "FILAMENT_FLOW_", NULL};
+const char *const FilamentFlows[] = {"periodic", "steady", "extension", "none", "FilamentFlow", "FILAMENT_FLOW_", NULL};
 const char *const FilamentHydros[]        = {"rpy", "local", "FilamentHydro", "FILAMENT_HYDRO_", NULL};
 /* -mobility_type auto: the GPU from this N up, where one period on it (lab axes, the device step) is faster than on a
    core of a 2-core VM in the corotating frame (bench/RESULTS.md, the GPU section) */
@@ -91,7 +91,8 @@ PetscErrorCode FilamentSetParameters(Filament f, PetscReal mu, PetscReal sigma, 
 PetscErrorCode FilamentSetMu(Filament f, PetscReal mu)
 {
   PetscFunctionBeginUser;
-  PetscCheck(mu > 0 && PetscIsNormalReal(mu), f->comm, PETSC_ERR_ARG_OUTOFRANGE, "-mu %g: the elastoviscous number must be a finite number > 0", (double)mu);
+  PetscCheck(mu > 0 && PetscIsNormalReal(mu), f->comm, PETSC_ERR_ARG_OUTOFRANGE,
+             "-mu %g: the elastoviscous number must be a finite number > 0", (double)mu);
   f->mu = mu;
   f->B  = 1.0 / mu;
   f->H  = f->K * f->B / (f->d * f->d);
@@ -120,20 +121,32 @@ PetscErrorCode FilamentSetFromOptions(Filament f)
   PetscOptionsBegin(f->comm, NULL, "Filament model (units L = 1, 1/S = 1)", "Filament");
   PetscCall(OFOptionsInt("-N", "Number of beads (>= 3)", "FilamentSetBeads", f->N, &f->N, NULL));
   PetscCall(OFOptionsInt("-dim", "Space dimension: 2 (planar) or 3", "FilamentSetBeads", f->dim, &f->dim, NULL));
-  PetscCall(OFOptionsReal("-mu", "Elastoviscous number 8 pi eta S L^4/B (> 0)", "FilamentSetParameters", f->mu, &f->mu, NULL));
-  PetscCall(OFOptionsReal("-sigma", "Forcing frequency omega/S (> 0); period T = 2 pi/sigma", "FilamentSetParameters", f->sigma, &f->sigma, NULL));
+  PetscCall(OFOptionsReal("-mu", "Elastoviscous number 8 pi eta S L^4/B (> 0)", "FilamentSetParameters", f->mu, &f->mu,
+                          NULL));
+  PetscCall(OFOptionsReal("-sigma", "Forcing frequency omega/S (> 0); period T = 2 pi/sigma", "FilamentSetParameters",
+                          f->sigma, &f->sigma, NULL));
   PetscCall(OFOptionsReal("-K", "Stretching stiffness H d^2/B (> 0)", "FilamentSetParameters", f->K, &f->K, NULL));
-  PetscCall(OFOptionsReal("-d_over_a", "Bead diameter over bond length, in (0, 4]", "FilamentSetParameters", f->d_over_a, &f->d_over_a, NULL));
-  PetscCall(OFOptionsEnum("-flow", "Background flow", "FilamentSetFlow", FilamentFlows, (PetscEnum)f->flow, (PetscEnum *)&f->flow, NULL));
-  PetscCall(OFOptionsEnum("-hydro", "Hydrodynamic interactions: rpy (Rotne-Prager-Yamakawa) or local (self mobility only)", "FilamentSetHydro", FilamentHydros, (PetscEnum)f->hydro, (PetscEnum *)&f->hydro, NULL));
+  PetscCall(OFOptionsReal("-d_over_a", "Bead diameter over bond length, in (0, 4]", "FilamentSetParameters",
+                          f->d_over_a, &f->d_over_a, NULL));
+  PetscCall(OFOptionsEnum("-flow", "Background flow", "FilamentSetFlow", FilamentFlows, (PetscEnum)f->flow,
+                          (PetscEnum *)&f->flow, NULL));
+  PetscCall(OFOptionsEnum("-hydro",
+                          "Hydrodynamic interactions: rpy (Rotne-Prager-Yamakawa) or local (self mobility only)",
+                          "FilamentSetHydro", FilamentHydros, (PetscEnum)f->hydro, (PetscEnum *)&f->hydro, NULL));
   PetscCall(OFOptionsEnum("-mobility_type",
                           "Velocity backend: cpu, cuda (error if no GPU) or auto (the GPU when present and N is large "
                           "enough for it to be faster)",
                           "", FilamentMobilityTypes, (PetscEnum)f->mobtype, (PetscEnum *)&f->mobtype, NULL));
-  PetscCall(OFOptionsReal("-init_angle", "Direction of the initial straight filament, degrees from x", "", angle, &angle, NULL));
-  PetscCall(OFOptionsReal("-init_perturb", "Amplitude A (units of L) of the perpendicular displacement A sin(k pi i/(N-1))", "", f->init_perturb, &f->init_perturb, NULL));
-  PetscCall(OFOptionsInt("-init_perturb_mode", "Mode k (>= 1) of the initial perturbation", "", f->init_perturb_mode, &f->init_perturb_mode, NULL));
-  PetscCall(PetscOptionsBool("-paper_units", "Also print the parameters in the paper's units (L = 1.28, S = 2, eta = 10, d = 0.005)", "", f->paper_units, &f->paper_units, NULL));
+  PetscCall(OFOptionsReal("-init_angle", "Direction of the initial straight filament, degrees from x", "", angle,
+                          &angle, NULL));
+  PetscCall(OFOptionsReal("-init_perturb",
+                          "Amplitude A (units of L) of the perpendicular displacement A sin(k pi i/(N-1))", "",
+                          f->init_perturb, &f->init_perturb, NULL));
+  PetscCall(OFOptionsInt("-init_perturb_mode", "Mode k (>= 1) of the initial perturbation", "", f->init_perturb_mode,
+                         &f->init_perturb_mode, NULL));
+  PetscCall(PetscOptionsBool("-paper_units",
+                             "Also print the parameters in the paper's units (L = 1.28, S = 2, eta = 10, d = 0.005)",
+                             "", f->paper_units, &f->paper_units, NULL));
   PetscOptionsEnd();
   f->init_angle = angle * PETSC_PI / 180.0;
   f->setup      = PETSC_FALSE;
@@ -147,14 +160,22 @@ PetscErrorCode FilamentSetUp(Filament f)
 
   PetscFunctionBeginUser;
   if (f->setup) PetscFunctionReturn(0);
-  PetscCheck(f->N >= 3 && f->N <= 100000, f->comm, PETSC_ERR_ARG_OUTOFRANGE, "-N %" PetscInt_FMT ": the number of beads must be in [3, 100000]", f->N);
-  PetscCheck(f->dim == 2 || f->dim == 3, f->comm, PETSC_ERR_ARG_OUTOFRANGE, "-dim %" PetscInt_FMT ": must be 2 or 3", f->dim);
-  PetscCheck(f->mu > 0 && PetscIsNormalReal(f->mu), f->comm, PETSC_ERR_ARG_OUTOFRANGE, "-mu %g: the elastoviscous number must be a finite number > 0", (double)f->mu);
-  PetscCheck(f->sigma > 0 && PetscIsNormalReal(f->sigma), f->comm, PETSC_ERR_ARG_OUTOFRANGE, "-sigma %g: the frequency must be a finite number > 0", (double)f->sigma);
-  PetscCheck(f->K > 0 && PetscIsNormalReal(f->K), f->comm, PETSC_ERR_ARG_OUTOFRANGE, "-K %g: the stretching stiffness must be a finite number > 0", (double)f->K);
-  PetscCheck(f->d_over_a > 0 && f->d_over_a <= 4, f->comm, PETSC_ERR_ARG_OUTOFRANGE, "-d_over_a %g: must be in (0, 4]", (double)f->d_over_a);
-  PetscCheck(f->init_perturb_mode >= 1, f->comm, PETSC_ERR_ARG_OUTOFRANGE, "-init_perturb_mode %" PetscInt_FMT ": must be >= 1", f->init_perturb_mode);
-  PetscCheck(PetscIsNormalReal(f->init_perturb) || f->init_perturb == 0, f->comm, PETSC_ERR_ARG_OUTOFRANGE, "-init_perturb %g: must be finite", (double)f->init_perturb);
+  PetscCheck(f->N >= 3 && f->N <= 100000, f->comm, PETSC_ERR_ARG_OUTOFRANGE,
+             "-N %" PetscInt_FMT ": the number of beads must be in [3, 100000]", f->N);
+  PetscCheck(f->dim == 2 || f->dim == 3, f->comm, PETSC_ERR_ARG_OUTOFRANGE, "-dim %" PetscInt_FMT ": must be 2 or 3",
+             f->dim);
+  PetscCheck(f->mu > 0 && PetscIsNormalReal(f->mu), f->comm, PETSC_ERR_ARG_OUTOFRANGE,
+             "-mu %g: the elastoviscous number must be a finite number > 0", (double)f->mu);
+  PetscCheck(f->sigma > 0 && PetscIsNormalReal(f->sigma), f->comm, PETSC_ERR_ARG_OUTOFRANGE,
+             "-sigma %g: the frequency must be a finite number > 0", (double)f->sigma);
+  PetscCheck(f->K > 0 && PetscIsNormalReal(f->K), f->comm, PETSC_ERR_ARG_OUTOFRANGE,
+             "-K %g: the stretching stiffness must be a finite number > 0", (double)f->K);
+  PetscCheck(f->d_over_a > 0 && f->d_over_a <= 4, f->comm, PETSC_ERR_ARG_OUTOFRANGE, "-d_over_a %g: must be in (0, 4]",
+             (double)f->d_over_a);
+  PetscCheck(f->init_perturb_mode >= 1, f->comm, PETSC_ERR_ARG_OUTOFRANGE,
+             "-init_perturb_mode %" PetscInt_FMT ": must be >= 1", f->init_perturb_mode);
+  PetscCheck(PetscIsNormalReal(f->init_perturb) || f->init_perturb == 0, f->comm, PETSC_ERR_ARG_OUTOFRANGE,
+             "-init_perturb %g: must be finite", (double)f->init_perturb);
   f->a   = 1.0 / (f->N - 1);
   f->d   = f->d_over_a * f->a;
   f->B   = 1.0 / f->mu;
@@ -172,7 +193,9 @@ PetscErrorCode FilamentSetUp(Filament f)
   PetscCall(FilamentOpsCUDA.available(&have));
   f->ops = &FilamentOpsCPU;
   if (f->mobtype == FILAMENT_MOBILITY_CUDA) {
-    PetscCheck(have, f->comm, PETSC_ERR_SUP, "-mobility_type cuda: no usable CUDA device (or this build has no CUDA backend); use -mobility_type cpu or auto");
+    PetscCheck(have, f->comm, PETSC_ERR_SUP,
+               "-mobility_type cuda: no usable CUDA device (or this build has no CUDA backend); use -mobility_type cpu "
+               "or auto");
     f->ops = &FilamentOpsCUDA;
   } else if (f->mobtype == FILAMENT_MOBILITY_AUTO && have && f->N >= FILAMENT_CUDA_AUTO_MIN_N)
     f->ops = &FilamentOpsCUDA;
@@ -184,7 +207,10 @@ PetscErrorCode FilamentSetUp(Filament f)
 PetscErrorCode FilamentView(Filament f, PetscViewer v)
 {
   PetscFunctionBeginUser;
-  PetscCall(PetscViewerASCIIPrintf(v, "Filament: N = %" PetscInt_FMT ", dim = %" PetscInt_FMT ", mu = %g, sigma = %g (T = %g), K = %g, d/a = %g\n", f->N, f->dim, (double)f->mu, (double)f->sigma, (double)(2 * PETSC_PI / f->sigma), (double)f->K, (double)f->d_over_a));
+  PetscCall(PetscViewerASCIIPrintf(
+      v, "Filament: N = %" PetscInt_FMT ", dim = %" PetscInt_FMT ", mu = %g, sigma = %g (T = %g), K = %g, d/a = %g\n",
+      f->N, f->dim, (double)f->mu, (double)f->sigma, (double)(2 * PETSC_PI / f->sigma), (double)f->K,
+      (double)f->d_over_a));
   {
     char why[128] = "";
     if (f->mobtype == FILAMENT_MOBILITY_AUTO) {
@@ -204,7 +230,10 @@ PetscErrorCode FilamentView(Filament f, PetscViewer v)
     /* paper: L = 1.28, S = 2, eta = 10; B = 8 pi eta S L^4/mu, omega = sigma S, H = K B/d^2 with the paper's d */
     const PetscReal L = 1.28, S = 2.0, eta = 10.0, dp = f->d_over_a * L / (f->N - 1);
     const PetscReal B = 8 * PETSC_PI * eta * S * PetscPowReal(L, 4) / f->mu;
-    PetscCall(PetscViewerASCIIPrintf(v, "  paper units: L = %g, S = %g, eta = %g, d = %g, B = %g, H = %g, omega = %g, T = %g\n", (double)L, (double)S, (double)eta, (double)dp, (double)B, (double)(f->K * B / (dp * dp)), (double)(f->sigma * S), (double)(2 * PETSC_PI / (f->sigma * S))));
+    PetscCall(PetscViewerASCIIPrintf(
+        v, "  paper units: L = %g, S = %g, eta = %g, d = %g, B = %g, H = %g, omega = %g, T = %g\n", (double)L,
+        (double)S, (double)eta, (double)dp, (double)B, (double)(f->K * B / (dp * dp)), (double)(f->sigma * S),
+        (double)(2 * PETSC_PI / (f->sigma * S))));
   }
   PetscFunctionReturn(0);
 }
@@ -380,7 +409,8 @@ PetscErrorCode FilamentForces(Filament f, const PetscReal R[], PetscReal F[])
 
 /* The force Jacobian is banded: bead j couples to beads j-2..j+2. Band storage: block (j, k = j + o - 2) of
    dF/dR at band[(5 j + o) 9 + 3 r + c], r, c < 3. */
-static inline void AddBandBlock(PetscInt N, PetscReal *band, PetscInt bj, PetscInt bk, PetscReal s, const PetscReal X[9])
+static inline void AddBandBlock(PetscInt N, PetscReal *band, PetscInt bj, PetscInt bk, PetscReal s,
+                                const PetscReal X[9])
 {
   PetscReal *blk;
   if (bj < 0 || bk < 0 || bj >= N || bk >= N) return;
@@ -467,7 +497,8 @@ PetscErrorCode FilamentForceJacobian(Filament f, const PetscReal R[], PetscReal 
   for (PetscInt j = 0; j < N; j++)
     for (PetscInt k = PetscMax(0, j - 2); k <= PetscMin(N - 1, j + 2); k++)
       for (PetscInt r = 0; r < dim; r++)
-        for (PetscInt c = 0; c < dim; c++) dF[(j * dim + r) * n + k * dim + c] = band[(5 * j + k - j + 2) * 9 + r * 3 + c];
+        for (PetscInt c = 0; c < dim; c++)
+          dF[(j * dim + r) * n + k * dim + c] = band[(5 * j + k - j + 2) * 9 + r * 3 + c];
   PetscCall(PetscFree(band));
   PetscFunctionReturn(0);
 }
@@ -479,7 +510,9 @@ PetscErrorCode FilamentForceJacobian(Filament f, const PetscReal R[], PetscReal 
    coincident beads) gives the self block A = mu0, C = A' = C' = 0. Both branches are computed and one is selected, with
    no control flow, so that the pair loops that inline this vectorize (-fno-trapping-math, CMakeLists.txt); iR returns
    1/R (1/d at R = 0, where every term it multiplies vanishes). */
-static inline __attribute__((always_inline)) void RPYCoefficients(PetscReal R, PetscReal d, PetscReal mu0, PetscReal *A, PetscReal *C, PetscReal *dA, PetscReal *dC, PetscReal *iRout)
+static inline __attribute__((always_inline)) void RPYCoefficients(PetscReal R, PetscReal d, PetscReal mu0, PetscReal *A,
+                                                                  PetscReal *C, PetscReal *dA, PetscReal *dC,
+                                                                  PetscReal *iRout)
 {
   const PetscInt  zero = R == 0, far = R >= d;
   const PetscReal d2 = d * d, nA = -mu0 * 9 / (16 * d), nC = mu0 * 3 / (16 * d);
@@ -497,7 +530,9 @@ static inline __attribute__((always_inline)) void RPYCoefficients(PetscReal R, P
    the symmetric loop below, in SIMD lanes. x, y, fx, fy: positions and forces as separate arrays. Compiled twice
    (target_clones, as JacobianColumns2()): on the 2-core VM's Zen 4 the AVX-512 clone takes the N = 256 right-hand
    side from 0.162 to 0.066 ms (bench_rhs_jacobian, bench/RESULTS.md). */
-__attribute__((target_clones("arch=x86-64-v4", "default"))) static void MobilityApply2(PetscInt N, const PetscReal *restrict x, const PetscReal *restrict y, const PetscReal *restrict fx, const PetscReal *restrict fy, PetscReal d, PetscReal mu0, PetscReal *restrict U)
+__attribute__((target_clones("arch=x86-64-v4", "default"))) static void
+MobilityApply2(PetscInt N, const PetscReal *restrict x, const PetscReal *restrict y, const PetscReal *restrict fx,
+               const PetscReal *restrict fy, PetscReal d, PetscReal mu0, PetscReal *restrict U)
 {
   for (PetscInt i = 0; i < N; i++) {
     const PetscReal xi = x[i], yi = y[i];
@@ -524,7 +559,8 @@ PetscErrorCode FilamentMobilityApply(Filament f, const PetscReal R[], const Pets
   PetscFunctionBeginUser;
   if (dim == 2 && f->hydro == FILAMENT_HYDRO_RPY) {
     PetscReal *w = f->soa;
-    for (PetscInt i = 0; i < N; i++) w[i] = R[2 * i], w[N + i] = R[2 * i + 1], w[2 * N + i] = F[2 * i], w[3 * N + i] = F[2 * i + 1];
+    for (PetscInt i = 0; i < N; i++)
+      w[i] = R[2 * i], w[N + i] = R[2 * i + 1], w[2 * N + i] = F[2 * i], w[3 * N + i] = F[2 * i + 1];
     MobilityApply2(N, w, w + N, w + 2 * N, w + 3 * N, f->d, f->mu0, U);
     PetscFunctionReturn(0);
   }
@@ -606,8 +642,10 @@ PetscErrorCode FilamentFlowGradientRate(Filament f, PetscReal t, PetscReal dG[9]
 
 /* The flow gradient in axes turned by theta against the lab's, Q^T G Q with Q the rotation by theta in the plane
    (the co-rotating frame of the Integrator, -integ_frame corotating); theta = 0 gives G itself, bitwise. With dGdt and
-   dGdtheta (either may be NULL): its derivatives in t (Q^T (dG/dt) Q) and in theta (Ghat E - E Ghat, E = dQ/dtheta at 0). */
-PetscErrorCode FilamentFlowGradientInFrame(Filament f, PetscReal t, PetscReal theta, PetscReal G[9], PetscReal dGdt[9], PetscReal dGdtheta[9])
+   dGdtheta (either may be NULL): its derivatives in t (Q^T (dG/dt) Q) and in theta (Ghat E - E Ghat, E = dQ/dtheta at
+   0). */
+PetscErrorCode FilamentFlowGradientInFrame(Filament f, PetscReal t, PetscReal theta, PetscReal G[9], PetscReal dGdt[9],
+                                           PetscReal dGdtheta[9])
 {
   PetscReal G0[9], R0[9];
 
@@ -732,7 +770,8 @@ PetscErrorCode FilamentEnsembleCompatible(PetscInt nb, const Filament fil[], Pet
     PetscCall(FilamentSetUp(f));
     if (f->N != g->N || f->dim != g->dim) what = "N or dim";
     else if (f->flow != g->flow || f->sigma != g->sigma) what = "the flow or sigma";
-    else if (f->hydro != g->hydro || f->a != g->a || f->d != g->d || f->mu0 != g->mu0) what = "the hydrodynamics (-hydro, -d_over_a)";
+    else if (f->hydro != g->hydro || f->a != g->a || f->d != g->d || f->mu0 != g->mu0)
+      what = "the hydrodynamics (-hydro, -d_over_a)";
     else if (f->ops != g->ops) what = "the backend (-mobility_type)";
     if (what) {
       *ok = PETSC_FALSE;
@@ -743,7 +782,8 @@ PetscErrorCode FilamentEnsembleCompatible(PetscInt nb, const Filament fil[], Pet
   PetscFunctionReturn(0);
 }
 
-PetscErrorCode FilamentVelocityEnsemble(PetscInt nb, const Filament fil[], PetscReal t, const PetscReal R[], PetscReal V[])
+PetscErrorCode FilamentVelocityEnsemble(PetscInt nb, const Filament fil[], PetscReal t, const PetscReal R[],
+                                        PetscReal V[])
 {
   PetscFunctionBeginUser;
   PetscCall(fil[0]->ops->velocityensemble(nb, fil, t, R, V)); /* the members share it (FilamentEnsembleCompatible) */
@@ -764,9 +804,12 @@ PetscErrorCode FilamentVelocity(Filament f, PetscReal t, const PetscReal R[], Pe
    J_ii (+Q) and J_ij (-Q). */
 /* The pair part of FilamentVelocityJacobian(): for i < j, M_ij = M_ji = A I + C r r^T (r = R_i - R_j) into the
    n x n M, and -(dM/dR) F of both directions into the column-major J with their sums in the diagonal blocks D.
-   Inlined with a constant dim so that the small loops unroll (used for dim 3; dim 2 has JacobianColumns2()). Half of the writes are strided by a column:
-   the pairs go in tiles of 32 x 32 beads so that the rows and columns they touch stay in cache. */
-static inline __attribute__((always_inline)) void JacobianPairs(const PetscInt dim, PetscInt N, const PetscReal *restrict R, const PetscReal *restrict F, PetscReal d, PetscReal mu0, PetscInt ld, PetscReal *restrict M, PetscReal *restrict J, PetscReal *restrict D)
+   Inlined with a constant dim so that the small loops unroll (used for dim 3; dim 2 has JacobianColumns2()). Half of
+   the writes are strided by a column: the pairs go in tiles of 32 x 32 beads so that the rows and columns they touch
+   stay in cache. */
+static inline __attribute__((always_inline)) void
+JacobianPairs(const PetscInt dim, PetscInt N, const PetscReal *restrict R, const PetscReal *restrict F, PetscReal d,
+              PetscReal mu0, PetscInt ld, PetscReal *restrict M, PetscReal *restrict J, PetscReal *restrict D)
 {
   const PetscInt n = N * dim, T = 32;
 
@@ -785,7 +828,8 @@ static inline __attribute__((always_inline)) void JacobianPairs(const PetscInt d
           }
           RPYCoefficients(PetscSqrtReal(Dot(dim, r, r)), d, mu0, &A, &C, &dA, &dC, &iRn);
           for (PetscInt a = 0; a < dim; a++)
-            for (PetscInt b = 0; b < dim; b++) M[(i * dim + a) * n + j * dim + b] = M[(j * dim + b) * n + i * dim + a] = A * (a == b) + C * r[a] * r[b];
+            for (PetscInt b = 0; b < dim; b++)
+              M[(i * dim + a) * n + j * dim + b] = M[(j * dim + b) * n + i * dim + a] = A * (a == b) + C * r[a] * r[b];
           for (PetscInt a = 0; a < dim; a++)
             for (PetscInt b = 0; b < dim; b++) {
               /* velocity of i from the force on j (separation r), and of j from the force on i (separation -r) */
@@ -806,12 +850,16 @@ static inline __attribute__((always_inline)) void JacobianPairs(const PetscInt d
    and J that belong to bead j, the diagonal sums D of bead i) is contiguous in i, the overlap branch is a select, and
    a zero separation (i = j, or coincident beads) gives A = mu0, C = A' = C' = 0, i.e. the self block of M and no
    (dM/dR) F term, without a test in the loop. Twice the pair evaluations of JacobianPairs(), in SIMD lanes (the whole
-   Jacobian is 1.4x faster at N = 256, bench_rhs_jacobian). Every entry of M and of J's first n rows is written, so neither needs zeroing; M stays
-   exactly symmetric (R_i - R_j = -(R_j - R_i) in floating point). Compiled twice (target_clones), for AVX-512
-   (x86-64-v4) and for the build's baseline, the loader picking by the CPU: the same operations in the same order per
-   entry and no FMA contraction, so both give bitwise the same J; with BandColumn10() the AVX-512 versions take the
-   Jacobian from 0.77 to 0.31 ms at N = 256 (bench_rhs_jacobian, the 2-core AMD EPYC VM). */
-__attribute__((target_clones("arch=x86-64-v4", "default"))) static void JacobianColumns2(PetscInt N, const PetscReal *restrict x, const PetscReal *restrict y, const PetscReal *restrict F, PetscReal d, PetscReal mu0, PetscInt ld, PetscReal *restrict M, PetscReal *restrict J, PetscReal *restrict D)
+   Jacobian is 1.4x faster at N = 256, bench_rhs_jacobian). Every entry of M and of J's first n rows is written, so
+   neither needs zeroing; M stays exactly symmetric (R_i - R_j = -(R_j - R_i) in floating point). Compiled twice
+   (target_clones), for AVX-512 (x86-64-v4) and for the build's baseline, the loader picking by the CPU: the same
+   operations in the same order per entry and no FMA contraction, so both give bitwise the same J; with BandColumn10()
+   the AVX-512 versions take the Jacobian from 0.77 to 0.31 ms at N = 256 (bench_rhs_jacobian, the 2-core AMD EPYC VM).
+ */
+__attribute__((target_clones("arch=x86-64-v4", "default"))) static void
+JacobianColumns2(PetscInt  N, const PetscReal *restrict x, const PetscReal *restrict y, const PetscReal *restrict F,
+                 PetscReal d, PetscReal mu0, PetscInt ld, PetscReal *restrict M, PetscReal *restrict J,
+                 PetscReal *restrict D)
 {
   const PetscInt n = 2 * N;
 
@@ -846,16 +894,23 @@ __attribute__((target_clones("arch=x86-64-v4", "default"))) static void Jacobian
 
 /* c += sum_l w_l m_l over the 10 columns m_l of M that the planar band of an interior bead selects (a column of
    M dF/dR), in one pass; compiled twice as JacobianColumns2(). */
-__attribute__((target_clones("arch=x86-64-v4", "default"))) static void BandColumn10(PetscInt n, const PetscReal *const Mc[], const PetscReal w[], PetscReal *restrict c)
+__attribute__((target_clones("arch=x86-64-v4", "default"))) static void
+BandColumn10(PetscInt n, const PetscReal *const Mc[], const PetscReal w[], PetscReal *restrict c)
 {
-  const PetscReal *restrict m0 = Mc[0], *restrict m1 = Mc[1], *restrict m2 = Mc[2], *restrict m3 = Mc[3], *restrict m4 = Mc[4];
-  const PetscReal *restrict m5 = Mc[5], *restrict m6 = Mc[6], *restrict m7 = Mc[7], *restrict m8 = Mc[8], *restrict m9 = Mc[9];
-  const PetscReal w0 = w[0], w1 = w[1], w2 = w[2], w3 = w[3], w4 = w[4], w5 = w[5], w6 = w[6], w7 = w[7], w8 = w[8], w9 = w[9];
+  const PetscReal *restrict m0 = Mc[0], *restrict m1 = Mc[1], *restrict m2 = Mc[2], *restrict m3 = Mc[3],
+                            *restrict m4 = Mc[4];
+  const PetscReal *restrict m5 = Mc[5], *restrict m6 = Mc[6], *restrict m7 = Mc[7], *restrict m8 = Mc[8],
+                            *restrict m9 = Mc[9];
+  const PetscReal w0 = w[0], w1 = w[1], w2 = w[2], w3 = w[3], w4 = w[4], w5 = w[5], w6 = w[6], w7 = w[7], w8 = w[8],
+                  w9 = w[9];
 
-  for (PetscInt q = 0; q < n; q++) c[q] = c[q] + w0 * m0[q] + w1 * m1[q] + w2 * m2[q] + w3 * m3[q] + w4 * m4[q] + w5 * m5[q] + w6 * m6[q] + w7 * m7[q] + w8 * m8[q] + w9 * m9[q];
+  for (PetscInt q = 0; q < n; q++)
+    c[q] = c[q] + w0 * m0[q] + w1 * m1[q] + w2 * m2[q] + w3 * m3[q] + w4 * m4[q] + w5 * m5[q] + w6 * m6[q] +
+           w7 * m7[q] + w8 * m8[q] + w9 * m9[q];
 }
 
-static PetscErrorCode VelocityJacobian(Filament f, const PetscReal G[9], const PetscReal R[], PetscInt ld, PetscReal J[])
+static PetscErrorCode VelocityJacobian(Filament f, const PetscReal G[9], const PetscReal R[], PetscInt ld,
+                                       PetscReal J[])
 {
   const PetscInt  N = f->N, dim = f->dim, n = N * dim;
   const PetscBool planar = (PetscBool)(dim == 2 && f->hydro == FILAMENT_HYDRO_RPY);
@@ -893,7 +948,8 @@ static PetscErrorCode VelocityJacobian(Filament f, const PetscReal G[9], const P
         Mc[nc] = &M[(j * dim + c) * n];
         for (PetscInt b = 0; b < dim; b++) w[nc][b] = band[(5 * j + k - j + 2) * 9 + c * 3 + b];
       }
-    if (dim == 2 && nc == 10) /* planar interior bead: each column in one pass, its sum in the order of the loop below */
+    if (dim == 2 &&
+        nc == 10) /* planar interior bead: each column in one pass, its sum in the order of the loop below */
       for (PetscInt b = 0; b < 2; b++) {
         PetscReal wb[10];
         for (PetscInt l = 0; l < 10; l++) wb[l] = w[l][b];
@@ -910,7 +966,8 @@ static PetscErrorCode VelocityJacobian(Filament f, const PetscReal G[9], const P
   }
   for (PetscInt i = 0; i < N; i++)
     for (PetscInt a = 0; a < dim; a++)
-      for (PetscInt b = 0; b < dim; b++) J[(i * dim + b) * ld + i * dim + a] += (planar ? D[(a * 2 + b) * N + i] : D[i * 9 + a * 3 + b]) + G[a * 3 + b];
+      for (PetscInt b = 0; b < dim; b++)
+        J[(i * dim + b) * ld + i * dim + a] += (planar ? D[(a * 2 + b) * N + i] : D[i * 9 + a * 3 + b]) + G[a * 3 + b];
   PetscCall(PetscFree2(band, D));
   PetscFunctionReturn(0);
 }
@@ -926,7 +983,8 @@ PetscErrorCode FilamentVelocityJacobian(Filament f, PetscReal t, const PetscReal
 }
 
 /* dV/dR of FilamentVelocityInFrame(), in the same axes */
-PetscErrorCode FilamentVelocityJacobianInFrame(Filament f, PetscReal t, PetscReal theta, const PetscReal R[], PetscInt ld, PetscReal J[])
+PetscErrorCode FilamentVelocityJacobianInFrame(Filament f, PetscReal t, PetscReal theta, const PetscReal R[],
+                                               PetscInt ld, PetscReal J[])
 {
   PetscReal G[9];
 
@@ -1128,7 +1186,8 @@ PetscErrorCode FilamentVelocityJacobianApplyInFrame(Filament f, PetscReal t, Pet
 
 /* ---------------------------------------------------------------- observables */
 
-/* kappa_i = (2/a) tan(theta_i/2), theta_i the signed turning angle between bonds i-1 and i (sign of z of u_{i-1} x u_i). */
+/* kappa_i = (2/a) tan(theta_i/2), theta_i the signed turning angle between bonds i-1 and i (sign of z of u_{i-1} x
+ * u_i). */
 PetscErrorCode FilamentCurvature(Filament f, const PetscReal R[], PetscReal kappa[])
 {
   const PetscInt N = f->N, dim = f->dim;
@@ -1151,7 +1210,8 @@ PetscErrorCode FilamentCurvature(Filament f, const PetscReal R[], PetscReal kapp
   PetscFunctionReturn(0);
 }
 
-/* Inverse map: bead 0 at the origin, bond 0 along -init_angle, bond lengths a, theta_i = 2 atan(a kappa_i/2). Planar. */
+/* Inverse map: bead 0 at the origin, bond 0 along -init_angle, bond lengths a, theta_i = 2 atan(a kappa_i/2). Planar.
+ */
 PetscErrorCode FilamentFromCurvature(Filament f, const PetscReal kappa[], PetscReal R[])
 {
   const PetscInt N = f->N, dim = f->dim;

@@ -13,10 +13,11 @@
   #endif
 
   /* ofcuda returns cudaError_t codes; turn them into PETSc errors that carry the CUDA text */
-  #define OFCUDACall(...) \
-    do { \
-      int ofcuda_ierr_ = (__VA_ARGS__); \
-      PetscCheck(!ofcuda_ierr_, PETSC_COMM_SELF, PETSC_ERR_LIB, "CUDA error %d (%s) in %s", ofcuda_ierr_, ofcuda_error_string(ofcuda_ierr_), #__VA_ARGS__); \
+#  define OFCUDACall(...)                                                                                 \
+    do {                                                                                                  \
+      int ofcuda_ierr_ = (__VA_ARGS__);                                                                   \
+      PetscCheck(!ofcuda_ierr_, PETSC_COMM_SELF, PETSC_ERR_LIB, "CUDA error %d (%s) in %s", ofcuda_ierr_, \
+                 ofcuda_error_string(ofcuda_ierr_), #__VA_ARGS__);                                        \
     } while (0)
 
 PetscErrorCode FilamentCUDAAvailable(PetscBool *avail)
@@ -33,7 +34,9 @@ static PetscErrorCode BindDevice(Filament f)
   int         count = ofcuda_device_count();
 
   PetscFunctionBeginUser;
-  PetscCheck(count > 0, f->comm, PETSC_ERR_SUP, "the CUDA backend needs a CUDA device and none is visible to this process (driver missing, or CUDA_VISIBLE_DEVICES empty): use -mobility_type cpu and -integ_jacobian_type cpu");
+  PetscCheck(count > 0, f->comm, PETSC_ERR_SUP,
+             "the CUDA backend needs a CUDA device and none is visible to this process (driver missing, or "
+             "CUDA_VISIBLE_DEVICES empty): use -mobility_type cpu and -integ_jacobian_type cpu");
   PetscCallMPI(MPI_Comm_rank(PETSC_COMM_WORLD, &rank));
   OFCUDACall(ofcuda_set_device(rank % count));
   PetscCall(PetscInfo(NULL, "rank %d uses CUDA device %d of %d\n", rank, rank % count, count));
@@ -55,7 +58,9 @@ static PetscErrorCode SetUpCUDA(Filament f)
   ofcuda_ctx *ctx;
 
   PetscFunctionBeginUser;
-  PetscCheck(ofcuda_device_count() > 0, f->comm, PETSC_ERR_SUP, "-mobility_type cuda: no CUDA device is visible to this process (driver missing, or CUDA_VISIBLE_DEVICES empty); use -mobility_type cpu");
+  PetscCheck(ofcuda_device_count() > 0, f->comm, PETSC_ERR_SUP,
+             "-mobility_type cuda: no CUDA device is visible to this process (driver missing, or CUDA_VISIBLE_DEVICES "
+             "empty); use -mobility_type cpu");
   PetscCall(DestroyCUDA(f)); /* N or dim may have changed since the last SetUp */
   PetscCall(BindDevice(f));
   OFCUDACall(ofcuda_create((int)f->N, (int)f->dim, 1, &ctx));
@@ -69,13 +74,16 @@ static PetscErrorCode VelocityBatchCUDA(Filament f, PetscInt nb, PetscReal t, co
 
   PetscFunctionBeginUser;
   PetscCheck(f->cuda, f->comm, PETSC_ERR_ORDER, "FilamentSetUp() has not set up the CUDA velocity");
-  PetscCheck(nb >= 1 && nb <= INT_MAX, f->comm, PETSC_ERR_ARG_OUTOFRANGE, "Batch size %" PetscInt_FMT " out of range for the CUDA backend", nb);
+  PetscCheck(nb >= 1 && nb <= INT_MAX, f->comm, PETSC_ERR_ARG_OUTOFRANGE,
+             "Batch size %" PetscInt_FMT " out of range for the CUDA backend", nb);
   PetscCall(FilamentFlowGradient(f, t, G));
-  OFCUDACall(ofcuda_velocity((ofcuda_ctx *)f->cuda, (int)nb, R, G, f->a, f->d, f->B, f->H, f->mu0, f->hydro == FILAMENT_HYDRO_LOCAL ? 1 : 0, V));
+  OFCUDACall(ofcuda_velocity((ofcuda_ctx *)f->cuda, (int)nb, R, G, f->a, f->d, f->B, f->H, f->mu0,
+                             f->hydro == FILAMENT_HYDRO_LOCAL ? 1 : 0, V));
   PetscFunctionReturn(0);
 }
 
-/* One launch for filaments that differ only in stiffness (FilamentVelocityEnsemble checked that), on fil[0]'s context. */
+/* One launch for filaments that differ only in stiffness (FilamentVelocityEnsemble checked that), on fil[0]'s context.
+ */
 static PetscErrorCode VelocityEnsembleCUDA(PetscInt nb, const Filament fil[], PetscReal t, const PetscReal R[],
                                            PetscReal V[])
 {
@@ -84,7 +92,8 @@ static PetscErrorCode VelocityEnsembleCUDA(PetscInt nb, const Filament fil[], Pe
 
   PetscFunctionBeginUser;
   PetscCheck(f->cuda, f->comm, PETSC_ERR_ORDER, "FilamentSetUp() has not set up the CUDA velocity");
-  PetscCheck(nb >= 1 && nb <= INT_MAX, f->comm, PETSC_ERR_ARG_OUTOFRANGE, "Ensemble size %" PetscInt_FMT " out of range for the CUDA backend", nb);
+  PetscCheck(nb >= 1 && nb <= INT_MAX, f->comm, PETSC_ERR_ARG_OUTOFRANGE,
+             "Ensemble size %" PetscInt_FMT " out of range for the CUDA backend", nb);
   if (nb > f->nens) { /* the members' stiffness, kept on member 0 so that a right-hand side allocates nothing */
     PetscCall(PetscFree(f->ensBH));
     PetscCall(PetscMalloc1(2 * nb, &f->ensBH));
@@ -95,7 +104,8 @@ static PetscErrorCode VelocityEnsembleCUDA(PetscInt nb, const Filament fil[], Pe
     f->ensBH[nb + b] = fil[b]->H;
   }
   PetscCall(FilamentFlowGradient(f, t, G));
-  OFCUDACall(ofcuda_velocity_stiffness((ofcuda_ctx *)f->cuda, (int)nb, R, f->ensBH, f->ensBH + nb, G, f->a, f->d, f->mu0, f->hydro == FILAMENT_HYDRO_LOCAL ? 1 : 0, V));
+  OFCUDACall(ofcuda_velocity_stiffness((ofcuda_ctx *)f->cuda, (int)nb, R, f->ensBH, f->ensBH + nb, G, f->a, f->d,
+                                       f->mu0, f->hydro == FILAMENT_HYDRO_LOCAL ? 1 : 0, V));
   PetscFunctionReturn(0);
 }
 
@@ -316,7 +326,9 @@ const FilamentOps FilamentOpsCUDA = {FILAMENT_MOBILITY_CUDA, "cuda (GPU)", Filam
 
 #else /* !ORBITFIND_HAVE_CUDA */
 
-  #define FILAMENT_NO_CUDA_MSG "orbitfind was built without CUDA (nvcc not found at configure time): -mobility_type cuda is unavailable; use -mobility_type cpu"
+#  define FILAMENT_NO_CUDA_MSG                                                                                      \
+    "orbitfind was built without CUDA (nvcc not found at configure time): -mobility_type cuda is unavailable; use " \
+    "-mobility_type cpu"
 
 PetscErrorCode FilamentCUDAAvailable(PetscBool *avail)
 {
@@ -358,7 +370,9 @@ PetscErrorCode FilamentCUDAStepAssemble(Filament f, PetscReal t, const PetscReal
   (void)t;
   (void)R;
   (void)shift;
-  SETERRQ(f->comm, PETSC_ERR_SUP, "orbitfind was built without CUDA (nvcc not found at configure time): -integ_jacobian_type cuda is unavailable; use -integ_jacobian_type cpu");
+  SETERRQ(f->comm, PETSC_ERR_SUP,
+          "orbitfind was built without CUDA (nvcc not found at configure time): -integ_jacobian_type cuda is "
+          "unavailable; use -integ_jacobian_type cpu");
 }
 
 PetscErrorCode FilamentCUDAStepSetSolver(Filament f, FilamentStepSolver solver)

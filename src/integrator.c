@@ -38,7 +38,7 @@ struct _p_Integrator {
   void                 *step_ctx;
   PetscReal            *Rpre;         /* state at the start of the step being taken (only with a step monitor) */
   IntegratorStats stats;
-  PetscInt        rej_seen[2], lits_seen[2]; /* TS counters already added to stats (the frozen TS's run over its lifetime) */
+  PetscInt rej_seen[2], lits_seen[2]; /* TS counters already added to stats (the frozen TS's run over its lifetime) */
   PetscLogEvent           ev_rhs, ev_jac, ev_fac, ev_sol;
   PetscBool              jac_cuda; /* resolved: the implicit step's matrix lives on the device */
   PetscReal             *lu;       /* the adaptive TS's step factors on the CPU (HostLU), nx^2, and pivots */
@@ -55,8 +55,9 @@ struct _p_Integrator {
   PetscReal              rk_C[INTEGRATOR_RODAS5P_STAGES * INTEGRATOR_RODAS5P_STAGES], rk_m[INTEGRATOR_RODAS5P_STAGES];
 };
 
-const char *const IntegratorJacobianTypes[] = {"auto", "cpu", "cuda", "IntegratorJacobianType", "INTEGRATOR_JACOBIAN_", NULL};
-const char *const IntegratorFrames[]        = {"lab", "corotating", "auto", "IntegratorFrame", "INTEGRATOR_FRAME_", NULL};
+const char *const IntegratorJacobianTypes[] = {"auto", "cpu", "cuda", "IntegratorJacobianType", "INTEGRATOR_JACOBIAN_",
+                                               NULL};
+const char *const IntegratorFrames[] = {"lab", "corotating", "auto", "IntegratorFrame", "INTEGRATOR_FRAME_", NULL};
 
 static PetscBool IntegratorRegistered = PETSC_FALSE;
 
@@ -104,7 +105,42 @@ static PetscErrorCode RegisterRODASP(void)
 
 PetscErrorCode IntegratorRegisterAll(void)
 {
-  const PetscReal A[36] = {0, 0, 0, 0, 0, 0, 1.0 / 5, 0, 0, 0, 0, 0, 3.0 / 40, 9.0 / 40, 0, 0, 0, 0, 3.0 / 10, -9.0 / 10, 6.0 / 5, 0, 0, 0, -11.0 / 54, 5.0 / 2, -70.0 / 27, 35.0 / 27, 0, 0, 1631.0 / 55296, 175.0 / 512, 575.0 / 13824, 44275.0 / 110592, 253.0 / 4096, 0};
+  const PetscReal A[36] = {0,
+                           0,
+                           0,
+                           0,
+                           0,
+                           0,
+                           1.0 / 5,
+                           0,
+                           0,
+                           0,
+                           0,
+                           0,
+                           3.0 / 40,
+                           9.0 / 40,
+                           0,
+                           0,
+                           0,
+                           0,
+                           3.0 / 10,
+                           -9.0 / 10,
+                           6.0 / 5,
+                           0,
+                           0,
+                           0,
+                           -11.0 / 54,
+                           5.0 / 2,
+                           -70.0 / 27,
+                           35.0 / 27,
+                           0,
+                           0,
+                           1631.0 / 55296,
+                           175.0 / 512,
+                           575.0 / 13824,
+                           44275.0 / 110592,
+                           253.0 / 4096,
+                           0};
   const PetscReal b[6]  = {37.0 / 378, 0, 250.0 / 621, 125.0 / 594, 0, 512.0 / 1771};
   const PetscReal c[6]  = {0, 1.0 / 5, 3.0 / 10, 3.0 / 5, 1, 7.0 / 8};
   const PetscReal be[6] = {2825.0 / 27648, 0, 18575.0 / 48384, 13525.0 / 55296, 277.0 / 14336, 1.0 / 4};
@@ -141,9 +177,9 @@ static PetscErrorCode RHSFunction(TS ts, PetscReal t, Vec X, Vec Y, void *ctx)
 
 /* The co-rotating frame (-integ_frame corotating, planar). The state is (r, tau, theta): lab positions R = Q(theta) r,
    Q the rotation by theta, and
-       r' = v - Omega E r,   theta' = Omega,   v = Q^T V(Q r),   Omega = sum_i (r_i - rbar) x v_i / sum_i |r_i - rbar|^2,
-   E the rotation by 90 degrees: v is the lab velocity in the turning axes (the elastic and hydrodynamic parts do not
-   depend on the axes; the flow's gradient becomes Q^T G Q), Omega the filament's least-squares angular velocity.
+       r' = v - Omega E r,   theta' = Omega,   v = Q^T V(Q r),   Omega = sum_i (r_i - rbar) x v_i / sum_i |r_i -
+   rbar|^2, E the rotation by 90 degrees: v is the lab velocity in the turning axes (the elastic and hydrodynamic parts
+   do not depend on the axes; the flow's gradient becomes Q^T G Q), Omega the filament's least-squares angular velocity.
    Why: the exact flow keeps a straight filament straight, but in lab axes a Runge-Kutta or Rosenbrock step does not
    (it sums stage velocities taken along lines of different directions with tension velocities that are not affine in
    arc length), so the straight orbit is only an orbit to the local truncation error, which the compressional part of
@@ -182,7 +218,8 @@ static PetscErrorCode FrameVelocity(Integrator in, const PetscReal x[], PetscRea
 static PetscErrorCode FrameStepMatrix(Integrator in, const PetscReal x[], PetscReal a, PetscReal b, PetscReal p[])
 {
   const PetscInt N = in->fil->N, n = in->n, ld = n + 2;
-  PetscReal     *v = in->wv, *w = in->wr, G[9], Gt[9], Gth[9], cx = 0, cy = 0, S = 0, mom = 0, Om, Vx = 0, Vy = 0, wt = 0, wth = 0;
+  PetscReal *v = in->wv, *w = in->wr, G[9], Gt[9], Gth[9], cx = 0, cy = 0, S = 0, mom = 0, Om, Vx = 0, Vy = 0, wt = 0,
+            wth = 0;
 
   PetscFunctionBeginUser;
   PetscCall(FilamentVelocityJacobianInFrame(in->fil, x[n], x[n + 1], x, ld, p));
@@ -661,7 +698,10 @@ static PetscErrorCode MonitorStep(TS ts, PetscInt step, PetscReal t, Vec X, void
   PetscCall(FilamentMinDistance(in->fil, x, &dmin));
   PetscCall(FilamentEnergy(in->fil, x, &eb, &es));
   PetscCall(VecRestoreArrayRead(X, &x));
-  PetscCall(PetscPrintf(PETSC_COMM_SELF, "  integ step %5" PetscInt_FMT " t %.6e dt %.3e  max bond strain %.3e  min distance/d %.3f  E_bend %.6e E_stretch %.3e\n", step, (double)t, (double)dt, (double)strain, (double)dmin, (double)eb, (double)es));
+  PetscCall(PetscPrintf(PETSC_COMM_SELF,
+                        "  integ step %5" PetscInt_FMT
+                        " t %.6e dt %.3e  max bond strain %.3e  min distance/d %.3f  E_bend %.6e E_stretch %.3e\n",
+                        step, (double)t, (double)dt, (double)strain, (double)dmin, (double)eb, (double)es));
   PetscFunctionReturn(0);
 }
 
@@ -701,7 +741,8 @@ PetscErrorCode IntegratorCreate(Filament fil, Integrator *integ)
    units of L, so the error is controlled in L; this is the cheapest setting measured that keeps the N = 256 map error
    below 1e-8 (9.0e-9 in 1740 steps, against 5.7e-9 in 2406 at rtol 1e-10, atol 1e-12, whose atol holds the
    near-zero coordinates 100x tighter for nothing; bench/ck_ratio.sh with CK_ATOLS="", bench/RESULTS.md).
-   -integ_ts_type rosw selects RODASP unless -integ_ts_rosw_type says otherwise. The command line overrides all of it. */
+   -integ_ts_type rosw selects RODASP unless -integ_ts_rosw_type says otherwise. The command line overrides all of it.
+ */
 PetscErrorCode IntegratorTSDefaults(TS ts)
 {
   PetscFunctionBeginUser;
@@ -736,7 +777,8 @@ static PetscErrorCode ConfigureTS(Integrator in, TS ts)
   PetscFunctionReturn(0);
 }
 
-/* -integ_ts_type rosw without -integ_ts_rosw_type means RODASP (PETSc's own default is ra34pw2); after TSSetFromOptions */
+/* -integ_ts_type rosw without -integ_ts_rosw_type means RODASP (PETSc's own default is ra34pw2); after TSSetFromOptions
+ */
 PetscErrorCode IntegratorTSDefaultRosW(TS ts)
 {
   PetscBool isrosw, given;
@@ -807,9 +849,14 @@ PetscErrorCode IntegratorSetFromOptions(Integrator in)
                           "stays straight to rounding and the default takes ~35 % fewer steps, bench/RESULTS.md); "
                           "auto: corotating for a planar filament in the periodic shear on the CPU, lab otherwise",
                           "", IntegratorFrames, (PetscEnum)frame, (PetscEnum *)&frame, NULL));
-  PetscCall(PetscOptionsBool("-monitor", "Print bond strain, minimum distance, energies and step size at every step", "", in->monitor, &in->monitor, NULL));
-  PetscCall(OFOptionsInt("-monitor_stride", "With -integ_monitor, print only every k-th accepted step (>= 1)", "", in->monitor_stride, &in->monitor_stride, NULL));
-  PetscCall(PetscOptionsBool("-monitor_summary", "One line per integration: steps, rejections, step-size range, max bond strain, min bead distance, energies", "", in->monitor_summary, &in->monitor_summary, NULL));
+  PetscCall(PetscOptionsBool("-monitor", "Print bond strain, minimum distance, energies and step size at every step",
+                             "", in->monitor, &in->monitor, NULL));
+  PetscCall(OFOptionsInt("-monitor_stride", "With -integ_monitor, print only every k-th accepted step (>= 1)", "",
+                         in->monitor_stride, &in->monitor_stride, NULL));
+  PetscCall(PetscOptionsBool(
+      "-monitor_summary",
+      "One line per integration: steps, rejections, step-size range, max bond strain, min bead distance, energies", "",
+      in->monitor_summary, &in->monitor_summary, NULL));
   PetscCall(PetscOptionsBool("-step_resident",
                              "With the device step's inverse solver and Rodas5P, run a step's stages on the device "
                              "(one transfer each way a step; 0: a transfer each way a stage)",
@@ -869,7 +916,8 @@ PetscErrorCode IntegratorSetUp(Integrator in)
   }
   in->frame = frame;
   if (in->frame == INTEGRATOR_FRAME_COROTATING) {
-    PetscCheck(in->fil->dim == 2, PETSC_COMM_SELF, PETSC_ERR_SUP, "-integ_frame corotating: planar only (-dim 2), not -dim %" PetscInt_FMT, in->fil->dim);
+    PetscCheck(in->fil->dim == 2, PETSC_COMM_SELF, PETSC_ERR_SUP,
+               "-integ_frame corotating: planar only (-dim 2), not -dim %" PetscInt_FMT, in->fil->dim);
     PetscCheck(mt == FILAMENT_MOBILITY_CPU, PETSC_COMM_SELF, PETSC_ERR_SUP,
                "-integ_frame corotating: the CPU velocity only, use -mobility_type cpu (or -integ_frame lab)");
   }
@@ -886,11 +934,15 @@ PetscErrorCode IntegratorSetUp(Integrator in)
   PetscCall(AttachProblem(in, in->frozen));
   {
     in->jac_cuda = (PetscBool)(!in->is_explicit && device_step);
-    PetscCheck(!in->jac_cuda || in->frame == INTEGRATOR_FRAME_LAB, PETSC_COMM_SELF, PETSC_ERR_SUP, "-integ_frame corotating: the step matrix is assembled on the CPU only, use -integ_jacobian_type cpu (or -integ_frame lab)");
+    PetscCheck(!in->jac_cuda || in->frame == INTEGRATOR_FRAME_LAB, PETSC_COMM_SELF, PETSC_ERR_SUP,
+               "-integ_frame corotating: the step matrix is assembled on the CPU only, use -integ_jacobian_type cpu "
+               "(or -integ_frame lab)");
     if (in->jac_cuda) { /* after TSSetFromOptions(): the device LU replaces the KSP's PC */
       PetscBool have;
       PetscCall(FilamentCUDAAvailable(&have));
-      PetscCheck(have || in->fil->step_emulate, PETSC_COMM_SELF, PETSC_ERR_SUP, "-integ_jacobian_type cuda: no CUDA device is visible to this process (or orbitfind was built without CUDA); use -integ_jacobian_type cpu");
+      PetscCheck(have || in->fil->step_emulate, PETSC_COMM_SELF, PETSC_ERR_SUP,
+                 "-integ_jacobian_type cuda: no CUDA device is visible to this process (or orbitfind was built without "
+                 "CUDA); use -integ_jacobian_type cpu");
       PetscCall(UseDeviceStep(in, in->ts));
       PetscCall(UseDeviceStep(in, in->frozen));
     } else PetscCall(UseHostLU(in, in->ts));
@@ -1070,8 +1122,15 @@ static PetscErrorCode Diagnose(Integrator in, TS ts, TSConvergedReason reason)
      not the springs or the method, is then the cause */
   if (PetscIsNormalReal(rmax) && rmax > 1e6 && strain < 1)
     SETERRQ(PETSC_COMM_SELF, PETSC_ERR_NOT_CONVERGED,
-            "time integration stopped at t = %g (%s): the filament is %.3g L from the origin, carried there by the flow, and its bond vectors (differences of positions of that size) have lost ~%.0f of 16 digits to rounding, so strain, forces and step control are noise (max bond strain %.3g). Shorten the run (-periods, -sigma) or use a flow that does not carry the filament away",
-            (double)t, in->strain_stop ? "bond strain over -integ_max_strain" : (rmax > 1e8 ? "positions beyond 1e8 L" : TSConvergedReasons[reason]), (double)rmax, (double)PetscLog10Real(rmax * (in->fil->N - 1)), (double)(in->strain_stop ? in->stop_strain : strain));
+            "time integration stopped at t = %g (%s): the filament is %.3g L from the origin, carried there by the "
+            "flow, and its bond vectors (differences of positions of that size) have lost ~%.0f of 16 digits to "
+            "rounding, so strain, forces and step control are noise (max bond strain %.3g). Shorten the run (-periods, "
+            "-sigma) or use a flow that does not carry the filament away",
+            (double)t,
+            in->strain_stop ? "bond strain over -integ_max_strain"
+                            : (rmax > 1e8 ? "positions beyond 1e8 L" : TSConvergedReasons[reason]),
+            (double)rmax, (double)PetscLog10Real(rmax * (in->fil->N - 1)),
+            (double)(in->strain_stop ? in->stop_strain : strain));
   if (ts == in->ts && in->strain_stop)
     SETERRQ(PETSC_COMM_SELF, PETSC_ERR_NOT_CONVERGED,
             "time integration stopped at t = %g: max bond strain %.3g exceeds -integ_max_strain %g (min bead distance "
@@ -1085,19 +1144,37 @@ static PetscErrorCode Diagnose(Integrator in, TS ts, TSConvergedReason reason)
                   "raise the stretching stiffness -K, lower -mu, or raise -integ_max_strain (0: no limit)");
   if (PetscIsInfOrNanReal(nrm) || rmax > 1e8)
     SETERRQ(PETSC_COMM_SELF, PETSC_ERR_NOT_CONVERGED,
-            "time integration failed at t = %g (step %g) after %" PetscInt_FMT " steps: the state %s; nothing non-finite is written. %s",
-            (double)t, (double)dt, steps, PetscIsInfOrNanReal(nrm) ? "became non-finite (NaN or Inf)" : "blew up (positions beyond 1e8 L, bonds stretched as much: an instability, not a drift)",
-            in->is_explicit ? "The explicit method is unstable at this step size on this stiff problem: use the default implicit scene (-integ_ts_type rodas5p), or keep the step adaptive and tighten -integ_ts_rtol/-integ_ts_atol" : "Tighten -integ_ts_rtol/-integ_ts_atol or lower -integ_dt0; with -integ_ts_adapt_type none, take smaller steps");
+            "time integration failed at t = %g (step %g) after %" PetscInt_FMT
+            " steps: the state %s; nothing non-finite is written. %s",
+            (double)t, (double)dt, steps,
+            PetscIsInfOrNanReal(nrm)
+                ? "became non-finite (NaN or Inf)"
+                : "blew up (positions beyond 1e8 L, bonds stretched as much: an instability, not a drift)",
+            in->is_explicit
+                ? "The explicit method is unstable at this step size on this stiff problem: use the default implicit "
+                  "scene (-integ_ts_type rodas5p), or keep the step adaptive and tighten -integ_ts_rtol/-integ_ts_atol"
+                : "Tighten -integ_ts_rtol/-integ_ts_atol or lower -integ_dt0; with -integ_ts_adapt_type none, take "
+                  "smaller steps");
   if (reason == TS_DIVERGED_STEP_REJECTED || reason == TS_DIVERGED_NONLINEAR_SOLVE)
     SETERRQ(PETSC_COMM_SELF, PETSC_ERR_NOT_CONVERGED,
-            "time integration failed at t = %g (step %g): %s; state finite, max bond strain %g, min bead distance %g d. The step size collapsed or the state became non-finite: the problem is too stiff or too deformed for this method/tolerance; use the default implicit scene (-integ_ts_type rodas5p) or tighten -integ_ts_rtol/-integ_ts_atol",
+            "time integration failed at t = %g (step %g): %s; state finite, max bond strain %g, min bead distance %g "
+            "d. The step size collapsed or the state became non-finite: the problem is too stiff or too deformed for "
+            "this method/tolerance; use the default implicit scene (-integ_ts_type rodas5p) or tighten "
+            "-integ_ts_rtol/-integ_ts_atol",
             (double)t, (double)dt, TSConvergedReasons[reason], (double)strain, (double)dmin);
   {
-    const PetscReal done = t - in->t0, mean = steps > 0 ? done / steps : 0, need = mean > 0 ? (in->t1 - in->t0) / mean : 0;
+    const PetscReal done = t - in->t0, mean = steps > 0 ? done / steps : 0,
+                    need = mean > 0 ? (in->t1 - in->t0) / mean : 0;
     SETERRQ(PETSC_COMM_SELF, PETSC_ERR_NOT_CONVERGED,
-            "time integration stopped at t = %g before the end time: %s (step budget -integ_ts_max_steps exhausted?): %" PetscInt_FMT " steps (budget %" PetscInt_FMT ") of mean size %.3g covered [%g, %g] of [%g, %g], so the interval needs ~%.2g steps with %s. %s",
-            (double)t, TSConvergedReasons[reason], steps, maxsteps, (double)mean, (double)in->t0, (double)t, (double)in->t0, (double)in->t1, (double)need, desc,
-            in->is_explicit ? "An explicit method on this stiff case is held at its stability limit whatever the tolerance: use the default implicit scene (-integ_ts_type rodas5p), or raise -integ_ts_max_steps" : "Loosen -integ_ts_rtol/-integ_ts_atol or raise -integ_ts_max_steps");
+            "time integration stopped at t = %g before the end time: %s (step budget -integ_ts_max_steps exhausted?): "
+            "%" PetscInt_FMT " steps (budget %" PetscInt_FMT
+            ") of mean size %.3g covered [%g, %g] of [%g, %g], so the interval needs ~%.2g steps with %s. %s",
+            (double)t, TSConvergedReasons[reason], steps, maxsteps, (double)mean, (double)in->t0, (double)t,
+            (double)in->t0, (double)in->t1, (double)need, desc,
+            in->is_explicit
+                ? "An explicit method on this stiff case is held at its stability limit whatever the tolerance: use "
+                  "the default implicit scene (-integ_ts_type rodas5p), or raise -integ_ts_max_steps"
+                : "Loosen -integ_ts_rtol/-integ_ts_atol or raise -integ_ts_max_steps");
   }
 }
 
@@ -1114,8 +1191,13 @@ static PetscErrorCode MonitorSummary(Integrator in, PetscInt steps)
   PetscCall(VecGetArrayRead(in->X, &x));
   PetscCall(FilamentEnergy(in->fil, x, &eb, &es));
   PetscCall(VecRestoreArrayRead(in->X, &x));
-  PetscCall(PetscPrintf(PETSC_COMM_SELF, "  integ summary [%g, %g]: %" PetscInt_FMT " steps (%" PetscInt_FMT " rejected), dt %.3e .. %.3e, max bond strain %.3e, min bead distance %.3f d, E_bend %.6e -> %.6e, E_stretch %.3e -> %.3e\n", (double)in->t0, (double)t, steps,
-                        rej - in->rej_seen[0], steps ? (double)in->run.dtmin : 0.0, (double)in->run.dtmax, (double)in->run.strain, steps ? (double)in->run.dmin : 0.0, (double)in->run.eb0, (double)eb, (double)in->run.es0, (double)es));
+  PetscCall(PetscPrintf(PETSC_COMM_SELF,
+                        "  integ summary [%g, %g]: %" PetscInt_FMT " steps (%" PetscInt_FMT
+                        " rejected), dt %.3e .. %.3e, max bond strain %.3e, min bead distance %.3f d, E_bend %.6e -> "
+                        "%.6e, E_stretch %.3e -> %.3e\n",
+                        (double)in->t0, (double)t, steps, rej - in->rej_seen[0], steps ? (double)in->run.dtmin : 0.0,
+                        (double)in->run.dtmax, (double)in->run.strain, steps ? (double)in->run.dmin : 0.0,
+                        (double)in->run.eb0, (double)eb, (double)in->run.es0, (double)es));
   PetscFunctionReturn(0);
 }
 
@@ -1138,7 +1220,8 @@ PetscErrorCode IntegratorIntegrate(Integrator in, PetscReal t0, PetscReal t1, co
   PetscCall(TSSetMaxTime(in->ts, t1));
   PetscCall(TSSetTimeStep(in->ts, PetscMin(in->cfg.dt0, t1 - t0)));
   PetscCall(TSSetSolution(in->ts, in->X));
-  in->rej_seen[0] = in->lits_seen[0] = 0; /* TSSolve() from step 0 resets the TS's rejection and linear-iteration counters */
+  in->rej_seen[0] = in->lits_seen[0] =
+      0; /* TSSolve() from step 0 resets the TS's rejection and linear-iteration counters */
   if (in->capture && in->host_lu) PetscCall(IntegratorLinearizationCaptureBegin(in->capture, in->capture_bytes));
   PetscCall(TSSolve(in->ts, in->X));
   PetscCall(TSGetConvergedReason(in->ts, &reason));
@@ -1165,14 +1248,16 @@ PetscErrorCode IntegratorIntegrateFrozen(Integrator in, const PetscReal R0[], Pe
 {
   PetscFunctionBeginUser;
   PetscCall(IntegratorSetUp(in));
-  PetscCheck(in->nsteps > 0, PETSC_COMM_SELF, PETSC_ERR_ORDER, "IntegratorIntegrateFrozen() needs a recorded step sequence: call IntegratorIntegrate() first");
+  PetscCheck(in->nsteps > 0, PETSC_COMM_SELF, PETSC_ERR_ORDER,
+             "IntegratorIntegrateFrozen() needs a recorded step sequence: call IntegratorIntegrate() first");
   PetscCall(IntegratorIntegrateSteps(in, in->t0, in->t1, in->nsteps, in->tsteps, R0, R1));
   PetscFunctionReturn(0);
 }
 
 /* Replays the step sizes h[0..n-1] from t0 (a copy of an earlier record, IntegratorGetRecord), which end at t1;
    the record itself is left as it is. */
-PetscErrorCode IntegratorIntegrateSteps(Integrator in, PetscReal t0, PetscReal t1, PetscInt n, const PetscReal h[], const PetscReal R0[], PetscReal R1[])
+PetscErrorCode IntegratorIntegrateSteps(Integrator in, PetscReal t0, PetscReal t1, PetscInt n, const PetscReal h[],
+                                        const PetscReal R0[], PetscReal R1[])
 {
   TSConvergedReason reason;
 
@@ -1200,7 +1285,8 @@ PetscErrorCode IntegratorIntegrateSteps(Integrator in, PetscReal t0, PetscReal t
 PetscErrorCode IntegratorGetRecord(Integrator in, PetscReal *t0, PetscReal *t1, PetscInt *n, const PetscReal **h)
 {
   PetscFunctionBeginUser;
-  PetscCheck(in->nsteps > 0, PETSC_COMM_SELF, PETSC_ERR_ORDER, "IntegratorGetRecord() needs a recorded step sequence: call IntegratorIntegrate() first");
+  PetscCheck(in->nsteps > 0, PETSC_COMM_SELF, PETSC_ERR_ORDER,
+             "IntegratorGetRecord() needs a recorded step sequence: call IntegratorIntegrate() first");
   *t0 = in->t0;
   *t1 = in->t1;
   *n  = in->nsteps;
@@ -1235,7 +1321,10 @@ PetscErrorCode IntegratorTangentSupported(Integrator in, PetscBool *ok, char why
   PetscCall(IntegratorSetUp(in));
   PetscCall(TSGetType(in->ts, &type));
   PetscCall(PetscStrcmp(type, "rodas5p", ok));
-  if (!*ok) PetscCall(PetscSNPrintf(why, len, "the tangent differentiates Rodas5P steps (-integ_ts_type rodas5p), not %s: use -orbit_jacobian fd", type));
+  if (!*ok)
+    PetscCall(PetscSNPrintf(
+        why, len, "the tangent differentiates Rodas5P steps (-integ_ts_type rodas5p), not %s: use -orbit_jacobian fd",
+        type));
   else if (why) why[0] = '\0';
   PetscFunctionReturn(0);
 }

@@ -43,7 +43,8 @@ PetscErrorCode IOFileCreate(const char *path, PetscBool overwrite, IOFile *file)
   PetscFunctionBeginUser;
   PetscCheck(path && path[0], PETSC_COMM_SELF, PETSC_ERR_ARG_WRONG, "-o: an output file name is required");
   PetscCall(PetscTestFile(path, '\0', &exists));
-  PetscCheck(!exists || overwrite, PETSC_COMM_SELF, PETSC_ERR_FILE_OPEN, "-o %s: the file exists; pass -o_overwrite to replace it", path);
+  PetscCheck(!exists || overwrite, PETSC_COMM_SELF, PETSC_ERR_FILE_OPEN,
+             "-o %s: the file exists; pass -o_overwrite to replace it", path);
   PetscCall(PetscCalloc1(1, &f));
   PetscCall(PetscStrncpy(f->path, path, sizeof(f->path)));
   PetscCall(PetscSNPrintf(f->tmp, sizeof(f->tmp), "%s.tmp.%d", path, (int)getpid()));
@@ -96,7 +97,8 @@ PetscErrorCode IOFileCommit(IOFile *file)
     f->stage[0] = '\0';
     PetscCheck(!e, PETSC_COMM_SELF, PETSC_ERR_FILE_WRITE, "cannot write %s (%s)", f->tmp, strerror(e));
   }
-  PetscCheck(rename(f->tmp, f->path) == 0, PETSC_COMM_SELF, PETSC_ERR_FILE_WRITE, "cannot rename %s to %s (%s)", f->tmp, f->path, strerror(errno));
+  PetscCheck(rename(f->tmp, f->path) == 0, PETSC_COMM_SELF, PETSC_ERR_FILE_WRITE, "cannot rename %s to %s (%s)", f->tmp,
+             f->path, strerror(errno));
   PetscCall(PetscFree(f));
   *file = NULL;
   PetscFunctionReturn(0);
@@ -128,21 +130,25 @@ PetscErrorCode IOCheckOutput(const char *opt, const char *path, PetscBool overwr
   PetscFunctionBeginUser;
   PetscCheck(path && path[0], PETSC_COMM_SELF, PETSC_ERR_ARG_WRONG, "%s: an output file name is required", opt);
   if (stat(path, &st) == 0) {
-    PetscCheck(!S_ISDIR(st.st_mode), PETSC_COMM_SELF, PETSC_ERR_FILE_OPEN, "%s %s: is a directory, not a file name", opt, path);
-    PetscCheck(overwrite, PETSC_COMM_SELF, PETSC_ERR_FILE_OPEN, "%s %s: the file exists; pass -o_overwrite to replace it", opt, path);
+    PetscCheck(!S_ISDIR(st.st_mode), PETSC_COMM_SELF, PETSC_ERR_FILE_OPEN, "%s %s: is a directory, not a file name",
+               opt, path);
+    PetscCheck(overwrite, PETSC_COMM_SELF, PETSC_ERR_FILE_OPEN,
+               "%s %s: the file exists; pass -o_overwrite to replace it", opt, path);
   }
   PetscCall(PetscStrncpy(dir, path, sizeof(dir)));
   slash = strrchr(dir, '/');
   if (!slash) PetscCall(PetscStrncpy(dir, ".", sizeof(dir)));
   else if (slash == dir) dir[1] = '\0';
   else *slash = '\0';
-  PetscCheck(stat(dir, &st) == 0, PETSC_COMM_SELF, PETSC_ERR_FILE_OPEN, "%s %s: the directory %s does not exist", opt, path, dir);
+  PetscCheck(stat(dir, &st) == 0, PETSC_COMM_SELF, PETSC_ERR_FILE_OPEN, "%s %s: the directory %s does not exist", opt,
+             path, dir);
   PetscCheck(S_ISDIR(st.st_mode), PETSC_COMM_SELF, PETSC_ERR_FILE_OPEN, "%s %s: %s is not a directory", opt, path, dir);
   /* a real file creation, under the temporary name the write will use: access() passes for root on a read-only
      mode and cannot see a read-only mount or an exhausted inode table */
   PetscCall(PetscSNPrintf(probe, sizeof(probe), "%s.tmp.%d", path, (int)getpid()));
   fd = open(probe, O_WRONLY | O_CREAT | O_EXCL, 0666);
-  PetscCheck(fd >= 0, PETSC_COMM_SELF, PETSC_ERR_FILE_OPEN, "%s %s: cannot create files in %s (%s)", opt, path, dir, strerror(errno));
+  PetscCheck(fd >= 0, PETSC_COMM_SELF, PETSC_ERR_FILE_OPEN, "%s %s: cannot create files in %s (%s)", opt, path, dir,
+             strerror(errno));
   (void)close(fd);
   (void)remove(probe);
   PetscFunctionReturn(0);
@@ -171,7 +177,8 @@ static PetscBool IsUserError(PetscErrorCode n)
   }
 }
 
-static PetscErrorCode ProgramErrorHandler(MPI_Comm comm, int line, const char *fun, const char *file, PetscErrorCode n, PetscErrorType p, const char *mess, void *ctx)
+static PetscErrorCode ProgramErrorHandler(MPI_Comm comm, int line, const char *fun, const char *file, PetscErrorCode n,
+                                          PetscErrorType p, const char *mess, void *ctx)
 {
   if (!IsUserError(n)) return PetscTraceBackErrorHandler(comm, line, fun, file, n, p, mess, ctx);
   if (p == PETSC_ERROR_INITIAL) {
@@ -254,7 +261,8 @@ PetscErrorCode IOInstallSignalHandlers(void)
   PetscCall(PetscMemzero(&sa, sizeof(sa)));
   sa.sa_handler = OnSignal;
   sigemptyset(&sa.sa_mask);
-  PetscCheck(sigaction(SIGINT, &sa, NULL) == 0 && sigaction(SIGTERM, &sa, NULL) == 0, PETSC_COMM_SELF, PETSC_ERR_SYS, "sigaction: %s", strerror(errno));
+  PetscCheck(sigaction(SIGINT, &sa, NULL) == 0 && sigaction(SIGTERM, &sa, NULL) == 0, PETSC_COMM_SELF, PETSC_ERR_SYS,
+             "sigaction: %s", strerror(errno));
   PetscFunctionReturn(0);
 }
 
@@ -392,7 +400,8 @@ static PetscErrorCode TryWrite(const char *path, IOWriteFn fn, void *ctx, PetscE
   PetscFunctionReturn(0);
 }
 
-PetscErrorCode IOWriteFile(const char *opt, const char *path, IOWriteFn fn, void *ctx, char written[], size_t len, PetscBool *fellback)
+PetscErrorCode IOWriteFile(const char *opt, const char *path, IOWriteFn fn, void *ctx, char written[], size_t len,
+                           PetscBool *fellback)
 {
   PetscErrorCode ierr;
   char           why[1024], why2[1024], alt[PETSC_MAX_PATH_LEN + 64], tried[3 * PETSC_MAX_PATH_LEN] = "";
@@ -413,7 +422,9 @@ PetscErrorCode IOWriteFile(const char *opt, const char *path, IOWriteFn fn, void
     PetscCall(PetscSNPrintf(alt, sizeof(alt), "%s/%s.fallback-%d.h5", dirs[d], base, (int)getpid()));
     PetscCall(TryWrite(alt, fn, ctx, &ierr, why2, sizeof(why2)));
     if (!ierr) {
-      PetscCall(PetscFPrintf(PETSC_COMM_SELF, PETSC_STDERR, "%s %s: writing failed (%s); the result was written to %s instead\n", opt, path, why, alt));
+      PetscCall(PetscFPrintf(PETSC_COMM_SELF, PETSC_STDERR,
+                             "%s %s: writing failed (%s); the result was written to %s instead\n", opt, path, why,
+                             alt));
       if (written) PetscCall(PetscStrncpy(written, alt, len));
       *fellback = PETSC_TRUE;
       PetscFunctionReturn(0);
@@ -421,17 +432,21 @@ PetscErrorCode IOWriteFile(const char *opt, const char *path, IOWriteFn fn, void
     PetscCall(PetscStrlcat(tried, d ? ", " : "", sizeof(tried)));
     PetscCall(PetscStrlcat(tried, alt, sizeof(tried)));
   }
-  SETERRQ(PETSC_COMM_SELF, PETSC_ERR_FILE_WRITE, "%s %s: writing failed (%s), and so did the fallback files %s (%s): the result is lost", opt, path, why, tried, why2);
+  SETERRQ(PETSC_COMM_SELF, PETSC_ERR_FILE_WRITE,
+          "%s %s: writing failed (%s), and so did the fallback files %s (%s): the result is lost", opt, path, why,
+          tried, why2);
 }
 
-PetscErrorCode IOWriteTable(IOFile f, const char *group, const char *name, PetscInt rows, PetscInt cols, PetscInt bs, const PetscReal data[])
+PetscErrorCode IOWriteTable(IOFile f, const char *group, const char *name, PetscInt rows, PetscInt cols, PetscInt bs,
+                            const PetscReal data[])
 {
   Vec  row;
   char obj[PETSC_MAX_PATH_LEN];
 
   PetscFunctionBeginUser;
   for (PetscInt k = 0; k < rows * cols * bs; k++)
-    PetscCheck(!PetscIsInfOrNanReal(data[k]), PETSC_COMM_SELF, PETSC_ERR_FP, "refusing to write non-finite values to %s/%s (row %" PetscInt_FMT ")", group, name, k / (cols * bs));
+    PetscCheck(!PetscIsInfOrNanReal(data[k]), PETSC_COMM_SELF, PETSC_ERR_FP,
+               "refusing to write non-finite values to %s/%s (row %" PetscInt_FMT ")", group, name, k / (cols * bs));
   PetscCall(VecCreateSeq(PETSC_COMM_SELF, cols * bs, &row));
   PetscCall(VecSetBlockSize(row, bs));
   PetscCall(PetscObjectSetName((PetscObject)row, name));
@@ -610,7 +625,8 @@ static PetscErrorCode StreamAttr(IOStream s, const char *obj, const char *name, 
   if (H5Aexists_by_name(s->f, obj, name, H5P_DEFAULT) > 0) IOCallHDF5(H5Adelete_by_name(s->f, obj, name, H5P_DEFAULT));
   sp = H5Screate(H5S_SCALAR);
   a  = H5Acreate_by_name(s->f, obj, name, type, sp, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
-  PetscCheck(a >= 0, PETSC_COMM_SELF, PETSC_ERR_FILE_WRITE, "%s: cannot write the attribute %s of %s", s->path, name, obj);
+  PetscCheck(a >= 0, PETSC_COMM_SELF, PETSC_ERR_FILE_WRITE, "%s: cannot write the attribute %s of %s", s->path, name,
+             obj);
   IOCallHDF5(H5Awrite(a, type, x));
   IOCallHDF5(H5Aclose(a));
   IOCallHDF5(H5Sclose(sp));
@@ -625,7 +641,8 @@ static PetscErrorCode StreamAttrEntry(IOStream s, const char *obj, const char *n
   for (PetscInt i = 0; i < s->nattr && !*e; i++)
     if (!strcmp(s->attr[i].obj, obj) && !strcmp(s->attr[i].name, name)) *e = &s->attr[i];
   if (!*e) {
-    PetscCheck(s->nattr < IO_STREAM_MAX_ATTR, PETSC_COMM_SELF, PETSC_ERR_SUP, "at most %d attributes in a stream", IO_STREAM_MAX_ATTR);
+    PetscCheck(s->nattr < IO_STREAM_MAX_ATTR, PETSC_COMM_SELF, PETSC_ERR_SUP, "at most %d attributes in a stream",
+               IO_STREAM_MAX_ATTR);
     *e = &s->attr[s->nattr++];
     PetscCall(PetscStrncpy((*e)->obj, obj, sizeof((*e)->obj)));
     PetscCall(PetscStrncpy((*e)->name, name, sizeof((*e)->name)));
@@ -679,7 +696,9 @@ static PetscErrorCode StreamWriteAttributes(IOStream s)
       IOCallHDF5(H5Tset_strpad(t, H5T_STR_NULLTERM));
       PetscCall(StreamAttr(s, e->obj, e->name, t, e->s));
       IOCallHDF5(H5Tclose(t));
-    } else PetscCall(StreamAttr(s, e->obj, e->name, e->type, e->type == H5T_NATIVE_INT ? (const void *)&e->i : (const void *)&e->r));
+    } else
+      PetscCall(StreamAttr(s, e->obj, e->name, e->type,
+                           e->type == H5T_NATIVE_INT ? (const void *)&e->i : (const void *)&e->r));
     e->dirty = PETSC_FALSE;
   }
   PetscFunctionReturn(0);
@@ -709,12 +728,13 @@ PetscErrorCode IOStreamWriteFilament(IOStream s, const char *group, Filament fil
 
 /* A dataset rows x cols [x bs] with unlimited rows, in chunks of about 64 KiB (the viewer's one-row chunks made
    the 200 001 snapshots of a run 200 001 chunks), with the attributes of IOWriteTable's. */
-PetscErrorCode IOStreamAddTable(IOStream s, const char *group, const char *name, PetscInt cols, PetscInt bs, PetscInt *id)
+PetscErrorCode IOStreamAddTable(IOStream s, const char *group, const char *name, PetscInt cols, PetscInt bs,
+                                PetscInt *id)
 {
   StreamTable  *t;
   const int     nd      = bs > 1 ? 3 : 2;
   const hsize_t rowsize = (hsize_t)(cols * bs) * sizeof(PetscReal);
-  hsize_t       dims[3] = {0, (hsize_t)cols, (hsize_t)bs}, maxd[3] = {H5S_UNLIMITED, (hsize_t)cols, (hsize_t)bs}, chunk[3];
+  hsize_t dims[3] = {0, (hsize_t)cols, (hsize_t)bs}, maxd[3] = {H5S_UNLIMITED, (hsize_t)cols, (hsize_t)bs}, chunk[3];
   hid_t         sp, pl;
   int           one = 1, zero = 0;
 
@@ -760,7 +780,9 @@ PetscErrorCode IOStreamAppend(IOStream s, PetscInt id, const PetscReal row[])
     t->buf   = b;
     t->alloc = alloc;
   }
-  for (PetscInt k = 0; k < t->cols * t->bs; k++) PetscCheck(!PetscIsInfOrNanReal(row[k]), PETSC_COMM_SELF, PETSC_ERR_FP, "refusing to write non-finite values to %s (row %" PetscInt_FMT ")", t->obj, t->done + t->nbuf);
+  for (PetscInt k = 0; k < t->cols * t->bs; k++)
+    PetscCheck(!PetscIsInfOrNanReal(row[k]), PETSC_COMM_SELF, PETSC_ERR_FP,
+               "refusing to write non-finite values to %s (row %" PetscInt_FMT ")", t->obj, t->done + t->nbuf);
   PetscCall(PetscArraycpy(&t->buf[t->nbuf * t->cols * t->bs], row, t->cols * t->bs));
   t->nbuf++;
   PetscFunctionReturn(0);
@@ -919,7 +941,8 @@ PetscErrorCode IOStreamFlush(IOStream s)
 
   PetscFunctionBeginUser;
   PetscCall(PetscTime(&t0));
-  PetscCheck(!s->broken, PETSC_COMM_SELF, PETSC_ERR_FILE_WRITE, "%s %s: the stream stopped at an earlier write error", s->opt, s->path);
+  PetscCheck(!s->broken, PETSC_COMM_SELF, PETSC_ERR_FILE_WRITE, "%s %s: the stream stopped at an earlier write error",
+             s->opt, s->path);
   /* a fallback file reserves too: a write that fails inside HDF5 leaves it dirty data that its close then tries to
      write, which under a file size limit fails again and leaves the file open in HDF5 to the end of the process */
   e = fd >= 0 && H5Fget_filesize(s->f, &size) >= 0 ? posix_fallocate(fd, (off_t)size, (off_t)need) : 0;
@@ -931,8 +954,10 @@ PetscErrorCode IOStreamFlush(IOStream s)
     PetscCheck(!s->fallback, PETSC_COMM_SELF, PETSC_ERR_FILE_WRITE, "%s", strerror(e));
     PetscCall(StreamFallback(s, fb, sizeof(fb)));
     PetscCheck(!s->visible, PETSC_COMM_SELF, PETSC_ERR_FILE_WRITE,
-               "%s %s: cannot write the next %" PetscInt_FMT " snapshots (%s): the run stops; the file keeps the %" PetscInt_FMT
-               " snapshots flushed before, intact%s", s->opt, s->path, next, strerror(e), kept, fb);
+               "%s %s: cannot write the next %" PetscInt_FMT
+               " snapshots (%s): the run stops; the file keeps the %" PetscInt_FMT
+               " snapshots flushed before, intact%s",
+               s->opt, s->path, next, strerror(e), kept, fb);
     SETERRQ(PETSC_COMM_SELF, PETSC_ERR_FILE_WRITE,
             "%s %s: cannot write the first %" PetscInt_FMT " snapshots (%s): the run stops, and no file is left%s",
             s->opt, s->path, next, strerror(e), fb);
@@ -972,9 +997,11 @@ PetscErrorCode IOStreamFlush(IOStream s)
     /* in a fallback file the message is only the cause: StreamFallback's message gives the rest */
     PetscCheck(!s->fallback, PETSC_COMM_SELF, PETSC_ERR_FILE_WRITE, "%s", strerror(e));
     PetscCall(StreamFallback(s, fb, sizeof(fb)));
-    PetscCheck(!s->visible, PETSC_COMM_SELF, PETSC_ERR_FILE_WRITE,
-               "%s %s: writing failed (%s) after the space for it was reserved: the run stops; the file had %" PetscInt_FMT
-               " snapshots at its last flush and may now be damaged%s", s->opt, s->path, strerror(e), kept, fb);
+    PetscCheck(
+        !s->visible, PETSC_COMM_SELF, PETSC_ERR_FILE_WRITE,
+        "%s %s: writing failed (%s) after the space for it was reserved: the run stops; the file had %" PetscInt_FMT
+        " snapshots at its last flush and may now be damaged%s",
+        s->opt, s->path, strerror(e), kept, fb);
     SETERRQ(PETSC_COMM_SELF, PETSC_ERR_FILE_WRITE, "%s %s: writing failed (%s): the run stops, and no file is left%s",
             s->opt, s->path, strerror(e), fb);
   }
@@ -987,12 +1014,15 @@ PetscErrorCode IOStreamFlush(IOStream s)
     (void)H5Fget_filesize(s->f, &after);
     PetscCall(PetscTime(&t1)); /* the write's cost, which tests/stream_scale_check.sh bounds */
     PetscCall(PetscInfo(NULL,
-                        "stream %s: flushed %" PetscInt_FMT " snapshots in %.6f s, the file grew by %llu bytes of the %llu"
-                        " reserved\n", s->path, s->ntab ? s->tab[0].done - kept : 0, (double)(t1 - t0),
+                        "stream %s: flushed %" PetscInt_FMT
+                        " snapshots in %.6f s, the file grew by %llu bytes of the %llu"
+                        " reserved\n",
+                        s->path, s->ntab ? s->tab[0].done - kept : 0, (double)(t1 - t0),
                         (unsigned long long)(after - size), (unsigned long long)need));
   }
   if (!s->visible) {
-    PetscCheck(rename(s->tmp, s->path) == 0, PETSC_COMM_SELF, PETSC_ERR_FILE_WRITE, "%s: cannot rename %s to %s (%s)", s->opt, s->tmp, s->path, strerror(errno));
+    PetscCheck(rename(s->tmp, s->path) == 0, PETSC_COMM_SELF, PETSC_ERR_FILE_WRITE, "%s: cannot rename %s to %s (%s)",
+               s->opt, s->tmp, s->path, strerror(errno));
     s->visible = PETSC_TRUE;
   }
   PetscFunctionReturn(0);
@@ -1026,8 +1056,9 @@ PetscErrorCode IOStreamDestroy(IOStream *stream)
   IOCallHDF5(H5Fclose(s->f));
   /* the reservation of the last flush, past HDF5's end */
   if (stat(s->path, &st) == 0 && (hsize_t)st.st_size > size)
-    PetscCheck(truncate(s->path, (off_t)size) == 0, PETSC_COMM_SELF, PETSC_ERR_FILE_WRITE, "%s %s: cannot trim the file to %llu bytes (%s)", s->opt, s->path,
-               (unsigned long long)size, strerror(errno));
+    PetscCheck(truncate(s->path, (off_t)size) == 0, PETSC_COMM_SELF, PETSC_ERR_FILE_WRITE,
+               "%s %s: cannot trim the file to %llu bytes (%s)", s->opt, s->path, (unsigned long long)size,
+               strerror(errno));
   PetscCall(StreamFree(s));
   *stream = NULL;
   PetscFunctionReturn(0);
@@ -1085,7 +1116,8 @@ static PetscErrorCode OpenRead(const char *path, hid_t *fid)
   is = H5Fis_hdf5(path);
   PetscCheck(is > 0, PETSC_COMM_SELF, PETSC_ERR_FILE_UNEXPECTED, "%s: not an HDF5 file", path);
   *fid = H5Fopen(path, H5F_ACC_RDONLY, H5P_DEFAULT);
-  PetscCheck(*fid >= 0, PETSC_COMM_SELF, PETSC_ERR_FILE_UNEXPECTED, "%s: a damaged or truncated HDF5 file (HDF5 cannot open it)", path);
+  PetscCheck(*fid >= 0, PETSC_COMM_SELF, PETSC_ERR_FILE_UNEXPECTED,
+             "%s: a damaged or truncated HDF5 file (HDF5 cannot open it)", path);
   PetscFunctionReturn(0);
 }
 
@@ -1132,7 +1164,8 @@ static PetscErrorCode HasObject(hid_t fid, const char *obj, PetscBool *has)
 }
 
 /* attribute name of object obj as a native int (PETSC_INT) or double (PETSC_REAL) */
-static PetscErrorCode ReadAttr(hid_t fid, const char *path, const char *obj, const char *name, PetscDataType type, void *x)
+static PetscErrorCode ReadAttr(hid_t fid, const char *path, const char *obj, const char *name, PetscDataType type,
+                               void *x)
 {
   PetscBool has;
   hid_t     a;
@@ -1142,15 +1175,18 @@ static PetscErrorCode ReadAttr(hid_t fid, const char *path, const char *obj, con
   PetscFunctionBeginUser;
   PetscCall(HasObject(fid, obj, &has));
   PetscCheck(has, PETSC_COMM_SELF, PETSC_ERR_FILE_UNEXPECTED, "%s: no %s in the file", path, obj);
-  PetscCheck(H5Aexists_by_name(fid, obj, name, H5P_DEFAULT) > 0, PETSC_COMM_SELF, PETSC_ERR_FILE_UNEXPECTED, "%s: no attribute %s on %s", path, name, obj);
+  PetscCheck(H5Aexists_by_name(fid, obj, name, H5P_DEFAULT) > 0, PETSC_COMM_SELF, PETSC_ERR_FILE_UNEXPECTED,
+             "%s: no attribute %s on %s", path, name, obj);
   a = H5Aopen_by_name(fid, obj, name, H5P_DEFAULT, H5P_DEFAULT);
-  PetscCheck(a >= 0, PETSC_COMM_SELF, PETSC_ERR_FILE_UNEXPECTED, "%s: the attribute %s of %s cannot be read", path, name, obj);
+  PetscCheck(a >= 0, PETSC_COMM_SELF, PETSC_ERR_FILE_UNEXPECTED, "%s: the attribute %s of %s cannot be read", path,
+             name, obj);
   if (type == PETSC_INT) {
     e = H5Aread(a, H5T_NATIVE_INT, &iv);
     *(PetscInt *)x = iv;
   } else e = H5Aread(a, H5T_NATIVE_DOUBLE, x);
   (void)H5Aclose(a);
-  PetscCheck(e >= 0, PETSC_COMM_SELF, PETSC_ERR_FILE_UNEXPECTED, "%s: the attribute %s of %s cannot be read as a number", path, name, obj);
+  PetscCheck(e >= 0, PETSC_COMM_SELF, PETSC_ERR_FILE_UNEXPECTED,
+             "%s: the attribute %s of %s cannot be read as a number", path, name, obj);
   PetscFunctionReturn(0);
 }
 
@@ -1167,7 +1203,8 @@ PetscErrorCode IOReadAttributeReal(const char *path, const char *obj, const char
 
 /* Opens the table group/name: its rows (the "rows" attribute, which counts the rows complete when the file was
    written; the dataset may have more) and its values per row (*cols: columns times block size). */
-static PetscErrorCode TableOpen(hid_t fid, const char *path, const char *group, const char *name, hid_t *dset, PetscInt *rows, PetscInt *cols)
+static PetscErrorCode TableOpen(hid_t fid, const char *path, const char *group, const char *name, hid_t *dset,
+                                PetscInt *rows, PetscInt *cols)
 {
   char      obj[PETSC_MAX_PATH_LEN];
   PetscBool has;
@@ -1181,23 +1218,28 @@ static PetscErrorCode TableOpen(hid_t fid, const char *path, const char *group, 
   PetscCheck(has, PETSC_COMM_SELF, PETSC_ERR_FILE_UNEXPECTED,
              "%s: no dataset %s (not a file written by orbitfind, orbitevolve or orbitcont?)", path, obj);
   *dset = H5Dopen2(fid, obj, H5P_DEFAULT);
-  PetscCheck(*dset >= 0, PETSC_COMM_SELF, PETSC_ERR_FILE_UNEXPECTED, "%s: %s is not a dataset or cannot be opened", path, obj);
+  PetscCheck(*dset >= 0, PETSC_COMM_SELF, PETSC_ERR_FILE_UNEXPECTED, "%s: %s is not a dataset or cannot be opened",
+             path, obj);
   space = H5Dget_space(*dset);
   nd    = space >= 0 ? H5Sget_simple_extent_ndims(space) : -1;
   if (nd >= 1 && nd <= 3) (void)H5Sget_simple_extent_dims(space, dims, NULL);
   if (space >= 0) (void)H5Sclose(space);
-  PetscCheck(nd >= 1 && nd <= 3, PETSC_COMM_SELF, PETSC_ERR_FILE_UNEXPECTED, "%s: %s has %d dimensions, expected 1 to 3 (rows x columns [x block])", path, obj, nd);
+  PetscCheck(nd >= 1 && nd <= 3, PETSC_COMM_SELF, PETSC_ERR_FILE_UNEXPECTED,
+             "%s: %s has %d dimensions, expected 1 to 3 (rows x columns [x block])", path, obj, nd);
   *cols = 1;
   for (int d = 1; d < nd; d++) *cols *= (PetscInt)dims[d];
   if (H5Aexists(*dset, "rows") > 0) {
     PetscCall(ReadAttr(fid, path, obj, "rows", PETSC_INT, rows));
-    PetscCheck(*rows >= 0 && (hsize_t)*rows <= dims[0], PETSC_COMM_SELF, PETSC_ERR_FILE_UNEXPECTED, "%s: %s has %" PetscInt_FMT " rows by its attribute but %llu in the file (a damaged file)", path, obj, *rows, (unsigned long long)dims[0]);
+    PetscCheck(*rows >= 0 && (hsize_t)*rows <= dims[0], PETSC_COMM_SELF, PETSC_ERR_FILE_UNEXPECTED,
+               "%s: %s has %" PetscInt_FMT " rows by its attribute but %llu in the file (a damaged file)", path, obj,
+               *rows, (unsigned long long)dims[0]);
   } else *rows = (PetscInt)dims[0];
   PetscFunctionReturn(0);
 }
 
 /* rows first .. first + count - 1 of an open table into data (count x cols, allocated by the caller) */
-static PetscErrorCode TableRead(hid_t dset, const char *path, const char *obj, PetscInt first, PetscInt count, PetscInt cols, PetscReal data[])
+static PetscErrorCode TableRead(hid_t dset, const char *path, const char *obj, PetscInt first, PetscInt count,
+                                PetscInt cols, PetscReal data[])
 {
   hid_t   space, mem;
   hsize_t start[3] = {(hsize_t)first, 0, 0}, cnt[3], dims[3], n = (hsize_t)(count * cols);
@@ -1216,11 +1258,14 @@ static PetscErrorCode TableRead(hid_t dset, const char *path, const char *obj, P
   if (e >= 0) e = H5Dread(dset, H5T_NATIVE_DOUBLE, mem, space, H5P_DEFAULT, data);
   (void)H5Sclose(mem);
   (void)H5Sclose(space);
-  PetscCheck(e >= 0, PETSC_COMM_SELF, PETSC_ERR_FILE_UNEXPECTED, "%s: rows %" PetscInt_FMT " to %" PetscInt_FMT " of %s cannot be read (a damaged or truncated file)", path, first, first + count - 1, obj);
+  PetscCheck(e >= 0, PETSC_COMM_SELF, PETSC_ERR_FILE_UNEXPECTED,
+             "%s: rows %" PetscInt_FMT " to %" PetscInt_FMT " of %s cannot be read (a damaged or truncated file)", path,
+             first, first + count - 1, obj);
   PetscFunctionReturn(0);
 }
 
-PetscErrorCode IOReadTable(const char *path, const char *group, const char *name, PetscInt *rows, PetscInt *cols, PetscReal **data)
+PetscErrorCode IOReadTable(const char *path, const char *group, const char *name, PetscInt *rows, PetscInt *cols,
+                           PetscReal **data)
 {
   hid_t fid, dset;
   char  obj[PETSC_MAX_PATH_LEN];
@@ -1236,7 +1281,8 @@ PetscErrorCode IOReadTable(const char *path, const char *group, const char *name
   PetscFunctionReturn(0);
 }
 
-PetscErrorCode IOReadTableRow(const char *path, const char *group, const char *name, PetscInt k, PetscInt *rows, PetscInt *cols, PetscReal **data)
+PetscErrorCode IOReadTableRow(const char *path, const char *group, const char *name, PetscInt k, PetscInt *rows,
+                              PetscInt *cols, PetscReal **data)
 {
   hid_t fid, dset;
   char  obj[PETSC_MAX_PATH_LEN];
@@ -1245,7 +1291,8 @@ PetscErrorCode IOReadTableRow(const char *path, const char *group, const char *n
   PetscCall(OpenRead(path, &fid));
   PetscCall(PetscSNPrintf(obj, sizeof(obj), "%s/%s", group, name));
   PetscCall(TableOpen(fid, path, group, name, &dset, rows, cols));
-  PetscCheck(k >= 0 && k < *rows, PETSC_COMM_SELF, PETSC_ERR_FILE_UNEXPECTED, "%s: %s has %" PetscInt_FMT " rows, no row %" PetscInt_FMT, path, obj, *rows, k);
+  PetscCheck(k >= 0 && k < *rows, PETSC_COMM_SELF, PETSC_ERR_FILE_UNEXPECTED,
+             "%s: %s has %" PetscInt_FMT " rows, no row %" PetscInt_FMT, path, obj, *rows, k);
   PetscCall(PetscMalloc1(PetscMax(*cols, 1), data));
   PetscCall(TableRead(dset, path, obj, k, 1, *cols, *data));
   IOCallHDF5(H5Dclose(dset));
@@ -1269,40 +1316,56 @@ PetscErrorCode IOReadState(Filament fil, const char *spec, PetscReal R[], PetscR
   if (colon) {
     char     *end;
     long long val = strtoll(colon + 1, &end, 10);
-    PetscCheck(*end == '\0' && end != colon + 1, PETSC_COMM_SELF, PETSC_ERR_ARG_WRONG, "file:%s: the snapshot after ':' must be an integer", spec);
-    PetscCheck(val > PETSC_MIN_INT && val <= PETSC_MAX_INT, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "file:%s: snapshot %lld out of range", spec, val);
+    PetscCheck(*end == '\0' && end != colon + 1, PETSC_COMM_SELF, PETSC_ERR_ARG_WRONG,
+               "file:%s: the snapshot after ':' must be an integer", spec);
+    PetscCheck(val > PETSC_MIN_INT && val <= PETSC_MAX_INT, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE,
+               "file:%s: snapshot %lld out of range", spec, val);
     k      = (PetscInt)val;
     *colon = '\0';
   }
   PetscCall(OpenRead(path, &fid));
-  { /* the first of the groups that hold positions per row: an orbit's states, a trajectory's snapshots, a branch's points */
+  { /* the first of the groups that hold positions per row: an orbit's states, a trajectory's snapshots, a branch's
+       points */
     const char *groups[] = {"/orbit", "/trajectory", "/branch"};
     has                  = PETSC_FALSE;
     for (PetscInt g = 0; g < 3 && !has; g++) {
       PetscCall(HasObject(fid, groups[g], &has));
       if (has) PetscCall(PetscStrncpy(grp, groups[g], sizeof(grp)));
     }
-    PetscCheck(has, PETSC_COMM_SELF, PETSC_ERR_FILE_UNEXPECTED, "%s: none of /orbit, /trajectory, /branch found: not an orbitfind, orbitevolve or orbitcont file", path);
+    PetscCheck(has, PETSC_COMM_SELF, PETSC_ERR_FILE_UNEXPECTED,
+               "%s: none of /orbit, /trajectory, /branch found: not an orbitfind, orbitevolve or orbitcont file", path);
   }
   PetscCall(ReadAttr(fid, path, grp, "N", PETSC_INT, &Nf));
   PetscCall(ReadAttr(fid, path, grp, "dim", PETSC_INT, &dimf));
   PetscCall(FilamentGetBeads(fil, &N, &dim));
-  PetscCheck(Nf == N && dimf == dim, PETSC_COMM_SELF, PETSC_ERR_ARG_INCOMP, "%s has N = %" PetscInt_FMT ", dim = %" PetscInt_FMT " but this run has -N %" PetscInt_FMT " -dim %" PetscInt_FMT ": pass the file's -N/-dim", path, Nf, dimf, N, dim);
+  PetscCheck(Nf == N && dimf == dim, PETSC_COMM_SELF, PETSC_ERR_ARG_INCOMP,
+             "%s has N = %" PetscInt_FMT ", dim = %" PetscInt_FMT " but this run has -N %" PetscInt_FMT
+             " -dim %" PetscInt_FMT ": pass the file's -N/-dim",
+             path, Nf, dimf, N, dim);
   PetscCall(TableOpen(fid, path, grp, "positions", &dset, &rows, &cols));
-  PetscCheck(cols == N * dim, PETSC_COMM_SELF, PETSC_ERR_FILE_UNEXPECTED, "%s: %s/positions has %" PetscInt_FMT " values per row, expected %" PetscInt_FMT, path, grp, cols, N * dim);
+  PetscCheck(cols == N * dim, PETSC_COMM_SELF, PETSC_ERR_FILE_UNEXPECTED,
+             "%s: %s/positions has %" PetscInt_FMT " values per row, expected %" PetscInt_FMT, path, grp, cols,
+             N * dim);
   if (k == PETSC_MIN_INT) k = !strcmp(grp, "/orbit") ? 0 : rows - 1;
-  PetscCheck(k >= -rows && k < rows, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "file:%s: snapshot %" PetscInt_FMT " out of range [-%" PetscInt_FMT ", %" PetscInt_FMT ")", spec, k, rows, rows);
+  PetscCheck(k >= -rows && k < rows, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE,
+             "file:%s: snapshot %" PetscInt_FMT " out of range [-%" PetscInt_FMT ", %" PetscInt_FMT ")", spec, k, rows,
+             rows);
   if (k < 0) k += rows;
   PetscCall(PetscSNPrintf(obj, sizeof(obj), "%s/positions", grp));
   PetscCall(TableRead(dset, path, obj, k, 1, cols, R));
   IOCallHDF5(H5Dclose(dset));
-  for (PetscInt i = 0; i < cols; i++) PetscCheck(!PetscIsInfOrNanReal(R[i]), PETSC_COMM_SELF, PETSC_ERR_FILE_UNEXPECTED, "%s: row %" PetscInt_FMT " of %s/positions contains NaN or Inf", path, k, grp);
+  for (PetscInt i = 0; i < cols; i++)
+    PetscCheck(!PetscIsInfOrNanReal(R[i]), PETSC_COMM_SELF, PETSC_ERR_FILE_UNEXPECTED,
+               "%s: row %" PetscInt_FMT " of %s/positions contains NaN or Inf", path, k, grp);
   if (t) {
     *t = 0;
     if (!strcmp(grp, "/trajectory")) {
       PetscInt trows, one;
       PetscCall(TableOpen(fid, path, grp, "time", &dset, &trows, &one));
-      PetscCheck(one == 1 && trows > k, PETSC_COMM_SELF, PETSC_ERR_FILE_UNEXPECTED, "%s: %s/time has %" PetscInt_FMT " rows of %" PetscInt_FMT ", expected at least %" PetscInt_FMT " of 1", path, grp, trows, one, k + 1);
+      PetscCheck(one == 1 && trows > k, PETSC_COMM_SELF, PETSC_ERR_FILE_UNEXPECTED,
+                 "%s: %s/time has %" PetscInt_FMT " rows of %" PetscInt_FMT ", expected at least %" PetscInt_FMT
+                 " of 1",
+                 path, grp, trows, one, k + 1);
       PetscCall(TableRead(dset, path, "/trajectory/time", k, 1, 1, t));
       IOCallHDF5(H5Dclose(dset));
     }

@@ -127,8 +127,9 @@ static PetscErrorCode ProductsRefined(void *ctx, PetscBool linear)
   PetscCall(NewtonGetSNES(o->newton, &snes));
   PetscCall(SNESGetConvergedReason(snes, &reason));
   PetscCall(StrobeGetDerivativeStep(o->strobe, &h));
-  PetscCall(PetscInfo(snes, "%s: products now central at relative step %g, stage %" PetscInt_FMT " again from the best iterate\n",
-                      SNESConvergedReasons[reason], (double)h, o->stage));
+  PetscCall(PetscInfo(
+      snes, "%s: products now central at relative step %g, stage %" PetscInt_FMT " again from the best iterate\n",
+      SNESConvergedReasons[reason], (double)h, o->stage));
   o->info.fd_refinements++;
   PetscFunctionReturn(0);
 }
@@ -190,14 +191,27 @@ PetscErrorCode OrbitSetFromOptions(Orbit o)
   o->ndefl_files = 16;
   PetscOptionsBegin(PETSC_COMM_SELF, o->prefix, "Periodic orbit (Newton-Krylov)", "Orbit");
   PetscCall(OFOptionsReal("-rtol", "Converged when |F^p(x) - x| <= rtol |x| (> 0)", "", o->rtol, &o->rtol, NULL));
-  PetscCall(OFOptionsReal("-atol", "... or when |F^p(x) - x| <= atol, for the straight orbit x = 0 (> 0; default 1e-10 times the number of unknowns)", "", o->atol, &o->atol, NULL));
-  PetscCall(OFOptionsString("-guess", "Initial guess: evolve:<n periods>, file:<path.h5>[:row], mode:<k> or straight", "", o->guess, guess, sizeof(guess), &flg));
+  PetscCall(OFOptionsReal("-atol",
+                          "... or when |F^p(x) - x| <= atol, for the straight orbit x = 0 (> 0; default 1e-10 times "
+                          "the number of unknowns)",
+                          "", o->atol, &o->atol, NULL));
+  PetscCall(OFOptionsString("-guess", "Initial guess: evolve:<n periods>, file:<path.h5>[:row], mode:<k> or straight",
+                            "", o->guess, guess, sizeof(guess), &flg));
   if (flg) PetscCall(PetscStrncpy(o->guess, guess, sizeof(o->guess)));
-  PetscCall(OFOptionsReal("-guess_amplitude", "Curvature amplitude (1/L) of a mode:<k> guess", "", o->guess_amp, &o->guess_amp, NULL));
-  PetscCall(PetscOptionsBool("-adapt_tol", "Newton in stages of map accuracy: integrator rtol 1e-7, 1e-9 (each only if > 10x looser than the requested), then the requested one", "", o->adapt_tol, &o->adapt_tol, NULL));
-  PetscCall(OFOptionsInt("-stagnation", "Stop Newton when this many iterations reduced the residual less than 2x (>= 0; 0: never)", "", o->stagnation, &o->stagnation, NULL));
-  PetscCall(PetscOptionsBool("-error_budget", "Estimate the map error at the orbit by one map at integrator rtol/100", "", o->error_budget, &o->error_budget, NULL));
-  PetscCall(OFOptionsStringArray("-deflate", "Comma-separated orbit files whose orbits are deflated (a new solve avoids them)", "", o->defl_files, &o->ndefl_files, &flg));
+  PetscCall(OFOptionsReal("-guess_amplitude", "Curvature amplitude (1/L) of a mode:<k> guess", "", o->guess_amp,
+                          &o->guess_amp, NULL));
+  PetscCall(PetscOptionsBool("-adapt_tol",
+                             "Newton in stages of map accuracy: integrator rtol 1e-7, 1e-9 (each only if > 10x looser "
+                             "than the requested), then the requested one",
+                             "", o->adapt_tol, &o->adapt_tol, NULL));
+  PetscCall(OFOptionsInt("-stagnation",
+                         "Stop Newton when this many iterations reduced the residual less than 2x (>= 0; 0: never)", "",
+                         o->stagnation, &o->stagnation, NULL));
+  PetscCall(PetscOptionsBool("-error_budget", "Estimate the map error at the orbit by one map at integrator rtol/100",
+                             "", o->error_budget, &o->error_budget, NULL));
+  PetscCall(OFOptionsStringArray("-deflate",
+                                 "Comma-separated orbit files whose orbits are deflated (a new solve avoids them)", "",
+                                 o->defl_files, &o->ndefl_files, &flg));
   PetscOptionsEnd();
   if (!flg) o->ndefl_files = 0;
   {
@@ -304,7 +318,10 @@ static PetscErrorCode OrbitGuessPhase(Orbit o, const char *spec, PetscInt nper, 
   PetscCall(PhaseSetMaxPeriod(ph, qmax));
   PetscCall(PhaseClassify(ph, nper, 1, N - 2, kappa, NULL, NULL, &r));
   PetscCall(PhaseDestroy(&ph));
-  PetscCall(PetscSNPrintf(o->guess_note, sizeof(o->guess_note), "free evolution over %" PetscInt_FMT " periods ends %s (|kappa|_2 %.3g/L), return error at lag 1..%" PetscInt_FMT ":", nper, PhaseTypes[r.phase], (double)r.amplitude, qmax));
+  PetscCall(PetscSNPrintf(o->guess_note, sizeof(o->guess_note),
+                          "free evolution over %" PetscInt_FMT
+                          " periods ends %s (|kappa|_2 %.3g/L), return error at lag 1..%" PetscInt_FMT ":",
+                          nper, PhaseTypes[r.phase], (double)r.amplitude, qmax));
   for (PetscInt q = 1; q <= qmax; q++) {
     PetscCall(PetscStrlen(o->guess_note, &l));
     PetscCall(PetscSNPrintf(o->guess_note + l, sizeof(o->guess_note) - l, " %.2g", (double)r.ret[q - 1]));
@@ -312,8 +329,13 @@ static PetscErrorCode OrbitGuessPhase(Orbit o, const char *spec, PetscInt nper, 
   if (r.phase != PHASE_STRAIGHT && r.period > 0 && o->p % r.period) {
     const PetscInt lp = PetscMin(o->p, qmax); /* the lag of the requested period, or the longest one looked at */
     o->guess_period   = r.period;
-    PetscCall(PetscPrintf(PETSC_COMM_SELF, "Warning: -orbit_guess %s: the free evolution has settled on period %" PetscInt_FMT " (return error %.2g at lag %" PetscInt_FMT ", %.2g at lag %" PetscInt_FMT "), which does not divide -p %" PetscInt_FMT ": no orbit of period %" PetscInt_FMT " need be near it, and Newton may wander; -p %" PetscInt_FMT " starts next to one\n", spec, r.period,
-                          (double)r.ret[r.period - 1], r.period, (double)r.ret[lp - 1], lp, o->p, o->p, r.period));
+    PetscCall(PetscPrintf(PETSC_COMM_SELF,
+                          "Warning: -orbit_guess %s: the free evolution has settled on period %" PetscInt_FMT
+                          " (return error %.2g at lag %" PetscInt_FMT ", %.2g at lag %" PetscInt_FMT
+                          "), which does not divide -p %" PetscInt_FMT ": no orbit of period %" PetscInt_FMT
+                          " need be near it, and Newton may wander; -p %" PetscInt_FMT " starts next to one\n",
+                          spec, r.period, (double)r.ret[r.period - 1], r.period, (double)r.ret[lp - 1], lp, o->p, o->p,
+                          r.period));
   }
   PetscFunctionReturn(0);
 }
@@ -363,7 +385,11 @@ static PetscErrorCode GuessFromString(Orbit o, const char *spec, PetscReal R[], 
   } else if (!strncmp(spec, "file:", 5)) {
     PetscReal t;
     IOCallOption("-orbit_guess", IOReadState(o->fil, spec + 5, R, &t, NULL, 0));
-    if (PetscAbsReal(t / T - PetscFloorReal(t / T + 0.5)) > 1e-9) PetscCall(PetscPrintf(PETSC_COMM_SELF, "Warning: -orbit_guess %s is at t = %g, not a multiple of the period; its forcing phase is ignored\n", spec, (double)t));
+    if (PetscAbsReal(t / T - PetscFloorReal(t / T + 0.5)) > 1e-9)
+      PetscCall(PetscPrintf(
+          PETSC_COMM_SELF,
+          "Warning: -orbit_guess %s is at t = %g, not a multiple of the period; its forcing phase is ignored\n", spec,
+          (double)t));
     PetscCall(StrobeFromPositions(o->strobe, R, x));
   } else if (!strncmp(spec, "mode:", 5)) {
     char          *end;
@@ -388,7 +414,9 @@ static PetscErrorCode GuessFromString(Orbit o, const char *spec, PetscReal R[], 
     PetscCall(FilamentFromCurvature(o->fil, kappa, R));
     PetscCall(StrobeFromPositions(o->strobe, R, x));
     PetscCall(PetscFree(kappa));
-  } else SETERRQ(PETSC_COMM_SELF, PETSC_ERR_ARG_WRONG, "-orbit_guess %s: must be evolve:<n>, file:<path.h5>[:row], mode:<k> or straight", spec);
+  } else
+    SETERRQ(PETSC_COMM_SELF, PETSC_ERR_ARG_WRONG,
+            "-orbit_guess %s: must be evolve:<n>, file:<path.h5>[:row], mode:<k> or straight", spec);
   PetscFunctionReturn(0);
 }
 
@@ -473,7 +501,8 @@ PetscErrorCode OrbitSolve(Orbit o)
   PetscCall(StrobeGetTangentCounts(o->strobe, &tan0, &lin0));
   PetscCall(StrobeGetAccuracy(o->strobe, &rtol, &atol));
   PetscCall(NewtonGetSNES(o->newton, &snes));
-  PetscCall(SNESSetConvergenceHistory(snes, o->hist, o->hist_its, 256, PETSC_FALSE)); /* one history per solve, all stages */
+  PetscCall(
+      SNESSetConvergenceHistory(snes, o->hist, o->hist_its, 256, PETSC_FALSE)); /* one history per solve, all stages */
   /* Stages of map accuracy (inexact Newton in the map too): far from the orbit the map need not be accurate to
      1e-10. Stage i integrates at rtol_i (1e-7, 1e-9) and stops at |N|/|x| <= 1e3 rtol_i (rodas5p's map error is
      60-100 rtol at N = 256, 640 rtol at N = 64, ~1e3 rtol at N = 32, bench/RESULTS.md). A stage runs only when it is
@@ -661,63 +690,113 @@ static PetscErrorCode OrbitDiagnosis(Orbit o, char *buf, size_t len)
   PetscCall(SNESGetTolerances(snes, NULL, NULL, NULL, &maxit, NULL));
   PetscCall(SNESGetConvergenceHistory(snes, &h, NULL, &nh));
   stagnant = (PetscBool)(nh >= 3 && h[nh - 1] > 0.1 * h[nh - 3]);
-  if (trial_failures && r == SNES_DIVERGED_LINE_SEARCH) r = SNES_DIVERGED_FUNCTION_DOMAIN; /* the line search failed because of it */
+  if (trial_failures && r == SNES_DIVERGED_LINE_SEARCH)
+    r = SNES_DIVERGED_FUNCTION_DOMAIN; /* the line search failed because of it */
   switch (r) {
   case SNES_DIVERGED_FUNCTION_DOMAIN:
-    PetscCall(PetscSNPrintf(buf, len, "the map could not be evaluated at a Newton trial point (%" PetscInt_FMT " failure(s); the last: %s). The Newton step left the region where the integration succeeds: damp it (-snes_linesearch_type bt -snes_linesearch_damping 0.5, or -snes_type newtontr), start closer (-orbit_guess evolve:<more periods>), or change the integrator setting the message names", trial_failures, trial_failure));
+    PetscCall(
+        PetscSNPrintf(buf, len,
+                      "the map could not be evaluated at a Newton trial point (%" PetscInt_FMT
+                      " failure(s); the last: %s). The Newton step left the region where the integration succeeds: "
+                      "damp it (-snes_linesearch_type bt -snes_linesearch_damping 0.5, or -snes_type newtontr), start "
+                      "closer (-orbit_guess evolve:<more periods>), or change the integrator setting the message names",
+                      trial_failures, trial_failure));
     break;
   case SNES_DIVERGED_LINEAR_SOLVE:
-    PetscCall(PetscSNPrintf(buf, len, "GMRES did not solve the Newton system (KSP %s after %" PetscInt_FMT " iterations%s). D F^p - I is near-singular or its frozen-step derivative is noisy or inconsistent: tighten -integ_ts_rtol, try another -orbit_fd_h / -orbit_fd_h_min, raise -ksp_max_it / -ksp_gmres_restart or loosen -ksp_rtol; near a straight orbit use -orbit_space curvature", KSPConvergedReasons[kr], kits,
-                            kr == KSP_DIVERGED_BREAKDOWN || kr == KSP_DIVERGED_BREAKDOWN_BICG ? ": GMRES broke down, the Krylov space stopped growing" : (kr == KSP_DIVERGED_ITS ? ": the iteration limit -ksp_max_it was reached" : "")));
+    PetscCall(PetscSNPrintf(
+        buf, len,
+        "GMRES did not solve the Newton system (KSP %s after %" PetscInt_FMT
+        " iterations%s). D F^p - I is near-singular or its frozen-step derivative is noisy or inconsistent: tighten "
+        "-integ_ts_rtol, try another -orbit_fd_h / -orbit_fd_h_min, raise -ksp_max_it / -ksp_gmres_restart or loosen "
+        "-ksp_rtol; near a straight orbit use -orbit_space curvature",
+        KSPConvergedReasons[kr], kits,
+        kr == KSP_DIVERGED_BREAKDOWN || kr == KSP_DIVERGED_BREAKDOWN_BICG
+            ? ": GMRES broke down, the Krylov space stopped growing"
+            : (kr == KSP_DIVERGED_ITS ? ": the iteration limit -ksp_max_it was reached" : "")));
     break;
   case SNES_DIVERGED_LOCAL_MIN:
     if (stagnated) {
-      PetscCall(PetscSNPrintf(buf, len, "stagnation: stopped early, the last -orbit_stagnation %" PetscInt_FMT " Newton iterations reduced |F^p(x) - x| less than 2x (last residual %.3e, best %.3e). The residual sits at the map's noise floor or Newton is lost: tighten -integ_ts_rtol, loosen -orbit_rtol, or try another guess (-orbit_stagnation 0 never stops)", o->stagnation, nh ? (double)h[nh - 1] : -1.0, (double)best));
+      PetscCall(PetscSNPrintf(buf, len,
+                              "stagnation: stopped early, the last -orbit_stagnation %" PetscInt_FMT
+                              " Newton iterations reduced |F^p(x) - x| less than 2x (last residual %.3e, best %.3e). "
+                              "The residual sits at the map's noise floor or Newton is lost: tighten -integ_ts_rtol, "
+                              "loosen -orbit_rtol, or try another guess (-orbit_stagnation 0 never stops)",
+                              o->stagnation, nh ? (double)h[nh - 1] : -1.0, (double)best));
       break;
     }
     /* fall through */
   case SNES_DIVERGED_LINE_SEARCH:
   case SNES_DIVERGED_TR_DELTA:
-    PetscCall(PetscSNPrintf(buf, len, "stagnation: the Newton direction no longer reduces |F^p(x) - x| (last residual %.3e). The map is too inaccurate for -orbit_rtol %g, or the guess is outside the orbit's basin: tighten -integ_ts_rtol, loosen -orbit_rtol, try -snes_type newtontr, or another guess", nh ? (double)h[nh - 1] : -1.0, (double)o->rtol));
+    PetscCall(PetscSNPrintf(buf, len,
+                            "stagnation: the Newton direction no longer reduces |F^p(x) - x| (last residual %.3e). The "
+                            "map is too inaccurate for -orbit_rtol %g, or the guess is outside the orbit's basin: "
+                            "tighten -integ_ts_rtol, loosen -orbit_rtol, try -snes_type newtontr, or another guess",
+                            nh ? (double)h[nh - 1] : -1.0, (double)o->rtol));
     break;
   case SNES_DIVERGED_MAX_IT:
-    PetscCall(PetscSNPrintf(buf, len, "no convergence in -snes_max_it %" PetscInt_FMT " Newton iterations (last residual %.3e)%s", maxit, nh ? (double)h[nh - 1] : -1.0,
-                            stagnant ? ": stagnation, the residual fell less than 10x over the last 2 iterations; the map is too inaccurate for -orbit_rtol or the guess is outside the basin: tighten -integ_ts_rtol, loosen -orbit_rtol, or try another guess" : ": Newton was still converging; raise -snes_max_it"));
+    PetscCall(PetscSNPrintf(buf, len,
+                            "no convergence in -snes_max_it %" PetscInt_FMT " Newton iterations (last residual %.3e)%s",
+                            maxit, nh ? (double)h[nh - 1] : -1.0,
+                            stagnant ? ": stagnation, the residual fell less than 10x over the last 2 iterations; the "
+                                       "map is too inaccurate for -orbit_rtol or the guess is outside the basin: "
+                                       "tighten -integ_ts_rtol, loosen -orbit_rtol, or try another guess"
+                                     : ": Newton was still converging; raise -snes_max_it"));
     break;
   case SNES_DIVERGED_DTOL:
-    PetscCall(PetscSNPrintf(buf, len, "divergence: the residual grew beyond -snes_divergence_tolerance times the first (last %.3e). The guess is too far from an orbit: start closer (-orbit_guess evolve:<more periods> or file:), or damp the steps (-snes_type newtontr)", nh ? (double)h[nh - 1] : -1.0));
+    PetscCall(PetscSNPrintf(buf, len,
+                            "divergence: the residual grew beyond -snes_divergence_tolerance times the first (last "
+                            "%.3e). The guess is too far from an orbit: start closer (-orbit_guess evolve:<more "
+                            "periods> or file:), or damp the steps (-snes_type newtontr)",
+                            nh ? (double)h[nh - 1] : -1.0));
     break;
   case SNES_DIVERGED_FNORM_NAN:
-    PetscCall(PetscSNPrintf(buf, len, "the residual became NaN or Inf; the map at the trial point is not finite: damp the steps (-snes_type newtontr) or start closer"));
+    PetscCall(PetscSNPrintf(buf, len,
+                            "the residual became NaN or Inf; the map at the trial point is not finite: damp the steps "
+                            "(-snes_type newtontr) or start closer"));
     break;
   default:
-    PetscCall(PetscSNPrintf(buf, len, "SNES stopped with %s (last residual %.3e)", SNESConvergedReasons[r], nh ? (double)h[nh - 1] : -1.0));
+    PetscCall(PetscSNPrintf(buf, len, "SNES stopped with %s (last residual %.3e)", SNESConvergedReasons[r],
+                            nh ? (double)h[nh - 1] : -1.0));
   }
   {
     StrobeSpace sp;
     PetscBool   straight;
     PetscCall(StrobeGetSpace(o->strobe, &sp));
     PetscCall(PetscStrcmp(o->guess, "straight", &straight));
-    if (straight && sp == STROBE_SPACE_CURVATURE) { /* x = 0 is an orbit exactly: its map is amplified integration noise */
+    if (straight &&
+        sp == STROBE_SPACE_CURVATURE) { /* x = 0 is an orbit exactly: its map is amplified integration noise */
       size_t l;
       PetscCall(PetscStrlen(buf, &l));
-      PetscCall(PetscSNPrintf(buf + l, len - l, ". The straight orbit (x = 0 in curvature space) is an orbit exactly, whatever the residual: a very unstable one maps x = 0 to integration noise amplified by its multipliers. To take its multipliers, accept x = 0 with -orbit_atol above that residual and -orbit_adapt_tol 0 (bench/straight_dense.sh)"));
+      PetscCall(PetscSNPrintf(
+          buf + l, len - l,
+          ". The straight orbit (x = 0 in curvature space) is an orbit exactly, whatever the residual: a very unstable "
+          "one maps x = 0 to integration noise amplified by its multipliers. To take its multipliers, accept x = 0 "
+          "with -orbit_atol above that residual and -orbit_adapt_tol 0 (bench/straight_dense.sh)"));
     }
     if (o->guess_period) {
       size_t l;
       PetscCall(PetscStrlen(buf, &l));
-      PetscCall(PetscSNPrintf(buf + l, len - l, ". The guess's free evolution had settled on period %" PetscInt_FMT ", which does not divide -p %" PetscInt_FMT ": try -p %" PetscInt_FMT, o->guess_period, o->p, o->guess_period));
+      PetscCall(PetscSNPrintf(buf + l, len - l,
+                              ". The guess's free evolution had settled on period %" PetscInt_FMT
+                              ", which does not divide -p %" PetscInt_FMT ": try -p %" PetscInt_FMT,
+                              o->guess_period, o->p, o->guess_period));
     }
   }
   if (o->info.fd_refinements) {
     size_t l;
     PetscCall(PetscStrlen(buf, &l));
-    PetscCall(PetscSNPrintf(buf + l, len - l, ". This was with the products' step refined %" PetscInt_FMT " time(s), to %g relative (central; floor -orbit_fd_h_min)", o->info.fd_refinements, (double)h_now));
+    PetscCall(PetscSNPrintf(buf + l, len - l,
+                            ". This was with the products' step refined %" PetscInt_FMT
+                            " time(s), to %g relative (central; floor -orbit_fd_h_min)",
+                            o->info.fd_refinements, (double)h_now));
   }
   if (o->states_unevaluated) {
     size_t l;
     PetscCall(PetscStrlen(buf, &l));
-    PetscCall(PetscSNPrintf(buf + l, len - l, ". The map could not be evaluated at the best iterate at the final tolerance (%s): its residual is the solver's, every state row is the best iterate", o->map_failure));
+    PetscCall(PetscSNPrintf(buf + l, len - l,
+                            ". The map could not be evaluated at the best iterate at the final tolerance (%s): its "
+                            "residual is the solver's, every state row is the best iterate",
+                            o->map_failure));
   }
   PetscFunctionReturn(0);
 }
@@ -739,20 +818,40 @@ PetscErrorCode OrbitView(Orbit o, PetscViewer v)
   PetscCall(IntegratorGetStats(in, &st));
   /* A curvature fixed point whose filament returns turned solves the paper's reset map only: say so first, and keep
      "CONVERGED" alone for periodic orbits of the filament. */
-  reset = (PetscBool)(space == STROBE_SPACE_CURVATURE && info->converged && PetscAbsReal(info->rotation) > STAB_TURN_TOL);
+  reset =
+      (PetscBool)(space == STROBE_SPACE_CURVATURE && info->converged && PetscAbsReal(info->rotation) > STAB_TURN_TOL);
   if (reset)
-    PetscCall(PetscViewerASCIIPrintf(v, "Fixed point of the curvature (reset) map, NOT a periodic orbit of the filament: it returns turned by %.2e rad over %" PetscInt_FMT " period(s); -orbit_space shape finds the filament's orbits\n", (double)info->rotation, o->p));
-  PetscCall(PetscViewerASCIIPrintf(v, "Orbit (period %" PetscInt_FMT ", %s space, %" PetscInt_FMT " unknowns, guess %s%s):\n", o->p, StrobeSpaces[space], o->m, o->guess, o->ndefl ? ", deflated" : ""));
+    PetscCall(PetscViewerASCIIPrintf(v,
+                                     "Fixed point of the curvature (reset) map, NOT a periodic orbit of the filament: "
+                                     "it returns turned by %.2e rad over %" PetscInt_FMT
+                                     " period(s); -orbit_space shape finds the filament's orbits\n",
+                                     (double)info->rotation, o->p));
+  PetscCall(
+      PetscViewerASCIIPrintf(v, "Orbit (period %" PetscInt_FMT ", %s space, %" PetscInt_FMT " unknowns, guess %s%s):\n",
+                             o->p, StrobeSpaces[space], o->m, o->guess, o->ndefl ? ", deflated" : ""));
   {
     char tan[96] = "";
-    if (info->tangents) PetscCall(PetscSNPrintf(tan, sizeof(tan), ", %" PetscInt_FMT " tangent products, %" PetscInt_FMT " linearizations replayed", info->tangents, info->linearizations));
-    PetscCall(PetscViewerASCIIPrintf(v, "  %s: %s after %" PetscInt_FMT " Newton and %" PetscInt_FMT " GMRES iterations, %" PetscInt_FMT " map evaluations%s, %.2f s\n", reset ? "CONVERGED TO A RESET-MAP FIXED POINT" : (info->converged ? "CONVERGED" : "NOT CONVERGED"), SNESConvergedReasons[info->reason], info->newton, info->gmres, info->maps, tan, (double)info->wall));
+    if (info->tangents)
+      PetscCall(PetscSNPrintf(tan, sizeof(tan),
+                              ", %" PetscInt_FMT " tangent products, %" PetscInt_FMT " linearizations replayed",
+                              info->tangents, info->linearizations));
+    PetscCall(PetscViewerASCIIPrintf(
+        v,
+        "  %s: %s after %" PetscInt_FMT " Newton and %" PetscInt_FMT " GMRES iterations, %" PetscInt_FMT
+        " map evaluations%s, %.2f s\n",
+        reset ? "CONVERGED TO A RESET-MAP FIXED POINT" : (info->converged ? "CONVERGED" : "NOT CONVERGED"),
+        SNESConvergedReasons[info->reason], info->newton, info->gmres, info->maps, tan, (double)info->wall));
   }
   if (o->guess_note[0]) PetscCall(PetscViewerASCIIPrintf(v, "  guess: %s\n", o->guess_note));
   if (info->fd_refinements) {
     PetscReal h;
     PetscCall(StrobeGetDerivativeStep(o->strobe, &h));
-    PetscCall(PetscViewerASCIIPrintf(v, "  Newton failed on the products D F^p v %" PetscInt_FMT " time(s) (GMRES failed or Newton stalled): their step was refined to %g relative, central differences (-orbit_fd_h, -orbit_fd_h_min), and Newton went on from the best iterate\n", info->fd_refinements, (double)h));
+    PetscCall(PetscViewerASCIIPrintf(
+        v,
+        "  Newton failed on the products D F^p v %" PetscInt_FMT
+        " time(s) (GMRES failed or Newton stalled): their step was refined to %g relative, central differences "
+        "(-orbit_fd_h, -orbit_fd_h_min), and Newton went on from the best iterate\n",
+        info->fd_refinements, (double)h));
   }
   if (!info->converged) {
     char diag[2048];
@@ -763,14 +862,30 @@ PetscErrorCode OrbitView(Orbit o, PetscViewer v)
   PetscCall(SNESGetConvergenceHistory(snes, &h, NULL, &nh));
   PetscCall(PetscViewerASCIIPrintf(v, "  residual history |F^p(x) - x|:"));
   for (PetscInt k = 0; k < nh; k++) PetscCall(PetscViewerASCIIPrintf(v, " %.3e", (double)h[k]));
-  PetscCall(PetscViewerASCIIPrintf(v, "\n  residual re-evaluated outside the solver: %.3e absolute, %.3e relative to |x| = %.4e\n", (double)info->residual, (double)(info->residual / PetscMax(info->xnorm, PETSC_SMALL)), (double)info->xnorm));
+  PetscCall(PetscViewerASCIIPrintf(
+      v, "\n  residual re-evaluated outside the solver: %.3e absolute, %.3e relative to |x| = %.4e\n",
+      (double)info->residual, (double)(info->residual / PetscMax(info->xnorm, PETSC_SMALL)), (double)info->xnorm));
   if (info->map_error >= 0)
-    PetscCall(PetscViewerASCIIPrintf(v, "  error budget: map error at the orbit ~%.3e (%.3e relative; from a map at rtol/100), Newton residual %.3e: %s\n", (double)info->map_error, (double)(info->map_error / PetscMax(info->xnorm, PETSC_SMALL)), (double)info->residual,
-                                     info->residual <= info->map_error ? "the orbit's accuracy is limited by the map, not by Newton" : "the orbit's accuracy is limited by the Newton residual"));
-  if (info->minimal_period < o->p) PetscCall(PetscViewerASCIIPrintf(v, "  NOTE: this orbit has period %" PetscInt_FMT ", a divisor of the requested %" PetscInt_FMT "\n", info->minimal_period, o->p));
-  PetscCall(PetscViewerASCIIPrintf(v, "  max |kappa| %.4e (1/L), max bending energy %.4e, max bond strain %.3e\n", (double)info->kappa_max, (double)info->energy_bend, (double)info->strain_max));
-  PetscCall(PetscViewerASCIIPrintf(v, "  net rotation over %" PetscInt_FMT " periods %.4e rad, net centroid displacement (%.4e, %.4e) L\n", o->p, (double)info->rotation, (double)info->displacement[0], (double)info->displacement[1]));
-  PetscCall(PetscViewerASCIIPrintf(v, "  integrator totals: %" PetscInt_FMT " steps, %" PetscInt_FMT " RHS, %" PetscInt_FMT " Jacobians, %" PetscInt_FMT " linear solves\n", st.steps, st.rhs, st.jac, st.solves));
+    PetscCall(PetscViewerASCIIPrintf(
+        v,
+        "  error budget: map error at the orbit ~%.3e (%.3e relative; from a map at rtol/100), Newton residual %.3e: "
+        "%s\n",
+        (double)info->map_error, (double)(info->map_error / PetscMax(info->xnorm, PETSC_SMALL)), (double)info->residual,
+        info->residual <= info->map_error ? "the orbit's accuracy is limited by the map, not by Newton"
+                                          : "the orbit's accuracy is limited by the Newton residual"));
+  if (info->minimal_period < o->p)
+    PetscCall(PetscViewerASCIIPrintf(
+        v, "  NOTE: this orbit has period %" PetscInt_FMT ", a divisor of the requested %" PetscInt_FMT "\n",
+        info->minimal_period, o->p));
+  PetscCall(PetscViewerASCIIPrintf(v, "  max |kappa| %.4e (1/L), max bending energy %.4e, max bond strain %.3e\n",
+                                   (double)info->kappa_max, (double)info->energy_bend, (double)info->strain_max));
+  PetscCall(PetscViewerASCIIPrintf(
+      v, "  net rotation over %" PetscInt_FMT " periods %.4e rad, net centroid displacement (%.4e, %.4e) L\n", o->p,
+      (double)info->rotation, (double)info->displacement[0], (double)info->displacement[1]));
+  PetscCall(PetscViewerASCIIPrintf(v,
+                                   "  integrator totals: %" PetscInt_FMT " steps, %" PetscInt_FMT " RHS, %" PetscInt_FMT
+                                   " Jacobians, %" PetscInt_FMT " linear solves\n",
+                                   st.steps, st.rhs, st.jac, st.solves));
   PetscFunctionReturn(0);
 }
 
@@ -802,7 +917,8 @@ PetscErrorCode OrbitWrite(Orbit o, IOFile f)
   PetscCall(IOWriteAttributeInt(f, "/orbit", "periods", o->p));
   PetscCall(IOWriteAttributeInt(f, "/orbit", "minimal_period", o->info.minimal_period));
   PetscCall(IOWriteAttributeString(f, "/orbit", "space", StrobeSpaces[space]));
-  PetscCall(IOWriteAttributeString(f, "/orbit", "status", o->info.converged ? "converged" : "not converged (best iterate)"));
+  PetscCall(
+      IOWriteAttributeString(f, "/orbit", "status", o->info.converged ? "converged" : "not converged (best iterate)"));
   PetscCall(IOWriteAttributeString(f, "/orbit", "snes_reason", SNESConvergedReasons[o->info.reason]));
   if (!o->info.converged) {
     char diag[2048];
@@ -810,7 +926,8 @@ PetscErrorCode OrbitWrite(Orbit o, IOFile f)
     PetscCall(IOWriteAttributeString(f, "/orbit", "diagnosis", diag));
   }
   PetscCall(IOWriteAttributeReal(f, "/orbit", "residual", o->info.residual));
-  PetscCall(IOWriteAttributeReal(f, "/orbit", "residual_relative", o->info.residual / PetscMax(o->info.xnorm, PETSC_SMALL)));
+  PetscCall(
+      IOWriteAttributeReal(f, "/orbit", "residual_relative", o->info.residual / PetscMax(o->info.xnorm, PETSC_SMALL)));
   PetscCall(IOWriteAttributeInt(f, "/orbit", "newton_iterations", o->info.newton));
   PetscCall(IOWriteAttributeInt(f, "/orbit", "gmres_iterations", o->info.gmres));
   PetscCall(IOWriteAttributeInt(f, "/orbit", "map_evaluations", o->info.maps));

@@ -7,9 +7,10 @@
 #include <private/options.h>
 #include <private/program.h>
 
-static const char help[] = "orbitcont: continuation of periodic orbits of an elastic filament in mu, with bifurcations.\n"
-                           "  orbitcont -p 1 -mu 1e5 -orbit_guess straight -cont_mu_max 1e6 -o branch.h5\n"
-                           "  mpiexec -n 2 orbitcont -cont_starts straight,evolve:20 -o branch.h5   (branch-0.h5, branch-1.h5)\n";
+static const char help[] =
+    "orbitcont: continuation of periodic orbits of an elastic filament in mu, with bifurcations.\n"
+    "  orbitcont -p 1 -mu 1e5 -orbit_guess straight -cont_mu_max 1e6 -o branch.h5\n"
+    "  mpiexec -n 2 orbitcont -cont_starts straight,evolve:20 -o branch.h5   (branch-0.h5, branch-1.h5)\n";
 
 /* path.h5 -> path-<i>.h5 */
 static PetscErrorCode OutputName(const char *out, PetscInt i, PetscInt nstarts, char *path, size_t len)
@@ -40,10 +41,12 @@ static PetscErrorCode StopContinuation(void *ctx, int sig)
   PetscFunctionBeginUser;
   PetscCall(ContinuationGetOutput(cont, &path, &fell));
   PetscCall(ContinuationGetPointCount(cont, &n));
-  PetscCheck(n > 0, PETSC_COMM_SELF, PETSC_ERR_SIG, "interrupted by %s in a Newton iteration or linear solve, before the branch's first point: %s not written",
+  PetscCheck(n > 0, PETSC_COMM_SELF, PETSC_ERR_SIG,
+             "interrupted by %s in a Newton iteration or linear solve, before the branch's first point: %s not written",
              IOSignalName(sig), path);
   SETERRQ(PETSC_COMM_SELF, PETSC_ERR_SIG,
-          "interrupted by %s in a Newton iteration or linear solve: %s holds the branch's %" PetscInt_FMT " points so far (go on with -cont_restart %s:%" PetscInt_FMT ")",
+          "interrupted by %s in a Newton iteration or linear solve: %s holds the branch's %" PetscInt_FMT
+          " points so far (go on with -cont_restart %s:%" PetscInt_FMT ")",
           IOSignalName(sig), path, n, path, n - 1);
 }
 
@@ -82,22 +85,30 @@ static int ProgramMain(int argc, char **argv, void *ctx)
   PetscFunctionBeginUser;
   PetscCall(SlepcInitialize(&argc, &argv, NULL, help));
   PetscCall(IOPushProgramErrorHandler("orbitcont")); /* one line for a bad option or file */
-  setvbuf(stdout, NULL, _IOLBF, 0); /* a run's report reaches a redirected log line by line: runs take hours and may be killed (a time limit), and block buffering lost the whole report */
+  setvbuf(stdout, NULL, _IOLBF, 0); /* a run's report reaches a redirected log line by line: runs take hours and may be
+                                       killed (a time limit), and block buffering lost the whole report */
   PetscCallMPI(MPI_Comm_rank(PETSC_COMM_WORLD, &rank));
   PetscCallMPI(MPI_Comm_size(PETSC_COMM_WORLD, &size));
   PetscOptionsBegin(PETSC_COMM_WORLD, NULL, "orbitcont", "");
   PetscCall(OFOptionsInt("-p", "Period of the orbits in forcing periods (>= 1)", "StrobeSetPeriods", p, &p, NULL));
-  PetscCall(OFOptionsString("-o", "Output HDF5 file of the branch (rewritten after every point)", "", out, out, sizeof(out), NULL));
+  PetscCall(OFOptionsString("-o", "Output HDF5 file of the branch (rewritten after every point)", "", out, out,
+                            sizeof(out), NULL));
   PetscCall(PetscOptionsBool("-o_overwrite", "Replace an existing output file", "", overwrite, &overwrite, NULL));
-  PetscCall(OFOptionsString("-cont_restart", "Continue from point k of a branch file: <branch.h5>:<k>", "", restart, restart, sizeof(restart), &has_restart));
-  PetscCall(OFOptionsStringArray("-cont_starts", "Several starts (orbit guesses, as -orbit_guess), one branch each, spread over the MPI ranks", "", starts, &nstarts, &has_starts));
+  PetscCall(OFOptionsString("-cont_restart", "Continue from point k of a branch file: <branch.h5>:<k>", "", restart,
+                            restart, sizeof(restart), &has_restart));
+  PetscCall(OFOptionsStringArray(
+      "-cont_starts", "Several starts (orbit guesses, as -orbit_guess), one branch each, spread over the MPI ranks", "",
+      starts, &nstarts, &has_starts));
   PetscCall(PetscOptionsBool("-quiet", "Only the report, no run header", "", quiet, &quiet, NULL));
   PetscOptionsEnd();
   if (!has_starts) nstarts = 1;
-  PetscCheck(p >= 1, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-p %" PetscInt_FMT ": the period must be an integer >= 1", p);
-  PetscCheck(!has_restart || !has_starts, PETSC_COMM_SELF, PETSC_ERR_ARG_INCOMP, "-cont_restart and -cont_starts exclude each other");
+  PetscCheck(p >= 1, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE,
+             "-p %" PetscInt_FMT ": the period must be an integer >= 1", p);
+  PetscCheck(!has_restart || !has_starts, PETSC_COMM_SELF, PETSC_ERR_ARG_INCOMP,
+             "-cont_restart and -cont_starts exclude each other");
   PetscCall(PetscOptionsHasHelp(NULL, &want_help));
-  PetscCheck(out[0] || want_help, PETSC_COMM_SELF, PETSC_ERR_ARG_WRONG, "-o <branch.h5> is required (the branch is written after every point)");
+  PetscCheck(out[0] || want_help, PETSC_COMM_SELF, PETSC_ERR_ARG_WRONG,
+             "-o <branch.h5> is required (the branch is written after every point)");
   for (PetscInt i = rank; i < nstarts && !want_help; i += size) {
     char path[PETSC_MAX_PATH_LEN + 16];
     PetscCall(OutputName(out, i, nstarts, path, sizeof(path)));
@@ -108,7 +119,9 @@ static int ProgramMain(int argc, char **argv, void *ctx)
   PetscCall(StrobeGetMu(c->map.strobe, &mu));
   if (!quiet && rank == 0) {
     PetscCall(FilamentView(c->map.fil, PETSC_VIEWER_STDOUT_SELF));
-    if (has_restart) PetscCall(PetscPrintf(PETSC_COMM_SELF, "  (mu above is the option's; the branch starts at the mu of %s)\n", restart));
+    if (has_restart)
+      PetscCall(
+          PetscPrintf(PETSC_COMM_SELF, "  (mu above is the option's; the branch starts at the mu of %s)\n", restart));
     PetscCall(IntegratorView(c->map.in, PETSC_VIEWER_STDOUT_SELF));
     PetscCall(StrobeView(c->map.strobe, PETSC_VIEWER_STDOUT_SELF));
   }
@@ -150,11 +163,15 @@ static int ProgramMain(int argc, char **argv, void *ctx)
       PetscCall(OrbitSolve(orbit));
       PetscCall(OrbitGetInfo(orbit, &info));
       PetscCheck(!IOInterrupted(), PETSC_COMM_SELF, PETSC_ERR_SIG,
-                 "interrupted by %s in the Newton iterations of the starting orbit (start %" PetscInt_FMT ", %" PetscInt_FMT " iterations): no branch point yet, %s not written",
+                 "interrupted by %s in the Newton iterations of the starting orbit (start %" PetscInt_FMT
+                 ", %" PetscInt_FMT " iterations): no branch point yet, %s not written",
                  IOSignalName(IOInterrupted()), i, info.newton, path);
       PetscCall(OrbitView(orbit, PETSC_VIEWER_STDOUT_SELF));
       if (!info.converged) {
-        PetscCall(PetscPrintf(PETSC_COMM_SELF, "orbitcont: the starting orbit (start %" PetscInt_FMT ") did not converge (%s); no branch from it\n", i, SNESConvergedReasons[info.reason]));
+        PetscCall(PetscPrintf(PETSC_COMM_SELF,
+                              "orbitcont: the starting orbit (start %" PetscInt_FMT
+                              ") did not converge (%s); no branch from it\n",
+                              i, SNESConvergedReasons[info.reason]));
         status = 3;
         PetscCall(OrbitDestroy(&c->orbit));
         PetscCall(ContinuationDestroy(&c->cont));

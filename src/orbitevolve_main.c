@@ -1,7 +1,8 @@
 /* orbitevolve: time evolution of the filament with stroboscopic snapshots every T/m, written to HDF5.
    Each snapshot interval is an independent integration that starts with the step -integ_dt0, so a run
    restarted from any snapshot (-init file:run.h5) reproduces the uninterrupted run bitwise. Passive tracers and a
-   velocity probe (-tracers_*) ride on the integrator's step monitor only when asked for; otherwise nothing extra runs. */
+   velocity probe (-tracers_*) ride on the integrator's step monitor only when asked for; otherwise nothing extra runs.
+ */
 #include <filament.h>
 #include <integrator.h>
 #include <io.h>
@@ -53,23 +54,33 @@ static int ProgramMain(int argc, char **argv, void *ctx)
   PetscFunctionBeginUser;
   PetscCall(PetscInitialize(&argc, &argv, NULL, help));
   PetscCall(IOPushProgramErrorHandler("orbitevolve")); /* one line for a bad option or file */
-  setvbuf(stdout, NULL, _IOLBF, 0); /* a run's report reaches a redirected log line by line: runs take hours and may be killed (a time limit), and block buffering lost the whole report */
+  setvbuf(stdout, NULL, _IOLBF, 0); /* a run's report reaches a redirected log line by line: runs take hours and may be
+                                       killed (a time limit), and block buffering lost the whole report */
   PetscCall(FilamentCreate(PETSC_COMM_SELF, &c->fil));
   fil = c->fil;
   PetscCall(FilamentSetFromOptions(fil));
   PetscOptionsBegin(PETSC_COMM_WORLD, NULL, "orbitevolve", "");
   PetscCall(OFOptionsInt("-periods", "Number of forcing periods to integrate (>= 1)", "", periods, &periods, NULL));
-  PetscCall(OFOptionsInt("-strobe", "Snapshots per period (>= 1); snapshot 0 is the initial state", "", strobe, &strobe, NULL));
+  PetscCall(OFOptionsInt("-strobe", "Snapshots per period (>= 1); snapshot 0 is the initial state", "", strobe, &strobe,
+                         NULL));
   PetscCall(OFOptionsString("-o", "Output HDF5 file", "", out, out, sizeof(out), NULL));
   PetscCall(PetscOptionsBool("-o_overwrite", "Replace an existing output file", "", overwrite, &overwrite, NULL));
-  PetscCall(OFOptionsString("-init", "Initial state: straight (with -init_perturb) or file:<path.h5>[:snapshot]", "", init, init, sizeof(init), NULL));
-  PetscCall(PetscOptionsBool("-progress", "Progress lines on stderr (period k of n, elapsed, remaining)", "", progress, &progress, NULL));
-  PetscCall(OFOptionsReal("-checkpoint_interval", "Flush the output file (the snapshots since the last flush) at most every this many wall seconds (> 0)", "", ckpt, &ckpt, NULL));
+  PetscCall(OFOptionsString("-init", "Initial state: straight (with -init_perturb) or file:<path.h5>[:snapshot]", "",
+                            init, init, sizeof(init), NULL));
+  PetscCall(PetscOptionsBool("-progress", "Progress lines on stderr (period k of n, elapsed, remaining)", "", progress,
+                             &progress, NULL));
+  PetscCall(OFOptionsReal(
+      "-checkpoint_interval",
+      "Flush the output file (the snapshots since the last flush) at most every this many wall seconds (> 0)", "", ckpt,
+      &ckpt, NULL));
   PetscCall(PetscOptionsBool("-quiet", "No run header and summary on stdout", "", quiet, &quiet, NULL));
   PetscOptionsEnd();
-  PetscCheck(periods >= 1, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-periods %" PetscInt_FMT ": must be >= 1", periods);
+  PetscCheck(periods >= 1, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-periods %" PetscInt_FMT ": must be >= 1",
+             periods);
   PetscCheck(strobe >= 1, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-strobe %" PetscInt_FMT ": must be >= 1", strobe);
-  PetscCheck((long long)periods * strobe < PETSC_MAX_INT, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-periods %" PetscInt_FMT " -strobe %" PetscInt_FMT ": %lld snapshots, more than the %d a run can count", periods, strobe, (long long)periods * strobe, (int)PETSC_MAX_INT - 1);
+  PetscCheck((long long)periods * strobe < PETSC_MAX_INT, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE,
+             "-periods %" PetscInt_FMT " -strobe %" PetscInt_FMT ": %lld snapshots, more than the %d a run can count",
+             periods, strobe, (long long)periods * strobe, (int)PETSC_MAX_INT - 1);
   PetscCheck(ckpt > 0, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-checkpoint_interval %g: must be > 0", (double)ckpt);
   {
     PetscBool help;
@@ -100,7 +111,10 @@ static int ProgramMain(int argc, char **argv, void *ctx)
   if (tracers) {
     PetscInt sp;
     PetscCall(TracerGetStartPeriod(trc, &sp));
-    PetscCheck(sp < periods, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-tracers_start_period %" PetscInt_FMT ": must be < -periods %" PetscInt_FMT " (the tracers would never move)", sp, periods);
+    PetscCheck(sp < periods, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE,
+               "-tracers_start_period %" PetscInt_FMT ": must be < -periods %" PetscInt_FMT
+               " (the tracers would never move)",
+               sp, periods);
     release = sp * strobe;
     PetscCall(TracerAttach(trc, in));
   }
@@ -179,7 +193,10 @@ static PetscErrorCode EvolveLoop(Filament fil, Integrator in, Tracer trc, PetscI
     sw = R0, R0 = R1, R1 = sw;
     PetscCall(PetscTime(&tnow));
     if (progress && tnow - tprog >= 5) { /* a line every 5 s, not one per period */
-      PetscCall(PetscFPrintf(PETSC_COMM_SELF, PETSC_STDERR, "orbitevolve: period %" PetscInt_FMT " of %" PetscInt_FMT ", elapsed %.1f s, remaining ~%.1f s\n", k / strobe, periods, tnow - tstart, (tnow - tstart) * (total - k) / k));
+      PetscCall(PetscFPrintf(PETSC_COMM_SELF, PETSC_STDERR,
+                             "orbitevolve: period %" PetscInt_FMT " of %" PetscInt_FMT
+                             ", elapsed %.1f s, remaining ~%.1f s\n",
+                             k / strobe, periods, tnow - tstart, (tnow - tstart) * (total - k) / k));
       tprog = tnow;
     }
     if (k == total) status = "complete";
@@ -236,7 +253,8 @@ static PetscErrorCode EvolveStreaming(ProgramCtx *c, PetscBool tracers, PetscInt
   kappa = c->kappa;
   if (!strncmp(init, "file:", 5)) IOCallOption("-init", IOReadState(fil, init + 5, R0, &t0, NULL, 0));
   else {
-    PetscCheck(!strcmp(init, "straight"), PETSC_COMM_SELF, PETSC_ERR_ARG_WRONG, "-init %s: must be straight or file:<path.h5>[:snapshot]", init);
+    PetscCheck(!strcmp(init, "straight"), PETSC_COMM_SELF, PETSC_ERR_ARG_WRONG,
+               "-init %s: must be straight or file:<path.h5>[:snapshot]", init);
     PetscCall(FilamentInitialState(fil, R0));
   }
   PetscCall(IOStreamCreate("-o", out, 4 * 1048576, &c->st));
@@ -254,7 +272,10 @@ static PetscErrorCode EvolveStreaming(ProgramCtx *c, PetscBool tracers, PetscInt
     PetscCall(FilamentView(fil, PETSC_VIEWER_STDOUT_SELF));
     if (trc) PetscCall(TracerView(trc, PETSC_VIEWER_STDOUT_SELF));
     PetscCall(IntegratorView(in, PETSC_VIEWER_STDOUT_SELF));
-    PetscCall(PetscPrintf(PETSC_COMM_SELF, "Evolving %" PetscInt_FMT " periods (T = %g) from t = %g, %" PetscInt_FMT " snapshots per period -> %s\n", periods, (double)T, (double)t0, strobe, out));
+    PetscCall(PetscPrintf(PETSC_COMM_SELF,
+                          "Evolving %" PetscInt_FMT " periods (T = %g) from t = %g, %" PetscInt_FMT
+                          " snapshots per period -> %s\n",
+                          periods, (double)T, (double)t0, strobe, out));
   }
   PetscCall(FilamentCurvature(fil, R0, kappa));
   PetscCall(IOStreamAppend(st, it, &t0));
@@ -275,7 +296,10 @@ static PetscErrorCode EvolveStreaming(ProgramCtx *c, PetscBool tracers, PetscInt
     PetscCall(IntegratorGetStats(in, &stats));
     PetscCall(FilamentBondStrain(fil, R0, &strain));
     PetscCall(FilamentEnergy(fil, R0, &eb, &es));
-    PetscCall(PetscPrintf(PETSC_COMM_SELF, "Done: %.2f s wall, %" PetscInt_FMT " steps (%" PetscInt_FMT " rejected), %" PetscInt_FMT " RHS, %" PetscInt_FMT " Jacobians, %" PetscInt_FMT " linear solves\n", tnow - tstart, stats.steps, stats.rejects, stats.rhs, stats.jac, stats.solves));
+    PetscCall(PetscPrintf(PETSC_COMM_SELF,
+                          "Done: %.2f s wall, %" PetscInt_FMT " steps (%" PetscInt_FMT " rejected), %" PetscInt_FMT
+                          " RHS, %" PetscInt_FMT " Jacobians, %" PetscInt_FMT " linear solves\n",
+                          tnow - tstart, stats.steps, stats.rejects, stats.rhs, stats.jac, stats.solves));
     {
       char line[512];
       PetscCall(IntegratorGetStepSolverSummary(in, line, sizeof(line)));
@@ -285,9 +309,13 @@ static PetscErrorCode EvolveStreaming(ProgramCtx *c, PetscBool tracers, PetscInt
       PetscInt       ts;
       PetscLogDouble sec;
       PetscCall(TracerGetCost(trc, &ts, &sec));
-      PetscCall(PetscPrintf(PETSC_COMM_SELF, "Tracers: %" PetscInt_FMT " RK4 steps, %.2f s wall in the tracer/probe code\n", ts, sec));
+      PetscCall(PetscPrintf(PETSC_COMM_SELF,
+                            "Tracers: %" PetscInt_FMT " RK4 steps, %.2f s wall in the tracer/probe code\n", ts, sec));
     }
-    PetscCall(PetscPrintf(PETSC_COMM_SELF, "Final state: bending energy %.6e, max bond strain %.3e; wrote %" PetscInt_FMT " snapshots to %s\n", (double)eb, (double)strain, nsnap, out));
+    PetscCall(PetscPrintf(PETSC_COMM_SELF,
+                          "Final state: bending energy %.6e, max bond strain %.3e; wrote %" PetscInt_FMT
+                          " snapshots to %s\n",
+                          (double)eb, (double)strain, nsnap, out));
   }
   PetscCall(PetscFree3(c->A, c->B, c->kappa));
   PetscFunctionReturn(0);

@@ -57,9 +57,12 @@ static int ProgramMain(int argc, char **argv, void *ctx)
   PetscFunctionBeginUser;
   PetscCall(SlepcInitialize(&argc, &argv, NULL, help));
   PetscCall(IOPushProgramErrorHandler("orbitfind")); /* one line for a bad option or file */
-  setvbuf(stdout, NULL, _IOLBF, 0); /* a run's report reaches a redirected log line by line: runs take hours and may be killed (a time limit), and block buffering lost the whole report */
+  setvbuf(stdout, NULL, _IOLBF, 0); /* a run's report reaches a redirected log line by line: runs take hours and may be
+                                       killed (a time limit), and block buffering lost the whole report */
   PetscCallMPI(MPI_Comm_size(PETSC_COMM_WORLD, &size));
-  PetscCheck(size == 1, PETSC_COMM_WORLD, PETSC_ERR_SUP, "orbitfind runs one orbit on one rank; for sweeps over parameters use one process per parameter (docs/options.md, \"MPI and GPU\")");
+  PetscCheck(size == 1, PETSC_COMM_WORLD, PETSC_ERR_SUP,
+             "orbitfind runs one orbit on one rank; for sweeps over parameters use one process per parameter "
+             "(docs/options.md, \"MPI and GPU\")");
   PetscOptionsBegin(PETSC_COMM_WORLD, NULL, "orbitfind", "");
   PetscCall(OFOptionsInt("-p", "Period of the orbit in forcing periods (>= 1)", "StrobeSetPeriods", p, &p, NULL));
   PetscCall(OFOptionsString("-o", "Output HDF5 file for the orbit (none by default)", "", out, out, sizeof(out), NULL));
@@ -67,7 +70,8 @@ static int ProgramMain(int argc, char **argv, void *ctx)
   PetscCall(PetscOptionsBool("-stab", "Compute the Floquet multipliers of the orbit", "", dostab, &dostab, NULL));
   PetscCall(PetscOptionsBool("-quiet", "Only the report, no run header", "", quiet, &quiet, NULL));
   PetscOptionsEnd();
-  PetscCheck(p >= 1, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-p %" PetscInt_FMT ": the period must be an integer >= 1", p);
+  PetscCheck(p >= 1, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE,
+             "-p %" PetscInt_FMT ": the period must be an integer >= 1", p);
   if (out[0]) PetscCall(IOCheckOutput("-o", out, overwrite)); /* before any work: a solve can take hours */
 
   PetscCall(ProgramMapCreate(p, NULL, &c->map));
@@ -118,8 +122,15 @@ static int ProgramMain(int argc, char **argv, void *ctx)
       else PetscCall(PetscSNPrintf(path, sizeof(path), "%s.best.h5", out));
       PetscCall(IOWriteFile("-o", path, WriteOutput, &octx, written, sizeof(written), &fell));
       if (fell) status = 5;
-      if (IOInterrupted() && !info.converged) PetscCall(PetscFPrintf(PETSC_COMM_SELF, PETSC_STDERR, "orbitfind: interrupted by %s after %" PetscInt_FMT " Newton iterations; best iterate written to %s\n", IOSignalName(IOInterrupted()), info.newton, written));
-      else PetscCall(PetscPrintf(PETSC_COMM_SELF, "%s %s%s\n", info.converged ? "Wrote orbit to" : "Newton failed; best iterate written to", written, pass == 1 ? " (with /floquet)" : ""));
+      if (IOInterrupted() && !info.converged)
+        PetscCall(PetscFPrintf(PETSC_COMM_SELF, PETSC_STDERR,
+                               "orbitfind: interrupted by %s after %" PetscInt_FMT
+                               " Newton iterations; best iterate written to %s\n",
+                               IOSignalName(IOInterrupted()), info.newton, written));
+      else
+        PetscCall(PetscPrintf(PETSC_COMM_SELF, "%s %s%s\n",
+                              info.converged ? "Wrote orbit to" : "Newton failed; best iterate written to", written,
+                              pass == 1 ? " (with /floquet)" : ""));
     }
   }
 finish:

@@ -15,7 +15,8 @@
 #define RODAS5P_STAGES 8
 
 typedef struct {
-  PetscReal    a[RODAS5P_STAGES][RODAS5P_STAGES], C[RODAS5P_STAGES][RODAS5P_STAGES], m[RODAS5P_STAGES], me[RODAS5P_STAGES], c[RODAS5P_STAGES];
+  PetscReal a[RODAS5P_STAGES][RODAS5P_STAGES], C[RODAS5P_STAGES][RODAS5P_STAGES], m[RODAS5P_STAGES], me[RODAS5P_STAGES],
+      c[RODAS5P_STAGES];
   PetscReal    gamma;
   PetscReal    h_taken;          /* size of the last accepted step, exactly as used in its stages */
   Vec         *U;                /* stage increments u_i */
@@ -40,16 +41,18 @@ static void Rodas5PTableau(TS_Rodas5P *r)
     {-7.502846399306121, 2.561846144803919,   -11.627539656261098, -0.18268767659942256, 0.030198172008377946}
   };
   static const PetscReal C[RODAS5P_STAGES][RODAS5P_STAGES - 1] = {
-    {0},
-    {-14.155112264123755},
-    {-17.97296035885952, -2.859693295451294},
-    {147.12150275711716, -1.41221402718213,   71.68940251302358},
-    {165.43517024871676, -0.4592823456491126, 42.90938336958603,  -5.961986721573306},
-    {24.854864614690072, -3.0009227002832186, 47.4931110020768,   5.5814197821558125, -0.6610691825249471},
-    {30.91273214028599,  -3.1208243349937974, 77.79954646070892,  34.28646028294783,  -19.097331116725623, -28.087943162872662},
-    {37.80277123390563,  -3.2571969029072276, 112.26918849496327, 66.9347231244047,   -40.06618937091002,  -54.66780262877968, -9.48861652309627}
-  };
-  static const PetscReal c[RODAS5P_STAGES] = {0, 0.6358126895828704, 0.4095798393397535, 0.9769306725060716, 0.4288403609558664, 1, 1, 1};
+      {0},
+      {-14.155112264123755},
+      {-17.97296035885952, -2.859693295451294},
+      {147.12150275711716, -1.41221402718213, 71.68940251302358},
+      {165.43517024871676, -0.4592823456491126, 42.90938336958603, -5.961986721573306},
+      {24.854864614690072, -3.0009227002832186, 47.4931110020768, 5.5814197821558125, -0.6610691825249471},
+      {30.91273214028599, -3.1208243349937974, 77.79954646070892, 34.28646028294783, -19.097331116725623,
+       -28.087943162872662},
+      {37.80277123390563, -3.2571969029072276, 112.26918849496327, 66.9347231244047, -40.06618937091002,
+       -54.66780262877968, -9.48861652309627}};
+  static const PetscReal c[RODAS5P_STAGES] = {
+      0, 0.6358126895828704, 0.4095798393397535, 0.9769306725060716, 0.4288403609558664, 1, 1, 1};
 
   r->gamma = 0.21193756319429014;
   for (PetscInt i = 0; i < RODAS5P_STAGES; i++) {
@@ -141,7 +144,8 @@ static PetscErrorCode TSStep_Rodas5P(TS ts)
         ts->num_snes_failures++;
         if (ts->max_snes_failures > 0 && ts->num_snes_failures >= ts->max_snes_failures) {
           ts->reason = TS_DIVERGED_NONLINEAR_SOLVE;
-          PetscCall(PetscInfo(ts, "Step=%" PetscInt_FMT ", linear solve failed (%s), %" PetscInt_FMT " failures\n", ts->steps, KSPConvergedReasons[kreason], ts->num_snes_failures));
+          PetscCall(PetscInfo(ts, "Step=%" PetscInt_FMT ", linear solve failed (%s), %" PetscInt_FMT " failures\n",
+                              ts->steps, KSPConvergedReasons[kreason], ts->num_snes_failures));
         }
         ts->time_step = h / 4;
         goto reject_step;
@@ -170,7 +174,10 @@ static PetscErrorCode TSStep_Rodas5P(TS ts)
     accept = PETSC_FALSE;
     if (!ts->reason && ++rejections > ts->max_reject && ts->max_reject >= 0) {
       ts->reason = TS_DIVERGED_STEP_REJECTED;
-      PetscCall(PetscInfo(ts, "Step=%" PetscInt_FMT ", step rejections %" PetscInt_FMT " greater than current TS allowed, stopping solve\n", ts->steps, rejections));
+      PetscCall(PetscInfo(ts,
+                          "Step=%" PetscInt_FMT ", step rejections %" PetscInt_FMT
+                          " greater than current TS allowed, stopping solve\n",
+                          ts->steps, rejections));
     }
   }
   PetscFunctionReturn(0);
@@ -186,11 +193,13 @@ static PetscErrorCode TSEvaluateStep_Rodas5P(TS ts, PetscInt order, Vec X, Petsc
     if (r->status == TS_STEP_INCOMPLETE) PetscCall(Combine(r, order == 5 ? r->m : r->me, RODAS5P_STAGES, X));
     else {
       PetscCall(VecCopy(ts->vec_sol, X));
-      if (order == 4) PetscCall(VecAXPY(X, -1, r->U[RODAS5P_STAGES - 1])); /* the weights differ in the last stage only */
+      if (order == 4)
+        PetscCall(VecAXPY(X, -1, r->U[RODAS5P_STAGES - 1])); /* the weights differ in the last stage only */
     }
     if (done) *done = PETSC_TRUE;
   } else {
-    PetscCheck(done, PetscObjectComm((PetscObject)ts), PETSC_ERR_SUP, "rodas5p evaluates its step at order 5 or 4, not %" PetscInt_FMT, order);
+    PetscCheck(done, PetscObjectComm((PetscObject)ts), PETSC_ERR_SUP,
+               "rodas5p evaluates its step at order 5 or 4, not %" PetscInt_FMT, order);
     *done = PETSC_FALSE;
   }
   PetscFunctionReturn(0);
@@ -308,7 +317,9 @@ static PetscErrorCode TSView_Rodas5P(TS ts, PetscViewer viewer)
 
   PetscFunctionBegin;
   PetscCall(PetscObjectTypeCompare((PetscObject)viewer, PETSCVIEWERASCII, &iascii));
-  if (iascii) PetscCall(PetscViewerASCIIPrintf(viewer, "  Rodas5P: 8-stage stiffly accurate L-stable Rosenbrock, order 5, embedded order 4\n"));
+  if (iascii)
+    PetscCall(PetscViewerASCIIPrintf(
+        viewer, "  Rodas5P: 8-stage stiffly accurate L-stable Rosenbrock, order 5, embedded order 4\n"));
   PetscFunctionReturn(0);
 }
 
@@ -347,7 +358,8 @@ PetscErrorCode IntegratorRodas5PTableau(PetscInt *stages, PetscReal *gamma, Pets
   *stages = RODAS5P_STAGES;
   *gamma  = r.gamma;
   for (PetscInt i = 0; i < RODAS5P_STAGES; i++) {
-    for (PetscInt j = 0; j < RODAS5P_STAGES; j++) a[i * RODAS5P_STAGES + j] = r.a[i][j], C[i * RODAS5P_STAGES + j] = r.C[i][j];
+    for (PetscInt j = 0; j < RODAS5P_STAGES; j++)
+      a[i * RODAS5P_STAGES + j] = r.a[i][j], C[i * RODAS5P_STAGES + j] = r.C[i][j];
     m[i] = r.m[i];
   }
   PetscFunctionReturn(0);

@@ -17,7 +17,8 @@ struct _p_Stability {
   PetscBool  tangent;   /* the products are the map's tangent (StrobeTangent), not central frozen differences */
   PetscReal  circle_tol, fd_accuracy, wall;
   PetscReal  end_strain; /* curvature space: max bond strain of the filament at the end of the map (-1: not measured) */
-  PetscReal  end_turn;   /* curvature space: turn of the end-to-end vector over the map (rad; valid where end_strain >= 0) */
+  PetscReal
+      end_turn; /* curvature space: turn of the end-to-end vector over the map (rad; valid where end_strain >= 0) */
   PetscReal *re, *im, *err, *vec; /* k multipliers, residuals and real eigenvectors (k x m; complex pairs as re, im) */
 };
 
@@ -73,14 +74,24 @@ PetscErrorCode StabilitySetFromOptions(Stability s)
     PetscCall(IntegratorTangentSupported(in, &ok, NULL, 0));
     s->tangent = ok;
     s->dense   = ok; /* the whole monodromy as one block of the tangent: all multipliers, exact, cheaper than EPS */
-    PetscCall(PetscOptionsBool("-tangent", "Products of the monodromy by the map's tangent (exact; Rodas5P steps), or by central frozen differences (-stab_tangent 0)", "StrobeTangent", s->tangent, &s->tangent, NULL));
+    PetscCall(PetscOptionsBool("-tangent",
+                               "Products of the monodromy by the map's tangent (exact; Rodas5P steps), or by central "
+                               "frozen differences (-stab_tangent 0)",
+                               "StrobeTangent", s->tangent, &s->tangent, NULL));
     tangent_ok = ok;
   }
-  PetscCall(PetscOptionsBool("-dense", "Dense monodromy matrix + LAPACK, all multipliers (default with the tangent, whose block gives every column at once); 0: SLEPc EPS, the leading ones", "", s->dense, &s->dense, NULL));
-  PetscCall(OFOptionsReal("-circle_tol", "Warn when a multiplier is this close to the unit circle or to +1/-1 (> 0)", "", s->circle_tol, &s->circle_tol, NULL));
+  PetscCall(PetscOptionsBool("-dense",
+                             "Dense monodromy matrix + LAPACK, all multipliers (default with the tangent, whose block "
+                             "gives every column at once); 0: SLEPc EPS, the leading ones",
+                             "", s->dense, &s->dense, NULL));
+  PetscCall(OFOptionsReal("-circle_tol", "Warn when a multiplier is this close to the unit circle or to +1/-1 (> 0)",
+                          "", s->circle_tol, &s->circle_tol, NULL));
   PetscOptionsEnd();
-  PetscCheck(!s->tangent || tangent_ok, PETSC_COMM_SELF, PETSC_ERR_ARG_INCOMP, "-stab_tangent: the tangent differentiates Rodas5P steps (-integ_ts_type rodas5p): use -stab_tangent 0 with this integrator");
-  PetscCheck(s->circle_tol > 0, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-stab_circle_tol %g: must be > 0", (double)s->circle_tol);
+  PetscCheck(!s->tangent || tangent_ok, PETSC_COMM_SELF, PETSC_ERR_ARG_INCOMP,
+             "-stab_tangent: the tangent differentiates Rodas5P steps (-integ_ts_type rodas5p): use -stab_tangent 0 "
+             "with this integrator");
+  PetscCheck(s->circle_tol > 0, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-stab_circle_tol %g: must be > 0",
+             (double)s->circle_tol);
   PetscCall(EPSSetDimensions(s->eps, PetscMin(s->nev, s->m), PETSC_DEFAULT, PETSC_DEFAULT));
   PetscCall(EPSSetFromOptions(s->eps));
   PetscFunctionReturn(0);
@@ -107,7 +118,8 @@ static void SortByModulus(PetscInt k, PetscReal *re, PetscReal *im, PetscReal *e
       t = re[j], re[j] = re[j - 1], re[j - 1] = t;
       t = im[j], im[j] = im[j - 1], im[j - 1] = t;
       t = err[j], err[j] = err[j - 1], err[j - 1] = t;
-      for (PetscInt c = 0; c < m; c++) t = vec[j * m + c], vec[j * m + c] = vec[(j - 1) * m + c], vec[(j - 1) * m + c] = t;
+      for (PetscInt c = 0; c < m; c++)
+        t = vec[j * m + c], vec[j * m + c] = vec[(j - 1) * m + c], vec[(j - 1) * m + c] = t;
     }
 }
 
@@ -137,7 +149,8 @@ static PetscErrorCode SolveDense(Stability s)
   s->k  = m;
   PetscCall(PetscFree4(s->re, s->im, s->err, s->vec));
   PetscCall(PetscMalloc4(m, &s->re, m, &s->im, m, &s->err, m * m, &s->vec));
-  PetscCallBLAS("LAPACKgeev", LAPACKgeev_("N", "V", &bm, A, &bm, s->re, s->im, NULL, &one, VR, &bm, work, &lwork, &info));
+  PetscCallBLAS("LAPACKgeev",
+                LAPACKgeev_("N", "V", &bm, A, &bm, s->re, s->im, NULL, &one, VR, &bm, work, &lwork, &info));
   PetscCheck(!info, PETSC_COMM_SELF, PETSC_ERR_LIB, "LAPACK geev failed with info %d", (int)info);
   PetscCall(PetscArraycpy(s->vec, VR, m * m));
   /* the relative residual |A z - lambda z| / |lambda z| of each eigenpair against the assembled matrix (work2), as
@@ -308,7 +321,8 @@ PetscErrorCode StabilitySolve(Stability s, Vec X)
   PetscFunctionReturn(0);
 }
 
-PetscErrorCode StabilityGetMultipliers(Stability s, PetscInt *k, const PetscReal **re, const PetscReal **im, const PetscReal **err)
+PetscErrorCode StabilityGetMultipliers(Stability s, PetscInt *k, const PetscReal **re, const PetscReal **im,
+                                       const PetscReal **err)
 {
   PetscFunctionBeginUser;
   if (k) *k = s->k;
@@ -322,7 +336,8 @@ PetscErrorCode StabilityGetMultipliers(Stability s, PetscInt *k, const PetscReal
 PetscErrorCode StabilityGetVector(Stability s, PetscInt i, const PetscReal **v)
 {
   PetscFunctionBeginUser;
-  PetscCheck(s->solved && i >= 0 && i < s->k, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "StabilityGetVector(): multiplier %" PetscInt_FMT " of %" PetscInt_FMT, i, s->k);
+  PetscCheck(s->solved && i >= 0 && i < s->k, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE,
+             "StabilityGetVector(): multiplier %" PetscInt_FMT " of %" PetscInt_FMT, i, s->k);
   *v = &s->vec[i * s->m];
   PetscFunctionReturn(0);
 }
@@ -346,11 +361,16 @@ PetscErrorCode StabilityView(Stability s, PetscViewer v)
   lead = 0; /* the largest modulus besides the rigid rotation's */
   for (PetscInt i = 0; i < s->k; i++)
     if (i != s->neutral) lead = PetscMax(lead, PetscHypotReal(s->re[i], s->im[i]));
-  PetscCall(PetscViewerASCIIPrintf(v, "Floquet multipliers (%s%s, %s space%s, %.2f s):\n", s->dense ? "dense monodromy + LAPACK" : "SLEPc EPS", s->tangent ? " on the map's tangent" : " on central differences", StrobeSpaces[space], space == STROBE_SPACE_SHAPE ? "; translations removed by fixing bead 0" : "", (double)s->wall));
+  PetscCall(PetscViewerASCIIPrintf(
+      v, "Floquet multipliers (%s%s, %s space%s, %.2f s):\n", s->dense ? "dense monodromy + LAPACK" : "SLEPc EPS",
+      s->tangent ? " on the map's tangent" : " on central differences", StrobeSpaces[space],
+      space == STROBE_SPACE_SHAPE ? "; translations removed by fixing bead 0" : "", (double)s->wall));
   show = PetscMin(s->k, 10);
   for (PetscInt i = 0; i < show; i++) {
     const PetscReal mod = PetscHypotReal(s->re[i], s->im[i]), arg = PetscAtan2Real(s->im[i], s->re[i]);
-    PetscCall(PetscViewerASCIIPrintf(v, "  %2" PetscInt_FMT ": %+.6e %+.6ei  |m| %.6e  arg %+.4f  %s  residual %.1e\n", i, (double)s->re[i], (double)s->im[i], (double)mod, (double)arg, s->im[i] != 0 ? "complex" : "real", (double)s->err[i]));
+    PetscCall(PetscViewerASCIIPrintf(v, "  %2" PetscInt_FMT ": %+.6e %+.6ei  |m| %.6e  arg %+.4f  %s  residual %.1e\n",
+                                     i, (double)s->re[i], (double)s->im[i], (double)mod, (double)arg,
+                                     s->im[i] != 0 ? "complex" : "real", (double)s->err[i]));
   }
   for (PetscInt i = 0; i < s->k; i++) {
     const PetscReal d1 = PetscHypotReal(s->re[i] - 1, s->im[i]), d2 = PetscHypotReal(s->re[i] + 1, s->im[i]);
@@ -358,20 +378,57 @@ PetscErrorCode StabilityView(Stability s, PetscViewer v)
     if (d1 < dp) dp = d1, ip = i;
     if (d2 < dm) dm = d2, im1 = i;
   }
-  if (s->neutral >= 0) PetscCall(PetscViewerASCIIPrintf(v, "  multiplier %" PetscInt_FMT " (%+.9f) is the rigid rotation (|cos| with the rotation generator %.6f): rotated copies of this orbit are orbits too, so it is neutral and not counted\n", s->neutral, (double)s->re[s->neutral], (double)s->neutral_cos));
-  PetscCall(PetscViewerASCIIPrintf(v, "  %" PetscInt_FMT " multiplier(s) outside the unit circle%s: %s (leading |m| = %.6e)\n", s->nunstable, s->neutral >= 0 ? " besides the rotation's" : "", s->nunstable ? "UNSTABLE" : "STABLE", (double)lead));
-  if (ip >= 0) PetscCall(PetscViewerASCIIPrintf(v, "  nearest +1: %+.6e%+.6ei (distance %.2e)%s\n", (double)s->re[ip], (double)s->im[ip], (double)dp, dp < s->circle_tol ? "  WARNING: a fold or branch point is near" : ""));
-  if (im1 >= 0) PetscCall(PetscViewerASCIIPrintf(v, "  nearest -1: %+.6e%+.6ei (distance %.2e)%s\n", (double)s->re[im1], (double)s->im[im1], (double)dm, dm < s->circle_tol ? "  WARNING: a period doubling is near" : ""));
-  if (PetscAbsReal(lead - 1) < s->circle_tol) PetscCall(PetscViewerASCIIPrintf(v, "  WARNING: the leading multiplier is within %g of the unit circle: stability is marginal\n", (double)s->circle_tol));
-  if (s->tangent) PetscCall(PetscViewerASCIIPrintf(v, "  D F^p by the map's tangent; against a central difference of the map along the leading vector: %.1e relative\n", (double)s->fd_accuracy));
-  else PetscCall(PetscViewerASCIIPrintf(v, "  accuracy of D F^p from the map (Richardson h vs 4h): %.1e relative\n", (double)s->fd_accuracy));
+  if (s->neutral >= 0)
+    PetscCall(PetscViewerASCIIPrintf(v,
+                                     "  multiplier %" PetscInt_FMT
+                                     " (%+.9f) is the rigid rotation (|cos| with the rotation generator %.6f): rotated "
+                                     "copies of this orbit are orbits too, so it is neutral and not counted\n",
+                                     s->neutral, (double)s->re[s->neutral], (double)s->neutral_cos));
+  PetscCall(PetscViewerASCIIPrintf(
+      v, "  %" PetscInt_FMT " multiplier(s) outside the unit circle%s: %s (leading |m| = %.6e)\n", s->nunstable,
+      s->neutral >= 0 ? " besides the rotation's" : "", s->nunstable ? "UNSTABLE" : "STABLE", (double)lead));
+  if (ip >= 0)
+    PetscCall(PetscViewerASCIIPrintf(v, "  nearest +1: %+.6e%+.6ei (distance %.2e)%s\n", (double)s->re[ip],
+                                     (double)s->im[ip], (double)dp,
+                                     dp < s->circle_tol ? "  WARNING: a fold or branch point is near" : ""));
+  if (im1 >= 0)
+    PetscCall(PetscViewerASCIIPrintf(v, "  nearest -1: %+.6e%+.6ei (distance %.2e)%s\n", (double)s->re[im1],
+                                     (double)s->im[im1], (double)dm,
+                                     dm < s->circle_tol ? "  WARNING: a period doubling is near" : ""));
+  if (PetscAbsReal(lead - 1) < s->circle_tol)
+    PetscCall(PetscViewerASCIIPrintf(
+        v, "  WARNING: the leading multiplier is within %g of the unit circle: stability is marginal\n",
+        (double)s->circle_tol));
+  if (s->tangent)
+    PetscCall(PetscViewerASCIIPrintf(v,
+                                     "  D F^p by the map's tangent; against a central difference of the map along the "
+                                     "leading vector: %.1e relative\n",
+                                     (double)s->fd_accuracy));
+  else
+    PetscCall(PetscViewerASCIIPrintf(v, "  accuracy of D F^p from the map (Richardson h vs 4h): %.1e relative\n",
+                                     (double)s->fd_accuracy));
   if (s->end_strain >= 0)
-    PetscCall(PetscViewerASCIIPrintf(v, "  max bond strain at the strobe time: %.1e (the curvature space restarts every map unstrained)%s\n", (double)s->end_strain,
-                                     s->end_strain > 1e-4 ? "\n  WARNING: the bonds are strained at the strobe time, so the curvature-space map is not the filament's and these multipliers can be off (N = 32: 0.3 % at strain 1e-3; N = 16: 5 % at 0.1): use -orbit_space shape for stability" : ""));
+    PetscCall(PetscViewerASCIIPrintf(
+        v, "  max bond strain at the strobe time: %.1e (the curvature space restarts every map unstrained)%s\n",
+        (double)s->end_strain,
+        s->end_strain > 1e-4 ? "\n  WARNING: the bonds are strained at the strobe time, so the curvature-space map is "
+                               "not the filament's and these multipliers can be off (N = 32: 0.3 % at strain 1e-3; N = "
+                               "16: 5 % at 0.1): use -orbit_space shape for stability"
+                             : ""));
   if (s->end_strain >= 0) {
-    PetscCall(PetscViewerASCIIPrintf(v, "  turn of the end-to-end vector over the map: %+.3e rad (the curvature space restarts every map along -init_angle)\n", (double)s->end_turn));
+    PetscCall(PetscViewerASCIIPrintf(v,
+                                     "  turn of the end-to-end vector over the map: %+.3e rad (the curvature space "
+                                     "restarts every map along -init_angle)\n",
+                                     (double)s->end_turn));
     if (PetscAbsReal(s->end_turn) > STAB_TURN_TOL)
-      PetscCall(PetscViewerASCIIPrintf(v, "  WARNING: the orbit returns turned by more than %g rad: it is a fixed point of the curvature map, which resets the orientation every map, not a periodic orbit of the filament, whose orientation drifts by about that much a map. These multipliers are the reset map's and can differ from the filament's in kind (N = 64, sigma 0.5, mu 6.44e5, p = 2: -1.49 here, all inside the unit circle in shape space): for the filament's stability solve with -orbit_space shape\n", (double)STAB_TURN_TOL));
+      PetscCall(PetscViewerASCIIPrintf(
+          v,
+          "  WARNING: the orbit returns turned by more than %g rad: it is a fixed point of the curvature map, which "
+          "resets the orientation every map, not a periodic orbit of the filament, whose orientation drifts by about "
+          "that much a map. These multipliers are the reset map's and can differ from the filament's in kind (N = 64, "
+          "sigma 0.5, mu 6.44e5, p = 2: -1.49 here, all inside the unit circle in shape space): for the filament's "
+          "stability solve with -orbit_space shape\n",
+          (double)STAB_TURN_TOL));
   }
   PetscFunctionReturn(0);
 }

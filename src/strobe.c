@@ -15,11 +15,13 @@
 const char *const StrobeSpaces[]   = {"curvature", "shape", "StrobeSpace", "STROBE_SPACE_", NULL};
 const char *const StrobeFDTypes[]  = {"forward", "central", "StrobeFDType", "STROBE_FD_", NULL};
 const char *const StrobeJacobians[] = {"tangent", "fd", "StrobeJacobian", "STROBE_JACOBIAN_", NULL};
-const char *const StrobeTangentPaths[] = {"auto", "matrix", "stored", "StrobeTangentPath", "STROBE_TANGENT_PATH_", NULL};
+const char *const StrobeTangentPaths[] = {"auto", "matrix", "stored", "StrobeTangentPath", "STROBE_TANGENT_PATH_",
+                                          NULL};
 
 /* Below this many directions StrobeTangent() takes the stored linearization (analytic Jacobian products and kept
-   factors, ~25 velocities and 8 solves a step per direction), from it on the exact stage Jacobians (25 Jacobians, one LU and
-   BLAS3 a step for all directions together): a Jacobian costs ~8 velocities at N = 256, so the two meet near here. */
+   factors, ~25 velocities and 8 solves a step per direction), from it on the exact stage Jacobians (25 Jacobians, one
+   LU and BLAS3 a step for all directions together): a Jacobian costs ~8 velocities at N = 256, so the two meet near
+   here. */
 #define STROBE_TANGENT_BLOCK 8
 
 struct _p_Strobe {
@@ -77,7 +79,7 @@ PetscErrorCode StrobeCreate(Integrator integ, Strobe *strobe)
   s->fd_h     = 1e-5;
   s->fd_h_min = 1e-6;
   s->fd_type  = STROBE_FD_FORWARD;
-  s->jac      = STROBE_JACOBIAN_FD; /* the tangent is no cheaper per Newton product yet and stalls on singular families */
+  s->jac = STROBE_JACOBIAN_FD; /* the tangent is no cheaper per Newton product yet and stalls on singular families */
   s->tpath    = STROBE_TANGENT_PATH_AUTO;
   s->tmem_mb  = 8192;
   *strobe     = s;
@@ -114,8 +116,9 @@ static PetscErrorCode DestroyLegs(Strobe s)
 /* Sizes and work space from the set-up filament and the space; the legs' step records; with -orbit_fd_batch the twin
    filament and the Ensemble of the two replays of a central difference (off by default: on a GPU one replay after the
    other runs the device step's resident stages, one wait a step, and beat the Ensemble's stage-by-stage transfers
-   there, bench/RESULTS.md "Resident stages on the H200"). New sizes forget the record. The map's operations call it where the set-up is missing or out of date
-   (after StrobeSetSpace, StrobeSetPeriods, StrobeSetLegs, StrobeSetFDBatch, StrobeSetFromOptions). */
+   there, bench/RESULTS.md "Resident stages on the H200"). New sizes forget the record. The map's operations call it
+   where the set-up is missing or out of date (after StrobeSetSpace, StrobeSetPeriods, StrobeSetLegs, StrobeSetFDBatch,
+   StrobeSetFromOptions). */
 PetscErrorCode StrobeSetUp(Strobe s)
 {
   PetscInt n, m, N, dim;
@@ -165,7 +168,8 @@ PetscErrorCode StrobeSetUp(Strobe s)
 PetscErrorCode StrobeSetPeriods(Strobe s, PetscInt p)
 {
   PetscFunctionBeginUser;
-  PetscCheck(p >= 1, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-p %" PetscInt_FMT ": the number of periods must be >= 1", p);
+  PetscCheck(p >= 1, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE,
+             "-p %" PetscInt_FMT ": the number of periods must be >= 1", p);
   s->p = p;
   PetscCall(StrobeSetLegs(s, 1));
   PetscFunctionReturn(0);
@@ -180,7 +184,8 @@ PetscErrorCode StrobeSetPeriods(Strobe s, PetscInt p)
 PetscErrorCode StrobeSetLegs(Strobe s, PetscInt legs)
 {
   PetscFunctionBeginUser;
-  PetscCheck(legs >= 1 && s->p % legs == 0, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "StrobeSetLegs(): %" PetscInt_FMT " legs do not divide %" PetscInt_FMT " periods", legs, s->p);
+  PetscCheck(legs >= 1 && s->p % legs == 0, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE,
+             "StrobeSetLegs(): %" PetscInt_FMT " legs do not divide %" PetscInt_FMT " periods", legs, s->p);
   PetscCall(DestroyLegs(s));
   s->legs        = legs;
   s->recorded    = s->lost = PETSC_FALSE;
@@ -390,15 +395,29 @@ PetscErrorCode StrobeSetFromOptions(Strobe s)
                           "1e-10..5e-7 relative; central: 1e-10..3e-7, one more pass over the pairs a step)",
                           P));
   PetscOptionsBegin(PETSC_COMM_SELF, s->prefix, "Stroboscopic map", "Strobe");
-  PetscCall(OFOptionsEnum("-space", "Unknowns of the map: shape (positions relative to bead 0: periodic orbits of the filament) or curvature (kappa: the paper's map, which resets the orientation every map)", "StrobeSetSpace", StrobeSpaces, (PetscEnum)s->space, (PetscEnum *)&s->space, NULL));
-  PetscCall(OFOptionsReal("-fd_h", "Relative step of the finite differences D F^p v (frozen steps), in (0, 0.1]", "", s->fd_h, &s->fd_h, NULL));
+  PetscCall(OFOptionsEnum("-space",
+                          "Unknowns of the map: shape (positions relative to bead 0: periodic orbits of the filament) "
+                          "or curvature (kappa: the paper's map, which resets the orientation every map)",
+                          "StrobeSetSpace", StrobeSpaces, (PetscEnum)s->space, (PetscEnum *)&s->space, NULL));
+  PetscCall(OFOptionsReal("-fd_h", "Relative step of the finite differences D F^p v (frozen steps), in (0, 0.1]", "",
+                          s->fd_h, &s->fd_h, NULL));
   PetscCall(OFOptionsReal("-fd_h_min", hmin_help, "StrobeRefineDerivativeStep", s->fd_h_min, &s->fd_h_min, &hmin_set));
   PetscCall(IntegratorTangentSupported(s->integ, &tangent_ok, why, sizeof(why)));
   {
-    PetscCall(OFOptionsEnum("-jacobian", "Newton's products D F^p v: fd (frozen finite differences of the map) or tangent (the map's own derivative, Rodas5P steps: quadratic Newton, no step to refine at strongly unstable orbits; stalls on a singular family such as the straight rods in shape unknowns)", "StrobeSetJacobian", StrobeJacobians, (PetscEnum)s->jac, (PetscEnum *)&s->jac, NULL));
+    PetscCall(OFOptionsEnum("-jacobian",
+                            "Newton's products D F^p v: fd (frozen finite differences of the map) or tangent (the "
+                            "map's own derivative, Rodas5P steps: quadratic Newton, no step to refine at strongly "
+                            "unstable orbits; stalls on a singular family such as the straight rods in shape unknowns)",
+                            "StrobeSetJacobian", StrobeJacobians, (PetscEnum)s->jac, (PetscEnum *)&s->jac, NULL));
   }
-  PetscCall(OFOptionsEnum("-tangent_path", "How the tangent is applied: stored (kept LU factors and analytic Jacobian products, for a few directions), matrix (exact stage Jacobians and BLAS3, for blocks) or auto (stored below 8 directions)", "StrobeTangent", StrobeTangentPaths, (PetscEnum)s->tpath, (PetscEnum *)&s->tpath, NULL));
-  PetscCall(OFOptionsReal("-tangent_memory", "MB the stored tangent may keep for its LU factors (beyond: refactored at every product), > 0", "StrobeTangent", s->tmem_mb, &s->tmem_mb, NULL));
+  PetscCall(OFOptionsEnum(
+      "-tangent_path",
+      "How the tangent is applied: stored (kept LU factors and analytic Jacobian products, for a few directions), "
+      "matrix (exact stage Jacobians and BLAS3, for blocks) or auto (stored below 8 directions)",
+      "StrobeTangent", StrobeTangentPaths, (PetscEnum)s->tpath, (PetscEnum *)&s->tpath, NULL));
+  PetscCall(OFOptionsReal(
+      "-tangent_memory", "MB the stored tangent may keep for its LU factors (beyond: refactored at every product), > 0",
+      "StrobeTangent", s->tmem_mb, &s->tmem_mb, NULL));
   PetscCall(OFOptionsEnum("-fd_type", fdtype_help, "StrobeSetFDType", StrobeFDTypes, (PetscEnum)s->fd_type,
                           (PetscEnum *)&s->fd_type, NULL));
   {
@@ -410,12 +429,15 @@ PetscErrorCode StrobeSetFromOptions(Strobe s)
     if (set) PetscCall(StrobeSetFDBatch(s, batch));
   }
   {
-    PetscCall(OFOptionsInt("-legs", "The map as this many maps of p/legs periods, the unknowns' gauge restored between them (must divide -p; 2 for the period-2p orbits of orbitcont's period-doubling branches)", "StrobeSetLegs", legs, &legs, &legs_set));
+    PetscCall(OFOptionsInt("-legs",
+                           "The map as this many maps of p/legs periods, the unknowns' gauge restored between them "
+                           "(must divide -p; 2 for the period-2p orbits of orbitcont's period-doubling branches)",
+                           "StrobeSetLegs", legs, &legs, &legs_set));
   }
   PetscOptionsEnd();
   /* checked after the block, so that an error leaves nothing of it allocated */
-  PetscCheck(s->jac == STROBE_JACOBIAN_FD || tangent_ok, PETSC_COMM_SELF, PETSC_ERR_ARG_INCOMP, "-%sjacobian tangent: %s", P,
-             why);
+  PetscCheck(s->jac == STROBE_JACOBIAN_FD || tangent_ok, PETSC_COMM_SELF, PETSC_ERR_ARG_INCOMP,
+             "-%sjacobian tangent: %s", P, why);
   if (legs_set) {
     PetscCheck(legs >= 1 && s->p % legs == 0, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE,
                "-%slegs %" PetscInt_FMT ": must be >= 1 and divide the period %" PetscInt_FMT, P, legs, s->p);
@@ -511,17 +533,18 @@ PetscErrorCode StrobeGetDerivativeStep(Strobe s, PetscReal *h)
   PetscFunctionReturn(0);
 }
 
-/* GMRES failed on the products at the current step, or Newton stalled on them: make it 10x smaller, and central, down to -orbit_fd_h_min.
-   Next to strongly unstable orbits the map is so nonlinear across a relative step of 1e-5 that products along
-   different directions are inconsistent with one linear operator, and GMRES's own residual falls while the true
-   one stalls (N = 64, sigma 0.75, the period-2 orbit at 4.19e5 past its fold, |m| up to 8.3; bench/fd_step_scan.sh:
-   GMRES's residual 1e-11..5e-10, the true one 23 % with forward differences at 1e-5; central 0.4 % at 1e-5,
-   0.02 % at 1e-6 and 0.1 % at 1e-7, where rounding takes over). *refined is false at the floor. Products are bitwise those of the coarser step
-   until a solver calls this. */
+/* GMRES failed on the products at the current step, or Newton stalled on them: make it 10x smaller, and central, down
+   to -orbit_fd_h_min. Next to strongly unstable orbits the map is so nonlinear across a relative step of 1e-5 that
+   products along different directions are inconsistent with one linear operator, and GMRES's own residual falls while
+   the true one stalls (N = 64, sigma 0.75, the period-2 orbit at 4.19e5 past its fold, |m| up to 8.3;
+   bench/fd_step_scan.sh: GMRES's residual 1e-11..5e-10, the true one 23 % with forward differences at 1e-5; central 0.4
+   % at 1e-5, 0.02 % at 1e-6 and 0.1 % at 1e-7, where rounding takes over). *refined is false at the floor. Products are
+   bitwise those of the coarser step until a solver calls this. */
 PetscErrorCode StrobeRefineDerivativeStep(Strobe s, PetscBool *refined)
 {
   PetscFunctionBeginUser;
-  *refined = (PetscBool)(s->jac == STROBE_JACOBIAN_FD && s->fd_h / 10 >= s->fd_h_min * (1 - 1e-12)); /* the tangent has no step */
+  *refined = (PetscBool)(s->jac == STROBE_JACOBIAN_FD &&
+                         s->fd_h / 10 >= s->fd_h_min * (1 - 1e-12)); /* the tangent has no step */
   if (!*refined) PetscFunctionReturn(0);
   s->fd_h /= 10;
   s->fd_type = STROBE_FD_CENTRAL;
@@ -619,7 +642,10 @@ PetscErrorCode StrobeTryApply(Strobe s, const PetscReal x[], PetscReal y[], Pets
     const char *text;
     char       *specific;
     PetscCall(PetscErrorMessage(ierr, &text, &specific));
-    PetscCheck(ierr == PETSC_ERR_NOT_CONVERGED || ierr == PETSC_ERR_FP || ierr == PETSC_ERR_MAT_LU_ZRPVT, PETSC_COMM_SELF, ierr, "the map failed at a trial point with an error that is not an integration failure: %s", specific ? specific : text);
+    PetscCheck(ierr == PETSC_ERR_NOT_CONVERGED || ierr == PETSC_ERR_FP || ierr == PETSC_ERR_MAT_LU_ZRPVT,
+               PETSC_COMM_SELF, ierr,
+               "the map failed at a trial point with an error that is not an integration failure: %s",
+               specific ? specific : text);
     PetscCall(PetscStrncpy(why, specific ? specific : text, len));
     if (s->recorded) s->lost = PETSC_TRUE; /* the integrator's steps are the failed map's now, xrec's are gone */
   }
@@ -671,7 +697,8 @@ static PetscErrorCode RestoreRecord(Strobe s)
 PetscErrorCode StrobeApplyFrozen(Strobe s, const PetscReal x[], PetscReal y[])
 {
   PetscFunctionBeginUser;
-  PetscCheck(s->recorded, PETSC_COMM_SELF, PETSC_ERR_ORDER, "StrobeApplyFrozen() needs a step record: call StrobeApply() first");
+  PetscCheck(s->recorded, PETSC_COMM_SELF, PETSC_ERR_ORDER,
+             "StrobeApplyFrozen() needs a step record: call StrobeApply() first");
   PetscCall(RestoreRecord(s));
   PetscCall(Map(s, PETSC_TRUE, x, y, NULL));
   s->nmap++;
@@ -818,7 +845,8 @@ PetscErrorCode StrobeDerivativeStep(Strobe s, const PetscReal v[], PetscReal h, 
   if (s->fd_batch) {
     const PetscInt n = s->n;
     PetscReal      mu, mu_twin;
-    PetscCheck(s->recorded, PETSC_COMM_SELF, PETSC_ERR_ORDER, "StrobeDerivativeStep() needs a step record: call StrobeApply() first");
+    PetscCheck(s->recorded, PETSC_COMM_SELF, PETSC_ERR_ORDER,
+               "StrobeDerivativeStep() needs a step record: call StrobeApply() first");
     PetscCall(RestoreRecord(s));
     PetscCall(FilamentGetMu(s->fil, &mu));
     PetscCall(FilamentGetMu(s->twin, &mu_twin));
@@ -880,7 +908,8 @@ PetscErrorCode StrobeDerivative(Strobe s, const PetscReal v[], PetscReal dy[])
 
 /* Tangents of StrobeToPositions at x: dR (n x k) from dx (m x k), column-major. Curvature: bead 0 fixed, bond i along
    phi_i = init_angle + sum_{j<i} 2 atan(a kappa_j/2), so dR_{i+1} = dR_i + a (-sin phi_i, cos phi_i) dphi_i. */
-static PetscErrorCode ToPositionsTangent(Strobe s, const PetscReal x[], PetscInt k, const PetscReal dx[], PetscReal dR[])
+static PetscErrorCode ToPositionsTangent(Strobe s, const PetscReal x[], PetscInt k, const PetscReal dx[],
+                                         PetscReal dR[])
 {
   const PetscInt n = s->n, m = s->m;
   PetscInt       N, dim;
@@ -914,8 +943,10 @@ static PetscErrorCode ToPositionsTangent(Strobe s, const PetscReal x[], PetscInt
 }
 
 /* Tangents of StrobeFromPositions at R. Curvature (planar): kappa_i = (2/a) tan(theta_i/2), theta_i = atan2(p x q,
-   p . q) for the bonds p, q at bead i, so dkappa_i = (1/a) (1 + tan^2(theta_i/2)) (dot dcz - cz ddot)/(cz^2 + dot^2). */
-static PetscErrorCode FromPositionsTangent(Strobe s, const PetscReal R[], PetscInt k, const PetscReal dR[], PetscReal dx[])
+   p . q) for the bonds p, q at bead i, so dkappa_i = (1/a) (1 + tan^2(theta_i/2)) (dot dcz - cz ddot)/(cz^2 + dot^2).
+ */
+static PetscErrorCode FromPositionsTangent(Strobe s, const PetscReal R[], PetscInt k, const PetscReal dR[],
+                                           PetscReal dx[])
 {
   const PetscInt n = s->n, m = s->m;
   PetscInt       N, dim;
@@ -936,7 +967,8 @@ static PetscErrorCode FromPositionsTangent(Strobe s, const PetscReal R[], PetscI
         const PetscReal dpx = w[2 * i] - w[2 * i - 2], dpy = w[2 * i + 1] - w[2 * i - 1];
         const PetscReal dqx = w[2 * i + 2] - w[2 * i], dqy = w[2 * i + 3] - w[2 * i + 1];
         const PetscReal cz = px * qy - py * qx, dot = px * qx + py * qy;
-        const PetscReal dcz = dpx * qy + px * dqy - dpy * qx - py * dqx, ddot = dpx * qx + px * dqx + dpy * qy + py * dqy;
+        const PetscReal dcz  = dpx * qy + px * dqy - dpy * qx - py * dqx,
+                        ddot = dpx * qx + px * dqx + dpy * qy + py * dqy;
         const PetscReal th = PetscAtan2Real(cz, dot), tn = PetscTanReal(th / 2);
         v[i - 1] = (1 + tn * tn) / a * (dot * dcz - cz * ddot) / (cz * cz + dot * dot);
       }
@@ -985,11 +1017,13 @@ static PetscErrorCode Tangent(Strobe s, IntegratorDifference dif, PetscInt k, co
   PetscReal        *dR0, *dR1, *dxm, T, mu;
 
   PetscFunctionBeginUser;
-  PetscCheck(s->recorded, PETSC_COMM_SELF, PETSC_ERR_ORDER, "StrobeTangent() needs a step record: call StrobeApply() first");
+  PetscCheck(s->recorded, PETSC_COMM_SELF, PETSC_ERR_ORDER,
+             "StrobeTangent() needs a step record: call StrobeApply() first");
   PetscCall(FilamentGetMu(s->fil, &mu));
   PetscCheck(mu == s->mu_record, PETSC_COMM_SELF, PETSC_ERR_ORDER,
              "StrobeTangent() at mu %g, but the steps were recorded at mu %g", (double)mu, (double)s->mu_record);
-  if (path == STROBE_TANGENT_PATH_AUTO) path = k < STROBE_TANGENT_BLOCK ? STROBE_TANGENT_PATH_STORED : STROBE_TANGENT_PATH_MATRIX;
+  if (path == STROBE_TANGENT_PATH_AUTO)
+    path = k < STROBE_TANGENT_BLOCK ? STROBE_TANGENT_PATH_STORED : STROBE_TANGENT_PATH_MATRIX;
   s->ntan += k;
   PetscCall(PetscMalloc3(n * k, &dR0, n * k, &dR1, m * k, &dxm));
   if (path == STROBE_TANGENT_PATH_STORED) {

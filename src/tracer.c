@@ -63,7 +63,8 @@ static PetscErrorCode TracerSetUpFilament(Tracer tr)
   PetscCall(FilamentGetPeriod(tr->fil, &tr->T));
   tr->mu0 = 8.0 / (3.0 * tr->d); /* 1/(3 pi eta d) with 8 pi eta = 1 */
   if (!tr->Rm) {
-    PetscCall(PetscMalloc7(tr->n, &tr->Rm, tr->n, &tr->F0, tr->n, &tr->Fm, tr->n, &tr->F1, tr->n, &tr->V0, tr->n, &tr->V1, tr->n, &tr->Rc));
+    PetscCall(PetscMalloc7(tr->n, &tr->Rm, tr->n, &tr->F0, tr->n, &tr->Fm, tr->n, &tr->F1, tr->n, &tr->V0, tr->n,
+                           &tr->V1, tr->n, &tr->Rc));
     PetscCall(PetscMalloc1(6 * tr->N, &tr->soa));
   }
   PetscFunctionReturn(0);
@@ -80,26 +81,50 @@ PetscErrorCode TracerSetFromOptions(Tracer tr)
   probe[1] = 0.5;
   probe[2] = 2 * tr->d;
   PetscOptionsBegin(PETSC_COMM_SELF, "tracers_", "Passive tracers and velocity probe (paper Sec. III D)", "Tracer");
-  PetscCall(OFOptionsInt("-circles", "Concentric circles of tracers in the x-y plane (0: no tracers; <= 10000)", "", tr->circles, &tr->circles, NULL));
+  PetscCall(OFOptionsInt("-circles", "Concentric circles of tracers in the x-y plane (0: no tracers; <= 10000)", "",
+                         tr->circles, &tr->circles, NULL));
   PetscCall(OFOptionsInt("-per_circle", "Tracers per circle (>= 1)", "", tr->per_circle, &tr->per_circle, NULL));
-  PetscCall(OFOptionsReal("-radius_min", "Radius of the innermost circle, units of L (> 0)", "", tr->rmin, &tr->rmin, NULL));
-  PetscCall(OFOptionsReal("-radius_max", "Radius of the outermost circle, units of L (>= -tracers_radius_min)", "", tr->rmax, &tr->rmax, NULL));
-  PetscCall(OFOptionsInt("-start_period", "Release the tracers after this many periods of the run (>= 0, < -periods)", "", tr->start_period, &tr->start_period, NULL));
-  PetscCall(OFOptionsRealArray("-center", "Centre x,y of the circles (default: the filament's centre of mass at the release)", "", center, &nc, &tr->center_set));
-  PetscCall(OFOptionsReal("-z", "Height of the plane of the circles above the filament's centre of mass, units of L", "", tr->z, &tr->z, NULL));
-  PetscCall(OFOptionsRealArray("-probe", "Eulerian probe point x,y,z for the velocity phase portrait (default 0,L/2,2d)", "", probe, &npr, &tr->probe_set));
+  PetscCall(
+      OFOptionsReal("-radius_min", "Radius of the innermost circle, units of L (> 0)", "", tr->rmin, &tr->rmin, NULL));
+  PetscCall(OFOptionsReal("-radius_max", "Radius of the outermost circle, units of L (>= -tracers_radius_min)", "",
+                          tr->rmax, &tr->rmax, NULL));
+  PetscCall(OFOptionsInt("-start_period", "Release the tracers after this many periods of the run (>= 0, < -periods)",
+                         "", tr->start_period, &tr->start_period, NULL));
+  PetscCall(OFOptionsRealArray("-center",
+                               "Centre x,y of the circles (default: the filament's centre of mass at the release)", "",
+                               center, &nc, &tr->center_set));
+  PetscCall(OFOptionsReal("-z", "Height of the plane of the circles above the filament's centre of mass, units of L",
+                          "", tr->z, &tr->z, NULL));
+  PetscCall(OFOptionsRealArray("-probe",
+                               "Eulerian probe point x,y,z for the velocity phase portrait (default 0,L/2,2d)", "",
+                               probe, &npr, &tr->probe_set));
   PetscCall(OFOptionsInt("-probe_rate", "Probe samples per period (>= 1)", "", tr->probe_rate, &tr->probe_rate, NULL));
   PetscOptionsEnd();
-  PetscCheck(tr->circles >= 0 && tr->circles <= 10000, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-tracers_circles %" PetscInt_FMT ": must be in [0, 10000] (0: no tracers)", tr->circles);
-  PetscCheck(tr->per_circle >= 1 && tr->per_circle <= 1000000, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-tracers_per_circle %" PetscInt_FMT ": must be in [1, 1000000]", tr->per_circle);
-  PetscCheck(tr->circles * tr->per_circle <= 1000000, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-tracers_circles %" PetscInt_FMT " x -tracers_per_circle %" PetscInt_FMT ": at most 1000000 tracers", tr->circles, tr->per_circle);
-  PetscCheck(tr->rmin > 0 && PetscIsNormalReal(tr->rmin), PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-tracers_radius_min %g: must be a finite number > 0", (double)tr->rmin);
-  PetscCheck(tr->rmax >= tr->rmin && PetscIsNormalReal(tr->rmax), PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-tracers_radius_max %g: must be finite and >= -tracers_radius_min %g", (double)tr->rmax, (double)tr->rmin);
-  PetscCheck(tr->start_period >= 0, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-tracers_start_period %" PetscInt_FMT ": must be >= 0", tr->start_period);
-  PetscCheck(!tr->center_set || (nc == 2 && !PetscIsInfOrNanReal(center[0]) && !PetscIsInfOrNanReal(center[1])), PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-tracers_center: needs 2 finite values x,y (got %" PetscInt_FMT ")", nc);
-  PetscCheck(!PetscIsInfOrNanReal(tr->z), PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-tracers_z %g: must be finite", (double)tr->z);
-  PetscCheck(!tr->probe_set || (npr == 3 && !PetscIsInfOrNanReal(probe[0]) && !PetscIsInfOrNanReal(probe[1]) && !PetscIsInfOrNanReal(probe[2])), PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-tracers_probe: needs 3 finite values x,y,z (got %" PetscInt_FMT ")", npr);
-  PetscCheck(tr->probe_rate >= 1 && tr->probe_rate <= 100000, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-tracers_probe_rate %" PetscInt_FMT ": must be in [1, 100000]", tr->probe_rate);
+  PetscCheck(tr->circles >= 0 && tr->circles <= 10000, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE,
+             "-tracers_circles %" PetscInt_FMT ": must be in [0, 10000] (0: no tracers)", tr->circles);
+  PetscCheck(tr->per_circle >= 1 && tr->per_circle <= 1000000, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE,
+             "-tracers_per_circle %" PetscInt_FMT ": must be in [1, 1000000]", tr->per_circle);
+  PetscCheck(tr->circles * tr->per_circle <= 1000000, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE,
+             "-tracers_circles %" PetscInt_FMT " x -tracers_per_circle %" PetscInt_FMT ": at most 1000000 tracers",
+             tr->circles, tr->per_circle);
+  PetscCheck(tr->rmin > 0 && PetscIsNormalReal(tr->rmin), PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE,
+             "-tracers_radius_min %g: must be a finite number > 0", (double)tr->rmin);
+  PetscCheck(tr->rmax >= tr->rmin && PetscIsNormalReal(tr->rmax), PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE,
+             "-tracers_radius_max %g: must be finite and >= -tracers_radius_min %g", (double)tr->rmax,
+             (double)tr->rmin);
+  PetscCheck(tr->start_period >= 0, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE,
+             "-tracers_start_period %" PetscInt_FMT ": must be >= 0", tr->start_period);
+  PetscCheck(!tr->center_set || (nc == 2 && !PetscIsInfOrNanReal(center[0]) && !PetscIsInfOrNanReal(center[1])),
+             PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE,
+             "-tracers_center: needs 2 finite values x,y (got %" PetscInt_FMT ")", nc);
+  PetscCheck(!PetscIsInfOrNanReal(tr->z), PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-tracers_z %g: must be finite",
+             (double)tr->z);
+  PetscCheck(!tr->probe_set || (npr == 3 && !PetscIsInfOrNanReal(probe[0]) && !PetscIsInfOrNanReal(probe[1]) &&
+                                !PetscIsInfOrNanReal(probe[2])),
+             PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE,
+             "-tracers_probe: needs 3 finite values x,y,z (got %" PetscInt_FMT ")", npr);
+  PetscCheck(tr->probe_rate >= 1 && tr->probe_rate <= 100000, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE,
+             "-tracers_probe_rate %" PetscInt_FMT ": must be in [1, 100000]", tr->probe_rate);
   tr->center[0] = center[0];
   tr->center[1] = center[1];
   for (PetscInt c = 0; c < 3; c++) tr->probe[c] = probe[c];
@@ -126,9 +151,14 @@ PetscErrorCode TracerView(Tracer tr, PetscViewer v)
   PetscFunctionBeginUser;
   if (!tr->active) PetscFunctionReturn(0);
   if (tr->circles)
-    PetscCall(PetscViewerASCIIPrintf(v, "Tracers: %" PetscInt_FMT " circles x %" PetscInt_FMT " = %" PetscInt_FMT ", radii %g..%g, released after %" PetscInt_FMT " periods, plane z %+g; RK4 per filament step (cubic Hermite filament)\n", tr->circles, tr->per_circle,
-                                     tr->circles * tr->per_circle, (double)tr->rmin, (double)tr->rmax, tr->start_period, (double)tr->z));
-  PetscCall(PetscViewerASCIIPrintf(v, "Velocity probe at (%g, %g, %g), %" PetscInt_FMT " samples per period\n", (double)tr->probe[0], (double)tr->probe[1], (double)tr->probe[2], tr->probe_rate));
+    PetscCall(PetscViewerASCIIPrintf(v,
+                                     "Tracers: %" PetscInt_FMT " circles x %" PetscInt_FMT " = %" PetscInt_FMT
+                                     ", radii %g..%g, released after %" PetscInt_FMT
+                                     " periods, plane z %+g; RK4 per filament step (cubic Hermite filament)\n",
+                                     tr->circles, tr->per_circle, tr->circles * tr->per_circle, (double)tr->rmin,
+                                     (double)tr->rmax, tr->start_period, (double)tr->z));
+  PetscCall(PetscViewerASCIIPrintf(v, "Velocity probe at (%g, %g, %g), %" PetscInt_FMT " samples per period\n",
+                                   (double)tr->probe[0], (double)tr->probe[1], (double)tr->probe[2], tr->probe_rate));
   PetscFunctionReturn(0);
 }
 
@@ -164,7 +194,8 @@ static inline void LoadLanes(PetscInt np, PetscInt p0, const PetscReal *X, Petsc
   }
 }
 
-static inline void StoreLanes(PetscInt np, PetscInt p0, const PetscReal ux[], const PetscReal uy[], const PetscReal uz[], PetscReal *U)
+static inline void StoreLanes(PetscInt np, PetscInt p0, const PetscReal ux[], const PetscReal uy[],
+                              const PetscReal uz[], PetscReal *U)
 {
   const PetscInt nl = np - p0 < TRACER_LANES ? np - p0 : TRACER_LANES;
   for (PetscInt l = 0; l < nl; l++) {
@@ -176,7 +207,9 @@ static inline void StoreLanes(PetscInt np, PetscInt p0, const PetscReal ux[], co
 
 #if defined(__AVX2__)
   #include <immintrin.h>
-static void DisturbanceKernel(PetscInt N, PetscReal a2, const PetscReal *rx, const PetscReal *ry, const PetscReal *rz, const PetscReal *fx, const PetscReal *fy, const PetscReal *fz, PetscInt np, const PetscReal *X, PetscReal *U)
+static void DisturbanceKernel(PetscInt N, PetscReal a2, const PetscReal *rx, const PetscReal *ry, const PetscReal *rz,
+                              const PetscReal *fx, const PetscReal *fy, const PetscReal *fz, PetscInt np,
+                              const PetscReal *X, PetscReal *U)
 {
   const __m256d va2 = _mm256_set1_pd(a2), one = _mm256_set1_pd(1), three = _mm256_set1_pd(3);
   for (PetscInt p0 = 0; p0 < np; p0 += TRACER_LANES) {
@@ -188,12 +221,15 @@ static void DisturbanceKernel(PetscInt N, PetscReal a2, const PetscReal *rx, con
     vz = _mm256_loadu_pd(z);
     for (PetscInt i = 0; i < N; i++) {
       const __m256d gx = _mm256_set1_pd(fx[i]), gy = _mm256_set1_pd(fy[i]), gz = _mm256_set1_pd(fz[i]);
-      const __m256d dx = _mm256_sub_pd(vx, _mm256_set1_pd(rx[i])), dy = _mm256_sub_pd(vy, _mm256_set1_pd(ry[i])), dz = _mm256_sub_pd(vz, _mm256_set1_pd(rz[i]));
-      const __m256d d2  = _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(dx, dx), _mm256_mul_pd(dy, dy)), _mm256_mul_pd(dz, dz));
+      const __m256d dx = _mm256_sub_pd(vx, _mm256_set1_pd(rx[i])), dy = _mm256_sub_pd(vy, _mm256_set1_pd(ry[i])),
+                    dz = _mm256_sub_pd(vz, _mm256_set1_pd(rz[i]));
+      const __m256d d2 =
+          _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(dx, dx), _mm256_mul_pd(dy, dy)), _mm256_mul_pd(dz, dz));
       const __m256d R2  = _mm256_max_pd(d2, va2);
       const __m256d iR2 = _mm256_div_pd(one, R2), iR = _mm256_sqrt_pd(iR2), q = _mm256_mul_pd(va2, iR2);
       const __m256d A   = _mm256_mul_pd(iR, _mm256_add_pd(one, _mm256_div_pd(q, three)));
-      const __m256d rf  = _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(dx, gx), _mm256_mul_pd(dy, gy)), _mm256_mul_pd(dz, gz));
+      const __m256d rf =
+          _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(dx, gx), _mm256_mul_pd(dy, gy)), _mm256_mul_pd(dz, gz));
       const __m256d C   = _mm256_mul_pd(_mm256_mul_pd(_mm256_mul_pd(iR, iR2), _mm256_sub_pd(one, q)), rf);
       sx                = _mm256_add_pd(sx, _mm256_add_pd(_mm256_mul_pd(A, gx), _mm256_mul_pd(C, dx)));
       sy                = _mm256_add_pd(sy, _mm256_add_pd(_mm256_mul_pd(A, gy), _mm256_mul_pd(C, dy)));
@@ -206,7 +242,9 @@ static void DisturbanceKernel(PetscInt N, PetscReal a2, const PetscReal *rx, con
   }
 }
 #else
-static void DisturbanceKernel(PetscInt N, PetscReal a2, const PetscReal *rx, const PetscReal *ry, const PetscReal *rz, const PetscReal *fx, const PetscReal *fy, const PetscReal *fz, PetscInt np, const PetscReal *X, PetscReal *U)
+static void DisturbanceKernel(PetscInt N, PetscReal a2, const PetscReal *rx, const PetscReal *ry, const PetscReal *rz,
+                              const PetscReal *fx, const PetscReal *fy, const PetscReal *fz, PetscInt np,
+                              const PetscReal *X, PetscReal *U)
 {
   for (PetscInt p0 = 0; p0 < np; p0 += TRACER_LANES) {
     PetscReal x[4], y[4], z[4], ux[4] = {0, 0, 0, 0}, uy[4] = {0, 0, 0, 0}, uz[4] = {0, 0, 0, 0};
@@ -230,7 +268,8 @@ static void DisturbanceKernel(PetscInt N, PetscReal a2, const PetscReal *rx, con
    (R < d/2). Evaluating G at max(R, d/2) gives exactly that: at R = d/2, q = 1 and G = 8/(3d) I = mu0 I, so the
    inner loop has no branch (structure-of-arrays copy of R and F for the kernel). Points are 3-D; a planar filament
    lies at z = 0. */
-PetscErrorCode TracerDisturbance(Tracer tr, const PetscReal R[], const PetscReal F[], PetscInt np, const PetscReal X[], PetscReal U[])
+PetscErrorCode TracerDisturbance(Tracer tr, const PetscReal R[], const PetscReal F[], PetscInt np, const PetscReal X[],
+                                 PetscReal U[])
 {
   PetscInt         N, dim;
   PetscReal        a2;
@@ -260,7 +299,8 @@ PetscErrorCode TracerDisturbance(Tracer tr, const PetscReal R[], const PetscReal
 }
 
 /* U = G(t) X + sum_i G(X - R_i) F_i with the forces F of the filament state R */
-static PetscErrorCode VelocityWithForces(Tracer tr, PetscReal t, const PetscReal R[], const PetscReal F[], PetscInt np, const PetscReal X[], PetscReal U[])
+static PetscErrorCode VelocityWithForces(Tracer tr, PetscReal t, const PetscReal R[], const PetscReal F[], PetscInt np,
+                                         const PetscReal X[], PetscReal U[])
 {
   PetscReal G[9];
 
@@ -268,11 +308,13 @@ static PetscErrorCode VelocityWithForces(Tracer tr, PetscReal t, const PetscReal
   PetscCall(TracerDisturbance(tr, R, F, np, X, U));
   PetscCall(FilamentFlowGradient(tr->fil, t, G));
   for (PetscInt p = 0; p < np; p++)
-    for (PetscInt r = 0; r < 3; r++) U[3 * p + r] += G[3 * r] * X[3 * p] + G[3 * r + 1] * X[3 * p + 1] + G[3 * r + 2] * X[3 * p + 2];
+    for (PetscInt r = 0; r < 3; r++)
+      U[3 * p + r] += G[3 * r] * X[3 * p] + G[3 * r + 1] * X[3 * p + 1] + G[3 * r + 2] * X[3 * p + 2];
   PetscFunctionReturn(0);
 }
 
-PetscErrorCode TracerVelocity(Tracer tr, PetscReal t, const PetscReal R[], PetscInt np, const PetscReal X[], PetscReal U[])
+PetscErrorCode TracerVelocity(Tracer tr, PetscReal t, const PetscReal R[], PetscInt np, const PetscReal X[],
+                              PetscReal U[])
 {
   PetscFunctionBeginUser;
   if (!tr->Rm) PetscCall(TracerSetUpFilament(tr));
@@ -289,7 +331,8 @@ static PetscErrorCode EnsureWork(Tracer tr)
   if (tr->wcap >= tr->np) PetscFunctionReturn(0);
   PetscCall(PetscFree5(tr->k1, tr->k2, tr->k3, tr->k4, tr->Xs));
   tr->wcap = tr->np;
-  PetscCall(PetscMalloc5(3 * tr->wcap, &tr->k1, 3 * tr->wcap, &tr->k2, 3 * tr->wcap, &tr->k3, 3 * tr->wcap, &tr->k4, 3 * tr->wcap, &tr->Xs));
+  PetscCall(PetscMalloc5(3 * tr->wcap, &tr->k1, 3 * tr->wcap, &tr->k2, 3 * tr->wcap, &tr->k3, 3 * tr->wcap, &tr->k4,
+                         3 * tr->wcap, &tr->Xs));
   PetscFunctionReturn(0);
 }
 
@@ -341,7 +384,8 @@ PetscErrorCode TracerPlaceCircles(Tracer tr, const PetscReal R[])
   }
   PetscCall(TracerSetPoints(tr, nc * m, X));
   for (PetscInt k = 0; k < nc; k++)
-    for (PetscInt j = 0; j < m; j++) tr->radius[k * m + j] = nc > 1 ? tr->rmin + (tr->rmax - tr->rmin) * k / (nc - 1) : tr->rmin;
+    for (PetscInt j = 0; j < m; j++)
+      tr->radius[k * m + j] = nc > 1 ? tr->rmin + (tr->rmax - tr->rmin) * k / (nc - 1) : tr->rmin;
   PetscCall(PetscFree(X));
   PetscFunctionReturn(0);
 }
@@ -349,15 +393,18 @@ PetscErrorCode TracerPlaceCircles(Tracer tr, const PetscReal R[])
 /* ---------------------------------------------------------------- time stepping */
 
 /* Cubic Hermite interpolant of the filament over a step of length h at theta in [0, 1] */
-static void Hermite(PetscInt n, PetscReal th, PetscReal h, const PetscReal R0[], const PetscReal V0[], const PetscReal R1[], const PetscReal V1[], PetscReal Rs[])
+static void Hermite(PetscInt n, PetscReal th, PetscReal h, const PetscReal R0[], const PetscReal V0[],
+                    const PetscReal R1[], const PetscReal V1[], PetscReal Rs[])
 {
   const PetscReal t2 = th * th, t3 = t2 * th;
   const PetscReal h00 = 2 * t3 - 3 * t2 + 1, h10 = h * (t3 - 2 * t2 + th), h01 = -2 * t3 + 3 * t2, h11 = h * (t3 - t2);
   for (PetscInt k = 0; k < n; k++) Rs[k] = h00 * R0[k] + h10 * V0[k] + h01 * R1[k] + h11 * V1[k];
 }
 
-/* Classical RK4 in the tracers; stages at t0, t0 + h/2 (twice) and t1 see the filament at R0, the Hermite midpoint, R1. */
-PetscErrorCode TracerAdvance(Tracer tr, PetscReal t0, const PetscReal R0[], const PetscReal V0[], PetscReal t1, const PetscReal R1[], const PetscReal V1[])
+/* Classical RK4 in the tracers; stages at t0, t0 + h/2 (twice) and t1 see the filament at R0, the Hermite midpoint, R1.
+ */
+PetscErrorCode TracerAdvance(Tracer tr, PetscReal t0, const PetscReal R0[], const PetscReal V0[], PetscReal t1,
+                             const PetscReal R1[], const PetscReal V1[])
 {
   const PetscInt  np = tr->np, m = 3 * np;
   const PetscReal h = t1 - t0, tm = t0 + 0.5 * h;
@@ -518,8 +565,12 @@ PetscErrorCode TracerSetStream(Tracer tr, IOStream st)
   PetscCall(IOStreamWriteAttributeReal(st, g, "probe_y", tr->probe[1]));
   PetscCall(IOStreamWriteAttributeReal(st, g, "probe_z", tr->probe[2]));
   PetscCall(IOStreamWriteAttributeInt(st, g, "probe_rate", tr->probe_rate));
-  PetscCall(IOStreamWriteAttributeString(st, g, "scheme", "RK4 per accepted filament step, filament at the stages from the cubic Hermite interpolant of the step"));
-  PetscCall(IOStreamWriteAttributeString(st, g, "kernel", "U0 + sum_i G(r - R_i) F_i, G = (1/R)[I + RR/R^2 + d^2/(4R^2)(I/3 - RR/R^2)] (8 pi eta = 1); mu0 I inside a bead (R < d/2)"));
+  PetscCall(IOStreamWriteAttributeString(
+      st, g, "scheme",
+      "RK4 per accepted filament step, filament at the stages from the cubic Hermite interpolant of the step"));
+  PetscCall(IOStreamWriteAttributeString(st, g, "kernel",
+                                         "U0 + sum_i G(r - R_i) F_i, G = (1/R)[I + RR/R^2 + d^2/(4R^2)(I/3 - RR/R^2)] "
+                                         "(8 pi eta = 1); mu0 I inside a bead (R < d/2)"));
   PetscCall(TracerUpdateStream(tr));
   PetscFunctionReturn(0);
 }
@@ -537,8 +588,8 @@ PetscErrorCode TracerUpdateStream(Tracer tr)
   PetscFunctionReturn(0);
 }
 
-/* The tracers of a file written through TracerSetStream(), at the row whose time equals t bitwise (a restart at one of the
-   file's snapshots after the release); *restored false if the file has no such row. The count must match. */
+/* The tracers of a file written through TracerSetStream(), at the row whose time equals t bitwise (a restart at one of
+   the file's snapshots after the release); *restored false if the file has no such row. The count must match. */
 PetscErrorCode TracerLoad(Tracer tr, const char *path, PetscReal t, PetscBool *restored)
 {
   PetscViewer v;
@@ -561,7 +612,10 @@ PetscErrorCode TracerLoad(Tracer tr, const char *path, PetscReal t, PetscBool *r
   PetscCall(IOReadTableRow(path, "/tracers", "positions", k, &rows, &cols, &pos)); /* that row only */
   /* pos and rad are freed before the errors below, user errors that end the program (-malloc_dump lists nothing) */
   if (cols != 3 * tr->circles * tr->per_circle) PetscCall(PetscFree(pos));
-  PetscCheck(cols == 3 * tr->circles * tr->per_circle, PETSC_COMM_SELF, PETSC_ERR_ARG_INCOMP, "%s has %" PetscInt_FMT " tracers but this run has -tracers_circles %" PetscInt_FMT " x -tracers_per_circle %" PetscInt_FMT ": pass the file's tracer options", path, cols / 3, tr->circles, tr->per_circle);
+  PetscCheck(cols == 3 * tr->circles * tr->per_circle, PETSC_COMM_SELF, PETSC_ERR_ARG_INCOMP,
+             "%s has %" PetscInt_FMT " tracers but this run has -tracers_circles %" PetscInt_FMT
+             " x -tracers_per_circle %" PetscInt_FMT ": pass the file's tracer options",
+             path, cols / 3, tr->circles, tr->per_circle);
   for (PetscInt i = 0; i < cols; i++)
     if (PetscIsInfOrNanReal(pos[i])) {
       PetscCall(PetscFree(pos));
@@ -572,7 +626,9 @@ PetscErrorCode TracerLoad(Tracer tr, const char *path, PetscReal t, PetscBool *r
   PetscCall(PetscFree(pos));
   PetscCall(IOReadTable(path, "/tracers", "initial_radius", &rows, &one, &rad));
   if (rows * one != tr->np) PetscCall(PetscFree(rad));
-  PetscCheck(rows * one == tr->np, PETSC_COMM_SELF, PETSC_ERR_FILE_UNEXPECTED, "%s: /tracers/initial_radius has %" PetscInt_FMT " values, expected %" PetscInt_FMT, path, rows * one, tr->np);
+  PetscCheck(rows * one == tr->np, PETSC_COMM_SELF, PETSC_ERR_FILE_UNEXPECTED,
+             "%s: /tracers/initial_radius has %" PetscInt_FMT " values, expected %" PetscInt_FMT, path, rows * one,
+             tr->np);
   PetscCall(PetscArraycpy(tr->radius, rad, tr->np));
   PetscCall(PetscFree(rad));
   PetscCall(IOReadAttributeReal(path, "/tracers", "release_time", &tr->t_release));

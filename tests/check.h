@@ -23,7 +23,8 @@ static inline PetscErrorCode CheckOptionsUsed(PetscOptions opt)
   PetscCall(PetscOptionsAllUsed(opt, &nleft));
   if (!nleft) PetscFunctionReturn(0);
   PetscCall(PetscOptionsLeftGet(opt, &cnt, &names, &values));
-  for (PetscInt i = 0; i < cnt; i++) CHECK(PETSC_FALSE, "option -%s %s was never used\n", names[i], values[i] ? values[i] : "");
+  for (PetscInt i = 0; i < cnt; i++)
+    CHECK(PETSC_FALSE, "option -%s %s was never used\n", names[i], values[i] ? values[i] : "");
   PetscCall(PetscOptionsLeftRestore(opt, &cnt, &names, &values));
   PetscFunctionReturn(0);
 }

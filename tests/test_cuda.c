@@ -105,7 +105,8 @@ static PetscReal BatchError(PetscInt nb, PetscInt n, const PetscReal V[], const 
   return worst;
 }
 
-static PetscErrorCode CreateFilamentMu(PetscInt N, PetscInt dim, FilamentHydro hydro, FilamentFlow flow, FilamentMobilityType mob, PetscReal mu, Filament *f)
+static PetscErrorCode CreateFilamentMu(PetscInt N, PetscInt dim, FilamentHydro hydro, FilamentFlow flow,
+                                       FilamentMobilityType mob, PetscReal mu, Filament *f)
 {
   PetscFunctionBeginUser;
   PetscCall(FilamentCreate(PETSC_COMM_SELF, f));
@@ -118,7 +119,8 @@ static PetscErrorCode CreateFilamentMu(PetscInt N, PetscInt dim, FilamentHydro h
   PetscFunctionReturn(0);
 }
 
-static PetscErrorCode CreateFilament(PetscInt N, PetscInt dim, FilamentHydro hydro, FilamentFlow flow, FilamentMobilityType mob, Filament *f)
+static PetscErrorCode CreateFilament(PetscInt N, PetscInt dim, FilamentHydro hydro, FilamentFlow flow,
+                                     FilamentMobilityType mob, Filament *f)
 {
   PetscFunctionBeginUser;
   PetscCall(CreateFilamentMu(N, dim, hydro, flow, mob, 0.84e6, f));
@@ -127,7 +129,8 @@ static PetscErrorCode CreateFilament(PetscInt N, PetscInt dim, FilamentHydro hyd
 
 /* One (N, dim, hydro, flow) case: a mixed batch of 6, each filament alone, and for N <= 256 a batch of
    64 (the device picks a different launch shape for each of these). */
-static PetscErrorCode CompareCase(PetscInt N, PetscInt dim, FilamentHydro hydro, FilamentFlow flow, PetscRandom rnd, PetscReal *worst)
+static PetscErrorCode CompareCase(PetscInt N, PetscInt dim, FilamentHydro hydro, FilamentFlow flow, PetscRandom rnd,
+                                  PetscReal *worst)
 {
   Filament        fc, fg;
   const PetscInt  n = N * dim, nbig = N <= 256 ? 64 : 6;
@@ -283,7 +286,9 @@ static PetscErrorCode SolveAgainstPETSc(Filament f, PetscInt m, const PetscReal 
    Newton-Schulz updates, which must serve them), each against PETSc's LU. The solutions differ by up to cond(P) x
    rounding (1.3e-10 at N = 256 on an H100): the test is the device solve's backward error, which a stable LU keeps
    at ~n eps whatever cond(P). */
-static PetscErrorCode CompareStep(PetscInt N, PetscInt dim, FilamentHydro hydro, FilamentFlow flow, PetscRandom rnd, PetscBool host, PetscReal *worst, PetscReal *worst_solve, PetscReal *worst_diff, PetscBool *solve_fail)
+static PetscErrorCode CompareStep(PetscInt N, PetscInt dim, FilamentHydro hydro, FilamentFlow flow, PetscRandom rnd,
+                                  PetscBool host, PetscReal *worst, PetscReal *worst_solve, PetscReal *worst_diff,
+                                  PetscBool *solve_fail)
 {
   Filament        f;
   const PetscInt  n = N * dim, m = (n + 1) * (n + 1);
@@ -364,10 +369,19 @@ static PetscErrorCode StepCases(PetscBool host, const PetscInt Ns[], PetscInt nN
           wd = PetscMax(wd, wdiff);
           if (!(w <= TEST_TOL) || sfail) {
             (*nfail)++;
-            PetscCall(PetscPrintf(PETSC_COMM_WORLD, "FAIL step matrix (%s) N %" PetscInt_FMT " dim %" PetscInt_FMT " %s flow %s: matrix %g (tolerance %g), solve backward error %g (tolerance %g or 10x PETSc's)\n", host ? "host" : "device", Ns[in], dim, FilamentHydros[hydros[ih]], FilamentFlows[flows[iflow]], (double)w, TEST_TOL, (double)wsol, TEST_SOLVE_TOL));
+            PetscCall(PetscPrintf(
+                PETSC_COMM_WORLD,
+                "FAIL step matrix (%s) N %" PetscInt_FMT " dim %" PetscInt_FMT
+                " %s flow %s: matrix %g (tolerance %g), solve backward error %g (tolerance %g or 10x PETSc's)\n",
+                host ? "host" : "device", Ns[in], dim, FilamentHydros[hydros[ih]], FilamentFlows[flows[iflow]],
+                (double)w, TEST_TOL, (double)wsol, TEST_SOLVE_TOL));
           }
         }
-  PetscCall(PetscPrintf(PETSC_COMM_WORLD, "test_cuda: step matrix (%s): %" PetscInt_FMT " cases x 6 chains x 2 shifts, largest relative difference %g (tolerance 1e-12), %" PetscInt_FMT " failure(s)\n", host ? "kernel code on the host" : "device", ncase, (double)wa, *nfail));
+  PetscCall(PetscPrintf(PETSC_COMM_WORLD,
+                        "test_cuda: step matrix (%s): %" PetscInt_FMT
+                        " cases x 6 chains x 2 shifts, largest relative difference %g (tolerance 1e-12), %" PetscInt_FMT
+                        " failure(s)\n",
+                        host ? "kernel code on the host" : "device", ncase, (double)wa, *nfail));
   PetscCall(PetscPrintf(PETSC_COMM_WORLD,
                         "test_cuda: %s solves (LU and inverse): largest backward error %g (tolerance %g or 10x "
                         "PETSc's), largest difference from PETSc's solutions %g relative\n",
@@ -377,7 +391,8 @@ static PetscErrorCode StepCases(PetscBool host, const PetscInt Ns[], PetscInt nN
 #endif
 
 /* Keeps the first message of an error so the error-path test can check its text. */
-static PetscErrorCode RecordError(MPI_Comm comm, int line, const char *fun, const char *file, PetscErrorCode n, PetscErrorType p, const char *mess, void *ctx)
+static PetscErrorCode RecordError(MPI_Comm comm, int line, const char *fun, const char *file, PetscErrorCode n,
+                                  PetscErrorType p, const char *mess, void *ctx)
 {
   char *buf = (char *)ctx;
 
@@ -400,7 +415,8 @@ static PetscErrorCode ExpectFailure(Filament f, PetscErrorCode (*fn)(Filament), 
   PetscCall(PetscPushErrorHandler(RecordError, msg));
   ierr = fn(f);
   PetscCall(PetscPopErrorHandler());
-  PetscCheck(ierr == PETSC_ERR_SUP, PETSC_COMM_SELF, PETSC_ERR_PLIB, "%s without a CUDA device returned %d, expected PETSC_ERR_SUP (%d)", what, (int)ierr, (int)PETSC_ERR_SUP);
+  PetscCheck(ierr == PETSC_ERR_SUP, PETSC_COMM_SELF, PETSC_ERR_PLIB,
+             "%s without a CUDA device returned %d, expected PETSC_ERR_SUP (%d)", what, (int)ierr, (int)PETSC_ERR_SUP);
   PetscCall(PetscStrstr(msg, expect, &hit));
   PetscCheck(hit, PETSC_COMM_SELF, PETSC_ERR_PLIB, "%s: error message \"%s\" does not say \"%s\"", what, msg, expect);
   PetscCall(PetscPrintf(PETSC_COMM_SELF, "%s: PETSC_ERR_SUP, \"%s\"\n", what, msg));
@@ -438,7 +454,8 @@ static PetscErrorCode ErrorPath(void)
   f->mobtype = FILAMENT_MOBILITY_CUDA;
   PetscCall(ExpectFailure(f, FilamentSetUp, "FilamentSetUp with mobility type cuda", "-mobility_type cuda"));
   PetscCall(ExpectFailure(f, FilamentOpsCUDA.setup, "FilamentOpsCUDA.setup", backend));
-  PetscCall(ExpectFailure(f, IntegratorWithDeviceStep, "IntegratorSetFromOptions with -integ_jacobian_type cuda", "-integ_jacobian_type cuda: no CUDA device is visible"));
+  PetscCall(ExpectFailure(f, IntegratorWithDeviceStep, "IntegratorSetFromOptions with -integ_jacobian_type cuda",
+                          "-integ_jacobian_type cuda: no CUDA device is visible"));
   PetscCall(FilamentDestroy(&f));
   PetscFunctionReturn(0);
 }
@@ -454,12 +471,17 @@ int main(int argc, char **argv)
 
   PetscCall(PetscInitialize(&argc, &argv, NULL, help));
   PetscOptionsBegin(PETSC_COMM_WORLD, NULL, "CUDA right-hand side test", NULL);
-  PetscCall(PetscOptionsBool("-error_path", "Check the failure when CUDA is asked for but absent", NULL, error_path, &error_path, NULL));
-  PetscCall(PetscOptionsBool("-step_host", "Only the implicit step's matrix, with the kernels' code run on the host (no GPU needed)", NULL, step_host, &step_host, NULL));
+  PetscCall(PetscOptionsBool("-error_path", "Check the failure when CUDA is asked for but absent", NULL, error_path,
+                             &error_path, NULL));
+  PetscCall(PetscOptionsBool("-step_host",
+                             "Only the implicit step's matrix, with the kernels' code run on the host (no GPU needed)",
+                             NULL, step_host, &step_host, NULL));
   PetscCall(PetscOptionsIntArray("-sizes", "Bead numbers N to compare (at most 16)", NULL, Ns, &nmax, &set));
   PetscOptionsEnd();
   if (set) nN = nmax;
-  for (PetscInt in = 0; in < nN; in++) PetscCheck(Ns[in] >= 3, PETSC_COMM_WORLD, PETSC_ERR_ARG_OUTOFRANGE, "-sizes: N = %" PetscInt_FMT " must be >= 3", Ns[in]);
+  for (PetscInt in = 0; in < nN; in++)
+    PetscCheck(Ns[in] >= 3, PETSC_COMM_WORLD, PETSC_ERR_ARG_OUTOFRANGE, "-sizes: N = %" PetscInt_FMT " must be >= 3",
+               Ns[in]);
   PetscCall(FilamentCUDAAvailable(&avail));
   if (step_host) {
 #if defined(ORBITFIND_HAVE_CUDA)
@@ -478,7 +500,8 @@ int main(int argc, char **argv)
 #endif
   }
   if (error_path == avail) { /* each mode needs the opposite machine */
-    PetscCall(PetscPrintf(PETSC_COMM_WORLD, "test_cuda: %s: skipped\n", avail ? "a CUDA device is present" : "no CUDA device"));
+    PetscCall(PetscPrintf(PETSC_COMM_WORLD, "test_cuda: %s: skipped\n",
+                          avail ? "a CUDA device is present" : "no CUDA device"));
     PetscCall(PetscFinalize());
     return 77;
   }
@@ -502,11 +525,17 @@ int main(int argc, char **argv)
           ncase++;
           if (!(worst <= TEST_TOL)) {
             nfail++;
-            PetscCall(PetscPrintf(PETSC_COMM_WORLD, "FAIL N %" PetscInt_FMT " dim %" PetscInt_FMT " %s flow %s: relative difference %g > %g\n", Ns[in], dim, FilamentHydros[hydros[ih]], FilamentFlows[flows[iflow]], (double)worst, TEST_TOL));
+            PetscCall(PetscPrintf(
+                PETSC_COMM_WORLD,
+                "FAIL N %" PetscInt_FMT " dim %" PetscInt_FMT " %s flow %s: relative difference %g > %g\n", Ns[in], dim,
+                FilamentHydros[hydros[ih]], FilamentFlows[flows[iflow]], (double)worst, TEST_TOL));
           }
         }
-  PetscCall(PetscPrintf(PETSC_COMM_WORLD, "test_cuda: %" PetscInt_FMT " cases, largest relative difference %s 1e-12, %" PetscInt_FMT " failure(s)\n", ncase, worst_all <= TEST_TOL ? "<=" : ">", nfail));
-  #if defined(ORBITFIND_HAVE_CUDA)
+  PetscCall(PetscPrintf(PETSC_COMM_WORLD,
+                        "test_cuda: %" PetscInt_FMT " cases, largest relative difference %s 1e-12, %" PetscInt_FMT
+                        " failure(s)\n",
+                        ncase, worst_all <= TEST_TOL ? "<=" : ">", nfail));
+#if defined(ORBITFIND_HAVE_CUDA)
   {
     PetscInt nstep;
     PetscCall(StepCases(PETSC_FALSE, Ns, nN, rnd, &nstep));

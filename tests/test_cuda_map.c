@@ -77,7 +77,8 @@ static PetscErrorCode Emulated(PetscInt N, PetscReal tol, PetscBool *pass)
     PetscCall(FilamentSetBeads(f[k], N, 2));
     PetscCall(FilamentSetUp(f[k]));
     PetscCall(IntegratorCreate(f[k], &in[k]));
-    PetscCall(IntegratorSetFrame(in[k], INTEGRATOR_FRAME_LAB)); /* the device paths integrate in lab axes: compare like with like */
+    PetscCall(IntegratorSetFrame(
+        in[k], INTEGRATOR_FRAME_LAB)); /* the device paths integrate in lab axes: compare like with like */
     if (k) {
       PetscCall(PetscOptionsSetValue(NULL, "-integ_jacobian_type", "cuda"));
       PetscCall(PetscOptionsSetValue(NULL, "-integ_jacobian_emulate", "1"));
@@ -165,7 +166,8 @@ int main(int argc, char **argv)
     f[k]->mobtype = k ? FILAMENT_MOBILITY_CUDA : FILAMENT_MOBILITY_CPU;
     PetscCall(FilamentSetUp(f[k]));
     PetscCall(IntegratorCreate(f[k], &in[k]));
-    PetscCall(IntegratorSetFrame(in[k], INTEGRATOR_FRAME_LAB)); /* the device paths integrate in lab axes: compare like with like */
+    PetscCall(IntegratorSetFrame(
+        in[k], INTEGRATOR_FRAME_LAB)); /* the device paths integrate in lab axes: compare like with like */
     PetscCall(PetscOptionsSetValue(NULL, "-integ_jacobian_type", k >= 2 ? "cuda" : "cpu"));
     PetscCall(PetscOptionsSetValue(NULL, "-integ_step_solver", k >= 3 ? "inverse" : "lu"));
     PetscCall(PetscOptionsSetValue(NULL, "-integ_step_resident", k >= 4 ? "1" : "0"));
@@ -183,7 +185,10 @@ int main(int argc, char **argv)
     PetscCall(IntegratorIntegrate(in[k], 0, T, R0, R1[k]));
     PetscCall(PetscTime(&t1));
     PetscCall(IntegratorGetStats(in[k], &st));
-    PetscCall(PetscPrintf(PETSC_COMM_SELF, "N = %" PetscInt_FMT " %s: one period %.3f s, %" PetscInt_FMT " steps, %" PetscInt_FMT " RHS, %" PetscInt_FMT " Jacobians\n", N, name[k], t1 - t0, st.steps, st.rhs, st.jac));
+    PetscCall(PetscPrintf(PETSC_COMM_SELF,
+                          "N = %" PetscInt_FMT " %s: one period %.3f s, %" PetscInt_FMT " steps, %" PetscInt_FMT
+                          " RHS, %" PetscInt_FMT " Jacobians\n",
+                          N, name[k], t1 - t0, st.steps, st.rhs, st.jac));
     if (k >= 2) {
       PetscBool ok;
       PetscCall(CheckSolver(f[k], name[k], (PetscBool)(k >= 3), (PetscBool)(k >= 4), (PetscBool)(k == 5), &ok));
@@ -195,7 +200,8 @@ int main(int argc, char **argv)
       const PetscReal e = PetscAbsReal(R1[0][i] - R1[k][i]);
       if (!(e <= d[k])) d[k] = e; /* a NaN fails */
     }
-    PetscCall(PetscPrintf(PETSC_COMM_SELF, "one-period map, cpu vs %s: max |R_cpu - R| / L = %.3e (tolerance %.1e)\n", name[k], (double)d[k], (double)tol));
+    PetscCall(PetscPrintf(PETSC_COMM_SELF, "one-period map, cpu vs %s: max |R_cpu - R| / L = %.3e (tolerance %.1e)\n",
+                          name[k], (double)d[k], (double)tol));
     if (!(d[k] <= tol)) pass = PETSC_FALSE;
   }
   for (PetscInt k = 0; k < 6; k++) {

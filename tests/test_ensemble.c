@@ -20,7 +20,8 @@
 #include <private/filamentimpl.h>
 #include "check.h"
 
-static PetscErrorCode MakeMembers(PetscInt nb, const PetscReal mu[], const PetscReal sigma[], PetscInt N, Filament fil[])
+static PetscErrorCode MakeMembers(PetscInt nb, const PetscReal mu[], const PetscReal sigma[], PetscInt N,
+                                  Filament fil[])
 {
   PetscFunctionBeginUser;
   for (PetscInt b = 0; b < nb; b++) {
@@ -41,7 +42,8 @@ static PetscReal MaxDiff(PetscInt n, const PetscReal *a, const PetscReal *b)
 }
 
 /* Member b alone with the Integrator at the current options (rtol, atol given): its end state and steps */
-static PetscErrorCode Alone(Filament f, PetscReal rtol, PetscReal atol, const PetscReal R0[], PetscReal R1[], PetscInt *steps)
+static PetscErrorCode Alone(Filament f, PetscReal rtol, PetscReal atol, const PetscReal R0[], PetscReal R1[],
+                            PetscInt *steps)
 {
   Integrator      in;
   PetscReal       T;
@@ -49,7 +51,8 @@ static PetscErrorCode Alone(Filament f, PetscReal rtol, PetscReal atol, const Pe
 
   PetscFunctionBeginUser;
   PetscCall(IntegratorCreate(f, &in));
-  PetscCall(IntegratorSetFrame(in, INTEGRATOR_FRAME_LAB)); /* the Ensemble integrates in lab axes: compare like with like */
+  PetscCall(
+      IntegratorSetFrame(in, INTEGRATOR_FRAME_LAB)); /* the Ensemble integrates in lab axes: compare like with like */
   PetscCall(IntegratorSetFromOptions(in));
   PetscCall(IntegratorSetTolerances(in, rtol, atol));
   PetscCall(FilamentGetPeriod(f, &T));
@@ -60,7 +63,8 @@ static PetscErrorCode Alone(Filament f, PetscReal rtol, PetscReal atol, const Pe
   PetscFunctionReturn(0);
 }
 
-static PetscErrorCode Together(PetscInt nb, Filament fil[], PetscReal rtol, const PetscReal R0[], PetscReal R1[], PetscInt *steps, char *desc, size_t len)
+static PetscErrorCode Together(PetscInt nb, Filament fil[], PetscReal rtol, const PetscReal R0[], PetscReal R1[],
+                               PetscInt *steps, char *desc, size_t len)
 {
   Ensemble        e;
   PetscReal       T;
@@ -114,8 +118,15 @@ static PetscErrorCode Device(PetscInt N, PetscInt nb)
     d  = PetscMax(d, MaxDiff(n, &Rc[b * n], &Rg[b * n]));
     da = PetscMax(da, MaxDiff(n, &Ra[b * n], &Rg[b * n]));
   }
-  PetscCall(PetscPrintf(PETSC_COMM_SELF, "N = %" PetscInt_FMT ", %" PetscInt_FMT " members, one period: cpu ensemble %" PetscInt_FMT " steps %.2f s; gpu (%s) %" PetscInt_FMT " steps %.2f s; the members one by one on the gpu %.2f s\n", N, nb, sc, t1 - t0, desc, sg, t2 - t1, t3 - t2));
-  PetscCall(PetscPrintf(PETSC_COMM_SELF, "max |dR|: gpu ensemble vs cpu ensemble %.3e (tolerance %.1e); vs the members alone on the gpu %.3e\n", (double)d, (double)tol, (double)da));
+  PetscCall(PetscPrintf(PETSC_COMM_SELF,
+                        "N = %" PetscInt_FMT ", %" PetscInt_FMT " members, one period: cpu ensemble %" PetscInt_FMT
+                        " steps %.2f s; gpu (%s) %" PetscInt_FMT
+                        " steps %.2f s; the members one by one on the gpu %.2f s\n",
+                        N, nb, sc, t1 - t0, desc, sg, t2 - t1, t3 - t2));
+  PetscCall(PetscPrintf(
+      PETSC_COMM_SELF,
+      "max |dR|: gpu ensemble vs cpu ensemble %.3e (tolerance %.1e); vs the members alone on the gpu %.3e\n", (double)d,
+      (double)tol, (double)da));
   CHECK(sc == sg || d <= tol, "the gpu and cpu ensembles differ\n");
   CHECK(d <= tol, "gpu ensemble vs cpu ensemble: %g > %g\n", (double)d, (double)tol);
   for (PetscInt b = 0; b < nb; b++) {
@@ -151,7 +162,8 @@ int main(int argc, char **argv)
         return 77;
       }
       PetscCall(Device(Nd, nbd));
-      PetscCall(PetscPrintf(PETSC_COMM_SELF, "%s: %" PetscInt_FMT " failures\n", failures ? "FAILED" : "passed", failures));
+      PetscCall(
+          PetscPrintf(PETSC_COMM_SELF, "%s: %" PetscInt_FMT " failures\n", failures ? "FAILED" : "passed", failures));
       PetscCall(PetscFinalize());
       return failures ? 1 : 0;
     }
@@ -163,9 +175,13 @@ int main(int argc, char **argv)
   /* (a) */
   PetscCall(Together(1, &fil[1], rtol, &R0[n], &R1[n], &steps, desc, sizeof(desc)));
   PetscCall(Alone(fil[1], rtol, rtol, &R0[n], &Ra[n], &steps1));
-  PetscCall(PetscPrintf(PETSC_COMM_SELF, "(a) %s: %" PetscInt_FMT " steps, alone %" PetscInt_FMT " steps, max |dR| %.3e\n", desc, steps, steps1, (double)MaxDiff(n, &R1[n], &Ra[n])));
-  CHECK(steps == steps1, "(a) ensemble of one took %" PetscInt_FMT " steps, the Integrator %" PetscInt_FMT "\n", steps, steps1);
-  CHECK(MaxDiff(n, &R1[n], &Ra[n]) <= 1e-13, "(a) ensemble of one differs from the Integrator by %g\n", (double)MaxDiff(n, &R1[n], &Ra[n]));
+  PetscCall(PetscPrintf(PETSC_COMM_SELF,
+                        "(a) %s: %" PetscInt_FMT " steps, alone %" PetscInt_FMT " steps, max |dR| %.3e\n", desc, steps,
+                        steps1, (double)MaxDiff(n, &R1[n], &Ra[n])));
+  CHECK(steps == steps1, "(a) ensemble of one took %" PetscInt_FMT " steps, the Integrator %" PetscInt_FMT "\n", steps,
+        steps1);
+  CHECK(MaxDiff(n, &R1[n], &Ra[n]) <= 1e-13, "(a) ensemble of one differs from the Integrator by %g\n",
+        (double)MaxDiff(n, &R1[n], &Ra[n]));
 
   /* (b) */
   PetscCall(Together(nb, fil, rtol, R0, R1, &steps, desc, sizeof(desc)));
@@ -176,9 +192,16 @@ int main(int argc, char **argv)
     PetscCall(Alone(fil[b], 1e-13, 1e-13, &R0[b * n], &Rref[b * n], NULL));
     ea = MaxDiff(n, &Ra[b * n], &Rref[b * n]);
     ee = MaxDiff(n, &R1[b * n], &Rref[b * n]);
-    PetscCall(PetscPrintf(PETSC_COMM_SELF, "    member %" PetscInt_FMT " (mu %g): alone %" PetscInt_FMT " steps, error %.3e; in the ensemble error %.3e\n", b, (double)mu[b], steps1, (double)ea, (double)ee));
-    CHECK(ee <= 2 * ea + 1e-12, "(b) member %" PetscInt_FMT ": error %g in the ensemble against %g alone\n", b, (double)ee, (double)ea);
-    CHECK(steps >= steps1, "(b) the ensemble took %" PetscInt_FMT " steps, fewer than member %" PetscInt_FMT " alone (%" PetscInt_FMT ")\n", steps, b, steps1);
+    PetscCall(PetscPrintf(PETSC_COMM_SELF,
+                          "    member %" PetscInt_FMT " (mu %g): alone %" PetscInt_FMT
+                          " steps, error %.3e; in the ensemble error %.3e\n",
+                          b, (double)mu[b], steps1, (double)ea, (double)ee));
+    CHECK(ee <= 2 * ea + 1e-12, "(b) member %" PetscInt_FMT ": error %g in the ensemble against %g alone\n", b,
+          (double)ee, (double)ea);
+    CHECK(steps >= steps1,
+          "(b) the ensemble took %" PetscInt_FMT " steps, fewer than member %" PetscInt_FMT " alone (%" PetscInt_FMT
+          ")\n",
+          steps, b, steps1);
   }
 
   /* (c), only where the CUDA sources were built: the emulation runs their host code */
@@ -192,7 +215,8 @@ int main(int argc, char **argv)
     PetscCall(PetscOptionsClearValue(NULL, "-integ_jacobian_emulate"));
     for (PetscInt b = 0; b < nb; b++) fil[b]->step_emulate = PETSC_FALSE;
     d = MaxDiff(nb * n, R1, Ra);
-    PetscCall(PetscPrintf(PETSC_COMM_SELF, "(c) %s: %" PetscInt_FMT " steps, against the host block LU max |dR| %.3e\n", desc, steps1, (double)d));
+    PetscCall(PetscPrintf(PETSC_COMM_SELF, "(c) %s: %" PetscInt_FMT " steps, against the host block LU max |dR| %.3e\n",
+                          desc, steps1, (double)d));
     CHECK(d <= 1e-9, "(c) emulated device steps differ from the host block LU by %g\n", (double)d);
   }
 #else
@@ -215,7 +239,8 @@ int main(int argc, char **argv)
     PetscCall(PetscPopErrorHandler());
     PetscCall(PetscErrorMessage(ierr, NULL, (char **)&msg));
     PetscCall(PetscPrintf(PETSC_COMM_SELF, "(d) different sigma: %s\n", msg ? msg : "(no error)"));
-    CHECK(ierr && msg && strstr(msg, "member 1 differs from member 0 in the flow or sigma"), "(d) members of different sigma were not refused as such\n");
+    CHECK(ierr && msg && strstr(msg, "member 1 differs from member 0 in the flow or sigma"),
+          "(d) members of different sigma were not refused as such\n");
     PetscCall(EnsembleDestroy(&e));
     for (PetscInt b = 0; b < 2; b++) PetscCall(FilamentDestroy(&g[b]));
 
@@ -231,7 +256,8 @@ int main(int argc, char **argv)
     PetscCall(PetscPopErrorHandler());
     PetscCall(PetscErrorMessage(ierr, NULL, (char **)&msg));
     PetscCall(PetscPrintf(PETSC_COMM_SELF, "(d) strain guard: %s\n", msg ? msg : "(no error)"));
-    CHECK(ierr && msg && strstr(msg, "member 1 (mu 1e+07) has a bond strain"), "(d) the softest member's strain did not stop the ensemble with its name\n");
+    CHECK(ierr && msg && strstr(msg, "member 1 (mu 1e+07) has a bond strain"),
+          "(d) the softest member's strain did not stop the ensemble with its name\n");
     PetscCall(EnsembleDestroy(&e));
     for (PetscInt b = 0; b < 2; b++) PetscCall(FilamentDestroy(&g[b]));
   }
@@ -251,7 +277,8 @@ int main(int argc, char **argv)
     PetscCall(FilamentSetMu(f, 4e5));
     PetscCall(FilamentSetUp(f));
     PetscCall(IntegratorCreate(f, &in));
-    PetscCall(IntegratorSetFrame(in, INTEGRATOR_FRAME_LAB)); /* the Ensemble integrates in lab axes: compare like with like */
+    PetscCall(
+        IntegratorSetFrame(in, INTEGRATOR_FRAME_LAB)); /* the Ensemble integrates in lab axes: compare like with like */
     PetscCall(IntegratorSetFromOptions(in));
     PetscCall(StrobeCreate(in, &st));
     PetscCall(StrobeSetOptionsPrefix(st, "orbit_")); /* the programs' -orbit_* map options */
@@ -273,16 +300,27 @@ int main(int argc, char **argv)
     PetscCall(StrobeDerivativeStep(st, v, 1e-5, d1));
     PetscCall(IntegratorGetStats(in, &s2));
     PetscCall(StrobeGetEvaluations(st, &nm1));
-    CHECK(s2.steps - s1.steps == s1.steps - s0.steps && s2.rhs - s1.rhs == s1.rhs - s0.rhs && s2.jac - s1.jac == s1.jac - s0.jac && s2.solves - s1.solves == s1.solves - s0.solves,
-          "(e) the integrator's totals count the batched replays as %" PetscInt_FMT " steps, %" PetscInt_FMT " RHS, %" PetscInt_FMT " Jacobians, %" PetscInt_FMT " solves; two replays: %" PetscInt_FMT ", %" PetscInt_FMT ", %" PetscInt_FMT ", %" PetscInt_FMT "\n",
-          s2.steps - s1.steps, s2.rhs - s1.rhs, s2.jac - s1.jac, s2.solves - s1.solves, s1.steps - s0.steps, s1.rhs - s0.rhs, s1.jac - s0.jac, s1.solves - s0.solves);
+    CHECK(s2.steps - s1.steps == s1.steps - s0.steps && s2.rhs - s1.rhs == s1.rhs - s0.rhs &&
+              s2.jac - s1.jac == s1.jac - s0.jac && s2.solves - s1.solves == s1.solves - s0.solves,
+          "(e) the integrator's totals count the batched replays as %" PetscInt_FMT " steps, %" PetscInt_FMT
+          " RHS, %" PetscInt_FMT " Jacobians, %" PetscInt_FMT " solves; two replays: %" PetscInt_FMT ", %" PetscInt_FMT
+          ", %" PetscInt_FMT ", %" PetscInt_FMT "\n",
+          s2.steps - s1.steps, s2.rhs - s1.rhs, s2.jac - s1.jac, s2.solves - s1.solves, s1.steps - s0.steps,
+          s1.rhs - s0.rhs, s1.jac - s0.jac, s1.solves - s0.solves);
     for (PetscInt k = 0; k < m; k++) {
       dd   = PetscMax(dd, PetscAbsReal(d0[k] - d1[k]));
       dmax = PetscMax(dmax, PetscAbsReal(d0[k]));
     }
-    PetscCall(PetscPrintf(PETSC_COMM_SELF, "(e) legs %" PetscInt_FMT ": central difference D F v (|D F v| %.3e): two replays vs one ensemble of both sides, max difference %.3e; %" PetscInt_FMT " map evaluations counted\n", legs, (double)dmax, (double)dd, nm1 - nm0));
-    CHECK(dd == 0 && dmax > 0, "(e) legs %" PetscInt_FMT ": the batched central difference differs from two replays by %g\n", legs, (double)dd);
-    CHECK(nm1 - nm0 == 4, "(e) %" PetscInt_FMT " map evaluations counted for two central differences, expected 4\n", nm1 - nm0);
+    PetscCall(PetscPrintf(PETSC_COMM_SELF,
+                          "(e) legs %" PetscInt_FMT ": central difference D F v (|D F v| %.3e): two replays vs one "
+                                                    "ensemble of both sides, max difference %.3e; %" PetscInt_FMT
+                          " map evaluations counted\n",
+                          legs, (double)dmax, (double)dd, nm1 - nm0));
+    CHECK(dd == 0 && dmax > 0,
+          "(e) legs %" PetscInt_FMT ": the batched central difference differs from two replays by %g\n", legs,
+          (double)dd);
+    CHECK(nm1 - nm0 == 4, "(e) %" PetscInt_FMT " map evaluations counted for two central differences, expected 4\n",
+          nm1 - nm0);
     PetscCall(PetscFree5(x, y, v, d0, d1));
     PetscCall(StrobeDestroy(&st));
     PetscCall(IntegratorDestroy(&in));

@@ -1,8 +1,8 @@
 /* Unit tests of the integrator against exact facts: a straight chain in steady and periodic shear turns by
    cot(phi) = cot(phi0) + int gamma_dot (and returns after one period), the observed convergence order of each
-   fixed-step method (rodas5p also in the co-rotating frame), the relaxation rate of a bent filament against the slowest bending eigenvalue of the
-   Jacobian, Cash-Karp against the implicit default, bitwise determinism and the frozen-step replay, and which
-   method the defaults select; the co-rotating frame's Jacobian, straight chains and accuracy. */
+   fixed-step method (rodas5p also in the co-rotating frame), the relaxation rate of a bent filament against the slowest
+   bending eigenvalue of the Jacobian, Cash-Karp against the implicit default, bitwise determinism and the frozen-step
+   replay, and which method the defaults select; the co-rotating frame's Jacobian, straight chains and accuracy. */
 #include <private/filamentimpl.h>
 #include <integrator.h>
 #include <private/integratorimpl.h>
@@ -11,7 +11,8 @@
 #include "check.h"
 
 /* A planar filament; the initial state (angle in degrees, perturbation amplitude and mode) set directly. */
-static PetscErrorCode MakeFilament(PetscInt N, PetscReal mu, FilamentFlow flow, PetscReal angle, PetscReal perturb, PetscInt mode, Filament *f)
+static PetscErrorCode MakeFilament(PetscInt N, PetscReal mu, FilamentFlow flow, PetscReal angle, PetscReal perturb,
+                                   PetscInt mode, Filament *f)
 {
   PetscFunctionBeginUser;
   PetscCall(FilamentCreate(PETSC_COMM_SELF, f));
@@ -102,17 +103,25 @@ static PetscErrorCode TestRigidShear(FilamentFlow flow)
     for (PetscInt i = 0; i < f->N - 2; i++) kmax = PetscMax(kmax, PetscAbsReal(kap[i]));
     ex  = AngleFromCot(cot0 + G);
     err = PetscAbsReal(phi - ex);
-    PetscCall(PetscPrintf(PETSC_COMM_SELF, "rigid %s shear: t = %-8.4f phi = %.12f exact %.12f |error| %.2e (tol %.0e)\n", FilamentFlows[flow], (double)t, (double)phi, (double)ex, (double)err, (double)tol));
-    CHECK(err <= tol, "rigid %s shear at t = %g: angle error %g > %g\n", FilamentFlows[flow], (double)t, (double)err, (double)tol);
+    PetscCall(PetscPrintf(PETSC_COMM_SELF,
+                          "rigid %s shear: t = %-8.4f phi = %.12f exact %.12f |error| %.2e (tol %.0e)\n",
+                          FilamentFlows[flow], (double)t, (double)phi, (double)ex, (double)err, (double)tol));
+    CHECK(err <= tol, "rigid %s shear at t = %g: angle error %g > %g\n", FilamentFlows[flow], (double)t, (double)err,
+          (double)tol);
   }
-  PetscCall(PetscPrintf(PETSC_COMM_SELF, "rigid %s shear: the chain stays straight: max |kappa| %.2e (tol 1e-8)\n", FilamentFlows[flow], (double)kmax));
+  PetscCall(PetscPrintf(PETSC_COMM_SELF, "rigid %s shear: the chain stays straight: max |kappa| %.2e (tol 1e-8)\n",
+                        FilamentFlows[flow], (double)kmax));
   CHECK(kmax <= 1e-8, "rigid %s shear: the straight chain bent, max |kappa| %g\n", FilamentFlows[flow], (double)kmax);
   if (flow == FILAMENT_FLOW_PERIODIC) { /* the forcing integrates to zero over a period: the orientation returns */
     PetscReal phi, dphi;
     PetscCall(FilamentOrientation(f, R1, &phi));
     dphi = PetscAbsReal(phi - phi0 * PETSC_PI / 180);
-    PetscCall(PetscPrintf(PETSC_COMM_SELF, "rigid periodic shear: orientation after one period T = %.6f differs from the start by %.2e rad (tol %.0e)\n", (double)T, (double)dphi, (double)tol));
-    CHECK(dphi <= tol, "periodic shear: orientation does not return after one period: %g > %g\n", (double)dphi, (double)tol);
+    PetscCall(PetscPrintf(
+        PETSC_COMM_SELF,
+        "rigid periodic shear: orientation after one period T = %.6f differs from the start by %.2e rad (tol %.0e)\n",
+        (double)T, (double)dphi, (double)tol));
+    CHECK(dphi <= tol, "periodic shear: orientation does not return after one period: %g > %g\n", (double)dphi,
+          (double)tol);
   }
   PetscCall(PetscFree3(R0, R1, kap));
   PetscCall(IntegratorDestroy(&in));
@@ -122,7 +131,8 @@ static PetscErrorCode TestRigidShear(FilamentFlow flow)
 
 /* Eigenvalues of dV/dR at (t, R) by LAPACK geev, real parts sorted ascending (most negative first); also the
    largest |imaginary part| and the spectral radius. */
-static PetscErrorCode JacobianSpectrum(Filament f, PetscReal t, const PetscReal R[], PetscReal wr[], PetscReal *maxim, PetscReal *radius)
+static PetscErrorCode JacobianSpectrum(Filament f, PetscReal t, const PetscReal R[], PetscReal wr[], PetscReal *maxim,
+                                       PetscReal *radius)
 {
   PetscInt     n;
   PetscBLASInt bn, lwork, info;
@@ -196,7 +206,11 @@ static PetscErrorCode TestOrders(PetscReal mu, PetscReal t1, PetscBool stiff)
   PetscCall(IntegratorIntegrate(in, 0, t1, R0, Rck));
   PetscCall(IntegratorDestroy(&in));
   refdiff = MaxDiff(n, Rref, Rck);
-  PetscCall(PetscPrintf(PETSC_COMM_SELF, "order, %s case (N = %d, mu = %g, t1 = %g, Jacobian spectral radius %.3g): reference rodasp vs ck5 at rtol 1e-13 differ by %.2e (tol 1e-12); state moved by %.2e\n", stiff ? "mildly stiff" : "non-stiff", (int)N, (double)mu, (double)t1, (double)radius, (double)refdiff, (double)MaxDiff(n, R0, Rref)));
+  PetscCall(PetscPrintf(PETSC_COMM_SELF,
+                        "order, %s case (N = %d, mu = %g, t1 = %g, Jacobian spectral radius %.3g): reference rodasp vs "
+                        "ck5 at rtol 1e-13 differ by %.2e (tol 1e-12); state moved by %.2e\n",
+                        stiff ? "mildly stiff" : "non-stiff", (int)N, (double)mu, (double)t1, (double)radius,
+                        (double)refdiff, (double)MaxDiff(n, R0, Rref)));
   CHECK(refdiff <= 1e-12, "order reference: rodasp and ck5 at rtol 1e-13 differ by %g\n", (double)refdiff);
   for (size_t c = 0; c < sizeof(cases) / sizeof(cases[0]); c++) {
     PetscReal err[3], lx[3], ly[3], sx = 0, sy = 0, sxx = 0, sxy = 0, slope;
@@ -204,7 +218,9 @@ static PetscErrorCode TestOrders(PetscReal mu, PetscReal t1, PetscBool stiff)
     for (PetscInt k = 0; k < 3; k++) {
       const PetscInt    steps = cases[c].n[stiff] << k;
       char              dt[64];
-      const char *const opts[] = {"ts_type", cases[c].type, "ts_adapt_type", "none", "dt0", dt, cases[c].subkey, cases[c].subtype, NULL}; /* subkey NULL (no subtypes) ends the list there */
+      const char *const opts[] = {
+          "ts_type", cases[c].type,   "ts_adapt_type",  "none", "dt0",
+          dt,        cases[c].subkey, cases[c].subtype, NULL}; /* subkey NULL (no subtypes) ends the list there */
       IntegratorStats   st;
       PetscCall(PetscSNPrintf(dt, sizeof(dt), "%.17g", (double)(t1 / steps)));
       PetscCall(MakeIntegrator(f, opts, &in));
@@ -221,12 +237,20 @@ static PetscErrorCode TestOrders(PetscReal mu, PetscReal t1, PetscBool stiff)
       sxy += lx[k] * ly[k];
     }
     slope = (3 * sxy - sx * sy) / (3 * sxx - sx * sx);
-    ok    = stiff && cases[c].expl ? (PetscBool)(slope >= cases[c].order - slack) : (PetscBool)(PetscAbsReal(slope - cases[c].order) <= slack);
-    PetscCall(PetscPrintf(PETSC_COMM_SELF, "order %-8s %-15s n = %3d,%3d,%3d (h rho %.2f..%.2f): errors %.2e %.2e %.2e, pairwise %.2f %.2f, fitted %.2f (%s %g%s%g)\n", stiff ? "stiff" : "nonstiff", cases[c].label, (int)cases[c].n[stiff],
-                          (int)(2 * cases[c].n[stiff]), (int)(4 * cases[c].n[stiff]), (double)(radius * t1 / (4 * cases[c].n[stiff])), (double)(radius * t1 / cases[c].n[stiff]), (double)err[0], (double)err[1], (double)err[2], (double)PetscLog2Real(err[0] / err[1]), (double)PetscLog2Real(err[1] / err[2]), (double)slope,
-                          ok ? "ok:" : "FAIL:", (double)cases[c].order, stiff && cases[c].expl ? " - " : " +- ", (double)slack));
+    ok    = stiff && cases[c].expl ? (PetscBool)(slope >= cases[c].order - slack)
+                                   : (PetscBool)(PetscAbsReal(slope - cases[c].order) <= slack);
+    PetscCall(PetscPrintf(
+        PETSC_COMM_SELF,
+        "order %-8s %-15s n = %3d,%3d,%3d (h rho %.2f..%.2f): errors %.2e %.2e %.2e, pairwise %.2f %.2f, fitted %.2f "
+        "(%s %g%s%g)\n",
+        stiff ? "stiff" : "nonstiff", cases[c].label, (int)cases[c].n[stiff], (int)(2 * cases[c].n[stiff]),
+        (int)(4 * cases[c].n[stiff]), (double)(radius * t1 / (4 * cases[c].n[stiff])),
+        (double)(radius * t1 / cases[c].n[stiff]), (double)err[0], (double)err[1], (double)err[2],
+        (double)PetscLog2Real(err[0] / err[1]), (double)PetscLog2Real(err[1] / err[2]), (double)slope,
+        ok ? "ok:" : "FAIL:", (double)cases[c].order, stiff && cases[c].expl ? " - " : " +- ", (double)slack));
     CHECK(ok, "%s: observed order %g, nominal %g\n", cases[c].label, (double)slope, (double)cases[c].order);
-    CHECK(err[2] >= 100 * refdiff && err[2] >= 1e-12, "%s: finest error %g too close to the reference error %g\n", cases[c].label, (double)err[2], (double)refdiff);
+    CHECK(err[2] >= 100 * refdiff && err[2] >= 1e-12, "%s: finest error %g too close to the reference error %g\n",
+          cases[c].label, (double)err[2], (double)refdiff);
   }
   PetscCall(PetscFree5(R0, Rref, R1, Rck, wr));
   PetscCall(FilamentDestroy(&f));
@@ -247,14 +271,20 @@ static PetscErrorCode SlowestBendingRate(Filament f, PetscReal *lambda1, PetscRe
   PetscCall(FilamentInitialState(f, R));
   f->init_perturb = A;
   PetscCall(JacobianSpectrum(f, 0, R, wr, &maxim, &radius));
-  CHECK(maxim <= 1e-8 * radius, "relaxation: Jacobian at the straight state has complex eigenvalues (max |Im| %g)\n", (double)maxim);
+  CHECK(maxim <= 1e-8 * radius, "relaxation: Jacobian at the straight state has complex eigenvalues (max |Im| %g)\n",
+        (double)maxim);
   /* the three closest to 0 (the largest, from either side) are the rigid motions; then the slowest decay */
   for (PetscInt i = n - 3; i < n; i++) zmax = PetscMax(zmax, PetscAbsReal(wr[i]));
   *lambda1 = wr[n - 4];
   *lambda2 = wr[n - 5];
-  PetscCall(PetscPrintf(PETSC_COMM_SELF, "relaxation: spectrum at the straight state: rigid-motion eigenvalues |lambda| <= %.1e (tol %.0e = 1e-9 x radius %.2e), max |Im| %.1e, slowest bending %.6e, next %.6e\n", (double)zmax, (double)(1e-9 * radius), (double)radius, (double)maxim, (double)*lambda1, (double)*lambda2));
+  PetscCall(PetscPrintf(PETSC_COMM_SELF,
+                        "relaxation: spectrum at the straight state: rigid-motion eigenvalues |lambda| <= %.1e (tol "
+                        "%.0e = 1e-9 x radius %.2e), max |Im| %.1e, slowest bending %.6e, next %.6e\n",
+                        (double)zmax, (double)(1e-9 * radius), (double)radius, (double)maxim, (double)*lambda1,
+                        (double)*lambda2));
   CHECK(zmax <= 1e-9 * radius, "relaxation: rigid-motion eigenvalues not zero: %g\n", (double)zmax);
-  CHECK(*lambda1 < -1e3 * zmax, "relaxation: slowest bending eigenvalue %g not separated from zero\n", (double)*lambda1);
+  CHECK(*lambda1 < -1e3 * zmax, "relaxation: slowest bending eigenvalue %g not separated from zero\n",
+        (double)*lambda1);
   PetscCall(PetscFree2(R, wr));
   PetscFunctionReturn(0);
 }
@@ -271,8 +301,12 @@ static PetscErrorCode TestRelaxation(PetscInt N, PetscBool integrate)
   PetscCall(MakeFilament(N, mu, FILAMENT_FLOW_NONE, 90, 1e-3, 1, &f));
   PetscCall(FilamentGetStateSize(f, &n));
   PetscCall(SlowestBendingRate(f, &l1, &l2));
-  PetscCall(PetscPrintf(PETSC_COMM_SELF, "relaxation N = %d: C_1 = -lambda_1 mu = %.1f, C_2 (next mode) = %.1f%s\n", (int)N, (double)(-l1 * mu), (double)(-l2 * mu), N == 256 ? " (reference: 4714, 34101 for N = 256)" : ""));
-  if (N == 256) CHECK(PetscAbsReal(-l1 * mu / 4714 - 1) < 0.02, "relaxation N = 256: C_1 = %g, the reference is 4714\n", (double)(-l1 * mu));
+  PetscCall(PetscPrintf(PETSC_COMM_SELF, "relaxation N = %d: C_1 = -lambda_1 mu = %.1f, C_2 (next mode) = %.1f%s\n",
+                        (int)N, (double)(-l1 * mu), (double)(-l2 * mu),
+                        N == 256 ? " (reference: 4714, 34101 for N = 256)" : ""));
+  if (N == 256)
+    CHECK(PetscAbsReal(-l1 * mu / 4714 - 1) < 0.02, "relaxation N = 256: C_1 = %g, the reference is 4714\n",
+          (double)(-l1 * mu));
   if (integrate) {
     PetscCall(PetscMalloc3(n, &R0, n, &R1, n, &R2));
     PetscCall(FilamentInitialState(f, R0));
@@ -284,8 +318,13 @@ static PetscErrorCode TestRelaxation(PetscInt N, PetscBool integrate)
     PetscCall(FilamentEnergy(f, R1, &eb1, &es));
     PetscCall(FilamentEnergy(f, R2, &eb2, &es));
     rate = PetscLogReal(eb2 / eb1) / (2 * (t2 - t1));
-    PetscCall(PetscPrintf(PETSC_COMM_SELF, "relaxation N = %d, mu = %g: bending energy %.4e -> %.4e over [%.4f, %.4f]: decay rate %.8e, eigenvalue %.8e, relative difference %.2e (tol %g)\n", (int)N, (double)mu, (double)eb1, (double)eb2, (double)t1, (double)t2, (double)rate, (double)l1, (double)PetscAbsReal(rate / l1 - 1), (double)tol));
-    CHECK(PetscAbsReal(rate / l1 - 1) <= tol, "relaxation: measured decay rate %g, eigenvalue %g\n", (double)rate, (double)l1);
+    PetscCall(PetscPrintf(PETSC_COMM_SELF,
+                          "relaxation N = %d, mu = %g: bending energy %.4e -> %.4e over [%.4f, %.4f]: decay rate %.8e, "
+                          "eigenvalue %.8e, relative difference %.2e (tol %g)\n",
+                          (int)N, (double)mu, (double)eb1, (double)eb2, (double)t1, (double)t2, (double)rate,
+                          (double)l1, (double)PetscAbsReal(rate / l1 - 1), (double)tol));
+    CHECK(PetscAbsReal(rate / l1 - 1) <= tol, "relaxation: measured decay rate %g, eigenvalue %g\n", (double)rate,
+          (double)l1);
     PetscCall(PetscFree3(R0, R1, R2));
     PetscCall(IntegratorDestroy(&in));
   }
@@ -318,7 +357,11 @@ static PetscErrorCode TestCashKarpVsDefault(void)
   PetscCall(IntegratorGetStats(b, &sb));
   PetscCall(IntegratorGetTolerances(a, &rtol, &atol));
   d = MaxDiff(n, Ra, Rb);
-  PetscCall(PetscPrintf(PETSC_COMM_SELF, "one period N = 12, mu = 1e4: default (%d steps) vs ck5 (%d steps) at rtol %g atol %g differ by %.2e (tol %.0e); the period moved the state by %.2e\n", (int)sa.steps, (int)sb.steps, (double)rtol, (double)atol, (double)d, (double)tol, (double)MaxDiff(n, R0, Ra)));
+  PetscCall(PetscPrintf(PETSC_COMM_SELF,
+                        "one period N = 12, mu = 1e4: default (%d steps) vs ck5 (%d steps) at rtol %g atol %g differ "
+                        "by %.2e (tol %.0e); the period moved the state by %.2e\n",
+                        (int)sa.steps, (int)sb.steps, (double)rtol, (double)atol, (double)d, (double)tol,
+                        (double)MaxDiff(n, R0, Ra)));
   CHECK(d <= tol, "default and ck5 differ by %g over one period\n", (double)d);
   PetscCall(PetscFree3(R0, Ra, Rb));
   PetscCall(IntegratorDestroy(&a));
@@ -350,14 +393,24 @@ static PetscErrorCode TestDeterminismAndFrozen(const char *label, const char *co
   PetscCall(IntegratorIntegrate(a, 0, T, R0, R2));
   PetscCall(IntegratorIntegrate(b, 0, T, R0, R3));
   PetscCall(IntegratorGetRecordedSteps(b, &nrec));
-  PetscCall(PetscPrintf(PETSC_COMM_SELF, "determinism %s (%d steps): repeat differs in %s bytes, fresh integrator in %s bytes (must be identical)\n", label, (int)nrec, memcmp(R1, R2, n * sizeof(PetscReal)) ? "some" : "no", memcmp(R1, R3, n * sizeof(PetscReal)) ? "some" : "no"));
-  CHECK(!memcmp(R1, R2, n * sizeof(PetscReal)), "%s: the same run twice differs by %g\n", label, (double)MaxDiff(n, R1, R2));
-  CHECK(!memcmp(R1, R3, n * sizeof(PetscReal)), "%s: a fresh integrator differs by %g\n", label, (double)MaxDiff(n, R1, R3));
+  PetscCall(PetscPrintf(
+      PETSC_COMM_SELF,
+      "determinism %s (%d steps): repeat differs in %s bytes, fresh integrator in %s bytes (must be identical)\n",
+      label, (int)nrec, memcmp(R1, R2, n * sizeof(PetscReal)) ? "some" : "no",
+      memcmp(R1, R3, n * sizeof(PetscReal)) ? "some" : "no"));
+  CHECK(!memcmp(R1, R2, n * sizeof(PetscReal)), "%s: the same run twice differs by %g\n", label,
+        (double)MaxDiff(n, R1, R2));
+  CHECK(!memcmp(R1, R3, n * sizeof(PetscReal)), "%s: a fresh integrator differs by %g\n", label,
+        (double)MaxDiff(n, R1, R3));
 
   PetscCall(IntegratorIntegrateFrozen(b, R0, Rf));
   d = MaxDiff(n, Rf, R1);
-  PetscCall(PetscPrintf(PETSC_COMM_SELF, "frozen %s: replay of %d recorded steps differs from the adaptive run by %.2e (tol %.0e)%s\n", label, (int)nrec, (double)d, (double)frozen_tol, memcmp(Rf, R1, n * sizeof(PetscReal)) ? " (not bitwise identical)" : " (bitwise identical)"));
-  CHECK(frozen_tol > 0 ? d <= frozen_tol : !memcmp(Rf, R1, n * sizeof(PetscReal)), "%s: frozen replay differs from the run by %g (tol %g)\n", label, (double)d, (double)frozen_tol);
+  PetscCall(PetscPrintf(PETSC_COMM_SELF,
+                        "frozen %s: replay of %d recorded steps differs from the adaptive run by %.2e (tol %.0e)%s\n",
+                        label, (int)nrec, (double)d, (double)frozen_tol,
+                        memcmp(Rf, R1, n * sizeof(PetscReal)) ? " (not bitwise identical)" : " (bitwise identical)"));
+  CHECK(frozen_tol > 0 ? d <= frozen_tol : !memcmp(Rf, R1, n * sizeof(PetscReal)),
+        "%s: frozen replay differs from the run by %g (tol %g)\n", label, (double)d, (double)frozen_tol);
   { /* smoothness: second difference F(x + 2e v) - 2 F(x + e v) + F(x) = O(e^2) for a smooth map */
     PetscReal sd[3], vmax = 0;
     for (PetscInt i = 0; i < n; i++) { /* a smooth bending direction, zero at bead 0 */
@@ -373,8 +426,14 @@ static PetscErrorCode TestDeterminismAndFrozen(const char *label, const char *co
       sd[k] = 0;
       for (PetscInt i = 0; i < n; i++) sd[k] = PetscMax(sd[k], PetscAbsReal(R2[i] - 2 * Rq[i] + Rf[i]));
     }
-    PetscCall(PetscPrintf(PETSC_COMM_SELF, "frozen %s: second differences at eps = %g, %g, %g: %.3e %.3e %.3e, ratios %.3f %.3f (smooth map: 4 +- 0.4)\n", label, (double)eps[0], (double)eps[1], (double)eps[2], (double)sd[0], (double)sd[1], (double)sd[2], (double)(sd[0] / sd[1]), (double)(sd[1] / sd[2])));
-    CHECK(PetscAbsReal(sd[0] / sd[1] - 4) <= 0.4 && PetscAbsReal(sd[1] / sd[2] - 4) <= 0.4, "%s: frozen map not smooth: second-difference ratios %g %g\n", label, (double)(sd[0] / sd[1]), (double)(sd[1] / sd[2]));
+    PetscCall(PetscPrintf(
+        PETSC_COMM_SELF,
+        "frozen %s: second differences at eps = %g, %g, %g: %.3e %.3e %.3e, ratios %.3f %.3f (smooth map: 4 +- 0.4)\n",
+        label, (double)eps[0], (double)eps[1], (double)eps[2], (double)sd[0], (double)sd[1], (double)sd[2],
+        (double)(sd[0] / sd[1]), (double)(sd[1] / sd[2])));
+    CHECK(PetscAbsReal(sd[0] / sd[1] - 4) <= 0.4 && PetscAbsReal(sd[1] / sd[2] - 4) <= 0.4,
+          "%s: frozen map not smooth: second-difference ratios %g %g\n", label, (double)(sd[0] / sd[1]),
+          (double)(sd[1] / sd[2]));
     CHECK(MaxDiff(n, Rq, Rf) > 0, "%s: a perturbed start gives the same end state\n", label);
   }
   PetscCall(PetscFree4(R0, R1, R2, R3));
@@ -398,7 +457,8 @@ static PetscErrorCode TestDescriptions(void)
   PetscCall(MakeIntegrator(f, NULL, &in));
   PetscCall(IntegratorGetDescription(in, desc, sizeof(desc)));
   PetscCall(PetscPrintf(PETSC_COMM_SELF, "description: default '%s'", desc));
-  CHECK(strstr(desc, "rodas5p rtol 5e-11 atol 5e-11") == desc, "default integrator is '%s', expected rodas5p rtol 5e-11 atol 5e-11\n", desc);
+  CHECK(strstr(desc, "rodas5p rtol 5e-11 atol 5e-11") == desc,
+        "default integrator is '%s', expected rodas5p rtol 5e-11 atol 5e-11\n", desc);
   PetscCall(IntegratorDestroy(&in));
   PetscCall(MakeIntegrator(f, rosw, &in));
   PetscCall(IntegratorGetDescription(in, desc, sizeof(desc)));
@@ -412,8 +472,9 @@ static PetscErrorCode TestDescriptions(void)
 /* (i) The TS's Jacobian against central differences of its right-hand side, in both frames (-integ_frame), at a bent
    chain, t = 1.3 and (corotating) theta = 0.7, every column including time and angle, each column's error relative
    to its largest entry; (j) in the corotating frame a straight chain stays straight to rounding over one period at
-   N = 32, mu = 2.52e5, where the lab-frame step leaves the straight state by its truncation error (bench/straight_noise.sh);
-   (k) a bent start over one period: both frames against a tight lab-frame reference, to their tolerance. */
+   N = 32, mu = 2.52e5, where the lab-frame step leaves the straight state by its truncation error
+   (bench/straight_noise.sh); (k) a bent start over one period: both frames against a tight lab-frame reference, to
+   their tolerance. */
 static PetscErrorCode TestFrame(void)
 {
   PetscFunctionBeginUser;
@@ -428,7 +489,8 @@ static PetscErrorCode TestFrame(void)
     PetscCall(MakeIntegrator(f, opts, &in));
     PetscCall(IntegratorGetStateSize(in, &nx));
     PetscCall(FilamentGetStateSize(f, &n));
-    CHECK(nx == n + 1 + fr, "(i) %s frame: state of %d entries, expected %d\n", IntegratorFrames[fr], (int)nx, (int)(n + 1 + fr));
+    CHECK(nx == n + 1 + fr, "(i) %s frame: state of %d entries, expected %d\n", IntegratorFrames[fr], (int)nx,
+          (int)(n + 1 + fr));
     PetscCall(PetscMalloc5(nx, &x, nx, &xp, nx, &yp, nx, &ym, nx * nx, &J));
     PetscCall(FilamentInitialState(f, x));
     for (PetscInt i = 0; i < n; i++) x[i] += 0.01 * PetscSinReal(3.0 * i + 1); /* strained bonds too */
@@ -449,8 +511,13 @@ static PetscErrorCode TestFrame(void)
       }
       if (err / PetscMax(big, 1e-300) > worst) worst = err / PetscMax(big, 1e-300), worstcol = k;
     }
-    PetscCall(PetscPrintf(PETSC_COMM_SELF, "frame %-10s Jacobian (order %d) vs central differences of the RHS: worst column %d, error %.2e of its largest entry (tol 1e-6)\n", IntegratorFrames[fr], (int)nx, (int)worstcol, (double)worst));
-    CHECK(worst <= 1e-6, "(i) %s frame: the Jacobian's column %d differs from central differences by %g of its largest entry\n", IntegratorFrames[fr], (int)worstcol, (double)worst);
+    PetscCall(PetscPrintf(PETSC_COMM_SELF,
+                          "frame %-10s Jacobian (order %d) vs central differences of the RHS: worst column %d, error "
+                          "%.2e of its largest entry (tol 1e-6)\n",
+                          IntegratorFrames[fr], (int)nx, (int)worstcol, (double)worst));
+    CHECK(worst <= 1e-6,
+          "(i) %s frame: the Jacobian's column %d differs from central differences by %g of its largest entry\n",
+          IntegratorFrames[fr], (int)worstcol, (double)worst);
     PetscCall(PetscFree5(x, xp, yp, ym, J));
     PetscCall(IntegratorDestroy(&in));
     PetscCall(FilamentDestroy(&f));
@@ -473,7 +540,10 @@ static PetscErrorCode TestFrame(void)
       for (PetscInt i = 0; i < f->N - 2; i++) kmax[fr] = PetscMax(kmax[fr], PetscAbsReal(kap[i]));
       PetscCall(IntegratorDestroy(&in));
     }
-    PetscCall(PetscPrintf(PETSC_COMM_SELF, "straight chain, N = 32, mu = 2.52e5, one period at rtol 1e-9: max |kappa| lab frame %.2e, corotating %.2e (tol 1e-7)\n", (double)kmax[0], (double)kmax[1]));
+    PetscCall(PetscPrintf(PETSC_COMM_SELF,
+                          "straight chain, N = 32, mu = 2.52e5, one period at rtol 1e-9: max |kappa| lab frame %.2e, "
+                          "corotating %.2e (tol 1e-7)\n",
+                          (double)kmax[0], (double)kmax[1]));
     CHECK(kmax[1] <= 1e-7, "(j) the straight chain bent in the corotating frame: max |kappa| %g\n", (double)kmax[1]);
     PetscCall(PetscFree3(R0, R1, kap));
     PetscCall(FilamentDestroy(&f));
@@ -500,8 +570,12 @@ static PetscErrorCode TestFrame(void)
       PetscCall(IntegratorIntegrate(in, 0, T, R0, R1));
       PetscCall(IntegratorGetStats(in, &st));
       err = MaxDiff(n, R1, Rref);
-      PetscCall(PetscPrintf(PETSC_COMM_SELF, "bent chain, N = 32, mu = 8.4e5, one period at rtol = atol = 1e-9: %-10s frame %4d steps, error %.2e L against lab rtol 1e-13 (tol 1e-6)\n", IntegratorFrames[fr], (int)st.steps, (double)err));
-      CHECK(err <= 1e-6, "(k) %s frame: one period differs from the reference by %g\n", IntegratorFrames[fr], (double)err);
+      PetscCall(PetscPrintf(PETSC_COMM_SELF,
+                            "bent chain, N = 32, mu = 8.4e5, one period at rtol = atol = 1e-9: %-10s frame %4d steps, "
+                            "error %.2e L against lab rtol 1e-13 (tol 1e-6)\n",
+                            IntegratorFrames[fr], (int)st.steps, (double)err));
+      CHECK(err <= 1e-6, "(k) %s frame: one period differs from the reference by %g\n", IntegratorFrames[fr],
+            (double)err);
       PetscCall(IntegratorDestroy(&in));
     }
     PetscCall(PetscFree3(R0, R1, Rref));
@@ -518,15 +592,30 @@ static PetscErrorCode TestFrame(void)
       PetscBool    setlab;
       IntegratorFrame expect;
     } cs[] = {
-      {"periodic, planar",                      FILAMENT_FLOW_PERIODIC,  2, {NULL},                                                                PETSC_FALSE, INTEGRATOR_FRAME_COROTATING},
-      {"steady",                                FILAMENT_FLOW_STEADY,    2, {NULL},                                                                PETSC_FALSE, INTEGRATOR_FRAME_LAB       },
-      {"extension",                             FILAMENT_FLOW_EXTENSION, 2, {NULL},                                                                PETSC_FALSE, INTEGRATOR_FRAME_LAB       },
-      {"none",                                  FILAMENT_FLOW_NONE,      2, {NULL},                                                                PETSC_FALSE, INTEGRATOR_FRAME_LAB       },
-      {"periodic, -dim 3",                      FILAMENT_FLOW_PERIODIC,  3, {NULL},                                                                PETSC_FALSE, INTEGRATOR_FRAME_LAB       },
-      {"periodic, device step (emulated)",      FILAMENT_FLOW_PERIODIC,  2, {"jacobian_type", "cuda", "jacobian_emulate", "1", NULL},             PETSC_FALSE, INTEGRATOR_FRAME_LAB       },
-      {"periodic, IntegratorSetFrame(lab)",     FILAMENT_FLOW_PERIODIC,  2, {NULL},                                                                PETSC_TRUE,  INTEGRATOR_FRAME_LAB       },
-      {"periodic, set lab, -integ_frame corotating", FILAMENT_FLOW_PERIODIC, 2, {"frame", "corotating", NULL},                                   PETSC_TRUE,  INTEGRATOR_FRAME_COROTATING},
-      {"steady, -integ_frame corotating",       FILAMENT_FLOW_STEADY,    2, {"frame", "corotating", NULL},                                         PETSC_FALSE, INTEGRATOR_FRAME_COROTATING},
+        {"periodic, planar", FILAMENT_FLOW_PERIODIC, 2, {NULL}, PETSC_FALSE, INTEGRATOR_FRAME_COROTATING},
+        {"steady", FILAMENT_FLOW_STEADY, 2, {NULL}, PETSC_FALSE, INTEGRATOR_FRAME_LAB},
+        {"extension", FILAMENT_FLOW_EXTENSION, 2, {NULL}, PETSC_FALSE, INTEGRATOR_FRAME_LAB},
+        {"none", FILAMENT_FLOW_NONE, 2, {NULL}, PETSC_FALSE, INTEGRATOR_FRAME_LAB},
+        {"periodic, -dim 3", FILAMENT_FLOW_PERIODIC, 3, {NULL}, PETSC_FALSE, INTEGRATOR_FRAME_LAB},
+        {"periodic, device step (emulated)",
+         FILAMENT_FLOW_PERIODIC,
+         2,
+         {"jacobian_type", "cuda", "jacobian_emulate", "1", NULL},
+         PETSC_FALSE,
+         INTEGRATOR_FRAME_LAB},
+        {"periodic, IntegratorSetFrame(lab)", FILAMENT_FLOW_PERIODIC, 2, {NULL}, PETSC_TRUE, INTEGRATOR_FRAME_LAB},
+        {"periodic, set lab, -integ_frame corotating",
+         FILAMENT_FLOW_PERIODIC,
+         2,
+         {"frame", "corotating", NULL},
+         PETSC_TRUE,
+         INTEGRATOR_FRAME_COROTATING},
+        {"steady, -integ_frame corotating",
+         FILAMENT_FLOW_STEADY,
+         2,
+         {"frame", "corotating", NULL},
+         PETSC_FALSE,
+         INTEGRATOR_FRAME_COROTATING},
     };
     for (size_t k = 0; k < sizeof(cs) / sizeof(cs[0]); k++) {
       Filament        f;
@@ -551,9 +640,12 @@ static PetscErrorCode TestFrame(void)
       }
       PetscCall(IntegratorGetFrame(in, &got));
       PetscCall(IntegratorGetDescription(in, desc, sizeof(desc)));
-      PetscCall(PetscPrintf(PETSC_COMM_SELF, "frame auto: %-44s -> %-10s ('%s')\n", cs[k].what, IntegratorFrames[got], desc));
-      CHECK(got == cs[k].expect, "(l) %s: frame %s, expected %s\n", cs[k].what, IntegratorFrames[got], IntegratorFrames[cs[k].expect]);
-      CHECK((strstr(desc, ", corotating frame") != NULL) == (got == INTEGRATOR_FRAME_COROTATING), "(l) %s: the description '%s' does not say the frame\n", cs[k].what, desc);
+      PetscCall(
+          PetscPrintf(PETSC_COMM_SELF, "frame auto: %-44s -> %-10s ('%s')\n", cs[k].what, IntegratorFrames[got], desc));
+      CHECK(got == cs[k].expect, "(l) %s: frame %s, expected %s\n", cs[k].what, IntegratorFrames[got],
+            IntegratorFrames[cs[k].expect]);
+      CHECK((strstr(desc, ", corotating frame") != NULL) == (got == INTEGRATOR_FRAME_COROTATING),
+            "(l) %s: the description '%s' does not say the frame\n", cs[k].what, desc);
       PetscCall(IntegratorDestroy(&in));
       PetscCall(FilamentDestroy(&f));
     }
@@ -573,10 +665,14 @@ int main(int argc, char **argv)
   PetscFunctionBeginUser;
   PetscCall(PetscInitialize(&argc, &argv, NULL, NULL));
   PetscOptionsBegin(PETSC_COMM_SELF, "test_", "test_integrator", "");
-  PetscCall(PetscOptionsInt("-relax_N", "Beads of the relaxation test (256 compares C_1 with the reference 4714)", "", relaxN, &relaxN, NULL));
-  PetscCall(PetscOptionsBool("-relax_integrate", "Also integrate the relaxation (slow at large N)", "", relax_integrate, &relax_integrate, NULL));
-  PetscCall(PetscOptionsReal("-frozen_tol", "Tolerance of frozen replay vs adaptive run (0: bitwise)", "", frozen_tol, &frozen_tol, NULL));
-  PetscCall(PetscOptionsBool("-frozen_only", "Run only the determinism and frozen-replay tests", "", frozen_only, &frozen_only, NULL));
+  PetscCall(PetscOptionsInt("-relax_N", "Beads of the relaxation test (256 compares C_1 with the reference 4714)", "",
+                            relaxN, &relaxN, NULL));
+  PetscCall(PetscOptionsBool("-relax_integrate", "Also integrate the relaxation (slow at large N)", "", relax_integrate,
+                             &relax_integrate, NULL));
+  PetscCall(PetscOptionsReal("-frozen_tol", "Tolerance of frozen replay vs adaptive run (0: bitwise)", "", frozen_tol,
+                             &frozen_tol, NULL));
+  PetscCall(PetscOptionsBool("-frozen_only", "Run only the determinism and frozen-replay tests", "", frozen_only,
+                             &frozen_only, NULL));
   PetscOptionsEnd();
   if (!frozen_only) {
     PetscCall(TestRigidShear(FILAMENT_FLOW_STEADY));

@@ -9,16 +9,18 @@
 #include "check.h"
 
 /* Runs a call that must fail with an error whose message contains msg (the handler only returns, prints nothing). */
-#define EXPECT_ERROR(msg, call) \
-  do { \
-    PetscErrorCode ierr_; \
-    char          *spec_ = NULL; \
-    PetscCall(PetscPushErrorHandler(PetscReturnErrorHandler, NULL)); \
-    ierr_ = (call); \
-    PetscCall(PetscPopErrorHandler()); \
-    if (ierr_) PetscCall(PetscErrorMessage(ierr_, NULL, &spec_)); \
-    CHECK(ierr_ &&spec_ &&strstr(spec_, msg), "%s: expected an error with \"%s\", got code %d message \"%s\"\n", #call, msg, (int)ierr_, spec_ ? spec_ : "(none)"); \
-    if (ierr_ && spec_ && strstr(spec_, msg)) PetscCall(PetscPrintf(PETSC_COMM_SELF, "error path ok: %s\n    -> \"%s\"\n", #call, spec_)); \
+#define EXPECT_ERROR(msg, call)                                                                                  \
+  do {                                                                                                           \
+    PetscErrorCode ierr_;                                                                                        \
+    char          *spec_ = NULL;                                                                                 \
+    PetscCall(PetscPushErrorHandler(PetscReturnErrorHandler, NULL));                                             \
+    ierr_ = (call);                                                                                              \
+    PetscCall(PetscPopErrorHandler());                                                                           \
+    if (ierr_) PetscCall(PetscErrorMessage(ierr_, NULL, &spec_));                                                \
+    CHECK(ierr_ &&spec_ &&strstr(spec_, msg), "%s: expected an error with \"%s\", got code %d message \"%s\"\n", \
+          #call, msg, (int)ierr_, spec_ ? spec_ : "(none)");                                                     \
+    if (ierr_ && spec_ && strstr(spec_, msg))                                                                    \
+      PetscCall(PetscPrintf(PETSC_COMM_SELF, "error path ok: %s\n    -> \"%s\"\n", #call, spec_));               \
   } while (0)
 
 static PetscBool Exists(const char *path)
@@ -43,8 +45,13 @@ static PetscInt CountTemporaries(const char *prefix)
 /* Values that exercise every bit: signs, -0, subnormals, extremes, non-terminating fractions. */
 static void Fill(PetscInt n, PetscInt seed, PetscReal x[])
 {
-  const PetscReal special[] = {0.0, -0.0, 1.0 / 3, -PETSC_PI, 4.9406564584124654e-324, 2.2250738585072014e-308, 1.7976931348623157e308, -1e-300, 0.1};
-  for (PetscInt i = 0; i < n; i++) x[i] = (i + seed) % 4 == 0 ? special[(i + seed) % 9] : PetscSinReal(1.0 + 0.37 * i + seed) * PetscPowReal(10.0, (PetscReal)((i * 7 + seed) % 21 - 10));
+  const PetscReal special[] = {
+      0.0,     -0.0, 1.0 / 3, -PETSC_PI, 4.9406564584124654e-324, 2.2250738585072014e-308, 1.7976931348623157e308,
+      -1e-300, 0.1};
+  for (PetscInt i = 0; i < n; i++)
+    x[i] = (i + seed) % 4 == 0
+               ? special[(i + seed) % 9]
+               : PetscSinReal(1.0 + 0.37 * i + seed) * PetscPowReal(10.0, (PetscReal)((i * 7 + seed) % 21 - 10));
 }
 
 static PetscErrorCode TestTables(void)
@@ -68,7 +75,8 @@ static PetscErrorCode TestTables(void)
   (void)remove(path);
   PetscCall(IOFileCreate(path, PETSC_FALSE, &f));
   PetscCall(PetscSNPrintf(tmpname, sizeof(tmpname), "%s.tmp.%d", path, (int)getpid()));
-  CHECK(!Exists(path) && Exists(tmpname), "while writing, %s must not exist and %s must (got %d %d)\n", path, tmpname, (int)Exists(path), (int)Exists(tmpname));
+  CHECK(!Exists(path) && Exists(tmpname), "while writing, %s must not exist and %s must (got %d %d)\n", path, tmpname,
+        (int)Exists(path), (int)Exists(tmpname));
   for (PetscInt s = 0; s < ns; s++) {
     const PetscInt rows = shapes[s][0], cols = shapes[s][1], bs = shapes[s][2], n = rows * cols * bs;
     PetscReal     *a;
@@ -83,7 +91,8 @@ static PetscErrorCode TestTables(void)
   PetscCall(IOWriteAttributeInt(f, "/odd", "answer", -42));
   PetscCall(IOWriteAttributeString(f, "/odd", "label", "orbit p = 2, mu = 0.84e6"));
   PetscCall(IOFileCommit(&f));
-  CHECK(Exists(path) && !Exists(tmpname), "after commit, %s must exist and %s must not (got %d %d)\n", path, tmpname, (int)Exists(path), (int)Exists(tmpname));
+  CHECK(Exists(path) && !Exists(tmpname), "after commit, %s must exist and %s must not (got %d %d)\n", path, tmpname,
+        (int)Exists(path), (int)Exists(tmpname));
 
   for (PetscInt s = 0; s < ns; s++) {
     const PetscInt rows = shapes[s][0], cols = shapes[s][1], bs = shapes[s][2], n = rows * cols * bs;
@@ -93,10 +102,13 @@ static PetscErrorCode TestTables(void)
     Fill(n, s, a);
     PetscCall(PetscSNPrintf(name, sizeof(name), "t%d", (int)s));
     PetscCall(IOReadTable(path, s % 2 ? "/odd" : "/even", name, &r, &c, &b));
-    CHECK(r == rows && c == cols * bs, "table %s: read shape %d x %d, wrote %d x %d (x %d)\n", name, (int)r, (int)c, (int)rows, (int)cols, (int)bs);
+    CHECK(r == rows && c == cols * bs, "table %s: read shape %d x %d, wrote %d x %d (x %d)\n", name, (int)r, (int)c,
+          (int)rows, (int)cols, (int)bs);
     if (r == rows && c == cols * bs) {
-      CHECK(!memcmp(a, b, n * sizeof(PetscReal)), "table %s (%d x %d x %d): round trip not bitwise\n", name, (int)rows, (int)cols, (int)bs);
-      PetscCall(PetscPrintf(PETSC_COMM_SELF, "table %s %3d x %2d x %d: round trip %s\n", name, (int)rows, (int)cols, (int)bs, memcmp(a, b, n * sizeof(PetscReal)) ? "DIFFERS" : "bitwise identical"));
+      CHECK(!memcmp(a, b, n * sizeof(PetscReal)), "table %s (%d x %d x %d): round trip not bitwise\n", name, (int)rows,
+            (int)cols, (int)bs);
+      PetscCall(PetscPrintf(PETSC_COMM_SELF, "table %s %3d x %2d x %d: round trip %s\n", name, (int)rows, (int)cols,
+                            (int)bs, memcmp(a, b, n * sizeof(PetscReal)) ? "DIFFERS" : "bitwise identical"));
     }
     PetscCall(PetscFree(a));
     PetscCall(PetscFree(b));
@@ -115,12 +127,15 @@ static PetscErrorCode TestTables(void)
     PetscCall(PetscViewerDestroy(&v));
     CHECK(i == -42, "int attribute: read %d, wrote -42\n", (int)i);
     CHECK(str && !strcmp(str, "orbit p = 2, mu = 0.84e6"), "string attribute: read \"%s\"\n", str ? str : "(null)");
-    PetscCall(PetscPrintf(PETSC_COMM_SELF, "attributes: real %.17g, int %d, string \"%s\"\n", (double)one, (int)i, str ? str : "(null)"));
+    PetscCall(PetscPrintf(PETSC_COMM_SELF, "attributes: real %.17g, int %d, string \"%s\"\n", (double)one, (int)i,
+                          str ? str : "(null)"));
     PetscCall(PetscFree(str));
   }
   EXPECT_ERROR("no attribute missing on /even", IOReadAttributeReal(path, "/even", "missing", &x));
-  EXPECT_ERROR("no dataset /even/nothere (not a file written by orbitfind, orbitevolve or orbitcont?)", IOReadTable(path, "/even", "nothere", &dr, &dc, &dd));
-  EXPECT_ERROR("cannot read file test_io_absent.h5 (missing or unreadable)", IOReadTable("test_io_absent.h5", "/even", "t0", &dr, &dc, &dd));
+  EXPECT_ERROR("no dataset /even/nothere (not a file written by orbitfind, orbitevolve or orbitcont?)",
+               IOReadTable(path, "/even", "nothere", &dr, &dc, &dd));
+  EXPECT_ERROR("cannot read file test_io_absent.h5 (missing or unreadable)",
+               IOReadTable("test_io_absent.h5", "/even", "t0", &dr, &dc, &dd));
   (void)remove(path);
   PetscFunctionReturn(0);
 }
@@ -147,7 +162,8 @@ static PetscErrorCode TestCreateProtocol(void)
     nb = fread(before, 1, sizeof(before), fp);
     fclose(fp);
   }
-  EXPECT_ERROR("-o test_io_exists.h5: the file exists; pass -o_overwrite to replace it", IOFileCreate(path, PETSC_FALSE, &f));
+  EXPECT_ERROR("-o test_io_exists.h5: the file exists; pass -o_overwrite to replace it",
+               IOFileCreate(path, PETSC_FALSE, &f));
   fp = fopen(path, "rb");
   if (fp) {
     na = fread(after, 1, sizeof(after), fp);
@@ -160,8 +176,10 @@ static PetscErrorCode TestCreateProtocol(void)
   PetscCall(IOWriteTable(f, "/g", "x", 1, 4, 1, b));
   PetscCall(IOFileCommit(&f));
   PetscCall(IOReadTable(path, "/g", "x", &rows, &cols, &r));
-  CHECK(rows == 1 && cols == 4 && !memcmp(r, b, sizeof(b)), "overwrite: file not replaced (rows %d cols %d)\n", (int)rows, (int)cols);
-  PetscCall(PetscPrintf(PETSC_COMM_SELF, "overwrite: replaced table has %d x %d values, first %g (expected 1 x 4, 5)\n", (int)rows, (int)cols, (double)r[0]));
+  CHECK(rows == 1 && cols == 4 && !memcmp(r, b, sizeof(b)), "overwrite: file not replaced (rows %d cols %d)\n",
+        (int)rows, (int)cols);
+  PetscCall(PetscPrintf(PETSC_COMM_SELF, "overwrite: replaced table has %d x %d values, first %g (expected 1 x 4, 5)\n",
+                        (int)rows, (int)cols, (double)r[0]));
   PetscCall(PetscFree(r));
 
   { /* non-finite data are refused; the partly written file is discarded without trace */
@@ -225,7 +243,8 @@ static PetscErrorCode TestReadState(void)
     PetscCall(IOReadAttributeReal(traj, "/trajectory", "mu", &mu));
     PetscCall(IOReadAttributeReal(traj, "/trajectory", "sigma", &sigma));
     PetscCall(IOReadAttributeReal(traj, "/trajectory", "period", &period));
-    CHECK(mu == fil->mu && sigma == fil->sigma && period == 2 * PETSC_PI / fil->sigma, "filament attributes: mu %g sigma %g period %g\n", (double)mu, (double)sigma, (double)period);
+    CHECK(mu == fil->mu && sigma == fil->sigma && period == 2 * PETSC_PI / fil->sigma,
+          "filament attributes: mu %g sigma %g period %g\n", (double)mu, (double)sigma, (double)period);
   }
   { /* k = default (last), 0, 1, 2, -1, -2, -3 */
     const char    *suffix[] = {"", ":0", ":1", ":2", ":-1", ":-2", ":-3"};
@@ -233,8 +252,13 @@ static PetscErrorCode TestReadState(void)
     for (PetscInt c = 0; c < 7; c++) {
       PetscCall(PetscSNPrintf(spec, sizeof(spec), "%s%s", traj, suffix[c]));
       PetscCall(IOReadState(fil, spec, R, &t, group, sizeof(group)));
-      CHECK(!memcmp(R, &pos[expect[c] * n], n * sizeof(PetscReal)) && t == time[expect[c]] && !strcmp(group, "/trajectory"), "IOReadState(%s): not snapshot %d (t = %g, group %s)\n", spec, (int)expect[c], (double)t, group);
-      PetscCall(PetscPrintf(PETSC_COMM_SELF, "IOReadState(%-22s) -> group %s, t = %.6f, positions %s snapshot %d\n", spec, group, (double)t, memcmp(R, &pos[expect[c] * n], n * sizeof(PetscReal)) ? "DIFFER from" : "bitwise equal to", (int)expect[c]));
+      CHECK(!memcmp(R, &pos[expect[c] * n], n * sizeof(PetscReal)) && t == time[expect[c]] &&
+                !strcmp(group, "/trajectory"),
+            "IOReadState(%s): not snapshot %d (t = %g, group %s)\n", spec, (int)expect[c], (double)t, group);
+      PetscCall(PetscPrintf(PETSC_COMM_SELF, "IOReadState(%-22s) -> group %s, t = %.6f, positions %s snapshot %d\n",
+                            spec, group, (double)t,
+                            memcmp(R, &pos[expect[c] * n], n * sizeof(PetscReal)) ? "DIFFER from" : "bitwise equal to",
+                            (int)expect[c]));
     }
   }
   { /* orbit files: default is the first state, time 0 */
@@ -244,8 +268,12 @@ static PetscErrorCode TestReadState(void)
       PetscCall(PetscSNPrintf(spec, sizeof(spec), "%s%s", orb, suffix[c]));
       t = -1;
       PetscCall(IOReadState(fil, spec, R, &t, group, sizeof(group)));
-      CHECK(!memcmp(R, &pos[(1 + expect[c]) * n], n * sizeof(PetscReal)) && t == 0 && !strcmp(group, "/orbit"), "IOReadState(%s): not orbit state %d (t = %g, group %s)\n", spec, (int)expect[c], (double)t, group);
-      PetscCall(PetscPrintf(PETSC_COMM_SELF, "IOReadState(%-22s) -> group %s, t = %.1f, positions %s orbit state %d\n", spec, group, (double)t, memcmp(R, &pos[(1 + expect[c]) * n], n * sizeof(PetscReal)) ? "DIFFER from" : "bitwise equal to", (int)expect[c]));
+      CHECK(!memcmp(R, &pos[(1 + expect[c]) * n], n * sizeof(PetscReal)) && t == 0 && !strcmp(group, "/orbit"),
+            "IOReadState(%s): not orbit state %d (t = %g, group %s)\n", spec, (int)expect[c], (double)t, group);
+      PetscCall(PetscPrintf(
+          PETSC_COMM_SELF, "IOReadState(%-22s) -> group %s, t = %.1f, positions %s orbit state %d\n", spec, group,
+          (double)t, memcmp(R, &pos[(1 + expect[c]) * n], n * sizeof(PetscReal)) ? "DIFFER from" : "bitwise equal to",
+          (int)expect[c]));
     }
     PetscCall(IOReadState(fil, orb, R, NULL, NULL, 0)); /* optional outputs */
   }
@@ -256,10 +284,15 @@ static PetscErrorCode TestReadState(void)
   EXPECT_ERROR("file:test_io_traj.h5:-4: snapshot ", IOReadState(fil, spec, R, &t, NULL, 0));
   EXPECT_ERROR("snapshot -4 out of range [-3, 3)", IOReadState(fil, spec, R, &t, NULL, 0));
   PetscCall(PetscSNPrintf(spec, sizeof(spec), "%s:last", traj));
-  EXPECT_ERROR("file:test_io_traj.h5:last: the snapshot after ':' must be an integer", IOReadState(fil, spec, R, &t, NULL, 0));
-  EXPECT_ERROR("test_io_traj.h5 has N = 12, dim = 2 but this run has -N 8 -dim 2: pass the file's -N/-dim", IOReadState(fil8, traj, R, &t, NULL, 0));
-  EXPECT_ERROR("cannot read file test_io_absent.h5 (missing or unreadable)", IOReadState(fil, "test_io_absent.h5", R, &t, NULL, 0));
-  EXPECT_ERROR("test_io_other.h5: none of /orbit, /trajectory, /branch found: not an orbitfind, orbitevolve or orbitcont file", IOReadState(fil, other, R, &t, NULL, 0));
+  EXPECT_ERROR("file:test_io_traj.h5:last: the snapshot after ':' must be an integer",
+               IOReadState(fil, spec, R, &t, NULL, 0));
+  EXPECT_ERROR("test_io_traj.h5 has N = 12, dim = 2 but this run has -N 8 -dim 2: pass the file's -N/-dim",
+               IOReadState(fil8, traj, R, &t, NULL, 0));
+  EXPECT_ERROR("cannot read file test_io_absent.h5 (missing or unreadable)",
+               IOReadState(fil, "test_io_absent.h5", R, &t, NULL, 0));
+  EXPECT_ERROR(
+      "test_io_other.h5: none of /orbit, /trajectory, /branch found: not an orbitfind, orbitevolve or orbitcont file",
+      IOReadState(fil, other, R, &t, NULL, 0));
   { /* a trajectory group with the right N and dim but without positions, or without its N attribute */
     const char *nopos = "test_io_nopos.h5", *noattr = "test_io_noattr.h5";
     (void)remove(nopos);
@@ -268,7 +301,9 @@ static PetscErrorCode TestReadState(void)
     PetscCall(IOWriteTable(f, "/trajectory", "time", rows, 1, 1, time));
     PetscCall(IOWriteFilament(f, "/trajectory", fil));
     PetscCall(IOFileCommit(&f));
-    EXPECT_ERROR("test_io_nopos.h5: no dataset /trajectory/positions (not a file written by orbitfind, orbitevolve or orbitcont?)", IOReadState(fil, nopos, R, &t, NULL, 0));
+    EXPECT_ERROR("test_io_nopos.h5: no dataset /trajectory/positions (not a file written by orbitfind, orbitevolve or "
+                 "orbitcont?)",
+                 IOReadState(fil, nopos, R, &t, NULL, 0));
     PetscCall(IOFileCreate(noattr, PETSC_FALSE, &f));
     PetscCall(IOWriteTable(f, "/trajectory", "positions", rows, N, dim, pos));
     PetscCall(IOFileCommit(&f));
@@ -290,7 +325,8 @@ static PetscErrorCode TestReadState(void)
     CHECK(nb > 0 && nb < sizeof(buf), "%s: unexpected size %zu\n", traj, nb);
     fp = fopen(cut, "wb");
     CHECK(fp && fwrite(buf, 1, nb / 2, fp) == nb / 2 && fclose(fp) == 0, "cannot write %s\n", cut);
-    EXPECT_ERROR("test_io_cut.h5: a damaged or truncated HDF5 file (HDF5 cannot open it)", IOReadState(fil, cut, R, &t, NULL, 0));
+    EXPECT_ERROR("test_io_cut.h5: a damaged or truncated HDF5 file (HDF5 cannot open it)",
+                 IOReadState(fil, cut, R, &t, NULL, 0));
     (void)remove(junk);
     (void)remove(cut);
   }

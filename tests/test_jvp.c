@@ -63,13 +63,16 @@ static PetscErrorCode RunCase(const char *opts, PetscInt k)
       for (PetscInt c = 0; c < nx; c++) w[c] = x[c] - e * d[c];
       PetscCall(IntegratorStateFunction(in, w, v2));
       for (PetscInt c = 0; c < nx; c++) zmax = PetscMax(zmax, PetscAbsReal(Z[(k - 1) * nx + c]));
-      for (PetscInt c = 0; c < nx; c++) fderr = PetscMax(fderr, PetscAbsReal((v1[c] - v2[c]) / (2 * e) - Z[(k - 1) * nx + c]));
+      for (PetscInt c = 0; c < nx; c++)
+        fderr = PetscMax(fderr, PetscAbsReal((v1[c] - v2[c]) / (2 * e) - Z[(k - 1) * nx + c]));
       fderr /= zmax;
     }
-    PetscCall(PetscPrintf(PETSC_COMM_SELF, "%-60s k %2d: |Jd - apply| / (|J| |d|) = %.1e, difference %.1e\n", opts, (int)k,
-                          (double)err, (double)fderr));
-    CHECK(err <= 1e-12, "%s k %d: analytic product differs from the dense Jacobian's by %g\n", opts, (int)k, (double)err);
-    CHECK(fderr <= 1e-7, "%s k %d: analytic product differs from the central difference by %g\n", opts, (int)k, (double)fderr);
+    PetscCall(PetscPrintf(PETSC_COMM_SELF, "%-60s k %2d: |Jd - apply| / (|J| |d|) = %.1e, difference %.1e\n", opts,
+                          (int)k, (double)err, (double)fderr));
+    CHECK(err <= 1e-12, "%s k %d: analytic product differs from the dense Jacobian's by %g\n", opts, (int)k,
+          (double)err);
+    CHECK(fderr <= 1e-7, "%s k %d: analytic product differs from the central difference by %g\n", opts, (int)k,
+          (double)fderr);
   }
   PetscCall(PetscFree7(x, J, D, Y, Z, R, w));
   PetscCall(PetscFree2(v1, v2));

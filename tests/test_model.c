@@ -75,7 +75,8 @@ static PetscErrorCode TestForces(PetscRandom rnd, PetscInt dim)
     R[k] = r0;
     err  = PetscMax(err, PetscAbsReal(-(ebp + esp - ebm - esm) / (2 * h) - F[k]));
   }
-  CHECK(err <= 1e-6 * fmax, "dim %d: forces differ from -grad H by %g (max force %g)\n", (int)dim, (double)err, (double)fmax);
+  CHECK(err <= 1e-6 * fmax, "dim %d: forces differ from -grad H by %g (max force %g)\n", (int)dim, (double)err,
+        (double)fmax);
   for (PetscInt i = 0; i < f->N; i++) {
     const PetscReal *r = &R[i * dim], *g = &F[i * dim];
     for (PetscInt c = 0; c < dim; c++) sf[c] += g[c];
@@ -88,7 +89,9 @@ static PetscErrorCode TestForces(PetscRandom rnd, PetscInt dim)
   }
   CHECK(MaxAbs(3, sf) <= 1e-12 * fmax * f->N, "dim %d: net force %g\n", (int)dim, (double)MaxAbs(3, sf));
   CHECK(MaxAbs(3, tq) <= 1e-12 * fmax * f->N, "dim %d: net torque %g\n", (int)dim, (double)MaxAbs(3, tq));
-  PetscCall(PetscPrintf(PETSC_COMM_SELF, "forces dim %d: |F + grad H| / max|F| = %.2e, net force %.1e, net torque %.1e\n", (int)dim, (double)(err / fmax), (double)MaxAbs(3, sf), (double)MaxAbs(3, tq)));
+  PetscCall(PetscPrintf(PETSC_COMM_SELF,
+                        "forces dim %d: |F + grad H| / max|F| = %.2e, net force %.1e, net torque %.1e\n", (int)dim,
+                        (double)(err / fmax), (double)MaxAbs(3, sf), (double)MaxAbs(3, tq)));
   PetscCall(PetscFree2(R, F));
   PetscCall(FilamentDestroy(&f));
   PetscFunctionReturn(0);
@@ -126,9 +129,12 @@ static PetscErrorCode TestJacobians(PetscRandom rnd, PetscInt dim, FilamentHydro
       scaleF = PetscMax(scaleF, PetscAbsReal(dF[i * n + k]));
     }
   }
-  CHECK(errV <= 1e-6 * scaleV, "dim %d hydro %s: velocity Jacobian error %g (scale %g)\n", (int)dim, FilamentHydros[hydro], (double)errV, (double)scaleV);
-  CHECK(errF <= 1e-6 * scaleF, "dim %d hydro %s: force Jacobian error %g (scale %g)\n", (int)dim, FilamentHydros[hydro], (double)errF, (double)scaleF);
-  PetscCall(PetscPrintf(PETSC_COMM_SELF, "jacobians dim %d %s: dV/dR rel err %.2e, dF/dR rel err %.2e\n", (int)dim, FilamentHydros[hydro], (double)(errV / scaleV), (double)(errF / scaleF)));
+  CHECK(errV <= 1e-6 * scaleV, "dim %d hydro %s: velocity Jacobian error %g (scale %g)\n", (int)dim,
+        FilamentHydros[hydro], (double)errV, (double)scaleV);
+  CHECK(errF <= 1e-6 * scaleF, "dim %d hydro %s: force Jacobian error %g (scale %g)\n", (int)dim, FilamentHydros[hydro],
+        (double)errF, (double)scaleF);
+  PetscCall(PetscPrintf(PETSC_COMM_SELF, "jacobians dim %d %s: dV/dR rel err %.2e, dF/dR rel err %.2e\n", (int)dim,
+                        FilamentHydros[hydro], (double)(errV / scaleV), (double)(errF / scaleF)));
   PetscCall(PetscFree4(R, J, dF, Vp));
   PetscCall(PetscFree3(Vm, Fp, Fm));
   PetscCall(FilamentDestroy(&f));
@@ -181,7 +187,8 @@ static PetscErrorCode TestMobility(PetscRandom rnd, PetscInt dim)
     PetscCall(FilamentMobilityMatrix(f, R, M));
     PetscCall(SymmetricCheck(n, M, &asym, &lmin));
     CHECK(asym <= 1e-14 * f->mu0, "%s chain: RPY asymmetry %g\n", pass ? "compressed" : "random", (double)asym);
-    CHECK(lmin > 0, "%s chain: RPY not positive definite, lambda_min %g\n", pass ? "compressed" : "random", (double)lmin);
+    CHECK(lmin > 0, "%s chain: RPY not positive definite, lambda_min %g\n", pass ? "compressed" : "random",
+          (double)lmin);
     /* the pairwise product equals the dense matrix times F */
     for (PetscInt k = 0; k < n; k++) PetscCall(PetscRandomGetValueReal(rnd, &F[k]));
     PetscCall(FilamentMobilityApply(f, R, F, U));
@@ -191,8 +198,11 @@ static PetscErrorCode TestMobility(PetscRandom rnd, PetscInt dim)
     }
     for (PetscInt i = 0; i < n; i++) U2[i] -= U[i];
     err = MaxAbs(n, U2) / MaxAbs(n, U);
-    CHECK(err <= 1e-13, "%s chain: M F differs from the dense product by %g\n", pass ? "compressed" : "random", (double)err);
-    PetscCall(PetscPrintf(PETSC_COMM_SELF, "mobility dim %d %s: asymmetry %.1e, lambda_min/mu0 %.3e, apply vs dense %.1e\n", (int)dim, pass ? "compressed" : "random", (double)asym, (double)(lmin / f->mu0), (double)err));
+    CHECK(err <= 1e-13, "%s chain: M F differs from the dense product by %g\n", pass ? "compressed" : "random",
+          (double)err);
+    PetscCall(PetscPrintf(PETSC_COMM_SELF,
+                          "mobility dim %d %s: asymmetry %.1e, lambda_min/mu0 %.3e, apply vs dense %.1e\n", (int)dim,
+                          pass ? "compressed" : "random", (double)asym, (double)(lmin / f->mu0), (double)err));
   }
   PetscCall(PetscFree5(R, M, F, U, U2));
   PetscCall(FilamentDestroy(&f));
@@ -227,8 +237,11 @@ static PetscErrorCode TestPairLimits(void)
     PetscCall(FilamentMobilityMatrix(f, R, M));
     for (PetscInt a = 0; a < 2; a++)
       for (PetscInt b = 0; b < 2; b++) err = PetscMax(err, PetscAbsReal(r * M[a * 4 + 2 + b] - oseen[a * 2 + b]));
-    PetscCall(PetscPrintf(PETSC_COMM_SELF, "oseen R = %g d: |8 pi eta R M - (I + RR/R^2)| = %.3e\n", (double)(r / f->d), (double)err));
-    if (e > 1) CHECK(PetscAbsReal(prev / err - 100) < 5, "Oseen error does not fall as (d/R)^2: ratio %g\n", (double)(prev / err));
+    PetscCall(PetscPrintf(PETSC_COMM_SELF, "oseen R = %g d: |8 pi eta R M - (I + RR/R^2)| = %.3e\n", (double)(r / f->d),
+                          (double)err));
+    if (e > 1)
+      CHECK(PetscAbsReal(prev / err - 100) < 5, "Oseen error does not fall as (d/R)^2: ratio %g\n",
+            (double)(prev / err));
     prev = err;
   }
   PetscCall(PetscPrintf(PETSC_COMM_SELF, "continuity at R = d: jump %.1e\n", (double)jump));
@@ -257,8 +270,10 @@ static PetscErrorCode TestCurvature(PetscRandom rnd)
   for (PetscInt i = 0; i < N - 2; i++) err = PetscMax(err, PetscAbsReal(k1[i] - k0[i]) / (1 + PetscAbsReal(k0[i])));
   PetscCall(FilamentFromCurvature(f, k1, R2));
   for (PetscInt i = 0; i < 2 * N; i++) errR = PetscMax(errR, PetscAbsReal(R2[i] - R[i]));
-  CHECK(err <= 1e-12 && errR <= 1e-13, "curvature round trip errors %g (kappa) %g (positions)\n", (double)err, (double)errR);
-  PetscCall(PetscPrintf(PETSC_COMM_SELF, "curvature round trip: kappa %.1e, positions %.1e\n", (double)err, (double)errR));
+  CHECK(err <= 1e-12 && errR <= 1e-13, "curvature round trip errors %g (kappa) %g (positions)\n", (double)err,
+        (double)errR);
+  PetscCall(
+      PetscPrintf(PETSC_COMM_SELF, "curvature round trip: kappa %.1e, positions %.1e\n", (double)err, (double)errR));
   PetscCall(PetscFree4(k0, k1, R, R2));
   PetscCall(FilamentDestroy(&f));
   PetscFunctionReturn(0);

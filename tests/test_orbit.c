@@ -2,11 +2,11 @@
    (a) the straight orbit from a bent guess below buckling, (b) quadratic Newton convergence to a buckled fixed
    point, (c) a genuine period-2 orbit confirmed by re-integrating it outside the solver, (d) the frozen-step
    derivative D F^p v against central differences of the frozen map (error ~ e^2), (e) curvature and shape
-   unknowns agree on the straight orbit, (f) deflation finds a second, distinct orbit (mu 2e5) from the same guess, (g) a GMRES breakdown (injected) ends
-   with its reason and the best iterate, (h) the composed map (StrobeSetLegs) is the one-period map applied twice,
-   with its frozen replay and derivative.
-   Each case runs in its own options database (PetscOptionsPush), and fails if one of its options went unused.
-   Integrator tolerances are loosened to rtol 1e-8 (the default is 1e-10) to keep the run short. */
+   unknowns agree on the straight orbit, (f) deflation finds a second, distinct orbit (mu 2e5) from the same guess, (g)
+   a GMRES breakdown (injected) ends with its reason and the best iterate, (h) the composed map (StrobeSetLegs) is the
+   one-period map applied twice, with its frozen replay and derivative. Each case runs in its own options database
+   (PetscOptionsPush), and fails if one of its options went unused. Integrator tolerances are loosened to rtol 1e-8 (the
+   default is 1e-10) to keep the run short. */
 #include <filament.h>
 #include <integrator.h>
 #include <strobe.h>
@@ -97,8 +97,13 @@ static PetscErrorCode GetX(Orbit o, PetscInt m, PetscReal x[])
 static PetscErrorCode PrintInfo(const OrbitInfo *info)
 {
   PetscFunctionBeginUser;
-  PetscCall(PetscPrintf(PETSC_COMM_SELF, "    %s (%s), %d Newton, %d GMRES, %d maps; |x| %.4e, residual %.3e (relative %.3e), minimal period %d, rotation %.3e rad, %.1f s\n", info->converged ? "converged" : "NOT converged", SNESConvergedReasons[info->reason], (int)info->newton, (int)info->gmres, (int)info->maps, (double)info->xnorm,
-                        (double)info->residual, (double)(info->residual / PetscMax(info->xnorm, PETSC_SMALL)), (int)info->minimal_period, (double)info->rotation, (double)info->wall));
+  PetscCall(PetscPrintf(PETSC_COMM_SELF,
+                        "    %s (%s), %d Newton, %d GMRES, %d maps; |x| %.4e, residual %.3e (relative %.3e), minimal "
+                        "period %d, rotation %.3e rad, %.1f s\n",
+                        info->converged ? "converged" : "NOT converged", SNESConvergedReasons[info->reason],
+                        (int)info->newton, (int)info->gmres, (int)info->maps, (double)info->xnorm,
+                        (double)info->residual, (double)(info->residual / PetscMax(info->xnorm, PETSC_SMALL)),
+                        (int)info->minimal_period, (double)info->rotation, (double)info->wall));
   PetscFunctionReturn(0);
 }
 
@@ -114,7 +119,9 @@ static PetscErrorCode TestStraight(void)
   PetscReal *x, *y, x0, f0, atol;
 
   PetscFunctionBeginUser;
-  PetscCall(CaseCreate("(a) straight orbit, mu 1e5, bent guess", "-N 32 -mu 1e5 -orbit_guess mode:2 -orbit_guess_amplitude 2 -integ_ts_rtol 1e-10 -integ_ts_atol 1e-12", &c));
+  PetscCall(CaseCreate(
+      "(a) straight orbit, mu 1e5, bent guess",
+      "-N 32 -mu 1e5 -orbit_guess mode:2 -orbit_guess_amplitude 2 -integ_ts_rtol 1e-10 -integ_ts_atol 1e-12", &c));
   PetscCall(PetscMalloc2(c.m, &x, c.m, &y));
   PetscCall(GetX(c.o, c.m, x));
   x0 = Norm2(c.m, x);
@@ -125,7 +132,10 @@ static PetscErrorCode TestStraight(void)
   PetscCall(OrbitSolve(c.o));
   PetscCall(OrbitGetInfo(c.o, &info));
   PetscCall(PrintInfo(&info));
-  PetscCall(PetscPrintf(PETSC_COMM_SELF, "    guess |x0| = %.3e -> |x| = %.3e (tolerance 1e-6), residual %.3e (tolerance atol %.1e); |F(0)| = %.2e\n", (double)x0, (double)info.xnorm, (double)info.residual, (double)atol, (double)f0));
+  PetscCall(PetscPrintf(
+      PETSC_COMM_SELF,
+      "    guess |x0| = %.3e -> |x| = %.3e (tolerance 1e-6), residual %.3e (tolerance atol %.1e); |F(0)| = %.2e\n",
+      (double)x0, (double)info.xnorm, (double)info.residual, (double)atol, (double)f0));
   CHECK(x0 > 1, "(a) the guess is not bent: |x0| = %g\n", (double)x0);
   CHECK(info.converged, "(a) Newton did not converge: %s\n", SNESConvergedReasons[info.reason]);
   CHECK(info.xnorm < 1e-6, "(a) the solution is not straight: |x| = %g\n", (double)info.xnorm);
@@ -154,7 +164,10 @@ static PetscErrorCode TestQuadratic(const char *jacobian)
   char       opts[256];
 
   PetscFunctionBeginUser;
-  PetscCall(PetscSNPrintf(opts, sizeof(opts), "-N 32 -mu 0.84e6 -orbit_guess evolve:10 -orbit_adapt_tol 0 -integ_ts_rtol 1e-10 -integ_ts_atol 1e-12 -orbit_jacobian %s", jacobian));
+  PetscCall(PetscSNPrintf(opts, sizeof(opts),
+                          "-N 32 -mu 0.84e6 -orbit_guess evolve:10 -orbit_adapt_tol 0 -integ_ts_rtol 1e-10 "
+                          "-integ_ts_atol 1e-12 -orbit_jacobian %s",
+                          jacobian));
   PetscCall(CaseCreate("(b) buckled fixed point, quadratic convergence", opts, &c));
   PetscCall(OrbitSolve(c.o));
   PetscCall(OrbitGetInfo(c.o, &info));
@@ -168,17 +181,20 @@ static PetscErrorCode TestQuadratic(const char *jacobian)
     const PetscReal ek = h[k] / info.xnorm, ek1 = h[k + 1] / info.xnorm, q = ek1 / (ek * ek);
     const PetscBool restart    = (PetscBool)(hits[k + 1] == 0);
     const PetscBool meaningful = (PetscBool)(!restart && Cq * ek <= 0.5 && Cq * ek * ek > floor_);
-    PetscCall(PetscPrintf(PETSC_COMM_SELF, "    step %d: e_{k+1}/e_k^2 = %.3e%s\n", (int)k, (double)q, restart ? "  (a new SNESSolve starts: not a step)" : (meaningful ? "  (tested)" : "")));
+    PetscCall(PetscPrintf(PETSC_COMM_SELF, "    step %d: e_{k+1}/e_k^2 = %.3e%s\n", (int)k, (double)q,
+                          restart ? "  (a new SNESSolve starts: not a step)" : (meaningful ? "  (tested)" : "")));
     if (meaningful) {
       tested++;
-      CHECK(ek1 <= Cq * ek * ek, "(b) step %d not quadratic: e_k %g e_k+1 %g > %g e_k^2\n", (int)k, (double)ek, (double)ek1, (double)Cq);
+      CHECK(ek1 <= Cq * ek * ek, "(b) step %d not quadratic: e_k %g e_k+1 %g > %g e_k^2\n", (int)k, (double)ek,
+            (double)ek1, (double)Cq);
     }
   }
   CHECK(info.converged, "(b) Newton did not converge: %s\n", SNESConvergedReasons[info.reason]);
   CHECK(tested >= 2, "(b) only %d steps in the quadratic regime above the noise floor\n", (int)tested);
   CHECK(info.xnorm > 10, "(b) not the buckled orbit: |x| = %g\n", (double)info.xnorm);
   CHECK(info.residual <= 1e-8 * info.xnorm, "(b) final |N|/|x| = %g > 1e-8\n", (double)(info.residual / info.xnorm));
-  PetscCall(PetscPrintf(PETSC_COMM_SELF, "    %d steps tested; final |N|/|x| = %.3e (tolerance 1e-8)\n", (int)tested, (double)(info.residual / info.xnorm)));
+  PetscCall(PetscPrintf(PETSC_COMM_SELF, "    %d steps tested; final |N|/|x| = %.3e (tolerance 1e-8)\n", (int)tested,
+                        (double)(info.residual / info.xnorm)));
   PetscCall(CaseDestroy(&c));
   PetscFunctionReturn(0);
 }
@@ -210,10 +226,14 @@ static PetscErrorCode TestPeriod2(void)
   r1 = Dist2(c.m, k1, x) / Norm2(c.m, x);
   PetscCall(OrbitGetStates(c.o, &Rk));
   dR1 = DistInf(c.n, R1, &Rk[c.n]);
-  PetscCall(PetscPrintf(PETSC_COMM_SELF, "    re-integrated: |kappa(2T) - x|/|x| = %.3e (tolerance 1e-6), |kappa(T) - x|/|x| = %.3f (must be > 0.5), |R(T) - reported state 1|_inf = %.2e (tolerance 1e-5)\n", (double)r2, (double)r1, (double)dR1));
+  PetscCall(PetscPrintf(PETSC_COMM_SELF,
+                        "    re-integrated: |kappa(2T) - x|/|x| = %.3e (tolerance 1e-6), |kappa(T) - x|/|x| = %.3f "
+                        "(must be > 0.5), |R(T) - reported state 1|_inf = %.2e (tolerance 1e-5)\n",
+                        (double)r2, (double)r1, (double)dR1));
   CHECK(info.converged, "(c) Newton did not converge: %s\n", SNESConvergedReasons[info.reason]);
   CHECK(info.minimal_period == 2, "(c) minimal period %d, expected 2\n", (int)info.minimal_period);
-  CHECK(info.residual <= 1e-8 * info.xnorm, "(c) solver residual %g relative > 1e-8\n", (double)(info.residual / info.xnorm));
+  CHECK(info.residual <= 1e-8 * info.xnorm, "(c) solver residual %g relative > 1e-8\n",
+        (double)(info.residual / info.xnorm));
   CHECK(r2 <= 1e-6, "(c) re-integrated residual %g > 1e-6\n", (double)r2);
   CHECK(r1 > 0.5, "(c) state after one period is close to the start (%g): not a period-2 orbit\n", (double)r1);
   CHECK(dR1 <= 1e-5, "(c) reported state after one period differs from the re-integrated one by %g\n", (double)dR1);
@@ -239,7 +259,8 @@ static PetscReal Slope(PetscInt n, const PetscReal *x, const PetscReal *y)
 
 /* Relative frozen central-difference error |(F(x + eps v) - F(x - eps v))/(2 eps) - Jv|/|Jv| with the library's
    scaling eps = e (1 + |x|_inf)/|v|_inf; adaptive = PETSC_TRUE uses StrobeApply (which re-records: call last). */
-static PetscErrorCode CDError(Case *c, const PetscReal x[], const PetscReal v[], const PetscReal Jv[], PetscReal e, PetscBool adaptive, PetscReal *err)
+static PetscErrorCode CDError(Case *c, const PetscReal x[], const PetscReal v[], const PetscReal Jv[], PetscReal e,
+                              PetscBool adaptive, PetscReal *err)
 {
   PetscReal *d, *yp, *ym, vmax = 0, xmax = 0, eps;
 
@@ -293,44 +314,55 @@ static PetscErrorCode TestDerivative(void)
   const PetscInt ne = 7;
 
   PetscFunctionBeginUser;
-  PetscCall(CaseCreate("(d) frozen-step derivative", "-N 24 -mu 0.84e6 -orbit_guess mode:2 -orbit_guess_amplitude 5", &c));
+  PetscCall(
+      CaseCreate("(d) frozen-step derivative", "-N 24 -mu 0.84e6 -orbit_guess mode:2 -orbit_guess_amplitude 5", &c));
   PetscCall(PetscMalloc4(c.m, &x, c.m, &v, c.m, &Jv, c.m, &J2));
   PetscCall(GetX(c.o, c.m, x)); /* the guess */
   PetscCall(Direction(c.m, v));
   PetscCall(StrobeRecordAt(c.s, x));
   PetscCall(StrobeDerivativeStep(c.s, v, 1e-6, Jv));
-  PetscCall(PetscPrintf(PETSC_COMM_SELF, "    |x| = %.3e, |v| = %.3e, |Jv| = %.3e (h0 = 1e-6)\n", (double)Norm2(c.m, x), (double)Norm2(c.m, v), (double)Norm2(c.m, Jv)));
+  PetscCall(PetscPrintf(PETSC_COMM_SELF, "    |x| = %.3e, |v| = %.3e, |Jv| = %.3e (h0 = 1e-6)\n", (double)Norm2(c.m, x),
+                        (double)Norm2(c.m, v), (double)Norm2(c.m, Jv)));
   for (PetscInt i = 0; i < ne; i++) {
     es[i] = PetscPowReal(10, -1 - 0.5 * i);
     PetscCall(CDError(&c, x, v, Jv, es[i], PETSC_FALSE, &err[i]));
-    PetscCall(PetscPrintf(PETSC_COMM_SELF, "    frozen   e = %.1e: |CD - Jv|/|Jv| = %.3e\n", (double)es[i], (double)err[i]));
+    PetscCall(
+        PetscPrintf(PETSC_COMM_SELF, "    frozen   e = %.1e: |CD - Jv|/|Jv| = %.3e\n", (double)es[i], (double)err[i]));
   }
   slope = Slope(ne, es, err);
-  PetscCall(PetscPrintf(PETSC_COMM_SELF, "    fitted slope %.3f (tolerance 2 +- 0.3) over e = %.0e .. %.0e\n", (double)slope, (double)es[0], (double)es[ne - 1]));
-  CHECK(PetscAbsReal(slope - 2) <= 0.3, "(d) error of the frozen central difference falls with slope %g, not 2\n", (double)slope);
-  for (PetscInt i = 0; i + 2 < ne; i += 2) CHECK(err[i + 2] < err[i] / 30, "(d) error at e = %g (%g) not 30x below e = %g (%g)\n", (double)es[i + 2], (double)err[i + 2], (double)es[i], (double)err[i]);
+  PetscCall(PetscPrintf(PETSC_COMM_SELF, "    fitted slope %.3f (tolerance 2 +- 0.3) over e = %.0e .. %.0e\n",
+                        (double)slope, (double)es[0], (double)es[ne - 1]));
+  CHECK(PetscAbsReal(slope - 2) <= 0.3, "(d) error of the frozen central difference falls with slope %g, not 2\n",
+        (double)slope);
+  for (PetscInt i = 0; i + 2 < ne; i += 2)
+    CHECK(err[i + 2] < err[i] / 30, "(d) error at e = %g (%g) not 30x below e = %g (%g)\n", (double)es[i + 2],
+          (double)err[i + 2], (double)es[i], (double)err[i]);
   /* adaptive map: a perturbed start picks other steps, so the difference carries O(tol/e) noise (printed only) */
   for (PetscInt i = 0; i < ne; i++) {
     PetscReal ea;
     PetscCall(CDError(&c, x, v, Jv, es[i], PETSC_TRUE, &ea));
-    PetscCall(PetscPrintf(PETSC_COMM_SELF, "    adaptive e = %.1e: |CD - Jv|/|Jv| = %.3e  (not checked)\n", (double)es[i], (double)ea));
+    PetscCall(PetscPrintf(PETSC_COMM_SELF, "    adaptive e = %.1e: |CD - Jv|/|Jv| = %.3e  (not checked)\n",
+                          (double)es[i], (double)ea));
   }
   PetscCall(PetscFree4(x, v, Jv, J2));
   PetscCall(CaseDestroy(&c));
 
   /* nearly straight state: spread of D F^p v with the difference step (printed only) */
-  PetscCall(CaseCreate("(d') derivative step at a nearly straight state (printed only)", "-N 24 -mu 0.84e6 -orbit_guess evolve:5", &c));
+  PetscCall(CaseCreate("(d') derivative step at a nearly straight state (printed only)",
+                       "-N 24 -mu 0.84e6 -orbit_guess evolve:5", &c));
   PetscCall(PetscMalloc4(c.m, &x, c.m, &v, c.m, &Jv, c.m, &J2));
   PetscCall(GetX(c.o, c.m, x));
   PetscCall(Direction(c.m, v));
   PetscCall(StrobeRecordAt(c.s, x));
   PetscCall(StrobeDerivativeStep(c.s, v, 1e-4, Jv));
-  PetscCall(PetscPrintf(PETSC_COMM_SELF, "    |x| = %.3e, |Jv| = %.3e (h = 1e-4)\n", (double)Norm2(c.m, x), (double)Norm2(c.m, Jv)));
+  PetscCall(PetscPrintf(PETSC_COMM_SELF, "    |x| = %.3e, |Jv| = %.3e (h = 1e-4)\n", (double)Norm2(c.m, x),
+                        (double)Norm2(c.m, Jv)));
   for (PetscInt i = 1; i <= 3; i++) {
     const PetscReal h = PetscPowReal(10, -4 - i);
     for (PetscInt k = 0; k < c.m; k++) J2[k] = 0;
     PetscCall(StrobeDerivativeStep(c.s, v, h, J2));
-    PetscCall(PetscPrintf(PETSC_COMM_SELF, "    h = %.0e: |J_h v - J_1e-4 v|/|J v| = %.3e  (not checked)\n", (double)h, (double)(Dist2(c.m, J2, Jv) / Norm2(c.m, Jv))));
+    PetscCall(PetscPrintf(PETSC_COMM_SELF, "    h = %.0e: |J_h v - J_1e-4 v|/|J v| = %.3e  (not checked)\n", (double)h,
+                          (double)(Dist2(c.m, J2, Jv) / Norm2(c.m, Jv))));
   }
   PetscCall(PetscFree4(x, v, Jv, J2));
   PetscCall(CaseDestroy(&c));
@@ -354,7 +386,10 @@ static PetscErrorCode TestSpaces(void)
   PetscFunctionBeginUser;
   for (PetscInt s = 0; s < 2; s++) {
     char opts[256];
-    PetscCall(PetscSNPrintf(opts, sizeof(opts), "-N 16 -mu 1e5 -orbit_guess mode:2 -orbit_guess_amplitude %g -orbit_space %s -orbit_rtol 1e-7 -integ_ts_rtol 1e-10 -integ_ts_atol 1e-12", (double)amp, space[s]));
+    PetscCall(PetscSNPrintf(opts, sizeof(opts),
+                            "-N 16 -mu 1e5 -orbit_guess mode:2 -orbit_guess_amplitude %g -orbit_space %s -orbit_rtol "
+                            "1e-7 -integ_ts_rtol 1e-10 -integ_ts_atol 1e-12",
+                            (double)amp, space[s]));
     PetscCall(CaseCreate(s ? "(e) shape space" : "(e) curvature space", opts, &c));
     PetscCall(PetscMalloc1(c.N - 2, &kap[s]));
     PetscCall(PetscMalloc2(c.n, &R, c.m, &x));
@@ -367,12 +402,17 @@ static PetscErrorCode TestSpaces(void)
     PetscCall(FilamentBondStrain(c.fil, R, &strain[s]));
     kmax[s] = 0;
     for (PetscInt i = 0; i < c.N - 2; i++) kmax[s] = PetscMax(kmax[s], PetscAbsReal(kap[s][i]));
-    CHECK(info[s].converged, "(e) %s space: Newton did not converge: %s\n", space[s], SNESConvergedReasons[info[s].reason]);
+    CHECK(info[s].converged, "(e) %s space: Newton did not converge: %s\n", space[s],
+          SNESConvergedReasons[info[s].reason]);
     PetscCall(PetscFree2(R, x));
     PetscCall(CaseDestroy(&c));
   }
   diff = DistInf(14, kap[0], kap[1]);
-  PetscCall(PetscPrintf(PETSC_COMM_SELF, "    max |kappa|: curvature %.3e, shape %.3e; |kappa_c - kappa_s|_inf = %.3e (tolerance 1e-6 x amplitude %g); max bond strain at phase 0: curvature %.2e, shape %.2e (not checked)\n", (double)kmax[0], (double)kmax[1], (double)diff, (double)amp, (double)strain[0], (double)strain[1]));
+  PetscCall(PetscPrintf(PETSC_COMM_SELF,
+                        "    max |kappa|: curvature %.3e, shape %.3e; |kappa_c - kappa_s|_inf = %.3e (tolerance 1e-6 x "
+                        "amplitude %g); max bond strain at phase 0: curvature %.2e, shape %.2e (not checked)\n",
+                        (double)kmax[0], (double)kmax[1], (double)diff, (double)amp, (double)strain[0],
+                        (double)strain[1]));
   CHECK(diff <= 1e-6 * amp, "(e) curvature profiles differ by %g\n", (double)diff);
   PetscCall(PetscFree(kap[0]));
   PetscCall(PetscFree(kap[1]));
@@ -415,15 +455,24 @@ static PetscErrorCode TestDeflation(void)
   d    = Dist2(c.m, x1, x2);
   tol1 = PetscMax(1e-8 * i1.xnorm, atol);
   tol2 = PetscMax(1e-8 * i2.xnorm, atol);
-  PetscCall(PetscPrintf(PETSC_COMM_SELF, "    x1: |x1| = %.4e, residual %.3e (tolerance %.2e), minimal period %d, rotation %.3e rad\n", (double)i1.xnorm, (double)i1.residual, (double)tol1, (int)i1.minimal_period, (double)i1.rotation));
-  PetscCall(PetscPrintf(PETSC_COMM_SELF, "    x2: |x2| = %.4e, residual %.3e (tolerance %.2e), minimal period %d, rotation %.3e rad\n", (double)i2.xnorm, (double)i2.residual, (double)tol2, (int)i2.minimal_period, (double)i2.rotation));
-  PetscCall(PetscPrintf(PETSC_COMM_SELF, "    |x2 - x1| = %.4e, relative to max(|x1|, 1): %.3e (must be > 1e-3); |x2| must be > 1 (not the straight orbit)\n", (double)d, (double)(d / PetscMax(i1.xnorm, 1))));
+  PetscCall(PetscPrintf(
+      PETSC_COMM_SELF, "    x1: |x1| = %.4e, residual %.3e (tolerance %.2e), minimal period %d, rotation %.3e rad\n",
+      (double)i1.xnorm, (double)i1.residual, (double)tol1, (int)i1.minimal_period, (double)i1.rotation));
+  PetscCall(PetscPrintf(
+      PETSC_COMM_SELF, "    x2: |x2| = %.4e, residual %.3e (tolerance %.2e), minimal period %d, rotation %.3e rad\n",
+      (double)i2.xnorm, (double)i2.residual, (double)tol2, (int)i2.minimal_period, (double)i2.rotation));
+  PetscCall(PetscPrintf(PETSC_COMM_SELF,
+                        "    |x2 - x1| = %.4e, relative to max(|x1|, 1): %.3e (must be > 1e-3); |x2| must be > 1 (not "
+                        "the straight orbit)\n",
+                        (double)d, (double)(d / PetscMax(i1.xnorm, 1))));
   CHECK(i1.converged, "(f) the first solve did not converge: %s\n", SNESConvergedReasons[i1.reason]);
   CHECK(i2.converged, "(f) the deflated solve did not converge: %s\n", SNESConvergedReasons[i2.reason]);
   CHECK(i1.residual <= tol1, "(f) first orbit residual %g > %g\n", (double)i1.residual, (double)tol1);
   CHECK(i2.residual <= tol2, "(f) second orbit residual %g > %g\n", (double)i2.residual, (double)tol2);
-  CHECK(d > 1e-3 * PetscMax(i1.xnorm, 1), "(f) the deflated solve returned the same orbit (|x2 - x1| = %g)\n", (double)d);
-  CHECK(i2.xnorm > 1, "(f) the deflated solve returned the straight orbit (|x2| = %g), not a second buckled one\n", (double)i2.xnorm);
+  CHECK(d > 1e-3 * PetscMax(i1.xnorm, 1), "(f) the deflated solve returned the same orbit (|x2 - x1| = %g)\n",
+        (double)d);
+  CHECK(i2.xnorm > 1, "(f) the deflated solve returned the straight orbit (|x2| = %g), not a second buckled one\n",
+        (double)i2.xnorm);
   PetscCall(PetscFree2(x1, x2));
   PetscCall(CaseDestroy(&c));
   PetscFunctionReturn(0);
@@ -461,7 +510,8 @@ static PetscErrorCode TestBreakdown(void)
   PetscReal         *x0, *x, d;
 
   PetscFunctionBeginUser;
-  PetscCall(CaseCreate("(g) GMRES breakdown", "-N 16 -mu 1e5 -orbit_guess mode:2 -orbit_guess_amplitude 2 -orbit_adapt_tol 0", &c));
+  PetscCall(CaseCreate("(g) GMRES breakdown",
+                       "-N 16 -mu 1e5 -orbit_guess mode:2 -orbit_guess_amplitude 2 -orbit_adapt_tol 0", &c));
   PetscCall(PetscMalloc2(c.m, &x0, c.m, &x));
   PetscCall(OrbitSetGuessFromString(c.o, "mode:2"));
   PetscCall(GetX(c.o, c.m, x0));
@@ -474,7 +524,8 @@ static PetscErrorCode TestBreakdown(void)
   PetscCall(PrintInfo(&info));
   PetscCall(SNESGetKSP(snes, &ksp));
   PetscCall(KSPGetConvergedReason(ksp, &kr));
-  PetscCall(PetscViewerASCIIOpen(PETSC_COMM_SELF, "test_orbit_breakdown.txt", &sv)); /* OrbitView needs an ASCII viewer */
+  PetscCall(
+      PetscViewerASCIIOpen(PETSC_COMM_SELF, "test_orbit_breakdown.txt", &sv)); /* OrbitView needs an ASCII viewer */
   PetscCall(OrbitView(c.o, sv));
   PetscCall(PetscViewerDestroy(&sv));
   {
@@ -487,13 +538,19 @@ static PetscErrorCode TestBreakdown(void)
   }
   PetscCall(GetX(c.o, c.m, x));
   d = DistInf(c.m, x, x0);
-  PetscCall(PetscPrintf(PETSC_COMM_SELF, "    KSP %s; |x - guess|_inf = %g; report:\n%s", KSPConvergedReasons[kr], (double)d, report));
-  CHECK(!info.converged && info.reason == SNES_DIVERGED_LINEAR_SOLVE, "(g) SNES reason %s, expected DIVERGED_LINEAR_SOLVE\n", SNESConvergedReasons[info.reason]);
+  PetscCall(PetscPrintf(PETSC_COMM_SELF, "    KSP %s; |x - guess|_inf = %g; report:\n%s", KSPConvergedReasons[kr],
+                        (double)d, report));
+  CHECK(!info.converged && info.reason == SNES_DIVERGED_LINEAR_SOLVE,
+        "(g) SNES reason %s, expected DIVERGED_LINEAR_SOLVE\n", SNESConvergedReasons[info.reason]);
   CHECK(kr == KSP_DIVERGED_BREAKDOWN, "(g) KSP reason %s, expected DIVERGED_BREAKDOWN\n", KSPConvergedReasons[kr]);
-  CHECK(info.newton == 0, "(g) %d Newton iterations, expected 0 (the first linear solve breaks down)\n", (int)info.newton);
-  CHECK(strstr(report, "diagnosis: GMRES did not solve the Newton system (KSP DIVERGED_BREAKDOWN") && strstr(report, text), "(g) the report does not say that GMRES broke down\n");
+  CHECK(info.newton == 0, "(g) %d Newton iterations, expected 0 (the first linear solve breaks down)\n",
+        (int)info.newton);
+  CHECK(strstr(report, "diagnosis: GMRES did not solve the Newton system (KSP DIVERGED_BREAKDOWN") &&
+            strstr(report, text),
+        "(g) the report does not say that GMRES broke down\n");
   CHECK(d == 0, "(g) the solution kept is not the guess (|x - guess| = %g)\n", (double)d);
-  CHECK(PetscIsNormalReal(info.residual) && info.residual > 0.1, "(g) residual of the kept iterate %g: not the guess's (finite, O(1))\n", (double)info.residual);
+  CHECK(PetscIsNormalReal(info.residual) && info.residual > 0.1,
+        "(g) residual of the kept iterate %g: not the guess's (finite, O(1))\n", (double)info.residual);
   PetscCall(MatDestroy(&Z));
   PetscCall(PetscFree2(x0, x));
   PetscCall(CaseDestroy(&c));
@@ -512,28 +569,39 @@ static PetscErrorCode TestBreakdown(void)
    it differs where the bonds are strained at t = T, which is why a doubling's branch uses F. */
 static PetscErrorCode TestLegs(void)
 {
-  const char *opts[2] = {"-N 16 -mu 0.84e6 -p 2 -orbit_guess mode:2 -orbit_guess_amplitude 5", "-N 16 -mu 0.84e6 -p 2 -orbit_space shape -orbit_guess mode:2 -orbit_guess_amplitude 5"};
+  const char *opts[2] = {"-N 16 -mu 0.84e6 -p 2 -orbit_guess mode:2 -orbit_guess_amplitude 5",
+                         "-N 16 -mu 0.84e6 -p 2 -orbit_space shape -orbit_guess mode:2 -orbit_guess_amplitude 5"};
 
   PetscFunctionBeginUser;
   for (PetscInt sp = 0; sp < 2; sp++) {
     Case       c;
     Strobe     g;
     PetscReal *x, *y, *yf, *y1, *y2, *yc, *v, *d, *w, *dw, e;
-    PetscCall(CaseCreate(sp ? "(h') composed map, shape unknowns" : "(h) composed map, curvature unknowns", opts[sp], &c));
+    PetscCall(
+        CaseCreate(sp ? "(h') composed map, shape unknowns" : "(h) composed map, curvature unknowns", opts[sp], &c));
     PetscCall(PetscMalloc1(10 * c.m, &x));
-    y = x + c.m, yf = y + c.m, y1 = yf + c.m, y2 = y1 + c.m, yc = y2 + c.m, v = yc + c.m, d = v + c.m, w = d + c.m, dw = w + c.m;
+    y = x + c.m, yf = y + c.m, y1 = yf + c.m, y2 = y1 + c.m, yc = y2 + c.m, v = yc + c.m, d = v + c.m, w = d + c.m,
+    dw = w + c.m;
     PetscCall(GetX(c.o, c.m, x));
     PetscCall(StrobeApply(c.s, x, yc)); /* the two-period integration, one restart */
     PetscCall(StrobeSetLegs(c.s, 2));
     PetscCall(StrobeApply(c.s, x, y));
     e = Dist2(c.m, y, yc) / Norm2(c.m, y);
-    PetscCall(PetscPrintf(PETSC_COMM_SELF, "    |F(x) - Phi_2T(x)| / |F(x)| = %.3e (the 2-period integration without the restart at T)%s\n", (double)e, sp ? "" : ", not checked"));
-    if (sp) CHECK(e <= 1e-6, "(h') in shape unknowns the composed map differs from the 2-period integration by %g relative (tolerance 1e-6)\n", (double)e);
+    PetscCall(
+        PetscPrintf(PETSC_COMM_SELF,
+                    "    |F(x) - Phi_2T(x)| / |F(x)| = %.3e (the 2-period integration without the restart at T)%s\n",
+                    (double)e, sp ? "" : ", not checked"));
+    if (sp)
+      CHECK(e <= 1e-6,
+            "(h') in shape unknowns the composed map differs from the 2-period integration by %g relative (tolerance "
+            "1e-6)\n",
+            (double)e);
     else {
       PetscCall(StrobeApplyFrozen(c.s, x, yf));
       e = Dist2(c.m, y, yf) / Norm2(c.m, y);
       PetscCall(PetscPrintf(PETSC_COMM_SELF, "    frozen replay vs adaptive: %.3e relative\n", (double)e));
-      CHECK(e <= 1e-12, "(h) the frozen replay of the composed map differs from it by %g relative (tolerance 1e-12)\n", (double)e);
+      CHECK(e <= 1e-12, "(h) the frozen replay of the composed map differs from it by %g relative (tolerance 1e-12)\n",
+            (double)e);
       PetscCall(Direction(c.m, v));
       PetscCall(StrobeDerivativeStep(c.s, v, 1e-5, d));
       PetscCall(StrobeCreate(c.in, &g)); /* the one-period map on the same integrator */
@@ -547,8 +615,11 @@ static PetscErrorCode TestLegs(void)
       PetscCall(PetscPrintf(PETSC_COMM_SELF, "    |F(x) - G(G(x))| / |F(x)| = %.3e\n", (double)e));
       CHECK(e <= 1e-7, "(h) the composed map differs from G(G(x)) by %g relative (tolerance 1e-7)\n", (double)e);
       e = Dist2(c.m, d, dw) / Norm2(c.m, dw);
-      PetscCall(PetscPrintf(PETSC_COMM_SELF, "    |D F v - D G D G v| / |D G D G v| = %.3e (|D F v| = %.3e)\n", (double)e, (double)Norm2(c.m, d)));
-      CHECK(e <= 1e-5, "(h) the composed map's derivative differs from the chain rule by %g relative (tolerance 1e-5)\n", (double)e);
+      PetscCall(PetscPrintf(PETSC_COMM_SELF, "    |D F v - D G D G v| / |D G D G v| = %.3e (|D F v| = %.3e)\n",
+                            (double)e, (double)Norm2(c.m, d)));
+      CHECK(e <= 1e-5,
+            "(h) the composed map's derivative differs from the chain rule by %g relative (tolerance 1e-5)\n",
+            (double)e);
       PetscCall(StrobeDestroy(&g));
     }
     PetscCall(PetscFree(x));
@@ -576,7 +647,8 @@ int main(int argc, char **argv)
   if (strchr(only, 'g')) PetscCall(TestBreakdown());
   if (strchr(only, 'h')) PetscCall(TestLegs());
   PetscCall(PetscTime(&t1));
-  PetscCall(PetscPrintf(PETSC_COMM_SELF, "%s: %d failures (%.1f s)\n", failures ? "FAILED" : "OK", (int)failures, (double)(t1 - t0)));
+  PetscCall(PetscPrintf(PETSC_COMM_SELF, "%s: %d failures (%.1f s)\n", failures ? "FAILED" : "OK", (int)failures,
+                        (double)(t1 - t0)));
   PetscCall(PetscFinalize());
   return failures ? 1 : 0;
 }

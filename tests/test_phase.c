@@ -82,7 +82,12 @@ static PetscErrorCode Classify(Phase ph, const Seq *s, PhaseResult *r)
   PetscFunctionReturn(0);
 }
 
-#define EXPECT(r, want, what) CHECK((r).phase == (want), "%s: phase %s, expected %s (period %" PetscInt_FMT ", ret1 %.3e ret2 %.3e between %.3e complex %" PetscInt_FMT ")\n", what, PhaseTypes[(r).phase], PhaseTypes[want], (r).period, (double)(r).ret[0], (double)(r).ret[1], (double)(r).between, (r).complex_periods)
+#define EXPECT(r, want, what)                                                                                          \
+  CHECK((r).phase == (want),                                                                                           \
+        "%s: phase %s, expected %s (period %" PetscInt_FMT ", ret1 %.3e ret2 %.3e between %.3e complex %" PetscInt_FMT \
+        ")\n",                                                                                                         \
+        what, PhaseTypes[(r).phase], PhaseTypes[want], (r).period, (double)(r).ret[0], (double)(r).ret[1],             \
+        (double)(r).between, (r).complex_periods)
 
 /* periodic state of amplitude amp at every phase, with a period-to-period perturbation eps * (-1)^k * mode 5 at phase 0
    (relative return error p = 1: 2 eps / amp exactly on the discrete norm... up to the cross term, checked below) */
@@ -120,7 +125,9 @@ int main(int argc, char **argv)
     PetscReal t[5];
     const PetscReal doc[5] = {0.1, PHASE_TEST_REPEAT_DEFAULT, 0.1, 0.1, 1e-6}; /* the defaults docs/options.md states */
     PetscCall(PhaseGetTolerances(ph, &t[0], &t[1], &t[2], &t[3], &t[4]));
-    for (PetscInt i = 0; i < 5; i++) CHECK(t[i] == doc[i], "default tolerance %" PetscInt_FMT ": %g, documented %g\n", i, (double)t[i], (double)doc[i]);
+    for (PetscInt i = 0; i < 5; i++)
+      CHECK(t[i] == doc[i], "default tolerance %" PetscInt_FMT ": %g, documented %g\n", i, (double)t[i],
+            (double)doc[i]);
   }
   /* the edge cases below are built around repeat_tol 1e-2 whatever the default (the rest are the defaults) */
   PetscCall(PhaseSetTolerances(ph, 0.1, 1e-2, 0.1, 0.1, 1e-6));
@@ -151,8 +158,11 @@ int main(int argc, char **argv)
     for (PetscInt i = 0; i < NC; i++) s.k[j * NC + i] *= PetscPowReal(10, (j - 12) / 4.0);
   PetscCall(Classify(ph, &s, &r));
   EXPECT(r, PHASE_PERIODIC_BUCKLING, "periodic after growth");
-  CHECK(r.period == 1 && r.ret[0] < 1e-14 && r.between < 1e-14, "periodic: period %" PetscInt_FMT " (1), ret1 %.2e, between %.2e (both < 1e-14)\n", r.period, (double)r.ret[0], (double)r.between);
-  CHECK(r.complex_periods == 0, "periodic after growth: %" PetscInt_FMT " complex periods, expected 0\n", r.complex_periods);
+  CHECK(r.period == 1 && r.ret[0] < 1e-14 && r.between < 1e-14,
+        "periodic: period %" PetscInt_FMT " (1), ret1 %.2e, between %.2e (both < 1e-14)\n", r.period, (double)r.ret[0],
+        (double)r.between);
+  CHECK(r.complex_periods == 0, "periodic after growth: %" PetscInt_FMT " complex periods, expected 0\n",
+        r.complex_periods);
   /* repeat_tol edge: a +-eps mode-5 alternation at phase 0 gives ret1 = 2 eps / s exactly (orthogonal modes), s the
      largest |kappa| of the period: here the phase-3 snapshot B_3 (|B_3| > |B_0 + eps c| = (|B_0|^2 + eps^2)^(1/2)) */
   {
@@ -164,8 +174,10 @@ int main(int argc, char **argv)
       eps = target[t] * nb / 2;
       PetscCall(FillPeriodic(&s, amp, eps, 0));
       PetscCall(Classify(ph, &s, &r));
-      CHECK(PetscAbsReal(r.ret[0] - target[t]) < 1e-6 * target[t], "constructed ret1 %.10f, expected %.10f\n", (double)r.ret[0], (double)target[t]);
-      EXPECT(r, t ? PHASE_TWO_PERIOD : PHASE_PERIODIC_BUCKLING, t ? "ret1 = 0.0101 (repeat_tol 0.01; ret2 = 0)" : "ret1 = 0.0099 (repeat_tol 0.01)");
+      CHECK(PetscAbsReal(r.ret[0] - target[t]) < 1e-6 * target[t], "constructed ret1 %.10f, expected %.10f\n",
+            (double)r.ret[0], (double)target[t]);
+      EXPECT(r, t ? PHASE_TWO_PERIOD : PHASE_PERIODIC_BUCKLING,
+             t ? "ret1 = 0.0101 (repeat_tol 0.01; ret2 = 0)" : "ret1 = 0.0099 (repeat_tol 0.01)");
     }
   }
   /* between_tol edge: phase 0 repeats exactly, the in-between snapshots alternate (Fig. 2 D when large) */
@@ -174,12 +186,15 @@ int main(int argc, char **argv)
     for (PetscInt t = 0; t < 2; t++) {
       PetscReal b, nb;
       Base(3, 4, amp, x);
-      nb = Norm(x); /* the scale is the period's largest |kappa|: |B_3 + b e| = (|B_3|^2 + b^2)^(1/2) (e unit, orthogonal) */
+      nb = Norm(
+          x); /* the scale is the period's largest |kappa|: |B_3 + b e| = (|B_3|^2 + b^2)^(1/2) (e unit, orthogonal) */
       b  = target[t] * nb / PetscSqrtReal(4 - target[t] * target[t]);
       PetscCall(FillPeriodic(&s, amp, 0, b));
       PetscCall(Classify(ph, &s, &r));
-      CHECK(PetscAbsReal(r.between - target[t]) < 1e-6 * target[t], "constructed between error %.10f, expected %.10f\n", (double)r.between, (double)target[t]);
-      EXPECT(r, t ? PHASE_COMPLEX : PHASE_PERIODIC_BUCKLING, t ? "in-between 0.101 (between_tol 0.1)" : "in-between 0.099 (between_tol 0.1)");
+      CHECK(PetscAbsReal(r.between - target[t]) < 1e-6 * target[t], "constructed between error %.10f, expected %.10f\n",
+            (double)r.between, (double)target[t]);
+      EXPECT(r, t ? PHASE_COMPLEX : PHASE_PERIODIC_BUCKLING,
+             t ? "in-between 0.101 (between_tol 0.1)" : "in-between 0.099 (between_tol 0.1)");
     }
   }
   PetscCall(SeqDestroy(&s));
@@ -198,9 +213,12 @@ int main(int argc, char **argv)
     n0 = Norm(x);
     Base(3, 4, 5, x);
     n3 = Norm(x);
-    CHECK(r.period == 2 && r.mirror < 1e-14 && PetscAbsReal(r.ret[0] - 2 * n0 / n3) < 1e-12, "mirror 2-cycle: period %" PetscInt_FMT " (2), mirror error %.2e (< 1e-14), ret1 %.15g (%.15g)\n", r.period, (double)r.mirror, (double)r.ret[0], (double)(2 * n0 / n3));
+    CHECK(r.period == 2 && r.mirror < 1e-14 && PetscAbsReal(r.ret[0] - 2 * n0 / n3) < 1e-12,
+          "mirror 2-cycle: period %" PetscInt_FMT " (2), mirror error %.2e (< 1e-14), ret1 %.15g (%.15g)\n", r.period,
+          (double)r.mirror, (double)r.ret[0], (double)(2 * n0 / n3));
   }
-  CHECK(r.complex_periods == 0, "mirror 2-cycle: %" PetscInt_FMT " complex periods (sign-insensitive: 0)\n", r.complex_periods);
+  CHECK(r.complex_periods == 0, "mirror 2-cycle: %" PetscInt_FMT " complex periods (sign-insensitive: 0)\n",
+        r.complex_periods);
   /* two unrelated shapes alternating: also two-period, not mirror */
   for (PetscInt j = 0; j <= 80; j++) Mode((j / 4) % 2 ? 3 : 2, 4, &s.k[j * NC]);
   PetscCall(Classify(ph, &s, &r));
@@ -213,7 +231,10 @@ int main(int argc, char **argv)
   for (PetscInt j = 0; j <= 80; j++) RandomShape(&st, 5, &s.k[j * NC]);
   PetscCall(Classify(ph, &s, &r));
   EXPECT(r, PHASE_COMPLEX, "random shapes");
-  CHECK(r.period == 0 && r.complex_window == r.window, "random shapes: period %" PetscInt_FMT " (0), %" PetscInt_FMT " complex periods in a window of %" PetscInt_FMT "\n", r.period, r.complex_window, r.window);
+  CHECK(r.period == 0 && r.complex_window == r.window,
+        "random shapes: period %" PetscInt_FMT " (0), %" PetscInt_FMT " complex periods in a window of %" PetscInt_FMT
+        "\n",
+        r.period, r.complex_window, r.window);
 
   /* complex transient: R random periods (from a near-straight start), then a fixed shape. Complex periods = R (periods
      2..R, and R + 1 that leaves the last random shape): R = 10 is complex transient, R = 9 periodic buckling */
@@ -225,8 +246,11 @@ int main(int argc, char **argv)
       else Base(j % 4, 4, 5, &s.k[j * NC]);
     }
     PetscCall(Classify(ph, &s, &r));
-    CHECK(r.complex_periods == R, "R = %" PetscInt_FMT " random periods: %" PetscInt_FMT " complex periods, expected %" PetscInt_FMT "\n", R, r.complex_periods, R);
-    EXPECT(r, R == 10 ? PHASE_COMPLEX_TRANSIENT : PHASE_PERIODIC_BUCKLING, R == 10 ? "10 complex periods then fixed (transient 10)" : "9 complex periods then fixed (transient 10)");
+    CHECK(r.complex_periods == R,
+          "R = %" PetscInt_FMT " random periods: %" PetscInt_FMT " complex periods, expected %" PetscInt_FMT "\n", R,
+          r.complex_periods, R);
+    EXPECT(r, R == 10 ? PHASE_COMPLEX_TRANSIENT : PHASE_PERIODIC_BUCKLING,
+           R == 10 ? "10 complex periods then fixed (transient 10)" : "9 complex periods then fixed (transient 10)");
   }
   /* a 2-cycle after 12 random periods stays two-period (complex transient is a settled period 1 only); complex periods:
      2..12, then 13 and 14, whose previous shape of the same kind is still random */
@@ -238,11 +262,12 @@ int main(int argc, char **argv)
   }
   PetscCall(Classify(ph, &s, &r));
   EXPECT(r, PHASE_TWO_PERIOD, "2-cycle after 12 complex periods");
-  CHECK(r.complex_periods == 13, "2-cycle after 12 random periods: %" PetscInt_FMT " complex periods, expected 13\n", r.complex_periods);
+  CHECK(r.complex_periods == 13, "2-cycle after 12 random periods: %" PetscInt_FMT " complex periods, expected 13\n",
+        r.complex_periods);
   /* Fig. 2 E at N = 256: after 12 random periods, period ends nearly straight (|kappa| 0.3) that differ by 5 % of their
      own norm from period to period, in-between shapes strongly buckled (|kappa| 5) that repeat exactly. Judged against
-     the period's largest |kappa| the ends repeat (ret1 = 2 x 0.0075 / |B_3| = 2.9e-3): complex transient; judged on their
-     own norm (5e-2 > repeat_tol) it would be complex */
+     the period's largest |kappa| the ends repeat (ret1 = 2 x 0.0075 / |B_3| = 2.9e-3): complex transient; judged on
+     their own norm (5e-2 > repeat_tol) it would be complex */
   for (PetscInt j = 0; j <= 80; j++) {
     const PetscInt k = (j + 3) / 4;
     if (j == 0) Mode(2, 0.01, &s.k[0]);
@@ -258,9 +283,12 @@ int main(int argc, char **argv)
   PetscCall(Classify(ph, &s, &r));
   {
     Base(3, 4, 5, x); /* the period's largest |kappa| */
-    CHECK(PetscAbsReal(r.ret[0] - 0.015 / Norm(x)) < 1e-9, "nearly straight period ends: ret1 %.10f, expected 2 * 0.0075 / |B_3| = %.10f\n", (double)r.ret[0], (double)(0.015 / Norm(x)));
+    CHECK(PetscAbsReal(r.ret[0] - 0.015 / Norm(x)) < 1e-9,
+          "nearly straight period ends: ret1 %.10f, expected 2 * 0.0075 / |B_3| = %.10f\n", (double)r.ret[0],
+          (double)(0.015 / Norm(x)));
   }
-  EXPECT(r, PHASE_COMPLEX_TRANSIENT, "buckled in-between shapes repeat, nearly straight ends differ by 5 % of their own norm (Fig. 2 E)");
+  EXPECT(r, PHASE_COMPLEX_TRANSIENT,
+         "buckled in-between shapes repeat, nearly straight ends differ by 5 % of their own norm (Fig. 2 E)");
   /* R random periods, then a shape that drifts slowly (normalised change 0.05 per period < shape_tol, ret1 0.05 >
      repeat_tol): complex after R = 12 (still drifting after a complex stage), unsettled after R = 5 */
   for (PetscInt R = 5; R <= 12; R += 7) {
@@ -273,11 +301,16 @@ int main(int argc, char **argv)
       if (j == 0) Mode(2, 0.01, &s.k[0]);
       else if (k <= R) RandomShape(&st, 5, &s.k[j * NC]);
       else
-        for (PetscInt i = 0; i < NC; i++) s.k[j * NC + i] = 5 * (PetscCosReal(j * th / 4) * a[i] + PetscSinReal(j * th / 4) * b[i]);
+        for (PetscInt i = 0; i < NC; i++)
+          s.k[j * NC + i] = 5 * (PetscCosReal(j * th / 4) * a[i] + PetscSinReal(j * th / 4) * b[i]);
     }
     PetscCall(Classify(ph, &s, &r));
-    CHECK(r.complex_periods == R && r.complex_window == 0 && r.period == 0, "R = %" PetscInt_FMT " then drift: complex %" PetscInt_FMT " (%" PetscInt_FMT "), in window %" PetscInt_FMT " (0), period %" PetscInt_FMT " (0)\n", R, r.complex_periods, R, r.complex_window, r.period);
-    EXPECT(r, R == 12 ? PHASE_COMPLEX : PHASE_UNSETTLED, R == 12 ? "drifting after 12 complex periods" : "drifting after 5 complex periods");
+    CHECK(r.complex_periods == R && r.complex_window == 0 && r.period == 0,
+          "R = %" PetscInt_FMT " then drift: complex %" PetscInt_FMT " (%" PetscInt_FMT "), in window %" PetscInt_FMT
+          " (0), period %" PetscInt_FMT " (0)\n",
+          R, r.complex_periods, R, r.complex_window, r.period);
+    EXPECT(r, R == 12 ? PHASE_COMPLEX : PHASE_UNSETTLED,
+           R == 12 ? "drifting after 12 complex periods" : "drifting after 5 complex periods");
   }
   PetscCall(SeqDestroy(&s));
 
@@ -286,14 +319,16 @@ int main(int argc, char **argv)
   for (PetscInt j = 0; j <= 20; j++) Mode(2, 0.5 * PetscPowReal(1.1, j), &s.k[j * NC]);
   PetscCall(Classify(ph, &s, &r));
   EXPECT(r, PHASE_UNSETTLED, "growing fixed shape");
-  CHECK(r.complex_periods == 0 && PetscAbsReal(r.ret[0] - 0.1 / 1.1) < 1e-12, "growing: complex %" PetscInt_FMT " (0), ret1 %.15g (%.15g)\n", r.complex_periods, (double)r.ret[0], (double)(0.1 / 1.1));
+  CHECK(r.complex_periods == 0 && PetscAbsReal(r.ret[0] - 0.1 / 1.1) < 1e-12,
+        "growing: complex %" PetscInt_FMT " (0), ret1 %.15g (%.15g)\n", r.complex_periods, (double)r.ret[0],
+        (double)(0.1 / 1.1));
   /* a sign-alternating growing mode (multiplier -1.1) is not complex either */
   for (PetscInt j = 0; j <= 20; j++) Mode(2, 0.5 * PetscPowReal(-1.1, j), &s.k[j * NC]);
   PetscCall(Classify(ph, &s, &r));
   EXPECT(r, PHASE_UNSETTLED, "sign-alternating growing shape");
 
-  /* shape_tol edge: rotate the normalised shape by a fixed angle per period in the (mode 2, mode 4) plane; the normalised
-     change is 2 sin(angle/2) against the previous shape (the one two back is farther) */
+  /* shape_tol edge: rotate the normalised shape by a fixed angle per period in the (mode 2, mode 4) plane; the
+     normalised change is 2 sin(angle/2) against the previous shape (the one two back is farther) */
   {
     const PetscReal target[2] = {0.099, 0.101};
     PetscReal       a[NC], b[NC];
@@ -302,10 +337,14 @@ int main(int argc, char **argv)
     for (PetscInt t = 0; t < 2; t++) {
       const PetscReal th = 2 * PetscAsinReal(target[t] / 2);
       for (PetscInt j = 0; j <= 20; j++)
-        for (PetscInt i = 0; i < NC; i++) s.k[j * NC + i] = 5 * (PetscCosReal(j * th) * a[i] + PetscSinReal(j * th) * b[i]);
+        for (PetscInt i = 0; i < NC; i++)
+          s.k[j * NC + i] = 5 * (PetscCosReal(j * th) * a[i] + PetscSinReal(j * th) * b[i]);
       PetscCall(Classify(ph, &s, &r));
-      CHECK(t ? r.complex_periods == 20 : r.complex_periods == 0, "shape change %.3f per period: %" PetscInt_FMT " complex periods, expected %d\n", (double)target[t], r.complex_periods, t ? 20 : 0);
-      EXPECT(r, t ? PHASE_COMPLEX : PHASE_UNSETTLED, t ? "shape change 0.101 per period (shape_tol 0.1)" : "shape change 0.099 per period (shape_tol 0.1)");
+      CHECK(t ? r.complex_periods == 20 : r.complex_periods == 0,
+            "shape change %.3f per period: %" PetscInt_FMT " complex periods, expected %d\n", (double)target[t],
+            r.complex_periods, t ? 20 : 0);
+      EXPECT(r, t ? PHASE_COMPLEX : PHASE_UNSETTLED,
+             t ? "shape change 0.101 per period (shape_tol 0.1)" : "shape change 0.099 per period (shape_tol 0.1)");
     }
   }
   PetscCall(SeqDestroy(&s));
@@ -329,7 +368,9 @@ int main(int argc, char **argv)
     s.ang[j]     = 1.0 + 0.01 * j / 2.0 + 0.2 * PetscSinReal(PETSC_PI * j); /* in-period wobble, none at period ends */
   }
   PetscCall(Classify(ph, &s, &r));
-  CHECK(r.swimming && PetscAbsReal(r.displacement - 1e-3) < 1e-14 && PetscAbsReal(r.rotation - 0.01) < 1e-13, "swimming: flag %d, displacement %.15g (1e-3), rotation %.15g (0.01)\n", (int)r.swimming, (double)r.displacement, (double)r.rotation);
+  CHECK(r.swimming && PetscAbsReal(r.displacement - 1e-3) < 1e-14 && PetscAbsReal(r.rotation - 0.01) < 1e-13,
+        "swimming: flag %d, displacement %.15g (1e-3), rotation %.15g (0.01)\n", (int)r.swimming,
+        (double)r.displacement, (double)r.rotation);
   for (PetscInt j = 0; j <= 48; j++) {
     s.cen[3 * j] = 0;
     s.ang[j]     = PETSC_PI / 2 * j / 2.0;
@@ -337,13 +378,15 @@ int main(int argc, char **argv)
   }
   PetscCall(Classify(ph, &s, &r));
   EXPECT(r, PHASE_TWO_PERIOD, "rotating mirror 2-cycle");
-  CHECK(r.swimming && PetscAbsReal(r.rotation - PETSC_PI / 2) < 1e-12, "rotating 2-cycle: flag %d, rotation %.15g per period (pi/2)\n", (int)r.swimming, (double)r.rotation);
+  CHECK(r.swimming && PetscAbsReal(r.rotation - PETSC_PI / 2) < 1e-12,
+        "rotating 2-cycle: flag %d, rotation %.15g per period (pi/2)\n", (int)r.swimming, (double)r.rotation);
   for (PetscInt j = 0; j <= 48; j++) {
     s.cen[3 * j] = 0.3 + 1e-9 * ((j * 7) % 5);
     s.ang[j]     = 1.0;
   }
   PetscCall(Classify(ph, &s, &r));
-  CHECK(!r.swimming && r.displacement < 1e-8, "not swimming: flag %d, displacement %.3e (< swim_tol 1e-6)\n", (int)r.swimming, (double)r.displacement);
+  CHECK(!r.swimming && r.displacement < 1e-8, "not swimming: flag %d, displacement %.3e (< swim_tol 1e-6)\n",
+        (int)r.swimming, (double)r.displacement);
   PetscCall(SeqDestroy(&s));
 
   /* window: the default is max(4, n/4) and never reaches back past the start */
@@ -356,7 +399,8 @@ int main(int argc, char **argv)
   for (PetscInt j = 0; j <= 6; j++) Mode(2, 3, &s.k[j * NC]);
   PetscCall(Classify(ph, &s, &r));
   CHECK(r.window == 2, "window of 6 periods with max_period 4: %" PetscInt_FMT ", expected 2\n", r.window);
-  /* a run shorter than max_period + 1 (a checkpoint): max_period is clipped to n - 1, here a 2-cycle seen in 3 periods */
+  /* a run shorter than max_period + 1 (a checkpoint): max_period is clipped to n - 1, here a 2-cycle seen in 3 periods
+   */
   for (PetscInt j = 0; j <= 3; j++) Mode(j % 2 ? 3 : 2, 3, &s.k[j * NC]);
   PetscCall(PhaseClassify(ph, 3, 1, NC, s.k, NULL, NULL, &r));
   EXPECT(r, PHASE_TWO_PERIOD, "2-cycle in 3 periods (max_period clipped to 2)");
@@ -372,9 +416,11 @@ int main(int argc, char **argv)
     ierr            = PhaseClassify(ph, 6, 1, NC, s.k, NULL, NULL, &r);
     CHECK(ierr == PETSC_ERR_FP, "non-finite curvature: error %d, expected %d\n", (int)ierr, PETSC_ERR_FP);
     ierr = PhaseSetTolerances(ph, 0.1, 1.5, 0.1, 0.1, 1e-6);
-    CHECK(ierr == PETSC_ERR_ARG_OUTOFRANGE, "repeat_tol 1.5: error %d, expected %d\n", (int)ierr, PETSC_ERR_ARG_OUTOFRANGE);
+    CHECK(ierr == PETSC_ERR_ARG_OUTOFRANGE, "repeat_tol 1.5: error %d, expected %d\n", (int)ierr,
+          PETSC_ERR_ARG_OUTOFRANGE);
     ierr = PhaseSetMaxPeriod(ph, 9);
-    CHECK(ierr == PETSC_ERR_ARG_OUTOFRANGE, "max_period 9: error %d, expected %d\n", (int)ierr, PETSC_ERR_ARG_OUTOFRANGE);
+    CHECK(ierr == PETSC_ERR_ARG_OUTOFRANGE, "max_period 9: error %d, expected %d\n", (int)ierr,
+          PETSC_ERR_ARG_OUTOFRANGE);
     PetscCall(PetscPopErrorHandler());
   }
   PetscCall(SeqDestroy(&s));

@@ -11,7 +11,9 @@
 
 #include "check.h"
 
-#define COMMON "-stab_dense 0 -stab_tangent 0 -orbit_space curvature -sigma 0.75 -K 16 -integ_ts_rtol 1e-8 -integ_ts_atol 1e-10 -orbit_fd_h 1e-5 "
+#define COMMON                                                                                                       \
+  "-stab_dense 0 -stab_tangent 0 -orbit_space curvature -sigma 0.75 -K 16 -integ_ts_rtol 1e-8 -integ_ts_atol 1e-10 " \
+  "-orbit_fd_h 1e-5 "
 
 typedef struct {
   PetscOptions opt;
@@ -45,7 +47,10 @@ static PetscErrorCode CaseSolve(const char *name, const char *opts, Case *c)
   PetscCall(StabilitySetFromOptions(c->stab));
   PetscCall(OrbitSolve(c->o));
   PetscCall(OrbitGetInfo(c->o, &c->info));
-  PetscCall(PetscPrintf(PETSC_COMM_SELF, "    orbit %s (%s), %d Newton, |x| %.4e, residual %.3e, minimal period %d, %.1f s\n", c->info.converged ? "converged" : "NOT converged", SNESConvergedReasons[c->info.reason], (int)c->info.newton, (double)c->info.xnorm, (double)c->info.residual, (int)c->info.minimal_period, (double)c->info.wall));
+  PetscCall(PetscPrintf(
+      PETSC_COMM_SELF, "    orbit %s (%s), %d Newton, |x| %.4e, residual %.3e, minimal period %d, %.1f s\n",
+      c->info.converged ? "converged" : "NOT converged", SNESConvergedReasons[c->info.reason], (int)c->info.newton,
+      (double)c->info.xnorm, (double)c->info.residual, (int)c->info.minimal_period, (double)c->info.wall));
   CHECK(c->info.converged, "%s: the orbit did not converge (%s)\n", name, SNESConvergedReasons[c->info.reason]);
   if (c->info.converged) {
     Vec x;
@@ -100,18 +105,23 @@ static PetscErrorCode TestStable(void)
   char             text[8192];
 
   PetscFunctionBeginUser;
-  PetscCall(CaseSolve("(a) straight orbit below buckling", "-N 24 -mu 1e5 -orbit_guess mode:2 -orbit_guess_amplitude 2", &c));
+  PetscCall(
+      CaseSolve("(a) straight orbit below buckling", "-N 24 -mu 1e5 -orbit_guess mode:2 -orbit_guess_amplitude 2", &c));
   if (c.info.converged) {
     PetscCall(StabilityGetMultipliers(c.stab, &k, &re, &im, NULL));
     PetscCall(StabilityGetUnstableCount(c.stab, &nun));
     if (k) lead = PetscHypotReal(re[0], im[0]);
     PetscCall(ViewText(c.stab, "a", text, sizeof(text)));
-    PetscCall(PetscPrintf(PETSC_COMM_SELF, "    |x| = %.2e: %d multipliers, %d unstable (expected 0), leading |m| = %.6f (must be < 0.95)\n", (double)c.info.xnorm, (int)k, (int)nun, (double)lead));
+    PetscCall(
+        PetscPrintf(PETSC_COMM_SELF,
+                    "    |x| = %.2e: %d multipliers, %d unstable (expected 0), leading |m| = %.6f (must be < 0.95)\n",
+                    (double)c.info.xnorm, (int)k, (int)nun, (double)lead));
     CHECK(c.info.xnorm < 1e-3, "(a) not the straight orbit: |x| = %g\n", (double)c.info.xnorm);
     CHECK(k >= 1, "(a) no multipliers computed\n");
     CHECK(nun == 0, "(a) %d unstable multipliers at the stable straight orbit\n", (int)nun);
     CHECK(lead > 0 && lead < 0.95, "(a) leading |m| = %g\n", (double)lead);
-    CHECK(strstr(text, "0 multiplier(s) outside the unit circle: STABLE") != NULL, "(a) the report does not say STABLE\n");
+    CHECK(strstr(text, "0 multiplier(s) outside the unit circle: STABLE") != NULL,
+          "(a) the report does not say STABLE\n");
   }
   PetscCall(CaseDestroy(&c));
   PetscFunctionReturn(0);
@@ -164,9 +174,14 @@ static PetscErrorCode TestEPSvsDense(void)
       for (PetscInt i = 0; i < PetscMin(ncmp, k[s]); i++) {
         const PetscReal d = Nearest(re[s][i], im[s][i], PetscMin(ncmp + 2, k[1 - s]), re[1 - s], im[1 - s]) / lead;
         worst             = PetscMax(worst, d);
-        PetscCall(PetscPrintf(PETSC_COMM_SELF, "    %s %d: %+.8e %+.8ei, nearest %s multiplier at %.2e x |m_0|\n", s ? "dense" : "EPS  ", (int)i, (double)re[s][i], (double)im[s][i], s ? "EPS" : "dense", (double)d));
+        PetscCall(PetscPrintf(PETSC_COMM_SELF, "    %s %d: %+.8e %+.8ei, nearest %s multiplier at %.2e x |m_0|\n",
+                              s ? "dense" : "EPS  ", (int)i, (double)re[s][i], (double)im[s][i], s ? "EPS" : "dense",
+                              (double)d));
       }
-    PetscCall(PetscPrintf(PETSC_COMM_SELF, "    |x| = %.3e, leading |m| = %.6f; worst mismatch %.2e x |m_0| (tolerance %.0e); unstable counts EPS %d, dense %d\n", (double)c.info.xnorm, (double)lead, (double)worst, (double)tol, (int)nun[0], (int)nun[1]));
+    PetscCall(PetscPrintf(PETSC_COMM_SELF,
+                          "    |x| = %.3e, leading |m| = %.6f; worst mismatch %.2e x |m_0| (tolerance %.0e); unstable "
+                          "counts EPS %d, dense %d\n",
+                          (double)c.info.xnorm, (double)lead, (double)worst, (double)tol, (int)nun[0], (int)nun[1]));
     CHECK(c.info.xnorm > 10, "(b) not the buckled orbit: |x| = %g\n", (double)c.info.xnorm);
     CHECK(worst <= tol, "(b) EPS and dense multipliers differ by %g of the leading modulus\n", (double)worst);
     CHECK(nun[0] == nun[1], "(b) unstable counts differ: EPS %d, dense %d\n", (int)nun[0], (int)nun[1]);
@@ -182,9 +197,15 @@ static PetscErrorCode TestEPSvsDense(void)
       PetscCall(StabilitySetFromOptions(tg));
       PetscCall(StabilitySolve(tg, x));
       PetscCall(StabilityGetMultipliers(tg, &kt, &ret, &imt, NULL));
-      for (PetscInt i = 0; i < PetscMin(ncmp, kt); i++) wt = PetscMax(wt, Nearest(ret[i], imt[i], PetscMin(ncmp + 2, k[1]), re[1], im[1]) / lead);
-      PetscCall(PetscPrintf(PETSC_COMM_SELF, "    dense on the tangent against dense on central differences: worst mismatch %.2e x |m_0| (tolerance 1e-4)\n", (double)wt));
-      CHECK(kt == c.m && wt <= 1e-4, "(b) the tangent's multipliers differ from the central differences' by %g of the leading modulus\n", (double)wt);
+      for (PetscInt i = 0; i < PetscMin(ncmp, kt); i++)
+        wt = PetscMax(wt, Nearest(ret[i], imt[i], PetscMin(ncmp + 2, k[1]), re[1], im[1]) / lead);
+      PetscCall(PetscPrintf(PETSC_COMM_SELF,
+                            "    dense on the tangent against dense on central differences: worst mismatch %.2e x "
+                            "|m_0| (tolerance 1e-4)\n",
+                            (double)wt));
+      CHECK(kt == c.m && wt <= 1e-4,
+            "(b) the tangent's multipliers differ from the central differences' by %g of the leading modulus\n",
+            (double)wt);
       PetscCall(StabilityDestroy(&tg));
     }
     PetscCall(StabilityDestroy(&st[1]));
@@ -212,7 +233,9 @@ static PetscErrorCode TestUnstable(void)
     PetscCall(StabilityGetUnstableCount(c.stab, &nun));
     if (k) lead = PetscHypotReal(re[0], im[0]);
     PetscCall(ViewText(c.stab, "c", text, sizeof(text)));
-    PetscCall(PetscPrintf(PETSC_COMM_SELF, "    %d multipliers, %d unstable (must be >= 1), leading |m| = %.6f (must be > 1.1)\n", (int)k, (int)nun, (double)lead));
+    PetscCall(PetscPrintf(PETSC_COMM_SELF,
+                          "    %d multipliers, %d unstable (must be >= 1), leading |m| = %.6f (must be > 1.1)\n",
+                          (int)k, (int)nun, (double)lead));
     CHECK(c.info.minimal_period == 2, "(c) minimal period %d, expected 2\n", (int)c.info.minimal_period);
     CHECK(nun >= 1, "(c) no unstable multiplier reported\n");
     CHECK(lead > 1.1, "(c) leading |m| = %g\n", (double)lead);
@@ -235,7 +258,8 @@ int main(int argc, char **argv)
   if (strchr(only, 'b')) PetscCall(TestEPSvsDense());
   if (strchr(only, 'c')) PetscCall(TestUnstable());
   PetscCall(PetscTime(&t1));
-  PetscCall(PetscPrintf(PETSC_COMM_SELF, "%s: %d failures (%.1f s)\n", failures ? "FAILED" : "OK", (int)failures, (double)(t1 - t0)));
+  PetscCall(PetscPrintf(PETSC_COMM_SELF, "%s: %d failures (%.1f s)\n", failures ? "FAILED" : "OK", (int)failures,
+                        (double)(t1 - t0)));
   PetscCall(SlepcFinalize());
   return failures ? 1 : 0;
 }

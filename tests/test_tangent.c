@@ -40,7 +40,8 @@ static PetscReal Dist(PetscInt m, const PetscReal *a, const PetscReal *b)
 static PetscInt hfirst = 0; /* the first difference step: 1 (1e-3) with -check_N, where 1e-2 of |x| tangles the beads
                               and a failed frozen replay leaves its step out (printed as 0) */
 
-static PetscErrorCode RunCase(const char *name, const char *opts, PetscInt p, PetscInt legs, PetscBool buckled, PetscReal tol)
+static PetscErrorCode RunCase(const char *name, const char *opts, PetscInt p, PetscInt legs, PetscBool buckled,
+                              PetscReal tol)
 {
   PetscOptions opt;
   ProgramMap   map;
@@ -54,7 +55,8 @@ static PetscErrorCode RunCase(const char *name, const char *opts, PetscInt p, Pe
   const PetscReal hs[6] = {1e-2, 1e-3, 1e-4, 1e-5, 1e-6, 1e-7};
 
   PetscFunctionBeginUser;
-  PetscCall(PetscPrintf(PETSC_COMM_SELF, "--- %s: %s, p %d, legs %d, %s start\n", name, opts, (int)p, (int)legs, buckled ? "buckled" : "straight"));
+  PetscCall(PetscPrintf(PETSC_COMM_SELF, "--- %s: %s, p %d, legs %d, %s start\n", name, opts, (int)p, (int)legs,
+                        buckled ? "buckled" : "straight"));
   PetscCall(CheckOptionsPush(NULL, opts, &opt));
   PetscCall(ProgramMapCreate(p, NULL, &map)); /* the programs' chain, -orbit_* map options */
   fil = map.fil;
@@ -113,13 +115,25 @@ static PetscErrorCode RunCase(const char *name, const char *opts, PetscInt p, Pe
       PetscCall(PetscArraycpy(w, D, m));
       have = PETSC_TRUE;
     }
-    PetscCall(PetscPrintf(PETSC_COMM_SELF, "    direction %d: |T v| %.4e, |central(h) - T v|/|T v| at h = 1e-2..1e-7: %.1e %.1e %.1e %.1e %.1e %.1e\n", (int)j, (double)Norm(m, &T[j * m]), (double)err[0], (double)err[1], (double)err[2], (double)err[3], (double)err[4], (double)err[5]));
+    PetscCall(PetscPrintf(
+        PETSC_COMM_SELF,
+        "    direction %d: |T v| %.4e, |central(h) - T v|/|T v| at h = 1e-2..1e-7: %.1e %.1e %.1e %.1e %.1e %.1e\n",
+        (int)j, (double)Norm(m, &T[j * m]), (double)err[0], (double)err[1], (double)err[2], (double)err[3],
+        (double)err[4], (double)err[5]));
     for (PetscInt q = hfirst; q + 1 < 6 && err[q + 1] > best; q++) /* the truncation side, above the minimum */
-      if (err[q] > 0 && err[q + 1] > 0 && err[q] >= 100 * best) CHECK(err[q + 1] <= err[q] / 30, "%s: from h = %g to %g the difference fell only %.1fx (O(h^2): 100x)\n", name, (double)hs[q], (double)hs[q + 1], (double)(err[q] / err[q + 1]));
+      if (err[q] > 0 && err[q + 1] > 0 && err[q] >= 100 * best)
+        CHECK(err[q + 1] <= err[q] / 30, "%s: from h = %g to %g the difference fell only %.1fx (O(h^2): 100x)\n", name,
+              (double)hs[q], (double)hs[q + 1], (double)(err[q] / err[q + 1]));
     if (hfirst) { /* large N: rough random directions make the difference itself poor; within its own error */
-      PetscCall(PetscPrintf(PETSC_COMM_SELF, "    direction %d: the difference's own error (min |D(h) - D(h/10)|) %.1e\n", (int)j, (double)rich));
-      CHECK(best <= PetscMax(tol, 2 * rich), "%s: the central difference agrees with the tangent only to %.2e > max(%g, 2 x its own error %.1e)\n", name, (double)best, (double)tol, (double)rich);
-    } else CHECK(best <= tol, "%s: the central difference agrees with the tangent only to %.2e > %g\n", name, (double)best, (double)tol);
+      PetscCall(PetscPrintf(PETSC_COMM_SELF,
+                            "    direction %d: the difference's own error (min |D(h) - D(h/10)|) %.1e\n", (int)j,
+                            (double)rich));
+      CHECK(best <= PetscMax(tol, 2 * rich),
+            "%s: the central difference agrees with the tangent only to %.2e > max(%g, 2 x its own error %.1e)\n", name,
+            (double)best, (double)tol, (double)rich);
+    } else
+      CHECK(best <= tol, "%s: the central difference agrees with the tangent only to %.2e > %g\n", name, (double)best,
+            (double)tol);
   }
   { /* the stored path (analytic products, kept factors) against the exact one, block and single */
     PetscCall(StrobeSetTangentPath(s, STROBE_TANGENT_PATH_STORED));
@@ -128,9 +142,12 @@ static PetscErrorCode RunCase(const char *name, const char *opts, PetscInt p, Pe
       PetscReal d = Dist(m, &T1[j * m], &T[j * m]) / Norm(m, &T[j * m]), e;
       PetscCall(StrobeTangent(s, 1, &V[j * m], D));
       e = Dist(m, D, &T1[j * m]) / Norm(m, &T1[j * m]);
-      PetscCall(PetscPrintf(PETSC_COMM_SELF, "    direction %d: stored vs exact %.2e, stored block vs single %.2e\n", (int)j, (double)d, (double)e));
-      CHECK(d <= 2 * tol, "%s: the stored tangent differs from the exact one by %.2e > %g\n", name, (double)d, (double)(2 * tol));
-      CHECK(e <= 2 * tol, "%s: the stored tangent's block column %d differs from its single product by %.2e > %g\n", name, (int)j, (double)e, (double)(2 * tol));
+      PetscCall(PetscPrintf(PETSC_COMM_SELF, "    direction %d: stored vs exact %.2e, stored block vs single %.2e\n",
+                            (int)j, (double)d, (double)e));
+      CHECK(d <= 2 * tol, "%s: the stored tangent differs from the exact one by %.2e > %g\n", name, (double)d,
+            (double)(2 * tol));
+      CHECK(e <= 2 * tol, "%s: the stored tangent's block column %d differs from its single product by %.2e > %g\n",
+            name, (int)j, (double)e, (double)(2 * tol));
       PetscCall(StrobeTangentNewton(s, &V[j * m], D));
       d = Dist(m, D, &T[j * m]) / Norm(m, &T[j * m]);
       PetscCall(PetscPrintf(PETSC_COMM_SELF, "    direction %d: Newton's vs exact %.2e\n", (int)j, (double)d));
@@ -175,28 +192,45 @@ int main(int argc, char **argv)
     char o[4][160];
     PetscCheck(checkN >= 3, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-check_N %d: must be >= 3", (int)checkN);
     hfirst = 1;
-    PetscCall(PetscSNPrintf(o[0], sizeof(o[0]), "-N %d -mu 8.4e5 -sigma 0.75 -init_perturb 3e-2 -orbit_space shape", (int)checkN));
-    PetscCall(PetscSNPrintf(o[1], sizeof(o[1]), "-N %d -mu 8.4e5 -sigma 0.75 -init_perturb 3e-2 -orbit_space curvature", (int)checkN));
-    PetscCall(PetscSNPrintf(o[2], sizeof(o[2]), "-N %d -mu 1e5 -sigma 0.75 -init_perturb 0 -orbit_space shape", (int)checkN));
-    PetscCall(PetscSNPrintf(o[3], sizeof(o[3]), "-N %d -mu 1e5 -sigma 0.75 -init_perturb 0 -orbit_space curvature", (int)checkN));
+    PetscCall(PetscSNPrintf(o[0], sizeof(o[0]), "-N %d -mu 8.4e5 -sigma 0.75 -init_perturb 3e-2 -orbit_space shape",
+                            (int)checkN));
+    PetscCall(PetscSNPrintf(o[1], sizeof(o[1]), "-N %d -mu 8.4e5 -sigma 0.75 -init_perturb 3e-2 -orbit_space curvature",
+                            (int)checkN));
+    PetscCall(
+        PetscSNPrintf(o[2], sizeof(o[2]), "-N %d -mu 1e5 -sigma 0.75 -init_perturb 0 -orbit_space shape", (int)checkN));
+    PetscCall(PetscSNPrintf(o[3], sizeof(o[3]), "-N %d -mu 1e5 -sigma 0.75 -init_perturb 0 -orbit_space curvature",
+                            (int)checkN));
     PetscCall(RunCase("shape buckled", o[0], 1, 1, PETSC_TRUE, 3e-6));
     PetscCall(RunCase("curvature buckled", o[1], 1, 1, PETSC_TRUE, 3e-6));
     PetscCall(RunCase("shape straight", o[2], 1, 1, PETSC_FALSE, 3e-6));
     PetscCall(RunCase("curvature straight", o[3], 1, 1, PETSC_FALSE, 3e-6));
-    PetscCall(PetscPrintf(PETSC_COMM_SELF, "test_tangent -check_N %d: %s\n", (int)checkN, failures ? "FAILED" : "all properties hold"));
+    PetscCall(PetscPrintf(PETSC_COMM_SELF, "test_tangent -check_N %d: %s\n", (int)checkN,
+                          failures ? "FAILED" : "all properties hold"));
     PetscCall(PetscFinalize());
     return failures ? 1 : 0;
   }
-  PetscCall(RunCase("curvature N = 32", "-N 32 -mu 3e5 -sigma 0.75 -init_perturb 3e-2 -orbit_space curvature", 1, 1, PETSC_TRUE, 1e-6));
-  PetscCall(RunCase("shape corotating buckled", "-N 16 -mu 2e5 -sigma 0.75 -init_perturb 3e-2 -orbit_space shape", 1, 1, PETSC_TRUE, 3e-7));
-  PetscCall(RunCase("curvature corotating buckled", "-N 16 -mu 2e5 -sigma 0.75 -init_perturb 3e-2 -orbit_space curvature", 1, 1, PETSC_TRUE, 1e-6));
-  PetscCall(RunCase("shape lab buckled", "-N 16 -mu 2e5 -sigma 0.75 -init_perturb 3e-2 -orbit_space shape -integ_frame lab", 1, 1, PETSC_TRUE, 3e-7));
-  PetscCall(RunCase("curvature lab straight", "-N 16 -mu 1e5 -sigma 0.75 -init_perturb 0 -orbit_space curvature -integ_frame lab", 1, 1, PETSC_FALSE, 1e-6));
-  PetscCall(RunCase("shape corotating straight", "-N 16 -mu 1e5 -sigma 0.75 -init_perturb 0 -orbit_space shape", 1, 1, PETSC_FALSE, 3e-7));
-  PetscCall(RunCase("shape two legs", "-N 12 -mu 2e5 -sigma 0.75 -init_perturb 3e-2 -orbit_space shape", 2, 2, PETSC_TRUE, 3e-7));
-  PetscCall(RunCase("curvature two legs", "-N 12 -mu 2e5 -sigma 0.75 -init_perturb 3e-2 -orbit_space curvature", 2, 2, PETSC_TRUE, 1e-6));
-  PetscCall(RunCase("shape N = 48", "-N 48 -mu 6.44e5 -sigma 0.5 -init_perturb 3e-2 -orbit_space shape", 1, 1, PETSC_TRUE, 1e-6));
-  PetscCall(RunCase("shape 3-D lab", "-N 10 -dim 3 -mu 2e5 -sigma 0.75 -init_perturb 3e-2 -orbit_space shape", 1, 1, PETSC_TRUE, 3e-7));
+  PetscCall(RunCase("curvature N = 32", "-N 32 -mu 3e5 -sigma 0.75 -init_perturb 3e-2 -orbit_space curvature", 1, 1,
+                    PETSC_TRUE, 1e-6));
+  PetscCall(RunCase("shape corotating buckled", "-N 16 -mu 2e5 -sigma 0.75 -init_perturb 3e-2 -orbit_space shape", 1, 1,
+                    PETSC_TRUE, 3e-7));
+  PetscCall(RunCase("curvature corotating buckled",
+                    "-N 16 -mu 2e5 -sigma 0.75 -init_perturb 3e-2 -orbit_space curvature", 1, 1, PETSC_TRUE, 1e-6));
+  PetscCall(RunCase("shape lab buckled",
+                    "-N 16 -mu 2e5 -sigma 0.75 -init_perturb 3e-2 -orbit_space shape -integ_frame lab", 1, 1,
+                    PETSC_TRUE, 3e-7));
+  PetscCall(RunCase("curvature lab straight",
+                    "-N 16 -mu 1e5 -sigma 0.75 -init_perturb 0 -orbit_space curvature -integ_frame lab", 1, 1,
+                    PETSC_FALSE, 1e-6));
+  PetscCall(RunCase("shape corotating straight", "-N 16 -mu 1e5 -sigma 0.75 -init_perturb 0 -orbit_space shape", 1, 1,
+                    PETSC_FALSE, 3e-7));
+  PetscCall(RunCase("shape two legs", "-N 12 -mu 2e5 -sigma 0.75 -init_perturb 3e-2 -orbit_space shape", 2, 2,
+                    PETSC_TRUE, 3e-7));
+  PetscCall(RunCase("curvature two legs", "-N 12 -mu 2e5 -sigma 0.75 -init_perturb 3e-2 -orbit_space curvature", 2, 2,
+                    PETSC_TRUE, 1e-6));
+  PetscCall(RunCase("shape N = 48", "-N 48 -mu 6.44e5 -sigma 0.5 -init_perturb 3e-2 -orbit_space shape", 1, 1,
+                    PETSC_TRUE, 1e-6));
+  PetscCall(RunCase("shape 3-D lab", "-N 10 -dim 3 -mu 2e5 -sigma 0.75 -init_perturb 3e-2 -orbit_space shape", 1, 1,
+                    PETSC_TRUE, 3e-7));
   if (failures) PetscCall(PetscPrintf(PETSC_COMM_SELF, "test_tangent: %d failure(s)\n", (int)failures));
   else PetscCall(PetscPrintf(PETSC_COMM_SELF, "test_tangent: all properties hold\n"));
   PetscCall(PetscFinalize());

@@ -40,11 +40,13 @@ static void GreenTensor(const PetscReal r[3], PetscReal d, PetscReal G[9])
   for (PetscInt a = 0; a < 3; a++)
     for (PetscInt b = 0; b < 3; b++) {
       const PetscReal del = a == b ? 1 : 0, rr = r[a] * r[b] / (R * R);
-      G[3 * a + b]        = R < d / 2 ? del / (3 * PETSC_PI * eta * d) : 1 / (8 * PETSC_PI * eta * R) * (del + rr + d * d / (4 * R * R) * (del / 3 - rr));
+      G[3 * a + b] = R < d / 2 ? del / (3 * PETSC_PI * eta * d)
+                               : 1 / (8 * PETSC_PI * eta * R) * (del + rr + d * d / (4 * R * R) * (del / 3 - rr));
     }
 }
 
-static void DirectSum(PetscInt N, PetscInt dim, PetscReal d, const PetscReal R[], const PetscReal F[], const PetscReal X[3], PetscReal U[3])
+static void DirectSum(PetscInt N, PetscInt dim, PetscReal d, const PetscReal R[], const PetscReal F[],
+                      const PetscReal X[3], PetscReal U[3])
 {
   U[0] = U[1] = U[2] = 0;
   for (PetscInt i = 0; i < N; i++) {
@@ -101,16 +103,24 @@ static PetscErrorCode TestVelocity(PetscInt dim)
       umax = PetscMax(umax, PetscAbsReal(Ud[c]));
     }
   }
-  PetscCall(PetscPrintf(PETSC_COMM_SELF, "velocity dim %" PetscInt_FMT ": max |U - direct sum| = %.2e, max |U| = %.2e (rel tol %.0e)\n", dim, (double)err, (double)umax, (double)tol));
-  CHECK(err <= tol * umax, "dim %" PetscInt_FMT ": TracerVelocity differs from the direct stokeslet sum by %g (tol %g)\n", dim, (double)err, (double)(tol * umax));
+  PetscCall(PetscPrintf(PETSC_COMM_SELF,
+                        "velocity dim %" PetscInt_FMT ": max |U - direct sum| = %.2e, max |U| = %.2e (rel tol %.0e)\n",
+                        dim, (double)err, (double)umax, (double)tol));
+  CHECK(err <= tol * umax,
+        "dim %" PetscInt_FMT ": TracerVelocity differs from the direct stokeslet sum by %g (tol %g)\n", dim,
+        (double)err, (double)(tol * umax));
   { /* continuity across the surface of bead 5 */
     PetscReal Xp[6], Up[6], jump, mag, e[3] = {0.48, -0.6, 0.64};
     for (PetscInt s = 0; s < 2; s++)
-      for (PetscInt c = 0; c < 3; c++) Xp[3 * s + c] = (c < dim ? R[5 * dim + c] : 0) + 0.5 * d * (1 + (s ? -1e-9 : 1e-9)) * e[c];
+      for (PetscInt c = 0; c < 3; c++)
+        Xp[3 * s + c] = (c < dim ? R[5 * dim + c] : 0) + 0.5 * d * (1 + (s ? -1e-9 : 1e-9)) * e[c];
     PetscCall(TracerDisturbance(tr, R, F, 2, Xp, Up));
     jump = PetscSqrtReal(PetscSqr(Up[0] - Up[3]) + PetscSqr(Up[1] - Up[4]) + PetscSqr(Up[2] - Up[5]));
     mag  = PetscSqrtReal(PetscSqr(Up[0]) + PetscSqr(Up[1]) + PetscSqr(Up[2]));
-    PetscCall(PetscPrintf(PETSC_COMM_SELF, "velocity dim %" PetscInt_FMT ": jump across a bead surface (R = d/2 +- 1e-9) %.2e of |U| %.2e (tol 1e-6 |U|)\n", dim, (double)jump, (double)mag));
+    PetscCall(PetscPrintf(PETSC_COMM_SELF,
+                          "velocity dim %" PetscInt_FMT
+                          ": jump across a bead surface (R = d/2 +- 1e-9) %.2e of |U| %.2e (tol 1e-6 |U|)\n",
+                          dim, (double)jump, (double)mag));
     CHECK(jump <= 1e-6 * mag, "dim %" PetscInt_FMT ": velocity jumps by %g across a bead surface\n", dim, (double)jump);
   }
   if (dim == 2) { /* a planar filament: u_x, u_y even and u_z odd under z -> -z, bitwise; u_z = 0 at z = 0 exactly */
@@ -120,9 +130,12 @@ static PetscErrorCode TestVelocity(PetscInt dim)
       for (PetscInt c = 0; c < 3; c++) Xm[3 * p + c] = c == 2 ? -X[3 * p + c] : X[3 * p + c];
     PetscCall(TracerVelocity(tr, t, R, np, Xm, Um));
     PetscCall(TracerVelocity(tr, t, R, 1, X0, U0));
-    for (PetscInt p = 0; p < np; p++) mirror = mirror && Um[3 * p] == U[3 * p] && Um[3 * p + 1] == U[3 * p + 1] && Um[3 * p + 2] == -U[3 * p + 2];
-    PetscCall(PetscPrintf(PETSC_COMM_SELF, "velocity dim 2: mirror z -> -z %s, u_z at z = 0: %g\n", mirror ? "exact" : "BROKEN", (double)U0[2]));
-    CHECK(mirror && U0[2] == 0, "planar filament: the velocity is not mirror symmetric in z (bitwise) or u_z != 0 in the plane\n");
+    for (PetscInt p = 0; p < np; p++)
+      mirror = mirror && Um[3 * p] == U[3 * p] && Um[3 * p + 1] == U[3 * p + 1] && Um[3 * p + 2] == -U[3 * p + 2];
+    PetscCall(PetscPrintf(PETSC_COMM_SELF, "velocity dim 2: mirror z -> -z %s, u_z at z = 0: %g\n",
+                          mirror ? "exact" : "BROKEN", (double)U0[2]));
+    CHECK(mirror && U0[2] == 0,
+          "planar filament: the velocity is not mirror symmetric in z (bitwise) or u_z != 0 in the plane\n");
   }
   PetscCall(PetscRandomDestroy(&rnd));
   PetscCall(PetscFree2(R, F));
@@ -160,8 +173,10 @@ static PetscErrorCode TestFarField(void)
       sum[k] += F[i * dim + k];
       fmax = PetscMax(fmax, PetscAbsReal(F[i * dim + k]));
     }
-  PetscCall(PetscPrintf(PETSC_COMM_SELF, "far field: |sum F| = %.2e (max |F_i| %.2e)\n", (double)PetscSqrtReal(sum[0] * sum[0] + sum[1] * sum[1]), (double)fmax));
-  CHECK(PetscSqrtReal(sum[0] * sum[0] + sum[1] * sum[1]) <= 1e-12 * N * fmax, "the filament's forces do not sum to zero\n");
+  PetscCall(PetscPrintf(PETSC_COMM_SELF, "far field: |sum F| = %.2e (max |F_i| %.2e)\n",
+                        (double)PetscSqrtReal(sum[0] * sum[0] + sum[1] * sum[1]), (double)fmax));
+  CHECK(PetscSqrtReal(sum[0] * sum[0] + sum[1] * sum[1]) <= 1e-12 * N * fmax,
+        "the filament's forces do not sum to zero\n");
   for (PetscInt i = 0; i < N; i++) {
     Fn[i * dim]     = F[i * dim] + 0.1 * fmax;
     Fn[i * dim + 1] = F[i * dim + 1];
@@ -189,9 +204,13 @@ static PetscErrorCode TestFarField(void)
     }
     slope[kind] = (nr * sxy - sx * sy) / (nr * sxx - sx * sx);
   }
-  PetscCall(PetscPrintf(PETSC_COMM_SELF, "far field: |u| ~ r^%.4f force-free (expected -2), r^%.4f with a net force (expected -1), tol 0.02\n", (double)slope[0], (double)slope[1]));
+  PetscCall(
+      PetscPrintf(PETSC_COMM_SELF,
+                  "far field: |u| ~ r^%.4f force-free (expected -2), r^%.4f with a net force (expected -1), tol 0.02\n",
+                  (double)slope[0], (double)slope[1]));
   CHECK(PetscAbsReal(slope[0] + 2) <= 0.02, "force-free far field decays as r^%g, expected r^-2\n", (double)slope[0]);
-  CHECK(PetscAbsReal(slope[1] + 1) <= 0.02, "far field with a net force decays as r^%g, expected r^-1\n", (double)slope[1]);
+  CHECK(PetscAbsReal(slope[1] + 1) <= 0.02, "far field with a net force decays as r^%g, expected r^-1\n",
+        (double)slope[1]);
   PetscCall(TracerDestroy(&tr));
   PetscCall(FilamentDestroy(&f));
   PetscFunctionReturn(0);
@@ -203,7 +222,8 @@ static void Motion(PetscInt N, const PetscReal B[], PetscReal t, PetscReal R[], 
 {
   const PetscReal s = 1 + 0.01 * PetscSinReal(2 * t), ds = 0.02 * PetscCosReal(2 * t);
   const PetscReal th = 0.3 * PetscSinReal(t), dth = 0.3 * PetscCosReal(t);
-  const PetscReal cx = 0.1 * PetscSinReal(t), cy = 0.05 * PetscCosReal(1.3 * t), dcx = 0.1 * PetscCosReal(t), dcy = -0.065 * PetscSinReal(1.3 * t);
+  const PetscReal cx = 0.1 * PetscSinReal(t), cy = 0.05 * PetscCosReal(1.3 * t), dcx = 0.1 * PetscCosReal(t),
+                  dcy = -0.065 * PetscSinReal(1.3 * t);
   const PetscReal C = PetscCosReal(th), S = PetscSinReal(th);
   for (PetscInt i = 0; i < N; i++) {
     const PetscReal x = B[2 * i], y = B[2 * i + 1];
@@ -214,7 +234,8 @@ static void Motion(PetscInt N, const PetscReal B[], PetscReal t, PetscReal R[], 
   }
 }
 
-static PetscErrorCode RunPrescribed(Filament f, Tracer tr, const PetscReal B[], PetscInt np, const PetscReal X0[], PetscInt nsteps, PetscReal t1, PetscReal X1[])
+static PetscErrorCode RunPrescribed(Filament f, Tracer tr, const PetscReal B[], PetscInt np, const PetscReal X0[],
+                                    PetscInt nsteps, PetscReal t1, PetscReal X1[])
 {
   PetscInt        N, dim;
   PetscReal      *R0, *V0, *R1, *V1;
@@ -262,7 +283,8 @@ static PetscErrorCode TestOrderPrescribed(void)
      that passes through a bead meets the kernel's switch to mu0 I at R = d/2, where the velocity is only continuous */
   for (PetscInt p = 0; p < np; p++) {
     const PetscInt  i = p + 2;
-    const PetscReal bx = B[2 * i + 2] - B[2 * i - 2], by = B[2 * i + 3] - B[2 * i - 1], nb = PetscSqrtReal(bx * bx + by * by);
+    const PetscReal bx = B[2 * i + 2] - B[2 * i - 2], by = B[2 * i + 3] - B[2 * i - 1],
+                    nb  = PetscSqrtReal(bx * bx + by * by);
     const PetscReal off = 0.08 + 0.02 * p;
     X0[3 * p]     = B[2 * i] - off * by / nb;
     X0[3 * p + 1] = B[2 * i + 1] + off * bx / nb;
@@ -284,12 +306,19 @@ static PetscErrorCode TestOrderPrescribed(void)
     PetscCall(RunPrescribed(f, tr, B, np, X0, ns[k], t1, Xn));
     err[k] = MaxDiff(3 * np, Xn, Xr);
   }
-  PetscCall(PetscPrintf(PETSC_COMM_SELF, "order (prescribed motion, disturbance %.2e of max |U| %.2e): steps 20 40 80 160 errors %.3e %.3e %.3e %.3e orders", (double)udist, (double)umax, (double)err[0], (double)err[1], (double)err[2], (double)err[3]));
-  CHECK(udist >= 0.1 * umax, "the filament's disturbance (%g) is too weak against the background (%g) for the test to mean anything\n", (double)udist, (double)umax);
+  PetscCall(PetscPrintf(PETSC_COMM_SELF,
+                        "order (prescribed motion, disturbance %.2e of max |U| %.2e): steps 20 40 80 160 errors %.3e "
+                        "%.3e %.3e %.3e orders",
+                        (double)udist, (double)umax, (double)err[0], (double)err[1], (double)err[2], (double)err[3]));
+  CHECK(udist >= 0.1 * umax,
+        "the filament's disturbance (%g) is too weak against the background (%g) for the test to mean anything\n",
+        (double)udist, (double)umax);
   for (PetscInt k = 0; k < 3; k++) {
     const PetscReal p = PetscLog2Real(err[k] / err[k + 1]);
     PetscCall(PetscPrintf(PETSC_COMM_SELF, " %.3f", (double)p));
-    CHECK(p >= 3.6 && p <= 4.4, "observed order %g between %" PetscInt_FMT " and %" PetscInt_FMT " steps, expected 4 (in [3.6, 4.4])\n", (double)p, ns[k], ns[k + 1]);
+    CHECK(p >= 3.6 && p <= 4.4,
+          "observed order %g between %" PetscInt_FMT " and %" PetscInt_FMT " steps, expected 4 (in [3.6, 4.4])\n",
+          (double)p, ns[k], ns[k + 1]);
   }
   PetscCall(PetscPrintf(PETSC_COMM_SELF, " (expected 4, tol [3.6, 4.4])\n"));
   PetscCall(TracerDestroy(&tr));
@@ -318,7 +347,19 @@ static PetscErrorCode TestOrderIntegrator(void)
     Tracer           tr;
     const PetscReal *X;
     PetscReal        B[32];
-    const char      *opts[] = {"-integ_ts_adapt_type", "none", "-integ_dt0", dt, "-tracers_circles", "3", "-tracers_per_circle", "8", "-tracers_radius_min", "0.1", "-tracers_radius_max", "0.6", NULL};
+    const char      *opts[] = {"-integ_ts_adapt_type",
+                               "none",
+                               "-integ_dt0",
+                               dt,
+                               "-tracers_circles",
+                               "3",
+                               "-tracers_per_circle",
+                               "8",
+                               "-tracers_radius_min",
+                               "0.1",
+                               "-tracers_radius_max",
+                               "0.6",
+                               NULL};
     PetscCall(PetscSNPrintf(dt, sizeof(dt), "%.17g", (double)(T / 16 / steps)));
     for (PetscInt o = 0; opts[o]; o += 2) PetscCall(PetscOptionsSetValue(NULL, opts[o], opts[o + 1]));
     PetscCall(IntegratorCreate(f, &in));
@@ -345,11 +386,17 @@ static PetscErrorCode TestOrderIntegrator(void)
     PetscCall(TracerDestroy(&tr));
     PetscCall(IntegratorDestroy(&in));
   }
-  PetscCall(PetscPrintf(PETSC_COMM_SELF, "order (tracers on fixed-step rodasp, %" PetscInt_FMT " tracers): steps 4 8 16 errors %.3e %.3e %.3e orders", np, (double)err[0], (double)err[1], (double)err[2]));
+  PetscCall(PetscPrintf(PETSC_COMM_SELF,
+                        "order (tracers on fixed-step rodasp, %" PetscInt_FMT
+                        " tracers): steps 4 8 16 errors %.3e %.3e %.3e orders",
+                        np, (double)err[0], (double)err[1], (double)err[2]));
   for (PetscInt k = 0; k < 2; k++) {
     const PetscReal p = PetscLog2Real(err[k] / err[k + 1]);
     PetscCall(PetscPrintf(PETSC_COMM_SELF, " %.3f", (double)p));
-    CHECK(p >= 3.5, "observed order %g of tracers on the integrator between %" PetscInt_FMT " and %" PetscInt_FMT " steps, expected >= 3.5\n", (double)p, ns[k], ns[k + 1]);
+    CHECK(p >= 3.5,
+          "observed order %g of tracers on the integrator between %" PetscInt_FMT " and %" PetscInt_FMT
+          " steps, expected >= 3.5\n",
+          (double)p, ns[k], ns[k + 1]);
   }
   PetscCall(PetscPrintf(PETSC_COMM_SELF, " (expected >= 3.5)\n"));
   PetscCall(PetscFree(Xr));

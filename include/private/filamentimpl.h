@@ -55,12 +55,15 @@ struct _p_Filament {
 
 /* The velocity, its Jacobian and the flow gradient in axes turned by theta against the lab's (src/filament.c; the
    Integrator's co-rotating frame); theta = 0 gives the lab's, bitwise. CPU only. */
-PETSC_INTERN PetscErrorCode FilamentFlowGradientInFrame(Filament, PetscReal t, PetscReal theta, PetscReal G[9], PetscReal dGdt[9], PetscReal dGdtheta[9]);
-PETSC_INTERN PetscErrorCode FilamentVelocityInFrame(Filament, PetscReal t, PetscReal theta, const PetscReal R[], PetscReal V[]);
-PETSC_INTERN PetscErrorCode FilamentVelocityJacobianInFrame(Filament, PetscReal t, PetscReal theta, const PetscReal R[], PetscInt ld, PetscReal J[]);
-PETSC_INTERN PetscErrorCode FilamentVelocityJacobianApplyInFrame(Filament, PetscReal t, PetscReal theta, const PetscReal R[],
-                                                                 PetscInt k, PetscInt ld, const PetscReal dR[],
-                                                                 PetscReal dV[]);
+PETSC_INTERN PetscErrorCode FilamentFlowGradientInFrame(Filament, PetscReal t, PetscReal theta, PetscReal G[9],
+                                                        PetscReal dGdt[9], PetscReal dGdtheta[9]);
+PETSC_INTERN PetscErrorCode FilamentVelocityInFrame(Filament, PetscReal t, PetscReal theta, const PetscReal R[],
+                                                    PetscReal V[]);
+PETSC_INTERN PetscErrorCode FilamentVelocityJacobianInFrame(Filament, PetscReal t, PetscReal theta, const PetscReal R[],
+                                                            PetscInt ld, PetscReal J[]);
+PETSC_INTERN PetscErrorCode FilamentVelocityJacobianApplyInFrame(Filament, PetscReal t, PetscReal theta,
+                                                                 const PetscReal R[], PetscInt k, PetscInt ld,
+                                                                 const PetscReal dR[], PetscReal dV[]);
 
 /* dF/dR in band storage: block (j, k = j + o - 2) at band[(5 j + o) 9 + 3 r + c], N x 5 blocks of 3 x 3 */
 PETSC_INTERN PetscErrorCode FilamentForceJacobianBand(Filament, const PetscReal R[], PetscReal band[]);
@@ -71,7 +74,8 @@ PETSC_INTERN PetscErrorCode FilamentForceJacobianBand(Filament, const PetscReal 
 PETSC_INTERN const FilamentOps FilamentOpsCUDA;
 PETSC_INTERN PetscErrorCode    FilamentCUDAAvailable(PetscBool *);
 /* The implicit step's P = shift I - J (the integrator's IJacobian, order n + 1) assembled, factored and solved on the
-   device: see ofcuda_step in cuda/ofcuda.h. GetMatrix copies the assembled P (column-major, ld n + 1) back, for tests. */
+   device: see ofcuda_step in cuda/ofcuda.h. GetMatrix copies the assembled P (column-major, ld n + 1) back, for tests.
+ */
 PETSC_INTERN PetscErrorCode FilamentCUDAStepAssemble(Filament, PetscReal t, const PetscReal R[], PetscReal shift);
 PETSC_INTERN PetscErrorCode FilamentCUDAStepDestroy(Filament); /* the step's device matrix and work, if any */
 PETSC_INTERN PetscErrorCode FilamentCUDAStepGetMatrix(Filament, PetscReal P[]);

@@ -27,7 +27,9 @@ static inline PetscErrorCode OFRequireValue_Private(PetscErrorCode ierr, PetscOp
   if (ierr) return ierr;
   PetscFunctionBegin;
   PetscCall(PetscOptionsGetString(obj->options, obj->prefix, opt, buf, sizeof(buf), &set));
-  PetscCheck(!set || buf[0], PETSC_COMM_SELF, PETSC_ERR_ARG_WRONG, "-%s%s: needs a value (it is followed by another option or by nothing)", obj->prefix ? obj->prefix : "", opt + 1);
+  PetscCheck(!set || buf[0], PETSC_COMM_SELF, PETSC_ERR_ARG_WRONG,
+             "-%s%s: needs a value (it is followed by another option or by nothing)", obj->prefix ? obj->prefix : "",
+             opt + 1);
   PetscFunctionReturn(0);
 }
 
@@ -35,7 +37,8 @@ static inline PetscErrorCode OFRequireValue_Private(PetscErrorCode ierr, PetscOp
    value beyond the PetscInt range stops with a message that names the option, the value and the limit (PETSc
    3.18's own parse wraps 3000000000 to -1294967296 without a word). Text that is no number is left to PETSc's
    parse and its message. */
-static inline PetscErrorCode OFOptionsIntRange_Private(PetscOptionItems *obj, const char opt[], const char text[], const char man[], PetscInt cur, PetscInt *val, PetscBool *set)
+static inline PetscErrorCode OFOptionsIntRange_Private(PetscOptionItems *obj, const char opt[], const char text[],
+                                                       const char man[], PetscInt cur, PetscInt *val, PetscBool *set)
 {
   char      buf[256], *end;
   PetscBool has;
@@ -50,9 +53,14 @@ static inline PetscErrorCode OFOptionsIntRange_Private(PetscOptionItems *obj, co
     if (*end || errno == ERANGE) { /* 1e11, or beyond long long: in range, PETSc's parse refuses a real */
       double d = strtod(buf, &end);
       if (!*end && end != buf) {
-        PetscCheck(d >= (double)PETSC_MIN_INT && d <= (double)PETSC_MAX_INT, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-%s%s %s: out of range: an integer option is at most %d (and at least %d)", obj->prefix ? obj->prefix : "", name, buf, (int)PETSC_MAX_INT, (int)PETSC_MIN_INT);
+        PetscCheck(d >= (double)PETSC_MIN_INT && d <= (double)PETSC_MAX_INT, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE,
+                   "-%s%s %s: out of range: an integer option is at most %d (and at least %d)",
+                   obj->prefix ? obj->prefix : "", name, buf, (int)PETSC_MAX_INT, (int)PETSC_MIN_INT);
       }
-    } else PetscCheck(v >= PETSC_MIN_INT && v <= PETSC_MAX_INT, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-%s%s %s: out of range: an integer option is at most %d (and at least %d)", obj->prefix ? obj->prefix : "", name, buf, (int)PETSC_MAX_INT, (int)PETSC_MIN_INT);
+    } else
+      PetscCheck(v >= PETSC_MIN_INT && v <= PETSC_MAX_INT, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE,
+                 "-%s%s %s: out of range: an integer option is at most %d (and at least %d)",
+                 obj->prefix ? obj->prefix : "", name, buf, (int)PETSC_MAX_INT, (int)PETSC_MIN_INT);
   }
   PetscCall(PetscOptionsInt_Private(obj, opt, text, man, cur, val, set, PETSC_MIN_INT, PETSC_MAX_INT));
   PetscFunctionReturn(0);
