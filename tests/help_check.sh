@@ -9,7 +9,8 @@ if [ "${1:-}" = --programs ]; then
   [ $# -eq 3 ] || { echo "usage: help_check.sh --programs SRC BIN"; exit 2; }
   [ -x /usr/bin/python3 ] || exit 77
   exec /usr/bin/python3 - "$2" "$3" << 'EOF'
-# The reads: every PetscOptionsXxx/OFOptionsXxx call with a literal "-name", under the prefix of its
+# The reads: every PetscOptionsXxx/OFOptionsXxx call (not OFOptionsCall, which wraps a call) with a literal "-name",
+# under the prefix of its
 # PetscOptionsBegin block (in a function handed the block's PetscOptionsObject: the prefixes of the blocks it is
 # called from; in <Obj>SetFromOptions with a prefix that is no literal: every literal prefix src/ gives
 # <Obj>SetOptionsPrefix or <Obj>AppendOptionsPrefix), and every PetscOptionsGetXxx/PetscOptionsHasName, in a block
@@ -123,7 +124,8 @@ def blocks(body):
     return out
 
 
-READ = re.compile(r'\b(OFOptions\w+|PetscOptions(?:Real|Int|Enum|Bool|String|StringArray|RealArray|IntArray|EList|'
+READ = re.compile(r'\b(OFOptions(?!Call\b)\w+|'
+                  r'PetscOptions(?:Real|Int|Enum|Bool|String|StringArray|RealArray|IntArray|EList|'
                   r'BoolArray|EnumArray|Scalar|ScalarArray|FList|Name|BoolGroup\w*)|PetscOptionsGet(?!Viewer)\w+|'
                   r'PetscOptionsHasName)\s*\(')
 reads = {}  # function key -> its reads
