@@ -351,7 +351,7 @@ static int ofc_reserve_split(ofcuda_ctx *c, size_t npartial, size_t ncount)
     c->count_cap = 0;
     OFC_TRY(cudaMalloc((void **)&c->dcount, sizeof(unsigned) * ncount));
     OFC_TRY(cudaMemsetAsync(c->dcount, 0, sizeof(unsigned) * ncount, c->stream));
-    OFC_TRY(cudaStreamSynchronize(c->stream)); /* zero before a launch on another stream (ofcuda_velocity_device_on) */
+    OFC_TRY(cudaStreamSynchronize(c->stream)); /* zero before a launch on another stream (ofcuda_velocity_device_gptr) */
     c->count_cap = ncount;
   }
   return 0;
@@ -510,15 +510,6 @@ extern "C" int ofcuda_velocity_device(ofcuda_ctx *c, int nb, const double *dR, c
   const ofc_params p = ofc_make_params(c, a, d, B, H, mu0, G);
   return c->dim == 2 ? ofc_launch<2>(c, c->stream, nb, dR, p, hydro, dV)
                      : ofc_launch<3>(c, c->stream, nb, dR, p, hydro, dV);
-}
-
-extern "C" int ofcuda_velocity_device_on(ofcuda_ctx *c, void *stream, int nb, const double *dR, const double G[9],
-                                         double a, double d, double B, double H, double mu0, int hydro, double *dV)
-{
-  OFC_TRY(ofc_check_args(c, nb, dR, dV, G, a, d, hydro));
-  const ofc_params   p  = ofc_make_params(c, a, d, B, H, mu0, G);
-  const cudaStream_t st = (cudaStream_t)stream;
-  return c->dim == 2 ? ofc_launch<2>(c, st, nb, dR, p, hydro, dV) : ofc_launch<3>(c, st, nb, dR, p, hydro, dV);
 }
 
 extern "C" int ofcuda_velocity_device_gptr(ofcuda_ctx *c, void *stream, int nb, const double *dR, const double *dG,

@@ -33,13 +33,10 @@ int ofcuda_velocity_stiffness(ofcuda_ctx *ctx, int nb, const double *R, const do
 int ofcuda_velocity_device(ofcuda_ctx *ctx, int nb, const double *dR, const double G[9], double a, double d, double B,
                            double H, double mu0, int hydro, double *dV);
 
-/* The same, enqueued on the given stream (a cudaStream_t as void*) instead of the context's: for a caller whose
-   other device work runs on a stream of its own (the resident stages of ofcuda_step_stages). */
-int ofcuda_velocity_device_on(ofcuda_ctx *ctx, void *stream, int nb, const double *dR, const double G[9], double a,
-                              double d, double B, double H, double mu0, int hydro, double *dV);
-
-/* The same with the flow gradient G read from device memory dG (9 doubles) when the kernel runs, not when it is
-   enqueued: for a launch captured in a CUDA graph that is replayed with other G. */
+/* The same, enqueued on the given stream (a cudaStream_t as void*) instead of the context's, with the flow gradient G
+   read from device memory dG (9 doubles) when the kernel runs, not when it is enqueued: for the resident stages of
+   ofcuda_step_stages, whose launches run on the step's stream and are captured in a CUDA graph that is replayed with
+   other G. */
 int ofcuda_velocity_device_gptr(ofcuda_ctx *ctx, void *stream, int nb, const double *dR, const double *dG, double a,
                                 double d, double B, double H, double mu0, int hydro, double *dV);
 
@@ -123,16 +120,16 @@ int         ofcuda_step_solve_finish(ofcuda_step *s, double *x);
      Y_i = X0 + sum_{j<i} a_ij u_j,  b_i = (V(Y_i), 1) + sum_{j<i} (C_ij / h) u_j,  u_i = P^{-1} b_i,
    X1 = X0 + sum_j m_j u_j; a, C row-major stages x stages, stages <= 8. Each solve is x = X b plus as many
    corrections x += X (b - P x) as the last steps needed, and every final residual is checked at the end of the step
-   against the bound of ofcuda_step_solve (backward error 1e-14). rhs(ctx, i, tau_i, Y, V) writes V(Y)'s first n - 1
-   entries (the positions' velocity at time tau_i) into V, both in the object's memory, enqueued on stream (device)
-   or computed (host); it returns 0 or a code of its own, which the step returns. *ok = 1: X1 and ulast are the
+   against the bound of ofcuda_step_solve (backward error 1e-14). The velocity: on the device the velocity kernel of
+   set_velocity; on the host rhs(ctx, i, tau_i, Y, V), which writes V(Y)'s first n - 1 entries (the positions'
+   velocity at time tau_i) into V and returns 0 or a code of its own, which the step returns. *ok = 1: X1 and ulast are the
    step's; 0: a solve missed the bound, or X is not usable for this P (the inverse was not kept, the LU serves it),
    and the caller does this step by solves (ofcuda_step_solve), which correct on or fall back to the LU. */
-typedef int (*ofcuda_step_rhs)(void *ctx, void *stream, int stage, double tau, const double *Y, double *V);
-/* On the device the stages may instead call the velocity kernel of vel themselves (set_velocity; NULL vel: rhs again),
-   with the flow gradient at each stage's time from grad(gctx, tau, G): then each step's whole sequence is one CUDA
-   graph (captured once for each number of planned corrections, replayed with that step's X0, h and gradients in a
-   parameter block), unless graph is 0. */
+typedef int (*ofcuda_step_rhs)(void *ctx, int stage, double tau, const double *Y, double *V);
+/* The device velocity of the resident stages: the kernel of vel with these parameters and the flow gradient at each
+   stage's time from grad(gctx, tau, G) (NULL vel on the host, where rhs serves). Each step's whole sequence is one
+   CUDA graph (captured once for each number of planned corrections, replayed with that step's X0, h and gradients in
+   a parameter block), unless graph is 0. */
 int         ofcuda_step_set_velocity(ofcuda_step *s, ofcuda_ctx *vel, double a, double d, double B, double H,
                                      double mu0, int hydro, int (*grad)(void *gctx, double tau, double G[9]),
                                      void *gctx, int graph);

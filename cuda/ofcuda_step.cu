@@ -492,10 +492,11 @@ static void ofc_step_assemble_host(const ofc_step_params &p, const double *R, co
 #define OFC_STAGES_MAX 8    /* stages of a resident step (ofcuda_step_stages): Rodas5P's */
 #define OFC_STAGE_KMAX 4    /* corrections a resident solve plans at most */
 #define OFC_STAGE_CALM 16   /* resident steps that needed fewer corrections before the plan is lowered by one */
-/* the resident step's vectors of n: X0, Y, then U, B (OFC_STAGES_MAX each) and the residuals R (OFC_STAGES_MAX x
-   (OFC_STAGE_KMAX + 1)), contiguous from U on so that one launch takes all their norms */
+/* the resident step's vectors of n: Y, then U, B (OFC_STAGES_MAX each) and the residuals R (OFC_STAGES_MAX x
+   (OFC_STAGE_KMAX + 1)), contiguous from U on so that one launch takes all their norms (X0 is in the parameter
+   block) */
 #define OFC_STAGE_NORMS (2 * OFC_STAGES_MAX + OFC_STAGES_MAX * (OFC_STAGE_KMAX + 1))
-#define OFC_STAGE_VECS  (2 + OFC_STAGE_NORMS)
+#define OFC_STAGE_VECS  (1 + OFC_STAGE_NORMS)
 /* A resident step's varying inputs are one parameter block, so that the same enqueued sequence (or its captured graph)
    serves every step: X0 (n), a (row-major, OFC_STAGES_MAX^2), C / h (the same), m (OFC_STAGES_MAX), the flow gradient
    at each stage's time (9 each) */
@@ -746,6 +747,8 @@ static int ofc_step_new(int N, int dim, int host, ofcuda_step **out)
 extern "C" int ofcuda_step_create(int N, int dim, ofcuda_step **s) { return ofc_step_new(N, dim, 0, s); }
 extern "C" int ofcuda_step_create_host(int N, int dim, ofcuda_step **s) { return ofc_step_new(N, dim, 1, s); }
 
+static void ofc_graphs_clear(ofcuda_step *s);
+
 extern "C" int ofcuda_step_destroy(ofcuda_step *s)
 {
   if (!s) return 0;
@@ -778,8 +781,7 @@ extern "C" int ofcuda_step_destroy(ofcuda_step *s)
   cudaFreeHost(s->hq);
   cudaFreeHost(s->hst);
   cudaFreeHost(s->hpar);
-  for (int k = 0; k <= OFC_STAGE_KMAX; k++)
-    if (s->gexec[k]) cudaGraphExecDestroy(s->gexec[k]);
+  ofc_graphs_clear(s);
   cudaFreeHost(s->hinfo);
   if (s->stream) cudaStreamDestroy(s->stream);
   free(s);
@@ -1173,14 +1175,20 @@ static int ofc_sumsq(ofcuda_step *s, const double *V, int count, double *out)
   return (int)cudaGetLastError();
 }
 
+/* the captured graphs, forgotten when what they hold changes (the velocity's parameters, the number of stages) */
+static void ofc_graphs_clear(ofcuda_step *s)
+{
+  for (int k = 0; k <= OFC_STAGE_KMAX; k++)
+    if (s->gexec[k]) cudaGraphExecDestroy(s->gexec[k]), s->gexec[k] = NULL;
+}
+
 extern "C" int ofcuda_step_set_velocity(ofcuda_step *s, ofcuda_ctx *vel, double a, double d, double B, double H,
                                         double mu0, int hydro, int (*grad)(void *, double, double[9]), void *gctx,
                                         int graph)
 {
   if (vel && (s->host || !grad)) return OFC_STEP_ERR_ARG;
   if (vel != s->vel || a != s->va || d != s->vd || B != s->vB || H != s->vH || mu0 != s->vmu0 || hydro != s->vhydro)
-    for (int k = 0; k <= OFC_STAGE_KMAX; k++) /* the graphs hold the velocity's parameters */
-      if (s->gexec[k]) cudaGraphExecDestroy(s->gexec[k]), s->gexec[k] = NULL;
+    ofc_graphs_clear(s);
   s->vel      = vel;
   s->va       = a;
   s->vd       = d;
@@ -1200,7 +1208,7 @@ static int ofc_stages_enqueue(ofcuda_step *s, int ns, int K, ofcuda_step_rhs rhs
 {
   const int     n = s->n, R1 = OFC_STAGE_KMAX + 1;
   const double *par = s->dpar;
-  double       *dX0 = s->dpar, *dY = s->dst + n, *dU = dY + n, *dB = dU + (size_t)OFC_STAGES_MAX * n;
+  double       *dX0 = s->dpar, *dY = s->dst, *dU = dY + n, *dB = dU + (size_t)OFC_STAGES_MAX * n;
   double       *dR = dB + (size_t)OFC_STAGES_MAX * n, *dsq = s->dst + (size_t)OFC_STAGE_VECS * n;
 
   if (!s->host)
@@ -1213,7 +1221,7 @@ static int ofc_stages_enqueue(ofcuda_step *s, int ns, int K, ofcuda_step_rhs rhs
       OFC_STEP_TRY(ofcuda_velocity_device_gptr(s->vel, (void *)s->stream, 1, dY, par + OFC_PAR_G(n) + 9 * i, s->va,
                                                s->vd, s->vB, s->vH, s->vmu0, s->vhydro, bi));
     else
-      OFC_STEP_TRY(rhs(ctx, s->host ? NULL : (void *)s->stream, i, taus[i], dY, bi));
+      OFC_STEP_TRY(rhs(ctx, i, taus[i], dY, bi));
     OFC_STEP_TRY(ofc_combine(s, bi, 1, dU, i, par + OFC_PAR_C(n) + i * OFC_STAGES_MAX, bi));
     OFC_STEP_TRY(ofc_gemv(s, 1, s->dX, bi, 0, ui));
     for (int k = 0; k <= K; k++) { /* r_k = b - P u after k corrections; the last one is the check */
@@ -1247,14 +1255,13 @@ static int ofc_stages_graph(ofcuda_step *s, int ns, int K, cudaGraphExec_t *exec
     return 0;
   }
   if (s->gns != ns) {
-    for (int k = 0; k <= OFC_STAGE_KMAX; k++)
-      if (s->gexec[k]) cudaGraphExecDestroy(s->gexec[k]), s->gexec[k] = NULL;
+    ofc_graphs_clear(s);
     s->gns = ns;
   }
   OFC_STEP_TRY(cudaMemcpyAsync(s->dpar, s->hpar, sizeof(double) * OFC_PAR_SIZE(s->n), cudaMemcpyHostToDevice,
                                s->stream));
   OFC_STEP_TRY(ofcuda_velocity_device_gptr(s->vel, (void *)s->stream, 1, s->dpar, s->dpar + OFC_PAR_G(s->n), s->va,
-                                           s->vd, s->vB, s->vH, s->vmu0, s->vhydro, s->dst + s->n));
+                                           s->vd, s->vB, s->vH, s->vmu0, s->vhydro, s->dst));
   OFC_STEP_TRY(cudaStreamSynchronize(s->stream));
   OFC_STEP_TRY(cudaStreamBeginCapture(s->stream, cudaStreamCaptureModeRelaxed));
   err = ofc_stages_enqueue(s, ns, K, NULL, NULL, NULL);
@@ -1279,13 +1286,13 @@ extern "C" int ofcuda_step_stages(ofcuda_step *s, int ns, const double *a, const
   const int     n = s->n, K = s->kplan, R1 = OFC_STAGE_KMAX + 1;
   double       *par = s->host ? s->dpar : s->hpar;
   const double *sq  = s->host ? s->dst + (size_t)OFC_STAGE_VECS * n : s->hst + 2 * n;
-  const double *dY = s->dst + n, *dU = dY + n;
+  const double *dY = s->dst, *dU = dY + n;
   double tu[OFC_STAGES_MAX]; /* the time's entry of each u_i: its row of P is shift e_n, so u_i's is b_i's / shift */
   double        taus[OFC_STAGES_MAX];
   int           pass = 1, plan = 0;
 
   *ok = 0;
-  if (ns < 1 || ns > OFC_STAGES_MAX || !(h > 0) || (!rhs && !s->vel)) return OFC_STEP_ERR_ARG;
+  if (ns < 1 || ns > OFC_STAGES_MAX || !(h > 0) || (s->host ? !rhs : !s->vel)) return OFC_STEP_ERR_ARG;
   if (s->solver != OFCUDA_STEP_INVERSE || !s->factored || s->fsingular || s->use_lu || !s->have_inv) return 0;
   memset(par, 0, sizeof(double) * OFC_PAR_SIZE(n)); /* the last call's wait has emptied the staging */
   memcpy(par, X0, sizeof(double) * n);

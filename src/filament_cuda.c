@@ -135,9 +135,10 @@ PetscErrorCode FilamentCUDAStepAssemble(Filament f, PetscReal t, const PetscReal
   const PetscInt N = f->N, dim = f->dim, n = N * dim;
   PetscReal      G[9], dG[9], *dGR;
   ofcuda_step   *s;
-  const PetscBool host_band = getenv("OFCUDA_HOST_BAND") ? PETSC_TRUE : PETSC_FALSE;
+  static int      host_band = -1; /* $OFCUDA_HOST_BAND, read once: this runs every step */
 
   PetscFunctionBeginUser;
+  if (host_band < 0) host_band = getenv("OFCUDA_HOST_BAND") ? 1 : 0;
   if (!f->band) PetscCall(PetscMalloc1(N * 45 + n, &f->band));
   PetscCall(StepGet(f, &s));
   dGR = f->band + N * 45;
@@ -219,8 +220,9 @@ PetscErrorCode FilamentCUDAStepSolve(Filament f, const PetscReal b[], PetscReal 
   PetscFunctionReturn(0);
 }
 
-/* The stage right-hand side of the resident step: the device velocity on the step's stream, or with the emulated
-   step the filament's own velocity on the host arrays. A PETSc error is kept for the caller, which raises it. */
+/* The resident step's callbacks: the flow gradient at a stage's time (for the device velocity the stages launch
+   themselves) and, with the emulated step, the filament's own velocity on the host arrays. A PETSc error is kept for
+   the caller, which raises it. */
 typedef struct {
   Filament       f;
   PetscErrorCode perr;
@@ -228,23 +230,15 @@ typedef struct {
 
   #define STAGE_RHS_PETSC_ERROR (-1)
 
-static int StageRHS(void *ctx, void *stream, int stage, double tau, const double *Y, double *V)
+static int StageRHS(void *ctx, int stage, double tau, const double *Y, double *V)
 {
   StageRHSCtx *c = (StageRHSCtx *)ctx;
-  Filament     f = c->f;
-  PetscReal    G[9];
 
   (void)stage;
-  if (f->step_emulate) {
-    c->perr = FilamentVelocity(f, tau, Y, V);
-    return c->perr ? STAGE_RHS_PETSC_ERROR : 0;
-  }
-  if ((c->perr = FilamentFlowGradient(f, tau, G))) return STAGE_RHS_PETSC_ERROR;
-  return ofcuda_velocity_device_on((ofcuda_ctx *)f->cuda, stream, 1, Y, G, f->a, f->d, f->B, f->H, f->mu0,
-                                   f->hydro == FILAMENT_HYDRO_LOCAL ? 1 : 0, V);
+  c->perr = FilamentVelocity(c->f, tau, Y, V);
+  return c->perr ? STAGE_RHS_PETSC_ERROR : 0;
 }
 
-/* the flow gradient at a stage's time, for the device velocity the resident stages call themselves */
 static int StageGradient(void *ctx, double tau, double G[9])
 {
   StageRHSCtx *c = (StageRHSCtx *)ctx;
