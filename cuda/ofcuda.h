@@ -135,6 +135,26 @@ int         ofcuda_step_set_velocity(ofcuda_step *s, ofcuda_ctx *vel, double a, 
                                      void *gctx, int graph);
 int         ofcuda_step_stages(ofcuda_step *s, int stages, const double *a, const double *C, const double *m, double h,
                                const double *X0, ofcuda_step_rhs rhs, void *ctx, double *X1, double *ulast, int *ok);
+/* The block tangent of one Rosenbrock step (src/tangent.c; filament_cuda.c drives it): k directions T (n x k,
+   column-major) and the stage tangents U_i stay in the object's memory, so that a step of the tangent moves only
+   the base step's vectors. With P the last assembled matrix:
+     block_set, block_get   T from and to the host (set also sizes the block: k columns, stages U_i)
+     block_factor           W = P, LU-factored into the block's own copy: later assemblies leave it
+     block_solve1           x = W^{-1} b, one host vector (the base step's stage)
+     block_stage            Y = T + sum_{j<i} a_j U_j,  U_i = sum_{j<i} c_j U_j + alpha P Y
+     block_keep             K = P, kept for a difference with the next assembly
+     block_diff             K = alpha (K - P),  U_i += K T
+     block_stage_solve      U_i = W^{-1} U_i (one getrs with k right-hand sides)
+     block_advance          T += sum_i m_i U_i */
+int ofcuda_step_block_set(ofcuda_step *s, int k, int stages, const double *T);
+int ofcuda_step_block_get(ofcuda_step *s, int k, double *T);
+int ofcuda_step_block_factor(ofcuda_step *s, int *singular);
+int ofcuda_step_block_solve1(ofcuda_step *s, const double *b, double *x);
+int ofcuda_step_block_stage(ofcuda_step *s, int i, int k, const double *a, const double *c, double alpha);
+int ofcuda_step_block_keep(ofcuda_step *s);
+int ofcuda_step_block_diff(ofcuda_step *s, int i, int k, double alpha);
+int ofcuda_step_block_stage_solve(ofcuda_step *s, int i, int k);
+int ofcuda_step_block_advance(ofcuda_step *s, int stages, int k, const double *m);
 int         ofcuda_step_destroy(ofcuda_step *s);
 const char *ofcuda_step_error_string(int code); /* NULL for a code that is not ofcuda_step's */
 

@@ -570,6 +570,11 @@ struct ofcuda_step {
   int               gns;
   int               calm;      /* resident steps in a row that needed fewer corrections than planned */
   ofcuda_step_stats st;
+  /* the block tangent (ofcuda_step_block_*): directions T, stage argument Y (n x bk each), stage tangents U
+     (bstages n x bk), the step matrix W factored (its own copy and pivots), a kept matrix K, host staging */
+  double           *dBT, *dBY, *dBU, *dBW, *dBK, *hB;
+  int              *dBpiv;
+  int               bk, bstages;
 };
 
 static size_t ofc_step_in_size(int N, int dim) { return (size_t)3 * N * dim + (size_t)45 * N; }
@@ -765,7 +770,13 @@ extern "C" int ofcuda_step_destroy(ofcuda_step *s)
   ofc_free(s, s->dq);
   ofc_free(s, s->dst);
   ofc_free(s, s->dpar);
+  ofc_free(s, s->dBT);
+  ofc_free(s, s->dBY);
+  ofc_free(s, s->dBU);
+  ofc_free(s, s->dBW);
+  ofc_free(s, s->dBK);
   if (s->host) {
+    free(s->dBpiv);
     free(s->dpiv);
     free(s->hinfo);
     free(s);
@@ -774,6 +785,8 @@ extern "C" int ofcuda_step_destroy(ofcuda_step *s)
   if (s->cus) ofc_solver.destroy(s->cus);
   if (s->blas) ofc_blas.destroy(s->blas);
   cudaFree(s->dwork);
+  cudaFree(s->dBpiv);
+  cudaFreeHost(s->hB);
   cudaFree(s->dpiv);
   cudaFree(s->dinfo);
   cudaFreeHost(s->hin);
@@ -1351,4 +1364,203 @@ extern "C" int ofcuda_step_stages(ofcuda_step *s, int ns, const double *a, const
   memcpy(ulast, s->host ? dU + (size_t)(ns - 1) * n : s->hst + n, sizeof(double) * n);
   *ok = 1;
   return 0;
+}
+
+/* --- the block tangent of a Rosenbrock step (src/tangent.c, TangentStep; ofcuda.h): k directions and the stage
+   tangents stay in the object's memory, every product with k columns is one GEMM (cuBLAS or BLAS) and every solve one
+   getrs with k right-hand sides */
+
+struct ofc_coef {
+  double c[OFC_STAGES_MAX];
+};
+
+/* out = (base or 0) + sum_{j < nj} c_j U_j, U_j = U + j stride; count entries */
+__global__ void ofc_block_combine_kernel(size_t count, const double *base, const double *U, size_t stride, int nj,
+                                         ofc_coef c, double *out)
+{
+  const size_t i = (size_t)blockIdx.x * blockDim.x + threadIdx.x;
+  if (i >= count) return;
+  double v = base ? base[i] : 0;
+  for (int j = 0; j < nj; j++) v += c.c[j] * U[j * stride + i];
+  out[i] = v;
+}
+
+static int ofc_block_combine(ofcuda_step *s, size_t count, const double *base, const double *U, size_t stride, int nj,
+                             const ofc_coef &c, double *out)
+{
+  if (s->host) {
+    for (size_t i = 0; i < count; i++) {
+      double v = base ? base[i] : 0;
+      for (int j = 0; j < nj; j++) v += c.c[j] * U[j * stride + i];
+      out[i] = v;
+    }
+    return 0;
+  }
+  ofc_block_combine_kernel<<<(unsigned)((count + 255) / 256), 256, 0, s->stream>>>(count, base, U, stride, nj, c, out);
+  return (int)cudaGetLastError();
+}
+
+/* D = alpha (K - P), n x n */
+__global__ void ofc_block_diff_kernel(size_t count, double alpha, const double *P, double *K)
+{
+  const size_t i = (size_t)blockIdx.x * blockDim.x + threadIdx.x;
+  if (i < count) K[i] = alpha * (K[i] - P[i]);
+}
+
+/* C (n x k) += alpha A (n x n) B (n x k) */
+static int ofc_gemm_k(ofcuda_step *s, double alpha, const double *A, const double *B, int k, double *C)
+{
+  const double one = 1;
+  if (s->host)
+    dgemm_("N", "N", &s->n, &k, &s->n, &alpha, A, &s->n, B, &s->n, &one, C, &s->n);
+  else
+    OFC_BLAS_TRY(ofc_blas.gemm(s->blas, CUBLAS_OP_N, CUBLAS_OP_N, s->n, k, s->n, &alpha, A, s->n, B, s->n, &one, C, s->n));
+  return 0;
+}
+
+/* B = W^{-1} B for nrhs columns, W = the block's factored step matrix */
+static int ofc_block_getrs(ofcuda_step *s, int nrhs, double *B)
+{
+  int info;
+  if (s->host)
+    dgetrs_("N", &s->n, &nrhs, s->dBW, &s->n, s->dBpiv, B, &s->n, &info);
+  else
+    OFC_SOLVER_TRY(ofc_solver.getrs(s->cus, CUBLAS_OP_N, s->n, nrhs, s->dBW, s->n, s->dBpiv, B, s->n, s->dinfo));
+  return 0;
+}
+
+extern "C" int ofcuda_step_block_set(ofcuda_step *s, int k, int stages, const double *T)
+{
+  const size_t nk = (size_t)s->n * k, nn = (size_t)s->n * s->n;
+
+  if (k < 1 || stages < 1 || stages > OFC_STAGES_MAX) return OFC_STEP_ERR_ARG;
+  if (k > s->bk || stages > s->bstages) {
+    const int kk = k > s->bk ? k : s->bk, ss = stages > s->bstages ? stages : s->bstages;
+    ofc_free(s, s->dBT);
+    ofc_free(s, s->dBY);
+    ofc_free(s, s->dBU);
+    s->dBT = s->dBY = s->dBU = NULL;
+    s->bk = s->bstages = 0;
+    OFC_STEP_TRY(ofc_alloc(s, &s->dBT, (size_t)s->n * kk));
+    OFC_STEP_TRY(ofc_alloc(s, &s->dBY, (size_t)s->n * kk));
+    OFC_STEP_TRY(ofc_alloc(s, &s->dBU, (size_t)ss * s->n * kk));
+    if (!s->dBW) {
+      OFC_STEP_TRY(ofc_alloc(s, &s->dBW, nn));
+      OFC_STEP_TRY(ofc_alloc(s, &s->dBK, nn));
+      if (s->host) {
+        if (!(s->dBpiv = (int *)calloc(s->n, sizeof(int)))) return OFC_STEP_ERR_MEM;
+      } else
+        OFC_STEP_TRY(cudaMalloc(&s->dBpiv, sizeof(int) * s->n));
+    }
+    if (!s->host) {
+      cudaFreeHost(s->hB);
+      s->hB = NULL;
+      OFC_STEP_TRY(cudaMallocHost(&s->hB, sizeof(double) * (size_t)s->n * kk));
+    }
+    s->bk = kk, s->bstages = ss;
+  }
+  if (s->host) {
+    memcpy(s->dBT, T, sizeof(double) * nk);
+    return 0;
+  }
+  OFC_STEP_TRY(cudaStreamSynchronize(s->stream));
+  memcpy(s->hB, T, sizeof(double) * nk);
+  OFC_STEP_TRY(cudaMemcpyAsync(s->dBT, s->hB, sizeof(double) * nk, cudaMemcpyHostToDevice, s->stream));
+  return 0;
+}
+
+extern "C" int ofcuda_step_block_get(ofcuda_step *s, int k, double *T)
+{
+  const size_t nk = (size_t)s->n * k;
+
+  if (k < 1 || k > s->bk) return OFC_STEP_ERR_ARG;
+  if (s->host) {
+    memcpy(T, s->dBT, sizeof(double) * nk);
+    return 0;
+  }
+  OFC_STEP_TRY(cudaMemcpyAsync(s->hB, s->dBT, sizeof(double) * nk, cudaMemcpyDeviceToHost, s->stream));
+  OFC_STEP_TRY(cudaStreamSynchronize(s->stream));
+  memcpy(T, s->hB, sizeof(double) * nk);
+  return 0;
+}
+
+extern "C" int ofcuda_step_block_factor(ofcuda_step *s, int *singular)
+{
+  if (!s->dBW) return OFC_STEP_ERR_ARG;
+  OFC_STEP_TRY(ofc_copy(s, s->dBW, s->dP, (size_t)s->n * s->n));
+  if (s->host)
+    dgetrf_(&s->n, &s->n, s->dBW, &s->n, s->dBpiv, s->hinfo);
+  else {
+    OFC_SOLVER_TRY(ofc_solver.getrf(s->cus, s->n, s->n, s->dBW, s->n, s->dwork, s->dBpiv, s->dinfo));
+    OFC_STEP_TRY(cudaMemcpyAsync(s->hinfo, s->dinfo, sizeof(int), cudaMemcpyDeviceToHost, s->stream));
+    OFC_STEP_TRY(cudaStreamSynchronize(s->stream));
+  }
+  if (*s->hinfo < 0) return OFC_STEP_ERR_CUSOLVER;
+  *singular = *s->hinfo > 0;
+  return 0;
+}
+
+extern "C" int ofcuda_step_block_solve1(ofcuda_step *s, const double *b, double *x)
+{
+  if (!s->dBW) return OFC_STEP_ERR_ARG;
+  if (s->host) {
+    memcpy(x, b, sizeof(double) * s->n);
+    return ofc_block_getrs(s, 1, x);
+  }
+  memcpy(s->hx, b, sizeof(double) * s->n);
+  OFC_STEP_TRY(cudaMemcpyAsync(s->dx, s->hx, sizeof(double) * s->n, cudaMemcpyHostToDevice, s->stream));
+  OFC_STEP_TRY(ofc_block_getrs(s, 1, s->dx));
+  OFC_STEP_TRY(cudaMemcpyAsync(s->hx, s->dx, sizeof(double) * s->n, cudaMemcpyDeviceToHost, s->stream));
+  OFC_STEP_TRY(cudaStreamSynchronize(s->stream));
+  memcpy(x, s->hx, sizeof(double) * s->n);
+  return 0;
+}
+
+extern "C" int ofcuda_step_block_stage(ofcuda_step *s, int i, int k, const double *a, const double *c, double alpha)
+{
+  const size_t nk = (size_t)s->n * k, stride = (size_t)s->n * s->bk;
+  ofc_coef     ca, cc;
+
+  if (i < 0 || i >= s->bstages || k < 1 || k > s->bk) return OFC_STEP_ERR_ARG;
+  for (int j = 0; j < i; j++) ca.c[j] = a[j], cc.c[j] = c[j];
+  OFC_STEP_TRY(ofc_block_combine(s, nk, s->dBT, s->dBU, stride, i, ca, s->dBY));
+  OFC_STEP_TRY(ofc_block_combine(s, nk, NULL, s->dBU, stride, i, cc, s->dBU + i * stride));
+  return ofc_gemm_k(s, alpha, s->dP, s->dBY, k, s->dBU + i * stride);
+}
+
+extern "C" int ofcuda_step_block_keep(ofcuda_step *s)
+{
+  if (!s->dBK) return OFC_STEP_ERR_ARG;
+  return ofc_copy(s, s->dBK, s->dP, (size_t)s->n * s->n);
+}
+
+extern "C" int ofcuda_step_block_diff(ofcuda_step *s, int i, int k, double alpha)
+{
+  const size_t nn = (size_t)s->n * s->n, stride = (size_t)s->n * s->bk;
+
+  if (i < 0 || i >= s->bstages || k < 1 || k > s->bk) return OFC_STEP_ERR_ARG;
+  if (s->host)
+    for (size_t e = 0; e < nn; e++) s->dBK[e] = alpha * (s->dBK[e] - s->dP[e]);
+  else {
+    ofc_block_diff_kernel<<<(unsigned)((nn + 255) / 256), 256, 0, s->stream>>>(nn, alpha, s->dP, s->dBK);
+    OFC_STEP_TRY(cudaGetLastError());
+  }
+  return ofc_gemm_k(s, 1, s->dBK, s->dBT, k, s->dBU + i * stride);
+}
+
+extern "C" int ofcuda_step_block_stage_solve(ofcuda_step *s, int i, int k)
+{
+  if (i < 0 || i >= s->bstages || k < 1 || k > s->bk) return OFC_STEP_ERR_ARG;
+  return ofc_block_getrs(s, k, s->dBU + (size_t)i * s->n * s->bk);
+}
+
+extern "C" int ofcuda_step_block_advance(ofcuda_step *s, int stages, int k, const double *m)
+{
+  const size_t nk = (size_t)s->n * k, stride = (size_t)s->n * s->bk;
+  ofc_coef     cm;
+
+  if (stages < 1 || stages > s->bstages || k < 1 || k > s->bk) return OFC_STEP_ERR_ARG;
+  for (int j = 0; j < stages; j++) cm.c[j] = m[j];
+  /* T += sum m_j U_j, in place: each entry reads only itself and the U_j */
+  return ofc_block_combine(s, nk, s->dBT, s->dBU, stride, stages, cm, s->dBT);
 }

@@ -112,17 +112,23 @@ static PetscErrorCode VelocityEnsembleCUDA(PetscInt nb, const Filament fil[], Pe
 /* The device step, created on first use: on the GPU, or with f->step_emulate the same object on the host (BLAS,
    LAPACK, the kernels' per-block code), so that a machine without a GPU runs every part of the device step's path
    (tests, -integ_jacobian_emulate). */
+static PetscErrorCode StepNew(Filament f, ofcuda_step **s)
+{
+  PetscFunctionBeginUser;
+  if (f->step_emulate) OFCUDACall(ofcuda_step_create_host((int)f->N, (int)f->dim, s));
+  else {
+    if (!f->cuda) PetscCall(BindDevice(f));
+    OFCUDACall(ofcuda_step_create((int)f->N, (int)f->dim, s));
+  }
+  PetscFunctionReturn(0);
+}
+
 static PetscErrorCode StepGet(Filament f, ofcuda_step **s)
 {
   PetscFunctionBeginUser;
   if (!f->cudastep) {
     ofcuda_step *c;
-    if (f->step_emulate)
-      OFCUDACall(ofcuda_step_create_host((int)f->N, (int)f->dim, &c));
-    else {
-      if (!f->cuda) PetscCall(BindDevice(f));
-      OFCUDACall(ofcuda_step_create((int)f->N, (int)f->dim, &c));
-    }
+    PetscCall(StepNew(f, &c));
     f->cudastep = c;
     OFCUDACall(ofcuda_step_set_solver(c, (int)f->step_solver)); /* FilamentStepSolver has ofcuda's order */
   }
@@ -130,20 +136,19 @@ static PetscErrorCode StepGet(Filament f, ofcuda_step **s)
   PetscFunctionReturn(0);
 }
 
-PetscErrorCode FilamentCUDAStepAssemble(Filament f, PetscReal t, const PetscReal R[], PetscReal shift)
+/* P = shift I - J(R, t) assembled into the step object s: the forces and the flow's rate on the host, as for the CPU
+   Jacobian; the force band by the step object itself (on the device one kernel, with no band to send), or with
+   $OFCUDA_HOST_BAND set (benchmarks) on the host */
+static PetscErrorCode AssembleInto(Filament f, ofcuda_step *s, PetscReal t, const PetscReal R[], PetscReal shift)
 {
   const PetscInt N = f->N, dim = f->dim, n = N * dim;
   PetscReal      G[9], dG[9], *dGR;
-  ofcuda_step   *s;
-  static int      host_band = -1; /* $OFCUDA_HOST_BAND, read once: this runs every step */
+  static int     host_band = -1; /* $OFCUDA_HOST_BAND, read once: this runs every step */
 
   PetscFunctionBeginUser;
   if (host_band < 0) host_band = getenv("OFCUDA_HOST_BAND") ? 1 : 0;
   if (!f->band) PetscCall(PetscMalloc1(N * 45 + n, &f->band));
-  PetscCall(StepGet(f, &s));
   dGR = f->band + N * 45;
-  /* the forces and the flow's rate on the host, as for the CPU Jacobian; the force band by the step object itself
-     (on the device one kernel, with no band to send), or with $OFCUDA_HOST_BAND set (benchmarks) on the host */
   PetscCall(FilamentForces(f, R, f->F));
   if (host_band) PetscCall(FilamentForceJacobianBand(f, R, f->band));
   else OFCUDACall(ofcuda_step_set_elastic(s, f->a, f->B, f->H));
@@ -155,9 +160,18 @@ PetscErrorCode FilamentCUDAStepAssemble(Filament f, PetscReal t, const PetscReal
       for (PetscInt c = 0; c < dim; c++) sum += dG[r * 3 + c] * R[i * dim + c];
       dGR[i * dim + r] = sum;
     }
-  OFCUDACall(
-      ofcuda_step_assemble(s, R, f->F, host_band ? f->band : NULL, dGR, G, f->d, f->mu0,
-                           f->hydro == FILAMENT_HYDRO_LOCAL ? 1 : 0, shift));
+  OFCUDACall(ofcuda_step_assemble(s, R, f->F, host_band ? f->band : NULL, dGR, G, f->d, f->mu0,
+                                  f->hydro == FILAMENT_HYDRO_LOCAL ? 1 : 0, shift));
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode FilamentCUDAStepAssemble(Filament f, PetscReal t, const PetscReal R[], PetscReal shift)
+{
+  ofcuda_step *s;
+
+  PetscFunctionBeginUser;
+  PetscCall(StepGet(f, &s));
+  PetscCall(AssembleInto(f, s, t, R, shift));
   PetscFunctionReturn(0);
 }
 
@@ -306,11 +320,79 @@ PetscErrorCode FilamentCUDAStepGetStats(Filament f, FilamentStepStats *st)
   PetscFunctionReturn(0);
 }
 
+/* The block tangent on its own step object, so that the map's device step (its inverse and statistics) is left as it
+   is. Per step: W = I/(h gamma) - J(X0) assembled and LU-factored once; per stage the base stage (its velocity on
+   the host, one solve with W), J(Y_i) assembled and applied to the k stage-argument tangents as one GEMM, K_i as the
+   central difference of two assembled Jacobians along u_i applied as one GEMM, and one solve with k right-hand sides.
+   Only the base step's vectors cross to the device; the k directions stay there for all nsteps steps. */
+PetscErrorCode FilamentCUDATangentSteps(Filament f, PetscInt stages, PetscReal gamma, const PetscReal a[],
+                                        const PetscReal C[], const PetscReal m[], PetscInt nsteps, const PetscReal h[],
+                                        PetscReal kstep, PetscReal x[], PetscInt k, PetscReal dx[])
+{
+  const PetscInt n = f->N * f->dim, nx = n + 1, s = stages;
+  ofcuda_step   *blk;
+  PetscReal     *y, *v, *u, ai[8], ci[8];
+
+  PetscFunctionBeginUser;
+  PetscCheck(stages >= 1 && stages <= 8, f->comm, PETSC_ERR_ARG_OUTOFRANGE, "the block tangent takes 1 to 8 stages");
+  if (!f->cudablock) {
+    PetscCall(StepNew(f, &blk));
+    f->cudablock = blk;
+  }
+  blk = (ofcuda_step *)f->cudablock;
+  PetscCall(PetscMalloc3(nx, &y, nx, &v, s * nx, &u));
+  OFCUDACall(ofcuda_step_block_set(blk, (int)k, (int)s, dx));
+  for (PetscInt q = 0; q < nsteps; q++) {
+    int singular;
+    PetscCall(AssembleInto(f, blk, x[n], x, 1 / (h[q] * gamma)));
+    OFCUDACall(ofcuda_step_block_factor(blk, &singular));
+    PetscCheck(!singular, f->comm, PETSC_ERR_MAT_LU_ZRPVT, "the tangent's step matrix is singular (device LU)");
+    for (PetscInt i = 0; i < s; i++) {
+      PetscReal *ui = &u[i * nx], unrm = 0;
+
+      PetscCall(PetscArraycpy(y, x, nx));
+      for (PetscInt j = 0; j < i; j++) {
+        ai[j] = a[i * s + j], ci[j] = C[i * s + j] / h[q];
+        if (ai[j] != 0)
+          for (PetscInt c = 0; c < nx; c++) y[c] += ai[j] * u[j * nx + c];
+      }
+      /* the tangent's stage: U_i = sum_j (C_ij/h) U_j + J(Y_i) dY_i, with P = -J(Y_i) assembled */
+      PetscCall(AssembleInto(f, blk, y[n], y, 0));
+      OFCUDACall(ofcuda_step_block_stage(blk, (int)i, (int)k, ai, ci, -1));
+      /* the base stage, as TSStep_Rodas5P takes it */
+      PetscCall(FilamentVelocity(f, y[n], y, v));
+      v[n] = 1;
+      for (PetscInt j = 0; j < i; j++)
+        for (PetscInt c = 0; c < nx; c++) v[c] += ci[j] * u[j * nx + c];
+      OFCUDACall(ofcuda_step_block_solve1(blk, v, ui));
+      /* K_i dX0 = (J(X0 + t u_i) - J(X0 - t u_i)) / (2 t) dX0 = -(P+ - P-) / (2 t) dX0 */
+      for (PetscInt c = 0; c < nx; c++) unrm = PetscMax(unrm, PetscAbsReal(ui[c]));
+      if (unrm > 0) {
+        const PetscReal t = kstep * f->a / unrm;
+        for (PetscInt c = 0; c < nx; c++) y[c] = x[c] + t * ui[c];
+        PetscCall(AssembleInto(f, blk, y[n], y, 0));
+        OFCUDACall(ofcuda_step_block_keep(blk));
+        for (PetscInt c = 0; c < nx; c++) y[c] = x[c] - t * ui[c];
+        PetscCall(AssembleInto(f, blk, y[n], y, 0));
+        OFCUDACall(ofcuda_step_block_diff(blk, (int)i, (int)k, -1 / (2 * t)));
+      }
+      OFCUDACall(ofcuda_step_block_stage_solve(blk, (int)i, (int)k));
+    }
+    for (PetscInt i = 0; i < s; i++)
+      for (PetscInt c = 0; c < nx; c++) x[c] += m[i] * u[i * nx + c];
+    OFCUDACall(ofcuda_step_block_advance(blk, (int)s, (int)k, m));
+  }
+  OFCUDACall(ofcuda_step_block_get(blk, (int)k, dx));
+  PetscCall(PetscFree3(y, v, u));
+  PetscFunctionReturn(0);
+}
+
 PetscErrorCode FilamentCUDAStepDestroy(Filament f)
 {
   PetscFunctionBeginUser;
   if (f->cudastep) OFCUDACall(ofcuda_step_destroy((ofcuda_step *)f->cudastep));
-  f->cudastep = NULL;
+  if (f->cudablock) OFCUDACall(ofcuda_step_destroy((ofcuda_step *)f->cudablock));
+  f->cudastep = f->cudablock = NULL;
   PetscCall(PetscFree(f->band));
   PetscFunctionReturn(0);
 }
@@ -440,6 +522,15 @@ PetscErrorCode FilamentCUDAStepSolve(Filament f, const PetscReal b[], PetscReal 
   PetscFunctionBeginUser;
   (void)b;
   (void)x;
+  SETERRQ(f->comm, PETSC_ERR_SUP, FILAMENT_NO_CUDA_MSG);
+}
+
+PetscErrorCode FilamentCUDATangentSteps(Filament f, PetscInt stages, PetscReal gamma, const PetscReal a[],
+                                        const PetscReal C[], const PetscReal m[], PetscInt nsteps, const PetscReal h[],
+                                        PetscReal kstep, PetscReal x[], PetscInt k, PetscReal dx[])
+{
+  PetscFunctionBeginUser;
+  (void)stages, (void)gamma, (void)a, (void)C, (void)m, (void)nsteps, (void)h, (void)kstep, (void)x, (void)k, (void)dx;
   SETERRQ(f->comm, PETSC_ERR_SUP, FILAMENT_NO_CUDA_MSG);
 }
 

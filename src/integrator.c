@@ -49,6 +49,7 @@ struct _p_Integrator {
   PetscLogEvent          ev_hfac, ev_hsol;
   PetscBool              resident; /* -integ_step_resident: the device step runs a step's stages on the device */
   PetscBool              graph;    /* -integ_step_graph: those stages as one CUDA graph a step */
+  PetscBool              tangent_device; /* -integ_tangent_device: blocks of the map's tangent where the step's are */
   PetscLogEvent          ev_stages;
   PetscInt               rk_s;     /* Rodas5P's stages and coefficients, for the resident stages */
   PetscReal              rk_a[INTEGRATOR_RODAS5P_STAGES * INTEGRATOR_RODAS5P_STAGES];
@@ -729,6 +730,7 @@ PetscErrorCode IntegratorCreate(Filament fil, Integrator *integ)
   }
   in->resident = PETSC_TRUE;
   in->graph    = PETSC_TRUE;
+  in->tangent_device = PETSC_TRUE;
   PetscCall(TSCreate(PETSC_COMM_SELF, &in->ts));
   PetscCall(TSCreate(PETSC_COMM_SELF, &in->frozen));
   *integ = in;
@@ -865,6 +867,10 @@ PetscErrorCode IntegratorSetFromOptions(Integrator in)
                              "With -integ_step_resident on a GPU, launch a step's stages as one CUDA graph (captured "
                              "once; 0: kernel by kernel)",
                              "", in->graph, &in->graph, NULL));
+  PetscCall(PetscOptionsBool("-tangent_device",
+                             "With the device step, the map's tangent in blocks (the monodromy) on the device too "
+                             "(assembly, GEMMs and solves there; 0: on the CPU)",
+                             "", in->tangent_device, &in->tangent_device, NULL));
   in->cfg.emulate = in->fil->step_emulate; /* the filament's settings are the defaults */
   in->cfg.solver  = in->fil->step_solver;
   PetscCall(OFOptionsCall(IntegratorCommonRead(PetscOptionsObject, &in->cfg)));
@@ -1326,6 +1332,16 @@ PetscErrorCode IntegratorTangentSupported(Integrator in, PetscBool *ok, char why
         why, len, "the tangent differentiates Rodas5P steps (-integ_ts_type rodas5p), not %s: use -orbit_jacobian fd",
         type));
   else if (why) why[0] = '\0';
+  PetscFunctionReturn(0);
+}
+
+/* Whether the block tangent runs where the device step's matrices are (FilamentCUDATangentSteps): with the device step
+   in lab axes, unless -integ_tangent_device 0 */
+PetscErrorCode IntegratorTangentOnDevice(Integrator in, PetscBool *on)
+{
+  PetscFunctionBeginUser;
+  PetscCall(IntegratorSetUp(in));
+  *on = (PetscBool)(in->jac_cuda && in->frame == INTEGRATOR_FRAME_LAB && in->tangent_device);
   PetscFunctionReturn(0);
 }
 

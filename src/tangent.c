@@ -18,6 +18,7 @@
 #include <private/integratorimpl.h>
 
 #define TANGENT_MAX_STAGES 8
+#define TANGENT_K_STEP     3e-3 /* K_i's central-difference step, bond lengths over the direction's largest entry */
 
 typedef struct {
   PetscInt      nx, k, s;
@@ -112,7 +113,7 @@ static PetscErrorCode TangentStep(Integrator in, Tangent *t, PetscReal h)
       PetscReal a, d;
       PetscCall(IntegratorGetFilament(in, &fil));
       PetscCall(FilamentGetGeometry(fil, &a, &d));
-      tau = 3e-3 * a / unrm;
+      tau = TANGENT_K_STEP * a / unrm;
       for (PetscInt c = 0; c < nx; c++) t->y[c] = t->x[c] + tau * ui[c];
       PetscCall(IntegratorStateJacobian(in, t->y, t->Jp));
       for (PetscInt c = 0; c < nx; c++) t->y[c] = t->x[c] - tau * ui[c];
@@ -181,7 +182,7 @@ PetscErrorCode IntegratorTangentSteps(Integrator in, PetscReal t0, PetscReal t1,
   Filament        fil;
   PetscInt        n;
   IntegratorFrame frame;
-  PetscBool       ok;
+  PetscBool       ok, device;
   char            why[256];
 
   PetscFunctionBeginUser;
@@ -195,7 +196,10 @@ PetscErrorCode IntegratorTangentSteps(Integrator in, PetscReal t0, PetscReal t1,
   PetscCall(IntegratorGetFrame(in, &frame));
   PetscCall(TangentCreate(in, k, &t));
   StateFromPositions(n, t.nx, t0, R0, k, dR0, t.x, t.dx);
-  for (PetscInt q = 0; q < nsteps; q++) PetscCall(TangentStep(in, &t, h[q]));
+  PetscCall(IntegratorTangentOnDevice(in, &device));
+  if (device) PetscCall(FilamentCUDATangentSteps(fil, t.s, t.gamma, t.a, t.C, t.m, nsteps, h, TANGENT_K_STEP, t.x, k, t.dx));
+  else
+    for (PetscInt q = 0; q < nsteps; q++) PetscCall(TangentStep(in, &t, h[q]));
   PositionsFromState(frame, n, t.nx, t.x, k, t.dx, R1, dR1);
   PetscCall(TangentDestroy(&t));
   PetscFunctionReturn(0);
@@ -219,7 +223,6 @@ PetscErrorCode IntegratorTangentSteps(Integrator in, PetscReal t0, PetscReal t1,
    1e-10 to 5e-7 relative to the exact path at N <= 48 (tests/test_tangent.c). In bond lengths, because J varies on
    that scale: in filament lengths the central step was a quarter bond at N = 256, and the central and forward
    products differed by 6e-5 there; in bond lengths by 5e-7 (bench_tangent_cost -N 256 -k 2). */
-#define TANGENT_K_STEP         3e-3
 #define TANGENT_K_STEP_FORWARD 5e-4
 #define TANGENT_CHUNK          32 /* steps of factors per allocation: a record grows without copying its factors */
 

@@ -43,6 +43,7 @@ struct _p_Filament {
   const FilamentOps *ops; /* the velocity backend (FilamentSetUp; the CPU's until then) */
   void      *cuda; /* ofcuda context of the CUDA velocity, opaque here */
   void      *cudastep; /* ofcuda_step: the implicit step's matrix on the device, created on first use */
+  void      *cudablock; /* a second ofcuda_step for the block tangent (FilamentCUDATangentSteps), created on first use */
   PetscReal *band;     /* work: banded force Jacobian (N x 5 x 9) and (dG/dt) R (n) for the device step */
   PetscBool  step_emulate; /* tests: the device step on the host (its kernels' code, BLAS and LAPACK), no GPU needed */
   FilamentStepSolver
@@ -106,4 +107,12 @@ typedef struct {
   PetscReal  emax, bemax;
 } FilamentStepStats;
 PETSC_INTERN PetscErrorCode FilamentCUDAStepGetStats(Filament, FilamentStepStats *);
+/* The tangent of nsteps Rosenbrock steps of sizes h (transformed tableau: stages, gamma, a, C, m as in src/rodas5p.c)
+   from the lab-axes state x = (R, tau), with k directions dx (n + 1 x k, column-major), both advanced in place: the
+   steps of src/tangent.c's TangentStep with every matrix assembled, multiplied and factored where the device step's
+   are (on the GPU, or emulated on the host); kstep: K_i's central-difference step in bond lengths. */
+PETSC_INTERN PetscErrorCode FilamentCUDATangentSteps(Filament, PetscInt stages, PetscReal gamma, const PetscReal a[],
+                                                     const PetscReal C[], const PetscReal m[], PetscInt nsteps,
+                                                     const PetscReal h[], PetscReal kstep, PetscReal x[], PetscInt k,
+                                                     PetscReal dx[]);
 PETSC_INTERN PetscErrorCode FilamentCUDAStepSetSolver(Filament, FilamentStepSolver);

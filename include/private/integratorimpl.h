@@ -33,6 +33,8 @@ PETSC_INTERN PetscErrorCode IntegratorTSDescription(TS, char *buf, size_t len);
 /* The TS's right-hand side and its Jacobian (a = 0, b = 1: column-major, order and leading dimension nx) at a state x
    of nx = IntegratorGetStateSize() entries ((R, tau), or (r, tau, theta) with -integ_frame corotating): for tests. */
 PETSC_INTERN PetscErrorCode IntegratorGetStateSize(Integrator, PetscInt *nx);
+/* whether IntegratorTangentSteps() runs on the device step's object (the device step in lab axes) */
+PETSC_INTERN PetscErrorCode IntegratorTangentOnDevice(Integrator, PetscBool *on);
 PETSC_INTERN PetscErrorCode IntegratorStateFunction(Integrator, const PetscReal x[], PetscReal y[]);
 PETSC_INTERN PetscErrorCode IntegratorStateJacobian(Integrator, const PetscReal x[], PetscReal J[]);
 /* J(x) dX for k directions (nx x k, column-major), analytic, without the matrix */
