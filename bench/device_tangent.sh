@@ -12,7 +12,7 @@ set -uo pipefail
 DEADLINE_DEFAULT=480
 . "$(dirname "$0")/device_lib.sh"
 run tests.txt 40 test_cuda
-run tests.txt 60 test_tangent_device -test_N 64
+run tests.txt 60 test_tangent_device -test_N 64 -test_tol 3e-6 -test_mtol 3e-6
 # N = 256: the stiff steps amplify the two assemblies' rounding more (test_tangent -check_N 256 saw 1.5e-6..5.7e-6
 # between captured and replayed products, the same operations in another order)
 run tests.txt 150 test_tangent_device -test_N 256 -test_k 16 -test_tol 1e-5

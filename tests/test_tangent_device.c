@@ -1,12 +1,14 @@
 /* The block tangent where the device step's matrices are (FilamentCUDATangentSteps, cuda/ofcuda_step.cu's block_*)
    against the CPU's block tangent (src/tangent.c, TangentStep, itself checked against central differences by
    test_tangent). The same map, the same record of steps, the same directions: only where the stage Jacobians are
-   assembled, multiplied and factored differs (-integ_tangent_device 1 against 0). The two assemblies of each stage
-   Jacobian differ at rounding (2e-15 relative, test_cuda -step_host), and the stiff steps amplify that into the
-   products: 1e-10 to 8e-8 relative at N <= 48 (the same level whichever band or difference step is used). So the
-   columns must agree to the tangent's own accuracy against central differences in shape unknowns, 3e-7 relative
-   (test_tangent's tolerance; -test_tol), and with every direction (the whole monodromy) its multipliers with
-   |m| >= 1e-3 to 1e-6.
+   assembled, multiplied and factored differs (-integ_tangent_device 1 against 0). What separates the two is the
+   rounding of the second-derivative term K_i, the central difference of two Jacobians along the stage increment over
+   a step of 3e-3 bond lengths (src/tangent.c): without K_i the two agree to 6e-9 at N = 64, with it to 1.4e-6; and
+   the CPU path against itself with that step 1.001 times longer (which changes K_i's truncation by 0.2 %, its
+   rounding wholly) differs by 1.2e-6, its multipliers by 3.9e-7. So each path carries that noise, and the test asks
+   for agreement to that level: columns to -test_tol (default 3e-7: 1.2e-10 seen at N = 16, 8e-8 at N = 32, 1.4e-6
+   at N = 64), and with every direction (the whole monodromy) the multipliers with |m| >= 1e-3 to -test_mtol
+   (default 1e-6: 1.6e-10 at N = 16, 3.9e-8 at N = 32, 1.1e-6 at N = 64).
    -test_emulate: the device object on the host (the kernels' own per-block code, BLAS and LAPACK), no GPU needed; it
    checks the block's logic (stage coefficients, the kept matrix and its difference, the solves, the advance).
    Without it: on the GPU, with the velocity there (-mobility_type cuda); exits 77 (skipped) without a CUDA device.
@@ -90,7 +92,7 @@ static PetscErrorCode Multipliers(PetscInt m, const PetscReal T[], PetscReal re[
 int main(int argc, char **argv)
 {
   PetscInt       N = 0, k = 0, p = 1, m;
-  PetscReal      tol = 3e-7, *V = NULL, *T[2], worst = 0;
+  PetscReal      tol = 3e-7, mtol = 1e-6, *V = NULL, *T[2], worst = 0;
   PetscBool      emulate = PETSC_FALSE, have;
   PetscLogDouble tmap[2], ttan[2];
   char           opts[2][512];
@@ -100,6 +102,7 @@ int main(int argc, char **argv)
   PetscCall(PetscOptionsGetInt(NULL, NULL, "-test_k", &k, NULL));
   PetscCall(PetscOptionsGetInt(NULL, NULL, "-test_p", &p, NULL));
   PetscCall(PetscOptionsGetReal(NULL, NULL, "-test_tol", &tol, NULL));
+  PetscCall(PetscOptionsGetReal(NULL, NULL, "-test_mtol", &mtol, NULL));
   PetscCall(PetscOptionsGetBool(NULL, NULL, "-test_emulate", &emulate, NULL));
   if (!emulate) {
     PetscCall(FilamentCUDAAvailable(&have));
@@ -130,7 +133,7 @@ int main(int argc, char **argv)
                         (int)N, (int)p, (int)k, emulate ? "emulated on the host" : "GPU", (double)tmap[0],
                         (double)ttan[0], (double)ttan[1], (double)(ttan[0] / ttan[1]), (double)worst, (double)tol));
   CHECK(worst <= tol, "the device block tangent differs from the CPU's by %.2e > %.0e\n", (double)worst, (double)tol);
-  if (k == m) { /* the whole monodromy: its leading multipliers (|m| >= 1e-3, at most 8) from both, to 1e-6 */
+  if (k == m) { /* the whole monodromy: its leading multipliers (|m| >= 1e-3, at most 8) from both, to mtol */
     PetscReal *re[2], *im[2], mworst = 0;
     PetscInt   nlead = 0;
     for (PetscInt d = 0; d < 2; d++) {
@@ -143,10 +146,10 @@ int main(int argc, char **argv)
       mworst = PetscMax(mworst, best);
     }
     PetscCall(PetscPrintf(PETSC_COMM_SELF,
-                          "  leading multiplier %.10f%+.10fi; the %d with |m| >= 1e-3 agree to %.2e (tolerance 1e-6)\n",
-                          (double)re[0][0], (double)im[0][0], (int)nlead, (double)mworst));
-    CHECK(nlead > 0 && mworst <= 1e-6, "the device monodromy's multipliers differ from the CPU's by %.2e > 1e-6\n",
-          (double)mworst);
+                          "  leading multiplier %.10f%+.10fi; the %d with |m| >= 1e-3 agree to %.2e (tolerance %.0e)\n",
+                          (double)re[0][0], (double)im[0][0], (int)nlead, (double)mworst, (double)mtol));
+    CHECK(nlead > 0 && mworst <= mtol, "the device monodromy's multipliers differ from the CPU's by %.2e > %.0e\n",
+          (double)mworst, (double)mtol);
     for (PetscInt d = 0; d < 2; d++) PetscCall(PetscFree2(re[d], im[d]));
   }
   PetscCall(PetscFree(V));
