@@ -210,7 +210,8 @@ PetscErrorCode OrbitSetFromOptions(Orbit o)
   PetscCall(PetscOptionsBool("-error_budget", "Estimate the map error at the orbit by one map at integrator rtol/100",
                              "", o->error_budget, &o->error_budget, NULL));
   PetscCall(OFOptionsStringArray("-deflate",
-                                 "Comma-separated orbit files whose orbits are deflated (a new solve avoids them)", "",
+                                 "Comma-separated orbit files (their whole cycles) or file:k states deflated (a new "
+                                 "solve avoids them)", "",
                                  o->defl_files, &o->ndefl_files, &flg));
   PetscOptionsEnd();
   if (!flg) o->ndefl_files = 0;
@@ -227,14 +228,32 @@ PetscErrorCode OrbitSetFromOptions(Orbit o)
   PetscFunctionReturn(0);
 }
 
-/* the orbit of a -orbit_deflate file, read through pos[] (the filament's state size) */
-static PetscErrorCode AddDeflationFile(Orbit o, const char *file, PetscReal pos[])
+/* The orbit of a -orbit_deflate file, read through pos[] (the filament's state size). "path:k" names one state; a bare
+   path of an orbitfind file deflates every state of its cycle (/orbit/positions, one row a period), so that a period-p
+   orbit is not found again one period on. */
+static PetscErrorCode AddDeflationFile(Orbit o, const char *spec, PetscReal pos[])
 {
+  char      group[32];
+  PetscInt  rows = 1, cols;
+  PetscReal *row;
+
   PetscFunctionBeginUser;
-  IOCallOption("-orbit_deflate", IOReadState(o->fil, file, pos, NULL, NULL, 0));
-  PetscCall(StrobeFromPositions(o->strobe, pos, &o->defl[o->ndefl * o->m]));
-  o->dradius2[o->ndefl] = -1;
-  o->ndefl++;
+  IOCallOption("-orbit_deflate", IOReadState(o->fil, spec, pos, NULL, group, sizeof(group)));
+  if (!strchr(spec, ':') && !strcmp(group, "/orbit")) {
+    IOCallOption("-orbit_deflate", IOReadTableRow(spec, "/orbit", "positions", 0, &rows, &cols, &row));
+    PetscCall(PetscFree(row));
+  }
+  for (PetscInt k = 0; k < rows; k++) {
+    PetscCheck(o->ndefl < 256, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-orbit_deflate: at most 256 deflated states");
+    if (k) {
+      char one[PETSC_MAX_PATH_LEN + 16];
+      PetscCall(PetscSNPrintf(one, sizeof(one), "%s:%" PetscInt_FMT, spec, k));
+      IOCallOption("-orbit_deflate", IOReadState(o->fil, one, pos, NULL, NULL, 0));
+    }
+    PetscCall(StrobeFromPositions(o->strobe, pos, &o->defl[o->ndefl * o->m]));
+    o->dradius2[o->ndefl] = -1;
+    o->ndefl++;
+  }
   PetscFunctionReturn(0);
 }
 
@@ -811,11 +830,13 @@ PetscErrorCode OrbitView(Orbit o, PetscViewer v)
   IntegratorStats st;
   Integrator      in;
   PetscBool       reset;
+  char            defl[64] = "";
 
   PetscFunctionBeginUser;
   PetscCall(StrobeGetSpace(o->strobe, &space));
   PetscCall(StrobeGetIntegrator(o->strobe, &in));
   PetscCall(IntegratorGetStats(in, &st));
+  if (o->ndefl) PetscCall(PetscSNPrintf(defl, sizeof(defl), ", %" PetscInt_FMT " state(s) deflated", o->ndefl));
   /* A curvature fixed point whose filament returns turned solves the paper's reset map only: say so first, and keep
      "CONVERGED" alone for periodic orbits of the filament. */
   reset =
@@ -828,7 +849,7 @@ PetscErrorCode OrbitView(Orbit o, PetscViewer v)
                                      (double)info->rotation, o->p));
   PetscCall(
       PetscViewerASCIIPrintf(v, "Orbit (period %" PetscInt_FMT ", %s space, %" PetscInt_FMT " unknowns, guess %s%s):\n",
-                             o->p, StrobeSpaces[space], o->m, o->guess, o->ndefl ? ", deflated" : ""));
+                             o->p, StrobeSpaces[space], o->m, o->guess, defl));
   {
     char tan[96] = "";
     if (info->tangents)
