@@ -13,11 +13,11 @@ DEADLINE_DEFAULT=480
 . "$(dirname "$0")/device_lib.sh"
 run tests.txt 40 test_cuda
 run tests.txt 60 test_tangent_device -test_N 64 -test_tol 3e-6 -test_mtol 3e-6
+run headline.txt 150 orbitfind -p 2 -mu 0.84e6 -snes_monitor -orbit_guess file:tests/data/n256/shape-probe-8.4e5.h5 \
+  -mobility_type cuda -o /tmp/h.h5 -o_overwrite -log_view
 # N = 256: the stiff steps amplify the two assemblies' rounding more (test_tangent -check_N 256 saw 1.5e-6..5.7e-6
 # between captured and replayed products, the same operations in another order)
 run tests.txt 150 test_tangent_device -test_N 256 -test_k 16 -test_tol 1e-5
 OFCUDA_HOST_BAND=1 run period.txt 15 orbitevolve -N 256 -periods 1 -mobility_type cuda -o /tmp/p.h5 -o_overwrite
 run period.txt 15 orbitevolve -N 256 -periods 1 -mobility_type cuda -o /tmp/p.h5 -o_overwrite
-run headline.txt "$(left)" orbitfind -p 2 -mu 0.84e6 -snes_monitor -orbit_guess file:tests/data/n256/shape-probe-8.4e5.h5 \
-  -mobility_type cuda -o /tmp/h.h5 -o_overwrite -log_view
 echo "device_tangent: $(( $(date +%s) - t0 )) s" | tee -a "$out/device.txt"
