@@ -14,7 +14,7 @@ DEADLINE_DEFAULT=480
 run tests.txt 40 test_cuda
 run tests.txt 60 test_tangent_device -test_N 64 -test_tol 3e-6 -test_mtol 3e-6
 run headline.txt 150 orbitfind -p 2 -mu 0.84e6 -snes_monitor -orbit_guess file:tests/data/n256/shape-probe-8.4e5.h5 \
-  -mobility_type cuda -o /tmp/h.h5 -o_overwrite -log_view
+  -mobility_type cuda -integ_tangent_device -o /tmp/h.h5 -o_overwrite -log_view
 # N = 256: the stiff steps amplify the two assemblies' rounding more (test_tangent -check_N 256 saw 1.5e-6..5.7e-6
 # between captured and replayed products, the same operations in another order)
 run tests.txt 150 test_tangent_device -test_N 256 -test_k 16 -test_tol 1e-5

@@ -730,7 +730,7 @@ PetscErrorCode IntegratorCreate(Filament fil, Integrator *integ)
   }
   in->resident = PETSC_TRUE;
   in->graph    = PETSC_TRUE;
-  in->tangent_device = PETSC_TRUE;
+  in->tangent_device = PETSC_FALSE; /* opt-in until it has been checked on a GPU (test_tangent_device) */
   PetscCall(TSCreate(PETSC_COMM_SELF, &in->ts));
   PetscCall(TSCreate(PETSC_COMM_SELF, &in->frozen));
   *integ = in;
@@ -869,7 +869,7 @@ PetscErrorCode IntegratorSetFromOptions(Integrator in)
                              "", in->graph, &in->graph, NULL));
   PetscCall(PetscOptionsBool("-tangent_device",
                              "With the device step, the map's tangent in blocks (the monodromy) on the device too "
-                             "(assembly, GEMMs and solves there; 0: on the CPU)",
+                             "(assembly, GEMMs and solves there; default: on the CPU)",
                              "", in->tangent_device, &in->tangent_device, NULL));
   in->cfg.emulate = in->fil->step_emulate; /* the filament's settings are the defaults */
   in->cfg.solver  = in->fil->step_solver;
@@ -1336,7 +1336,7 @@ PetscErrorCode IntegratorTangentSupported(Integrator in, PetscBool *ok, char why
 }
 
 /* Whether the block tangent runs where the device step's matrices are (FilamentCUDATangentSteps): with the device step
-   in lab axes, unless -integ_tangent_device 0 */
+   in lab axes, with -integ_tangent_device */
 PetscErrorCode IntegratorTangentOnDevice(Integrator in, PetscBool *on)
 {
   PetscFunctionBeginUser;
