@@ -499,6 +499,31 @@ static PetscReal Norm(PetscInt m, const PetscReal *a, const PetscReal *b)
   return PetscSqrtReal(s);
 }
 
+/* The deflated residual is not finite at a deflated state: a guess on one is a user error, not a Newton failure */
+static PetscErrorCode CheckGuessNotDeflated(Orbit o)
+{
+  const PetscScalar *x;
+  PetscInt           hit = -1;
+
+  PetscFunctionBeginUser;
+  PetscCall(VecGetArrayRead(o->x, &x));
+  for (PetscInt i = 0; i < o->ndefl && hit < 0; i++) {
+    const PetscReal *xi = &o->defl[i * o->m];
+    PetscReal        d2 = 0, s2 = 0;
+    for (PetscInt k = 0; k < o->m; k++) {
+      d2 += (x[k] - xi[k]) * (x[k] - xi[k]);
+      s2 += xi[k] * xi[k];
+    }
+    if (d2 <= PETSC_MACHINE_EPSILON * PETSC_MACHINE_EPSILON * PetscMax(s2, 1)) hit = i;
+  }
+  PetscCall(VecRestoreArrayRead(o->x, &x));
+  PetscCheck(hit < 0, PETSC_COMM_SELF, PETSC_ERR_ARG_WRONG,
+             "-orbit_guess %s: the guess is deflated state %" PetscInt_FMT
+             " (-orbit_deflate); Newton cannot start on a deflated state: start elsewhere",
+             o->guess, hit);
+  PetscFunctionReturn(0);
+}
+
 PetscErrorCode OrbitSolve(Orbit o)
 {
   PetscReal      rtol, atol;
@@ -515,6 +540,7 @@ PetscErrorCode OrbitSolve(Orbit o)
   PetscCall(FilamentGetBeads(o->fil, &N, NULL));
   PetscCall(OrbitSetUp(o));
   if (o->guess_pending) PetscCall(OrbitSetGuessFromString(o, o->guess));
+  PetscCall(CheckGuessNotDeflated(o));
   PetscCall(PetscTime(&t0));
   PetscCall(StrobeGetEvaluations(o->strobe, &maps0));
   PetscCall(StrobeGetTangentCounts(o->strobe, &tan0, &lin0));

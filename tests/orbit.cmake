@@ -127,14 +127,14 @@ add_test(NAME orbit_floquet_free_angle COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/floqu
 set_tests_properties(orbit_floquet_free orbit_floquet_free_angle PROPERTIES LABELS "orbit;stability" TIMEOUT 300 SKIP_RETURN_CODE 77)
 
 # -orbit_deflate with an orbit file deflates its whole cycle: from the quick start's second state, with only its first
-# state deflated, Newton returns the same orbit one period on (0 iterations); with the file's cycle deflated it cannot
-# (the deflated residual is not finite at a deflated state) and fails with exit 3
+# state deflated, Newton returns the same orbit one period on (0 iterations); with the file's cycle deflated that guess
+# is deflated state 1 itself, a one-line user error (PETSC_ERR_ARG_WRONG, 62) before any Newton step
 add_test(NAME orbit_deflate_one_state COMMAND ${OF_ORUN} -r "guess file:.*:1, 1 state[(]s[)] deflated[)]"
   -r "^  CONVERGED: .* after 0 Newton" -- ${OF_ORBITFIND} -options_file ${OF_SRC}/options/quickstart.opts -stab 0
   -orbit_guess file:${OF_QS_FILE}:1 -orbit_deflate ${OF_QS_FILE}:0 -o deflate_one.h5 -o_overwrite)
-add_test(NAME orbit_deflate_cycle COMMAND ${OF_ORUN} -e 3 -r "guess file:.*:1, 2 state[(]s[)] deflated[)]"
-  -r "^  NOT CONVERGED: " -x "^  CONVERGED: " -- ${OF_ORBITFIND} -options_file ${OF_SRC}/options/quickstart.opts
-  -stab 0 -orbit_guess file:${OF_QS_FILE}:1 -orbit_deflate ${OF_QS_FILE} -snes_max_it 3 -o deflate_cycle.h5
-  -o_overwrite)
+add_test(NAME orbit_deflate_cycle COMMAND ${OF_ORUN} -e 62
+  -r "^orbitfind: error: -orbit_guess file:.*:1: the guess is deflated state 1 [(]-orbit_deflate[)]" -x "CONVERGED"
+  -- ${OF_ORBITFIND} -options_file ${OF_SRC}/options/quickstart.opts -stab 0 -orbit_guess file:${OF_QS_FILE}:1
+  -orbit_deflate ${OF_QS_FILE} -o deflate_cycle.h5 -o_overwrite)
 set_tests_properties(orbit_deflate_one_state orbit_deflate_cycle PROPERTIES FIXTURES_REQUIRED orbit_qs_file
   LABELS orbit TIMEOUT 300 WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
