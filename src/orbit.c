@@ -8,6 +8,8 @@
 #include <stability.h>
 #include <private/options.h>
 
+#define ORBIT_MAX_DEFLATED 256 /* deflated states of an orbit solve (-orbit_deflate files, continuation's switches) */
+
 struct _p_Orbit {
   Strobe     strobe;
   Filament   fil;
@@ -25,7 +27,7 @@ struct _p_Orbit {
   char      *defl_files[16]; /* -orbit_deflate, read by OrbitSetUp */
   PetscInt   ndefl_files;
   PetscBool  setup;
-  PetscReal  dradius2[256]; /* their squared repulsion radii (<= 0: max(|x_i|^2, 1)) */
+  PetscReal  dradius2[ORBIT_MAX_DEFLATED]; /* their squared repulsion radii (<= 0: max(|x_i|^2, 1)) */
   PetscInt   ndefl;
   PetscReal *states;        /* (p + 1) x n positions of the solution */
   PetscReal  hist[256];
@@ -44,6 +46,17 @@ struct _p_Orbit {
 /* Deflation factor M(x) = prod_i (s_i^2/|x - x_i|^2 + 1), s_i = max(|x_i|, 1): the distance is measured relative
    to the size of the deflated orbit, so the repulsion acts on the scale of the orbit whatever its units; and,
    if g != NULL, the gradient of M. */
+static void DeflatedDistance(Orbit o, PetscInt i, const PetscReal x[], PetscReal *d2, PetscReal *n2)
+{
+  const PetscReal *xi = &o->defl[i * o->m];
+
+  *d2 = *n2 = 0; /* |x - x_i|^2 and |x_i|^2 */
+  for (PetscInt k = 0; k < o->m; k++) {
+    *d2 += (x[k] - xi[k]) * (x[k] - xi[k]);
+    *n2 += xi[k] * xi[k];
+  }
+}
+
 static PetscErrorCode Deflation(Orbit o, const PetscReal x[], PetscReal *M, PetscReal g[])
 {
   PetscFunctionBeginUser;
@@ -51,11 +64,8 @@ static PetscErrorCode Deflation(Orbit o, const PetscReal x[], PetscReal *M, Pets
   if (g) PetscCall(PetscArrayzero(g, o->m));
   for (PetscInt i = 0; i < o->ndefl; i++) {
     const PetscReal *xi = &o->defl[i * o->m];
-    PetscReal        d2 = 0, s2 = 0, mi;
-    for (PetscInt k = 0; k < o->m; k++) {
-      d2 += (x[k] - xi[k]) * (x[k] - xi[k]);
-      s2 += xi[k] * xi[k];
-    }
+    PetscReal        d2, s2, mi;
+    DeflatedDistance(o, i, x, &d2, &s2);
     s2 = o->dradius2[i] > 0 ? o->dradius2[i] : PetscMax(s2, 1);
     mi = s2 / d2 + 1;
     *M *= mi;
@@ -244,7 +254,8 @@ static PetscErrorCode AddDeflationFile(Orbit o, const char *spec, PetscReal pos[
     PetscCall(PetscFree(row));
   }
   for (PetscInt k = 0; k < rows; k++) {
-    PetscCheck(o->ndefl < 256, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "-orbit_deflate: at most 256 deflated states");
+    PetscCheck(o->ndefl < ORBIT_MAX_DEFLATED, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE,
+               "-orbit_deflate: at most %d deflated states", ORBIT_MAX_DEFLATED);
     if (k) {
       char one[PETSC_MAX_PATH_LEN + 16];
       PetscCall(PetscSNPrintf(one, sizeof(one), "%s:%" PetscInt_FMT, spec, k));
@@ -267,7 +278,7 @@ PetscErrorCode OrbitSetUp(Orbit o)
   if (o->setup) PetscFunctionReturn(0);
   PetscCheck(o->m > 0, PETSC_COMM_SELF, PETSC_ERR_ORDER, "call OrbitSetFromOptions() first");
   o->setup = PETSC_TRUE;
-  PetscCall(PetscMalloc2(256 * o->m, &o->defl, (o->p + 1) * o->n, &o->states));
+  PetscCall(PetscMalloc2(ORBIT_MAX_DEFLATED * o->m, &o->defl, (o->p + 1) * o->n, &o->states));
   PetscCall(VecCreateSeq(PETSC_COMM_SELF, o->m, &o->x));
   PetscCall(NewtonSetUp(o->newton));
   PetscCall(NewtonGetSNES(o->newton, &snes));
@@ -296,7 +307,8 @@ PetscErrorCode OrbitAddDeflationRadius(Orbit o, const PetscReal x[], PetscReal r
 {
   PetscFunctionBeginUser;
   PetscCall(OrbitSetUp(o));
-  PetscCheck(o->ndefl < 256, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "at most 256 deflated orbits");
+  PetscCheck(o->ndefl < ORBIT_MAX_DEFLATED, PETSC_COMM_SELF, PETSC_ERR_ARG_OUTOFRANGE, "at most %d deflated states",
+             ORBIT_MAX_DEFLATED);
   PetscCall(PetscArraycpy(&o->defl[o->ndefl * o->m], x, o->m));
   o->dradius2[o->ndefl] = radius > 0 ? radius * radius : -1;
   o->ndefl++;
@@ -508,13 +520,9 @@ static PetscErrorCode CheckGuessNotDeflated(Orbit o)
   PetscFunctionBeginUser;
   PetscCall(VecGetArrayRead(o->x, &x));
   for (PetscInt i = 0; i < o->ndefl && hit < 0; i++) {
-    const PetscReal *xi = &o->defl[i * o->m];
-    PetscReal        d2 = 0, s2 = 0;
-    for (PetscInt k = 0; k < o->m; k++) {
-      d2 += (x[k] - xi[k]) * (x[k] - xi[k]);
-      s2 += xi[k] * xi[k];
-    }
-    if (d2 <= PETSC_MACHINE_EPSILON * PETSC_MACHINE_EPSILON * PetscMax(s2, 1)) hit = i;
+    PetscReal d2, n2;
+    DeflatedDistance(o, i, x, &d2, &n2);
+    if (d2 <= PETSC_MACHINE_EPSILON * PETSC_MACHINE_EPSILON * PetscMax(n2, 1)) hit = i;
   }
   PetscCall(VecRestoreArrayRead(o->x, &x));
   PetscCheck(hit < 0, PETSC_COMM_SELF, PETSC_ERR_ARG_WRONG,
