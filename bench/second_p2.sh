@@ -9,7 +9,8 @@ B=${1:-build}; shift || true
 export OPENBLAS_CORETYPE=Haswell
 mkdir -p bench/results/headline
 out=bench/results/headline/second-p2-$(hostname -s)-$(git rev-parse --short HEAD).txt
-{ echo "# $(date -u +%FT%TZ) $(git rev-parse --short HEAD) $(uname -n) $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2)"
+{ echo "# $(date -u +%FT%TZ) $(git rev-parse --short HEAD) $(uname -n)" \
+    "$(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2)"
   set -x
   /usr/bin/time -f "wall %e s, user %U s, max RSS %M kB" "$B"/orbitfind -p 2 -mu 0.84e6 -snes_monitor \
     -orbit_deflate tests/data/n256/shape-probe-8.4e5.h5 -o /tmp/second-p2.h5 -o_overwrite "$@"; } 2>&1 | tee "$out"

@@ -351,7 +351,8 @@ static int ofc_reserve_split(ofcuda_ctx *c, size_t npartial, size_t ncount)
     c->count_cap = 0;
     OFC_TRY(cudaMalloc((void **)&c->dcount, sizeof(unsigned) * ncount));
     OFC_TRY(cudaMemsetAsync(c->dcount, 0, sizeof(unsigned) * ncount, c->stream));
-    OFC_TRY(cudaStreamSynchronize(c->stream)); /* zero before a launch on another stream (ofcuda_velocity_device_gptr) */
+    /* zero before a launch on another stream (ofcuda_velocity_device_gptr) */
+    OFC_TRY(cudaStreamSynchronize(c->stream));
     c->count_cap = ncount;
   }
   return 0;

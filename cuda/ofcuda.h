@@ -122,9 +122,9 @@ int         ofcuda_step_solve_finish(ofcuda_step *s, double *x);
    corrections x += X (b - P x) as the last steps needed, and every final residual is checked at the end of the step
    against the bound of ofcuda_step_solve (backward error 1e-14). The velocity: on the device the velocity kernel of
    set_velocity; on the host rhs(ctx, i, tau_i, Y, V), which writes V(Y)'s first n - 1 entries (the positions'
-   velocity at time tau_i) into V and returns 0 or a code of its own, which the step returns. *ok = 1: X1 and ulast are the
-   step's; 0: a solve missed the bound, or X is not usable for this P (the inverse was not kept, the LU serves it),
-   and the caller does this step by solves (ofcuda_step_solve), which correct on or fall back to the LU. */
+   velocity at time tau_i) into V and returns 0 or a code of its own, which the step returns. *ok = 1: X1 and ulast
+   are the step's; 0: a solve missed the bound, or X is not usable for this P (the inverse was not kept, the LU
+   serves it), and the caller does this step by solves (ofcuda_step_solve), which correct on or fall back to the LU. */
 typedef int (*ofcuda_step_rhs)(void *ctx, int stage, double tau, const double *Y, double *V);
 /* The device velocity of the resident stages: the kernel of vel with these parameters and the flow gradient at each
    stage's time from grad(gctx, tau, G) (NULL vel on the host, where rhs serves). Each step's whole sequence is one

@@ -1414,7 +1414,8 @@ static int ofc_gemm_k(ofcuda_step *s, double alpha, const double *A, const doubl
   if (s->host)
     dgemm_("N", "N", &s->n, &k, &s->n, &alpha, A, &s->n, B, &s->n, &one, C, &s->n);
   else
-    OFC_BLAS_TRY(ofc_blas.gemm(s->blas, CUBLAS_OP_N, CUBLAS_OP_N, s->n, k, s->n, &alpha, A, s->n, B, s->n, &one, C, s->n));
+    OFC_BLAS_TRY(
+        ofc_blas.gemm(s->blas, CUBLAS_OP_N, CUBLAS_OP_N, s->n, k, s->n, &alpha, A, s->n, B, s->n, &one, C, s->n));
   return 0;
 }
 

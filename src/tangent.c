@@ -197,7 +197,8 @@ PetscErrorCode IntegratorTangentSteps(Integrator in, PetscReal t0, PetscReal t1,
   PetscCall(TangentCreate(in, k, &t));
   StateFromPositions(n, t.nx, t0, R0, k, dR0, t.x, t.dx);
   PetscCall(IntegratorTangentOnDevice(in, &device));
-  if (device) PetscCall(FilamentCUDATangentSteps(fil, t.s, t.gamma, t.a, t.C, t.m, nsteps, h, TANGENT_K_STEP, t.x, k, t.dx));
+  if (device)
+    PetscCall(FilamentCUDATangentSteps(fil, t.s, t.gamma, t.a, t.C, t.m, nsteps, h, TANGENT_K_STEP, t.x, k, t.dx));
   else
     for (PetscInt q = 0; q < nsteps; q++) PetscCall(TangentStep(in, &t, h[q]));
   PositionsFromState(frame, n, t.nx, t.x, k, t.dx, R1, dR1);

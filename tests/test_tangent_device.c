@@ -78,7 +78,8 @@ static PetscErrorCode Multipliers(PetscInt m, const PetscReal T[], PetscReal re[
   lwork = 4 * bm;
   PetscCall(PetscMalloc2(m * m, &A, lwork, &work));
   PetscCall(PetscArraycpy(A, T, m * m));
-  PetscCallBLAS("LAPACKgeev", LAPACKgeev_("N", "N", &bm, A, &bm, re, im, &dummy, &one, &dummy, &one, work, &lwork, &info));
+  PetscCallBLAS("LAPACKgeev",
+                LAPACKgeev_("N", "N", &bm, A, &bm, re, im, &dummy, &one, &dummy, &one, work, &lwork, &info));
   PetscCheck(!info, PETSC_COMM_SELF, PETSC_ERR_LIB, "LAPACK geev failed with info %d", (int)info);
   for (PetscInt i = 1; i < m; i++) /* insertion sort by modulus, descending */
     for (PetscInt j = i; j > 0 && PetscHypotReal(re[j], im[j]) > PetscHypotReal(re[j - 1], im[j - 1]); j--) {
@@ -128,8 +129,8 @@ int main(int argc, char **argv)
     worst = PetscMax(worst, PetscSqrtReal(dd / nn));
   }
   PetscCall(PetscPrintf(PETSC_COMM_SELF,
-                        "N = %d, p = %d, %d directions, %s: the map %.2f s; the block tangent on the CPU %.2f s, on the "
-                        "device step's object %.2f s (%.1fx); largest column difference %.2e (tolerance %.0e)\n",
+                        "N = %d, p = %d, %d directions, %s: the map %.2f s; the block tangent on the CPU %.2f s, "
+                        "on the device step's object %.2f s (%.1fx); largest column difference %.2e (tolerance %.0e)\n",
                         (int)N, (int)p, (int)k, emulate ? "emulated on the host" : "GPU", (double)tmap[0],
                         (double)ttan[0], (double)ttan[1], (double)(ttan[0] / ttan[1]), (double)worst, (double)tol));
   CHECK(worst <= tol, "the device block tangent differs from the CPU's by %.2e > %.0e\n", (double)worst, (double)tol);

@@ -43,7 +43,7 @@ struct _p_Filament {
   const FilamentOps *ops; /* the velocity backend (FilamentSetUp; the CPU's until then) */
   void      *cuda; /* ofcuda context of the CUDA velocity, opaque here */
   void      *cudastep; /* ofcuda_step: the implicit step's matrix on the device, created on first use */
-  void      *cudablock; /* a second ofcuda_step for the block tangent (FilamentCUDATangentSteps), created on first use */
+  void      *cudablock; /* a second ofcuda_step: the block tangent (FilamentCUDATangentSteps), created on first use */
   PetscReal *band;     /* work: banded force Jacobian (N x 5 x 9) and (dG/dt) R (n) for the device step */
   PetscBool  step_emulate; /* tests: the device step on the host (its kernels' code, BLAS and LAPACK), no GPU needed */
   FilamentStepSolver
